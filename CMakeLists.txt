@@ -1,0 +1,38 @@
+cmake_minimum_required(VERSION 3.22)
+project(lugred VERSION 0.1.0 LANGUAGES C)
+
+set(CMAKE_C_STANDARD 11)
+set(CMAKE_C_STANDARD_REQUIRED ON)
+set(CMAKE_C_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(LUGRE_WERROR "Treat warnings as errors" ON)
+option(LUGRE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(LUGRE_BUILD_TESTS "Build the cmocka tests" ON)
+option(LUGRE_BUILD_BENCH "Build the benchmarks" ON)
+
+add_compile_options(-Wall -Wextra -Wshadow -Wstrict-prototypes -Wmissing-prototypes)
+if(LUGRE_WERROR)
+  add_compile_options(-Werror)
+endif()
+# POSIX interfaces (strtok_r, clock_gettime, ...) on top of strict C11.
+add_compile_definitions(_POSIX_C_SOURCE=200809L)
+if(LUGRE_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(SUNDIALS 6.0 REQUIRED COMPONENTS cvode arkode nvecserial sunmatrixdense sunlinsoldense)
+find_package(PkgConfig REQUIRED)
+
+add_subdirectory(sim)
+
+if(LUGRE_BUILD_TESTS)
+  pkg_check_modules(CMOCKA REQUIRED IMPORTED_TARGET cmocka)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+
+if(LUGRE_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

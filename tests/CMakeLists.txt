@@ -1,0 +1,16 @@
+# One cmocka test file per module. lugre_test(NAME SOURCE LIBS...) adds a test executable.
+function(lugre_test name source)
+  add_executable(${name} ${source})
+  target_link_libraries(${name} PRIVATE ${ARGN} PkgConfig::CMOCKA)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/sim)
+  add_test(NAME ${name} COMMAND ${name})
+  set_tests_properties(${name} PROPERTIES TIMEOUT 300)
+endfunction()
+
+lugre_test(test_params test_params.c lugre_sim)
+lugre_test(test_friction test_friction.c lugre_sim)
+lugre_test(test_plant test_plant.c lugre_sim)
+lugre_test(test_integrator test_integrator.c lugre_sim)
+lugre_test(test_simulator test_simulator.c lugre_sim)
+lugre_test(test_analysis test_analysis.c lugre_sim)
+lugre_test(test_paper test_paper.c lugre_sim)
