@@ -201,6 +201,10 @@ void lugre_metrics_sample(lugre_metrics_acc *a, double t, const lugre_state *s, 
 void lugre_metrics_transition(lugre_metrics_acc *a, double t, const lugre_state *s, int to_stick)
 {
     s_extremes(a, s);
+    if (t > a->t_last) { /* an event is a sample too: totals stay consistent without one */
+        a->t_last = t;
+        a->x_last = s->x;
+    }
     if (!to_stick == !a->sticking)
         return;
     if (to_stick) {
@@ -213,8 +217,8 @@ void lugre_metrics_transition(lugre_metrics_acc *a, double t, const lugre_state 
                 a->sum_disp += s->x - a->last_stick_x;
             }
             a->cycles++;
+            a->have_stick_start = 1; /* only a stick after a breakaway ends a cycle */
         }
-        a->have_stick_start = 1;
         a->last_stick_start = t;
         a->last_stick_x = s->x;
         a->stick_since = t;

@@ -83,14 +83,23 @@ static int s_fail(char *err, size_t errlen, const char *what)
     return LUGRE_ESOLVER;
 }
 
-/* The classical fourth-order Runge-Kutta tableau (ARKODE ships none by that name). */
-static ARKodeButcherTable s_rk4_table(SUNContext sun)
+/* The classical fourth-order Runge-Kutta tableau (ARKODE ships none by that name), written
+ * with a fifth stage at c = 1 whose row equals b: that stage is y_{n+1} itself, b5 = 0.
+ * Why: SUNDIALS before 6.7 treats every table whose last node is c = 1 as first-same-as-last
+ * and reuses the last stage's f as the next step's first stage. For plain RK4 (last row
+ * != b) that silently makes it third order (measured: order 3.04, tests/test_integrator.c).
+ * With the extra stage the reuse is exact, so the method is classical RK4 at 4 new
+ * right-hand sides per step on any SUNDIALS version. */
+static ARKodeButcherTable s_rk4_table(void)
 {
-    (void)sun;
-    static const realtype c[4] = {0.0, 0.5, 0.5, 1.0};
-    static const realtype A[16] = {0, 0, 0, 0, 0.5, 0, 0, 0, 0, 0.5, 0, 0, 0, 0, 1.0, 0};
-    static const realtype b[4] = {1.0 / 6, 1.0 / 3, 1.0 / 3, 1.0 / 6};
-    return ARKodeButcherTable_Create(4, 4, 0, (realtype *)c, (realtype *)A, (realtype *)b, NULL);
+    static const realtype c[5] = {0.0, 0.5, 0.5, 1.0, 1.0};
+    static const realtype A[25] = {0,       0,       0,       0,       0,
+                                   0.5,     0,       0,       0,       0,
+                                   0,       0.5,     0,       0,       0,
+                                   0,       0,       1.0,     0,       0,
+                                   1.0 / 6, 1.0 / 3, 1.0 / 3, 1.0 / 6, 0};
+    static const realtype b[5] = {1.0 / 6, 1.0 / 3, 1.0 / 3, 1.0 / 6, 0};
+    return ARKodeButcherTable_Create(5, 4, 0, (realtype *)c, (realtype *)A, (realtype *)b, NULL);
 }
 
 static int s_setup_cvode(lugre_integ *it, double t0)
@@ -122,7 +131,7 @@ static int s_setup_erk(lugre_integ *it, double t0)
     ERKStepSetErrHandlerFn(it->mem, s_err_handler, it);
     ERKStepSetUserData(it->mem, it);
     if (it->o.method == LUGRE_METHOD_RK4) {
-        it->rk4 = s_rk4_table(it->sun);
+        it->rk4 = s_rk4_table();
         if (!it->rk4 || ERKStepSetTable(it->mem, it->rk4) != ARK_SUCCESS)
             return -1;
         if (ERKStepSetFixedStep(it->mem, it->h_fixed) != ARK_SUCCESS)
@@ -158,6 +167,11 @@ static int s_setup_ark(lugre_integ *it, double t0)
         return -1;
     if (it->ode.jac)
         ARKStepSetJacFn(it->mem, s_jac);
+    /* ARKStep keeps its Newton matrix while gamma changes by < 20 % and then trusts a stale
+     * convergence rate: stage values pass with one iteration and miss the tolerance
+     * (error 7.5e-5 at rtol 1e-10 on an oscillator). A 4x4 LU is cheap: rebuild it whenever
+     * gamma moves. */
+    ARKStepSetDeltaGammaMax(it->mem, 1e-6);
     ARKStepSetMaxNumSteps(it->mem, it->o.max_internal_steps);
     if (it->o.max_step > 0)
         ARKStepSetMaxStep(it->mem, it->o.max_step);

@@ -5,8 +5,11 @@
 
 #include "lugre/sim.h"
 
-/* All callbacks return 0 ok, >0 recoverable (the solver retries with a smaller step),
- * <0 fatal. J is row-major, dim x dim. */
+/* All callbacks return 0 ok, >0 recoverable, <0 fatal. J is row-major, dim x dim.
+ * "Recoverable" is honoured where SUNDIALS can honour it: inside the Newton iterations of BDF
+ * and DIRK the step is retried smaller. Elsewhere (every explicit stage of DOPRI5 and RK4,
+ * ARKODE's full right-hand-side evaluations) SUNDIALS 6 cannot retry, and the advance fails
+ * with LUGRE_ESOLVER: never a silently wrong value. */
 typedef int (*lugre_ode_rhs_fn)(double t, const double *y, double *ydot, void *ctx);
 typedef int (*lugre_ode_jac_fn)(double t, const double *y, double *J, void *ctx);
 typedef int (*lugre_ode_roots_fn)(double t, const double *y, double *g, void *ctx);

@@ -144,9 +144,13 @@ int lugre_model_set(lugre_model *m, const char *assignment, char *err, size_t er
 {
     char name[64];
     const char *eq = assignment ? strchr(assignment, '=') : NULL;
-    if (!eq || eq == assignment || (size_t)(eq - assignment) >= sizeof name) {
+    if (!eq || eq == assignment) {
         snprintf(err, errlen, "'%s': expected name=value", assignment ? assignment : "");
         return LUGRE_EINVAL;
+    }
+    if ((size_t)(eq - assignment) >= sizeof name) {
+        snprintf(err, errlen, "%.*s...: unknown parameter", 32, assignment);
+        return LUGRE_ENOTFOUND;
     }
     memcpy(name, assignment, (size_t)(eq - assignment));
     name[eq - assignment] = '\0';

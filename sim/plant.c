@@ -37,13 +37,13 @@ int lugre_plant_rhs(const lugre_params *p, const lugre_inputs *in, const double 
                     double ydot[LUGRE_NSTATE])
 {
     const lugre_law_ops *law = lugre_law(p->law);
-    lugre_friction_eval fe;
+    double F, zdot;
     double v = y[LUGRE_IV];
-    law->eval(p, v, y[LUGRE_IZ], &fe);
+    law->value(p, v, y[LUGRE_IZ], &F, &zdot);
     ydot[LUGRE_IX] = v;
     ydot[LUGRE_IL] = in->vp - v;
-    ydot[LUGRE_IV] = (p->k * y[LUGRE_IL] - fe.F + in->u) / p->m;
-    ydot[LUGRE_IZ] = law->has_state ? fe.zdot : 0.0;
+    ydot[LUGRE_IV] = (p->k * y[LUGRE_IL] - F + in->u) / p->m;
+    ydot[LUGRE_IZ] = law->has_state ? zdot : 0.0;
     for (int i = 0; i < LUGRE_NSTATE; i++)
         if (!isfinite(ydot[i]))
             return 1; /* recoverable: the solver retries with a smaller step */
@@ -75,10 +75,10 @@ void lugre_plant_outputs(const lugre_params *p, const lugre_inputs *in, const lu
                          lugre_outputs *out)
 {
     const lugre_law_ops *law = lugre_law(p->law);
-    lugre_friction_eval fe;
-    law->eval(p, s->v, s->z, &fe);
-    out->F = fe.F;
+    double F, zdot;
+    law->value(p, s->v, s->z, &F, &zdot);
+    out->F = F;
     out->spring = p->k * s->l;
-    out->zdot = law->has_state ? fe.zdot : 0.0;
-    out->accel = (out->spring - fe.F + in->u) / p->m;
+    out->zdot = law->has_state ? zdot : 0.0;
+    out->accel = (out->spring - F + in->u) / p->m;
 }

@@ -239,9 +239,10 @@ static int s_fail_step(lugre_sim *s, const lugre_sim_saved *before, int rc, doub
 {
     if (rc == LUGRE_EUNSTABLE && s->unstable)
         snprintf(err, errlen,
-                 "rk4: fixed_step %g is past the stability limit %.3g at t = %.6g (the fast "
-                 "friction mode); use fixed_step <= %.3g or an implicit method (bdf, dirk)",
-                 s->unstable_h, s->unstable_hmax, s->unstable_t, s->unstable_hmax);
+                 "rk4: fixed_step %g is past the stability limit (%.3g at t = %.6g, the fast "
+                 "friction mode, whose limit shrinks as |v| grows: take a step well below it) "
+                 "or use an implicit method (bdf, dirk)",
+                 s->unstable_h, s->unstable_hmax, s->unstable_t);
     (void)t;
     s->d = *before;
     s->unstable = 0;
@@ -266,9 +267,11 @@ int lugre_sim_step(lugre_sim *s, lugre_step_out *out, char *err, size_t errlen)
         restart = 1;
     }
     if (s->d.has_pending_in) {
+        /* a controller may resend the same inputs every step: only a change restarts */
+        if (s->d.pending_in.vp != s->d.in.vp || s->d.pending_in.u != s->d.in.u)
+            restart = 1;
         s->d.in = s->d.pending_in;
         s->d.has_pending_in = 0;
-        restart = 1;
     }
     if (restart) {
         int rc = lugre_integ_reinit(s->it, s->d.t, s->d.y, err, errlen);

@@ -153,6 +153,8 @@ typedef struct lugre_law_ops {
     const char *doc;
     int has_state; /* 1: z is a state of the law; 0: z stays at 0 */
     void (*eval)(const lugre_params *p, double v, double z, lugre_friction_eval *out);
+    /* F and z' alone, the same arithmetic as eval's: the right-hand side's fast path */
+    void (*value)(const lugre_params *p, double v, double z, double *F, double *zdot);
     double (*fss)(const lugre_params *p, double v); /* steady-state friction at constant v */
 } lugre_law_ops;
 
