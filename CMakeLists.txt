@@ -25,7 +25,19 @@ endif()
 find_package(SUNDIALS 6.0 REQUIRED COMPONENTS cvode arkode nvecserial sunmatrixdense sunlinsoldense)
 find_package(PkgConfig REQUIRED)
 
+pkg_check_modules(ZMQ REQUIRED IMPORTED_TARGET libzmq)
+pkg_check_modules(PROTOBUFC REQUIRED IMPORTED_TARGET libprotobuf-c)
+pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET libsodium)
+
 add_subdirectory(sim)
+add_subdirectory(proto)
+add_subdirectory(examples)
+# The service parts join the build as they land.
+foreach(part server client)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${part}/CMakeLists.txt)
+    add_subdirectory(${part})
+  endif()
+endforeach()
 
 if(LUGRE_BUILD_TESTS)
   pkg_check_modules(CMOCKA REQUIRED IMPORTED_TARGET cmocka)

@@ -1,0 +1,75 @@
+/* lugre/server.h: the lugred daemon as an embeddable library.
+ *
+ * One single-threaded poll loop serves a ROUTER socket (REQ clients) and a PUB socket (trace
+ * stream) with the lugre.v1 protocol (proto/lugre/v1/lugre.proto). `lugred` is a thin main
+ * around it; the `lugre` CLI embeds it over inproc:// when no --server is given.
+ * The server object is not thread-safe, except lugre_server_stop(), which any thread or a
+ * signal handler may call.
+ */
+#ifndef LUGRE_SERVER_H
+#define LUGRE_SERVER_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "lugre/error.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef enum lugre_log_level {
+    LUGRE_LOG_ERROR = 0,
+    LUGRE_LOG_WARN = 1,
+    LUGRE_LOG_INFO = 2,
+    LUGRE_LOG_DEBUG = 3
+} lugre_log_level;
+
+typedef struct lugre_server_config {
+    char rpc_endpoint[256];      /* ROUTER bind, default tcp://127.0.0.1:5555 */
+    char pub_endpoint[256];      /* PUB bind, default tcp://127.0.0.1:5556 */
+    uint32_t max_message_bytes;  /* ZMQ_MAXMSGSIZE on the ROUTER, default 1 MiB */
+    uint32_t max_sessions;       /* default 100000 */
+    uint32_t max_sessions_per_client; /* default 20000 (per peer key, or per connection) */
+    uint32_t max_steps_per_request;   /* Step.count bound, default 100000 */
+    uint32_t max_samples_per_batch;   /* TraceBatch / ReadTrace bound, default 4096 */
+    uint32_t default_batch_samples;   /* default 256 */
+    uint32_t default_ring_capacity;   /* samples kept per streaming session, default 65536 */
+    uint32_t max_ring_capacity;       /* default 1 << 22 */
+    uint32_t default_idle_timeout_s;  /* 0: sessions never expire; default 0 */
+    double run_slice_ms;         /* work per loop turn for Run and real-time sessions, 5 ms */
+    uint32_t pub_hwm;            /* ZMQ_SNDHWM of the PUB socket (messages), default 10000 */
+    lugre_log_level log_level;   /* default INFO; logs go to stderr */
+    /* Test-only fault injection: drop (never send) this fraction of replies, and delay
+     * replies by this many milliseconds. Both 0 in production. */
+    double fault_drop_replies;
+    uint32_t fault_delay_ms;
+    uint32_t fault_seed;
+} lugre_server_config;
+
+void lugre_server_config_default(lugre_server_config *c);
+
+typedef struct lugre_server lugre_server;
+
+/* Binds both sockets. zmq_ctx may be NULL (the server makes and owns one) or a shared
+ * context (needed for inproc:// endpoints used by an embedding program). */
+int lugre_server_new(lugre_server **out, const lugre_server_config *c, void *zmq_ctx, char *err,
+                     size_t errlen);
+void lugre_server_destroy(lugre_server **sp);
+
+/* Serves until lugre_server_stop(); returns LUGRE_OK after a clean stop (replies in flight
+ * are sent, sockets closed on destroy). */
+int lugre_server_run(lugre_server *s);
+/* One turn of the loop, waiting at most timeout_ms for traffic (for embedding in a loop). */
+int lugre_server_poll_once(lugre_server *s, int timeout_ms);
+/* Asks the loop to end; async-signal-safe and thread-safe. */
+void lugre_server_stop(lugre_server *s);
+
+/* The endpoints actually bound (a "tcp://127.0.0.1:*" bind resolves to its port). */
+const char *lugre_server_rpc_endpoint(const lugre_server *s);
+const char *lugre_server_pub_endpoint(const lugre_server *s);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

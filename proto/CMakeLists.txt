@@ -1,0 +1,17 @@
+# lugre.v1: C code generated into the build tree by protoc-c.
+find_program(PROTOC_C NAMES protoc-c REQUIRED)
+set(LUGRE_PROTO ${CMAKE_CURRENT_SOURCE_DIR}/lugre/v1/lugre.proto)
+set(LUGRE_PROTO_OUT ${CMAKE_CURRENT_BINARY_DIR}/gen)
+set(LUGRE_PROTO_C ${LUGRE_PROTO_OUT}/lugre/v1/lugre.pb-c.c)
+set(LUGRE_PROTO_H ${LUGRE_PROTO_OUT}/lugre/v1/lugre.pb-c.h)
+add_custom_command(
+  OUTPUT ${LUGRE_PROTO_C} ${LUGRE_PROTO_H}
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${LUGRE_PROTO_OUT}
+  COMMAND ${PROTOC_C} --proto_path=${CMAKE_CURRENT_SOURCE_DIR} --c_out=${LUGRE_PROTO_OUT} ${LUGRE_PROTO}
+  DEPENDS ${LUGRE_PROTO}
+  COMMENT "protoc-c lugre/v1/lugre.proto"
+  VERBATIM)
+add_library(lugre_proto STATIC ${LUGRE_PROTO_C})
+target_include_directories(lugre_proto PUBLIC ${LUGRE_PROTO_OUT})
+target_link_libraries(lugre_proto PUBLIC PkgConfig::PROTOBUFC)
+set_target_properties(lugre_proto PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -1,0 +1,27 @@
+#!/usr/bin/env bash
+# Installs the Debian 12 packages lugred needs to build and test (and, with --bench, to run
+# the benchmarks' scipy baseline). Safe to run again; uses sudo when not root.
+set -euo pipefail
+pkgs=(build-essential cmake ninja-build pkg-config git
+      libsundials-dev libzmq3-dev libprotobuf-c-dev protobuf-c-compiler libsodium-dev
+      libcmocka-dev)
+for arg in "$@"; do
+  case "$arg" in
+    --bench) pkgs+=(python3 python3-numpy python3-scipy) ;;
+    -h|--help) echo "usage: scripts/deps.sh [--bench]"; exit 0 ;;
+    *) echo "deps.sh: unknown argument '$arg'" >&2; exit 2 ;;
+  esac
+done
+sudo=""
+if [ "$(id -u)" -ne 0 ]; then sudo="sudo"; fi
+missing=()
+for p in "${pkgs[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "deps: all ${#pkgs[@]} packages present"
+  exit 0
+fi
+echo "deps: installing ${missing[*]}"
+$sudo apt-get update -qq
+DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"

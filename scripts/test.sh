@@ -1,0 +1,14 @@
+#!/usr/bin/env bash
+# The test command of the README: installs dependencies, builds the default and the
+# sanitizer (ASan + UBSan) presets with -Wall -Wextra -Werror, and runs every test in both.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/deps.sh
+jobs=$(nproc 2>/dev/null || echo 2)
+for preset in default sanitize; do
+  echo "== preset $preset: configure and build"
+  cmake --preset "$preset" >/dev/null
+  cmake --build --preset "$preset" -j "$jobs"
+  echo "== preset $preset: tests"
+  ctest --preset "$preset"
+done
