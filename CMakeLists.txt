@@ -29,6 +29,12 @@ pkg_check_modules(ZMQ REQUIRED IMPORTED_TARGET libzmq)
 pkg_check_modules(PROTOBUFC REQUIRED IMPORTED_TARGET libprotobuf-c)
 pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET libsodium)
 
+# Before the subdirectories, so that tests added in any of them reach CTest.
+if(LUGRE_BUILD_TESTS)
+  pkg_check_modules(CMOCKA REQUIRED IMPORTED_TARGET cmocka)
+  enable_testing()
+endif()
+
 add_subdirectory(sim)
 add_subdirectory(proto)
 add_subdirectory(examples)
@@ -40,8 +46,6 @@ foreach(part server client)
 endforeach()
 
 if(LUGRE_BUILD_TESTS)
-  pkg_check_modules(CMOCKA REQUIRED IMPORTED_TARGET cmocka)
-  enable_testing()
   add_subdirectory(tests)
 endif()
 

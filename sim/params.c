@@ -172,7 +172,8 @@ int lugre_model_set(lugre_model *m, const char *assignment, char *err, size_t er
         char *end = NULL;
         errno = 0;
         v = strtod(text, &end);
-        if (end == text || *end != '\0' || errno == ERANGE) {
+        /* underflow to a subnormal or zero is a value; only overflow is out of reach */
+        if (end == text || *end != '\0' || (errno == ERANGE && fabs(v) == HUGE_VAL)) {
             snprintf(err, errlen, "%s: '%s' is not a number", name, text);
             return LUGRE_EINVAL;
         }

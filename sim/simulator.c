@@ -47,7 +47,12 @@ static int s_roots(double t, const double *y, double *g, void *ctx)
     (void)t;
     lugre_sim *s = ctx;
     double v = y[LUGRE_IV];
-    g[ROOT_V] = v;
+    /* The reversal root keeps v's sign but never comes near underflow: a mass at rest rings
+     * down to |v| ~ 1e-160 and below, where CVODE's sign tests on products of g values
+     * underflow (spurious roots by the 100000) and an exact 0 at both ends of a step is an
+     * error ("root found at and very near t"). Below 1e-100 vth only the sign matters. */
+    double floor_g = 1e-100 * s->vth;
+    g[ROOT_V] = fabs(v) > floor_g ? v : (v < 0 ? -floor_g : floor_g);
     g[ROOT_VPLUS] = v - s->vth;
     g[ROOT_VMINUS] = v + s->vth;
     return 0;

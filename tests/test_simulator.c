@@ -938,6 +938,42 @@ static void test_new_rejects_invalid_and_destroy_null(void **state)
 /* Allocation inside a step is not tested: wrapping malloc is not portable; simulator.c and
  * integrator.c take all memory in _new() by construction (checked by reading the code). */
 
+/* Reference: a mass at rest rings down to |v| ~ 1e-160 and to subnormals; the events must
+ * stay events (regression: v ~ 1e-159 gave "more than 100000 events in one step", and a
+ * subnormal v CVODE's "root found at and very near t"). Both states come from a controller
+ * holding the capsule with vp = 0; 30 s of rest must step cleanly with few events. */
+static void test_tiny_velocity_at_rest(void **state)
+{
+    (void)state;
+    const char *const cases[][3] = {
+        {"l0=1.3616461896002507e-161", "v0=1.4729785952797763e-159", "z0=1.5445833336022414e-160"},
+        {"l0=0", "v0=4.9406564584124654e-324", "z0=0"},
+    };
+    for (size_t c = 0; c < 2; c++) {
+        lugre_model m;
+        char err[256];
+        assert_int_equal(lugre_model_preset(&m, "paper-fig4", err, sizeof err), LUGRE_OK);
+        for (int i = 0; i < 3; i++)
+            assert_int_equal(lugre_model_set(&m, cases[c][i], err, sizeof err), LUGRE_OK);
+        m.in.vp = 0;
+        lugre_solver_opts o;
+        lugre_solver_opts_default(&o);
+        lugre_sim *s = NULL;
+        assert_int_equal(lugre_sim_new(&s, &m, &o, err, sizeof err), LUGRE_OK);
+        lugre_step_out out;
+        unsigned events = 0;
+        for (int i = 0; i < 3000; i++) {
+            int rc = lugre_sim_step(s, &out, err, sizeof err);
+            if (rc != LUGRE_OK)
+                fail_msg("case %zu step %d: %s", c, i, err);
+            events += out.n_events + out.events_dropped;
+        }
+        assert_true(events < 200);
+        assert_true(fabs(out.s.v) < 1e-100);
+        lugre_sim_destroy(&s);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -956,6 +992,7 @@ int main(void)
         cmocka_unit_test(test_save_restore_rk4_bitwise),
         cmocka_unit_test(test_restore_rejects_corrupt),
         cmocka_unit_test(test_new_rejects_invalid_and_destroy_null),
+        cmocka_unit_test(test_tiny_velocity_at_rest),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
