@@ -11,3 +11,22 @@ target_link_libraries(bench_core PRIVATE lugre_sim
   SUNDIALS::cvode SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense m)
 # Where bench_core finds scipy_baseline.py by default (--scipy-script overrides it).
 target_compile_definitions(bench_core PRIVATE BENCH_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+
+# bench_service: lugred over TCP loopback (Step round trip vs a bare REQ/REP echo, stream
+# throughput, 10,000 sessions) and where a session's memory goes.
+if(TARGET lugred)
+  add_executable(bench_service bench_service.c)
+  target_link_libraries(bench_service PRIVATE lugre_sim lugre_proto PkgConfig::ZMQ
+    SUNDIALS::cvode SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense m)
+  target_compile_definitions(bench_service PRIVATE LUGRED_PATH="$<TARGET_FILE:lugred>")
+  add_dependencies(bench_service lugred)
+endif()
+
+# bench_control: the controllers' loop against lugred: lockstep cycle time beside the bare
+# Step round trip, and the pacing of a real-time session (JSON lines; see bench_control.c).
+if(TARGET lugred AND TARGET lugre_ctlrun)
+  add_executable(bench_control bench_control.c)
+  target_link_libraries(bench_control PRIVATE lugre_ctlrun)
+  target_compile_definitions(bench_control PRIVATE LUGRED_PATH="$<TARGET_FILE:lugred>")
+  add_dependencies(bench_control lugred)
+endif()

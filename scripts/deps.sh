@@ -4,7 +4,7 @@
 set -euo pipefail
 pkgs=(build-essential cmake ninja-build pkg-config git
       libsundials-dev libzmq3-dev libprotobuf-c-dev protobuf-c-compiler libsodium-dev
-      libcmocka-dev)
+      libcmocka-dev python3-zmq python3-protobuf protobuf-compiler)
 for arg in "$@"; do
   case "$arg" in
     --bench) pkgs+=(python3 python3-numpy python3-scipy) ;;

@@ -22,15 +22,67 @@ endif()
 # client
 if(TARGET lugre_client)
   find_package(Threads REQUIRED)
-  # lugre_client_test(NAME SOURCES...): a client test with the fake peer and the CLI sources'
-  # headers at hand.
-  function(lugre_client_test name)
+  # lugre_client_exe(NAME SOURCES...): a client test program; add_test is the caller's.
+  function(lugre_client_exe name)
     add_executable(${name} ${ARGN})
     target_link_libraries(${name} PRIVATE lugre_client lugre_proto PkgConfig::ZMQ PkgConfig::CMOCKA
-                          Threads::Threads)
-    target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/client)
-    add_test(NAME ${name} COMMAND ${name})
-    set_tests_properties(${name} PROPERTIES TIMEOUT 300)
+                          Threads::Threads m)
   endfunction()
-  lugre_client_test(test_client test_client.c fake_peer.c)
+  lugre_client_exe(test_client test_client.c fake_peer.c)
+  add_test(NAME test_client COMMAND test_client)
+  lugre_client_exe(test_subscriber test_subscriber.c fake_peer.c)
+  add_test(NAME test_subscriber COMMAND test_subscriber)
+  set_tests_properties(test_client test_subscriber PROPERTIES TIMEOUT 300)
+  if(TARGET lugre_server AND TARGET lugred AND TARGET lugre)
+    # the CLI binary with its embedded server
+    lugre_client_exe(test_cli test_cli.c proc_util.c json_check.c)
+    add_dependencies(test_cli lugre)
+    add_test(NAME test_cli COMMAND test_cli $<TARGET_FILE:lugre>)
+    # lugred as a process on loopback and the embedded server; the library and the CLI on them
+    lugre_client_exe(test_client_server test_client_server.c proc_util.c)
+    target_link_libraries(test_client_server PRIVATE lugre_server)
+    add_dependencies(test_client_server lugred lugre)
+    add_test(NAME test_client_server
+             COMMAND test_client_server $<TARGET_FILE:lugred> $<TARGET_FILE:lugre>)
+    set_tests_properties(test_cli test_client_server PROPERTIES TIMEOUT 600)
+  endif()
+endif()
+
+# server
+if(TARGET lugre_server)
+  find_package(Threads REQUIRED)
+  # lugre_server_test(NAME LIBS...): a server module test that sees server/'s private headers.
+  function(lugre_server_test name)
+    lugre_test(${name} ${name}.c lugre_server ${ARGN})
+    target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/server)
+  endfunction()
+  lugre_server_test(test_config)
+  lugre_server_test(test_codec)
+  lugre_server_test(test_dispatch)
+  lugre_server_test(test_registry)
+  lugre_server_test(test_session)
+  lugre_server_test(test_stream)
+  lugre_server_test(test_snapshot)
+  # lugred as a separate process over TCP, and lugre_server_* in a thread over inproc
+  lugre_server_test(test_server_sockets Threads::Threads)
+  target_compile_definitions(test_server_sockets PRIVATE LUGRED_PATH="$<TARGET_FILE:lugred>")
+  add_dependencies(test_server_sockets lugred)
+endif()
+
+# controllers
+if(TARGET lugre_control)
+  # the laws alone, against a plant integrated in the test
+  lugre_test(test_control_laws test_control_laws.c lugre_control)
+endif()
+if(TARGET lugre_control AND TARGET lugre-dwell AND TARGET lugre-position AND TARGET lugred)
+  # the programs as processes against lugred as a process, over TCP loopback
+  add_executable(test_controllers test_controllers.c proc_util.c json_check.c)
+  target_link_libraries(test_controllers PRIVATE lugre_client PkgConfig::CMOCKA m)
+  target_compile_definitions(test_controllers PRIVATE
+    LUGRED_PATH="$<TARGET_FILE:lugred>"
+    LUGRE_DWELL_PATH="$<TARGET_FILE:lugre-dwell>"
+    LUGRE_POSITION_PATH="$<TARGET_FILE:lugre-position>")
+  add_dependencies(test_controllers lugred lugre-dwell lugre-position)
+  add_test(NAME test_controllers COMMAND test_controllers)
+  set_tests_properties(test_controllers PROPERTIES TIMEOUT 300)
 endif()

@@ -28,7 +28,8 @@ typedef enum lugre_log_level {
 typedef struct lugre_server_config {
     char rpc_endpoint[256];      /* ROUTER bind, default tcp://127.0.0.1:5555 */
     char pub_endpoint[256];      /* PUB bind, default tcp://127.0.0.1:5556 */
-    uint32_t max_message_bytes;  /* ZMQ_MAXMSGSIZE on the ROUTER, default 1 MiB */
+    uint32_t max_message_bytes;  /* largest request, default 1 MiB: above it RESOURCE_EXHAUSTED;
+                                    ZMQ_MAXMSGSIZE on the ROUTER is twice this */
     uint32_t max_sessions;       /* default 100000 */
     uint32_t max_sessions_per_client; /* default 20000 (per peer key, or per connection) */
     uint32_t max_steps_per_request;   /* Step.count bound, default 100000 */
@@ -47,6 +48,7 @@ typedef struct lugre_server_config {
     uint32_t fault_seed;
 } lugre_server_config;
 
+/* Every field from the daemon's option table (server/config.c), the same defaults lugred uses. */
 void lugre_server_config_default(lugre_server_config *c);
 
 typedef struct lugre_server lugre_server;
@@ -58,7 +60,7 @@ int lugre_server_new(lugre_server **out, const lugre_server_config *c, void *zmq
 void lugre_server_destroy(lugre_server **sp);
 
 /* Serves until lugre_server_stop(); returns LUGRE_OK after a clean stop (replies in flight
- * are sent, sockets closed on destroy). */
+ * are sent, sockets closed on destroy). Returns at once when stop was asked for before. */
 int lugre_server_run(lugre_server *s);
 /* One turn of the loop, waiting at most timeout_ms for traffic (for embedding in a loop). */
 int lugre_server_poll_once(lugre_server *s, int timeout_ms);

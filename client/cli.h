@@ -1,0 +1,185 @@
+/* cli.h: what the files of the `lugre` command line share: the connection context, the
+ * table-driven option parser, output helpers and the command entry points. */
+#ifndef LUGRE_CLI_H
+#define LUGRE_CLI_H
+
+#include <stdint.h>
+#include <stdio.h>
+
+#include "lugre/client.h"
+
+/* Exit codes of every command. */
+enum { CLI_EXIT_OK = 0, CLI_EXIT_FAIL = 1, CLI_EXIT_USAGE = 2 };
+
+/* ---- connection (cli_conn.c) ------------------------------------------------------------ */
+
+typedef struct cli_embed cli_embed;
+
+typedef struct lugre_cli {
+    const char *server; /* --server, NULL: embedded server over inproc:// */
+    const char *stream; /* --stream, NULL: from Hello (or the embedded server) */
+    int timeout_ms;     /* --timeout */
+    int retries;        /* --retries */
+    void *ctx;          /* ZeroMQ context shared with the embedded server */
+    cli_embed *embed;
+    lugre_client *client;
+    lugre_hello_info hello;
+    char stream_ep[256];
+} lugre_cli;
+
+/* Connects (starting the embedded server when there is no --server) and says Hello. On
+ * failure prints one line for `cmd` and returns CLI_EXIT_FAIL. */
+int cli_connect(lugre_cli *cli, const char *cmd);
+/* The stream endpoint to subscribe to: --stream, else the server's, with a wildcard host
+ * replaced by the request endpoint's host. */
+const char *cli_stream_endpoint(lugre_cli *cli);
+void cli_close(lugre_cli *cli);
+/* Prints "lugre CMD: <what>: <server's message> (field F)" for rc and returns CLI_EXIT_FAIL. */
+int cli_fail(lugre_cli *cli, const char *cmd, const char *what, int rc);
+
+/* The embedded server (cli_embed.c, or cli_embed_none.c in a build without lugre_server). */
+int cli_embed_start(cli_embed **out, void *ctx, char *rpc_ep, size_t rpc_len, char *pub_ep,
+                    size_t pub_len, char *err, size_t errlen);
+void cli_embed_stop(cli_embed **ep);
+
+/* ---- options (cli_opt.c) ---------------------------------------------------------------- */
+
+typedef enum cli_kind {
+    CLI_FLAG = 0,   /* int: set to 1 */
+    CLI_STR = 1,    /* const char * */
+    CLI_DOUBLE = 2, /* double, finite */
+    CLI_UINT = 3,   /* uint64_t */
+    CLI_LIST = 4    /* cli_list: repeated */
+} cli_kind;
+
+typedef struct cli_list {
+    const char **v;
+    size_t n, cap;
+} cli_list;
+
+typedef struct cli_opt {
+    const char *name; /* long name without the dashes */
+    cli_kind kind;
+    void *dest;
+    const char *metavar; /* for --help */
+    const char *help;
+    int seen; /* set by the parser */
+} cli_opt;
+
+typedef struct cli_spec {
+    const char *name;    /* "lugre simulate" */
+    const char *args;    /* positional synopsis, "" for none */
+    const char *summary; /* one paragraph for --help */
+    int min_pos, max_pos;
+} cli_spec;
+
+enum { CLI_PARSE_OK = 0, CLI_PARSE_HELP = 1, CLI_PARSE_USAGE = 2 };
+
+/* Parses argv[1..argc) against opts (terminated by a NULL name); positional arguments go to
+ * pos (at most argc entries, the caller provides them). Prints --help or one error line. */
+int cli_parse(const cli_spec *spec, cli_opt *opts, int argc, char **argv, char **pos, int *npos);
+/* cli_parse() for a command with at most CLI_MAXPOS arguments: -1 to go on, else the exit
+ * code (CLI_EXIT_OK after --help, CLI_EXIT_USAGE after an error line). */
+#define CLI_MAXPOS 64
+int cli_parse_cmd(const cli_spec *spec, cli_opt *opts, int argc, char **argv, char **pos,
+                  int *npos);
+/* A positional session id: -1 when good, else the usage exit code. */
+int cli_session_arg(const cli_spec *spec, const char *arg, uint32_t *id);
+void cli_help(FILE *f, const cli_spec *spec, const cli_opt *opts);
+/* Prints "NAME: message (see NAME --help)" and returns CLI_EXIT_USAGE. */
+int cli_usage(const cli_spec *spec, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+void cli_list_free(cli_list *l);
+/* Strict number parsing: the whole string, finite. 0 ok, -1 bad. */
+int cli_parse_double(const char *s, double *out);
+int cli_parse_u64(const char *s, uint64_t *out);
+int cli_parse_session(const char *s, uint32_t *out);
+
+/* ---- model and solver arguments (cli_model.c) ------------------------------------------- */
+
+/* Builds the model of preset + assignments locally, to check them before anything is sent.
+ * On error writes one line into err. */
+int cli_model_check(const char *preset, const cli_list *set, lugre_model *out, char *err,
+                    size_t errlen);
+
+/* Solver options shared by create, simulate and sweep. */
+typedef struct cli_solver_args {
+    double dt, rtol, atol, max_step, fixed_step;
+    const char *method;
+} cli_solver_args;
+
+/* Fills o from the arguments (zero: server default); err on a bad method name. */
+int cli_solver_from_args(const cli_solver_args *a, lugre_solver_opts *o, char *err, size_t errlen);
+
+/* Number of steps of dt to reach time until. */
+uint64_t cli_steps_to(double until, double dt);
+
+/* ---- advancing a session (cli_advance.c) ----------------------------------------------- */
+
+typedef struct cli_advance {
+    /* in */
+    uint32_t id;
+    uint64_t step0;     /* the session's step index now */
+    uint64_t steps;     /* steps to take */
+    uint32_t max_chunk; /* steps per request at most (0: the server's limit); with
+                         * read_trace at most the session's ring capacity */
+    int read_trace;     /* read every step's sample back from the ring */
+    uint64_t seq;       /* sequence number of the next sample (read_trace) */
+    void (*on_sample)(void *arg, const lugre_sample *s);
+    void (*on_progress)(void *arg, uint64_t done, uint64_t steps);
+    void *arg;
+    /* out */
+    uint64_t done;          /* steps taken */
+    uint64_t samples;       /* samples read */
+    uint64_t lost;          /* samples the ring no longer had (then LUGRE_ELIMIT) */
+    lugre_step_result last; /* the last Step's reply: state, metrics */
+    const char *what;       /* the request that failed */
+} cli_advance;
+
+/* Takes the steps; returns LUGRE_OK or the error of the failing request (a->what). */
+int cli_advance_run(lugre_cli *cli, cli_advance *a);
+
+/* ---- output (cli_out.c) ----------------------------------------------------------------- */
+
+/* %.17g, or null for NaN and infinities. */
+void cli_json_num(FILE *f, double v);
+void cli_json_str(FILE *f, const char *s);
+/* The metrics object: cycles, period, first_breakaway, stick_time, slip_time, peak_velocity,
+ * mean_velocity, displacement_per_cycle, max_friction, max_elongation. */
+void cli_json_metrics_fields(FILE *f, const lugre_metrics *m);
+void cli_json_metrics(FILE *f, const lugre_metrics *m);
+void cli_json_state(FILE *f, const lugre_state *s);
+void cli_json_info(FILE *f, const lugre_session_info *i);
+/* Metric names in output order, and their values (NaN where undefined). */
+#define CLI_N_METRICS 10
+const char *const *cli_metric_names(void);
+void cli_metric_values(const lugre_metrics *m, double v[CLI_N_METRICS]);
+/* A CSV number: %.17g, empty for NaN. */
+void cli_csv_num(FILE *f, double v);
+/* The trace CSV: header t,x,v,z,l,F,vp,u and rows at full precision (%.17g). */
+void cli_csv_trace_header(FILE *f);
+void cli_csv_trace_row(FILE *f, const lugre_sample *s);
+
+/* ---- commands --------------------------------------------------------------------------- */
+
+typedef int (*cli_cmd_fn)(lugre_cli *cli, int argc, char **argv);
+
+int cmd_create(lugre_cli *cli, int argc, char **argv);
+int cmd_list(lugre_cli *cli, int argc, char **argv);
+int cmd_get(lugre_cli *cli, int argc, char **argv);
+int cmd_set(lugre_cli *cli, int argc, char **argv);
+int cmd_inputs(lugre_cli *cli, int argc, char **argv);
+int cmd_step(lugre_cli *cli, int argc, char **argv);
+int cmd_run(lugre_cli *cli, int argc, char **argv);
+int cmd_reset(lugre_cli *cli, int argc, char **argv);
+int cmd_snapshot(lugre_cli *cli, int argc, char **argv);
+int cmd_restore(lugre_cli *cli, int argc, char **argv);
+int cmd_destroy(lugre_cli *cli, int argc, char **argv);
+int cmd_stats(lugre_cli *cli, int argc, char **argv);
+int cmd_params(lugre_cli *cli, int argc, char **argv);
+int cmd_trace(lugre_cli *cli, int argc, char **argv);
+int cmd_watch(lugre_cli *cli, int argc, char **argv);
+int cmd_simulate(lugre_cli *cli, int argc, char **argv);
+int cmd_sweep(lugre_cli *cli, int argc, char **argv);
+int cmd_linearize(lugre_cli *cli, int argc, char **argv);
+
+#endif

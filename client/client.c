@@ -1,0 +1,369 @@
+/* client.c: the lugre_client object: one REQ socket, request ids, the Lazy Pirate retry loop
+ * and the mapping of the server's errors. The typed requests are in calls.c. */
+#include <errno.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include <zmq.h>
+
+#include "client_internal.h"
+
+struct lugre_client {
+    void *ctx; /* shared or owned (own_ctx) */
+    int own_ctx;
+    void *sock; /* REQ, NULL between a timeout and the next attempt */
+    char endpoint[256];
+    int timeout_ms, retries, connect_timeout_ms;
+    char name[64];
+    char server_key[41], public_key[41], secret_key[41];
+    int curve;
+    uint64_t next_id;
+    lugre_client_error err;
+    lugre_client_counters counters;
+    lugre_limits limits;
+    int have_limits;
+};
+
+void lugre_client_opts_default(lugre_client_opts *o)
+{
+    memset(o, 0, sizeof *o);
+    o->timeout_ms = 5000;
+    o->retries = 3;
+}
+
+static void s_copy(char *dst, size_t len, const char *src)
+{
+    snprintf(dst, len, "%s", src ? src : "");
+}
+
+int lugre_client_new(lugre_client **out, const char *endpoint, const lugre_client_opts *o)
+{
+    if (!out)
+        return LUGRE_EINVAL;
+    *out = NULL;
+    lugre_client_opts def;
+    if (!o) {
+        lugre_client_opts_default(&def);
+        o = &def;
+    }
+    if (!endpoint || !*endpoint || strlen(endpoint) >= sizeof((lugre_client *)0)->endpoint)
+        return LUGRE_EINVAL;
+    if (o->timeout_ms <= 0 || o->retries < 0 || o->connect_timeout_ms < 0)
+        return LUGRE_EINVAL;
+    int keys = (o->server_key != NULL) + (o->public_key != NULL) + (o->secret_key != NULL);
+    if (keys != 0 && keys != 3)
+        return LUGRE_EINVAL;
+    if (keys == 3 &&
+        (strlen(o->server_key) != 40 || strlen(o->public_key) != 40 || strlen(o->secret_key) != 40))
+        return LUGRE_EINVAL;
+
+    lugre_client *c = calloc(1, sizeof *c);
+    if (!c)
+        return LUGRE_ENOMEM;
+    s_copy(c->endpoint, sizeof c->endpoint, endpoint);
+    c->timeout_ms = o->timeout_ms;
+    c->retries = o->retries;
+    c->connect_timeout_ms = o->connect_timeout_ms ? o->connect_timeout_ms : o->timeout_ms;
+    s_copy(c->name, sizeof c->name, o->name ? o->name : "liblugre-client");
+    if (keys == 3) {
+        c->curve = 1;
+        s_copy(c->server_key, sizeof c->server_key, o->server_key);
+        s_copy(c->public_key, sizeof c->public_key, o->public_key);
+        s_copy(c->secret_key, sizeof c->secret_key, o->secret_key);
+    }
+    c->next_id = 1;
+    if (o->zmq_ctx) {
+        c->ctx = o->zmq_ctx;
+    } else {
+        c->ctx = zmq_ctx_new();
+        if (!c->ctx) {
+            free(c);
+            return LUGRE_EIO;
+        }
+        c->own_ctx = 1;
+    }
+    int rc = lugre_client_reopen(c);
+    if (rc != LUGRE_OK) {
+        lugre_client_destroy(&c);
+        return rc;
+    }
+    c->counters.reconnects = 0;
+    *out = c;
+    return LUGRE_OK;
+}
+
+void lugre_client_destroy(lugre_client **cp)
+{
+    if (!cp || !*cp)
+        return;
+    lugre_client *c = *cp;
+    if (c->sock)
+        zmq_close(c->sock);
+    if (c->own_ctx)
+        zmq_ctx_term(c->ctx);
+    free(c);
+    *cp = NULL;
+}
+
+const char *lugre_client_endpoint(const lugre_client *c)
+{
+    return c ? c->endpoint : "";
+}
+
+const lugre_client_error *lugre_client_last_error(const lugre_client *c)
+{
+    return &c->err;
+}
+
+void lugre_client_counters_get(const lugre_client *c, lugre_client_counters *out)
+{
+    *out = c->counters;
+}
+
+uint64_t lugre_client_next_request_id(const lugre_client *c)
+{
+    return c->next_id;
+}
+
+const lugre_limits *lugre_client_limits(const lugre_client *c)
+{
+    return c->have_limits ? &c->limits : NULL;
+}
+
+void lugre_client_set_limits(lugre_client *c, const lugre_limits *l)
+{
+    c->limits = *l;
+    c->have_limits = 1;
+}
+
+int lugre_client_fail(lugre_client *c, int code, const char *field, const char *fmt, ...)
+{
+    c->err.code = code;
+    c->err.wire_code = 0;
+    c->err.current_step = 0;
+    s_copy(c->err.field, sizeof c->err.field, field);
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(c->err.message, sizeof c->err.message, fmt, ap);
+    va_end(ap);
+    return code;
+}
+
+static void s_ok(lugre_client *c)
+{
+    memset(&c->err, 0, sizeof c->err);
+}
+
+int lugre_err_from_wire(int wire_code)
+{
+    switch (wire_code) {
+    case LUGRE__V1__ERROR_CODE__OK:
+        return LUGRE_OK;
+    case LUGRE__V1__ERROR_CODE__INVALID_ARGUMENT:
+        return LUGRE_EINVAL;
+    case LUGRE__V1__ERROR_CODE__NOT_FOUND:
+        return LUGRE_ENOTFOUND;
+    case LUGRE__V1__ERROR_CODE__FAILED_PRECONDITION:
+        return LUGRE_ESTATE;
+    case LUGRE__V1__ERROR_CODE__RESOURCE_EXHAUSTED:
+        return LUGRE_ELIMIT;
+    case LUGRE__V1__ERROR_CODE__PERMISSION_DENIED:
+        return LUGRE_EPERM;
+    case LUGRE__V1__ERROR_CODE__UNAUTHENTICATED:
+        return LUGRE_EAUTH;
+    case LUGRE__V1__ERROR_CODE__SOLVER_FAILED:
+        return LUGRE_ESOLVER;
+    case LUGRE__V1__ERROR_CODE__UNIMPLEMENTED:
+        return LUGRE_EUNIMPL;
+    case LUGRE__V1__ERROR_CODE__INTERNAL:
+        return LUGRE_EINTERNAL;
+    default:
+        return LUGRE_EPROTO;
+    }
+}
+
+/* Opens a fresh REQ socket (closing the old one): the Lazy Pirate "reconnect". */
+int lugre_client_reopen(lugre_client *c)
+{
+    if (c->sock) {
+        zmq_close(c->sock);
+        c->sock = NULL;
+        c->counters.reconnects++;
+    }
+    void *s = zmq_socket(c->ctx, ZMQ_REQ);
+    if (!s)
+        return lugre_client_fail(c, LUGRE_EIO, NULL, "zmq_socket: %s", zmq_strerror(errno));
+    int linger = 0;
+    int ivl = 100;
+    int ivl_max = 1000;
+    int ok = zmq_setsockopt(s, ZMQ_LINGER, &linger, sizeof linger) == 0 &&
+             zmq_setsockopt(s, ZMQ_RECONNECT_IVL, &ivl, sizeof ivl) == 0 &&
+             zmq_setsockopt(s, ZMQ_RECONNECT_IVL_MAX, &ivl_max, sizeof ivl_max) == 0 &&
+             zmq_setsockopt(s, ZMQ_CONNECT_TIMEOUT, &c->connect_timeout_ms,
+                            sizeof c->connect_timeout_ms) == 0;
+    if (ok && c->curve)
+        ok = zmq_setsockopt(s, ZMQ_CURVE_SERVERKEY, c->server_key, 40) == 0 &&
+             zmq_setsockopt(s, ZMQ_CURVE_PUBLICKEY, c->public_key, 40) == 0 &&
+             zmq_setsockopt(s, ZMQ_CURVE_SECRETKEY, c->secret_key, 40) == 0;
+    if (!ok || zmq_connect(s, c->endpoint) != 0) {
+        int e = errno;
+        zmq_close(s);
+        return lugre_client_fail(c, e == EINVAL || e == EPROTONOSUPPORT ? LUGRE_EINVAL : LUGRE_EIO,
+                                 "endpoint", "%s: %s", c->endpoint, zmq_strerror(e));
+    }
+    c->sock = s;
+    return LUGRE_OK;
+}
+
+static int64_t s_now_ms(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (int64_t)ts.tv_sec * 1000 + ts.tv_nsec / 1000000;
+}
+
+/* Waits for the reply to request `id` until deadline. 1: *reply set; 0: timeout; <0: error. */
+static int s_wait_reply(lugre_client *c, uint64_t id, int64_t deadline, Lugre__V1__Reply **reply)
+{
+    for (;;) {
+        int64_t left = deadline - s_now_ms();
+        if (left < 0)
+            left = 0;
+        zmq_pollitem_t item = {.socket = c->sock, .events = ZMQ_POLLIN};
+        int n = zmq_poll(&item, 1, (long)left);
+        if (n < 0) {
+            if (errno == EINTR)
+                continue;
+            return lugre_client_fail(c, LUGRE_EIO, NULL, "zmq_poll: %s", zmq_strerror(errno));
+        }
+        if (n == 0)
+            return 0;
+        zmq_msg_t msg;
+        zmq_msg_init(&msg);
+        if (zmq_msg_recv(&msg, c->sock, ZMQ_DONTWAIT) < 0) {
+            int e = errno;
+            zmq_msg_close(&msg);
+            if (e == EAGAIN || e == EINTR)
+                continue;
+            return lugre_client_fail(c, LUGRE_EIO, NULL, "zmq_msg_recv: %s", zmq_strerror(e));
+        }
+        Lugre__V1__Reply *r =
+            lugre__v1__reply__unpack(NULL, zmq_msg_size(&msg), zmq_msg_data(&msg));
+        int more = zmq_msg_more(&msg);
+        zmq_msg_close(&msg);
+        if (!r || more) {
+            if (r)
+                lugre__v1__reply__free_unpacked(r, NULL);
+            /* The REQ socket is now out of step with the peer; start a fresh one. */
+            lugre_client_reopen(c);
+            return lugre_client_fail(c, LUGRE_EPROTO, NULL, "reply from %s does not decode",
+                                     c->endpoint);
+        }
+        if (r->request_id != id) {
+            /* A stale reply cannot reach a REQ socket; a peer that sends one is confused.
+             * Treat it like a lost reply: the retry resends the same id. */
+            lugre__v1__reply__free_unpacked(r, NULL);
+            return 0;
+        }
+        *reply = r;
+        return 1;
+    }
+}
+
+int lugre_client_call(lugre_client *c, Lugre__V1__Request *req, Lugre__V1__Reply **reply)
+{
+    if (!c || !req || !reply)
+        return LUGRE_EINVAL;
+    *reply = NULL;
+    s_ok(c);
+    req->request_id = c->next_id++;
+    size_t len = lugre__v1__request__get_packed_size(req);
+    if (c->have_limits && c->limits.max_message_bytes && len > c->limits.max_message_bytes)
+        return lugre_client_fail(c, LUGRE_ELIMIT, NULL,
+                                 "request of %zu bytes exceeds the server's limit of %u", len,
+                                 c->limits.max_message_bytes);
+    uint8_t *buf = malloc(len ? len : 1);
+    if (!buf)
+        return lugre_client_fail(c, LUGRE_ENOMEM, NULL, "out of memory");
+    lugre__v1__request__pack(req, buf);
+    c->counters.requests++;
+
+    int rc = 0;
+    for (int attempt = 0; attempt <= c->retries; attempt++) {
+        if (attempt > 0) {
+            c->counters.retries++;
+            rc = lugre_client_reopen(c);
+            if (rc != LUGRE_OK)
+                break;
+        } else if (!c->sock) {
+            rc = lugre_client_reopen(c);
+            if (rc != LUGRE_OK)
+                break;
+        }
+        c->counters.attempts++;
+        int64_t deadline = s_now_ms() + c->timeout_ms;
+        if (zmq_send(c->sock, buf, len, ZMQ_DONTWAIT) < 0) {
+            if (errno == EAGAIN || errno == EINTR) {
+                rc = 0; /* could not even queue it: counts as a lost attempt */
+                while (s_now_ms() < deadline)
+                    zmq_poll(NULL, 0, (long)(deadline - s_now_ms()));
+                continue;
+            }
+            rc = lugre_client_fail(c, LUGRE_EIO, NULL, "zmq_send: %s", zmq_strerror(errno));
+            break;
+        }
+        rc = s_wait_reply(c, req->request_id, deadline, reply);
+        if (rc != 0)
+            break;
+    }
+    free(buf);
+    if (rc < 0)
+        return rc;
+    if (rc == 0) {
+        c->counters.timeouts++;
+        /* Leave no request outstanding on the socket. */
+        lugre_client_reopen(c);
+        return lugre_client_fail(c, LUGRE_ETIMEOUT, NULL,
+                                 "no reply from %s after %d attempt%s of %d ms", c->endpoint,
+                                 c->retries + 1, c->retries ? "s" : "", c->timeout_ms);
+    }
+
+    Lugre__V1__Reply *r = *reply;
+    if (r->error && r->error->code != LUGRE__V1__ERROR_CODE__OK) {
+        int code = lugre_err_from_wire((int)r->error->code);
+        c->err.code = code;
+        c->err.wire_code = (int)r->error->code;
+        c->err.current_step = r->error->current_step;
+        s_copy(c->err.field, sizeof c->err.field, r->error->field);
+        if (r->error->message && *r->error->message)
+            s_copy(c->err.message, sizeof c->err.message, r->error->message);
+        else
+            s_copy(c->err.message, sizeof c->err.message, lugre_strerror(code));
+        return code;
+    }
+    if ((int)r->body_case != (int)req->body_case)
+        return lugre_client_fail(c, LUGRE_EPROTO, NULL, "reply body %d does not answer request %d",
+                                 (int)r->body_case, (int)req->body_case);
+    return LUGRE_OK;
+}
+
+void lugre_client_reply_free(Lugre__V1__Reply **reply)
+{
+    if (!reply || !*reply)
+        return;
+    lugre__v1__reply__free_unpacked(*reply, NULL);
+    *reply = NULL;
+}
+
+void *lugre_client_zmq_ctx(const lugre_client *c)
+{
+    return c->ctx;
+}
+
+const char *lugre_client_name(const lugre_client *c)
+{
+    return c->name;
+}

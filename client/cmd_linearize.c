@@ -1,0 +1,140 @@
+/* cmd_linearize.c: `lugre linearize`: the plant's Jacobian, its eigenvalues and the
+ * characteristic polynomial of the (l, v, z) block, from the server's Linearize. */
+#include <stdio.h>
+#include <string.h>
+
+#include "cli.h"
+
+static int s_parse_state(const char *arg, lugre_state *s)
+{
+    char buf[256];
+    snprintf(buf, sizeof buf, "%s", arg);
+    double v[4];
+    char *p = buf;
+    for (int i = 0; i < 4; i++) {
+        char *comma = strchr(p, ',');
+        if ((i < 3) != (comma != NULL))
+            return -1;
+        if (comma)
+            *comma = '\0';
+        if (cli_parse_double(p, &v[i]) != 0)
+            return -1;
+        p = comma ? comma + 1 : p;
+    }
+    s->x = v[0];
+    s->l = v[1];
+    s->v = v[2];
+    s->z = v[3];
+    return 0;
+}
+
+static void s_json(const lugre_linearization *L)
+{
+    FILE *f = stdout;
+    fputs("{\"jacobian\":[", f);
+    for (int i = 0; i < LUGRE_NSTATE; i++) {
+        fputs(i ? ",[" : "[", f);
+        for (int j = 0; j < LUGRE_NSTATE; j++) {
+            if (j)
+                fputc(',', f);
+            cli_json_num(f, L->J[i][j]);
+        }
+        fputc(']', f);
+    }
+    fputs("],\"eigenvalues\":[", f);
+    for (size_t i = 0; i < L->n_eigenvalues; i++) {
+        fputs(i ? ",[" : "[", f);
+        cli_json_num(f, L->eigenvalues[i].re);
+        fputc(',', f);
+        cli_json_num(f, L->eigenvalues[i].im);
+        fputc(']', f);
+    }
+    fputs("],\"characteristic_polynomial\":[", f);
+    for (size_t i = 0; i < L->n_charpoly; i++) {
+        if (i)
+            fputc(',', f);
+        cli_json_num(f, L->charpoly[i]);
+    }
+    fputs("],\"critical_damping\":", f);
+    cli_json_num(f, L->critical_damping);
+    fputs(",\"state\":", f);
+    cli_json_state(f, &L->state);
+    fputs("}\n", f);
+}
+
+static void s_text(const lugre_linearization *L)
+{
+    static const char *const names[LUGRE_NSTATE] = {"x", "l", "v", "z"};
+    printf("jacobian at x=%.9g l=%.9g v=%.9g z=%.9g (rows d/dt of, columns d by):\n", L->state.x,
+           L->state.l, L->state.v, L->state.z);
+    printf("     %16s %16s %16s %16s\n", names[0], names[1], names[2], names[3]);
+    for (int i = 0; i < LUGRE_NSTATE; i++)
+        printf("  %s' %16.9g %16.9g %16.9g %16.9g\n", names[i], L->J[i][0], L->J[i][1], L->J[i][2],
+               L->J[i][3]);
+    printf("eigenvalues:\n");
+    for (size_t i = 0; i < L->n_eigenvalues; i++)
+        printf("  %.17g %c %.17g i\n", L->eigenvalues[i].re, L->eigenvalues[i].im < 0 ? '-' : '+',
+               L->eigenvalues[i].im < 0 ? -L->eigenvalues[i].im : L->eigenvalues[i].im);
+    printf("characteristic polynomial (highest power first):");
+    for (size_t i = 0; i < L->n_charpoly; i++)
+        printf(" %.17g", L->charpoly[i]);
+    printf("\ncritical damping 2 sqrt(k m): %.17g\n", L->critical_damping);
+}
+
+int cmd_linearize(lugre_cli *cli, int argc, char **argv)
+{
+    const char *preset = NULL, *state = NULL;
+    cli_list set = {0};
+    uint64_t session = 0;
+    int json = 0;
+    cli_opt opts[] = {
+        {"preset", CLI_STR, &preset, "NAME", "preset to linearize (see 'lugre params')", 0},
+        {"set", CLI_LIST, &set, "NAME=VALUE", "parameter override on the preset", 0},
+        {"session", CLI_UINT, &session, "ID", "linearize a session at its state instead", 0},
+        {"state", CLI_STR, &state, "X,L,V,Z", "linearize at this state (default: the origin)", 0},
+        {"json", CLI_FLAG, &json, NULL,
+         "print JSON: jacobian (4 rows), eigenvalues as [re, im] pairs, "
+         "characteristic_polynomial (highest power first), critical_damping, state",
+         0},
+        {NULL, 0, NULL, NULL, NULL, 0}};
+    cli_spec spec = {"lugre linearize", "",
+                     "Linearizes the plant: Jacobian in state order x, l, v, z, its "
+                     "eigenvalues, the characteristic polynomial of the (l, v, z) block at the "
+                     "origin, and the critical damping 2 sqrt(k m).",
+                     0, 0};
+    char *pos[CLI_MAXPOS];
+    int npos;
+    char err[512];
+    lugre_linearize_opts lo;
+    memset(&lo, 0, sizeof lo);
+    int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);
+    if (rc < 0 && opts[2].seen && (preset || set.n))
+        rc = cli_usage(&spec, "--session and --preset/--set exclude each other");
+    if (rc < 0 && opts[2].seen && (session == 0 || session > UINT32_MAX))
+        rc = cli_usage(&spec, "--session: not a session id");
+    if (rc < 0 && !opts[2].seen && !preset)
+        rc = cli_usage(&spec, "--preset NAME is required (see 'lugre params')");
+    if (rc < 0 && preset && cli_model_check(preset, &set, NULL, err, sizeof err) != LUGRE_OK)
+        rc = cli_usage(&spec, "%s", err);
+    if (rc < 0 && state && s_parse_state(state, &lo.state) != 0)
+        rc = cli_usage(&spec, "--state '%s': expected four numbers X,L,V,Z", state);
+    if (rc >= 0 || (rc = cli_connect(cli, "linearize")) != CLI_EXIT_OK) {
+        cli_list_free(&set);
+        return rc;
+    }
+    lo.session_id = (uint32_t)session;
+    lo.preset = preset;
+    lo.set = set.v;
+    lo.n_set = set.n;
+    lo.at_state = state != NULL;
+    lugre_linearization L;
+    int e = lugre_client_linearize(cli->client, &lo, &L);
+    cli_list_free(&set);
+    if (e != LUGRE_OK)
+        return cli_fail(cli, "linearize", "linearize", e);
+    if (json)
+        s_json(&L);
+    else
+        s_text(&L);
+    return CLI_EXIT_OK;
+}

@@ -1,0 +1,100 @@
+/* cmd_params.c: `lugre params`: the parameter table, presets, friction laws and solver
+ * methods, from the core's own tables (no server needed). */
+#include <stdio.h>
+#include <stdlib.h>
+
+#include "cli.h"
+
+static void s_json(void)
+{
+    size_t n = 0;
+    const lugre_field *f = lugre_fields(&n);
+    printf("{\"params\":[");
+    for (size_t i = 0; i < n; i++) {
+        static const char *const kinds[] = {"param", "input", "initial"};
+        printf("%s{\"name\":", i ? "," : "");
+        cli_json_str(stdout, f[i].name);
+        printf(",\"unit\":");
+        cli_json_str(stdout, f[i].unit);
+        printf(",\"kind\":\"%s\",\"default\":", kinds[f[i].kind]);
+        if (f[i].is_law)
+            cli_json_str(stdout, lugre_law_name((lugre_law_id)(int)f[i].def));
+        else
+            cli_json_num(stdout, f[i].def);
+        printf(",\"min\":");
+        cli_json_num(stdout, f[i].min);
+        printf(",\"max\":");
+        cli_json_num(stdout, f[i].max);
+        printf(",\"min_open\":%s,\"doc\":", f[i].min_open ? "true" : "false");
+        cli_json_str(stdout, f[i].doc);
+        printf("}");
+    }
+    size_t np = 0;
+    const lugre_preset *p = lugre_presets(&np);
+    printf("],\"presets\":[");
+    for (size_t i = 0; i < np; i++) {
+        printf("%s{\"name\":", i ? "," : "");
+        cli_json_str(stdout, p[i].name);
+        printf(",\"overrides\":");
+        cli_json_str(stdout, p[i].overrides);
+        printf(",\"doc\":");
+        cli_json_str(stdout, p[i].doc);
+        printf("}");
+    }
+    printf("],\"laws\":[");
+    for (int i = 0; i < LUGRE_LAW_COUNT; i++) {
+        printf("%s", i ? "," : "");
+        cli_json_str(stdout, lugre_law_name((lugre_law_id)i));
+    }
+    printf("],\"methods\":[");
+    for (int i = 0; i < LUGRE_METHOD_COUNT; i++) {
+        printf("%s", i ? "," : "");
+        cli_json_str(stdout, lugre_method_name((lugre_method)i));
+    }
+    printf("]}\n");
+}
+
+int cmd_params(lugre_cli *cli, int argc, char **argv)
+{
+    (void)cli;
+    int json = 0;
+    cli_opt opts[] = {{"json", CLI_FLAG, &json, NULL, "print JSON", 0},
+                      {NULL, 0, NULL, NULL, NULL, 0}};
+    cli_spec spec = {"lugre params", "",
+                     "Prints the parameter table (name, unit, default, range, meaning) that "
+                     "--set, set and --vary accept, the presets, the laws and the methods.",
+                     0, 0};
+    char *pos[CLI_MAXPOS];
+    int npos;
+    int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);
+    if (rc >= 0)
+        return rc;
+    if (json) {
+        s_json();
+        return CLI_EXIT_OK;
+    }
+    int need = lugre_fields_help(NULL, 0);
+    char *buf = need > 0 ? malloc((size_t)need + 1) : NULL;
+    if (!buf) {
+        fprintf(stderr, "lugre params: out of memory\n");
+        return CLI_EXIT_FAIL;
+    }
+    lugre_fields_help(buf, (size_t)need + 1);
+    printf("parameters (name=value):\n  %-8s %-6s %-8s %s  %s\n%s", "name", "unit", "default",
+           "range", "meaning", buf);
+    free(buf);
+    size_t np = 0;
+    const lugre_preset *p = lugre_presets(&np);
+    printf("\npresets (--preset NAME):\n");
+    for (size_t i = 0; i < np; i++)
+        printf("  %-18s %s%s%s%s\n", p[i].name, p[i].doc, *p[i].overrides ? " [" : "",
+               p[i].overrides, *p[i].overrides ? "]" : "");
+    printf("\nlaws (law=NAME):");
+    for (int i = 0; i < LUGRE_LAW_COUNT; i++)
+        printf(" %s", lugre_law_name((lugre_law_id)i));
+    printf("\nmethods (--method M):");
+    for (int i = 0; i < LUGRE_METHOD_COUNT; i++)
+        printf(" %s", lugre_method_name((lugre_method)i));
+    printf("\n");
+    return CLI_EXIT_OK;
+}

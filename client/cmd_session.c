@@ -1,0 +1,549 @@
+/* cmd_session.c: the session commands of `lugre`: create, list, get, set, inputs, step, run,
+ * reset, destroy, stats. Snapshots are in cmd_snapshot.c. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "cli.h"
+
+/* ---- create ----------------------------------------------------------------------------- */
+
+int cmd_create(lugre_cli *cli, int argc, char **argv)
+{
+    const char *preset = NULL, *label = NULL;
+    cli_list set = {0};
+    cli_solver_args sa = {0};
+    double realtime = 0;
+    uint64_t decimation = 0, batch = 0, ring = 0, idle = 0;
+    int stream = 0, shared = 0, json = 0;
+    cli_opt opts[] = {
+        {"preset", CLI_STR, &preset, "NAME", "preset to start from (default paper-fig4)", 0},
+        {"set", CLI_LIST, &set, "NAME=VALUE", "parameter override on the preset", 0},
+        {"dt", CLI_DOUBLE, &sa.dt, "S", "communication step (server default 0.01)", 0},
+        {"method", CLI_STR, &sa.method, "M", "bdf, dopri5, dirk or rk4 (default bdf)", 0},
+        {"rtol", CLI_DOUBLE, &sa.rtol, "R", "relative tolerance", 0},
+        {"atol", CLI_DOUBLE, &sa.atol, "A", "absolute tolerance", 0},
+        {"max-step", CLI_DOUBLE, &sa.max_step, "S", "largest internal step", 0},
+        {"fixed-step", CLI_DOUBLE, &sa.fixed_step, "S", "rk4 internal step", 0},
+        {"label", CLI_STR, &label, "TEXT", "free-text label", 0},
+        {"realtime", CLI_DOUBLE, &realtime, "FACTOR",
+         "advance on the server's clock at this real-time factor", 0},
+        {"stream", CLI_FLAG, &stream, NULL, "publish the trace on the stream", 0},
+        {"decimation", CLI_UINT, &decimation, "N", "publish every N-th step", 0},
+        {"batch", CLI_UINT, &batch, "N", "samples per stream message", 0},
+        {"ring", CLI_UINT, &ring, "N", "trace samples kept for ReadTrace", 0},
+        {"shared", CLI_FLAG, &shared, NULL, "let other controller keys drive it", 0},
+        {"idle", CLI_UINT, &idle, "S", "expire after this many seconds unused", 0},
+        {"json", CLI_FLAG, &json, NULL, "print the session as JSON", 0},
+        {NULL, 0, NULL, NULL, NULL, 0}};
+    cli_spec spec = {"lugre create", "", "Creates a session and prints its id.", 0, 0};
+    char *pos[CLI_MAXPOS];
+    int npos;
+    int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);
+    char err[512];
+    lugre_create_opts co;
+    lugre_create_opts_init(&co);
+    if (rc < 0 && cli_model_check(preset, &set, NULL, err, sizeof err) != LUGRE_OK)
+        rc = cli_usage(&spec, "%s", err);
+    if (rc < 0 && cli_solver_from_args(&sa, &co.solver, err, sizeof err) != LUGRE_OK)
+        rc = cli_usage(&spec, "%s", err);
+    if (rc < 0 && opts[9].seen && !(realtime > 0))
+        rc = cli_usage(&spec, "--realtime: must be positive");
+    if (rc < 0 &&
+        (decimation > UINT32_MAX || batch > UINT32_MAX || ring > UINT32_MAX || idle > UINT32_MAX))
+        rc = cli_usage(&spec, "a count is too large");
+    int go = 0;
+    if (rc < 0) {
+        rc = cli_connect(cli, "create");
+        go = rc == CLI_EXIT_OK;
+    }
+    if (go) {
+        co.preset = preset;
+        co.set = set.v;
+        co.n_set = set.n;
+        co.label = label;
+        co.mode = opts[9].seen ? LUGRE_MODE_REALTIME : LUGRE_MODE_LOCKSTEP;
+        co.realtime_factor = realtime;
+        co.stream = stream;
+        co.decimation = (uint32_t)decimation;
+        co.batch_samples = (uint32_t)batch;
+        co.ring_capacity = (uint32_t)ring;
+        co.shared = shared;
+        co.idle_timeout_s = (uint32_t)idle;
+        lugre_session_info info;
+        int e = lugre_client_create(cli->client, &co, &info);
+        if (e != LUGRE_OK) {
+            rc = cli_fail(cli, "create", "create", e);
+        } else if (json) {
+            cli_json_info(stdout, &info);
+            fputc('\n', stdout);
+        } else {
+            printf("%u\n", (unsigned)info.id);
+        }
+    }
+    cli_list_free(&set);
+    return rc;
+}
+
+/* ---- list, get -------------------------------------------------------------------------- */
+
+int cmd_list(lugre_cli *cli, int argc, char **argv)
+{
+    int json = 0;
+    cli_opt opts[] = {{"json", CLI_FLAG, &json, NULL, "print a JSON array", 0},
+                      {NULL, 0, NULL, NULL, NULL, 0}};
+    cli_spec spec = {"lugre list", "", "Lists the sessions of the server.", 0, 0};
+    char *pos[CLI_MAXPOS];
+    int npos;
+    int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);
+    if (rc >= 0)
+        return rc;
+    if ((rc = cli_connect(cli, "list")) != CLI_EXIT_OK)
+        return rc;
+    lugre_session_info *v = NULL;
+    size_t n = 0;
+    int e = lugre_client_list(cli->client, &v, &n);
+    if (e != LUGRE_OK)
+        return cli_fail(cli, "list", "list", e);
+    if (json) {
+        fputc('[', stdout);
+        for (size_t i = 0; i < n; i++) {
+            if (i)
+                fputc(',', stdout);
+            cli_json_info(stdout, &v[i]);
+        }
+        fputs("]\n", stdout);
+    } else {
+        printf("%-8s %-16s %-18s %-8s %12s %14s %s\n", "id", "label", "preset", "mode", "step", "t",
+               "running");
+        for (size_t i = 0; i < n; i++)
+            printf("%-8u %-16s %-18s %-8s %12llu %14.6g %s\n", (unsigned)v[i].id, v[i].label,
+                   v[i].preset, v[i].mode == LUGRE_MODE_REALTIME ? "realtime" : "lockstep",
+                   (unsigned long long)v[i].step_index, v[i].t, v[i].running ? "yes" : "no");
+    }
+    free(v);
+    return CLI_EXIT_OK;
+}
+
+static void s_print_params(FILE *f, const lugre_model *m, int json)
+{
+    size_t n = 0;
+    const lugre_field *fields = lugre_fields(&n);
+    int first = 1;
+    for (size_t i = 0; i < n; i++) {
+        const lugre_field *fd = &fields[i];
+        if (fd->kind != LUGRE_FIELD_PARAM)
+            continue;
+        double v = lugre_field_get(m, fd);
+        if (json) {
+            fprintf(f, "%s\"%s\":", first ? "" : ",", fd->name);
+            if (fd->is_law)
+                cli_json_str(f, lugre_law_name((lugre_law_id)(int)v));
+            else
+                cli_json_num(f, v);
+        } else if (fd->is_law) {
+            fprintf(f, "%s%s=%s", first ? "" : " ", fd->name, lugre_law_name((lugre_law_id)(int)v));
+        } else {
+            fprintf(f, "%s%s=%.15g", first ? "" : " ", fd->name, v);
+        }
+        first = 0;
+    }
+}
+
+int cmd_get(lugre_cli *cli, int argc, char **argv)
+{
+    int json = 0;
+    cli_opt opts[] = {{"json", CLI_FLAG, &json, NULL, "print JSON", 0},
+                      {NULL, 0, NULL, NULL, NULL, 0}};
+    cli_spec spec = {"lugre get", "ID",
+                     "Shows a session: parameters, inputs, state, outputs, metrics, counters.", 1,
+                     1};
+    char *pos[CLI_MAXPOS];
+    int npos;
+    uint32_t id = 0;
+    int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);
+    if (rc < 0)
+        rc = cli_session_arg(&spec, pos[0], &id);
+    if (rc >= 0)
+        return rc;
+    if ((rc = cli_connect(cli, "get")) != CLI_EXIT_OK)
+        return rc;
+    lugre_session_detail d;
+    int e = lugre_client_get(cli->client, id, &d);
+    if (e != LUGRE_OK)
+        return cli_fail(cli, "get", "get", e);
+    FILE *f = stdout;
+    if (json) {
+        fputs("{\"info\":", f);
+        cli_json_info(f, &d.info);
+        fputs(",\"params\":{", f);
+        s_print_params(f, &d.model, 1);
+        fputs("},\"inputs\":{\"vp\":", f);
+        cli_json_num(f, d.inputs.vp);
+        fputs(",\"u\":", f);
+        cli_json_num(f, d.inputs.u);
+        fputs("},\"state\":", f);
+        cli_json_state(f, &d.state);
+        fputs(",\"outputs\":{\"F\":", f);
+        cli_json_num(f, d.outputs.F);
+        fputs(",\"spring\":", f);
+        cli_json_num(f, d.outputs.spring);
+        fputs(",\"zdot\":", f);
+        cli_json_num(f, d.outputs.zdot);
+        fputs(",\"accel\":", f);
+        cli_json_num(f, d.outputs.accel);
+        fputs("},\"metrics\":", f);
+        fputc('{', f);
+        cli_json_metrics_fields(f, &d.metrics);
+        fprintf(f, "},\"solver\":{\"method\":\"%s\",\"dt\":", lugre_method_name(d.solver.method));
+        cli_json_num(f, d.solver.dt);
+        fprintf(f,
+                "},\"counters\":{\"steps\":%llu,\"requests\":%llu,\"errors\":%llu,"
+                "\"solver_steps\":%lld,\"rhs_evals\":%lld,\"jac_evals\":%lld,"
+                "\"samples_published\":%llu,\"next_seq\":%llu}}\n",
+                (unsigned long long)d.counters.steps, (unsigned long long)d.counters.requests,
+                (unsigned long long)d.counters.errors, (long long)d.counters.solver_steps,
+                (long long)d.counters.rhs_evals, (long long)d.counters.jac_evals,
+                (unsigned long long)d.counters.samples_published,
+                (unsigned long long)d.counters.next_seq);
+        return CLI_EXIT_OK;
+    }
+    fprintf(f, "session   %u \"%s\" preset %s, %s, method %s, dt %.17g\n", (unsigned)d.info.id,
+            d.info.label, d.info.preset,
+            d.info.mode == LUGRE_MODE_REALTIME ? "realtime" : "lockstep",
+            lugre_method_name(d.solver.method), d.solver.dt);
+    fprintf(f, "step      %llu  t %.17g  config_version %u%s\n",
+            (unsigned long long)d.info.step_index, d.info.t, (unsigned)d.info.config_version,
+            d.info.running ? "  running" : "");
+    fprintf(f, "state     x=%.17g l=%.17g v=%.17g z=%.17g\n", d.state.x, d.state.l, d.state.v,
+            d.state.z);
+    fprintf(f, "outputs   F=%.17g spring=%.17g\n", d.outputs.F, d.outputs.spring);
+    fprintf(f, "inputs    vp=%.17g u=%.17g\n", d.inputs.vp, d.inputs.u);
+    fputs("params    ", f);
+    s_print_params(f, &d.model, 0);
+    fputc('\n', f);
+    double mv[CLI_N_METRICS];
+    cli_metric_values(&d.metrics, mv);
+    fputs("metrics  ", f);
+    for (int i = 0; i < CLI_N_METRICS; i++)
+        fprintf(f, " %s=%.9g", cli_metric_names()[i], mv[i]);
+    fputc('\n', f);
+    fprintf(f, "counters  steps=%llu requests=%llu errors=%llu solver_steps=%lld next_seq=%llu\n",
+            (unsigned long long)d.counters.steps, (unsigned long long)d.counters.requests,
+            (unsigned long long)d.counters.errors, (long long)d.counters.solver_steps,
+            (unsigned long long)d.counters.next_seq);
+    return CLI_EXIT_OK;
+}
+
+/* ---- set, inputs ------------------------------------------------------------------------ */
+
+int cmd_set(lugre_cli *cli, int argc, char **argv)
+{
+    cli_opt opts[] = {{NULL, 0, NULL, NULL, NULL, 0}};
+    cli_spec spec = {"lugre set", "ID NAME=VALUE...",
+                     "Changes parameters of a session, all or none, from its next step on.", 2, -1};
+    char *pos[CLI_MAXPOS];
+    int npos;
+    uint32_t id = 0;
+    int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);
+    if (rc < 0)
+        rc = cli_session_arg(&spec, pos[0], &id);
+    /* Names, numbers and single ranges are checked here; relations (Fs >= Fc) need the
+     * session's parameters and are the server's to check. */
+    for (int i = 1; rc < 0 && i < npos; i++) {
+        lugre_model m;
+        char err[256];
+        lugre_model_default(&m);
+        if (lugre_model_set(&m, pos[i], err, sizeof err) != LUGRE_OK)
+            rc = cli_usage(&spec, "%s", err);
+    }
+    if (rc >= 0)
+        return rc;
+    if ((rc = cli_connect(cli, "set")) != CLI_EXIT_OK)
+        return rc;
+    uint32_t version = 0;
+    uint64_t eff = 0;
+    int e = lugre_client_configure(cli->client, id, (const char *const *)(pos + 1),
+                                   (size_t)(npos - 1), &version, &eff);
+    if (e != LUGRE_OK)
+        return cli_fail(cli, "set", "configure", e);
+    printf("config_version %u effective_step %llu\n", (unsigned)version, (unsigned long long)eff);
+    return CLI_EXIT_OK;
+}
+
+/* Fills the inputs not given on the command line from the session. */
+static int s_inputs(lugre_cli *cli, const char *cmd, uint32_t id, const cli_opt *ovp,
+                    const cli_opt *ou, lugre_inputs *in)
+{
+    if (ovp->seen && ou->seen)
+        return CLI_EXIT_OK;
+    lugre_session_detail d;
+    int e = lugre_client_get(cli->client, id, &d);
+    if (e != LUGRE_OK)
+        return cli_fail(cli, cmd, "get", e);
+    if (!ovp->seen)
+        in->vp = d.inputs.vp;
+    if (!ou->seen)
+        in->u = d.inputs.u;
+    return CLI_EXIT_OK;
+}
+
+int cmd_inputs(lugre_cli *cli, int argc, char **argv)
+{
+    lugre_inputs in = {0, 0};
+    cli_opt opts[] = {{"vp", CLI_DOUBLE, &in.vp, "V", "pulling velocity [m/s]", 0},
+                      {"u", CLI_DOUBLE, &in.u, "F", "external force [N]", 0},
+                      {NULL, 0, NULL, NULL, NULL, 0}};
+    cli_spec spec = {"lugre inputs", "ID",
+                     "Sets the inputs of a session from its next step on; an input not given "
+                     "keeps its value.",
+                     1, 1};
+    char *pos[CLI_MAXPOS];
+    int npos;
+    uint32_t id = 0;
+    int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);
+    if (rc < 0)
+        rc = cli_session_arg(&spec, pos[0], &id);
+    if (rc < 0 && !opts[0].seen && !opts[1].seen)
+        rc = cli_usage(&spec, "give --vp and/or --u");
+    if (rc >= 0)
+        return rc;
+    if ((rc = cli_connect(cli, "inputs")) != CLI_EXIT_OK)
+        return rc;
+    if ((rc = s_inputs(cli, "inputs", id, &opts[0], &opts[1], &in)) != CLI_EXIT_OK)
+        return rc;
+    uint64_t eff = 0;
+    int e = lugre_client_set_inputs(cli->client, id, &in, &eff);
+    if (e != LUGRE_OK)
+        return cli_fail(cli, "inputs", "set inputs", e);
+    printf("effective_step %llu\n", (unsigned long long)eff);
+    return CLI_EXIT_OK;
+}
+
+/* ---- step, run, reset ------------------------------------------------------------------- */
+
+static const char *s_event_name(lugre_event_kind k)
+{
+    switch (k) {
+    case LUGRE_EV_SLIP:
+        return "slip";
+    case LUGRE_EV_STICK:
+        return "stick";
+    default:
+        return "reversal";
+    }
+}
+
+int cmd_step(lugre_cli *cli, int argc, char **argv)
+{
+    uint64_t count = 1, expect = 0;
+    lugre_inputs in = {0, 0};
+    int json = 0;
+    cli_opt opts[] = {
+        {"count", CLI_UINT, &count, "N", "steps to take (default 1)", 0},
+        {"expect", CLI_UINT, &expect, "K",
+         "the step index the session must be at (default: its current one)", 0},
+        {"vp", CLI_DOUBLE, &in.vp, "V", "pulling velocity from the first of these steps", 0},
+        {"u", CLI_DOUBLE, &in.u, "F", "external force from the first of these steps", 0},
+        {"json", CLI_FLAG, &json, NULL, "print JSON", 0},
+        {NULL, 0, NULL, NULL, NULL, 0}};
+    cli_spec spec = {"lugre step", "ID",
+                     "Advances a session by --count steps of dt and prints the state.", 1, 1};
+    char *pos[CLI_MAXPOS];
+    int npos;
+    uint32_t id = 0;
+    int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);
+    if (rc < 0)
+        rc = cli_session_arg(&spec, pos[0], &id);
+    if (rc < 0 && (count == 0 || count > UINT32_MAX))
+        rc = cli_usage(&spec, "--count: must be 1..%u", UINT32_MAX);
+    if (rc >= 0)
+        return rc;
+    if ((rc = cli_connect(cli, "step")) != CLI_EXIT_OK)
+        return rc;
+    int set_in = opts[2].seen || opts[3].seen;
+    if (set_in && (rc = s_inputs(cli, "step", id, &opts[2], &opts[3], &in)) != CLI_EXIT_OK)
+        return rc;
+    if (!opts[1].seen) {
+        lugre_session_detail d;
+        int e = lugre_client_get(cli->client, id, &d);
+        if (e != LUGRE_OK)
+            return cli_fail(cli, "step", "get", e);
+        expect = d.info.step_index;
+    }
+    lugre_step_event events[64];
+    lugre_step_result r;
+    memset(&r, 0, sizeof r);
+    r.events = events;
+    r.events_cap = sizeof events / sizeof events[0];
+    int e = lugre_client_step(cli->client, id, expect, (uint32_t)count, set_in ? &in : NULL, &r);
+    if (e == LUGRE_ESTATE && lugre_client_last_error(cli->client)->current_step != expect) {
+        fprintf(stderr, "lugre step: the session is at step %llu, not %llu\n",
+                (unsigned long long)lugre_client_last_error(cli->client)->current_step,
+                (unsigned long long)expect);
+        return CLI_EXIT_FAIL;
+    }
+    if (e != LUGRE_OK)
+        return cli_fail(cli, "step", "step", e);
+    FILE *f = stdout;
+    if (json) {
+        fprintf(f, "{\"step_index\":%llu,\"t\":", (unsigned long long)r.step_index);
+        cli_json_num(f, r.t);
+        fputs(",\"state\":", f);
+        cli_json_state(f, &r.state);
+        fputs(",\"F\":", f);
+        cli_json_num(f, r.outputs.F);
+        fputs(",\"events\":[", f);
+        for (size_t i = 0; i < r.n_events; i++) {
+            fprintf(f, "%s{\"t\":", i ? "," : "");
+            cli_json_num(f, r.events[i].ev.t);
+            fprintf(f, ",\"kind\":\"%s\",\"direction\":%d,\"step_index\":%llu}",
+                    s_event_name(r.events[i].ev.kind), r.events[i].ev.direction,
+                    (unsigned long long)r.events[i].step_index);
+        }
+        fprintf(f, "],\"events_dropped\":%llu,\"metrics\":{", (unsigned long long)r.events_dropped);
+        cli_json_metrics_fields(f, &r.metrics);
+        fputs("}}\n", f);
+    } else {
+        fprintf(f, "step %llu t %.17g x %.17g l %.17g v %.17g z %.17g F %.17g\n",
+                (unsigned long long)r.step_index, r.t, r.state.x, r.state.l, r.state.v, r.state.z,
+                r.outputs.F);
+        for (size_t i = 0; i < r.n_events; i++)
+            fprintf(f, "event %s t %.17g step %llu\n", s_event_name(r.events[i].ev.kind),
+                    r.events[i].ev.t, (unsigned long long)r.events[i].step_index);
+    }
+    return CLI_EXIT_OK;
+}
+
+int cmd_run(lugre_cli *cli, int argc, char **argv)
+{
+    double until = 0;
+    int stop = 0;
+    cli_opt opts[] = {{"until", CLI_DOUBLE, &until, "T", "simulated time to reach [s]", 0},
+                      {"stop", CLI_FLAG, &stop, NULL, "stop a run (pause a real-time session)", 0},
+                      {NULL, 0, NULL, NULL, NULL, 0}};
+    cli_spec spec = {"lugre run", "ID",
+                     "Lets the server advance a session to --until in the background, "
+                     "streaming as it goes; --stop stops it.",
+                     1, 1};
+    char *pos[CLI_MAXPOS];
+    int npos;
+    uint32_t id = 0;
+    int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);
+    if (rc < 0)
+        rc = cli_session_arg(&spec, pos[0], &id);
+    if (rc < 0 && opts[0].seen == stop)
+        rc = cli_usage(&spec, "give either --until T or --stop");
+    if (rc < 0 && !stop && !(until > 0))
+        rc = cli_usage(&spec, "--until: must be positive");
+    if (rc >= 0)
+        return rc;
+    if ((rc = cli_connect(cli, "run")) != CLI_EXIT_OK)
+        return rc;
+    if (stop) {
+        int e = lugre_client_run_stop(cli->client, id);
+        return e == LUGRE_OK ? CLI_EXIT_OK : cli_fail(cli, "run", "stop", e);
+    }
+    uint64_t target = 0;
+    double tt = 0;
+    int e = lugre_client_run(cli->client, id, until, &target, &tt);
+    if (e != LUGRE_OK)
+        return cli_fail(cli, "run", "run", e);
+    printf("target_step %llu target_t %.17g\n", (unsigned long long)target, tt);
+    return CLI_EXIT_OK;
+}
+
+/* reset and destroy: one session id, nothing else. */
+static int s_simple(lugre_cli *cli, int argc, char **argv, const char *name, const char *summary,
+                    int destroy)
+{
+    cli_opt opts[] = {{NULL, 0, NULL, NULL, NULL, 0}};
+    char full[32];
+    snprintf(full, sizeof full, "lugre %s", name);
+    cli_spec spec = {full, "ID", summary, 1, 1};
+    char *pos[CLI_MAXPOS];
+    int npos;
+    uint32_t id = 0;
+    int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);
+    if (rc < 0)
+        rc = cli_session_arg(&spec, pos[0], &id);
+    if (rc >= 0)
+        return rc;
+    if ((rc = cli_connect(cli, name)) != CLI_EXIT_OK)
+        return rc;
+    int e = destroy ? lugre_client_destroy_session(cli->client, id)
+                    : lugre_client_reset(cli->client, id, NULL);
+    return e == LUGRE_OK ? CLI_EXIT_OK : cli_fail(cli, name, name, e);
+}
+
+int cmd_reset(lugre_cli *cli, int argc, char **argv)
+{
+    return s_simple(cli, argc, argv, "reset",
+                    "Puts a session back to its initial state at t = 0; parameters stay.", 0);
+}
+
+int cmd_destroy(lugre_cli *cli, int argc, char **argv)
+{
+    return s_simple(cli, argc, argv, "destroy", "Destroys a session; its id is never reused.", 1);
+}
+
+/* ---- stats ------------------------------------------------------------------------------ */
+
+int cmd_stats(lugre_cli *cli, int argc, char **argv)
+{
+    int json = 0;
+    cli_opt opts[] = {{"json", CLI_FLAG, &json, NULL, "print JSON", 0},
+                      {NULL, 0, NULL, NULL, NULL, 0}};
+    cli_spec spec = {"lugre stats", "", "Prints the server's counters and limits.", 0, 0};
+    char *pos[CLI_MAXPOS];
+    int npos;
+    int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);
+    if (rc >= 0)
+        return rc;
+    if ((rc = cli_connect(cli, "stats")) != CLI_EXIT_OK)
+        return rc;
+    lugre_stats s;
+    int e = lugre_client_stats(cli->client, &s);
+    if (e != LUGRE_OK)
+        return cli_fail(cli, "stats", "stats", e);
+    const lugre_limits *l = &cli->hello.limits;
+    if (json) {
+        printf("{\"server\":");
+        cli_json_str(stdout, cli->hello.server);
+        printf(",\"sessions\":%u,\"requests\":%llu,\"steps\":%llu,\"errors\":%llu,"
+               "\"uptime_s\":",
+               (unsigned)s.sessions, (unsigned long long)s.requests, (unsigned long long)s.steps,
+               (unsigned long long)s.errors);
+        cli_json_num(stdout, s.uptime_s);
+        printf(",\"samples_published\":%llu,\"sessions_created\":%llu,"
+               "\"sessions_expired\":%llu,\"bytes_in\":%llu,\"bytes_out\":%llu,"
+               "\"limits\":{\"max_message_bytes\":%u,\"max_sessions\":%u,"
+               "\"max_sessions_per_client\":%u,\"max_steps_per_request\":%u,"
+               "\"max_samples_per_batch\":%u,\"default_ring_capacity\":%u,"
+               "\"max_ring_capacity\":%u}}\n",
+               (unsigned long long)s.samples_published, (unsigned long long)s.sessions_created,
+               (unsigned long long)s.sessions_expired, (unsigned long long)s.bytes_in,
+               (unsigned long long)s.bytes_out, l->max_message_bytes, l->max_sessions,
+               l->max_sessions_per_client, l->max_steps_per_request, l->max_samples_per_batch,
+               l->default_ring_capacity, l->max_ring_capacity);
+        return CLI_EXIT_OK;
+    }
+    printf("server             %s (protocol %u.%u)\n", cli->hello.server,
+           (unsigned)cli->hello.major, (unsigned)cli->hello.minor);
+    printf("uptime             %.3f s\n", s.uptime_s);
+    printf("sessions           %u (created %llu, expired %llu)\n", (unsigned)s.sessions,
+           (unsigned long long)s.sessions_created, (unsigned long long)s.sessions_expired);
+    printf("requests           %llu (errors %llu)\n", (unsigned long long)s.requests,
+           (unsigned long long)s.errors);
+    printf("steps              %llu\n", (unsigned long long)s.steps);
+    printf("samples published  %llu\n", (unsigned long long)s.samples_published);
+    printf("bytes in / out     %llu / %llu\n", (unsigned long long)s.bytes_in,
+           (unsigned long long)s.bytes_out);
+    printf("limits             steps/request %u, samples/batch %u, sessions %u (%u per "
+           "client), message %u bytes, ring %u (max %u)\n",
+           l->max_steps_per_request, l->max_samples_per_batch, l->max_sessions,
+           l->max_sessions_per_client, l->max_message_bytes, l->default_ring_capacity,
+           l->max_ring_capacity);
+    return CLI_EXIT_OK;
+}

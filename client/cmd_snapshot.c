@@ -1,0 +1,150 @@
+/* cmd_snapshot.c: `lugre snapshot` and `lugre restore`: a session's opaque snapshot to a file
+ * and back, into the same session or a new one (a fork). */
+#include <errno.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "cli.h"
+
+#define S_MAX_FILE (256u << 20)
+
+int cmd_snapshot(lugre_cli *cli, int argc, char **argv)
+{
+    const char *out = NULL;
+    cli_opt opts[] = {{"out", CLI_STR, &out, "FILE", "where to write it ('-': stdout)", 0},
+                      {NULL, 0, NULL, NULL, NULL, 0}};
+    cli_spec spec = {"lugre snapshot", "ID",
+                     "Writes the opaque snapshot of a session (versioned, checksummed) to --out.",
+                     1, 1};
+    char *pos[CLI_MAXPOS];
+    int npos;
+    uint32_t id = 0;
+    int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);
+    if (rc < 0)
+        rc = cli_session_arg(&spec, pos[0], &id);
+    if (rc < 0 && !out)
+        rc = cli_usage(&spec, "--out FILE is required");
+    if (rc >= 0)
+        return rc;
+    if ((rc = cli_connect(cli, "snapshot")) != CLI_EXIT_OK)
+        return rc;
+    void *blob = NULL;
+    size_t len = 0;
+    uint64_t step = 0;
+    int e = lugre_client_snapshot(cli->client, id, &blob, &len, &step);
+    if (e != LUGRE_OK)
+        return cli_fail(cli, "snapshot", "snapshot", e);
+    int to_stdout = strcmp(out, "-") == 0;
+    FILE *f = to_stdout ? stdout : fopen(out, "wb");
+    if (!f) {
+        fprintf(stderr, "lugre snapshot: %s: %s\n", out, strerror(errno));
+        free(blob);
+        return CLI_EXIT_FAIL;
+    }
+    int ok = fwrite(blob, 1, len, f) == len;
+    ok = (to_stdout ? fflush(f) : fclose(f)) == 0 && ok;
+    free(blob);
+    if (!ok) {
+        fprintf(stderr, "lugre snapshot: %s: write failed\n", out);
+        return CLI_EXIT_FAIL;
+    }
+    if (!to_stdout)
+        fprintf(stderr, "lugre snapshot: session %u at step %llu, %zu bytes to %s\n", (unsigned)id,
+                (unsigned long long)step, len, out);
+    return CLI_EXIT_OK;
+}
+
+/* Reads a whole file (at most S_MAX_FILE bytes) into a malloc'd buffer. */
+static int s_read_file(const char *path, void **data, size_t *len, char *err, size_t errlen)
+{
+    FILE *f = strcmp(path, "-") == 0 ? stdin : fopen(path, "rb");
+    if (!f) {
+        snprintf(err, errlen, "%s: %s", path, strerror(errno));
+        return -1;
+    }
+    size_t cap = 1 << 16, n = 0;
+    unsigned char *buf = malloc(cap);
+    while (buf) {
+        size_t got = fread(buf + n, 1, cap - n, f);
+        n += got;
+        if (got == 0)
+            break;
+        if (n == cap) {
+            if (cap >= S_MAX_FILE) {
+                snprintf(err, errlen, "%s: larger than %u bytes", path, S_MAX_FILE);
+                free(buf);
+                buf = NULL;
+                break;
+            }
+            unsigned char *nb = realloc(buf, cap * 2);
+            if (!nb) {
+                free(buf);
+                buf = NULL;
+                snprintf(err, errlen, "out of memory");
+                break;
+            }
+            buf = nb;
+            cap *= 2;
+        }
+    }
+    int bad = ferror(f);
+    if (f != stdin)
+        fclose(f);
+    if (!buf)
+        return -1;
+    if (bad) {
+        snprintf(err, errlen, "%s: read failed", path);
+        free(buf);
+        return -1;
+    }
+    *data = buf;
+    *len = n;
+    return 0;
+}
+
+int cmd_restore(lugre_cli *cli, int argc, char **argv)
+{
+    uint64_t into = 0;
+    const char *label = NULL;
+    int json = 0;
+    cli_opt opts[] = {
+        {"into", CLI_UINT, &into, "ID", "overwrite this session (default: a new one)", 0},
+        {"label", CLI_STR, &label, "TEXT", "label of the new session", 0},
+        {"json", CLI_FLAG, &json, NULL, "print the session as JSON", 0},
+        {NULL, 0, NULL, NULL, NULL, 0}};
+    cli_spec spec = {"lugre restore", "FILE",
+                     "Restores a snapshot file ('-': stdin) into a new session (a fork) or into "
+                     "--into ID, and prints the session id.",
+                     1, 1};
+    char *pos[CLI_MAXPOS];
+    int npos;
+    int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);
+    if (rc < 0 && opts[0].seen && (into == 0 || into > UINT32_MAX))
+        rc = cli_usage(&spec, "--into: not a session id");
+    if (rc >= 0)
+        return rc;
+    void *blob = NULL;
+    size_t len = 0;
+    char err[512];
+    if (s_read_file(pos[0], &blob, &len, err, sizeof err) != 0) {
+        fprintf(stderr, "lugre restore: %s\n", err);
+        return CLI_EXIT_FAIL;
+    }
+    if ((rc = cli_connect(cli, "restore")) != CLI_EXIT_OK) {
+        free(blob);
+        return rc;
+    }
+    lugre_session_info info;
+    int e = lugre_client_restore(cli->client, blob, len, (uint32_t)into, label, &info);
+    free(blob);
+    if (e != LUGRE_OK)
+        return cli_fail(cli, "restore", "restore", e);
+    if (json) {
+        cli_json_info(stdout, &info);
+        fputc('\n', stdout);
+    } else {
+        printf("%u\n", (unsigned)info.id);
+    }
+    return CLI_EXIT_OK;
+}

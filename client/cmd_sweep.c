@@ -1,0 +1,395 @@
+/* cmd_sweep.c: `lugre sweep`: a parameter study over the cartesian product of --vary grids,
+ * one lockstep session per point, one metrics row per point (CSV or JSON lines), progress on
+ * stderr. Points are numbered in a fixed order (the last --vary varies fastest); --shard i/n
+ * runs the points whose index % n == i, so the shards' rows together are the whole sweep. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "cli.h"
+
+#define S_MAX_VARY   16
+#define S_MAX_POINTS 1000000000ull
+
+typedef struct s_vary {
+    char name[64];
+    double start, stop;
+    uint64_t count;
+} s_vary;
+
+typedef struct s_sweep {
+    const char *preset;
+    cli_list *set;
+    lugre_solver_opts solver;
+    double until;
+    s_vary vary[S_MAX_VARY];
+    size_t n_vary;
+    uint64_t points;
+    uint64_t shard, shards;
+    int json;
+    int quiet;
+    /* progress */
+    uint64_t mine, done, failed;
+    double t0, last_print;
+} s_sweep;
+
+static double s_now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static int s_parse_vary(const char *arg, s_vary *v, char *err, size_t errlen)
+{
+    const char *eq = strchr(arg, '=');
+    if (!eq || eq == arg || (size_t)(eq - arg) >= sizeof v->name) {
+        snprintf(err, errlen, "--vary '%s': expected name=start:stop:count", arg);
+        return -1;
+    }
+    memcpy(v->name, arg, (size_t)(eq - arg));
+    v->name[eq - arg] = '\0';
+    const lugre_field *f = lugre_field_find(v->name);
+    if (!f) {
+        snprintf(err, errlen, "--vary: %s: unknown parameter (see 'lugre params')", v->name);
+        return -1;
+    }
+    if (f->is_law) {
+        snprintf(err, errlen, "--vary: %s is not numeric; run one sweep per law", v->name);
+        return -1;
+    }
+    char buf[256];
+    snprintf(buf, sizeof buf, "%s", eq + 1);
+    char *a = buf;
+    char *b = strchr(a, ':');
+    char *c = b ? strchr(b + 1, ':') : NULL;
+    if (!b || !c || strchr(c + 1, ':')) {
+        snprintf(err, errlen, "--vary '%s': expected name=start:stop:count", arg);
+        return -1;
+    }
+    *b++ = '\0';
+    *c++ = '\0';
+    if (cli_parse_double(a, &v->start) != 0 || cli_parse_double(b, &v->stop) != 0) {
+        snprintf(err, errlen, "--vary '%s': start and stop must be finite numbers", arg);
+        return -1;
+    }
+    if (cli_parse_u64(c, &v->count) != 0 || v->count == 0 || v->count > 10000000) {
+        snprintf(err, errlen, "--vary '%s': count must be 1..10000000", arg);
+        return -1;
+    }
+    /* Both ends must be in the parameter's range. */
+    lugre_model m;
+    lugre_model_default(&m);
+    char as[128];
+    snprintf(as, sizeof as, "%s=%.17g", v->name, v->start);
+    if (lugre_model_set(&m, as, err, errlen) != LUGRE_OK)
+        return -1;
+    snprintf(as, sizeof as, "%s=%.17g", v->name, v->stop);
+    if (lugre_model_set(&m, as, err, errlen) != LUGRE_OK)
+        return -1;
+    return 0;
+}
+
+static int s_parse_shard(const char *arg, uint64_t *i, uint64_t *n)
+{
+    char buf[64];
+    snprintf(buf, sizeof buf, "%s", arg);
+    char *slash = strchr(buf, '/');
+    if (!slash)
+        return -1;
+    *slash = '\0';
+    if (cli_parse_u64(buf, i) != 0 || cli_parse_u64(slash + 1, n) != 0 || *n == 0 || *i >= *n)
+        return -1;
+    return 0;
+}
+
+static double s_grid(const s_vary *v, uint64_t j)
+{
+    if (v->count == 1)
+        return v->start;
+    if (j == v->count - 1)
+        return v->stop;
+    return v->start + (v->stop - v->start) * ((double)j / (double)(v->count - 1));
+}
+
+/* The values of point `index`; the last --vary varies fastest. */
+static void s_point(const s_sweep *w, uint64_t index, double *values)
+{
+    for (size_t k = w->n_vary; k-- > 0;) {
+        values[k] = s_grid(&w->vary[k], index % w->vary[k].count);
+        index /= w->vary[k].count;
+    }
+}
+
+static void s_csv_text(FILE *f, const char *s)
+{
+    if (!strpbrk(s, ",\"\n\r")) {
+        fputs(s, f);
+        return;
+    }
+    fputc('"', f);
+    for (; *s; s++) {
+        if (*s == '"')
+            fputc('"', f);
+        fputc(*s == '\n' || *s == '\r' ? ' ' : *s, f);
+    }
+    fputc('"', f);
+}
+
+static void s_header(const s_sweep *w)
+{
+    if (w->json)
+        return;
+    printf("index");
+    for (size_t k = 0; k < w->n_vary; k++)
+        printf(",%s", w->vary[k].name);
+    for (int i = 0; i < CLI_N_METRICS; i++)
+        printf(",%s", cli_metric_names()[i]);
+    printf(",error\n");
+}
+
+static void s_row(const s_sweep *w, uint64_t index, const double *values, const lugre_metrics *m,
+                  const char *error)
+{
+    FILE *f = stdout;
+    if (w->json) {
+        fprintf(f, "{\"index\":%llu", (unsigned long long)index);
+        for (size_t k = 0; k < w->n_vary; k++) {
+            fprintf(f, ",\"%s\":", w->vary[k].name);
+            cli_json_num(f, values[k]);
+        }
+        if (m) {
+            fputc(',', f);
+            cli_json_metrics_fields(f, m);
+        } else {
+            for (int i = 0; i < CLI_N_METRICS; i++)
+                fprintf(f, ",\"%s\":null", cli_metric_names()[i]);
+        }
+        fputs(",\"error\":", f);
+        if (error)
+            cli_json_str(f, error);
+        else
+            fputs("null", f);
+        fputs("}\n", f);
+    } else {
+        fprintf(f, "%llu", (unsigned long long)index);
+        for (size_t k = 0; k < w->n_vary; k++) {
+            fputc(',', f);
+            cli_csv_num(f, values[k]);
+        }
+        double v[CLI_N_METRICS];
+        if (m)
+            cli_metric_values(m, v);
+        for (int i = 0; i < CLI_N_METRICS; i++) {
+            fputc(',', f);
+            if (m && i == 0)
+                fprintf(f, "%llu", (unsigned long long)m->cycles);
+            else if (m)
+                cli_csv_num(f, v[i]);
+        }
+        fputc(',', f);
+        if (error)
+            s_csv_text(f, error);
+        fputc('\n', f);
+    }
+    fflush(f);
+}
+
+static void s_progress(s_sweep *w, int final)
+{
+    if (w->quiet)
+        return;
+    double now = s_now();
+    if (!final && now - w->last_print < 1.0)
+        return;
+    w->last_print = now;
+    double el = now - w->t0;
+    fprintf(stderr, "lugre sweep: %llu/%llu points (%.0f%%), %.1f s", (unsigned long long)w->done,
+            (unsigned long long)w->mine,
+            w->mine ? 100.0 * (double)w->done / (double)w->mine : 100.0, el);
+    if (!final && w->done > 0)
+        fprintf(stderr, ", about %.1f s left", el / (double)w->done * (double)(w->mine - w->done));
+    if (w->failed)
+        fprintf(stderr, ", %llu failed", (unsigned long long)w->failed);
+    fputc('\n', stderr);
+}
+
+/* Errors that belong to one point (the row says why) rather than to the whole sweep. */
+static int s_point_error(int rc)
+{
+    return rc == LUGRE_EINVAL || rc == LUGRE_ENOTFOUND || rc == LUGRE_ESOLVER ||
+           rc == LUGRE_EUNSTABLE || rc == LUGRE_ESTATE;
+}
+
+/* Runs one point. Returns CLI_EXIT_OK (row written, possibly with an error) or FAIL. */
+static int s_run_point(lugre_cli *cli, s_sweep *w, uint64_t index)
+{
+    double values[S_MAX_VARY];
+    s_point(w, index, values);
+    char assign[S_MAX_VARY][96];
+    size_t n = w->set->n + w->n_vary;
+    const char **v = malloc(n * sizeof *v);
+    if (!v) {
+        fprintf(stderr, "lugre sweep: out of memory\n");
+        return CLI_EXIT_FAIL;
+    }
+    for (size_t i = 0; i < w->set->n; i++)
+        v[i] = w->set->v[i];
+    for (size_t k = 0; k < w->n_vary; k++) {
+        snprintf(assign[k], sizeof assign[k], "%s=%.17g", w->vary[k].name, values[k]);
+        v[w->set->n + k] = assign[k];
+    }
+    cli_list all = {v, n, n};
+    char err[512];
+    if (cli_model_check(w->preset, &all, NULL, err, sizeof err) != LUGRE_OK) {
+        free(v);
+        w->failed++;
+        s_row(w, index, values, NULL, err);
+        return CLI_EXIT_OK;
+    }
+    lugre_create_opts co;
+    lugre_create_opts_init(&co);
+    co.preset = w->preset;
+    co.set = v;
+    co.n_set = n;
+    co.solver = w->solver;
+    char label[48];
+    snprintf(label, sizeof label, "lugre sweep %llu", (unsigned long long)index);
+    co.label = label;
+    lugre_session_info info;
+    int rc = lugre_client_create(cli->client, &co, &info);
+    free(v);
+    const char *what = "create";
+    cli_advance a;
+    memset(&a, 0, sizeof a);
+    if (rc == LUGRE_OK) {
+        a.id = info.id;
+        a.step0 = info.step_index;
+        a.steps = cli_steps_to(w->until, w->solver.dt > 0 ? w->solver.dt : info.dt);
+        if (a.steps == 0) {
+            rc = LUGRE_EPROTO;
+            what = "create (the server reported no dt)";
+        } else {
+            rc = cli_advance_run(cli, &a);
+            what = a.what ? a.what : "step";
+        }
+        lugre_client_destroy_session(cli->client, info.id);
+    }
+    if (rc == LUGRE_OK) {
+        s_row(w, index, values, &a.last.metrics, NULL);
+        return CLI_EXIT_OK;
+    }
+    if (!s_point_error(rc))
+        return cli_fail(cli, "sweep", what, rc);
+    const lugre_client_error *e = lugre_client_last_error(cli->client);
+    snprintf(err, sizeof err, "%s: %s", what, *e->message ? e->message : lugre_strerror(rc));
+    w->failed++;
+    s_row(w, index, values, NULL, err);
+    return CLI_EXIT_OK;
+}
+
+int cmd_sweep(lugre_cli *cli, int argc, char **argv)
+{
+    s_sweep w;
+    memset(&w, 0, sizeof w);
+    cli_list set = {0}, vary = {0};
+    cli_solver_args sa = {0};
+    const char *preset = NULL, *shard = NULL;
+    int json = 0, csv = 0, quiet = 0;
+    double until = 0;
+    cli_opt opts[] = {
+        {"preset", CLI_STR, &preset, "NAME", "preset every point starts from", 0},
+        {"set", CLI_LIST, &set, "NAME=VALUE", "parameter override for every point", 0},
+        {"vary", CLI_LIST, &vary, "NAME=START:STOP:COUNT",
+         "COUNT evenly spaced values from START to STOP; several --vary make a grid", 0},
+        {"until", CLI_DOUBLE, &until, "T", "simulated time of each run [s]", 0},
+        {"dt", CLI_DOUBLE, &sa.dt, "DT", "communication step (default 0.01)", 0},
+        {"method", CLI_STR, &sa.method, "M", "bdf (default), dopri5, dirk or rk4", 0},
+        {"rtol", CLI_DOUBLE, &sa.rtol, "R", "relative tolerance", 0},
+        {"atol", CLI_DOUBLE, &sa.atol, "A", "absolute tolerance", 0},
+        {"json", CLI_FLAG, &json, NULL, "one JSON object per point (JSON lines)", 0},
+        {"csv", CLI_FLAG, &csv, NULL, "CSV with a header line (the default)", 0},
+        {"shard", CLI_STR, &shard, "I/N", "run only the points with index % N == I", 0},
+        {"quiet", CLI_FLAG, &quiet, NULL, "no progress on stderr", 0},
+        {NULL, 0, NULL, NULL, NULL, 0}};
+    cli_spec spec = {
+        "lugre sweep", "",
+        "A parameter study: runs the preset at every point of the grid of --vary values to "
+        "--until and prints one row of cycle metrics per point: index, the varied values, "
+        "cycles, period, first_breakaway, stick_time, slip_time, peak_velocity, mean_velocity, "
+        "displacement_per_cycle, max_friction, max_elongation, error. The index numbers the "
+        "points with the last --vary varying fastest.",
+        0, 0};
+    char *pos[CLI_MAXPOS];
+    int npos;
+    char err[512];
+    int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);
+    if (rc < 0 && !preset)
+        rc = cli_usage(&spec, "--preset NAME is required (see 'lugre params')");
+    if (rc < 0 && vary.n == 0)
+        rc = cli_usage(&spec, "at least one --vary NAME=START:STOP:COUNT is required");
+    if (rc < 0 && vary.n > S_MAX_VARY)
+        rc = cli_usage(&spec, "at most %d --vary", S_MAX_VARY);
+    if (rc < 0 && !opts[3].seen)
+        rc = cli_usage(&spec, "--until T is required");
+    if (rc < 0 && !(until > 0))
+        rc = cli_usage(&spec, "--until: must be positive");
+    if (rc < 0 && opts[4].seen && !(sa.dt > 0))
+        rc = cli_usage(&spec, "--dt: must be positive");
+    if (rc < 0 && json && csv)
+        rc = cli_usage(&spec, "give --json or --csv, not both");
+    if (rc < 0 && cli_model_check(preset, &set, NULL, err, sizeof err) != LUGRE_OK)
+        rc = cli_usage(&spec, "%s", err);
+    if (rc < 0 && cli_solver_from_args(&sa, &w.solver, err, sizeof err) != LUGRE_OK)
+        rc = cli_usage(&spec, "%s", err);
+    w.points = 1;
+    for (size_t k = 0; rc < 0 && k < vary.n; k++) {
+        if (s_parse_vary(vary.v[k], &w.vary[k], err, sizeof err) != 0) {
+            rc = cli_usage(&spec, "%s", err);
+            break;
+        }
+        for (size_t j = 0; j < k; j++)
+            if (strcmp(w.vary[j].name, w.vary[k].name) == 0)
+                rc = cli_usage(&spec, "--vary %s given twice", w.vary[k].name);
+        if (w.points > S_MAX_POINTS / w.vary[k].count)
+            rc = cli_usage(&spec, "more than %llu points", S_MAX_POINTS);
+        w.points *= w.vary[k].count;
+        w.n_vary = k + 1;
+    }
+    w.shards = 1;
+    if (rc < 0 && shard && s_parse_shard(shard, &w.shard, &w.shards) != 0)
+        rc = cli_usage(&spec, "--shard '%s': expected I/N with 0 <= I < N", shard);
+    if (rc >= 0 || (rc = cli_connect(cli, "sweep")) != CLI_EXIT_OK) {
+        cli_list_free(&set);
+        cli_list_free(&vary);
+        return rc;
+    }
+    w.preset = preset;
+    w.set = &set;
+    w.until = until;
+    w.json = json;
+    w.quiet = quiet;
+    w.mine = w.points / w.shards + (w.shard < w.points % w.shards ? 1 : 0);
+    w.t0 = w.last_print = s_now();
+    if (!quiet)
+        fprintf(stderr, "lugre sweep: %llu of %llu points (shard %llu/%llu)\n",
+                (unsigned long long)w.mine, (unsigned long long)w.points,
+                (unsigned long long)w.shard, (unsigned long long)w.shards);
+    s_header(&w);
+    rc = CLI_EXIT_OK;
+    for (uint64_t i = w.shard; i < w.points; i += w.shards) {
+        rc = s_run_point(cli, &w, i);
+        if (rc != CLI_EXIT_OK)
+            break;
+        w.done++;
+        s_progress(&w, 0);
+    }
+    s_progress(&w, 1);
+    cli_list_free(&set);
+    cli_list_free(&vary);
+    if (rc == CLI_EXIT_OK && w.failed)
+        rc = CLI_EXIT_FAIL;
+    return rc;
+}

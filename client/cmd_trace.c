@@ -1,0 +1,192 @@
+/* cmd_trace.c: `lugre trace` (samples from a session's ring buffer with ReadTrace) and
+ * `lugre watch` (the live stream through the subscriber, gaps filled from the ring). */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "cli.h"
+
+#define S_CHUNK 4096u
+
+static void s_row(FILE *f, const lugre_sample *s, int seq)
+{
+    if (seq)
+        fprintf(f, "%llu,", (unsigned long long)s->seq);
+    cli_csv_trace_row(f, s);
+}
+
+int cmd_trace(lugre_cli *cli, int argc, char **argv)
+{
+    uint64_t from = 0, count = 0;
+    int seq = 0;
+    cli_opt opts[] = {
+        {"from", CLI_UINT, &from, "SEQ", "first sequence number (default: the oldest kept)", 0},
+        {"count", CLI_UINT, &count, "N", "at most this many samples (default: all kept)", 0},
+        {"seq", CLI_FLAG, &seq, NULL, "add a first column with the sequence number", 0},
+        {NULL, 0, NULL, NULL, NULL, 0}};
+    cli_spec spec = {"lugre trace", "ID",
+                     "Prints samples from the session's trace ring buffer as CSV "
+                     "(t,x,v,z,l,F,vp,u at %.17g).",
+                     1, 1};
+    char *pos[CLI_MAXPOS];
+    int npos;
+    uint32_t id = 0;
+    int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);
+    if (rc < 0)
+        rc = cli_session_arg(&spec, pos[0], &id);
+    if (rc >= 0)
+        return rc;
+    if ((rc = cli_connect(cli, "trace")) != CLI_EXIT_OK)
+        return rc;
+    lugre_sample *buf = malloc(S_CHUNK * sizeof *buf);
+    if (!buf) {
+        fprintf(stderr, "lugre trace: out of memory\n");
+        return CLI_EXIT_FAIL;
+    }
+    if (seq)
+        fputs("seq,", stdout);
+    cli_csv_trace_header(stdout);
+    uint64_t next = from, done = 0, lost = 0;
+    int first = !opts[0].seen;
+    for (;;) {
+        lugre_trace tr;
+        memset(&tr, 0, sizeof tr);
+        tr.samples = buf;
+        tr.cap = S_CHUNK;
+        uint32_t want = S_CHUNK;
+        if (count && count - done < want)
+            want = (uint32_t)(count - done);
+        if (want == 0)
+            break;
+        int e = lugre_client_read_trace(cli->client, id, next, want, &tr);
+        if (e != LUGRE_OK) {
+            free(buf);
+            return cli_fail(cli, "trace", "read trace", e);
+        }
+        if (first) {
+            /* From the oldest: what lies before it is not lost, just not asked for. */
+            first = 0;
+            if (tr.first_seq > next)
+                tr.lost = 0;
+        }
+        lost += tr.first_seq > next ? tr.first_seq - next : 0;
+        for (size_t i = 0; i < tr.n; i++)
+            s_row(stdout, &buf[i], seq);
+        done += tr.n;
+        if (tr.n == 0)
+            break;
+        next = tr.first_seq + tr.n;
+    }
+    free(buf);
+    if (lost)
+        fprintf(stderr, "lugre trace: %llu samples were no longer in the ring\n",
+                (unsigned long long)lost);
+    return CLI_EXIT_OK;
+}
+
+/* ---- watch ------------------------------------------------------------------------------ */
+
+typedef struct s_watch {
+    FILE *f;
+    int seq;
+    uint64_t got, max;
+} s_watch;
+
+static void s_on_samples(void *arg, uint32_t id, const lugre_sample *s, size_t n)
+{
+    (void)id;
+    s_watch *w = arg;
+    for (size_t i = 0; i < n && (!w->max || w->got < w->max); i++, w->got++)
+        s_row(w->f, &s[i], w->seq);
+    fflush(w->f);
+}
+
+static void s_on_gap(void *arg, uint32_t id, uint64_t from, uint64_t to, uint64_t lost)
+{
+    (void)arg;
+    fprintf(stderr, "lugre watch: session %u: gap [%llu, %llu), %llu lost\n", (unsigned)id,
+            (unsigned long long)from, (unsigned long long)to, (unsigned long long)lost);
+}
+
+static double s_now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+int cmd_watch(lugre_cli *cli, int argc, char **argv)
+{
+    uint64_t from = 0, count = 0, idle_ms = 0;
+    int seq = 0;
+    cli_opt opts[] = {
+        {"from", CLI_UINT, &from, "SEQ",
+         "start at this sequence number, read back from the ring (default: now)", 0},
+        {"count", CLI_UINT, &count, "N", "stop after this many samples", 0},
+        {"idle", CLI_UINT, &idle_ms, "MS", "stop after this long without samples", 0},
+        {"seq", CLI_FLAG, &seq, NULL, "add a first column with the sequence number", 0},
+        {NULL, 0, NULL, NULL, NULL, 0}};
+    cli_spec spec = {"lugre watch", "ID",
+                     "Follows a streaming session and prints its samples as CSV, in order; a "
+                     "gap in the stream is filled from the ring buffer (and reported on stderr).",
+                     1, 1};
+    char *pos[CLI_MAXPOS];
+    int npos;
+    uint32_t id = 0;
+    int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);
+    if (rc < 0)
+        rc = cli_session_arg(&spec, pos[0], &id);
+    if (rc < 0 && !cli->server)
+        rc = cli_usage(&spec, "needs --server: the embedded server has no sessions to watch");
+    if (rc >= 0)
+        return rc;
+    if ((rc = cli_connect(cli, "watch")) != CLI_EXIT_OK)
+        return rc;
+    const char *ep = cli_stream_endpoint(cli);
+    if (!ep) {
+        fprintf(stderr, "lugre watch: the server named no stream endpoint; give --stream EP\n");
+        return CLI_EXIT_FAIL;
+    }
+    if (!opts[0].seen) {
+        lugre_session_detail d;
+        int e = lugre_client_get(cli->client, id, &d);
+        if (e != LUGRE_OK)
+            return cli_fail(cli, "watch", "get", e);
+        from = d.counters.next_seq;
+    }
+    s_watch w = {stdout, seq, 0, count};
+    lugre_subscriber_handler h = {.samples = s_on_samples, .gap = s_on_gap, .arg = &w};
+    lugre_subscriber *sub = NULL;
+    int e = lugre_subscriber_new(&sub, ep, cli->client, &h, cli->ctx);
+    if (e == LUGRE_OK)
+        e = lugre_subscriber_add(sub, id, from);
+    if (e != LUGRE_OK) {
+        lugre_subscriber_destroy(&sub);
+        fprintf(stderr, "lugre watch: --stream '%s': %s\n", ep, lugre_strerror(e));
+        return CLI_EXIT_FAIL;
+    }
+    if (seq)
+        fputs("seq,", stdout);
+    cli_csv_trace_header(stdout);
+    if (opts[0].seen)
+        lugre_subscriber_catch_up(sub, id);
+    double last = s_now();
+    uint64_t seen = w.got;
+    while (!count || w.got < count) {
+        e = lugre_subscriber_poll(sub, 100);
+        if (e < 0) {
+            fprintf(stderr, "lugre watch: %s\n", lugre_strerror(e));
+            rc = CLI_EXIT_FAIL;
+            break;
+        }
+        if (w.got != seen) {
+            seen = w.got;
+            last = s_now();
+        } else if (idle_ms && (s_now() - last) * 1000.0 >= (double)idle_ms) {
+            break;
+        }
+    }
+    lugre_subscriber_destroy(&sub);
+    return rc;
+}

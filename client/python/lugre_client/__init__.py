@@ -1,0 +1,16 @@
+"""lugre_client: a Python client of lugred over lugre.v1 (ZeroMQ + protobuf).
+
+``Client`` sends Requests on a REQ socket with timeouts and Lazy Pirate retries and raises
+``LugreError`` for the daemon's errors; ``Subscriber`` follows the PUB trace stream with
+per-session sequence tracking and ReadTrace gap filling; ``pb`` is the generated lugre.v1 module.
+"""
+from ._pb import pb
+from .client import (DEFAULT_ENDPOINT, Client, Counters, LugreError, LugreProtocolError,
+                     LugreTimeout, make_params)
+from .subscriber import DEFAULT_STREAM_ENDPOINT, Sample, StreamStats, Subscriber, samples, topic
+
+__all__ = [
+    "pb", "Client", "Counters", "LugreError", "LugreProtocolError", "LugreTimeout", "make_params",
+    "Subscriber", "StreamStats", "Sample", "samples", "topic",
+    "DEFAULT_ENDPOINT", "DEFAULT_STREAM_ENDPOINT",
+]

@@ -1,0 +1,204 @@
+"""A SUB client of lugred's trace stream, gap-free per session.
+
+Each stream message has two frames: the topic ``s/<session id>/`` and a serialized TraceBatch.
+Samples carry sequence numbers, gap-free per session (``TraceBatch.first_seq`` is the first
+one's). The Subscriber remembers the next sequence number it expects from each session; when a
+batch starts past it (the subscription came late, or PUB dropped messages at its high-water
+mark) it asks the daemon for the missing samples with ReadTrace, and counts as ``lost`` the ones
+no longer in the session's ring buffer. Overlapping samples are dropped, so what ``poll``
+returns is each session's samples in order, each once.
+"""
+from __future__ import annotations
+
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass
+
+import zmq
+
+from ._pb import pb
+from .client import Client, LugreError, LugreTimeout
+
+DEFAULT_STREAM_ENDPOINT = "tcp://127.0.0.1:5556"
+COLUMNS = ("t", "x", "v", "z", "l", "friction", "vp", "u")
+
+
+def topic(session_id: int) -> bytes:
+    """The topic of a session's stream ("s/1/"; the slash keeps s/1 from matching s/12)."""
+    return f"s/{session_id}/".encode("ascii")
+
+
+@dataclass(frozen=True)
+class Sample:
+    """One trace sample: its sequence number and the columns of TraceBatch."""
+
+    seq: int
+    t: float
+    x: float
+    v: float
+    z: float
+    l: float  # noqa: E741 - the model's name for the spring elongation
+    friction: float
+    vp: float
+    u: float
+
+
+def samples(batch: pb.TraceBatch) -> Iterator[Sample]:
+    """The samples of a batch, in order."""
+    cols = [getattr(batch, c) for c in COLUMNS]
+    for i in range(len(batch.t)):
+        yield Sample(batch.first_seq + i, *(col[i] for col in cols))
+
+
+def _tail(batch: pb.TraceBatch, skip: int) -> pb.TraceBatch:
+    """batch without its first ``skip`` samples (events kept)."""
+    out = pb.TraceBatch()
+    out.CopyFrom(batch)
+    out.first_seq = batch.first_seq + skip
+    for c in COLUMNS:
+        del getattr(out, c)[:skip]
+    return out
+
+
+@dataclass
+class StreamStats:
+    """What the Subscriber saw of one session."""
+
+    next_seq: int | None = None  # the sequence number expected next (None: not known yet)
+    batches: int = 0             # batches received on the stream
+    samples: int = 0             # samples delivered, filled ones included
+    gaps: int = 0                # holes in the sequence seen
+    filled: int = 0              # samples fetched with ReadTrace
+    lost: int = 0                # samples neither received nor in the ring any more
+    duplicates: int = 0          # samples received twice and dropped
+
+
+class Subscriber:
+    """One SUB connection; ``client`` (optional) is used for gap filling with ReadTrace.
+
+    Without a client, gaps are only counted (as lost). Not thread-safe; the client may be the
+    one a lockstep controller steps with, in the same thread.
+    """
+
+    def __init__(self, endpoint: str = DEFAULT_STREAM_ENDPOINT, client: Client | None = None,
+                 *, context: zmq.Context | None = None) -> None:
+        self.endpoint = endpoint
+        self.client = client
+        self.stats: dict[int, StreamStats] = {}
+        self._ctx = context or zmq.Context.instance()
+        self._sock = self._ctx.socket(zmq.SUB)
+        self._sock.setsockopt(zmq.LINGER, 0)
+        self._sock.connect(endpoint)
+
+    def close(self) -> None:
+        """Closes the socket."""
+        self._sock.close(linger=0)
+
+    def __enter__(self) -> "Subscriber":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def subscribe(self, session_id: int, from_seq: int | None = None) -> None:
+        """Follows a session. With ``from_seq`` (0: from the session's first sample) the samples
+        before the first batch received are filled too; without it the stream starts with the
+        first batch that arrives."""
+        self._sock.setsockopt(zmq.SUBSCRIBE, topic(session_id))
+        st = self.stats.setdefault(session_id, StreamStats())
+        if from_seq is not None:
+            st.next_seq = from_seq
+
+    def subscribe_all(self) -> None:
+        """Follows every session ("s/")."""
+        self._sock.setsockopt(zmq.SUBSCRIBE, b"s/")
+
+    def unsubscribe(self, session_id: int) -> None:
+        """Stops following a session (its stats stay)."""
+        self._sock.setsockopt(zmq.UNSUBSCRIBE, topic(session_id))
+
+    # ---- receiving -------------------------------------------------------------------------
+
+    def poll(self, timeout_ms: int = 0) -> list[pb.TraceBatch]:
+        """Waits up to ``timeout_ms`` for a message, then takes every queued one; returns the
+        batches in order with gaps filled and overlaps removed (possibly an empty list)."""
+        out: list[pb.TraceBatch] = []
+        wait = timeout_ms
+        while self._sock.poll(wait, zmq.POLLIN):
+            wait = 0
+            frames = self._sock.recv_multipart()
+            if len(frames) != 2 or not frames[0].startswith(b"s/"):
+                continue
+            batch = pb.TraceBatch.FromString(frames[1])
+            out.extend(self._accept(batch))
+        return out
+
+    def drain(self, session_id: int, next_seq: int, timeout_ms: int = 1000) -> list[pb.TraceBatch]:
+        """Receives until the session's samples before ``next_seq`` are all in (for instance
+        ``GetReply.counters.next_seq`` after the last Step), filling what the stream has not
+        brought within ``timeout_ms`` with ReadTrace."""
+        out: list[pb.TraceBatch] = []
+        st = self.stats.setdefault(session_id, StreamStats())
+        deadline = time.monotonic() + timeout_ms / 1000
+        while st.next_seq is None or st.next_seq < next_seq:
+            left = int((deadline - time.monotonic()) * 1000)
+            if left <= 0:
+                break
+            out.extend(self.poll(min(left, 50)))
+        if st.next_seq is None:
+            st.next_seq = 0
+        out.extend(self._fill(session_id, st, next_seq))
+        return out
+
+    def _accept(self, batch: pb.TraceBatch) -> list[pb.TraceBatch]:
+        sid = batch.session_id
+        st = self.stats.setdefault(sid, StreamStats())
+        st.batches += 1
+        n = len(batch.t)
+        out: list[pb.TraceBatch] = []
+        if st.next_seq is not None and batch.first_seq > st.next_seq:
+            st.gaps += 1
+            out.extend(self._fill(sid, st, batch.first_seq))
+        if st.next_seq is not None and batch.first_seq < st.next_seq:
+            skip = st.next_seq - batch.first_seq
+            st.duplicates += min(skip, n)
+            if skip >= n:
+                return out
+            batch = _tail(batch, skip)
+        st.next_seq = batch.first_seq + len(batch.t)
+        st.samples += len(batch.t)
+        out.append(batch)
+        return out
+
+    def _fill(self, sid: int, st: StreamStats, until: int) -> list[pb.TraceBatch]:
+        """ReadTrace batches for [st.next_seq, until); advances st.next_seq to until."""
+        out: list[pb.TraceBatch] = []
+        assert st.next_seq is not None
+        while st.next_seq < until:
+            want = until - st.next_seq
+            if self.client is None:
+                st.lost += want
+                break
+            try:
+                b = self.client.read_trace(sid, st.next_seq, want).batch
+            except (LugreError, LugreTimeout):
+                st.lost += want
+                break
+            if b.first_seq > st.next_seq:  # the oldest of them have left the ring
+                st.lost += min(b.first_seq, until) - st.next_seq
+                st.next_seq = min(b.first_seq, until)
+                continue  # ask again from there with the exact count
+            n = min(len(b.t), want)
+            if n == 0:  # the daemon has no more of them
+                st.lost += want
+                break
+            if n < len(b.t):
+                b = _tail(b, 0)
+                for c in COLUMNS:
+                    del getattr(b, c)[n:]
+            st.next_seq += n
+            st.filled += n
+            st.samples += n
+            out.append(b)
+        st.next_seq = max(st.next_seq, until)
+        return out

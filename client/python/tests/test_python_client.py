@@ -1,0 +1,268 @@
+"""The Python client and the example controller against a real lugred process.
+
+Run by CTest (client/python/CMakeLists.txt) with Debian's /usr/bin/python3, with PYTHONPATH
+holding the generated lugre/v1/lugre_pb2.py and lugre_client, and LUGRED the daemon's path.
+By hand: LUGRED=build/default/server/lugred \
+  PYTHONPATH=build/default/client/python/gen:client/python \
+  /usr/bin/python3 client/python/tests/test_python_client.py -v
+"""
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+import select
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+import unittest
+from pathlib import Path
+
+from lugre_client import Client, LugreError, LugreTimeout, Subscriber, pb, samples
+
+HERE = Path(__file__).resolve().parent
+CONTROLLER = HERE.parent / "examples" / "dwell_controller.py"
+LUGRED = os.environ.get("LUGRED", "")
+
+# What the dwell controller must achieve (paper-fig4, dt 0.01 s, its default gains).
+TOL_X = 5e-3     # [m] final error and error while at rest
+REST_V = 1e-3    # [m/s] |v| over the last half of each dwell
+
+
+class Daemon:
+    """lugred as a child process on free loopback ports (it binds port "*" and says which)."""
+
+    def __init__(self, *extra: str) -> None:
+        if not LUGRED or not os.access(LUGRED, os.X_OK):
+            raise unittest.SkipTest(f"LUGRED={LUGRED!r} is not an executable lugred")
+        self.proc = subprocess.Popen(
+            [LUGRED, "--rpc", "tcp://127.0.0.1:*", "--pub", "tcp://127.0.0.1:*",
+             "--log-level", "warn", *extra],
+            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        ready, _, _ = select.select([self.proc.stdout], [], [], 20)
+        line = self.proc.stdout.readline() if ready else ""
+        fields = dict(f.split("=", 1) for f in line.split() if "=" in f)
+        if "rpc" not in fields or "pub" not in fields:
+            self.proc.kill()
+            _, err = self.proc.communicate()
+            raise RuntimeError(f"lugred did not start: stdout {line!r}, stderr {err!r}")
+        self.rpc, self.pub = fields["rpc"], fields["pub"]
+
+    def stop(self) -> int:
+        """SIGTERM, then the exit status (0: a clean stop)."""
+        self.proc.send_signal(signal.SIGTERM)
+        try:
+            _, err = self.proc.communicate(timeout=20)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            _, err = self.proc.communicate()
+        if self.proc.returncode != 0:
+            sys.stderr.write(f"lugred stderr:\n{err}\n")
+        return self.proc.returncode
+
+
+DAEMON: Daemon | None = None
+
+
+def setUpModule() -> None:
+    global DAEMON
+    DAEMON = Daemon()
+
+
+def tearDownModule() -> None:
+    if DAEMON is not None:
+        assert DAEMON.stop() == 0, "lugred did not stop cleanly on SIGTERM"
+
+
+def controller_env() -> dict[str, str]:
+    return dict(os.environ, PYTHONDONTWRITEBYTECODE="1")
+
+
+class DwellControllerTest(unittest.TestCase):
+    """The example controller, as its own process, closes the loop against lugred."""
+
+    def test_reaches_and_holds_stations(self) -> None:
+        assert DAEMON is not None
+        stations = [(1.0, 2.0), (-0.5, 1.5)]
+        with tempfile.TemporaryDirectory() as tmp:
+            trace = Path(tmp) / "trace.csv"
+            cmd = [sys.executable, str(CONTROLLER), "--server", DAEMON.rpc, "--json",
+                   "--csv", str(trace)] + [f"--station={x}:{d}" for x, d in stations]
+            run = subprocess.run(cmd, capture_output=True, text=True, timeout=120,
+                                 env=controller_env())
+            self.assertEqual(run.returncode, 0, f"controller failed:\n{run.stdout}\n{run.stderr}")
+            summary = json.loads(run.stdout)
+            with trace.open() as f:
+                rows = list(csv.DictReader(f))
+        self.assertTrue(summary["ok"])
+        self.assertEqual(len(summary["stations"]), len(stations))
+        self.assertEqual(summary["steps"], len(rows))
+        for i, ((target, dwell), st) in enumerate(zip(stations, summary["stations"])):
+            with self.subTest(station=i):
+                self.assertTrue(st["reached"])
+                self.assertLess(abs(st["error"]), TOL_X)
+                self.assertLess(st["max_error_at_rest"], TOL_X)
+                self.assertGreaterEqual(st["time_at_rest"], dwell - 1e-6)
+                self.assertGreater(st["travel_time"], 0.0)
+                # From the trace: at rest at the target over the second half of the dwell.
+                held = [r for r in rows if int(r["station"]) == i and r["holding"] == "1"]
+                self.assertGreaterEqual(len(held) * summary["dt"], dwell - 1e-6)
+                tail = held[len(held) // 2:]
+                self.assertLess(max(abs(float(r["v"])) for r in tail), REST_V)
+                self.assertLess(max(abs(float(r["x"]) - target) for r in tail), TOL_X)
+        # The control cycle is timed and reported.
+        self.assertGreater(summary["cycle_ms_median"], 0.0)
+
+    def test_no_server_is_a_clear_error(self) -> None:
+        cmd = [sys.executable, str(CONTROLLER), "--server", "tcp://127.0.0.1:9",
+               "--timeout-ms", "100"]
+        run = subprocess.run(cmd, capture_output=True, text=True, timeout=60,
+                             env=controller_env())
+        self.assertEqual(run.returncode, 3)
+        self.assertIn("no reply from tcp://127.0.0.1:9", run.stderr)
+
+    def test_bad_arguments(self) -> None:
+        run = subprocess.run([sys.executable, str(CONTROLLER), "--station", "abc"],
+                             capture_output=True, text=True, timeout=60, env=controller_env())
+        self.assertEqual(run.returncode, 2)
+        self.assertIn("station 'abc'", run.stderr)
+
+
+class ClientTest(unittest.TestCase):
+    """Typed requests and the typed errors of the daemon."""
+
+    def setUp(self) -> None:
+        assert DAEMON is not None
+        self.c = Client(DAEMON.rpc, timeout_ms=3000)
+        self.sid = self.c.create("paper-fig4").id
+
+    def tearDown(self) -> None:
+        self.c.destroy(self.sid)
+        self.c.close()
+
+    def test_hello(self) -> None:
+        h = self.c.hello()
+        self.assertEqual(h.major, 1)
+        self.assertTrue(h.server.startswith("lugred"))
+        self.assertGreater(h.limits.max_steps_per_request, 0)
+
+    def test_step_and_get(self) -> None:
+        r = self.c.step(self.sid, 0, 50, vp=2.0)
+        self.assertEqual(r.step_index, 50)
+        self.assertAlmostEqual(r.t, 0.5)
+        self.assertAlmostEqual(r.inputs.vp, 2.0)
+        self.assertEqual(self.c.set_inputs(self.sid, 0.5), 51)  # the step (index after it)
+        g = self.c.get(self.sid)
+        self.assertEqual(g.info.step_index, 50)
+        self.assertEqual(g.state.x, r.state.x)
+        self.assertAlmostEqual(self.c.step(self.sid, 50).inputs.vp, 0.5)  # from the next step on
+
+    def assertWireError(self, e: BaseException, code: int, field: str) -> None:
+        self.assertIsInstance(e, LugreError)
+        assert isinstance(e, LugreError)
+        self.assertEqual(e.code, code, str(e))
+        self.assertEqual(e.code_name, pb.ErrorCode.Name(code))
+        self.assertEqual(e.field, field, str(e))
+        self.assertTrue(e.message)
+
+    def test_step_unknown_session(self) -> None:
+        with self.assertRaises(LugreError) as ctx:
+            self.c.step(987654, 0, 1)
+        self.assertWireError(ctx.exception, pb.NOT_FOUND, "session_id")
+        self.assertEqual(ctx.exception.request, "step")
+
+    def test_nan_input_is_refused_and_nothing_moves(self) -> None:
+        with self.assertRaises(LugreError) as ctx:
+            self.c.step(self.sid, 0, 1, vp=math.nan)
+        self.assertWireError(ctx.exception, pb.INVALID_ARGUMENT, "inputs.vp")
+        with self.assertRaises(LugreError) as ctx:
+            self.c.set_inputs(self.sid, 1.0, math.inf)
+        self.assertWireError(ctx.exception, pb.INVALID_ARGUMENT, "inputs.u")
+        self.assertEqual(self.c.get(self.sid).info.step_index, 0)
+
+    def test_wrong_expected_step(self) -> None:
+        self.c.step(self.sid, 0, 3)
+        with self.assertRaises(LugreError) as ctx:
+            self.c.step(self.sid, 1, 1)
+        self.assertWireError(ctx.exception, pb.FAILED_PRECONDITION, "expected_step")
+        self.assertEqual(ctx.exception.current_step, 3)
+
+    def test_bad_create(self) -> None:
+        with self.assertRaises(LugreError) as ctx:
+            self.c.create("no-such-preset")
+        self.assertWireError(ctx.exception, pb.NOT_FOUND, "preset")
+        with self.assertRaises(LugreError) as ctx:
+            self.c.create(params={"m": -1.0})
+        self.assertWireError(ctx.exception, pb.INVALID_ARGUMENT, "params.m")
+
+    def test_timeout_without_server(self) -> None:
+        c = Client("tcp://127.0.0.1:9", timeout_ms=100, retries=2)
+        t0 = time.monotonic()
+        with self.assertRaises(LugreTimeout):
+            c.hello()
+        self.assertGreaterEqual(time.monotonic() - t0, 0.29)
+        self.assertEqual((c.counters.attempts, c.counters.retries), (3, 2))
+        c.close()
+
+
+class RetryTest(unittest.TestCase):
+    """Lazy Pirate: with replies dropped, every Step still applies exactly once."""
+
+    def test_retried_steps_apply_once(self) -> None:
+        d = Daemon("--fault-drop-replies", "0.3", "--fault-seed", "7")
+        try:
+            c = Client(d.rpc, timeout_ms=150, retries=8)
+            sid = c.create("paper-fig4").id
+            step = 0
+            for _ in range(40):
+                step = c.step(sid, step, 1, vp=1.0).step_index
+            self.assertEqual(step, 40)
+            self.assertEqual(c.get(sid).info.step_index, 40)
+            self.assertGreater(c.counters.retries, 0)
+            c.close()
+        finally:
+            self.assertEqual(d.stop(), 0)
+
+
+class SubscriberTest(unittest.TestCase):
+    """The stream, joined late: the samples before the first batch are filled by ReadTrace."""
+
+    def test_gap_free_stream_equals_steps(self) -> None:
+        assert DAEMON is not None
+        c = Client(DAEMON.rpc)
+        info = c.create("paper-fig4", stream=True, batch_samples=8)
+        seen: list[tuple[float, float, float]] = []  # (t, x, v) from the StepReplies
+        step = 0
+        for _ in range(30):  # before anyone subscribes: only the ring keeps these
+            r = c.step(info.id, step, 1, vp=2.0)
+            step = r.step_index
+            seen.append((r.t, r.state.x, r.state.v))
+        with Subscriber(DAEMON.pub, c) as sub:
+            sub.subscribe(info.id, from_seq=0)
+            got = []
+            for _ in range(120):
+                r = c.step(info.id, step, 1, vp=2.0)
+                step = r.step_index
+                seen.append((r.t, r.state.x, r.state.v))
+                got += sub.poll(0)
+            next_seq = c.get(info.id).counters.next_seq
+            got += sub.drain(info.id, next_seq, timeout_ms=2000)
+            st = sub.stats[info.id]
+        c.destroy(info.id)
+        c.close()
+        rows = [s for b in got for s in samples(b)]
+        self.assertEqual(next_seq, len(seen))
+        self.assertEqual([s.seq for s in rows], list(range(len(seen))))
+        self.assertEqual([(s.t, s.x, s.v) for s in rows], seen)
+        self.assertGreater(st.batches, 0)
+        self.assertGreaterEqual(st.gaps, 1)
+        self.assertGreaterEqual(st.filled, 30)
+        self.assertEqual(st.lost, 0)
+        self.assertEqual(st.next_seq, len(seen))
+
+
+if __name__ == "__main__":
+    unittest.main()

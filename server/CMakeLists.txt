@@ -1,0 +1,26 @@
+# The daemon as a library (embeddable: the lugre CLI serves inproc with it) and lugred.
+add_library(lugre_server STATIC
+  log.c
+  arena.c
+  config.c
+  codec.c
+  ring.c
+  stream.c
+  session.c
+  registry.c
+  snapshot.c
+  service.c
+  dispatch.c
+  handlers_session.c
+  handlers_sim.c
+  handlers_data.c
+  server.c)
+target_include_directories(lugre_server
+  PUBLIC ${PROJECT_SOURCE_DIR}/include
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(lugre_server PUBLIC lugre_sim lugre_proto PkgConfig::ZMQ PkgConfig::SODIUM)
+set_target_properties(lugre_server PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+add_executable(lugred main.c)
+target_include_directories(lugred PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(lugred PRIVATE lugre_server)

@@ -1,0 +1,357 @@
+/* config.c: the option table and everything generated from it. Precedence: defaults, then
+ * environment variables, then flags. Nothing here is global: the table is const data. */
+#include <errno.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "config.h"
+#include "log.h"
+
+#define OFF(member)                                                                                \
+    offsetof(lugre_server_config, member), sizeof(((lugre_server_config *)0)->member)
+#define NONE 0, 0
+
+static const lugre_option s_options[] = {
+    {"rpc", LUGRE_OPT_STR, OFF(rpc_endpoint), "tcp://127.0.0.1:5555", 0, 0, "LUGRED_RPC",
+     "ENDPOINT", "request (ROUTER) endpoint to bind (\"tcp://127.0.0.1:*\": a free port)", 0},
+    {"pub", LUGRE_OPT_STR, OFF(pub_endpoint), "tcp://127.0.0.1:5556", 0, 0, "LUGRED_PUB",
+     "ENDPOINT", "trace stream (PUB) endpoint to bind", 0},
+    {"log-level", LUGRE_OPT_LEVEL, OFF(log_level), "info", 0, 0, "LUGRED_LOG_LEVEL", "LEVEL",
+     "error, warn, info or debug; logs go to stderr", 0},
+    {"max-message-bytes", LUGRE_OPT_U32, OFF(max_message_bytes), "1048576", 256, 1 << 30,
+     "LUGRED_MAX_MESSAGE_BYTES", "N",
+     "largest request; bigger ones get RESOURCE_EXHAUSTED, and past twice this libzmq drops "
+     "the connection (ZMQ_MAXMSGSIZE)",
+     0},
+    {"max-sessions", LUGRE_OPT_U32, OFF(max_sessions), "100000", 1, 10000000, "LUGRED_MAX_SESSIONS",
+     "N", "sessions held at once, in all", 0},
+    {"max-sessions-per-client", LUGRE_OPT_U32, OFF(max_sessions_per_client), "20000", 1, 10000000,
+     "LUGRED_MAX_SESSIONS_PER_CLIENT", "N",
+     "sessions one client may hold; a client is its ROUTER routing id (per connection, or "
+     "the name a client sets with ZMQ_ROUTING_ID), later its CURVE key",
+     0},
+    {"max-steps-per-request", LUGRE_OPT_U32, OFF(max_steps_per_request), "100000", 1, 1000000000,
+     "LUGRED_MAX_STEPS_PER_REQUEST", "N", "bound on Step.count", 0},
+    {"max-samples-per-batch", LUGRE_OPT_U32, OFF(max_samples_per_batch), "4096", 1, 1 << 20,
+     "LUGRED_MAX_SAMPLES_PER_BATCH", "N",
+     "bound on samples in a TraceBatch or ReadTrace reply and on events in a StepReply", 0},
+    {"batch-samples", LUGRE_OPT_U32, OFF(default_batch_samples), "256", 1, 1 << 20,
+     "LUGRED_BATCH_SAMPLES", "N", "samples per TraceBatch when a session does not say", 0},
+    {"ring-capacity", LUGRE_OPT_U32, OFF(default_ring_capacity), "65536", 1, 1 << 28,
+     "LUGRED_RING_CAPACITY", "N",
+     "trace samples kept per streaming session for ReadTrace (76 bytes each)", 0},
+    {"max-ring-capacity", LUGRE_OPT_U32, OFF(max_ring_capacity), "4194304", 1, 1 << 28,
+     "LUGRED_MAX_RING_CAPACITY", "N", "largest ring a session may ask for", 0},
+    {"idle-timeout", LUGRE_OPT_U32, OFF(default_idle_timeout_s), "0", 0, 100000000,
+     "LUGRED_IDLE_TIMEOUT", "SECONDS",
+     "sessions unused this long are destroyed (0: never) unless Create says otherwise", 0},
+    {"run-slice-ms", LUGRE_OPT_F64, OFF(run_slice_ms), "5", 0.05, 1000, "LUGRED_RUN_SLICE_MS", "MS",
+     "simulation work per loop turn for Run and real-time sessions (bounds latency)", 0},
+    {"pub-hwm", LUGRE_OPT_U32, OFF(pub_hwm), "10000", 1, 10000000, "LUGRED_PUB_HWM", "N",
+     "trace messages queued per subscriber before PUB drops (ZMQ_SNDHWM)", 0},
+    {"fault-drop-replies", LUGRE_OPT_F64, OFF(fault_drop_replies), "0", 0, 1, NULL, "FRACTION",
+     "TEST ONLY: never send this fraction of replies (exercises client retries)", 1},
+    {"fault-delay-ms", LUGRE_OPT_U32, OFF(fault_delay_ms), "0", 0, 60000, NULL, "N",
+     "TEST ONLY: hold every reply this long before sending it", 1},
+    {"fault-seed", LUGRE_OPT_U32, OFF(fault_seed), "1", 0, 4294967295.0, NULL, "N",
+     "TEST ONLY: seed of the reply-drop draw", 1},
+    {"help", LUGRE_OPT_ACTION, NONE, NULL, 0, 0, NULL, NULL, "print this help and exit", 0},
+    {"help-params", LUGRE_OPT_ACTION, NONE, NULL, 0, 0, NULL, NULL,
+     "print the model parameter table and exit", 0},
+    {"version", LUGRE_OPT_ACTION, NONE, NULL, 0, 0, NULL, NULL, "print the version and exit", 0},
+};
+
+#undef OFF
+#undef NONE
+
+#define NOPTIONS (sizeof s_options / sizeof s_options[0])
+
+const lugre_option *lugre_options(size_t *count)
+{
+    if (count)
+        *count = NOPTIONS;
+    return s_options;
+}
+
+const lugre_option *lugre_option_find(const char *name)
+{
+    for (size_t i = 0; name && i < NOPTIONS; i++)
+        if (strcmp(s_options[i].name, name) == 0)
+            return &s_options[i];
+    return NULL;
+}
+
+int lugre_option_set(lugre_server_config *c, const lugre_option *o, const char *text, char *err,
+                     size_t errlen)
+{
+    char *base = (char *)c + o->offset;
+    if (!text)
+        text = "";
+    switch (o->type) {
+    case LUGRE_OPT_STR: {
+        size_t n = strlen(text);
+        if (n == 0 || n >= o->size) {
+            snprintf(err, errlen, "--%s: must be 1 to %zu characters", o->name, o->size - 1);
+            return LUGRE_EINVAL;
+        }
+        memcpy(base, text, n + 1);
+        return LUGRE_OK;
+    }
+    case LUGRE_OPT_LEVEL: {
+        lugre_log_level lv;
+        if (lugre_log_level_parse(text, &lv) != 0) {
+            snprintf(err, errlen, "--%s: '%s' is not one of error, warn, info, debug", o->name,
+                     text);
+            return LUGRE_EINVAL;
+        }
+        memcpy(base, &lv, sizeof lv);
+        return LUGRE_OK;
+    }
+    case LUGRE_OPT_U32:
+    case LUGRE_OPT_F64: {
+        char *end = NULL;
+        errno = 0;
+        double v = strtod(text, &end);
+        if (end == text || *end != '\0' || errno == ERANGE || !isfinite(v)) {
+            snprintf(err, errlen, "--%s: '%s' is not a number", o->name, text);
+            return LUGRE_EINVAL;
+        }
+        if (o->type == LUGRE_OPT_U32 && v != floor(v)) {
+            snprintf(err, errlen, "--%s: '%s' is not a whole number", o->name, text);
+            return LUGRE_EINVAL;
+        }
+        if (v < o->min || v > o->max) {
+            snprintf(err, errlen, "--%s: %s is out of range [%.15g, %.15g]", o->name, text, o->min,
+                     o->max);
+            return LUGRE_EINVAL;
+        }
+        if (o->type == LUGRE_OPT_U32) {
+            uint32_t u = (uint32_t)v;
+            memcpy(base, &u, sizeof u);
+        } else {
+            memcpy(base, &v, sizeof v);
+        }
+        return LUGRE_OK;
+    }
+    case LUGRE_OPT_ACTION:
+        break;
+    }
+    snprintf(err, errlen, "--%s takes no value", o->name);
+    return LUGRE_EINVAL;
+}
+
+void lugre_server_config_default(lugre_server_config *c)
+{
+    memset(c, 0, sizeof *c);
+    char err[160];
+    for (size_t i = 0; i < NOPTIONS; i++)
+        if (s_options[i].def)
+            (void)lugre_option_set(c, &s_options[i], s_options[i].def, err, sizeof err);
+}
+
+static const char *s_env_lookup(char *const *envp, const char *name)
+{
+    size_t n = strlen(name);
+    for (; envp && *envp; envp++)
+        if (strncmp(*envp, name, n) == 0 && (*envp)[n] == '=')
+            return *envp + n + 1;
+    return NULL;
+}
+
+static int s_action_of(const char *name)
+{
+    return strcmp(name, "help") == 0          ? LUGRE_CONFIG_HELP
+           : strcmp(name, "help-params") == 0 ? LUGRE_CONFIG_HELP_PARAMS
+                                              : LUGRE_CONFIG_VERSION;
+}
+
+int lugre_config_parse(lugre_server_config *c, int argc, char *const *argv, char *const *envp,
+                       lugre_config_action *action, char *err, size_t errlen)
+{
+    lugre_server_config_default(c);
+    *action = LUGRE_CONFIG_RUN;
+    for (size_t i = 0; i < NOPTIONS; i++) {
+        const char *v = s_options[i].env ? s_env_lookup(envp, s_options[i].env) : NULL;
+        if (!v)
+            continue;
+        int rc = lugre_option_set(c, &s_options[i], v, err, errlen);
+        if (rc != LUGRE_OK) {
+            size_t n = strlen(err);
+            snprintf(err + n, n < errlen ? errlen - n : 0, " (from %s)", s_options[i].env);
+            return rc;
+        }
+    }
+    for (int i = 1; i < argc; i++) {
+        const char *arg = argv[i];
+        if (strncmp(arg, "--", 2) != 0) {
+            snprintf(err, errlen, "'%s': expected an option (see --help)", arg);
+            return LUGRE_EINVAL;
+        }
+        char name[64];
+        const char *eq = strchr(arg + 2, '=');
+        size_t n = eq ? (size_t)(eq - arg - 2) : strlen(arg + 2);
+        if (n >= sizeof name)
+            n = sizeof name - 1;
+        memcpy(name, arg + 2, n);
+        name[n] = '\0';
+        const lugre_option *o = lugre_option_find(name);
+        if (!o) {
+            snprintf(err, errlen, "--%s: unknown option (see --help)", name);
+            return LUGRE_EINVAL;
+        }
+        if (o->type == LUGRE_OPT_ACTION) {
+            if (eq) {
+                snprintf(err, errlen, "--%s takes no value", name);
+                return LUGRE_EINVAL;
+            }
+            *action = (lugre_config_action)s_action_of(name);
+            continue;
+        }
+        const char *value = eq ? eq + 1 : NULL;
+        if (!value) {
+            if (i + 1 >= argc) {
+                snprintf(err, errlen, "--%s needs a value (%s)", name, o->metavar);
+                return LUGRE_EINVAL;
+            }
+            value = argv[++i];
+        }
+        int rc = lugre_option_set(c, o, value, err, errlen);
+        if (rc != LUGRE_OK)
+            return rc;
+    }
+    return lugre_config_validate(c, err, errlen);
+}
+
+int lugre_config_validate(const lugre_server_config *c, char *err, size_t errlen)
+{
+    if (!c->rpc_endpoint[0] || !c->pub_endpoint[0]) {
+        snprintf(err, errlen, "--rpc and --pub must both be set");
+        return LUGRE_EINVAL;
+    }
+    if (strcmp(c->rpc_endpoint, c->pub_endpoint) == 0 && !strchr(c->rpc_endpoint, '*')) {
+        snprintf(err, errlen, "--rpc and --pub must differ (%s)", c->rpc_endpoint);
+        return LUGRE_EINVAL;
+    }
+    if (c->default_batch_samples > c->max_samples_per_batch) {
+        snprintf(err, errlen, "--batch-samples %u exceeds --max-samples-per-batch %u",
+                 c->default_batch_samples, c->max_samples_per_batch);
+        return LUGRE_EINVAL;
+    }
+    if (c->default_ring_capacity > c->max_ring_capacity) {
+        snprintf(err, errlen, "--ring-capacity %u exceeds --max-ring-capacity %u",
+                 c->default_ring_capacity, c->max_ring_capacity);
+        return LUGRE_EINVAL;
+    }
+    /* the same bounds the table gives, for configs built in code (embedding) */
+    for (size_t i = 0; i < NOPTIONS; i++) {
+        const lugre_option *o = &s_options[i];
+        const char *base = (const char *)c + o->offset;
+        double v;
+        if (o->type == LUGRE_OPT_U32) {
+            uint32_t u;
+            memcpy(&u, base, sizeof u);
+            v = u;
+        } else if (o->type == LUGRE_OPT_F64) {
+            memcpy(&v, base, sizeof v);
+        } else {
+            continue;
+        }
+        if (!(v >= o->min && v <= o->max)) {
+            snprintf(err, errlen, "%s = %.15g is out of range [%.15g, %.15g]", o->name, v, o->min,
+                     o->max);
+            return LUGRE_EINVAL;
+        }
+    }
+    if (c->log_level < LUGRE_LOG_ERROR || c->log_level > LUGRE_LOG_DEBUG) {
+        snprintf(err, errlen, "log-level %d is not a level", (int)c->log_level);
+        return LUGRE_EINVAL;
+    }
+    return LUGRE_OK;
+}
+
+/* snprintf into buf at *used, tracking the total length needed like snprintf does. */
+static void s_add(char *buf, size_t len, size_t *used, int *total, const char *fmt, ...)
+    __attribute__((format(printf, 5, 6)));
+
+static void s_add(char *buf, size_t len, size_t *used, int *total, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    int n = vsnprintf(buf ? buf + *used : NULL, buf && *used < len ? len - *used : 0, fmt, ap);
+    va_end(ap);
+    if (n < 0)
+        return;
+    *total += n;
+    *used = (size_t)*total < len ? (size_t)*total : len;
+}
+
+static void s_help_section(char *buf, size_t len, size_t *used, int *total, int test_only)
+{
+    for (size_t i = 0; i < NOPTIONS; i++) {
+        const lugre_option *o = &s_options[i];
+        if (o->test_only != test_only)
+            continue;
+        char flag[64];
+        snprintf(flag, sizeof flag, "--%s%s%s", o->name, o->metavar ? " " : "",
+                 o->metavar ? o->metavar : "");
+        /* the doc wrapped at spaces to fit 100 columns */
+        const char *d = o->doc;
+        const char *col = flag;
+        while (*d) {
+            size_t n = strlen(d);
+            if (n > 64) {
+                n = 64;
+                while (n > 0 && d[n] != ' ')
+                    n--;
+                if (n == 0)
+                    n = 64;
+            }
+            s_add(buf, len, used, total, "  %-32s %.*s\n", col, (int)n, d);
+            col = "";
+            d += n;
+            while (*d == ' ')
+                d++;
+        }
+        if (o->def || o->env) {
+            char bounds[64] = "", meta[160];
+            if (o->type == LUGRE_OPT_U32 || o->type == LUGRE_OPT_F64)
+                snprintf(bounds, sizeof bounds, ", range [%.10g, %.10g]", o->min, o->max);
+            snprintf(meta, sizeof meta, "(default %s%s)", o->def ? o->def : "-", bounds);
+            if (o->env && strlen(meta) + strlen(o->env) + 6 <= 64)
+                snprintf(meta + strlen(meta) - 1, sizeof meta - strlen(meta) + 1, ", env %s)",
+                         o->env);
+            else if (o->env) { /* too long for one line: the variable goes below */
+                s_add(buf, len, used, total, "  %-32s %s\n", "", meta);
+                snprintf(meta, sizeof meta, "(env %s)", o->env);
+            }
+            s_add(buf, len, used, total, "  %-32s %s\n", "", meta);
+        }
+    }
+}
+
+int lugre_config_help(char *buf, size_t len, const char *prog)
+{
+    size_t used = 0;
+    int total = 0;
+    if (buf && len)
+        buf[0] = '\0';
+    s_add(buf, len, &used, &total,
+          "Usage: %s [OPTION]...\n"
+          "The LuGre stick-slip simulation daemon: lugre.v1 requests on a ZeroMQ ROUTER socket,\n"
+          "trace batches on a PUB socket (see proto/lugre/v1/lugre.proto).\n"
+          "Options (flags override environment variables, which override defaults):\n",
+          prog ? prog : "lugred");
+    s_help_section(buf, len, &used, &total, 0);
+    s_add(buf, len, &used, &total,
+          "Test-only options (fault injection; never use them in production):\n");
+    s_help_section(buf, len, &used, &total, 1);
+    s_add(buf, len, &used, &total,
+          "Once both sockets are bound, lugred prints one line on stdout:\n"
+          "  rpc=ENDPOINT pub=ENDPOINT\n"
+          "with the ports actually bound. SIGINT and SIGTERM stop it cleanly (exit status 0).\n");
+    return total;
+}

@@ -1,0 +1,243 @@
+/* handlers_data.c: Snapshot, Restore (into the same session or a new one: fork), ReadTrace,
+ * Linearize. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "handlers.h"
+#include "snapshot.h"
+
+static int s_nomem(lugre_call *call)
+{
+    return lugre_reply_fail(call->rb, LUGRE_ENOMEM, NULL, "out of memory building the reply");
+}
+
+/* ---- Snapshot, Restore ------------------------------------------------------------------ */
+
+int h_snapshot(lugre_service *svc, lugre_call *call)
+{
+    (void)svc;
+    const lugre_session *s = call->session;
+    lugre_sim_saved sv;
+    lugre_sim_save(s->sim, &sv);
+    lugre_snapshot_meta m;
+    memset(&m, 0, sizeof m);
+    m.source_id = s->id;
+    m.mode = (uint32_t)s->mode;
+    m.rt_factor = s->rt_factor;
+    m.shared = s->shared != 0;
+    m.idle_timeout_s = s->idle_timeout_s;
+    m.stream_enabled = s->stream != NULL;
+    m.decimation = s->decimation;
+    m.batch = s->batch;
+    m.ring_capacity = s->ring ? s->ring->cap : 0;
+    m.steps = s->steps;
+    snprintf(m.label, sizeof m.label, "%s", s->label);
+    snprintf(m.preset, sizeof m.preset, "%s", s->preset);
+    uint8_t *blob = NULL;
+    size_t len = 0;
+    int rc = lugre_snapshot_encode(&sv, &m, &blob, &len);
+    if (rc != LUGRE_OK)
+        return lugre_reply_fail(call->rb, rc, NULL, "snapshot: %s", lugre_strerror(rc));
+    Lugre__V1__SnapshotReply *r = LUGRE_ARENA_NEW(call->arena, Lugre__V1__SnapshotReply);
+    uint8_t *copy = lugre_arena_alloc(call->arena, len);
+    if (!r || !copy) {
+        free(blob);
+        return s_nomem(call);
+    }
+    memcpy(copy, blob, len);
+    free(blob);
+    lugre__v1__snapshot_reply__init(r);
+    r->snapshot.data = copy;
+    r->snapshot.len = len;
+    r->format_version = LUGRE_SNAPSHOT_FORMAT;
+    r->step_index = sv.step_index;
+    call->rb->reply.body_case = LUGRE__V1__REPLY__BODY_SNAPSHOT;
+    call->rb->reply.snapshot = r;
+    return LUGRE_OK;
+}
+
+/* Session options of a fork from the snapshot's metadata, held to this daemon's limits. */
+static int s_fork_opts(lugre_service *svc, lugre_call *call, const lugre_snapshot_meta *m,
+                       const char *label, lugre_session_opts *so)
+{
+    const lugre_server_config *c = &svc->cfg;
+    memset(so, 0, sizeof *so);
+    so->label = label && label[0] ? label : m->label;
+    if (strlen(so->label) > LUGRE_SNAPSHOT_MAX_LABEL)
+        return lugre_reply_fail(call->rb, LUGRE_EINVAL, "label", "label longer than %u bytes",
+                                LUGRE_SNAPSHOT_MAX_LABEL);
+    so->preset = m->preset;
+    so->mode = m->mode ? LUGRE_SESSION_REALTIME : LUGRE_SESSION_LOCKSTEP;
+    so->rt_factor = m->rt_factor;
+    so->shared = (int)m->shared;
+    so->idle_timeout_s = m->idle_timeout_s;
+    so->stream_enabled = (int)m->stream_enabled;
+    so->decimation = m->decimation;
+    so->batch = m->batch < c->max_samples_per_batch ? m->batch : c->max_samples_per_batch;
+    if (m->ring_capacity > c->max_ring_capacity)
+        return lugre_reply_fail(call->rb, LUGRE_ELIMIT, "snapshot",
+                                "the snapshot's ring_capacity %u exceeds max_ring_capacity %u",
+                                m->ring_capacity, c->max_ring_capacity);
+    so->ring_capacity = m->ring_capacity;
+    if (so->stream_enabled && so->ring_capacity < so->batch)
+        so->ring_capacity = so->batch;
+    return LUGRE_OK;
+}
+
+int h_restore(lugre_service *svc, lugre_call *call)
+{
+    const Lugre__V1__Restore *r = call->req->restore;
+    char err[256];
+    lugre_sim_saved sv;
+    lugre_snapshot_meta m;
+    int rc = lugre_snapshot_decode(r->snapshot.data, r->snapshot.len, &sv, &m, err, sizeof err);
+    if (rc != LUGRE_OK)
+        return lugre_reply_fail(call->rb, rc, "snapshot", "%s", err);
+    lugre_session *s = call->session;
+    if (!s) { /* fork: a new session */
+        lugre_session_opts so;
+        if ((rc = s_fork_opts(svc, call, &m, r->label, &so)) != LUGRE_OK)
+            return rc;
+        if ((rc = lugre_h_new_session(svc, call, &sv.model, &sv.opts, &so, &sv, &s)) != LUGRE_OK)
+            return rc;
+        LOG_DEBUG(svc->log, "session %u restored from a snapshot of session %u at step %llu", s->id,
+                  m.source_id, (unsigned long long)sv.step_index);
+        call->session = s;
+        return lugre_h_session_reply(call, s, LUGRE__V1__REPLY__BODY_RESTORE);
+    }
+    /* in place: build the new simulator apart, swap only when everything checked out */
+    lugre_sim *sim = NULL;
+    rc = lugre_sim_new(&sim, &sv.model, &sv.opts, err, sizeof err);
+    if (rc == LUGRE_OK)
+        rc = lugre_sim_restore(sim, &sv, err, sizeof err);
+    if (rc != LUGRE_OK) {
+        lugre_sim_destroy(&sim);
+        return lugre_reply_fail(call->rb, LUGRE_EINVAL, "snapshot", "snapshot: %s", err);
+    }
+    lugre_session_flush(s, &svc->sink);
+    if (s->run == LUGRE_RUN_UNTIL)
+        lugre_service_set_running(svc, s, LUGRE_RUN_NONE, UINT64_MAX);
+    lugre_session_replace_sim(s, &sim);
+    if (s->run == LUGRE_RUN_REALTIME) /* the clock restarts from the restored step */
+        lugre_service_set_running(svc, s, LUGRE_RUN_REALTIME, s->run_target);
+    LOG_DEBUG(svc->log, "session %u restored in place to step %llu", s->id,
+              (unsigned long long)sv.step_index);
+    return lugre_h_session_reply(call, s, LUGRE__V1__REPLY__BODY_RESTORE);
+}
+
+/* ---- ReadTrace -------------------------------------------------------------------------- */
+
+int h_read_trace(lugre_service *svc, lugre_call *call)
+{
+    const lugre_session *s = call->session;
+    const Lugre__V1__ReadTrace *rt = call->req->read_trace;
+    if (!s->ring)
+        return lugre_reply_fail(call->rb, LUGRE_ESTATE, "session_id",
+                                "session %u keeps no trace (Create it with stream.enabled or "
+                                "ring_capacity)",
+                                s->id);
+    if (rt->from_seq > s->ring->next_seq)
+        return lugre_reply_fail(
+            call->rb, LUGRE_EINVAL, "from_seq", "from_seq %llu is beyond next_seq %llu",
+            (unsigned long long)rt->from_seq, (unsigned long long)s->ring->next_seq);
+    size_t max = svc->cfg.max_samples_per_batch;
+    if (rt->max_samples && rt->max_samples < max)
+        max = rt->max_samples;
+    Lugre__V1__ReadTraceReply *r = LUGRE_ARENA_NEW(call->arena, Lugre__V1__ReadTraceReply);
+    Lugre__V1__TraceBatch *tb = LUGRE_ARENA_NEW(call->arena, Lugre__V1__TraceBatch);
+    if (!r || !tb)
+        return s_nomem(call);
+    lugre__v1__read_trace_reply__init(r);
+    if (lugre_stream_read(s->ring, s->id, rt->from_seq, max, tb, call->arena) != LUGRE_OK)
+        return s_nomem(call);
+    if (tb->n_t == 0) {
+        tb->step_index = lugre_sim_step_index(s->sim);
+        tb->config_version = lugre_sim_config_version(s->sim);
+    }
+    r->batch = tb;
+    r->oldest_seq = lugre_ring_oldest(s->ring);
+    r->next_seq = s->ring->next_seq;
+    call->rb->reply.body_case = LUGRE__V1__REPLY__BODY_READ_TRACE;
+    call->rb->reply.read_trace = r;
+    return LUGRE_OK;
+}
+
+/* ---- Linearize -------------------------------------------------------------------------- */
+
+int h_linearize(lugre_service *svc, lugre_call *call)
+{
+    (void)svc;
+    const Lugre__V1__Linearize *q = call->req->linearize;
+    const lugre_session *s = call->session;
+    char err[256], field[96];
+    lugre_params p;
+    lugre_inputs in;
+    lugre_state st;
+    if (s) {
+        if ((q->preset && q->preset[0]) || q->n_params)
+            return lugre_reply_fail(call->rb, LUGRE_EINVAL, "preset",
+                                    "give a session_id or a preset with params, not both");
+        p = *lugre_sim_params(s->sim);
+        in = *lugre_sim_inputs(s->sim);
+        lugre_sim_state(s->sim, &st);
+    } else {
+        lugre_model m;
+        const char *preset = q->preset && q->preset[0] ? q->preset : "paper-fig4";
+        int rc = lugre_model_preset(&m, preset, err, sizeof err);
+        if (rc != LUGRE_OK)
+            return lugre_reply_fail(call->rb, rc, "preset", "%s", err);
+        rc = lugre_pb_apply_params(&m, q->params, q->n_params, LUGRE_PATCH_ALL, field, sizeof field,
+                                   err, sizeof err);
+        if (rc != LUGRE_OK)
+            return lugre_reply_fail(call->rb, rc, field, "%s", err);
+        p = m.p;
+        in = m.in;
+        st = m.x0;
+    }
+    if (q->at_state) {
+        if (!q->state)
+            return lugre_reply_fail(call->rb, LUGRE_EINVAL, "state", "at_state without a state");
+        int rc = lugre_pb_to_state(q->state, &st, "state.", field, sizeof field, err, sizeof err);
+        if (rc != LUGRE_OK)
+            return lugre_reply_fail(call->rb, rc, field, "%s", err);
+    }
+    double y[LUGRE_NSTATE], J[LUGRE_NSTATE][LUGRE_NSTATE], c[4];
+    lugre_complex ev[LUGRE_NSTATE];
+    lugre_state_to_array(&st, y);
+    lugre_plant_jac(&p, &in, y, J);
+    int rc = lugre_eigenvalues(&p, &in, &st, ev);
+    if (rc != LUGRE_OK)
+        return lugre_reply_fail(call->rb, rc, "state", "eigenvalues: %s", lugre_strerror(rc));
+    lugre_charpoly_origin(&p, c);
+    lugre_arena *a = call->arena;
+    Lugre__V1__LinearizeReply *r = LUGRE_ARENA_NEW(a, Lugre__V1__LinearizeReply);
+    double *jac = lugre_arena_calloc(a, LUGRE_NSTATE * LUGRE_NSTATE, sizeof *jac);
+    double *poly = lugre_arena_calloc(a, 4, sizeof *poly);
+    Lugre__V1__Complex *cx = lugre_arena_calloc(a, LUGRE_NSTATE, sizeof *cx);
+    Lugre__V1__Complex **cxp = lugre_arena_calloc(a, LUGRE_NSTATE, sizeof *cxp);
+    if (!r || !jac || !poly || !cx || !cxp)
+        return s_nomem(call);
+    lugre__v1__linearize_reply__init(r);
+    memcpy(jac, J, sizeof J);
+    memcpy(poly, c, sizeof c);
+    for (int i = 0; i < LUGRE_NSTATE; i++) {
+        lugre__v1__complex__init(&cx[i]);
+        cx[i].re = ev[i].re;
+        cx[i].im = ev[i].im;
+        cxp[i] = &cx[i];
+    }
+    r->n_jacobian = LUGRE_NSTATE * LUGRE_NSTATE;
+    r->jacobian = jac;
+    r->n_eigenvalues = LUGRE_NSTATE;
+    r->eigenvalues = cxp;
+    r->n_characteristic_polynomial = 4;
+    r->characteristic_polynomial = poly;
+    r->critical_damping = lugre_critical_damping(&p);
+    if (!(r->state = lugre_pb_state(a, &st)))
+        return s_nomem(call);
+    call->rb->reply.body_case = LUGRE__V1__REPLY__BODY_LINEARIZE;
+    call->rb->reply.linearize = r;
+    return LUGRE_OK;
+}

@@ -1,0 +1,267 @@
+/* handlers_sim.c: Configure, SetInputs, Step (exactly-once), Run, Reset. */
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "handlers.h"
+
+static int s_nomem(lugre_call *call)
+{
+    return lugre_reply_fail(call->rb, LUGRE_ENOMEM, NULL, "out of memory building the reply");
+}
+
+/* ---- Configure, SetInputs --------------------------------------------------------------- */
+
+int h_configure(lugre_service *svc, lugre_call *call)
+{
+    (void)svc;
+    lugre_session *s = call->session;
+    const Lugre__V1__Configure *c = call->req->configure;
+    char err[256], field[96];
+    if (c->n_params == 0)
+        return lugre_reply_fail(call->rb, LUGRE_EINVAL, "params", "an empty patch changes nothing");
+    /* patch on top of what the next step will use: a pending patch replaces the model's */
+    lugre_sim_saved sv;
+    lugre_sim_save(s->sim, &sv);
+    lugre_model m = sv.model;
+    if (sv.has_pending)
+        m.p = sv.pending;
+    int rc = lugre_pb_apply_params(&m, c->params, c->n_params, LUGRE_PATCH_PARAMS, field,
+                                   sizeof field, err, sizeof err);
+    if (rc != LUGRE_OK)
+        return lugre_reply_fail(call->rb, rc, field, "%s", err);
+    uint32_t version = 0;
+    rc = lugre_sim_configure(s->sim, &m.p, &version, err, sizeof err);
+    if (rc != LUGRE_OK)
+        return lugre_reply_fail(call->rb, rc, "params", "%s", err);
+    Lugre__V1__ConfigureReply *r = LUGRE_ARENA_NEW(call->arena, Lugre__V1__ConfigureReply);
+    if (!r)
+        return s_nomem(call);
+    lugre__v1__configure_reply__init(r);
+    r->config_version = version;
+    r->effective_step = lugre_sim_step_index(s->sim) + 1;
+    call->rb->reply.body_case = LUGRE__V1__REPLY__BODY_CONFIGURE;
+    call->rb->reply.configure = r;
+    return LUGRE_OK;
+}
+
+static int s_set_inputs(lugre_call *call, lugre_session *s, const Lugre__V1__Inputs *pb)
+{
+    char err[256], field[96];
+    if (!pb)
+        return lugre_reply_fail(call->rb, LUGRE_EINVAL, "inputs", "inputs are not set");
+    lugre_inputs in;
+    int rc = lugre_pb_to_inputs(pb, &in, "inputs.", field, sizeof field, err, sizeof err);
+    if (rc == LUGRE_OK)
+        rc = lugre_sim_set_inputs(s->sim, &in, err, sizeof err);
+    if (rc != LUGRE_OK)
+        return lugre_reply_fail(call->rb, rc, field[0] ? field : "inputs", "%s", err);
+    return LUGRE_OK;
+}
+
+int h_set_inputs(lugre_service *svc, lugre_call *call)
+{
+    (void)svc;
+    lugre_session *s = call->session;
+    int rc = s_set_inputs(call, s, call->req->set_inputs->inputs);
+    if (rc != LUGRE_OK)
+        return rc;
+    Lugre__V1__SetInputsReply *r = LUGRE_ARENA_NEW(call->arena, Lugre__V1__SetInputsReply);
+    if (!r)
+        return s_nomem(call);
+    lugre__v1__set_inputs_reply__init(r);
+    r->effective_step = lugre_sim_step_index(s->sim) + 1;
+    call->rb->reply.body_case = LUGRE__V1__REPLY__BODY_SET_INPUTS;
+    call->rb->reply.set_inputs = r;
+    return LUGRE_OK;
+}
+
+/* ---- Step ------------------------------------------------------------------------------- */
+
+typedef struct s_events {
+    Lugre__V1__Event **v;
+    size_t n, cap;
+    uint32_t dropped;
+} s_events;
+
+static void s_collect(lugre_arena *a, s_events *ev, const lugre_step_out *out, size_t limit)
+{
+    ev->dropped += out->events_dropped;
+    for (unsigned i = 0; i < out->n_events; i++) {
+        if (!ev->v && limit) {
+            ev->cap = limit;
+            ev->v = lugre_arena_calloc(a, ev->cap, sizeof *ev->v);
+        }
+        Lugre__V1__Event *e =
+            ev->v && ev->n < ev->cap ? lugre_pb_event(a, &out->events[i], out->step_index) : NULL;
+        if (e)
+            ev->v[ev->n++] = e;
+        else
+            ev->dropped++;
+    }
+}
+
+int h_step(lugre_service *svc, lugre_call *call)
+{
+    lugre_session *s = call->session;
+    const Lugre__V1__Step *st = call->req->step;
+    uint64_t rid = call->req->request_id;
+    /* a retry of the last applied Step: the same bytes again, no stepping */
+    size_t len;
+    const uint8_t *cached = lugre_session_cached_reply(s, rid, st->expected_step, &len);
+    if (cached) {
+        LOG_DEBUG(svc->log, "session %u: request %llu is a retry, replaying its reply", s->id,
+                  (unsigned long long)rid);
+        call->raw = cached;
+        call->raw_len = len;
+        return LUGRE_OK;
+    }
+    uint32_t max = svc->cfg.max_steps_per_request;
+    if (st->count == 0)
+        return lugre_reply_fail(call->rb, LUGRE_EINVAL, "count", "count must be at least 1");
+    if (st->count > max)
+        return lugre_reply_fail(call->rb, LUGRE_ELIMIT, "count",
+                                "count %u exceeds max_steps_per_request %u (use Run for long "
+                                "spans)",
+                                st->count, max);
+    uint64_t now = lugre_sim_step_index(s->sim);
+    if (s->run != LUGRE_RUN_NONE) {
+        lugre_reply_fail(call->rb, LUGRE_ESTATE, "session_id",
+                         "session %u is advancing on its own (Run or real time); stop it "
+                         "with Run{stop} first",
+                         s->id);
+        call->rb->error.current_step = now;
+        return LUGRE_ESTATE;
+    }
+    if (st->expected_step != now) {
+        lugre_reply_fail(call->rb, LUGRE_ESTATE, "expected_step",
+                         "expected_step %llu but session %u is at step %llu",
+                         (unsigned long long)st->expected_step, s->id, (unsigned long long)now);
+        call->rb->error.current_step = now;
+        return LUGRE_ESTATE;
+    }
+    if (st->set_inputs) {
+        int rc = s_set_inputs(call, s, st->inputs);
+        if (rc != LUGRE_OK)
+            return rc;
+    }
+    /* from here the request counts as applied: its reply is cached, error or not */
+    call->cache_step = 1;
+    call->cache_expected = st->expected_step;
+    lugre_step_out out;
+    s_events ev = {0};
+    char err[256];
+    uint32_t done = 0;
+    int rc = LUGRE_OK;
+    for (; done < st->count; done++) {
+        rc = lugre_session_step(s, &out, &svc->sink, err, sizeof err);
+        if (rc != LUGRE_OK)
+            break;
+        s_collect(call->arena, &ev, &out, svc->cfg.max_samples_per_batch);
+    }
+    svc->stats.steps += done;
+    lugre_session_flush(s, &svc->sink);
+    if (rc != LUGRE_OK) {
+        uint64_t at = lugre_sim_step_index(s->sim);
+        lugre_reply_fail(
+            call->rb, rc, NULL, "step %u of %u failed: %s; %s (session at step %llu, intact)",
+            done + 1, st->count, err,
+            done ? "the steps before it were kept" : "no step was applied", (unsigned long long)at);
+        call->rb->error.current_step = at;
+        return rc;
+    }
+    lugre_arena *a = call->arena;
+    Lugre__V1__StepReply *r = LUGRE_ARENA_NEW(a, Lugre__V1__StepReply);
+    lugre_metrics m;
+    lugre_sim_metrics(s->sim, &m);
+    if (!r)
+        return s_nomem(call);
+    lugre__v1__step_reply__init(r);
+    r->step_index = out.step_index;
+    r->t = out.t;
+    r->state = lugre_pb_state(a, &out.s);
+    r->outputs = lugre_pb_outputs(a, &out.y);
+    r->inputs = lugre_pb_inputs(a, lugre_sim_inputs(s->sim));
+    r->metrics = lugre_pb_metrics(a, &m);
+    r->n_events = ev.n;
+    r->events = ev.v;
+    r->events_dropped = ev.dropped;
+    r->config_version = out.config_version;
+    if (!r->state || !r->outputs || !r->inputs || !r->metrics)
+        return s_nomem(call);
+    call->rb->reply.body_case = LUGRE__V1__REPLY__BODY_STEP;
+    call->rb->reply.step = r;
+    return LUGRE_OK;
+}
+
+/* ---- Run, Reset ------------------------------------------------------------------------- */
+
+static int s_run_reply(lugre_call *call, uint64_t target, double dt)
+{
+    Lugre__V1__RunReply *r = LUGRE_ARENA_NEW(call->arena, Lugre__V1__RunReply);
+    if (!r)
+        return s_nomem(call);
+    lugre__v1__run_reply__init(r);
+    r->target_step = target;
+    r->target_t = (double)target * dt;
+    call->rb->reply.body_case = LUGRE__V1__REPLY__BODY_RUN;
+    call->rb->reply.run = r;
+    return LUGRE_OK;
+}
+
+int h_run(lugre_service *svc, lugre_call *call)
+{
+    lugre_session *s = call->session;
+    const Lugre__V1__Run *run = call->req->run;
+    uint64_t step = lugre_sim_step_index(s->sim);
+    double dt = lugre_sim_opts(s->sim)->dt, t = lugre_sim_time(s->sim);
+    if (run->stop) {
+        if (s->run != LUGRE_RUN_NONE)
+            LOG_DEBUG(svc->log, "session %u stopped at step %llu", s->id, (unsigned long long)step);
+        lugre_service_set_running(svc, s, LUGRE_RUN_NONE, UINT64_MAX);
+        return s_run_reply(call, step, dt);
+    }
+    if (!isfinite(run->until) || run->until < 0)
+        return lugre_reply_fail(call->rb, LUGRE_EINVAL, "until",
+                                "until = %g must be a finite time >= 0", run->until);
+    if (run->until / dt > 9e15)
+        return lugre_reply_fail(call->rb, LUGRE_EINVAL, "until",
+                                "until = %g is more than 9e15 steps of dt = %g away", run->until,
+                                dt);
+    uint64_t target = (uint64_t)ceil(run->until / dt - 1e-9);
+    if (s->mode == LUGRE_SESSION_REALTIME) {
+        /* real time: (re)start the clock; until 0 means no end */
+        uint64_t end = run->until == 0 ? UINT64_MAX : target;
+        if (end <= step)
+            return lugre_reply_fail(call->rb, LUGRE_ESTATE, "until",
+                                    "until = %g is not ahead of the session's t = %g", run->until,
+                                    t);
+        lugre_service_set_running(svc, s, LUGRE_RUN_REALTIME, end);
+        return s_run_reply(call, end == UINT64_MAX ? 0 : end, dt);
+    }
+    if (target < step)
+        return lugre_reply_fail(call->rb, LUGRE_ESTATE, "until",
+                                "until = %g is behind the session's t = %g (Reset first)",
+                                run->until, t);
+    if (target > step)
+        lugre_service_set_running(svc, s, LUGRE_RUN_UNTIL, target);
+    return s_run_reply(call, target, dt);
+}
+
+int h_reset(lugre_service *svc, lugre_call *call)
+{
+    lugre_session *s = call->session;
+    if (s->run == LUGRE_RUN_UNTIL)
+        lugre_service_set_running(svc, s, LUGRE_RUN_NONE, UINT64_MAX);
+    lugre_session_flush(s, &svc->sink);
+    lugre_session_reset(s, lugre_mono_ms());
+    Lugre__V1__SessionReply *r = LUGRE_ARENA_NEW(call->arena, Lugre__V1__SessionReply);
+    if (!r)
+        return s_nomem(call);
+    lugre__v1__session_reply__init(r);
+    if (!(r->info = lugre_h_session_info(call->arena, s)))
+        return s_nomem(call);
+    call->rb->reply.body_case = LUGRE__V1__REPLY__BODY_RESET;
+    call->rb->reply.reset = r;
+    return LUGRE_OK;
+}

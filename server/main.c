@@ -1,0 +1,86 @@
+/* main.c: lugred, a thin main around the server library: options (flags, environment),
+ * signals, the readiness line on stdout.
+ *
+ * Global state: s_server is the one static the SIGINT/SIGTERM handler touches; it only calls
+ * lugre_server_stop() (an atomic store, async-signal-safe). */
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "config.h"
+#include "lugre/server.h"
+#include "lugre/sim.h"
+#include "service.h"
+
+extern char **environ;
+
+static lugre_server *volatile s_server;
+
+static void s_on_signal(int sig)
+{
+    (void)sig;
+    lugre_server *s = s_server;
+    if (s)
+        lugre_server_stop(s);
+}
+
+static int s_print_help(int params)
+{
+    int n = params ? lugre_fields_help(NULL, 0) : lugre_config_help(NULL, 0, "lugred");
+    char *buf = n > 0 ? malloc((size_t)n + 1) : NULL;
+    if (!buf)
+        return 1;
+    if (params)
+        lugre_fields_help(buf, (size_t)n + 1);
+    else
+        lugre_config_help(buf, (size_t)n + 1, "lugred");
+    if (params)
+        fputs("Model parameters (Create/Configure params, `name=value`):\n", stdout);
+    fputs(buf, stdout);
+    free(buf);
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    lugre_server_config cfg;
+    lugre_config_action action;
+    char err[512];
+    if (lugre_config_parse(&cfg, argc, argv, environ, &action, err, sizeof err) != LUGRE_OK) {
+        fprintf(stderr, "lugred: %s\n", err);
+        return 2;
+    }
+    if (action == LUGRE_CONFIG_HELP || action == LUGRE_CONFIG_HELP_PARAMS)
+        return s_print_help(action == LUGRE_CONFIG_HELP_PARAMS);
+    if (action == LUGRE_CONFIG_VERSION) {
+        printf("lugred %s (lugre.v%u.%u)\n", LUGRE_SERVER_VERSION, LUGRE_PROTO_MAJOR,
+               LUGRE_PROTO_MINOR);
+        return 0;
+    }
+    lugre_server *srv = NULL;
+    if (lugre_server_new(&srv, &cfg, NULL, err, sizeof err) != LUGRE_OK) {
+        fprintf(stderr, "lugred: %s\n", err);
+        return 1;
+    }
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = s_on_signal; /* no SA_RESTART: zmq_poll returns at once with EINTR */
+    sigemptyset(&sa.sa_mask);
+    s_server = srv;
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGTERM, &sa, NULL);
+    signal(SIGPIPE, SIG_IGN);
+    printf("rpc=%s pub=%s\n", lugre_server_rpc_endpoint(srv), lugre_server_pub_endpoint(srv));
+    fflush(stdout);
+    int rc = lugre_server_run(srv);
+    /* no handler may see the pointer while the server goes away */
+    sigset_t block;
+    sigemptyset(&block);
+    sigaddset(&block, SIGINT);
+    sigaddset(&block, SIGTERM);
+    sigprocmask(SIG_BLOCK, &block, NULL);
+    s_server = NULL;
+    lugre_server_destroy(&srv);
+    return rc == LUGRE_OK ? 0 : 1;
+}

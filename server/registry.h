@@ -1,0 +1,56 @@
+/* registry.h: the sessions of one daemon by id. Ids are uint32, handed out by a monotonic
+ * counter and never reused (0 is never an id). Lookup is an open-addressing hash: O(1) with
+ * any number of sessions. Quotas: sessions in all and per client, where a client is a
+ * string key (today the ROUTER peer's routing id, later its CURVE key). The registry also
+ * keeps the list of sessions that advance outside requests (Run, real time) so the timer
+ * never scans idle ones. */
+#ifndef LUGRE_SERVER_REGISTRY_H
+#define LUGRE_SERVER_REGISTRY_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "log.h"
+#include "session.h"
+
+typedef struct lugre_registry lugre_registry;
+
+/* first_id: the first id to hand out (1 for a fresh daemon; a later --state-dir restores
+ * the counter). */
+int lugre_registry_new(lugre_registry **out, uint32_t max_sessions, uint32_t max_per_client,
+                       uint32_t first_id);
+/* Destroys every session it holds. */
+void lugre_registry_destroy(lugre_registry **rp);
+
+/* LUGRE_ELIMIT when one more session for this client would break a quota. */
+int lugre_registry_check_quota(const lugre_registry *r, const char *client_key, char *err,
+                               size_t errlen);
+/* The next id (consumed even if the session is then not created); 0 when the id space is
+ * exhausted. */
+uint32_t lugre_registry_take_id(lugre_registry *r);
+uint32_t lugre_registry_peek_id(const lugre_registry *r);
+/* Inserts s (s->id from take_id) for client_key; checks the quotas again. The registry owns
+ * s on success. */
+int lugre_registry_add(lugre_registry *r, lugre_session *s, const char *client_key, char *err,
+                       size_t errlen);
+lugre_session *lugre_registry_get(const lugre_registry *r, uint32_t id);
+/* Removes and returns the session (the caller destroys it), NULL when unknown. */
+lugre_session *lugre_registry_remove(lugre_registry *r, uint32_t id);
+uint32_t lugre_registry_count(const lugre_registry *r);
+/* Sessions held by a client key. */
+uint32_t lugre_registry_client_count(const lugre_registry *r, const char *client_key);
+
+/* Visits every session in no particular order: start with *cursor = 0; NULL at the end.
+ * Do not add or remove while iterating. */
+lugre_session *lugre_registry_next(const lugre_registry *r, size_t *cursor);
+
+/* Sessions advancing outside requests. */
+void lugre_registry_set_active(lugre_registry *r, lugre_session *s, int active);
+lugre_session *lugre_registry_active(const lugre_registry *r);
+uint32_t lugre_registry_active_count(const lugre_registry *r);
+
+/* Removes sessions idle past their timeout at now_ms (Unix ms), logs one line each and
+ * destroys them. Returns how many expired. */
+uint32_t lugre_registry_expire(lugre_registry *r, uint64_t now_ms, const lugre_log *log);
+
+#endif

@@ -1,0 +1,384 @@
+/* server.c: the poll loop. One thread owns both sockets: ROUTER for requests (REQ clients;
+ * DEALER clients too), PUB for the trace stream. Each turn handles the requests that are
+ * waiting (at most a few dozen, so timers are never starved), then gives the running sessions
+ * one slice of simulation (run_slice_ms in all) and sleeps in zmq_poll until the next request
+ * or timer, never longer than 100 ms so a stop is noticed promptly.
+ *
+ * Frames: a REQ request arrives as [routing id][empty][Request]; a DEALER may omit the empty
+ * delimiter. Anything else (no request frame, several) gets an INVALID_ARGUMENT reply on the
+ * same envelope. ZMQ_MAXMSGSIZE is set to twice max_message_bytes: a request above the limit
+ * but below that still gets a typed RESOURCE_EXHAUSTED reply; a larger one makes libzmq drop
+ * the connection before the daemon reads it (no reply is possible then). */
+#include <errno.h>
+#include <stdatomic.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <sodium.h>
+#include <zmq.h>
+
+#include "codec.h"
+#include "config.h"
+#include "dispatch.h"
+#include "log.h"
+#include "lugre/server.h"
+#include "service.h"
+
+#define MAX_PARTS    8    /* frames kept of one message; more are drained and counted */
+#define MAX_PER_TURN 64   /* requests handled per loop turn before timers run */
+#define MAX_WAIT_MS  100  /* longest sleep in zmq_poll: bounds the reaction to a stop */
+#define LINGER_MS    1000 /* how long close waits for replies still queued */
+
+/* A reply held back by --fault-delay-ms (test only). */
+typedef struct s_delayed {
+    double due_ms;
+    uint8_t id[256];
+    size_t id_len;
+    int delim;
+    uint8_t *data;
+    size_t len;
+} s_delayed;
+
+struct lugre_server {
+    lugre_server_config cfg;
+    lugre_log log;
+    void *ctx;
+    int own_ctx;
+    void *router, *pub;
+    char rpc_ep[256], pub_ep[256];
+    lugre_service *svc;
+    atomic_int stop; /* set by lugre_server_stop(), from any thread or a signal */
+    int next_wait;   /* what the timers asked for after the last turn */
+    uint64_t rng;    /* reply-drop draw (test only) */
+    s_delayed *delayed;
+    size_t n_delayed, cap_delayed;
+};
+
+static void s_free(void *data, void *hint)
+{
+    (void)hint;
+    free(data);
+}
+
+/* ---- sending ---------------------------------------------------------------------------- */
+
+static void s_send_now(lugre_server *s, const void *id, size_t id_len, int delim, uint8_t *data,
+                       size_t len)
+{
+    zmq_msg_t m;
+    if (zmq_send(s->router, id, id_len, ZMQ_SNDMORE) < 0 ||
+        (delim && zmq_send(s->router, "", 0, ZMQ_SNDMORE) < 0)) {
+        free(data);
+        return;
+    }
+    if (zmq_msg_init_data(&m, data, len, s_free, NULL) != 0) {
+        free(data);
+        zmq_send(s->router, "", 0, 0); /* close the multipart message */
+        return;
+    }
+    if (zmq_msg_send(&m, s->router, 0) < 0)
+        zmq_msg_close(&m); /* peer gone: ROUTER drops it; this frees data */
+}
+
+static uint64_t s_rand(lugre_server *s)
+{
+    uint64_t x = s->rng; /* xorshift64 */
+    x ^= x << 13;
+    x ^= x >> 7;
+    x ^= x << 17;
+    return s->rng = x;
+}
+
+/* Sends a reply, or drops or delays it when the test-only faults say so. Takes data. */
+static void s_reply(lugre_server *s, const void *id, size_t id_len, int delim, uint8_t *data,
+                    size_t len)
+{
+    if (s->cfg.fault_drop_replies > 0 &&
+        (double)(s_rand(s) >> 11) / 9007199254740992.0 < s->cfg.fault_drop_replies) {
+        LOG_DEBUG(&s->log, "fault injection: reply of %zu bytes dropped", len);
+        free(data);
+        return;
+    }
+    if (s->cfg.fault_delay_ms == 0 || id_len > sizeof s->delayed[0].id) {
+        s_send_now(s, id, id_len, delim, data, len);
+        return;
+    }
+    if (s->n_delayed == s->cap_delayed) {
+        size_t nc = s->cap_delayed ? s->cap_delayed * 2 : 16;
+        s_delayed *nd = realloc(s->delayed, nc * sizeof *nd);
+        if (!nd) {
+            s_send_now(s, id, id_len, delim, data, len);
+            return;
+        }
+        s->delayed = nd;
+        s->cap_delayed = nc;
+    }
+    s_delayed *d = &s->delayed[s->n_delayed++];
+    d->due_ms = lugre_mono_ms() + s->cfg.fault_delay_ms;
+    memcpy(d->id, id, id_len);
+    d->id_len = id_len;
+    d->delim = delim;
+    d->data = data;
+    d->len = len;
+}
+
+/* Sends the delayed replies that are due (all of them when `all`); returns the ms until
+ * the next one is due, or MAX_WAIT_MS. */
+static int s_flush_delayed(lugre_server *s, int all)
+{
+    double now = lugre_mono_ms(), next = MAX_WAIT_MS;
+    size_t k = 0;
+    for (size_t i = 0; i < s->n_delayed; i++) {
+        s_delayed *d = &s->delayed[i];
+        if (all || d->due_ms <= now) {
+            s_send_now(s, d->id, d->id_len, d->delim, d->data, d->len);
+        } else {
+            if (d->due_ms - now < next)
+                next = d->due_ms - now;
+            s->delayed[k++] = *d;
+        }
+    }
+    s->n_delayed = k;
+    return (int)next + 1;
+}
+
+/* ---- the PUB sink ----------------------------------------------------------------------- */
+
+static int s_publish(void *ud, const void *topic, size_t topic_len, const void *data, size_t len)
+{
+    lugre_server *s = ud;
+    /* never blocks: at the high-water mark PUB drops, and subscribers see the gap */
+    if (zmq_send(s->pub, topic, topic_len, ZMQ_SNDMORE | ZMQ_DONTWAIT) < 0)
+        return LUGRE_EIO;
+    if (zmq_send(s->pub, data, len, ZMQ_DONTWAIT) < 0)
+        return LUGRE_EIO;
+    return LUGRE_OK;
+}
+
+/* ---- receiving -------------------------------------------------------------------------- */
+
+/* The quota key of a peer: its routing id in hex (auto ids are per connection; a client
+ * that sets ZMQ_ROUTING_ID gets a stable name). */
+static void s_client_key(const uint8_t *id, size_t n, char *key, size_t keylen)
+{
+    static const char hex[] = "0123456789abcdef";
+    size_t k = snprintf(key, keylen, "peer:");
+    for (size_t i = 0; i < n && k + 2 < keylen; i++) {
+        key[k++] = hex[id[i] >> 4];
+        key[k++] = hex[id[i] & 15];
+    }
+    key[k < keylen ? k : keylen - 1] = '\0';
+}
+
+static void s_frame_error(lugre_server *s, const zmq_msg_t *id, int delim, const char *fmt,
+                          size_t nframes)
+{
+    lugre_reply_buf rb;
+    lugre_reply_init(&rb, 0);
+    lugre_reply_fail(&rb, LUGRE_EPROTO, "frames", fmt, nframes);
+    uint8_t *out;
+    size_t len;
+    s->svc->stats.requests++;
+    s->svc->stats.errors++;
+    if (lugre_codec_pack(&rb.reply.base, &out, &len) == LUGRE_OK)
+        s_reply(s, zmq_msg_data((zmq_msg_t *)id), zmq_msg_size((zmq_msg_t *)id), delim, out, len);
+    LOG_DEBUG(&s->log, "malformed message: %zu frames", nframes);
+}
+
+/* Reads one multipart message; returns 0 when none was waiting, 1 when one was handled. */
+static int s_handle_one(lugre_server *s)
+{
+    zmq_msg_t parts[MAX_PARTS];
+    size_t n = 0, total = 0;
+    int more = 1;
+    while (more) {
+        zmq_msg_t m;
+        zmq_msg_init(&m);
+        if (zmq_msg_recv(&m, s->router, n == 0 && total == 0 ? ZMQ_DONTWAIT : 0) < 0) {
+            zmq_msg_close(&m);
+            break;
+        }
+        more = zmq_msg_more(&m);
+        total++;
+        if (n < MAX_PARTS)
+            parts[n++] = m;
+        else
+            zmq_msg_close(&m);
+    }
+    if (total == 0)
+        return 0;
+    /* parts[0] is the routing id; then an optional empty delimiter; then one request */
+    int delim = n >= 2 && zmq_msg_size(&parts[1]) == 0;
+    size_t first = delim ? 2 : 1;
+    size_t body_frames = total - first;
+    if (n < 1) {
+        /* nothing to answer to */
+    } else if (body_frames != 1) {
+        s_frame_error(s, &parts[0], delim,
+                      body_frames == 0 ? "no request frame after the envelope (%zu frames)"
+                                       : "expected one request frame after the envelope, got "
+                                         "%zu frames in all",
+                      total);
+    } else {
+        char key[80];
+        s_client_key(zmq_msg_data(&parts[0]), zmq_msg_size(&parts[0]), key, sizeof key);
+        uint8_t *out = NULL;
+        size_t len = 0;
+        if (lugre_dispatch(s->svc, zmq_msg_data(&parts[first]), zmq_msg_size(&parts[first]), key,
+                           &out, &len) == LUGRE_OK)
+            s_reply(s, zmq_msg_data(&parts[0]), zmq_msg_size(&parts[0]), delim, out, len);
+        else
+            LOG_ERROR(&s->log, "out of memory: a request from %s went unanswered", key);
+    }
+    for (size_t i = 0; i < n; i++)
+        zmq_msg_close(&parts[i]);
+    return 1;
+}
+
+/* ---- life cycle ------------------------------------------------------------------------- */
+
+static int s_fail(lugre_server *s, int rc, char *err, size_t errlen, const char *what,
+                  const char *ep)
+{
+    snprintf(err, errlen, "%s %s: %s", what, ep, zmq_strerror(zmq_errno()));
+    lugre_server_destroy(&s);
+    return rc;
+}
+
+static void s_endpoint(void *sock, char *buf, size_t len, const char *fallback)
+{
+    size_t n = len;
+    if (zmq_getsockopt(sock, ZMQ_LAST_ENDPOINT, buf, &n) != 0 || !buf[0])
+        snprintf(buf, len, "%s", fallback);
+}
+
+int lugre_server_new(lugre_server **out, const lugre_server_config *c, void *zmq_ctx, char *err,
+                     size_t errlen)
+{
+    *out = NULL;
+    int rc = lugre_config_validate(c, err, errlen);
+    if (rc != LUGRE_OK)
+        return rc;
+    if (sodium_init() < 0) {
+        snprintf(err, errlen, "libsodium failed to initialise");
+        return LUGRE_EINTERNAL;
+    }
+    lugre_server *s = calloc(1, sizeof *s);
+    if (!s)
+        return LUGRE_ENOMEM;
+    s->cfg = *c;
+    s->log.level = c->log_level;
+    atomic_init(&s->stop, 0);
+    s->rng = 0x9E3779B97F4A7C15ull ^ c->fault_seed;
+    s->ctx = zmq_ctx ? zmq_ctx : zmq_ctx_new();
+    s->own_ctx = zmq_ctx == NULL;
+    if (!s->ctx) {
+        free(s);
+        snprintf(err, errlen, "zmq_ctx_new: %s", zmq_strerror(zmq_errno()));
+        return LUGRE_EIO;
+    }
+    rc = lugre_service_new(&s->svc, c, &s->log, err, errlen);
+    if (rc != LUGRE_OK) {
+        lugre_server_destroy(&s);
+        return rc;
+    }
+    lugre_service_set_sink(s->svc, s_publish, s);
+    s->router = zmq_socket(s->ctx, ZMQ_ROUTER);
+    s->pub = zmq_socket(s->ctx, ZMQ_PUB);
+    if (!s->router || !s->pub)
+        return s_fail(s, LUGRE_EIO, err, errlen, "zmq_socket", "");
+    int linger = LINGER_MS, hwm = (int)c->pub_hwm;
+    int64_t maxmsg = (int64_t)c->max_message_bytes * 2;
+    zmq_setsockopt(s->router, ZMQ_LINGER, &linger, sizeof linger);
+    zmq_setsockopt(s->pub, ZMQ_LINGER, &linger, sizeof linger);
+    zmq_setsockopt(s->router, ZMQ_MAXMSGSIZE, &maxmsg, sizeof maxmsg);
+    zmq_setsockopt(s->pub, ZMQ_SNDHWM, &hwm, sizeof hwm);
+    if (zmq_bind(s->router, c->rpc_endpoint) != 0)
+        return s_fail(s, LUGRE_EIO, err, errlen, "bind", c->rpc_endpoint);
+    if (zmq_bind(s->pub, c->pub_endpoint) != 0)
+        return s_fail(s, LUGRE_EIO, err, errlen, "bind", c->pub_endpoint);
+    s_endpoint(s->router, s->rpc_ep, sizeof s->rpc_ep, c->rpc_endpoint);
+    s_endpoint(s->pub, s->pub_ep, sizeof s->pub_ep, c->pub_endpoint);
+    snprintf(s->svc->pub_endpoint, sizeof s->svc->pub_endpoint, "%s", s->pub_ep);
+    LOG_INFO(&s->log, "lugred %s: requests on %s, stream on %s", LUGRE_SERVER_VERSION, s->rpc_ep,
+             s->pub_ep);
+    if (c->fault_drop_replies > 0 || c->fault_delay_ms > 0)
+        LOG_WARN(&s->log, "TEST-ONLY fault injection is on: drop %.3g of replies, delay %u ms",
+                 c->fault_drop_replies, c->fault_delay_ms);
+    *out = s;
+    return LUGRE_OK;
+}
+
+void lugre_server_destroy(lugre_server **sp)
+{
+    if (!sp || !*sp)
+        return;
+    lugre_server *s = *sp;
+    if (s->router)
+        s_flush_delayed(s, 1);
+    if (s->router)
+        zmq_close(s->router);
+    if (s->pub)
+        zmq_close(s->pub);
+    lugre_service_destroy(&s->svc);
+    if (s->own_ctx && s->ctx)
+        zmq_ctx_term(s->ctx);
+    free(s->delayed);
+    free(s);
+    *sp = NULL;
+}
+
+int lugre_server_poll_once(lugre_server *s, int timeout_ms)
+{
+    int wait = timeout_ms < s->next_wait ? timeout_ms : s->next_wait;
+    if (s->n_delayed) {
+        int d = s_flush_delayed(s, 0);
+        if (d < wait)
+            wait = d;
+    }
+    if (wait < 0)
+        wait = 0;
+    zmq_pollitem_t items[] = {{.socket = s->router, .events = ZMQ_POLLIN}};
+    int rc = zmq_poll(items, 1, wait);
+    if (rc < 0 && zmq_errno() != EINTR) {
+        LOG_ERROR(&s->log, "zmq_poll: %s", zmq_strerror(zmq_errno()));
+        return LUGRE_EIO;
+    }
+    if (rc > 0)
+        for (int i = 0; i < MAX_PER_TURN && !atomic_load(&s->stop) && s_handle_one(s); i++)
+            ;
+    if (s->n_delayed)
+        s_flush_delayed(s, 0);
+    s->next_wait = lugre_service_tick(s->svc, s->cfg.run_slice_ms, MAX_WAIT_MS);
+    return LUGRE_OK;
+}
+
+int lugre_server_run(lugre_server *s)
+{
+    s->next_wait = 0;
+    while (!atomic_load(&s->stop)) {
+        int rc = lugre_server_poll_once(s, MAX_WAIT_MS);
+        if (rc != LUGRE_OK)
+            return rc;
+    }
+    s_flush_delayed(s, 1);
+    LOG_INFO(&s->log, "stopping: %u sessions, %llu requests served",
+             lugre_registry_count(s->svc->reg), (unsigned long long)s->svc->stats.requests);
+    return LUGRE_OK;
+}
+
+void lugre_server_stop(lugre_server *s)
+{
+    if (s)
+        atomic_store(&s->stop, 1);
+}
+
+const char *lugre_server_rpc_endpoint(const lugre_server *s)
+{
+    return s->rpc_ep;
+}
+const char *lugre_server_pub_endpoint(const lugre_server *s)
+{
+    return s->pub_ep;
+}

@@ -1,0 +1,64 @@
+/* service.h: the daemon without its sockets: configuration, the session registry, the stream
+ * sink, statistics and the timer work (Run slices, real-time sessions, idle expiry). The
+ * poll loop (server.c) feeds it request bytes and takes reply bytes; the tests drive it the
+ * same way with no socket at all. Single-threaded. */
+#ifndef LUGRE_SERVER_SERVICE_H
+#define LUGRE_SERVER_SERVICE_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "arena.h"
+#include "log.h"
+#include "lugre/server.h"
+#include "registry.h"
+#include "stream.h"
+
+#define LUGRE_SERVER_VERSION "0.1.0"
+#define LUGRE_PROTO_MAJOR    1u
+#define LUGRE_PROTO_MINOR    0u
+
+typedef struct lugre_stats {
+    uint64_t requests, steps, errors;
+    uint64_t sessions_created, sessions_expired;
+    uint64_t samples_published_gone; /* by sessions destroyed since */
+    uint64_t bytes_in, bytes_out;
+} lugre_stats;
+
+typedef struct lugre_service {
+    lugre_server_config cfg;
+    const lugre_log *log;
+    lugre_registry *reg;    /* owned */
+    lugre_sink sink;        /* send() set by the owner of the PUB socket; buf owned */
+    char pub_endpoint[256]; /* as bound, for Hello */
+    lugre_stats stats;
+    double start_mono_ms;
+    double last_expire_mono_ms;
+    lugre_arena arena; /* reply building, reset after every request */
+} lugre_service;
+
+int lugre_service_new(lugre_service **out, const lugre_server_config *cfg, const lugre_log *log,
+                      char *err, size_t errlen);
+void lugre_service_destroy(lugre_service **sp);
+
+void lugre_service_set_sink(lugre_service *svc,
+                            int (*send)(void *ud, const void *topic, size_t topic_len,
+                                        const void *data, size_t len),
+                            void *ud);
+
+/* Removes a session from the registry and destroys it (counts what it published). */
+void lugre_service_drop_session(lugre_service *svc, lugre_session *s);
+/* Starts or stops a session's advance outside requests (Run, real time). */
+void lugre_service_set_running(lugre_service *svc, lugre_session *s, lugre_run_kind run,
+                               uint64_t target);
+
+/* The timer work of one loop turn: advances running sessions for about budget_ms in all,
+ * publishes their batches, expires idle sessions once a second. Returns how long the loop
+ * may wait for traffic before the next timer work is due: 0 when work is left, at most
+ * max_wait_ms. */
+int lugre_service_tick(lugre_service *svc, double budget_ms, int max_wait_ms);
+
+double lugre_mono_ms(void);
+uint64_t lugre_wall_ms(void);
+
+#endif

@@ -1,0 +1,169 @@
+/* session.c: see session.h. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "session.h"
+
+int lugre_session_new(lugre_session **out, uint32_t id, lugre_sim **sim,
+                      const lugre_session_opts *o, uint64_t now_ms, char *err, size_t errlen)
+{
+    *out = NULL;
+    lugre_session *s = calloc(1, sizeof *s);
+    if (!s)
+        return LUGRE_ENOMEM;
+    s->id = id;
+    s->label = strdup(o->label ? o->label : "");
+    int rc = s->label ? LUGRE_OK : LUGRE_ENOMEM;
+    if (rc == LUGRE_OK && o->ring_capacity > 0)
+        rc = lugre_ring_new(&s->ring, o->ring_capacity);
+    if (rc == LUGRE_OK && o->stream_enabled)
+        rc = s->ring ? lugre_stream_new(&s->stream, o->batch, 0) : LUGRE_EINVAL;
+    if (rc != LUGRE_OK) {
+        snprintf(err, errlen, "session: %s", lugre_strerror(rc));
+        lugre_session_destroy(&s);
+        return rc;
+    }
+    snprintf(s->preset, sizeof s->preset, "%s", o->preset ? o->preset : "");
+    s->created_ms = s->last_used_ms = now_ms;
+    s->idle_timeout_s = o->idle_timeout_s;
+    s->mode = o->mode;
+    s->rt_factor = o->rt_factor > 0 ? o->rt_factor : 1.0;
+    s->shared = o->shared;
+    s->decimation = o->decimation ? o->decimation : 1;
+    s->batch = o->batch ? o->batch : 1;
+    s->run_target = UINT64_MAX;
+    s->sim = *sim;
+    *sim = NULL;
+    *out = s;
+    return LUGRE_OK;
+}
+
+void lugre_session_destroy(lugre_session **sp)
+{
+    if (!sp || !*sp)
+        return;
+    lugre_session *s = *sp;
+    lugre_sim_destroy(&s->sim);
+    lugre_ring_destroy(&s->ring);
+    lugre_stream_destroy(&s->stream);
+    free(s->label);
+    free(s->last_reply);
+    free(s);
+    *sp = NULL;
+}
+
+static void s_record(lugre_session *s, const lugre_step_out *out)
+{
+    if (s->stream)
+        for (unsigned i = 0; i < out->n_events; i++)
+            lugre_stream_event(s->stream, &out->events[i], out->step_index);
+    if (++s->dec_phase < s->decimation)
+        return;
+    s->dec_phase = 0;
+    const lugre_inputs *in = lugre_sim_inputs(s->sim);
+    lugre_ring_sample smp = {
+        .col = {out->t, out->s.x, out->s.v, out->s.z, out->s.l, out->y.F, in->vp, in->u},
+        .step = out->step_index,
+        .version = out->config_version};
+    lugre_ring_push(s->ring, &smp);
+}
+
+int lugre_session_step(lugre_session *s, lugre_step_out *out, lugre_sink *sink, char *err,
+                       size_t errlen)
+{
+    int rc = lugre_sim_step(s->sim, out, err, errlen);
+    if (rc != LUGRE_OK)
+        return rc;
+    s->steps++;
+    if (s->ring) {
+        s_record(s, out);
+        if (s->stream && lugre_stream_pending(s->stream, s->ring) >= s->stream->batch)
+            lugre_session_flush(s, sink);
+    }
+    return LUGRE_OK;
+}
+
+void lugre_session_flush(lugre_session *s, lugre_sink *sink)
+{
+    if (s->stream && s->ring && sink)
+        (void)lugre_stream_flush(s->stream, s->ring, s->id, lugre_sim_config_version(s->sim), sink);
+}
+
+void lugre_session_reset(lugre_session *s, double now_mono_ms)
+{
+    lugre_sim_reset(s->sim);
+    lugre_session_forget_reply(s);
+    s->dec_phase = 0;
+    if (s->run == LUGRE_RUN_UNTIL)
+        s->run = LUGRE_RUN_NONE;
+    s->rt_step0 = 0;
+    s->rt_wall0_ms = now_mono_ms;
+}
+
+void lugre_session_replace_sim(lugre_session *s, lugre_sim **sim)
+{
+    lugre_sim_destroy(&s->sim);
+    s->sim = *sim;
+    *sim = NULL;
+    lugre_session_forget_reply(s);
+    s->dec_phase = 0;
+}
+
+int lugre_session_cache_reply(lugre_session *s, uint64_t request_id, uint64_t expected,
+                              const uint8_t *bytes, size_t len)
+{
+    if (len > s->last_cap) {
+        uint8_t *nb = realloc(s->last_reply, len);
+        if (!nb) {
+            s->has_last = 0;
+            return LUGRE_ENOMEM;
+        }
+        s->last_reply = nb;
+        s->last_cap = len;
+    }
+    if (len)
+        memcpy(s->last_reply, bytes, len);
+    s->last_len = len;
+    s->last_request_id = request_id;
+    s->last_expected = expected;
+    s->has_last = 1;
+    return LUGRE_OK;
+}
+
+const uint8_t *lugre_session_cached_reply(const lugre_session *s, uint64_t request_id,
+                                          uint64_t expected, size_t *len)
+{
+    if (!s->has_last || s->last_request_id != request_id || s->last_expected != expected)
+        return NULL;
+    *len = s->last_len;
+    return s->last_reply ? s->last_reply : (const uint8_t *)"";
+}
+
+void lugre_session_forget_reply(lugre_session *s)
+{
+    s->has_last = 0;
+}
+
+uint64_t lugre_session_next_seq(const lugre_session *s)
+{
+    return s->ring ? s->ring->next_seq : 0;
+}
+
+size_t lugre_session_ring_bytes(const lugre_session *s)
+{
+    return s->ring ? lugre_ring_bytes_for(s->ring->cap) : 0;
+}
+
+uint64_t lugre_session_rt_due(const lugre_session *s, double now_mono_ms)
+{
+    double dt = lugre_sim_opts(s->sim)->dt;
+    double elapsed = (now_mono_ms - s->rt_wall0_ms) / 1000.0 * s->rt_factor;
+    if (!(elapsed > 0))
+        return s->rt_step0;
+    double steps = floor(elapsed / dt + 1e-9);
+    if (steps > 9e15)
+        steps = 9e15;
+    return s->rt_step0 + (uint64_t)steps;
+}

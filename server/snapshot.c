@@ -1,0 +1,311 @@
+/* snapshot.c: see snapshot.h. One visitor (s_visit_*) lists the fields once and serves both
+ * directions, so writer and reader cannot disagree on the order. */
+#include <math.h>
+#include <sodium.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "snapshot.h"
+
+/* The core bumps LUGRE_SAVED_LAYOUT when lugre_sim_saved changes: then update s_visit_sim
+ * (and LUGRE_SNAPSHOT_FORMAT). */
+_Static_assert(LUGRE_SAVED_LAYOUT == 1u, "lugre_sim_saved changed: update snapshot.c");
+
+static const unsigned char s_magic[8] = {'L', 'U', 'G', 'R', 'S', 'N', 'A', 'P'};
+
+typedef struct s_io {
+    uint8_t *buf;
+    size_t cap, pos;
+    int writing, bad;
+} s_io;
+
+static void s_bytes(s_io *io, void *p, size_t n)
+{
+    if (io->bad || n > io->cap - io->pos) {
+        io->bad = 1;
+        return;
+    }
+    if (io->writing)
+        memcpy(io->buf + io->pos, p, n);
+    else
+        memcpy(p, io->buf + io->pos, n);
+    io->pos += n;
+}
+
+static void s_u64(s_io *io, uint64_t *v)
+{
+    unsigned char b[8];
+    if (io->writing)
+        for (int i = 0; i < 8; i++)
+            b[i] = (unsigned char)(*v >> (8 * i));
+    s_bytes(io, b, 8);
+    if (!io->writing && !io->bad) {
+        *v = 0;
+        for (int i = 0; i < 8; i++)
+            *v |= (uint64_t)b[i] << (8 * i);
+    }
+}
+
+static void s_u32(s_io *io, uint32_t *v)
+{
+    uint64_t w = *v;
+    s_u64(io, &w); /* 8 bytes on the wire keeps the visitor to one primitive */
+    if (!io->writing) {
+        if (w > UINT32_MAX)
+            io->bad = 1;
+        *v = (uint32_t)w;
+    }
+}
+
+static void s_i64(s_io *io, int64_t *v)
+{
+    uint64_t w = (uint64_t)*v;
+    s_u64(io, &w);
+    if (!io->writing)
+        memcpy(v, &w, sizeof w);
+}
+
+static void s_int(s_io *io, int *v)
+{
+    int64_t w = *v;
+    s_i64(io, &w);
+    if (!io->writing) {
+        if (w < -2147483647 - 1 || w > 2147483647)
+            io->bad = 1;
+        *v = (int)w;
+    }
+}
+
+static void s_long(s_io *io, long *v)
+{
+    int64_t w = *v;
+    s_i64(io, &w);
+    if (!io->writing)
+        *v = (long)w;
+}
+
+static void s_f64(s_io *io, double *v)
+{
+    uint64_t w;
+    memcpy(&w, v, sizeof w);
+    s_u64(io, &w);
+    if (!io->writing)
+        memcpy(v, &w, sizeof w);
+}
+
+static void s_str(s_io *io, char *s, size_t size)
+{
+    uint32_t n = io->writing ? (uint32_t)strnlen(s, size - 1) : 0;
+    s_u32(io, &n);
+    if (!io->writing && n >= size) {
+        io->bad = 1;
+        return;
+    }
+    s_bytes(io, s, n);
+    if (!io->writing && !io->bad) {
+        s[n] = '\0';
+        if (strlen(s) != n) /* an embedded NUL */
+            io->bad = 1;
+    }
+}
+
+static void s_visit_params(s_io *io, lugre_params *p)
+{
+    int law = (int)p->law;
+    s_int(io, &law);
+    p->law = (lugre_law_id)law;
+    double *d[] = {&p->m,  &p->k,  &p->sigma0, &p->sigma1, &p->sigma2,  &p->Fc,
+                   &p->Fs, &p->vs, &p->alpha,  &p->vd,     &p->v_stick, &p->v_reg};
+    for (size_t i = 0; i < sizeof d / sizeof d[0]; i++)
+        s_f64(io, d[i]);
+}
+
+static void s_visit_inputs(s_io *io, lugre_inputs *in)
+{
+    s_f64(io, &in->vp);
+    s_f64(io, &in->u);
+}
+
+static void s_visit_state(s_io *io, lugre_state *s)
+{
+    s_f64(io, &s->x);
+    s_f64(io, &s->l);
+    s_f64(io, &s->v);
+    s_f64(io, &s->z);
+}
+
+static void s_visit_acc(s_io *io, lugre_metrics_acc *a)
+{
+    double *d1[] = {&a->t0, &a->x0, &a->t_last, &a->x_last};
+    for (size_t i = 0; i < 4; i++)
+        s_f64(io, d1[i]);
+    s_int(io, &a->sticking);
+    s_int(io, &a->have_stick_start);
+    double *d2[] = {&a->last_stick_start, &a->last_breakaway, &a->last_stick_x,
+                    &a->first_breakaway};
+    for (size_t i = 0; i < 4; i++)
+        s_f64(io, d2[i]);
+    s_u64(io, &a->cycles);
+    s_u64(io, &a->breakaways);
+    s_u64(io, &a->n_complete);
+    double *d3[] = {&a->sum_period,    &a->sum_stick, &a->sum_slip, &a->sum_disp, &a->stick_since,
+                    &a->time_in_stick, &a->peak_v,    &a->max_F,    &a->max_l};
+    for (size_t i = 0; i < sizeof d3 / sizeof d3[0]; i++)
+        s_f64(io, d3[i]);
+}
+
+static void s_visit_sim(s_io *io, lugre_sim_saved *sv)
+{
+    s_u32(io, &sv->layout);
+    s_visit_params(io, &sv->model.p);
+    s_visit_inputs(io, &sv->model.in);
+    s_visit_state(io, &sv->model.x0);
+    int method = (int)sv->opts.method;
+    s_int(io, &method);
+    sv->opts.method = (lugre_method)method;
+    s_f64(io, &sv->opts.dt);
+    s_f64(io, &sv->opts.rtol);
+    s_f64(io, &sv->opts.atol);
+    s_f64(io, &sv->opts.max_step);
+    s_f64(io, &sv->opts.fixed_step);
+    s_long(io, &sv->opts.max_internal_steps);
+    s_visit_inputs(io, &sv->in);
+    s_int(io, &sv->has_pending);
+    s_visit_params(io, &sv->pending);
+    s_visit_inputs(io, &sv->pending_in);
+    s_int(io, &sv->has_pending_in);
+    s_u64(io, &sv->step_index);
+    s_u32(io, &sv->config_version);
+    s_u32(io, &sv->active_version);
+    s_f64(io, &sv->t);
+    for (int i = 0; i < LUGRE_NSTATE; i++)
+        s_f64(io, &sv->y[i]);
+    s_visit_acc(io, &sv->acc);
+}
+
+static void s_visit_meta(s_io *io, lugre_snapshot_meta *m)
+{
+    s_u32(io, &m->source_id);
+    s_u32(io, &m->mode);
+    s_f64(io, &m->rt_factor);
+    s_u32(io, &m->shared);
+    s_u32(io, &m->idle_timeout_s);
+    s_u32(io, &m->stream_enabled);
+    s_u32(io, &m->decimation);
+    s_u32(io, &m->batch);
+    s_u32(io, &m->ring_capacity);
+    s_u64(io, &m->steps);
+    s_str(io, m->label, sizeof m->label);
+    s_str(io, m->preset, sizeof m->preset);
+}
+
+static void s_put_u32le(uint8_t *p, uint32_t v)
+{
+    for (int i = 0; i < 4; i++)
+        p[i] = (uint8_t)(v >> (8 * i));
+}
+
+static uint32_t s_get_u32le(const uint8_t *p)
+{
+    return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24;
+}
+
+static void s_checksum(const uint8_t *blob, size_t len, uint8_t out[32])
+{
+    crypto_generichash_state st;
+    crypto_generichash_init(&st, NULL, 0, 32);
+    crypto_generichash_update(&st, blob, 16);
+    crypto_generichash_update(&st, blob + LUGRE_SNAPSHOT_HEADER, len - LUGRE_SNAPSHOT_HEADER);
+    crypto_generichash_final(&st, out, 32);
+}
+
+#define PAYLOAD_MAX 4096u /* the fields above take about 1.1 KiB with the longest label */
+
+int lugre_snapshot_encode(const lugre_sim_saved *sv, const lugre_snapshot_meta *m, uint8_t **out,
+                          size_t *len)
+{
+    if (sodium_init() < 0)
+        return LUGRE_EINTERNAL;
+    uint8_t *blob = calloc(1, LUGRE_SNAPSHOT_HEADER + PAYLOAD_MAX);
+    if (!blob)
+        return LUGRE_ENOMEM;
+    lugre_sim_saved svc = *sv;
+    lugre_snapshot_meta mc = *m;
+    s_io io = {.buf = blob + LUGRE_SNAPSHOT_HEADER, .cap = PAYLOAD_MAX, .writing = 1};
+    s_visit_sim(&io, &svc);
+    s_visit_meta(&io, &mc);
+    if (io.bad) {
+        free(blob);
+        return LUGRE_EINTERNAL;
+    }
+    memcpy(blob, s_magic, 8);
+    s_put_u32le(blob + 8, LUGRE_SNAPSHOT_FORMAT);
+    s_put_u32le(blob + 12, (uint32_t)io.pos);
+    size_t total = LUGRE_SNAPSHOT_HEADER + io.pos;
+    s_checksum(blob, total, blob + 16);
+    *out = blob;
+    *len = total;
+    return LUGRE_OK;
+}
+
+#define FAIL(...)                                                                                  \
+    do {                                                                                           \
+        snprintf(err, errlen, __VA_ARGS__);                                                        \
+        return LUGRE_EINVAL;                                                                       \
+    } while (0)
+
+static int s_check_meta(const lugre_snapshot_meta *m, char *err, size_t errlen)
+{
+    if (m->mode > 1)
+        FAIL("snapshot: mode %u is unknown", m->mode);
+    if (!isfinite(m->rt_factor) || m->rt_factor <= 0 || m->rt_factor > 1e6)
+        FAIL("snapshot: realtime_factor out of range");
+    if (m->shared > 1 || m->stream_enabled > 1)
+        FAIL("snapshot: a flag is neither 0 nor 1");
+    if (m->decimation == 0 || m->batch == 0)
+        FAIL("snapshot: decimation and batch must be >= 1");
+    if (m->stream_enabled && m->ring_capacity == 0)
+        FAIL("snapshot: streaming without a ring");
+    return LUGRE_OK;
+}
+
+int lugre_snapshot_decode(const uint8_t *buf, size_t len, lugre_sim_saved *sv,
+                          lugre_snapshot_meta *m, char *err, size_t errlen)
+{
+    if (!buf || len < LUGRE_SNAPSHOT_HEADER)
+        FAIL("snapshot: %zu bytes is shorter than its header", len);
+    if (memcmp(buf, s_magic, 8) != 0)
+        FAIL("snapshot: bad magic (not a lugred snapshot)");
+    uint32_t version = s_get_u32le(buf + 8);
+    if (version != LUGRE_SNAPSHOT_FORMAT)
+        FAIL("snapshot: format version %u, this daemon reads %u", version, LUGRE_SNAPSHOT_FORMAT);
+    uint32_t plen = s_get_u32le(buf + 12);
+    if ((size_t)plen != len - LUGRE_SNAPSHOT_HEADER)
+        FAIL("snapshot: payload length %u but %zu bytes follow the header", plen,
+             len - LUGRE_SNAPSHOT_HEADER);
+    if (sodium_init() < 0)
+        FAIL("snapshot: libsodium failed to initialise");
+    uint8_t sum[32];
+    s_checksum(buf, len, sum);
+    if (sodium_memcmp(sum, buf + 16, 32) != 0)
+        FAIL("snapshot: checksum mismatch (corrupted)");
+    lugre_sim_saved s;
+    lugre_snapshot_meta mm;
+    memset(&s, 0, sizeof s);
+    memset(&mm, 0, sizeof mm);
+    s_io io = {.buf = (uint8_t *)buf + LUGRE_SNAPSHOT_HEADER, .cap = plen, .writing = 0};
+    s_visit_sim(&io, &s);
+    s_visit_meta(&io, &mm);
+    if (io.bad)
+        FAIL("snapshot: payload is malformed");
+    if (io.pos != plen)
+        FAIL("snapshot: %zu stray bytes after the payload", plen - io.pos);
+    if (s.layout != LUGRE_SAVED_LAYOUT)
+        FAIL("snapshot: simulator layout %u, this daemon reads %u", s.layout, LUGRE_SAVED_LAYOUT);
+    if (s_check_meta(&mm, err, errlen) != LUGRE_OK)
+        return LUGRE_EINVAL;
+    *sv = s;
+    *m = mm;
+    return LUGRE_OK;
+}

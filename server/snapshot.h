@@ -1,0 +1,46 @@
+/* snapshot.h: the opaque, versioned session blob of Snapshot/Restore (and, later, of snapshot
+ * files on disk). Layout, all little-endian:
+ *
+ *   0  magic "LUGRSNAP" (8 bytes)
+ *   8  format version (u32) = LUGRE_SNAPSHOT_FORMAT
+ *  12  payload length (u32)
+ *  16  BLAKE2b-256 (libsodium crypto_generichash) of bytes 0..15 and the payload (32 bytes)
+ *  48  payload: the simulator state (every member of lugre_sim_saved, field by field, so no
+ *      padding bytes leave the daemon) then the session metadata below.
+ *
+ * Decoding checks everything (magic, version, length, checksum, every enum, flag, length and
+ * range of the metadata) before anything is used; lugre_sim_restore() validates the
+ * simulator part again. */
+#ifndef LUGRE_SERVER_SNAPSHOT_H
+#define LUGRE_SERVER_SNAPSHOT_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "lugre/sim.h"
+
+#define LUGRE_SNAPSHOT_FORMAT    1u
+#define LUGRE_SNAPSHOT_HEADER    48u
+#define LUGRE_SNAPSHOT_MAX_LABEL 256u
+
+typedef struct lugre_snapshot_meta {
+    uint32_t source_id; /* the session it was taken from */
+    uint32_t mode;      /* lugre_session_mode */
+    double rt_factor;
+    uint32_t shared;
+    uint32_t idle_timeout_s;
+    uint32_t stream_enabled;
+    uint32_t decimation, batch, ring_capacity;
+    uint64_t steps; /* the session's step counter */
+    char label[LUGRE_SNAPSHOT_MAX_LABEL + 1];
+    char preset[32];
+} lugre_snapshot_meta;
+
+/* A malloc'd blob in *out (caller frees). */
+int lugre_snapshot_encode(const lugre_sim_saved *sv, const lugre_snapshot_meta *m, uint8_t **out,
+                          size_t *len);
+/* LUGRE_EINVAL with err saying which check failed. */
+int lugre_snapshot_decode(const uint8_t *buf, size_t len, lugre_sim_saved *sv,
+                          lugre_snapshot_meta *m, char *err, size_t errlen);
+
+#endif

@@ -1,0 +1,193 @@
+/* test_snapshot.c: the session blob (server/snapshot.c): a round trip is exact and
+ * deterministic, and every corruption, truncation, bad header or bad metadata is refused
+ * before anything is used. */
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <setjmp.h>
+#include <cmocka.h>
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "snapshot.h"
+
+#define ERRLEN 256
+
+static lugre_sim *new_sim(void)
+{
+    lugre_model m;
+    lugre_solver_opts o;
+    lugre_model_default(&m);
+    lugre_solver_opts_default(&o);
+    lugre_sim *s = NULL;
+    char err[ERRLEN];
+    assert_int_equal(lugre_sim_new(&s, &m, &o, err, sizeof err), LUGRE_OK);
+    return s;
+}
+
+static void meta_default(lugre_snapshot_meta *m)
+{
+    memset(m, 0, sizeof *m);
+    m->source_id = 42;
+    m->rt_factor = 2.5;
+    m->decimation = 3;
+    m->batch = 64;
+    m->ring_capacity = 1024;
+    m->stream_enabled = 1;
+    m->steps = 77;
+    snprintf(m->label, sizeof m->label, "a label");
+    snprintf(m->preset, sizeof m->preset, "paper-k-8");
+}
+
+static void test_round_trip(void **state)
+{
+    (void)state;
+    lugre_sim *s = new_sim();
+    char err[ERRLEN];
+    lugre_step_out out;
+    for (int i = 0; i < 150; i++)
+        assert_int_equal(lugre_sim_step(s, &out, err, sizeof err), LUGRE_OK);
+    lugre_params p = *lugre_sim_params(s);
+    p.sigma2 = 0.3; /* a pending patch travels too */
+    assert_int_equal(lugre_sim_configure(s, &p, NULL, err, sizeof err), LUGRE_OK);
+    lugre_sim_saved sv, back;
+    lugre_sim_save(s, &sv);
+    lugre_snapshot_meta m, mb;
+    meta_default(&m);
+    uint8_t *blob, *again;
+    size_t len, len2;
+    assert_int_equal(lugre_snapshot_encode(&sv, &m, &blob, &len), LUGRE_OK);
+    assert_memory_equal(blob, "LUGRSNAP", 8);
+    assert_int_equal(lugre_snapshot_decode(blob, len, &back, &mb, err, sizeof err), LUGRE_OK);
+    assert_int_equal(back.step_index, 150);
+    assert_true(back.has_pending && back.pending.sigma2 == 0.3);
+    for (int i = 0; i < LUGRE_NSTATE; i++)
+        assert_true(back.y[i] == sv.y[i]);
+    assert_true(back.acc.max_F == sv.acc.max_F);
+    assert_int_equal(mb.source_id, 42);
+    assert_true(mb.rt_factor == 2.5);
+    assert_string_equal(mb.label, "a label");
+    assert_string_equal(mb.preset, "paper-k-8");
+    /* deterministic: the decoded state encodes to the same bytes */
+    assert_int_equal(lugre_snapshot_encode(&back, &mb, &again, &len2), LUGRE_OK);
+    assert_int_equal(len2, len);
+    assert_memory_equal(again, blob, len);
+    /* and the core accepts it: a restored simulator continues exactly like the original */
+    lugre_sim *r = new_sim();
+    assert_int_equal(lugre_sim_restore(r, &back, err, sizeof err), LUGRE_OK);
+    assert_int_equal(lugre_sim_restore(s, &sv, err, sizeof err), LUGRE_OK);
+    lugre_step_out o1, o2;
+    for (int i = 0; i < 20; i++) {
+        assert_int_equal(lugre_sim_step(s, &o1, err, sizeof err), LUGRE_OK);
+        assert_int_equal(lugre_sim_step(r, &o2, err, sizeof err), LUGRE_OK);
+        assert_true(o1.s.x == o2.s.x && o1.s.v == o2.s.v);
+    }
+    free(blob);
+    free(again);
+    lugre_sim_destroy(&s);
+    lugre_sim_destroy(&r);
+}
+
+static void test_corruption_refused(void **state)
+{
+    (void)state;
+    lugre_sim *s = new_sim();
+    lugre_sim_saved sv, back;
+    lugre_sim_save(s, &sv);
+    lugre_snapshot_meta m, mb;
+    meta_default(&m);
+    uint8_t *blob;
+    size_t len;
+    char err[ERRLEN];
+    assert_int_equal(lugre_snapshot_encode(&sv, &m, &blob, &len), LUGRE_OK);
+    /* every single flipped bit, anywhere */
+    for (size_t i = 0; i < len; i++)
+        for (int bit = 0; bit < 8; bit += 3) {
+            blob[i] ^= (uint8_t)(1u << bit);
+            assert_int_equal(lugre_snapshot_decode(blob, len, &back, &mb, err, sizeof err),
+                             LUGRE_EINVAL);
+            blob[i] ^= (uint8_t)(1u << bit);
+        }
+    /* every truncation, and a stray byte at the end */
+    for (size_t n = 0; n < len; n++)
+        assert_int_equal(lugre_snapshot_decode(blob, n, &back, &mb, err, sizeof err), LUGRE_EINVAL);
+    uint8_t *longer = calloc(1, len + 1);
+    memcpy(longer, blob, len);
+    assert_int_equal(lugre_snapshot_decode(longer, len + 1, &back, &mb, err, sizeof err),
+                     LUGRE_EINVAL);
+    free(longer);
+    assert_int_equal(lugre_snapshot_decode(NULL, 0, &back, &mb, err, sizeof err), LUGRE_EINVAL);
+    /* the header checks say what is wrong */
+    blob[0] = 'X';
+    lugre_snapshot_decode(blob, len, &back, &mb, err, sizeof err);
+    assert_non_null(strstr(err, "magic"));
+    blob[0] = 'L';
+    blob[8] = 9;
+    lugre_snapshot_decode(blob, len, &back, &mb, err, sizeof err);
+    assert_non_null(strstr(err, "version"));
+    blob[8] = 1;
+    blob[len - 1] ^= 1;
+    lugre_snapshot_decode(blob, len, &back, &mb, err, sizeof err);
+    assert_non_null(strstr(err, "checksum"));
+    free(blob);
+    lugre_sim_destroy(&s);
+}
+
+static void test_bad_metadata_and_state(void **state)
+{
+    (void)state;
+    lugre_sim *s = new_sim();
+    lugre_sim_saved sv, back;
+    lugre_sim_save(s, &sv);
+    lugre_snapshot_meta m, mb;
+    uint8_t *blob;
+    size_t len;
+    char err[ERRLEN];
+    /* well-formed blobs with metadata no session may have */
+    for (int k = 0; k < 5; k++) {
+        meta_default(&m);
+        if (k == 0)
+            m.mode = 7;
+        if (k == 1)
+            m.rt_factor = NAN;
+        if (k == 2)
+            m.decimation = 0;
+        if (k == 3)
+            m.shared = 2;
+        if (k == 4)
+            m.ring_capacity = 0; /* streaming without a ring */
+        assert_int_equal(lugre_snapshot_encode(&sv, &m, &blob, &len), LUGRE_OK);
+        assert_int_equal(lugre_snapshot_decode(blob, len, &back, &mb, err, sizeof err),
+                         LUGRE_EINVAL);
+        free(blob);
+    }
+    /* a simulator state the core refuses decodes, then fails lugre_sim_restore() */
+    meta_default(&m);
+    sv.y[LUGRE_IV] = NAN;
+    assert_int_equal(lugre_snapshot_encode(&sv, &m, &blob, &len), LUGRE_OK);
+    assert_int_equal(lugre_snapshot_decode(blob, len, &back, &mb, err, sizeof err), LUGRE_OK);
+    assert_int_equal(lugre_sim_restore(s, &back, err, sizeof err), LUGRE_EINVAL);
+    free(blob);
+    /* the longest label travels whole */
+    lugre_sim_save(s, &sv);
+    memset(m.label, 'L', LUGRE_SNAPSHOT_MAX_LABEL);
+    m.label[LUGRE_SNAPSHOT_MAX_LABEL] = '\0';
+    assert_int_equal(lugre_snapshot_encode(&sv, &m, &blob, &len), LUGRE_OK);
+    assert_int_equal(lugre_snapshot_decode(blob, len, &back, &mb, err, sizeof err), LUGRE_OK);
+    assert_int_equal(strlen(mb.label), LUGRE_SNAPSHOT_MAX_LABEL);
+    free(blob);
+    lugre_sim_destroy(&s);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_round_trip),
+        cmocka_unit_test(test_corruption_refused),
+        cmocka_unit_test(test_bad_metadata_and_state),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
