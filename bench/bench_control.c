@@ -1,0 +1,419 @@
+/* bench_control.c: control latency of the controllers' loop against lugred, as JSON lines.
+ *
+ * 1. lockstep: the controller's own time per cycle (decide + Step round trip + read), as the
+ *    programs measure it in their loop (client/controllers/loop_lockstep.c), beside the bare
+ *    Step round trip of the same invocation: a second session stepped with the very inputs
+ *    the controller chose, recorded and replayed, so the solver does the same work and only
+ *    the controller's logic is missing. Rounds alternate controller and bare.
+ * 2. real time: a session at factor 1.0 with a 1 ms step, the position controller in the
+ *    loop, for a minute: the pacing error, the lag of each sample's arrival behind the
+ *    wall-clock time its step was due at (the daemon starts the session's clock while it
+ *    handles Create; the loop takes the midpoint of that round trip), and how many steps the
+ *    inputs lagged.
+ *
+ * lugred is started here (LUGRED_PATH, free loopback ports) unless --server names one. */
+#include <math.h>
+#include <poll.h>
+#include <signal.h>
+#include <spawn.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "dwell_law.h"
+#include "loop.h"
+#include "lugre/client.h"
+#include "position_law.h"
+#include "stations.h"
+#include "stats.h"
+
+#ifndef LUGRED_PATH
+#error "LUGRED_PATH must name the built lugred binary"
+#endif
+
+extern char **environ;
+
+static double s_now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
+}
+
+/* ---- lugred ----------------------------------------------------------------------------- */
+
+typedef struct s_daemon {
+    pid_t pid;
+    char rpc[256], pub[256];
+} s_daemon;
+
+static int s_daemon_start(s_daemon *d)
+{
+    int fds[2];
+    if (pipe(fds) != 0)
+        return -1;
+    posix_spawn_file_actions_t fa;
+    posix_spawn_file_actions_init(&fa);
+    posix_spawn_file_actions_adddup2(&fa, fds[1], 1);
+    posix_spawn_file_actions_addclose(&fa, fds[0]);
+    char *argv[] = {
+        LUGRED_PATH, "--rpc", "tcp://127.0.0.1:*", "--pub", "tcp://127.0.0.1:*", "--log-level",
+        "warn",      NULL};
+    int rc = posix_spawn(&d->pid, argv[0], &fa, NULL, argv, environ);
+    posix_spawn_file_actions_destroy(&fa);
+    close(fds[1]);
+    if (rc != 0) {
+        close(fds[0]);
+        return -1;
+    }
+    char line[600] = "";
+    size_t n = 0;
+    double deadline = s_now() + 10;
+    while (!strchr(line, '\n') && n < sizeof line - 1 && s_now() < deadline) {
+        struct pollfd p = {fds[0], POLLIN, 0};
+        if (poll(&p, 1, 200) <= 0)
+            continue;
+        ssize_t k = read(fds[0], line + n, sizeof line - 1 - n);
+        if (k <= 0)
+            break;
+        n += (size_t)k;
+        line[n] = '\0';
+    }
+    close(fds[0]);
+    if (sscanf(line, "rpc=%255s pub=%255s", d->rpc, d->pub) != 2) {
+        kill(d->pid, SIGKILL);
+        waitpid(d->pid, NULL, 0);
+        return -1;
+    }
+    return 0;
+}
+
+static void s_daemon_stop(s_daemon *d)
+{
+    kill(d->pid, SIGTERM);
+    waitpid(d->pid, NULL, 0);
+}
+
+/* ---- laws wrapped to record what they decide -------------------------------------------- */
+
+typedef struct s_rec {
+    int (*decide)(void *law, const ctl_meas *m, lugre_inputs *out);
+    void *law;
+    lugre_inputs *in; /* every decision, for the bare replay */
+    size_t n, cap;
+    double *decide_s; /* the law's own time per call */
+} s_rec;
+
+static int s_rec_decide(void *self, const ctl_meas *m, lugre_inputs *out)
+{
+    s_rec *r = self;
+    double t0 = s_now();
+    int done = r->decide(r->law, m, out);
+    double t1 = s_now();
+    if (!done && r->n < r->cap) {
+        r->decide_s[r->n] = t1 - t0;
+        r->in[r->n++] = *out;
+    }
+    return done;
+}
+
+static int s_dwell_decide(void *law, const ctl_meas *m, lugre_inputs *out)
+{
+    return dwell_plan_step(law, m, out);
+}
+
+static int s_position_decide(void *law, const ctl_meas *m, lugre_inputs *out)
+{
+    position_law_step(law, m, out);
+    return 0;
+}
+
+/* ---- the controller in the program's loop ---------------------------------------------- */
+
+typedef struct s_case {
+    const char *name; /* "dwell" or "position" */
+    const char *preset;
+    double dt, duration;
+    const char *stations; /* dwell */
+    double target;        /* position */
+    lugre_mode mode;
+    double factor;
+} s_case;
+
+/* The law of a case, initialised from the session's parameters. */
+typedef struct s_law {
+    dwell_station st[16];
+    dwell_result res[16];
+    dwell_plan plan;
+    position_law pos;
+} s_law;
+
+static void s_law_init(s_law *w, const s_case *c, const lugre_session_detail *sd, s_rec *rec)
+{
+    char err[256];
+    if (!strcmp(c->name, "dwell")) {
+        dwell_gains g;
+        size_t n = 0;
+        dwell_gains_default(&g, &sd->model.p, sd->info.dt);
+        if (ctl_stations_parse(c->stations, w->st, 16, &n, err, sizeof err) != 0)
+            n = 0;
+        dwell_plan_init(&w->plan, &sd->model.p, &g, w->st, w->res, n);
+        rec->decide = s_dwell_decide;
+        rec->law = &w->plan;
+    } else {
+        position_gains g;
+        position_gains_default(&g, &sd->model.p, 7);
+        position_law_init(&w->pos, &sd->model.p, &g, c->target, 1);
+        rec->decide = s_position_decide;
+        rec->law = &w->pos;
+    }
+}
+
+/* Runs the case through ctl_loop (what lugre-dwell and lugre-position run); appends the raw
+ * per-cycle times (lockstep) or pacing lags (real time) to *times. */
+static int s_run_case(const char *server, const s_case *c, s_rec *rec, double *times,
+                      size_t *n_times, ctl_loop_result *res)
+{
+    ctl_loop_opts o;
+    memset(&o, 0, sizeof o);
+    o.prog = "bench_control";
+    o.server = server;
+    o.timeout_ms = 5000;
+    o.retries = 3;
+    o.preset = c->preset;
+    o.dt = c->dt;
+    o.mode = c->mode;
+    o.rt_factor = c->factor;
+    o.duration = c->duration;
+    char err[512];
+    ctl_loop *L = NULL;
+    if (ctl_loop_open(&L, &o, err, sizeof err) != LUGRE_OK) {
+        fprintf(stderr, "bench_control: %s\n", err);
+        return -1;
+    }
+    s_law law;
+    s_law_init(&law, c, ctl_loop_session(L), rec);
+    rec->n = 0;
+    int rc = ctl_loop_run(L, s_rec_decide, rec, res, err, sizeof err);
+    if (rc != LUGRE_OK) {
+        fprintf(stderr, "bench_control: %s\n", err);
+    } else {
+        size_t n = 0;
+        const double *t = ctl_loop_times(L, &n);
+        memcpy(times + *n_times, t, n * sizeof *t);
+        *n_times += n;
+    }
+    ctl_loop_destroy(&L);
+    return rc == LUGRE_OK ? 0 : -1;
+}
+
+/* A fresh session of the same case stepped with the recorded inputs: the bare round trip. */
+static int s_bare_round(lugre_client *c, const s_case *cs, const s_rec *rec, double *bare,
+                        size_t *n_bare)
+{
+    const char *set[] = {"vp=0", "u=0"};
+    lugre_create_opts co;
+    lugre_create_opts_init(&co);
+    co.preset = cs->preset;
+    co.set = set;
+    co.n_set = 2;
+    co.solver.dt = cs->dt;
+    co.stream = 1; /* published, as the controllers' sessions are */
+    lugre_session_info info;
+    if (lugre_client_create(c, &co, &info) != LUGRE_OK) {
+        fprintf(stderr, "bench_control: create: %s\n", lugre_client_last_error(c)->message);
+        return -1;
+    }
+    uint64_t step = 0;
+    lugre_step_result r;
+    memset(&r, 0, sizeof r);
+    int rc = 0;
+    for (size_t i = 0; i < rec->n && rc == 0; i++) {
+        double t0 = s_now();
+        if (lugre_client_step(c, info.id, step, 1, &rec->in[i], &r) != LUGRE_OK) {
+            fprintf(stderr, "bench_control: step: %s\n", lugre_client_last_error(c)->message);
+            rc = -1;
+            break;
+        }
+        bare[(*n_bare)++] = s_now() - t0;
+        step = r.step_index;
+    }
+    lugre_client_destroy_session(c, info.id);
+    return rc;
+}
+
+static double s_q(double *x, size_t n, double q)
+{
+    return ctl_quantile(x, n, q);
+}
+
+/* Rounds alternate: controller, bare, controller, bare, ... (the same work each time). */
+static int s_lockstep(const char *server, const s_case *c, int rounds)
+{
+    size_t per = (size_t)(c->duration / c->dt) + 16, cap = per * (size_t)rounds;
+    s_rec rec = {.cap = per};
+    rec.in = calloc(per, sizeof *rec.in);
+    rec.decide_s = calloc(per, sizeof *rec.decide_s);
+    double *ctl = calloc(cap, sizeof *ctl), *bare = calloc(cap, sizeof *bare);
+    double *dec = calloc(cap, sizeof *dec);
+    size_t n_ctl = 0, n_bare = 0, n_dec = 0;
+    lugre_client *cl = NULL;
+    int rc = rec.in && rec.decide_s && ctl && bare && dec ? 0 : -1;
+    if (rc == 0 && lugre_client_new(&cl, server, NULL) != LUGRE_OK)
+        rc = -1;
+    ctl_loop_result res;
+    for (int k = 0; rc == 0 && k < rounds; k++) {
+        rc = s_run_case(server, c, &rec, ctl, &n_ctl, &res);
+        if (rc != 0)
+            break;
+        memcpy(dec + n_dec, rec.decide_s, rec.n * sizeof *dec);
+        n_dec += rec.n;
+        rc = s_bare_round(cl, c, &rec, bare, &n_bare);
+    }
+    if (rc == 0) {
+        double cm = s_q(ctl, n_ctl, 0.5), cp = s_q(ctl, n_ctl, 0.99);
+        double bm = s_q(bare, n_bare, 0.5), bp = s_q(bare, n_bare, 0.99);
+        double dm = s_q(dec, n_dec, 0.5), dp = s_q(dec, n_dec, 0.99);
+        printf("{\"bench\":\"control_lockstep\",\"law\":\"%s\",\"preset\":\"%s\",\"dt\":%g,"
+               "\"rounds\":%d,\"cycles\":%zu,\"controller_cycle_median_us\":%.2f,"
+               "\"controller_cycle_p99_us\":%.2f,\"bare_step_median_us\":%.2f,"
+               "\"bare_step_p99_us\":%.2f,\"ratio_median\":%.3f,\"ratio_p99\":%.3f,"
+               "\"decide_median_us\":%.3f,\"decide_p99_us\":%.3f}\n",
+               c->name, c->preset, c->dt, rounds, n_ctl, 1e6 * cm, 1e6 * cp, 1e6 * bm, 1e6 * bp,
+               cm / bm, cp / bp, 1e6 * dm, 1e6 * dp);
+        fflush(stdout);
+    }
+    lugre_client_destroy(&cl);
+    free(rec.in);
+    free(rec.decide_s);
+    free(ctl);
+    free(bare);
+    free(dec);
+    return rc;
+}
+
+/* ---- real time -------------------------------------------------------------------------- */
+
+static int s_realtime(const char *server, double duration)
+{
+    s_case c = {.name = "position",
+                .preset = "canudas1995",
+                .dt = 1e-3,
+                .duration = duration,
+                .target = 0.1,
+                .mode = LUGRE_MODE_REALTIME,
+                .factor = 1.0};
+    size_t per = (size_t)(duration / c.dt) + 1024;
+    s_rec rec = {.cap = per};
+    rec.in = calloc(per, sizeof *rec.in);
+    rec.decide_s = calloc(per, sizeof *rec.decide_s);
+    double *lag = calloc(per, sizeof *lag);
+    size_t n = 0;
+    ctl_loop_result r;
+    int rc = rec.in && rec.decide_s && lag ? s_run_case(server, &c, &rec, lag, &n, &r) : -1;
+    if (rc == 0) {
+        /* lag is ascending already */
+        printf("{\"bench\":\"control_realtime_pacing\",\"law\":\"position\",\"preset\":\"%s\","
+               "\"factor\":1,\"dt\":%g,\"duration_s\":%g,\"wall_s\":%.3f,\"samples\":%llu,"
+               "\"paced_samples\":%zu,\"pace_median_ms\":%.3f,\"pace_p90_ms\":%.3f,"
+               "\"pace_p99_ms\":%.3f,\"pace_p999_ms\":%.3f,\"pace_max_ms\":%.3f,"
+               "\"pace_min_ms\":%.3f,\"clock_start_uncertainty_ms\":%.3f,\"inputs_sent\":%llu,"
+               "\"input_lag_hist\":[%llu,%llu,%llu,%llu],\"input_lag_mean\":%.4f,"
+               "\"input_lag_max\":%llu,\"gaps\":%llu,\"filled\":%llu,\"lost\":%llu}\n",
+               c.preset, c.dt, duration, r.wall_s, (unsigned long long)r.samples, n,
+               1e3 * s_q(lag, n, 0.5), 1e3 * s_q(lag, n, 0.9), 1e3 * s_q(lag, n, 0.99),
+               1e3 * s_q(lag, n, 0.999), 1e3 * (n ? lag[n - 1] : NAN), 1e3 * (n ? lag[0] : NAN),
+               1e3 * r.pace_uncertainty_s, (unsigned long long)r.inputs_sent,
+               (unsigned long long)r.lag_hist[0], (unsigned long long)r.lag_hist[1],
+               (unsigned long long)r.lag_hist[2], (unsigned long long)r.lag_hist[3], r.lag_mean,
+               (unsigned long long)r.lag_max, (unsigned long long)r.gaps,
+               (unsigned long long)r.filled, (unsigned long long)r.lost);
+        fflush(stdout);
+    }
+    free(rec.in);
+    free(rec.decide_s);
+    free(lag);
+    return rc;
+}
+
+/* ---- main ------------------------------------------------------------------------------- */
+
+static void s_help(void)
+{
+    puts("usage: bench_control [--server EP] [--rounds N] [--rt-duration S] [--quick]\n\n"
+         "Control latency of the controllers' loop, as JSON lines: in lockstep the controller's\n"
+         "own time per cycle (decide + Step round trip + read) beside the bare Step round trip\n"
+         "with the same inputs; in real time (factor 1, dt 1 ms) the pacing error.\n\n"
+         "  --server EP        use this lugred (default: start one on free loopback ports)\n"
+         "  --rounds N         controller/bare rounds per lockstep case (default 3)\n"
+         "  --rt-duration S    length of the real-time run (default 60)\n"
+         "  --quick            --rounds 1 --rt-duration 5");
+}
+
+int main(int argc, char **argv)
+{
+    const char *server = NULL;
+    int rounds = 3;
+    double rt = 60;
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
+        if (!strcmp(a, "--server") && v) {
+            server = v;
+            i++;
+        } else if (!strcmp(a, "--rounds") && v && atoi(v) > 0) {
+            rounds = atoi(v);
+            i++;
+        } else if (!strcmp(a, "--rt-duration") && v && atof(v) > 0) {
+            rt = atof(v);
+            i++;
+        } else if (!strcmp(a, "--quick")) {
+            rounds = 1;
+            rt = 5;
+        } else if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
+            s_help();
+            return 0;
+        } else {
+            fprintf(stderr, "bench_control: bad argument '%s' (--help)\n", a);
+            return 2;
+        }
+    }
+    s_daemon d = {0};
+    if (!server) {
+        if (s_daemon_start(&d) != 0) {
+            fprintf(stderr, "bench_control: cannot start %s\n", LUGRED_PATH);
+            return 1;
+        }
+        server = d.rpc;
+    }
+    printf("{\"bench\":\"control_config\",\"server\":\"%s\",\"own_lugred\":%s,\"rounds\":%d,"
+           "\"rt_duration_s\":%g,\"cpus\":%ld}\n",
+           server, d.pid ? "true" : "false", rounds, rt, sysconf(_SC_NPROCESSORS_ONLN));
+    fflush(stdout);
+    const s_case cases[] = {
+        {.name = "position",
+         .preset = "canudas1995",
+         .dt = 1e-3,
+         .duration = 5,
+         .target = 0.1,
+         .mode = LUGRE_MODE_LOCKSTEP,
+         .factor = 1},
+        {.name = "dwell",
+         .preset = "paper-fig4",
+         .dt = 1e-2,
+         .duration = 60,
+         .stations = "1:1,2.5:1,0.5:1",
+         .mode = LUGRE_MODE_LOCKSTEP,
+         .factor = 1},
+    };
+    int rc = 0;
+    for (size_t i = 0; rc == 0 && i < sizeof cases / sizeof cases[0]; i++)
+        rc = s_lockstep(server, &cases[i], rounds);
+    if (rc == 0)
+        rc = s_realtime(server, rt);
+    if (d.pid)
+        s_daemon_stop(&d);
+    return rc == 0 ? 0 : 1;
+}

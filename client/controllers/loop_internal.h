@@ -1,0 +1,44 @@
+/* loop_internal.h: what loop.c, loop_lockstep.c and loop_realtime.c share. */
+#ifndef LUGRE_CTL_LOOP_INTERNAL_H
+#define LUGRE_CTL_LOOP_INTERNAL_H
+
+#include <stdio.h>
+
+#include "loop.h"
+
+struct ctl_loop {
+    ctl_loop_opts o;
+    void *ctx;       /* ZeroMQ context, owned */
+    lugre_client *c; /* owned */
+    lugre_hello_info hello;
+    char stream_ep[256];
+    uint32_t sid;                /* 0 until created */
+    lugre_session_detail detail; /* as created */
+    FILE *csv;                   /* NULL: no trace */
+    double t_create0, t_create1; /* monotonic clock around the Create round trip [s] */
+    double *times;               /* per-cycle times or pacing lags [s], owned */
+    size_t n_times, cap_times;
+};
+
+/* Appends to L->times; -1 when out of memory. */
+int ctl_loop_time(ctl_loop *L, double t);
+/* Median, p99 and max of L->times into the three outputs (NAN when empty); sorts them. */
+void ctl_loop_time_stats(ctl_loop *L, double *median, double *p99, double *max);
+
+/* 1 once SIGINT or SIGTERM arrived during ctl_loop_run. */
+int ctl_loop_interrupted(void);
+/* "what: the server's message (field F)" into err; returns rc. */
+int ctl_loop_fail(ctl_loop *L, const char *what, int rc, char *err, size_t errlen);
+/* Monotonic clock [s]. */
+double ctl_now(void);
+/* The sample a loop writes to the trace, from a step result. */
+void ctl_sample_from_step(const lugre_step_result *r, lugre_sample *s);
+/* What the law sees of a sample. */
+void ctl_meas_from_sample(const lugre_sample *s, ctl_meas *m);
+
+int ctl_loop_lockstep(ctl_loop *L, ctl_decide_fn decide, void *law, ctl_loop_result *res, char *err,
+                      size_t errlen);
+int ctl_loop_realtime(ctl_loop *L, ctl_decide_fn decide, void *law, ctl_loop_result *res, char *err,
+                      size_t errlen);
+
+#endif

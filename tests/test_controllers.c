@@ -1,0 +1,349 @@
+/* test_controllers.c: the controller programs as separate processes closing the loop against
+ * lugred, itself a separate process on loopback with free ports. Each controller runs with
+ * --json and its own figures are checked: the dwell controller's stations reached and held,
+ * the compensated position controller settling where the uncompensated one hunts, in lockstep,
+ * and one short real-time run against the stream. Binary paths come from CMake. */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include <cmocka.h>
+
+#include "json_check.h"
+#include "lugre/client.h"
+#include "proc_util.h"
+
+#if !defined(LUGRED_PATH) || !defined(LUGRE_DWELL_PATH) || !defined(LUGRE_POSITION_PATH)
+#error "LUGRED_PATH, LUGRE_DWELL_PATH and LUGRE_POSITION_PATH must name the built binaries"
+#endif
+
+#define RUN_TIMEOUT_S 120
+
+static proc_daemon s_lugred;
+
+static int s_setup(void **state)
+{
+    (void)state;
+    char *argv[] = {
+        LUGRED_PATH, "--rpc", "tcp://127.0.0.1:*", "--pub", "tcp://127.0.0.1:*", "--log-level",
+        "warn",      NULL};
+    if (proc_daemon_start(&s_lugred, argv, 20) != 0) {
+        fprintf(stderr, "lugred did not start\n");
+        return -1;
+    }
+    return 0;
+}
+
+static int s_teardown(void **state)
+{
+    (void)state;
+    return proc_daemon_stop(&s_lugred) == 0 ? 0 : -1;
+}
+
+/* ---- running a controller --------------------------------------------------------------- */
+
+/* Runs prog with the given arguments plus --server (and --json when json), into r. */
+static void s_run(const char *prog, int json, proc_result *r, ...)
+{
+    char *argv[64];
+    int n = 0;
+    argv[n++] = (char *)prog;
+    va_list ap;
+    va_start(ap, r);
+    for (const char *a; (a = va_arg(ap, const char *)) != NULL && n < 58;)
+        argv[n++] = (char *)a;
+    va_end(ap);
+    argv[n++] = "--server";
+    argv[n++] = s_lugred.rpc;
+    if (json)
+        argv[n++] = "--json";
+    argv[n] = NULL;
+    assert_int_equal(proc_run(argv, r, RUN_TIMEOUT_S), 0);
+    if (r->status != 0 || (json && !json_valid(r->out, r->out_len)))
+        fprintf(stderr, "%s exited %d\nstdout: %s\nstderr: %s\n", prog, r->status, r->out, r->err);
+}
+
+typedef struct span {
+    const char *p;
+    size_t n;
+} span;
+
+static span s_member(span obj, const char *key)
+{
+    span v = {0};
+    if (!json_member(obj.p, obj.n, key, &v.p, &v.n)) {
+        fprintf(stderr, "no member '%s' in %.*s\n", key, (int)obj.n, obj.p);
+        fail();
+    }
+    return v;
+}
+
+/* A number member; null reads as NAN. */
+static double s_num(span obj, const char *key)
+{
+    span v = s_member(obj, key);
+    if (json_is_null(v.p, v.n))
+        return NAN;
+    assert_true(json_is_number(v.p, v.n));
+    return strtod(v.p, NULL);
+}
+
+static int s_bool(span obj, const char *key)
+{
+    span v = s_member(obj, key);
+    if (v.n == 4 && !strncmp(v.p, "true", 4))
+        return 1;
+    assert_true(v.n == 5 && !strncmp(v.p, "false", 5));
+    return 0;
+}
+
+static span s_json(const proc_result *r)
+{
+    assert_int_equal(r->status, 0);
+    assert_true(json_valid(r->out, r->out_len));
+    return (span){r->out, r->out_len};
+}
+
+/* ---- the dwell controller --------------------------------------------------------------- */
+
+/* Every station reached with |error| inside the arrival band the controller reports (the
+ * band is max(v_max dt, 4 Fs/sigma0): a capsule at full speed covers v_max dt between two
+ * decisions, and the relaxed bristles give way by up to Fs/sigma0) and below `bound`, the
+ * drift while dwelling below Fs/sigma0 more, at rest for >= 95 % of each dwell. */
+static void s_check_dwell(span o, size_t n_stations, double bound)
+{
+    span g = s_member(o, "gains");
+    double tol = s_num(g, "tol");
+    assert_true(tol <= bound);
+    assert_true(s_bool(o, "all_reached"));
+    assert_true(s_bool(o, "controller_finished"));
+    span st = s_member(o, "stations");
+    assert_int_equal(json_array_len(st.p, st.n), (int)n_stations);
+    for (size_t i = 0; i < n_stations; i++) {
+        span s;
+        assert_true(json_array_at(st.p, st.n, i, &s.p, &s.n));
+        assert_true(s_bool(s, "reached") && s_bool(s, "completed"));
+        assert_true(fabs(s_num(s, "error")) <= tol);
+        assert_true(fabs(s_num(s, "error_end")) <= 1.5 * tol);
+        assert_true(s_num(s, "rest_fraction") >= 0.95);
+        assert_true(s_num(s, "travel_time") > 0);
+        double brk = s_num(s, "breakaways");
+        assert_true(brk >= 1 && brk <= 2); /* one move; a second only as a small correction */
+    }
+    assert_true(s_num(o, "max_error") <= tol);
+}
+
+static void test_dwell_fig4(void **state)
+{
+    (void)state;
+    proc_result r;
+    s_run(LUGRE_DWELL_PATH, 1, &r, "--stations", "1:1,2.5:1,0.5:1,0.52:0.5", NULL);
+    span o = s_json(&r);
+    /* paper-fig4 at dt = 0.01 s: v_max = 1 m/s, so the band is 1 cm */
+    s_check_dwell(o, 4, 0.01);
+    span m = s_member(o, "metrics");
+    assert_true(s_num(m, "breakaways") >= 4);
+    proc_result_free(&r);
+}
+
+/* canudas1995, and the CSV it wrote is the session's own trace, sample for sample. */
+static void test_dwell_canudas_trace(void **state)
+{
+    (void)state;
+    char csv[] = "/tmp/lugre-test-dwell-XXXXXX";
+    int fd = mkstemp(csv);
+    assert_true(fd >= 0);
+    close(fd);
+    proc_result r;
+    s_run(LUGRE_DWELL_PATH, 1, &r, "--preset", "canudas1995", "--stations",
+          "0.02:1,0.05:1,0.01:0.5", "--csv", csv, "--keep", NULL);
+    span o = s_json(&r);
+    /* v_max = 10 vs = 1 cm/s, so the band is 0.1 mm */
+    s_check_dwell(o, 3, 1e-4);
+    uint32_t sid = (uint32_t)s_num(o, "session");
+    size_t samples = (size_t)s_num(o, "samples");
+    proc_result_free(&r);
+
+    lugre_client *c = NULL;
+    assert_int_equal(lugre_client_new(&c, s_lugred.rpc, NULL), LUGRE_OK);
+    size_t cap = samples + 16;
+    lugre_sample *ring = calloc(cap, sizeof *ring);
+    size_t have = 0;
+    for (;;) { /* in chunks: a reply holds at most the server's max-samples-per-batch */
+        lugre_trace tr = {.samples = ring + have, .cap = cap - have};
+        assert_int_equal(lugre_client_read_trace(c, sid, have, 0, &tr), LUGRE_OK);
+        assert_true(tr.lost == 0);
+        have += tr.n;
+        if (tr.n == 0 || have >= tr.next_seq)
+            break;
+    }
+    FILE *f = fopen(csv, "r");
+    assert_non_null(f);
+    char line[512];
+    assert_non_null(fgets(line, sizeof line, f));
+    assert_string_equal(line, "t,x,v,z,l,F,vp,u\n");
+    size_t rows = 0;
+    while (fgets(line, sizeof line, f)) {
+        double col[8];
+        char *p = line;
+        for (int k = 0; k < 8; k++) {
+            col[k] = strtod(p, &p);
+            p++;
+        }
+        assert_true(rows < have);
+        const lugre_sample *s = &ring[rows];
+        double want[8] = {s->t, s->x, s->v, s->z, s->l, s->F, s->vp, s->u};
+        for (int k = 0; k < 8; k++)
+            assert_true(col[k] == want[k]);
+        rows++;
+    }
+    fclose(f);
+    unlink(csv);
+    /* one row per step: every sample but the initial state, which is no step */
+    assert_int_equal(rows, samples - 1);
+    assert_int_equal(rows, have);
+    assert_int_equal(lugre_client_destroy_session(c, sid), LUGRE_OK);
+    lugre_client_destroy(&c);
+    free(ring);
+}
+
+/* ---- the position controller ------------------------------------------------------------ */
+
+static void test_position_hunts_then_settles(void **state)
+{
+    (void)state;
+    proc_result off, on;
+    /* canudas1995 (the program's default preset): 20 s of 5 ms steps, 4000 round trips each */
+    s_run(LUGRE_POSITION_PATH, 1, &off, "--target", "0.1", "--compensation", "off", "--dt", "0.005",
+          "--duration", "20", NULL);
+    s_run(LUGRE_POSITION_PATH, 1, &on, "--target", "0.1", "--compensation", "on", "--dt", "0.005",
+          "--duration", "20", NULL);
+    span a = s_json(&off), b = s_json(&on);
+    double band = s_num(a, "band");
+    assert_true(band == 1e-3);
+    /* the plain PID hunts: the move and at least three stick-slip cycles, off target */
+    assert_true(s_num(a, "breakaways") >= 4);
+    assert_false(s_bool(a, "settled"));
+    assert_true(isnan(s_num(a, "settling_time")));
+    assert_true(fabs(s_num(a, "final_error")) > band);
+    /* compensated it settles in one move and stays */
+    assert_true(s_bool(b, "settled"));
+    assert_true(s_num(b, "settling_time") < 3.0);
+    assert_true(fabs(s_num(b, "final_error")) < 1e-6);
+    assert_true(s_num(b, "breakaways") <= 2);
+    assert_true(s_num(b, "max_error_after_entry") <= band);
+    proc_result_free(&off);
+    proc_result_free(&on);
+}
+
+/* ---- real time -------------------------------------------------------------------------- */
+
+static void test_position_realtime(void **state)
+{
+    (void)state;
+    proc_result r;
+    s_run(LUGRE_POSITION_PATH, 1, &r, "--target", "0.1", "--mode", "realtime", "--dt", "0.002",
+          "--duration", "3", NULL);
+    span o = s_json(&r);
+    assert_true(s_bool(o, "settled"));
+    assert_true(fabs(s_num(o, "final_error")) <= s_num(o, "band"));
+    assert_true(s_num(o, "samples") >= 1400); /* 3 s of 2 ms steps, the loop saw them all */
+    span rt = s_member(o, "realtime");
+    double sent = s_num(rt, "inputs_sent");
+    assert_true(sent > 100);
+    span h = s_member(rt, "lag_hist");
+    double sum = 0;
+    for (size_t i = 0; i < 4; i++) {
+        span e;
+        assert_true(json_array_at(h.p, h.n, i, &e.p, &e.n));
+        sum += strtod(e.p, NULL);
+    }
+    assert_true(sum == sent);
+    assert_true(s_num(rt, "lost") == 0);
+    fprintf(stderr,
+            "real time: %.0f SetInputs, lag mean %.3g max %.0f steps; pacing median "
+            "%.3g ms p99 %.3g ms\n",
+            sent, s_num(rt, "lag_mean"), s_num(rt, "lag_max"), 1e3 * s_num(rt, "pace_median_s"),
+            1e3 * s_num(rt, "pace_p99_s"));
+    proc_result_free(&r);
+}
+
+/* ---- the command lines ------------------------------------------------------------------ */
+
+static void s_expect(int status, const char *in_err, const char *prog, ...)
+{
+    char *argv[32];
+    int n = 0;
+    argv[n++] = (char *)prog;
+    va_list ap;
+    va_start(ap, prog);
+    for (const char *a; (a = va_arg(ap, const char *)) != NULL && n < 31;)
+        argv[n++] = (char *)a;
+    va_end(ap);
+    argv[n] = NULL;
+    proc_result r;
+    assert_int_equal(proc_run(argv, &r, RUN_TIMEOUT_S), 0);
+    if (r.status != status || (in_err && !strstr(r.err, in_err)))
+        fprintf(stderr, "%s: want status %d and '%s'; got %d\nstdout: %s\nstderr: %s\n", prog,
+                status, in_err ? in_err : "", r.status, r.out, r.err);
+    assert_int_equal(r.status, status);
+    if (in_err)
+        assert_non_null(strstr(r.err, in_err));
+    proc_result_free(&r);
+}
+
+static void test_command_lines(void **state)
+{
+    (void)state;
+    proc_result r;
+    char *help[] = {LUGRE_DWELL_PATH, "--help", NULL};
+    assert_int_equal(proc_run(help, &r, RUN_TIMEOUT_S), 0);
+    assert_int_equal(r.status, 0);
+    assert_non_null(strstr(r.out, "--stations"));
+    assert_non_null(strstr(r.out, "--mode"));
+    proc_result_free(&r);
+    char *help2[] = {LUGRE_POSITION_PATH, "--help", NULL};
+    assert_int_equal(proc_run(help2, &r, RUN_TIMEOUT_S), 0);
+    assert_int_equal(r.status, 0);
+    assert_non_null(strstr(r.out, "--compensation"));
+    proc_result_free(&r);
+
+    s_expect(2, "--stations is required", LUGRE_DWELL_PATH, NULL);
+    s_expect(2, "station 2", LUGRE_DWELL_PATH, "--stations", "1:1,2", NULL);
+    s_expect(2, "dwell time", LUGRE_DWELL_PATH, "--stations", "1:-1", NULL);
+    s_expect(2, "--mode sideways", LUGRE_DWELL_PATH, "--stations", "1:1", "--mode", "sideways",
+             NULL);
+    s_expect(2, "unknown option", LUGRE_DWELL_PATH, "--stations", "1:1", "--bogus", NULL);
+    s_expect(2, "needs an argument", LUGRE_DWELL_PATH, "--stations", NULL);
+    s_expect(2, "--target is required", LUGRE_POSITION_PATH, NULL);
+    s_expect(2, "want on or off", LUGRE_POSITION_PATH, "--target", "1", "--compensation", "maybe",
+             NULL);
+    s_expect(2, "--dt -1", LUGRE_POSITION_PATH, "--target", "1", "--dt", "-1", NULL);
+    /* a model the law cannot drive: no spring for vp to act through */
+    s_expect(2, "k = 0", LUGRE_DWELL_PATH, "--stations", "1:1", "--set", "k=0", "--server",
+             s_lugred.rpc, NULL);
+    /* what the server refuses is said, with its field */
+    s_expect(1, "create the session", LUGRE_DWELL_PATH, "--stations", "1:1", "--preset",
+             "no-such-preset", "--server", s_lugred.rpc, NULL);
+    /* nobody there: said, after the timeout, with exit status 1 */
+    s_expect(1, "no lugred answers", LUGRE_POSITION_PATH, "--target", "1", "--server",
+             "tcp://127.0.0.1:1", "--timeout", "200", "--retries", "0", NULL);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_command_lines),
+        cmocka_unit_test(test_dwell_fig4),
+        cmocka_unit_test(test_dwell_canudas_trace),
+        cmocka_unit_test(test_position_hunts_then_settles),
+        cmocka_unit_test(test_position_realtime),
+    };
+    return cmocka_run_group_tests(tests, s_setup, s_teardown);
+}
