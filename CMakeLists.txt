@@ -10,6 +10,7 @@ option(LUGRE_WERROR "Treat warnings as errors" ON)
 option(LUGRE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(LUGRE_BUILD_TESTS "Build the cmocka tests" ON)
 option(LUGRE_BUILD_BENCH "Build the benchmarks" ON)
+option(LUGRE_FUZZ "Build the libFuzzer targets in fuzz/ (clang only; see scripts/fuzz.sh)" OFF)
 
 add_compile_options(-Wall -Wextra -Wshadow -Wstrict-prototypes -Wmissing-prototypes)
 if(LUGRE_WERROR)
@@ -37,6 +38,7 @@ endif()
 
 add_subdirectory(sim)
 add_subdirectory(proto)
+add_subdirectory(cert) # CURVE certificate files, shared by the server and the clients
 add_subdirectory(examples)
 # The service parts join the build as they land.
 foreach(part server client)
@@ -51,4 +53,8 @@ endif()
 
 if(LUGRE_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+
+if(LUGRE_FUZZ)
+  add_subdirectory(fuzz)
 endif()

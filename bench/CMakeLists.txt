@@ -30,3 +30,14 @@ if(TARGET lugred AND TARGET lugre_ctlrun)
   target_compile_definitions(bench_control PRIVATE LUGRED_PATH="$<TARGET_FILE:lugred>")
   add_dependencies(bench_control lugred)
 endif()
+
+# bench_load: 50 clients stepping their own sessions against lugred dropping 1 % of replies
+# (every final index exact, requests/s, p50/p99), --soak-seconds for the resident set over
+# time, --checkpoint-sessions for a --state-dir checkpoint of many sessions (see the file).
+if(TARGET lugred AND TARGET lugre_client)
+  find_package(Threads REQUIRED)
+  add_executable(bench_load bench_load.c)
+  target_link_libraries(bench_load PRIVATE lugre_client Threads::Threads m)
+  target_compile_definitions(bench_load PRIVATE LUGRED_PATH="$<TARGET_FILE:lugred>")
+  add_dependencies(bench_load lugred)
+endif()

@@ -5,11 +5,12 @@ add_library(lugre_client STATIC
   client.c
   calls.c
   convert.c
+  keys.c
   subscriber.c)
 target_include_directories(lugre_client
   PUBLIC ${PROJECT_SOURCE_DIR}/include
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(lugre_client PUBLIC lugre_proto lugre_sim PkgConfig::ZMQ)
+target_link_libraries(lugre_client PUBLIC lugre_proto lugre_sim lugre_cert PkgConfig::ZMQ)
 set_target_properties(lugre_client PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # The CLI. With the server library in the tree it embeds a server (inproc://) when no
@@ -27,7 +28,22 @@ set(LUGRE_CLI_SOURCES
   cmd_trace.c
   cmd_simulate.c
   cmd_sweep.c
-  cmd_linearize.c)
+  cmd_linearize.c
+  cmd_keygen.c
+  cmd_monitor.c
+  monitor.c
+  monitor_series.c
+  monitor_canvas.c
+  monitor_view.c
+  monitor_record.c
+  cmd_plot.c
+  plot.c
+  plot_csv.c
+  cmd_paper.c
+  paper_run.c
+  paper_claims.c
+  paper_report.c
+  paper_figures.c)
 if(TARGET lugre_server)
   list(APPEND LUGRE_CLI_SOURCES cli_embed.c)
 else()
@@ -35,7 +51,7 @@ else()
 endif()
 add_executable(lugre ${LUGRE_CLI_SOURCES})
 target_compile_definitions(lugre PRIVATE LUGRE_VERSION="${PROJECT_VERSION}")
-target_link_libraries(lugre PRIVATE lugre_client Threads::Threads)
+target_link_libraries(lugre PRIVATE lugre_client Threads::Threads m)
 if(TARGET lugre_server)
   target_link_libraries(lugre PRIVATE lugre_server)
 endif()

@@ -20,6 +20,9 @@ typedef struct lugre_cli {
     const char *stream; /* --stream, NULL: from Hello (or the embedded server) */
     int timeout_ms;     /* --timeout */
     int retries;        /* --retries */
+    const char *server_key; /* --server-key FILE|Z85, NULL: LUGRE_SERVER_KEY (CURVE) */
+    const char *key;        /* --key NAME (NAME, NAME_secret), NULL: LUGRE_KEY */
+    lugre_client_keys keys; /* loaded by cli_connect for a --server */
     void *ctx;          /* ZeroMQ context shared with the embedded server */
     cli_embed *embed;
     lugre_client *client;
@@ -181,5 +184,9 @@ int cmd_watch(lugre_cli *cli, int argc, char **argv);
 int cmd_simulate(lugre_cli *cli, int argc, char **argv);
 int cmd_sweep(lugre_cli *cli, int argc, char **argv);
 int cmd_linearize(lugre_cli *cli, int argc, char **argv);
+int cmd_keygen(lugre_cli *cli, int argc, char **argv);
+int cmd_monitor(lugre_cli *cli, int argc, char **argv);
+int cmd_plot(lugre_cli *cli, int argc, char **argv);
+int cmd_paper(lugre_cli *cli, int argc, char **argv);
 
 #endif

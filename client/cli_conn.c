@@ -43,6 +43,21 @@ int cli_connect(lugre_cli *cli, const char *cmd)
     o.retries = cli->retries;
     o.zmq_ctx = cli->ctx;
     o.name = "lugre-cli " LUGRE_VERSION;
+    if (cli->server) { /* CURVE: --server-key/--key or LUGRE_SERVER_KEY/LUGRE_KEY */
+        int krc = lugre_client_keys_load(&cli->keys, cli->server_key, cli->key, err, sizeof err);
+        if (krc != LUGRE_OK) {
+            fprintf(stderr, "lugre %s: %s\n", cmd, err);
+            return krc == LUGRE_EINVAL && !cli->server_key != !cli->key ? CLI_EXIT_USAGE
+                                                                        : CLI_EXIT_FAIL;
+        }
+        lugre_client_keys_apply(&cli->keys, &o);
+    } else if (cli->server_key || cli->key) {
+        fprintf(stderr,
+                "lugre %s: --server-key and --key need --server (the embedded server "
+                "has no CURVE)\n",
+                cmd);
+        return CLI_EXIT_USAGE;
+    }
     int rc = lugre_client_new(&cli->client, ep, &o);
     if (rc != LUGRE_OK) {
         fprintf(stderr, "lugre %s: --server '%s': %s\n", cmd, ep,
@@ -94,6 +109,7 @@ const char *cli_stream_endpoint(lugre_cli *cli)
 void cli_close(lugre_cli *cli)
 {
     lugre_client_destroy(&cli->client);
+    lugre_client_keys_clear(&cli->keys);
     cli_embed_stop(&cli->embed);
     if (cli->ctx) {
         zmq_ctx_term(cli->ctx);

@@ -104,6 +104,9 @@ void lugre_client_destroy(lugre_client **cp)
         zmq_close(c->sock);
     if (c->own_ctx)
         zmq_ctx_term(c->ctx);
+    volatile char *secret = c->secret_key; /* wiped, not left in freed memory */
+    for (size_t i = 0; i < sizeof c->secret_key; i++)
+        secret[i] = 0;
     free(c);
     *cp = NULL;
 }
@@ -366,4 +369,14 @@ void *lugre_client_zmq_ctx(const lugre_client *c)
 const char *lugre_client_name(const lugre_client *c)
 {
     return c->name;
+}
+
+int lugre_client_curve_keys(const lugre_client *c, const char **server_key, const char **public_key,
+                            const char **secret_key)
+{
+    int on = c && c->curve;
+    *server_key = on ? c->server_key : NULL;
+    *public_key = on ? c->public_key : NULL;
+    *secret_key = on ? c->secret_key : NULL;
+    return on;
 }

@@ -13,6 +13,9 @@ int lugre_client_fail(lugre_client *c, int code, const char *field, const char *
 void lugre_client_set_limits(lugre_client *c, const lugre_limits *l);
 void *lugre_client_zmq_ctx(const lugre_client *c);
 const char *lugre_client_name(const lugre_client *c);
+/* The CURVE keys of c (Z85, owned by c): 1 when it has them, else 0 and NULLs. */
+int lugre_client_curve_keys(const lugre_client *c, const char **server_key, const char **public_key,
+                            const char **secret_key);
 
 /* convert.c: wire messages <-> the plain structs of sim.h and client.h */
 

@@ -36,6 +36,10 @@ static const s_command s_commands[] = {
     {"trace", cmd_trace, "read samples from a session's trace ring buffer as CSV"},
     {"watch", cmd_watch, "follow a session's stream as CSV (gaps filled from the ring)"},
     {"stats", cmd_stats, "server counters"},
+    {"keygen", cmd_keygen, "write a CURVE key pair: NAME (public) and NAME_secret (mode 0600)"},
+    {"monitor", cmd_monitor, "live view of sessions: state, stick/slip, plots; --record CSV"},
+    {"plot", cmd_plot, "draw a trace CSV with gnuplot: four panels or the l-v phase portrait"},
+    {"paper", cmd_paper, "rerun the paper's studies: traces, figures and a claims report"},
 };
 
 #define S_NCOMMANDS (sizeof s_commands / sizeof s_commands[0])
@@ -51,6 +55,9 @@ static void s_help(FILE *f)
                "  --stream EP                its stream endpoint (default: as the server says)\n"
                "  --timeout MS               wait this long for a reply before retrying (5000)\n"
                "  --retries N                resend a request this often before giving up (3)\n"
+               "  --server-key FILE|Z85      the daemon's public key: CURVE (env LUGRE_SERVER_KEY)\n"
+               "  --key NAME                 this client's key pair, NAME and NAME_secret from\n"
+               "                             lugre keygen (env LUGRE_KEY; docs/security.md)\n"
                "  --version                  print the version\n"
                "  -h, --help                 show this help\n\ncommands:\n");
     for (size_t i = 0; i < S_NCOMMANDS; i++)
@@ -115,6 +122,10 @@ int main(int argc, char **argv)
             if (cli_parse_u64(v, &n) != 0 || n == 0 || n > 3600000)
                 return s_bad("--timeout: '%s' is not a number of milliseconds (1..3600000)", v);
             cli.timeout_ms = (int)n;
+        } else if ((v = s_value(argc, argv, &i, "--server-key", &missing)) != NULL) {
+            cli.server_key = v;
+        } else if ((v = s_value(argc, argv, &i, "--key", &missing)) != NULL) {
+            cli.key = v;
         } else if ((v = s_value(argc, argv, &i, "--retries", &missing)) != NULL) {
             if (cli_parse_u64(v, &n) != 0 || n > 100)
                 return s_bad("--retries: '%s' is not a count (0..100)", v);

@@ -38,11 +38,39 @@ struct lugre_subscriber {
 int lugre_subscriber_new(lugre_subscriber **out, const char *endpoint, lugre_client *rpc,
                          const lugre_subscriber_handler *h, void *zmq_ctx)
 {
+    lugre_client_opts o;
+    lugre_client_opts_default(&o);
+    o.zmq_ctx = zmq_ctx;
+    return lugre_subscriber_new_opts(out, endpoint, rpc, h, &o);
+}
+
+/* CURVE client options on the SUB socket: the keys of o, else those of rpc, else none. */
+static int s_curve(void *sock, const lugre_client_opts *o, const lugre_client *rpc)
+{
+    const char *sk = o ? o->server_key : NULL, *pk = o ? o->public_key : NULL,
+               *xk = o ? o->secret_key : NULL;
+    if (!sk && !pk && !xk && rpc)
+        lugre_client_curve_keys(rpc, &sk, &pk, &xk);
+    if (!sk && !pk && !xk)
+        return 0;
+    if (!sk || !pk || !xk || strlen(sk) != 40 || strlen(pk) != 40 || strlen(xk) != 40)
+        return -1;
+    return zmq_setsockopt(sock, ZMQ_CURVE_SERVERKEY, sk, 40) == 0 &&
+                   zmq_setsockopt(sock, ZMQ_CURVE_PUBLICKEY, pk, 40) == 0 &&
+                   zmq_setsockopt(sock, ZMQ_CURVE_SECRETKEY, xk, 40) == 0
+               ? 0
+               : -1;
+}
+
+int lugre_subscriber_new_opts(lugre_subscriber **out, const char *endpoint, lugre_client *rpc,
+                              const lugre_subscriber_handler *h, const lugre_client_opts *o)
+{
     if (!out)
         return LUGRE_EINVAL;
     *out = NULL;
     if (!endpoint || !*endpoint)
         return LUGRE_EINVAL;
+    void *zmq_ctx = o ? o->zmq_ctx : NULL;
     lugre_subscriber *s = calloc(1, sizeof *s);
     if (!s)
         return LUGRE_ENOMEM;
@@ -64,7 +92,7 @@ int lugre_subscriber_new(lugre_subscriber **out, const char *endpoint, lugre_cli
     int hwm = 100000;
     if (!s->sock || zmq_setsockopt(s->sock, ZMQ_LINGER, &linger, sizeof linger) != 0 ||
         zmq_setsockopt(s->sock, ZMQ_RCVHWM, &hwm, sizeof hwm) != 0 ||
-        zmq_connect(s->sock, endpoint) != 0) {
+        s_curve(s->sock, o, rpc) != 0 || zmq_connect(s->sock, endpoint) != 0) {
         int e = errno;
         lugre_subscriber_destroy(&s);
         return e == EINVAL || e == EPROTONOSUPPORT ? LUGRE_EINVAL : LUGRE_EIO;

@@ -14,11 +14,18 @@ add_library(lugre_server STATIC
   handlers_session.c
   handlers_sim.c
   handlers_data.c
+  persist.c
+  checkpoint.c
+  security.c
   server.c)
 target_include_directories(lugre_server
   PUBLIC ${PROJECT_SOURCE_DIR}/include
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(lugre_server PUBLIC lugre_sim lugre_proto PkgConfig::ZMQ PkgConfig::SODIUM)
+target_link_libraries(lugre_server PUBLIC lugre_sim lugre_proto lugre_cert PkgConfig::ZMQ
+                      PkgConfig::SODIUM)
+# persistence: the state directory's writer thread (persist.c)
+find_package(Threads REQUIRED)
+target_link_libraries(lugre_server PUBLIC Threads::Threads)
 set_target_properties(lugre_server PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 add_executable(lugred main.c)

@@ -53,6 +53,28 @@ static const lugre_option s_options[] = {
      "simulation work per loop turn for Run and real-time sessions (bounds latency)", 0},
     {"pub-hwm", LUGRE_OPT_U32, OFF(pub_hwm), "10000", 1, 10000000, "LUGRED_PUB_HWM", "N",
      "trace messages queued per subscriber before PUB drops (ZMQ_SNDHWM)", 0},
+    /* # security: CURVE, the allowlist, --insecure (security.c, docs/security.md) */
+    {"secret-key", LUGRE_OPT_STR, OFF(secret_key_file), NULL, 0, 0, "LUGRED_SECRET_KEY", "FILE",
+     "the daemon's secret certificate (lugre keygen NAME: NAME_secret): CURVE on both sockets, "
+     "clients need NAME's public key; needs --keys-dir",
+     0},
+    {"keys-dir", LUGRE_OPT_STR, OFF(keys_dir), NULL, 0, 0, "LUGRED_KEYS_DIR", "DIR",
+     "the allowlist: public certificates in DIR/controllers/*.key (may do everything) and "
+     "DIR/monitors/*.key (may only read); SIGHUP rereads it",
+     0},
+    {"allow", LUGRE_OPT_STR, OFF(keys_dir), NULL, 0, 0, NULL, "DIR", "the same as --keys-dir", 0},
+    {"insecure", LUGRE_OPT_FLAG, OFF(insecure), "0", 0, 1, "LUGRED_INSECURE", NULL,
+     "allow binding endpoints other hosts can reach without CURVE (refused otherwise)", 0},
+    /* # end of security */
+    /* # persistence: --state-dir, --checkpoint-interval (persist.c, checkpoint.c) */
+    {"state-dir", LUGRE_OPT_STR, OFF(state_dir), NULL, 0, 0, "LUGRED_STATE_DIR", "DIR",
+     "keep every session in DIR/sessions/<id>.snap (written every --checkpoint-interval and "
+     "at SIGTERM, restored at start; corrupt files go to DIR/corrupt/); unset: keep nothing",
+     0},
+    {"checkpoint-interval", LUGRE_OPT_F64, OFF(checkpoint_interval_s), "10", 0.01, 86400,
+     "LUGRED_CHECKPOINT_INTERVAL", "SECONDS",
+     "how often the sessions changed since their last write are written (with --state-dir)", 0},
+    /* # end of persistence */
     {"fault-drop-replies", LUGRE_OPT_F64, OFF(fault_drop_replies), "0", 0, 1, NULL, "FRACTION",
      "TEST ONLY: never send this fraction of replies (exercises client retries)", 1},
     {"fault-delay-ms", LUGRE_OPT_U32, OFF(fault_delay_ms), "0", 0, 60000, NULL, "N",
@@ -137,6 +159,15 @@ int lugre_option_set(lugre_server_config *c, const lugre_option *o, const char *
         }
         return LUGRE_OK;
     }
+    case LUGRE_OPT_FLAG: {
+        int on = !strcmp(text, "1") || !strcmp(text, "true") || !strcmp(text, "yes");
+        if (!on && strcmp(text, "0") && strcmp(text, "false") && strcmp(text, "no")) {
+            snprintf(err, errlen, "--%s: '%s' is not 1/0, true/false or yes/no", o->name, text);
+            return LUGRE_EINVAL;
+        }
+        memcpy(base, &on, sizeof on);
+        return LUGRE_OK;
+    }
     case LUGRE_OPT_ACTION:
         break;
     }
@@ -212,6 +243,8 @@ int lugre_config_parse(lugre_server_config *c, int argc, char *const *argv, char
             continue;
         }
         const char *value = eq ? eq + 1 : NULL;
+        if (!value && o->type == LUGRE_OPT_FLAG)
+            value = "1";
         if (!value) {
             if (i + 1 >= argc) {
                 snprintf(err, errlen, "--%s needs a value (%s)", name, o->metavar);
@@ -352,6 +385,7 @@ int lugre_config_help(char *buf, size_t len, const char *prog)
     s_add(buf, len, &used, &total,
           "Once both sockets are bound, lugred prints one line on stdout:\n"
           "  rpc=ENDPOINT pub=ENDPOINT\n"
-          "with the ports actually bound. SIGINT and SIGTERM stop it cleanly (exit status 0).\n");
+          "with the ports actually bound. SIGINT and SIGTERM stop it cleanly (exit status 0);\n"
+          "SIGHUP rereads the CURVE allowlist (--keys-dir).\n");
     return total;
 }

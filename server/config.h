@@ -9,11 +9,12 @@
 #include "lugre/server.h"
 
 typedef enum lugre_opt_type {
-    LUGRE_OPT_STR = 0,   /* char[] member: an endpoint */
-    LUGRE_OPT_U32 = 1,   /* uint32_t member */
-    LUGRE_OPT_F64 = 2,   /* double member */
-    LUGRE_OPT_LEVEL = 3, /* lugre_log_level member, by name */
-    LUGRE_OPT_ACTION = 4 /* --help, --help-params, --version: no member, no value */
+    LUGRE_OPT_STR = 0,    /* char[] member: an endpoint, a path */
+    LUGRE_OPT_U32 = 1,    /* uint32_t member */
+    LUGRE_OPT_F64 = 2,    /* double member */
+    LUGRE_OPT_LEVEL = 3,  /* lugre_log_level member, by name */
+    LUGRE_OPT_ACTION = 4, /* --help, --help-params, --version: no member, no value */
+    LUGRE_OPT_FLAG = 5    /* int member: 1 when given without a value; env 1/0, true/false */
 } lugre_opt_type;
 
 typedef struct lugre_option {

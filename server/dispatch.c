@@ -8,34 +8,38 @@
 
 #define SID(type) offsetof(type, session_id)
 #define NOSID     0
+#define READ      LUGRE_ACCESS_READ
+#define USE       LUGRE_ACCESS_USE
+#define OWNER     LUGRE_ACCESS_OWNER
 
 /* Indexed by the body's field number: lookup is one bounds check and one load. */
 static const lugre_dispatch_entry s_table[] = {
-    [LUGRE__V1__REQUEST__BODY_HELLO] = {"hello", h_hello, LUGRE_NEEDS_NONE, NOSID, 0},
-    [LUGRE__V1__REQUEST__BODY_CREATE] = {"create", h_create, LUGRE_NEEDS_NONE, NOSID, 1},
+    [LUGRE__V1__REQUEST__BODY_HELLO] = {"hello", h_hello, LUGRE_NEEDS_NONE, NOSID, 0, READ},
+    [LUGRE__V1__REQUEST__BODY_CREATE] = {"create", h_create, LUGRE_NEEDS_NONE, NOSID, 1, OWNER},
     [LUGRE__V1__REQUEST__BODY_DESTROY] = {"destroy", h_destroy, LUGRE_NEEDS_SESSION,
-                                          SID(Lugre__V1__SessionRef), 1},
-    [LUGRE__V1__REQUEST__BODY_LIST] = {"list", h_list, LUGRE_NEEDS_NONE, NOSID, 0},
+                                          SID(Lugre__V1__SessionRef), 1, OWNER},
+    [LUGRE__V1__REQUEST__BODY_LIST] = {"list", h_list, LUGRE_NEEDS_NONE, NOSID, 0, READ},
     [LUGRE__V1__REQUEST__BODY_GET] = {"get", h_get, LUGRE_NEEDS_SESSION, SID(Lugre__V1__SessionRef),
-                                      0},
+                                      0, READ},
     [LUGRE__V1__REQUEST__BODY_CONFIGURE] = {"configure", h_configure, LUGRE_NEEDS_SESSION,
-                                            SID(Lugre__V1__Configure), 1},
+                                            SID(Lugre__V1__Configure), 1, OWNER},
     [LUGRE__V1__REQUEST__BODY_SET_INPUTS] = {"set_inputs", h_set_inputs, LUGRE_NEEDS_SESSION,
-                                             SID(Lugre__V1__SetInputs), 1},
-    [LUGRE__V1__REQUEST__BODY_STEP] = {"step", h_step, LUGRE_NEEDS_SESSION, SID(Lugre__V1__Step),
-                                       1},
-    [LUGRE__V1__REQUEST__BODY_RUN] = {"run", h_run, LUGRE_NEEDS_SESSION, SID(Lugre__V1__Run), 1},
+                                             SID(Lugre__V1__SetInputs), 1, OWNER},
+    [LUGRE__V1__REQUEST__BODY_STEP] = {"step", h_step, LUGRE_NEEDS_SESSION, SID(Lugre__V1__Step), 1,
+                                       OWNER},
+    [LUGRE__V1__REQUEST__BODY_RUN] = {"run", h_run, LUGRE_NEEDS_SESSION, SID(Lugre__V1__Run), 1,
+                                      OWNER},
     [LUGRE__V1__REQUEST__BODY_RESET] = {"reset", h_reset, LUGRE_NEEDS_SESSION,
-                                        SID(Lugre__V1__SessionRef), 1},
+                                        SID(Lugre__V1__SessionRef), 1, OWNER},
     [LUGRE__V1__REQUEST__BODY_SNAPSHOT] = {"snapshot", h_snapshot, LUGRE_NEEDS_SESSION,
-                                           SID(Lugre__V1__SessionRef), 0},
+                                           SID(Lugre__V1__SessionRef), 0, OWNER},
     [LUGRE__V1__REQUEST__BODY_RESTORE] = {"restore", h_restore, LUGRE_NEEDS_SESSION_OPT,
-                                          SID(Lugre__V1__Restore), 1},
+                                          SID(Lugre__V1__Restore), 1, OWNER},
     [LUGRE__V1__REQUEST__BODY_READ_TRACE] = {"read_trace", h_read_trace, LUGRE_NEEDS_SESSION,
-                                             SID(Lugre__V1__ReadTrace), 0},
+                                             SID(Lugre__V1__ReadTrace), 0, READ},
     [LUGRE__V1__REQUEST__BODY_LINEARIZE] = {"linearize", h_linearize, LUGRE_NEEDS_SESSION_OPT,
-                                            SID(Lugre__V1__Linearize), 0},
-    [LUGRE__V1__REQUEST__BODY_STATS] = {"stats", h_stats, LUGRE_NEEDS_NONE, NOSID, 0},
+                                            SID(Lugre__V1__Linearize), 0, USE},
+    [LUGRE__V1__REQUEST__BODY_STATS] = {"stats", h_stats, LUGRE_NEEDS_NONE, NOSID, 0, READ},
 };
 
 #define NTABLE (sizeof s_table / sizeof s_table[0])
@@ -57,12 +61,43 @@ static uint32_t s_unknown_body_field(const Lugre__V1__Request *req)
     return 0;
 }
 
+/* The caller's role against the entry, before anything else is looked at. */
+static int s_check_role(const lugre_dispatch_entry *e, const lugre_caller *who, lugre_call *call)
+{
+    if (who->role == LUGRE_ROLE_NONE)
+        return lugre_reply_fail(call->rb, LUGRE_EAUTH, NULL,
+                                "%s: this connection's key is not (or no longer) in the "
+                                "daemon's allowlist",
+                                e->name);
+    if (who->role == LUGRE_ROLE_MONITOR && e->access != LUGRE_ACCESS_READ)
+        return lugre_reply_fail(call->rb, LUGRE_EPERM, NULL,
+                                "%s: a monitor key may only read (Hello, List, Get, ReadTrace, "
+                                "Stats, and subscribe); this needs a controller key",
+                                e->name);
+    return LUGRE_OK;
+}
+
+/* A session of another key: only its owner may change, run, snapshot or destroy it, unless
+ * it was created shared. A session without an owner (made without CURVE) is everyone's. */
+static int s_check_owner(const lugre_dispatch_entry *e, const lugre_caller *who,
+                         const lugre_session *s, lugre_call *call)
+{
+    if (e->access != LUGRE_ACCESS_OWNER || !who->curve || s->shared || !s->owner[0] ||
+        strcmp(s->owner, who->key) == 0)
+        return LUGRE_OK;
+    return lugre_reply_fail(call->rb, LUGRE_EPERM, "session_id",
+                            "%s: session %u belongs to key %.8s... and was not created shared",
+                            e->name, s->id, s->owner);
+}
+
 /* Common checks; LUGRE_OK with call->session resolved, or the error reply. */
-static int s_check(lugre_service *svc, const lugre_dispatch_entry *e, lugre_call *call)
+static int s_check(lugre_service *svc, const lugre_dispatch_entry *e, const lugre_caller *who,
+                   lugre_call *call)
 {
     const Lugre__V1__Request *req = call->req;
-    if (e->needs == LUGRE_NEEDS_NONE)
-        return LUGRE_OK;
+    int rc = s_check_role(e, who, call);
+    if (rc != LUGRE_OK || e->needs == LUGRE_NEEDS_NONE)
+        return rc;
     /* every body case is a pointer in one union: read it through any member */
     const char *body = (const char *)(const void *)req->hello;
     if (!body)
@@ -80,8 +115,8 @@ static int s_check(lugre_service *svc, const lugre_dispatch_entry *e, lugre_call
         return lugre_reply_fail(call->rb, LUGRE_ENOTFOUND, "session_id",
                                 "%s: no session %u (destroyed, expired or never created)", e->name,
                                 sid);
-    /* later: with CURVE, a caller that is neither the owner nor allowed by `shared`, or a
-     * monitor key on a mutating request, gets PERMISSION_DENIED here */
+    if ((rc = s_check_owner(e, who, s, call)) != LUGRE_OK)
+        return rc; /* refused requests do not count as use (idle expiry) */
     s->requests++;
     s->last_used_ms = lugre_wall_ms();
     call->session = s;
@@ -117,13 +152,24 @@ static int s_pack(lugre_service *svc, lugre_call *call, uint8_t **out, size_t *o
 int lugre_dispatch(lugre_service *svc, const uint8_t *in, size_t len, const char *client,
                    uint8_t **out, size_t *outlen)
 {
+    const lugre_caller who = {
+        .quota_key = client ? client : "", .key = "", .role = LUGRE_ROLE_CONTROLLER, .curve = 0};
+    return lugre_dispatch_as(svc, in, len, &who, out, outlen);
+}
+
+int lugre_dispatch_as(lugre_service *svc, const uint8_t *in, size_t len, const lugre_caller *who,
+                      uint8_t **out, size_t *outlen)
+{
     *out = NULL;
     *outlen = 0;
     svc->stats.requests++;
     svc->stats.bytes_in += len;
     lugre_reply_buf rb;
     lugre_reply_init(&rb, 0);
-    lugre_call call = {.rb = &rb, .arena = &svc->arena, .client = client ? client : ""};
+    lugre_call call = {.rb = &rb,
+                       .arena = &svc->arena,
+                       .client = who->quota_key ? who->quota_key : "",
+                       .owner = who->curve && who->key ? who->key : ""};
     Lugre__V1__Request *req = NULL;
     char err[256];
     const lugre_dispatch_entry *e = NULL;
@@ -145,8 +191,10 @@ int lugre_dispatch(lugre_service *svc, const uint8_t *in, size_t len, const char
         } else if (!(e = lugre_dispatch_lookup(req->body_case))) {
             rc = lugre_reply_fail(&rb, LUGRE_EUNIMPL, "body", "request case %d is unknown",
                                   (int)req->body_case);
-        } else if ((rc = s_check(svc, e, &call)) == LUGRE_OK) {
+        } else if ((rc = s_check(svc, e, who, &call)) == LUGRE_OK) {
             rc = e->handler(svc, &call);
+            if (e->mutates && call.session) /* even when it failed part way (a Step) */
+                lugre_service_touch(svc, call.session);
         }
     }
     if (rc != LUGRE_OK) {

@@ -20,9 +20,9 @@ Lugre__V1__SessionInfo *lugre_h_session_info(lugre_arena *a, const lugre_session
     m->id = s->id;
     m->label = lugre_arena_strdup(a, s->label);
     m->preset = lugre_arena_strdup(a, s->preset);
-    if (!m->label || !m->preset)
+    m->owner = lugre_arena_strdup(a, s->owner); /* "" without CURVE */
+    if (!m->label || !m->preset || !m->owner)
         return NULL;
-    m->owner = (char *)""; /* no CURVE yet: sessions have no owner key */
     m->created_ms = s->created_ms;
     m->last_used_ms = s->last_used_ms;
     m->idle_timeout_s = s->idle_timeout_s;
@@ -121,8 +121,10 @@ int lugre_h_new_session(lugre_service *svc, lugre_call *call, const lugre_model 
     }
     lugre_session *s = NULL;
     rc = lugre_session_new(&s, id, &sim, so, lugre_wall_ms(), err, sizeof err);
-    if (rc == LUGRE_OK)
+    if (rc == LUGRE_OK) {
+        snprintf(s->owner, sizeof s->owner, "%s", call->owner ? call->owner : "");
         rc = lugre_registry_add(svc->reg, s, call->client, err, sizeof err);
+    }
     if (rc != LUGRE_OK) {
         lugre_session_destroy(&s);
         lugre_sim_destroy(&sim);

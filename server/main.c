@@ -1,8 +1,9 @@
 /* main.c: lugred, a thin main around the server library: options (flags, environment),
  * signals, the readiness line on stdout.
  *
- * Global state: s_server is the one static the SIGINT/SIGTERM handler touches; it only calls
- * lugre_server_stop() (an atomic store, async-signal-safe). */
+ * Global state: s_server is the one static the signal handlers touch; they only call
+ * lugre_server_stop() (SIGINT, SIGTERM) or lugre_server_reload_keys() (SIGHUP), each an
+ * atomic store of a flag the loop reads (async-signal-safe). */
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -19,9 +20,10 @@ static lugre_server *volatile s_server;
 
 static void s_on_signal(int sig)
 {
-    (void)sig;
     lugre_server *s = s_server;
-    if (s)
+    if (s && sig == SIGHUP)
+        lugre_server_reload_keys(s); /* the loop rereads the allowlist at its next turn */
+    else if (s)
         lugre_server_stop(s);
 }
 
@@ -70,6 +72,7 @@ int main(int argc, char **argv)
     s_server = srv;
     sigaction(SIGINT, &sa, NULL);
     sigaction(SIGTERM, &sa, NULL);
+    sigaction(SIGHUP, &sa, NULL);
     signal(SIGPIPE, SIG_IGN);
     printf("rpc=%s pub=%s\n", lugre_server_rpc_endpoint(srv), lugre_server_pub_endpoint(srv));
     fflush(stdout);
@@ -79,6 +82,7 @@ int main(int argc, char **argv)
     sigemptyset(&block);
     sigaddset(&block, SIGINT);
     sigaddset(&block, SIGTERM);
+    sigaddset(&block, SIGHUP);
     sigprocmask(SIG_BLOCK, &block, NULL);
     s_server = NULL;
     lugre_server_destroy(&srv);

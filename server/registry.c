@@ -24,6 +24,7 @@ struct lugre_registry {
     size_t nbuckets, nclients;
     lugre_session *active;
     uint32_t nactive;
+    lugre_registry_hooks hooks;
 };
 
 static size_t s_hash_id(uint32_t id, size_t cap)
@@ -159,11 +160,22 @@ int lugre_registry_check_quota(const lugre_registry *r, const char *client_key, 
     return LUGRE_OK;
 }
 
+void lugre_registry_set_hooks(lugre_registry *r, const lugre_registry_hooks *h)
+{
+    if (h)
+        r->hooks = *h;
+    else
+        memset(&r->hooks, 0, sizeof r->hooks);
+}
+
 uint32_t lugre_registry_take_id(lugre_registry *r)
 {
     if (r->exhausted)
         return 0;
     uint32_t id = r->next_id;
+    if (r->hooks.reserve && id >= r->hooks.limit &&
+        r->hooks.reserve(r->hooks.ud, id, &r->hooks.limit) != LUGRE_OK)
+        return 0;
     if (r->next_id == UINT32_MAX)
         r->exhausted = 1;
     else
@@ -263,6 +275,8 @@ lugre_session *lugre_registry_remove(lugre_registry *r, uint32_t id)
     }
     r->slots[hole] = NULL;
     r->count--;
+    if (r->hooks.removed)
+        r->hooks.removed(r->hooks.ud, s);
     lugre_registry_set_active(r, s, 0);
     s_client_release(r, s->client);
     s->client = NULL;
@@ -272,6 +286,11 @@ lugre_session *lugre_registry_remove(lugre_registry *r, uint32_t id)
 uint32_t lugre_registry_count(const lugre_registry *r)
 {
     return r->count;
+}
+
+const char *lugre_registry_client_key(const lugre_session *s)
+{
+    return s->client ? s->client->key : "";
 }
 
 uint32_t lugre_registry_client_count(const lugre_registry *r, const char *client_key)

@@ -37,6 +37,8 @@ lugre_session *lugre_registry_get(const lugre_registry *r, uint32_t id);
 /* Removes and returns the session (the caller destroys it), NULL when unknown. */
 lugre_session *lugre_registry_remove(lugre_registry *r, uint32_t id);
 uint32_t lugre_registry_count(const lugre_registry *r);
+/* The client key a session counts against ("" when it is in no registry). */
+const char *lugre_registry_client_key(const lugre_session *s);
 /* Sessions held by a client key. */
 uint32_t lugre_registry_client_count(const lugre_registry *r, const char *client_key);
 
@@ -48,6 +50,20 @@ lugre_session *lugre_registry_next(const lugre_registry *r, size_t *cursor);
 void lugre_registry_set_active(lugre_registry *r, lugre_session *s, int active);
 lugre_session *lugre_registry_active(const lugre_registry *r);
 uint32_t lugre_registry_active_count(const lugre_registry *r);
+
+/* Persistence hooks (checkpoint.c); without them the registry keeps nothing on disk.
+ * removed: called by lugre_registry_remove() for every session that leaves (Destroy, idle
+ * expiry), before the caller destroys it; not called by lugre_registry_destroy().
+ * reserve: called by take_id before it hands out an id >= limit; it must make the ids below
+ * a new, higher *limit durable and return LUGRE_OK, or fail (take_id then returns 0). */
+typedef struct lugre_registry_hooks {
+    void (*removed)(void *ud, lugre_session *s);
+    int (*reserve)(void *ud, uint32_t next_id, uint64_t *limit);
+    void *ud;
+    uint64_t limit; /* no id at or above it has been reserved yet */
+} lugre_registry_hooks;
+
+void lugre_registry_set_hooks(lugre_registry *r, const lugre_registry_hooks *h);
 
 /* Removes sessions idle past their timeout at now_ms (Unix ms), logs one line each and
  * destroys them. Returns how many expired. */

@@ -52,9 +52,15 @@ void lugre_ring_push(lugre_ring *r, const lugre_ring_sample *s)
     r->next_seq++;
 }
 
+void lugre_ring_start_at(lugre_ring *r, uint64_t seq)
+{
+    r->next_seq = r->start_seq = seq;
+}
+
 uint64_t lugre_ring_oldest(const lugre_ring *r)
 {
-    return r->next_seq > r->cap ? r->next_seq - r->cap : 0;
+    uint64_t held = r->next_seq - r->start_seq;
+    return held > r->cap ? r->next_seq - r->cap : r->start_seq;
 }
 
 size_t lugre_ring_span(const lugre_ring *r, uint64_t from, size_t max, size_t *index)

@@ -28,6 +28,8 @@ typedef struct lugre_ring_sample {
 typedef struct lugre_ring {
     uint32_t cap;
     uint64_t next_seq;        /* sequence number of the next sample */
+    uint64_t start_seq;       /* the first sequence number this ring ever held (restored
+                                 sessions continue their numbering: nothing before it) */
     double *col[LUGRE_NCOLS]; /* cap entries each, one allocation (col[0]) owns all */
     uint64_t *step;
     uint32_t *version;
@@ -40,6 +42,8 @@ int lugre_ring_new(lugre_ring **out, uint32_t cap);
 void lugre_ring_destroy(lugre_ring **rp);
 
 void lugre_ring_push(lugre_ring *r, const lugre_ring_sample *s);
+/* An empty ring whose next sample gets sequence number seq (a session restored from disk). */
+void lugre_ring_start_at(lugre_ring *r, uint64_t seq);
 /* The oldest sequence number still held. */
 uint64_t lugre_ring_oldest(const lugre_ring *r);
 /* Samples from seq `from` (>= oldest, <= next) stored contiguously, at most max; *index gets

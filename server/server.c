@@ -2,7 +2,9 @@
  * DEALER clients too), PUB for the trace stream. Each turn handles the requests that are
  * waiting (at most a few dozen, so timers are never starved), then gives the running sessions
  * one slice of simulation (run_slice_ms in all) and sleeps in zmq_poll until the next request
- * or timer, never longer than 100 ms so a stop is noticed promptly.
+ * or timer, never longer than 100 ms so a stop is noticed promptly. With CURVE the same loop
+ * answers the ZAP requests of both sockets' handshakes first (security.c), and rereads the
+ * allowlist when lugre_server_reload_keys() (SIGHUP) asked for it.
  *
  * Frames: a REQ request arrives as [routing id][empty][Request]; a DEALER may omit the empty
  * delimiter. Anything else (no request frame, several) gets an INVALID_ARGUMENT reply on the
@@ -23,6 +25,7 @@
 #include "dispatch.h"
 #include "log.h"
 #include "lugre/server.h"
+#include "security.h"
 #include "service.h"
 
 #define MAX_PARTS    8    /* frames kept of one message; more are drained and counted */
@@ -48,9 +51,11 @@ struct lugre_server {
     void *router, *pub;
     char rpc_ep[256], pub_ep[256];
     lugre_service *svc;
-    atomic_int stop; /* set by lugre_server_stop(), from any thread or a signal */
-    int next_wait;   /* what the timers asked for after the last turn */
-    uint64_t rng;    /* reply-drop draw (test only) */
+    lugre_security *sec; /* NULL without CURVE */
+    atomic_int stop;     /* set by lugre_server_stop(), from any thread or a signal */
+    atomic_int reload;   /* set by lugre_server_reload_keys() (SIGHUP) */
+    int next_wait;       /* what the timers asked for after the last turn */
+    uint64_t rng;        /* reply-drop draw (test only) */
     s_delayed *delayed;
     size_t n_delayed, cap_delayed;
 };
@@ -158,19 +163,6 @@ static int s_publish(void *ud, const void *topic, size_t topic_len, const void *
 
 /* ---- receiving -------------------------------------------------------------------------- */
 
-/* The quota key of a peer: its routing id in hex (auto ids are per connection; a client
- * that sets ZMQ_ROUTING_ID gets a stable name). */
-static void s_client_key(const uint8_t *id, size_t n, char *key, size_t keylen)
-{
-    static const char hex[] = "0123456789abcdef";
-    size_t k = snprintf(key, keylen, "peer:");
-    for (size_t i = 0; i < n && k + 2 < keylen; i++) {
-        key[k++] = hex[id[i] >> 4];
-        key[k++] = hex[id[i] & 15];
-    }
-    key[k < keylen ? k : keylen - 1] = '\0';
-}
-
 static void s_frame_error(lugre_server *s, const zmq_msg_t *id, int delim, const char *fmt,
                           size_t nframes)
 {
@@ -221,12 +213,17 @@ static int s_handle_one(lugre_server *s)
                                          "%zu frames in all",
                       total);
     } else {
-        char key[80];
-        s_client_key(zmq_msg_data(&parts[0]), zmq_msg_size(&parts[0]), key, sizeof key);
+        /* who: with CURVE the key the ZAP handler gave the connection (libzmq's "User-Id"),
+         * else the routing id (per connection unless the client sets ZMQ_ROUTING_ID) */
+        char key[96];
+        lugre_caller who;
+        lugre_security_caller(s->sec, s->sec ? zmq_msg_gets(&parts[first], "User-Id") : NULL,
+                              zmq_msg_data(&parts[0]), zmq_msg_size(&parts[0]), &who, key,
+                              sizeof key);
         uint8_t *out = NULL;
         size_t len = 0;
-        if (lugre_dispatch(s->svc, zmq_msg_data(&parts[first]), zmq_msg_size(&parts[first]), key,
-                           &out, &len) == LUGRE_OK)
+        if (lugre_dispatch_as(s->svc, zmq_msg_data(&parts[first]), zmq_msg_size(&parts[first]),
+                              &who, &out, &len) == LUGRE_OK)
             s_reply(s, zmq_msg_data(&parts[0]), zmq_msg_size(&parts[0]), delim, out, len);
         else
             LOG_ERROR(&s->log, "out of memory: a request from %s went unanswered", key);
@@ -270,6 +267,7 @@ int lugre_server_new(lugre_server **out, const lugre_server_config *c, void *zmq
     s->cfg = *c;
     s->log.level = c->log_level;
     atomic_init(&s->stop, 0);
+    atomic_init(&s->reload, 0);
     s->rng = 0x9E3779B97F4A7C15ull ^ c->fault_seed;
     s->ctx = zmq_ctx ? zmq_ctx : zmq_ctx_new();
     s->own_ctx = zmq_ctx == NULL;
@@ -284,10 +282,24 @@ int lugre_server_new(lugre_server **out, const lugre_server_config *c, void *zmq
         return rc;
     }
     lugre_service_set_sink(s->svc, s_publish, s);
+    /* CURVE and the ZAP handler before any socket binds (security.c); without CURVE only
+     * loopback endpoints unless --insecure */
+    rc = lugre_security_new(&s->sec, c, &s->log, err, errlen);
+    if (rc == LUGRE_OK && s->sec)
+        rc = lugre_security_bind_zap(s->sec, s->ctx, err, errlen);
+    if (rc != LUGRE_OK) {
+        lugre_server_destroy(&s);
+        return rc;
+    }
     s->router = zmq_socket(s->ctx, ZMQ_ROUTER);
     s->pub = zmq_socket(s->ctx, ZMQ_PUB);
     if (!s->router || !s->pub)
         return s_fail(s, LUGRE_EIO, err, errlen, "zmq_socket", "");
+    if (s->sec && ((rc = lugre_security_apply(s->sec, s->router, err, errlen)) != LUGRE_OK ||
+                   (rc = lugre_security_apply(s->sec, s->pub, err, errlen)) != LUGRE_OK)) {
+        lugre_server_destroy(&s);
+        return rc;
+    }
     int linger = LINGER_MS, hwm = (int)c->pub_hwm;
     int64_t maxmsg = (int64_t)c->max_message_bytes * 2;
     zmq_setsockopt(s->router, ZMQ_LINGER, &linger, sizeof linger);
@@ -321,6 +333,7 @@ void lugre_server_destroy(lugre_server **sp)
         zmq_close(s->router);
     if (s->pub)
         zmq_close(s->pub);
+    lugre_security_destroy(&s->sec); /* the ZAP socket, after the sockets it serves */
     lugre_service_destroy(&s->svc);
     if (s->own_ctx && s->ctx)
         zmq_ctx_term(s->ctx);
@@ -339,12 +352,17 @@ int lugre_server_poll_once(lugre_server *s, int timeout_ms)
     }
     if (wait < 0)
         wait = 0;
-    zmq_pollitem_t items[] = {{.socket = s->router, .events = ZMQ_POLLIN}};
-    int rc = zmq_poll(items, 1, wait);
+    if (atomic_exchange(&s->reload, 0))
+        (void)lugre_security_reload(s->sec); /* logs what it did; keeps the old list on error */
+    zmq_pollitem_t items[] = {{.socket = s->router, .events = ZMQ_POLLIN},
+                              {.socket = lugre_security_zap_socket(s->sec), .events = ZMQ_POLLIN}};
+    int rc = zmq_poll(items, s->sec ? 2 : 1, wait);
     if (rc < 0 && zmq_errno() != EINTR) {
         LOG_ERROR(&s->log, "zmq_poll: %s", zmq_strerror(zmq_errno()));
         return LUGRE_EIO;
     }
+    if (rc > 0 && s->sec) /* handshakes wait on these: answer them first */
+        lugre_security_handle_zap(s->sec, MAX_PER_TURN);
     if (rc > 0)
         for (int i = 0; i < MAX_PER_TURN && !atomic_load(&s->stop) && s_handle_one(s); i++)
             ;
@@ -372,6 +390,12 @@ void lugre_server_stop(lugre_server *s)
 {
     if (s)
         atomic_store(&s->stop, 1);
+}
+
+void lugre_server_reload_keys(lugre_server *s)
+{
+    if (s)
+        atomic_store(&s->reload, 1);
 }
 
 const char *lugre_server_rpc_endpoint(const lugre_server *s)

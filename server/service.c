@@ -5,6 +5,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "checkpoint.h"
 #include "config.h"
 #include "service.h"
 
@@ -34,11 +35,28 @@ int lugre_service_new(lugre_service **out, const lugre_server_config *cfg, const
         return LUGRE_ENOMEM;
     svc->cfg = *cfg;
     svc->log = log;
-    rc = lugre_registry_new(&svc->reg, cfg->max_sessions, cfg->max_sessions_per_client, 1);
+    uint32_t first_id = 1;
+    if (cfg->state_dir[0] &&
+        (rc = lugre_checkpoint_open(&svc->ckpt, cfg, log, &first_id, err, errlen)) != LUGRE_OK) {
+        free(svc);
+        return rc;
+    }
+    rc = lugre_registry_new(&svc->reg, cfg->max_sessions, cfg->max_sessions_per_client, first_id);
     if (rc != LUGRE_OK) {
+        lugre_checkpoint_close(&svc->ckpt, NULL);
         free(svc);
         snprintf(err, errlen, "registry: %s", lugre_strerror(rc));
         return rc;
+    }
+    if (svc->ckpt) {
+        lugre_persist_load_stats st;
+        double t0 = lugre_mono_ms();
+        lugre_checkpoint_load(svc->ckpt, svc, &st);
+        LOG_INFO(log,
+                 "state: %u sessions restored from %s in %.0f ms (%u corrupt moved aside, %u "
+                 "left in place); next session id %u",
+                 st.loaded, cfg->state_dir, lugre_mono_ms() - t0, st.corrupt, st.skipped,
+                 first_id);
     }
     /* a reply is at most a List of every session or a ReadTrace of the largest batch */
     lugre_arena_init(&svc->arena, 0);
@@ -53,6 +71,7 @@ void lugre_service_destroy(lugre_service **sp)
     if (!sp || !*sp)
         return;
     lugre_service *svc = *sp;
+    lugre_checkpoint_close(&svc->ckpt, svc); /* every changed session to disk first */
     lugre_registry_destroy(&svc->reg);
     lugre_arena_free(&svc->arena);
     free(svc->sink.buf);
@@ -67,6 +86,12 @@ void lugre_service_set_sink(lugre_service *svc,
 {
     svc->sink.send = send;
     svc->sink.ud = ud;
+}
+
+void lugre_service_touch(lugre_service *svc, lugre_session *s)
+{
+    if (svc->ckpt)
+        lugre_checkpoint_touch(svc->ckpt, s);
 }
 
 void lugre_service_drop_session(lugre_service *svc, lugre_session *s)
@@ -118,6 +143,7 @@ static double s_advance(lugre_service *svc, lugre_session *s, double slice_end)
             break;
     }
     svc->stats.steps += k;
+    lugre_service_touch(svc, s);
     lugre_session_flush(s, &svc->sink);
     uint64_t step = lugre_sim_step_index(s->sim);
     if (s->run == LUGRE_RUN_NONE)
@@ -161,6 +187,12 @@ int lugre_service_tick(lugre_service *svc, double budget_ms, int max_wait_ms)
             if (w < wait)
                 wait = w;
         }
+    }
+    if (svc->ckpt) { /* what time is left of the turn, and at least a little */
+        double ck_budget = budget_ms - (lugre_mono_ms() - now);
+        int w = lugre_checkpoint_tick(svc->ckpt, svc, ck_budget > 1.0 ? ck_budget : 1.0);
+        if (w < wait)
+            wait = w;
     }
     if (wait <= 0)
         return 0;

@@ -25,6 +25,8 @@ typedef struct lugre_stats {
     uint64_t bytes_in, bytes_out;
 } lugre_stats;
 
+typedef struct lugre_checkpoint lugre_checkpoint; /* checkpoint.h */
+
 typedef struct lugre_service {
     lugre_server_config cfg;
     const lugre_log *log;
@@ -35,6 +37,7 @@ typedef struct lugre_service {
     double start_mono_ms;
     double last_expire_mono_ms;
     lugre_arena arena; /* reply building, reset after every request */
+    lugre_checkpoint *ckpt; /* owned; NULL without --state-dir */
 } lugre_service;
 
 int lugre_service_new(lugre_service **out, const lugre_server_config *cfg, const lugre_log *log,
@@ -46,6 +49,8 @@ void lugre_service_set_sink(lugre_service *svc,
                                         const void *data, size_t len),
                             void *ud);
 
+/* A request or the timer changed s: it is written at the next checkpoint (--state-dir). */
+void lugre_service_touch(lugre_service *svc, lugre_session *s);
 /* Removes a session from the registry and destroys it (counts what it published). */
 void lugre_service_drop_session(lugre_service *svc, lugre_session *s);
 /* Starts or stops a session's advance outside requests (Run, real time). */

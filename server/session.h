@@ -48,6 +48,7 @@ struct lugre_session {
     char *label;          /* owned, never NULL */
     char preset[32];
     lugre_quota *client;              /* the registry's, counts this session against its quota */
+    char owner[48];                   /* the creator's CURVE key (Z85); "" without CURVE */
     uint64_t created_ms, last_used_ms; /* Unix time [ms] */
     uint32_t idle_timeout_s;
     lugre_session_mode mode;
@@ -67,6 +68,8 @@ struct lugre_session {
     uint64_t last_request_id, last_expected;
     uint8_t *last_reply;
     size_t last_len, last_cap;
+    /* persistence (checkpoint.c): 1 while it has changes not yet handed to the writer */
+    int dirty;
     /* the registry's list of sessions that advance outside requests */
     lugre_session *act_prev, *act_next;
     int in_active;

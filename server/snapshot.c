@@ -35,7 +35,7 @@ static void s_bytes(s_io *io, void *p, size_t n)
 
 static void s_u64(s_io *io, uint64_t *v)
 {
-    unsigned char b[8];
+    unsigned char b[8] = {0}; /* read back only when s_bytes filled it; gcc -O3 cannot see that */
     if (io->writing)
         for (int i = 0; i < 8; i++)
             b[i] = (unsigned char)(*v >> (8 * i));

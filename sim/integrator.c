@@ -2,6 +2,7 @@
  * lugre_integ_new(); advancing and re-initialising allocate nothing. SUNDIALS' own error
  * printing is replaced by a handler that keeps the last message, so the core does no I/O. */
 #include <math.h>
+#include <limits.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -30,6 +31,8 @@ struct lugre_integ {
     ARKodeButcherTable rk4;
     double h_fixed;
     lugre_work base; /* counters of solver runs before the last re-init */
+    long root_calls; /* root function evaluations, counted here: SUNDIALS leaves its own
+                        counter uninitialised when a run fails before its first step */
     char msg[200];   /* SUNDIALS' last error message */
 };
 
@@ -60,6 +63,7 @@ static int s_jac(realtype t, N_Vector y, N_Vector fy, SUNMatrix J, void *ud, N_V
 static int s_roots(realtype t, N_Vector y, realtype *g, void *ud)
 {
     lugre_integ *it = ud;
+    it->root_calls++;
     return it->ode.roots(t, N_VGetArrayPointer(y), g, it->ode.ctx);
 }
 
@@ -271,13 +275,11 @@ static void s_run_work(const lugre_integ *it, lugre_work *w)
         CVodeGetNumLinSolvSetups(it->mem, &w->lin_setups);
         CVodeGetNumErrTestFails(it->mem, &w->err_fails);
         CVodeGetNumNonlinSolvConvFails(it->mem, &w->conv_fails);
-        CVodeGetNumGEvals(it->mem, &w->root_evals);
         break;
     case S_ERK:
         ERKStepGetNumSteps(it->mem, &w->steps);
         ERKStepGetNumRhsEvals(it->mem, &w->rhs_evals);
         ERKStepGetNumErrTestFails(it->mem, &w->err_fails);
-        ERKStepGetNumGEvals(it->mem, &w->root_evals);
         break;
     case S_ARK:
         ARKStepGetNumSteps(it->mem, &w->steps);
@@ -287,26 +289,35 @@ static void s_run_work(const lugre_integ *it, lugre_work *w)
         ARKStepGetNumLinSolvSetups(it->mem, &w->lin_setups);
         ARKStepGetNumErrTestFails(it->mem, &w->err_fails);
         ARKStepGetNumNonlinSolvConvFails(it->mem, &w->conv_fails);
-        ARKStepGetNumGEvals(it->mem, &w->root_evals);
         break;
     }
 }
 
+/* a + b for counters: never negative, saturating instead of overflowing */
+static long s_count_add(long a, long b)
+{
+    if (a < 0)
+        a = 0;
+    if (b < 0)
+        b = 0;
+    return a > LONG_MAX - b ? LONG_MAX : a + b;
+}
+
 static void s_work_add(lugre_work *a, const lugre_work *b)
 {
-    a->steps += b->steps;
-    a->rhs_evals += b->rhs_evals;
-    a->jac_evals += b->jac_evals;
-    a->lin_setups += b->lin_setups;
-    a->err_fails += b->err_fails;
-    a->conv_fails += b->conv_fails;
-    a->root_evals += b->root_evals;
+    a->steps = s_count_add(a->steps, b->steps);
+    a->rhs_evals = s_count_add(a->rhs_evals, b->rhs_evals);
+    a->jac_evals = s_count_add(a->jac_evals, b->jac_evals);
+    a->lin_setups = s_count_add(a->lin_setups, b->lin_setups);
+    a->err_fails = s_count_add(a->err_fails, b->err_fails);
+    a->conv_fails = s_count_add(a->conv_fails, b->conv_fails);
 }
 
 void lugre_integ_work(const lugre_integ *it, lugre_work *w)
 {
     s_run_work(it, w);
     s_work_add(w, &it->base);
+    w->root_evals = it->root_calls;
 }
 
 int lugre_integ_reinit(lugre_integ *it, double t0, const double *y0, char *err, size_t errlen)

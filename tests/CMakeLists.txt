@@ -86,3 +86,72 @@ if(TARGET lugre_control AND TARGET lugre-dwell AND TARGET lugre-position AND TAR
   add_test(NAME test_controllers COMMAND test_controllers)
   set_tests_properties(test_controllers PROPERTIES TIMEOUT 300)
 endif()
+
+# persistence
+# The state directory in-process (persist.c, checkpoint.c, corrupt files), and the crash test:
+# lugred as a process killed with SIGKILL while clients step, then restarted.
+if(TARGET lugre_server AND TARGET lugre_client AND TARGET lugred)
+  find_package(Threads REQUIRED)
+  lugre_test(test_persist test_persist.c lugre_server)
+  target_include_directories(test_persist PRIVATE ${PROJECT_SOURCE_DIR}/server)
+  add_executable(test_crash test_crash.c proc_util.c)
+  target_link_libraries(test_crash PRIVATE lugre_server lugre_client PkgConfig::CMOCKA
+                        Threads::Threads m)
+  target_include_directories(test_crash PRIVATE ${PROJECT_SOURCE_DIR}/server)
+  add_dependencies(test_crash lugred)
+  add_test(NAME test_crash COMMAND test_crash $<TARGET_FILE:lugred>)
+  # faults: exactly-once Steps under 20 % dropped replies; a subscriber stopped with SIGSTOP
+  add_executable(test_faults test_faults.c proc_util.c)
+  target_link_libraries(test_faults PRIVATE lugre_client PkgConfig::CMOCKA Threads::Threads m)
+  add_dependencies(test_faults lugred)
+  add_test(NAME test_faults COMMAND test_faults $<TARGET_FILE:lugred>)
+  set_tests_properties(test_crash test_faults PROPERTIES TIMEOUT 300)
+  # the fuzz targets' seed corpus and past findings (fuzz/regressions/), replayed without
+  # libFuzzer: a fixed finding stays fixed
+  foreach(target fuzz_request fuzz_snapshot fuzz_session_file)
+    add_executable(replay_${target} fuzz_replay.c ${PROJECT_SOURCE_DIR}/fuzz/${target}.c
+                   ${PROJECT_SOURCE_DIR}/fuzz/fuzz_common.c)
+    target_link_libraries(replay_${target} PRIVATE lugre_server)
+    target_include_directories(replay_${target} PRIVATE ${PROJECT_SOURCE_DIR}/server
+                               ${PROJECT_SOURCE_DIR}/fuzz)
+    add_test(NAME replay_${target} COMMAND replay_${target}
+             ${PROJECT_SOURCE_DIR}/fuzz/corpus/${target}
+             ${PROJECT_SOURCE_DIR}/fuzz/regressions/${target})
+  endforeach()
+endif()
+
+# security
+# The certificate files, the allowlist, the ZAP decision, the loopback rule and the access
+# checks of dispatch, without sockets.
+if(TARGET lugre_server AND TARGET lugre_cert)
+  lugre_test(test_security_certs test_security_certs.c lugre_server lugre_cert)
+  target_include_directories(test_security_certs PRIVATE ${PROJECT_SOURCE_DIR}/server)
+endif()
+# lugred with CURVE as a process on loopback: keys from `lugre keygen`, roles, owners,
+# quotas per key, SIGHUP reloads, the bind rule, the CLI's key options.
+if(TARGET lugre_server AND TARGET lugred AND TARGET lugre AND TARGET lugre_client)
+  add_executable(test_security test_security.c proc_util.c)
+  target_link_libraries(test_security PRIVATE lugre_client lugre_cert PkgConfig::ZMQ
+                        PkgConfig::CMOCKA m)
+  add_dependencies(test_security lugred lugre)
+  add_test(NAME test_security COMMAND test_security $<TARGET_FILE:lugred> $<TARGET_FILE:lugre>)
+  set_tests_properties(test_security PROPERTIES TIMEOUT 300)
+endif()
+
+# monitor
+if(TARGET lugre AND TARGET lugred)
+  # lugre monitor / plot / paper as processes against lugred as a process, over TCP loopback
+  add_executable(test_monitor test_monitor.c proc_util.c)
+  target_link_libraries(test_monitor PRIVATE lugre_client PkgConfig::CMOCKA m)
+  target_compile_definitions(test_monitor PRIVATE
+    LUGRED_PATH="$<TARGET_FILE:lugred>"
+    LUGRE_PATH="$<TARGET_FILE:lugre>")
+  add_dependencies(test_monitor lugred lugre)
+  if(TARGET lugre-dwell)
+    # a controller process of its own, recorded by the monitor
+    target_compile_definitions(test_monitor PRIVATE LUGRE_DWELL_PATH="$<TARGET_FILE:lugre-dwell>")
+    add_dependencies(test_monitor lugre-dwell)
+  endif()
+  add_test(NAME test_monitor COMMAND test_monitor)
+  set_tests_properties(test_monitor PROPERTIES TIMEOUT 600)
+endif()

@@ -148,7 +148,15 @@ int ctl_loop_open(ctl_loop **out, const ctl_loop_opts *o, char *err, size_t errl
     co.retries = o->retries;
     co.zmq_ctx = L->ctx;
     co.name = o->prog;
-    int rc = lugre_client_new(&L->c, o->server, &co);
+    lugre_client_keys keys; /* CURVE when given (or in the environment) */
+    int rc = lugre_client_keys_load(&keys, o->server_key, o->key, err, errlen);
+    if (rc != LUGRE_OK) {
+        ctl_loop_destroy(&L);
+        return rc;
+    }
+    lugre_client_keys_apply(&keys, &co);
+    rc = lugre_client_new(&L->c, o->server, &co);
+    lugre_client_keys_clear(&keys); /* the client keeps its own copy */
     if (rc != LUGRE_OK) {
         snprintf(err, errlen, "--server %s: %s", o->server,
                  rc == LUGRE_EINVAL ? "not a ZeroMQ endpoint (e.g. tcp://127.0.0.1:5555)"

@@ -26,6 +26,8 @@ typedef struct ctl_loop_opts {
     const char *server;      /* request endpoint */
     const char *stream;      /* stream endpoint; NULL: as the server's Hello says */
     int timeout_ms, retries; /* per request */
+    const char *server_key;  /* CURVE: the daemon's public key (file or Z85); NULL: env */
+    const char *key;         /* CURVE: NAME of this client's key pair; NULL: LUGRE_KEY */
     const char *preset;
     const char *set[CTL_MAX_SET]; /* "name=value" on the preset, after the loop's vp=0 u=0 */
     size_t n_set;

@@ -13,6 +13,8 @@ enum {
     O_STREAM,
     O_TIMEOUT,
     O_RETRIES,
+    O_SERVER_KEY,
+    O_KEY,
     O_PRESET,
     O_SET,
     O_DT,
@@ -33,6 +35,10 @@ static const ctl_opt s_common[] = {
      O_STREAM},
     {"timeout", "MS", "wait this long for a reply before retrying (default 5000)", O_TIMEOUT},
     {"retries", "N", "resend a request this often before giving up (default 3)", O_RETRIES},
+    {"server-key", "FILE|Z85", "CURVE: the daemon's public key (default: env LUGRE_SERVER_KEY)",
+     O_SERVER_KEY},
+    {"key", "NAME", "CURVE: this controller's key pair NAME, NAME_secret (default: LUGRE_KEY)",
+     O_KEY},
     {"preset", "NAME", "model preset of the session", O_PRESET},
     {"set", "NAME=VALUE", "parameter override on the preset (repeatable)", O_SET},
     {"dt", "S", "communication step: the controller decides once per step", O_DT},
@@ -114,6 +120,12 @@ static int s_common_opt(ctl_common *c, int id, const char *arg, char *err, size_
         return 0;
     case O_STREAM:
         o->stream = arg;
+        return 0;
+    case O_SERVER_KEY:
+        o->server_key = arg;
+        return 0;
+    case O_KEY:
+        o->key = arg;
         return 0;
     case O_TIMEOUT:
         return s_parse_int("timeout", arg, 1, 3600000, &o->timeout_ms, err, errlen);

@@ -49,6 +49,25 @@ typedef struct lugre_client_opts {
 
 void lugre_client_opts_default(lugre_client_opts *o);
 
+/* CURVE keys from czmq certificate files (lugre/cert.h, `lugre keygen`), for the opts. */
+typedef struct lugre_client_keys {
+    char server_key[41], public_key[41], secret_key[41]; /* Z85 */
+    int loaded;                                          /* 1: all three set */
+} lugre_client_keys;
+
+/* server: the daemon's public key, a certificate file or 40 characters of Z85; key: the NAME
+ * of the client's key pair, read from NAME_secret (and checked against NAME when that file
+ * exists). NULL or "" falls back to the environment, LUGRE_SERVER_KEY and LUGRE_KEY. Neither
+ * given anywhere: LUGRE_OK with k->loaded 0 (a plain connection). Only one of them, or a file
+ * that does not parse: LUGRE_EINVAL (LUGRE_EIO: unreadable) with err saying which. */
+int lugre_client_keys_load(lugre_client_keys *k, const char *server, const char *key, char *err,
+                           size_t errlen);
+/* Points o's server_key, public_key and secret_key at k's when k->loaded (lugre_client_new
+ * copies them); leaves o alone otherwise. */
+void lugre_client_keys_apply(const lugre_client_keys *k, lugre_client_opts *o);
+/* Wipes the secret key. */
+void lugre_client_keys_clear(lugre_client_keys *k);
+
 typedef struct lugre_client lugre_client;
 
 /* Creates a client connected (asynchronously, as ZeroMQ does) to endpoint; o may be NULL for
@@ -327,9 +346,15 @@ typedef struct lugre_subscriber_stats {
 typedef struct lugre_subscriber lugre_subscriber;
 
 /* Connects a SUB socket to endpoint. rpc (borrowed, may be NULL: gaps are then only counted
- * as lost) serves ReadTrace for gap filling and must be used from the same thread. */
+ * as lost) serves ReadTrace for gap filling and must be used from the same thread. When rpc
+ * has CURVE keys the SUB socket uses the same ones (a daemon with CURVE on has it on its
+ * PUB socket too). */
 int lugre_subscriber_new(lugre_subscriber **out, const char *endpoint, lugre_client *rpc,
                          const lugre_subscriber_handler *h, void *zmq_ctx);
+/* The same with the CURVE keys and the context of o (o may be NULL; without keys in o, those
+ * of rpc apply), for a subscriber without an rpc client or with other keys. */
+int lugre_subscriber_new_opts(lugre_subscriber **out, const char *endpoint, lugre_client *rpc,
+                              const lugre_subscriber_handler *h, const lugre_client_opts *o);
 void lugre_subscriber_destroy(lugre_subscriber **sp);
 
 /* Follows a session from sequence number next_seq (0: from its first sample). Subscribes to

@@ -41,6 +41,16 @@ typedef struct lugre_server_config {
     double run_slice_ms;         /* work per loop turn for Run and real-time sessions, 5 ms */
     uint32_t pub_hwm;            /* ZMQ_SNDHWM of the PUB socket (messages), default 10000 */
     lugre_log_level log_level;   /* default INFO; logs go to stderr */
+    /* Security (docs/security.md). CURVE is on when secret_key_file is set: both sockets are
+     * CURVE servers and the daemon's ZAP handler admits the keys of keys_dir. */
+    char secret_key_file[256]; /* the daemon's secret certificate (lugre keygen: NAME_secret) */
+    char keys_dir[256];        /* the allowlist: controllers/ *.key and monitors/ *.key */
+    int insecure;              /* 1: allow binding non-loopback endpoints without CURVE */
+    /* Persistence (server/README.md): with state_dir set every session is kept as a file
+     * DIR/sessions/<id>.snap, written every checkpoint_interval_s (the changed ones) and at
+     * a clean stop, and restored at start; "" keeps nothing. */
+    char state_dir[256];
+    double checkpoint_interval_s; /* default 10 */
     /* Test-only fault injection: drop (never send) this fraction of replies, and delay
      * replies by this many milliseconds. Both 0 in production. */
     double fault_drop_replies;
@@ -66,6 +76,9 @@ int lugre_server_run(lugre_server *s);
 int lugre_server_poll_once(lugre_server *s, int timeout_ms);
 /* Asks the loop to end; async-signal-safe and thread-safe. */
 void lugre_server_stop(lugre_server *s);
+/* Asks the loop to reread the CURVE allowlist (keys_dir) at its next turn (lugred: SIGHUP);
+ * async-signal-safe and thread-safe. Nothing happens without CURVE. */
+void lugre_server_reload_keys(lugre_server *s);
 
 /* The endpoints actually bound (a "tcp://127.0.0.1:*" bind resolves to its port). */
 const char *lugre_server_rpc_endpoint(const lugre_server *s);

@@ -1,0 +1,333 @@
+/* cmd_monitor.c: `lugre monitor [SESSION ...]`: options, the loop (List now and then, poll the
+ * stream, redraw a few times a second or print a status line), the end (duration, idle, the
+ * named sessions gone, SIGINT/SIGTERM) and the summary. */
+#include <langinfo.h>
+#include <locale.h>
+#include <math.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/ioctl.h>
+#include <unistd.h>
+
+#include "cli.h"
+#include "monitor.h"
+
+static volatile sig_atomic_t s_stop;
+
+static void s_on_signal(int sig)
+{
+    s_stop = sig;
+}
+
+typedef struct s_ui {
+    int tty;
+    mon_view view;
+} s_ui;
+
+static void s_note(void *arg, const char *msg)
+{
+    s_ui *ui = arg;
+    if (ui->tty)
+        snprintf(ui->view.note, sizeof ui->view.note, " %.290s", msg);
+    else
+        fprintf(stderr, "lugre monitor: %s\n", msg);
+}
+
+static void s_term_size(int *cols, int *rows)
+{
+    struct winsize ws;
+    if (ioctl(STDOUT_FILENO, TIOCGWINSZ, &ws) == 0 && ws.ws_col > 0 && ws.ws_row > 0) {
+        *cols = ws.ws_col;
+        *rows = ws.ws_row;
+    } else {
+        *cols = 80;
+        *rows = 24;
+    }
+}
+
+static int s_utf8_locale(void)
+{
+    setlocale(LC_CTYPE, "");
+    const char *cs = nl_langinfo(CODESET);
+    return cs && (strcmp(cs, "UTF-8") == 0 || strcmp(cs, "utf8") == 0);
+}
+
+static void s_summary_text(FILE *f, const mon *m, const char *rec, uint64_t rows, double wall,
+                           const char *ended)
+{
+    lugre_subscriber_stats t;
+    mon_totals(m, &t);
+    fprintf(f,
+            "lugre monitor: %zu session%s, %llu samples in %.1f s (%s); %llu gap%s, %llu samples "
+            "read back, %llu lost",
+            m->n, m->n == 1 ? "" : "s", (unsigned long long)m->samples, wall, ended,
+            (unsigned long long)t.gaps, t.gaps == 1 ? "" : "s", (unsigned long long)t.filled,
+            (unsigned long long)t.lost);
+    if (rec)
+        fprintf(f, "; %llu rows recorded to %s", (unsigned long long)rows, rec);
+    fputc('\n', f);
+    for (size_t i = 0; i < m->n; i++) {
+        const mon_sess *s = &m->s[i];
+        fprintf(f, "  session %u (%s): ", (unsigned)s->id, s->info.label[0] ? s->info.label : "-");
+        if (s->have)
+            fprintf(f, "%llu samples, t %.6g..%.6g s, %llu slips, %llu sticks, ",
+                    (unsigned long long)s->samples, s->first.t, s->last.t,
+                    (unsigned long long)s->slips, (unsigned long long)s->sticks);
+        else
+            fprintf(f, "%s, ",
+                    s->state == MON_WAITING    ? "never appeared"
+                    : s->state == MON_NO_TRACE ? "keeps no trace"
+                                               : "no samples");
+        fprintf(f, "%llu gaps, %llu read back, %llu lost\n", (unsigned long long)s->st.gaps,
+                (unsigned long long)s->st.filled, (unsigned long long)s->st.lost);
+    }
+    if (t.lost)
+        fprintf(f,
+                "lugre monitor: %llu samples were no longer in the ring buffer when they were "
+                "asked for%s%s%s (a larger --ring at Create, or a faster reader, keeps them)\n",
+                (unsigned long long)t.lost, rec ? " and are missing from " : "", rec ? rec : "",
+                rec ? "" : "");
+}
+
+static void s_summary_json(FILE *f, const mon *m, uint64_t rows, double wall, const char *ended)
+{
+    lugre_subscriber_stats t;
+    mon_totals(m, &t);
+    fprintf(f, "{\"ended\":");
+    cli_json_str(f, ended);
+    fprintf(f,
+            ",\"wall_s\":%.6g,\"samples\":%llu,\"recorded\":%llu,\"gaps\":%llu,\"filled\":%llu,"
+            "\"lost\":%llu,\"sessions\":[",
+            wall, (unsigned long long)m->samples, (unsigned long long)rows,
+            (unsigned long long)t.gaps, (unsigned long long)t.filled, (unsigned long long)t.lost);
+    for (size_t i = 0; i < m->n; i++) {
+        const mon_sess *s = &m->s[i];
+        static const char *const st[] = {"waiting", "following", "no_trace", "gone"};
+        fprintf(f, "%s{\"id\":%u,\"label\":", i ? "," : "", (unsigned)s->id);
+        cli_json_str(f, s->info.label);
+        fprintf(f, ",\"state\":\"%s\",\"samples\":%llu,\"first_t\":", st[s->state],
+                (unsigned long long)s->samples);
+        cli_json_num(f, s->have ? s->first.t : NAN);
+        fputs(",\"last_t\":", f);
+        cli_json_num(f, s->have ? s->last.t : NAN);
+        fprintf(f,
+                ",\"slips\":%llu,\"sticks\":%llu,\"gaps\":%llu,\"filled\":%llu,\"lost\":%llu,"
+                "\"duplicates\":%llu}",
+                (unsigned long long)s->slips, (unsigned long long)s->sticks,
+                (unsigned long long)s->st.gaps, (unsigned long long)s->st.filled,
+                (unsigned long long)s->st.lost, (unsigned long long)s->st.duplicates);
+    }
+    fputs("]}\n", f);
+}
+
+/* The session ids; -1 to go on, else the usage exit code. */
+static int s_ids(const cli_spec *spec, char **pos, int npos, uint32_t *ids)
+{
+    for (int i = 0; i < npos; i++) {
+        int rc = cli_session_arg(spec, pos[i], &ids[i]);
+        if (rc >= 0)
+            return rc;
+    }
+    return -1;
+}
+
+int cmd_monitor(lugre_cli *cli, int argc, char **argv)
+{
+    const char *record = NULL, *summary = NULL;
+    double duration = 0, window = 10, refresh = 5, status_every = 1, list_every = 1;
+    uint64_t idle_ms = 0;
+    int no_tty = 0, from_now = 0, ascii = 0;
+    cli_opt opts[] = {
+        {"record", CLI_STR, &record, "FILE",
+         "write every sample as CSV: t,x,v,z,l,F,vp,u (%.17g), after a session column unless "
+         "exactly one SESSION is given ('-': stdout, with --no-tty)",
+         0},
+        {"no-tty", CLI_FLAG, &no_tty, NULL,
+         "no screen: a status line every --status-every seconds (also when stdout is not a "
+         "terminal)",
+         0},
+        {"duration", CLI_DOUBLE, &duration, "S", "end after this many seconds", 0},
+        {"until-idle", CLI_UINT, &idle_ms, "MS",
+         "end once no sample has come for this long (counted from the first sample)", 0},
+        {"window", CLI_DOUBLE, &window, "S", "simulated seconds in the plots (default 10)", 0},
+        {"refresh", CLI_DOUBLE, &refresh, "HZ", "redraws per second (default 5)", 0},
+        {"status-every", CLI_DOUBLE, &status_every, "S",
+         "seconds between status lines without a terminal (default 1)", 0},
+        {"list-every", CLI_DOUBLE, &list_every, "S",
+         "seconds between looks for new and vanished sessions (default 1)", 0},
+        {"from-now", CLI_FLAG, &from_now, NULL,
+         "follow from the sessions' current end instead of their oldest kept sample", 0},
+        {"ascii", CLI_FLAG, &ascii, NULL, "plot with ASCII instead of Unicode braille", 0},
+        {"summary", CLI_STR, &summary, "FILE", "also write the summary as JSON to FILE", 0},
+        {NULL, 0, NULL, NULL, NULL, 0}};
+    cli_spec spec = {
+        "lugre monitor", "[SESSION ...]",
+        "Follows sessions live: each one's state, stick/slip phase and plots of v, F and l over "
+        "a scrolling window. Without SESSION it follows every session and picks up new ones; a "
+        "named session that does not exist yet is waited for. Samples come from the stream; "
+        "gaps are filled from the session's ring buffer (ReadTrace), and a session is followed "
+        "from its oldest kept sample, so --record holds every sample while the ring still had "
+        "it, and the summary (stderr) says how many it did not. Ends on --duration, "
+        "--until-idle, when every named session is gone, or on Ctrl-C. Exit status 1 when "
+        "samples of a recording were lost.",
+        0, CLI_MAXPOS};
+    char *pos[CLI_MAXPOS];
+    int npos = 0;
+    uint32_t ids[CLI_MAXPOS];
+    int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);
+    if (rc < 0)
+        rc = s_ids(&spec, pos, npos, ids);
+    if (rc < 0 && !cli->server)
+        rc = cli_usage(&spec, "needs --server: the embedded server has no sessions to watch");
+    if (rc < 0 && opts[2].seen && !(duration > 0))
+        rc = cli_usage(&spec, "--duration: must be positive");
+    if (rc < 0 && opts[3].seen && (idle_ms == 0 || idle_ms > 86400000))
+        rc = cli_usage(&spec, "--until-idle: 1..86400000 ms");
+    if (rc < 0 && !(window > 0))
+        rc = cli_usage(&spec, "--window: must be positive");
+    if (rc < 0 && !(refresh >= 0.2 && refresh <= 50))
+        rc = cli_usage(&spec, "--refresh: 0.2..50 redraws per second");
+    if (rc < 0 && !(status_every >= 0.05))
+        rc = cli_usage(&spec, "--status-every: at least 0.05 s");
+    if (rc < 0 && !(list_every >= 0.05))
+        rc = cli_usage(&spec, "--list-every: at least 0.05 s");
+    int tty = !no_tty && isatty(STDOUT_FILENO);
+    if (rc < 0 && record && strcmp(record, "-") == 0 && tty)
+        rc = cli_usage(&spec, "--record - writes to stdout: give --no-tty");
+    if (rc >= 0)
+        return rc;
+    if ((rc = cli_connect(cli, "monitor")) != CLI_EXIT_OK)
+        return rc;
+    const char *ep = cli_stream_endpoint(cli);
+    if (!ep) {
+        fprintf(stderr, "lugre monitor: the server named no stream endpoint; give --stream EP\n");
+        return CLI_EXIT_FAIL;
+    }
+
+    char err[512];
+    mon_record *rec = NULL;
+    if (record && mon_record_open(&rec, record, npos != 1, err, sizeof err) != LUGRE_OK) {
+        fprintf(stderr, "lugre monitor: %s\n", err);
+        return CLI_EXIT_FAIL;
+    }
+    s_ui ui;
+    memset(&ui, 0, sizeof ui);
+    ui.tty = tty;
+    ui.view.ascii = ascii || !s_utf8_locale();
+    ui.view.server = cli->server;
+    ui.view.t0 = mon_now();
+    mon_opts mo = {.ids = ids,
+                   .n_ids = (size_t)npos,
+                   .from_now = from_now,
+                   .window = window,
+                   .quiet_s = 0.5,
+                   .stream = ep,
+                   .note = s_note,
+                   .note_arg = &ui};
+    mon m;
+    if (mon_init(&m, cli->client, cli->ctx, &mo, rec, err, sizeof err) != LUGRE_OK ||
+        mon_discover(&m, err, sizeof err) != LUGRE_OK) {
+        fprintf(stderr, "lugre monitor: %s\n", err);
+        mon_fini(&m);
+        mon_record_close(&rec, err, sizeof err);
+        return CLI_EXIT_FAIL;
+    }
+
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = s_on_signal; /* no SA_RESTART: the poll returns at once */
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGTERM, &sa, NULL);
+    if (tty)
+        mon_view_enter(stdout);
+
+    const char *ended = "signal";
+    double t0 = ui.view.t0, next_list = t0 + list_every, next_out = t0, next_flush = t0 + 0.25;
+    double out_every = tty ? 1.0 / refresh : status_every;
+    /* status lines go to stdout, unless the recording does */
+    FILE *status = record && strcmp(record, "-") == 0 ? stderr : stdout;
+    rc = CLI_EXIT_OK;
+    while (!s_stop) {
+        double now = mon_now();
+        if (duration > 0 && now - t0 >= duration) {
+            ended = "duration";
+            break;
+        }
+        if (idle_ms && m.last_sample_wall > 0 &&
+            (now - m.last_sample_wall) * 1000.0 >= (double)idle_ms) {
+            ended = "idle";
+            break;
+        }
+        if (mon_all_gone(&m)) {
+            ended = "sessions gone";
+            break;
+        }
+        if (now >= next_list) {
+            int e = mon_discover(&m, err, sizeof err);
+            if (e == LUGRE_ETIMEOUT) {
+                s_note(&ui, "the server does not answer: stopping");
+                ended = "server lost";
+                rc = CLI_EXIT_FAIL;
+                break;
+            }
+            next_list = now + list_every;
+        }
+        if (now >= next_out) {
+            if (tty) {
+                int cols, rows;
+                s_term_size(&cols, &rows);
+                mon_view_draw(stdout, &ui.view, &m, cols, rows);
+            } else {
+                mon_view_status(status, &ui.view, &m);
+            }
+            next_out = now + out_every;
+        }
+        if (rec && now >= next_flush) {
+            mon_record_flush(rec);
+            next_flush = now + 0.25;
+        }
+        double wait = fmin(fmin(next_out, next_list) - mon_now(), 0.1);
+        int e = mon_poll(&m, wait > 0 ? (int)ceil(wait * 1000) : 0);
+        if (e != LUGRE_OK && e != LUGRE_ETIMEOUT) {
+            snprintf(err, sizeof err, "stream: %s", lugre_strerror(e));
+            s_note(&ui, err);
+            ended = "stream failed";
+            rc = CLI_EXIT_FAIL;
+            break;
+        }
+    }
+    mon_finish(&m); /* what the rings still hold of the last moments */
+    if (tty)
+        mon_view_leave(stdout);
+    else
+        mon_view_status(status, &ui.view, &m);
+    double wall = mon_now() - t0;
+    uint64_t rows = rec ? mon_record_rows(rec) : 0;
+    const char *rec_path = record && strcmp(record, "-") != 0 ? record : record ? "stdout" : NULL;
+    if (rec && mon_record_close(&rec, err, sizeof err) != 0) {
+        fprintf(stderr, "lugre monitor: %s\n", err);
+        rc = CLI_EXIT_FAIL;
+    }
+    s_summary_text(stderr, &m, rec_path, rows, wall, ended);
+    if (summary) {
+        FILE *f = fopen(summary, "w");
+        if (f) {
+            s_summary_json(f, &m, rows, wall, ended);
+            if (fclose(f) != 0)
+                f = NULL;
+        }
+        if (!f) {
+            fprintf(stderr, "lugre monitor: --summary %s: cannot write\n", summary);
+            rc = CLI_EXIT_FAIL;
+        }
+    }
+    lugre_subscriber_stats tot;
+    mon_totals(&m, &tot);
+    if (record && tot.lost)
+        rc = CLI_EXIT_FAIL;
+    mon_fini(&m);
+    return rc;
+}

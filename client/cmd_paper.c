@@ -1,0 +1,131 @@
+/* cmd_paper.c: `lugre paper --out DIR`: the paper's studies through the service (the embedded
+ * server, or --server), then their figures and DIR/report.md, with progress on stderr. */
+#include <errno.h>
+#include <stdio.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <time.h>
+
+#include "paper.h"
+#include "plot.h"
+
+static int s_mkdir_p(const char *dir)
+{
+    char buf[512];
+    snprintf(buf, sizeof buf, "%s", dir);
+    for (char *p = buf + 1; *p; p++)
+        if (*p == '/') {
+            *p = '\0';
+            if (mkdir(buf, 0755) != 0 && errno != EEXIST)
+                return -1;
+            *p = '/';
+        }
+    return mkdir(buf, 0755) != 0 && errno != EEXIST ? -1 : 0;
+}
+
+static double s_now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+int cmd_paper(lugre_cli *cli, int argc, char **argv)
+{
+    const char *dir = "out/paper", *fmt = "png";
+    int quick = 0, no_figures = 0, quiet = 0;
+    cli_opt opts[] = {
+        {"out", CLI_STR, &dir, "DIR",
+         "where the traces, figures and report.md go (default "
+         "out/paper)",
+         0},
+        {"quick", CLI_FLAG, &quick, NULL,
+         "shortened runs (30 to 70 s instead of 200 to 400 s), for tests", 0},
+        {"format", CLI_STR, &fmt, "FMT", "figures as png (default) or svg", 0},
+        {"no-figures", CLI_FLAG, &no_figures, NULL, "traces and report only (no gnuplot)", 0},
+        {"quiet", CLI_FLAG, &quiet, NULL, "no progress on stderr", 0},
+        {NULL, 0, NULL, NULL, NULL, 0}};
+    cli_spec spec = {
+        "lugre paper", "",
+        "Reruns the paper's studies through the service: Figure 4; sigma2 = 0.2, 0.5, 2 sqrt 2; "
+        "vp = 0.2 and 2.3 sqrt 2; k = 0.5 and 8 (presets paper-fig4, paper-sigma2-0.2, "
+        "paper-sigma2-0.5, paper-sigma2-crit, paper-vp-0.2, paper-vp-fast, paper-k-0.5, "
+        "paper-k-8). Writes DIR/<study>.csv, the figures drawn by gnuplot (four panels per "
+        "study, the l-v phase portrait of the sigma2 and vp studies, the velocity comparisons "
+        "of Figures 7 and 8) and DIR/report.md, which sets each claim of the paper beside what "
+        "the model gives, with a verdict computed from the numbers. Exit status 1 when a run or "
+        "a figure failed (the report says which).",
+        0, 0};
+    char *pos[CLI_MAXPOS];
+    int npos;
+    char err[512];
+    int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);
+    if (rc < 0 && strcmp(fmt, "png") != 0 && strcmp(fmt, "svg") != 0)
+        rc = cli_usage(&spec, "--format: '%s' is not png or svg", fmt);
+    if (rc < 0 && strlen(dir) > 400)
+        rc = cli_usage(&spec, "--out: path too long");
+    if (rc >= 0)
+        return rc;
+    char gp[1024];
+    if (!no_figures && plot_find_gnuplot(gp, sizeof gp, err, sizeof err) != 0) {
+        fprintf(stderr, "lugre paper: %s (or give --no-figures)\n", err);
+        return CLI_EXIT_FAIL;
+    }
+    if (s_mkdir_p(dir) != 0) {
+        fprintf(stderr, "lugre paper: cannot create %s: %s\n", dir, strerror(errno));
+        return CLI_EXIT_FAIL;
+    }
+    if ((rc = cli_connect(cli, "paper")) != CLI_EXIT_OK)
+        return rc;
+    double t0 = s_now();
+    size_t n;
+    const paper_study *st = paper_studies(&n);
+    paper_result res[16];
+    int failed = 0;
+    for (size_t i = 0; i < n && i < 16; i++) {
+        double until = quick ? st[i].quick_until : st[i].until;
+        if (!quiet)
+            fprintf(stderr, "lugre paper: [%zu/%zu] %s for %g s ...\n", i + 1, n, st[i].preset,
+                    until);
+        paper_run(cli, &st[i], until, dir, &res[i]);
+        const paper_result *r = &res[i];
+        if (!r->ok) {
+            failed = 1;
+            fprintf(stderr, "lugre paper: %s failed: %s\n", st[i].preset, r->err);
+        } else if (!quiet) {
+            fprintf(stderr,
+                    "lugre paper: [%zu/%zu] %s: %llu steps in %.2f s, %llu cycles, period "
+                    "%.4g s, peak v %.4g m/s -> %s\n",
+                    i + 1, n, st[i].preset, (unsigned long long)r->steps, r->wall_s,
+                    (unsigned long long)r->m.cycles, r->m.period, r->m.peak_velocity, r->csv);
+        }
+    }
+    paper_claim claims[PAPER_MAX_CLAIMS];
+    size_t n_claims = paper_claims(res, n, claims);
+    paper_figure figs[PAPER_MAX_FIGURES];
+    size_t n_figs = no_figures ? 0 : paper_figures(res, n, dir, fmt, figs, !quiet);
+    for (size_t k = 0; k < n_figs; k++)
+        if (!figs[k].ok)
+            failed = 1;
+    char path[600];
+    snprintf(path, sizeof path, "%s/report.md", dir);
+    FILE *f = fopen(path, "w");
+    if (!f) {
+        fprintf(stderr, "lugre paper: %s: %s\n", path, strerror(errno));
+        return CLI_EXIT_FAIL;
+    }
+    paper_report_info ri = {cli->server, quick, s_now() - t0};
+    paper_report(f, &ri, res, n, claims, n_claims, figs, n_figs);
+    if (fclose(f) != 0) {
+        fprintf(stderr, "lugre paper: %s: write failed\n", path);
+        return CLI_EXIT_FAIL;
+    }
+    if (!quiet) {
+        for (size_t k = 0; k < n_claims; k++)
+            fprintf(stderr, "lugre paper: %-13s  %s: %s\n", paper_verdict_name(claims[k].verdict),
+                    claims[k].where, claims[k].claim);
+        fprintf(stderr, "lugre paper: wrote %s (%zu claims, %zu figures) in %.1f s\n", path,
+                n_claims, n_figs, s_now() - t0);
+    }
+    return failed ? CLI_EXIT_FAIL : CLI_EXIT_OK;
+}

@@ -1,0 +1,398 @@
+/* plot.c: drives gnuplot through a pipe. The rows go into temporary data files after
+ * plot_csv.c has filtered them, so gnuplot never parses the CSV itself; the script, written
+ * into the pipe, draws stacked panels or the l-v phase portrait into a temporary file that is
+ * renamed only when gnuplot succeeded, so a failed run leaves no half-written figure behind. */
+#include <errno.h>
+#include <math.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include "plot.h"
+
+/* Colours of overlaid traces (colour-blind friendly, in order). */
+static const char *const s_colours[PLOT_MAX_TRACES] = {"#0072b2", "#d55e00", "#009e73", "#cc79a7",
+                                                       "#e69f00", "#56b4e9", "#000000", "#f0e442"};
+
+void plot_spec_init(plot_spec *s)
+{
+    memset(s, 0, sizeof *s);
+    s->kind = PLOT_PANELS;
+    s->from = NAN;
+    s->to = NAN;
+}
+
+const char *plot_format(const char *out)
+{
+    const char *dot = out ? strrchr(out, '.') : NULL;
+    if (!dot)
+        return NULL;
+    if (strcmp(dot, ".png") == 0 || strcmp(dot, ".PNG") == 0)
+        return "png";
+    if (strcmp(dot, ".svg") == 0 || strcmp(dot, ".SVG") == 0)
+        return "svg";
+    return NULL;
+}
+
+int plot_find_gnuplot(char *path, size_t len, char *err, size_t errlen)
+{
+    const char *env = getenv("LUGRE_GNUPLOT");
+    if (env && *env) {
+        if (access(env, X_OK) == 0) {
+            snprintf(path, len, "%s", env);
+            return 0;
+        }
+        snprintf(err, errlen, "LUGRE_GNUPLOT=%s is not an executable program", env);
+        return -1;
+    }
+    const char *p = getenv("PATH");
+    if (!p || !*p)
+        p = "/usr/local/bin:/usr/bin:/bin";
+    while (*p) {
+        size_t n = strcspn(p, ":");
+        snprintf(path, len, "%.*s/gnuplot", (int)n, n ? p : ".");
+        if (access(path, X_OK) == 0)
+            return 0;
+        p += n;
+        if (*p == ':')
+            p++;
+    }
+    snprintf(err, errlen,
+             "gnuplot not found in PATH: install it (Debian: apt-get install "
+             "gnuplot-nox, or run scripts/deps.sh) or set LUGRE_GNUPLOT");
+    return -1;
+}
+
+/* A gnuplot single-quoted string: ' doubles, line breaks become spaces. */
+static void s_quote(FILE *g, const char *s)
+{
+    fputc('\'', g);
+    for (; s && *s; s++) {
+        if (*s == '\'')
+            fputs("''", g);
+        else if (*s == '\n' || *s == '\r')
+            fputc(' ', g);
+        else
+            fputc(*s, g);
+    }
+    fputc('\'', g);
+}
+
+/* The shell word for popen: '...' with ' written as '\''. */
+static void s_shell_word(char *out, size_t len, const char *s)
+{
+    size_t k = 0;
+    if (k + 1 < len)
+        out[k++] = '\'';
+    for (; *s && k + 5 < len; s++) {
+        if (*s == '\'') {
+            memcpy(out + k, "'\\''", 4);
+            k += 4;
+        } else {
+            out[k++] = *s;
+        }
+    }
+    if (k + 1 < len)
+        out[k++] = '\'';
+    out[k] = '\0';
+}
+
+static const char *s_base(const char *path)
+{
+    const char *b = strrchr(path, '/');
+    return b ? b + 1 : path;
+}
+
+int plot_parse_panels(const char *spec, int *cols, size_t *n, char *err, size_t errlen)
+{
+    char buf[128];
+    snprintf(buf, sizeof buf, "%s", spec ? spec : "v,z,l,F");
+    *n = 0;
+    char *save = NULL;
+    for (char *tok = strtok_r(buf, ",", &save); tok; tok = strtok_r(NULL, ",", &save)) {
+        int k = plot_col_index(tok);
+        if (k < 0 || k == PLOT_COL_T || k == PLOT_COL_SESSION) {
+            snprintf(err, errlen, "--panels: '%s' is not one of x,v,z,l,F,vp,u", tok);
+            return -1;
+        }
+        if (*n == PLOT_MAX_PANELS) {
+            snprintf(err, errlen, "--panels: at most %d panels", PLOT_MAX_PANELS);
+            return -1;
+        }
+        cols[(*n)++] = k;
+    }
+    if (*n == 0) {
+        snprintf(err, errlen, "--panels: no panel named");
+        return -1;
+    }
+    return 0;
+}
+
+/* Columns written into the data blocks, in order: gnuplot column i + 1 is s_block[i]. */
+static const int s_block[] = {PLOT_COL_T, PLOT_COL_X, PLOT_COL_V,  PLOT_COL_Z,
+                              PLOT_COL_L, PLOT_COL_F, PLOT_COL_VP, PLOT_COL_U};
+#define S_NBLOCK ((int)(sizeof s_block / sizeof s_block[0]))
+
+static int s_gcol(int col)
+{
+    for (int i = 0; i < S_NBLOCK; i++)
+        if (s_block[i] == col)
+            return i + 1;
+    return 0;
+}
+
+static void s_emit_row(void *arg, const double v[PLOT_NCOLS])
+{
+    FILE *g = arg;
+    for (int i = 0; i < S_NBLOCK; i++) {
+        double d = v[s_block[i]];
+        if (isnan(d))
+            fputs(i ? " NaN" : "NaN", g);
+        else
+            fprintf(g, i ? " %.10g" : "%.10g", d);
+    }
+    fputc('\n', g);
+}
+
+static void s_axis_label(FILE *g, const char *axis, int col)
+{
+    static const char *const names[PLOT_NCOLS] = {"t", "x", "v", "z", "l", "F", "vp", "u", ""};
+    char lab[48];
+    snprintf(lab, sizeof lab, "%s [%s]", names[col], plot_col_unit(col));
+    fprintf(g, "set %slabel ", axis);
+    s_quote(g, lab);
+    fputc('\n', g);
+}
+
+static void s_plot_line(FILE *g, const plot_spec *s, int xcol, int ycol)
+{
+    fputs("plot ", g);
+    for (size_t i = 0; i < s->n_traces; i++) {
+        fprintf(g, "%sD%zu using %d:%d with lines lw 1.3 lc rgb '%s' ", i ? ", " : "", i,
+                s_gcol(xcol), s_gcol(ycol), s_colours[i]);
+        if (s->n_traces > 1) {
+            fputs("title ", g);
+            s_quote(g, s->traces[i].label ? s->traces[i].label : s_base(s->traces[i].path));
+        } else {
+            fputs("notitle", g);
+        }
+    }
+    fputc('\n', g);
+}
+
+/* The whole script after the data blocks. */
+static void s_script(FILE *g, const plot_spec *s, const char *fmt, const char *tmp, int w, int h,
+                     const int *cols, size_t n_cols)
+{
+    if (strcmp(fmt, "svg") == 0)
+        fprintf(g, "set terminal svg size %d,%d font 'sans,11' background rgb 'white'\n", w, h);
+    else /* gnuplot-nox has pngcairo; a build without cairo still has libgd's png */
+        fprintf(g,
+                "if (strstrt(GPVAL_TERMINALS, 'pngcairo') > 0) {\n"
+                "  set terminal pngcairo size %d,%d font 'sans,10' background rgb 'white'\n"
+                "} else {\n  set terminal png size %d,%d\n}\n",
+                w, h, w, h);
+    fputs("set output ", g);
+    s_quote(g, tmp);
+    /* the legend (several traces only) goes above the plot, where it hides no curve */
+    fputs("\nset grid\nset key outside top center horizontal\nset lmargin 12\nset rmargin 3\n", g);
+    if (s->kind == PLOT_PHASE) {
+        if (s->title) {
+            fputs("set title ", g);
+            s_quote(g, s->title);
+            fputc('\n', g);
+        }
+        s_axis_label(g, "x", PLOT_COL_L);
+        s_axis_label(g, "y", PLOT_COL_V);
+        s_plot_line(g, s, PLOT_COL_L, PLOT_COL_V);
+    } else {
+        fprintf(g, "set multiplot layout %zu,1", n_cols);
+        if (s->title) {
+            fputs(" title ", g);
+            s_quote(g, s->title);
+        }
+        /* room for the legend over the first panel */
+        fprintf(g, "\nset tmargin %s\nset bmargin 2\nset autoscale xfix\n",
+                s->n_traces > 1 ? "3" : "1");
+        if (!isnan(s->from) || !isnan(s->to)) {
+            fputs("set xrange [", g);
+            if (!isnan(s->from))
+                fprintf(g, "%.10g", s->from);
+            fputc(':', g);
+            if (!isnan(s->to))
+                fprintf(g, "%.10g", s->to);
+            fputs("]\n", g);
+        }
+        for (size_t i = 0; i < n_cols; i++) {
+            if (i + 1 == n_cols) {
+                fputs("set bmargin 3\n", g);
+                s_axis_label(g, "x", PLOT_COL_T);
+            }
+            s_axis_label(g, "y", cols[i]);
+            s_plot_line(g, s, PLOT_COL_T, cols[i]);
+            if (i == 0)
+                fputs("unset key\nset tmargin 1\n", g); /* one legend, over the first panel */
+        }
+        fputs("unset multiplot\n", g);
+    }
+    fputs("set output\nexit\n", g);
+}
+
+/* Writes the filtered rows of every trace into temporary files (gnuplot reads a pipe one
+ * byte per read(2), a file in blocks: 20000 rows take 3 s one way and 0.1 s the other). */
+static int s_data_files(const plot_spec *s, char names[][64], size_t *made, char *err,
+                        size_t errlen)
+{
+    const char *tmpdir = getenv("TMPDIR");
+    if (!tmpdir || !*tmpdir)
+        tmpdir = "/tmp";
+    plot_filter flt = {s->from, s->to, s->has_session, s->session};
+    for (*made = 0; *made < s->n_traces; (*made)++) {
+        char *name = names[*made];
+        if (snprintf(name, 64, "%.40s/lugre-plot-XXXXXX", tmpdir) >= 64) {
+            snprintf(err, errlen, "TMPDIR is too long");
+            return -1;
+        }
+        int fd = mkstemp(name);
+        FILE *f = fd >= 0 ? fdopen(fd, "w") : NULL;
+        if (!f) {
+            snprintf(err, errlen, "temporary file in %s: %s", tmpdir, strerror(errno));
+            if (fd >= 0) {
+                close(fd);
+                unlink(name);
+            }
+            return -1;
+        }
+        plot_csv_info info;
+        int rc = plot_csv_read(s->traces[*made].path, &flt, s_emit_row, f, &info, err, errlen);
+        if (fclose(f) != 0 && rc == 0) {
+            snprintf(err, errlen, "temporary file %s: write failed", name);
+            rc = -1;
+        }
+        if (rc != 0) {
+            unlink(name);
+            return -1;
+        }
+    }
+    return 0;
+}
+
+/* Runs gnuplot on the spec; the caller has checked the data. */
+static int s_run(const plot_spec *s, const char *gnuplot, const char *fmt, const char *tmp,
+                 const int *cols, size_t n_cols, char *err, size_t errlen)
+{
+    int w = s->width, h = s->height;
+    if (w <= 0)
+        w = s->kind == PLOT_PHASE ? 800 : 1000;
+    if (h <= 0)
+        h = s->kind == PLOT_PHASE ? 650 : (int)(70 + 210 * n_cols);
+    char data[PLOT_MAX_TRACES][64];
+    size_t made = 0;
+    if (s_data_files(s, data, &made, err, errlen) != 0) {
+        for (size_t i = 0; i < made; i++)
+            unlink(data[i]);
+        return -1;
+    }
+    char cmd[1200];
+    s_shell_word(cmd, sizeof cmd - 16, gnuplot);
+    strcat(cmd, " -");
+    void (*old)(int) = signal(SIGPIPE, SIG_IGN); /* a gnuplot that dies must not kill us */
+    FILE *g = popen(cmd, "w");
+    int st = -1, bad_write = 0;
+    if (g) {
+        fputs("set datafile missing 'NaN'\n", g);
+        for (size_t i = 0; i < made; i++) {
+            fprintf(g, "D%zu = ", i);
+            s_quote(g, data[i]);
+            fputc('\n', g);
+        }
+        s_script(g, s, fmt, tmp, w, h, cols, n_cols);
+        bad_write = ferror(g) != 0;
+        st = pclose(g);
+    } else {
+        snprintf(err, errlen, "cannot start %s: %s", gnuplot, strerror(errno));
+    }
+    signal(SIGPIPE, old);
+    for (size_t i = 0; i < made; i++)
+        unlink(data[i]);
+    if (!g)
+        return -1;
+    if (st == -1 || !WIFEXITED(st) || WEXITSTATUS(st) != 0 || bad_write) {
+        if (st != -1 && WIFEXITED(st) && WEXITSTATUS(st) == 127)
+            snprintf(err, errlen, "%s could not be run", gnuplot);
+        else
+            snprintf(err, errlen, "gnuplot failed (exit status %d; its messages are above)",
+                     st != -1 && WIFEXITED(st) ? WEXITSTATUS(st) : -1);
+        return -1;
+    }
+    return 0;
+}
+
+int plot_draw(const plot_spec *s, char *err, size_t errlen)
+{
+    const char *fmt = plot_format(s->out);
+    if (!fmt) {
+        snprintf(err, errlen, "--out %s: the name must end in .png or .svg", s->out ? s->out : "");
+        return -1;
+    }
+    if (s->n_traces == 0 || s->n_traces > PLOT_MAX_TRACES) {
+        snprintf(err, errlen, "give 1 to %d trace files", PLOT_MAX_TRACES);
+        return -1;
+    }
+    int cols[PLOT_MAX_PANELS];
+    size_t n_cols = 0;
+    if (s->kind == PLOT_PANELS && plot_parse_panels(s->panels, cols, &n_cols, err, errlen) != 0)
+        return -1;
+    plot_filter flt = {s->from, s->to, s->has_session, s->session};
+    for (size_t i = 0; i < s->n_traces; i++) {
+        plot_csv_info info;
+        const char *p = s->traces[i].path;
+        if (plot_csv_read(p, &flt, NULL, NULL, &info, err, errlen) != 0)
+            return -1;
+        if (info.sessions > 1 && !s->has_session) {
+            snprintf(err, errlen, "%s holds %s%llu sessions: choose one with --session ID", p,
+                     info.sessions >= 64 ? "at least " : "", (unsigned long long)info.sessions);
+            return -1;
+        }
+        for (size_t k = 0; k < n_cols; k++)
+            if (!info.have[cols[k]]) {
+                snprintf(err, errlen, "%s: no column for panel '%s'", p,
+                         cols[k] == PLOT_COL_X    ? "x"
+                         : cols[k] == PLOT_COL_VP ? "vp"
+                                                  : "u");
+                return -1;
+            }
+        if (info.rows == 0) {
+            snprintf(err, errlen, "%s: no rows to draw%s", p,
+                     !isnan(s->from) || !isnan(s->to) || s->has_session
+                         ? " in the chosen window/session"
+                         : "");
+            return -1;
+        }
+    }
+    char gnuplot[1024];
+    if (plot_find_gnuplot(gnuplot, sizeof gnuplot, err, errlen) != 0)
+        return -1;
+    char tmp[1100];
+    snprintf(tmp, sizeof tmp, "%s.part", s->out);
+    if (s_run(s, gnuplot, fmt, tmp, cols, n_cols, err, errlen) != 0) {
+        unlink(tmp);
+        return -1;
+    }
+    struct stat sb;
+    if (stat(tmp, &sb) != 0 || sb.st_size == 0) {
+        snprintf(err, errlen, "gnuplot wrote no %s", s->out);
+        unlink(tmp);
+        return -1;
+    }
+    if (rename(tmp, s->out) != 0) {
+        snprintf(err, errlen, "%s: %s", s->out, strerror(errno));
+        unlink(tmp);
+        return -1;
+    }
+    return 0;
+}

@@ -1,0 +1,97 @@
+/* plot.h: figures of trace CSV files drawn by gnuplot (`lugre plot`, `lugre paper`).
+ *
+ * The program writes a gnuplot script into a pipe (popen) and gnuplot draws it with its
+ * pngcairo terminal (png when built without cairo) or svg. Columns are found by name in each
+ * file's header, so a trace with extra columns (session, seq) plots too. */
+#ifndef LUGRE_PLOT_H
+#define LUGRE_PLOT_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+typedef enum plot_kind {
+    PLOT_PANELS = 0, /* one panel per variable over time, stacked (the paper's Figure 4) */
+    PLOT_PHASE = 1   /* v against l (the paper's l-v figures) */
+} plot_kind;
+
+typedef struct plot_trace {
+    const char *path;  /* CSV with a header naming at least t, v, z, l, F */
+    const char *label; /* legend entry; NULL: the file's base name */
+} plot_trace;
+
+#define PLOT_MAX_TRACES 8
+#define PLOT_MAX_PANELS 8
+
+typedef struct plot_spec {
+    plot_kind kind;
+    plot_trace traces[PLOT_MAX_TRACES]; /* several are overlaid in each panel */
+    size_t n_traces;
+    const char *panels; /* PLOT_PANELS: comma-separated columns, NULL: "v,z,l,F" */
+    const char *out;    /* FILE.png or FILE.svg: the format follows the extension */
+    const char *title;  /* NULL: none */
+    double from, to;    /* time window [s]; NaN: the whole trace */
+    int has_session;    /* 1: only rows whose session column equals session */
+    uint32_t session;
+    int width, height; /* pixels; 0: by kind and panel count */
+} plot_spec;
+
+/* Fills the defaults (panels, no window, no session filter). */
+void plot_spec_init(plot_spec *s);
+
+/* The output format from the file name: "png", "svg", or NULL. */
+const char *plot_format(const char *out);
+
+/* Parses a --panels list ("v,z,l,F"; NULL: that) into column indices (PLOT_COL_*). 0 ok, -1
+ * with err. */
+int plot_parse_panels(const char *spec, int *cols, size_t *n, char *err, size_t errlen);
+
+/* Looks for gnuplot ($LUGRE_GNUPLOT, else "gnuplot" in PATH): 0 and its path, or -1 and a
+ * message saying how to install it. */
+int plot_find_gnuplot(char *path, size_t len, char *err, size_t errlen);
+
+/* Draws the figure into s->out (written to a temporary name, renamed when gnuplot succeeded
+ * and the file is not empty). 0 ok; -1 with one line in err (a usage problem with the data
+ * or the options: bad column, no rows; or gnuplot missing or failing). */
+int plot_draw(const plot_spec *s, char *err, size_t errlen);
+
+/* ---- the CSV side (plot_csv.c) ---------------------------------------------------------- */
+
+enum {
+    PLOT_COL_T,
+    PLOT_COL_X,
+    PLOT_COL_V,
+    PLOT_COL_Z,
+    PLOT_COL_L,
+    PLOT_COL_F,
+    PLOT_COL_VP,
+    PLOT_COL_U,
+    PLOT_COL_SESSION,
+    PLOT_NCOLS
+};
+
+/* Which rows to draw: a time window (NaN ends: open) and one session of a recording. */
+typedef struct plot_filter {
+    double from, to;
+    int has_session;
+    uint32_t session;
+} plot_filter;
+
+typedef struct plot_csv_info {
+    int have[PLOT_NCOLS]; /* 1: the header names the column */
+    uint64_t rows;        /* data rows that passed the filter */
+    uint64_t sessions;    /* distinct values of the session column (0 without one) */
+} plot_csv_info;
+
+/* One row: the known columns (NaN where absent or empty). */
+typedef void (*plot_row_fn)(void *arg, const double v[PLOT_NCOLS]);
+
+/* The column index of a variable name ("t", "v", ..., "session"), or -1. */
+int plot_col_index(const char *name);
+/* The unit of a column for axis labels ("m/s"), "" when none. */
+const char *plot_col_unit(int col);
+/* Reads path: checks the header has t, v, z, l, F, then hands every row that passes flt to fn
+ * (may be NULL: just count). 0 ok, -1 with err. */
+int plot_csv_read(const char *path, const plot_filter *flt, plot_row_fn fn, void *arg,
+                  plot_csv_info *info, char *err, size_t errlen);
+
+#endif

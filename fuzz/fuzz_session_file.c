@@ -1,0 +1,106 @@
+/* fuzz_session_file.c: snapshot loading, the session file of --state-dir (persist.c,
+ * checkpoint.c): bytes -> frame and record checks -> the Snapshot blob inside -> a session
+ * rebuilt and added to a live registry (lugre_checkpoint_restore, the daemon's load path),
+ * then Get, Step, Snapshot and a loop turn on it. The first byte of an input may ask to
+ * reseal the file (and the blob inside it) so that the fields behind the checksums get
+ * fuzzed too. */
+#include <sodium.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "checkpoint.h"
+#include "fuzz_common.h"
+#include "persist.h"
+#include "snapshot.h"
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
+
+static void s_seal(uint8_t *b, size_t n, size_t header)
+{
+    if (n < header)
+        return;
+    crypto_generichash_state st;
+    crypto_generichash_init(&st, NULL, 0, 32);
+    crypto_generichash_update(&st, b, 16);
+    crypto_generichash_update(&st, b + header, n - header);
+    crypto_generichash_final(&st, b + 16, 32);
+}
+
+/* Reseals the blob inside (found by decoding the record) and then the file. */
+static void s_reseal(uint8_t *b, size_t n)
+{
+    s_seal(b, n, LUGRE_PERSIST_HEADER);
+    lugre_persist_record r;
+    char err[256];
+    if (lugre_persist_decode(b, n, &r, err, sizeof err) == LUGRE_OK && r.snapshot_len) {
+        s_seal((uint8_t *)r.snapshot, r.snapshot_len, LUGRE_SNAPSHOT_HEADER);
+        s_seal(b, n, LUGRE_PERSIST_HEADER);
+    }
+}
+
+static void s_ref(lugre_service *svc, int body, uint32_t id)
+{
+    Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
+    Lugre__V1__SessionRef ref = LUGRE__V1__SESSION_REF__INIT;
+    ref.session_id = id;
+    q.request_id = 77;
+    q.body_case = (Lugre__V1__Request__BodyCase)body;
+    q.get = &ref;
+    uint8_t *buf;
+    size_t len = lugre__v1__request__get_packed_size(&q);
+    buf = malloc(len ? len : 1);
+    lugre__v1__request__pack(&q, buf);
+    fuzz_dispatch(svc, buf, len);
+    free(buf);
+}
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
+{
+    if (size < 1 || sodium_init() < 0)
+        return 0;
+    uint8_t *b = malloc(size);
+    if (!b)
+        return 0;
+    memcpy(b, data + 1, size - 1);
+    if (data[0] & 1)
+        s_reseal(b, size - 1);
+    lugre_service *svc = fuzz_service();
+    char err[256];
+    lugre_persist_record r;
+    int rc = lugre_checkpoint_restore(svc, 0, b, size - 1, err, sizeof err);
+    if (rc == LUGRE_OK && lugre_persist_decode(b, size - 1, &r, err, sizeof err) == LUGRE_OK) {
+        lugre_session *s = lugre_registry_get(svc->reg, r.id);
+        if (!s)
+            abort(); /* restored but not there */
+        s_ref(svc, LUGRE__V1__REQUEST__BODY_GET, r.id);
+        s_ref(svc, LUGRE__V1__REQUEST__BODY_SNAPSHOT, r.id);
+        Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
+        Lugre__V1__Step st = LUGRE__V1__STEP__INIT;
+        st.session_id = r.id;
+        st.expected_step = lugre_sim_step_index(s->sim);
+        st.count = 2;
+        q.request_id = r.has_last ? r.last_request_id : 5;
+        q.body_case = LUGRE__V1__REQUEST__BODY_STEP;
+        q.step = &st;
+        size_t len = lugre__v1__request__get_packed_size(&q);
+        uint8_t *buf = malloc(len ? len : 1);
+        lugre__v1__request__pack(&q, buf);
+        fuzz_dispatch(svc, buf, len);
+        free(buf);
+        lugre_service_tick(svc, 0.2, 0);
+        /* what was restored encodes again into a file that restores */
+        uint8_t *file;
+        size_t flen;
+        if ((s = lugre_registry_get(svc->reg, r.id)) && lugre_checkpoint_encode(s, &file, &flen) == LUGRE_OK) {
+            lugre_service_drop_session(svc, s);
+            if (lugre_checkpoint_restore(svc, r.id, file, flen, err, sizeof err) != LUGRE_OK)
+                abort();
+            free(file);
+        }
+    }
+    lugre_service_destroy(&svc);
+    free(b);
+    return 0;
+}

@@ -1,0 +1,69 @@
+/* fuzz_snapshot.c: snapshot loading, the Snapshot blob (snapshot.c): bytes -> decode (magic,
+ * version, length, checksum, every field) -> a simulator built from it -> restore -> a few
+ * steps. Nothing the bytes say may crash the decoder, the simulator or the solver. The
+ * checksum keeps random bytes out: the corpus holds valid blobs, and the first byte of an
+ * input may ask to reseal it (recompute the checksum) so that the fields behind it get
+ * fuzzed too. */
+#include <sodium.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "lugre/sim.h"
+#include "snapshot.h"
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
+
+/* The blob's own checksum rule (snapshot.h): BLAKE2b-256 of bytes 0..15 and the payload. */
+static void s_reseal(uint8_t *b, size_t n)
+{
+    if (n < LUGRE_SNAPSHOT_HEADER)
+        return;
+    crypto_generichash_state st;
+    crypto_generichash_init(&st, NULL, 0, 32);
+    crypto_generichash_update(&st, b, 16);
+    crypto_generichash_update(&st, b + LUGRE_SNAPSHOT_HEADER, n - LUGRE_SNAPSHOT_HEADER);
+    crypto_generichash_final(&st, b + 16, 32);
+}
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
+{
+    if (size < 1 || sodium_init() < 0)
+        return 0;
+    int reseal = data[0] & 1;
+    uint8_t *b = malloc(size);
+    if (!b)
+        return 0;
+    memcpy(b, data + 1, size - 1);
+    if (reseal)
+        s_reseal(b, size - 1);
+    lugre_sim_saved sv;
+    lugre_snapshot_meta m;
+    char err[256];
+    if (lugre_snapshot_decode(b, size - 1, &sv, &m, err, sizeof err) == LUGRE_OK) {
+        lugre_sim *sim = NULL;
+        if (lugre_sim_new(&sim, &sv.model, &sv.opts, err, sizeof err) == LUGRE_OK &&
+            lugre_sim_restore(sim, &sv, err, sizeof err) == LUGRE_OK) {
+            for (int i = 0; i < 3; i++) {
+                lugre_step_out out;
+                if (lugre_sim_step(sim, &out, err, sizeof err) != LUGRE_OK)
+                    break;
+            }
+            /* a decoded blob encodes again to the same bytes */
+            lugre_sim_saved again;
+            lugre_sim_save(sim, &again);
+            (void)again;
+        }
+        lugre_sim_destroy(&sim);
+        uint8_t *re;
+        size_t rlen;
+        if (lugre_snapshot_encode(&sv, &m, &re, &rlen) == LUGRE_OK) {
+            if (rlen != size - 1 || memcmp(re, b, rlen) != 0)
+                abort(); /* decode then encode must give the same blob back */
+            free(re);
+        }
+    }
+    free(b);
+    return 0;
+}

@@ -1,0 +1,399 @@
+/* checkpoint.c: see checkpoint.h. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "checkpoint.h"
+#include "snapshot.h"
+
+#define TIME_CHECK_EVERY 8 /* sessions encoded between two looks at the clock */
+
+struct lugre_checkpoint {
+    lugre_persist *persist; /* owned */
+    const lugre_log *log;
+    double interval_ms;
+    double next_due_ms;
+    uint32_t *dirty; /* ids marked since they were last encoded, oldest first */
+    size_t ndirty, capdirty;
+    /* the pass under way */
+    int in_pass;      /* 1: encoding; 2: waiting for the writer */
+    size_t pass_end;  /* entries of dirty[] this pass covers */
+    size_t pass_pos;
+    uint32_t pass_sessions, pass_turns;
+    double pass_start_ms, pass_encode_ms, pass_max_turn_ms;
+    lugre_checkpoint_stats st;
+};
+
+/* ---- sessions to files ---------------------------------------------------------------- */
+
+int lugre_checkpoint_encode(const lugre_session *s, uint8_t **out, size_t *len)
+{
+    lugre_sim_saved sv;
+    lugre_sim_save(s->sim, &sv);
+    lugre_snapshot_meta m;
+    memset(&m, 0, sizeof m);
+    m.source_id = s->id;
+    m.mode = (uint32_t)s->mode;
+    m.rt_factor = s->rt_factor;
+    m.shared = s->shared != 0;
+    m.idle_timeout_s = s->idle_timeout_s;
+    m.stream_enabled = s->stream != NULL;
+    m.decimation = s->decimation;
+    m.batch = s->batch;
+    m.ring_capacity = s->ring ? s->ring->cap : 0;
+    m.steps = s->steps;
+    snprintf(m.label, sizeof m.label, "%s", s->label);
+    snprintf(m.preset, sizeof m.preset, "%s", s->preset);
+    uint8_t *blob = NULL;
+    size_t blen = 0;
+    int rc = lugre_snapshot_encode(&sv, &m, &blob, &blen);
+    if (rc != LUGRE_OK)
+        return rc;
+    lugre_persist_record r;
+    memset(&r, 0, sizeof r);
+    r.id = s->id;
+    r.created_ms = s->created_ms;
+    r.last_used_ms = s->last_used_ms;
+    r.requests = s->requests;
+    r.errors = s->errors;
+    r.next_seq = lugre_session_next_seq(s);
+    r.dec_phase = s->dec_phase;
+    r.run = (uint32_t)s->run;
+    r.run_target = s->run_target;
+    snprintf(r.client, sizeof r.client, "%s", lugre_registry_client_key(s));
+    snprintf(r.owner, sizeof r.owner, "%s", s->owner);
+    if (s->has_last && s->last_len <= LUGRE_PERSIST_MAX_REPLY) {
+        r.has_last = 1;
+        r.last_request_id = s->last_request_id;
+        r.last_expected = s->last_expected;
+        r.last_reply = s->last_reply;
+        r.last_len = s->last_len;
+    }
+    r.snapshot = blob;
+    r.snapshot_len = blen;
+    rc = lugre_persist_encode(&r, out, len);
+    free(blob);
+    return rc;
+}
+
+/* ---- files to sessions ---------------------------------------------------------------- */
+
+#define FAIL(...)                                                                                  \
+    do {                                                                                           \
+        snprintf(err, errlen, __VA_ARGS__);                                                        \
+        return LUGRE_EINVAL;                                                                       \
+    } while (0)
+
+int lugre_checkpoint_restore(lugre_service *svc, uint32_t id, const uint8_t *buf, size_t len,
+                             char *err, size_t errlen)
+{
+    const lugre_server_config *c = &svc->cfg;
+    lugre_persist_record r;
+    if (lugre_persist_decode(buf, len, &r, err, errlen) != LUGRE_OK)
+        return LUGRE_EINVAL;
+    if (id && r.id != id)
+        FAIL("the file of session %u holds session %u", id, r.id);
+    lugre_sim_saved sv;
+    lugre_snapshot_meta m;
+    if (lugre_snapshot_decode(r.snapshot, r.snapshot_len, &sv, &m, err, errlen) != LUGRE_OK)
+        return LUGRE_EINVAL;
+    if (m.source_id != r.id)
+        FAIL("the snapshot inside is of session %u, not %u", m.source_id, r.id);
+    if (r.dec_phase >= m.decimation)
+        FAIL("decimation phase %u of %u", r.dec_phase, m.decimation);
+    if (lugre_registry_get(svc->reg, r.id))
+        FAIL("session %u is already loaded", r.id);
+    if (strlen(r.owner) >= sizeof((lugre_session *)0)->owner)
+        FAIL("an owner key of %zu bytes", strlen(r.owner));
+    /* this daemon's limits may have changed since: hold the session to them */
+    lugre_session_opts so = {.label = m.label,
+                             .preset = m.preset,
+                             .mode = m.mode ? LUGRE_SESSION_REALTIME : LUGRE_SESSION_LOCKSTEP,
+                             .rt_factor = m.rt_factor,
+                             .shared = (int)m.shared,
+                             .idle_timeout_s = m.idle_timeout_s,
+                             .stream_enabled = (int)m.stream_enabled,
+                             .decimation = m.decimation,
+                             .batch = m.batch < c->max_samples_per_batch ? m.batch
+                                                                         : c->max_samples_per_batch,
+                             .ring_capacity = m.ring_capacity < c->max_ring_capacity
+                                                  ? m.ring_capacity
+                                                  : c->max_ring_capacity};
+    if (so.stream_enabled && so.ring_capacity < so.batch)
+        so.ring_capacity = so.batch;
+    lugre_sim *sim = NULL;
+    char serr[256];
+    int rc = lugre_sim_new(&sim, &sv.model, &sv.opts, serr, sizeof serr);
+    if (rc == LUGRE_OK)
+        rc = lugre_sim_restore(sim, &sv, serr, sizeof serr);
+    if (rc != LUGRE_OK) {
+        lugre_sim_destroy(&sim);
+        if (rc == LUGRE_ENOMEM)
+            return rc;
+        FAIL("simulator: %s", serr);
+    }
+    lugre_session *s = NULL;
+    rc = lugre_session_new(&s, r.id, &sim, &so, r.created_ms, err, errlen);
+    if (rc != LUGRE_OK) {
+        lugre_sim_destroy(&sim);
+        return rc == LUGRE_EINVAL ? LUGRE_EINVAL : rc;
+    }
+    s->last_used_ms = lugre_wall_ms(); /* a restart counts as a use: clients get to reconnect */
+    s->steps = m.steps;
+    s->requests = r.requests;
+    s->errors = r.errors;
+    s->dec_phase = r.dec_phase;
+    memcpy(s->owner, r.owner, strlen(r.owner) + 1); /* its length was checked above */
+    if (s->ring)
+        lugre_ring_start_at(s->ring, r.next_seq);
+    if (s->stream)
+        s->stream->unpublished = r.next_seq;
+    if (r.has_last &&
+        lugre_session_cache_reply(s, r.last_request_id, r.last_expected, r.last_reply,
+                                  r.last_len) != LUGRE_OK) {
+        lugre_session_destroy(&s);
+        return LUGRE_ENOMEM;
+    }
+    rc = lugre_registry_add(svc->reg, s, r.client, err, errlen);
+    if (rc != LUGRE_OK) {
+        lugre_session_destroy(&s);
+        return rc == LUGRE_EINVAL ? LUGRE_EINTERNAL : rc;
+    }
+    uint64_t step = lugre_sim_step_index(s->sim);
+    if (r.run == LUGRE_RUN_UNTIL && r.run_target > step)
+        lugre_service_set_running(svc, s, LUGRE_RUN_UNTIL, r.run_target);
+    else if (r.run == LUGRE_RUN_REALTIME && r.run_target > step)
+        lugre_service_set_running(svc, s, LUGRE_RUN_REALTIME, r.run_target);
+    return LUGRE_OK;
+}
+
+/* ---- open, load, close ---------------------------------------------------------------- */
+
+int lugre_checkpoint_open(lugre_checkpoint **out, const lugre_server_config *cfg,
+                          const lugre_log *log, uint32_t *first_id, char *err, size_t errlen)
+{
+    *out = NULL;
+    lugre_checkpoint *ck = calloc(1, sizeof *ck);
+    if (!ck)
+        return LUGRE_ENOMEM;
+    ck->log = log;
+    ck->interval_ms = cfg->checkpoint_interval_s * 1e3;
+    int rc = lugre_persist_open(&ck->persist, cfg->state_dir, log, err, errlen);
+    if (rc != LUGRE_OK) {
+        free(ck);
+        return rc;
+    }
+    int status;
+    uint64_t ids = lugre_persist_ids(ck->persist, &status);
+    uint64_t above = (uint64_t)lugre_persist_max_name_id(ck->persist) + 1;
+    uint64_t first = ids > above ? ids : above;
+    if (status < 0) { /* what was handed out is unknown: leave a wide berth */
+        first += 1u << 20;
+        LOG_WARN(log, "state: the id counter was lost; new ids start at %llu",
+                 (unsigned long long)(first <= UINT32_MAX ? first : UINT32_MAX));
+    }
+    *first_id = first <= UINT32_MAX ? (uint32_t)first : UINT32_MAX;
+    *out = ck;
+    return LUGRE_OK;
+}
+
+static void s_removed(void *ud, lugre_session *s)
+{
+    lugre_checkpoint *ck = ud;
+    s->dirty = 0;
+    (void)lugre_persist_remove(ck->persist, s->id);
+}
+
+static int s_reserve(void *ud, uint32_t next_id, uint64_t *limit)
+{
+    lugre_checkpoint *ck = ud;
+    uint64_t want = (uint64_t)next_id + LUGRE_CHECKPOINT_ID_BLOCK;
+    if (want > (uint64_t)UINT32_MAX + 1)
+        want = (uint64_t)UINT32_MAX + 1;
+    char err[256];
+    if (lugre_persist_write_ids(ck->persist, want, err, sizeof err) != LUGRE_OK) {
+        LOG_ERROR(ck->log, "%s: no new session ids until it can be written", err);
+        return LUGRE_EIO;
+    }
+    *limit = want;
+    return LUGRE_OK;
+}
+
+static int s_load_one(void *ud, uint32_t id, const uint8_t *buf, size_t len, char *err,
+                      size_t errlen)
+{
+    return lugre_checkpoint_restore(ud, id, buf, len, err, errlen);
+}
+
+int lugre_checkpoint_load(lugre_checkpoint *ck, lugre_service *svc,
+                          lugre_persist_load_stats *st)
+{
+    int rc = lugre_persist_load(ck->persist, s_load_one, svc, st);
+    lugre_registry_hooks h = {.removed = s_removed,
+                              .reserve = s_reserve,
+                              .ud = ck,
+                              .limit = lugre_registry_peek_id(svc->reg)};
+    lugre_registry_set_hooks(svc->reg, &h);
+    ck->next_due_ms = lugre_mono_ms() + ck->interval_ms;
+    return rc;
+}
+
+void lugre_checkpoint_close(lugre_checkpoint **ckp, lugre_service *svc)
+{
+    if (!ckp || !*ckp)
+        return;
+    lugre_checkpoint *ck = *ckp;
+    if (svc && svc->reg) {
+        lugre_checkpoint_flush(ck, svc);
+        uint64_t next = lugre_registry_peek_id(svc->reg);
+        char err[256];
+        if (next == 0)
+            next = (uint64_t)UINT32_MAX + 1; /* exhausted */
+        if (lugre_persist_write_ids(ck->persist, next, err, sizeof err) != LUGRE_OK)
+            LOG_ERROR(ck->log, "%s", err);
+        lugre_registry_set_hooks(svc->reg, NULL);
+        LOG_INFO(ck->log, "state: %u sessions saved in %s", lugre_registry_count(svc->reg),
+                 lugre_persist_dir(ck->persist));
+    }
+    lugre_persist_close(&ck->persist);
+    free(ck->dirty);
+    free(ck);
+    *ckp = NULL;
+}
+
+/* ---- marking and passes --------------------------------------------------------------- */
+
+void lugre_checkpoint_touch(lugre_checkpoint *ck, lugre_session *s)
+{
+    if (s->dirty)
+        return;
+    if (ck->ndirty == ck->capdirty) {
+        size_t nc = ck->capdirty ? ck->capdirty * 2 : 256;
+        uint32_t *nd = realloc(ck->dirty, nc * sizeof *nd);
+        if (!nd)
+            return; /* stays unmarked: the next change marks it again */
+        ck->dirty = nd;
+        ck->capdirty = nc;
+    }
+    ck->dirty[ck->ndirty++] = s->id;
+    s->dirty = 1;
+}
+
+/* Encodes and queues dirty[pass_pos..pass_end) until done or past the deadline (<= 0: none).
+ * Returns 1 when the pass has no more to encode. */
+static int s_encode_some(lugre_checkpoint *ck, lugre_service *svc, double deadline)
+{
+    unsigned k = 0;
+    while (ck->pass_pos < ck->pass_end) {
+        lugre_session *s = lugre_registry_get(svc->reg, ck->dirty[ck->pass_pos++]);
+        if (!s || !s->dirty)
+            continue; /* destroyed, or already written */
+        uint8_t *file;
+        size_t len;
+        int rc = lugre_checkpoint_encode(s, &file, &len);
+        s->dirty = 0;
+        if (rc != LUGRE_OK) {
+            LOG_ERROR(ck->log, "state: session %u not saved: %s", s->id, lugre_strerror(rc));
+            continue;
+        }
+        if (lugre_persist_put(ck->persist, s->id, file, len) == LUGRE_OK)
+            ck->pass_sessions++;
+        if (deadline > 0 && ++k % TIME_CHECK_EVERY == 0 && lugre_mono_ms() >= deadline)
+            break;
+    }
+    if (ck->pass_pos < ck->pass_end)
+        return 0;
+    /* the entries this pass covered are done; later marks move to the front */
+    if (ck->ndirty > ck->pass_end)
+        memmove(ck->dirty, ck->dirty + ck->pass_end,
+                (ck->ndirty - ck->pass_end) * sizeof *ck->dirty);
+    ck->ndirty -= ck->pass_end;
+    ck->pass_end = ck->pass_pos = 0;
+    return 1;
+}
+
+static void s_retry_failed(lugre_checkpoint *ck, lugre_service *svc)
+{
+    uint32_t ids[64];
+    size_t n;
+    while ((n = lugre_persist_failed(ck->persist, ids, 64)) > 0)
+        for (size_t i = 0; i < n; i++) {
+            lugre_session *s = lugre_registry_get(svc->reg, ids[i]);
+            if (s)
+                lugre_checkpoint_touch(ck, s);
+        }
+}
+
+int lugre_checkpoint_tick(lugre_checkpoint *ck, lugre_service *svc, double budget_ms)
+{
+    double now = lugre_mono_ms();
+    if (ck->in_pass == 2) { /* the writer has the files */
+        if (lugre_persist_busy(ck->persist))
+            return 5;
+        ck->in_pass = 0;
+        ck->st.last_total_ms = now - ck->pass_start_ms;
+        lugre_persist_stats ps;
+        lugre_persist_stats_get(ck->persist, &ps);
+        int big = ck->st.last_total_ms > 1000 || ck->st.last_sessions >= 1000;
+        LUGRE_LOG(ck->log, big ? LUGRE_LOG_INFO : LUGRE_LOG_DEBUG,
+                  "checkpoint: %u sessions in %.1f ms (loop %.2f ms over %u turns, longest "
+                  "%.2f ms)",
+                  ck->st.last_sessions, ck->st.last_total_ms, ck->st.last_encode_ms,
+                  ck->st.last_turns, ck->st.last_max_turn_ms);
+    }
+    if (ck->in_pass == 0) {
+        if (now < ck->next_due_ms) {
+            double w = ck->next_due_ms - now;
+            return w > 1e6 ? 1000000 : (int)ceil(w);
+        }
+        s_retry_failed(ck, svc);
+        ck->next_due_ms = now + ck->interval_ms;
+        if (ck->ndirty == 0)
+            return (int)ceil(ck->interval_ms);
+        ck->in_pass = 1;
+        ck->pass_end = ck->ndirty;
+        ck->pass_pos = 0;
+        ck->pass_sessions = ck->pass_turns = 0;
+        ck->pass_start_ms = now;
+        ck->pass_encode_ms = ck->pass_max_turn_ms = 0;
+    }
+    double t0 = lugre_mono_ms();
+    int done = s_encode_some(ck, svc, t0 + budget_ms);
+    double took = lugre_mono_ms() - t0;
+    ck->pass_turns++;
+    ck->pass_encode_ms += took;
+    if (took > ck->pass_max_turn_ms)
+        ck->pass_max_turn_ms = took;
+    if (!done)
+        return 0;
+    ck->in_pass = 2;
+    ck->st.passes++;
+    ck->st.sessions_written += ck->pass_sessions;
+    ck->st.last_sessions = ck->pass_sessions;
+    ck->st.last_encode_ms = ck->pass_encode_ms;
+    ck->st.last_max_turn_ms = ck->pass_max_turn_ms;
+    ck->st.last_turns = ck->pass_turns;
+    return 5;
+}
+
+void lugre_checkpoint_flush(lugre_checkpoint *ck, lugre_service *svc)
+{
+    s_retry_failed(ck, svc);
+    if (ck->in_pass != 1) {
+        ck->pass_pos = 0;
+        ck->pass_end = ck->ndirty;
+    } else {
+        ck->pass_end = ck->ndirty; /* extend the pass under way to every mark */
+    }
+    ck->pass_sessions = 0;
+    s_encode_some(ck, svc, 0);
+    ck->in_pass = 0;
+    lugre_persist_drain(ck->persist);
+    ck->st.sessions_written += ck->pass_sessions;
+}
+
+void lugre_checkpoint_stats_get(const lugre_checkpoint *ck, lugre_checkpoint_stats *out)
+{
+    *out = ck->st;
+}

@@ -1,0 +1,125 @@
+/* persist.h: lugred's state directory (--state-dir DIR). It knows files and bytes, not
+ * sessions (checkpoint.c turns sessions into records and back):
+ *
+ *   DIR/lock              flock()ed while a daemon uses DIR: one daemon per DIR
+ *   DIR/ids               the id counter: no session id at or above it was ever handed out
+ *   DIR/sessions/<id>.snap  one file per session
+ *   DIR/corrupt/<name>.<time>  files that failed their checks, moved aside, never loaded
+ *
+ * Every file is replaced the same way: written to <name>.tmp in the same folder, fsync'd,
+ * renamed over <name>, then the folder fsync'd, so a crash leaves the old file or the new one,
+ * never a mix. Session files are written by one writer thread in batches (write every file of
+ * the batch, fsync each, rename each, fsync the folder once), so the loop only encodes; the id
+ * counter is written synchronously by the caller's thread.
+ *
+ * File frame, the same as the Snapshot blob's (snapshot.h), all little-endian:
+ *   0  magic (8 bytes): "LUGRSESS" for a session file, "LUGRNXID" for DIR/ids
+ *   8  format version (u32) = LUGRE_PERSIST_FORMAT
+ *  12  payload length (u32)
+ *  16  BLAKE2b-256 of bytes 0..15 and the payload (32 bytes)
+ *  48  payload. Session: id u32, created_ms u64, last_used_ms u64, requests u64, errors u64,
+ *      next_seq u64, dec_phase u32, run u32, run_target u64, client (u32 length + bytes),
+ *      owner (u32 length + bytes),
+ *      has_last u32, last_request_id u64, last_expected u64, last reply (u32 length + bytes),
+ *      snapshot blob (u32 length + bytes). Ids: next_id u64.
+ * Decoding checks magic, version, length, checksum and every length and range before it
+ * returns anything. Not thread-safe apart from the writer it runs itself: one caller thread. */
+#ifndef LUGRE_SERVER_PERSIST_H
+#define LUGRE_SERVER_PERSIST_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "log.h"
+
+#define LUGRE_PERSIST_FORMAT    1u
+#define LUGRE_PERSIST_HEADER    48u
+#define LUGRE_PERSIST_MAX_KEY   255u      /* client key bytes */
+#define LUGRE_PERSIST_MAX_REPLY (1u << 20) /* cached Step reply bytes kept in a file */
+#define LUGRE_PERSIST_MAX_FILE  (4u << 20) /* larger session files are corrupt */
+
+/* What one session file holds besides the Snapshot blob: what the blob (portable between
+ * daemons) leaves out and this daemon needs to continue the session as it was. */
+typedef struct lugre_persist_record {
+    uint32_t id;
+    uint64_t created_ms, last_used_ms;
+    uint64_t requests, errors;
+    uint64_t next_seq;   /* trace sequence number of the next sample */
+    uint32_t dec_phase;  /* decimation phase */
+    uint32_t run;        /* lugre_run_kind */
+    uint64_t run_target; /* its target step */
+    char client[LUGRE_PERSIST_MAX_KEY + 1]; /* the quota key that created it */
+    char owner[LUGRE_PERSIST_MAX_KEY + 1];  /* the owner's CURVE key (Z85), "" without CURVE */
+    /* the exactly-once cache: the reply of the last applied Step */
+    uint32_t has_last;
+    uint64_t last_request_id, last_expected;
+    const uint8_t *last_reply; /* decode: points into the buffer decoded */
+    size_t last_len;
+    const uint8_t *snapshot; /* the Snapshot blob (snapshot.h); decode: into the buffer */
+    size_t snapshot_len;
+} lugre_persist_record;
+
+/* A malloc'd session file in *out (caller frees). */
+int lugre_persist_encode(const lugre_persist_record *r, uint8_t **out, size_t *len);
+/* LUGRE_EINVAL with err saying which check failed; r's pointers point into buf. The blob
+ * inside is not decoded here (lugre_snapshot_decode does that). */
+int lugre_persist_decode(const uint8_t *buf, size_t len, lugre_persist_record *r, char *err,
+                         size_t errlen);
+
+typedef struct lugre_persist lugre_persist;
+
+/* Creates DIR and its folders when missing, takes DIR/lock, reads DIR/ids and starts the
+ * writer. LUGRE_EIO with err when DIR is unusable or another daemon holds it. */
+int lugre_persist_open(lugre_persist **out, const char *dir, const lugre_log *log, char *err,
+                       size_t errlen);
+/* Writes whatever is queued, stops the writer, releases the lock. Accepts NULL. */
+void lugre_persist_close(lugre_persist **pp);
+
+const char *lugre_persist_dir(const lugre_persist *p);
+
+/* The id counter read at open: 0 when DIR/ids was missing or corrupt (*status 0 missing,
+ * -1 corrupt and moved aside, 1 read). */
+uint64_t lugre_persist_ids(const lugre_persist *p, int *status);
+/* Replaces DIR/ids (synchronously: temp, fsync, rename, fsync DIR). */
+int lugre_persist_write_ids(lugre_persist *p, uint64_t next_id, char *err, size_t errlen);
+
+/* The largest id among the names DIR/sessions/<id>.snap (0: none). */
+uint32_t lugre_persist_max_name_id(const lugre_persist *p);
+
+/* Called for each DIR/sessions/<id>.snap with its bytes: LUGRE_OK when the session was
+ * restored; LUGRE_EINVAL (err says why) when the file is corrupt: it is moved aside; any other
+ * code (a limit, no memory): the file stays where it is, unused, and is logged. */
+typedef int (*lugre_persist_load_fn)(void *ud, uint32_t id, const uint8_t *buf, size_t len,
+                                     char *err, size_t errlen);
+
+typedef struct lugre_persist_load_stats {
+    uint32_t loaded, corrupt, skipped, leftovers; /* leftovers: *.tmp files removed */
+} lugre_persist_load_stats;
+
+/* Reads every session file through fn (in no particular order). Files whose name is not
+ * <id>.snap are left alone and logged. */
+int lugre_persist_load(lugre_persist *p, lugre_persist_load_fn fn, void *ud,
+                       lugre_persist_load_stats *st);
+
+/* Moves DIR/sessions/<name> to DIR/corrupt/<name>.<UTC time>, logging why. */
+int lugre_persist_quarantine(lugre_persist *p, const char *name, const char *why);
+
+/* Queues a session file for the writer; takes data (malloc'd) in every case. */
+int lugre_persist_put(lugre_persist *p, uint32_t id, uint8_t *data, size_t len);
+/* Removes DIR/sessions/<id>.snap now; a write of it still queued or in hand is dropped. */
+int lugre_persist_remove(lugre_persist *p, uint32_t id);
+/* 1 while the writer has files queued or in hand. */
+int lugre_persist_busy(lugre_persist *p);
+/* Waits until everything queued is on disk (or failed). */
+void lugre_persist_drain(lugre_persist *p);
+/* Ids whose write failed since the last call (at most cap of them; the rest next time). */
+size_t lugre_persist_failed(lugre_persist *p, uint32_t *ids, size_t cap);
+
+typedef struct lugre_persist_stats {
+    uint64_t files_written, bytes_written, write_errors, removed, batches;
+    double writer_ms; /* time the writer spent on its last round of batches */
+} lugre_persist_stats;
+
+void lugre_persist_stats_get(lugre_persist *p, lugre_persist_stats *out);
+
+#endif

@@ -1,0 +1,367 @@
+/* test_crash.c: the crash test. lugred (argv[1]) runs as a process with --state-dir and a
+ * 50 ms checkpoint interval; client threads step sessions; the daemon is killed with SIGKILL
+ * at a random moment, restarted, and every session must come back at a checkpoint: a step
+ * index at or above what was on disk just before the kill, at most what the client saw
+ * acknowledged (plus the one Step in flight), with bit for bit the state the client saw at
+ * that step, and stepping on from there must work. Destroyed sessions never come back, new
+ * ids are above every id handed out before, nothing is ever moved aside as corrupt. The
+ * last round stops cleanly (SIGTERM): then every session comes back exactly as acknowledged. */
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <setjmp.h>
+#include <cmocka.h>
+
+#include <dirent.h>
+#include <pthread.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "lugre/client.h"
+#include "persist.h"
+#include "proc_util.h"
+#include "snapshot.h"
+
+static const char *s_lugred;
+
+static void s_rm_rf(const char *path)
+{
+    DIR *d = opendir(path);
+    if (d) {
+        struct dirent *e;
+        while ((e = readdir(d))) {
+            if (!strcmp(e->d_name, ".") || !strcmp(e->d_name, ".."))
+                continue;
+            char p[4096];
+            snprintf(p, sizeof p, "%s/%s", path, e->d_name);
+            s_rm_rf(p);
+        }
+        closedir(d);
+        rmdir(path);
+    } else {
+        unlink(path);
+    }
+}
+
+static int s_count_files(const char *dir)
+{
+    DIR *d = opendir(dir);
+    int n = 0;
+    struct dirent *e;
+    while (d && (e = readdir(d)))
+        n += e->d_name[0] != '.';
+    if (d)
+        closedir(d);
+    return n;
+}
+
+static uint8_t *s_slurp(const char *path, size_t *n)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f)
+        return NULL;
+    uint8_t *b = malloc(1 << 20);
+    *n = fread(b, 1, 1 << 20, f);
+    fclose(f);
+    return b;
+}
+
+/* ---- the crash test ------------------------------------------------------------------- */
+
+#define CRASH_ROUNDS   20
+#define CRASH_WORKERS  3
+#define PER_WORKER     2
+#define HISTORY        4096
+
+typedef struct hist {
+    uint64_t step;
+    lugre_state st;
+} hist;
+
+typedef struct tracked {
+    uint32_t id;
+    int alive;            /* 0 once a Destroy of it was acknowledged */
+    uint64_t acked;       /* step index of the last acknowledged Step (or what came back) */
+    int inflight;         /* a Step was sent and no reply came */
+    uint64_t inflight_to; /* its target step index */
+    uint64_t floor;       /* step index on disk read just before the kill */
+    hist h[HISTORY];      /* acknowledged (step, state) pairs since the last restart */
+    size_t nh;
+} tracked;
+
+typedef struct crash_ctx {
+    proc_daemon d;
+    char dir[256];
+    tracked t[64];
+    int nt;
+    uint32_t max_id;
+    volatile int stop;
+    unsigned seed;
+    /* what happened, for the summary line */
+    uint64_t checks, at_acked, behind_acked, inflight_applied, steps_lost, floors_nonzero;
+} crash_ctx;
+
+typedef struct worker {
+    crash_ctx *c;
+    int first; /* its tracked entries: first .. first + PER_WORKER - 1 */
+    unsigned seed;
+} worker;
+
+static void *s_stepper(void *arg)
+{
+    worker *wk = arg;
+    crash_ctx *c = wk->c;
+    lugre_client_opts o;
+    lugre_client_opts_default(&o);
+    o.timeout_ms = 300;
+    o.retries = 0;
+    lugre_client *cl = NULL;
+    if (lugre_client_new(&cl, c->d.rpc, &o) != LUGRE_OK)
+        return NULL;
+    while (!c->stop) {
+        tracked *t = &c->t[wk->first + (int)(rand_r(&wk->seed) % PER_WORKER)];
+        if (!t->alive || t->inflight)
+            continue;
+        uint32_t count = 1 + rand_r(&wk->seed) % 20;
+        t->inflight_to = t->acked + count;
+        t->inflight = 1;
+        lugre_step_result r;
+        memset(&r, 0, sizeof r);
+        int rc = lugre_client_step(cl, t->id, t->acked, count, NULL, &r);
+        if (rc != LUGRE_OK)
+            break; /* the daemon is gone: this Step may or may not have been applied */
+        t->inflight = 0;
+        t->acked = r.step_index;
+        if (t->nh < HISTORY)
+            t->h[t->nh++] = (hist){r.step_index, r.state};
+    }
+    lugre_client_destroy(&cl);
+    return NULL;
+}
+
+/* The step index of session id on disk, or -1 when it has no (readable) file. */
+static long long s_disk_step(const char *dir, uint32_t id)
+{
+    char path[512];
+    snprintf(path, sizeof path, "%s/sessions/%u.snap", dir, id);
+    size_t n;
+    uint8_t *f = s_slurp(path, &n);
+    if (!f)
+        return -1;
+    lugre_persist_record r;
+    lugre_sim_saved sv;
+    lugre_snapshot_meta m;
+    char err[256];
+    long long step = -1;
+    if (lugre_persist_decode(f, n, &r, err, sizeof err) == LUGRE_OK &&
+        lugre_snapshot_decode(r.snapshot, r.snapshot_len, &sv, &m, err, sizeof err) == LUGRE_OK)
+        step = (long long)sv.step_index;
+    free(f);
+    return step;
+}
+
+static void s_start_lugred(crash_ctx *c)
+{
+    char *argv[] = {(char *)s_lugred, "--rpc", "tcp://127.0.0.1:*", "--pub", "tcp://127.0.0.1:*",
+                    "--log-level", "warn", "--state-dir", c->dir, "--checkpoint-interval", "0.05",
+                    NULL};
+    assert_int_equal(proc_daemon_start(&c->d, argv, 30), 0);
+}
+
+static void s_kill9(crash_ctx *c)
+{
+    kill(c->d.pid, SIGKILL);
+    int st;
+    waitpid(c->d.pid, &st, 0);
+    close(c->d.out_fd);
+    c->d.pid = 0;
+}
+
+/* After a restart: every live session is back at a step it really reached, at or after what
+ * was on disk before the kill, with the state the client saw there; none of the destroyed. */
+static void s_check_restored(crash_ctx *c, lugre_client *cl, int exact)
+{
+    for (int i = 0; i < c->nt; i++) {
+        tracked *t = &c->t[i];
+        lugre_session_detail d;
+        int rc = lugre_client_get(cl, t->id, &d);
+        if (!t->alive) {
+            assert_int_equal(rc, LUGRE_ENOTFOUND);
+            continue;
+        }
+        if (rc != LUGRE_OK)
+            print_error("session %u: %s\n", t->id, lugre_client_last_error(cl)->message);
+        assert_int_equal(rc, LUGRE_OK);
+        uint64_t k = d.info.step_index;
+        uint64_t top = t->inflight ? t->inflight_to : t->acked;
+        if (k < (uint64_t)t->floor || k > top || (exact && k != t->acked))
+            print_error("session %u back at step %llu: disk said %llu, acked %llu%s\n", t->id,
+                        (unsigned long long)k, (unsigned long long)t->floor,
+                        (unsigned long long)t->acked, t->inflight ? " + one in flight" : "");
+        assert_true(k >= (uint64_t)t->floor);
+        assert_true(k <= top);
+        if (exact)
+            assert_int_equal(k, t->acked);
+        /* a step the client saw: the state is the one it saw there, to the bit */
+        int found = k == 0 || (t->inflight && k == t->inflight_to);
+        for (size_t j = 0; j < t->nh && !found; j++)
+            if (t->h[j].step == k) {
+                assert_memory_equal(&t->h[j].st, &d.state, sizeof d.state);
+                found = 1;
+            }
+        assert_true(found);
+        c->checks++;
+        if (t->inflight && k == t->inflight_to && k != t->acked)
+            c->inflight_applied++;
+        else if (k == t->acked)
+            c->at_acked++;
+        else {
+            c->behind_acked++;
+            c->steps_lost += t->acked - k;
+        }
+        c->floors_nonzero += t->floor > 0;
+        t->acked = k;
+        t->inflight = 0;
+        t->nh = 0;
+        t->h[t->nh++] = (hist){k, d.state};
+    }
+}
+
+/* Whatever a failed assertion leaves behind: the daemon, the state dir, the memory. */
+static int s_teardown(void **state)
+{
+    crash_ctx *c = *state;
+    if (!c)
+        return 0;
+    if (c->d.pid > 0)
+        s_kill9(c);
+    if (c->dir[0])
+        s_rm_rf(c->dir);
+    free(c);
+    *state = NULL;
+    return 0;
+}
+
+static void test_crash_loop(void **state)
+{
+    crash_ctx *c = calloc(1, sizeof *c);
+    *state = c;
+    snprintf(c->dir, sizeof c->dir, "/tmp/lugre-crash-XXXXXX");
+    assert_non_null(mkdtemp(c->dir));
+    c->seed = (unsigned)time(NULL);
+    print_message("crash test seed %u\n", c->seed);
+    lugre_client_opts o;
+    lugre_client_opts_default(&o);
+    o.timeout_ms = 3000;
+    o.retries = 1;
+    for (int round = 0; round <= CRASH_ROUNDS; round++) {
+        s_start_lugred(c);
+        lugre_client *cl = NULL;
+        assert_int_equal(lugre_client_new(&cl, c->d.rpc, &o), LUGRE_OK);
+        s_check_restored(c, cl, 0);
+        /* none half-loaded: nothing was moved aside */
+        char corrupt[512];
+        snprintf(corrupt, sizeof corrupt, "%s/corrupt", c->dir);
+        assert_int_equal(s_count_files(corrupt), 0);
+        if (round == CRASH_ROUNDS) {
+            lugre_client_destroy(&cl);
+            break;
+        }
+        /* new sessions get ids above every id ever handed out */
+        if (round == 0 || c->nt < CRASH_WORKERS * PER_WORKER) {
+            while (c->nt < CRASH_WORKERS * PER_WORKER) {
+                lugre_create_opts co;
+                lugre_create_opts_init(&co);
+                lugre_session_info info;
+                assert_int_equal(lugre_client_create(cl, &co, &info), LUGRE_OK);
+                assert_true(info.id > c->max_id);
+                c->max_id = info.id;
+                tracked *t = &c->t[c->nt++];
+                memset(t, 0, sizeof *t);
+                t->id = info.id;
+                t->alive = 1;
+            }
+        } else if (round % 5 == 4) { /* replace one: a Destroy, then a Create in its slot */
+            int i = (int)(rand_r(&c->seed) % (unsigned)c->nt);
+            if (c->t[i].alive && c->nt < 64) {
+                assert_int_equal(lugre_client_destroy_session(cl, c->t[i].id), LUGRE_OK);
+                lugre_create_opts co;
+                lugre_create_opts_init(&co);
+                lugre_session_info info;
+                assert_int_equal(lugre_client_create(cl, &co, &info), LUGRE_OK);
+                assert_true(info.id > c->max_id);
+                c->max_id = info.id;
+                c->t[c->nt] = c->t[i]; /* stays tracked: it must not come back */
+                c->t[c->nt].alive = 0;
+                memset(&c->t[i], 0, sizeof c->t[i]);
+                c->t[i].id = info.id;
+                c->t[i].alive = 1;
+                c->nt++;
+            }
+        }
+        lugre_client_destroy(&cl);
+        /* the workers step the first CRASH_WORKERS * PER_WORKER entries */
+        c->stop = 0;
+        pthread_t th[CRASH_WORKERS];
+        worker wk[CRASH_WORKERS];
+        for (int i = 0; i < CRASH_WORKERS; i++) {
+            wk[i] = (worker){c, i * PER_WORKER, c->seed + (unsigned)i * 7919u + (unsigned)round};
+            assert_int_equal(pthread_create(&th[i], NULL, s_stepper, &wk[i]), 0);
+        }
+        struct timespec ts = {0, (long)(50 + rand_r(&c->seed) % 350) * 1000000L};
+        nanosleep(&ts, NULL);
+        /* what is on disk now is a floor: the restart must not go below it */
+        for (int i = 0; i < c->nt; i++)
+            if (c->t[i].alive) {
+                long long f = s_disk_step(c->dir, c->t[i].id);
+                c->t[i].floor = f > 0 ? (uint64_t)f : 0;
+            }
+        s_kill9(c);
+        c->stop = 1;
+        for (int i = 0; i < CRASH_WORKERS; i++)
+            pthread_join(th[i], NULL);
+    }
+    /* a clean stop at the end: everything acknowledged comes back exactly */
+    lugre_client *cl = NULL;
+    assert_int_equal(lugre_client_new(&cl, c->d.rpc, &o), LUGRE_OK);
+    for (int i = 0; i < c->nt; i++) {
+        tracked *t = &c->t[i];
+        if (!t->alive)
+            continue;
+        lugre_step_result r;
+        memset(&r, 0, sizeof r);
+        assert_int_equal(lugre_client_step(cl, t->id, t->acked, 3, NULL, &r), LUGRE_OK);
+        t->acked = r.step_index;
+        t->h[t->nh++] = (hist){r.step_index, r.state};
+    }
+    lugre_client_destroy(&cl);
+    assert_int_equal(proc_daemon_stop(&c->d), 0);
+    s_start_lugred(c);
+    assert_int_equal(lugre_client_new(&cl, c->d.rpc, &o), LUGRE_OK);
+    s_check_restored(c, cl, 1);
+    lugre_client_destroy(&cl);
+    assert_int_equal(proc_daemon_stop(&c->d), 0);
+    c->d.pid = 0;
+    print_message("%d rounds, %llu restored sessions checked: %llu at the last acknowledged step, "
+                  "%llu at the Step in flight, %llu behind it (%llu acknowledged steps after the "
+                  "last checkpoint lost), %llu with a checkpoint on disk before the kill\n",
+                  CRASH_ROUNDS, (unsigned long long)c->checks, (unsigned long long)c->at_acked,
+                  (unsigned long long)c->inflight_applied, (unsigned long long)c->behind_acked,
+                  (unsigned long long)c->steps_lost, (unsigned long long)c->floors_nonzero);
+}
+
+int main(int argc, char **argv)
+{
+    s_lugred = argc > 1 ? argv[1] : "lugred";
+    signal(SIGPIPE, SIG_IGN);
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test_teardown(test_crash_loop, s_teardown),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}

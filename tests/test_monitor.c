@@ -1,0 +1,648 @@
+/* test_monitor.c: `lugre monitor`, `lugre plot` and `lugre paper` as processes, against lugred
+ * as a process on loopback with free ports.
+ *
+ * - the monitor's recording of a run equals, byte for byte (%.17g), the trace the stepping
+ *   client saw, for a lockstep session stepped here through the client library (the monitor
+ *   joining late, so the start comes back from the ring), and equals the ring of a real-time
+ *   session;
+ * - with a tiny ring and a stalled monitor (SIGSTOP while the session steps far past the ring,
+ *   against a lugred whose PUB queue holds one message), the lost count it reports equals the
+ *   samples missing from its recording, and every missing sample is one the ring could no
+ *   longer hold;
+ * - `lugre plot` writes a PNG (signature checked) and an SVG, and says clearly when gnuplot is
+ *   missing;
+ * - `lugre paper --quick` writes the report with every study, claim and figure. */
+#include <errno.h>
+#include <fcntl.h>
+#include <math.h>
+#include <setjmp.h>
+#include <signal.h>
+#include <spawn.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <cmocka.h>
+
+#include "lugre/client.h"
+#include "proc_util.h"
+
+#if !defined(LUGRED_PATH) || !defined(LUGRE_PATH)
+#error "LUGRED_PATH and LUGRE_PATH must name the built binaries"
+#endif
+
+extern char **environ;
+
+static proc_daemon s_lugred; /* ordinary */
+static proc_daemon s_lossy;  /* --pub-hwm 1: its stream drops under bursts */
+static char s_dir[64];       /* scratch directory of this run */
+
+/* ---- processes and files ------------------------------------------------------------------ */
+
+static double s_now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static void s_sleep(double s)
+{
+    struct timespec ts = {(time_t)s, (long)((s - (double)(time_t)s) * 1e9)};
+    while (nanosleep(&ts, &ts) != 0 && errno == EINTR)
+        ;
+}
+
+static void s_path(char *out, size_t len, const char *name)
+{
+    snprintf(out, len, "%s/%s", s_dir, name);
+}
+
+/* Starts argv with stdin from /dev/null and stdout/stderr into files. */
+static pid_t s_spawn(char *const argv[], const char *out, const char *err)
+{
+    posix_spawn_file_actions_t fa;
+    posix_spawn_file_actions_init(&fa);
+    posix_spawn_file_actions_addopen(&fa, 0, "/dev/null", O_RDONLY, 0);
+    posix_spawn_file_actions_addopen(&fa, 1, out, O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    posix_spawn_file_actions_addopen(&fa, 2, err, O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    pid_t pid = -1;
+    int rc = posix_spawn(&pid, argv[0], &fa, NULL, argv, environ);
+    posix_spawn_file_actions_destroy(&fa);
+    return rc == 0 ? pid : -1;
+}
+
+/* Waits for pid (killing it after timeout_s); its exit status, 128 + signal when killed. */
+static int s_wait(pid_t pid, double timeout_s)
+{
+    double end = s_now() + timeout_s;
+    int st = 0;
+    for (;;) {
+        pid_t w = waitpid(pid, &st, WNOHANG);
+        if (w == pid)
+            break;
+        if (w < 0 && errno != EINTR)
+            return -1;
+        if (s_now() > end) {
+            kill(pid, SIGKILL);
+            waitpid(pid, &st, 0);
+            break;
+        }
+        s_sleep(0.02);
+    }
+    return WIFEXITED(st) ? WEXITSTATUS(st) : WIFSIGNALED(st) ? 128 + WTERMSIG(st) : -1;
+}
+
+/* The whole file, NUL-terminated (malloc'd), or NULL. */
+static char *s_slurp(const char *path, size_t *len)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f)
+        return NULL;
+    size_t cap = 1 << 16, n = 0;
+    char *buf = malloc(cap);
+    for (size_t got; buf && (got = fread(buf + n, 1, cap - n - 1, f)) > 0;) {
+        n += got;
+        if (cap - n < 2) {
+            char *nb = realloc(buf, cap * 2);
+            if (!nb) {
+                free(buf);
+                buf = NULL;
+                break;
+            }
+            buf = nb;
+            cap *= 2;
+        }
+    }
+    fclose(f);
+    if (buf)
+        buf[n] = '\0';
+    if (len)
+        *len = n;
+    return buf;
+}
+
+/* Waits until the file contains needle. */
+static int s_wait_for(const char *path, const char *needle, double timeout_s)
+{
+    double end = s_now() + timeout_s;
+    while (s_now() < end) {
+        char *s = s_slurp(path, NULL);
+        int found = s && strstr(s, needle);
+        free(s);
+        if (found)
+            return 1;
+        s_sleep(0.02);
+    }
+    return 0;
+}
+
+/* A number member of a flat JSON object ("key":123), or -1. */
+static double s_json_num(const char *json, const char *key)
+{
+    char pat[64];
+    snprintf(pat, sizeof pat, "\"%s\":", key);
+    const char *p = json ? strstr(json, pat) : NULL;
+    return p ? strtod(p + strlen(pat), NULL) : -1;
+}
+
+static size_t s_lines(const char *s)
+{
+    size_t n = 0;
+    for (; s && *s; s++)
+        n += *s == '\n';
+    return n;
+}
+
+/* ---- fixtures --------------------------------------------------------------------------- */
+
+static int s_setup(void **state)
+{
+    (void)state;
+    snprintf(s_dir, sizeof s_dir, "/tmp/lugre-test-monitor-XXXXXX");
+    if (!mkdtemp(s_dir))
+        return -1;
+    char *a[] = {
+        LUGRED_PATH, "--rpc", "tcp://127.0.0.1:*", "--pub", "tcp://127.0.0.1:*", "--log-level",
+        "warn",      NULL};
+    char *b[] = {LUGRED_PATH,   "--rpc", "tcp://127.0.0.1:*", "--pub", "tcp://127.0.0.1:*",
+                 "--log-level", "warn",  "--pub-hwm",         "1",     NULL};
+    if (proc_daemon_start(&s_lugred, a, 20) != 0 || proc_daemon_start(&s_lossy, b, 20) != 0) {
+        fprintf(stderr, "lugred did not start\n");
+        return -1;
+    }
+    return 0;
+}
+
+static int s_teardown(void **state)
+{
+    (void)state;
+    int rc = proc_daemon_stop(&s_lugred) == 0 && proc_daemon_stop(&s_lossy) == 0 ? 0 : -1;
+    char cmd[128];
+    snprintf(cmd, sizeof cmd, "rm -rf '%s'", s_dir);
+    if (system(cmd) != 0)
+        rc = -1;
+    return rc;
+}
+
+static lugre_client *s_client(const char *ep)
+{
+    lugre_client *c = NULL;
+    assert_int_equal(lugre_client_new(&c, ep, NULL), LUGRE_OK);
+    lugre_hello_info h;
+    assert_int_equal(lugre_client_hello(c, &h), LUGRE_OK);
+    return c;
+}
+
+static uint32_t s_create(lugre_client *c, lugre_mode mode, double rt, uint32_t batch, uint32_t ring)
+{
+    lugre_create_opts co;
+    lugre_create_opts_init(&co);
+    co.preset = "paper-fig4";
+    co.mode = mode;
+    co.realtime_factor = rt;
+    co.stream = 1;
+    co.batch_samples = batch;
+    co.ring_capacity = ring;
+    co.label = "test-monitor";
+    lugre_session_info info;
+    assert_int_equal(lugre_client_create(c, &co, &info), LUGRE_OK);
+    return info.id;
+}
+
+/* Starts `lugre monitor ID --record` against ep; files named after tag. */
+static pid_t s_monitor(const char *ep, uint32_t id, const char *tag, const char *idle_ms)
+{
+    char sid[16], rec[128], sum[128], out[128], err[128], n[64];
+    snprintf(sid, sizeof sid, "%u", (unsigned)id);
+    snprintf(n, sizeof n, "%s.csv", tag);
+    s_path(rec, sizeof rec, n);
+    snprintf(n, sizeof n, "%s.json", tag);
+    s_path(sum, sizeof sum, n);
+    snprintf(n, sizeof n, "%s.out", tag);
+    s_path(out, sizeof out, n);
+    snprintf(n, sizeof n, "%s.err", tag);
+    s_path(err, sizeof err, n);
+    char *argv[] = {LUGRE_PATH,  "--server", (char *)ep, "monitor",      sid,
+                    "--no-tty",  "--record", rec,        "--until-idle", (char *)idle_ms,
+                    "--summary", sum,        NULL};
+    pid_t pid = s_spawn(argv, out, err);
+    assert_true(pid > 0);
+    assert_true(s_wait_for(err, "following session", 30));
+    return pid;
+}
+
+static void s_row(FILE *f, const lugre_step_result *r)
+{
+    fprintf(f, "%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n", r->t, r->state.x, r->state.v,
+            r->state.z, r->state.l, r->outputs.F, r->inputs.vp, r->inputs.u);
+}
+
+/* ---- the recording equals the trace -------------------------------------------------------- */
+
+/* A controller-like lockstep loop: one step per request with new inputs each time, every
+ * reply written as a row. The monitor joins after 300 steps (read back from the ring) and
+ * follows the stream for the remaining 1700. */
+static void recording_equals_lockstep_trace(void **state)
+{
+    (void)state;
+    lugre_client *c = s_client(s_lugred.rpc);
+    uint32_t id = s_create(c, LUGRE_MODE_LOCKSTEP, 0, 0, 0);
+    char ref[128];
+    s_path(ref, sizeof ref, "stepper.csv");
+    FILE *f = fopen(ref, "w");
+    assert_non_null(f);
+    fputs("t,x,v,z,l,F,vp,u\n", f);
+    pid_t mon = 0;
+    lugre_step_result r = {0};
+    for (uint64_t k = 0; k < 2000; k++) {
+        if (k == 300)
+            mon = s_monitor(s_lugred.rpc, id, "lockstep", "1500");
+        lugre_inputs in = {2.0 + sin(0.01 * (double)k), 0.1 * cos(0.02 * (double)k)};
+        assert_int_equal(lugre_client_step(c, id, k, 1, &in, &r), LUGRE_OK);
+        s_row(f, &r);
+    }
+    assert_int_equal(fclose(f), 0);
+    assert_int_equal(s_wait(mon, 60), 0);
+    char rec[128], sum[128];
+    s_path(rec, sizeof rec, "lockstep.csv");
+    s_path(sum, sizeof sum, "lockstep.json");
+    size_t la, lb;
+    char *a = s_slurp(ref, &la), *b = s_slurp(rec, &lb);
+    assert_non_null(a);
+    assert_non_null(b);
+    assert_int_equal(s_lines(b), 2001);
+    assert_int_equal(la, lb);
+    assert_memory_equal(a, b, la);
+    char *js = s_slurp(sum, NULL);
+    assert_true(s_json_num(js, "lost") == 0);
+    assert_true(s_json_num(js, "recorded") == 2000);
+    assert_true(s_json_num(js, "filled") >= 300); /* the first 300 came from the ring */
+    free(js);
+    free(a);
+    free(b);
+    lugre_client_destroy_session(c, id);
+    lugre_client_destroy(&c);
+}
+
+/* A real-time session (factor 10: 1000 steps a second) for about 1.5 s: the recording equals
+ * the session's ring read back afterwards. */
+static void recording_equals_realtime_ring(void **state)
+{
+    (void)state;
+    lugre_client *c = s_client(s_lugred.rpc);
+    uint32_t id = s_create(c, LUGRE_MODE_REALTIME, 10, 16, 0);
+    pid_t mon = s_monitor(s_lugred.rpc, id, "realtime", "1000");
+    s_sleep(1.5);
+    assert_int_equal(lugre_client_run_stop(c, id), LUGRE_OK);
+    assert_int_equal(s_wait(mon, 60), 0);
+    lugre_session_detail d;
+    assert_int_equal(lugre_client_get(c, id, &d), LUGRE_OK);
+    uint64_t n = d.counters.next_seq;
+    assert_true(n > 100);
+    char ref[128], rec[128];
+    s_path(ref, sizeof ref, "realtime-ring.csv");
+    s_path(rec, sizeof rec, "realtime.csv");
+    FILE *f = fopen(ref, "w");
+    assert_non_null(f);
+    fputs("t,x,v,z,l,F,vp,u\n", f);
+    lugre_sample *buf = calloc(4096, sizeof *buf);
+    assert_non_null(buf);
+    for (uint64_t from = 0; from < n;) {
+        lugre_trace tr;
+        memset(&tr, 0, sizeof tr);
+        tr.samples = buf;
+        tr.cap = 4096;
+        assert_int_equal(lugre_client_read_trace(c, id, from, 0, &tr), LUGRE_OK);
+        assert_int_equal(tr.first_seq, from);
+        assert_true(tr.n > 0);
+        for (size_t i = 0; i < tr.n; i++)
+            fprintf(f, "%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n", buf[i].t, buf[i].x,
+                    buf[i].v, buf[i].z, buf[i].l, buf[i].F, buf[i].vp, buf[i].u);
+        from += tr.n;
+    }
+    free(buf);
+    assert_int_equal(fclose(f), 0);
+    size_t la, lb;
+    char *a = s_slurp(ref, &la), *b = s_slurp(rec, &lb);
+    assert_non_null(a);
+    assert_non_null(b);
+    assert_int_equal(s_lines(b), n + 1);
+    assert_int_equal(la, lb);
+    assert_memory_equal(a, b, la);
+    free(a);
+    free(b);
+    lugre_client_destroy_session(c, id);
+    lugre_client_destroy(&c);
+}
+
+/* lugre-dwell, a controller process of its own, in lockstep, while a monitor follows every
+ * session (picking up new ones): the monitor's rows of the controller's session equal the
+ * trace the controller wrote. */
+static void recording_equals_dwell_trace(void **state)
+{
+    (void)state;
+#ifndef LUGRE_DWELL_PATH
+    skip();
+#else
+    char rec[128], sum[128], out[128], err[128], ref[128];
+    s_path(rec, sizeof rec, "all.csv");
+    s_path(sum, sizeof sum, "all.json");
+    s_path(out, sizeof out, "all.out");
+    s_path(err, sizeof err, "all.err");
+    s_path(ref, sizeof ref, "dwell.csv");
+    char *mon_argv[] = {
+        LUGRE_PATH,     "--server", s_lugred.rpc,   "monitor", "--no-tty",  "--record", rec,
+        "--until-idle", "1500",     "--list-every", "0.1",     "--summary", sum,        NULL};
+    pid_t mon = s_spawn(mon_argv, out, err);
+    assert_true(mon > 0);
+    assert_true(s_wait_for(out, "monitor", 30)); /* it is up and listing */
+    proc_result r;
+    char *dw[] = {LUGRE_DWELL_PATH, "--server", s_lugred.rpc, "--stations", "1:1,0.5:1",
+                  "--csv",          ref,        "--keep",     "--json",     NULL};
+    assert_int_equal(proc_run(dw, &r, 120), 0);
+    assert_int_equal(r.status, 0);
+    double sid = s_json_num(r.out, "session");
+    proc_result_free(&r);
+    assert_true(sid > 0);
+    assert_int_equal(s_wait(mon, 60), 0);
+    /* the controller's session's rows, without their session column */
+    char *all = s_slurp(rec, NULL), *want = s_slurp(ref, NULL);
+    assert_non_null(all);
+    assert_non_null(want);
+    assert_int_equal(strncmp(all, "session,t,x,v,z,l,F,vp,u\n", 25), 0);
+    size_t cap = strlen(all) + 32, n = 0;
+    char *mine = malloc(cap);
+    assert_non_null(mine);
+    n += (size_t)snprintf(mine, cap, "t,x,v,z,l,F,vp,u\n");
+    char prefix[32];
+    int plen = snprintf(prefix, sizeof prefix, "%u,", (unsigned)sid);
+    for (char *p = strchr(all, '\n') + 1; *p;) {
+        char *e = strchr(p, '\n');
+        size_t len = e ? (size_t)(e - p) + 1 : strlen(p);
+        if (strncmp(p, prefix, (size_t)plen) == 0) {
+            memcpy(mine + n, p + plen, len - (size_t)plen);
+            n += len - (size_t)plen;
+        }
+        p += len;
+    }
+    mine[n] = '\0';
+    assert_true(s_lines(want) > 100);
+    assert_string_equal(mine, want);
+    free(mine);
+    free(all);
+    free(want);
+    lugre_client *c = s_client(s_lugred.rpc);
+    lugre_client_destroy_session(c, (uint32_t)sid);
+    lugre_client_destroy(&c);
+#endif
+}
+
+/* ---- lost samples ------------------------------------------------------------------------ */
+
+#define S_RING  64u
+#define S_BURST 20000u
+
+static void lost_samples_reported(void **state)
+{
+    (void)state;
+    lugre_client *c = s_client(s_lossy.rpc);
+    uint32_t id = s_create(c, LUGRE_MODE_LOCKSTEP, 0, 1, S_RING);
+    pid_t mon = s_monitor(s_lossy.rpc, id, "lost", "1500");
+    lugre_step_result r = {0};
+    /* live first: a few steps that arrive */
+    for (uint64_t k = 0; k < 20; k++)
+        assert_int_equal(lugre_client_step(c, id, k, 1, NULL, &r), LUGRE_OK);
+    char rec[128], sum[128], err[128];
+    s_path(rec, sizeof rec, "lost.csv");
+    s_path(sum, sizeof sum, "lost.json");
+    s_path(err, sizeof err, "lost.err");
+    double end = s_now() + 20;
+    for (char *s = NULL; s_now() < end; s_sleep(0.02)) {
+        s = s_slurp(rec, NULL);
+        size_t rows = s_lines(s);
+        free(s);
+        if (rows == 21)
+            break;
+    }
+    /* stalled while the session steps far past its ring */
+    assert_int_equal(kill(mon, SIGSTOP), 0);
+    uint64_t step = 20;
+    while (step < 20 + S_BURST) {
+        assert_int_equal(lugre_client_step(c, id, step, 1000, NULL, &r), LUGRE_OK);
+        step += 1000;
+    }
+    assert_int_equal(kill(mon, SIGCONT), 0);
+    assert_int_equal(s_wait(mon, 60), 1); /* a recording with lost samples fails */
+    uint64_t total = step;
+
+    /* the reference: the same run in a session with a ring that holds it all */
+    uint32_t ref = s_create(c, LUGRE_MODE_LOCKSTEP, 0, 0, 32768);
+    assert_int_equal(lugre_client_step(c, ref, 0, (uint32_t)total, NULL, &r), LUGRE_OK);
+    char *got = s_slurp(rec, NULL);
+    assert_non_null(got);
+    char *line = strchr(got, '\n');
+    assert_non_null(line);
+    line++;
+    lugre_sample *buf = calloc(4096, sizeof *buf);
+    assert_non_null(buf);
+    uint64_t rows = 0, last_missing = 0, missing = 0;
+    for (uint64_t from = 0; from < total;) {
+        lugre_trace tr;
+        memset(&tr, 0, sizeof tr);
+        tr.samples = buf;
+        tr.cap = 4096;
+        assert_int_equal(lugre_client_read_trace(c, ref, from, 0, &tr), LUGRE_OK);
+        assert_true(tr.n > 0);
+        for (size_t i = 0; i < tr.n; i++) {
+            char want[512];
+            snprintf(want, sizeof want, "%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n",
+                     buf[i].t, buf[i].x, buf[i].v, buf[i].z, buf[i].l, buf[i].F, buf[i].vp,
+                     buf[i].u);
+            if (*line && strncmp(line, want, strlen(want)) == 0) {
+                line += strlen(want); /* this sample was recorded, in order */
+                rows++;
+            } else {
+                missing++;
+                last_missing = buf[i].seq;
+            }
+        }
+        from += tr.n;
+    }
+    free(buf);
+    assert_int_equal(*line, '\0'); /* every row is a sample of the run, in order */
+    char *js = s_slurp(sum, NULL);
+    double lost = s_json_num(js, "lost");
+    print_message("lost test: %llu steps, ring %u: %llu recorded, %llu missing, %g reported "
+                  "lost\n",
+                  (unsigned long long)total, S_RING, (unsigned long long)rows,
+                  (unsigned long long)missing, lost);
+    assert_true(missing > 0);
+    assert_true(lost == (double)missing);
+    assert_true(s_json_num(js, "recorded") == (double)rows);
+    /* what is missing is what the ring could no longer hold: the last S_RING are there */
+    assert_true(last_missing < total - S_RING);
+    free(js);
+    free(got);
+    assert_true(s_wait_for(err, "no longer in the ring", 1));
+    lugre_client_destroy_session(c, id);
+    lugre_client_destroy_session(c, ref);
+    lugre_client_destroy(&c);
+}
+
+/* ---- plot and paper ---------------------------------------------------------------------- */
+
+static int s_have_gnuplot(void)
+{
+    return system("command -v gnuplot >/dev/null 2>&1") == 0;
+}
+
+static void s_run_ok(char *const argv[], proc_result *r)
+{
+    assert_int_equal(proc_run(argv, r, 300), 0);
+    if (r->status != 0)
+        fprintf(stderr, "%s exited %d\nstdout: %s\nstderr: %s\n", argv[3] ? argv[3] : argv[1],
+                r->status, r->out, r->err);
+}
+
+static int s_is_png(const char *path)
+{
+    size_t n;
+    char *s = s_slurp(path, &n);
+    int ok = s && n > 1000 && memcmp(s, "\x89PNG\r\n\x1a\n", 8) == 0;
+    free(s);
+    return ok;
+}
+
+static void plot_png_and_svg(void **state)
+{
+    (void)state;
+    if (!s_have_gnuplot())
+        skip();
+    char csv[128], png[128], svg[128], phase[128];
+    s_path(csv, sizeof csv, "plot.csv");
+    s_path(png, sizeof png, "plot.png");
+    s_path(svg, sizeof svg, "plot.svg");
+    s_path(phase, sizeof phase, "phase.png");
+    proc_result r;
+    char *sim[] = {LUGRE_PATH, "simulate", "--preset", "paper-fig4", "--until",
+                   "20",       "--csv",    csv,        NULL};
+    s_run_ok(sim, &r);
+    assert_int_equal(r.status, 0);
+    proc_result_free(&r);
+    char *a[] = {LUGRE_PATH, "plot", csv, "--out", png, "--title", "Figure 4", NULL};
+    s_run_ok(a, &r);
+    assert_int_equal(r.status, 0);
+    proc_result_free(&r);
+    assert_true(s_is_png(png));
+    char *b[] = {LUGRE_PATH, "plot", csv, "--out", svg, NULL};
+    s_run_ok(b, &r);
+    assert_int_equal(r.status, 0);
+    proc_result_free(&r);
+    char *s = s_slurp(svg, NULL);
+    assert_non_null(s);
+    assert_non_null(strstr(s, "<svg"));
+    assert_non_null(strstr(s, "</svg>"));
+    free(s);
+    char *c[] = {LUGRE_PATH, "plot", csv, "--phase", "--out", phase, NULL};
+    s_run_ok(c, &r);
+    assert_int_equal(r.status, 0);
+    proc_result_free(&r);
+    assert_true(s_is_png(phase));
+    /* usage errors: exit 2 with one line */
+    char *d[] = {LUGRE_PATH, "plot", csv, "--out", "x.jpg", NULL};
+    assert_int_equal(proc_run(d, &r, 60), 0);
+    assert_int_equal(r.status, 2);
+    assert_int_equal(s_lines(r.err), 1);
+    proc_result_free(&r);
+}
+
+static void plot_without_gnuplot(void **state)
+{
+    (void)state;
+    char csv[128], png[128];
+    s_path(csv, sizeof csv, "nognuplot.csv");
+    s_path(png, sizeof png, "nognuplot.png");
+    FILE *f = fopen(csv, "w");
+    assert_non_null(f);
+    fputs("t,x,v,z,l,F,vp,u\n0,0,0,0,0,0,2,0\n0.01,0,0.1,0,0.02,0.1,2,0\n", f);
+    assert_int_equal(fclose(f), 0);
+    setenv("LUGRE_GNUPLOT", "/nonexistent/gnuplot", 1);
+    proc_result r;
+    char *a[] = {LUGRE_PATH, "plot", csv, "--out", png, NULL};
+    assert_int_equal(proc_run(a, &r, 60), 0);
+    unsetenv("LUGRE_GNUPLOT");
+    assert_int_equal(r.status, 1);
+    assert_non_null(strstr(r.err, "gnuplot"));
+    assert_int_equal(s_lines(r.err), 1);
+    assert_int_equal(access(png, F_OK), -1);
+    proc_result_free(&r);
+}
+
+static void paper_quick_report(void **state)
+{
+    (void)state;
+    if (!s_have_gnuplot())
+        skip();
+    char dir[128];
+    s_path(dir, sizeof dir, "paper");
+    proc_result r;
+    char *a[] = {LUGRE_PATH, "--server", s_lugred.rpc, "paper", "--quick", "--out", dir, NULL};
+    s_run_ok(a, &r);
+    assert_int_equal(r.status, 0);
+    proc_result_free(&r);
+    char path[256];
+    snprintf(path, sizeof path, "%s/report.md", dir);
+    char *md = s_slurp(path, NULL);
+    assert_non_null(md);
+    static const char *const studies[][2] = {{"fig4", "paper-fig4"},
+                                             {"sigma2-0.2", "paper-sigma2-0.2"},
+                                             {"sigma2-0.5", "paper-sigma2-0.5"},
+                                             {"sigma2-crit", "paper-sigma2-crit"},
+                                             {"vp-0.2", "paper-vp-0.2"},
+                                             {"vp-fast", "paper-vp-fast"},
+                                             {"k-0.5", "paper-k-0.5"},
+                                             {"k-8", "paper-k-8"}};
+    for (size_t i = 0; i < sizeof studies / sizeof studies[0]; i++) {
+        char want[64];
+        snprintf(want, sizeof want, "| %s | %s |", studies[i][0], studies[i][1]);
+        assert_non_null(strstr(md, want));
+        snprintf(path, sizeof path, "%s/%s.csv", dir, studies[i][0]);
+        assert_int_equal(access(path, R_OK), 0);
+        snprintf(path, sizeof path, "%s/%s.png", dir, studies[i][0]);
+        assert_true(s_is_png(path));
+    }
+    static const char *const figs[] = {"sigma2-0.2-phase", "sigma2-0.5-phase", "sigma2-crit-phase",
+                                       "vp-0.2-phase",     "vp-fast-phase",    "fig7-velocity",
+                                       "fig8-velocity"};
+    for (size_t i = 0; i < sizeof figs / sizeof figs[0]; i++) {
+        snprintf(path, sizeof path, "%s/%s.png", dir, figs[i]);
+        assert_true(s_is_png(path));
+        snprintf(path, sizeof path, "](%s.png)", figs[i]);
+        assert_non_null(strstr(md, path));
+    }
+    /* ten claims, each with a verdict; the short runs reach those of docs/paper-claims.md */
+    assert_non_null(strstr(md, "10 claims: 8 hold, 2 do not hold, 0 undetermined."));
+    free(md);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(recording_equals_lockstep_trace),
+        cmocka_unit_test(recording_equals_realtime_ring),
+        cmocka_unit_test(recording_equals_dwell_trace),
+        cmocka_unit_test(lost_samples_reported),
+        cmocka_unit_test(plot_png_and_svg),
+        cmocka_unit_test(plot_without_gnuplot),
+        cmocka_unit_test(paper_quick_report),
+    };
+    return cmocka_run_group_tests(tests, s_setup, s_teardown);
+}

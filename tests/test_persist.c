@@ -1,0 +1,640 @@
+/* test_persist.c: the state directory (server/persist.c, checkpoint.c) against temp dirs.
+ * In-process: the session file format; the store (atomic writes, removal, the lock, the id
+ * counter); a service that stops and starts again with its sessions, ids, trace numbering
+ * and exactly-once cache intact; checkpoints that rewrite only changed sessions; session
+ * files truncated at every offset and with every byte flipped, each rejected and moved
+ * aside while the good one loads. The crash test (lugred killed with SIGKILL) is
+ * test_crash.c. */
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <setjmp.h>
+#include <cmocka.h>
+
+#include <dirent.h>
+#include <errno.h>
+#include <math.h>
+#include <pthread.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "checkpoint.h"
+#include "codec.h"
+#include "dispatch.h"
+#include "persist.h"
+#include "snapshot.h"
+
+/* ---- temp dirs ------------------------------------------------------------------------ */
+
+static void s_rm_rf(const char *path)
+{
+    DIR *d = opendir(path);
+    if (d) {
+        struct dirent *e;
+        while ((e = readdir(d))) {
+            if (!strcmp(e->d_name, ".") || !strcmp(e->d_name, ".."))
+                continue;
+            char p[4096];
+            snprintf(p, sizeof p, "%s/%s", path, e->d_name);
+            s_rm_rf(p);
+        }
+        closedir(d);
+        rmdir(path);
+    } else {
+        unlink(path);
+    }
+}
+
+static void s_tempdir(char *buf, size_t len)
+{
+    snprintf(buf, len, "/tmp/lugre-persist-XXXXXX");
+    assert_non_null(mkdtemp(buf));
+}
+
+static int s_count_files(const char *dir, const char *suffix)
+{
+    DIR *d = opendir(dir);
+    int n = 0;
+    struct dirent *e;
+    while (d && (e = readdir(d))) {
+        if (e->d_name[0] == '.')
+            continue;
+        size_t a = strlen(e->d_name), b = suffix ? strlen(suffix) : 0;
+        if (!suffix || (a >= b && !strcmp(e->d_name + a - b, suffix)))
+            n++;
+    }
+    if (d)
+        closedir(d);
+    return n;
+}
+
+static void s_write(const char *path, const uint8_t *b, size_t n)
+{
+    FILE *f = fopen(path, "wb");
+    assert_non_null(f);
+    assert_int_equal(fwrite(b, 1, n, f), n);
+    fclose(f);
+}
+
+static uint8_t *s_slurp(const char *path, size_t *n)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f)
+        return NULL;
+    uint8_t *b = malloc(1 << 20);
+    *n = fread(b, 1, 1 << 20, f);
+    fclose(f);
+    return b;
+}
+
+/* Logs only with LUGRE_TEST_VERBOSE set (every rejected file is an error line). */
+static void s_quiet(lugre_log *log)
+{
+    static FILE *devnull;
+    if (getenv("LUGRE_TEST_VERBOSE")) {
+        log->level = LUGRE_LOG_DEBUG;
+        return;
+    }
+    if (!devnull)
+        devnull = fopen("/dev/null", "w");
+    log->level = LUGRE_LOG_ERROR;
+    log->out = devnull;
+}
+
+/* ---- an in-process service ------------------------------------------------------------ */
+
+typedef struct world {
+    lugre_service *svc;
+    lugre_log log;
+    char dir[256];
+    uint64_t next_id;
+} world;
+
+static void s_open(world *w, double interval_s)
+{
+    lugre_server_config c;
+    lugre_server_config_default(&c);
+    c.log_level = LUGRE_LOG_ERROR;
+    s_quiet(&w->log);
+    c.log_level = w->log.level;
+    snprintf(c.state_dir, sizeof c.state_dir, "%s", w->dir);
+    c.checkpoint_interval_s = interval_s;
+    char err[256];
+    int rc = lugre_service_new(&w->svc, &c, &w->log, err, sizeof err);
+    if (rc != LUGRE_OK)
+        print_error("%s\n", err);
+    assert_int_equal(rc, LUGRE_OK);
+}
+
+static void s_close(world *w)
+{
+    lugre_service_destroy(&w->svc);
+}
+
+static Lugre__V1__Reply *s_rq(world *w, Lugre__V1__Request *q)
+{
+    if (!q->request_id)
+        q->request_id = ++w->next_id;
+    uint8_t *buf, *out;
+    size_t len, n;
+    assert_int_equal(lugre_codec_pack(&q->base, &buf, &len), LUGRE_OK);
+    assert_int_equal(lugre_dispatch(w->svc, buf, len, "test-key", &out, &n), LUGRE_OK);
+    free(buf);
+    Lugre__V1__Reply *r = lugre__v1__reply__unpack(NULL, n, out);
+    free(out);
+    assert_non_null(r);
+    return r;
+}
+
+static int code(const Lugre__V1__Reply *r)
+{
+    return r->error ? (int)r->error->code : 0;
+}
+
+static uint32_t s_create(world *w, int stream, int realtime)
+{
+    Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
+    Lugre__V1__Create c = LUGRE__V1__CREATE__INIT;
+    Lugre__V1__StreamSettings st = LUGRE__V1__STREAM_SETTINGS__INIT;
+    st.enabled = stream;
+    st.batch_samples = 16;
+    c.stream = &st;
+    c.ring_capacity = stream ? 256 : 0;
+    c.label = (char *)"persisted";
+    c.mode = realtime ? LUGRE__V1__MODE__REALTIME : LUGRE__V1__MODE__LOCKSTEP;
+    q.body_case = LUGRE__V1__REQUEST__BODY_CREATE;
+    q.create = &c;
+    Lugre__V1__Reply *r = s_rq(w, &q);
+    assert_int_equal(code(r), 0);
+    uint32_t id = r->create->info->id;
+    lugre__v1__reply__free_unpacked(r, NULL);
+    return id;
+}
+
+/* A Step; returns the raw reply's step index, or -1 - error code. */
+static long long s_step(world *w, uint32_t sid, uint64_t rid, uint64_t expected, uint32_t count)
+{
+    Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
+    Lugre__V1__Step s = LUGRE__V1__STEP__INIT;
+    s.session_id = sid, s.expected_step = expected, s.count = count;
+    q.request_id = rid;
+    q.body_case = LUGRE__V1__REQUEST__BODY_STEP;
+    q.step = &s;
+    Lugre__V1__Reply *r = s_rq(w, &q);
+    long long v = code(r) ? -1 - code(r) : (long long)r->step->step_index;
+    lugre__v1__reply__free_unpacked(r, NULL);
+    return v;
+}
+
+static void s_destroy_session(world *w, uint32_t sid)
+{
+    Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
+    Lugre__V1__SessionRef ref = LUGRE__V1__SESSION_REF__INIT;
+    ref.session_id = sid;
+    q.body_case = LUGRE__V1__REQUEST__BODY_DESTROY;
+    q.destroy = &ref;
+    Lugre__V1__Reply *r = s_rq(w, &q);
+    assert_int_equal(code(r), 0);
+    lugre__v1__reply__free_unpacked(r, NULL);
+}
+
+static lugre_session *s_get(world *w, uint32_t id)
+{
+    return lugre_registry_get(w->svc->reg, id);
+}
+
+static char *s_path(const world *w, const char *fmt, uint32_t id, char *buf, size_t len)
+{
+    char name[64];
+    snprintf(name, sizeof name, fmt, id);
+    snprintf(buf, len, "%s/%s", w->dir, name);
+    return buf;
+}
+
+/* ---- the file format ------------------------------------------------------------------ */
+
+static void test_record_roundtrip(void **state)
+{
+    (void)state;
+    const uint8_t reply[] = {1, 2, 3, 0, 5};
+    const uint8_t snap[] = "not really a snapshot";
+    lugre_persist_record r = {.id = 42,
+                              .created_ms = 1700000000123ull,
+                              .last_used_ms = 1700000000999ull,
+                              .requests = 7,
+                              .errors = 1,
+                              .next_seq = 123456789012ull,
+                              .dec_phase = 2,
+                              .run = 1,
+                              .run_target = 5000,
+                              .has_last = 1,
+                              .last_request_id = 99,
+                              .last_expected = 10,
+                              .last_reply = reply,
+                              .last_len = sizeof reply,
+                              .snapshot = snap,
+                              .snapshot_len = sizeof snap};
+    snprintf(r.client, sizeof r.client, "peer:00ab");
+    snprintf(r.owner, sizeof r.owner, "rq:8vxPNOrB+}x0W#%%zCLiu*RcVh$2E{4e4MmZpO");
+    uint8_t *file;
+    size_t len;
+    assert_int_equal(lugre_persist_encode(&r, &file, &len), LUGRE_OK);
+    lugre_persist_record b;
+    char err[256];
+    assert_int_equal(lugre_persist_decode(file, len, &b, err, sizeof err), LUGRE_OK);
+    assert_int_equal(b.id, 42);
+    assert_true(b.created_ms == r.created_ms && b.last_used_ms == r.last_used_ms);
+    assert_true(b.next_seq == r.next_seq && b.run_target == 5000 && b.run == 1);
+    assert_int_equal(b.dec_phase, 2);
+    assert_string_equal(b.client, "peer:00ab");
+    assert_string_equal(b.owner, "rq:8vxPNOrB+}x0W#%zCLiu*RcVh$2E{4e4MmZpO");
+    assert_int_equal(b.last_len, sizeof reply);
+    assert_memory_equal(b.last_reply, reply, sizeof reply);
+    assert_int_equal(b.snapshot_len, sizeof snap);
+    assert_memory_equal(b.snapshot, snap, sizeof snap);
+    /* every truncation and every flipped bit of the frame is refused */
+    for (size_t i = 0; i < len; i++) {
+        assert_int_equal(lugre_persist_decode(file, i, &b, err, sizeof err), LUGRE_EINVAL);
+        for (int bit = 0; bit < 8; bit++) {
+            file[i] ^= (uint8_t)(1u << bit);
+            assert_int_equal(lugre_persist_decode(file, len, &b, err, sizeof err), LUGRE_EINVAL);
+            file[i] ^= (uint8_t)(1u << bit);
+        }
+    }
+    free(file);
+}
+
+/* ---- the store ------------------------------------------------------------------------ */
+
+typedef struct seen {
+    uint32_t ids[16];
+    int n;
+} seen;
+
+static int s_seen(void *ud, uint32_t id, const uint8_t *buf, size_t len, char *err, size_t errlen)
+{
+    seen *s = ud;
+    if (len != 5 || memcmp(buf, "hello", 5) != 0) {
+        snprintf(err, errlen, "not hello");
+        return LUGRE_EINVAL;
+    }
+    s->ids[s->n++] = id;
+    return LUGRE_OK;
+}
+
+static void test_store(void **state)
+{
+    (void)state;
+    char dir[256], err[256], path[512];
+    s_tempdir(dir, sizeof dir);
+    lugre_log log = {0};
+    s_quiet(&log);
+    lugre_persist *p = NULL, *q = NULL;
+    assert_int_equal(lugre_persist_open(&p, dir, &log, err, sizeof err), LUGRE_OK);
+    int status;
+    assert_int_equal(lugre_persist_ids(p, &status), 0);
+    assert_int_equal(status, 0);
+    /* one daemon per directory */
+    assert_int_equal(lugre_persist_open(&q, dir, &log, err, sizeof err), LUGRE_EIO);
+    assert_non_null(strstr(err, "in use"));
+    for (uint32_t id = 1; id <= 3; id++) {
+        uint8_t *b = malloc(5);
+        memcpy(b, "hello", 5);
+        assert_int_equal(lugre_persist_put(p, id, b, 5), LUGRE_OK);
+    }
+    lugre_persist_drain(p);
+    assert_int_equal(lugre_persist_busy(p), 0);
+    snprintf(path, sizeof path, "%s/sessions", dir);
+    assert_int_equal(s_count_files(path, ".snap"), 3);
+    assert_int_equal(s_count_files(path, ".tmp"), 0);
+    assert_int_equal(lugre_persist_remove(p, 2), LUGRE_OK);
+    assert_int_equal(s_count_files(path, ".snap"), 2);
+    assert_int_equal(lugre_persist_max_name_id(p), 3);
+    assert_int_equal(lugre_persist_write_ids(p, 77, err, sizeof err), LUGRE_OK);
+    lugre_persist_stats st;
+    lugre_persist_stats_get(p, &st);
+    assert_int_equal(st.files_written, 3);
+    assert_int_equal(st.removed, 1);
+    lugre_persist_close(&p);
+    assert_null(p);
+
+    /* a leftover temp file, a stray name and a bad file beside the good ones */
+    snprintf(path, sizeof path, "%s/sessions/9.snap.tmp", dir);
+    s_write(path, (const uint8_t *)"half", 4);
+    snprintf(path, sizeof path, "%s/sessions/notes.txt", dir);
+    s_write(path, (const uint8_t *)"x", 1);
+    snprintf(path, sizeof path, "%s/sessions/5.snap", dir);
+    s_write(path, (const uint8_t *)"jello", 5);
+    assert_int_equal(lugre_persist_open(&p, dir, &log, err, sizeof err), LUGRE_OK);
+    assert_int_equal(lugre_persist_ids(p, &status), 77);
+    assert_int_equal(status, 1);
+    seen s = {0};
+    lugre_persist_load_stats ls;
+    assert_int_equal(lugre_persist_load(p, s_seen, &s, &ls), LUGRE_OK);
+    assert_int_equal(ls.loaded, 2);
+    assert_int_equal(ls.corrupt, 1);
+    assert_int_equal(ls.leftovers, 1);
+    assert_int_equal(s.n, 2);
+    assert_true((s.ids[0] == 1 && s.ids[1] == 3) || (s.ids[0] == 3 && s.ids[1] == 1));
+    snprintf(path, sizeof path, "%s/corrupt", dir);
+    assert_int_equal(s_count_files(path, NULL), 1);
+    snprintf(path, sizeof path, "%s/sessions", dir);
+    assert_int_equal(s_count_files(path, ".tmp"), 0);
+    assert_int_equal(s_count_files(path, ".txt"), 1); /* not ours: left alone */
+    /* a removal wins over a write still queued for the same session */
+    uint8_t *b = malloc(5);
+    memcpy(b, "hello", 5);
+    assert_int_equal(lugre_persist_put(p, 8, b, 5), LUGRE_OK);
+    assert_int_equal(lugre_persist_remove(p, 8), LUGRE_OK);
+    lugre_persist_drain(p);
+    snprintf(path, sizeof path, "%s/sessions/8.snap", dir);
+    assert_int_equal(access(path, F_OK), -1);
+    lugre_persist_close(&p);
+
+    /* a corrupt id counter is moved aside, not trusted */
+    snprintf(path, sizeof path, "%s/ids", dir);
+    size_t n = 0;
+    uint8_t *ids = s_slurp(path, &n);
+    assert_non_null(ids);
+    ids[n - 1] ^= 0x40;
+    s_write(path, ids, n);
+    free(ids);
+    assert_int_equal(lugre_persist_open(&p, dir, &log, err, sizeof err), LUGRE_OK);
+    assert_int_equal(lugre_persist_ids(p, &status), 0);
+    assert_int_equal(status, -1);
+    lugre_persist_close(&p);
+    snprintf(path, sizeof path, "%s/corrupt", dir);
+    assert_int_equal(s_count_files(path, NULL), 2);
+    s_rm_rf(dir);
+}
+
+/* ---- a service across restarts -------------------------------------------------------- */
+
+static void test_restart_keeps_sessions(void **state)
+{
+    (void)state;
+    world w = {0};
+    s_tempdir(w.dir, sizeof w.dir);
+    s_open(&w, 60);
+    uint32_t a = s_create(&w, 0, 0), b = s_create(&w, 1, 0), c = s_create(&w, 0, 0);
+    uint32_t rt = s_create(&w, 0, 1); /* real time, advancing on the clock */
+    assert_int_equal(a, 1);
+    assert_int_equal(rt, 4);
+    assert_int_equal(s_step(&w, a, 1000, 0, 40), 40);
+    assert_int_equal(s_step(&w, a, 1001, 40, 7), 47);
+    assert_int_equal(s_step(&w, b, 1002, 0, 300), 300); /* streams; wraps its 256-sample ring */
+    s_destroy_session(&w, c);
+    lugre_state sa, sb;
+    lugre_sim_state(s_get(&w, a)->sim, &sa);
+    lugre_sim_state(s_get(&w, b)->sim, &sb);
+    uint64_t seq_b = lugre_session_next_seq(s_get(&w, b));
+    assert_int_equal(seq_b, 300);
+    s_close(&w); /* a clean stop writes everything */
+
+    char path[512];
+    assert_int_equal(access(s_path(&w, "sessions/%u.snap", c, path, sizeof path), F_OK), -1);
+    s_open(&w, 60);
+    assert_int_equal(lugre_registry_count(w.svc->reg), 3);
+    lugre_session *x = s_get(&w, a), *y = s_get(&w, b), *r = s_get(&w, rt);
+    assert_non_null(x);
+    assert_non_null(y);
+    assert_non_null(r);
+    assert_null(s_get(&w, c));
+    assert_int_equal(lugre_sim_step_index(x->sim), 47);
+    assert_int_equal(x->steps, 47);
+    lugre_state ta, tb;
+    lugre_sim_state(x->sim, &ta);
+    lugre_sim_state(y->sim, &tb);
+    assert_memory_equal(&ta, &sa, sizeof ta);
+    assert_memory_equal(&tb, &sb, sizeof tb);
+    assert_string_equal(x->label, "persisted");
+    assert_string_equal(lugre_registry_client_key(x), "test-key");
+    /* the trace numbering goes on; what the old ring held is gone, and says so */
+    assert_non_null(y->ring);
+    assert_non_null(y->stream);
+    assert_int_equal(lugre_session_next_seq(y), seq_b);
+    assert_int_equal(lugre_ring_oldest(y->ring), seq_b);
+    /* the real-time session is advancing again */
+    assert_int_equal(r->run, LUGRE_RUN_REALTIME);
+    /* the exactly-once cache survived: a retry of the last Step replays it */
+    assert_int_equal(s_step(&w, a, 1001, 40, 7), 47);
+    assert_int_equal(lugre_sim_step_index(x->sim), 47);
+    /* stepping on works, and ids are never reused */
+    assert_int_equal(s_step(&w, a, 1003, 47, 3), 50);
+    assert_int_equal(s_step(&w, b, 1004, 300, 5), 305);
+    assert_int_equal(lugre_session_next_seq(y), 305);
+    assert_int_equal(s_create(&w, 0, 0), 5);
+    s_close(&w);
+    s_open(&w, 60);
+    assert_int_equal(lugre_registry_count(w.svc->reg), 4);
+    assert_int_equal(lugre_sim_step_index(s_get(&w, a)->sim), 50);
+    assert_int_equal(s_create(&w, 0, 0), 6);
+    s_close(&w);
+    s_rm_rf(w.dir);
+}
+
+static void test_checkpoint_writes_changed_only(void **state)
+{
+    (void)state;
+    world w = {0};
+    s_tempdir(w.dir, sizeof w.dir);
+    s_open(&w, 0.05);
+    uint32_t ids[4];
+    for (int i = 0; i < 4; i++)
+        ids[i] = s_create(&w, 0, 0);
+    lugre_checkpoint_stats st;
+    char dir[512];
+    snprintf(dir, sizeof dir, "%s/sessions", w.dir);
+    /* the timer writes the four new sessions within a few intervals */
+    for (int i = 0; i < 400 && s_count_files(dir, ".snap") < 4; i++) {
+        lugre_service_tick(w.svc, 5, 10);
+        struct timespec ts = {0, 5000000};
+        nanosleep(&ts, NULL);
+    }
+    assert_int_equal(s_count_files(dir, ".snap"), 4);
+    lugre_checkpoint_stats_get(w.svc->ckpt, &st);
+    uint64_t written = st.sessions_written;
+    assert_int_equal(written, 4);
+    /* one changes: only that one is written again */
+    assert_int_equal(s_step(&w, ids[2], 1, 0, 10), 10);
+    for (int i = 0; i < 400; i++) {
+        lugre_service_tick(w.svc, 5, 10);
+        lugre_checkpoint_stats_get(w.svc->ckpt, &st);
+        if (st.sessions_written > written)
+            break;
+        struct timespec ts = {0, 5000000};
+        nanosleep(&ts, NULL);
+    }
+    lugre_checkpoint_stats_get(w.svc->ckpt, &st);
+    assert_int_equal(st.sessions_written, written + 1);
+    assert_int_equal(st.last_sessions, 1);
+    /* the file on disk is the stepped state */
+    char path[512];
+    size_t n = 0;
+    uint8_t *file = NULL;
+    for (int i = 0; i < 200; i++) { /* the writer may still have it */
+        lugre_service_tick(w.svc, 5, 10);
+        free(file);
+        file = s_slurp(s_path(&w, "sessions/%u.snap", ids[2], path, sizeof path), &n);
+        lugre_persist_record r;
+        lugre_sim_saved sv;
+        lugre_snapshot_meta m;
+        char err[256];
+        if (file && lugre_persist_decode(file, n, &r, err, sizeof err) == LUGRE_OK &&
+            lugre_snapshot_decode(r.snapshot, r.snapshot_len, &sv, &m, err, sizeof err) ==
+                LUGRE_OK &&
+            sv.step_index == 10)
+            break;
+        struct timespec ts = {0, 5000000};
+        nanosleep(&ts, NULL);
+    }
+    lugre_persist_record r;
+    lugre_sim_saved sv;
+    lugre_snapshot_meta m;
+    char err[256];
+    assert_non_null(file);
+    assert_int_equal(lugre_persist_decode(file, n, &r, err, sizeof err), LUGRE_OK);
+    assert_int_equal(lugre_snapshot_decode(r.snapshot, r.snapshot_len, &sv, &m, err, sizeof err),
+                     LUGRE_OK);
+    assert_int_equal(sv.step_index, 10);
+    free(file);
+    s_close(&w);
+    s_rm_rf(w.dir);
+}
+
+/* ---- corrupt files -------------------------------------------------------------------- */
+
+/* A good session file for session `id`, built from the saved state of a real session. */
+static uint8_t *s_file_for(const lugre_sim_saved *sv, const lugre_snapshot_meta *m0, uint32_t id,
+                           size_t *len)
+{
+    lugre_snapshot_meta m = *m0;
+    m.source_id = id;
+    uint8_t *blob;
+    size_t blen;
+    assert_int_equal(lugre_snapshot_encode(sv, &m, &blob, &blen), LUGRE_OK);
+    lugre_persist_record r = {.id = id, .created_ms = 1, .last_used_ms = 2,
+                              .snapshot = blob, .snapshot_len = blen};
+    snprintf(r.client, sizeof r.client, "k");
+    uint8_t *file;
+    assert_int_equal(lugre_persist_encode(&r, &file, len), LUGRE_OK);
+    free(blob);
+    return file;
+}
+
+#define PER_ROUND 128
+
+static void test_corrupt_files_rejected(void **state)
+{
+    (void)state;
+    /* a real session's state */
+    world w = {0};
+    s_tempdir(w.dir, sizeof w.dir);
+    s_open(&w, 60);
+    uint32_t a = s_create(&w, 1, 0);
+    assert_int_equal(s_step(&w, a, 1, 0, 25), 25);
+    uint8_t *good;
+    size_t glen;
+    assert_int_equal(lugre_checkpoint_encode(s_get(&w, a), &good, &glen), LUGRE_OK);
+    s_close(&w);
+    s_rm_rf(w.dir);
+    lugre_persist_record gr;
+    lugre_sim_saved sv;
+    lugre_snapshot_meta m;
+    char err[256];
+    assert_int_equal(lugre_persist_decode(good, glen, &gr, err, sizeof err), LUGRE_OK);
+    assert_int_equal(lugre_snapshot_decode(gr.snapshot, gr.snapshot_len, &sv, &m, err, sizeof err),
+                     LUGRE_OK);
+
+    /* variants: every truncation, every byte flipped (one bit, a different one per offset),
+     * a correctly sealed file with a damaged snapshot inside, and a file under another name */
+    free(s_file_for(&sv, &m, 1, &glen)); /* the length of the files below */
+    size_t nvar = 2 * glen + 2, done = 0;
+    int rounds = 0;
+    while (done < nvar) {
+        memset(&w, 0, sizeof w);
+        s_tempdir(w.dir, sizeof w.dir);
+        char path[512], sess[512], corrupt[512];
+        snprintf(sess, sizeof sess, "%s/sessions", w.dir);
+        snprintf(corrupt, sizeof corrupt, "%s/corrupt", w.dir);
+        mkdir(sess, 0700);
+        size_t n = 0;
+        uint8_t *ok = s_file_for(&sv, &m, 1, &n);
+        s_write(s_path(&w, "sessions/%u.snap", 1, path, sizeof path), ok, n);
+        free(ok);
+        int k = 0;
+        uint32_t maxid = 1;
+        for (; k < PER_ROUND && done < nvar; k++, done++) {
+            uint32_t id = 100 + (uint32_t)k;
+            size_t len;
+            uint8_t *f = s_file_for(&sv, &m, id, &len);
+            if (done < glen) {
+                len = done; /* truncated */
+            } else if (done < 2 * glen) {
+                size_t at = done - glen;
+                f[at] ^= (uint8_t)(1u << (at % 8));
+            } else if (done == 2 * glen) { /* sealed again over a shortened snapshot */
+                lugre_persist_record r;
+                assert_int_equal(lugre_persist_decode(f, len, &r, err, sizeof err), LUGRE_OK);
+                uint8_t *blob = malloc(r.snapshot_len);
+                memcpy(blob, r.snapshot, r.snapshot_len);
+                r.snapshot = blob;
+                r.snapshot_len -= 8;
+                uint8_t *g;
+                assert_int_equal(lugre_persist_encode(&r, &g, &len), LUGRE_OK);
+                free(blob);
+                free(f);
+                f = g;
+            } else { /* the file of session `id` under another id's name */
+                id = 99;
+                free(f);
+                f = s_file_for(&sv, &m, 98, &len);
+            }
+            s_write(s_path(&w, "sessions/%u.snap", id, path, sizeof path), f, len);
+            free(f);
+            maxid = id > maxid ? id : maxid;
+        }
+        s_open(&w, 60);
+        /* only the good one loaded; every other one moved aside */
+        size_t cur = 0;
+        for (lugre_session *x; (x = lugre_registry_next(w.svc->reg, &cur));)
+            if (x->id != 1)
+                print_error("session %u loaded (variant %zu..%zu)\n", x->id, done - (size_t)k,
+                            done);
+        assert_int_equal(lugre_registry_count(w.svc->reg), 1);
+        lugre_session *s = s_get(&w, 1);
+        assert_non_null(s);
+        assert_int_equal(lugre_sim_step_index(s->sim), 25);
+        assert_int_equal(s_count_files(sess, ".snap"), 1);
+        assert_int_equal(s_count_files(corrupt, NULL), k);
+        /* the good one goes on; the ids of the rejected files are never handed out */
+        assert_int_equal(s_step(&w, 1, 7, 25, 5), 30);
+        assert_true(s_create(&w, 0, 0) > maxid);
+        s_close(&w);
+        s_rm_rf(w.dir);
+        rounds++;
+    }
+    assert_int_equal(done, nvar);
+    print_message("%zu corrupt variants of a %zu-byte session file rejected in %d loads\n", nvar,
+                  glen, rounds);
+    free(good);
+}
+
+int main(int argc, char **argv)
+{
+    (void)argc, (void)argv;
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_record_roundtrip),
+        cmocka_unit_test(test_store),
+        cmocka_unit_test(test_restart_keeps_sessions),
+        cmocka_unit_test(test_checkpoint_writes_changed_only),
+        cmocka_unit_test(test_corrupt_files_rejected),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
