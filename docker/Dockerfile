@@ -1,0 +1,79 @@
+# lugred image: a build stage with the -dev packages that compiles the project with CMake in
+# Release mode (and runs nothing else), and a runtime stage with only the shared libraries, the
+# binaries, a non-root user and volumes for the state folder and for keys.
+#
+#   docker build -f docker/Dockerfile -t lugred .            (from the repository root)
+#   podman build --format docker -f docker/Dockerfile --ignorefile docker/Dockerfile.dockerignore \
+#                --build-arg BASE=localhost/lugred-base:bookworm-... -t lugred .
+#
+# BASE is any Debian 12 image: debian:bookworm-slim from a registry, or the debootstrap image
+# that docker/base-image.sh imports where there is no registry (docker/ci.sh does that).
+# podman needs --format docker to keep the HEALTHCHECK (the OCI image format has none).
+ARG BASE=debian:bookworm-slim
+
+FROM ${BASE} AS build
+ARG DEBIAN_FRONTEND=noninteractive
+# The build packages of scripts/deps.sh, less the test, benchmark and Python-client ones.
+RUN apt-get update \
+ && apt-get install -y --no-install-recommends \
+      build-essential cmake ninja-build pkg-config \
+      libsundials-dev libzmq3-dev libprotobuf-c-dev protobuf-c-compiler libsodium-dev \
+ && rm -rf /var/lib/apt/lists/*
+WORKDIR /src
+# The source tree, less what docker/Dockerfile.dockerignore leaves out (.git, build/, out/,
+# docker/ but for the three scripts the runtime stage takes). The build goes to /build, so even a
+# build/ that slipped in (a builder that reads no ignore file) changes nothing.
+COPY . .
+# Release (-O3) with the project's -Werror: the optimised build is warning-free too.
+# Every executable named lugred, lugre or lugre-* (the controllers) is installed.
+RUN cmake -S . -B /build -G Ninja -DCMAKE_BUILD_TYPE=Release \
+      -DLUGRE_BUILD_TESTS=OFF -DLUGRE_BUILD_BENCH=OFF -DLUGRE_PYTHON_CLIENT=OFF \
+ && cmake --build /build \
+ && mkdir -p /out \
+ && find /build/server /build/client -type f -perm -u+x \
+      \( -name lugred -o -name lugre -o -name 'lugre-*' \) -exec cp {} /out/ \; \
+ && strip /out/* \
+ && ls -l /out
+
+FROM ${BASE}
+ARG DEBIAN_FRONTEND=noninteractive
+# Runtime libraries only (Debian 12 names). SUNDIALS 6 builds the serial N_Vector, dense matrix
+# and dense linear solver into libsundials_cvode and libsundials_arkode, so those two suffice.
+RUN apt-get update \
+ && apt-get install -y --no-install-recommends \
+      libsundials-cvode6 libsundials-arkode5 libzmq5 libprotobuf-c1 libsodium23 \
+ && rm -rf /var/lib/apt/lists/* /var/cache/apt/archives/*.deb /var/log/apt /var/log/dpkg.log \
+ && useradd --uid 10001 --user-group --no-create-home --no-log-init \
+      --home-dir /var/lib/lugred --shell /usr/sbin/nologin lugred \
+ && mkdir -p /var/lib/lugred /etc/lugred/keys /etc/lugre/keys /var/lib/lugre-monitor \
+ && chown lugred:lugred /var/lib/lugred /etc/lugred/keys /etc/lugre/keys /var/lib/lugre-monitor \
+ && chmod 0750 /var/lib/lugred && chmod 0700 /etc/lugred/keys /etc/lugre/keys
+COPY --from=build /out/ /usr/local/bin/
+COPY docker/lugred-entrypoint docker/lugred-health docker/lugred-keys-init /usr/local/bin/
+# Fails the build when a library the binaries need is missing from the list above.
+RUN chmod 0755 /usr/local/bin/lugred-entrypoint /usr/local/bin/lugred-health \
+      /usr/local/bin/lugred-keys-init \
+ && if ldd /usr/local/bin/lugred /usr/local/bin/lugre $(ls /usr/local/bin/lugre-* 2>/dev/null) \
+      | grep 'not found'; then exit 1; fi \
+ && lugred --version && lugre --version
+
+# Bound on all interfaces inside the container. With CURVE keys in /etc/lugred/keys (made by
+# lugred-keys-init) the entry point turns CURVE on; without them a lugred that has CURVE refuses
+# 0.0.0.0 unless LUGRED_INSECURE=1. Publish the ports on 127.0.0.1 or a private network.
+ENV LUGRED_RPC=tcp://0.0.0.0:5555 \
+    LUGRED_PUB=tcp://0.0.0.0:5556
+EXPOSE 5555 5556
+# /var/lib/lugred: the state folder (lugred's --state-dir, set by the entry point when lugred
+# has it). /etc/lugred/keys: the daemon's CURVE keys and allowlist. (/etc/lugre/keys, for client
+# containers' keys, and /var/lib/lugre-monitor, for compose's monitor, are owned by lugred so
+# that volumes mounted there start writable.)
+VOLUME ["/var/lib/lugred", "/etc/lugred/keys"]
+WORKDIR /var/lib/lugred
+USER lugred:lugred
+# Asks the daemon itself: `lugre --server tcp://127.0.0.1:5555 --timeout 2000 --retries 0 stats`
+# (with the health check's own monitor key when CURVE is on; see docker/lugred-health).
+HEALTHCHECK --interval=30s --timeout=5s --start-period=5s --retries=3 CMD ["lugred-health"]
+# lugred handles SIGTERM itself (clean stop, exit 0), so it can be PID 1: the entry point sets
+# the state folder and the keys (above), then execs lugred with the arguments given.
+STOPSIGNAL SIGTERM
+ENTRYPOINT ["lugred-entrypoint"]
