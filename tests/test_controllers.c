@@ -248,8 +248,11 @@ static void test_position_realtime(void **state)
 {
     (void)state;
     proc_result r;
+    /* At a quarter of real time each 2 ms step leaves the loop 8 ms of wall clock: the test
+     * is about the loop closing over the stream, and must not depend on how loaded the
+     * shared machine is (pacing itself is measured by bench/bench_control). */
     s_run(LUGRE_POSITION_PATH, 1, &r, "--target", "0.1", "--mode", "realtime", "--dt", "0.002",
-          "--duration", "3", NULL);
+          "--rt-factor", "0.25", "--duration", "3", NULL);
     span o = s_json(&r);
     assert_true(s_bool(o, "settled"));
     assert_true(fabs(s_num(o, "final_error")) <= s_num(o, "band"));

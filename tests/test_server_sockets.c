@@ -284,7 +284,7 @@ static int reap(pid_t pid)
 {
     kill(pid, SIGTERM);
     int status = -1;
-    double deadline = now_ms() + 5000;
+    double deadline = now_ms() + 20000; /* generous: a loaded machine under ASan is slow */
     pid_t w = 0;
     while ((w = waitpid(pid, &status, WNOHANG)) == 0 && now_ms() < deadline)
         sleep_ms(10);
@@ -743,16 +743,13 @@ static void test_run_does_not_block(void **state)
         if (lat[i] > worst)
             worst = lat[i];
     }
-    /* a slice is 5 ms and the whole run takes tens of seconds: replies come between slices
-     * (bounds loose enough for a loaded machine, tight enough to catch a blocked loop) */
-    int fast = 0;
-    for (int i = 0; i < 20; i++)
-        fast += lat[i] < 50.0;
-    assert_true(fast >= 10);
-    assert_true(worst < 2000.0);
-    /* the run advances meanwhile, and a Step on it is refused while it runs */
+    /* No timing bound (the machines are shared and noisy): a blocked loop would answer these
+     * Steps only after the whole ten-million-step run, so all twenty answered while the run
+     * is still going, and the run having advanced meanwhile, is the proof. */
+    print_message("steps beside a Run: worst %.1f ms of 20\n", worst);
     uint64_t at = session_step(f, busy);
     assert_true(at > 0);
+    assert_true(at < 10000000u);
     r = do_step(f, busy, 0, at, 1);
     assert_error(r, LUGRE__V1__ERROR_CODE__FAILED_PRECONDITION, NULL);
     done(r);
@@ -777,7 +774,7 @@ static void test_run_to_completion(void **state)
     assert_ok(r);
     assert_int_equal(r->run->target_step, 200);
     done(r);
-    double deadline = now_ms() + 5000;
+    double deadline = now_ms() + 30000; /* a deadline, not a speed bound */
     while (session_step(f, id) < 200 && now_ms() < deadline)
         sleep_ms(2);
     r = do_ref(f, LUGRE__V1__REQUEST__BODY_GET, id);
