@@ -17,6 +17,7 @@
  * free ports. Exit status 1 when a check fails or --max-seconds passes.
  * Usage: bench_load [--clients N] [--steps N] [--drop F] [--timeout-ms MS] [--soak-seconds S]
  *                   [--checkpoint-sessions N] [--no-load] [--max-seconds S] [--lugred PATH] */
+#include <dirent.h>
 #include <errno.h>
 #include <math.h>
 #include <poll.h>
@@ -107,8 +108,8 @@ static void start_lugred(daemon_proc *d, const char *path, const char *const *ex
         dup2(lfd, 2);
         close(fds[0]);
         close(fds[1]);
-        char *argv[32] = {(char *)path,        "--rpc", "tcp://127.0.0.1:*", "--pub",
-                          "tcp://127.0.0.1:*", "--log-level", "info"};
+        char *argv[32] = {(char *)path,  "--rpc", "tcp://127.0.0.1:*", "--pub", "tcp://127.0.0.1:*",
+                          "--log-level", "info"};
         int n = 7;
         for (int i = 0; extra && extra[i] && n < 31; i++)
             argv[n++] = (char *)extra[i];
@@ -203,12 +204,12 @@ typedef struct worker {
     shared *sh;
     int index;
     uint32_t sid;
-    uint64_t at;          /* step index of its session */
-    double *lat;          /* seconds per call, load phase */
+    uint64_t at; /* step index of its session */
+    double *lat; /* seconds per call, load phase */
     unsigned char *retried;
     uint64_t n_lat;
-    uint64_t errors;      /* calls that failed */
-    uint64_t mismatches;  /* replies whose step index was not the one asked for */
+    uint64_t errors;     /* calls that failed */
+    uint64_t mismatches; /* replies whose step index was not the one asked for */
     uint64_t soak_steps, soak_sessions;
     lugre_client_counters k;
     char msg[384];
@@ -449,7 +450,8 @@ static int run_load(const opts *o)
         {
             lugre_client *sc = NULL;
             lugre_stats dst;
-            if (lugre_client_new(&sc, d.rpc, NULL) == LUGRE_OK && lugre_client_stats(sc, &dst) == LUGRE_OK) {
+            if (lugre_client_new(&sc, d.rpc, NULL) == LUGRE_OK &&
+                lugre_client_stats(sc, &dst) == LUGRE_OK) {
                 expired = dst.sessions_expired;
                 held = dst.sessions;
             }
@@ -466,10 +468,10 @@ static int run_load(const opts *o)
                "\"rss_kib_max\":%.0f,\"slope_kib_per_min\":%.2f,"
                "\"slope_second_half_kib_per_min\":%.2f,\"fitted_growth_kib\":%.0f,\"flat\":%s}\n",
                soak_wall, o->clients, (unsigned long long)steps, (double)steps / soak_wall,
-               (unsigned long long)sessions, (unsigned long long)serr,
-               (unsigned long long)smism, (unsigned long long)retries,
-               (unsigned long long)expired, (unsigned long long)held, ns, rs[0], rs[ns - 1], lo,
-               hi, fit[0] * 60, fit[1] * 60, growth, flat ? "true" : "false");
+               (unsigned long long)sessions, (unsigned long long)serr, (unsigned long long)smism,
+               (unsigned long long)retries, (unsigned long long)expired, (unsigned long long)held,
+               ns, rs[0], rs[ns - 1], lo, hi, fit[0] * 60, fit[1] * 60, growth,
+               flat ? "true" : "false");
         ok = ok && serr == 0 && smism == 0 && flat;
         free(ts);
         free(rs);
@@ -489,6 +491,18 @@ static int run_load(const opts *o)
 }
 
 /* ---- checkpoint of many sessions ------------------------------------------------------ */
+
+static uint32_t count_files(const char *dir)
+{
+    DIR *dd = opendir(dir);
+    uint32_t k = 0;
+    struct dirent *e;
+    while (dd && (e = readdir(dd)))
+        k += e->d_name[0] != '.' && !strstr(e->d_name, ".tmp");
+    if (dd)
+        closedir(dd);
+    return k;
+}
 
 static void rm_state(const char *dir)
 {
@@ -515,9 +529,15 @@ static int run_checkpoint(const opts *o)
     snprintf(dir, sizeof dir, "/tmp/bench_load-state-XXXXXX");
     if (!mkdtemp(dir))
         die("mkdtemp");
-    const char *const extra[] = {"--state-dir",           dir, "--checkpoint-interval", "3",
-                                 "--max-sessions",        "200000",
-                                 "--max-sessions-per-client", "200000", NULL};
+    const char *const extra[] = {"--state-dir",
+                                 dir,
+                                 "--checkpoint-interval",
+                                 "8",
+                                 "--max-sessions",
+                                 "200000",
+                                 "--max-sessions-per-client",
+                                 "200000",
+                                 NULL};
     daemon_proc d;
     start_lugred(&d, o->lugred, extra);
     lugre_client_opts co;
@@ -544,18 +564,19 @@ static int run_checkpoint(const opts *o)
     lugre_session_info pinfo;
     if (lugre_client_create(probe, &cr, &pinfo) != LUGRE_OK)
         die("create failed");
-    /* let the first checkpoint (the creations) pass, then change every session once */
-    char line[1024];
+    /* new sessions are written at once: wait until they all are, then change each once */
+    char line[1024], sess_dir[300];
+    snprintf(sess_dir, sizeof sess_dir, "%s/sessions", dir);
     double deadline = now_s() + 120;
-    while (!find_log_line(&d, "checkpoint:", 0, line, sizeof line) && now_s() < deadline)
+    while (count_files(sess_dir) < n + 1 && now_s() < deadline)
         sleep_s(0.1);
     step_all(c, ids, at, n);
-    /* probe the loop with Step round trips until the next checkpoint has been logged */
+    /* probe the loop with Step round trips until the checkpoint of them has been logged */
     uint64_t pat = 0;
     size_t np = 0, capp = 1 << 20;
     double *lat = malloc(capp * sizeof *lat);
     deadline = now_s() + 120;
-    while (!find_log_line(&d, "checkpoint:", 1, line, sizeof line) && now_s() < deadline) {
+    while (!find_log_line(&d, "checkpoint:", 0, line, sizeof line) && now_s() < deadline) {
         for (int i = 0; i < 200 && np < capp; i++) {
             lugre_step_result r;
             memset(&r, 0, sizeof r);
@@ -599,8 +620,8 @@ static int run_checkpoint(const opts *o)
            "\"sigterm_exit_s\":%.2f,\"restart_ready_s\":%.2f,\"restored\":%u,"
            "\"restore_ms\":%.0f}\n",
            n + 1, sess, total_ms, loop_ms, turns, longest_ms, np, 1e3 * quantile(lat, np, 0.5),
-           1e3 * quantile(lat, np, 0.99), 1e3 * quantile(lat, np, 1.0), stop_s, start_s,
-           restored, restore_ms);
+           1e3 * quantile(lat, np, 0.99), 1e3 * quantile(lat, np, 1.0), stop_s, start_s, restored,
+           restore_ms);
     free(lat);
     free(ids);
     free(at);

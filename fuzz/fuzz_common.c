@@ -35,6 +35,8 @@ void fuzz_config(lugre_server_config *c)
     c->default_ring_capacity = 256;
     c->max_ring_capacity = 1024;
     c->run_slice_ms = 0.2;
+    c->max_step_ms = 20; /* no input may hold the loop: the daemon's own limits */
+    c->max_internal_steps = 100000;
 }
 
 void fuzz_dispatch(lugre_service *svc, const uint8_t *data, size_t len)
@@ -111,9 +113,9 @@ lugre_service *fuzz_service(void)
     if (lugre_service_new(&svc, &c, &s_log, err, sizeof err) != LUGRE_OK)
         abort();
     lugre_service_set_sink(svc, s_sink, NULL);
-    s_create(svc, 1, 0, 64);  /* 1 */
-    s_create(svc, 0, 1, 0);   /* 2 */
-    s_create(svc, 0, 0, 32);  /* 3 */
+    s_create(svc, 1, 0, 64); /* 1 */
+    s_create(svc, 0, 1, 0);  /* 2 */
+    s_create(svc, 0, 0, 32); /* 3 */
     Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
     Lugre__V1__Run run = LUGRE__V1__RUN__INIT;
     run.session_id = 2, run.stop = 1;

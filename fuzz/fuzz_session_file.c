@@ -93,7 +93,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         /* what was restored encodes again into a file that restores */
         uint8_t *file;
         size_t flen;
-        if ((s = lugre_registry_get(svc->reg, r.id)) && lugre_checkpoint_encode(s, &file, &flen) == LUGRE_OK) {
+        if ((s = lugre_registry_get(svc->reg, r.id)) &&
+            lugre_checkpoint_encode(s, &file, &flen) == LUGRE_OK) {
             lugre_service_drop_session(svc, s);
             if (lugre_checkpoint_restore(svc, r.id, file, flen, err, sizeof err) != LUGRE_OK)
                 abort();

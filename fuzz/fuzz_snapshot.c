@@ -3,13 +3,14 @@
  * steps. Nothing the bytes say may crash the decoder, the simulator or the solver. The
  * checksum keeps random bytes out: the corpus holds valid blobs, and the first byte of an
  * input may ask to reseal it (recompute the checksum) so that the fields behind it get
- * fuzzed too. */
+ * fuzzed too. A simulator is built only within the daemon's limits (fuzz_config). */
 #include <sodium.h>
 #include <stddef.h>
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 
+#include "fuzz_common.h"
 #include "lugre/sim.h"
 #include "snapshot.h"
 
@@ -41,9 +42,14 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     lugre_sim_saved sv;
     lugre_snapshot_meta m;
     char err[256];
+    lugre_server_config cfg;
+    fuzz_config(&cfg);
     if (lugre_snapshot_decode(b, size - 1, &sv, &m, err, sizeof err) == LUGRE_OK) {
         lugre_sim *sim = NULL;
-        if (lugre_sim_new(&sim, &sv.model, &sv.opts, err, sizeof err) == LUGRE_OK &&
+        /* the daemon refuses a snapshot asking for more solver work per step than its limit
+         * (--max-internal-steps; handlers_data.c, checkpoint.c): so does this */
+        if (sv.opts.max_internal_steps <= (long)cfg.max_internal_steps &&
+            lugre_sim_new(&sim, &sv.model, &sv.opts, err, sizeof err) == LUGRE_OK &&
             lugre_sim_restore(sim, &sv, err, sizeof err) == LUGRE_OK) {
             for (int i = 0; i < 3; i++) {
                 lugre_step_out out;

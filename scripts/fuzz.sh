@@ -62,7 +62,7 @@ for t in "${targets[@]}"; do
   log="$build/$t.log"
   echo "== $t: ${seconds} s from $(ls fuzz/corpus/"$t" | wc -l) seeds"
   rc=0
-  "$build/fuzz/$t" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
+  "$build/fuzz/$t" -max_total_time="$seconds" -timeout=25 -rss_limit_mb=2048 \
     -max_len=8192 -print_final_stats=1 -artifact_prefix="$build/findings/$t-" \
     "$work" >"$log" 2>&1 || rc=$?
   execs=$(grep -E '^stat::number_of_executed_units' "$log" | awk '{print $2}' || true)

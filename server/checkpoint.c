@@ -17,8 +17,8 @@ struct lugre_checkpoint {
     uint32_t *dirty; /* ids marked since they were last encoded, oldest first */
     size_t ndirty, capdirty;
     /* the pass under way */
-    int in_pass;      /* 1: encoding; 2: waiting for the writer */
-    size_t pass_end;  /* entries of dirty[] this pass covers */
+    int in_pass;     /* 1: encoding; 2: waiting for the writer */
+    size_t pass_end; /* entries of dirty[] this pass covers */
     size_t pass_pos;
     uint32_t pass_sessions, pass_turns;
     double pass_start_ms, pass_encode_ms, pass_max_turn_ms;
@@ -107,21 +107,22 @@ int lugre_checkpoint_restore(lugre_service *svc, uint32_t id, const uint8_t *buf
     if (strlen(r.owner) >= sizeof((lugre_session *)0)->owner)
         FAIL("an owner key of %zu bytes", strlen(r.owner));
     /* this daemon's limits may have changed since: hold the session to them */
-    lugre_session_opts so = {.label = m.label,
-                             .preset = m.preset,
-                             .mode = m.mode ? LUGRE_SESSION_REALTIME : LUGRE_SESSION_LOCKSTEP,
-                             .rt_factor = m.rt_factor,
-                             .shared = (int)m.shared,
-                             .idle_timeout_s = m.idle_timeout_s,
-                             .stream_enabled = (int)m.stream_enabled,
-                             .decimation = m.decimation,
-                             .batch = m.batch < c->max_samples_per_batch ? m.batch
-                                                                         : c->max_samples_per_batch,
-                             .ring_capacity = m.ring_capacity < c->max_ring_capacity
-                                                  ? m.ring_capacity
-                                                  : c->max_ring_capacity};
+    lugre_session_opts so = {
+        .label = m.label,
+        .preset = m.preset,
+        .mode = m.mode ? LUGRE_SESSION_REALTIME : LUGRE_SESSION_LOCKSTEP,
+        .rt_factor = m.rt_factor,
+        .shared = (int)m.shared,
+        .idle_timeout_s = m.idle_timeout_s,
+        .stream_enabled = (int)m.stream_enabled,
+        .decimation = m.decimation,
+        .batch = m.batch < c->max_samples_per_batch ? m.batch : c->max_samples_per_batch,
+        .ring_capacity =
+            m.ring_capacity < c->max_ring_capacity ? m.ring_capacity : c->max_ring_capacity};
     if (so.stream_enabled && so.ring_capacity < so.batch)
         so.ring_capacity = so.batch;
+    if (sv.opts.max_internal_steps > (long)c->max_internal_steps)
+        sv.opts.max_internal_steps = (long)c->max_internal_steps;
     lugre_sim *sim = NULL;
     char serr[256];
     int rc = lugre_sim_new(&sim, &sv.model, &sv.opts, serr, sizeof serr);
@@ -140,6 +141,7 @@ int lugre_checkpoint_restore(lugre_service *svc, uint32_t id, const uint8_t *buf
         return rc == LUGRE_EINVAL ? LUGRE_EINVAL : rc;
     }
     s->last_used_ms = lugre_wall_ms(); /* a restart counts as a use: clients get to reconnect */
+    s->saved = 1;
     s->steps = m.steps;
     s->requests = r.requests;
     s->errors = r.errors;
@@ -149,9 +151,8 @@ int lugre_checkpoint_restore(lugre_service *svc, uint32_t id, const uint8_t *buf
         lugre_ring_start_at(s->ring, r.next_seq);
     if (s->stream)
         s->stream->unpublished = r.next_seq;
-    if (r.has_last &&
-        lugre_session_cache_reply(s, r.last_request_id, r.last_expected, r.last_reply,
-                                  r.last_len) != LUGRE_OK) {
+    if (r.has_last && lugre_session_cache_reply(s, r.last_request_id, r.last_expected, r.last_reply,
+                                                r.last_len) != LUGRE_OK) {
         lugre_session_destroy(&s);
         return LUGRE_ENOMEM;
     }
@@ -226,8 +227,7 @@ static int s_load_one(void *ud, uint32_t id, const uint8_t *buf, size_t len, cha
     return lugre_checkpoint_restore(ud, id, buf, len, err, errlen);
 }
 
-int lugre_checkpoint_load(lugre_checkpoint *ck, lugre_service *svc,
-                          lugre_persist_load_stats *st)
+int lugre_checkpoint_load(lugre_checkpoint *ck, lugre_service *svc, lugre_persist_load_stats *st)
 {
     int rc = lugre_persist_load(ck->persist, s_load_one, svc, st);
     lugre_registry_hooks h = {.removed = s_removed,
@@ -264,8 +264,24 @@ void lugre_checkpoint_close(lugre_checkpoint **ckp, lugre_service *svc)
 
 /* ---- marking and passes --------------------------------------------------------------- */
 
+static void s_write_now(lugre_checkpoint *ck, lugre_session *s)
+{
+    uint8_t *file;
+    size_t len;
+    int rc = lugre_checkpoint_encode(s, &file, &len);
+    if (rc == LUGRE_OK)
+        rc = lugre_persist_put(ck->persist, s->id, file, len);
+    if (rc != LUGRE_OK)
+        LOG_ERROR(ck->log, "state: session %u not saved: %s", s->id, lugre_strerror(rc));
+    s->saved = 1;
+}
+
 void lugre_checkpoint_touch(lugre_checkpoint *ck, lugre_session *s)
 {
+    if (!s->saved) { /* a new session: on disk within the writer's latency, not an interval */
+        s_write_now(ck, s);
+        return;
+    }
     if (s->dirty)
         return;
     if (ck->ndirty == ck->capdirty) {
@@ -293,6 +309,7 @@ static int s_encode_some(lugre_checkpoint *ck, lugre_service *svc, double deadli
         size_t len;
         int rc = lugre_checkpoint_encode(s, &file, &len);
         s->dirty = 0;
+        s->saved = 1;
         if (rc != LUGRE_OK) {
             LOG_ERROR(ck->log, "state: session %u not saved: %s", s->id, lugre_strerror(rc));
             continue;

@@ -1,13 +1,13 @@
 /* checkpoint.h: sessions to and from the state directory (persist.h does the files).
  *
  * A session that a request or the timer changed is marked (lugre_checkpoint_touch: a flag
- * and its id on a list). Every interval the marked ones are encoded (Snapshot blob plus the
- * record persist.h describes) a few per loop turn, within a time budget, and handed to the
- * writer thread; a pass starts only when the writer has finished the previous one. At close
- * every marked session is written and the id counter gets the exact next id. Session ids
- * are reserved on disk in blocks before they are handed out, so that a crash never lets an
- * id be reused. At open every session file is decoded, checked and rebuilt completely
- * before it joins the registry: a file that fails is moved aside, never half-loaded. */
+ * and its id on a list); a new one is encoded and handed to the writer at once. Every interval the
+ * marked ones are encoded (Snapshot blob plus the record persist.h describes) a few per loop turn,
+ * within a time budget, and handed to the writer thread; a pass starts only when the writer has
+ * finished the previous one. At close every marked session is written and the id counter gets the
+ * exact next id. Session ids are reserved on disk in blocks before they are handed out, so that a
+ * crash never lets an id be reused. At open every session file is decoded, checked and rebuilt
+ * completely before it joins the registry: a file that fails is moved aside, never half-loaded. */
 #ifndef LUGRE_SERVER_CHECKPOINT_H
 #define LUGRE_SERVER_CHECKPOINT_H
 
@@ -26,8 +26,7 @@ typedef struct lugre_checkpoint lugre_checkpoint;
 int lugre_checkpoint_open(lugre_checkpoint **out, const lugre_server_config *cfg,
                           const lugre_log *log, uint32_t *first_id, char *err, size_t errlen);
 /* Restores every session file into svc->reg and installs the registry hooks. */
-int lugre_checkpoint_load(lugre_checkpoint *ck, lugre_service *svc,
-                          lugre_persist_load_stats *st);
+int lugre_checkpoint_load(lugre_checkpoint *ck, lugre_service *svc, lugre_persist_load_stats *st);
 /* Writes every changed session and the id counter, waits for the disk, closes. NULL ok. */
 void lugre_checkpoint_close(lugre_checkpoint **ckp, lugre_service *svc);
 
@@ -49,11 +48,11 @@ int lugre_checkpoint_encode(const lugre_session *s, uint8_t **out, size_t *len);
 
 typedef struct lugre_checkpoint_stats {
     uint64_t passes, sessions_written;
-    uint32_t last_sessions;     /* written by the last pass */
-    double last_encode_ms;      /* loop time the last pass took, all turns together */
-    double last_max_turn_ms;    /* its longest single turn */
-    uint32_t last_turns;        /* loop turns it was spread over */
-    double last_total_ms;       /* pass start to the last file on disk */
+    uint32_t last_sessions;  /* written by the last pass */
+    double last_encode_ms;   /* loop time the last pass took, all turns together */
+    double last_max_turn_ms; /* its longest single turn */
+    uint32_t last_turns;     /* loop turns it was spread over */
+    double last_total_ms;    /* pass start to the last file on disk */
 } lugre_checkpoint_stats;
 
 void lugre_checkpoint_stats_get(const lugre_checkpoint *ck, lugre_checkpoint_stats *out);

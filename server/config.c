@@ -74,6 +74,15 @@ static const lugre_option s_options[] = {
     {"checkpoint-interval", LUGRE_OPT_F64, OFF(checkpoint_interval_s), "10", 0.01, 86400,
      "LUGRED_CHECKPOINT_INTERVAL", "SECONDS",
      "how often the sessions changed since their last write are written (with --state-dir)", 0},
+    /* the work limits of robust stepping: no request holds the loop for long */
+    {"max-step-ms", LUGRE_OPT_F64, OFF(max_step_ms), "1000", 1, 3600000, "LUGRED_MAX_STEP_MS", "MS",
+     "a Step stops after this long (RESOURCE_EXHAUSTED with current_step; the steps done are "
+     "kept): long spans belong in Run, which yields every --run-slice-ms",
+     0},
+    {"max-internal-steps", LUGRE_OPT_U32, OFF(max_internal_steps), "1000000", 100000, 1000000000,
+     "LUGRED_MAX_INTERNAL_STEPS", "N",
+     "largest solver.max_internal_steps a session may ask for (bounds one communication step)",
+     0},
     /* # end of persistence */
     {"fault-drop-replies", LUGRE_OPT_F64, OFF(fault_drop_replies), "0", 0, 1, NULL, "FRACTION",
      "TEST ONLY: never send this fraction of replies (exercises client retries)", 1},

@@ -108,6 +108,11 @@ int h_restore(lugre_service *svc, lugre_call *call)
         return lugre_h_session_reply(call, s, LUGRE__V1__REPLY__BODY_RESTORE);
     }
     /* in place: build the new simulator apart, swap only when everything checked out */
+    if (sv.opts.max_internal_steps > (long)svc->cfg.max_internal_steps)
+        return lugre_reply_fail(call->rb, LUGRE_ELIMIT, "snapshot",
+                                "the snapshot's max_internal_steps %ld exceeds this daemon's "
+                                "limit %u (--max-internal-steps)",
+                                sv.opts.max_internal_steps, svc->cfg.max_internal_steps);
     lugre_sim *sim = NULL;
     rc = lugre_sim_new(&sim, &sv.model, &sv.opts, err, sizeof err);
     if (rc == LUGRE_OK)

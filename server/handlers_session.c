@@ -104,6 +104,12 @@ int lugre_h_new_session(lugre_service *svc, lugre_call *call, const lugre_model 
     int rc = lugre_registry_check_quota(svc->reg, call->client, err, sizeof err);
     if (rc != LUGRE_OK)
         return lugre_reply_fail(call->rb, rc, NULL, "%s", err);
+    if (opts->max_internal_steps > (long)svc->cfg.max_internal_steps)
+        return lugre_reply_fail(call->rb, LUGRE_ELIMIT,
+                                sv ? "snapshot" : "solver.max_internal_steps",
+                                "max_internal_steps %ld exceeds this daemon's limit %u "
+                                "(--max-internal-steps)",
+                                opts->max_internal_steps, svc->cfg.max_internal_steps);
     uint32_t id = lugre_registry_take_id(svc->reg);
     if (id == 0)
         return lugre_reply_fail(call->rb, LUGRE_ELIMIT, NULL, "session ids are exhausted");

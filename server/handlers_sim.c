@@ -153,7 +153,14 @@ int h_step(lugre_service *svc, lugre_call *call)
     char err[256];
     uint32_t done = 0;
     int rc = LUGRE_OK;
+    double deadline = lugre_mono_ms() + svc->cfg.max_step_ms; /* no request holds the loop */
     for (; done < st->count; done++) {
+        if (done && (done & 3) == 0 && lugre_mono_ms() > deadline) {
+            rc = LUGRE_ELIMIT;
+            snprintf(err, sizeof err, "the request's time budget of %g ms ran out (--max-step-ms)",
+                     svc->cfg.max_step_ms);
+            break;
+        }
         rc = lugre_session_step(s, &out, &svc->sink, err, sizeof err);
         if (rc != LUGRE_OK)
             break;

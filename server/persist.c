@@ -1,7 +1,8 @@
 /* persist.c: see persist.h. The writer thread owns nothing but its queue: the loop hands it
- * finished file images and asks it to drain; removals are done by the caller under the same
- * mutex the writer holds while it renames, with a tombstone so that a write still in hand
- * cannot bring a removed file back. */
+ * finished file images and asks it to drain. A removal is done by the caller: it leaves a
+ * tombstone (under the mutex) and unlinks; the writer checks for a tombstone before and after
+ * each rename, so a write still in hand cannot bring a removed file back. The mutex is never
+ * held across a syscall. */
 #define _DEFAULT_SOURCE /* flock(): a lock per open file, so a second open in one process fails */
 #include <dirent.h>
 #include <errno.h>
@@ -21,7 +22,7 @@
 
 #define PATH_LEN    4096 /* any path built below */
 #define DIR_LEN     3072 /* the folders kept; checked at open */
-#define BATCH_FILES 128 /* files written before they are fsync'd and renamed together */
+#define BATCH_FILES 128  /* files written before they are fsync'd and renamed together */
 
 static const unsigned char s_magic_sess[8] = {'L', 'U', 'G', 'R', 'S', 'E', 'S', 'S'};
 static const unsigned char s_magic_ids[8] = {'L', 'U', 'G', 'R', 'N', 'X', 'I', 'D'};
@@ -172,8 +173,8 @@ int lugre_persist_encode(const lugre_persist_record *r, uint8_t **out, size_t *l
     size_t olen = strnlen(r->owner, sizeof r->owner);
     if (sodium_init() < 0)
         return LUGRE_EINTERNAL;
-    if (klen > LUGRE_PERSIST_MAX_KEY || olen > LUGRE_PERSIST_MAX_KEY || r->last_len > LUGRE_PERSIST_MAX_REPLY ||
-        r->snapshot_len > LUGRE_PERSIST_MAX_FILE / 2)
+    if (klen > LUGRE_PERSIST_MAX_KEY || olen > LUGRE_PERSIST_MAX_KEY ||
+        r->last_len > LUGRE_PERSIST_MAX_REPLY || r->snapshot_len > LUGRE_PERSIST_MAX_FILE / 2)
         return LUGRE_EINVAL;
     size_t cap = LUGRE_PERSIST_HEADER + 128 + klen + olen + r->last_len + r->snapshot_len;
     uint8_t *file = calloc(1, cap);
@@ -430,7 +431,9 @@ static void s_write_batch(lugre_persist *p, s_op *ops, size_t n)
             snprintf(tmp, sizeof tmp, "%s/%u.snap.tmp", p->sessions, ops[i].id);
             unlink(tmp);
         }
-    /* one file at a time under the mutex: a removal never waits for more than one rename */
+    /* No syscall under the mutex (a rename can wait for the journal): a removal marks the id
+     * under it first and then unlinks, so a rename that raced with it is seen afterwards
+     * here, and this thread unlinks the file it brought back. */
     for (size_t i = 0; i < n; i++) {
         if (fds[i] < 0)
             continue;
@@ -438,18 +441,26 @@ static void s_write_batch(lugre_persist *p, s_op *ops, size_t n)
         snprintf(tmp, sizeof tmp, "%s/%u.snap.tmp", p->sessions, ops[i].id);
         snprintf(dst, sizeof dst, "%s/%u.snap", p->sessions, ops[i].id);
         pthread_mutex_lock(&p->mu);
-        int gone = s_tombstoned(p, ops[i].id), rc = gone ? 0 : rename(tmp, dst);
-        if (!gone && rc == 0) {
+        int gone = s_tombstoned(p, ops[i].id);
+        pthread_mutex_unlock(&p->mu);
+        if (gone) {
+            unlink(tmp); /* destroyed meanwhile: its file must not come back */
+            continue;
+        }
+        if (rename(tmp, dst) != 0) {
+            s_fail_id(p, ops[i].id, "rename");
+            unlink(tmp);
+            continue;
+        }
+        pthread_mutex_lock(&p->mu);
+        gone = s_tombstoned(p, ops[i].id);
+        if (!gone) {
             p->st.files_written++;
             p->st.bytes_written += ops[i].len;
         }
         pthread_mutex_unlock(&p->mu);
-        if (gone) {
-            unlink(tmp); /* destroyed meanwhile: its file must not come back */
-        } else if (rc != 0) {
-            s_fail_id(p, ops[i].id, "rename");
-            unlink(tmp);
-        }
+        if (gone)
+            unlink(dst);
     }
     pthread_mutex_lock(&p->mu);
     p->st.batches++;
@@ -859,13 +870,14 @@ int lugre_persist_remove(lugre_persist *p, uint32_t id)
             free(p->q[i].data);
             p->q[i].data = NULL;
         }
+    pthread_mutex_unlock(&p->mu);
     int removed = unlink(path) == 0;
-    if (removed)
-        p->st.removed++;
-    else if (errno != ENOENT) {
+    if (!removed && errno != ENOENT) {
         LOG_ERROR(p->log, "state: unlink %s: %s", path, strerror(errno));
         rc = LUGRE_EIO;
     }
+    pthread_mutex_lock(&p->mu);
+    p->st.removed += removed;
     pthread_mutex_unlock(&p->mu);
     if (removed) /* the folder's fsync comes with the writer's next round: an empty op asks */
         (void)lugre_persist_put(p, 0, NULL, 0);

@@ -34,7 +34,7 @@
 
 #define LUGRE_PERSIST_FORMAT    1u
 #define LUGRE_PERSIST_HEADER    48u
-#define LUGRE_PERSIST_MAX_KEY   255u      /* client key bytes */
+#define LUGRE_PERSIST_MAX_KEY   255u       /* client key bytes */
 #define LUGRE_PERSIST_MAX_REPLY (1u << 20) /* cached Step reply bytes kept in a file */
 #define LUGRE_PERSIST_MAX_FILE  (4u << 20) /* larger session files are corrupt */
 
@@ -44,10 +44,10 @@ typedef struct lugre_persist_record {
     uint32_t id;
     uint64_t created_ms, last_used_ms;
     uint64_t requests, errors;
-    uint64_t next_seq;   /* trace sequence number of the next sample */
-    uint32_t dec_phase;  /* decimation phase */
-    uint32_t run;        /* lugre_run_kind */
-    uint64_t run_target; /* its target step */
+    uint64_t next_seq;                      /* trace sequence number of the next sample */
+    uint32_t dec_phase;                     /* decimation phase */
+    uint32_t run;                           /* lugre_run_kind */
+    uint64_t run_target;                    /* its target step */
     char client[LUGRE_PERSIST_MAX_KEY + 1]; /* the quota key that created it */
     char owner[LUGRE_PERSIST_MAX_KEY + 1];  /* the owner's CURVE key (Z85), "" without CURVE */
     /* the exactly-once cache: the reply of the last applied Step */

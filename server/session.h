@@ -68,8 +68,9 @@ struct lugre_session {
     uint64_t last_request_id, last_expected;
     uint8_t *last_reply;
     size_t last_len, last_cap;
-    /* persistence (checkpoint.c): 1 while it has changes not yet handed to the writer */
-    int dirty;
+    /* persistence (checkpoint.c): 1 while it has changes not yet handed to the writer; saved:
+     * 1 once a file of it was handed to the writer (a new session is written at once) */
+    int dirty, saved;
     /* the registry's list of sessions that advance outside requests */
     lugre_session *act_prev, *act_next;
     int in_active;

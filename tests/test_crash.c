@@ -74,10 +74,10 @@ static uint8_t *s_slurp(const char *path, size_t *n)
 
 /* ---- the crash test ------------------------------------------------------------------- */
 
-#define CRASH_ROUNDS   20
-#define CRASH_WORKERS  3
-#define PER_WORKER     2
-#define HISTORY        4096
+#define CRASH_ROUNDS  20
+#define CRASH_WORKERS 3
+#define PER_WORKER    2
+#define HISTORY       4096
 
 typedef struct hist {
     uint64_t step;
@@ -91,6 +91,7 @@ typedef struct tracked {
     int inflight;         /* a Step was sent and no reply came */
     uint64_t inflight_to; /* its target step index */
     uint64_t floor;       /* step index on disk read just before the kill */
+    int on_disk;          /* its file was there then: it must come back */
     hist h[HISTORY];      /* acknowledged (step, state) pairs since the last restart */
     size_t nh;
 } tracked;
@@ -105,6 +106,7 @@ typedef struct crash_ctx {
     unsigned seed;
     /* what happened, for the summary line */
     uint64_t checks, at_acked, behind_acked, inflight_applied, steps_lost, floors_nonzero;
+    uint64_t never_saved; /* created after the last checkpoint before a kill: gone */
 } crash_ctx;
 
 typedef struct worker {
@@ -168,9 +170,10 @@ static long long s_disk_step(const char *dir, uint32_t id)
 
 static void s_start_lugred(crash_ctx *c)
 {
-    char *argv[] = {(char *)s_lugred, "--rpc", "tcp://127.0.0.1:*", "--pub", "tcp://127.0.0.1:*",
-                    "--log-level", "warn", "--state-dir", c->dir, "--checkpoint-interval", "0.05",
-                    NULL};
+    char *argv[] = {
+        (char *)s_lugred, "--rpc", "tcp://127.0.0.1:*", "--pub", "tcp://127.0.0.1:*",
+        "--log-level",    "warn",  "--state-dir",       c->dir,  "--checkpoint-interval",
+        "0.05",           NULL};
     assert_int_equal(proc_daemon_start(&c->d, argv, 30), 0);
 }
 
@@ -193,6 +196,14 @@ static void s_check_restored(crash_ctx *c, lugre_client *cl, int exact)
         int rc = lugre_client_get(cl, t->id, &d);
         if (!t->alive) {
             assert_int_equal(rc, LUGRE_ENOTFOUND);
+            continue;
+        }
+        if (rc == LUGRE_ENOTFOUND && !t->on_disk) {
+            /* created just before the kill, its first file not yet on disk: gone with the
+             * crash, like any change since the last checkpoint; with no file it can never
+             * come back (checked from now on) */
+            t->alive = 0;
+            c->never_saved++;
             continue;
         }
         if (rc != LUGRE_OK)
@@ -226,6 +237,7 @@ static void s_check_restored(crash_ctx *c, lugre_client *cl, int exact)
             c->steps_lost += t->acked - k;
         }
         c->floors_nonzero += t->floor > 0;
+        t->on_disk = 1; /* it was loaded from its file */
         t->acked = k;
         t->inflight = 0;
         t->nh = 0;
@@ -273,37 +285,33 @@ static void test_crash_loop(void **state)
             lugre_client_destroy(&cl);
             break;
         }
-        /* new sessions get ids above every id ever handed out */
-        if (round == 0 || c->nt < CRASH_WORKERS * PER_WORKER) {
-            while (c->nt < CRASH_WORKERS * PER_WORKER) {
-                lugre_create_opts co;
-                lugre_create_opts_init(&co);
-                lugre_session_info info;
-                assert_int_equal(lugre_client_create(cl, &co, &info), LUGRE_OK);
-                assert_true(info.id > c->max_id);
-                c->max_id = info.id;
-                tracked *t = &c->t[c->nt++];
-                memset(t, 0, sizeof *t);
-                t->id = info.id;
-                t->alive = 1;
-            }
-        } else if (round % 5 == 4) { /* replace one: a Destroy, then a Create in its slot */
-            int i = (int)(rand_r(&c->seed) % (unsigned)c->nt);
-            if (c->t[i].alive && c->nt < 64) {
+        /* the workers' slots: a Destroy now and then (round % 5 == 4), and a new session in
+         * every slot whose session is gone; new ids are above every id ever handed out */
+        if (round % 5 == 4) {
+            int i = (int)(rand_r(&c->seed) % (unsigned)(CRASH_WORKERS * PER_WORKER));
+            if (i < c->nt && c->t[i].alive) {
                 assert_int_equal(lugre_client_destroy_session(cl, c->t[i].id), LUGRE_OK);
-                lugre_create_opts co;
-                lugre_create_opts_init(&co);
-                lugre_session_info info;
-                assert_int_equal(lugre_client_create(cl, &co, &info), LUGRE_OK);
-                assert_true(info.id > c->max_id);
-                c->max_id = info.id;
-                c->t[c->nt] = c->t[i]; /* stays tracked: it must not come back */
-                c->t[c->nt].alive = 0;
-                memset(&c->t[i], 0, sizeof c->t[i]);
-                c->t[i].id = info.id;
-                c->t[i].alive = 1;
-                c->nt++;
+                c->t[i].alive = 0;
             }
+        }
+        for (int i = 0; i < CRASH_WORKERS * PER_WORKER; i++) {
+            if (i < c->nt && c->t[i].alive)
+                continue;
+            if (i < c->nt) { /* the gone one stays tracked: it must never come back */
+                assert_true(c->nt < 64);
+                c->t[c->nt++] = c->t[i];
+            } else {
+                c->nt = i + 1;
+            }
+            lugre_create_opts co;
+            lugre_create_opts_init(&co);
+            lugre_session_info info;
+            assert_int_equal(lugre_client_create(cl, &co, &info), LUGRE_OK);
+            assert_true(info.id > c->max_id);
+            c->max_id = info.id;
+            memset(&c->t[i], 0, sizeof c->t[i]);
+            c->t[i].id = info.id;
+            c->t[i].alive = 1;
         }
         lugre_client_destroy(&cl);
         /* the workers step the first CRASH_WORKERS * PER_WORKER entries */
@@ -321,6 +329,7 @@ static void test_crash_loop(void **state)
             if (c->t[i].alive) {
                 long long f = s_disk_step(c->dir, c->t[i].id);
                 c->t[i].floor = f > 0 ? (uint64_t)f : 0;
+                c->t[i].on_disk = f >= 0;
             }
         s_kill9(c);
         c->stop = 1;
@@ -350,10 +359,12 @@ static void test_crash_loop(void **state)
     c->d.pid = 0;
     print_message("%d rounds, %llu restored sessions checked: %llu at the last acknowledged step, "
                   "%llu at the Step in flight, %llu behind it (%llu acknowledged steps after the "
-                  "last checkpoint lost), %llu with a checkpoint on disk before the kill\n",
+                  "last checkpoint lost), %llu with a checkpoint on disk before the kill, %llu "
+                  "created after the last checkpoint and gone\n",
                   CRASH_ROUNDS, (unsigned long long)c->checks, (unsigned long long)c->at_acked,
                   (unsigned long long)c->inflight_applied, (unsigned long long)c->behind_acked,
-                  (unsigned long long)c->steps_lost, (unsigned long long)c->floors_nonzero);
+                  (unsigned long long)c->steps_lost, (unsigned long long)c->floors_nonzero,
+                  (unsigned long long)c->never_saved);
 }
 
 int main(int argc, char **argv)

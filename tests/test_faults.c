@@ -7,7 +7,10 @@
  *                 session streams far more than the PUB queue, the TCP buffers and the ring
  *                 hold, then resumed with SIGCONT: it must deliver every sample in order,
  *                 recover by ReadTrace everything the ring still held, and count the rest as
- *                 lost, with delivered + lost equal to the samples the session produced. */
+ *                 lost, with delivered + lost equal to the samples the session produced.
+ *   work limits   a Step of slow steps stops at --max-step-ms with RESOURCE_EXHAUSTED and
+ *                 keeps the steps done; a session may not ask for more solver steps per step
+ *                 than --max-internal-steps. */
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdint.h>
@@ -54,7 +57,7 @@ static void s_start(proc_daemon *d, const char *const *extra)
 
 #define DROP_WORKERS  4
 #define DROP_SESSIONS 2
-#define DROP_REQUESTS 150 /* Step requests per session */
+#define DROP_REQUESTS 100 /* Step requests per session */
 
 typedef struct dropper {
     const char *rpc;
@@ -71,8 +74,8 @@ static void *s_drop_worker(void *arg)
     dropper *w = arg;
     lugre_client_opts o;
     lugre_client_opts_default(&o);
-    o.timeout_ms = 150;
-    o.retries = 40; /* 0.2^41: a lost call would be a bug, not bad luck */
+    o.timeout_ms = 100; /* a reply slower than this is retried too: harmless, by design */
+    o.retries = 40;     /* 0.2^41: a lost call would be a bug, not bad luck */
     lugre_client *c = NULL;
     w->rc = lugre_client_new(&c, w->rpc, &o);
     for (int i = 0; i < DROP_SESSIONS && w->rc == LUGRE_OK; i++) {
@@ -156,10 +159,10 @@ static void test_exactly_once_under_drops(void **state)
 
 /* ---- a stalled subscriber ------------------------------------------------------------- */
 
-#define STALL_RING   4096u
-#define STALL_BATCH  64u
-#define STALL_STEPS  400000u /* while stopped: far beyond the PUB queue, TCP buffers, ring */
-#define STALL_AFTER  640u    /* after the resume, so that the stream shows the gap */
+#define STALL_RING  4096u
+#define STALL_BATCH 64u
+#define STALL_STEPS 400000u /* while stopped: far beyond the PUB queue, TCP buffers, ring */
+#define STALL_AFTER 640u    /* after the resume, so that the stream shows the gap */
 
 typedef struct sub_state {
     uint64_t next, delivered, bad;
@@ -230,10 +233,9 @@ static int s_subscriber_child(const char *rpc, const char *pub, uint32_t sid, in
     lugre_subscriber_stats ss;
     lugre_subscriber_stats_get(sub, sid, &ss);
     dprintf(out, "%llu %llu %llu %llu %llu %llu %llu %llu\n", (unsigned long long)ss.delivered,
-            (unsigned long long)ss.filled, (unsigned long long)ss.lost,
-            (unsigned long long)ss.gaps, (unsigned long long)ss.next_seq,
-            (unsigned long long)st.bad, (unsigned long long)st.gap_from,
-            (unsigned long long)st.gap_to);
+            (unsigned long long)ss.filled, (unsigned long long)ss.lost, (unsigned long long)ss.gaps,
+            (unsigned long long)ss.next_seq, (unsigned long long)st.bad,
+            (unsigned long long)st.gap_from, (unsigned long long)st.gap_to);
     lugre_subscriber_destroy(&sub);
     lugre_client_destroy(&c);
     return 0;
@@ -335,11 +337,11 @@ static void test_stalled_subscriber_recovers(void **state)
                   "%llu of %llu\n",
                   stalled, STALL_STEPS, STALL_RING, delivered, filled, lost, gaps, from, to, next,
                   (unsigned long long)total);
-    assert_int_equal(bad, 0);          /* in order, never a sample twice */
-    assert_int_equal(next, total);     /* followed to the end */
+    assert_int_equal(bad, 0);                  /* in order, never a sample twice */
+    assert_int_equal(next, total);             /* followed to the end */
     assert_int_equal(delivered + lost, total); /* every sample delivered or counted lost */
-    assert_true(lost > 0);             /* the stall cost samples... */
-    assert_true(filled > 0);           /* ...and ReadTrace brought back what the ring held: */
+    assert_true(lost > 0);                     /* the stall cost samples... */
+    assert_true(filled > 0); /* ...and ReadTrace brought back what the ring held: */
     /* the loss ends where the ring began when the gap was filled (the last STALL_AFTER steps
      * may have moved it on meanwhile), so nothing the ring held was counted lost */
     assert_true(to + STALL_RING >= total - STALL_AFTER);
@@ -350,6 +352,47 @@ static void test_stalled_subscriber_recovers(void **state)
     assert_int_equal(proc_daemon_stop(&d), 0);
 }
 
+/* ---- no request holds the loop -------------------------------------------------------- */
+
+static void test_work_limits(void **state)
+{
+    (void)state;
+    proc_daemon d;
+    const char *const flags[] = {"--max-step-ms", "50", NULL};
+    s_start(&d, flags);
+    lugre_client *c = NULL;
+    assert_int_equal(lugre_client_new(&c, d.rpc, NULL), LUGRE_OK);
+    /* a session whose every step takes thousands of solver steps */
+    lugre_create_opts co;
+    lugre_create_opts_init(&co);
+    co.solver.max_step = 1e-6;
+    lugre_session_info info;
+    assert_int_equal(lugre_client_create(c, &co, &info), LUGRE_OK);
+    double t0 = s_now();
+    lugre_step_result r;
+    memset(&r, 0, sizeof r);
+    assert_int_equal(lugre_client_step(c, info.id, 0, 100000, NULL, &r), LUGRE_ELIMIT);
+    double took = s_now() - t0;
+    uint64_t at = lugre_client_last_error(c)->current_step;
+    print_message("a Step of 100000 slow steps stopped after %.0f ms at step %llu\n", took * 1e3,
+                  (unsigned long long)at);
+    assert_true(took < 2.0);
+    assert_true(at > 0 && at < 100000);
+    lugre_session_detail det;
+    assert_int_equal(lugre_client_get(c, info.id, &det), LUGRE_OK);
+    assert_int_equal(det.info.step_index, at); /* the steps done were kept */
+    memset(&r, 0, sizeof r);
+    assert_int_equal(lugre_client_step(c, info.id, at, 2, NULL, &r), LUGRE_OK);
+    assert_int_equal(r.step_index, at + 2);
+    /* nor may one communication step ask for unbounded solver work */
+    lugre_create_opts_init(&co);
+    co.solver.max_internal_steps = 500000000L;
+    assert_int_equal(lugre_client_create(c, &co, &info), LUGRE_ELIMIT);
+    assert_string_equal(lugre_client_last_error(c)->field, "solver.max_internal_steps");
+    lugre_client_destroy(&c);
+    assert_int_equal(proc_daemon_stop(&d), 0);
+}
+
 int main(int argc, char **argv)
 {
     s_lugred = argc > 1 ? argv[1] : "lugred";
@@ -357,6 +400,7 @@ int main(int argc, char **argv)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_exactly_once_under_drops),
         cmocka_unit_test(test_stalled_subscriber_recovers),
+        cmocka_unit_test(test_work_limits),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -451,16 +451,20 @@ static void test_checkpoint_writes_changed_only(void **state)
     lugre_checkpoint_stats st;
     char dir[512];
     snprintf(dir, sizeof dir, "%s/sessions", w.dir);
-    /* the timer writes the four new sessions within a few intervals */
+    /* new sessions go to the writer at once, without waiting for a checkpoint */
     for (int i = 0; i < 400 && s_count_files(dir, ".snap") < 4; i++) {
-        lugre_service_tick(w.svc, 5, 10);
         struct timespec ts = {0, 5000000};
         nanosleep(&ts, NULL);
     }
     assert_int_equal(s_count_files(dir, ".snap"), 4);
+    for (int i = 0; i < 40; i++) { /* a few intervals: nothing changed, nothing written */
+        lugre_service_tick(w.svc, 5, 10);
+        struct timespec ts = {0, 5000000};
+        nanosleep(&ts, NULL);
+    }
     lugre_checkpoint_stats_get(w.svc->ckpt, &st);
     uint64_t written = st.sessions_written;
-    assert_int_equal(written, 4);
+    assert_int_equal(written, 0);
     /* one changes: only that one is written again */
     assert_int_equal(s_step(&w, ids[2], 1, 0, 10), 10);
     for (int i = 0; i < 400; i++) {
@@ -519,8 +523,8 @@ static uint8_t *s_file_for(const lugre_sim_saved *sv, const lugre_snapshot_meta 
     uint8_t *blob;
     size_t blen;
     assert_int_equal(lugre_snapshot_encode(sv, &m, &blob, &blen), LUGRE_OK);
-    lugre_persist_record r = {.id = id, .created_ms = 1, .last_used_ms = 2,
-                              .snapshot = blob, .snapshot_len = blen};
+    lugre_persist_record r = {
+        .id = id, .created_ms = 1, .last_used_ms = 2, .snapshot = blob, .snapshot_len = blen};
     snprintf(r.client, sizeof r.client, "k");
     uint8_t *file;
     assert_int_equal(lugre_persist_encode(&r, &file, len), LUGRE_OK);

@@ -51,6 +51,11 @@ typedef struct lugre_server_config {
      * a clean stop, and restored at start; "" keeps nothing. */
     char state_dir[256];
     double checkpoint_interval_s; /* default 10 */
+    /* The work one request may make the loop do (robust stepping): a Step stops after
+     * max_step_ms (RESOURCE_EXHAUSTED, the steps done are kept), and no session may ask for
+     * more than max_internal_steps solver steps per communication step. */
+    double max_step_ms;          /* default 1000 */
+    uint32_t max_internal_steps; /* default 1000000 */
     /* Test-only fault injection: drop (never send) this fraction of replies, and delay
      * replies by this many milliseconds. Both 0 in production. */
     double fault_drop_replies;
