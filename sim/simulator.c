@@ -73,9 +73,8 @@ static double s_rk4_gain(double zr, double zi)
 /* Largest h (by bisection on the exact stability function) for which every decaying mode
  * of the linearisation at y is damped by RK4. Growing modes (Re > 0) are physics, not
  * instability of the method, and are left out. */
-static double s_rk4_hmax(const lugre_sim *s, const double *y, const lugre_complex *ev)
+static double s_rk4_hmax(const lugre_complex *ev)
 {
-    (void)y;
     double hmax = INFINITY;
     for (int i = 0; i < LUGRE_NSTATE; i++) {
         double mag = hypot(ev[i].re, ev[i].im);
@@ -92,7 +91,6 @@ static double s_rk4_hmax(const lugre_sim *s, const double *y, const lugre_comple
         if (lo < hmax)
             hmax = lo;
     }
-    (void)s;
     return hmax;
 }
 
@@ -111,7 +109,7 @@ static int s_check(double t, double h, const double *y, void *ctx)
             s->unstable = 1;
             s->unstable_t = t;
             s->unstable_h = h;
-            s->unstable_hmax = s_rk4_hmax(s, y, ev);
+            s->unstable_hmax = s_rk4_hmax(ev);
             return 1;
         }
     }
@@ -239,7 +237,7 @@ static void s_event(lugre_sim *s, lugre_step_out *out, double t, const double *y
     }
 }
 
-static int s_fail_step(lugre_sim *s, const lugre_sim_saved *before, int rc, double t, char *err,
+static int s_fail_step(lugre_sim *s, const lugre_sim_saved *before, int rc, char *err,
                        size_t errlen)
 {
     if (rc == LUGRE_EUNSTABLE && s->unstable)
@@ -248,7 +246,6 @@ static int s_fail_step(lugre_sim *s, const lugre_sim_saved *before, int rc, doub
                  "friction mode, whose limit shrinks as |v| grows: take a step well below it) "
                  "or use an implicit method (bdf, dirk)",
                  s->unstable_h, s->unstable_hmax, s->unstable_t);
-    (void)t;
     s->d = *before;
     s->unstable = 0;
     s_apply_params(s);
@@ -281,7 +278,7 @@ int lugre_sim_step(lugre_sim *s, lugre_step_out *out, char *err, size_t errlen)
     if (restart) {
         int rc = lugre_integ_reinit(s->it, s->d.t, s->d.y, err, errlen);
         if (rc != LUGRE_OK)
-            return s_fail_step(s, &before, rc, s->d.t, err, errlen);
+            return s_fail_step(s, &before, rc, err, errlen);
     }
     out->n_events = 0;
     out->events_dropped = 0;
@@ -291,12 +288,12 @@ int lugre_sim_step(lugre_sim *s, lugre_step_out *out, char *err, size_t errlen)
         int roots[NROOTS] = {0};
         int rc = lugre_integ_advance(s->it, tout, &t, s->d.y, roots, err, errlen);
         if (rc < 0)
-            return s_fail_step(s, &before, rc, t, err, errlen);
+            return s_fail_step(s, &before, rc, err, errlen);
         if (rc == 0)
             break;
         if (stops >= MAX_ROOT_STOPS) {
             snprintf(err, errlen, "more than %d stick/slip events in one step", MAX_ROOT_STOPS);
-            return s_fail_step(s, &before, LUGRE_ESOLVER, t, err, errlen);
+            return s_fail_step(s, &before, LUGRE_ESOLVER, err, errlen);
         }
         for (int i = 0; i < NROOTS; i++)
             if (roots[i])

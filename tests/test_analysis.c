@@ -14,6 +14,7 @@
 #include <string.h>
 
 #include "lugre/sim.h"
+#include "ref_params.h"
 
 #define assert_close(a, b, tol)                                                                    \
     do {                                                                                           \
@@ -36,56 +37,25 @@
 
 typedef double complex cplx;
 
-static lugre_params paper(lugre_law_id law)
-{
-    lugre_params p;
-    memset(&p, 0, sizeof p);
-    p.law = law;
-    p.m = 1.0;
-    p.k = 2.0;
-    p.sigma0 = 2900.0;
-    p.sigma1 = 107.0;
-    p.sigma2 = 0.0;
-    p.Fc = 2.94;
-    p.Fs = 5.88;
-    p.vs = 0.1;
-    p.alpha = 1.0;
-    p.v_reg = 1e-3;
-    return p;
-}
-
-static lugre_params canudas(lugre_law_id law)
-{
-    lugre_params p = paper(law);
-    p.sigma0 = 1e5;
-    p.sigma1 = sqrt(1e5);
-    p.sigma2 = 0.4;
-    p.Fc = 1.0;
-    p.Fs = 1.5;
-    p.vs = 0.001;
-    p.alpha = 2.0;
-    return p;
-}
-
 static lugre_params param_set(int which, lugre_law_id law)
 {
     lugre_params p;
     switch (which) {
     case 0:
-        p = paper(law);
+        p = ref_paper(law);
         break;
     case 1:
-        p = canudas(law);
+        p = ref_canudas(law);
         break;
     case 2:
-        p = paper(law);
+        p = ref_paper(law);
         p.sigma2 = 0.5;
         p.vd = 0.2;
         p.alpha = 0.5;
         p.m = 2.5;
         break;
     default:
-        p = canudas(law);
+        p = ref_canudas(law);
         p.k = 8.0;
         p.m = 0.3;
         p.vd = 0.003;
@@ -304,7 +274,7 @@ static void test_charpoly_origin_closed_form(void **state)
         }
     }
     /* the paper's numbers: s^3 + 107 s^2 + 2902 s */
-    lugre_params p = paper(LUGRE_LAW_LUGRE);
+    lugre_params p = ref_paper(LUGRE_LAW_LUGRE);
     double c[4];
     lugre_charpoly_origin(&p, c);
     assert_rel(c[1], 107.0, 1e-15);
@@ -538,7 +508,7 @@ static void test_eigenvalues_are_roots(void **state)
 static void test_critical_damping(void **state)
 {
     (void)state;
-    lugre_params p = paper(LUGRE_LAW_LUGRE);
+    lugre_params p = ref_paper(LUGRE_LAW_LUGRE);
     assert_rel(lugre_critical_damping(&p), 2.8284271247461903, 1e-15);
     p.m = 4;
     p.k = 9;

@@ -12,6 +12,7 @@
 #include <string.h>
 
 #include "lugre/sim.h"
+#include "ref_params.h"
 
 #define assert_close(a, b, tol)                                                                    \
     do {                                                                                           \
@@ -23,41 +24,6 @@
         }                                                                                          \
     } while (0)
 #define assert_rel(a, b, rtol) assert_close(a, b, (rtol)*fabs(b))
-
-/* The paper's Figure 4 parameters, written out by hand. */
-static lugre_params paper(void)
-{
-    lugre_params p;
-    memset(&p, 0, sizeof p);
-    p.law = LUGRE_LAW_LUGRE;
-    p.m = 1.0;
-    p.k = 2.0;
-    p.sigma0 = 2900.0;
-    p.sigma1 = 107.0;
-    p.sigma2 = 0.0;
-    p.Fc = 2.94;
-    p.Fs = 5.88;
-    p.vs = 0.1;
-    p.alpha = 1.0;
-    p.vd = 0.0;
-    p.v_stick = 0.0;
-    p.v_reg = 1e-3;
-    return p;
-}
-
-/* Canudas de Wit et al. (1995). */
-static lugre_params canudas(void)
-{
-    lugre_params p = paper();
-    p.sigma0 = 1e5;
-    p.sigma1 = sqrt(1e5);
-    p.sigma2 = 0.4;
-    p.Fc = 1.0;
-    p.Fs = 1.5;
-    p.vs = 0.001;
-    p.alpha = 2.0;
-    return p;
-}
 
 static lugre_friction_eval eval(lugre_law_id law, const lugre_params *p, double v, double z)
 {
@@ -82,7 +48,7 @@ static double g_ref(const lugre_params *p, double v)
 static void test_g_hand_values(void **state)
 {
     (void)state;
-    lugre_params p = paper();
+    lugre_params p = ref_paper(LUGRE_LAW_LUGRE);
     assert_rel(lugre_g(&p, 0.1), 2.94 + 2.94 * exp(-1.0), 1e-14);
     assert_rel(lugre_g(&p, 0.1), 4.02156555704404, 1e-13);
     assert_rel(lugre_g(&p, 0.05), 4.723200139555142, 1e-13); /* 2.94 (1 + e^-0.5) */
@@ -102,7 +68,7 @@ static void test_g_limits(void **state)
     (void)state;
     const double alphas[] = {0.5, 1.0, 2.0, 3.0};
     for (int c = 0; c < 2; c++) {
-        lugre_params p = c ? canudas() : paper();
+        lugre_params p = c ? ref_canudas(LUGRE_LAW_LUGRE) : ref_paper(LUGRE_LAW_LUGRE);
         for (size_t a = 0; a < sizeof alphas / sizeof alphas[0]; a++) {
             p.alpha = alphas[a];
             assert_close(lugre_g(&p, 0.0), p.Fs, 0.0);
@@ -130,7 +96,7 @@ static void test_lugre_fss_hand_values(void **state)
 {
     (void)state;
     const lugre_law_ops *law = lugre_law(LUGRE_LAW_LUGRE);
-    lugre_params p = paper();
+    lugre_params p = ref_paper(LUGRE_LAW_LUGRE);
     assert_rel(law->fss(&p, 0.1), 4.02156555704404, 1e-13);
     assert_rel(law->fss(&p, -0.1), -4.02156555704404, 1e-13);
     assert_rel(law->fss(&p, 0.05), 4.723200139555142, 1e-13);
@@ -156,7 +122,7 @@ static void test_lugre_steady_state(void **state)
         for (size_t a = 0; a < 3; a++)
             for (size_t d = 0; d < 2; d++)
                 for (size_t i = 0; i < sizeof vs_ / sizeof vs_[0]; i++) {
-                    lugre_params p = c ? canudas() : paper();
+                    lugre_params p = c ? ref_canudas(LUGRE_LAW_LUGRE) : ref_paper(LUGRE_LAW_LUGRE);
                     p.alpha = alphas[a];
                     p.vd = vds[d];
                     p.sigma2 = 0.3;
@@ -181,7 +147,7 @@ static void test_lugre_eval_hand_value(void **state)
     (void)state;
     /* g = 2.94 (1 + e^-1) = 4.02156555704404, h = 290 / g = 72.1112203410549,
      * z' = 0.1 - h 1e-3 = 0.027888779658945, F = 2.9 + 107 z' + 0.05 = 5.934099423507125 */
-    lugre_params p = paper();
+    lugre_params p = ref_paper(LUGRE_LAW_LUGRE);
     p.sigma2 = 0.5;
     lugre_friction_eval e = eval(LUGRE_LAW_LUGRE, &p, 0.1, 1e-3);
     assert_rel(e.zdot, 0.027888779658945095, 1e-12);
@@ -199,7 +165,7 @@ static void test_sigma1_velocity_dependent(void **state)
     const double pts[][2] = {{0.1, 1e-3}, {-0.25, -2e-3}, {0.6, 5e-4}, {-1.5, 1.9e-3}, {0.03, 0}};
     for (int vdcase = 0; vdcase < 3; vdcase++)
         for (size_t i = 0; i < sizeof pts / sizeof pts[0]; i++) {
-            lugre_params p = paper();
+            lugre_params p = ref_paper(LUGRE_LAW_LUGRE);
             p.sigma2 = 0.2;
             p.vd = vdcase == 0 ? 0.0 : vdcase == 1 ? 0.3 : 1e-3;
             double v = pts[i][0], z = pts[i][1];
@@ -218,7 +184,7 @@ static void test_dahl_law(void **state)
 {
     (void)state;
     const lugre_law_ops *law = lugre_law(LUGRE_LAW_DAHL);
-    lugre_params p = paper();
+    lugre_params p = ref_paper(LUGRE_LAW_LUGRE);
     p.law = LUGRE_LAW_DAHL;
     p.sigma2 = 0.5;
     assert_rel(law->fss(&p, 0.1), 2.94 + 0.05, 1e-14);
@@ -256,7 +222,7 @@ static void test_static_law(void **state)
     (void)state;
     const lugre_law_ops *law = lugre_law(LUGRE_LAW_STATIC);
     for (int c = 0; c < 2; c++) {
-        lugre_params p = c ? canudas() : paper();
+        lugre_params p = c ? ref_canudas(LUGRE_LAW_LUGRE) : ref_paper(LUGRE_LAW_LUGRE);
         p.law = LUGRE_LAW_STATIC;
         p.sigma2 = 0.5;
         p.v_reg = c ? 1e-5 : 1e-3;
@@ -376,7 +342,7 @@ static void test_lugre_partials_fd(void **state)
     for (int c = 0; c < 2; c++)
         for (size_t a = 0; a < 3; a++)
             for (size_t d = 0; d < 3; d++) {
-                lugre_params p = c ? canudas() : paper();
+                lugre_params p = c ? ref_canudas(LUGRE_LAW_LUGRE) : ref_paper(LUGRE_LAW_LUGRE);
                 p.alpha = alphas[a];
                 p.vd = vd_rel[d] * p.vs;
                 p.sigma2 = c ? 0.4 : 0.25;
@@ -394,7 +360,7 @@ static void test_dahl_static_partials_fd(void **state)
     const double zr[] = {-1.0, -0.3, 0.0, 0.5, 1.2};
     for (int c = 0; c < 2; c++)
         for (int vd = 0; vd < 2; vd++) {
-            lugre_params p = c ? canudas() : paper();
+            lugre_params p = c ? ref_canudas(LUGRE_LAW_LUGRE) : ref_paper(LUGRE_LAW_LUGRE);
             p.vd = vd ? 2.0 * p.vs : 0.0;
             p.sigma2 = 0.3;
             p.law = LUGRE_LAW_DAHL;
@@ -431,7 +397,7 @@ static void test_zero_velocity(void **state)
     for (int c = 0; c < 2; c++)
         for (size_t a = 0; a < 3; a++)
             for (int vd = 0; vd < 2; vd++) {
-                lugre_params p = c ? canudas() : paper();
+                lugre_params p = c ? ref_canudas(LUGRE_LAW_LUGRE) : ref_paper(LUGRE_LAW_LUGRE);
                 p.alpha = alphas[a];
                 p.vd = vd ? p.vs : 0.0;
                 p.sigma2 = 0.3;

@@ -12,6 +12,7 @@
 #include <string.h>
 
 #include "lugre/sim.h"
+#include "ref_params.h"
 
 #define assert_close(a, b, tol)                                                                    \
     do {                                                                                           \
@@ -24,58 +25,25 @@
     } while (0)
 #define assert_rel(a, b, rtol) assert_close(a, b, (rtol)*fabs(b))
 
-static lugre_params paper(lugre_law_id law)
-{
-    lugre_params p;
-    memset(&p, 0, sizeof p);
-    p.law = law;
-    p.m = 1.0;
-    p.k = 2.0;
-    p.sigma0 = 2900.0;
-    p.sigma1 = 107.0;
-    p.sigma2 = 0.0;
-    p.Fc = 2.94;
-    p.Fs = 5.88;
-    p.vs = 0.1;
-    p.alpha = 1.0;
-    p.vd = 0.0;
-    p.v_reg = 1e-3;
-    return p;
-}
-
-static lugre_params canudas(lugre_law_id law)
-{
-    lugre_params p = paper(law);
-    p.sigma0 = 1e5;
-    p.sigma1 = sqrt(1e5);
-    p.sigma2 = 0.4;
-    p.Fc = 1.0;
-    p.Fs = 1.5;
-    p.vs = 0.001;
-    p.alpha = 2.0;
-    return p;
-}
-
-/* Parameter sets: paper and canudas1995, plus variants (vd > 0, heavier mass, sigma2 > 0). */
 static lugre_params param_set(int which, lugre_law_id law)
 {
     lugre_params p;
     switch (which) {
     case 0:
-        p = paper(law);
+        p = ref_paper(law);
         break;
     case 1:
-        p = canudas(law);
+        p = ref_canudas(law);
         break;
     case 2:
-        p = paper(law);
+        p = ref_paper(law);
         p.vd = 0.25;
         p.sigma2 = 0.5;
         p.m = 3.5;
         p.alpha = 0.5;
         break;
     default:
-        p = canudas(law);
+        p = ref_canudas(law);
         p.vd = 0.004;
         p.k = 8.0;
         p.m = 0.25;
@@ -173,7 +141,7 @@ static void test_rhs_hand_value(void **state)
     (void)state;
     /* z' = 0.1 - 290/(2.94 (1 + e^-1)) 1e-3 = 0.027888779658945, F = 2.9 + 107 z' = 5.884099423507,
      * v' = (6 - F + 0.5)/1 = 0.615900576492875 */
-    lugre_params p = paper(LUGRE_LAW_LUGRE);
+    lugre_params p = ref_paper(LUGRE_LAW_LUGRE);
     lugre_inputs in = {.vp = 2.0, .u = 0.5};
     double y[LUGRE_NSTATE] = {
         [LUGRE_IX] = 7.0, [LUGRE_IL] = 3.0, [LUGRE_IV] = 0.1, [LUGRE_IZ] = 1e-3};
