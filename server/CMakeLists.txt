@@ -17,6 +17,7 @@ add_library(lugre_server STATIC
   persist.c
   checkpoint.c
   security.c
+  handshake_log.c
   server.c)
 target_include_directories(lugre_server
   PUBLIC ${PROJECT_SOURCE_DIR}/include

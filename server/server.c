@@ -4,7 +4,8 @@
  * one slice of simulation (run_slice_ms in all) and sleeps in zmq_poll until the next request
  * or timer, never longer than 100 ms so a stop is noticed promptly. With CURVE the same loop
  * answers the ZAP requests of both sockets' handshakes first (security.c), and rereads the
- * allowlist when lugre_server_reload_keys() (SIGHUP) asked for it.
+ * allowlist when lugre_server_reload_keys() (SIGHUP) asked for it, and logs the handshakes
+ * libzmq refuses without asking ZAP (handshake_log.c: socket monitors read in this loop).
  *
  * Frames: a REQ request arrives as [routing id][empty][Request]; a DEALER may omit the empty
  * delimiter. Anything else (no request frame, several) gets an INVALID_ARGUMENT reply on the
@@ -23,6 +24,7 @@
 #include "codec.h"
 #include "config.h"
 #include "dispatch.h"
+#include "handshake_log.h"
 #include "log.h"
 #include "lugre/server.h"
 #include "security.h"
@@ -58,6 +60,8 @@ struct lugre_server {
     uint64_t rng;        /* reply-drop draw (test only) */
     s_delayed *delayed;
     size_t n_delayed, cap_delayed;
+    /* the handshakes libzmq refuses, logged (with CURVE; NULL without) */
+    lugre_handshake_log *hlog;
 };
 
 static void s_free(void *data, void *hint)
@@ -295,8 +299,12 @@ int lugre_server_new(lugre_server **out, const lugre_server_config *c, void *zmq
     s->pub = zmq_socket(s->ctx, ZMQ_PUB);
     if (!s->router || !s->pub)
         return s_fail(s, LUGRE_EIO, err, errlen, "zmq_socket", "");
-    if (s->sec && ((rc = lugre_security_apply(s->sec, s->router, err, errlen)) != LUGRE_OK ||
-                   (rc = lugre_security_apply(s->sec, s->pub, err, errlen)) != LUGRE_OK)) {
+    if (s->sec &&
+        ((rc = lugre_security_apply(s->sec, s->router, err, errlen)) != LUGRE_OK ||
+         (rc = lugre_security_apply(s->sec, s->pub, err, errlen)) != LUGRE_OK ||
+         (rc = lugre_handshake_log_new(&s->hlog, s->ctx, &s->log, err, errlen)) != LUGRE_OK ||
+         (rc = lugre_handshake_log_watch(s->hlog, s->router, "ROUTER", err, errlen)) != LUGRE_OK ||
+         (rc = lugre_handshake_log_watch(s->hlog, s->pub, "PUB", err, errlen)) != LUGRE_OK)) {
         lugre_server_destroy(&s);
         return rc;
     }
@@ -329,6 +337,7 @@ void lugre_server_destroy(lugre_server **sp)
     lugre_server *s = *sp;
     if (s->router)
         s_flush_delayed(s, 1);
+    lugre_handshake_log_destroy(&s->hlog); /* stops the monitors, before the sockets close */
     if (s->router)
         zmq_close(s->router);
     if (s->pub)
@@ -354,15 +363,19 @@ int lugre_server_poll_once(lugre_server *s, int timeout_ms)
         wait = 0;
     if (atomic_exchange(&s->reload, 0))
         (void)lugre_security_reload(s->sec); /* logs what it did; keeps the old list on error */
-    zmq_pollitem_t items[] = {{.socket = s->router, .events = ZMQ_POLLIN},
-                              {.socket = lugre_security_zap_socket(s->sec), .events = ZMQ_POLLIN}};
-    int rc = zmq_poll(items, s->sec ? 2 : 1, wait);
+    zmq_pollitem_t items[2 + HANDSHAKE_WATCH_MAX] = {
+        {.socket = s->router, .events = ZMQ_POLLIN},
+        {.socket = lugre_security_zap_socket(s->sec), .events = ZMQ_POLLIN}};
+    int n_items = s->sec ? 2 : 1;
+    n_items += lugre_handshake_log_poll_items(s->hlog, items + n_items, HANDSHAKE_WATCH_MAX);
+    int rc = zmq_poll(items, n_items, wait);
     if (rc < 0 && zmq_errno() != EINTR) {
         LOG_ERROR(&s->log, "zmq_poll: %s", zmq_strerror(zmq_errno()));
         return LUGRE_EIO;
     }
     if (rc > 0 && s->sec) /* handshakes wait on these: answer them first */
         lugre_security_handle_zap(s->sec, MAX_PER_TURN);
+    lugre_handshake_log_handle(s->hlog, 4 * MAX_PER_TURN); /* also its summary line, each turn */
     if (rc > 0)
         for (int i = 0; i < MAX_PER_TURN && !atomic_load(&s->stop) && s_handle_one(s); i++)
             ;

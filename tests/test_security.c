@@ -6,6 +6,10 @@
  *   all refused: no reply within a short timeout (the TCP connection is accepted, the CURVE
  *   handshake fails, so the REQ socket never gets an answer), and the daemon's request
  *   counter shows that nothing reached dispatch; the unknown key's client sees the ZAP 400;
+ * - the refusals libzmq makes without asking ZAP (a plaintext client on the ROUTER and on the
+ *   PUB socket, a wrong server key) each get a WARN line with the socket, the event and its
+ *   reason and a running count; a refused key stays one WARN line (the ZAP handler's); a flood
+ *   of bad handshakes is held to a few lines a second plus a count of the rest;
  * - a monitor key gets PERMISSION_DENIED on Step, Configure, Destroy (and Create) but can
  *   Get, List, ReadTrace and subscribe; a subscriber without keys receives nothing;
  * - another controller's private session is refused, a shared one allowed;
@@ -277,6 +281,13 @@ static int s_admitted(const char *name)
     return p.replied;
 }
 
+/* The log's size now: what a test reads after it is what happened since. */
+static long s_log_size(void)
+{
+    struct stat st;
+    return stat(s_f.log, &st) == 0 ? (long)st.st_size : 0;
+}
+
 static char *s_read_log(void)
 {
     FILE *f = fopen(s_f.log, "r");
@@ -286,6 +297,93 @@ static char *s_read_log(void)
     buf[n] = '\0';
     fclose(f);
     return buf;
+}
+
+/* The log from byte `from` on. */
+static char *s_read_log_from(long from)
+{
+    char *all = s_read_log();
+    size_t n = strlen(all);
+    if (from > 0 && (size_t)from <= n)
+        memmove(all, all + from, n - (size_t)from + 1);
+    return all;
+}
+
+/* The first WARN line of text holding a and b (b may be NULL), copied into line; 0: none. */
+static int s_warn_line(const char *text, const char *a, const char *b, char *line, size_t len)
+{
+    for (const char *p = text; *p;) {
+        const char *end = strchr(p, '\n');
+        size_t n = end ? (size_t)(end - p) : strlen(p);
+        char buf[2048];
+        size_t k = n < sizeof buf - 1 ? n : sizeof buf - 1;
+        memcpy(buf, p, k);
+        buf[k] = '\0';
+        if (strstr(buf, " lugred warn ") && strstr(buf, a) && (!b || strstr(buf, b))) {
+            if (line)
+                snprintf(line, len, "%s", buf);
+            return 1;
+        }
+        p += n + (end != NULL);
+    }
+    return 0;
+}
+
+/* A SUB without keys on the daemon's stream for wait_ms: 1 if anything arrived. */
+static int s_plain_subscriber(int wait_ms)
+{
+    void *ctx = zmq_ctx_new();
+    void *sub = zmq_socket(ctx, ZMQ_SUB);
+    int linger = 0;
+    zmq_setsockopt(sub, ZMQ_LINGER, &linger, sizeof linger);
+    zmq_setsockopt(sub, ZMQ_SUBSCRIBE, "", 0);
+    assert_int_equal(zmq_connect(sub, s_f.d.pub), 0);
+    zmq_pollitem_t it = {.socket = sub, .events = ZMQ_POLLIN};
+    int got = zmq_poll(&it, 1, wait_ms) > 0;
+    zmq_close(sub);
+    zmq_ctx_term(ctx);
+    return got;
+}
+
+/* Makes refused handshakes (`what`: 0 plaintext on the ROUTER, 1 wrong server key, 2 plaintext
+ * on the PUB), each refused, until the log since `from` has a WARN line with a and b, within
+ * a generous deadline (libzmq retries on its own schedule; the daemon may be slow). */
+static int s_refused_until_logged(int what, long from, const char *a, const char *b, char *line,
+                                  size_t len)
+{
+    char apub[41], asec[41], epub[41], esec[41];
+    s_read_keys("alice", apub, asec);
+    s_read_keys("eve", epub, esec);
+    double end = now_s() + 60.0;
+    while (now_s() < end) {
+        if (what == 2) {
+            assert_false(s_plain_subscriber(300));
+        } else {
+            probe p = what == 0 ? s_probe("plaintext", 0, NULL, NULL, NULL, 300)
+                                : s_probe("wrong server key", 0, epub, apub, asec, 300);
+            assert_false(p.replied);
+            assert_false(p.succeeded);
+        }
+        for (int i = 0; i < 20; i++) { /* up to 2 s for the line of this try */
+            char *log = s_read_log_from(from);
+            int found = s_warn_line(log, a, b, line, len);
+            free(log);
+            if (found)
+                return 1;
+            sleep_ms(100);
+        }
+    }
+    return 0;
+}
+
+/* The running count at the end of a refusal line ("; N refused so far"); 0 if none. */
+static unsigned long long s_refused_count(const char *line)
+{
+    const char *last = NULL;
+    for (const char *q = strstr(line, "; "); q; q = strstr(q + 2, "; "))
+        last = q;
+    unsigned long long n = 0;
+    return last && sscanf(last, "; %llu refused so far", &n) == 1 ? n : 0;
 }
 
 /* ---- setup ------------------------------------------------------------------------------ */
@@ -408,6 +506,132 @@ static void test_refused(void **state)
     lugre_client_destroy(&c);
     /* none of it reached dispatch: only the two Stats of s_requests_served() */
     assert_int_equal(s_requests_served(), before + 1);
+}
+
+static void test_refusals_logged(void **state)
+{
+    (void)state;
+    long from = s_log_size();
+    char pub[41], sec[41];
+    /* an unknown key first: the ZAP handler's WARN line only (checked at the end, when the
+     * later refusals' lines show that the daemon has read its event too) */
+    s_read_keys("eve", pub, sec);
+    probe p = s_probe("unknown key", 0, s_f.server_pub, pub, sec, 10000);
+    assert_int_equal(p.auth_status, 400);
+    /* a plaintext client on the ROUTER: the mechanisms do not match */
+    char plain[2048], wrong[2048], sub[2048];
+    int ok =
+        s_refused_until_logged(0, from, "CURVE handshake refused on the ROUTER tcp://127.0.0.1:",
+                               "ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL "
+                               "ZMQ_PROTOCOL_ERROR_ZMTP_MECHANISM_MISMATCH",
+                               plain, sizeof plain);
+    /* the right client key and the wrong server key: the HELLO does not open */
+    ok = ok && s_refused_until_logged(1, from, "CURVE handshake refused on the ROUTER",
+                                      "ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL "
+                                      "ZMQ_PROTOCOL_ERROR_ZMTP_CRYPTOGRAPHIC",
+                                      wrong, sizeof wrong);
+    /* a plaintext subscriber on the PUB socket (which side of the handshake notices the
+     * mismatch first varies: MECHANISM_MISMATCH, or NO_DETAIL when the client hung up first) */
+    ok =
+        ok && s_refused_until_logged(2, from, "CURVE handshake refused on the PUB tcp://127.0.0.1:",
+                                     "ZMQ_EVENT_HANDSHAKE_FAILED_", sub, sizeof sub);
+    char *log = s_read_log_from(from);
+    if (!ok)
+        print_error("refusal lines missing; the log since the test began:\n%s\n", log);
+    assert_true(ok);
+    print_message("%s\n%s\n%s\n", plain, wrong, sub);
+    /* where from: the peer's address, or "an unknown peer" when the daemon could not be sure */
+    assert_true(strstr(plain, " from tcp://127.0.0.1:") || strstr(plain, " from an unknown peer"));
+    /* a running count: later lines count more */
+    unsigned long long n1 = s_refused_count(plain), n2 = s_refused_count(wrong),
+                       n3 = s_refused_count(sub);
+    assert_true(n1 >= 1);
+    assert_true(n2 > n1);
+    assert_true(n3 > n2);
+    /* the refused key: the ZAP handler's line, and no second WARN line for its handshake */
+    assert_true(s_warn_line(log, "ZAP: refused key", pub, NULL, 0));
+    assert_false(s_warn_line(log, "HANDSHAKE_FAILED_AUTH", NULL, NULL, 0));
+    free(log);
+    /* the daemon serves on */
+    lugre_client *c = s_client("alice", NULL, 5000, 1);
+    s_hello_ok(c);
+    lugre_client_destroy(&c);
+}
+
+/* Many plaintext connections at once: at most 10 refusal lines a second (the daemon's limit;
+ * 20 per log second allows for a line stamped just after its second), then a count. */
+static void test_refusals_rate_limited(void **state)
+{
+    (void)state;
+    enum { BATCH = 40, LIMIT = 10 };
+    long from = s_log_size();
+    void *ctx = zmq_ctx_new();
+    char *log = NULL, summary[2048] = "";
+    double end = now_s() + 60.0;
+    while (now_s() < end) {
+        void *socks[BATCH];
+        int linger = 0;
+        for (int i = 0; i < BATCH; i++) {
+            socks[i] = zmq_socket(ctx, ZMQ_REQ);
+            zmq_setsockopt(socks[i], ZMQ_LINGER, &linger, sizeof linger);
+            assert_int_equal(zmq_connect(socks[i], s_f.d.rpc), 0);
+        }
+        sleep_ms(300);
+        for (int i = 0; i < BATCH; i++)
+            zmq_close(socks[i]);
+        for (int i = 0; i < 20 && !summary[0]; i++) { /* the count comes after its second */
+            free(log);
+            log = s_read_log_from(from);
+            if (!s_warn_line(log, "CURVE handshake refusals: ", " more not logged; ", summary,
+                             sizeof summary))
+                sleep_ms(100);
+        }
+        if (summary[0])
+            break;
+    }
+    zmq_ctx_term(ctx);
+    if (!summary[0])
+        print_error("no summary line; the log since the test began:\n%s\n", log);
+    assert_true(summary[0] != '\0');
+    unsigned long long skipped = 0, total = 0;
+    const char *p = strstr(summary, "CURVE handshake refusals: ");
+    assert_int_equal(sscanf(p,
+                            "CURVE handshake refusals: %llu more not logged; %llu refused so far",
+                            &skipped, &total),
+                     2);
+    print_message("%s\n", summary);
+    assert_true(skipped >= 1);
+    assert_true(total >= skipped + LIMIT);
+    /* the lines per second of the log's time stamps ("2024-01-01T12:00:00") */
+    char second[32] = "";
+    int in_second = 0, most = 0, lines = 0;
+    for (const char *q = log; *q;) {
+        const char *eol = strchr(q, '\n');
+        size_t n = eol ? (size_t)(eol - q) : strlen(q);
+        char buf[2048];
+        size_t k = n < sizeof buf - 1 ? n : sizeof buf - 1;
+        memcpy(buf, q, k);
+        buf[k] = '\0';
+        if (strstr(buf, " lugred warn  CURVE handshake refused on the ") && k > 19) {
+            lines++;
+            if (strncmp(buf, second, 19) != 0) {
+                memcpy(second, buf, 19);
+                second[19] = '\0';
+                in_second = 0;
+            }
+            if (++in_second > most)
+                most = in_second;
+        }
+        q += n + (eol != NULL);
+    }
+    print_message("%d refusal lines, at most %d in one second of the log\n", lines, most);
+    assert_true(lines >= 1);
+    assert_true(most <= 2 * LIMIT);
+    free(log);
+    /* the daemon serves on */
+    lugre_client *c = s_client("alice", NULL, 5000, 1);
+    s_hello_ok(c);
+    lugre_client_destroy(&c);
 }
 
 static void test_monitor_reads_only(void **state)
@@ -786,6 +1010,7 @@ int main(int argc, char **argv)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_controller_key_works),
         cmocka_unit_test(test_refused),
+        cmocka_unit_test(test_refusals_logged),
         cmocka_unit_test(test_monitor_reads_only),
         cmocka_unit_test(test_ownership),
         cmocka_unit_test(test_quota_per_key),
@@ -794,6 +1019,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_bind_policy),
         cmocka_unit_test(test_keygen_files),
         cmocka_unit_test(test_cli_with_keys),
+        cmocka_unit_test(test_refusals_rate_limited),
         cmocka_unit_test(test_log_lines),
     };
     return cmocka_run_group_tests_name("security", tests, setup, teardown);

@@ -1,0 +1,53 @@
+/* handshake_log.h: a WARN line for each CURVE handshake that libzmq refuses on its own, before
+ * (or without) asking the ZAP handler: a plaintext client (the mechanisms do not match), a
+ * client with the wrong server key (its HELLO does not open), a peer that drops the connection
+ * or never finishes the handshake (docs/security.md).
+ *
+ * It watches the ROUTER and the PUB socket with zmq_socket_monitor() (v1 events: the bound
+ * endpoint, not the peer's) and reads the events from PAIR sockets that the daemon's poll loop
+ * polls, in the same thread. The peer's address comes from the fd of ZMQ_EVENT_ACCEPTED
+ * (getpeername() when the event is read) and is only printed when it is certain to be that
+ * connection's: the DISCONNECTED event of the fd was not yet queued when it was read (else the
+ * fd could already belong to another connection), and the context has one I/O thread (so a
+ * handshake failure is followed by the DISCONNECTED of its own connection). Otherwise the line
+ * says "an unknown peer".
+ *
+ * Lines: at most HANDSHAKE_LINES_PER_S a second (ROUTER and PUB together); the rest are counted
+ * and one summary line says how many were not logged. Every line carries the number of refused
+ * handshakes so far. HANDSHAKE_FAILED_AUTH (the ZAP handler said no, and logged the key) is
+ * counted and logged at DEBUG only, so a refused key is one WARN line, the ZAP handler's. */
+#ifndef LUGRE_SERVER_HANDSHAKE_LOG_H
+#define LUGRE_SERVER_HANDSHAKE_LOG_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include <zmq.h>
+
+#include "log.h"
+
+#define HANDSHAKE_LINES_PER_S 10 /* refusal lines a second at most; then a count */
+#define HANDSHAKE_WATCH_MAX   2  /* sockets watched (the ROUTER and the PUB) */
+
+typedef struct lugre_handshake_log lugre_handshake_log;
+
+/* A watcher in ctx (the watched sockets' context); nothing watched yet. */
+int lugre_handshake_log_new(lugre_handshake_log **out, void *ctx, const lugre_log *log, char *err,
+                            size_t errlen);
+/* Starts watching sock, before it binds; name ("ROUTER", "PUB") says which socket in the lines.
+ * At most HANDSHAKE_WATCH_MAX sockets. */
+int lugre_handshake_log_watch(lugre_handshake_log *h, void *sock, const char *name, char *err,
+                              size_t errlen);
+/* Fills up to max poll items (ZMQ_POLLIN on the event sockets); returns how many. NULL: 0. */
+int lugre_handshake_log_poll_items(const lugre_handshake_log *h, zmq_pollitem_t *items, int max);
+/* Reads up to max waiting events per watched socket and logs the refusals among them; writes
+ * the summary of a past second's unlogged lines. Every loop turn (cheap when nothing waits).
+ * NULL: nothing. */
+void lugre_handshake_log_handle(lugre_handshake_log *h, int max);
+/* Refused handshakes seen so far (all reasons, logged or not). */
+uint64_t lugre_handshake_log_refused(const lugre_handshake_log *h);
+/* Stops the monitors and closes the event sockets, after logging what is still pending; while
+ * the watched sockets are still open (before zmq_close on them). NULL allowed. */
+void lugre_handshake_log_destroy(lugre_handshake_log **hp);
+
+#endif
