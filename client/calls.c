@@ -8,7 +8,7 @@
 #include "client_internal.h"
 
 #define LUGRE_PROTOCOL_MAJOR 1u
-#define LUGRE_PROTOCOL_MINOR 0u
+#define LUGRE_PROTOCOL_MINOR 1u /* 1: Request.client_id */
 
 /* The reply's body, or LUGRE_EPROTO when a successful reply has none. */
 #define S_BODY(c, r, member)                                                                       \
@@ -539,6 +539,9 @@ int lugre_client_stats(lugre_client *c, lugre_stats *out)
     out->sessions_expired = s->sessions_expired;
     out->bytes_in = s->bytes_in;
     out->bytes_out = s->bytes_out;
+    out->retries_replayed = s->retries_replayed;
+    out->heap_in_use_bytes = s->heap_in_use_bytes;
+    out->heap_held_bytes = s->heap_held_bytes;
     lugre_client_reply_free(&r);
     return LUGRE_OK;
 }

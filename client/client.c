@@ -5,7 +5,9 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/random.h>
 #include <time.h>
+#include <unistd.h>
 
 #include <zmq.h>
 
@@ -21,6 +23,7 @@ struct lugre_client {
     char server_key[41], public_key[41], secret_key[41];
     int curve;
     uint64_t next_id;
+    uint64_t client_id; /* random, never 0: the daemon answers our retries once */
     lugre_client_error err;
     lugre_client_counters counters;
     lugre_limits limits;
@@ -32,6 +35,21 @@ void lugre_client_opts_default(lugre_client_opts *o)
     memset(o, 0, sizeof *o);
     o->timeout_ms = 5000;
     o->retries = 3;
+}
+
+/* A client_id no other client will draw: 64 random bits from the kernel (the clock and the
+ * process id only if getrandom fails, which on Linux it does not for 8 bytes). */
+static uint64_t s_client_id(const void *self)
+{
+    uint64_t id = 0;
+    if (getrandom(&id, sizeof id, 0) != (ssize_t)sizeof id) {
+        struct timespec ts;
+        clock_gettime(CLOCK_REALTIME, &ts);
+        id = ((uint64_t)ts.tv_sec * 1000000000ull + (uint64_t)ts.tv_nsec) ^
+             ((uint64_t)getpid() << 40) ^ (uint64_t)(uintptr_t)self;
+        id *= 0x9e3779b97f4a7c15ull;
+    }
+    return id ? id : 1;
 }
 
 static void s_copy(char *dst, size_t len, const char *src)
@@ -75,6 +93,7 @@ int lugre_client_new(lugre_client **out, const char *endpoint, const lugre_clien
         s_copy(c->secret_key, sizeof c->secret_key, o->secret_key);
     }
     c->next_id = 1;
+    c->client_id = s_client_id(c);
     if (o->zmq_ctx) {
         c->ctx = o->zmq_ctx;
     } else {
@@ -129,6 +148,11 @@ void lugre_client_counters_get(const lugre_client *c, lugre_client_counters *out
 uint64_t lugre_client_next_request_id(const lugre_client *c)
 {
     return c->next_id;
+}
+
+uint64_t lugre_client_id(const lugre_client *c)
+{
+    return c->client_id;
 }
 
 const lugre_limits *lugre_client_limits(const lugre_client *c)
@@ -283,6 +307,7 @@ int lugre_client_call(lugre_client *c, Lugre__V1__Request *req, Lugre__V1__Reply
     *reply = NULL;
     s_ok(c);
     req->request_id = c->next_id++;
+    req->client_id = c->client_id;
     size_t len = lugre__v1__request__get_packed_size(req);
     if (c->have_limits && c->limits.max_message_bytes && len > c->limits.max_message_bytes)
         return lugre_client_fail(c, LUGRE_ELIMIT, NULL,

@@ -82,6 +82,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         st.expected_step = lugre_sim_step_index(s->sim);
         st.count = 2;
         q.request_id = r.has_last ? r.last_request_id : 5;
+        q.client_id = r.has_last ? r.last_client_id : 0;
         q.body_case = LUGRE__V1__REQUEST__BODY_STEP;
         q.step = &st;
         size_t len = lugre__v1__request__get_packed_size(&q);

@@ -161,11 +161,35 @@ int main(int argc, char **argv)
     q.body_case = LUGRE__V1__REQUEST__BODY_READ_TRACE, q.read_trace = &rt;
     n = s_frame(seq, n, &q, 14);
     s_file("fuzz_request", "seq_run_restore_trace", seq, n, NULL, 0);
+    /* a client with a client_id: create, its retry, a step, its retry, a stale duplicate,
+     * the same id reused for other bytes, destroy and its retry (the retry cache) */
+    n = 0;
+    q.client_id = 0x243f6a8885a308d3ull;
+    q.body_case = LUGRE__V1__REQUEST__BODY_CREATE, q.create = &c;
+    n = s_frame(seq, n, &q, 20);
+    n = s_frame(seq, n, &q, 20);
+    st.session_id = 4, st.expected_step = 0, st.count = 3;
+    q.body_case = LUGRE__V1__REQUEST__BODY_STEP, q.step = &st;
+    n = s_frame(seq, n, &q, 21);
+    n = s_frame(seq, n, &q, 21);
+    n = s_frame(seq, n, &q, 19);
+    st.count = 4;
+    n = s_frame(seq, n, &q, 21);
+    ref.session_id = 4;
+    q.body_case = LUGRE__V1__REQUEST__BODY_DESTROY, q.destroy = &ref;
+    n = s_frame(seq, n, &q, 22);
+    n = s_frame(seq, n, &q, 22);
+    s_file("fuzz_request", "seq_client_id_retries", seq, n, NULL, 0);
+    q.client_id = 0;
+    st.session_id = 1;
+    ref.session_id = 1;
 
     /* ---- snapshot blobs and session files of the three sessions ---- */
     st.expected_step = 0, st.count = 5; /* session 1 stepped: a cached reply in its file */
     q.body_case = LUGRE__V1__REQUEST__BODY_STEP, q.step = &st;
+    q.client_id = 0x13198a2e03707344ull; /* recorded with the reply (format 2) */
     fuzz_request(svc, &q, NULL, NULL);
+    q.client_id = 0;
     const uint8_t zero = 0;
     for (uint32_t id = 1; id <= FUZZ_SESSIONS; id++) {
         lugre_session *s = lugre_registry_get(svc->reg, id);

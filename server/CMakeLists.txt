@@ -7,6 +7,7 @@ add_library(lugre_server STATIC
   ring.c
   stream.c
   session.c
+  retry_cache.c
   registry.c
   snapshot.c
   service.c

@@ -67,6 +67,7 @@ int lugre_checkpoint_encode(const lugre_session *s, uint8_t **out, size_t *len)
         r.has_last = 1;
         r.last_request_id = s->last_request_id;
         r.last_expected = s->last_expected;
+        r.last_client_id = s->last_client_id;
         r.last_reply = s->last_reply;
         r.last_len = s->last_len;
     }
@@ -151,8 +152,9 @@ int lugre_checkpoint_restore(lugre_service *svc, uint32_t id, const uint8_t *buf
         lugre_ring_start_at(s->ring, r.next_seq);
     if (s->stream)
         s->stream->unpublished = r.next_seq;
-    if (r.has_last && lugre_session_cache_reply(s, r.last_request_id, r.last_expected, r.last_reply,
-                                                r.last_len) != LUGRE_OK) {
+    if (r.has_last &&
+        lugre_session_cache_reply(s, r.last_client_id, r.last_request_id, r.last_expected,
+                                  r.last_reply, r.last_len) != LUGRE_OK) {
         lugre_session_destroy(&s);
         return LUGRE_ENOMEM;
     }

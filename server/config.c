@@ -83,6 +83,15 @@ static const lugre_option s_options[] = {
      "LUGRED_MAX_INTERNAL_STEPS", "N",
      "largest solver.max_internal_steps a session may ask for (bounds one communication step)",
      0},
+    /* retries of clients that set Request.client_id are answered once (retry_cache.h) */
+    {"retry-cache-clients", LUGRE_OPT_U32, OFF(retry_cache_clients), "16384", 1, 1 << 24,
+     "LUGRED_RETRY_CACHE_CLIENTS", "N",
+     "clients whose latest state-changing reply is kept, so that a retry is answered, not "
+     "applied twice (the least recently heard-from go first)",
+     0},
+    {"retry-cache-kib", LUGRE_OPT_U32, OFF(retry_cache_kib), "8192", 1, 1 << 22,
+     "LUGRED_RETRY_CACHE_KIB", "KIB",
+     "memory for those replies at most (a reply above an eighth of it is not kept)", 0},
     /* # end of persistence */
     {"fault-drop-replies", LUGRE_OPT_F64, OFF(fault_drop_replies), "0", 0, 1, NULL, "FRACTION",
      "TEST ONLY: never send this fraction of replies (exercises client retries)", 1},

@@ -90,13 +90,13 @@ static int s_check_owner(const lugre_dispatch_entry *e, const lugre_caller *who,
                             e->name, s->id, s->owner);
 }
 
-/* Common checks; LUGRE_OK with call->session resolved, or the error reply. */
+/* Checks after the role's; LUGRE_OK with call->session resolved, or the error reply. */
 static int s_check(lugre_service *svc, const lugre_dispatch_entry *e, const lugre_caller *who,
                    lugre_call *call)
 {
     const Lugre__V1__Request *req = call->req;
-    int rc = s_check_role(e, who, call);
-    if (rc != LUGRE_OK || e->needs == LUGRE_NEEDS_NONE)
+    int rc = LUGRE_OK;
+    if (e->needs == LUGRE_NEEDS_NONE)
         return rc;
     /* every body case is a pointer in one union: read it through any member */
     const char *body = (const char *)(const void *)req->hello;
@@ -143,10 +143,55 @@ static int s_pack(lugre_service *svc, lugre_call *call, uint8_t **out, size_t *o
             return rc;
     }
     if (call->cache_step && call->session)
-        (void)lugre_session_cache_reply(call->session, call->req->request_id, call->cache_expected,
-                                        *out, *outlen);
-    (void)svc;
+        (void)lugre_session_cache_reply(call->session, call->req->client_id, call->req->request_id,
+                                        call->cache_expected, *out, *outlen);
+    if (call->retry_put)
+        (void)lugre_retry_cache_put(svc->retry, &call->retry_key, call->retry_hash, *out, *outlen);
     return LUGRE_OK;
+}
+
+/* A state-changing request of a client with a client_id: a retry is answered with the reply
+ * its first attempt got (before the session checks: a retried Destroy finds no session). */
+static int s_retry_lookup(lugre_service *svc, const lugre_caller *who, const uint8_t *in,
+                          size_t len, lugre_call *call)
+{
+    call->retry_key.caller = lugre_retry_hash(who->key, strlen(who->key));
+    call->retry_key.client_id = call->req->client_id;
+    call->retry_key.request_id = call->req->request_id;
+    call->retry_hash = lugre_retry_hash(in, len);
+    const uint8_t *bytes;
+    size_t n;
+    uint64_t latest;
+    switch (lugre_retry_cache_get(svc->retry, &call->retry_key, call->retry_hash, &bytes, &n,
+                                  &latest)) {
+    case LUGRE_RETRY_REPLAY:
+        LOG_DEBUG(svc->log, "request %llu of client %016llx is a retry, replaying its reply",
+                  (unsigned long long)call->req->request_id,
+                  (unsigned long long)call->req->client_id);
+        call->raw = bytes;
+        call->raw_len = n;
+        return 1;
+    case LUGRE_RETRY_CONFLICT:
+        lugre_reply_fail(call->rb, LUGRE_ESTATE, "request_id",
+                         "request_id %llu of client_id %016llx was used for a different request "
+                         "(a retry must resend the same bytes; new requests need new ids)",
+                         (unsigned long long)call->req->request_id,
+                         (unsigned long long)call->req->client_id);
+        return 1;
+    case LUGRE_RETRY_STALE:
+        LOG_INFO(svc->log,
+                 "client %016llx: request %llu arrived after its request %llu; not applied",
+                 (unsigned long long)call->req->client_id,
+                 (unsigned long long)call->req->request_id, (unsigned long long)latest);
+        lugre_reply_fail(call->rb, LUGRE_ESTATE, "request_id",
+                         "request_id %llu is older than this client's latest request %llu: a "
+                         "stale duplicate, not applied (request ids must increase)",
+                         (unsigned long long)call->req->request_id, (unsigned long long)latest);
+        return 1;
+    default:
+        call->retry_put = 1; /* whatever the reply, unless it is out of memory */
+        return 0;
+    }
 }
 
 int lugre_dispatch(lugre_service *svc, const uint8_t *in, size_t len, const char *client,
@@ -191,11 +236,17 @@ int lugre_dispatch_as(lugre_service *svc, const uint8_t *in, size_t len, const l
         } else if (!(e = lugre_dispatch_lookup(req->body_case))) {
             rc = lugre_reply_fail(&rb, LUGRE_EUNIMPL, "body", "request case %d is unknown",
                                   (int)req->body_case);
+        } else if ((rc = s_check_role(e, who, &call)) != LUGRE_OK) {
+            /* refused before anything else */
+        } else if (e->mutates && req->client_id && s_retry_lookup(svc, who, in, len, &call)) {
+            rc = call.raw ? LUGRE_OK : LUGRE_ESTATE;
         } else if ((rc = s_check(svc, e, who, &call)) == LUGRE_OK) {
             rc = e->handler(svc, &call);
             if (e->mutates && call.session) /* even when it failed part way (a Step) */
                 lugre_service_touch(svc, call.session);
         }
+        if (rc == LUGRE_ENOMEM)
+            call.retry_put = 0; /* a retry may find memory */
     }
     if (rc != LUGRE_OK) {
         svc->stats.errors++;

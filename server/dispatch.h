@@ -47,6 +47,10 @@ typedef struct lugre_call {
     size_t raw_len;
     int cache_step; /* cache the packed reply in session for (request_id, expected) */
     uint64_t cache_expected;
+    /* set by dispatch: keep the packed reply for retries (retry_cache.h) */
+    int retry_put;
+    lugre_retry_key retry_key;
+    uint64_t retry_hash;
 } lugre_call;
 
 /* Every handler: LUGRE_OK with the reply body set, or the lugre_reply_fail() code. */

@@ -1,5 +1,6 @@
 /* handlers_session.c: Hello, Create, Destroy, List, Get, Stats, and the helpers that build
  * sessions and describe them. */
+#include <malloc.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -344,6 +345,17 @@ int h_stats(lugre_service *svc, lugre_call *call)
     r->bytes_out = svc->stats.bytes_out;
     r->ring_bytes = ring;
     r->sessions_running = lugre_registry_active_count(svc->reg);
+    lugre_retry_stats rs;
+    lugre_retry_cache_stats(svc->retry, &rs);
+    r->retries_replayed = rs.replays;
+    r->retry_cache_clients = rs.clients;
+    r->retry_cache_bytes = rs.memory;
+#if defined(__GLIBC__) && (__GLIBC__ > 2 || __GLIBC_MINOR__ >= 33)
+    /* growth of in_use is a leak or a cache; of held alone, the allocator's fragmentation */
+    struct mallinfo2 mi = mallinfo2();
+    r->heap_in_use_bytes = mi.uordblks + mi.hblkhd;
+    r->heap_held_bytes = mi.arena + mi.hblkhd;
+#endif
     call->rb->reply.body_case = LUGRE__V1__REPLY__BODY_STATS;
     call->rb->reply.stats = r;
     return LUGRE_OK;

@@ -106,9 +106,12 @@ int h_step(lugre_service *svc, lugre_call *call)
     lugre_session *s = call->session;
     const Lugre__V1__Step *st = call->req->step;
     uint64_t rid = call->req->request_id;
-    /* a retry of the last applied Step: the same bytes again, no stepping */
+    /* a retry of the last applied Step: the same bytes again, no stepping. The daemon's
+     * retry cache (dispatch.c) answers most retries of clients with a client_id before this;
+     * this one also serves clients without, and retries that cross a restart. */
+    uint64_t cid = call->req->client_id;
     size_t len;
-    const uint8_t *cached = lugre_session_cached_reply(s, rid, st->expected_step, &len);
+    const uint8_t *cached = lugre_session_cached_reply(s, cid, rid, st->expected_step, &len);
     if (cached) {
         LOG_DEBUG(svc->log, "session %u: request %llu is a retry, replaying its reply", s->id,
                   (unsigned long long)rid);

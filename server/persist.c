@@ -141,7 +141,8 @@ static void s_seal(uint8_t *file, const unsigned char magic[8], size_t plen)
 
 /* Checks the frame; on success *payload / *plen describe the payload. */
 static int s_open_frame(const uint8_t *buf, size_t len, const unsigned char magic[8],
-                        const char *what, s_buf *payload, char *err, size_t errlen)
+                        const char *what, s_buf *payload, uint32_t *version_out, char *err,
+                        size_t errlen)
 {
     if (!buf || len < LUGRE_PERSIST_HEADER)
         FAIL("%s: %zu bytes is shorter than its header", what, len);
@@ -150,8 +151,9 @@ static int s_open_frame(const uint8_t *buf, size_t len, const unsigned char magi
     s_buf h = {.p = (uint8_t *)buf, .cap = 16, .pos = 8};
     uint32_t version = s_get_u32(&h);
     uint32_t plen = s_get_u32(&h);
-    if (version != LUGRE_PERSIST_FORMAT)
-        FAIL("%s: format version %u, this daemon reads %u", what, version, LUGRE_PERSIST_FORMAT);
+    if (version < 1 || version > LUGRE_PERSIST_FORMAT)
+        FAIL("%s: format version %u, this daemon reads 1 to %u", what, version,
+             LUGRE_PERSIST_FORMAT);
     if ((size_t)plen != len - LUGRE_PERSIST_HEADER)
         FAIL("%s: payload length %u but %zu bytes follow the header", what, plen,
              len - LUGRE_PERSIST_HEADER);
@@ -162,6 +164,7 @@ static int s_open_frame(const uint8_t *buf, size_t len, const unsigned char magi
     if (sodium_memcmp(sum, buf + 16, 32) != 0)
         FAIL("%s: checksum mismatch (corrupted)", what);
     *payload = (s_buf){.p = (uint8_t *)buf + LUGRE_PERSIST_HEADER, .cap = plen};
+    *version_out = version;
     return LUGRE_OK;
 }
 
@@ -195,6 +198,7 @@ int lugre_persist_encode(const lugre_persist_record *r, uint8_t **out, size_t *l
     s_put_u32(&b, r->has_last ? 1u : 0u);
     s_put_u64(&b, r->last_request_id);
     s_put_u64(&b, r->last_expected);
+    s_put_u64(&b, r->last_client_id);
     s_put_bytes(&b, r->last_reply, r->has_last ? r->last_len : 0);
     s_put_bytes(&b, r->snapshot, r->snapshot_len);
     if (b.bad) {
@@ -211,7 +215,8 @@ int lugre_persist_decode(const uint8_t *buf, size_t len, lugre_persist_record *r
                          size_t errlen)
 {
     s_buf b;
-    if (s_open_frame(buf, len, s_magic_sess, "session file", &b, err, errlen) != LUGRE_OK)
+    uint32_t version;
+    if (s_open_frame(buf, len, s_magic_sess, "session file", &b, &version, err, errlen) != LUGRE_OK)
         return LUGRE_EINVAL;
     lugre_persist_record x;
     memset(&x, 0, sizeof x);
@@ -231,6 +236,7 @@ int lugre_persist_decode(const uint8_t *buf, size_t len, lugre_persist_record *r
     x.has_last = s_get_u32(&b);
     x.last_request_id = s_get_u64(&b);
     x.last_expected = s_get_u64(&b);
+    x.last_client_id = version >= 2 ? s_get_u64(&b) : 0;
     x.last_reply = s_get_bytes(&b, LUGRE_PERSIST_MAX_REPLY, &x.last_len);
     x.snapshot = s_get_bytes(&b, LUGRE_PERSIST_MAX_FILE, &x.snapshot_len);
     if (b.bad)
@@ -549,7 +555,8 @@ static void s_read_ids(lugre_persist *p)
         return;
     }
     s_buf pl;
-    int rc = s_open_frame(b, n, s_magic_ids, "ids file", &pl, err, sizeof err);
+    uint32_t version;
+    int rc = s_open_frame(b, n, s_magic_ids, "ids file", &pl, &version, err, sizeof err);
     uint64_t v = rc == LUGRE_OK ? s_get_u64(&pl) : 0;
     if (rc == LUGRE_OK && (pl.bad || pl.pos != pl.cap || v == 0 || v > (uint64_t)UINT32_MAX + 1)) {
         snprintf(err, sizeof err, "ids file: malformed payload");

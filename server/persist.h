@@ -20,8 +20,9 @@
  *  48  payload. Session: id u32, created_ms u64, last_used_ms u64, requests u64, errors u64,
  *      next_seq u64, dec_phase u32, run u32, run_target u64, client (u32 length + bytes),
  *      owner (u32 length + bytes),
- *      has_last u32, last_request_id u64, last_expected u64, last reply (u32 length + bytes),
- *      snapshot blob (u32 length + bytes). Ids: next_id u64.
+ *      has_last u32, last_request_id u64, last_expected u64, last_client_id u64 (since
+ *      version 2), last reply (u32 length + bytes), snapshot blob (u32 length + bytes).
+ *      Ids: next_id u64. Version 1 files (no last_client_id: 0) are read as well.
  * Decoding checks magic, version, length, checksum and every length and range before it
  * returns anything. Not thread-safe apart from the writer it runs itself: one caller thread. */
 #ifndef LUGRE_SERVER_PERSIST_H
@@ -32,7 +33,7 @@
 
 #include "log.h"
 
-#define LUGRE_PERSIST_FORMAT    1u
+#define LUGRE_PERSIST_FORMAT    2u
 #define LUGRE_PERSIST_HEADER    48u
 #define LUGRE_PERSIST_MAX_KEY   255u       /* client key bytes */
 #define LUGRE_PERSIST_MAX_REPLY (1u << 20) /* cached Step reply bytes kept in a file */
@@ -53,6 +54,7 @@ typedef struct lugre_persist_record {
     /* the exactly-once cache: the reply of the last applied Step */
     uint32_t has_last;
     uint64_t last_request_id, last_expected;
+    uint64_t last_client_id;   /* Request.client_id of that Step, 0 without */
     const uint8_t *last_reply; /* decode: points into the buffer decoded */
     size_t last_len;
     const uint8_t *snapshot; /* the Snapshot blob (snapshot.h); decode: into the buffer */

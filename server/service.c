@@ -42,10 +42,14 @@ int lugre_service_new(lugre_service **out, const lugre_server_config *cfg, const
         return rc;
     }
     rc = lugre_registry_new(&svc->reg, cfg->max_sessions, cfg->max_sessions_per_client, first_id);
+    if (rc == LUGRE_OK)
+        rc = lugre_retry_cache_new(&svc->retry, cfg->retry_cache_clients,
+                                   (size_t)cfg->retry_cache_kib * 1024);
     if (rc != LUGRE_OK) {
+        lugre_registry_destroy(&svc->reg);
         lugre_checkpoint_close(&svc->ckpt, NULL);
         free(svc);
-        snprintf(err, errlen, "registry: %s", lugre_strerror(rc));
+        snprintf(err, errlen, "registry or retry cache: %s", lugre_strerror(rc));
         return rc;
     }
     if (svc->ckpt) {
@@ -73,6 +77,7 @@ void lugre_service_destroy(lugre_service **sp)
     lugre_service *svc = *sp;
     lugre_checkpoint_close(&svc->ckpt, svc); /* every changed session to disk first */
     lugre_registry_destroy(&svc->reg);
+    lugre_retry_cache_destroy(&svc->retry);
     lugre_arena_free(&svc->arena);
     free(svc->sink.buf);
     free(svc);

@@ -12,11 +12,12 @@
 #include "log.h"
 #include "lugre/server.h"
 #include "registry.h"
+#include "retry_cache.h"
 #include "stream.h"
 
 #define LUGRE_SERVER_VERSION "0.1.0"
 #define LUGRE_PROTO_MAJOR    1u
-#define LUGRE_PROTO_MINOR    0u
+#define LUGRE_PROTO_MINOR    1u
 
 typedef struct lugre_stats {
     uint64_t requests, steps, errors;
@@ -38,6 +39,7 @@ typedef struct lugre_service {
     double last_expire_mono_ms;
     lugre_arena arena; /* reply building, reset after every request */
     lugre_checkpoint *ckpt; /* owned; NULL without --state-dir */
+    lugre_retry_cache *retry; /* owned: replies for retries of clients with a client_id */
 } lugre_service;
 
 int lugre_service_new(lugre_service **out, const lugre_server_config *cfg, const lugre_log *log,

@@ -111,8 +111,8 @@ void lugre_session_replace_sim(lugre_session *s, lugre_sim **sim)
     s->dec_phase = 0;
 }
 
-int lugre_session_cache_reply(lugre_session *s, uint64_t request_id, uint64_t expected,
-                              const uint8_t *bytes, size_t len)
+int lugre_session_cache_reply(lugre_session *s, uint64_t client_id, uint64_t request_id,
+                              uint64_t expected, const uint8_t *bytes, size_t len)
 {
     if (len > s->last_cap) {
         uint8_t *nb = realloc(s->last_reply, len);
@@ -128,14 +128,16 @@ int lugre_session_cache_reply(lugre_session *s, uint64_t request_id, uint64_t ex
     s->last_len = len;
     s->last_request_id = request_id;
     s->last_expected = expected;
+    s->last_client_id = client_id;
     s->has_last = 1;
     return LUGRE_OK;
 }
 
-const uint8_t *lugre_session_cached_reply(const lugre_session *s, uint64_t request_id,
-                                          uint64_t expected, size_t *len)
+const uint8_t *lugre_session_cached_reply(const lugre_session *s, uint64_t client_id,
+                                          uint64_t request_id, uint64_t expected, size_t *len)
 {
-    if (!s->has_last || s->last_request_id != request_id || s->last_expected != expected)
+    if (!s->has_last || s->last_client_id != client_id || s->last_request_id != request_id ||
+        s->last_expected != expected)
         return NULL;
     *len = s->last_len;
     return s->last_reply ? s->last_reply : (const uint8_t *)"";

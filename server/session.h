@@ -63,9 +63,9 @@ struct lugre_session {
     int rt_lagging; /* 1 once a lag was logged, until it catches up */
     /* counters */
     uint64_t steps, requests, errors;
-    /* exactly-once Step: the reply of the last applied Step, as sent */
+    /* exactly-once Step: the reply of the last applied Step, as sent, and who sent it */
     int has_last;
-    uint64_t last_request_id, last_expected;
+    uint64_t last_request_id, last_expected, last_client_id;
     uint8_t *last_reply;
     size_t last_len, last_cap;
     /* persistence (checkpoint.c): 1 while it has changes not yet handed to the writer; saved:
@@ -93,12 +93,14 @@ void lugre_session_reset(lugre_session *s, double now_mono_ms);
 /* Swaps in another simulator (Restore); the old one is destroyed. */
 void lugre_session_replace_sim(lugre_session *s, lugre_sim **sim);
 
-/* The exactly-once cache. */
-int lugre_session_cache_reply(lugre_session *s, uint64_t request_id, uint64_t expected,
-                              const uint8_t *bytes, size_t len);
-/* The cached reply when (request_id, expected) is the last applied Step; else NULL. */
-const uint8_t *lugre_session_cached_reply(const lugre_session *s, uint64_t request_id,
-                                          uint64_t expected, size_t *len);
+/* The exactly-once cache of Step. It outlives a restart (the session file keeps it), where
+ * the daemon's retry cache (retry_cache.h) does not. */
+int lugre_session_cache_reply(lugre_session *s, uint64_t client_id, uint64_t request_id,
+                              uint64_t expected, const uint8_t *bytes, size_t len);
+/* The cached reply when (client_id, request_id, expected) is the last applied Step; else
+ * NULL. */
+const uint8_t *lugre_session_cached_reply(const lugre_session *s, uint64_t client_id,
+                                          uint64_t request_id, uint64_t expected, size_t *len);
 void lugre_session_forget_reply(lugre_session *s);
 
 uint64_t lugre_session_next_seq(const lugre_session *s);

@@ -447,6 +447,121 @@ static void test_exactly_once(void **state)
     done(keep);
 }
 
+/* Clients that set client_id: every state-changing request is answered once. A retried
+ * Create makes no second session, a retried Destroy is not NOT_FOUND, two clients that
+ * number their requests alike on a shared session never get each other's replies, and the
+ * same ids with other bytes are refused. Reads are always answered afresh. */
+static Lugre__V1__Reply *send_as(world *w, Lugre__V1__Request *q, uint64_t cid, uint64_t rid,
+                                 uint8_t **raw, size_t *rawlen)
+{
+    q->client_id = cid;
+    q->request_id = rid;
+    return rq_as(w, q, "t", raw, rawlen);
+}
+
+/* Sends q as client cid's request rid: want_code 0 and the session's step index after it
+ * (from the Step or Get reply), or the error code with field request_id. */
+static void expect_as(world *w, Lugre__V1__Request *q, uint64_t cid, uint64_t rid, int want_code,
+                      uint64_t want_index)
+{
+    Lugre__V1__Reply *r = send_as(w, q, cid, rid, NULL, NULL);
+    if (want_code) {
+        assert_error(r, want_code, "request_id");
+    } else {
+        assert_ok(r);
+        uint64_t at = r->body_case == LUGRE__V1__REPLY__BODY_STEP ? r->step->step_index
+                                                                  : r->get->info->step_index;
+        assert_int_equal(at, want_index);
+    }
+    done(r);
+}
+
+static void test_retries_with_client_id(void **state)
+{
+    world *w = *state;
+    const uint64_t A = 0x1111222233334444ull, B = 0x5555666677778888ull;
+    Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
+    Lugre__V1__Create c = LUGRE__V1__CREATE__INIT;
+    c.preset = "paper-fig4";
+    c.shared = 1;
+    q.body_case = LUGRE__V1__REQUEST__BODY_CREATE;
+    q.create = &c;
+    uint8_t *b1, *b2;
+    size_t n1, n2;
+    Lugre__V1__Reply *r1 = send_as(w, &q, A, 1, &b1, &n1);
+    Lugre__V1__Reply *r2 = send_as(w, &q, A, 1, &b2, &n2); /* the retry */
+    assert_ok(r1);
+    assert_int_equal(n1, n2);
+    assert_memory_equal(b1, b2, n1);
+    uint32_t sid = r1->create->info->id;
+    free(b1), free(b2), done(r1), done(r2);
+    /* the same request from another client is a new Create */
+    r1 = send_as(w, &q, B, 1, NULL, NULL);
+    assert_ok(r1);
+    uint32_t other = r1->create->info->id;
+    assert_int_not_equal(other, sid);
+    done(r1);
+    Lugre__V1__Request lq = LUGRE__V1__REQUEST__INIT;
+    Lugre__V1__List l = LUGRE__V1__LIST__INIT;
+    lq.body_case = LUGRE__V1__REQUEST__BODY_LIST;
+    lq.list = &l;
+    r1 = rq(w, &lq);
+    assert_int_equal(r1->list->n_sessions, 2);
+    done(r1);
+
+    /* a shared session stepped by both, each numbering from 1 */
+    Lugre__V1__Request sq = LUGRE__V1__REQUEST__INIT, gq = LUGRE__V1__REQUEST__INIT;
+    Lugre__V1__Step st = LUGRE__V1__STEP__INIT;
+    Lugre__V1__SessionRef ref = LUGRE__V1__SESSION_REF__INIT;
+    st.session_id = ref.session_id = sid;
+    sq.body_case = LUGRE__V1__REQUEST__BODY_STEP;
+    sq.step = &st;
+    gq.body_case = LUGRE__V1__REQUEST__BODY_GET;
+    gq.get = &ref;
+    st.expected_step = 0, st.count = 2;
+    expect_as(w, &sq, A, 2, 0, 2);
+    st.expected_step = 2, st.count = 3;
+    expect_as(w, &sq, B, 2, 0, 5);         /* B's request 2 is not A's */
+    expect_as(w, &sq, B, 2, 0, 5);         /* B's retry: its own reply, no stepping */
+    expect_as(w, &sq, A, 2, E_PRECOND, 0); /* A reusing its id 2 for another request */
+    expect_as(w, &gq, 0, 90, 0, 5);
+    /* reads are not cached: Get with one id twice sees the step between */
+    expect_as(w, &gq, A, 3, 0, 5);
+    st.expected_step = 5, st.count = 1;
+    expect_as(w, &sq, A, 4, 0, 6);
+    expect_as(w, &gq, A, 3, 0, 6);
+    /* A's request 2 arriving late, after its request 4: a stale duplicate, not applied */
+    st.expected_step = 6, st.count = 1;
+    expect_as(w, &sq, A, 2, E_PRECOND, 0);
+    expect_as(w, &gq, 0, 91, 0, 6);
+
+    /* Destroy retried: the second attempt gets the first's OK, not NOT_FOUND */
+    Lugre__V1__Request dq = LUGRE__V1__REQUEST__INIT;
+    Lugre__V1__SessionRef dref = LUGRE__V1__SESSION_REF__INIT;
+    dref.session_id = other;
+    dq.body_case = LUGRE__V1__REQUEST__BODY_DESTROY;
+    dq.destroy = &dref;
+    for (int attempt = 0; attempt < 2; attempt++) {
+        r1 = send_as(w, &dq, B, 3, NULL, NULL);
+        assert_ok(r1);
+        done(r1);
+    }
+    /* without a client_id there is no such memory: NOT_FOUND */
+    r1 = send_as(w, &dq, 0, 3, NULL, NULL);
+    assert_error(r1, E_NOTFOUND, "session_id");
+    done(r1);
+
+    Lugre__V1__Request tq = LUGRE__V1__REQUEST__INIT;
+    Lugre__V1__Stats ts = LUGRE__V1__STATS__INIT;
+    tq.body_case = LUGRE__V1__REQUEST__BODY_STATS;
+    tq.stats = &ts;
+    r1 = rq(w, &tq);
+    assert_int_equal(r1->stats->retries_replayed, 3);
+    assert_int_equal(r1->stats->retry_cache_clients, 2); /* A and B, not the one without id */
+    assert_true(r1->stats->retry_cache_bytes > 0);
+    done(r1);
+}
+
 static void test_solver_failure_mid_batch(void **state)
 {
     world *w = *state;
@@ -930,6 +1045,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_hello_and_stats, setup, teardown),
         cmocka_unit_test_setup_teardown(test_create_get_list_destroy, setup, teardown),
         cmocka_unit_test_setup_teardown(test_exactly_once, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_retries_with_client_id, setup, teardown),
         cmocka_unit_test_setup_teardown(test_solver_failure_mid_batch, setup, teardown),
         cmocka_unit_test_setup_teardown(test_configure_and_inputs, setup, teardown),
         cmocka_unit_test_setup_teardown(test_run_through_the_timer, setup, teardown),

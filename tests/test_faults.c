@@ -2,7 +2,10 @@
  *   exactly-once  four client threads, each with its own lugre_client and two sessions, step
  *                 while the daemon drops 20 % of its replies (--fault-drop-replies 0.2): the
  *                 client library's Lazy Pirate retries plus Step's expected index must apply
- *                 every Step exactly once, so every session ends at exactly the steps asked.
+ *                 every Step exactly once, so every session ends at exactly the steps asked;
+ *                 and every Create and Destroy once (the daemon's retry cache, by the
+ *                 client's client_id): each worker then creates and destroys sessions, every
+ *                 Destroy answers OK and the daemon ends holding exactly the sessions kept.
  *   stalled subscriber  a subscriber in a child process is stopped with SIGSTOP while its
  *                 session streams far more than the PUB queue, the TCP buffers and the ring
  *                 hold, then resumed with SIGCONT: it must deliver every sample in order,
@@ -58,6 +61,7 @@ static void s_start(proc_daemon *d, const char *const *extra)
 #define DROP_WORKERS  4
 #define DROP_SESSIONS 2
 #define DROP_REQUESTS 100 /* Step requests per session */
+#define DROP_CHURN    25  /* sessions each worker creates and destroys after stepping */
 
 typedef struct dropper {
     const char *rpc;
@@ -83,7 +87,7 @@ static void *s_drop_worker(void *arg)
         lugre_create_opts_init(&co);
         co.label = "exactly-once";
         lugre_session_info info;
-        w->rc = lugre_client_create(c, &co, &info); /* a retried Create may leave a spare */
+        w->rc = lugre_client_create(c, &co, &info);
         w->sid[i] = info.id;
     }
     for (int n = 0; n < DROP_REQUESTS * DROP_SESSIONS && w->rc == LUGRE_OK; n++) {
@@ -99,6 +103,16 @@ static void *s_drop_worker(void *arg)
             w->rc = LUGRE_EINTERNAL;
         }
         w->asked[i] += count;
+    }
+    for (int n = 0; n < DROP_CHURN && w->rc == LUGRE_OK; n++) {
+        lugre_create_opts co;
+        lugre_create_opts_init(&co);
+        co.label = "churn";
+        lugre_session_info info;
+        if ((w->rc = lugre_client_create(c, &co, &info)) != LUGRE_OK)
+            break;
+        /* a retried Destroy answers OK: NOT_FOUND here would be a retry applied twice */
+        w->rc = lugre_client_destroy_session(c, info.id);
     }
     if (w->rc != LUGRE_OK && !w->msg[0])
         snprintf(w->msg, sizeof w->msg, "%s", lugre_client_last_error(c)->message);
@@ -147,12 +161,21 @@ static void test_exactly_once_under_drops(void **state)
             assert_int_equal(det.counters.steps, w[i].asked[j]); /* none applied twice */
             total += w[i].asked[j];
         }
+    /* no spare session from a retried Create, none created twice */
+    lugre_stats st;
+    assert_int_equal(lugre_client_stats(c, &st), LUGRE_OK);
+    assert_int_equal(st.sessions, DROP_WORKERS * DROP_SESSIONS);
+    assert_int_equal(st.sessions_created, DROP_WORKERS * (DROP_SESSIONS + DROP_CHURN));
+    assert_true(st.retries_replayed > 0);
     lugre_client_destroy(&c);
-    print_message("%llu requests, %llu attempts, %llu retries (%.1f %% of attempts lost); "
-                  "%llu steps, every session exactly at the steps asked\n",
+    print_message("%llu requests, %llu attempts, %llu retries (%.1f %% of attempts lost), "
+                  "%llu answered from the retry cache; %llu steps, every session exactly at "
+                  "the steps asked; %llu sessions created for %d asked\n",
                   (unsigned long long)requests, (unsigned long long)attempts,
                   (unsigned long long)retries, 100.0 * (double)retries / (double)attempts,
-                  (unsigned long long)total);
+                  (unsigned long long)st.retries_replayed, (unsigned long long)total,
+                  (unsigned long long)st.sessions_created,
+                  DROP_WORKERS * (DROP_SESSIONS + DROP_CHURN));
     assert_true(retries > requests / 10); /* about a fifth of the replies were dropped */
     assert_int_equal(proc_daemon_stop(&d), 0);
 }

@@ -24,6 +24,8 @@
 #include <time.h>
 #include <unistd.h>
 
+#include <sodium.h>
+
 #include "checkpoint.h"
 #include "codec.h"
 #include "dispatch.h"
@@ -236,6 +238,7 @@ static void test_record_roundtrip(void **state)
                               .has_last = 1,
                               .last_request_id = 99,
                               .last_expected = 10,
+                              .last_client_id = 0xfedcba9876543210ull,
                               .last_reply = reply,
                               .last_len = sizeof reply,
                               .snapshot = snap,
@@ -256,6 +259,8 @@ static void test_record_roundtrip(void **state)
     assert_string_equal(b.owner, "rq:8vxPNOrB+}x0W#%zCLiu*RcVh$2E{4e4MmZpO");
     assert_int_equal(b.last_len, sizeof reply);
     assert_memory_equal(b.last_reply, reply, sizeof reply);
+    assert_true(b.last_request_id == 99 && b.last_expected == 10);
+    assert_true(b.last_client_id == 0xfedcba9876543210ull);
     assert_int_equal(b.snapshot_len, sizeof snap);
     assert_memory_equal(b.snapshot, snap, sizeof snap);
     /* every truncation and every flipped bit of the frame is refused */
@@ -267,6 +272,55 @@ static void test_record_roundtrip(void **state)
             file[i] ^= (uint8_t)(1u << bit);
         }
     }
+    free(file);
+}
+
+/* A version 1 file, written before Step's cached reply recorded its client_id: read, with
+ * client id 0; a version beyond this daemon's is refused. */
+static void s_reseal(uint8_t *file, size_t len, uint32_t version)
+{
+    uint32_t plen = (uint32_t)(len - LUGRE_PERSIST_HEADER);
+    memcpy(file + 8, &version, 4); /* little-endian machines, as the tests run on */
+    memcpy(file + 12, &plen, 4);
+    crypto_generichash_state st;
+    crypto_generichash_init(&st, NULL, 0, 32);
+    crypto_generichash_update(&st, file, 16);
+    crypto_generichash_update(&st, file + LUGRE_PERSIST_HEADER, plen);
+    crypto_generichash_final(&st, file + 16, 32);
+}
+
+static void test_reads_version_1(void **state)
+{
+    (void)state;
+    const uint8_t reply[] = {7, 7};
+    lugre_persist_record r = {.id = 5,
+                              .has_last = 1,
+                              .last_request_id = 3,
+                              .last_expected = 4,
+                              .last_client_id = 77,
+                              .last_reply = reply,
+                              .last_len = sizeof reply};
+    snprintf(r.client, sizeof r.client, "ab");
+    uint8_t *file;
+    size_t len;
+    assert_int_equal(lugre_persist_encode(&r, &file, &len), LUGRE_OK);
+    /* version 1: the same payload without last_client_id, after last_expected */
+    size_t at = LUGRE_PERSIST_HEADER + 4 + 5 * 8 + 4 + 4 + 8 + (4 + 2) + (4 + 0) + 4 + 8 + 8;
+    uint64_t cid;
+    memcpy(&cid, file + at, 8);
+    assert_true(cid == 77);
+    memmove(file + at, file + at + 8, len - at - 8);
+    s_reseal(file, len - 8, 1);
+    lugre_persist_record b;
+    char err[256];
+    assert_int_equal(lugre_persist_decode(file, len - 8, &b, err, sizeof err), LUGRE_OK);
+    assert_int_equal(b.id, 5);
+    assert_true(b.last_request_id == 3 && b.last_expected == 4 && b.last_client_id == 0);
+    assert_int_equal(b.last_len, sizeof reply);
+    assert_memory_equal(b.last_reply, reply, sizeof reply);
+    s_reseal(file, len - 8, LUGRE_PERSIST_FORMAT + 1);
+    assert_int_equal(lugre_persist_decode(file, len - 8, &b, err, sizeof err), LUGRE_EINVAL);
+    assert_non_null(strstr(err, "format version"));
     free(file);
 }
 
@@ -635,6 +689,7 @@ int main(int argc, char **argv)
     (void)argc, (void)argv;
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_record_roundtrip),
+        cmocka_unit_test(test_reads_version_1),
         cmocka_unit_test(test_store),
         cmocka_unit_test(test_restart_keeps_sessions),
         cmocka_unit_test(test_checkpoint_writes_changed_only),

@@ -119,27 +119,31 @@ static void test_stream_batches(void **state)
     lugre_session_destroy(&s);
 }
 
+#define CID 0x0123456789abcdefull /* a client's Request.client_id */
+
 static void test_reply_cache(void **state)
 {
     (void)state;
     lugre_session *s = new_session(0, 0, 1, 1);
     size_t len;
-    assert_null(lugre_session_cached_reply(s, 1, 0, &len));
+    assert_null(lugre_session_cached_reply(s, CID, 1, 0, &len));
     uint8_t bytes[3] = {1, 2, 3};
-    assert_int_equal(lugre_session_cache_reply(s, 7, 40, bytes, 3), LUGRE_OK);
-    const uint8_t *b = lugre_session_cached_reply(s, 7, 40, &len);
+    assert_int_equal(lugre_session_cache_reply(s, CID, 7, 40, bytes, 3), LUGRE_OK);
+    const uint8_t *b = lugre_session_cached_reply(s, CID, 7, 40, &len);
     assert_non_null(b);
     assert_int_equal(len, 3);
     assert_memory_equal(b, bytes, 3);
-    assert_null(lugre_session_cached_reply(s, 7, 41, &len)); /* other expected index */
-    assert_null(lugre_session_cached_reply(s, 8, 40, &len)); /* other request */
+    assert_null(lugre_session_cached_reply(s, CID, 7, 41, &len));     /* other expected index */
+    assert_null(lugre_session_cached_reply(s, CID, 8, 40, &len));     /* other request */
+    assert_null(lugre_session_cached_reply(s, CID + 1, 7, 40, &len)); /* another client */
+    assert_null(lugre_session_cached_reply(s, 0, 7, 40, &len));       /* one without an id */
     uint8_t big[1000] = {9};
-    assert_int_equal(lugre_session_cache_reply(s, 8, 41, big, sizeof big), LUGRE_OK);
-    assert_null(lugre_session_cached_reply(s, 7, 40, &len)); /* only the last one */
-    assert_non_null(lugre_session_cached_reply(s, 8, 41, &len));
+    assert_int_equal(lugre_session_cache_reply(s, CID, 8, 41, big, sizeof big), LUGRE_OK);
+    assert_null(lugre_session_cached_reply(s, CID, 7, 40, &len)); /* only the last one */
+    assert_non_null(lugre_session_cached_reply(s, CID, 8, 41, &len));
     assert_int_equal(len, sizeof big);
     lugre_session_forget_reply(s);
-    assert_null(lugre_session_cached_reply(s, 8, 41, &len));
+    assert_null(lugre_session_cached_reply(s, CID, 8, 41, &len));
     lugre_session_destroy(&s);
 }
 
@@ -152,13 +156,13 @@ static void test_reset(void **state)
     for (int i = 0; i < 5; i++)
         lugre_session_step(s, &out, NULL, err, sizeof err);
     uint8_t b = 1;
-    lugre_session_cache_reply(s, 1, 0, &b, 1);
+    lugre_session_cache_reply(s, CID, 1, 0, &b, 1);
     s->run = LUGRE_RUN_UNTIL;
     lugre_session_reset(s, 100.0);
     assert_int_equal(lugre_sim_step_index(s->sim), 0);
     assert_int_equal(s->run, LUGRE_RUN_NONE);
     size_t len;
-    assert_null(lugre_session_cached_reply(s, 1, 0, &len));
+    assert_null(lugre_session_cached_reply(s, CID, 1, 0, &len));
     /* the trace sequence goes on: no number is reused */
     lugre_session_step(s, &out, NULL, err, sizeof err);
     assert_int_equal(lugre_session_next_seq(s), 6);

@@ -105,6 +105,9 @@ void lugre_client_counters_get(const lugre_client *c, lugre_client_counters *out
 
 /* The request id the next call will use (a per-client counter from 1). */
 uint64_t lugre_client_next_request_id(const lugre_client *c);
+/* The random id this client sends in every request (Request.client_id): with it the daemon
+ * answers a retried Create, Destroy, Step, ... with the first attempt's reply, once. */
+uint64_t lugre_client_id(const lugre_client *c);
 
 /* ---- generic request -------------------------------------------------------------------- */
 
@@ -313,6 +316,8 @@ typedef struct lugre_stats {
     uint64_t requests, steps, errors;
     double uptime_s;
     uint64_t samples_published, sessions_created, sessions_expired, bytes_in, bytes_out;
+    uint64_t retries_replayed; /* retried requests the daemon answered from its retry cache */
+    uint64_t heap_in_use_bytes, heap_held_bytes; /* the daemon's allocator (0: not known) */
 } lugre_stats;
 
 int lugre_client_stats(lugre_client *c, lugre_stats *out);

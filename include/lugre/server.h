@@ -56,6 +56,10 @@ typedef struct lugre_server_config {
      * more than max_internal_steps solver steps per communication step. */
     double max_step_ms;          /* default 1000 */
     uint32_t max_internal_steps; /* default 1000000 */
+    /* Retries (server/retry_cache.h): the reply of the latest state-changing request of
+     * each of retry_cache_clients clients that set client_id, in retry_cache_kib at most. */
+    uint32_t retry_cache_clients; /* default 16384 */
+    uint32_t retry_cache_kib;     /* default 8192 (a reply above an eighth is not kept) */
     /* Test-only fault injection: drop (never send) this fraction of replies, and delay
      * replies by this many milliseconds. Both 0 in production. */
     double fault_drop_replies;

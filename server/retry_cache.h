@@ -1,0 +1,69 @@
+/* retry_cache.h: the reply of each client's latest state-changing request, so that a retry of
+ * a request whose reply was lost gets the reply it missed instead of the request applied
+ * twice (a second session from a retried Create, a Destroy answered NOT_FOUND, ...).
+ *
+ * A client is (a hash of the caller's key, Request.client_id): client_id is a random 64-bit
+ * number a client draws once (0: it takes part in no deduplication), so two clients that
+ * both number their requests from 1 never meet here. A client talks through a REQ socket
+ * and so has at most one request outstanding; its request ids increase. Hence one reply per
+ * client is enough, whatever the request rate, and for each request of a known client:
+ *   the id of its latest request, the same bytes    -> a retry: the reply again
+ *   that id with other bytes                        -> a client bug: CONFLICT
+ *   a smaller id                                    -> a stale duplicate from an abandoned
+ *                                                      connection: STALE, not applied
+ *   a larger id                                     -> a new request
+ * Each entry holds a hash of its request's bytes to tell a retry from a reuse of the id.
+ *
+ * Bounded by clients and by reply bytes: the least recently heard-from client goes first.
+ * A client pushed out loses only the deduplication of its latest request (Step still cannot
+ * apply twice: its expected_step). */
+#ifndef LUGRE_SERVER_RETRY_CACHE_H
+#define LUGRE_SERVER_RETRY_CACHE_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+typedef struct lugre_retry_cache lugre_retry_cache;
+
+typedef struct lugre_retry_key {
+    uint64_t caller;    /* a hash of the caller's key (CURVE public key, "" without) */
+    uint64_t client_id; /* Request.client_id, never 0 here */
+    uint64_t request_id;
+} lugre_retry_key;
+
+typedef enum lugre_retry_hit {
+    LUGRE_RETRY_MISS = 0,     /* new request: handle it, then lugre_retry_cache_put() */
+    LUGRE_RETRY_REPLAY = 1,   /* a retry: send *reply again */
+    LUGRE_RETRY_CONFLICT = 2, /* this id was used for a different request */
+    LUGRE_RETRY_STALE = 3     /* older than the client's latest request */
+} lugre_retry_hit;
+
+/* max_clients >= 1, max_bytes >= 64: the reply bytes held in all. */
+int lugre_retry_cache_new(lugre_retry_cache **out, uint32_t max_clients, size_t max_bytes);
+void lugre_retry_cache_destroy(lugre_retry_cache **cp);
+
+uint64_t lugre_retry_hash(const void *bytes, size_t len);
+
+/* On REPLAY *reply points into the cache until the next put. On STALE and CONFLICT *latest
+ * is the client's latest request id. */
+lugre_retry_hit lugre_retry_cache_get(lugre_retry_cache *c, const lugre_retry_key *k,
+                                      uint64_t request_hash, const uint8_t **reply, size_t *len,
+                                      uint64_t *latest);
+/* Keeps a copy of reply as the client's latest (pushing out the least recent clients as
+ * needed). Returns 0, or -1 when it is not kept: empty, larger than an eighth of max_bytes,
+ * or out of memory; the client's older entry is dropped then all the same. */
+int lugre_retry_cache_put(lugre_retry_cache *c, const lugre_retry_key *k, uint64_t request_hash,
+                          const uint8_t *reply, size_t len);
+
+typedef struct lugre_retry_stats {
+    uint32_t clients;    /* clients with a reply kept */
+    size_t bytes;        /* reply bytes held */
+    size_t memory;       /* all the cache holds, buffers included */
+    uint64_t replays;    /* gets that found a retry */
+    uint64_t stale;      /* gets that found a stale duplicate */
+    uint64_t evictions;  /* clients pushed out by others */
+    uint64_t not_cached; /* replies not kept */
+} lugre_retry_stats;
+void lugre_retry_cache_stats(const lugre_retry_cache *c, lugre_retry_stats *out);
+
+#endif

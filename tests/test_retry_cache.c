@@ -1,0 +1,218 @@
+/* test_retry_cache.c: each client's latest reply kept for its retries (server/retry_cache.c):
+ * a retry finds the exact bytes of its first reply; other clients and other keys never do;
+ * the same id with other bytes is a conflict and an older id is stale; the bounds on clients
+ * and bytes hold under churn, the least recently heard-from client going first. */
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <setjmp.h>
+#include <cmocka.h>
+
+#include <stdlib.h>
+#include <string.h>
+
+#include "lugre/error.h"
+#include "retry_cache.h"
+
+static lugre_retry_key key(uint64_t caller, uint64_t cid, uint64_t rid)
+{
+    lugre_retry_key k = {.caller = caller, .client_id = cid, .request_id = rid};
+    return k;
+}
+
+static lugre_retry_hit get(lugre_retry_cache *c, lugre_retry_key k, uint64_t hash,
+                           const uint8_t **got, size_t *n)
+{
+    uint64_t latest;
+    return lugre_retry_cache_get(c, &k, hash, got, n, &latest);
+}
+
+static void test_retry_replays_exact_bytes(void **state)
+{
+    (void)state;
+    lugre_retry_cache *c;
+    assert_int_equal(lugre_retry_cache_new(&c, 16, 4096), LUGRE_OK);
+    const uint8_t reply[] = {1, 2, 3, 4, 5};
+    lugre_retry_key k = key(7, 0x1234, 5);
+    const uint8_t *got;
+    size_t n;
+    assert_int_equal(get(c, k, 99, &got, &n), LUGRE_RETRY_MISS);
+    assert_null(got);
+    assert_int_equal(lugre_retry_cache_put(c, &k, 99, reply, sizeof reply), 0);
+    assert_int_equal(get(c, k, 99, &got, &n), LUGRE_RETRY_REPLAY);
+    assert_int_equal(n, sizeof reply);
+    assert_memory_equal(got, reply, sizeof reply);
+    /* the same ids with other request bytes */
+    assert_int_equal(get(c, k, 98, &got, &n), LUGRE_RETRY_CONFLICT);
+    /* an older id of that client, and its next one */
+    uint64_t latest = 0;
+    lugre_retry_key old = key(7, 0x1234, 4);
+    assert_int_equal(lugre_retry_cache_get(c, &old, 99, &got, &n, &latest), LUGRE_RETRY_STALE);
+    assert_int_equal(latest, 5);
+    assert_int_equal(get(c, key(7, 0x1234, 6), 99, &got, &n), LUGRE_RETRY_MISS);
+    /* another client with the same request id, another caller key */
+    assert_int_equal(get(c, key(7, 0x1235, 5), 99, &got, &n), LUGRE_RETRY_MISS);
+    assert_int_equal(get(c, key(8, 0x1234, 5), 99, &got, &n), LUGRE_RETRY_MISS);
+    lugre_retry_stats st;
+    lugre_retry_cache_stats(c, &st);
+    assert_int_equal(st.clients, 1);
+    assert_int_equal(st.bytes, sizeof reply);
+    assert_int_equal(st.replays, 1);
+    assert_int_equal(st.stale, 1);
+    lugre_retry_cache_destroy(&c);
+    assert_null(c);
+}
+
+/* A client's next request replaces its reply: one entry per client, whatever its rate. */
+static void test_retry_one_entry_per_client(void **state)
+{
+    (void)state;
+    lugre_retry_cache *c;
+    assert_int_equal(lugre_retry_cache_new(&c, 4, 4096), LUGRE_OK);
+    uint8_t r[8];
+    for (uint64_t rid = 1; rid <= 1000; rid++) {
+        memcpy(r, &rid, sizeof r);
+        lugre_retry_key k = key(0, 42, rid);
+        assert_int_equal(lugre_retry_cache_put(c, &k, rid, r, sizeof r), 0);
+        const uint8_t *got;
+        size_t n;
+        assert_int_equal(get(c, k, rid, &got, &n), LUGRE_RETRY_REPLAY);
+        assert_memory_equal(got, r, sizeof r);
+    }
+    lugre_retry_stats st;
+    lugre_retry_cache_stats(c, &st);
+    assert_int_equal(st.clients, 1);
+    assert_int_equal(st.bytes, 8);
+    assert_int_equal(st.evictions, 0);
+    lugre_retry_cache_destroy(&c);
+}
+
+static void test_retry_hash_tells_bytes_apart(void **state)
+{
+    (void)state;
+    const uint8_t a[] = {0x08, 0x01, 0x10, 0x02}, b[] = {0x08, 0x01, 0x10, 0x03};
+    assert_int_not_equal(lugre_retry_hash(a, sizeof a), lugre_retry_hash(b, sizeof b));
+    assert_int_equal(lugre_retry_hash(a, sizeof a), lugre_retry_hash(a, sizeof a));
+    assert_int_not_equal(lugre_retry_hash(a, 3), lugre_retry_hash(a, 4));
+}
+
+static void test_retry_bad_sizes(void **state)
+{
+    (void)state;
+    lugre_retry_cache *c;
+    assert_int_equal(lugre_retry_cache_new(&c, 0, 4096), LUGRE_EINVAL);
+    assert_int_equal(lugre_retry_cache_new(&c, 4, 63), LUGRE_EINVAL);
+    assert_int_equal(lugre_retry_cache_new(&c, 4, 800), LUGRE_OK);
+    uint8_t big[101] = {0};
+    lugre_retry_key k = key(1, 1, 1);
+    assert_int_equal(lugre_retry_cache_put(c, &k, 1, big, 100), 0);
+    /* more than an eighth of the bytes, and empty replies, are not kept; the client's
+     * older reply goes too (it answers no retry of the newer request) */
+    k.request_id = 2;
+    assert_int_equal(lugre_retry_cache_put(c, &k, 1, big, sizeof big), -1);
+    const uint8_t *got;
+    size_t n;
+    assert_int_equal(get(c, key(1, 1, 1), 1, &got, &n), LUGRE_RETRY_MISS);
+    assert_int_equal(lugre_retry_cache_put(c, &k, 1, big, 0), -1);
+    lugre_retry_stats st;
+    lugre_retry_cache_stats(c, &st);
+    assert_int_equal(st.not_cached, 2);
+    assert_int_equal(st.clients, 0);
+    assert_int_equal(st.bytes, 0);
+    lugre_retry_cache_destroy(&c);
+}
+
+static void test_retry_least_recent_client_goes(void **state)
+{
+    (void)state;
+    lugre_retry_cache *c;
+    assert_int_equal(lugre_retry_cache_new(&c, 3, 1 << 16), LUGRE_OK);
+    const uint8_t r[] = {9};
+    for (uint64_t cid = 1; cid <= 3; cid++) {
+        lugre_retry_key k = key(0, cid, 1);
+        assert_int_equal(lugre_retry_cache_put(c, &k, 1, r, 1), 0);
+    }
+    /* client 1 is heard from again, so client 2 is now the least recent */
+    lugre_retry_key k1 = key(0, 1, 2);
+    assert_int_equal(lugre_retry_cache_put(c, &k1, 2, r, 1), 0);
+    lugre_retry_key k4 = key(0, 4, 1);
+    assert_int_equal(lugre_retry_cache_put(c, &k4, 1, r, 1), 0);
+    const uint8_t *got;
+    size_t n;
+    assert_int_equal(get(c, key(0, 2, 1), 1, &got, &n), LUGRE_RETRY_MISS);
+    assert_int_equal(get(c, key(0, 1, 2), 2, &got, &n), LUGRE_RETRY_REPLAY);
+    assert_int_equal(get(c, key(0, 3, 1), 1, &got, &n), LUGRE_RETRY_REPLAY);
+    assert_int_equal(get(c, key(0, 4, 1), 1, &got, &n), LUGRE_RETRY_REPLAY);
+    lugre_retry_stats st;
+    lugre_retry_cache_stats(c, &st);
+    assert_int_equal(st.clients, 3);
+    assert_int_equal(st.evictions, 1);
+    lugre_retry_cache_destroy(&c);
+}
+
+/* Many clients with replies of random sizes, colliding in a small index: every hit is the
+ * bytes last put for that client, the bounds hold, and the client just put is always there
+ * (together with as many of the most recent as the bytes allow). */
+static void fill(uint8_t *b, size_t len, uint64_t cid, uint64_t rid)
+{
+    for (size_t i = 0; i < len; i++)
+        b[i] = (uint8_t)(cid * 131u + rid * 31u + i * 7u);
+}
+
+static void test_retry_churn_keeps_bounds(void **state)
+{
+    (void)state;
+    enum { CLIENTS = 48, CAP = 32, BYTES = 8192, PUTS = 30000 };
+    lugre_retry_cache *c;
+    assert_int_equal(lugre_retry_cache_new(&c, CAP, BYTES), LUGRE_OK);
+    uint64_t last_rid[CLIENTS] = {0};
+    size_t last_len[CLIENTS] = {0};
+    uint8_t buf[BYTES / 8], want[BYTES / 8];
+    srand(12345);
+    for (int p = 0; p < PUTS; p++) {
+        uint64_t cid = 1 + (uint64_t)rand() % CLIENTS;
+        uint64_t rid = ++last_rid[cid - 1];
+        size_t len = 1 + (size_t)rand() % (BYTES / 8);
+        last_len[cid - 1] = len;
+        fill(buf, len, cid, rid);
+        lugre_retry_key k = key(3, cid, rid);
+        assert_int_equal(lugre_retry_cache_put(c, &k, rid, buf, len), 0);
+        lugre_retry_stats st;
+        lugre_retry_cache_stats(c, &st);
+        assert_true(st.clients <= CAP);
+        assert_true(st.bytes <= BYTES);
+        assert_true(st.memory <= BYTES + 64 * 1024);
+        const uint8_t *got;
+        size_t n;
+        assert_int_equal(get(c, k, rid, &got, &n), LUGRE_RETRY_REPLAY);
+        assert_int_equal(n, len);
+        if (p % 101 != 0)
+            continue;
+        for (uint64_t q = 1; q <= CLIENTS; q++) { /* whoever is found answers with its own */
+            if (!last_rid[q - 1])
+                continue;
+            lugre_retry_hit h = get(c, key(3, q, last_rid[q - 1]), last_rid[q - 1], &got, &n);
+            if (h == LUGRE_RETRY_REPLAY) {
+                assert_int_equal(n, last_len[q - 1]);
+                fill(want, n, q, last_rid[q - 1]);
+                assert_memory_equal(got, want, n);
+            } else {
+                assert_int_equal(h, LUGRE_RETRY_MISS);
+            }
+        }
+    }
+    lugre_retry_cache_destroy(&c);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_retry_replays_exact_bytes),
+        cmocka_unit_test(test_retry_one_entry_per_client),
+        cmocka_unit_test(test_retry_hash_tells_bytes_apart),
+        cmocka_unit_test(test_retry_bad_sizes),
+        cmocka_unit_test(test_retry_least_recent_client_goes),
+        cmocka_unit_test(test_retry_churn_keeps_bounds),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
