@@ -52,9 +52,15 @@ add_custom_target(lugre_python_proto ALL DEPENDS ${LUGRE_PY_PB2})
 set(LUGRE_PYTHONPATH "${LUGRE_PY_GEN}:${CMAKE_CURRENT_SOURCE_DIR}")
 
 if(LUGRE_BUILD_TESTS AND TARGET lugred)
-  add_test(NAME python_client
-           COMMAND ${LUGRE_PYTHON3} -B ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_python_client.py -v)
-  set_tests_properties(python_client PROPERTIES
-    TIMEOUT 300
-    ENVIRONMENT "PYTHONPATH=${LUGRE_PYTHONPATH};LUGRED=$<TARGET_FILE:lugred>;PYTHONDONTWRITEBYTECODE=1")
+  # python_client: plaintext lugred; python_certs: the certificate reader (no daemon; `lugre
+  # keygen` makes the files); python_curve: lugred with CURVE and an allowlist directory.
+  set(lugre_py_test_env
+      "PYTHONPATH=${LUGRE_PYTHONPATH};LUGRED=$<TARGET_FILE:lugred>;LUGRE=$<TARGET_FILE:lugre>;PYTHONDONTWRITEBYTECODE=1")
+  foreach(t python_client python_certs python_curve)
+    add_test(NAME ${t}
+             COMMAND ${LUGRE_PYTHON3} -B ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_${t}.py -v)
+    set_tests_properties(${t} PROPERTIES TIMEOUT 300 ENVIRONMENT "${lugre_py_test_env}")
+  endforeach()
+  # two daemons, two controller runs and the stream: minutes on a loaded machine
+  set_tests_properties(python_curve PROPERTIES TIMEOUT 600)
 endif()

@@ -15,9 +15,11 @@ target with |v| < ``--rest-v`` the spring is relaxed (vp = -Kl l) and friction h
 after ``dwell`` seconds at rest it goes on to the next station.
 
 Usage: dwell_controller.py [--server tcp://127.0.0.1:5555] [--station X[:DWELL]]... [--json]
-       (a negative station: --station=-0.5:2; --help lists the gains and limits)
-Exit status: 0 every station reached and held, 1 not, 2 usage, 3 no server, a server error or
-no lugre_client / generated lugre_pb2 on PYTHONPATH.
+                           [--server-key FILE|Z85 --key NAME]
+       (a negative station: --station=-0.5:2; --help lists the gains and limits; CURVE keys
+       as for the C tools: --server-key/--key, or LUGRE_SERVER_KEY/LUGRE_KEY)
+Exit status: 0 every station reached and held, 1 not, 2 usage or a bad key, 3 no server, a
+server error or no lugre_client / generated lugre_pb2 on PYTHONPATH.
 """
 from __future__ import annotations
 
@@ -25,6 +27,7 @@ import argparse
 import csv
 import json
 import math
+import os
 import statistics
 import sys
 import time
@@ -32,7 +35,7 @@ from dataclasses import asdict, dataclass, field
 from typing import TextIO
 
 try:
-    from lugre_client import Client, LugreError, LugreTimeout, pb
+    from lugre_client import CertificateError, Client, CurveKeys, LugreError, LugreTimeout, pb
 except ImportError as _e:  # no PYTHONPATH to the package or to the generated module
     print(f"dwell_controller: {_e}", file=sys.stderr)
     sys.exit(3)
@@ -223,6 +226,12 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
                         default=getattr(d, name), help=f"{hint} (default %(default)s)")
     ap.add_argument("--feedforward", choices=["stribeck", "coulomb"], default=d.feedforward,
                     help="friction feedforward of the velocity loop (default %(default)s)")
+    ap.add_argument("--server-key", metavar="FILE|Z85", default="",
+                    help="CURVE: the daemon's public certificate or its Z85 key "
+                         "(default: env LUGRE_SERVER_KEY)")
+    ap.add_argument("--key", metavar="NAME", default="",
+                    help="CURVE: this controller's key pair NAME, NAME_secret from `lugre keygen "
+                         "NAME` (default: env LUGRE_KEY)")
     ap.add_argument("--timeout-ms", type=int, default=2000,
                     help="wait for one reply before a retry [ms] (default %(default)s)")
     ap.add_argument("--csv", metavar="FILE", help="write the trace the controller saw")
@@ -266,8 +275,14 @@ def main(argv: list[str] | None = None) -> int:
     a = parse_args(argv)
     gains = Gains(kx=a.kx, kv=a.kv, kl=a.kl, vmax=a.vmax, vp_max=a.vp_max, tol=a.tol,
                   rest_v=a.rest_v, feedforward=a.feedforward)
+    try:  # CURVE when the keys are given or in the environment, as for the C tools
+        keys = CurveKeys.load(a.server_key, a.key, environ=os.environ)
+    except CertificateError as e:
+        print(f"dwell_controller: {e}", file=sys.stderr)
+        return 2
     try:
-        client = Client(a.server, timeout_ms=a.timeout_ms, retries=2, name="dwell_controller.py")
+        client = Client(a.server, timeout_ms=a.timeout_ms, retries=2, name="dwell_controller.py",
+                        curve=keys)
     except ValueError as e:
         print(f"dwell_controller: --server: {e}", file=sys.stderr)
         return 2
@@ -295,8 +310,11 @@ def main(argv: list[str] | None = None) -> int:
             summary.cycle_ms_p99 = ms[min(len(ms) - 1, int(0.99 * len(ms)))]
         summary.retries = client.counters.retries
     except LugreTimeout as e:
-        print(f"dwell_controller: {e}: is lugred running there? (build/default/server/lugred "
-              "--rpc ENDPOINT)", file=sys.stderr)
+        hint = ("is lugred running there, and does its allowlist (--keys-dir) hold this key and "
+                "--server-key its key?" if keys else
+                "is lugred running there? (build/default/server/lugred --rpc ENDPOINT; with "
+                "CURVE give --server-key and --key)")
+        print(f"dwell_controller: {e}: {hint}", file=sys.stderr)
         return 3
     except LugreError as e:
         print(f"dwell_controller: lugred refused a request: {e}", file=sys.stderr)

@@ -3,14 +3,19 @@
 ``Client`` sends Requests on a REQ socket with timeouts and Lazy Pirate retries and raises
 ``LugreError`` for the daemon's errors; ``Subscriber`` follows the PUB trace stream with
 per-session sequence tracking and ReadTrace gap filling; ``pb`` is the generated lugre.v1 module.
+Both speak CurveZMQ when given keys (``CurveKeys``, certificate files from ``lugre keygen``).
 """
 from ._pb import pb
 from .client import (DEFAULT_ENDPOINT, Client, Counters, LugreError, LugreProtocolError,
                      LugreTimeout, make_params)
+from .curve import (Certificate, CertificateError, CurveKeys, is_z85_key, load_certificate,
+                    parse_certificate)
 from .subscriber import DEFAULT_STREAM_ENDPOINT, Sample, StreamStats, Subscriber, samples, topic
 
 __all__ = [
     "pb", "Client", "Counters", "LugreError", "LugreProtocolError", "LugreTimeout", "make_params",
     "Subscriber", "StreamStats", "Sample", "samples", "topic",
     "DEFAULT_ENDPOINT", "DEFAULT_STREAM_ENDPOINT",
+    "Certificate", "CertificateError", "CurveKeys", "is_z85_key", "load_certificate",
+    "parse_certificate",
 ]

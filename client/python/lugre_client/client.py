@@ -2,9 +2,14 @@
 
 Retries the Lazy Pirate way: when no reply comes within ``timeout_ms`` the REQ socket is closed
 and reopened and the *same* request (same bytes, same ``request_id``) is sent again, up to
-``retries`` times. The daemon keeps the reply of a session's last applied Step, so a Step that
-was applied but whose reply was lost is answered again, not stepped twice; with
-``expected_step`` a retried Step can never apply twice.
+``retries`` times. The request is serialized once and the same bytes go out on every attempt.
+Every request carries the client's ``client_id`` (64 random bits drawn once per Client, never
+0): a lugred of lugre.v1.1 answers a retried state-changing request (Create, Destroy, Step,
+SetInputs, ...) with the reply of its first attempt, so it is applied at most once. With
+``expected_step`` a retried Step can never apply twice on any daemon.
+
+With ``server_key`` and ``key`` (or ``curve``, a ``CurveKeys``) the socket is a CurveZMQ
+client; the keys are set again on every socket a retry opens.
 """
 from __future__ import annotations
 
@@ -17,10 +22,11 @@ import zmq
 from google.protobuf.message import DecodeError
 
 from ._pb import pb
+from .curve import Certificate, CurveKeys, PathArg, apply, require_curve
 
 DEFAULT_ENDPOINT = "tcp://127.0.0.1:5555"
 PROTOCOL_MAJOR = 1
-PROTOCOL_MINOR = 0
+PROTOCOL_MINOR = 1  # lugre.v1.1: Request.client_id
 
 ParamValue = float | int | str
 
@@ -93,9 +99,24 @@ class Client:
 
     def __init__(self, endpoint: str = DEFAULT_ENDPOINT, *, timeout_ms: int = 5000,
                  retries: int = 3, name: str = "lugre_client.py",
-                 context: zmq.Context | None = None) -> None:
+                 context: zmq.Context | None = None,
+                 server_key: PathArg | Certificate | None = None,
+                 key: PathArg | Certificate | tuple[str, str] | None = None,
+                 curve: CurveKeys | None = None) -> None:
+        """``server_key``: the daemon's public certificate file or its Z85 key; ``key``: this
+        client's pair, ``NAME`` as written by ``lugre keygen NAME`` (reads ``NAME_secret``) or
+        a ``(public, secret)`` pair of Z85 keys; or ``curve``, keys already loaded (for
+        instance ``CurveKeys.load(a, b, environ=os.environ)``). Both or neither: a bad or
+        missing key raises CertificateError (a ValueError) here, before anything is sent."""
         if timeout_ms <= 0 or retries < 0:
             raise ValueError("timeout_ms must be > 0 and retries >= 0")
+        if curve is not None and (server_key is not None or key is not None):
+            raise ValueError("give either curve or server_key and key, not both")
+        if curve is not None and not isinstance(curve, CurveKeys):
+            raise TypeError("curve must be a CurveKeys")
+        if curve is not None or server_key is not None or key is not None:
+            require_curve()
+        self._curve = curve if curve is not None else CurveKeys.load(server_key, key)
         self.endpoint = endpoint
         self.timeout_ms = timeout_ms
         self.retries = retries
@@ -106,7 +127,22 @@ class Client:
         # Ids are unique per client; a random start keeps a restarted client from matching
         # the reply a session cached for its predecessor.
         self._next_id = secrets.randbits(48) + 1
+        # Drawn once per client: with (client_id, request_id) the daemon knows a retry.
+        client_id = 0
+        while client_id == 0:
+            client_id = secrets.randbits(64)
+        self._client_id = client_id
         self._open()
+
+    @property
+    def client_id(self) -> int:
+        """The random 64-bit id (never 0) this client sends in every request."""
+        return self._client_id
+
+    @property
+    def curve(self) -> CurveKeys | None:
+        """The CURVE keys of the connection (None: plaintext)."""
+        return self._curve
 
     # ---- connection ------------------------------------------------------------------------
 
@@ -118,6 +154,7 @@ class Client:
         s.setsockopt(zmq.RECONNECT_IVL, 100)
         s.setsockopt(zmq.RECONNECT_IVL_MAX, 1000)
         s.setsockopt(zmq.CONNECT_TIMEOUT, self.timeout_ms)
+        apply(s, self._curve)  # on every socket, the ones a retry opens too
         try:
             s.connect(self.endpoint)
         except zmq.ZMQError as e:
@@ -162,7 +199,9 @@ class Client:
             return None
 
     def call(self, request: pb.Request) -> pb.Reply:
-        """Sends request (its request_id is assigned here) and returns the Reply.
+        """Sends request (its request_id and client_id are set here) and returns the Reply.
+
+        The request is serialized once: every attempt sends the same bytes.
 
         Raises LugreError when the Reply carries an error, LugreTimeout when no reply came
         after 1 + retries attempts, LugreProtocolError on a malformed reply.
@@ -171,6 +210,7 @@ class Client:
             self._open()
         case = request.WhichOneof("body") or ""
         request.request_id = self._next_id
+        request.client_id = self._client_id
         self._next_id += 1
         data = request.SerializeToString()
         self.counters.requests += 1
@@ -251,6 +291,14 @@ class Client:
     def destroy(self, session_id: int) -> pb.SessionInfo:
         """Destroys a session; returns its last SessionInfo."""
         return self.call(pb.Request(destroy=pb.SessionRef(session_id=session_id))).destroy.info
+
+    def list_sessions(self) -> list[pb.SessionInfo]:
+        """Every session the daemon has (with CURVE: that this key may see)."""
+        return list(self.call(pb.Request(list=pb.List())).list.sessions)
+
+    def stats(self) -> pb.StatsReply:
+        """The daemon's counters: sessions, requests, steps, retries replayed, ..."""
+        return self.call(pb.Request(stats=pb.Stats())).stats
 
     def read_trace(self, session_id: int, from_seq: int, max_samples: int = 0) -> pb.ReadTraceReply:
         """Samples kept in a session's ring from ``from_seq`` (0 max_samples: the server's bound).

@@ -7,6 +7,10 @@ batch starts past it (the subscription came late, or PUB dropped messages at its
 mark) it asks the daemon for the missing samples with ReadTrace, and counts as ``lost`` the ones
 no longer in the session's ring buffer. Overlapping samples are dropped, so what ``poll``
 returns is each session's samples in order, each once.
+
+Against a CURVE daemon the SUB socket is a CurveZMQ client too: with the keys given, or else
+those of the client it fills gaps with (as ``lugre_subscriber_new()`` does in C). A SUB whose
+key is refused receives nothing (the handshake fails; there is no error to see).
 """
 from __future__ import annotations
 
@@ -18,6 +22,7 @@ import zmq
 
 from ._pb import pb
 from .client import Client, LugreError, LugreTimeout
+from .curve import Certificate, CurveKeys, PathArg, apply, require_curve
 
 DEFAULT_STREAM_ENDPOINT = "tcp://127.0.0.1:5556"
 COLUMNS = ("t", "x", "v", "z", "l", "friction", "vp", "u")
@@ -78,17 +83,39 @@ class Subscriber:
 
     Without a client, gaps are only counted (as lost). Not thread-safe; the client may be the
     one a lockstep controller steps with, in the same thread.
+
+    CURVE: ``server_key`` and ``key`` as for Client, or ``curve`` (a CurveKeys); without them
+    the client's keys (``client.curve``), or plaintext when there is no client or it has none.
     """
 
     def __init__(self, endpoint: str = DEFAULT_STREAM_ENDPOINT, client: Client | None = None,
-                 *, context: zmq.Context | None = None) -> None:
+                 *, context: zmq.Context | None = None,
+                 server_key: PathArg | Certificate | None = None,
+                 key: PathArg | Certificate | tuple[str, str] | None = None,
+                 curve: CurveKeys | None = None) -> None:
+        if curve is not None and (server_key is not None or key is not None):
+            raise ValueError("give either curve or server_key and key, not both")
+        if curve is not None and not isinstance(curve, CurveKeys):
+            raise TypeError("curve must be a CurveKeys")
+        if curve is not None or server_key is not None or key is not None:
+            require_curve()
+        if curve is None:
+            curve = CurveKeys.load(server_key, key)
+        if curve is None and client is not None:
+            curve = client.curve
         self.endpoint = endpoint
         self.client = client
+        self.curve = curve
         self.stats: dict[int, StreamStats] = {}
         self._ctx = context or zmq.Context.instance()
         self._sock = self._ctx.socket(zmq.SUB)
         self._sock.setsockopt(zmq.LINGER, 0)
-        self._sock.connect(endpoint)
+        try:
+            apply(self._sock, curve)
+            self._sock.connect(endpoint)
+        except zmq.ZMQError as e:
+            self._sock.close(linger=0)
+            raise ValueError(f"cannot connect to {endpoint!r}: {e}") from e
 
     def close(self) -> None:
         """Closes the socket."""

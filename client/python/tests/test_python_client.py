@@ -12,56 +12,25 @@ import csv
 import json
 import math
 import os
-import select
-import signal
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 import unittest
 from pathlib import Path
 
+import zmq
+
 from lugre_client import Client, LugreError, LugreTimeout, Subscriber, pb, samples
+from lugred_proc import Daemon
 
 HERE = Path(__file__).resolve().parent
 CONTROLLER = HERE.parent / "examples" / "dwell_controller.py"
-LUGRED = os.environ.get("LUGRED", "")
 
 # What the dwell controller must achieve (paper-fig4, dt 0.01 s, its default gains).
 TOL_X = 5e-3     # [m] final error and error while at rest
 REST_V = 1e-3    # [m/s] |v| over the last half of each dwell
-
-
-class Daemon:
-    """lugred as a child process on free loopback ports (it binds port "*" and says which)."""
-
-    def __init__(self, *extra: str) -> None:
-        if not LUGRED or not os.access(LUGRED, os.X_OK):
-            raise unittest.SkipTest(f"LUGRED={LUGRED!r} is not an executable lugred")
-        self.proc = subprocess.Popen(
-            [LUGRED, "--rpc", "tcp://127.0.0.1:*", "--pub", "tcp://127.0.0.1:*",
-             "--log-level", "warn", *extra],
-            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        ready, _, _ = select.select([self.proc.stdout], [], [], 20)
-        line = self.proc.stdout.readline() if ready else ""
-        fields = dict(f.split("=", 1) for f in line.split() if "=" in f)
-        if "rpc" not in fields or "pub" not in fields:
-            self.proc.kill()
-            _, err = self.proc.communicate()
-            raise RuntimeError(f"lugred did not start: stdout {line!r}, stderr {err!r}")
-        self.rpc, self.pub = fields["rpc"], fields["pub"]
-
-    def stop(self) -> int:
-        """SIGTERM, then the exit status (0: a clean stop)."""
-        self.proc.send_signal(signal.SIGTERM)
-        try:
-            _, err = self.proc.communicate(timeout=20)
-        except subprocess.TimeoutExpired:
-            self.proc.kill()
-            _, err = self.proc.communicate()
-        if self.proc.returncode != 0:
-            sys.stderr.write(f"lugred stderr:\n{err}\n")
-        return self.proc.returncode
 
 
 DAEMON: Daemon | None = None
@@ -78,7 +47,10 @@ def tearDownModule() -> None:
 
 
 def controller_env() -> dict[str, str]:
-    return dict(os.environ, PYTHONDONTWRITEBYTECODE="1")
+    env = dict(os.environ, PYTHONDONTWRITEBYTECODE="1")
+    for name in ("LUGRE_SERVER_KEY", "LUGRE_KEY"):  # this daemon runs without CURVE
+        env.pop(name, None)
+    return env
 
 
 class DwellControllerTest(unittest.TestCase):
@@ -209,9 +181,9 @@ class ClientTest(unittest.TestCase):
 
 
 class RetryTest(unittest.TestCase):
-    """Lazy Pirate: with replies dropped, every Step still applies exactly once."""
+    """Lazy Pirate: with replies dropped, every Step and every Create still applies once."""
 
-    def test_retried_steps_apply_once(self) -> None:
+    def test_retried_requests_apply_once(self) -> None:
         d = Daemon("--fault-drop-replies", "0.3", "--fault-seed", "7")
         try:
             c = Client(d.rpc, timeout_ms=150, retries=8)
@@ -222,9 +194,103 @@ class RetryTest(unittest.TestCase):
             self.assertEqual(step, 40)
             self.assertEqual(c.get(sid).info.step_index, 40)
             self.assertGreater(c.counters.retries, 0)
+            # Creates have no expected_step: only client_id keeps a retried one from making a
+            # second session (the daemon answers the retry with the first attempt's reply).
+            retries = c.counters.retries
+            ids = [sid]
+            while len(ids) < 60 and (len(ids) < 8 or c.counters.retries == retries):
+                ids.append(c.create("paper-fig4", label=f"retry-{len(ids)}").id)
+            self.assertGreater(c.counters.retries, retries, "no Create was retried")
+            self.assertEqual(len(set(ids)), len(ids))
+            self.assertEqual(sorted(s.id for s in c.list_sessions()), sorted(ids))
             c.close()
         finally:
             self.assertEqual(d.stop(), 0)
+
+
+class FakeDaemon:
+    """A ROUTER in place of lugred: keeps every request frame it gets, leaves the first
+    ``silent`` unanswered (lost replies), answers the others with a HelloReply."""
+
+    def __init__(self, silent: int = 1) -> None:
+        self.silent = silent
+        self.frames: list[bytes] = []
+        self._stop = threading.Event()
+        self._ready = threading.Event()
+        self.endpoint = ""
+        self._thread = threading.Thread(target=self._run, daemon=True)
+        self._thread.start()
+        if not self._ready.wait(30):
+            raise RuntimeError("the fake daemon did not start")
+
+    def _run(self) -> None:
+        sock = zmq.Context.instance().socket(zmq.ROUTER)  # made and used in this thread only
+        sock.setsockopt(zmq.LINGER, 0)
+        sock.bind("tcp://127.0.0.1:*")
+        self.endpoint = sock.getsockopt_string(zmq.LAST_ENDPOINT)
+        self._ready.set()
+        try:
+            while not self._stop.is_set():
+                if not sock.poll(50, zmq.POLLIN):
+                    continue
+                peer, empty, data = sock.recv_multipart()  # the REQ envelope
+                self.frames.append(data)
+                if len(self.frames) <= self.silent:
+                    continue
+                req = pb.Request.FromString(data)
+                reply = pb.Reply(request_id=req.request_id,
+                                 hello=pb.HelloReply(major=1, minor=1, server="fake"))
+                sock.send_multipart([peer, empty, reply.SerializeToString()])
+        finally:
+            sock.close(linger=0)
+
+    def close(self) -> None:
+        self._stop.set()
+        self._thread.join(30)
+
+
+class ClientIdTest(unittest.TestCase):
+    """Request.client_id: random per Client, in every request, the same bytes on a retry."""
+
+    def test_ids_are_random_nonzero_and_stable(self) -> None:
+        a = Client("tcp://127.0.0.1:9", timeout_ms=100)
+        b = Client("tcp://127.0.0.1:9", timeout_ms=100)
+        try:
+            for c in (a, b):
+                self.assertIsInstance(c.client_id, int)
+                self.assertTrue(0 < c.client_id < 2**64)
+                self.assertEqual(c.client_id, c.client_id)
+            self.assertNotEqual(a.client_id, b.client_id)
+        finally:
+            a.close()
+            b.close()
+
+    def test_id_in_the_request_bytes_and_retries_resend_them(self) -> None:
+        fake = FakeDaemon(silent=1)
+        a = Client(fake.endpoint, timeout_ms=2000, retries=5)
+        b = Client(fake.endpoint, timeout_ms=2000, retries=5)
+        try:
+            self.assertEqual(a.hello().server, "fake")  # the first attempt gets no reply
+            self.assertGreaterEqual(a.counters.retries, 1)
+            first = list(fake.frames)
+            self.assertGreaterEqual(len(first), 2)
+            self.assertEqual(set(first), {first[0]}, "a retry sent other bytes")
+            req = pb.Request.FromString(first[0])
+            self.assertEqual(req.client_id, a.client_id)
+            self.assertEqual(req.WhichOneof("body"), "hello")
+            # The next request: the next request_id, the same client_id.
+            a.hello()
+            nxt = pb.Request.FromString(fake.frames[-1])
+            self.assertEqual((nxt.client_id, nxt.request_id), (a.client_id, req.request_id + 1))
+            # Another client: its own id.
+            b.hello()
+            other = pb.Request.FromString(fake.frames[-1])
+            self.assertEqual(other.client_id, b.client_id)
+            self.assertNotEqual(other.client_id, a.client_id)
+        finally:
+            a.close()
+            b.close()
+            fake.close()
 
 
 class SubscriberTest(unittest.TestCase):
