@@ -88,6 +88,16 @@ int cli_parse_cmd(const cli_spec *spec, cli_opt *opts, int argc, char **argv, ch
                   int *npos);
 /* A positional session id: -1 when good, else the usage exit code. */
 int cli_session_arg(const cli_spec *spec, const char *arg, uint32_t *id);
+/* cli_parse_cmd() then cli_session_arg() of the first argument, for a command whose one
+ * argument is a session id (min_pos = max_pos = 1): -1 to go on, else the exit code. */
+int cli_parse_session_cmd(const cli_spec *spec, cli_opt *opts, int argc, char **argv, uint32_t *id);
+/* The opening of a command that has no checks of its own between parsing and connecting:
+ * cli_parse_cmd() (positional arguments are dropped) or cli_parse_session_cmd(), then
+ * cli_connect() for the command of spec->name ("lugre get": "get"). -1 when connected, else
+ * the exit code. (cli_conn.c) */
+int cli_begin(lugre_cli *cli, const cli_spec *spec, cli_opt *opts, int argc, char **argv);
+int cli_begin_session(lugre_cli *cli, const cli_spec *spec, cli_opt *opts, int argc, char **argv,
+                      uint32_t *id);
 void cli_help(FILE *f, const cli_spec *spec, const cli_opt *opts);
 /* Prints "NAME: message (see NAME --help)" and returns CLI_EXIT_USAGE. */
 int cli_usage(const cli_spec *spec, const char *fmt, ...) __attribute__((format(printf, 2, 3)));

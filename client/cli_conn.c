@@ -71,6 +71,32 @@ int cli_connect(lugre_cli *cli, const char *cmd)
     return CLI_EXIT_OK;
 }
 
+/* Connects after a parse that said go on (rc < 0), naming the command as its messages always
+ * have: spec->name without "lugre ". */
+static int s_begin(lugre_cli *cli, const cli_spec *spec, int rc)
+{
+    static const char prefix[] = "lugre ";
+    const char *cmd = spec->name;
+    if (strncmp(cmd, prefix, sizeof prefix - 1) == 0)
+        cmd += sizeof prefix - 1;
+    if (rc < 0 && (rc = cli_connect(cli, cmd)) == CLI_EXIT_OK)
+        rc = -1;
+    return rc;
+}
+
+int cli_begin(lugre_cli *cli, const cli_spec *spec, cli_opt *opts, int argc, char **argv)
+{
+    char *pos[CLI_MAXPOS];
+    int npos;
+    return s_begin(cli, spec, cli_parse_cmd(spec, opts, argc, argv, pos, &npos));
+}
+
+int cli_begin_session(lugre_cli *cli, const cli_spec *spec, cli_opt *opts, int argc, char **argv,
+                      uint32_t *id)
+{
+    return s_begin(cli, spec, cli_parse_session_cmd(spec, opts, argc, argv, id));
+}
+
 /* Replaces a wildcard host ("*", "0.0.0.0", "[::]") in ep by the host of the request
  * endpoint. */
 static void s_fix_host(char *out, size_t len, const char *ep, const char *rpc)

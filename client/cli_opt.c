@@ -239,3 +239,11 @@ int cli_session_arg(const cli_spec *spec, const char *arg, uint32_t *id)
         return cli_usage(spec, "'%s' is not a session id (a positive integer)", arg);
     return -1;
 }
+
+int cli_parse_session_cmd(const cli_spec *spec, cli_opt *opts, int argc, char **argv, uint32_t *id)
+{
+    char *pos[CLI_MAXPOS];
+    int npos;
+    int rc = cli_parse_cmd(spec, opts, argc, argv, pos, &npos);
+    return rc < 0 ? cli_session_arg(spec, pos[0], id) : rc;
+}

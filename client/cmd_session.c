@@ -94,12 +94,8 @@ int cmd_list(lugre_cli *cli, int argc, char **argv)
     cli_opt opts[] = {{"json", CLI_FLAG, &json, NULL, "print a JSON array", 0},
                       {NULL, 0, NULL, NULL, NULL, 0}};
     cli_spec spec = {"lugre list", "", "Lists the sessions of the server.", 0, 0};
-    char *pos[CLI_MAXPOS];
-    int npos;
-    int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);
+    int rc = cli_begin(cli, &spec, opts, argc, argv);
     if (rc >= 0)
-        return rc;
-    if ((rc = cli_connect(cli, "list")) != CLI_EXIT_OK)
         return rc;
     lugre_session_info *v = NULL;
     size_t n = 0;
@@ -159,15 +155,9 @@ int cmd_get(lugre_cli *cli, int argc, char **argv)
     cli_spec spec = {"lugre get", "ID",
                      "Shows a session: parameters, inputs, state, outputs, metrics, counters.", 1,
                      1};
-    char *pos[CLI_MAXPOS];
-    int npos;
     uint32_t id = 0;
-    int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);
-    if (rc < 0)
-        rc = cli_session_arg(&spec, pos[0], &id);
+    int rc = cli_begin_session(cli, &spec, opts, argc, argv, &id);
     if (rc >= 0)
-        return rc;
-    if ((rc = cli_connect(cli, "get")) != CLI_EXIT_OK)
         return rc;
     lugre_session_detail d;
     int e = lugre_client_get(cli->client, id, &d);
@@ -299,12 +289,8 @@ int cmd_inputs(lugre_cli *cli, int argc, char **argv)
                      "Sets the inputs of a session from its next step on; an input not given "
                      "keeps its value.",
                      1, 1};
-    char *pos[CLI_MAXPOS];
-    int npos;
     uint32_t id = 0;
-    int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);
-    if (rc < 0)
-        rc = cli_session_arg(&spec, pos[0], &id);
+    int rc = cli_parse_session_cmd(&spec, opts, argc, argv, &id);
     if (rc < 0 && !opts[0].seen && !opts[1].seen)
         rc = cli_usage(&spec, "give --vp and/or --u");
     if (rc >= 0)
@@ -350,12 +336,8 @@ int cmd_step(lugre_cli *cli, int argc, char **argv)
         {NULL, 0, NULL, NULL, NULL, 0}};
     cli_spec spec = {"lugre step", "ID",
                      "Advances a session by --count steps of dt and prints the state.", 1, 1};
-    char *pos[CLI_MAXPOS];
-    int npos;
     uint32_t id = 0;
-    int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);
-    if (rc < 0)
-        rc = cli_session_arg(&spec, pos[0], &id);
+    int rc = cli_parse_session_cmd(&spec, opts, argc, argv, &id);
     if (rc < 0 && (count == 0 || count > UINT32_MAX))
         rc = cli_usage(&spec, "--count: must be 1..%u", UINT32_MAX);
     if (rc >= 0)
@@ -427,12 +409,8 @@ int cmd_run(lugre_cli *cli, int argc, char **argv)
                      "Lets the server advance a session to --until in the background, "
                      "streaming as it goes; --stop stops it.",
                      1, 1};
-    char *pos[CLI_MAXPOS];
-    int npos;
     uint32_t id = 0;
-    int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);
-    if (rc < 0)
-        rc = cli_session_arg(&spec, pos[0], &id);
+    int rc = cli_parse_session_cmd(&spec, opts, argc, argv, &id);
     if (rc < 0 && opts[0].seen == stop)
         rc = cli_usage(&spec, "give either --until T or --stop");
     if (rc < 0 && !stop && !(until > 0))
@@ -462,15 +440,9 @@ static int s_simple(lugre_cli *cli, int argc, char **argv, const char *name, con
     char full[32];
     snprintf(full, sizeof full, "lugre %s", name);
     cli_spec spec = {full, "ID", summary, 1, 1};
-    char *pos[CLI_MAXPOS];
-    int npos;
     uint32_t id = 0;
-    int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);
-    if (rc < 0)
-        rc = cli_session_arg(&spec, pos[0], &id);
+    int rc = cli_begin_session(cli, &spec, opts, argc, argv, &id);
     if (rc >= 0)
-        return rc;
-    if ((rc = cli_connect(cli, name)) != CLI_EXIT_OK)
         return rc;
     int e = destroy ? lugre_client_destroy_session(cli->client, id)
                     : lugre_client_reset(cli->client, id, NULL);
@@ -496,12 +468,8 @@ int cmd_stats(lugre_cli *cli, int argc, char **argv)
     cli_opt opts[] = {{"json", CLI_FLAG, &json, NULL, "print JSON", 0},
                       {NULL, 0, NULL, NULL, NULL, 0}};
     cli_spec spec = {"lugre stats", "", "Prints the server's counters and limits.", 0, 0};
-    char *pos[CLI_MAXPOS];
-    int npos;
-    int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);
+    int rc = cli_begin(cli, &spec, opts, argc, argv);
     if (rc >= 0)
-        return rc;
-    if ((rc = cli_connect(cli, "stats")) != CLI_EXIT_OK)
         return rc;
     lugre_stats s;
     int e = lugre_client_stats(cli->client, &s);
@@ -518,13 +486,14 @@ int cmd_stats(lugre_cli *cli, int argc, char **argv)
         cli_json_num(stdout, s.uptime_s);
         printf(",\"samples_published\":%llu,\"sessions_created\":%llu,"
                "\"sessions_expired\":%llu,\"bytes_in\":%llu,\"bytes_out\":%llu,"
-               "\"limits\":{\"max_message_bytes\":%u,\"max_sessions\":%u,"
+               "\"retries_replayed\":%llu,\"limits\":{\"max_message_bytes\":%u,\"max_sessions\":%u,"
                "\"max_sessions_per_client\":%u,\"max_steps_per_request\":%u,"
                "\"max_samples_per_batch\":%u,\"default_ring_capacity\":%u,"
                "\"max_ring_capacity\":%u}}\n",
                (unsigned long long)s.samples_published, (unsigned long long)s.sessions_created,
                (unsigned long long)s.sessions_expired, (unsigned long long)s.bytes_in,
-               (unsigned long long)s.bytes_out, l->max_message_bytes, l->max_sessions,
+               (unsigned long long)s.bytes_out, (unsigned long long)s.retries_replayed,
+               l->max_message_bytes, l->max_sessions,
                l->max_sessions_per_client, l->max_steps_per_request, l->max_samples_per_batch,
                l->default_ring_capacity, l->max_ring_capacity);
         return CLI_EXIT_OK;
@@ -534,8 +503,9 @@ int cmd_stats(lugre_cli *cli, int argc, char **argv)
     printf("uptime             %.3f s\n", s.uptime_s);
     printf("sessions           %u (created %llu, expired %llu)\n", (unsigned)s.sessions,
            (unsigned long long)s.sessions_created, (unsigned long long)s.sessions_expired);
-    printf("requests           %llu (errors %llu)\n", (unsigned long long)s.requests,
-           (unsigned long long)s.errors);
+    printf("requests           %llu (errors %llu, retries answered again %llu)\n",
+           (unsigned long long)s.requests, (unsigned long long)s.errors,
+           (unsigned long long)s.retries_replayed);
     printf("steps              %llu\n", (unsigned long long)s.steps);
     printf("samples published  %llu\n", (unsigned long long)s.samples_published);
     printf("bytes in / out     %llu / %llu\n", (unsigned long long)s.bytes_in,

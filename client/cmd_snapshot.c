@@ -17,12 +17,8 @@ int cmd_snapshot(lugre_cli *cli, int argc, char **argv)
     cli_spec spec = {"lugre snapshot", "ID",
                      "Writes the opaque snapshot of a session (versioned, checksummed) to --out.",
                      1, 1};
-    char *pos[CLI_MAXPOS];
-    int npos;
     uint32_t id = 0;
-    int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);
-    if (rc < 0)
-        rc = cli_session_arg(&spec, pos[0], &id);
+    int rc = cli_parse_session_cmd(&spec, opts, argc, argv, &id);
     if (rc < 0 && !out)
         rc = cli_usage(&spec, "--out FILE is required");
     if (rc >= 0)

@@ -29,15 +29,9 @@ int cmd_trace(lugre_cli *cli, int argc, char **argv)
                      "Prints samples from the session's trace ring buffer as CSV "
                      "(t,x,v,z,l,F,vp,u at %.17g).",
                      1, 1};
-    char *pos[CLI_MAXPOS];
-    int npos;
     uint32_t id = 0;
-    int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);
-    if (rc < 0)
-        rc = cli_session_arg(&spec, pos[0], &id);
+    int rc = cli_begin_session(cli, &spec, opts, argc, argv, &id);
     if (rc >= 0)
-        return rc;
-    if ((rc = cli_connect(cli, "trace")) != CLI_EXIT_OK)
         return rc;
     lugre_sample *buf = malloc(S_CHUNK * sizeof *buf);
     if (!buf) {
@@ -131,12 +125,8 @@ int cmd_watch(lugre_cli *cli, int argc, char **argv)
                      "Follows a streaming session and prints its samples as CSV, in order; a "
                      "gap in the stream is filled from the ring buffer (and reported on stderr).",
                      1, 1};
-    char *pos[CLI_MAXPOS];
-    int npos;
     uint32_t id = 0;
-    int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);
-    if (rc < 0)
-        rc = cli_session_arg(&spec, pos[0], &id);
+    int rc = cli_parse_session_cmd(&spec, opts, argc, argv, &id);
     if (rc < 0 && !cli->server)
         rc = cli_usage(&spec, "needs --server: the embedded server has no sessions to watch");
     if (rc >= 0)
