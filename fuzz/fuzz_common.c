@@ -37,6 +37,8 @@ void fuzz_config(lugre_server_config *c)
     c->run_slice_ms = 0.2;
     c->max_step_ms = 20; /* no input may hold the loop: the daemon's own limits */
     c->max_internal_steps = 100000;
+    c->retry_cache_clients = 4; /* small: inputs of a few clients reach its evictions */
+    c->retry_cache_kib = 4;
 }
 
 void fuzz_dispatch(lugre_service *svc, const uint8_t *data, size_t len)

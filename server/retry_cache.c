@@ -22,6 +22,7 @@ struct lugre_retry_cache {
     s_entry *ent;
     uint32_t cap, count;
     uint32_t newest, oldest, free_head;
+    uint32_t fresh; /* entries [fresh, cap) never used: untouched, so not resident */
     uint32_t *index; /* entry + 1, 0 = empty */
     size_t index_mask;
     size_t max_bytes, held; /* held: the capacity of every reply buffer */
@@ -67,10 +68,7 @@ int lugre_retry_cache_new(lugre_retry_cache **out, uint32_t max_clients, size_t 
         lugre_retry_cache_destroy(&c);
         return LUGRE_ENOMEM;
     }
-    for (uint32_t i = 0; i < max_clients; i++)
-        c->ent[i].next = i + 1 < max_clients ? i + 1 : NONE;
-    c->free_head = 0;
-    c->newest = c->oldest = NONE;
+    c->free_head = c->newest = c->oldest = NONE;
     *out = c;
     return LUGRE_OK;
 }
@@ -197,8 +195,12 @@ int lugre_retry_cache_put(lugre_retry_cache *c, const lugre_retry_key *k, uint64
             s_drop(c, c->oldest);
             c->evictions++;
         }
-        x = c->free_head;
-        c->free_head = c->ent[x].next;
+        if (c->free_head != NONE) {
+            x = c->free_head;
+            c->free_head = c->ent[x].next;
+        } else {
+            x = c->fresh++; /* count < cap, and every used or freed entry is below fresh */
+        }
         s_entry *e = &c->ent[x];
         e->caller = k->caller;
         e->client_id = k->client_id;
