@@ -28,6 +28,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/prctl.h>
 #include <sys/types.h>
 #include <sys/wait.h>
 #include <time.h>
@@ -264,15 +265,22 @@ static int s_subscriber_child(const char *rpc, const char *pub, uint32_t sid, in
     return 0;
 }
 
+/* Steps n more. A Step that runs past --max-step-ms on a loaded machine keeps the steps it
+ * did (RESOURCE_EXHAUSTED with current_step): go on from there. */
 static uint64_t s_step_n(lugre_client *c, uint32_t sid, uint64_t at, uint64_t n)
 {
-    while (n > 0) {
-        uint32_t k = n > 50000 ? 50000 : (uint32_t)n;
+    uint64_t end = at + n;
+    while (at < end) {
+        uint32_t k = end - at > 50000 ? 50000 : (uint32_t)(end - at);
         lugre_step_result r;
         memset(&r, 0, sizeof r);
-        assert_int_equal(lugre_client_step(c, sid, at, k, NULL, &r), LUGRE_OK);
+        int rc = lugre_client_step(c, sid, at, k, NULL, &r);
+        if (rc == LUGRE_ELIMIT && lugre_client_last_error(c)->current_step > at) {
+            at = lugre_client_last_error(c)->current_step;
+            continue;
+        }
+        assert_int_equal(rc, LUGRE_OK);
         at = r.step_index;
-        n -= k;
     }
     return at;
 }
@@ -317,6 +325,9 @@ static void test_stalled_subscriber_recovers(void **state)
     pid_t pid = fork();
     assert_true(pid >= 0);
     if (pid == 0) {
+        /* if the test fails while this child is stopped, it must not outlive the test (it
+         * holds CTest's output pipe): killed when the parent goes */
+        prctl(PR_SET_PDEATHSIG, SIGKILL);
         close(to_child[1]);
         close(from_child[0]);
         _exit(s_subscriber_child(d.rpc, d.pub, info.id, to_child[0], from_child[1]));
