@@ -32,11 +32,12 @@ if(TARGET lugred AND TARGET lugre_ctlrun)
 endif()
 
 # bench_load: 50 clients stepping their own sessions against lugred dropping 1 % of replies
-# (every final index exact, requests/s, p50/p99), --soak-seconds for the resident set over
-# time, --checkpoint-sessions for a --state-dir checkpoint of many sessions (see the file).
+# (every final index exact, requests/s, p50/p99) and a subscriber stalled meanwhile,
+# --soak-seconds for the resident set over time, --checkpoint-sessions for a --state-dir
+# checkpoint of many sessions (see the files).
 if(TARGET lugred AND TARGET lugre_client)
   find_package(Threads REQUIRED)
-  add_executable(bench_load bench_load.c)
+  add_executable(bench_load bench_load.c load_proc.c load_stall.c load_checkpoint.c)
   target_link_libraries(bench_load PRIVATE lugre_client Threads::Threads m)
   target_compile_definitions(bench_load PRIVATE LUGRED_PATH="$<TARGET_FILE:lugred>")
   add_dependencies(bench_load lugred)
