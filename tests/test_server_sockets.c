@@ -2,7 +2,8 @@
  * lugred binary (LUGRED_PATH from CMake) runs as a separate process on loopback with ports
  * it picks itself ("tcp://127.0.0.1:*") and reports on its stdout readiness line; the test
  * talks raw ZeroMQ + protobuf-c to it. Group "inproc": the same checks against
- * lugre_server_* running in a thread of this process over inproc://. */
+ * lugre_server_* running in a thread of this process over inproc://. Group "dropped replies":
+ * a lugred that drops replies on purpose, retried by hand. */
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdint.h>
@@ -68,11 +69,9 @@ static void *open_req(fixture *f, int timeout_ms)
     return s;
 }
 
-/* Sends bytes on a REQ socket and parses the reply; NULL on timeout. */
-static Lugre__V1__Reply *raw_call(void *sock, const void *data, size_t len)
+/* Receives one frame and parses it as a Reply; NULL on timeout. */
+static Lugre__V1__Reply *recv_reply(void *sock)
 {
-    if (zmq_send(sock, data, len, 0) < 0)
-        return NULL;
     zmq_msg_t m;
     zmq_msg_init(&m);
     if (zmq_msg_recv(&m, sock, 0) < 0) {
@@ -85,15 +84,38 @@ static Lugre__V1__Reply *raw_call(void *sock, const void *data, size_t len)
     return r;
 }
 
+/* Sends bytes on a REQ socket and parses the reply; NULL on timeout. */
+static Lugre__V1__Reply *raw_call(void *sock, const void *data, size_t len)
+{
+    if (zmq_send(sock, data, len, 0) < 0)
+        return NULL;
+    return recv_reply(sock);
+}
+
+/* raw_call where a reply must come: the server answers even bytes it cannot parse. */
+static Lugre__V1__Reply *raw_reply(void *sock, const void *data, size_t len)
+{
+    Lugre__V1__Reply *r = raw_call(sock, data, len);
+    assert_non_null(r);
+    return r;
+}
+
+/* Packs req into one frame and sends it without waiting for the reply; zmq_send's result. */
+static int send_request(void *sock, const Lugre__V1__Request *req)
+{
+    size_t n = lugre__v1__request__get_packed_size(req);
+    uint8_t *buf = malloc(n + 1); /* an empty Request packs to 0 bytes; malloc(0) may be NULL */
+    lugre__v1__request__pack(req, buf);
+    int rc = zmq_send(sock, buf, n, 0);
+    free(buf);
+    return rc;
+}
+
 static Lugre__V1__Reply *call_on(fixture *f, void *sock, Lugre__V1__Request *req)
 {
     if (!req->request_id)
         req->request_id = ++f->next_id;
-    size_t n = lugre__v1__request__get_packed_size(req);
-    uint8_t *buf = malloc(n + 1);
-    lugre__v1__request__pack(req, buf);
-    Lugre__V1__Reply *r = raw_call(sock, buf, n);
-    free(buf);
+    Lugre__V1__Reply *r = send_request(sock, req) < 0 ? NULL : recv_reply(sock);
     assert_non_null(r);
     assert_int_equal(r->request_id, req->request_id);
     return r;
@@ -102,6 +124,13 @@ static Lugre__V1__Reply *call_on(fixture *f, void *sock, Lugre__V1__Request *req
 static Lugre__V1__Reply *call(fixture *f, Lugre__V1__Request *req)
 {
     return call_on(f, f->req, req);
+}
+
+/* call_on keeps an id already set (a Step retry needs that): a reused request gets a new one. */
+static Lugre__V1__Reply *call_new(fixture *f, Lugre__V1__Request *req)
+{
+    req->request_id = 0;
+    return call(f, req);
 }
 
 static void done(Lugre__V1__Reply *r)
@@ -128,6 +157,21 @@ static int code(const Lugre__V1__Reply *r)
         assert_int_equal((r)->body_case, LUGRE__V1__REPLY__BODY__NOT_SET);                         \
         if (fld)                                                                                   \
             assert_string_equal((r)->error->field, (const char *)(fld));                           \
+    } while (0)
+
+/* For a reply looked at no further: the check, then the free. rep is evaluated once. */
+#define expect_ok(rep)                                                                             \
+    do {                                                                                           \
+        Lugre__V1__Reply *expect_r_ = (rep);                                                       \
+        assert_ok(expect_r_);                                                                      \
+        done(expect_r_);                                                                           \
+    } while (0)
+
+#define expect_error(rep, c, fld)                                                                  \
+    do {                                                                                           \
+        Lugre__V1__Reply *expect_r_ = (rep);                                                       \
+        assert_error(expect_r_, c, fld);                                                           \
+        done(expect_r_);                                                                           \
     } while (0)
 
 /* ---- request builders ------------------------------------------------------------------- */
@@ -181,17 +225,26 @@ static Lugre__V1__Reply *do_ref(fixture *f, int body, uint32_t sid)
     return call(f, &q);
 }
 
+/* Fills q with a Step body kept in s; both are the caller's, so several can be in flight. */
+static void step_request(Lugre__V1__Request *q, Lugre__V1__Step *s, uint32_t sid, uint64_t rid,
+                         uint64_t expected, uint32_t count)
+{
+    lugre__v1__request__init(q);
+    lugre__v1__step__init(s);
+    s->session_id = sid;
+    s->expected_step = expected;
+    s->count = count;
+    q->request_id = rid;
+    q->body_case = LUGRE__V1__REQUEST__BODY_STEP;
+    q->step = s;
+}
+
 static Lugre__V1__Reply *do_step_on(fixture *f, void *sock, uint32_t sid, uint64_t rid,
                                     uint64_t expected, uint32_t count)
 {
-    Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
-    Lugre__V1__Step s = LUGRE__V1__STEP__INIT;
-    s.session_id = sid;
-    s.expected_step = expected;
-    s.count = count;
-    q.request_id = rid;
-    q.body_case = LUGRE__V1__REQUEST__BODY_STEP;
-    q.step = &s;
+    Lugre__V1__Request q;
+    Lugre__V1__Step s;
+    step_request(&q, &s, sid, rid, expected, count);
     return call_on(f, sock, &q);
 }
 
@@ -199,6 +252,16 @@ static Lugre__V1__Reply *do_step(fixture *f, uint32_t sid, uint64_t rid, uint64_
                                  uint32_t count)
 {
     return do_step_on(f, f->req, sid, rid, expected, count);
+}
+
+/* A Step that must succeed; the step index it reached. */
+static uint64_t step_ok(fixture *f, void *sock, uint32_t sid, uint64_t expected, uint32_t count)
+{
+    Lugre__V1__Reply *r = do_step_on(f, sock, sid, 0, expected, count);
+    assert_ok(r);
+    uint64_t k = r->step->step_index;
+    done(r);
+    return k;
 }
 
 static Lugre__V1__Reply *do_run(fixture *f, void *sock, uint32_t sid, double until, int stop)
@@ -213,6 +276,16 @@ static Lugre__V1__Reply *do_run(fixture *f, void *sock, uint32_t sid, double unt
     return call_on(f, sock, &q);
 }
 
+/* A Run that must be accepted; the step it aims for. */
+static uint64_t run_ok(fixture *f, uint32_t sid, double until)
+{
+    Lugre__V1__Reply *r = do_run(f, f->req, sid, until, 0);
+    assert_ok(r);
+    uint64_t target = r->run->target_step;
+    done(r);
+    return target;
+}
+
 static uint64_t session_step(fixture *f, uint32_t sid)
 {
     Lugre__V1__Reply *r = do_ref(f, LUGRE__V1__REQUEST__BODY_GET, sid);
@@ -224,9 +297,20 @@ static uint64_t session_step(fixture *f, uint32_t sid)
 
 static void destroy(fixture *f, uint32_t sid)
 {
-    Lugre__V1__Reply *r = do_ref(f, LUGRE__V1__REQUEST__BODY_DESTROY, sid);
-    assert_ok(r);
-    done(r);
+    expect_ok(do_ref(f, LUGRE__V1__REQUEST__BODY_DESTROY, sid));
+}
+
+/* The reply a DEALER gets: after the empty delimiter when its request had one. */
+static Lugre__V1__Reply *dealer_reply(void *d, int delimited)
+{
+    char buf[512];
+    if (delimited)
+        assert_int_equal(zmq_recv(d, buf, sizeof buf, 0), 0); /* the delimiter comes back */
+    int n = zmq_recv(d, buf, sizeof buf, 0);
+    assert_true(n > 0);
+    Lugre__V1__Reply *r = lugre__v1__reply__unpack(NULL, (size_t)n, (uint8_t *)buf);
+    assert_non_null(r);
+    return r;
 }
 
 /* ---- fixtures: a separate process, or a thread over inproc ------------------------------- */
@@ -379,9 +463,7 @@ static void test_hello(void **state)
     assert_true(r->hello->limits->max_steps_per_request > 0);
     assert_string_equal(r->hello->stream_endpoint, f->pub);
     done(r);
-    r = do_hello(f, 2);
-    assert_error(r, LUGRE__V1__ERROR_CODE__FAILED_PRECONDITION, "major");
-    done(r);
+    expect_error(do_hello(f, 2), LUGRE__V1__ERROR_CODE__FAILED_PRECONDITION, "major");
 }
 
 static void test_create_step_get_destroy(void **state)
@@ -404,9 +486,8 @@ static void test_create_step_get_destroy(void **state)
     assert_int_equal(r->get->counters->steps, 10);
     done(r);
     destroy(f, id);
-    r = do_ref(f, LUGRE__V1__REQUEST__BODY_GET, id);
-    assert_error(r, LUGRE__V1__ERROR_CODE__NOT_FOUND, "session_id");
-    done(r);
+    expect_error(do_ref(f, LUGRE__V1__REQUEST__BODY_GET, id), LUGRE__V1__ERROR_CODE__NOT_FOUND,
+                 "session_id");
     /* ids are never reused */
     uint32_t id2 = create(f, 0);
     assert_true(id2 > id);
@@ -418,10 +499,8 @@ static void test_malformed(void **state)
     fixture *f = *state;
     /* garbage bytes */
     static const uint8_t garbage[] = {0xff, 0xff, 0xff, 0xff, 0x0f, 0x42, 0x13, 0x37};
-    Lugre__V1__Reply *r = raw_call(f->req, garbage, sizeof garbage);
-    assert_non_null(r);
-    assert_error(r, LUGRE__V1__ERROR_CODE__INVALID_ARGUMENT, NULL);
-    done(r);
+    expect_error(raw_reply(f->req, garbage, sizeof garbage),
+                 LUGRE__V1__ERROR_CODE__INVALID_ARGUMENT, NULL);
     /* truncated protobuf: a Create cut short inside its label */
     Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
     Lugre__V1__Create c = LUGRE__V1__CREATE__INIT;
@@ -431,36 +510,20 @@ static void test_malformed(void **state)
     q.create = &c;
     uint8_t buf[256];
     size_t n = lugre__v1__request__pack(&q, buf);
-    r = raw_call(f->req, buf, n - 10);
-    assert_non_null(r);
-    assert_error(r, LUGRE__V1__ERROR_CODE__INVALID_ARGUMENT, NULL);
-    done(r);
+    expect_error(raw_reply(f->req, buf, n - 10), LUGRE__V1__ERROR_CODE__INVALID_ARGUMENT, NULL);
     /* an empty frame: a valid empty Request with no body */
-    r = raw_call(f->req, "", 0);
-    assert_non_null(r);
-    assert_error(r, LUGRE__V1__ERROR_CODE__INVALID_ARGUMENT, "body");
-    done(r);
+    expect_error(raw_reply(f->req, "", 0), LUGRE__V1__ERROR_CODE__INVALID_ARGUMENT, "body");
     /* a request id with no body */
     Lugre__V1__Request e = LUGRE__V1__REQUEST__INIT;
     e.request_id = 5;
-    r = call(f, &e);
-    assert_error(r, LUGRE__V1__ERROR_CODE__INVALID_ARGUMENT, "body");
-    done(r);
+    expect_error(call(f, &e), LUGRE__V1__ERROR_CODE__INVALID_ARGUMENT, "body");
 }
 
 static void test_unknown_fields_and_cases(void **state)
 {
     fixture *f = *state;
-    /* Hello{major 1, field 99 = 7} and, at the top, field 5 = "x": both ignored */
-    Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
-    Lugre__V1__Hello h = LUGRE__V1__HELLO__INIT;
-    h.major = 1;
-    q.request_id = 9001;
-    q.body_case = LUGRE__V1__REQUEST__BODY_HELLO;
-    q.hello = &h;
-    uint8_t buf[128];
-    size_t n = lugre__v1__request__pack(&q, buf);
-    /* the packed Hello is "52 len 08 01": re-emit it with the unknown field inside */
+    /* Hello{major 1, field 99 = 7} and, at the top, field 5 = "x": both ignored. The bytes are
+     * written by hand; a Hello{major 1} alone would pack as "52 02 08 01". */
     uint8_t msg[128];
     size_t k = 0;
     msg[k++] = 0x08; /* request_id = 9001 (varint) */
@@ -476,32 +539,25 @@ static void test_unknown_fields_and_cases(void **state)
     msg[k++] = 0x98; /* field 99, varint: tag (99 << 3) = 792 = 0x98 0x06 */
     msg[k++] = 0x06;
     msg[k++] = 7;
-    (void)n;
-    Lugre__V1__Reply *r = raw_call(f->req, msg, k);
-    assert_non_null(r);
+    Lugre__V1__Reply *r = raw_reply(f->req, msg, k);
     assert_ok(r);
     assert_int_equal(r->request_id, 9001);
     assert_int_equal(r->body_case, LUGRE__V1__REPLY__BODY_HELLO);
     done(r);
     /* a body case this server does not know (field 99, an empty message) */
     uint8_t unk[] = {0x08, 0x07, 0x9A, 0x06, 0x00};
-    r = raw_call(f->req, unk, sizeof unk);
-    assert_non_null(r);
+    r = raw_reply(f->req, unk, sizeof unk);
     assert_int_equal(r->request_id, 7);
-    assert_error(r, LUGRE__V1__ERROR_CODE__UNIMPLEMENTED, "body");
-    done(r);
+    expect_error(r, LUGRE__V1__ERROR_CODE__UNIMPLEMENTED, "body");
 }
 
 static void test_huge_counts_and_bad_values(void **state)
 {
     fixture *f = *state;
     uint32_t id = create(f, 0);
-    Lugre__V1__Reply *r = do_step(f, id, 0, 0, 1000000000u);
-    assert_error(r, LUGRE__V1__ERROR_CODE__RESOURCE_EXHAUSTED, "count");
-    done(r);
-    r = do_step(f, id, 0, 0, 0);
-    assert_error(r, LUGRE__V1__ERROR_CODE__INVALID_ARGUMENT, "count");
-    done(r);
+    expect_error(do_step(f, id, 0, 0, 1000000000u), LUGRE__V1__ERROR_CODE__RESOURCE_EXHAUSTED,
+                 "count");
+    expect_error(do_step(f, id, 0, 0, 0), LUGRE__V1__ERROR_CODE__INVALID_ARGUMENT, "count");
     /* NaN and Inf inputs */
     double bad[] = {NAN, INFINITY, -INFINITY};
     for (size_t i = 0; i < 3; i++) {
@@ -513,9 +569,7 @@ static void test_huge_counts_and_bad_values(void **state)
         si.inputs = &in;
         q.body_case = LUGRE__V1__REQUEST__BODY_SET_INPUTS;
         q.set_inputs = &si;
-        r = call(f, &q);
-        assert_error(r, LUGRE__V1__ERROR_CODE__INVALID_ARGUMENT, "inputs.vp");
-        done(r);
+        expect_error(call(f, &q), LUGRE__V1__ERROR_CODE__INVALID_ARGUMENT, "inputs.vp");
     }
     /* a non-finite parameter at Create, and one out of range */
     Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
@@ -527,38 +581,22 @@ static void test_huge_counts_and_bad_values(void **state)
     c.params = &pp;
     q.body_case = LUGRE__V1__REQUEST__BODY_CREATE;
     q.create = &c;
-    r = call(f, &q);
-    assert_error(r, LUGRE__V1__ERROR_CODE__INVALID_ARGUMENT, "params.sigma0");
-    done(r);
+    expect_error(call(f, &q), LUGRE__V1__ERROR_CODE__INVALID_ARGUMENT, "params.sigma0");
     p.value = -1;
-    q.request_id = 0;
-    r = call(f, &q);
-    assert_error(r, LUGRE__V1__ERROR_CODE__INVALID_ARGUMENT, "params.sigma0");
-    done(r);
+    expect_error(call_new(f, &q), LUGRE__V1__ERROR_CODE__INVALID_ARGUMENT, "params.sigma0");
     p.name = (char *)"no_such_param";
-    q.request_id = 0;
-    r = call(f, &q);
-    assert_error(r, LUGRE__V1__ERROR_CODE__NOT_FOUND, "params.no_such_param");
-    done(r);
+    expect_error(call_new(f, &q), LUGRE__V1__ERROR_CODE__NOT_FOUND, "params.no_such_param");
     /* solver settings */
     Lugre__V1__SolverSettings so = LUGRE__V1__SOLVER_SETTINGS__INIT;
     so.dt = NAN;
     c.n_params = 0;
     c.params = NULL;
     c.solver = &so;
-    q.request_id = 0;
-    r = call(f, &q);
-    assert_error(r, LUGRE__V1__ERROR_CODE__INVALID_ARGUMENT, "solver.dt");
-    done(r);
+    expect_error(call_new(f, &q), LUGRE__V1__ERROR_CODE__INVALID_ARGUMENT, "solver.dt");
     so.dt = -1;
-    q.request_id = 0;
-    r = call(f, &q);
-    assert_error(r, LUGRE__V1__ERROR_CODE__INVALID_ARGUMENT, "solver.dt");
-    done(r);
+    expect_error(call_new(f, &q), LUGRE__V1__ERROR_CODE__INVALID_ARGUMENT, "solver.dt");
     /* Run until NaN */
-    r = do_run(f, f->req, id, NAN, 0);
-    assert_error(r, LUGRE__V1__ERROR_CODE__INVALID_ARGUMENT, "until");
-    done(r);
+    expect_error(do_run(f, f->req, id, NAN, 0), LUGRE__V1__ERROR_CODE__INVALID_ARGUMENT, "until");
     /* the session is untouched by all of it */
     assert_int_equal(session_step(f, id), 0);
     destroy(f, id);
@@ -567,15 +605,11 @@ static void test_huge_counts_and_bad_values(void **state)
 static void test_unknown_sessions(void **state)
 {
     fixture *f = *state;
-    Lugre__V1__Reply *r = do_ref(f, LUGRE__V1__REQUEST__BODY_GET, 999999);
-    assert_error(r, LUGRE__V1__ERROR_CODE__NOT_FOUND, "session_id");
-    done(r);
-    r = do_step(f, 4000000000u, 0, 0, 1);
-    assert_error(r, LUGRE__V1__ERROR_CODE__NOT_FOUND, "session_id");
-    done(r);
-    r = do_ref(f, LUGRE__V1__REQUEST__BODY_DESTROY, 0);
-    assert_error(r, LUGRE__V1__ERROR_CODE__INVALID_ARGUMENT, "session_id");
-    done(r);
+    expect_error(do_ref(f, LUGRE__V1__REQUEST__BODY_GET, 999999), LUGRE__V1__ERROR_CODE__NOT_FOUND,
+                 "session_id");
+    expect_error(do_step(f, 4000000000u, 0, 0, 1), LUGRE__V1__ERROR_CODE__NOT_FOUND, "session_id");
+    expect_error(do_ref(f, LUGRE__V1__REQUEST__BODY_DESTROY, 0),
+                 LUGRE__V1__ERROR_CODE__INVALID_ARGUMENT, "session_id");
 }
 
 static void test_exactly_once_step(void **state)
@@ -609,12 +643,8 @@ static void test_late_subscriber_fills_gap(void **state)
 {
     fixture *f = *state;
     uint32_t id = create(f, 1); /* streaming, 16 samples per batch */
-    uint64_t step = 0;
     /* steps nobody hears */
-    Lugre__V1__Reply *r = do_step(f, id, 0, step, 100);
-    assert_ok(r);
-    step = r->step->step_index;
-    done(r);
+    uint64_t step = step_ok(f, f->req, id, 0, 100);
     void *sub = zmq_socket(f->ctx, ZMQ_SUB);
     char topic[32];
     snprintf(topic, sizeof topic, "s/%u/", id);
@@ -625,10 +655,7 @@ static void test_late_subscriber_fills_gap(void **state)
     /* step until the subscription is live and a batch arrives */
     Lugre__V1__TraceBatch *tb = NULL;
     for (int tries = 0; tries < 100 && !tb; tries++) {
-        r = do_step(f, id, 0, step, 16);
-        assert_ok(r);
-        step = r->step->step_index;
-        done(r);
+        step = step_ok(f, f->req, id, step, 16);
         char t[32];
         int n = zmq_recv(sub, t, sizeof t, 0);
         if (n < 0)
@@ -657,7 +684,7 @@ static void test_late_subscriber_fills_gap(void **state)
         rt.max_samples = (uint32_t)(want - have < 50 ? want - have : 50);
         q.body_case = LUGRE__V1__REQUEST__BODY_READ_TRACE;
         q.read_trace = &rt;
-        r = call(f, &q);
+        Lugre__V1__Reply *r = call(f, &q);
         assert_ok(r);
         const Lugre__V1__TraceBatch *b = r->read_trace->batch;
         assert_int_equal(b->first_seq, have);
@@ -685,25 +712,16 @@ static void test_two_clients_two_sessions(void **state)
     uint64_t ka = 0, kb = 0;
     for (int i = 0; i < 20; i++) {
         /* both in flight at once, then both answered */
-        Lugre__V1__Request qa = LUGRE__V1__REQUEST__INIT, qb = LUGRE__V1__REQUEST__INIT;
-        Lugre__V1__Step pa = LUGRE__V1__STEP__INIT, pb = LUGRE__V1__STEP__INIT;
-        pa.session_id = sa, pa.expected_step = ka, pa.count = 3;
-        pb.session_id = sb, pb.expected_step = kb, pb.count = 7;
-        qa.request_id = 1000 + i, qa.body_case = LUGRE__V1__REQUEST__BODY_STEP, qa.step = &pa;
-        qb.request_id = 2000 + i, qb.body_case = LUGRE__V1__REQUEST__BODY_STEP, qb.step = &pb;
-        uint8_t ba[64], bb[64];
-        size_t na = lugre__v1__request__pack(&qa, ba), nb = lugre__v1__request__pack(&qb, bb);
-        assert_true(zmq_send(a, ba, na, 0) >= 0);
-        assert_true(zmq_send(b, bb, nb, 0) >= 0);
-        zmq_msg_t m;
-        zmq_msg_init(&m);
-        assert_true(zmq_msg_recv(&m, b, 0) >= 0);
-        Lugre__V1__Reply *r2 = lugre__v1__reply__unpack(NULL, zmq_msg_size(&m), zmq_msg_data(&m));
-        zmq_msg_close(&m);
-        zmq_msg_init(&m);
-        assert_true(zmq_msg_recv(&m, a, 0) >= 0);
-        Lugre__V1__Reply *r1 = lugre__v1__reply__unpack(NULL, zmq_msg_size(&m), zmq_msg_data(&m));
-        zmq_msg_close(&m);
+        Lugre__V1__Request qa, qb;
+        Lugre__V1__Step pa, pb;
+        step_request(&qa, &pa, sa, 1000 + (uint64_t)i, ka, 3);
+        step_request(&qb, &pb, sb, 2000 + (uint64_t)i, kb, 7);
+        assert_true(send_request(a, &qa) >= 0);
+        assert_true(send_request(b, &qb) >= 0);
+        Lugre__V1__Reply *r2 = recv_reply(b);
+        assert_non_null(r2);
+        Lugre__V1__Reply *r1 = recv_reply(a);
+        assert_non_null(r1);
         assert_ok(r1);
         assert_ok(r2);
         assert_int_equal(r1->request_id, 1000 + i);
@@ -726,20 +744,14 @@ static void test_run_does_not_block(void **state)
     fixture *f = *state;
     uint32_t busy = create(f, 0), other = create(f, 0);
     /* ten million steps: far more than the test waits for */
-    Lugre__V1__Reply *r = do_run(f, f->req, busy, 1e5, 0);
-    assert_ok(r);
-    assert_int_equal(r->run->target_step, 10000000u);
-    done(r);
+    assert_int_equal(run_ok(f, busy, 1e5), 10000000u);
     void *b = open_req(f, TIMEOUT_MS);
     double lat[20], worst = 0;
     uint64_t k = 0;
     for (int i = 0; i < 20; i++) {
         double t0 = now_ms();
-        r = do_step_on(f, b, other, 0, k, 1);
+        k = step_ok(f, b, other, k, 1);
         lat[i] = now_ms() - t0;
-        assert_ok(r);
-        k = r->step->step_index;
-        done(r);
         if (lat[i] > worst)
             worst = lat[i];
     }
@@ -750,13 +762,9 @@ static void test_run_does_not_block(void **state)
     uint64_t at = session_step(f, busy);
     assert_true(at > 0);
     assert_true(at < 10000000u);
-    r = do_step(f, busy, 0, at, 1);
-    assert_error(r, LUGRE__V1__ERROR_CODE__FAILED_PRECONDITION, NULL);
-    done(r);
-    r = do_run(f, f->req, busy, 0, 1);
-    assert_ok(r);
-    done(r);
-    r = do_ref(f, LUGRE__V1__REQUEST__BODY_GET, busy);
+    expect_error(do_step(f, busy, 0, at, 1), LUGRE__V1__ERROR_CODE__FAILED_PRECONDITION, NULL);
+    expect_ok(do_run(f, f->req, busy, 0, 1));
+    Lugre__V1__Reply *r = do_ref(f, LUGRE__V1__REQUEST__BODY_GET, busy);
     assert_ok(r);
     assert_false(r->get->info->running);
     assert_true(r->get->info->step_index < 10000000u);
@@ -770,14 +778,11 @@ static void test_run_to_completion(void **state)
 {
     fixture *f = *state;
     uint32_t id = create(f, 0);
-    Lugre__V1__Reply *r = do_run(f, f->req, id, 2.0, 0);
-    assert_ok(r);
-    assert_int_equal(r->run->target_step, 200);
-    done(r);
+    assert_int_equal(run_ok(f, id, 2.0), 200);
     double deadline = now_ms() + 30000; /* a deadline, not a speed bound */
     while (session_step(f, id) < 200 && now_ms() < deadline)
         sleep_ms(2);
-    r = do_ref(f, LUGRE__V1__REQUEST__BODY_GET, id);
+    Lugre__V1__Reply *r = do_ref(f, LUGRE__V1__REQUEST__BODY_GET, id);
     assert_ok(r);
     assert_int_equal(r->get->info->step_index, 200);
     assert_false(r->get->info->running);
@@ -791,24 +796,18 @@ static void test_oversized(void **state)
     /* above the limit: a typed error */
     size_t n = MAX_MSG + 100;
     uint8_t *big = calloc(1, n);
-    Lugre__V1__Reply *r = raw_call(f->req, big, n);
-    assert_non_null(r);
-    assert_error(r, LUGRE__V1__ERROR_CODE__RESOURCE_EXHAUSTED, NULL);
-    done(r);
+    expect_error(raw_reply(f->req, big, n), LUGRE__V1__ERROR_CODE__RESOURCE_EXHAUSTED, NULL);
     free(big);
     if (strncmp(f->rpc, "tcp://", 6) == 0) {
         /* far above: libzmq drops the connection, no reply; the daemon is fine */
         void *s = open_req(f, 500);
         n = 3 * MAX_MSG;
         big = calloc(1, n);
-        r = raw_call(s, big, n);
-        assert_null(r);
+        assert_null(raw_call(s, big, n));
         free(big);
         zmq_close(s);
     }
-    r = do_hello(f, 1);
-    assert_ok(r);
-    done(r);
+    expect_ok(do_hello(f, 1));
 }
 
 static void test_wrong_frame_count(void **state)
@@ -823,35 +822,18 @@ static void test_wrong_frame_count(void **state)
     zmq_send(d, "", 0, ZMQ_SNDMORE);
     zmq_send(d, "a", 1, ZMQ_SNDMORE);
     zmq_send(d, "b", 1, 0);
-    char buf[512];
-    assert_int_equal(zmq_recv(d, buf, sizeof buf, 0), 0); /* the delimiter comes back */
-    int n = zmq_recv(d, buf, sizeof buf, 0);
-    assert_true(n > 0);
-    Lugre__V1__Reply *r = lugre__v1__reply__unpack(NULL, (size_t)n, (uint8_t *)buf);
-    assert_non_null(r);
-    assert_error(r, LUGRE__V1__ERROR_CODE__INVALID_ARGUMENT, "frames");
-    done(r);
+    expect_error(dealer_reply(d, 1), LUGRE__V1__ERROR_CODE__INVALID_ARGUMENT, "frames");
     /* [empty] alone: no request frame */
     zmq_send(d, "", 0, 0);
-    assert_int_equal(zmq_recv(d, buf, sizeof buf, 0), 0);
-    n = zmq_recv(d, buf, sizeof buf, 0);
-    r = lugre__v1__reply__unpack(NULL, (size_t)n, (uint8_t *)buf);
-    assert_non_null(r);
-    assert_error(r, LUGRE__V1__ERROR_CODE__INVALID_ARGUMENT, "frames");
-    done(r);
+    expect_error(dealer_reply(d, 1), LUGRE__V1__ERROR_CODE__INVALID_ARGUMENT, "frames");
     /* a DEALER that skips the delimiter gets its reply the same way */
     Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
     Lugre__V1__Stats st = LUGRE__V1__STATS__INIT;
     q.request_id = 31;
     q.body_case = LUGRE__V1__REQUEST__BODY_STATS;
     q.stats = &st;
-    uint8_t qb[32];
-    size_t qn = lugre__v1__request__pack(&q, qb);
-    zmq_send(d, qb, qn, 0);
-    n = zmq_recv(d, buf, sizeof buf, 0);
-    assert_true(n > 0);
-    r = lugre__v1__reply__unpack(NULL, (size_t)n, (uint8_t *)buf);
-    assert_non_null(r);
+    send_request(d, &q);
+    Lugre__V1__Reply *r = dealer_reply(d, 0);
     assert_ok(r);
     assert_int_equal(r->body_case, LUGRE__V1__REPLY__BODY_STATS);
     assert_true(r->stats->requests > 0);
@@ -863,10 +845,8 @@ static void test_snapshot_fork(void **state)
 {
     fixture *f = *state;
     uint32_t id = create(f, 0);
-    Lugre__V1__Reply *r = do_step(f, id, 0, 0, 50);
-    assert_ok(r);
-    done(r);
-    r = do_ref(f, LUGRE__V1__REQUEST__BODY_SNAPSHOT, id);
+    expect_ok(do_step(f, id, 0, 0, 50));
+    Lugre__V1__Reply *r = do_ref(f, LUGRE__V1__REQUEST__BODY_SNAPSHOT, id);
     assert_ok(r);
     assert_int_equal(r->snapshot->step_index, 50);
     ProtobufCBinaryData blob = r->snapshot->snapshot;
@@ -886,8 +866,7 @@ static void test_snapshot_fork(void **state)
     /* restored in place too, both restart the solver from the same saved state: from there
      * they continue identically (a session that never restarted differs at solver tolerance) */
     rs.session_id = id;
-    q.request_id = 0;
-    rr = call(f, &q);
+    rr = call_new(f, &q);
     assert_ok(rr);
     assert_int_equal(rr->restore->info->id, id);
     done(rr);
@@ -901,10 +880,7 @@ static void test_snapshot_fork(void **state)
     done(b);
     /* a corrupted blob is refused */
     blob.data[blob.len / 2] ^= 0x55;
-    q.request_id = 0;
-    rr = call(f, &q);
-    assert_error(rr, LUGRE__V1__ERROR_CODE__INVALID_ARGUMENT, "snapshot");
-    done(rr);
+    expect_error(call_new(f, &q), LUGRE__V1__ERROR_CODE__INVALID_ARGUMENT, "snapshot");
     done(r);
     destroy(f, id);
     destroy(f, fork);
@@ -956,16 +932,14 @@ static void test_dropped_replies_retried_once(void **state)
     for (int i = 0; i < 30; i++) {
         Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
         Lugre__V1__Create c = LUGRE__V1__CREATE__INIT;
-        Lugre__V1__Step st = LUGRE__V1__STEP__INIT;
-        q.request_id = 1000 + (uint64_t)i;
+        Lugre__V1__Step st;
         if (i == 0) {
             q.body_case = LUGRE__V1__REQUEST__BODY_CREATE;
             q.create = &c;
         } else {
-            st.session_id = id, st.expected_step = k, st.count = 1;
-            q.body_case = LUGRE__V1__REQUEST__BODY_STEP;
-            q.step = &st;
+            step_request(&q, &st, id, 0, k, 1);
         }
+        q.request_id = 1000 + (uint64_t)i;
         uint8_t buf[64];
         size_t n = lugre__v1__request__pack(&q, buf);
         Lugre__V1__Reply *r = NULL;
