@@ -221,7 +221,13 @@ class Client:
                 self._open()
             self.counters.attempts += 1
             assert self._sock is not None
-            self._sock.send(data)
+            try:
+                # never a blocking send: a REQ socket whose connection is not up (a refused
+                # CURVE handshake) has no pipe to queue on, and send() would wait forever
+                self._sock.send(data, zmq.NOBLOCK)
+            except zmq.Again:
+                time.sleep(self.timeout_ms / 1000.0)  # counts as a lost attempt
+                continue
             reply = self._wait(request.request_id)
             if reply is not None:
                 break

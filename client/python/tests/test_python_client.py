@@ -293,6 +293,48 @@ class ClientIdTest(unittest.TestCase):
             fake.close()
 
 
+class _NoPipe:
+    """A REQ socket whose connection is not up (a refused CURVE handshake): it has no pipe,
+    so a blocking send would wait forever, as one did in CI; a non-blocking one says Again."""
+
+    def __init__(self, sock: zmq.Socket) -> None:
+        self._sock = sock
+
+    def send(self, data: bytes, flags: int = 0) -> None:
+        if not flags & zmq.NOBLOCK:
+            raise AssertionError("a blocking send on a socket that may have no pipe")
+        raise zmq.Again()
+
+    def __getattr__(self, name: str):
+        return getattr(self._sock, name)
+
+
+class NoPipeTest(unittest.TestCase):
+    """A send that would block counts as a lost attempt: the client retries, never hangs."""
+
+    def test_send_that_would_block_is_retried(self) -> None:
+        fake = FakeDaemon(silent=0)
+        c = Client(fake.endpoint, timeout_ms=300, retries=3)
+        real_open = c._open
+        first = [True]
+
+        def open_without_pipe_once() -> None:
+            real_open()
+            if first[0]:
+                first[0] = False
+                c._sock = _NoPipe(c._sock)
+
+        try:
+            c._open = open_without_pipe_once  # type: ignore[method-assign]
+            c._open()
+            self.assertEqual(c.hello().server, "fake")
+            self.assertEqual((c.counters.attempts, c.counters.retries), (2, 1))
+            self.assertEqual(len(fake.frames), 1)  # the lost attempt never left
+        finally:
+            c.close()
+            fake.close()
+
+
 class SubscriberTest(unittest.TestCase):
     """The stream, joined late: the samples before the first batch are filled by ReadTrace."""
 
