@@ -5,10 +5,9 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/random.h>
 #include <time.h>
-#include <unistd.h>
 
+#include <sodium.h>
 #include <zmq.h>
 
 #include "client_internal.h"
@@ -37,19 +36,13 @@ void lugre_client_opts_default(lugre_client_opts *o)
     o->retries = 3;
 }
 
-/* A client_id no other client will draw: 64 random bits from the kernel (the clock and the
- * process id only if getrandom fails, which on Linux it does not for 8 bytes). */
-static uint64_t s_client_id(const void *self)
+/* A client_id no other client will draw: 64 random bits (0 means "none" on the wire). */
+static uint64_t s_client_id(void)
 {
     uint64_t id = 0;
-    if (getrandom(&id, sizeof id, 0) != (ssize_t)sizeof id) {
-        struct timespec ts;
-        clock_gettime(CLOCK_REALTIME, &ts);
-        id = ((uint64_t)ts.tv_sec * 1000000000ull + (uint64_t)ts.tv_nsec) ^
-             ((uint64_t)getpid() << 40) ^ (uint64_t)(uintptr_t)self;
-        id *= 0x9e3779b97f4a7c15ull;
-    }
-    return id ? id : 1;
+    while (id == 0)
+        randombytes_buf(&id, sizeof id);
+    return id;
 }
 
 static void s_copy(char *dst, size_t len, const char *src)
@@ -78,6 +71,8 @@ int lugre_client_new(lugre_client **out, const char *endpoint, const lugre_clien
         (strlen(o->server_key) != 40 || strlen(o->public_key) != 40 || strlen(o->secret_key) != 40))
         return LUGRE_EINVAL;
 
+    if (sodium_init() < 0) /* randombytes_buf needs it, from any thread */
+        return LUGRE_EIO;
     lugre_client *c = calloc(1, sizeof *c);
     if (!c)
         return LUGRE_ENOMEM;
@@ -93,7 +88,7 @@ int lugre_client_new(lugre_client **out, const char *endpoint, const lugre_clien
         s_copy(c->secret_key, sizeof c->secret_key, o->secret_key);
     }
     c->next_id = 1;
-    c->client_id = s_client_id(c);
+    c->client_id = s_client_id();
     if (o->zmq_ctx) {
         c->ctx = o->zmq_ctx;
     } else {
@@ -123,9 +118,7 @@ void lugre_client_destroy(lugre_client **cp)
         zmq_close(c->sock);
     if (c->own_ctx)
         zmq_ctx_term(c->ctx);
-    volatile char *secret = c->secret_key; /* wiped, not left in freed memory */
-    for (size_t i = 0; i < sizeof c->secret_key; i++)
-        secret[i] = 0;
+    sodium_memzero(c->secret_key, sizeof c->secret_key); /* not left in freed memory */
     free(c);
     *cp = NULL;
 }

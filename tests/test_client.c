@@ -25,6 +25,7 @@ typedef struct peer_state {
     pthread_mutex_t mu;
     /* every request received, retries included */
     uint64_t ids[MAX_SEEN];
+    uint64_t client_ids[MAX_SEEN];
     int cases[MAX_SEEN];
     int n;
     /* behaviour */
@@ -83,6 +84,7 @@ static void s_record(peer_state *st, const Lugre__V1__Request *req)
 {
     if (st->n < MAX_SEEN) {
         st->ids[st->n] = req->request_id;
+        st->client_ids[st->n] = req->client_id;
         st->cases[st->n] = (int)req->body_case;
         st->n++;
     }
@@ -405,6 +407,31 @@ static void test_dropped_reply_resends_same_id(void **state)
     assert_int_equal(ids[3], 3);
 }
 
+/* Every request, retries included, carries the client's random client_id; another client
+ * draws another. */
+static void test_client_id_on_every_request(void **state)
+{
+    fixture *f = *state;
+    uint64_t cid = lugre_client_id(f->c);
+    assert_int_not_equal(cid, 0);
+    assert_int_equal(lugre_client_hello(f->c, NULL), LUGRE_OK);
+    pthread_mutex_lock(&f->st.mu);
+    f->st.drop_next = 1;
+    pthread_mutex_unlock(&f->st.mu);
+    lugre_stats s;
+    assert_int_equal(lugre_client_stats(f->c, &s), LUGRE_OK); /* sent twice */
+    pthread_mutex_lock(&f->st.mu);
+    assert_int_equal(f->st.n, 3);
+    for (int i = 0; i < f->st.n; i++)
+        assert_true(f->st.client_ids[i] == cid);
+    pthread_mutex_unlock(&f->st.mu);
+    lugre_client *other = NULL;
+    assert_int_equal(lugre_client_new(&other, f->ep, NULL), LUGRE_OK);
+    assert_int_not_equal(lugre_client_id(other), 0);
+    assert_true(lugre_client_id(other) != cid);
+    lugre_client_destroy(&other);
+}
+
 static void test_retried_step_applies_once(void **state)
 {
     fixture *f = *state;
@@ -665,6 +692,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test_setup_teardown(test_request_ids_count_up, s_setup, s_teardown),
         cmocka_unit_test_setup_teardown(test_dropped_reply_resends_same_id, s_setup, s_teardown),
+        cmocka_unit_test_setup_teardown(test_client_id_on_every_request, s_setup, s_teardown),
         cmocka_unit_test_setup_teardown(test_retried_step_applies_once, s_setup, s_teardown),
         cmocka_unit_test_setup_teardown(test_timeout_after_retries, s_setup_short, s_teardown),
         cmocka_unit_test_setup_teardown(test_server_errors_mapped, s_setup, s_teardown),
