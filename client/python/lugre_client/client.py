@@ -22,7 +22,7 @@ import zmq
 from google.protobuf.message import DecodeError
 
 from ._pb import pb
-from .curve import Certificate, CurveKeys, PathArg, apply, require_curve
+from .curve import Certificate, CurveKeys, PathArg, apply, resolve
 
 DEFAULT_ENDPOINT = "tcp://127.0.0.1:5555"
 PROTOCOL_MAJOR = 1
@@ -110,13 +110,7 @@ class Client:
         missing key raises CertificateError (a ValueError) here, before anything is sent."""
         if timeout_ms <= 0 or retries < 0:
             raise ValueError("timeout_ms must be > 0 and retries >= 0")
-        if curve is not None and (server_key is not None or key is not None):
-            raise ValueError("give either curve or server_key and key, not both")
-        if curve is not None and not isinstance(curve, CurveKeys):
-            raise TypeError("curve must be a CurveKeys")
-        if curve is not None or server_key is not None or key is not None:
-            require_curve()
-        self._curve = curve if curve is not None else CurveKeys.load(server_key, key)
+        self._curve = resolve(curve, server_key, key)
         self.endpoint = endpoint
         self.timeout_ms = timeout_ms
         self.retries = retries

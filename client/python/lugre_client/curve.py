@@ -370,6 +370,19 @@ def apply(sock: zmq.Socket, keys: CurveKeys | None) -> None:
     sock.setsockopt(zmq.CURVE_SECRETKEY, keys.secret_key.encode("ascii"))
 
 
+def resolve(curve: "CurveKeys | None", server_key: PathArg | Certificate | None,
+            key: PathArg | Certificate | tuple[str, str] | None) -> "CurveKeys | None":
+    """The keys of a socket's constructor: ``curve`` already loaded, or ``server_key`` and
+    ``key`` to load (both or neither), not both ways; None: plaintext."""
+    if curve is not None and (server_key is not None or key is not None):
+        raise ValueError("give either curve or server_key and key, not both")
+    if curve is not None and not isinstance(curve, CurveKeys):
+        raise TypeError("curve must be a CurveKeys")
+    if curve is not None or server_key is not None or key is not None:
+        require_curve()
+    return curve if curve is not None else CurveKeys.load(server_key, key)
+
+
 def require_curve() -> None:
     """Raises CertificateError when this libzmq cannot do CURVE."""
     if not zmq.has("curve"):

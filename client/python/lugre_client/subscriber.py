@@ -22,7 +22,7 @@ import zmq
 
 from ._pb import pb
 from .client import Client, LugreError, LugreTimeout
-from .curve import Certificate, CurveKeys, PathArg, apply, require_curve
+from .curve import Certificate, CurveKeys, PathArg, apply, resolve
 
 DEFAULT_STREAM_ENDPOINT = "tcp://127.0.0.1:5556"
 COLUMNS = ("t", "x", "v", "z", "l", "friction", "vp", "u")
@@ -93,14 +93,7 @@ class Subscriber:
                  server_key: PathArg | Certificate | None = None,
                  key: PathArg | Certificate | tuple[str, str] | None = None,
                  curve: CurveKeys | None = None) -> None:
-        if curve is not None and (server_key is not None or key is not None):
-            raise ValueError("give either curve or server_key and key, not both")
-        if curve is not None and not isinstance(curve, CurveKeys):
-            raise TypeError("curve must be a CurveKeys")
-        if curve is not None or server_key is not None or key is not None:
-            require_curve()
-        if curve is None:
-            curve = CurveKeys.load(server_key, key)
+        curve = resolve(curve, server_key, key)
         if curve is None and client is not None:
             curve = client.curve
         self.endpoint = endpoint

@@ -134,9 +134,12 @@ class KeygenFilesTest(unittest.TestCase):
             Client("tcp://127.0.0.1:9", server_key=server, key=self.p("nobody"))
         with self.assertRaisesRegex(CertificateError, "CURVE needs both"):
             Subscriber("tcp://127.0.0.1:9", server_key=server)
-        with self.assertRaises(ValueError):
-            Client("tcp://127.0.0.1:9", server_key=server, key=self.p("alice"),
-                   curve=CurveKeys.load(server, self.p("alice")))
+        keys = CurveKeys.load(server, self.p("alice"))
+        for make in (Client, Subscriber):  # the same rules for both (curve.resolve)
+            with self.assertRaisesRegex(ValueError, "not both"):
+                make("tcp://127.0.0.1:9", server_key=server, key=self.p("alice"), curve=keys)
+            with self.assertRaisesRegex(TypeError, "must be a CurveKeys"):
+                make("tcp://127.0.0.1:9", curve=(keys.public_key, keys.secret_key))
 
     def _pair_with_public(self, name: str, public_text: str) -> str:
         """NAME_secret = alice's secret file, NAME = public_text."""

@@ -259,7 +259,9 @@ class ClientIdTest(unittest.TestCase):
             for c in (a, b):
                 self.assertIsInstance(c.client_id, int)
                 self.assertTrue(0 < c.client_id < 2**64)
-                self.assertEqual(c.client_id, c.client_id)
+                drawn = c.client_id
+                c._open()  # a Lazy Pirate reconnect keeps the id: retries must carry it
+                self.assertEqual(c.client_id, drawn)
             self.assertNotEqual(a.client_id, b.client_id)
         finally:
             a.close()
