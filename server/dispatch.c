@@ -95,9 +95,8 @@ static int s_check(lugre_service *svc, const lugre_dispatch_entry *e, const lugr
                    lugre_call *call)
 {
     const Lugre__V1__Request *req = call->req;
-    int rc = LUGRE_OK;
     if (e->needs == LUGRE_NEEDS_NONE)
-        return rc;
+        return LUGRE_OK;
     /* every body case is a pointer in one union: read it through any member */
     const char *body = (const char *)(const void *)req->hello;
     if (!body)
@@ -115,7 +114,8 @@ static int s_check(lugre_service *svc, const lugre_dispatch_entry *e, const lugr
         return lugre_reply_fail(call->rb, LUGRE_ENOTFOUND, "session_id",
                                 "%s: no session %u (destroyed, expired or never created)", e->name,
                                 sid);
-    if ((rc = s_check_owner(e, who, s, call)) != LUGRE_OK)
+    int rc = s_check_owner(e, who, s, call);
+    if (rc != LUGRE_OK)
         return rc; /* refused requests do not count as use (idle expiry) */
     s->requests++;
     s->last_used_ms = lugre_wall_ms();
@@ -151,7 +151,8 @@ static int s_pack(lugre_service *svc, lugre_call *call, uint8_t **out, size_t *o
 }
 
 /* A state-changing request of a client with a client_id: a retry is answered with the reply
- * its first attempt got (before the session checks: a retried Destroy finds no session). */
+ * its first attempt got (before the session checks: a retried Destroy finds no session).
+ * 1 when answered here (call->raw set, or the error reply), 0 to handle it. */
 static int s_retry_lookup(lugre_service *svc, const lugre_caller *who, const uint8_t *in,
                           size_t len, lugre_call *call)
 {
@@ -239,7 +240,7 @@ int lugre_dispatch_as(lugre_service *svc, const uint8_t *in, size_t len, const l
         } else if ((rc = s_check_role(e, who, &call)) != LUGRE_OK) {
             /* refused before anything else */
         } else if (e->mutates && req->client_id && s_retry_lookup(svc, who, in, len, &call)) {
-            rc = call.raw ? LUGRE_OK : LUGRE_ESTATE;
+            rc = call.raw ? LUGRE_OK : LUGRE_ESTATE; /* a replay, or CONFLICT / STALE */
         } else if ((rc = s_check(svc, e, who, &call)) == LUGRE_OK) {
             rc = e->handler(svc, &call);
             if (e->mutates && call.session) /* even when it failed part way (a Step) */

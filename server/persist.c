@@ -139,7 +139,8 @@ static void s_seal(uint8_t *file, const unsigned char magic[8], size_t plen)
         return LUGRE_EINVAL;                                                                       \
     } while (0)
 
-/* Checks the frame; on success *payload / *plen describe the payload. */
+/* Checks the frame; on success *payload describes the payload and *version_out (when not
+ * NULL) is the file's format version. */
 static int s_open_frame(const uint8_t *buf, size_t len, const unsigned char magic[8],
                         const char *what, s_buf *payload, uint32_t *version_out, char *err,
                         size_t errlen)
@@ -164,7 +165,8 @@ static int s_open_frame(const uint8_t *buf, size_t len, const unsigned char magi
     if (sodium_memcmp(sum, buf + 16, 32) != 0)
         FAIL("%s: checksum mismatch (corrupted)", what);
     *payload = (s_buf){.p = (uint8_t *)buf + LUGRE_PERSIST_HEADER, .cap = plen};
-    *version_out = version;
+    if (version_out)
+        *version_out = version;
     return LUGRE_OK;
 }
 
@@ -555,8 +557,7 @@ static void s_read_ids(lugre_persist *p)
         return;
     }
     s_buf pl;
-    uint32_t version;
-    int rc = s_open_frame(b, n, s_magic_ids, "ids file", &pl, &version, err, sizeof err);
+    int rc = s_open_frame(b, n, s_magic_ids, "ids file", &pl, NULL, err, sizeof err);
     uint64_t v = rc == LUGRE_OK ? s_get_u64(&pl) : 0;
     if (rc == LUGRE_OK && (pl.bad || pl.pos != pl.cap || v == 0 || v > (uint64_t)UINT32_MAX + 1)) {
         snprintf(err, sizeof err, "ids file: malformed payload");
