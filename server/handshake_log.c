@@ -1,13 +1,7 @@
 /* handshake_log.c: see handshake_log.h. */
-#define _GNU_SOURCE /* struct ucred (SO_PEERCRED) for ipc:// peers */
-#include <arpa/inet.h>
-#include <errno.h>
-#include <netinet/in.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/socket.h>
-#include <sys/un.h>
 #include <time.h>
 
 #include <zmq.h>
@@ -15,45 +9,19 @@
 #include "handshake_log.h"
 
 #define WATCHED_EVENTS                                                                             \
-    (ZMQ_EVENT_ACCEPTED | ZMQ_EVENT_DISCONNECTED | ZMQ_EVENT_HANDSHAKE_FAILED_NO_DETAIL |          \
-     ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL | ZMQ_EVENT_HANDSHAKE_FAILED_AUTH)
-#define MAX_FDS    65536  /* connections above this fd number get no address */
-#define EVENT_HWM  100000 /* events queued for the loop before libzmq's I/O thread waits */
-#define PENDING_MS 500.0  /* a failure whose DISCONNECTED does not follow: logged without peer */
-#define PEER_LEN   64
-
-/* What the table knows of the connection on an fd. */
-enum { CONN_NONE = 0, CONN_SEEN };
-
-typedef struct s_conn {
-    uint8_t state;
-    uint64_t epoch; /* the watch's epoch when getpeername() ran */
-    char peer[PEER_LEN];
-} s_conn;
-
-/* A handshake failure waiting for the DISCONNECTED (with the fd) that follows it. */
-typedef struct s_failure {
-    int set;
-    uint16_t event;
-    uint32_t value;
-    double at_ms;
-    char endpoint[128];
-} s_failure;
+    (ZMQ_EVENT_HANDSHAKE_FAILED_NO_DETAIL | ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL |                  \
+     ZMQ_EVENT_HANDSHAKE_FAILED_AUTH)
+#define EVENT_HWM 100000 /* events queued for the loop before libzmq's I/O thread waits */
 
 typedef struct s_watch {
-    void *sock;     /* the watched socket (the daemon's) */
-    void *pair;     /* ours: reads its events */
-    char name[16];  /* "ROUTER", "PUB" */
-    uint64_t epoch; /* times the event queue was seen empty */
-    s_conn *conn;   /* indexed by fd */
-    size_t nconn;
-    s_failure pending;
+    void *sock;    /* the watched socket (the daemon's) */
+    void *pair;    /* ours: reads its events */
+    char name[16]; /* "ROUTER", "PUB" */
 } s_watch;
 
 struct lugre_handshake_log {
     const lugre_log *log;
     void *ctx;
-    int correlate; /* one I/O thread: a failure is followed by its own DISCONNECTED */
     s_watch w[HANDSHAKE_WATCH_MAX];
     int n;
     uint64_t refused;
@@ -61,13 +29,6 @@ struct lugre_handshake_log {
     unsigned lines;
     uint64_t unlogged;
 };
-
-static double s_now_ms(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec * 1e3 + (double)ts.tv_nsec * 1e-6;
-}
 
 /* The rate limit's second: the clock of the log lines' time stamps. */
 static time_t s_second(void)
@@ -131,28 +92,28 @@ static const char *s_protocol_error(uint32_t v, const char **hint)
 }
 
 /* The reason of a failure event, for the line. */
-static void s_reason(const s_failure *f, char *out, size_t len)
+static void s_reason(uint16_t event, uint32_t value, char *out, size_t len)
 {
     const char *hint = "", *name;
-    switch (f->event) {
+    switch (event) {
     case ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL:
-        name = s_protocol_error(f->value, &hint);
+        name = s_protocol_error(value, &hint);
         if (name)
             snprintf(out, len, "ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL %s%s", name, hint);
         else
-            snprintf(out, len, "ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL 0x%08x", (unsigned)f->value);
+            snprintf(out, len, "ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL 0x%08x", (unsigned)value);
         break;
     case ZMQ_EVENT_HANDSHAKE_FAILED_AUTH:
         snprintf(out, len,
                  "ZMQ_EVENT_HANDSHAKE_FAILED_AUTH, ZAP status %u (the ZAP handler refused the key "
                  "and logged it)",
-                 (unsigned)f->value);
+                 (unsigned)value);
         break;
     default:
         snprintf(out, len,
                  "ZMQ_EVENT_HANDSHAKE_FAILED_NO_DETAIL, errno %u: %s (the peer dropped the "
                  "connection or did not finish the handshake)",
-                 (unsigned)f->value, f->value ? strerror((int)f->value) : "none");
+                 (unsigned)value, value ? strerror((int)value) : "none");
         break;
     }
 }
@@ -172,11 +133,12 @@ static void s_summary(lugre_handshake_log *h, time_t now)
     h->unlogged = 0;
 }
 
-static void s_refusal(lugre_handshake_log *h, s_watch *w, const s_failure *f, const char *peer)
+static void s_refusal(lugre_handshake_log *h, const s_watch *w, uint16_t event, uint32_t value,
+                      const char *endpoint)
 {
     h->refused++;
     lugre_log_level level =
-        f->event == ZMQ_EVENT_HANDSHAKE_FAILED_AUTH ? LUGRE_LOG_DEBUG : LUGRE_LOG_WARN;
+        event == ZMQ_EVENT_HANDSHAKE_FAILED_AUTH ? LUGRE_LOG_DEBUG : LUGRE_LOG_WARN;
     if (!h->log || level > h->log->level)
         return; /* not written: takes nothing from the limit */
     s_summary(h, s_second());
@@ -186,131 +148,20 @@ static void s_refusal(lugre_handshake_log *h, s_watch *w, const s_failure *f, co
     }
     h->lines++;
     char reason[256];
-    s_reason(f, reason, sizeof reason);
-    lugre_log_write(h->log, level,
-                    "CURVE handshake refused on the %s %s from %s: %s; %llu refused "
-                    "so far",
-                    w->name, f->endpoint[0] ? f->endpoint : "?", peer ? peer : "an unknown peer",
-                    reason, (unsigned long long)h->refused);
-}
-
-/* ---- peers ------------------------------------------------------------------------------ */
-
-/* The peer of fd now, as text; 0 when there is none (closed, not a socket). */
-static int s_peer_name(int fd, char *out, size_t len)
-{
-    struct sockaddr_storage ss;
-    socklen_t sl = sizeof ss;
-    if (getpeername(fd, (struct sockaddr *)&ss, &sl) != 0)
-        return 0;
-    char a[INET6_ADDRSTRLEN];
-    if (ss.ss_family == AF_INET) {
-        const struct sockaddr_in *in = (const struct sockaddr_in *)&ss;
-        if (!inet_ntop(AF_INET, &in->sin_addr, a, sizeof a))
-            return 0;
-        snprintf(out, len, "tcp://%s:%u", a, (unsigned)ntohs(in->sin_port));
-        return 1;
-    }
-    if (ss.ss_family == AF_INET6) {
-        const struct sockaddr_in6 *in6 = (const struct sockaddr_in6 *)&ss;
-        if (!inet_ntop(AF_INET6, &in6->sin6_addr, a, sizeof a))
-            return 0;
-        snprintf(out, len, "tcp://[%s]:%u", a, (unsigned)ntohs(in6->sin6_port));
-        return 1;
-    }
-    if (ss.ss_family == AF_UNIX) {
-        struct ucred cr;
-        socklen_t cl = sizeof cr;
-        if (getsockopt(fd, SOL_SOCKET, SO_PEERCRED, &cr, &cl) != 0)
-            return 0;
-        snprintf(out, len, "ipc pid %ld uid %lu", (long)cr.pid, (unsigned long)cr.uid);
-        return 1;
-    }
-    return 0;
-}
-
-static s_conn *s_conn_at(s_watch *w, uint32_t fd, int grow)
-{
-    if (fd >= MAX_FDS)
-        return NULL;
-    if (fd >= w->nconn) {
-        if (!grow)
-            return NULL;
-        size_t nn = w->nconn ? w->nconn : 64;
-        while (nn <= fd)
-            nn *= 2;
-        s_conn *nc = realloc(w->conn, nn * sizeof *nc);
-        if (!nc)
-            return NULL;
-        memset(nc + w->nconn, 0, (nn - w->nconn) * sizeof *nc);
-        w->conn = nc;
-        w->nconn = nn;
-    }
-    return &w->conn[fd];
+    s_reason(event, value, reason, sizeof reason);
+    lugre_log_write(h->log, level, "CURVE handshake refused on the %s %s: %s; %llu refused so far",
+                    w->name, endpoint[0] ? endpoint : "?", reason, (unsigned long long)h->refused);
 }
 
 /* ---- events ----------------------------------------------------------------------------- */
 
-static void s_flush_pending(lugre_handshake_log *h, s_watch *w)
-{
-    if (w->pending.set)
-        s_refusal(h, w, &w->pending, NULL);
-    w->pending.set = 0;
-}
-
-static void s_event(lugre_handshake_log *h, s_watch *w, uint16_t event, uint32_t value,
-                    const char *endpoint)
-{
-    s_conn *c;
-    switch (event) {
-    case ZMQ_EVENT_ACCEPTED:
-        s_flush_pending(h, w);
-        c = s_conn_at(w, value, 1);
-        if (c) {
-            /* certain only if this fd's DISCONNECTED was not yet queued now: see below */
-            c->state = s_peer_name((int)value, c->peer, sizeof c->peer) ? CONN_SEEN : CONN_NONE;
-            c->epoch = w->epoch;
-        }
-        break;
-    case ZMQ_EVENT_DISCONNECTED: {
-        c = s_conn_at(w, value, 0);
-        /* The address read at ACCEPTED is this connection's if the fd was still open then.
-         * libzmq queues DISCONNECTED before it closes the fd; so if the queue was seen empty
-         * after the getpeername() (epoch moved on) and this event came after that, the fd
-         * was open at the getpeername(). */
-        const char *peer = c && c->state == CONN_SEEN && w->epoch > c->epoch ? c->peer : NULL;
-        if (w->pending.set && h->correlate)
-            s_refusal(h, w, &w->pending, peer);
-        else
-            s_flush_pending(h, w);
-        w->pending.set = 0;
-        if (c)
-            c->state = CONN_NONE;
-        break;
-    }
-    case ZMQ_EVENT_HANDSHAKE_FAILED_NO_DETAIL:
-    case ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL:
-    case ZMQ_EVENT_HANDSHAKE_FAILED_AUTH:
-        s_flush_pending(h, w);
-        w->pending = (s_failure){.set = 1, .event = event, .value = value, .at_ms = s_now_ms()};
-        snprintf(w->pending.endpoint, sizeof w->pending.endpoint, "%s", endpoint);
-        if (!h->correlate) /* several I/O threads: the next DISCONNECTED may be another's */
-            s_flush_pending(h, w);
-        break;
-    default:
-        s_flush_pending(h, w);
-        break;
-    }
-}
-
-/* Reads one event; 0 when none was waiting. */
+/* Reads one event and logs it when it is a refusal; 0 when none was waiting. */
 static int s_read_one(lugre_handshake_log *h, s_watch *w)
 {
     zmq_msg_t a, b;
     zmq_msg_init(&a);
     if (zmq_msg_recv(&a, w->pair, ZMQ_DONTWAIT) < 0) {
         zmq_msg_close(&a);
-        w->epoch++; /* the queue was empty at this moment */
         return 0;
     }
     int more = zmq_msg_more(&a);
@@ -325,12 +176,13 @@ static int s_read_one(lugre_handshake_log *h, s_watch *w)
         while (zmq_msg_more(&b) && zmq_msg_recv(&b, w->pair, 0) >= 0) /* not v1: drained */
             ;
     }
-    if (zmq_msg_size(&a) == 6) {
+    if (zmq_msg_size(&a) == 6) { /* v1: event u16, value u32 */
         uint16_t event;
         uint32_t value;
         memcpy(&event, zmq_msg_data(&a), 2);
         memcpy(&value, (const uint8_t *)zmq_msg_data(&a) + 2, 4);
-        s_event(h, w, event, value, endpoint);
+        if (event & WATCHED_EVENTS)
+            s_refusal(h, w, event, value, endpoint);
     }
     zmq_msg_close(&a);
     zmq_msg_close(&b);
@@ -349,7 +201,6 @@ int lugre_handshake_log_new(lugre_handshake_log **out, void *ctx, const lugre_lo
         return LUGRE_ENOMEM;
     h->log = log;
     h->ctx = ctx;
-    h->correlate = zmq_ctx_get(ctx, ZMQ_IO_THREADS) == 1;
     h->second = s_second();
     *out = h;
     return LUGRE_OK;
@@ -397,27 +248,10 @@ void lugre_handshake_log_handle(lugre_handshake_log *h, int max)
 {
     if (!h)
         return;
-    double now = s_now_ms();
-    for (int i = 0; i < h->n; i++) {
-        s_watch *w = &h->w[i];
-        if (!w->pair)
-            continue;
-        int k = 0, empty = 0;
-        while (!empty && k < max)
-            if (s_read_one(h, w))
-                k++;
-            else
-                empty = 1;
-        /* read to the end and still no DISCONNECTED after a failure: logged without peer */
-        if (empty && w->pending.set && now - w->pending.at_ms > PENDING_MS)
-            s_flush_pending(h, w);
-    }
+    for (int i = 0; i < h->n; i++)
+        for (int k = 0; h->w[i].pair && k < max && s_read_one(h, &h->w[i]); k++)
+            ;
     s_summary(h, s_second());
-}
-
-uint64_t lugre_handshake_log_refused(const lugre_handshake_log *h)
-{
-    return h ? h->refused : 0;
 }
 
 void lugre_handshake_log_destroy(lugre_handshake_log **hp)
@@ -432,10 +266,8 @@ void lugre_handshake_log_destroy(lugre_handshake_log **hp)
         if (w->pair) {
             while (s_read_one(h, w))
                 ;
-            s_flush_pending(h, w);
             zmq_close(w->pair);
         }
-        free(w->conn);
     }
     if (h->unlogged)
         s_summary(h, h->second + 1);

@@ -3,14 +3,10 @@
  * client with the wrong server key (its HELLO does not open), a peer that drops the connection
  * or never finishes the handshake (docs/security.md).
  *
- * It watches the ROUTER and the PUB socket with zmq_socket_monitor() (v1 events: the bound
- * endpoint, not the peer's) and reads the events from PAIR sockets that the daemon's poll loop
- * polls, in the same thread. The peer's address comes from the fd of ZMQ_EVENT_ACCEPTED
- * (getpeername() when the event is read) and is only printed when it is certain to be that
- * connection's: the DISCONNECTED event of the fd was not yet queued when it was read (else the
- * fd could already belong to another connection), and the context has one I/O thread (so a
- * handshake failure is followed by the DISCONNECTED of its own connection). Otherwise the line
- * says "an unknown peer".
+ * It watches the ROUTER and the PUB socket with zmq_socket_monitor() and reads the events from
+ * PAIR sockets that the daemon's poll loop polls, in the same thread. The v1 events of Debian's
+ * libzmq 4.3 name the bound endpoint, not the peer, so the lines cannot say who it was; the
+ * ZAP handler's line names the address of a refused key.
  *
  * Lines: at most HANDSHAKE_LINES_PER_S a second (ROUTER and PUB together); the rest are counted
  * and one summary line says how many were not logged. Every line carries the number of refused
@@ -44,8 +40,6 @@ int lugre_handshake_log_poll_items(const lugre_handshake_log *h, zmq_pollitem_t 
  * the summary of a past second's unlogged lines. Every loop turn (cheap when nothing waits).
  * NULL: nothing. */
 void lugre_handshake_log_handle(lugre_handshake_log *h, int max);
-/* Refused handshakes seen so far (all reasons, logged or not). */
-uint64_t lugre_handshake_log_refused(const lugre_handshake_log *h);
 /* Stops the monitors and closes the event sockets, after logging what is still pending; while
  * the watched sockets are still open (before zmq_close on them). NULL allowed. */
 void lugre_handshake_log_destroy(lugre_handshake_log **hp);

@@ -540,8 +540,6 @@ static void test_refusals_logged(void **state)
         print_error("refusal lines missing; the log since the test began:\n%s\n", log);
     assert_true(ok);
     print_message("%s\n%s\n%s\n", plain, wrong, sub);
-    /* where from: the peer's address, or "an unknown peer" when the daemon could not be sure */
-    assert_true(strstr(plain, " from tcp://127.0.0.1:") || strstr(plain, " from an unknown peer"));
     /* a running count: later lines count more */
     unsigned long long n1 = s_refused_count(plain), n2 = s_refused_count(wrong),
                        n3 = s_refused_count(sub);
