@@ -15,7 +15,7 @@ target_compile_definitions(bench_core PRIVATE BENCH_SOURCE_DIR="${CMAKE_CURRENT_
 # bench_service: lugred over TCP loopback (Step round trip vs a bare REQ/REP echo, stream
 # throughput, 10,000 sessions) and where a session's memory goes.
 if(TARGET lugred)
-  add_executable(bench_service bench_service.c)
+  add_executable(bench_service bench_service.c bench_proc.c)
   target_link_libraries(bench_service PRIVATE lugre_sim lugre_proto PkgConfig::ZMQ
     SUNDIALS::cvode SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense m)
   target_compile_definitions(bench_service PRIVATE LUGRED_PATH="$<TARGET_FILE:lugred>")
@@ -37,7 +37,7 @@ endif()
 # checkpoint of many sessions (see the files).
 if(TARGET lugred AND TARGET lugre_client)
   find_package(Threads REQUIRED)
-  add_executable(bench_load bench_load.c load_proc.c load_stall.c load_checkpoint.c)
+  add_executable(bench_load bench_load.c bench_proc.c load_stall.c load_checkpoint.c)
   target_link_libraries(bench_load PRIVATE lugre_client Threads::Threads m)
   target_compile_definitions(bench_load PRIVATE LUGRED_PATH="$<TARGET_FILE:lugred>")
   add_dependencies(bench_load lugred)

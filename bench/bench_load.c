@@ -15,7 +15,7 @@
  *   checkpoint  (--checkpoint-sessions N) a daemon with --state-dir checkpoints, is stopped
  *               and restores N sessions (load_checkpoint.c).
  * The daemon is the built lugred (LUGRED_PATH, or --lugred PATH), a separate process on
- * free ports (load_proc.c). Exit status 1 when a check fails or --max-seconds passes.
+ * free ports (bench_proc.c). Exit status 1 when a check fails or --max-seconds passes.
  * Usage: bench_load [--clients N] [--steps N] [--drop F] [--timeout-ms MS] [--stall-seconds S]
  *                   [--soak-seconds S] [--checkpoint-sessions N] [--no-load] [--max-seconds S]
  *                   [--lugred PATH] */
@@ -30,7 +30,7 @@
 
 #include "bench_load.h"
 #include "load_checkpoint.h"
-#include "load_proc.h"
+#include "bench_proc.h"
 #include "load_stall.h"
 #include "lugre/client.h"
 

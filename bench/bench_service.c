@@ -33,6 +33,7 @@
 #include <sunmatrix/sunmatrix_dense.h>
 #include <zmq.h>
 
+#include "bench_proc.h"
 #include "lugre/sim.h"
 #include "lugre/v1/lugre.pb-c.h"
 
@@ -47,31 +48,14 @@ static double now_us(void)
     return ts.tv_sec * 1e6 + ts.tv_nsec / 1e3;
 }
 
-static int cmp_dbl(const void *a, const void *b)
-{
-    double x = *(const double *)a, y = *(const double *)b;
-    return (x > y) - (x < y);
-}
-
-static double quantile(double *v, size_t n, double q)
+/* The q-quantile of v, sorting v first. */
+static double sorted_q(double *v, size_t n, double q)
 {
     qsort(v, n, sizeof *v, cmp_dbl);
-    size_t i = (size_t)floor(q * (double)(n - 1) + 0.5);
-    return v[i < n ? i : n - 1];
-}
-
-static void die(const char *what)
-{
-    fprintf(stderr, "bench_service: %s\n", what);
-    exit(1);
+    return quantile(v, n, q);
 }
 
 /* ---- processes -------------------------------------------------------------------------- */
-
-typedef struct daemon_proc {
-    pid_t pid;
-    char rpc[256], pub[256];
-} daemon_proc;
 
 static int read_line(int fd, char *line, size_t len, int timeout_ms)
 {
@@ -91,27 +75,13 @@ static int read_line(int fd, char *line, size_t len, int timeout_ms)
     return strchr(line, '\n') ? 0 : -1;
 }
 
-static void start_lugred(daemon_proc *d, const char *path)
+/* lugred with room for the 10,000 sessions of sessions_10k, logging warnings only. */
+static void start_service_lugred(daemon_proc *d, const char *path)
 {
-    int fds[2];
-    if (pipe(fds) != 0)
-        die("pipe");
-    d->pid = fork();
-    if (d->pid == 0) {
-        dup2(fds[1], 1);
-        close(fds[0]);
-        close(fds[1]);
-        execl(path, "lugred", "--rpc", "tcp://127.0.0.1:*", "--pub", "tcp://127.0.0.1:*",
-              "--log-level", "warn", "--max-sessions", "30000", "--max-sessions-per-client",
-              "30000", (char *)NULL);
-        _exit(127);
-    }
-    close(fds[1]);
-    char line[600];
-    if (read_line(fds[0], line, sizeof line, 10000) != 0 ||
-        sscanf(line, "rpc=%255s pub=%255s", d->rpc, d->pub) != 2)
-        die("lugred did not start (pass --lugred PATH)");
-    close(fds[0]);
+    const char *const extra[] = {
+        "--log-level", "warn", "--max-sessions", "30000", "--max-sessions-per-client",
+        "30000",       NULL};
+    start_lugred(d, path, extra);
 }
 
 static void stop_proc(pid_t pid)
@@ -119,20 +89,6 @@ static void stop_proc(pid_t pid)
     kill(pid, SIGTERM);
     int st;
     waitpid(pid, &st, 0);
-}
-
-static long rss_bytes(pid_t pid)
-{
-    char path[64], line[256];
-    snprintf(path, sizeof path, "/proc/%d/status", (int)pid);
-    FILE *f = fopen(path, "r");
-    long kb = -1;
-    while (f && fgets(line, sizeof line, f))
-        if (sscanf(line, "VmRSS: %ld kB", &kb) == 1)
-            break;
-    if (f)
-        fclose(f);
-    return kb * 1024;
 }
 
 static long self_rss(void)
@@ -303,8 +259,8 @@ static void step_latency(client *c, const uint32_t *sids, uint64_t *steps, size_
         *req_len = s_req_len;
     if (rep_len)
         *rep_len = s_rep_len;
-    *median = quantile(lat, n, 0.5);
-    *p99 = quantile(lat, n, 0.99);
+    *median = sorted_q(lat, n, 0.5);
+    *p99 = sorted_q(lat, n, 0.99);
     free(lat);
 }
 
@@ -345,9 +301,9 @@ static void bench_round_trip(client *c, size_t n)
         echo_latency(req, req_len, bare + (size_t)r * per, per);
     }
     n = per * ROUNDS;
-    med = quantile(lat, n, 0.5);
-    p99 = quantile(lat, n, 0.99);
-    double bmed = quantile(bare, n, 0.5), bp99 = quantile(bare, n, 0.99);
+    med = sorted_q(lat, n, 0.5);
+    p99 = sorted_q(lat, n, 0.99);
+    double bmed = sorted_q(bare, n, 0.5), bp99 = sorted_q(bare, n, 0.99);
     free(bare);
     free(lat);
     zmq_close(req);
@@ -472,7 +428,7 @@ static uint64_t stats_ring_bytes(client *c)
 static void bench_sessions(const char *path, size_t nsess, size_t nlat)
 {
     daemon_proc d;
-    start_lugred(&d, path);
+    start_service_lugred(&d, path);
     client c = {0};
     client_open(&c, d.rpc);
     uint32_t one = create(&c, 0, 0, 0);
@@ -480,14 +436,14 @@ static void bench_sessions(const char *path, size_t nsess, size_t nlat)
     double med1, p991, medn, p99n;
     step_latency(&c, &one, &one_step, 1, nlat, &med1, &p991, NULL, NULL); /* warm up */
     step_latency(&c, &one, &one_step, 1, nlat, &med1, &p991, NULL, NULL);
-    long rss0 = rss_bytes(d.pid);
+    long rss0 = 1024 * rss_kib(d.pid);
     uint32_t *ids = malloc(nsess * sizeof *ids);
     uint64_t *steps = calloc(nsess, sizeof *steps);
     double t0 = now_us();
     for (size_t i = 0; i < nsess; i++)
         ids[i] = create(&c, 0, 0, 0);
     double create_us = (now_us() - t0) / (double)nsess;
-    long rss1 = rss_bytes(d.pid);
+    long rss1 = 1024 * rss_kib(d.pid);
     /* warm every session as the single one was warmed (a simulator's first steps from rest
      * cost the solver many small internal steps), so the comparison is of lookup, not of
      * cold against warm solvers */
@@ -500,7 +456,7 @@ static void bench_sessions(const char *path, size_t nsess, size_t nlat)
         steps[i] = r->step->step_index;
         lugre__v1__reply__free_unpacked(r, NULL);
     }
-    long rss2 = rss_bytes(d.pid);
+    long rss2 = 1024 * rss_kib(d.pid);
     /* random sessions and the one session alternate in rounds: the same machine load */
     enum { ROUNDS = 10 };
     size_t per_round = nlat / ROUNDS;
@@ -510,19 +466,19 @@ static void bench_sessions(const char *path, size_t nsess, size_t nlat)
         step_latency_into(&c, ids, steps, nsess, per_round, lr + (size_t)k * per_round);
         step_latency_into(&c, &one, &one_step, 1, per_round, l1 + (size_t)k * per_round);
     }
-    medn = quantile(lr, per_round * ROUNDS, 0.5);
-    p99n = quantile(lr, per_round * ROUNDS, 0.99);
-    double med1i = quantile(l1, per_round * ROUNDS, 0.5),
-           p991i = quantile(l1, per_round * ROUNDS, 0.99);
+    medn = sorted_q(lr, per_round * ROUNDS, 0.5);
+    p99n = sorted_q(lr, per_round * ROUNDS, 0.99);
+    double med1i = sorted_q(l1, per_round * ROUNDS, 0.5),
+           p991i = sorted_q(l1, per_round * ROUNDS, 0.99);
     free(lr);
     free(l1);
     uint64_t ring0 = stats_ring_bytes(&c);
     /* rings apart: ten streaming sessions with the default ring */
-    long rss3 = rss_bytes(d.pid);
+    long rss3 = 1024 * rss_kib(d.pid);
     for (int i = 0; i < 10; i++)
         create(&c, 1, 0, 0);
     uint64_t ring1 = stats_ring_bytes(&c);
-    long rss4 = rss_bytes(d.pid);
+    long rss4 = 1024 * rss_kib(d.pid);
     double per = (double)(rss1 - rss0) / (double)nsess;
     printf("{\"bench\":\"sessions_10k\",\"sessions\":%zu,\"rss_before_bytes\":%ld,"
            "\"rss_after_bytes\":%ld,\"bytes_per_session\":%.0f,"
@@ -542,7 +498,7 @@ static void bench_sessions(const char *path, size_t nsess, size_t nlat)
     free(ids);
     free(steps);
     client_close(&c);
-    stop_proc(d.pid);
+    stop_lugred(&d, 0);
 }
 
 /* ---- 4. where a session's memory goes ---------------------------------------------------- */
@@ -634,13 +590,13 @@ int main(int argc, char **argv)
     }
     signal(SIGPIPE, SIG_IGN);
     daemon_proc d;
-    start_lugred(&d, path);
+    start_service_lugred(&d, path);
     client c = {0};
     client_open(&c, d.rpc);
     bench_round_trip(&c, quick ? 2000 : 20000);
     bench_stream(&c, d.pub, quick ? 500000 : 5000000);
     client_close(&c);
-    stop_proc(d.pid);
+    stop_lugred(&d, 0);
     bench_sessions(path, quick ? 2000 : 10000, quick ? 1000 : 5000);
     bench_memory_parts(quick ? 1000 : 10000);
     return 0;

@@ -12,7 +12,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "load_proc.h"
+#include "bench_proc.h"
 #include "lugre/client.h"
 
 typedef struct ckpt_figures {

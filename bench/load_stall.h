@@ -4,7 +4,7 @@
 #define LUGRE_BENCH_LOAD_STALL_H
 
 #include "bench_load.h"
-#include "load_proc.h"
+#include "bench_proc.h"
 
 /* The child is bench_load itself, run as: bench_load STALL_CHILD_OPTION RPC PUB SESSION
  * TIMEOUT_MS; main hands it argv from RPC on. */

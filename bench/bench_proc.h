@@ -1,14 +1,15 @@
-/* load_proc.h: what bench_load's scenarios share: the clock, quantiles, and lugred run as a
- * separate process on free loopback ports (its stderr kept in a log file). */
-#ifndef LUGRE_BENCH_LOAD_PROC_H
-#define LUGRE_BENCH_LOAD_PROC_H
+/* bench_proc.h: what the benchmarks that drive lugred share (bench_load's scenarios,
+ * bench_service): the clock, quantiles, and lugred run as a separate process on free loopback
+ * ports (its stderr kept in a log file). */
+#ifndef LUGRE_BENCH_PROC_H
+#define LUGRE_BENCH_PROC_H
 
 #include <stddef.h>
 #include <sys/types.h>
 
 double now_s(void); /* CLOCK_MONOTONIC, in seconds */
 void sleep_s(double s);
-_Noreturn void die(const char *what); /* "bench_load: what" on stderr, exit status 1 */
+_Noreturn void die(const char *what); /* "PROGRAM: what" on stderr, exit status 1 */
 
 int cmp_dbl(const void *a, const void *b);            /* for qsort, ascending */
 double quantile(const double *v, size_t n, double q); /* v sorted; NAN when n is 0 */

@@ -1,6 +1,9 @@
-/* load_proc.c: bench_load's clock and quantiles, and lugred as a process of its own: started
- * on free ports, its resident set, the lines of its log, its exit status. */
-#include "load_proc.h"
+/* bench_proc.c: the benchmarks' clock and quantiles, and lugred as a process of its own:
+ * started on free ports, its resident set, the lines of its log, its exit status. */
+#define _GNU_SOURCE /* program_invocation_short_name: die() names the benchmark */
+#include "bench_proc.h"
+
+#include <errno.h>
 
 #include <math.h>
 #include <poll.h>
@@ -27,7 +30,7 @@ void sleep_s(double s)
 
 void die(const char *what)
 {
-    fprintf(stderr, "bench_load: %s\n", what);
+    fprintf(stderr, "%s: %s\n", program_invocation_short_name, what);
     exit(1);
 }
 
@@ -90,7 +93,8 @@ void start_lugred(daemon_proc *d, const char *path, const char *const *extra)
     int fds[2];
     if (pipe(fds) != 0)
         die("pipe");
-    snprintf(d->log, sizeof d->log, "/tmp/bench_load-%d-XXXXXX", (int)getpid());
+    snprintf(d->log, sizeof d->log, "/tmp/%s-%d-XXXXXX", program_invocation_short_name,
+             (int)getpid());
     int lfd = mkstemp(d->log);
     if (lfd < 0)
         die("mkstemp");
@@ -113,8 +117,9 @@ double stop_lugred(daemon_proc *d, int keep_log)
     waitpid(d->pid, &st, 0);
     double t = now_s() - t0;
     if (!WIFEXITED(st) || WEXITSTATUS(st) != 0) {
-        fprintf(stderr, "bench_load: lugred exited with status %d; its log: %s\n",
-                WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st), d->log);
+        fprintf(stderr, "%s: lugred exited with status %d; its log: %s\n",
+                program_invocation_short_name, WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st),
+                d->log);
         s_daemon_failed = 1;
         keep_log = 1;
     }
