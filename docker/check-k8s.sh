@@ -13,7 +13,7 @@
 #      `lugre sweep` row for row (and as sorted row sets).
 #
 # Run from anywhere: bash docker/check-k8s.sh. LUGRE_CLI: the lugre binary (default
-# build/default/client/lugre, built when missing).
+# build/default/bin/lugre, built when missing).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=/usr/bin/python3   # Debian's: the python3 on PATH may be a pyenv one without yaml
@@ -27,7 +27,7 @@ if ! "$PY" -c 'import yaml' 2>/dev/null; then
     apt-get install -y -qq --no-install-recommends python3-yaml > /dev/null || fail "apt-get install python3-yaml failed"
 fi
 
-CLI=${LUGRE_CLI:-$PWD/build/default/client/lugre}
+CLI=${LUGRE_CLI:-$PWD/build/default/bin/lugre}
 if [ -z "${LUGRE_CLI:-}" ]; then
   if [ ! -f build/default/build.ninja ]; then
     bash scripts/deps.sh > /dev/null && timeout 600 cmake --preset default > /dev/null || fail "cmake --preset default failed"

@@ -100,7 +100,7 @@ timeout 60 podman info > "$WORK/podman-info.txt" 2>&1 || { cat "$WORK/podman-inf
 if [ -n "${LUGRE_CLI:-}" ]; then
   CLI=$LUGRE_CLI
 else
-  CLI=$ROOT/build/default/client/lugre
+  CLI=$ROOT/build/default/bin/lugre
   if [ ! -x "$CLI" ] || [ ! -f build/default/build.ninja ]; then
     say "building the host's lugre CLI (build/default)"
     bash scripts/deps.sh > "$WORK/deps.log" 2>&1 || { tail -20 "$WORK/deps.log"; fail "scripts/deps.sh failed"; }

@@ -9,8 +9,8 @@ cd "$(dirname "$0")/.."
 out="${1:-out}"
 t_start=$(date +%s)
 B=build/default
-L=$B/client/lugre
-DWELL=${LUGRE_DEMO_DWELL:-$B/client/controllers/lugre-dwell} # (override: to try the fallback)
+L=$B/bin/lugre
+DWELL=${LUGRE_DEMO_DWELL:-$B/bin/lugre-dwell} # (override: to try the fallback)
 STATIONS="0.5:3,1.5:2,3:3,2:2" # position [m]:dwell time [s], visited in turn
 LABEL=demo-dwell
 
@@ -31,7 +31,7 @@ cleanup() {
 }
 trap cleanup EXIT
 trap 'exit 130' INT TERM
-$B/server/lugred --rpc 'tcp://127.0.0.1:*' --pub 'tcp://127.0.0.1:*' --log-level warn \
+$B/bin/lugred --rpc 'tcp://127.0.0.1:*' --pub 'tcp://127.0.0.1:*' --log-level warn \
   >"$out/lugred.ready" 2>"$out/lugred.log" &
 pids+=($!)
 for _ in $(seq 100); do

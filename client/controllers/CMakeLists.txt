@@ -1,28 +1,30 @@
 # Controller programs: separate processes that close the loop over the client library.
-# lugre_control: the laws, pure (no I/O), for the programs, the tests and the benchmark.
+# laws/ (lugre_control): the control laws, pure (no I/O), for the programs, the tests and the
+# benchmark. run/ (lugre_ctlrun): the loop (lockstep and real time), options, trace, summaries.
 add_library(lugre_control STATIC
-  control.c
-  dwell_law.c
-  observer.c
-  position_law.c
-  stations.c
-  stats.c)
-target_include_directories(lugre_control PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+  laws/control.c
+  laws/dwell_law.c
+  laws/observer.c
+  laws/position_law.c
+  laws/stations.c
+  laws/stats.c)
+target_include_directories(lugre_control PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/laws)
 target_link_libraries(lugre_control PUBLIC lugre_sim m)
 
-# lugre_ctlrun: the loop (lockstep and real time), options, trace and summaries.
 add_library(lugre_ctlrun STATIC
-  loop.c
-  loop_lockstep.c
-  loop_realtime.c
-  opts.c
-  trace_csv.c
-  json_out.c
-  summary.c)
-target_include_directories(lugre_ctlrun PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+  run/loop.c
+  run/loop_lockstep.c
+  run/loop_realtime.c
+  run/opts.c
+  run/trace_csv.c
+  run/json_out.c
+  run/summary.c)
+target_include_directories(lugre_ctlrun PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/run)
 target_link_libraries(lugre_ctlrun PUBLIC lugre_control lugre_client PkgConfig::ZMQ)
 
 add_executable(lugre-dwell dwell.c)
 target_link_libraries(lugre-dwell PRIVATE lugre_ctlrun)
 add_executable(lugre-position position.c)
 target_link_libraries(lugre-position PRIVATE lugre_ctlrun)
+set_target_properties(lugre-dwell lugre-position PROPERTIES
+  RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)

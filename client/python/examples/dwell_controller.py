@@ -312,7 +312,7 @@ def main(argv: list[str] | None = None) -> int:
     except LugreTimeout as e:
         hint = ("is lugred running there, and does its allowlist (--keys-dir) hold this key and "
                 "--server-key its key?" if keys else
-                "is lugred running there? (build/default/server/lugred --rpc ENDPOINT; with "
+                "is lugred running there? (build/default/bin/lugred --rpc ENDPOINT; with "
                 "CURVE give --server-key and --key)")
         print(f"dwell_controller: {e}: {hint}", file=sys.stderr)
         return 3

@@ -2,7 +2,7 @@
 
 Run by CTest as python_certs with LUGRE = the lugre CLI (for keygen, and to check that the C
 reader, cert/cert.c through `lugre --server-key`, accepts and refuses the same files). No daemon.
-By hand: LUGRE=build/default/client/lugre \
+By hand: LUGRE=build/default/bin/lugre \
   PYTHONPATH=build/default/client/python/gen:client/python \
   /usr/bin/python3 client/python/tests/test_python_certs.py -v
 """

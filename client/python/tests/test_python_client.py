@@ -2,7 +2,7 @@
 
 Run by CTest (client/python/CMakeLists.txt) with Debian's /usr/bin/python3, with PYTHONPATH
 holding the generated lugre/v1/lugre_pb2.py and lugre_client, and LUGRED the daemon's path.
-By hand: LUGRED=build/default/server/lugred \
+By hand: LUGRED=build/default/bin/lugred \
   PYTHONPATH=build/default/client/python/gen:client/python \
   /usr/bin/python3 client/python/tests/test_python_client.py -v
 """

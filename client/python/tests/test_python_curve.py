@@ -16,7 +16,7 @@ and eve, whom nobody listed. lugred runs as a process on free loopback ports wit
 - the example controller takes --server-key/--key and LUGRE_SERVER_KEY/LUGRE_KEY.
 
 Run by CTest as python_curve (LUGRED, LUGRE, PYTHONPATH set). By hand:
-  LUGRED=build/default/server/lugred LUGRE=build/default/client/lugre \
+  LUGRED=build/default/bin/lugred LUGRE=build/default/bin/lugre \
   PYTHONPATH=build/default/client/python/gen:client/python \
   /usr/bin/python3 client/python/tests/test_python_curve.py -v
 """

@@ -1,0 +1,15 @@
+# liblugre-client: REQ with Lazy Pirate retries, SUB with gap recovery, key files.
+find_package(Threads REQUIRED)
+
+add_library(lugre_client STATIC
+  client.c
+  calls.c
+  convert.c
+  keys.c
+  subscriber.c)
+target_include_directories(lugre_client
+  PUBLIC ${PROJECT_SOURCE_DIR}/include
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(lugre_client PUBLIC lugre_proto lugre_sim lugre_cert PkgConfig::ZMQ
+                      PRIVATE PkgConfig::SODIUM)
+set_target_properties(lugre_client PROPERTIES POSITION_INDEPENDENT_CODE ON)
