@@ -58,3 +58,7 @@ endif()
 if(LUGRE_FUZZ)
   add_subdirectory(fuzz)
 endif()
+
+# What `cmake --install` lays out, and the .deb made from it (cpack -G DEB).
+include(cmake/LugreExport.cmake)
+include(cmake/LugrePackage.cmake)

@@ -1,6 +1,7 @@
-# lugred image: a build stage with the -dev packages that compiles the project with CMake in
-# Release mode (and runs nothing else), and a runtime stage with only the shared libraries, the
-# binaries, a non-root user and volumes for the state folder and for keys.
+# lugred image: a build stage with the -dev packages that builds the project's Debian package
+# (scripts/build-deb.sh: a Release build, `cpack -G DEB`), and a runtime stage that installs
+# that package with apt-get (which brings the runtime libraries its Depends name), a non-root
+# user and volumes for the state folder and for keys.
 #
 #   docker build -f docker/Dockerfile -t lugred .            (from the repository root)
 #   podman build --format docker -f docker/Dockerfile --ignorefile docker/Dockerfile.dockerignore \
@@ -16,7 +17,7 @@ ARG DEBIAN_FRONTEND=noninteractive
 # The build packages of scripts/deps.sh, less the test, benchmark and Python-client ones.
 RUN apt-get update \
  && apt-get install -y --no-install-recommends \
-      build-essential cmake ninja-build pkg-config \
+      build-essential cmake ninja-build pkg-config file \
       libsundials-dev libzmq3-dev libprotobuf-c-dev protobuf-c-compiler libsodium-dev \
  && rm -rf /var/lib/apt/lists/*
 WORKDIR /src
@@ -24,36 +25,27 @@ WORKDIR /src
 # docker/ but for the three scripts the runtime stage takes). The build goes to /build, so even a
 # build/ that slipped in (a builder that reads no ignore file) changes nothing.
 COPY . .
-# Release (-O3) with the project's -Werror: the optimised build is warning-free too.
-# Every executable named lugred, lugre or lugre-* (the controllers) is installed.
-RUN cmake -S . -B /build -G Ninja -DCMAKE_BUILD_TYPE=Release \
-      -DLUGRE_BUILD_TESTS=OFF -DLUGRE_BUILD_BENCH=OFF -DLUGRE_PYTHON_CLIENT=OFF \
- && cmake --build /build \
- && mkdir -p /out \
- && find /build/server /build/client -type f -perm -u+x \
-      \( -name lugred -o -name lugre -o -name 'lugre-*' \) -exec cp {} /out/ \; \
- && strip /out/* \
- && ls -l /out
+# Release (-O3) with the project's -Werror: the optimised build is warning-free too. The .deb
+# holds what `cmake --install` lays out under /usr: programs, libraries, headers, pkg-config.
+RUN bash scripts/build-deb.sh /out && ls -l /out
 
 FROM ${BASE}
 ARG DEBIAN_FRONTEND=noninteractive
-# Runtime libraries only (Debian 12 names). SUNDIALS 6 builds the serial N_Vector, dense matrix
-# and dense linear solver into libsundials_cvode and libsundials_arkode, so those two suffice.
+COPY --from=build /out/ /tmp/deb/
+# The package and the runtime libraries its Depends name (dpkg-shlibdeps): nothing else.
 RUN apt-get update \
- && apt-get install -y --no-install-recommends \
-      libsundials-cvode6 libsundials-arkode5 libzmq5 libprotobuf-c1 libsodium23 \
- && rm -rf /var/lib/apt/lists/* /var/cache/apt/archives/*.deb /var/log/apt /var/log/dpkg.log \
+ && apt-get install -y --no-install-recommends /tmp/deb/lugred_*.deb \
+ && rm -rf /tmp/deb /var/lib/apt/lists/* /var/cache/apt/archives/*.deb /var/log/apt /var/log/dpkg.log \
  && useradd --uid 10001 --user-group --no-create-home --no-log-init \
       --home-dir /var/lib/lugred --shell /usr/sbin/nologin lugred \
  && mkdir -p /var/lib/lugred /etc/lugred/keys /etc/lugre/keys /var/lib/lugre-monitor \
  && chown lugred:lugred /var/lib/lugred /etc/lugred/keys /etc/lugre/keys /var/lib/lugre-monitor \
  && chmod 0750 /var/lib/lugred && chmod 0700 /etc/lugred/keys /etc/lugre/keys
-COPY --from=build /out/ /usr/local/bin/
 COPY docker/lugred-entrypoint docker/lugred-health docker/lugred-keys-init /usr/local/bin/
-# Fails the build when a library the binaries need is missing from the list above.
+# Fails the build when the package's Depends missed a library the binaries need.
 RUN chmod 0755 /usr/local/bin/lugred-entrypoint /usr/local/bin/lugred-health \
       /usr/local/bin/lugred-keys-init \
- && if ldd /usr/local/bin/lugred /usr/local/bin/lugre $(ls /usr/local/bin/lugre-* 2>/dev/null) \
+ && if ldd /usr/bin/lugred /usr/bin/lugre /usr/bin/lugre-dwell /usr/bin/lugre-position \
       | grep 'not found'; then exit 1; fi \
  && lugred --version && lugre --version
 

@@ -9,6 +9,12 @@ for preset in default sanitize; do
   echo "== preset $preset: configure and build"
   cmake --preset "$preset" >/dev/null
   cmake --build --preset "$preset" -j "$jobs"
+  unlabelled=$(ctest --preset "$preset" -N -LE '^(unit|integration|slow)$' | sed -n 's/^Total Tests: //p')
+  if [ "${unlabelled:-0}" != 0 ]; then
+    echo "test.sh: $unlabelled test(s) without a unit, integration or slow label:" >&2
+    ctest --preset "$preset" -N -LE '^(unit|integration|slow)$' >&2
+    exit 1
+  fi
   echo "== preset $preset: tests"
   ctest --preset "$preset"
 done

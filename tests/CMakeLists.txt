@@ -156,3 +156,22 @@ if(TARGET lugre AND TARGET lugred)
   add_test(NAME test_monitor COMMAND test_monitor)
   set_tests_properties(test_monitor PROPERTIES TIMEOUT 600)
 endif()
+
+# Labels, for a fast inner loop (`ctest --preset default -L unit`):
+#   unit         one module in-process, no daemon process (seconds in all)
+#   integration  programs as processes on loopback (lugred, lugre, controllers)
+#   slow         the longest of those: crash, faults, persistence, monitor
+# A new test names its label where it is added; scripts/test.sh fails on a test without one.
+set(s_unit test_params test_friction test_plant test_integrator test_simulator test_analysis
+    test_paper test_noalloc test_client test_subscriber test_config test_codec test_dispatch
+    test_registry test_retry_cache test_session test_stream test_snapshot test_control_laws
+    test_security_certs replay_fuzz_request replay_fuzz_snapshot replay_fuzz_session_file)
+set(s_integration test_cli test_client_server test_server_sockets test_controllers test_security)
+set(s_slow test_persist test_crash test_faults test_monitor)
+foreach(label unit integration slow)
+  foreach(t IN LISTS s_${label})
+    if(TEST ${t})
+      set_tests_properties(${t} PROPERTIES LABELS ${label})
+    endif()
+  endforeach()
+endforeach()

@@ -59,7 +59,8 @@ if(LUGRE_BUILD_TESTS AND TARGET lugred)
   foreach(t python_client python_certs python_curve)
     add_test(NAME ${t}
              COMMAND ${LUGRE_PYTHON3} -B ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_${t}.py -v)
-    set_tests_properties(${t} PROPERTIES TIMEOUT 300 ENVIRONMENT "${lugre_py_test_env}")
+    set_tests_properties(${t} PROPERTIES TIMEOUT 300 ENVIRONMENT "${lugre_py_test_env}"
+                         LABELS integration)
   endforeach()
   # two daemons, two controller runs and the stream: minutes on a loaded machine
   set_tests_properties(python_curve PROPERTIES TIMEOUT 600)
