@@ -142,11 +142,12 @@ label "image built" "$IMAGE from $BASE in $(( $(date +%s) - t )) s, user $user"
 label "image size" "$size_mb MB ($bytes bytes; the base alone is $base_mb MB)"
 # The runtime stage installed the project's .deb with apt-get; the package must be there, and
 # its lugred must run from it.
-pkg=$(podman run --rm --entrypoint dpkg-query "$IMAGE" -W -f '${Package} ${Version} ${Status}' lugred 2>&1) \
-  || fail "the image has no lugred package installed: $pkg"
+pkg=$(podman run --rm --entrypoint dpkg-query "$IMAGE" -W -f '${Package} ${Version} ${Status}' lugred 2>"$WORK/dpkg.err") \
+  || fail "the image has no lugred package installed: $(head -3 "$WORK/dpkg.err")"
 podman run --rm --entrypoint lugred "$IMAGE" --help > "$WORK/help.txt" 2>&1 \
   || fail "lugred --help failed in the image: $(head -3 "$WORK/help.txt")"
-label "installed from the .deb" "$pkg; $(command -v podman >/dev/null && podman run --rm --entrypoint sh "$IMAGE" -c 'command -v lugred'): --help ok"
+where=$(podman run --rm --entrypoint sh "$IMAGE" -c 'command -v lugred' 2>/dev/null)
+label "installed from the .deb" "package $pkg; $where --help ok"
 
 # --- 5. lugred in a container -------------------------------------------------------------------
 # With CURVE in this lugred (the security work), keys first: the image's own lugred-keys-init
