@@ -65,8 +65,12 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         uint8_t *re;
         size_t rlen;
         if (lugre_snapshot_encode(&sv, &m, &re, &rlen) == LUGRE_OK) {
-            if (rlen != size - 1 || memcmp(re, b, rlen) != 0)
-                abort(); /* decode then encode must give the same blob back */
+            /* decode then encode must give the same blob back (an older format comes back
+             * in the current one) */
+            uint32_t version = (uint32_t)b[8] | (uint32_t)b[9] << 8 | (uint32_t)b[10] << 16 |
+                               (uint32_t)b[11] << 24;
+            if (version == LUGRE_SNAPSHOT_FORMAT && (rlen != size - 1 || memcmp(re, b, rlen) != 0))
+                abort();
             free(re);
         }
     }

@@ -10,7 +10,7 @@
 
 /* The core bumps LUGRE_SAVED_LAYOUT when lugre_sim_saved changes: then update s_visit_sim
  * (and LUGRE_SNAPSHOT_FORMAT). */
-_Static_assert(LUGRE_SAVED_LAYOUT == 1u, "lugre_sim_saved changed: update snapshot.c");
+_Static_assert(LUGRE_SAVED_LAYOUT == 2u, "lugre_sim_saved changed: update snapshot.c");
 
 static const unsigned char s_magic[8] = {'L', 'U', 'G', 'R', 'S', 'N', 'A', 'P'};
 
@@ -155,7 +155,8 @@ static void s_visit_acc(s_io *io, lugre_metrics_acc *a)
         s_f64(io, d3[i]);
 }
 
-static void s_visit_sim(s_io *io, lugre_sim_saved *sv)
+/* format: 1 (before the restart point) or 2 */
+static void s_visit_sim(s_io *io, lugre_sim_saved *sv, uint32_t format)
 {
     s_u32(io, &sv->layout);
     s_visit_params(io, &sv->model.p);
@@ -182,6 +183,11 @@ static void s_visit_sim(s_io *io, lugre_sim_saved *sv)
     for (int i = 0; i < LUGRE_NSTATE; i++)
         s_f64(io, &sv->y[i]);
     s_visit_acc(io, &sv->acc);
+    if (format >= 2) {
+        s_u64(io, &sv->restart_index);
+        for (int i = 0; i < LUGRE_NSTATE; i++)
+            s_f64(io, &sv->restart_y[i]);
+    }
 }
 
 static void s_visit_meta(s_io *io, lugre_snapshot_meta *m)
@@ -233,7 +239,7 @@ int lugre_snapshot_encode(const lugre_sim_saved *sv, const lugre_snapshot_meta *
     lugre_sim_saved svc = *sv;
     lugre_snapshot_meta mc = *m;
     s_io io = {.buf = blob + LUGRE_SNAPSHOT_HEADER, .cap = PAYLOAD_MAX, .writing = 1};
-    s_visit_sim(&io, &svc);
+    s_visit_sim(&io, &svc, LUGRE_SNAPSHOT_FORMAT);
     s_visit_meta(&io, &mc);
     if (io.bad) {
         free(blob);
@@ -278,8 +284,9 @@ int lugre_snapshot_decode(const uint8_t *buf, size_t len, lugre_sim_saved *sv,
     if (memcmp(buf, s_magic, 8) != 0)
         FAIL("snapshot: bad magic (not a lugred snapshot)");
     uint32_t version = s_get_u32le(buf + 8);
-    if (version != LUGRE_SNAPSHOT_FORMAT)
-        FAIL("snapshot: format version %u, this daemon reads %u", version, LUGRE_SNAPSHOT_FORMAT);
+    if (version < 1 || version > LUGRE_SNAPSHOT_FORMAT)
+        FAIL("snapshot: format version %u, this daemon reads 1 to %u", version,
+             LUGRE_SNAPSHOT_FORMAT);
     uint32_t plen = s_get_u32le(buf + 12);
     if ((size_t)plen != len - LUGRE_SNAPSHOT_HEADER)
         FAIL("snapshot: payload length %u but %zu bytes follow the header", plen,
@@ -295,12 +302,19 @@ int lugre_snapshot_decode(const uint8_t *buf, size_t len, lugre_sim_saved *sv,
     memset(&s, 0, sizeof s);
     memset(&mm, 0, sizeof mm);
     s_io io = {.buf = (uint8_t *)buf + LUGRE_SNAPSHOT_HEADER, .cap = plen, .writing = 0};
-    s_visit_sim(&io, &s);
+    s_visit_sim(&io, &s, version);
     s_visit_meta(&io, &mm);
     if (io.bad)
         FAIL("snapshot: payload is malformed");
     if (io.pos != plen)
         FAIL("snapshot: %zu stray bytes after the payload", plen - io.pos);
+    if (version == 1 && s.layout == 1) {
+        /* no restart point: the session restarts at the snapshot (not bit for bit, as
+         * before format 2) */
+        s.layout = LUGRE_SAVED_LAYOUT;
+        s.restart_index = s.step_index;
+        memcpy(s.restart_y, s.y, sizeof s.y);
+    }
     if (s.layout != LUGRE_SAVED_LAYOUT)
         FAIL("snapshot: simulator layout %u, this daemon reads %u", s.layout, LUGRE_SAVED_LAYOUT);
     if (s_check_meta(&mm, err, errlen) != LUGRE_OK)

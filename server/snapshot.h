@@ -19,7 +19,10 @@
 
 #include "lugre/sim.h"
 
-#define LUGRE_SNAPSHOT_FORMAT    1u
+/* 2: the simulator part ends with the restart point (restart_index, restart_y), so a restore
+ *    continues bit for bit. Format 1 (without it) is still read; such a session restarts
+ *    its integrator at the snapshot. */
+#define LUGRE_SNAPSHOT_FORMAT    2u
 #define LUGRE_SNAPSHOT_HEADER    48u
 #define LUGRE_SNAPSHOT_MAX_LABEL 256u
 

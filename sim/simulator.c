@@ -4,6 +4,10 @@
  * a failed step are struct copies. Inputs and parameter patches queue and take effect at the
  * next step boundary, where the integrator restarts (the right-hand side jumps there; a
  * multistep history must not straddle it). No allocation, I/O or logging after _new().
+ *
+ * Exact state: the integrator restarts only at points the request history fixes (see
+ * LUGRE_RESTART_EVERY in sim.h), and the saved state names the last one, so a restore
+ * re-integrates from it and arrives with the very integrator history the saved simulator had.
  */
 #include <math.h>
 #include <stdio.h>
@@ -23,6 +27,7 @@ struct lugre_sim {
     /* set by the RK4 stability check when it refuses a step */
     int unstable;
     double unstable_t, unstable_h, unstable_hmax;
+    int inexact; /* the last restore took the saved state as it was (see sim.h) */
 };
 
 /* ---- the ODE as data ---------------------------------------------------------------------- */
@@ -142,6 +147,7 @@ int lugre_sim_new(lugre_sim **out, const lugre_model *model, const lugre_solver_
     s->d.config_version = s->d.active_version = 1;
     s_apply_params(s);
     lugre_sim_reset(s);
+    s->inexact = 0;
     lugre_ode ode = {.dim = LUGRE_NSTATE,
                      .rhs = s_rhs,
                      .jac = s_jac,
@@ -167,6 +173,15 @@ void lugre_sim_destroy(lugre_sim **sp)
     *sp = NULL;
 }
 
+/* Starts the integrator afresh at the current step boundary and records it as the restart
+ * point. */
+static int s_restart(lugre_sim *s, char *err, size_t errlen)
+{
+    s->d.restart_index = s->d.step_index;
+    memcpy(s->d.restart_y, s->d.y, sizeof s->d.y);
+    return s->it ? lugre_integ_reinit(s->it, s->d.t, s->d.y, err, errlen) : LUGRE_OK;
+}
+
 void lugre_sim_reset(lugre_sim *s)
 {
     lugre_state_to_array(&s->d.model.x0, s->d.y);
@@ -175,10 +190,8 @@ void lugre_sim_reset(lugre_sim *s)
     s->d.step_index = 0;
     s->d.t = 0;
     lugre_metrics_init(&s->d.acc, 0.0, &s->d.model.x0, s_sticking(s, s->d.model.x0.v));
-    if (s->it) {
-        char err[8];
-        lugre_integ_reinit(s->it, 0.0, s->d.y, err, sizeof err);
-    }
+    char err[8];
+    s_restart(s, err, sizeof err);
 }
 
 int lugre_sim_set_inputs(lugre_sim *s, const lugre_inputs *in, char *err, size_t errlen)
@@ -237,6 +250,8 @@ static void s_event(lugre_sim *s, lugre_step_out *out, double t, const double *y
     }
 }
 
+static int s_replay(lugre_sim *s, const lugre_sim_saved *sv);
+
 static int s_fail_step(lugre_sim *s, const lugre_sim_saved *before, int rc, char *err,
                        size_t errlen)
 {
@@ -249,9 +264,40 @@ static int s_fail_step(lugre_sim *s, const lugre_sim_saved *before, int rc, char
     s->d = *before;
     s->unstable = 0;
     s_apply_params(s);
-    char tmp[8];
-    lugre_integ_reinit(s->it, s->d.t, s->d.y, tmp, sizeof tmp);
+    /* back to the integrator history of before the call, by re-integration from the restart
+     * point, so that a failed step leaves no trace (restarting here would be one) */
+    if (s_replay(s, before) != LUGRE_OK) {
+        s->d = *before;
+        char tmp[8];
+        s_restart(s, tmp, sizeof tmp);
+        return rc;
+    }
+    s->d = *before;
     return rc;
+}
+
+/* Integrates from s->d.t to the end of the current step with everything in force; events go
+ * to out. Leaves step_index and t to the caller. */
+static int s_integrate(lugre_sim *s, lugre_step_out *out, double tout, char *err, size_t errlen)
+{
+    out->n_events = 0;
+    out->events_dropped = 0;
+    double t = s->d.t;
+    for (int stops = 0;; stops++) {
+        int roots[NROOTS] = {0};
+        int rc = lugre_integ_advance(s->it, tout, &t, s->d.y, roots, err, errlen);
+        if (rc < 0)
+            return rc;
+        if (rc == 0)
+            return LUGRE_OK;
+        if (stops >= MAX_ROOT_STOPS) {
+            snprintf(err, errlen, "more than %d stick/slip events in one step", MAX_ROOT_STOPS);
+            return LUGRE_ESOLVER;
+        }
+        for (int i = 0; i < NROOTS; i++)
+            if (roots[i])
+                s_event(s, out, t, s->d.y, i, roots[i]);
+    }
 }
 
 int lugre_sim_step(lugre_sim *s, lugre_step_out *out, char *err, size_t errlen)
@@ -269,36 +315,24 @@ int lugre_sim_step(lugre_sim *s, lugre_step_out *out, char *err, size_t errlen)
         restart = 1;
     }
     if (s->d.has_pending_in) {
-        /* a controller may resend the same inputs every step: only a change restarts */
-        if (s->d.pending_in.vp != s->d.in.vp || s->d.pending_in.u != s->d.in.u)
+        /* a controller may resend the same inputs every step: only a change (of any bit, so
+         * that -0 and 0 are told apart too) restarts */
+        if (memcmp(&s->d.pending_in, &s->d.in, sizeof s->d.in) != 0)
             restart = 1;
         s->d.in = s->d.pending_in;
         s->d.has_pending_in = 0;
     }
+    if (s->d.step_index - s->d.restart_index >= LUGRE_RESTART_EVERY)
+        restart = 1;
     if (restart) {
-        int rc = lugre_integ_reinit(s->it, s->d.t, s->d.y, err, errlen);
+        int rc = s_restart(s, err, errlen);
         if (rc != LUGRE_OK)
             return s_fail_step(s, &before, rc, err, errlen);
     }
-    out->n_events = 0;
-    out->events_dropped = 0;
     double tout = (double)(s->d.step_index + 1) * s->d.opts.dt;
-    double t = s->d.t;
-    for (int stops = 0;; stops++) {
-        int roots[NROOTS] = {0};
-        int rc = lugre_integ_advance(s->it, tout, &t, s->d.y, roots, err, errlen);
-        if (rc < 0)
-            return s_fail_step(s, &before, rc, err, errlen);
-        if (rc == 0)
-            break;
-        if (stops >= MAX_ROOT_STOPS) {
-            snprintf(err, errlen, "more than %d stick/slip events in one step", MAX_ROOT_STOPS);
-            return s_fail_step(s, &before, LUGRE_ESOLVER, err, errlen);
-        }
-        for (int i = 0; i < NROOTS; i++)
-            if (roots[i])
-                s_event(s, out, t, s->d.y, i, roots[i]);
-    }
+    int rc = s_integrate(s, out, tout, err, errlen);
+    if (rc != LUGRE_OK)
+        return s_fail_step(s, &before, rc, err, errlen);
     s->d.step_index++;
     s->d.t = tout;
     lugre_state st;
@@ -323,6 +357,29 @@ static int s_same_opts(const lugre_solver_opts *a, const lugre_solver_opts *b)
     return a->method == b->method && a->dt == b->dt && a->rtol == b->rtol && a->atol == b->atol &&
            a->max_step == b->max_step && a->fixed_step == b->fixed_step &&
            a->max_internal_steps == b->max_internal_steps;
+}
+
+/* From the restart point of sv with its parameters and inputs in force (nothing pending:
+ * that was applied at the restart point or is still to come), the steps up to sv's index.
+ * LUGRE_OK when that arrives at sv's state bit for bit. */
+static int s_replay(lugre_sim *s, const lugre_sim_saved *sv)
+{
+    char err[8];
+    s->d.step_index = sv->restart_index;
+    s->d.t = (double)sv->restart_index * sv->opts.dt;
+    memcpy(s->d.y, sv->restart_y, sizeof s->d.y);
+    s->d.has_pending = s->d.has_pending_in = 0;
+    if (lugre_integ_reinit(s->it, s->d.t, s->d.y, err, sizeof err) != LUGRE_OK)
+        return LUGRE_ESOLVER;
+    lugre_step_out out; /* events and metrics of the replay are already in sv */
+    while (s->d.step_index < sv->step_index) {
+        double tout = (double)(s->d.step_index + 1) * sv->opts.dt;
+        if (s_integrate(s, &out, tout, err, sizeof err) != LUGRE_OK)
+            return LUGRE_ESOLVER;
+        s->d.step_index++;
+        s->d.t = tout;
+    }
+    return memcmp(s->d.y, sv->y, sizeof s->d.y) == 0 ? LUGRE_OK : LUGRE_ESOLVER;
 }
 
 int lugre_sim_restore(lugre_sim *s, const lugre_sim_saved *sv, char *err, size_t errlen)
@@ -352,23 +409,41 @@ int lugre_sim_restore(lugre_sim *s, const lugre_sim_saved *sv, char *err, size_t
             snprintf(err, errlen, "saved state is not finite");
             return LUGRE_EINVAL;
         }
+    for (int i = 0; i < LUGRE_NSTATE; i++)
+        if (!isfinite(sv->restart_y[i])) {
+            snprintf(err, errlen, "saved restart point is not finite");
+            return LUGRE_EINVAL;
+        }
     if (sv->t != (double)sv->step_index * sv->opts.dt || (sv->has_pending & ~1) ||
-        (sv->has_pending_in & ~1) || sv->active_version > sv->config_version) {
+        (sv->has_pending_in & ~1) || sv->active_version > sv->config_version ||
+        sv->restart_index > sv->step_index ||
+        sv->step_index - sv->restart_index > LUGRE_RESTART_EVERY) {
         snprintf(err, errlen, "saved state is inconsistent");
         return LUGRE_EINVAL;
     }
     lugre_sim_saved before = s->d;
     s->d = *sv;
     s_apply_params(s);
-    rc = lugre_integ_reinit(s->it, s->d.t, s->d.y, err, errlen);
+    if (s_replay(s, sv) == LUGRE_OK) {
+        s->d = *sv;
+        s->inexact = 0;
+        return LUGRE_OK;
+    }
+    /* not the saved state bit for bit: take it as it is and restart there */
+    s->d = *sv;
+    rc = s_restart(s, err, errlen);
     if (rc != LUGRE_OK) {
         s->d = before;
         s_apply_params(s);
         char tmp[8];
         lugre_integ_reinit(s->it, s->d.t, s->d.y, tmp, sizeof tmp);
+        return rc;
     }
-    return rc;
+    s->inexact = 1;
+    return LUGRE_OK;
 }
+
+int lugre_sim_exact(const lugre_sim *s) { return !s->inexact; }
 
 /* ---- accessors ----------------------------------------------------------------------------- */
 

@@ -95,6 +95,15 @@ if(TARGET lugre_server AND TARGET lugre_client AND TARGET lugred)
   find_package(Threads REQUIRED)
   lugre_test(test_persist test_persist.c lugre_server)
   target_include_directories(test_persist PRIVATE ${PROJECT_SOURCE_DIR}/server)
+  # exact state (docs/state.md): fork, restart, in-place restore and Step sizes, bit for bit,
+  # one test per method
+  add_executable(test_exact test_exact.c)
+  target_link_libraries(test_exact PRIVATE lugre_server PkgConfig::CMOCKA)
+  target_include_directories(test_exact PRIVATE ${PROJECT_SOURCE_DIR}/server)
+  foreach(method bdf dopri5 dirk rk4)
+    add_test(NAME test_exact_${method} COMMAND test_exact ${method})
+    set_tests_properties(test_exact_${method} PROPERTIES TIMEOUT 300 LABELS integration)
+  endforeach()
   add_executable(test_crash test_crash.c proc_util.c)
   target_link_libraries(test_crash PRIVATE lugre_server lugre_client PkgConfig::CMOCKA
                         Threads::Threads m)

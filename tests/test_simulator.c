@@ -177,7 +177,7 @@ static int saved_same(const lugre_sim_saved *a, const lugre_sim_saved *b)
            SAME(model.x0) && opts_same(&a->opts, &b->opts) && SAME(in) && SAME(has_pending) &&
            params_same(&a->pending, &b->pending) && SAME(pending_in) && SAME(has_pending_in) &&
            SAME(step_index) && SAME(config_version) && SAME(active_version) && SAME(t) && SAME(y) &&
-           acc_same(&a->acc, &b->acc);
+           acc_same(&a->acc, &b->acc) && SAME(restart_index) && SAME(restart_y);
 }
 
 #undef SAME
@@ -778,28 +778,24 @@ static void save_restore_run(const lugre_solver_opts *o, lugre_step_out fin[3],
     lugre_sim_destroy(&s2);
 }
 
-/* Reference: the uninterrupted run A. BDF: restore restarts CVODE (lugre_integ_reinit) at
- * order 1 with a fresh step-size history, while A went on with its Nordsieck history, so B and
- * C take other internal steps than A: they agree with A to the solver's accuracy (rtol 1e-10:
- * 1e-7 on the scale of state_diff, 1e3 times the local tolerance over 3 s), not bit for bit.
- * Step index, time and the slip/stick counters must match exactly. */
+/* Reference: the uninterrupted run A; sim.h: a restore re-integrates from the last restart
+ * point and arrives with the integrator's whole history (BDF's order, step size, Nordsieck
+ * array), so B and C continue as A did, bit for bit, for every adaptive method. */
 static void test_save_restore_bdf(void **state)
 {
     (void)state;
-    lugre_solver_opts o = tight_opts(LUGRE_METHOD_BDF);
-    lugre_step_out fin[3];
-    lugre_sim_saved end[3];
-    save_restore_run(&o, fin, end);
+    const lugre_method ms[] = {LUGRE_METHOD_BDF, LUGRE_METHOD_DOPRI5, LUGRE_METHOD_DIRK};
     int bad = 0;
-    for (int k = 1; k < 3; k++) {
-        double d = state_diff(&fin[k].s, &fin[0].s);
-        EXPECT(bad, d <= 1e-7, "bdf: restored run %c differs from the original by %.3g",
-               k == 1 ? 'B' : 'C', d);
-        EXPECT(bad, fin[k].step_index == 600 && fin[k].t == fin[0].t, "bdf: index/time");
-        EXPECT(bad,
-               end[k].acc.breakaways == end[0].acc.breakaways &&
-                   end[k].acc.cycles == end[0].acc.cycles,
-               "bdf: metrics counters differ after restore");
+    for (size_t mi = 0; mi < sizeof ms / sizeof ms[0]; mi++) {
+        lugre_solver_opts o = tight_opts(ms[mi]);
+        lugre_step_out fin[3];
+        lugre_sim_saved end[3];
+        save_restore_run(&o, fin, end);
+        for (int k = 1; k < 3; k++)
+            EXPECT(bad, saved_same(&end[k], &end[0]),
+                   "%s: restored run %c not bit for bit as the original (v %.17g vs %.17g)",
+                   lugre_method_name(ms[mi]), k == 1 ? 'B' : 'C', end[k].y[LUGRE_IV],
+                   end[0].y[LUGRE_IV]);
     }
     assert_int_equal(bad, 0);
 }
@@ -838,12 +834,13 @@ static void test_restore_rejects_corrupt(void **state)
     save_of(s, &good);
     run_steps(s, 7, &out); /* the simulator is now elsewhere than the save */
 
-    enum { NBAD = 11 };
+    enum { NBAD = 14 };
     lugre_sim_saved badv[NBAD];
     const char *what[NBAD] = {"layout",        "NaN state",       "t != step_index dt",
                               "rtol differs",  "method differs",  "m = -1",
                               "NaN input",     "has_pending = 2", "active > config version",
-                              "Fs < Fc patch", "infinite z"};
+                              "Fs < Fc patch", "infinite z",      "restart after the state",
+                              "replay too long", "NaN restart point"};
     for (int i = 0; i < NBAD; i++)
         badv[i] = good;
     badv[0].layout = LUGRE_SAVED_LAYOUT + 1;
@@ -859,6 +856,10 @@ static void test_restore_rejects_corrupt(void **state)
     badv[9].pending = good.model.p;
     badv[9].pending.Fs = good.model.p.Fc / 2;
     badv[10].y[LUGRE_IZ] = INFINITY;
+    badv[11].restart_index = good.step_index + 1;
+    badv[12].step_index = good.restart_index + LUGRE_RESTART_EVERY + 1;
+    badv[12].t = (double)badv[12].step_index * good.opts.dt;
+    badv[13].restart_y[LUGRE_IV] = NAN;
     int bad = 0;
     for (int i = 0; i < NBAD; i++) {
         lugre_sim_saved before, after;
@@ -877,6 +878,35 @@ static void test_restore_rejects_corrupt(void **state)
     assert_true(lugre_sim_step_index(s) == 50);
     lugre_sim_destroy(&s);
     assert_int_equal(bad, 0);
+}
+
+/* Reference: sim.h: a save whose re-integration does not arrive at its state bit for bit (as
+ * from another build or CPU) is taken as it is, the integrator restarts there, and
+ * lugre_sim_exact() says so; the next exact restore clears it. */
+static void test_restore_inexact_taken_as_is(void **state)
+{
+    (void)state;
+    lugre_model m = paper_model();
+    lugre_solver_opts o = tight_opts(LUGRE_METHOD_BDF);
+    lugre_sim *s = make_sim(&m, &o);
+    lugre_step_out out;
+    run_steps(s, 120, &out);
+    lugre_sim_saved good, other;
+    save_of(s, &good);
+    assert_true(good.restart_index == 0);
+    other = good;
+    other.y[LUGRE_IV] = nextafter(good.y[LUGRE_IV], INFINITY); /* the last bit differs */
+    char err[ERRLEN] = "";
+    assert_int_equal(lugre_sim_restore(s, &other, err, sizeof err), LUGRE_OK);
+    assert_false(lugre_sim_exact(s));
+    lugre_sim_saved now;
+    save_of(s, &now);
+    assert_memory_equal(now.y, other.y, sizeof now.y);
+    assert_true(now.restart_index == other.step_index); /* restarted at the saved state */
+    assert_memory_equal(now.restart_y, other.y, sizeof now.y);
+    assert_int_equal(lugre_sim_restore(s, &good, err, sizeof err), LUGRE_OK);
+    assert_true(lugre_sim_exact(s));
+    lugre_sim_destroy(&s);
 }
 
 /* ---- construction ------------------------------------------------------------------------- */
@@ -991,6 +1021,7 @@ int main(void)
         cmocka_unit_test(test_save_restore_bdf),
         cmocka_unit_test(test_save_restore_rk4_bitwise),
         cmocka_unit_test(test_restore_rejects_corrupt),
+        cmocka_unit_test(test_restore_inexact_taken_as_is),
         cmocka_unit_test(test_new_rejects_invalid_and_destroy_null),
         cmocka_unit_test(test_tiny_velocity_at_rest),
     };

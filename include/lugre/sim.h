@@ -314,9 +314,22 @@ typedef struct lugre_sim_saved {
     double t;                 /* step_index * opts.dt */
     double y[LUGRE_NSTATE];   /* x, l, v, z */
     lugre_metrics_acc acc;
+    /* The last restart point: the step index at which the integrator was last started afresh
+     * and the state it started from. Restore re-integrates step_index - restart_index steps
+     * from there, so that it arrives with the integrator's whole history (step size, order,
+     * Nordsieck array) and continues bit for bit. */
+    uint64_t restart_index;
+    double restart_y[LUGRE_NSTATE];
 } lugre_sim_saved;
 
-#define LUGRE_SAVED_LAYOUT 1u
+#define LUGRE_SAVED_LAYOUT 2u
+
+/* The integrator restarts (afresh, from the state at the step boundary) only where the request
+ * history says: before the first step, after Reset, where new inputs or parameters take
+ * effect, after a failed step, and after LUGRE_RESTART_EVERY steps without any of these. The
+ * last bounds what a restore re-integrates; it costs about 1 % more solver steps with BDF on
+ * paper-fig4 (bench/README.md). Changing it changes trajectories: it is part of the build. */
+#define LUGRE_RESTART_EVERY 1000u
 
 /* Creates a simulator; all memory is taken here. */
 int lugre_sim_new(lugre_sim **out, const lugre_model *model, const lugre_solver_opts *opts,
@@ -339,8 +352,15 @@ void lugre_sim_reset(lugre_sim *s);
 
 void lugre_sim_save(const lugre_sim *s, lugre_sim_saved *out);
 /* Restores a saved state into s; the method must match (otherwise create a new simulator
- * from saved->model and saved->opts first). Validates everything it reads. */
+ * from saved->model and saved->opts first). Validates everything it reads. It restarts the
+ * integrator at saved->restart_index and re-integrates the steps since (at most
+ * LUGRE_RESTART_EVERY), so s continues bit for bit as the simulator that was saved. Should the
+ * re-integration not arrive at the saved state bit for bit (a save from another build or CPU),
+ * the saved state is taken as it is, the integrator restarts there, and lugre_sim_exact()
+ * returns 0 until the next restore. No allocation. */
 int lugre_sim_restore(lugre_sim *s, const lugre_sim_saved *saved, char *err, size_t errlen);
+/* 1 unless the last restore had to restart at the saved state (see lugre_sim_restore). */
+int lugre_sim_exact(const lugre_sim *s);
 
 double lugre_sim_time(const lugre_sim *s);
 uint64_t lugre_sim_step_index(const lugre_sim *s);
