@@ -337,10 +337,15 @@ static long n_out_of(const cfg *c)
     return lround(c->t_end / c->dt);
 }
 
+/* The floor re-initialises CVODE on the project's schedule (LUGRE_RESTART_EVERY, the cost
+ * of exact state: docs/state.md), except the "plain" floor, which never does. */
+static long g_floor_restart_every = LUGRE_RESTART_EVERY;
+
 static void floor_problem(const cfg *c, const lugre_model *m, double rtol, double atol, run_rec *r,
                           cvode_floor_problem *pb)
 {
     memset(pb, 0, sizeof *pb);
+    pb->restart_every = g_floor_restart_every;
     cvode_floor_params_fig4(&pb->p);
     pb->y0[0] = m->x0.x;
     pb->y0[1] = m->x0.l;
@@ -385,6 +390,60 @@ static int run_floor(const cfg *c, const lugre_model *m, double rtol, double ato
     r->ns = res.n_samples;
     r->nslip = res.n_slips;
     r->span = (double)pb.n_out * c->dt;
+    return 0;
+}
+
+static int run_floor_plain(const cfg *c, const lugre_model *m, run_rec *r)
+{
+    g_floor_restart_every = 0;
+    int rc = run_floor(c, m, c->rtol, c->atol, r);
+    g_floor_restart_every = LUGRE_RESTART_EVERY;
+    return rc;
+}
+
+/* The time a restore takes: lugre_sim_restore of a save taken `gap` (1 .. LUGRE_RESTART_EVERY)
+ * steps after a restart point (so it re-integrates gap steps), median over `n` restores into a
+ * new simulator. */
+static int time_restore(const cfg *c, const lugre_model *m, uint64_t gap, int n, double *us_med,
+                        double *us_new)
+{
+    lugre_step_out out;
+    char err[256] = "";
+    lugre_solver_opts o;
+    lugre_solver_opts_default(&o);
+    o.rtol = c->rtol, o.atol = c->atol, o.dt = c->dt;
+    lugre_sim *s = NULL;
+    if (lugre_sim_new(&s, m, &o, err, sizeof err) != LUGRE_OK)
+        return -1;
+    /* past the first slips, to a restart point of the schedule, then gap steps on */
+    uint64_t to = 2 * LUGRE_RESTART_EVERY + gap;
+    while (lugre_sim_step_index(s) < to)
+        if (lugre_sim_step(s, &out, err, sizeof err) != LUGRE_OK)
+            return -1;
+    lugre_sim_saved sv;
+    lugre_sim_save(s, &sv);
+    lugre_sim_destroy(&s);
+    if (sv.step_index - sv.restart_index != gap)
+        return -1;
+    double t_rest[MAX_REPEAT * 4], t_new[MAX_REPEAT * 4];
+    if (n > MAX_REPEAT * 4)
+        n = MAX_REPEAT * 4;
+    for (int i = 0; i < n; i++) {
+        double c0 = cpu_now();
+        if (lugre_sim_new(&s, &sv.model, &sv.opts, err, sizeof err) != LUGRE_OK)
+            return -1;
+        double c1 = cpu_now();
+        int rc = lugre_sim_restore(s, &sv, err, sizeof err);
+        double c2 = cpu_now();
+        int exact = lugre_sim_exact(s);
+        lugre_sim_destroy(&s);
+        if (rc != LUGRE_OK || !exact)
+            return -1;
+        t_new[i] = (c1 - c0) * 1e6;
+        t_rest[i] = (c2 - c1) * 1e6;
+    }
+    *us_med = median(t_rest, n);
+    *us_new = median(t_new, n);
     return 0;
 }
 
@@ -755,9 +814,10 @@ int main(int argc, char **argv)
         return 1;
 
     size_t ns_cap = (size_t)(n_out_of(&c) / stride) + 2;
-    run_rec proj, flr, ref, pref, tight;
+    run_rec proj, flr, plain, ref, pref, tight;
     scipy_rec sl, sr;
-    if (rec_alloc(&proj, ns_cap) || rec_alloc(&flr, ns_cap) || rec_alloc(&ref, ns_cap) ||
+    if (rec_alloc(&proj, ns_cap) || rec_alloc(&flr, ns_cap) || rec_alloc(&plain, ns_cap) ||
+        rec_alloc(&ref, ns_cap) ||
         rec_alloc(&pref, ns_cap) || rec_alloc(&tight, ns_cap) || rec_alloc(&sl.r, ns_cap) ||
         rec_alloc(&sr.r, ns_cap)) {
         fprintf(stderr, "out of memory\n");
@@ -799,14 +859,25 @@ int main(int argc, char **argv)
         int fail;
         if (rep % 2 == 0)
             fail = run_project(&c, &model, c.rtol, c.atol, &proj) ||
-                   run_floor(&c, &model, c.rtol, c.atol, &flr);
+                   run_floor(&c, &model, c.rtol, c.atol, &flr) ||
+                   run_floor_plain(&c, &model, &plain);
         else
-            fail = run_floor(&c, &model, c.rtol, c.atol, &flr) ||
+            fail = run_floor_plain(&c, &model, &plain) ||
+                   run_floor(&c, &model, c.rtol, c.atol, &flr) ||
                    run_project(&c, &model, c.rtol, c.atol, &proj);
         if (fail)
             return 1;
-        INFO("  repetition %d: project %.4f s, floor %.4f s CPU\n", rep + 1,
-             proj.cpu[proj.nrep - 1], flr.cpu[flr.nrep - 1]);
+        INFO("  repetition %d: project %.4f s, floor %.4f s, plain floor %.4f s CPU\n", rep + 1,
+             proj.cpu[proj.nrep - 1], flr.cpu[flr.nrep - 1], plain.cpu[plain.nrep - 1]);
+    }
+
+    /* the time a restore takes: the longest re-integration (LUGRE_RESTART_EVERY steps, a save
+     * just before a scheduled restart) and the shortest (1 step, just after one) */
+    double rs_us = NAN, rs_new_us = NAN, rs0_us = NAN, rs0_new_us = NAN;
+    if (time_restore(&c, &model, LUGRE_RESTART_EVERY, 4 * c.repeat + 1, &rs_us, &rs_new_us) ||
+        time_restore(&c, &model, 1, 4 * c.repeat + 1, &rs0_us, &rs0_new_us)) {
+        fprintf(stderr, "restore timing failed (not exact?)\n");
+        return 1;
     }
 
     /* (c): the reference, and the project at the same tight tolerance as a cross-check */
@@ -880,8 +951,19 @@ int main(int argc, char **argv)
         snprintf(extra, sizeof extra, "\"period_lugre_metrics\":null");
     print_rec("project", "lugre_sim_new(preset paper-fig4, bdf) + lugre_sim_step per dt", &c,
               c.rtol, c.atol, &proj, &a_proj, extra);
+    snprintf(extra, sizeof extra, "\"restart_every\":%u", LUGRE_RESTART_EVERY);
     print_rec("cvode_floor", "minimal CVODE program (bench/cvode_floor.c), same settings", &c,
-              c.rtol, c.atol, &flr, &a_flr, NULL);
+              c.rtol, c.atol, &flr, &a_flr, extra);
+    print_rec("cvode_floor_plain", "the floor without the restart schedule", &c, c.rtol, c.atol,
+              &plain, NULL, "\"restart_every\":0");
+    printf("{\"contestant\":\"restore\",\"what\":\"lugre_sim_restore into a new simulator, "
+           "median of %d\",",
+           4 * c.repeat + 1);
+    printf("\"replayed_steps\":%u,", LUGRE_RESTART_EVERY);
+    jnum("restore_us", rs_us, 1);
+    jnum("restore_one_step_us", rs0_us, 1);
+    jnum("sim_new_us", rs_new_us, 0);
+    printf("}\n");
     if (!c.no_ref_check) {
         snprintf(extra, sizeof extra,
                  "\"note\":\"accuracy here is the reference against cvode_floor at rtol %g "
@@ -938,6 +1020,14 @@ int main(int argc, char **argv)
     double overhead = median(pair, npair);
     double ovh_med = p_med / f_med;
     double ovh_min = min_of(proj.cpu, proj.nrep) / min_of(flr.cpu, flr.nrep);
+    /* the same against the floor without the restart schedule: what exact state costs */
+    double pair_plain[MAX_REPEAT], pair_sched[MAX_REPEAT];
+    int nplain = proj.nrep < plain.nrep ? proj.nrep : plain.nrep;
+    for (int i = 0; i < nplain; i++) {
+        pair_plain[i] = proj.cpu[i] / plain.cpu[i];
+        pair_sched[i] = flr.cpu[i] / plain.cpu[i];
+    }
+    double ovh_plain = median(pair_plain, nplain), sched_cost = median(pair_sched, nplain);
 
     printf("{\"summary\":true,\"case\":\"paper-fig4\",");
     jnum("t_end", c.t_end, 1);
@@ -961,6 +1051,13 @@ int main(int argc, char **argv)
                                              ? "true"
                                              : "false");
     jnum("project_vs_floor_final_maxdiff", maxdiff, 1);
+    printf("\"restart_every\":%u,", LUGRE_RESTART_EVERY);
+    jnum("floor_plain_cpu_s", median(plain.cpu, plain.nrep), 1);
+    jnum("project_over_floor_plain", ovh_plain, 1);
+    jnum("floor_over_floor_plain", sched_cost, 1);
+    printf("\"plain_floor_steps\":%ld,\"plain_floor_rhs_evals\":%ld,", plain.steps,
+           plain.rhs_evals);
+    jnum("restore_us", rs_us, 1);
     jnum("scipy_span_s", c.no_scipy ? NAN : c.scipy_t_end, 1);
     printf("\"scipy_compared\":\"%s\",", c.scipy_t_end < c.t_end
                                              ? "CPU per simulated second (scipy ran a shorter span)"
@@ -1073,6 +1170,12 @@ int main(int argc, char **argv)
                "by %.3g\n",
                min_of(pair, npair), max_of(pair, npair),
                proj.steps == flr.steps && proj.rhs_evals == flr.rhs_evals ? "yes" : "NO", maxdiff);
+        printf("# exact state (restart every %u steps): project/plain floor CPU = %.3f, "
+               "floor/plain floor = %.3f (plain floor %ld steps %ld rhs); a restore that "
+               "re-integrates %u steps takes %.0f us (%.0f us for 1 step; lugre_sim_new "
+               "%.0f us)\n",
+               LUGRE_RESTART_EVERY, ovh_plain, sched_cost, plain.steps, plain.rhs_evals,
+               LUGRE_RESTART_EVERY, rs_us, rs0_us, rs_new_us);
         printf("# reference: cvode_floor at rtol %g atol %g", c.ref_rtol, c.ref_atol);
         if (!c.no_ref_check)
             printf(" (its own error, vs rtol %g: max|dx| %.3g max|dv| %.3g)", c.ref_rtol / 10,

@@ -107,6 +107,22 @@ static void record_sample(const cvode_floor_problem *pb, cvode_floor_result *res
     res->n_samples++;
 }
 
+/* Adds the counters of the run since the last (re)init to res (CVodeReInit zeroes them). */
+static void add_counters(void *mem, cvode_floor_result *res)
+{
+    long n[7] = {0};
+    CVodeGetNumSteps(mem, &n[0]);
+    CVodeGetNumRhsEvals(mem, &n[1]);
+    CVodeGetNumJacEvals(mem, &n[2]);
+    CVodeGetNumLinSolvSetups(mem, &n[3]);
+    CVodeGetNumErrTestFails(mem, &n[4]);
+    CVodeGetNumNonlinSolvConvFails(mem, &n[5]);
+    CVodeGetNumGEvals(mem, &n[6]);
+    res->steps += n[0], res->rhs_evals += n[1], res->jac_evals += n[2];
+    res->lin_setups += n[3], res->err_fails += n[4], res->conv_fails += n[5];
+    res->root_evals += n[6];
+}
+
 int cvode_floor_run(const cvode_floor_problem *pb, cvode_floor_result *res)
 {
     memset(res, 0, sizeof *res);
@@ -146,6 +162,11 @@ int cvode_floor_run(const cvode_floor_problem *pb, cvode_floor_result *res)
     record_sample(pb, res, 0.0, yd);
     for (long k = 1; k <= pb->n_out; k++) {
         realtype tout = (double)k * pb->dt;
+        if (pb->restart_every > 0 && k > 1 && (k - 1) % pb->restart_every == 0) {
+            add_counters(mem, res);
+            if ((flag = CVodeReInit(mem, (double)(k - 1) * pb->dt, y)) != CV_SUCCESS)
+                goto done;
+        }
         for (;;) {
             flag = CVode(mem, tout, y, &t, CV_NORMAL);
             if (flag < 0)
@@ -177,13 +198,7 @@ int cvode_floor_run(const cvode_floor_problem *pb, cvode_floor_result *res)
     flag = 0;
     res->t = t;
     memcpy(res->y, yd, sizeof res->y);
-    CVodeGetNumSteps(mem, &res->steps);
-    CVodeGetNumRhsEvals(mem, &res->rhs_evals);
-    CVodeGetNumJacEvals(mem, &res->jac_evals);
-    CVodeGetNumLinSolvSetups(mem, &res->lin_setups);
-    CVodeGetNumErrTestFails(mem, &res->err_fails);
-    CVodeGetNumNonlinSolvConvFails(mem, &res->conv_fails);
-    CVodeGetNumGEvals(mem, &res->root_evals);
+    add_counters(mem, res);
 done:
     if (mem)
         CVodeFree(&mem);

@@ -32,6 +32,8 @@ typedef struct cvode_floor_problem {
     double dt;      /* output interval: one CVode call per output time k dt */
     long n_out;     /* number of output times */
     long max_steps; /* CVodeSetMaxNumSteps; 0 = 100000 */
+    long restart_every; /* CVodeReInit at every this many outputs, as lugre_sim_step does
+                           (LUGRE_RESTART_EVERY); 0 = never */
     /* Optional recording (NULL to skip): the state every sample_stride outputs, starting
      * with t = 0, into t/x/v[0 .. n_samples_max), and the times at which |v| rose above
      * vth after a stick (slip events) into slip_t[0 .. n_slip_max). */
