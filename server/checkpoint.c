@@ -22,8 +22,50 @@ struct lugre_checkpoint {
     size_t pass_pos;
     uint32_t pass_sessions, pass_turns;
     double pass_start_ms, pass_encode_ms, pass_max_turn_ms;
+    uint64_t retry_gen; /* the retry cache's generation last handed to the writer */
     lugre_checkpoint_stats st;
 };
+
+/* The retry cache to DIR/retry when it changed (or its last write failed), after the session
+ * files queued so far: so a Create, Destroy or Step retried after a restart is answered from
+ * it, not applied again. */
+static void s_save_retry(lugre_checkpoint *ck, lugre_service *svc)
+{
+    if (!svc->retry)
+        return;
+    uint64_t gen = lugre_retry_cache_generation(svc->retry);
+    if (gen == ck->retry_gen && !lugre_persist_retry_failed(ck->persist))
+        return;
+    uint8_t *payload;
+    size_t len;
+    int rc = lugre_retry_cache_encode(svc->retry, &payload, &len);
+    if (rc == LUGRE_OK) {
+        rc = lugre_persist_put_retry(ck->persist, payload, len);
+        free(payload);
+    }
+    if (rc != LUGRE_OK) {
+        LOG_ERROR(ck->log, "state: the retry cache not saved: %s", lugre_strerror(rc));
+        return;
+    }
+    ck->retry_gen = gen;
+}
+
+static void s_load_retry(lugre_checkpoint *ck, lugre_service *svc)
+{
+    uint8_t *file;
+    const uint8_t *payload;
+    size_t len;
+    if (!svc->retry || lugre_persist_read_retry(ck->persist, &file, &payload, &len) != 1)
+        return;
+    if (lugre_retry_cache_decode(svc->retry, payload, len) != LUGRE_OK)
+        lugre_persist_reject_retry(ck->persist, "malformed payload");
+    free(file);
+    lugre_retry_stats rs;
+    lugre_retry_cache_stats(svc->retry, &rs);
+    LOG_INFO(ck->log, "state: the latest replies of %u clients restored for their retries",
+             rs.clients);
+    ck->retry_gen = lugre_retry_cache_generation(svc->retry);
+}
 
 /* ---- sessions to files ---------------------------------------------------------------- */
 
@@ -232,6 +274,7 @@ static int s_load_one(void *ud, uint32_t id, const uint8_t *buf, size_t len, cha
 int lugre_checkpoint_load(lugre_checkpoint *ck, lugre_service *svc, lugre_persist_load_stats *st)
 {
     int rc = lugre_persist_load(ck->persist, s_load_one, svc, st);
+    s_load_retry(ck, svc);
     lugre_registry_hooks h = {.removed = s_removed,
                               .reserve = s_reserve,
                               .ud = ck,
@@ -368,8 +411,10 @@ int lugre_checkpoint_tick(lugre_checkpoint *ck, lugre_service *svc, double budge
         }
         s_retry_failed(ck, svc);
         ck->next_due_ms = now + ck->interval_ms;
-        if (ck->ndirty == 0)
+        if (ck->ndirty == 0) {
+            s_save_retry(ck, svc); /* a Create alone marks no session: written at once */
             return (int)ceil(ck->interval_ms);
+        }
         ck->in_pass = 1;
         ck->pass_end = ck->ndirty;
         ck->pass_pos = 0;
@@ -386,6 +431,7 @@ int lugre_checkpoint_tick(lugre_checkpoint *ck, lugre_service *svc, double budge
         ck->pass_max_turn_ms = took;
     if (!done)
         return 0;
+    s_save_retry(ck, svc);
     ck->in_pass = 2;
     ck->st.passes++;
     ck->st.sessions_written += ck->pass_sessions;
@@ -407,6 +453,7 @@ void lugre_checkpoint_flush(lugre_checkpoint *ck, lugre_service *svc)
     }
     ck->pass_sessions = 0;
     s_encode_some(ck, svc, 0);
+    s_save_retry(ck, svc);
     ck->in_pass = 0;
     lugre_persist_drain(ck->persist);
     ck->st.sessions_written += ck->pass_sessions;

@@ -26,6 +26,7 @@
 
 static const unsigned char s_magic_sess[8] = {'L', 'U', 'G', 'R', 'S', 'E', 'S', 'S'};
 static const unsigned char s_magic_ids[8] = {'L', 'U', 'G', 'R', 'N', 'X', 'I', 'D'};
+static const unsigned char s_magic_retry[8] = {'L', 'U', 'G', 'R', 'R', 'T', 'R', 'Y'};
 
 /* ---- the frame ------------------------------------------------------------------------ */
 
@@ -266,7 +267,7 @@ int lugre_persist_decode(const uint8_t *buf, size_t len, lugre_persist_record *r
 /* ---- the object ----------------------------------------------------------------------- */
 
 typedef struct s_op {
-    uint32_t id; /* 0: fsync the folder only (after a removal) */
+    uint32_t id; /* 0: fsync the folder only (after a removal), or DIR/retry when data is set */
     uint8_t *data;
     size_t len;
 } s_op;
@@ -289,6 +290,7 @@ struct lugre_persist {
     size_t ntomb, captomb;
     uint32_t *failed;
     size_t nfailed, capfailed;
+    int retry_failed; /* the last write of DIR/retry failed */
     lugre_persist_stats st;
 };
 
@@ -419,7 +421,7 @@ static void s_write_batch(lugre_persist *p, s_op *ops, size_t n)
     char tmp[PATH_LEN], dst[PATH_LEN];
     for (size_t i = 0; i < n; i++) {
         fds[i] = -1;
-        if (!ops[i].data)
+        if (!ops[i].data || ops[i].id == 0) /* DIR/retry: s_write_ops writes it after these */
             continue;
         snprintf(tmp, sizeof tmp, "%s/%u.snap.tmp", p->sessions, ops[i].id);
         fds[i] = open(tmp, O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0600);
@@ -496,6 +498,23 @@ static void s_write_ops(lugre_persist *p, s_op *ops, size_t n)
     }
     if (fsync(p->sessions_fd) != 0)
         LOG_ERROR(p->log, "state: fsync %s: %s", p->sessions, strerror(errno));
+    /* the retry cache after the session files it was taken with: only its latest image */
+    for (size_t j = n; j-- > 0;) {
+        if (ops[j].id != 0 || !ops[j].data)
+            continue;
+        int bad = s_replace_file(p->dir, "retry", ops[j].data, ops[j].len) != 0;
+        if (bad)
+            LOG_ERROR(p->log, "state: %s/retry not written: %s; written again at the next "
+                      "checkpoint", p->dir, strerror(errno));
+        pthread_mutex_lock(&p->mu);
+        p->retry_failed = bad;
+        if (bad)
+            p->st.write_errors++;
+        else
+            p->st.bytes_written += ops[j].len;
+        pthread_mutex_unlock(&p->mu);
+        break;
+    }
     for (size_t j = 0; j < n; j++)
         free(ops[j].data);
 }
@@ -890,6 +909,73 @@ int lugre_persist_remove(lugre_persist *p, uint32_t id)
     if (removed) /* the folder's fsync comes with the writer's next round: an empty op asks */
         (void)lugre_persist_put(p, 0, NULL, 0);
     return rc;
+}
+
+int lugre_persist_put_retry(lugre_persist *p, const uint8_t *payload, size_t plen)
+{
+    if (plen > LUGRE_PERSIST_MAX_RETRY)
+        return LUGRE_ELIMIT;
+    uint8_t *file = malloc(LUGRE_PERSIST_HEADER + plen);
+    if (!file)
+        return LUGRE_ENOMEM;
+    memcpy(file + LUGRE_PERSIST_HEADER, payload, plen);
+    s_seal(file, s_magic_retry, plen);
+    return lugre_persist_put(p, 0, file, LUGRE_PERSIST_HEADER + plen);
+}
+
+int lugre_persist_retry_failed(lugre_persist *p)
+{
+    pthread_mutex_lock(&p->mu);
+    int f = p->retry_failed;
+    p->retry_failed = 0;
+    pthread_mutex_unlock(&p->mu);
+    return f;
+}
+
+int lugre_persist_read_retry(lugre_persist *p, uint8_t **file, const uint8_t **payload,
+                             size_t *plen)
+{
+    *file = NULL;
+    *payload = NULL;
+    *plen = 0;
+    char path[PATH_LEN], err[160];
+    snprintf(path, sizeof path, "%s/retry", p->dir);
+    uint8_t *b;
+    size_t n;
+    if (s_read_file(path, &b, &n, LUGRE_PERSIST_HEADER + LUGRE_PERSIST_MAX_RETRY) != 0) {
+        if (errno == ENOENT)
+            return 0;
+        snprintf(err, sizeof err, "unreadable: %s", strerror(errno));
+    } else {
+        s_buf pl;
+        if (s_open_frame(b, n, s_magic_retry, "retry file", &pl, NULL, err, sizeof err) ==
+            LUGRE_OK) {
+            *file = b;
+            *payload = pl.p;
+            *plen = pl.cap;
+            return 1;
+        }
+        free(b);
+    }
+    lugre_persist_reject_retry(p, err);
+    return -1;
+}
+
+void lugre_persist_reject_retry(lugre_persist *p, const char *why)
+{
+    char path[PATH_LEN], dst[PATH_LEN + 64], stamp[32];
+    snprintf(path, sizeof path, "%s/retry", p->dir);
+    time_t now = time(NULL);
+    struct tm tm;
+    gmtime_r(&now, &tm);
+    strftime(stamp, sizeof stamp, "%Y%m%dT%H%M%SZ", &tm);
+    snprintf(dst, sizeof dst, "%s/retry.%s", p->corrupt, stamp);
+    LOG_ERROR(p->log, "state: %s rejected (%s); moved to %s: retries of requests before the "
+              "restart are not recognised", path, why, dst);
+    if (rename(path, dst) == 0) {
+        s_fsync_dir(p->dir);
+        s_fsync_dir(p->corrupt);
+    }
 }
 
 int lugre_persist_busy(lugre_persist *p)

@@ -4,6 +4,8 @@
  *   DIR/lock              flock()ed while a daemon uses DIR: one daemon per DIR
  *   DIR/ids               the id counter: no session id at or above it was ever handed out
  *   DIR/sessions/<id>.snap  one file per session
+ *   DIR/retry             the retry cache (retry_cache.h), written by the writer after the
+ *                         session files of the same checkpoint pass
  *   DIR/corrupt/<name>.<time>  files that failed their checks, moved aside, never loaded
  *
  * Every file is replaced the same way: written to <name>.tmp in the same folder, fsync'd,
@@ -13,7 +15,8 @@
  * counter is written synchronously by the caller's thread.
  *
  * File frame, the same as the Snapshot blob's (snapshot.h), all little-endian:
- *   0  magic (8 bytes): "LUGRSESS" for a session file, "LUGRNXID" for DIR/ids
+ *   0  magic (8 bytes): "LUGRSESS" for a session file, "LUGRNXID" for DIR/ids, "LUGRRTRY"
+ *      for DIR/retry
  *   8  format version (u32) = LUGRE_PERSIST_FORMAT
  *  12  payload length (u32)
  *  16  BLAKE2b-256 of bytes 0..15 and the payload (32 bytes)
@@ -23,6 +26,7 @@
  *      has_last u32, last_request_id u64, last_expected u64, last_client_id u64 (since
  *      version 2), last reply (u32 length + bytes), snapshot blob (u32 length + bytes).
  *      Ids: next_id u64. Version 1 files (no last_client_id: 0) are read as well.
+ *      Retry: lugre_retry_cache_encode's payload.
  * Decoding checks magic, version, length, checksum and every length and range before it
  * returns anything. Not thread-safe apart from the writer it runs itself: one caller thread. */
 #ifndef LUGRE_SERVER_PERSIST_H
@@ -38,6 +42,7 @@
 #define LUGRE_PERSIST_MAX_KEY   255u       /* client key bytes */
 #define LUGRE_PERSIST_MAX_REPLY (1u << 20) /* cached Step reply bytes kept in a file */
 #define LUGRE_PERSIST_MAX_FILE  (4u << 20) /* larger session files are corrupt */
+#define LUGRE_PERSIST_MAX_RETRY (1u << 30) /* retry cache payload bytes */
 
 /* What one session file holds besides the Snapshot blob: what the blob (portable between
  * daemons) leaves out and this daemon needs to continue the session as it was. */
@@ -110,6 +115,18 @@ int lugre_persist_quarantine(lugre_persist *p, const char *name, const char *why
 int lugre_persist_put(lugre_persist *p, uint32_t id, uint8_t *data, size_t len);
 /* Removes DIR/sessions/<id>.snap now; a write of it still queued or in hand is dropped. */
 int lugre_persist_remove(lugre_persist *p, uint32_t id);
+/* Queues DIR/retry with this payload (copied) for the writer, which writes it after the
+ * session files queued before it. */
+int lugre_persist_put_retry(lugre_persist *p, const uint8_t *payload, size_t plen);
+/* 1 when the last write of DIR/retry failed (cleared by the call). */
+int lugre_persist_retry_failed(lugre_persist *p);
+/* Reads DIR/retry: 1 with *file (malloc'd, caller frees) and the checked payload inside it;
+ * 0 when there is none; -1 when it failed its checks (moved aside to DIR/corrupt/, logged). */
+int lugre_persist_read_retry(lugre_persist *p, uint8_t **file, const uint8_t **payload,
+                             size_t *plen);
+/* Moves DIR/retry aside to DIR/corrupt/, logging why. */
+void lugre_persist_reject_retry(lugre_persist *p, const char *why);
+
 /* 1 while the writer has files queued or in hand. */
 int lugre_persist_busy(lugre_persist *p);
 /* Waits until everything queued is on disk (or failed). */

@@ -28,6 +28,7 @@ struct lugre_retry_cache {
     size_t max_bytes, held; /* held: the capacity of every reply buffer */
     size_t bytes;
     uint64_t replays, stale, evictions, not_cached;
+    uint64_t generation; /* changes of what is held */
 };
 
 uint64_t lugre_retry_hash(const void *bytes, size_t len)
@@ -151,6 +152,7 @@ static void s_drop(lugre_retry_cache *c, uint32_t x)
     e->next = c->free_head;
     c->free_head = x;
     c->count--;
+    c->generation++;
 }
 
 lugre_retry_hit lugre_retry_cache_get(lugre_retry_cache *c, const lugre_retry_key *k,
@@ -232,7 +234,73 @@ int lugre_retry_cache_put(lugre_retry_cache *c, const lugre_retry_key *k, uint64
     e->len = len;
     e->request_id = k->request_id;
     e->hash = request_hash;
+    c->generation++;
     return 0;
+}
+
+uint64_t lugre_retry_cache_generation(const lugre_retry_cache *c) { return c->generation; }
+
+static uint8_t *s_put_le(uint8_t *p, uint64_t v, int n)
+{
+    for (int i = 0; i < n; i++)
+        p[i] = (uint8_t)(v >> (8 * i));
+    return p + n;
+}
+
+static uint64_t s_get_le(const uint8_t *p, int n)
+{
+    uint64_t v = 0;
+    for (int i = 0; i < n; i++)
+        v |= (uint64_t)p[i] << (8 * i);
+    return v;
+}
+
+#define ENTRY_HEAD 36u /* caller, client_id, request_id, hash (u64 each), reply length (u32) */
+
+int lugre_retry_cache_encode(const lugre_retry_cache *c, uint8_t **out, size_t *len)
+{
+    size_t n = 4 + (size_t)c->count * ENTRY_HEAD + c->bytes;
+    uint8_t *b = malloc(n), *p = b;
+    if (!b)
+        return LUGRE_ENOMEM;
+    p = s_put_le(p, c->count, 4);
+    for (uint32_t x = c->oldest; x != NONE; x = c->ent[x].prev) {
+        const s_entry *e = &c->ent[x];
+        p = s_put_le(p, e->caller, 8);
+        p = s_put_le(p, e->client_id, 8);
+        p = s_put_le(p, e->request_id, 8);
+        p = s_put_le(p, e->hash, 8);
+        p = s_put_le(p, e->len, 4);
+        memcpy(p, e->buf, e->len);
+        p += e->len;
+    }
+    *out = b;
+    *len = n;
+    return LUGRE_OK;
+}
+
+int lugre_retry_cache_decode(lugre_retry_cache *c, const uint8_t *buf, size_t len)
+{
+    if (len < 4)
+        return LUGRE_EINVAL;
+    uint64_t count = s_get_le(buf, 4);
+    size_t pos = 4;
+    for (uint64_t i = 0; i < count; i++) {
+        if (len - pos < ENTRY_HEAD)
+            return LUGRE_EINVAL;
+        const uint8_t *h = buf + pos;
+        lugre_retry_key k = {.caller = s_get_le(h, 8),
+                             .client_id = s_get_le(h + 8, 8),
+                             .request_id = s_get_le(h + 16, 8)};
+        uint64_t hash = s_get_le(h + 24, 8);
+        size_t n = (size_t)s_get_le(h + 32, 4);
+        pos += ENTRY_HEAD;
+        if (k.client_id == 0 || n == 0 || n > len - pos)
+            return LUGRE_EINVAL;
+        (void)lugre_retry_cache_put(c, &k, hash, buf + pos, n); /* this cache's bounds apply */
+        pos += n;
+    }
+    return pos == len ? LUGRE_OK : LUGRE_EINVAL;
 }
 
 void lugre_retry_cache_stats(const lugre_retry_cache *c, lugre_retry_stats *out)

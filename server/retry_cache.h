@@ -55,6 +55,19 @@ lugre_retry_hit lugre_retry_cache_get(lugre_retry_cache *c, const lugre_retry_ke
 int lugre_retry_cache_put(lugre_retry_cache *c, const lugre_retry_key *k, uint64_t request_hash,
                           const uint8_t *reply, size_t len);
 
+/* Counts every change of what the cache holds: a checkpoint writes it again only when this
+ * moved. */
+uint64_t lugre_retry_cache_generation(const lugre_retry_cache *c);
+
+/* Every entry, the least recently heard-from first, as a malloc'd payload in *out (caller
+ * frees), little-endian: count u32, then per entry caller u64, client_id u64, request_id
+ * u64, request hash u64, reply length u32, reply bytes. */
+int lugre_retry_cache_encode(const lugre_retry_cache *c, uint8_t **out, size_t *len);
+/* Puts the entries of such a payload into c, in their order (so the least recent stays
+ * least recent; c's own bounds apply). LUGRE_EINVAL when the payload is malformed: then c
+ * holds what came before the bad entry. */
+int lugre_retry_cache_decode(lugre_retry_cache *c, const uint8_t *buf, size_t len);
+
 typedef struct lugre_retry_stats {
     uint32_t clients;    /* clients with a reply kept */
     size_t bytes;        /* reply bytes held */

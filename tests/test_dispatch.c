@@ -783,7 +783,7 @@ static void test_snapshot_restore(void **state)
     done(do_step(w, id, 0, 0, 40, NULL, NULL));
     Lugre__V1__Reply *snap = do_ref(w, LUGRE__V1__REQUEST__BODY_SNAPSHOT, id);
     assert_ok(snap);
-    assert_int_equal(snap->snapshot->format_version, 1);
+    assert_int_equal(snap->snapshot->format_version, 2);
     done(do_step(w, id, 0, 40, 10, NULL, NULL));
     /* in place: back to step 40 */
     Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;

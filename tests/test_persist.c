@@ -493,6 +493,128 @@ static void test_restart_keeps_sessions(void **state)
     s_rm_rf(w.dir);
 }
 
+/* ---- the retry cache across a restart ----------------------------------------------- */
+
+/* Packs q as a client with client_id would send it, once: a retry resends these bytes. */
+static uint8_t *s_pack(Lugre__V1__Request *q, uint64_t client_id, uint64_t rid, size_t *len)
+{
+    q->client_id = client_id;
+    q->request_id = rid;
+    uint8_t *buf;
+    assert_int_equal(lugre_codec_pack(&q->base, &buf, len), LUGRE_OK);
+    return buf;
+}
+
+static uint8_t *s_send(world *w, const uint8_t *in, size_t len, size_t *n)
+{
+    uint8_t *out;
+    assert_int_equal(lugre_dispatch(w->svc, in, len, "test-key", &out, n), LUGRE_OK);
+    return out;
+}
+
+/* Reference: issue 13 item 2; persist.h (DIR/retry): a Create, Step or Destroy whose reply
+ * was lost, retried after the daemon restarted, is answered with the first reply and not
+ * applied again: one session, one step, one destroy. A corrupt DIR/retry is moved aside and
+ * the daemon starts without it. */
+static void test_retry_cache_survives_restart(void **state)
+{
+    (void)state;
+    world w = {0};
+    s_tempdir(w.dir, sizeof w.dir);
+    s_open(&w, 3600);
+    const uint64_t cid = 0x5eed1234abcd0001ull;
+    /* Create: its reply is "lost" */
+    Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
+    Lugre__V1__Create c = LUGRE__V1__CREATE__INIT;
+    c.label = (char *)"once";
+    q.body_case = LUGRE__V1__REQUEST__BODY_CREATE;
+    q.create = &c;
+    size_t clen, n1, n2;
+    uint8_t *create = s_pack(&q, cid, 7, &clen);
+    uint8_t *first = s_send(&w, create, clen, &n1);
+    Lugre__V1__Reply *r = lugre__v1__reply__unpack(NULL, n1, first);
+    assert_non_null(r);
+    assert_int_equal(code(r), 0);
+    uint32_t id = r->create->info->id;
+    lugre__v1__reply__free_unpacked(r, NULL);
+    assert_int_equal(lugre_registry_count(w.svc->reg), 1);
+    s_close(&w);
+    s_open(&w, 3600);
+    uint8_t *again = s_send(&w, create, clen, &n2);
+    assert_int_equal(n2, n1);
+    assert_memory_equal(again, first, n1); /* the same reply, byte for byte */
+    assert_int_equal(lugre_registry_count(w.svc->reg), 1); /* and no second session */
+    free(again);
+    free(first);
+    free(create);
+
+    /* Step: applied once, its reply lost, retried after a restart */
+    Lugre__V1__Request sq = LUGRE__V1__REQUEST__INIT;
+    Lugre__V1__Step st = LUGRE__V1__STEP__INIT;
+    st.session_id = id, st.expected_step = 0, st.count = 5;
+    sq.body_case = LUGRE__V1__REQUEST__BODY_STEP;
+    sq.step = &st;
+    size_t slen;
+    uint8_t *step = s_pack(&sq, cid, 8, &slen);
+    first = s_send(&w, step, slen, &n1);
+    s_close(&w);
+    s_open(&w, 3600);
+    again = s_send(&w, step, slen, &n2);
+    assert_int_equal(n2, n1);
+    assert_memory_equal(again, first, n1);
+    assert_int_equal(lugre_sim_step_index(s_get(&w, id)->sim), 5);
+    free(again);
+    free(first);
+    free(step);
+
+    /* Destroy: the retry after a restart is OK again, not NOT_FOUND */
+    Lugre__V1__Request dq = LUGRE__V1__REQUEST__INIT;
+    Lugre__V1__SessionRef ref = LUGRE__V1__SESSION_REF__INIT;
+    ref.session_id = id;
+    dq.body_case = LUGRE__V1__REQUEST__BODY_DESTROY;
+    dq.destroy = &ref;
+    size_t dlen;
+    uint8_t *destroy = s_pack(&dq, cid, 9, &dlen);
+    first = s_send(&w, destroy, dlen, &n1);
+    assert_int_equal(lugre_registry_count(w.svc->reg), 0);
+    s_close(&w);
+    s_open(&w, 3600);
+    again = s_send(&w, destroy, dlen, &n2);
+    assert_int_equal(n2, n1);
+    assert_memory_equal(again, first, n1);
+    r = lugre__v1__reply__unpack(NULL, n2, again);
+    assert_non_null(r);
+    assert_int_equal(code(r), 0);
+    lugre__v1__reply__free_unpacked(r, NULL);
+    free(again);
+    free(first);
+    s_close(&w);
+
+    /* a corrupt DIR/retry: moved aside, the daemon starts, the retry is not recognised */
+    char path[512];
+    snprintf(path, sizeof path, "%s/retry", w.dir);
+    size_t flen = 0;
+    uint8_t *file = s_slurp(path, &flen);
+    assert_non_null(file);
+    file[flen - 1] ^= 0x40;
+    s_write(path, file, flen);
+    free(file);
+    s_open(&w, 3600);
+    assert_int_equal(access(path, F_OK), -1);
+    char corrupt[512];
+    snprintf(corrupt, sizeof corrupt, "%s/corrupt", w.dir);
+    assert_int_equal(s_count_files(corrupt, NULL), 1);
+    again = s_send(&w, destroy, dlen, &n2);
+    r = lugre__v1__reply__unpack(NULL, n2, again);
+    assert_non_null(r);
+    assert_int_equal(code(r), LUGRE__V1__ERROR_CODE__NOT_FOUND);
+    lugre__v1__reply__free_unpacked(r, NULL);
+    free(again);
+    free(destroy);
+    s_close(&w);
+    s_rm_rf(w.dir);
+}
+
 static void test_checkpoint_writes_changed_only(void **state)
 {
     (void)state;
@@ -692,6 +814,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_reads_version_1),
         cmocka_unit_test(test_store),
         cmocka_unit_test(test_restart_keeps_sessions),
+        cmocka_unit_test(test_retry_cache_survives_restart),
         cmocka_unit_test(test_checkpoint_writes_changed_only),
         cmocka_unit_test(test_corrupt_files_rejected),
     };
