@@ -454,6 +454,74 @@ static void test_value_matches_eval(void **state)
     }
 }
 
+/* ---- cross-check against MuJoCo's LuGre ---------------------------------------------
+ *
+ * An independent implementation: MuJoCo (google-deepmind/mujoco, 2026) models LuGre friction
+ * on its dcmotor actuator, lugre="sigma0 sigma1 F_C F_S v_S", with the Stribeck exponent
+ * fixed at 2: g(v) = F_C + (F_S - F_C) exp(-(v/v_S)^2) (mj_lugreStribeck,
+ * src/engine/engine_util_misc.c), dz/dt = v - sigma0 |v| z / g(v) (src/engine/engine_forward.c),
+ * and its tests (test/engine/engine_forward_test.cc: LuGreExactIntegration, LuGreSteadyState,
+ * LuGreBristleSpring) use sigma0 = 100, sigma1 = 1, F_C = 0.5, F_S = 0.7, v_S = 10, a
+ * timestep h = 1e-3 and z0 = 0.002 at v = 0.5. MuJoCo integrates z exactly at held v:
+ * z(h) = e^(a h) z0 + (e^(a h) - 1) / a v with a = -sigma0 |v| / g(v). The numbers below are
+ * those, printed to 10 decimals; each is checked against its closed form to 1e-12 relative,
+ * and against the printed value to half a unit of its last digit. (The printed z(h) and
+ * g / sigma0 are themselves only 3.6e-9 and 6.4e-9 relative from the exact values: 10
+ * decimals of a number of size 2e-3 carry 8 significant digits.) */
+
+static lugre_params mujoco_params(void)
+{
+    lugre_params p = ref_paper(LUGRE_LAW_LUGRE);
+    p.sigma0 = 100, p.sigma1 = 1, p.sigma2 = 0;
+    p.Fc = 0.5, p.Fs = 0.7, p.vs = 10, p.alpha = 2, p.vd = 0;
+    return p;
+}
+
+/* z' of the law at held v from z0 over h, by classical RK4 in n substeps */
+static double integrate_held_v(const lugre_params *p, double v, double z0, double h, int n)
+{
+    const lugre_law_ops *ops = lugre_law(LUGRE_LAW_LUGRE);
+    double z = z0, dt = h / n, F, k1, k2, k3, k4;
+    for (int i = 0; i < n; i++) {
+        ops->value(p, v, z, &F, &k1);
+        ops->value(p, v, z + 0.5 * dt * k1, &F, &k2);
+        ops->value(p, v, z + 0.5 * dt * k2, &F, &k3);
+        ops->value(p, v, z + dt * k3, &F, &k4);
+        z += dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4);
+    }
+    return z;
+}
+
+static void test_mujoco_cross_check(void **state)
+{
+    (void)state;
+    lugre_params p = mujoco_params();
+    const double v = 0.5, z0 = 0.002, h = 1e-3;
+    /* g(0.5) = 0.6995006245 */
+    double g = lugre_g(&p, v);
+    assert_rel(g, 0.5 + 0.2 * exp(-0.0025), 1e-12);
+    assert_close(g, 0.6995006245, 0.5e-10);
+    /* held at v = 0.5 from z0 = 0.002 for h: z = 0.0023445790 (MuJoCo's exact step) */
+    double a = -p.sigma0 * fabs(v) / g;
+    double z_exact = exp(a * h) * z0 + (exp(a * h) - 1) / a * v;
+    double z = integrate_held_v(&p, v, z0, h, 1000);
+    assert_rel(z, z_exact, 1e-12);
+    assert_close(z, 0.0023445790, 0.5e-10);
+    /* steady state z = g / sigma0 = 0.0069950062: z' vanishes there, and integrating at held v
+     * for 1 s (71 time constants) arrives there */
+    double zss = g / p.sigma0;
+    assert_close(zss, 0.0069950062, 0.5e-10);
+    lugre_friction_eval e = eval(LUGRE_LAW_LUGRE, &p, v, zss);
+    assert_close(e.zdot, 0.0, 1e-15);
+    assert_rel(e.F, g, 1e-12); /* the steady-state friction is g(v) (sigma2 = 0) */
+    assert_rel(lugre_law(LUGRE_LAW_LUGRE)->fss(&p, v), g, 1e-12);
+    assert_rel(integrate_held_v(&p, v, z0, 1.0, 100000), zss, 1e-12);
+    /* at z = 0.01, v = 0 the bristle force is sigma0 z = 1.0 (z' = 0 there) */
+    e = eval(LUGRE_LAW_LUGRE, &p, 0.0, 0.01);
+    assert_rel(e.F, 1.0, 1e-12);
+    assert_close(e.zdot, 0.0, 0.0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -470,6 +538,7 @@ int main(void)
         cmocka_unit_test(test_dahl_static_partials_fd),
         cmocka_unit_test(test_zero_velocity),
         cmocka_unit_test(test_value_matches_eval),
+        cmocka_unit_test(test_mujoco_cross_check),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
