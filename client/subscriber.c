@@ -12,6 +12,8 @@
 
 #define S_BUF_SAMPLES 1024u
 #define S_BUF_EVENTS  256u
+#define S_HEARTBEAT_IVL_MS     1000 /* ZMTP PING on the SUB connection */
+#define S_HEARTBEAT_TIMEOUT_MS 3000 /* no traffic for this long: the connection is dead */
 
 typedef struct s_track {
     uint32_t id;
@@ -90,8 +92,14 @@ int lugre_subscriber_new_opts(lugre_subscriber **out, const char *endpoint, lugr
     s->sock = zmq_socket(s->ctx, ZMQ_SUB);
     int linger = 0;
     int hwm = 100000;
+    /* A SUB never sends after its subscriptions: when the daemon's end of the connection is
+     * gone (reset, or a partition it gave up on), only heartbeats find that out; then the
+     * socket reconnects and the next batch shows the gap. */
+    int hb_ivl = S_HEARTBEAT_IVL_MS, hb_timeout = S_HEARTBEAT_TIMEOUT_MS;
     if (!s->sock || zmq_setsockopt(s->sock, ZMQ_LINGER, &linger, sizeof linger) != 0 ||
         zmq_setsockopt(s->sock, ZMQ_RCVHWM, &hwm, sizeof hwm) != 0 ||
+        zmq_setsockopt(s->sock, ZMQ_HEARTBEAT_IVL, &hb_ivl, sizeof hb_ivl) != 0 ||
+        zmq_setsockopt(s->sock, ZMQ_HEARTBEAT_TIMEOUT, &hb_timeout, sizeof hb_timeout) != 0 ||
         s_curve(s->sock, o, rpc) != 0 || zmq_connect(s->sock, endpoint) != 0) {
         int e = errno;
         lugre_subscriber_destroy(&s);

@@ -107,6 +107,14 @@ if(TARGET lugre_server AND TARGET lugre_client AND TARGET lugred)
   add_dependencies(test_faults lugred)
   add_test(NAME test_faults COMMAND test_faults $<TARGET_FILE:lugred>)
   set_tests_properties(test_crash test_faults PROPERTIES TIMEOUT 300)
+  # real network faults in a network namespace of the test's own (unshare -n, nftables on
+  # lugred's ports): random drops, a 10 s partition, TCP resets; 77 (skipped) without them
+  add_executable(test_netfaults test_netfaults.c proc_util.c support/netfault.c)
+  target_link_libraries(test_netfaults PRIVATE lugre_client PkgConfig::CMOCKA Threads::Threads m)
+  target_include_directories(test_netfaults PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  add_dependencies(test_netfaults lugred)
+  add_test(NAME test_netfaults COMMAND test_netfaults $<TARGET_FILE:lugred>)
+  set_tests_properties(test_netfaults PROPERTIES TIMEOUT 600 LABELS slow SKIP_RETURN_CODE 77)
   # the fuzz targets' seed corpus and past findings (fuzz/regressions/), replayed without
   # libFuzzer: a fixed finding stays fixed
   foreach(target fuzz_request fuzz_snapshot fuzz_session_file)
