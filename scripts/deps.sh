@@ -5,8 +5,8 @@ set -euo pipefail
 pkgs=(build-essential cmake ninja-build pkg-config git
       libsundials-dev libzmq3-dev libprotobuf-c-dev protobuf-c-compiler libsodium-dev
       libcmocka-dev python3-zmq python3-protobuf protobuf-compiler
-      gnuplot-nox  # gnuplot draws the figures of lugre plot / lugre paper
-      nftables iproute2) # the network fault tests: unshare -n, nft rules on lugred's ports
+      gnuplot-nox) # gnuplot draws the figures of lugre plot / lugre paper
+pkgs+=(nftables iproute2) # test_netfaults: nft rules on lugred's ports in a namespace of its own
 for arg in "$@"; do
   case "$arg" in
     --bench) pkgs+=(python3 python3-numpy python3-scipy) ;;
