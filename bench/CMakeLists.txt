@@ -37,8 +37,11 @@ endif()
 # checkpoint of many sessions (see the files).
 if(TARGET lugred AND TARGET lugre_client)
   find_package(Threads REQUIRED)
-  add_executable(bench_load bench_load.c bench_proc.c load_stall.c load_checkpoint.c)
+  add_executable(bench_load bench_load.c bench_proc.c load_stall.c load_checkpoint.c
+                 load_faults.c ${PROJECT_SOURCE_DIR}/tests/support/netfault.c)
   target_link_libraries(bench_load PRIVATE lugre_client Threads::Threads m)
+  # --faults: the nftables helper the network fault test uses
+  target_include_directories(bench_load PRIVATE ${PROJECT_SOURCE_DIR}/tests)
   target_compile_definitions(bench_load PRIVATE LUGRED_PATH="$<TARGET_FILE:lugred>")
   add_dependencies(bench_load lugred)
 endif()

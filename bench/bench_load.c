@@ -14,11 +14,15 @@
  *               sampled every 10 s and fitted with a line: the slope says whether it grows.
  *   checkpoint  (--checkpoint-sessions N) a daemon with --state-dir checkpoints, is stopped
  *               and restores N sessions (load_checkpoint.c).
+ *   faults      (--faults netns-drop|partition|reset) the load in a network namespace of its
+ *               own with nftables faults on the daemon's ports: 5 % of packets dropped, a
+ *               10 s partition halfway, 2 % of packets reset (load_faults.c). Defaults then:
+ *               20 clients, 500 steps, --drop 0, --timeout-ms 250, no stall.
  * The daemon is the built lugred (LUGRED_PATH, or --lugred PATH), a separate process on
  * free ports (bench_proc.c). Exit status 1 when a check fails or --max-seconds passes.
  * Usage: bench_load [--clients N] [--steps N] [--drop F] [--timeout-ms MS] [--stall-seconds S]
  *                   [--soak-seconds S] [--checkpoint-sessions N] [--no-load] [--max-seconds S]
- *                   [--lugred PATH] */
+ *                   [--faults netns-drop|partition|reset] [--lugred PATH] */
 #include <math.h>
 #include <pthread.h>
 #include <signal.h>
@@ -30,6 +34,7 @@
 
 #include "bench_load.h"
 #include "load_checkpoint.h"
+#include "load_faults.h"
 #include "bench_proc.h"
 #include "load_stall.h"
 #include "lugre/client.h"
@@ -60,7 +65,8 @@ typedef struct worker {
     uint64_t errors;     /* calls that failed */
     uint64_t mismatches; /* replies whose step index was not the one asked for */
     uint64_t soak_steps, soak_sessions;
-    lugre_client_counters k;
+    uint64_t steps_lost, steps_doubled; /* the daemon's step count against o->steps */
+    lugre_client_counters k, k_load;    /* at the end; after the load */
     char msg[384];
 } worker;
 
@@ -116,13 +122,18 @@ static void w_load(worker *w, lugre_client *c)
     }
     if (!o->no_load) {
         lugre_session_detail d;
-        if (lugre_client_get(c, w->sid, &d) != LUGRE_OK || d.info.step_index != o->steps ||
-            d.counters.steps != o->steps) {
+        int got = lugre_client_get(c, w->sid, &d) == LUGRE_OK;
+        if (got && d.counters.steps < o->steps)
+            w->steps_lost = o->steps - d.counters.steps;
+        if (got && d.counters.steps > o->steps)
+            w->steps_doubled = d.counters.steps - o->steps;
+        if (!got || d.info.step_index != o->steps || d.counters.steps != o->steps) {
             w->mismatches++;
             snprintf(w->msg, sizeof w->msg, "session %u ends at step %llu, asked %llu", w->sid,
                      (unsigned long long)d.info.step_index, (unsigned long long)o->steps);
         }
     }
+    lugre_client_counters_get(c, &w->k_load);
 }
 
 /* The soak: Steps until soak_stop, the session destroyed and created again every 5,000. */
@@ -157,7 +168,7 @@ static void *w_main(void *arg)
     lugre_client_opts co;
     lugre_client_opts_default(&co);
     co.timeout_ms = o->timeout_ms;
-    co.retries = 20;
+    co.retries = o->faults ? 400 : 20; /* under --faults: far longer than the partition */
     co.name = "bench_load";
     lugre_client *c = NULL;
     if (lugre_client_new(&c, w->sh->rpc, &co) != LUGRE_OK || w_create(w, c) != LUGRE_OK) {
@@ -191,6 +202,7 @@ typedef struct load_run {
     worker *w;
     pthread_t *th;
     stall *stl; /* NULL: no stall */
+    load_faults *flt; /* NULL: no --faults */
     long rss0;  /* the daemon's resident set before the load */
 } load_run;
 
@@ -229,6 +241,8 @@ static void load_start(load_run *r, const opts *o)
     r->rss0 = rss_kib(r->d.pid);
     r->sh.o = o;
     r->sh.rpc = r->d.rpc;
+    if (o->faults && !o->no_load)
+        r->flt = faults_start(o, &r->sh.progress, &r->d);
     if (o->stall_s > 0 && !o->no_load)
         r->stl = stall_start(o, &r->sh.progress, &r->d);
     pthread_barrier_init(&r->sh.start, NULL, (unsigned)o->clients + 1);
@@ -315,6 +329,23 @@ static int load_run_clients(load_run *r)
     int ok = load_report(r, wall, rss_kib(r->d.pid));
     if (r->stl)
         ok = stall_finish(r->stl) && ok;
+    if (r->flt) {
+        faults_figures fig = {.seconds = wall};
+        for (int i = 0; i < o->clients; i++) {
+            const worker *w = &r->w[i];
+            fig.requests += w->k_load.requests;
+            fig.attempts += w->k_load.attempts;
+            fig.retries += w->k_load.retries;
+            fig.reconnects += w->k_load.reconnects;
+            fig.timeouts += w->k_load.timeouts;
+            fig.steps_asked += o->steps;
+            fig.steps_lost += w->steps_lost;
+            fig.steps_doubled += w->steps_doubled;
+            fig.errors += w->errors + w->mismatches;
+        }
+        ok = faults_finish(r->flt, &fig) && ok;
+        r->flt = NULL;
+    }
     return ok;
 }
 
@@ -513,6 +544,7 @@ static void s_usage(FILE *to)
     fputs("usage: bench_load [--clients N] [--steps N] [--drop F] [--timeout-ms MS]\n"
           "                  [--stall-seconds S] [--soak-seconds S] [--checkpoint-sessions N]\n"
           "                  [--no-load] [--max-seconds S] [--lugred PATH]\n"
+          "                  [--faults netns-drop|partition|reset]\n"
           "\n"
           "lugred under load over TCP loopback, one JSON line per figure on stdout:\n"
           "  load        N clients (default 50) each step their own session --steps times\n"
@@ -527,6 +559,12 @@ static void s_usage(FILE *to)
           "              again every 5000 steps; the daemon's resident set every 10 s, fitted\n"
           "              with a line after a warm-up of S/5 (at most 60 s): flat within 1 %\n"
           "  checkpoint  --checkpoint-sessions N sessions written by a --state-dir daemon\n"
+          "  faults      --faults MODE: the load in a network namespace of its own (unshare\n"
+          "              -n, root) with nftables on the daemon's ports: netns-drop 5 % of\n"
+          "              packets, partition 10 s halfway, reset 2 % of packets; defaults then\n"
+          "              20 clients, 500 steps, --drop 0, --timeout-ms 250, no stall; the\n"
+          "              \"faults\" line: requests, retries, partitions and resets survived,\n"
+          "              steps lost and doubled (exit status 77 when no namespace)\n"
           "Exit status 1 when a check fails or --max-seconds (default 900) passes.\n",
           to);
 }
@@ -552,6 +590,8 @@ static int s_set(opts *o, const char *a, const char *v)
         o->stall_s = atof(v);
     else if (!strcmp(a, "--lugred"))
         o->lugred = v;
+    else if (!strcmp(a, "--faults"))
+        o->faults = faults_kind(v) > 0 ? faults_kind(v) : -1;
     else
         return 0;
     return 1;
@@ -595,9 +635,21 @@ int main(int argc, char **argv)
               .argv0 = argv[0]};
     if (argc == 6 && !strcmp(argv[1], STALL_CHILD_OPTION))
         return stall_child_main(argv + 2);
+    for (int i = 1; i + 1 < argc; i++)
+        if (!strcmp(argv[i], "--faults")) { /* its defaults, before the options override them */
+            o.clients = 20;
+            o.steps = 500;
+            o.drop = 0;
+            o.timeout_ms = 250;
+            o.stall_s = 0;
+        }
     int rc = s_parse(&o, argc, argv);
     if (rc >= 0)
         return rc;
+    if (o.faults < 0)
+        die("--faults: netns-drop, partition or reset");
+    if (o.faults && (rc = faults_enter(argv)) >= 0)
+        return rc; /* the run inside the namespace, or 77: none */
     if (o.clients < 1 || o.clients > 1000 || o.steps > 100000000 || o.drop < 0 || o.drop >= 1 ||
         o.timeout_ms < 1 || o.stall_s < 0 || o.stall_s > 600)
         die("an option is out of range");

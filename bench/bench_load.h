@@ -17,6 +17,7 @@ typedef struct opts {
     double max_s;
     double stall_s;    /* --stall-seconds: the stalled subscriber; 0: none */
     const char *argv0; /* to run bench_load's own --subscriber-child */
+    int faults;        /* --faults: a netfault_kind (load_faults.c); 0: none */
 } opts;
 
 /* Written by the clients, read by the stall, which starts halfway (both atomic). */
