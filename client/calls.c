@@ -542,6 +542,7 @@ int lugre_client_stats(lugre_client *c, lugre_stats *out)
     out->retries_replayed = s->retries_replayed;
     out->heap_in_use_bytes = s->heap_in_use_bytes;
     out->heap_held_bytes = s->heap_held_bytes;
+    out->state_write_errors = s->state_write_errors;
     lugre_client_reply_free(&r);
     return LUGRE_OK;
 }

@@ -486,14 +486,14 @@ int cmd_stats(lugre_cli *cli, int argc, char **argv)
         cli_json_num(stdout, s.uptime_s);
         printf(",\"samples_published\":%llu,\"sessions_created\":%llu,"
                "\"sessions_expired\":%llu,\"bytes_in\":%llu,\"bytes_out\":%llu,"
-               "\"retries_replayed\":%llu,\"limits\":{\"max_message_bytes\":%u,\"max_sessions\":%u,"
+               "\"retries_replayed\":%llu,\"state_write_errors\":%llu,\"limits\":{\"max_message_bytes\":%u,\"max_sessions\":%u,"
                "\"max_sessions_per_client\":%u,\"max_steps_per_request\":%u,"
                "\"max_samples_per_batch\":%u,\"default_ring_capacity\":%u,"
                "\"max_ring_capacity\":%u}}\n",
                (unsigned long long)s.samples_published, (unsigned long long)s.sessions_created,
                (unsigned long long)s.sessions_expired, (unsigned long long)s.bytes_in,
                (unsigned long long)s.bytes_out, (unsigned long long)s.retries_replayed,
-               l->max_message_bytes, l->max_sessions,
+               (unsigned long long)s.state_write_errors, l->max_message_bytes, l->max_sessions,
                l->max_sessions_per_client, l->max_steps_per_request, l->max_samples_per_batch,
                l->default_ring_capacity, l->max_ring_capacity);
         return CLI_EXIT_OK;
@@ -507,6 +507,9 @@ int cmd_stats(lugre_cli *cli, int argc, char **argv)
            (unsigned long long)s.requests, (unsigned long long)s.errors,
            (unsigned long long)s.retries_replayed);
     printf("steps              %llu\n", (unsigned long long)s.steps);
+    if (s.state_write_errors)
+        printf("state write errors %llu (files the disk refused; each retried)\n",
+               (unsigned long long)s.state_write_errors);
     printf("samples published  %llu\n", (unsigned long long)s.samples_published);
     printf("bytes in / out     %llu / %llu\n", (unsigned long long)s.bytes_in,
            (unsigned long long)s.bytes_out);

@@ -416,3 +416,12 @@ void lugre_checkpoint_stats_get(const lugre_checkpoint *ck, lugre_checkpoint_sta
 {
     *out = ck->st;
 }
+
+uint64_t lugre_checkpoint_write_errors(lugre_checkpoint *ck)
+{
+    if (!ck)
+        return 0;
+    lugre_persist_stats ps;
+    lugre_persist_stats_get(ck->persist, &ps);
+    return ps.write_errors;
+}

@@ -57,4 +57,7 @@ typedef struct lugre_checkpoint_stats {
 
 void lugre_checkpoint_stats_get(const lugre_checkpoint *ck, lugre_checkpoint_stats *out);
 
+/* Files the disk refused so far (persist.h write_errors), for Stats. NULL: 0. */
+uint64_t lugre_checkpoint_write_errors(lugre_checkpoint *ck);
+
 #endif

@@ -6,6 +6,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "checkpoint.h"
 #include "handlers.h"
 
 #define MAX_LABEL      256u
@@ -350,6 +351,7 @@ int h_stats(lugre_service *svc, lugre_call *call)
     r->retries_replayed = rs.replays;
     r->retry_cache_clients = rs.clients;
     r->retry_cache_bytes = rs.memory;
+    r->state_write_errors = lugre_checkpoint_write_errors(svc->ckpt);
 #if defined(__GLIBC__) && (__GLIBC__ > 2 || __GLIBC_MINOR__ >= 33)
     /* growth of in_use is a leak or a cache; of held alone, the allocator's fragmentation */
     struct mallinfo2 mi = mallinfo2();

@@ -11,6 +11,7 @@
 
 #include "config.h"
 #include "lugre/server.h"
+#include "persist.h"
 #include "lugre/sim.h"
 #include "service.h"
 
@@ -59,6 +60,11 @@ int main(int argc, char **argv)
         printf("lugred %s (lugre.v%u.%u)\n", LUGRE_SERVER_VERSION, LUGRE_PROTO_MAJOR,
                LUGRE_PROTO_MINOR);
         return 0;
+    }
+    /* a state dir it cannot write is a wrong setting, said before anything starts */
+    if (cfg.state_dir[0] && lugre_persist_check_dir(cfg.state_dir, err, sizeof err) != LUGRE_OK) {
+        fprintf(stderr, "lugred: %s\n", err);
+        return 2;
     }
     lugre_server *srv = NULL;
     if (lugre_server_new(&srv, &cfg, NULL, err, sizeof err) != LUGRE_OK) {

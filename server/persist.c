@@ -290,6 +290,10 @@ struct lugre_persist {
     uint32_t *failed;
     size_t nfailed, capfailed;
     lugre_persist_stats st;
+    /* a failing disk is logged once per LUGRE_PERSIST_LOG_EVERY_MS, not once per file */
+    double fail_logged_ms;    /* when the last such line went out; 0: none since writes worked */
+    uint64_t fail_unlogged;   /* failures since that line */
+    int failing;              /* the last write failed: the next one that works says so */
 };
 
 static int s_push_u32(uint32_t **v, size_t *n, size_t *cap, uint32_t x)
@@ -401,15 +405,60 @@ static int s_tombstoned(const lugre_persist *p, uint32_t id)
     return 0;
 }
 
+/* Counts a refused write (under mu) and tells whether to log it: the first failure and then
+ * one line per LUGRE_PERSIST_LOG_EVERY_MS, with the count of those in between. */
+static int s_count_failure(lugre_persist *p, uint64_t *unlogged)
+{
+    double now = s_mono_ms();
+    p->st.write_errors++;
+    p->failing = 1;
+    p->fail_unlogged++;
+    if (p->fail_logged_ms > 0 && now - p->fail_logged_ms < LUGRE_PERSIST_LOG_EVERY_MS)
+        return 0;
+    p->fail_logged_ms = now;
+    *unlogged = p->fail_unlogged - 1;
+    p->fail_unlogged = 0;
+    return 1;
+}
+
+/* A write that worked after failures: one line saying so (under mu; logged by the caller). */
+static int s_count_success(lugre_persist *p, uint64_t *unlogged)
+{
+    if (!p->failing)
+        return 0;
+    p->failing = 0;
+    p->fail_logged_ms = 0;
+    *unlogged = p->fail_unlogged;
+    p->fail_unlogged = 0;
+    return 1;
+}
+
 static void s_fail_id(lugre_persist *p, uint32_t id, const char *what)
 {
     int e = errno;
-    LOG_ERROR(p->log, "state: session %u not written (%s: %s); retried at the next checkpoint", id,
-              what, strerror(e));
+    uint64_t more = 0;
     pthread_mutex_lock(&p->mu);
-    p->st.write_errors++;
+    int say = s_count_failure(p, &more);
     (void)s_push_u32(&p->failed, &p->nfailed, &p->capfailed, id);
     pthread_mutex_unlock(&p->mu);
+    if (say)
+        LOG_ERROR(p->log,
+                  "state: session %u not written (%s: %s; %llu more refused since the last "
+                  "report); its last file stands, retried at every checkpoint, reported at most "
+                  "every %d s",
+                  id, what, strerror(e), (unsigned long long)more,
+                  LUGRE_PERSIST_LOG_EVERY_MS / 1000);
+}
+
+static void s_wrote(lugre_persist *p)
+{
+    uint64_t missed = 0;
+    pthread_mutex_lock(&p->mu);
+    int say = s_count_success(p, &missed);
+    pthread_mutex_unlock(&p->mu);
+    if (say)
+        LOG_WARN(p->log, "state: writing again in %s (%llu writes refused since the last report)",
+                 p->dir, (unsigned long long)missed);
 }
 
 /* Writes up to BATCH_FILES files: all written, each fsync'd, each renamed. */
@@ -469,6 +518,7 @@ static void s_write_batch(lugre_persist *p, s_op *ops, size_t n)
         pthread_mutex_unlock(&p->mu);
         if (gone)
             unlink(dst);
+        s_wrote(p);
     }
     pthread_mutex_lock(&p->mu);
     p->st.batches++;
@@ -544,6 +594,41 @@ static int s_mkdir(const char *path, char *err, size_t errlen)
     return LUGRE_EIO;
 }
 
+/* 0 when a file can be made in folder (made and removed again); a full disk counts as
+ * writable (it is a fault the daemon rides out, not a wrong setting). */
+static int s_probe(const char *folder, char *err, size_t errlen)
+{
+    char path[PATH_LEN];
+    snprintf(path, sizeof path, "%s/.probe-%ld", folder, (long)getpid());
+    int fd = open(path, O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0600);
+    if (fd < 0 && errno != ENOSPC && errno != EDQUOT && errno != EEXIST) {
+        snprintf(err, errlen, "state dir %s is not writable: %s", folder, strerror(errno));
+        return -1;
+    }
+    if (fd >= 0)
+        close(fd);
+    unlink(path);
+    return 0;
+}
+
+int lugre_persist_check_dir(const char *dir, char *err, size_t errlen)
+{
+    if (!dir || !dir[0] || strlen(dir) > DIR_LEN - 16) {
+        snprintf(err, errlen, "state dir: the path is empty or too long");
+        return LUGRE_EINVAL;
+    }
+    char sub[DIR_LEN];
+    if (s_mkdir(dir, err, errlen) != LUGRE_OK || s_probe(dir, err, errlen) != 0)
+        return LUGRE_EINVAL;
+    static const char *const folders[] = {"sessions", "corrupt"};
+    for (size_t i = 0; i < 2; i++) {
+        snprintf(sub, sizeof sub, "%s/%s", dir, folders[i]);
+        if (s_mkdir(sub, err, errlen) != LUGRE_OK || s_probe(sub, err, errlen) != 0)
+            return LUGRE_EINVAL;
+    }
+    return LUGRE_OK;
+}
+
 static void s_read_ids(lugre_persist *p)
 {
     char path[PATH_LEN], err[160];
@@ -607,11 +692,7 @@ int lugre_persist_open(lugre_persist **out, const char *dir, const lugre_log *lo
     pthread_mutex_init(&p->mu, NULL);
     pthread_cond_init(&p->wake, NULL);
     pthread_cond_init(&p->idle, NULL);
-    int rc = s_mkdir(p->dir, err, errlen);
-    if (rc == LUGRE_OK)
-        rc = s_mkdir(p->sessions, err, errlen);
-    if (rc == LUGRE_OK)
-        rc = s_mkdir(p->corrupt, err, errlen);
+    int rc = lugre_persist_check_dir(dir, err, errlen);
     if (rc != LUGRE_OK) {
         lugre_persist_close(&p);
         return rc;
@@ -694,8 +775,13 @@ int lugre_persist_write_ids(lugre_persist *p, uint64_t next_id, char *err, size_
     s_seal(file, s_magic_ids, 8);
     if (s_replace_file(p->dir, "ids", file, sizeof file) != 0) {
         snprintf(err, errlen, "state: writing %s/ids: %s", p->dir, strerror(errno));
+        uint64_t more;
+        pthread_mutex_lock(&p->mu);
+        (void)s_count_failure(p, &more); /* the caller logs it */
+        pthread_mutex_unlock(&p->mu);
         return LUGRE_EIO;
     }
+    s_wrote(p);
     return LUGRE_OK;
 }
 

@@ -38,6 +38,7 @@
 #define LUGRE_PERSIST_MAX_KEY   255u       /* client key bytes */
 #define LUGRE_PERSIST_MAX_REPLY (1u << 20) /* cached Step reply bytes kept in a file */
 #define LUGRE_PERSIST_MAX_FILE  (4u << 20) /* larger session files are corrupt */
+#define LUGRE_PERSIST_LOG_EVERY_MS 10000    /* a failing disk: one log line per this */
 
 /* What one session file holds besides the Snapshot blob: what the blob (portable between
  * daemons) leaves out and this daemon needs to continue the session as it was. */
@@ -70,8 +71,16 @@ int lugre_persist_decode(const uint8_t *buf, size_t len, lugre_persist_record *r
 
 typedef struct lugre_persist lugre_persist;
 
-/* Creates DIR and its folders when missing, takes DIR/lock, reads DIR/ids and starts the
- * writer. LUGRE_EIO with err when DIR is unusable or another daemon holds it. */
+/* Creates DIR, DIR/sessions and DIR/corrupt when missing and checks that a file can be made
+ * in each (a full disk passes: the daemon rides it out). LUGRE_EINVAL with a one-line err
+ * ("state dir D is not writable: Read-only file system") otherwise: lugred exits 2. */
+int lugre_persist_check_dir(const char *dir, char *err, size_t errlen);
+
+/* Checks DIR (lugre_persist_check_dir: LUGRE_EINVAL), takes DIR/lock, reads DIR/ids and
+ * starts the writer. LUGRE_EIO with err when another daemon holds DIR or it fails later.
+ * A write the disk refuses (full, I/O error) leaves the file it would replace as it was,
+ * counts in write_errors and is logged at most once per LUGRE_PERSIST_LOG_EVERY_MS; the
+ * first write that works again is logged once. */
 int lugre_persist_open(lugre_persist **out, const char *dir, const lugre_log *log, char *err,
                        size_t errlen);
 /* Writes whatever is queued, stops the writer, releases the lock. Accepts NULL. */
@@ -118,7 +127,8 @@ void lugre_persist_drain(lugre_persist *p);
 size_t lugre_persist_failed(lugre_persist *p, uint32_t *ids, size_t cap);
 
 typedef struct lugre_persist_stats {
-    uint64_t files_written, bytes_written, write_errors, removed, batches;
+    uint64_t files_written, bytes_written, removed, batches;
+    uint64_t write_errors; /* session and id files the disk refused (each retried) */
     double writer_ms; /* time the writer spent on its last round of batches */
 } lugre_persist_stats;
 

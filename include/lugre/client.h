@@ -318,6 +318,7 @@ typedef struct lugre_stats {
     uint64_t samples_published, sessions_created, sessions_expired, bytes_in, bytes_out;
     uint64_t retries_replayed; /* retried requests the daemon answered from its retry cache */
     uint64_t heap_in_use_bytes, heap_held_bytes; /* the daemon's allocator (0: not known) */
+    uint64_t state_write_errors; /* --state-dir files the disk refused (each retried) */
 } lugre_stats;
 
 int lugre_client_stats(lugre_client *c, lugre_stats *out);
