@@ -115,6 +115,14 @@ if(TARGET lugre_server AND TARGET lugre_client AND TARGET lugred)
   add_dependencies(test_netfaults lugred)
   add_test(NAME test_netfaults COMMAND test_netfaults $<TARGET_FILE:lugred>)
   set_tests_properties(test_netfaults PROPERTIES TIMEOUT 600 LABELS slow SKIP_RETURN_CODE 77)
+  # --state-dir on a 1 MiB tmpfs that fills up, in a mount namespace of the test's own
+  # (unshare -m); a read-only state dir is exit status 2; 77 (skipped) without namespaces
+  add_executable(test_diskfaults test_diskfaults.c proc_util.c support/netfault.c)
+  target_link_libraries(test_diskfaults PRIVATE lugre_client PkgConfig::CMOCKA m)
+  target_include_directories(test_diskfaults PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  add_dependencies(test_diskfaults lugred)
+  add_test(NAME test_diskfaults COMMAND test_diskfaults $<TARGET_FILE:lugred>)
+  set_tests_properties(test_diskfaults PROPERTIES TIMEOUT 300 LABELS slow SKIP_RETURN_CODE 77)
   # the fuzz targets' seed corpus and past findings (fuzz/regressions/), replayed without
   # libFuzzer: a fixed finding stays fixed
   foreach(target fuzz_request fuzz_snapshot fuzz_session_file)
