@@ -444,8 +444,8 @@ static void s_fail_id(lugre_persist *p, uint32_t id, const char *what)
     if (say)
         LOG_ERROR(p->log,
                   "state: session %u not written (%s: %s; %llu more refused since the last "
-                  "report); the file it would replace stands, retried at every checkpoint, reported at most "
-                  "every %d s",
+                  "report); the file it would replace stands; retried at every checkpoint, "
+                  "reported at most every %d s",
                   id, what, strerror(e), (unsigned long long)more,
                   LUGRE_PERSIST_LOG_EVERY_MS / 1000);
 }

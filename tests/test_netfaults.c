@@ -149,7 +149,8 @@ static void *s_streamer(void *arg)
         if (st->stream_rc == LUGRE_OK)
             at = r.step_index;
         else
-            snprintf(st->msg, sizeof st->msg, "stream step: %.200s", lugre_client_last_error(c)->message);
+            snprintf(st->msg, sizeof st->msg, "stream step: %.200s",
+                     lugre_client_last_error(c)->message);
         s_sleep(0.02);
     }
     lugre_client_destroy(&c);
