@@ -17,26 +17,15 @@
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 
-static void s_seal(uint8_t *b, size_t n, size_t header)
-{
-    if (n < header)
-        return;
-    crypto_generichash_state st;
-    crypto_generichash_init(&st, NULL, 0, 32);
-    crypto_generichash_update(&st, b, 16);
-    crypto_generichash_update(&st, b + header, n - header);
-    crypto_generichash_final(&st, b + 16, 32);
-}
-
 /* Reseals the blob inside (found by decoding the record) and then the file. */
 static void s_reseal(uint8_t *b, size_t n)
 {
-    s_seal(b, n, LUGRE_PERSIST_HEADER);
+    lugre_frame_checksum(b, n);
     lugre_persist_record r;
     char err[256];
     if (lugre_persist_decode(b, n, &r, err, sizeof err) == LUGRE_OK && r.snapshot_len) {
-        s_seal((uint8_t *)r.snapshot, r.snapshot_len, LUGRE_SNAPSHOT_HEADER);
-        s_seal(b, n, LUGRE_PERSIST_HEADER);
+        lugre_frame_checksum((uint8_t *)r.snapshot, r.snapshot_len);
+        lugre_frame_checksum(b, n);
     }
 }
 

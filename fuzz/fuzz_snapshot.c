@@ -16,16 +16,10 @@
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 
-/* The blob's own checksum rule (snapshot.h): BLAKE2b-256 of bytes 0..15 and the payload. */
+/* The blob's own checksum rule (frame.h), recomputed after the fuzzer's edits. */
 static void s_reseal(uint8_t *b, size_t n)
 {
-    if (n < LUGRE_SNAPSHOT_HEADER)
-        return;
-    crypto_generichash_state st;
-    crypto_generichash_init(&st, NULL, 0, 32);
-    crypto_generichash_update(&st, b, 16);
-    crypto_generichash_update(&st, b + LUGRE_SNAPSHOT_HEADER, n - LUGRE_SNAPSHOT_HEADER);
-    crypto_generichash_final(&st, b + 16, 32);
+    lugre_frame_checksum(b, n);
 }
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)

@@ -15,6 +15,10 @@ add_library(lugre_server STATIC
   handlers_session.c
   handlers_sim.c
   handlers_data.c
+  frame.c
+  persist_record.c
+  persist_files.c
+  persist_writer.c
   persist.c
   checkpoint.c
   security.c

@@ -1,8 +1,6 @@
-/* persist.c: see persist.h. The writer thread owns nothing but its queue: the loop hands it
- * finished file images and asks it to drain. A removal is done by the caller: it leaves a
- * tombstone (under the mutex) and unlinks; the writer checks for a tombstone before and after
- * each rename, so a write still in hand cannot bring a removed file back. The mutex is never
- * held across a syscall. */
+/* persist.c: see persist.h. The object (persist_internal.h): open and close, the id counter,
+ * loading at start, the queue the writer thread (persist_writer.c) drains. File formats are in
+ * persist_record.c, file operations in persist_files.c. */
 #define _DEFAULT_SOURCE /* flock(): a lock per open file, so a second open in one process fails */
 #include <dirent.h>
 #include <errno.h>
@@ -18,617 +16,8 @@
 #include <unistd.h>
 
 #include "lugre/error.h"
-#include "persist.h"
-
-#define PATH_LEN    4096 /* any path built below */
-#define DIR_LEN     3072 /* the folders kept; checked at open */
-#define BATCH_FILES 128  /* files written before they are fsync'd and renamed together */
-
-static const unsigned char s_magic_sess[8] = {'L', 'U', 'G', 'R', 'S', 'E', 'S', 'S'};
-static const unsigned char s_magic_ids[8] = {'L', 'U', 'G', 'R', 'N', 'X', 'I', 'D'};
-static const unsigned char s_magic_retry[8] = {'L', 'U', 'G', 'R', 'R', 'T', 'R', 'Y'};
-
-/* ---- the frame ------------------------------------------------------------------------ */
-
-typedef struct s_buf {
-    uint8_t *p;
-    size_t cap, pos;
-    int bad;
-} s_buf;
-
-static void s_put(s_buf *b, const void *v, size_t n)
-{
-    if (b->bad || n > b->cap - b->pos) {
-        b->bad = 1;
-        return;
-    }
-    if (n)
-        memcpy(b->p + b->pos, v, n);
-    b->pos += n;
-}
-
-static void s_put_u64(s_buf *b, uint64_t v)
-{
-    uint8_t x[8];
-    for (int i = 0; i < 8; i++)
-        x[i] = (uint8_t)(v >> (8 * i));
-    s_put(b, x, 8);
-}
-
-static void s_put_u32(s_buf *b, uint32_t v)
-{
-    uint8_t x[4];
-    for (int i = 0; i < 4; i++)
-        x[i] = (uint8_t)(v >> (8 * i));
-    s_put(b, x, 4);
-}
-
-static void s_put_bytes(s_buf *b, const void *v, size_t n)
-{
-    if (n > UINT32_MAX) {
-        b->bad = 1;
-        return;
-    }
-    s_put_u32(b, (uint32_t)n);
-    s_put(b, v, n);
-}
-
-static const uint8_t *s_get(s_buf *b, size_t n)
-{
-    if (b->bad || n > b->cap - b->pos) {
-        b->bad = 1;
-        return NULL;
-    }
-    const uint8_t *p = b->p + b->pos;
-    b->pos += n;
-    return p;
-}
-
-static uint64_t s_get_u64(s_buf *b)
-{
-    const uint8_t *x = s_get(b, 8);
-    uint64_t v = 0;
-    for (int i = 0; x && i < 8; i++)
-        v |= (uint64_t)x[i] << (8 * i);
-    return v;
-}
-
-static uint32_t s_get_u32(s_buf *b)
-{
-    const uint8_t *x = s_get(b, 4);
-    uint32_t v = 0;
-    for (int i = 0; x && i < 4; i++)
-        v |= (uint32_t)x[i] << (8 * i);
-    return v;
-}
-
-/* Length-prefixed bytes of at most max. */
-static const uint8_t *s_get_bytes(s_buf *b, size_t max, size_t *n)
-{
-    uint32_t len = s_get_u32(b);
-    *n = 0;
-    if (b->bad || len > max) {
-        b->bad = 1;
-        return NULL;
-    }
-    *n = len;
-    return s_get(b, len);
-}
-
-static void s_checksum(const uint8_t *file, size_t len, uint8_t out[32])
-{
-    crypto_generichash_state st;
-    crypto_generichash_init(&st, NULL, 0, 32);
-    crypto_generichash_update(&st, file, 16);
-    crypto_generichash_update(&st, file + LUGRE_PERSIST_HEADER, len - LUGRE_PERSIST_HEADER);
-    crypto_generichash_final(&st, out, 32);
-}
-
-/* Frames a payload of plen bytes that the caller wrote at file + LUGRE_PERSIST_HEADER. */
-static void s_seal(uint8_t *file, const unsigned char magic[8], size_t plen)
-{
-    s_buf h = {.p = file, .cap = 16};
-    s_put(&h, magic, 8);
-    s_put_u32(&h, LUGRE_PERSIST_FORMAT);
-    s_put_u32(&h, (uint32_t)plen);
-    s_checksum(file, LUGRE_PERSIST_HEADER + plen, file + 16);
-}
-
-#define FAIL(...)                                                                                  \
-    do {                                                                                           \
-        snprintf(err, errlen, __VA_ARGS__);                                                        \
-        return LUGRE_EINVAL;                                                                       \
-    } while (0)
-
-/* Checks the frame; on success *payload describes the payload and *version_out (when not
- * NULL) is the file's format version. */
-static int s_open_frame(const uint8_t *buf, size_t len, const unsigned char magic[8],
-                        const char *what, s_buf *payload, uint32_t *version_out, char *err,
-                        size_t errlen)
-{
-    if (!buf || len < LUGRE_PERSIST_HEADER)
-        FAIL("%s: %zu bytes is shorter than its header", what, len);
-    if (memcmp(buf, magic, 8) != 0)
-        FAIL("%s: bad magic", what);
-    s_buf h = {.p = (uint8_t *)buf, .cap = 16, .pos = 8};
-    uint32_t version = s_get_u32(&h);
-    uint32_t plen = s_get_u32(&h);
-    if (version < 1 || version > LUGRE_PERSIST_FORMAT)
-        FAIL("%s: format version %u, this daemon reads 1 to %u", what, version,
-             LUGRE_PERSIST_FORMAT);
-    if ((size_t)plen != len - LUGRE_PERSIST_HEADER)
-        FAIL("%s: payload length %u but %zu bytes follow the header", what, plen,
-             len - LUGRE_PERSIST_HEADER);
-    if (sodium_init() < 0)
-        FAIL("%s: libsodium failed to initialise", what);
-    uint8_t sum[32];
-    s_checksum(buf, len, sum);
-    if (sodium_memcmp(sum, buf + 16, 32) != 0)
-        FAIL("%s: checksum mismatch (corrupted)", what);
-    *payload = (s_buf){.p = (uint8_t *)buf + LUGRE_PERSIST_HEADER, .cap = plen};
-    if (version_out)
-        *version_out = version;
-    return LUGRE_OK;
-}
-
-int lugre_persist_encode(const lugre_persist_record *r, uint8_t **out, size_t *len)
-{
-    *out = NULL;
-    *len = 0;
-    size_t klen = strnlen(r->client, sizeof r->client);
-    size_t olen = strnlen(r->owner, sizeof r->owner);
-    if (sodium_init() < 0)
-        return LUGRE_EINTERNAL;
-    if (klen > LUGRE_PERSIST_MAX_KEY || olen > LUGRE_PERSIST_MAX_KEY ||
-        r->last_len > LUGRE_PERSIST_MAX_REPLY || r->snapshot_len > LUGRE_PERSIST_MAX_FILE / 2)
-        return LUGRE_EINVAL;
-    size_t cap = LUGRE_PERSIST_HEADER + 128 + klen + olen + r->last_len + r->snapshot_len;
-    uint8_t *file = calloc(1, cap);
-    if (!file)
-        return LUGRE_ENOMEM;
-    s_buf b = {.p = file + LUGRE_PERSIST_HEADER, .cap = cap - LUGRE_PERSIST_HEADER};
-    s_put_u32(&b, r->id);
-    s_put_u64(&b, r->created_ms);
-    s_put_u64(&b, r->last_used_ms);
-    s_put_u64(&b, r->requests);
-    s_put_u64(&b, r->errors);
-    s_put_u64(&b, r->next_seq);
-    s_put_u32(&b, r->dec_phase);
-    s_put_u32(&b, r->run);
-    s_put_u64(&b, r->run_target);
-    s_put_bytes(&b, r->client, klen);
-    s_put_bytes(&b, r->owner, olen);
-    s_put_u32(&b, r->has_last ? 1u : 0u);
-    s_put_u64(&b, r->last_request_id);
-    s_put_u64(&b, r->last_expected);
-    s_put_u64(&b, r->last_client_id);
-    s_put_bytes(&b, r->last_reply, r->has_last ? r->last_len : 0);
-    s_put_bytes(&b, r->snapshot, r->snapshot_len);
-    if (b.bad) {
-        free(file);
-        return LUGRE_EINTERNAL;
-    }
-    s_seal(file, s_magic_sess, b.pos);
-    *out = file;
-    *len = LUGRE_PERSIST_HEADER + b.pos;
-    return LUGRE_OK;
-}
-
-int lugre_persist_decode(const uint8_t *buf, size_t len, lugre_persist_record *r, char *err,
-                         size_t errlen)
-{
-    s_buf b;
-    uint32_t version;
-    if (s_open_frame(buf, len, s_magic_sess, "session file", &b, &version, err, errlen) != LUGRE_OK)
-        return LUGRE_EINVAL;
-    lugre_persist_record x;
-    memset(&x, 0, sizeof x);
-    x.id = s_get_u32(&b);
-    x.created_ms = s_get_u64(&b);
-    x.last_used_ms = s_get_u64(&b);
-    x.requests = s_get_u64(&b);
-    x.errors = s_get_u64(&b);
-    x.next_seq = s_get_u64(&b);
-    x.dec_phase = s_get_u32(&b);
-    x.run = s_get_u32(&b);
-    x.run_target = s_get_u64(&b);
-    size_t klen;
-    const uint8_t *key = s_get_bytes(&b, LUGRE_PERSIST_MAX_KEY, &klen);
-    size_t olen;
-    const uint8_t *owner = s_get_bytes(&b, LUGRE_PERSIST_MAX_KEY, &olen);
-    x.has_last = s_get_u32(&b);
-    x.last_request_id = s_get_u64(&b);
-    x.last_expected = s_get_u64(&b);
-    x.last_client_id = version >= 2 ? s_get_u64(&b) : 0;
-    x.last_reply = s_get_bytes(&b, LUGRE_PERSIST_MAX_REPLY, &x.last_len);
-    x.snapshot = s_get_bytes(&b, LUGRE_PERSIST_MAX_FILE, &x.snapshot_len);
-    if (b.bad)
-        FAIL("session file: payload is malformed");
-    if (b.pos != b.cap)
-        FAIL("session file: %zu stray bytes after the payload", b.cap - b.pos);
-    if (x.id == 0)
-        FAIL("session file: session id 0");
-    if (x.run > 2)
-        FAIL("session file: run kind %u is unknown", x.run);
-    if (x.has_last > 1 || (!x.has_last && x.last_len))
-        FAIL("session file: a cached reply without its flag");
-    if ((klen && memchr(key, '\0', klen)) || (olen && memchr(owner, '\0', olen)))
-        FAIL("session file: a NUL inside a key");
-    if (klen)
-        memcpy(x.client, key, klen);
-    x.client[klen] = '\0';
-    if (olen)
-        memcpy(x.owner, owner, olen);
-    x.owner[olen] = '\0';
-    *r = x;
-    return LUGRE_OK;
-}
-
-/* ---- the object ----------------------------------------------------------------------- */
-
-typedef struct s_op {
-    uint32_t id; /* 0: fsync the folder only (after a removal), or DIR/retry when data is set */
-    uint8_t *data;
-    size_t len;
-} s_op;
-
-struct lugre_persist {
-    char dir[DIR_LEN], sessions[DIR_LEN], corrupt[DIR_LEN];
-    const lugre_log *log;
-    int lock_fd, sessions_fd;
-    uint64_t ids;
-    int ids_status;
-    pthread_t writer;
-    int writer_started;
-    pthread_mutex_t mu;
-    pthread_cond_t wake, idle;
-    /* under mu */
-    s_op *q;
-    size_t nq, capq;
-    int busy, stop;
-    uint32_t *tomb; /* removed while a write of them may be in hand */
-    size_t ntomb, captomb;
-    uint32_t *failed;
-    size_t nfailed, capfailed;
-    int retry_failed; /* the last write of DIR/retry failed */
-    lugre_persist_stats st;
-    /* a failing disk is logged once per LUGRE_PERSIST_LOG_EVERY_MS, not once per file */
-    double fail_logged_ms;    /* when the last such line went out; 0: none since writes worked */
-    uint64_t fail_unlogged;   /* failures since that line */
-    int failing;              /* the last write failed: the next one that works says so */
-};
-
-static int s_push_u32(uint32_t **v, size_t *n, size_t *cap, uint32_t x)
-{
-    if (*n == *cap) {
-        size_t nc = *cap ? *cap * 2 : 16;
-        uint32_t *nv = realloc(*v, nc * sizeof *nv);
-        if (!nv)
-            return LUGRE_ENOMEM;
-        *v = nv;
-        *cap = nc;
-    }
-    (*v)[(*n)++] = x;
-    return LUGRE_OK;
-}
-
-static double s_mono_ms(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec * 1e3 + (double)ts.tv_nsec / 1e6;
-}
-
-static int s_fsync_dir(const char *path)
-{
-    int fd = open(path, O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-    if (fd < 0)
-        return -1;
-    int rc = fsync(fd);
-    close(fd);
-    return rc;
-}
-
-static int s_write_all(int fd, const uint8_t *p, size_t n)
-{
-    while (n > 0) {
-        ssize_t k = write(fd, p, n);
-        if (k < 0 && errno == EINTR)
-            continue;
-        if (k <= 0)
-            return -1;
-        p += k;
-        n -= (size_t)k;
-    }
-    return 0;
-}
-
-/* The one-file path: temp, fsync, rename, fsync the folder. */
-static int s_replace_file(const char *folder, const char *name, const uint8_t *data, size_t len)
-{
-    char tmp[PATH_LEN], dst[PATH_LEN];
-    snprintf(tmp, sizeof tmp, "%s/%s.tmp", folder, name);
-    snprintf(dst, sizeof dst, "%s/%s", folder, name);
-    int fd = open(tmp, O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0600);
-    if (fd < 0)
-        return -1;
-    if (s_write_all(fd, data, len) != 0 || fsync(fd) != 0) {
-        close(fd);
-        unlink(tmp);
-        return -1;
-    }
-    close(fd);
-    if (rename(tmp, dst) != 0) {
-        unlink(tmp);
-        return -1;
-    }
-    return s_fsync_dir(folder);
-}
-
-static int s_read_file(const char *path, uint8_t **out, size_t *len, size_t max)
-{
-    *out = NULL;
-    *len = 0;
-    int fd = open(path, O_RDONLY | O_CLOEXEC);
-    if (fd < 0)
-        return -1;
-    struct stat sb;
-    if (fstat(fd, &sb) != 0 || !S_ISREG(sb.st_mode) || (uint64_t)sb.st_size > max) {
-        close(fd);
-        errno = EFBIG;
-        return -1;
-    }
-    size_t n = (size_t)sb.st_size;
-    uint8_t *b = malloc(n ? n : 1);
-    size_t got = 0;
-    while (b && got < n) {
-        ssize_t k = read(fd, b + got, n - got);
-        if (k < 0 && errno == EINTR)
-            continue;
-        if (k <= 0)
-            break;
-        got += (size_t)k;
-    }
-    close(fd);
-    if (!b)
-        return -1;
-    *out = b;
-    *len = got; /* a file that shrank while read is simply shorter: its checks fail */
-    return 0;
-}
-
-/* ---- the writer ----------------------------------------------------------------------- */
-
-static int s_tombstoned(const lugre_persist *p, uint32_t id)
-{
-    for (size_t i = 0; i < p->ntomb; i++)
-        if (p->tomb[i] == id)
-            return 1;
-    return 0;
-}
-
-/* Counts a refused write (under mu) and tells whether to log it: the first failure and then
- * one line per LUGRE_PERSIST_LOG_EVERY_MS, with the count of those in between. */
-static int s_count_failure(lugre_persist *p, uint64_t *unlogged)
-{
-    double now = s_mono_ms();
-    p->st.write_errors++;
-    p->failing = 1;
-    p->fail_unlogged++;
-    if (p->fail_logged_ms > 0 && now - p->fail_logged_ms < LUGRE_PERSIST_LOG_EVERY_MS)
-        return 0;
-    p->fail_logged_ms = now;
-    *unlogged = p->fail_unlogged - 1;
-    p->fail_unlogged = 0;
-    return 1;
-}
-
-/* A write that worked after failures: one line saying so (under mu; logged by the caller). */
-static int s_count_success(lugre_persist *p, uint64_t *unlogged)
-{
-    if (!p->failing)
-        return 0;
-    p->failing = 0;
-    p->fail_logged_ms = 0;
-    *unlogged = p->fail_unlogged;
-    p->fail_unlogged = 0;
-    return 1;
-}
-
-static void s_fail_id(lugre_persist *p, uint32_t id, const char *what)
-{
-    int e = errno;
-    uint64_t more = 0;
-    pthread_mutex_lock(&p->mu);
-    int say = s_count_failure(p, &more);
-    (void)s_push_u32(&p->failed, &p->nfailed, &p->capfailed, id);
-    pthread_mutex_unlock(&p->mu);
-    if (say)
-        LOG_ERROR(p->log,
-                  "state: session %u not written (%s: %s; %llu more refused since the last "
-                  "report); the file it would replace stands; retried at every checkpoint, "
-                  "reported at most every %d s",
-                  id, what, strerror(e), (unsigned long long)more,
-                  LUGRE_PERSIST_LOG_EVERY_MS / 1000);
-}
-
-static void s_wrote(lugre_persist *p)
-{
-    uint64_t missed = 0;
-    pthread_mutex_lock(&p->mu);
-    int say = s_count_success(p, &missed);
-    pthread_mutex_unlock(&p->mu);
-    if (say)
-        LOG_WARN(p->log, "state: writing again in %s (%llu writes refused since the last report)",
-                 p->dir, (unsigned long long)missed);
-}
-
-/* Writes up to BATCH_FILES files: all written, each fsync'd, each renamed. */
-static void s_write_batch(lugre_persist *p, s_op *ops, size_t n)
-{
-    int fds[BATCH_FILES];
-    char tmp[PATH_LEN], dst[PATH_LEN];
-    for (size_t i = 0; i < n; i++) {
-        fds[i] = -1;
-        if (!ops[i].data || ops[i].id == 0) /* DIR/retry: s_write_ops writes it after these */
-            continue;
-        snprintf(tmp, sizeof tmp, "%s/%u.snap.tmp", p->sessions, ops[i].id);
-        fds[i] = open(tmp, O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0600);
-        if (fds[i] < 0 || s_write_all(fds[i], ops[i].data, ops[i].len) != 0) {
-            s_fail_id(p, ops[i].id, "write");
-            if (fds[i] >= 0)
-                close(fds[i]);
-            fds[i] = -1;
-            unlink(tmp);
-        }
-    }
-    for (size_t i = 0; i < n; i++)
-        if (fds[i] >= 0 && fsync(fds[i]) != 0) {
-            s_fail_id(p, ops[i].id, "fsync");
-            close(fds[i]);
-            fds[i] = -1;
-            snprintf(tmp, sizeof tmp, "%s/%u.snap.tmp", p->sessions, ops[i].id);
-            unlink(tmp);
-        }
-    /* No syscall under the mutex (a rename can wait for the journal): a removal marks the id
-     * under it first and then unlinks, so a rename that raced with it is seen afterwards
-     * here, and this thread unlinks the file it brought back. */
-    for (size_t i = 0; i < n; i++) {
-        if (fds[i] < 0)
-            continue;
-        close(fds[i]);
-        snprintf(tmp, sizeof tmp, "%s/%u.snap.tmp", p->sessions, ops[i].id);
-        snprintf(dst, sizeof dst, "%s/%u.snap", p->sessions, ops[i].id);
-        pthread_mutex_lock(&p->mu);
-        int gone = s_tombstoned(p, ops[i].id);
-        pthread_mutex_unlock(&p->mu);
-        if (gone) {
-            unlink(tmp); /* destroyed meanwhile: its file must not come back */
-            continue;
-        }
-        if (rename(tmp, dst) != 0) {
-            s_fail_id(p, ops[i].id, "rename");
-            unlink(tmp);
-            continue;
-        }
-        pthread_mutex_lock(&p->mu);
-        gone = s_tombstoned(p, ops[i].id);
-        if (!gone) {
-            p->st.files_written++;
-            p->st.bytes_written += ops[i].len;
-        }
-        pthread_mutex_unlock(&p->mu);
-        if (gone)
-            unlink(dst);
-        s_wrote(p);
-    }
-    pthread_mutex_lock(&p->mu);
-    p->st.batches++;
-    pthread_mutex_unlock(&p->mu);
-}
-
-/* Writes a taken queue in order, BATCH_FILES at a time; the same id twice in one batch would
- * share a temp file, so a later write of it ends the batch. */
-static void s_write_ops(lugre_persist *p, s_op *ops, size_t n)
-{
-    size_t i = 0;
-    while (i < n) {
-        size_t k = 0;
-        while (i + k < n && k < BATCH_FILES) {
-            int dup = 0;
-            for (size_t j = 0; j < k && ops[i + k].data; j++)
-                if (ops[i + j].data && ops[i + j].id == ops[i + k].id)
-                    dup = 1;
-            if (dup)
-                break;
-            k++;
-        }
-        s_write_batch(p, ops + i, k);
-        i += k;
-    }
-    if (fsync(p->sessions_fd) != 0)
-        LOG_ERROR(p->log, "state: fsync %s: %s", p->sessions, strerror(errno));
-    /* the retry cache after the session files it was taken with: only its latest image */
-    for (size_t j = n; j-- > 0;) {
-        if (ops[j].id != 0 || !ops[j].data)
-            continue;
-        int bad = s_replace_file(p->dir, "retry", ops[j].data, ops[j].len) != 0;
-        if (bad)
-            LOG_ERROR(p->log, "state: %s/retry not written: %s; written again at the next "
-                      "checkpoint", p->dir, strerror(errno));
-        pthread_mutex_lock(&p->mu);
-        p->retry_failed = bad;
-        if (bad)
-            p->st.write_errors++;
-        else
-            p->st.bytes_written += ops[j].len;
-        pthread_mutex_unlock(&p->mu);
-        break;
-    }
-    for (size_t j = 0; j < n; j++)
-        free(ops[j].data);
-}
-
-static void *s_writer(void *arg)
-{
-    lugre_persist *p = arg;
-    pthread_mutex_lock(&p->mu);
-    for (;;) {
-        while (p->nq == 0 && !p->stop)
-            pthread_cond_wait(&p->wake, &p->mu);
-        if (p->nq == 0 && p->stop)
-            break;
-        s_op *ops = p->q;
-        size_t n = p->nq;
-        p->q = NULL;
-        p->nq = p->capq = 0;
-        p->busy = 1;
-        pthread_mutex_unlock(&p->mu);
-        double t0 = s_mono_ms();
-        s_write_ops(p, ops, n);
-        free(ops);
-        pthread_mutex_lock(&p->mu);
-        p->st.writer_ms = s_mono_ms() - t0;
-        p->busy = 0;
-        if (p->nq == 0) {
-            p->ntomb = 0; /* nothing in hand any more that a tombstone could stop */
-            pthread_cond_broadcast(&p->idle);
-        }
-    }
-    pthread_mutex_unlock(&p->mu);
-    return NULL;
-}
-
-/* ---- open, close ---------------------------------------------------------------------- */
-
-static int s_mkdir(const char *path, char *err, size_t errlen)
-{
-    if (mkdir(path, 0700) == 0 || errno == EEXIST) {
-        struct stat sb;
-        if (stat(path, &sb) == 0 && S_ISDIR(sb.st_mode))
-            return LUGRE_OK;
-        errno = ENOTDIR;
-    }
-    snprintf(err, errlen, "state dir: %s: %s", path, strerror(errno));
-    return LUGRE_EIO;
-}
-
-/* 0 when a file can be made in folder (made and removed again); a full disk counts as
- * writable (it is a fault the daemon rides out, not a wrong setting). */
-static int s_probe(const char *folder, char *err, size_t errlen)
-{
-    char path[PATH_LEN];
-    snprintf(path, sizeof path, "%s/.probe-%ld", folder, (long)getpid());
-    int fd = open(path, O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0600);
-    if (fd < 0 && errno != ENOSPC && errno != EDQUOT && errno != EEXIST) {
-        snprintf(err, errlen, "state dir %s is not writable: %s", folder, strerror(errno));
-        return -1;
-    }
-    if (fd >= 0)
-        close(fd);
-    unlink(path);
-    return 0;
-}
+#include "persist_files.h"
+#include "persist_internal.h"
 
 int lugre_persist_check_dir(const char *dir, char *err, size_t errlen)
 {
@@ -637,12 +26,12 @@ int lugre_persist_check_dir(const char *dir, char *err, size_t errlen)
         return LUGRE_EINVAL;
     }
     char sub[DIR_LEN];
-    if (s_mkdir(dir, err, errlen) != LUGRE_OK || s_probe(dir, err, errlen) != 0)
+    if (lugre_fs_mkdir(dir, err, errlen) != LUGRE_OK || lugre_fs_probe(dir, err, errlen) != 0)
         return LUGRE_EINVAL;
     static const char *const folders[] = {"sessions", "corrupt"};
     for (size_t i = 0; i < 2; i++) {
         snprintf(sub, sizeof sub, "%s/%s", dir, folders[i]);
-        if (s_mkdir(sub, err, errlen) != LUGRE_OK || s_probe(sub, err, errlen) != 0)
+        if (lugre_fs_mkdir(sub, err, errlen) != LUGRE_OK || lugre_fs_probe(sub, err, errlen) != 0)
             return LUGRE_EINVAL;
     }
     return LUGRE_OK;
@@ -654,19 +43,14 @@ static void s_read_ids(lugre_persist *p)
     snprintf(path, sizeof path, "%s/ids", p->dir);
     uint8_t *b;
     size_t n;
-    if (s_read_file(path, &b, &n, 4096) != 0) {
+    if (lugre_fs_read(path, &b, &n, 4096) != 0) {
         p->ids_status = errno == ENOENT ? 0 : -1;
         if (p->ids_status < 0)
             LOG_WARN(p->log, "state: %s unreadable: %s", path, strerror(errno));
         return;
     }
-    s_buf pl;
-    int rc = s_open_frame(b, n, s_magic_ids, "ids file", &pl, NULL, err, sizeof err);
-    uint64_t v = rc == LUGRE_OK ? s_get_u64(&pl) : 0;
-    if (rc == LUGRE_OK && (pl.bad || pl.pos != pl.cap || v == 0 || v > (uint64_t)UINT32_MAX + 1)) {
-        snprintf(err, sizeof err, "ids file: malformed payload");
-        rc = LUGRE_EINVAL;
-    }
+    uint64_t v = 0;
+    int rc = lugre_persist_ids_decode(b, n, &v, err, sizeof err);
     free(b);
     if (rc != LUGRE_OK) {
         p->ids_status = -1;
@@ -679,8 +63,8 @@ static void s_read_ids(lugre_persist *p)
         snprintf(dst, sizeof dst, "%s/ids.%s", p->corrupt, stamp);
         LOG_ERROR(p->log, "state: %s rejected (%s); moved to %s", path, err, dst);
         if (rename(path, dst) == 0) {
-            s_fsync_dir(p->dir);
-            s_fsync_dir(p->corrupt);
+            lugre_fs_fsync_dir(p->dir);
+            lugre_fs_fsync_dir(p->corrupt);
         }
         return;
     }
@@ -733,7 +117,7 @@ int lugre_persist_open(lugre_persist **out, const char *dir, const lugre_log *lo
         return LUGRE_EIO;
     }
     s_read_ids(p);
-    if (pthread_create(&p->writer, NULL, s_writer, p) != 0) {
+    if (pthread_create(&p->writer, NULL, lugre_persist_writer, p) != 0) {
         snprintf(err, errlen, "state dir: cannot start the writer thread");
         lugre_persist_close(&p);
         return LUGRE_ENOMEM;
@@ -787,20 +171,20 @@ uint64_t lugre_persist_ids(const lugre_persist *p, int *status)
 
 int lugre_persist_write_ids(lugre_persist *p, uint64_t next_id, char *err, size_t errlen)
 {
-    uint8_t file[LUGRE_PERSIST_HEADER + 8];
-    memset(file, 0, sizeof file);
-    s_buf b = {.p = file + LUGRE_PERSIST_HEADER, .cap = 8};
-    s_put_u64(&b, next_id);
-    s_seal(file, s_magic_ids, 8);
-    if (s_replace_file(p->dir, "ids", file, sizeof file) != 0) {
+    uint8_t file[LUGRE_PERSIST_IDS_FILE];
+    if (lugre_persist_ids_encode(next_id, file) != LUGRE_OK) {
+        snprintf(err, errlen, "state: encoding %s/ids failed", p->dir);
+        return LUGRE_EINTERNAL;
+    }
+    if (lugre_fs_replace(p->dir, "ids", file, sizeof file) != 0) {
         snprintf(err, errlen, "state: writing %s/ids: %s", p->dir, strerror(errno));
         uint64_t more;
         pthread_mutex_lock(&p->mu);
-        (void)s_count_failure(p, &more); /* the caller logs it */
+        (void)lugre_persist_count_failure(p, &more); /* the caller logs it */
         pthread_mutex_unlock(&p->mu);
         return LUGRE_EIO;
     }
-    s_wrote(p);
+    lugre_persist_wrote(p);
     return LUGRE_OK;
 }
 
@@ -863,8 +247,8 @@ int lugre_persist_quarantine(lugre_persist *p, const char *name, const char *why
         return LUGRE_EIO;
     }
     LOG_ERROR(p->log, "state: %s rejected (%s); moved to %s", src, why, dst);
-    s_fsync_dir(p->sessions);
-    s_fsync_dir(p->corrupt);
+    lugre_fs_fsync_dir(p->sessions);
+    lugre_fs_fsync_dir(p->corrupt);
     return LUGRE_OK;
 }
 
@@ -914,7 +298,7 @@ int lugre_persist_load(lugre_persist *p, lugre_persist_load_fn fn, void *ud,
         }
         uint8_t *buf;
         size_t len;
-        if (s_read_file(path, &buf, &len, LUGRE_PERSIST_MAX_FILE) != 0) {
+        if (lugre_fs_read(path, &buf, &len, LUGRE_PERSIST_MAX_FILE) != 0) {
             snprintf(err, sizeof err, "unreadable: %s", strerror(errno));
             if (errno == EFBIG) {
                 lugre_persist_quarantine(p, name, "larger than any session file");
@@ -943,7 +327,7 @@ int lugre_persist_load(lugre_persist *p, lugre_persist_load_fn fn, void *ud,
         free(names[i]);
     free(names);
     if (st->corrupt || st->leftovers)
-        s_fsync_dir(p->sessions);
+        lugre_fs_fsync_dir(p->sessions);
     return LUGRE_OK;
 }
 
@@ -954,7 +338,7 @@ int lugre_persist_put(lugre_persist *p, uint32_t id, uint8_t *data, size_t len)
     pthread_mutex_lock(&p->mu);
     if (p->nq == p->capq) {
         size_t nc = p->capq ? p->capq * 2 : 64;
-        s_op *nq = realloc(p->q, nc * sizeof *nq);
+        lugre_persist_op *nq = realloc(p->q, nc * sizeof *nq);
         if (!nq) {
             pthread_mutex_unlock(&p->mu);
             free(data);
@@ -963,7 +347,7 @@ int lugre_persist_put(lugre_persist *p, uint32_t id, uint8_t *data, size_t len)
         p->q = nq;
         p->capq = nc;
     }
-    p->q[p->nq++] = (s_op){.id = id, .data = data, .len = len};
+    p->q[p->nq++] = (lugre_persist_op){.id = id, .data = data, .len = len};
     pthread_cond_signal(&p->wake);
     pthread_mutex_unlock(&p->mu);
     return LUGRE_OK;
@@ -975,7 +359,7 @@ int lugre_persist_remove(lugre_persist *p, uint32_t id)
     snprintf(path, sizeof path, "%s/%u.snap", p->sessions, id);
     int rc = LUGRE_OK;
     pthread_mutex_lock(&p->mu);
-    if ((p->busy || p->nq) && s_push_u32(&p->tomb, &p->ntomb, &p->captomb, id) != LUGRE_OK)
+    if ((p->busy || p->nq) && lugre_persist_push_id(&p->tomb, &p->ntomb, &p->captomb, id) != LUGRE_OK)
         rc = LUGRE_ENOMEM;
     /* drop its queued writes: the writer has not taken them yet */
     for (size_t i = 0; i < p->nq; i++)
@@ -999,14 +383,12 @@ int lugre_persist_remove(lugre_persist *p, uint32_t id)
 
 int lugre_persist_put_retry(lugre_persist *p, const uint8_t *payload, size_t plen)
 {
-    if (plen > LUGRE_PERSIST_MAX_RETRY)
-        return LUGRE_ELIMIT;
-    uint8_t *file = malloc(LUGRE_PERSIST_HEADER + plen);
-    if (!file)
-        return LUGRE_ENOMEM;
-    memcpy(file + LUGRE_PERSIST_HEADER, payload, plen);
-    s_seal(file, s_magic_retry, plen);
-    return lugre_persist_put(p, 0, file, LUGRE_PERSIST_HEADER + plen);
+    uint8_t *file;
+    size_t len;
+    int rc = lugre_persist_retry_encode(payload, plen, &file, &len);
+    if (rc != LUGRE_OK)
+        return rc;
+    return lugre_persist_put(p, 0, file, len);
 }
 
 int lugre_persist_retry_failed(lugre_persist *p)
@@ -1028,17 +410,13 @@ int lugre_persist_read_retry(lugre_persist *p, uint8_t **file, const uint8_t **p
     snprintf(path, sizeof path, "%s/retry", p->dir);
     uint8_t *b;
     size_t n;
-    if (s_read_file(path, &b, &n, LUGRE_PERSIST_HEADER + LUGRE_PERSIST_MAX_RETRY) != 0) {
+    if (lugre_fs_read(path, &b, &n, LUGRE_PERSIST_HEADER + LUGRE_PERSIST_MAX_RETRY) != 0) {
         if (errno == ENOENT)
             return 0;
         snprintf(err, sizeof err, "unreadable: %s", strerror(errno));
     } else {
-        s_buf pl;
-        if (s_open_frame(b, n, s_magic_retry, "retry file", &pl, NULL, err, sizeof err) ==
-            LUGRE_OK) {
+        if (lugre_persist_retry_decode(b, n, payload, plen, err, sizeof err) == LUGRE_OK) {
             *file = b;
-            *payload = pl.p;
-            *plen = pl.cap;
             return 1;
         }
         free(b);
@@ -1059,8 +437,8 @@ void lugre_persist_reject_retry(lugre_persist *p, const char *why)
     LOG_ERROR(p->log, "state: %s rejected (%s); moved to %s: retries of requests before the "
               "restart are not recognised", path, why, dst);
     if (rename(path, dst) == 0) {
-        s_fsync_dir(p->dir);
-        s_fsync_dir(p->corrupt);
+        lugre_fs_fsync_dir(p->dir);
+        lugre_fs_fsync_dir(p->corrupt);
     }
 }
 

@@ -14,21 +14,8 @@
  * the batch, fsync each, rename each, fsync the folder once), so the loop only encodes; the id
  * counter is written synchronously by the caller's thread.
  *
- * File frame, the same as the Snapshot blob's (snapshot.h), all little-endian:
- *   0  magic (8 bytes): "LUGRSESS" for a session file, "LUGRNXID" for DIR/ids, "LUGRRTRY"
- *      for DIR/retry
- *   8  format version (u32) = LUGRE_PERSIST_FORMAT
- *  12  payload length (u32)
- *  16  BLAKE2b-256 of bytes 0..15 and the payload (32 bytes)
- *  48  payload. Session: id u32, created_ms u64, last_used_ms u64, requests u64, errors u64,
- *      next_seq u64, dec_phase u32, run u32, run_target u64, client (u32 length + bytes),
- *      owner (u32 length + bytes),
- *      has_last u32, last_request_id u64, last_expected u64, last_client_id u64 (since
- *      version 2), last reply (u32 length + bytes), snapshot blob (u32 length + bytes).
- *      Ids: next_id u64. Version 1 files (no last_client_id: 0) are read as well.
- *      Retry: lugre_retry_cache_encode's payload.
- * Decoding checks magic, version, length, checksum and every length and range before it
- * returns anything. Not thread-safe apart from the writer it runs itself: one caller thread. */
+ * The files' formats are in persist_record.h. Not thread-safe apart from the writer it runs
+ * itself: one caller thread. */
 #ifndef LUGRE_SERVER_PERSIST_H
 #define LUGRE_SERVER_PERSIST_H
 
@@ -36,43 +23,9 @@
 #include <stdint.h>
 
 #include "log.h"
+#include "persist_record.h"
 
-#define LUGRE_PERSIST_FORMAT    2u
-#define LUGRE_PERSIST_HEADER    48u
-#define LUGRE_PERSIST_MAX_KEY   255u       /* client key bytes */
-#define LUGRE_PERSIST_MAX_REPLY (1u << 20) /* cached Step reply bytes kept in a file */
-#define LUGRE_PERSIST_MAX_FILE  (4u << 20) /* larger session files are corrupt */
-#define LUGRE_PERSIST_MAX_RETRY (1u << 30) /* retry cache payload bytes */
 #define LUGRE_PERSIST_LOG_EVERY_MS 10000    /* a failing disk: one log line per this */
-
-/* What one session file holds besides the Snapshot blob: what the blob (portable between
- * daemons) leaves out and this daemon needs to continue the session as it was. */
-typedef struct lugre_persist_record {
-    uint32_t id;
-    uint64_t created_ms, last_used_ms;
-    uint64_t requests, errors;
-    uint64_t next_seq;                      /* trace sequence number of the next sample */
-    uint32_t dec_phase;                     /* decimation phase */
-    uint32_t run;                           /* lugre_run_kind */
-    uint64_t run_target;                    /* its target step */
-    char client[LUGRE_PERSIST_MAX_KEY + 1]; /* the quota key that created it */
-    char owner[LUGRE_PERSIST_MAX_KEY + 1];  /* the owner's CURVE key (Z85), "" without CURVE */
-    /* the exactly-once cache: the reply of the last applied Step */
-    uint32_t has_last;
-    uint64_t last_request_id, last_expected;
-    uint64_t last_client_id;   /* Request.client_id of that Step, 0 without */
-    const uint8_t *last_reply; /* decode: points into the buffer decoded */
-    size_t last_len;
-    const uint8_t *snapshot; /* the Snapshot blob (snapshot.h); decode: into the buffer */
-    size_t snapshot_len;
-} lugre_persist_record;
-
-/* A malloc'd session file in *out (caller frees). */
-int lugre_persist_encode(const lugre_persist_record *r, uint8_t **out, size_t *len);
-/* LUGRE_EINVAL with err saying which check failed; r's pointers point into buf. The blob
- * inside is not decoded here (lugre_snapshot_decode does that). */
-int lugre_persist_decode(const uint8_t *buf, size_t len, lugre_persist_record *r, char *err,
-                         size_t errlen);
 
 typedef struct lugre_persist lugre_persist;
 

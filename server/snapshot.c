@@ -1,18 +1,18 @@
 /* snapshot.c: see snapshot.h. One visitor (s_visit_*) lists the fields once and serves both
  * directions, so writer and reader cannot disagree on the order. */
 #include <math.h>
-#include <sodium.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
+#include "frame.h"
 #include "snapshot.h"
 
 /* The core bumps LUGRE_SAVED_LAYOUT when lugre_sim_saved changes: then update s_visit_sim
  * (and LUGRE_SNAPSHOT_FORMAT). */
 _Static_assert(LUGRE_SAVED_LAYOUT == 2u, "lugre_sim_saved changed: update snapshot.c");
 
-static const unsigned char s_magic[8] = {'L', 'U', 'G', 'R', 'S', 'N', 'A', 'P'};
+static const char s_magic[8] = {'L', 'U', 'G', 'R', 'S', 'N', 'A', 'P'};
 
 typedef struct s_io {
     uint8_t *buf;
@@ -206,33 +206,11 @@ static void s_visit_meta(s_io *io, lugre_snapshot_meta *m)
     s_str(io, m->preset, sizeof m->preset);
 }
 
-static void s_put_u32le(uint8_t *p, uint32_t v)
-{
-    for (int i = 0; i < 4; i++)
-        p[i] = (uint8_t)(v >> (8 * i));
-}
-
-static uint32_t s_get_u32le(const uint8_t *p)
-{
-    return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24;
-}
-
-static void s_checksum(const uint8_t *blob, size_t len, uint8_t out[32])
-{
-    crypto_generichash_state st;
-    crypto_generichash_init(&st, NULL, 0, 32);
-    crypto_generichash_update(&st, blob, 16);
-    crypto_generichash_update(&st, blob + LUGRE_SNAPSHOT_HEADER, len - LUGRE_SNAPSHOT_HEADER);
-    crypto_generichash_final(&st, out, 32);
-}
-
 #define PAYLOAD_MAX 4096u /* the fields above take about 1.1 KiB with the longest label */
 
 int lugre_snapshot_encode(const lugre_sim_saved *sv, const lugre_snapshot_meta *m, uint8_t **out,
                           size_t *len)
 {
-    if (sodium_init() < 0)
-        return LUGRE_EINTERNAL;
     uint8_t *blob = calloc(1, LUGRE_SNAPSHOT_HEADER + PAYLOAD_MAX);
     if (!blob)
         return LUGRE_ENOMEM;
@@ -241,17 +219,12 @@ int lugre_snapshot_encode(const lugre_sim_saved *sv, const lugre_snapshot_meta *
     s_io io = {.buf = blob + LUGRE_SNAPSHOT_HEADER, .cap = PAYLOAD_MAX, .writing = 1};
     s_visit_sim(&io, &svc, LUGRE_SNAPSHOT_FORMAT);
     s_visit_meta(&io, &mc);
-    if (io.bad) {
+    if (io.bad || lugre_frame_seal(blob, s_magic, LUGRE_SNAPSHOT_FORMAT, io.pos) != LUGRE_OK) {
         free(blob);
         return LUGRE_EINTERNAL;
     }
-    memcpy(blob, s_magic, 8);
-    s_put_u32le(blob + 8, LUGRE_SNAPSHOT_FORMAT);
-    s_put_u32le(blob + 12, (uint32_t)io.pos);
-    size_t total = LUGRE_SNAPSHOT_HEADER + io.pos;
-    s_checksum(blob, total, blob + 16);
     *out = blob;
-    *len = total;
+    *len = LUGRE_SNAPSHOT_HEADER + io.pos;
     return LUGRE_OK;
 }
 
@@ -279,29 +252,18 @@ static int s_check_meta(const lugre_snapshot_meta *m, char *err, size_t errlen)
 int lugre_snapshot_decode(const uint8_t *buf, size_t len, lugre_sim_saved *sv,
                           lugre_snapshot_meta *m, char *err, size_t errlen)
 {
-    if (!buf || len < LUGRE_SNAPSHOT_HEADER)
-        FAIL("snapshot: %zu bytes is shorter than its header", len);
-    if (memcmp(buf, s_magic, 8) != 0)
-        FAIL("snapshot: bad magic (not a lugred snapshot)");
-    uint32_t version = s_get_u32le(buf + 8);
-    if (version < 1 || version > LUGRE_SNAPSHOT_FORMAT)
-        FAIL("snapshot: format version %u, this daemon reads 1 to %u", version,
-             LUGRE_SNAPSHOT_FORMAT);
-    uint32_t plen = s_get_u32le(buf + 12);
-    if ((size_t)plen != len - LUGRE_SNAPSHOT_HEADER)
-        FAIL("snapshot: payload length %u but %zu bytes follow the header", plen,
-             len - LUGRE_SNAPSHOT_HEADER);
-    if (sodium_init() < 0)
-        FAIL("snapshot: libsodium failed to initialise");
-    uint8_t sum[32];
-    s_checksum(buf, len, sum);
-    if (sodium_memcmp(sum, buf + 16, 32) != 0)
-        FAIL("snapshot: checksum mismatch (corrupted)");
+    const uint8_t *payload;
+    size_t plen;
+    uint32_t version;
+    if (lugre_frame_open(buf, len, s_magic, LUGRE_SNAPSHOT_FORMAT, "snapshot",
+                         "not a lugred snapshot", &payload, &plen, &version, err,
+                         errlen) != LUGRE_OK)
+        return LUGRE_EINVAL;
     lugre_sim_saved s;
     lugre_snapshot_meta mm;
     memset(&s, 0, sizeof s);
     memset(&mm, 0, sizeof mm);
-    s_io io = {.buf = (uint8_t *)buf + LUGRE_SNAPSHOT_HEADER, .cap = plen, .writing = 0};
+    s_io io = {.buf = (uint8_t *)payload, .cap = plen, .writing = 0};
     s_visit_sim(&io, &s, version);
     s_visit_meta(&io, &mm);
     if (io.bad)

@@ -1,12 +1,7 @@
-/* snapshot.h: the opaque, versioned session blob of Snapshot/Restore (and, later, of snapshot
- * files on disk). Layout, all little-endian:
- *
- *   0  magic "LUGRSNAP" (8 bytes)
- *   8  format version (u32) = LUGRE_SNAPSHOT_FORMAT
- *  12  payload length (u32)
- *  16  BLAKE2b-256 (libsodium crypto_generichash) of bytes 0..15 and the payload (32 bytes)
- *  48  payload: the simulator state (every member of lugre_sim_saved, field by field, so no
- *      padding bytes leave the daemon) then the session metadata below.
+/* snapshot.h: the opaque, versioned session blob of Snapshot/Restore (also inside each session
+ * file of the state directory). In the frame of frame.h, magic "LUGRSNAP", version
+ * LUGRE_SNAPSHOT_FORMAT; its payload: the simulator state (every member of lugre_sim_saved,
+ * field by field, so no padding bytes leave the daemon) then the session metadata below.
  *
  * Decoding checks everything (magic, version, length, checksum, every enum, flag, length and
  * range of the metadata) before anything is used; lugre_sim_restore() validates the
@@ -17,13 +12,14 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "frame.h"
 #include "lugre/sim.h"
 
 /* 2: the simulator part ends with the restart point (restart_index, restart_y), so a restore
  *    continues bit for bit. Format 1 (without it) is still read; such a session restarts
  *    its integrator at the snapshot. */
 #define LUGRE_SNAPSHOT_FORMAT    2u
-#define LUGRE_SNAPSHOT_HEADER    48u
+#define LUGRE_SNAPSHOT_HEADER    LUGRE_FRAME_HEADER
 #define LUGRE_SNAPSHOT_MAX_LABEL 256u
 
 typedef struct lugre_snapshot_meta {

@@ -282,11 +282,7 @@ static void s_reseal(uint8_t *file, size_t len, uint32_t version)
     uint32_t plen = (uint32_t)(len - LUGRE_PERSIST_HEADER);
     memcpy(file + 8, &version, 4); /* little-endian machines, as the tests run on */
     memcpy(file + 12, &plen, 4);
-    crypto_generichash_state st;
-    crypto_generichash_init(&st, NULL, 0, 32);
-    crypto_generichash_update(&st, file, 16);
-    crypto_generichash_update(&st, file + LUGRE_PERSIST_HEADER, plen);
-    crypto_generichash_final(&st, file + 16, 32);
+    lugre_frame_checksum(file, len);
 }
 
 static void test_reads_version_1(void **state)

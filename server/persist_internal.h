@@ -1,0 +1,58 @@
+/* persist_internal.h: the state directory object shared by persist.c (open, load, queue) and
+ * persist_writer.c (the writer thread). Nothing outside those two includes it. */
+#ifndef LUGRE_SERVER_PERSIST_INTERNAL_H
+#define LUGRE_SERVER_PERSIST_INTERNAL_H
+
+#include <pthread.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include "persist.h"
+
+#define DIR_LEN     3072 /* the folders kept; checked at open */
+#define BATCH_FILES 128  /* files written before they are fsync'd and renamed together */
+
+typedef struct s_op {
+    uint32_t id; /* 0: fsync the folder only (after a removal), or DIR/retry when data is set */
+    uint8_t *data;
+    size_t len;
+} lugre_persist_op;
+
+struct lugre_persist {
+    char dir[DIR_LEN], sessions[DIR_LEN], corrupt[DIR_LEN];
+    const lugre_log *log;
+    int lock_fd, sessions_fd;
+    uint64_t ids;
+    int ids_status;
+    pthread_t writer;
+    int writer_started;
+    pthread_mutex_t mu;
+    pthread_cond_t wake, idle;
+    /* under mu */
+    lugre_persist_op *q;
+    size_t nq, capq;
+    int busy, stop;
+    uint32_t *tomb; /* removed while a write of them may be in hand */
+    size_t ntomb, captomb;
+    uint32_t *failed;
+    size_t nfailed, capfailed;
+    int retry_failed; /* the last write of DIR/retry failed */
+    lugre_persist_stats st;
+    /* a failing disk is logged once per LUGRE_PERSIST_LOG_EVERY_MS, not once per file */
+    double fail_logged_ms;    /* when the last such line went out; 0: none since writes worked */
+    uint64_t fail_unlogged;   /* failures since that line */
+    int failing;              /* the last write failed: the next one that works says so */
+};
+
+/* Appends x to a growing array; LUGRE_ENOMEM when it cannot grow. */
+int lugre_persist_push_id(uint32_t **v, size_t *n, size_t *cap, uint32_t x);
+double lugre_persist_mono_ms(void); /* CLOCK_MONOTONIC */
+/* Counts a refused write (under mu) and tells whether to log it: the first failure, then one
+ * line per LUGRE_PERSIST_LOG_EVERY_MS with *unlogged, the count of those in between. */
+int lugre_persist_count_failure(lugre_persist *p, uint64_t *unlogged);
+/* A write that worked: after failures, one line saying so (takes mu). */
+void lugre_persist_wrote(lugre_persist *p);
+/* The writer thread's body; arg is the lugre_persist. */
+void *lugre_persist_writer(void *arg);
+
+#endif

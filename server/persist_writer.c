@@ -1,0 +1,244 @@
+/* persist_writer.c: the writer thread of the state directory (persist_internal.h). It owns
+ * nothing but its queue: the loop hands it finished file images and asks it to drain. A
+ * removal leaves a tombstone (under the mutex) and unlinks; the writer checks for a tombstone
+ * before and after each rename, so a write still in hand cannot bring a removed file back.
+ * The mutex is never held across a syscall. */
+#include <errno.h>
+#include <fcntl.h>
+#include <pthread.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "lugre/error.h"
+#include "persist_files.h"
+#include "persist_internal.h"
+
+int lugre_persist_push_id(uint32_t **v, size_t *n, size_t *cap, uint32_t x)
+{
+    if (*n == *cap) {
+        size_t nc = *cap ? *cap * 2 : 16;
+        uint32_t *nv = realloc(*v, nc * sizeof *nv);
+        if (!nv)
+            return LUGRE_ENOMEM;
+        *v = nv;
+        *cap = nc;
+    }
+    (*v)[(*n)++] = x;
+    return LUGRE_OK;
+}
+
+double lugre_persist_mono_ms(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec * 1e3 + (double)ts.tv_nsec / 1e6;
+}
+
+static int s_tombstoned(const lugre_persist *p, uint32_t id)
+{
+    for (size_t i = 0; i < p->ntomb; i++)
+        if (p->tomb[i] == id)
+            return 1;
+    return 0;
+}
+
+/* Counts a refused write (under mu) and tells whether to log it: the first failure and then
+ * one line per LUGRE_PERSIST_LOG_EVERY_MS, with the count of those in between. */
+int lugre_persist_count_failure(lugre_persist *p, uint64_t *unlogged)
+{
+    double now = lugre_persist_mono_ms();
+    p->st.write_errors++;
+    p->failing = 1;
+    p->fail_unlogged++;
+    if (p->fail_logged_ms > 0 && now - p->fail_logged_ms < LUGRE_PERSIST_LOG_EVERY_MS)
+        return 0;
+    p->fail_logged_ms = now;
+    *unlogged = p->fail_unlogged - 1;
+    p->fail_unlogged = 0;
+    return 1;
+}
+
+/* A write that worked after failures: one line saying so (under mu; logged by the caller). */
+static int s_count_success(lugre_persist *p, uint64_t *unlogged)
+{
+    if (!p->failing)
+        return 0;
+    p->failing = 0;
+    p->fail_logged_ms = 0;
+    *unlogged = p->fail_unlogged;
+    p->fail_unlogged = 0;
+    return 1;
+}
+
+static void s_fail_id(lugre_persist *p, uint32_t id, const char *what)
+{
+    int e = errno;
+    uint64_t more = 0;
+    pthread_mutex_lock(&p->mu);
+    int say = lugre_persist_count_failure(p, &more);
+    (void)lugre_persist_push_id(&p->failed, &p->nfailed, &p->capfailed, id);
+    pthread_mutex_unlock(&p->mu);
+    if (say)
+        LOG_ERROR(p->log,
+                  "state: session %u not written (%s: %s; %llu more refused since the last "
+                  "report); the file it would replace stands; retried at every checkpoint, "
+                  "reported at most every %d s",
+                  id, what, strerror(e), (unsigned long long)more,
+                  LUGRE_PERSIST_LOG_EVERY_MS / 1000);
+}
+
+void lugre_persist_wrote(lugre_persist *p)
+{
+    uint64_t missed = 0;
+    pthread_mutex_lock(&p->mu);
+    int say = s_count_success(p, &missed);
+    pthread_mutex_unlock(&p->mu);
+    if (say)
+        LOG_WARN(p->log, "state: writing again in %s (%llu writes refused since the last report)",
+                 p->dir, (unsigned long long)missed);
+}
+
+/* Writes up to BATCH_FILES files: all written, each fsync'd, each renamed. */
+static void s_write_batch(lugre_persist *p, lugre_persist_op *ops, size_t n)
+{
+    int fds[BATCH_FILES];
+    char tmp[PATH_LEN], dst[PATH_LEN];
+    for (size_t i = 0; i < n; i++) {
+        fds[i] = -1;
+        if (!ops[i].data || ops[i].id == 0) /* DIR/retry: s_write_ops writes it after these */
+            continue;
+        snprintf(tmp, sizeof tmp, "%s/%u.snap.tmp", p->sessions, ops[i].id);
+        fds[i] = open(tmp, O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0600);
+        if (fds[i] < 0 || lugre_fs_write_all(fds[i], ops[i].data, ops[i].len) != 0) {
+            s_fail_id(p, ops[i].id, "write");
+            if (fds[i] >= 0)
+                close(fds[i]);
+            fds[i] = -1;
+            unlink(tmp);
+        }
+    }
+    for (size_t i = 0; i < n; i++)
+        if (fds[i] >= 0 && fsync(fds[i]) != 0) {
+            s_fail_id(p, ops[i].id, "fsync");
+            close(fds[i]);
+            fds[i] = -1;
+            snprintf(tmp, sizeof tmp, "%s/%u.snap.tmp", p->sessions, ops[i].id);
+            unlink(tmp);
+        }
+    /* No syscall under the mutex (a rename can wait for the journal): a removal marks the id
+     * under it first and then unlinks, so a rename that raced with it is seen afterwards
+     * here, and this thread unlinks the file it brought back. */
+    for (size_t i = 0; i < n; i++) {
+        if (fds[i] < 0)
+            continue;
+        close(fds[i]);
+        snprintf(tmp, sizeof tmp, "%s/%u.snap.tmp", p->sessions, ops[i].id);
+        snprintf(dst, sizeof dst, "%s/%u.snap", p->sessions, ops[i].id);
+        pthread_mutex_lock(&p->mu);
+        int gone = s_tombstoned(p, ops[i].id);
+        pthread_mutex_unlock(&p->mu);
+        if (gone) {
+            unlink(tmp); /* destroyed meanwhile: its file must not come back */
+            continue;
+        }
+        if (rename(tmp, dst) != 0) {
+            s_fail_id(p, ops[i].id, "rename");
+            unlink(tmp);
+            continue;
+        }
+        pthread_mutex_lock(&p->mu);
+        gone = s_tombstoned(p, ops[i].id);
+        if (!gone) {
+            p->st.files_written++;
+            p->st.bytes_written += ops[i].len;
+        }
+        pthread_mutex_unlock(&p->mu);
+        if (gone)
+            unlink(dst);
+        lugre_persist_wrote(p);
+    }
+    pthread_mutex_lock(&p->mu);
+    p->st.batches++;
+    pthread_mutex_unlock(&p->mu);
+}
+
+/* Writes a taken queue in order, BATCH_FILES at a time; the same id twice in one batch would
+ * share a temp file, so a later write of it ends the batch. */
+static void s_write_ops(lugre_persist *p, lugre_persist_op *ops, size_t n)
+{
+    size_t i = 0;
+    while (i < n) {
+        size_t k = 0;
+        while (i + k < n && k < BATCH_FILES) {
+            int dup = 0;
+            for (size_t j = 0; j < k && ops[i + k].data; j++)
+                if (ops[i + j].data && ops[i + j].id == ops[i + k].id)
+                    dup = 1;
+            if (dup)
+                break;
+            k++;
+        }
+        s_write_batch(p, ops + i, k);
+        i += k;
+    }
+    if (fsync(p->sessions_fd) != 0)
+        LOG_ERROR(p->log, "state: fsync %s: %s", p->sessions, strerror(errno));
+    /* the retry cache after the session files it was taken with: only its latest image */
+    for (size_t j = n; j-- > 0;) {
+        if (ops[j].id != 0 || !ops[j].data)
+            continue;
+        int bad = lugre_fs_replace(p->dir, "retry", ops[j].data, ops[j].len) != 0;
+        int e = errno;
+        uint64_t more = 0;
+        pthread_mutex_lock(&p->mu);
+        p->retry_failed = bad;
+        int say = bad && lugre_persist_count_failure(p, &more); /* one line per interval */
+        if (!bad)
+            p->st.bytes_written += ops[j].len;
+        pthread_mutex_unlock(&p->mu);
+        if (say)
+            LOG_ERROR(p->log, "state: %s/retry not written (%s; %llu more refused since the last "
+                      "report); written again at the next checkpoint, reported at most every "
+                      "%d s", p->dir, strerror(e), (unsigned long long)more,
+                      LUGRE_PERSIST_LOG_EVERY_MS / 1000);
+        else if (!bad)
+            lugre_persist_wrote(p);
+        break;
+    }
+    for (size_t j = 0; j < n; j++)
+        free(ops[j].data);
+}
+
+void *lugre_persist_writer(void *arg)
+{
+    lugre_persist *p = arg;
+    pthread_mutex_lock(&p->mu);
+    for (;;) {
+        while (p->nq == 0 && !p->stop)
+            pthread_cond_wait(&p->wake, &p->mu);
+        if (p->nq == 0 && p->stop)
+            break;
+        lugre_persist_op *ops = p->q;
+        size_t n = p->nq;
+        p->q = NULL;
+        p->nq = p->capq = 0;
+        p->busy = 1;
+        pthread_mutex_unlock(&p->mu);
+        double t0 = lugre_persist_mono_ms();
+        s_write_ops(p, ops, n);
+        free(ops);
+        pthread_mutex_lock(&p->mu);
+        p->st.writer_ms = lugre_persist_mono_ms() - t0;
+        p->busy = 0;
+        if (p->nq == 0) {
+            p->ntomb = 0; /* nothing in hand any more that a tombstone could stop */
+            pthread_cond_broadcast(&p->idle);
+        }
+    }
+    pthread_mutex_unlock(&p->mu);
+    return NULL;
+}
+
