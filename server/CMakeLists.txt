@@ -8,6 +8,7 @@ add_library(lugre_server STATIC
   stream.c
   session.c
   retry_cache.c
+  deadline_heap.c
   registry.c
   snapshot.c
   service.c
@@ -19,6 +20,7 @@ add_library(lugre_server STATIC
   checkpoint.c
   security.c
   handshake_log.c
+  rt_priority.c
   server.c)
 target_include_directories(lugre_server
   PUBLIC ${PROJECT_SOURCE_DIR}/include

@@ -93,6 +93,14 @@ static const lugre_option s_options[] = {
      "LUGRED_RETRY_CACHE_KIB", "KIB",
      "memory for those replies at most (a reply above an eighth of it is not kept)", 0},
     /* # end of persistence */
+    /* # real time: the deadline loop's thread priority (rt_priority.c) */
+    {"realtime-priority", LUGRE_OPT_U32, OFF(realtime_priority), "0", 0, 99,
+     "LUGRED_REALTIME_PRIORITY", "N",
+     "run the loop under SCHED_FIFO at priority N (1-99) and lock memory (mlockall); needs "
+     "CAP_SYS_NICE (docker: --cap-add=SYS_NICE --ulimit rtprio=99), logs what is refused; "
+     "0: the normal scheduler",
+     0},
+    /* # end of real time */
     {"fault-drop-replies", LUGRE_OPT_F64, OFF(fault_drop_replies), "0", 0, 1, NULL, "FRACTION",
      "TEST ONLY: never send this fraction of replies (exercises client retries)", 1},
     {"fault-delay-ms", LUGRE_OPT_U32, OFF(fault_delay_ms), "0", 0, 60000, NULL, "N",

@@ -284,6 +284,7 @@ static Lugre__V1__Counters *s_counters(lugre_arena *a, const lugre_session *s)
     c->jac_evals = w.jac_evals;
     c->samples_published = s->stream ? s->stream->published : 0;
     c->next_seq = lugre_session_next_seq(s);
+    c->deadline_misses = s->deadline_misses;
     return c;
 }
 
@@ -345,6 +346,7 @@ int h_stats(lugre_service *svc, lugre_call *call)
     r->bytes_out = svc->stats.bytes_out;
     r->ring_bytes = ring;
     r->sessions_running = lugre_registry_active_count(svc->reg);
+    r->deadline_misses = svc->stats.deadline_misses;
     lugre_retry_stats rs;
     lugre_retry_cache_stats(svc->retry, &rs);
     r->retries_replayed = rs.replays;

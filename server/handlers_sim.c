@@ -265,6 +265,8 @@ int h_reset(lugre_service *svc, lugre_call *call)
         lugre_service_set_running(svc, s, LUGRE_RUN_NONE, UINT64_MAX);
     lugre_session_flush(s, &svc->sink);
     lugre_session_reset(s, lugre_mono_ms());
+    if (s->run == LUGRE_RUN_REALTIME) /* its clock restarts at step 0: a new deadline */
+        lugre_service_set_running(svc, s, LUGRE_RUN_REALTIME, s->run_target);
     Lugre__V1__SessionReply *r = LUGRE_ARENA_NEW(call->arena, Lugre__V1__SessionReply);
     if (!r)
         return s_nomem(call);

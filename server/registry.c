@@ -1,6 +1,7 @@
 /* registry.c: see registry.h. Sessions: open addressing with linear probing on a power-of-two
  * table kept at most half full, deletion by backward shift (no tombstones). Clients: a small
  * chained hash of string keys with a session count each. */
+#include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -24,6 +25,7 @@ struct lugre_registry {
     size_t nbuckets, nclients;
     lugre_session *active;
     uint32_t nactive;
+    lugre_deadline_heap due; /* real-time sessions by their next step's deadline */
     lugre_registry_hooks hooks;
 };
 
@@ -78,6 +80,7 @@ void lugre_registry_destroy(lugre_registry **rp)
         }
     free(r->slots);
     free(r->buckets);
+    lugre_deadline_heap_free(&r->due);
     free(r);
     *rp = NULL;
 }
@@ -220,9 +223,10 @@ int lugre_registry_add(lugre_registry *r, lugre_session *s, const char *client_k
         snprintf(err, errlen, "session id %u is not free", s->id);
         return LUGRE_EINTERNAL;
     }
-    if ((size_t)(r->count + 1) * 2 > r->cap && s_grow(r) != LUGRE_OK) {
+    if (((size_t)(r->count + 1) * 2 > r->cap && s_grow(r) != LUGRE_OK) ||
+        lugre_deadline_heap_reserve(&r->due, (size_t)r->count + 1) != LUGRE_OK) {
         snprintf(err, errlen, "out of memory");
-        return LUGRE_ENOMEM;
+        return LUGRE_ENOMEM; /* with room reserved here, scheduling never fails */
     }
     lugre_quota *c = s_client_get(r, key);
     if (!c) {
@@ -322,6 +326,7 @@ void lugre_registry_set_active(lugre_registry *r, lugre_session *s, int active)
         s->in_active = 1;
         r->nactive++;
     } else if (!active && s->in_active) {
+        lugre_deadline_heap_remove(&r->due, &s->rt_deadline);
         if (s->act_prev)
             s->act_prev->act_next = s->act_next;
         else
@@ -341,6 +346,34 @@ lugre_session *lugre_registry_active(const lugre_registry *r)
 uint32_t lugre_registry_active_count(const lugre_registry *r)
 {
     return r->nactive;
+}
+
+/* ---- real-time deadlines ------------------------------------------------------------------ */
+
+void lugre_registry_schedule(lugre_registry *r, lugre_session *s, int64_t due_ns)
+{
+    lugre_registry_set_active(r, s, 1);
+    (void)lugre_deadline_heap_set(&r->due, &s->rt_deadline, due_ns); /* room: registry_add */
+}
+
+void lugre_registry_unschedule(lugre_registry *r, lugre_session *s)
+{
+    lugre_deadline_heap_remove(&r->due, &s->rt_deadline);
+}
+
+lugre_session *lugre_registry_next_due(const lugre_registry *r, int64_t *due_ns)
+{
+    lugre_deadline *d = lugre_deadline_heap_top(&r->due);
+    if (!d)
+        return NULL;
+    if (due_ns)
+        *due_ns = d->due_ns;
+    return (lugre_session *)(void *)((char *)d - offsetof(lugre_session, rt_deadline));
+}
+
+uint32_t lugre_registry_scheduled_count(const lugre_registry *r)
+{
+    return (uint32_t)r->due.n;
 }
 
 /* ---- idle expiry -------------------------------------------------------------------------- */

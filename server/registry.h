@@ -51,6 +51,15 @@ void lugre_registry_set_active(lugre_registry *r, lugre_session *s, int active);
 lugre_session *lugre_registry_active(const lugre_registry *r);
 uint32_t lugre_registry_active_count(const lugre_registry *r);
 
+/* Real-time sessions by the deadline of their next step (deadline_heap.h): schedule puts s
+ * (active from then on) at due_ns on CLOCK_MONOTONIC or moves it there, never failing (room
+ * is reserved when a session is added); leaving the active list unschedules too. */
+void lugre_registry_schedule(lugre_registry *r, lugre_session *s, int64_t due_ns);
+void lugre_registry_unschedule(lugre_registry *r, lugre_session *s);
+/* The session whose deadline comes first (*due_ns when not NULL), NULL when none. */
+lugre_session *lugre_registry_next_due(const lugre_registry *r, int64_t *due_ns);
+uint32_t lugre_registry_scheduled_count(const lugre_registry *r);
+
 /* Persistence hooks (checkpoint.c); without them the registry keeps nothing on disk.
  * removed: called by lugre_registry_remove() for every session that leaves (Destroy, idle
  * expiry), before the caller destroys it; not called by lugre_registry_destroy().

@@ -17,6 +17,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/timerfd.h>
+#include <unistd.h>
 
 #include <sodium.h>
 #include <zmq.h>
@@ -27,6 +29,7 @@
 #include "handshake_log.h"
 #include "log.h"
 #include "lugre/server.h"
+#include "rt_priority.h"
 #include "security.h"
 #include "service.h"
 
@@ -62,6 +65,10 @@ struct lugre_server {
     size_t n_delayed, cap_delayed;
     /* the handshakes libzmq refuses, logged (with CURVE; NULL without) */
     lugre_handshake_log *hlog;
+    /* the real-time deadlines: a timerfd armed at the earliest one wakes zmq_poll with
+     * sub-millisecond resolution (-1 when the kernel refused one: whole ms then) */
+    int tfd;
+    int64_t armed_ns; /* what tfd is armed at, -1: disarmed */
 };
 
 static void s_free(void *data, void *hint)
@@ -268,6 +275,8 @@ int lugre_server_new(lugre_server **out, const lugre_server_config *c, void *zmq
     lugre_server *s = calloc(1, sizeof *s);
     if (!s)
         return LUGRE_ENOMEM;
+    s->tfd = -1;
+    s->armed_ns = -1;
     s->cfg = *c;
     s->log.level = c->log_level;
     atomic_init(&s->stop, 0);
@@ -286,6 +295,10 @@ int lugre_server_new(lugre_server **out, const lugre_server_config *c, void *zmq
         return rc;
     }
     lugre_service_set_sink(s->svc, s_publish, s);
+    s->tfd = timerfd_create(CLOCK_MONOTONIC, TFD_NONBLOCK | TFD_CLOEXEC);
+    if (s->tfd < 0)
+        LOG_WARN(&s->log, "timerfd_create: %s; real-time steps wake on whole milliseconds",
+                 strerror(errno));
     /* CURVE and the ZAP handler before any socket binds (security.c); without CURVE only
      * loopback endpoints unless --insecure */
     rc = lugre_security_new(&s->sec, c, &s->log, err, errlen);
@@ -344,11 +357,33 @@ void lugre_server_destroy(lugre_server **sp)
         zmq_close(s->pub);
     lugre_security_destroy(&s->sec); /* the ZAP socket, after the sockets it serves */
     lugre_service_destroy(&s->svc);
+    if (s->tfd >= 0)
+        close(s->tfd);
     if (s->own_ctx && s->ctx)
         zmq_ctx_term(s->ctx);
     free(s->delayed);
     free(s);
     *sp = NULL;
+}
+
+/* Arms the timerfd at the earliest real-time deadline (absolute, so a late arm fires at
+ * once), or disarms it; a syscall only when the deadline changed. */
+static void s_arm(lugre_server *s)
+{
+    if (s->tfd < 0)
+        return;
+    int64_t due = lugre_service_next_deadline_ns(s->svc);
+    if (due == s->armed_ns)
+        return;
+    struct itimerspec its = {{0, 0}, {0, 0}};
+    if (due >= 0) {
+        its.it_value.tv_sec = (time_t)(due / 1000000000);
+        its.it_value.tv_nsec = (long)(due % 1000000000);
+        if (its.it_value.tv_sec == 0 && its.it_value.tv_nsec == 0)
+            its.it_value.tv_nsec = 1; /* zero would disarm */
+    }
+    if (timerfd_settime(s->tfd, TFD_TIMER_ABSTIME, &its, NULL) == 0)
+        s->armed_ns = due;
 }
 
 int lugre_server_poll_once(lugre_server *s, int timeout_ms)
@@ -363,15 +398,28 @@ int lugre_server_poll_once(lugre_server *s, int timeout_ms)
         wait = 0;
     if (atomic_exchange(&s->reload, 0))
         (void)lugre_security_reload(s->sec); /* logs what it did; keeps the old list on error */
-    zmq_pollitem_t items[2 + HANDSHAKE_WATCH_MAX] = {
+    s_arm(s);
+    zmq_pollitem_t items[3 + HANDSHAKE_WATCH_MAX] = {
         {.socket = s->router, .events = ZMQ_POLLIN},
+        {.socket = NULL, .fd = s->tfd, .events = ZMQ_POLLIN},
         {.socket = lugre_security_zap_socket(s->sec), .events = ZMQ_POLLIN}};
-    int n_items = s->sec ? 2 : 1;
+    int n_items = s->sec ? 3 : 2;
+    if (s->tfd < 0) { /* no timerfd: leave its slot out */
+        items[1] = items[2];
+        n_items--;
+    }
     n_items += lugre_handshake_log_poll_items(s->hlog, items + n_items, HANDSHAKE_WATCH_MAX);
     int rc = zmq_poll(items, n_items, wait);
     if (rc < 0 && zmq_errno() != EINTR) {
         LOG_ERROR(&s->log, "zmq_poll: %s", zmq_strerror(zmq_errno()));
         return LUGRE_EIO;
+    }
+    if (rc > 0 && s->tfd >= 0 && (items[1].revents & ZMQ_POLLIN)) {
+        uint64_t expirations;
+        if (read(s->tfd, &expirations, sizeof expirations) < 0) {
+            /* EAGAIN: re-armed since; nothing to clear */
+        }
+        s->armed_ns = -1; /* fired: a one-shot timer is disarmed now */
     }
     if (rc > 0 && s->sec) /* handshakes wait on these: answer them first */
         lugre_security_handle_zap(s->sec, MAX_PER_TURN);
@@ -388,6 +436,8 @@ int lugre_server_poll_once(lugre_server *s, int timeout_ms)
 int lugre_server_run(lugre_server *s)
 {
     s->next_wait = 0;
+    if (s->cfg.realtime_priority > 0)
+        lugre_rt_priority_apply(s->cfg.realtime_priority, &s->log);
     while (!atomic_load(&s->stop)) {
         int rc = lugre_server_poll_once(s, MAX_WAIT_MS);
         if (rc != LUGRE_OK)

@@ -107,6 +107,11 @@ void lugre_service_drop_session(lugre_service *svc, lugre_session *s)
     lugre_session_destroy(&x);
 }
 
+static int64_t s_ns(double ms)
+{
+    return (int64_t)llround(ms * 1e6);
+}
+
 void lugre_service_set_running(lugre_service *svc, lugre_session *s, lugre_run_kind run,
                                uint64_t target)
 {
@@ -116,32 +121,34 @@ void lugre_service_set_running(lugre_service *svc, lugre_session *s, lugre_run_k
     if (run == LUGRE_RUN_REALTIME) {
         s->rt_wall0_ms = lugre_mono_ms();
         s->rt_step0 = lugre_sim_step_index(s->sim);
+        lugre_registry_schedule(svc->reg, s,
+                                s_ns(lugre_session_rt_deadline_ms(s, s->rt_step0 + 1)));
+    } else {
+        lugre_registry_unschedule(svc->reg, s);
+        lugre_registry_set_active(svc->reg, s, run != LUGRE_RUN_NONE);
     }
-    lugre_registry_set_active(svc->reg, s, run != LUGRE_RUN_NONE);
 }
 
-/* Advances one running session until its target, or until slice_end. Returns the wait (ms)
- * it needs before more work: 0 when it is behind, large when it is done. */
+/* A session that stopped stepping on its own: logged and counted, then it is stopped. */
+static void s_step_failed(lugre_service *svc, lugre_session *s, const char *err)
+{
+    LOG_WARN(svc->log, "session %u: %s stopped at step %llu: %s", s->id,
+             s->run == LUGRE_RUN_UNTIL ? "run" : "real-time advance",
+             (unsigned long long)lugre_sim_step_index(s->sim), err);
+    s->errors++;
+    lugre_service_set_running(svc, s, LUGRE_RUN_NONE, UINT64_MAX);
+}
+
+/* Advances a Run until its target, or until slice_end. Returns the wait (ms) it needs before
+ * more work: 0 when work is left, INFINITY when it is done. */
 static double s_advance(lugre_service *svc, lugre_session *s, double slice_end)
 {
-    double now = lugre_mono_ms();
-    uint64_t target = s->run_target;
-    if (s->run == LUGRE_RUN_REALTIME) {
-        uint64_t due = lugre_session_rt_due(s, now);
-        if (due < target)
-            target = due;
-    }
     uint64_t k = 0;
     char err[256];
-    while (lugre_sim_step_index(s->sim) < target) {
+    while (lugre_sim_step_index(s->sim) < s->run_target) {
         lugre_step_out out;
-        int rc = lugre_session_step(s, &out, &svc->sink, err, sizeof err);
-        if (rc != LUGRE_OK) {
-            LOG_WARN(svc->log, "session %u: %s stopped at step %llu: %s", s->id,
-                     s->run == LUGRE_RUN_UNTIL ? "run" : "real-time advance",
-                     (unsigned long long)lugre_sim_step_index(s->sim), err);
-            s->errors++;
-            lugre_service_set_running(svc, s, LUGRE_RUN_NONE, UINT64_MAX);
+        if (lugre_session_step(s, &out, &svc->sink, err, sizeof err) != LUGRE_OK) {
+            s_step_failed(svc, s, err);
             break;
         }
         if ((++k & 15) == 0 && lugre_mono_ms() >= slice_end)
@@ -150,29 +157,97 @@ static double s_advance(lugre_service *svc, lugre_session *s, double slice_end)
     svc->stats.steps += k;
     lugre_service_touch(svc, s);
     lugre_session_flush(s, &svc->sink);
-    uint64_t step = lugre_sim_step_index(s->sim);
     if (s->run == LUGRE_RUN_NONE)
         return INFINITY;
-    if (step >= s->run_target) {
-        LOG_DEBUG(svc->log, "session %u reached step %llu", s->id, (unsigned long long)step);
+    if (lugre_sim_step_index(s->sim) >= s->run_target) {
+        LOG_DEBUG(svc->log, "session %u reached step %llu", s->id,
+                  (unsigned long long)lugre_sim_step_index(s->sim));
         lugre_service_set_running(svc, s, LUGRE_RUN_NONE, UINT64_MAX);
         return INFINITY;
     }
-    if (s->run == LUGRE_RUN_UNTIL)
-        return 0;
-    double dt = lugre_sim_opts(s->sim)->dt;
-    if (step < target) { /* behind the clock: more than a wall second is worth a warning */
-        if (!s->rt_lagging && target - step > (uint64_t)(s->rt_factor / dt) + 1) {
-            LOG_WARN(svc->log, "session %u lags real time by %llu steps", s->id,
-                     (unsigned long long)(target - step));
-            s->rt_lagging = 1;
+    return 0;
+}
+
+/* One visit of a real-time session whose next step is due: the steps the clock asks for, at
+ * least one and then until share_end, published together at the end of the visit (on time
+ * that is one step, published as soon as it is taken). A step finished after its successor
+ * was due is a deadline miss: counted, never hidden by slowing the session's clock. Then the
+ * session goes back into the heap at its next step's deadline. */
+static void s_rt_visit(lugre_service *svc, lugre_session *s, double share_end)
+{
+    uint64_t k = 0, step = lugre_sim_step_index(s->sim);
+    char err[256];
+    while (step < s->run_target) {
+        double now = lugre_mono_ms();
+        if (lugre_session_rt_deadline_ms(s, step + 1) > now || (k > 0 && now >= share_end))
+            break;
+        lugre_step_out out;
+        if (lugre_session_step(s, &out, &svc->sink, err, sizeof err) != LUGRE_OK) {
+            s_step_failed(svc, s, err);
+            break;
         }
-        return 0;
+        k++;
+        step = lugre_sim_step_index(s->sim);
+        if (lugre_mono_ms() > lugre_session_rt_deadline_ms(s, step + 1)) {
+            s->deadline_misses++;
+            svc->stats.deadline_misses++;
+        }
     }
-    now = lugre_mono_ms();
-    s->rt_lagging = 0;
-    double next_ms = s->rt_wall0_ms + (double)(step + 1 - s->rt_step0) * dt / s->rt_factor * 1e3;
-    return next_ms > now ? next_ms - now : 0;
+    svc->stats.steps += k;
+    lugre_session_flush(s, &svc->sink);
+    if (k)
+        lugre_service_touch(svc, s);
+    if (s->run != LUGRE_RUN_REALTIME)
+        return; /* it failed */
+    if (step >= s->run_target) {
+        LOG_DEBUG(svc->log, "session %u reached step %llu", s->id, (unsigned long long)step);
+        lugre_service_set_running(svc, s, LUGRE_RUN_NONE, UINT64_MAX);
+        return;
+    }
+    double now = lugre_mono_ms();
+    uint64_t due = lugre_session_rt_due(s, now);
+    double per_s = lugre_sim_opts(s->sim)->dt / s->rt_factor;
+    if (due > step + 1 && (double)(due - step) * per_s > 1.0) {
+        if (!s->rt_lagging)
+            LOG_WARN(svc->log,
+                     "session %u lags real time by %llu steps (%llu deadline misses so far)",
+                     s->id, (unsigned long long)(due - step),
+                     (unsigned long long)s->deadline_misses);
+        s->rt_lagging = 1;
+    } else if (due <= step) {
+        s->rt_lagging = 0;
+    }
+    lugre_registry_schedule(svc->reg, s, s_ns(lugre_session_rt_deadline_ms(s, step + 1)));
+}
+
+/* Every real-time session due at the start of the turn gets one visit, in deadline order,
+ * with an equal share of the budget: a session that cannot keep up still takes a step per
+ * turn but never starves the others. */
+static void s_rt_turn(lugre_service *svc, double budget_ms)
+{
+    double now = lugre_mono_ms();
+    int64_t now_ns = s_ns(now), due;
+    lugre_session *batch = NULL, **tail = &batch, *s;
+    uint32_t n = 0;
+    while ((s = lugre_registry_next_due(svc->reg, &due)) && due <= now_ns) {
+        lugre_registry_unschedule(svc->reg, s);
+        s->rt_visit_next = NULL;
+        *tail = s;
+        tail = &s->rt_visit_next;
+        n++;
+    }
+    double share = n ? budget_ms / n : 0;
+    for (lugre_session *next; batch; batch = next) {
+        next = batch->rt_visit_next;
+        batch->rt_visit_next = NULL;
+        s_rt_visit(svc, batch, lugre_mono_ms() + share);
+    }
+}
+
+int64_t lugre_service_next_deadline_ns(const lugre_service *svc)
+{
+    int64_t due;
+    return lugre_registry_next_due(svc->reg, &due) ? due : -1;
 }
 
 int lugre_service_tick(lugre_service *svc, double budget_ms, int max_wait_ms)
@@ -183,11 +258,17 @@ int lugre_service_tick(lugre_service *svc, double budget_ms, int max_wait_ms)
         svc->stats.sessions_expired += lugre_registry_expire(svc->reg, lugre_wall_ms(), svc->log);
     }
     double wait = max_wait_ms;
-    uint32_t n = lugre_registry_active_count(svc->reg);
-    if (n > 0) {
-        double per = budget_ms / n;
+    s_rt_turn(svc, budget_ms);
+    /* Runs: the active sessions that are not in the deadline heap */
+    uint32_t runs = lugre_registry_active_count(svc->reg) - lugre_registry_scheduled_count(svc->reg);
+    if (runs > 0) {
+        double per = (budget_ms - (lugre_mono_ms() - now)) / runs;
+        if (per < budget_ms / 4 / runs)
+            per = budget_ms / 4 / runs; /* real time took the turn: Runs still move */
         for (lugre_session *s = lugre_registry_active(svc->reg), *next; s; s = next) {
             next = s->act_next; /* s may leave the list */
+            if (s->run != LUGRE_RUN_UNTIL)
+                continue;
             double w = s_advance(svc, s, lugre_mono_ms() + per);
             if (w < wait)
                 wait = w;
@@ -196,6 +277,12 @@ int lugre_service_tick(lugre_service *svc, double budget_ms, int max_wait_ms)
     if (svc->ckpt) { /* what time is left of the turn, and at least a little */
         double ck_budget = budget_ms - (lugre_mono_ms() - now);
         int w = lugre_checkpoint_tick(svc->ckpt, svc, ck_budget > 1.0 ? ck_budget : 1.0);
+        if (w < wait)
+            wait = w;
+    }
+    int64_t due = lugre_service_next_deadline_ns(svc);
+    if (due >= 0) {
+        double w = (double)due / 1e6 - lugre_mono_ms();
         if (w < wait)
             wait = w;
     }

@@ -24,6 +24,7 @@ typedef struct lugre_stats {
     uint64_t sessions_created, sessions_expired;
     uint64_t samples_published_gone; /* by sessions destroyed since */
     uint64_t bytes_in, bytes_out;
+    uint64_t deadline_misses; /* real-time steps taken after their successor was due */
 } lugre_stats;
 
 typedef struct lugre_checkpoint lugre_checkpoint; /* checkpoint.h */
@@ -59,11 +60,15 @@ void lugre_service_drop_session(lugre_service *svc, lugre_session *s);
 void lugre_service_set_running(lugre_service *svc, lugre_session *s, lugre_run_kind run,
                                uint64_t target);
 
-/* The timer work of one loop turn: advances running sessions for about budget_ms in all,
- * publishes their batches, expires idle sessions once a second. Returns how long the loop
- * may wait for traffic before the next timer work is due: 0 when work is left, at most
- * max_wait_ms. */
+/* The timer work of one loop turn: every real-time session whose step is due gets one visit
+ * (in deadline order, an equal share of budget_ms each), then the Runs advance for what is
+ * left of budget_ms; batches are published, idle sessions expired once a second. Returns how
+ * long the loop may wait for traffic before the next timer work is due (rounded up to whole
+ * ms, real-time deadlines included): 0 when work is left, at most max_wait_ms. */
 int lugre_service_tick(lugre_service *svc, double budget_ms, int max_wait_ms);
+/* When the earliest real-time step is due, CLOCK_MONOTONIC [ns] (lugre_mono_ms() * 1e6);
+ * -1 with no real-time session running. The poll loop arms its timerfd at this. */
+int64_t lugre_service_next_deadline_ns(const lugre_service *svc);
 
 double lugre_mono_ms(void);
 uint64_t lugre_wall_ms(void);

@@ -34,6 +34,7 @@ int lugre_session_new(lugre_session **out, uint32_t id, lugre_sim **sim,
     s->decimation = o->decimation ? o->decimation : 1;
     s->batch = o->batch ? o->batch : 1;
     s->run_target = UINT64_MAX;
+    lugre_deadline_init(&s->rt_deadline);
     s->sim = *sim;
     *sim = NULL;
     *out = s;
@@ -87,6 +88,8 @@ int lugre_session_step(lugre_session *s, lugre_step_out *out, lugre_sink *sink, 
 
 void lugre_session_flush(lugre_session *s, lugre_sink *sink)
 {
+    if (s->stream)
+        s->stream->deadline_misses = s->deadline_misses;
     if (s->stream && s->ring && sink)
         (void)lugre_stream_flush(s->stream, s->ring, s->id, lugre_sim_config_version(s->sim), sink);
 }
@@ -168,4 +171,11 @@ uint64_t lugre_session_rt_due(const lugre_session *s, double now_mono_ms)
     if (steps > 9e15)
         steps = 9e15;
     return s->rt_step0 + (uint64_t)steps;
+}
+
+double lugre_session_rt_deadline_ms(const lugre_session *s, uint64_t step)
+{
+    double dt = lugre_sim_opts(s->sim)->dt;
+    double k = step >= s->rt_step0 ? (double)(step - s->rt_step0) : -(double)(s->rt_step0 - step);
+    return s->rt_wall0_ms + k * dt / s->rt_factor * 1e3;
 }

@@ -8,6 +8,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "deadline_heap.h"
 #include "lugre/sim.h"
 #include "ring.h"
 #include "stream.h"
@@ -61,6 +62,9 @@ struct lugre_session {
     double rt_wall0_ms;  /* real time: monotonic clock at rt_step0 */
     uint64_t rt_step0;
     int rt_lagging; /* 1 once a lag was logged, until it catches up */
+    lugre_deadline rt_deadline; /* the next step's, in the registry's heap while it runs */
+    uint64_t deadline_misses;   /* real-time steps taken after their successor was due */
+    lugre_session *rt_visit_next; /* the timer turn's list of due sessions (service.c) */
     /* counters */
     uint64_t steps, requests, errors;
     /* exactly-once Step: the reply of the last applied Step, as sent, and who sent it */
@@ -107,5 +111,7 @@ uint64_t lugre_session_next_seq(const lugre_session *s);
 size_t lugre_session_ring_bytes(const lugre_session *s);
 /* Real time: the step index the clock says the session should be at. */
 uint64_t lugre_session_rt_due(const lugre_session *s, double now_mono_ms);
+/* Real time: when step index `step` is due, on the monotonic clock [ms]. */
+double lugre_session_rt_deadline_ms(const lugre_session *s, uint64_t step);
 
 #endif

@@ -126,6 +126,7 @@ int lugre_stream_flush(lugre_stream *st, const lugre_ring *ring, uint32_t sessio
         tb.n_events = st->n_events;
         tb.events = st->n_events ? evp : NULL;
         tb.events_dropped = st->events_dropped;
+        tb.deadline_misses = st->deadline_misses;
         if (!n && st->n_events) /* events alone: name the step of the last one */
             tb.step_index = st->events[st->n_events - 1].step;
         int rc = s_send(sink, topic, &tb);

@@ -37,6 +37,7 @@ typedef struct lugre_stream {
     uint64_t batches;     /* messages published */
     uint64_t skipped;     /* samples overwritten in the ring before they were published */
     uint32_t n_events, events_dropped;
+    uint64_t deadline_misses; /* the session's, carried in every batch (session.c sets it) */
     lugre_stream_ev events[LUGRE_STREAM_EVENTS];
 } lugre_stream;
 

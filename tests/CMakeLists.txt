@@ -64,6 +64,8 @@ if(TARGET lugre_server)
   lugre_server_test(test_session)
   lugre_server_test(test_stream)
   lugre_server_test(test_snapshot)
+  lugre_server_test(test_realtime)
+  set_tests_properties(test_realtime PROPERTIES LABELS unit)
   # lugred as a separate process over TCP, and lugre_server_* in a thread over inproc
   lugre_server_test(test_server_sockets Threads::Threads)
   target_compile_definitions(test_server_sockets PRIVATE LUGRED_PATH="$<TARGET_FILE:lugred>")

@@ -1,0 +1,250 @@
+/* test_realtime.c: the deadline-driven loop without sockets (server/deadline_heap.c,
+ * registry.c, service.c): the heap's order, real-time sessions scheduled at their next
+ * step's deadline, deadline misses counted (Get, Stats and the stream) for a session that
+ * cannot keep up, and due sessions sharing a turn so that none starves another. */
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <setjmp.h>
+#include <cmocka.h>
+
+#include <stdlib.h>
+#include <string.h>
+
+#include "deadline_heap.h"
+#include "dispatch.h"
+
+#define ERRLEN 256
+
+/* ---- the heap --------------------------------------------------------------------------- */
+
+static void test_heap_order(void **state)
+{
+    (void)state;
+    lugre_deadline_heap h;
+    lugre_deadline d[64];
+    lugre_deadline_heap_init(&h);
+    assert_int_equal(lugre_deadline_heap_reserve(&h, 64), LUGRE_OK);
+    for (int i = 0; i < 64; i++) {
+        lugre_deadline_init(&d[i]);
+        assert_int_equal(lugre_deadline_heap_set(&h, &d[i], (i * 37) % 64), LUGRE_OK);
+    }
+    lugre_deadline_heap_remove(&h, &d[5]);              /* key 57 */
+    lugre_deadline_heap_set(&h, &d[1], -1);            /* key 37 moves to the front */
+    lugre_deadline_heap_set(&h, &d[0], 1000);          /* key 0 moves to the back */
+    lugre_deadline_heap_remove(&h, &d[5]);              /* twice: nothing */
+    assert_ptr_equal(lugre_deadline_heap_top(&h), &d[1]);
+    int64_t last = -2;
+    size_t n = 0;
+    lugre_deadline *top;
+    while ((top = lugre_deadline_heap_top(&h))) {
+        assert_true(top->due_ns >= last);
+        last = top->due_ns;
+        lugre_deadline_heap_remove(&h, top);
+        assert_true(top->idx == LUGRE_DEADLINE_NONE);
+        n++;
+    }
+    assert_int_equal(n, 63);
+    assert_int_equal(last, 1000);
+    lugre_deadline_heap_free(&h);
+}
+
+static void test_heap_ties_round_robin(void **state)
+{
+    (void)state;
+    lugre_deadline_heap h;
+    lugre_deadline a, b, c;
+    lugre_deadline_heap_init(&h);
+    lugre_deadline_init(&a), lugre_deadline_init(&b), lugre_deadline_init(&c);
+    lugre_deadline_heap_set(&h, &a, 5);
+    lugre_deadline_heap_set(&h, &b, 5);
+    lugre_deadline_heap_set(&h, &c, 5);
+    lugre_deadline_heap_set(&h, &a, 5); /* rescheduled at the same time: behind the others */
+    assert_ptr_equal(lugre_deadline_heap_top(&h), &b);
+    lugre_deadline_heap_remove(&h, &b);
+    assert_ptr_equal(lugre_deadline_heap_top(&h), &c);
+    lugre_deadline_heap_remove(&h, &c);
+    assert_ptr_equal(lugre_deadline_heap_top(&h), &a);
+    lugre_deadline_heap_free(&h);
+    assert_true(a.idx == LUGRE_DEADLINE_NONE); /* free takes every node out */
+}
+
+/* ---- the service ------------------------------------------------------------------------ */
+
+typedef struct world {
+    lugre_service *svc;
+    lugre_log log;
+    uint64_t next_id;
+    uint64_t stream_misses; /* the largest deadline_misses a TraceBatch carried */
+    int batches;
+} world;
+
+static int s_sink(void *ud, const void *topic, size_t tlen, const void *data, size_t len)
+{
+    (void)topic, (void)tlen;
+    world *w = ud;
+    Lugre__V1__TraceBatch *tb = lugre__v1__trace_batch__unpack(NULL, len, data);
+    if (tb) {
+        w->batches++;
+        if (tb->deadline_misses > w->stream_misses)
+            w->stream_misses = tb->deadline_misses;
+        lugre__v1__trace_batch__free_unpacked(tb, NULL);
+    }
+    return 0;
+}
+
+static int setup(void **state)
+{
+    world *w = calloc(1, sizeof *w);
+    lugre_server_config c;
+    lugre_server_config_default(&c);
+    c.log_level = LUGRE_LOG_ERROR;
+    w->log.level = c.log_level;
+    char err[ERRLEN];
+    if (lugre_service_new(&w->svc, &c, &w->log, err, sizeof err) != LUGRE_OK)
+        return -1;
+    lugre_service_set_sink(w->svc, s_sink, w);
+    *state = w;
+    return 0;
+}
+
+static int teardown(void **state)
+{
+    world *w = *state;
+    lugre_service_destroy(&w->svc);
+    free(w);
+    return 0;
+}
+
+static Lugre__V1__Reply *rq(world *w, Lugre__V1__Request *q)
+{
+    q->request_id = ++w->next_id;
+    uint8_t *buf, *out = NULL;
+    size_t len, n = 0;
+    assert_int_equal(lugre_codec_pack(&q->base, &buf, &len), LUGRE_OK);
+    assert_int_equal(lugre_dispatch(w->svc, buf, len, "t", &out, &n), LUGRE_OK);
+    free(buf);
+    Lugre__V1__Reply *r = lugre__v1__reply__unpack(NULL, n, out);
+    free(out);
+    assert_non_null(r);
+    if (r->error && r->error->code)
+        print_error("error %d: %s\n", (int)r->error->code, r->error->message);
+    assert_true(!r->error || r->error->code == 0);
+    return r;
+}
+
+/* A real-time session with a step of dt at factor (simulated seconds per wall second). */
+static uint32_t s_create_rt(world *w, double dt, double factor)
+{
+    Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
+    Lugre__V1__Create c = LUGRE__V1__CREATE__INIT;
+    Lugre__V1__SolverSettings so = LUGRE__V1__SOLVER_SETTINGS__INIT;
+    Lugre__V1__StreamSettings st = LUGRE__V1__STREAM_SETTINGS__INIT;
+    so.method = LUGRE__V1__METHOD__RK4;
+    so.dt = dt;
+    st.enabled = 1;
+    c.preset = (char *)"paper-fig4";
+    c.solver = &so;
+    c.stream = &st;
+    c.mode = LUGRE__V1__MODE__REALTIME;
+    c.realtime_factor = factor;
+    q.body_case = LUGRE__V1__REQUEST__BODY_CREATE;
+    q.create = &c;
+    Lugre__V1__Reply *r = rq(w, &q);
+    uint32_t id = r->create->info->id;
+    lugre__v1__reply__free_unpacked(r, NULL);
+    return id;
+}
+
+static Lugre__V1__Reply *s_get(world *w, uint32_t sid)
+{
+    Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
+    Lugre__V1__SessionRef ref = LUGRE__V1__SESSION_REF__INIT;
+    ref.session_id = sid;
+    q.body_case = LUGRE__V1__REQUEST__BODY_GET;
+    q.get = &ref;
+    return rq(w, &q);
+}
+
+static void test_scheduled_at_next_deadline(void **state)
+{
+    world *w = *state;
+    assert_true(lugre_service_next_deadline_ns(w->svc) == -1);
+    double t0 = lugre_mono_ms();
+    uint32_t id = s_create_rt(w, 0.5, 1.0); /* a step every 500 ms */
+    double t1 = lugre_mono_ms();
+    int64_t due = lugre_service_next_deadline_ns(w->svc);
+    assert_true((double)due >= (t0 + 500) * 1e6 - 1e3 && (double)due <= (t1 + 500) * 1e6 + 1e3);
+    /* a tick before the deadline takes no step and asks to be woken no later than it */
+    int wait = lugre_service_tick(w->svc, 5, 100);
+    assert_true(wait <= 100);
+    assert_true(lugre_service_next_deadline_ns(w->svc) == due);
+    /* paused: out of the heap; Reset of a running one restarts its clock (a new deadline) */
+    lugre_session *s = lugre_registry_get(w->svc->reg, id);
+    lugre_service_set_running(w->svc, s, LUGRE_RUN_NONE, UINT64_MAX);
+    assert_true(lugre_service_next_deadline_ns(w->svc) == -1);
+    lugre_service_set_running(w->svc, s, LUGRE_RUN_REALTIME, UINT64_MAX);
+    assert_true(lugre_service_next_deadline_ns(w->svc) >= due);
+    /* Destroy takes it out of the heap */
+    Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
+    Lugre__V1__SessionRef ref = LUGRE__V1__SESSION_REF__INIT;
+    ref.session_id = id;
+    q.body_case = LUGRE__V1__REQUEST__BODY_DESTROY;
+    q.destroy = &ref;
+    lugre__v1__reply__free_unpacked(rq(w, &q), NULL);
+    assert_true(lugre_service_next_deadline_ns(w->svc) == -1);
+}
+
+/* A million simulated seconds per wall second at dt 1 ms: a step every nanosecond, which no
+ * machine keeps up with. The misses are counted, in Get, Stats and the stream. */
+static void test_deadline_misses_counted(void **state)
+{
+    world *w = *state;
+    uint32_t slow = s_create_rt(w, 1e-3, 1e6);
+    for (int i = 0; i < 20; i++)
+        assert_int_equal(lugre_service_tick(w->svc, 0.2, 100), 0); /* always behind */
+    Lugre__V1__Reply *r = s_get(w, slow);
+    uint64_t steps = r->get->info->step_index, misses = r->get->counters->deadline_misses;
+    assert_true(steps >= 20);     /* it advances: at least a step per turn */
+    assert_true(misses > 0);      /* ... and is reported, not slowed */
+    assert_true(misses <= steps); /* at most one per step */
+    lugre__v1__reply__free_unpacked(r, NULL);
+    assert_true(w->stream_misses > 0 && w->stream_misses <= misses);
+    Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
+    Lugre__V1__Stats st = LUGRE__V1__STATS__INIT;
+    q.body_case = LUGRE__V1__REQUEST__BODY_STATS;
+    q.stats = &st;
+    r = rq(w, &q);
+    assert_true(r->stats->deadline_misses >= misses);
+    assert_int_equal(r->stats->sessions_running, 1);
+    lugre__v1__reply__free_unpacked(r, NULL);
+}
+
+/* Two sessions that can never keep up, and one at a sane rate: every turn visits each due
+ * one, so all of them advance. */
+static void test_due_sessions_share_the_turn(void **state)
+{
+    world *w = *state;
+    uint32_t a = s_create_rt(w, 1e-3, 1e6), b = s_create_rt(w, 1e-3, 1e6);
+    uint32_t c = s_create_rt(w, 1e-3, 1e3); /* a step every microsecond */
+    for (int i = 0; i < 30; i++)
+        lugre_service_tick(w->svc, 0.3, 100);
+    uint32_t ids[3] = {a, b, c};
+    for (int i = 0; i < 3; i++) {
+        Lugre__V1__Reply *r = s_get(w, ids[i]);
+        assert_true(r->get->info->step_index >= 30);
+        lugre__v1__reply__free_unpacked(r, NULL);
+    }
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_heap_order),
+        cmocka_unit_test(test_heap_ties_round_robin),
+        cmocka_unit_test_setup_teardown(test_scheduled_at_next_deadline, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_deadline_misses_counted, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_due_sessions_share_the_turn, setup, teardown),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
