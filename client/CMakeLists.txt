@@ -4,6 +4,7 @@ find_package(Threads REQUIRED)
 add_library(lugre_client STATIC
   client.c
   calls.c
+  calls_batch.c
   convert.c
   keys.c
   subscriber.c)

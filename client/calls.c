@@ -229,6 +229,7 @@ int lugre_client_get(lugre_client *c, uint32_t session_id, lugre_session_detail 
         out->counters.jac_evals = k->jac_evals;
         out->counters.samples_published = k->samples_published;
         out->counters.next_seq = k->next_seq;
+        out->counters.deadline_misses = k->deadline_misses;
     }
     lugre_client_reply_free(&r);
     return LUGRE_OK;
@@ -307,25 +308,28 @@ int lugre_client_step(lugre_client *c, uint32_t session_id, uint64_t expected_st
     if (rc != LUGRE_OK)
         return rc;
     S_BODY(c, r, step);
-    if (out) {
-        const Lugre__V1__StepReply *sr = r->step;
-        out->step_index = sr->step_index;
-        out->t = sr->t;
-        lugre_state_from_wire(sr->state, &out->state);
-        lugre_outputs_from_wire(sr->outputs, &out->outputs);
-        lugre_inputs_from_wire(sr->inputs, &out->inputs);
-        lugre_metrics_from_wire(sr->metrics, &out->metrics);
-        out->config_version = sr->config_version;
-        size_t keep = sr->n_events;
-        if (!out->events || keep > out->events_cap)
-            keep = out->events ? out->events_cap : 0;
-        for (size_t i = 0; i < keep; i++)
-            lugre_event_from_wire(sr->events[i], &out->events[i]);
-        out->n_events = keep;
-        out->events_dropped = (uint64_t)sr->events_dropped + (sr->n_events - keep);
-    }
+    if (out)
+        lugre_step_from_wire(r->step, out);
     lugre_client_reply_free(&r);
     return LUGRE_OK;
+}
+
+void lugre_step_from_wire(const Lugre__V1__StepReply *sr, lugre_step_result *out)
+{
+    out->step_index = sr->step_index;
+    out->t = sr->t;
+    lugre_state_from_wire(sr->state, &out->state);
+    lugre_outputs_from_wire(sr->outputs, &out->outputs);
+    lugre_inputs_from_wire(sr->inputs, &out->inputs);
+    lugre_metrics_from_wire(sr->metrics, &out->metrics);
+    out->config_version = sr->config_version;
+    size_t keep = sr->n_events;
+    if (!out->events || keep > out->events_cap)
+        keep = out->events ? out->events_cap : 0;
+    for (size_t i = 0; i < keep; i++)
+        lugre_event_from_wire(sr->events[i], &out->events[i]);
+    out->n_events = keep;
+    out->events_dropped = (uint64_t)sr->events_dropped + (sr->n_events - keep);
 }
 
 static int s_run(lugre_client *c, uint32_t session_id, double until, int stop,
@@ -542,6 +546,7 @@ int lugre_client_stats(lugre_client *c, lugre_stats *out)
     out->retries_replayed = s->retries_replayed;
     out->heap_in_use_bytes = s->heap_in_use_bytes;
     out->heap_held_bytes = s->heap_held_bytes;
+    out->deadline_misses = s->deadline_misses;
     lugre_client_reply_free(&r);
     return LUGRE_OK;
 }

@@ -40,6 +40,8 @@ void lugre_outputs_from_wire(const Lugre__V1__Outputs *w, lugre_outputs *out);
 void lugre_inputs_from_wire(const Lugre__V1__Inputs *w, lugre_inputs *out);
 void lugre_metrics_from_wire(const Lugre__V1__Metrics *w, lugre_metrics *out);
 void lugre_event_from_wire(const Lugre__V1__Event *w, lugre_step_event *out);
+/* calls.c: a StepReply into out (events into out->events, up to out->events_cap). */
+void lugre_step_from_wire(const Lugre__V1__StepReply *sr, lugre_step_result *out);
 void lugre_solver_from_wire(const Lugre__V1__SolverSettings *w, lugre_solver_opts *out);
 void lugre_solver_to_wire(const lugre_solver_opts *o, Lugre__V1__SolverSettings *w);
 /* Applies the parameters the server sent over the defaults; unknown names are skipped. */

@@ -1,7 +1,8 @@
 /* gen_corpus.c: writes the seed corpus of the fuzz targets into DIR/<target>/ (the committed
  * fuzz/corpus/ was made by `gen_corpus fuzz/corpus`; scripts/fuzz.sh --regen runs it again):
  *   fuzz_request       valid requests, framed as the target reads them (2-byte length, bytes),
- *                      one per file, and a few sequences (step, snapshot, restore, get)
+ *                      one per file, and a few sequences (step, snapshot, restore, get; a
+ *                      BatchStep and its retry)
  *   fuzz_snapshot      Snapshot blobs of the fuzz service's sessions (first byte 0: as is)
  *   fuzz_session_file  session files of the same sessions (first byte 0: as is)
  * Everything comes from a live service (fuzz_common.c), so the seeds are what the daemon
@@ -126,6 +127,22 @@ int main(int argc, char **argv)
     li.preset = (char *)"paper-fig4";
     q.body_case = LUGRE__V1__REQUEST__BODY_LINEARIZE, q.linearize = &li;
     s_req("linearize", &q);
+    /* BatchStep: two sessions (one with inputs) and an unknown one; then sent twice (a retry) */
+    Lugre__V1__Step bs[3] = {LUGRE__V1__STEP__INIT, LUGRE__V1__STEP__INIT, LUGRE__V1__STEP__INIT};
+    Lugre__V1__Step *bsp[3] = {&bs[0], &bs[1], &bs[2]};
+    bs[0].session_id = 1, bs[0].count = 2, bs[0].set_inputs = 1, bs[0].inputs = &in;
+    bs[1].session_id = 2, bs[1].count = 1;
+    bs[2].session_id = 99, bs[2].count = 1;
+    Lugre__V1__BatchStep bst = LUGRE__V1__BATCH_STEP__INIT;
+    bst.n_steps = 3, bst.steps = bsp;
+    q.body_case = LUGRE__V1__REQUEST__BODY_BATCH_STEP, q.batch_step = &bst;
+    s_req("batch_step", &q);
+    {
+        static uint8_t two[1 << 12];
+        size_t k = s_frame(two, 0, &q, 30);
+        k = s_frame(two, k, &q, 30);
+        s_file("fuzz_request", "seq_batch_step_retry", two, k, NULL, 0);
+    }
     /* a Restore of a real Snapshot, into a new session and in place */
     ref.session_id = 1;
     q.body_case = LUGRE__V1__REQUEST__BODY_SNAPSHOT, q.snapshot = &ref;

@@ -16,6 +16,7 @@ add_library(lugre_server STATIC
   handlers_session.c
   handlers_sim.c
   handlers_data.c
+  handlers_batch.c
   persist.c
   checkpoint.c
   security.c

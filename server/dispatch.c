@@ -40,6 +40,9 @@ static const lugre_dispatch_entry s_table[] = {
     [LUGRE__V1__REQUEST__BODY_LINEARIZE] = {"linearize", h_linearize, LUGRE_NEEDS_SESSION_OPT,
                                             SID(Lugre__V1__Linearize), 0, USE},
     [LUGRE__V1__REQUEST__BODY_STATS] = {"stats", h_stats, LUGRE_NEEDS_NONE, NOSID, 0, READ},
+    /* sessions resolved and checked per item by the handler */
+    [LUGRE__V1__REQUEST__BODY_BATCH_STEP] = {"batch_step", h_batch_step, LUGRE_NEEDS_NONE, NOSID,
+                                             1, OWNER},
 };
 
 #define NTABLE (sizeof s_table / sizeof s_table[0])

@@ -103,8 +103,12 @@ static void s_collect(lugre_arena *a, s_events *ev, const lugre_step_out *out, s
 
 int h_step(lugre_service *svc, lugre_call *call)
 {
+    return lugre_h_step(svc, call, call->req->step, lugre_mono_ms() + svc->cfg.max_step_ms);
+}
+
+int lugre_h_step(lugre_service *svc, lugre_call *call, const Lugre__V1__Step *st, double deadline)
+{
     lugre_session *s = call->session;
-    const Lugre__V1__Step *st = call->req->step;
     uint64_t rid = call->req->request_id;
     /* a retry of the last applied Step: the same bytes again, no stepping. The daemon's
      * retry cache (dispatch.c) answers most retries of clients with a client_id before this;
@@ -156,8 +160,7 @@ int h_step(lugre_service *svc, lugre_call *call)
     char err[256];
     uint32_t done = 0;
     int rc = LUGRE_OK;
-    double deadline = lugre_mono_ms() + svc->cfg.max_step_ms; /* no request holds the loop */
-    for (; done < st->count; done++) {
+    for (; done < st->count; done++) { /* no request holds the loop: the deadline */
         if (done && (done & 3) == 0 && lugre_mono_ms() > deadline) {
             rc = LUGRE_ELIMIT;
             snprintf(err, sizeof err, "the request's time budget of %g ms ran out (--max-step-ms)",

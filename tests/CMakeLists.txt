@@ -66,6 +66,8 @@ if(TARGET lugre_server)
   lugre_server_test(test_snapshot)
   lugre_server_test(test_realtime)
   set_tests_properties(test_realtime PROPERTIES LABELS unit)
+  lugre_server_test(test_batch_step m)
+  set_tests_properties(test_batch_step PROPERTIES LABELS unit)
   # lugred as a separate process over TCP, and lugre_server_* in a thread over inproc
   lugre_server_test(test_server_sockets Threads::Threads)
   target_compile_definitions(test_server_sockets PRIVATE LUGRED_PATH="$<TARGET_FILE:lugred>")
@@ -109,6 +111,12 @@ if(TARGET lugre_server AND TARGET lugre_client AND TARGET lugred)
   add_dependencies(test_faults lugred)
   add_test(NAME test_faults COMMAND test_faults $<TARGET_FILE:lugred>)
   set_tests_properties(test_crash test_faults PROPERTIES TIMEOUT 300)
+  # BatchStep exactly once under dropped replies
+  add_executable(test_batch_faults test_batch_faults.c proc_util.c)
+  target_link_libraries(test_batch_faults PRIVATE lugre_client PkgConfig::CMOCKA Threads::Threads m)
+  add_dependencies(test_batch_faults lugred)
+  add_test(NAME test_batch_faults COMMAND test_batch_faults $<TARGET_FILE:lugred>)
+  set_tests_properties(test_batch_faults PROPERTIES TIMEOUT 300 LABELS integration)
   # the fuzz targets' seed corpus and past findings (fuzz/regressions/), replayed without
   # libFuzzer: a fixed finding stays fixed
   foreach(target fuzz_request fuzz_snapshot fuzz_session_file)

@@ -196,6 +196,7 @@ typedef struct lugre_counters {
     int64_t solver_steps, rhs_evals, jac_evals;
     uint64_t samples_published;
     uint64_t next_seq; /* sequence number of the session's next trace sample */
+    uint64_t deadline_misses; /* real time: steps finished after the next one was due */
 } lugre_counters;
 
 typedef struct lugre_session_detail {
@@ -246,6 +247,27 @@ typedef struct lugre_step_result {
  * lugre_client_last_error()->current_step. */
 int lugre_client_step(lugre_client *c, uint32_t session_id, uint64_t expected_step, uint32_t count,
                       const lugre_inputs *in, lugre_step_result *out);
+
+/* One session's part of a BatchStep: what lugre_client_step() takes, and what it gives. */
+typedef struct lugre_batch_item {
+    /* in */
+    uint32_t session_id;
+    uint64_t expected_step;
+    uint32_t count;
+    const lugre_inputs *inputs; /* set before the first step; NULL: keep the session's */
+    /* out */
+    int rc;                   /* LUGRE_OK, or this item's error (the others may have worked) */
+    lugre_client_error error; /* rc != LUGRE_OK: the server's message, field, current_step */
+    lugre_step_result result; /* rc == LUGRE_OK; set result.events, events_cap before */
+} lugre_batch_item;
+
+/* Steps n sessions in one round trip, each item as lugre_client_step() would (its own
+ * expected_step, count and inputs; exactly once per session under retries). Returns LUGRE_OK
+ * when the daemon answered, with each item's outcome in items[i].rc and the number that
+ * failed in *n_failed (may be NULL); or the error that refused the whole batch (no items, a
+ * session twice, too many steps in all, a timeout), with no item applied except by a
+ * lost-reply retry the daemon answers from its caches. */
+int lugre_client_batch_step(lugre_client *c, lugre_batch_item *items, size_t n, size_t *n_failed);
 
 /* Starts advancing to simulated time `until` (the reply comes at once); either out may be
  * NULL. lugre_client_run_stop() stops a Run or pauses a real-time session. */
@@ -318,6 +340,7 @@ typedef struct lugre_stats {
     uint64_t samples_published, sessions_created, sessions_expired, bytes_in, bytes_out;
     uint64_t retries_replayed; /* retried requests the daemon answered from its retry cache */
     uint64_t heap_in_use_bytes, heap_held_bytes; /* the daemon's allocator (0: not known) */
+    uint64_t deadline_misses; /* real-time steps finished after the next one was due */
 } lugre_stats;
 
 int lugre_client_stats(lugre_client *c, lugre_stats *out);

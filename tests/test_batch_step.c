@@ -1,0 +1,258 @@
+/* test_batch_step.c: BatchStep through dispatch with no socket (server/handlers_batch.c):
+ * per-item errors (unknown session, wrong expected_step, no session id, count 0, bad inputs,
+ * a real-time session) while the other items step; typed errors for a malformed batch (no
+ * items, a session twice, too many steps in all) with nothing applied; a resent batch
+ * without client_id replays each applied item from its session's Step cache.
+ * Under dropped replies: test_batch_faults.c. */
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <setjmp.h>
+#include <cmocka.h>
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "dispatch.h"
+
+#define ERRLEN 256
+
+/* ---- through dispatch ------------------------------------------------------------------- */
+
+typedef struct world {
+    lugre_service *svc;
+    lugre_log log;
+    uint64_t next_id;
+} world;
+
+static int setup(void **state)
+{
+    world *w = calloc(1, sizeof *w);
+    lugre_server_config c;
+    lugre_server_config_default(&c);
+    c.log_level = LUGRE_LOG_ERROR;
+    c.max_steps_per_request = 50;
+    w->log.level = c.log_level;
+    char err[ERRLEN];
+    if (lugre_service_new(&w->svc, &c, &w->log, err, sizeof err) != LUGRE_OK)
+        return -1;
+    *state = w;
+    return 0;
+}
+
+static int teardown(void **state)
+{
+    world *w = *state;
+    lugre_service_destroy(&w->svc);
+    free(w);
+    return 0;
+}
+
+static Lugre__V1__Reply *rq(world *w, Lugre__V1__Request *q)
+{
+    if (!q->request_id)
+        q->request_id = ++w->next_id;
+    uint8_t *buf, *out = NULL;
+    size_t len, n = 0;
+    assert_int_equal(lugre_codec_pack(&q->base, &buf, &len), LUGRE_OK);
+    assert_int_equal(lugre_dispatch(w->svc, buf, len, "t", &out, &n), LUGRE_OK);
+    free(buf);
+    Lugre__V1__Reply *r = lugre__v1__reply__unpack(NULL, n, out);
+    free(out);
+    assert_non_null(r);
+    return r;
+}
+
+static int code(const Lugre__V1__Reply *r)
+{
+    return r->error ? (int)r->error->code : 0;
+}
+
+static uint32_t s_create(world *w, int realtime)
+{
+    Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
+    Lugre__V1__Create c = LUGRE__V1__CREATE__INIT;
+    c.mode = realtime ? LUGRE__V1__MODE__REALTIME : LUGRE__V1__MODE__LOCKSTEP;
+    c.realtime_factor = 1e-3; /* real time, but hardly moving */
+    q.body_case = LUGRE__V1__REQUEST__BODY_CREATE;
+    q.create = &c;
+    Lugre__V1__Reply *r = rq(w, &q);
+    assert_int_equal(code(r), 0);
+    uint32_t id = r->create->info->id;
+    lugre__v1__reply__free_unpacked(r, NULL);
+    return id;
+}
+
+static uint64_t s_steps_of(world *w, uint32_t sid, uint64_t *counted)
+{
+    lugre_session *s = lugre_registry_get(w->svc->reg, sid);
+    assert_non_null(s);
+    if (counted)
+        *counted = s->steps;
+    return lugre_sim_step_index(s->sim);
+}
+
+typedef struct item {
+    uint32_t sid;
+    uint64_t expected;
+    uint32_t count;
+    int with_inputs;
+    double vp;
+} item;
+
+static Lugre__V1__Reply *s_batch(world *w, const item *it, size_t n, uint64_t rid)
+{
+    Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
+    Lugre__V1__BatchStep b = LUGRE__V1__BATCH_STEP__INIT;
+    Lugre__V1__Step st[16], *sp[16];
+    Lugre__V1__Inputs in[16];
+    assert_true(n <= 16);
+    for (size_t i = 0; i < n; i++) {
+        lugre__v1__step__init(&st[i]);
+        lugre__v1__inputs__init(&in[i]);
+        st[i].session_id = it[i].sid;
+        st[i].expected_step = it[i].expected;
+        st[i].count = it[i].count;
+        st[i].set_inputs = it[i].with_inputs;
+        in[i].vp = it[i].vp;
+        st[i].inputs = it[i].with_inputs ? &in[i] : NULL;
+        sp[i] = &st[i];
+    }
+    b.n_steps = n;
+    b.steps = n ? sp : NULL;
+    q.request_id = rid;
+    q.body_case = LUGRE__V1__REQUEST__BODY_BATCH_STEP;
+    q.batch_step = &b;
+    return rq(w, &q);
+}
+
+static int s_item_code(const Lugre__V1__BatchStepResult *r)
+{
+    return r->error ? (int)r->error->code : 0;
+}
+
+static void test_per_item_errors(void **state)
+{
+    world *w = *state;
+    uint32_t a = s_create(w, 0), b = s_create(w, 0), c = s_create(w, 0), rt = s_create(w, 1);
+    const item it[] = {
+        {a, 0, 2, 0, 0},      /* ok */
+        {9999, 0, 1, 0, 0},   /* unknown session */
+        {b, 5, 1, 0, 0},      /* wrong expected_step */
+        {c, 0, 1, 1, 0.25},   /* ok, with inputs */
+        {0, 0, 1, 0, 0},      /* no session id */
+        {rt, 0, 1, 0, 0},     /* advancing on its own */
+    };
+    Lugre__V1__Reply *r = s_batch(w, it, 6, 0);
+    assert_int_equal(code(r), 0);
+    assert_int_equal(r->body_case, LUGRE__V1__REPLY__BODY_BATCH_STEP);
+    const Lugre__V1__BatchStepReply *br = r->batch_step;
+    assert_int_equal(br->n_results, 6);
+    assert_int_equal(br->failed, 4);
+    for (size_t i = 0; i < 6; i++)
+        assert_int_equal(br->results[i]->session_id, it[i].sid);
+    assert_int_equal(s_item_code(br->results[0]), 0);
+    assert_int_equal(br->results[0]->step->step_index, 2);
+    assert_int_equal(s_item_code(br->results[1]), LUGRE__V1__ERROR_CODE__NOT_FOUND);
+    assert_string_equal(br->results[1]->error->field, "session_id");
+    assert_int_equal(s_item_code(br->results[2]), LUGRE__V1__ERROR_CODE__FAILED_PRECONDITION);
+    assert_string_equal(br->results[2]->error->field, "expected_step");
+    assert_int_equal(br->results[2]->error->current_step, 0);
+    assert_null(br->results[2]->step);
+    assert_int_equal(s_item_code(br->results[3]), 0);
+    assert_int_equal(br->results[3]->step->step_index, 1);
+    assert_true(br->results[3]->step->inputs->vp == 0.25);
+    assert_int_equal(s_item_code(br->results[4]), LUGRE__V1__ERROR_CODE__INVALID_ARGUMENT);
+    assert_string_equal(br->results[4]->error->field, "session_id");
+    assert_int_equal(s_item_code(br->results[5]), LUGRE__V1__ERROR_CODE__FAILED_PRECONDITION);
+    lugre__v1__reply__free_unpacked(r, NULL);
+    assert_int_equal(s_steps_of(w, a, NULL), 2);
+    assert_int_equal(s_steps_of(w, b, NULL), 0);
+    assert_int_equal(s_steps_of(w, c, NULL), 1);
+    /* item errors from the Step rules: count 0, bad inputs */
+    const item bad[] = {{a, 2, 0, 0, 0}, {b, 0, 1, 1, NAN}, {c, 1, 3, 0, 0}};
+    r = s_batch(w, bad, 3, 0);
+    br = r->batch_step;
+    assert_int_equal(br->failed, 2);
+    assert_int_equal(s_item_code(br->results[0]), LUGRE__V1__ERROR_CODE__INVALID_ARGUMENT);
+    assert_string_equal(br->results[0]->error->field, "count");
+    assert_int_equal(s_item_code(br->results[1]), LUGRE__V1__ERROR_CODE__INVALID_ARGUMENT);
+    assert_string_equal(br->results[1]->error->field, "inputs.vp");
+    assert_int_equal(br->results[2]->step->step_index, 4);
+    lugre__v1__reply__free_unpacked(r, NULL);
+    assert_int_equal(s_steps_of(w, b, NULL), 0);
+}
+
+static void test_malformed_batch(void **state)
+{
+    world *w = *state;
+    uint32_t a = s_create(w, 0), b = s_create(w, 0);
+    Lugre__V1__Reply *r = s_batch(w, NULL, 0, 0);
+    assert_int_equal(code(r), LUGRE__V1__ERROR_CODE__INVALID_ARGUMENT);
+    assert_string_equal(r->error->field, "steps");
+    assert_int_equal(r->body_case, LUGRE__V1__REPLY__BODY__NOT_SET);
+    lugre__v1__reply__free_unpacked(r, NULL);
+    const item twice[] = {{a, 0, 1, 0, 0}, {b, 0, 1, 0, 0}, {a, 1, 1, 0, 0}};
+    r = s_batch(w, twice, 3, 0);
+    assert_int_equal(code(r), LUGRE__V1__ERROR_CODE__INVALID_ARGUMENT);
+    assert_string_equal(r->error->field, "steps");
+    assert_non_null(strstr(r->error->message, "more than once"));
+    lugre__v1__reply__free_unpacked(r, NULL);
+    const item many[] = {{a, 0, 30, 0, 0}, {b, 0, 30, 0, 0}}; /* 60 > 50 in all */
+    r = s_batch(w, many, 2, 0);
+    assert_int_equal(code(r), LUGRE__V1__ERROR_CODE__RESOURCE_EXHAUSTED);
+    assert_string_equal(r->error->field, "steps");
+    lugre__v1__reply__free_unpacked(r, NULL);
+    assert_int_equal(s_steps_of(w, a, NULL), 0); /* nothing applied */
+    assert_int_equal(s_steps_of(w, b, NULL), 0);
+}
+
+/* A lost reply, resent by a client without client_id (no retry cache): the applied items are
+ * answered from their sessions' Step caches, the refused one is refused again. */
+static void test_resent_batch_replays(void **state)
+{
+    world *w = *state;
+    uint32_t a = s_create(w, 0), b = s_create(w, 0);
+    const item it[] = {{a, 0, 3, 0, 0}, {b, 0, 2, 1, 0.5}, {b + 100, 0, 1, 0, 0}};
+    Lugre__V1__Reply *r1 = s_batch(w, it, 3, 777), *r2 = s_batch(w, it, 3, 777);
+    uint64_t ka, kb;
+    assert_int_equal(s_steps_of(w, a, &ka), 3);
+    assert_int_equal(s_steps_of(w, b, &kb), 2);
+    assert_int_equal(ka, 3); /* stepped once */
+    assert_int_equal(kb, 2);
+    for (int i = 0; i < 2; i++) {
+        assert_int_equal(s_item_code(r2->batch_step->results[i]), 0);
+        assert_int_equal(r2->batch_step->results[i]->step->step_index,
+                         r1->batch_step->results[i]->step->step_index);
+        assert_true(r2->batch_step->results[i]->step->state->x ==
+                    r1->batch_step->results[i]->step->state->x);
+    }
+    assert_int_equal(s_item_code(r2->batch_step->results[2]), LUGRE__V1__ERROR_CODE__NOT_FOUND);
+    lugre__v1__reply__free_unpacked(r1, NULL);
+    lugre__v1__reply__free_unpacked(r2, NULL);
+    /* a Step retried with the batch's id and the item's expected step gets the item's reply */
+    Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
+    Lugre__V1__Step st = LUGRE__V1__STEP__INIT;
+    st.session_id = a, st.expected_step = 0, st.count = 3;
+    q.request_id = 777;
+    q.body_case = LUGRE__V1__REQUEST__BODY_STEP;
+    q.step = &st;
+    Lugre__V1__Reply *r = rq(w, &q);
+    assert_int_equal(code(r), 0);
+    assert_int_equal(r->step->step_index, 3);
+    lugre__v1__reply__free_unpacked(r, NULL);
+    assert_int_equal(s_steps_of(w, a, &ka), 3);
+    assert_int_equal(ka, 3);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test_setup_teardown(test_per_item_errors, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_malformed_batch, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_resent_batch_replays, setup, teardown),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
