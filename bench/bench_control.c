@@ -9,11 +9,17 @@
  *    loop, for a minute: the pacing error, the lag of each sample's arrival behind the
  *    wall-clock time its step was due at (the daemon starts the session's clock while it
  *    handles Create; the loop takes the midpoint of that round trip), and how many steps the
- *    inputs lagged.
+ *    inputs lagged. Beside it, in the same run, the floor: a bare timerfd loop (poll, then
+ *    read) at the same period, the lateness of each wake-up behind its expiry
+ *    (floor_median_ms, floor_p99_ms). The same at 10 kHz (dt 0.1 ms), and 100 sessions at
+ *    1 kHz followed by one subscriber (pacing only: no controller can answer 100 kHz of
+ *    samples through one REQ socket), with the daemon's deadline misses from Stats.
  *
  * lugred is started here (LUGRED_PATH, free loopback ports) unless --server names one. */
 #include <math.h>
 #include <poll.h>
+#include <stdint.h>
+#include <sys/timerfd.h>
 #include <signal.h>
 #include <spawn.h>
 #include <stdio.h>
@@ -29,6 +35,7 @@
 #include "position_law.h"
 #include "stations.h"
 #include "stats.h"
+#include <zmq.h>
 
 #ifndef LUGRED_PATH
 #error "LUGRED_PATH must name the built lugred binary"
@@ -250,6 +257,12 @@ static double s_q(double *x, size_t n, double q)
     return ctl_quantile(x, n, q);
 }
 
+static int cmp_dbl_asc(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
 /* Rounds alternate: controller, bare, controller, bare, ... (the same work each time). */
 static int s_lockstep(const char *server, const s_case *c, int rounds)
 {
@@ -297,15 +310,60 @@ static int s_lockstep(const char *server, const s_case *c, int rounds)
 
 /* ---- real time -------------------------------------------------------------------------- */
 
-static int s_realtime(const char *server, double duration)
+/* The floor: a bare timerfd loop at period dt for duration seconds, each wake-up's lateness
+ * behind its expiry [s] into lag (ascending). Returns how many were measured. */
+static size_t s_floor(double dt, double duration, double *lag, size_t cap)
+{
+    int fd = timerfd_create(CLOCK_MONOTONIC, 0);
+    if (fd < 0)
+        return 0;
+    struct timespec t0;
+    clock_gettime(CLOCK_MONOTONIC, &t0);
+    int64_t start = (int64_t)t0.tv_sec * 1000000000 + t0.tv_nsec + 1000000, per = llround(dt * 1e9);
+    struct itimerspec its = {.it_interval = {per / 1000000000, per % 1000000000},
+                             .it_value = {start / 1000000000, start % 1000000000}};
+    timerfd_settime(fd, TFD_TIMER_ABSTIME, &its, NULL);
+    size_t n = 0;
+    uint64_t k = 0, total = (uint64_t)(duration / dt);
+    while (k < total && n < cap) {
+        struct pollfd p = {fd, POLLIN, 0};
+        if (poll(&p, 1, 1000) <= 0)
+            break;
+        uint64_t exp = 0;
+        if (read(fd, &exp, sizeof exp) != sizeof exp)
+            break;
+        struct timespec ts;
+        clock_gettime(CLOCK_MONOTONIC, &ts);
+        k += exp; /* the latest expiry is the one this wake-up answers */
+        int64_t due = start + (int64_t)(k - 1) * per;
+        lag[n++] = ((double)((int64_t)ts.tv_sec * 1000000000 + ts.tv_nsec - due)) * 1e-9;
+    }
+    close(fd);
+    qsort(lag, n, sizeof *lag, cmp_dbl_asc);
+    return n;
+}
+
+static void s_floor_json(double dt, double duration, double *floor_med, double *floor_p99)
+{
+    size_t cap = (size_t)(duration / dt) + 16;
+    double *f = calloc(cap, sizeof *f);
+    size_t n = f ? s_floor(dt, duration, f, cap) : 0;
+    *floor_med = n ? s_q(f, n, 0.5) : NAN;
+    *floor_p99 = n ? s_q(f, n, 0.99) : NAN;
+    free(f);
+}
+
+static int s_realtime(const char *server, double duration, double dt)
 {
     s_case c = {.name = "position",
                 .preset = "canudas1995",
-                .dt = 1e-3,
+                .dt = dt,
                 .duration = duration,
                 .target = 0.1,
                 .mode = LUGRE_MODE_REALTIME,
                 .factor = 1.0};
+    double fm, fp;
+    s_floor_json(dt, duration < 5 ? duration : 5, &fm, &fp);
     size_t per = (size_t)(duration / c.dt) + 1024;
     s_rec rec = {.cap = per};
     rec.in = calloc(per, sizeof *rec.in);
@@ -316,21 +374,27 @@ static int s_realtime(const char *server, double duration)
     int rc = rec.in && rec.decide_s && lag ? s_run_case(server, &c, &rec, lag, &n, &r) : -1;
     if (rc == 0) {
         /* lag is ascending already */
+        double pm = s_q(lag, n, 0.5), pp = s_q(lag, n, 0.99);
         printf("{\"bench\":\"control_realtime_pacing\",\"law\":\"position\",\"preset\":\"%s\","
-               "\"factor\":1,\"dt\":%g,\"duration_s\":%g,\"wall_s\":%.3f,\"samples\":%llu,"
-               "\"paced_samples\":%zu,\"pace_median_ms\":%.3f,\"pace_p90_ms\":%.3f,"
-               "\"pace_p99_ms\":%.3f,\"pace_p999_ms\":%.3f,\"pace_max_ms\":%.3f,"
-               "\"pace_min_ms\":%.3f,\"clock_start_uncertainty_ms\":%.3f,\"inputs_sent\":%llu,"
-               "\"input_lag_hist\":[%llu,%llu,%llu,%llu],\"input_lag_mean\":%.4f,"
-               "\"input_lag_max\":%llu,\"gaps\":%llu,\"filled\":%llu,\"lost\":%llu}\n",
-               c.preset, c.dt, duration, r.wall_s, (unsigned long long)r.samples, n,
-               1e3 * s_q(lag, n, 0.5), 1e3 * s_q(lag, n, 0.9), 1e3 * s_q(lag, n, 0.99),
-               1e3 * s_q(lag, n, 0.999), 1e3 * (n ? lag[n - 1] : NAN), 1e3 * (n ? lag[0] : NAN),
-               1e3 * r.pace_uncertainty_s, (unsigned long long)r.inputs_sent,
+               "\"sessions\":1,\"factor\":1,\"dt\":%g,\"duration_s\":%g,\"wall_s\":%.3f,"
+               "\"samples\":%llu,\"paced_samples\":%zu,\"pace_median_ms\":%.3f,"
+               "\"pace_p90_ms\":%.3f,\"pace_p99_ms\":%.3f,\"pace_p999_ms\":%.3f,"
+               "\"pace_max_ms\":%.3f,\"pace_min_ms\":%.3f,\"floor_median_ms\":%.3f,"
+               "\"floor_p99_ms\":%.3f,\"ratio_median\":%.2f,\"ratio_p99\":%.2f,"
+               "\"clock_start_uncertainty_ms\":%.3f,\"inputs_sent\":%llu,"
+               "\"input_lag_hist\":[%llu,%llu,%llu,%llu],\"inputs_next_step_pct\":%.3f,"
+               "\"input_lag_mean\":%.4f,\"input_lag_max\":%llu,\"deadline_misses\":%llu,"
+               "\"gaps\":%llu,\"filled\":%llu,\"lost\":%llu}\n",
+               c.preset, c.dt, duration, r.wall_s, (unsigned long long)r.samples, n, 1e3 * pm,
+               1e3 * s_q(lag, n, 0.9), 1e3 * pp, 1e3 * s_q(lag, n, 0.999),
+               1e3 * (n ? lag[n - 1] : NAN), 1e3 * (n ? lag[0] : NAN), 1e3 * fm, 1e3 * fp,
+               pm / fm, pp / fp, 1e3 * r.pace_uncertainty_s, (unsigned long long)r.inputs_sent,
                (unsigned long long)r.lag_hist[0], (unsigned long long)r.lag_hist[1],
-               (unsigned long long)r.lag_hist[2], (unsigned long long)r.lag_hist[3], r.lag_mean,
-               (unsigned long long)r.lag_max, (unsigned long long)r.gaps,
-               (unsigned long long)r.filled, (unsigned long long)r.lost);
+               (unsigned long long)r.lag_hist[2], (unsigned long long)r.lag_hist[3],
+               r.inputs_sent ? 100.0 * (double)r.lag_hist[0] / (double)r.inputs_sent : NAN,
+               r.lag_mean, (unsigned long long)r.lag_max, (unsigned long long)r.deadline_misses,
+               (unsigned long long)r.gaps, (unsigned long long)r.filled,
+               (unsigned long long)r.lost);
         fflush(stdout);
     }
     free(rec.in);
@@ -339,24 +403,149 @@ static int s_realtime(const char *server, double duration)
     return rc;
 }
 
+/* ---- many real-time sessions ------------------------------------------------------------ */
+
+#define MULTI_MAX 1000
+
+typedef struct s_multi {
+    uint32_t first_id, n;
+    double clock0[MULTI_MAX]; /* per session: the midpoint of its Create round trip [s] */
+    double dt;
+    double *lag;
+    size_t n_lag, cap;
+    lugre_subscriber *sub;
+    uint64_t filled_seen[MULTI_MAX];
+} s_multi;
+
+static void s_multi_samples(void *arg, uint32_t sid, const lugre_sample *smp, size_t n)
+{
+    s_multi *m = arg;
+    double now = s_now();
+    uint32_t k = sid - m->first_id;
+    lugre_subscriber_stats st; /* a ReadTrace fill says nothing about pacing */
+    if (k < m->n && lugre_subscriber_stats_get(m->sub, sid, &st) == LUGRE_OK &&
+        st.filled > m->filled_seen[k]) {
+        m->filled_seen[k] = st.filled;
+        return;
+    }
+    for (size_t i = 0; i < n && k < m->n && m->n_lag < m->cap; i++)
+        m->lag[m->n_lag++] = now - (m->clock0[k] + smp[i].t);
+}
+
+static int s_realtime_multi(const char *server, uint32_t sessions, double duration, double dt)
+{
+    double fm, fp;
+    s_floor_json(dt, duration < 5 ? duration : 5, &fm, &fp);
+    s_multi *m = calloc(1, sizeof *m);
+    lugre_client *c = NULL;
+    lugre_client_opts o;
+    lugre_client_opts_default(&o);
+    void *ctx = zmq_ctx_new();
+    o.zmq_ctx = ctx;
+    int rc = m && sessions <= MULTI_MAX && lugre_client_new(&c, server, &o) == LUGRE_OK ? 0 : -1;
+    lugre_hello_info hi;
+    if (rc == 0 && lugre_client_hello(c, &hi) != LUGRE_OK)
+        rc = -1;
+    if (rc == 0) {
+        m->n = sessions;
+        m->dt = dt;
+        m->cap = (size_t)(sessions * (duration / dt + 64));
+        m->lag = calloc(m->cap, sizeof *m->lag);
+        rc = m->lag ? 0 : -1;
+    }
+    lugre_subscriber_handler h = {.samples = s_multi_samples, .arg = m};
+    char ep[300];
+    snprintf(ep, sizeof ep, "%s", hi.stream_endpoint);
+    if (rc == 0 && lugre_subscriber_new(&m->sub, ep, c, &h, ctx) != LUGRE_OK)
+        rc = -1;
+    const char *set[] = {"vp=0.01", "u=0"};
+    uint32_t created = 0;
+    for (uint32_t i = 0; rc == 0 && i < sessions; i++) {
+        lugre_create_opts co;
+        lugre_create_opts_init(&co);
+        co.preset = "canudas1995";
+        co.set = set;
+        co.n_set = 2;
+        co.solver.dt = dt;
+        co.mode = LUGRE_MODE_REALTIME;
+        co.realtime_factor = 1.0;
+        co.stream = 1;
+        co.batch_samples = 1;
+        lugre_session_info info;
+        double t0 = s_now();
+        if (lugre_client_create(c, &co, &info) != LUGRE_OK) {
+            fprintf(stderr, "bench_control: create: %s\n", lugre_client_last_error(c)->message);
+            rc = -1;
+            break;
+        }
+        double t1 = s_now();
+        if (i == 0)
+            m->first_id = info.id;
+        if (info.id != m->first_id + i) {
+            rc = -1;
+            break;
+        }
+        m->clock0[i] = 0.5 * (t0 + t1);
+        lugre_subscriber_add(m->sub, info.id, 0);
+        created++;
+    }
+    lugre_stats st0 = {0}, st1 = {0};
+    if (rc == 0)
+        lugre_client_stats(c, &st0);
+    double t_end = s_now() + duration;
+    while (rc == 0 && s_now() < t_end)
+        if (lugre_subscriber_poll(m->sub, 100) < 0)
+            rc = -1;
+    if (rc == 0)
+        lugre_client_stats(c, &st1);
+    for (uint32_t i = 0; i < created; i++)
+        lugre_client_destroy_session(c, m->first_id + i);
+    if (rc == 0 && m->n_lag) {
+        qsort(m->lag, m->n_lag, sizeof *m->lag, cmp_dbl_asc);
+        double pm = s_q(m->lag, m->n_lag, 0.5), pp = s_q(m->lag, m->n_lag, 0.99);
+        printf("{\"bench\":\"control_realtime_pacing\",\"law\":\"none\",\"preset\":\"canudas1995\","
+               "\"sessions\":%u,\"factor\":1,\"dt\":%g,\"duration_s\":%g,\"paced_samples\":%zu,"
+               "\"pace_median_ms\":%.3f,\"pace_p90_ms\":%.3f,\"pace_p99_ms\":%.3f,"
+               "\"pace_p999_ms\":%.3f,\"pace_max_ms\":%.3f,\"floor_median_ms\":%.3f,"
+               "\"floor_p99_ms\":%.3f,\"ratio_median\":%.2f,\"ratio_p99\":%.2f,"
+               "\"inputs_sent\":0,\"deadline_misses\":%llu,\"steps\":%llu}\n",
+               sessions, dt, duration, m->n_lag, 1e3 * pm, 1e3 * s_q(m->lag, m->n_lag, 0.9),
+               1e3 * pp, 1e3 * s_q(m->lag, m->n_lag, 0.999), 1e3 * m->lag[m->n_lag - 1],
+               1e3 * fm, 1e3 * fp, pm / fm, pp / fp,
+               (unsigned long long)(st1.deadline_misses - st0.deadline_misses),
+               (unsigned long long)(st1.steps - st0.steps));
+        fflush(stdout);
+    }
+    lugre_subscriber_destroy(&m->sub);
+    lugre_client_destroy(&c);
+    if (ctx)
+        zmq_ctx_term(ctx);
+    if (m)
+        free(m->lag);
+    free(m);
+    return rc;
+}
+
 /* ---- main ------------------------------------------------------------------------------- */
 
 static void s_help(void)
 {
-    puts("usage: bench_control [--server EP] [--rounds N] [--rt-duration S] [--quick]\n\n"
+    puts("usage: bench_control [--server EP] [--rounds N] [--rt-duration S] [--realtime-only]\n"
+         "                     [--quick]\n\n"
          "Control latency of the controllers' loop, as JSON lines: in lockstep the controller's\n"
          "own time per cycle (decide + Step round trip + read) beside the bare Step round trip\n"
          "with the same inputs; in real time (factor 1, dt 1 ms) the pacing error.\n\n"
          "  --server EP        use this lugred (default: start one on free loopback ports)\n"
          "  --rounds N         controller/bare rounds per lockstep case (default 3)\n"
-         "  --rt-duration S    length of the real-time run (default 60)\n"
+         "  --rt-duration S    length of each real-time run (default 60)\n"
+         "  --realtime-only    skip the lockstep cases\n"
          "  --quick            --rounds 1 --rt-duration 5");
 }
 
 int main(int argc, char **argv)
 {
     const char *server = NULL;
-    int rounds = 3;
+    int rounds = 3, rt_only = 0;
     double rt = 60;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
@@ -369,6 +558,8 @@ int main(int argc, char **argv)
         } else if (!strcmp(a, "--rt-duration") && v && atof(v) > 0) {
             rt = atof(v);
             i++;
+        } else if (!strcmp(a, "--realtime-only")) {
+            rt_only = 1;
         } else if (!strcmp(a, "--quick")) {
             rounds = 1;
             rt = 5;
@@ -409,10 +600,14 @@ int main(int argc, char **argv)
          .factor = 1},
     };
     int rc = 0;
-    for (size_t i = 0; rc == 0 && i < sizeof cases / sizeof cases[0]; i++)
+    for (size_t i = 0; rc == 0 && !rt_only && i < sizeof cases / sizeof cases[0]; i++)
         rc = s_lockstep(server, &cases[i], rounds);
     if (rc == 0)
-        rc = s_realtime(server, rt);
+        rc = s_realtime(server, rt, 1e-3);
+    if (rc == 0)
+        rc = s_realtime(server, rt, 1e-4);
+    if (rc == 0)
+        rc = s_realtime_multi(server, 100, rt, 1e-3);
     if (d.pid)
         s_daemon_stop(&d);
     return rc == 0 ? 0 : 1;

@@ -25,6 +25,7 @@ set(LUGRE_CLI_SOURCES
   cli_conn.c
   cli_advance.c
   cmd_session.c
+  cmd_batch.c
   cmd_snapshot.c
   cmd_params.c
   cmd_trace.c

@@ -182,6 +182,7 @@ int cmd_get(lugre_cli *cli, int argc, char **argv);
 int cmd_set(lugre_cli *cli, int argc, char **argv);
 int cmd_inputs(lugre_cli *cli, int argc, char **argv);
 int cmd_step(lugre_cli *cli, int argc, char **argv);
+int cmd_step_batch(lugre_cli *cli, int argc, char **argv);
 int cmd_run(lugre_cli *cli, int argc, char **argv);
 int cmd_reset(lugre_cli *cli, int argc, char **argv);
 int cmd_snapshot(lugre_cli *cli, int argc, char **argv);

@@ -191,12 +191,13 @@ int cmd_get(lugre_cli *cli, int argc, char **argv)
         fprintf(f,
                 "},\"counters\":{\"steps\":%llu,\"requests\":%llu,\"errors\":%llu,"
                 "\"solver_steps\":%lld,\"rhs_evals\":%lld,\"jac_evals\":%lld,"
-                "\"samples_published\":%llu,\"next_seq\":%llu}}\n",
+                "\"samples_published\":%llu,\"next_seq\":%llu,\"deadline_misses\":%llu}}\n",
                 (unsigned long long)d.counters.steps, (unsigned long long)d.counters.requests,
                 (unsigned long long)d.counters.errors, (long long)d.counters.solver_steps,
                 (long long)d.counters.rhs_evals, (long long)d.counters.jac_evals,
                 (unsigned long long)d.counters.samples_published,
-                (unsigned long long)d.counters.next_seq);
+                (unsigned long long)d.counters.next_seq,
+                (unsigned long long)d.counters.deadline_misses);
         return CLI_EXIT_OK;
     }
     fprintf(f, "session   %u \"%s\" preset %s, %s, method %s, dt %.17g\n", (unsigned)d.info.id,
@@ -219,10 +220,13 @@ int cmd_get(lugre_cli *cli, int argc, char **argv)
     for (int i = 0; i < CLI_N_METRICS; i++)
         fprintf(f, " %s=%.9g", cli_metric_names()[i], mv[i]);
     fputc('\n', f);
-    fprintf(f, "counters  steps=%llu requests=%llu errors=%llu solver_steps=%lld next_seq=%llu\n",
+    fprintf(f,
+            "counters  steps=%llu requests=%llu errors=%llu solver_steps=%lld next_seq=%llu "
+            "deadline_misses=%llu\n",
             (unsigned long long)d.counters.steps, (unsigned long long)d.counters.requests,
             (unsigned long long)d.counters.errors, (long long)d.counters.solver_steps,
-            (unsigned long long)d.counters.next_seq);
+            (unsigned long long)d.counters.next_seq,
+            (unsigned long long)d.counters.deadline_misses);
     return CLI_EXIT_OK;
 }
 

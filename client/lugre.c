@@ -28,6 +28,7 @@ static const s_command s_commands[] = {
     {"set", cmd_set, "change parameters of a session (name=value ...), atomically"},
     {"inputs", cmd_inputs, "set the inputs vp and u of a session"},
     {"step", cmd_step, "advance a session by steps of dt"},
+    {"step-batch", cmd_step_batch, "step several sessions in one request (BatchStep)"},
     {"run", cmd_run, "advance a session to a time in the background (or stop it)"},
     {"reset", cmd_reset, "put a session back to its initial state"},
     {"snapshot", cmd_snapshot, "save a session to a file"},

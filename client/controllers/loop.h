@@ -64,6 +64,7 @@ typedef struct ctl_loop_result {
     uint64_t lag_max;
     double lag_mean;
     uint64_t gaps, filled, lost; /* the subscriber's */
+    uint64_t deadline_misses;    /* real time: the daemon's count for the session, at the end */
 } ctl_loop_result;
 
 typedef struct ctl_loop ctl_loop;

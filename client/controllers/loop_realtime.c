@@ -164,6 +164,7 @@ int ctl_loop_realtime(ctl_loop *L, ctl_decide_fn decide, void *law, ctl_loop_res
             rc = ctl_loop_fail(L, "read the session's metrics", rc2, err, errlen);
         else
             res->metrics = end.metrics;
+        res->deadline_misses = end.counters.deadline_misses;
     }
     if (res->inputs_sent)
         res->lag_mean /= (double)res->inputs_sent;

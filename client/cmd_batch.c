@@ -1,0 +1,112 @@
+/* cmd_batch.c: `lugre step-batch`, several sessions stepped in one BatchStep round trip (the
+ * CLI form of lugre_client_batch_step()). Each session is ID or ID:EXPECT (the step index it
+ * must be at; default its current one); --count, --vp and --u apply to every one of them.
+ * One line per session (its step or its error); the exit status is 1 when any failed. */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "cli.h"
+
+static int s_parse_item(const cli_spec *spec, const char *arg, lugre_batch_item *it,
+                        int *has_expect)
+{
+    char buf[64];
+    snprintf(buf, sizeof buf, "%s", arg);
+    char *colon = strchr(buf, ':');
+    if (colon)
+        *colon = '\0';
+    if (cli_session_arg(spec, buf, &it->session_id) >= 0)
+        return CLI_EXIT_USAGE;
+    *has_expect = colon != NULL;
+    if (colon && cli_parse_u64(colon + 1, &it->expected_step) != 0)
+        return cli_usage(spec, "'%s': the expected step after ':' is not a whole number", arg);
+    return -1;
+}
+
+int cmd_step_batch(lugre_cli *cli, int argc, char **argv)
+{
+    uint64_t count = 1;
+    lugre_inputs in = {0, 0};
+    int json = 0;
+    cli_opt opts[] = {
+        {"count", CLI_UINT, &count, "N", "steps to take in each session (default 1)", 0},
+        {"vp", CLI_DOUBLE, &in.vp, "V", "pulling velocity for every session, from its first step",
+         0},
+        {"u", CLI_DOUBLE, &in.u, "F", "external force for every session, from its first step", 0},
+        {"json", CLI_FLAG, &json, NULL, "print one JSON object per session", 0},
+        {NULL, 0, NULL, NULL, NULL, 0}};
+    cli_spec spec = {"lugre step-batch", "ID[:EXPECT]...",
+                     "Steps several sessions in one request (BatchStep): each by --count steps "
+                     "from EXPECT (default: where it is); one line per session, its step or "
+                     "its error.",
+                     1, CLI_MAXPOS};
+    char *pos[CLI_MAXPOS];
+    int npos = 0;
+    int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);
+    if (rc < 0 && (count == 0 || count > UINT32_MAX))
+        rc = cli_usage(&spec, "--count: must be 1..%u", UINT32_MAX);
+    lugre_batch_item items[CLI_MAXPOS];
+    int has_expect[CLI_MAXPOS];
+    memset(items, 0, sizeof items);
+    for (int i = 0; rc < 0 && i < npos; i++)
+        rc = s_parse_item(&spec, pos[i], &items[i], &has_expect[i]);
+    if (rc >= 0)
+        return rc;
+    if ((rc = cli_connect(cli, "step-batch")) != CLI_EXIT_OK)
+        return rc;
+    int set_in = opts[1].seen || opts[2].seen, both = opts[1].seen && opts[2].seen;
+    lugre_inputs ins[CLI_MAXPOS];
+    for (int i = 0; i < npos; i++) {
+        items[i].count = (uint32_t)count;
+        ins[i] = in;
+        items[i].inputs = set_in ? &ins[i] : NULL;
+        if (has_expect[i] && (!set_in || both))
+            continue;
+        lugre_session_detail d; /* where it is, and the input not given keeps its value */
+        int e = lugre_client_get(cli->client, items[i].session_id, &d);
+        if (e == LUGRE_ENOTFOUND)
+            continue; /* the batch reports it, beside the others */
+        if (e != LUGRE_OK)
+            return cli_fail(cli, "step-batch", "get", e);
+        if (!has_expect[i])
+            items[i].expected_step = d.info.step_index;
+        if (!opts[1].seen)
+            ins[i].vp = d.inputs.vp;
+        if (!opts[2].seen)
+            ins[i].u = d.inputs.u;
+    }
+    size_t failed = 0;
+    int e = lugre_client_batch_step(cli->client, items, (size_t)npos, &failed);
+    if (e != LUGRE_OK)
+        return cli_fail(cli, "step-batch", "batch step", e);
+    for (int i = 0; i < npos; i++) {
+        const lugre_batch_item *it = &items[i];
+        if (json && it->rc == LUGRE_OK) {
+            printf("{\"session_id\":%u,\"step_index\":%llu,\"t\":", it->session_id,
+                   (unsigned long long)it->result.step_index);
+            cli_json_num(stdout, it->result.t);
+            fputs(",\"state\":", stdout);
+            cli_json_state(stdout, &it->result.state);
+            fputs(",\"F\":", stdout);
+            cli_json_num(stdout, it->result.outputs.F);
+            fputs("}\n", stdout);
+        } else if (json) {
+            printf("{\"session_id\":%u,\"error\":\"%s\",\"field\":\"%s\",\"current_step\":%llu,"
+                   "\"message\":",
+                   it->session_id, lugre_strerror(it->rc), it->error.field,
+                   (unsigned long long)it->error.current_step);
+            cli_json_str(stdout, it->error.message);
+            fputs("}\n", stdout);
+        } else if (it->rc == LUGRE_OK) {
+            printf("session %u step %llu t %.17g x %.17g l %.17g v %.17g z %.17g F %.17g\n",
+                   it->session_id, (unsigned long long)it->result.step_index, it->result.t,
+                   it->result.state.x, it->result.state.l, it->result.state.v, it->result.state.z,
+                   it->result.outputs.F);
+        } else {
+            printf("session %u error %s: %s\n", it->session_id, lugre_strerror(it->rc),
+                   it->error.message);
+        }
+    }
+    return failed ? CLI_EXIT_FAIL : CLI_EXIT_OK;
+}
