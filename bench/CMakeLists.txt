@@ -15,9 +15,12 @@ target_compile_definitions(bench_core PRIVATE BENCH_SOURCE_DIR="${CMAKE_CURRENT_
 # bench_service: lugred over TCP loopback (Step round trip vs a bare REQ/REP echo, stream
 # throughput, 10,000 sessions) and where a session's memory goes.
 if(TARGET lugred)
-  add_executable(bench_service bench_service.c bench_proc.c)
+  add_executable(bench_service bench_service.c bench_proc.c service_latency.c)
   target_link_libraries(bench_service PRIVATE lugre_sim lugre_proto PkgConfig::ZMQ
     SUNDIALS::cvode SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense m)
+  # batch_step, gapped round trips, ipc and the embedded inproc server (service_latency.c)
+  find_package(Threads REQUIRED)
+  target_link_libraries(bench_service PRIVATE lugre_server Threads::Threads)
   target_compile_definitions(bench_service PRIVATE LUGRED_PATH="$<TARGET_FILE:lugred>")
   add_dependencies(bench_service lugred)
 endif()

@@ -10,6 +10,7 @@
  *                        latency to a random one of them against the same with one session
  *   4. session_memory_parts  where a session's bytes go: the SUNDIALS pieces one simulator
  *                        holds, measured in this process
+ *   5. batch_step, step_round_trip_gapped, step_round_trip_transport  (service_latency.c)
  * The daemon is the built lugred binary, started as a separate process on free loopback
  * ports; the echo baseline is a separate process too. Usage: bench_service [--quick]
  * [--lugred PATH]. */
@@ -34,6 +35,7 @@
 #include <zmq.h>
 
 #include "bench_proc.h"
+#include "service_latency.h"
 #include "lugre/sim.h"
 #include "lugre/v1/lugre.pb-c.h"
 
@@ -576,17 +578,32 @@ static void bench_memory_parts(size_t n)
 
 int main(int argc, char **argv)
 {
-    const char *path = LUGRED_PATH;
+    const char *path = LUGRED_PATH, *only = NULL;
     int quick = 0;
     for (int i = 1; i < argc; i++) {
         if (strcmp(argv[i], "--quick") == 0)
             quick = 1;
         else if (strcmp(argv[i], "--lugred") == 0 && i + 1 < argc)
             path = argv[++i];
+        else if (strcmp(argv[i], "--only") == 0 && i + 1 < argc)
+            only = argv[++i]; /* batch_step or latency: that part alone */
         else {
-            fprintf(stderr, "usage: bench_service [--quick] [--lugred PATH]\n");
+            fprintf(stderr, "usage: bench_service [--quick] [--lugred PATH] "
+                            "[--only batch_step|latency]\n");
             return 2;
         }
+    }
+    if (only) {
+        daemon_proc d1;
+        start_service_lugred(&d1, path);
+        if (!strcmp(only, "batch_step")) {
+            bench_batch_step(d1.rpc, 1000, quick ? 3 : 10, 1e-3);
+            bench_batch_step(d1.rpc, 1000, quick ? 3 : 10, 1e-2);
+        }
+        else
+            bench_gapped_and_transports(path, d1.rpc, quick ? 2000 : 10000);
+        stop_lugred(&d1, 0);
+        return 0;
     }
     signal(SIGPIPE, SIG_IGN);
     daemon_proc d;
@@ -595,6 +612,9 @@ int main(int argc, char **argv)
     client_open(&c, d.rpc);
     bench_round_trip(&c, quick ? 2000 : 20000);
     bench_stream(&c, d.pub, quick ? 500000 : 5000000);
+    bench_batch_step(d.rpc, 1000, quick ? 3 : 10, 1e-3);
+    bench_batch_step(d.rpc, 1000, quick ? 3 : 10, 1e-2);
+    bench_gapped_and_transports(path, d.rpc, quick ? 2000 : 10000);
     client_close(&c);
     stop_lugred(&d, 0);
     bench_sessions(path, quick ? 2000 : 10000, quick ? 1000 : 5000);
