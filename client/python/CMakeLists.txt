@@ -56,11 +56,12 @@ if(LUGRE_BUILD_TESTS AND TARGET lugred)
   # keygen` makes the files); python_curve: lugred with CURVE and an allowlist directory.
   set(lugre_py_test_env
       "PYTHONPATH=${LUGRE_PYTHONPATH};LUGRED=$<TARGET_FILE:lugred>;LUGRE=$<TARGET_FILE:lugre>;PYTHONDONTWRITEBYTECODE=1")
-  foreach(t python_client python_certs python_curve)
+  foreach(t python_client python_certs python_curve python_batch)
     add_test(NAME ${t}
              COMMAND ${LUGRE_PYTHON3} -B ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_${t}.py -v)
     set_tests_properties(${t} PROPERTIES TIMEOUT 300 ENVIRONMENT "${lugre_py_test_env}")
   endforeach()
+  set_tests_properties(python_batch PROPERTIES LABELS integration)
   # two daemons, two controller runs and the stream: minutes on a loaded machine
   set_tests_properties(python_curve PROPERTIES TIMEOUT 600)
 endif()

@@ -279,6 +279,40 @@ class Client:
             body.inputs.u = u
         return self.call(pb.Request(step=body)).step
 
+    def batch_step(self, steps) -> list:
+        """Steps many sessions in one round trip (BatchStep), each as ``step`` would.
+
+        ``steps`` holds one item per session: a tuple ``(session_id, expected_step[, count[,
+        vp[, u]]])`` or a mapping with those keys (count defaults to 1; with vp the inputs
+        (vp, u) apply before the first step). Returns a list in the same order with, for each
+        item, its ``pb.StepReply`` or the ``LugreError`` that refused that item alone (the
+        others were applied, exactly once under retries as for Step). Raises LugreError when
+        the daemon refuses the whole batch (no items, a session twice, more steps in all than
+        limits.max_steps_per_request).
+        """
+        body = pb.BatchStep()
+        for item in steps:
+            if isinstance(item, Mapping):
+                sid, expected = item["session_id"], item["expected_step"]
+                count, vp, u = item.get("count", 1), item.get("vp"), item.get("u", 0.0)
+            else:
+                t = tuple(item)
+                if not 2 <= len(t) <= 5:
+                    raise ValueError(f"batch_step: item {item!r} is not (session_id, "
+                                     "expected_step[, count[, vp[, u]]])")
+                sid, expected, count, vp, u = t + (None, None, 1, None, 0.0)[len(t):]
+            st = body.steps.add(session_id=sid, expected_step=expected, count=count)
+            if vp is not None:
+                st.set_inputs = True
+                st.inputs.vp = vp
+                st.inputs.u = u
+        results = self.call(pb.Request(batch_step=body)).batch_step.results
+        if len(results) != len(body.steps):
+            raise LugreProtocolError(f"batch_step: {len(results)} results for "
+                                     f"{len(body.steps)} items")
+        return [LugreError.from_wire(r.error, "batch_step")
+                if r.HasField("error") and r.error.code != pb.OK else r.step for r in results]
+
     def set_inputs(self, session_id: int, vp: float, u: float = 0.0) -> int:
         """Sets the inputs from the next step on; returns that step (its index after it)."""
         body = pb.SetInputs(session_id=session_id, inputs=pb.Inputs(vp=vp, u=u))
