@@ -11,6 +11,7 @@ set(LUGRE_CLI_SOURCES
   cli_conn.c
   cli_advance.c
   commands/cmd_session.c
+  commands/cmd_batch.c
   commands/cmd_snapshot.c
   commands/cmd_params.c
   commands/cmd_trace.c
