@@ -58,7 +58,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     lugre_service *svc = fuzz_service();
     char err[256];
     lugre_persist_record r;
-    int rc = lugre_checkpoint_restore(svc, 0, b, size - 1, err, sizeof err);
+    int rc = lugre_checkpoint_restore(&svc->scope, 0, b, size - 1, err, sizeof err);
     if (rc == LUGRE_OK && lugre_persist_decode(b, size - 1, &r, err, sizeof err) == LUGRE_OK) {
         lugre_session *s = lugre_registry_get(svc->reg, r.id);
         if (!s)
@@ -86,7 +86,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         if ((s = lugre_registry_get(svc->reg, r.id)) &&
             lugre_checkpoint_encode(s, &file, &flen) == LUGRE_OK) {
             lugre_service_drop_session(svc, s);
-            if (lugre_checkpoint_restore(svc, r.id, file, flen, err, sizeof err) != LUGRE_OK)
+            if (lugre_checkpoint_restore(&svc->scope, r.id, file, flen, err, sizeof err) != LUGRE_OK)
                 abort();
             free(file);
         }

@@ -11,6 +11,7 @@ add_library(lugre_server STATIC
   deadline_heap.c
   registry.c
   snapshot.c
+  clock.c
   service.c
   dispatch.c
   handlers_session.c
@@ -26,6 +27,7 @@ add_library(lugre_server STATIC
   security.c
   handshake_log.c
   rt_priority.c
+  fault.c
   server.c)
 target_include_directories(lugre_server
   PUBLIC ${PROJECT_SOURCE_DIR}/include

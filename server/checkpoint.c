@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "checkpoint.h"
+#include "clock.h"
 #include "snapshot.h"
 
 #define TIME_CHECK_EVERY 8 /* sessions encoded between two looks at the clock */
@@ -29,16 +30,16 @@ struct lugre_checkpoint {
 /* The retry cache to DIR/retry when it changed (or its last write failed), after the session
  * files queued so far: so a Create, Destroy or Step retried after a restart is answered from
  * it, not applied again. */
-static void s_save_retry(lugre_checkpoint *ck, lugre_service *svc)
+static void s_save_retry(lugre_checkpoint *ck, const lugre_checkpoint_scope *sc)
 {
-    if (!svc->retry)
+    if (!sc->retry)
         return;
-    uint64_t gen = lugre_retry_cache_generation(svc->retry);
+    uint64_t gen = lugre_retry_cache_generation(sc->retry);
     if (gen == ck->retry_gen && !lugre_persist_retry_failed(ck->persist))
         return;
     uint8_t *payload;
     size_t len;
-    int rc = lugre_retry_cache_encode(svc->retry, &payload, &len);
+    int rc = lugre_retry_cache_encode(sc->retry, &payload, &len);
     if (rc == LUGRE_OK) {
         rc = lugre_persist_put_retry(ck->persist, payload, len);
         free(payload);
@@ -50,21 +51,21 @@ static void s_save_retry(lugre_checkpoint *ck, lugre_service *svc)
     ck->retry_gen = gen;
 }
 
-static void s_load_retry(lugre_checkpoint *ck, lugre_service *svc)
+static void s_load_retry(lugre_checkpoint *ck, const lugre_checkpoint_scope *sc)
 {
     uint8_t *file;
     const uint8_t *payload;
     size_t len;
-    if (!svc->retry || lugre_persist_read_retry(ck->persist, &file, &payload, &len) != 1)
+    if (!sc->retry || lugre_persist_read_retry(ck->persist, &file, &payload, &len) != 1)
         return;
-    if (lugre_retry_cache_decode(svc->retry, payload, len) != LUGRE_OK)
+    if (lugre_retry_cache_decode(sc->retry, payload, len) != LUGRE_OK)
         lugre_persist_reject_retry(ck->persist, "malformed payload");
     free(file);
     lugre_retry_stats rs;
-    lugre_retry_cache_stats(svc->retry, &rs);
+    lugre_retry_cache_stats(sc->retry, &rs);
     LOG_INFO(ck->log, "state: the latest replies of %u clients restored for their retries",
              rs.clients);
-    ck->retry_gen = lugre_retry_cache_generation(svc->retry);
+    ck->retry_gen = lugre_retry_cache_generation(sc->retry);
 }
 
 /* ---- sessions to files ---------------------------------------------------------------- */
@@ -128,10 +129,10 @@ int lugre_checkpoint_encode(const lugre_session *s, uint8_t **out, size_t *len)
         return LUGRE_EINVAL;                                                                       \
     } while (0)
 
-int lugre_checkpoint_restore(lugre_service *svc, uint32_t id, const uint8_t *buf, size_t len,
+int lugre_checkpoint_restore(const lugre_checkpoint_scope *sc, uint32_t id, const uint8_t *buf, size_t len,
                              char *err, size_t errlen)
 {
-    const lugre_server_config *c = &svc->cfg;
+    const lugre_server_config *c = sc->cfg;
     lugre_persist_record r;
     if (lugre_persist_decode(buf, len, &r, err, errlen) != LUGRE_OK)
         return LUGRE_EINVAL;
@@ -145,7 +146,7 @@ int lugre_checkpoint_restore(lugre_service *svc, uint32_t id, const uint8_t *buf
         FAIL("the snapshot inside is of session %u, not %u", m.source_id, r.id);
     if (r.dec_phase >= m.decimation)
         FAIL("decimation phase %u of %u", r.dec_phase, m.decimation);
-    if (lugre_registry_get(svc->reg, r.id))
+    if (lugre_registry_get(sc->reg, r.id))
         FAIL("session %u is already loaded", r.id);
     if (strlen(r.owner) >= sizeof((lugre_session *)0)->owner)
         FAIL("an owner key of %zu bytes", strlen(r.owner));
@@ -200,16 +201,16 @@ int lugre_checkpoint_restore(lugre_service *svc, uint32_t id, const uint8_t *buf
         lugre_session_destroy(&s);
         return LUGRE_ENOMEM;
     }
-    rc = lugre_registry_add(svc->reg, s, r.client, err, errlen);
+    rc = lugre_registry_add(sc->reg, s, r.client, err, errlen);
     if (rc != LUGRE_OK) {
         lugre_session_destroy(&s);
         return rc == LUGRE_EINVAL ? LUGRE_EINTERNAL : rc;
     }
     uint64_t step = lugre_sim_step_index(s->sim);
     if (r.run == LUGRE_RUN_UNTIL && r.run_target > step)
-        lugre_service_set_running(svc, s, LUGRE_RUN_UNTIL, r.run_target);
+        lugre_registry_set_running(sc->reg, s, LUGRE_RUN_UNTIL, r.run_target);
     else if (r.run == LUGRE_RUN_REALTIME && r.run_target > step)
-        lugre_service_set_running(svc, s, LUGRE_RUN_REALTIME, r.run_target);
+        lugre_registry_set_running(sc->reg, s, LUGRE_RUN_REALTIME, r.run_target);
     return LUGRE_OK;
 }
 
@@ -271,34 +272,34 @@ static int s_load_one(void *ud, uint32_t id, const uint8_t *buf, size_t len, cha
     return lugre_checkpoint_restore(ud, id, buf, len, err, errlen);
 }
 
-int lugre_checkpoint_load(lugre_checkpoint *ck, lugre_service *svc, lugre_persist_load_stats *st)
+int lugre_checkpoint_load(lugre_checkpoint *ck, const lugre_checkpoint_scope *sc, lugre_persist_load_stats *st)
 {
-    int rc = lugre_persist_load(ck->persist, s_load_one, svc, st);
-    s_load_retry(ck, svc);
+    int rc = lugre_persist_load(ck->persist, s_load_one, (void *)sc, st);
+    s_load_retry(ck, sc);
     lugre_registry_hooks h = {.removed = s_removed,
                               .reserve = s_reserve,
                               .ud = ck,
-                              .limit = lugre_registry_peek_id(svc->reg)};
-    lugre_registry_set_hooks(svc->reg, &h);
+                              .limit = lugre_registry_peek_id(sc->reg)};
+    lugre_registry_set_hooks(sc->reg, &h);
     ck->next_due_ms = lugre_mono_ms() + ck->interval_ms;
     return rc;
 }
 
-void lugre_checkpoint_close(lugre_checkpoint **ckp, lugre_service *svc)
+void lugre_checkpoint_close(lugre_checkpoint **ckp, const lugre_checkpoint_scope *sc)
 {
     if (!ckp || !*ckp)
         return;
     lugre_checkpoint *ck = *ckp;
-    if (svc && svc->reg) {
-        lugre_checkpoint_flush(ck, svc);
-        uint64_t next = lugre_registry_peek_id(svc->reg);
+    if (sc && sc->reg) {
+        lugre_checkpoint_flush(ck, sc);
+        uint64_t next = lugre_registry_peek_id(sc->reg);
         char err[256];
         if (next == 0)
             next = (uint64_t)UINT32_MAX + 1; /* exhausted */
         if (lugre_persist_write_ids(ck->persist, next, err, sizeof err) != LUGRE_OK)
             LOG_ERROR(ck->log, "%s", err);
-        lugre_registry_set_hooks(svc->reg, NULL);
-        LOG_INFO(ck->log, "state: %u sessions saved in %s", lugre_registry_count(svc->reg),
+        lugre_registry_set_hooks(sc->reg, NULL);
+        LOG_INFO(ck->log, "state: %u sessions saved in %s", lugre_registry_count(sc->reg),
                  lugre_persist_dir(ck->persist));
     }
     lugre_persist_close(&ck->persist);
@@ -343,11 +344,11 @@ void lugre_checkpoint_touch(lugre_checkpoint *ck, lugre_session *s)
 
 /* Encodes and queues dirty[pass_pos..pass_end) until done or past the deadline (<= 0: none).
  * Returns 1 when the pass has no more to encode. */
-static int s_encode_some(lugre_checkpoint *ck, lugre_service *svc, double deadline)
+static int s_encode_some(lugre_checkpoint *ck, const lugre_checkpoint_scope *sc, double deadline)
 {
     unsigned k = 0;
     while (ck->pass_pos < ck->pass_end) {
-        lugre_session *s = lugre_registry_get(svc->reg, ck->dirty[ck->pass_pos++]);
+        lugre_session *s = lugre_registry_get(sc->reg, ck->dirty[ck->pass_pos++]);
         if (!s || !s->dirty)
             continue; /* destroyed, or already written */
         uint8_t *file;
@@ -375,19 +376,19 @@ static int s_encode_some(lugre_checkpoint *ck, lugre_service *svc, double deadli
     return 1;
 }
 
-static void s_retry_failed(lugre_checkpoint *ck, lugre_service *svc)
+static void s_retry_failed(lugre_checkpoint *ck, const lugre_checkpoint_scope *sc)
 {
     uint32_t ids[64];
     size_t n;
     while ((n = lugre_persist_failed(ck->persist, ids, 64)) > 0)
         for (size_t i = 0; i < n; i++) {
-            lugre_session *s = lugre_registry_get(svc->reg, ids[i]);
+            lugre_session *s = lugre_registry_get(sc->reg, ids[i]);
             if (s)
                 lugre_checkpoint_touch(ck, s);
         }
 }
 
-int lugre_checkpoint_tick(lugre_checkpoint *ck, lugre_service *svc, double budget_ms)
+int lugre_checkpoint_tick(lugre_checkpoint *ck, const lugre_checkpoint_scope *sc, double budget_ms)
 {
     double now = lugre_mono_ms();
     if (ck->in_pass == 2) { /* the writer has the files */
@@ -409,10 +410,10 @@ int lugre_checkpoint_tick(lugre_checkpoint *ck, lugre_service *svc, double budge
             double w = ck->next_due_ms - now;
             return w > 1e6 ? 1000000 : (int)ceil(w);
         }
-        s_retry_failed(ck, svc);
+        s_retry_failed(ck, sc);
         ck->next_due_ms = now + ck->interval_ms;
         if (ck->ndirty == 0) {
-            s_save_retry(ck, svc); /* a Create alone marks no session: written at once */
+            s_save_retry(ck, sc); /* a Create alone marks no session: written at once */
             return (int)ceil(ck->interval_ms);
         }
         ck->in_pass = 1;
@@ -423,7 +424,7 @@ int lugre_checkpoint_tick(lugre_checkpoint *ck, lugre_service *svc, double budge
         ck->pass_encode_ms = ck->pass_max_turn_ms = 0;
     }
     double t0 = lugre_mono_ms();
-    int done = s_encode_some(ck, svc, t0 + budget_ms);
+    int done = s_encode_some(ck, sc, t0 + budget_ms);
     double took = lugre_mono_ms() - t0;
     ck->pass_turns++;
     ck->pass_encode_ms += took;
@@ -431,7 +432,7 @@ int lugre_checkpoint_tick(lugre_checkpoint *ck, lugre_service *svc, double budge
         ck->pass_max_turn_ms = took;
     if (!done)
         return 0;
-    s_save_retry(ck, svc);
+    s_save_retry(ck, sc);
     ck->in_pass = 2;
     ck->st.passes++;
     ck->st.sessions_written += ck->pass_sessions;
@@ -442,9 +443,9 @@ int lugre_checkpoint_tick(lugre_checkpoint *ck, lugre_service *svc, double budge
     return 5;
 }
 
-void lugre_checkpoint_flush(lugre_checkpoint *ck, lugre_service *svc)
+void lugre_checkpoint_flush(lugre_checkpoint *ck, const lugre_checkpoint_scope *sc)
 {
-    s_retry_failed(ck, svc);
+    s_retry_failed(ck, sc);
     if (ck->in_pass != 1) {
         ck->pass_pos = 0;
         ck->pass_end = ck->ndirty;
@@ -452,8 +453,8 @@ void lugre_checkpoint_flush(lugre_checkpoint *ck, lugre_service *svc)
         ck->pass_end = ck->ndirty; /* extend the pass under way to every mark */
     }
     ck->pass_sessions = 0;
-    s_encode_some(ck, svc, 0);
-    s_save_retry(ck, svc);
+    s_encode_some(ck, sc, 0);
+    s_save_retry(ck, sc);
     ck->in_pass = 0;
     lugre_persist_drain(ck->persist);
     ck->st.sessions_written += ck->pass_sessions;

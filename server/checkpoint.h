@@ -14,34 +14,45 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "lugre/server.h"
 #include "persist.h"
-#include "service.h"
+#include "registry.h"
+#include "retry_cache.h"
 
 #define LUGRE_CHECKPOINT_ID_BLOCK 1024u /* ids reserved on disk at a time */
 
 typedef struct lugre_checkpoint lugre_checkpoint;
 
-/* Opens the state directory (svc->cfg.state_dir) and computes the first session id to hand
+/* What a checkpoint works on: the daemon's configuration, its sessions and their retry
+ * cache, handed over by service.c (which owns them and the checkpoint), never the service. */
+typedef struct lugre_checkpoint_scope {
+    const lugre_server_config *cfg;
+    lugre_registry *reg;
+    lugre_retry_cache *retry; /* NULL: none kept */
+} lugre_checkpoint_scope;
+
+/* Opens the state directory (cfg->state_dir) and computes the first session id to hand
  * out (*first_id) from DIR/ids and the files there. Called before the registry exists. */
 int lugre_checkpoint_open(lugre_checkpoint **out, const lugre_server_config *cfg,
                           const lugre_log *log, uint32_t *first_id, char *err, size_t errlen);
-/* Restores every session file into svc->reg and installs the registry hooks. */
-int lugre_checkpoint_load(lugre_checkpoint *ck, lugre_service *svc, lugre_persist_load_stats *st);
+/* Restores every session file into sc->reg and installs the registry hooks. */
+int lugre_checkpoint_load(lugre_checkpoint *ck, const lugre_checkpoint_scope *sc,
+                          lugre_persist_load_stats *st);
 /* Writes every changed session and the id counter, waits for the disk, closes. NULL ok. */
-void lugre_checkpoint_close(lugre_checkpoint **ckp, lugre_service *svc);
+void lugre_checkpoint_close(lugre_checkpoint **ckp, const lugre_checkpoint_scope *sc);
 
 /* Marks s changed since its last write. */
 void lugre_checkpoint_touch(lugre_checkpoint *ck, lugre_session *s);
 /* The work of one loop turn: at most about budget_ms of encoding when a pass is due or
  * under way. Returns how long the loop may sleep before it is needed again (ms). */
-int lugre_checkpoint_tick(lugre_checkpoint *ck, lugre_service *svc, double budget_ms);
+int lugre_checkpoint_tick(lugre_checkpoint *ck, const lugre_checkpoint_scope *sc, double budget_ms);
 /* Encodes and queues every changed session now, and waits until they are on disk. */
-void lugre_checkpoint_flush(lugre_checkpoint *ck, lugre_service *svc);
+void lugre_checkpoint_flush(lugre_checkpoint *ck, const lugre_checkpoint_scope *sc);
 
-/* Decodes one session file and adds the session to svc (the load path; the fuzz target
+/* Decodes one session file and adds the session to sc->reg (the load path; the fuzz target
  * drives it directly). LUGRE_EINVAL with err when the file is corrupt or does not belong to
  * id (0: any id). */
-int lugre_checkpoint_restore(lugre_service *svc, uint32_t id, const uint8_t *buf, size_t len,
+int lugre_checkpoint_restore(const lugre_checkpoint_scope *sc, uint32_t id, const uint8_t *buf, size_t len,
                              char *err, size_t errlen);
 /* The session file of s (malloc'd, caller frees). */
 int lugre_checkpoint_encode(const lugre_session *s, uint8_t **out, size_t *len);

@@ -12,8 +12,12 @@
 #include "log.h"
 
 #define OFF(member)                                                                                \
-    offsetof(lugre_server_config, member), sizeof(((lugre_server_config *)0)->member)
+    offsetof(lugre_daemon_config, server.member), sizeof(((lugre_server_config *)0)->member)
+#define FOFF(member)                                                                               \
+    offsetof(lugre_daemon_config, fault.member), sizeof(((lugre_fault_config *)0)->member)
 #define NONE 0, 0
+/* a row's offset into the daemon config is its offset into the server config too */
+_Static_assert(offsetof(lugre_daemon_config, server) == 0, "server must come first");
 
 static const lugre_option s_options[] = {
     {"rpc", LUGRE_OPT_STR, OFF(rpc_endpoint), "tcp://127.0.0.1:5555", 0, 0, "LUGRED_RPC",
@@ -101,11 +105,11 @@ static const lugre_option s_options[] = {
      "0: the normal scheduler",
      0},
     /* # end of real time */
-    {"fault-drop-replies", LUGRE_OPT_F64, OFF(fault_drop_replies), "0", 0, 1, NULL, "FRACTION",
+    {"fault-drop-replies", LUGRE_OPT_F64, FOFF(drop_replies), "0", 0, 1, NULL, "FRACTION",
      "TEST ONLY: never send this fraction of replies (exercises client retries)", 1},
-    {"fault-delay-ms", LUGRE_OPT_U32, OFF(fault_delay_ms), "0", 0, 60000, NULL, "N",
+    {"fault-delay-ms", LUGRE_OPT_U32, FOFF(delay_ms), "0", 0, 60000, NULL, "N",
      "TEST ONLY: hold every reply this long before sending it", 1},
-    {"fault-seed", LUGRE_OPT_U32, OFF(fault_seed), "1", 0, 4294967295.0, NULL, "N",
+    {"fault-seed", LUGRE_OPT_U32, FOFF(seed), "1", 0, 4294967295.0, NULL, "N",
      "TEST ONLY: seed of the reply-drop draw", 1},
     {"help", LUGRE_OPT_ACTION, NONE, NULL, 0, 0, NULL, NULL, "print this help and exit", 0},
     {"help-params", LUGRE_OPT_ACTION, NONE, NULL, 0, 0, NULL, NULL,
@@ -133,7 +137,7 @@ const lugre_option *lugre_option_find(const char *name)
     return NULL;
 }
 
-int lugre_option_set(lugre_server_config *c, const lugre_option *o, const char *text, char *err,
+int lugre_option_set(lugre_daemon_config *c, const lugre_option *o, const char *text, char *err,
                      size_t errlen)
 {
     char *base = (char *)c + o->offset;
@@ -201,13 +205,20 @@ int lugre_option_set(lugre_server_config *c, const lugre_option *o, const char *
     return LUGRE_EINVAL;
 }
 
-void lugre_server_config_default(lugre_server_config *c)
+static void s_defaults(lugre_daemon_config *c)
 {
     memset(c, 0, sizeof *c);
     char err[160];
     for (size_t i = 0; i < NOPTIONS; i++)
         if (s_options[i].def)
             (void)lugre_option_set(c, &s_options[i], s_options[i].def, err, sizeof err);
+}
+
+void lugre_server_config_default(lugre_server_config *c)
+{
+    lugre_daemon_config d;
+    s_defaults(&d);
+    *c = d.server;
 }
 
 static const char *s_env_lookup(char *const *envp, const char *name)
@@ -226,10 +237,10 @@ static int s_action_of(const char *name)
                                               : LUGRE_CONFIG_VERSION;
 }
 
-int lugre_config_parse(lugre_server_config *c, int argc, char *const *argv, char *const *envp,
+int lugre_config_parse(lugre_daemon_config *c, int argc, char *const *argv, char *const *envp,
                        lugre_config_action *action, char *err, size_t errlen)
 {
-    lugre_server_config_default(c);
+    s_defaults(c);
     *action = LUGRE_CONFIG_RUN;
     for (size_t i = 0; i < NOPTIONS; i++) {
         const char *v = s_options[i].env ? s_env_lookup(envp, s_options[i].env) : NULL;
@@ -282,7 +293,7 @@ int lugre_config_parse(lugre_server_config *c, int argc, char *const *argv, char
         if (rc != LUGRE_OK)
             return rc;
     }
-    return lugre_config_validate(c, err, errlen);
+    return lugre_config_validate(&c->server, err, errlen);
 }
 
 int lugre_config_validate(const lugre_server_config *c, char *err, size_t errlen)
@@ -305,9 +316,12 @@ int lugre_config_validate(const lugre_server_config *c, char *err, size_t errlen
                  c->default_ring_capacity, c->max_ring_capacity);
         return LUGRE_EINVAL;
     }
-    /* the same bounds the table gives, for configs built in code (embedding) */
+    /* the same bounds the table gives, for configs built in code (embedding); the rows of
+     * the test-only faults lie beside the server configuration, not in it */
     for (size_t i = 0; i < NOPTIONS; i++) {
         const lugre_option *o = &s_options[i];
+        if (o->offset + o->size > sizeof *c)
+            continue;
         const char *base = (const char *)c + o->offset;
         double v;
         if (o->type == LUGRE_OPT_U32) {

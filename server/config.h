@@ -6,6 +6,7 @@
 
 #include <stddef.h>
 
+#include "fault.h"
 #include "lugre/server.h"
 
 typedef enum lugre_opt_type {
@@ -20,7 +21,7 @@ typedef enum lugre_opt_type {
 typedef struct lugre_option {
     const char *name; /* the flag without "--" */
     lugre_opt_type type;
-    size_t offset;   /* into lugre_server_config */
+    size_t offset;   /* into lugre_daemon_config */
     size_t size;     /* of the member (STR: buffer size) */
     const char *def; /* default, as text: one parser reads defaults, env and flags */
     double min, max; /* closed bounds of numeric options */
@@ -38,17 +39,24 @@ typedef enum lugre_config_action {
     LUGRE_CONFIG_VERSION = 3
 } lugre_config_action;
 
+/* What lugred's command line sets: the embeddable server's configuration and the test-only
+ * faults, which are not part of the public configuration (fault.h). */
+typedef struct lugre_daemon_config {
+    lugre_server_config server;
+    lugre_fault_config fault;
+} lugre_daemon_config;
+
 const lugre_option *lugre_options(size_t *count);
 const lugre_option *lugre_option_find(const char *name);
 
 /* Sets one option from text, checking type and bounds. */
-int lugre_option_set(lugre_server_config *c, const lugre_option *o, const char *text, char *err,
+int lugre_option_set(lugre_daemon_config *c, const lugre_option *o, const char *text, char *err,
                      size_t errlen);
 
 /* Defaults, then the environment (envp: NULL-terminated "NAME=value" strings, may be NULL),
  * then the flags ("--name value" or "--name=value"), then lugre_config_validate().
  * LUGRE_EINVAL with err naming the option and the rule. */
-int lugre_config_parse(lugre_server_config *c, int argc, char *const *argv, char *const *envp,
+int lugre_config_parse(lugre_daemon_config *c, int argc, char *const *argv, char *const *envp,
                        lugre_config_action *action, char *err, size_t errlen);
 
 /* Relations between options (batch <= max batch, ring <= max ring, endpoints set). */

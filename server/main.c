@@ -47,10 +47,10 @@ static int s_print_help(int params)
 
 int main(int argc, char **argv)
 {
-    lugre_server_config cfg;
+    lugre_daemon_config d;
     lugre_config_action action;
     char err[512];
-    if (lugre_config_parse(&cfg, argc, argv, environ, &action, err, sizeof err) != LUGRE_OK) {
+    if (lugre_config_parse(&d, argc, argv, environ, &action, err, sizeof err) != LUGRE_OK) {
         fprintf(stderr, "lugred: %s\n", err);
         return 2;
     }
@@ -62,13 +62,19 @@ int main(int argc, char **argv)
         return 0;
     }
     /* a state dir it cannot write is a wrong setting, said before anything starts */
-    if (cfg.state_dir[0] && lugre_persist_check_dir(cfg.state_dir, err, sizeof err) != LUGRE_OK) {
+    if (d.server.state_dir[0] &&
+        lugre_persist_check_dir(d.server.state_dir, err, sizeof err) != LUGRE_OK) {
         fprintf(stderr, "lugred: %s\n", err);
         return 2;
     }
     lugre_server *srv = NULL;
-    if (lugre_server_new(&srv, &cfg, NULL, err, sizeof err) != LUGRE_OK) {
+    if (lugre_server_new(&srv, &d.server, NULL, err, sizeof err) != LUGRE_OK) {
         fprintf(stderr, "lugred: %s\n", err);
+        return 1;
+    }
+    if (lugre_server_set_faults(srv, &d.fault) != LUGRE_OK) { /* TEST ONLY options */
+        fprintf(stderr, "lugred: out of memory\n");
+        lugre_server_destroy(&srv);
         return 1;
     }
     struct sigaction sa;

@@ -1,11 +1,13 @@
 /* registry.c: see registry.h. Sessions: open addressing with linear probing on a power-of-two
  * table kept at most half full, deletion by backward shift (no tombstones). Clients: a small
  * chained hash of string keys with a session count each. */
+#include <math.h>
 #include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
+#include "clock.h"
 #include "registry.h"
 
 struct lugre_quota {
@@ -401,5 +403,26 @@ uint32_t lugre_registry_expire(lugre_registry *r, uint64_t now_ms, const lugre_l
         }
         if (n < 256)
             return expired;
+    }
+}
+
+static int64_t s_ns(double ms)
+{
+    return (int64_t)llround(ms * 1e6);
+}
+
+void lugre_registry_set_running(lugre_registry *r, lugre_session *s, lugre_run_kind run,
+                                uint64_t target)
+{
+    s->run = run;
+    s->run_target = target;
+    s->rt_lagging = 0;
+    if (run == LUGRE_RUN_REALTIME) {
+        s->rt_wall0_ms = lugre_mono_ms();
+        s->rt_step0 = lugre_sim_step_index(s->sim);
+        lugre_registry_schedule(r, s, s_ns(lugre_session_rt_deadline_ms(s, s->rt_step0 + 1)));
+    } else {
+        lugre_registry_unschedule(r, s);
+        lugre_registry_set_active(r, s, run != LUGRE_RUN_NONE);
     }
 }

@@ -56,6 +56,10 @@ uint32_t lugre_registry_active_count(const lugre_registry *r);
  * is reserved when a session is added); leaving the active list unschedules too. */
 void lugre_registry_schedule(lugre_registry *r, lugre_session *s, int64_t due_ns);
 void lugre_registry_unschedule(lugre_registry *r, lugre_session *s);
+/* Starts or stops s advancing on its own: a Run to step `target`, real time (scheduled at its
+ * next step's deadline), or LUGRE_RUN_NONE; in the active list or the deadline heap. */
+void lugre_registry_set_running(lugre_registry *r, lugre_session *s, lugre_run_kind run,
+                                uint64_t target);
 /* The session whose deadline comes first (*due_ns when not NULL), NULL when none. */
 lugre_session *lugre_registry_next_due(const lugre_registry *r, int64_t *due_ns);
 uint32_t lugre_registry_scheduled_count(const lugre_registry *r);

@@ -26,6 +26,7 @@
 #include "codec.h"
 #include "config.h"
 #include "dispatch.h"
+#include "fault.h"
 #include "handshake_log.h"
 #include "log.h"
 #include "lugre/server.h"
@@ -37,16 +38,6 @@
 #define MAX_PER_TURN 64   /* requests handled per loop turn before timers run */
 #define MAX_WAIT_MS  100  /* longest sleep in zmq_poll: bounds the reaction to a stop */
 #define LINGER_MS    1000 /* how long close waits for replies still queued */
-
-/* A reply held back by --fault-delay-ms (test only). */
-typedef struct s_delayed {
-    double due_ms;
-    uint8_t id[256];
-    size_t id_len;
-    int delim;
-    uint8_t *data;
-    size_t len;
-} s_delayed;
 
 struct lugre_server {
     lugre_server_config cfg;
@@ -60,9 +51,7 @@ struct lugre_server {
     atomic_int stop;     /* set by lugre_server_stop(), from any thread or a signal */
     atomic_int reload;   /* set by lugre_server_reload_keys() (SIGHUP) */
     int next_wait;       /* what the timers asked for after the last turn */
-    uint64_t rng;        /* reply-drop draw (test only) */
-    s_delayed *delayed;
-    size_t n_delayed, cap_delayed;
+    lugre_fault *fault;  /* test-only fault injection (fault.h); NULL: replies go at once */
     /* the handshakes libzmq refuses, logged (with CURVE; NULL without) */
     lugre_handshake_log *hlog;
     /* the real-time deadlines: a timerfd armed at the earliest one wakes zmq_poll with
@@ -97,66 +86,34 @@ static void s_send_now(lugre_server *s, const void *id, size_t id_len, int delim
         zmq_msg_close(&m); /* peer gone: ROUTER drops it; this frees data */
 }
 
-static uint64_t s_rand(lugre_server *s)
+/* The send of fault.h's callbacks. */
+static void s_send_cb(void *ud, const void *id, size_t id_len, int delim, uint8_t *data,
+                      size_t len)
 {
-    uint64_t x = s->rng; /* xorshift64 */
-    x ^= x << 13;
-    x ^= x >> 7;
-    x ^= x << 17;
-    return s->rng = x;
+    s_send_now(ud, id, id_len, delim, data, len);
 }
 
-/* Sends a reply, or drops or delays it when the test-only faults say so. Takes data. */
+/* Sends a reply, through the test-only faults when they are on. Takes data. */
 static void s_reply(lugre_server *s, const void *id, size_t id_len, int delim, uint8_t *data,
                     size_t len)
 {
-    if (s->cfg.fault_drop_replies > 0 &&
-        (double)(s_rand(s) >> 11) / 9007199254740992.0 < s->cfg.fault_drop_replies) {
-        LOG_DEBUG(&s->log, "fault injection: reply of %zu bytes dropped", len);
-        free(data);
-        return;
-    }
-    if (s->cfg.fault_delay_ms == 0 || id_len > sizeof s->delayed[0].id) {
+    if (s->fault)
+        lugre_fault_reply(s->fault, id, id_len, delim, data, len, s_send_cb, s);
+    else
         s_send_now(s, id, id_len, delim, data, len);
-        return;
-    }
-    if (s->n_delayed == s->cap_delayed) {
-        size_t nc = s->cap_delayed ? s->cap_delayed * 2 : 16;
-        s_delayed *nd = realloc(s->delayed, nc * sizeof *nd);
-        if (!nd) {
-            s_send_now(s, id, id_len, delim, data, len);
-            return;
-        }
-        s->delayed = nd;
-        s->cap_delayed = nc;
-    }
-    s_delayed *d = &s->delayed[s->n_delayed++];
-    d->due_ms = lugre_mono_ms() + s->cfg.fault_delay_ms;
-    memcpy(d->id, id, id_len);
-    d->id_len = id_len;
-    d->delim = delim;
-    d->data = data;
-    d->len = len;
 }
 
-/* Sends the delayed replies that are due (all of them when `all`); returns the ms until
- * the next one is due, or MAX_WAIT_MS. */
-static int s_flush_delayed(lugre_server *s, int all)
+static void s_flush_held(lugre_server *s)
 {
-    double now = lugre_mono_ms(), next = MAX_WAIT_MS;
-    size_t k = 0;
-    for (size_t i = 0; i < s->n_delayed; i++) {
-        s_delayed *d = &s->delayed[i];
-        if (all || d->due_ms <= now) {
-            s_send_now(s, d->id, d->id_len, d->delim, d->data, d->len);
-        } else {
-            if (d->due_ms - now < next)
-                next = d->due_ms - now;
-            s->delayed[k++] = *d;
-        }
-    }
-    s->n_delayed = k;
-    return (int)next + 1;
+    if (s->fault)
+        (void)lugre_fault_flush(s->fault, 1, MAX_WAIT_MS, s_send_cb, s);
+}
+
+int lugre_server_set_faults(lugre_server *s, const lugre_fault_config *c)
+{
+    s_flush_held(s);
+    lugre_fault_destroy(&s->fault);
+    return lugre_fault_new(&s->fault, c, &s->log);
 }
 
 /* ---- the PUB sink ----------------------------------------------------------------------- */
@@ -281,7 +238,6 @@ int lugre_server_new(lugre_server **out, const lugre_server_config *c, void *zmq
     s->log.level = c->log_level;
     atomic_init(&s->stop, 0);
     atomic_init(&s->reload, 0);
-    s->rng = 0x9E3779B97F4A7C15ull ^ c->fault_seed;
     s->ctx = zmq_ctx ? zmq_ctx : zmq_ctx_new();
     s->own_ctx = zmq_ctx == NULL;
     if (!s->ctx) {
@@ -336,9 +292,6 @@ int lugre_server_new(lugre_server **out, const lugre_server_config *c, void *zmq
     snprintf(s->svc->pub_endpoint, sizeof s->svc->pub_endpoint, "%s", s->pub_ep);
     LOG_INFO(&s->log, "lugred %s: requests on %s, stream on %s", LUGRE_SERVER_VERSION, s->rpc_ep,
              s->pub_ep);
-    if (c->fault_drop_replies > 0 || c->fault_delay_ms > 0)
-        LOG_WARN(&s->log, "TEST-ONLY fault injection is on: drop %.3g of replies, delay %u ms",
-                 c->fault_drop_replies, c->fault_delay_ms);
     *out = s;
     return LUGRE_OK;
 }
@@ -349,7 +302,8 @@ void lugre_server_destroy(lugre_server **sp)
         return;
     lugre_server *s = *sp;
     if (s->router)
-        s_flush_delayed(s, 1);
+        s_flush_held(s);
+    lugre_fault_destroy(&s->fault);
     lugre_handshake_log_destroy(&s->hlog); /* stops the monitors, before the sockets close */
     if (s->router)
         zmq_close(s->router);
@@ -361,7 +315,6 @@ void lugre_server_destroy(lugre_server **sp)
         close(s->tfd);
     if (s->own_ctx && s->ctx)
         zmq_ctx_term(s->ctx);
-    free(s->delayed);
     free(s);
     *sp = NULL;
 }
@@ -389,8 +342,8 @@ static void s_arm(lugre_server *s)
 int lugre_server_poll_once(lugre_server *s, int timeout_ms)
 {
     int wait = timeout_ms < s->next_wait ? timeout_ms : s->next_wait;
-    if (s->n_delayed) {
-        int d = s_flush_delayed(s, 0);
+    if (s->fault) {
+        int d = lugre_fault_flush(s->fault, 0, MAX_WAIT_MS, s_send_cb, s);
         if (d < wait)
             wait = d;
     }
@@ -427,8 +380,8 @@ int lugre_server_poll_once(lugre_server *s, int timeout_ms)
     if (rc > 0)
         for (int i = 0; i < MAX_PER_TURN && !atomic_load(&s->stop) && s_handle_one(s); i++)
             ;
-    if (s->n_delayed)
-        s_flush_delayed(s, 0);
+    if (s->fault)
+        (void)lugre_fault_flush(s->fault, 0, MAX_WAIT_MS, s_send_cb, s);
     s->next_wait = lugre_service_tick(s->svc, s->cfg.run_slice_ms, MAX_WAIT_MS);
     return LUGRE_OK;
 }
@@ -443,7 +396,7 @@ int lugre_server_run(lugre_server *s)
         if (rc != LUGRE_OK)
             return rc;
     }
-    s_flush_delayed(s, 1);
+    s_flush_held(s);
     LOG_INFO(&s->log, "stopping: %u sessions, %llu requests served",
              lugre_registry_count(s->svc->reg), (unsigned long long)s->svc->stats.requests);
     return LUGRE_OK;

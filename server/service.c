@@ -9,20 +9,6 @@
 #include "config.h"
 #include "service.h"
 
-double lugre_mono_ms(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec * 1e3 + (double)ts.tv_nsec / 1e6;
-}
-
-uint64_t lugre_wall_ms(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_REALTIME, &ts);
-    return (uint64_t)ts.tv_sec * 1000u + (uint64_t)ts.tv_nsec / 1000000u;
-}
-
 int lugre_service_new(lugre_service **out, const lugre_server_config *cfg, const lugre_log *log,
                       char *err, size_t errlen)
 {
@@ -52,10 +38,11 @@ int lugre_service_new(lugre_service **out, const lugre_server_config *cfg, const
         snprintf(err, errlen, "registry or retry cache: %s", lugre_strerror(rc));
         return rc;
     }
+    svc->scope = (lugre_checkpoint_scope){.cfg = &svc->cfg, .reg = svc->reg, .retry = svc->retry};
     if (svc->ckpt) {
         lugre_persist_load_stats st;
         double t0 = lugre_mono_ms();
-        lugre_checkpoint_load(svc->ckpt, svc, &st);
+        lugre_checkpoint_load(svc->ckpt, &svc->scope, &st);
         LOG_INFO(log,
                  "state: %u sessions restored from %s in %.0f ms (%u corrupt moved aside, %u "
                  "left in place); next session id %u",
@@ -75,7 +62,7 @@ void lugre_service_destroy(lugre_service **sp)
     if (!sp || !*sp)
         return;
     lugre_service *svc = *sp;
-    lugre_checkpoint_close(&svc->ckpt, svc); /* every changed session to disk first */
+    lugre_checkpoint_close(&svc->ckpt, &svc->scope); /* every changed session to disk first */
     lugre_registry_destroy(&svc->reg);
     lugre_retry_cache_destroy(&svc->retry);
     lugre_arena_free(&svc->arena);
@@ -115,18 +102,7 @@ static int64_t s_ns(double ms)
 void lugre_service_set_running(lugre_service *svc, lugre_session *s, lugre_run_kind run,
                                uint64_t target)
 {
-    s->run = run;
-    s->run_target = target;
-    s->rt_lagging = 0;
-    if (run == LUGRE_RUN_REALTIME) {
-        s->rt_wall0_ms = lugre_mono_ms();
-        s->rt_step0 = lugre_sim_step_index(s->sim);
-        lugre_registry_schedule(svc->reg, s,
-                                s_ns(lugre_session_rt_deadline_ms(s, s->rt_step0 + 1)));
-    } else {
-        lugre_registry_unschedule(svc->reg, s);
-        lugre_registry_set_active(svc->reg, s, run != LUGRE_RUN_NONE);
-    }
+    lugre_registry_set_running(svc->reg, s, run, target);
 }
 
 /* A session that stopped stepping on its own: logged and counted, then it is stopped. */
@@ -276,7 +252,7 @@ int lugre_service_tick(lugre_service *svc, double budget_ms, int max_wait_ms)
     }
     if (svc->ckpt) { /* what time is left of the turn, and at least a little */
         double ck_budget = budget_ms - (lugre_mono_ms() - now);
-        int w = lugre_checkpoint_tick(svc->ckpt, svc, ck_budget > 1.0 ? ck_budget : 1.0);
+        int w = lugre_checkpoint_tick(svc->ckpt, &svc->scope, ck_budget > 1.0 ? ck_budget : 1.0);
         if (w < wait)
             wait = w;
     }

@@ -9,6 +9,8 @@
 #include <stdint.h>
 
 #include "arena.h"
+#include "checkpoint.h"
+#include "clock.h"
 #include "log.h"
 #include "lugre/server.h"
 #include "registry.h"
@@ -19,15 +21,13 @@
 #define LUGRE_PROTO_MAJOR    1u
 #define LUGRE_PROTO_MINOR    1u
 
-typedef struct lugre_stats {
+typedef struct lugre_service_stats {
     uint64_t requests, steps, errors;
     uint64_t sessions_created, sessions_expired;
     uint64_t samples_published_gone; /* by sessions destroyed since */
     uint64_t bytes_in, bytes_out;
     uint64_t deadline_misses; /* real-time steps taken after their successor was due */
-} lugre_stats;
-
-typedef struct lugre_checkpoint lugre_checkpoint; /* checkpoint.h */
+} lugre_service_stats;
 
 typedef struct lugre_service {
     lugre_server_config cfg;
@@ -35,12 +35,13 @@ typedef struct lugre_service {
     lugre_registry *reg;    /* owned */
     lugre_sink sink;        /* send() set by the owner of the PUB socket; buf owned */
     char pub_endpoint[256]; /* as bound, for Hello */
-    lugre_stats stats;
+    lugre_service_stats stats;
     double start_mono_ms;
     double last_expire_mono_ms;
     lugre_arena arena; /* reply building, reset after every request */
     lugre_checkpoint *ckpt; /* owned; NULL without --state-dir */
     lugre_retry_cache *retry; /* owned: replies for retries of clients with a client_id */
+    lugre_checkpoint_scope scope; /* cfg, reg and retry, for the checkpoint's calls */
 } lugre_service;
 
 int lugre_service_new(lugre_service **out, const lugre_server_config *cfg, const lugre_log *log,
@@ -69,8 +70,5 @@ int lugre_service_tick(lugre_service *svc, double budget_ms, int max_wait_ms);
 /* When the earliest real-time step is due, CLOCK_MONOTONIC [ns] (lugre_mono_ms() * 1e6);
  * -1 with no real-time session running. The poll loop arms its timerfd at this. */
 int64_t lugre_service_next_deadline_ns(const lugre_service *svc);
-
-double lugre_mono_ms(void);
-uint64_t lugre_wall_ms(void);
 
 #endif

@@ -41,6 +41,7 @@ if(TARGET lugre_client)
     # lugred as a process on loopback and the embedded server; the library and the CLI on them
     lugre_client_exe(test_client_server test_client_server.c proc_util.c)
     target_link_libraries(test_client_server PRIVATE lugre_server)
+    target_include_directories(test_client_server PRIVATE ${PROJECT_SOURCE_DIR}/server)
     add_dependencies(test_client_server lugred lugre)
     add_test(NAME test_client_server
              COMMAND test_client_server $<TARGET_FILE:lugred> $<TARGET_FILE:lugre>)

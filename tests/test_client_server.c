@@ -20,6 +20,7 @@
 #include <zmq.h>
 
 #include "lugre/client.h"
+#include "fault.h" /* server/: the test-only hook */
 #include "lugre/server.h"
 #include "lugre/v1/lugre.pb-c.h"
 #include "proc_util.h"
@@ -77,10 +78,10 @@ static void s_start_embedded(target *t, double drop)
     snprintf(cfg.rpc_endpoint, sizeof cfg.rpc_endpoint, "inproc://it-rpc-%u", counter);
     snprintf(cfg.pub_endpoint, sizeof cfg.pub_endpoint, "inproc://it-pub-%u", counter++);
     cfg.log_level = LUGRE_LOG_ERROR;
-    cfg.fault_drop_replies = drop;
-    cfg.fault_seed = 11;
     char err[256];
     assert_int_equal(lugre_server_new(&t->srv, &cfg, t->ctx, err, sizeof err), LUGRE_OK);
+    lugre_fault_config fault = {.drop_replies = drop, .seed = 11}; /* the test-only hook */
+    assert_int_equal(lugre_server_set_faults(t->srv, &fault), LUGRE_OK);
     snprintf(t->rpc, sizeof t->rpc, "%s", lugre_server_rpc_endpoint(t->srv));
     snprintf(t->pub, sizeof t->pub, "%s", lugre_server_pub_endpoint(t->srv));
     assert_int_equal(pthread_create(&t->thread, NULL, s_serve, t->srv), 0);

@@ -14,13 +14,20 @@
 
 #define ERRLEN 256
 
+/* The parse of lugred's command line; the test-only faults land in s_fault. */
+static lugre_fault_config s_fault;
+
 static int parse(lugre_server_config *c, char **argv, char **envp, lugre_config_action *act,
                  char *err)
 {
     int argc = 0;
     while (argv && argv[argc])
         argc++;
-    return lugre_config_parse(c, argc, argv, envp, act, err, ERRLEN);
+    lugre_daemon_config d;
+    int rc = lugre_config_parse(&d, argc, argv, envp, act, err, ERRLEN);
+    *c = d.server;
+    s_fault = d.fault;
+    return rc;
 }
 
 static void test_defaults(void **state)
@@ -42,8 +49,6 @@ static void test_defaults(void **state)
     assert_int_equal(c.default_idle_timeout_s, 0);
     assert_true(c.run_slice_ms == 5.0);
     assert_int_equal(c.log_level, LUGRE_LOG_INFO);
-    assert_true(c.fault_drop_replies == 0.0);
-    assert_int_equal(c.fault_delay_ms, 0);
     char err[ERRLEN];
     assert_int_equal(lugre_config_validate(&c, err, sizeof err), LUGRE_OK);
     /* parsing nothing gives the defaults */
@@ -53,6 +58,10 @@ static void test_defaults(void **state)
     assert_int_equal(parse(&p, argv, NULL, &act, err), LUGRE_OK);
     assert_int_equal(act, LUGRE_CONFIG_RUN);
     assert_memory_equal(&p, &c, sizeof c);
+    /* the test-only faults are off by default, and not in the public configuration */
+    assert_true(s_fault.drop_replies == 0.0);
+    assert_int_equal(s_fault.delay_ms, 0);
+    assert_false(lugre_fault_active(&s_fault));
 }
 
 static void test_env_then_flags(void **state)
@@ -86,7 +95,7 @@ static void test_env_then_flags(void **state)
     assert_string_equal(c.rpc_endpoint, "ipc:///tmp/x");
     assert_int_equal(c.max_sessions, 700);
     assert_true(c.run_slice_ms == 2.5);
-    assert_true(c.fault_drop_replies == 0.25);
+    assert_true(s_fault.drop_replies == 0.25);
     assert_int_equal(c.log_level, LUGRE_LOG_DEBUG);
 }
 

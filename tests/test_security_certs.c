@@ -482,28 +482,29 @@ static void test_endpoints(void **state)
 static void test_options(void **state)
 {
     (void)state;
+    lugre_daemon_config d; /* what lugred's command line sets */
     lugre_server_config c;
     lugre_config_action act;
     char err[ERRLEN];
     char *a1[] = {"lugred", "--insecure", "--secret-key", "s_secret", "--allow", "dir", NULL};
-    assert_int_equal(lugre_config_parse(&c, 6, a1, NULL, &act, err, sizeof err), LUGRE_OK);
-    assert_int_equal(c.insecure, 1);
-    assert_string_equal(c.secret_key_file, "s_secret");
-    assert_string_equal(c.keys_dir, "dir");
+    assert_int_equal(lugre_config_parse(&d, 6, a1, NULL, &act, err, sizeof err), LUGRE_OK);
+    assert_int_equal(d.server.insecure, 1);
+    assert_string_equal(d.server.secret_key_file, "s_secret");
+    assert_string_equal(d.server.keys_dir, "dir");
     char *a2[] = {"lugred", "--insecure=no", "--keys-dir=k", NULL};
-    assert_int_equal(lugre_config_parse(&c, 3, a2, NULL, &act, err, sizeof err), LUGRE_OK);
-    assert_int_equal(c.insecure, 0);
-    assert_string_equal(c.keys_dir, "k");
-    assert_string_equal(c.secret_key_file, "");
+    assert_int_equal(lugre_config_parse(&d, 3, a2, NULL, &act, err, sizeof err), LUGRE_OK);
+    assert_int_equal(d.server.insecure, 0);
+    assert_string_equal(d.server.keys_dir, "k");
+    assert_string_equal(d.server.secret_key_file, "");
     char *a3[] = {"lugred", "--insecure=maybe", NULL};
-    assert_int_equal(lugre_config_parse(&c, 2, a3, NULL, &act, err, sizeof err), LUGRE_EINVAL);
+    assert_int_equal(lugre_config_parse(&d, 2, a3, NULL, &act, err, sizeof err), LUGRE_EINVAL);
     assert_non_null(strstr(err, "--insecure"));
     char *env[] = {"LUGRED_INSECURE=yes", "LUGRED_SECRET_KEY=/k/s", "LUGRED_KEYS_DIR=/k", NULL};
     char *a4[] = {"lugred", NULL};
-    assert_int_equal(lugre_config_parse(&c, 1, a4, env, &act, err, sizeof err), LUGRE_OK);
-    assert_int_equal(c.insecure, 1);
-    assert_string_equal(c.secret_key_file, "/k/s");
-    assert_string_equal(c.keys_dir, "/k");
+    assert_int_equal(lugre_config_parse(&d, 1, a4, env, &act, err, sizeof err), LUGRE_OK);
+    assert_int_equal(d.server.insecure, 1);
+    assert_string_equal(d.server.secret_key_file, "/k/s");
+    assert_string_equal(d.server.keys_dir, "/k");
     lugre_server_config_default(&c);
     assert_int_equal(c.insecure, 0);
     assert_string_equal(c.secret_key_file, "");

@@ -63,11 +63,6 @@ typedef struct lugre_server_config {
     /* Real time (server/README.md): lugre_server_run() puts its thread under SCHED_FIFO at
      * this priority and locks memory (mlockall), logging what the system refuses; 0: off. */
     uint32_t realtime_priority;
-    /* Test-only fault injection: drop (never send) this fraction of replies, and delay
-     * replies by this many milliseconds. Both 0 in production. */
-    double fault_drop_replies;
-    uint32_t fault_delay_ms;
-    uint32_t fault_seed;
 } lugre_server_config;
 
 /* Every field from the daemon's option table (server/config.c), the same defaults lugred uses. */
