@@ -156,3 +156,14 @@ if(TARGET lugre AND TARGET lugred)
   add_test(NAME test_monitor COMMAND test_monitor)
   set_tests_properties(test_monitor PROPERTIES TIMEOUT 600)
 endif()
+
+# sweep shards
+# The shard contract (client/cli/commands/shard_env.c) row by row, without the process
+# environment; and `lugre sweep` with the engines' variables, --out-dir and sweep-gather as
+# processes.
+if(TARGET lugre)
+  lugre_test(test_shard_env test_shard_env.c)
+  target_sources(test_shard_env PRIVATE ${PROJECT_SOURCE_DIR}/client/cli/commands/shard_env.c)
+  target_include_directories(test_shard_env PRIVATE ${PROJECT_SOURCE_DIR}/client/cli/commands)
+  set_tests_properties(test_shard_env PROPERTIES LABELS unit)
+endif()

@@ -16,6 +16,9 @@ set(LUGRE_CLI_SOURCES
   commands/cmd_trace.c
   commands/cmd_simulate.c
   commands/cmd_sweep.c
+  commands/cmd_sweep_gather.c
+  commands/shard_env.c
+  commands/sweep_files.c
   commands/cmd_linearize.c
   commands/cmd_keygen.c
   commands/cmd_monitor.c

@@ -193,6 +193,7 @@ int cmd_trace(lugre_cli *cli, int argc, char **argv);
 int cmd_watch(lugre_cli *cli, int argc, char **argv);
 int cmd_simulate(lugre_cli *cli, int argc, char **argv);
 int cmd_sweep(lugre_cli *cli, int argc, char **argv);
+int cmd_sweep_gather(lugre_cli *cli, int argc, char **argv);
 int cmd_linearize(lugre_cli *cli, int argc, char **argv);
 int cmd_keygen(lugre_cli *cli, int argc, char **argv);
 int cmd_monitor(lugre_cli *cli, int argc, char **argv);

@@ -20,6 +20,7 @@ typedef struct s_command {
 static const s_command s_commands[] = {
     {"simulate", cmd_simulate, "one run of a preset: trace as CSV, cycle metrics"},
     {"sweep", cmd_sweep, "a parameter study: metrics over a grid of parameter values"},
+    {"sweep-gather", cmd_sweep_gather, "join the shard files of sweep --out-dir, in grid order"},
     {"linearize", cmd_linearize, "Jacobian, eigenvalues and characteristic polynomial"},
     {"params", cmd_params, "the parameter table, presets, laws and methods"},
     {"create", cmd_create, "create a session"},

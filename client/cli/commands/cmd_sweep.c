@@ -1,7 +1,9 @@
 /* cmd_sweep.c: `lugre sweep`: a parameter study over the cartesian product of --vary grids,
  * one lockstep session per point, one metrics row per point (CSV or JSON lines), progress on
- * stderr. Points are numbered in a fixed order (the last --vary varies fastest); --shard i/n
- * runs the points whose index % n == i, so the shards' rows together are the whole sweep. */
+ * stderr. Points are numbered in a fixed order (the last --vary varies fastest); shard i of n
+ * (from --shard or an engine's variables: shard_env.h) runs the points whose index % n == i, so
+ * the shards' rows together are the whole sweep. --out-dir writes the shard's file atomically
+ * (sweep_files.h); --gather joins such files (cmd_sweep_gather.c). */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -9,6 +11,8 @@
 #include <time.h>
 
 #include "cli.h"
+#include "shard_env.h"
+#include "sweep_files.h"
 
 #define S_MAX_VARY   16
 #define S_MAX_POINTS 1000000000ull
@@ -30,6 +34,7 @@ typedef struct s_sweep {
     uint64_t shard, shards;
     int json;
     int quiet;
+    FILE *out; /* stdout, or the shard file being written */
     /* progress */
     uint64_t mine, done, failed;
     double t0, last_print;
@@ -92,17 +97,82 @@ static int s_parse_vary(const char *arg, s_vary *v, char *err, size_t errlen)
     return 0;
 }
 
-static int s_parse_shard(const char *arg, uint64_t *i, uint64_t *n)
+static const char *s_getenv(void *arg, const char *name)
 {
-    char buf[64];
-    snprintf(buf, sizeof buf, "%s", arg);
-    char *slash = strchr(buf, '/');
-    if (!slash)
+    (void)arg;
+    return getenv(name);
+}
+
+/* The identity line of a shard file (sweep_files.h): everything that decides the rows. */
+static void s_identity(FILE *f, const s_sweep *w, const cli_solver_args *sa)
+{
+    fprintf(f, SWEEP_ID_PREFIX "shard=%llu/%llu points=%llu grid=lugre %s --preset ",
+            (unsigned long long)w->shard, (unsigned long long)w->shards,
+            (unsigned long long)w->points, LUGRE_VERSION);
+    for (const char *p = w->preset; *p; p++)
+        fputc(*p == '\n' || *p == '\r' ? ' ' : *p, f);
+    for (size_t i = 0; i < w->set->n; i++) {
+        fputs(" --set ", f);
+        for (const char *p = w->set->v[i]; *p; p++)
+            fputc(*p == '\n' || *p == '\r' ? ' ' : *p, f);
+    }
+    for (size_t k = 0; k < w->n_vary; k++)
+        fprintf(f, " --vary %s=%.17g:%.17g:%llu", w->vary[k].name, w->vary[k].start,
+                w->vary[k].stop, (unsigned long long)w->vary[k].count);
+    fprintf(f, " --until %.17g", w->until);
+    if (sa->dt > 0)
+        fprintf(f, " --dt %.17g", sa->dt);
+    if (sa->method)
+        fprintf(f, " --method %s", sa->method);
+    if (sa->rtol > 0)
+        fprintf(f, " --rtol %.17g", sa->rtol);
+    if (sa->atol > 0)
+        fprintf(f, " --atol %.17g", sa->atol);
+    fputc('\n', f);
+}
+
+/* `lugre sweep --gather D ...` is `lugre sweep-gather D ...`. -1 when argv has no --gather. */
+static int s_gather_alias(lugre_cli *cli, int argc, char **argv)
+{
+    int at = -1;
+    for (int i = 1; i < argc; i++) {
+        if (strcmp(argv[i], "--") == 0)
+            break;
+        if (strcmp(argv[i], "--gather") == 0 || strncmp(argv[i], "--gather=", 9) == 0) {
+            at = i;
+            break;
+        }
+    }
+    if (at < 0)
         return -1;
-    *slash = '\0';
-    if (cli_parse_u64(buf, i) != 0 || cli_parse_u64(slash + 1, n) != 0 || *n == 0 || *i >= *n)
-        return -1;
-    return 0;
+    char **v = calloc((size_t)argc + 2, sizeof *v);
+    if (!v) {
+        fprintf(stderr, "lugre sweep: out of memory\n");
+        return CLI_EXIT_FAIL;
+    }
+    int n = 0;
+    static char name[] = "sweep-gather";
+    v[n++] = name;
+    char *dir = NULL;
+    for (int i = 1; i < argc; i++) {
+        if (i == at) {
+            if (argv[i][8] == '=')
+                dir = argv[i] + 9;
+            else if (i + 1 < argc)
+                dir = argv[++i];
+            continue;
+        }
+        v[n++] = argv[i];
+    }
+    if (!dir) {
+        free(v);
+        fprintf(stderr, "lugre sweep: --gather needs a value (see 'lugre sweep --help')\n");
+        return CLI_EXIT_USAGE;
+    }
+    v[n++] = dir;
+    int rc = cmd_sweep_gather(cli, n, v);
+    free(v);
+    return rc;
 }
 
 static double s_grid(const s_vary *v, uint64_t j)
@@ -142,18 +212,18 @@ static void s_header(const s_sweep *w)
 {
     if (w->json)
         return;
-    printf("index");
+    fprintf(w->out, "index");
     for (size_t k = 0; k < w->n_vary; k++)
-        printf(",%s", w->vary[k].name);
+        fprintf(w->out, ",%s", w->vary[k].name);
     for (int i = 0; i < CLI_N_METRICS; i++)
-        printf(",%s", cli_metric_names()[i]);
-    printf(",error\n");
+        fprintf(w->out, ",%s", cli_metric_names()[i]);
+    fprintf(w->out, ",error\n");
 }
 
 static void s_row(const s_sweep *w, uint64_t index, const double *values, const lugre_metrics *m,
                   const char *error)
 {
-    FILE *f = stdout;
+    FILE *f = w->out;
     if (w->json) {
         fprintf(f, "{\"index\":%llu", (unsigned long long)index);
         for (size_t k = 0; k < w->n_vary; k++) {
@@ -194,7 +264,8 @@ static void s_row(const s_sweep *w, uint64_t index, const double *values, const 
             s_csv_text(f, error);
         fputc('\n', f);
     }
-    fflush(f);
+    if (f == stdout)
+        fflush(f);
 }
 
 static void s_progress(s_sweep *w, int final)
@@ -292,11 +363,14 @@ static int s_run_point(lugre_cli *cli, s_sweep *w, uint64_t index)
 
 int cmd_sweep(lugre_cli *cli, int argc, char **argv)
 {
+    int grc = s_gather_alias(cli, argc, argv);
+    if (grc >= 0)
+        return grc;
     s_sweep w;
     memset(&w, 0, sizeof w);
     cli_list set = {0}, vary = {0};
     cli_solver_args sa = {0};
-    const char *preset = NULL, *shard = NULL;
+    const char *preset = NULL, *shard = NULL, *out_dir = NULL, *gather = NULL;
     int json = 0, csv = 0, quiet = 0;
     double until = 0;
     cli_opt opts[] = {
@@ -311,7 +385,18 @@ int cmd_sweep(lugre_cli *cli, int argc, char **argv)
         {"atol", CLI_DOUBLE, &sa.atol, "A", "absolute tolerance", 0},
         {"json", CLI_FLAG, &json, NULL, "one JSON object per point (JSON lines)", 0},
         {"csv", CLI_FLAG, &csv, NULL, "CSV with a header line (the default)", 0},
-        {"shard", CLI_STR, &shard, "I/N", "run only the points with index % N == I", 0},
+        {"shard", CLI_STR, &shard, "I/N",
+         "run only the points with index % N == I; without it the shard comes from "
+         "LUGRE_SHARD=I/N, JOB_COMPLETION_INDEX + LUGRE_SHARD_COUNT (Kubernetes), "
+         "SLURM_ARRAY_TASK_ID (Slurm: (ID - MIN) / STEP of SLURM_ARRAY_TASK_COUNT, or ID of "
+         "LUGRE_SHARD_COUNT when that is set), AWS_BATCH_JOB_ARRAY_INDEX + "
+         "AWS_BATCH_JOB_ARRAY_SIZE, in this order; with none of them, the whole sweep",
+         0},
+        {"out-dir", CLI_STR, &out_dir, "D",
+         "write the CSV to D/shard-IIII-of-NNNN.csv atomically (a first '# lugre-sweep' line "
+         "names the shard and the grid), so a retried shard rewrites its own file", 0},
+        {"gather", CLI_STR, &gather, "D",
+         "join the shard files of D instead of sweeping: 'lugre sweep-gather D'", 0},
         {"quiet", CLI_FLAG, &quiet, NULL, "no progress on stderr", 0},
         {NULL, 0, NULL, NULL, NULL, 0}};
     cli_spec spec = {
@@ -358,10 +443,27 @@ int cmd_sweep(lugre_cli *cli, int argc, char **argv)
         w.points *= w.vary[k].count;
         w.n_vary = k + 1;
     }
-    w.shards = 1;
-    if (rc < 0 && shard && s_parse_shard(shard, &w.shard, &w.shards) != 0)
-        rc = cli_usage(&spec, "--shard '%s': expected I/N with 0 <= I < N", shard);
+    if (rc < 0 && out_dir && json)
+        rc = cli_usage(&spec, "--out-dir writes CSV: leave out --json");
+    if (rc < 0 && out_dir && !*out_dir)
+        rc = cli_usage(&spec, "--out-dir: empty folder name");
+    shard_choice sc;
+    if (rc < 0 && shard_resolve(shard, s_getenv, NULL, &sc, err, sizeof err) != 0)
+        rc = cli_usage(&spec, "%s", err);
+    sweep_atomic file = {0};
+    char path[4096];
+    if (rc < 0 && out_dir) {
+        char name[96];
+        sweep_file_name(name, sizeof name, sc.index, sc.count);
+        snprintf(path, sizeof path, "%s/%s", out_dir, name);
+        if (sweep_mkdirs(out_dir, err, sizeof err) != 0 ||
+            sweep_atomic_open(&file, path, err, sizeof err) != 0) {
+            fprintf(stderr, "lugre sweep: --out-dir: %s\n", err);
+            rc = CLI_EXIT_FAIL;
+        }
+    }
     if (rc >= 0 || (rc = cli_connect(cli, "sweep")) != CLI_EXIT_OK) {
+        sweep_atomic_abort(&file);
         cli_list_free(&set);
         cli_list_free(&vary);
         return rc;
@@ -371,12 +473,19 @@ int cmd_sweep(lugre_cli *cli, int argc, char **argv)
     w.until = until;
     w.json = json;
     w.quiet = quiet;
+    w.shard = sc.index;
+    w.shards = sc.count;
+    w.out = out_dir ? file.f : stdout;
     w.mine = w.points / w.shards + (w.shard < w.points % w.shards ? 1 : 0);
     w.t0 = w.last_print = s_now();
-    if (!quiet)
-        fprintf(stderr, "lugre sweep: %llu of %llu points (shard %llu/%llu)\n",
+    /* The shard and its source: always when an engine's variable chose it (a log line that
+     * says which part of the study this task ran), else unless --quiet. */
+    if (!quiet || sc.from_env)
+        fprintf(stderr, "lugre sweep: %llu of %llu points (shard %llu/%llu, from %s)\n",
                 (unsigned long long)w.mine, (unsigned long long)w.points,
-                (unsigned long long)w.shard, (unsigned long long)w.shards);
+                (unsigned long long)w.shard, (unsigned long long)w.shards, sc.source);
+    if (out_dir)
+        s_identity(w.out, &w, &sa);
     s_header(&w);
     rc = CLI_EXIT_OK;
     for (uint64_t i = w.shard; i < w.points; i += w.shards) {
@@ -387,6 +496,18 @@ int cmd_sweep(lugre_cli *cli, int argc, char **argv)
         s_progress(&w, 0);
     }
     s_progress(&w, 1);
+    if (out_dir) {
+        /* Only a shard that ran every point gets its final name; rows with a point's own
+         * error are part of the result (the same on every retry). */
+        if (rc == CLI_EXIT_OK && sweep_atomic_commit(&file, err, sizeof err) != 0) {
+            fprintf(stderr, "lugre sweep: --out-dir: %s\n", err);
+            rc = CLI_EXIT_FAIL;
+        } else if (rc == CLI_EXIT_OK && !quiet) {
+            fprintf(stderr, "lugre sweep: wrote %s (%llu rows)\n", path,
+                    (unsigned long long)w.done);
+        }
+        sweep_atomic_abort(&file);
+    }
     cli_list_free(&set);
     cli_list_free(&vary);
     if (rc == CLI_EXIT_OK && w.failed)
