@@ -8,6 +8,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <time.h>
 
 #include "cli.h"
@@ -103,6 +104,12 @@ static int s_scan(s_gather *g, unsigned char **present_out, size_t *temps)
             continue;
         }
         if (sweep_file_parse_name(e->d_name, &i, &n) != 0)
+            continue;
+        /* Only a regular file is a shard (a folder of that name, say, is a missing shard). */
+        char path[4096];
+        struct stat st;
+        snprintf(path, sizeof path, "%s/%s", g->dir, e->d_name);
+        if (stat(path, &st) != 0 || !S_ISREG(st.st_mode))
             continue;
         if (n == 0 || i >= n) {
             rc = s_fail("%s/%s: shard index beyond its count", g->dir, e->d_name);

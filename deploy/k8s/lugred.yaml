@@ -1,7 +1,7 @@
 # lugred on Kubernetes: its state folder on a PersistentVolumeClaim, one Deployment (one
 # replica: sessions live in that one process) and a ClusterIP Service in front of it.
 #
-#   kubectl apply -f docker/k8s/lugred.yaml
+#   kubectl apply -f deploy/k8s/lugred.yaml
 #   kubectl run -it --rm cli --image=REGISTRY/lugred:TAG --restart=Never --command -- \
 #     lugre --server tcp://lugred:5555 stats
 #

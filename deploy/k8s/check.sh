@@ -1,21 +1,33 @@
 #!/usr/bin/env bash
-# docker/check-k8s.sh: checks the Kubernetes manifests (docker/k8s/*.yaml) and the compose file
-# without a cluster (kubectl is not available here), and checks the sharded sweep for real.
+# deploy/k8s/check.sh: checks the Kubernetes manifests (deploy/k8s/*.yaml) and the compose file
+# (docker/compose.yaml) without a cluster (there is no Kubernetes server here), and checks the
+# sharded sweep for real with the manifests' own scripts.
 #
 #   1. every YAML document parses (Debian's /usr/bin/python3 with python3-yaml), has the keys
 #      its kind requires, and its references hold: Service selector -> Deployment pods, named
-#      target ports, volumeMounts -> volumes, claimName -> a PVC defined here, the Indexed
-#      Job's SHARDS == completions == the gather Job's SHARDS; compose's services, volumes,
-#      networks and depends_on;
+#      target ports, volumeMounts -> volumes, claimName -> a PVC defined here; the Indexed
+#      Job's LUGRE_SHARD_COUNT == completions, parallelism <= completions, per-index retries
+#      (backoffLimitPerIndex with restartPolicy Never, maxFailedIndexes <= completions), its
+#      script takes the shard from the contract (no --shard) and writes with --out-dir, the
+#      gather Job runs lugre sweep-gather on that folder; compose's services, volumes, networks
+#      and depends_on;
 #   2. the Indexed Job's own shard script (taken from the manifest, with Kubernetes' $(VAR)
-#      expansion applied) runs locally for JOB_COMPLETION_INDEX = 0, 1, 2 of 3 on a small grid,
-#      the gather Job's own script joins them, and the result must equal the unsharded
-#      `lugre sweep` row for row (and as sorted row sets).
+#      expansion applied) runs locally as pod JOB_COMPLETION_INDEX = 0, 1, 2 with
+#      LUGRE_SHARD_COUNT=3 on a small grid; index 1 runs again (a retried pod) and must write
+#      the same bytes; a killed pod's temporary file is left beside them; the gather Job's own
+#      script joins them, and the result must equal the unsharded `lugre sweep` byte for byte;
+#      with index 1 missing the gather script must fail (after its bounded wait) naming shard 1;
+#      an index beyond the count must fail the pod (exit 2).
 #
-# Run from anywhere: bash docker/check-k8s.sh. LUGRE_CLI: the lugre binary (default
+# Not checked (no cluster): that the API server accepts the objects (field names, versions,
+# feature gates: backoffLimitPerIndex needs Kubernetes 1.29+), that the Job controller sets
+# JOB_COMPLETION_INDEX and retries per index as documented, scheduling, the image, the
+# ReadWriteMany volume's semantics across nodes, and the security contexts' enforcement.
+#
+# Run from anywhere: bash deploy/k8s/check.sh. LUGRE_CLI: the lugre binary (default
 # build/default/bin/lugre, built when missing).
 set -euo pipefail
-cd "$(dirname "$0")/.."
+cd "$(dirname "$0")/../.."
 PY=/usr/bin/python3   # Debian's: the python3 on PATH may be a pyenv one without yaml
 fail() { printf 'check-k8s: FAIL: %s\n' "$*" >&2; exit 1; }
 say() { printf 'check-k8s: %s\n' "$*"; }
@@ -38,7 +50,7 @@ fi
 WORK=$(mktemp -d /tmp/check-k8s.XXXXXX)
 trap 'rm -rf "$WORK"' EXIT
 
-"$PY" - "$CLI" "$WORK" docker/k8s/*.yaml <<'EOF'
+"$PY" - "$CLI" "$WORK" deploy/k8s/*.yaml <<'EOF'
 import os, re, subprocess, sys, yaml
 
 cli, work, files = sys.argv[1], sys.argv[2], sys.argv[3:]
@@ -111,18 +123,37 @@ for where, d in docs:
     elif k == "Job":
         spec, cs, _ = check_pod(where, need(d, "spec.template", where) or {})
         if spec.get("restartPolicy") not in ("Never", "OnFailure"): err(where, "restartPolicy must be Never or OnFailure")
-        if d["spec"].get("completionMode") == "Indexed":
+        js = d["spec"]
+        script = " ".join(cs[0].get("command", []) + cs[0].get("args", [])) if cs else ""
+        if js.get("completionMode") == "Indexed":
             env = {e["name"]: e.get("value") for e in cs[0].get("env", [])}
-            if str(d["spec"].get("completions")) != env.get("SHARDS"):
-                err(where, "SHARDS=%s but completions=%s" % (env.get("SHARDS"), d["spec"].get("completions")))
+            n = js.get("completions")
+            if not isinstance(n, int) or n < 1: err(where, "completions must be a positive integer")
+            elif str(n) != env.get("LUGRE_SHARD_COUNT"):
+                err(where, "LUGRE_SHARD_COUNT=%s but completions=%s" % (env.get("LUGRE_SHARD_COUNT"), n))
+            else:
+                if not isinstance(js.get("parallelism", 1), int) or js.get("parallelism", 1) > n:
+                    err(where, "parallelism must be an integer <= completions")
+                bl, mf = js.get("backoffLimitPerIndex"), js.get("maxFailedIndexes")
+                if not isinstance(bl, int) or bl < 0: err(where, "no per-index retries (backoffLimitPerIndex)")
+                if not isinstance(mf, int) or not 0 <= mf <= n: err(where, "maxFailedIndexes must be 0..completions")
+                if "backoffLimit" in js: err(where, "backoffLimit and backoffLimitPerIndex together")
+                if spec.get("restartPolicy") != "Never": err(where, "backoffLimitPerIndex needs restartPolicy Never")
+            if "--shard" in script: err(where, "the shard script passes --shard: it must take the shard from JOB_COMPLETION_INDEX")
+            if "lugre sweep" not in script or "--out-dir" not in script: err(where, "the shard script must run lugre sweep --out-dir")
+        elif "sweep-gather" not in script and "--gather" not in script:
+            err(where, "the gather Job must run lugre sweep-gather")
 indexed = [d for _, d in by_kind.get("Job", []) if d["spec"].get("completionMode") == "Indexed"]
 others = [(w, d) for w, d in by_kind.get("Job", []) if d["spec"].get("completionMode") != "Indexed"]
 if len(indexed) != 1 or len(others) != 1: err("jobs", "expected one Indexed Job and one gather Job")
 else:
-    sh = {e["name"]: e.get("value") for e in indexed[0]["spec"]["template"]["spec"]["containers"][0].get("env", [])}.get("SHARDS")
+    def envof(d): return {e["name"]: e.get("value") for e in d["spec"]["template"]["spec"]["containers"][0].get("env", [])}
     gw, gd = others[0]
-    gh = {e["name"]: e.get("value") for e in gd["spec"]["template"]["spec"]["containers"][0].get("env", [])}.get("SHARDS")
-    if sh != gh: err(gw, "SHARDS=%s but the Indexed Job has SHARDS=%s" % (gh, sh))
+    if envof(indexed[0]).get("RESULTS_DIR") != envof(gd).get("RESULTS_DIR"):
+        err(gw, "RESULTS_DIR differs from the Indexed Job's")
+    vi = {v["name"]: v.get("persistentVolumeClaim", {}).get("claimName") for v in indexed[0]["spec"]["template"]["spec"].get("volumes", [])}
+    vg = {v["name"]: v.get("persistentVolumeClaim", {}).get("claimName") for v in gd["spec"]["template"]["spec"].get("volumes", [])}
+    if set(vi.values()) != set(vg.values()): err(gw, "the gather mounts other claims than the Indexed Job")
 if errors:
     print("\n".join("check-k8s: FAIL: " + e for e in errors)); sys.exit(1)
 print("check-k8s: [manifests parse] %d documents in %s: %s" % (len(docs), ", ".join(files),
@@ -155,35 +186,61 @@ def container(job): return job["spec"]["template"]["spec"]["containers"][0]
 def k8s_expand(s, env):   # Kubernetes' $(VAR) expansion of command/args; $$ -> $
     return re.sub(r"\$\$|\$\(([A-Za-z_][A-Za-z0-9_]*)\)",
                   lambda m: "$" if m.group(0) == "$$" else env.get(m.group(1), m.group(0)), s)
-def run(job, extra):
+def run(job, extra, want=0):
     c = container(job)
     env = {e["name"]: e.get("value", "") for e in c.get("env", [])}
     env.update(extra)
     argv = [k8s_expand(a, env) for a in c["command"] + c.get("args", [])]
     full = dict(os.environ, **env)
+    for k in ("LUGRE_SHARD", "SLURM_ARRAY_TASK_ID", "AWS_BATCH_JOB_ARRAY_INDEX"):
+        full.pop(k, None)      # only what the pod would have
     full["PATH"] = os.path.dirname(os.path.abspath(cli)) + ":" + full["PATH"]
     r = subprocess.run(argv, env=full, capture_output=True, text=True, timeout=600)
-    if r.returncode != 0:
-        print("check-k8s: FAIL: %s exited %d: %s" % (job["metadata"]["name"], r.returncode, r.stderr + r.stdout)); sys.exit(1)
-    return r.stdout.strip()
+    if r.returncode != want:
+        print("check-k8s: FAIL: %s exited %d, expected %d: %s" % (job["metadata"]["name"], r.returncode, want, r.stderr + r.stdout)); sys.exit(1)
+    return (r.stdout + r.stderr).strip()
+def sha(path):
+    import hashlib
+    return hashlib.sha256(open(path, "rb").read()).hexdigest()
 
 small = "--preset paper-fig4 --vary sigma2=0:1:4 --vary vp=0.1:2:5 --until 10"
 n = 3
 res = os.path.join(work, "results"); os.makedirs(res)
+shards = os.path.join(res, "shards")
+pod = lambda i: {"LUGRE_SHARD_COUNT": str(n), "RESULTS_DIR": res, "SWEEP_ARGS": small, "JOB_COMPLETION_INDEX": str(i)}
 for i in range(n):
-    print("check-k8s:   " + run(sweep, {"SHARDS": str(n), "RESULTS_DIR": res, "SWEEP_ARGS": small, "JOB_COMPLETION_INDEX": str(i)}))
-print("check-k8s:   " + run(gather, {"SHARDS": str(n), "RESULTS_DIR": res, "GATHER_WAIT_S": "5"}))
+    out = run(sweep, pod(i))
+    want = "shard %d/%d, from JOB_COMPLETION_INDEX=%d, LUGRE_SHARD_COUNT=%d" % (i, n, i, n)
+    if want not in out:
+        print("check-k8s: FAIL: pod %d did not say '%s': %s" % (i, want, out)); sys.exit(1)
+    print("check-k8s:   pod JOB_COMPLETION_INDEX=%d: %s" % (i, out))
+names = ["shard-%04d-of-%04d.csv" % (i, n) for i in range(n)]
+before = sha(os.path.join(shards, names[1]))
+run(sweep, pod(1))                                   # the retried pod of index 1
+if sha(os.path.join(shards, names[1])) != before:
+    print("check-k8s: FAIL: a retried index 1 wrote other bytes"); sys.exit(1)
+open(os.path.join(shards, "." + names[2] + ".k1lled"), "w").write("half a shard")   # a killed pod's leftover
+print("check-k8s:   " + run(gather, {"RESULTS_DIR": res, "GATHER_WAIT_S": "5", "GATHER_POLL_S": "1"}))
 whole = subprocess.run([cli, "sweep"] + small.split() + ["--csv", "--quiet"],
                        capture_output=True, text=True, timeout=600, check=True).stdout
 gathered = open(os.path.join(res, "sweep.csv")).read()
 wl, gl = whole.splitlines(), gathered.splitlines()
-shard_rows = [len(open(os.path.join(res, "shard-%d-of-%d.csv" % (i, n))).read().splitlines()) - 1 for i in range(n)]
-if sorted(wl[1:]) != sorted(gl[1:]):
-    print("check-k8s: FAIL: the shards' union differs from the unsharded sweep (%d vs %d rows)" % (len(gl) - 1, len(wl) - 1)); sys.exit(1)
-if gl != wl:
-    print("check-k8s: FAIL: the gathered sweep.csv is not the unsharded output line for line"); sys.exit(1)
+shard_rows = [len(open(os.path.join(shards, f)).read().splitlines()) - 2 for f in names]
+if gathered != whole:
+    print("check-k8s: FAIL: the gathered sweep.csv is not the unsharded output byte for byte (%d vs %d rows)" % (len(gl) - 1, len(wl) - 1)); sys.exit(1)
 if any(r == 0 for r in shard_rows):
     print("check-k8s: FAIL: an empty shard"); sys.exit(1)
+# index 1 never succeeded: the gather waits (bounded), then fails naming it
+res2 = os.path.join(work, "results-missing"); os.makedirs(res2)
+for i in (0, 2):
+    run(sweep, dict(pod(i), RESULTS_DIR=res2))
+msg = run(gather, {"RESULTS_DIR": res2, "GATHER_WAIT_S": "2", "GATHER_POLL_S": "1"}, want=1)
+if "1 of 3 shards missing: 1 (shard-0001-of-0003.csv)" not in msg or os.path.exists(os.path.join(res2, "sweep.csv")):
+    print("check-k8s: FAIL: the gather with index 1 missing said: " + msg); sys.exit(1)
+# an index the Job could not have made (completions changed but not LUGRE_SHARD_COUNT)
+bad = run(sweep, dict(pod(3), RESULTS_DIR=res2), want=2)
+if "JOB_COMPLETION_INDEX=3 is out of range for LUGRE_SHARD_COUNT=3" not in bad:
+    print("check-k8s: FAIL: an out-of-range index said: " + bad); sys.exit(1)
 # The Deployment's init container, which lays out lugred's keys folder from the Secrets: run
 # its script with the mount paths moved under a temporary folder, on keys made by lugre keygen.
 dep = by_kind["Deployment"][0][1]
@@ -229,7 +286,10 @@ if inits and has_keygen:
             d.terminate(); d.wait(timeout=10)
 print("check-k8s: [keys init container] " + keys_note)
 skipped = 1 if keys_note.startswith("SKIPPED") else 0
-print("check-k8s: [sharded sweep == unsharded] %d points (%s), shards 0/3, 1/3, 2/3 gave %s rows; sorted union == unsharded, gathered sweep.csv == unsharded line for line"
+print("check-k8s: [sharded sweep == unsharded] %d points (%s), pods JOB_COMPLETION_INDEX 0, 1, 2 with LUGRE_SHARD_COUNT=3 gave %s rows; the gather Job's script wrote sweep.csv == unsharded byte for byte (a killed pod's temporary file ignored)"
       % (len(wl) - 1, small, "+".join(map(str, shard_rows))))
-print("check-k8s: %d passed, 0 failed, %d skipped" % (4 - skipped, skipped))
+print("check-k8s: [retried index == same bytes] index 1 run again: sha256 %s before and after" % before[:16])
+print("check-k8s: [missing index named] without index 1 the gather's script failed after its wait: %s" % msg.splitlines()[-1])
+print("check-k8s: [index out of range refused] JOB_COMPLETION_INDEX=3 of 3: exit 2: %s" % bad.splitlines()[-1])
+print("check-k8s: %d passed, 0 failed, %d skipped" % (7 - skipped, skipped))
 EOF
