@@ -71,6 +71,19 @@ stop() {
   rm -f "$file"
 }
 stop_all() {
+  # Jobs still queued or running (a run killed half-way): cancel them while slurmctld is up,
+  # so that no task of ours outlives its cluster.
+  local jobs i
+  if [ -f "$RUN/slurm.conf" ] && [ -f "$RUN/run/slurmctld.pid" ]; then
+    jobs=$(SLURM_CONF=$RUN/slurm.conf timeout 10 squeue -h -o %i 2> /dev/null || true)
+    if [ -n "$jobs" ]; then
+      SLURM_CONF=$RUN/slurm.conf timeout 10 scancel $jobs 2> /dev/null || true
+      for i in $(seq 1 50); do
+        [ -z "$(SLURM_CONF=$RUN/slurm.conf timeout 10 squeue -h -o %i 2> /dev/null)" ] && break
+        sleep 0.2
+      done
+    fi
+  fi
   stop slurmd "$RUN/run/slurmd.pid"
   stop slurmctld "$RUN/run/slurmctld.pid"
   stop munged "$RUN/munge/munged.pid"
