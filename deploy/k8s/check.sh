@@ -215,6 +215,9 @@ for i in range(n):
         print("check-k8s: FAIL: pod %d did not say '%s': %s" % (i, want, out)); sys.exit(1)
     print("check-k8s:   pod JOB_COMPLETION_INDEX=%d: %s" % (i, out))
 names = ["shard-%04d-of-%04d.csv" % (i, n) for i in range(n)]
+found = sorted(os.path.join(d, f) for d, _, fs in os.walk(res) for f in fs if f.startswith("shard-"))
+if found != [os.path.join(shards, f) for f in names]:
+    print("check-k8s: FAIL: the pods wrote %s, expected %s in %s" % (found, names, shards)); sys.exit(1)
 before = sha(os.path.join(shards, names[1]))
 run(sweep, pod(1))                                   # the retried pod of index 1
 if sha(os.path.join(shards, names[1])) != before:

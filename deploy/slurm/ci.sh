@@ -251,6 +251,7 @@ same_rows "$RUN/out/retry.csv" || fail "after the resubmission the gathered CSV 
 [ "$(cd "$RUN/out/retry" && sha256sum shard-000[013]-of-0004.csv)" = "$sums_before" ] || fail "the resubmission touched other shards' files"
 cmp -s "$RUN/out/retry/shard-0002-of-0004.csv" "$RUN/out/four/shard-0002-of-0004.csv" || fail "resubmitted shard 2 differs from the first run's shard 2"
 src=$(grep -ho 'shard 2/4, from [^)]*' "$RUN/out"/lugre-sweep-"$a2r"_2.out 2> /dev/null || true)
+src="$src; the task saw $(grep -ho 'array min [^)]*' "$RUN/out"/lugre-sweep-"$a2r"_2.out 2> /dev/null || true)"
 say "[index 2 resubmitted] sbatch --array=2 with LUGRE_SHARD_COUNT=4: job $a2r tasks $st ($src); gather $g2r COMPLETED in $t2r s; gathered == unsharded byte for byte; shards 0, 1, 3 untouched; shard 2 == the first run's"
 
 # 3. 1 shard against 4, in adjacent pairs (the machine's load changes; a pair shares it)

@@ -17,5 +17,5 @@
 #SBATCH --output=lugre-sweep-%A_%a.out
 set -euo pipefail
 [ -n "${SLURM_ARRAY_TASK_ID:-}" ] || { echo "sweep.sbatch: submit it as an array: sbatch --array=0-N-1" >&2; exit 2; }
-echo "sweep.sbatch: job ${SLURM_ARRAY_JOB_ID:-?} task ${SLURM_ARRAY_TASK_ID} on $(hostname)" >&2
+echo "sweep.sbatch: job ${SLURM_ARRAY_JOB_ID:-?} task ${SLURM_ARRAY_TASK_ID} (array min ${SLURM_ARRAY_TASK_MIN:-?} step ${SLURM_ARRAY_TASK_STEP:-?} count ${SLURM_ARRAY_TASK_COUNT:-?}, LUGRE_SHARD_COUNT=${LUGRE_SHARD_COUNT:-unset}) on $(hostname)" >&2
 exec "${LUGRE:-lugre}" sweep --quiet "$@"
