@@ -86,8 +86,8 @@ static void test_flag(void **state)
              "LUGRE_SHARD_COUNT", "9"));
     /* even a bad variable does not matter then */
     s_ok("0/2", 0, 2, 0, "--shard", ENV("LUGRE_SHARD_COUNT", "x", "JOB_COMPLETION_INDEX", "y"));
-    static const char *const bad[] = {"4/4", "1/0", "x/2", "1", "-1/4", "1/4/", "1/+4", " 1/4",
-                                      "1/1000001", "", "/4", "1/"};
+    static const char *const bad[] = {"4/4",  "1/0",  "x/2",       "1", "-1/4", "1/4/",
+                                      "1/+4", " 1/4", "1/1000001", "",  "/4",   "1/"};
     for (size_t k = 0; k < sizeof bad / sizeof bad[0]; k++)
         s_bad(bad[k], NULL, "--shard", NULL);
     s_ok("999999/1000000", 999999, 1000000, 0, "--shard", NULL);
@@ -131,41 +131,43 @@ static void test_slurm_normalised(void **state)
 {
     (void)state;
     s_ok(NULL, 2, 4, 1, "SLURM_ARRAY_TASK_COUNT=4",
-         ENV("SLURM_ARRAY_TASK_ID", "2", "SLURM_ARRAY_TASK_MIN", "0", "SLURM_ARRAY_TASK_STEP",
-             "1", "SLURM_ARRAY_TASK_COUNT", "4"));
+         ENV("SLURM_ARRAY_TASK_ID", "2", "SLURM_ARRAY_TASK_MIN", "0", "SLURM_ARRAY_TASK_STEP", "1",
+             "SLURM_ARRAY_TASK_COUNT", "4"));
     /* --array=1-4 */
     s_ok(NULL, 0, 4, 1, "SLURM_ARRAY_TASK_ID=1",
-         ENV("SLURM_ARRAY_TASK_ID", "1", "SLURM_ARRAY_TASK_MIN", "1", "SLURM_ARRAY_TASK_STEP",
-             "1", "SLURM_ARRAY_TASK_COUNT", "4"));
+         ENV("SLURM_ARRAY_TASK_ID", "1", "SLURM_ARRAY_TASK_MIN", "1", "SLURM_ARRAY_TASK_STEP", "1",
+             "SLURM_ARRAY_TASK_COUNT", "4"));
     /* --array=1-7:2 -> 1, 3, 5, 7 */
     s_ok(NULL, 3, 4, 1, "SLURM_ARRAY_TASK_STEP=2",
-         ENV("SLURM_ARRAY_TASK_ID", "7", "SLURM_ARRAY_TASK_MIN", "1", "SLURM_ARRAY_TASK_STEP",
-             "2", "SLURM_ARRAY_TASK_COUNT", "4", "AWS_BATCH_JOB_ARRAY_INDEX", "0"));
+         ENV("SLURM_ARRAY_TASK_ID", "7", "SLURM_ARRAY_TASK_MIN", "1", "SLURM_ARRAY_TASK_STEP", "2",
+             "SLURM_ARRAY_TASK_COUNT", "4", "AWS_BATCH_JOB_ARRAY_INDEX", "0"));
     /* MIN and STEP missing: 0 and 1 */
     s_ok(NULL, 1, 3, 1, "SLURM_ARRAY_TASK_ID=1",
          ENV("SLURM_ARRAY_TASK_ID", "1", "SLURM_ARRAY_TASK_COUNT", "3"));
     s_bad(NULL,
-          ENV("SLURM_ARRAY_TASK_ID", "4", "SLURM_ARRAY_TASK_MIN", "1", "SLURM_ARRAY_TASK_STEP",
-              "2", "SLURM_ARRAY_TASK_COUNT", "4"),
+          ENV("SLURM_ARRAY_TASK_ID", "4", "SLURM_ARRAY_TASK_MIN", "1", "SLURM_ARRAY_TASK_STEP", "2",
+              "SLURM_ARRAY_TASK_COUNT", "4"),
           "SLURM_ARRAY_TASK_ID=4", "SLURM_ARRAY_TASK_MIN=1", "SLURM_ARRAY_TASK_STEP=2", NULL);
+    s_bad(
+        NULL,
+        ENV("SLURM_ARRAY_TASK_ID", "0", "SLURM_ARRAY_TASK_MIN", "1", "SLURM_ARRAY_TASK_COUNT", "4"),
+        "SLURM_ARRAY_TASK_ID=0", "SLURM_ARRAY_TASK_MIN=1", NULL);
     s_bad(NULL,
-          ENV("SLURM_ARRAY_TASK_ID", "0", "SLURM_ARRAY_TASK_MIN", "1", "SLURM_ARRAY_TASK_COUNT",
-              "4"),
-          "SLURM_ARRAY_TASK_ID=0", "SLURM_ARRAY_TASK_MIN=1", NULL);
-    s_bad(NULL,
-          ENV("SLURM_ARRAY_TASK_ID", "9", "SLURM_ARRAY_TASK_MIN", "1", "SLURM_ARRAY_TASK_STEP",
-              "2", "SLURM_ARRAY_TASK_COUNT", "4"),
+          ENV("SLURM_ARRAY_TASK_ID", "9", "SLURM_ARRAY_TASK_MIN", "1", "SLURM_ARRAY_TASK_STEP", "2",
+              "SLURM_ARRAY_TASK_COUNT", "4"),
           "SLURM_ARRAY_TASK_ID=9", "out of range", "SLURM_ARRAY_TASK_COUNT=4", NULL);
-    s_bad(NULL, ENV("SLURM_ARRAY_TASK_ID", "2", "SLURM_ARRAY_TASK_STEP", "0",
-                    "SLURM_ARRAY_TASK_COUNT", "4"),
+    s_bad(NULL,
+          ENV("SLURM_ARRAY_TASK_ID", "2", "SLURM_ARRAY_TASK_STEP", "0", "SLURM_ARRAY_TASK_COUNT",
+              "4"),
           "SLURM_ARRAY_TASK_STEP=0", NULL);
-    s_bad(NULL, ENV("SLURM_ARRAY_TASK_ID", "2"), "SLURM_ARRAY_TASK_ID=2",
-          "SLURM_ARRAY_TASK_COUNT", "LUGRE_SHARD_COUNT", NULL);
+    s_bad(NULL, ENV("SLURM_ARRAY_TASK_ID", "2"), "SLURM_ARRAY_TASK_ID=2", "SLURM_ARRAY_TASK_COUNT",
+          "LUGRE_SHARD_COUNT", NULL);
     s_bad(NULL, ENV("SLURM_ARRAY_TASK_ID", "2", "SLURM_ARRAY_TASK_COUNT", "0"),
           "SLURM_ARRAY_TASK_COUNT=0", NULL);
-    s_bad(NULL, ENV("SLURM_ARRAY_TASK_ID", "2", "SLURM_ARRAY_TASK_MIN", "x",
-                    "SLURM_ARRAY_TASK_COUNT", "4"),
-          "SLURM_ARRAY_TASK_MIN", NULL);
+    s_bad(
+        NULL,
+        ENV("SLURM_ARRAY_TASK_ID", "2", "SLURM_ARRAY_TASK_MIN", "x", "SLURM_ARRAY_TASK_COUNT", "4"),
+        "SLURM_ARRAY_TASK_MIN", NULL);
 }
 
 /* row: SLURM_ARRAY_TASK_ID with LUGRE_SHARD_COUNT: the id is the shard index (resubmissions) */
@@ -174,8 +176,8 @@ static void test_slurm_with_count(void **state)
     (void)state;
     /* the whole array --array=0-3, LUGRE_SHARD_COUNT=4 as well */
     s_ok(NULL, 3, 4, 1, "SLURM_ARRAY_TASK_ID=3, LUGRE_SHARD_COUNT=4",
-         ENV("SLURM_ARRAY_TASK_ID", "3", "SLURM_ARRAY_TASK_MIN", "0", "SLURM_ARRAY_TASK_STEP",
-             "1", "SLURM_ARRAY_TASK_COUNT", "4", "LUGRE_SHARD_COUNT", "4"));
+         ENV("SLURM_ARRAY_TASK_ID", "3", "SLURM_ARRAY_TASK_MIN", "0", "SLURM_ARRAY_TASK_STEP", "1",
+             "SLURM_ARRAY_TASK_COUNT", "4", "LUGRE_SHARD_COUNT", "4"));
     /* only index 2 resubmitted (--array=2): MIN 2, COUNT 1 */
     s_ok(NULL, 2, 4, 1, "LUGRE_SHARD_COUNT=4",
          ENV("SLURM_ARRAY_TASK_ID", "2", "SLURM_ARRAY_TASK_MIN", "2", "SLURM_ARRAY_TASK_MAX", "2",
@@ -183,14 +185,15 @@ static void test_slurm_with_count(void **state)
              "4"));
     /* indexes 1 and 3 resubmitted (--array=1,3) */
     s_ok(NULL, 3, 4, 1, "LUGRE_SHARD_COUNT=4",
-         ENV("SLURM_ARRAY_TASK_ID", "3", "SLURM_ARRAY_TASK_MIN", "1", "SLURM_ARRAY_TASK_COUNT",
-             "2", "LUGRE_SHARD_COUNT", "4"));
+         ENV("SLURM_ARRAY_TASK_ID", "3", "SLURM_ARRAY_TASK_MIN", "1", "SLURM_ARRAY_TASK_COUNT", "2",
+             "LUGRE_SHARD_COUNT", "4"));
     /* a whole array numbered 1-4 cannot be taken as shard indexes */
     s_bad(NULL,
-          ENV("SLURM_ARRAY_TASK_ID", "2", "SLURM_ARRAY_TASK_MIN", "1", "SLURM_ARRAY_TASK_STEP",
-              "1", "SLURM_ARRAY_TASK_COUNT", "4", "LUGRE_SHARD_COUNT", "4"),
+          ENV("SLURM_ARRAY_TASK_ID", "2", "SLURM_ARRAY_TASK_MIN", "1", "SLURM_ARRAY_TASK_STEP", "1",
+              "SLURM_ARRAY_TASK_COUNT", "4", "LUGRE_SHARD_COUNT", "4"),
           "SLURM_ARRAY_TASK_MIN=1", "LUGRE_SHARD_COUNT=4", "conflict", NULL);
-    s_bad(NULL, ENV("SLURM_ARRAY_TASK_ID", "4", "SLURM_ARRAY_TASK_COUNT", "1", "LUGRE_SHARD_COUNT", "4"),
+    s_bad(NULL,
+          ENV("SLURM_ARRAY_TASK_ID", "4", "SLURM_ARRAY_TASK_COUNT", "1", "LUGRE_SHARD_COUNT", "4"),
           "SLURM_ARRAY_TASK_ID=4", "out of range", "LUGRE_SHARD_COUNT=4", NULL);
 }
 
@@ -203,8 +206,8 @@ static void test_aws_batch(void **state)
     s_ok(NULL, 1, 3, 1, "AWS_BATCH_JOB_ARRAY_INDEX=1, LUGRE_SHARD_COUNT=3",
          ENV("AWS_BATCH_JOB_ARRAY_INDEX", "1", "LUGRE_SHARD_COUNT", "3"));
     s_ok(NULL, 4, 5, 1, "AWS_BATCH_JOB_ARRAY_SIZE=5",
-         ENV("AWS_BATCH_JOB_ARRAY_INDEX", "4", "AWS_BATCH_JOB_ARRAY_SIZE", "5",
-             "LUGRE_SHARD_COUNT", "5"));
+         ENV("AWS_BATCH_JOB_ARRAY_INDEX", "4", "AWS_BATCH_JOB_ARRAY_SIZE", "5", "LUGRE_SHARD_COUNT",
+             "5"));
     s_bad(NULL, ENV("AWS_BATCH_JOB_ARRAY_INDEX", "5", "AWS_BATCH_JOB_ARRAY_SIZE", "5"),
           "AWS_BATCH_JOB_ARRAY_INDEX=5", "out of range", "AWS_BATCH_JOB_ARRAY_SIZE=5", NULL);
     s_bad(NULL, ENV("AWS_BATCH_JOB_ARRAY_INDEX", "1"), "AWS_BATCH_JOB_ARRAY_INDEX=1",
@@ -222,10 +225,10 @@ static void test_count_errors(void **state)
 {
     (void)state;
     s_bad(NULL, ENV("LUGRE_SHARD_COUNT", "4"), "LUGRE_SHARD_COUNT=4", "no shard index", NULL);
-    s_bad(NULL, ENV("LUGRE_SHARD_COUNT", "0", "JOB_COMPLETION_INDEX", "0"),
-          "LUGRE_SHARD_COUNT=0", "out of range", NULL);
-    s_bad(NULL, ENV("LUGRE_SHARD_COUNT", "four", "JOB_COMPLETION_INDEX", "0"),
-          "LUGRE_SHARD_COUNT", NULL);
+    s_bad(NULL, ENV("LUGRE_SHARD_COUNT", "0", "JOB_COMPLETION_INDEX", "0"), "LUGRE_SHARD_COUNT=0",
+          "out of range", NULL);
+    s_bad(NULL, ENV("LUGRE_SHARD_COUNT", "four", "JOB_COMPLETION_INDEX", "0"), "LUGRE_SHARD_COUNT",
+          NULL);
     s_bad(NULL, ENV("LUGRE_SHARD_COUNT", "-4", "SLURM_ARRAY_TASK_ID", "0"), "LUGRE_SHARD_COUNT",
           NULL);
 }

@@ -29,10 +29,14 @@ static char s_dir[256]; /* this test's scratch folder */
         assert_int_equal(proc_run(argv_, (r), 120), 0);                                            \
     } while (0)
 
-static const char *const s_vars[] = {"LUGRE_SHARD",          "LUGRE_SHARD_COUNT",
-                                     "JOB_COMPLETION_INDEX", "SLURM_ARRAY_TASK_ID",
-                                     "SLURM_ARRAY_TASK_MIN", "SLURM_ARRAY_TASK_STEP",
-                                     "SLURM_ARRAY_TASK_COUNT", "AWS_BATCH_JOB_ARRAY_INDEX",
+static const char *const s_vars[] = {"LUGRE_SHARD",
+                                     "LUGRE_SHARD_COUNT",
+                                     "JOB_COMPLETION_INDEX",
+                                     "SLURM_ARRAY_TASK_ID",
+                                     "SLURM_ARRAY_TASK_MIN",
+                                     "SLURM_ARRAY_TASK_STEP",
+                                     "SLURM_ARRAY_TASK_COUNT",
+                                     "AWS_BATCH_JOB_ARRAY_INDEX",
                                      "AWS_BATCH_JOB_ARRAY_SIZE"};
 
 static void s_clear_env(void)
@@ -170,10 +174,13 @@ static void test_conflicts_are_usage_errors(void **state)
         const char *v[6];
         const char *say[3];
     } rows[] = {
-        {{"LUGRE_SHARD", "1/3", "LUGRE_SHARD_COUNT", "4", NULL}, {"LUGRE_SHARD=1/3", "LUGRE_SHARD_COUNT=4"}},
-        {{"JOB_COMPLETION_INDEX", "3", "LUGRE_SHARD_COUNT", "3", NULL}, {"JOB_COMPLETION_INDEX=3", "out of range"}},
+        {{"LUGRE_SHARD", "1/3", "LUGRE_SHARD_COUNT", "4", NULL},
+         {"LUGRE_SHARD=1/3", "LUGRE_SHARD_COUNT=4"}},
+        {{"JOB_COMPLETION_INDEX", "3", "LUGRE_SHARD_COUNT", "3", NULL},
+         {"JOB_COMPLETION_INDEX=3", "out of range"}},
         {{"JOB_COMPLETION_INDEX", "0", NULL}, {"JOB_COMPLETION_INDEX=0", "LUGRE_SHARD_COUNT"}},
-        {{"SLURM_ARRAY_TASK_ID", "5", "SLURM_ARRAY_TASK_COUNT", "3", NULL}, {"SLURM_ARRAY_TASK_ID=5", "SLURM_ARRAY_TASK_COUNT=3"}},
+        {{"SLURM_ARRAY_TASK_ID", "5", "SLURM_ARRAY_TASK_COUNT", "3", NULL},
+         {"SLURM_ARRAY_TASK_ID=5", "SLURM_ARRAY_TASK_COUNT=3"}},
         {{"LUGRE_SHARD_COUNT", "3", NULL}, {"LUGRE_SHARD_COUNT=3", "no shard index"}},
     };
     for (size_t k = 0; k < sizeof rows / sizeof rows[0]; k++) {

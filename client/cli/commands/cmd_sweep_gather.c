@@ -27,7 +27,7 @@ typedef struct s_gather {
     uint64_t count;  /* shards */
     uint64_t points; /* from the identity lines */
     s_shard *shard;
-    const char *grid;   /* shard 0's grid text (into its buffer), up to the newline */
+    const char *grid; /* shard 0's grid text (into its buffer), up to the newline */
     size_t grid_len;
     const char *header; /* shard 0's header line, with its newline */
     size_t header_len;
@@ -208,8 +208,8 @@ static int s_load(s_gather *g, uint64_t i)
             return s_fail("%s: %llu points, but shard 0 has %llu: another sweep", path, fp,
                           (unsigned long long)g->points);
         if (grid_len != g->grid_len || memcmp(grid, g->grid, grid_len) != 0)
-            return s_fail("%s: another grid than shard 0's: '%.*s' vs '%.*s'", path,
-                          (int)grid_len, grid, (int)g->grid_len, g->grid);
+            return s_fail("%s: another grid than shard 0's: '%.*s' vs '%.*s'", path, (int)grid_len,
+                          grid, (int)g->grid_len, g->grid);
         if (header_len != g->header_len || memcmp(header, g->header, header_len) != 0)
             return s_fail("%s: another CSV header than shard 0's", path);
     }
@@ -256,8 +256,7 @@ int cmd_sweep_gather(lugre_cli *cli, int argc, char **argv)
     const char *out = NULL;
     int quiet = 0;
     cli_opt opts[] = {
-        {"out", CLI_STR, &out, "FILE", "write the joined CSV to FILE (atomically), not stdout",
-         0},
+        {"out", CLI_STR, &out, "FILE", "write the joined CSV to FILE (atomically), not stdout", 0},
         {"quiet", CLI_FLAG, &quiet, NULL, "no progress on stderr", 0},
         {NULL, 0, NULL, NULL, NULL, 0}};
     cli_spec spec = {

@@ -57,8 +57,8 @@ int shard_parse_spec(const char *s, uint64_t *index, uint64_t *count)
 
 /* Reads variable `name` as a number into *v (*set says whether it was there). -1 with err
  * when it is set but not a number. */
-static int s_num(shard_getenv_fn get, void *arg, const char *name, uint64_t *v, int *set,
-                 char *err, size_t errlen)
+static int s_num(shard_getenv_fn get, void *arg, const char *name, uint64_t *v, int *set, char *err,
+                 size_t errlen)
 {
     const char *s = s_var(get, arg, name);
     *set = s != NULL;
@@ -202,8 +202,8 @@ int shard_resolve(const char *flag, shard_getenv_fn get, void *arg, shard_choice
                          "SLURM_ARRAY_TASK_MIN=%llu, SLURM_ARRAY_TASK_STEP=%llu conflict with "
                          "LUGRE_SHARD_COUNT=%llu, which takes SLURM_ARRAY_TASK_ID as the shard "
                          "index: number the array 0-%llu",
-                         (unsigned long long)min, (unsigned long long)step,
-                         (unsigned long long)lsc, (unsigned long long)(lsc - 1));
+                         (unsigned long long)min, (unsigned long long)step, (unsigned long long)lsc,
+                         (unsigned long long)(lsc - 1));
                 return -1;
             }
             if (s_range(what, id, "LUGRE_SHARD_COUNT", lsc, err, errlen) != 0)
@@ -249,8 +249,9 @@ int shard_resolve(const char *flag, shard_getenv_fn get, void *arg, shard_choice
         if (s_count(get, arg, "AWS_BATCH_JOB_ARRAY_SIZE", &size, &size_set, err, errlen) != 0)
             return -1;
         if (size_set && lsc_set && size != lsc) {
-            snprintf(err, errlen, "AWS_BATCH_JOB_ARRAY_SIZE=%llu conflicts with "
-                                  "LUGRE_SHARD_COUNT=%llu",
+            snprintf(err, errlen,
+                     "AWS_BATCH_JOB_ARRAY_SIZE=%llu conflicts with "
+                     "LUGRE_SHARD_COUNT=%llu",
                      (unsigned long long)size, (unsigned long long)lsc);
             return -1;
         }

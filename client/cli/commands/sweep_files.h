@@ -29,9 +29,9 @@ int sweep_file_parse_name(const char *name, uint64_t *index, uint64_t *count);
 
 /* A file being written atomically. */
 typedef struct sweep_atomic {
-    FILE *f;            /* write here */
-    char tmp[4096];     /* the temporary file */
-    char path[4096];    /* the final name */
+    FILE *f;         /* write here */
+    char tmp[4096];  /* the temporary file */
+    char path[4096]; /* the final name */
 } sweep_atomic;
 
 /* Creates folder `dir` (and its parents) when missing. 0 ok, -1 with err. */
