@@ -124,7 +124,7 @@ for i in $(seq 1 50); do [ -S "$MSOCK" ] && break; sleep 0.1; done
 munge -s ok --socket="$MSOCK" | unmunge --socket="$MSOCK" > /dev/null || fail "munge/unmunge round trip failed"
 
 # ---- slurm.conf -------------------------------------------------------------------------------
-layout=$(slurmd -C | head -n 1 | sed -E 's/^NodeName=[^ ]+ //')
+layout=$(slurmd -C | sed -nE '1s/^NodeName=[^ ]+ //p')
 export SLURM_CONF=$RUN/slurm.conf
 cat > "$SLURM_CONF" <<CONF
 ClusterName=lugreci
@@ -163,12 +163,14 @@ CONF
 # ---- slurmctld, slurmd ------------------------------------------------------------------------
 t_up=$(date +%s.%N)
 slurmctld -f "$SLURM_CONF" || fail "slurmctld did not start"
-for i in $(seq 1 100); do scontrol ping 2> /dev/null | grep -q UP && break; sleep 0.1; done
-scontrol ping | grep -q UP || fail "slurmctld does not answer scontrol ping"
+# (no "| grep -q" or "| head" under pipefail: a reader quitting early can fail the writer
+# with SIGPIPE, and so the pipeline)
+for i in $(seq 1 100); do [[ "$(scontrol ping 2> /dev/null)" == *UP* ]] && break; sleep 0.1; done
+[[ "$(scontrol ping 2>&1)" == *UP* ]] || fail "slurmctld does not answer scontrol ping"
 slurmd -f "$SLURM_CONF" -N localhost || fail "slurmd did not start"
 state=""
 for i in $(seq 1 300); do
-  state=$(sinfo -h -N -o %T 2> /dev/null | head -n 1)
+  state=$(sinfo -h -N -o %T 2> /dev/null | sed -n 1p || true)
   [ "$state" = idle ] && break
   sleep 0.1
 done
@@ -198,7 +200,7 @@ wait_job() {
 task_states() {
   scontrol -o show job "$1" | sed -nE 's/.*ArrayTaskId=([0-9]+) .*JobState=([A-Z_]+) .*ExitCode=([0-9]+:[0-9]+).*/\1:\2:\3/p; t; s/.*JobState=([A-Z_]+) .*ExitCode=([0-9]+:[0-9]+).*/-:\1:\2/p' | sort -n
 }
-job_state() { scontrol -o show job "$1" | sed -nE 's/.*JobState=([A-Z_]+).*/\1/p' | head -n 1; }
+job_state() { scontrol -o show job "$1" | sed -nE 's/.*JobState=([A-Z_]+).*/\1/p' | sed -n 1p; }
 
 # run_sweep N DIR OUT [INDEXES]: submits the array and the gather (submit.sh) and waits; sets
 # A (the array's job id), G (the gather's) and T (seconds from submission until both are out
@@ -223,23 +225,23 @@ st=$(task_states "$a4" | tr '\n' ' ')
 [ "$(task_states "$a4" | grep -c ':COMPLETED:0:0$')" -eq 4 ] || fail "array $a4: $st"
 [ "$(job_state "$g4")" = COMPLETED ] || fail "gather $g4: $(job_state "$g4")"
 [ -f "$RUN/out/four.csv" ] || fail "no gathered file"
-same_rows "$RUN/out/four.csv" || fail "the gathered CSV differs from the unsharded sweep: $(diff "$RUN/out/four.csv" "$RUN/out/whole.csv" | head -n 5)"
+same_rows "$RUN/out/four.csv" || fail "the gathered CSV differs from the unsharded sweep: $(diff "$RUN/out/four.csv" "$RUN/out/whole.csv" | sed -n 1,5p)"
 rows=$(for i in 0 1 2 3; do echo $(($(wc -l < "$RUN/out/four/shard-000$i-of-0004.csv") - 2)); done | paste -sd+)
 say "[4 shards] array $a4 tasks $st; gather $g4 COMPLETED; wall $t4 s from sbatch to the gather's end"
-say "[gathered == unsharded] $RUN/out/four.csv: $points rows ($rows), byte for byte the unsharded sweep; source lines: $(grep -ho 'from .*' "$RUN/out"/lugre-sweep-"$a4"_*.out 2> /dev/null | head -n 2 | tr '\n' ';')"
+say "[gathered == unsharded] $RUN/out/four.csv: $points rows ($rows), byte for byte the unsharded sweep; source lines: $(grep -ho 'from .*' "$RUN/out"/lugre-sweep-"$a4"_*.out 2> /dev/null | sed -n 1,2p | tr '\n' ';')"
 
 # 2. shard 2 fails on purpose: a folder stands where its file must go
 mkdir -p "$RUN/out/retry/shard-0002-of-0004.csv"
 run_sweep 4 "$RUN/out/retry" "$RUN/out/retry.csv"; a2=$A g2=$G
 st=$(task_states "$a2" | tr '\n' ' ')
-task_states "$a2" | grep -q '^2:FAILED:1:0$' || fail "shard 2 did not fail: $st"
+[[ " $st" == *" 2:FAILED:1:0 "* ]] || fail "shard 2 did not fail: $st"
 [ "$(task_states "$a2" | grep -c ':COMPLETED:0:0$')" -eq 3 ] || fail "array $a2: $st"
 gs=$(job_state "$g2")
 case $gs in CANCELLED | PENDING) ;; *) fail "gather $g2 after a failed shard: $gs (expected it never to run)";; esac
 [ "$gs" = PENDING ] && scancel "$g2"
 [ ! -f "$RUN/out/retry.csv" ] || fail "a gathered file appeared although shard 2 failed"
 msg=$("$CLI" sweep-gather "$RUN/out/retry" 2>&1 > /dev/null) && fail "sweep-gather passed with shard 2 missing"
-echo "$msg" | grep -q '1 of 4 shards missing: 2 (shard-0002-of-0004.csv)' || fail "sweep-gather said: $msg"
+[[ "$msg" == *"1 of 4 shards missing: 2 (shard-0002-of-0004.csv)"* ]] || fail "sweep-gather said: $msg"
 say "[shard 2 failed on purpose] array $a2 tasks $st; gather $g2 $gs (afterok never satisfied); sweep-gather: $msg"
 sums_before=$(cd "$RUN/out/retry" && sha256sum shard-000[013]-of-0004.csv)
 rmdir "$RUN/out/retry/shard-0002-of-0004.csv"

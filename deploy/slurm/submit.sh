@@ -17,10 +17,13 @@ shift 3
 case $n in ''|*[!0-9]*) echo "submit.sh: N must be a positive integer" >&2; exit 2;; esac
 [ "$n" -ge 1 ] || { echo "submit.sh: N must be at least 1" >&2; exit 2; }
 opts=()
-if printf '%s\n' "$@" | grep -qx -- '--'; then
-  while [ "$1" != "--" ]; do opts+=("$1"); shift; done
-  shift
-fi
+for a in "$@"; do
+  if [ "$a" = "--" ]; then # sbatch options before it
+    while [ "$1" != "--" ]; do opts+=("$1"); shift; done
+    shift
+    break
+  fi
+done
 mkdir -p "$dir"
 array=${INDEXES:-0-$((n - 1))}
 # LUGRE_SHARD_COUNT reaches the tasks through sbatch's default --export=ALL. (Not
