@@ -193,6 +193,24 @@ if(TARGET lugre AND TARGET lugred)
   set_tests_properties(test_monitor PROPERTIES TIMEOUT 600)
 endif()
 
+# sweep shards
+# The shard contract (client/cli/commands/shard_env.c) row by row, without the process
+# environment; and `lugre sweep` with the engines' variables, --out-dir and sweep-gather as
+# processes.
+if(TARGET lugre)
+  lugre_test(test_shard_env test_shard_env.c)
+  target_sources(test_shard_env PRIVATE ${PROJECT_SOURCE_DIR}/client/cli/commands/shard_env.c)
+  target_include_directories(test_shard_env PRIVATE ${PROJECT_SOURCE_DIR}/client/cli/commands)
+  set_tests_properties(test_shard_env PROPERTIES LABELS unit)
+endif()
+if(TARGET lugre AND TARGET lugre_client)
+  add_executable(test_sweep_shards test_sweep_shards.c proc_util.c)
+  target_link_libraries(test_sweep_shards PRIVATE PkgConfig::CMOCKA)
+  add_dependencies(test_sweep_shards lugre)
+  add_test(NAME test_sweep_shards COMMAND test_sweep_shards $<TARGET_FILE:lugre>)
+  set_tests_properties(test_sweep_shards PROPERTIES TIMEOUT 300 LABELS integration)
+endif()
+
 # Labels, for a fast inner loop (`ctest --preset default -L unit`):
 #   unit         one module in-process, no daemon process (seconds in all)
 #   integration  programs as processes on loopback (lugred, lugre, controllers)
