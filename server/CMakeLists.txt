@@ -12,6 +12,7 @@ add_library(lugre_server STATIC
   registry.c
   snapshot.c
   clock.c
+  hash.c
   service.c
   dispatch.c
   handlers_session.c

@@ -72,25 +72,9 @@ static void s_load_retry(lugre_checkpoint *ck, const lugre_checkpoint_scope *sc)
 
 int lugre_checkpoint_encode(const lugre_session *s, uint8_t **out, size_t *len)
 {
-    lugre_sim_saved sv;
-    lugre_sim_save(s->sim, &sv);
-    lugre_snapshot_meta m;
-    memset(&m, 0, sizeof m);
-    m.source_id = s->id;
-    m.mode = (uint32_t)s->mode;
-    m.rt_factor = s->rt_factor;
-    m.shared = s->shared != 0;
-    m.idle_timeout_s = s->idle_timeout_s;
-    m.stream_enabled = s->stream != NULL;
-    m.decimation = s->decimation;
-    m.batch = s->batch;
-    m.ring_capacity = s->ring ? s->ring->cap : 0;
-    m.steps = s->steps;
-    snprintf(m.label, sizeof m.label, "%s", s->label);
-    snprintf(m.preset, sizeof m.preset, "%s", s->preset);
     uint8_t *blob = NULL;
     size_t blen = 0;
-    int rc = lugre_snapshot_encode(&sv, &m, &blob, &blen);
+    int rc = lugre_session_snapshot(s, &blob, &blen);
     if (rc != LUGRE_OK)
         return rc;
     lugre_persist_record r;

@@ -19,25 +19,9 @@ int h_snapshot(lugre_service *svc, lugre_call *call)
 {
     (void)svc;
     const lugre_session *s = call->session;
-    lugre_sim_saved sv;
-    lugre_sim_save(s->sim, &sv);
-    lugre_snapshot_meta m;
-    memset(&m, 0, sizeof m);
-    m.source_id = s->id;
-    m.mode = (uint32_t)s->mode;
-    m.rt_factor = s->rt_factor;
-    m.shared = s->shared != 0;
-    m.idle_timeout_s = s->idle_timeout_s;
-    m.stream_enabled = s->stream != NULL;
-    m.decimation = s->decimation;
-    m.batch = s->batch;
-    m.ring_capacity = s->ring ? s->ring->cap : 0;
-    m.steps = s->steps;
-    snprintf(m.label, sizeof m.label, "%s", s->label);
-    snprintf(m.preset, sizeof m.preset, "%s", s->preset);
     uint8_t *blob = NULL;
     size_t len = 0;
-    int rc = lugre_snapshot_encode(&sv, &m, &blob, &len);
+    int rc = lugre_session_snapshot(s, &blob, &len);
     if (rc != LUGRE_OK)
         return lugre_reply_fail(call->rb, rc, NULL, "snapshot: %s", lugre_strerror(rc));
     Lugre__V1__SnapshotReply *r = LUGRE_ARENA_NEW(call->arena, Lugre__V1__SnapshotReply);
@@ -52,7 +36,7 @@ int h_snapshot(lugre_service *svc, lugre_call *call)
     r->snapshot.data = copy;
     r->snapshot.len = len;
     r->format_version = LUGRE_SNAPSHOT_FORMAT;
-    r->step_index = sv.step_index;
+    r->step_index = lugre_sim_step_index(s->sim);
     call->rb->reply.body_case = LUGRE__V1__REPLY__BODY_SNAPSHOT;
     call->rb->reply.snapshot = r;
     return LUGRE_OK;

@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include "clock.h"
+#include "hash.h"
 #include "registry.h"
 
 struct lugre_quota {
@@ -38,10 +39,7 @@ static size_t s_hash_id(uint32_t id, size_t cap)
 
 static size_t s_hash_str(const char *s)
 {
-    uint64_t h = 1469598103934665603ull; /* FNV-1a */
-    for (; *s; s++)
-        h = (h ^ (unsigned char)*s) * 1099511628211ull;
-    return (size_t)h;
+    return (size_t)lugre_fnv1a(s, strlen(s));
 }
 
 int lugre_registry_new(lugre_registry **out, uint32_t max_sessions, uint32_t max_per_client,

@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "lugre/error.h"
+#include "hash.h"
 #include "retry_cache.h"
 
 #define NONE UINT32_MAX
@@ -33,11 +34,7 @@ struct lugre_retry_cache {
 
 uint64_t lugre_retry_hash(const void *bytes, size_t len)
 {
-    const unsigned char *p = bytes;
-    uint64_t h = 1469598103934665603ull; /* FNV-1a: a client bug detector, not a MAC */
-    for (size_t i = 0; i < len; i++)
-        h = (h ^ p[i]) * 1099511628211ull;
-    return h;
+    return lugre_fnv1a(bytes, len); /* a client bug detector, not a MAC */
 }
 
 static size_t s_home(const lugre_retry_cache *c, uint64_t caller, uint64_t cid)

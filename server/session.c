@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "session.h"
+#include "snapshot.h"
 
 int lugre_session_new(lugre_session **out, uint32_t id, lugre_sim **sim,
                       const lugre_session_opts *o, uint64_t now_ms, char *err, size_t errlen)
@@ -178,4 +179,25 @@ double lugre_session_rt_deadline_ms(const lugre_session *s, uint64_t step)
     double dt = lugre_sim_opts(s->sim)->dt;
     double k = step >= s->rt_step0 ? (double)(step - s->rt_step0) : -(double)(s->rt_step0 - step);
     return s->rt_wall0_ms + k * dt / s->rt_factor * 1e3;
+}
+
+int lugre_session_snapshot(const lugre_session *s, uint8_t **blob, size_t *len)
+{
+    lugre_sim_saved sv;
+    lugre_sim_save(s->sim, &sv);
+    lugre_snapshot_meta m;
+    memset(&m, 0, sizeof m);
+    m.source_id = s->id;
+    m.mode = (uint32_t)s->mode;
+    m.rt_factor = s->rt_factor;
+    m.shared = s->shared != 0;
+    m.idle_timeout_s = s->idle_timeout_s;
+    m.stream_enabled = s->stream != NULL;
+    m.decimation = s->decimation;
+    m.batch = s->batch;
+    m.ring_capacity = s->ring ? s->ring->cap : 0;
+    m.steps = s->steps;
+    snprintf(m.label, sizeof m.label, "%s", s->label);
+    snprintf(m.preset, sizeof m.preset, "%s", s->preset);
+    return lugre_snapshot_encode(&sv, &m, blob, len);
 }

@@ -99,6 +99,9 @@ void lugre_session_replace_sim(lugre_session *s, lugre_sim **sim);
 
 /* The exactly-once cache of Step. It outlives a restart (the session file keeps it), where
  * the daemon's retry cache (retry_cache.h) does not. */
+/* The Snapshot blob of s (snapshot.h: its simulator state and metadata), malloc'd in *blob:
+ * what Snapshot hands out and what a session file holds. */
+int lugre_session_snapshot(const lugre_session *s, uint8_t **blob, size_t *len);
 int lugre_session_cache_reply(lugre_session *s, uint64_t client_id, uint64_t request_id,
                               uint64_t expected, const uint8_t *bytes, size_t len);
 /* The cached reply when (client_id, request_id, expected) is the last applied Step; else
