@@ -51,13 +51,17 @@ const lugre_dispatch_entry *lugre_dispatch_lookup(int body_case)
     return &s_table[body_case];
 }
 
-/* A body field number this server does not know arrives as an unknown field with body
- * unset: that is UNIMPLEMENTED, not a malformed request. Returns its number or 0. */
+/* A body field number this server does not know arrives as an unknown field: that is
+ * UNIMPLEMENTED, not a malformed request, even beside a known case (a newer server would run
+ * the newer one: the last body field on the wire wins). Field numbers >= 10 of Request are
+ * its body cases (lugre.proto), and a case is a message (length-prefixed); an unknown scalar
+ * there is no case and is ignored like any unknown field. Returns its number or 0. */
 static uint32_t s_unknown_body_field(const Lugre__V1__Request *req)
 {
     for (unsigned i = 0; i < req->base.n_unknown_fields; i++)
-        if (req->base.unknown_fields[i].tag >= LUGRE__V1__REQUEST__BODY_HELLO)
-            return req->base.unknown_fields[i].tag;
+        if (req->base.unknown_fields[i].tag >= LUGRE__V1__REQUEST__BODY_HELLO &&
+            req->base.unknown_fields[i].wire_type == PROTOBUF_C_WIRE_TYPE_LENGTH_PREFIXED)
+            return req->base.unknown_fields[i].tag; /* a message: a body case */
     return 0;
 }
 
@@ -225,15 +229,14 @@ int lugre_dispatch_as(lugre_service *svc, const uint8_t *in, size_t len, const l
     } else {
         call.req = req;
         rb.reply.request_id = req->request_id;
-        uint32_t tag;
-        if (req->body_case == LUGRE__V1__REQUEST__BODY__NOT_SET) {
-            if ((tag = s_unknown_body_field(req)) != 0)
-                rc = lugre_reply_fail(&rb, LUGRE_EUNIMPL, "body",
-                                      "request case %u is unknown to this server (lugred %s, "
-                                      "lugre.v1.%u)",
-                                      tag, LUGRE_SERVER_VERSION, LUGRE_PROTO_MINOR);
-            else
-                rc = lugre_reply_fail(&rb, LUGRE_EINVAL, "body", "request body is not set");
+        uint32_t tag = s_unknown_body_field(req);
+        if (tag != 0) {
+            rc = lugre_reply_fail(&rb, LUGRE_EUNIMPL, "body",
+                                  "request case %u is unknown to this server (lugred %s, "
+                                  "lugre.v1.%u)",
+                                  tag, LUGRE_SERVER_VERSION, LUGRE_PROTO_MINOR);
+        } else if (req->body_case == LUGRE__V1__REQUEST__BODY__NOT_SET) {
+            rc = lugre_reply_fail(&rb, LUGRE_EINVAL, "body", "request body is not set");
         } else if (!(e = lugre_dispatch_lookup(req->body_case))) {
             rc = lugre_reply_fail(&rb, LUGRE_EUNIMPL, "body", "request case %d is unknown",
                                   (int)req->body_case);

@@ -347,7 +347,7 @@ int h_stats(lugre_service *svc, lugre_call *call)
     r->sessions_running = lugre_registry_active_count(svc->reg);
     lugre_retry_stats rs;
     lugre_retry_cache_stats(svc->retry, &rs);
-    r->retries_replayed = rs.replays;
+    r->retries_replayed = rs.replays + svc->stats.step_replays; /* both kinds of retry */
     r->retry_cache_clients = rs.clients;
     r->retry_cache_bytes = rs.memory;
 #if defined(__GLIBC__) && (__GLIBC__ > 2 || __GLIBC_MINOR__ >= 33)

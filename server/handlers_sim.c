@@ -117,6 +117,7 @@ int h_step(lugre_service *svc, lugre_call *call)
                   (unsigned long long)rid);
         call->raw = cached;
         call->raw_len = len;
+        svc->stats.step_replays++;
         return LUGRE_OK;
     }
     uint32_t max = svc->cfg.max_steps_per_request;

@@ -24,6 +24,7 @@ typedef struct lugre_stats {
     uint64_t sessions_created, sessions_expired;
     uint64_t samples_published_gone; /* by sessions destroyed since */
     uint64_t bytes_in, bytes_out;
+    uint64_t step_replays; /* Step retries answered from a session's last Step (no client_id) */
 } lugre_stats;
 
 typedef struct lugre_checkpoint lugre_checkpoint; /* checkpoint.h */

@@ -306,6 +306,30 @@ static void test_common_validation(void **state)
     done(r);
     assert_int_equal(w->svc->stats.errors, 5);
     assert_int_equal(w->svc->stats.requests, 5);
+    /* a known case (Stats, 24) with an unknown one (40) as well, in either order: a newer
+     * server would run the newer case, so this one refuses rather than run Stats */
+    static const uint8_t both[] = {0x08, 0x06, 0xC2, 0x01, 0x00, 0xC2, 0x02, 0x00};
+    static const uint8_t both_rev[] = {0x08, 0x07, 0xC2, 0x02, 0x00, 0xC2, 0x01, 0x00};
+    r = rq_bytes(w, both, sizeof both, "t", NULL, NULL);
+    assert_int_equal(r->request_id, 6);
+    assert_error(r, E_UNIMPL, "body");
+    assert_int_equal(r->body_case, LUGRE__V1__REPLY__BODY__NOT_SET);
+    done(r);
+    r = rq_bytes(w, both_rev, sizeof both_rev, "t", NULL, NULL);
+    assert_int_equal(r->request_id, 7);
+    assert_error(r, E_UNIMPL, "body");
+    done(r);
+    /* an unknown field below 10, or a scalar above, is no request case: ignored (proto3) */
+    static const uint8_t stats_f9[] = {0x08, 0x08, 0x48, 0x01, 0xC2, 0x01, 0x00};
+    static const uint8_t stats_f40v[] = {0x08, 0x09, 0xC0, 0x02, 0x01, 0xC2, 0x01, 0x00};
+    r = rq_bytes(w, stats_f9, sizeof stats_f9, "t", NULL, NULL);
+    assert_ok(r);
+    assert_int_equal(r->body_case, LUGRE__V1__REPLY__BODY_STATS);
+    done(r);
+    r = rq_bytes(w, stats_f40v, sizeof stats_f40v, "t", NULL, NULL);
+    assert_ok(r);
+    assert_int_equal(r->body_case, LUGRE__V1__REPLY__BODY_STATS);
+    done(r);
 }
 
 static void test_hello_and_stats(void **state)
@@ -421,6 +445,8 @@ static void test_exactly_once(void **state)
     free(b2);
     done(r1);
     done(r2);
+    /* and Stats.retries_replayed counts it, though it came without a client_id */
+    assert_int_equal(w->svc->stats.step_replays, 1);
     Lugre__V1__Reply *keep;
     assert_int_equal(get(w, id, &keep)->info->step_index, 3);
     assert_int_equal(keep->get->counters->steps, 3);
