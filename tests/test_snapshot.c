@@ -12,6 +12,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include <sodium.h>
+
 #include "snapshot.h"
 
 #define ERRLEN 256
@@ -182,12 +184,76 @@ static void test_bad_metadata_and_state(void **state)
     lugre_sim_destroy(&s);
 }
 
+/* Reference: snapshot.h: format 1 (no restart point) is still read; the session then restarts
+ * its integrator at the snapshot: restart_index = step_index, restart_y = y. Format 2 holds
+ * the restart point and decodes it as saved. */
+static void test_reads_format_1(void **state)
+{
+    (void)state;
+    lugre_sim *s = new_sim();
+    char err[ERRLEN];
+    lugre_step_out out;
+    for (int i = 0; i < 1234; i++)
+        assert_int_equal(lugre_sim_step(s, &out, err, sizeof err), LUGRE_OK);
+    lugre_sim_saved sv, back;
+    lugre_sim_save(s, &sv);
+    assert_true(sv.restart_index == 1000 && sv.step_index == 1234);
+    lugre_snapshot_meta m, mb;
+    meta_default(&m);
+    uint8_t *blob;
+    size_t len;
+    assert_int_equal(lugre_snapshot_encode(&sv, &m, &blob, &len), LUGRE_OK);
+    assert_int_equal(lugre_snapshot_decode(blob, len, &back, &mb, err, sizeof err), LUGRE_OK);
+    assert_true(back.restart_index == 1000);
+    assert_memory_equal(back.restart_y, sv.restart_y, sizeof sv.restart_y);
+    /* format 1: the same bytes without the restart point (8 + 4 x 8 bytes, just before the
+     * metadata: 10 numbers of 8 bytes and two strings with 8-byte lengths) */
+    size_t meta = 10 * 8 + 8 + strlen(m.label) + 8 + strlen(m.preset), cut = 40;
+    size_t at = len - meta - cut;
+    uint8_t *v1 = malloc(len - cut);
+    assert_non_null(v1);
+    memcpy(v1, blob, at);
+    memcpy(v1 + at, blob + at + cut, meta);
+    size_t n1 = len - cut;
+    v1[8] = 1, v1[9] = v1[10] = v1[11] = 0;
+    uint32_t plen = (uint32_t)(n1 - LUGRE_SNAPSHOT_HEADER);
+    for (int i = 0; i < 4; i++)
+        v1[12 + i] = (uint8_t)(plen >> (8 * i));
+    v1[LUGRE_SNAPSHOT_HEADER] = 1; /* the simulator layout of format 1 */
+    crypto_generichash_state st;
+    crypto_generichash_init(&st, NULL, 0, 32);
+    crypto_generichash_update(&st, v1, 16);
+    crypto_generichash_update(&st, v1 + LUGRE_SNAPSHOT_HEADER, plen);
+    crypto_generichash_final(&st, v1 + 16, 32);
+    if (lugre_snapshot_decode(v1, n1, &back, &mb, err, sizeof err) != LUGRE_OK)
+        fail_msg("format 1: %s", err);
+    assert_true(back.layout == LUGRE_SAVED_LAYOUT);
+    assert_true(back.step_index == 1234 && back.restart_index == 1234);
+    assert_memory_equal(back.restart_y, sv.y, sizeof sv.y);
+    assert_memory_equal(back.y, sv.y, sizeof sv.y);
+    assert_string_equal(mb.label, m.label);
+    /* and it restores: not bit for bit, but exactly at the saved state */
+    lugre_sim *r = NULL;
+    assert_int_equal(lugre_sim_new(&r, &back.model, &back.opts, err, sizeof err), LUGRE_OK);
+    assert_int_equal(lugre_sim_restore(r, &back, err, sizeof err), LUGRE_OK);
+    assert_true(lugre_sim_exact(r));
+    lugre_state a, b;
+    lugre_sim_state(r, &a);
+    lugre_sim_state(s, &b);
+    assert_memory_equal(&a, &b, sizeof a);
+    free(v1);
+    free(blob);
+    lugre_sim_destroy(&r);
+    lugre_sim_destroy(&s);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_round_trip),
         cmocka_unit_test(test_corruption_refused),
         cmocka_unit_test(test_bad_metadata_and_state),
+        cmocka_unit_test(test_reads_format_1),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
