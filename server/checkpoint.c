@@ -177,6 +177,9 @@ int lugre_checkpoint_restore(lugre_service *svc, uint32_t id, const uint8_t *buf
             return rc;
         FAIL("simulator: %s", serr);
     }
+    if (!lugre_sim_exact(sim))
+        LOG_WARN(svc->log, "session %u: saved by another build: it continues from its "
+                 "checkpoint, not bit for bit (docs/state.md)", r.id);
     lugre_session *s = NULL;
     rc = lugre_session_new(&s, r.id, &sim, &so, r.created_ms, err, errlen);
     if (rc != LUGRE_OK) {

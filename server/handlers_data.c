@@ -121,6 +121,9 @@ int h_restore(lugre_service *svc, lugre_call *call)
         lugre_sim_destroy(&sim);
         return lugre_reply_fail(call->rb, LUGRE_EINVAL, "snapshot", "snapshot: %s", err);
     }
+    if (!lugre_sim_exact(sim))
+        LOG_WARN(svc->log, "session %u: a snapshot from another build: it continues "
+                 "from its state, not bit for bit (docs/state.md)", s->id);
     lugre_session_flush(s, &svc->sink);
     if (s->run == LUGRE_RUN_UNTIL)
         lugre_service_set_running(svc, s, LUGRE_RUN_NONE, UINT64_MAX);

@@ -126,6 +126,9 @@ int lugre_h_new_session(lugre_service *svc, lugre_call *call, const lugre_model 
         lugre_sim_destroy(&sim);
         return lugre_reply_fail(call->rb, LUGRE_EINVAL, "snapshot", "snapshot: %s", err);
     }
+    if (sv && !lugre_sim_exact(sim))
+        LOG_WARN(svc->log, "a snapshot from another build: the new session continues "
+                 "from its state, not bit for bit (docs/state.md)");
     lugre_session *s = NULL;
     rc = lugre_session_new(&s, id, &sim, so, lugre_wall_ms(), err, sizeof err);
     if (rc == LUGRE_OK) {
