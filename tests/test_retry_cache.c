@@ -204,6 +204,79 @@ static void test_retry_churn_keeps_bounds(void **state)
     lugre_retry_cache_destroy(&c);
 }
 
+/* Reference: retry_cache.h: encode then decode gives every entry back (a retry finds its
+ * exact bytes, an older id is stale) in the same least-recent order, under the new cache's own
+ * bounds; a truncated or inconsistent payload is refused. */
+static void test_retry_encode_decode(void **state)
+{
+    (void)state;
+    lugre_retry_cache *c, *d;
+    assert_int_equal(lugre_retry_cache_new(&c, 8, 4096), LUGRE_OK);
+    uint8_t reply[3][40];
+    for (int i = 0; i < 3; i++) {
+        memset(reply[i], 'a' + i, sizeof reply[i]);
+        lugre_retry_key k = key(1, 100 + (uint64_t)i, 10 + (uint64_t)i);
+        assert_int_equal(lugre_retry_cache_put(c, &k, 500 + (uint64_t)i, reply[i], 10 + 10 * (size_t)i),
+                         0);
+    }
+    uint64_t gen = lugre_retry_cache_generation(c);
+    uint8_t *buf;
+    size_t len;
+    assert_int_equal(lugre_retry_cache_encode(c, &buf, &len), LUGRE_OK);
+    assert_int_equal(lugre_retry_cache_generation(c), gen); /* encoding changes nothing */
+    assert_int_equal(lugre_retry_cache_new(&d, 8, 4096), LUGRE_OK);
+    assert_int_equal(lugre_retry_cache_decode(d, buf, len), LUGRE_OK);
+    for (int i = 0; i < 3; i++) {
+        const uint8_t *got;
+        size_t n;
+        assert_int_equal(get(d, key(1, 100 + (uint64_t)i, 10 + (uint64_t)i), 500 + (uint64_t)i,
+                             &got, &n),
+                         LUGRE_RETRY_REPLAY);
+        assert_int_equal(n, 10 + 10 * (size_t)i);
+        assert_memory_equal(got, reply[i], n);
+        assert_int_equal(get(d, key(1, 100 + (uint64_t)i, 9), 0, &got, &n), LUGRE_RETRY_STALE);
+    }
+    /* the order survived: in a cache of 2 clients the oldest (client 100) is pushed out */
+    lugre_retry_cache *e;
+    assert_int_equal(lugre_retry_cache_new(&e, 2, 4096), LUGRE_OK);
+    assert_int_equal(lugre_retry_cache_decode(e, buf, len), LUGRE_OK);
+    const uint8_t *got;
+    size_t n;
+    assert_int_equal(get(e, key(1, 100, 10), 500, &got, &n), LUGRE_RETRY_MISS);
+    assert_int_equal(get(e, key(1, 102, 12), 502, &got, &n), LUGRE_RETRY_REPLAY);
+    /* every truncation, a stray byte, and a count larger than what follows */
+    for (size_t k = 0; k < len; k++) {
+        lugre_retry_cache *f;
+        assert_int_equal(lugre_retry_cache_new(&f, 8, 4096), LUGRE_OK);
+        assert_int_equal(lugre_retry_cache_decode(f, buf, k), LUGRE_EINVAL);
+        lugre_retry_cache_destroy(&f);
+    }
+    uint8_t *longer = malloc(len + 1);
+    assert_non_null(longer);
+    memcpy(longer, buf, len);
+    longer[len] = 0;
+    lugre_retry_cache *f;
+    assert_int_equal(lugre_retry_cache_new(&f, 8, 4096), LUGRE_OK);
+    assert_int_equal(lugre_retry_cache_decode(f, longer, len + 1), LUGRE_EINVAL);
+    lugre_retry_cache_destroy(&f);
+    longer[0] = 4; /* four entries announced, three there */
+    assert_int_equal(lugre_retry_cache_new(&f, 8, 4096), LUGRE_OK);
+    assert_int_equal(lugre_retry_cache_decode(f, longer, len), LUGRE_EINVAL);
+    lugre_retry_cache_destroy(&f);
+    free(longer);
+    /* an empty cache encodes to a count of 0 */
+    free(buf);
+    assert_int_equal(lugre_retry_cache_new(&f, 8, 4096), LUGRE_OK);
+    assert_int_equal(lugre_retry_cache_encode(f, &buf, &len), LUGRE_OK);
+    assert_int_equal(len, 4);
+    assert_int_equal(lugre_retry_cache_decode(d, buf, len), LUGRE_OK);
+    lugre_retry_cache_destroy(&f);
+    free(buf);
+    lugre_retry_cache_destroy(&c);
+    lugre_retry_cache_destroy(&d);
+    lugre_retry_cache_destroy(&e);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -213,6 +286,7 @@ int main(void)
         cmocka_unit_test(test_retry_bad_sizes),
         cmocka_unit_test(test_retry_least_recent_client_goes),
         cmocka_unit_test(test_retry_churn_keeps_bounds),
+        cmocka_unit_test(test_retry_encode_decode),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
