@@ -29,6 +29,7 @@ typedef struct lugre_checkpoint_scope {
     const lugre_server_config *cfg;
     lugre_registry *reg;
     lugre_retry_cache *retry; /* NULL: none kept */
+    const lugre_log *log;
 } lugre_checkpoint_scope;
 
 /* Opens the state directory (cfg->state_dir) and computes the first session id to hand

@@ -127,6 +127,9 @@ int lugre_h_new_session(lugre_service *svc, lugre_call *call, const lugre_model 
         lugre_sim_destroy(&sim);
         return lugre_reply_fail(call->rb, LUGRE_EINVAL, "snapshot", "snapshot: %s", err);
     }
+    if (sv && !lugre_sim_exact(sim))
+        LOG_WARN(svc->log, "a snapshot from another build: the new session continues "
+                 "from its state, not bit for bit (docs/state.md)");
     lugre_session *s = NULL;
     rc = lugre_session_new(&s, id, &sim, so, lugre_wall_ms(), err, sizeof err);
     if (rc == LUGRE_OK) {
@@ -350,7 +353,7 @@ int h_stats(lugre_service *svc, lugre_call *call)
     r->deadline_misses = svc->stats.deadline_misses;
     lugre_retry_stats rs;
     lugre_retry_cache_stats(svc->retry, &rs);
-    r->retries_replayed = rs.replays;
+    r->retries_replayed = rs.replays + svc->stats.step_replays; /* both kinds of retry */
     r->retry_cache_clients = rs.clients;
     r->retry_cache_bytes = rs.memory;
     r->state_write_errors = lugre_checkpoint_write_errors(svc->ckpt);

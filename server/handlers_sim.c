@@ -121,6 +121,7 @@ int lugre_h_step(lugre_service *svc, lugre_call *call, const Lugre__V1__Step *st
                   (unsigned long long)rid);
         call->raw = cached;
         call->raw_len = len;
+        svc->stats.step_replays++;
         return LUGRE_OK;
     }
     uint32_t max = svc->cfg.max_steps_per_request;

@@ -38,7 +38,8 @@ int lugre_service_new(lugre_service **out, const lugre_server_config *cfg, const
         snprintf(err, errlen, "registry or retry cache: %s", lugre_strerror(rc));
         return rc;
     }
-    svc->scope = (lugre_checkpoint_scope){.cfg = &svc->cfg, .reg = svc->reg, .retry = svc->retry};
+    svc->scope = (lugre_checkpoint_scope){
+        .cfg = &svc->cfg, .reg = svc->reg, .retry = svc->retry, .log = log};
     if (svc->ckpt) {
         lugre_persist_load_stats st;
         double t0 = lugre_mono_ms();

@@ -27,6 +27,7 @@ typedef struct lugre_service_stats {
     uint64_t samples_published_gone; /* by sessions destroyed since */
     uint64_t bytes_in, bytes_out;
     uint64_t deadline_misses; /* real-time steps taken after their successor was due */
+    uint64_t step_replays;    /* Step retries answered from a session's last Step (no client_id) */
 } lugre_service_stats;
 
 typedef struct lugre_service {
