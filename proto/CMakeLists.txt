@@ -15,3 +15,22 @@ add_library(lugre_proto STATIC ${LUGRE_PROTO_C})
 target_include_directories(lugre_proto PUBLIC ${LUGRE_PROTO_OUT})
 target_link_libraries(lugre_proto PUBLIC PkgConfig::PROTOBUFC)
 set_target_properties(lugre_proto PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# The FileDescriptorSet of lugre.v1 (with its imports), the schema that viewers and MCAP
+# recordings carry for lugre.v1.Sample, embedded as a C array by embed.cmake.
+find_program(PROTOC NAMES protoc REQUIRED)
+set(LUGRE_FDS ${LUGRE_PROTO_OUT}/lugre.fds)
+set(LUGRE_FDS_C ${LUGRE_PROTO_OUT}/lugre_descriptor.c)
+add_custom_command(
+  OUTPUT ${LUGRE_FDS} ${LUGRE_FDS_C}
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${LUGRE_PROTO_OUT}
+  COMMAND ${PROTOC} --proto_path=${CMAKE_CURRENT_SOURCE_DIR} --include_imports
+          --descriptor_set_out=${LUGRE_FDS} ${LUGRE_PROTO}
+  COMMAND ${CMAKE_COMMAND} -DIN=${LUGRE_FDS} -DOUT=${LUGRE_FDS_C}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/embed.cmake
+  DEPENDS ${LUGRE_PROTO} ${CMAKE_CURRENT_SOURCE_DIR}/embed.cmake
+  COMMENT "protoc --descriptor_set_out lugre/v1/lugre.proto"
+  VERBATIM)
+add_library(lugre_descriptor STATIC ${LUGRE_FDS_C})
+target_include_directories(lugre_descriptor PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+set_target_properties(lugre_descriptor PROPERTIES POSITION_INDEPENDENT_CODE ON)

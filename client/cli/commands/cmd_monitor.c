@@ -142,7 +142,8 @@ int cmd_monitor(lugre_cli *cli, int argc, char **argv)
     cli_opt opts[] = {
         {"record", CLI_STR, &record, "FILE",
          "write every sample as CSV: t,x,v,z,l,F,vp,u (%.17g), after a session column unless "
-         "exactly one SESSION is given ('-': stdout, with --no-tty)",
+         "exactly one SESSION is given ('-': stdout, with --no-tty); a FILE ending in .mcap is "
+         "an MCAP recording instead (lugre.v1.Sample, one channel per session)",
          0},
         {"no-tty", CLI_FLAG, &no_tty, NULL,
          "no screen: a status line every --status-every seconds (also when stdout is not a "

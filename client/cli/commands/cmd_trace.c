@@ -1,4 +1,5 @@
-/* cmd_trace.c: `lugre trace` (samples from a session's ring buffer with ReadTrace) and
+/* cmd_trace.c: `lugre trace` (samples from a session's ring buffer with ReadTrace, as CSV or,
+ * with --out FILE.mcap, as an MCAP recording) and
  * `lugre watch` (the live stream through the subscriber, gaps filled from the ring). */
 #include <stdio.h>
 #include <stdlib.h>
@@ -6,6 +7,7 @@
 #include <time.h>
 
 #include "cli.h"
+#include "trace_mcap.h"
 
 #define S_CHUNK 4096u
 
@@ -20,27 +22,53 @@ int cmd_trace(lugre_cli *cli, int argc, char **argv)
 {
     uint64_t from = 0, count = 0;
     int seq = 0;
+    const char *outp = NULL;
     cli_opt opts[] = {
         {"from", CLI_UINT, &from, "SEQ", "first sequence number (default: the oldest kept)", 0},
         {"count", CLI_UINT, &count, "N", "at most this many samples (default: all kept)", 0},
         {"seq", CLI_FLAG, &seq, NULL, "add a first column with the sequence number", 0},
+        {"out", CLI_STR, &outp, "FILE",
+         "write to FILE instead of stdout; FILE.mcap: an MCAP recording (lugre.v1.Sample)", 0},
         {NULL, 0, NULL, NULL, NULL, 0}};
     cli_spec spec = {"lugre trace", "ID",
                      "Prints samples from the session's trace ring buffer as CSV "
-                     "(t,x,v,z,l,F,vp,u at %.17g).",
+                     "(t,x,v,z,l,F,vp,u at %.17g), or records them as MCAP with --out FILE.mcap.",
                      1, 1};
     uint32_t id = 0;
     int rc = cli_begin_session(cli, &spec, opts, argc, argv, &id);
     if (rc >= 0)
         return rc;
+    char err[256] = "";
+    FILE *out = stdout;
+    trace_mcap *mc = NULL;
+    size_t olen = outp ? strlen(outp) : 0;
+    if (olen > 5 && strcmp(outp + olen - 5, ".mcap") == 0) {
+        lugre_session_detail d;
+        int e = lugre_client_get(cli->client, id, &d);
+        if (e != LUGRE_OK)
+            return cli_fail(cli, "trace", "get", e);
+        mc = trace_mcap_new(outp, err, sizeof err);
+        if (!mc || trace_mcap_session(mc, &d) != 0) {
+            fprintf(stderr, "lugre trace: --out %s\n", err);
+            trace_mcap_close(&mc, err, sizeof err);
+            return CLI_EXIT_FAIL;
+        }
+        out = NULL;
+    } else if (outp && strcmp(outp, "-") != 0 && !(out = fopen(outp, "w"))) {
+        fprintf(stderr, "lugre trace: --out %s: cannot create\n", outp);
+        return CLI_EXIT_FAIL;
+    }
     lugre_sample *buf = malloc(S_CHUNK * sizeof *buf);
     if (!buf) {
         fprintf(stderr, "lugre trace: out of memory\n");
+        trace_mcap_close(&mc, err, sizeof err);
         return CLI_EXIT_FAIL;
     }
-    if (seq)
-        fputs("seq,", stdout);
-    cli_csv_trace_header(stdout);
+    if (out) {
+        if (seq)
+            fputs("seq,", out);
+        cli_csv_trace_header(out);
+    }
     uint64_t next = from, done = 0, lost = 0;
     int first = !opts[0].seen;
     for (;;) {
@@ -56,6 +84,9 @@ int cmd_trace(lugre_cli *cli, int argc, char **argv)
         int e = lugre_client_read_trace(cli->client, id, next, want, &tr);
         if (e != LUGRE_OK) {
             free(buf);
+            trace_mcap_close(&mc, err, sizeof err);
+            if (out && out != stdout)
+                fclose(out);
             return cli_fail(cli, "trace", "read trace", e);
         }
         if (first) {
@@ -65,18 +96,29 @@ int cmd_trace(lugre_cli *cli, int argc, char **argv)
                 tr.lost = 0;
         }
         lost += tr.first_seq > next ? tr.first_seq - next : 0;
-        for (size_t i = 0; i < tr.n; i++)
-            s_row(stdout, &buf[i], seq);
+        if (mc && trace_mcap_samples(mc, id, buf, tr.n) != 0)
+            break; /* the close below tells why */
+        for (size_t i = 0; out && i < tr.n; i++)
+            s_row(out, &buf[i], seq);
         done += tr.n;
         if (tr.n == 0)
             break;
         next = tr.first_seq + tr.n;
     }
     free(buf);
+    rc = CLI_EXIT_OK;
+    if (mc && trace_mcap_close(&mc, err, sizeof err) != 0) {
+        fprintf(stderr, "lugre trace: --out %s: %s\n", outp, err);
+        rc = CLI_EXIT_FAIL;
+    }
+    if (out && out != stdout && fclose(out) != 0) {
+        fprintf(stderr, "lugre trace: --out %s: writing failed\n", outp);
+        rc = CLI_EXIT_FAIL;
+    }
     if (lost)
         fprintf(stderr, "lugre trace: %llu samples were no longer in the ring\n",
                 (unsigned long long)lost);
-    return CLI_EXIT_OK;
+    return rc;
 }
 
 /* ---- watch ------------------------------------------------------------------------------ */

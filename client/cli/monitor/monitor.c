@@ -138,6 +138,8 @@ static void s_follow(mon *m, mon_sess *s, const lugre_session_info *info)
         return; /* destroyed since the List, or no answer: the next List tells */
     s->info = d.info;
     s->v_stick = d.model.p.v_stick > 0 ? d.model.p.v_stick : d.model.p.vs / 2;
+    if (m->rec)
+        mon_record_session(m->rec, &d);
     uint64_t from = m->o.from_now ? d.counters.next_seq : 0;
     if (lugre_subscriber_add(m->sub, s->id, from) != LUGRE_OK)
         return;

@@ -61,8 +61,10 @@ size_t mon_canvas_row(const mon_canvas *c, int r, char *out, size_t len);
 typedef struct mon_record mon_record;
 
 /* Opens path ('-': stdout) and writes the header: t,x,v,z,l,F,vp,u, after a session column
- * when with_session. */
+ * when with_session. A path ending in .mcap records MCAP instead (with_session unused). */
 int mon_record_open(mon_record **out, const char *path, int with_session, char *err, size_t errlen);
+/* A session is followed: its channel and metadata (MCAP; nothing for CSV). */
+void mon_record_session(mon_record *r, const lugre_session_detail *d);
 void mon_record_samples(mon_record *r, uint32_t session, const lugre_sample *s, size_t n);
 /* Pushes buffered rows to the file (so a killed monitor loses little). */
 void mon_record_flush(mon_record *r);
