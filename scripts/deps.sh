@@ -5,7 +5,9 @@ set -euo pipefail
 pkgs=(build-essential cmake ninja-build pkg-config git
       libsundials-dev libzmq3-dev libprotobuf-c-dev protobuf-c-compiler libsodium-dev
       libcmocka-dev python3-zmq python3-protobuf protobuf-compiler
-      gnuplot-nox) # gnuplot draws the figures of lugre plot / lugre paper
+      gnuplot-nox # gnuplot draws the figures of lugre plot / lugre paper
+      libwebsockets-dev libcjson-dev # lugre bridge: WebSocket + HTTP server, the clients' JSON
+      nodejs npm chromium) # the bridge's page (built with npm) and the viewer tests (tests/viewers)
 for arg in "$@"; do
   case "$arg" in
     --bench) pkgs+=(python3 python3-numpy python3-scipy) ;;

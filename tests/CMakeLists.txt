@@ -156,3 +156,6 @@ if(TARGET lugre AND TARGET lugred)
   add_test(NAME test_monitor COMMAND test_monitor)
   set_tests_properties(test_monitor PROPERTIES TIMEOUT 600)
 endif()
+
+# the viewers' own code against lugre bridge and the MCAP recordings (node, Chromium, Python)
+add_subdirectory(viewers)

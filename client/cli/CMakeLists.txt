@@ -2,6 +2,11 @@
 # commands/, and the monitor, plot and paper parts in their own folders. With the server
 # library in the tree it embeds a server (inproc://) for the commands that need no daemon.
 find_package(Threads REQUIRED)
+# lugre bridge: libwebsockets (with OpenSSL) for the WebSocket and HTTP server, cJSON for the
+# clients' JSON messages (Debian: libwebsockets-dev, libcjson-dev).
+pkg_check_modules(LWS REQUIRED IMPORTED_TARGET libwebsockets)
+pkg_check_modules(CJSON REQUIRED IMPORTED_TARGET libcjson)
+include(GNUInstallDirs)
 
 set(LUGRE_CLI_SOURCES
   lugre.c
@@ -21,6 +26,7 @@ set(LUGRE_CLI_SOURCES
   commands/cmd_monitor.c
   commands/cmd_plot.c
   commands/cmd_paper.c
+  commands/cmd_bridge.c
   monitor/monitor.c
   monitor/monitor_series.c
   monitor/monitor_canvas.c
@@ -31,7 +37,16 @@ set(LUGRE_CLI_SOURCES
   paper/paper_run.c
   paper/paper_claims.c
   paper/paper_report.c
-  paper/paper_figures.c)
+  paper/paper_figures.c
+  bridge/bridge.c
+  bridge/bridge_addr.c
+  bridge/bridge_hub.c
+  bridge/bridge_lugred.c
+  bridge/bridge_decimate.c
+  bridge/bridge_fox.c
+  bridge/bridge_ws.c
+  bridge/bridge_http.c
+  bridge/bridge_zmq.c)
 if(TARGET lugre_server)
   list(APPEND LUGRE_CLI_SOURCES cli_embed.c)
 else()
@@ -40,9 +55,12 @@ endif()
 add_executable(lugre ${LUGRE_CLI_SOURCES})
 target_include_directories(lugre PRIVATE
   ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/monitor
-  ${CMAKE_CURRENT_SOURCE_DIR}/plot ${CMAKE_CURRENT_SOURCE_DIR}/paper)
-target_compile_definitions(lugre PRIVATE LUGRE_VERSION="${PROJECT_VERSION}")
-target_link_libraries(lugre PRIVATE lugre_client Threads::Threads m)
+  ${CMAKE_CURRENT_SOURCE_DIR}/plot ${CMAKE_CURRENT_SOURCE_DIR}/paper
+  ${CMAKE_CURRENT_SOURCE_DIR}/bridge)
+target_compile_definitions(lugre PRIVATE LUGRE_VERSION="${PROJECT_VERSION}"
+                          LUGRE_WEB_ROOT="${CMAKE_INSTALL_FULL_DATADIR}/lugre/web")
+target_link_libraries(lugre PRIVATE lugre_client lugre_common PkgConfig::LWS PkgConfig::CJSON
+                      Threads::Threads m)
 if(TARGET lugre_server)
   target_link_libraries(lugre PRIVATE lugre_server)
 endif()

@@ -198,5 +198,6 @@ int cmd_keygen(lugre_cli *cli, int argc, char **argv);
 int cmd_monitor(lugre_cli *cli, int argc, char **argv);
 int cmd_plot(lugre_cli *cli, int argc, char **argv);
 int cmd_paper(lugre_cli *cli, int argc, char **argv);
+int cmd_bridge(lugre_cli *cli, int argc, char **argv);
 
 #endif

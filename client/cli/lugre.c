@@ -40,6 +40,7 @@ static const s_command s_commands[] = {
     {"monitor", cmd_monitor, "live view of sessions: state, stick/slip, plots; --record CSV"},
     {"plot", cmd_plot, "draw a trace CSV with gnuplot: four panels or the l-v phase portrait"},
     {"paper", cmd_paper, "rerun the paper's studies: traces, figures and a claims report"},
+    {"bridge", cmd_bridge, "serve sessions to Foxglove, a web page and PlotJuggler (viewers)"},
 };
 
 #define S_NCOMMANDS (sizeof s_commands / sizeof s_commands[0])

@@ -1,0 +1,185 @@
+/* bridge.h: `lugre bridge`, a client of lugred that speaks what viewers speak. Two threads:
+ * the lugred side (REQ + SUB through the client library) turns trace samples into
+ * lugre.v1.Sample messages and hands them over through the hub; the WebSocket side (one
+ * libwebsockets service loop) serves the Foxglove WebSocket protocol and the page.
+ *
+ *   bridge.c           options in, threads up, signals, the summary
+ *   bridge_addr.c      --listen / --zmq-view parsing and the loopback rule
+ *   bridge_hub.c       the handoff between the two threads (a locked ring of events)
+ *   bridge_lugred.c    the lugred side: List to find sessions, Get, the subscriber, ReadTrace
+ *   bridge_decimate.c  per-channel decimation to --max-rate samples per simulated second
+ *   bridge_fox.c       the Foxglove protocol: JSON ops and binary frames
+ *   bridge_ws.c        libwebsockets: connections, subscriptions, write queues
+ *   bridge_http.c      the page at / (files of the web root), or "page not built"
+ *   bridge_zmq.c       the PlotJuggler-shaped PUB (--zmq-view)
+ */
+#ifndef LUGRE_BRIDGE_H
+#define LUGRE_BRIDGE_H
+
+#include <signal.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include "lugre/client.h"
+
+#define BRIDGE_TOPIC_FMT "/lugre/session/%u"
+
+typedef struct bridge_opts {
+    const char *listen;   /* host:port of the WebSocket + HTTP server */
+    const char *zmq_view; /* PUB endpoint, NULL: none */
+    const char *web_root; /* the built page */
+    const char *tls_cert, *tls_key;
+    int insecure;       /* allow a non-loopback --listen / --zmq-view without TLS */
+    double max_rate;    /* samples per simulated second per channel, 0: all */
+    double list_every;  /* seconds between Lists */
+    const char *stream; /* lugred's stream endpoint */
+    const char *server; /* lugred's request endpoint (for serverInfo) */
+} bridge_opts;
+
+/* ---- addresses (bridge_addr.c) --------------------------------------------------------- */
+
+/* Splits "host:port" / "[v6]:port" into host (brackets removed) and port 0..65535; 0 ok. */
+int bridge_parse_listen(const char *s, char *host, size_t hostlen, int *port);
+/* 1 for 127.0.0.0/8, ::1 and localhost. */
+int bridge_host_is_loopback(const char *host);
+/* 1 for ipc:// and tcp:// on a loopback host. */
+int bridge_zmq_is_local(const char *ep);
+
+/* ---- the handoff (bridge_hub.c) -------------------------------------------------------- */
+
+typedef enum hub_kind {
+    HUB_ADVERTISE = 0, /* a channel appeared: data = topic */
+    HUB_UNADVERTISE,   /* a channel went */
+    HUB_MESSAGE,       /* data = serialized lugre.v1.Sample, ns = log time */
+    HUB_TIME,          /* ns = simulation time */
+    HUB_STATUS         /* data = text, level 0 info, 1 warning, 2 error */
+} hub_kind;
+
+#define HUB_DATA_MAX 240
+
+typedef struct hub_event {
+    uint8_t kind, level;
+    uint16_t len;
+    uint32_t channel;
+    uint64_t ns;
+    uint8_t data[HUB_DATA_MAX];
+} hub_event;
+
+typedef struct bridge_hub bridge_hub;
+
+/* A ring of cap events; wake(arg) is called by hub_wake() (lws_cancel_service). */
+bridge_hub *bridge_hub_new(size_t cap);
+void bridge_hub_set_wake(bridge_hub *self, void (*wake)(void *), void *arg);
+void bridge_hub_destroy(bridge_hub **self_p);
+/* Copies e in; -1 when the ring is full (the event is dropped and counted). */
+int bridge_hub_push(bridge_hub *self, const hub_event *e);
+/* Tells the other side that events wait (or that it should look at its stop flag). */
+void bridge_hub_wake(bridge_hub *self);
+/* Moves up to max events out, oldest first; returns how many. */
+size_t bridge_hub_drain(bridge_hub *self, hub_event *out, size_t max);
+uint64_t bridge_hub_dropped(const bridge_hub *self);
+
+/* ---- decimation (bridge_decimate.c) ---------------------------------------------------- */
+
+typedef struct bridge_decimator {
+    double min_dt; /* simulated seconds between kept samples, 0: keep all */
+    double next_t; /* a sample at or after this is kept */
+    int started;
+    uint64_t kept, dropped;
+} bridge_decimator;
+
+void bridge_decimator_init(bridge_decimator *d, double max_rate);
+/* 1: keep the sample at simulated time t. A time going backwards (Reset) starts afresh. */
+int bridge_decimator_keep(bridge_decimator *d, double t);
+
+/* ---- the Foxglove protocol (bridge_fox.c) ---------------------------------------------- */
+
+enum { FOX_OP_MESSAGE_DATA = 0x01, FOX_OP_TIME = 0x02 };
+#define FOX_MESSAGE_HEADER 13 /* opcode, u32 subscription id, u64 log time */
+#define FOX_TIME_LEN 9
+
+/* JSON texts, malloc'd (free()), NULL when out of memory. */
+char *fox_server_info(const char *name, const char *lugred, const char *session_id);
+/* One channel with the schema (base64 FileDescriptorSet, computed once). */
+char *fox_advertise(uint32_t channel, const char *topic);
+char *fox_unadvertise(uint32_t channel);
+char *fox_status(int level, const char *message);
+/* Binary frames into out: message data (FOX_MESSAGE_HEADER + len bytes) and time. */
+size_t fox_message_data(uint8_t *out, uint32_t sub_id, uint64_t log_ns, const void *p, size_t len);
+size_t fox_time(uint8_t *out, uint64_t ns);
+
+typedef struct fox_sub {
+    uint32_t id, channel;
+} fox_sub;
+
+typedef enum fox_op_kind {
+    FOX_SUBSCRIBE = 0,
+    FOX_UNSUBSCRIBE,
+    FOX_IGNORED, /* an op this server does not implement (advertise, setParameters...) */
+    FOX_BAD      /* not JSON, no op, wrong types: err says what */
+} fox_op_kind;
+
+typedef struct fox_op {
+    fox_op_kind kind;
+    fox_sub subs[64]; /* subscribe: (id, channelId); unsubscribe: ids in .id */
+    size_t n;
+    char name[32]; /* the op */
+    char err[128];
+} fox_op;
+
+/* Parses one text frame from a client. */
+void fox_parse(const char *text, size_t len, fox_op *out);
+
+/* ---- the PlotJuggler PUB (bridge_zmq.c) ------------------------------------------------ */
+
+typedef struct bridge_zmq bridge_zmq;
+
+bridge_zmq *bridge_zmq_new(void *ctx, const char *endpoint, char *err, size_t errlen);
+/* Two frames: topic, payload (no timestamp frame). Never blocks: a full queue drops. */
+void bridge_zmq_send(bridge_zmq *self, const char *topic, const void *p, size_t len);
+uint64_t bridge_zmq_sent(const bridge_zmq *self);
+void bridge_zmq_destroy(bridge_zmq **self_p);
+
+/* ---- the lugred side (bridge_lugred.c) ------------------------------------------------- */
+
+typedef struct bridge_lugred_stats {
+    uint64_t sessions_seen, samples_in, samples_out, decimated, lost, gaps, hub_dropped;
+} bridge_lugred_stats;
+
+typedef struct bridge_lugred bridge_lugred;
+
+/* c (borrowed) is used only by the thread bridge_lugred_run runs in. */
+bridge_lugred *bridge_lugred_new(lugre_client *c, void *zmq_ctx, const bridge_opts *o,
+                                 bridge_hub *hub, bridge_zmq *view, char *err, size_t errlen);
+/* Follows sessions until *stop; returns a lugre_err. */
+int bridge_lugred_run(bridge_lugred *self, volatile sig_atomic_t *stop);
+void bridge_lugred_stats_get(const bridge_lugred *self, bridge_lugred_stats *out);
+void bridge_lugred_destroy(bridge_lugred **self_p);
+
+/* ---- the WebSocket + HTTP server (bridge_ws.c, bridge_http.c) -------------------------- */
+
+typedef struct bridge_ws bridge_ws;
+
+typedef struct bridge_ws_stats {
+    uint64_t connections, messages_sent, frames_dropped; /* dropped: a client too slow */
+} bridge_ws_stats;
+
+bridge_ws *bridge_ws_new(const bridge_opts *o, bridge_hub *hub, char *err, size_t errlen);
+/* The port bound (for a --listen with port 0). */
+int bridge_ws_port(const bridge_ws *self);
+/* Serves until *stop. */
+void bridge_ws_run(bridge_ws *self, volatile sig_atomic_t *stop);
+/* Wakes the service loop (any thread). */
+void bridge_ws_wake(void *self);
+void bridge_ws_stats_get(const bridge_ws *self, bridge_ws_stats *out);
+void bridge_ws_destroy(bridge_ws **self_p);
+
+struct lws;
+/* The HTTP side: serves GET path from the web root, or the "page not built" message. Returns
+ * what the lws HTTP callback returns. */
+int bridge_http_serve(struct lws *wsi, const char *web_root, const char *path);
+
+/* Runs the bridge (cmd_bridge.c parsed the options, cli_connect() said Hello). */
+int bridge_run(lugre_client *c, void *zmq_ctx, const bridge_opts *o);
+
+#endif
