@@ -65,3 +65,4 @@ if(TARGET lugre_server)
   target_link_libraries(lugre PRIVATE lugre_server)
 endif()
 set_target_properties(lugre PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+add_subdirectory(bridge/web) # the bridge's page

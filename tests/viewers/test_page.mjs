@@ -1,0 +1,58 @@
+// The bridge's page in a real browser: Debian's Chromium, headless, driven by puppeteer-core,
+// waiting in real time (a virtual time budget would run the page's timers ahead of the
+// WebSocket). A real-time session streams; the page must list it, plot it and show a growing
+// count in #samples, with no page errors. The screenshot is kept in the build tree
+// (viewers/bridge-page.png).
+import assert from "node:assert/strict";
+import { existsSync, mkdirSync, mkdtempSync } from "node:fs";
+import { tmpdir } from "node:os";
+import { join } from "node:path";
+import puppeteer from "puppeteer-core";
+import { lugre, sleep, startBridge, startLugred, stop } from "./lib.mjs";
+
+const CHROMIUM = process.env.CHROMIUM || "/usr/bin/chromium";
+if (!existsSync(CHROMIUM)) {
+  console.log(`skipped: no Chromium at ${CHROMIUM} (apt-get install chromium)`);
+  process.exit(77);
+}
+const outDir = join(process.env.LUGRE_BUILD_DIR || tmpdir(), "viewers");
+mkdirSync(outDir, { recursive: true });
+
+const d = await startLugred();
+const bridge = await startBridge(d.rpc);
+let browser;
+try {
+  const id = lugre(d.rpc, "create", "--stream", "--realtime", "1", "--dt", "0.001", "--label",
+    "page").trim();
+  browser = await puppeteer.launch({
+    executablePath: CHROMIUM,
+    headless: true,
+    args: ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+      "--disable-background-networking", "--disable-component-update", "--disable-sync",
+      `--user-data-dir=${mkdtempSync(join(tmpdir(), "lugre-chromium-"))}`],
+  });
+  const page = await browser.newPage();
+  await page.setViewport({ width: 1200, height: 900 });
+  const errors = [];
+  page.on("pageerror", (e) => errors.push(String(e)));
+  page.on("console", (m) => m.type() === "error" && errors.push(m.text()));
+  await page.goto(`http://127.0.0.1:${bridge.port}/`, { waitUntil: "load" });
+  await page.waitForFunction((t) => document.body.innerText.includes(t), { timeout: 20000 },
+    `/lugre/session/${id}`);
+  const count = async () => Number(await page.$eval("#samples", (e) => e.textContent));
+  await sleep(3000);
+  const first = await count();
+  await sleep(4000);
+  const second = await count();
+  const shot = join(outDir, "bridge-page.png");
+  await page.screenshot({ path: shot });
+  console.log(`#samples ${first} then ${second}; screenshot ${shot}`);
+  assert.ok(first > 0, "samples arrived");
+  assert.ok(second > first, "the count grows");
+  assert.deepEqual(errors, []);
+  assert.equal(await page.$$eval("canvas", (c) => c.length) >= 4, true, "four plots");
+} finally {
+  if (browser) await browser.close();
+  await stop(bridge.child);
+  await stop(d.child);
+}
