@@ -14,3 +14,10 @@ foreach(t ws_protocol mcap page)
   set_tests_properties(viewers_${t} PROPERTIES LABELS integration TIMEOUT 300
                        SKIP_RETURN_CODE 77 ENVIRONMENT "${viewers_env}")
 endforeach()
+# the ZMQ view as PlotJuggler reads it: Python with the generated lugre_pb2 (client/python)
+if(TARGET lugre_python_proto)
+  add_test(NAME viewers_zmq_view
+           COMMAND ${LUGRE_PYTHON3} -B ${CMAKE_CURRENT_SOURCE_DIR}/test_zmq_view.py -v)
+  set_tests_properties(viewers_zmq_view PROPERTIES LABELS integration TIMEOUT 300
+    ENVIRONMENT "${viewers_env};PYTHONPATH=${PROJECT_BINARY_DIR}/client/python/gen:${PROJECT_SOURCE_DIR}/client/python:${PROJECT_SOURCE_DIR}/client/python/tests;PYTHONDONTWRITEBYTECODE=1")
+endif()

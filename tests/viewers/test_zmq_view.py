@@ -1,0 +1,92 @@
+"""The bridge's --zmq-view read as PlotJuggler's ZMQ subscriber reads it: a SUB socket that
+connects, subscribes to every topic, and takes multipart messages of two frames, the topic and
+a serialized lugre.v1.Sample (decoded here with the generated lugre_pb2; PlotJuggler's
+protobuf parser does the same from lugre.proto), whose `timestamp` is the time. The samples
+equal ReadTrace's (`lugre trace --seq`). Also: the security rule refuses a non-loopback
+--listen or --zmq-view without TLS or --insecure.
+"""
+from __future__ import annotations
+
+import csv
+import io
+import os
+import socket
+import subprocess
+import sys
+import time
+import unittest
+
+import zmq
+
+from lugre.v1 import lugre_pb2 as pb
+from lugred_proc import Daemon
+
+LUGRE = os.environ.get("LUGRE", "")
+STEPS = 400
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+class ZmqView(unittest.TestCase):
+    def setUp(self) -> None:
+        self.daemon = Daemon()
+        self.addCleanup(self.daemon.stop)
+
+    def lugre(self, *args: str) -> str:
+        return subprocess.run([LUGRE, "--server", self.daemon.rpc, *args], check=True,
+                              capture_output=True, text=True, timeout=60).stdout
+
+    def test_plotjuggler_reads_the_view(self) -> None:
+        view = f"tcp://127.0.0.1:{free_port()}"
+        bridge = subprocess.Popen([LUGRE, "--server", self.daemon.rpc, "bridge", "--listen",
+                                   "127.0.0.1:0", "--zmq-view", view, "--list-every", "0.1"],
+                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        self.addCleanup(bridge.kill)
+        self.assertIn("PlotJuggler ZMQ view", bridge.stdout.readline())
+        ctx = zmq.Context.instance()
+        sub = ctx.socket(zmq.SUB)
+        self.addCleanup(sub.close, 0)
+        sub.connect(view)
+        sub.setsockopt(zmq.SUBSCRIBE, b"")
+        sid = int(self.lugre("create", "--stream", "--ring", "10000").strip())
+        time.sleep(1.0)  # the bridge lists the session; the SUB connection is up
+        self.lugre("step", str(sid), "--count", str(STEPS))
+        got = []
+        deadline = time.monotonic() + 30
+        while len(got) < STEPS and time.monotonic() < deadline:
+            if sub.poll(500):
+                frames = sub.recv_multipart()
+                self.assertEqual(len(frames), 2, "topic and payload, no timestamp frame")
+                self.assertEqual(frames[0].decode(), f"/lugre/session/{sid}")
+                s = pb.Sample()
+                s.ParseFromString(frames[1])
+                got.append(s)
+        self.assertEqual(len(got), STEPS)
+        rows = list(csv.DictReader(io.StringIO(self.lugre("trace", str(sid), "--seq"))))
+        self.assertEqual(len(rows), STEPS)
+        for s, r in zip(got, rows):
+            self.assertEqual(s.seq, int(r["seq"]))
+            self.assertEqual(s.session_id, sid)
+            for col, field in (("t", "timestamp"), ("x", "x"), ("v", "v"), ("z", "z"),
+                               ("l", "l"), ("F", "friction"), ("vp", "vp"), ("u", "u")):
+                self.assertEqual(getattr(s, field), float(r[col]), f"seq {s.seq} {field}")
+            self.assertIn(s.phase, (pb.PHASE_STICK, pb.PHASE_SLIP))
+        bridge.terminate()
+        self.assertEqual(bridge.wait(30), 0)
+
+    def test_non_loopback_refused(self) -> None:
+        for extra in (["--listen", "0.0.0.0:0"],
+                      ["--listen", "127.0.0.1:0", "--zmq-view", "tcp://0.0.0.0:1"],
+                      ["--listen", "127.0.0.1:0", "--zmq-view", "tcp://*:1"]):
+            p = subprocess.run([LUGRE, "--server", self.daemon.rpc, "bridge", *extra],
+                               capture_output=True, text=True, timeout=60)
+            self.assertEqual(p.returncode, 2, p.stderr)
+            self.assertIn("--insecure", p.stderr)
+
+
+if __name__ == "__main__":
+    unittest.main()
