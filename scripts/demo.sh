@@ -21,7 +21,7 @@ say "configure and build (preset default)"
 cmake --preset default >/dev/null
 cmake --build --preset default -j "$(nproc 2>/dev/null || echo 2)"
 mkdir -p "$out"
-rm -f "$out"/controller-* "$out"/monitor* "$out"/dwell.png "$out"/lugred.*
+rm -f "$out"/controller-* "$out"/monitor* "$out"/dwell.png "$out"/lugred.* "$out"/bridge.*
 
 # ---- lugred on free ports, stopped on every way out ---------------------------------------
 pids=()
@@ -42,6 +42,20 @@ read -r rpc_kv pub_kv <"$out/lugred.ready" || true
 RPC=${rpc_kv#rpc=}
 [ -n "${RPC:-}" ] || { echo "demo: lugred did not start (see $out/lugred.log)" >&2; exit 1; }
 say "lugred is up: requests $RPC, stream ${pub_kv#pub=}"
+
+# ---- the viewers' bridge: Foxglove, the web page, PlotJuggler (docs/viewers.md) -------------
+$L --server "$RPC" bridge --listen "127.0.0.1:${LUGRE_DEMO_BRIDGE_PORT:-0}" \
+  --zmq-view "ipc://$PWD/$out/bridge.zmq" >"$out/bridge.ready" 2>"$out/bridge.log" &
+bridge_pid=$!
+pids+=("$bridge_pid")
+for _ in $(seq 100); do
+  grep -q 'the page at' "$out/bridge.ready" 2>/dev/null && break
+  sleep 0.1
+done
+page=$(grep -o 'http://[^ ,]*' "$out/bridge.ready" || true)
+ws_url=$(grep -o 'ws://[^ ,]*' "$out/bridge.ready" || true)
+[ -n "$page" ] || { echo "demo: lugre bridge did not start (see $out/bridge.log)" >&2; exit 1; }
+say "lugre bridge: open $page in a browser to watch live; Foxglove/Lichtblick: $ws_url"
 
 # ---- the controller and the monitor on one session -----------------------------------------
 tty_flag=()
@@ -108,6 +122,8 @@ $L plot "$out/monitor.csv" --panels x,v,F,l,vp --out "$out/dwell.png" --title "$
 say "the paper's studies (lugre paper)"
 $L --server "$RPC" paper --out "$out/paper"
 
+kill "$bridge_pid" 2>/dev/null || true # the bridge first, by its pid: its summary
+wait "$bridge_pid" 2>/dev/null || true
 cleanup
 trap - EXIT
 pids=()
@@ -123,4 +139,5 @@ main job done in $(($(date +%s) - t_start)) s. Controller: $controller.
   $out/paper/*.png              the paper's figures (four panels, l-v portraits, Figures 7 and 8)
   $out/paper/*.csv              the traces of the eight studies
   $out/lugred.log               the daemon's log
+  $out/bridge.log               lugre bridge's summary (it served $page while the job ran)
 EOF
