@@ -1,0 +1,182 @@
+/* test_bridge_proto.c: the bridge's pure parts (client/cli/bridge): the Foxglove protocol's
+ * JSON ops from clients (every malformed one is a typed refusal, never a crash), its binary
+ * frames, the advertise with the embedded schema, the decimator, and the loopback rule. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <cJSON.h>
+#include <cmocka.h>
+
+#include "bridge.h"
+#include "descriptor.h"
+
+static void s_parse(const char *text, fox_op *op)
+{
+    fox_parse(text, strlen(text), op);
+}
+
+static void test_subscribe(void **state)
+{
+    (void)state;
+    fox_op op;
+    s_parse("{\"op\":\"subscribe\",\"subscriptions\":[{\"id\":1,\"channelId\":7},"
+            "{\"id\":2,\"channelId\":4294967295}]}",
+            &op);
+    assert_int_equal(op.kind, FOX_SUBSCRIBE);
+    assert_int_equal(op.n, 2);
+    assert_int_equal(op.subs[0].id, 1);
+    assert_int_equal(op.subs[0].channel, 7);
+    assert_int_equal(op.subs[1].channel, 4294967295u);
+    s_parse("{\"op\":\"unsubscribe\",\"subscriptionIds\":[1,2,3]}", &op);
+    assert_int_equal(op.kind, FOX_UNSUBSCRIBE);
+    assert_int_equal(op.n, 3);
+    assert_int_equal(op.subs[2].id, 3);
+    s_parse("{\"op\":\"setParameters\",\"parameters\":[]}", &op);
+    assert_int_equal(op.kind, FOX_IGNORED);
+    assert_string_equal(op.name, "setParameters");
+}
+
+static void test_malformed(void **state)
+{
+    (void)state;
+    static const char *const bad[] = {
+        "", "not json", "[]", "{}", "{\"op\":3}", "{\"op\":\"subscribe\"}",
+        "{\"op\":\"subscribe\",\"subscriptions\":{}}",
+        "{\"op\":\"subscribe\",\"subscriptions\":[{\"id\":1}]}",
+        "{\"op\":\"subscribe\",\"subscriptions\":[{\"id\":-1,\"channelId\":1}]}",
+        "{\"op\":\"subscribe\",\"subscriptions\":[{\"id\":1.5,\"channelId\":1}]}",
+        "{\"op\":\"subscribe\",\"subscriptions\":[{\"id\":4294967296,\"channelId\":1}]}",
+        "{\"op\":\"subscribe\",\"subscriptions\":[{\"id\":\"1\",\"channelId\":1}]}",
+        "{\"op\":\"unsubscribe\",\"subscriptionIds\":[\"a\"]}",
+        "{\"op\":\"unsubscribe\"}", "{\"op\":\"subscribe\",\"subscriptions\":[1]}"};
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+        fox_op op;
+        s_parse(bad[i], &op);
+        assert_int_equal(op.kind, FOX_BAD);
+        assert_true(op.err[0] != '\0');
+    }
+    /* more subscriptions than one message may carry */
+    char big[8192];
+    size_t n = (size_t)snprintf(big, sizeof big, "{\"op\":\"subscribe\",\"subscriptions\":[");
+    for (int i = 0; i < 100; i++)
+        n += (size_t)snprintf(big + n, sizeof big - n, "%s{\"id\":%d,\"channelId\":1}",
+                              i ? "," : "", i);
+    snprintf(big + n, sizeof big - n, "]}");
+    fox_op op;
+    s_parse(big, &op);
+    assert_int_equal(op.kind, FOX_BAD);
+    assert_int_equal(op.n, 64);
+    /* not NUL-terminated: the length bounds the parse */
+    static const char json[] = "{\"op\":\"unsubscribe\",\"subscriptionIds\":[1]}garbage";
+    fox_parse(json, sizeof json - 1 - strlen("garbage"), &op);
+    assert_int_equal(op.kind, FOX_UNSUBSCRIBE);
+}
+
+static void test_frames(void **state)
+{
+    (void)state;
+    uint8_t b[64];
+    size_t n = fox_message_data(b, 0x01020304u, 0x1122334455667788ull, "xyz", 3);
+    assert_int_equal(n, 16);
+    static const uint8_t want[] = {0x01, 0x04, 0x03, 0x02, 0x01, 0x88, 0x77, 0x66,
+                                   0x55, 0x44, 0x33, 0x22, 0x11, 'x',  'y',  'z'};
+    assert_memory_equal(b, want, sizeof want);
+    assert_int_equal(fox_time(b, 5), FOX_TIME_LEN);
+    assert_int_equal(b[0], 0x02);
+    assert_int_equal(b[1], 5);
+    assert_int_equal(b[8], 0);
+}
+
+static void test_json_ops(void **state)
+{
+    (void)state;
+    char *s = fox_advertise(3, "/lugre/session/3");
+    cJSON *o = cJSON_Parse(s);
+    assert_non_null(o);
+    cJSON *c = cJSON_GetArrayItem(cJSON_GetObjectItem(o, "channels"), 0);
+    assert_int_equal(cJSON_GetObjectItem(c, "id")->valueint, 3);
+    assert_string_equal(cJSON_GetObjectItem(c, "schemaName")->valuestring, "lugre.v1.Sample");
+    assert_string_equal(cJSON_GetObjectItem(c, "encoding")->valuestring, "protobuf");
+    assert_string_equal(cJSON_GetObjectItem(c, "schemaEncoding")->valuestring, "protobuf");
+    size_t b64 = strlen(cJSON_GetObjectItem(c, "schema")->valuestring);
+    assert_int_equal(b64, 4 * ((lugre_descriptor_set_len + 2) / 3));
+    cJSON_Delete(o);
+    free(s);
+    s = fox_status(1, "quote \" and newline \n");
+    o = cJSON_Parse(s);
+    assert_non_null(o);
+    assert_string_equal(cJSON_GetObjectItem(o, "message")->valuestring, "quote \" and newline \n");
+    cJSON_Delete(o);
+    free(s);
+    s = fox_server_info("n", "tcp://x", "1");
+    o = cJSON_Parse(s);
+    assert_string_equal(cJSON_GetArrayItem(cJSON_GetObjectItem(o, "capabilities"), 0)->valuestring,
+                        "time");
+    cJSON_Delete(o);
+    free(s);
+}
+
+static void test_decimator(void **state)
+{
+    (void)state;
+    bridge_decimator d;
+    bridge_decimator_init(&d, 1000);
+    for (int i = 0; i < 10000; i++) /* dt = 1 / max_rate: every sample */
+        assert_true(bridge_decimator_keep(&d, i * 0.001));
+    bridge_decimator_init(&d, 1000);
+    int kept = 0;
+    for (int i = 0; i < 100000; i++) /* 10 kHz for 10 s: 1000 per simulated second */
+        kept += bridge_decimator_keep(&d, i * 0.0001);
+    assert_int_equal(kept, 10000);
+    assert_int_equal(d.dropped, 90000);
+    assert_true(bridge_decimator_keep(&d, 0)); /* a Reset starts afresh */
+    bridge_decimator_init(&d, 0);
+    for (int i = 0; i < 100; i++)
+        assert_true(bridge_decimator_keep(&d, 1e-9 * i));
+}
+
+static void test_addresses(void **state)
+{
+    (void)state;
+    char h[64];
+    int p;
+    assert_int_equal(bridge_parse_listen("127.0.0.1:8765", h, sizeof h, &p), 0);
+    assert_string_equal(h, "127.0.0.1");
+    assert_int_equal(p, 8765);
+    assert_int_equal(bridge_parse_listen("[::1]:0", h, sizeof h, &p), 0);
+    assert_string_equal(h, "::1");
+    assert_int_equal(p, 0);
+    static const char *const bad[] = {"", "8765", "host:", ":80", "h:99999", "h:-1", "h:1x",
+                                      "::1:80", "[::1]80", "[::1"};
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++)
+        assert_int_equal(bridge_parse_listen(bad[i], h, sizeof h, &p), -1);
+    assert_true(bridge_host_is_loopback("127.0.0.1"));
+    assert_true(bridge_host_is_loopback("127.3.2.1"));
+    assert_true(bridge_host_is_loopback("::1"));
+    assert_true(bridge_host_is_loopback("localhost"));
+    assert_false(bridge_host_is_loopback("0.0.0.0"));
+    assert_false(bridge_host_is_loopback("::"));
+    assert_false(bridge_host_is_loopback("10.0.0.1"));
+    assert_false(bridge_host_is_loopback("example.org"));
+    assert_true(bridge_zmq_is_local("ipc:///tmp/x"));
+    assert_true(bridge_zmq_is_local("tcp://127.0.0.1:5"));
+    assert_true(bridge_zmq_is_local("tcp://[::1]:5"));
+    assert_false(bridge_zmq_is_local("tcp://*:5"));
+    assert_false(bridge_zmq_is_local("tcp://0.0.0.0:5"));
+    assert_false(bridge_zmq_is_local("pgm://eth0;239.1.1.1:5"));
+    assert_false(bridge_zmq_is_local("inproc://x"));
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_subscribe), cmocka_unit_test(test_malformed),
+        cmocka_unit_test(test_frames),    cmocka_unit_test(test_json_ops),
+        cmocka_unit_test(test_decimator), cmocka_unit_test(test_addresses)};
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
