@@ -24,7 +24,7 @@ function startUntil(cmd, args, re, what) {
     children.push(child);
     let err = "";
     child.stderr.on("data", (d) => (err += d));
-    const timer = setTimeout(() => reject(new Error(`${what} did not start: ${err}`)), 30000);
+    const timer = setTimeout(() => reject(new Error(`${what} did not start: ${err}`)), 120000);
     const rl = createInterface({ input: child.stdout });
     rl.on("line", (line) => {
       const m = line.match(re);

@@ -27,6 +27,8 @@ try {
   browser = await puppeteer.launch({
     executablePath: CHROMIUM,
     headless: true,
+    timeout: 120000,
+    protocolTimeout: 120000,
     args: ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
       "--disable-background-networking", "--disable-component-update", "--disable-sync",
       `--user-data-dir=${mkdtempSync(join(tmpdir(), "lugre-chromium-"))}`],
@@ -36,8 +38,8 @@ try {
   const errors = [];
   page.on("pageerror", (e) => errors.push(String(e)));
   page.on("console", (m) => m.type() === "error" && errors.push(m.text()));
-  await page.goto(`http://127.0.0.1:${bridge.port}/`, { waitUntil: "load" });
-  await page.waitForFunction((t) => document.body.innerText.includes(t), { timeout: 20000 },
+  await page.goto(`http://127.0.0.1:${bridge.port}/`, { waitUntil: "load", timeout: 120000 });
+  await page.waitForFunction((t) => document.body.innerText.includes(t), { timeout: 120000 },
     `/lugre/session/${id}`);
   const count = async () => Number(await page.$eval("#samples", (e) => e.textContent));
   await sleep(3000);

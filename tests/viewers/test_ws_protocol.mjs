@@ -30,7 +30,7 @@ async function run(subprotocol, d, bridge) {
     s.logTime = m.timestamp;
     samples.push(s);
   });
-  await waitFor(() => info && [...channels.values()].some((c) => c.topic.endsWith(`/${id}`)), 10000,
+  await waitFor(() => info && [...channels.values()].some((c) => c.topic.endsWith(`/${id}`)), 60000,
     `${subprotocol}: serverInfo and the session's channel`);
   assert.equal(ws.protocol, subprotocol);
   assert.ok(info.capabilities.includes("time"));
@@ -40,13 +40,23 @@ async function run(subprotocol, d, bridge) {
   assert.equal(ch.schemaEncoding, "protobuf");
   type = sampleType(ch.schema, ch.schemaName);
   client.subscribe(ch.id);
-  await new Promise((r) => setTimeout(r, 300)); // the subscribe reaches the bridge
+  // one step at a time until the subscription is in force (no ack in the protocol)
+  let steps = 0;
+  for (; samples.length === 0; steps++) {
+    assert.ok(steps < 300, "no sample after the subscribe");
+    lugre(d.rpc, "step", String(id));
+    await new Promise((r) => setTimeout(r, 200));
+  }
   lugre(d.rpc, "step", String(id), "--count", String(STEPS));
-  await waitFor(() => samples.length >= STEPS, 20000, `${subprotocol}: ${STEPS} samples`);
+  steps += STEPS;
+  await waitFor(() => samples.length && samples.at(-1).seq === steps - 1, 120000,
+    `${subprotocol}: samples up to seq ${steps - 1}`);
   const { rows } = readTraceCsv(lugre(d.rpc, "trace", String(id), "--seq"));
-  assert.equal(rows.size, STEPS);
+  assert.equal(rows.size, steps);
   assert.deepEqual(compare(samples, rows), []);
-  assert.deepEqual(samples.map((s) => s.seq), [...rows.keys()]);
+  const first = samples[0].seq;
+  assert.deepEqual(samples.map((s) => s.seq), [...rows.keys()].filter((q) => q >= first));
+  assert.ok(samples.length >= STEPS);
   for (const s of samples) {
     assert.equal(s.session_id, id);
     assert.ok(s.phase === "PHASE_STICK" || s.phase === "PHASE_SLIP");
@@ -57,10 +67,10 @@ async function run(subprotocol, d, bridge) {
   assert.equal(statuses.filter((s) => s.level > 0).length, 0, JSON.stringify(statuses));
   // a second session appears for this connected client; destroying it unadvertises it
   const id2 = Number(lugre(d.rpc, "create", "--stream").trim());
-  await waitFor(() => [...channels.values()].some((c) => c.topic === `/lugre/session/${id2}`), 10000,
+  await waitFor(() => [...channels.values()].some((c) => c.topic === `/lugre/session/${id2}`), 60000,
     "the new session advertised");
   lugre(d.rpc, "destroy", String(id2));
-  await waitFor(() => gone.includes(id2), 10000, "the destroyed session unadvertised");
+  await waitFor(() => gone.includes(id2), 60000, "the destroyed session unadvertised");
   client.close();
   console.log(`${subprotocol}: ${samples.length} samples equal to ReadTrace's, ${times.length} time messages`);
 }

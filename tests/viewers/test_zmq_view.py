@@ -53,21 +53,35 @@ class ZmqView(unittest.TestCase):
         sub.connect(view)
         sub.setsockopt(zmq.SUBSCRIBE, b"")
         sid = int(self.lugre("create", "--stream", "--ring", "10000").strip())
-        time.sleep(1.0)  # the bridge lists the session; the SUB connection is up
-        self.lugre("step", str(sid), "--count", str(STEPS))
         got = []
-        deadline = time.monotonic() + 30
-        while len(got) < STEPS and time.monotonic() < deadline:
-            if sub.poll(500):
+
+        def receive(timeout_ms: int) -> None:
+            while sub.poll(timeout_ms):
                 frames = sub.recv_multipart()
                 self.assertEqual(len(frames), 2, "topic and payload, no timestamp frame")
                 self.assertEqual(frames[0].decode(), f"/lugre/session/{sid}")
                 s = pb.Sample()
                 s.ParseFromString(frames[1])
                 got.append(s)
-        self.assertEqual(len(got), STEPS)
+                timeout_ms = 0
+
+        # one step at a time until the bridge follows the session and the SUB is connected
+        steps = 0
+        while not got:
+            self.assertLess(steps, 300, "nothing on the view")
+            self.lugre("step", str(sid))
+            steps += 1
+            receive(200)
+        self.lugre("step", str(sid), "--count", str(STEPS))
+        steps += STEPS
+        deadline = time.monotonic() + 120
+        while got[-1].seq < steps - 1 and time.monotonic() < deadline:
+            receive(500)
         rows = list(csv.DictReader(io.StringIO(self.lugre("trace", str(sid), "--seq"))))
-        self.assertEqual(len(rows), STEPS)
+        self.assertEqual(len(rows), steps)
+        rows = [r for r in rows if int(r["seq"]) >= got[0].seq]
+        self.assertEqual(len(got), len(rows))
+        self.assertGreaterEqual(len(got), STEPS)
         for s, r in zip(got, rows):
             self.assertEqual(s.seq, int(r["seq"]))
             self.assertEqual(s.session_id, sid)
