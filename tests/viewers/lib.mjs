@@ -52,7 +52,7 @@ export async function startBridge(rpc, extra = []) {
   const r = await startUntil(
     LUGRE,
     ["--server", rpc, "bridge", "--listen", "127.0.0.1:0", "--list-every", "0.1", ...extra],
-    /ws:\/\/127\.0\.0\.1:(\d+)/,
+    /wss?:\/\/127\.0\.0\.1:(\d+)/,
     "lugre bridge",
   );
   return { child: r.child, port: Number(r.m[1]), stderr: r.stderr };
