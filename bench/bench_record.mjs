@@ -36,8 +36,8 @@ function timed(args) {
 const d = await startLugred();
 try {
   const id = lugre(d.rpc, "create", "--dt", "0.001", "--ring", String(N)).trim();
-  for (let done = 0; done < N; done += 50000)
-    lugre(d.rpc, "step", id, "--count", String(Math.min(50000, N - done)));
+  for (let done = 0; done < N; done += 5000) // short Steps: lugred bounds one by --max-step-ms
+    lugre(d.rpc, "step", id, "--count", String(Math.min(5000, N - done)));
   const mcap = join(dir, "r.mcap"), csv = join(dir, "r.csv");
   const base = ["--server", d.rpc, "trace", id, "--out"];
   const csvMs = timed([...base, csv]);
