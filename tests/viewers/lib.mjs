@@ -37,10 +37,10 @@ function startUntil(cmd, args, re, what) {
   });
 }
 
-export async function startLugred() {
+export async function startLugred(extra = []) {
   const { child, m } = await startUntil(
     LUGRED,
-    ["--rpc", "tcp://127.0.0.1:*", "--pub", "tcp://127.0.0.1:*", "--log-level", "warn"],
+    ["--rpc", "tcp://127.0.0.1:*", "--pub", "tcp://127.0.0.1:*", "--log-level", "warn", ...extra],
     /rpc=(\S+) pub=(\S+)/,
     "lugred",
   );
