@@ -45,7 +45,7 @@ say "lugred is up: requests $RPC, stream ${pub_kv#pub=}"
 
 # ---- the viewers' bridge: Foxglove, the web page, PlotJuggler (docs/viewers.md) -------------
 $L --server "$RPC" bridge --listen "127.0.0.1:${LUGRE_DEMO_BRIDGE_PORT:-0}" \
-  --zmq-view "ipc://$PWD/$out/bridge.zmq" >"$out/bridge.ready" 2>"$out/bridge.log" &
+  --zmq-view "ipc://$(cd "$out" && pwd)/bridge.zmq" >"$out/bridge.ready" 2>"$out/bridge.log" &
 bridge_pid=$!
 pids+=("$bridge_pid")
 for _ in $(seq 100); do

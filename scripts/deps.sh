@@ -7,7 +7,7 @@ pkgs=(build-essential cmake ninja-build pkg-config git
       libcmocka-dev python3-zmq python3-protobuf protobuf-compiler
       gnuplot-nox # gnuplot draws the figures of lugre plot / lugre paper
       libwebsockets-dev libcjson-dev # lugre bridge: WebSocket + HTTP server, the clients' JSON
-      nodejs npm chromium) # the bridge's page (built with npm) and the viewer tests (tests/viewers)
+      chromium) # headless, for the viewer tests of the bridge's page (tests/viewers)
 for arg in "$@"; do
   case "$arg" in
     --bench) pkgs+=(python3 python3-numpy python3-scipy) ;;
@@ -21,6 +21,10 @@ missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
+# node and npm (the bridge's page is built with npm; tests/viewers runs on node): Debian's,
+# unless a node with npm is there already (NodeSource's nodejs bundles npm and conflicts with
+# Debian's npm package)
+{ command -v node && command -v npm; } >/dev/null 2>&1 || missing+=(nodejs npm)
 if [ ${#missing[@]} -eq 0 ]; then
   echo "deps: all ${#pkgs[@]} packages present"
   exit 0
