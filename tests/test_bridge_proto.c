@@ -45,7 +45,12 @@ static void test_malformed(void **state)
 {
     (void)state;
     static const char *const bad[] = {
-        "", "not json", "[]", "{}", "{\"op\":3}", "{\"op\":\"subscribe\"}",
+        "",
+        "not json",
+        "[]",
+        "{}",
+        "{\"op\":3}",
+        "{\"op\":\"subscribe\"}",
         "{\"op\":\"subscribe\",\"subscriptions\":{}}",
         "{\"op\":\"subscribe\",\"subscriptions\":[{\"id\":1}]}",
         "{\"op\":\"subscribe\",\"subscriptions\":[{\"id\":-1,\"channelId\":1}]}",
@@ -53,7 +58,8 @@ static void test_malformed(void **state)
         "{\"op\":\"subscribe\",\"subscriptions\":[{\"id\":4294967296,\"channelId\":1}]}",
         "{\"op\":\"subscribe\",\"subscriptions\":[{\"id\":\"1\",\"channelId\":1}]}",
         "{\"op\":\"unsubscribe\",\"subscriptionIds\":[\"a\"]}",
-        "{\"op\":\"unsubscribe\"}", "{\"op\":\"subscribe\",\"subscriptions\":[1]}"};
+        "{\"op\":\"unsubscribe\"}",
+        "{\"op\":\"subscribe\",\"subscriptions\":[1]}"};
     for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
         fox_op op;
         s_parse(bad[i], &op);
@@ -151,8 +157,8 @@ static void test_addresses(void **state)
     assert_int_equal(bridge_parse_listen("[::1]:0", h, sizeof h, &p), 0);
     assert_string_equal(h, "::1");
     assert_int_equal(p, 0);
-    static const char *const bad[] = {"", "8765", "host:", ":80", "h:99999", "h:-1", "h:1x",
-                                      "::1:80", "[::1]80", "[::1"};
+    static const char *const bad[] = {"",     "8765", "host:",  ":80",     "h:99999",
+                                      "h:-1", "h:1x", "::1:80", "[::1]80", "[::1"};
     for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++)
         assert_int_equal(bridge_parse_listen(bad[i], h, sizeof h, &p), -1);
     assert_true(bridge_host_is_loopback("127.0.0.1"));

@@ -87,7 +87,8 @@ static void test_layout(void **state)
     assert_int_equal(cid, 1);
     assert_int_equal(mcap_writer_message(w, 2, 0, 0, 0, "x", 1), -1); /* no such channel */
     for (uint32_t i = 0; i < 3; i++)
-        assert_int_equal(mcap_writer_message(w, cid, 7 + i, 1000 * (i + 1), 1000 * (i + 1), "abc", i), 0);
+        assert_int_equal(
+            mcap_writer_message(w, cid, 7 + i, 1000 * (i + 1), 1000 * (i + 1), "abc", i), 0);
     assert_int_equal(mcap_writer_messages(w), 3);
     assert_int_equal(mcap_writer_close(&w, err, sizeof err), 0);
     assert_null(w);

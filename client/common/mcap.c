@@ -69,10 +69,22 @@ static void s_le(s_buf *b, uint64_t v, int bytes)
     s_put(b, x, (size_t)bytes);
 }
 
-static void s_u8(s_buf *b, unsigned v) { s_le(b, v, 1); }
-static void s_u16(s_buf *b, unsigned v) { s_le(b, v, 2); }
-static void s_u32(s_buf *b, uint64_t v) { s_le(b, v, 4); }
-static void s_u64(s_buf *b, uint64_t v) { s_le(b, v, 8); }
+static void s_u8(s_buf *b, unsigned v)
+{
+    s_le(b, v, 1);
+}
+static void s_u16(s_buf *b, unsigned v)
+{
+    s_le(b, v, 2);
+}
+static void s_u32(s_buf *b, uint64_t v)
+{
+    s_le(b, v, 4);
+}
+static void s_u64(s_buf *b, uint64_t v)
+{
+    s_le(b, v, 8);
+}
 
 static void s_str(s_buf *b, const char *s)
 {
@@ -152,8 +164,8 @@ mcap_writer *mcap_writer_new(const char *path, const char *library, char *err, s
     return w;
 }
 
-int mcap_writer_schema(mcap_writer *self, const char *name, const char *encoding,
-                       const void *data, size_t len, uint16_t *id)
+int mcap_writer_schema(mcap_writer *self, const char *name, const char *encoding, const void *data,
+                       size_t len, uint16_t *id)
 {
     if (self->n_schemas == UINT16_MAX || len > UINT32_MAX)
         return -1;

@@ -23,8 +23,8 @@ typedef struct mcap_kv {
  * failure with err set. */
 mcap_writer *mcap_writer_new(const char *path, const char *library, char *err, size_t errlen);
 /* Adds a schema; its id (from 1) in *id. 0 ok, -1 on failure. */
-int mcap_writer_schema(mcap_writer *self, const char *name, const char *encoding,
-                       const void *data, size_t len, uint16_t *id);
+int mcap_writer_schema(mcap_writer *self, const char *name, const char *encoding, const void *data,
+                       size_t len, uint16_t *id);
 /* Adds a channel on schema_id with metadata meta[0..n_meta); its id (from 1) in *id. */
 int mcap_writer_channel(mcap_writer *self, uint16_t schema_id, const char *topic,
                         const char *message_encoding, const mcap_kv *meta, size_t n_meta,

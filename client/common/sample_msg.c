@@ -19,7 +19,8 @@ size_t sample_msg_pack(const lugre_sample *s, const sample_ctx *c, uint8_t *out)
     m.friction = s->F;
     m.vp = s->vp;
     m.u = s->u;
-    m.phase = fabs(s->v) < c->v_stick ? LUGRE__V1__PHASE__PHASE_STICK : LUGRE__V1__PHASE__PHASE_SLIP;
+    m.phase =
+        fabs(s->v) < c->v_stick ? LUGRE__V1__PHASE__PHASE_STICK : LUGRE__V1__PHASE__PHASE_SLIP;
     return lugre__v1__sample__pack(&m, out);
 }
 

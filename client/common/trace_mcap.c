@@ -70,11 +70,11 @@ static void s_params_json(const lugre_model *m, char *out, size_t len)
             continue;
         double v = lugre_field_get(m, &f[i]);
         if (f[i].is_law)
-            n += (size_t)snprintf(out + n, len - n, "%s\"%s\":\"%s\"", n > 1 ? "," : "",
-                                  f[i].name, lugre_law_name((lugre_law_id)v));
+            n += (size_t)snprintf(out + n, len - n, "%s\"%s\":\"%s\"", n > 1 ? "," : "", f[i].name,
+                                  lugre_law_name((lugre_law_id)v));
         else if (isfinite(v))
-            n += (size_t)snprintf(out + n, len - n, "%s\"%s\":%.17g", n > 1 ? "," : "",
-                                  f[i].name, v);
+            n += (size_t)snprintf(out + n, len - n, "%s\"%s\":%.17g", n > 1 ? "," : "", f[i].name,
+                                  v);
     }
     if (n < len)
         snprintf(out + n, len - n, "}");
@@ -96,8 +96,8 @@ static s_chan *s_channel(trace_mcap *t, uint32_t session, const lugre_session_de
         s_params_json(&d->model, params, sizeof params);
         meta[nm++] = (mcap_kv){"label", d->info.label};
         meta[nm++] = (mcap_kv){"preset", d->info.preset[0] ? d->info.preset : "paper-fig4"};
-        meta[nm++] = (mcap_kv){"mode",
-                               d->info.mode == LUGRE_MODE_REALTIME ? "realtime" : "lockstep"};
+        meta[nm++] =
+            (mcap_kv){"mode", d->info.mode == LUGRE_MODE_REALTIME ? "realtime" : "lockstep"};
         meta[nm++] = (mcap_kv){"dt", dt};
         meta[nm++] = (mcap_kv){"config_version", cv};
         meta[nm++] = (mcap_kv){"params", params};

@@ -96,7 +96,7 @@ int bridge_decimator_keep(bridge_decimator *d, double t);
 
 enum { FOX_OP_MESSAGE_DATA = 0x01, FOX_OP_TIME = 0x02 };
 #define FOX_MESSAGE_HEADER 13 /* opcode, u32 subscription id, u64 log time */
-#define FOX_TIME_LEN 9
+#define FOX_TIME_LEN       9
 
 /* JSON texts, malloc'd (free()), NULL when out of memory. */
 char *fox_server_info(const char *name, const char *lugred, const char *session_id);

@@ -17,8 +17,7 @@ int bridge_decimator_keep(bridge_decimator *d, double t)
     /* a relative slack keeps a session whose dt equals 1 / max_rate at every sample despite
      * the rounding of t */
     double slack = d->min_dt * 1e-6;
-    if (d->min_dt == 0 || !d->started || t + slack >= d->next_t ||
-        t < d->next_t - 2 * d->min_dt) {
+    if (d->min_dt == 0 || !d->started || t + slack >= d->next_t || t < d->next_t - 2 * d->min_dt) {
         d->started = 1;
         d->next_t = t + d->min_dt;
         d->kept++;

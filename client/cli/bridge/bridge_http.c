@@ -56,8 +56,8 @@ static int s_not_built(struct lws *wsi)
         "to ws://HOST:PORT of this page.</p></body></html>";
     unsigned char buf[LWS_PRE + 2048];
     unsigned char *start = buf + LWS_PRE, *p = start, *end = buf + sizeof buf;
-    if (lws_add_http_common_headers(wsi, HTTP_STATUS_SERVICE_UNAVAILABLE, "text/html; charset=utf-8",
-                                    sizeof body - 1, &p, end) ||
+    if (lws_add_http_common_headers(wsi, HTTP_STATUS_SERVICE_UNAVAILABLE,
+                                    "text/html; charset=utf-8", sizeof body - 1, &p, end) ||
         lws_finalize_write_http_header(wsi, start, &p, end))
         return -1;
     memcpy(p = start, body, sizeof body - 1);

@@ -15,8 +15,8 @@
 #include "trace_mcap.h"
 
 #define S_MAX_SESSIONS 1024
-#define S_QUIET_S 0.3      /* a session silent this long has its ring read to the end */
-#define S_CATCH_UP_S 0.5   /* at most this often */
+#define S_QUIET_S      0.3  /* a session silent this long has its ring read to the end */
+#define S_CATCH_UP_S   0.5  /* at most this often */
 #define S_TIME_EVERY_S 0.02 /* time messages at most 50 per second */
 
 typedef struct s_sess {
@@ -36,8 +36,8 @@ struct bridge_lugred {
     lugre_subscriber *sub;
     s_sess s[S_MAX_SESSIONS];
     size_t n;
-    int pushed;       /* events since the last wake */
-    double last_t;    /* simulation time of the newest sample out */
+    int pushed;    /* events since the last wake */
+    double last_t; /* simulation time of the newest sample out */
     int have_t;
     double last_time_msg;
     bridge_lugred_stats st;
@@ -109,10 +109,9 @@ static void s_on_gap(void *arg, uint32_t id, uint64_t from, uint64_t to, uint64_
     if (!lost)
         return;
     b->st.lost += lost;
-    s_status(b, 1,
-             "session %u: %llu samples lost in [%llu, %llu): no longer in lugred's ring buffer",
-             (unsigned)id, (unsigned long long)lost, (unsigned long long)from,
-             (unsigned long long)to);
+    s_status(
+        b, 1, "session %u: %llu samples lost in [%llu, %llu): no longer in lugred's ring buffer",
+        (unsigned)id, (unsigned long long)lost, (unsigned long long)from, (unsigned long long)to);
 }
 
 bridge_lugred *bridge_lugred_new(lugre_client *c, void *zmq_ctx, const bridge_opts *o,

@@ -13,12 +13,12 @@
 
 #include "bridge.h"
 
-#define S_MAX_CHANNELS 1024
-#define S_MAX_SUBS 256
-#define S_MAX_QUEUE 50000  /* frames waiting per connection, then drops */
+#define S_MAX_CHANNELS    1024
+#define S_MAX_SUBS        256
+#define S_MAX_QUEUE       50000 /* frames waiting per connection, then drops */
 #define S_WRITES_PER_TURN 512
-#define S_RX_MAX 65536     /* largest client text message */
-#define S_DRAIN 1024
+#define S_RX_MAX          65536 /* largest client text message */
+#define S_DRAIN           1024
 
 typedef struct s_frame {
     struct s_frame *next;
@@ -267,8 +267,8 @@ static void s_write_some(s_conn *c)
 {
     for (int i = 0; i < S_WRITES_PER_TURN && c->head && !lws_send_pipe_choked(c->wsi); i++) {
         s_frame *f = c->head;
-        int n = lws_write(c->wsi, f->buf + LWS_PRE, f->len, f->binary ? LWS_WRITE_BINARY
-                                                                      : LWS_WRITE_TEXT);
+        int n = lws_write(c->wsi, f->buf + LWS_PRE, f->len,
+                          f->binary ? LWS_WRITE_BINARY : LWS_WRITE_TEXT);
         if (n < 0)
             return;
         c->head = f->next;
