@@ -4,6 +4,9 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/deps.sh
+# the viewers' own code (Foxglove's client, @mcap/core, puppeteer-core) for tests/viewers:
+# npm ci from the committed package-lock.json
+bash tests/viewers/setup.sh
 jobs=$(nproc 2>/dev/null || echo 2)
 for preset in default sanitize; do
   echo "== preset $preset: configure and build"
