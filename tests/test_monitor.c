@@ -445,7 +445,13 @@ static void lost_samples_reported(void **state)
 
     /* the reference: the same run in a session with a ring that holds it all */
     uint32_t ref = s_create(c, LUGRE_MODE_LOCKSTEP, 0, 0, 32768);
-    assert_int_equal(lugre_client_step(c, ref, 0, (uint32_t)total, NULL, &r), LUGRE_OK);
+    /* in Steps of at most 1000, as above: one Step of all of them can pass lugred's
+     * --max-step-ms on a loaded machine (the trace is the same either way: docs/state.md) */
+    for (uint64_t k = 0; k < total;) {
+        uint32_t n = total - k < 1000 ? (uint32_t)(total - k) : 1000u;
+        assert_int_equal(lugre_client_step(c, ref, k, n, NULL, &r), LUGRE_OK);
+        k += n;
+    }
     char *got = s_slurp(rec, NULL);
     assert_non_null(got);
     char *line = strchr(got, '\n');
