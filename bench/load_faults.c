@@ -107,12 +107,12 @@ int faults_finish(load_faults *f, const faults_figures *fig)
         die("nft: could not heal");
     netfault_tally t;
     netfault_tally_get(&t);
-    int exact = fig->errors == 0 && fig->timeouts == 0 && fig->steps_lost == 0 &&
-                fig->steps_doubled == 0;
+    int exact =
+        fig->errors == 0 && fig->timeouts == 0 && fig->steps_lost == 0 && fig->steps_doubled == 0;
     int ok = exact && (f->kind != NETFAULT_PARTITION || t.partitions == 1) &&
              (f->kind != NETFAULT_RESET || t.resets > 0) &&
              (f->kind != NETFAULT_DROP || t.dropped > 0);
-    unsigned pm = f->kind == NETFAULT_DROP ? DROP_PER_MILLE
+    unsigned pm = f->kind == NETFAULT_DROP    ? DROP_PER_MILLE
                   : f->kind == NETFAULT_RESET ? RESET_PER_MILLE
                                               : 1000;
     printf("{\"bench\":\"faults\",\"mode\":\"%s\",\"packets_faulted_pct\":%.1f,"

@@ -113,9 +113,21 @@ static void s_start(proc_daemon *d, const disk *k)
 {
     char redirect[160];
     snprintf(redirect, sizeof redirect, "exec \"$0\" \"$@\" 2>>%s", k->log);
-    char *argv[] = {"/bin/sh", "-c", redirect, (char *)s_lugred, "--rpc", "tcp://127.0.0.1:*",
-                    "--pub", "tcp://127.0.0.1:*", "--log-level", "info", "--state-dir",
-                    (char *)k->state, "--checkpoint-interval", INTERVAL, NULL};
+    char *argv[] = {"/bin/sh",
+                    "-c",
+                    redirect,
+                    (char *)s_lugred,
+                    "--rpc",
+                    "tcp://127.0.0.1:*",
+                    "--pub",
+                    "tcp://127.0.0.1:*",
+                    "--log-level",
+                    "info",
+                    "--state-dir",
+                    (char *)k->state,
+                    "--checkpoint-interval",
+                    INTERVAL,
+                    NULL};
     assert_int_equal(proc_daemon_start(d, argv, 30), 0);
 }
 
@@ -351,8 +363,8 @@ static void test_disk_full(void **state)
 /* lugred --state-dir dir: its exit status and stderr. */
 static void s_expect_refused(const char *dir)
 {
-    char *argv[] = {(char *)s_lugred, "--rpc", "tcp://127.0.0.1:*", "--pub", "tcp://127.0.0.1:*",
-                    "--state-dir", (char *)dir, NULL};
+    char *argv[] = {(char *)s_lugred,    "--rpc",       "tcp://127.0.0.1:*", "--pub",
+                    "tcp://127.0.0.1:*", "--state-dir", (char *)dir,         NULL};
     proc_result r;
     assert_int_equal(proc_run(argv, &r, 30), 0);
     print_message("--state-dir %s: exit status %d: %s", dir, r.status, r.err);

@@ -71,8 +71,8 @@ static lugre_client *s_client(const char *rpc, const char *name)
 
 typedef struct worker {
     const char *rpc;
-    int requests;   /* Step requests */
-    double pace_s;  /* between two of them */
+    int requests;  /* Step requests */
+    double pace_s; /* between two of them */
     unsigned seed;
     uint32_t sid;
     uint64_t asked; /* steps requested and acknowledged */
@@ -241,8 +241,9 @@ static int s_all_at(worker *w, int at)
 /* The clients, the streamer and the subscriber under sc's fault; every check. */
 static void s_run(const scenario *sc)
 {
-    char *argv[] = {(char *)s_lugred, "--rpc", "tcp://127.0.0.1:*", "--pub", "tcp://127.0.0.1:*",
-                    "--log-level", "error", NULL};
+    char *argv[] = {
+        (char *)s_lugred, "--rpc", "tcp://127.0.0.1:*", "--pub", "tcp://127.0.0.1:*", "--log-level",
+        "error",          NULL};
     proc_daemon d;
     assert_int_equal(proc_daemon_start(&d, argv, 30), 0);
     unsigned ports[2] = {netfault_port(d.rpc), netfault_port(d.pub)};
@@ -340,8 +341,8 @@ static void s_run(const scenario *sc)
                   sc->name, CLIENTS, wall, (unsigned long long)requests,
                   (unsigned long long)attempts, (unsigned long long)retries,
                   (unsigned long long)reconnects, (unsigned long long)s.retries_replayed,
-                  (unsigned long long)steps, (unsigned long long)lost,
-                  (unsigned long long)doubled, (unsigned long long)(t1.dropped - t0.dropped),
+                  (unsigned long long)steps, (unsigned long long)lost, (unsigned long long)doubled,
+                  (unsigned long long)(t1.dropped - t0.dropped),
                   (unsigned long long)(t1.resets - t0.resets),
                   (unsigned long long)(t1.partitions - t0.partitions), fds_faulted);
     print_message("%s: stream: %llu samples, delivered %llu (%llu recovered by ReadTrace), "

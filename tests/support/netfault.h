@@ -38,9 +38,9 @@ int netfault_apply(netfault_kind kind, unsigned per_mille, const unsigned *ports
 
 /* Packets the rules matched so far (the rules in force included), by kind. */
 typedef struct netfault_tally {
-    uint64_t dropped;     /* by DROP and PARTITION rules */
-    uint64_t resets;      /* packets answered with a reset */
-    uint64_t partitions;  /* PARTITION rules applied and then healed */
+    uint64_t dropped;    /* by DROP and PARTITION rules */
+    uint64_t resets;     /* packets answered with a reset */
+    uint64_t partitions; /* PARTITION rules applied and then healed */
 } netfault_tally;
 
 void netfault_tally_get(netfault_tally *out);
