@@ -486,7 +486,8 @@ int cmd_stats(lugre_cli *cli, int argc, char **argv)
         cli_json_num(stdout, s.uptime_s);
         printf(",\"samples_published\":%llu,\"sessions_created\":%llu,"
                "\"sessions_expired\":%llu,\"bytes_in\":%llu,\"bytes_out\":%llu,"
-               "\"retries_replayed\":%llu,\"state_write_errors\":%llu,\"limits\":{\"max_message_bytes\":%u,\"max_sessions\":%u,"
+               "\"retries_replayed\":%llu,\"state_write_errors\":%llu,"
+               "\"limits\":{\"max_message_bytes\":%u,\"max_sessions\":%u,"
                "\"max_sessions_per_client\":%u,\"max_steps_per_request\":%u,"
                "\"max_samples_per_batch\":%u,\"default_ring_capacity\":%u,"
                "\"max_ring_capacity\":%u}}\n",

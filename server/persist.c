@@ -291,9 +291,9 @@ struct lugre_persist {
     size_t nfailed, capfailed;
     lugre_persist_stats st;
     /* a failing disk is logged once per LUGRE_PERSIST_LOG_EVERY_MS, not once per file */
-    double fail_logged_ms;    /* when the last such line went out; 0: none since writes worked */
-    uint64_t fail_unlogged;   /* failures since that line */
-    int failing;              /* the last write failed: the next one that works says so */
+    double fail_logged_ms;  /* when the last such line went out; 0: none since writes worked */
+    uint64_t fail_unlogged; /* failures since that line */
+    int failing;            /* the last write failed: the next one that works says so */
 };
 
 static int s_push_u32(uint32_t **v, size_t *n, size_t *cap, uint32_t x)

@@ -38,7 +38,8 @@
 #define LUGRE_PERSIST_MAX_KEY   255u       /* client key bytes */
 #define LUGRE_PERSIST_MAX_REPLY (1u << 20) /* cached Step reply bytes kept in a file */
 #define LUGRE_PERSIST_MAX_FILE  (4u << 20) /* larger session files are corrupt */
-#define LUGRE_PERSIST_LOG_EVERY_MS 10000    /* a failing disk: one log line per this */
+
+#define LUGRE_PERSIST_LOG_EVERY_MS 10000 /* a failing disk: at most one log line per this */
 
 /* What one session file holds besides the Snapshot blob: what the blob (portable between
  * daemons) leaves out and this daemon needs to continue the session as it was. */
