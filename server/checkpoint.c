@@ -215,10 +215,8 @@ static int s_reserve(void *ud, uint32_t next_id, uint64_t *limit)
     if (want > (uint64_t)UINT32_MAX + 1)
         want = (uint64_t)UINT32_MAX + 1;
     char err[256];
-    if (lugre_persist_write_ids(ck->persist, want, err, sizeof err) != LUGRE_OK) {
-        LOG_ERROR(ck->log, "%s: no new session ids until it can be written", err);
-        return LUGRE_EIO;
-    }
+    if (lugre_persist_write_ids(ck->persist, want, err, sizeof err) != LUGRE_OK)
+        return LUGRE_EIO; /* logged there, once per interval */
     *limit = want;
     return LUGRE_OK;
 }

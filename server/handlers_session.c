@@ -113,6 +113,10 @@ int lugre_h_new_session(lugre_service *svc, lugre_call *call, const lugre_model 
                                 "(--max-internal-steps)",
                                 opts->max_internal_steps, svc->cfg.max_internal_steps);
     uint32_t id = lugre_registry_take_id(svc->reg);
+    if (id == 0 && lugre_registry_peek_id(svc->reg) != 0) /* the id block was not reserved */
+        return lugre_reply_fail(call->rb, LUGRE_ELIMIT, NULL,
+                                "no session ids: the state dir refused to reserve more (disk "
+                                "full?); sessions already there are served, try again later");
     if (id == 0)
         return lugre_reply_fail(call->rb, LUGRE_ELIMIT, NULL, "session ids are exhausted");
     lugre_sim *sim = NULL;

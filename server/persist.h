@@ -92,7 +92,8 @@ const char *lugre_persist_dir(const lugre_persist *p);
 /* The id counter read at open: 0 when DIR/ids was missing or corrupt (*status 0 missing,
  * -1 corrupt and moved aside, 1 read). */
 uint64_t lugre_persist_ids(const lugre_persist *p, int *status);
-/* Replaces DIR/ids (synchronously: temp, fsync, rename, fsync DIR). */
+/* Replaces DIR/ids (synchronously: temp, fsync, rename, fsync DIR). A refusal is counted
+ * and logged as the session files' are (at most once per LUGRE_PERSIST_LOG_EVERY_MS). */
 int lugre_persist_write_ids(lugre_persist *p, uint64_t next_id, char *err, size_t errlen);
 
 /* The largest id among the names DIR/sessions/<id>.snap (0: none). */

@@ -9,6 +9,8 @@
  *               killed with SIGKILL while a checkpoint pass is writing (a temp file has just
  *               appeared); restarted on the full disk, every session is back at its last
  *               checkpoint, none half-loaded, nothing moved aside as corrupt.
+ *   ids         full when the reserved block of session ids runs out: Create refused with
+ *               RESOURCE_EXHAUSTED saying why, Steps served, one log line; space: Create works.
  *   unwritable  a state dir on a read-only file system (new or existing): exit status 2 and
  *               one line on stderr, before anything starts.
  * Without root or `unshare -m` it exits 77 (SKIPPED in ctest). */
@@ -39,6 +41,7 @@
 
 #define SESSIONS 16
 #define INTERVAL "0.2" /* --checkpoint-interval: many passes, each refused, while full */
+#define ID_BLOCK 1024  /* ids checkpoint.c reserves on disk at a time */
 #define FULL_S   11.0  /* the first time full: longer than persist.c's 10 s between lines */
 
 static const char *s_lugred;
@@ -320,7 +323,7 @@ static void test_disk_full(void **state)
     assert_int_equal(unlink(k.filler), 0);
     t = s_wall();
     s_await_checkpoint(&k, ids, SESSIONS + 1, t);
-    assert_int_equal(s_log_lines(&k, "writing again", 1), 1);
+    assert_int_equal(s_log_lines(&k, "writing session files again", 1), 1);
     uint64_t e2 = s_write_errors(c);
 
     /* full again, more steps refused, then SIGKILL while a pass writes */
@@ -356,6 +359,50 @@ static void test_disk_full(void **state)
                   s_log_count(&k, "an unfinished write"));
     lugre_client_destroy(&c);
     unlink(k.filler);
+    assert_int_equal(proc_daemon_stop(&d), 0);
+    s_disk_gone(&k);
+}
+
+/* The id block runs out on a full disk: Create is refused (RESOURCE_EXHAUSTED, saying why)
+ * while the sessions there are served, logged once rather than per Create; space again: a
+ * Create works. */
+static void test_ids_on_full_disk(void **state)
+{
+    (void)state;
+    disk k;
+    s_disk(&k, "size=1m");
+    proc_daemon d;
+    s_start(&d, &k);
+    lugre_client *c = NULL;
+    assert_int_equal(lugre_client_new(&c, d.rpc, NULL), LUGRE_OK);
+    lugre_create_opts co;
+    lugre_create_opts_init(&co);
+    lugre_session_info info;
+    assert_int_equal(lugre_client_create(c, &co, &info), LUGRE_OK); /* reserves a block */
+    uint32_t first = info.id;
+    s_fill(&k);
+    int made = 1, rc = LUGRE_OK;
+    uint32_t *ids = calloc(2 * ID_BLOCK, sizeof *ids);
+    assert_non_null(ids);
+    while (made < 2 * ID_BLOCK && (rc = lugre_client_create(c, &co, &info)) == LUGRE_OK)
+        ids[made++] = info.id;
+    assert_int_equal(rc, LUGRE_ELIMIT);
+    print_message("full disk: %d Creates answered from the reserved id block, then: %s\n", made,
+                  lugre_client_last_error(c)->message);
+    assert_int_equal(made, ID_BLOCK);
+    assert_non_null(strstr(lugre_client_last_error(c)->message, "state dir"));
+    for (int i = 0; i < 20; i++) /* asking again is refused again, without a line each */
+        assert_int_equal(lugre_client_create(c, &co, &info), LUGRE_ELIMIT);
+    lugre_step_result r;
+    memset(&r, 0, sizeof r);
+    assert_int_equal(lugre_client_step(c, first, 0, 10, NULL, &r), LUGRE_OK); /* served */
+    assert_int_equal(s_log_lines(&k, "ids not written", 1), 1);
+    for (int i = 1; i < made; i++) /* their files could not be written: 4 KiB pages each */
+        assert_int_equal(lugre_client_destroy_session(c, ids[i]), LUGRE_OK);
+    free(ids);
+    assert_int_equal(unlink(k.filler), 0);
+    assert_int_equal(lugre_client_create(c, &co, &info), LUGRE_OK);
+    lugre_client_destroy(&c);
     assert_int_equal(proc_daemon_stop(&d), 0);
     s_disk_gone(&k);
 }
@@ -407,6 +454,7 @@ int main(int argc, char **argv)
     signal(SIGPIPE, SIG_IGN);
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_disk_full),
+        cmocka_unit_test(test_ids_on_full_disk),
         cmocka_unit_test(test_unwritable_state_dir),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
