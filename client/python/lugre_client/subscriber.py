@@ -103,6 +103,10 @@ class Subscriber:
         self._ctx = context or zmq.Context.instance()
         self._sock = self._ctx.socket(zmq.SUB)
         self._sock.setsockopt(zmq.LINGER, 0)
+        # A SUB never sends after subscribing: ZMTP heartbeats find a connection whose daemon
+        # end was reset or given up in a partition; it is made again (as the C library does).
+        self._sock.setsockopt(zmq.HEARTBEAT_IVL, 1000)
+        self._sock.setsockopt(zmq.HEARTBEAT_TIMEOUT, 3000)
         try:
             apply(self._sock, curve)
             self._sock.connect(endpoint)
