@@ -450,6 +450,16 @@ int main(int argc, char **argv)
         fprintf(stderr, "SKIPPED: %s\n", why);
     if (rc != NETFAULT_INSIDE)
         return rc;
+    char probe[] = "/tmp/lugre-disk-probe-XXXXXX";
+    if (!mkdtemp(probe))
+        return 1;
+    if (mount("tmpfs", probe, "tmpfs", 0, "size=1m") != 0) { /* a container may forbid it */
+        fprintf(stderr, "SKIPPED: mount -t tmpfs: %s\n", strerror(errno));
+        rmdir(probe);
+        return NETFAULT_SKIP;
+    }
+    umount2(probe, MNT_DETACH);
+    rmdir(probe);
     s_lugred = argc > 1 ? argv[1] : "lugred";
     signal(SIGPIPE, SIG_IGN);
     const struct CMUnitTest tests[] = {
