@@ -14,6 +14,9 @@ struct lugre_checkpoint {
     const lugre_log *log;
     double interval_ms;
     double next_due_ms;
+    /* DIR/ids refused (a Create on a full disk asks again each time): one line per interval */
+    double ids_logged_ms;
+    uint64_t ids_refused; /* since that line */
     uint32_t *dirty; /* ids marked since they were last encoded, oldest first */
     size_t ndirty, capdirty;
     /* the pass under way */
@@ -215,8 +218,22 @@ static int s_reserve(void *ud, uint32_t next_id, uint64_t *limit)
     if (want > (uint64_t)UINT32_MAX + 1)
         want = (uint64_t)UINT32_MAX + 1;
     char err[256];
-    if (lugre_persist_write_ids(ck->persist, want, err, sizeof err) != LUGRE_OK)
-        return LUGRE_EIO; /* logged there, once per interval */
+    if (lugre_persist_write_ids(ck->persist, want, err, sizeof err) != LUGRE_OK) {
+        double now = lugre_mono_ms();
+        ck->ids_refused++;
+        if (ck->ids_logged_ms == 0 || now - ck->ids_logged_ms >= LUGRE_PERSIST_LOG_EVERY_MS) {
+            LOG_ERROR(ck->log,
+                      "%s: DIR/ids not written, so no new block of session ids (Creates "
+                      "refused) until it can be; %llu refused since the last report, reported at "
+                      "most every %d s",
+                      err, (unsigned long long)(ck->ids_refused - 1),
+                      LUGRE_PERSIST_LOG_EVERY_MS / 1000);
+            ck->ids_logged_ms = now;
+            ck->ids_refused = 0;
+        }
+        return LUGRE_EIO;
+    }
+    ck->ids_logged_ms = 0;
     *limit = want;
     return LUGRE_OK;
 }

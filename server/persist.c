@@ -271,13 +271,6 @@ typedef struct s_op {
     size_t len;
 } s_op;
 
-/* A failing disk is logged once per LUGRE_PERSIST_LOG_EVERY_MS, not once per file (under mu). */
-typedef struct s_limit {
-    double logged_ms;  /* when the last such line went out; 0: none since writes worked */
-    uint64_t unlogged; /* failures since that line */
-    int failing;       /* the last write failed: the next one that works says so */
-} s_limit;
-
 struct lugre_persist {
     char dir[DIR_LEN], sessions[DIR_LEN], corrupt[DIR_LEN];
     const lugre_log *log;
@@ -297,7 +290,10 @@ struct lugre_persist {
     uint32_t *failed;
     size_t nfailed, capfailed;
     lugre_persist_stats st;
-    s_limit lim_files, lim_ids; /* session files (the writer), DIR/ids (the loop) */
+    /* a failing disk is logged once per LUGRE_PERSIST_LOG_EVERY_MS, not once per file */
+    double fail_logged_ms;    /* when the last such line went out; 0: none since writes worked */
+    uint64_t fail_unlogged;   /* failures since that line */
+    int failing;              /* the last write failed: the next one that works says so */
 };
 
 static int s_push_u32(uint32_t **v, size_t *n, size_t *cap, uint32_t x)
@@ -411,29 +407,29 @@ static int s_tombstoned(const lugre_persist *p, uint32_t id)
 
 /* Counts a refused write (under mu) and tells whether to log it: the first failure and then
  * one line per LUGRE_PERSIST_LOG_EVERY_MS, with the count of those in between. */
-static int s_count_failure(lugre_persist *p, s_limit *l, uint64_t *unlogged)
+static int s_count_failure(lugre_persist *p, uint64_t *unlogged)
 {
     double now = s_mono_ms();
     p->st.write_errors++;
-    l->failing = 1;
-    l->unlogged++;
-    if (l->logged_ms > 0 && now - l->logged_ms < LUGRE_PERSIST_LOG_EVERY_MS)
+    p->failing = 1;
+    p->fail_unlogged++;
+    if (p->fail_logged_ms > 0 && now - p->fail_logged_ms < LUGRE_PERSIST_LOG_EVERY_MS)
         return 0;
-    l->logged_ms = now;
-    *unlogged = l->unlogged - 1;
-    l->unlogged = 0;
+    p->fail_logged_ms = now;
+    *unlogged = p->fail_unlogged - 1;
+    p->fail_unlogged = 0;
     return 1;
 }
 
 /* A write that worked after failures: one line saying so (under mu; logged by the caller). */
-static int s_count_success(s_limit *l, uint64_t *unlogged)
+static int s_count_success(lugre_persist *p, uint64_t *unlogged)
 {
-    if (!l->failing)
+    if (!p->failing)
         return 0;
-    l->failing = 0;
-    l->logged_ms = 0;
-    *unlogged = l->unlogged;
-    l->unlogged = 0;
+    p->failing = 0;
+    p->fail_logged_ms = 0;
+    *unlogged = p->fail_unlogged;
+    p->fail_unlogged = 0;
     return 1;
 }
 
@@ -442,7 +438,7 @@ static void s_fail_id(lugre_persist *p, uint32_t id, const char *what)
     int e = errno;
     uint64_t more = 0;
     pthread_mutex_lock(&p->mu);
-    int say = s_count_failure(p, &p->lim_files, &more);
+    int say = s_count_failure(p, &more);
     (void)s_push_u32(&p->failed, &p->nfailed, &p->capfailed, id);
     pthread_mutex_unlock(&p->mu);
     if (say)
@@ -454,14 +450,14 @@ static void s_fail_id(lugre_persist *p, uint32_t id, const char *what)
                   LUGRE_PERSIST_LOG_EVERY_MS / 1000);
 }
 
-static void s_wrote(lugre_persist *p, s_limit *l, const char *what)
+static void s_wrote(lugre_persist *p)
 {
     uint64_t missed = 0;
     pthread_mutex_lock(&p->mu);
-    int say = s_count_success(l, &missed);
+    int say = s_count_success(p, &missed);
     pthread_mutex_unlock(&p->mu);
     if (say)
-        LOG_WARN(p->log, "state: writing %s again in %s (%llu refused since the last report)", what,
+        LOG_WARN(p->log, "state: writing again in %s (%llu writes refused since the last report)",
                  p->dir, (unsigned long long)missed);
 }
 
@@ -522,7 +518,7 @@ static void s_write_batch(lugre_persist *p, s_op *ops, size_t n)
         pthread_mutex_unlock(&p->mu);
         if (gone)
             unlink(dst);
-        s_wrote(p, &p->lim_files, "session files");
+        s_wrote(p);
     }
     pthread_mutex_lock(&p->mu);
     p->st.batches++;
@@ -778,21 +774,14 @@ int lugre_persist_write_ids(lugre_persist *p, uint64_t next_id, char *err, size_
     s_put_u64(&b, next_id);
     s_seal(file, s_magic_ids, 8);
     if (s_replace_file(p->dir, "ids", file, sizeof file) != 0) {
-        int e = errno;
-        snprintf(err, errlen, "state: writing %s/ids: %s", p->dir, strerror(e));
-        uint64_t more = 0;
+        snprintf(err, errlen, "state: writing %s/ids: %s", p->dir, strerror(errno));
+        uint64_t more;
         pthread_mutex_lock(&p->mu);
-        int say = s_count_failure(p, &p->lim_ids, &more);
+        (void)s_count_failure(p, &more); /* the caller logs it */
         pthread_mutex_unlock(&p->mu);
-        if (say) /* a Create on a full disk asks for every id block again: not a line each */
-            LOG_ERROR(p->log,
-                      "state: %s/ids not written (%s; %llu more refused since the last report): "
-                      "no new block of session ids until it can be; reported at most every %d s",
-                      p->dir, strerror(e), (unsigned long long)more,
-                      LUGRE_PERSIST_LOG_EVERY_MS / 1000);
         return LUGRE_EIO;
     }
-    s_wrote(p, &p->lim_ids, "the id counter");
+    s_wrote(p);
     return LUGRE_OK;
 }
 

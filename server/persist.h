@@ -38,8 +38,7 @@
 #define LUGRE_PERSIST_MAX_KEY   255u       /* client key bytes */
 #define LUGRE_PERSIST_MAX_REPLY (1u << 20) /* cached Step reply bytes kept in a file */
 #define LUGRE_PERSIST_MAX_FILE  (4u << 20) /* larger session files are corrupt */
-
-#define LUGRE_PERSIST_LOG_EVERY_MS 10000 /* a failing disk: at most one log line per this */
+#define LUGRE_PERSIST_LOG_EVERY_MS 10000    /* a failing disk: one log line per this */
 
 /* What one session file holds besides the Snapshot blob: what the blob (portable between
  * daemons) leaves out and this daemon needs to continue the session as it was. */
@@ -92,8 +91,7 @@ const char *lugre_persist_dir(const lugre_persist *p);
 /* The id counter read at open: 0 when DIR/ids was missing or corrupt (*status 0 missing,
  * -1 corrupt and moved aside, 1 read). */
 uint64_t lugre_persist_ids(const lugre_persist *p, int *status);
-/* Replaces DIR/ids (synchronously: temp, fsync, rename, fsync DIR). A refusal is counted
- * and logged as the session files' are (at most once per LUGRE_PERSIST_LOG_EVERY_MS). */
+/* Replaces DIR/ids (synchronously: temp, fsync, rename, fsync DIR). */
 int lugre_persist_write_ids(lugre_persist *p, uint64_t next_id, char *err, size_t errlen);
 
 /* The largest id among the names DIR/sessions/<id>.snap (0: none). */

@@ -323,7 +323,7 @@ static void test_disk_full(void **state)
     assert_int_equal(unlink(k.filler), 0);
     t = s_wall();
     s_await_checkpoint(&k, ids, SESSIONS + 1, t);
-    assert_int_equal(s_log_lines(&k, "writing session files again", 1), 1);
+    assert_int_equal(s_log_lines(&k, "writing again", 1), 1);
     uint64_t e2 = s_write_errors(c);
 
     /* full again, more steps refused, then SIGKILL while a pass writes */
