@@ -9,6 +9,8 @@
  *               killed with SIGKILL while a checkpoint pass is writing (a temp file has just
  *               appeared); restarted on the full disk, every session is back at its last
  *               checkpoint, none half-loaded, nothing moved aside as corrupt.
+ *   ids         full when the reserved block of session ids runs out: Create refused with
+ *               RESOURCE_EXHAUSTED saying why, Steps served, one log line; space: Create works.
  *   unwritable  a state dir on a read-only file system (new or existing): exit status 2 and
  *               one line on stderr, before anything starts.
  * Without root or `unshare -m` it exits 77 (SKIPPED in ctest). */
@@ -39,6 +41,7 @@
 
 #define SESSIONS 16
 #define INTERVAL "0.2" /* --checkpoint-interval: many passes, each refused, while full */
+#define ID_BLOCK 1024  /* ids checkpoint.c reserves on disk at a time */
 #define FULL_S   11.0  /* the first time full: longer than persist.c's 10 s between lines */
 
 static const char *s_lugred;
@@ -113,9 +116,21 @@ static void s_start(proc_daemon *d, const disk *k)
 {
     char redirect[160];
     snprintf(redirect, sizeof redirect, "exec \"$0\" \"$@\" 2>>%s", k->log);
-    char *argv[] = {"/bin/sh", "-c", redirect, (char *)s_lugred, "--rpc", "tcp://127.0.0.1:*",
-                    "--pub", "tcp://127.0.0.1:*", "--log-level", "info", "--state-dir",
-                    (char *)k->state, "--checkpoint-interval", INTERVAL, NULL};
+    char *argv[] = {"/bin/sh",
+                    "-c",
+                    redirect,
+                    (char *)s_lugred,
+                    "--rpc",
+                    "tcp://127.0.0.1:*",
+                    "--pub",
+                    "tcp://127.0.0.1:*",
+                    "--log-level",
+                    "info",
+                    "--state-dir",
+                    (char *)k->state,
+                    "--checkpoint-interval",
+                    INTERVAL,
+                    NULL};
     assert_int_equal(proc_daemon_start(d, argv, 30), 0);
 }
 
@@ -348,11 +363,55 @@ static void test_disk_full(void **state)
     s_disk_gone(&k);
 }
 
+/* The id block runs out on a full disk: Create is refused (RESOURCE_EXHAUSTED, saying why)
+ * while the sessions there are served, logged once rather than per Create; space again: a
+ * Create works. */
+static void test_ids_on_full_disk(void **state)
+{
+    (void)state;
+    disk k;
+    s_disk(&k, "size=1m");
+    proc_daemon d;
+    s_start(&d, &k);
+    lugre_client *c = NULL;
+    assert_int_equal(lugre_client_new(&c, d.rpc, NULL), LUGRE_OK);
+    lugre_create_opts co;
+    lugre_create_opts_init(&co);
+    lugre_session_info info;
+    assert_int_equal(lugre_client_create(c, &co, &info), LUGRE_OK); /* reserves a block */
+    uint32_t first = info.id;
+    s_fill(&k);
+    int made = 1, rc = LUGRE_OK;
+    uint32_t *ids = calloc(2 * ID_BLOCK, sizeof *ids);
+    assert_non_null(ids);
+    while (made < 2 * ID_BLOCK && (rc = lugre_client_create(c, &co, &info)) == LUGRE_OK)
+        ids[made++] = info.id;
+    assert_int_equal(rc, LUGRE_ELIMIT);
+    print_message("full disk: %d Creates answered from the reserved id block, then: %s\n", made,
+                  lugre_client_last_error(c)->message);
+    assert_int_equal(made, ID_BLOCK);
+    assert_non_null(strstr(lugre_client_last_error(c)->message, "state dir"));
+    for (int i = 0; i < 20; i++) /* asking again is refused again, without a line each */
+        assert_int_equal(lugre_client_create(c, &co, &info), LUGRE_ELIMIT);
+    lugre_step_result r;
+    memset(&r, 0, sizeof r);
+    assert_int_equal(lugre_client_step(c, first, 0, 10, NULL, &r), LUGRE_OK); /* served */
+    assert_int_equal(s_log_lines(&k, "ids not written", 1), 1);
+    for (int i = 1; i < made; i++) /* their files could not be written: 4 KiB pages each */
+        assert_int_equal(lugre_client_destroy_session(c, ids[i]), LUGRE_OK);
+    free(ids);
+    assert_int_equal(unlink(k.filler), 0);
+    assert_int_equal(lugre_client_create(c, &co, &info), LUGRE_OK);
+    lugre_client_destroy(&c);
+    assert_int_equal(proc_daemon_stop(&d), 0);
+    s_disk_gone(&k);
+}
+
 /* lugred --state-dir dir: its exit status and stderr. */
 static void s_expect_refused(const char *dir)
 {
-    char *argv[] = {(char *)s_lugred, "--rpc", "tcp://127.0.0.1:*", "--pub", "tcp://127.0.0.1:*",
-                    "--state-dir", (char *)dir, NULL};
+    char *argv[] = {(char *)s_lugred,    "--rpc",       "tcp://127.0.0.1:*", "--pub",
+                    "tcp://127.0.0.1:*", "--state-dir", (char *)dir,         NULL};
     proc_result r;
     assert_int_equal(proc_run(argv, &r, 30), 0);
     print_message("--state-dir %s: exit status %d: %s", dir, r.status, r.err);
@@ -391,10 +450,21 @@ int main(int argc, char **argv)
         fprintf(stderr, "SKIPPED: %s\n", why);
     if (rc != NETFAULT_INSIDE)
         return rc;
+    char probe[] = "/tmp/lugre-disk-probe-XXXXXX";
+    if (!mkdtemp(probe))
+        return 1;
+    if (mount("tmpfs", probe, "tmpfs", 0, "size=1m") != 0) { /* a container may forbid it */
+        fprintf(stderr, "SKIPPED: mount -t tmpfs: %s\n", strerror(errno));
+        rmdir(probe);
+        return NETFAULT_SKIP;
+    }
+    umount2(probe, MNT_DETACH);
+    rmdir(probe);
     s_lugred = argc > 1 ? argv[1] : "lugred";
     signal(SIGPIPE, SIG_IGN);
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_disk_full),
+        cmocka_unit_test(test_ids_on_full_disk),
         cmocka_unit_test(test_unwritable_state_dir),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
