@@ -178,9 +178,11 @@ int lugre_persist_write_ids(lugre_persist *p, uint64_t next_id, char *err, size_
     }
     if (lugre_fs_replace(p->dir, "ids", file, sizeof file) != 0) {
         snprintf(err, errlen, "state: writing %s/ids: %s", p->dir, strerror(errno));
-        uint64_t more;
+        /* counted, and marks the disk failing, but the caller logs it (checkpoint.c, with its
+         * own interval): this takes no slot from the session files' log line */
         pthread_mutex_lock(&p->mu);
-        (void)lugre_persist_count_failure(p, &more); /* the caller logs it */
+        p->st.write_errors++;
+        p->failing = 1;
         pthread_mutex_unlock(&p->mu);
         return LUGRE_EIO;
     }
