@@ -5,6 +5,7 @@ set -euo pipefail
 pkgs=(build-essential cmake ninja-build pkg-config git
       libsundials-dev libzmq3-dev libprotobuf-c-dev protobuf-c-compiler libsodium-dev
       libcmocka-dev python3-zmq python3-protobuf protobuf-compiler
+      python3-venv python3-pip python3-setuptools python3-wheel # pip install ./client/python, offline
       gnuplot-nox) # gnuplot draws the figures of lugre plot / lugre paper
 for arg in "$@"; do
   case "$arg" in

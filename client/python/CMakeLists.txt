@@ -56,11 +56,18 @@ if(LUGRE_BUILD_TESTS AND TARGET lugred)
   # keygen` makes the files); python_curve: lugred with CURVE and an allowlist directory.
   set(lugre_py_test_env
       "PYTHONPATH=${LUGRE_PYTHONPATH};LUGRED=$<TARGET_FILE:lugred>;LUGRE=$<TARGET_FILE:lugre>;PYTHONDONTWRITEBYTECODE=1")
-  foreach(t python_client python_certs python_curve)
+  foreach(t python_client python_certs python_curve python_typed)
     add_test(NAME ${t}
              COMMAND ${LUGRE_PYTHON3} -B ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_${t}.py -v)
     set_tests_properties(${t} PROPERTIES TIMEOUT 300 ENVIRONMENT "${lugre_py_test_env}")
   endforeach()
   # two daemons, two controller runs and the stream: minutes on a loaded machine
   set_tests_properties(python_curve PROPERTIES TIMEOUT 600)
+  # python_typed: every typed call of Client, LUGRE_SERVER
+  set_tests_properties(python_typed PROPERTIES LABELS integration)
+  # python_package: pip install ./client/python offline into a fresh venv, no PYTHONPATH
+  add_test(NAME python_package
+           COMMAND ${LUGRE_PYTHON3} -B ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_python_package.py -v)
+  set_tests_properties(python_package PROPERTIES TIMEOUT 900 LABELS integration
+      ENVIRONMENT "PYTHONPATH=${CMAKE_CURRENT_SOURCE_DIR}/tests;LUGRED=$<TARGET_FILE:lugred>;LUGRE_PY_PB2=${LUGRE_PY_PB2};LUGRE_PYTHON3=${LUGRE_PYTHON3};PYTHONDONTWRITEBYTECODE=1")
 endif()

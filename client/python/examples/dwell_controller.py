@@ -12,12 +12,15 @@ where Fss is the model's steady-state friction g(v) sgn(v) + sigma2 v (``--feedf
 coulomb`` uses Fc sgn(v) instead, which sticks short of the target: there the demanded force
 Fc + m Kv Kx e stays below the stiction force Fs). Once the capsule is within ``--tol`` of the
 target with |v| < ``--rest-v`` the spring is relaxed (vp = -Kl l) and friction holds the capsule;
-after ``dwell`` seconds at rest it goes on to the next station.
+after ``dwell`` seconds at rest it goes on to the next station. The dwell counts from arrival:
+``--max-travel`` bounds only the time to get there (each time the capsule sets off towards the
+station), so a dwell of any length can be held.
 
-Usage: dwell_controller.py [--server tcp://127.0.0.1:5555] [--station X[:DWELL]]... [--json]
-                           [--server-key FILE|Z85 --key NAME]
-       (a negative station: --station=-0.5:2; --help lists the gains and limits; CURVE keys
-       as for the C tools: --server-key/--key, or LUGRE_SERVER_KEY/LUGRE_KEY)
+Usage: dwell_controller.py [--server EP] [--station X[:DWELL]]... [--stations X:T,...] [--json]
+                           [--csv FILE] [--server-key FILE|Z85 --key NAME]
+       (--server defaults to $LUGRE_SERVER, then tcp://127.0.0.1:5555; a negative station:
+       --station=-0.5:2; --help lists the gains and limits; CURVE keys as for the C tools:
+       --server-key/--key, or LUGRE_SERVER_KEY/LUGRE_KEY)
 Exit status: 0 every station reached and held, 1 not, 2 usage or a bad key, 3 no server, a
 server error or no lugre_client / generated lugre_pb2 on PYTHONPATH.
 """
@@ -35,7 +38,8 @@ from dataclasses import asdict, dataclass, field
 from typing import TextIO
 
 try:
-    from lugre_client import CertificateError, Client, CurveKeys, LugreError, LugreTimeout, pb
+    from lugre_client import (DEFAULT_ENDPOINT, CertificateError, Client, CurveKeys, LugreError,
+                              LugreTimeout, default_endpoint, pb)
 except ImportError as _e:  # no PYTHONPATH to the package or to the generated module
     print(f"dwell_controller: {_e}", file=sys.stderr)
     sys.exit(3)
@@ -50,6 +54,7 @@ class Station:
     reached: bool = False         # held at rest for the whole dwell
     error: float = math.nan       # x_t - x at the end [m]
     travel_time: float = math.nan  # [s] from the start of the move to the first rest there
+    hold_time: float = math.nan   # [s] from that arrival to the end of the dwell
     time_at_rest: float = 0.0     # [s] at rest within tolerance while holding
     max_error_at_rest: float = 0.0  # [m] largest |x_t - x| while at rest
     max_speed_at_rest: float = 0.0  # [m/s] largest |v| while holding
@@ -133,9 +138,8 @@ class DwellController:
         self.step = session.step_index
         self.cycle_s: list[float] = []
         self.writer = csv.writer(trace, lineterminator="\n") if trace else None
-        if self.writer:
-            self.writer.writerow(["t", "x", "v", "z", "l", "friction", "vp", "u", "station",
-                                  "holding"])
+        if self.writer:  # the columns of the C tools' trace CSV (lugre plot reads it), then ours
+            self.writer.writerow(["t", "x", "v", "z", "l", "F", "vp", "u", "station", "holding"])
 
     def vp_move(self, target: float, x: float, v: float, l: float) -> float:
         """The cascade: position error -> desired velocity -> spring force -> pulling velocity."""
@@ -148,25 +152,35 @@ class DwellController:
         f_des = f_ff + m.m * g.kv * (v_des - v)
         return sat(v + self.kl * (f_des / m.k - l), g.vp_max)
 
-    def run_station(self, st: Station, index: int, state: pb.State, timeout: float) -> pb.State:
-        """Moves to st.target and holds there for st.dwell; returns the last state."""
+    def run_station(self, st: Station, index: int, state: pb.State,
+                    max_travel: float) -> pb.State:
+        """Moves to st.target and holds there for st.dwell; returns the last state.
+
+        ``max_travel`` bounds the time spent moving towards the target since setting off (or
+        since being pushed off while holding); the dwell counts from arrival and is not in it.
+        """
         x, v, l = state.x, state.v, state.l
         t0 = self.step * self.dt
+        moving_since = t0       # the departure the travel allowance counts from
+        arrived = math.nan      # the latest arrival, where the dwell counts from
         holding = False
         while True:
             t = self.step * self.dt
             err = st.target - x
             if not holding and abs(err) < self.g.tol and abs(v) < self.g.rest_v:
                 holding = True
+                arrived = t
                 if math.isnan(st.travel_time):
                     st.travel_time = t - t0
             elif holding and abs(err) > 2 * self.g.tol:
-                holding = False  # pushed off: go back to moving
+                holding = False  # pushed off: go back to moving, with a new allowance
+                moving_since = t
                 st.time_at_rest = 0.0
             if holding and st.time_at_rest >= st.dwell - 1e-9:
                 st.reached = True
+                st.hold_time = t - arrived
                 break
-            if t - t0 > timeout:
+            if not holding and t - moving_since > max_travel:
                 break
             tc = time.perf_counter()
             vp = sat(-self.kl * l, self.g.vp_max) if holding else self.vp_move(st.target, x, v, l)
@@ -182,7 +196,8 @@ class DwellController:
             state = r.state
             if self.writer:
                 cols = (r.t, x, v, state.z, l, r.outputs.friction, r.inputs.vp, r.inputs.u)
-                self.writer.writerow([f"{c:.12g}" for c in cols] + [index, int(holding)])
+                # repr: the shortest text that reads back to the same double
+                self.writer.writerow([repr(c) for c in cols] + [index, int(holding)])
         st.error = st.target - x
         return state
 
@@ -203,18 +218,24 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap = argparse.ArgumentParser(
         description="Drive the LuGre capsule of a lugred session to each station and hold it "
                     "at rest there, by setting the pulling velocity each step (lockstep).")
-    ap.add_argument("--server", default="tcp://127.0.0.1:5555",
-                    help="lugred request endpoint (default %(default)s)")
+    ap.add_argument("--server", metavar="EP", default=None,
+                    help="lugred request endpoint (default: env LUGRE_SERVER, else "
+                         f"{DEFAULT_ENDPOINT})")
     ap.add_argument("--station", action="append", metavar="X[:DWELL]", default=[],
                     help="target position [m] and dwell time [s]; repeat for several, "
                          "write a negative one as --station=-0.5:2 (default 1.0)")
+    ap.add_argument("--stations", action="append", metavar="X:T,...", default=[],
+                    help="several stations at once, as for lugre-dwell: 1:2,2.5:2,0.5:1 "
+                         "(after those of --station)")
     ap.add_argument("--dwell", type=float, default=2.0,
                     help="dwell time of stations that give none [s] (default %(default)s)")
-    ap.add_argument("--timeout", type=float, default=30.0,
-                    help="simulated time allowed per station [s] (default %(default)s)")
+    ap.add_argument("--max-travel", type=float, default=30.0, metavar="S",
+                    help="simulated time allowed to reach a station, from setting off to "
+                         "arriving at rest; the dwell counts from arrival (default %(default)s)")
     ap.add_argument("--preset", default="paper-fig4", help="session preset (default %(default)s)")
-    ap.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
-                    help="parameter override on the preset; repeatable")
+    ap.add_argument("--set", "--param", dest="param", action="append", default=[],
+                    metavar="NAME=VALUE",
+                    help="parameter override on the preset, as for the C tools; repeatable")
     ap.add_argument("--dt", type=float, default=0.0,
                     help="control period = communication step [s] (default: the server's, 0.01)")
     d = Gains()
@@ -232,14 +253,17 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("--key", metavar="NAME", default="",
                     help="CURVE: this controller's key pair NAME, NAME_secret from `lugre keygen "
                          "NAME` (default: env LUGRE_KEY)")
-    ap.add_argument("--timeout-ms", type=int, default=2000,
-                    help="wait for one reply before a retry [ms] (default %(default)s)")
+    ap.add_argument("--timeout", "--timeout-ms", dest="timeout_ms", type=int, default=2000,
+                    metavar="MS",
+                    help="wait this long for a reply before retrying [ms], as for the C tools "
+                         "(default %(default)s)")
     ap.add_argument("--csv", metavar="FILE", help="write the trace the controller saw")
     ap.add_argument("--json", action="store_true", help="print the summary as JSON")
     ap.add_argument("--keep", action="store_true", help="do not destroy the session at the end")
     a = ap.parse_args(argv)
     try:
-        a.stations = [parse_station(s, a.dwell) for s in a.station or ["1.0"]]
+        listed = [x for group in a.stations for x in group.split(",") if x]
+        a.stations = [parse_station(s, a.dwell) for s in (a.station + listed) or ["1.0"]]
     except argparse.ArgumentTypeError as e:
         ap.error(str(e))
     params: dict[str, float | str] = {}
@@ -252,8 +276,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
         except ValueError:
             params[name] = value  # text-valued, like law=dahl
     a.params = params
-    if a.dt < 0 or a.timeout <= 0 or a.timeout_ms <= 0:
-        ap.error("--dt must be >= 0, --timeout and --timeout-ms > 0")
+    if a.dt < 0 or not a.max_travel > 0 or a.timeout_ms <= 0:
+        ap.error("--dt must be >= 0, --max-travel and --timeout > 0")
+    a.server = a.server or default_endpoint()
     return a
 
 
@@ -296,7 +321,7 @@ def main(argv: list[str] | None = None) -> int:
         summary = Summary(a.server, session.id, session.preset, session.dt)
         state = got.state
         for i, st in enumerate(a.stations):
-            state = ctl.run_station(st, i, state, a.timeout)
+            state = ctl.run_station(st, i, state, a.max_travel)
             summary.stations.append(st)
             if not st.reached:
                 break

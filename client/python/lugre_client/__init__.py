@@ -6,14 +6,15 @@ per-session sequence tracking and ReadTrace gap filling; ``pb`` is the generated
 Both speak CurveZMQ when given keys (``CurveKeys``, certificate files from ``lugre keygen``).
 """
 from ._pb import pb
-from .client import (DEFAULT_ENDPOINT, Client, Counters, LugreError, LugreProtocolError,
-                     LugreTimeout, make_params)
+from .client import (DEFAULT_ENDPOINT, SERVER_ENV, Client, Counters, Linearization, LugreError,
+                     LugreProtocolError, LugreTimeout, default_endpoint, make_params)
 from .curve import (Certificate, CertificateError, CurveKeys, is_z85_key, load_certificate,
                     parse_certificate)
 from .subscriber import DEFAULT_STREAM_ENDPOINT, Sample, StreamStats, Subscriber, samples, topic
 
 __all__ = [
     "pb", "Client", "Counters", "LugreError", "LugreProtocolError", "LugreTimeout", "make_params",
+    "Linearization", "SERVER_ENV", "default_endpoint",
     "Subscriber", "StreamStats", "Sample", "samples", "topic",
     "DEFAULT_ENDPOINT", "DEFAULT_STREAM_ENDPOINT",
     "Certificate", "CertificateError", "CurveKeys", "is_z85_key", "load_certificate",

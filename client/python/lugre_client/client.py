@@ -10,9 +10,12 @@ SetInputs, ...) with the reply of its first attempt, so it is applied at most on
 
 With ``server_key`` and ``key`` (or ``curve``, a ``CurveKeys``) the socket is a CurveZMQ
 client; the keys are set again on every socket a retry opens.
+
+Without an endpoint a Client connects to ``$LUGRE_SERVER``, else to tcp://127.0.0.1:5555.
 """
 from __future__ import annotations
 
+import os
 import secrets
 import time
 from collections.abc import Mapping
@@ -25,6 +28,7 @@ from ._pb import pb
 from .curve import Certificate, CurveKeys, PathArg, apply, resolve
 
 DEFAULT_ENDPOINT = "tcp://127.0.0.1:5555"
+SERVER_ENV = "LUGRE_SERVER"  # the request endpoint when none is given, as for the C tools
 PROTOCOL_MAJOR = 1
 PROTOCOL_MINOR = 1  # lugre.v1.1: Request.client_id
 
@@ -89,6 +93,44 @@ def make_params(params: Mapping[str, ParamValue] | None) -> list[pb.Param]:
     return out
 
 
+@dataclass(frozen=True)
+class Linearization:
+    """A LinearizeReply, shaped for reading: J as 4 rows in state order (x, l, v, z)."""
+
+    jacobian: tuple[tuple[float, ...], ...]
+    eigenvalues: tuple[complex, ...]              # sorted by real part, descending
+    characteristic_polynomial: tuple[float, ...]  # det(sI - J) of the (l, v, z) block at the
+    #                                               origin, highest power first
+    critical_damping: float                       # 2 sqrt(k m)
+    state: pb.State                               # where J was evaluated
+
+    @classmethod
+    def from_reply(cls, r: pb.LinearizeReply) -> "Linearization":
+        j = tuple(r.jacobian)
+        n = int(round(len(j) ** 0.5))
+        return cls(tuple(j[i * n:(i + 1) * n] for i in range(n)),
+                   tuple(complex(e.re, e.im) for e in r.eigenvalues),
+                   tuple(r.characteristic_polynomial), r.critical_damping, r.state)
+
+
+def default_endpoint(environ: Mapping[str, str] | None = None) -> str:
+    """``$LUGRE_SERVER`` when set and not empty, else tcp://127.0.0.1:5555."""
+    env = os.environ if environ is None else environ
+    return env.get(SERVER_ENV) or DEFAULT_ENDPOINT
+
+
+def connectable(bound: str, via: str) -> str:
+    """``bound`` (an endpoint a daemon bound) with a wildcard host replaced by the host of
+    ``via`` (the endpoint a client reaches the daemon at), as the C controllers do."""
+    scheme, sep, rest = bound.partition("://")
+    vscheme, vsep, vrest = via.partition("://")
+    host, colon, port = rest.rpartition(":")
+    if not sep or not vsep or not colon or host not in ("*", "0.0.0.0", "[::]"):
+        return bound
+    vhost = vrest.rpartition(":")[0] or vrest
+    return f"{scheme}://{vhost}:{port}"
+
+
 class Client:
     """One REQ connection to a daemon's request endpoint. Not thread-safe: one per thread.
 
@@ -97,13 +139,17 @@ class Client:
     ...     r = c.step(info.id, expected_step=0, count=100, vp=2.0)
     """
 
-    def __init__(self, endpoint: str = DEFAULT_ENDPOINT, *, timeout_ms: int = 5000,
+    def __init__(self, endpoint: str | None = None, *, timeout_ms: int = 5000,
                  retries: int = 3, name: str = "lugre_client.py",
                  context: zmq.Context | None = None,
                  server_key: PathArg | Certificate | None = None,
                  key: PathArg | Certificate | tuple[str, str] | None = None,
                  curve: CurveKeys | None = None) -> None:
-        """``server_key``: the daemon's public certificate file or its Z85 key; ``key``: this
+        """``endpoint``: the daemon's request endpoint; None or "": ``$LUGRE_SERVER``, else
+        tcp://127.0.0.1:5555. ``timeout_ms``: the wait for one reply; ``retries``: resends
+        after a timeout (the same bytes, so applied once).
+
+        ``server_key``: the daemon's public certificate file or its Z85 key; ``key``: this
         client's pair, ``NAME`` as written by ``lugre keygen NAME`` (reads ``NAME_secret``) or
         a ``(public, secret)`` pair of Z85 keys; or ``curve``, keys already loaded (for
         instance ``CurveKeys.load(a, b, environ=os.environ)``). Both or neither: a bad or
@@ -111,7 +157,7 @@ class Client:
         if timeout_ms <= 0 or retries < 0:
             raise ValueError("timeout_ms must be > 0 and retries >= 0")
         self._curve = resolve(curve, server_key, key)
-        self.endpoint = endpoint
+        self.endpoint = endpoint or default_endpoint()
         self.timeout_ms = timeout_ms
         self.retries = retries
         self.name = name
@@ -270,8 +316,15 @@ class Client:
         """Advances a lockstep session by ``count`` steps of dt from step ``expected_step``.
 
         With ``vp`` given, the inputs (vp, u) apply before the first of these steps (one round
-        trip per control cycle). Returns the state, outputs and events after the last step.
+        trip per control cycle); ``u`` alone is refused here, since both are set together.
+        Returns the state, outputs and events after the last step.
+
+        ``expected_step`` is the step index the session must be at (the previous reply's
+        ``step_index``): a retry never steps twice, and a Step from a stale index is
+        FAILED_PRECONDITION with ``LugreError.current_step``.
         """
+        if vp is None and u != 0.0:
+            raise ValueError("step: u needs vp as well (the inputs are set together)")
         body = pb.Step(session_id=session_id, expected_step=expected_step, count=count)
         if vp is not None:
             body.set_inputs = True
@@ -295,6 +348,95 @@ class Client:
     def list_sessions(self) -> list[pb.SessionInfo]:
         """Every session the daemon has (with CURVE: that this key may see)."""
         return list(self.call(pb.Request(list=pb.List())).list.sessions)
+
+    # ---- typed requests: list, configure, run, reset, snapshot, restore, linearize -------
+
+    def list(self) -> list[pb.SessionInfo]:
+        """Every session the daemon has (with CURVE: that this key may see); = list_sessions."""
+        return self.list_sessions()
+
+    def configure(self, session_id: int, params: Mapping[str, ParamValue] | None = None,
+                  **more: ParamValue) -> pb.ConfigureReply:
+        """Patches a session's parameters, all or nothing, from the next step on.
+
+        ``params`` and keyword arguments name parameters as in ``lugre params``
+        (``configure(sid, sigma2=0.5)``, ``configure(sid, {"law": "dahl"})``). Returns the new
+        ``config_version`` and ``effective_step``, the first step (index after it) that uses
+        the patch. An unknown name is NOT_FOUND, a value out of range INVALID_ARGUMENT, with
+        ``LugreError.field`` = ``params.NAME``.
+        """
+        merged = dict(params or {})
+        merged.update(more)
+        if not merged:
+            raise ValueError("configure: no parameter given")
+        body = pb.Configure(session_id=session_id, params=make_params(merged))
+        return self.call(pb.Request(configure=body)).configure
+
+    def run(self, session_id: int, until: float = 0.0, *, stop: bool = False) -> pb.RunReply:
+        """Starts a session advancing on its own and returns at once (``target_step``,
+        ``target_t``); the trace streams as it goes.
+
+        Lockstep: runs to simulated time ``until`` [s] in slices (``wait_idle`` waits for the
+        end). Real time: (re)starts the daemon's clock, up to ``until`` (0: no end).
+        ``stop=True`` stops a Run or pauses a real-time session. While it advances, Step is
+        FAILED_PRECONDITION.
+        """
+        body = pb.Run(session_id=session_id, until=until, stop=stop)
+        return self.call(pb.Request(run=body)).run
+
+    def wait_idle(self, session_id: int, timeout_s: float = 60.0,
+                  poll_s: float = 0.01) -> pb.GetReply:
+        """Polls ``get`` until the session no longer advances on its own (a Run has ended);
+        returns that GetReply. LugreTimeout after ``timeout_s``."""
+        deadline = time.monotonic() + timeout_s
+        while True:
+            g = self.get(session_id)
+            if not g.info.running:
+                return g
+            if time.monotonic() > deadline:
+                raise LugreTimeout(f"session {session_id} still running after {timeout_s:g} s")
+            time.sleep(poll_s)
+
+    def reset(self, session_id: int) -> pb.SessionInfo:
+        """Back to t = 0 with the preset's initial state and inputs (vp too); the parameters
+        in force stay. Returns the SessionInfo (step_index 0)."""
+        return self.call(pb.Request(reset=pb.SessionRef(session_id=session_id))).reset.info
+
+    def snapshot(self, session_id: int) -> pb.SnapshotReply:
+        """The session's whole state as opaque bytes (``snapshot``, with ``format_version`` and
+        ``step_index``); ``restore`` takes them back, here or in another daemon."""
+        return self.call(pb.Request(snapshot=pb.SessionRef(session_id=session_id))).snapshot
+
+    def restore(self, snapshot: bytes | pb.SnapshotReply, *, into: int = 0,
+                label: str = "") -> pb.SessionInfo:
+        """Restores a snapshot: into session ``into`` (overwritten), or with ``into`` = 0 into
+        a new session labelled ``label`` (a fork). The session continues exactly where the
+        snapshot was taken. Returns its SessionInfo."""
+        data = snapshot.snapshot if isinstance(snapshot, pb.SnapshotReply) else bytes(snapshot)
+        body = pb.Restore(snapshot=data, session_id=into, label=label)
+        return self.call(pb.Request(restore=body)).restore.info
+
+    def linearize(self, session_id: int = 0, *, preset: str = "",
+                  params: Mapping[str, ParamValue] | None = None,
+                  state: pb.State | Mapping[str, float] | None = None) -> "Linearization":
+        """The Jacobian of the model and its eigenvalues: of a session (``session_id``), or
+        of ``preset`` with ``params`` (``session_id`` 0). At ``state`` (a pb.State or a mapping
+        of x, l, v, z) when given, else at the session's state (or the origin for a preset).
+        The characteristic polynomial is always the one of the (l, v, z) block at the origin.
+        """
+        body = pb.Linearize(session_id=session_id, preset=preset, params=make_params(params))
+        if state is not None:
+            body.at_state = True
+            if isinstance(state, pb.State):
+                body.state.CopyFrom(state)
+            else:
+                body.state.CopyFrom(pb.State(**{k: float(v) for k, v in state.items()}))
+        return Linearization.from_reply(self.call(pb.Request(linearize=body)).linearize)
+
+    def stream_endpoint(self) -> str:
+        """The daemon's stream (PUB) endpoint, from Hello, as reachable from here: a wildcard
+        bind host (``*``, 0.0.0.0, [::]) is replaced by the host this client connects to."""
+        return connectable(self.hello().stream_endpoint, self.endpoint)
 
     def stats(self) -> pb.StatsReply:
         """The daemon's counters: sessions, requests, steps, retries replayed, ..."""

@@ -11,9 +11,13 @@ returns is each session's samples in order, each once.
 Against a CURVE daemon the SUB socket is a CurveZMQ client too: with the keys given, or else
 those of the client it fills gaps with (as ``lugre_subscriber_new()`` does in C). A SUB whose
 key is refused receives nothing (the handshake fails; there is no error to see).
+
+Without an endpoint the Subscriber asks the daemon where its stream is (Hello): through its
+client, or through ``$LUGRE_SERVER`` when that is set; else it connects to tcp://127.0.0.1:5556.
 """
 from __future__ import annotations
 
+import os
 import time
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -21,7 +25,7 @@ from dataclasses import dataclass
 import zmq
 
 from ._pb import pb
-from .client import Client, LugreError, LugreTimeout
+from .client import SERVER_ENV, Client, LugreError, LugreTimeout
 from .curve import Certificate, CurveKeys, PathArg, apply, resolve
 
 DEFAULT_STREAM_ENDPOINT = "tcp://127.0.0.1:5556"
@@ -46,6 +50,11 @@ class Sample:
     friction: float
     vp: float
     u: float
+
+    @property
+    def F(self) -> float:  # noqa: N802 - the column's name in the C tools' trace CSV
+        """The friction force [N], ``friction`` by the name of the trace CSV column."""
+        return self.friction
 
 
 def samples(batch: pb.TraceBatch) -> Iterator[Sample]:
@@ -86,9 +95,12 @@ class Subscriber:
 
     CURVE: ``server_key`` and ``key`` as for Client, or ``curve`` (a CurveKeys); without them
     the client's keys (``client.curve``), or plaintext when there is no client or it has none.
+
+    ``endpoint``: the daemon's PUB endpoint; None: the one the daemon names in Hello (asked
+    through ``client``, or a Client of ``$LUGRE_SERVER``), else tcp://127.0.0.1:5556.
     """
 
-    def __init__(self, endpoint: str = DEFAULT_STREAM_ENDPOINT, client: Client | None = None,
+    def __init__(self, endpoint: str | None = None, client: Client | None = None,
                  *, context: zmq.Context | None = None,
                  server_key: PathArg | Certificate | None = None,
                  key: PathArg | Certificate | tuple[str, str] | None = None,
@@ -96,6 +108,8 @@ class Subscriber:
         curve = resolve(curve, server_key, key)
         if curve is None and client is not None:
             curve = client.curve
+        if not endpoint:
+            endpoint = self._discover(client, curve, context)
         self.endpoint = endpoint
         self.client = client
         self.curve = curve
@@ -109,6 +123,18 @@ class Subscriber:
         except zmq.ZMQError as e:
             self._sock.close(linger=0)
             raise ValueError(f"cannot connect to {endpoint!r}: {e}") from e
+
+    @staticmethod
+    def _discover(client: Client | None, curve: CurveKeys | None,
+                  context: zmq.Context | None) -> str:
+        """The stream endpoint when none is given: Hello's, through the client or
+        $LUGRE_SERVER; the default one without either."""
+        if client is not None:
+            return client.stream_endpoint()
+        if not os.environ.get(SERVER_ENV):
+            return DEFAULT_STREAM_ENDPOINT
+        with Client(curve=curve, context=context, timeout_ms=2000, retries=1) as c:
+            return c.stream_endpoint()
 
     def close(self) -> None:
         """Closes the socket."""

@@ -12,6 +12,7 @@ import csv
 import json
 import math
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -87,6 +88,39 @@ class DwellControllerTest(unittest.TestCase):
                 self.assertLess(max(abs(float(r["x"]) - target) for r in tail), TOL_X)
         # The control cycle is timed and reported.
         self.assertGreater(summary["cycle_ms_median"], 0.0)
+
+    def test_long_dwell_counts_from_arrival(self) -> None:
+        """A 30 s dwell is held: the travel allowance (--max-travel, 30 s) does not cover it.
+        The trace has the C tools' columns, so `lugre plot` draws it."""
+        assert DAEMON is not None
+        with tempfile.TemporaryDirectory() as tmp:
+            trace = Path(tmp) / "trace.csv"
+            cmd = [sys.executable, str(CONTROLLER), "--json", "--csv", str(trace),
+                   "--stations", "0.5:30"]
+            run = subprocess.run(cmd, capture_output=True, text=True, timeout=300,
+                                 env=dict(controller_env(), LUGRE_SERVER=DAEMON.rpc))
+            self.assertEqual(run.returncode, 0, f"controller failed:\n{run.stdout}\n{run.stderr}")
+            summary = json.loads(run.stdout)
+            st = summary["stations"][0]
+            self.assertTrue(summary["ok"])
+            self.assertGreaterEqual(st["time_at_rest"], 30.0 - 1e-6)
+            self.assertGreaterEqual(st["hold_time"], 30.0 - 1e-6)
+            self.assertGreater(summary["sim_time"], 30.0 + st["travel_time"] - 1e-6)
+            with trace.open() as f:
+                self.assertEqual(f.readline().strip(), "t,x,v,z,l,F,vp,u,station,holding")
+            lugre = os.environ.get("LUGRE", "")
+            if lugre and os.access(lugre, os.X_OK) and shutil.which("gnuplot"):
+                png = Path(tmp) / "trace.png"
+                plot = subprocess.run([lugre, "plot", str(trace), "--out", str(png)],
+                                      capture_output=True, text=True, timeout=120)
+                self.assertEqual(plot.returncode, 0, plot.stderr)
+                self.assertGreater(png.stat().st_size, 0)
+        # the travel allowance still ends a station that cannot be reached in time
+        run = subprocess.run([sys.executable, str(CONTROLLER), "--server", DAEMON.rpc, "--json",
+                              "--station", "1.0:1", "--max-travel", "0.5"],
+                             capture_output=True, text=True, timeout=300, env=controller_env())
+        self.assertEqual(run.returncode, 1, run.stderr)
+        self.assertFalse(json.loads(run.stdout)["stations"][0]["reached"])
 
     def test_no_server_is_a_clear_error(self) -> None:
         cmd = [sys.executable, str(CONTROLLER), "--server", "tcp://127.0.0.1:9",
