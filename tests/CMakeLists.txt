@@ -175,3 +175,30 @@ foreach(label unit integration slow)
     endif()
   endforeach()
 endforeach()
+
+# docs/controllers.md cannot rot: its C block is built here against the build tree's library,
+# and docs_controllers runs every block of the guide against lugred (tests/docs/).
+if(TARGET lugred AND TARGET lugre AND LUGRE_PYTHON_CLIENT)
+  set(s_guide ${PROJECT_SOURCE_DIR}/docs/controllers.md)
+  set(s_guide_dir ${CMAKE_CURRENT_BINARY_DIR}/docs)
+  add_custom_command(
+    OUTPUT ${s_guide_dir}/controller.c
+    COMMAND ${LUGRE_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/docs/extract_blocks.py ${s_guide}
+            ${s_guide_dir} --only controller.c
+    DEPENDS ${s_guide} ${CMAKE_CURRENT_SOURCE_DIR}/docs/extract_blocks.py
+    COMMENT "docs/controllers.md: extracting controller.c"
+    VERBATIM)
+  add_executable(docs_controller ${s_guide_dir}/controller.c)
+  target_link_libraries(docs_controller PRIVATE lugre_client)
+  # the default preset installs the build tree into a temporary prefix and builds the guide's
+  # controller from it too; under the sanitizers only the build tree is used
+  if(LUGRE_SANITIZE)
+    set(s_guide_install 0)
+  else()
+    set(s_guide_install 1)
+  endif()
+  add_test(NAME docs_controllers
+           COMMAND ${LUGRE_PYTHON3} -B ${CMAKE_CURRENT_SOURCE_DIR}/docs/test_docs_controllers.py -v)
+  set_tests_properties(docs_controllers PROPERTIES TIMEOUT 1200 LABELS integration
+    ENVIRONMENT "PYTHONPATH=${CMAKE_CURRENT_SOURCE_DIR}/docs:${PROJECT_SOURCE_DIR}/client/python/tests;LUGRED=$<TARGET_FILE:lugred>;LUGRE=$<TARGET_FILE:lugre>;DOCS_C_BIN=$<TARGET_FILE:docs_controller>;LUGRE_SOURCE_DIR=${PROJECT_SOURCE_DIR};LUGRE_BUILD_DIR=${PROJECT_BINARY_DIR};LUGRE_DOCS_INSTALL=${s_guide_install};PYTHONDONTWRITEBYTECODE=1")
+endif()
