@@ -2,8 +2,9 @@
 
 Run by CTest as `python_package`. A venv made by Debian's /usr/bin/python3 with
 --system-site-packages (python3-zmq, python3-protobuf, python3-setuptools, python3-wheel), and
-pip with --no-build-isolation --no-index: nothing is downloaded, and a missing dependency fails
-instead of reaching for the network. Then, with no PYTHONPATH: the wheel's lugre/v1/lugre_pb2.py
+`pip install --no-index ./client/python`, with pip's build isolation (the plain command) and with
+--no-build-isolation: nothing is downloaded (--no-index: a missing build requirement or
+dependency fails at once instead of reaching for the network). Then, with no PYTHONPATH: the wheel's lugre/v1/lugre_pb2.py
 is byte for byte the one protoc makes in the build tree from the same .proto (LUGRE_PY_PB2),
 a small controller made of typed calls runs against lugred, and so does the example. Without
 protoc the build fails with a message that names it.
@@ -79,16 +80,19 @@ class PackageTest(unittest.TestCase):
     def tearDownClass(cls) -> None:
         cls.tmp.cleanup()
 
-    def pip_install(self, **env: str) -> subprocess.CompletedProcess[str]:
+    def pip_install(self, *flags: str, **env: str) -> subprocess.CompletedProcess[str]:
         build_dir = tempfile.mkdtemp(dir=self.tmp.name, prefix="build-")
-        cmd = [str(self.py), "-m", "pip", "install", "--no-build-isolation", "--no-index",
-               "--no-cache-dir", "--force-reinstall", "--no-deps", str(PKG)]
+        cmd = [str(self.py), "-m", "pip", "install", *flags, "--no-index", "--no-cache-dir",
+               str(PKG)]
         return subprocess.run(cmd, capture_output=True, text=True, timeout=600,
                               env=clean_env(LUGRE_PY_BUILD_DIR=build_dir, **env))
 
     def test_1_install_and_use(self) -> None:
-        r = self.pip_install()
+        r = self.pip_install()  # isolated: the backend takes Debian's setuptools, asks for none
         self.assertEqual(r.returncode, 0, f"pip install failed:\n{r.stdout}\n{r.stderr}")
+        r = self.pip_install("--no-build-isolation", "--force-reinstall", "--no-deps")
+        self.assertEqual(r.returncode, 0, f"pip install --no-build-isolation failed:\n"
+                                          f"{r.stdout}\n{r.stderr}")
         # dependencies are Debian's, seen through --system-site-packages: pip check has
         # nothing to say about this package (other system packages are not ours to judge)
         chk = subprocess.run([str(self.py), "-m", "pip", "check"], capture_output=True,
@@ -129,11 +133,12 @@ class PackageTest(unittest.TestCase):
 
     def test_2_no_protoc_is_a_clear_error(self) -> None:
         empty = tempfile.mkdtemp(dir=self.tmp.name, prefix="nopath-")
-        r = self.pip_install(PATH=empty)
+        r = self.pip_install("--force-reinstall", "--no-deps", PATH=empty)
         self.assertNotEqual(r.returncode, 0)
         self.assertIn("protoc not found", r.stdout + r.stderr)
         self.assertIn("protobuf-compiler", r.stdout + r.stderr)
-        r = self.pip_install(PROTOC="/nonexistent/protoc")
+        r = self.pip_install("--no-build-isolation", "--force-reinstall", "--no-deps",
+                             PROTOC="/nonexistent/protoc")
         self.assertNotEqual(r.returncode, 0)
         self.assertIn("PROTOC=/nonexistent/protoc is not an executable", r.stdout + r.stderr)
 
