@@ -53,7 +53,8 @@ set(LUGRE_PYTHONPATH "${LUGRE_PY_GEN}:${CMAKE_CURRENT_SOURCE_DIR}")
 
 if(LUGRE_BUILD_TESTS AND TARGET lugred)
   # python_client: plaintext lugred; python_certs: the certificate reader (no daemon; `lugre
-  # keygen` makes the files); python_curve: lugred with CURVE and an allowlist directory.
+  # keygen` makes the files); python_curve: lugred with CURVE and an allowlist directory;
+  # python_typed: every typed call of Client, and LUGRE_SERVER.
   set(lugre_py_test_env
       "PYTHONPATH=${LUGRE_PYTHONPATH};LUGRED=$<TARGET_FILE:lugred>;LUGRE=$<TARGET_FILE:lugre>;PYTHONDONTWRITEBYTECODE=1")
   foreach(t python_client python_certs python_curve python_typed)
@@ -64,8 +65,6 @@ if(LUGRE_BUILD_TESTS AND TARGET lugred)
   endforeach()
   # two daemons, two controller runs and the stream: minutes on a loaded machine
   set_tests_properties(python_curve PROPERTIES TIMEOUT 600)
-  # python_typed: every typed call of Client, LUGRE_SERVER
-  set_tests_properties(python_typed PROPERTIES LABELS integration)
   # python_package: pip install ./client/python offline into a fresh venv, no PYTHONPATH
   add_test(NAME python_package
            COMMAND ${LUGRE_PYTHON3} -B ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_python_package.py -v)

@@ -65,6 +65,8 @@ class GuideTest(unittest.TestCase):
         else:
             cls.bindir = Path(lugred_proc.need(lugred_proc.LUGRED, "LUGRED")).parent
         lugred_proc.LUGRED = str(cls.bindir / "lugred")  # the daemon of the same tree
+        how = "given" if GIVEN_PREFIX else "installed here" if cls.prefix else "none: build tree"
+        sys.stderr.write(f"--- prefix {cls.prefix or '-'} ({how}); lugred {lugred_proc.LUGRED}\n")
         cls.daemons: list[Daemon] = []
 
     @classmethod
