@@ -8,17 +8,27 @@ add_library(lugre_server STATIC
   stream.c
   session.c
   retry_cache.c
+  deadline_heap.c
   registry.c
   snapshot.c
+  clock.c
+  hash.c
   service.c
   dispatch.c
   handlers_session.c
   handlers_sim.c
   handlers_data.c
+  frame.c
+  persist_record.c
+  persist_files.c
+  persist_writer.c
+  handlers_batch.c
   persist.c
   checkpoint.c
   security.c
   handshake_log.c
+  rt_priority.c
+  fault.c
   server.c)
 target_include_directories(lugre_server
   PUBLIC ${PROJECT_SOURCE_DIR}/include

@@ -6,6 +6,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "checkpoint.h"
 #include "handlers.h"
 
 #define MAX_LABEL      256u
@@ -284,6 +285,7 @@ static Lugre__V1__Counters *s_counters(lugre_arena *a, const lugre_session *s)
     c->jac_evals = w.jac_evals;
     c->samples_published = s->stream ? s->stream->published : 0;
     c->next_seq = lugre_session_next_seq(s);
+    c->deadline_misses = s->deadline_misses;
     return c;
 }
 
@@ -345,11 +347,13 @@ int h_stats(lugre_service *svc, lugre_call *call)
     r->bytes_out = svc->stats.bytes_out;
     r->ring_bytes = ring;
     r->sessions_running = lugre_registry_active_count(svc->reg);
+    r->deadline_misses = svc->stats.deadline_misses;
     lugre_retry_stats rs;
     lugre_retry_cache_stats(svc->retry, &rs);
     r->retries_replayed = rs.replays;
     r->retry_cache_clients = rs.clients;
     r->retry_cache_bytes = rs.memory;
+    r->state_write_errors = lugre_checkpoint_write_errors(svc->ckpt);
 #if defined(__GLIBC__) && (__GLIBC__ > 2 || __GLIBC_MINOR__ >= 33)
     /* growth of in_use is a leak or a cache; of held alone, the allocator's fragmentation */
     struct mallinfo2 mi = mallinfo2();

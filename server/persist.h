@@ -4,6 +4,8 @@
  *   DIR/lock              flock()ed while a daemon uses DIR: one daemon per DIR
  *   DIR/ids               the id counter: no session id at or above it was ever handed out
  *   DIR/sessions/<id>.snap  one file per session
+ *   DIR/retry             the retry cache (retry_cache.h), written by the writer after the
+ *                         session files of the same checkpoint pass
  *   DIR/corrupt/<name>.<time>  files that failed their checks, moved aside, never loaded
  *
  * Every file is replaced the same way: written to <name>.tmp in the same folder, fsync'd,
@@ -12,19 +14,8 @@
  * the batch, fsync each, rename each, fsync the folder once), so the loop only encodes; the id
  * counter is written synchronously by the caller's thread.
  *
- * File frame, the same as the Snapshot blob's (snapshot.h), all little-endian:
- *   0  magic (8 bytes): "LUGRSESS" for a session file, "LUGRNXID" for DIR/ids
- *   8  format version (u32) = LUGRE_PERSIST_FORMAT
- *  12  payload length (u32)
- *  16  BLAKE2b-256 of bytes 0..15 and the payload (32 bytes)
- *  48  payload. Session: id u32, created_ms u64, last_used_ms u64, requests u64, errors u64,
- *      next_seq u64, dec_phase u32, run u32, run_target u64, client (u32 length + bytes),
- *      owner (u32 length + bytes),
- *      has_last u32, last_request_id u64, last_expected u64, last_client_id u64 (since
- *      version 2), last reply (u32 length + bytes), snapshot blob (u32 length + bytes).
- *      Ids: next_id u64. Version 1 files (no last_client_id: 0) are read as well.
- * Decoding checks magic, version, length, checksum and every length and range before it
- * returns anything. Not thread-safe apart from the writer it runs itself: one caller thread. */
+ * The files' formats are in persist_record.h. Not thread-safe apart from the writer it runs
+ * itself: one caller thread. */
 #ifndef LUGRE_SERVER_PERSIST_H
 #define LUGRE_SERVER_PERSIST_H
 
@@ -32,46 +23,22 @@
 #include <stdint.h>
 
 #include "log.h"
+#include "persist_record.h"
 
-#define LUGRE_PERSIST_FORMAT    2u
-#define LUGRE_PERSIST_HEADER    48u
-#define LUGRE_PERSIST_MAX_KEY   255u       /* client key bytes */
-#define LUGRE_PERSIST_MAX_REPLY (1u << 20) /* cached Step reply bytes kept in a file */
-#define LUGRE_PERSIST_MAX_FILE  (4u << 20) /* larger session files are corrupt */
-
-/* What one session file holds besides the Snapshot blob: what the blob (portable between
- * daemons) leaves out and this daemon needs to continue the session as it was. */
-typedef struct lugre_persist_record {
-    uint32_t id;
-    uint64_t created_ms, last_used_ms;
-    uint64_t requests, errors;
-    uint64_t next_seq;                      /* trace sequence number of the next sample */
-    uint32_t dec_phase;                     /* decimation phase */
-    uint32_t run;                           /* lugre_run_kind */
-    uint64_t run_target;                    /* its target step */
-    char client[LUGRE_PERSIST_MAX_KEY + 1]; /* the quota key that created it */
-    char owner[LUGRE_PERSIST_MAX_KEY + 1];  /* the owner's CURVE key (Z85), "" without CURVE */
-    /* the exactly-once cache: the reply of the last applied Step */
-    uint32_t has_last;
-    uint64_t last_request_id, last_expected;
-    uint64_t last_client_id;   /* Request.client_id of that Step, 0 without */
-    const uint8_t *last_reply; /* decode: points into the buffer decoded */
-    size_t last_len;
-    const uint8_t *snapshot; /* the Snapshot blob (snapshot.h); decode: into the buffer */
-    size_t snapshot_len;
-} lugre_persist_record;
-
-/* A malloc'd session file in *out (caller frees). */
-int lugre_persist_encode(const lugre_persist_record *r, uint8_t **out, size_t *len);
-/* LUGRE_EINVAL with err saying which check failed; r's pointers point into buf. The blob
- * inside is not decoded here (lugre_snapshot_decode does that). */
-int lugre_persist_decode(const uint8_t *buf, size_t len, lugre_persist_record *r, char *err,
-                         size_t errlen);
+#define LUGRE_PERSIST_LOG_EVERY_MS 10000    /* a failing disk: one log line per this */
 
 typedef struct lugre_persist lugre_persist;
 
-/* Creates DIR and its folders when missing, takes DIR/lock, reads DIR/ids and starts the
- * writer. LUGRE_EIO with err when DIR is unusable or another daemon holds it. */
+/* Creates DIR, DIR/sessions and DIR/corrupt when missing and checks that a file can be made
+ * in each (a full disk passes: the daemon rides it out). LUGRE_EINVAL with a one-line err
+ * ("state dir D is not writable: Read-only file system") otherwise: lugred exits 2. */
+int lugre_persist_check_dir(const char *dir, char *err, size_t errlen);
+
+/* Checks DIR (lugre_persist_check_dir: LUGRE_EINVAL), takes DIR/lock, reads DIR/ids and
+ * starts the writer. LUGRE_EIO with err when another daemon holds DIR or it fails later.
+ * A write the disk refuses (full, I/O error) leaves the file it would replace as it was,
+ * counts in write_errors and is logged at most once per LUGRE_PERSIST_LOG_EVERY_MS; the
+ * first write that works again is logged once. */
 int lugre_persist_open(lugre_persist **out, const char *dir, const lugre_log *log, char *err,
                        size_t errlen);
 /* Writes whatever is queued, stops the writer, releases the lock. Accepts NULL. */
@@ -110,6 +77,18 @@ int lugre_persist_quarantine(lugre_persist *p, const char *name, const char *why
 int lugre_persist_put(lugre_persist *p, uint32_t id, uint8_t *data, size_t len);
 /* Removes DIR/sessions/<id>.snap now; a write of it still queued or in hand is dropped. */
 int lugre_persist_remove(lugre_persist *p, uint32_t id);
+/* Queues DIR/retry with this payload (copied) for the writer, which writes it after the
+ * session files queued before it. */
+int lugre_persist_put_retry(lugre_persist *p, const uint8_t *payload, size_t plen);
+/* 1 when the last write of DIR/retry failed (cleared by the call). */
+int lugre_persist_retry_failed(lugre_persist *p);
+/* Reads DIR/retry: 1 with *file (malloc'd, caller frees) and the checked payload inside it;
+ * 0 when there is none; -1 when it failed its checks (moved aside to DIR/corrupt/, logged). */
+int lugre_persist_read_retry(lugre_persist *p, uint8_t **file, const uint8_t **payload,
+                             size_t *plen);
+/* Moves DIR/retry aside to DIR/corrupt/, logging why. */
+void lugre_persist_reject_retry(lugre_persist *p, const char *why);
+
 /* 1 while the writer has files queued or in hand. */
 int lugre_persist_busy(lugre_persist *p);
 /* Waits until everything queued is on disk (or failed). */
@@ -118,7 +97,8 @@ void lugre_persist_drain(lugre_persist *p);
 size_t lugre_persist_failed(lugre_persist *p, uint32_t *ids, size_t cap);
 
 typedef struct lugre_persist_stats {
-    uint64_t files_written, bytes_written, write_errors, removed, batches;
+    uint64_t files_written, bytes_written, removed, batches;
+    uint64_t write_errors; /* session and id files the disk refused (each retried) */
     double writer_ms; /* time the writer spent on its last round of batches */
 } lugre_persist_stats;
 

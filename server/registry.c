@@ -1,10 +1,14 @@
 /* registry.c: see registry.h. Sessions: open addressing with linear probing on a power-of-two
  * table kept at most half full, deletion by backward shift (no tombstones). Clients: a small
  * chained hash of string keys with a session count each. */
+#include <math.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
+#include "clock.h"
+#include "hash.h"
 #include "registry.h"
 
 struct lugre_quota {
@@ -24,6 +28,7 @@ struct lugre_registry {
     size_t nbuckets, nclients;
     lugre_session *active;
     uint32_t nactive;
+    lugre_deadline_heap due; /* real-time sessions by their next step's deadline */
     lugre_registry_hooks hooks;
 };
 
@@ -34,10 +39,7 @@ static size_t s_hash_id(uint32_t id, size_t cap)
 
 static size_t s_hash_str(const char *s)
 {
-    uint64_t h = 1469598103934665603ull; /* FNV-1a */
-    for (; *s; s++)
-        h = (h ^ (unsigned char)*s) * 1099511628211ull;
-    return (size_t)h;
+    return (size_t)lugre_fnv1a(s, strlen(s));
 }
 
 int lugre_registry_new(lugre_registry **out, uint32_t max_sessions, uint32_t max_per_client,
@@ -78,6 +80,7 @@ void lugre_registry_destroy(lugre_registry **rp)
         }
     free(r->slots);
     free(r->buckets);
+    lugre_deadline_heap_free(&r->due);
     free(r);
     *rp = NULL;
 }
@@ -220,9 +223,10 @@ int lugre_registry_add(lugre_registry *r, lugre_session *s, const char *client_k
         snprintf(err, errlen, "session id %u is not free", s->id);
         return LUGRE_EINTERNAL;
     }
-    if ((size_t)(r->count + 1) * 2 > r->cap && s_grow(r) != LUGRE_OK) {
+    if (((size_t)(r->count + 1) * 2 > r->cap && s_grow(r) != LUGRE_OK) ||
+        lugre_deadline_heap_reserve(&r->due, (size_t)r->count + 1) != LUGRE_OK) {
         snprintf(err, errlen, "out of memory");
-        return LUGRE_ENOMEM;
+        return LUGRE_ENOMEM; /* with room reserved here, scheduling never fails */
     }
     lugre_quota *c = s_client_get(r, key);
     if (!c) {
@@ -322,6 +326,7 @@ void lugre_registry_set_active(lugre_registry *r, lugre_session *s, int active)
         s->in_active = 1;
         r->nactive++;
     } else if (!active && s->in_active) {
+        lugre_deadline_heap_remove(&r->due, &s->rt_deadline);
         if (s->act_prev)
             s->act_prev->act_next = s->act_next;
         else
@@ -341,6 +346,34 @@ lugre_session *lugre_registry_active(const lugre_registry *r)
 uint32_t lugre_registry_active_count(const lugre_registry *r)
 {
     return r->nactive;
+}
+
+/* ---- real-time deadlines ------------------------------------------------------------------ */
+
+void lugre_registry_schedule(lugre_registry *r, lugre_session *s, int64_t due_ns)
+{
+    lugre_registry_set_active(r, s, 1);
+    (void)lugre_deadline_heap_set(&r->due, &s->rt_deadline, due_ns); /* room: registry_add */
+}
+
+void lugre_registry_unschedule(lugre_registry *r, lugre_session *s)
+{
+    lugre_deadline_heap_remove(&r->due, &s->rt_deadline);
+}
+
+lugre_session *lugre_registry_next_due(const lugre_registry *r, int64_t *due_ns)
+{
+    lugre_deadline *d = lugre_deadline_heap_top(&r->due);
+    if (!d)
+        return NULL;
+    if (due_ns)
+        *due_ns = d->due_ns;
+    return (lugre_session *)(void *)((char *)d - offsetof(lugre_session, rt_deadline));
+}
+
+uint32_t lugre_registry_scheduled_count(const lugre_registry *r)
+{
+    return (uint32_t)r->due.n;
 }
 
 /* ---- idle expiry -------------------------------------------------------------------------- */
@@ -368,5 +401,26 @@ uint32_t lugre_registry_expire(lugre_registry *r, uint64_t now_ms, const lugre_l
         }
         if (n < 256)
             return expired;
+    }
+}
+
+static int64_t s_ns(double ms)
+{
+    return (int64_t)llround(ms * 1e6);
+}
+
+void lugre_registry_set_running(lugre_registry *r, lugre_session *s, lugre_run_kind run,
+                                uint64_t target)
+{
+    s->run = run;
+    s->run_target = target;
+    s->rt_lagging = 0;
+    if (run == LUGRE_RUN_REALTIME) {
+        s->rt_wall0_ms = lugre_mono_ms();
+        s->rt_step0 = lugre_sim_step_index(s->sim);
+        lugre_registry_schedule(r, s, s_ns(lugre_session_rt_deadline_ms(s, s->rt_step0 + 1)));
+    } else {
+        lugre_registry_unschedule(r, s);
+        lugre_registry_set_active(r, s, run != LUGRE_RUN_NONE);
     }
 }

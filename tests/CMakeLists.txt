@@ -41,6 +41,7 @@ if(TARGET lugre_client)
     # lugred as a process on loopback and the embedded server; the library and the CLI on them
     lugre_client_exe(test_client_server test_client_server.c proc_util.c)
     target_link_libraries(test_client_server PRIVATE lugre_server)
+    target_include_directories(test_client_server PRIVATE ${PROJECT_SOURCE_DIR}/server)
     add_dependencies(test_client_server lugred lugre)
     add_test(NAME test_client_server
              COMMAND test_client_server $<TARGET_FILE:lugred> $<TARGET_FILE:lugre>)
@@ -64,6 +65,10 @@ if(TARGET lugre_server)
   lugre_server_test(test_session)
   lugre_server_test(test_stream)
   lugre_server_test(test_snapshot)
+  lugre_server_test(test_realtime)
+  set_tests_properties(test_realtime PROPERTIES LABELS unit)
+  lugre_server_test(test_batch_step m)
+  set_tests_properties(test_batch_step PROPERTIES LABELS unit)
   # lugred as a separate process over TCP, and lugre_server_* in a thread over inproc
   lugre_server_test(test_server_sockets Threads::Threads)
   target_compile_definitions(test_server_sockets PRIVATE LUGRED_PATH="$<TARGET_FILE:lugred>")
@@ -95,6 +100,15 @@ if(TARGET lugre_server AND TARGET lugre_client AND TARGET lugred)
   find_package(Threads REQUIRED)
   lugre_test(test_persist test_persist.c lugre_server)
   target_include_directories(test_persist PRIVATE ${PROJECT_SOURCE_DIR}/server)
+  # exact state (docs/state.md): fork, restart, in-place restore and Step sizes, bit for bit,
+  # one test per method
+  add_executable(test_exact test_exact.c)
+  target_link_libraries(test_exact PRIVATE lugre_server PkgConfig::CMOCKA)
+  target_include_directories(test_exact PRIVATE ${PROJECT_SOURCE_DIR}/server)
+  foreach(method bdf dopri5 dirk rk4)
+    add_test(NAME test_exact_${method} COMMAND test_exact ${method})
+    set_tests_properties(test_exact_${method} PROPERTIES TIMEOUT 300 LABELS integration)
+  endforeach()
   add_executable(test_crash test_crash.c proc_util.c)
   target_link_libraries(test_crash PRIVATE lugre_server lugre_client PkgConfig::CMOCKA
                         Threads::Threads m)
@@ -107,6 +121,28 @@ if(TARGET lugre_server AND TARGET lugre_client AND TARGET lugred)
   add_dependencies(test_faults lugred)
   add_test(NAME test_faults COMMAND test_faults $<TARGET_FILE:lugred>)
   set_tests_properties(test_crash test_faults PROPERTIES TIMEOUT 300)
+  # real network faults in a network namespace of the test's own (unshare -n, nftables on
+  # lugred's ports): random drops, a 10 s partition, TCP resets; 77 (skipped) without them
+  add_executable(test_netfaults test_netfaults.c proc_util.c support/netfault.c)
+  target_link_libraries(test_netfaults PRIVATE lugre_client PkgConfig::CMOCKA Threads::Threads m)
+  target_include_directories(test_netfaults PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  add_dependencies(test_netfaults lugred)
+  add_test(NAME test_netfaults COMMAND test_netfaults $<TARGET_FILE:lugred>)
+  set_tests_properties(test_netfaults PROPERTIES TIMEOUT 600 LABELS slow SKIP_RETURN_CODE 77)
+  # --state-dir on a 1 MiB tmpfs that fills up, in a mount namespace of the test's own
+  # (unshare -m); a read-only state dir is exit status 2; 77 (skipped) without namespaces
+  add_executable(test_diskfaults test_diskfaults.c proc_util.c support/netfault.c)
+  target_link_libraries(test_diskfaults PRIVATE lugre_client PkgConfig::CMOCKA m)
+  target_include_directories(test_diskfaults PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  add_dependencies(test_diskfaults lugred)
+  add_test(NAME test_diskfaults COMMAND test_diskfaults $<TARGET_FILE:lugred>)
+  set_tests_properties(test_diskfaults PROPERTIES TIMEOUT 300 LABELS slow SKIP_RETURN_CODE 77)
+  # BatchStep exactly once under dropped replies
+  add_executable(test_batch_faults test_batch_faults.c proc_util.c)
+  target_link_libraries(test_batch_faults PRIVATE lugre_client PkgConfig::CMOCKA Threads::Threads m)
+  add_dependencies(test_batch_faults lugred)
+  add_test(NAME test_batch_faults COMMAND test_batch_faults $<TARGET_FILE:lugred>)
+  set_tests_properties(test_batch_faults PROPERTIES TIMEOUT 300 LABELS integration)
   # the fuzz targets' seed corpus and past findings (fuzz/regressions/), replayed without
   # libFuzzer: a fixed finding stays fixed
   foreach(target fuzz_request fuzz_snapshot fuzz_session_file)
@@ -155,6 +191,24 @@ if(TARGET lugre AND TARGET lugred)
   endif()
   add_test(NAME test_monitor COMMAND test_monitor)
   set_tests_properties(test_monitor PROPERTIES TIMEOUT 600)
+endif()
+
+# sweep shards
+# The shard contract (client/cli/commands/shard_env.c) row by row, without the process
+# environment; and `lugre sweep` with the engines' variables, --out-dir and sweep-gather as
+# processes.
+if(TARGET lugre)
+  lugre_test(test_shard_env test_shard_env.c)
+  target_sources(test_shard_env PRIVATE ${PROJECT_SOURCE_DIR}/client/cli/commands/shard_env.c)
+  target_include_directories(test_shard_env PRIVATE ${PROJECT_SOURCE_DIR}/client/cli/commands)
+  set_tests_properties(test_shard_env PROPERTIES LABELS unit)
+endif()
+if(TARGET lugre AND TARGET lugre_client)
+  add_executable(test_sweep_shards test_sweep_shards.c proc_util.c)
+  target_link_libraries(test_sweep_shards PRIVATE PkgConfig::CMOCKA)
+  add_dependencies(test_sweep_shards lugre)
+  add_test(NAME test_sweep_shards COMMAND test_sweep_shards $<TARGET_FILE:lugre>)
+  set_tests_properties(test_sweep_shards PROPERTIES TIMEOUT 300 LABELS integration)
 endif()
 
 # Labels, for a fast inner loop (`ctest --preset default -L unit`):

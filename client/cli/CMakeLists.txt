@@ -11,11 +11,15 @@ set(LUGRE_CLI_SOURCES
   cli_conn.c
   cli_advance.c
   commands/cmd_session.c
+  commands/cmd_batch.c
   commands/cmd_snapshot.c
   commands/cmd_params.c
   commands/cmd_trace.c
   commands/cmd_simulate.c
   commands/cmd_sweep.c
+  commands/cmd_sweep_gather.c
+  commands/shard_env.c
+  commands/sweep_files.c
   commands/cmd_linearize.c
   commands/cmd_keygen.c
   commands/cmd_monitor.c

@@ -20,6 +20,7 @@ typedef struct s_command {
 static const s_command s_commands[] = {
     {"simulate", cmd_simulate, "one run of a preset: trace as CSV, cycle metrics"},
     {"sweep", cmd_sweep, "a parameter study: metrics over a grid of parameter values"},
+    {"sweep-gather", cmd_sweep_gather, "join the shard files of sweep --out-dir, in grid order"},
     {"linearize", cmd_linearize, "Jacobian, eigenvalues and characteristic polynomial"},
     {"params", cmd_params, "the parameter table, presets, laws and methods"},
     {"create", cmd_create, "create a session"},
@@ -28,6 +29,7 @@ static const s_command s_commands[] = {
     {"set", cmd_set, "change parameters of a session (name=value ...), atomically"},
     {"inputs", cmd_inputs, "set the inputs vp and u of a session"},
     {"step", cmd_step, "advance a session by steps of dt"},
+    {"step-batch", cmd_step_batch, "step several sessions in one request (BatchStep)"},
     {"run", cmd_run, "advance a session to a time in the background (or stop it)"},
     {"reset", cmd_reset, "put a session back to its initial state"},
     {"snapshot", cmd_snapshot, "save a session to a file"},
