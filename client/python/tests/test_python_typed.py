@@ -188,9 +188,7 @@ class TypedTest(unittest.TestCase):
         self.assertNotEqual(fork.id, sid)
         self.assertEqual((fork.label, fork.step_index), ("typed-fork", 40))
         again = self.c.step(fork.id, 40, 25)
-        for name in ("x", "l", "v", "z"):  # to the solver's tolerance (it restarts there)
-            self.assertAlmostEqual(getattr(again.state, name), getattr(ahead.state, name),
-                                   delta=1e-6)
+        self.assertEqual(again.state, ahead.state)  # bit for bit: a fork changes nothing
         # into an existing session, from the bytes
         back = self.c.restore(snap.snapshot, into=sid)
         self.assertEqual((back.id, back.step_index), (sid, 40))
