@@ -7,7 +7,7 @@ endif()
 
 # bench_core: project vs. a minimal CVODE program vs. scipy on the paper's Figure 4 case.
 add_executable(bench_core bench_core.c cvode_floor.c)
-target_link_libraries(bench_core PRIVATE lugre_sim
+target_link_libraries(bench_core PRIVATE lugre_common lugre_sim
   SUNDIALS::cvode SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense m)
 # Where bench_core finds scipy_baseline.py by default (--scipy-script overrides it).
 target_compile_definitions(bench_core PRIVATE BENCH_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
@@ -16,7 +16,7 @@ target_compile_definitions(bench_core PRIVATE BENCH_SOURCE_DIR="${CMAKE_CURRENT_
 # throughput, 10,000 sessions) and where a session's memory goes.
 if(TARGET lugred)
   add_executable(bench_service bench_service.c bench_proc.c)
-  target_link_libraries(bench_service PRIVATE lugre_sim lugre_proto PkgConfig::ZMQ
+  target_link_libraries(bench_service PRIVATE lugre_common lugre_sim lugre_proto PkgConfig::ZMQ
     SUNDIALS::cvode SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense m)
   target_compile_definitions(bench_service PRIVATE LUGRED_PATH="$<TARGET_FILE:lugred>")
   add_dependencies(bench_service lugred)
@@ -26,7 +26,7 @@ endif()
 # Step round trip, and the pacing of a real-time session (JSON lines; see bench_control.c).
 if(TARGET lugred AND TARGET lugre_ctlrun)
   add_executable(bench_control bench_control.c)
-  target_link_libraries(bench_control PRIVATE lugre_ctlrun)
+  target_link_libraries(bench_control PRIVATE lugre_ctlrun lugre_common)
   target_compile_definitions(bench_control PRIVATE LUGRED_PATH="$<TARGET_FILE:lugred>")
   add_dependencies(bench_control lugred)
 endif()
@@ -38,7 +38,7 @@ endif()
 if(TARGET lugred AND TARGET lugre_client)
   find_package(Threads REQUIRED)
   add_executable(bench_load bench_load.c bench_proc.c load_stall.c load_checkpoint.c)
-  target_link_libraries(bench_load PRIVATE lugre_client Threads::Threads m)
+  target_link_libraries(bench_load PRIVATE lugre_common lugre_client Threads::Threads m)
   target_compile_definitions(bench_load PRIVATE LUGRED_PATH="$<TARGET_FILE:lugred>")
   add_dependencies(bench_load lugred)
 endif()

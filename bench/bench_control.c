@@ -25,6 +25,7 @@
 
 #include "dwell_law.h"
 #include "loop.h"
+#include "opt.h"
 #include "lugre/client.h"
 #include "position_law.h"
 #include "stations.h"
@@ -341,45 +342,36 @@ static int s_realtime(const char *server, double duration)
 
 /* ---- main ------------------------------------------------------------------------------- */
 
-static void s_help(void)
-{
-    puts("usage: bench_control [--server EP] [--rounds N] [--rt-duration S] [--quick]\n\n"
-         "Control latency of the controllers' loop, as JSON lines: in lockstep the controller's\n"
-         "own time per cycle (decide + Step round trip + read) beside the bare Step round trip\n"
-         "with the same inputs; in real time (factor 1, dt 1 ms) the pacing error.\n\n"
-         "  --server EP        use this lugred (default: start one on free loopback ports)\n"
-         "  --rounds N         controller/bare rounds per lockstep case (default 3)\n"
-         "  --rt-duration S    length of the real-time run (default 60)\n"
-         "  --quick            --rounds 1 --rt-duration 5");
-}
-
 int main(int argc, char **argv)
 {
     const char *server = NULL;
-    int rounds = 3;
+    int rounds = 3, quick = 0;
     double rt = 60;
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
-        if (!strcmp(a, "--server") && v) {
-            server = v;
-            i++;
-        } else if (!strcmp(a, "--rounds") && v && atoi(v) > 0) {
-            rounds = atoi(v);
-            i++;
-        } else if (!strcmp(a, "--rt-duration") && v && atof(v) > 0) {
-            rt = atof(v);
-            i++;
-        } else if (!strcmp(a, "--quick")) {
-            rounds = 1;
-            rt = 5;
-        } else if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-            s_help();
-            return 0;
-        } else {
-            fprintf(stderr, "bench_control: bad argument '%s' (--help)\n", a);
-            return 2;
-        }
-    }
+    opt_row rows[] = {
+        {ROW_STR("server", &server, "EP", "use this lugred (default: start one on free loopback ports)")},
+        {ROW_INT("rounds", &rounds, "N", "controller/bare rounds per lockstep case (default 3)"),
+         ROW_RANGE(1, 1000000)},
+        {ROW_DBL("rt-duration", &rt, "S", "length of the real-time run (default 60)"), ROW_POSITIVE},
+        {ROW_FLAG("quick", &quick, "--rounds 1 --rt-duration 5 (unless given)")},
+        OPT_ROW_END};
+    opt_spec spec = {
+        .prog = "bench_control",
+        .args = "",
+        .summary = "Control latency of the controllers' loop, as JSON lines: in lockstep the "
+                   "controller's own time per cycle (decide + Step round trip + read) beside the "
+                   "bare Step round trip with the same inputs; in real time (factor 1, dt 1 ms) "
+                   "the pacing error.",
+        .max_pos = 0};
+    char **pos = calloc((size_t)argc + 1, sizeof *pos);
+    int npos = 0;
+    int prc = pos ? opt_parse(&spec, rows, argc, argv, pos, &npos) : OPT_USAGE;
+    free(pos);
+    if (prc != OPT_OK)
+        return prc == OPT_EXIT ? 0 : 2;
+    if (quick && !opt_given(rows, "rounds"))
+        rounds = 1;
+    if (quick && !opt_given(rows, "rt-duration"))
+        rt = 5;
     s_daemon d = {0};
     if (!server) {
         if (s_daemon_start(&d) != 0) {

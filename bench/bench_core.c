@@ -20,6 +20,7 @@
 
 #include "cvode_floor.h"
 #include "lugre/sim.h"
+#include "opt.h"
 
 #ifndef BENCH_SOURCE_DIR
 #define BENCH_SOURCE_DIR "."
@@ -48,149 +49,76 @@ typedef struct cfg {
     const char *script;
 } cfg;
 
-static void usage(FILE *f, const char *argv0)
-{
-    fprintf(
-        f,
-        "usage: %s [options]\n"
-        "\n"
-        "Simulates the paper's Figure 4 stick-slip case (preset paper-fig4) with the project\n"
-        "(lugre_sim_step), a minimal CVODE program (the floor), a tight-tolerance reference and\n"
-        "scipy's solve_ivp (LSODA, Radau), all in this one run, and prints one JSON line per\n"
-        "contestant and a summary line with the CPU-time ratios and accuracies.\n"
-        "\n"
-        "options:\n"
-        "  --help             this text\n"
-        "  --quick            short smoke run: t_end 20 s, 3 repetitions\n"
-        "  --repeat N         timed repetitions of project and floor, interleaved; the median\n"
-        "                     is reported (default 5, at most %d)\n"
-        "  --json-only        print only the JSON lines (no '# ' commentary, no progress)\n"
-        "  --t-end T          simulated span [s] (default 1000)\n"
-        "  --dt DT            communication step / output interval [s] (default 0.01)\n"
-        "  --rtol R           relative tolerance of every contestant (default 1e-6)\n"
-        "  --atol A           absolute tolerance of every contestant (default 1e-10,\n"
-        "                     lugre_solver_opts_default's)\n"
-        "  --ref-rtol R       reference relative tolerance (default 1e-11)\n"
-        "  --ref-atol A       reference absolute tolerance (default 1e-14)\n"
-        "  --sample-every S   accuracy sample interval [s] (default 1)\n"
-        "  --no-ref-check     skip the project at the reference tolerance (cross-check)\n"
-        "  --no-sweep         skip the project at rtol/10 .. rtol/1e4, atol scaled alike\n"
-        "                     (one run each), used to compare with scipy at equal accuracy\n"
-        "  --scipy-t-end T    scipy's span [s] (default: t_end); CPU is compared per\n"
-        "                     simulated second\n"
-        "  --scipy-repeat N   runs of each scipy method, median reported (default 1)\n"
-        "  --no-scipy         skip the scipy baselines\n"
-        "  --only WHO         run only 'project' or 'floor' (--repeat times, after one\n"
-        "                     warm-up), print its line and stop: for perf stat / callgrind\n"
-        "  --python PATH      interpreter with scipy (default /usr/bin/python3)\n"
-        "  --scipy-script P   scipy_baseline.py (default: found next to this source tree)\n",
-        argv0, MAX_REPEAT);
-}
+static const char *const s_only[] = {"project", "floor", NULL};
 
-static int parse_double(const char *s, double *out)
-{
-    char *end = NULL;
-    errno = 0;
-    double v = strtod(s, &end);
-    if (!s[0] || *end || errno || !isfinite(v))
-        return -1;
-    *out = v;
-    return 0;
-}
-
+/* The command line: -1 to go on, else the exit status (0 after --help, 2 after an error). */
 static int parse_args(int argc, char **argv, cfg *c)
 {
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i];
-        const char *val = i + 1 < argc ? argv[i + 1] : NULL;
-        double d = 0;
-#define NEED_VAL()                                                                                 \
-    do {                                                                                           \
-        if (!val) {                                                                                \
-            fprintf(stderr, "%s: needs a value\n", a);                                             \
-            return -1;                                                                             \
-        }                                                                                          \
-        i++;                                                                                       \
-    } while (0)
-#define NUM_OPT(name, field, cond)                                                                 \
-    if (strcmp(a, name) == 0) {                                                                    \
-        NEED_VAL();                                                                                \
-        if (parse_double(val, &d) != 0 || !(cond)) {                                               \
-            fprintf(stderr, "%s: bad value '%s'\n", a, val);                                       \
-            return -1;                                                                             \
-        }                                                                                          \
-        c->field = d;                                                                              \
-        continue;                                                                                  \
-    }
-        if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
-            usage(stdout, argv[0]);
-            exit(0);
-        }
-        if (strcmp(a, "--quick") == 0) {
-            c->quick = 1;
-            continue;
-        }
-        if (strcmp(a, "--json-only") == 0) {
-            c->json_only = 1;
-            continue;
-        }
-        if (strcmp(a, "--no-scipy") == 0) {
-            c->no_scipy = 1;
-            continue;
-        }
-        if (strcmp(a, "--no-ref-check") == 0) {
-            c->no_ref_check = 1;
-            continue;
-        }
-        if (strcmp(a, "--no-sweep") == 0) {
-            c->no_sweep = 1;
-            continue;
-        }
-        if (strcmp(a, "--only") == 0) {
-            NEED_VAL();
-            if (strcmp(val, "project") != 0 && strcmp(val, "floor") != 0) {
-                fprintf(stderr, "--only: 'project' or 'floor'\n");
-                return -1;
-            }
-            c->only = val;
-            continue;
-        }
-        if (strcmp(a, "--python") == 0) {
-            NEED_VAL();
-            c->python = val;
-            continue;
-        }
-        if (strcmp(a, "--scipy-script") == 0) {
-            NEED_VAL();
-            c->script = val;
-            continue;
-        }
-        if (strcmp(a, "--repeat") == 0 || strcmp(a, "--scipy-repeat") == 0) {
-            NEED_VAL();
-            if (parse_double(val, &d) != 0 || d < 1 || d > MAX_REPEAT || d != floor(d)) {
-                fprintf(stderr, "%s: expected an integer in [1, %d]\n", a, MAX_REPEAT);
-                return -1;
-            }
-            if (a[2] == 'r')
-                c->repeat = (int)d;
-            else
-                c->scipy_repeat = (int)d;
-            continue;
-        }
-        NUM_OPT("--t-end", t_end, d > 0 && d <= 1e6)
-        NUM_OPT("--dt", dt, d > 0 && d <= 1e3)
-        NUM_OPT("--rtol", rtol, d >= 1e-14 && d < 1)
-        NUM_OPT("--atol", atol, d > 0 && d <= 1)
-        NUM_OPT("--ref-rtol", ref_rtol, d >= 1e-14 && d < 1)
-        NUM_OPT("--ref-atol", ref_atol, d > 0 && d <= 1)
-        NUM_OPT("--sample-every", sample_every, d > 0)
-        NUM_OPT("--scipy-t-end", scipy_t_end, d > 0 && d <= 1e6)
-#undef NUM_OPT
-#undef NEED_VAL
-        fprintf(stderr, "unknown option '%s' (see --help)\n", a);
-        return -1;
-    }
-    return 0;
+    int only = -1;
+    opt_row rows[] = {
+        {ROW_FLAG("quick", &c->quick, "short smoke run: t_end 20 s, 3 repetitions")},
+        {ROW_INT("repeat", &c->repeat, "N",
+                 "timed repetitions of project and floor, interleaved; the median is reported"),
+         ROW_DEF("5"), ROW_FLAGS(OPT_BOUNDED | OPT_SHOW_DEF), .min = 1, .max = MAX_REPEAT},
+        {ROW_FLAG("json-only", &c->json_only,
+                  "print only the JSON lines (no '# ' commentary, no progress)")},
+        {ROW_DBL("t-end", &c->t_end, "T", "simulated span [s]"), ROW_DEF("1000"),
+         ROW_FLAGS(OPT_BOUNDED | OPT_MIN_OPEN | OPT_SHOW_DEF), .max = 1e6},
+        {ROW_DBL("dt", &c->dt, "DT", "communication step / output interval [s]"), ROW_DEF("0.01"),
+         ROW_FLAGS(OPT_BOUNDED | OPT_MIN_OPEN | OPT_SHOW_DEF), .max = 1e3},
+        {ROW_DBL("rtol", &c->rtol, "R", "relative tolerance of every contestant"), ROW_DEF("1e-6"),
+         ROW_FLAGS(OPT_BOUNDED | OPT_MAX_OPEN | OPT_SHOW_DEF), .min = 1e-14, .max = 1},
+        {ROW_DBL("atol", &c->atol, "A",
+                 "absolute tolerance of every contestant (lugre_solver_opts_default's)"),
+         ROW_DEF("1e-10"), ROW_FLAGS(OPT_BOUNDED | OPT_MIN_OPEN | OPT_SHOW_DEF), .max = 1},
+        {ROW_DBL("ref-rtol", &c->ref_rtol, "R", "reference relative tolerance"), ROW_DEF("1e-11"),
+         ROW_FLAGS(OPT_BOUNDED | OPT_MAX_OPEN | OPT_SHOW_DEF), .min = 1e-14, .max = 1},
+        {ROW_DBL("ref-atol", &c->ref_atol, "A", "reference absolute tolerance"), ROW_DEF("1e-14"),
+         ROW_FLAGS(OPT_BOUNDED | OPT_MIN_OPEN | OPT_SHOW_DEF), .max = 1},
+        {ROW_DBL("sample-every", &c->sample_every, "S", "accuracy sample interval [s]"),
+         ROW_DEF("1"), ROW_FLAGS(OPT_BOUNDED | OPT_MIN_OPEN | OPT_SHOW_DEF), .max = HUGE_VAL},
+        {ROW_FLAG("no-ref-check", &c->no_ref_check,
+                  "skip the project at the reference tolerance (cross-check)")},
+        {ROW_FLAG("no-sweep", &c->no_sweep,
+                  "skip the project at rtol/10 .. rtol/1e4, atol scaled alike (one run each), "
+                  "used to compare with scipy at equal accuracy")},
+        {ROW_DBL("scipy-t-end", &c->scipy_t_end, "T",
+                 "scipy's span [s] (default: t_end); CPU is compared per simulated second"),
+         ROW_FLAGS(OPT_BOUNDED | OPT_MIN_OPEN), .max = 1e6},
+        {ROW_INT("scipy-repeat", &c->scipy_repeat, "N",
+                 "runs of each scipy method, median reported"),
+         ROW_DEF("1"), ROW_FLAGS(OPT_BOUNDED | OPT_SHOW_DEF), .min = 1, .max = MAX_REPEAT},
+        {ROW_FLAG("no-scipy", &c->no_scipy, "skip the scipy baselines")},
+        {ROW_ENUM("only", &only, s_only, "WHO",
+                  "run only 'project' or 'floor' (--repeat times, after one warm-up), print its "
+                  "line and stop: for perf stat / callgrind")},
+        {ROW_STR("python", &c->python, "PATH", "interpreter with scipy"),
+         ROW_DEF("/usr/bin/python3"), ROW_FLAGS(OPT_SHOW_DEF)},
+        {ROW_STR("scipy-script", &c->script, "P",
+                 "scipy_baseline.py (default: found next to this source tree)")},
+        OPT_ROW_END};
+    opt_spec spec = {
+        .prog = "bench_core",
+        .args = "",
+        .summary = "Simulates the paper's Figure 4 stick-slip case (preset paper-fig4) with the "
+                   "project (lugre_sim_step), a minimal CVODE program (the floor), a "
+                   "tight-tolerance reference and scipy's solve_ivp (LSODA, Radau), all in this "
+                   "one run, and prints one JSON line per contestant and a summary line with the "
+                   "CPU-time ratios and accuracies.",
+        .max_pos = 0};
+    char **pos = calloc((size_t)argc + 1, sizeof *pos);
+    int npos = 0;
+    int rc = pos ? opt_parse(&spec, rows, argc, argv, pos, &npos) : opt_usage(&spec, "out of memory");
+    free(pos);
+    if (rc != OPT_OK)
+        return rc == OPT_EXIT ? 0 : 2;
+    /* --quick shortens what was not given explicitly */
+    if (c->quick && !opt_given(rows, "t-end"))
+        c->t_end = 20;
+    if (c->quick && !opt_given(rows, "repeat"))
+        c->repeat = 3;
+    c->only = only >= 0 ? s_only[only] : NULL;
+    return -1;
 }
 
 /* ---- records ----------------------------------------------------------------------------------
@@ -712,22 +640,10 @@ static int check_preset(const lugre_model *m)
 
 int main(int argc, char **argv)
 {
-    cfg c = {.t_end = 1000,
-             .dt = 0.01,
-             .rtol = 1e-6,
-             .atol = 1e-10,
-             .ref_rtol = 1e-11,
-             .ref_atol = 1e-14,
-             .sample_every = 1.0,
-             .repeat = 5,
-             .scipy_repeat = 1,
-             .python = "/usr/bin/python3"};
-    /* --quick first, so that explicit options given with it still win */
-    for (int i = 1; i < argc; i++)
-        if (strcmp(argv[i], "--quick") == 0)
-            c.t_end = 20, c.repeat = 3;
-    if (parse_args(argc, argv, &c) != 0)
-        return 2;
+    cfg c = {0};
+    int prc = parse_args(argc, argv, &c);
+    if (prc >= 0)
+        return prc;
     if (c.scipy_t_end <= 0 || c.scipy_t_end > c.t_end)
         c.scipy_t_end = c.t_end;
     long stride = stride_of(&c);

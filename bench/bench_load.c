@@ -33,6 +33,7 @@
 #include "bench_proc.h"
 #include "load_stall.h"
 #include "lugre/client.h"
+#include "opt.h"
 
 #ifndef LUGRED_PATH
 #define LUGRED_PATH "lugred"
@@ -508,78 +509,61 @@ static void *s_alarm(void *arg)
     return NULL;
 }
 
-static void s_usage(FILE *to)
-{
-    fputs("usage: bench_load [--clients N] [--steps N] [--drop F] [--timeout-ms MS]\n"
-          "                  [--stall-seconds S] [--soak-seconds S] [--checkpoint-sessions N]\n"
-          "                  [--no-load] [--max-seconds S] [--lugred PATH]\n"
-          "\n"
-          "lugred under load over TCP loopback, one JSON line per figure on stdout:\n"
-          "  load        N clients (default 50) each step their own session --steps times\n"
-          "              (default 10000) while the daemon drops --drop of its replies (0.01);\n"
-          "              every final step index must equal the steps asked, with no errors\n"
-          "  stall       meanwhile one more session streams (ring 4096, batches of 64) to a\n"
-          "              subscriber in a child process, stopped halfway through the load for\n"
-          "              --stall-seconds (default 3; 0: none) while 400000 samples stream:\n"
-          "              in order, delivered + lost = produced, what the ring held recovered\n"
-          "              by ReadTrace, the rest counted lost\n"
-          "  soak        --soak-seconds S more of it, each session destroyed and created\n"
-          "              again every 5000 steps; the daemon's resident set every 10 s, fitted\n"
-          "              with a line after a warm-up of S/5 (at most 60 s): flat within 1 %\n"
-          "  checkpoint  --checkpoint-sessions N sessions written by a --state-dir daemon\n"
-          "Exit status 1 when a check fails or --max-seconds (default 900) passes.\n",
-          to);
-}
-
-/* An option that takes a value; 0 when a is none of them. */
-static int s_set(opts *o, const char *a, const char *v)
-{
-    if (!strcmp(a, "--clients"))
-        o->clients = atoi(v);
-    else if (!strcmp(a, "--steps"))
-        o->steps = strtoull(v, NULL, 10);
-    else if (!strcmp(a, "--drop"))
-        o->drop = atof(v);
-    else if (!strcmp(a, "--timeout-ms"))
-        o->timeout_ms = atoi(v);
-    else if (!strcmp(a, "--soak-seconds"))
-        o->soak_s = atof(v);
-    else if (!strcmp(a, "--checkpoint-sessions"))
-        o->ckpt_sessions = (uint32_t)strtoul(v, NULL, 10);
-    else if (!strcmp(a, "--max-seconds"))
-        o->max_s = atof(v);
-    else if (!strcmp(a, "--stall-seconds"))
-        o->stall_s = atof(v);
-    else if (!strcmp(a, "--lugred"))
-        o->lugred = v;
-    else
-        return 0;
-    return 1;
-}
-
-/* -1 to go on, or the exit status: 0 after --help, 2 for an option it does not take. */
+/* The command line: -1 to go on, else the exit status (0 after --help, 2 after an error). */
 static int s_parse(opts *o, int argc, char **argv)
 {
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
-        if (!strcmp(a, "--no-load")) {
-            o->no_load = 1;
-            continue;
-        }
-        if (!strcmp(a, "-h") || !strcmp(a, "--help")) {
-            s_usage(stdout);
-            return 0;
-        }
-        if (!v) {
-            fprintf(stderr, "bench_load: %s needs a value (bench_load --help)\n", a);
-            return 2;
-        }
-        i++;
-        if (!s_set(o, a, v)) {
-            fprintf(stderr, "bench_load: unknown option %s (bench_load --help)\n", a);
-            return 2;
-        }
-    }
+    uint64_t ckpt = 0;
+    opt_row rows[] = {
+        {ROW_INT("clients", &o->clients, "N", "clients, each stepping its own session (default 50)"),
+         ROW_RANGE(1, 1000)},
+        {ROW_UINT("steps", &o->steps, "N", "Steps per client (default 10000)"),
+         ROW_RANGE(0, 100000000)},
+        {ROW_DBL("drop", &o->drop, "F", "fraction of replies the daemon drops (default 0.01)"),
+         ROW_FLAGS(OPT_BOUNDED | OPT_MAX_OPEN), .min = 0, .max = 1},
+        {ROW_INT("timeout-ms", &o->timeout_ms, "MS", "the clients' reply timeout (default 100)"),
+         ROW_RANGE(1, 3600000)},
+        {ROW_DBL("stall-seconds", &o->stall_s, "S",
+                 "how long the stalled subscriber stops halfway (default 3; 0: no stall)"),
+         ROW_RANGE(0, 600)},
+        {ROW_DBL("soak-seconds", &o->soak_s, "S",
+                 "soak this long more, sessions destroyed and created again every 5000 steps; "
+                 "the daemon's resident set every 10 s must stay flat within 1 %"),
+         ROW_RANGE(0, HUGE_VAL)},
+        {ROW_UINT("checkpoint-sessions", &ckpt, "N",
+                  "sessions written by a --state-dir daemon (1000 to 1000000; the daemon logs "
+                  "the checkpoint figures this reads only from 1000 sessions on)"),
+         ROW_RANGE(1000, 1000000)},
+        {ROW_FLAG("no-load", &o->no_load, "skip the load (for --soak-seconds or "
+                                          "--checkpoint-sessions alone)")},
+        {ROW_DBL("max-seconds", &o->max_s, "S", "fail once this long has passed (default 900)"),
+         ROW_RANGE(0, HUGE_VAL)},
+        {ROW_STR("lugred", &o->lugred, "PATH", "the daemon to load (default: the one built here)")},
+        OPT_ROW_END};
+    opt_spec spec = {
+        .prog = "bench_load",
+        .args = "",
+        .summary = "lugred under load over TCP loopback, one JSON line per figure on stdout:\n"
+                   "  load        N clients each step their own session --steps times while the\n"
+                   "              daemon drops --drop of its replies; every final step index\n"
+                   "              must equal the steps asked, with no errors\n"
+                   "  stall       meanwhile one more session streams (ring 4096, batches of 64)\n"
+                   "              to a subscriber in a child process, stopped halfway through the\n"
+                   "              load for --stall-seconds while 400000 samples stream: in order,\n"
+                   "              delivered + lost = produced, what the ring held recovered by\n"
+                   "              ReadTrace, the rest counted lost\n"
+                   "  soak        --soak-seconds S more of it; the resident set fitted with a\n"
+                   "              line after a warm-up of S/5 (at most 60 s)\n"
+                   "  checkpoint  --checkpoint-sessions N sessions written by a --state-dir daemon",
+        .summary_raw = 1,
+        .max_pos = 0,
+        .epilog = "\nExit status 1 when a check fails or --max-seconds passes.\n"};
+    char **pos = calloc((size_t)argc + 1, sizeof *pos);
+    int npos = 0;
+    int rc = pos ? opt_parse(&spec, rows, argc, argv, pos, &npos) : OPT_USAGE;
+    free(pos);
+    if (rc != OPT_OK)
+        return rc == OPT_EXIT ? 0 : 2;
+    o->ckpt_sessions = (uint32_t)ckpt;
     return -1;
 }
 
@@ -598,12 +582,6 @@ int main(int argc, char **argv)
     int rc = s_parse(&o, argc, argv);
     if (rc >= 0)
         return rc;
-    if (o.clients < 1 || o.clients > 1000 || o.steps > 100000000 || o.drop < 0 || o.drop >= 1 ||
-        o.timeout_ms < 1 || o.stall_s < 0 || o.stall_s > 600)
-        die("an option is out of range");
-    if (o.ckpt_sessions && (o.ckpt_sessions < 1000 || o.ckpt_sessions > 1000000))
-        die("--checkpoint-sessions: 1000 to 1000000 (the daemon logs, at info, the checkpoint "
-            "figures this reads only from 1000 sessions on)");
     signal(SIGPIPE, SIG_IGN);
     pthread_t alarm;
     if (o.max_s > 0)

@@ -35,6 +35,7 @@
 
 #include "bench_proc.h"
 #include "lugre/sim.h"
+#include "opt.h"
 #include "lugre/v1/lugre.pb-c.h"
 
 #ifndef LUGRED_PATH
@@ -578,16 +579,22 @@ int main(int argc, char **argv)
 {
     const char *path = LUGRED_PATH;
     int quick = 0;
-    for (int i = 1; i < argc; i++) {
-        if (strcmp(argv[i], "--quick") == 0)
-            quick = 1;
-        else if (strcmp(argv[i], "--lugred") == 0 && i + 1 < argc)
-            path = argv[++i];
-        else {
-            fprintf(stderr, "usage: bench_service [--quick] [--lugred PATH]\n");
-            return 2;
-        }
-    }
+    opt_row rows[] = {
+        {ROW_FLAG("quick", &quick, "short runs (a tenth of the counts), for a smoke test")},
+        {ROW_STR("lugred", &path, "PATH", "the daemon to measure (default: the one built here)")},
+        OPT_ROW_END};
+    opt_spec spec = {.prog = "bench_service",
+                     .args = "",
+                     .summary = "lugred over TCP loopback: the Step round trip beside a bare "
+                                "REQ/REP echo, stream throughput, 10,000 sessions, and where a "
+                                "session's memory goes; one JSON line per figure.",
+                     .max_pos = 0};
+    char **pos = calloc((size_t)argc + 1, sizeof *pos);
+    int npos = 0;
+    int prc = pos ? opt_parse(&spec, rows, argc, argv, pos, &npos) : OPT_USAGE;
+    free(pos);
+    if (prc != OPT_OK)
+        return prc == OPT_EXIT ? 0 : 2;
     signal(SIGPIPE, SIG_IGN);
     daemon_proc d;
     start_service_lugred(&d, path);

@@ -19,6 +19,12 @@ if(NOT LUGRE_SANITIZE)
   lugre_test(test_noalloc test_noalloc.c lugre_sim)
 endif()
 
+# the programs' shared parts: option parser, "did you mean", JSON and trace CSV writers
+if(TARGET lugre_common)
+  lugre_test(test_opt test_opt.c lugre_common)
+  set_tests_properties(test_opt PROPERTIES LABELS unit)
+endif()
+
 # client
 if(TARGET lugre_client)
   find_package(Threads REQUIRED)

@@ -42,7 +42,7 @@ target_include_directories(lugre PRIVATE
   ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/monitor
   ${CMAKE_CURRENT_SOURCE_DIR}/plot ${CMAKE_CURRENT_SOURCE_DIR}/paper)
 target_compile_definitions(lugre PRIVATE LUGRE_VERSION="${PROJECT_VERSION}")
-target_link_libraries(lugre PRIVATE lugre_client Threads::Threads m)
+target_link_libraries(lugre PRIVATE lugre_common lugre_client Threads::Threads m)
 if(TARGET lugre_server)
   target_link_libraries(lugre PRIVATE lugre_server)
 endif()

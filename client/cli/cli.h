@@ -7,6 +7,9 @@
 #include <stdio.h>
 
 #include "lugre/client.h"
+#include "json_writer.h"
+#include "opt.h"
+#include "trace_csv.h"
 
 /* Exit codes of every command. */
 enum { CLI_EXIT_OK = 0, CLI_EXIT_FAIL = 1, CLI_EXIT_USAGE = 2 };
@@ -47,41 +50,14 @@ void cli_embed_stop(cli_embed **ep);
 
 /* ---- options (cli_opt.c) ---------------------------------------------------------------- */
 
-typedef enum cli_kind {
-    CLI_FLAG = 0,   /* int: set to 1 */
-    CLI_STR = 1,    /* const char * */
-    CLI_DOUBLE = 2, /* double, finite */
-    CLI_UINT = 3,   /* uint64_t */
-    CLI_LIST = 4    /* cli_list: repeated */
-} cli_kind;
+/* The option parser is client/common/opt.h; these are its names in the commands. */
+typedef opt_row cli_opt;
+typedef opt_spec cli_spec;
+typedef opt_list cli_list;
+#define CLI_SPEC(p, a, s, mn, mx)                                                                  \
+    {.prog = (p), .args = (a), .summary = (s), .min_pos = (mn), .max_pos = (mx)}
 
-typedef struct cli_list {
-    const char **v;
-    size_t n, cap;
-} cli_list;
-
-typedef struct cli_opt {
-    const char *name; /* long name without the dashes */
-    cli_kind kind;
-    void *dest;
-    const char *metavar; /* for --help */
-    const char *help;
-    int seen; /* set by the parser */
-} cli_opt;
-
-typedef struct cli_spec {
-    const char *name;    /* "lugre simulate" */
-    const char *args;    /* positional synopsis, "" for none */
-    const char *summary; /* one paragraph for --help */
-    int min_pos, max_pos;
-} cli_spec;
-
-enum { CLI_PARSE_OK = 0, CLI_PARSE_HELP = 1, CLI_PARSE_USAGE = 2 };
-
-/* Parses argv[1..argc) against opts (terminated by a NULL name); positional arguments go to
- * pos (at most argc entries, the caller provides them). Prints --help or one error line. */
-int cli_parse(const cli_spec *spec, cli_opt *opts, int argc, char **argv, char **pos, int *npos);
-/* cli_parse() for a command with at most CLI_MAXPOS arguments: -1 to go on, else the exit
+/* opt_parse() for a command with at most CLI_MAXPOS arguments: -1 to go on, else the exit
  * code (CLI_EXIT_OK after --help, CLI_EXIT_USAGE after an error line). */
 #define CLI_MAXPOS 64
 int cli_parse_cmd(const cli_spec *spec, cli_opt *opts, int argc, char **argv, char **pos,
@@ -93,19 +69,18 @@ int cli_session_arg(const cli_spec *spec, const char *arg, uint32_t *id);
 int cli_parse_session_cmd(const cli_spec *spec, cli_opt *opts, int argc, char **argv, uint32_t *id);
 /* The opening of a command that has no checks of its own between parsing and connecting:
  * cli_parse_cmd() (positional arguments are dropped) or cli_parse_session_cmd(), then
- * cli_connect() for the command of spec->name ("lugre get": "get"). -1 when connected, else
+ * cli_connect() for the command of spec->prog ("lugre get": "get"). -1 when connected, else
  * the exit code. (cli_conn.c) */
 int cli_begin(lugre_cli *cli, const cli_spec *spec, cli_opt *opts, int argc, char **argv);
 int cli_begin_session(lugre_cli *cli, const cli_spec *spec, cli_opt *opts, int argc, char **argv,
                       uint32_t *id);
-void cli_help(FILE *f, const cli_spec *spec, const cli_opt *opts);
-/* Prints "NAME: message (see NAME --help)" and returns CLI_EXIT_USAGE. */
-int cli_usage(const cli_spec *spec, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
-void cli_list_free(cli_list *l);
-/* Strict number parsing: the whole string, finite. 0 ok, -1 bad. */
-int cli_parse_double(const char *s, double *out);
-int cli_parse_u64(const char *s, uint64_t *out);
+#define cli_help opt_help
+#define cli_usage opt_usage
+#define cli_list_free opt_list_free
+#define cli_parse_double opt_parse_double
+#define cli_parse_u64 opt_parse_u64
 int cli_parse_session(const char *s, uint32_t *out);
+
 
 /* ---- model and solver arguments (cli_model.c) ------------------------------------------- */
 
@@ -153,9 +128,9 @@ int cli_advance_run(lugre_cli *cli, cli_advance *a);
 
 /* ---- output (cli_out.c) ----------------------------------------------------------------- */
 
-/* %.17g, or null for NaN and infinities. */
-void cli_json_num(FILE *f, double v);
-void cli_json_str(FILE *f, const char *s);
+/* The JSON and trace-CSV writers are client/common's (json_writer.h, trace_csv.h). */
+#define cli_json_num json_put_num
+#define cli_json_str json_put_str
 /* The metrics object: cycles, period, first_breakaway, stick_time, slip_time, peak_velocity,
  * mean_velocity, displacement_per_cycle, max_friction, max_elongation. */
 void cli_json_metrics_fields(FILE *f, const lugre_metrics *m);
@@ -166,11 +141,9 @@ void cli_json_info(FILE *f, const lugre_session_info *i);
 #define CLI_N_METRICS 10
 const char *const *cli_metric_names(void);
 void cli_metric_values(const lugre_metrics *m, double v[CLI_N_METRICS]);
-/* A CSV number: %.17g, empty for NaN. */
-void cli_csv_num(FILE *f, double v);
-/* The trace CSV: header t,x,v,z,l,F,vp,u and rows at full precision (%.17g). */
-void cli_csv_trace_header(FILE *f);
-void cli_csv_trace_row(FILE *f, const lugre_sample *s);
+#define cli_csv_num trace_csv_num
+#define cli_csv_trace_header trace_csv_header
+#define cli_csv_trace_row trace_csv_row
 
 /* ---- commands --------------------------------------------------------------------------- */
 

@@ -76,7 +76,7 @@ int cli_connect(lugre_cli *cli, const char *cmd)
 static int s_begin(lugre_cli *cli, const cli_spec *spec, int rc)
 {
     static const char prefix[] = "lugre ";
-    const char *cmd = spec->name;
+    const char *cmd = spec->prog;
     if (strncmp(cmd, prefix, sizeof prefix - 1) == 0)
         cmd += sizeof prefix - 1;
     if (rc < 0 && (rc = cli_connect(cli, cmd)) == CLI_EXIT_OK)

@@ -1,47 +1,10 @@
-/* cli_out.c: JSON and CSV output of the `lugre` commands. Numbers are printed with %.17g, so
- * every double reads back to the same value; JSON has null where a value is NaN or infinite. */
+/* cli_out.c: the JSON objects of the `lugre` commands (session info, state, metrics), written
+ * with client/common's JSON writer: numbers read back to the same double, null where a value
+ * is NaN or infinite. */
 #include <math.h>
 #include <stdio.h>
 
 #include "cli.h"
-
-void cli_json_num(FILE *f, double v)
-{
-    if (isfinite(v))
-        fprintf(f, "%.17g", v);
-    else
-        fputs("null", f);
-}
-
-void cli_json_str(FILE *f, const char *s)
-{
-    fputc('"', f);
-    for (const unsigned char *p = (const unsigned char *)(s ? s : ""); *p; p++) {
-        switch (*p) {
-        case '"':
-            fputs("\\\"", f);
-            break;
-        case '\\':
-            fputs("\\\\", f);
-            break;
-        case '\n':
-            fputs("\\n", f);
-            break;
-        case '\r':
-            fputs("\\r", f);
-            break;
-        case '\t':
-            fputs("\\t", f);
-            break;
-        default:
-            if (*p < 0x20)
-                fprintf(f, "\\u%04x", *p);
-            else
-                fputc(*p, f);
-        }
-    }
-    fputc('"', f);
-}
 
 static const char *const s_metric_names[CLI_N_METRICS] = {
     "cycles",        "period",        "first_breakaway",        "stick_time",   "slip_time",
@@ -118,21 +81,4 @@ void cli_json_info(FILE *f, const lugre_session_info *i)
             (unsigned)i->config_version, i->running ? "true" : "false",
             i->shared ? "true" : "false", (unsigned)i->idle_timeout_s,
             (unsigned long long)i->created_ms, (unsigned long long)i->last_used_ms);
-}
-
-void cli_csv_num(FILE *f, double v)
-{
-    if (!isnan(v))
-        fprintf(f, "%.17g", v);
-}
-
-void cli_csv_trace_header(FILE *f)
-{
-    fputs("t,x,v,z,l,F,vp,u\n", f);
-}
-
-void cli_csv_trace_row(FILE *f, const lugre_sample *s)
-{
-    fprintf(f, "%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n", s->t, s->x, s->v, s->z, s->l,
-            s->F, s->vp, s->u);
 }

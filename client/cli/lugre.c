@@ -44,109 +44,85 @@ static const s_command s_commands[] = {
 
 #define S_NCOMMANDS (sizeof s_commands / sizeof s_commands[0])
 
-static void s_help(FILE *f)
+/* The global options: one table drives parsing, bounds and --help. */
+static int s_global(lugre_cli *cli, int argc, char **argv, char **pos, int *npos)
 {
-    fprintf(f, "usage: lugre [--server EP] [--stream EP] [--timeout MS] [--retries N] COMMAND "
-               "[options]\n\n"
-               "Client of lugred, the LuGre stick-slip simulation service. Without --server an\n"
-               "embedded server runs in-process, so every command works without a daemon.\n\n"
-               "global options:\n"
-               "  --server EP                request endpoint of a lugred (tcp://host:5555)\n"
-               "  --stream EP                its stream endpoint (default: as the server says)\n"
-               "  --timeout MS               wait this long for a reply before retrying (5000)\n"
-               "  --retries N                resend a request this often before giving up (3)\n"
-               "  --server-key FILE|Z85      the daemon's public key: CURVE (env LUGRE_SERVER_KEY)\n"
-               "  --key NAME                 this client's key pair, NAME and NAME_secret from\n"
-               "                             lugre keygen (env LUGRE_KEY; docs/security.md)\n"
-               "  --version                  print the version\n"
-               "  -h, --help                 show this help\n\ncommands:\n");
-    for (size_t i = 0; i < S_NCOMMANDS; i++)
-        fprintf(f, "  %-12s %s\n", s_commands[i].name, s_commands[i].summary);
-    fprintf(f, "\n'lugre COMMAND --help' describes a command. Exit status: 0 ok, 1 failed, "
-               "2 usage error.\n");
-}
-
-static int s_bad(const char *fmt, const char *arg)
-{
-    fprintf(stderr, "lugre: ");
-    fprintf(stderr, fmt, arg);
-    fprintf(stderr, " (see 'lugre --help')\n");
-    return CLI_EXIT_USAGE;
-}
-
-/* "--name value" or "--name=value": the value, or NULL when a is not --name. */
-static const char *s_value(int argc, char **argv, int *i, const char *name, int *missing)
-{
-    const char *a = argv[*i];
-    size_t n = strlen(name);
-    if (strncmp(a, name, n) != 0)
-        return NULL;
-    if (a[n] == '=')
-        return a + n + 1;
-    if (a[n] != '\0')
-        return NULL;
-    if (*i + 1 >= argc) {
-        *missing = 1;
-        return NULL;
+    static char epilog[4096];
+    size_t n = (size_t)snprintf(epilog, sizeof epilog, "\ncommands:\n");
+    for (size_t i = 0; i < S_NCOMMANDS && n < sizeof epilog; i++)
+        n += (size_t)snprintf(epilog + n, sizeof epilog - n, "  %-12s %s\n", s_commands[i].name,
+                              s_commands[i].summary);
+    if (n < sizeof epilog)
+        snprintf(epilog + n, sizeof epilog - n,
+                 "\n'lugre COMMAND --help' describes a command. Exit status: 0 ok, 1 failed, "
+                 "2 usage error.\n");
+    int version = 0;
+    opt_row rows[] = {
+        {ROW_STR("server", &cli->server, "EP", "request endpoint of a lugred (tcp://host:5555)")},
+        {ROW_STR("stream", &cli->stream, "EP", "its stream endpoint (default: as the server says)")},
+        {ROW_INT("timeout", &cli->timeout_ms, "MS",
+                 "wait this long for a reply before retrying (5000)"),
+         ROW_RANGE(1, 3600000), ROW_DEF("5000")},
+        {ROW_INT("retries", &cli->retries, "N", "resend a request this often before giving up (3)"),
+         ROW_RANGE(0, 100), ROW_DEF("3")},
+        {ROW_STR("server-key", &cli->server_key, "FILE|Z85",
+                 "the daemon's public key: CURVE (env LUGRE_SERVER_KEY)")},
+        {ROW_STR("key", &cli->key, "NAME",
+                 "this client's key pair, NAME and NAME_secret from lugre keygen (env LUGRE_KEY; "
+                 "docs/security.md)")},
+        {ROW_ACTION("version", &version, "print the version")},
+        OPT_ROW_END};
+    opt_spec spec = {
+        .prog = "lugre",
+        .usage = "lugre [--server EP] [--stream EP] [--timeout MS] [--retries N] COMMAND [options]",
+        .summary = "Client of lugred, the LuGre stick-slip simulation service. Without --server an\n"
+                   "embedded server runs in-process, so every command works without a daemon.",
+        .summary_raw = 1,
+        .options_title = "global options:",
+        .width = 83, /* the wrap the hand-written help had */
+        .stop_at_pos = 1,
+        .max_pos = -1,
+        .epilog = epilog};
+    int rc = opt_parse(&spec, rows, argc, argv, pos, npos);
+    if (rc == OPT_EXIT && version)
+        printf("lugre %s\n", LUGRE_VERSION);
+    if (rc == OPT_EXIT)
+        return CLI_EXIT_OK;
+    if (rc != OPT_OK)
+        return CLI_EXIT_USAGE;
+    if (*npos == 0) {
+        fprintf(stderr, "lugre: no command given (see 'lugre --help')\n");
+        return CLI_EXIT_USAGE;
     }
-    return argv[++*i];
+    return -1;
 }
 
 int main(int argc, char **argv)
 {
     lugre_cli cli;
     memset(&cli, 0, sizeof cli);
-    cli.timeout_ms = 5000;
-    cli.retries = 3;
-    int i = 1;
-    for (; i < argc && argv[i][0] == '-'; i++) {
-        const char *a = argv[i];
-        int missing = 0;
-        const char *v;
-        uint64_t n;
-        if (strcmp(a, "-h") == 0 || strcmp(a, "--help") == 0) {
-            s_help(stdout);
-            return CLI_EXIT_OK;
-        } else if (strcmp(a, "--version") == 0) {
-            printf("lugre %s\n", LUGRE_VERSION);
-            return CLI_EXIT_OK;
-        } else if ((v = s_value(argc, argv, &i, "--server", &missing)) != NULL) {
-            if (!*v)
-                return s_bad("--server: empty endpoint%s", "");
-            cli.server = v;
-        } else if ((v = s_value(argc, argv, &i, "--stream", &missing)) != NULL) {
-            if (!*v)
-                return s_bad("--stream: empty endpoint%s", "");
-            cli.stream = v;
-        } else if ((v = s_value(argc, argv, &i, "--timeout", &missing)) != NULL) {
-            if (cli_parse_u64(v, &n) != 0 || n == 0 || n > 3600000)
-                return s_bad("--timeout: '%s' is not a number of milliseconds (1..3600000)", v);
-            cli.timeout_ms = (int)n;
-        } else if ((v = s_value(argc, argv, &i, "--server-key", &missing)) != NULL) {
-            cli.server_key = v;
-        } else if ((v = s_value(argc, argv, &i, "--key", &missing)) != NULL) {
-            cli.key = v;
-        } else if ((v = s_value(argc, argv, &i, "--retries", &missing)) != NULL) {
-            if (cli_parse_u64(v, &n) != 0 || n > 100)
-                return s_bad("--retries: '%s' is not a count (0..100)", v);
-            cli.retries = (int)n;
-        } else if (missing) {
-            return s_bad("%s needs a value", a);
-        } else {
-            return s_bad("unknown option '%s'", a);
-        }
+    char **pos = calloc((size_t)argc + 1, sizeof *pos);
+    if (!pos) {
+        fprintf(stderr, "lugre: out of memory\n");
+        return CLI_EXIT_FAIL;
     }
-    if (i >= argc) {
-        fprintf(stderr, "lugre: no command given (see 'lugre --help')\n");
-        return CLI_EXIT_USAGE;
+    int npos = 0;
+    int rc = s_global(&cli, argc, argv, pos, &npos);
+    if (rc >= 0) {
+        free(pos);
+        return rc;
     }
     const s_command *cmd = NULL;
     for (size_t k = 0; k < S_NCOMMANDS; k++)
-        if (strcmp(argv[i], s_commands[k].name) == 0)
+        if (strcmp(pos[0], s_commands[k].name) == 0)
             cmd = &s_commands[k];
-    if (!cmd)
-        return s_bad("unknown command '%s'", argv[i]);
-    int rc = cmd->fn(&cli, argc - i, argv + i);
+    if (!cmd) {
+        fprintf(stderr, "lugre: unknown command '%s' (see 'lugre --help')\n", pos[0]);
+        free(pos);
+        return CLI_EXIT_USAGE;
+    }
+    rc = cmd->fn(&cli, npos, pos);
     cli_close(&cli);
+    free(pos);
     return rc;
 }

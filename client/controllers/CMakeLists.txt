@@ -1,6 +1,7 @@
 # Controller programs: separate processes that close the loop over the client library.
 # laws/ (lugre_control): the control laws, pure (no I/O), for the programs, the tests and the
-# benchmark. run/ (lugre_ctlrun): the loop (lockstep and real time), options, trace, summaries.
+# benchmark. run/ (lugre_ctlrun): the loop (lockstep and real time), options, summaries; the
+# option parser, JSON and trace CSV writers are client/common's (lugre_common).
 add_library(lugre_control STATIC
   laws/control.c
   laws/dwell_law.c
@@ -16,11 +17,9 @@ add_library(lugre_ctlrun STATIC
   run/loop_lockstep.c
   run/loop_realtime.c
   run/opts.c
-  run/trace_csv.c
-  run/json_out.c
   run/summary.c)
 target_include_directories(lugre_ctlrun PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/run)
-target_link_libraries(lugre_ctlrun PUBLIC lugre_control lugre_client PkgConfig::ZMQ)
+target_link_libraries(lugre_ctlrun PUBLIC lugre_control lugre_common lugre_client PkgConfig::ZMQ)
 
 add_executable(lugre-dwell dwell.c)
 target_link_libraries(lugre-dwell PRIVATE lugre_ctlrun)

@@ -6,65 +6,17 @@
 #include <string.h>
 
 #include "dwell_law.h"
-#include "json_out.h"
+#include "json_writer.h"
 #include "loop.h"
 #include "opts.h"
 #include "stations.h"
 #include "summary.h"
-
-enum { O_STATIONS = 200, O_TOL, O_VMAX, O_ABRAKE, O_KX, O_KV, O_KL, O_VPMAX, O_SETTLE };
-
-static const ctl_opt s_opts[] = {
-    {"stations", "X:T,...",
-     "stations: positions [m] and dwell times [s], e.g. 1:2,2.5:2,0.5:1 "
-     "(required)",
-     O_STATIONS},
-    {"tol", "M", "arrival band on |x - target| (default max(v_max dt, 4 Fs/sigma0))", O_TOL},
-    {"v-max", "M/S", "travel speed (default 10 vs)", O_VMAX},
-    {"a-brake", "M/S2", "deceleration the approach plans for (default Fc/m)", O_ABRAKE},
-    {"kx", "1/S", "position loop gain (default kv/2)", O_KX},
-    {"kv", "1/S", "velocity loop gain (default kl/5)", O_KV},
-    {"kl", "1/S", "spring-elongation loop gain (default min(0.5/dt, 50))", O_KL},
-    {"vp-max", "M/S", "bound on |vp| (default Fs/(k 0.1 s))", O_VPMAX},
-    {"settle", "S", "time at rest in the band before a dwell starts (default max(5 dt, vs m/Fc))",
-     O_SETTLE},
-    {0},
-};
 
 /* The program's own settings; NAN gains mean "the model's default". */
 typedef struct s_dwell {
     const char *stations_text;
     dwell_gains over;
 } s_dwell;
-
-static int s_handle(void *self, int id, const char *arg, char *err, size_t errlen)
-{
-    s_dwell *d = self;
-    dwell_gains *g = &d->over;
-    switch (id) {
-    case O_STATIONS:
-        d->stations_text = arg;
-        return 0;
-    case O_TOL:
-        return ctl_parse_positive("tol", arg, &g->tol, err, errlen);
-    case O_VMAX:
-        return ctl_parse_positive("v-max", arg, &g->v_max, err, errlen);
-    case O_ABRAKE:
-        return ctl_parse_positive("a-brake", arg, &g->a_brake, err, errlen);
-    case O_KX:
-        return ctl_parse_positive("kx", arg, &g->kx, err, errlen);
-    case O_KV:
-        return ctl_parse_positive("kv", arg, &g->kv, err, errlen);
-    case O_KL:
-        return ctl_parse_positive("kl", arg, &g->kl, err, errlen);
-    case O_VPMAX:
-        return ctl_parse_positive("vp-max", arg, &g->vp_max, err, errlen);
-    case O_SETTLE:
-        return ctl_parse_double("settle", arg, &g->settle, err, errlen);
-    default:
-        return -1;
-    }
-}
 
 /* The model's defaults, then whatever the command line set. */
 static void s_gains(const s_dwell *d, const lugre_params *p, double dt, dwell_gains *g)
@@ -140,6 +92,7 @@ static void s_print_json(FILE *out, const ctl_common *c, const lugre_session_det
     s_totals t = s_total(res, n);
     jw w;
     jw_init(&w, out);
+    w.digits = 10;
     jw_obj(&w, NULL);
     jw_str(&w, "program", "lugre-dwell");
     ctl_summary_json(&w, &c->loop, sd, r);
@@ -182,6 +135,24 @@ static void s_print_json(FILE *out, const ctl_common *c, const lugre_session_det
 int main(int argc, char **argv)
 {
     s_dwell d = {.over = {NAN, NAN, NAN, NAN, NAN, NAN, NAN, NAN, NAN}};
+    dwell_gains *ov = &d.over;
+    opt_row opts[] = {
+        {ROW_STR("stations", &d.stations_text, "X:T,...",
+                 "stations: positions [m] and dwell times [s], e.g. 1:2,2.5:2,0.5:1 (required)")},
+        {ROW_DBL("tol", &ov->tol, "M",
+                 "arrival band on |x - target| (default max(v_max dt, 4 Fs/sigma0))"),
+         ROW_POSITIVE},
+        {ROW_DBL("v-max", &ov->v_max, "M/S", "travel speed (default 10 vs)"), ROW_POSITIVE},
+        {ROW_DBL("a-brake", &ov->a_brake, "M/S2", "deceleration the approach plans for (default Fc/m)"),
+         ROW_POSITIVE},
+        {ROW_DBL("kx", &ov->kx, "1/S", "position loop gain (default kv/2)"), ROW_POSITIVE},
+        {ROW_DBL("kv", &ov->kv, "1/S", "velocity loop gain (default kl/5)"), ROW_POSITIVE},
+        {ROW_DBL("kl", &ov->kl, "1/S", "spring-elongation loop gain (default min(0.5/dt, 50))"),
+         ROW_POSITIVE},
+        {ROW_DBL("vp-max", &ov->vp_max, "M/S", "bound on |vp| (default Fs/(k 0.1 s))"), ROW_POSITIVE},
+        {ROW_DBL("settle", &ov->settle, "S",
+                 "time at rest in the band before a dwell starts (default max(5 dt, vs m/Fc))")},
+        OPT_ROW_END};
     ctl_prog prog = {
         .name = "lugre-dwell",
         .usage = "--stations X:T,... [options]",
@@ -191,9 +162,7 @@ int main(int argc, char **argv)
                  "Reports per station the\nerror when it came to rest, the time at rest "
                  "(|v| < v_stick) during the dwell and the\ntravel time. Model parameters come "
                  "from the session; the bristle state z is never used.",
-        .opts = s_opts,
-        .handle = s_handle,
-        .self = &d,
+        .opts = opts,
     };
     ctl_common c;
     ctl_common_defaults(&c, prog.name);

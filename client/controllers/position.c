@@ -5,30 +5,11 @@
 #include <stdio.h>
 #include <string.h>
 
-#include "json_out.h"
+#include "json_writer.h"
 #include "loop.h"
 #include "opts.h"
 #include "position_law.h"
 #include "summary.h"
-
-enum { O_TARGET = 200, O_COMP, O_OMEGA, O_KP, O_KI, O_KD, O_B, O_L, O_BAND };
-
-static const ctl_opt s_opts[] = {
-    {"target", "X", "target position [m] (required)", O_TARGET},
-    {"compensation", "on|off", "add the LuGre observer's friction estimate to u (default on)",
-     O_COMP},
-    {"omega", "W", "PID tuned for a triple pole at -W on the bare mass (default 7 rad/s)", O_OMEGA},
-    {"kp", "N/M", "proportional gain (default 3 m W^2)", O_KP},
-    {"ki", "N/(M S)", "integral gain (default m W^3)", O_KI},
-    {"kd", "N S/M", "derivative gain, on v (default 3 m W)", O_KD},
-    {"setpoint-weight", "B",
-     "proportional term kp (B target - x) (default 0: no overshoot "
-     "from the loop itself)",
-     O_B},
-    {"observer-gain", "L", "the observer's correction -L e (default W/70)", O_L},
-    {"band", "M", "settling band on |x - target| (default 0.001)", O_BAND},
-    {0},
-};
 
 typedef struct s_position {
     double target; /* NAN until given */
@@ -36,42 +17,6 @@ typedef struct s_position {
     double omega;
     position_gains over; /* NAN: the default from omega */
 } s_position;
-
-static int s_handle(void *self, int id, const char *arg, char *err, size_t errlen)
-{
-    s_position *p = self;
-    position_gains *g = &p->over;
-    switch (id) {
-    case O_TARGET:
-        return ctl_parse_double("target", arg, &p->target, err, errlen);
-    case O_COMP:
-        if (!strcmp(arg, "on"))
-            p->compensation = 1;
-        else if (!strcmp(arg, "off"))
-            p->compensation = 0;
-        else {
-            snprintf(err, errlen, "--compensation %s: want on or off", arg);
-            return -1;
-        }
-        return 0;
-    case O_OMEGA:
-        return ctl_parse_positive("omega", arg, &p->omega, err, errlen);
-    case O_KP:
-        return ctl_parse_double("kp", arg, &g->kp, err, errlen);
-    case O_KI:
-        return ctl_parse_double("ki", arg, &g->ki, err, errlen);
-    case O_KD:
-        return ctl_parse_double("kd", arg, &g->kd, err, errlen);
-    case O_B:
-        return ctl_parse_double("setpoint-weight", arg, &g->b, err, errlen);
-    case O_L:
-        return ctl_parse_double("observer-gain", arg, &g->L, err, errlen);
-    case O_BAND:
-        return ctl_parse_positive("band", arg, &g->band, err, errlen);
-    default:
-        return -1;
-    }
-}
 
 static void s_gains(const s_position *p, const lugre_params *m, position_gains *g)
 {
@@ -133,6 +78,7 @@ static void s_print_json(FILE *out, const ctl_common *c, const lugre_session_det
     double st = position_law_settling_time(law);
     jw w;
     jw_init(&w, out);
+    w.digits = 10;
     jw_obj(&w, NULL);
     jw_str(&w, "program", "lugre-position");
     ctl_summary_json(&w, &c->loop, sd, r);
@@ -161,6 +107,26 @@ int main(int argc, char **argv)
 {
     s_position p = {
         .target = NAN, .compensation = 1, .omega = 7.0, .over = {NAN, NAN, NAN, NAN, NAN, NAN}};
+    static const char *const onoff[] = {"on", "off", NULL};
+    int comp_off = 0;
+    position_gains *ov = &p.over;
+    opt_row opts[] = {
+        {ROW_DBL("target", &p.target, "X", "target position [m] (required)")},
+        {ROW_ENUM("compensation", &comp_off, onoff, "on|off",
+                  "add the LuGre observer's friction estimate to u (default on)")},
+        {ROW_DBL("omega", &p.omega, "W",
+                 "PID tuned for a triple pole at -W on the bare mass (default 7 rad/s)"),
+         ROW_POSITIVE},
+        {ROW_DBL("kp", &ov->kp, "N/M", "proportional gain (default 3 m W^2)")},
+        {ROW_DBL("ki", &ov->ki, "N/(M S)", "integral gain (default m W^3)")},
+        {ROW_DBL("kd", &ov->kd, "N S/M", "derivative gain, on v (default 3 m W)")},
+        {ROW_DBL("setpoint-weight", &ov->b, "B",
+                 "proportional term kp (B target - x) (default 0: no overshoot from the loop "
+                 "itself)")},
+        {ROW_DBL("observer-gain", &ov->L, "L", "the observer's correction -L e (default W/70)")},
+        {ROW_DBL("band", &ov->band, "M", "settling band on |x - target| (default 0.001)"),
+         ROW_POSITIVE},
+        OPT_ROW_END};
     ctl_prog prog = {
         .name = "lugre-position",
         .usage = "--target X [--compensation on|off] [options]",
@@ -171,9 +137,7 @@ int main(int argc, char **argv)
                  "hunts (stick-slip around the target); with it it settles. Reports the\nfinal "
                  "error, the settling time and the breakaways the session counted. The default "
                  "preset is\ncanudas1995, the observer's own example.",
-        .opts = s_opts,
-        .handle = s_handle,
-        .self = &p,
+        .opts = opts,
     };
     ctl_common c;
     ctl_common_defaults(&c, prog.name);
@@ -183,6 +147,7 @@ int main(int argc, char **argv)
     int rc = ctl_parse(&prog, &c, argc, argv);
     if (rc != CTL_EXIT_OK || c.help)
         return rc;
+    p.compensation = !comp_off;
     if (isnan(p.target)) {
         fprintf(stderr, "lugre-position: --target is required (e.g. --target 0.1)\n");
         return CTL_EXIT_USAGE;

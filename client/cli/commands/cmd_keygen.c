@@ -12,12 +12,11 @@ int cmd_keygen(lugre_cli *cli, int argc, char **argv)
     int force = 0, json = 0;
     const char *label = NULL;
     cli_opt opts[] = {
-        {"force", CLI_FLAG, &force, NULL, "overwrite NAME and NAME_secret when they exist", 0},
-        {"name", CLI_STR, &label, "TEXT", "metadata name in the files (default: NAME's file name)",
-         0},
-        {"json", CLI_FLAG, &json, NULL, "print the files and the public key as JSON", 0},
-        {NULL, 0, NULL, NULL, NULL, 0}};
-    cli_spec spec = {
+        {ROW_FLAG("force", &force, "overwrite NAME and NAME_secret when they exist")},
+        {ROW_STR("name", &label, "TEXT", "metadata name in the files (default: NAME's file name)")},
+        {ROW_FLAG("json", &json, "print the files and the public key as JSON")},
+        OPT_ROW_END};
+    cli_spec spec = CLI_SPEC(
         "lugre keygen", "NAME",
         "Makes a CURVE key pair with libzmq (zmq_curve_keypair) and writes it in the czmq "
         "certificate format: NAME holds the public key, NAME_secret the public and the "
@@ -25,7 +24,7 @@ int cmd_keygen(lugre_cli *cli, int argc, char **argv)
         "the daemon (DIR/controllers/NAME.key or DIR/monitors/NAME.key of its --keys-dir) and "
         "the daemon's NAME to its clients (--server-key); keep every NAME_secret to its owner "
         "(--key NAME, --secret-key NAME_secret for lugred). See docs/security.md.",
-        1, 1};
+        1, 1);
     char *pos[CLI_MAXPOS];
     int npos;
     int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);

@@ -88,31 +88,29 @@ int cmd_linearize(lugre_cli *cli, int argc, char **argv)
     uint64_t session = 0;
     int json = 0;
     cli_opt opts[] = {
-        {"preset", CLI_STR, &preset, "NAME", "preset to linearize (see 'lugre params')", 0},
-        {"set", CLI_LIST, &set, "NAME=VALUE", "parameter override on the preset", 0},
-        {"session", CLI_UINT, &session, "ID", "linearize a session at its state instead", 0},
-        {"state", CLI_STR, &state, "X,L,V,Z", "linearize at this state (default: the origin)", 0},
-        {"json", CLI_FLAG, &json, NULL,
-         "print JSON: jacobian (4 rows), eigenvalues as [re, im] pairs, "
-         "characteristic_polynomial (highest power first), critical_damping, state",
-         0},
-        {NULL, 0, NULL, NULL, NULL, 0}};
-    cli_spec spec = {"lugre linearize", "",
+        {ROW_STR("preset", &preset, "NAME", "preset to linearize (see 'lugre params')")},
+        {ROW_LIST("set", &set, "NAME=VALUE", "parameter override on the preset")},
+        {ROW_UINT("session", &session, "ID", "linearize a session at its state instead"),
+         ROW_RANGE(1, UINT32_MAX)},
+        {ROW_STR("state", &state, "X,L,V,Z", "linearize at this state (default: the origin)")},
+        {ROW_FLAG("json", &json, "print JSON: jacobian (4 rows), eigenvalues as [re, im] pairs, "
+         "characteristic_polynomial (highest power first), critical_damping, state")},
+        OPT_ROW_END};
+    cli_spec spec = CLI_SPEC("lugre linearize", "",
                      "Linearizes the plant: Jacobian in state order x, l, v, z, its "
                      "eigenvalues, the characteristic polynomial of the (l, v, z) block at the "
                      "origin, and the critical damping 2 sqrt(k m).",
-                     0, 0};
+                     0, 0);
     char *pos[CLI_MAXPOS];
     int npos;
     char err[512];
     lugre_linearize_opts lo;
     memset(&lo, 0, sizeof lo);
     int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);
-    if (rc < 0 && opts[2].seen && (preset || set.n))
+    int has_session = rc < 0 && opt_given(opts, "session");
+    if (rc < 0 && has_session && (preset || set.n))
         rc = cli_usage(&spec, "--session and --preset/--set exclude each other");
-    if (rc < 0 && opts[2].seen && (session == 0 || session > UINT32_MAX))
-        rc = cli_usage(&spec, "--session: not a session id");
-    if (rc < 0 && !opts[2].seen && !preset)
+    if (rc < 0 && !has_session && !preset)
         rc = cli_usage(&spec, "--preset NAME is required (see 'lugre params')");
     if (rc < 0 && preset && cli_model_check(preset, &set, NULL, err, sizeof err) != LUGRE_OK)
         rc = cli_usage(&spec, "%s", err);

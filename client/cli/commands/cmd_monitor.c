@@ -140,29 +140,24 @@ int cmd_monitor(lugre_cli *cli, int argc, char **argv)
     uint64_t idle_ms = 0;
     int no_tty = 0, from_now = 0, ascii = 0;
     cli_opt opts[] = {
-        {"record", CLI_STR, &record, "FILE",
-         "write every sample as CSV: t,x,v,z,l,F,vp,u (%.17g), after a session column unless "
-         "exactly one SESSION is given ('-': stdout, with --no-tty)",
-         0},
-        {"no-tty", CLI_FLAG, &no_tty, NULL,
-         "no screen: a status line every --status-every seconds (also when stdout is not a "
-         "terminal)",
-         0},
-        {"duration", CLI_DOUBLE, &duration, "S", "end after this many seconds", 0},
-        {"until-idle", CLI_UINT, &idle_ms, "MS",
-         "end once no sample has come for this long (counted from the first sample)", 0},
-        {"window", CLI_DOUBLE, &window, "S", "simulated seconds in the plots (default 10)", 0},
-        {"refresh", CLI_DOUBLE, &refresh, "HZ", "redraws per second (default 5)", 0},
-        {"status-every", CLI_DOUBLE, &status_every, "S",
-         "seconds between status lines without a terminal (default 1)", 0},
-        {"list-every", CLI_DOUBLE, &list_every, "S",
-         "seconds between looks for new and vanished sessions (default 1)", 0},
-        {"from-now", CLI_FLAG, &from_now, NULL,
-         "follow from the sessions' current end instead of their oldest kept sample", 0},
-        {"ascii", CLI_FLAG, &ascii, NULL, "plot with ASCII instead of Unicode braille", 0},
-        {"summary", CLI_STR, &summary, "FILE", "also write the summary as JSON to FILE", 0},
-        {NULL, 0, NULL, NULL, NULL, 0}};
-    cli_spec spec = {
+        {ROW_STR("record", &record, "FILE", "write every sample as CSV: t,x,v,z,l,F,vp,u (%.17g), after a session column unless "
+         "exactly one SESSION is given ('-': stdout, with --no-tty)")},
+        {ROW_FLAG("no-tty", &no_tty, "no screen: a status line every --status-every seconds (also when stdout is not a "
+         "terminal)")},
+        {ROW_DBL("duration", &duration, "S", "end after this many seconds"), ROW_POSITIVE},
+        {ROW_UINT("until-idle", &idle_ms, "MS", "end once no sample has come for this long (counted from the first sample)"),
+         ROW_RANGE(1, 86400000)},
+        {ROW_DBL("window", &window, "S", "simulated seconds in the plots (default 10)"), ROW_POSITIVE},
+        {ROW_DBL("refresh", &refresh, "HZ", "redraws per second (default 5)"), ROW_RANGE(0.2, 50)},
+        {ROW_DBL("status-every", &status_every, "S", "seconds between status lines without a terminal (default 1)"),
+         ROW_RANGE(0.05, HUGE_VAL)},
+        {ROW_DBL("list-every", &list_every, "S", "seconds between looks for new and vanished sessions (default 1)"),
+         ROW_RANGE(0.05, HUGE_VAL)},
+        {ROW_FLAG("from-now", &from_now, "follow from the sessions' current end instead of their oldest kept sample")},
+        {ROW_FLAG("ascii", &ascii, "plot with ASCII instead of Unicode braille")},
+        {ROW_STR("summary", &summary, "FILE", "also write the summary as JSON to FILE")},
+        OPT_ROW_END};
+    cli_spec spec = CLI_SPEC(
         "lugre monitor", "[SESSION ...]",
         "Follows sessions live: each one's state, stick/slip phase and plots of v, F and l over "
         "a scrolling window. Without SESSION it follows every session and picks up new ones; a "
@@ -172,7 +167,7 @@ int cmd_monitor(lugre_cli *cli, int argc, char **argv)
         "it, and the summary (stderr) says how many it did not. Ends on --duration, "
         "--until-idle, when every named session is gone, or on Ctrl-C. Exit status 1 when "
         "samples of a recording were lost.",
-        0, CLI_MAXPOS};
+        0, CLI_MAXPOS);
     char *pos[CLI_MAXPOS];
     int npos = 0;
     uint32_t ids[CLI_MAXPOS];
@@ -181,18 +176,6 @@ int cmd_monitor(lugre_cli *cli, int argc, char **argv)
         rc = s_ids(&spec, pos, npos, ids);
     if (rc < 0 && !cli->server)
         rc = cli_usage(&spec, "needs --server: the embedded server has no sessions to watch");
-    if (rc < 0 && opts[2].seen && !(duration > 0))
-        rc = cli_usage(&spec, "--duration: must be positive");
-    if (rc < 0 && opts[3].seen && (idle_ms == 0 || idle_ms > 86400000))
-        rc = cli_usage(&spec, "--until-idle: 1..86400000 ms");
-    if (rc < 0 && !(window > 0))
-        rc = cli_usage(&spec, "--window: must be positive");
-    if (rc < 0 && !(refresh >= 0.2 && refresh <= 50))
-        rc = cli_usage(&spec, "--refresh: 0.2..50 redraws per second");
-    if (rc < 0 && !(status_every >= 0.05))
-        rc = cli_usage(&spec, "--status-every: at least 0.05 s");
-    if (rc < 0 && !(list_every >= 0.05))
-        rc = cli_usage(&spec, "--list-every: at least 0.05 s");
     int tty = !no_tty && isatty(STDOUT_FILENO);
     if (rc < 0 && record && strcmp(record, "-") == 0 && tty)
         rc = cli_usage(&spec, "--record - writes to stdout: give --no-tty");

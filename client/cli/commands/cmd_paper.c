@@ -32,20 +32,19 @@ static double s_now(void)
 
 int cmd_paper(lugre_cli *cli, int argc, char **argv)
 {
-    const char *dir = "out/paper", *fmt = "png";
+    static const char *const formats[] = {"png", "svg", NULL};
+    const char *dir = "out/paper";
+    int format = 0;
     int quick = 0, no_figures = 0, quiet = 0;
     cli_opt opts[] = {
-        {"out", CLI_STR, &dir, "DIR",
-         "where the traces, figures and report.md go (default "
-         "out/paper)",
-         0},
-        {"quick", CLI_FLAG, &quick, NULL,
-         "shortened runs (30 to 70 s instead of 200 to 400 s), for tests", 0},
-        {"format", CLI_STR, &fmt, "FMT", "figures as png (default) or svg", 0},
-        {"no-figures", CLI_FLAG, &no_figures, NULL, "traces and report only (no gnuplot)", 0},
-        {"quiet", CLI_FLAG, &quiet, NULL, "no progress on stderr", 0},
-        {NULL, 0, NULL, NULL, NULL, 0}};
-    cli_spec spec = {
+        {ROW_STR("out", &dir, "DIR", "where the traces, figures and report.md go (default "
+         "out/paper)")},
+        {ROW_FLAG("quick", &quick, "shortened runs (30 to 70 s instead of 200 to 400 s), for tests")},
+        {ROW_ENUM("format", &format, formats, "FMT", "figures as png (default) or svg")},
+        {ROW_FLAG("no-figures", &no_figures, "traces and report only (no gnuplot)")},
+        {ROW_FLAG("quiet", &quiet, "no progress on stderr")},
+        OPT_ROW_END};
+    cli_spec spec = CLI_SPEC(
         "lugre paper", "",
         "Reruns the paper's studies through the service: Figure 4; sigma2 = 0.2, 0.5, 2 sqrt 2; "
         "vp = 0.2 and 2.3 sqrt 2; k = 0.5 and 8 (presets paper-fig4, paper-sigma2-0.2, "
@@ -55,13 +54,12 @@ int cmd_paper(lugre_cli *cli, int argc, char **argv)
         "of Figures 7 and 8) and DIR/report.md, which sets each claim of the paper beside what "
         "the model gives, with a verdict computed from the numbers. Exit status 1 when a run or "
         "a figure failed (the report says which).",
-        0, 0};
+        0, 0);
     char *pos[CLI_MAXPOS];
     int npos;
     char err[512];
     int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);
-    if (rc < 0 && strcmp(fmt, "png") != 0 && strcmp(fmt, "svg") != 0)
-        rc = cli_usage(&spec, "--format: '%s' is not png or svg", fmt);
+    const char *fmt = formats[format];
     if (rc < 0 && strlen(dir) > 400)
         rc = cli_usage(&spec, "--out: path too long");
     if (rc >= 0)

@@ -33,29 +33,25 @@ int cmd_plot(lugre_cli *cli, int argc, char **argv)
     uint64_t session = 0;
     int phase = 0;
     cli_opt opts[] = {
-        {"out", CLI_STR, &out, "FILE", "the figure: FILE.png (pngcairo) or FILE.svg", 0},
-        {"phase", CLI_FLAG, &phase, NULL,
-         "draw the l-v phase portrait (v against l) instead of the panels over time", 0},
-        {"title", CLI_STR, &title, "T", "title over the figure", 0},
-        {"panels", CLI_STR, &panels, "LIST",
-         "variables to stack over time, from x,v,z,l,F,vp,u (default v,z,l,F: the paper's "
-         "Figure 4)",
-         0},
-        {"from", CLI_DOUBLE, &from, "T", "draw from this time on [s]", 0},
-        {"to", CLI_DOUBLE, &to, "T", "draw up to this time [s]", 0},
-        {"session", CLI_UINT, &session, "ID",
-         "the session to draw from a recording with a session column", 0},
-        {"label", CLI_LIST, &labels, "TEXT",
-         "legend entry of the next trace file, in order (default: the file name)", 0},
-        {"size", CLI_STR, &size, "WxH", "size in pixels (default 1000x910, phase 800x650)", 0},
-        {NULL, 0, NULL, NULL, NULL, 0}};
-    cli_spec spec = {"lugre plot", "TRACE.csv [TRACE.csv ...]",
+        {ROW_STR("out", &out, "FILE", "the figure: FILE.png (pngcairo) or FILE.svg")},
+        {ROW_FLAG("phase", &phase, "draw the l-v phase portrait (v against l) instead of the panels over time")},
+        {ROW_STR("title", &title, "T", "title over the figure")},
+        {ROW_STR("panels", &panels, "LIST", "variables to stack over time, from x,v,z,l,F,vp,u (default v,z,l,F: the paper's "
+         "Figure 4)")},
+        {ROW_DBL("from", &from, "T", "draw from this time on [s]")},
+        {ROW_DBL("to", &to, "T", "draw up to this time [s]")},
+        {ROW_UINT("session", &session, "ID", "the session to draw from a recording with a session column"),
+         ROW_RANGE(1, UINT32_MAX)},
+        {ROW_LIST("label", &labels, "TEXT", "legend entry of the next trace file, in order (default: the file name)")},
+        {ROW_STR("size", &size, "WxH", "size in pixels (default 1000x910, phase 800x650)")},
+        OPT_ROW_END};
+    cli_spec spec = CLI_SPEC("lugre plot", "TRACE.csv [TRACE.csv ...]",
                      "Draws trace CSV files (header t,x,v,z,l,F,vp,u, as written by simulate, "
                      "watch, monitor --record and the controllers) with gnuplot: the paper's "
                      "four panels v, z, l, F over time, or with --phase the l-v phase portrait. "
                      "Several files are overlaid, one colour each (the paper's Figures 7 and 8 "
                      "with --panels v).",
-                     1, PLOT_MAX_TRACES};
+                     1, PLOT_MAX_TRACES);
     char *pos[CLI_MAXPOS];
     int npos = 0;
     char err[512];
@@ -74,8 +70,6 @@ int cmd_plot(lugre_cli *cli, int argc, char **argv)
         rc = cli_usage(&spec, "%s", err);
     if (rc < 0 && !isnan(from) && !isnan(to) && !(to > from))
         rc = cli_usage(&spec, "--to must be after --from");
-    if (rc < 0 && opts[6].seen && (session == 0 || session > UINT32_MAX))
-        rc = cli_usage(&spec, "--session: '%llu' is not a session id", (unsigned long long)session);
     if (rc < 0 && labels.n > (size_t)npos)
         rc = cli_usage(&spec, "%zu --label for %d trace files", labels.n, npos);
     if (rc < 0 && size && s_size(size, &s.width, &s.height) != 0)
@@ -90,7 +84,7 @@ int cmd_plot(lugre_cli *cli, int argc, char **argv)
     s.title = title;
     s.from = from;
     s.to = to;
-    s.has_session = opts[6].seen;
+    s.has_session = opt_given(opts, "session");
     s.session = (uint32_t)session;
     for (int i = 0; i < npos; i++) {
         s.traces[i].path = pos[i];

@@ -18,26 +18,27 @@ int cmd_create(lugre_cli *cli, int argc, char **argv)
     uint64_t decimation = 0, batch = 0, ring = 0, idle = 0;
     int stream = 0, shared = 0, json = 0;
     cli_opt opts[] = {
-        {"preset", CLI_STR, &preset, "NAME", "preset to start from (default paper-fig4)", 0},
-        {"set", CLI_LIST, &set, "NAME=VALUE", "parameter override on the preset", 0},
-        {"dt", CLI_DOUBLE, &sa.dt, "S", "communication step (server default 0.01)", 0},
-        {"method", CLI_STR, &sa.method, "M", "bdf, dopri5, dirk or rk4 (default bdf)", 0},
-        {"rtol", CLI_DOUBLE, &sa.rtol, "R", "relative tolerance", 0},
-        {"atol", CLI_DOUBLE, &sa.atol, "A", "absolute tolerance", 0},
-        {"max-step", CLI_DOUBLE, &sa.max_step, "S", "largest internal step", 0},
-        {"fixed-step", CLI_DOUBLE, &sa.fixed_step, "S", "rk4 internal step", 0},
-        {"label", CLI_STR, &label, "TEXT", "free-text label", 0},
-        {"realtime", CLI_DOUBLE, &realtime, "FACTOR",
-         "advance on the server's clock at this real-time factor", 0},
-        {"stream", CLI_FLAG, &stream, NULL, "publish the trace on the stream", 0},
-        {"decimation", CLI_UINT, &decimation, "N", "publish every N-th step", 0},
-        {"batch", CLI_UINT, &batch, "N", "samples per stream message", 0},
-        {"ring", CLI_UINT, &ring, "N", "trace samples kept for ReadTrace", 0},
-        {"shared", CLI_FLAG, &shared, NULL, "let other controller keys drive it", 0},
-        {"idle", CLI_UINT, &idle, "S", "expire after this many seconds unused", 0},
-        {"json", CLI_FLAG, &json, NULL, "print the session as JSON", 0},
-        {NULL, 0, NULL, NULL, NULL, 0}};
-    cli_spec spec = {"lugre create", "", "Creates a session and prints its id.", 0, 0};
+        {ROW_STR("preset", &preset, "NAME", "preset to start from (default paper-fig4)")},
+        {ROW_LIST("set", &set, "NAME=VALUE", "parameter override on the preset")},
+        {ROW_DBL("dt", &sa.dt, "S", "communication step (server default 0.01)")},
+        {ROW_STR("method", &sa.method, "M", "bdf, dopri5, dirk or rk4 (default bdf)")},
+        {ROW_DBL("rtol", &sa.rtol, "R", "relative tolerance")},
+        {ROW_DBL("atol", &sa.atol, "A", "absolute tolerance")},
+        {ROW_DBL("max-step", &sa.max_step, "S", "largest internal step")},
+        {ROW_DBL("fixed-step", &sa.fixed_step, "S", "rk4 internal step")},
+        {ROW_STR("label", &label, "TEXT", "free-text label")},
+        {ROW_DBL("realtime", &realtime, "FACTOR",
+                 "advance on the server's clock at this real-time factor"),
+         ROW_POSITIVE},
+        {ROW_FLAG("stream", &stream, "publish the trace on the stream")},
+        {ROW_UINT("decimation", &decimation, "N", "publish every N-th step"), ROW_RANGE(0, UINT32_MAX)},
+        {ROW_UINT("batch", &batch, "N", "samples per stream message"), ROW_RANGE(0, UINT32_MAX)},
+        {ROW_UINT("ring", &ring, "N", "trace samples kept for ReadTrace"), ROW_RANGE(0, UINT32_MAX)},
+        {ROW_FLAG("shared", &shared, "let other controller keys drive it")},
+        {ROW_UINT("idle", &idle, "S", "expire after this many seconds unused"), ROW_RANGE(0, UINT32_MAX)},
+        {ROW_FLAG("json", &json, "print the session as JSON")},
+        OPT_ROW_END};
+    cli_spec spec = CLI_SPEC("lugre create", "", "Creates a session and prints its id.", 0, 0);
     char *pos[CLI_MAXPOS];
     int npos;
     int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);
@@ -48,11 +49,6 @@ int cmd_create(lugre_cli *cli, int argc, char **argv)
         rc = cli_usage(&spec, "%s", err);
     if (rc < 0 && cli_solver_from_args(&sa, &co.solver, err, sizeof err) != LUGRE_OK)
         rc = cli_usage(&spec, "%s", err);
-    if (rc < 0 && opts[9].seen && !(realtime > 0))
-        rc = cli_usage(&spec, "--realtime: must be positive");
-    if (rc < 0 &&
-        (decimation > UINT32_MAX || batch > UINT32_MAX || ring > UINT32_MAX || idle > UINT32_MAX))
-        rc = cli_usage(&spec, "a count is too large");
     int go = 0;
     if (rc < 0) {
         rc = cli_connect(cli, "create");
@@ -63,7 +59,7 @@ int cmd_create(lugre_cli *cli, int argc, char **argv)
         co.set = set.v;
         co.n_set = set.n;
         co.label = label;
-        co.mode = opts[9].seen ? LUGRE_MODE_REALTIME : LUGRE_MODE_LOCKSTEP;
+        co.mode = opt_given(opts, "realtime") ? LUGRE_MODE_REALTIME : LUGRE_MODE_LOCKSTEP;
         co.realtime_factor = realtime;
         co.stream = stream;
         co.decimation = (uint32_t)decimation;
@@ -91,9 +87,9 @@ int cmd_create(lugre_cli *cli, int argc, char **argv)
 int cmd_list(lugre_cli *cli, int argc, char **argv)
 {
     int json = 0;
-    cli_opt opts[] = {{"json", CLI_FLAG, &json, NULL, "print a JSON array", 0},
-                      {NULL, 0, NULL, NULL, NULL, 0}};
-    cli_spec spec = {"lugre list", "", "Lists the sessions of the server.", 0, 0};
+    cli_opt opts[] = {{ROW_FLAG("json", &json, "print a JSON array")},
+                      OPT_ROW_END};
+    cli_spec spec = CLI_SPEC("lugre list", "", "Lists the sessions of the server.", 0, 0);
     int rc = cli_begin(cli, &spec, opts, argc, argv);
     if (rc >= 0)
         return rc;
@@ -150,11 +146,11 @@ static void s_print_params(FILE *f, const lugre_model *m, int json)
 int cmd_get(lugre_cli *cli, int argc, char **argv)
 {
     int json = 0;
-    cli_opt opts[] = {{"json", CLI_FLAG, &json, NULL, "print JSON", 0},
-                      {NULL, 0, NULL, NULL, NULL, 0}};
-    cli_spec spec = {"lugre get", "ID",
+    cli_opt opts[] = {{ROW_FLAG("json", &json, "print JSON")},
+                      OPT_ROW_END};
+    cli_spec spec = CLI_SPEC("lugre get", "ID",
                      "Shows a session: parameters, inputs, state, outputs, metrics, counters.", 1,
-                     1};
+                     1);
     uint32_t id = 0;
     int rc = cli_begin_session(cli, &spec, opts, argc, argv, &id);
     if (rc >= 0)
@@ -230,9 +226,9 @@ int cmd_get(lugre_cli *cli, int argc, char **argv)
 
 int cmd_set(lugre_cli *cli, int argc, char **argv)
 {
-    cli_opt opts[] = {{NULL, 0, NULL, NULL, NULL, 0}};
-    cli_spec spec = {"lugre set", "ID NAME=VALUE...",
-                     "Changes parameters of a session, all or none, from its next step on.", 2, -1};
+    cli_opt opts[] = {OPT_ROW_END};
+    cli_spec spec = CLI_SPEC("lugre set", "ID NAME=VALUE...",
+                     "Changes parameters of a session, all or none, from its next step on.", 2, -1);
     char *pos[CLI_MAXPOS];
     int npos;
     uint32_t id = 0;
@@ -263,18 +259,19 @@ int cmd_set(lugre_cli *cli, int argc, char **argv)
 }
 
 /* Fills the inputs not given on the command line from the session. */
-static int s_inputs(lugre_cli *cli, const char *cmd, uint32_t id, const cli_opt *ovp,
-                    const cli_opt *ou, lugre_inputs *in)
+static int s_inputs(lugre_cli *cli, const char *cmd, uint32_t id, const cli_opt *opts,
+                    lugre_inputs *in)
 {
-    if (ovp->seen && ou->seen)
+    int has_vp = opt_given(opts, "vp"), has_u = opt_given(opts, "u");
+    if (has_vp && has_u)
         return CLI_EXIT_OK;
     lugre_session_detail d;
     int e = lugre_client_get(cli->client, id, &d);
     if (e != LUGRE_OK)
         return cli_fail(cli, cmd, "get", e);
-    if (!ovp->seen)
+    if (!has_vp)
         in->vp = d.inputs.vp;
-    if (!ou->seen)
+    if (!has_u)
         in->u = d.inputs.u;
     return CLI_EXIT_OK;
 }
@@ -282,22 +279,22 @@ static int s_inputs(lugre_cli *cli, const char *cmd, uint32_t id, const cli_opt 
 int cmd_inputs(lugre_cli *cli, int argc, char **argv)
 {
     lugre_inputs in = {0, 0};
-    cli_opt opts[] = {{"vp", CLI_DOUBLE, &in.vp, "V", "pulling velocity [m/s]", 0},
-                      {"u", CLI_DOUBLE, &in.u, "F", "external force [N]", 0},
-                      {NULL, 0, NULL, NULL, NULL, 0}};
-    cli_spec spec = {"lugre inputs", "ID",
+    cli_opt opts[] = {{ROW_DBL("vp", &in.vp, "V", "pulling velocity [m/s]")},
+                      {ROW_DBL("u", &in.u, "F", "external force [N]")},
+                      OPT_ROW_END};
+    cli_spec spec = CLI_SPEC("lugre inputs", "ID",
                      "Sets the inputs of a session from its next step on; an input not given "
                      "keeps its value.",
-                     1, 1};
+                     1, 1);
     uint32_t id = 0;
     int rc = cli_parse_session_cmd(&spec, opts, argc, argv, &id);
-    if (rc < 0 && !opts[0].seen && !opts[1].seen)
+    if (rc < 0 && !opt_given(opts, "vp") && !opt_given(opts, "u"))
         rc = cli_usage(&spec, "give --vp and/or --u");
     if (rc >= 0)
         return rc;
     if ((rc = cli_connect(cli, "inputs")) != CLI_EXIT_OK)
         return rc;
-    if ((rc = s_inputs(cli, "inputs", id, &opts[0], &opts[1], &in)) != CLI_EXIT_OK)
+    if ((rc = s_inputs(cli, "inputs", id, opts, &in)) != CLI_EXIT_OK)
         return rc;
     uint64_t eff = 0;
     int e = lugre_client_set_inputs(cli->client, id, &in, &eff);
@@ -327,27 +324,24 @@ int cmd_step(lugre_cli *cli, int argc, char **argv)
     lugre_inputs in = {0, 0};
     int json = 0;
     cli_opt opts[] = {
-        {"count", CLI_UINT, &count, "N", "steps to take (default 1)", 0},
-        {"expect", CLI_UINT, &expect, "K",
-         "the step index the session must be at (default: its current one)", 0},
-        {"vp", CLI_DOUBLE, &in.vp, "V", "pulling velocity from the first of these steps", 0},
-        {"u", CLI_DOUBLE, &in.u, "F", "external force from the first of these steps", 0},
-        {"json", CLI_FLAG, &json, NULL, "print JSON", 0},
-        {NULL, 0, NULL, NULL, NULL, 0}};
-    cli_spec spec = {"lugre step", "ID",
-                     "Advances a session by --count steps of dt and prints the state.", 1, 1};
+        {ROW_UINT("count", &count, "N", "steps to take (default 1)"), ROW_RANGE(1, UINT32_MAX)},
+        {ROW_UINT("expect", &expect, "K", "the step index the session must be at (default: its current one)")},
+        {ROW_DBL("vp", &in.vp, "V", "pulling velocity from the first of these steps")},
+        {ROW_DBL("u", &in.u, "F", "external force from the first of these steps")},
+        {ROW_FLAG("json", &json, "print JSON")},
+        OPT_ROW_END};
+    cli_spec spec = CLI_SPEC("lugre step", "ID",
+                     "Advances a session by --count steps of dt and prints the state.", 1, 1);
     uint32_t id = 0;
     int rc = cli_parse_session_cmd(&spec, opts, argc, argv, &id);
-    if (rc < 0 && (count == 0 || count > UINT32_MAX))
-        rc = cli_usage(&spec, "--count: must be 1..%u", UINT32_MAX);
     if (rc >= 0)
         return rc;
     if ((rc = cli_connect(cli, "step")) != CLI_EXIT_OK)
         return rc;
-    int set_in = opts[2].seen || opts[3].seen;
-    if (set_in && (rc = s_inputs(cli, "step", id, &opts[2], &opts[3], &in)) != CLI_EXIT_OK)
+    int set_in = opt_given(opts, "vp") || opt_given(opts, "u");
+    if (set_in && (rc = s_inputs(cli, "step", id, opts, &in)) != CLI_EXIT_OK)
         return rc;
-    if (!opts[1].seen) {
+    if (!opt_given(opts, "expect")) {
         lugre_session_detail d;
         int e = lugre_client_get(cli->client, id, &d);
         if (e != LUGRE_OK)
@@ -402,19 +396,17 @@ int cmd_run(lugre_cli *cli, int argc, char **argv)
 {
     double until = 0;
     int stop = 0;
-    cli_opt opts[] = {{"until", CLI_DOUBLE, &until, "T", "simulated time to reach [s]", 0},
-                      {"stop", CLI_FLAG, &stop, NULL, "stop a run (pause a real-time session)", 0},
-                      {NULL, 0, NULL, NULL, NULL, 0}};
-    cli_spec spec = {"lugre run", "ID",
+    cli_opt opts[] = {{ROW_DBL("until", &until, "T", "simulated time to reach [s]"), ROW_POSITIVE},
+                      {ROW_FLAG("stop", &stop, "stop a run (pause a real-time session)")},
+                      OPT_ROW_END};
+    cli_spec spec = CLI_SPEC("lugre run", "ID",
                      "Lets the server advance a session to --until in the background, "
                      "streaming as it goes; --stop stops it.",
-                     1, 1};
+                     1, 1);
     uint32_t id = 0;
     int rc = cli_parse_session_cmd(&spec, opts, argc, argv, &id);
-    if (rc < 0 && opts[0].seen == stop)
+    if (rc < 0 && opt_given(opts, "until") == stop)
         rc = cli_usage(&spec, "give either --until T or --stop");
-    if (rc < 0 && !stop && !(until > 0))
-        rc = cli_usage(&spec, "--until: must be positive");
     if (rc >= 0)
         return rc;
     if ((rc = cli_connect(cli, "run")) != CLI_EXIT_OK)
@@ -436,10 +428,10 @@ int cmd_run(lugre_cli *cli, int argc, char **argv)
 static int s_simple(lugre_cli *cli, int argc, char **argv, const char *name, const char *summary,
                     int destroy)
 {
-    cli_opt opts[] = {{NULL, 0, NULL, NULL, NULL, 0}};
+    cli_opt opts[] = {OPT_ROW_END};
     char full[32];
     snprintf(full, sizeof full, "lugre %s", name);
-    cli_spec spec = {full, "ID", summary, 1, 1};
+    cli_spec spec = CLI_SPEC(full, "ID", summary, 1, 1);
     uint32_t id = 0;
     int rc = cli_begin_session(cli, &spec, opts, argc, argv, &id);
     if (rc >= 0)
@@ -465,9 +457,9 @@ int cmd_destroy(lugre_cli *cli, int argc, char **argv)
 int cmd_stats(lugre_cli *cli, int argc, char **argv)
 {
     int json = 0;
-    cli_opt opts[] = {{"json", CLI_FLAG, &json, NULL, "print JSON", 0},
-                      {NULL, 0, NULL, NULL, NULL, 0}};
-    cli_spec spec = {"lugre stats", "", "Prints the server's counters and limits.", 0, 0};
+    cli_opt opts[] = {{ROW_FLAG("json", &json, "print JSON")},
+                      OPT_ROW_END};
+    cli_spec spec = CLI_SPEC("lugre stats", "", "Prints the server's counters and limits.", 0, 0);
     int rc = cli_begin(cli, &spec, opts, argc, argv);
     if (rc >= 0)
         return rc;

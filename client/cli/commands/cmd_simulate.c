@@ -71,30 +71,27 @@ int cmd_simulate(lugre_cli *cli, int argc, char **argv)
     double until = 0;
     int metrics = 0, json = 0, quiet = 0;
     cli_opt opts[] = {
-        {"preset", CLI_STR, &preset, "NAME", "preset to run (see 'lugre params')", 0},
-        {"set", CLI_LIST, &set, "NAME=VALUE", "parameter override on the preset", 0},
-        {"until", CLI_DOUBLE, &until, "T", "simulated time to reach [s]", 0},
-        {"dt", CLI_DOUBLE, &sa.dt, "DT", "communication step, one sample each (default 0.01)", 0},
-        {"method", CLI_STR, &sa.method, "M", "bdf (default), dopri5, dirk or rk4", 0},
-        {"rtol", CLI_DOUBLE, &sa.rtol, "R", "relative tolerance (default 1e-6)", 0},
-        {"atol", CLI_DOUBLE, &sa.atol, "A", "absolute tolerance (default 1e-10)", 0},
-        {"max-step", CLI_DOUBLE, &sa.max_step, "S", "largest internal step", 0},
-        {"fixed-step", CLI_DOUBLE, &sa.fixed_step, "S", "rk4 internal step (default dt)", 0},
-        {"csv", CLI_STR, &csv, "FILE",
-         "write the trace: header t,x,v,z,l,F,vp,u, a row at t = 0, then one row per step "
-         "('-': stdout)",
-         0},
-        {"metrics", CLI_FLAG, &metrics, NULL, "print the cycle metrics", 0},
-        {"json", CLI_FLAG, &json, NULL,
-         "print JSON: with --metrics one object with the metrics (null where undefined), "
-         "else the final state",
-         0},
-        {"quiet", CLI_FLAG, &quiet, NULL, "no progress on stderr for long runs", 0},
-        {NULL, 0, NULL, NULL, NULL, 0}};
-    cli_spec spec = {"lugre simulate", "",
+        {ROW_STR("preset", &preset, "NAME", "preset to run (see 'lugre params')")},
+        {ROW_LIST("set", &set, "NAME=VALUE", "parameter override on the preset")},
+        {ROW_DBL("until", &until, "T", "simulated time to reach [s]"), ROW_POSITIVE, ROW_REQUIRED},
+        {ROW_DBL("dt", &sa.dt, "DT", "communication step, one sample each (default 0.01)"),
+         ROW_POSITIVE},
+        {ROW_STR("method", &sa.method, "M", "bdf (default), dopri5, dirk or rk4")},
+        {ROW_DBL("rtol", &sa.rtol, "R", "relative tolerance (default 1e-6)")},
+        {ROW_DBL("atol", &sa.atol, "A", "absolute tolerance (default 1e-10)")},
+        {ROW_DBL("max-step", &sa.max_step, "S", "largest internal step")},
+        {ROW_DBL("fixed-step", &sa.fixed_step, "S", "rk4 internal step (default dt)")},
+        {ROW_STR("csv", &csv, "FILE", "write the trace: header t,x,v,z,l,F,vp,u, a row at t = 0, then one row per step "
+         "('-': stdout)")},
+        {ROW_FLAG("metrics", &metrics, "print the cycle metrics")},
+        {ROW_FLAG("json", &json, "print JSON: with --metrics one object with the metrics (null where undefined), "
+         "else the final state")},
+        {ROW_FLAG("quiet", &quiet, "no progress on stderr for long runs")},
+        OPT_ROW_END};
+    cli_spec spec = CLI_SPEC("lugre simulate", "",
                      "Runs a preset (with overrides) from t = 0 to --until on the server and "
                      "prints its final state or cycle metrics, and writes its trace as CSV.",
-                     0, 0};
+                     0, 0);
     char *pos[CLI_MAXPOS];
     int npos;
     char err[512];
@@ -103,12 +100,6 @@ int cmd_simulate(lugre_cli *cli, int argc, char **argv)
     int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);
     if (rc < 0 && !preset)
         rc = cli_usage(&spec, "--preset NAME is required (see 'lugre params')");
-    if (rc < 0 && !opts[2].seen)
-        rc = cli_usage(&spec, "--until T is required");
-    if (rc < 0 && !(until > 0))
-        rc = cli_usage(&spec, "--until: must be positive");
-    if (rc < 0 && opts[3].seen && !(sa.dt > 0))
-        rc = cli_usage(&spec, "--dt: must be positive");
     if (rc < 0 && cli_model_check(preset, &set, NULL, err, sizeof err) != LUGRE_OK)
         rc = cli_usage(&spec, "%s", err);
     if (rc < 0 && cli_solver_from_args(&sa, &co.solver, err, sizeof err) != LUGRE_OK)

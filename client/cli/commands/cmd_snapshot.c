@@ -12,15 +12,13 @@
 int cmd_snapshot(lugre_cli *cli, int argc, char **argv)
 {
     const char *out = NULL;
-    cli_opt opts[] = {{"out", CLI_STR, &out, "FILE", "where to write it ('-': stdout)", 0},
-                      {NULL, 0, NULL, NULL, NULL, 0}};
-    cli_spec spec = {"lugre snapshot", "ID",
+    cli_opt opts[] = {{ROW_STR("out", &out, "FILE", "where to write it ('-': stdout)"), ROW_REQUIRED},
+                      OPT_ROW_END};
+    cli_spec spec = CLI_SPEC("lugre snapshot", "ID",
                      "Writes the opaque snapshot of a session (versioned, checksummed) to --out.",
-                     1, 1};
+                     1, 1);
     uint32_t id = 0;
     int rc = cli_parse_session_cmd(&spec, opts, argc, argv, &id);
-    if (rc < 0 && !out)
-        rc = cli_usage(&spec, "--out FILE is required");
     if (rc >= 0)
         return rc;
     if ((rc = cli_connect(cli, "snapshot")) != CLI_EXIT_OK)
@@ -105,19 +103,17 @@ int cmd_restore(lugre_cli *cli, int argc, char **argv)
     const char *label = NULL;
     int json = 0;
     cli_opt opts[] = {
-        {"into", CLI_UINT, &into, "ID", "overwrite this session (default: a new one)", 0},
-        {"label", CLI_STR, &label, "TEXT", "label of the new session", 0},
-        {"json", CLI_FLAG, &json, NULL, "print the session as JSON", 0},
-        {NULL, 0, NULL, NULL, NULL, 0}};
-    cli_spec spec = {"lugre restore", "FILE",
+        {ROW_UINT("into", &into, "ID", "overwrite this session (default: a new one)"), ROW_RANGE(1, UINT32_MAX)},
+        {ROW_STR("label", &label, "TEXT", "label of the new session")},
+        {ROW_FLAG("json", &json, "print the session as JSON")},
+        OPT_ROW_END};
+    cli_spec spec = CLI_SPEC("lugre restore", "FILE",
                      "Restores a snapshot file ('-': stdin) into a new session (a fork) or into "
                      "--into ID, and prints the session id.",
-                     1, 1};
+                     1, 1);
     char *pos[CLI_MAXPOS];
     int npos;
     int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);
-    if (rc < 0 && opts[0].seen && (into == 0 || into > UINT32_MAX))
-        rc = cli_usage(&spec, "--into: not a session id");
     if (rc >= 0)
         return rc;
     void *blob = NULL;

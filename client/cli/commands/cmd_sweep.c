@@ -300,28 +300,27 @@ int cmd_sweep(lugre_cli *cli, int argc, char **argv)
     int json = 0, csv = 0, quiet = 0;
     double until = 0;
     cli_opt opts[] = {
-        {"preset", CLI_STR, &preset, "NAME", "preset every point starts from", 0},
-        {"set", CLI_LIST, &set, "NAME=VALUE", "parameter override for every point", 0},
-        {"vary", CLI_LIST, &vary, "NAME=START:STOP:COUNT",
-         "COUNT evenly spaced values from START to STOP; several --vary make a grid", 0},
-        {"until", CLI_DOUBLE, &until, "T", "simulated time of each run [s]", 0},
-        {"dt", CLI_DOUBLE, &sa.dt, "DT", "communication step (default 0.01)", 0},
-        {"method", CLI_STR, &sa.method, "M", "bdf (default), dopri5, dirk or rk4", 0},
-        {"rtol", CLI_DOUBLE, &sa.rtol, "R", "relative tolerance", 0},
-        {"atol", CLI_DOUBLE, &sa.atol, "A", "absolute tolerance", 0},
-        {"json", CLI_FLAG, &json, NULL, "one JSON object per point (JSON lines)", 0},
-        {"csv", CLI_FLAG, &csv, NULL, "CSV with a header line (the default)", 0},
-        {"shard", CLI_STR, &shard, "I/N", "run only the points with index % N == I", 0},
-        {"quiet", CLI_FLAG, &quiet, NULL, "no progress on stderr", 0},
-        {NULL, 0, NULL, NULL, NULL, 0}};
-    cli_spec spec = {
+        {ROW_STR("preset", &preset, "NAME", "preset every point starts from")},
+        {ROW_LIST("set", &set, "NAME=VALUE", "parameter override for every point")},
+        {ROW_LIST("vary", &vary, "NAME=START:STOP:COUNT", "COUNT evenly spaced values from START to STOP; several --vary make a grid")},
+        {ROW_DBL("until", &until, "T", "simulated time of each run [s]"), ROW_POSITIVE, ROW_REQUIRED},
+        {ROW_DBL("dt", &sa.dt, "DT", "communication step (default 0.01)"), ROW_POSITIVE},
+        {ROW_STR("method", &sa.method, "M", "bdf (default), dopri5, dirk or rk4")},
+        {ROW_DBL("rtol", &sa.rtol, "R", "relative tolerance")},
+        {ROW_DBL("atol", &sa.atol, "A", "absolute tolerance")},
+        {ROW_FLAG("json", &json, "one JSON object per point (JSON lines)")},
+        {ROW_FLAG("csv", &csv, "CSV with a header line (the default)")},
+        {ROW_STR("shard", &shard, "I/N", "run only the points with index % N == I")},
+        {ROW_FLAG("quiet", &quiet, "no progress on stderr")},
+        OPT_ROW_END};
+    cli_spec spec = CLI_SPEC(
         "lugre sweep", "",
         "A parameter study: runs the preset at every point of the grid of --vary values to "
         "--until and prints one row of cycle metrics per point: index, the varied values, "
         "cycles, period, first_breakaway, stick_time, slip_time, peak_velocity, mean_velocity, "
         "displacement_per_cycle, max_friction, max_elongation, error. The index numbers the "
         "points with the last --vary varying fastest.",
-        0, 0};
+        0, 0);
     char *pos[CLI_MAXPOS];
     int npos;
     char err[512];
@@ -332,12 +331,6 @@ int cmd_sweep(lugre_cli *cli, int argc, char **argv)
         rc = cli_usage(&spec, "at least one --vary NAME=START:STOP:COUNT is required");
     if (rc < 0 && vary.n > S_MAX_VARY)
         rc = cli_usage(&spec, "at most %d --vary", S_MAX_VARY);
-    if (rc < 0 && !opts[3].seen)
-        rc = cli_usage(&spec, "--until T is required");
-    if (rc < 0 && !(until > 0))
-        rc = cli_usage(&spec, "--until: must be positive");
-    if (rc < 0 && opts[4].seen && !(sa.dt > 0))
-        rc = cli_usage(&spec, "--dt: must be positive");
     if (rc < 0 && json && csv)
         rc = cli_usage(&spec, "give --json or --csv, not both");
     if (rc < 0 && cli_model_check(preset, &set, NULL, err, sizeof err) != LUGRE_OK)

@@ -21,14 +21,14 @@ int cmd_trace(lugre_cli *cli, int argc, char **argv)
     uint64_t from = 0, count = 0;
     int seq = 0;
     cli_opt opts[] = {
-        {"from", CLI_UINT, &from, "SEQ", "first sequence number (default: the oldest kept)", 0},
-        {"count", CLI_UINT, &count, "N", "at most this many samples (default: all kept)", 0},
-        {"seq", CLI_FLAG, &seq, NULL, "add a first column with the sequence number", 0},
-        {NULL, 0, NULL, NULL, NULL, 0}};
-    cli_spec spec = {"lugre trace", "ID",
+        {ROW_UINT("from", &from, "SEQ", "first sequence number (default: the oldest kept)")},
+        {ROW_UINT("count", &count, "N", "at most this many samples (default: all kept)")},
+        {ROW_FLAG("seq", &seq, "add a first column with the sequence number")},
+        OPT_ROW_END};
+    cli_spec spec = CLI_SPEC("lugre trace", "ID",
                      "Prints samples from the session's trace ring buffer as CSV "
                      "(t,x,v,z,l,F,vp,u at %.17g).",
-                     1, 1};
+                     1, 1);
     uint32_t id = 0;
     int rc = cli_begin_session(cli, &spec, opts, argc, argv, &id);
     if (rc >= 0)
@@ -42,7 +42,7 @@ int cmd_trace(lugre_cli *cli, int argc, char **argv)
         fputs("seq,", stdout);
     cli_csv_trace_header(stdout);
     uint64_t next = from, done = 0, lost = 0;
-    int first = !opts[0].seen;
+    int first = !opt_given(opts, "from");
     for (;;) {
         lugre_trace tr;
         memset(&tr, 0, sizeof tr);
@@ -115,16 +115,15 @@ int cmd_watch(lugre_cli *cli, int argc, char **argv)
     uint64_t from = 0, count = 0, idle_ms = 0;
     int seq = 0;
     cli_opt opts[] = {
-        {"from", CLI_UINT, &from, "SEQ",
-         "start at this sequence number, read back from the ring (default: now)", 0},
-        {"count", CLI_UINT, &count, "N", "stop after this many samples", 0},
-        {"idle", CLI_UINT, &idle_ms, "MS", "stop after this long without samples", 0},
-        {"seq", CLI_FLAG, &seq, NULL, "add a first column with the sequence number", 0},
-        {NULL, 0, NULL, NULL, NULL, 0}};
-    cli_spec spec = {"lugre watch", "ID",
+        {ROW_UINT("from", &from, "SEQ", "start at this sequence number, read back from the ring (default: now)")},
+        {ROW_UINT("count", &count, "N", "stop after this many samples")},
+        {ROW_UINT("idle", &idle_ms, "MS", "stop after this long without samples")},
+        {ROW_FLAG("seq", &seq, "add a first column with the sequence number")},
+        OPT_ROW_END};
+    cli_spec spec = CLI_SPEC("lugre watch", "ID",
                      "Follows a streaming session and prints its samples as CSV, in order; a "
                      "gap in the stream is filled from the ring buffer (and reported on stderr).",
-                     1, 1};
+                     1, 1);
     uint32_t id = 0;
     int rc = cli_parse_session_cmd(&spec, opts, argc, argv, &id);
     if (rc < 0 && !cli->server)
@@ -138,7 +137,7 @@ int cmd_watch(lugre_cli *cli, int argc, char **argv)
         fprintf(stderr, "lugre watch: the server named no stream endpoint; give --stream EP\n");
         return CLI_EXIT_FAIL;
     }
-    if (!opts[0].seen) {
+    if (!opt_given(opts, "from")) {
         lugre_session_detail d;
         int e = lugre_client_get(cli->client, id, &d);
         if (e != LUGRE_OK)
@@ -159,7 +158,7 @@ int cmd_watch(lugre_cli *cli, int argc, char **argv)
     if (seq)
         fputs("seq,", stdout);
     cli_csv_trace_header(stdout);
-    if (opts[0].seen)
+    if (opt_given(opts, "from"))
         lugre_subscriber_catch_up(sub, id);
     double last = s_now();
     uint64_t seen = w.got;

@@ -177,7 +177,7 @@ int ctl_loop_open(ctl_loop **out, const ctl_loop_opts *o, char *err, size_t errl
         ctl_loop_destroy(&L);
         return rc;
     }
-    if (o->csv && !(L->csv = ctl_csv_open(o->csv, err, errlen))) {
+    if (o->csv && !(L->csv = trace_csv_open("--csv", o->csv, err, errlen))) {
         ctl_loop_destroy(&L);
         return LUGRE_EIO;
     }
@@ -246,7 +246,7 @@ int ctl_loop_run(ctl_loop *L, ctl_decide_fn decide, void *law, ctl_loop_result *
         FILE *f = L->csv;
         L->csv = NULL;
         char cerr[300];
-        if (ctl_csv_close(f, L->o.csv, cerr, sizeof cerr) != 0 && rc == LUGRE_OK) {
+        if (trace_csv_close(f, "--csv", L->o.csv, cerr, sizeof cerr) != 0 && rc == LUGRE_OK) {
             snprintf(err, errlen, "%s", cerr);
             rc = LUGRE_EIO;
         }

@@ -56,7 +56,7 @@ static void s_on_samples(void *arg, uint32_t sid, const lugre_sample *s, size_t 
         if (live && ctl_loop_time(rt->L, now - (rt->clock0 + (double)step * rt->per_step_s)) != 0)
             rt->nomem = 1;
         if (rt->L->csv)
-            ctl_csv_row(rt->L->csv, &s[i]);
+            trace_csv_row(rt->L->csv, &s[i]);
         ctl_meas m;
         ctl_meas_from_sample(&s[i], &m);
         rt->res->samples++;

@@ -5,7 +5,7 @@
 
 #include <stdio.h>
 
-#include "json_out.h"
+#include "json_writer.h"
 #include "loop.h"
 
 void ctl_summary_text(FILE *f, const ctl_loop_opts *o, const lugre_session_detail *d,

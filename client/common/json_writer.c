@@ -1,28 +1,53 @@
-/* json_out.c: see json_out.h. */
+/* json_writer.c: see json_writer.h. */
 #include <math.h>
 
-#include "json_out.h"
+#include "json_writer.h"
+#include "numfmt.h"
+
+void json_put_num(FILE *f, double v)
+{
+    if (isfinite(v))
+        num_put(f, v);
+    else
+        fputs("null", f);
+}
+
+void json_put_str(FILE *f, const char *s)
+{
+    fputc('"', f);
+    for (const unsigned char *p = (const unsigned char *)(s ? s : ""); *p; p++) {
+        switch (*p) {
+        case '"':
+            fputs("\\\"", f);
+            break;
+        case '\\':
+            fputs("\\\\", f);
+            break;
+        case '\n':
+            fputs("\\n", f);
+            break;
+        case '\r':
+            fputs("\\r", f);
+            break;
+        case '\t':
+            fputs("\\t", f);
+            break;
+        default:
+            if (*p < 0x20)
+                fprintf(f, "\\u%04x", *p);
+            else
+                fputc(*p, f);
+        }
+    }
+    fputc('"', f);
+}
 
 void jw_init(jw *w, FILE *f)
 {
     w->f = f;
     w->depth = 0;
     w->count[0] = 0;
-}
-
-static void s_string(FILE *f, const char *s)
-{
-    fputc('"', f);
-    for (; *s; s++) {
-        unsigned char c = (unsigned char)*s;
-        if (c == '"' || c == '\\')
-            fprintf(f, "\\%c", c);
-        else if (c < 0x20)
-            fprintf(f, "\\u%04x", c);
-        else
-            fputc(c, f);
-    }
-    fputc('"', f);
+    w->digits = 0;
 }
 
 /* The comma and the key in front of every member. */
@@ -31,7 +56,7 @@ static void s_member(jw *w, const char *key)
     if (w->count[w->depth]++ > 0)
         fputc(',', w->f);
     if (key) {
-        s_string(w->f, key);
+        json_put_str(w->f, key);
         fputc(':', w->f);
     }
 }
@@ -50,6 +75,7 @@ void jw_obj(jw *w, const char *key)
 {
     s_open(w, key, '{');
 }
+
 void jw_arr(jw *w, const char *key)
 {
     s_open(w, key, '[');
@@ -67,10 +93,12 @@ void jw_end(jw *w, char close)
 void jw_num(jw *w, const char *key, double v)
 {
     s_member(w, key);
-    if (isfinite(v))
-        fprintf(w->f, "%.10g", v);
-    else
+    if (!isfinite(v))
         fputs("null", w->f);
+    else if (w->digits > 0)
+        fprintf(w->f, "%.*g", w->digits, v);
+    else
+        num_put(w->f, v);
 }
 
 void jw_u64(jw *w, const char *key, uint64_t v)
@@ -89,7 +117,7 @@ void jw_str(jw *w, const char *key, const char *s)
 {
     s_member(w, key);
     if (s)
-        s_string(w->f, s);
+        json_put_str(w->f, s);
     else
         fputs("null", w->f);
 }

@@ -1,0 +1,12 @@
+# lugre_common: what the programs share (lugre, the controllers, the benchmarks): the option
+# parser (one table drives parsing, bounds, environment, --help, man page and completion),
+# "did you mean", the JSON writer, the trace CSV writer and the number format.
+add_library(lugre_common STATIC
+  opt.c
+  opt_doc.c
+  suggest.c
+  json_writer.c
+  trace_csv.c
+  numfmt.c)
+target_include_directories(lugre_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(lugre_common PUBLIC lugre_client m)

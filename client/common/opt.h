@@ -1,0 +1,129 @@
+/* opt.h: the one option parser of the programs (lugre and its commands, the controllers, the
+ * benchmarks). A program declares its options in one table of rows; parsing, defaults, the
+ * environment, bounds, --help, the man page and the bash completion all come from that table,
+ * so they cannot disagree. Rows bind to the caller's variables (dest); after parsing, look a
+ * row up by name (opt_given) rather than by its position. */
+#ifndef LUGRE_COMMON_OPT_H
+#define LUGRE_COMMON_OPT_H
+
+#include <stddef.h>
+#include <stdint.h>
+#include <math.h>
+#include <stdio.h>
+
+typedef enum opt_type {
+    OPT_END = 0,    /* terminates a table (name NULL) */
+    OPT_FLAG,       /* int: set to 1 */
+    OPT_INT,        /* int */
+    OPT_UINT,       /* uint64_t */
+    OPT_DOUBLE,     /* double, finite */
+    OPT_STRING,     /* const char *, not empty */
+    OPT_ENUM,       /* int: index into choices */
+    OPT_LIST,       /* opt_list: repeatable */
+    OPT_ACTION,     /* int: set to 1, parsing stops (--version, --help-man) */
+    OPT_HEADING     /* not an option: a heading in --help ("common options:") */
+} opt_type;
+
+/* Row flags. */
+enum {
+    OPT_BOUNDED = 1 << 0,  /* min and max apply */
+    OPT_MIN_OPEN = 1 << 1, /* the value must be > min, not >= */
+    OPT_HIDDEN = 1 << 2,   /* parsed, but left out of --help, the man page and completion */
+    OPT_SHOW_DEF = 1 << 3, /* --help appends " (default DEF)" */
+    OPT_PATH = 1 << 4,     /* the value is a file name (for completion) */
+    OPT_MAX_OPEN = 1 << 5  /* the value must be < max, not <= */
+};
+
+/* A repeatable option's values, in order; they point into argv. */
+typedef struct opt_list {
+    const char **v;
+    size_t n, cap;
+} opt_list;
+
+typedef struct opt_row {
+    const char *name; /* long name without the dashes; NULL ends the table */
+    opt_type type;
+    void *dest;
+    const char *def;  /* default, parsed as a value before env and argv; NULL: dest untouched */
+    double min, max;  /* with OPT_BOUNDED */
+    unsigned flags;
+    const char *env;  /* environment variable read before argv, NULL: none */
+    const char *metavar;
+    const char *help;
+    const char *const *choices; /* OPT_ENUM: names, NULL-terminated */
+    const char *alias_of;       /* an old name: the row it stands for (a deprecation note) */
+    int required;               /* "--NAME METAVAR is required" when not given */
+    int seen;                   /* set by the parser: given on the command line or in env */
+} opt_row;
+
+/* Shorthands for table rows: {ROW_DBL("dt", &dt, "S", "step"), ROW_POSITIVE}. The modifiers
+ * that set .flags (ROW_RANGE, ROW_POSITIVE, ROW_ABOVE, ROW_FLAGS) go one to a row. */
+#define ROW_FLAG(n, d, h) .name = (n), .type = OPT_FLAG, .dest = (d), .help = (h)
+#define ROW_STR(n, d, mv, h) .name = (n), .type = OPT_STRING, .dest = (d), .metavar = (mv), .help = (h)
+#define ROW_DBL(n, d, mv, h) .name = (n), .type = OPT_DOUBLE, .dest = (d), .metavar = (mv), .help = (h)
+#define ROW_UINT(n, d, mv, h) .name = (n), .type = OPT_UINT, .dest = (d), .metavar = (mv), .help = (h)
+#define ROW_INT(n, d, mv, h) .name = (n), .type = OPT_INT, .dest = (d), .metavar = (mv), .help = (h)
+#define ROW_LIST(n, d, mv, h) .name = (n), .type = OPT_LIST, .dest = (d), .metavar = (mv), .help = (h)
+#define ROW_ENUM(n, d, ch, mv, h)                                                                  \
+    .name = (n), .type = OPT_ENUM, .dest = (d), .choices = (ch), .metavar = (mv), .help = (h)
+#define ROW_ACTION(n, d, h) .name = (n), .type = OPT_ACTION, .dest = (d), .help = (h)
+#define ROW_HEADING(text) .name = "", .type = OPT_HEADING, .help = (text)
+#define ROW_RANGE(lo, hi) .flags = OPT_BOUNDED, .min = (lo), .max = (hi)
+#define ROW_POSITIVE .flags = OPT_BOUNDED | OPT_MIN_OPEN, .min = 0, .max = HUGE_VAL
+#define ROW_ABOVE(lo) .flags = OPT_BOUNDED | OPT_MIN_OPEN, .min = (lo), .max = HUGE_VAL
+#define ROW_FLAGS(f) .flags = (f)
+#define ROW_DEF(s) .def = (s)
+#define ROW_REQUIRED .required = 1
+#define ROW_ENV(e) .env = (e)
+#define OPT_ROW_END {.name = NULL}
+
+typedef struct opt_spec {
+    const char *prog;    /* "lugre simulate": in every message */
+    const char *args;    /* positional synopsis, "" for none */
+    const char *summary; /* one paragraph for --help (word-wrapped unless summary_raw) */
+    int min_pos, max_pos; /* max_pos -1: any number */
+    /* layout of --help: 0 means the defaults (29, 92) */
+    int indent, width;
+    const char *usage;   /* the text after "usage: " when not "PROG [options] ARGS" */
+    const char *options_title; /* NULL: "options:" */
+    int summary_raw;     /* print summary as it is */
+    int stop_at_pos;     /* everything from the first positional on is positional (a command) */
+    int no_help_line;    /* the table has its own help row */
+    const char *epilog;  /* printed after the options */
+    /* message style of the controllers: "PROG: MSG\n(PROG --help lists the options)" */
+    int ctl_style;
+} opt_spec;
+
+enum { OPT_OK = 0, OPT_EXIT = 1, OPT_USAGE = 2 };
+
+/* Applies defaults, then the environment, then argv[1..argc). Positional arguments go to pos
+ * (room for argc entries). OPT_OK; OPT_EXIT after --help (printed) or an OPT_ACTION (its dest
+ * set); OPT_USAGE after one error line on stderr. */
+int opt_parse(const opt_spec *spec, opt_row *rows, int argc, char **argv, char **pos, int *npos);
+/* Prints --help. */
+void opt_help(FILE *f, const opt_spec *spec, const opt_row *rows);
+/* Prints "PROG: message (see 'PROG --help')" and returns OPT_USAGE (2). */
+int opt_usage(const opt_spec *spec, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+
+/* The row of that name (NULL: none), and whether it was given. */
+opt_row *opt_find(opt_row *rows, const char *name);
+int opt_given(const opt_row *rows, const char *name);
+void opt_list_free(opt_list *l);
+
+/* Strict number parsing: the whole string. 0 ok, -1 bad. */
+int opt_parse_double(const char *s, double *out); /* finite */
+int opt_parse_u64(const char *s, uint64_t *out);  /* digits only */
+
+/* Generated documents (opt_doc.c): a man page section of rows, and the words bash completes. */
+typedef struct opt_man {
+    const char *name;    /* "lugre" */
+    int section;         /* 1 or 8 */
+    const char *title;   /* one line: what it is */
+    const char *version;
+} opt_man;
+void opt_man_header(FILE *f, const opt_man *m, const char *synopsis, const char *description);
+void opt_man_options(FILE *f, const char *title, const opt_row *rows);
+/* "--a --b=..." words of a table, for `complete -W`. */
+void opt_completion_words(FILE *f, const opt_row *rows);
+
+#endif
