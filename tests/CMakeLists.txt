@@ -19,6 +19,11 @@ if(NOT LUGRE_SANITIZE)
   lugre_test(test_noalloc test_noalloc.c lugre_sim)
 endif()
 
+# the paper cited by its title, never by a path outside the repository
+add_test(NAME check_paper_citation
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/check_paper_citation.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(check_paper_citation PROPERTIES LABELS unit)
+
 # the programs' shared parts: option parser, "did you mean", JSON and trace CSV writers
 if(TARGET lugre_common)
   lugre_test(test_opt test_opt.c lugre_common)
@@ -42,8 +47,8 @@ if(TARGET lugre_client)
   if(TARGET lugre_server AND TARGET lugred AND TARGET lugre)
     # the CLI binary with its embedded server
     lugre_client_exe(test_cli test_cli.c proc_util.c json_check.c)
-    add_dependencies(test_cli lugre)
-    add_test(NAME test_cli COMMAND test_cli $<TARGET_FILE:lugre>)
+    add_dependencies(test_cli lugre lugred)
+    add_test(NAME test_cli COMMAND test_cli $<TARGET_FILE:lugre> $<TARGET_FILE:lugred>)
     # lugred as a process on loopback and the embedded server; the library and the CLI on them
     lugre_client_exe(test_client_server test_client_server.c proc_util.c)
     target_link_libraries(test_client_server PRIVATE lugre_server)

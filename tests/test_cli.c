@@ -1,6 +1,8 @@
-/* test_cli.c: the `lugre` program itself (argv[1]), with its embedded server: --help
- * everywhere, usage errors exit 2 with one line, simulate's CSV and metrics JSON, sweep shards
- * whose union is the whole sweep, linearize's JSON, the parameter table. */
+/* test_cli.c: the `lugre` program itself (argv[1]): --help everywhere, usage errors exit 2
+ * with one line, simulate's CSV and metrics JSON, sweep shards whose union is the whole sweep,
+ * linearize's JSON, the parameter table (all on the embedded server); the session commands
+ * against a lugred (argv[2]), their refusal without --server or LUGRE_SERVER, and a fast
+ * failure when nothing answers. */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -16,7 +18,9 @@
 #include "json_check.h"
 #include "proc_util.h"
 
-static const char *s_lugre; /* path of the binary under test (argv[1]) */
+static const char *s_lugre;  /* path of the binary under test (argv[1]) */
+static const char *s_lugred; /* the daemon (argv[2]) */
+static proc_daemon s_daemon; /* started by the tests that need one */
 
 #define RUN(r, ...)                                                                                \
     do {                                                                                           \
@@ -431,33 +435,137 @@ static void test_params_table(void **state)
     proc_result_free(&r);
 }
 
-static void test_session_commands_embedded(void **state)
+static int s_daemon_up(void **state)
+{
+    (void)state;
+    char *argv[] = {(char *)s_lugred, "--rpc", "tcp://127.0.0.1:*", "--pub", "tcp://127.0.0.1:*",
+                    "--log-level", "warn", NULL};
+    return proc_daemon_start(&s_daemon, argv, 20) == 0 ? 0 : -1;
+}
+
+static int s_daemon_down(void **state)
+{
+    (void)state;
+    return proc_daemon_stop(&s_daemon) == 0 ? 0 : -1;
+}
+
+static void test_session_commands_daemon(void **state)
 {
     (void)state;
     proc_result r;
-    RUN(&r, "create", "--preset", "paper-fig4", "--label", "x");
+    RUN(&r, "--server", s_daemon.rpc, "create", "--preset", "paper-fig4", "--label", "x");
     assert_int_equal(r.status, 0);
     assert_true(strtol(r.out, NULL, 10) > 0);
     proc_result_free(&r);
-    /* the embedded server starts empty each time */
-    RUN(&r, "get", "1");
+    /* a session the daemon never had */
+    RUN(&r, "--server", s_daemon.rpc, "get", "999999");
     assert_int_equal(r.status, 1);
     assert_int_equal(s_count_lines(r.err), 1);
     assert_non_null(strstr(r.err, "lugre get"));
     proc_result_free(&r);
-    RUN(&r, "stats", "--json");
+    RUN(&r, "--server", s_daemon.rpc, "stats", "--json");
     assert_int_equal(r.status, 0);
     assert_true(json_valid(r.out, r.out_len));
     proc_result_free(&r);
 }
 
+/* LUGRE_SERVER stands for --server; --server wins over it. */
+static void test_lugre_server_variable(void **state)
+{
+    (void)state;
+    proc_result r;
+    setenv("LUGRE_SERVER", s_daemon.rpc, 1);
+    RUN(&r, "create", "--preset", "paper-fig4");
+    unsetenv("LUGRE_SERVER");
+    assert_int_equal(r.status, 0);
+    assert_true(strtol(r.out, NULL, 10) > 0);
+    proc_result_free(&r);
+    setenv("LUGRE_SERVER", "tcp://127.0.0.1:1", 1);
+    RUN(&r, "--server", s_daemon.rpc, "list");
+    unsetenv("LUGRE_SERVER");
+    assert_int_equal(r.status, 0);
+    proc_result_free(&r);
+    /* --help says where the default comes from */
+    RUN(&r, "--help");
+    assert_non_null(strstr(r.out, "(env LUGRE_SERVER)"));
+    proc_result_free(&r);
+}
+
+/* Every command on a daemon's sessions refuses to run on a throwaway embedded server. */
+static void test_daemon_commands_need_server(void **state)
+{
+    (void)state;
+    static const char *const cmds[][6] = {
+        {"create", NULL},
+        {"list", NULL},
+        {"get", "1", NULL},
+        {"set", "1", "sigma2=0.5", NULL},
+        {"inputs", "1", "--vp", "0.1", NULL},
+        {"step", "1", NULL},
+        {"run", "1", "--until", "1", NULL},
+        {"reset", "1", NULL},
+        {"snapshot", "1", "--out", "/dev/null", NULL},
+        {"restore", "/nonexistent/snapshot", NULL},
+        {"destroy", "1", NULL},
+        {"stats", NULL},
+        {"trace", "1", NULL},
+        {"watch", "1", NULL},
+        {"monitor", "--no-tty", NULL},
+    };
+    unsetenv("LUGRE_SERVER");
+    for (size_t i = 0; i < sizeof cmds / sizeof cmds[0]; i++) {
+        char *argv[8] = {(char *)s_lugre};
+        size_t n = 1;
+        for (size_t k = 0; cmds[i][k]; k++)
+            argv[n++] = (char *)cmds[i][k];
+        argv[n] = NULL;
+        proc_result r;
+        assert_int_equal(proc_run(argv, &r, 60), 0);
+        if (r.status != 2 || s_count_lines(r.err) != 1 || !strstr(r.err, "--server") ||
+            !strstr(r.err, "LUGRE_SERVER") || r.out_len != 0)
+            fail_msg("lugre %s: status %d, stdout '%s', stderr '%s'", cmds[i][0], r.status, r.out,
+                     r.err);
+        char want[64];
+        snprintf(want, sizeof want, "lugre %s: ", cmds[i][0]);
+        assert_true(strncmp(r.err, want, strlen(want)) == 0);
+        proc_result_free(&r);
+    }
+    /* the embedded server stays where it serves, and their --help says so */
+    static const char *const embedded[] = {"simulate", "sweep", "linearize", "paper"};
+    for (size_t i = 0; i < 4; i++) {
+        proc_result r;
+        RUN(&r, (char *)embedded[i], "--help");
+        if (!strstr(r.out, "embedded"))
+            fail_msg("lugre %s --help does not mention the embedded server", embedded[i]);
+        proc_result_free(&r);
+    }
+}
+
+/* Nothing at the endpoint: one line naming it, asking whether lugred runs there, exit 1, long
+ * before the 20 s that --timeout 5000 and 3 retries would take (bounded here only by the
+ * generous limit of proc_run, never asserted as a speed). */
+static void test_fail_fast(void **state)
+{
+    (void)state;
+    proc_result r;
+    RUN(&r, "--server", "tcp://127.0.0.1:1", "list");
+    assert_int_equal(r.status, 1);
+    assert_int_equal(s_count_lines(r.err), 1);
+    assert_non_null(strstr(r.err, "lugre list: "));
+    assert_non_null(strstr(r.err, "tcp://127.0.0.1:1"));
+    assert_non_null(strstr(r.err, "is lugred running there?"));
+    proc_result_free(&r);
+}
+
 int main(int argc, char **argv)
 {
-    if (argc < 2) {
-        fprintf(stderr, "usage: test_cli PATH-TO-lugre\n");
+    if (argc < 3) {
+        fprintf(stderr, "usage: test_cli PATH-TO-lugre PATH-TO-lugred\n");
         return 2;
     }
     s_lugre = argv[1];
+    s_lugred = argv[2];
+    unsetenv("LUGRE_SERVER"); /* the embedded server's tests run without a daemon */
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_help_everywhere),
         cmocka_unit_test(test_usage_errors_exit_2),
@@ -467,7 +575,11 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_sweep_point_errors),
         cmocka_unit_test(test_linearize_json),
         cmocka_unit_test(test_params_table),
-        cmocka_unit_test(test_session_commands_embedded),
+        cmocka_unit_test_setup_teardown(test_session_commands_daemon, s_daemon_up,
+                                        s_daemon_down),
+        cmocka_unit_test_setup_teardown(test_lugre_server_variable, s_daemon_up, s_daemon_down),
+        cmocka_unit_test(test_daemon_commands_need_server),
+        cmocka_unit_test(test_fail_fast),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -628,6 +628,9 @@ static void paper_quick_report(void **state)
         snprintf(path, sizeof path, "](%s.png)", figs[i]);
         assert_non_null(strstr(md, path));
     }
+    /* the paper by its title, never by a path the reader does not have */
+    assert_non_null(strstr(md, "\"Modelling and Development of Control Algorithm of Endoscopy\""));
+    assert_null(strstr(md, "shared/"));
     /* ten claims, each with a verdict; the short runs reach those of docs/paper-claims.md */
     assert_non_null(strstr(md, "10 claims: 8 hold, 2 do not hold, 0 undetermined."));
     free(md);

@@ -19,7 +19,7 @@ enum { CLI_EXIT_OK = 0, CLI_EXIT_FAIL = 1, CLI_EXIT_USAGE = 2 };
 typedef struct cli_embed cli_embed;
 
 typedef struct lugre_cli {
-    const char *server; /* --server, NULL: embedded server over inproc:// */
+    const char *server; /* --server or LUGRE_SERVER, NULL: embedded server over inproc:// */
     const char *stream; /* --stream, NULL: from Hello (or the embedded server) */
     int timeout_ms;     /* --timeout */
     int retries;        /* --retries */
@@ -33,14 +33,20 @@ typedef struct lugre_cli {
     char stream_ep[256];
 } lugre_cli;
 
-/* Connects (starting the embedded server when there is no --server) and says Hello. On
- * failure prints one line for `cmd` and returns CLI_EXIT_FAIL. */
+/* Connects and says Hello: to --server (or LUGRE_SERVER), or for the commands that may
+ * (cli_embedded_ok: simulate, sweep, linearize, paper) to an embedded server when neither is
+ * given. The first Hello fails fast (within 3 s) when nothing answers. On failure prints one
+ * line for `cmd` and returns CLI_EXIT_FAIL, or CLI_EXIT_USAGE when no daemon was named. */
 int cli_connect(lugre_cli *cli, const char *cmd);
+int cli_embedded_ok(const char *cmd);
+/* -1 when there is a --server, else prints why one is needed and returns CLI_EXIT_USAGE. */
+int cli_need_server(const lugre_cli *cli, const char *cmd);
 /* The stream endpoint to subscribe to: --stream, else the server's, with a wildcard host
  * replaced by the request endpoint's host. */
 const char *cli_stream_endpoint(lugre_cli *cli);
 void cli_close(lugre_cli *cli);
-/* Prints "lugre CMD: <what>: <server's message> (field F)" for rc and returns CLI_EXIT_FAIL. */
+/* Prints "lugre CMD: <server's message> (--flag)" for rc (with "<what>: " before it when the
+ * failing request is not the command's own), in the CLI's words, and returns CLI_EXIT_FAIL. */
 int cli_fail(lugre_cli *cli, const char *cmd, const char *what, int rc);
 
 /* The embedded server (cli_embed.c, or cli_embed_none.c in a build without lugre_server). */

@@ -1,6 +1,7 @@
 /* cli_conn.c: the CLI's connection: a remote daemon (--server) or the embedded server over
  * inproc://, reached through the same client library either way. */
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include <zmq.h>
@@ -11,10 +12,42 @@
 #define LUGRE_VERSION "0"
 #endif
 
+/* The commands that may run on the embedded server: they need no daemon's sessions. */
+static const char *const s_embedded[] = {"simulate", "sweep", "linearize", "paper"};
+
+/* The first Hello: this long per attempt at most, this many resends. Nothing answering is
+ * then said within 3 s, while the calls after it keep --timeout and --retries. */
+#define S_HELLO_MS      500
+#define S_HELLO_RETRIES 3
+
+int cli_embedded_ok(const char *cmd)
+{
+    for (size_t i = 0; i < sizeof s_embedded / sizeof s_embedded[0]; i++)
+        if (strcmp(cmd, s_embedded[i]) == 0)
+            return 1;
+    return 0;
+}
+
+int cli_need_server(const lugre_cli *cli, const char *cmd)
+{
+    if (cli->server)
+        return -1;
+    fprintf(stderr,
+            "lugre %s: which lugred? give --server EP or set LUGRE_SERVER (only simulate, "
+            "sweep, linearize and paper run on an embedded server)\n",
+            cmd);
+    return CLI_EXIT_USAGE;
+}
+
 int cli_connect(lugre_cli *cli, const char *cmd)
 {
     if (cli->client)
         return CLI_EXIT_OK;
+    if (!cli_embedded_ok(cmd)) {
+        int need = cli_need_server(cli, cmd);
+        if (need >= 0)
+            return need;
+    }
     char err[256] = "";
     char rpc[256] = "";
     char pub[256] = "";
@@ -41,6 +74,11 @@ int cli_connect(lugre_cli *cli, const char *cmd)
     lugre_client_opts_default(&o);
     o.timeout_ms = cli->timeout_ms;
     o.retries = cli->retries;
+    if (cli->server) { /* fail fast when nothing answers; connect as patiently as before */
+        o.connect_timeout_ms = cli->timeout_ms;
+        o.timeout_ms = cli->timeout_ms < S_HELLO_MS ? cli->timeout_ms : S_HELLO_MS;
+        o.retries = cli->retries < S_HELLO_RETRIES ? cli->retries : S_HELLO_RETRIES;
+    }
     o.zmq_ctx = cli->ctx;
     o.name = "lugre-cli " LUGRE_VERSION;
     if (cli->server) { /* CURVE: --server-key/--key or LUGRE_SERVER_KEY/LUGRE_KEY */
@@ -66,8 +104,16 @@ int cli_connect(lugre_cli *cli, const char *cmd)
         return rc == LUGRE_EINVAL ? CLI_EXIT_USAGE : CLI_EXIT_FAIL;
     }
     rc = lugre_client_hello(cli->client, &cli->hello);
+    if (rc == LUGRE_ETIMEOUT && cli->server) {
+        fprintf(stderr, "lugre %s: no reply from %s: is lugred running there%s?\n", cmd, ep,
+                cli->server_key || cli->key || getenv("LUGRE_SERVER_KEY")
+                    ? " (and does it accept this client's key)"
+                    : "");
+        return CLI_EXIT_FAIL;
+    }
     if (rc != LUGRE_OK)
         return cli_fail(cli, cmd, "hello", rc);
+    lugre_client_set_timeout(cli->client, cli->timeout_ms, cli->retries);
     return CLI_EXIT_OK;
 }
 
@@ -143,13 +189,82 @@ void cli_close(lugre_cli *cli)
     }
 }
 
+/* The protocol's words in the server's messages, and the CLI's words for them. */
+static const struct {
+    const char *proto, *cli;
+} s_words[] = {
+    {"Run{stop}", "lugre run ID --stop"},
+    {"stream.enabled or ring_capacity", "lugre create --stream or --ring"},
+    {"stream.enabled", "lugre create --stream"},
+    {"from_seq", "--from"},
+};
+
+/* The flag a user types for a request field (NULL: none worth naming). */
+static const struct {
+    const char *field, *flag;
+} s_fields[] = {
+    {"count", "--count"},         {"expected_step", "--expect"},
+    {"until", "--until"},         {"preset", "--preset"},
+    {"params", "--set"},          {"label", "--label"},
+    {"stream.decimation", "--decimation"}, {"stream.batch_samples", "--batch"},
+    {"ring_capacity", "--ring"},  {"realtime_factor", "--realtime"},
+    {"from_seq", "--from"},       {"inputs", "--vp/--u"},
+    {"state", "--state"},         {"mode", "--realtime"},
+    {"snapshot", "FILE"},         {"solver", "--method, --dt, --rtol, --atol"},
+};
+
+/* A request name the server puts first ("destroy: "), compared with spaces for '_'. */
+static size_t s_prefix(const char *msg, const char *what, const char *cmd)
+{
+    const char *colon = strstr(msg, ": ");
+    if (!colon || colon - msg > 24)
+        return 0;
+    size_t n = (size_t)(colon - msg);
+    char word[32];
+    for (size_t i = 0; i < n; i++)
+        word[i] = msg[i] == '_' ? ' ' : msg[i];
+    word[n] = '\0';
+    return strcmp(word, what) == 0 || strcmp(word, cmd) == 0 ? n + 2 : 0;
+}
+
+/* msg with the protocol's words replaced by the CLI's. */
+static void s_cli_words(char *out, size_t len, const char *msg)
+{
+    size_t o = 0;
+    while (*msg && o + 1 < len) {
+        size_t k = 0;
+        for (; k < sizeof s_words / sizeof s_words[0]; k++)
+            if (strncmp(msg, s_words[k].proto, strlen(s_words[k].proto)) == 0)
+                break;
+        if (k < sizeof s_words / sizeof s_words[0]) {
+            o += (size_t)snprintf(out + o, len - o, "%s", s_words[k].cli);
+            msg += strlen(s_words[k].proto);
+        } else {
+            out[o++] = *msg++;
+        }
+    }
+    out[o < len ? o : len - 1] = '\0';
+}
+
 int cli_fail(lugre_cli *cli, const char *cmd, const char *what, int rc)
 {
     const lugre_client_error *e = cli->client ? lugre_client_last_error(cli->client) : NULL;
-    const char *msg = e && e->code == rc && *e->message ? e->message : lugre_strerror(rc);
-    fprintf(stderr, "lugre %s: %s: %s", cmd, what, msg);
-    if (e && e->code == rc && *e->field)
-        fprintf(stderr, " (field %s)", e->field);
+    int from_server = e && e->code == rc && *e->message;
+    const char *msg = from_server ? e->message : lugre_strerror(rc);
+    msg += s_prefix(msg, what, cmd);
+    char text[768];
+    s_cli_words(text, sizeof text, msg);
+    if (strcmp(what, cmd) == 0)
+        fprintf(stderr, "lugre %s: %s", cmd, text);
+    else
+        fprintf(stderr, "lugre %s: %s: %s", cmd, what, text);
+    for (size_t i = 0; from_server && *e->field && i < sizeof s_fields / sizeof s_fields[0]; i++)
+        if (strcmp(e->field, s_fields[i].field) == 0 ||
+            (strncmp(e->field, s_fields[i].field, strlen(s_fields[i].field)) == 0 &&
+             e->field[strlen(s_fields[i].field)] == '.')) {
+            fprintf(stderr, " (%s)", s_fields[i].flag);
+            break;
+        }
     fputc('\n', stderr);
     return CLI_EXIT_FAIL;
 }

@@ -1,6 +1,7 @@
 /* lugre.c: the `lugre` command line: global options, then one command from the table below.
- * With no --server it starts an embedded server in-process (inproc://) and talks to it through
- * the same client library as to a remote daemon. */
+ * simulate, sweep, linearize and paper start an embedded server in-process (inproc://) when
+ * no --server (LUGRE_SERVER) is given, and talk to it through the same client library as to a
+ * remote daemon; the other commands need a daemon (cli_conn.c). */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -58,7 +59,8 @@ static int s_global(lugre_cli *cli, int argc, char **argv, char **pos, int *npos
                  "2 usage error.\n");
     int version = 0;
     opt_row rows[] = {
-        {ROW_STR("server", &cli->server, "EP", "request endpoint of a lugred (tcp://host:5555)")},
+        {ROW_STR("server", &cli->server, "EP", "the lugred to use (tcp://host:5555)"),
+         ROW_ENV("LUGRE_SERVER")},
         {ROW_STR("stream", &cli->stream, "EP", "its stream endpoint (default: as the server says)")},
         {ROW_INT("timeout", &cli->timeout_ms, "MS",
                  "wait this long for a reply before retrying (5000)"),
@@ -75,11 +77,11 @@ static int s_global(lugre_cli *cli, int argc, char **argv, char **pos, int *npos
     opt_spec spec = {
         .prog = "lugre",
         .usage = "lugre [--server EP] [--stream EP] [--timeout MS] [--retries N] COMMAND [options]",
-        .summary = "Client of lugred, the LuGre stick-slip simulation service. Without --server an\n"
-                   "embedded server runs in-process, so every command works without a daemon.",
-        .summary_raw = 1,
+        .summary = "Client of lugred, the LuGre stick-slip simulation service. The commands on a "
+                   "daemon's sessions need --server EP or LUGRE_SERVER; simulate, sweep, "
+                   "linearize and paper run on an embedded in-process server when neither is "
+                   "given.",
         .options_title = "global options:",
-        .width = 83, /* the wrap the hand-written help had */
         .stop_at_pos = 1,
         .max_pos = -1,
         .epilog = epilog};

@@ -128,6 +128,15 @@ const char *lugre_client_endpoint(const lugre_client *c)
     return c ? c->endpoint : "";
 }
 
+int lugre_client_set_timeout(lugre_client *c, int timeout_ms, int retries)
+{
+    if (!c || timeout_ms <= 0 || retries < 0)
+        return LUGRE_EINVAL;
+    c->timeout_ms = timeout_ms;
+    c->retries = retries;
+    return LUGRE_OK;
+}
+
 const lugre_client_error *lugre_client_last_error(const lugre_client *c)
 {
     return &c->err;

@@ -78,6 +78,10 @@ int lugre_client_new(lugre_client **out, const char *endpoint, const lugre_clien
 void lugre_client_destroy(lugre_client **cp);
 
 const char *lugre_client_endpoint(const lugre_client *c);
+/* Changes the reply timeout and the resends of the calls from now on: a short first Hello that
+ * fails fast when nothing answers, then the long timeout once the daemon has answered.
+ * LUGRE_EINVAL for timeout_ms <= 0 or retries < 0. */
+int lugre_client_set_timeout(lugre_client *c, int timeout_ms, int retries);
 
 /* What the last failed call said. `code` is a lugre_err; `wire_code` the lugre.v1.ErrorCode
  * when the server sent the error (0 when it was found locally: timeout, bad argument). */

@@ -99,7 +99,8 @@ int cmd_linearize(lugre_cli *cli, int argc, char **argv)
     cli_spec spec = CLI_SPEC("lugre linearize", "",
                      "Linearizes the plant: Jacobian in state order x, l, v, z, its "
                      "eigenvalues, the characteristic polynomial of the (l, v, z) block at the "
-                     "origin, and the critical damping 2 sqrt(k m).",
+                     "origin, and the critical damping 2 sqrt(k m)."
+                     " Without --server (or LUGRE_SERVER) it runs on an embedded in-process server.",
                      0, 0);
     char *pos[CLI_MAXPOS];
     int npos;

@@ -174,8 +174,8 @@ int cmd_monitor(lugre_cli *cli, int argc, char **argv)
     int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);
     if (rc < 0)
         rc = s_ids(&spec, pos, npos, ids);
-    if (rc < 0 && !cli->server)
-        rc = cli_usage(&spec, "needs --server: the embedded server has no sessions to watch");
+    if (rc < 0)
+        rc = cli_need_server(cli, "monitor");
     int tty = !no_tty && isatty(STDOUT_FILENO);
     if (rc < 0 && record && strcmp(record, "-") == 0 && tty)
         rc = cli_usage(&spec, "--record - writes to stdout: give --no-tty");

@@ -53,7 +53,8 @@ int cmd_paper(lugre_cli *cli, int argc, char **argv)
         "study, the l-v phase portrait of the sigma2 and vp studies, the velocity comparisons "
         "of Figures 7 and 8) and DIR/report.md, which sets each claim of the paper beside what "
         "the model gives, with a verdict computed from the numbers. Exit status 1 when a run or "
-        "a figure failed (the report says which).",
+        "a figure failed (the report says which)."
+        " Without --server (or LUGRE_SERVER) it runs on an embedded in-process server.",
         0, 0);
     char *pos[CLI_MAXPOS];
     int npos;

@@ -90,7 +90,8 @@ int cmd_simulate(lugre_cli *cli, int argc, char **argv)
         OPT_ROW_END};
     cli_spec spec = CLI_SPEC("lugre simulate", "",
                      "Runs a preset (with overrides) from t = 0 to --until on the server and "
-                     "prints its final state or cycle metrics, and writes its trace as CSV.",
+                     "prints its final state or cycle metrics, and writes its trace as CSV."
+                     " Without --server (or LUGRE_SERVER) it runs on an embedded in-process server.",
                      0, 0);
     char *pos[CLI_MAXPOS];
     int npos;

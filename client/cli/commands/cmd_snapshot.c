@@ -114,6 +114,8 @@ int cmd_restore(lugre_cli *cli, int argc, char **argv)
     char *pos[CLI_MAXPOS];
     int npos;
     int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);
+    if (rc < 0)
+        rc = cli_need_server(cli, "restore");
     if (rc >= 0)
         return rc;
     void *blob = NULL;

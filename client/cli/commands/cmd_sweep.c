@@ -319,7 +319,8 @@ int cmd_sweep(lugre_cli *cli, int argc, char **argv)
         "--until and prints one row of cycle metrics per point: index, the varied values, "
         "cycles, period, first_breakaway, stick_time, slip_time, peak_velocity, mean_velocity, "
         "displacement_per_cycle, max_friction, max_elongation, error. The index numbers the "
-        "points with the last --vary varying fastest.",
+        "points with the last --vary varying fastest."
+        " Without --server (or LUGRE_SERVER) it runs on an embedded in-process server.",
         0, 0);
     char *pos[CLI_MAXPOS];
     int npos;

@@ -126,8 +126,8 @@ int cmd_watch(lugre_cli *cli, int argc, char **argv)
                      1, 1);
     uint32_t id = 0;
     int rc = cli_parse_session_cmd(&spec, opts, argc, argv, &id);
-    if (rc < 0 && !cli->server)
-        rc = cli_usage(&spec, "needs --server: the embedded server has no sessions to watch");
+    if (rc < 0)
+        rc = cli_need_server(cli, "watch");
     if (rc >= 0)
         return rc;
     if ((rc = cli_connect(cli, "watch")) != CLI_EXIT_OK)

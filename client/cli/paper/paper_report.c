@@ -124,8 +124,8 @@ void paper_report(FILE *f, const paper_report_info *ri, const paper_result *res,
             dt = res[i].dt;
     fprintf(f,
             "# The paper's claims, rerun through lugred\n\n"
-            "Written by `lugre paper` on %s against %s in %.1f s%s. The paper: \"Modelling and "
-            "Development of Control Algorithm of Endoscopy\" (`../shared/seed/`); its equations "
+            "Written by `lugre paper` on %s against %s in %.1f s%s. The paper: "
+            "\"Modelling and Development of Control Algorithm of Endoscopy\"; its equations "
             "with the misprints corrected as in `docs/model.md`, the "
             "paper's parameters, the server's default solver (CVODE BDF) at dt = %g s. Each "
             "verdict is computed from the numbers of these runs by the criterion in its row; "

@@ -33,12 +33,30 @@ double ctl_now(void)
     return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
 }
 
+/* The flag of a request field the server names (the programs' words, not the protocol's). */
+static const char *s_flag_of(const char *field)
+{
+    static const struct {
+        const char *field, *flag;
+    } map[] = {{"preset", "--preset"},       {"params", "--set"},     {"label", "--label"},
+               {"solver", "--method, --dt"}, {"mode", "--mode"},      {"realtime_factor", "--rt-factor"},
+               {"inputs", "the inputs"},     {"count", "--dt"}};
+    for (size_t i = 0; i < sizeof map / sizeof map[0]; i++) {
+        size_t n = strlen(map[i].field);
+        if (strncmp(field, map[i].field, n) == 0 && (field[n] == '\0' || field[n] == '.'))
+            return map[i].flag;
+    }
+    return NULL;
+}
+
 int ctl_loop_fail(ctl_loop *L, const char *what, int rc, char *err, size_t errlen)
 {
     const lugre_client_error *e = L && L->c ? lugre_client_last_error(L->c) : NULL;
-    const char *msg = e && e->code == rc && *e->message ? e->message : lugre_strerror(rc);
-    if (e && e->code == rc && *e->field)
-        snprintf(err, errlen, "%s: %s (field %s)", what, msg, e->field);
+    int from_server = e && e->code == rc && *e->message;
+    const char *msg = from_server ? e->message : lugre_strerror(rc);
+    const char *flag = from_server && *e->field ? s_flag_of(e->field) : NULL;
+    if (flag)
+        snprintf(err, errlen, "%s: %s (%s)", what, msg, flag);
     else
         snprintf(err, errlen, "%s: %s", what, msg);
     return rc;
@@ -144,8 +162,11 @@ int ctl_loop_open(ctl_loop **out, const ctl_loop_opts *o, char *err, size_t errl
     }
     lugre_client_opts co;
     lugre_client_opts_default(&co);
-    co.timeout_ms = o->timeout_ms;
-    co.retries = o->retries;
+    /* the first Hello fails fast (within 3 s) when nothing answers; the calls after it wait
+     * --timeout, as patiently as asked */
+    co.connect_timeout_ms = o->timeout_ms;
+    co.timeout_ms = o->timeout_ms < CTL_HELLO_MS ? o->timeout_ms : CTL_HELLO_MS;
+    co.retries = o->retries < CTL_HELLO_RETRIES ? o->retries : CTL_HELLO_RETRIES;
     co.zmq_ctx = L->ctx;
     co.name = o->prog;
     lugre_client_keys keys; /* CURVE when given (or in the environment) */
@@ -165,6 +186,12 @@ int ctl_loop_open(ctl_loop **out, const ctl_loop_opts *o, char *err, size_t errl
         return rc;
     }
     rc = lugre_client_hello(L->c, &L->hello);
+    if (rc == LUGRE_ETIMEOUT) {
+        snprintf(err, errlen, "no lugred answers at %s: is it running there? (--server, "
+                 "LUGRE_SERVER)", o->server);
+        ctl_loop_destroy(&L);
+        return rc;
+    }
     if (rc != LUGRE_OK) {
         char what[300];
         snprintf(what, sizeof what, "no lugred answers at %s", o->server);
@@ -172,6 +199,7 @@ int ctl_loop_open(ctl_loop **out, const ctl_loop_opts *o, char *err, size_t errl
         ctl_loop_destroy(&L);
         return rc;
     }
+    lugre_client_set_timeout(L->c, o->timeout_ms, o->retries);
     s_stream_endpoint(L);
     if ((rc = s_create(L, err, errlen)) != LUGRE_OK) {
         ctl_loop_destroy(&L);

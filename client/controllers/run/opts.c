@@ -37,7 +37,9 @@ static void s_common_table(ctl_common *c, s_common_rows *x, opt_row *r)
     x->mode = o->mode == LUGRE_MODE_REALTIME;
     const opt_row rows[S_NCOMMON] = {
         {ROW_HEADING("common options:")},
-        {ROW_STR("server", &o->server, "EP", "request endpoint of lugred (default tcp://127.0.0.1:5555)")},
+        {ROW_STR("server", &o->server, "EP",
+                 "request endpoint of lugred (default tcp://127.0.0.1:5555, lugred's own)"),
+         ROW_ENV("LUGRE_SERVER")},
         {ROW_STR("stream", &o->stream, "EP",
                  "its stream endpoint, for --mode realtime (default: as the server says)")},
         {ROW_INT("timeout", &o->timeout_ms, "MS",
