@@ -557,6 +557,89 @@ static void test_fail_fast(void **state)
     proc_result_free(&r);
 }
 
+/* How often needle occurs in hay. */
+static int s_count(const char *hay, const char *needle)
+{
+    int n = 0;
+    for (const char *p = hay; (p = strstr(p, needle)) != NULL; p += strlen(needle))
+        n++;
+    return n;
+}
+
+/* One line on stderr with exit status `status`, the program and command said once, and every
+ * needle in it. */
+static void s_expect_line(proc_result *r, int status, const char *prefix, const char *const *needles)
+{
+    if (r->status != status || s_count_lines(r->err) != 1 || s_count(r->err, prefix) != 1 ||
+        strncmp(r->err, prefix, strlen(prefix)) != 0)
+        fail_msg("want status %d and one line starting '%s'; got %d, '%s'", status, prefix,
+                 r->status, r->err);
+    for (; *needles; needles++)
+        if (!strstr(r->err, *needles))
+            fail_msg("'%s' lacks '%s'", r->err, *needles);
+}
+
+/* "did you mean" for parameters, presets, commands, flags and choices; 'lugre params' as the
+ * pointer (not a --help-params the CLI has not got). */
+static void test_messages_suggest(void **state)
+{
+    (void)state;
+    proc_result r;
+    RUN(&r, "simulate", "--preset", "paper-fig4", "--until", "1", "--set", "sigm2=0.5");
+    s_expect_line(&r, 2, "lugre simulate: ",
+                  (const char *const[]){"did you mean 'sigma2'?", "(see 'lugre params')", NULL});
+    assert_null(strstr(r.err, "--help-params"));
+    proc_result_free(&r);
+    RUN(&r, "simulate", "--preset", "paper-fg4", "--until", "1");
+    s_expect_line(&r, 2, "lugre simulate: ", (const char *const[]){"did you mean 'paper-fig4'?", NULL});
+    proc_result_free(&r);
+    RUN(&r, "simulat", "--preset", "paper-fig4");
+    s_expect_line(&r, 2, "lugre: ", (const char *const[]){"did you mean 'simulate'?", NULL});
+    proc_result_free(&r);
+    RUN(&r, "simulate", "--preset", "paper-fig4", "--untl", "1");
+    s_expect_line(&r, 2, "lugre simulate: ", (const char *const[]){"did you mean '--until'?", NULL});
+    proc_result_free(&r);
+    RUN(&r, "--servr", "tcp://127.0.0.1:1", "list");
+    s_expect_line(&r, 2, "lugre: ", (const char *const[]){"did you mean '--server'?", NULL});
+    proc_result_free(&r);
+    RUN(&r, "simulate", "--preset", "paper-fig4", "--until", "1", "--method", "rk5");
+    s_expect_line(&r, 2, "lugre simulate: ", (const char *const[]){"did you mean 'rk4'?", NULL});
+    proc_result_free(&r);
+    RUN(&r, "sweep", "--preset", "paper-fig4", "--vary", "sigm2=0:1:2", "--until", "1");
+    s_expect_line(&r, 2, "lugre sweep: ", (const char *const[]){"did you mean 'sigma2'?", NULL});
+    proc_result_free(&r);
+    RUN(&r, "simulate", "--preset", "paper-fig4", "--until", "0");
+    s_expect_line(&r, 2, "lugre simulate: ", (const char *const[]){"--until 0: must be positive", NULL});
+    proc_result_free(&r);
+}
+
+/* The server's errors: the program and command once, in the words of the CLI. */
+static void test_messages_daemon(void **state)
+{
+    (void)state;
+    proc_result r;
+    RUN(&r, "--server", s_daemon.rpc, "destroy", "999999");
+    s_expect_line(&r, 1, "lugre destroy: ", (const char *const[]){"no session 999999", NULL});
+    assert_null(strstr(r.err, "destroy: destroy"));
+    assert_null(strstr(r.err, "session_id"));
+    proc_result_free(&r);
+    RUN(&r, "--server", s_daemon.rpc, "create", "--preset", "paper-fig4");
+    char id[32];
+    snprintf(id, sizeof id, "%ld", strtol(r.out, NULL, 10));
+    proc_result_free(&r);
+    RUN(&r, "--server", s_daemon.rpc, "trace", id);
+    s_expect_line(&r, 1, "lugre trace: ", (const char *const[]){"lugre create --stream", NULL});
+    assert_null(strstr(r.err, "stream.enabled"));
+    proc_result_free(&r);
+    RUN(&r, "--server", s_daemon.rpc, "create", "--preset", "paper-fig4", "--realtime", "1");
+    snprintf(id, sizeof id, "%ld", strtol(r.out, NULL, 10));
+    proc_result_free(&r);
+    RUN(&r, "--server", s_daemon.rpc, "step", id);
+    s_expect_line(&r, 1, "lugre step: ", (const char *const[]){"lugre run ID --stop", NULL});
+    assert_null(strstr(r.err, "Run{stop}"));
+    proc_result_free(&r);
+}
+
 int main(int argc, char **argv)
 {
     if (argc < 3) {
@@ -580,6 +663,8 @@ int main(int argc, char **argv)
         cmocka_unit_test_setup_teardown(test_lugre_server_variable, s_daemon_up, s_daemon_down),
         cmocka_unit_test(test_daemon_commands_need_server),
         cmocka_unit_test(test_fail_fast),
+        cmocka_unit_test(test_messages_suggest),
+        cmocka_unit_test_setup_teardown(test_messages_daemon, s_daemon_up, s_daemon_down),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -164,7 +164,7 @@ static void test_bounds(void **state)
     s_expect_usage(3, (char *[]){"cmd", "--n", "-3", NULL}, "--n -3: not a non-negative integer");
     s_expect_usage(3, (char *[]){"cmd", "--mode", "realtim", NULL}, "--mode realtim: want lockstep or realtime; did you mean 'realtime'?");
     s_expect_usage(3, (char *[]){"cmd", "--name", "", NULL}, "--name: empty value");
-    s_expect_usage(2, (char *[]){"cmd", "--dt", NULL}, "--dt needs a value (S)");
+    s_expect_usage(2, (char *[]){"cmd", "--dt", NULL}, "--dt needs an argument (S)");
     s_expect_usage(5, (char *[]){"cmd", "--dt", "1", "--dt", "2", NULL}, "--dt given twice");
     s_expect_usage(2, (char *[]){"cmd", "--flag=1", NULL}, "--flag takes no value");
     s_expect_usage(3, (char *[]){"cmd", "a", "b", NULL}, "unexpected argument 'b'");

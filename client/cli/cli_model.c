@@ -5,6 +5,42 @@
 #include <string.h>
 
 #include "cli.h"
+#include "suggest.h"
+
+const char *cli_param_suggest(const char *name)
+{
+    size_t n = 0;
+    const lugre_field *f = lugre_fields(&n);
+    return suggest_best_in(name, f, n, sizeof *f);
+}
+
+int cli_param_unknown(const char *flag, const char *word, char *err, size_t errlen)
+{
+    char name[64];
+    size_t len = strcspn(word, "=");
+    snprintf(name, sizeof name, "%.*s", (int)(len < sizeof name ? len : sizeof name - 1), word);
+    if (lugre_field_find(name))
+        return 0;
+    const char *near = cli_param_suggest(name);
+    snprintf(err, errlen, "%s%s%s: unknown parameter '%s'%s%s%s (see 'lugre params')",
+             flag ? flag : "", flag ? " " : "", word, name, near ? "; did you mean '" : "",
+             near ? near : "", near ? "'?" : "");
+    return 1;
+}
+
+int cli_model_set(lugre_model *m, const char *flag, const char *assignment, char *err,
+                  size_t errlen)
+{
+    if (strchr(assignment, '=') && cli_param_unknown(flag, assignment, err, errlen))
+        return LUGRE_ENOTFOUND;
+    int rc = lugre_model_set(m, assignment, err, errlen);
+    if (rc != LUGRE_OK && flag) {
+        char why[512];
+        snprintf(why, sizeof why, "%s", err);
+        snprintf(err, errlen, "%s %s", flag, why);
+    }
+    return rc;
+}
 
 int cli_model_check(const char *preset, const cli_list *set, lugre_model *out, char *err,
                     size_t errlen)
@@ -14,16 +50,13 @@ int cli_model_check(const char *preset, const cli_list *set, lugre_model *out, c
     if (rc != LUGRE_OK) {
         size_t n = 0;
         const lugre_preset *p = lugre_presets(&n);
-        size_t used = strlen(err);
-        used += (size_t)snprintf(err + used, used < errlen ? errlen - used : 0, " (one of");
-        for (size_t i = 0; i < n && used < errlen; i++)
-            used += (size_t)snprintf(err + used, errlen - used, " %s", p[i].name);
-        if (used < errlen)
-            snprintf(err + used, errlen - used, ")");
+        const char *near = suggest_best_in(preset, p, n, sizeof *p);
+        snprintf(err, errlen, "--preset %s: unknown preset%s%s%s (see 'lugre params')", preset,
+                 near ? "; did you mean '" : "", near ? near : "", near ? "'?" : "");
         return rc;
     }
     for (size_t i = 0; set && i < set->n; i++) {
-        rc = lugre_model_set(&m, set->v[i], err, errlen);
+        rc = cli_model_set(&m, "--set", set->v[i], err, errlen);
         if (rc != LUGRE_OK)
             return rc;
     }
@@ -41,10 +74,19 @@ int cli_solver_from_args(const cli_solver_args *a, lugre_solver_opts *o, char *e
     if (a->method) {
         lugre_method m;
         if (lugre_method_from_name(a->method, &m) != LUGRE_OK) {
-            snprintf(err, errlen, "--method: '%s' is not one of", a->method);
+            const char *names[LUGRE_METHOD_COUNT];
+            for (int i = 0; i < LUGRE_METHOD_COUNT; i++)
+                names[i] = lugre_method_name((lugre_method)i);
+            const char *near = suggest_best(a->method, names, LUGRE_METHOD_COUNT);
+            snprintf(err, errlen, "--method %s: want", a->method);
             for (int i = 0; i < LUGRE_METHOD_COUNT; i++) {
                 size_t used = strlen(err);
-                snprintf(err + used, errlen - used, " %s", lugre_method_name((lugre_method)i));
+                snprintf(err + used, errlen - used, "%s %s",
+                         i == 0 ? "" : i + 1 == LUGRE_METHOD_COUNT ? " or" : ",", names[i]);
+            }
+            if (near) {
+                size_t used = strlen(err);
+                snprintf(err + used, errlen - used, "; did you mean '%s'?", near);
             }
             return LUGRE_EINVAL;
         }

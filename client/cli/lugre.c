@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "cli.h"
+#include "suggest.h"
 
 #ifndef LUGRE_VERSION
 #define LUGRE_VERSION "0"
@@ -119,7 +120,12 @@ int main(int argc, char **argv)
         if (strcmp(pos[0], s_commands[k].name) == 0)
             cmd = &s_commands[k];
     if (!cmd) {
-        fprintf(stderr, "lugre: unknown command '%s' (see 'lugre --help')\n", pos[0]);
+        const char *near = suggest_best_in(pos[0], s_commands, S_NCOMMANDS, sizeof *s_commands);
+        if (near)
+            fprintf(stderr, "lugre: unknown command '%s'; did you mean '%s'? (see 'lugre --help')\n",
+                    pos[0], near);
+        else
+            fprintf(stderr, "lugre: unknown command '%s' (see 'lugre --help')\n", pos[0]);
         free(pos);
         return CLI_EXIT_USAGE;
     }

@@ -83,8 +83,10 @@ static void s_vusage(const opt_spec *spec, const char *fmt, va_list ap)
 {
     char msg[768];
     vsnprintf(msg, sizeof msg, fmt, ap);
-    if (spec->ctl_style)
-        fprintf(stderr, "%s: %s\n(%s --help lists the options)\n", spec->prog, msg, spec->prog);
+    size_t n = strlen(msg);
+    int has_pointer = n > 0 && msg[n - 1] == ')' && strstr(msg, "(see '");
+    if (has_pointer) /* one pointer is enough: the message names where to look */
+        fprintf(stderr, "%s: %s\n", spec->prog, msg);
     else
         fprintf(stderr, "%s: %s (see '%s --help')\n", spec->prog, msg, spec->prog);
 }
@@ -380,10 +382,6 @@ static int s_unknown(const opt_spec *spec, opt_row *rows, const char *a, size_t 
             names[k++] = "help";
         near = suggest_best(word, names, k);
     }
-    if (spec->ctl_style)
-        return near ? opt_usage(spec, "%.*s: unknown option; did you mean --%s?", (int)len + 2, a,
-                                near)
-                    : opt_usage(spec, "%.*s: unknown option", (int)len + 2, a);
     return near ? opt_usage(spec, "unknown option '%.*s'; did you mean '--%s'?", (int)len + 2, a,
                             near)
                 : opt_usage(spec, "unknown option '%.*s'", (int)len + 2, a);
@@ -415,8 +413,7 @@ int opt_parse(const opt_spec *spec, opt_row *rows, int argc, char **argv, char *
             return OPT_EXIT;
         }
         if (a[1] != '-')
-            return spec->ctl_style ? opt_usage(spec, "%s: unknown option", a)
-                                   : opt_usage(spec, "unknown option '%s'", a);
+            return opt_usage(spec, "unknown option '%s'", a);
         const char *name = a + 2;
         const char *eq = strchr(name, '=');
         size_t len = eq ? (size_t)(eq - name) : strlen(name);
@@ -438,10 +435,8 @@ int opt_parse(const opt_spec *spec, opt_row *rows, int argc, char **argv, char *
         } else if (i + 1 < argc) {
             val = argv[++i];
         } else {
-            return spec->ctl_style
-                       ? opt_usage(spec, "--%s: needs an argument", o->name)
-                       : opt_usage(spec, "--%s needs a value (%s)", o->name,
-                                   o->metavar ? o->metavar : "X");
+            return opt_usage(spec, "--%s needs an argument (%s)", o->name,
+                             o->metavar ? o->metavar : "X");
         }
         if (s_store(o, val, err, sizeof err) != 0)
             return opt_usage(spec, "%s", err);

@@ -90,8 +90,6 @@ typedef struct opt_spec {
     int stop_at_pos;     /* everything from the first positional on is positional (a command) */
     int no_help_line;    /* the table has its own help row */
     const char *epilog;  /* printed after the options */
-    /* message style of the controllers: "PROG: MSG\n(PROG --help lists the options)" */
-    int ctl_style;
 } opt_spec;
 
 enum { OPT_OK = 0, OPT_EXIT = 1, OPT_USAGE = 2 };

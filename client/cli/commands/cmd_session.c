@@ -241,7 +241,7 @@ int cmd_set(lugre_cli *cli, int argc, char **argv)
         lugre_model m;
         char err[256];
         lugre_model_default(&m);
-        if (lugre_model_set(&m, pos[i], err, sizeof err) != LUGRE_OK)
+        if (cli_model_set(&m, NULL, pos[i], err, sizeof err) != LUGRE_OK)
             rc = cli_usage(&spec, "%s", err);
     }
     if (rc >= 0)

@@ -53,7 +53,7 @@ static int s_parse_vary(const char *arg, s_vary *v, char *err, size_t errlen)
     v->name[eq - arg] = '\0';
     const lugre_field *f = lugre_field_find(v->name);
     if (!f) {
-        snprintf(err, errlen, "--vary: %s: unknown parameter (see 'lugre params')", v->name);
+        cli_param_unknown("--vary", arg, err, errlen);
         return -1;
     }
     if (f->is_law) {

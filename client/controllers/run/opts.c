@@ -3,7 +3,9 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "lugre/sim.h"
 #include "opts.h"
+#include "suggest.h"
 
 void ctl_common_defaults(ctl_common *c, const char *prog)
 {
@@ -85,8 +87,20 @@ static int s_check(const opt_spec *spec, ctl_common *c, s_common_rows *x)
     if (x->set.n > CTL_MAX_SET)
         return opt_usage(spec, "--set: at most %d overrides", CTL_MAX_SET);
     for (size_t i = 0; i < x->set.n; i++) {
-        if (!strchr(x->set.v[i], '='))
-            return opt_usage(spec, "--set %s: want NAME=VALUE", x->set.v[i]);
+        const char *a = x->set.v[i];
+        if (!strchr(a, '='))
+            return opt_usage(spec, "--set %s: want NAME=VALUE", a);
+        char name[64];
+        size_t len = strcspn(a, "=");
+        snprintf(name, sizeof name, "%.*s", (int)(len < sizeof name ? len : sizeof name - 1), a);
+        if (!lugre_field_find(name)) {
+            size_t n = 0;
+            const lugre_field *f = lugre_fields(&n);
+            const char *near = suggest_best_in(name, f, n, sizeof *f);
+            return opt_usage(spec, "--set %s: unknown parameter '%s'%s%s%s (see 'lugre params')",
+                             a, name, near ? "; did you mean '" : "", near ? near : "",
+                             near ? "'?" : "");
+        }
         o->set[o->n_set++] = x->set.v[i];
     }
     lugre_method mth;
@@ -116,7 +130,6 @@ int ctl_parse(const ctl_prog *p, ctl_common *c, int argc, char **argv)
                      .indent = 27,
                      .width = 100,
                      .no_help_line = 1,
-                     .ctl_style = 1,
                      .max_pos = 0,
                      .epilog = "\nExit status: 0 the loop ran to its end (the summary says "
                                "whether the goals were met),\n1 failed or interrupted (SIGINT, "
