@@ -11,6 +11,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cmocka.h>
@@ -640,6 +641,81 @@ static void test_messages_daemon(void **state)
     proc_result_free(&r);
 }
 
+/* ---- plot ------------------------------------------------------------------------------- */
+
+static void s_write(const char *path, const char *text)
+{
+    FILE *f = fopen(path, "w");
+    assert_non_null(f);
+    fputs(text, f);
+    fclose(f);
+}
+
+/* A stand-in gnuplot that keeps the script and the first data block it was given and writes a
+ * stand-in figure, so the test sees exactly what lugre plot hands to gnuplot. */
+static void s_fake_gnuplot(const char *dir, char *path, size_t len)
+{
+    snprintf(path, len, "%s/gnuplot", dir);
+    char text[2048];
+    snprintf(text, sizeof text,
+             "#!/bin/sh\n"
+             "cat > '%s/script.gp'\n"
+             "d=$(sed -n \"s/^D0 = '\\(.*\\)'$/\\1/p\" '%s/script.gp')\n"
+             "cp \"$d\" '%s/data0'\n"
+             "o=$(sed -n \"s/^set output '\\(.*\\)'$/\\1/p\" '%s/script.gp' | head -n 1)\n"
+             "printf 'fake image' > \"$o\"\n",
+             dir, dir, dir, dir);
+    s_write(path, text);
+    assert_int_equal(chmod(path, 0755), 0);
+}
+
+static void test_plot(void **state)
+{
+    (void)state;
+    char dir[256], gp[300], csv[300], png[300], data[300];
+    s_tmpname(dir, sizeof dir, "plot");
+    assert_int_equal(mkdir(dir, 0700), 0);
+    s_fake_gnuplot(dir, gp, sizeof gp);
+    setenv("LUGRE_GNUPLOT", gp, 1);
+    snprintf(csv, sizeof csv, "%s/reset.csv", dir);
+    snprintf(png, sizeof png, "%s/out.png", dir);
+    snprintf(data, sizeof data, "%s/data0", dir);
+    /* a trace with a reset in it, and only the columns of the panel drawn (t, v), the
+     * second with a unit suffix */
+    s_write(csv, "t,v[m/s]\n0,0\n1,1\n2,2\n0,0\n1,1\n");
+    proc_result r;
+    RUN(&r, "plot", csv, "--panels", "v", "--out", png);
+    if (r.status != 0)
+        fail_msg("plot: status %d, '%s'", r.status, r.err);
+    assert_int_equal(r.out_len, 0);
+    proc_result_free(&r);
+    /* the data block breaks (a blank line) where time goes back, and only there */
+    char *block = s_read_file(data);
+    const char *gap = strstr(block, "\n\n");
+    assert_non_null(gap);
+    assert_null(strstr(gap + 2, "\n\n"));
+    assert_true(strncmp(gap + 2, "0 ", 2) == 0);
+    free(block);
+    /* a column that is drawn must be there */
+    RUN(&r, "plot", csv, "--panels", "F", "--out", png);
+    assert_int_equal(r.status, 1);
+    assert_non_null(strstr(r.err, "no column 'F'"));
+    proc_result_free(&r);
+    unsetenv("LUGRE_GNUPLOT");
+
+    /* an output folder that does not exist: one clear line, nothing on stdout (no image
+     * bytes on a terminal or anywhere else) */
+    RUN(&r, "plot", csv, "--panels", "v", "--out", "/nonexistent/dir/x.png");
+    assert_int_equal(r.status, 2);
+    assert_int_equal(r.out_len, 0);
+    assert_int_equal(s_count_lines(r.err), 1);
+    assert_non_null(strstr(r.err, "the folder /nonexistent/dir does not exist"));
+    proc_result_free(&r);
+    char cmd[600];
+    snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
+    assert_int_equal(system(cmd), 0);
+}
+
 int main(int argc, char **argv)
 {
     if (argc < 3) {
@@ -664,6 +740,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_daemon_commands_need_server),
         cmocka_unit_test(test_fail_fast),
         cmocka_unit_test(test_messages_suggest),
+        cmocka_unit_test(test_plot),
         cmocka_unit_test_setup_teardown(test_messages_daemon, s_daemon_up, s_daemon_down),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

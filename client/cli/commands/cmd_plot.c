@@ -64,6 +64,8 @@ int cmd_plot(lugre_cli *cli, int argc, char **argv)
         rc = cli_usage(&spec, "--out FILE.png|FILE.svg is required");
     if (rc < 0 && !plot_format(out))
         rc = cli_usage(&spec, "--out %s: the name must end in .png or .svg", out);
+    if (rc < 0 && plot_check_out(out, err, sizeof err) != 0)
+        rc = cli_usage(&spec, "%s", err);
     if (rc < 0 && phase && panels)
         rc = cli_usage(&spec, "--panels and --phase do not go together");
     if (rc < 0 && !phase && plot_parse_panels(panels, cols, &n_cols, err, sizeof err) != 0)

@@ -145,9 +145,22 @@ static int s_gcol(int col)
     return 0;
 }
 
+/* A data block being written: a blank line where time goes backwards (a reset or restore in
+ * the trace) makes gnuplot break the line there instead of drawing back to the start. */
+typedef struct s_block_out {
+    FILE *g;
+    double last_t;
+} s_block_out;
+
 static void s_emit_row(void *arg, const double v[PLOT_NCOLS])
 {
-    FILE *g = arg;
+    s_block_out *b = arg;
+    FILE *g = b->g;
+    if (!isnan(v[PLOT_COL_T])) {
+        if (!isnan(b->last_t) && v[PLOT_COL_T] < b->last_t)
+            fputc('\n', g);
+        b->last_t = v[PLOT_COL_T];
+    }
     for (int i = 0; i < S_NBLOCK; i++) {
         double d = v[s_block[i]];
         if (isnan(d))
@@ -268,7 +281,9 @@ static int s_data_files(const plot_spec *s, char names[][64], size_t *made, char
             return -1;
         }
         plot_csv_info info;
-        int rc = plot_csv_read(s->traces[*made].path, &flt, s_emit_row, f, &info, err, errlen);
+        s_block_out b = {f, NAN};
+        int rc = plot_csv_read(s->traces[*made].path, &flt, NULL, 0, s_emit_row, &b, &info, err,
+                               errlen);
         if (fclose(f) != 0 && rc == 0) {
             snprintf(err, errlen, "temporary file %s: write failed", name);
             rc = -1;
@@ -298,8 +313,8 @@ static int s_run(const plot_spec *s, const char *gnuplot, const char *fmt, const
         return -1;
     }
     char cmd[1200];
-    s_shell_word(cmd, sizeof cmd - 16, gnuplot);
-    strcat(cmd, " -");
+    s_shell_word(cmd, sizeof cmd - 32, gnuplot);
+    strcat(cmd, " - >/dev/null"); /* the image goes to the file or nowhere, never to stdout */
     void (*old)(int) = signal(SIGPIPE, SIG_IGN); /* a gnuplot that dies must not kill us */
     FILE *g = popen(cmd, "w");
     int st = -1, bad_write = 0;
@@ -332,6 +347,38 @@ static int s_run(const plot_spec *s, const char *gnuplot, const char *fmt, const
     return 0;
 }
 
+/* The folder of out must exist and be a folder: otherwise gnuplot cannot open the file. */
+int plot_check_out(const char *out, char *err, size_t errlen)
+{
+    char dir[1024];
+    const char *slash = strrchr(out, '/');
+    if (!slash)
+        return 0;
+    size_t n = (size_t)(slash - out);
+    if (n == 0)
+        return 0; /* "/x.png" */
+    if (n >= sizeof dir) {
+        snprintf(err, errlen, "--out %s: the name is too long", out);
+        return -1;
+    }
+    memcpy(dir, out, n);
+    dir[n] = '\0';
+    struct stat sb;
+    if (stat(dir, &sb) != 0) {
+        snprintf(err, errlen, "--out %s: the folder %s does not exist", out, dir);
+        return -1;
+    }
+    if (!S_ISDIR(sb.st_mode)) {
+        snprintf(err, errlen, "--out %s: %s is not a folder", out, dir);
+        return -1;
+    }
+    if (access(dir, W_OK) != 0) {
+        snprintf(err, errlen, "--out %s: the folder %s is not writable", out, dir);
+        return -1;
+    }
+    return 0;
+}
+
 int plot_draw(const plot_spec *s, char *err, size_t errlen)
 {
     const char *fmt = plot_format(s->out);
@@ -347,25 +394,30 @@ int plot_draw(const plot_spec *s, char *err, size_t errlen)
     size_t n_cols = 0;
     if (s->kind == PLOT_PANELS && plot_parse_panels(s->panels, cols, &n_cols, err, errlen) != 0)
         return -1;
+    if (plot_check_out(s->out, err, errlen) != 0)
+        return -1;
+    /* the columns the figure draws, and no others, must be there */
+    int need[PLOT_MAX_PANELS + 2];
+    size_t n_need = 0;
+    need[n_need++] = PLOT_COL_T;
+    if (s->kind == PLOT_PHASE) {
+        need[n_need++] = PLOT_COL_L;
+        need[n_need++] = PLOT_COL_V;
+    } else {
+        for (size_t k = 0; k < n_cols; k++)
+            need[n_need++] = cols[k];
+    }
     plot_filter flt = {s->from, s->to, s->has_session, s->session};
     for (size_t i = 0; i < s->n_traces; i++) {
         plot_csv_info info;
         const char *p = s->traces[i].path;
-        if (plot_csv_read(p, &flt, NULL, NULL, &info, err, errlen) != 0)
+        if (plot_csv_read(p, &flt, need, n_need, NULL, NULL, &info, err, errlen) != 0)
             return -1;
         if (info.sessions > 1 && !s->has_session) {
             snprintf(err, errlen, "%s holds %s%llu sessions: choose one with --session ID", p,
                      info.sessions >= 64 ? "at least " : "", (unsigned long long)info.sessions);
             return -1;
         }
-        for (size_t k = 0; k < n_cols; k++)
-            if (!info.have[cols[k]]) {
-                snprintf(err, errlen, "%s: no column for panel '%s'", p,
-                         cols[k] == PLOT_COL_X    ? "x"
-                         : cols[k] == PLOT_COL_VP ? "vp"
-                                                  : "u");
-                return -1;
-            }
         if (info.rows == 0) {
             snprintf(err, errlen, "%s: no rows to draw%s", p,
                      !isnan(s->from) || !isnan(s->to) || s->has_session

@@ -15,7 +15,7 @@ typedef enum plot_kind {
 } plot_kind;
 
 typedef struct plot_trace {
-    const char *path;  /* CSV with a header naming at least t, v, z, l, F */
+    const char *path;  /* CSV with a header naming t and the drawn columns */
     const char *label; /* legend entry; NULL: the file's base name */
 } plot_trace;
 
@@ -41,6 +41,9 @@ void plot_spec_init(plot_spec *s);
 /* The output format from the file name: "png", "svg", or NULL. */
 const char *plot_format(const char *out);
 
+/* 0 when the folder of out exists and is writable, else -1 with "--out OUT: ..." in err. */
+int plot_check_out(const char *out, char *err, size_t errlen);
+
 /* Parses a --panels list ("v,z,l,F"; NULL: that) into column indices (PLOT_COL_*). 0 ok, -1
  * with err. */
 int plot_parse_panels(const char *spec, int *cols, size_t *n, char *err, size_t errlen);
@@ -50,7 +53,8 @@ int plot_parse_panels(const char *spec, int *cols, size_t *n, char *err, size_t 
 int plot_find_gnuplot(char *path, size_t len, char *err, size_t errlen);
 
 /* Draws the figure into s->out (written to a temporary name, renamed when gnuplot succeeded
- * and the file is not empty). 0 ok; -1 with one line in err (a usage problem with the data
+ * and the file is not empty; gnuplot's stdout goes nowhere, so no image bytes ever reach a
+ * terminal). Where time goes backwards in a trace (a reset) its line breaks. 0 ok; -1 with one line in err (a usage problem with the data
  * or the options: bad column, no rows; or gnuplot missing or failing). */
 int plot_draw(const plot_spec *s, char *err, size_t errlen);
 
@@ -89,9 +93,10 @@ typedef void (*plot_row_fn)(void *arg, const double v[PLOT_NCOLS]);
 int plot_col_index(const char *name);
 /* The unit of a column for axis labels ("m/s"), "" when none. */
 const char *plot_col_unit(int col);
-/* Reads path: checks the header has t, v, z, l, F, then hands every row that passes flt to fn
- * (may be NULL: just count). 0 ok, -1 with err. */
-int plot_csv_read(const char *path, const plot_filter *flt, plot_row_fn fn, void *arg,
-                  plot_csv_info *info, char *err, size_t errlen);
+/* Reads path: checks the header has the n_need columns of need (those the figure draws; a
+ * unit suffix such as "F[N]" is allowed), then hands every row that passes flt to fn (may be
+ * NULL: just count). 0 ok, -1 with err. */
+int plot_csv_read(const char *path, const plot_filter *flt, const int *need, size_t n_need,
+                  plot_row_fn fn, void *arg, plot_csv_info *info, char *err, size_t errlen);
 
 #endif

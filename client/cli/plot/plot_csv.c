@@ -39,7 +39,13 @@ static int s_header(char *line, int map[S_MAX_COLS], plot_csv_info *info)
          tok = strtok_r(NULL, ",", &save)) {
         while (*tok == ' ')
             tok++;
-        int k = plot_col_index(tok);
+        /* a unit-suffixed name ("F[N]", "v [m/s]", as --units writes) is the name */
+        char name[32];
+        size_t len = strcspn(tok, "[");
+        while (len > 0 && tok[len - 1] == ' ')
+            len--;
+        snprintf(name, sizeof name, "%.*s", (int)(len < sizeof name ? len : sizeof name - 1), tok);
+        int k = plot_col_index(name);
         if (k >= 0 && info->have[k])
             k = -1; /* the first of two equal names wins */
         if (k >= 0)
@@ -79,8 +85,8 @@ static int s_pass(const plot_filter *flt, const double v[PLOT_NCOLS])
     return !flt->has_session || v[PLOT_COL_SESSION] == (double)flt->session;
 }
 
-int plot_csv_read(const char *path, const plot_filter *flt, plot_row_fn fn, void *arg,
-                  plot_csv_info *info, char *err, size_t errlen)
+int plot_csv_read(const char *path, const plot_filter *flt, const int *need, size_t n_need,
+                  plot_row_fn fn, void *arg, plot_csv_info *info, char *err, size_t errlen)
 {
     memset(info, 0, sizeof *info);
     FILE *f = fopen(path, "r");
@@ -99,8 +105,7 @@ int plot_csv_read(const char *path, const plot_filter *flt, plot_row_fn fn, void
         goto done;
     }
     ncols = s_header(line, map, info);
-    static const int need[] = {PLOT_COL_T, PLOT_COL_V, PLOT_COL_Z, PLOT_COL_L, PLOT_COL_F};
-    for (size_t i = 0; i < sizeof need / sizeof need[0]; i++)
+    for (size_t i = 0; i < n_need; i++)
         if (!info->have[need[i]]) {
             snprintf(err, errlen, "%s: no column '%s' in the header (expected t,x,v,z,l,F,vp,u)",
                      path, s_names[need[i]]);
