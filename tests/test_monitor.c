@@ -11,7 +11,10 @@
  *   longer hold;
  * - `lugre plot` writes a PNG (signature checked) and an SVG, and says clearly when gnuplot is
  *   missing;
- * - `lugre paper --quick` writes the report with every study, claim and figure. */
+ * - `lugre paper --quick` writes the report with every study, claim and figure;
+ * - on a terminal (a pty) p pauses the view and q ends the monitor; the header follows a
+ *   Reset. */
+#define _XOPEN_SOURCE 700 /* posix_openpt, grantpt, unlockpt, ptsname */
 #include <errno.h>
 #include <fcntl.h>
 #include <math.h>
@@ -24,6 +27,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <poll.h>
+#include <sys/ioctl.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <time.h>
@@ -636,6 +641,114 @@ static void paper_quick_report(void **state)
     free(md);
 }
 
+/* ---- keys and the header ---------------------------------------------------------------- */
+
+/* Reads what the pty shows into buf (appending) for up to timeout_s or until needle appears. */
+static int s_pty_wait(int fd, char *buf, size_t cap, size_t *len, const char *needle,
+                      double timeout_s)
+{
+    double end = s_now() + timeout_s;
+    while (s_now() < end) {
+        buf[*len] = '\0';
+        if (needle && strstr(buf, needle))
+            return 1;
+        struct pollfd p = {.fd = fd, .events = POLLIN};
+        if (poll(&p, 1, 100) == 1) {
+            char tmp[4096];
+            ssize_t n = read(fd, tmp, sizeof tmp);
+            if (n <= 0)
+                return needle ? 0 : 1;
+            /* keep the tail: the frames repeat */
+            if (*len + (size_t)n >= cap) {
+                size_t keep = cap / 2;
+                memmove(buf, buf + *len - keep, keep);
+                *len = keep;
+            }
+            memcpy(buf + *len, tmp, (size_t)n);
+            *len += (size_t)n;
+        }
+    }
+    buf[*len] = '\0';
+    return needle ? strstr(buf, needle) != NULL : 1;
+}
+
+static void monitor_keys_on_a_terminal(void **state)
+{
+    (void)state;
+    lugre_client *c = s_client(s_lugred.rpc);
+    uint32_t id = s_create(c, LUGRE_MODE_LOCKSTEP, 0, 0, 0);
+    char sid[16];
+    snprintf(sid, sizeof sid, "%u", (unsigned)id);
+    int master = posix_openpt(O_RDWR | O_NOCTTY);
+    assert_true(master >= 0);
+    assert_int_equal(grantpt(master), 0);
+    assert_int_equal(unlockpt(master), 0);
+    const char *slave = ptsname(master);
+    assert_non_null(slave);
+    struct winsize ws = {.ws_row = 40, .ws_col = 160};
+    ioctl(master, TIOCSWINSZ, &ws);
+    pid_t pid = fork();
+    assert_true(pid >= 0);
+    if (pid == 0) {
+        setsid();
+        int fd = open(slave, O_RDWR); /* the controlling terminal of the new session */
+        if (fd < 0)
+            _exit(127);
+        dup2(fd, 0);
+        dup2(fd, 1);
+        dup2(fd, 2);
+        close(master);
+        char *argv[] = {LUGRE_PATH, "--server", s_lugred.rpc, "monitor", sid, "--refresh", "10",
+                        NULL};
+        execv(argv[0], argv);
+        _exit(127);
+    }
+    static char screen[1 << 16];
+    size_t len = 0;
+    assert_true(s_pty_wait(master, screen, sizeof screen, &len, "q quits, p pauses", 30));
+    assert_int_equal(write(master, "p", 1), 1);
+    assert_true(s_pty_wait(master, screen, sizeof screen, &len, "PAUSED", 30));
+    assert_int_equal(write(master, " ", 1), 1); /* space resumes */
+    len = 0;
+    assert_true(s_pty_wait(master, screen, sizeof screen, &len, "q quits, p pauses", 30));
+    assert_int_equal(write(master, "q", 1), 1);
+    s_pty_wait(master, screen, sizeof screen, &len, NULL, 5);
+    int st = s_wait(pid, 30);
+    close(master);
+    assert_int_equal(st, 0);
+    /* the session went on: pausing the view is not pausing the session */
+    lugre_session_detail d;
+    assert_int_equal(lugre_client_get(c, id, &d), LUGRE_OK);
+    lugre_client_destroy_session(c, id);
+    lugre_client_destroy(&c);
+}
+
+static void monitor_header_follows_reset(void **state)
+{
+    (void)state;
+    lugre_client *c = s_client(s_lugred.rpc);
+    uint32_t id = s_create(c, LUGRE_MODE_LOCKSTEP, 0, 0, 0);
+    lugre_step_result r;
+    memset(&r, 0, sizeof r);
+    assert_int_equal(lugre_client_step(c, id, 0, 200, NULL, &r), LUGRE_OK);
+    char sid[16], out[128], err[128];
+    snprintf(sid, sizeof sid, "%u", (unsigned)id);
+    s_path(out, sizeof out, "reset.out");
+    s_path(err, sizeof err, "reset.err");
+    char *argv[] = {LUGRE_PATH,       "--server", s_lugred.rpc, "monitor",      sid, "--no-tty",
+                    "--status-every", "0.1",      "--list-every", "0.1",        NULL};
+    pid_t pid = s_spawn(argv, out, err);
+    assert_true(pid > 0);
+    assert_true(s_wait_for(out, "t 2.00 s", 30));
+    assert_int_equal(lugre_client_reset(c, id, NULL), LUGRE_OK);
+    /* the status follows the Reset although no sample came since */
+    assert_true(s_wait_for(out, "t 0.00 s step 0, no sample since", 30));
+    kill(pid, SIGTERM);
+    assert_int_equal(s_wait(pid, 30), 0);
+    lugre_client_destroy_session(c, id);
+    lugre_client_destroy(&c);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -643,6 +756,8 @@ int main(void)
         cmocka_unit_test(recording_equals_realtime_ring),
         cmocka_unit_test(recording_equals_dwell_trace),
         cmocka_unit_test(lost_samples_reported),
+        cmocka_unit_test(monitor_keys_on_a_terminal),
+        cmocka_unit_test(monitor_header_follows_reset),
         cmocka_unit_test(plot_png_and_svg),
         cmocka_unit_test(plot_without_gnuplot),
         cmocka_unit_test(paper_quick_report),

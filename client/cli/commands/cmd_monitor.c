@@ -4,17 +4,56 @@
 #include <langinfo.h>
 #include <locale.h>
 #include <math.h>
+#include <poll.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/ioctl.h>
+#include <termios.h>
 #include <unistd.h>
 
 #include "cli.h"
 #include "monitor.h"
 
 static volatile sig_atomic_t s_stop;
+
+/* Keys on a terminal: stdin without line buffering or echo while the monitor runs. */
+typedef struct s_keys {
+    int on;
+    struct termios saved;
+} s_keys;
+
+static void s_keys_on(s_keys *k)
+{
+    k->on = 0;
+    if (!isatty(STDIN_FILENO) || tcgetattr(STDIN_FILENO, &k->saved) != 0)
+        return;
+    struct termios raw = k->saved;
+    raw.c_lflag &= ~(tcflag_t)(ICANON | ECHO);
+    raw.c_cc[VMIN] = 0;
+    raw.c_cc[VTIME] = 0;
+    k->on = tcsetattr(STDIN_FILENO, TCSANOW, &raw) == 0;
+}
+
+static void s_keys_off(s_keys *k)
+{
+    if (k->on)
+        tcsetattr(STDIN_FILENO, TCSANOW, &k->saved);
+    k->on = 0;
+}
+
+/* The next key pressed, or 0. */
+static int s_key(const s_keys *k)
+{
+    if (!k->on)
+        return 0;
+    struct pollfd p = {.fd = STDIN_FILENO, .events = POLLIN};
+    unsigned char c;
+    if (poll(&p, 1, 0) == 1 && read(STDIN_FILENO, &c, 1) == 1)
+        return c;
+    return 0;
+}
 
 static void s_on_signal(int sig)
 {
@@ -165,8 +204,9 @@ int cmd_monitor(lugre_cli *cli, int argc, char **argv)
         "gaps are filled from the session's ring buffer (ReadTrace), and a session is followed "
         "from its oldest kept sample, so --record holds every sample while the ring still had "
         "it, and the summary (stderr) says how many it did not. Ends on --duration, "
-        "--until-idle, when every named session is gone, or on Ctrl-C. Exit status 1 when "
-        "samples of a recording were lost.",
+        "--until-idle, when every named session is gone, on Ctrl-C, or on q at a terminal; p or "
+        "space pauses the view (the session and --record go on). The header follows Reset and "
+        "Restore. Exit status 1 when samples of a recording were lost.",
         0, CLI_MAXPOS);
     char *pos[CLI_MAXPOS];
     int npos = 0;
@@ -224,8 +264,11 @@ int cmd_monitor(lugre_cli *cli, int argc, char **argv)
     sigemptyset(&sa.sa_mask);
     sigaction(SIGINT, &sa, NULL);
     sigaction(SIGTERM, &sa, NULL);
-    if (tty)
+    s_keys keys = {0};
+    if (tty) {
         mon_view_enter(stdout);
+        s_keys_on(&keys);
+    }
 
     const char *ended = "signal";
     double t0 = ui.view.t0, next_list = t0 + list_every, next_out = t0, next_flush = t0 + 0.25;
@@ -234,6 +277,20 @@ int cmd_monitor(lugre_cli *cli, int argc, char **argv)
     FILE *status = record && strcmp(record, "-") == 0 ? stderr : stdout;
     rc = CLI_EXIT_OK;
     while (!s_stop) {
+        int key = s_key(&keys);
+        if (key == 'q' || key == 'Q') {
+            ended = "q";
+            break;
+        }
+        if (key == 'p' || key == 'P' || key == ' ') {
+            ui.view.paused = !ui.view.paused;
+            next_out = mon_now(); /* show the change at once */
+            if (ui.view.paused) { /* one last frame that says so, then it stands still */
+                int cols, rows;
+                s_term_size(&cols, &rows);
+                mon_view_draw(stdout, &ui.view, &m, cols, rows);
+            }
+        }
         double now = mon_now();
         if (duration > 0 && now - t0 >= duration) {
             ended = "duration";
@@ -258,7 +315,7 @@ int cmd_monitor(lugre_cli *cli, int argc, char **argv)
             }
             next_list = now + list_every;
         }
-        if (now >= next_out) {
+        if (now >= next_out && !(tty && ui.view.paused)) {
             if (tty) {
                 int cols, rows;
                 s_term_size(&cols, &rows);
@@ -272,7 +329,8 @@ int cmd_monitor(lugre_cli *cli, int argc, char **argv)
             mon_record_flush(rec);
             next_flush = now + 0.25;
         }
-        double wait = fmin(fmin(next_out, next_list) - mon_now(), 0.1);
+        double draw_at = tty && ui.view.paused ? mon_now() + 0.1 : next_out;
+        double wait = fmin(fmin(draw_at, next_list) - mon_now(), 0.1);
         int e = mon_poll(&m, wait > 0 ? (int)ceil(wait * 1000) : 0);
         if (e != LUGRE_OK && e != LUGRE_ETIMEOUT) {
             snprintf(err, sizeof err, "stream: %s", lugre_strerror(e));
@@ -283,6 +341,7 @@ int cmd_monitor(lugre_cli *cli, int argc, char **argv)
         }
     }
     mon_finish(&m); /* what the rings still hold of the last moments */
+    s_keys_off(&keys);
     if (tty)
         mon_view_leave(stdout);
     else

@@ -59,6 +59,11 @@ static void s_on_samples(void *arg, uint32_t id, const lugre_sample *x, size_t n
     }
     s->have = 1;
     for (size_t i = 0; i < n; i++) {
+        if (x[i].t < s->last.t) { /* a Reset or Restore: the phase starts afresh */
+            s->sticking = fabs(x[i].v) < s->v_stick;
+            s->phase_since = x[i].t;
+        }
+        s->last.t = x[i].t;
         mon_series_push(&s->series, &x[i]);
         /* stick and slip by the metrics' own threshold, from the samples: the same count
          * whether they came on the stream or were read back from the ring */
@@ -137,6 +142,7 @@ static void s_follow(mon *m, mon_sess *s, const lugre_session_info *info)
     if (rc != LUGRE_OK)
         return; /* destroyed since the List, or no answer: the next List tells */
     s->info = d.info;
+    s->info_wall = mon_now();
     s->v_stick = d.model.p.v_stick > 0 ? d.model.p.v_stick : d.model.p.vs / 2;
     uint64_t from = m->o.from_now ? d.counters.next_seq : 0;
     if (lugre_subscriber_add(m->sub, s->id, from) != LUGRE_OK)
@@ -207,6 +213,7 @@ int mon_discover(mon *m, char *err, size_t errlen)
                 found = &v[k];
         if (found) {
             s->info = *found;
+            s->info_wall = mon_now();
             if (s->state == MON_WAITING)
                 s_follow(m, s, found);
         } else if (s->state == MON_FOLLOWING || s->state == MON_NO_TRACE) {
@@ -222,6 +229,7 @@ int mon_discover(mon *m, char *err, size_t errlen)
             if (!s)
                 break;
             s->info = v[k];
+            s->info_wall = mon_now();
             s_follow(m, s, &v[k]);
         }
     free(v);

@@ -84,6 +84,7 @@ typedef struct mon_sess {
     uint32_t id;
     mon_state state;
     lugre_session_info info; /* as the last List said */
+    double info_wall;        /* when that List was read */
     double v_stick;          /* the stick threshold of the session's model */
     int have;                /* a sample arrived */
     lugre_sample first, last;
@@ -144,7 +145,8 @@ typedef struct mon_view {
     int ascii;      /* no braille (not a UTF-8 locale, or --ascii) */
     char note[300]; /* the last message, shown at the bottom */
     const char *server;
-    double t0; /* wall clock at start */
+    double t0;  /* wall clock at start */
+    int paused; /* the view is frozen (p or space); the session and the recording go on */
 } mon_view;
 
 /* Enters the alternate screen and hides the cursor; mon_view_leave() undoes it. */
@@ -154,6 +156,9 @@ void mon_view_leave(FILE *f);
 void mon_view_draw(FILE *f, const mon_view *v, const mon *m, int cols, int rows);
 /* One line of status (no terminal). */
 void mon_view_status(FILE *f, const mon_view *v, const mon *m);
+/* 1 when the last List is newer than the last sample and says the session is elsewhere (a
+ * Reset or Restore with no sample since): the header then shows the List's step and t. */
+int mon_info_newer(const mon_sess *s);
 /* "STICK" / "SLIP" / "-" from the last sample and the session's threshold. */
 const char *mon_phase(const mon_sess *s);
 

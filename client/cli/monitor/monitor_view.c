@@ -31,9 +31,16 @@ void mon_view_leave(FILE *f)
     fflush(f);
 }
 
-const char *mon_phase(const mon_sess *s)
+int mon_info_newer(const mon_sess *s)
 {
     if (!s->have)
+        return 1;
+    return s->info_wall > s->last_data_wall && s->info.t != s->last.t;
+}
+
+const char *mon_phase(const mon_sess *s)
+{
+    if (!s->have || mon_info_newer(s))
         return "-";
     return s->sticking ? "STICK" : "SLIP";
 }
@@ -64,17 +71,23 @@ static void s_line(FILE *f, const char *style, const char *text, int cols)
 static void s_header(char *buf, size_t len, const mon_sess *s, double now)
 {
     const lugre_session_info *i = &s->info;
+    int from_info = mon_info_newer(s);
     char since[48] = "";
-    if (s->have)
+    if (!from_info)
         snprintf(since, sizeof since, " since %.2f s", s->phase_since);
+    /* the step and time of the newest source: the last sample (its step from t, so a Reset
+     * or Restore does not confuse it with the sequence number), or the last List */
+    double t = from_info ? i->t : s->last.t;
+    unsigned long long step = from_info || !(i->dt > 0)
+                                  ? (unsigned long long)i->step_index
+                                  : (unsigned long long)llround(s->last.t / i->dt);
     char rt[32] = "";
     if (i->mode == LUGRE_MODE_REALTIME)
         snprintf(rt, sizeof rt, " x%g", i->realtime_factor);
     snprintf(buf, len, "session %u  %s  %s  %s%s  dt %g s  step %llu  t %.3f s  %s%s  [%s]",
              (unsigned)s->id, i->label[0] ? i->label : "-", i->preset[0] ? i->preset : "paper-fig4",
-             i->mode == LUGRE_MODE_REALTIME ? "realtime" : "lockstep", rt, i->dt,
-             (unsigned long long)(s->have ? s->last.seq + 1 : i->step_index),
-             s->have ? s->last.t : i->t, mon_phase(s), since, s_state(s, now));
+             i->mode == LUGRE_MODE_REALTIME ? "realtime" : "lockstep", rt, i->dt, step, t,
+             mon_phase(s), since, s_state(s, now));
 }
 
 static void s_values(char *buf, size_t len, const mon_sess *s)
@@ -197,7 +210,8 @@ void mon_view_draw(FILE *out, const mon_view *v, const mon *m, int cols, int row
     char line[1024];
     fputs("\033[H", f);
     snprintf(line, sizeof line,
-             " lugre monitor  %s  %zu session%s  up %.1f s  window %g s  Ctrl-C ends", v->server,
+             " lugre monitor  [%s]  %s  %zu session%s  up %.1f s  window %g s",
+             v->paused ? "PAUSED: p or space resumes, q quits" : "q quits, p pauses", v->server,
              m->n, m->n == 1 ? "" : "s", now - v->t0, m->o.window);
     s_line(f, A_REV, line, cols);
     int avail = rows - 2, n = (int)m->n;
@@ -255,7 +269,10 @@ void mon_view_status(FILE *f, const mon_view *v, const mon *m)
             fprintf(f, " %s", s_state(s, now));
             continue;
         }
-        if (s->have)
+        if (s->have && mon_info_newer(s)) /* reset or restored, no sample since */
+            fprintf(f, " t %.2f s step %llu, no sample since |", s->info.t,
+                    (unsigned long long)s->info.step_index);
+        else if (s->have)
             fprintf(f, " t %.2f s %s x %.4g v %.4g F %.4g l %.4g |", s->last.t, mon_phase(s),
                     s->last.x, s->last.v, s->last.F, s->last.l);
         fprintf(f, " %llu samples, %llu gaps, %llu read back, %llu lost%s",
