@@ -512,6 +512,7 @@ static void test_daemon_commands_need_server(void **state)
         {"trace", "1", NULL},
         {"watch", "1", NULL},
         {"monitor", "--no-tty", NULL},
+        {"fork", "1", NULL},
     };
     unsetenv("LUGRE_SERVER");
     for (size_t i = 0; i < sizeof cmds / sizeof cmds[0]; i++) {
@@ -641,6 +642,93 @@ static void test_messages_daemon(void **state)
     proc_result_free(&r);
 }
 
+/* The state line of `lugre get`: "state     x=... l=... v=... z=...". */
+static char *s_state_line(const char *id)
+{
+    proc_result r;
+    RUN(&r, "--server", s_daemon.rpc, "get", (char *)id);
+    assert_int_equal(r.status, 0);
+    const char *p = strstr(r.out, "\nstate ");
+    assert_non_null(p);
+    p++;
+    size_t n = strcspn(p, "\n");
+    char *line = strndup(p, n);
+    proc_result_free(&r);
+    return line;
+}
+
+/* lugre fork: a new session at the source's state. Its integrator starts afresh there, so two
+ * forks of the same moment go on bit for bit alike, and the source the same way to the
+ * solver's tolerance. */
+static void test_fork(void **state)
+{
+    (void)state;
+    proc_result r;
+    RUN(&r, "--server", s_daemon.rpc, "create", "--preset", "paper-fig4");
+    char src[32], dst[32];
+    snprintf(src, sizeof src, "%ld", strtol(r.out, NULL, 10));
+    proc_result_free(&r);
+    RUN(&r, "--server", s_daemon.rpc, "step", src, "--count", "137");
+    assert_int_equal(r.status, 0);
+    proc_result_free(&r);
+    RUN(&r, "--server", s_daemon.rpc, "fork", src, "--label", "branch", "--json");
+    assert_int_equal(r.status, 0);
+    assert_true(json_valid(r.out, r.out_len));
+    assert_non_null(strstr(r.out, "\"label\":\"branch\""));
+    assert_non_null(strstr(r.out, "\"step_index\":137"));
+    const char *idp = strstr(r.out, "\"id\":");
+    assert_non_null(idp);
+    snprintf(dst, sizeof dst, "%ld", strtol(idp + 5, NULL, 10));
+    assert_string_not_equal(src, dst);
+    proc_result_free(&r);
+    RUN(&r, "--server", s_daemon.rpc, "fork", src);
+    assert_int_equal(r.status, 0);
+    char dst2[32];
+    snprintf(dst2, sizeof dst2, "%ld", strtol(r.out, NULL, 10));
+    proc_result_free(&r);
+    /* the same steps on both forks give the same state, to the bit */
+    const char *ids[] = {src, dst, dst2};
+    for (int i = 0; i < 3; i++) {
+        RUN(&r, "--server", s_daemon.rpc, "step", (char *)ids[i], "--count", "250");
+        assert_int_equal(r.status, 0);
+        proc_result_free(&r);
+    }
+    char *a = s_state_line(dst), *b = s_state_line(dst2), *c = s_state_line(src);
+    assert_string_equal(a, b);
+    /* and the source's x to the solver's tolerance */
+    double xa = strtod(strstr(a, "x=") + 2, NULL), xc = strtod(strstr(c, "x=") + 2, NULL);
+    assert_true(fabs(xa - xc) <= 1e-3 * fabs(xc));
+    free(a);
+    free(b);
+    free(c);
+    /* a session that is not there: one line, exit 1 */
+    RUN(&r, "--server", s_daemon.rpc, "fork", "999999");
+    assert_int_equal(r.status, 1);
+    assert_int_equal(s_count_lines(r.err), 1);
+    assert_non_null(strstr(r.err, "lugre fork: "));
+    proc_result_free(&r);
+    /* and no daemon named: refused like the other session commands */
+    RUN(&r, "fork", src);
+    assert_int_equal(r.status, 2);
+    assert_non_null(strstr(r.err, "LUGRE_SERVER"));
+    proc_result_free(&r);
+}
+
+/* The help texts say what reset and linearize do. */
+static void test_help_says_what_it_does(void **state)
+{
+    (void)state;
+    proc_result r;
+    RUN(&r, "reset", "--help");
+    assert_non_null(strstr(r.out, "the inputs vp and u to the model's"));
+    proc_result_free(&r);
+    RUN(&r, "linearize", "--preset", "canudas1995", "--state", "0,0.5,0.01,0");
+    assert_int_equal(r.status, 0);
+    assert_non_null(strstr(r.out, "eigenvalues of this jacobian (at the state above)"));
+    assert_non_null(strstr(r.out, "characteristic polynomial of the (l, v, z) block at the origin"));
+    proc_result_free(&r);
+}
+
 /* ---- plot ------------------------------------------------------------------------------- */
 
 static void s_write(const char *path, const char *text)
@@ -741,6 +829,8 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_fail_fast),
         cmocka_unit_test(test_messages_suggest),
         cmocka_unit_test(test_plot),
+        cmocka_unit_test_setup_teardown(test_fork, s_daemon_up, s_daemon_down),
+        cmocka_unit_test(test_help_says_what_it_does),
         cmocka_unit_test_setup_teardown(test_messages_daemon, s_daemon_up, s_daemon_down),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -173,6 +173,7 @@ int cmd_run(lugre_cli *cli, int argc, char **argv);
 int cmd_reset(lugre_cli *cli, int argc, char **argv);
 int cmd_snapshot(lugre_cli *cli, int argc, char **argv);
 int cmd_restore(lugre_cli *cli, int argc, char **argv);
+int cmd_fork(lugre_cli *cli, int argc, char **argv);
 int cmd_destroy(lugre_cli *cli, int argc, char **argv);
 int cmd_stats(lugre_cli *cli, int argc, char **argv);
 int cmd_params(lugre_cli *cli, int argc, char **argv);

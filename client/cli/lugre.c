@@ -34,6 +34,7 @@ static const s_command s_commands[] = {
     {"reset", cmd_reset, "put a session back to its initial state"},
     {"snapshot", cmd_snapshot, "save a session to a file"},
     {"restore", cmd_restore, "restore a snapshot file into a new or an existing session"},
+    {"fork", cmd_fork, "a new session from another one's current state (snapshot + restore)"},
     {"destroy", cmd_destroy, "destroy a session"},
     {"trace", cmd_trace, "read samples from a session's trace ring buffer as CSV"},
     {"watch", cmd_watch, "follow a session's stream as CSV (gaps filled from the ring)"},

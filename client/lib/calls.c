@@ -417,6 +417,19 @@ int lugre_client_restore(lugre_client *c, const void *blob, size_t len, uint32_t
     return s_session_reply(c, r, r->restore, out);
 }
 
+int lugre_client_fork(lugre_client *c, uint32_t session_id, const char *label,
+                      lugre_session_info *out)
+{
+    void *blob = NULL;
+    size_t len = 0;
+    int rc = lugre_client_snapshot(c, session_id, &blob, &len, NULL);
+    if (rc != LUGRE_OK)
+        return rc;
+    rc = lugre_client_restore(c, blob, len, 0, label, out);
+    free(blob);
+    return rc;
+}
+
 int lugre_client_read_trace(lugre_client *c, uint32_t session_id, uint64_t from_seq,
                             uint32_t max_samples, lugre_trace *out)
 {

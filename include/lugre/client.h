@@ -265,6 +265,12 @@ int lugre_client_snapshot(lugre_client *c, uint32_t session_id, void **blob, siz
 /* into_session 0 forks a new session (labelled `label`, may be NULL). */
 int lugre_client_restore(lugre_client *c, const void *blob, size_t len, uint32_t into_session,
                          const char *label, lugre_session_info *out);
+/* A new session from session_id's current state: Snapshot, then Restore into a new session
+ * (labelled `label`, may be NULL); the source is left as it was. The fork's integrator starts
+ * afresh at that state: it follows the source to the solver's tolerance, and forks of the
+ * same moment follow each other bit for bit. Two round trips; the snapshot stays in memory. */
+int lugre_client_fork(lugre_client *c, uint32_t session_id, const char *label,
+                      lugre_session_info *out);
 
 /* One trace sample; seq is its sequence number in the session's stream. */
 typedef struct lugre_sample {

@@ -71,11 +71,12 @@ static void s_text(const lugre_linearization *L)
     for (int i = 0; i < LUGRE_NSTATE; i++)
         printf("  %s' %16.9g %16.9g %16.9g %16.9g\n", names[i], L->J[i][0], L->J[i][1], L->J[i][2],
                L->J[i][3]);
-    printf("eigenvalues:\n");
+    printf("eigenvalues of this jacobian (at the state above):\n");
     for (size_t i = 0; i < L->n_eigenvalues; i++)
         printf("  %.17g %c %.17g i\n", L->eigenvalues[i].re, L->eigenvalues[i].im < 0 ? '-' : '+',
                L->eigenvalues[i].im < 0 ? -L->eigenvalues[i].im : L->eigenvalues[i].im);
-    printf("characteristic polynomial (highest power first):");
+    printf("characteristic polynomial of the (l, v, z) block at the origin (x = l = v = z = 0, "
+           "eq. 12), highest power first:");
     for (size_t i = 0; i < L->n_charpoly; i++)
         printf(" %.17g", L->charpoly[i]);
     printf("\ncritical damping 2 sqrt(k m): %.17g\n", L->critical_damping);
@@ -94,12 +95,15 @@ int cmd_linearize(lugre_cli *cli, int argc, char **argv)
          ROW_RANGE(1, UINT32_MAX)},
         {ROW_STR("state", &state, "X,L,V,Z", "linearize at this state (default: the origin)")},
         {ROW_FLAG("json", &json, "print JSON: jacobian (4 rows), eigenvalues as [re, im] pairs, "
-         "characteristic_polynomial (highest power first), critical_damping, state")},
+         "characteristic_polynomial (the (l, v, z) block at the origin, highest power first), "
+         "critical_damping, state")},
         OPT_ROW_END};
     cli_spec spec = CLI_SPEC("lugre linearize", "",
-                     "Linearizes the plant: Jacobian in state order x, l, v, z, its "
-                     "eigenvalues, the characteristic polynomial of the (l, v, z) block at the "
-                     "origin, and the critical damping 2 sqrt(k m)."
+                     "Linearizes the plant: the Jacobian in state order x, l, v, z and its "
+                     "eigenvalues, both at --state (or the session's state with --session; "
+                     "default the origin), then the characteristic polynomial of the (l, v, z) "
+                     "block always at the origin (the paper's eq. 12, whatever --state), and the "
+                     "critical damping 2 sqrt(k m)."
                      " Without --server (or LUGRE_SERVER) it runs on an embedded in-process server.",
                      0, 0);
     char *pos[CLI_MAXPOS];

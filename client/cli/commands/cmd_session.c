@@ -444,7 +444,13 @@ static int s_simple(lugre_cli *cli, int argc, char **argv, const char *name, con
 int cmd_reset(lugre_cli *cli, int argc, char **argv)
 {
     return s_simple(cli, argc, argv, "reset",
-                    "Puts a session back to its initial state at t = 0; parameters stay.", 0);
+                    "Puts a session back to step 0 at t = 0: the state to its initial values "
+                    "(the parameters x0, l0, v0, z0), the inputs vp and u to the model's (the "
+                    "preset's, with the --set of create and later 'lugre set' changes; what "
+                    "'lugre inputs' or 'step --vp/--u' set is dropped) and the metrics start "
+                    "over. Parameters and solver stay; a run to a time (lugre run --until) "
+                    "stops, a real-time session goes on from t = 0.",
+                    0);
 }
 
 int cmd_destroy(lugre_cli *cli, int argc, char **argv)

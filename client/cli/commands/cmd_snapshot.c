@@ -1,5 +1,5 @@
 /* cmd_snapshot.c: `lugre snapshot` and `lugre restore`: a session's opaque snapshot to a file
- * and back, into the same session or a new one (a fork). */
+ * and back, into the same session or a new one; `lugre fork`: both in one command. */
 #include <errno.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -134,6 +134,39 @@ int cmd_restore(lugre_cli *cli, int argc, char **argv)
     free(blob);
     if (e != LUGRE_OK)
         return cli_fail(cli, "restore", "restore", e);
+    if (json) {
+        cli_json_info(stdout, &info);
+        fputc('\n', stdout);
+    } else {
+        printf("%u\n", (unsigned)info.id);
+    }
+    return CLI_EXIT_OK;
+}
+
+int cmd_fork(lugre_cli *cli, int argc, char **argv)
+{
+    const char *label = NULL;
+    int json = 0;
+    cli_opt opts[] = {{ROW_STR("label", &label, "TEXT", "label of the new session")},
+                      {ROW_FLAG("json", &json, "print the new session as JSON")},
+                      OPT_ROW_END};
+    cli_spec spec = CLI_SPEC("lugre fork", "ID",
+                     "Makes a new session from session ID's current state (step, time, state, "
+                     "inputs, parameters, solver, metrics) and prints its id; ID is left as it "
+                     "was. It is a snapshot and a restore in one command: the snapshot goes "
+                     "from the daemon to this client and back, nothing is written to disk. The "
+                     "fork's solver starts afresh at that state, so it follows ID's trajectory "
+                     "to the solver's tolerance, and two forks of the same moment follow each "
+                     "other bit for bit.",
+                     1, 1);
+    uint32_t id = 0;
+    int rc = cli_begin_session(cli, &spec, opts, argc, argv, &id);
+    if (rc >= 0)
+        return rc;
+    lugre_session_info info;
+    int e = lugre_client_fork(cli->client, id, label, &info);
+    if (e != LUGRE_OK)
+        return cli_fail(cli, "fork", "fork", e);
     if (json) {
         cli_json_info(stdout, &info);
         fputc('\n', stdout);
