@@ -16,7 +16,7 @@
  *               and restores N sessions (load_checkpoint.c).
  * The daemon is the built lugred (LUGRED_PATH, or --lugred PATH), a separate process on
  * free ports (bench_proc.c). Exit status 1 when a check fails or --max-seconds passes.
- * Usage: bench_load [--clients N] [--steps N] [--drop F] [--timeout-ms MS] [--stall-seconds S]
+ * Usage: bench_load [--clients N] [--steps N] [--drop F] [--timeout MS] [--stall-seconds S]
  *                   [--soak-seconds S] [--checkpoint-sessions N] [--no-load] [--max-seconds S]
  *                   [--lugred PATH] */
 #include <math.h>
@@ -520,8 +520,9 @@ static int s_parse(opts *o, int argc, char **argv)
          ROW_RANGE(0, 100000000)},
         {ROW_DBL("drop", &o->drop, "F", "fraction of replies the daemon drops (default 0.01)"),
          ROW_FLAGS(OPT_BOUNDED | OPT_MAX_OPEN), .min = 0, .max = 1},
-        {ROW_INT("timeout-ms", &o->timeout_ms, "MS", "the clients' reply timeout (default 100)"),
+        {ROW_INT("timeout", &o->timeout_ms, "MS", "the clients' reply timeout (default 100)"),
          ROW_RANGE(1, 3600000)},
+        {ROW_INT("timeout-ms", &o->timeout_ms, "MS", NULL), .alias_of = "timeout"},
         {ROW_DBL("stall-seconds", &o->stall_s, "S",
                  "how long the stalled subscriber stops halfway (default 3; 0: no stall)"),
          ROW_RANGE(0, 600)},

@@ -154,7 +154,7 @@ endif()
 if(TARGET lugre AND TARGET lugred)
   # lugre monitor / plot / paper as processes against lugred as a process, over TCP loopback
   add_executable(test_monitor test_monitor.c proc_util.c)
-  target_link_libraries(test_monitor PRIVATE lugre_client PkgConfig::CMOCKA m)
+  target_link_libraries(test_monitor PRIVATE lugre_common lugre_client PkgConfig::CMOCKA m)
   target_compile_definitions(test_monitor PRIVATE
     LUGRED_PATH="$<TARGET_FILE:lugred>"
     LUGRE_PATH="$<TARGET_FILE:lugre>")

@@ -729,6 +729,32 @@ static void test_help_says_what_it_does(void **state)
     proc_result_free(&r);
 }
 
+/* One vocabulary: numbers as the shortest text that reads back, an optional units header. */
+static void test_vocabulary(void **state)
+{
+    (void)state;
+    proc_result r;
+    RUN(&r, "sweep", "--preset", "paper-fig4", "--vary", "sigma2=0:0.2:3", "--until", "2",
+        "--quiet");
+    assert_int_equal(r.status, 0);
+    assert_non_null(strstr(r.out, ",0.1,"));
+    assert_non_null(strstr(r.out, ",0.2,"));
+    assert_null(strstr(r.out, "0.20000000000000001"));
+    assert_null(strstr(r.out, "0.10000000000000001"));
+    proc_result_free(&r);
+    char path[256];
+    s_tmpname(path, sizeof path, "units.csv");
+    RUN(&r, "simulate", "--preset", "paper-fig4", "--until", "0.05", "--csv", path, "--units");
+    assert_int_equal(r.status, 0);
+    proc_result_free(&r);
+    char *csv = s_read_file(path);
+    assert_true(strncmp(csv, "t[s],x[m],v[m/s],z[m],l[m],F[N],vp[m/s],u[N]\n0,0,0,0,0,0,2,0\n", 57) == 0);
+    /* every number reads back: the rows parse as five rows after the header */
+    assert_int_equal(s_count_lines(csv), 7);
+    free(csv);
+    unlink(path);
+}
+
 /* ---- plot ------------------------------------------------------------------------------- */
 
 static void s_write(const char *path, const char *text)
@@ -829,6 +855,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_fail_fast),
         cmocka_unit_test(test_messages_suggest),
         cmocka_unit_test(test_plot),
+        cmocka_unit_test(test_vocabulary),
         cmocka_unit_test_setup_teardown(test_fork, s_daemon_up, s_daemon_down),
         cmocka_unit_test(test_help_says_what_it_does),
         cmocka_unit_test_setup_teardown(test_messages_daemon, s_daemon_up, s_daemon_down),

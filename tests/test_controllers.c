@@ -325,6 +325,9 @@ static void test_command_lines(void **state)
     s_expect(2, "unknown option", LUGRE_DWELL_PATH, "--stations", "1:1", "--bogus", NULL);
     s_expect(2, "needs an argument", LUGRE_DWELL_PATH, "--stations", NULL);
     s_expect(2, "--target is required", LUGRE_POSITION_PATH, NULL);
+    /* the old name of --stations still works, with a note */
+    s_expect(1, "--station is deprecated: use --stations", LUGRE_DWELL_PATH, "--station", "1:1",
+             "--server", "tcp://127.0.0.1:1", "--retries", "0", NULL);
     s_expect(2, "want on or off", LUGRE_POSITION_PATH, "--target", "1", "--compensation", "maybe",
              NULL);
     s_expect(2, "--dt -1", LUGRE_POSITION_PATH, "--target", "1", "--dt", "-1", NULL);

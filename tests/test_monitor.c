@@ -1,7 +1,7 @@
 /* test_monitor.c: `lugre monitor`, `lugre plot` and `lugre paper` as processes, against lugred
  * as a process on loopback with free ports.
  *
- * - the monitor's recording of a run equals, byte for byte (%.17g), the trace the stepping
+ * - the monitor's recording of a run equals, byte for byte, the trace the stepping
  *   client saw, for a lockstep session stepped here through the client library (the monitor
  *   joining late, so the start comes back from the ring), and equals the ring of a real-time
  *   session;
@@ -38,6 +38,7 @@
 
 #include "lugre/client.h"
 #include "proc_util.h"
+#include "trace_csv.h"
 
 #if !defined(LUGRED_PATH) || !defined(LUGRE_PATH)
 #error "LUGRED_PATH and LUGRE_PATH must name the built binaries"
@@ -244,10 +245,12 @@ static pid_t s_monitor(const char *ep, uint32_t id, const char *tag, const char 
     return pid;
 }
 
+/* A row as the programs write it (client/common's number format). */
 static void s_row(FILE *f, const lugre_step_result *r)
 {
-    fprintf(f, "%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n", r->t, r->state.x, r->state.v,
-            r->state.z, r->state.l, r->outputs.F, r->inputs.vp, r->inputs.u);
+    lugre_sample s = {0, r->t, r->state.x, r->state.v, r->state.z, r->state.l, r->outputs.F,
+                      r->inputs.vp, r->inputs.u};
+    trace_csv_row(f, &s);
 }
 
 /* ---- the recording equals the trace -------------------------------------------------------- */
@@ -329,8 +332,7 @@ static void recording_equals_realtime_ring(void **state)
         assert_int_equal(tr.first_seq, from);
         assert_true(tr.n > 0);
         for (size_t i = 0; i < tr.n; i++)
-            fprintf(f, "%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n", buf[i].t, buf[i].x,
-                    buf[i].v, buf[i].z, buf[i].l, buf[i].F, buf[i].vp, buf[i].u);
+            trace_csv_row(f, &buf[i]);
         from += tr.n;
     }
     free(buf);
@@ -468,9 +470,10 @@ static void lost_samples_reported(void **state)
         assert_true(tr.n > 0);
         for (size_t i = 0; i < tr.n; i++) {
             char want[512];
-            snprintf(want, sizeof want, "%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n",
-                     buf[i].t, buf[i].x, buf[i].v, buf[i].z, buf[i].l, buf[i].F, buf[i].vp,
-                     buf[i].u);
+            FILE *w = fmemopen(want, sizeof want, "w");
+            assert_non_null(w);
+            trace_csv_row(w, &buf[i]);
+            fclose(w);
             if (*line && strncmp(line, want, strlen(want)) == 0) {
                 line += strlen(want); /* this sample was recorded, in order */
                 rows++;

@@ -288,11 +288,12 @@ static void test_writers(void **state)
     assert_string_equal(buf, "{\"s\":\"a\\\"b\\n\",\"x\":0.25,\"nan\":null,\"a\":[1,false]}\n");
 
     f = fmemopen(buf, sizeof buf, "w");
-    trace_csv_header(f);
+    trace_csv_header(f, 0);
+    trace_csv_header(f, 1);
     lugre_sample s = {.t = 0.5, .x = 1, .v = -2.5, .z = 0x1p-40, .l = 0, .F = 3, .vp = 0.125, .u = 0};
     trace_csv_row(f, &s);
     fclose(f);
-    assert_string_equal(buf, "t,x,v,z,l,F,vp,u\n0.5,1,-2.5,9.0949470177292824e-13,0,3,0.125,0\n");
+    assert_string_equal(buf, "t,x,v,z,l,F,vp,u\nt[s],x[m],v[m/s],z[m],l[m],F[N],vp[m/s],u[N]\n0.5,1,-2.5,9.094947017729282e-13,0,3,0.125,0\n");
 }
 
 /* The shortest text that reads back to the same double. */
@@ -324,9 +325,7 @@ int main(void)
         cmocka_unit_test(test_stop_at_positional),
         cmocka_unit_test(test_suggest),
         cmocka_unit_test(test_writers),
+        cmocka_unit_test(test_numfmt),
     };
-    int rc = cmocka_run_group_tests(tests, NULL, NULL);
-    /* the number format's test joins in the issue-11 step (shortest round trip) */
-    (void)test_numfmt;
-    return rc;
+    return cmocka_run_group_tests(tests, NULL, NULL);
 }

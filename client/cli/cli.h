@@ -8,6 +8,7 @@
 
 #include "lugre/client.h"
 #include "json_writer.h"
+#include "numfmt.h"
 #include "opt.h"
 #include "trace_csv.h"
 

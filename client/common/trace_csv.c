@@ -9,10 +9,13 @@
 const char *const trace_csv_cols[TRACE_CSV_NCOLS] = {"t", "x", "v", "z", "l", "F", "vp", "u"};
 const char *const trace_csv_units[TRACE_CSV_NCOLS] = {"s", "m", "m/s", "m", "m", "N", "m/s", "N"};
 
-void trace_csv_header(FILE *f)
+void trace_csv_header(FILE *f, int units)
 {
     for (int i = 0; i < TRACE_CSV_NCOLS; i++)
-        fprintf(f, "%s%s", i ? "," : "", trace_csv_cols[i]);
+        if (units)
+            fprintf(f, "%s%s[%s]", i ? "," : "", trace_csv_cols[i], trace_csv_units[i]);
+        else
+            fprintf(f, "%s%s", i ? "," : "", trace_csv_cols[i]);
     fputc('\n', f);
 }
 
@@ -33,14 +36,14 @@ void trace_csv_row(FILE *f, const lugre_sample *s)
     fputc('\n', f);
 }
 
-FILE *trace_csv_open(const char *flag, const char *path, char *err, size_t errlen)
+FILE *trace_csv_open(const char *flag, const char *path, int units, char *err, size_t errlen)
 {
     FILE *f = strcmp(path, "-") == 0 ? stdout : fopen(path, "w");
     if (!f) {
         snprintf(err, errlen, "%s %s: %s", flag, path, strerror(errno));
         return NULL;
     }
-    trace_csv_header(f);
+    trace_csv_header(f, units);
     return f;
 }
 

@@ -14,14 +14,15 @@
 extern const char *const trace_csv_cols[TRACE_CSV_NCOLS];
 extern const char *const trace_csv_units[TRACE_CSV_NCOLS];
 
-void trace_csv_header(FILE *f);
+/* The header line; with units each name carries its unit: t[s],x[m],v[m/s],...,F[N],... */
+void trace_csv_header(FILE *f, int units);
 void trace_csv_row(FILE *f, const lugre_sample *s);
 /* A CSV number; empty for NaN. */
 void trace_csv_num(FILE *f, double v);
 
 /* Opens path for writing ("-" is stdout) and writes the header; NULL with "FLAG PATH: why" in
  * err on failure (flag: the option that named the file, e.g. "--csv"). */
-FILE *trace_csv_open(const char *flag, const char *path, char *err, size_t errlen);
+FILE *trace_csv_open(const char *flag, const char *path, int units, char *err, size_t errlen);
 /* Flushes and closes (stdout is only flushed); -1 with err when a write failed. */
 int trace_csv_close(FILE *f, const char *flag, const char *path, char *err, size_t errlen);
 

@@ -92,7 +92,6 @@ static void s_print_json(FILE *out, const ctl_common *c, const lugre_session_det
     s_totals t = s_total(res, n);
     jw w;
     jw_init(&w, out);
-    w.digits = 10;
     jw_obj(&w, NULL);
     jw_str(&w, "program", "lugre-dwell");
     ctl_summary_json(&w, &c->loop, sd, r);
@@ -139,6 +138,7 @@ int main(int argc, char **argv)
     opt_row opts[] = {
         {ROW_STR("stations", &d.stations_text, "X:T,...",
                  "stations: positions [m] and dwell times [s], e.g. 1:2,2.5:2,0.5:1 (required)")},
+        {ROW_STR("station", &d.stations_text, "X:T,...", NULL), .alias_of = "stations"},
         {ROW_DBL("tol", &ov->tol, "M",
                  "arrival band on |x - target| (default max(v_max dt, 4 Fs/sigma0))"),
          ROW_POSITIVE},

@@ -78,7 +78,6 @@ static void s_print_json(FILE *out, const ctl_common *c, const lugre_session_det
     double st = position_law_settling_time(law);
     jw w;
     jw_init(&w, out);
-    w.digits = 10;
     jw_obj(&w, NULL);
     jw_str(&w, "program", "lugre-position");
     ctl_summary_json(&w, &c->loop, sd, r);

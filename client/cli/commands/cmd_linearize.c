@@ -1,5 +1,6 @@
 /* cmd_linearize.c: `lugre linearize`: the plant's Jacobian, its eigenvalues and the
  * characteristic polynomial of the (l, v, z) block, from the server's Linearize. */
+#include <math.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -73,13 +74,13 @@ static void s_text(const lugre_linearization *L)
                L->J[i][3]);
     printf("eigenvalues of this jacobian (at the state above):\n");
     for (size_t i = 0; i < L->n_eigenvalues; i++)
-        printf("  %.17g %c %.17g i\n", L->eigenvalues[i].re, L->eigenvalues[i].im < 0 ? '-' : '+',
-               L->eigenvalues[i].im < 0 ? -L->eigenvalues[i].im : L->eigenvalues[i].im);
+        printf("  %s %c %s i\n", NUM_STR(L->eigenvalues[i].re), L->eigenvalues[i].im < 0 ? '-' : '+',
+               NUM_STR(fabs(L->eigenvalues[i].im)));
     printf("characteristic polynomial of the (l, v, z) block at the origin (x = l = v = z = 0, "
            "eq. 12), highest power first:");
     for (size_t i = 0; i < L->n_charpoly; i++)
-        printf(" %.17g", L->charpoly[i]);
-    printf("\ncritical damping 2 sqrt(k m): %.17g\n", L->critical_damping);
+        printf(" %s", NUM_STR(L->charpoly[i]));
+    printf("\ncritical damping 2 sqrt(k m): %s\n", NUM_STR(L->critical_damping));
 }
 
 int cmd_linearize(lugre_cli *cli, int argc, char **argv)

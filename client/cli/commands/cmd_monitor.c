@@ -177,10 +177,11 @@ int cmd_monitor(lugre_cli *cli, int argc, char **argv)
     const char *record = NULL, *summary = NULL;
     double duration = 0, window = 10, refresh = 5, status_every = 1, list_every = 1;
     uint64_t idle_ms = 0;
-    int no_tty = 0, from_now = 0, ascii = 0;
+    int no_tty = 0, from_now = 0, ascii = 0, units = 0;
     cli_opt opts[] = {
-        {ROW_STR("record", &record, "FILE", "write every sample as CSV: t,x,v,z,l,F,vp,u (%.17g), after a session column unless "
+        {ROW_STR("record", &record, "FILE", "write every sample as CSV: t,x,v,z,l,F,vp,u (numbers that read back to the same double), after a session column unless "
          "exactly one SESSION is given ('-': stdout, with --no-tty)")},
+        {ROW_FLAG("units", &units, "--record's header with units: t[s],x[m],v[m/s],...,F[N],...")},
         {ROW_FLAG("no-tty", &no_tty, "no screen: a status line every --status-every seconds (also when stdout is not a "
          "terminal)")},
         {ROW_DBL("duration", &duration, "S", "end after this many seconds"), ROW_POSITIVE},
@@ -231,7 +232,7 @@ int cmd_monitor(lugre_cli *cli, int argc, char **argv)
 
     char err[512];
     mon_record *rec = NULL;
-    if (record && mon_record_open(&rec, record, npos != 1, err, sizeof err) != LUGRE_OK) {
+    if (record && mon_record_open(&rec, record, npos != 1, units, err, sizeof err) != LUGRE_OK) {
         fprintf(stderr, "lugre monitor: %s\n", err);
         return CLI_EXIT_FAIL;
     }

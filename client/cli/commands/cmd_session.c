@@ -137,7 +137,7 @@ static void s_print_params(FILE *f, const lugre_model *m, int json)
         } else if (fd->is_law) {
             fprintf(f, "%s%s=%s", first ? "" : " ", fd->name, lugre_law_name((lugre_law_id)(int)v));
         } else {
-            fprintf(f, "%s%s=%.15g", first ? "" : " ", fd->name, v);
+            fprintf(f, "%s%s=%s", first ? "" : " ", fd->name, NUM_STR(v));
         }
         first = 0;
     }
@@ -195,17 +195,17 @@ int cmd_get(lugre_cli *cli, int argc, char **argv)
                 (unsigned long long)d.counters.next_seq);
         return CLI_EXIT_OK;
     }
-    fprintf(f, "session   %u \"%s\" preset %s, %s, method %s, dt %.17g\n", (unsigned)d.info.id,
+    fprintf(f, "session   %u \"%s\" preset %s, %s, method %s, dt %s\n", (unsigned)d.info.id,
             d.info.label, d.info.preset,
             d.info.mode == LUGRE_MODE_REALTIME ? "realtime" : "lockstep",
-            lugre_method_name(d.solver.method), d.solver.dt);
-    fprintf(f, "step      %llu  t %.17g  config_version %u%s\n",
-            (unsigned long long)d.info.step_index, d.info.t, (unsigned)d.info.config_version,
+            lugre_method_name(d.solver.method), NUM_STR(d.solver.dt));
+    fprintf(f, "step      %llu  t %s  config_version %u%s\n",
+            (unsigned long long)d.info.step_index, NUM_STR(d.info.t), (unsigned)d.info.config_version,
             d.info.running ? "  running" : "");
-    fprintf(f, "state     x=%.17g l=%.17g v=%.17g z=%.17g\n", d.state.x, d.state.l, d.state.v,
-            d.state.z);
-    fprintf(f, "outputs   F=%.17g spring=%.17g\n", d.outputs.F, d.outputs.spring);
-    fprintf(f, "inputs    vp=%.17g u=%.17g\n", d.inputs.vp, d.inputs.u);
+    fprintf(f, "state     x=%s l=%s v=%s z=%s\n", NUM_STR(d.state.x), NUM_STR(d.state.l),
+            NUM_STR(d.state.v), NUM_STR(d.state.z));
+    fprintf(f, "outputs   F=%s spring=%s\n", NUM_STR(d.outputs.F), NUM_STR(d.outputs.spring));
+    fprintf(f, "inputs    vp=%s u=%s\n", NUM_STR(d.inputs.vp), NUM_STR(d.inputs.u));
     fputs("params    ", f);
     s_print_params(f, &d.model, 0);
     fputc('\n', f);
@@ -354,7 +354,8 @@ int cmd_step(lugre_cli *cli, int argc, char **argv)
     r.events = events;
     r.events_cap = sizeof events / sizeof events[0];
     int e = lugre_client_step(cli->client, id, expect, (uint32_t)count, set_in ? &in : NULL, &r);
-    if (e == LUGRE_ESTATE && lugre_client_last_error(cli->client)->current_step != expect) {
+    const lugre_client_error *le = lugre_client_last_error(cli->client);
+    if (e == LUGRE_ESTATE && strcmp(le->field, "expected_step") == 0 && le->current_step != expect) {
         fprintf(stderr, "lugre step: the session is at step %llu, not %llu\n",
                 (unsigned long long)lugre_client_last_error(cli->client)->current_step,
                 (unsigned long long)expect);
@@ -382,12 +383,12 @@ int cmd_step(lugre_cli *cli, int argc, char **argv)
         cli_json_metrics_fields(f, &r.metrics);
         fputs("}}\n", f);
     } else {
-        fprintf(f, "step %llu t %.17g x %.17g l %.17g v %.17g z %.17g F %.17g\n",
-                (unsigned long long)r.step_index, r.t, r.state.x, r.state.l, r.state.v, r.state.z,
-                r.outputs.F);
+        fprintf(f, "step %llu t %s x %s l %s v %s z %s F %s\n", (unsigned long long)r.step_index,
+                NUM_STR(r.t), NUM_STR(r.state.x), NUM_STR(r.state.l), NUM_STR(r.state.v),
+                NUM_STR(r.state.z), NUM_STR(r.outputs.F));
         for (size_t i = 0; i < r.n_events; i++)
-            fprintf(f, "event %s t %.17g step %llu\n", s_event_name(r.events[i].ev.kind),
-                    r.events[i].ev.t, (unsigned long long)r.events[i].step_index);
+            fprintf(f, "event %s t %s step %llu\n", s_event_name(r.events[i].ev.kind),
+                    NUM_STR(r.events[i].ev.t), (unsigned long long)r.events[i].step_index);
     }
     return CLI_EXIT_OK;
 }
@@ -420,7 +421,7 @@ int cmd_run(lugre_cli *cli, int argc, char **argv)
     int e = lugre_client_run(cli->client, id, until, &target, &tt);
     if (e != LUGRE_OK)
         return cli_fail(cli, "run", "run", e);
-    printf("target_step %llu target_t %.17g\n", (unsigned long long)target, tt);
+    printf("target_step %llu target_t %s\n", (unsigned long long)target, NUM_STR(tt));
     return CLI_EXIT_OK;
 }
 

@@ -1,7 +1,7 @@
 /* cmd_simulate.c: `lugre simulate`: one run of a preset to --until, through a lockstep session
  * of the server. Every step's sample is read back from the session's ring buffer right after
  * its chunk of steps (the ring holds a whole chunk), so nothing is lost; the CSV has the
- * initial state at t = 0 and then one row per step, at %.17g. */
+ * initial state at t = 0 and then one row per step, numbers that read back to the same double. */
 #include <errno.h>
 #include <math.h>
 #include <stdio.h>
@@ -57,7 +57,7 @@ static void s_print_metrics_text(const lugre_metrics *m)
     printf("%-24s %llu\n", cli_metric_names()[0], (unsigned long long)m->cycles);
     for (int i = 1; i < CLI_N_METRICS; i++) {
         if (isfinite(v[i]))
-            printf("%-24s %.17g\n", cli_metric_names()[i], v[i]);
+            printf("%-24s %s\n", cli_metric_names()[i], NUM_STR(v[i]));
         else
             printf("%-24s undefined\n", cli_metric_names()[i]);
     }
@@ -69,7 +69,7 @@ int cmd_simulate(lugre_cli *cli, int argc, char **argv)
     cli_list set = {0};
     cli_solver_args sa = {0};
     double until = 0;
-    int metrics = 0, json = 0, quiet = 0;
+    int metrics = 0, json = 0, quiet = 0, units = 0;
     cli_opt opts[] = {
         {ROW_STR("preset", &preset, "NAME", "preset to run (see 'lugre params')")},
         {ROW_LIST("set", &set, "NAME=VALUE", "parameter override on the preset")},
@@ -83,6 +83,7 @@ int cmd_simulate(lugre_cli *cli, int argc, char **argv)
         {ROW_DBL("fixed-step", &sa.fixed_step, "S", "rk4 internal step (default dt)")},
         {ROW_STR("csv", &csv, "FILE", "write the trace: header t,x,v,z,l,F,vp,u, a row at t = 0, then one row per step "
          "('-': stdout)")},
+        {ROW_FLAG("units", &units, "--csv's header with units: t[s],x[m],v[m/s],z[m],l[m],F[N],vp[m/s],u[N]")},
         {ROW_FLAG("metrics", &metrics, "print the cycle metrics")},
         {ROW_FLAG("json", &json, "print JSON: with --metrics one object with the metrics (null where undefined), "
          "else the final state")},
@@ -159,7 +160,7 @@ int cmd_simulate(lugre_cli *cli, int argc, char **argv)
         }
         setvbuf(f, NULL, _IOFBF, 1 << 16);
         out.f = f;
-        cli_csv_trace_header(f);
+        cli_csv_trace_header(f, units);
         lugre_sample s0 = {0,         d.info.t,    d.state.x,   d.state.v, d.state.z,
                            d.state.l, d.outputs.F, d.inputs.vp, d.inputs.u};
         s_on_sample(&out, &s0);
@@ -203,9 +204,9 @@ int cmd_simulate(lugre_cli *cli, int argc, char **argv)
         cli_json_num(stdout, a.last.outputs.F);
         printf("}\n");
     } else if (!csv) {
-        printf("steps %llu t %.17g x %.17g l %.17g v %.17g z %.17g F %.17g\n",
-               (unsigned long long)a.last.step_index, a.last.t, a.last.state.x, a.last.state.l,
-               a.last.state.v, a.last.state.z, a.last.outputs.F);
+        printf("steps %llu t %s x %s l %s v %s z %s F %s\n", (unsigned long long)a.last.step_index,
+               NUM_STR(a.last.t), NUM_STR(a.last.state.x), NUM_STR(a.last.state.l),
+               NUM_STR(a.last.state.v), NUM_STR(a.last.state.z), NUM_STR(a.last.outputs.F));
     }
     rc = CLI_EXIT_OK;
 done:

@@ -83,10 +83,10 @@ static int s_parse_vary(const char *arg, s_vary *v, char *err, size_t errlen)
     lugre_model m;
     lugre_model_default(&m);
     char as[128];
-    snprintf(as, sizeof as, "%s=%.17g", v->name, v->start);
+    snprintf(as, sizeof as, "%s=%s", v->name, NUM_STR(v->start));
     if (lugre_model_set(&m, as, err, errlen) != LUGRE_OK)
         return -1;
-    snprintf(as, sizeof as, "%s=%.17g", v->name, v->stop);
+    snprintf(as, sizeof as, "%s=%s", v->name, NUM_STR(v->stop));
     if (lugre_model_set(&m, as, err, errlen) != LUGRE_OK)
         return -1;
     return 0;
@@ -238,7 +238,7 @@ static int s_run_point(lugre_cli *cli, s_sweep *w, uint64_t index)
     for (size_t i = 0; i < w->set->n; i++)
         v[i] = w->set->v[i];
     for (size_t k = 0; k < w->n_vary; k++) {
-        snprintf(assign[k], sizeof assign[k], "%s=%.17g", w->vary[k].name, values[k]);
+        snprintf(assign[k], sizeof assign[k], "%s=%s", w->vary[k].name, NUM_STR(values[k]));
         v[w->set->n + k] = assign[k];
     }
     cli_list all = {v, n, n};

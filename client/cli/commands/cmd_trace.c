@@ -19,15 +19,16 @@ static void s_row(FILE *f, const lugre_sample *s, int seq)
 int cmd_trace(lugre_cli *cli, int argc, char **argv)
 {
     uint64_t from = 0, count = 0;
-    int seq = 0;
+    int seq = 0, units = 0;
     cli_opt opts[] = {
         {ROW_UINT("from", &from, "SEQ", "first sequence number (default: the oldest kept)")},
+        {ROW_FLAG("units", &units, "the header with units: t[s],x[m],v[m/s],z[m],l[m],F[N],vp[m/s],u[N]")},
         {ROW_UINT("count", &count, "N", "at most this many samples (default: all kept)")},
         {ROW_FLAG("seq", &seq, "add a first column with the sequence number")},
         OPT_ROW_END};
     cli_spec spec = CLI_SPEC("lugre trace", "ID",
                      "Prints samples from the session's trace ring buffer as CSV "
-                     "(t,x,v,z,l,F,vp,u at %.17g).",
+                     "(t,x,v,z,l,F,vp,u; numbers that read back to the same double).",
                      1, 1);
     uint32_t id = 0;
     int rc = cli_begin_session(cli, &spec, opts, argc, argv, &id);
@@ -40,7 +41,7 @@ int cmd_trace(lugre_cli *cli, int argc, char **argv)
     }
     if (seq)
         fputs("seq,", stdout);
-    cli_csv_trace_header(stdout);
+    cli_csv_trace_header(stdout, units);
     uint64_t next = from, done = 0, lost = 0;
     int first = !opt_given(opts, "from");
     for (;;) {
@@ -113,8 +114,9 @@ static double s_now(void)
 int cmd_watch(lugre_cli *cli, int argc, char **argv)
 {
     uint64_t from = 0, count = 0, idle_ms = 0;
-    int seq = 0;
+    int seq = 0, units = 0;
     cli_opt opts[] = {
+        {ROW_FLAG("units", &units, "the header with units: t[s],x[m],v[m/s],z[m],l[m],F[N],vp[m/s],u[N]")},
         {ROW_UINT("from", &from, "SEQ", "start at this sequence number, read back from the ring (default: now)")},
         {ROW_UINT("count", &count, "N", "stop after this many samples")},
         {ROW_UINT("idle", &idle_ms, "MS", "stop after this long without samples")},
@@ -157,7 +159,7 @@ int cmd_watch(lugre_cli *cli, int argc, char **argv)
     }
     if (seq)
         fputs("seq,", stdout);
-    cli_csv_trace_header(stdout);
+    cli_csv_trace_header(stdout, units);
     if (opt_given(opts, "from"))
         lugre_subscriber_catch_up(sub, id);
     double last = s_now();

@@ -62,7 +62,8 @@ typedef struct mon_record mon_record;
 
 /* Opens path ('-': stdout) and writes the header: t,x,v,z,l,F,vp,u, after a session column
  * when with_session. */
-int mon_record_open(mon_record **out, const char *path, int with_session, char *err, size_t errlen);
+int mon_record_open(mon_record **out, const char *path, int with_session, int units, char *err,
+                    size_t errlen);
 void mon_record_samples(mon_record *r, uint32_t session, const lugre_sample *s, size_t n);
 /* Pushes buffered rows to the file (so a killed monitor loses little). */
 void mon_record_flush(mon_record *r);

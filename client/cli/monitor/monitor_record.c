@@ -1,5 +1,5 @@
 /* monitor_record.c: `lugre monitor --record FILE`: every delivered sample as a CSV row, in the
- * order the subscriber hands them over (per session: sequence order, gaps filled), at %.17g
+ * order the subscriber hands them over (per session: sequence order, gaps filled), as text that reads back to the same doubles
  * so the rows read back to the same doubles as the trace a controller wrote. */
 #include <errno.h>
 #include <stdlib.h>
@@ -16,7 +16,8 @@ struct mon_record {
     char path[512];
 };
 
-int mon_record_open(mon_record **out, const char *path, int with_session, char *err, size_t errlen)
+int mon_record_open(mon_record **out, const char *path, int with_session, int units, char *err,
+                    size_t errlen)
 {
     *out = NULL;
     mon_record *r = calloc(1, sizeof *r);
@@ -36,7 +37,7 @@ int mon_record_open(mon_record **out, const char *path, int with_session, char *
     snprintf(r->path, sizeof r->path, "%s", path);
     if (with_session)
         fputs("session,", r->f);
-    cli_csv_trace_header(r->f);
+    cli_csv_trace_header(r->f, units);
     *out = r;
     return LUGRE_OK;
 }

@@ -109,7 +109,7 @@ void paper_run(lugre_cli *cli, const paper_study *st, double until, const char *
     r->p = d.model.p;
     r->v_stick = r->p.v_stick > 0 ? r->p.v_stick : r->p.vs / 2;
     s_scan sc = {f, r->v_stick, 0, 0, 0, 0, NAN};
-    cli_csv_trace_header(f);
+    cli_csv_trace_header(f, 0);
     lugre_sample s0 = {0,         d.info.t,    d.state.x,   d.state.v, d.state.z,
                        d.state.l, d.outputs.F, d.inputs.vp, d.inputs.u};
     s_on_sample(&sc, &s0);

@@ -205,7 +205,7 @@ int ctl_loop_open(ctl_loop **out, const ctl_loop_opts *o, char *err, size_t errl
         ctl_loop_destroy(&L);
         return rc;
     }
-    if (o->csv && !(L->csv = trace_csv_open("--csv", o->csv, err, errlen))) {
+    if (o->csv && !(L->csv = trace_csv_open("--csv", o->csv, o->units, err, errlen))) {
         ctl_loop_destroy(&L);
         return LUGRE_EIO;
     }

@@ -41,6 +41,7 @@ typedef struct ctl_loop_opts {
     double rt_factor;  /* real time: simulated seconds per wall second */
     double duration;   /* stop at this session time at the latest [s] */
     const char *csv;   /* NULL: no trace */
+    int units;         /* the trace's header with units: t[s],x[m],... */
     const char *label; /* NULL: the program name */
     int keep;          /* leave the session on the server at the end */
 } ctl_loop_opts;

@@ -29,7 +29,7 @@ typedef struct s_common_rows {
     char dt[32], duration[32];
 } s_common_rows;
 
-#define S_NCOMMON 19
+#define S_NCOMMON 20
 
 static void s_common_table(ctl_common *c, s_common_rows *x, opt_row *r)
 {
@@ -72,6 +72,7 @@ static void s_common_table(ctl_common *c, s_common_rows *x, opt_row *r)
         {ROW_STR("csv", &o->csv, "FILE",
                  "write the trace the controller saw (t,x,v,z,l,F,vp,u); '-': stdout, the "
                  "summary then goes to stderr")},
+        {ROW_FLAG("units", &o->units, "--csv's header with units: t[s],x[m],v[m/s],z[m],l[m],F[N],vp[m/s],u[N]")},
         {ROW_FLAG("json", &c->json, "print the summary as one JSON object")},
         {ROW_STR("label", &o->label, "TEXT", "session label (default: the program's name)")},
         {ROW_FLAG("keep", &o->keep, "leave the session on the server at the end")},
