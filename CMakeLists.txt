@@ -47,6 +47,9 @@ foreach(part server client)
   endif()
 endforeach()
 
+# man pages and bash completions from the programs' option tables (cmake/docs.cmake)
+include(cmake/docs.cmake)
+
 if(LUGRE_BUILD_TESTS)
   add_subdirectory(tests)
 endif()

@@ -24,6 +24,13 @@ add_test(NAME check_paper_citation
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/check_paper_citation.sh ${PROJECT_SOURCE_DIR})
 set_tests_properties(check_paper_citation PROPERTIES LABELS unit)
 
+# the man pages and bash completions generated from the option tables (cmake/docs.cmake)
+if(TARGET lugre_docs)
+  add_test(NAME check_docs
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/check_docs.sh ${PROJECT_BINARY_DIR})
+  set_tests_properties(check_docs PROPERTIES LABELS unit TIMEOUT 120)
+endif()
+
 # the programs' shared parts: option parser, "did you mean", JSON and trace CSV writers
 if(TARGET lugre_common)
   lugre_test(test_opt test_opt.c lugre_common)

@@ -47,6 +47,42 @@ static const s_command s_commands[] = {
 
 #define S_NCOMMANDS (sizeof s_commands / sizeof s_commands[0])
 
+/* The man page (lugre.1) or the bash completion, from the global table and every command's
+ * own: each command runs in opt_parse()'s documentation mode, which writes its table. */
+static int s_docs(lugre_cli *cli, const opt_spec *spec, const opt_row *rows, int man)
+{
+    if (man) {
+        opt_man m = {.name = "lugre", .section = 1, .title = "client of lugred, the LuGre "
+                     "stick-slip simulation service", .version = LUGRE_VERSION};
+        opt_man_header(stdout, &m, "[global options] COMMAND [options] [arguments]",
+                       spec->summary);
+        opt_man_options(stdout, "GLOBAL OPTIONS", 0, rows);
+        printf(".SH COMMANDS\n");
+    } else {
+        const char *words[S_NCOMMANDS];
+        for (size_t i = 0; i < S_NCOMMANDS; i++)
+            words[i] = s_commands[i].name;
+        opt_completion_begin(stdout, "lugre", rows, words, S_NCOMMANDS);
+    }
+    opt_doc_mode(man ? OPT_DOC_MAN : OPT_DOC_COMPLETION, stdout);
+    for (size_t i = 0; i < S_NCOMMANDS; i++) {
+        char *argv[] = {(char *)s_commands[i].name, NULL};
+        (void)s_commands[i].fn(cli, 1, argv);
+    }
+    opt_doc_mode(OPT_DOC_NONE, NULL);
+    if (man) {
+        opt_man_section(stdout, "ENVIRONMENT",
+                        "LUGRE_SERVER: the default of --server. LUGRE_SERVER_KEY, LUGRE_KEY: "
+                        "the CURVE keys of --server-key and --key. LUGRE_GNUPLOT: the gnuplot of "
+                        "lugre plot and lugre paper.");
+        opt_man_section(stdout, "EXIT STATUS", "0 ok, 1 failed, 2 usage error.");
+        opt_man_section(stdout, "SEE ALSO", "lugred(8), lugre-dwell(1), lugre-position(1)");
+    } else {
+        opt_completion_end(stdout, "lugre");
+    }
+    return fflush(stdout) == 0 ? CLI_EXIT_OK : CLI_EXIT_FAIL;
+}
+
 /* The global options: one table drives parsing, bounds and --help. */
 static int s_global(lugre_cli *cli, int argc, char **argv, char **pos, int *npos)
 {
@@ -59,22 +95,26 @@ static int s_global(lugre_cli *cli, int argc, char **argv, char **pos, int *npos
         snprintf(epilog + n, sizeof epilog - n,
                  "\n'lugre COMMAND --help' describes a command. Exit status: 0 ok, 1 failed, "
                  "2 usage error.\n");
-    int version = 0;
+    int version = 0, man = 0, completion = 0;
     opt_row rows[] = {
         {ROW_STR("server", &cli->server, "EP", "the lugred to use (tcp://host:5555)"),
          ROW_ENV("LUGRE_SERVER")},
         {ROW_STR("stream", &cli->stream, "EP", "its stream endpoint (default: as the server says)")},
         {ROW_INT("timeout", &cli->timeout_ms, "MS",
-                 "wait this long for a reply before retrying (5000)"),
-         ROW_RANGE(1, 3600000), ROW_DEF("5000")},
-        {ROW_INT("retries", &cli->retries, "N", "resend a request this often before giving up (3)"),
-         ROW_RANGE(0, 100), ROW_DEF("3")},
+                 "the reply timeout: wait this long for a reply before retrying"),
+         ROW_FLAGS(OPT_BOUNDED | OPT_SHOW_DEF), .min = 1, .max = 3600000, ROW_DEF("5000")},
+        {ROW_INT("retries", &cli->retries, "N", "resend a request this often before giving up"),
+         ROW_FLAGS(OPT_BOUNDED | OPT_SHOW_DEF), .min = 0, .max = 100, ROW_DEF("3")},
         {ROW_STR("server-key", &cli->server_key, "FILE|Z85",
                  "the daemon's public key: CURVE (env LUGRE_SERVER_KEY)")},
         {ROW_STR("key", &cli->key, "NAME",
                  "this client's key pair, NAME and NAME_secret from lugre keygen (env LUGRE_KEY; "
                  "docs/security.md)")},
         {ROW_ACTION("version", &version, "print the version")},
+        /* the build writes lugre.1 and the bash completion with these (s_docs) */
+        {ROW_ACTION("help-man", &man, "print the man page"), ROW_FLAGS(OPT_HIDDEN)},
+        {ROW_ACTION("help-completion", &completion, "print the bash completion"),
+         ROW_FLAGS(OPT_HIDDEN)},
         OPT_ROW_END};
     opt_spec spec = {
         .prog = "lugre",
@@ -90,6 +130,8 @@ static int s_global(lugre_cli *cli, int argc, char **argv, char **pos, int *npos
     int rc = opt_parse(&spec, rows, argc, argv, pos, npos);
     if (rc == OPT_EXIT && version)
         printf("lugre %s\n", LUGRE_VERSION);
+    if (rc == OPT_EXIT && (man || completion))
+        return s_docs(cli, &spec, rows, man);
     if (rc == OPT_EXIT)
         return CLI_EXIT_OK;
     if (rc != OPT_OK)

@@ -387,9 +387,13 @@ static int s_unknown(const opt_spec *spec, opt_row *rows, const char *a, size_t 
                 : opt_usage(spec, "unknown option '%.*s'", (int)len + 2, a);
 }
 
+int opt_doc_emit(const opt_spec *spec, const opt_row *rows); /* opt_doc.c */
+
 int opt_parse(const opt_spec *spec, opt_row *rows, int argc, char **argv, char **pos, int *npos)
 {
     *npos = 0;
+    if (opt_doc_emit(spec, rows))
+        return OPT_EXIT;
     int rc = s_defaults_env(spec, rows);
     if (rc != OPT_OK)
         return rc;

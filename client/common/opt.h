@@ -112,16 +112,35 @@ void opt_list_free(opt_list *l);
 int opt_parse_double(const char *s, double *out); /* finite */
 int opt_parse_u64(const char *s, uint64_t *out);  /* digits only */
 
-/* Generated documents (opt_doc.c): a man page section of rows, and the words bash completes. */
+/* Generated documents (opt_doc.c): man pages and bash completion, written at build time by a
+ * hidden --help-man / --help-completion of each program from the very tables it parses. */
 typedef struct opt_man {
-    const char *name;    /* "lugre" */
-    int section;         /* 1 or 8 */
-    const char *title;   /* one line: what it is */
+    const char *name;  /* "lugre" */
+    int section;       /* 1 or 8 */
+    const char *title; /* one line: what it is */
     const char *version;
 } opt_man;
+/* .TH, NAME, SYNOPSIS and DESCRIPTION. */
 void opt_man_header(FILE *f, const opt_man *m, const char *synopsis, const char *description);
-void opt_man_options(FILE *f, const char *title, const opt_row *rows);
-/* "--a --b=..." words of a table, for `complete -W`. */
-void opt_completion_words(FILE *f, const opt_row *rows);
+/* A heading (".SH title", or ".SS title" when sub; none when title is NULL) and a .TP item
+ * per visible row. */
+void opt_man_options(FILE *f, const char *title, int sub, const opt_row *rows);
+/* Any further section: ".SH title" and its text, as roff. */
+void opt_man_section(FILE *f, const char *title, const char *text);
+
+/* A bash completion function _PROG for prog: global holds its options (for a program with
+ * commands: the options before the command, whose value-taking ones are skipped to find the
+ * command); commands the command words, or NULL. Between begin and end, one case per command
+ * (opt_completion_case), then complete(1) is told. */
+void opt_completion_begin(FILE *f, const char *prog, const opt_row *global,
+                          const char *const *commands, size_t n_commands);
+void opt_completion_case(FILE *f, const char *word, const opt_row *rows);
+void opt_completion_end(FILE *f, const char *prog);
+
+/* The build's documentation mode: while set, opt_parse() parses nothing; it writes its table
+ * to f, as a man page subsection (OPT_DOC_MAN) or a completion case (OPT_DOC_COMPLETION), and
+ * returns OPT_EXIT. lugre uses it to document every command from the command's own table. */
+typedef enum opt_doc { OPT_DOC_NONE = 0, OPT_DOC_MAN, OPT_DOC_COMPLETION } opt_doc;
+void opt_doc_mode(opt_doc mode, FILE *f);
 
 #endif

@@ -20,6 +20,7 @@ add_library(lugre_ctlrun STATIC
   run/summary.c)
 target_include_directories(lugre_ctlrun PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/run)
 target_link_libraries(lugre_ctlrun PUBLIC lugre_control lugre_common lugre_client PkgConfig::ZMQ)
+target_compile_definitions(lugre_ctlrun PRIVATE LUGRE_VERSION="${PROJECT_VERSION}")
 
 add_executable(lugre-dwell dwell.c)
 target_link_libraries(lugre-dwell PRIVATE lugre_ctlrun)

@@ -155,6 +155,7 @@ int main(int argc, char **argv)
         OPT_ROW_END};
     ctl_prog prog = {
         .name = "lugre-dwell",
+        .title = "dwell controller: stations held at rest by the pulling velocity alone",
         .usage = "--stations X:T,... [options]",
         .about = "Moves the capsule to each station, holds it at rest there for the dwell time "
                  "and goes on,\nby the pulling velocity vp alone (u = 0): a cascade of position, "

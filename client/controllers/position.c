@@ -128,6 +128,8 @@ int main(int argc, char **argv)
         OPT_ROW_END};
     ctl_prog prog = {
         .name = "lugre-position",
+        .title = "position controller: a PID on the external force with LuGre friction "
+                 "compensation",
         .usage = "--target X [--compensation on|off] [options]",
         .about = "Position control of the capsule through the external force u with the "
                  "pulling end at rest\n(vp = 0): u = PID - k l [+ F_hat], the spring force k l "

@@ -7,6 +7,10 @@
 #include "opts.h"
 #include "suggest.h"
 
+#ifndef LUGRE_VERSION
+#define LUGRE_VERSION "0"
+#endif
+
 void ctl_common_defaults(ctl_common *c, const char *prog)
 {
     memset(c, 0, sizeof *c);
@@ -26,10 +30,11 @@ static const char *const s_modes[] = {"lockstep", "realtime", NULL};
 typedef struct s_common_rows {
     opt_list set;
     int mode;
+    int man, completion; /* the build's --help-man, --help-completion */
     char dt[32], duration[32];
 } s_common_rows;
 
-#define S_NCOMMON 20
+#define S_NCOMMON 22
 
 static void s_common_table(ctl_common *c, s_common_rows *x, opt_row *r)
 {
@@ -77,6 +82,9 @@ static void s_common_table(ctl_common *c, s_common_rows *x, opt_row *r)
         {ROW_STR("label", &o->label, "TEXT", "session label (default: the program's name)")},
         {ROW_FLAG("keep", &o->keep, "leave the session on the server at the end")},
         {ROW_FLAG("help", &c->help, "show this help")},
+        {ROW_ACTION("help-man", &x->man, "print the man page"), ROW_FLAGS(OPT_HIDDEN)},
+        {ROW_ACTION("help-completion", &x->completion, "print the bash completion"),
+         ROW_FLAGS(OPT_HIDDEN)},
     };
     memcpy(r, rows, sizeof rows);
 }
@@ -109,6 +117,26 @@ static int s_check(const opt_spec *spec, ctl_common *c, s_common_rows *x)
         return opt_usage(spec, "--method %s: want bdf, dopri5, dirk or rk4", o->method);
     o->mode = x->mode ? LUGRE_MODE_REALTIME : LUGRE_MODE_LOCKSTEP;
     return OPT_OK;
+}
+
+/* The man page or the bash completion of the program, from its rows. */
+static void s_docs(const ctl_prog *p, const opt_spec *spec, const opt_row *rows, int man)
+{
+    if (!man) {
+        opt_completion_begin(stdout, p->name, rows, NULL, 0);
+        opt_completion_end(stdout, p->name);
+        return;
+    }
+    opt_man m = {.name = p->name, .section = 1, .title = p->title, .version = LUGRE_VERSION};
+    opt_man_header(stdout, &m, spec->usage + strlen(p->name) + 1, p->about);
+    opt_man_options(stdout, "OPTIONS", 0, rows);
+    opt_man_section(stdout, "ENVIRONMENT",
+                    "LUGRE_SERVER: the default of --server. LUGRE_SERVER_KEY, LUGRE_KEY: the "
+                    "CURVE keys of --server-key and --key.");
+    opt_man_section(stdout, "EXIT STATUS",
+                    "0 the loop ran to its end (the summary says whether the goals were met), 1 "
+                    "failed or interrupted (SIGINT, SIGTERM), 2 usage error.");
+    opt_man_section(stdout, "SEE ALSO", "lugre(1), lugred(8), lugre-dwell(1), lugre-position(1)");
 }
 
 int ctl_parse(const ctl_prog *p, ctl_common *c, int argc, char **argv)
@@ -144,6 +172,8 @@ int ctl_parse(const ctl_prog *p, ctl_common *c, int argc, char **argv)
     s_common_table(c, &x, rows + np);
     int npos = 0;
     int rc = opt_parse(&spec, rows, argc, argv, pos, &npos);
+    if (rc == OPT_EXIT && (x.man || x.completion))
+        s_docs(p, &spec, rows, x.man);
     if (rc == OPT_EXIT)
         c->help = 1;
     else if (rc == OPT_OK)

@@ -14,6 +14,7 @@ enum { CTL_EXIT_OK = 0, CTL_EXIT_FAIL = 1, CTL_EXIT_USAGE = 2 };
 /* A program: its own options, bound to its own variables. */
 typedef struct ctl_prog {
     const char *name;  /* "lugre-dwell" */
+    const char *title; /* one line for the man page */
     const char *usage; /* the synopsis after the name */
     const char *about; /* a paragraph for --help */
     opt_row *opts;     /* terminated by OPT_ROW_END */
