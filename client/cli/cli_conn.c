@@ -98,7 +98,10 @@ int cli_connect(lugre_cli *cli, const char *cmd)
     }
     int rc = lugre_client_new(&cli->client, ep, &o);
     if (rc != LUGRE_OK) {
-        fprintf(stderr, "lugre %s: --server '%s': %s\n", cmd, ep,
+        const char *env = getenv("LUGRE_SERVER");
+        fprintf(stderr, "lugre %s: %s '%s': %s\n", cmd,
+                env && cli->server && strcmp(env, cli->server) == 0 ? "LUGRE_SERVER" : "--server",
+                ep,
                 rc == LUGRE_EINVAL ? "not a ZeroMQ endpoint (e.g. tcp://127.0.0.1:5555)"
                                    : lugre_strerror(rc));
         return rc == LUGRE_EINVAL ? CLI_EXIT_USAGE : CLI_EXIT_FAIL;
