@@ -324,7 +324,8 @@ int cmd_step(lugre_cli *cli, int argc, char **argv)
     lugre_inputs in = {0, 0};
     int json = 0;
     cli_opt opts[] = {
-        {ROW_UINT("count", &count, "N", "steps to take (default 1)"), ROW_RANGE(1, UINT32_MAX)},
+        {ROW_UINT("count", &count, "N", "steps to take"), ROW_DEF("1"), ROW_FLAGS(OPT_BOUNDED | OPT_SHOW_DEF), .min = 1,
+         .max = UINT32_MAX},
         {ROW_UINT("expect", &expect, "K", "the step index the session must be at (default: its current one)")},
         {ROW_DBL("vp", &in.vp, "V", "pulling velocity from the first of these steps")},
         {ROW_DBL("u", &in.u, "F", "external force from the first of these steps")},
