@@ -37,6 +37,7 @@
 #include "bench_proc.h"
 #include "service_latency.h"
 #include "lugre/sim.h"
+#include "opt.h"
 #include "lugre/v1/lugre.pb-c.h"
 
 #ifndef LUGRED_PATH
@@ -580,18 +581,28 @@ int main(int argc, char **argv)
 {
     const char *path = LUGRED_PATH, *only = NULL;
     int quick = 0;
-    for (int i = 1; i < argc; i++) {
-        if (strcmp(argv[i], "--quick") == 0)
-            quick = 1;
-        else if (strcmp(argv[i], "--lugred") == 0 && i + 1 < argc)
-            path = argv[++i];
-        else if (strcmp(argv[i], "--only") == 0 && i + 1 < argc)
-            only = argv[++i]; /* batch_step or latency: that part alone */
-        else {
-            fprintf(stderr, "usage: bench_service [--quick] [--lugred PATH] "
-                            "[--only batch_step|latency]\n");
-            return 2;
-        }
+    opt_row rows[] = {
+        {ROW_FLAG("quick", &quick, "short runs (a tenth of the counts), for a smoke test")},
+        {ROW_STR("lugred", &path, "PATH", "the daemon to measure (default: the one built here)")},
+        {ROW_STR("only", &only, "PART", "batch_step or latency: that part alone")},
+        OPT_ROW_END};
+    opt_spec spec = {.prog = "bench_service",
+                     .args = "",
+                     .summary = "lugred over TCP loopback: the Step round trip beside a bare "
+                                "REQ/REP echo, stream throughput, 10,000 sessions, where a "
+                                "session's memory goes, BatchStep against single Steps, round "
+                                "trips with idle gaps beside a bare echo, and ipc:// and "
+                                "inproc beside tcp; one JSON line per figure.",
+                     .max_pos = 0};
+    char **pos = calloc((size_t)argc + 1, sizeof *pos);
+    int npos = 0;
+    int prc = pos ? opt_parse(&spec, rows, argc, argv, pos, &npos) : OPT_USAGE;
+    free(pos);
+    if (prc != OPT_OK)
+        return prc == OPT_EXIT ? 0 : 2;
+    if (only && strcmp(only, "batch_step") && strcmp(only, "latency")) {
+        fprintf(stderr, "bench_service: --only: '%s' is not batch_step or latency\n", only);
+        return 2;
     }
     if (only) {
         daemon_proc d1;

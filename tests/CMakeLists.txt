@@ -19,6 +19,24 @@ if(NOT LUGRE_SANITIZE)
   lugre_test(test_noalloc test_noalloc.c lugre_sim)
 endif()
 
+# the paper cited by its title, never by a path outside the repository
+add_test(NAME check_paper_citation
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/check_paper_citation.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(check_paper_citation PROPERTIES LABELS unit)
+
+# the man pages and bash completions generated from the option tables (cmake/docs.cmake)
+if(TARGET lugre_docs)
+  add_test(NAME check_docs
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/check_docs.sh ${PROJECT_BINARY_DIR})
+  set_tests_properties(check_docs PROPERTIES LABELS unit TIMEOUT 120)
+endif()
+
+# the programs' shared parts: option parser, "did you mean", JSON and trace CSV writers
+if(TARGET lugre_common)
+  lugre_test(test_opt test_opt.c lugre_common)
+  set_tests_properties(test_opt PROPERTIES LABELS unit)
+endif()
+
 # client
 if(TARGET lugre_client)
   find_package(Threads REQUIRED)
@@ -36,8 +54,8 @@ if(TARGET lugre_client)
   if(TARGET lugre_server AND TARGET lugred AND TARGET lugre)
     # the CLI binary with its embedded server
     lugre_client_exe(test_cli test_cli.c proc_util.c json_check.c)
-    add_dependencies(test_cli lugre)
-    add_test(NAME test_cli COMMAND test_cli $<TARGET_FILE:lugre>)
+    add_dependencies(test_cli lugre lugred)
+    add_test(NAME test_cli COMMAND test_cli $<TARGET_FILE:lugre> $<TARGET_FILE:lugred>)
     # lugred as a process on loopback and the embedded server; the library and the CLI on them
     lugre_client_exe(test_client_server test_client_server.c proc_util.c)
     target_link_libraries(test_client_server PRIVATE lugre_server)
@@ -179,7 +197,7 @@ endif()
 if(TARGET lugre AND TARGET lugred)
   # lugre monitor / plot / paper as processes against lugred as a process, over TCP loopback
   add_executable(test_monitor test_monitor.c proc_util.c)
-  target_link_libraries(test_monitor PRIVATE lugre_client PkgConfig::CMOCKA m)
+  target_link_libraries(test_monitor PRIVATE lugre_common lugre_client PkgConfig::CMOCKA m)
   target_compile_definitions(test_monitor PRIVATE
     LUGRED_PATH="$<TARGET_FILE:lugred>"
     LUGRE_PATH="$<TARGET_FILE:lugre>")

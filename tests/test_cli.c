@@ -1,6 +1,8 @@
-/* test_cli.c: the `lugre` program itself (argv[1]), with its embedded server: --help
- * everywhere, usage errors exit 2 with one line, simulate's CSV and metrics JSON, sweep shards
- * whose union is the whole sweep, linearize's JSON, the parameter table. */
+/* test_cli.c: the `lugre` program itself (argv[1]): --help everywhere, usage errors exit 2
+ * with one line, simulate's CSV and metrics JSON, sweep shards whose union is the whole sweep,
+ * linearize's JSON, the parameter table (all on the embedded server); the session commands
+ * against a lugred (argv[2]), their refusal without --server or LUGRE_SERVER, and a fast
+ * failure when nothing answers. */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -9,6 +11,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cmocka.h>
@@ -16,7 +19,9 @@
 #include "json_check.h"
 #include "proc_util.h"
 
-static const char *s_lugre; /* path of the binary under test (argv[1]) */
+static const char *s_lugre;  /* path of the binary under test (argv[1]) */
+static const char *s_lugred; /* the daemon (argv[2]) */
+static proc_daemon s_daemon; /* started by the tests that need one */
 
 #define RUN(r, ...)                                                                                \
     do {                                                                                           \
@@ -431,33 +436,409 @@ static void test_params_table(void **state)
     proc_result_free(&r);
 }
 
-static void test_session_commands_embedded(void **state)
+static int s_daemon_up(void **state)
+{
+    (void)state;
+    char *argv[] = {(char *)s_lugred, "--rpc", "tcp://127.0.0.1:*", "--pub", "tcp://127.0.0.1:*",
+                    "--log-level", "warn", NULL};
+    return proc_daemon_start(&s_daemon, argv, 20) == 0 ? 0 : -1;
+}
+
+static int s_daemon_down(void **state)
+{
+    (void)state;
+    return proc_daemon_stop(&s_daemon) == 0 ? 0 : -1;
+}
+
+static void test_session_commands_daemon(void **state)
 {
     (void)state;
     proc_result r;
-    RUN(&r, "create", "--preset", "paper-fig4", "--label", "x");
+    RUN(&r, "--server", s_daemon.rpc, "create", "--preset", "paper-fig4", "--label", "x");
     assert_int_equal(r.status, 0);
     assert_true(strtol(r.out, NULL, 10) > 0);
     proc_result_free(&r);
-    /* the embedded server starts empty each time */
-    RUN(&r, "get", "1");
+    /* a session the daemon never had */
+    RUN(&r, "--server", s_daemon.rpc, "get", "999999");
     assert_int_equal(r.status, 1);
     assert_int_equal(s_count_lines(r.err), 1);
     assert_non_null(strstr(r.err, "lugre get"));
     proc_result_free(&r);
-    RUN(&r, "stats", "--json");
+    RUN(&r, "--server", s_daemon.rpc, "stats", "--json");
     assert_int_equal(r.status, 0);
     assert_true(json_valid(r.out, r.out_len));
     proc_result_free(&r);
 }
 
+/* LUGRE_SERVER stands for --server; --server wins over it. */
+static void test_lugre_server_variable(void **state)
+{
+    (void)state;
+    proc_result r;
+    setenv("LUGRE_SERVER", s_daemon.rpc, 1);
+    RUN(&r, "create", "--preset", "paper-fig4");
+    unsetenv("LUGRE_SERVER");
+    assert_int_equal(r.status, 0);
+    assert_true(strtol(r.out, NULL, 10) > 0);
+    proc_result_free(&r);
+    setenv("LUGRE_SERVER", "tcp://127.0.0.1:1", 1);
+    RUN(&r, "--server", s_daemon.rpc, "list");
+    unsetenv("LUGRE_SERVER");
+    assert_int_equal(r.status, 0);
+    proc_result_free(&r);
+    /* --help says where the default comes from */
+    RUN(&r, "--help");
+    assert_non_null(strstr(r.out, "(env LUGRE_SERVER)"));
+    proc_result_free(&r);
+}
+
+/* Every command on a daemon's sessions refuses to run on a throwaway embedded server. */
+static void test_daemon_commands_need_server(void **state)
+{
+    (void)state;
+    static const char *const cmds[][6] = {
+        {"create", NULL},
+        {"list", NULL},
+        {"get", "1", NULL},
+        {"set", "1", "sigma2=0.5", NULL},
+        {"inputs", "1", "--vp", "0.1", NULL},
+        {"step", "1", NULL},
+        {"run", "1", "--until", "1", NULL},
+        {"reset", "1", NULL},
+        {"snapshot", "1", "--out", "/dev/null", NULL},
+        {"restore", "/nonexistent/snapshot", NULL},
+        {"destroy", "1", NULL},
+        {"stats", NULL},
+        {"trace", "1", NULL},
+        {"watch", "1", NULL},
+        {"monitor", "--no-tty", NULL},
+        {"fork", "1", NULL},
+    };
+    unsetenv("LUGRE_SERVER");
+    for (size_t i = 0; i < sizeof cmds / sizeof cmds[0]; i++) {
+        char *argv[8] = {(char *)s_lugre};
+        size_t n = 1;
+        for (size_t k = 0; cmds[i][k]; k++)
+            argv[n++] = (char *)cmds[i][k];
+        argv[n] = NULL;
+        proc_result r;
+        assert_int_equal(proc_run(argv, &r, 60), 0);
+        if (r.status != 2 || s_count_lines(r.err) != 1 || !strstr(r.err, "--server") ||
+            !strstr(r.err, "LUGRE_SERVER") || r.out_len != 0)
+            fail_msg("lugre %s: status %d, stdout '%s', stderr '%s'", cmds[i][0], r.status, r.out,
+                     r.err);
+        char want[64];
+        snprintf(want, sizeof want, "lugre %s: ", cmds[i][0]);
+        assert_true(strncmp(r.err, want, strlen(want)) == 0);
+        proc_result_free(&r);
+    }
+    /* the embedded server stays where it serves, and their --help says so */
+    static const char *const embedded[] = {"simulate", "sweep", "linearize", "paper"};
+    for (size_t i = 0; i < 4; i++) {
+        proc_result r;
+        RUN(&r, (char *)embedded[i], "--help");
+        if (!strstr(r.out, "embedded"))
+            fail_msg("lugre %s --help does not mention the embedded server", embedded[i]);
+        proc_result_free(&r);
+    }
+}
+
+/* Nothing at the endpoint: one line naming it, asking whether lugred runs there, exit 1, long
+ * before the 20 s that --timeout 5000 and 3 retries would take (bounded here only by the
+ * generous limit of proc_run, never asserted as a speed). */
+static void test_fail_fast(void **state)
+{
+    (void)state;
+    proc_result r;
+    RUN(&r, "--server", "tcp://127.0.0.1:1", "list");
+    assert_int_equal(r.status, 1);
+    assert_int_equal(s_count_lines(r.err), 1);
+    assert_non_null(strstr(r.err, "lugre list: "));
+    assert_non_null(strstr(r.err, "tcp://127.0.0.1:1"));
+    assert_non_null(strstr(r.err, "is lugred running there?"));
+    proc_result_free(&r);
+}
+
+/* How often needle occurs in hay. */
+static int s_count(const char *hay, const char *needle)
+{
+    int n = 0;
+    for (const char *p = hay; (p = strstr(p, needle)) != NULL; p += strlen(needle))
+        n++;
+    return n;
+}
+
+/* One line on stderr with exit status `status`, the program and command said once, and every
+ * needle in it. */
+static void s_expect_line(proc_result *r, int status, const char *prefix, const char *const *needles)
+{
+    if (r->status != status || s_count_lines(r->err) != 1 || s_count(r->err, prefix) != 1 ||
+        strncmp(r->err, prefix, strlen(prefix)) != 0)
+        fail_msg("want status %d and one line starting '%s'; got %d, '%s'", status, prefix,
+                 r->status, r->err);
+    for (; *needles; needles++)
+        if (!strstr(r->err, *needles))
+            fail_msg("'%s' lacks '%s'", r->err, *needles);
+}
+
+/* "did you mean" for parameters, presets, commands, flags and choices; 'lugre params' as the
+ * pointer (not a --help-params the CLI has not got). */
+static void test_messages_suggest(void **state)
+{
+    (void)state;
+    proc_result r;
+    RUN(&r, "simulate", "--preset", "paper-fig4", "--until", "1", "--set", "sigm2=0.5");
+    s_expect_line(&r, 2, "lugre simulate: ",
+                  (const char *const[]){"did you mean 'sigma2'?", "(see 'lugre params')", NULL});
+    assert_null(strstr(r.err, "--help-params"));
+    proc_result_free(&r);
+    RUN(&r, "simulate", "--preset", "paper-fg4", "--until", "1");
+    s_expect_line(&r, 2, "lugre simulate: ", (const char *const[]){"did you mean 'paper-fig4'?", NULL});
+    proc_result_free(&r);
+    RUN(&r, "simulat", "--preset", "paper-fig4");
+    s_expect_line(&r, 2, "lugre: ", (const char *const[]){"did you mean 'simulate'?", NULL});
+    proc_result_free(&r);
+    RUN(&r, "simulate", "--preset", "paper-fig4", "--untl", "1");
+    s_expect_line(&r, 2, "lugre simulate: ", (const char *const[]){"did you mean '--until'?", NULL});
+    proc_result_free(&r);
+    RUN(&r, "--servr", "tcp://127.0.0.1:1", "list");
+    s_expect_line(&r, 2, "lugre: ", (const char *const[]){"did you mean '--server'?", NULL});
+    proc_result_free(&r);
+    RUN(&r, "simulate", "--preset", "paper-fig4", "--until", "1", "--method", "rk5");
+    s_expect_line(&r, 2, "lugre simulate: ", (const char *const[]){"did you mean 'rk4'?", NULL});
+    proc_result_free(&r);
+    RUN(&r, "sweep", "--preset", "paper-fig4", "--vary", "sigm2=0:1:2", "--until", "1");
+    s_expect_line(&r, 2, "lugre sweep: ", (const char *const[]){"did you mean 'sigma2'?", NULL});
+    proc_result_free(&r);
+    RUN(&r, "simulate", "--preset", "paper-fig4", "--until", "0");
+    s_expect_line(&r, 2, "lugre simulate: ", (const char *const[]){"--until 0: must be positive", NULL});
+    proc_result_free(&r);
+}
+
+/* The server's errors: the program and command once, in the words of the CLI. */
+static void test_messages_daemon(void **state)
+{
+    (void)state;
+    proc_result r;
+    RUN(&r, "--server", s_daemon.rpc, "destroy", "999999");
+    s_expect_line(&r, 1, "lugre destroy: ", (const char *const[]){"no session 999999", NULL});
+    assert_null(strstr(r.err, "destroy: destroy"));
+    assert_null(strstr(r.err, "session_id"));
+    proc_result_free(&r);
+    RUN(&r, "--server", s_daemon.rpc, "create", "--preset", "paper-fig4");
+    char id[32];
+    snprintf(id, sizeof id, "%ld", strtol(r.out, NULL, 10));
+    proc_result_free(&r);
+    RUN(&r, "--server", s_daemon.rpc, "trace", id);
+    s_expect_line(&r, 1, "lugre trace: ", (const char *const[]){"lugre create --stream", NULL});
+    assert_null(strstr(r.err, "stream.enabled"));
+    proc_result_free(&r);
+    RUN(&r, "--server", s_daemon.rpc, "create", "--preset", "paper-fig4", "--realtime", "1");
+    snprintf(id, sizeof id, "%ld", strtol(r.out, NULL, 10));
+    proc_result_free(&r);
+    RUN(&r, "--server", s_daemon.rpc, "step", id);
+    s_expect_line(&r, 1, "lugre step: ", (const char *const[]){"lugre run ID --stop", NULL});
+    assert_null(strstr(r.err, "Run{stop}"));
+    proc_result_free(&r);
+}
+
+/* The state line of `lugre get`: "state     x=... l=... v=... z=...". */
+static char *s_state_line(const char *id)
+{
+    proc_result r;
+    RUN(&r, "--server", s_daemon.rpc, "get", (char *)id);
+    assert_int_equal(r.status, 0);
+    const char *p = strstr(r.out, "\nstate ");
+    assert_non_null(p);
+    p++;
+    size_t n = strcspn(p, "\n");
+    char *line = strndup(p, n);
+    proc_result_free(&r);
+    return line;
+}
+
+/* lugre fork: a new session at the source's state. Its integrator starts afresh there, so two
+ * forks of the same moment go on bit for bit alike, and the source the same way to the
+ * solver's tolerance. */
+static void test_fork(void **state)
+{
+    (void)state;
+    proc_result r;
+    RUN(&r, "--server", s_daemon.rpc, "create", "--preset", "paper-fig4");
+    char src[32], dst[32];
+    snprintf(src, sizeof src, "%ld", strtol(r.out, NULL, 10));
+    proc_result_free(&r);
+    RUN(&r, "--server", s_daemon.rpc, "step", src, "--count", "137");
+    assert_int_equal(r.status, 0);
+    proc_result_free(&r);
+    RUN(&r, "--server", s_daemon.rpc, "fork", src, "--label", "branch", "--json");
+    assert_int_equal(r.status, 0);
+    assert_true(json_valid(r.out, r.out_len));
+    assert_non_null(strstr(r.out, "\"label\":\"branch\""));
+    assert_non_null(strstr(r.out, "\"step_index\":137"));
+    const char *idp = strstr(r.out, "\"id\":");
+    assert_non_null(idp);
+    snprintf(dst, sizeof dst, "%ld", strtol(idp + 5, NULL, 10));
+    assert_string_not_equal(src, dst);
+    proc_result_free(&r);
+    RUN(&r, "--server", s_daemon.rpc, "fork", src);
+    assert_int_equal(r.status, 0);
+    char dst2[32];
+    snprintf(dst2, sizeof dst2, "%ld", strtol(r.out, NULL, 10));
+    proc_result_free(&r);
+    /* the same steps on both forks give the same state, to the bit */
+    const char *ids[] = {src, dst, dst2};
+    for (int i = 0; i < 3; i++) {
+        RUN(&r, "--server", s_daemon.rpc, "step", (char *)ids[i], "--count", "250");
+        assert_int_equal(r.status, 0);
+        proc_result_free(&r);
+    }
+    char *a = s_state_line(dst), *b = s_state_line(dst2), *c = s_state_line(src);
+    assert_string_equal(a, b);
+    /* and the source's x to the solver's tolerance */
+    double xa = strtod(strstr(a, "x=") + 2, NULL), xc = strtod(strstr(c, "x=") + 2, NULL);
+    assert_true(fabs(xa - xc) <= 1e-3 * fabs(xc));
+    free(a);
+    free(b);
+    free(c);
+    /* a session that is not there: one line, exit 1 */
+    RUN(&r, "--server", s_daemon.rpc, "fork", "999999");
+    assert_int_equal(r.status, 1);
+    assert_int_equal(s_count_lines(r.err), 1);
+    assert_non_null(strstr(r.err, "lugre fork: "));
+    proc_result_free(&r);
+    /* and no daemon named: refused like the other session commands */
+    RUN(&r, "fork", src);
+    assert_int_equal(r.status, 2);
+    assert_non_null(strstr(r.err, "LUGRE_SERVER"));
+    proc_result_free(&r);
+}
+
+/* The help texts say what reset and linearize do. */
+static void test_help_says_what_it_does(void **state)
+{
+    (void)state;
+    proc_result r;
+    RUN(&r, "reset", "--help");
+    assert_non_null(strstr(r.out, "the inputs vp and u to the model's"));
+    proc_result_free(&r);
+    RUN(&r, "linearize", "--preset", "canudas1995", "--state", "0,0.5,0.01,0");
+    assert_int_equal(r.status, 0);
+    assert_non_null(strstr(r.out, "eigenvalues of this jacobian (at the state above)"));
+    assert_non_null(strstr(r.out, "characteristic polynomial of the (l, v, z) block at the origin"));
+    proc_result_free(&r);
+}
+
+/* One vocabulary: numbers as the shortest text that reads back, an optional units header. */
+static void test_vocabulary(void **state)
+{
+    (void)state;
+    proc_result r;
+    RUN(&r, "sweep", "--preset", "paper-fig4", "--vary", "sigma2=0:0.2:3", "--until", "2",
+        "--quiet");
+    assert_int_equal(r.status, 0);
+    assert_non_null(strstr(r.out, ",0.1,"));
+    assert_non_null(strstr(r.out, ",0.2,"));
+    assert_null(strstr(r.out, "0.20000000000000001"));
+    assert_null(strstr(r.out, "0.10000000000000001"));
+    proc_result_free(&r);
+    char path[256];
+    s_tmpname(path, sizeof path, "units.csv");
+    RUN(&r, "simulate", "--preset", "paper-fig4", "--until", "0.05", "--csv", path, "--units");
+    assert_int_equal(r.status, 0);
+    proc_result_free(&r);
+    char *csv = s_read_file(path);
+    assert_true(strncmp(csv, "t[s],x[m],v[m/s],z[m],l[m],F[N],vp[m/s],u[N]\n0,0,0,0,0,0,2,0\n", 57) == 0);
+    /* every number reads back: the rows parse as five rows after the header */
+    assert_int_equal(s_count_lines(csv), 7);
+    free(csv);
+    unlink(path);
+}
+
+/* ---- plot ------------------------------------------------------------------------------- */
+
+static void s_write(const char *path, const char *text)
+{
+    FILE *f = fopen(path, "w");
+    assert_non_null(f);
+    fputs(text, f);
+    fclose(f);
+}
+
+/* A stand-in gnuplot that keeps the script and the first data block it was given and writes a
+ * stand-in figure, so the test sees exactly what lugre plot hands to gnuplot. */
+static void s_fake_gnuplot(const char *dir, char *path, size_t len)
+{
+    snprintf(path, len, "%s/gnuplot", dir);
+    char text[2048];
+    snprintf(text, sizeof text,
+             "#!/bin/sh\n"
+             "cat > '%s/script.gp'\n"
+             "d=$(sed -n \"s/^D0 = '\\(.*\\)'$/\\1/p\" '%s/script.gp')\n"
+             "cp \"$d\" '%s/data0'\n"
+             "o=$(sed -n \"s/^set output '\\(.*\\)'$/\\1/p\" '%s/script.gp' | head -n 1)\n"
+             "printf 'fake image' > \"$o\"\n",
+             dir, dir, dir, dir);
+    s_write(path, text);
+    assert_int_equal(chmod(path, 0755), 0);
+}
+
+static void test_plot(void **state)
+{
+    (void)state;
+    char dir[256], gp[300], csv[300], png[300], data[300];
+    s_tmpname(dir, sizeof dir, "plot");
+    assert_int_equal(mkdir(dir, 0700), 0);
+    s_fake_gnuplot(dir, gp, sizeof gp);
+    setenv("LUGRE_GNUPLOT", gp, 1);
+    snprintf(csv, sizeof csv, "%s/reset.csv", dir);
+    snprintf(png, sizeof png, "%s/out.png", dir);
+    snprintf(data, sizeof data, "%s/data0", dir);
+    /* a trace with a reset in it, and only the columns of the panel drawn (t, v), the
+     * second with a unit suffix */
+    s_write(csv, "t,v[m/s]\n0,0\n1,1\n2,2\n0,0\n1,1\n");
+    proc_result r;
+    RUN(&r, "plot", csv, "--panels", "v", "--out", png);
+    if (r.status != 0)
+        fail_msg("plot: status %d, '%s'", r.status, r.err);
+    assert_int_equal(r.out_len, 0);
+    proc_result_free(&r);
+    /* the data block breaks (a blank line) where time goes back, and only there */
+    char *block = s_read_file(data);
+    const char *gap = strstr(block, "\n\n");
+    assert_non_null(gap);
+    assert_null(strstr(gap + 2, "\n\n"));
+    assert_true(strncmp(gap + 2, "0 ", 2) == 0);
+    free(block);
+    /* a column that is drawn must be there */
+    RUN(&r, "plot", csv, "--panels", "F", "--out", png);
+    assert_int_equal(r.status, 1);
+    assert_non_null(strstr(r.err, "no column 'F'"));
+    proc_result_free(&r);
+    unsetenv("LUGRE_GNUPLOT");
+
+    /* an output folder that does not exist: one clear line, nothing on stdout (no image
+     * bytes on a terminal or anywhere else) */
+    RUN(&r, "plot", csv, "--panels", "v", "--out", "/nonexistent/dir/x.png");
+    assert_int_equal(r.status, 2);
+    assert_int_equal(r.out_len, 0);
+    assert_int_equal(s_count_lines(r.err), 1);
+    assert_non_null(strstr(r.err, "the folder /nonexistent/dir does not exist"));
+    proc_result_free(&r);
+    char cmd[600];
+    snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
+    assert_int_equal(system(cmd), 0);
+}
+
 int main(int argc, char **argv)
 {
-    if (argc < 2) {
-        fprintf(stderr, "usage: test_cli PATH-TO-lugre\n");
+    if (argc < 3) {
+        fprintf(stderr, "usage: test_cli PATH-TO-lugre PATH-TO-lugred\n");
         return 2;
     }
     s_lugre = argv[1];
+    s_lugred = argv[2];
+    unsetenv("LUGRE_SERVER"); /* the embedded server's tests run without a daemon */
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_help_everywhere),
         cmocka_unit_test(test_usage_errors_exit_2),
@@ -467,7 +848,17 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_sweep_point_errors),
         cmocka_unit_test(test_linearize_json),
         cmocka_unit_test(test_params_table),
-        cmocka_unit_test(test_session_commands_embedded),
+        cmocka_unit_test_setup_teardown(test_session_commands_daemon, s_daemon_up,
+                                        s_daemon_down),
+        cmocka_unit_test_setup_teardown(test_lugre_server_variable, s_daemon_up, s_daemon_down),
+        cmocka_unit_test(test_daemon_commands_need_server),
+        cmocka_unit_test(test_fail_fast),
+        cmocka_unit_test(test_messages_suggest),
+        cmocka_unit_test(test_plot),
+        cmocka_unit_test(test_vocabulary),
+        cmocka_unit_test_setup_teardown(test_fork, s_daemon_up, s_daemon_down),
+        cmocka_unit_test(test_help_says_what_it_does),
+        cmocka_unit_test_setup_teardown(test_messages_daemon, s_daemon_up, s_daemon_down),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

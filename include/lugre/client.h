@@ -78,6 +78,10 @@ int lugre_client_new(lugre_client **out, const char *endpoint, const lugre_clien
 void lugre_client_destroy(lugre_client **cp);
 
 const char *lugre_client_endpoint(const lugre_client *c);
+/* Changes the reply timeout and the resends of the calls from now on: a short first Hello that
+ * fails fast when nothing answers, then the long timeout once the daemon has answered.
+ * LUGRE_EINVAL for timeout_ms <= 0 or retries < 0. */
+int lugre_client_set_timeout(lugre_client *c, int timeout_ms, int retries);
 
 /* What the last failed call said. `code` is a lugre_err; `wire_code` the lugre.v1.ErrorCode
  * when the server sent the error (0 when it was found locally: timeout, bad argument). */
@@ -283,6 +287,12 @@ int lugre_client_snapshot(lugre_client *c, uint32_t session_id, void **blob, siz
 /* into_session 0 forks a new session (labelled `label`, may be NULL). */
 int lugre_client_restore(lugre_client *c, const void *blob, size_t len, uint32_t into_session,
                          const char *label, lugre_session_info *out);
+/* A new session from session_id's current state: Snapshot, then Restore into a new session
+ * (labelled `label`, may be NULL); the source is left as it was. The fork's integrator starts
+ * afresh at that state: it follows the source to the solver's tolerance, and forks of the
+ * same moment follow each other bit for bit. Two round trips; the snapshot stays in memory. */
+int lugre_client_fork(lugre_client *c, uint32_t session_id, const char *label,
+                      lugre_session_info *out);
 
 /* One trace sample; seq is its sequence number in the session's stream. */
 typedef struct lugre_sample {

@@ -30,17 +30,16 @@ int cmd_step_batch(lugre_cli *cli, int argc, char **argv)
     lugre_inputs in = {0, 0};
     int json = 0;
     cli_opt opts[] = {
-        {"count", CLI_UINT, &count, "N", "steps to take in each session (default 1)", 0},
-        {"vp", CLI_DOUBLE, &in.vp, "V", "pulling velocity for every session, from its first step",
-         0},
-        {"u", CLI_DOUBLE, &in.u, "F", "external force for every session, from its first step", 0},
-        {"json", CLI_FLAG, &json, NULL, "print one JSON object per session", 0},
-        {NULL, 0, NULL, NULL, NULL, 0}};
-    cli_spec spec = {"lugre step-batch", "ID[:EXPECT]...",
+        {ROW_UINT("count", &count, "N", "steps to take in each session (default 1)")},
+        {ROW_DBL("vp", &in.vp, "V", "pulling velocity for every session, from its first step")},
+        {ROW_DBL("u", &in.u, "F", "external force for every session, from its first step")},
+        {ROW_FLAG("json", &json, "print one JSON object per session")},
+        OPT_ROW_END};
+    cli_spec spec = CLI_SPEC("lugre step-batch", "ID[:EXPECT]...",
                      "Steps several sessions in one request (BatchStep): each by --count steps "
                      "from EXPECT (default: where it is); one line per session, its step or "
                      "its error.",
-                     1, CLI_MAXPOS};
+                     1, CLI_MAXPOS);
     char *pos[CLI_MAXPOS];
     int npos = 0;
     int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);
@@ -55,7 +54,7 @@ int cmd_step_batch(lugre_cli *cli, int argc, char **argv)
         return rc;
     if ((rc = cli_connect(cli, "step-batch")) != CLI_EXIT_OK)
         return rc;
-    int set_in = opts[1].seen || opts[2].seen, both = opts[1].seen && opts[2].seen;
+    int set_in = opt_given(opts, "vp") || opt_given(opts, "u"), both = opt_given(opts, "vp") && opt_given(opts, "u");
     lugre_inputs ins[CLI_MAXPOS];
     for (int i = 0; i < npos; i++) {
         items[i].count = (uint32_t)count;
@@ -71,9 +70,9 @@ int cmd_step_batch(lugre_cli *cli, int argc, char **argv)
             return cli_fail(cli, "step-batch", "get", e);
         if (!has_expect[i])
             items[i].expected_step = d.info.step_index;
-        if (!opts[1].seen)
+        if (!opt_given(opts, "vp"))
             ins[i].vp = d.inputs.vp;
-        if (!opts[2].seen)
+        if (!opt_given(opts, "u"))
             ins[i].u = d.inputs.u;
     }
     size_t failed = 0;

@@ -44,28 +44,18 @@ int cmd_bridge(lugre_cli *cli, int argc, char **argv)
     double max_rate = 1000, list_every = 0.5;
     int insecure = 0;
     cli_opt opts[] = {
-        {"listen", CLI_STR, &listen, "HOST:PORT",
-         "where to serve the Foxglove WebSocket protocol and the page (default 127.0.0.1:8765; "
-         "port 0: a free one, printed)",
-         0},
-        {"zmq-view", CLI_STR, &zmq_view, "EP",
-         "also publish for PlotJuggler's ZMQ subscriber: frames (topic, lugre.v1.Sample), "
-         "NULL security (tcp://127.0.0.1:PORT or ipc://PATH)",
-         0},
-        {"max-rate", CLI_DOUBLE, &max_rate, "HZ",
-         "samples per simulated second per session at most (default 1000; 0: all)", 0},
-        {"list-every", CLI_DOUBLE, &list_every, "S",
-         "seconds between looks for new and vanished sessions (default 0.5)", 0},
-        {"web-root", CLI_STR, &web_root, "DIR",
-         "the built page (default: share/lugre/web beside the program, else " LUGRE_WEB_ROOT ")",
-         0},
-        {"tls-cert", CLI_STR, &tls_cert, "FILE",
-         "serve wss:// and https:// with this PEM certificate", 0},
-        {"tls-key", CLI_STR, &tls_key, "FILE", "the PEM private key of --tls-cert", 0},
-        {"insecure", CLI_FLAG, &insecure, NULL,
-         "allow a non-loopback --listen without TLS, and a non-loopback --zmq-view", 0},
-        {NULL, 0, NULL, NULL, NULL, 0}};
-    cli_spec spec = {
+        {ROW_STR("listen", &listen, "HOST:PORT", "where to serve the Foxglove WebSocket protocol and the page (default 127.0.0.1:8765; "
+         "port 0: a free one, printed)")},
+        {ROW_STR("zmq-view", &zmq_view, "EP", "also publish for PlotJuggler's ZMQ subscriber: frames (topic, lugre.v1.Sample), "
+         "NULL security (tcp://127.0.0.1:PORT or ipc://PATH)")},
+        {ROW_DBL("max-rate", &max_rate, "HZ", "samples per simulated second per session at most (default 1000; 0: all)")},
+        {ROW_DBL("list-every", &list_every, "S", "seconds between looks for new and vanished sessions (default 0.5)")},
+        {ROW_STR("web-root", &web_root, "DIR", "the built page (default: share/lugre/web beside the program, else " LUGRE_WEB_ROOT ")")},
+        {ROW_STR("tls-cert", &tls_cert, "FILE", "serve wss:// and https:// with this PEM certificate")},
+        {ROW_STR("tls-key", &tls_key, "FILE", "the PEM private key of --tls-cert")},
+        {ROW_FLAG("insecure", &insecure, "allow a non-loopback --listen without TLS, and a non-loopback --zmq-view")},
+        OPT_ROW_END};
+    cli_spec spec = CLI_SPEC(
         "lugre bridge", "",
         "Serves lugred's sessions to viewers: the Foxglove WebSocket protocol (Foxglove, "
         "Lichtblick; subprotocols foxglove.websocket.v1 and foxglove.sdk.v1), one channel per "
@@ -73,7 +63,7 @@ int cmd_bridge(lugre_cli *cli, int argc, char **argv)
         "web page at / on the same port that plots them live; with --zmq-view a PUB for "
         "PlotJuggler. A client of lugred like lugre monitor (with CURVE: a monitor key). Binds "
         "loopback unless TLS is configured or --insecure is given. Ends on SIGINT/SIGTERM.",
-        0, 0};
+        0, 0);
     char *pos[CLI_MAXPOS];
     int npos;
     int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);

@@ -1,5 +1,6 @@
 /* cmd_linearize.c: `lugre linearize`: the plant's Jacobian, its eigenvalues and the
  * characteristic polynomial of the (l, v, z) block, from the server's Linearize. */
+#include <math.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -71,14 +72,15 @@ static void s_text(const lugre_linearization *L)
     for (int i = 0; i < LUGRE_NSTATE; i++)
         printf("  %s' %16.9g %16.9g %16.9g %16.9g\n", names[i], L->J[i][0], L->J[i][1], L->J[i][2],
                L->J[i][3]);
-    printf("eigenvalues:\n");
+    printf("eigenvalues of this jacobian (at the state above):\n");
     for (size_t i = 0; i < L->n_eigenvalues; i++)
-        printf("  %.17g %c %.17g i\n", L->eigenvalues[i].re, L->eigenvalues[i].im < 0 ? '-' : '+',
-               L->eigenvalues[i].im < 0 ? -L->eigenvalues[i].im : L->eigenvalues[i].im);
-    printf("characteristic polynomial (highest power first):");
+        printf("  %s %c %s i\n", NUM_STR(L->eigenvalues[i].re), L->eigenvalues[i].im < 0 ? '-' : '+',
+               NUM_STR(fabs(L->eigenvalues[i].im)));
+    printf("characteristic polynomial of the (l, v, z) block at the origin (x = l = v = z = 0, "
+           "eq. 12), highest power first:");
     for (size_t i = 0; i < L->n_charpoly; i++)
-        printf(" %.17g", L->charpoly[i]);
-    printf("\ncritical damping 2 sqrt(k m): %.17g\n", L->critical_damping);
+        printf(" %s", NUM_STR(L->charpoly[i]));
+    printf("\ncritical damping 2 sqrt(k m): %s\n", NUM_STR(L->critical_damping));
 }
 
 int cmd_linearize(lugre_cli *cli, int argc, char **argv)
@@ -88,31 +90,33 @@ int cmd_linearize(lugre_cli *cli, int argc, char **argv)
     uint64_t session = 0;
     int json = 0;
     cli_opt opts[] = {
-        {"preset", CLI_STR, &preset, "NAME", "preset to linearize (see 'lugre params')", 0},
-        {"set", CLI_LIST, &set, "NAME=VALUE", "parameter override on the preset", 0},
-        {"session", CLI_UINT, &session, "ID", "linearize a session at its state instead", 0},
-        {"state", CLI_STR, &state, "X,L,V,Z", "linearize at this state (default: the origin)", 0},
-        {"json", CLI_FLAG, &json, NULL,
-         "print JSON: jacobian (4 rows), eigenvalues as [re, im] pairs, "
-         "characteristic_polynomial (highest power first), critical_damping, state",
-         0},
-        {NULL, 0, NULL, NULL, NULL, 0}};
-    cli_spec spec = {"lugre linearize", "",
-                     "Linearizes the plant: Jacobian in state order x, l, v, z, its "
-                     "eigenvalues, the characteristic polynomial of the (l, v, z) block at the "
-                     "origin, and the critical damping 2 sqrt(k m).",
-                     0, 0};
+        {ROW_STR("preset", &preset, "NAME", "preset to linearize (see 'lugre params')")},
+        {ROW_LIST("set", &set, "NAME=VALUE", "parameter override on the preset")},
+        {ROW_UINT("session", &session, "ID", "linearize a session at its state instead"),
+         ROW_RANGE(1, UINT32_MAX)},
+        {ROW_STR("state", &state, "X,L,V,Z", "linearize at this state (default: the origin)")},
+        {ROW_FLAG("json", &json, "print JSON: jacobian (4 rows), eigenvalues as [re, im] pairs, "
+         "characteristic_polynomial (the (l, v, z) block at the origin, highest power first), "
+         "critical_damping, state")},
+        OPT_ROW_END};
+    cli_spec spec = CLI_SPEC("lugre linearize", "",
+                     "Linearizes the plant: the Jacobian in state order x, l, v, z and its "
+                     "eigenvalues, both at --state (or the session's state with --session; "
+                     "default the origin), then the characteristic polynomial of the (l, v, z) "
+                     "block always at the origin (the paper's eq. 12, whatever --state), and the "
+                     "critical damping 2 sqrt(k m)."
+                     " Without --server (or LUGRE_SERVER) it runs on an embedded in-process server.",
+                     0, 0);
     char *pos[CLI_MAXPOS];
     int npos;
     char err[512];
     lugre_linearize_opts lo;
     memset(&lo, 0, sizeof lo);
     int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);
-    if (rc < 0 && opts[2].seen && (preset || set.n))
+    int has_session = rc < 0 && opt_given(opts, "session");
+    if (rc < 0 && has_session && (preset || set.n))
         rc = cli_usage(&spec, "--session and --preset/--set exclude each other");
-    if (rc < 0 && opts[2].seen && (session == 0 || session > UINT32_MAX))
-        rc = cli_usage(&spec, "--session: not a session id");
-    if (rc < 0 && !opts[2].seen && !preset)
+    if (rc < 0 && !has_session && !preset)
         rc = cli_usage(&spec, "--preset NAME is required (see 'lugre params')");
     if (rc < 0 && preset && cli_model_check(preset, &set, NULL, err, sizeof err) != LUGRE_OK)
         rc = cli_usage(&spec, "%s", err);

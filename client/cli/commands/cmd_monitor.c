@@ -4,17 +4,56 @@
 #include <langinfo.h>
 #include <locale.h>
 #include <math.h>
+#include <poll.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/ioctl.h>
+#include <termios.h>
 #include <unistd.h>
 
 #include "cli.h"
 #include "monitor.h"
 
 static volatile sig_atomic_t s_stop;
+
+/* Keys on a terminal: stdin without line buffering or echo while the monitor runs. */
+typedef struct s_keys {
+    int on;
+    struct termios saved;
+} s_keys;
+
+static void s_keys_on(s_keys *k)
+{
+    k->on = 0;
+    if (!isatty(STDIN_FILENO) || tcgetattr(STDIN_FILENO, &k->saved) != 0)
+        return;
+    struct termios raw = k->saved;
+    raw.c_lflag &= ~(tcflag_t)(ICANON | ECHO);
+    raw.c_cc[VMIN] = 0;
+    raw.c_cc[VTIME] = 0;
+    k->on = tcsetattr(STDIN_FILENO, TCSANOW, &raw) == 0;
+}
+
+static void s_keys_off(s_keys *k)
+{
+    if (k->on)
+        tcsetattr(STDIN_FILENO, TCSANOW, &k->saved);
+    k->on = 0;
+}
+
+/* The next key pressed, or 0. */
+static int s_key(const s_keys *k)
+{
+    if (!k->on)
+        return 0;
+    struct pollfd p = {.fd = STDIN_FILENO, .events = POLLIN};
+    unsigned char c;
+    if (poll(&p, 1, 0) == 1 && read(STDIN_FILENO, &c, 1) == 1)
+        return c;
+    return 0;
+}
 
 static void s_on_signal(int sig)
 {
@@ -138,32 +177,32 @@ int cmd_monitor(lugre_cli *cli, int argc, char **argv)
     const char *record = NULL, *summary = NULL;
     double duration = 0, window = 10, refresh = 5, status_every = 1, list_every = 1;
     uint64_t idle_ms = 0;
-    int no_tty = 0, from_now = 0, ascii = 0;
+    int no_tty = 0, from_now = 0, ascii = 0, units = 0;
     cli_opt opts[] = {
-        {"record", CLI_STR, &record, "FILE",
-         "write every sample as CSV: t,x,v,z,l,F,vp,u (%.17g), after a session column unless "
-         "exactly one SESSION is given ('-': stdout, with --no-tty); a FILE ending in .mcap is "
-         "an MCAP recording instead (lugre.v1.Sample, one channel per session)",
-         0},
-        {"no-tty", CLI_FLAG, &no_tty, NULL,
-         "no screen: a status line every --status-every seconds (also when stdout is not a "
-         "terminal)",
-         0},
-        {"duration", CLI_DOUBLE, &duration, "S", "end after this many seconds", 0},
-        {"until-idle", CLI_UINT, &idle_ms, "MS",
-         "end once no sample has come for this long (counted from the first sample)", 0},
-        {"window", CLI_DOUBLE, &window, "S", "simulated seconds in the plots (default 10)", 0},
-        {"refresh", CLI_DOUBLE, &refresh, "HZ", "redraws per second (default 5)", 0},
-        {"status-every", CLI_DOUBLE, &status_every, "S",
-         "seconds between status lines without a terminal (default 1)", 0},
-        {"list-every", CLI_DOUBLE, &list_every, "S",
-         "seconds between looks for new and vanished sessions (default 1)", 0},
-        {"from-now", CLI_FLAG, &from_now, NULL,
-         "follow from the sessions' current end instead of their oldest kept sample", 0},
-        {"ascii", CLI_FLAG, &ascii, NULL, "plot with ASCII instead of Unicode braille", 0},
-        {"summary", CLI_STR, &summary, "FILE", "also write the summary as JSON to FILE", 0},
-        {NULL, 0, NULL, NULL, NULL, 0}};
-    cli_spec spec = {
+        {ROW_STR("record", &record, "FILE",
+                 "write every sample as CSV: t,x,v,z,l,F,vp,u (numbers that read back to the "
+                 "same double), after a session column unless exactly one SESSION is given "
+                 "('-': stdout, with --no-tty); a FILE ending in .mcap is an MCAP recording "
+                 "instead (lugre.v1.Sample, one channel per session)")},
+        {ROW_FLAG("units", &units, "--record's header with units: t[s],x[m],v[m/s],...,F[N],...")},
+        {ROW_FLAG("no-tty", &no_tty, "no screen: a status line every --status-every seconds (also when stdout is not a "
+         "terminal)")},
+        {ROW_DBL("duration", &duration, "S", "end after this many seconds"), ROW_POSITIVE},
+        {ROW_UINT("until-idle", &idle_ms, "MS", "end once no sample has come for this long (counted from the first sample)"),
+         ROW_RANGE(1, 86400000)},
+        {ROW_DBL("window", &window, "S", "simulated seconds in the plots"), ROW_DEF("10"),
+         ROW_FLAGS(OPT_BOUNDED | OPT_MIN_OPEN | OPT_SHOW_DEF), .max = HUGE_VAL},
+        {ROW_DBL("refresh", &refresh, "HZ", "redraws per second"), ROW_DEF("5"), ROW_FLAGS(OPT_BOUNDED | OPT_SHOW_DEF),
+         .min = 0.2, .max = 50},
+        {ROW_DBL("status-every", &status_every, "S", "seconds between status lines without a terminal"),
+         ROW_DEF("1"), ROW_FLAGS(OPT_BOUNDED | OPT_SHOW_DEF), .min = 0.05, .max = HUGE_VAL},
+        {ROW_DBL("list-every", &list_every, "S", "seconds between looks for new and vanished sessions"),
+         ROW_DEF("1"), ROW_FLAGS(OPT_BOUNDED | OPT_SHOW_DEF), .min = 0.05, .max = HUGE_VAL},
+        {ROW_FLAG("from-now", &from_now, "follow from the sessions' current end instead of their oldest kept sample")},
+        {ROW_FLAG("ascii", &ascii, "plot with ASCII instead of Unicode braille")},
+        {ROW_STR("summary", &summary, "FILE", "also write the summary as JSON to FILE")},
+        OPT_ROW_END};
+    cli_spec spec = CLI_SPEC(
         "lugre monitor", "[SESSION ...]",
         "Follows sessions live: each one's state, stick/slip phase and plots of v, F and l over "
         "a scrolling window. Without SESSION it follows every session and picks up new ones; a "
@@ -171,29 +210,18 @@ int cmd_monitor(lugre_cli *cli, int argc, char **argv)
         "gaps are filled from the session's ring buffer (ReadTrace), and a session is followed "
         "from its oldest kept sample, so --record holds every sample while the ring still had "
         "it, and the summary (stderr) says how many it did not. Ends on --duration, "
-        "--until-idle, when every named session is gone, or on Ctrl-C. Exit status 1 when "
-        "samples of a recording were lost.",
-        0, CLI_MAXPOS};
+        "--until-idle, when every named session is gone, on Ctrl-C, or on q at a terminal; p or "
+        "space pauses the view (the session and --record go on). The header follows Reset and "
+        "Restore. Exit status 1 when samples of a recording were lost.",
+        0, CLI_MAXPOS);
     char *pos[CLI_MAXPOS];
     int npos = 0;
     uint32_t ids[CLI_MAXPOS];
     int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);
     if (rc < 0)
         rc = s_ids(&spec, pos, npos, ids);
-    if (rc < 0 && !cli->server)
-        rc = cli_usage(&spec, "needs --server: the embedded server has no sessions to watch");
-    if (rc < 0 && opts[2].seen && !(duration > 0))
-        rc = cli_usage(&spec, "--duration: must be positive");
-    if (rc < 0 && opts[3].seen && (idle_ms == 0 || idle_ms > 86400000))
-        rc = cli_usage(&spec, "--until-idle: 1..86400000 ms");
-    if (rc < 0 && !(window > 0))
-        rc = cli_usage(&spec, "--window: must be positive");
-    if (rc < 0 && !(refresh >= 0.2 && refresh <= 50))
-        rc = cli_usage(&spec, "--refresh: 0.2..50 redraws per second");
-    if (rc < 0 && !(status_every >= 0.05))
-        rc = cli_usage(&spec, "--status-every: at least 0.05 s");
-    if (rc < 0 && !(list_every >= 0.05))
-        rc = cli_usage(&spec, "--list-every: at least 0.05 s");
+    if (rc < 0)
+        rc = cli_need_server(cli, "monitor");
     int tty = !no_tty && isatty(STDOUT_FILENO);
     if (rc < 0 && record && strcmp(record, "-") == 0 && tty)
         rc = cli_usage(&spec, "--record - writes to stdout: give --no-tty");
@@ -209,7 +237,7 @@ int cmd_monitor(lugre_cli *cli, int argc, char **argv)
 
     char err[512];
     mon_record *rec = NULL;
-    if (record && mon_record_open(&rec, record, npos != 1, err, sizeof err) != LUGRE_OK) {
+    if (record && mon_record_open(&rec, record, npos != 1, units, err, sizeof err) != LUGRE_OK) {
         fprintf(stderr, "lugre monitor: %s\n", err);
         return CLI_EXIT_FAIL;
     }
@@ -242,8 +270,11 @@ int cmd_monitor(lugre_cli *cli, int argc, char **argv)
     sigemptyset(&sa.sa_mask);
     sigaction(SIGINT, &sa, NULL);
     sigaction(SIGTERM, &sa, NULL);
-    if (tty)
+    s_keys keys = {0};
+    if (tty) {
         mon_view_enter(stdout);
+        s_keys_on(&keys);
+    }
 
     const char *ended = "signal";
     double t0 = ui.view.t0, next_list = t0 + list_every, next_out = t0, next_flush = t0 + 0.25;
@@ -252,6 +283,20 @@ int cmd_monitor(lugre_cli *cli, int argc, char **argv)
     FILE *status = record && strcmp(record, "-") == 0 ? stderr : stdout;
     rc = CLI_EXIT_OK;
     while (!s_stop) {
+        int key = s_key(&keys);
+        if (key == 'q' || key == 'Q') {
+            ended = "q";
+            break;
+        }
+        if (key == 'p' || key == 'P' || key == ' ') {
+            ui.view.paused = !ui.view.paused;
+            next_out = mon_now(); /* show the change at once */
+            if (ui.view.paused) { /* one last frame that says so, then it stands still */
+                int cols, rows;
+                s_term_size(&cols, &rows);
+                mon_view_draw(stdout, &ui.view, &m, cols, rows);
+            }
+        }
         double now = mon_now();
         if (duration > 0 && now - t0 >= duration) {
             ended = "duration";
@@ -276,7 +321,7 @@ int cmd_monitor(lugre_cli *cli, int argc, char **argv)
             }
             next_list = now + list_every;
         }
-        if (now >= next_out) {
+        if (now >= next_out && !(tty && ui.view.paused)) {
             if (tty) {
                 int cols, rows;
                 s_term_size(&cols, &rows);
@@ -290,7 +335,8 @@ int cmd_monitor(lugre_cli *cli, int argc, char **argv)
             mon_record_flush(rec);
             next_flush = now + 0.25;
         }
-        double wait = fmin(fmin(next_out, next_list) - mon_now(), 0.1);
+        double draw_at = tty && ui.view.paused ? mon_now() + 0.1 : next_out;
+        double wait = fmin(fmin(draw_at, next_list) - mon_now(), 0.1);
         int e = mon_poll(&m, wait > 0 ? (int)ceil(wait * 1000) : 0);
         if (e != LUGRE_OK && e != LUGRE_ETIMEOUT) {
             snprintf(err, sizeof err, "stream: %s", lugre_strerror(e));
@@ -301,6 +347,7 @@ int cmd_monitor(lugre_cli *cli, int argc, char **argv)
         }
     }
     mon_finish(&m); /* what the rings still hold of the last moments */
+    s_keys_off(&keys);
     if (tty)
         mon_view_leave(stdout);
     else

@@ -1,7 +1,7 @@
 /* cmd_simulate.c: `lugre simulate`: one run of a preset to --until, through a lockstep session
  * of the server. Every step's sample is read back from the session's ring buffer right after
  * its chunk of steps (the ring holds a whole chunk), so nothing is lost; the CSV has the
- * initial state at t = 0 and then one row per step, at %.17g. */
+ * initial state at t = 0 and then one row per step, numbers that read back to the same double. */
 #include <errno.h>
 #include <math.h>
 #include <stdio.h>
@@ -57,7 +57,7 @@ static void s_print_metrics_text(const lugre_metrics *m)
     printf("%-24s %llu\n", cli_metric_names()[0], (unsigned long long)m->cycles);
     for (int i = 1; i < CLI_N_METRICS; i++) {
         if (isfinite(v[i]))
-            printf("%-24s %.17g\n", cli_metric_names()[i], v[i]);
+            printf("%-24s %s\n", cli_metric_names()[i], NUM_STR(v[i]));
         else
             printf("%-24s undefined\n", cli_metric_names()[i]);
     }
@@ -69,32 +69,31 @@ int cmd_simulate(lugre_cli *cli, int argc, char **argv)
     cli_list set = {0};
     cli_solver_args sa = {0};
     double until = 0;
-    int metrics = 0, json = 0, quiet = 0;
+    int metrics = 0, json = 0, quiet = 0, units = 0;
     cli_opt opts[] = {
-        {"preset", CLI_STR, &preset, "NAME", "preset to run (see 'lugre params')", 0},
-        {"set", CLI_LIST, &set, "NAME=VALUE", "parameter override on the preset", 0},
-        {"until", CLI_DOUBLE, &until, "T", "simulated time to reach [s]", 0},
-        {"dt", CLI_DOUBLE, &sa.dt, "DT", "communication step, one sample each (default 0.01)", 0},
-        {"method", CLI_STR, &sa.method, "M", "bdf (default), dopri5, dirk or rk4", 0},
-        {"rtol", CLI_DOUBLE, &sa.rtol, "R", "relative tolerance (default 1e-6)", 0},
-        {"atol", CLI_DOUBLE, &sa.atol, "A", "absolute tolerance (default 1e-10)", 0},
-        {"max-step", CLI_DOUBLE, &sa.max_step, "S", "largest internal step", 0},
-        {"fixed-step", CLI_DOUBLE, &sa.fixed_step, "S", "rk4 internal step (default dt)", 0},
-        {"csv", CLI_STR, &csv, "FILE",
-         "write the trace: header t,x,v,z,l,F,vp,u, a row at t = 0, then one row per step "
-         "('-': stdout)",
-         0},
-        {"metrics", CLI_FLAG, &metrics, NULL, "print the cycle metrics", 0},
-        {"json", CLI_FLAG, &json, NULL,
-         "print JSON: with --metrics one object with the metrics (null where undefined), "
-         "else the final state",
-         0},
-        {"quiet", CLI_FLAG, &quiet, NULL, "no progress on stderr for long runs", 0},
-        {NULL, 0, NULL, NULL, NULL, 0}};
-    cli_spec spec = {"lugre simulate", "",
+        {ROW_STR("preset", &preset, "NAME", "preset to run (see 'lugre params')")},
+        {ROW_LIST("set", &set, "NAME=VALUE", "parameter override on the preset")},
+        {ROW_DBL("until", &until, "T", "simulated time to reach [s]"), ROW_POSITIVE, ROW_REQUIRED},
+        {ROW_DBL("dt", &sa.dt, "DT", "communication step, one sample each (default 0.01)"),
+         ROW_POSITIVE},
+        {ROW_STR("method", &sa.method, "M", "bdf (default), dopri5, dirk or rk4")},
+        {ROW_DBL("rtol", &sa.rtol, "R", "relative tolerance (default 1e-6)")},
+        {ROW_DBL("atol", &sa.atol, "A", "absolute tolerance (default 1e-10)")},
+        {ROW_DBL("max-step", &sa.max_step, "S", "largest internal step")},
+        {ROW_DBL("fixed-step", &sa.fixed_step, "S", "rk4 internal step (default dt)")},
+        {ROW_STR("csv", &csv, "FILE", "write the trace: header t,x,v,z,l,F,vp,u, a row at t = 0, then one row per step "
+         "('-': stdout)")},
+        {ROW_FLAG("units", &units, "--csv's header with units: t[s],x[m],v[m/s],z[m],l[m],F[N],vp[m/s],u[N]")},
+        {ROW_FLAG("metrics", &metrics, "print the cycle metrics")},
+        {ROW_FLAG("json", &json, "print JSON: with --metrics one object with the metrics (null where undefined), "
+         "else the final state")},
+        {ROW_FLAG("quiet", &quiet, "no progress on stderr for long runs")},
+        OPT_ROW_END};
+    cli_spec spec = CLI_SPEC("lugre simulate", "",
                      "Runs a preset (with overrides) from t = 0 to --until on the server and "
-                     "prints its final state or cycle metrics, and writes its trace as CSV.",
-                     0, 0};
+                     "prints its final state or cycle metrics, and writes its trace as CSV."
+                     " Without --server (or LUGRE_SERVER) it runs on an embedded in-process server.",
+                     0, 0);
     char *pos[CLI_MAXPOS];
     int npos;
     char err[512];
@@ -103,12 +102,6 @@ int cmd_simulate(lugre_cli *cli, int argc, char **argv)
     int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);
     if (rc < 0 && !preset)
         rc = cli_usage(&spec, "--preset NAME is required (see 'lugre params')");
-    if (rc < 0 && !opts[2].seen)
-        rc = cli_usage(&spec, "--until T is required");
-    if (rc < 0 && !(until > 0))
-        rc = cli_usage(&spec, "--until: must be positive");
-    if (rc < 0 && opts[3].seen && !(sa.dt > 0))
-        rc = cli_usage(&spec, "--dt: must be positive");
     if (rc < 0 && cli_model_check(preset, &set, NULL, err, sizeof err) != LUGRE_OK)
         rc = cli_usage(&spec, "%s", err);
     if (rc < 0 && cli_solver_from_args(&sa, &co.solver, err, sizeof err) != LUGRE_OK)
@@ -167,7 +160,7 @@ int cmd_simulate(lugre_cli *cli, int argc, char **argv)
         }
         setvbuf(f, NULL, _IOFBF, 1 << 16);
         out.f = f;
-        cli_csv_trace_header(f);
+        cli_csv_trace_header(f, units);
         lugre_sample s0 = {0,         d.info.t,    d.state.x,   d.state.v, d.state.z,
                            d.state.l, d.outputs.F, d.inputs.vp, d.inputs.u};
         s_on_sample(&out, &s0);
@@ -211,9 +204,9 @@ int cmd_simulate(lugre_cli *cli, int argc, char **argv)
         cli_json_num(stdout, a.last.outputs.F);
         printf("}\n");
     } else if (!csv) {
-        printf("steps %llu t %.17g x %.17g l %.17g v %.17g z %.17g F %.17g\n",
-               (unsigned long long)a.last.step_index, a.last.t, a.last.state.x, a.last.state.l,
-               a.last.state.v, a.last.state.z, a.last.outputs.F);
+        printf("steps %llu t %s x %s l %s v %s z %s F %s\n", (unsigned long long)a.last.step_index,
+               NUM_STR(a.last.t), NUM_STR(a.last.state.x), NUM_STR(a.last.state.l),
+               NUM_STR(a.last.state.v), NUM_STR(a.last.state.z), NUM_STR(a.last.outputs.F));
     }
     rc = CLI_EXIT_OK;
 done:

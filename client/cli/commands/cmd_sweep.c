@@ -58,7 +58,7 @@ static int s_parse_vary(const char *arg, s_vary *v, char *err, size_t errlen)
     v->name[eq - arg] = '\0';
     const lugre_field *f = lugre_field_find(v->name);
     if (!f) {
-        snprintf(err, errlen, "--vary: %s: unknown parameter (see 'lugre params')", v->name);
+        cli_param_unknown("--vary", arg, err, errlen);
         return -1;
     }
     if (f->is_law) {
@@ -88,10 +88,10 @@ static int s_parse_vary(const char *arg, s_vary *v, char *err, size_t errlen)
     lugre_model m;
     lugre_model_default(&m);
     char as[128];
-    snprintf(as, sizeof as, "%s=%.17g", v->name, v->start);
+    snprintf(as, sizeof as, "%s=%s", v->name, NUM_STR(v->start));
     if (lugre_model_set(&m, as, err, errlen) != LUGRE_OK)
         return -1;
-    snprintf(as, sizeof as, "%s=%.17g", v->name, v->stop);
+    snprintf(as, sizeof as, "%s=%s", v->name, NUM_STR(v->stop));
     if (lugre_model_set(&m, as, err, errlen) != LUGRE_OK)
         return -1;
     return 0;
@@ -309,7 +309,7 @@ static int s_run_point(lugre_cli *cli, s_sweep *w, uint64_t index)
     for (size_t i = 0; i < w->set->n; i++)
         v[i] = w->set->v[i];
     for (size_t k = 0; k < w->n_vary; k++) {
-        snprintf(assign[k], sizeof assign[k], "%s=%.17g", w->vary[k].name, values[k]);
+        snprintf(assign[k], sizeof assign[k], "%s=%s", w->vary[k].name, NUM_STR(values[k]));
         v[w->set->n + k] = assign[k];
     }
     cli_list all = {v, n, n};
@@ -374,39 +374,38 @@ int cmd_sweep(lugre_cli *cli, int argc, char **argv)
     int json = 0, csv = 0, quiet = 0;
     double until = 0;
     cli_opt opts[] = {
-        {"preset", CLI_STR, &preset, "NAME", "preset every point starts from", 0},
-        {"set", CLI_LIST, &set, "NAME=VALUE", "parameter override for every point", 0},
-        {"vary", CLI_LIST, &vary, "NAME=START:STOP:COUNT",
-         "COUNT evenly spaced values from START to STOP; several --vary make a grid", 0},
-        {"until", CLI_DOUBLE, &until, "T", "simulated time of each run [s]", 0},
-        {"dt", CLI_DOUBLE, &sa.dt, "DT", "communication step (default 0.01)", 0},
-        {"method", CLI_STR, &sa.method, "M", "bdf (default), dopri5, dirk or rk4", 0},
-        {"rtol", CLI_DOUBLE, &sa.rtol, "R", "relative tolerance", 0},
-        {"atol", CLI_DOUBLE, &sa.atol, "A", "absolute tolerance", 0},
-        {"json", CLI_FLAG, &json, NULL, "one JSON object per point (JSON lines)", 0},
-        {"csv", CLI_FLAG, &csv, NULL, "CSV with a header line (the default)", 0},
-        {"shard", CLI_STR, &shard, "I/N",
-         "run only the points with index % N == I; without it the shard comes from "
-         "LUGRE_SHARD=I/N, JOB_COMPLETION_INDEX + LUGRE_SHARD_COUNT (Kubernetes), "
-         "SLURM_ARRAY_TASK_ID (Slurm: (ID - MIN) / STEP of SLURM_ARRAY_TASK_COUNT, or ID of "
-         "LUGRE_SHARD_COUNT when that is set), AWS_BATCH_JOB_ARRAY_INDEX + "
-         "AWS_BATCH_JOB_ARRAY_SIZE, in this order; with none of them, the whole sweep",
-         0},
-        {"out-dir", CLI_STR, &out_dir, "D",
-         "write the CSV to D/shard-IIII-of-NNNN.csv atomically (a first '# lugre-sweep' line "
-         "names the shard and the grid), so a retried shard rewrites its own file", 0},
-        {"gather", CLI_STR, &gather, "D",
-         "join the shard files of D instead of sweeping: 'lugre sweep-gather D'", 0},
-        {"quiet", CLI_FLAG, &quiet, NULL, "no progress on stderr", 0},
-        {NULL, 0, NULL, NULL, NULL, 0}};
-    cli_spec spec = {
+        {ROW_STR("preset", &preset, "NAME", "preset every point starts from")},
+        {ROW_LIST("set", &set, "NAME=VALUE", "parameter override for every point")},
+        {ROW_LIST("vary", &vary, "NAME=START:STOP:COUNT", "COUNT evenly spaced values from START to STOP; several --vary make a grid")},
+        {ROW_DBL("until", &until, "T", "simulated time of each run [s]"), ROW_POSITIVE, ROW_REQUIRED},
+        {ROW_DBL("dt", &sa.dt, "DT", "communication step (default 0.01)"), ROW_POSITIVE},
+        {ROW_STR("method", &sa.method, "M", "bdf (default), dopri5, dirk or rk4")},
+        {ROW_DBL("rtol", &sa.rtol, "R", "relative tolerance")},
+        {ROW_DBL("atol", &sa.atol, "A", "absolute tolerance")},
+        {ROW_FLAG("json", &json, "one JSON object per point (JSON lines)")},
+        {ROW_FLAG("csv", &csv, "CSV with a header line (the default)")},
+        {ROW_STR("shard", &shard, "I/N",
+                 "run only the points with index % N == I; without it the shard comes from "
+                 "LUGRE_SHARD=I/N, JOB_COMPLETION_INDEX + LUGRE_SHARD_COUNT (Kubernetes), "
+                 "SLURM_ARRAY_TASK_ID (Slurm: (ID - MIN) / STEP of SLURM_ARRAY_TASK_COUNT, or ID "
+                 "of LUGRE_SHARD_COUNT when that is set), AWS_BATCH_JOB_ARRAY_INDEX + "
+                 "AWS_BATCH_JOB_ARRAY_SIZE, in this order; with none of them, the whole sweep")},
+        {ROW_STR("out-dir", &out_dir, "D",
+                 "write the CSV to D/shard-IIII-of-NNNN.csv atomically (a first '# lugre-sweep' "
+                 "line names the shard and the grid), so a retried shard rewrites its own file")},
+        {ROW_STR("gather", &gather, "D",
+                 "join the shard files of D instead of sweeping: 'lugre sweep-gather D'")},
+        {ROW_FLAG("quiet", &quiet, "no progress on stderr")},
+        OPT_ROW_END};
+    cli_spec spec = CLI_SPEC(
         "lugre sweep", "",
         "A parameter study: runs the preset at every point of the grid of --vary values to "
         "--until and prints one row of cycle metrics per point: index, the varied values, "
         "cycles, period, first_breakaway, stick_time, slip_time, peak_velocity, mean_velocity, "
         "displacement_per_cycle, max_friction, max_elongation, error. The index numbers the "
-        "points with the last --vary varying fastest.",
-        0, 0};
+        "points with the last --vary varying fastest."
+        " Without --server (or LUGRE_SERVER) it runs on an embedded in-process server.",
+        0, 0);
     char *pos[CLI_MAXPOS];
     int npos;
     char err[512];
@@ -417,12 +416,6 @@ int cmd_sweep(lugre_cli *cli, int argc, char **argv)
         rc = cli_usage(&spec, "at least one --vary NAME=START:STOP:COUNT is required");
     if (rc < 0 && vary.n > S_MAX_VARY)
         rc = cli_usage(&spec, "at most %d --vary", S_MAX_VARY);
-    if (rc < 0 && !opts[3].seen)
-        rc = cli_usage(&spec, "--until T is required");
-    if (rc < 0 && !(until > 0))
-        rc = cli_usage(&spec, "--until: must be positive");
-    if (rc < 0 && opts[4].seen && !(sa.dt > 0))
-        rc = cli_usage(&spec, "--dt: must be positive");
     if (rc < 0 && json && csv)
         rc = cli_usage(&spec, "give --json or --csv, not both");
     if (rc < 0 && cli_model_check(preset, &set, NULL, err, sizeof err) != LUGRE_OK)

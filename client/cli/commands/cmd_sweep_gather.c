@@ -256,10 +256,10 @@ int cmd_sweep_gather(lugre_cli *cli, int argc, char **argv)
     const char *out = NULL;
     int quiet = 0;
     cli_opt opts[] = {
-        {"out", CLI_STR, &out, "FILE", "write the joined CSV to FILE (atomically), not stdout", 0},
-        {"quiet", CLI_FLAG, &quiet, NULL, "no progress on stderr", 0},
-        {NULL, 0, NULL, NULL, NULL, 0}};
-    cli_spec spec = {
+        {ROW_STR("out", &out, "FILE", "write the joined CSV to FILE (atomically), not stdout")},
+        {ROW_FLAG("quiet", &quiet, "no progress on stderr")},
+        OPT_ROW_END};
+    cli_spec spec = CLI_SPEC(
         "lugre sweep-gather", "D",
         "Joins the shard files that 'lugre sweep --out-dir D' wrote (D/shard-IIII-of-NNNN.csv) "
         "into the CSV the unsharded sweep prints: checks that every shard 0..N-1 is there "
@@ -267,13 +267,13 @@ int cmd_sweep_gather(lugre_cli *cli, int argc, char **argv)
         "header, and that each holds exactly its points; then writes the header and the rows "
         "in index order. Exit status 1 naming the missing shards, or the file at fault. Also "
         "'lugre sweep --gather D'.",
-        1, 1};
+        1, 1);
     char *pos[CLI_MAXPOS];
     int npos;
     int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);
     if (rc < 0 && !*pos[0])
         rc = cli_usage(&spec, "D: empty folder name");
-    if (rc < 0 && opts[0].seen && !*out)
+    if (rc < 0 && opt_given(opts, "out") && !*out)
         rc = cli_usage(&spec, "--out: empty file name");
     if (rc >= 0)
         return rc;

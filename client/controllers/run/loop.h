@@ -21,6 +21,10 @@
 
 #define CTL_MAX_SET 32
 
+/* The first Hello: this long per attempt at most, this many resends (within 3 s in all). */
+#define CTL_HELLO_MS      500
+#define CTL_HELLO_RETRIES 3
+
 typedef struct ctl_loop_opts {
     const char *prog;        /* program name, for the Hello and the label */
     const char *server;      /* request endpoint */
@@ -37,6 +41,7 @@ typedef struct ctl_loop_opts {
     double rt_factor;  /* real time: simulated seconds per wall second */
     double duration;   /* stop at this session time at the latest [s] */
     const char *csv;   /* NULL: no trace */
+    int units;         /* the trace's header with units: t[s],x[m],... */
     const char *label; /* NULL: the program name */
     int keep;          /* leave the session on the server at the end */
 } ctl_loop_opts;
