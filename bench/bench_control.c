@@ -57,7 +57,7 @@ typedef struct s_daemon {
     char rpc[256], pub[256];
 } s_daemon;
 
-static int s_daemon_start(s_daemon *d)
+static int s_daemon_start(s_daemon *d, const char *rt_priority)
 {
     int fds[2];
     if (pipe(fds) != 0)
@@ -66,9 +66,9 @@ static int s_daemon_start(s_daemon *d)
     posix_spawn_file_actions_init(&fa);
     posix_spawn_file_actions_adddup2(&fa, fds[1], 1);
     posix_spawn_file_actions_addclose(&fa, fds[0]);
-    char *argv[] = {
-        LUGRED_PATH, "--rpc", "tcp://127.0.0.1:*", "--pub", "tcp://127.0.0.1:*", "--log-level",
-        "warn",      NULL};
+    char *argv[] = {LUGRED_PATH, "--rpc", "tcp://127.0.0.1:*", "--pub", "tcp://127.0.0.1:*",
+                    "--log-level", "warn", rt_priority ? "--realtime-priority" : NULL,
+                    (char *)rt_priority, NULL};
     int rc = posix_spawn(&d->pid, argv[0], &fa, NULL, argv, environ);
     posix_spawn_file_actions_destroy(&fa);
     close(fds[1]);
@@ -443,7 +443,7 @@ static int s_realtime_multi(const char *server, uint32_t sessions, double durati
     void *ctx = zmq_ctx_new();
     o.zmq_ctx = ctx;
     int rc = m && sessions <= MULTI_MAX && lugre_client_new(&c, server, &o) == LUGRE_OK ? 0 : -1;
-    lugre_hello_info hi;
+    lugre_hello_info hi = {0};
     if (rc == 0 && lugre_client_hello(c, &hi) != LUGRE_OK)
         rc = -1;
     if (rc == 0) {
@@ -482,6 +482,8 @@ static int s_realtime_multi(const char *server, uint32_t sessions, double durati
         if (i == 0)
             m->first_id = info.id;
         if (info.id != m->first_id + i) {
+            fprintf(stderr, "bench_control: session ids not consecutive (%u after %u)\n",
+                    info.id, m->first_id);
             rc = -1;
             break;
         }
@@ -494,8 +496,12 @@ static int s_realtime_multi(const char *server, uint32_t sessions, double durati
         lugre_client_stats(c, &st0);
     double t_end = s_now() + duration;
     while (rc == 0 && s_now() < t_end)
-        if (lugre_subscriber_poll(m->sub, 100) < 0)
-            rc = -1;
+        if ((rc = lugre_subscriber_poll(m->sub, 100)) > 0)
+            rc = 0;
+    if (rc != 0)
+        fprintf(stderr, "bench_control: %u sessions: %s\n", sessions, lugre_strerror(rc));
+    else if (!m->n_lag)
+        fprintf(stderr, "bench_control: %u sessions: no sample arrived\n", sessions);
     if (rc == 0)
         lugre_client_stats(c, &st1);
     for (uint32_t i = 0; i < created; i++)
@@ -539,12 +545,13 @@ static void s_help(void)
          "  --rounds N         controller/bare rounds per lockstep case (default 3)\n"
          "  --rt-duration S    length of each real-time run (default 60)\n"
          "  --realtime-only    skip the lockstep cases\n"
+         "  --realtime-priority N  start lugred with --realtime-priority N (SCHED_FIFO)\n"
          "  --quick            --rounds 1 --rt-duration 5");
 }
 
 int main(int argc, char **argv)
 {
-    const char *server = NULL;
+    const char *server = NULL, *rt_priority = NULL;
     int rounds = 3, rt_only = 0;
     double rt = 60;
     for (int i = 1; i < argc; i++) {
@@ -557,6 +564,9 @@ int main(int argc, char **argv)
             i++;
         } else if (!strcmp(a, "--rt-duration") && v && atof(v) > 0) {
             rt = atof(v);
+            i++;
+        } else if (!strcmp(a, "--realtime-priority") && v && atoi(v) > 0 && atoi(v) < 100) {
+            rt_priority = v; /* for the lugred started here */
             i++;
         } else if (!strcmp(a, "--realtime-only")) {
             rt_only = 1;
@@ -573,15 +583,24 @@ int main(int argc, char **argv)
     }
     s_daemon d = {0};
     if (!server) {
-        if (s_daemon_start(&d) != 0) {
+        if (s_daemon_start(&d, rt_priority) != 0) {
             fprintf(stderr, "bench_control: cannot start %s\n", LUGRED_PATH);
             return 1;
         }
         server = d.rpc;
     }
+    double load[3] = {0, 0, 0};
+    FILE *lf = fopen("/proc/loadavg", "r");
+    if (lf) {
+        if (fscanf(lf, "%lf %lf %lf", &load[0], &load[1], &load[2]) != 3)
+            load[0] = NAN;
+        fclose(lf);
+    }
     printf("{\"bench\":\"control_config\",\"server\":\"%s\",\"own_lugred\":%s,\"rounds\":%d,"
-           "\"rt_duration_s\":%g,\"cpus\":%ld}\n",
-           server, d.pid ? "true" : "false", rounds, rt, sysconf(_SC_NPROCESSORS_ONLN));
+           "\"rt_duration_s\":%g,\"cpus\":%ld,\"loadavg_1min\":%.2f,"
+           "\"realtime_priority\":%s}\n",
+           server, d.pid ? "true" : "false", rounds, rt, sysconf(_SC_NPROCESSORS_ONLN), load[0],
+           rt_priority ? rt_priority : "0");
     fflush(stdout);
     const s_case cases[] = {
         {.name = "position",

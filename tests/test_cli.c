@@ -451,6 +451,30 @@ static void test_session_commands_embedded(void **state)
     proc_result_free(&r);
 }
 
+/* step-batch: usage, help, and per-session outcomes (the embedded server starts empty, so a
+ * session of its own first; the unknown one fails alone and makes the exit status 1). */
+static void test_step_batch(void **state)
+{
+    (void)state;
+    proc_result r;
+    RUN(&r, "step-batch");
+    assert_int_equal(r.status, 2);
+    proc_result_free(&r);
+    RUN(&r, "step-batch", "--help");
+    assert_int_equal(r.status, 0);
+    assert_non_null(strstr(r.out, "usage: lugre step-batch"));
+    proc_result_free(&r);
+    RUN(&r, "step-batch", "x:1");
+    assert_int_equal(r.status, 2);
+    proc_result_free(&r);
+    RUN(&r, "step-batch", "--json", "7", "8:3");
+    assert_int_equal(r.status, 1);
+    assert_int_equal(s_count_lines(r.out), 2);
+    assert_non_null(strstr(r.out, "\"session_id\":7,\"error\":\"not found\""));
+    assert_non_null(strstr(r.out, "\"session_id\":8,\"error\""));
+    proc_result_free(&r);
+}
+
 int main(int argc, char **argv)
 {
     if (argc < 2) {
@@ -468,6 +492,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_linearize_json),
         cmocka_unit_test(test_params_table),
         cmocka_unit_test(test_session_commands_embedded),
+        cmocka_unit_test(test_step_batch),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
