@@ -71,6 +71,7 @@ void lugre_registry_destroy(lugre_registry **rp)
     if (!rp || !*rp)
         return;
     lugre_registry *r = *rp;
+    lugre_deadline_heap_free(&r->due); /* it points into the sessions: first */
     for (size_t i = 0; i < r->cap; i++)
         lugre_session_destroy(&r->slots[i]);
     for (size_t b = 0; b < r->nbuckets; b++)
@@ -80,7 +81,6 @@ void lugre_registry_destroy(lugre_registry **rp)
         }
     free(r->slots);
     free(r->buckets);
-    lugre_deadline_heap_free(&r->due);
     free(r);
     *rp = NULL;
 }
