@@ -104,6 +104,10 @@ static void s_daemon_stop(s_daemon *d)
     waitpid(d->pid, NULL, 0);
 }
 
+/* 1 when this program started lugred: it shares our CLOCK_MONOTONIC, so samples are paced
+ * against the daemon's own real-time epoch (SessionInfo.realtime_epoch_ms) */
+static int s_same_host;
+
 /* ---- laws wrapped to record what they decide -------------------------------------------- */
 
 typedef struct s_rec {
@@ -195,6 +199,7 @@ static int s_run_case(const char *server, const s_case *c, s_rec *rec, double *t
     o.mode = c->mode;
     o.rt_factor = c->factor;
     o.duration = c->duration;
+    o.same_host = s_same_host;
     char err[512];
     ctl_loop *L = NULL;
     if (ctl_loop_open(&L, &o, err, sizeof err) != LUGRE_OK) {
@@ -381,14 +386,15 @@ static int s_realtime(const char *server, double duration, double dt)
                "\"pace_p90_ms\":%.3f,\"pace_p99_ms\":%.3f,\"pace_p999_ms\":%.3f,"
                "\"pace_max_ms\":%.3f,\"pace_min_ms\":%.3f,\"floor_median_ms\":%.3f,"
                "\"floor_p99_ms\":%.3f,\"ratio_median\":%.2f,\"ratio_p99\":%.2f,"
-               "\"clock_start_uncertainty_ms\":%.3f,\"inputs_sent\":%llu,"
+               "\"pace_clock\":\"%s\",\"clock_start_uncertainty_ms\":%.3f,\"inputs_sent\":%llu,"
                "\"input_lag_hist\":[%llu,%llu,%llu,%llu],\"inputs_next_step_pct\":%.3f,"
                "\"input_lag_mean\":%.4f,\"input_lag_max\":%llu,\"deadline_misses\":%llu,"
                "\"gaps\":%llu,\"filled\":%llu,\"lost\":%llu}\n",
                c.preset, c.dt, duration, r.wall_s, (unsigned long long)r.samples, n, 1e3 * pm,
                1e3 * s_q(lag, n, 0.9), 1e3 * pp, 1e3 * s_q(lag, n, 0.999),
                1e3 * (n ? lag[n - 1] : NAN), 1e3 * (n ? lag[0] : NAN), 1e3 * fm, 1e3 * fp,
-               pm / fm, pp / fp, 1e3 * r.pace_uncertainty_s, (unsigned long long)r.inputs_sent,
+               pm / fm, pp / fp, s_same_host ? "daemon_epoch" : "create_midpoint",
+               1e3 * r.pace_uncertainty_s, (unsigned long long)r.inputs_sent,
                (unsigned long long)r.lag_hist[0], (unsigned long long)r.lag_hist[1],
                (unsigned long long)r.lag_hist[2], (unsigned long long)r.lag_hist[3],
                r.inputs_sent ? 100.0 * (double)r.lag_hist[0] / (double)r.inputs_sent : NAN,
@@ -487,7 +493,9 @@ static int s_realtime_multi(const char *server, uint32_t sessions, double durati
             rc = -1;
             break;
         }
-        m->clock0[i] = 0.5 * (t0 + t1);
+        m->clock0[i] = s_same_host && info.realtime_epoch_ms > 0
+                           ? info.realtime_epoch_ms / 1e3 - (double)info.realtime_epoch_step * dt
+                           : 0.5 * (t0 + t1);
         lugre_subscriber_add(m->sub, info.id, 0);
         created++;
     }
@@ -514,10 +522,11 @@ static int s_realtime_multi(const char *server, uint32_t sessions, double durati
                "\"pace_median_ms\":%.3f,\"pace_p90_ms\":%.3f,\"pace_p99_ms\":%.3f,"
                "\"pace_p999_ms\":%.3f,\"pace_max_ms\":%.3f,\"floor_median_ms\":%.3f,"
                "\"floor_p99_ms\":%.3f,\"ratio_median\":%.2f,\"ratio_p99\":%.2f,"
-               "\"inputs_sent\":0,\"deadline_misses\":%llu,\"steps\":%llu}\n",
+               "\"pace_clock\":\"%s\",\"inputs_sent\":0,\"deadline_misses\":%llu,"
+               "\"steps\":%llu}\n",
                sessions, dt, duration, m->n_lag, 1e3 * pm, 1e3 * s_q(m->lag, m->n_lag, 0.9),
                1e3 * pp, 1e3 * s_q(m->lag, m->n_lag, 0.999), 1e3 * m->lag[m->n_lag - 1],
-               1e3 * fm, 1e3 * fp, pm / fm, pp / fp,
+               1e3 * fm, 1e3 * fp, pm / fm, pp / fp, s_same_host ? "daemon_epoch" : "create_midpoint",
                (unsigned long long)(st1.deadline_misses - st0.deadline_misses),
                (unsigned long long)(st1.steps - st0.steps));
         fflush(stdout);
@@ -588,6 +597,7 @@ int main(int argc, char **argv)
             return 1;
         }
         server = d.rpc;
+        s_same_host = 1;
     }
     double load[3] = {0, 0, 0};
     FILE *lf = fopen("/proc/loadavg", "r");

@@ -92,6 +92,8 @@ void lugre_info_from_wire(const Lugre__V1__SessionInfo *w, lugre_session_info *o
     out->config_version = w->config_version;
     out->running = w->running ? 1 : 0;
     out->shared = w->shared ? 1 : 0;
+    out->realtime_epoch_ms = w->realtime_epoch_ms;
+    out->realtime_epoch_step = w->realtime_epoch_step;
 }
 
 void lugre_state_from_wire(const Lugre__V1__State *w, lugre_state *out)

@@ -36,6 +36,10 @@ Lugre__V1__SessionInfo *lugre_h_session_info(lugre_arena *a, const lugre_session
     m->running = s->run != LUGRE_RUN_NONE;
     m->shared = s->shared != 0;
     m->dt = lugre_sim_opts(s->sim)->dt;
+    if (s->run == LUGRE_RUN_REALTIME) {
+        m->realtime_epoch_ms = s->rt_wall0_ms;
+        m->realtime_epoch_step = s->rt_step0;
+    }
     return m;
 }
 

@@ -165,6 +165,10 @@ typedef struct lugre_session_info {
     uint32_t config_version;
     int running;
     int shared;
+    /* REALTIME and running: step realtime_epoch_step was due at realtime_epoch_ms of the
+     * daemon's CLOCK_MONOTONIC (the same clock as this process's only on the same host) */
+    double realtime_epoch_ms;
+    uint64_t realtime_epoch_step;
 } lugre_session_info;
 
 /* Create. Zero everywhere means the server's default; lugre_create_opts_init() zeroes. */
