@@ -493,12 +493,39 @@ static int s_realtime_multi(const char *server, uint32_t sessions, double durati
             rc = -1;
             break;
         }
-        m->clock0[i] = s_same_host && info.realtime_epoch_ms > 0
-                           ? info.realtime_epoch_ms / 1e3 - (double)info.realtime_epoch_step * dt
-                           : 0.5 * (t0 + t1);
-        lugre_subscriber_add(m->sub, info.id, 0);
+        m->clock0[i] = 0.5 * (t0 + t1);
+        /* paused at once: all start together below, none with a backlog from the others'
+         * Creates */
+        if (lugre_client_run_stop(c, info.id) != LUGRE_OK)
+            rc = -1;
         created++;
     }
+    /* followed from where each is, then resumed on the clock (its epoch: a fresh Get) */
+    for (uint32_t i = 0; rc == 0 && i < created; i++) {
+        lugre_session_detail sd;
+        if (lugre_client_get(c, m->first_id + i, &sd) != LUGRE_OK ||
+            lugre_subscriber_add(m->sub, m->first_id + i, sd.counters.next_seq) != LUGRE_OK)
+            rc = -1;
+    }
+    for (uint32_t i = 0; rc == 0 && i < created; i++) {
+        lugre_session_detail sd;
+        double t0 = s_now();
+        if (lugre_client_run(c, m->first_id + i, 0, NULL, NULL) != LUGRE_OK) {
+            rc = -1;
+            break;
+        }
+        double t1 = s_now();
+        if (lugre_client_get(c, m->first_id + i, &sd) != LUGRE_OK)
+            rc = -1;
+        m->clock0[i] = s_same_host && sd.info.realtime_epoch_ms > 0
+                           ? sd.info.realtime_epoch_ms / 1e3 -
+                                 (double)sd.info.realtime_epoch_step * dt
+                           : 0.5 * (t0 + t1) - (double)sd.info.step_index * dt;
+        lugre_subscriber_poll(m->sub, 0); /* keep the SUB queue short meanwhile */
+    }
+    if (rc != 0)
+        fprintf(stderr, "bench_control: %u sessions: setting up failed: %s\n", sessions,
+                lugre_client_last_error(c)->message);
     lugre_stats st0 = {0}, st1 = {0};
     if (rc == 0)
         lugre_client_stats(c, &st0);

@@ -295,6 +295,11 @@ int lugre_server_new(lugre_server **out, const lugre_server_config *c, void *zmq
         return rc;
     }
     lugre_service_set_sink(s->svc, s_publish, s);
+    /* --realtime-priority: this thread (the loop's, in lugred) before the first socket, so
+     * that libzmq's I/O threads, started with it, inherit the priority; the --state-dir
+     * writer thread, started by lugre_service_new(), keeps the normal scheduler */
+    if (c->realtime_priority > 0)
+        lugre_rt_priority_apply(c->realtime_priority, &s->log);
     s->tfd = timerfd_create(CLOCK_MONOTONIC, TFD_NONBLOCK | TFD_CLOEXEC);
     if (s->tfd < 0)
         LOG_WARN(&s->log, "timerfd_create: %s; real-time steps wake on whole milliseconds",
@@ -436,8 +441,6 @@ int lugre_server_poll_once(lugre_server *s, int timeout_ms)
 int lugre_server_run(lugre_server *s)
 {
     s->next_wait = 0;
-    if (s->cfg.realtime_priority > 0)
-        lugre_rt_priority_apply(s->cfg.realtime_priority, &s->log);
     while (!atomic_load(&s->stop)) {
         int rc = lugre_server_poll_once(s, MAX_WAIT_MS);
         if (rc != LUGRE_OK)

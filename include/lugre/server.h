@@ -60,7 +60,8 @@ typedef struct lugre_server_config {
      * each of retry_cache_clients clients that set client_id, in retry_cache_kib at most. */
     uint32_t retry_cache_clients; /* default 16384 */
     uint32_t retry_cache_kib;     /* default 8192 (a reply above an eighth is not kept) */
-    /* Real time (server/README.md): lugre_server_run() puts its thread under SCHED_FIFO at
+    /* Real time (server/README.md): lugre_server_new() puts the calling thread (it should be
+     * the one that runs the loop) and the ZeroMQ I/O threads it starts under SCHED_FIFO at
      * this priority and locks memory (mlockall), logging what the system refuses; 0: off. */
     uint32_t realtime_priority;
     /* Test-only fault injection: drop (never send) this fraction of replies, and delay
