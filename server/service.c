@@ -265,11 +265,16 @@ int lugre_service_tick(lugre_service *svc, double budget_ms, int max_wait_ms)
         double per = (budget_ms - (lugre_mono_ms() - now)) / runs;
         if (per < budget_ms / 4 / runs)
             per = budget_ms / 4 / runs; /* real time took the turn: Runs still move */
+        /* a Run yields at the next real-time deadline (after 16 steps at least) */
+        int64_t rt_next = lugre_service_next_deadline_ns(svc);
         for (lugre_session *s = lugre_registry_active(svc->reg), *next; s; s = next) {
             next = s->act_next; /* s may leave the list */
             if (s->run != LUGRE_RUN_UNTIL)
                 continue;
-            double w = s_advance(svc, s, lugre_mono_ms() + per);
+            double end = lugre_mono_ms() + per;
+            if (rt_next >= 0 && (double)rt_next / 1e6 < end)
+                end = (double)rt_next / 1e6;
+            double w = s_advance(svc, s, end);
             if (w < wait)
                 wait = w;
         }
