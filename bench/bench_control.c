@@ -10,7 +10,7 @@
  *    wall-clock time its step was due at (the daemon starts the session's clock while it
  *    handles Create; the loop takes the midpoint of that round trip), and how many steps the
  *    inputs lagged. Beside it, in the same run, the floor: a bare timerfd loop (poll, then
- *    read) at the same period, the lateness of each wake-up behind its expiry
+ *    read) at the same period for up to 3 s, the lateness of each wake-up behind its expiry
  *    (floor_median_ms, floor_p99_ms). The same at 10 kHz (dt 0.1 ms), and 100 sessions at
  *    1 kHz followed by one subscriber (pacing only: no controller can answer 100 kHz of
  *    samples through one REQ socket), with the daemon's deadline misses from Stats.
@@ -368,7 +368,7 @@ static int s_realtime(const char *server, double duration, double dt)
                 .mode = LUGRE_MODE_REALTIME,
                 .factor = 1.0};
     double fm, fp;
-    s_floor_json(dt, duration < 5 ? duration : 5, &fm, &fp);
+    s_floor_json(dt, duration < 3 ? duration : 3, &fm, &fp);
     size_t per = (size_t)(duration / c.dt) + 1024;
     s_rec rec = {.cap = per};
     rec.in = calloc(per, sizeof *rec.in);
@@ -441,7 +441,7 @@ static void s_multi_samples(void *arg, uint32_t sid, const lugre_sample *smp, si
 static int s_realtime_multi(const char *server, uint32_t sessions, double duration, double dt)
 {
     double fm, fp;
-    s_floor_json(dt, duration < 5 ? duration : 5, &fm, &fp);
+    s_floor_json(dt, duration < 3 ? duration : 3, &fm, &fp);
     s_multi *m = calloc(1, sizeof *m);
     lugre_client *c = NULL;
     lugre_client_opts o;
