@@ -7,13 +7,14 @@
  *    the controller's logic is missing. Rounds alternate controller and bare.
  * 2. real time: a session at factor 1.0 with a 1 ms step, the position controller in the
  *    loop, for a minute: the pacing error, the lag of each sample's arrival behind the
- *    wall-clock time its step was due at (the daemon starts the session's clock while it
- *    handles Create; the loop takes the midpoint of that round trip), and how many steps the
- *    inputs lagged. Beside it, in the same run, the floor: a bare timerfd loop (poll, then
- *    read) at the same period for up to 3 s, the lateness of each wake-up behind its expiry
- *    (floor_median_ms, floor_p99_ms). The same at 10 kHz (dt 0.1 ms), and 100 sessions at
- *    1 kHz followed by one subscriber (pacing only: no controller can answer 100 kHz of
- *    samples through one REQ socket), with the daemon's deadline misses from Stats.
+ *    wall-clock time its step was due at (for the lugred started here, on the daemon's own
+ *    clock: SessionInfo.realtime_epoch_ms; for --server, the midpoint of the Create round
+ *    trip), and how many steps the inputs lagged. Beside it, in the same run, the floor: a
+ *    bare timerfd loop (poll, then read) at the same period for up to 3 s, the lateness of
+ *    each wake-up behind its expiry (floor_median_ms, floor_p99_ms). The same at 10 kHz
+ *    (dt 0.1 ms), and 100 sessions at 1 kHz followed by one subscriber (pacing only: no
+ *    controller can answer 100 kHz of samples through one REQ socket), with the daemon's
+ *    deadline misses from Stats.
  *
  * lugred is started here (LUGRED_PATH, free loopback ports) unless --server names one. */
 #include <math.h>
