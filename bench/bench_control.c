@@ -463,7 +463,9 @@ static int s_realtime_multi(const char *server, uint32_t sessions, double durati
     lugre_subscriber_handler h = {.samples = s_multi_samples, .arg = m};
     char ep[300];
     snprintf(ep, sizeof ep, "%s", hi.stream_endpoint);
-    if (rc == 0 && lugre_subscriber_new(&m->sub, ep, c, &h, ctx) != LUGRE_OK)
+    /* no ReadTrace gap filling (rpc NULL): a subscriber that falls behind counts the samples
+     * it missed as lost instead of spending the window reading them back */
+    if (rc == 0 && lugre_subscriber_new(&m->sub, ep, NULL, &h, ctx) != LUGRE_OK)
         rc = -1;
     const char *set[] = {"vp=0.01", "u=0"};
     uint32_t created = 0;
@@ -530,7 +532,7 @@ static int s_realtime_multi(const char *server, uint32_t sessions, double durati
     lugre_stats st0 = {0}, st1 = {0};
     if (rc == 0)
         lugre_client_stats(c, &st0);
-    double t_end = s_now() + duration;
+    double t_start = s_now(), t_end = t_start + duration;
     while (rc == 0 && s_now() < t_end)
         if ((rc = lugre_subscriber_poll(m->sub, 100)) > 0)
             rc = 0;
@@ -540,6 +542,13 @@ static int s_realtime_multi(const char *server, uint32_t sessions, double durati
         fprintf(stderr, "bench_control: %u sessions: no sample arrived\n", sessions);
     if (rc == 0)
         lugre_client_stats(c, &st1);
+    double window = s_now() - t_start;
+    uint64_t lost = 0;
+    for (uint32_t i = 0; i < created; i++) {
+        lugre_subscriber_stats ss;
+        if (lugre_subscriber_stats_get(m->sub, m->first_id + i, &ss) == LUGRE_OK)
+            lost += ss.lost;
+    }
     for (uint32_t i = 0; i < created; i++)
         lugre_client_destroy_session(c, m->first_id + i);
     if (rc == 0 && m->n_lag) {
@@ -551,12 +560,12 @@ static int s_realtime_multi(const char *server, uint32_t sessions, double durati
                "\"pace_p999_ms\":%.3f,\"pace_max_ms\":%.3f,\"floor_median_ms\":%.3f,"
                "\"floor_p99_ms\":%.3f,\"ratio_median\":%.2f,\"ratio_p99\":%.2f,"
                "\"pace_clock\":\"%s\",\"inputs_sent\":0,\"deadline_misses\":%llu,"
-               "\"steps\":%llu}\n",
+               "\"steps\":%llu,\"window_s\":%.3f,\"lost\":%llu}\n",
                sessions, dt, duration, m->n_lag, 1e3 * pm, 1e3 * s_q(m->lag, m->n_lag, 0.9),
                1e3 * pp, 1e3 * s_q(m->lag, m->n_lag, 0.999), 1e3 * m->lag[m->n_lag - 1],
                1e3 * fm, 1e3 * fp, pm / fm, pp / fp, s_same_host ? "daemon_epoch" : "create_midpoint",
                (unsigned long long)(st1.deadline_misses - st0.deadline_misses),
-               (unsigned long long)(st1.steps - st0.steps));
+               (unsigned long long)(st1.steps - st0.steps), window, (unsigned long long)lost);
         fflush(stdout);
     }
     lugre_subscriber_destroy(&m->sub);
