@@ -7,13 +7,14 @@
  *    the controller's logic is missing. Rounds alternate controller and bare.
  * 2. real time: a session at factor 1.0 with a 1 ms step, the position controller in the
  *    loop, for a minute: the pacing error, the lag of each sample's arrival behind the
- *    wall-clock time its step was due at (the daemon starts the session's clock while it
- *    handles Create; the loop takes the midpoint of that round trip), and how many steps the
- *    inputs lagged. Beside it, in the same run, the floor: a bare timerfd loop (poll, then
- *    read) at the same period, the lateness of each wake-up behind its expiry
- *    (floor_median_ms, floor_p99_ms). The same at 10 kHz (dt 0.1 ms), and 100 sessions at
- *    1 kHz followed by one subscriber (pacing only: no controller can answer 100 kHz of
- *    samples through one REQ socket), with the daemon's deadline misses from Stats.
+ *    wall-clock time its step was due at (for the lugred started here, on the daemon's own
+ *    clock: SessionInfo.realtime_epoch_ms; for --server, the midpoint of the Create round
+ *    trip), and how many steps the inputs lagged. Beside it, in the same run, the floor: a
+ *    bare timerfd loop (poll, then read) at the same period for up to 3 s, the lateness of
+ *    each wake-up behind its expiry (floor_median_ms, floor_p99_ms). The same at 10 kHz
+ *    (dt 0.1 ms), and 100 sessions at 1 kHz followed by one subscriber (pacing only: no
+ *    controller can answer 100 kHz of samples through one REQ socket), with the daemon's
+ *    deadline misses from Stats.
  *
  * lugred is started here (LUGRED_PATH, free loopback ports) unless --server names one. */
 #include <math.h>
@@ -58,7 +59,7 @@ typedef struct s_daemon {
     char rpc[256], pub[256];
 } s_daemon;
 
-static int s_daemon_start(s_daemon *d)
+static int s_daemon_start(s_daemon *d, const char *rt_priority)
 {
     int fds[2];
     if (pipe(fds) != 0)
@@ -67,9 +68,9 @@ static int s_daemon_start(s_daemon *d)
     posix_spawn_file_actions_init(&fa);
     posix_spawn_file_actions_adddup2(&fa, fds[1], 1);
     posix_spawn_file_actions_addclose(&fa, fds[0]);
-    char *argv[] = {
-        LUGRED_PATH, "--rpc", "tcp://127.0.0.1:*", "--pub", "tcp://127.0.0.1:*", "--log-level",
-        "warn",      NULL};
+    char *argv[] = {LUGRED_PATH, "--rpc", "tcp://127.0.0.1:*", "--pub", "tcp://127.0.0.1:*",
+                    "--log-level", "warn", rt_priority ? "--realtime-priority" : NULL,
+                    (char *)rt_priority, NULL};
     int rc = posix_spawn(&d->pid, argv[0], &fa, NULL, argv, environ);
     posix_spawn_file_actions_destroy(&fa);
     close(fds[1]);
@@ -104,6 +105,10 @@ static void s_daemon_stop(s_daemon *d)
     kill(d->pid, SIGTERM);
     waitpid(d->pid, NULL, 0);
 }
+
+/* 1 when this program started lugred: it shares our CLOCK_MONOTONIC, so samples are paced
+ * against the daemon's own real-time epoch (SessionInfo.realtime_epoch_ms) */
+static int s_same_host;
 
 /* ---- laws wrapped to record what they decide -------------------------------------------- */
 
@@ -196,6 +201,7 @@ static int s_run_case(const char *server, const s_case *c, s_rec *rec, double *t
     o.mode = c->mode;
     o.rt_factor = c->factor;
     o.duration = c->duration;
+    o.same_host = s_same_host;
     char err[512];
     ctl_loop *L = NULL;
     if (ctl_loop_open(&L, &o, err, sizeof err) != LUGRE_OK) {
@@ -364,7 +370,7 @@ static int s_realtime(const char *server, double duration, double dt)
                 .mode = LUGRE_MODE_REALTIME,
                 .factor = 1.0};
     double fm, fp;
-    s_floor_json(dt, duration < 5 ? duration : 5, &fm, &fp);
+    s_floor_json(dt, duration < 3 ? duration : 3, &fm, &fp);
     size_t per = (size_t)(duration / c.dt) + 1024;
     s_rec rec = {.cap = per};
     rec.in = calloc(per, sizeof *rec.in);
@@ -382,14 +388,15 @@ static int s_realtime(const char *server, double duration, double dt)
                "\"pace_p90_ms\":%.3f,\"pace_p99_ms\":%.3f,\"pace_p999_ms\":%.3f,"
                "\"pace_max_ms\":%.3f,\"pace_min_ms\":%.3f,\"floor_median_ms\":%.3f,"
                "\"floor_p99_ms\":%.3f,\"ratio_median\":%.2f,\"ratio_p99\":%.2f,"
-               "\"clock_start_uncertainty_ms\":%.3f,\"inputs_sent\":%llu,"
+               "\"pace_clock\":\"%s\",\"clock_start_uncertainty_ms\":%.3f,\"inputs_sent\":%llu,"
                "\"input_lag_hist\":[%llu,%llu,%llu,%llu],\"inputs_next_step_pct\":%.3f,"
                "\"input_lag_mean\":%.4f,\"input_lag_max\":%llu,\"deadline_misses\":%llu,"
                "\"gaps\":%llu,\"filled\":%llu,\"lost\":%llu}\n",
                c.preset, c.dt, duration, r.wall_s, (unsigned long long)r.samples, n, 1e3 * pm,
                1e3 * s_q(lag, n, 0.9), 1e3 * pp, 1e3 * s_q(lag, n, 0.999),
                1e3 * (n ? lag[n - 1] : NAN), 1e3 * (n ? lag[0] : NAN), 1e3 * fm, 1e3 * fp,
-               pm / fm, pp / fp, 1e3 * r.pace_uncertainty_s, (unsigned long long)r.inputs_sent,
+               pm / fm, pp / fp, s_same_host ? "daemon_epoch" : "create_midpoint",
+               1e3 * r.pace_uncertainty_s, (unsigned long long)r.inputs_sent,
                (unsigned long long)r.lag_hist[0], (unsigned long long)r.lag_hist[1],
                (unsigned long long)r.lag_hist[2], (unsigned long long)r.lag_hist[3],
                r.inputs_sent ? 100.0 * (double)r.lag_hist[0] / (double)r.inputs_sent : NAN,
@@ -436,7 +443,7 @@ static void s_multi_samples(void *arg, uint32_t sid, const lugre_sample *smp, si
 static int s_realtime_multi(const char *server, uint32_t sessions, double duration, double dt)
 {
     double fm, fp;
-    s_floor_json(dt, duration < 5 ? duration : 5, &fm, &fp);
+    s_floor_json(dt, duration < 3 ? duration : 3, &fm, &fp);
     s_multi *m = calloc(1, sizeof *m);
     lugre_client *c = NULL;
     lugre_client_opts o;
@@ -444,7 +451,7 @@ static int s_realtime_multi(const char *server, uint32_t sessions, double durati
     void *ctx = zmq_ctx_new();
     o.zmq_ctx = ctx;
     int rc = m && sessions <= MULTI_MAX && lugre_client_new(&c, server, &o) == LUGRE_OK ? 0 : -1;
-    lugre_hello_info hi;
+    lugre_hello_info hi = {0};
     if (rc == 0 && lugre_client_hello(c, &hi) != LUGRE_OK)
         rc = -1;
     if (rc == 0) {
@@ -457,7 +464,9 @@ static int s_realtime_multi(const char *server, uint32_t sessions, double durati
     lugre_subscriber_handler h = {.samples = s_multi_samples, .arg = m};
     char ep[300];
     snprintf(ep, sizeof ep, "%s", hi.stream_endpoint);
-    if (rc == 0 && lugre_subscriber_new(&m->sub, ep, c, &h, ctx) != LUGRE_OK)
+    /* no ReadTrace gap filling (rpc NULL): a subscriber that falls behind counts the samples
+     * it missed as lost instead of spending the window reading them back */
+    if (rc == 0 && lugre_subscriber_new(&m->sub, ep, NULL, &h, ctx) != LUGRE_OK)
         rc = -1;
     const char *set[] = {"vp=0.01", "u=0"};
     uint32_t created = 0;
@@ -483,22 +492,64 @@ static int s_realtime_multi(const char *server, uint32_t sessions, double durati
         if (i == 0)
             m->first_id = info.id;
         if (info.id != m->first_id + i) {
+            fprintf(stderr, "bench_control: session ids not consecutive (%u after %u)\n",
+                    info.id, m->first_id);
             rc = -1;
             break;
         }
         m->clock0[i] = 0.5 * (t0 + t1);
-        lugre_subscriber_add(m->sub, info.id, 0);
+        /* paused at once: all start together below, none with a backlog from the others'
+         * Creates */
+        if (lugre_client_run_stop(c, info.id) != LUGRE_OK)
+            rc = -1;
         created++;
     }
+    /* followed from where each is, then resumed on the clock (its epoch: a fresh Get) */
+    for (uint32_t i = 0; rc == 0 && i < created; i++) {
+        lugre_session_detail sd;
+        if (lugre_client_get(c, m->first_id + i, &sd) != LUGRE_OK ||
+            lugre_subscriber_add(m->sub, m->first_id + i, sd.counters.next_seq) != LUGRE_OK)
+            rc = -1;
+    }
+    for (uint32_t i = 0; rc == 0 && i < created; i++) {
+        lugre_session_detail sd;
+        double t0 = s_now();
+        if (lugre_client_run(c, m->first_id + i, 0, NULL, NULL) != LUGRE_OK) {
+            rc = -1;
+            break;
+        }
+        double t1 = s_now();
+        if (lugre_client_get(c, m->first_id + i, &sd) != LUGRE_OK)
+            rc = -1;
+        m->clock0[i] = s_same_host && sd.info.realtime_epoch_ms > 0
+                           ? sd.info.realtime_epoch_ms / 1e3 -
+                                 (double)sd.info.realtime_epoch_step * dt
+                           : 0.5 * (t0 + t1) - (double)sd.info.step_index * dt;
+        lugre_subscriber_poll(m->sub, 0); /* keep the SUB queue short meanwhile */
+    }
+    if (rc != 0)
+        fprintf(stderr, "bench_control: %u sessions: setting up failed: %s\n", sessions,
+                lugre_client_last_error(c)->message);
     lugre_stats st0 = {0}, st1 = {0};
     if (rc == 0)
         lugre_client_stats(c, &st0);
-    double t_end = s_now() + duration;
+    double t_start = s_now(), t_end = t_start + duration;
     while (rc == 0 && s_now() < t_end)
-        if (lugre_subscriber_poll(m->sub, 100) < 0)
-            rc = -1;
+        if ((rc = lugre_subscriber_poll(m->sub, 100)) > 0)
+            rc = 0;
+    if (rc != 0)
+        fprintf(stderr, "bench_control: %u sessions: %s\n", sessions, lugre_strerror(rc));
+    else if (!m->n_lag)
+        fprintf(stderr, "bench_control: %u sessions: no sample arrived\n", sessions);
     if (rc == 0)
         lugre_client_stats(c, &st1);
+    double window = s_now() - t_start;
+    uint64_t lost = 0;
+    for (uint32_t i = 0; i < created; i++) {
+        lugre_subscriber_stats ss;
+        if (lugre_subscriber_stats_get(m->sub, m->first_id + i, &ss) == LUGRE_OK)
+            lost += ss.lost;
+    }
     for (uint32_t i = 0; i < created; i++)
         lugre_client_destroy_session(c, m->first_id + i);
     if (rc == 0 && m->n_lag) {
@@ -509,12 +560,13 @@ static int s_realtime_multi(const char *server, uint32_t sessions, double durati
                "\"pace_median_ms\":%.3f,\"pace_p90_ms\":%.3f,\"pace_p99_ms\":%.3f,"
                "\"pace_p999_ms\":%.3f,\"pace_max_ms\":%.3f,\"floor_median_ms\":%.3f,"
                "\"floor_p99_ms\":%.3f,\"ratio_median\":%.2f,\"ratio_p99\":%.2f,"
-               "\"inputs_sent\":0,\"deadline_misses\":%llu,\"steps\":%llu}\n",
+               "\"pace_clock\":\"%s\",\"inputs_sent\":0,\"deadline_misses\":%llu,"
+               "\"steps\":%llu,\"window_s\":%.3f,\"lost\":%llu}\n",
                sessions, dt, duration, m->n_lag, 1e3 * pm, 1e3 * s_q(m->lag, m->n_lag, 0.9),
                1e3 * pp, 1e3 * s_q(m->lag, m->n_lag, 0.999), 1e3 * m->lag[m->n_lag - 1],
-               1e3 * fm, 1e3 * fp, pm / fm, pp / fp,
+               1e3 * fm, 1e3 * fp, pm / fm, pp / fp, s_same_host ? "daemon_epoch" : "create_midpoint",
                (unsigned long long)(st1.deadline_misses - st0.deadline_misses),
-               (unsigned long long)(st1.steps - st0.steps));
+               (unsigned long long)(st1.steps - st0.steps), window, (unsigned long long)lost);
         fflush(stdout);
     }
     lugre_subscriber_destroy(&m->sub);
@@ -532,7 +584,7 @@ static int s_realtime_multi(const char *server, uint32_t sessions, double durati
 int main(int argc, char **argv)
 {
     const char *server = NULL;
-    int rounds = 3, quick = 0, rt_only = 0;
+    int rounds = 3, quick = 0, rt_only = 0, prio = 0;
     double rt = 60;
     opt_row rows[] = {
         {ROW_STR("server", &server, "EP", "use this lugred (default: start one on free loopback ports)")},
@@ -540,6 +592,9 @@ int main(int argc, char **argv)
          ROW_RANGE(1, 1000000)},
         {ROW_DBL("rt-duration", &rt, "S", "length of the real-time run (default 60)"), ROW_POSITIVE},
         {ROW_FLAG("realtime-only", &rt_only, "skip the lockstep cases")},
+        {ROW_INT("realtime-priority", &prio, "N",
+                 "start lugred with --realtime-priority N (SCHED_FIFO)"),
+         ROW_RANGE(1, 99)},
         {ROW_FLAG("quick", &quick, "--rounds 1 --rt-duration 5 (unless given)")},
         OPT_ROW_END};
     opt_spec spec = {
@@ -560,17 +615,30 @@ int main(int argc, char **argv)
         rounds = 1;
     if (quick && !opt_given(rows, "rt-duration"))
         rt = 5;
+    char prio_text[8];
+    snprintf(prio_text, sizeof prio_text, "%d", prio);
+    const char *rt_priority = prio ? prio_text : NULL; /* for the lugred started here */
     s_daemon d = {0};
     if (!server) {
-        if (s_daemon_start(&d) != 0) {
+        if (s_daemon_start(&d, rt_priority) != 0) {
             fprintf(stderr, "bench_control: cannot start %s\n", LUGRED_PATH);
             return 1;
         }
         server = d.rpc;
+        s_same_host = 1;
+    }
+    double load[3] = {0, 0, 0};
+    FILE *lf = fopen("/proc/loadavg", "r");
+    if (lf) {
+        if (fscanf(lf, "%lf %lf %lf", &load[0], &load[1], &load[2]) != 3)
+            load[0] = NAN;
+        fclose(lf);
     }
     printf("{\"bench\":\"control_config\",\"server\":\"%s\",\"own_lugred\":%s,\"rounds\":%d,"
-           "\"rt_duration_s\":%g,\"cpus\":%ld}\n",
-           server, d.pid ? "true" : "false", rounds, rt, sysconf(_SC_NPROCESSORS_ONLN));
+           "\"rt_duration_s\":%g,\"cpus\":%ld,\"loadavg_1min\":%.2f,"
+           "\"realtime_priority\":%s}\n",
+           server, d.pid ? "true" : "false", rounds, rt, sysconf(_SC_NPROCESSORS_ONLN), load[0],
+           rt_priority ? rt_priority : "0");
     fflush(stdout);
     const s_case cases[] = {
         {.name = "position",

@@ -657,9 +657,8 @@ static char *s_state_line(const char *id)
     return line;
 }
 
-/* lugre fork: a new session at the source's state. Its integrator starts afresh there, so two
- * forks of the same moment go on bit for bit alike, and the source the same way to the
- * solver's tolerance. */
+/* lugre fork: a new session at the source's state; the source and its forks go on bit for bit
+ * alike under the same steps (docs/state.md). */
 static void test_fork(void **state)
 {
     (void)state;
@@ -695,9 +694,8 @@ static void test_fork(void **state)
     }
     char *a = s_state_line(dst), *b = s_state_line(dst2), *c = s_state_line(src);
     assert_string_equal(a, b);
-    /* and the source's x to the solver's tolerance */
-    double xa = strtod(strstr(a, "x=") + 2, NULL), xc = strtod(strstr(c, "x=") + 2, NULL);
-    assert_true(fabs(xa - xc) <= 1e-3 * fabs(xc));
+    /* and the source too, to the bit (docs/state.md: a fork continues as its origin) */
+    assert_string_equal(a, c);
     free(a);
     free(b);
     free(c);
@@ -830,6 +828,30 @@ static void test_plot(void **state)
     assert_int_equal(system(cmd), 0);
 }
 
+/* step-batch: usage, help, and per-session outcomes on a daemon (a fresh one: sessions 7 and 8
+ * are not there, so each fails alone and the exit status is 1). */
+static void test_step_batch(void **state)
+{
+    (void)state;
+    proc_result r;
+    RUN(&r, "--server", s_daemon.rpc, "step-batch");
+    assert_int_equal(r.status, 2);
+    proc_result_free(&r);
+    RUN(&r, "step-batch", "--help");
+    assert_int_equal(r.status, 0);
+    assert_non_null(strstr(r.out, "usage: lugre step-batch"));
+    proc_result_free(&r);
+    RUN(&r, "--server", s_daemon.rpc, "step-batch", "x:1");
+    assert_int_equal(r.status, 2);
+    proc_result_free(&r);
+    RUN(&r, "--server", s_daemon.rpc, "step-batch", "--json", "7", "8:3");
+    assert_int_equal(r.status, 1);
+    assert_int_equal(s_count_lines(r.out), 2);
+    assert_non_null(strstr(r.out, "\"session_id\":7,\"error\":\"not found\""));
+    assert_non_null(strstr(r.out, "\"session_id\":8,\"error\""));
+    proc_result_free(&r);
+}
+
 int main(int argc, char **argv)
 {
     if (argc < 3) {
@@ -859,6 +881,7 @@ int main(int argc, char **argv)
         cmocka_unit_test_setup_teardown(test_fork, s_daemon_up, s_daemon_down),
         cmocka_unit_test(test_help_says_what_it_does),
         cmocka_unit_test_setup_teardown(test_messages_daemon, s_daemon_up, s_daemon_down),
+        cmocka_unit_test_setup_teardown(test_step_batch, s_daemon_up, s_daemon_down),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
