@@ -5,6 +5,12 @@ if(NOT CMAKE_BUILD_TYPE MATCHES "^(Release|RelWithDebInfo|MinSizeRel)$")
                   "meaningful in an optimised build (Release or RelWithDebInfo)")
 endif()
 
+# The helpers the tests share (lugred as a process, a line from a pipe, network faults); built
+# here too when the tests are not.
+if(NOT TARGET lugre_test_support)
+  add_subdirectory(${PROJECT_SOURCE_DIR}/tests/support ${CMAKE_CURRENT_BINARY_DIR}/support)
+endif()
+
 # bench_core: project vs. a minimal CVODE program vs. scipy on the paper's Figure 4 case.
 add_executable(bench_core bench_core.c cvode_floor.c)
 target_link_libraries(bench_core PRIVATE lugre_sim
@@ -20,7 +26,7 @@ if(TARGET lugred)
     SUNDIALS::cvode SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense m)
   # batch_step, gapped round trips, ipc and the embedded inproc server (service_latency.c)
   find_package(Threads REQUIRED)
-  target_link_libraries(bench_service PRIVATE lugre_server Threads::Threads)
+  target_link_libraries(bench_service PRIVATE lugre_server Threads::Threads lugre_test_support)
   target_compile_definitions(bench_service PRIVATE LUGRED_PATH="$<TARGET_FILE:lugred>")
   add_dependencies(bench_service lugred)
 endif()
@@ -41,10 +47,9 @@ endif()
 if(TARGET lugred AND TARGET lugre_client)
   find_package(Threads REQUIRED)
   add_executable(bench_load bench_load.c bench_proc.c load_stall.c load_checkpoint.c
-                 load_faults.c ${PROJECT_SOURCE_DIR}/tests/support/netfault.c)
-  target_link_libraries(bench_load PRIVATE lugre_client Threads::Threads m)
-  # --faults: the nftables helper the network fault test uses
-  target_include_directories(bench_load PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+                 load_faults.c)
+  # --faults: the nftables helper the network fault test uses (support/netfault.c)
+  target_link_libraries(bench_load PRIVATE lugre_client Threads::Threads m lugre_test_support)
   target_compile_definitions(bench_load PRIVATE LUGRED_PATH="$<TARGET_FILE:lugred>")
   add_dependencies(bench_load lugred)
 endif()

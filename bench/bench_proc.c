@@ -1,12 +1,13 @@
 /* bench_proc.c: the benchmarks' clock and quantiles, and lugred as a process of its own:
- * started on free ports, its resident set, the lines of its log, its exit status. */
+ * started on free ports (support/proc.c), its resident set, the lines of its log, its exit
+ * status. */
 #define _GNU_SOURCE /* program_invocation_short_name: die() names the benchmark */
 #include "bench_proc.h"
+#include "support/proc.h"
 
 #include <errno.h>
 
 #include <math.h>
-#include <poll.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -50,61 +51,23 @@ double quantile(const double *v, size_t n, double q)
 
 /* ---- the daemon ----------------------------------------------------------------------- */
 
-/* In the forked child: stdout to the pipe that reads its endpoints, stderr to the log. */
-static _Noreturn void s_exec_lugred(const char *path, const char *const *extra, const int fds[2],
-                                    int log)
-{
-    dup2(fds[1], 1);
-    dup2(log, 2);
-    close(fds[0]);
-    close(fds[1]);
-    char *argv[32] = {(char *)path,  "--rpc", "tcp://127.0.0.1:*", "--pub", "tcp://127.0.0.1:*",
-                      "--log-level", "info"};
-    int n = 7;
-    for (int i = 0; extra && extra[i] && n < 31; i++)
-        argv[n++] = (char *)extra[i];
-    argv[n] = NULL;
-    execv(path, argv);
-    _exit(127);
-}
-
-/* Its first line on stdout, "rpc=... pub=...", within 30 s. */
-static void s_read_endpoints(daemon_proc *d, int fd)
-{
-    char line[600] = "";
-    size_t n = 0;
-    double deadline = now_s() + 30;
-    while (!strchr(line, '\n') && n < sizeof line - 1 && now_s() < deadline) {
-        struct pollfd p = {.fd = fd, .events = POLLIN};
-        if (poll(&p, 1, 100) <= 0)
-            continue;
-        ssize_t k = read(fd, line + n, sizeof line - 1 - n);
-        if (k <= 0)
-            break;
-        n += (size_t)k;
-        line[n] = '\0';
-    }
-    if (sscanf(line, "rpc=%255s pub=%255s", d->rpc, d->pub) != 2)
-        die("lugred did not start (pass --lugred PATH)");
-}
-
 void start_lugred(daemon_proc *d, const char *path, const char *const *extra)
 {
-    int fds[2];
-    if (pipe(fds) != 0)
-        die("pipe");
     snprintf(d->log, sizeof d->log, "/tmp/%s-%d-XXXXXX", program_invocation_short_name,
              (int)getpid());
     int lfd = mkstemp(d->log);
     if (lfd < 0)
         die("mkstemp");
-    d->pid = fork();
-    if (d->pid == 0)
-        s_exec_lugred(path, extra, fds, lfd);
-    close(fds[1]);
     close(lfd);
-    s_read_endpoints(d, fds[0]);
-    close(fds[0]);
+    /* its stdout is read only for the line naming its endpoints */
+    proc_daemon p;
+    if (proc_lugred_start(&p, path, "info", extra, d->log, 30) != 0)
+        die("lugred did not start (pass --lugred PATH)");
+    close(p.out_fd);
+    d->pid = p.pid;
+    _Static_assert(sizeof d->rpc == sizeof p.rpc && sizeof d->pub == sizeof p.pub, "endpoints");
+    memcpy(d->rpc, p.rpc, sizeof d->rpc);
+    memcpy(d->pub, p.pub, sizeof d->pub);
 }
 
 static int s_daemon_failed;

@@ -23,6 +23,7 @@
 #include <unistd.h>
 
 #include "lugre/client.h"
+#include "support/fs.h"
 
 #define STALL_RING      4096u
 #define STALL_BATCH     64u
@@ -31,26 +32,6 @@
 #define STALL_CHUNK_MAX 4096u   /* longer ones when round trips behind the clients are slow */
 #define STALL_AFTER     640u    /* after the resume, so that the stream shows the gap */
 #define STALL_PACE_S    0.05    /* between batches before the stall: a stream it keeps up with */
-
-/* A line from fd within timeout_s, without its newline; -1 on timeout or end of file. */
-static int read_line(int fd, char *buf, size_t len, double timeout_s)
-{
-    size_t n = 0;
-    double deadline = now_s() + timeout_s;
-    while (n < len - 1 && now_s() < deadline) {
-        struct pollfd p = {.fd = fd, .events = POLLIN};
-        if (poll(&p, 1, 100) <= 0)
-            continue;
-        if (read(fd, buf + n, 1) != 1)
-            return -1;
-        if (buf[n] == '\n') {
-            buf[n] = '\0';
-            return 0;
-        }
-        n++;
-    }
-    return -1;
-}
 
 /* ---- the child: bench_load --subscriber-child RPC PUB SESSION TIMEOUT_MS ---------------- */
 
@@ -240,7 +221,7 @@ static void stall_await_ready(stall *s)
         if (poll(&p, 1, 10) > 0)
             break;
     }
-    if (read_line(s->from_child, line, sizeof line, 5) != 0 || strcmp(line, "ready") != 0) {
+    if (fs_read_line(s->from_child, line, sizeof line, 5) != 0 || strcmp(line, "ready") != 0) {
         fprintf(stderr, "bench_load: stall: %s\n",
                 s->msg[0] ? s->msg : "the subscriber did not start");
         exit(1);
@@ -300,7 +281,7 @@ static void stall_collect(stall *s)
 {
     char line[256];
     dprintf(s->to_child, "%llu\n", (unsigned long long)s->at);
-    if (read_line(s->from_child, line, sizeof line, 60) != 0 ||
+    if (fs_read_line(s->from_child, line, sizeof line, 60) != 0 ||
         sscanf(line, "%llu %llu %llu %llu %llu %llu %llu", &s->delivered, &s->filled, &s->lost,
                &s->gaps, &s->next, &s->bad, &s->lost_to) != 7)
         snprintf(s->msg, sizeof s->msg, "no report from the subscriber");

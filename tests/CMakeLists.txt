@@ -1,7 +1,10 @@
+# The helpers the tests and the benchmarks share (support/CMakeLists.txt lists them).
+add_subdirectory(support)
+
 # One cmocka test file per module. lugre_test(NAME SOURCE LIBS...) adds a test executable.
 function(lugre_test name source)
   add_executable(${name} ${source})
-  target_link_libraries(${name} PRIVATE ${ARGN} PkgConfig::CMOCKA)
+  target_link_libraries(${name} PRIVATE ${ARGN} lugre_test_support PkgConfig::CMOCKA)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/sim)
   add_test(NAME ${name} COMMAND ${name})
   set_tests_properties(${name} PROPERTIES TIMEOUT 300)
@@ -26,20 +29,20 @@ if(TARGET lugre_client)
   function(lugre_client_exe name)
     add_executable(${name} ${ARGN})
     target_link_libraries(${name} PRIVATE lugre_client lugre_proto PkgConfig::ZMQ PkgConfig::CMOCKA
-                          Threads::Threads m)
+                          Threads::Threads m lugre_test_support)
   endfunction()
-  lugre_client_exe(test_client test_client.c fake_peer.c)
+  lugre_client_exe(test_client test_client.c)
   add_test(NAME test_client COMMAND test_client)
-  lugre_client_exe(test_subscriber test_subscriber.c fake_peer.c)
+  lugre_client_exe(test_subscriber test_subscriber.c)
   add_test(NAME test_subscriber COMMAND test_subscriber)
   set_tests_properties(test_client test_subscriber PROPERTIES TIMEOUT 300)
   if(TARGET lugre_server AND TARGET lugred AND TARGET lugre)
     # the CLI binary with its embedded server
-    lugre_client_exe(test_cli test_cli.c proc_util.c json_check.c)
+    lugre_client_exe(test_cli test_cli.c)
     add_dependencies(test_cli lugre)
     add_test(NAME test_cli COMMAND test_cli $<TARGET_FILE:lugre>)
     # lugred as a process on loopback and the embedded server; the library and the CLI on them
-    lugre_client_exe(test_client_server test_client_server.c proc_util.c)
+    lugre_client_exe(test_client_server test_client_server.c)
     target_link_libraries(test_client_server PRIVATE lugre_server)
     target_include_directories(test_client_server PRIVATE ${PROJECT_SOURCE_DIR}/server)
     add_dependencies(test_client_server lugred lugre)
@@ -82,8 +85,8 @@ if(TARGET lugre_control)
 endif()
 if(TARGET lugre_control AND TARGET lugre-dwell AND TARGET lugre-position AND TARGET lugred)
   # the programs as processes against lugred as a process, over TCP loopback
-  add_executable(test_controllers test_controllers.c proc_util.c json_check.c)
-  target_link_libraries(test_controllers PRIVATE lugre_client PkgConfig::CMOCKA m)
+  add_executable(test_controllers test_controllers.c)
+  target_link_libraries(test_controllers PRIVATE lugre_test_support lugre_client PkgConfig::CMOCKA m)
   target_compile_definitions(test_controllers PRIVATE
     LUGRED_PATH="$<TARGET_FILE:lugred>"
     LUGRE_DWELL_PATH="$<TARGET_FILE:lugre-dwell>"
@@ -103,43 +106,41 @@ if(TARGET lugre_server AND TARGET lugre_client AND TARGET lugred)
   # exact state (docs/state.md): fork, restart, in-place restore and Step sizes, bit for bit,
   # one test per method
   add_executable(test_exact test_exact.c)
-  target_link_libraries(test_exact PRIVATE lugre_server PkgConfig::CMOCKA)
+  target_link_libraries(test_exact PRIVATE lugre_test_support lugre_server PkgConfig::CMOCKA)
   target_include_directories(test_exact PRIVATE ${PROJECT_SOURCE_DIR}/server)
   foreach(method bdf dopri5 dirk rk4)
     add_test(NAME test_exact_${method} COMMAND test_exact ${method})
     set_tests_properties(test_exact_${method} PROPERTIES TIMEOUT 300 LABELS integration)
   endforeach()
-  add_executable(test_crash test_crash.c proc_util.c)
-  target_link_libraries(test_crash PRIVATE lugre_server lugre_client PkgConfig::CMOCKA
+  add_executable(test_crash test_crash.c)
+  target_link_libraries(test_crash PRIVATE lugre_test_support lugre_server lugre_client PkgConfig::CMOCKA
                         Threads::Threads m)
   target_include_directories(test_crash PRIVATE ${PROJECT_SOURCE_DIR}/server)
   add_dependencies(test_crash lugred)
   add_test(NAME test_crash COMMAND test_crash $<TARGET_FILE:lugred>)
   # faults: exactly-once Steps under 20 % dropped replies; a subscriber stopped with SIGSTOP
-  add_executable(test_faults test_faults.c proc_util.c)
-  target_link_libraries(test_faults PRIVATE lugre_client PkgConfig::CMOCKA Threads::Threads m)
+  add_executable(test_faults test_faults.c)
+  target_link_libraries(test_faults PRIVATE lugre_test_support lugre_client PkgConfig::CMOCKA Threads::Threads m)
   add_dependencies(test_faults lugred)
   add_test(NAME test_faults COMMAND test_faults $<TARGET_FILE:lugred>)
   set_tests_properties(test_crash test_faults PROPERTIES TIMEOUT 300)
   # real network faults in a network namespace of the test's own (unshare -n, nftables on
   # lugred's ports): random drops, a 10 s partition, TCP resets; 77 (skipped) without them
-  add_executable(test_netfaults test_netfaults.c proc_util.c support/netfault.c)
-  target_link_libraries(test_netfaults PRIVATE lugre_client PkgConfig::CMOCKA Threads::Threads m)
-  target_include_directories(test_netfaults PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  add_executable(test_netfaults test_netfaults.c)
+  target_link_libraries(test_netfaults PRIVATE lugre_test_support lugre_client PkgConfig::CMOCKA Threads::Threads m)
   add_dependencies(test_netfaults lugred)
   add_test(NAME test_netfaults COMMAND test_netfaults $<TARGET_FILE:lugred>)
   set_tests_properties(test_netfaults PROPERTIES TIMEOUT 600 LABELS slow SKIP_RETURN_CODE 77)
   # --state-dir on a 1 MiB tmpfs that fills up, in a mount namespace of the test's own
   # (unshare -m); a read-only state dir is exit status 2; 77 (skipped) without namespaces
-  add_executable(test_diskfaults test_diskfaults.c proc_util.c support/netfault.c)
-  target_link_libraries(test_diskfaults PRIVATE lugre_client PkgConfig::CMOCKA m)
-  target_include_directories(test_diskfaults PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  add_executable(test_diskfaults test_diskfaults.c)
+  target_link_libraries(test_diskfaults PRIVATE lugre_test_support lugre_client PkgConfig::CMOCKA m)
   add_dependencies(test_diskfaults lugred)
   add_test(NAME test_diskfaults COMMAND test_diskfaults $<TARGET_FILE:lugred>)
   set_tests_properties(test_diskfaults PROPERTIES TIMEOUT 300 LABELS slow SKIP_RETURN_CODE 77)
   # BatchStep exactly once under dropped replies
-  add_executable(test_batch_faults test_batch_faults.c proc_util.c)
-  target_link_libraries(test_batch_faults PRIVATE lugre_client PkgConfig::CMOCKA Threads::Threads m)
+  add_executable(test_batch_faults test_batch_faults.c)
+  target_link_libraries(test_batch_faults PRIVATE lugre_test_support lugre_client PkgConfig::CMOCKA Threads::Threads m)
   add_dependencies(test_batch_faults lugred)
   add_test(NAME test_batch_faults COMMAND test_batch_faults $<TARGET_FILE:lugred>)
   set_tests_properties(test_batch_faults PROPERTIES TIMEOUT 300 LABELS integration)
@@ -148,7 +149,7 @@ if(TARGET lugre_server AND TARGET lugre_client AND TARGET lugred)
   foreach(target fuzz_request fuzz_snapshot fuzz_session_file)
     add_executable(replay_${target} fuzz_replay.c ${PROJECT_SOURCE_DIR}/fuzz/${target}.c
                    ${PROJECT_SOURCE_DIR}/fuzz/fuzz_common.c)
-    target_link_libraries(replay_${target} PRIVATE lugre_server)
+    target_link_libraries(replay_${target} PRIVATE lugre_server lugre_test_support)
     target_include_directories(replay_${target} PRIVATE ${PROJECT_SOURCE_DIR}/server
                                ${PROJECT_SOURCE_DIR}/fuzz)
     add_test(NAME replay_${target} COMMAND replay_${target}
@@ -167,8 +168,8 @@ endif()
 # lugred with CURVE as a process on loopback: keys from `lugre keygen`, roles, owners,
 # quotas per key, SIGHUP reloads, the bind rule, the CLI's key options.
 if(TARGET lugre_server AND TARGET lugred AND TARGET lugre AND TARGET lugre_client)
-  add_executable(test_security test_security.c proc_util.c)
-  target_link_libraries(test_security PRIVATE lugre_client lugre_cert PkgConfig::ZMQ
+  add_executable(test_security test_security.c)
+  target_link_libraries(test_security PRIVATE lugre_test_support lugre_client lugre_cert PkgConfig::ZMQ
                         PkgConfig::CMOCKA m)
   add_dependencies(test_security lugred lugre)
   add_test(NAME test_security COMMAND test_security $<TARGET_FILE:lugred> $<TARGET_FILE:lugre>)
@@ -178,8 +179,8 @@ endif()
 # monitor
 if(TARGET lugre AND TARGET lugred)
   # lugre monitor / plot / paper as processes against lugred as a process, over TCP loopback
-  add_executable(test_monitor test_monitor.c proc_util.c)
-  target_link_libraries(test_monitor PRIVATE lugre_client PkgConfig::CMOCKA m)
+  add_executable(test_monitor test_monitor.c)
+  target_link_libraries(test_monitor PRIVATE lugre_test_support lugre_client PkgConfig::CMOCKA m)
   target_compile_definitions(test_monitor PRIVATE
     LUGRED_PATH="$<TARGET_FILE:lugred>"
     LUGRE_PATH="$<TARGET_FILE:lugre>")
@@ -204,8 +205,8 @@ if(TARGET lugre)
   set_tests_properties(test_shard_env PROPERTIES LABELS unit)
 endif()
 if(TARGET lugre AND TARGET lugre_client)
-  add_executable(test_sweep_shards test_sweep_shards.c proc_util.c)
-  target_link_libraries(test_sweep_shards PRIVATE PkgConfig::CMOCKA)
+  add_executable(test_sweep_shards test_sweep_shards.c)
+  target_link_libraries(test_sweep_shards PRIVATE lugre_test_support PkgConfig::CMOCKA)
   add_dependencies(test_sweep_shards lugre)
   add_test(NAME test_sweep_shards COMMAND test_sweep_shards $<TARGET_FILE:lugre>)
   set_tests_properties(test_sweep_shards PROPERTIES TIMEOUT 300 LABELS integration)

@@ -15,25 +15,7 @@
 
 #include "lugre/sim.h"
 #include "ref_params.h"
-
-#define assert_close(a, b, tol)                                                                    \
-    do {                                                                                           \
-        double a_ = (a), b_ = (b), t_ = (tol);                                                     \
-        if (!(fabs(a_ - b_) <= t_)) {                                                              \
-            print_error("%s = %.17g, expected %s = %.17g (|diff| %.3g > %.3g)\n", #a, a_, #b, b_,  \
-                        fabs(a_ - b_), t_);                                                        \
-            fail();                                                                                \
-        }                                                                                          \
-    } while (0)
-#define assert_rel(a, b, rtol) assert_close(a, b, (rtol)*fabs(b))
-#define assert_nan(a)                                                                              \
-    do {                                                                                           \
-        double a_ = (a);                                                                           \
-        if (!isnan(a_)) {                                                                          \
-            print_error("%s = %.17g, expected NaN\n", #a, a_);                                     \
-            fail();                                                                                \
-        }                                                                                          \
-    } while (0)
+#include "support/approx.h"
 
 typedef double complex cplx;
 

@@ -17,7 +17,7 @@
 #include <string.h>
 
 #include "lugre/client.h"
-#include "proc_util.h"
+#include "support/proc.h"
 
 static const char *s_lugred;
 
@@ -83,10 +83,9 @@ static void test_exactly_once_under_drops(void **state)
 {
     (void)state;
     proc_daemon d;
-    char *argv[] = {(char *)s_lugred, "--rpc", "tcp://127.0.0.1:*", "--pub", "tcp://127.0.0.1:*",
-                    "--log-level", "error", "--fault-drop-replies", "0.3", "--fault-seed", "14",
-                    "--retry-cache-clients", "1", NULL};
-    assert_int_equal(proc_daemon_start(&d, argv, 30), 0);
+    const char *extra[] = {"--fault-drop-replies", "0.3", "--fault-seed", "14",
+                           "--retry-cache-clients", "1", NULL};
+    assert_int_equal(proc_lugred_start(&d, s_lugred, "error", extra, NULL, 30), 0);
     pthread_t th[F_WORKERS];
     worker w[F_WORKERS];
     for (int i = 0; i < F_WORKERS; i++) {

@@ -16,7 +16,7 @@
 #include <cmocka.h>
 #include <zmq.h>
 
-#include "fake_peer.h"
+#include "support/fake_peer.h"
 #include "lugre/client.h"
 
 #define MAX_SEEN 256

@@ -25,52 +25,11 @@
 
 #include "lugre/client.h"
 #include "persist.h"
-#include "proc_util.h"
+#include "support/fs.h"
+#include "support/proc.h"
 #include "snapshot.h"
 
 static const char *s_lugred;
-
-static void s_rm_rf(const char *path)
-{
-    DIR *d = opendir(path);
-    if (d) {
-        struct dirent *e;
-        while ((e = readdir(d))) {
-            if (!strcmp(e->d_name, ".") || !strcmp(e->d_name, ".."))
-                continue;
-            char p[4096];
-            snprintf(p, sizeof p, "%s/%s", path, e->d_name);
-            s_rm_rf(p);
-        }
-        closedir(d);
-        rmdir(path);
-    } else {
-        unlink(path);
-    }
-}
-
-static int s_count_files(const char *dir)
-{
-    DIR *d = opendir(dir);
-    int n = 0;
-    struct dirent *e;
-    while (d && (e = readdir(d)))
-        n += e->d_name[0] != '.';
-    if (d)
-        closedir(d);
-    return n;
-}
-
-static uint8_t *s_slurp(const char *path, size_t *n)
-{
-    FILE *f = fopen(path, "rb");
-    if (!f)
-        return NULL;
-    uint8_t *b = malloc(1 << 20);
-    *n = fread(b, 1, 1 << 20, f);
-    fclose(f);
-    return b;
-}
 
 /* ---- the crash test ------------------------------------------------------------------- */
 
@@ -153,7 +112,7 @@ static long long s_disk_step(const char *dir, uint32_t id)
     char path[512];
     snprintf(path, sizeof path, "%s/sessions/%u.snap", dir, id);
     size_t n;
-    uint8_t *f = s_slurp(path, &n);
+    uint8_t *f = fs_read_file(path, &n);
     if (!f)
         return -1;
     lugre_persist_record r;
@@ -170,11 +129,8 @@ static long long s_disk_step(const char *dir, uint32_t id)
 
 static void s_start_lugred(crash_ctx *c)
 {
-    char *argv[] = {
-        (char *)s_lugred, "--rpc", "tcp://127.0.0.1:*", "--pub", "tcp://127.0.0.1:*",
-        "--log-level",    "warn",  "--state-dir",       c->dir,  "--checkpoint-interval",
-        "0.05",           NULL};
-    assert_int_equal(proc_daemon_start(&c->d, argv, 30), 0);
+    const char *extra[] = {"--state-dir", c->dir, "--checkpoint-interval", "0.05", NULL};
+    assert_int_equal(proc_lugred_start(&c->d, s_lugred, "warn", extra, NULL, 30), 0);
 }
 
 static void s_kill9(crash_ctx *c)
@@ -254,7 +210,7 @@ static int s_teardown(void **state)
     if (c->d.pid > 0)
         s_kill9(c);
     if (c->dir[0])
-        s_rm_rf(c->dir);
+        fs_rm_rf(c->dir);
     free(c);
     *state = NULL;
     return 0;
@@ -264,8 +220,7 @@ static void test_crash_loop(void **state)
 {
     crash_ctx *c = calloc(1, sizeof *c);
     *state = c;
-    snprintf(c->dir, sizeof c->dir, "/tmp/lugre-crash-XXXXXX");
-    assert_non_null(mkdtemp(c->dir));
+    assert_non_null(fs_temp_dir(c->dir, sizeof c->dir, "lugre-crash"));
     c->seed = (unsigned)time(NULL);
     print_message("crash test seed %u\n", c->seed);
     lugre_client_opts o;
@@ -280,7 +235,7 @@ static void test_crash_loop(void **state)
         /* none half-loaded: nothing was moved aside */
         char corrupt[512];
         snprintf(corrupt, sizeof corrupt, "%s/corrupt", c->dir);
-        assert_int_equal(s_count_files(corrupt), 0);
+        assert_int_equal(fs_count_files(corrupt, NULL), 0);
         if (round == CRASH_ROUNDS) {
             lugre_client_destroy(&cl);
             break;

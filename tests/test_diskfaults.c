@@ -34,7 +34,8 @@
 #include <unistd.h>
 
 #include "lugre/client.h"
-#include "proc_util.h"
+#include "support/fs.h"
+#include "support/proc.h"
 #include "support/netfault.h"
 
 #define SESSIONS 16
@@ -72,8 +73,7 @@ typedef struct disk {
 
 static void s_disk(disk *k, const char *opts)
 {
-    snprintf(k->mnt, sizeof k->mnt, "/tmp/lugre-disk-XXXXXX");
-    assert_non_null(mkdtemp(k->mnt));
+    assert_non_null(fs_temp_dir(k->mnt, sizeof k->mnt, "lugre-disk"));
     assert_int_equal(mount("tmpfs", k->mnt, "tmpfs", 0, opts), 0);
     snprintf(k->state, sizeof k->state, "%s/state", k->mnt);
     snprintf(k->filler, sizeof k->filler, "%s/filler", k->mnt);

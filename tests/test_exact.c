@@ -25,6 +25,7 @@
 #include "codec.h"
 #include "dispatch.h"
 #include "service.h"
+#include "support/fs.h"
 
 static lugre_method g_method = LUGRE_METHOD_BDF;
 
@@ -36,25 +37,6 @@ typedef struct world {
     char dir[256]; /* "" : no --state-dir */
     uint64_t next_id;
 } world;
-
-static void s_rm_rf(const char *path)
-{
-    DIR *d = opendir(path);
-    if (!d) {
-        unlink(path);
-        return;
-    }
-    struct dirent *e;
-    while ((e = readdir(d))) {
-        if (!strcmp(e->d_name, ".") || !strcmp(e->d_name, ".."))
-            continue;
-        char p[1024];
-        snprintf(p, sizeof p, "%s/%s", path, e->d_name);
-        s_rm_rf(p);
-    }
-    closedir(d);
-    rmdir(path);
-}
 
 static void s_open(world *w)
 {
@@ -284,8 +266,7 @@ static void test_restart_vs_twin(void **state)
 {
     (void)state;
     world w = {0}, twin = {0};
-    snprintf(w.dir, sizeof w.dir, "/tmp/lugre-exact-XXXXXX");
-    assert_non_null(mkdtemp(w.dir));
+    assert_non_null(fs_temp_dir(w.dir, sizeof w.dir, "lugre-exact"));
     s_open(&w);
     s_open(&twin);
     uint32_t a = s_create(&w), b = s_create(&twin);
@@ -310,7 +291,7 @@ static void test_restart_vs_twin(void **state)
     s_assert_same(&ba, &bb, "restarted vs uninterrupted twin after 5000 steps");
     s_close(&w);
     s_close(&twin);
-    s_rm_rf(w.dir);
+    fs_rm_rf(w.dir);
 }
 
 static void test_restore_in_place(void **state)

@@ -35,7 +35,8 @@
 #include <unistd.h>
 
 #include "lugre/client.h"
-#include "proc_util.h"
+#include "support/fs.h"
+#include "support/proc.h"
 
 static const char *s_lugred;
 
@@ -48,13 +49,7 @@ static double s_now(void)
 
 static void s_start(proc_daemon *d, const char *const *extra)
 {
-    char *argv[24] = {(char *)s_lugred, "--rpc", "tcp://127.0.0.1:*", "--pub", "tcp://127.0.0.1:*",
-                      "--log-level",    "error"};
-    size_t n = 7;
-    for (size_t i = 0; extra && extra[i] && n < 22; i++)
-        argv[n++] = (char *)extra[i];
-    argv[n] = NULL;
-    assert_int_equal(proc_daemon_start(d, argv, 30), 0);
+    assert_int_equal(proc_lugred_start(d, s_lugred, "error", extra, NULL, 30), 0);
 }
 
 /* ---- exactly once under dropped replies ----------------------------------------------- */
@@ -285,25 +280,6 @@ static uint64_t s_step_n(lugre_client *c, uint32_t sid, uint64_t at, uint64_t n)
     return at;
 }
 
-static int s_read_line(int fd, char *buf, size_t len, double timeout_s)
-{
-    size_t n = 0;
-    double deadline = s_now() + timeout_s;
-    while (n < len - 1 && s_now() < deadline) {
-        struct pollfd p = {.fd = fd, .events = POLLIN};
-        if (poll(&p, 1, 100) <= 0)
-            continue;
-        if (read(fd, buf + n, 1) != 1)
-            return -1;
-        if (buf[n] == '\n') {
-            buf[n] = '\0';
-            return 0;
-        }
-        n++;
-    }
-    return -1;
-}
-
 static void test_stalled_subscriber_recovers(void **state)
 {
     (void)state;
@@ -343,7 +319,7 @@ static void test_stalled_subscriber_recovers(void **state)
         if (poll(&p, 1, 10) > 0)
             break;
     }
-    assert_int_equal(s_read_line(from_child[0], line, sizeof line, 5), 0);
+    assert_int_equal(fs_read_line(from_child[0], line, sizeof line, 5), 0);
     assert_string_equal(line, "ready");
     /* stalled for a few seconds while the session streams on */
     double t0 = s_now();
@@ -358,7 +334,7 @@ static void test_stalled_subscriber_recovers(void **state)
     at = s_step_n(c, info.id, at, STALL_AFTER);
     uint64_t total = at; /* one sample per step: decimation 1 */
     dprintf(to_child[1], "%llu\n", (unsigned long long)total);
-    assert_int_equal(s_read_line(from_child[0], line, sizeof line, 40), 0);
+    assert_int_equal(fs_read_line(from_child[0], line, sizeof line, 40), 0);
     unsigned long long delivered, filled, lost, gaps, next, bad, from, to;
     assert_int_equal(sscanf(line, "%llu %llu %llu %llu %llu %llu %llu %llu", &delivered, &filled,
                             &lost, &gaps, &next, &bad, &from, &to),

@@ -13,22 +13,13 @@
 #include <string.h>
 
 #include "integrator.h"
+#include "support/approx.h"
 
 #ifndef M_PI
 #define M_PI 3.14159265358979323846
 #endif
 
 #define ERRLEN 256
-
-/* Records a failed expectation and goes on, so that one run reports every method that fails. */
-#define EXPECT(bad, cond, ...)                                                                     \
-    do {                                                                                           \
-        if (!(cond)) {                                                                             \
-            print_error(__VA_ARGS__);                                                              \
-            print_error("\n");                                                                     \
-            (bad)++;                                                                               \
-        }                                                                                          \
-    } while (0)
 
 /* ---- test ODEs ------------------------------------------------------------------------------ */
 

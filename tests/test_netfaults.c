@@ -30,7 +30,7 @@
 #include <unistd.h>
 
 #include "lugre/client.h"
-#include "proc_util.h"
+#include "support/proc.h"
 #include "support/netfault.h"
 
 #define CLIENTS     20
@@ -241,10 +241,8 @@ static int s_all_at(worker *w, int at)
 /* The clients, the streamer and the subscriber under sc's fault; every check. */
 static void s_run(const scenario *sc)
 {
-    char *argv[] = {(char *)s_lugred, "--rpc", "tcp://127.0.0.1:*", "--pub", "tcp://127.0.0.1:*",
-                    "--log-level", "error", NULL};
     proc_daemon d;
-    assert_int_equal(proc_daemon_start(&d, argv, 30), 0);
+    assert_int_equal(proc_lugred_start(&d, s_lugred, "error", NULL, NULL, 30), 0);
     unsigned ports[2] = {netfault_port(d.rpc), netfault_port(d.pub)};
     assert_true(ports[0] && ports[1]);
     netfault_tally t0;

@@ -31,49 +31,13 @@
 #include "dispatch.h"
 #include "persist.h"
 #include "snapshot.h"
+#include "support/fs.h"
 
 /* ---- temp dirs ------------------------------------------------------------------------ */
 
-static void s_rm_rf(const char *path)
-{
-    DIR *d = opendir(path);
-    if (d) {
-        struct dirent *e;
-        while ((e = readdir(d))) {
-            if (!strcmp(e->d_name, ".") || !strcmp(e->d_name, ".."))
-                continue;
-            char p[4096];
-            snprintf(p, sizeof p, "%s/%s", path, e->d_name);
-            s_rm_rf(p);
-        }
-        closedir(d);
-        rmdir(path);
-    } else {
-        unlink(path);
-    }
-}
-
 static void s_tempdir(char *buf, size_t len)
 {
-    snprintf(buf, len, "/tmp/lugre-persist-XXXXXX");
-    assert_non_null(mkdtemp(buf));
-}
-
-static int s_count_files(const char *dir, const char *suffix)
-{
-    DIR *d = opendir(dir);
-    int n = 0;
-    struct dirent *e;
-    while (d && (e = readdir(d))) {
-        if (e->d_name[0] == '.')
-            continue;
-        size_t a = strlen(e->d_name), b = suffix ? strlen(suffix) : 0;
-        if (!suffix || (a >= b && !strcmp(e->d_name + a - b, suffix)))
-            n++;
-    }
-    if (d)
-        closedir(d);
-    return n;
+    assert_non_null(fs_temp_dir(buf, len, "lugre-persist"));
 }
 
 static void s_write(const char *path, const uint8_t *b, size_t n)
@@ -82,17 +46,6 @@ static void s_write(const char *path, const uint8_t *b, size_t n)
     assert_non_null(f);
     assert_int_equal(fwrite(b, 1, n, f), n);
     fclose(f);
-}
-
-static uint8_t *s_slurp(const char *path, size_t *n)
-{
-    FILE *f = fopen(path, "rb");
-    if (!f)
-        return NULL;
-    uint8_t *b = malloc(1 << 20);
-    *n = fread(b, 1, 1 << 20, f);
-    fclose(f);
-    return b;
 }
 
 /* Logs only with LUGRE_TEST_VERBOSE set (every rejected file is an error line). */
@@ -361,10 +314,10 @@ static void test_store(void **state)
     lugre_persist_drain(p);
     assert_int_equal(lugre_persist_busy(p), 0);
     snprintf(path, sizeof path, "%s/sessions", dir);
-    assert_int_equal(s_count_files(path, ".snap"), 3);
-    assert_int_equal(s_count_files(path, ".tmp"), 0);
+    assert_int_equal(fs_count_files(path, ".snap"), 3);
+    assert_int_equal(fs_count_files(path, ".tmp"), 0);
     assert_int_equal(lugre_persist_remove(p, 2), LUGRE_OK);
-    assert_int_equal(s_count_files(path, ".snap"), 2);
+    assert_int_equal(fs_count_files(path, ".snap"), 2);
     assert_int_equal(lugre_persist_max_name_id(p), 3);
     assert_int_equal(lugre_persist_write_ids(p, 77, err, sizeof err), LUGRE_OK);
     lugre_persist_stats st;
@@ -393,10 +346,10 @@ static void test_store(void **state)
     assert_int_equal(s.n, 2);
     assert_true((s.ids[0] == 1 && s.ids[1] == 3) || (s.ids[0] == 3 && s.ids[1] == 1));
     snprintf(path, sizeof path, "%s/corrupt", dir);
-    assert_int_equal(s_count_files(path, NULL), 1);
+    assert_int_equal(fs_count_files(path, NULL), 1);
     snprintf(path, sizeof path, "%s/sessions", dir);
-    assert_int_equal(s_count_files(path, ".tmp"), 0);
-    assert_int_equal(s_count_files(path, ".txt"), 1); /* not ours: left alone */
+    assert_int_equal(fs_count_files(path, ".tmp"), 0);
+    assert_int_equal(fs_count_files(path, ".txt"), 1); /* not ours: left alone */
     /* a removal wins over a write still queued for the same session */
     uint8_t *b = malloc(5);
     memcpy(b, "hello", 5);
@@ -410,7 +363,7 @@ static void test_store(void **state)
     /* a corrupt id counter is moved aside, not trusted */
     snprintf(path, sizeof path, "%s/ids", dir);
     size_t n = 0;
-    uint8_t *ids = s_slurp(path, &n);
+    uint8_t *ids = fs_read_file(path, &n);
     assert_non_null(ids);
     ids[n - 1] ^= 0x40;
     s_write(path, ids, n);
@@ -420,8 +373,8 @@ static void test_store(void **state)
     assert_int_equal(status, -1);
     lugre_persist_close(&p);
     snprintf(path, sizeof path, "%s/corrupt", dir);
-    assert_int_equal(s_count_files(path, NULL), 2);
-    s_rm_rf(dir);
+    assert_int_equal(fs_count_files(path, NULL), 2);
+    fs_rm_rf(dir);
 }
 
 /* ---- a service across restarts -------------------------------------------------------- */
@@ -486,7 +439,7 @@ static void test_restart_keeps_sessions(void **state)
     assert_int_equal(lugre_sim_step_index(s_get(&w, a)->sim), 50);
     assert_int_equal(s_create(&w, 0, 0), 6);
     s_close(&w);
-    s_rm_rf(w.dir);
+    fs_rm_rf(w.dir);
 }
 
 /* ---- the retry cache across a restart ----------------------------------------------- */
@@ -590,7 +543,7 @@ static void test_retry_cache_survives_restart(void **state)
     char path[512];
     snprintf(path, sizeof path, "%s/retry", w.dir);
     size_t flen = 0;
-    uint8_t *file = s_slurp(path, &flen);
+    uint8_t *file = fs_read_file(path, &flen);
     assert_non_null(file);
     file[flen - 1] ^= 0x40;
     s_write(path, file, flen);
@@ -599,7 +552,7 @@ static void test_retry_cache_survives_restart(void **state)
     assert_int_equal(access(path, F_OK), -1);
     char corrupt[512];
     snprintf(corrupt, sizeof corrupt, "%s/corrupt", w.dir);
-    assert_int_equal(s_count_files(corrupt, NULL), 1);
+    assert_int_equal(fs_count_files(corrupt, NULL), 1);
     again = s_send(&w, destroy, dlen, &n2);
     r = lugre__v1__reply__unpack(NULL, n2, again);
     assert_non_null(r);
@@ -608,7 +561,7 @@ static void test_retry_cache_survives_restart(void **state)
     free(again);
     free(destroy);
     s_close(&w);
-    s_rm_rf(w.dir);
+    fs_rm_rf(w.dir);
 }
 
 static void test_checkpoint_writes_changed_only(void **state)
@@ -624,11 +577,11 @@ static void test_checkpoint_writes_changed_only(void **state)
     char dir[512];
     snprintf(dir, sizeof dir, "%s/sessions", w.dir);
     /* new sessions go to the writer at once, without waiting for a checkpoint */
-    for (int i = 0; i < 400 && s_count_files(dir, ".snap") < 4; i++) {
+    for (int i = 0; i < 400 && fs_count_files(dir, ".snap") < 4; i++) {
         struct timespec ts = {0, 5000000};
         nanosleep(&ts, NULL);
     }
-    assert_int_equal(s_count_files(dir, ".snap"), 4);
+    assert_int_equal(fs_count_files(dir, ".snap"), 4);
     for (int i = 0; i < 40; i++) { /* a few intervals: nothing changed, nothing written */
         lugre_service_tick(w.svc, 5, 10);
         struct timespec ts = {0, 5000000};
@@ -657,7 +610,7 @@ static void test_checkpoint_writes_changed_only(void **state)
     for (int i = 0; i < 200; i++) { /* the writer may still have it */
         lugre_service_tick(w.svc, 5, 10);
         free(file);
-        file = s_slurp(s_path(&w, "sessions/%u.snap", ids[2], path, sizeof path), &n);
+        file = fs_read_file(s_path(&w, "sessions/%u.snap", ids[2], path, sizeof path), &n);
         lugre_persist_record r;
         lugre_sim_saved sv;
         lugre_snapshot_meta m;
@@ -681,7 +634,7 @@ static void test_checkpoint_writes_changed_only(void **state)
     assert_int_equal(sv.step_index, 10);
     free(file);
     s_close(&w);
-    s_rm_rf(w.dir);
+    fs_rm_rf(w.dir);
 }
 
 /* ---- corrupt files -------------------------------------------------------------------- */
@@ -719,7 +672,7 @@ static void test_corrupt_files_rejected(void **state)
     size_t glen;
     assert_int_equal(lugre_checkpoint_encode(s_get(&w, a), &good, &glen), LUGRE_OK);
     s_close(&w);
-    s_rm_rf(w.dir);
+    fs_rm_rf(w.dir);
     lugre_persist_record gr;
     lugre_sim_saved sv;
     lugre_snapshot_meta m;
@@ -787,13 +740,13 @@ static void test_corrupt_files_rejected(void **state)
         lugre_session *s = s_get(&w, 1);
         assert_non_null(s);
         assert_int_equal(lugre_sim_step_index(s->sim), 25);
-        assert_int_equal(s_count_files(sess, ".snap"), 1);
-        assert_int_equal(s_count_files(corrupt, NULL), k);
+        assert_int_equal(fs_count_files(sess, ".snap"), 1);
+        assert_int_equal(fs_count_files(corrupt, NULL), k);
         /* the good one goes on; the ids of the rejected files are never handed out */
         assert_int_equal(s_step(&w, 1, 7, 25, 5), 30);
         assert_true(s_create(&w, 0, 0) > maxid);
         s_close(&w);
-        s_rm_rf(w.dir);
+        fs_rm_rf(w.dir);
         rounds++;
     }
     assert_int_equal(done, nvar);

@@ -13,17 +13,7 @@
 
 #include "lugre/sim.h"
 #include "ref_params.h"
-
-#define assert_close(a, b, tol)                                                                    \
-    do {                                                                                           \
-        double a_ = (a), b_ = (b), t_ = (tol);                                                     \
-        if (!(fabs(a_ - b_) <= t_)) {                                                              \
-            print_error("%s = %.17g, expected %s = %.17g (|diff| %.3g > %.3g)\n", #a, a_, #b, b_,  \
-                        fabs(a_ - b_), t_);                                                        \
-            fail();                                                                                \
-        }                                                                                          \
-    } while (0)
-#define assert_rel(a, b, rtol) assert_close(a, b, (rtol)*fabs(b))
+#include "support/approx.h"
 
 static lugre_params param_set(int which, lugre_law_id law)
 {

@@ -21,7 +21,7 @@
  * - binding 0.0.0.0 without CURVE is refused unless --insecure;
  * - `lugre keygen` writes the secret with mode 0600 and never overwrites by accident; the
  *   CLI takes --server-key/--key and LUGRE_SERVER_KEY/LUGRE_KEY. */
-#define _XOPEN_SOURCE 700 /* nftw */
+#define _XOPEN_SOURCE 700 /* POSIX 2008 with X/Open */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -30,7 +30,6 @@
 #include <cmocka.h>
 
 #include <errno.h>
-#include <ftw.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -44,7 +43,8 @@
 #include "lugre/cert.h"
 #include "lugre/client.h"
 #include "lugre/v1/lugre.pb-c.h"
-#include "proc_util.h"
+#include "support/fs.h"
+#include "support/proc.h"
 
 #define SHORT_MS   400 /* how long a refused client waits for a reply */
 #define PER_CLIENT 3   /* --max-sessions-per-client */
@@ -80,12 +80,6 @@ static void sleep_ms(int ms)
 static void s_path(char *out, size_t len, const char *rel)
 {
     snprintf(out, len, "%s/%s", s_f.dir, rel);
-}
-
-static int s_rm(const char *path, const struct stat *st, int flag, struct FTW *ftw)
-{
-    (void)st, (void)flag, (void)ftw;
-    return remove(path);
 }
 
 static void s_copy(const char *from_rel, const char *to_rel)
@@ -392,8 +386,7 @@ static int setup(void **state)
 {
     (void)state;
     memset(&s_f, 0, sizeof s_f);
-    snprintf(s_f.dir, sizeof s_f.dir, "/tmp/lugre-security-XXXXXX");
-    if (!mkdtemp(s_f.dir))
+    if (!fs_temp_dir(s_f.dir, sizeof s_f.dir, "lugre-security"))
         return -1;
     snprintf(s_f.keys, sizeof s_f.keys, "%s/keys", s_f.dir);
     snprintf(s_f.log, sizeof s_f.log, "%s/lugred.log", s_f.dir);
@@ -446,7 +439,7 @@ static int teardown(void **state)
         fprintf(stderr, "lugred exit status %d; its log:\n%s\n", st, log);
         free(log);
     }
-    nftw(s_f.dir, s_rm, 16, FTW_DEPTH | FTW_PHYS);
+    fs_rm_rf(s_f.dir);
     return st == 0 ? 0 : -1;
 }
 

@@ -3,14 +3,13 @@
  * modes), the allowlist directory (server/security.c), the ZAP decision, which endpoints
  * count as loopback, and the access rules of dispatch (roles, owners, shared sessions,
  * per-key quotas) driven through lugre_dispatch_as(). */
-#define _XOPEN_SOURCE 700 /* nftw */
+#define _XOPEN_SOURCE 700 /* POSIX 2008 with X/Open */
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdint.h>
 #include <setjmp.h>
 #include <cmocka.h>
 
-#include <ftw.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -23,6 +22,7 @@
 #include "dispatch.h"
 #include "lugre/cert.h"
 #include "security.h"
+#include "support/fs.h"
 
 #define ERRLEN 512
 
@@ -253,23 +253,16 @@ static void test_truncated(void **state)
 
 static char s_tmp[256];
 
-static int s_rm(const char *path, const struct stat *st, int flag, struct FTW *ftw)
-{
-    (void)st, (void)flag, (void)ftw;
-    return remove(path);
-}
-
 static int setup_tmp(void **state)
 {
     (void)state;
-    snprintf(s_tmp, sizeof s_tmp, "/tmp/lugre-certs-XXXXXX");
-    return mkdtemp(s_tmp) ? 0 : -1;
+    return fs_temp_dir(s_tmp, sizeof s_tmp, "lugre-certs") ? 0 : -1;
 }
 
 static int teardown_tmp(void **state)
 {
     (void)state;
-    return nftw(s_tmp, s_rm, 16, FTW_DEPTH | FTW_PHYS);
+    return fs_rm_rf(s_tmp);
 }
 
 static void s_path(char *out, size_t len, const char *rel)

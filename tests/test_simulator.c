@@ -14,19 +14,10 @@
 #include <string.h>
 
 #include "lugre/sim.h"
+#include "support/approx.h"
 
 #define ERRLEN 256
 #define DT     0.01
-
-/* Records a failed expectation and goes on, so that one run reports every case that fails. */
-#define EXPECT(bad, cond, ...)                                                                     \
-    do {                                                                                           \
-        if (!(cond)) {                                                                             \
-            print_error(__VA_ARGS__);                                                              \
-            print_error("\n");                                                                     \
-            (bad)++;                                                                               \
-        }                                                                                          \
-    } while (0)
 
 /* ---- helpers -------------------------------------------------------------------------------- */
 

@@ -1,4 +1,4 @@
-/* proc_util.c: see proc_util.h. */
+/* proc.c: see proc.h. */
 #include <errno.h>
 #include <fcntl.h>
 #include <poll.h>
@@ -11,7 +11,7 @@
 #include <time.h>
 #include <unistd.h>
 
-#include "proc_util.h"
+#include "proc.h"
 
 extern char **environ;
 
@@ -54,7 +54,8 @@ static int s_append(s_buf *b, const char *data, size_t n)
     return 0;
 }
 
-static pid_t s_spawn(char *const argv[], int *out_fd, int *err_fd)
+/* stdout to *out_fd; stderr to *err_fd when err_fd, else appended to err_path when set. */
+static pid_t s_spawn(char *const argv[], int *out_fd, int *err_fd, const char *err_path)
 {
     int po[2], pe[2];
     if (pipe(po) != 0)
@@ -70,6 +71,8 @@ static pid_t s_spawn(char *const argv[], int *out_fd, int *err_fd)
     posix_spawn_file_actions_adddup2(&fa, po[1], 1);
     if (err_fd)
         posix_spawn_file_actions_adddup2(&fa, pe[1], 2);
+    else if (err_path)
+        posix_spawn_file_actions_addopen(&fa, 2, err_path, O_WRONLY | O_CREAT | O_APPEND, 0600);
     posix_spawn_file_actions_addclose(&fa, po[0]);
     if (err_fd)
         posix_spawn_file_actions_addclose(&fa, pe[0]);
@@ -96,7 +99,7 @@ int proc_run(char *const argv[], proc_result *r, int timeout_s)
     memset(r, 0, sizeof *r);
     r->status = -1;
     int fo = -1, fe = -1;
-    pid_t pid = s_spawn(argv, &fo, &fe);
+    pid_t pid = s_spawn(argv, &fo, &fe, NULL);
     if (pid < 0)
         return -1;
     s_buf out = {0}, err = {0};
@@ -154,10 +157,10 @@ void proc_result_free(proc_result *r)
     memset(r, 0, sizeof *r);
 }
 
-int proc_daemon_start(proc_daemon *d, char *const argv[], int timeout_s)
+static int s_daemon_start(proc_daemon *d, char *const argv[], const char *err_path, int timeout_s)
 {
     memset(d, 0, sizeof *d);
-    d->pid = s_spawn(argv, &d->out_fd, NULL);
+    d->pid = s_spawn(argv, &d->out_fd, NULL, err_path);
     if (d->pid < 0)
         return -1;
     char line[1024];
@@ -182,6 +185,26 @@ int proc_daemon_start(proc_daemon *d, char *const argv[], int timeout_s)
     }
     proc_daemon_stop(d);
     return -1;
+}
+
+int proc_daemon_start(proc_daemon *d, char *const argv[], int timeout_s)
+{
+    return s_daemon_start(d, argv, NULL, timeout_s);
+}
+
+int proc_lugred_start(proc_daemon *d, const char *path, const char *level,
+                      const char *const *extra, const char *err_path, int timeout_s)
+{
+    char *argv[64] = {(char *)path, "--rpc", "tcp://127.0.0.1:*", "--pub", "tcp://127.0.0.1:*",
+                      "--log-level", (char *)level};
+    size_t n = 7;
+    for (size_t i = 0; extra && extra[i]; i++) {
+        if (n == sizeof argv / sizeof argv[0] - 1)
+            return -1;
+        argv[n++] = (char *)extra[i];
+    }
+    argv[n] = NULL;
+    return s_daemon_start(d, argv, err_path, timeout_s);
 }
 
 int proc_daemon_stop(proc_daemon *d)

@@ -1,0 +1,23 @@
+/* fs.h: files and directories for the tests and the benchmarks: temporary directories, rm -rf,
+ * a whole file read into memory, files counted in a directory, a line read from a pipe. */
+#ifndef LUGRE_TEST_SUPPORT_FS_H
+#define LUGRE_TEST_SUPPORT_FS_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+/* mkdtemp on "/tmp/PREFIX-XXXXXX" into buf; buf, or NULL when it cannot be made. */
+char *fs_temp_dir(char *buf, size_t len, const char *prefix);
+/* Removes path and everything below it (a file, or a directory tree), going on past errors;
+ * 0, or -1 when something could not be removed. */
+int fs_rm_rf(const char *path);
+/* The whole file, malloc'd (the caller frees it), its size in *n; NULL when it cannot be read. */
+uint8_t *fs_read_file(const char *path, size_t *n);
+/* The entries of dir whose names do not start with '.' and end with suffix (any when suffix is
+ * NULL); 0 when dir cannot be opened. */
+int fs_count_files(const char *dir, const char *suffix);
+/* A line from fd within timeout_s seconds, without its newline, NUL-terminated in buf; 0, or -1
+ * on timeout, end of file or a line longer than len - 1. */
+int fs_read_line(int fd, char *buf, size_t len, double timeout_s);
+
+#endif

@@ -1,0 +1,39 @@
+/* proc.h: programs as processes, for the tests and the benchmarks: a command to completion with
+ * its output, or a daemon (lugred) in the background until its readiness line
+ * ("rpc=EP pub=EP") appears on stdout. */
+#ifndef LUGRE_TEST_SUPPORT_PROC_H
+#define LUGRE_TEST_SUPPORT_PROC_H
+
+#include <stddef.h>
+#include <sys/types.h>
+
+typedef struct proc_result {
+    int status; /* exit code; 128 + signal when killed; -1 when it could not run */
+    char *out;  /* NUL-terminated stdout, malloc'd */
+    size_t out_len;
+    char *err; /* NUL-terminated stderr, malloc'd */
+    size_t err_len;
+} proc_result;
+
+/* Runs argv (argv[0] a path) with stdin from /dev/null; kills it after timeout_s. */
+int proc_run(char *const argv[], proc_result *r, int timeout_s);
+void proc_result_free(proc_result *r);
+
+typedef struct proc_daemon {
+    pid_t pid;
+    int out_fd;
+    char rpc[256];
+    char pub[256];
+} proc_daemon;
+
+/* Starts argv and waits (at most timeout_s) for "rpc=EP pub=EP" on its stdout. */
+int proc_daemon_start(proc_daemon *d, char *const argv[], int timeout_s);
+/* lugred on free loopback ports: PATH --rpc tcp://127.0.0.1:* --pub tcp://127.0.0.1:*
+ * --log-level LEVEL, then the NULL-terminated extra arguments (extra may be NULL); its stderr
+ * appended to err_path when that is not NULL (else inherited). Waits as proc_daemon_start. */
+int proc_lugred_start(proc_daemon *d, const char *path, const char *level,
+                      const char *const *extra, const char *err_path, int timeout_s);
+/* SIGTERM, then waits; returns the exit status as proc_run does. */
+int proc_daemon_stop(proc_daemon *d);
+
+#endif
