@@ -57,7 +57,7 @@ if(TARGET lugre_server)
   find_package(Threads REQUIRED)
   # lugre_server_test(NAME LIBS...): a server module test that sees server/'s private headers.
   function(lugre_server_test name)
-    lugre_test(${name} ${name}.c lugre_server ${ARGN})
+    lugre_test(${name} ${name}.c lugre_server lugre_test_service ${ARGN})
     target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/server)
   endfunction()
   lugre_server_test(test_config)
@@ -101,12 +101,12 @@ endif()
 # lugred as a process killed with SIGKILL while clients step, then restarted.
 if(TARGET lugre_server AND TARGET lugre_client AND TARGET lugred)
   find_package(Threads REQUIRED)
-  lugre_test(test_persist test_persist.c lugre_server)
+  lugre_test(test_persist test_persist.c lugre_server lugre_test_service)
   target_include_directories(test_persist PRIVATE ${PROJECT_SOURCE_DIR}/server)
   # exact state (docs/state.md): fork, restart, in-place restore and Step sizes, bit for bit,
   # one test per method
   add_executable(test_exact test_exact.c)
-  target_link_libraries(test_exact PRIVATE lugre_test_support lugre_server PkgConfig::CMOCKA)
+  target_link_libraries(test_exact PRIVATE lugre_test_service PkgConfig::CMOCKA)
   target_include_directories(test_exact PRIVATE ${PROJECT_SOURCE_DIR}/server)
   foreach(method bdf dopri5 dirk rk4)
     add_test(NAME test_exact_${method} COMMAND test_exact ${method})
@@ -162,7 +162,7 @@ endif()
 # The certificate files, the allowlist, the ZAP decision, the loopback rule and the access
 # checks of dispatch, without sockets.
 if(TARGET lugre_server AND TARGET lugre_cert)
-  lugre_test(test_security_certs test_security_certs.c lugre_server lugre_cert)
+  lugre_test(test_security_certs test_security_certs.c lugre_server lugre_cert lugre_test_service)
   target_include_directories(test_security_certs PRIVATE ${PROJECT_SOURCE_DIR}/server)
 endif()
 # lugred with CURVE as a process on loopback: keys from `lugre keygen`, roles, owners,

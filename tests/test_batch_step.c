@@ -16,6 +16,7 @@
 #include <string.h>
 
 #include "dispatch.h"
+#include "support/requests.h"
 
 #define ERRLEN 256
 
@@ -54,13 +55,7 @@ static Lugre__V1__Reply *rq(world *w, Lugre__V1__Request *q)
 {
     if (!q->request_id)
         q->request_id = ++w->next_id;
-    uint8_t *buf, *out = NULL;
-    size_t len, n = 0;
-    assert_int_equal(lugre_codec_pack(&q->base, &buf, &len), LUGRE_OK);
-    assert_int_equal(lugre_dispatch(w->svc, buf, len, "t", &out, &n), LUGRE_OK);
-    free(buf);
-    Lugre__V1__Reply *r = lugre__v1__reply__unpack(NULL, n, out);
-    free(out);
+    Lugre__V1__Reply *r = req_dispatch(w->svc, q, "t", NULL, NULL, NULL);
     assert_non_null(r);
     return r;
 }

@@ -16,6 +16,7 @@
 
 #include "dispatch.h"
 #include "handlers.h"
+#include "support/requests.h"
 
 #define ERRLEN 256
 
@@ -69,17 +70,8 @@ static int teardown(void **state)
 static Lugre__V1__Reply *rq_bytes(world *w, const uint8_t *in, size_t len, const char *client,
                                   uint8_t **raw, size_t *rawlen)
 {
-    uint8_t *out = NULL;
-    size_t n = 0;
-    assert_int_equal(lugre_dispatch(w->svc, in, len, client, &out, &n), LUGRE_OK);
-    Lugre__V1__Reply *r = lugre__v1__reply__unpack(NULL, n, out);
+    Lugre__V1__Reply *r = req_dispatch_bytes(w->svc, in, len, client, raw, rawlen);
     assert_non_null(r);
-    if (raw) {
-        *raw = out;
-        *rawlen = n;
-    } else {
-        free(out);
-    }
     return r;
 }
 
@@ -88,11 +80,8 @@ static Lugre__V1__Reply *rq_as(world *w, Lugre__V1__Request *q, const char *clie
 {
     if (!q->request_id)
         q->request_id = ++w->next_id;
-    uint8_t *buf;
-    size_t len;
-    assert_int_equal(lugre_codec_pack(&q->base, &buf, &len), LUGRE_OK);
-    Lugre__V1__Reply *r = rq_bytes(w, buf, len, client, raw, rawlen);
-    free(buf);
+    Lugre__V1__Reply *r = req_dispatch(w->svc, q, client, NULL, raw, rawlen);
+    assert_non_null(r);
     assert_int_equal(r->request_id, q->request_id);
     return r;
 }

@@ -26,6 +26,7 @@
 #include "dispatch.h"
 #include "service.h"
 #include "support/fs.h"
+#include "support/requests.h"
 
 static lugre_method g_method = LUGRE_METHOD_BDF;
 
@@ -63,13 +64,7 @@ static void s_close(world *w) { lugre_service_destroy(&w->svc); }
 static Lugre__V1__Reply *s_rq(world *w, Lugre__V1__Request *q)
 {
     q->request_id = ++w->next_id;
-    uint8_t *buf, *out;
-    size_t len, n;
-    assert_int_equal(lugre_codec_pack(&q->base, &buf, &len), LUGRE_OK);
-    assert_int_equal(lugre_dispatch(w->svc, buf, len, "test-key", &out, &n), LUGRE_OK);
-    free(buf);
-    Lugre__V1__Reply *r = lugre__v1__reply__unpack(NULL, n, out);
-    free(out);
+    Lugre__V1__Reply *r = req_dispatch(w->svc, q, "test-key", NULL, NULL, NULL);
     assert_non_null(r);
     if (r->error && r->error->code)
         fail_msg("request %d: %s", (int)q->body_case, r->error->message);

@@ -32,6 +32,7 @@
 #include "persist.h"
 #include "snapshot.h"
 #include "support/fs.h"
+#include "support/requests.h"
 
 /* ---- temp dirs ------------------------------------------------------------------------ */
 
@@ -96,13 +97,7 @@ static Lugre__V1__Reply *s_rq(world *w, Lugre__V1__Request *q)
 {
     if (!q->request_id)
         q->request_id = ++w->next_id;
-    uint8_t *buf, *out;
-    size_t len, n;
-    assert_int_equal(lugre_codec_pack(&q->base, &buf, &len), LUGRE_OK);
-    assert_int_equal(lugre_dispatch(w->svc, buf, len, "test-key", &out, &n), LUGRE_OK);
-    free(buf);
-    Lugre__V1__Reply *r = lugre__v1__reply__unpack(NULL, n, out);
-    free(out);
+    Lugre__V1__Reply *r = req_dispatch(w->svc, q, "test-key", NULL, NULL, NULL);
     assert_non_null(r);
     return r;
 }

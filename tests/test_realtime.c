@@ -13,6 +13,7 @@
 
 #include "deadline_heap.h"
 #include "dispatch.h"
+#include "support/requests.h"
 
 #define ERRLEN 256
 
@@ -119,13 +120,7 @@ static int teardown(void **state)
 static Lugre__V1__Reply *rq(world *w, Lugre__V1__Request *q)
 {
     q->request_id = ++w->next_id;
-    uint8_t *buf, *out = NULL;
-    size_t len, n = 0;
-    assert_int_equal(lugre_codec_pack(&q->base, &buf, &len), LUGRE_OK);
-    assert_int_equal(lugre_dispatch(w->svc, buf, len, "t", &out, &n), LUGRE_OK);
-    free(buf);
-    Lugre__V1__Reply *r = lugre__v1__reply__unpack(NULL, n, out);
-    free(out);
+    Lugre__V1__Reply *r = req_dispatch(w->svc, q, "t", NULL, NULL, NULL);
     assert_non_null(r);
     if (r->error && r->error->code)
         print_error("error %d: %s\n", (int)r->error->code, r->error->message);

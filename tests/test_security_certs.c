@@ -23,6 +23,7 @@
 #include "lugre/cert.h"
 #include "security.h"
 #include "support/fs.h"
+#include "support/requests.h"
 
 #define ERRLEN 512
 
@@ -537,13 +538,7 @@ static int teardown_world(void **state)
 static Lugre__V1__Reply *rq(world *w, const lugre_caller *who, Lugre__V1__Request *q)
 {
     q->request_id = ++w->next_id;
-    uint8_t *buf, *out = NULL;
-    size_t len, n = 0;
-    assert_int_equal(lugre_codec_pack(&q->base, &buf, &len), LUGRE_OK);
-    assert_int_equal(lugre_dispatch_as(w->svc, buf, len, who, &out, &n), LUGRE_OK);
-    free(buf);
-    Lugre__V1__Reply *r = lugre__v1__reply__unpack(NULL, n, out);
-    free(out);
+    Lugre__V1__Reply *r = req_dispatch(w->svc, q, NULL, who, NULL, NULL);
     assert_non_null(r);
     return r;
 }

@@ -11,3 +11,10 @@ add_library(lugre_test_support STATIC proc.c fs.c json_check.c fake_peer.c netfa
 target_include_directories(lugre_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(lugre_test_support PUBLIC lugre_proto PkgConfig::ZMQ Threads::Threads)
 
+# lugre_test_service: for the tests of the server's modules (they see server/'s headers)
+#   requests.c    a Request through lugre_dispatch in process, its Reply unpacked
+if(TARGET lugre_server)
+  add_library(lugre_test_service STATIC requests.c)
+  target_include_directories(lugre_test_service PUBLIC ${PROJECT_SOURCE_DIR}/server)
+  target_link_libraries(lugre_test_service PUBLIC lugre_test_support lugre_server)
+endif()
