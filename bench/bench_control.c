@@ -35,6 +35,7 @@
 #include "position_law.h"
 #include "stations.h"
 #include "stats.h"
+#include "support/clock.h"
 #include <zmq.h>
 
 #ifndef LUGRED_PATH
@@ -42,13 +43,6 @@
 #endif
 
 extern char **environ;
-
-static double s_now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
-}
 
 /* ---- lugred ----------------------------------------------------------------------------- */
 
@@ -78,8 +72,8 @@ static int s_daemon_start(s_daemon *d)
     }
     char line[600] = "";
     size_t n = 0;
-    double deadline = s_now() + 10;
-    while (!strchr(line, '\n') && n < sizeof line - 1 && s_now() < deadline) {
+    double deadline = now_s() + 10;
+    while (!strchr(line, '\n') && n < sizeof line - 1 && now_s() < deadline) {
         struct pollfd p = {fds[0], POLLIN, 0};
         if (poll(&p, 1, 200) <= 0)
             continue;
@@ -117,9 +111,9 @@ typedef struct s_rec {
 static int s_rec_decide(void *self, const ctl_meas *m, lugre_inputs *out)
 {
     s_rec *r = self;
-    double t0 = s_now();
+    double t0 = now_s();
     int done = r->decide(r->law, m, out);
-    double t1 = s_now();
+    double t1 = now_s();
     if (!done && r->n < r->cap) {
         r->decide_s[r->n] = t1 - t0;
         r->in[r->n++] = *out;
@@ -239,13 +233,13 @@ static int s_bare_round(lugre_client *c, const s_case *cs, const s_rec *rec, dou
     memset(&r, 0, sizeof r);
     int rc = 0;
     for (size_t i = 0; i < rec->n && rc == 0; i++) {
-        double t0 = s_now();
+        double t0 = now_s();
         if (lugre_client_step(c, info.id, step, 1, &rec->in[i], &r) != LUGRE_OK) {
             fprintf(stderr, "bench_control: step: %s\n", lugre_client_last_error(c)->message);
             rc = -1;
             break;
         }
-        bare[(*n_bare)++] = s_now() - t0;
+        bare[(*n_bare)++] = now_s() - t0;
         step = r.step_index;
     }
     lugre_client_destroy_session(c, info.id);
@@ -420,7 +414,7 @@ typedef struct s_multi {
 static void s_multi_samples(void *arg, uint32_t sid, const lugre_sample *smp, size_t n)
 {
     s_multi *m = arg;
-    double now = s_now();
+    double now = now_s();
     uint32_t k = sid - m->first_id;
     lugre_subscriber_stats st; /* a ReadTrace fill says nothing about pacing */
     if (k < m->n && lugre_subscriber_stats_get(m->sub, sid, &st) == LUGRE_OK &&
@@ -472,13 +466,13 @@ static int s_realtime_multi(const char *server, uint32_t sessions, double durati
         co.stream = 1;
         co.batch_samples = 1;
         lugre_session_info info;
-        double t0 = s_now();
+        double t0 = now_s();
         if (lugre_client_create(c, &co, &info) != LUGRE_OK) {
             fprintf(stderr, "bench_control: create: %s\n", lugre_client_last_error(c)->message);
             rc = -1;
             break;
         }
-        double t1 = s_now();
+        double t1 = now_s();
         if (i == 0)
             m->first_id = info.id;
         if (info.id != m->first_id + i) {
@@ -492,8 +486,8 @@ static int s_realtime_multi(const char *server, uint32_t sessions, double durati
     lugre_stats st0 = {0}, st1 = {0};
     if (rc == 0)
         lugre_client_stats(c, &st0);
-    double t_end = s_now() + duration;
-    while (rc == 0 && s_now() < t_end)
+    double t_end = now_s() + duration;
+    while (rc == 0 && now_s() < t_end)
         if (lugre_subscriber_poll(m->sub, 100) < 0)
             rc = -1;
     if (rc == 0)

@@ -1,4 +1,4 @@
-/* bench_proc.c: the benchmarks' clock and quantiles, and lugred as a process of its own:
+/* bench_proc.c: the benchmarks' quantiles, and lugred as a process of its own:
  * started on free ports (support/proc.c), its resident set, the lines of its log, its exit
  * status. */
 #define _GNU_SOURCE /* program_invocation_short_name: die() names the benchmark */
@@ -15,19 +15,6 @@
 #include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
-
-double now_s(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
-void sleep_s(double s)
-{
-    struct timespec ts = {(time_t)s, (long)((s - floor(s)) * 1e9)};
-    nanosleep(&ts, NULL);
-}
 
 void die(const char *what)
 {

@@ -1,5 +1,5 @@
 /* bench_proc.h: what the benchmarks that drive lugred share (bench_load's scenarios,
- * bench_service): the clock, quantiles, and lugred run as a separate process on free loopback
+ * bench_service): quantiles, and lugred run as a separate process on free loopback
  * ports (its stderr kept in a log file). */
 #ifndef LUGRE_BENCH_PROC_H
 #define LUGRE_BENCH_PROC_H
@@ -7,8 +7,8 @@
 #include <stddef.h>
 #include <sys/types.h>
 
-double now_s(void); /* CLOCK_MONOTONIC, in seconds */
-void sleep_s(double s);
+#include "support/clock.h" /* now_s, sleep_s */
+
 _Noreturn void die(const char *what); /* "PROGRAM: what" on stderr, exit status 1 */
 
 int cmp_dbl(const void *a, const void *b);            /* for qsort, ascending */

@@ -16,6 +16,7 @@
 #include <cmocka.h>
 #include <zmq.h>
 
+#include "support/clock.h"
 #include "support/fake_peer.h"
 #include "lugre/client.h"
 
@@ -349,13 +350,6 @@ static int s_seen(fixture *f, uint64_t *ids, int max)
     return n;
 }
 
-static double s_now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
 /* ---- tests ------------------------------------------------------------------------------ */
 
 static void test_request_ids_count_up(void **state)
@@ -469,9 +463,9 @@ static void test_timeout_after_retries(void **state)
     pthread_mutex_lock(&f->st.mu);
     f->st.drop_all = 1;
     pthread_mutex_unlock(&f->st.mu);
-    double t0 = s_now();
+    double t0 = now_s();
     assert_int_equal(lugre_client_hello(f->c, NULL), LUGRE_ETIMEOUT);
-    double el = s_now() - t0;
+    double el = now_s() - t0;
     assert_true(el >= 0.1 * 3 * 0.9); /* three attempts of 100 ms */
     assert_true(el < 5.0);
     const lugre_client_error *e = lugre_client_last_error(f->c);

@@ -34,6 +34,7 @@
 #include <unistd.h>
 
 #include "lugre/client.h"
+#include "support/clock.h"
 #include "support/fs.h"
 #include "support/proc.h"
 #include "support/netfault.h"
@@ -44,24 +45,11 @@
 
 static const char *s_lugred;
 
-static double s_now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
 static double s_wall(void)
 {
     struct timespec ts;
     clock_gettime(CLOCK_REALTIME, &ts);
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
-static void s_sleep(double s)
-{
-    struct timespec ts = {(time_t)s, (long)((s - (double)(time_t)s) * 1e9)};
-    nanosleep(&ts, NULL);
 }
 
 typedef struct disk {
@@ -172,7 +160,7 @@ static int s_stat_file(const disk *k, uint32_t id, struct stat *sb)
 /* Waits (at most 30 s) until every session's file was replaced after wall time t. */
 static void s_await_checkpoint(const disk *k, const uint32_t *ids, size_t n, double t)
 {
-    double deadline = s_now() + 30;
+    double deadline = now_s() + 30;
     for (;;) {
         size_t fresh = 0;
         for (size_t i = 0; i < n; i++) {
@@ -182,9 +170,9 @@ static void s_await_checkpoint(const disk *k, const uint32_t *ids, size_t n, dou
         }
         if (fresh == n)
             return;
-        if (s_now() > deadline)
+        if (now_s() > deadline)
             fail_msg("only %zu of %zu session files written after the Steps", fresh, n);
-        s_sleep(0.05);
+        sleep_s(0.05);
     }
 }
 
@@ -198,10 +186,10 @@ static uint64_t s_write_errors(lugre_client *c)
 /* Waits (at most 30 s) until Stats counts more than `above` refused files. */
 static uint64_t s_await_errors(lugre_client *c, uint64_t above)
 {
-    double deadline = s_now() + 30;
+    double deadline = now_s() + 30;
     uint64_t e;
-    while ((e = s_write_errors(c)) <= above && s_now() < deadline)
-        s_sleep(0.05);
+    while ((e = s_write_errors(c)) <= above && now_s() < deadline)
+        sleep_s(0.05);
     assert_true(e > above);
     return e;
 }
@@ -227,9 +215,9 @@ static int s_kill_mid_pass(proc_daemon *d, const disk *k)
     assert_true(fd >= 0);
     assert_true(inotify_add_watch(fd, dir, IN_CREATE) >= 0);
     int caught = 0;
-    double deadline = s_now() + 30;
+    double deadline = now_s() + 30;
     char buf[4096] __attribute__((aligned(__alignof__(struct inotify_event))));
-    while (!caught && s_now() < deadline) {
+    while (!caught && now_s() < deadline) {
         struct pollfd p = {.fd = fd, .events = POLLIN};
         if (poll(&p, 1, 100) <= 0)
             continue;
@@ -273,7 +261,7 @@ static void test_disk_full(void **state)
 
     /* full: the daemon serves on, counts and logs the refusals, keeps the old files */
     long filled = s_fill(&k);
-    double t_full = s_now();
+    double t_full = now_s();
     uint64_t e0 = s_write_errors(c);
     s_step_all(c, ids, SESSIONS, 100, 200);
     lugre_create_opts co;
@@ -284,10 +272,10 @@ static void test_disk_full(void **state)
     ids[SESSIONS] = info.id;
     /* many passes refused: more than one refusal per session */
     s_await_errors(c, e0 + 3 * SESSIONS);
-    while (s_now() - t_full < FULL_S) /* past one log interval: a second line, not hundreds */
-        s_sleep(0.1);
+    while (now_s() - t_full < FULL_S) /* past one log interval: a second line, not hundreds */
+        sleep_s(0.1);
     uint64_t e1 = s_write_errors(c);
-    double full_s = s_now() - t_full;
+    double full_s = now_s() - t_full;
     int lines = s_log_lines(&k, "not written", 1);
     print_message("disk full (%ld bytes of filler): %llu files refused in %.1f s, %d log "
                   "line(s)\n",

@@ -35,17 +35,11 @@
 #include <unistd.h>
 
 #include "lugre/client.h"
+#include "support/clock.h"
 #include "support/fs.h"
 #include "support/proc.h"
 
 static const char *s_lugred;
-
-static double s_now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
 
 static void s_start(proc_daemon *d, const char *const *extra)
 {
@@ -227,8 +221,8 @@ static int s_subscriber_child(const char *rpc, const char *pub, uint32_t sid, in
         return 1;
     int ready = 0;
     uint64_t total = UINT64_MAX;
-    double deadline = s_now() + 60;
-    while (s_now() < deadline) {
+    double deadline = now_s() + 60;
+    while (now_s() < deadline) {
         if (lugre_subscriber_poll(sub, 20) < 0)
             return 2;
         if (!ready && st.delivered > 0) {
@@ -243,7 +237,7 @@ static int s_subscriber_child(const char *rpc, const char *pub, uint32_t sid, in
                 return 3;
             line[k] = '\0';
             total = strtoull(line, NULL, 10);
-            deadline = s_now() + 20;
+            deadline = now_s() + 20;
         }
         if (total != UINT64_MAX && st.next >= total)
             break;
@@ -322,14 +316,14 @@ static void test_stalled_subscriber_recovers(void **state)
     assert_int_equal(fs_read_line(from_child[0], line, sizeof line, 5), 0);
     assert_string_equal(line, "ready");
     /* stalled for a few seconds while the session streams on */
-    double t0 = s_now();
+    double t0 = now_s();
     assert_int_equal(kill(pid, SIGSTOP), 0);
     at = s_step_n(c, info.id, at, STALL_STEPS);
-    while (s_now() - t0 < 3.0) {
+    while (now_s() - t0 < 3.0) {
         struct timespec ts = {0, 50000000};
         nanosleep(&ts, NULL);
     }
-    double stalled = s_now() - t0;
+    double stalled = now_s() - t0;
     assert_int_equal(kill(pid, SIGCONT), 0);
     at = s_step_n(c, info.id, at, STALL_AFTER);
     uint64_t total = at; /* one sample per step: decimation 1 */
@@ -378,11 +372,11 @@ static void test_work_limits(void **state)
     co.solver.max_step = 1e-6;
     lugre_session_info info;
     assert_int_equal(lugre_client_create(c, &co, &info), LUGRE_OK);
-    double t0 = s_now();
+    double t0 = now_s();
     lugre_step_result r;
     memset(&r, 0, sizeof r);
     assert_int_equal(lugre_client_step(c, info.id, 0, 100000, NULL, &r), LUGRE_ELIMIT);
-    double took = s_now() - t0;
+    double took = now_s() - t0;
     uint64_t at = lugre_client_last_error(c)->current_step;
     print_message("a Step of 100000 slow steps stopped after %.0f ms at step %llu\n", took * 1e3,
                   (unsigned long long)at);

@@ -30,6 +30,7 @@
 #include <unistd.h>
 
 #include "lugre/client.h"
+#include "support/clock.h"
 #include "support/proc.h"
 #include "support/netfault.h"
 
@@ -42,19 +43,6 @@
 #define PARTITION_S 10.0
 
 static const char *s_lugred;
-
-static double s_now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
-static void s_sleep(double s)
-{
-    struct timespec ts = {(time_t)s, (long)((s - (double)(time_t)s) * 1e9)};
-    nanosleep(&ts, NULL);
-}
 
 static lugre_client *s_client(const char *rpc, const char *name)
 {
@@ -107,7 +95,7 @@ static void *s_worker(void *arg)
         w->asked += count;
         __atomic_store_n(&w->progress, n + 1, __ATOMIC_RELAXED);
         if (w->pace_s > 0)
-            s_sleep(w->pace_s);
+            sleep_s(w->pace_s);
     }
     /* a retried Destroy answers OK: NOT_FOUND would be a Destroy applied twice */
     for (int n = 0; n < CHURN && w->rc == LUGRE_OK; n++)
@@ -151,7 +139,7 @@ static void *s_streamer(void *arg)
         else
             snprintf(st->msg, sizeof st->msg, "stream step: %.200s",
                      lugre_client_last_error(c)->message);
-        s_sleep(0.02);
+        sleep_s(0.02);
     }
     lugre_client_destroy(&c);
     __atomic_store_n(&st->total, at, __ATOMIC_RELEASE); /* one sample per step */
@@ -186,8 +174,8 @@ static void *s_subscriber(void *arg)
             st->sub_rc = rc;
         uint64_t total = __atomic_load_n(&st->total, __ATOMIC_ACQUIRE);
         if (total && !deadline)
-            deadline = s_now() + 30;
-        if (total && (st->next >= total || s_now() > deadline))
+            deadline = now_s() + 30;
+        if (total && (st->next >= total || now_s() > deadline))
             break;
     }
     if (st->sub_rc == LUGRE_OK)
@@ -234,7 +222,7 @@ static int s_all_at(worker *w, int at)
         }
         if (ready)
             return 1;
-        s_sleep(0.005);
+        sleep_s(0.005);
     }
 }
 
@@ -268,7 +256,7 @@ static void s_run(const scenario *sc)
 
     if (sc->kind != NETFAULT_PARTITION)
         assert_int_equal(netfault_apply(sc->kind, sc->per_mille, ports, 2), 0);
-    double t_start = s_now();
+    double t_start = now_s();
     assert_int_equal(pthread_create(&stream_th, NULL, s_streamer, &st), 0);
     worker w[CLIENTS];
     for (int i = 0; i < CLIENTS; i++) {
@@ -282,7 +270,7 @@ static void s_run(const scenario *sc)
     int partitioned = 0;
     if (sc->kind == NETFAULT_PARTITION && s_all_at(w, sc->requests / 4)) {
         assert_int_equal(netfault_apply(NETFAULT_PARTITION, 0, ports, 2), 0);
-        s_sleep(PARTITION_S);
+        sleep_s(PARTITION_S);
         for (int i = 0; i < CLIENTS; i++)
             partitioned += !__atomic_load_n(&w[i].done, __ATOMIC_ACQUIRE);
         assert_int_equal(netfault_apply(NETFAULT_NONE, 0, ports, 2), 0);
@@ -290,10 +278,10 @@ static void s_run(const scenario *sc)
     assert_int_equal(partitioned, sc->kind == NETFAULT_PARTITION ? CLIENTS : 0);
 
     /* no client stuck: each finishes long before its retries would run out */
-    double deadline = s_now() + 120;
+    double deadline = now_s() + 120;
     for (int i = 0; i < CLIENTS; i++) {
-        while (!__atomic_load_n(&w[i].done, __ATOMIC_ACQUIRE) && s_now() < deadline)
-            s_sleep(0.01);
+        while (!__atomic_load_n(&w[i].done, __ATOMIC_ACQUIRE) && now_s() < deadline)
+            sleep_s(0.01);
         if (!__atomic_load_n(&w[i].done, __ATOMIC_ACQUIRE)) {
             print_error("%s: client %d stuck at Step %d of %d\n", sc->name, i,
                         __atomic_load_n(&w[i].progress, __ATOMIC_RELAXED), sc->requests);
@@ -301,7 +289,7 @@ static void s_run(const scenario *sc)
         }
         pthread_join(th[i], NULL);
     }
-    double wall = s_now() - t_start;
+    double wall = now_s() - t_start;
     __atomic_store_n(&st.stop, 1, __ATOMIC_RELAXED);
     pthread_join(stream_th, NULL);
     pthread_join(sub_th, NULL);

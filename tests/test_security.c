@@ -43,6 +43,7 @@
 #include "lugre/cert.h"
 #include "lugre/client.h"
 #include "lugre/v1/lugre.pb-c.h"
+#include "support/clock.h"
 #include "support/fs.h"
 #include "support/proc.h"
 
@@ -63,13 +64,6 @@ typedef struct fixture {
 static fixture s_f;
 
 /* ---- helpers ---------------------------------------------------------------------------- */
-
-static double now_s(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
 
 static void sleep_ms(int ms)
 {

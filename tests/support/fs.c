@@ -1,4 +1,5 @@
 /* fs.c: see fs.h. */
+#include "clock.h"
 #include "fs.h"
 
 #include <dirent.h>
@@ -81,18 +82,11 @@ int fs_count_files(const char *dir, const char *suffix)
     return n;
 }
 
-static double s_now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
 int fs_read_line(int fd, char *buf, size_t len, double timeout_s)
 {
     size_t n = 0;
-    double deadline = s_now() + timeout_s;
-    while (n < len - 1 && s_now() < deadline) {
+    double deadline = now_s() + timeout_s;
+    while (n < len - 1 && now_s() < deadline) {
         struct pollfd p = {.fd = fd, .events = POLLIN};
         if (poll(&p, 1, 100) <= 0)
             continue;

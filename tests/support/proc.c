@@ -11,16 +11,10 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "clock.h"
 #include "proc.h"
 
 extern char **environ;
-
-static double s_now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
 
 static int s_status(int st)
 {
@@ -105,12 +99,12 @@ int proc_run(char *const argv[], proc_result *r, int timeout_s)
     s_buf out = {0}, err = {0};
     s_append(&out, "", 0);
     s_append(&err, "", 0);
-    double deadline = s_now() + timeout_s;
+    double deadline = now_s() + timeout_s;
     int open_fds = 2;
     int killed = 0;
     while (open_fds > 0) {
         struct pollfd p[2] = {{fo, POLLIN, 0}, {fe, POLLIN, 0}};
-        int left = (int)((deadline - s_now()) * 1000);
+        int left = (int)((deadline - now_s()) * 1000);
         if (left <= 0 && !killed) {
             kill(pid, SIGKILL);
             killed = 1;
@@ -165,10 +159,10 @@ static int s_daemon_start(proc_daemon *d, char *const argv[], const char *err_pa
         return -1;
     char line[1024];
     size_t n = 0;
-    double deadline = s_now() + timeout_s;
+    double deadline = now_s() + timeout_s;
     while (n < sizeof line - 1) {
         struct pollfd p = {d->out_fd, POLLIN, 0};
-        int left = (int)((deadline - s_now()) * 1000);
+        int left = (int)((deadline - now_s()) * 1000);
         if (left <= 0 || poll(&p, 1, left) <= 0)
             break;
         ssize_t got = read(d->out_fd, line + n, 1);
@@ -213,14 +207,14 @@ int proc_daemon_stop(proc_daemon *d)
         return -1;
     kill(d->pid, SIGTERM);
     int st = 0;
-    double deadline = s_now() + 20;
+    double deadline = now_s() + 20;
     for (;;) {
         pid_t w = waitpid(d->pid, &st, WNOHANG);
         if (w == d->pid)
             break;
         if (w < 0 && errno != EINTR)
             break;
-        if (s_now() > deadline) {
+        if (now_s() > deadline) {
             kill(d->pid, SIGKILL);
             waitpid(d->pid, &st, 0);
             break;
