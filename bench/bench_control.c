@@ -21,7 +21,6 @@
 #include <stdint.h>
 #include <sys/timerfd.h>
 #include <signal.h>
-#include <spawn.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -36,13 +35,12 @@
 #include "stations.h"
 #include "stats.h"
 #include "support/clock.h"
+#include "support/proc.h"
 #include <zmq.h>
 
 #ifndef LUGRED_PATH
 #error "LUGRED_PATH must name the built lugred binary"
 #endif
-
-extern char **environ;
 
 /* ---- lugred ----------------------------------------------------------------------------- */
 
@@ -53,42 +51,13 @@ typedef struct s_daemon {
 
 static int s_daemon_start(s_daemon *d)
 {
-    int fds[2];
-    if (pipe(fds) != 0)
+    proc_daemon p;
+    if (proc_lugred_start(&p, LUGRED_PATH, "warn", NULL, NULL, 10) != 0)
         return -1;
-    posix_spawn_file_actions_t fa;
-    posix_spawn_file_actions_init(&fa);
-    posix_spawn_file_actions_adddup2(&fa, fds[1], 1);
-    posix_spawn_file_actions_addclose(&fa, fds[0]);
-    char *argv[] = {
-        LUGRED_PATH, "--rpc", "tcp://127.0.0.1:*", "--pub", "tcp://127.0.0.1:*", "--log-level",
-        "warn",      NULL};
-    int rc = posix_spawn(&d->pid, argv[0], &fa, NULL, argv, environ);
-    posix_spawn_file_actions_destroy(&fa);
-    close(fds[1]);
-    if (rc != 0) {
-        close(fds[0]);
-        return -1;
-    }
-    char line[600] = "";
-    size_t n = 0;
-    double deadline = now_s() + 10;
-    while (!strchr(line, '\n') && n < sizeof line - 1 && now_s() < deadline) {
-        struct pollfd p = {fds[0], POLLIN, 0};
-        if (poll(&p, 1, 200) <= 0)
-            continue;
-        ssize_t k = read(fds[0], line + n, sizeof line - 1 - n);
-        if (k <= 0)
-            break;
-        n += (size_t)k;
-        line[n] = '\0';
-    }
-    close(fds[0]);
-    if (sscanf(line, "rpc=%255s pub=%255s", d->rpc, d->pub) != 2) {
-        kill(d->pid, SIGKILL);
-        waitpid(d->pid, NULL, 0);
-        return -1;
-    }
+    close(p.out_fd); /* read only for its readiness line */
+    d->pid = p.pid;
+    memcpy(d->rpc, p.rpc, sizeof d->rpc);
+    memcpy(d->pub, p.pub, sizeof d->pub);
     return 0;
 }
 

@@ -35,6 +35,7 @@
 #include <zmq.h>
 
 #include "bench_proc.h"
+#include "support/fs.h"
 #include "service_latency.h"
 #include "lugre/sim.h"
 #include "lugre/v1/lugre.pb-c.h"
@@ -58,24 +59,6 @@ static double sorted_q(double *v, size_t n, double q)
 }
 
 /* ---- processes -------------------------------------------------------------------------- */
-
-static int read_line(int fd, char *line, size_t len, int timeout_ms)
-{
-    size_t n = 0;
-    line[0] = '\0';
-    double deadline = now_us() + timeout_ms * 1e3;
-    while (!strchr(line, '\n') && n < len - 1 && now_us() < deadline) {
-        struct pollfd p = {.fd = fd, .events = POLLIN};
-        if (poll(&p, 1, 100) <= 0)
-            continue;
-        ssize_t k = read(fd, line + n, len - 1 - n);
-        if (k <= 0)
-            break;
-        n += (size_t)k;
-        line[n] = '\0';
-    }
-    return strchr(line, '\n') ? 0 : -1;
-}
 
 /* lugred with room for the 10,000 sessions of sessions_10k, logging warnings only. */
 static void start_service_lugred(daemon_proc *d, const char *path)
@@ -131,10 +114,9 @@ static pid_t start_echo(size_t reply_len, char *endpoint, size_t eplen)
     }
     close(fds[1]);
     char line[300];
-    if (read_line(fds[0], line, sizeof line, 5000) != 0)
+    if (fs_read_line(fds[0], line, sizeof line, 5.0) != 0)
         die("echo did not start");
     close(fds[0]);
-    line[strcspn(line, "\n")] = '\0';
     snprintf(endpoint, eplen, "%.255s", line);
     return pid;
 }

@@ -27,6 +27,7 @@
 
 #include "lugre/server.h"
 #include "lugre/v1/lugre.pb-c.h"
+#include "support/proc.h"
 
 #ifndef LUGRED_PATH
 #error "LUGRED_PATH must name the built lugred binary"
@@ -318,48 +319,22 @@ static Lugre__V1__Reply *dealer_reply(void *d, int delimited)
 /* Starts lugred with free ports and extra flags (NULL-terminated); fills f->pid, rpc, pub. */
 static int spawn(fixture *f, const char *const *extra)
 {
-    int fds[2];
-    if (pipe(fds) != 0)
-        return -1;
-    f->pid = fork();
-    if (f->pid == 0) {
-        dup2(fds[1], 1);
-        close(fds[0]);
-        close(fds[1]);
-        char maxmsg[32];
-        snprintf(maxmsg, sizeof maxmsg, "%d", MAX_MSG);
-        const char *argv[32] = {
-            "lugred",      "--rpc", "tcp://127.0.0.1:*",   "--pub", "tcp://127.0.0.1:*",
-            "--log-level", "warn",  "--max-message-bytes", maxmsg};
-        size_t n = 9;
-        for (size_t i = 0; extra && extra[i] && n < 30; i++)
-            argv[n++] = extra[i];
-        argv[n] = NULL;
-        execv(LUGRED_PATH, (char *const *)argv);
-        _exit(127);
-    }
-    close(fds[1]);
-    /* the readiness line: "rpc=EP pub=EP\n" */
-    char line[600] = "";
-    size_t n = 0;
-    double deadline = now_ms() + 10000;
-    while (!strchr(line, '\n') && now_ms() < deadline && n < sizeof line - 1) {
-        struct pollfd p = {.fd = fds[0], .events = POLLIN};
-        if (poll(&p, 1, 200) <= 0)
-            continue;
-        ssize_t k = read(fds[0], line + n, sizeof line - 1 - n);
-        if (k <= 0)
-            break;
-        n += (size_t)k;
-        line[n] = '\0';
-    }
-    close(fds[0]);
-    if (sscanf(line, "rpc=%255s pub=%255s", f->rpc, f->pub) != 2) {
-        fprintf(stderr, "no readiness line from lugred: '%s'\n", line);
-        kill(f->pid, SIGKILL);
-        waitpid(f->pid, NULL, 0);
+    char maxmsg[32];
+    snprintf(maxmsg, sizeof maxmsg, "%d", MAX_MSG);
+    const char *argv[32] = {"--max-message-bytes", maxmsg};
+    size_t n = 2;
+    for (size_t i = 0; extra && extra[i] && n < 30; i++)
+        argv[n++] = extra[i];
+    argv[n] = NULL;
+    proc_daemon d;
+    if (proc_lugred_start(&d, LUGRED_PATH, "warn", argv, NULL, 10) != 0) {
+        fprintf(stderr, "no readiness line from lugred\n");
         return -1;
     }
+    close(d.out_fd); /* read only for its readiness line */
+    f->pid = d.pid;
+    memcpy(f->rpc, d.rpc, sizeof f->rpc);
+    memcpy(f->pub, d.pub, sizeof f->pub);
     return 0;
 }
 
