@@ -64,7 +64,7 @@ static void *s_worker(void *arg)
         w->rc = lugre_client_batch_step(c, it, F_SESSIONS, &failed);
         for (int i = 0; i < F_SESSIONS && w->rc == LUGRE_OK; i++) {
             if (it[i].rc != LUGRE_OK || it[i].result.step_index != w->asked[i] + it[i].count) {
-                snprintf(w->msg, sizeof w->msg, "batch %d session %u: %s (step %llu)", n,
+                snprintf(w->msg, sizeof w->msg, "batch %d session %u: %.200s (step %llu)", n,
                          w->sid[i], it[i].rc ? it[i].error.message : "wrong step",
                          (unsigned long long)it[i].result.step_index);
                 w->rc = LUGRE_EINTERNAL;
