@@ -13,6 +13,7 @@
 #include <string.h>
 
 #include "bench_proc.h"
+#include "support/fs.h"
 #include "lugre/client.h"
 
 typedef struct ckpt_figures {
@@ -39,9 +40,7 @@ static uint32_t count_files(const char *dir)
 
 static void rm_state(const char *dir)
 {
-    char cmd[600];
-    snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
-    if (system(cmd) != 0)
+    if (fs_rm_rf(dir) != 0)
         fprintf(stderr, "bench_load: could not remove %s\n", dir);
 }
 
@@ -149,8 +148,7 @@ static void restart(ckpt_figures *f, daemon_proc *d, const char *lugred, const c
 int run_checkpoint(const opts *o)
 {
     char dir[256];
-    snprintf(dir, sizeof dir, "/tmp/bench_load-state-XXXXXX");
-    if (!mkdtemp(dir))
+    if (!fs_temp_dir(dir, sizeof dir, "bench_load-state"))
         die("mkdtemp");
     const char *const extra[] = {"--state-dir",
                                  dir,

@@ -278,12 +278,8 @@ static long s_log_size(void)
 
 static char *s_read_log(void)
 {
-    FILE *f = fopen(s_f.log, "r");
-    assert_non_null(f);
-    char *buf = calloc(1, 1 << 20);
-    size_t n = fread(buf, 1, (1 << 20) - 1, f);
-    buf[n] = '\0';
-    fclose(f);
+    char *buf = (char *)fs_read_file(s_f.log, NULL);
+    assert_non_null(buf);
     return buf;
 }
 

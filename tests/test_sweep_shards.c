@@ -16,7 +16,8 @@
 
 #include <cmocka.h>
 
-#include "proc_util.h"
+#include "support/fs.h"
+#include "support/proc.h"
 
 static const char *s_lugre;
 static char s_dir[256]; /* this test's scratch folder */
@@ -54,45 +55,6 @@ static void s_env(const char *name, ...)
     for (const char *n = name; n; n = va_arg(ap, const char *))
         setenv(n, va_arg(ap, const char *), 1);
     va_end(ap);
-}
-
-static char *s_read(const char *path, size_t *len)
-{
-    FILE *f = fopen(path, "rb");
-    if (!f)
-        return NULL;
-    fseek(f, 0, SEEK_END);
-    long n = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    char *buf = malloc((size_t)n + 1);
-    assert_non_null(buf);
-    assert_int_equal(fread(buf, 1, (size_t)n, f), (size_t)n);
-    buf[n] = '\0';
-    fclose(f);
-    if (len)
-        *len = (size_t)n;
-    return buf;
-}
-
-static void s_rm_rf(const char *dir)
-{
-    DIR *d = opendir(dir);
-    if (!d)
-        return;
-    struct dirent *e;
-    char p[512];
-    while ((e = readdir(d)) != NULL) {
-        if (strcmp(e->d_name, ".") == 0 || strcmp(e->d_name, "..") == 0)
-            continue;
-        snprintf(p, sizeof p, "%s/%s", dir, e->d_name);
-        struct stat st;
-        if (lstat(p, &st) == 0 && S_ISDIR(st.st_mode))
-            s_rm_rf(p);
-        else
-            unlink(p);
-    }
-    closedir(d);
-    rmdir(dir);
 }
 
 static void s_sub(char *buf, size_t len, const char *name)
@@ -225,7 +187,7 @@ static void test_out_dir_and_gather(void **state)
     }
     s_clear_env();
     size_t n1;
-    char *first = s_read(f1, &n1);
+    char *first = (char *)fs_read_file(f1, &n1);
     assert_non_null(first);
     /* the identity line, then exactly --shard 1/3's CSV */
     assert_int_equal(strncmp(first, "# lugre-sweep shard=1/3 points=9 grid=lugre ", 44), 0);
@@ -237,7 +199,7 @@ static void test_out_dir_and_gather(void **state)
     assert_int_equal(r.status, 0);
     proc_result_free(&r);
     size_t n2;
-    char *again = s_read(f1, &n2);
+    char *again = (char *)fs_read_file(f1, &n2);
     assert_int_equal(n2, n1);
     assert_memory_equal(again, first, n1);
     free(again);
@@ -262,7 +224,7 @@ static void test_out_dir_and_gather(void **state)
     assert_int_equal(r.out_len, 0);
     proc_result_free(&r);
     size_t gn;
-    char *g = s_read(gout, &gn);
+    char *g = (char *)fs_read_file(gout, &gn);
     assert_non_null(g);
     assert_int_equal(gn, s_whole.out_len);
     assert_memory_equal(g, s_whole.out, gn);
@@ -353,7 +315,7 @@ int main(int argc, char **argv)
     s_lugre = argv[1];
     snprintf(s_dir, sizeof s_dir, "%s/lugre-test-shards-%ld",
              getenv("TMPDIR") ? getenv("TMPDIR") : "/tmp", (long)getpid());
-    s_rm_rf(s_dir);
+    fs_rm_rf(s_dir);
     if (mkdir(s_dir, 0700) != 0) {
         perror(s_dir);
         return 1;
@@ -365,6 +327,6 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_usage),
     };
     int rc = cmocka_run_group_tests(tests, s_setup, s_teardown);
-    s_rm_rf(s_dir);
+    fs_rm_rf(s_dir);
     return rc;
 }

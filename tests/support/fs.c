@@ -7,6 +7,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -18,9 +19,14 @@ char *fs_temp_dir(char *buf, size_t len, const char *prefix)
 
 int fs_rm_rf(const char *path)
 {
+    struct stat st;
+    if (lstat(path, &st) != 0)
+        return -1;
+    if (!S_ISDIR(st.st_mode)) /* a link is removed, never followed */
+        return unlink(path) == 0 ? 0 : -1;
     DIR *d = opendir(path);
     if (!d)
-        return unlink(path) == 0 ? 0 : -1;
+        return -1;
     int rc = 0;
     struct dirent *e;
     while ((e = readdir(d))) {
@@ -42,8 +48,8 @@ uint8_t *fs_read_file(const char *path, size_t *n)
     size_t cap = 1 << 16, len = 0;
     uint8_t *b = malloc(cap);
     while (b) {
-        len += fread(b + len, 1, cap - len, f);
-        if (len < cap)
+        len += fread(b + len, 1, cap - 1 - len, f); /* room for the NUL */
+        if (len < cap - 1)
             break;
         uint8_t *nb = realloc(b, cap * 2);
         if (!nb) {
@@ -60,8 +66,11 @@ uint8_t *fs_read_file(const char *path, size_t *n)
         free(b);
         return NULL;
     }
-    if (b)
-        *n = len;
+    if (b) {
+        b[len] = '\0';
+        if (n)
+            *n = len;
+    }
     return b;
 }
 

@@ -8,10 +8,11 @@
 
 /* mkdtemp on "/tmp/PREFIX-XXXXXX" into buf; buf, or NULL when it cannot be made. */
 char *fs_temp_dir(char *buf, size_t len, const char *prefix);
-/* Removes path and everything below it (a file, or a directory tree), going on past errors;
- * 0, or -1 when something could not be removed. */
+/* Removes path and everything below it (a file, or a directory tree; links are not followed),
+ * going on past errors; 0, or -1 when something could not be removed. */
 int fs_rm_rf(const char *path);
-/* The whole file, malloc'd (the caller frees it), its size in *n; NULL when it cannot be read. */
+/* The whole file, malloc'd (the caller frees it) with a NUL after its last byte (so text can be
+ * read as a string), its size in *n when n is not NULL; NULL when it cannot be read. */
 uint8_t *fs_read_file(const char *path, size_t *n);
 /* The entries of dir whose names do not start with '.' and end with suffix (any when suffix is
  * NULL); 0 when dir cannot be opened. */
