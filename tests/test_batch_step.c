@@ -17,6 +17,7 @@
 
 #include "dispatch.h"
 #include "support/requests.h"
+#include "support/replies.h"
 
 #define ERRLEN 256
 
@@ -60,11 +61,6 @@ static Lugre__V1__Reply *rq(world *w, Lugre__V1__Request *q)
     return r;
 }
 
-static int code(const Lugre__V1__Reply *r)
-{
-    return r->error ? (int)r->error->code : 0;
-}
-
 static uint32_t s_create(world *w, int realtime)
 {
     Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
@@ -74,7 +70,7 @@ static uint32_t s_create(world *w, int realtime)
     q.body_case = LUGRE__V1__REQUEST__BODY_CREATE;
     q.create = &c;
     Lugre__V1__Reply *r = rq(w, &q);
-    assert_int_equal(code(r), 0);
+    assert_int_equal(reply_code(r), 0);
     uint32_t id = r->create->info->id;
     lugre__v1__reply__free_unpacked(r, NULL);
     return id;
@@ -141,7 +137,7 @@ static void test_per_item_errors(void **state)
         {rt, 0, 1, 0, 0},     /* advancing on its own */
     };
     Lugre__V1__Reply *r = s_batch(w, it, 6, 0);
-    assert_int_equal(code(r), 0);
+    assert_int_equal(reply_code(r), 0);
     assert_int_equal(r->body_case, LUGRE__V1__REPLY__BODY_BATCH_STEP);
     const Lugre__V1__BatchStepReply *br = r->batch_step;
     assert_int_equal(br->n_results, 6);
@@ -185,19 +181,19 @@ static void test_malformed_batch(void **state)
     world *w = *state;
     uint32_t a = s_create(w, 0), b = s_create(w, 0);
     Lugre__V1__Reply *r = s_batch(w, NULL, 0, 0);
-    assert_int_equal(code(r), LUGRE__V1__ERROR_CODE__INVALID_ARGUMENT);
+    assert_int_equal(reply_code(r), LUGRE__V1__ERROR_CODE__INVALID_ARGUMENT);
     assert_string_equal(r->error->field, "steps");
     assert_int_equal(r->body_case, LUGRE__V1__REPLY__BODY__NOT_SET);
     lugre__v1__reply__free_unpacked(r, NULL);
     const item twice[] = {{a, 0, 1, 0, 0}, {b, 0, 1, 0, 0}, {a, 1, 1, 0, 0}};
     r = s_batch(w, twice, 3, 0);
-    assert_int_equal(code(r), LUGRE__V1__ERROR_CODE__INVALID_ARGUMENT);
+    assert_int_equal(reply_code(r), LUGRE__V1__ERROR_CODE__INVALID_ARGUMENT);
     assert_string_equal(r->error->field, "steps");
     assert_non_null(strstr(r->error->message, "more than once"));
     lugre__v1__reply__free_unpacked(r, NULL);
     const item many[] = {{a, 0, 30, 0, 0}, {b, 0, 30, 0, 0}}; /* 60 > 50 in all */
     r = s_batch(w, many, 2, 0);
-    assert_int_equal(code(r), LUGRE__V1__ERROR_CODE__RESOURCE_EXHAUSTED);
+    assert_int_equal(reply_code(r), LUGRE__V1__ERROR_CODE__RESOURCE_EXHAUSTED);
     assert_string_equal(r->error->field, "steps");
     lugre__v1__reply__free_unpacked(r, NULL);
     assert_int_equal(s_steps_of(w, a, NULL), 0); /* nothing applied */
@@ -235,7 +231,7 @@ static void test_resent_batch_replays(void **state)
     q.body_case = LUGRE__V1__REQUEST__BODY_STEP;
     q.step = &st;
     Lugre__V1__Reply *r = rq(w, &q);
-    assert_int_equal(code(r), 0);
+    assert_int_equal(reply_code(r), 0);
     assert_int_equal(r->step->step_index, 3);
     lugre__v1__reply__free_unpacked(r, NULL);
     assert_int_equal(s_steps_of(w, a, &ka), 3);

@@ -17,6 +17,7 @@
 #include "dispatch.h"
 #include "handlers.h"
 #include "support/requests.h"
+#include "support/replies.h"
 
 #define ERRLEN 256
 
@@ -95,28 +96,6 @@ static void done(Lugre__V1__Reply *r)
 {
     lugre__v1__reply__free_unpacked(r, NULL);
 }
-static int code(const Lugre__V1__Reply *r)
-{
-    return r->error ? (int)r->error->code : 0;
-}
-
-#define assert_ok(r)                                                                               \
-    do {                                                                                           \
-        if (code(r))                                                                               \
-            print_error("error %d: %s [%s]\n", code(r), (r)->error->message, (r)->error->field);   \
-        assert_int_equal(code(r), 0);                                                              \
-    } while (0)
-#define assert_error(r, c, fld)                                                                    \
-    do {                                                                                           \
-        if (code(r) != (c))                                                                        \
-            print_error("got %d (%s), want %d\n", code(r),                                         \
-                        (r)->error ? (r)->error->message : "ok", (c));                             \
-        assert_int_equal(code(r), (c));                                                            \
-        assert_int_equal((r)->body_case, LUGRE__V1__REPLY__BODY__NOT_SET);                         \
-        if (fld)                                                                                   \
-            assert_string_equal((r)->error->field, (const char *)(fld));                           \
-    } while (0)
-
 enum {
     E_INVAL = LUGRE__V1__ERROR_CODE__INVALID_ARGUMENT,
     E_NOTFOUND = LUGRE__V1__ERROR_CODE__NOT_FOUND,

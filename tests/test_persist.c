@@ -33,6 +33,7 @@
 #include "snapshot.h"
 #include "support/fs.h"
 #include "support/requests.h"
+#include "support/replies.h"
 
 /* ---- temp dirs ------------------------------------------------------------------------ */
 
@@ -102,11 +103,6 @@ static Lugre__V1__Reply *s_rq(world *w, Lugre__V1__Request *q)
     return r;
 }
 
-static int code(const Lugre__V1__Reply *r)
-{
-    return r->error ? (int)r->error->code : 0;
-}
-
 static uint32_t s_create(world *w, int stream, int realtime)
 {
     Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
@@ -121,7 +117,7 @@ static uint32_t s_create(world *w, int stream, int realtime)
     q.body_case = LUGRE__V1__REQUEST__BODY_CREATE;
     q.create = &c;
     Lugre__V1__Reply *r = s_rq(w, &q);
-    assert_int_equal(code(r), 0);
+    assert_int_equal(reply_code(r), 0);
     uint32_t id = r->create->info->id;
     lugre__v1__reply__free_unpacked(r, NULL);
     return id;
@@ -137,7 +133,7 @@ static long long s_step(world *w, uint32_t sid, uint64_t rid, uint64_t expected,
     q.body_case = LUGRE__V1__REQUEST__BODY_STEP;
     q.step = &s;
     Lugre__V1__Reply *r = s_rq(w, &q);
-    long long v = code(r) ? -1 - code(r) : (long long)r->step->step_index;
+    long long v = reply_code(r) ? -1 - reply_code(r) : (long long)r->step->step_index;
     lugre__v1__reply__free_unpacked(r, NULL);
     return v;
 }
@@ -150,7 +146,7 @@ static void s_destroy_session(world *w, uint32_t sid)
     q.body_case = LUGRE__V1__REQUEST__BODY_DESTROY;
     q.destroy = &ref;
     Lugre__V1__Reply *r = s_rq(w, &q);
-    assert_int_equal(code(r), 0);
+    assert_int_equal(reply_code(r), 0);
     lugre__v1__reply__free_unpacked(r, NULL);
 }
 
@@ -478,7 +474,7 @@ static void test_retry_cache_survives_restart(void **state)
     uint8_t *first = s_send(&w, create, clen, &n1);
     Lugre__V1__Reply *r = lugre__v1__reply__unpack(NULL, n1, first);
     assert_non_null(r);
-    assert_int_equal(code(r), 0);
+    assert_int_equal(reply_code(r), 0);
     uint32_t id = r->create->info->id;
     lugre__v1__reply__free_unpacked(r, NULL);
     assert_int_equal(lugre_registry_count(w.svc->reg), 1);
@@ -528,7 +524,7 @@ static void test_retry_cache_survives_restart(void **state)
     assert_memory_equal(again, first, n1);
     r = lugre__v1__reply__unpack(NULL, n2, again);
     assert_non_null(r);
-    assert_int_equal(code(r), 0);
+    assert_int_equal(reply_code(r), 0);
     lugre__v1__reply__free_unpacked(r, NULL);
     free(again);
     free(first);
@@ -551,7 +547,7 @@ static void test_retry_cache_survives_restart(void **state)
     again = s_send(&w, destroy, dlen, &n2);
     r = lugre__v1__reply__unpack(NULL, n2, again);
     assert_non_null(r);
-    assert_int_equal(code(r), LUGRE__V1__ERROR_CODE__NOT_FOUND);
+    assert_int_equal(reply_code(r), LUGRE__V1__ERROR_CODE__NOT_FOUND);
     lugre__v1__reply__free_unpacked(r, NULL);
     free(again);
     free(destroy);

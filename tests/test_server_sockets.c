@@ -28,6 +28,7 @@
 #include "lugre/server.h"
 #include "lugre/v1/lugre.pb-c.h"
 #include "support/proc.h"
+#include "support/replies.h"
 
 #ifndef LUGRED_PATH
 #error "LUGRED_PATH must name the built lugred binary"
@@ -138,27 +139,6 @@ static void done(Lugre__V1__Reply *r)
 {
     lugre__v1__reply__free_unpacked(r, NULL);
 }
-
-static int code(const Lugre__V1__Reply *r)
-{
-    return r->error ? (int)r->error->code : 0;
-}
-
-#define assert_ok(r)                                                                               \
-    do {                                                                                           \
-        if (code(r) != 0)                                                                          \
-            print_error("unexpected error %d: %s (field %s)\n", code(r), (r)->error->message,      \
-                        (r)->error->field);                                                        \
-        assert_int_equal(code(r), 0);                                                              \
-    } while (0)
-
-#define assert_error(r, c, fld)                                                                    \
-    do {                                                                                           \
-        assert_int_equal(code(r), (c));                                                            \
-        assert_int_equal((r)->body_case, LUGRE__V1__REPLY__BODY__NOT_SET);                         \
-        if (fld)                                                                                   \
-            assert_string_equal((r)->error->field, (const char *)(fld));                           \
-    } while (0)
 
 /* For a reply looked at no further: the check, then the free. rep is evaluated once. */
 #define expect_ok(rep)                                                                             \
