@@ -4,6 +4,7 @@
 #   fs.c          temporary directories, rm -rf, a whole file, files counted, a line from a pipe
 #   clock.c       now_s and sleep_s: the monotonic clock in seconds
 #   approx.h      cmocka assertions on doubles (assert_close, assert_rel, assert_nan), EXPECT
+#   replies.h     cmocka checks on a Reply: reply_code, assert_ok, assert_error
 #   json_check.c  a small JSON validator with access to members and elements
 #   fake_peer.c   a fake lugred (ROUTER on a thread) for the client library's tests
 #   netfault.c    real network faults in a namespace of the test's own (unshare, nftables)
@@ -14,7 +15,6 @@ target_link_libraries(lugre_test_support PUBLIC lugre_proto PkgConfig::ZMQ Threa
 
 # lugre_test_service: for the tests of the server's modules (they see server/'s headers)
 #   requests.c    a Request through lugre_dispatch in process, its Reply unpacked
-#   replies.h     checks on a Reply: reply_code, assert_ok, assert_error
 if(TARGET lugre_server)
   add_library(lugre_test_service STATIC requests.c)
   target_include_directories(lugre_test_service PUBLIC ${PROJECT_SOURCE_DIR}/server)
