@@ -86,7 +86,8 @@ endif()
 if(TARGET lugre_control AND TARGET lugre-dwell AND TARGET lugre-position AND TARGET lugred)
   # the programs as processes against lugred as a process, over TCP loopback
   add_executable(test_controllers test_controllers.c)
-  target_link_libraries(test_controllers PRIVATE lugre_test_support lugre_client PkgConfig::CMOCKA m)
+  target_link_libraries(test_controllers PRIVATE lugre_client PkgConfig::CMOCKA m
+    lugre_test_support)
   target_compile_definitions(test_controllers PRIVATE
     LUGRED_PATH="$<TARGET_FILE:lugred>"
     LUGRE_DWELL_PATH="$<TARGET_FILE:lugre-dwell>"
@@ -113,21 +114,23 @@ if(TARGET lugre_server AND TARGET lugre_client AND TARGET lugred)
     set_tests_properties(test_exact_${method} PROPERTIES TIMEOUT 300 LABELS integration)
   endforeach()
   add_executable(test_crash test_crash.c)
-  target_link_libraries(test_crash PRIVATE lugre_test_support lugre_server lugre_client PkgConfig::CMOCKA
-                        Threads::Threads m)
+  target_link_libraries(test_crash PRIVATE lugre_server lugre_client PkgConfig::CMOCKA
+                        Threads::Threads m lugre_test_support)
   target_include_directories(test_crash PRIVATE ${PROJECT_SOURCE_DIR}/server)
   add_dependencies(test_crash lugred)
   add_test(NAME test_crash COMMAND test_crash $<TARGET_FILE:lugred>)
   # faults: exactly-once Steps under 20 % dropped replies; a subscriber stopped with SIGSTOP
   add_executable(test_faults test_faults.c)
-  target_link_libraries(test_faults PRIVATE lugre_test_support lugre_client PkgConfig::CMOCKA Threads::Threads m)
+  target_link_libraries(test_faults PRIVATE lugre_client PkgConfig::CMOCKA Threads::Threads m
+    lugre_test_support)
   add_dependencies(test_faults lugred)
   add_test(NAME test_faults COMMAND test_faults $<TARGET_FILE:lugred>)
   set_tests_properties(test_crash test_faults PROPERTIES TIMEOUT 300)
   # real network faults in a network namespace of the test's own (unshare -n, nftables on
   # lugred's ports): random drops, a 10 s partition, TCP resets; 77 (skipped) without them
   add_executable(test_netfaults test_netfaults.c)
-  target_link_libraries(test_netfaults PRIVATE lugre_test_support lugre_client PkgConfig::CMOCKA Threads::Threads m)
+  target_link_libraries(test_netfaults PRIVATE lugre_client PkgConfig::CMOCKA Threads::Threads m
+    lugre_test_support)
   add_dependencies(test_netfaults lugred)
   add_test(NAME test_netfaults COMMAND test_netfaults $<TARGET_FILE:lugred>)
   set_tests_properties(test_netfaults PROPERTIES TIMEOUT 600 LABELS slow SKIP_RETURN_CODE 77)
@@ -140,7 +143,8 @@ if(TARGET lugre_server AND TARGET lugre_client AND TARGET lugred)
   set_tests_properties(test_diskfaults PROPERTIES TIMEOUT 300 LABELS slow SKIP_RETURN_CODE 77)
   # BatchStep exactly once under dropped replies
   add_executable(test_batch_faults test_batch_faults.c)
-  target_link_libraries(test_batch_faults PRIVATE lugre_test_support lugre_client PkgConfig::CMOCKA Threads::Threads m)
+  target_link_libraries(test_batch_faults PRIVATE lugre_client PkgConfig::CMOCKA Threads::Threads m
+    lugre_test_support)
   add_dependencies(test_batch_faults lugred)
   add_test(NAME test_batch_faults COMMAND test_batch_faults $<TARGET_FILE:lugred>)
   set_tests_properties(test_batch_faults PROPERTIES TIMEOUT 300 LABELS integration)
@@ -169,8 +173,8 @@ endif()
 # quotas per key, SIGHUP reloads, the bind rule, the CLI's key options.
 if(TARGET lugre_server AND TARGET lugred AND TARGET lugre AND TARGET lugre_client)
   add_executable(test_security test_security.c)
-  target_link_libraries(test_security PRIVATE lugre_test_support lugre_client lugre_cert PkgConfig::ZMQ
-                        PkgConfig::CMOCKA m)
+  target_link_libraries(test_security PRIVATE lugre_client lugre_cert PkgConfig::ZMQ
+                        PkgConfig::CMOCKA m lugre_test_support)
   add_dependencies(test_security lugred lugre)
   add_test(NAME test_security COMMAND test_security $<TARGET_FILE:lugred> $<TARGET_FILE:lugre>)
   set_tests_properties(test_security PROPERTIES TIMEOUT 300)
