@@ -22,7 +22,6 @@
 #include <stdint.h>
 #include <sys/timerfd.h>
 #include <signal.h>
-#include <spawn.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -37,20 +36,13 @@
 #include "position_law.h"
 #include "stations.h"
 #include "stats.h"
+#include "support/clock.h"
+#include "support/proc.h"
 #include <zmq.h>
 
 #ifndef LUGRED_PATH
 #error "LUGRED_PATH must name the built lugred binary"
 #endif
-
-extern char **environ;
-
-static double s_now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
-}
 
 /* ---- lugred ----------------------------------------------------------------------------- */
 
@@ -61,42 +53,14 @@ typedef struct s_daemon {
 
 static int s_daemon_start(s_daemon *d, const char *rt_priority)
 {
-    int fds[2];
-    if (pipe(fds) != 0)
+    proc_daemon p;
+    const char *extra[] = {rt_priority ? "--realtime-priority" : NULL, rt_priority, NULL};
+    if (proc_lugred_start(&p, LUGRED_PATH, "warn", extra, NULL, 10) != 0)
         return -1;
-    posix_spawn_file_actions_t fa;
-    posix_spawn_file_actions_init(&fa);
-    posix_spawn_file_actions_adddup2(&fa, fds[1], 1);
-    posix_spawn_file_actions_addclose(&fa, fds[0]);
-    char *argv[] = {LUGRED_PATH, "--rpc", "tcp://127.0.0.1:*", "--pub", "tcp://127.0.0.1:*",
-                    "--log-level", "warn", rt_priority ? "--realtime-priority" : NULL,
-                    (char *)rt_priority, NULL};
-    int rc = posix_spawn(&d->pid, argv[0], &fa, NULL, argv, environ);
-    posix_spawn_file_actions_destroy(&fa);
-    close(fds[1]);
-    if (rc != 0) {
-        close(fds[0]);
-        return -1;
-    }
-    char line[600] = "";
-    size_t n = 0;
-    double deadline = s_now() + 10;
-    while (!strchr(line, '\n') && n < sizeof line - 1 && s_now() < deadline) {
-        struct pollfd p = {fds[0], POLLIN, 0};
-        if (poll(&p, 1, 200) <= 0)
-            continue;
-        ssize_t k = read(fds[0], line + n, sizeof line - 1 - n);
-        if (k <= 0)
-            break;
-        n += (size_t)k;
-        line[n] = '\0';
-    }
-    close(fds[0]);
-    if (sscanf(line, "rpc=%255s pub=%255s", d->rpc, d->pub) != 2) {
-        kill(d->pid, SIGKILL);
-        waitpid(d->pid, NULL, 0);
-        return -1;
-    }
+    close(p.out_fd); /* read only for its readiness line */
+    d->pid = p.pid;
+    memcpy(d->rpc, p.rpc, sizeof d->rpc);
+    memcpy(d->pub, p.pub, sizeof d->pub);
     return 0;
 }
 
@@ -123,9 +87,9 @@ typedef struct s_rec {
 static int s_rec_decide(void *self, const ctl_meas *m, lugre_inputs *out)
 {
     s_rec *r = self;
-    double t0 = s_now();
+    double t0 = now_s();
     int done = r->decide(r->law, m, out);
-    double t1 = s_now();
+    double t1 = now_s();
     if (!done && r->n < r->cap) {
         r->decide_s[r->n] = t1 - t0;
         r->in[r->n++] = *out;
@@ -246,13 +210,13 @@ static int s_bare_round(lugre_client *c, const s_case *cs, const s_rec *rec, dou
     memset(&r, 0, sizeof r);
     int rc = 0;
     for (size_t i = 0; i < rec->n && rc == 0; i++) {
-        double t0 = s_now();
+        double t0 = now_s();
         if (lugre_client_step(c, info.id, step, 1, &rec->in[i], &r) != LUGRE_OK) {
             fprintf(stderr, "bench_control: step: %s\n", lugre_client_last_error(c)->message);
             rc = -1;
             break;
         }
-        bare[(*n_bare)++] = s_now() - t0;
+        bare[(*n_bare)++] = now_s() - t0;
         step = r.step_index;
     }
     lugre_client_destroy_session(c, info.id);
@@ -428,7 +392,7 @@ typedef struct s_multi {
 static void s_multi_samples(void *arg, uint32_t sid, const lugre_sample *smp, size_t n)
 {
     s_multi *m = arg;
-    double now = s_now();
+    double now = now_s();
     uint32_t k = sid - m->first_id;
     lugre_subscriber_stats st; /* a ReadTrace fill says nothing about pacing */
     if (k < m->n && lugre_subscriber_stats_get(m->sub, sid, &st) == LUGRE_OK &&
@@ -482,13 +446,13 @@ static int s_realtime_multi(const char *server, uint32_t sessions, double durati
         co.stream = 1;
         co.batch_samples = 1;
         lugre_session_info info;
-        double t0 = s_now();
+        double t0 = now_s();
         if (lugre_client_create(c, &co, &info) != LUGRE_OK) {
             fprintf(stderr, "bench_control: create: %s\n", lugre_client_last_error(c)->message);
             rc = -1;
             break;
         }
-        double t1 = s_now();
+        double t1 = now_s();
         if (i == 0)
             m->first_id = info.id;
         if (info.id != m->first_id + i) {
@@ -513,12 +477,12 @@ static int s_realtime_multi(const char *server, uint32_t sessions, double durati
     }
     for (uint32_t i = 0; rc == 0 && i < created; i++) {
         lugre_session_detail sd;
-        double t0 = s_now();
+        double t0 = now_s();
         if (lugre_client_run(c, m->first_id + i, 0, NULL, NULL) != LUGRE_OK) {
             rc = -1;
             break;
         }
-        double t1 = s_now();
+        double t1 = now_s();
         if (lugre_client_get(c, m->first_id + i, &sd) != LUGRE_OK)
             rc = -1;
         m->clock0[i] = s_same_host && sd.info.realtime_epoch_ms > 0
@@ -533,8 +497,8 @@ static int s_realtime_multi(const char *server, uint32_t sessions, double durati
     lugre_stats st0 = {0}, st1 = {0};
     if (rc == 0)
         lugre_client_stats(c, &st0);
-    double t_start = s_now(), t_end = t_start + duration;
-    while (rc == 0 && s_now() < t_end)
+    double t_start = now_s(), t_end = t_start + duration;
+    while (rc == 0 && now_s() < t_end)
         if ((rc = lugre_subscriber_poll(m->sub, 100)) > 0)
             rc = 0;
     if (rc != 0)
@@ -543,7 +507,7 @@ static int s_realtime_multi(const char *server, uint32_t sessions, double durati
         fprintf(stderr, "bench_control: %u sessions: no sample arrived\n", sessions);
     if (rc == 0)
         lugre_client_stats(c, &st1);
-    double window = s_now() - t_start;
+    double window = now_s() - t_start;
     uint64_t lost = 0;
     for (uint32_t i = 0; i < created; i++) {
         lugre_subscriber_stats ss;

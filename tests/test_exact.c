@@ -25,6 +25,8 @@
 #include "codec.h"
 #include "dispatch.h"
 #include "service.h"
+#include "support/fs.h"
+#include "support/requests.h"
 
 static lugre_method g_method = LUGRE_METHOD_BDF;
 
@@ -36,25 +38,6 @@ typedef struct world {
     char dir[256]; /* "" : no --state-dir */
     uint64_t next_id;
 } world;
-
-static void s_rm_rf(const char *path)
-{
-    DIR *d = opendir(path);
-    if (!d) {
-        unlink(path);
-        return;
-    }
-    struct dirent *e;
-    while ((e = readdir(d))) {
-        if (!strcmp(e->d_name, ".") || !strcmp(e->d_name, ".."))
-            continue;
-        char p[1024];
-        snprintf(p, sizeof p, "%s/%s", path, e->d_name);
-        s_rm_rf(p);
-    }
-    closedir(d);
-    rmdir(path);
-}
 
 static void s_open(world *w)
 {
@@ -81,13 +64,7 @@ static void s_close(world *w) { lugre_service_destroy(&w->svc); }
 static Lugre__V1__Reply *s_rq(world *w, Lugre__V1__Request *q)
 {
     q->request_id = ++w->next_id;
-    uint8_t *buf, *out;
-    size_t len, n;
-    assert_int_equal(lugre_codec_pack(&q->base, &buf, &len), LUGRE_OK);
-    assert_int_equal(lugre_dispatch(w->svc, buf, len, "test-key", &out, &n), LUGRE_OK);
-    free(buf);
-    Lugre__V1__Reply *r = lugre__v1__reply__unpack(NULL, n, out);
-    free(out);
+    Lugre__V1__Reply *r = req_dispatch(w->svc, q, "test-key", NULL, NULL, NULL);
     assert_non_null(r);
     if (r->error && r->error->code)
         fail_msg("request %d: %s", (int)q->body_case, r->error->message);
@@ -284,8 +261,7 @@ static void test_restart_vs_twin(void **state)
 {
     (void)state;
     world w = {0}, twin = {0};
-    snprintf(w.dir, sizeof w.dir, "/tmp/lugre-exact-XXXXXX");
-    assert_non_null(mkdtemp(w.dir));
+    assert_non_null(fs_temp_dir(w.dir, sizeof w.dir, "lugre-exact"));
     s_open(&w);
     s_open(&twin);
     uint32_t a = s_create(&w), b = s_create(&twin);
@@ -310,7 +286,7 @@ static void test_restart_vs_twin(void **state)
     s_assert_same(&ba, &bb, "restarted vs uninterrupted twin after 5000 steps");
     s_close(&w);
     s_close(&twin);
-    s_rm_rf(w.dir);
+    fs_rm_rf(w.dir);
 }
 
 static void test_restore_in_place(void **state)

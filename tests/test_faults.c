@@ -35,26 +35,15 @@
 #include <unistd.h>
 
 #include "lugre/client.h"
-#include "proc_util.h"
+#include "support/clock.h"
+#include "support/fs.h"
+#include "support/proc.h"
 
 static const char *s_lugred;
 
-static double s_now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
 static void s_start(proc_daemon *d, const char *const *extra)
 {
-    char *argv[24] = {(char *)s_lugred, "--rpc", "tcp://127.0.0.1:*", "--pub", "tcp://127.0.0.1:*",
-                      "--log-level",    "error"};
-    size_t n = 7;
-    for (size_t i = 0; extra && extra[i] && n < 22; i++)
-        argv[n++] = (char *)extra[i];
-    argv[n] = NULL;
-    assert_int_equal(proc_daemon_start(d, argv, 30), 0);
+    assert_int_equal(proc_lugred_start(d, s_lugred, "error", extra, NULL, 30), 0);
 }
 
 /* ---- exactly once under dropped replies ----------------------------------------------- */
@@ -80,7 +69,9 @@ static void *s_drop_worker(void *arg)
     lugre_client_opts o;
     lugre_client_opts_default(&o);
     o.timeout_ms = 100; /* a reply slower than this is retried too: harmless, by design */
-    o.retries = 40;     /* 0.2^41: a lost call would be a bug, not bad luck */
+    o.retries = 100;    /* 0.2^101: a lost call would be a bug, not bad luck; and 10 s of
+                         * patience for a daemon starved of CPU (seen: 41 attempts timed out
+                         * at a load average near 20, none of them dropped) */
     lugre_client *c = NULL;
     w->rc = lugre_client_new(&c, w->rpc, &o);
     for (int i = 0; i < DROP_SESSIONS && w->rc == LUGRE_OK; i++) {
@@ -232,8 +223,8 @@ static int s_subscriber_child(const char *rpc, const char *pub, uint32_t sid, in
         return 1;
     int ready = 0;
     uint64_t total = UINT64_MAX;
-    double deadline = s_now() + 60;
-    while (s_now() < deadline) {
+    double deadline = now_s() + 60;
+    while (now_s() < deadline) {
         if (lugre_subscriber_poll(sub, 20) < 0)
             return 2;
         if (!ready && st.delivered > 0) {
@@ -248,7 +239,7 @@ static int s_subscriber_child(const char *rpc, const char *pub, uint32_t sid, in
                 return 3;
             line[k] = '\0';
             total = strtoull(line, NULL, 10);
-            deadline = s_now() + 20;
+            deadline = now_s() + 20;
         }
         if (total != UINT64_MAX && st.next >= total)
             break;
@@ -283,25 +274,6 @@ static uint64_t s_step_n(lugre_client *c, uint32_t sid, uint64_t at, uint64_t n)
         at = r.step_index;
     }
     return at;
-}
-
-static int s_read_line(int fd, char *buf, size_t len, double timeout_s)
-{
-    size_t n = 0;
-    double deadline = s_now() + timeout_s;
-    while (n < len - 1 && s_now() < deadline) {
-        struct pollfd p = {.fd = fd, .events = POLLIN};
-        if (poll(&p, 1, 100) <= 0)
-            continue;
-        if (read(fd, buf + n, 1) != 1)
-            return -1;
-        if (buf[n] == '\n') {
-            buf[n] = '\0';
-            return 0;
-        }
-        n++;
-    }
-    return -1;
 }
 
 static void test_stalled_subscriber_recovers(void **state)
@@ -343,22 +315,22 @@ static void test_stalled_subscriber_recovers(void **state)
         if (poll(&p, 1, 10) > 0)
             break;
     }
-    assert_int_equal(s_read_line(from_child[0], line, sizeof line, 5), 0);
+    assert_int_equal(fs_read_line(from_child[0], line, sizeof line, 5), 0);
     assert_string_equal(line, "ready");
     /* stalled for a few seconds while the session streams on */
-    double t0 = s_now();
+    double t0 = now_s();
     assert_int_equal(kill(pid, SIGSTOP), 0);
     at = s_step_n(c, info.id, at, STALL_STEPS);
-    while (s_now() - t0 < 3.0) {
+    while (now_s() - t0 < 3.0) {
         struct timespec ts = {0, 50000000};
         nanosleep(&ts, NULL);
     }
-    double stalled = s_now() - t0;
+    double stalled = now_s() - t0;
     assert_int_equal(kill(pid, SIGCONT), 0);
     at = s_step_n(c, info.id, at, STALL_AFTER);
     uint64_t total = at; /* one sample per step: decimation 1 */
     dprintf(to_child[1], "%llu\n", (unsigned long long)total);
-    assert_int_equal(s_read_line(from_child[0], line, sizeof line, 40), 0);
+    assert_int_equal(fs_read_line(from_child[0], line, sizeof line, 40), 0);
     unsigned long long delivered, filled, lost, gaps, next, bad, from, to;
     assert_int_equal(sscanf(line, "%llu %llu %llu %llu %llu %llu %llu %llu", &delivered, &filled,
                             &lost, &gaps, &next, &bad, &from, &to),
@@ -402,11 +374,11 @@ static void test_work_limits(void **state)
     co.solver.max_step = 1e-6;
     lugre_session_info info;
     assert_int_equal(lugre_client_create(c, &co, &info), LUGRE_OK);
-    double t0 = s_now();
+    double t0 = now_s();
     lugre_step_result r;
     memset(&r, 0, sizeof r);
     assert_int_equal(lugre_client_step(c, info.id, 0, 100000, NULL, &r), LUGRE_ELIMIT);
-    double took = s_now() - t0;
+    double took = now_s() - t0;
     uint64_t at = lugre_client_last_error(c)->current_step;
     print_message("a Step of 100000 slow steps stopped after %.0f ms at step %llu\n", took * 1e3,
                   (unsigned long long)at);

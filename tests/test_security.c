@@ -21,7 +21,7 @@
  * - binding 0.0.0.0 without CURVE is refused unless --insecure;
  * - `lugre keygen` writes the secret with mode 0600 and never overwrites by accident; the
  *   CLI takes --server-key/--key and LUGRE_SERVER_KEY/LUGRE_KEY. */
-#define _XOPEN_SOURCE 700 /* nftw */
+#define _XOPEN_SOURCE 700 /* POSIX 2008 with X/Open */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -30,7 +30,6 @@
 #include <cmocka.h>
 
 #include <errno.h>
-#include <ftw.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -44,7 +43,9 @@
 #include "lugre/cert.h"
 #include "lugre/client.h"
 #include "lugre/v1/lugre.pb-c.h"
-#include "proc_util.h"
+#include "support/clock.h"
+#include "support/fs.h"
+#include "support/proc.h"
 
 #define SHORT_MS   400 /* how long a refused client waits for a reply */
 #define PER_CLIENT 3   /* --max-sessions-per-client */
@@ -64,13 +65,6 @@ static fixture s_f;
 
 /* ---- helpers ---------------------------------------------------------------------------- */
 
-static double now_s(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
 static void sleep_ms(int ms)
 {
     struct timespec ts = {.tv_sec = ms / 1000, .tv_nsec = (long)(ms % 1000) * 1000000L};
@@ -80,12 +74,6 @@ static void sleep_ms(int ms)
 static void s_path(char *out, size_t len, const char *rel)
 {
     snprintf(out, len, "%s/%s", s_f.dir, rel);
-}
-
-static int s_rm(const char *path, const struct stat *st, int flag, struct FTW *ftw)
-{
-    (void)st, (void)flag, (void)ftw;
-    return remove(path);
 }
 
 static void s_copy(const char *from_rel, const char *to_rel)
@@ -290,12 +278,8 @@ static long s_log_size(void)
 
 static char *s_read_log(void)
 {
-    FILE *f = fopen(s_f.log, "r");
-    assert_non_null(f);
-    char *buf = calloc(1, 1 << 20);
-    size_t n = fread(buf, 1, (1 << 20) - 1, f);
-    buf[n] = '\0';
-    fclose(f);
+    char *buf = (char *)fs_read_file(s_f.log, NULL);
+    assert_non_null(buf);
     return buf;
 }
 
@@ -392,8 +376,7 @@ static int setup(void **state)
 {
     (void)state;
     memset(&s_f, 0, sizeof s_f);
-    snprintf(s_f.dir, sizeof s_f.dir, "/tmp/lugre-security-XXXXXX");
-    if (!mkdtemp(s_f.dir))
+    if (!fs_temp_dir(s_f.dir, sizeof s_f.dir, "lugre-security"))
         return -1;
     snprintf(s_f.keys, sizeof s_f.keys, "%s/keys", s_f.dir);
     snprintf(s_f.log, sizeof s_f.log, "%s/lugred.log", s_f.dir);
@@ -446,7 +429,7 @@ static int teardown(void **state)
         fprintf(stderr, "lugred exit status %d; its log:\n%s\n", st, log);
         free(log);
     }
-    nftw(s_f.dir, s_rm, 16, FTW_DEPTH | FTW_PHYS);
+    fs_rm_rf(s_f.dir);
     return st == 0 ? 0 : -1;
 }
 

@@ -1,0 +1,22 @@
+# lugre_test_support: what the tests and the benchmarks share instead of copying it, one concern
+# a file (include them as "support/NAME.h"):
+#   proc.c        programs as processes: run to completion, lugred on free ports until ready
+#   fs.c          temporary directories, rm -rf, a whole file, files counted, a line from a pipe
+#   clock.c       now_s and sleep_s: the monotonic clock in seconds
+#   approx.h      cmocka assertions on doubles (assert_close, assert_rel, assert_nan), EXPECT
+#   replies.h     cmocka checks on a Reply: reply_code, assert_ok, assert_error
+#   json_check.c  a small JSON validator with access to members and elements
+#   fake_peer.c   a fake lugred (ROUTER on a thread) for the client library's tests
+#   netfault.c    real network faults in a namespace of the test's own (unshare, nftables)
+find_package(Threads REQUIRED)
+add_library(lugre_test_support STATIC proc.c fs.c clock.c json_check.c fake_peer.c netfault.c)
+target_include_directories(lugre_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
+target_link_libraries(lugre_test_support PUBLIC lugre_proto PkgConfig::ZMQ Threads::Threads)
+
+# lugre_test_service: for the tests of the server's modules (they see server/'s headers)
+#   requests.c    a Request through lugre_dispatch in process, its Reply unpacked
+if(TARGET lugre_server)
+  add_library(lugre_test_service STATIC requests.c)
+  target_include_directories(lugre_test_service PUBLIC ${PROJECT_SOURCE_DIR}/server)
+  target_link_libraries(lugre_test_service PUBLIC lugre_test_support lugre_server)
+endif()
