@@ -1,7 +1,7 @@
 /* bench_load.h: what bench_load.c shares with the scenarios in the files beside it
  * (load_stall.c, load_checkpoint.c): the options, and how far the load has got. */
-#ifndef LUGRE_BENCH_LOAD_H
-#define LUGRE_BENCH_LOAD_H
+#ifndef LUGRI_BENCH_LOAD_H
+#define LUGRI_BENCH_LOAD_H
 
 #include <stdint.h>
 

@@ -1,8 +1,8 @@
 /* bench_proc.h: what the benchmarks that drive lugred share (bench_load's scenarios,
  * bench_service): quantiles, and lugred run as a separate process on free loopback
  * ports (its stderr kept in a log file). */
-#ifndef LUGRE_BENCH_PROC_H
-#define LUGRE_BENCH_PROC_H
+#ifndef LUGRI_BENCH_PROC_H
+#define LUGRI_BENCH_PROC_H
 
 #include <stddef.h>
 #include <sys/types.h>

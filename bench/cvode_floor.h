@@ -9,8 +9,8 @@
  *   x' = v,  l' = vp - v,  m v' = k l - F + u,  z' = v - sigma0 |v| z / g(v),
  *   F = sigma0 z + sigma1 z' + sigma2 v,  g(v) = Fc + (Fs - Fc) exp(-|v/vs|^alpha).
  */
-#ifndef LUGRE_BENCH_CVODE_FLOOR_H
-#define LUGRE_BENCH_CVODE_FLOOR_H
+#ifndef LUGRI_BENCH_CVODE_FLOOR_H
+#define LUGRI_BENCH_CVODE_FLOOR_H
 
 #include <stddef.h>
 

@@ -1,6 +1,6 @@
 /* load_checkpoint.h: bench_load's checkpoint of many sessions (see load_checkpoint.c). */
-#ifndef LUGRE_BENCH_LOAD_CHECKPOINT_H
-#define LUGRE_BENCH_LOAD_CHECKPOINT_H
+#ifndef LUGRI_BENCH_LOAD_CHECKPOINT_H
+#define LUGRI_BENCH_LOAD_CHECKPOINT_H
 
 #include "bench_load.h"
 

@@ -1,7 +1,7 @@
 /* load_faults.h: bench_load --faults MODE: the load under real network faults, in a network
  * namespace of bench_load's own (tests/support/netfault.c; see load_faults.c). */
-#ifndef LUGRE_BENCH_LOAD_FAULTS_H
-#define LUGRE_BENCH_LOAD_FAULTS_H
+#ifndef LUGRI_BENCH_LOAD_FAULTS_H
+#define LUGRI_BENCH_LOAD_FAULTS_H
 
 #include <stdint.h>
 

@@ -1,7 +1,7 @@
 /* load_stall.h: bench_load's stalled subscriber: one more session streams during the load to
  * a subscriber in a child process, which is stopped halfway through it (see load_stall.c). */
-#ifndef LUGRE_BENCH_LOAD_STALL_H
-#define LUGRE_BENCH_LOAD_STALL_H
+#ifndef LUGRI_BENCH_LOAD_STALL_H
+#define LUGRI_BENCH_LOAD_STALL_H
 
 #include "bench_load.h"
 #include "bench_proc.h"

@@ -9,8 +9,8 @@
  *                              (tcp loopback, ipc, inproc to the embedded server) and with the
  *                              client spinning instead of sleeping in zmq_recv
  *   step_round_trip_transport  the same back to back: tcp loopback, ipc, inproc */
-#ifndef LUGRE_BENCH_SERVICE_LATENCY_H
-#define LUGRE_BENCH_SERVICE_LATENCY_H
+#ifndef LUGRI_BENCH_SERVICE_LATENCY_H
+#define LUGRI_BENCH_SERVICE_LATENCY_H
 
 #include <stddef.h>
 

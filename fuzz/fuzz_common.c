@@ -7,7 +7,7 @@
 #include "dispatch.h"
 #include "fuzz_common.h"
 
-static lugre_log s_log; /* errors only, to /dev/null: the fuzzer's output stays readable */
+static lugri_log s_log; /* errors only, to /dev/null: the fuzzer's output stays readable */
 
 static int s_sink(void *ud, const void *topic, size_t tlen, const void *data, size_t len)
 {
@@ -41,11 +41,11 @@ void fuzz_config(lugre_server_config *c)
     c->retry_cache_kib = 4;
 }
 
-void fuzz_dispatch(lugre_service *svc, const uint8_t *data, size_t len)
+void fuzz_dispatch(lugri_service *svc, const uint8_t *data, size_t len)
 {
     uint8_t *out = NULL;
     size_t n = 0;
-    if (lugre_dispatch(svc, data, len, "fuzz", &out, &n) != LUGRE_OK)
+    if (lugri_dispatch(svc, data, len, "fuzz", &out, &n) != LUGRE_OK)
         return; /* out of memory: allowed */
     Lugre__V1__Reply *r = lugre__v1__reply__unpack(NULL, n, out);
     if (!r)
@@ -61,14 +61,14 @@ void fuzz_dispatch(lugre_service *svc, const uint8_t *data, size_t len)
     free(out);
 }
 
-void fuzz_request(lugre_service *svc, void *request, uint8_t **out, size_t *outlen)
+void fuzz_request(lugri_service *svc, void *request, uint8_t **out, size_t *outlen)
 {
     Lugre__V1__Request *q = request;
     uint8_t *buf, *rep;
     size_t len, n;
-    if (lugre_codec_pack(&q->base, &buf, &len) != LUGRE_OK)
+    if (lugri_codec_pack(&q->base, &buf, &len) != LUGRE_OK)
         abort();
-    if (lugre_dispatch(svc, buf, len, "fuzz", &rep, &n) != LUGRE_OK)
+    if (lugri_dispatch(svc, buf, len, "fuzz", &rep, &n) != LUGRE_OK)
         abort();
     free(buf);
     Lugre__V1__Reply *r = lugre__v1__reply__unpack(NULL, n, rep);
@@ -86,7 +86,7 @@ void fuzz_request(lugre_service *svc, void *request, uint8_t **out, size_t *outl
     }
 }
 
-static void s_create(lugre_service *svc, int stream, int realtime, uint32_t ring)
+static void s_create(lugri_service *svc, int stream, int realtime, uint32_t ring)
 {
     Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
     Lugre__V1__Create c = LUGRE__V1__CREATE__INIT;
@@ -101,7 +101,7 @@ static void s_create(lugre_service *svc, int stream, int realtime, uint32_t ring
     fuzz_request(svc, &q, NULL, NULL);
 }
 
-lugre_service *fuzz_service(void)
+lugri_service *fuzz_service(void)
 {
     static FILE *devnull;
     if (!devnull)
@@ -110,11 +110,11 @@ lugre_service *fuzz_service(void)
     s_log.out = devnull;
     lugre_server_config c;
     fuzz_config(&c);
-    lugre_service *svc = NULL;
+    lugri_service *svc = NULL;
     char err[256];
-    if (lugre_service_new(&svc, &c, &s_log, err, sizeof err) != LUGRE_OK)
+    if (lugri_service_new(&svc, &c, &s_log, err, sizeof err) != LUGRE_OK)
         abort();
-    lugre_service_set_sink(svc, s_sink, NULL);
+    lugri_service_set_sink(svc, s_sink, NULL);
     s_create(svc, 1, 0, 64); /* 1 */
     s_create(svc, 0, 1, 0);  /* 2 */
     s_create(svc, 0, 0, 32); /* 3 */

@@ -1,8 +1,8 @@
 /* fuzz_common.h: what the fuzz targets (and the corpus generator) share: a live service
  * without sockets, with a few sessions in it, built the same way for every input so that a
  * finding replays from its input alone. */
-#ifndef LUGRE_FUZZ_COMMON_H
-#define LUGRE_FUZZ_COMMON_H
+#ifndef LUGRI_FUZZ_COMMON_H
+#define LUGRI_FUZZ_COMMON_H
 
 #include <stddef.h>
 #include <stdint.h>
@@ -12,13 +12,13 @@
 /* Limits small enough that one input stays fast (Step counts, rings, batches). */
 void fuzz_config(lugre_server_config *c);
 /* A fresh service (no state dir) holding the sessions below; aborts on failure. */
-lugre_service *fuzz_service(void);
-/* Sends one request (bytes) through lugre_dispatch and checks the reply decodes and names
+lugri_service *fuzz_service(void);
+/* Sends one request (bytes) through lugri_dispatch and checks the reply decodes and names
  * the request's id; aborts on a broken invariant. */
-void fuzz_dispatch(lugre_service *svc, const uint8_t *data, size_t len);
+void fuzz_dispatch(lugri_service *svc, const uint8_t *data, size_t len);
 /* Packs and dispatches a request built in code (the setup and the corpus generator). The
  * reply bytes go to *out when out is not NULL (caller frees). */
-void fuzz_request(lugre_service *svc, void *request, uint8_t **out, size_t *outlen);
+void fuzz_request(lugri_service *svc, void *request, uint8_t **out, size_t *outlen);
 
 /* The sessions fuzz_service() makes: 1 lockstep, streaming with a ring; 2 real time (paused);
  * 3 lockstep with a ring and no stream, running a Run to t = 0.05. */

@@ -14,7 +14,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
-    lugre_service *svc = fuzz_service();
+    lugri_service *svc = fuzz_service();
     for (int n = 0; size >= 2 && n < 16; n++) {
         size_t len = (size_t)data[0] | (size_t)data[1] << 8;
         data += 2;
@@ -22,10 +22,10 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         if (len > size)
             len = size;
         fuzz_dispatch(svc, data, len);
-        lugre_service_tick(svc, 0.2, 0);
+        lugri_service_tick(svc, 0.2, 0);
         data += len;
         size -= len;
     }
-    lugre_service_destroy(&svc);
+    lugri_service_destroy(&svc);
     return 0;
 }

@@ -1,6 +1,6 @@
 /* fuzz_session_file.c: snapshot loading, the session file of --state-dir (persist.c,
  * checkpoint.c): bytes -> frame and record checks -> the Snapshot blob inside -> a session
- * rebuilt and added to a live registry (lugre_checkpoint_restore, the daemon's load path),
+ * rebuilt and added to a live registry (lugri_checkpoint_restore, the daemon's load path),
  * then Get, Step, Snapshot and a loop turn on it. The first byte of an input may ask to
  * reseal the file (and the blob inside it) so that the fields behind the checksums get
  * fuzzed too. */
@@ -20,16 +20,16 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 /* Reseals the blob inside (found by decoding the record) and then the file. */
 static void s_reseal(uint8_t *b, size_t n)
 {
-    lugre_frame_checksum(b, n);
-    lugre_persist_record r;
+    lugri_frame_checksum(b, n);
+    lugri_persist_record r;
     char err[256];
-    if (lugre_persist_decode(b, n, &r, err, sizeof err) == LUGRE_OK && r.snapshot_len) {
-        lugre_frame_checksum((uint8_t *)r.snapshot, r.snapshot_len);
-        lugre_frame_checksum(b, n);
+    if (lugri_persist_decode(b, n, &r, err, sizeof err) == LUGRE_OK && r.snapshot_len) {
+        lugri_frame_checksum((uint8_t *)r.snapshot, r.snapshot_len);
+        lugri_frame_checksum(b, n);
     }
 }
 
-static void s_ref(lugre_service *svc, int body, uint32_t id)
+static void s_ref(lugri_service *svc, int body, uint32_t id)
 {
     Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
     Lugre__V1__SessionRef ref = LUGRE__V1__SESSION_REF__INIT;
@@ -55,12 +55,12 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     memcpy(b, data + 1, size - 1);
     if (data[0] & 1)
         s_reseal(b, size - 1);
-    lugre_service *svc = fuzz_service();
+    lugri_service *svc = fuzz_service();
     char err[256];
-    lugre_persist_record r;
-    int rc = lugre_checkpoint_restore(&svc->scope, 0, b, size - 1, err, sizeof err);
-    if (rc == LUGRE_OK && lugre_persist_decode(b, size - 1, &r, err, sizeof err) == LUGRE_OK) {
-        lugre_session *s = lugre_registry_get(svc->reg, r.id);
+    lugri_persist_record r;
+    int rc = lugri_checkpoint_restore(&svc->scope, 0, b, size - 1, err, sizeof err);
+    if (rc == LUGRE_OK && lugri_persist_decode(b, size - 1, &r, err, sizeof err) == LUGRE_OK) {
+        lugri_session *s = lugri_registry_get(svc->reg, r.id);
         if (!s)
             abort(); /* restored but not there */
         s_ref(svc, LUGRE__V1__REQUEST__BODY_GET, r.id);
@@ -79,19 +79,19 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         lugre__v1__request__pack(&q, buf);
         fuzz_dispatch(svc, buf, len);
         free(buf);
-        lugre_service_tick(svc, 0.2, 0);
+        lugri_service_tick(svc, 0.2, 0);
         /* what was restored encodes again into a file that restores */
         uint8_t *file;
         size_t flen;
-        if ((s = lugre_registry_get(svc->reg, r.id)) &&
-            lugre_checkpoint_encode(s, &file, &flen) == LUGRE_OK) {
-            lugre_service_drop_session(svc, s);
-            if (lugre_checkpoint_restore(&svc->scope, r.id, file, flen, err, sizeof err) != LUGRE_OK)
+        if ((s = lugri_registry_get(svc->reg, r.id)) &&
+            lugri_checkpoint_encode(s, &file, &flen) == LUGRE_OK) {
+            lugri_service_drop_session(svc, s);
+            if (lugri_checkpoint_restore(&svc->scope, r.id, file, flen, err, sizeof err) != LUGRE_OK)
                 abort();
             free(file);
         }
     }
-    lugre_service_destroy(&svc);
+    lugri_service_destroy(&svc);
     free(b);
     return 0;
 }

@@ -19,7 +19,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 /* The blob's own checksum rule (frame.h), recomputed after the fuzzer's edits. */
 static void s_reseal(uint8_t *b, size_t n)
 {
-    lugre_frame_checksum(b, n);
+    lugri_frame_checksum(b, n);
 }
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
@@ -34,11 +34,11 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     if (reseal)
         s_reseal(b, size - 1);
     lugre_sim_saved sv;
-    lugre_snapshot_meta m;
+    lugri_snapshot_meta m;
     char err[256];
     lugre_server_config cfg;
     fuzz_config(&cfg);
-    if (lugre_snapshot_decode(b, size - 1, &sv, &m, err, sizeof err) == LUGRE_OK) {
+    if (lugri_snapshot_decode(b, size - 1, &sv, &m, err, sizeof err) == LUGRE_OK) {
         lugre_sim *sim = NULL;
         /* the daemon refuses a snapshot asking for more solver work per step than its limit
          * (--max-internal-steps; handlers_data.c, checkpoint.c): so does this */
@@ -58,12 +58,12 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         lugre_sim_destroy(&sim);
         uint8_t *re;
         size_t rlen;
-        if (lugre_snapshot_encode(&sv, &m, &re, &rlen) == LUGRE_OK) {
+        if (lugri_snapshot_encode(&sv, &m, &re, &rlen) == LUGRE_OK) {
             /* decode then encode must give the same blob back (an older format comes back
              * in the current one) */
             uint32_t version = (uint32_t)b[8] | (uint32_t)b[9] << 8 | (uint32_t)b[10] << 16 |
                                (uint32_t)b[11] << 24;
-            if (version == LUGRE_SNAPSHOT_FORMAT && (rlen != size - 1 || memcmp(re, b, rlen) != 0))
+            if (version == LUGRI_SNAPSHOT_FORMAT && (rlen != size - 1 || memcmp(re, b, rlen) != 0))
                 abort();
             free(re);
         }

@@ -61,7 +61,7 @@ int main(int argc, char **argv)
     }
     s_dir = argv[1];
     mkdir(s_dir, 0755);
-    lugre_service *svc = fuzz_service();
+    lugri_service *svc = fuzz_service();
 
     /* ---- requests ---- */
     Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
@@ -209,17 +209,17 @@ int main(int argc, char **argv)
     q.client_id = 0;
     const uint8_t zero = 0;
     for (uint32_t id = 1; id <= FUZZ_SESSIONS; id++) {
-        lugre_session *s = lugre_registry_get(svc->reg, id);
+        lugri_session *s = lugri_registry_get(svc->reg, id);
         uint8_t *file;
         size_t flen;
-        if (!s || lugre_checkpoint_encode(s, &file, &flen) != LUGRE_OK)
+        if (!s || lugri_checkpoint_encode(s, &file, &flen) != LUGRE_OK)
             return 1;
         char name[32];
         snprintf(name, sizeof name, "session_%u", id);
         s_file("fuzz_session_file", name, &zero, 1, file, flen);
-        lugre_persist_record rec;
+        lugri_persist_record rec;
         char err[256];
-        if (lugre_persist_decode(file, flen, &rec, err, sizeof err) != LUGRE_OK)
+        if (lugri_persist_decode(file, flen, &rec, err, sizeof err) != LUGRE_OK)
             return 1;
         s_file("fuzz_snapshot", name, &zero, 1, rec.snapshot, rec.snapshot_len);
         free(file);
@@ -228,6 +228,6 @@ int main(int argc, char **argv)
            r->snapshot->snapshot.len);
     lugre__v1__reply__free_unpacked(r, NULL);
     free(rep);
-    lugre_service_destroy(&svc);
+    lugri_service_destroy(&svc);
     return 0;
 }

@@ -9,25 +9,25 @@
 #define CHUNK_MIN (16u * 1024u)
 #define ALIGN     16u
 
-struct lugre_arena_chunk {
-    lugre_arena_chunk *next;
+struct lugri_arena_chunk {
+    lugri_arena_chunk *next;
     size_t size, used;
     _Alignas(16) unsigned char data[];
 };
 
-void lugre_arena_init(lugre_arena *a, size_t limit)
+void lugri_arena_init(lugri_arena *a, size_t limit)
 {
     a->head = NULL;
     a->limit = limit;
     a->used = 0;
 }
 
-void *lugre_arena_alloc(lugre_arena *a, size_t size)
+void *lugri_arena_alloc(lugri_arena *a, size_t size)
 {
     size_t need = (size + ALIGN - 1) & ~(size_t)(ALIGN - 1);
     if (need < size || (a->limit && a->used + need > a->limit))
         return NULL;
-    lugre_arena_chunk *c = a->head;
+    lugri_arena_chunk *c = a->head;
     if (!c || c->size - c->used < need) {
         size_t sz = need > CHUNK_MIN ? need : CHUNK_MIN;
         c = malloc(sizeof *c + sz);
@@ -45,31 +45,31 @@ void *lugre_arena_alloc(lugre_arena *a, size_t size)
     return p;
 }
 
-void *lugre_arena_calloc(lugre_arena *a, size_t n, size_t size)
+void *lugri_arena_calloc(lugri_arena *a, size_t n, size_t size)
 {
     if (size && n > SIZE_MAX / size)
         return NULL;
     size_t total = n * size;
-    return lugre_arena_alloc(a, total ? total : 1);
+    return lugri_arena_alloc(a, total ? total : 1);
 }
 
-char *lugre_arena_strdup(lugre_arena *a, const char *s)
+char *lugri_arena_strdup(lugri_arena *a, const char *s)
 {
     if (!s)
         s = "";
     size_t n = strlen(s) + 1;
-    char *d = lugre_arena_alloc(a, n);
+    char *d = lugri_arena_alloc(a, n);
     if (d)
         memcpy(d, s, n);
     return d;
 }
 
-void lugre_arena_reset(lugre_arena *a)
+void lugri_arena_reset(lugri_arena *a)
 {
     /* keep the oldest chunk (the tail): it has the base size */
-    lugre_arena_chunk *c = a->head, *keep = NULL;
+    lugri_arena_chunk *c = a->head, *keep = NULL;
     while (c) {
-        lugre_arena_chunk *next = c->next;
+        lugri_arena_chunk *next = c->next;
         if (!next && c->size == CHUNK_MIN) {
             keep = c;
         } else {
@@ -85,11 +85,11 @@ void lugre_arena_reset(lugre_arena *a)
     a->used = 0;
 }
 
-void lugre_arena_free(lugre_arena *a)
+void lugri_arena_free(lugri_arena *a)
 {
-    lugre_arena_chunk *c = a->head;
+    lugri_arena_chunk *c = a->head;
     while (c) {
-        lugre_arena_chunk *next = c->next;
+        lugri_arena_chunk *next = c->next;
         free(c);
         c = next;
     }

@@ -10,9 +10,9 @@
 
 #define TIME_CHECK_EVERY 8 /* sessions encoded between two looks at the clock */
 
-struct lugre_checkpoint {
-    lugre_persist *persist; /* owned */
-    const lugre_log *log;
+struct lugri_checkpoint {
+    lugri_persist *persist; /* owned */
+    const lugri_log *log;
     double interval_ms;
     double next_due_ms;
     /* DIR/ids refused (a Create on a full disk asks again each time): one line per interval */
@@ -27,24 +27,24 @@ struct lugre_checkpoint {
     uint32_t pass_sessions, pass_turns;
     double pass_start_ms, pass_encode_ms, pass_max_turn_ms;
     uint64_t retry_gen; /* the retry cache's generation last handed to the writer */
-    lugre_checkpoint_stats st;
+    lugri_checkpoint_stats st;
 };
 
 /* The retry cache to DIR/retry when it changed (or its last write failed), after the session
  * files queued so far: so a Create, Destroy or Step retried after a restart is answered from
  * it, not applied again. */
-static void s_save_retry(lugre_checkpoint *ck, const lugre_checkpoint_scope *sc)
+static void s_save_retry(lugri_checkpoint *ck, const lugri_checkpoint_scope *sc)
 {
     if (!sc->retry)
         return;
-    uint64_t gen = lugre_retry_cache_generation(sc->retry);
-    if (gen == ck->retry_gen && !lugre_persist_retry_failed(ck->persist))
+    uint64_t gen = lugri_retry_cache_generation(sc->retry);
+    if (gen == ck->retry_gen && !lugri_persist_retry_failed(ck->persist))
         return;
     uint8_t *payload;
     size_t len;
-    int rc = lugre_retry_cache_encode(sc->retry, &payload, &len);
+    int rc = lugri_retry_cache_encode(sc->retry, &payload, &len);
     if (rc == LUGRE_OK) {
-        rc = lugre_persist_put_retry(ck->persist, payload, len);
+        rc = lugri_persist_put_retry(ck->persist, payload, len);
         free(payload);
     }
     if (rc != LUGRE_OK) {
@@ -54,46 +54,46 @@ static void s_save_retry(lugre_checkpoint *ck, const lugre_checkpoint_scope *sc)
     ck->retry_gen = gen;
 }
 
-static void s_load_retry(lugre_checkpoint *ck, const lugre_checkpoint_scope *sc)
+static void s_load_retry(lugri_checkpoint *ck, const lugri_checkpoint_scope *sc)
 {
     uint8_t *file;
     const uint8_t *payload;
     size_t len;
-    if (!sc->retry || lugre_persist_read_retry(ck->persist, &file, &payload, &len) != 1)
+    if (!sc->retry || lugri_persist_read_retry(ck->persist, &file, &payload, &len) != 1)
         return;
-    if (lugre_retry_cache_decode(sc->retry, payload, len) != LUGRE_OK)
-        lugre_persist_reject_retry(ck->persist, "malformed payload");
+    if (lugri_retry_cache_decode(sc->retry, payload, len) != LUGRE_OK)
+        lugri_persist_reject_retry(ck->persist, "malformed payload");
     free(file);
-    lugre_retry_stats rs;
-    lugre_retry_cache_stats(sc->retry, &rs);
+    lugri_retry_stats rs;
+    lugri_retry_cache_stats(sc->retry, &rs);
     LOG_INFO(ck->log, "state: the latest replies of %u clients restored for their retries",
              rs.clients);
-    ck->retry_gen = lugre_retry_cache_generation(sc->retry);
+    ck->retry_gen = lugri_retry_cache_generation(sc->retry);
 }
 
 /* ---- sessions to files ---------------------------------------------------------------- */
 
-int lugre_checkpoint_encode(const lugre_session *s, uint8_t **out, size_t *len)
+int lugri_checkpoint_encode(const lugri_session *s, uint8_t **out, size_t *len)
 {
     uint8_t *blob = NULL;
     size_t blen = 0;
-    int rc = lugre_session_snapshot(s, &blob, &blen);
+    int rc = lugri_session_snapshot(s, &blob, &blen);
     if (rc != LUGRE_OK)
         return rc;
-    lugre_persist_record r;
+    lugri_persist_record r;
     memset(&r, 0, sizeof r);
     r.id = s->id;
     r.created_ms = s->created_ms;
     r.last_used_ms = s->last_used_ms;
     r.requests = s->requests;
     r.errors = s->errors;
-    r.next_seq = lugre_session_next_seq(s);
+    r.next_seq = lugri_session_next_seq(s);
     r.dec_phase = s->dec_phase;
     r.run = (uint32_t)s->run;
     r.run_target = s->run_target;
-    snprintf(r.client, sizeof r.client, "%s", lugre_registry_client_key(s));
+    snprintf(r.client, sizeof r.client, "%s", lugri_registry_client_key(s));
     snprintf(r.owner, sizeof r.owner, "%s", s->owner);
-    if (s->has_last && s->last_len <= LUGRE_PERSIST_MAX_REPLY) {
+    if (s->has_last && s->last_len <= LUGRI_PERSIST_MAX_REPLY) {
         r.has_last = 1;
         r.last_request_id = s->last_request_id;
         r.last_expected = s->last_expected;
@@ -103,7 +103,7 @@ int lugre_checkpoint_encode(const lugre_session *s, uint8_t **out, size_t *len)
     }
     r.snapshot = blob;
     r.snapshot_len = blen;
-    rc = lugre_persist_encode(&r, out, len);
+    rc = lugri_persist_encode(&r, out, len);
     free(blob);
     return rc;
 }
@@ -116,32 +116,32 @@ int lugre_checkpoint_encode(const lugre_session *s, uint8_t **out, size_t *len)
         return LUGRE_EINVAL;                                                                       \
     } while (0)
 
-int lugre_checkpoint_restore(const lugre_checkpoint_scope *sc, uint32_t id, const uint8_t *buf, size_t len,
+int lugri_checkpoint_restore(const lugri_checkpoint_scope *sc, uint32_t id, const uint8_t *buf, size_t len,
                              char *err, size_t errlen)
 {
     const lugre_server_config *c = sc->cfg;
-    lugre_persist_record r;
-    if (lugre_persist_decode(buf, len, &r, err, errlen) != LUGRE_OK)
+    lugri_persist_record r;
+    if (lugri_persist_decode(buf, len, &r, err, errlen) != LUGRE_OK)
         return LUGRE_EINVAL;
     if (id && r.id != id)
         FAIL("the file of session %u holds session %u", id, r.id);
     lugre_sim_saved sv;
-    lugre_snapshot_meta m;
-    if (lugre_snapshot_decode(r.snapshot, r.snapshot_len, &sv, &m, err, errlen) != LUGRE_OK)
+    lugri_snapshot_meta m;
+    if (lugri_snapshot_decode(r.snapshot, r.snapshot_len, &sv, &m, err, errlen) != LUGRE_OK)
         return LUGRE_EINVAL;
     if (m.source_id != r.id)
         FAIL("the snapshot inside is of session %u, not %u", m.source_id, r.id);
     if (r.dec_phase >= m.decimation)
         FAIL("decimation phase %u of %u", r.dec_phase, m.decimation);
-    if (lugre_registry_get(sc->reg, r.id))
+    if (lugri_registry_get(sc->reg, r.id))
         FAIL("session %u is already loaded", r.id);
-    if (strlen(r.owner) >= sizeof((lugre_session *)0)->owner)
+    if (strlen(r.owner) >= sizeof((lugri_session *)0)->owner)
         FAIL("an owner key of %zu bytes", strlen(r.owner));
     /* this daemon's limits may have changed since: hold the session to them */
-    lugre_session_opts so = {
+    lugri_session_opts so = {
         .label = m.label,
         .preset = m.preset,
-        .mode = m.mode ? LUGRE_SESSION_REALTIME : LUGRE_SESSION_LOCKSTEP,
+        .mode = m.mode ? LUGRI_SESSION_REALTIME : LUGRI_SESSION_LOCKSTEP,
         .rt_factor = m.rt_factor,
         .shared = (int)m.shared,
         .idle_timeout_s = m.idle_timeout_s,
@@ -168,13 +168,13 @@ int lugre_checkpoint_restore(const lugre_checkpoint_scope *sc, uint32_t id, cons
     if (!lugre_sim_exact(sim))
         LOG_WARN(sc->log, "session %u: saved by another build: it continues from its "
                  "checkpoint, not bit for bit (docs/state.md)", r.id);
-    lugre_session *s = NULL;
-    rc = lugre_session_new(&s, r.id, &sim, &so, r.created_ms, err, errlen);
+    lugri_session *s = NULL;
+    rc = lugri_session_new(&s, r.id, &sim, &so, r.created_ms, err, errlen);
     if (rc != LUGRE_OK) {
         lugre_sim_destroy(&sim);
         return rc == LUGRE_EINVAL ? LUGRE_EINVAL : rc;
     }
-    s->last_used_ms = lugre_wall_ms(); /* a restart counts as a use: clients get to reconnect */
+    s->last_used_ms = lugri_wall_ms(); /* a restart counts as a use: clients get to reconnect */
     s->saved = 1;
     s->steps = m.steps;
     s->requests = r.requests;
@@ -182,47 +182,47 @@ int lugre_checkpoint_restore(const lugre_checkpoint_scope *sc, uint32_t id, cons
     s->dec_phase = r.dec_phase;
     memcpy(s->owner, r.owner, strlen(r.owner) + 1); /* its length was checked above */
     if (s->ring)
-        lugre_ring_start_at(s->ring, r.next_seq);
+        lugri_ring_start_at(s->ring, r.next_seq);
     if (s->stream)
         s->stream->unpublished = r.next_seq;
     if (r.has_last &&
-        lugre_session_cache_reply(s, r.last_client_id, r.last_request_id, r.last_expected,
+        lugri_session_cache_reply(s, r.last_client_id, r.last_request_id, r.last_expected,
                                   r.last_reply, r.last_len) != LUGRE_OK) {
-        lugre_session_destroy(&s);
+        lugri_session_destroy(&s);
         return LUGRE_ENOMEM;
     }
-    rc = lugre_registry_add(sc->reg, s, r.client, err, errlen);
+    rc = lugri_registry_add(sc->reg, s, r.client, err, errlen);
     if (rc != LUGRE_OK) {
-        lugre_session_destroy(&s);
+        lugri_session_destroy(&s);
         return rc == LUGRE_EINVAL ? LUGRE_EINTERNAL : rc;
     }
     uint64_t step = lugre_sim_step_index(s->sim);
-    if (r.run == LUGRE_RUN_UNTIL && r.run_target > step)
-        lugre_registry_set_running(sc->reg, s, LUGRE_RUN_UNTIL, r.run_target);
-    else if (r.run == LUGRE_RUN_REALTIME && r.run_target > step)
-        lugre_registry_set_running(sc->reg, s, LUGRE_RUN_REALTIME, r.run_target);
+    if (r.run == LUGRI_RUN_UNTIL && r.run_target > step)
+        lugri_registry_set_running(sc->reg, s, LUGRI_RUN_UNTIL, r.run_target);
+    else if (r.run == LUGRI_RUN_REALTIME && r.run_target > step)
+        lugri_registry_set_running(sc->reg, s, LUGRI_RUN_REALTIME, r.run_target);
     return LUGRE_OK;
 }
 
 /* ---- open, load, close ---------------------------------------------------------------- */
 
-int lugre_checkpoint_open(lugre_checkpoint **out, const lugre_server_config *cfg,
-                          const lugre_log *log, uint32_t *first_id, char *err, size_t errlen)
+int lugri_checkpoint_open(lugri_checkpoint **out, const lugre_server_config *cfg,
+                          const lugri_log *log, uint32_t *first_id, char *err, size_t errlen)
 {
     *out = NULL;
-    lugre_checkpoint *ck = calloc(1, sizeof *ck);
+    lugri_checkpoint *ck = calloc(1, sizeof *ck);
     if (!ck)
         return LUGRE_ENOMEM;
     ck->log = log;
     ck->interval_ms = cfg->checkpoint_interval_s * 1e3;
-    int rc = lugre_persist_open(&ck->persist, cfg->state_dir, log, err, errlen);
+    int rc = lugri_persist_open(&ck->persist, cfg->state_dir, log, err, errlen);
     if (rc != LUGRE_OK) {
         free(ck);
         return rc;
     }
     int status;
-    uint64_t ids = lugre_persist_ids(ck->persist, &status);
-    uint64_t above = (uint64_t)lugre_persist_max_name_id(ck->persist) + 1;
+    uint64_t ids = lugri_persist_ids(ck->persist, &status);
+    uint64_t above = (uint64_t)lugri_persist_max_name_id(ck->persist) + 1;
     uint64_t first = ids > above ? ids : above;
     if (status < 0) { /* what was handed out is unknown: leave a wide berth */
         first += 1u << 20;
@@ -234,30 +234,30 @@ int lugre_checkpoint_open(lugre_checkpoint **out, const lugre_server_config *cfg
     return LUGRE_OK;
 }
 
-static void s_removed(void *ud, lugre_session *s)
+static void s_removed(void *ud, lugri_session *s)
 {
-    lugre_checkpoint *ck = ud;
+    lugri_checkpoint *ck = ud;
     s->dirty = 0;
-    (void)lugre_persist_remove(ck->persist, s->id);
+    (void)lugri_persist_remove(ck->persist, s->id);
 }
 
 static int s_reserve(void *ud, uint32_t next_id, uint64_t *limit)
 {
-    lugre_checkpoint *ck = ud;
-    uint64_t want = (uint64_t)next_id + LUGRE_CHECKPOINT_ID_BLOCK;
+    lugri_checkpoint *ck = ud;
+    uint64_t want = (uint64_t)next_id + LUGRI_CHECKPOINT_ID_BLOCK;
     if (want > (uint64_t)UINT32_MAX + 1)
         want = (uint64_t)UINT32_MAX + 1;
     char err[256];
-    if (lugre_persist_write_ids(ck->persist, want, err, sizeof err) != LUGRE_OK) {
-        double now = lugre_mono_ms();
+    if (lugri_persist_write_ids(ck->persist, want, err, sizeof err) != LUGRE_OK) {
+        double now = lugri_mono_ms();
         ck->ids_refused++;
-        if (ck->ids_logged_ms == 0 || now - ck->ids_logged_ms >= LUGRE_PERSIST_LOG_EVERY_MS) {
+        if (ck->ids_logged_ms == 0 || now - ck->ids_logged_ms >= LUGRI_PERSIST_LOG_EVERY_MS) {
             LOG_ERROR(ck->log,
                       "%s: DIR/ids not written, so no new block of session ids (Creates "
                       "refused) until it can be; %llu refused since the last report, reported at "
                       "most every %d s",
                       err, (unsigned long long)(ck->ids_refused - 1),
-                      LUGRE_PERSIST_LOG_EVERY_MS / 1000);
+                      LUGRI_PERSIST_LOG_EVERY_MS / 1000);
             ck->ids_logged_ms = now;
             ck->ids_refused = 0;
         }
@@ -271,40 +271,40 @@ static int s_reserve(void *ud, uint32_t next_id, uint64_t *limit)
 static int s_load_one(void *ud, uint32_t id, const uint8_t *buf, size_t len, char *err,
                       size_t errlen)
 {
-    return lugre_checkpoint_restore(ud, id, buf, len, err, errlen);
+    return lugri_checkpoint_restore(ud, id, buf, len, err, errlen);
 }
 
-int lugre_checkpoint_load(lugre_checkpoint *ck, const lugre_checkpoint_scope *sc, lugre_persist_load_stats *st)
+int lugri_checkpoint_load(lugri_checkpoint *ck, const lugri_checkpoint_scope *sc, lugri_persist_load_stats *st)
 {
-    int rc = lugre_persist_load(ck->persist, s_load_one, (void *)sc, st);
+    int rc = lugri_persist_load(ck->persist, s_load_one, (void *)sc, st);
     s_load_retry(ck, sc);
-    lugre_registry_hooks h = {.removed = s_removed,
+    lugri_registry_hooks h = {.removed = s_removed,
                               .reserve = s_reserve,
                               .ud = ck,
-                              .limit = lugre_registry_peek_id(sc->reg)};
-    lugre_registry_set_hooks(sc->reg, &h);
-    ck->next_due_ms = lugre_mono_ms() + ck->interval_ms;
+                              .limit = lugri_registry_peek_id(sc->reg)};
+    lugri_registry_set_hooks(sc->reg, &h);
+    ck->next_due_ms = lugri_mono_ms() + ck->interval_ms;
     return rc;
 }
 
-void lugre_checkpoint_close(lugre_checkpoint **ckp, const lugre_checkpoint_scope *sc)
+void lugri_checkpoint_close(lugri_checkpoint **ckp, const lugri_checkpoint_scope *sc)
 {
     if (!ckp || !*ckp)
         return;
-    lugre_checkpoint *ck = *ckp;
+    lugri_checkpoint *ck = *ckp;
     if (sc && sc->reg) {
-        lugre_checkpoint_flush(ck, sc);
-        uint64_t next = lugre_registry_peek_id(sc->reg);
+        lugri_checkpoint_flush(ck, sc);
+        uint64_t next = lugri_registry_peek_id(sc->reg);
         char err[256];
         if (next == 0)
             next = (uint64_t)UINT32_MAX + 1; /* exhausted */
-        if (lugre_persist_write_ids(ck->persist, next, err, sizeof err) != LUGRE_OK)
+        if (lugri_persist_write_ids(ck->persist, next, err, sizeof err) != LUGRE_OK)
             LOG_ERROR(ck->log, "%s", err);
-        lugre_registry_set_hooks(sc->reg, NULL);
-        LOG_INFO(ck->log, "state: %u sessions saved in %s", lugre_registry_count(sc->reg),
-                 lugre_persist_dir(ck->persist));
+        lugri_registry_set_hooks(sc->reg, NULL);
+        LOG_INFO(ck->log, "state: %u sessions saved in %s", lugri_registry_count(sc->reg),
+                 lugri_persist_dir(ck->persist));
     }
-    lugre_persist_close(&ck->persist);
+    lugri_persist_close(&ck->persist);
     free(ck->dirty);
     free(ck);
     *ckp = NULL;
@@ -312,19 +312,19 @@ void lugre_checkpoint_close(lugre_checkpoint **ckp, const lugre_checkpoint_scope
 
 /* ---- marking and passes --------------------------------------------------------------- */
 
-static void s_write_now(lugre_checkpoint *ck, lugre_session *s)
+static void s_write_now(lugri_checkpoint *ck, lugri_session *s)
 {
     uint8_t *file;
     size_t len;
-    int rc = lugre_checkpoint_encode(s, &file, &len);
+    int rc = lugri_checkpoint_encode(s, &file, &len);
     if (rc == LUGRE_OK)
-        rc = lugre_persist_put(ck->persist, s->id, file, len);
+        rc = lugri_persist_put(ck->persist, s->id, file, len);
     if (rc != LUGRE_OK)
         LOG_ERROR(ck->log, "state: session %u not saved: %s", s->id, lugre_strerror(rc));
     s->saved = 1;
 }
 
-void lugre_checkpoint_touch(lugre_checkpoint *ck, lugre_session *s)
+void lugri_checkpoint_touch(lugri_checkpoint *ck, lugri_session *s)
 {
     if (!s->saved) { /* a new session: on disk within the writer's latency, not an interval */
         s_write_now(ck, s);
@@ -346,25 +346,25 @@ void lugre_checkpoint_touch(lugre_checkpoint *ck, lugre_session *s)
 
 /* Encodes and queues dirty[pass_pos..pass_end) until done or past the deadline (<= 0: none).
  * Returns 1 when the pass has no more to encode. */
-static int s_encode_some(lugre_checkpoint *ck, const lugre_checkpoint_scope *sc, double deadline)
+static int s_encode_some(lugri_checkpoint *ck, const lugri_checkpoint_scope *sc, double deadline)
 {
     unsigned k = 0;
     while (ck->pass_pos < ck->pass_end) {
-        lugre_session *s = lugre_registry_get(sc->reg, ck->dirty[ck->pass_pos++]);
+        lugri_session *s = lugri_registry_get(sc->reg, ck->dirty[ck->pass_pos++]);
         if (!s || !s->dirty)
             continue; /* destroyed, or already written */
         uint8_t *file;
         size_t len;
-        int rc = lugre_checkpoint_encode(s, &file, &len);
+        int rc = lugri_checkpoint_encode(s, &file, &len);
         s->dirty = 0;
         s->saved = 1;
         if (rc != LUGRE_OK) {
             LOG_ERROR(ck->log, "state: session %u not saved: %s", s->id, lugre_strerror(rc));
             continue;
         }
-        if (lugre_persist_put(ck->persist, s->id, file, len) == LUGRE_OK)
+        if (lugri_persist_put(ck->persist, s->id, file, len) == LUGRE_OK)
             ck->pass_sessions++;
-        if (deadline > 0 && ++k % TIME_CHECK_EVERY == 0 && lugre_mono_ms() >= deadline)
+        if (deadline > 0 && ++k % TIME_CHECK_EVERY == 0 && lugri_mono_ms() >= deadline)
             break;
     }
     if (ck->pass_pos < ck->pass_end)
@@ -378,30 +378,30 @@ static int s_encode_some(lugre_checkpoint *ck, const lugre_checkpoint_scope *sc,
     return 1;
 }
 
-static void s_retry_failed(lugre_checkpoint *ck, const lugre_checkpoint_scope *sc)
+static void s_retry_failed(lugri_checkpoint *ck, const lugri_checkpoint_scope *sc)
 {
     uint32_t ids[64];
     size_t n;
-    while ((n = lugre_persist_failed(ck->persist, ids, 64)) > 0)
+    while ((n = lugri_persist_failed(ck->persist, ids, 64)) > 0)
         for (size_t i = 0; i < n; i++) {
-            lugre_session *s = lugre_registry_get(sc->reg, ids[i]);
+            lugri_session *s = lugri_registry_get(sc->reg, ids[i]);
             if (s)
-                lugre_checkpoint_touch(ck, s);
+                lugri_checkpoint_touch(ck, s);
         }
 }
 
-int lugre_checkpoint_tick(lugre_checkpoint *ck, const lugre_checkpoint_scope *sc, double budget_ms)
+int lugri_checkpoint_tick(lugri_checkpoint *ck, const lugri_checkpoint_scope *sc, double budget_ms)
 {
-    double now = lugre_mono_ms();
+    double now = lugri_mono_ms();
     if (ck->in_pass == 2) { /* the writer has the files */
-        if (lugre_persist_busy(ck->persist))
+        if (lugri_persist_busy(ck->persist))
             return 5;
         ck->in_pass = 0;
         ck->st.last_total_ms = now - ck->pass_start_ms;
-        lugre_persist_stats ps;
-        lugre_persist_stats_get(ck->persist, &ps);
+        lugri_persist_stats ps;
+        lugri_persist_stats_get(ck->persist, &ps);
         int big = ck->st.last_total_ms > 1000 || ck->st.last_sessions >= 1000;
-        LUGRE_LOG(ck->log, big ? LUGRE_LOG_INFO : LUGRE_LOG_DEBUG,
+        LUGRI_LOG(ck->log, big ? LUGRE_LOG_INFO : LUGRE_LOG_DEBUG,
                   "checkpoint: %u sessions in %.1f ms (loop %.2f ms over %u turns, longest "
                   "%.2f ms)",
                   ck->st.last_sessions, ck->st.last_total_ms, ck->st.last_encode_ms,
@@ -425,9 +425,9 @@ int lugre_checkpoint_tick(lugre_checkpoint *ck, const lugre_checkpoint_scope *sc
         ck->pass_start_ms = now;
         ck->pass_encode_ms = ck->pass_max_turn_ms = 0;
     }
-    double t0 = lugre_mono_ms();
+    double t0 = lugri_mono_ms();
     int done = s_encode_some(ck, sc, t0 + budget_ms);
-    double took = lugre_mono_ms() - t0;
+    double took = lugri_mono_ms() - t0;
     ck->pass_turns++;
     ck->pass_encode_ms += took;
     if (took > ck->pass_max_turn_ms)
@@ -445,7 +445,7 @@ int lugre_checkpoint_tick(lugre_checkpoint *ck, const lugre_checkpoint_scope *sc
     return 5;
 }
 
-void lugre_checkpoint_flush(lugre_checkpoint *ck, const lugre_checkpoint_scope *sc)
+void lugri_checkpoint_flush(lugri_checkpoint *ck, const lugri_checkpoint_scope *sc)
 {
     s_retry_failed(ck, sc);
     if (ck->in_pass != 1) {
@@ -458,20 +458,20 @@ void lugre_checkpoint_flush(lugre_checkpoint *ck, const lugre_checkpoint_scope *
     s_encode_some(ck, sc, 0);
     s_save_retry(ck, sc);
     ck->in_pass = 0;
-    lugre_persist_drain(ck->persist);
+    lugri_persist_drain(ck->persist);
     ck->st.sessions_written += ck->pass_sessions;
 }
 
-void lugre_checkpoint_stats_get(const lugre_checkpoint *ck, lugre_checkpoint_stats *out)
+void lugri_checkpoint_stats_get(const lugri_checkpoint *ck, lugri_checkpoint_stats *out)
 {
     *out = ck->st;
 }
 
-uint64_t lugre_checkpoint_write_errors(lugre_checkpoint *ck)
+uint64_t lugri_checkpoint_write_errors(lugri_checkpoint *ck)
 {
     if (!ck)
         return 0;
-    lugre_persist_stats ps;
-    lugre_persist_stats_get(ck->persist, &ps);
+    lugri_persist_stats ps;
+    lugri_persist_stats_get(ck->persist, &ps);
     return ps.write_errors;
 }

@@ -3,14 +3,14 @@
 
 #include "clock.h"
 
-double lugre_mono_ms(void)
+double lugri_mono_ms(void)
 {
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
     return (double)ts.tv_sec * 1e3 + (double)ts.tv_nsec / 1e6;
 }
 
-uint64_t lugre_wall_ms(void)
+uint64_t lugri_wall_ms(void)
 {
     struct timespec ts;
     clock_gettime(CLOCK_REALTIME, &ts);

@@ -12,7 +12,7 @@
 
 /* ---- bytes ------------------------------------------------------------------------------ */
 
-int lugre_codec_decode_request(const void *data, size_t len, size_t max_bytes,
+int lugri_codec_decode_request(const void *data, size_t len, size_t max_bytes,
                                Lugre__V1__Request **out, char *err, size_t errlen)
 {
     *out = NULL;
@@ -30,13 +30,13 @@ int lugre_codec_decode_request(const void *data, size_t len, size_t max_bytes,
     return LUGRE_OK;
 }
 
-void lugre_codec_free_request(Lugre__V1__Request *r)
+void lugri_codec_free_request(Lugre__V1__Request *r)
 {
     if (r)
         lugre__v1__request__free_unpacked(r, NULL);
 }
 
-int lugre_codec_pack(const ProtobufCMessage *m, uint8_t **out, size_t *len)
+int lugri_codec_pack(const ProtobufCMessage *m, uint8_t **out, size_t *len)
 {
     size_t n = protobuf_c_message_get_packed_size(m);
     uint8_t *buf = malloc(n ? n : 1);
@@ -49,7 +49,7 @@ int lugre_codec_pack(const ProtobufCMessage *m, uint8_t **out, size_t *len)
 
 /* ---- replies and errors ----------------------------------------------------------------- */
 
-void lugre_reply_init(lugre_reply_buf *rb, uint64_t request_id)
+void lugri_reply_init(lugri_reply_buf *rb, uint64_t request_id)
 {
     lugre__v1__reply__init(&rb->reply);
     lugre__v1__error__init(&rb->error);
@@ -57,7 +57,7 @@ void lugre_reply_init(lugre_reply_buf *rb, uint64_t request_id)
     rb->message[0] = rb->field[0] = '\0';
 }
 
-Lugre__V1__ErrorCode lugre_err_to_code(int err)
+Lugre__V1__ErrorCode lugri_err_to_code(int err)
 {
     switch (err) {
     case LUGRE_OK:
@@ -86,14 +86,14 @@ Lugre__V1__ErrorCode lugre_err_to_code(int err)
     }
 }
 
-int lugre_reply_fail(lugre_reply_buf *rb, int err, const char *field, const char *fmt, ...)
+int lugri_reply_fail(lugri_reply_buf *rb, int err, const char *field, const char *fmt, ...)
 {
     va_list ap;
     va_start(ap, fmt);
     vsnprintf(rb->message, sizeof rb->message, fmt, ap);
     va_end(ap);
     snprintf(rb->field, sizeof rb->field, "%s", field ? field : "");
-    rb->error.code = lugre_err_to_code(err);
+    rb->error.code = lugri_err_to_code(err);
     rb->error.message = rb->message;
     rb->error.field = rb->field;
     rb->reply.error = &rb->error;
@@ -103,9 +103,9 @@ int lugre_reply_fail(lugre_reply_buf *rb, int err, const char *field, const char
 
 /* ---- core -> wire ----------------------------------------------------------------------- */
 
-Lugre__V1__State *lugre_pb_state(lugre_arena *a, const lugre_state *s)
+Lugre__V1__State *lugri_pb_state(lugri_arena *a, const lugre_state *s)
 {
-    Lugre__V1__State *m = LUGRE_ARENA_NEW(a, Lugre__V1__State);
+    Lugre__V1__State *m = LUGRI_ARENA_NEW(a, Lugre__V1__State);
     if (!m)
         return NULL;
     lugre__v1__state__init(m);
@@ -113,9 +113,9 @@ Lugre__V1__State *lugre_pb_state(lugre_arena *a, const lugre_state *s)
     return m;
 }
 
-Lugre__V1__Inputs *lugre_pb_inputs(lugre_arena *a, const lugre_inputs *in)
+Lugre__V1__Inputs *lugri_pb_inputs(lugri_arena *a, const lugre_inputs *in)
 {
-    Lugre__V1__Inputs *m = LUGRE_ARENA_NEW(a, Lugre__V1__Inputs);
+    Lugre__V1__Inputs *m = LUGRI_ARENA_NEW(a, Lugre__V1__Inputs);
     if (!m)
         return NULL;
     lugre__v1__inputs__init(m);
@@ -123,9 +123,9 @@ Lugre__V1__Inputs *lugre_pb_inputs(lugre_arena *a, const lugre_inputs *in)
     return m;
 }
 
-Lugre__V1__Outputs *lugre_pb_outputs(lugre_arena *a, const lugre_outputs *y)
+Lugre__V1__Outputs *lugri_pb_outputs(lugri_arena *a, const lugre_outputs *y)
 {
-    Lugre__V1__Outputs *m = LUGRE_ARENA_NEW(a, Lugre__V1__Outputs);
+    Lugre__V1__Outputs *m = LUGRI_ARENA_NEW(a, Lugre__V1__Outputs);
     if (!m)
         return NULL;
     lugre__v1__outputs__init(m);
@@ -133,9 +133,9 @@ Lugre__V1__Outputs *lugre_pb_outputs(lugre_arena *a, const lugre_outputs *y)
     return m;
 }
 
-Lugre__V1__Metrics *lugre_pb_metrics(lugre_arena *a, const lugre_metrics *x)
+Lugre__V1__Metrics *lugri_pb_metrics(lugri_arena *a, const lugre_metrics *x)
 {
-    Lugre__V1__Metrics *m = LUGRE_ARENA_NEW(a, Lugre__V1__Metrics);
+    Lugre__V1__Metrics *m = LUGRI_ARENA_NEW(a, Lugre__V1__Metrics);
     if (!m)
         return NULL;
     lugre__v1__metrics__init(m);
@@ -155,23 +155,23 @@ Lugre__V1__Metrics *lugre_pb_metrics(lugre_arena *a, const lugre_metrics *x)
     return m;
 }
 
-Lugre__V1__Event *lugre_pb_event(lugre_arena *a, const lugre_event *e, uint64_t step_index)
+Lugre__V1__Event *lugri_pb_event(lugri_arena *a, const lugre_event *e, uint64_t step_index)
 {
-    Lugre__V1__Event *m = LUGRE_ARENA_NEW(a, Lugre__V1__Event);
+    Lugre__V1__Event *m = LUGRI_ARENA_NEW(a, Lugre__V1__Event);
     if (!m)
         return NULL;
     lugre__v1__event__init(m);
     m->t = e->t;
     m->kind = (Lugre__V1__EventKind)e->kind; /* the core's kinds are the wire's numbers */
     m->direction = e->direction;
-    m->state = lugre_pb_state(a, &e->s);
+    m->state = lugri_pb_state(a, &e->s);
     m->step_index = step_index;
     return m->state ? m : NULL;
 }
 
-Lugre__V1__SolverSettings *lugre_pb_solver(lugre_arena *a, const lugre_solver_opts *o)
+Lugre__V1__SolverSettings *lugri_pb_solver(lugri_arena *a, const lugre_solver_opts *o)
 {
-    Lugre__V1__SolverSettings *m = LUGRE_ARENA_NEW(a, Lugre__V1__SolverSettings);
+    Lugre__V1__SolverSettings *m = LUGRI_ARENA_NEW(a, Lugre__V1__SolverSettings);
     if (!m)
         return NULL;
     lugre__v1__solver_settings__init(m);
@@ -182,12 +182,12 @@ Lugre__V1__SolverSettings *lugre_pb_solver(lugre_arena *a, const lugre_solver_op
     return m;
 }
 
-Lugre__V1__Param **lugre_pb_params(lugre_arena *a, const lugre_model *model, size_t *n)
+Lugre__V1__Param **lugri_pb_params(lugri_arena *a, const lugre_model *model, size_t *n)
 {
     size_t nf;
     const lugre_field *f = lugre_fields(&nf);
-    Lugre__V1__Param **v = lugre_arena_calloc(a, nf, sizeof *v);
-    Lugre__V1__Param *p = lugre_arena_calloc(a, nf, sizeof *p);
+    Lugre__V1__Param **v = lugri_arena_calloc(a, nf, sizeof *v);
+    Lugre__V1__Param *p = lugri_arena_calloc(a, nf, sizeof *p);
     *n = 0;
     if (!v || !p)
         return NULL;
@@ -217,7 +217,7 @@ static int s_finite(double v, const char *prefix, const char *name, char *field,
     return LUGRE_EINVAL;
 }
 
-int lugre_pb_to_state(const Lugre__V1__State *in, lugre_state *out, const char *prefix, char *field,
+int lugri_pb_to_state(const Lugre__V1__State *in, lugre_state *out, const char *prefix, char *field,
                       size_t fieldlen, char *err, size_t errlen)
 {
     int rc = LUGRE_OK;
@@ -243,7 +243,7 @@ static void s_field_from_message(const char *prefix, const char *msg, char *fiel
     snprintf(field, fieldlen, "%s%.*s", prefix, (int)n, msg);
 }
 
-int lugre_pb_to_inputs(const Lugre__V1__Inputs *in, lugre_inputs *out, const char *prefix,
+int lugri_pb_to_inputs(const Lugre__V1__Inputs *in, lugre_inputs *out, const char *prefix,
                        char *field, size_t fieldlen, char *err, size_t errlen)
 {
     int rc = s_finite(in->vp, prefix, "vp", field, fieldlen, err, errlen);
@@ -261,7 +261,7 @@ int lugre_pb_to_inputs(const Lugre__V1__Inputs *in, lugre_inputs *out, const cha
     return LUGRE_OK;
 }
 
-int lugre_pb_to_solver(const Lugre__V1__SolverSettings *in, lugre_solver_opts *out, char *field,
+int lugri_pb_to_solver(const Lugre__V1__SolverSettings *in, lugre_solver_opts *out, char *field,
                        size_t fieldlen, char *err, size_t errlen)
 {
     lugre_solver_opts o;
@@ -311,19 +311,19 @@ int lugre_pb_to_solver(const Lugre__V1__SolverSettings *in, lugre_solver_opts *o
 
 static int s_kind_allowed(const lugre_field *f, int kinds)
 {
-    int bit = f->kind == LUGRE_FIELD_PARAM   ? LUGRE_PATCH_PARAMS
-              : f->kind == LUGRE_FIELD_INPUT ? LUGRE_PATCH_INPUTS
-                                             : LUGRE_PATCH_INIT;
+    int bit = f->kind == LUGRE_FIELD_PARAM   ? LUGRI_PATCH_PARAMS
+              : f->kind == LUGRE_FIELD_INPUT ? LUGRI_PATCH_INPUTS
+                                             : LUGRI_PATCH_INIT;
     return (kinds & bit) != 0;
 }
 
-int lugre_pb_apply_params(lugre_model *m, Lugre__V1__Param *const *params, size_t n, int kinds,
+int lugri_pb_apply_params(lugre_model *m, Lugre__V1__Param *const *params, size_t n, int kinds,
                           char *field, size_t fieldlen, char *err, size_t errlen)
 {
-    if (n > LUGRE_MAX_PARAMS_PER_REQUEST) {
+    if (n > LUGRI_MAX_PARAMS_PER_REQUEST) {
         snprintf(field, fieldlen, "params");
         snprintf(err, errlen, "%zu parameters: at most %d per request", n,
-                 LUGRE_MAX_PARAMS_PER_REQUEST);
+                 LUGRI_MAX_PARAMS_PER_REQUEST);
         return LUGRE_EINVAL;
     }
     lugre_model work = *m;

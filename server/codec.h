@@ -1,8 +1,8 @@
 /* codec.h: bytes <-> lugre.v1 messages (protobuf-c) with size limits, conversions between
  * the wire messages and the core's structs, and the error-reply builder. Knows no socket and
  * no session. */
-#ifndef LUGRE_SERVER_CODEC_H
-#define LUGRE_SERVER_CODEC_H
+#ifndef LUGRI_SERVER_CODEC_H
+#define LUGRI_SERVER_CODEC_H
 
 #include <stddef.h>
 #include <stdint.h>
@@ -14,62 +14,62 @@
 /* ---- bytes ------------------------------------------------------------------------------ */
 
 /* Parses a Request of at most max_bytes (0: no limit). LUGRE_ELIMIT when too large,
- * LUGRE_EPROTO when the bytes are not a Request. Free with lugre_codec_free_request(). */
-int lugre_codec_decode_request(const void *data, size_t len, size_t max_bytes,
+ * LUGRE_EPROTO when the bytes are not a Request. Free with lugri_codec_free_request(). */
+int lugri_codec_decode_request(const void *data, size_t len, size_t max_bytes,
                                Lugre__V1__Request **out, char *err, size_t errlen);
-void lugre_codec_free_request(Lugre__V1__Request *r);
+void lugri_codec_free_request(Lugre__V1__Request *r);
 
 /* Packs any message into a malloc'd buffer the caller frees; LUGRE_ENOMEM. */
-int lugre_codec_pack(const ProtobufCMessage *m, uint8_t **out, size_t *len);
+int lugri_codec_pack(const ProtobufCMessage *m, uint8_t **out, size_t *len);
 
 /* ---- replies and errors ----------------------------------------------------------------- */
 
 /* A reply under construction. The Error lives here, not in an arena, so an error can be
  * reported even when memory is short. */
-typedef struct lugre_reply_buf {
+typedef struct lugri_reply_buf {
     Lugre__V1__Reply reply;
     Lugre__V1__Error error;
     char message[320];
     char field[96];
-} lugre_reply_buf;
+} lugri_reply_buf;
 
-void lugre_reply_init(lugre_reply_buf *rb, uint64_t request_id);
+void lugri_reply_init(lugri_reply_buf *rb, uint64_t request_id);
 /* Turns rb into an error reply: code from err (a negative lugre_err), the offending field
- * (may be NULL), a one-line message. Returns err so handlers can `return lugre_reply_fail()`. */
-int lugre_reply_fail(lugre_reply_buf *rb, int err, const char *field, const char *fmt, ...)
+ * (may be NULL), a one-line message. Returns err so handlers can `return lugri_reply_fail()`. */
+int lugri_reply_fail(lugri_reply_buf *rb, int err, const char *field, const char *fmt, ...)
     __attribute__((format(printf, 4, 5)));
 /* The wire code of a lugre_err. */
-Lugre__V1__ErrorCode lugre_err_to_code(int err);
+Lugre__V1__ErrorCode lugri_err_to_code(int err);
 
 /* ---- conversions: core -> wire (sub-messages taken from the arena, NULL when it is full) -- */
 
-Lugre__V1__State *lugre_pb_state(lugre_arena *a, const lugre_state *s);
-Lugre__V1__Inputs *lugre_pb_inputs(lugre_arena *a, const lugre_inputs *in);
-Lugre__V1__Outputs *lugre_pb_outputs(lugre_arena *a, const lugre_outputs *y);
-Lugre__V1__Metrics *lugre_pb_metrics(lugre_arena *a, const lugre_metrics *m);
-Lugre__V1__Event *lugre_pb_event(lugre_arena *a, const lugre_event *e, uint64_t step_index);
-Lugre__V1__SolverSettings *lugre_pb_solver(lugre_arena *a, const lugre_solver_opts *o);
+Lugre__V1__State *lugri_pb_state(lugri_arena *a, const lugre_state *s);
+Lugre__V1__Inputs *lugri_pb_inputs(lugri_arena *a, const lugre_inputs *in);
+Lugre__V1__Outputs *lugri_pb_outputs(lugri_arena *a, const lugre_outputs *y);
+Lugre__V1__Metrics *lugri_pb_metrics(lugri_arena *a, const lugre_metrics *m);
+Lugre__V1__Event *lugri_pb_event(lugri_arena *a, const lugre_event *e, uint64_t step_index);
+Lugre__V1__SolverSettings *lugri_pb_solver(lugri_arena *a, const lugre_solver_opts *o);
 /* Every field of the model's parameter table (laws as text), in table order. */
-Lugre__V1__Param **lugre_pb_params(lugre_arena *a, const lugre_model *m, size_t *n);
+Lugre__V1__Param **lugri_pb_params(lugri_arena *a, const lugre_model *m, size_t *n);
 
 /* ---- conversions: wire -> core (each checks finiteness and names the field) ------------ */
 
 /* `field` receives the offending field (e.g. "inputs.vp") on failure; prefix is prepended. */
-int lugre_pb_to_state(const Lugre__V1__State *in, lugre_state *out, const char *prefix, char *field,
+int lugri_pb_to_state(const Lugre__V1__State *in, lugre_state *out, const char *prefix, char *field,
                       size_t fieldlen, char *err, size_t errlen);
-int lugre_pb_to_inputs(const Lugre__V1__Inputs *in, lugre_inputs *out, const char *prefix,
+int lugri_pb_to_inputs(const Lugre__V1__Inputs *in, lugre_inputs *out, const char *prefix,
                        char *field, size_t fieldlen, char *err, size_t errlen);
 /* Zero fields take the defaults; validated with lugre_solver_opts_validate(). */
-int lugre_pb_to_solver(const Lugre__V1__SolverSettings *in, lugre_solver_opts *out, char *field,
+int lugri_pb_to_solver(const Lugre__V1__SolverSettings *in, lugre_solver_opts *out, char *field,
                        size_t fieldlen, char *err, size_t errlen);
 
 /* Which kinds of table fields a parameter patch may touch. */
-enum { LUGRE_PATCH_PARAMS = 1, LUGRE_PATCH_INPUTS = 2, LUGRE_PATCH_INIT = 4, LUGRE_PATCH_ALL = 7 };
-#define LUGRE_MAX_PARAMS_PER_REQUEST 256
+enum { LUGRI_PATCH_PARAMS = 1, LUGRI_PATCH_INPUTS = 2, LUGRI_PATCH_INIT = 4, LUGRI_PATCH_ALL = 7 };
+#define LUGRI_MAX_PARAMS_PER_REQUEST 256
 
 /* Applies params in order to m (name/value, or name/text for the law), then validates the
  * relations between fields. Unknown names: LUGRE_ENOTFOUND; anything else: LUGRE_EINVAL. */
-int lugre_pb_apply_params(lugre_model *m, Lugre__V1__Param *const *params, size_t n, int kinds,
+int lugri_pb_apply_params(lugre_model *m, Lugre__V1__Param *const *params, size_t n, int kinds,
                           char *field, size_t fieldlen, char *err, size_t errlen);
 
 #endif

@@ -12,109 +12,109 @@
 #include "log.h"
 
 #define OFF(member)                                                                                \
-    offsetof(lugre_daemon_config, server.member), sizeof(((lugre_server_config *)0)->member)
+    offsetof(lugri_daemon_config, server.member), sizeof(((lugre_server_config *)0)->member)
 #define FOFF(member)                                                                               \
-    offsetof(lugre_daemon_config, fault.member), sizeof(((lugre_fault_config *)0)->member)
+    offsetof(lugri_daemon_config, fault.member), sizeof(((lugri_fault_config *)0)->member)
 #define NONE 0, 0
 /* a row's offset into the daemon config is its offset into the server config too */
-_Static_assert(offsetof(lugre_daemon_config, server) == 0, "server must come first");
+_Static_assert(offsetof(lugri_daemon_config, server) == 0, "server must come first");
 
-static const lugre_option s_options[] = {
-    {"rpc", LUGRE_OPT_STR, OFF(rpc_endpoint), "tcp://127.0.0.1:5555", 0, 0, "LUGRED_RPC",
+static const lugri_option s_options[] = {
+    {"rpc", LUGRI_OPT_STR, OFF(rpc_endpoint), "tcp://127.0.0.1:5555", 0, 0, "LUGRED_RPC",
      "ENDPOINT", "request (ROUTER) endpoint to bind (\"tcp://127.0.0.1:*\": a free port)", 0},
-    {"pub", LUGRE_OPT_STR, OFF(pub_endpoint), "tcp://127.0.0.1:5556", 0, 0, "LUGRED_PUB",
+    {"pub", LUGRI_OPT_STR, OFF(pub_endpoint), "tcp://127.0.0.1:5556", 0, 0, "LUGRED_PUB",
      "ENDPOINT", "trace stream (PUB) endpoint to bind", 0},
-    {"log-level", LUGRE_OPT_LEVEL, OFF(log_level), "info", 0, 0, "LUGRED_LOG_LEVEL", "LEVEL",
+    {"log-level", LUGRI_OPT_LEVEL, OFF(log_level), "info", 0, 0, "LUGRED_LOG_LEVEL", "LEVEL",
      "error, warn, info or debug; logs go to stderr", 0},
-    {"max-message-bytes", LUGRE_OPT_U32, OFF(max_message_bytes), "1048576", 256, 1 << 30,
+    {"max-message-bytes", LUGRI_OPT_U32, OFF(max_message_bytes), "1048576", 256, 1 << 30,
      "LUGRED_MAX_MESSAGE_BYTES", "N",
      "largest request; bigger ones get RESOURCE_EXHAUSTED, and past twice this libzmq drops "
      "the connection (ZMQ_MAXMSGSIZE)",
      0},
-    {"max-sessions", LUGRE_OPT_U32, OFF(max_sessions), "100000", 1, 10000000, "LUGRED_MAX_SESSIONS",
+    {"max-sessions", LUGRI_OPT_U32, OFF(max_sessions), "100000", 1, 10000000, "LUGRED_MAX_SESSIONS",
      "N", "sessions held at once, in all", 0},
-    {"max-sessions-per-client", LUGRE_OPT_U32, OFF(max_sessions_per_client), "20000", 1, 10000000,
+    {"max-sessions-per-client", LUGRI_OPT_U32, OFF(max_sessions_per_client), "20000", 1, 10000000,
      "LUGRED_MAX_SESSIONS_PER_CLIENT", "N",
      "sessions one client may hold; a client is its ROUTER routing id (per connection, or "
      "the name a client sets with ZMQ_ROUTING_ID), later its CURVE key",
      0},
-    {"max-steps-per-request", LUGRE_OPT_U32, OFF(max_steps_per_request), "100000", 1, 1000000000,
+    {"max-steps-per-request", LUGRI_OPT_U32, OFF(max_steps_per_request), "100000", 1, 1000000000,
      "LUGRED_MAX_STEPS_PER_REQUEST", "N", "bound on Step.count", 0},
-    {"max-samples-per-batch", LUGRE_OPT_U32, OFF(max_samples_per_batch), "4096", 1, 1 << 20,
+    {"max-samples-per-batch", LUGRI_OPT_U32, OFF(max_samples_per_batch), "4096", 1, 1 << 20,
      "LUGRED_MAX_SAMPLES_PER_BATCH", "N",
      "bound on samples in a TraceBatch or ReadTrace reply and on events in a StepReply", 0},
-    {"batch-samples", LUGRE_OPT_U32, OFF(default_batch_samples), "256", 1, 1 << 20,
+    {"batch-samples", LUGRI_OPT_U32, OFF(default_batch_samples), "256", 1, 1 << 20,
      "LUGRED_BATCH_SAMPLES", "N", "samples per TraceBatch when a session does not say", 0},
-    {"ring-capacity", LUGRE_OPT_U32, OFF(default_ring_capacity), "65536", 1, 1 << 28,
+    {"ring-capacity", LUGRI_OPT_U32, OFF(default_ring_capacity), "65536", 1, 1 << 28,
      "LUGRED_RING_CAPACITY", "N",
      "trace samples kept per streaming session for ReadTrace (76 bytes each)", 0},
-    {"max-ring-capacity", LUGRE_OPT_U32, OFF(max_ring_capacity), "4194304", 1, 1 << 28,
+    {"max-ring-capacity", LUGRI_OPT_U32, OFF(max_ring_capacity), "4194304", 1, 1 << 28,
      "LUGRED_MAX_RING_CAPACITY", "N", "largest ring a session may ask for", 0},
-    {"idle-timeout", LUGRE_OPT_U32, OFF(default_idle_timeout_s), "0", 0, 100000000,
+    {"idle-timeout", LUGRI_OPT_U32, OFF(default_idle_timeout_s), "0", 0, 100000000,
      "LUGRED_IDLE_TIMEOUT", "SECONDS",
      "sessions unused this long are destroyed (0: never) unless Create says otherwise", 0},
-    {"run-slice-ms", LUGRE_OPT_F64, OFF(run_slice_ms), "5", 0.05, 1000, "LUGRED_RUN_SLICE_MS", "MS",
+    {"run-slice-ms", LUGRI_OPT_F64, OFF(run_slice_ms), "5", 0.05, 1000, "LUGRED_RUN_SLICE_MS", "MS",
      "simulation work per loop turn for Run and real-time sessions (bounds latency)", 0},
-    {"pub-hwm", LUGRE_OPT_U32, OFF(pub_hwm), "10000", 1, 10000000, "LUGRED_PUB_HWM", "N",
+    {"pub-hwm", LUGRI_OPT_U32, OFF(pub_hwm), "10000", 1, 10000000, "LUGRED_PUB_HWM", "N",
      "trace messages queued per subscriber before PUB drops (ZMQ_SNDHWM)", 0},
     /* # security: CURVE, the allowlist, --insecure (security.c, docs/security.md) */
-    {"secret-key", LUGRE_OPT_STR, OFF(secret_key_file), NULL, 0, 0, "LUGRED_SECRET_KEY", "FILE",
+    {"secret-key", LUGRI_OPT_STR, OFF(secret_key_file), NULL, 0, 0, "LUGRED_SECRET_KEY", "FILE",
      "the daemon's secret certificate (lugre keygen NAME: NAME_secret): CURVE on both sockets, "
      "clients need NAME's public key; needs --keys-dir",
      0},
-    {"keys-dir", LUGRE_OPT_STR, OFF(keys_dir), NULL, 0, 0, "LUGRED_KEYS_DIR", "DIR",
+    {"keys-dir", LUGRI_OPT_STR, OFF(keys_dir), NULL, 0, 0, "LUGRED_KEYS_DIR", "DIR",
      "the allowlist: public certificates in DIR/controllers/*.key (may do everything) and "
      "DIR/monitors/*.key (may only read); SIGHUP rereads it",
      0},
-    {"allow", LUGRE_OPT_STR, OFF(keys_dir), NULL, 0, 0, NULL, "DIR", "the same as --keys-dir", 0},
-    {"insecure", LUGRE_OPT_FLAG, OFF(insecure), "0", 0, 1, "LUGRED_INSECURE", NULL,
+    {"allow", LUGRI_OPT_STR, OFF(keys_dir), NULL, 0, 0, NULL, "DIR", "the same as --keys-dir", 0},
+    {"insecure", LUGRI_OPT_FLAG, OFF(insecure), "0", 0, 1, "LUGRED_INSECURE", NULL,
      "allow binding endpoints other hosts can reach without CURVE (refused otherwise)", 0},
     /* # end of security */
     /* # persistence: --state-dir, --checkpoint-interval (persist.c, checkpoint.c) */
-    {"state-dir", LUGRE_OPT_STR, OFF(state_dir), NULL, 0, 0, "LUGRED_STATE_DIR", "DIR",
+    {"state-dir", LUGRI_OPT_STR, OFF(state_dir), NULL, 0, 0, "LUGRED_STATE_DIR", "DIR",
      "keep every session in DIR/sessions/<id>.snap (written every --checkpoint-interval and "
      "at SIGTERM, restored at start; corrupt files go to DIR/corrupt/); unset: keep nothing",
      0},
-    {"checkpoint-interval", LUGRE_OPT_F64, OFF(checkpoint_interval_s), "10", 0.01, 86400,
+    {"checkpoint-interval", LUGRI_OPT_F64, OFF(checkpoint_interval_s), "10", 0.01, 86400,
      "LUGRED_CHECKPOINT_INTERVAL", "SECONDS",
      "how often the sessions changed since their last write are written (with --state-dir)", 0},
     /* the work limits of robust stepping: no request holds the loop for long */
-    {"max-step-ms", LUGRE_OPT_F64, OFF(max_step_ms), "1000", 1, 3600000, "LUGRED_MAX_STEP_MS", "MS",
+    {"max-step-ms", LUGRI_OPT_F64, OFF(max_step_ms), "1000", 1, 3600000, "LUGRED_MAX_STEP_MS", "MS",
      "a Step stops after this long (RESOURCE_EXHAUSTED with current_step; the steps done are "
      "kept): long spans belong in Run, which yields every --run-slice-ms",
      0},
-    {"max-internal-steps", LUGRE_OPT_U32, OFF(max_internal_steps), "1000000", 100000, 1000000000,
+    {"max-internal-steps", LUGRI_OPT_U32, OFF(max_internal_steps), "1000000", 100000, 1000000000,
      "LUGRED_MAX_INTERNAL_STEPS", "N",
      "largest solver.max_internal_steps a session may ask for (bounds one communication step)",
      0},
     /* retries of clients that set Request.client_id are answered once (retry_cache.h) */
-    {"retry-cache-clients", LUGRE_OPT_U32, OFF(retry_cache_clients), "16384", 1, 1 << 24,
+    {"retry-cache-clients", LUGRI_OPT_U32, OFF(retry_cache_clients), "16384", 1, 1 << 24,
      "LUGRED_RETRY_CACHE_CLIENTS", "N",
      "clients whose latest state-changing reply is kept, so that a retry is answered, not "
      "applied twice (the least recently heard-from go first)",
      0},
-    {"retry-cache-kib", LUGRE_OPT_U32, OFF(retry_cache_kib), "8192", 1, 1 << 22,
+    {"retry-cache-kib", LUGRI_OPT_U32, OFF(retry_cache_kib), "8192", 1, 1 << 22,
      "LUGRED_RETRY_CACHE_KIB", "KIB",
      "memory for those replies at most (a reply above an eighth of it is not kept)", 0},
     /* # end of persistence */
     /* # real time: the deadline loop's thread priority (rt_priority.c) */
-    {"realtime-priority", LUGRE_OPT_U32, OFF(realtime_priority), "0", 0, 99,
+    {"realtime-priority", LUGRI_OPT_U32, OFF(realtime_priority), "0", 0, 99,
      "LUGRED_REALTIME_PRIORITY", "N",
      "run the loop under SCHED_FIFO at priority N (1-99) and lock memory (mlockall); needs "
      "CAP_SYS_NICE (docker: --cap-add=SYS_NICE --ulimit rtprio=99), logs what is refused; "
      "0: the normal scheduler",
      0},
     /* # end of real time */
-    {"fault-drop-replies", LUGRE_OPT_F64, FOFF(drop_replies), "0", 0, 1, NULL, "FRACTION",
+    {"fault-drop-replies", LUGRI_OPT_F64, FOFF(drop_replies), "0", 0, 1, NULL, "FRACTION",
      "TEST ONLY: never send this fraction of replies (exercises client retries)", 1},
-    {"fault-delay-ms", LUGRE_OPT_U32, FOFF(delay_ms), "0", 0, 60000, NULL, "N",
+    {"fault-delay-ms", LUGRI_OPT_U32, FOFF(delay_ms), "0", 0, 60000, NULL, "N",
      "TEST ONLY: hold every reply this long before sending it", 1},
-    {"fault-seed", LUGRE_OPT_U32, FOFF(seed), "1", 0, 4294967295.0, NULL, "N",
+    {"fault-seed", LUGRI_OPT_U32, FOFF(seed), "1", 0, 4294967295.0, NULL, "N",
      "TEST ONLY: seed of the reply-drop draw", 1},
-    {"help", LUGRE_OPT_ACTION, NONE, NULL, 0, 0, NULL, NULL, "print this help and exit", 0},
-    {"help-params", LUGRE_OPT_ACTION, NONE, NULL, 0, 0, NULL, NULL,
+    {"help", LUGRI_OPT_ACTION, NONE, NULL, 0, 0, NULL, NULL, "print this help and exit", 0},
+    {"help-params", LUGRI_OPT_ACTION, NONE, NULL, 0, 0, NULL, NULL,
      "print the model parameter table and exit", 0},
-    {"version", LUGRE_OPT_ACTION, NONE, NULL, 0, 0, NULL, NULL, "print the version and exit", 0},
+    {"version", LUGRI_OPT_ACTION, NONE, NULL, 0, 0, NULL, NULL, "print the version and exit", 0},
 };
 
 #undef OFF
@@ -122,14 +122,14 @@ static const lugre_option s_options[] = {
 
 #define NOPTIONS (sizeof s_options / sizeof s_options[0])
 
-const lugre_option *lugre_options(size_t *count)
+const lugri_option *lugri_options(size_t *count)
 {
     if (count)
         *count = NOPTIONS;
     return s_options;
 }
 
-const lugre_option *lugre_option_find(const char *name)
+const lugri_option *lugri_option_find(const char *name)
 {
     for (size_t i = 0; name && i < NOPTIONS; i++)
         if (strcmp(s_options[i].name, name) == 0)
@@ -137,14 +137,14 @@ const lugre_option *lugre_option_find(const char *name)
     return NULL;
 }
 
-int lugre_option_set(lugre_daemon_config *c, const lugre_option *o, const char *text, char *err,
+int lugri_option_set(lugri_daemon_config *c, const lugri_option *o, const char *text, char *err,
                      size_t errlen)
 {
     char *base = (char *)c + o->offset;
     if (!text)
         text = "";
     switch (o->type) {
-    case LUGRE_OPT_STR: {
+    case LUGRI_OPT_STR: {
         size_t n = strlen(text);
         if (n == 0 || n >= o->size) {
             snprintf(err, errlen, "--%s: must be 1 to %zu characters", o->name, o->size - 1);
@@ -153,9 +153,9 @@ int lugre_option_set(lugre_daemon_config *c, const lugre_option *o, const char *
         memcpy(base, text, n + 1);
         return LUGRE_OK;
     }
-    case LUGRE_OPT_LEVEL: {
+    case LUGRI_OPT_LEVEL: {
         lugre_log_level lv;
-        if (lugre_log_level_parse(text, &lv) != 0) {
+        if (lugri_log_level_parse(text, &lv) != 0) {
             snprintf(err, errlen, "--%s: '%s' is not one of error, warn, info, debug", o->name,
                      text);
             return LUGRE_EINVAL;
@@ -163,8 +163,8 @@ int lugre_option_set(lugre_daemon_config *c, const lugre_option *o, const char *
         memcpy(base, &lv, sizeof lv);
         return LUGRE_OK;
     }
-    case LUGRE_OPT_U32:
-    case LUGRE_OPT_F64: {
+    case LUGRI_OPT_U32:
+    case LUGRI_OPT_F64: {
         char *end = NULL;
         errno = 0;
         double v = strtod(text, &end);
@@ -172,7 +172,7 @@ int lugre_option_set(lugre_daemon_config *c, const lugre_option *o, const char *
             snprintf(err, errlen, "--%s: '%s' is not a number", o->name, text);
             return LUGRE_EINVAL;
         }
-        if (o->type == LUGRE_OPT_U32 && v != floor(v)) {
+        if (o->type == LUGRI_OPT_U32 && v != floor(v)) {
             snprintf(err, errlen, "--%s: '%s' is not a whole number", o->name, text);
             return LUGRE_EINVAL;
         }
@@ -181,7 +181,7 @@ int lugre_option_set(lugre_daemon_config *c, const lugre_option *o, const char *
                      o->max);
             return LUGRE_EINVAL;
         }
-        if (o->type == LUGRE_OPT_U32) {
+        if (o->type == LUGRI_OPT_U32) {
             uint32_t u = (uint32_t)v;
             memcpy(base, &u, sizeof u);
         } else {
@@ -189,7 +189,7 @@ int lugre_option_set(lugre_daemon_config *c, const lugre_option *o, const char *
         }
         return LUGRE_OK;
     }
-    case LUGRE_OPT_FLAG: {
+    case LUGRI_OPT_FLAG: {
         int on = !strcmp(text, "1") || !strcmp(text, "true") || !strcmp(text, "yes");
         if (!on && strcmp(text, "0") && strcmp(text, "false") && strcmp(text, "no")) {
             snprintf(err, errlen, "--%s: '%s' is not 1/0, true/false or yes/no", o->name, text);
@@ -198,25 +198,25 @@ int lugre_option_set(lugre_daemon_config *c, const lugre_option *o, const char *
         memcpy(base, &on, sizeof on);
         return LUGRE_OK;
     }
-    case LUGRE_OPT_ACTION:
+    case LUGRI_OPT_ACTION:
         break;
     }
     snprintf(err, errlen, "--%s takes no value", o->name);
     return LUGRE_EINVAL;
 }
 
-static void s_defaults(lugre_daemon_config *c)
+static void s_defaults(lugri_daemon_config *c)
 {
     memset(c, 0, sizeof *c);
     char err[160];
     for (size_t i = 0; i < NOPTIONS; i++)
         if (s_options[i].def)
-            (void)lugre_option_set(c, &s_options[i], s_options[i].def, err, sizeof err);
+            (void)lugri_option_set(c, &s_options[i], s_options[i].def, err, sizeof err);
 }
 
 void lugre_server_config_default(lugre_server_config *c)
 {
-    lugre_daemon_config d;
+    lugri_daemon_config d;
     s_defaults(&d);
     *c = d.server;
 }
@@ -232,21 +232,21 @@ static const char *s_env_lookup(char *const *envp, const char *name)
 
 static int s_action_of(const char *name)
 {
-    return strcmp(name, "help") == 0          ? LUGRE_CONFIG_HELP
-           : strcmp(name, "help-params") == 0 ? LUGRE_CONFIG_HELP_PARAMS
-                                              : LUGRE_CONFIG_VERSION;
+    return strcmp(name, "help") == 0          ? LUGRI_CONFIG_HELP
+           : strcmp(name, "help-params") == 0 ? LUGRI_CONFIG_HELP_PARAMS
+                                              : LUGRI_CONFIG_VERSION;
 }
 
-int lugre_config_parse(lugre_daemon_config *c, int argc, char *const *argv, char *const *envp,
-                       lugre_config_action *action, char *err, size_t errlen)
+int lugri_config_parse(lugri_daemon_config *c, int argc, char *const *argv, char *const *envp,
+                       lugri_config_action *action, char *err, size_t errlen)
 {
     s_defaults(c);
-    *action = LUGRE_CONFIG_RUN;
+    *action = LUGRI_CONFIG_RUN;
     for (size_t i = 0; i < NOPTIONS; i++) {
         const char *v = s_options[i].env ? s_env_lookup(envp, s_options[i].env) : NULL;
         if (!v)
             continue;
-        int rc = lugre_option_set(c, &s_options[i], v, err, errlen);
+        int rc = lugri_option_set(c, &s_options[i], v, err, errlen);
         if (rc != LUGRE_OK) {
             size_t n = strlen(err);
             snprintf(err + n, n < errlen ? errlen - n : 0, " (from %s)", s_options[i].env);
@@ -266,21 +266,21 @@ int lugre_config_parse(lugre_daemon_config *c, int argc, char *const *argv, char
             n = sizeof name - 1;
         memcpy(name, arg + 2, n);
         name[n] = '\0';
-        const lugre_option *o = lugre_option_find(name);
+        const lugri_option *o = lugri_option_find(name);
         if (!o) {
             snprintf(err, errlen, "--%s: unknown option (see --help)", name);
             return LUGRE_EINVAL;
         }
-        if (o->type == LUGRE_OPT_ACTION) {
+        if (o->type == LUGRI_OPT_ACTION) {
             if (eq) {
                 snprintf(err, errlen, "--%s takes no value", name);
                 return LUGRE_EINVAL;
             }
-            *action = (lugre_config_action)s_action_of(name);
+            *action = (lugri_config_action)s_action_of(name);
             continue;
         }
         const char *value = eq ? eq + 1 : NULL;
-        if (!value && o->type == LUGRE_OPT_FLAG)
+        if (!value && o->type == LUGRI_OPT_FLAG)
             value = "1";
         if (!value) {
             if (i + 1 >= argc) {
@@ -289,14 +289,14 @@ int lugre_config_parse(lugre_daemon_config *c, int argc, char *const *argv, char
             }
             value = argv[++i];
         }
-        int rc = lugre_option_set(c, o, value, err, errlen);
+        int rc = lugri_option_set(c, o, value, err, errlen);
         if (rc != LUGRE_OK)
             return rc;
     }
-    return lugre_config_validate(&c->server, err, errlen);
+    return lugri_config_validate(&c->server, err, errlen);
 }
 
-int lugre_config_validate(const lugre_server_config *c, char *err, size_t errlen)
+int lugri_config_validate(const lugre_server_config *c, char *err, size_t errlen)
 {
     if (!c->rpc_endpoint[0] || !c->pub_endpoint[0]) {
         snprintf(err, errlen, "--rpc and --pub must both be set");
@@ -319,16 +319,16 @@ int lugre_config_validate(const lugre_server_config *c, char *err, size_t errlen
     /* the same bounds the table gives, for configs built in code (embedding); the rows of
      * the test-only faults lie beside the server configuration, not in it */
     for (size_t i = 0; i < NOPTIONS; i++) {
-        const lugre_option *o = &s_options[i];
+        const lugri_option *o = &s_options[i];
         if (o->offset + o->size > sizeof *c)
             continue;
         const char *base = (const char *)c + o->offset;
         double v;
-        if (o->type == LUGRE_OPT_U32) {
+        if (o->type == LUGRI_OPT_U32) {
             uint32_t u;
             memcpy(&u, base, sizeof u);
             v = u;
-        } else if (o->type == LUGRE_OPT_F64) {
+        } else if (o->type == LUGRI_OPT_F64) {
             memcpy(&v, base, sizeof v);
         } else {
             continue;
@@ -365,7 +365,7 @@ static void s_add(char *buf, size_t len, size_t *used, int *total, const char *f
 static void s_help_section(char *buf, size_t len, size_t *used, int *total, int test_only)
 {
     for (size_t i = 0; i < NOPTIONS; i++) {
-        const lugre_option *o = &s_options[i];
+        const lugri_option *o = &s_options[i];
         if (o->test_only != test_only)
             continue;
         char flag[64];
@@ -391,7 +391,7 @@ static void s_help_section(char *buf, size_t len, size_t *used, int *total, int 
         }
         if (o->def || o->env) {
             char bounds[64] = "", meta[160];
-            if (o->type == LUGRE_OPT_U32 || o->type == LUGRE_OPT_F64)
+            if (o->type == LUGRI_OPT_U32 || o->type == LUGRI_OPT_F64)
                 snprintf(bounds, sizeof bounds, ", range [%.10g, %.10g]", o->min, o->max);
             snprintf(meta, sizeof meta, "(default %s%s)", o->def ? o->def : "-", bounds);
             if (o->env && strlen(meta) + strlen(o->env) + 6 <= 64)
@@ -406,7 +406,7 @@ static void s_help_section(char *buf, size_t len, size_t *used, int *total, int 
     }
 }
 
-int lugre_config_help(char *buf, size_t len, const char *prog)
+int lugri_config_help(char *buf, size_t len, const char *prog)
 {
     size_t used = 0;
     int total = 0;

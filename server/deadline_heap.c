@@ -4,36 +4,36 @@
 #include "deadline_heap.h"
 #include "lugre/error.h"
 
-void lugre_deadline_init(lugre_deadline *d)
+void lugri_deadline_init(lugri_deadline *d)
 {
     d->due_ns = 0;
     d->seq = 0;
-    d->idx = LUGRE_DEADLINE_NONE;
+    d->idx = LUGRI_DEADLINE_NONE;
 }
 
-void lugre_deadline_heap_init(lugre_deadline_heap *h)
+void lugri_deadline_heap_init(lugri_deadline_heap *h)
 {
     h->v = NULL;
     h->n = h->cap = 0;
     h->next_seq = 0;
 }
 
-void lugre_deadline_heap_free(lugre_deadline_heap *h)
+void lugri_deadline_heap_free(lugri_deadline_heap *h)
 {
     for (size_t i = 0; i < h->n; i++)
-        h->v[i]->idx = LUGRE_DEADLINE_NONE;
+        h->v[i]->idx = LUGRI_DEADLINE_NONE;
     free(h->v);
-    lugre_deadline_heap_init(h);
+    lugri_deadline_heap_init(h);
 }
 
-int lugre_deadline_heap_reserve(lugre_deadline_heap *h, size_t n)
+int lugri_deadline_heap_reserve(lugri_deadline_heap *h, size_t n)
 {
     if (n <= h->cap)
         return LUGRE_OK;
     size_t nc = h->cap ? h->cap : 16;
     while (nc < n)
         nc *= 2;
-    lugre_deadline **nv = realloc(h->v, nc * sizeof *nv);
+    lugri_deadline **nv = realloc(h->v, nc * sizeof *nv);
     if (!nv)
         return LUGRE_ENOMEM;
     h->v = nv;
@@ -41,20 +41,20 @@ int lugre_deadline_heap_reserve(lugre_deadline_heap *h, size_t n)
     return LUGRE_OK;
 }
 
-static int s_before(const lugre_deadline *a, const lugre_deadline *b)
+static int s_before(const lugri_deadline *a, const lugri_deadline *b)
 {
     return a->due_ns < b->due_ns || (a->due_ns == b->due_ns && a->seq < b->seq);
 }
 
-static void s_place(lugre_deadline_heap *h, size_t i, lugre_deadline *d)
+static void s_place(lugri_deadline_heap *h, size_t i, lugri_deadline *d)
 {
     h->v[i] = d;
     d->idx = i;
 }
 
-static void s_up(lugre_deadline_heap *h, size_t i)
+static void s_up(lugri_deadline_heap *h, size_t i)
 {
-    lugre_deadline *d = h->v[i];
+    lugri_deadline *d = h->v[i];
     while (i > 0) {
         size_t p = (i - 1) / 2;
         if (!s_before(d, h->v[p]))
@@ -65,9 +65,9 @@ static void s_up(lugre_deadline_heap *h, size_t i)
     s_place(h, i, d);
 }
 
-static void s_down(lugre_deadline_heap *h, size_t i)
+static void s_down(lugri_deadline_heap *h, size_t i)
 {
-    lugre_deadline *d = h->v[i];
+    lugri_deadline *d = h->v[i];
     for (;;) {
         size_t c = 2 * i + 1;
         if (c >= h->n)
@@ -82,10 +82,10 @@ static void s_down(lugre_deadline_heap *h, size_t i)
     s_place(h, i, d);
 }
 
-int lugre_deadline_heap_set(lugre_deadline_heap *h, lugre_deadline *d, int64_t due_ns)
+int lugri_deadline_heap_set(lugri_deadline_heap *h, lugri_deadline *d, int64_t due_ns)
 {
     d->seq = h->next_seq++;
-    if (d->idx != LUGRE_DEADLINE_NONE && d->idx < h->n && h->v[d->idx] == d) {
+    if (d->idx != LUGRI_DEADLINE_NONE && d->idx < h->n && h->v[d->idx] == d) {
         int64_t old = d->due_ns;
         d->due_ns = due_ns;
         if (due_ns < old)
@@ -94,7 +94,7 @@ int lugre_deadline_heap_set(lugre_deadline_heap *h, lugre_deadline *d, int64_t d
             s_down(h, d->idx);
         return LUGRE_OK;
     }
-    if (h->n == h->cap && lugre_deadline_heap_reserve(h, h->n + 1) != LUGRE_OK)
+    if (h->n == h->cap && lugri_deadline_heap_reserve(h, h->n + 1) != LUGRE_OK)
         return LUGRE_ENOMEM;
     d->due_ns = due_ns;
     h->v[h->n] = d;
@@ -103,13 +103,13 @@ int lugre_deadline_heap_set(lugre_deadline_heap *h, lugre_deadline *d, int64_t d
     return LUGRE_OK;
 }
 
-void lugre_deadline_heap_remove(lugre_deadline_heap *h, lugre_deadline *d)
+void lugri_deadline_heap_remove(lugri_deadline_heap *h, lugri_deadline *d)
 {
     size_t i = d->idx;
-    if (i == LUGRE_DEADLINE_NONE || i >= h->n || h->v[i] != d)
+    if (i == LUGRI_DEADLINE_NONE || i >= h->n || h->v[i] != d)
         return;
-    d->idx = LUGRE_DEADLINE_NONE;
-    lugre_deadline *last = h->v[--h->n];
+    d->idx = LUGRI_DEADLINE_NONE;
+    lugri_deadline *last = h->v[--h->n];
     if (i == h->n)
         return;
     s_place(h, i, last);
@@ -119,7 +119,7 @@ void lugre_deadline_heap_remove(lugre_deadline_heap *h, lugre_deadline *d)
         s_down(h, i);
 }
 
-lugre_deadline *lugre_deadline_heap_top(const lugre_deadline_heap *h)
+lugri_deadline *lugri_deadline_heap_top(const lugri_deadline_heap *h)
 {
     return h->n ? h->v[0] : NULL;
 }

@@ -16,25 +16,25 @@ typedef struct s_held {
     size_t len;
 } s_held;
 
-struct lugre_fault {
-    lugre_fault_config cfg;
-    const lugre_log *log;
+struct lugri_fault {
+    lugri_fault_config cfg;
+    const lugri_log *log;
     uint64_t rng; /* xorshift64 state of the drop draw */
     s_held *held;
     size_t n, cap;
 };
 
-int lugre_fault_active(const lugre_fault_config *c)
+int lugri_fault_active(const lugri_fault_config *c)
 {
     return c && (c->drop_replies > 0 || c->delay_ms > 0);
 }
 
-int lugre_fault_new(lugre_fault **out, const lugre_fault_config *c, const lugre_log *log)
+int lugri_fault_new(lugri_fault **out, const lugri_fault_config *c, const lugri_log *log)
 {
     *out = NULL;
-    if (!lugre_fault_active(c))
+    if (!lugri_fault_active(c))
         return LUGRE_OK;
-    lugre_fault *f = calloc(1, sizeof *f);
+    lugri_fault *f = calloc(1, sizeof *f);
     if (!f)
         return LUGRE_ENOMEM;
     f->cfg = *c;
@@ -46,11 +46,11 @@ int lugre_fault_new(lugre_fault **out, const lugre_fault_config *c, const lugre_
     return LUGRE_OK;
 }
 
-void lugre_fault_destroy(lugre_fault **fp)
+void lugri_fault_destroy(lugri_fault **fp)
 {
     if (!fp || !*fp)
         return;
-    lugre_fault *f = *fp;
+    lugri_fault *f = *fp;
     for (size_t i = 0; i < f->n; i++)
         free(f->held[i].data);
     free(f->held);
@@ -58,7 +58,7 @@ void lugre_fault_destroy(lugre_fault **fp)
     *fp = NULL;
 }
 
-static uint64_t s_rand(lugre_fault *f)
+static uint64_t s_rand(lugri_fault *f)
 {
     uint64_t x = f->rng;
     x ^= x << 13;
@@ -67,8 +67,8 @@ static uint64_t s_rand(lugre_fault *f)
     return f->rng = x;
 }
 
-void lugre_fault_reply(lugre_fault *f, const void *id, size_t id_len, int delim, uint8_t *data,
-                       size_t len, lugre_fault_send_fn send, void *ud)
+void lugri_fault_reply(lugri_fault *f, const void *id, size_t id_len, int delim, uint8_t *data,
+                       size_t len, lugri_fault_send_fn send, void *ud)
 {
     if (f->cfg.drop_replies > 0 &&
         (double)(s_rand(f) >> 11) / 9007199254740992.0 < f->cfg.drop_replies) {
@@ -91,7 +91,7 @@ void lugre_fault_reply(lugre_fault *f, const void *id, size_t id_len, int delim,
         f->cap = nc;
     }
     s_held *h = &f->held[f->n++];
-    h->due_ms = lugre_mono_ms() + f->cfg.delay_ms;
+    h->due_ms = lugri_mono_ms() + f->cfg.delay_ms;
     memcpy(h->id, id, id_len);
     h->id_len = id_len;
     h->delim = delim;
@@ -99,10 +99,10 @@ void lugre_fault_reply(lugre_fault *f, const void *id, size_t id_len, int delim,
     h->len = len;
 }
 
-int lugre_fault_flush(lugre_fault *f, int all, int max_wait_ms, lugre_fault_send_fn send,
+int lugri_fault_flush(lugri_fault *f, int all, int max_wait_ms, lugri_fault_send_fn send,
                       void *ud)
 {
-    double now = lugre_mono_ms(), next = max_wait_ms;
+    double now = lugri_mono_ms(), next = max_wait_ms;
     size_t k = 0;
     for (size_t i = 0; i < f->n; i++) {
         s_held *h = &f->held[i];

@@ -22,24 +22,24 @@ static void s_checksum(const uint8_t *blob, size_t len, uint8_t out[32])
     crypto_generichash_state st;
     crypto_generichash_init(&st, NULL, 0, 32);
     crypto_generichash_update(&st, blob, 16);
-    crypto_generichash_update(&st, blob + LUGRE_FRAME_HEADER, len - LUGRE_FRAME_HEADER);
+    crypto_generichash_update(&st, blob + LUGRI_FRAME_HEADER, len - LUGRI_FRAME_HEADER);
     crypto_generichash_final(&st, out, 32);
 }
 
-void lugre_frame_checksum(uint8_t *blob, size_t len)
+void lugri_frame_checksum(uint8_t *blob, size_t len)
 {
-    if (len >= LUGRE_FRAME_HEADER && sodium_init() >= 0)
+    if (len >= LUGRI_FRAME_HEADER && sodium_init() >= 0)
         s_checksum(blob, len, blob + 16);
 }
 
-int lugre_frame_seal(uint8_t *blob, const char magic[8], uint32_t version, size_t plen)
+int lugri_frame_seal(uint8_t *blob, const char magic[8], uint32_t version, size_t plen)
 {
     if (plen > UINT32_MAX || sodium_init() < 0)
         return LUGRE_EINTERNAL;
     memcpy(blob, magic, 8);
     s_put_u32le(blob + 8, version);
     s_put_u32le(blob + 12, (uint32_t)plen);
-    s_checksum(blob, LUGRE_FRAME_HEADER + plen, blob + 16);
+    s_checksum(blob, LUGRI_FRAME_HEADER + plen, blob + 16);
     return LUGRE_OK;
 }
 
@@ -49,11 +49,11 @@ int lugre_frame_seal(uint8_t *blob, const char magic[8], uint32_t version, size_
         return LUGRE_EINVAL;                                                                       \
     } while (0)
 
-int lugre_frame_open(const uint8_t *buf, size_t len, const char magic[8], uint32_t max_version,
+int lugri_frame_open(const uint8_t *buf, size_t len, const char magic[8], uint32_t max_version,
                      const char *what, const char *not_magic, const uint8_t **payload,
                      size_t *plen, uint32_t *version, char *err, size_t errlen)
 {
-    if (!buf || len < LUGRE_FRAME_HEADER)
+    if (!buf || len < LUGRI_FRAME_HEADER)
         FAIL("%s: %zu bytes is shorter than its header", what, len);
     if (memcmp(buf, magic, 8) != 0) {
         if (not_magic)
@@ -64,16 +64,16 @@ int lugre_frame_open(const uint8_t *buf, size_t len, const char magic[8], uint32
     uint32_t n = s_get_u32le(buf + 12);
     if (v < 1 || v > max_version)
         FAIL("%s: format version %u, this daemon reads 1 to %u", what, v, max_version);
-    if ((size_t)n != len - LUGRE_FRAME_HEADER)
+    if ((size_t)n != len - LUGRI_FRAME_HEADER)
         FAIL("%s: payload length %u but %zu bytes follow the header", what, n,
-             len - LUGRE_FRAME_HEADER);
+             len - LUGRI_FRAME_HEADER);
     if (sodium_init() < 0)
         FAIL("%s: libsodium failed to initialise", what);
     uint8_t sum[32];
     s_checksum(buf, len, sum);
     if (sodium_memcmp(sum, buf + 16, 32) != 0)
         FAIL("%s: checksum mismatch (corrupted)", what);
-    *payload = buf + LUGRE_FRAME_HEADER;
+    *payload = buf + LUGRI_FRAME_HEADER;
     *plen = n;
     if (version)
         *version = v;

@@ -10,30 +10,30 @@
  *
  * The checksum covers the header too, so a flipped version or length is caught like a flipped
  * payload byte. */
-#ifndef LUGRE_SERVER_FRAME_H
-#define LUGRE_SERVER_FRAME_H
+#ifndef LUGRI_SERVER_FRAME_H
+#define LUGRI_SERVER_FRAME_H
 
 #include <stddef.h>
 #include <stdint.h>
 
-#define LUGRE_FRAME_HEADER 48u
+#define LUGRI_FRAME_HEADER 48u
 
 /* Writes the header of a frame whose plen payload bytes the caller has written at
- * blob + LUGRE_FRAME_HEADER. Returns LUGRE_EINTERNAL when libsodium cannot start or plen does
+ * blob + LUGRI_FRAME_HEADER. Returns LUGRE_EINTERNAL when libsodium cannot start or plen does
  * not fit in a u32. */
-int lugre_frame_seal(uint8_t *blob, const char magic[8], uint32_t version, size_t plen);
+int lugri_frame_seal(uint8_t *blob, const char magic[8], uint32_t version, size_t plen);
 
 /* Checks the frame of buf: its magic, a version from 1 to max_version, the length, the
  * checksum. On success *payload points into buf at the payload of *plen bytes, and *version
  * (may be NULL) is the blob's version. LUGRE_EINVAL otherwise, with err "WHAT: <which check>";
  * not_magic is said when the magic is wrong (e.g. "not a lugred snapshot"; NULL: nothing). */
-int lugre_frame_open(const uint8_t *buf, size_t len, const char magic[8], uint32_t max_version,
+int lugri_frame_open(const uint8_t *buf, size_t len, const char magic[8], uint32_t max_version,
                      const char *what, const char *not_magic, const uint8_t **payload,
                      size_t *plen, uint32_t *version, char *err, size_t errlen);
 
-/* Recomputes the checksum of the len bytes at blob (no-op below LUGRE_FRAME_HEADER) over
+/* Recomputes the checksum of the len bytes at blob (no-op below LUGRI_FRAME_HEADER) over
  * whatever its header says, checking nothing: for tests and fuzzers that edit a blob and want
  * it past the checksum, to reach the checks behind it. */
-void lugre_frame_checksum(uint8_t *blob, size_t len);
+void lugri_frame_checksum(uint8_t *blob, size_t len);
 
 #endif

@@ -1,5 +1,5 @@
 /* handlers_batch.c: BatchStep, many sessions stepped in one request. Each item is a Step of
- * its own (lugre_h_step: the exactly-once cache, expected_step, count, inputs), checked and
+ * its own (lugri_h_step_apply: the exactly-once cache, expected_step, count, inputs), checked and
  * applied alone, with its own result or error in one reply.
  *
  * Exactly once per session: the whole reply goes into the retry cache like any
@@ -17,7 +17,7 @@
 
 static void *s_arena_alloc(void *a, size_t size)
 {
-    return lugre_arena_alloc(a, size);
+    return lugri_arena_alloc(a, size);
 }
 
 static void s_arena_free(void *a, void *p)
@@ -31,31 +31,31 @@ static int s_by_id(const void *a, const void *b)
     return (x > y) - (x < y);
 }
 
-static int s_check_shape(lugre_service *svc, lugre_call *call, const Lugre__V1__BatchStep *b)
+static int s_check_shape(lugri_service *svc, lugri_call *call, const Lugre__V1__BatchStep *b)
 {
     uint32_t max = svc->cfg.max_steps_per_request;
     if (b->n_steps == 0)
-        return lugre_reply_fail(call->rb, LUGRE_EINVAL, "steps",
+        return lugri_reply_fail(call->rb, LUGRE_EINVAL, "steps",
                                 "a BatchStep needs at least one item");
     if (b->n_steps > max)
-        return lugre_reply_fail(call->rb, LUGRE_ELIMIT, "steps",
+        return lugri_reply_fail(call->rb, LUGRE_ELIMIT, "steps",
                                 "%zu items exceed max_steps_per_request %u", b->n_steps, max);
-    uint32_t *ids = lugre_arena_calloc(call->arena, b->n_steps, sizeof *ids);
+    uint32_t *ids = lugri_arena_calloc(call->arena, b->n_steps, sizeof *ids);
     if (!ids)
-        return lugre_reply_fail(call->rb, LUGRE_ENOMEM, NULL, "out of memory");
+        return lugri_reply_fail(call->rb, LUGRE_ENOMEM, NULL, "out of memory");
     uint64_t total = 0;
     for (size_t i = 0; i < b->n_steps; i++) {
         total += b->steps[i]->count;
         ids[i] = b->steps[i]->session_id;
     }
     if (total > max)
-        return lugre_reply_fail(call->rb, LUGRE_ELIMIT, "steps",
+        return lugri_reply_fail(call->rb, LUGRE_ELIMIT, "steps",
                                 "the items ask for %llu steps in all; max_steps_per_request is %u",
                                 (unsigned long long)total, max);
     qsort(ids, b->n_steps, sizeof *ids, s_by_id);
     for (size_t i = 1; i < b->n_steps; i++)
         if (ids[i] == ids[i - 1] && ids[i] != 0)
-            return lugre_reply_fail(call->rb, LUGRE_EINVAL, "steps",
+            return lugri_reply_fail(call->rb, LUGRE_EINVAL, "steps",
                                     "session %u appears more than once (one item per session)",
                                     ids[i]);
     return LUGRE_OK;
@@ -63,64 +63,64 @@ static int s_check_shape(lugre_service *svc, lugre_call *call, const Lugre__V1__
 
 /* What dispatch checks for a Step, for one item: the session exists and the caller may drive
  * it. Counts the item as a request to the session. */
-static int s_resolve(lugre_service *svc, lugre_call *sub, uint32_t sid)
+static int s_resolve(lugri_service *svc, lugri_call *sub, uint32_t sid)
 {
     if (sid == 0)
-        return lugre_reply_fail(sub->rb, LUGRE_EINVAL, "session_id",
+        return lugri_reply_fail(sub->rb, LUGRE_EINVAL, "session_id",
                                 "batch_step: session_id is required (ids start at 1)");
-    lugre_session *s = lugre_registry_get(svc->reg, sid);
+    lugri_session *s = lugri_registry_get(svc->reg, sid);
     if (!s)
-        return lugre_reply_fail(sub->rb, LUGRE_ENOTFOUND, "session_id",
+        return lugri_reply_fail(sub->rb, LUGRE_ENOTFOUND, "session_id",
                                 "batch_step: no session %u (destroyed, expired or never created)",
                                 sid);
     if (sub->owner[0] && !s->shared && s->owner[0] && strcmp(s->owner, sub->owner) != 0)
-        return lugre_reply_fail(sub->rb, LUGRE_EPERM, "session_id",
+        return lugri_reply_fail(sub->rb, LUGRE_EPERM, "session_id",
                                 "batch_step: session %u belongs to key %.8s... and was not "
                                 "created shared",
                                 s->id, s->owner);
     s->requests++;
-    s->last_used_ms = lugre_wall_ms();
+    s->last_used_ms = lugri_wall_ms();
     sub->session = s;
     return LUGRE_OK;
 }
 
-static Lugre__V1__Error *s_error_copy(lugre_arena *a, const lugre_reply_buf *rb)
+static Lugre__V1__Error *s_error_copy(lugri_arena *a, const lugri_reply_buf *rb)
 {
-    Lugre__V1__Error *e = LUGRE_ARENA_NEW(a, Lugre__V1__Error);
+    Lugre__V1__Error *e = LUGRI_ARENA_NEW(a, Lugre__V1__Error);
     if (!e)
         return NULL;
     *e = rb->error;
-    e->message = lugre_arena_strdup(a, rb->message);
-    e->field = lugre_arena_strdup(a, rb->field);
+    e->message = lugri_arena_strdup(a, rb->message);
+    e->field = lugri_arena_strdup(a, rb->field);
     return e->message && e->field ? e : NULL;
 }
 
 /* One item; NULL when out of memory. */
-static Lugre__V1__BatchStepResult *s_item(lugre_service *svc, lugre_call *call,
+static Lugre__V1__BatchStepResult *s_item(lugri_service *svc, lugri_call *call,
                                           const Lugre__V1__Step *st, double deadline)
 {
-    lugre_reply_buf rb;
-    lugre_reply_init(&rb, call->req->request_id);
-    lugre_call sub = {.req = call->req,
+    lugri_reply_buf rb;
+    lugri_reply_init(&rb, call->req->request_id);
+    lugri_call sub = {.req = call->req,
                       .rb = &rb,
                       .arena = call->arena,
                       .client = call->client,
                       .owner = call->owner};
     int rc = s_resolve(svc, &sub, st->session_id);
-    if (rc == LUGRE_OK && lugre_mono_ms() > deadline)
-        rc = lugre_reply_fail(&rb, LUGRE_ELIMIT, NULL,
+    if (rc == LUGRE_OK && lugri_mono_ms() > deadline)
+        rc = lugri_reply_fail(&rb, LUGRE_ELIMIT, NULL,
                               "the request's time budget of %g ms ran out before this item "
                               "(--max-step-ms); not applied",
                               svc->cfg.max_step_ms);
     else if (rc == LUGRE_OK)
-        rc = lugre_h_step(svc, &sub, st, deadline);
-    lugre_session *s = sub.session;
+        rc = lugri_h_step_apply(svc, &sub, st, deadline);
+    lugri_session *s = sub.session;
     if (s) {
-        lugre_service_touch(svc, s);
+        lugri_service_touch(svc, s);
         if (rc != LUGRE_OK)
             s->errors++;
     }
-    Lugre__V1__BatchStepResult *r = LUGRE_ARENA_NEW(call->arena, Lugre__V1__BatchStepResult);
+    Lugre__V1__BatchStepResult *r = LUGRI_ARENA_NEW(call->arena, Lugre__V1__BatchStepResult);
     if (!r)
         return NULL;
     lugre__v1__batch_step_result__init(r);
@@ -139,8 +139,8 @@ static Lugre__V1__BatchStepResult *s_item(lugre_service *svc, lugre_call *call,
     if (sub.cache_step && s) { /* applied: what a Step would have got, for retries */
         uint8_t *bytes;
         size_t len;
-        if (lugre_codec_pack(&rb.reply.base, &bytes, &len) == LUGRE_OK) {
-            (void)lugre_session_cache_reply(s, call->req->client_id, call->req->request_id,
+        if (lugri_codec_pack(&rb.reply.base, &bytes, &len) == LUGRE_OK) {
+            (void)lugri_session_cache_reply(s, call->req->client_id, call->req->request_id,
                                             sub.cache_expected, bytes, len);
             free(bytes);
         }
@@ -152,21 +152,21 @@ static Lugre__V1__BatchStepResult *s_item(lugre_service *svc, lugre_call *call,
     return r->error || r->step ? r : NULL;
 }
 
-int h_batch_step(lugre_service *svc, lugre_call *call)
+int lugri_h_batch_step(lugri_service *svc, lugri_call *call)
 {
     const Lugre__V1__BatchStep *b = call->req->batch_step;
     int rc = s_check_shape(svc, call, b);
     if (rc != LUGRE_OK)
         return rc;
-    Lugre__V1__BatchStepReply *r = LUGRE_ARENA_NEW(call->arena, Lugre__V1__BatchStepReply);
-    Lugre__V1__BatchStepResult **v = lugre_arena_calloc(call->arena, b->n_steps, sizeof *v);
+    Lugre__V1__BatchStepReply *r = LUGRI_ARENA_NEW(call->arena, Lugre__V1__BatchStepReply);
+    Lugre__V1__BatchStepResult **v = lugri_arena_calloc(call->arena, b->n_steps, sizeof *v);
     if (!r || !v)
-        return lugre_reply_fail(call->rb, LUGRE_ENOMEM, NULL, "out of memory building the reply");
+        return lugri_reply_fail(call->rb, LUGRE_ENOMEM, NULL, "out of memory building the reply");
     lugre__v1__batch_step_reply__init(r);
-    double deadline = lugre_mono_ms() + svc->cfg.max_step_ms; /* one budget for the batch */
+    double deadline = lugri_mono_ms() + svc->cfg.max_step_ms; /* one budget for the batch */
     for (size_t i = 0; i < b->n_steps; i++) {
         if (!(v[i] = s_item(svc, call, b->steps[i], deadline)))
-            return lugre_reply_fail(call->rb, LUGRE_ENOMEM, NULL,
+            return lugri_reply_fail(call->rb, LUGRE_ENOMEM, NULL,
                                     "out of memory building the reply (the items before %zu "
                                     "were applied; a retry replays them)",
                                     i);

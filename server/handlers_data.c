@@ -8,24 +8,24 @@
 #include "handlers.h"
 #include "snapshot.h"
 
-static int s_nomem(lugre_call *call)
+static int s_nomem(lugri_call *call)
 {
-    return lugre_reply_fail(call->rb, LUGRE_ENOMEM, NULL, "out of memory building the reply");
+    return lugri_reply_fail(call->rb, LUGRE_ENOMEM, NULL, "out of memory building the reply");
 }
 
 /* ---- Snapshot, Restore ------------------------------------------------------------------ */
 
-int h_snapshot(lugre_service *svc, lugre_call *call)
+int lugri_h_snapshot(lugri_service *svc, lugri_call *call)
 {
     (void)svc;
-    const lugre_session *s = call->session;
+    const lugri_session *s = call->session;
     uint8_t *blob = NULL;
     size_t len = 0;
-    int rc = lugre_session_snapshot(s, &blob, &len);
+    int rc = lugri_session_snapshot(s, &blob, &len);
     if (rc != LUGRE_OK)
-        return lugre_reply_fail(call->rb, rc, NULL, "snapshot: %s", lugre_strerror(rc));
-    Lugre__V1__SnapshotReply *r = LUGRE_ARENA_NEW(call->arena, Lugre__V1__SnapshotReply);
-    uint8_t *copy = lugre_arena_alloc(call->arena, len);
+        return lugri_reply_fail(call->rb, rc, NULL, "snapshot: %s", lugre_strerror(rc));
+    Lugre__V1__SnapshotReply *r = LUGRI_ARENA_NEW(call->arena, Lugre__V1__SnapshotReply);
+    uint8_t *copy = lugri_arena_alloc(call->arena, len);
     if (!r || !copy) {
         free(blob);
         return s_nomem(call);
@@ -35,7 +35,7 @@ int h_snapshot(lugre_service *svc, lugre_call *call)
     lugre__v1__snapshot_reply__init(r);
     r->snapshot.data = copy;
     r->snapshot.len = len;
-    r->format_version = LUGRE_SNAPSHOT_FORMAT;
+    r->format_version = LUGRI_SNAPSHOT_FORMAT;
     r->step_index = lugre_sim_step_index(s->sim);
     call->rb->reply.body_case = LUGRE__V1__REPLY__BODY_SNAPSHOT;
     call->rb->reply.snapshot = r;
@@ -43,17 +43,17 @@ int h_snapshot(lugre_service *svc, lugre_call *call)
 }
 
 /* Session options of a fork from the snapshot's metadata, held to this daemon's limits. */
-static int s_fork_opts(lugre_service *svc, lugre_call *call, const lugre_snapshot_meta *m,
-                       const char *label, lugre_session_opts *so)
+static int s_fork_opts(lugri_service *svc, lugri_call *call, const lugri_snapshot_meta *m,
+                       const char *label, lugri_session_opts *so)
 {
     const lugre_server_config *c = &svc->cfg;
     memset(so, 0, sizeof *so);
     so->label = label && label[0] ? label : m->label;
-    if (strlen(so->label) > LUGRE_SNAPSHOT_MAX_LABEL)
-        return lugre_reply_fail(call->rb, LUGRE_EINVAL, "label", "label longer than %u bytes",
-                                LUGRE_SNAPSHOT_MAX_LABEL);
+    if (strlen(so->label) > LUGRI_SNAPSHOT_MAX_LABEL)
+        return lugri_reply_fail(call->rb, LUGRE_EINVAL, "label", "label longer than %u bytes",
+                                LUGRI_SNAPSHOT_MAX_LABEL);
     so->preset = m->preset;
-    so->mode = m->mode ? LUGRE_SESSION_REALTIME : LUGRE_SESSION_LOCKSTEP;
+    so->mode = m->mode ? LUGRI_SESSION_REALTIME : LUGRI_SESSION_LOCKSTEP;
     so->rt_factor = m->rt_factor;
     so->shared = (int)m->shared;
     so->idle_timeout_s = m->idle_timeout_s;
@@ -61,7 +61,7 @@ static int s_fork_opts(lugre_service *svc, lugre_call *call, const lugre_snapsho
     so->decimation = m->decimation;
     so->batch = m->batch < c->max_samples_per_batch ? m->batch : c->max_samples_per_batch;
     if (m->ring_capacity > c->max_ring_capacity)
-        return lugre_reply_fail(call->rb, LUGRE_ELIMIT, "snapshot",
+        return lugri_reply_fail(call->rb, LUGRE_ELIMIT, "snapshot",
                                 "the snapshot's ring_capacity %u exceeds max_ring_capacity %u",
                                 m->ring_capacity, c->max_ring_capacity);
     so->ring_capacity = m->ring_capacity;
@@ -70,30 +70,30 @@ static int s_fork_opts(lugre_service *svc, lugre_call *call, const lugre_snapsho
     return LUGRE_OK;
 }
 
-int h_restore(lugre_service *svc, lugre_call *call)
+int lugri_h_restore(lugri_service *svc, lugri_call *call)
 {
     const Lugre__V1__Restore *r = call->req->restore;
     char err[256];
     lugre_sim_saved sv;
-    lugre_snapshot_meta m;
-    int rc = lugre_snapshot_decode(r->snapshot.data, r->snapshot.len, &sv, &m, err, sizeof err);
+    lugri_snapshot_meta m;
+    int rc = lugri_snapshot_decode(r->snapshot.data, r->snapshot.len, &sv, &m, err, sizeof err);
     if (rc != LUGRE_OK)
-        return lugre_reply_fail(call->rb, rc, "snapshot", "%s", err);
-    lugre_session *s = call->session;
+        return lugri_reply_fail(call->rb, rc, "snapshot", "%s", err);
+    lugri_session *s = call->session;
     if (!s) { /* fork: a new session */
-        lugre_session_opts so;
+        lugri_session_opts so;
         if ((rc = s_fork_opts(svc, call, &m, r->label, &so)) != LUGRE_OK)
             return rc;
-        if ((rc = lugre_h_new_session(svc, call, &sv.model, &sv.opts, &so, &sv, &s)) != LUGRE_OK)
+        if ((rc = lugri_h_new_session(svc, call, &sv.model, &sv.opts, &so, &sv, &s)) != LUGRE_OK)
             return rc;
         LOG_DEBUG(svc->log, "session %u restored from a snapshot of session %u at step %llu", s->id,
                   m.source_id, (unsigned long long)sv.step_index);
         call->session = s;
-        return lugre_h_session_reply(call, s, LUGRE__V1__REPLY__BODY_RESTORE);
+        return lugri_h_session_reply(call, s, LUGRE__V1__REPLY__BODY_RESTORE);
     }
     /* in place: build the new simulator apart, swap only when everything checked out */
     if (sv.opts.max_internal_steps > (long)svc->cfg.max_internal_steps)
-        return lugre_reply_fail(call->rb, LUGRE_ELIMIT, "snapshot",
+        return lugri_reply_fail(call->rb, LUGRE_ELIMIT, "snapshot",
                                 "the snapshot's max_internal_steps %ld exceeds this daemon's "
                                 "limit %u (--max-internal-steps)",
                                 sv.opts.max_internal_steps, svc->cfg.max_internal_steps);
@@ -103,53 +103,53 @@ int h_restore(lugre_service *svc, lugre_call *call)
         rc = lugre_sim_restore(sim, &sv, err, sizeof err);
     if (rc != LUGRE_OK) {
         lugre_sim_destroy(&sim);
-        return lugre_reply_fail(call->rb, LUGRE_EINVAL, "snapshot", "snapshot: %s", err);
+        return lugri_reply_fail(call->rb, LUGRE_EINVAL, "snapshot", "snapshot: %s", err);
     }
     if (!lugre_sim_exact(sim))
         LOG_WARN(svc->log, "session %u: a snapshot from another build: it continues "
                  "from its state, not bit for bit (docs/state.md)", s->id);
-    lugre_session_flush(s, &svc->sink);
-    if (s->run == LUGRE_RUN_UNTIL)
-        lugre_service_set_running(svc, s, LUGRE_RUN_NONE, UINT64_MAX);
-    lugre_session_replace_sim(s, &sim);
-    if (s->run == LUGRE_RUN_REALTIME) /* the clock restarts from the restored step */
-        lugre_service_set_running(svc, s, LUGRE_RUN_REALTIME, s->run_target);
+    lugri_session_flush(s, &svc->sink);
+    if (s->run == LUGRI_RUN_UNTIL)
+        lugri_service_set_running(svc, s, LUGRI_RUN_NONE, UINT64_MAX);
+    lugri_session_replace_sim(s, &sim);
+    if (s->run == LUGRI_RUN_REALTIME) /* the clock restarts from the restored step */
+        lugri_service_set_running(svc, s, LUGRI_RUN_REALTIME, s->run_target);
     LOG_DEBUG(svc->log, "session %u restored in place to step %llu", s->id,
               (unsigned long long)sv.step_index);
-    return lugre_h_session_reply(call, s, LUGRE__V1__REPLY__BODY_RESTORE);
+    return lugri_h_session_reply(call, s, LUGRE__V1__REPLY__BODY_RESTORE);
 }
 
 /* ---- ReadTrace -------------------------------------------------------------------------- */
 
-int h_read_trace(lugre_service *svc, lugre_call *call)
+int lugri_h_read_trace(lugri_service *svc, lugri_call *call)
 {
-    const lugre_session *s = call->session;
+    const lugri_session *s = call->session;
     const Lugre__V1__ReadTrace *rt = call->req->read_trace;
     if (!s->ring)
-        return lugre_reply_fail(call->rb, LUGRE_ESTATE, "session_id",
+        return lugri_reply_fail(call->rb, LUGRE_ESTATE, "session_id",
                                 "session %u keeps no trace (Create it with stream.enabled or "
                                 "ring_capacity)",
                                 s->id);
     if (rt->from_seq > s->ring->next_seq)
-        return lugre_reply_fail(
+        return lugri_reply_fail(
             call->rb, LUGRE_EINVAL, "from_seq", "from_seq %llu is beyond next_seq %llu",
             (unsigned long long)rt->from_seq, (unsigned long long)s->ring->next_seq);
     size_t max = svc->cfg.max_samples_per_batch;
     if (rt->max_samples && rt->max_samples < max)
         max = rt->max_samples;
-    Lugre__V1__ReadTraceReply *r = LUGRE_ARENA_NEW(call->arena, Lugre__V1__ReadTraceReply);
-    Lugre__V1__TraceBatch *tb = LUGRE_ARENA_NEW(call->arena, Lugre__V1__TraceBatch);
+    Lugre__V1__ReadTraceReply *r = LUGRI_ARENA_NEW(call->arena, Lugre__V1__ReadTraceReply);
+    Lugre__V1__TraceBatch *tb = LUGRI_ARENA_NEW(call->arena, Lugre__V1__TraceBatch);
     if (!r || !tb)
         return s_nomem(call);
     lugre__v1__read_trace_reply__init(r);
-    if (lugre_stream_read(s->ring, s->id, rt->from_seq, max, tb, call->arena) != LUGRE_OK)
+    if (lugri_stream_read(s->ring, s->id, rt->from_seq, max, tb, call->arena) != LUGRE_OK)
         return s_nomem(call);
     if (tb->n_t == 0) {
         tb->step_index = lugre_sim_step_index(s->sim);
         tb->config_version = lugre_sim_config_version(s->sim);
     }
     r->batch = tb;
-    r->oldest_seq = lugre_ring_oldest(s->ring);
+    r->oldest_seq = lugri_ring_oldest(s->ring);
     r->next_seq = s->ring->next_seq;
     call->rb->reply.body_case = LUGRE__V1__REPLY__BODY_READ_TRACE;
     call->rb->reply.read_trace = r;
@@ -158,18 +158,18 @@ int h_read_trace(lugre_service *svc, lugre_call *call)
 
 /* ---- Linearize -------------------------------------------------------------------------- */
 
-int h_linearize(lugre_service *svc, lugre_call *call)
+int lugri_h_linearize(lugri_service *svc, lugri_call *call)
 {
     (void)svc;
     const Lugre__V1__Linearize *q = call->req->linearize;
-    const lugre_session *s = call->session;
+    const lugri_session *s = call->session;
     char err[256], field[96];
     lugre_params p;
     lugre_inputs in;
     lugre_state st;
     if (s) {
         if ((q->preset && q->preset[0]) || q->n_params)
-            return lugre_reply_fail(call->rb, LUGRE_EINVAL, "preset",
+            return lugri_reply_fail(call->rb, LUGRE_EINVAL, "preset",
                                     "give a session_id or a preset with params, not both");
         p = *lugre_sim_params(s->sim);
         in = *lugre_sim_inputs(s->sim);
@@ -179,21 +179,21 @@ int h_linearize(lugre_service *svc, lugre_call *call)
         const char *preset = q->preset && q->preset[0] ? q->preset : "paper-fig4";
         int rc = lugre_model_preset(&m, preset, err, sizeof err);
         if (rc != LUGRE_OK)
-            return lugre_reply_fail(call->rb, rc, "preset", "%s", err);
-        rc = lugre_pb_apply_params(&m, q->params, q->n_params, LUGRE_PATCH_ALL, field, sizeof field,
+            return lugri_reply_fail(call->rb, rc, "preset", "%s", err);
+        rc = lugri_pb_apply_params(&m, q->params, q->n_params, LUGRI_PATCH_ALL, field, sizeof field,
                                    err, sizeof err);
         if (rc != LUGRE_OK)
-            return lugre_reply_fail(call->rb, rc, field, "%s", err);
+            return lugri_reply_fail(call->rb, rc, field, "%s", err);
         p = m.p;
         in = m.in;
         st = m.x0;
     }
     if (q->at_state) {
         if (!q->state)
-            return lugre_reply_fail(call->rb, LUGRE_EINVAL, "state", "at_state without a state");
-        int rc = lugre_pb_to_state(q->state, &st, "state.", field, sizeof field, err, sizeof err);
+            return lugri_reply_fail(call->rb, LUGRE_EINVAL, "state", "at_state without a state");
+        int rc = lugri_pb_to_state(q->state, &st, "state.", field, sizeof field, err, sizeof err);
         if (rc != LUGRE_OK)
-            return lugre_reply_fail(call->rb, rc, field, "%s", err);
+            return lugri_reply_fail(call->rb, rc, field, "%s", err);
     }
     double y[LUGRE_NSTATE], J[LUGRE_NSTATE][LUGRE_NSTATE], c[4];
     lugre_complex ev[LUGRE_NSTATE];
@@ -201,14 +201,14 @@ int h_linearize(lugre_service *svc, lugre_call *call)
     lugre_plant_jac(&p, &in, y, J);
     int rc = lugre_eigenvalues(&p, &in, &st, ev);
     if (rc != LUGRE_OK)
-        return lugre_reply_fail(call->rb, rc, "state", "eigenvalues: %s", lugre_strerror(rc));
+        return lugri_reply_fail(call->rb, rc, "state", "eigenvalues: %s", lugre_strerror(rc));
     lugre_charpoly_origin(&p, c);
-    lugre_arena *a = call->arena;
-    Lugre__V1__LinearizeReply *r = LUGRE_ARENA_NEW(a, Lugre__V1__LinearizeReply);
-    double *jac = lugre_arena_calloc(a, LUGRE_NSTATE * LUGRE_NSTATE, sizeof *jac);
-    double *poly = lugre_arena_calloc(a, 4, sizeof *poly);
-    Lugre__V1__Complex *cx = lugre_arena_calloc(a, LUGRE_NSTATE, sizeof *cx);
-    Lugre__V1__Complex **cxp = lugre_arena_calloc(a, LUGRE_NSTATE, sizeof *cxp);
+    lugri_arena *a = call->arena;
+    Lugre__V1__LinearizeReply *r = LUGRI_ARENA_NEW(a, Lugre__V1__LinearizeReply);
+    double *jac = lugri_arena_calloc(a, LUGRE_NSTATE * LUGRE_NSTATE, sizeof *jac);
+    double *poly = lugri_arena_calloc(a, 4, sizeof *poly);
+    Lugre__V1__Complex *cx = lugri_arena_calloc(a, LUGRE_NSTATE, sizeof *cx);
+    Lugre__V1__Complex **cxp = lugri_arena_calloc(a, LUGRE_NSTATE, sizeof *cxp);
     if (!r || !jac || !poly || !cx || !cxp)
         return s_nomem(call);
     lugre__v1__linearize_reply__init(r);
@@ -227,7 +227,7 @@ int h_linearize(lugre_service *svc, lugre_call *call)
     r->n_characteristic_polynomial = 4;
     r->characteristic_polynomial = poly;
     r->critical_damping = lugre_critical_damping(&p);
-    if (!(r->state = lugre_pb_state(a, &st)))
+    if (!(r->state = lugri_pb_state(a, &st)))
         return s_nomem(call);
     call->rb->reply.body_case = LUGRE__V1__REPLY__BODY_LINEARIZE;
     call->rb->reply.linearize = r;

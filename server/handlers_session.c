@@ -13,49 +13,49 @@
 #define MAX_DECIMATION 1000000u
 #define MAX_RT_FACTOR  1e6
 
-Lugre__V1__SessionInfo *lugre_h_session_info(lugre_arena *a, const lugre_session *s)
+Lugre__V1__SessionInfo *lugri_h_session_info(lugri_arena *a, const lugri_session *s)
 {
-    Lugre__V1__SessionInfo *m = LUGRE_ARENA_NEW(a, Lugre__V1__SessionInfo);
+    Lugre__V1__SessionInfo *m = LUGRI_ARENA_NEW(a, Lugre__V1__SessionInfo);
     if (!m)
         return NULL;
     lugre__v1__session_info__init(m);
     m->id = s->id;
-    m->label = lugre_arena_strdup(a, s->label);
-    m->preset = lugre_arena_strdup(a, s->preset);
-    m->owner = lugre_arena_strdup(a, s->owner); /* "" without CURVE */
+    m->label = lugri_arena_strdup(a, s->label);
+    m->preset = lugri_arena_strdup(a, s->preset);
+    m->owner = lugri_arena_strdup(a, s->owner); /* "" without CURVE */
     if (!m->label || !m->preset || !m->owner)
         return NULL;
     m->created_ms = s->created_ms;
     m->last_used_ms = s->last_used_ms;
     m->idle_timeout_s = s->idle_timeout_s;
     m->mode =
-        s->mode == LUGRE_SESSION_REALTIME ? LUGRE__V1__MODE__REALTIME : LUGRE__V1__MODE__LOCKSTEP;
+        s->mode == LUGRI_SESSION_REALTIME ? LUGRE__V1__MODE__REALTIME : LUGRE__V1__MODE__LOCKSTEP;
     m->realtime_factor = s->rt_factor;
     m->step_index = lugre_sim_step_index(s->sim);
     m->t = lugre_sim_time(s->sim);
     m->config_version = lugre_sim_config_version(s->sim);
-    m->running = s->run != LUGRE_RUN_NONE;
+    m->running = s->run != LUGRI_RUN_NONE;
     m->shared = s->shared != 0;
     m->dt = lugre_sim_opts(s->sim)->dt;
-    if (s->run == LUGRE_RUN_REALTIME) {
+    if (s->run == LUGRI_RUN_REALTIME) {
         m->realtime_epoch_ms = s->rt_wall0_ms;
         m->realtime_epoch_step = s->rt_step0;
     }
     return m;
 }
 
-static int s_nomem(lugre_call *call)
+static int s_nomem(lugri_call *call)
 {
-    return lugre_reply_fail(call->rb, LUGRE_ENOMEM, NULL, "out of memory building the reply");
+    return lugri_reply_fail(call->rb, LUGRE_ENOMEM, NULL, "out of memory building the reply");
 }
 
-int lugre_h_session_reply(lugre_call *call, const lugre_session *s, int body_case)
+int lugri_h_session_reply(lugri_call *call, const lugri_session *s, int body_case)
 {
-    Lugre__V1__SessionReply *r = LUGRE_ARENA_NEW(call->arena, Lugre__V1__SessionReply);
+    Lugre__V1__SessionReply *r = LUGRI_ARENA_NEW(call->arena, Lugre__V1__SessionReply);
     if (!r)
         return s_nomem(call);
     lugre__v1__session_reply__init(r);
-    r->info = lugre_h_session_info(call->arena, s);
+    r->info = lugri_h_session_info(call->arena, s);
     if (!r->info)
         return s_nomem(call);
     call->rb->reply.body_case = (Lugre__V1__Reply__BodyCase)body_case;
@@ -65,18 +65,18 @@ int lugre_h_session_reply(lugre_call *call, const lugre_session *s, int body_cas
 
 /* ---- Hello ------------------------------------------------------------------------------ */
 
-int h_hello(lugre_service *svc, lugre_call *call)
+int lugri_h_hello(lugri_service *svc, lugri_call *call)
 {
     const Lugre__V1__Hello *h = call->req->hello;
-    if (h->major != LUGRE_PROTO_MAJOR)
-        return lugre_reply_fail(call->rb, LUGRE_ESTATE, "major",
+    if (h->major != LUGRI_PROTO_MAJOR)
+        return lugri_reply_fail(call->rb, LUGRE_ESTATE, "major",
                                 "this server speaks lugre.v%u (major %u); the client speaks "
                                 "major %u",
-                                LUGRE_PROTO_MAJOR, LUGRE_PROTO_MAJOR, h->major);
+                                LUGRI_PROTO_MAJOR, LUGRI_PROTO_MAJOR, h->major);
     LOG_DEBUG(svc->log, "hello from '%.80s' (%s), lugre.v%u.%u", h->client ? h->client : "",
               call->client, h->major, h->minor);
-    Lugre__V1__HelloReply *r = LUGRE_ARENA_NEW(call->arena, Lugre__V1__HelloReply);
-    Lugre__V1__Limits *l = LUGRE_ARENA_NEW(call->arena, Lugre__V1__Limits);
+    Lugre__V1__HelloReply *r = LUGRI_ARENA_NEW(call->arena, Lugre__V1__HelloReply);
+    Lugre__V1__Limits *l = LUGRI_ARENA_NEW(call->arena, Lugre__V1__Limits);
     if (!r || !l)
         return s_nomem(call);
     lugre__v1__hello_reply__init(r);
@@ -89,9 +89,9 @@ int h_hello(lugre_service *svc, lugre_call *call)
     l->max_samples_per_batch = c->max_samples_per_batch;
     l->default_ring_capacity = c->default_ring_capacity;
     l->max_ring_capacity = c->max_ring_capacity;
-    r->major = LUGRE_PROTO_MAJOR;
-    r->minor = LUGRE_PROTO_MINOR;
-    r->server = (char *)"lugred " LUGRE_SERVER_VERSION;
+    r->major = LUGRI_PROTO_MAJOR;
+    r->minor = LUGRI_PROTO_MINOR;
+    r->server = (char *)"lugred " LUGRI_SERVER_VERSION;
     r->limits = l;
     r->stream_endpoint = svc->pub_endpoint;
     call->rb->reply.body_case = LUGRE__V1__REPLY__BODY_HELLO;
@@ -101,83 +101,83 @@ int h_hello(lugre_service *svc, lugre_call *call)
 
 /* ---- Create ----------------------------------------------------------------------------- */
 
-int lugre_h_new_session(lugre_service *svc, lugre_call *call, const lugre_model *model,
-                        const lugre_solver_opts *opts, const lugre_session_opts *so,
-                        const lugre_sim_saved *sv, lugre_session **out)
+int lugri_h_new_session(lugri_service *svc, lugri_call *call, const lugre_model *model,
+                        const lugre_solver_opts *opts, const lugri_session_opts *so,
+                        const lugre_sim_saved *sv, lugri_session **out)
 {
     char err[256];
     *out = NULL;
-    int rc = lugre_registry_check_quota(svc->reg, call->client, err, sizeof err);
+    int rc = lugri_registry_check_quota(svc->reg, call->client, err, sizeof err);
     if (rc != LUGRE_OK)
-        return lugre_reply_fail(call->rb, rc, NULL, "%s", err);
+        return lugri_reply_fail(call->rb, rc, NULL, "%s", err);
     if (opts->max_internal_steps > (long)svc->cfg.max_internal_steps)
-        return lugre_reply_fail(call->rb, LUGRE_ELIMIT,
+        return lugri_reply_fail(call->rb, LUGRE_ELIMIT,
                                 sv ? "snapshot" : "solver.max_internal_steps",
                                 "max_internal_steps %ld exceeds this daemon's limit %u "
                                 "(--max-internal-steps)",
                                 opts->max_internal_steps, svc->cfg.max_internal_steps);
-    uint32_t id = lugre_registry_take_id(svc->reg);
-    if (id == 0 && lugre_registry_peek_id(svc->reg) != 0) /* the id block was not reserved */
-        return lugre_reply_fail(call->rb, LUGRE_ELIMIT, NULL,
+    uint32_t id = lugri_registry_take_id(svc->reg);
+    if (id == 0 && lugri_registry_peek_id(svc->reg) != 0) /* the id block was not reserved */
+        return lugri_reply_fail(call->rb, LUGRE_ELIMIT, NULL,
                                 "no session ids: the state dir refused to reserve more (disk "
                                 "full?); sessions already there are served, try again later");
     if (id == 0)
-        return lugre_reply_fail(call->rb, LUGRE_ELIMIT, NULL, "session ids are exhausted");
+        return lugri_reply_fail(call->rb, LUGRE_ELIMIT, NULL, "session ids are exhausted");
     lugre_sim *sim = NULL;
     rc = lugre_sim_new(&sim, model, opts, err, sizeof err);
     if (rc != LUGRE_OK)
-        return lugre_reply_fail(call->rb, rc,
+        return lugri_reply_fail(call->rb, rc,
                                 sv                    ? "snapshot"
                                 : rc == LUGRE_ESOLVER ? "solver"
                                                       : "params",
                                 "%s", err);
     if (sv && (rc = lugre_sim_restore(sim, sv, err, sizeof err)) != LUGRE_OK) {
         lugre_sim_destroy(&sim);
-        return lugre_reply_fail(call->rb, LUGRE_EINVAL, "snapshot", "snapshot: %s", err);
+        return lugri_reply_fail(call->rb, LUGRE_EINVAL, "snapshot", "snapshot: %s", err);
     }
     if (sv && !lugre_sim_exact(sim))
         LOG_WARN(svc->log, "a snapshot from another build: the new session continues "
                  "from its state, not bit for bit (docs/state.md)");
-    lugre_session *s = NULL;
-    rc = lugre_session_new(&s, id, &sim, so, lugre_wall_ms(), err, sizeof err);
+    lugri_session *s = NULL;
+    rc = lugri_session_new(&s, id, &sim, so, lugri_wall_ms(), err, sizeof err);
     if (rc == LUGRE_OK) {
         snprintf(s->owner, sizeof s->owner, "%s", call->owner ? call->owner : "");
-        rc = lugre_registry_add(svc->reg, s, call->client, err, sizeof err);
+        rc = lugri_registry_add(svc->reg, s, call->client, err, sizeof err);
     }
     if (rc != LUGRE_OK) {
-        lugre_session_destroy(&s);
+        lugri_session_destroy(&s);
         lugre_sim_destroy(&sim);
-        return lugre_reply_fail(call->rb, rc, NULL, "%s", err);
+        return lugri_reply_fail(call->rb, rc, NULL, "%s", err);
     }
     svc->stats.sessions_created++;
-    if (so->mode == LUGRE_SESSION_REALTIME)
-        lugre_service_set_running(svc, s, LUGRE_RUN_REALTIME, UINT64_MAX);
+    if (so->mode == LUGRI_SESSION_REALTIME)
+        lugri_service_set_running(svc, s, LUGRI_RUN_REALTIME, UINT64_MAX);
     LOG_DEBUG(svc->log, "session %u created (%s%s%s, %s, dt %g, ring %u) for %s", id,
               so->preset ? so->preset : "", so->label && so->label[0] ? ", label " : "",
               so->label ? so->label : "",
-              so->mode == LUGRE_SESSION_REALTIME ? "real time" : "lockstep", opts->dt,
+              so->mode == LUGRI_SESSION_REALTIME ? "real time" : "lockstep", opts->dt,
               so->ring_capacity, call->client);
     *out = s;
     return LUGRE_OK;
 }
 
 /* Resolves the stream, ring, mode and label settings of a Create against the limits. */
-static int s_session_opts(lugre_service *svc, lugre_call *call, const Lugre__V1__Create *c,
-                          lugre_session_opts *so)
+static int s_session_opts(lugri_service *svc, lugri_call *call, const Lugre__V1__Create *c,
+                          lugri_session_opts *so)
 {
     const lugre_server_config *cfg = &svc->cfg;
     memset(so, 0, sizeof *so);
     if ((int)c->mode != LUGRE__V1__MODE__LOCKSTEP && (int)c->mode != LUGRE__V1__MODE__REALTIME)
-        return lugre_reply_fail(call->rb, LUGRE_EINVAL, "mode", "mode %d is unknown", (int)c->mode);
-    so->mode = c->mode == LUGRE__V1__MODE__REALTIME ? LUGRE_SESSION_REALTIME : LUGRE_SESSION_LOCKSTEP;
+        return lugri_reply_fail(call->rb, LUGRE_EINVAL, "mode", "mode %d is unknown", (int)c->mode);
+    so->mode = c->mode == LUGRE__V1__MODE__REALTIME ? LUGRI_SESSION_REALTIME : LUGRI_SESSION_LOCKSTEP;
     double f = c->realtime_factor;
     if (!isfinite(f) || f < 0 || f > MAX_RT_FACTOR)
-        return lugre_reply_fail(call->rb, LUGRE_EINVAL, "realtime_factor",
+        return lugri_reply_fail(call->rb, LUGRE_EINVAL, "realtime_factor",
                                 "realtime_factor = %g must be in [0, %g] (0: 1.0)", f,
                                 MAX_RT_FACTOR);
     so->rt_factor = f > 0 ? f : 1.0;
     if (c->label && strlen(c->label) > MAX_LABEL)
-        return lugre_reply_fail(call->rb, LUGRE_EINVAL, "label", "label longer than %u bytes",
+        return lugri_reply_fail(call->rb, LUGRE_EINVAL, "label", "label longer than %u bytes",
                                 MAX_LABEL);
     so->label = c->label;
     so->shared = c->shared;
@@ -186,16 +186,16 @@ static int s_session_opts(lugre_service *svc, lugre_call *call, const Lugre__V1_
     so->stream_enabled = st && st->enabled;
     so->decimation = st && st->decimation ? st->decimation : 1;
     if (so->decimation > MAX_DECIMATION)
-        return lugre_reply_fail(call->rb, LUGRE_EINVAL, "stream.decimation",
+        return lugri_reply_fail(call->rb, LUGRE_EINVAL, "stream.decimation",
                                 "decimation %u exceeds %u", so->decimation, MAX_DECIMATION);
     so->batch = st && st->batch_samples ? st->batch_samples : cfg->default_batch_samples;
     if (so->batch > cfg->max_samples_per_batch)
-        return lugre_reply_fail(call->rb, LUGRE_ELIMIT, "stream.batch_samples",
+        return lugri_reply_fail(call->rb, LUGRE_ELIMIT, "stream.batch_samples",
                                 "batch_samples %u exceeds max_samples_per_batch %u", so->batch,
                                 cfg->max_samples_per_batch);
     uint32_t ring = c->ring_capacity;
     if (ring > cfg->max_ring_capacity)
-        return lugre_reply_fail(call->rb, LUGRE_ELIMIT, "ring_capacity",
+        return lugri_reply_fail(call->rb, LUGRE_ELIMIT, "ring_capacity",
                                 "ring_capacity %u exceeds max_ring_capacity %u", ring,
                                 cfg->max_ring_capacity);
     if (ring == 0 && so->stream_enabled)
@@ -206,7 +206,7 @@ static int s_session_opts(lugre_service *svc, lugre_call *call, const Lugre__V1_
     return LUGRE_OK;
 }
 
-int h_create(lugre_service *svc, lugre_call *call)
+int lugri_h_create(lugri_service *svc, lugri_call *call)
 {
     const Lugre__V1__Create *c = call->req->create;
     char err[256], field[96];
@@ -214,38 +214,38 @@ int h_create(lugre_service *svc, lugre_call *call)
     const char *preset = c->preset && c->preset[0] ? c->preset : "paper-fig4";
     int rc = lugre_model_preset(&m, preset, err, sizeof err);
     if (rc != LUGRE_OK)
-        return lugre_reply_fail(call->rb, rc, "preset", "%s", err);
-    rc = lugre_pb_apply_params(&m, c->params, c->n_params, LUGRE_PATCH_ALL, field, sizeof field,
+        return lugri_reply_fail(call->rb, rc, "preset", "%s", err);
+    rc = lugri_pb_apply_params(&m, c->params, c->n_params, LUGRI_PATCH_ALL, field, sizeof field,
                                err, sizeof err);
     if (rc != LUGRE_OK)
-        return lugre_reply_fail(call->rb, rc, field, "%s", err);
+        return lugri_reply_fail(call->rb, rc, field, "%s", err);
     lugre_solver_opts opts;
-    rc = lugre_pb_to_solver(c->solver, &opts, field, sizeof field, err, sizeof err);
+    rc = lugri_pb_to_solver(c->solver, &opts, field, sizeof field, err, sizeof err);
     if (rc != LUGRE_OK)
-        return lugre_reply_fail(call->rb, rc, field, "%s", err);
-    lugre_session_opts so;
+        return lugri_reply_fail(call->rb, rc, field, "%s", err);
+    lugri_session_opts so;
     if ((rc = s_session_opts(svc, call, c, &so)) != LUGRE_OK)
         return rc;
     so.preset = preset;
-    lugre_session *s;
-    if ((rc = lugre_h_new_session(svc, call, &m, &opts, &so, NULL, &s)) != LUGRE_OK)
+    lugri_session *s;
+    if ((rc = lugri_h_new_session(svc, call, &m, &opts, &so, NULL, &s)) != LUGRE_OK)
         return rc;
     call->session = s;
-    return lugre_h_session_reply(call, s, LUGRE__V1__REPLY__BODY_CREATE);
+    return lugri_h_session_reply(call, s, LUGRE__V1__REPLY__BODY_CREATE);
 }
 
 /* ---- Destroy, List ---------------------------------------------------------------------- */
 
-int h_destroy(lugre_service *svc, lugre_call *call)
+int lugri_h_destroy(lugri_service *svc, lugri_call *call)
 {
-    lugre_session *s = call->session;
+    lugri_session *s = call->session;
     int rc =
-        lugre_h_session_reply(call, s, LUGRE__V1__REPLY__BODY_DESTROY); /* copies the strings */
+        lugri_h_session_reply(call, s, LUGRE__V1__REPLY__BODY_DESTROY); /* copies the strings */
     if (rc != LUGRE_OK)
         return rc;
     LOG_DEBUG(svc->log, "session %u destroyed at step %llu", s->id,
               (unsigned long long)lugre_sim_step_index(s->sim));
-    lugre_service_drop_session(svc, s);
+    lugri_service_drop_session(svc, s);
     call->session = NULL;
     return LUGRE_OK;
 }
@@ -257,18 +257,18 @@ static int s_by_id(const void *a, const void *b)
     return (x->id > y->id) - (x->id < y->id);
 }
 
-int h_list(lugre_service *svc, lugre_call *call)
+int lugri_h_list(lugri_service *svc, lugri_call *call)
 {
-    uint32_t n = lugre_registry_count(svc->reg);
-    Lugre__V1__ListReply *r = LUGRE_ARENA_NEW(call->arena, Lugre__V1__ListReply);
-    Lugre__V1__SessionInfo **v = lugre_arena_calloc(call->arena, n ? n : 1, sizeof *v);
+    uint32_t n = lugri_registry_count(svc->reg);
+    Lugre__V1__ListReply *r = LUGRI_ARENA_NEW(call->arena, Lugre__V1__ListReply);
+    Lugre__V1__SessionInfo **v = lugri_arena_calloc(call->arena, n ? n : 1, sizeof *v);
     if (!r || !v)
         return s_nomem(call);
     lugre__v1__list_reply__init(r);
     size_t cursor = 0, k = 0;
-    lugre_session *s;
-    while (k < n && (s = lugre_registry_next(svc->reg, &cursor)))
-        if (!(v[k++] = lugre_h_session_info(call->arena, s)))
+    lugri_session *s;
+    while (k < n && (s = lugri_registry_next(svc->reg, &cursor)))
+        if (!(v[k++] = lugri_h_session_info(call->arena, s)))
             return s_nomem(call);
     qsort(v, k, sizeof *v, s_by_id);
     r->n_sessions = k;
@@ -280,9 +280,9 @@ int h_list(lugre_service *svc, lugre_call *call)
 
 /* ---- Get -------------------------------------------------------------------------------- */
 
-static Lugre__V1__Counters *s_counters(lugre_arena *a, const lugre_session *s)
+static Lugre__V1__Counters *s_counters(lugri_arena *a, const lugri_session *s)
 {
-    Lugre__V1__Counters *c = LUGRE_ARENA_NEW(a, Lugre__V1__Counters);
+    Lugre__V1__Counters *c = LUGRI_ARENA_NEW(a, Lugre__V1__Counters);
     if (!c)
         return NULL;
     lugre__v1__counters__init(c);
@@ -295,17 +295,17 @@ static Lugre__V1__Counters *s_counters(lugre_arena *a, const lugre_session *s)
     c->rhs_evals = w.rhs_evals;
     c->jac_evals = w.jac_evals;
     c->samples_published = s->stream ? s->stream->published : 0;
-    c->next_seq = lugre_session_next_seq(s);
+    c->next_seq = lugri_session_next_seq(s);
     c->deadline_misses = s->deadline_misses;
     return c;
 }
 
-int h_get(lugre_service *svc, lugre_call *call)
+int lugri_h_get(lugri_service *svc, lugri_call *call)
 {
     (void)svc;
-    const lugre_session *s = call->session;
-    lugre_arena *a = call->arena;
-    Lugre__V1__GetReply *r = LUGRE_ARENA_NEW(a, Lugre__V1__GetReply);
+    const lugri_session *s = call->session;
+    lugri_arena *a = call->arena;
+    Lugre__V1__GetReply *r = LUGRI_ARENA_NEW(a, Lugre__V1__GetReply);
     if (!r)
         return s_nomem(call);
     lugre__v1__get_reply__init(r);
@@ -315,14 +315,14 @@ int h_get(lugre_service *svc, lugre_call *call)
     lugre_sim_state(s->sim, &st);
     lugre_sim_outputs(s->sim, &y);
     lugre_sim_metrics(s->sim, &m);
-    r->info = lugre_h_session_info(a, s);
-    r->params = lugre_pb_params(a, lugre_sim_model(s->sim), &r->n_params);
-    r->inputs = lugre_pb_inputs(a, lugre_sim_inputs(s->sim));
-    r->state = lugre_pb_state(a, &st);
-    r->outputs = lugre_pb_outputs(a, &y);
-    r->metrics = lugre_pb_metrics(a, &m);
+    r->info = lugri_h_session_info(a, s);
+    r->params = lugri_pb_params(a, lugre_sim_model(s->sim), &r->n_params);
+    r->inputs = lugri_pb_inputs(a, lugre_sim_inputs(s->sim));
+    r->state = lugri_pb_state(a, &st);
+    r->outputs = lugri_pb_outputs(a, &y);
+    r->metrics = lugri_pb_metrics(a, &m);
     r->counters = s_counters(a, s);
-    r->solver = lugre_pb_solver(a, lugre_sim_opts(s->sim));
+    r->solver = lugri_pb_solver(a, lugre_sim_opts(s->sim));
     if (!r->info || !r->params || !r->inputs || !r->state || !r->outputs || !r->metrics ||
         !r->counters || !r->solver)
         return s_nomem(call);
@@ -333,38 +333,38 @@ int h_get(lugre_service *svc, lugre_call *call)
 
 /* ---- Stats ------------------------------------------------------------------------------ */
 
-int h_stats(lugre_service *svc, lugre_call *call)
+int lugri_h_stats(lugri_service *svc, lugri_call *call)
 {
-    Lugre__V1__StatsReply *r = LUGRE_ARENA_NEW(call->arena, Lugre__V1__StatsReply);
+    Lugre__V1__StatsReply *r = LUGRI_ARENA_NEW(call->arena, Lugre__V1__StatsReply);
     if (!r)
         return s_nomem(call);
     lugre__v1__stats_reply__init(r);
     uint64_t published = svc->stats.samples_published_gone, ring = 0;
     size_t cursor = 0;
-    lugre_session *s;
-    while ((s = lugre_registry_next(svc->reg, &cursor))) {
+    lugri_session *s;
+    while ((s = lugri_registry_next(svc->reg, &cursor))) {
         published += s->stream ? s->stream->published : 0;
-        ring += lugre_session_ring_bytes(s);
+        ring += lugri_session_ring_bytes(s);
     }
-    r->sessions = lugre_registry_count(svc->reg);
+    r->sessions = lugri_registry_count(svc->reg);
     r->requests = svc->stats.requests;
     r->steps = svc->stats.steps;
     r->errors = svc->stats.errors;
-    r->uptime_s = (lugre_mono_ms() - svc->start_mono_ms) / 1e3;
+    r->uptime_s = (lugri_mono_ms() - svc->start_mono_ms) / 1e3;
     r->samples_published = published;
     r->sessions_created = svc->stats.sessions_created;
     r->sessions_expired = svc->stats.sessions_expired;
     r->bytes_in = svc->stats.bytes_in;
     r->bytes_out = svc->stats.bytes_out;
     r->ring_bytes = ring;
-    r->sessions_running = lugre_registry_active_count(svc->reg);
+    r->sessions_running = lugri_registry_active_count(svc->reg);
     r->deadline_misses = svc->stats.deadline_misses;
-    lugre_retry_stats rs;
-    lugre_retry_cache_stats(svc->retry, &rs);
+    lugri_retry_stats rs;
+    lugri_retry_cache_stats(svc->retry, &rs);
     r->retries_replayed = rs.replays + svc->stats.step_replays; /* both kinds of retry */
     r->retry_cache_clients = rs.clients;
     r->retry_cache_bytes = rs.memory;
-    r->state_write_errors = lugre_checkpoint_write_errors(svc->ckpt);
+    r->state_write_errors = lugri_checkpoint_write_errors(svc->ckpt);
 #if defined(__GLIBC__) && (__GLIBC__ > 2 || __GLIBC_MINOR__ >= 33)
     /* growth of in_use is a leak or a cache; of held alone, the allocator's fragmentation */
     struct mallinfo2 mi = mallinfo2();

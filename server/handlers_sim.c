@@ -5,36 +5,36 @@
 
 #include "handlers.h"
 
-static int s_nomem(lugre_call *call)
+static int s_nomem(lugri_call *call)
 {
-    return lugre_reply_fail(call->rb, LUGRE_ENOMEM, NULL, "out of memory building the reply");
+    return lugri_reply_fail(call->rb, LUGRE_ENOMEM, NULL, "out of memory building the reply");
 }
 
 /* ---- Configure, SetInputs --------------------------------------------------------------- */
 
-int h_configure(lugre_service *svc, lugre_call *call)
+int lugri_h_configure(lugri_service *svc, lugri_call *call)
 {
     (void)svc;
-    lugre_session *s = call->session;
+    lugri_session *s = call->session;
     const Lugre__V1__Configure *c = call->req->configure;
     char err[256], field[96];
     if (c->n_params == 0)
-        return lugre_reply_fail(call->rb, LUGRE_EINVAL, "params", "an empty patch changes nothing");
+        return lugri_reply_fail(call->rb, LUGRE_EINVAL, "params", "an empty patch changes nothing");
     /* patch on top of what the next step will use: a pending patch replaces the model's */
     lugre_sim_saved sv;
     lugre_sim_save(s->sim, &sv);
     lugre_model m = sv.model;
     if (sv.has_pending)
         m.p = sv.pending;
-    int rc = lugre_pb_apply_params(&m, c->params, c->n_params, LUGRE_PATCH_PARAMS, field,
+    int rc = lugri_pb_apply_params(&m, c->params, c->n_params, LUGRI_PATCH_PARAMS, field,
                                    sizeof field, err, sizeof err);
     if (rc != LUGRE_OK)
-        return lugre_reply_fail(call->rb, rc, field, "%s", err);
+        return lugri_reply_fail(call->rb, rc, field, "%s", err);
     uint32_t version = 0;
     rc = lugre_sim_configure(s->sim, &m.p, &version, err, sizeof err);
     if (rc != LUGRE_OK)
-        return lugre_reply_fail(call->rb, rc, "params", "%s", err);
-    Lugre__V1__ConfigureReply *r = LUGRE_ARENA_NEW(call->arena, Lugre__V1__ConfigureReply);
+        return lugri_reply_fail(call->rb, rc, "params", "%s", err);
+    Lugre__V1__ConfigureReply *r = LUGRI_ARENA_NEW(call->arena, Lugre__V1__ConfigureReply);
     if (!r)
         return s_nomem(call);
     lugre__v1__configure_reply__init(r);
@@ -45,28 +45,28 @@ int h_configure(lugre_service *svc, lugre_call *call)
     return LUGRE_OK;
 }
 
-static int s_set_inputs(lugre_call *call, lugre_session *s, const Lugre__V1__Inputs *pb)
+static int s_set_inputs(lugri_call *call, lugri_session *s, const Lugre__V1__Inputs *pb)
 {
     char err[256], field[96];
     if (!pb)
-        return lugre_reply_fail(call->rb, LUGRE_EINVAL, "inputs", "inputs are not set");
+        return lugri_reply_fail(call->rb, LUGRE_EINVAL, "inputs", "inputs are not set");
     lugre_inputs in;
-    int rc = lugre_pb_to_inputs(pb, &in, "inputs.", field, sizeof field, err, sizeof err);
+    int rc = lugri_pb_to_inputs(pb, &in, "inputs.", field, sizeof field, err, sizeof err);
     if (rc == LUGRE_OK)
         rc = lugre_sim_set_inputs(s->sim, &in, err, sizeof err);
     if (rc != LUGRE_OK)
-        return lugre_reply_fail(call->rb, rc, field[0] ? field : "inputs", "%s", err);
+        return lugri_reply_fail(call->rb, rc, field[0] ? field : "inputs", "%s", err);
     return LUGRE_OK;
 }
 
-int h_set_inputs(lugre_service *svc, lugre_call *call)
+int lugri_h_set_inputs(lugri_service *svc, lugri_call *call)
 {
     (void)svc;
-    lugre_session *s = call->session;
+    lugri_session *s = call->session;
     int rc = s_set_inputs(call, s, call->req->set_inputs->inputs);
     if (rc != LUGRE_OK)
         return rc;
-    Lugre__V1__SetInputsReply *r = LUGRE_ARENA_NEW(call->arena, Lugre__V1__SetInputsReply);
+    Lugre__V1__SetInputsReply *r = LUGRI_ARENA_NEW(call->arena, Lugre__V1__SetInputsReply);
     if (!r)
         return s_nomem(call);
     lugre__v1__set_inputs_reply__init(r);
@@ -84,16 +84,16 @@ typedef struct s_events {
     uint32_t dropped;
 } s_events;
 
-static void s_collect(lugre_arena *a, s_events *ev, const lugre_step_out *out, size_t limit)
+static void s_collect(lugri_arena *a, s_events *ev, const lugre_step_out *out, size_t limit)
 {
     ev->dropped += out->events_dropped;
     for (unsigned i = 0; i < out->n_events; i++) {
         if (!ev->v && limit) {
             ev->cap = limit;
-            ev->v = lugre_arena_calloc(a, ev->cap, sizeof *ev->v);
+            ev->v = lugri_arena_calloc(a, ev->cap, sizeof *ev->v);
         }
         Lugre__V1__Event *e =
-            ev->v && ev->n < ev->cap ? lugre_pb_event(a, &out->events[i], out->step_index) : NULL;
+            ev->v && ev->n < ev->cap ? lugri_pb_event(a, &out->events[i], out->step_index) : NULL;
         if (e)
             ev->v[ev->n++] = e;
         else
@@ -101,21 +101,21 @@ static void s_collect(lugre_arena *a, s_events *ev, const lugre_step_out *out, s
     }
 }
 
-int h_step(lugre_service *svc, lugre_call *call)
+int lugri_h_step(lugri_service *svc, lugri_call *call)
 {
-    return lugre_h_step(svc, call, call->req->step, lugre_mono_ms() + svc->cfg.max_step_ms);
+    return lugri_h_step_apply(svc, call, call->req->step, lugri_mono_ms() + svc->cfg.max_step_ms);
 }
 
-int lugre_h_step(lugre_service *svc, lugre_call *call, const Lugre__V1__Step *st, double deadline)
+int lugri_h_step_apply(lugri_service *svc, lugri_call *call, const Lugre__V1__Step *st, double deadline)
 {
-    lugre_session *s = call->session;
+    lugri_session *s = call->session;
     uint64_t rid = call->req->request_id;
     /* a retry of the last applied Step: the same bytes again, no stepping. The daemon's
      * retry cache (dispatch.c) answers most retries of clients with a client_id before this;
      * this one also serves clients without, and retries that cross a restart. */
     uint64_t cid = call->req->client_id;
     size_t len;
-    const uint8_t *cached = lugre_session_cached_reply(s, cid, rid, st->expected_step, &len);
+    const uint8_t *cached = lugri_session_cached_reply(s, cid, rid, st->expected_step, &len);
     if (cached) {
         LOG_DEBUG(svc->log, "session %u: request %llu is a retry, replaying its reply", s->id,
                   (unsigned long long)rid);
@@ -126,15 +126,15 @@ int lugre_h_step(lugre_service *svc, lugre_call *call, const Lugre__V1__Step *st
     }
     uint32_t max = svc->cfg.max_steps_per_request;
     if (st->count == 0)
-        return lugre_reply_fail(call->rb, LUGRE_EINVAL, "count", "count must be at least 1");
+        return lugri_reply_fail(call->rb, LUGRE_EINVAL, "count", "count must be at least 1");
     if (st->count > max)
-        return lugre_reply_fail(call->rb, LUGRE_ELIMIT, "count",
+        return lugri_reply_fail(call->rb, LUGRE_ELIMIT, "count",
                                 "count %u exceeds max_steps_per_request %u (use Run for long "
                                 "spans)",
                                 st->count, max);
     uint64_t now = lugre_sim_step_index(s->sim);
-    if (s->run != LUGRE_RUN_NONE) {
-        lugre_reply_fail(call->rb, LUGRE_ESTATE, "session_id",
+    if (s->run != LUGRI_RUN_NONE) {
+        lugri_reply_fail(call->rb, LUGRE_ESTATE, "session_id",
                          "session %u is advancing on its own (Run or real time); stop it "
                          "with Run{stop} first",
                          s->id);
@@ -142,7 +142,7 @@ int lugre_h_step(lugre_service *svc, lugre_call *call, const Lugre__V1__Step *st
         return LUGRE_ESTATE;
     }
     if (st->expected_step != now) {
-        lugre_reply_fail(call->rb, LUGRE_ESTATE, "expected_step",
+        lugri_reply_fail(call->rb, LUGRE_ESTATE, "expected_step",
                          "expected_step %llu but session %u is at step %llu",
                          (unsigned long long)st->expected_step, s->id, (unsigned long long)now);
         call->rb->error.current_step = now;
@@ -162,30 +162,30 @@ int lugre_h_step(lugre_service *svc, lugre_call *call, const Lugre__V1__Step *st
     uint32_t done = 0;
     int rc = LUGRE_OK;
     for (; done < st->count; done++) { /* no request holds the loop: the deadline */
-        if (done && (done & 3) == 0 && lugre_mono_ms() > deadline) {
+        if (done && (done & 3) == 0 && lugri_mono_ms() > deadline) {
             rc = LUGRE_ELIMIT;
             snprintf(err, sizeof err, "the request's time budget of %g ms ran out (--max-step-ms)",
                      svc->cfg.max_step_ms);
             break;
         }
-        rc = lugre_session_step(s, &out, &svc->sink, err, sizeof err);
+        rc = lugri_session_step(s, &out, &svc->sink, err, sizeof err);
         if (rc != LUGRE_OK)
             break;
         s_collect(call->arena, &ev, &out, svc->cfg.max_samples_per_batch);
     }
     svc->stats.steps += done;
-    lugre_session_flush(s, &svc->sink);
+    lugri_session_flush(s, &svc->sink);
     if (rc != LUGRE_OK) {
         uint64_t at = lugre_sim_step_index(s->sim);
-        lugre_reply_fail(
+        lugri_reply_fail(
             call->rb, rc, NULL, "step %u of %u failed: %s; %s (session at step %llu, intact)",
             done + 1, st->count, err,
             done ? "the steps before it were kept" : "no step was applied", (unsigned long long)at);
         call->rb->error.current_step = at;
         return rc;
     }
-    lugre_arena *a = call->arena;
-    Lugre__V1__StepReply *r = LUGRE_ARENA_NEW(a, Lugre__V1__StepReply);
+    lugri_arena *a = call->arena;
+    Lugre__V1__StepReply *r = LUGRI_ARENA_NEW(a, Lugre__V1__StepReply);
     lugre_metrics m;
     lugre_sim_metrics(s->sim, &m);
     if (!r)
@@ -193,10 +193,10 @@ int lugre_h_step(lugre_service *svc, lugre_call *call, const Lugre__V1__Step *st
     lugre__v1__step_reply__init(r);
     r->step_index = out.step_index;
     r->t = out.t;
-    r->state = lugre_pb_state(a, &out.s);
-    r->outputs = lugre_pb_outputs(a, &out.y);
-    r->inputs = lugre_pb_inputs(a, lugre_sim_inputs(s->sim));
-    r->metrics = lugre_pb_metrics(a, &m);
+    r->state = lugri_pb_state(a, &out.s);
+    r->outputs = lugri_pb_outputs(a, &out.y);
+    r->inputs = lugri_pb_inputs(a, lugre_sim_inputs(s->sim));
+    r->metrics = lugri_pb_metrics(a, &m);
     r->n_events = ev.n;
     r->events = ev.v;
     r->events_dropped = ev.dropped;
@@ -210,9 +210,9 @@ int lugre_h_step(lugre_service *svc, lugre_call *call, const Lugre__V1__Step *st
 
 /* ---- Run, Reset ------------------------------------------------------------------------- */
 
-static int s_run_reply(lugre_call *call, uint64_t target, double dt)
+static int s_run_reply(lugri_call *call, uint64_t target, double dt)
 {
-    Lugre__V1__RunReply *r = LUGRE_ARENA_NEW(call->arena, Lugre__V1__RunReply);
+    Lugre__V1__RunReply *r = LUGRI_ARENA_NEW(call->arena, Lugre__V1__RunReply);
     if (!r)
         return s_nomem(call);
     lugre__v1__run_reply__init(r);
@@ -223,59 +223,59 @@ static int s_run_reply(lugre_call *call, uint64_t target, double dt)
     return LUGRE_OK;
 }
 
-int h_run(lugre_service *svc, lugre_call *call)
+int lugri_h_run(lugri_service *svc, lugri_call *call)
 {
-    lugre_session *s = call->session;
+    lugri_session *s = call->session;
     const Lugre__V1__Run *run = call->req->run;
     uint64_t step = lugre_sim_step_index(s->sim);
     double dt = lugre_sim_opts(s->sim)->dt, t = lugre_sim_time(s->sim);
     if (run->stop) {
-        if (s->run != LUGRE_RUN_NONE)
+        if (s->run != LUGRI_RUN_NONE)
             LOG_DEBUG(svc->log, "session %u stopped at step %llu", s->id, (unsigned long long)step);
-        lugre_service_set_running(svc, s, LUGRE_RUN_NONE, UINT64_MAX);
+        lugri_service_set_running(svc, s, LUGRI_RUN_NONE, UINT64_MAX);
         return s_run_reply(call, step, dt);
     }
     if (!isfinite(run->until) || run->until < 0)
-        return lugre_reply_fail(call->rb, LUGRE_EINVAL, "until",
+        return lugri_reply_fail(call->rb, LUGRE_EINVAL, "until",
                                 "until = %g must be a finite time >= 0", run->until);
     if (run->until / dt > 9e15)
-        return lugre_reply_fail(call->rb, LUGRE_EINVAL, "until",
+        return lugri_reply_fail(call->rb, LUGRE_EINVAL, "until",
                                 "until = %g is more than 9e15 steps of dt = %g away", run->until,
                                 dt);
     uint64_t target = (uint64_t)ceil(run->until / dt - 1e-9);
-    if (s->mode == LUGRE_SESSION_REALTIME) {
+    if (s->mode == LUGRI_SESSION_REALTIME) {
         /* real time: (re)start the clock; until 0 means no end */
         uint64_t end = run->until == 0 ? UINT64_MAX : target;
         if (end <= step)
-            return lugre_reply_fail(call->rb, LUGRE_ESTATE, "until",
+            return lugri_reply_fail(call->rb, LUGRE_ESTATE, "until",
                                     "until = %g is not ahead of the session's t = %g", run->until,
                                     t);
-        lugre_service_set_running(svc, s, LUGRE_RUN_REALTIME, end);
+        lugri_service_set_running(svc, s, LUGRI_RUN_REALTIME, end);
         return s_run_reply(call, end == UINT64_MAX ? 0 : end, dt);
     }
     if (target < step)
-        return lugre_reply_fail(call->rb, LUGRE_ESTATE, "until",
+        return lugri_reply_fail(call->rb, LUGRE_ESTATE, "until",
                                 "until = %g is behind the session's t = %g (Reset first)",
                                 run->until, t);
     if (target > step)
-        lugre_service_set_running(svc, s, LUGRE_RUN_UNTIL, target);
+        lugri_service_set_running(svc, s, LUGRI_RUN_UNTIL, target);
     return s_run_reply(call, target, dt);
 }
 
-int h_reset(lugre_service *svc, lugre_call *call)
+int lugri_h_reset(lugri_service *svc, lugri_call *call)
 {
-    lugre_session *s = call->session;
-    if (s->run == LUGRE_RUN_UNTIL)
-        lugre_service_set_running(svc, s, LUGRE_RUN_NONE, UINT64_MAX);
-    lugre_session_flush(s, &svc->sink);
-    lugre_session_reset(s, lugre_mono_ms());
-    if (s->run == LUGRE_RUN_REALTIME) /* its clock restarts at step 0: a new deadline */
-        lugre_service_set_running(svc, s, LUGRE_RUN_REALTIME, s->run_target);
-    Lugre__V1__SessionReply *r = LUGRE_ARENA_NEW(call->arena, Lugre__V1__SessionReply);
+    lugri_session *s = call->session;
+    if (s->run == LUGRI_RUN_UNTIL)
+        lugri_service_set_running(svc, s, LUGRI_RUN_NONE, UINT64_MAX);
+    lugri_session_flush(s, &svc->sink);
+    lugri_session_reset(s, lugri_mono_ms());
+    if (s->run == LUGRI_RUN_REALTIME) /* its clock restarts at step 0: a new deadline */
+        lugri_service_set_running(svc, s, LUGRI_RUN_REALTIME, s->run_target);
+    Lugre__V1__SessionReply *r = LUGRI_ARENA_NEW(call->arena, Lugre__V1__SessionReply);
     if (!r)
         return s_nomem(call);
     lugre__v1__session_reply__init(r);
-    if (!(r->info = lugre_h_session_info(call->arena, s)))
+    if (!(r->info = lugri_h_session_info(call->arena, s)))
         return s_nomem(call);
     call->rb->reply.body_case = LUGRE__V1__REPLY__BODY_RESET;
     call->rb->reply.reset = r;

@@ -19,8 +19,8 @@ typedef struct s_watch {
     char name[16]; /* "ROUTER", "PUB" */
 } s_watch;
 
-struct lugre_handshake_log {
-    const lugre_log *log;
+struct lugri_handshake_log {
+    const lugri_log *log;
     void *ctx;
     s_watch w[HANDSHAKE_WATCH_MAX];
     int n;
@@ -121,7 +121,7 @@ static void s_reason(uint16_t event, uint32_t value, char *out, size_t len)
 /* ---- the log lines ---------------------------------------------------------------------- */
 
 /* The summary of what the limiter held back, once its second is over. */
-static void s_summary(lugre_handshake_log *h, time_t now)
+static void s_summary(lugri_handshake_log *h, time_t now)
 {
     if (now == h->second)
         return;
@@ -133,7 +133,7 @@ static void s_summary(lugre_handshake_log *h, time_t now)
     h->unlogged = 0;
 }
 
-static void s_refusal(lugre_handshake_log *h, const s_watch *w, uint16_t event, uint32_t value,
+static void s_refusal(lugri_handshake_log *h, const s_watch *w, uint16_t event, uint32_t value,
                       const char *endpoint)
 {
     h->refused++;
@@ -149,14 +149,14 @@ static void s_refusal(lugre_handshake_log *h, const s_watch *w, uint16_t event, 
     h->lines++;
     char reason[256];
     s_reason(event, value, reason, sizeof reason);
-    lugre_log_write(h->log, level, "CURVE handshake refused on the %s %s: %s; %llu refused so far",
+    lugri_log_write(h->log, level, "CURVE handshake refused on the %s %s: %s; %llu refused so far",
                     w->name, endpoint[0] ? endpoint : "?", reason, (unsigned long long)h->refused);
 }
 
 /* ---- events ----------------------------------------------------------------------------- */
 
 /* Reads one event and logs it when it is a refusal; 0 when none was waiting. */
-static int s_read_one(lugre_handshake_log *h, s_watch *w)
+static int s_read_one(lugri_handshake_log *h, s_watch *w)
 {
     zmq_msg_t a, b;
     zmq_msg_init(&a);
@@ -191,12 +191,12 @@ static int s_read_one(lugre_handshake_log *h, s_watch *w)
 
 /* ---- life cycle ------------------------------------------------------------------------- */
 
-int lugre_handshake_log_new(lugre_handshake_log **out, void *ctx, const lugre_log *log, char *err,
+int lugri_handshake_log_new(lugri_handshake_log **out, void *ctx, const lugri_log *log, char *err,
                             size_t errlen)
 {
     (void)err, (void)errlen;
     *out = NULL;
-    lugre_handshake_log *h = calloc(1, sizeof *h);
+    lugri_handshake_log *h = calloc(1, sizeof *h);
     if (!h)
         return LUGRE_ENOMEM;
     h->log = log;
@@ -206,7 +206,7 @@ int lugre_handshake_log_new(lugre_handshake_log **out, void *ctx, const lugre_lo
     return LUGRE_OK;
 }
 
-int lugre_handshake_log_watch(lugre_handshake_log *h, void *sock, const char *name, char *err,
+int lugri_handshake_log_watch(lugri_handshake_log *h, void *sock, const char *name, char *err,
                               size_t errlen)
 {
     if (h->n == HANDSHAKE_WATCH_MAX) {
@@ -235,7 +235,7 @@ int lugre_handshake_log_watch(lugre_handshake_log *h, void *sock, const char *na
     return LUGRE_OK;
 }
 
-int lugre_handshake_log_poll_items(const lugre_handshake_log *h, zmq_pollitem_t *items, int max)
+int lugri_handshake_log_poll_items(const lugri_handshake_log *h, zmq_pollitem_t *items, int max)
 {
     int k = 0;
     for (int i = 0; h && i < h->n && k < max; i++)
@@ -244,7 +244,7 @@ int lugre_handshake_log_poll_items(const lugre_handshake_log *h, zmq_pollitem_t 
     return k;
 }
 
-void lugre_handshake_log_handle(lugre_handshake_log *h, int max)
+void lugri_handshake_log_handle(lugri_handshake_log *h, int max)
 {
     if (!h)
         return;
@@ -254,11 +254,11 @@ void lugre_handshake_log_handle(lugre_handshake_log *h, int max)
     s_summary(h, s_second());
 }
 
-void lugre_handshake_log_destroy(lugre_handshake_log **hp)
+void lugri_handshake_log_destroy(lugri_handshake_log **hp)
 {
     if (!hp || !*hp)
         return;
-    lugre_handshake_log *h = *hp;
+    lugri_handshake_log *h = *hp;
     for (int i = 0; i < h->n; i++) {
         s_watch *w = &h->w[i];
         /* stop libzmq's side first: its I/O thread must never wait on a PAIR nobody reads */

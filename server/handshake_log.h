@@ -12,8 +12,8 @@
  * and one summary line says how many were not logged. Every line carries the number of refused
  * handshakes so far. HANDSHAKE_FAILED_AUTH (the ZAP handler said no, and logged the key) is
  * counted and logged at DEBUG only, so a refused key is one WARN line, the ZAP handler's. */
-#ifndef LUGRE_SERVER_HANDSHAKE_LOG_H
-#define LUGRE_SERVER_HANDSHAKE_LOG_H
+#ifndef LUGRI_SERVER_HANDSHAKE_LOG_H
+#define LUGRI_SERVER_HANDSHAKE_LOG_H
 
 #include <stddef.h>
 #include <stdint.h>
@@ -25,23 +25,23 @@
 #define HANDSHAKE_LINES_PER_S 10 /* refusal lines a second at most; then a count */
 #define HANDSHAKE_WATCH_MAX   2  /* sockets watched (the ROUTER and the PUB) */
 
-typedef struct lugre_handshake_log lugre_handshake_log;
+typedef struct lugri_handshake_log lugri_handshake_log;
 
 /* A watcher in ctx (the watched sockets' context); nothing watched yet. */
-int lugre_handshake_log_new(lugre_handshake_log **out, void *ctx, const lugre_log *log, char *err,
+int lugri_handshake_log_new(lugri_handshake_log **out, void *ctx, const lugri_log *log, char *err,
                             size_t errlen);
 /* Starts watching sock, before it binds; name ("ROUTER", "PUB") says which socket in the lines.
  * At most HANDSHAKE_WATCH_MAX sockets. */
-int lugre_handshake_log_watch(lugre_handshake_log *h, void *sock, const char *name, char *err,
+int lugri_handshake_log_watch(lugri_handshake_log *h, void *sock, const char *name, char *err,
                               size_t errlen);
 /* Fills up to max poll items (ZMQ_POLLIN on the event sockets); returns how many. NULL: 0. */
-int lugre_handshake_log_poll_items(const lugre_handshake_log *h, zmq_pollitem_t *items, int max);
+int lugri_handshake_log_poll_items(const lugri_handshake_log *h, zmq_pollitem_t *items, int max);
 /* Reads up to max waiting events per watched socket and logs the refusals among them; writes
  * the summary of a past second's unlogged lines. Every loop turn (cheap when nothing waits).
  * NULL: nothing. */
-void lugre_handshake_log_handle(lugre_handshake_log *h, int max);
+void lugri_handshake_log_handle(lugri_handshake_log *h, int max);
 /* Stops the monitors and closes the event sockets, after logging what is still pending; while
  * the watched sockets are still open (before zmq_close on them). NULL allowed. */
-void lugre_handshake_log_destroy(lugre_handshake_log **hp);
+void lugri_handshake_log_destroy(lugri_handshake_log **hp);
 
 #endif

@@ -1,7 +1,7 @@
 /* hash.c: see hash.h. */
 #include "hash.h"
 
-uint64_t lugre_fnv1a(const void *bytes, size_t len)
+uint64_t lugri_fnv1a(const void *bytes, size_t len)
 {
     const unsigned char *p = bytes;
     uint64_t h = 1469598103934665603ull;

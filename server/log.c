@@ -7,12 +7,12 @@
 
 static const char *const s_names[] = {"error", "warn", "info", "debug"};
 
-const char *lugre_log_level_name(lugre_log_level level)
+const char *lugri_log_level_name(lugre_log_level level)
 {
     return (level >= LUGRE_LOG_ERROR && level <= LUGRE_LOG_DEBUG) ? s_names[level] : "?";
 }
 
-int lugre_log_level_parse(const char *name, lugre_log_level *out)
+int lugri_log_level_parse(const char *name, lugre_log_level *out)
 {
     for (int i = 0; name && i <= (int)LUGRE_LOG_DEBUG; i++)
         if (strcmp(name, s_names[i]) == 0) {
@@ -22,7 +22,7 @@ int lugre_log_level_parse(const char *name, lugre_log_level *out)
     return -1;
 }
 
-void lugre_log_write(const lugre_log *log, lugre_log_level level, const char *fmt, ...)
+void lugri_log_write(const lugri_log *log, lugre_log_level level, const char *fmt, ...)
 {
     char line[1024];
     struct timespec ts;
@@ -31,7 +31,7 @@ void lugre_log_write(const lugre_log *log, lugre_log_level level, const char *fm
     gmtime_r(&ts.tv_sec, &tm);
     size_t n = strftime(line, sizeof line, "%Y-%m-%dT%H:%M:%S", &tm);
     int m = snprintf(line + n, sizeof line - n, ".%03ldZ lugred %-5s ", ts.tv_nsec / 1000000L,
-                     lugre_log_level_name(level));
+                     lugri_log_level_name(level));
     if (m > 0)
         n += (size_t)m;
     va_list ap;

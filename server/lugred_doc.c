@@ -14,15 +14,15 @@
 static size_t s_rows(opt_row *out, int test_only)
 {
     size_t n = 0, k = 0;
-    const lugre_option *t = lugre_options(&n);
+    const lugri_option *t = lugri_options(&n);
     for (size_t i = 0; i < n && k + 1 < S_MAX; i++) {
-        const lugre_option *o = &t[i];
+        const lugri_option *o = &t[i];
         if (o->test_only != test_only)
             continue;
-        opt_type type = o->type == LUGRE_OPT_FLAG     ? OPT_FLAG
-                        : o->type == LUGRE_OPT_ACTION ? OPT_ACTION
-                        : o->type == LUGRE_OPT_U32    ? OPT_UINT
-                        : o->type == LUGRE_OPT_F64    ? OPT_DOUBLE
+        opt_type type = o->type == LUGRI_OPT_FLAG     ? OPT_FLAG
+                        : o->type == LUGRI_OPT_ACTION ? OPT_ACTION
+                        : o->type == LUGRI_OPT_U32    ? OPT_UINT
+                        : o->type == LUGRI_OPT_F64    ? OPT_DOUBLE
                                                       : OPT_STRING;
         int numeric = type == OPT_UINT || type == OPT_DOUBLE;
         out[k++] = (opt_row){.name = o->name,
@@ -30,7 +30,7 @@ static size_t s_rows(opt_row *out, int test_only)
                              .flags = numeric ? OPT_BOUNDED : 0,
                              .min = o->min,
                              .max = o->max,
-                             .def = o->type == LUGRE_OPT_FLAG ? NULL : o->def,
+                             .def = o->type == LUGRI_OPT_FLAG ? NULL : o->def,
                              .env = o->env,
                              .metavar = o->metavar,
                              .help = o->doc};

@@ -30,14 +30,14 @@ static void s_on_signal(int sig)
 
 static int s_print_help(int params)
 {
-    int n = params ? lugre_fields_help(NULL, 0) : lugre_config_help(NULL, 0, "lugred");
+    int n = params ? lugre_fields_help(NULL, 0) : lugri_config_help(NULL, 0, "lugred");
     char *buf = n > 0 ? malloc((size_t)n + 1) : NULL;
     if (!buf)
         return 1;
     if (params)
         lugre_fields_help(buf, (size_t)n + 1);
     else
-        lugre_config_help(buf, (size_t)n + 1, "lugred");
+        lugri_config_help(buf, (size_t)n + 1, "lugred");
     if (params)
         fputs("Model parameters (Create/Configure params, `name=value`):\n", stdout);
     fputs(buf, stdout);
@@ -47,23 +47,23 @@ static int s_print_help(int params)
 
 int main(int argc, char **argv)
 {
-    lugre_daemon_config d;
-    lugre_config_action action;
+    lugri_daemon_config d;
+    lugri_config_action action;
     char err[512];
-    if (lugre_config_parse(&d, argc, argv, environ, &action, err, sizeof err) != LUGRE_OK) {
+    if (lugri_config_parse(&d, argc, argv, environ, &action, err, sizeof err) != LUGRE_OK) {
         fprintf(stderr, "lugred: %s\n", err);
         return 2;
     }
-    if (action == LUGRE_CONFIG_HELP || action == LUGRE_CONFIG_HELP_PARAMS)
-        return s_print_help(action == LUGRE_CONFIG_HELP_PARAMS);
-    if (action == LUGRE_CONFIG_VERSION) {
-        printf("lugred %s (lugre.v%u.%u)\n", LUGRE_SERVER_VERSION, LUGRE_PROTO_MAJOR,
-               LUGRE_PROTO_MINOR);
+    if (action == LUGRI_CONFIG_HELP || action == LUGRI_CONFIG_HELP_PARAMS)
+        return s_print_help(action == LUGRI_CONFIG_HELP_PARAMS);
+    if (action == LUGRI_CONFIG_VERSION) {
+        printf("lugred %s (lugre.v%u.%u)\n", LUGRI_SERVER_VERSION, LUGRI_PROTO_MAJOR,
+               LUGRI_PROTO_MINOR);
         return 0;
     }
     /* a state dir it cannot write is a wrong setting, said before anything starts */
     if (d.server.state_dir[0] &&
-        lugre_persist_check_dir(d.server.state_dir, err, sizeof err) != LUGRE_OK) {
+        lugri_persist_check_dir(d.server.state_dir, err, sizeof err) != LUGRE_OK) {
         fprintf(stderr, "lugred: %s\n", err);
         return 2;
     }
@@ -72,7 +72,7 @@ int main(int argc, char **argv)
         fprintf(stderr, "lugred: %s\n", err);
         return 1;
     }
-    if (lugre_server_set_faults(srv, &d.fault) != LUGRE_OK) { /* TEST ONLY options */
+    if (lugri_server_set_faults(srv, &d.fault) != LUGRE_OK) { /* TEST ONLY options */
         fprintf(stderr, "lugred: out of memory\n");
         lugre_server_destroy(&srv);
         return 1;

@@ -19,38 +19,38 @@
 #include "persist_files.h"
 #include "persist_internal.h"
 
-int lugre_persist_check_dir(const char *dir, char *err, size_t errlen)
+int lugri_persist_check_dir(const char *dir, char *err, size_t errlen)
 {
     if (!dir || !dir[0] || strlen(dir) > DIR_LEN - 16) {
         snprintf(err, errlen, "state dir: the path is empty or too long");
         return LUGRE_EINVAL;
     }
     char sub[DIR_LEN];
-    if (lugre_fs_mkdir(dir, err, errlen) != LUGRE_OK || lugre_fs_probe(dir, err, errlen) != 0)
+    if (lugri_fs_mkdir(dir, err, errlen) != LUGRE_OK || lugri_fs_probe(dir, err, errlen) != 0)
         return LUGRE_EINVAL;
     static const char *const folders[] = {"sessions", "corrupt"};
     for (size_t i = 0; i < 2; i++) {
         snprintf(sub, sizeof sub, "%s/%s", dir, folders[i]);
-        if (lugre_fs_mkdir(sub, err, errlen) != LUGRE_OK || lugre_fs_probe(sub, err, errlen) != 0)
+        if (lugri_fs_mkdir(sub, err, errlen) != LUGRE_OK || lugri_fs_probe(sub, err, errlen) != 0)
             return LUGRE_EINVAL;
     }
     return LUGRE_OK;
 }
 
-static void s_read_ids(lugre_persist *p)
+static void s_read_ids(lugri_persist *p)
 {
     char path[PATH_LEN], err[160];
     snprintf(path, sizeof path, "%s/ids", p->dir);
     uint8_t *b;
     size_t n;
-    if (lugre_fs_read(path, &b, &n, 4096) != 0) {
+    if (lugri_fs_read(path, &b, &n, 4096) != 0) {
         p->ids_status = errno == ENOENT ? 0 : -1;
         if (p->ids_status < 0)
             LOG_WARN(p->log, "state: %s unreadable: %s", path, strerror(errno));
         return;
     }
     uint64_t v = 0;
-    int rc = lugre_persist_ids_decode(b, n, &v, err, sizeof err);
+    int rc = lugri_persist_ids_decode(b, n, &v, err, sizeof err);
     free(b);
     if (rc != LUGRE_OK) {
         p->ids_status = -1;
@@ -63,8 +63,8 @@ static void s_read_ids(lugre_persist *p)
         snprintf(dst, sizeof dst, "%s/ids.%s", p->corrupt, stamp);
         LOG_ERROR(p->log, "state: %s rejected (%s); moved to %s", path, err, dst);
         if (rename(path, dst) == 0) {
-            lugre_fs_fsync_dir(p->dir);
-            lugre_fs_fsync_dir(p->corrupt);
+            lugri_fs_fsync_dir(p->dir);
+            lugri_fs_fsync_dir(p->corrupt);
         }
         return;
     }
@@ -72,7 +72,7 @@ static void s_read_ids(lugre_persist *p)
     p->ids_status = 1;
 }
 
-int lugre_persist_open(lugre_persist **out, const char *dir, const lugre_log *log, char *err,
+int lugri_persist_open(lugri_persist **out, const char *dir, const lugri_log *log, char *err,
                        size_t errlen)
 {
     *out = NULL;
@@ -84,7 +84,7 @@ int lugre_persist_open(lugre_persist **out, const char *dir, const lugre_log *lo
         snprintf(err, errlen, "state dir: libsodium failed to initialise");
         return LUGRE_EINTERNAL;
     }
-    lugre_persist *p = calloc(1, sizeof *p);
+    lugri_persist *p = calloc(1, sizeof *p);
     if (!p)
         return LUGRE_ENOMEM;
     p->log = log;
@@ -95,9 +95,9 @@ int lugre_persist_open(lugre_persist **out, const char *dir, const lugre_log *lo
     pthread_mutex_init(&p->mu, NULL);
     pthread_cond_init(&p->wake, NULL);
     pthread_cond_init(&p->idle, NULL);
-    int rc = lugre_persist_check_dir(dir, err, errlen);
+    int rc = lugri_persist_check_dir(dir, err, errlen);
     if (rc != LUGRE_OK) {
-        lugre_persist_close(&p);
+        lugri_persist_close(&p);
         return rc;
     }
     char path[PATH_LEN];
@@ -107,19 +107,19 @@ int lugre_persist_open(lugre_persist **out, const char *dir, const lugre_log *lo
         int e = errno;
         snprintf(err, errlen, "state dir %s: %s", dir,
                  e == EWOULDBLOCK ? "in use by another lugred (DIR/lock is held)" : strerror(e));
-        lugre_persist_close(&p);
+        lugri_persist_close(&p);
         return LUGRE_EIO;
     }
     p->sessions_fd = open(p->sessions, O_RDONLY | O_DIRECTORY | O_CLOEXEC);
     if (p->sessions_fd < 0) {
         snprintf(err, errlen, "state dir: %s: %s", p->sessions, strerror(errno));
-        lugre_persist_close(&p);
+        lugri_persist_close(&p);
         return LUGRE_EIO;
     }
     s_read_ids(p);
-    if (pthread_create(&p->writer, NULL, lugre_persist_writer, p) != 0) {
+    if (pthread_create(&p->writer, NULL, lugri_persist_writer, p) != 0) {
         snprintf(err, errlen, "state dir: cannot start the writer thread");
-        lugre_persist_close(&p);
+        lugri_persist_close(&p);
         return LUGRE_ENOMEM;
     }
     p->writer_started = 1;
@@ -127,11 +127,11 @@ int lugre_persist_open(lugre_persist **out, const char *dir, const lugre_log *lo
     return LUGRE_OK;
 }
 
-void lugre_persist_close(lugre_persist **pp)
+void lugri_persist_close(lugri_persist **pp)
 {
     if (!pp || !*pp)
         return;
-    lugre_persist *p = *pp;
+    lugri_persist *p = *pp;
     if (p->writer_started) {
         pthread_mutex_lock(&p->mu);
         p->stop = 1;
@@ -155,28 +155,28 @@ void lugre_persist_close(lugre_persist **pp)
     *pp = NULL;
 }
 
-const char *lugre_persist_dir(const lugre_persist *p)
+const char *lugri_persist_dir(const lugri_persist *p)
 {
     return p->dir;
 }
 
 /* ---- ids ------------------------------------------------------------------------------ */
 
-uint64_t lugre_persist_ids(const lugre_persist *p, int *status)
+uint64_t lugri_persist_ids(const lugri_persist *p, int *status)
 {
     if (status)
         *status = p->ids_status;
     return p->ids_status == 1 ? p->ids : 0;
 }
 
-int lugre_persist_write_ids(lugre_persist *p, uint64_t next_id, char *err, size_t errlen)
+int lugri_persist_write_ids(lugri_persist *p, uint64_t next_id, char *err, size_t errlen)
 {
-    uint8_t file[LUGRE_PERSIST_IDS_FILE];
-    if (lugre_persist_ids_encode(next_id, file) != LUGRE_OK) {
+    uint8_t file[LUGRI_PERSIST_IDS_FILE];
+    if (lugri_persist_ids_encode(next_id, file) != LUGRE_OK) {
         snprintf(err, errlen, "state: encoding %s/ids failed", p->dir);
         return LUGRE_EINTERNAL;
     }
-    if (lugre_fs_replace(p->dir, "ids", file, sizeof file) != 0) {
+    if (lugri_fs_replace(p->dir, "ids", file, sizeof file) != 0) {
         snprintf(err, errlen, "state: writing %s/ids: %s", p->dir, strerror(errno));
         /* counted, and marks the disk failing, but the caller logs it (checkpoint.c, with its
          * own interval): this takes no slot from the session files' log line */
@@ -186,7 +186,7 @@ int lugre_persist_write_ids(lugre_persist *p, uint64_t next_id, char *err, size_
         pthread_mutex_unlock(&p->mu);
         return LUGRE_EIO;
     }
-    lugre_persist_wrote(p);
+    lugri_persist_wrote(p);
     return LUGRE_OK;
 }
 
@@ -217,7 +217,7 @@ static int s_has_suffix(const char *s, const char *suffix)
     return n >= k && strcmp(s + n - k, suffix) == 0;
 }
 
-uint32_t lugre_persist_max_name_id(const lugre_persist *p)
+uint32_t lugri_persist_max_name_id(const lugri_persist *p)
 {
     DIR *d = opendir(p->sessions);
     uint32_t max = 0, id;
@@ -230,7 +230,7 @@ uint32_t lugre_persist_max_name_id(const lugre_persist *p)
     return max;
 }
 
-int lugre_persist_quarantine(lugre_persist *p, const char *name, const char *why)
+int lugri_persist_quarantine(lugri_persist *p, const char *name, const char *why)
 {
     char src[PATH_LEN], dst[PATH_LEN + 64], stamp[48];
     struct timespec ts;
@@ -249,13 +249,13 @@ int lugre_persist_quarantine(lugre_persist *p, const char *name, const char *why
         return LUGRE_EIO;
     }
     LOG_ERROR(p->log, "state: %s rejected (%s); moved to %s", src, why, dst);
-    lugre_fs_fsync_dir(p->sessions);
-    lugre_fs_fsync_dir(p->corrupt);
+    lugri_fs_fsync_dir(p->sessions);
+    lugri_fs_fsync_dir(p->corrupt);
     return LUGRE_OK;
 }
 
-int lugre_persist_load(lugre_persist *p, lugre_persist_load_fn fn, void *ud,
-                       lugre_persist_load_stats *st)
+int lugri_persist_load(lugri_persist *p, lugri_persist_load_fn fn, void *ud,
+                       lugri_persist_load_stats *st)
 {
     memset(st, 0, sizeof *st);
     DIR *d = opendir(p->sessions);
@@ -300,10 +300,10 @@ int lugre_persist_load(lugre_persist *p, lugre_persist_load_fn fn, void *ud,
         }
         uint8_t *buf;
         size_t len;
-        if (lugre_fs_read(path, &buf, &len, LUGRE_PERSIST_MAX_FILE) != 0) {
+        if (lugri_fs_read(path, &buf, &len, LUGRI_PERSIST_MAX_FILE) != 0) {
             snprintf(err, sizeof err, "unreadable: %s", strerror(errno));
             if (errno == EFBIG) {
-                lugre_persist_quarantine(p, name, "larger than any session file");
+                lugri_persist_quarantine(p, name, "larger than any session file");
                 st->corrupt++;
             } else {
                 LOG_ERROR(p->log, "state: %s %s; left in place", path, err);
@@ -317,7 +317,7 @@ int lugre_persist_load(lugre_persist *p, lugre_persist_load_fn fn, void *ud,
         if (rc == LUGRE_OK) {
             st->loaded++;
         } else if (rc == LUGRE_EINVAL) {
-            lugre_persist_quarantine(p, name, err[0] ? err : "invalid");
+            lugri_persist_quarantine(p, name, err[0] ? err : "invalid");
             st->corrupt++;
         } else {
             LOG_ERROR(p->log, "state: %s not restored (%s: %s); left in place", path,
@@ -329,18 +329,18 @@ int lugre_persist_load(lugre_persist *p, lugre_persist_load_fn fn, void *ud,
         free(names[i]);
     free(names);
     if (st->corrupt || st->leftovers)
-        lugre_fs_fsync_dir(p->sessions);
+        lugri_fs_fsync_dir(p->sessions);
     return LUGRE_OK;
 }
 
 /* ---- queue ---------------------------------------------------------------------------- */
 
-int lugre_persist_put(lugre_persist *p, uint32_t id, uint8_t *data, size_t len)
+int lugri_persist_put(lugri_persist *p, uint32_t id, uint8_t *data, size_t len)
 {
     pthread_mutex_lock(&p->mu);
     if (p->nq == p->capq) {
         size_t nc = p->capq ? p->capq * 2 : 64;
-        lugre_persist_op *nq = realloc(p->q, nc * sizeof *nq);
+        lugri_persist_op *nq = realloc(p->q, nc * sizeof *nq);
         if (!nq) {
             pthread_mutex_unlock(&p->mu);
             free(data);
@@ -349,19 +349,19 @@ int lugre_persist_put(lugre_persist *p, uint32_t id, uint8_t *data, size_t len)
         p->q = nq;
         p->capq = nc;
     }
-    p->q[p->nq++] = (lugre_persist_op){.id = id, .data = data, .len = len};
+    p->q[p->nq++] = (lugri_persist_op){.id = id, .data = data, .len = len};
     pthread_cond_signal(&p->wake);
     pthread_mutex_unlock(&p->mu);
     return LUGRE_OK;
 }
 
-int lugre_persist_remove(lugre_persist *p, uint32_t id)
+int lugri_persist_remove(lugri_persist *p, uint32_t id)
 {
     char path[PATH_LEN];
     snprintf(path, sizeof path, "%s/%u.snap", p->sessions, id);
     int rc = LUGRE_OK;
     pthread_mutex_lock(&p->mu);
-    if ((p->busy || p->nq) && lugre_persist_push_id(&p->tomb, &p->ntomb, &p->captomb, id) != LUGRE_OK)
+    if ((p->busy || p->nq) && lugri_persist_push_id(&p->tomb, &p->ntomb, &p->captomb, id) != LUGRE_OK)
         rc = LUGRE_ENOMEM;
     /* drop its queued writes: the writer has not taken them yet */
     for (size_t i = 0; i < p->nq; i++)
@@ -379,21 +379,21 @@ int lugre_persist_remove(lugre_persist *p, uint32_t id)
     p->st.removed += removed;
     pthread_mutex_unlock(&p->mu);
     if (removed) /* the folder's fsync comes with the writer's next round: an empty op asks */
-        (void)lugre_persist_put(p, 0, NULL, 0);
+        (void)lugri_persist_put(p, 0, NULL, 0);
     return rc;
 }
 
-int lugre_persist_put_retry(lugre_persist *p, const uint8_t *payload, size_t plen)
+int lugri_persist_put_retry(lugri_persist *p, const uint8_t *payload, size_t plen)
 {
     uint8_t *file;
     size_t len;
-    int rc = lugre_persist_retry_encode(payload, plen, &file, &len);
+    int rc = lugri_persist_retry_encode(payload, plen, &file, &len);
     if (rc != LUGRE_OK)
         return rc;
-    return lugre_persist_put(p, 0, file, len);
+    return lugri_persist_put(p, 0, file, len);
 }
 
-int lugre_persist_retry_failed(lugre_persist *p)
+int lugri_persist_retry_failed(lugri_persist *p)
 {
     pthread_mutex_lock(&p->mu);
     int f = p->retry_failed;
@@ -402,7 +402,7 @@ int lugre_persist_retry_failed(lugre_persist *p)
     return f;
 }
 
-int lugre_persist_read_retry(lugre_persist *p, uint8_t **file, const uint8_t **payload,
+int lugri_persist_read_retry(lugri_persist *p, uint8_t **file, const uint8_t **payload,
                              size_t *plen)
 {
     *file = NULL;
@@ -412,22 +412,22 @@ int lugre_persist_read_retry(lugre_persist *p, uint8_t **file, const uint8_t **p
     snprintf(path, sizeof path, "%s/retry", p->dir);
     uint8_t *b;
     size_t n;
-    if (lugre_fs_read(path, &b, &n, LUGRE_PERSIST_HEADER + LUGRE_PERSIST_MAX_RETRY) != 0) {
+    if (lugri_fs_read(path, &b, &n, LUGRI_PERSIST_HEADER + LUGRI_PERSIST_MAX_RETRY) != 0) {
         if (errno == ENOENT)
             return 0;
         snprintf(err, sizeof err, "unreadable: %s", strerror(errno));
     } else {
-        if (lugre_persist_retry_decode(b, n, payload, plen, err, sizeof err) == LUGRE_OK) {
+        if (lugri_persist_retry_decode(b, n, payload, plen, err, sizeof err) == LUGRE_OK) {
             *file = b;
             return 1;
         }
         free(b);
     }
-    lugre_persist_reject_retry(p, err);
+    lugri_persist_reject_retry(p, err);
     return -1;
 }
 
-void lugre_persist_reject_retry(lugre_persist *p, const char *why)
+void lugri_persist_reject_retry(lugri_persist *p, const char *why)
 {
     char path[PATH_LEN], dst[PATH_LEN + 64], stamp[32];
     snprintf(path, sizeof path, "%s/retry", p->dir);
@@ -439,12 +439,12 @@ void lugre_persist_reject_retry(lugre_persist *p, const char *why)
     LOG_ERROR(p->log, "state: %s rejected (%s); moved to %s: retries of requests before the "
               "restart are not recognised", path, why, dst);
     if (rename(path, dst) == 0) {
-        lugre_fs_fsync_dir(p->dir);
-        lugre_fs_fsync_dir(p->corrupt);
+        lugri_fs_fsync_dir(p->dir);
+        lugri_fs_fsync_dir(p->corrupt);
     }
 }
 
-int lugre_persist_busy(lugre_persist *p)
+int lugri_persist_busy(lugri_persist *p)
 {
     pthread_mutex_lock(&p->mu);
     int b = p->busy || p->nq > 0;
@@ -452,7 +452,7 @@ int lugre_persist_busy(lugre_persist *p)
     return b;
 }
 
-void lugre_persist_drain(lugre_persist *p)
+void lugri_persist_drain(lugri_persist *p)
 {
     pthread_mutex_lock(&p->mu);
     while (p->busy || p->nq > 0)
@@ -460,7 +460,7 @@ void lugre_persist_drain(lugre_persist *p)
     pthread_mutex_unlock(&p->mu);
 }
 
-size_t lugre_persist_failed(lugre_persist *p, uint32_t *ids, size_t cap)
+size_t lugri_persist_failed(lugri_persist *p, uint32_t *ids, size_t cap)
 {
     pthread_mutex_lock(&p->mu);
     size_t n = p->nfailed < cap ? p->nfailed : cap;
@@ -471,7 +471,7 @@ size_t lugre_persist_failed(lugre_persist *p, uint32_t *ids, size_t cap)
     return n;
 }
 
-void lugre_persist_stats_get(lugre_persist *p, lugre_persist_stats *out)
+void lugri_persist_stats_get(lugri_persist *p, lugri_persist_stats *out)
 {
     pthread_mutex_lock(&p->mu);
     *out = p->st;

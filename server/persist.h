@@ -16,8 +16,8 @@
  *
  * The files' formats are in persist_record.h. Not thread-safe apart from the writer it runs
  * itself: one caller thread. */
-#ifndef LUGRE_SERVER_PERSIST_H
-#define LUGRE_SERVER_PERSIST_H
+#ifndef LUGRI_SERVER_PERSIST_H
+#define LUGRI_SERVER_PERSIST_H
 
 #include <stddef.h>
 #include <stdint.h>
@@ -25,83 +25,83 @@
 #include "log.h"
 #include "persist_record.h"
 
-#define LUGRE_PERSIST_LOG_EVERY_MS 10000    /* a failing disk: one log line per this */
+#define LUGRI_PERSIST_LOG_EVERY_MS 10000    /* a failing disk: one log line per this */
 
-typedef struct lugre_persist lugre_persist;
+typedef struct lugri_persist lugri_persist;
 
 /* Creates DIR, DIR/sessions and DIR/corrupt when missing and checks that a file can be made
  * in each (a full disk passes: the daemon rides it out). LUGRE_EINVAL with a one-line err
  * ("state dir D is not writable: Read-only file system") otherwise: lugred exits 2. */
-int lugre_persist_check_dir(const char *dir, char *err, size_t errlen);
+int lugri_persist_check_dir(const char *dir, char *err, size_t errlen);
 
-/* Checks DIR (lugre_persist_check_dir: LUGRE_EINVAL), takes DIR/lock, reads DIR/ids and
+/* Checks DIR (lugri_persist_check_dir: LUGRE_EINVAL), takes DIR/lock, reads DIR/ids and
  * starts the writer. LUGRE_EIO with err when another daemon holds DIR or it fails later.
  * A write the disk refuses (full, I/O error) leaves the file it would replace as it was,
- * counts in write_errors and is logged at most once per LUGRE_PERSIST_LOG_EVERY_MS; the
+ * counts in write_errors and is logged at most once per LUGRI_PERSIST_LOG_EVERY_MS; the
  * first write that works again is logged once. */
-int lugre_persist_open(lugre_persist **out, const char *dir, const lugre_log *log, char *err,
+int lugri_persist_open(lugri_persist **out, const char *dir, const lugri_log *log, char *err,
                        size_t errlen);
 /* Writes whatever is queued, stops the writer, releases the lock. Accepts NULL. */
-void lugre_persist_close(lugre_persist **pp);
+void lugri_persist_close(lugri_persist **pp);
 
-const char *lugre_persist_dir(const lugre_persist *p);
+const char *lugri_persist_dir(const lugri_persist *p);
 
 /* The id counter read at open: 0 when DIR/ids was missing or corrupt (*status 0 missing,
  * -1 corrupt and moved aside, 1 read). */
-uint64_t lugre_persist_ids(const lugre_persist *p, int *status);
+uint64_t lugri_persist_ids(const lugri_persist *p, int *status);
 /* Replaces DIR/ids (synchronously: temp, fsync, rename, fsync DIR). */
-int lugre_persist_write_ids(lugre_persist *p, uint64_t next_id, char *err, size_t errlen);
+int lugri_persist_write_ids(lugri_persist *p, uint64_t next_id, char *err, size_t errlen);
 
 /* The largest id among the names DIR/sessions/<id>.snap (0: none). */
-uint32_t lugre_persist_max_name_id(const lugre_persist *p);
+uint32_t lugri_persist_max_name_id(const lugri_persist *p);
 
 /* Called for each DIR/sessions/<id>.snap with its bytes: LUGRE_OK when the session was
  * restored; LUGRE_EINVAL (err says why) when the file is corrupt: it is moved aside; any other
  * code (a limit, no memory): the file stays where it is, unused, and is logged. */
-typedef int (*lugre_persist_load_fn)(void *ud, uint32_t id, const uint8_t *buf, size_t len,
+typedef int (*lugri_persist_load_fn)(void *ud, uint32_t id, const uint8_t *buf, size_t len,
                                      char *err, size_t errlen);
 
-typedef struct lugre_persist_load_stats {
+typedef struct lugri_persist_load_stats {
     uint32_t loaded, corrupt, skipped, leftovers; /* leftovers: *.tmp files removed */
-} lugre_persist_load_stats;
+} lugri_persist_load_stats;
 
 /* Reads every session file through fn (in no particular order). Files whose name is not
  * <id>.snap are left alone and logged. */
-int lugre_persist_load(lugre_persist *p, lugre_persist_load_fn fn, void *ud,
-                       lugre_persist_load_stats *st);
+int lugri_persist_load(lugri_persist *p, lugri_persist_load_fn fn, void *ud,
+                       lugri_persist_load_stats *st);
 
 /* Moves DIR/sessions/<name> to DIR/corrupt/<name>.<UTC time>, logging why. */
-int lugre_persist_quarantine(lugre_persist *p, const char *name, const char *why);
+int lugri_persist_quarantine(lugri_persist *p, const char *name, const char *why);
 
 /* Queues a session file for the writer; takes data (malloc'd) in every case. */
-int lugre_persist_put(lugre_persist *p, uint32_t id, uint8_t *data, size_t len);
+int lugri_persist_put(lugri_persist *p, uint32_t id, uint8_t *data, size_t len);
 /* Removes DIR/sessions/<id>.snap now; a write of it still queued or in hand is dropped. */
-int lugre_persist_remove(lugre_persist *p, uint32_t id);
+int lugri_persist_remove(lugri_persist *p, uint32_t id);
 /* Queues DIR/retry with this payload (copied) for the writer, which writes it after the
  * session files queued before it. */
-int lugre_persist_put_retry(lugre_persist *p, const uint8_t *payload, size_t plen);
+int lugri_persist_put_retry(lugri_persist *p, const uint8_t *payload, size_t plen);
 /* 1 when the last write of DIR/retry failed (cleared by the call). */
-int lugre_persist_retry_failed(lugre_persist *p);
+int lugri_persist_retry_failed(lugri_persist *p);
 /* Reads DIR/retry: 1 with *file (malloc'd, caller frees) and the checked payload inside it;
  * 0 when there is none; -1 when it failed its checks (moved aside to DIR/corrupt/, logged). */
-int lugre_persist_read_retry(lugre_persist *p, uint8_t **file, const uint8_t **payload,
+int lugri_persist_read_retry(lugri_persist *p, uint8_t **file, const uint8_t **payload,
                              size_t *plen);
 /* Moves DIR/retry aside to DIR/corrupt/, logging why. */
-void lugre_persist_reject_retry(lugre_persist *p, const char *why);
+void lugri_persist_reject_retry(lugri_persist *p, const char *why);
 
 /* 1 while the writer has files queued or in hand. */
-int lugre_persist_busy(lugre_persist *p);
+int lugri_persist_busy(lugri_persist *p);
 /* Waits until everything queued is on disk (or failed). */
-void lugre_persist_drain(lugre_persist *p);
+void lugri_persist_drain(lugri_persist *p);
 /* Ids whose write failed since the last call (at most cap of them; the rest next time). */
-size_t lugre_persist_failed(lugre_persist *p, uint32_t *ids, size_t cap);
+size_t lugri_persist_failed(lugri_persist *p, uint32_t *ids, size_t cap);
 
-typedef struct lugre_persist_stats {
+typedef struct lugri_persist_stats {
     uint64_t files_written, bytes_written, removed, batches;
     uint64_t write_errors; /* session and id files the disk refused (each retried) */
     double writer_ms; /* time the writer spent on its last round of batches */
-} lugre_persist_stats;
+} lugri_persist_stats;
 
-void lugre_persist_stats_get(lugre_persist *p, lugre_persist_stats *out);
+void lugri_persist_stats_get(lugri_persist *p, lugri_persist_stats *out);
 
 #endif

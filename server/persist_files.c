@@ -10,7 +10,7 @@
 #include "lugre/error.h"
 #include "persist_files.h"
 
-int lugre_fs_fsync_dir(const char *path)
+int lugri_fs_fsync_dir(const char *path)
 {
     int fd = open(path, O_RDONLY | O_DIRECTORY | O_CLOEXEC);
     if (fd < 0)
@@ -20,7 +20,7 @@ int lugre_fs_fsync_dir(const char *path)
     return rc;
 }
 
-int lugre_fs_write_all(int fd, const uint8_t *p, size_t n)
+int lugri_fs_write_all(int fd, const uint8_t *p, size_t n)
 {
     while (n > 0) {
         ssize_t k = write(fd, p, n);
@@ -34,7 +34,7 @@ int lugre_fs_write_all(int fd, const uint8_t *p, size_t n)
     return 0;
 }
 
-int lugre_fs_replace(const char *folder, const char *name, const uint8_t *data, size_t len)
+int lugri_fs_replace(const char *folder, const char *name, const uint8_t *data, size_t len)
 {
     char tmp[PATH_LEN], dst[PATH_LEN];
     snprintf(tmp, sizeof tmp, "%s/%s.tmp", folder, name);
@@ -42,7 +42,7 @@ int lugre_fs_replace(const char *folder, const char *name, const uint8_t *data, 
     int fd = open(tmp, O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0600);
     if (fd < 0)
         return -1;
-    if (lugre_fs_write_all(fd, data, len) != 0 || fsync(fd) != 0) {
+    if (lugri_fs_write_all(fd, data, len) != 0 || fsync(fd) != 0) {
         close(fd);
         unlink(tmp);
         return -1;
@@ -52,10 +52,10 @@ int lugre_fs_replace(const char *folder, const char *name, const uint8_t *data, 
         unlink(tmp);
         return -1;
     }
-    return lugre_fs_fsync_dir(folder);
+    return lugri_fs_fsync_dir(folder);
 }
 
-int lugre_fs_read(const char *path, uint8_t **out, size_t *len, size_t max)
+int lugri_fs_read(const char *path, uint8_t **out, size_t *len, size_t max)
 {
     *out = NULL;
     *len = 0;
@@ -87,7 +87,7 @@ int lugre_fs_read(const char *path, uint8_t **out, size_t *len, size_t max)
     return 0;
 }
 
-int lugre_fs_mkdir(const char *path, char *err, size_t errlen)
+int lugri_fs_mkdir(const char *path, char *err, size_t errlen)
 {
     if (mkdir(path, 0700) == 0 || errno == EEXIST) {
         struct stat sb;
@@ -99,7 +99,7 @@ int lugre_fs_mkdir(const char *path, char *err, size_t errlen)
     return LUGRE_EIO;
 }
 
-int lugre_fs_probe(const char *folder, char *err, size_t errlen)
+int lugri_fs_probe(const char *folder, char *err, size_t errlen)
 {
     char path[PATH_LEN];
     snprintf(path, sizeof path, "%s/.probe-%ld", folder, (long)getpid());

@@ -1,7 +1,7 @@
 /* persist_internal.h: the state directory object shared by persist.c (open, load, queue) and
  * persist_writer.c (the writer thread). Nothing outside those two includes it. */
-#ifndef LUGRE_SERVER_PERSIST_INTERNAL_H
-#define LUGRE_SERVER_PERSIST_INTERNAL_H
+#ifndef LUGRI_SERVER_PERSIST_INTERNAL_H
+#define LUGRI_SERVER_PERSIST_INTERNAL_H
 
 #include <pthread.h>
 #include <stddef.h>
@@ -16,11 +16,11 @@ typedef struct s_op {
     uint32_t id; /* 0: fsync the folder only (after a removal), or DIR/retry when data is set */
     uint8_t *data;
     size_t len;
-} lugre_persist_op;
+} lugri_persist_op;
 
-struct lugre_persist {
+struct lugri_persist {
     char dir[DIR_LEN], sessions[DIR_LEN], corrupt[DIR_LEN];
-    const lugre_log *log;
+    const lugri_log *log;
     int lock_fd, sessions_fd;
     uint64_t ids;
     int ids_status;
@@ -29,7 +29,7 @@ struct lugre_persist {
     pthread_mutex_t mu;
     pthread_cond_t wake, idle;
     /* under mu */
-    lugre_persist_op *q;
+    lugri_persist_op *q;
     size_t nq, capq;
     int busy, stop;
     uint32_t *tomb; /* removed while a write of them may be in hand */
@@ -37,22 +37,22 @@ struct lugre_persist {
     uint32_t *failed;
     size_t nfailed, capfailed;
     int retry_failed; /* the last write of DIR/retry failed */
-    lugre_persist_stats st;
-    /* a failing disk is logged once per LUGRE_PERSIST_LOG_EVERY_MS, not once per file */
+    lugri_persist_stats st;
+    /* a failing disk is logged once per LUGRI_PERSIST_LOG_EVERY_MS, not once per file */
     double fail_logged_ms;    /* when the last such line went out; 0: none since writes worked */
     uint64_t fail_unlogged;   /* failures since that line */
     int failing;              /* the last write failed: the next one that works says so */
 };
 
 /* Appends x to a growing array; LUGRE_ENOMEM when it cannot grow. */
-int lugre_persist_push_id(uint32_t **v, size_t *n, size_t *cap, uint32_t x);
-double lugre_persist_mono_ms(void); /* CLOCK_MONOTONIC */
+int lugri_persist_push_id(uint32_t **v, size_t *n, size_t *cap, uint32_t x);
+double lugri_persist_mono_ms(void); /* CLOCK_MONOTONIC */
 /* Counts a refused write (under mu) and tells whether to log it: the first failure, then one
- * line per LUGRE_PERSIST_LOG_EVERY_MS with *unlogged, the count of those in between. */
-int lugre_persist_count_failure(lugre_persist *p, uint64_t *unlogged);
+ * line per LUGRI_PERSIST_LOG_EVERY_MS with *unlogged, the count of those in between. */
+int lugri_persist_count_failure(lugri_persist *p, uint64_t *unlogged);
 /* A write that worked: after failures, one line saying so (takes mu). */
-void lugre_persist_wrote(lugre_persist *p);
-/* The writer thread's body; arg is the lugre_persist. */
-void *lugre_persist_writer(void *arg);
+void lugri_persist_wrote(lugri_persist *p);
+/* The writer thread's body; arg is the lugri_persist. */
+void *lugri_persist_writer(void *arg);
 
 #endif

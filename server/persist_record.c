@@ -109,27 +109,27 @@ static int s_open(const uint8_t *buf, size_t len, const char magic[8], const cha
 {
     const uint8_t *p;
     size_t n;
-    if (lugre_frame_open(buf, len, magic, LUGRE_PERSIST_FORMAT, what, NULL, &p, &n, version, err,
+    if (lugri_frame_open(buf, len, magic, LUGRI_PERSIST_FORMAT, what, NULL, &p, &n, version, err,
                          errlen) != LUGRE_OK)
         return LUGRE_EINVAL;
     *payload = (s_buf){.p = (uint8_t *)p, .cap = n};
     return LUGRE_OK;
 }
 
-int lugre_persist_encode(const lugre_persist_record *r, uint8_t **out, size_t *len)
+int lugri_persist_encode(const lugri_persist_record *r, uint8_t **out, size_t *len)
 {
     *out = NULL;
     *len = 0;
     size_t klen = strnlen(r->client, sizeof r->client);
     size_t olen = strnlen(r->owner, sizeof r->owner);
-    if (klen > LUGRE_PERSIST_MAX_KEY || olen > LUGRE_PERSIST_MAX_KEY ||
-        r->last_len > LUGRE_PERSIST_MAX_REPLY || r->snapshot_len > LUGRE_PERSIST_MAX_FILE / 2)
+    if (klen > LUGRI_PERSIST_MAX_KEY || olen > LUGRI_PERSIST_MAX_KEY ||
+        r->last_len > LUGRI_PERSIST_MAX_REPLY || r->snapshot_len > LUGRI_PERSIST_MAX_FILE / 2)
         return LUGRE_EINVAL;
-    size_t cap = LUGRE_PERSIST_HEADER + 128 + klen + olen + r->last_len + r->snapshot_len;
+    size_t cap = LUGRI_PERSIST_HEADER + 128 + klen + olen + r->last_len + r->snapshot_len;
     uint8_t *file = calloc(1, cap);
     if (!file)
         return LUGRE_ENOMEM;
-    s_buf b = {.p = file + LUGRE_PERSIST_HEADER, .cap = cap - LUGRE_PERSIST_HEADER};
+    s_buf b = {.p = file + LUGRI_PERSIST_HEADER, .cap = cap - LUGRI_PERSIST_HEADER};
     s_put_u32(&b, r->id);
     s_put_u64(&b, r->created_ms);
     s_put_u64(&b, r->last_used_ms);
@@ -151,23 +151,23 @@ int lugre_persist_encode(const lugre_persist_record *r, uint8_t **out, size_t *l
         free(file);
         return LUGRE_EINTERNAL;
     }
-    if (lugre_frame_seal(file, s_magic_sess, LUGRE_PERSIST_FORMAT, b.pos) != LUGRE_OK) {
+    if (lugri_frame_seal(file, s_magic_sess, LUGRI_PERSIST_FORMAT, b.pos) != LUGRE_OK) {
         free(file);
         return LUGRE_EINTERNAL;
     }
     *out = file;
-    *len = LUGRE_PERSIST_HEADER + b.pos;
+    *len = LUGRI_PERSIST_HEADER + b.pos;
     return LUGRE_OK;
 }
 
-int lugre_persist_decode(const uint8_t *buf, size_t len, lugre_persist_record *r, char *err,
+int lugri_persist_decode(const uint8_t *buf, size_t len, lugri_persist_record *r, char *err,
                          size_t errlen)
 {
     s_buf b;
     uint32_t version;
     if (s_open(buf, len, s_magic_sess, "session file", &b, &version, err, errlen) != LUGRE_OK)
         return LUGRE_EINVAL;
-    lugre_persist_record x;
+    lugri_persist_record x;
     memset(&x, 0, sizeof x);
     x.id = s_get_u32(&b);
     x.created_ms = s_get_u64(&b);
@@ -179,15 +179,15 @@ int lugre_persist_decode(const uint8_t *buf, size_t len, lugre_persist_record *r
     x.run = s_get_u32(&b);
     x.run_target = s_get_u64(&b);
     size_t klen;
-    const uint8_t *key = s_get_bytes(&b, LUGRE_PERSIST_MAX_KEY, &klen);
+    const uint8_t *key = s_get_bytes(&b, LUGRI_PERSIST_MAX_KEY, &klen);
     size_t olen;
-    const uint8_t *owner = s_get_bytes(&b, LUGRE_PERSIST_MAX_KEY, &olen);
+    const uint8_t *owner = s_get_bytes(&b, LUGRI_PERSIST_MAX_KEY, &olen);
     x.has_last = s_get_u32(&b);
     x.last_request_id = s_get_u64(&b);
     x.last_expected = s_get_u64(&b);
     x.last_client_id = version >= 2 ? s_get_u64(&b) : 0;
-    x.last_reply = s_get_bytes(&b, LUGRE_PERSIST_MAX_REPLY, &x.last_len);
-    x.snapshot = s_get_bytes(&b, LUGRE_PERSIST_MAX_FILE, &x.snapshot_len);
+    x.last_reply = s_get_bytes(&b, LUGRI_PERSIST_MAX_REPLY, &x.last_len);
+    x.snapshot = s_get_bytes(&b, LUGRI_PERSIST_MAX_FILE, &x.snapshot_len);
     if (b.bad)
         FAIL("session file: payload is malformed");
     if (b.pos != b.cap)
@@ -210,15 +210,15 @@ int lugre_persist_decode(const uint8_t *buf, size_t len, lugre_persist_record *r
     return LUGRE_OK;
 }
 
-int lugre_persist_ids_encode(uint64_t next_id, uint8_t file[LUGRE_PERSIST_IDS_FILE])
+int lugri_persist_ids_encode(uint64_t next_id, uint8_t file[LUGRI_PERSIST_IDS_FILE])
 {
-    memset(file, 0, LUGRE_PERSIST_IDS_FILE);
-    s_buf b = {.p = file + LUGRE_PERSIST_HEADER, .cap = 8};
+    memset(file, 0, LUGRI_PERSIST_IDS_FILE);
+    s_buf b = {.p = file + LUGRI_PERSIST_HEADER, .cap = 8};
     s_put_u64(&b, next_id);
-    return lugre_frame_seal(file, s_magic_ids, LUGRE_PERSIST_FORMAT, 8);
+    return lugri_frame_seal(file, s_magic_ids, LUGRI_PERSIST_FORMAT, 8);
 }
 
-int lugre_persist_ids_decode(const uint8_t *buf, size_t len, uint64_t *next_id, char *err,
+int lugri_persist_ids_decode(const uint8_t *buf, size_t len, uint64_t *next_id, char *err,
                              size_t errlen)
 {
     s_buf pl;
@@ -231,26 +231,26 @@ int lugre_persist_ids_decode(const uint8_t *buf, size_t len, uint64_t *next_id, 
     return LUGRE_OK;
 }
 
-int lugre_persist_retry_encode(const uint8_t *payload, size_t plen, uint8_t **out, size_t *len)
+int lugri_persist_retry_encode(const uint8_t *payload, size_t plen, uint8_t **out, size_t *len)
 {
     *out = NULL;
-    if (plen > LUGRE_PERSIST_MAX_RETRY)
+    if (plen > LUGRI_PERSIST_MAX_RETRY)
         return LUGRE_ELIMIT;
-    uint8_t *file = malloc(LUGRE_PERSIST_HEADER + plen);
+    uint8_t *file = malloc(LUGRI_PERSIST_HEADER + plen);
     if (!file)
         return LUGRE_ENOMEM;
     if (plen)
-        memcpy(file + LUGRE_PERSIST_HEADER, payload, plen);
-    if (lugre_frame_seal(file, s_magic_retry, LUGRE_PERSIST_FORMAT, plen) != LUGRE_OK) {
+        memcpy(file + LUGRI_PERSIST_HEADER, payload, plen);
+    if (lugri_frame_seal(file, s_magic_retry, LUGRI_PERSIST_FORMAT, plen) != LUGRE_OK) {
         free(file);
         return LUGRE_EINTERNAL;
     }
     *out = file;
-    *len = LUGRE_PERSIST_HEADER + plen;
+    *len = LUGRI_PERSIST_HEADER + plen;
     return LUGRE_OK;
 }
 
-int lugre_persist_retry_decode(const uint8_t *buf, size_t len, const uint8_t **payload,
+int lugri_persist_retry_decode(const uint8_t *buf, size_t len, const uint8_t **payload,
                                size_t *plen, char *err, size_t errlen)
 {
     s_buf pl;

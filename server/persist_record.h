@@ -1,5 +1,5 @@
 /* persist_record.h: the formats of the state directory's files (persist.h), each in the
- * checksummed frame of frame.h with version LUGRE_PERSIST_FORMAT and the magic named below.
+ * checksummed frame of frame.h with version LUGRI_PERSIST_FORMAT and the magic named below.
  * Payloads, all little-endian:
  *   "LUGRSESS" a session file: id u32, created_ms u64, last_used_ms u64, requests u64,
  *      errors u64, next_seq u64, dec_phase u32, run u32, run_target u64, client (u32 length +
@@ -7,37 +7,37 @@
  *      u64, last_client_id u64 (since version 2), last reply (u32 length + bytes), snapshot
  *      blob (u32 length + bytes). Version 1 files (no last_client_id: 0) are read as well.
  *   "LUGRNXID" DIR/ids: next_id u64.
- *   "LUGRRTRY" DIR/retry: lugre_retry_cache_encode's payload.
+ *   "LUGRRTRY" DIR/retry: lugri_retry_cache_encode's payload.
  * Decoding checks magic, version, length, checksum and every length and range before it
  * returns anything. */
-#ifndef LUGRE_SERVER_PERSIST_RECORD_H
-#define LUGRE_SERVER_PERSIST_RECORD_H
+#ifndef LUGRI_SERVER_PERSIST_RECORD_H
+#define LUGRI_SERVER_PERSIST_RECORD_H
 
 #include <stddef.h>
 #include <stdint.h>
 
 #include "frame.h"
 
-#define LUGRE_PERSIST_FORMAT    2u
-#define LUGRE_PERSIST_HEADER    LUGRE_FRAME_HEADER
-#define LUGRE_PERSIST_MAX_KEY   255u       /* client key bytes */
-#define LUGRE_PERSIST_MAX_REPLY (1u << 20) /* cached Step reply bytes kept in a file */
-#define LUGRE_PERSIST_MAX_FILE  (4u << 20) /* larger session files are corrupt */
-#define LUGRE_PERSIST_MAX_RETRY (1u << 30) /* retry cache payload bytes */
-#define LUGRE_PERSIST_IDS_FILE  (LUGRE_PERSIST_HEADER + 8u)
+#define LUGRI_PERSIST_FORMAT    2u
+#define LUGRI_PERSIST_HEADER    LUGRI_FRAME_HEADER
+#define LUGRI_PERSIST_MAX_KEY   255u       /* client key bytes */
+#define LUGRI_PERSIST_MAX_REPLY (1u << 20) /* cached Step reply bytes kept in a file */
+#define LUGRI_PERSIST_MAX_FILE  (4u << 20) /* larger session files are corrupt */
+#define LUGRI_PERSIST_MAX_RETRY (1u << 30) /* retry cache payload bytes */
+#define LUGRI_PERSIST_IDS_FILE  (LUGRI_PERSIST_HEADER + 8u)
 
 /* What one session file holds besides the Snapshot blob: what the blob (portable between
  * daemons) leaves out and this daemon needs to continue the session as it was. */
-typedef struct lugre_persist_record {
+typedef struct lugri_persist_record {
     uint32_t id;
     uint64_t created_ms, last_used_ms;
     uint64_t requests, errors;
     uint64_t next_seq;                      /* trace sequence number of the next sample */
     uint32_t dec_phase;                     /* decimation phase */
-    uint32_t run;                           /* lugre_run_kind */
+    uint32_t run;                           /* lugri_run_kind */
     uint64_t run_target;                    /* its target step */
-    char client[LUGRE_PERSIST_MAX_KEY + 1]; /* the quota key that created it */
-    char owner[LUGRE_PERSIST_MAX_KEY + 1];  /* the owner's CURVE key (Z85), "" without CURVE */
+    char client[LUGRI_PERSIST_MAX_KEY + 1]; /* the quota key that created it */
+    char owner[LUGRI_PERSIST_MAX_KEY + 1];  /* the owner's CURVE key (Z85), "" without CURVE */
     /* the exactly-once cache: the reply of the last applied Step */
     uint32_t has_last;
     uint64_t last_request_id, last_expected;
@@ -46,25 +46,25 @@ typedef struct lugre_persist_record {
     size_t last_len;
     const uint8_t *snapshot; /* the Snapshot blob (snapshot.h); decode: into the buffer */
     size_t snapshot_len;
-} lugre_persist_record;
+} lugri_persist_record;
 
 /* A malloc'd session file in *out (caller frees). */
-int lugre_persist_encode(const lugre_persist_record *r, uint8_t **out, size_t *len);
+int lugri_persist_encode(const lugri_persist_record *r, uint8_t **out, size_t *len);
 /* LUGRE_EINVAL with err saying which check failed; r's pointers point into buf. The blob
- * inside is not decoded here (lugre_snapshot_decode does that). */
-int lugre_persist_decode(const uint8_t *buf, size_t len, lugre_persist_record *r, char *err,
+ * inside is not decoded here (lugri_snapshot_decode does that). */
+int lugri_persist_decode(const uint8_t *buf, size_t len, lugri_persist_record *r, char *err,
                          size_t errlen);
 
-/* DIR/ids holding next_id, in file (LUGRE_PERSIST_IDS_FILE bytes). */
-int lugre_persist_ids_encode(uint64_t next_id, uint8_t file[LUGRE_PERSIST_IDS_FILE]);
+/* DIR/ids holding next_id, in file (LUGRI_PERSIST_IDS_FILE bytes). */
+int lugri_persist_ids_encode(uint64_t next_id, uint8_t file[LUGRI_PERSIST_IDS_FILE]);
 /* LUGRE_EINVAL with err when the frame or the value (1 .. 2^32) is wrong. */
-int lugre_persist_ids_decode(const uint8_t *buf, size_t len, uint64_t *next_id, char *err,
+int lugri_persist_ids_decode(const uint8_t *buf, size_t len, uint64_t *next_id, char *err,
                              size_t errlen);
 /* DIR/retry around a retry cache payload: a malloc'd file in *out (caller frees);
- * LUGRE_ELIMIT above LUGRE_PERSIST_MAX_RETRY. */
-int lugre_persist_retry_encode(const uint8_t *payload, size_t plen, uint8_t **out, size_t *len);
+ * LUGRE_ELIMIT above LUGRI_PERSIST_MAX_RETRY. */
+int lugri_persist_retry_encode(const uint8_t *payload, size_t plen, uint8_t **out, size_t *len);
 /* *payload points into buf. LUGRE_EINVAL with err. */
-int lugre_persist_retry_decode(const uint8_t *buf, size_t len, const uint8_t **payload,
+int lugri_persist_retry_decode(const uint8_t *buf, size_t len, const uint8_t **payload,
                                size_t *plen, char *err, size_t errlen);
 
 #endif

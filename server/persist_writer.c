@@ -16,7 +16,7 @@
 #include "persist_files.h"
 #include "persist_internal.h"
 
-int lugre_persist_push_id(uint32_t **v, size_t *n, size_t *cap, uint32_t x)
+int lugri_persist_push_id(uint32_t **v, size_t *n, size_t *cap, uint32_t x)
 {
     if (*n == *cap) {
         size_t nc = *cap ? *cap * 2 : 16;
@@ -30,14 +30,14 @@ int lugre_persist_push_id(uint32_t **v, size_t *n, size_t *cap, uint32_t x)
     return LUGRE_OK;
 }
 
-double lugre_persist_mono_ms(void)
+double lugri_persist_mono_ms(void)
 {
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
     return (double)ts.tv_sec * 1e3 + (double)ts.tv_nsec / 1e6;
 }
 
-static int s_tombstoned(const lugre_persist *p, uint32_t id)
+static int s_tombstoned(const lugri_persist *p, uint32_t id)
 {
     for (size_t i = 0; i < p->ntomb; i++)
         if (p->tomb[i] == id)
@@ -46,14 +46,14 @@ static int s_tombstoned(const lugre_persist *p, uint32_t id)
 }
 
 /* Counts a refused write (under mu) and tells whether to log it: the first failure and then
- * one line per LUGRE_PERSIST_LOG_EVERY_MS, with the count of those in between. */
-int lugre_persist_count_failure(lugre_persist *p, uint64_t *unlogged)
+ * one line per LUGRI_PERSIST_LOG_EVERY_MS, with the count of those in between. */
+int lugri_persist_count_failure(lugri_persist *p, uint64_t *unlogged)
 {
-    double now = lugre_persist_mono_ms();
+    double now = lugri_persist_mono_ms();
     p->st.write_errors++;
     p->failing = 1;
     p->fail_unlogged++;
-    if (p->fail_logged_ms > 0 && now - p->fail_logged_ms < LUGRE_PERSIST_LOG_EVERY_MS)
+    if (p->fail_logged_ms > 0 && now - p->fail_logged_ms < LUGRI_PERSIST_LOG_EVERY_MS)
         return 0;
     p->fail_logged_ms = now;
     *unlogged = p->fail_unlogged - 1;
@@ -62,7 +62,7 @@ int lugre_persist_count_failure(lugre_persist *p, uint64_t *unlogged)
 }
 
 /* A write that worked after failures: one line saying so (under mu; logged by the caller). */
-static int s_count_success(lugre_persist *p, uint64_t *unlogged)
+static int s_count_success(lugri_persist *p, uint64_t *unlogged)
 {
     if (!p->failing)
         return 0;
@@ -73,13 +73,13 @@ static int s_count_success(lugre_persist *p, uint64_t *unlogged)
     return 1;
 }
 
-static void s_fail_id(lugre_persist *p, uint32_t id, const char *what)
+static void s_fail_id(lugri_persist *p, uint32_t id, const char *what)
 {
     int e = errno;
     uint64_t more = 0;
     pthread_mutex_lock(&p->mu);
-    int say = lugre_persist_count_failure(p, &more);
-    (void)lugre_persist_push_id(&p->failed, &p->nfailed, &p->capfailed, id);
+    int say = lugri_persist_count_failure(p, &more);
+    (void)lugri_persist_push_id(&p->failed, &p->nfailed, &p->capfailed, id);
     pthread_mutex_unlock(&p->mu);
     if (say)
         LOG_ERROR(p->log,
@@ -87,10 +87,10 @@ static void s_fail_id(lugre_persist *p, uint32_t id, const char *what)
                   "report); the file it would replace stands; retried at every checkpoint, "
                   "reported at most every %d s",
                   id, what, strerror(e), (unsigned long long)more,
-                  LUGRE_PERSIST_LOG_EVERY_MS / 1000);
+                  LUGRI_PERSIST_LOG_EVERY_MS / 1000);
 }
 
-void lugre_persist_wrote(lugre_persist *p)
+void lugri_persist_wrote(lugri_persist *p)
 {
     uint64_t missed = 0;
     pthread_mutex_lock(&p->mu);
@@ -102,7 +102,7 @@ void lugre_persist_wrote(lugre_persist *p)
 }
 
 /* Writes up to BATCH_FILES files: all written, each fsync'd, each renamed. */
-static void s_write_batch(lugre_persist *p, lugre_persist_op *ops, size_t n)
+static void s_write_batch(lugri_persist *p, lugri_persist_op *ops, size_t n)
 {
     int fds[BATCH_FILES];
     char tmp[PATH_LEN], dst[PATH_LEN];
@@ -112,7 +112,7 @@ static void s_write_batch(lugre_persist *p, lugre_persist_op *ops, size_t n)
             continue;
         snprintf(tmp, sizeof tmp, "%s/%u.snap.tmp", p->sessions, ops[i].id);
         fds[i] = open(tmp, O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0600);
-        if (fds[i] < 0 || lugre_fs_write_all(fds[i], ops[i].data, ops[i].len) != 0) {
+        if (fds[i] < 0 || lugri_fs_write_all(fds[i], ops[i].data, ops[i].len) != 0) {
             s_fail_id(p, ops[i].id, "write");
             if (fds[i] >= 0)
                 close(fds[i]);
@@ -158,7 +158,7 @@ static void s_write_batch(lugre_persist *p, lugre_persist_op *ops, size_t n)
         pthread_mutex_unlock(&p->mu);
         if (gone)
             unlink(dst);
-        lugre_persist_wrote(p);
+        lugri_persist_wrote(p);
     }
     pthread_mutex_lock(&p->mu);
     p->st.batches++;
@@ -167,7 +167,7 @@ static void s_write_batch(lugre_persist *p, lugre_persist_op *ops, size_t n)
 
 /* Writes a taken queue in order, BATCH_FILES at a time; the same id twice in one batch would
  * share a temp file, so a later write of it ends the batch. */
-static void s_write_ops(lugre_persist *p, lugre_persist_op *ops, size_t n)
+static void s_write_ops(lugri_persist *p, lugri_persist_op *ops, size_t n)
 {
     size_t i = 0;
     while (i < n) {
@@ -190,12 +190,12 @@ static void s_write_ops(lugre_persist *p, lugre_persist_op *ops, size_t n)
     for (size_t j = n; j-- > 0;) {
         if (ops[j].id != 0 || !ops[j].data)
             continue;
-        int bad = lugre_fs_replace(p->dir, "retry", ops[j].data, ops[j].len) != 0;
+        int bad = lugri_fs_replace(p->dir, "retry", ops[j].data, ops[j].len) != 0;
         int e = errno;
         uint64_t more = 0;
         pthread_mutex_lock(&p->mu);
         p->retry_failed = bad;
-        int say = bad && lugre_persist_count_failure(p, &more); /* one line per interval */
+        int say = bad && lugri_persist_count_failure(p, &more); /* one line per interval */
         if (!bad)
             p->st.bytes_written += ops[j].len;
         pthread_mutex_unlock(&p->mu);
@@ -203,35 +203,35 @@ static void s_write_ops(lugre_persist *p, lugre_persist_op *ops, size_t n)
             LOG_ERROR(p->log, "state: %s/retry not written (%s; %llu more refused since the last "
                       "report); written again at the next checkpoint, reported at most every "
                       "%d s", p->dir, strerror(e), (unsigned long long)more,
-                      LUGRE_PERSIST_LOG_EVERY_MS / 1000);
+                      LUGRI_PERSIST_LOG_EVERY_MS / 1000);
         else if (!bad)
-            lugre_persist_wrote(p);
+            lugri_persist_wrote(p);
         break;
     }
     for (size_t j = 0; j < n; j++)
         free(ops[j].data);
 }
 
-void *lugre_persist_writer(void *arg)
+void *lugri_persist_writer(void *arg)
 {
-    lugre_persist *p = arg;
+    lugri_persist *p = arg;
     pthread_mutex_lock(&p->mu);
     for (;;) {
         while (p->nq == 0 && !p->stop)
             pthread_cond_wait(&p->wake, &p->mu);
         if (p->nq == 0 && p->stop)
             break;
-        lugre_persist_op *ops = p->q;
+        lugri_persist_op *ops = p->q;
         size_t n = p->nq;
         p->q = NULL;
         p->nq = p->capq = 0;
         p->busy = 1;
         pthread_mutex_unlock(&p->mu);
-        double t0 = lugre_persist_mono_ms();
+        double t0 = lugri_persist_mono_ms();
         s_write_ops(p, ops, n);
         free(ops);
         pthread_mutex_lock(&p->mu);
-        p->st.writer_ms = lugre_persist_mono_ms() - t0;
+        p->st.writer_ms = lugri_persist_mono_ms() - t0;
         p->busy = 0;
         if (p->nq == 0) {
             p->ntomb = 0; /* nothing in hand any more that a tombstone could stop */

@@ -19,7 +19,7 @@ typedef struct s_entry {
     uint32_t prev, next; /* LRU list when used, free list (next) when not */
 } s_entry;
 
-struct lugre_retry_cache {
+struct lugri_retry_cache {
     s_entry *ent;
     uint32_t cap, count;
     uint32_t newest, oldest, free_head;
@@ -32,12 +32,12 @@ struct lugre_retry_cache {
     uint64_t generation; /* changes of what is held */
 };
 
-uint64_t lugre_retry_hash(const void *bytes, size_t len)
+uint64_t lugri_retry_hash(const void *bytes, size_t len)
 {
-    return lugre_fnv1a(bytes, len); /* a client bug detector, not a MAC */
+    return lugri_fnv1a(bytes, len); /* a client bug detector, not a MAC */
 }
 
-static size_t s_home(const lugre_retry_cache *c, uint64_t caller, uint64_t cid)
+static size_t s_home(const lugri_retry_cache *c, uint64_t caller, uint64_t cid)
 {
     uint64_t h = caller ^ (cid * 0x9e3779b97f4a7c15ull);
     h ^= h >> 29;
@@ -46,12 +46,12 @@ static size_t s_home(const lugre_retry_cache *c, uint64_t caller, uint64_t cid)
     return (size_t)h & c->index_mask;
 }
 
-int lugre_retry_cache_new(lugre_retry_cache **out, uint32_t max_clients, size_t max_bytes)
+int lugri_retry_cache_new(lugri_retry_cache **out, uint32_t max_clients, size_t max_bytes)
 {
     *out = NULL;
     if (max_clients == 0 || max_clients > (1u << 24) || max_bytes < 64)
         return LUGRE_EINVAL;
-    lugre_retry_cache *c = calloc(1, sizeof *c);
+    lugri_retry_cache *c = calloc(1, sizeof *c);
     if (!c)
         return LUGRE_ENOMEM;
     size_t n = 16;
@@ -63,7 +63,7 @@ int lugre_retry_cache_new(lugre_retry_cache **out, uint32_t max_clients, size_t 
     c->index_mask = n - 1;
     c->max_bytes = max_bytes;
     if (!c->ent || !c->index) {
-        lugre_retry_cache_destroy(&c);
+        lugri_retry_cache_destroy(&c);
         return LUGRE_ENOMEM;
     }
     c->free_head = c->newest = c->oldest = NONE;
@@ -71,11 +71,11 @@ int lugre_retry_cache_new(lugre_retry_cache **out, uint32_t max_clients, size_t 
     return LUGRE_OK;
 }
 
-void lugre_retry_cache_destroy(lugre_retry_cache **cp)
+void lugri_retry_cache_destroy(lugri_retry_cache **cp)
 {
     if (!cp || !*cp)
         return;
-    lugre_retry_cache *c = *cp;
+    lugri_retry_cache *c = *cp;
     if (c->ent)
         for (uint32_t i = 0; i < c->cap; i++)
             free(c->ent[i].buf);
@@ -86,7 +86,7 @@ void lugre_retry_cache_destroy(lugre_retry_cache **cp)
 }
 
 /* The index position of the client, or the empty position where it would go. */
-static size_t s_find(const lugre_retry_cache *c, uint64_t caller, uint64_t cid)
+static size_t s_find(const lugri_retry_cache *c, uint64_t caller, uint64_t cid)
 {
     size_t i = s_home(c, caller, cid);
     for (; c->index[i]; i = (i + 1) & c->index_mask) {
@@ -97,7 +97,7 @@ static size_t s_find(const lugre_retry_cache *c, uint64_t caller, uint64_t cid)
     return i;
 }
 
-static void s_index_remove(lugre_retry_cache *c, size_t i)
+static void s_index_remove(lugri_retry_cache *c, size_t i)
 {
     c->index[i] = 0;
     for (size_t j = (i + 1) & c->index_mask; c->index[j]; j = (j + 1) & c->index_mask) {
@@ -112,7 +112,7 @@ static void s_index_remove(lugre_retry_cache *c, size_t i)
     }
 }
 
-static void s_unlink(lugre_retry_cache *c, uint32_t x)
+static void s_unlink(lugri_retry_cache *c, uint32_t x)
 {
     s_entry *e = &c->ent[x];
     if (e->prev != NONE)
@@ -125,7 +125,7 @@ static void s_unlink(lugre_retry_cache *c, uint32_t x)
         c->oldest = e->prev;
 }
 
-static void s_push_newest(lugre_retry_cache *c, uint32_t x)
+static void s_push_newest(lugri_retry_cache *c, uint32_t x)
 {
     s_entry *e = &c->ent[x];
     e->prev = NONE;
@@ -137,7 +137,7 @@ static void s_push_newest(lugre_retry_cache *c, uint32_t x)
         c->oldest = x;
 }
 
-static void s_drop(lugre_retry_cache *c, uint32_t x)
+static void s_drop(lugri_retry_cache *c, uint32_t x)
 {
     s_entry *e = &c->ent[x];
     s_index_remove(c, s_find(c, e->caller, e->client_id));
@@ -152,7 +152,7 @@ static void s_drop(lugre_retry_cache *c, uint32_t x)
     c->generation++;
 }
 
-lugre_retry_hit lugre_retry_cache_get(lugre_retry_cache *c, const lugre_retry_key *k,
+lugri_retry_hit lugri_retry_cache_get(lugri_retry_cache *c, const lugri_retry_key *k,
                                       uint64_t request_hash, const uint8_t **reply, size_t *len,
                                       uint64_t *latest)
 {
@@ -161,24 +161,24 @@ lugre_retry_hit lugre_retry_cache_get(lugre_retry_cache *c, const lugre_retry_ke
     *latest = 0;
     size_t i = s_find(c, k->caller, k->client_id);
     if (!c->index[i])
-        return LUGRE_RETRY_MISS;
+        return LUGRI_RETRY_MISS;
     const s_entry *e = &c->ent[c->index[i] - 1];
     *latest = e->request_id;
     if (k->request_id > e->request_id)
-        return LUGRE_RETRY_MISS;
+        return LUGRI_RETRY_MISS;
     if (k->request_id < e->request_id) {
         c->stale++;
-        return LUGRE_RETRY_STALE;
+        return LUGRI_RETRY_STALE;
     }
     if (e->hash != request_hash)
-        return LUGRE_RETRY_CONFLICT;
+        return LUGRI_RETRY_CONFLICT;
     c->replays++;
     *reply = e->buf;
     *len = e->len;
-    return LUGRE_RETRY_REPLAY;
+    return LUGRI_RETRY_REPLAY;
 }
 
-int lugre_retry_cache_put(lugre_retry_cache *c, const lugre_retry_key *k, uint64_t request_hash,
+int lugri_retry_cache_put(lugri_retry_cache *c, const lugri_retry_key *k, uint64_t request_hash,
                           const uint8_t *reply, size_t len)
 {
     size_t i = s_find(c, k->caller, k->client_id);
@@ -235,7 +235,7 @@ int lugre_retry_cache_put(lugre_retry_cache *c, const lugre_retry_key *k, uint64
     return 0;
 }
 
-uint64_t lugre_retry_cache_generation(const lugre_retry_cache *c) { return c->generation; }
+uint64_t lugri_retry_cache_generation(const lugri_retry_cache *c) { return c->generation; }
 
 static uint8_t *s_put_le(uint8_t *p, uint64_t v, int n)
 {
@@ -254,7 +254,7 @@ static uint64_t s_get_le(const uint8_t *p, int n)
 
 #define ENTRY_HEAD 36u /* caller, client_id, request_id, hash (u64 each), reply length (u32) */
 
-int lugre_retry_cache_encode(const lugre_retry_cache *c, uint8_t **out, size_t *len)
+int lugri_retry_cache_encode(const lugri_retry_cache *c, uint8_t **out, size_t *len)
 {
     size_t n = 4 + (size_t)c->count * ENTRY_HEAD + c->bytes;
     uint8_t *b = malloc(n), *p = b;
@@ -276,7 +276,7 @@ int lugre_retry_cache_encode(const lugre_retry_cache *c, uint8_t **out, size_t *
     return LUGRE_OK;
 }
 
-int lugre_retry_cache_decode(lugre_retry_cache *c, const uint8_t *buf, size_t len)
+int lugri_retry_cache_decode(lugri_retry_cache *c, const uint8_t *buf, size_t len)
 {
     if (len < 4)
         return LUGRE_EINVAL;
@@ -286,7 +286,7 @@ int lugre_retry_cache_decode(lugre_retry_cache *c, const uint8_t *buf, size_t le
         if (len - pos < ENTRY_HEAD)
             return LUGRE_EINVAL;
         const uint8_t *h = buf + pos;
-        lugre_retry_key k = {.caller = s_get_le(h, 8),
+        lugri_retry_key k = {.caller = s_get_le(h, 8),
                              .client_id = s_get_le(h + 8, 8),
                              .request_id = s_get_le(h + 16, 8)};
         uint64_t hash = s_get_le(h + 24, 8);
@@ -294,13 +294,13 @@ int lugre_retry_cache_decode(lugre_retry_cache *c, const uint8_t *buf, size_t le
         pos += ENTRY_HEAD;
         if (k.client_id == 0 || n == 0 || n > len - pos)
             return LUGRE_EINVAL;
-        (void)lugre_retry_cache_put(c, &k, hash, buf + pos, n); /* this cache's bounds apply */
+        (void)lugri_retry_cache_put(c, &k, hash, buf + pos, n); /* this cache's bounds apply */
         pos += n;
     }
     return pos == len ? LUGRE_OK : LUGRE_EINVAL;
 }
 
-void lugre_retry_cache_stats(const lugre_retry_cache *c, lugre_retry_stats *out)
+void lugri_retry_cache_stats(const lugri_retry_cache *c, lugri_retry_stats *out)
 {
     memset(out, 0, sizeof *out);
     out->clients = c->count;

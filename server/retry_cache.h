@@ -17,58 +17,58 @@
  * Bounded by clients and by reply bytes: the least recently heard-from client goes first.
  * A client pushed out loses only the deduplication of its latest request (Step still cannot
  * apply twice: its expected_step). */
-#ifndef LUGRE_SERVER_RETRY_CACHE_H
-#define LUGRE_SERVER_RETRY_CACHE_H
+#ifndef LUGRI_SERVER_RETRY_CACHE_H
+#define LUGRI_SERVER_RETRY_CACHE_H
 
 #include <stddef.h>
 #include <stdint.h>
 
-typedef struct lugre_retry_cache lugre_retry_cache;
+typedef struct lugri_retry_cache lugri_retry_cache;
 
-typedef struct lugre_retry_key {
+typedef struct lugri_retry_key {
     uint64_t caller;    /* a hash of the caller's key (CURVE public key, "" without) */
     uint64_t client_id; /* Request.client_id, never 0 here */
     uint64_t request_id;
-} lugre_retry_key;
+} lugri_retry_key;
 
-typedef enum lugre_retry_hit {
-    LUGRE_RETRY_MISS = 0,     /* new request: handle it, then lugre_retry_cache_put() */
-    LUGRE_RETRY_REPLAY = 1,   /* a retry: send *reply again */
-    LUGRE_RETRY_CONFLICT = 2, /* this id was used for a different request */
-    LUGRE_RETRY_STALE = 3     /* older than the client's latest request */
-} lugre_retry_hit;
+typedef enum lugri_retry_hit {
+    LUGRI_RETRY_MISS = 0,     /* new request: handle it, then lugri_retry_cache_put() */
+    LUGRI_RETRY_REPLAY = 1,   /* a retry: send *reply again */
+    LUGRI_RETRY_CONFLICT = 2, /* this id was used for a different request */
+    LUGRI_RETRY_STALE = 3     /* older than the client's latest request */
+} lugri_retry_hit;
 
 /* max_clients >= 1, max_bytes >= 64: the reply bytes held in all. */
-int lugre_retry_cache_new(lugre_retry_cache **out, uint32_t max_clients, size_t max_bytes);
-void lugre_retry_cache_destroy(lugre_retry_cache **cp);
+int lugri_retry_cache_new(lugri_retry_cache **out, uint32_t max_clients, size_t max_bytes);
+void lugri_retry_cache_destroy(lugri_retry_cache **cp);
 
-uint64_t lugre_retry_hash(const void *bytes, size_t len);
+uint64_t lugri_retry_hash(const void *bytes, size_t len);
 
 /* On REPLAY *reply points into the cache until the next put. On STALE and CONFLICT *latest
  * is the client's latest request id. */
-lugre_retry_hit lugre_retry_cache_get(lugre_retry_cache *c, const lugre_retry_key *k,
+lugri_retry_hit lugri_retry_cache_get(lugri_retry_cache *c, const lugri_retry_key *k,
                                       uint64_t request_hash, const uint8_t **reply, size_t *len,
                                       uint64_t *latest);
 /* Keeps a copy of reply as the client's latest (pushing out the least recent clients as
  * needed). Returns 0, or -1 when it is not kept: empty, larger than an eighth of max_bytes,
  * or out of memory; the client's older entry is dropped then all the same. */
-int lugre_retry_cache_put(lugre_retry_cache *c, const lugre_retry_key *k, uint64_t request_hash,
+int lugri_retry_cache_put(lugri_retry_cache *c, const lugri_retry_key *k, uint64_t request_hash,
                           const uint8_t *reply, size_t len);
 
 /* Counts every change of what the cache holds: a checkpoint writes it again only when this
  * moved. */
-uint64_t lugre_retry_cache_generation(const lugre_retry_cache *c);
+uint64_t lugri_retry_cache_generation(const lugri_retry_cache *c);
 
 /* Every entry, the least recently heard-from first, as a malloc'd payload in *out (caller
  * frees), little-endian: count u32, then per entry caller u64, client_id u64, request_id
  * u64, request hash u64, reply length u32, reply bytes. */
-int lugre_retry_cache_encode(const lugre_retry_cache *c, uint8_t **out, size_t *len);
+int lugri_retry_cache_encode(const lugri_retry_cache *c, uint8_t **out, size_t *len);
 /* Puts the entries of such a payload into c, in their order (so the least recent stays
  * least recent; c's own bounds apply). LUGRE_EINVAL when the payload is malformed: then c
  * holds what came before the bad entry. */
-int lugre_retry_cache_decode(lugre_retry_cache *c, const uint8_t *buf, size_t len);
+int lugri_retry_cache_decode(lugri_retry_cache *c, const uint8_t *buf, size_t len);
 
-typedef struct lugre_retry_stats {
+typedef struct lugri_retry_stats {
     uint32_t clients;    /* clients with a reply kept */
     size_t bytes;        /* reply bytes held */
     size_t memory;       /* all the cache holds, buffers included */
@@ -76,7 +76,7 @@ typedef struct lugre_retry_stats {
     uint64_t stale;      /* gets that found a stale duplicate */
     uint64_t evictions;  /* clients pushed out by others */
     uint64_t not_cached; /* replies not kept */
-} lugre_retry_stats;
-void lugre_retry_cache_stats(const lugre_retry_cache *c, lugre_retry_stats *out);
+} lugri_retry_stats;
+void lugri_retry_cache_stats(const lugri_retry_cache *c, lugri_retry_stats *out);
 
 #endif

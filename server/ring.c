@@ -4,19 +4,19 @@
 #include "lugre/error.h"
 #include "ring.h"
 
-#define PER_SAMPLE (LUGRE_NCOLS * sizeof(double) + sizeof(uint64_t) + sizeof(uint32_t))
+#define PER_SAMPLE (LUGRI_NCOLS * sizeof(double) + sizeof(uint64_t) + sizeof(uint32_t))
 
-size_t lugre_ring_bytes_for(uint32_t cap)
+size_t lugri_ring_bytes_for(uint32_t cap)
 {
-    return sizeof(lugre_ring) + (size_t)cap * PER_SAMPLE;
+    return sizeof(lugri_ring) + (size_t)cap * PER_SAMPLE;
 }
 
-int lugre_ring_new(lugre_ring **out, uint32_t cap)
+int lugri_ring_new(lugri_ring **out, uint32_t cap)
 {
     *out = NULL;
     if (cap == 0)
         return LUGRE_EINVAL;
-    lugre_ring *r = calloc(1, sizeof *r);
+    lugri_ring *r = calloc(1, sizeof *r);
     unsigned char *mem = malloc((size_t)cap * PER_SAMPLE);
     if (!r || !mem) {
         free(r);
@@ -25,15 +25,15 @@ int lugre_ring_new(lugre_ring **out, uint32_t cap)
     }
     r->cap = cap;
     /* doubles first, then the uint64 column, then the uint32 one: each stays aligned */
-    for (int c = 0; c < LUGRE_NCOLS; c++)
+    for (int c = 0; c < LUGRI_NCOLS; c++)
         r->col[c] = (double *)(void *)(mem + (size_t)c * cap * sizeof(double));
-    r->step = (uint64_t *)(void *)(mem + (size_t)LUGRE_NCOLS * cap * sizeof(double));
+    r->step = (uint64_t *)(void *)(mem + (size_t)LUGRI_NCOLS * cap * sizeof(double));
     r->version = (uint32_t *)(void *)(r->step + cap);
     *out = r;
     return LUGRE_OK;
 }
 
-void lugre_ring_destroy(lugre_ring **rp)
+void lugri_ring_destroy(lugri_ring **rp)
 {
     if (!rp || !*rp)
         return;
@@ -42,30 +42,30 @@ void lugre_ring_destroy(lugre_ring **rp)
     *rp = NULL;
 }
 
-void lugre_ring_push(lugre_ring *r, const lugre_ring_sample *s)
+void lugri_ring_push(lugri_ring *r, const lugri_ring_sample *s)
 {
     size_t i = (size_t)(r->next_seq % r->cap);
-    for (int c = 0; c < LUGRE_NCOLS; c++)
+    for (int c = 0; c < LUGRI_NCOLS; c++)
         r->col[c][i] = s->col[c];
     r->step[i] = s->step;
     r->version[i] = s->version;
     r->next_seq++;
 }
 
-void lugre_ring_start_at(lugre_ring *r, uint64_t seq)
+void lugri_ring_start_at(lugri_ring *r, uint64_t seq)
 {
     r->next_seq = r->start_seq = seq;
 }
 
-uint64_t lugre_ring_oldest(const lugre_ring *r)
+uint64_t lugri_ring_oldest(const lugri_ring *r)
 {
     uint64_t held = r->next_seq - r->start_seq;
     return held > r->cap ? r->next_seq - r->cap : r->start_seq;
 }
 
-size_t lugre_ring_span(const lugre_ring *r, uint64_t from, size_t max, size_t *index)
+size_t lugri_ring_span(const lugri_ring *r, uint64_t from, size_t max, size_t *index)
 {
-    uint64_t oldest = lugre_ring_oldest(r);
+    uint64_t oldest = lugri_ring_oldest(r);
     if (from < oldest || from >= r->next_seq) {
         *index = 0;
         return 0;

@@ -9,7 +9,7 @@
 
 #include "rt_priority.h"
 
-int lugre_rt_priority_apply(unsigned priority, const lugre_log *log)
+int lugri_rt_priority_apply(unsigned priority, const lugri_log *log)
 {
     int ok = 0;
     struct sched_param sp = {.sched_priority = (int)priority};

@@ -3,12 +3,12 @@
  * step. Each part is tried on its own; what the system refuses is logged with what it needs
  * (CAP_SYS_NICE or an RLIMIT_RTPRIO; CAP_IPC_LOCK or an RLIMIT_MEMLOCK), and the daemon runs
  * on without it. */
-#ifndef LUGRE_SERVER_RT_PRIORITY_H
-#define LUGRE_SERVER_RT_PRIORITY_H
+#ifndef LUGRI_SERVER_RT_PRIORITY_H
+#define LUGRI_SERVER_RT_PRIORITY_H
 
 #include "log.h"
 
 /* priority 1..99. Returns 0 when both took effect, -1 when either was refused (logged). */
-int lugre_rt_priority_apply(unsigned priority, const lugre_log *log);
+int lugri_rt_priority_apply(unsigned priority, const lugri_log *log);
 
 #endif

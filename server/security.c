@@ -26,13 +26,13 @@
 
 typedef struct s_key {
     uint8_t key[LUGRE_CERT_KEY_LEN];
-    lugre_role role;
+    lugri_role role;
 } s_key;
 
-struct lugre_allowlist {
+struct lugri_allowlist {
     s_key *v; /* sorted by key */
     size_t n, cap;
-    size_t count[3]; /* by role; [LUGRE_ROLE_NONE]: files skipped */
+    size_t count[3]; /* by role; [LUGRI_ROLE_NONE]: files skipped */
 };
 
 static int s_key_cmp(const void *a, const void *b)
@@ -40,14 +40,14 @@ static int s_key_cmp(const void *a, const void *b)
     return memcmp(((const s_key *)a)->key, ((const s_key *)b)->key, LUGRE_CERT_KEY_LEN);
 }
 
-const char *lugre_role_name(lugre_role role)
+const char *lugri_role_name(lugri_role role)
 {
-    return role == LUGRE_ROLE_CONTROLLER ? "controller"
-           : role == LUGRE_ROLE_MONITOR  ? "monitor"
+    return role == LUGRI_ROLE_CONTROLLER ? "controller"
+           : role == LUGRI_ROLE_MONITOR  ? "monitor"
                                          : "none";
 }
 
-static int s_push(lugre_allowlist *a, const uint8_t *key, lugre_role role)
+static int s_push(lugri_allowlist *a, const uint8_t *key, lugri_role role)
 {
     if (a->n == a->cap) {
         size_t nc = a->cap ? a->cap * 2 : 16;
@@ -69,8 +69,8 @@ static int s_has_suffix(const char *name, const char *suffix)
 }
 
 /* Reads one role directory into a. ENOENT is an empty role; other errors fail the load. */
-static int s_load_role(lugre_allowlist *a, const char *dir, const char *sub, lugre_role role,
-                       const lugre_log *log, char *err, size_t errlen)
+static int s_load_role(lugri_allowlist *a, const char *dir, const char *sub, lugri_role role,
+                       const lugri_log *log, char *err, size_t errlen)
 {
     char path[4096];
     if (snprintf(path, sizeof path, "%s/%s", dir, sub) >= (int)sizeof path) {
@@ -80,7 +80,7 @@ static int s_load_role(lugre_allowlist *a, const char *dir, const char *sub, lug
     DIR *d = opendir(path);
     if (!d) {
         if (errno == ENOENT) {
-            LOG_DEBUG(log, "allowlist: no %s (no %s keys)", path, lugre_role_name(role));
+            LOG_DEBUG(log, "allowlist: no %s (no %s keys)", path, lugri_role_name(role));
             return LUGRE_OK;
         }
         snprintf(err, errlen, "%s: %s", path, strerror(errno));
@@ -97,23 +97,23 @@ static int s_load_role(lugre_allowlist *a, const char *dir, const char *sub, lug
         lugre_cert c;
         if (stat(file, &st) != 0 || !S_ISREG(st.st_mode)) {
             LOG_WARN(log, "allowlist: skipped %s: not a readable regular file", file);
-            a->count[LUGRE_ROLE_NONE]++;
+            a->count[LUGRI_ROLE_NONE]++;
             continue;
         }
         if (lugre_cert_load(&c, file, LUGRE_CERT_PUBLIC, why, sizeof why) != LUGRE_OK) {
             LOG_WARN(log, "allowlist: skipped %s", why);
-            a->count[LUGRE_ROLE_NONE]++;
+            a->count[LUGRI_ROLE_NONE]++;
             continue;
         }
         if (taken == MAX_KEYS_PER_ROLE) {
             LOG_WARN(log, "allowlist: skipped %s: more than %d %s keys", file, MAX_KEYS_PER_ROLE,
-                     lugre_role_name(role));
-            a->count[LUGRE_ROLE_NONE]++;
+                     lugri_role_name(role));
+            a->count[LUGRI_ROLE_NONE]++;
             continue;
         }
         rc = s_push(a, c.public_bin, role);
         taken++;
-        LOG_DEBUG(log, "allowlist: %s key %s (%s)", lugre_role_name(role), c.public_key, file);
+        LOG_DEBUG(log, "allowlist: %s key %s (%s)", lugri_role_name(role), c.public_key, file);
     }
     if (rc == LUGRE_OK && errno != 0) {
         snprintf(err, errlen, "%s: %s", path, strerror(errno));
@@ -125,7 +125,7 @@ static int s_load_role(lugre_allowlist *a, const char *dir, const char *sub, lug
     return rc;
 }
 
-int lugre_allowlist_load(lugre_allowlist **out, const char *dir, const lugre_log *log, char *err,
+int lugri_allowlist_load(lugri_allowlist **out, const char *dir, const lugri_log *log, char *err,
                          size_t errlen)
 {
     *out = NULL;
@@ -138,14 +138,14 @@ int lugre_allowlist_load(lugre_allowlist **out, const char *dir, const lugre_log
         snprintf(err, errlen, "%s: %s", dir && *dir ? dir : "(none)", why);
         return LUGRE_EIO;
     }
-    lugre_allowlist *a = calloc(1, sizeof *a);
+    lugri_allowlist *a = calloc(1, sizeof *a);
     if (!a)
         return LUGRE_ENOMEM;
-    int rc = s_load_role(a, dir, "controllers", LUGRE_ROLE_CONTROLLER, log, err, errlen);
+    int rc = s_load_role(a, dir, "controllers", LUGRI_ROLE_CONTROLLER, log, err, errlen);
     if (rc == LUGRE_OK)
-        rc = s_load_role(a, dir, "monitors", LUGRE_ROLE_MONITOR, log, err, errlen);
+        rc = s_load_role(a, dir, "monitors", LUGRI_ROLE_MONITOR, log, err, errlen);
     if (rc != LUGRE_OK) {
-        lugre_allowlist_destroy(&a);
+        lugri_allowlist_destroy(&a);
         return rc;
     }
     /* sort, then merge duplicates: a key listed twice keeps the lesser role */
@@ -159,7 +159,7 @@ int lugre_allowlist_load(lugre_allowlist **out, const char *dir, const lugre_log
                 zmq_z85_encode(z85, a->v[i].key, LUGRE_CERT_KEY_LEN);
                 LOG_WARN(log, "allowlist: key %s is both a controller and a monitor: a monitor",
                          z85);
-                a->v[k - 1].role = LUGRE_ROLE_MONITOR;
+                a->v[k - 1].role = LUGRI_ROLE_MONITOR;
             }
             continue;
         }
@@ -172,7 +172,7 @@ int lugre_allowlist_load(lugre_allowlist **out, const char *dir, const lugre_log
     return LUGRE_OK;
 }
 
-void lugre_allowlist_destroy(lugre_allowlist **ap)
+void lugri_allowlist_destroy(lugri_allowlist **ap)
 {
     if (!ap || !*ap)
         return;
@@ -181,30 +181,30 @@ void lugre_allowlist_destroy(lugre_allowlist **ap)
     *ap = NULL;
 }
 
-lugre_role lugre_allowlist_role(const lugre_allowlist *a, const uint8_t key[32])
+lugri_role lugri_allowlist_role(const lugri_allowlist *a, const uint8_t key[32])
 {
     if (!a || !a->n)
-        return LUGRE_ROLE_NONE;
+        return LUGRI_ROLE_NONE;
     s_key probe;
     memcpy(probe.key, key, LUGRE_CERT_KEY_LEN);
     const s_key *hit = bsearch(&probe, a->v, a->n, sizeof *a->v, s_key_cmp);
-    return hit ? hit->role : LUGRE_ROLE_NONE;
+    return hit ? hit->role : LUGRI_ROLE_NONE;
 }
 
-size_t lugre_allowlist_count(const lugre_allowlist *a, lugre_role role)
+size_t lugri_allowlist_count(const lugri_allowlist *a, lugri_role role)
 {
-    return a && (unsigned)role <= LUGRE_ROLE_MONITOR ? a->count[role] : 0;
+    return a && (unsigned)role <= LUGRI_ROLE_MONITOR ? a->count[role] : 0;
 }
 
 /* ---- ZAP -------------------------------------------------------------------------------- */
 
-int lugre_zap_decide(const lugre_allowlist *a, const char *domain, const char *mechanism,
+int lugri_zap_decide(const lugri_allowlist *a, const char *domain, const char *mechanism,
                      const uint8_t *credential, size_t credential_len, char user_id[41],
-                     lugre_role *role, const char **why)
+                     lugri_role *role, const char **why)
 {
-    *role = LUGRE_ROLE_NONE;
+    *role = LUGRI_ROLE_NONE;
     user_id[0] = '\0';
-    if (!domain || strcmp(domain, LUGRE_ZAP_DOMAIN) != 0) {
+    if (!domain || strcmp(domain, LUGRI_ZAP_DOMAIN) != 0) {
         *why = "unknown ZAP domain";
         return 400;
     }
@@ -221,8 +221,8 @@ int lugre_zap_decide(const lugre_allowlist *a, const char *domain, const char *m
         *why = "internal error encoding the key";
         return 500;
     }
-    *role = lugre_allowlist_role(a, credential);
-    if (*role == LUGRE_ROLE_NONE) {
+    *role = lugri_allowlist_role(a, credential);
+    if (*role == LUGRI_ROLE_NONE) {
         *why = "key not in the allowlist";
         return 400;
     }
@@ -230,12 +230,12 @@ int lugre_zap_decide(const lugre_allowlist *a, const char *domain, const char *m
     return 200;
 }
 
-struct lugre_security {
-    const lugre_log *log;
+struct lugri_security {
+    const lugri_log *log;
     char keys_dir[256];
     lugre_cert cert;        /* the daemon's key pair; the secret is wiped on destroy */
-    lugre_allowlist *allow; /* in force */
-    void *zap;              /* REP, bound by lugre_security_bind_zap() */
+    lugri_allowlist *allow; /* in force */
+    void *zap;              /* REP, bound by lugri_security_bind_zap() */
     uint64_t admitted, refused;
     time_t refusal_second; /* log rate limit: the second counted and its lines */
     unsigned refusal_lines;
@@ -256,7 +256,7 @@ static const char *s_tcp_host(const char *ep, size_t *len)
     return h;
 }
 
-int lugre_endpoint_is_local(const char *ep)
+int lugri_endpoint_is_local(const char *ep)
 {
     if (!ep)
         return 0;
@@ -284,12 +284,12 @@ int lugre_endpoint_is_local(const char *ep)
     return 0;
 }
 
-static int s_check_binds(const lugre_server_config *cfg, const lugre_log *log, char *err,
+static int s_check_binds(const lugre_server_config *cfg, const lugri_log *log, char *err,
                          size_t errlen)
 {
     const char *eps[2] = {cfg->rpc_endpoint, cfg->pub_endpoint};
     for (int i = 0; i < 2; i++) {
-        if (lugre_endpoint_is_local(eps[i]))
+        if (lugri_endpoint_is_local(eps[i]))
             continue;
         if (cfg->insecure) {
             LOG_WARN(log,
@@ -310,7 +310,7 @@ static int s_check_binds(const lugre_server_config *cfg, const lugre_log *log, c
     return LUGRE_OK;
 }
 
-int lugre_security_new(lugre_security **out, const lugre_server_config *cfg, const lugre_log *log,
+int lugri_security_new(lugri_security **out, const lugre_server_config *cfg, const lugri_log *log,
                        char *err, size_t errlen)
 {
     *out = NULL;
@@ -334,7 +334,7 @@ int lugre_security_new(lugre_security **out, const lugre_server_config *cfg, con
         snprintf(err, errlen, "this libzmq has no CURVE support");
         return LUGRE_EUNIMPL;
     }
-    lugre_security *s = calloc(1, sizeof *s);
+    lugri_security *s = calloc(1, sizeof *s);
     if (!s)
         return LUGRE_ENOMEM;
     s->log = log;
@@ -343,25 +343,25 @@ int lugre_security_new(lugre_security **out, const lugre_server_config *cfg, con
     int rc = lugre_cert_load(&s->cert, cfg->secret_key_file, LUGRE_CERT_SECRET, why, sizeof why);
     if (rc != LUGRE_OK) {
         snprintf(err, errlen, "--secret-key %s", why);
-        lugre_security_destroy(&s);
+        lugri_security_destroy(&s);
         return rc == LUGRE_EIO ? LUGRE_EIO : LUGRE_EINVAL;
     }
     struct stat st;
     if (stat(cfg->secret_key_file, &st) == 0 && (st.st_mode & 077))
         LOG_WARN(log, "%s is readable by others (mode %03o): it holds the daemon's secret key",
                  cfg->secret_key_file, (unsigned)(st.st_mode & 0777));
-    rc = lugre_allowlist_load(&s->allow, s->keys_dir, log, why, sizeof why);
+    rc = lugri_allowlist_load(&s->allow, s->keys_dir, log, why, sizeof why);
     if (rc != LUGRE_OK) {
         snprintf(err, errlen, "--keys-dir %s", why);
-        lugre_security_destroy(&s);
+        lugri_security_destroy(&s);
         return rc;
     }
     if (!strncmp(cfg->rpc_endpoint, "inproc://", 9) || !strncmp(cfg->pub_endpoint, "inproc://", 9))
         LOG_WARN(log, "inproc:// has no CURVE handshake: requests that come that way are "
                       "refused as UNAUTHENTICATED");
     LOG_INFO(log, "CURVE on, server key %s; allowlist %s: %zu controller and %zu monitor keys",
-             s->cert.public_key, s->keys_dir, s->allow->count[LUGRE_ROLE_CONTROLLER],
-             s->allow->count[LUGRE_ROLE_MONITOR]);
+             s->cert.public_key, s->keys_dir, s->allow->count[LUGRI_ROLE_CONTROLLER],
+             s->allow->count[LUGRI_ROLE_MONITOR]);
     if (s->allow->n == 0)
         LOG_WARN(log,
                  "the allowlist %s holds no key: no client can connect until keys are "
@@ -371,20 +371,20 @@ int lugre_security_new(lugre_security **out, const lugre_server_config *cfg, con
     return LUGRE_OK;
 }
 
-void lugre_security_destroy(lugre_security **sp)
+void lugri_security_destroy(lugri_security **sp)
 {
     if (!sp || !*sp)
         return;
-    lugre_security *s = *sp;
+    lugri_security *s = *sp;
     if (s->zap)
         zmq_close(s->zap);
     lugre_cert_clear(&s->cert);
-    lugre_allowlist_destroy(&s->allow);
+    lugri_allowlist_destroy(&s->allow);
     free(s);
     *sp = NULL;
 }
 
-int lugre_security_bind_zap(lugre_security *s, void *ctx, char *err, size_t errlen)
+int lugri_security_bind_zap(lugri_security *s, void *ctx, char *err, size_t errlen)
 {
     s->zap = zmq_socket(ctx, ZMQ_REP);
     int linger = 0;
@@ -392,9 +392,9 @@ int lugre_security_bind_zap(lugre_security *s, void *ctx, char *err, size_t errl
         snprintf(err, errlen, "ZAP socket: %s", zmq_strerror(zmq_errno()));
         return LUGRE_EIO;
     }
-    if (zmq_bind(s->zap, LUGRE_ZAP_ENDPOINT) != 0) {
+    if (zmq_bind(s->zap, LUGRI_ZAP_ENDPOINT) != 0) {
         int e = zmq_errno();
-        snprintf(err, errlen, "bind %s: %s%s", LUGRE_ZAP_ENDPOINT, zmq_strerror(e),
+        snprintf(err, errlen, "bind %s: %s%s", LUGRI_ZAP_ENDPOINT, zmq_strerror(e),
                  e == EADDRINUSE ? " (another ZAP handler is bound in this ZeroMQ context: one "
                                    "CURVE server per context)"
                                  : "");
@@ -403,12 +403,12 @@ int lugre_security_bind_zap(lugre_security *s, void *ctx, char *err, size_t errl
     return LUGRE_OK;
 }
 
-int lugre_security_apply(const lugre_security *s, void *sock, char *err, size_t errlen)
+int lugri_security_apply(const lugri_security *s, void *sock, char *err, size_t errlen)
 {
     int one = 1;
     if (zmq_setsockopt(sock, ZMQ_CURVE_SERVER, &one, sizeof one) != 0 ||
         zmq_setsockopt(sock, ZMQ_CURVE_SECRETKEY, s->cert.secret_key, LUGRE_CERT_Z85_LEN) != 0 ||
-        zmq_setsockopt(sock, ZMQ_ZAP_DOMAIN, LUGRE_ZAP_DOMAIN, strlen(LUGRE_ZAP_DOMAIN)) != 0) {
+        zmq_setsockopt(sock, ZMQ_ZAP_DOMAIN, LUGRI_ZAP_DOMAIN, strlen(LUGRI_ZAP_DOMAIN)) != 0) {
         snprintf(err, errlen, "CURVE socket options: %s", zmq_strerror(zmq_errno()));
         return LUGRE_EIO;
     }
@@ -422,12 +422,12 @@ int lugre_security_apply(const lugre_security *s, void *sock, char *err, size_t 
     return LUGRE_OK;
 }
 
-void *lugre_security_zap_socket(const lugre_security *s)
+void *lugri_security_zap_socket(const lugri_security *s)
 {
     return s ? s->zap : NULL;
 }
 
-static void s_log_refusal(lugre_security *s, const char *user_id, const char *address,
+static void s_log_refusal(lugri_security *s, const char *user_id, const char *address,
                           const char *why)
 {
     time_t now = time(NULL);
@@ -447,9 +447,9 @@ static void s_log_refusal(lugre_security *s, const char *user_id, const char *ad
 }
 
 /* The ZMTP metadata of a 200 reply: one property, Role. */
-static size_t s_metadata(uint8_t *buf, size_t cap, lugre_role role)
+static size_t s_metadata(uint8_t *buf, size_t cap, lugri_role role)
 {
-    const char *name = LUGRE_ROLE_PROPERTY, *value = lugre_role_name(role);
+    const char *name = LUGRI_ROLE_PROPERTY, *value = lugri_role_name(role);
     size_t nl = strlen(name), vl = strlen(value);
     if (1 + nl + 4 + vl > cap)
         return 0;
@@ -476,7 +476,7 @@ static void s_frame_str(zmq_msg_t *m, char *out, size_t len)
 }
 
 /* Receives one request and answers it; 0 when none was waiting. */
-static int s_zap_one(lugre_security *s)
+static int s_zap_one(lugri_security *s)
 {
     zmq_msg_t f[ZAP_FRAMES];
     size_t n = 0, total = 0;
@@ -497,7 +497,7 @@ static int s_zap_one(lugre_security *s)
     if (total == 0)
         return 0;
     char version[8] = "", domain[64] = "", address[64] = "", mechanism[16] = "", uid[41] = "";
-    lugre_role role = LUGRE_ROLE_NONE;
+    lugri_role role = LUGRI_ROLE_NONE;
     const char *why = "malformed ZAP request";
     int status = 500;
     if (n >= 6) {
@@ -507,7 +507,7 @@ static int s_zap_one(lugre_security *s)
         s_frame_str(&f[5], mechanism, sizeof mechanism);
         if (strcmp(version, "1.0") == 0)
             status =
-                lugre_zap_decide(s->allow, domain, mechanism, n >= 7 ? zmq_msg_data(&f[6]) : NULL,
+                lugri_zap_decide(s->allow, domain, mechanism, n >= 7 ? zmq_msg_data(&f[6]) : NULL,
                                  n == 7 && total == 7 ? zmq_msg_size(&f[6]) : 0, uid, &role, &why);
     }
     /* the reply: version, request id, status code, status text, user id, metadata */
@@ -529,7 +529,7 @@ static int s_zap_one(lugre_security *s)
         LOG_ERROR(s->log, "ZAP: reply not sent: %s", zmq_strerror(zmq_errno()));
     if (status == 200) {
         s->admitted++;
-        LOG_DEBUG(s->log, "ZAP: admitted %s key %s from %s", lugre_role_name(role), uid, address);
+        LOG_DEBUG(s->log, "ZAP: admitted %s key %s from %s", lugri_role_name(role), uid, address);
     } else {
         s->refused++;
         s_log_refusal(s, uid, address, why);
@@ -539,7 +539,7 @@ static int s_zap_one(lugre_security *s)
     return 1;
 }
 
-int lugre_security_handle_zap(lugre_security *s, int max)
+int lugri_security_handle_zap(lugri_security *s, int max)
 {
     int k = 0;
     while (s && s->zap && k < max && s_zap_one(s))
@@ -547,13 +547,13 @@ int lugre_security_handle_zap(lugre_security *s, int max)
     return k;
 }
 
-int lugre_security_reload(lugre_security *s)
+int lugri_security_reload(lugri_security *s)
 {
     if (!s)
         return LUGRE_OK;
     char err[600];
-    lugre_allowlist *a = NULL;
-    int rc = lugre_allowlist_load(&a, s->keys_dir, s->log, err, sizeof err);
+    lugri_allowlist *a = NULL;
+    int rc = lugri_allowlist_load(&a, s->keys_dir, s->log, err, sizeof err);
     if (rc != LUGRE_OK) {
         LOG_ERROR(s->log, "SIGHUP: allowlist not reloaded, the previous one stays in force: %s",
                   err);
@@ -562,18 +562,18 @@ int lugre_security_reload(lugre_security *s)
     LOG_INFO(s->log,
              "allowlist reloaded from %s: %zu controller and %zu monitor keys (were %zu and %zu), "
              "%zu files skipped",
-             s->keys_dir, a->count[LUGRE_ROLE_CONTROLLER], a->count[LUGRE_ROLE_MONITOR],
-             s->allow->count[LUGRE_ROLE_CONTROLLER], s->allow->count[LUGRE_ROLE_MONITOR],
-             a->count[LUGRE_ROLE_NONE]);
-    lugre_allowlist_destroy(&s->allow);
+             s->keys_dir, a->count[LUGRI_ROLE_CONTROLLER], a->count[LUGRI_ROLE_MONITOR],
+             s->allow->count[LUGRI_ROLE_CONTROLLER], s->allow->count[LUGRI_ROLE_MONITOR],
+             a->count[LUGRI_ROLE_NONE]);
+    lugri_allowlist_destroy(&s->allow);
     s->allow = a;
     return LUGRE_OK;
 }
 
 /* ---- callers ---------------------------------------------------------------------------- */
 
-void lugre_security_caller(const lugre_security *s, const char *user_id, const uint8_t *rid,
-                           size_t rid_len, lugre_caller *who, char *buf, size_t buflen)
+void lugri_security_caller(const lugri_security *s, const char *user_id, const uint8_t *rid,
+                           size_t rid_len, lugri_caller *who, char *buf, size_t buflen)
 {
     static const char hex[] = "0123456789abcdef";
     buf[0] = '\0';
@@ -584,14 +584,14 @@ void lugre_security_caller(const lugre_security *s, const char *user_id, const u
         uint8_t key[LUGRE_CERT_KEY_LEN];
         if (user_id && lugre_cert_z85_key(user_id, key) && buflen > LUGRE_CERT_Z85_LEN) {
             memcpy(buf, user_id, LUGRE_CERT_Z85_LEN + 1);
-            who->role = lugre_allowlist_role(s->allow, key);
+            who->role = lugri_allowlist_role(s->allow, key);
         } else {
-            who->role = LUGRE_ROLE_NONE; /* no handshake (inproc) or not a key */
+            who->role = LUGRI_ROLE_NONE; /* no handshake (inproc) or not a key */
         }
         return;
     }
     /* no CURVE: a controller known by its routing id (per connection unless it sets one) */
-    who->role = LUGRE_ROLE_CONTROLLER;
+    who->role = LUGRI_ROLE_CONTROLLER;
     who->key = "";
     size_t k = (size_t)snprintf(buf, buflen, "peer:");
     for (size_t i = 0; i < rid_len && k + 2 < buflen; i++) {

@@ -41,19 +41,19 @@
 
 struct lugre_server {
     lugre_server_config cfg;
-    lugre_log log;
+    lugri_log log;
     void *ctx;
     int own_ctx;
     void *router, *pub;
     char rpc_ep[256], pub_ep[256];
-    lugre_service *svc;
-    lugre_security *sec; /* NULL without CURVE */
+    lugri_service *svc;
+    lugri_security *sec; /* NULL without CURVE */
     atomic_int stop;     /* set by lugre_server_stop(), from any thread or a signal */
     atomic_int reload;   /* set by lugre_server_reload_keys() (SIGHUP) */
     int next_wait;       /* what the timers asked for after the last turn */
-    lugre_fault *fault;  /* test-only fault injection (fault.h); NULL: replies go at once */
+    lugri_fault *fault;  /* test-only fault injection (fault.h); NULL: replies go at once */
     /* the handshakes libzmq refuses, logged (with CURVE; NULL without) */
-    lugre_handshake_log *hlog;
+    lugri_handshake_log *hlog;
     /* the real-time deadlines: a timerfd armed at the earliest one wakes zmq_poll with
      * sub-millisecond resolution (-1 when the kernel refused one: whole ms then) */
     int tfd;
@@ -98,7 +98,7 @@ static void s_reply(lugre_server *s, const void *id, size_t id_len, int delim, u
                     size_t len)
 {
     if (s->fault)
-        lugre_fault_reply(s->fault, id, id_len, delim, data, len, s_send_cb, s);
+        lugri_fault_reply(s->fault, id, id_len, delim, data, len, s_send_cb, s);
     else
         s_send_now(s, id, id_len, delim, data, len);
 }
@@ -106,14 +106,14 @@ static void s_reply(lugre_server *s, const void *id, size_t id_len, int delim, u
 static void s_flush_held(lugre_server *s)
 {
     if (s->fault)
-        (void)lugre_fault_flush(s->fault, 1, MAX_WAIT_MS, s_send_cb, s);
+        (void)lugri_fault_flush(s->fault, 1, MAX_WAIT_MS, s_send_cb, s);
 }
 
-int lugre_server_set_faults(lugre_server *s, const lugre_fault_config *c)
+int lugri_server_set_faults(lugre_server *s, const lugri_fault_config *c)
 {
     s_flush_held(s);
-    lugre_fault_destroy(&s->fault);
-    return lugre_fault_new(&s->fault, c, &s->log);
+    lugri_fault_destroy(&s->fault);
+    return lugri_fault_new(&s->fault, c, &s->log);
 }
 
 /* ---- the PUB sink ----------------------------------------------------------------------- */
@@ -134,14 +134,14 @@ static int s_publish(void *ud, const void *topic, size_t topic_len, const void *
 static void s_frame_error(lugre_server *s, const zmq_msg_t *id, int delim, const char *fmt,
                           size_t nframes)
 {
-    lugre_reply_buf rb;
-    lugre_reply_init(&rb, 0);
-    lugre_reply_fail(&rb, LUGRE_EPROTO, "frames", fmt, nframes);
+    lugri_reply_buf rb;
+    lugri_reply_init(&rb, 0);
+    lugri_reply_fail(&rb, LUGRE_EPROTO, "frames", fmt, nframes);
     uint8_t *out;
     size_t len;
     s->svc->stats.requests++;
     s->svc->stats.errors++;
-    if (lugre_codec_pack(&rb.reply.base, &out, &len) == LUGRE_OK)
+    if (lugri_codec_pack(&rb.reply.base, &out, &len) == LUGRE_OK)
         s_reply(s, zmq_msg_data((zmq_msg_t *)id), zmq_msg_size((zmq_msg_t *)id), delim, out, len);
     LOG_DEBUG(&s->log, "malformed message: %zu frames", nframes);
 }
@@ -184,13 +184,13 @@ static int s_handle_one(lugre_server *s)
         /* who: with CURVE the key the ZAP handler gave the connection (libzmq's "User-Id"),
          * else the routing id (per connection unless the client sets ZMQ_ROUTING_ID) */
         char key[96];
-        lugre_caller who;
-        lugre_security_caller(s->sec, s->sec ? zmq_msg_gets(&parts[first], "User-Id") : NULL,
+        lugri_caller who;
+        lugri_security_caller(s->sec, s->sec ? zmq_msg_gets(&parts[first], "User-Id") : NULL,
                               zmq_msg_data(&parts[0]), zmq_msg_size(&parts[0]), &who, key,
                               sizeof key);
         uint8_t *out = NULL;
         size_t len = 0;
-        if (lugre_dispatch_as(s->svc, zmq_msg_data(&parts[first]), zmq_msg_size(&parts[first]),
+        if (lugri_dispatch_as(s->svc, zmq_msg_data(&parts[first]), zmq_msg_size(&parts[first]),
                               &who, &out, &len) == LUGRE_OK)
             s_reply(s, zmq_msg_data(&parts[0]), zmq_msg_size(&parts[0]), delim, out, len);
         else
@@ -222,7 +222,7 @@ int lugre_server_new(lugre_server **out, const lugre_server_config *c, void *zmq
                      size_t errlen)
 {
     *out = NULL;
-    int rc = lugre_config_validate(c, err, errlen);
+    int rc = lugri_config_validate(c, err, errlen);
     if (rc != LUGRE_OK)
         return rc;
     if (sodium_init() < 0) {
@@ -245,26 +245,26 @@ int lugre_server_new(lugre_server **out, const lugre_server_config *c, void *zmq
         snprintf(err, errlen, "zmq_ctx_new: %s", zmq_strerror(zmq_errno()));
         return LUGRE_EIO;
     }
-    rc = lugre_service_new(&s->svc, c, &s->log, err, errlen);
+    rc = lugri_service_new(&s->svc, c, &s->log, err, errlen);
     if (rc != LUGRE_OK) {
         lugre_server_destroy(&s);
         return rc;
     }
-    lugre_service_set_sink(s->svc, s_publish, s);
+    lugri_service_set_sink(s->svc, s_publish, s);
     /* --realtime-priority: this thread (the loop's, in lugred) before the first socket, so
      * that libzmq's I/O threads, started with it, inherit the priority; the --state-dir
-     * writer thread, started by lugre_service_new(), keeps the normal scheduler */
+     * writer thread, started by lugri_service_new(), keeps the normal scheduler */
     if (c->realtime_priority > 0)
-        lugre_rt_priority_apply(c->realtime_priority, &s->log);
+        lugri_rt_priority_apply(c->realtime_priority, &s->log);
     s->tfd = timerfd_create(CLOCK_MONOTONIC, TFD_NONBLOCK | TFD_CLOEXEC);
     if (s->tfd < 0)
         LOG_WARN(&s->log, "timerfd_create: %s; real-time steps wake on whole milliseconds",
                  strerror(errno));
     /* CURVE and the ZAP handler before any socket binds (security.c); without CURVE only
      * loopback endpoints unless --insecure */
-    rc = lugre_security_new(&s->sec, c, &s->log, err, errlen);
+    rc = lugri_security_new(&s->sec, c, &s->log, err, errlen);
     if (rc == LUGRE_OK && s->sec)
-        rc = lugre_security_bind_zap(s->sec, s->ctx, err, errlen);
+        rc = lugri_security_bind_zap(s->sec, s->ctx, err, errlen);
     if (rc != LUGRE_OK) {
         lugre_server_destroy(&s);
         return rc;
@@ -274,11 +274,11 @@ int lugre_server_new(lugre_server **out, const lugre_server_config *c, void *zmq
     if (!s->router || !s->pub)
         return s_fail(s, LUGRE_EIO, err, errlen, "zmq_socket", "");
     if (s->sec &&
-        ((rc = lugre_security_apply(s->sec, s->router, err, errlen)) != LUGRE_OK ||
-         (rc = lugre_security_apply(s->sec, s->pub, err, errlen)) != LUGRE_OK ||
-         (rc = lugre_handshake_log_new(&s->hlog, s->ctx, &s->log, err, errlen)) != LUGRE_OK ||
-         (rc = lugre_handshake_log_watch(s->hlog, s->router, "ROUTER", err, errlen)) != LUGRE_OK ||
-         (rc = lugre_handshake_log_watch(s->hlog, s->pub, "PUB", err, errlen)) != LUGRE_OK)) {
+        ((rc = lugri_security_apply(s->sec, s->router, err, errlen)) != LUGRE_OK ||
+         (rc = lugri_security_apply(s->sec, s->pub, err, errlen)) != LUGRE_OK ||
+         (rc = lugri_handshake_log_new(&s->hlog, s->ctx, &s->log, err, errlen)) != LUGRE_OK ||
+         (rc = lugri_handshake_log_watch(s->hlog, s->router, "ROUTER", err, errlen)) != LUGRE_OK ||
+         (rc = lugri_handshake_log_watch(s->hlog, s->pub, "PUB", err, errlen)) != LUGRE_OK)) {
         lugre_server_destroy(&s);
         return rc;
     }
@@ -295,7 +295,7 @@ int lugre_server_new(lugre_server **out, const lugre_server_config *c, void *zmq
     s_endpoint(s->router, s->rpc_ep, sizeof s->rpc_ep, c->rpc_endpoint);
     s_endpoint(s->pub, s->pub_ep, sizeof s->pub_ep, c->pub_endpoint);
     snprintf(s->svc->pub_endpoint, sizeof s->svc->pub_endpoint, "%s", s->pub_ep);
-    LOG_INFO(&s->log, "lugred %s: requests on %s, stream on %s", LUGRE_SERVER_VERSION, s->rpc_ep,
+    LOG_INFO(&s->log, "lugred %s: requests on %s, stream on %s", LUGRI_SERVER_VERSION, s->rpc_ep,
              s->pub_ep);
     *out = s;
     return LUGRE_OK;
@@ -308,14 +308,14 @@ void lugre_server_destroy(lugre_server **sp)
     lugre_server *s = *sp;
     if (s->router)
         s_flush_held(s);
-    lugre_fault_destroy(&s->fault);
-    lugre_handshake_log_destroy(&s->hlog); /* stops the monitors, before the sockets close */
+    lugri_fault_destroy(&s->fault);
+    lugri_handshake_log_destroy(&s->hlog); /* stops the monitors, before the sockets close */
     if (s->router)
         zmq_close(s->router);
     if (s->pub)
         zmq_close(s->pub);
-    lugre_security_destroy(&s->sec); /* the ZAP socket, after the sockets it serves */
-    lugre_service_destroy(&s->svc);
+    lugri_security_destroy(&s->sec); /* the ZAP socket, after the sockets it serves */
+    lugri_service_destroy(&s->svc);
     if (s->tfd >= 0)
         close(s->tfd);
     if (s->own_ctx && s->ctx)
@@ -330,7 +330,7 @@ static void s_arm(lugre_server *s)
 {
     if (s->tfd < 0)
         return;
-    int64_t due = lugre_service_next_deadline_ns(s->svc);
+    int64_t due = lugri_service_next_deadline_ns(s->svc);
     if (due == s->armed_ns)
         return;
     struct itimerspec its = {{0, 0}, {0, 0}};
@@ -348,25 +348,25 @@ int lugre_server_poll_once(lugre_server *s, int timeout_ms)
 {
     int wait = timeout_ms < s->next_wait ? timeout_ms : s->next_wait;
     if (s->fault) {
-        int d = lugre_fault_flush(s->fault, 0, MAX_WAIT_MS, s_send_cb, s);
+        int d = lugri_fault_flush(s->fault, 0, MAX_WAIT_MS, s_send_cb, s);
         if (d < wait)
             wait = d;
     }
     if (wait < 0)
         wait = 0;
     if (atomic_exchange(&s->reload, 0))
-        (void)lugre_security_reload(s->sec); /* logs what it did; keeps the old list on error */
+        (void)lugri_security_reload(s->sec); /* logs what it did; keeps the old list on error */
     s_arm(s);
     zmq_pollitem_t items[3 + HANDSHAKE_WATCH_MAX] = {
         {.socket = s->router, .events = ZMQ_POLLIN},
         {.socket = NULL, .fd = s->tfd, .events = ZMQ_POLLIN},
-        {.socket = lugre_security_zap_socket(s->sec), .events = ZMQ_POLLIN}};
+        {.socket = lugri_security_zap_socket(s->sec), .events = ZMQ_POLLIN}};
     int n_items = s->sec ? 3 : 2;
     if (s->tfd < 0) { /* no timerfd: leave its slot out */
         items[1] = items[2];
         n_items--;
     }
-    n_items += lugre_handshake_log_poll_items(s->hlog, items + n_items, HANDSHAKE_WATCH_MAX);
+    n_items += lugri_handshake_log_poll_items(s->hlog, items + n_items, HANDSHAKE_WATCH_MAX);
     int rc = zmq_poll(items, n_items, wait);
     if (rc < 0 && zmq_errno() != EINTR) {
         LOG_ERROR(&s->log, "zmq_poll: %s", zmq_strerror(zmq_errno()));
@@ -380,14 +380,14 @@ int lugre_server_poll_once(lugre_server *s, int timeout_ms)
         s->armed_ns = -1; /* fired: a one-shot timer is disarmed now */
     }
     if (rc > 0 && s->sec) /* handshakes wait on these: answer them first */
-        lugre_security_handle_zap(s->sec, MAX_PER_TURN);
-    lugre_handshake_log_handle(s->hlog, 4 * MAX_PER_TURN); /* also its summary line, each turn */
+        lugri_security_handle_zap(s->sec, MAX_PER_TURN);
+    lugri_handshake_log_handle(s->hlog, 4 * MAX_PER_TURN); /* also its summary line, each turn */
     if (rc > 0)
         for (int i = 0; i < MAX_PER_TURN && !atomic_load(&s->stop) && s_handle_one(s); i++)
             ;
     if (s->fault)
-        (void)lugre_fault_flush(s->fault, 0, MAX_WAIT_MS, s_send_cb, s);
-    s->next_wait = lugre_service_tick(s->svc, s->cfg.run_slice_ms, MAX_WAIT_MS);
+        (void)lugri_fault_flush(s->fault, 0, MAX_WAIT_MS, s_send_cb, s);
+    s->next_wait = lugri_service_tick(s->svc, s->cfg.run_slice_ms, MAX_WAIT_MS);
     return LUGRE_OK;
 }
 
@@ -401,7 +401,7 @@ int lugre_server_run(lugre_server *s)
     }
     s_flush_held(s);
     LOG_INFO(&s->log, "stopping: %u sessions, %llu requests served",
-             lugre_registry_count(s->svc->reg), (unsigned long long)s->svc->stats.requests);
+             lugri_registry_count(s->svc->reg), (unsigned long long)s->svc->stats.requests);
     return LUGRE_OK;
 }
 

@@ -9,70 +9,70 @@
 #include "config.h"
 #include "service.h"
 
-int lugre_service_new(lugre_service **out, const lugre_server_config *cfg, const lugre_log *log,
+int lugri_service_new(lugri_service **out, const lugre_server_config *cfg, const lugri_log *log,
                       char *err, size_t errlen)
 {
     *out = NULL;
-    int rc = lugre_config_validate(cfg, err, errlen);
+    int rc = lugri_config_validate(cfg, err, errlen);
     if (rc != LUGRE_OK)
         return rc;
-    lugre_service *svc = calloc(1, sizeof *svc);
+    lugri_service *svc = calloc(1, sizeof *svc);
     if (!svc)
         return LUGRE_ENOMEM;
     svc->cfg = *cfg;
     svc->log = log;
     uint32_t first_id = 1;
     if (cfg->state_dir[0] &&
-        (rc = lugre_checkpoint_open(&svc->ckpt, cfg, log, &first_id, err, errlen)) != LUGRE_OK) {
+        (rc = lugri_checkpoint_open(&svc->ckpt, cfg, log, &first_id, err, errlen)) != LUGRE_OK) {
         free(svc);
         return rc;
     }
-    rc = lugre_registry_new(&svc->reg, cfg->max_sessions, cfg->max_sessions_per_client, first_id);
+    rc = lugri_registry_new(&svc->reg, cfg->max_sessions, cfg->max_sessions_per_client, first_id);
     if (rc == LUGRE_OK)
-        rc = lugre_retry_cache_new(&svc->retry, cfg->retry_cache_clients,
+        rc = lugri_retry_cache_new(&svc->retry, cfg->retry_cache_clients,
                                    (size_t)cfg->retry_cache_kib * 1024);
     if (rc != LUGRE_OK) {
-        lugre_registry_destroy(&svc->reg);
-        lugre_checkpoint_close(&svc->ckpt, NULL);
+        lugri_registry_destroy(&svc->reg);
+        lugri_checkpoint_close(&svc->ckpt, NULL);
         free(svc);
         snprintf(err, errlen, "registry or retry cache: %s", lugre_strerror(rc));
         return rc;
     }
-    svc->scope = (lugre_checkpoint_scope){
+    svc->scope = (lugri_checkpoint_scope){
         .cfg = &svc->cfg, .reg = svc->reg, .retry = svc->retry, .log = log};
     if (svc->ckpt) {
-        lugre_persist_load_stats st;
-        double t0 = lugre_mono_ms();
-        lugre_checkpoint_load(svc->ckpt, &svc->scope, &st);
+        lugri_persist_load_stats st;
+        double t0 = lugri_mono_ms();
+        lugri_checkpoint_load(svc->ckpt, &svc->scope, &st);
         LOG_INFO(log,
                  "state: %u sessions restored from %s in %.0f ms (%u corrupt moved aside, %u "
                  "left in place); next session id %u",
-                 st.loaded, cfg->state_dir, lugre_mono_ms() - t0, st.corrupt, st.skipped,
+                 st.loaded, cfg->state_dir, lugri_mono_ms() - t0, st.corrupt, st.skipped,
                  first_id);
     }
     /* a reply is at most a List of every session or a ReadTrace of the largest batch */
-    lugre_arena_init(&svc->arena, 0);
+    lugri_arena_init(&svc->arena, 0);
     snprintf(svc->pub_endpoint, sizeof svc->pub_endpoint, "%s", cfg->pub_endpoint);
-    svc->start_mono_ms = svc->last_expire_mono_ms = lugre_mono_ms();
+    svc->start_mono_ms = svc->last_expire_mono_ms = lugri_mono_ms();
     *out = svc;
     return LUGRE_OK;
 }
 
-void lugre_service_destroy(lugre_service **sp)
+void lugri_service_destroy(lugri_service **sp)
 {
     if (!sp || !*sp)
         return;
-    lugre_service *svc = *sp;
-    lugre_checkpoint_close(&svc->ckpt, &svc->scope); /* every changed session to disk first */
-    lugre_registry_destroy(&svc->reg);
-    lugre_retry_cache_destroy(&svc->retry);
-    lugre_arena_free(&svc->arena);
+    lugri_service *svc = *sp;
+    lugri_checkpoint_close(&svc->ckpt, &svc->scope); /* every changed session to disk first */
+    lugri_registry_destroy(&svc->reg);
+    lugri_retry_cache_destroy(&svc->retry);
+    lugri_arena_free(&svc->arena);
     free(svc->sink.buf);
     free(svc);
     *sp = NULL;
 }
 
-void lugre_service_set_sink(lugre_service *svc,
+void lugri_service_set_sink(lugri_service *svc,
                             int (*send)(void *ud, const void *topic, size_t topic_len,
                                         const void *data, size_t len),
                             void *ud)
@@ -81,18 +81,18 @@ void lugre_service_set_sink(lugre_service *svc,
     svc->sink.ud = ud;
 }
 
-void lugre_service_touch(lugre_service *svc, lugre_session *s)
+void lugri_service_touch(lugri_service *svc, lugri_session *s)
 {
     if (svc->ckpt)
-        lugre_checkpoint_touch(svc->ckpt, s);
+        lugri_checkpoint_touch(svc->ckpt, s);
 }
 
-void lugre_service_drop_session(lugre_service *svc, lugre_session *s)
+void lugri_service_drop_session(lugri_service *svc, lugri_session *s)
 {
-    lugre_session *x = lugre_registry_remove(svc->reg, s->id);
+    lugri_session *x = lugri_registry_remove(svc->reg, s->id);
     if (x && x->stream)
         svc->stats.samples_published_gone += x->stream->published;
-    lugre_session_destroy(&x);
+    lugri_session_destroy(&x);
 }
 
 static int64_t s_ns(double ms)
@@ -100,46 +100,46 @@ static int64_t s_ns(double ms)
     return (int64_t)llround(ms * 1e6);
 }
 
-void lugre_service_set_running(lugre_service *svc, lugre_session *s, lugre_run_kind run,
+void lugri_service_set_running(lugri_service *svc, lugri_session *s, lugri_run_kind run,
                                uint64_t target)
 {
-    lugre_registry_set_running(svc->reg, s, run, target);
+    lugri_registry_set_running(svc->reg, s, run, target);
 }
 
 /* A session that stopped stepping on its own: logged and counted, then it is stopped. */
-static void s_step_failed(lugre_service *svc, lugre_session *s, const char *err)
+static void s_step_failed(lugri_service *svc, lugri_session *s, const char *err)
 {
     LOG_WARN(svc->log, "session %u: %s stopped at step %llu: %s", s->id,
-             s->run == LUGRE_RUN_UNTIL ? "run" : "real-time advance",
+             s->run == LUGRI_RUN_UNTIL ? "run" : "real-time advance",
              (unsigned long long)lugre_sim_step_index(s->sim), err);
     s->errors++;
-    lugre_service_set_running(svc, s, LUGRE_RUN_NONE, UINT64_MAX);
+    lugri_service_set_running(svc, s, LUGRI_RUN_NONE, UINT64_MAX);
 }
 
 /* Advances a Run until its target, or until slice_end. Returns the wait (ms) it needs before
  * more work: 0 when work is left, INFINITY when it is done. */
-static double s_advance(lugre_service *svc, lugre_session *s, double slice_end)
+static double s_advance(lugri_service *svc, lugri_session *s, double slice_end)
 {
     uint64_t k = 0;
     char err[256];
     while (lugre_sim_step_index(s->sim) < s->run_target) {
         lugre_step_out out;
-        if (lugre_session_step(s, &out, &svc->sink, err, sizeof err) != LUGRE_OK) {
+        if (lugri_session_step(s, &out, &svc->sink, err, sizeof err) != LUGRE_OK) {
             s_step_failed(svc, s, err);
             break;
         }
-        if ((++k & 15) == 0 && lugre_mono_ms() >= slice_end)
+        if ((++k & 15) == 0 && lugri_mono_ms() >= slice_end)
             break;
     }
     svc->stats.steps += k;
-    lugre_service_touch(svc, s);
-    lugre_session_flush(s, &svc->sink);
-    if (s->run == LUGRE_RUN_NONE)
+    lugri_service_touch(svc, s);
+    lugri_session_flush(s, &svc->sink);
+    if (s->run == LUGRI_RUN_NONE)
         return INFINITY;
     if (lugre_sim_step_index(s->sim) >= s->run_target) {
         LOG_DEBUG(svc->log, "session %u reached step %llu", s->id,
                   (unsigned long long)lugre_sim_step_index(s->sim));
-        lugre_service_set_running(svc, s, LUGRE_RUN_NONE, UINT64_MAX);
+        lugri_service_set_running(svc, s, LUGRI_RUN_NONE, UINT64_MAX);
         return INFINITY;
     }
     return 0;
@@ -150,39 +150,39 @@ static double s_advance(lugre_service *svc, lugre_session *s, double slice_end)
  * that is one step, published as soon as it is taken). A step finished after its successor
  * was due is a deadline miss: counted, never hidden by slowing the session's clock. Then the
  * session goes back into the heap at its next step's deadline. */
-static void s_rt_visit(lugre_service *svc, lugre_session *s, double share_end)
+static void s_rt_visit(lugri_service *svc, lugri_session *s, double share_end)
 {
     uint64_t k = 0, step = lugre_sim_step_index(s->sim);
     char err[256];
     while (step < s->run_target) {
-        double now = lugre_mono_ms();
-        if (lugre_session_rt_deadline_ms(s, step + 1) > now || (k > 0 && now >= share_end))
+        double now = lugri_mono_ms();
+        if (lugri_session_rt_deadline_ms(s, step + 1) > now || (k > 0 && now >= share_end))
             break;
         lugre_step_out out;
-        if (lugre_session_step(s, &out, &svc->sink, err, sizeof err) != LUGRE_OK) {
+        if (lugri_session_step(s, &out, &svc->sink, err, sizeof err) != LUGRE_OK) {
             s_step_failed(svc, s, err);
             break;
         }
         k++;
         step = lugre_sim_step_index(s->sim);
-        if (lugre_mono_ms() > lugre_session_rt_deadline_ms(s, step + 1)) {
+        if (lugri_mono_ms() > lugri_session_rt_deadline_ms(s, step + 1)) {
             s->deadline_misses++;
             svc->stats.deadline_misses++;
         }
     }
     svc->stats.steps += k;
-    lugre_session_flush(s, &svc->sink);
+    lugri_session_flush(s, &svc->sink);
     if (k)
-        lugre_service_touch(svc, s);
-    if (s->run != LUGRE_RUN_REALTIME)
+        lugri_service_touch(svc, s);
+    if (s->run != LUGRI_RUN_REALTIME)
         return; /* it failed */
     if (step >= s->run_target) {
         LOG_DEBUG(svc->log, "session %u reached step %llu", s->id, (unsigned long long)step);
-        lugre_service_set_running(svc, s, LUGRE_RUN_NONE, UINT64_MAX);
+        lugri_service_set_running(svc, s, LUGRI_RUN_NONE, UINT64_MAX);
         return;
     }
-    double now = lugre_mono_ms();
-    uint64_t due = lugre_session_rt_due(s, now);
+    double now = lugri_mono_ms();
+    uint64_t due = lugri_session_rt_due(s, now);
     double per_s = lugre_sim_opts(s->sim)->dt / s->rt_factor;
     if (due > step + 1 && (double)(due - step) * per_s > 1.0) {
         if (!s->rt_lagging)
@@ -194,61 +194,61 @@ static void s_rt_visit(lugre_service *svc, lugre_session *s, double share_end)
     } else if (due <= step) {
         s->rt_lagging = 0;
     }
-    lugre_registry_schedule(svc->reg, s, s_ns(lugre_session_rt_deadline_ms(s, step + 1)));
+    lugri_registry_schedule(svc->reg, s, s_ns(lugri_session_rt_deadline_ms(s, step + 1)));
 }
 
 /* Every real-time session due at the start of the turn gets one visit, in deadline order,
  * with an equal share of the budget: a session that cannot keep up still takes a step per
  * turn but never starves the others. */
-static void s_rt_turn(lugre_service *svc, double budget_ms)
+static void s_rt_turn(lugri_service *svc, double budget_ms)
 {
-    double now = lugre_mono_ms();
+    double now = lugri_mono_ms();
     int64_t now_ns = s_ns(now), due;
-    lugre_session *batch = NULL, **tail = &batch, *s;
+    lugri_session *batch = NULL, **tail = &batch, *s;
     uint32_t n = 0;
-    while ((s = lugre_registry_next_due(svc->reg, &due)) && due <= now_ns) {
-        lugre_registry_unschedule(svc->reg, s);
+    while ((s = lugri_registry_next_due(svc->reg, &due)) && due <= now_ns) {
+        lugri_registry_unschedule(svc->reg, s);
         s->rt_visit_next = NULL;
         *tail = s;
         tail = &s->rt_visit_next;
         n++;
     }
     double share = n ? budget_ms / n : 0;
-    for (lugre_session *next; batch; batch = next) {
+    for (lugri_session *next; batch; batch = next) {
         next = batch->rt_visit_next;
         batch->rt_visit_next = NULL;
-        s_rt_visit(svc, batch, lugre_mono_ms() + share);
+        s_rt_visit(svc, batch, lugri_mono_ms() + share);
     }
 }
 
-int64_t lugre_service_next_deadline_ns(const lugre_service *svc)
+int64_t lugri_service_next_deadline_ns(const lugri_service *svc)
 {
     int64_t due;
-    return lugre_registry_next_due(svc->reg, &due) ? due : -1;
+    return lugri_registry_next_due(svc->reg, &due) ? due : -1;
 }
 
-int lugre_service_tick(lugre_service *svc, double budget_ms, int max_wait_ms)
+int lugri_service_tick(lugri_service *svc, double budget_ms, int max_wait_ms)
 {
-    double now = lugre_mono_ms();
+    double now = lugri_mono_ms();
     if (now - svc->last_expire_mono_ms >= 1000.0) {
         svc->last_expire_mono_ms = now;
-        svc->stats.sessions_expired += lugre_registry_expire(svc->reg, lugre_wall_ms(), svc->log);
+        svc->stats.sessions_expired += lugri_registry_expire(svc->reg, lugri_wall_ms(), svc->log);
     }
     double wait = max_wait_ms;
     s_rt_turn(svc, budget_ms);
     /* Runs: the active sessions that are not in the deadline heap */
-    uint32_t runs = lugre_registry_active_count(svc->reg) - lugre_registry_scheduled_count(svc->reg);
+    uint32_t runs = lugri_registry_active_count(svc->reg) - lugri_registry_scheduled_count(svc->reg);
     if (runs > 0) {
-        double per = (budget_ms - (lugre_mono_ms() - now)) / runs;
+        double per = (budget_ms - (lugri_mono_ms() - now)) / runs;
         if (per < budget_ms / 4 / runs)
             per = budget_ms / 4 / runs; /* real time took the turn: Runs still move */
         /* a Run yields at the next real-time deadline (after 16 steps at least) */
-        int64_t rt_next = lugre_service_next_deadline_ns(svc);
-        for (lugre_session *s = lugre_registry_active(svc->reg), *next; s; s = next) {
+        int64_t rt_next = lugri_service_next_deadline_ns(svc);
+        for (lugri_session *s = lugri_registry_active(svc->reg), *next; s; s = next) {
             next = s->act_next; /* s may leave the list */
-            if (s->run != LUGRE_RUN_UNTIL)
+            if (s->run != LUGRI_RUN_UNTIL)
                 continue;
-            double end = lugre_mono_ms() + per;
+            double end = lugri_mono_ms() + per;
             if (rt_next >= 0 && (double)rt_next / 1e6 < end)
                 end = (double)rt_next / 1e6;
             double w = s_advance(svc, s, end);
@@ -257,14 +257,14 @@ int lugre_service_tick(lugre_service *svc, double budget_ms, int max_wait_ms)
         }
     }
     if (svc->ckpt) { /* what time is left of the turn, and at least a little */
-        double ck_budget = budget_ms - (lugre_mono_ms() - now);
-        int w = lugre_checkpoint_tick(svc->ckpt, &svc->scope, ck_budget > 1.0 ? ck_budget : 1.0);
+        double ck_budget = budget_ms - (lugri_mono_ms() - now);
+        int w = lugri_checkpoint_tick(svc->ckpt, &svc->scope, ck_budget > 1.0 ? ck_budget : 1.0);
         if (w < wait)
             wait = w;
     }
-    int64_t due = lugre_service_next_deadline_ns(svc);
+    int64_t due = lugri_service_next_deadline_ns(svc);
     if (due >= 0) {
-        double w = (double)due / 1e6 - lugre_mono_ms();
+        double w = (double)due / 1e6 - lugri_mono_ms();
         if (w < wait)
             wait = w;
     }

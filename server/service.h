@@ -2,8 +2,8 @@
  * sink, statistics and the timer work (Run slices, real-time sessions, idle expiry). The
  * poll loop (server.c) feeds it request bytes and takes reply bytes; the tests drive it the
  * same way with no socket at all. Single-threaded. */
-#ifndef LUGRE_SERVER_SERVICE_H
-#define LUGRE_SERVER_SERVICE_H
+#ifndef LUGRI_SERVER_SERVICE_H
+#define LUGRI_SERVER_SERVICE_H
 
 #include <stddef.h>
 #include <stdint.h>
@@ -17,49 +17,49 @@
 #include "retry_cache.h"
 #include "stream.h"
 
-#define LUGRE_SERVER_VERSION "0.1.0"
-#define LUGRE_PROTO_MAJOR    1u
-#define LUGRE_PROTO_MINOR    1u
+#define LUGRI_SERVER_VERSION "0.1.0"
+#define LUGRI_PROTO_MAJOR    1u
+#define LUGRI_PROTO_MINOR    1u
 
-typedef struct lugre_service_stats {
+typedef struct lugri_service_stats {
     uint64_t requests, steps, errors;
     uint64_t sessions_created, sessions_expired;
     uint64_t samples_published_gone; /* by sessions destroyed since */
     uint64_t bytes_in, bytes_out;
     uint64_t deadline_misses; /* real-time steps taken after their successor was due */
     uint64_t step_replays;    /* Step retries answered from a session's last Step (no client_id) */
-} lugre_service_stats;
+} lugri_service_stats;
 
-typedef struct lugre_service {
+typedef struct lugri_service {
     lugre_server_config cfg;
-    const lugre_log *log;
-    lugre_registry *reg;    /* owned */
-    lugre_sink sink;        /* send() set by the owner of the PUB socket; buf owned */
+    const lugri_log *log;
+    lugri_registry *reg;    /* owned */
+    lugri_sink sink;        /* send() set by the owner of the PUB socket; buf owned */
     char pub_endpoint[256]; /* as bound, for Hello */
-    lugre_service_stats stats;
+    lugri_service_stats stats;
     double start_mono_ms;
     double last_expire_mono_ms;
-    lugre_arena arena; /* reply building, reset after every request */
-    lugre_checkpoint *ckpt; /* owned; NULL without --state-dir */
-    lugre_retry_cache *retry; /* owned: replies for retries of clients with a client_id */
-    lugre_checkpoint_scope scope; /* cfg, reg and retry, for the checkpoint's calls */
-} lugre_service;
+    lugri_arena arena; /* reply building, reset after every request */
+    lugri_checkpoint *ckpt; /* owned; NULL without --state-dir */
+    lugri_retry_cache *retry; /* owned: replies for retries of clients with a client_id */
+    lugri_checkpoint_scope scope; /* cfg, reg and retry, for the checkpoint's calls */
+} lugri_service;
 
-int lugre_service_new(lugre_service **out, const lugre_server_config *cfg, const lugre_log *log,
+int lugri_service_new(lugri_service **out, const lugre_server_config *cfg, const lugri_log *log,
                       char *err, size_t errlen);
-void lugre_service_destroy(lugre_service **sp);
+void lugri_service_destroy(lugri_service **sp);
 
-void lugre_service_set_sink(lugre_service *svc,
+void lugri_service_set_sink(lugri_service *svc,
                             int (*send)(void *ud, const void *topic, size_t topic_len,
                                         const void *data, size_t len),
                             void *ud);
 
 /* A request or the timer changed s: it is written at the next checkpoint (--state-dir). */
-void lugre_service_touch(lugre_service *svc, lugre_session *s);
+void lugri_service_touch(lugri_service *svc, lugri_session *s);
 /* Removes a session from the registry and destroys it (counts what it published). */
-void lugre_service_drop_session(lugre_service *svc, lugre_session *s);
+void lugri_service_drop_session(lugri_service *svc, lugri_session *s);
 /* Starts or stops a session's advance outside requests (Run, real time). */
-void lugre_service_set_running(lugre_service *svc, lugre_session *s, lugre_run_kind run,
+void lugri_service_set_running(lugri_service *svc, lugri_session *s, lugri_run_kind run,
                                uint64_t target);
 
 /* The timer work of one loop turn: every real-time session whose step is due gets one visit
@@ -67,9 +67,9 @@ void lugre_service_set_running(lugre_service *svc, lugre_session *s, lugre_run_k
  * left of budget_ms; batches are published, idle sessions expired once a second. Returns how
  * long the loop may wait for traffic before the next timer work is due (rounded up to whole
  * ms, real-time deadlines included): 0 when work is left, at most max_wait_ms. */
-int lugre_service_tick(lugre_service *svc, double budget_ms, int max_wait_ms);
-/* When the earliest real-time step is due, CLOCK_MONOTONIC [ns] (lugre_mono_ms() * 1e6);
+int lugri_service_tick(lugri_service *svc, double budget_ms, int max_wait_ms);
+/* When the earliest real-time step is due, CLOCK_MONOTONIC [ns] (lugri_mono_ms() * 1e6);
  * -1 with no real-time session running. The poll loop arms its timerfd at this. */
-int64_t lugre_service_next_deadline_ns(const lugre_service *svc);
+int64_t lugri_service_next_deadline_ns(const lugri_service *svc);
 
 #endif

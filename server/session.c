@@ -7,23 +7,23 @@
 #include "session.h"
 #include "snapshot.h"
 
-int lugre_session_new(lugre_session **out, uint32_t id, lugre_sim **sim,
-                      const lugre_session_opts *o, uint64_t now_ms, char *err, size_t errlen)
+int lugri_session_new(lugri_session **out, uint32_t id, lugre_sim **sim,
+                      const lugri_session_opts *o, uint64_t now_ms, char *err, size_t errlen)
 {
     *out = NULL;
-    lugre_session *s = calloc(1, sizeof *s);
+    lugri_session *s = calloc(1, sizeof *s);
     if (!s)
         return LUGRE_ENOMEM;
     s->id = id;
     s->label = strdup(o->label ? o->label : "");
     int rc = s->label ? LUGRE_OK : LUGRE_ENOMEM;
     if (rc == LUGRE_OK && o->ring_capacity > 0)
-        rc = lugre_ring_new(&s->ring, o->ring_capacity);
+        rc = lugri_ring_new(&s->ring, o->ring_capacity);
     if (rc == LUGRE_OK && o->stream_enabled)
-        rc = s->ring ? lugre_stream_new(&s->stream, o->batch, 0) : LUGRE_EINVAL;
+        rc = s->ring ? lugri_stream_new(&s->stream, o->batch, 0) : LUGRE_EINVAL;
     if (rc != LUGRE_OK) {
         snprintf(err, errlen, "session: %s", lugre_strerror(rc));
-        lugre_session_destroy(&s);
+        lugri_session_destroy(&s);
         return rc;
     }
     snprintf(s->preset, sizeof s->preset, "%s", o->preset ? o->preset : "");
@@ -35,44 +35,44 @@ int lugre_session_new(lugre_session **out, uint32_t id, lugre_sim **sim,
     s->decimation = o->decimation ? o->decimation : 1;
     s->batch = o->batch ? o->batch : 1;
     s->run_target = UINT64_MAX;
-    lugre_deadline_init(&s->rt_deadline);
+    lugri_deadline_init(&s->rt_deadline);
     s->sim = *sim;
     *sim = NULL;
     *out = s;
     return LUGRE_OK;
 }
 
-void lugre_session_destroy(lugre_session **sp)
+void lugri_session_destroy(lugri_session **sp)
 {
     if (!sp || !*sp)
         return;
-    lugre_session *s = *sp;
+    lugri_session *s = *sp;
     lugre_sim_destroy(&s->sim);
-    lugre_ring_destroy(&s->ring);
-    lugre_stream_destroy(&s->stream);
+    lugri_ring_destroy(&s->ring);
+    lugri_stream_destroy(&s->stream);
     free(s->label);
     free(s->last_reply);
     free(s);
     *sp = NULL;
 }
 
-static void s_record(lugre_session *s, const lugre_step_out *out)
+static void s_record(lugri_session *s, const lugre_step_out *out)
 {
     if (s->stream)
         for (unsigned i = 0; i < out->n_events; i++)
-            lugre_stream_event(s->stream, &out->events[i], out->step_index);
+            lugri_stream_event(s->stream, &out->events[i], out->step_index);
     if (++s->dec_phase < s->decimation)
         return;
     s->dec_phase = 0;
     const lugre_inputs *in = lugre_sim_inputs(s->sim);
-    lugre_ring_sample smp = {
+    lugri_ring_sample smp = {
         .col = {out->t, out->s.x, out->s.v, out->s.z, out->s.l, out->y.F, in->vp, in->u},
         .step = out->step_index,
         .version = out->config_version};
-    lugre_ring_push(s->ring, &smp);
+    lugri_ring_push(s->ring, &smp);
 }
 
-int lugre_session_step(lugre_session *s, lugre_step_out *out, lugre_sink *sink, char *err,
+int lugri_session_step(lugri_session *s, lugre_step_out *out, lugri_sink *sink, char *err,
                        size_t errlen)
 {
     int rc = lugre_sim_step(s->sim, out, err, errlen);
@@ -81,41 +81,41 @@ int lugre_session_step(lugre_session *s, lugre_step_out *out, lugre_sink *sink, 
     s->steps++;
     if (s->ring) {
         s_record(s, out);
-        if (s->stream && lugre_stream_pending(s->stream, s->ring) >= s->stream->batch)
-            lugre_session_flush(s, sink);
+        if (s->stream && lugri_stream_pending(s->stream, s->ring) >= s->stream->batch)
+            lugri_session_flush(s, sink);
     }
     return LUGRE_OK;
 }
 
-void lugre_session_flush(lugre_session *s, lugre_sink *sink)
+void lugri_session_flush(lugri_session *s, lugri_sink *sink)
 {
     if (s->stream)
         s->stream->deadline_misses = s->deadline_misses;
     if (s->stream && s->ring && sink)
-        (void)lugre_stream_flush(s->stream, s->ring, s->id, lugre_sim_config_version(s->sim), sink);
+        (void)lugri_stream_flush(s->stream, s->ring, s->id, lugre_sim_config_version(s->sim), sink);
 }
 
-void lugre_session_reset(lugre_session *s, double now_mono_ms)
+void lugri_session_reset(lugri_session *s, double now_mono_ms)
 {
     lugre_sim_reset(s->sim);
-    lugre_session_forget_reply(s);
+    lugri_session_forget_reply(s);
     s->dec_phase = 0;
-    if (s->run == LUGRE_RUN_UNTIL)
-        s->run = LUGRE_RUN_NONE;
+    if (s->run == LUGRI_RUN_UNTIL)
+        s->run = LUGRI_RUN_NONE;
     s->rt_step0 = 0;
     s->rt_wall0_ms = now_mono_ms;
 }
 
-void lugre_session_replace_sim(lugre_session *s, lugre_sim **sim)
+void lugri_session_replace_sim(lugri_session *s, lugre_sim **sim)
 {
     lugre_sim_destroy(&s->sim);
     s->sim = *sim;
     *sim = NULL;
-    lugre_session_forget_reply(s);
+    lugri_session_forget_reply(s);
     s->dec_phase = 0;
 }
 
-int lugre_session_cache_reply(lugre_session *s, uint64_t client_id, uint64_t request_id,
+int lugri_session_cache_reply(lugri_session *s, uint64_t client_id, uint64_t request_id,
                               uint64_t expected, const uint8_t *bytes, size_t len)
 {
     if (len > s->last_cap) {
@@ -137,7 +137,7 @@ int lugre_session_cache_reply(lugre_session *s, uint64_t client_id, uint64_t req
     return LUGRE_OK;
 }
 
-const uint8_t *lugre_session_cached_reply(const lugre_session *s, uint64_t client_id,
+const uint8_t *lugri_session_cached_reply(const lugri_session *s, uint64_t client_id,
                                           uint64_t request_id, uint64_t expected, size_t *len)
 {
     if (!s->has_last || s->last_client_id != client_id || s->last_request_id != request_id ||
@@ -147,22 +147,22 @@ const uint8_t *lugre_session_cached_reply(const lugre_session *s, uint64_t clien
     return s->last_reply ? s->last_reply : (const uint8_t *)"";
 }
 
-void lugre_session_forget_reply(lugre_session *s)
+void lugri_session_forget_reply(lugri_session *s)
 {
     s->has_last = 0;
 }
 
-uint64_t lugre_session_next_seq(const lugre_session *s)
+uint64_t lugri_session_next_seq(const lugri_session *s)
 {
     return s->ring ? s->ring->next_seq : 0;
 }
 
-size_t lugre_session_ring_bytes(const lugre_session *s)
+size_t lugri_session_ring_bytes(const lugri_session *s)
 {
-    return s->ring ? lugre_ring_bytes_for(s->ring->cap) : 0;
+    return s->ring ? lugri_ring_bytes_for(s->ring->cap) : 0;
 }
 
-uint64_t lugre_session_rt_due(const lugre_session *s, double now_mono_ms)
+uint64_t lugri_session_rt_due(const lugri_session *s, double now_mono_ms)
 {
     double dt = lugre_sim_opts(s->sim)->dt;
     double elapsed = (now_mono_ms - s->rt_wall0_ms) / 1000.0 * s->rt_factor;
@@ -174,18 +174,18 @@ uint64_t lugre_session_rt_due(const lugre_session *s, double now_mono_ms)
     return s->rt_step0 + (uint64_t)steps;
 }
 
-double lugre_session_rt_deadline_ms(const lugre_session *s, uint64_t step)
+double lugri_session_rt_deadline_ms(const lugri_session *s, uint64_t step)
 {
     double dt = lugre_sim_opts(s->sim)->dt;
     double k = step >= s->rt_step0 ? (double)(step - s->rt_step0) : -(double)(s->rt_step0 - step);
     return s->rt_wall0_ms + k * dt / s->rt_factor * 1e3;
 }
 
-int lugre_session_snapshot(const lugre_session *s, uint8_t **blob, size_t *len)
+int lugri_session_snapshot(const lugri_session *s, uint8_t **blob, size_t *len)
 {
     lugre_sim_saved sv;
     lugre_sim_save(s->sim, &sv);
-    lugre_snapshot_meta m;
+    lugri_snapshot_meta m;
     memset(&m, 0, sizeof m);
     m.source_id = s->id;
     m.mode = (uint32_t)s->mode;
@@ -199,5 +199,5 @@ int lugre_session_snapshot(const lugre_session *s, uint8_t **blob, size_t *len)
     m.steps = s->steps;
     snprintf(m.label, sizeof m.label, "%s", s->label);
     snprintf(m.preset, sizeof m.preset, "%s", s->preset);
-    return lugre_snapshot_encode(&sv, &m, blob, len);
+    return lugri_snapshot_encode(&sv, &m, blob, len);
 }

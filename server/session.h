@@ -1,9 +1,9 @@
 /* session.h: one simulation session: the simulator, its mode (lockstep or real time), the
  * trace ring and stream state (only when asked for), counters and the cached reply of the
  * last applied Step (exactly-once retries). A session knows no socket: published batches go
- * to a lugre_sink. The registry owns sessions. */
-#ifndef LUGRE_SERVER_SESSION_H
-#define LUGRE_SERVER_SESSION_H
+ * to a lugri_sink. The registry owns sessions. */
+#ifndef LUGRI_SERVER_SESSION_H
+#define LUGRI_SERVER_SESSION_H
 
 #include <stddef.h>
 #include <stdint.h>
@@ -13,24 +13,24 @@
 #include "ring.h"
 #include "stream.h"
 
-typedef enum lugre_session_mode {
-    LUGRE_SESSION_LOCKSTEP = 0,
-    LUGRE_SESSION_REALTIME = 1
-} lugre_session_mode;
+typedef enum lugri_session_mode {
+    LUGRI_SESSION_LOCKSTEP = 0,
+    LUGRI_SESSION_REALTIME = 1
+} lugri_session_mode;
 
-typedef enum lugre_run_kind {
-    LUGRE_RUN_NONE = 0,    /* advances only on Step */
-    LUGRE_RUN_UNTIL = 1,   /* a Run: as fast as the solver goes, up to run_target */
-    LUGRE_RUN_REALTIME = 2 /* on the daemon's clock at rt_factor, up to run_target */
-} lugre_run_kind;
+typedef enum lugri_run_kind {
+    LUGRI_RUN_NONE = 0,    /* advances only on Step */
+    LUGRI_RUN_UNTIL = 1,   /* a Run: as fast as the solver goes, up to run_target */
+    LUGRI_RUN_REALTIME = 2 /* on the daemon's clock at rt_factor, up to run_target */
+} lugri_run_kind;
 
-typedef struct lugre_quota lugre_quota; /* the registry's per-client quota entry */
+typedef struct lugri_quota lugri_quota; /* the registry's per-client quota entry */
 
 /* What Create (or a Restore into a new session) asks for, resolved against the limits. */
-typedef struct lugre_session_opts {
+typedef struct lugri_session_opts {
     const char *label;
     const char *preset;
-    lugre_session_mode mode;
+    lugri_session_mode mode;
     double rt_factor; /* > 0 */
     int shared;
     uint32_t idle_timeout_s; /* 0: never expires */
@@ -38,33 +38,33 @@ typedef struct lugre_session_opts {
     uint32_t decimation;    /* >= 1 */
     uint32_t batch;         /* >= 1 */
     uint32_t ring_capacity; /* 0: no ring (no ReadTrace, no stream) */
-} lugre_session_opts;
+} lugri_session_opts;
 
-typedef struct lugre_session lugre_session;
-struct lugre_session {
+typedef struct lugri_session lugri_session;
+struct lugri_session {
     uint32_t id;
     lugre_sim *sim;       /* owned */
-    lugre_ring *ring;     /* owned, NULL unless streaming or a ring was asked for */
-    lugre_stream *stream; /* owned, NULL unless streaming */
+    lugri_ring *ring;     /* owned, NULL unless streaming or a ring was asked for */
+    lugri_stream *stream; /* owned, NULL unless streaming */
     char *label;          /* owned, never NULL */
     char preset[32];
-    lugre_quota *client;              /* the registry's, counts this session against its quota */
+    lugri_quota *client;              /* the registry's, counts this session against its quota */
     char owner[48];                   /* the creator's CURVE key (Z85); "" without CURVE */
     uint64_t created_ms, last_used_ms; /* Unix time [ms] */
     uint32_t idle_timeout_s;
-    lugre_session_mode mode;
+    lugri_session_mode mode;
     int shared;
     double rt_factor;
     uint32_t decimation, dec_phase, batch;
     /* advancing outside requests */
-    lugre_run_kind run;
+    lugri_run_kind run;
     uint64_t run_target; /* stop at this step index (UINT64_MAX: never) */
     double rt_wall0_ms;  /* real time: monotonic clock at rt_step0 */
     uint64_t rt_step0;
     int rt_lagging; /* 1 once a lag was logged, until it catches up */
-    lugre_deadline rt_deadline; /* the next step's, in the registry's heap while it runs */
+    lugri_deadline rt_deadline; /* the next step's, in the registry's heap while it runs */
     uint64_t deadline_misses;   /* real-time steps taken after their successor was due */
-    lugre_session *rt_visit_next; /* the timer turn's list of due sessions (service.c) */
+    lugri_session *rt_visit_next; /* the timer turn's list of due sessions (service.c) */
     /* counters */
     uint64_t steps, requests, errors;
     /* exactly-once Step: the reply of the last applied Step, as sent, and who sent it */
@@ -76,45 +76,45 @@ struct lugre_session {
      * 1 once a file of it was handed to the writer (a new session is written at once) */
     int dirty, saved;
     /* the registry's list of sessions that advance outside requests */
-    lugre_session *act_prev, *act_next;
+    lugri_session *act_prev, *act_next;
     int in_active;
 };
 
 /* Takes ownership of *sim (set to NULL) on success. */
-int lugre_session_new(lugre_session **out, uint32_t id, lugre_sim **sim,
-                      const lugre_session_opts *o, uint64_t now_ms, char *err, size_t errlen);
-void lugre_session_destroy(lugre_session **sp);
+int lugri_session_new(lugri_session **out, uint32_t id, lugre_sim **sim,
+                      const lugri_session_opts *o, uint64_t now_ms, char *err, size_t errlen);
+void lugri_session_destroy(lugri_session **sp);
 
 /* One communication step; records the sample (decimated) and events, and publishes a batch
  * when one is full. On failure the simulator is as before and err says why. */
-int lugre_session_step(lugre_session *s, lugre_step_out *out, lugre_sink *sink, char *err,
+int lugri_session_step(lugri_session *s, lugre_step_out *out, lugri_sink *sink, char *err,
                        size_t errlen);
 /* Publishes whatever is pending (end of a request, end of a timer slice). */
-void lugre_session_flush(lugre_session *s, lugre_sink *sink);
+void lugri_session_flush(lugri_session *s, lugri_sink *sink);
 
 /* Back to t = 0 (lugre_sim_reset); stops a Run; the trace sequence goes on. */
-void lugre_session_reset(lugre_session *s, double now_mono_ms);
+void lugri_session_reset(lugri_session *s, double now_mono_ms);
 /* Swaps in another simulator (Restore); the old one is destroyed. */
-void lugre_session_replace_sim(lugre_session *s, lugre_sim **sim);
+void lugri_session_replace_sim(lugri_session *s, lugre_sim **sim);
 
 /* The exactly-once cache of Step. It outlives a restart (the session file keeps it), where
  * the daemon's retry cache (retry_cache.h) does not. */
 /* The Snapshot blob of s (snapshot.h: its simulator state and metadata), malloc'd in *blob:
  * what Snapshot hands out and what a session file holds. */
-int lugre_session_snapshot(const lugre_session *s, uint8_t **blob, size_t *len);
-int lugre_session_cache_reply(lugre_session *s, uint64_t client_id, uint64_t request_id,
+int lugri_session_snapshot(const lugri_session *s, uint8_t **blob, size_t *len);
+int lugri_session_cache_reply(lugri_session *s, uint64_t client_id, uint64_t request_id,
                               uint64_t expected, const uint8_t *bytes, size_t len);
 /* The cached reply when (client_id, request_id, expected) is the last applied Step; else
  * NULL. */
-const uint8_t *lugre_session_cached_reply(const lugre_session *s, uint64_t client_id,
+const uint8_t *lugri_session_cached_reply(const lugri_session *s, uint64_t client_id,
                                           uint64_t request_id, uint64_t expected, size_t *len);
-void lugre_session_forget_reply(lugre_session *s);
+void lugri_session_forget_reply(lugri_session *s);
 
-uint64_t lugre_session_next_seq(const lugre_session *s);
-size_t lugre_session_ring_bytes(const lugre_session *s);
+uint64_t lugri_session_next_seq(const lugri_session *s);
+size_t lugri_session_ring_bytes(const lugri_session *s);
 /* Real time: the step index the clock says the session should be at. */
-uint64_t lugre_session_rt_due(const lugre_session *s, double now_mono_ms);
+uint64_t lugri_session_rt_due(const lugri_session *s, double now_mono_ms);
 /* Real time: when step index `step` is due, on the monotonic clock [ms]. */
-double lugre_session_rt_deadline_ms(const lugre_session *s, uint64_t step);
+double lugri_session_rt_deadline_ms(const lugri_session *s, uint64_t step);
 
 #endif

@@ -9,7 +9,7 @@
 #include "snapshot.h"
 
 /* The core bumps LUGRE_SAVED_LAYOUT when lugre_sim_saved changes: then update s_visit_sim
- * (and LUGRE_SNAPSHOT_FORMAT). */
+ * (and LUGRI_SNAPSHOT_FORMAT). */
 _Static_assert(LUGRE_SAVED_LAYOUT == 2u, "lugre_sim_saved changed: update snapshot.c");
 
 static const char s_magic[8] = {'L', 'U', 'G', 'R', 'S', 'N', 'A', 'P'};
@@ -190,7 +190,7 @@ static void s_visit_sim(s_io *io, lugre_sim_saved *sv, uint32_t format)
     }
 }
 
-static void s_visit_meta(s_io *io, lugre_snapshot_meta *m)
+static void s_visit_meta(s_io *io, lugri_snapshot_meta *m)
 {
     s_u32(io, &m->source_id);
     s_u32(io, &m->mode);
@@ -208,23 +208,23 @@ static void s_visit_meta(s_io *io, lugre_snapshot_meta *m)
 
 #define PAYLOAD_MAX 4096u /* the fields above take about 1.1 KiB with the longest label */
 
-int lugre_snapshot_encode(const lugre_sim_saved *sv, const lugre_snapshot_meta *m, uint8_t **out,
+int lugri_snapshot_encode(const lugre_sim_saved *sv, const lugri_snapshot_meta *m, uint8_t **out,
                           size_t *len)
 {
-    uint8_t *blob = calloc(1, LUGRE_SNAPSHOT_HEADER + PAYLOAD_MAX);
+    uint8_t *blob = calloc(1, LUGRI_SNAPSHOT_HEADER + PAYLOAD_MAX);
     if (!blob)
         return LUGRE_ENOMEM;
     lugre_sim_saved svc = *sv;
-    lugre_snapshot_meta mc = *m;
-    s_io io = {.buf = blob + LUGRE_SNAPSHOT_HEADER, .cap = PAYLOAD_MAX, .writing = 1};
-    s_visit_sim(&io, &svc, LUGRE_SNAPSHOT_FORMAT);
+    lugri_snapshot_meta mc = *m;
+    s_io io = {.buf = blob + LUGRI_SNAPSHOT_HEADER, .cap = PAYLOAD_MAX, .writing = 1};
+    s_visit_sim(&io, &svc, LUGRI_SNAPSHOT_FORMAT);
     s_visit_meta(&io, &mc);
-    if (io.bad || lugre_frame_seal(blob, s_magic, LUGRE_SNAPSHOT_FORMAT, io.pos) != LUGRE_OK) {
+    if (io.bad || lugri_frame_seal(blob, s_magic, LUGRI_SNAPSHOT_FORMAT, io.pos) != LUGRE_OK) {
         free(blob);
         return LUGRE_EINTERNAL;
     }
     *out = blob;
-    *len = LUGRE_SNAPSHOT_HEADER + io.pos;
+    *len = LUGRI_SNAPSHOT_HEADER + io.pos;
     return LUGRE_OK;
 }
 
@@ -234,7 +234,7 @@ int lugre_snapshot_encode(const lugre_sim_saved *sv, const lugre_snapshot_meta *
         return LUGRE_EINVAL;                                                                       \
     } while (0)
 
-static int s_check_meta(const lugre_snapshot_meta *m, char *err, size_t errlen)
+static int s_check_meta(const lugri_snapshot_meta *m, char *err, size_t errlen)
 {
     if (m->mode > 1)
         FAIL("snapshot: mode %u is unknown", m->mode);
@@ -249,18 +249,18 @@ static int s_check_meta(const lugre_snapshot_meta *m, char *err, size_t errlen)
     return LUGRE_OK;
 }
 
-int lugre_snapshot_decode(const uint8_t *buf, size_t len, lugre_sim_saved *sv,
-                          lugre_snapshot_meta *m, char *err, size_t errlen)
+int lugri_snapshot_decode(const uint8_t *buf, size_t len, lugre_sim_saved *sv,
+                          lugri_snapshot_meta *m, char *err, size_t errlen)
 {
     const uint8_t *payload;
     size_t plen;
     uint32_t version;
-    if (lugre_frame_open(buf, len, s_magic, LUGRE_SNAPSHOT_FORMAT, "snapshot",
+    if (lugri_frame_open(buf, len, s_magic, LUGRI_SNAPSHOT_FORMAT, "snapshot",
                          "not a lugred snapshot", &payload, &plen, &version, err,
                          errlen) != LUGRE_OK)
         return LUGRE_EINVAL;
     lugre_sim_saved s;
-    lugre_snapshot_meta mm;
+    lugri_snapshot_meta mm;
     memset(&s, 0, sizeof s);
     memset(&mm, 0, sizeof mm);
     s_io io = {.buf = (uint8_t *)payload, .cap = plen, .writing = 0};

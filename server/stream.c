@@ -7,17 +7,17 @@
 #include "codec.h"
 #include "stream.h"
 
-int lugre_stream_topic(char *buf, size_t len, uint32_t session_id)
+int lugri_stream_topic(char *buf, size_t len, uint32_t session_id)
 {
     return snprintf(buf, len, "s/%u/", session_id);
 }
 
-int lugre_stream_new(lugre_stream **out, uint32_t batch, uint64_t start_seq)
+int lugri_stream_new(lugri_stream **out, uint32_t batch, uint64_t start_seq)
 {
     *out = NULL;
     if (batch == 0)
         return LUGRE_EINVAL;
-    lugre_stream *st = calloc(1, sizeof *st);
+    lugri_stream *st = calloc(1, sizeof *st);
     if (!st)
         return LUGRE_ENOMEM;
     st->batch = batch;
@@ -26,7 +26,7 @@ int lugre_stream_new(lugre_stream **out, uint32_t batch, uint64_t start_seq)
     return LUGRE_OK;
 }
 
-void lugre_stream_destroy(lugre_stream **sp)
+void lugri_stream_destroy(lugri_stream **sp)
 {
     if (!sp || !*sp)
         return;
@@ -34,9 +34,9 @@ void lugre_stream_destroy(lugre_stream **sp)
     *sp = NULL;
 }
 
-void lugre_stream_event(lugre_stream *st, const lugre_event *e, uint64_t step)
+void lugri_stream_event(lugri_stream *st, const lugre_event *e, uint64_t step)
 {
-    if (st->n_events < LUGRE_STREAM_EVENTS) {
+    if (st->n_events < LUGRI_STREAM_EVENTS) {
         st->events[st->n_events].e = *e;
         st->events[st->n_events].step = step;
         st->n_events++;
@@ -45,24 +45,24 @@ void lugre_stream_event(lugre_stream *st, const lugre_event *e, uint64_t step)
     }
 }
 
-uint64_t lugre_stream_pending(const lugre_stream *st, const lugre_ring *ring)
+uint64_t lugri_stream_pending(const lugri_stream *st, const lugri_ring *ring)
 {
     return ring->next_seq > st->unpublished ? ring->next_seq - st->unpublished : 0;
 }
 
-static void s_point_columns(Lugre__V1__TraceBatch *tb, const lugre_ring *r, size_t idx, size_t n)
+static void s_point_columns(Lugre__V1__TraceBatch *tb, const lugri_ring *r, size_t idx, size_t n)
 {
-    double **cols[LUGRE_NCOLS] = {&tb->t, &tb->x,        &tb->v,  &tb->z,
+    double **cols[LUGRI_NCOLS] = {&tb->t, &tb->x,        &tb->v,  &tb->z,
                                   &tb->l, &tb->friction, &tb->vp, &tb->u};
-    size_t *counts[LUGRE_NCOLS] = {&tb->n_t, &tb->n_x,        &tb->n_v,  &tb->n_z,
+    size_t *counts[LUGRI_NCOLS] = {&tb->n_t, &tb->n_x,        &tb->n_v,  &tb->n_z,
                                    &tb->n_l, &tb->n_friction, &tb->n_vp, &tb->n_u};
-    for (int c = 0; c < LUGRE_NCOLS; c++) {
+    for (int c = 0; c < LUGRI_NCOLS; c++) {
         *cols[c] = n ? r->col[c] + idx : NULL;
         *counts[c] = n;
     }
 }
 
-static int s_send(lugre_sink *sink, const char *topic, const Lugre__V1__TraceBatch *tb)
+static int s_send(lugri_sink *sink, const char *topic, const Lugre__V1__TraceBatch *tb)
 {
     size_t need = lugre__v1__trace_batch__get_packed_size(tb);
     if (need > sink->cap) {
@@ -81,22 +81,22 @@ static int s_send(lugre_sink *sink, const char *topic, const Lugre__V1__TraceBat
     return LUGRE_OK;
 }
 
-int lugre_stream_flush(lugre_stream *st, const lugre_ring *ring, uint32_t session_id,
-                       uint32_t config_version, lugre_sink *sink)
+int lugri_stream_flush(lugri_stream *st, const lugri_ring *ring, uint32_t session_id,
+                       uint32_t config_version, lugri_sink *sink)
 {
     char topic[24];
-    lugre_stream_topic(topic, sizeof topic, session_id);
-    uint64_t oldest = lugre_ring_oldest(ring);
+    lugri_stream_topic(topic, sizeof topic, session_id);
+    uint64_t oldest = lugri_ring_oldest(ring);
     if (st->unpublished < oldest) { /* cannot happen while cap >= batch; counted if it does */
         st->skipped += oldest - st->unpublished;
         st->unpublished = oldest;
     }
     int sent = 0;
     /* events travel once, in the first message of the flush; up to 16 events per step */
-    Lugre__V1__Event evs[LUGRE_STREAM_EVENTS], *evp[LUGRE_STREAM_EVENTS];
-    Lugre__V1__State evst[LUGRE_STREAM_EVENTS];
+    Lugre__V1__Event evs[LUGRI_STREAM_EVENTS], *evp[LUGRI_STREAM_EVENTS];
+    Lugre__V1__State evst[LUGRI_STREAM_EVENTS];
     for (uint32_t i = 0; i < st->n_events; i++) {
-        const lugre_stream_ev *se = &st->events[i];
+        const lugri_stream_ev *se = &st->events[i];
         lugre__v1__event__init(&evs[i]);
         lugre__v1__state__init(&evst[i]);
         evst[i].x = se->e.s.x, evst[i].l = se->e.s.l, evst[i].v = se->e.s.v, evst[i].z = se->e.s.z;
@@ -109,7 +109,7 @@ int lugre_stream_flush(lugre_stream *st, const lugre_ring *ring, uint32_t sessio
     }
     while (st->unpublished < ring->next_seq || st->n_events > 0 || st->events_dropped > 0) {
         size_t idx = 0;
-        size_t n = lugre_ring_span(ring, st->unpublished, st->batch, &idx);
+        size_t n = lugri_ring_span(ring, st->unpublished, st->batch, &idx);
         /* one configuration version per batch */
         for (size_t i = 1; i < n; i++)
             if (ring->version[idx + i] != ring->version[idx]) {
@@ -142,12 +142,12 @@ int lugre_stream_flush(lugre_stream *st, const lugre_ring *ring, uint32_t sessio
     return sent;
 }
 
-int lugre_stream_read(const lugre_ring *ring, uint32_t session_id, uint64_t from, size_t max,
-                      Lugre__V1__TraceBatch *tb, lugre_arena *a)
+int lugri_stream_read(const lugri_ring *ring, uint32_t session_id, uint64_t from, size_t max,
+                      Lugre__V1__TraceBatch *tb, lugri_arena *a)
 {
     lugre__v1__trace_batch__init(tb);
     tb->session_id = session_id;
-    uint64_t oldest = lugre_ring_oldest(ring);
+    uint64_t oldest = lugri_ring_oldest(ring);
     if (from < oldest) {
         tb->lost = oldest - from;
         from = oldest;
@@ -157,24 +157,24 @@ int lugre_stream_read(const lugre_ring *ring, uint32_t session_id, uint64_t from
     size_t n = avail < max ? (size_t)avail : max;
     if (n == 0)
         return LUGRE_OK;
-    double *cols = lugre_arena_calloc(a, n * LUGRE_NCOLS, sizeof(double));
+    double *cols = lugri_arena_calloc(a, n * LUGRI_NCOLS, sizeof(double));
     if (!cols)
         return LUGRE_ENOMEM;
-    double **dst[LUGRE_NCOLS] = {&tb->t, &tb->x,        &tb->v,  &tb->z,
+    double **dst[LUGRI_NCOLS] = {&tb->t, &tb->x,        &tb->v,  &tb->z,
                                  &tb->l, &tb->friction, &tb->vp, &tb->u};
-    size_t *counts[LUGRE_NCOLS] = {&tb->n_t, &tb->n_x,        &tb->n_v,  &tb->n_z,
+    size_t *counts[LUGRI_NCOLS] = {&tb->n_t, &tb->n_x,        &tb->n_v,  &tb->n_z,
                                    &tb->n_l, &tb->n_friction, &tb->n_vp, &tb->n_u};
     size_t done = 0;
     while (done < n) {
         size_t idx;
-        size_t k = lugre_ring_span(ring, from + done, n - done, &idx);
-        for (int c = 0; c < LUGRE_NCOLS; c++)
+        size_t k = lugri_ring_span(ring, from + done, n - done, &idx);
+        for (int c = 0; c < LUGRI_NCOLS; c++)
             memcpy(cols + (size_t)c * n + done, ring->col[c] + idx, k * sizeof(double));
         tb->step_index = ring->step[idx + k - 1];
         tb->config_version = ring->version[idx + k - 1];
         done += k;
     }
-    for (int c = 0; c < LUGRE_NCOLS; c++) {
+    for (int c = 0; c < LUGRI_NCOLS; c++) {
         *dst[c] = cols + (size_t)c * n;
         *counts[c] = n;
     }

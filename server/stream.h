@@ -3,8 +3,8 @@
  * and turns [unpublished, ring.next_seq) into TraceBatch messages of at most `batch` samples
  * (split where the ring wraps and where the configuration version changes). The bytes go to a
  * sink: the stream knows no socket. */
-#ifndef LUGRE_SERVER_STREAM_H
-#define LUGRE_SERVER_STREAM_H
+#ifndef LUGRI_SERVER_STREAM_H
+#define LUGRI_SERVER_STREAM_H
 
 #include <stddef.h>
 #include <stdint.h>
@@ -16,21 +16,21 @@
 
 /* Where published batches go. send() gets the topic frame and the TraceBatch frame; buf is
  * scratch for packing, owned by whoever owns the sink (grown by the stream as needed). */
-typedef struct lugre_sink {
+typedef struct lugri_sink {
     int (*send)(void *ud, const void *topic, size_t topic_len, const void *data, size_t len);
     void *ud;
     uint8_t *buf;
     size_t cap;
-} lugre_sink;
+} lugri_sink;
 
-#define LUGRE_STREAM_EVENTS 64 /* events kept between batches; more are counted as dropped */
+#define LUGRI_STREAM_EVENTS 64 /* events kept between batches; more are counted as dropped */
 
-typedef struct lugre_stream_ev {
+typedef struct lugri_stream_ev {
     lugre_event e;
     uint64_t step; /* step index after the step that saw it */
-} lugre_stream_ev;
+} lugri_stream_ev;
 
-typedef struct lugre_stream {
+typedef struct lugri_stream {
     uint32_t batch;       /* samples per TraceBatch */
     uint64_t unpublished; /* sequence number of the first sample not yet published */
     uint64_t published;   /* samples published */
@@ -38,27 +38,27 @@ typedef struct lugre_stream {
     uint64_t skipped;     /* samples overwritten in the ring before they were published */
     uint32_t n_events, events_dropped;
     uint64_t deadline_misses; /* the session's, carried in every batch (session.c sets it) */
-    lugre_stream_ev events[LUGRE_STREAM_EVENTS];
-} lugre_stream;
+    lugri_stream_ev events[LUGRI_STREAM_EVENTS];
+} lugri_stream;
 
 /* The PUB topic of a session: "s/<id>/" (the slash keeps s/1/ from matching s/12/). */
-int lugre_stream_topic(char *buf, size_t len, uint32_t session_id);
+int lugri_stream_topic(char *buf, size_t len, uint32_t session_id);
 
-int lugre_stream_new(lugre_stream **out, uint32_t batch, uint64_t start_seq);
-void lugre_stream_destroy(lugre_stream **sp);
+int lugri_stream_new(lugri_stream **out, uint32_t batch, uint64_t start_seq);
+void lugri_stream_destroy(lugri_stream **sp);
 
-void lugre_stream_event(lugre_stream *st, const lugre_event *e, uint64_t step);
+void lugri_stream_event(lugri_stream *st, const lugre_event *e, uint64_t step);
 /* Samples in the ring not yet published. */
-uint64_t lugre_stream_pending(const lugre_stream *st, const lugre_ring *ring);
+uint64_t lugri_stream_pending(const lugri_stream *st, const lugri_ring *ring);
 /* Publishes everything pending (and the pending events, even with no samples). Returns the
  * number of messages sent, or a negative lugre_err (ENOMEM; a send failure counts as sent:
  * PUB drops when a subscriber is slow, as PUB does). */
-int lugre_stream_flush(lugre_stream *st, const lugre_ring *ring, uint32_t session_id,
-                       uint32_t config_version, lugre_sink *sink);
+int lugri_stream_flush(lugri_stream *st, const lugri_ring *ring, uint32_t session_id,
+                       uint32_t config_version, lugri_sink *sink);
 
 /* Copies up to max samples from seq `from` into tb (columns taken from the arena), for
  * ReadTrace: samples older than the ring are counted in tb->lost. */
-int lugre_stream_read(const lugre_ring *ring, uint32_t session_id, uint64_t from, size_t max,
-                      Lugre__V1__TraceBatch *tb, lugre_arena *a);
+int lugri_stream_read(const lugri_ring *ring, uint32_t session_id, uint64_t from, size_t max,
+                      Lugre__V1__TraceBatch *tb, lugri_arena *a);
 
 #endif

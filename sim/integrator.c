@@ -1,5 +1,5 @@
-/* integrator.c: the SUNDIALS wrappers behind lugre_integ. All SUNDIALS memory is taken in
- * lugre_integ_new(); advancing and re-initialising allocate nothing. SUNDIALS' own error
+/* integrator.c: the SUNDIALS wrappers behind lugri_integ. All SUNDIALS memory is taken in
+ * lugri_integ_new(); advancing and re-initialising allocate nothing. SUNDIALS' own error
  * printing is replaced by a handler that keeps the last message, so the core does no I/O. */
 #include <math.h>
 #include <limits.h>
@@ -19,8 +19,8 @@
 
 typedef enum { S_CVODE, S_ERK, S_ARK } s_backend;
 
-struct lugre_integ {
-    lugre_ode ode;
+struct lugri_integ {
+    lugri_ode ode;
     lugre_solver_opts o;
     s_backend be;
     SUNContext sun;
@@ -40,7 +40,7 @@ struct lugre_integ {
 
 static int s_rhs(realtype t, N_Vector y, N_Vector ydot, void *ud)
 {
-    lugre_integ *it = ud;
+    lugri_integ *it = ud;
     return it->ode.rhs(t, N_VGetArrayPointer(y), N_VGetArrayPointer(ydot), it->ode.ctx);
 }
 
@@ -48,8 +48,8 @@ static int s_jac(realtype t, N_Vector y, N_Vector fy, SUNMatrix J, void *ud, N_V
                  N_Vector t2, N_Vector t3)
 {
     (void)fy, (void)t1, (void)t2, (void)t3;
-    lugre_integ *it = ud;
-    double Jr[LUGRE_INTEG_MAXDIM * LUGRE_INTEG_MAXDIM];
+    lugri_integ *it = ud;
+    double Jr[LUGRI_INTEG_MAXDIM * LUGRI_INTEG_MAXDIM];
     int rc = it->ode.jac(t, N_VGetArrayPointer(y), Jr, it->ode.ctx);
     if (rc != 0)
         return rc;
@@ -62,20 +62,20 @@ static int s_jac(realtype t, N_Vector y, N_Vector fy, SUNMatrix J, void *ud, N_V
 
 static int s_roots(realtype t, N_Vector y, realtype *g, void *ud)
 {
-    lugre_integ *it = ud;
+    lugri_integ *it = ud;
     it->root_calls++;
     return it->ode.roots(t, N_VGetArrayPointer(y), g, it->ode.ctx);
 }
 
 static int s_post_step(realtype t, N_Vector y, void *ud)
 {
-    lugre_integ *it = ud;
+    lugri_integ *it = ud;
     return it->ode.check(t, it->h_fixed, N_VGetArrayPointer(y), it->ode.ctx);
 }
 
 static void s_err_handler(int code, const char *module, const char *function, char *msg, void *ud)
 {
-    lugre_integ *it = ud;
+    lugri_integ *it = ud;
     snprintf(it->msg, sizeof it->msg, "%s %s (%d): %s", module, function, code, msg);
 }
 
@@ -106,7 +106,7 @@ static ARKodeButcherTable s_rk4_table(void)
     return ARKodeButcherTable_Create(5, 4, 0, (realtype *)c, (realtype *)A, (realtype *)b, NULL);
 }
 
-static int s_setup_cvode(lugre_integ *it, double t0)
+static int s_setup_cvode(lugri_integ *it, double t0)
 {
     it->mem = CVodeCreate(CV_BDF, it->sun);
     if (!it->mem || CVodeInit(it->mem, s_rhs, t0, it->y) != CV_SUCCESS)
@@ -127,7 +127,7 @@ static int s_setup_cvode(lugre_integ *it, double t0)
     return 0;
 }
 
-static int s_setup_erk(lugre_integ *it, double t0)
+static int s_setup_erk(lugri_integ *it, double t0)
 {
     it->mem = ERKStepCreate(s_rhs, t0, it->y, it->sun);
     if (!it->mem)
@@ -156,7 +156,7 @@ static int s_setup_erk(lugre_integ *it, double t0)
     return 0;
 }
 
-static int s_setup_ark(lugre_integ *it, double t0)
+static int s_setup_ark(lugri_integ *it, double t0)
 {
     it->mem = ARKStepCreate(NULL, s_rhs, t0, it->y, it->sun);
     if (!it->mem)
@@ -184,12 +184,12 @@ static int s_setup_ark(lugre_integ *it, double t0)
     return 0;
 }
 
-int lugre_integ_new(lugre_integ **out, const lugre_ode *ode, const lugre_solver_opts *o, double t0,
+int lugri_integ_new(lugri_integ **out, const lugri_ode *ode, const lugre_solver_opts *o, double t0,
                     const double *y0, char *err, size_t errlen)
 {
     *out = NULL;
-    if (!ode || !ode->rhs || ode->dim < 1 || ode->dim > LUGRE_INTEG_MAXDIM ||
-        ode->nroots < 0 || ode->nroots > LUGRE_INTEG_MAXROOTS ||
+    if (!ode || !ode->rhs || ode->dim < 1 || ode->dim > LUGRI_INTEG_MAXDIM ||
+        ode->nroots < 0 || ode->nroots > LUGRI_INTEG_MAXROOTS ||
         (ode->nroots > 0 && !ode->roots)) {
         snprintf(err, errlen, "integrator: bad ODE description");
         return LUGRE_EINVAL;
@@ -197,7 +197,7 @@ int lugre_integ_new(lugre_integ **out, const lugre_ode *ode, const lugre_solver_
     int rc = lugre_solver_opts_validate(o, err, errlen);
     if (rc != LUGRE_OK)
         return rc;
-    lugre_integ *it = calloc(1, sizeof *it);
+    lugri_integ *it = calloc(1, sizeof *it);
     if (!it)
         return LUGRE_ENOMEM;
     it->ode = *ode;
@@ -228,18 +228,18 @@ int lugre_integ_new(lugre_integ **out, const lugre_ode *ode, const lugre_solver_
     }
     if (bad) {
         s_fail(err, errlen, it->msg[0] ? it->msg : "SUNDIALS refused the settings");
-        lugre_integ_destroy(&it);
+        lugri_integ_destroy(&it);
         return LUGRE_ESOLVER;
     }
     *out = it;
     return LUGRE_OK;
 }
 
-void lugre_integ_destroy(lugre_integ **ip)
+void lugri_integ_destroy(lugri_integ **ip)
 {
     if (!ip || !*ip)
         return;
-    lugre_integ *it = *ip;
+    lugri_integ *it = *ip;
     if (it->mem) {
         if (it->be == S_CVODE)
             CVodeFree(&it->mem);
@@ -263,7 +263,7 @@ void lugre_integ_destroy(lugre_integ **ip)
 }
 
 /* Counters of the current run (since the last (re)init). */
-static void s_run_work(const lugre_integ *it, lugre_work *w)
+static void s_run_work(const lugri_integ *it, lugre_work *w)
 {
     memset(w, 0, sizeof *w);
     long nfi = 0;
@@ -313,14 +313,14 @@ static void s_work_add(lugre_work *a, const lugre_work *b)
     a->conv_fails = s_count_add(a->conv_fails, b->conv_fails);
 }
 
-void lugre_integ_work(const lugre_integ *it, lugre_work *w)
+void lugri_integ_work(const lugri_integ *it, lugre_work *w)
 {
     s_run_work(it, w);
     s_work_add(w, &it->base);
     w->root_evals = it->root_calls;
 }
 
-int lugre_integ_reinit(lugre_integ *it, double t0, const double *y0, char *err, size_t errlen)
+int lugri_integ_reinit(lugri_integ *it, double t0, const double *y0, char *err, size_t errlen)
 {
     lugre_work run;
     s_run_work(it, &run);
@@ -336,7 +336,7 @@ int lugre_integ_reinit(lugre_integ *it, double t0, const double *y0, char *err, 
     return LUGRE_OK;
 }
 
-static int s_map_error(const lugre_integ *it, int rc, char *err, size_t errlen)
+static int s_map_error(const lugri_integ *it, int rc, char *err, size_t errlen)
 {
     /* ARKODE and CVODE share the meaning of these codes; -37 is ARKODE's refused step. */
     if (it->be != S_CVODE && rc == ARK_POSTPROCESS_STEP_FAIL) {
@@ -354,7 +354,7 @@ static int s_map_error(const lugre_integ *it, int rc, char *err, size_t errlen)
     return LUGRE_ESOLVER;
 }
 
-int lugre_integ_advance(lugre_integ *it, double tout, double *t, double *y, int *roots, char *err,
+int lugri_integ_advance(lugri_integ *it, double tout, double *t, double *y, int *roots, char *err,
                         size_t errlen)
 {
     realtype tret = 0;

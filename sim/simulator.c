@@ -22,7 +22,7 @@ enum { ROOT_V = 0, ROOT_VPLUS = 1, ROOT_VMINUS = 2, NROOTS = 3 };
 
 struct lugre_sim {
     lugre_sim_saved d;
-    lugre_integ *it;
+    lugri_integ *it;
     double vth; /* stick threshold of the parameters in force */
     /* set by the RK4 stability check when it refuses a step */
     int unstable;
@@ -148,14 +148,14 @@ int lugre_sim_new(lugre_sim **out, const lugre_model *model, const lugre_solver_
     s_apply_params(s);
     lugre_sim_reset(s);
     s->inexact = 0;
-    lugre_ode ode = {.dim = LUGRE_NSTATE,
+    lugri_ode ode = {.dim = LUGRE_NSTATE,
                      .rhs = s_rhs,
                      .jac = s_jac,
                      .nroots = NROOTS,
                      .roots = s_roots,
                      .check = opts->method == LUGRE_METHOD_RK4 ? s_check : NULL,
                      .ctx = s};
-    rc = lugre_integ_new(&s->it, &ode, &s->d.opts, 0.0, s->d.y, err, errlen);
+    rc = lugri_integ_new(&s->it, &ode, &s->d.opts, 0.0, s->d.y, err, errlen);
     if (rc != LUGRE_OK) {
         free(s);
         return rc;
@@ -168,7 +168,7 @@ void lugre_sim_destroy(lugre_sim **sp)
 {
     if (!sp || !*sp)
         return;
-    lugre_integ_destroy(&(*sp)->it);
+    lugri_integ_destroy(&(*sp)->it);
     free(*sp);
     *sp = NULL;
 }
@@ -179,7 +179,7 @@ static int s_restart(lugre_sim *s, char *err, size_t errlen)
 {
     s->d.restart_index = s->d.step_index;
     memcpy(s->d.restart_y, s->d.y, sizeof s->d.y);
-    return s->it ? lugre_integ_reinit(s->it, s->d.t, s->d.y, err, errlen) : LUGRE_OK;
+    return s->it ? lugri_integ_reinit(s->it, s->d.t, s->d.y, err, errlen) : LUGRE_OK;
 }
 
 void lugre_sim_reset(lugre_sim *s)
@@ -285,7 +285,7 @@ static int s_integrate(lugre_sim *s, lugre_step_out *out, double tout, char *err
     double t = s->d.t;
     for (int stops = 0;; stops++) {
         int roots[NROOTS] = {0};
-        int rc = lugre_integ_advance(s->it, tout, &t, s->d.y, roots, err, errlen);
+        int rc = lugri_integ_advance(s->it, tout, &t, s->d.y, roots, err, errlen);
         if (rc < 0)
             return rc;
         if (rc == 0)
@@ -369,7 +369,7 @@ static int s_replay(lugre_sim *s, const lugre_sim_saved *sv)
     s->d.t = (double)sv->restart_index * sv->opts.dt;
     memcpy(s->d.y, sv->restart_y, sizeof s->d.y);
     s->d.has_pending = s->d.has_pending_in = 0;
-    if (lugre_integ_reinit(s->it, s->d.t, s->d.y, err, sizeof err) != LUGRE_OK)
+    if (lugri_integ_reinit(s->it, s->d.t, s->d.y, err, sizeof err) != LUGRE_OK)
         return LUGRE_ESOLVER;
     lugre_step_out out; /* events and metrics of the replay are already in sv */
     while (s->d.step_index < sv->step_index) {
@@ -436,7 +436,7 @@ int lugre_sim_restore(lugre_sim *s, const lugre_sim_saved *sv, char *err, size_t
         s->d = before;
         s_apply_params(s);
         char tmp[8];
-        lugre_integ_reinit(s->it, s->d.t, s->d.y, tmp, sizeof tmp);
+        lugri_integ_reinit(s->it, s->d.t, s->d.y, tmp, sizeof tmp);
         return rc;
     }
     s->inexact = 1;
@@ -456,7 +456,7 @@ const lugre_inputs *lugre_sim_inputs(const lugre_sim *s) { return &s->d.in; }
 const lugre_solver_opts *lugre_sim_opts(const lugre_sim *s) { return &s->d.opts; }
 const lugre_model *lugre_sim_model(const lugre_sim *s) { return &s->d.model; }
 void lugre_sim_metrics(const lugre_sim *s, lugre_metrics *out) { lugre_metrics_get(&s->d.acc, out); }
-void lugre_sim_work(const lugre_sim *s, lugre_work *out) { lugre_integ_work(s->it, out); }
+void lugre_sim_work(const lugre_sim *s, lugre_work *out) { lugri_integ_work(s->it, out); }
 
 void lugre_sim_outputs(const lugre_sim *s, lugre_outputs *out)
 {

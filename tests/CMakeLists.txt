@@ -296,3 +296,13 @@ if(TARGET lugred AND TARGET lugre AND LUGRE_PYTHON_CLIENT)
   set_tests_properties(docs_controllers PROPERTIES TIMEOUT 1200 LABELS integration
     ENVIRONMENT "PYTHONPATH=${CMAKE_CURRENT_SOURCE_DIR}/docs:${PROJECT_SOURCE_DIR}/client/python/tests;LUGRED=$<TARGET_FILE:lugred>;LUGRE=$<TARGET_FILE:lugre>;DOCS_C_BIN=$<TARGET_FILE:docs_controller>;LUGRE_SOURCE_DIR=${PROJECT_SOURCE_DIR};LUGRE_BUILD_DIR=${PROJECT_BINARY_DIR};LUGRE_DOCS_INSTALL=${s_guide_install};PYTHONDONTWRITEBYTECODE=1")
 endif()
+
+# Names: what include/lugre does not declare is lugri_*/LUGRI_* (tests/tools/rename_internal.sh
+# renames it; --check fails while something is left). Needs the git checkout's file list.
+find_program(LUGRE_GIT git)
+if(LUGRE_GIT AND EXISTS ${PROJECT_SOURCE_DIR}/.git)
+  add_test(NAME rename_internal_check
+           COMMAND ${PROJECT_SOURCE_DIR}/tests/tools/rename_internal.sh --no-build
+                   --build-dir ${PROJECT_BINARY_DIR} --check)
+  set_tests_properties(rename_internal_check PROPERTIES LABELS unit)
+endif()

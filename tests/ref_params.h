@@ -1,8 +1,8 @@
 /* ref_params.h: the paper's Figure 4 and the Canudas de Wit et al. (1995) parameter sets,
  * written out by hand for the core's tests, so that no test takes its reference from the
  * preset table it checks. */
-#ifndef LUGRE_TEST_REF_PARAMS_H
-#define LUGRE_TEST_REF_PARAMS_H
+#ifndef LUGRI_TEST_REF_PARAMS_H
+#define LUGRI_TEST_REF_PARAMS_H
 
 #include <math.h>
 #include <string.h>

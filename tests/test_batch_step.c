@@ -24,8 +24,8 @@
 /* ---- through dispatch ------------------------------------------------------------------- */
 
 typedef struct world {
-    lugre_service *svc;
-    lugre_log log;
+    lugri_service *svc;
+    lugri_log log;
     uint64_t next_id;
 } world;
 
@@ -38,7 +38,7 @@ static int setup(void **state)
     c.max_steps_per_request = 50;
     w->log.level = c.log_level;
     char err[ERRLEN];
-    if (lugre_service_new(&w->svc, &c, &w->log, err, sizeof err) != LUGRE_OK)
+    if (lugri_service_new(&w->svc, &c, &w->log, err, sizeof err) != LUGRE_OK)
         return -1;
     *state = w;
     return 0;
@@ -47,7 +47,7 @@ static int setup(void **state)
 static int teardown(void **state)
 {
     world *w = *state;
-    lugre_service_destroy(&w->svc);
+    lugri_service_destroy(&w->svc);
     free(w);
     return 0;
 }
@@ -78,7 +78,7 @@ static uint32_t s_create(world *w, int realtime)
 
 static uint64_t s_steps_of(world *w, uint32_t sid, uint64_t *counted)
 {
-    lugre_session *s = lugre_registry_get(w->svc->reg, sid);
+    lugri_session *s = lugri_registry_get(w->svc->reg, sid);
     assert_non_null(s);
     if (counted)
         *counted = s->steps;

@@ -80,8 +80,8 @@ static void s_start_embedded(target *t, double drop)
     cfg.log_level = LUGRE_LOG_ERROR;
     char err[256];
     assert_int_equal(lugre_server_new(&t->srv, &cfg, t->ctx, err, sizeof err), LUGRE_OK);
-    lugre_fault_config fault = {.drop_replies = drop, .seed = 11}; /* the test-only hook */
-    assert_int_equal(lugre_server_set_faults(t->srv, &fault), LUGRE_OK);
+    lugri_fault_config fault = {.drop_replies = drop, .seed = 11}; /* the test-only hook */
+    assert_int_equal(lugri_server_set_faults(t->srv, &fault), LUGRE_OK);
     snprintf(t->rpc, sizeof t->rpc, "%s", lugre_server_rpc_endpoint(t->srv));
     snprintf(t->pub, sizeof t->pub, "%s", lugre_server_pub_endpoint(t->srv));
     assert_int_equal(pthread_create(&t->thread, NULL, s_serve, t->srv), 0);

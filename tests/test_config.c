@@ -15,16 +15,16 @@
 #define ERRLEN 256
 
 /* The parse of lugred's command line; the test-only faults land in s_fault. */
-static lugre_fault_config s_fault;
+static lugri_fault_config s_fault;
 
-static int parse(lugre_server_config *c, char **argv, char **envp, lugre_config_action *act,
+static int parse(lugre_server_config *c, char **argv, char **envp, lugri_config_action *act,
                  char *err)
 {
     int argc = 0;
     while (argv && argv[argc])
         argc++;
-    lugre_daemon_config d;
-    int rc = lugre_config_parse(&d, argc, argv, envp, act, err, ERRLEN);
+    lugri_daemon_config d;
+    int rc = lugri_config_parse(&d, argc, argv, envp, act, err, ERRLEN);
     *c = d.server;
     s_fault = d.fault;
     return rc;
@@ -50,25 +50,25 @@ static void test_defaults(void **state)
     assert_true(c.run_slice_ms == 5.0);
     assert_int_equal(c.log_level, LUGRE_LOG_INFO);
     char err[ERRLEN];
-    assert_int_equal(lugre_config_validate(&c, err, sizeof err), LUGRE_OK);
+    assert_int_equal(lugri_config_validate(&c, err, sizeof err), LUGRE_OK);
     /* parsing nothing gives the defaults */
     lugre_server_config p;
-    lugre_config_action act;
+    lugri_config_action act;
     char *argv[] = {"lugred", NULL};
     assert_int_equal(parse(&p, argv, NULL, &act, err), LUGRE_OK);
-    assert_int_equal(act, LUGRE_CONFIG_RUN);
+    assert_int_equal(act, LUGRI_CONFIG_RUN);
     assert_memory_equal(&p, &c, sizeof c);
     /* the test-only faults are off by default, and not in the public configuration */
     assert_true(s_fault.drop_replies == 0.0);
     assert_int_equal(s_fault.delay_ms, 0);
-    assert_false(lugre_fault_active(&s_fault));
+    assert_false(lugri_fault_active(&s_fault));
 }
 
 static void test_env_then_flags(void **state)
 {
     (void)state;
     lugre_server_config c;
-    lugre_config_action act;
+    lugri_config_action act;
     char err[ERRLEN];
     char *envp[] = {"PATH=/bin",
                     "LUGRED_RPC=tcp://127.0.0.1:6000",
@@ -102,7 +102,7 @@ static void test_env_then_flags(void **state)
 static void expect_error(char **argv, char **envp, const char *needle)
 {
     lugre_server_config c;
-    lugre_config_action act;
+    lugri_config_action act;
     char err[ERRLEN] = "";
     assert_int_equal(parse(&c, argv, envp, &act, err), LUGRE_EINVAL);
     if (!strstr(err, needle)) {
@@ -153,46 +153,46 @@ static void test_relations(void **state)
     expect_error(a3, NULL, "differ");
     /* two wildcard ports are two different ports */
     lugre_server_config c;
-    lugre_config_action act;
+    lugri_config_action act;
     char err[ERRLEN];
     char *ok[] = {"lugred", "--rpc", "tcp://127.0.0.1:*", "--pub", "tcp://127.0.0.1:*", NULL};
     assert_int_equal(parse(&c, ok, NULL, &act, err), LUGRE_OK);
     /* a config built in code is held to the table's bounds too */
     lugre_server_config_default(&c);
     c.max_steps_per_request = 0;
-    assert_int_equal(lugre_config_validate(&c, err, sizeof err), LUGRE_EINVAL);
+    assert_int_equal(lugri_config_validate(&c, err, sizeof err), LUGRE_EINVAL);
     lugre_server_config_default(&c);
     c.log_level = (lugre_log_level)9;
-    assert_int_equal(lugre_config_validate(&c, err, sizeof err), LUGRE_EINVAL);
+    assert_int_equal(lugri_config_validate(&c, err, sizeof err), LUGRE_EINVAL);
 }
 
 static void test_actions(void **state)
 {
     (void)state;
     lugre_server_config c;
-    lugre_config_action act;
+    lugri_config_action act;
     char err[ERRLEN];
     char *a1[] = {"lugred", "--help", NULL};
     assert_int_equal(parse(&c, a1, NULL, &act, err), LUGRE_OK);
-    assert_int_equal(act, LUGRE_CONFIG_HELP);
+    assert_int_equal(act, LUGRI_CONFIG_HELP);
     char *a2[] = {"lugred", "--version", NULL};
     assert_int_equal(parse(&c, a2, NULL, &act, err), LUGRE_OK);
-    assert_int_equal(act, LUGRE_CONFIG_VERSION);
+    assert_int_equal(act, LUGRI_CONFIG_VERSION);
     char *a3[] = {"lugred", "--help-params", NULL};
     assert_int_equal(parse(&c, a3, NULL, &act, err), LUGRE_OK);
-    assert_int_equal(act, LUGRE_CONFIG_HELP_PARAMS);
+    assert_int_equal(act, LUGRI_CONFIG_HELP_PARAMS);
 }
 
 static void test_help_from_table(void **state)
 {
     (void)state;
-    int n = lugre_config_help(NULL, 0, "lugred");
+    int n = lugri_config_help(NULL, 0, "lugred");
     assert_true(n > 0);
     char *buf = malloc((size_t)n + 1);
-    assert_int_equal(lugre_config_help(buf, (size_t)n + 1, "lugred"), n);
+    assert_int_equal(lugri_config_help(buf, (size_t)n + 1, "lugred"), n);
     assert_int_equal((int)strlen(buf), n);
     size_t count;
-    const lugre_option *o = lugre_options(&count);
+    const lugri_option *o = lugri_options(&count);
     const char *test_section = strstr(buf, "Test-only options");
     assert_non_null(test_section);
     for (size_t i = 0; i < count; i++) {
@@ -204,9 +204,9 @@ static void test_help_from_table(void **state)
         assert_true(o[i].test_only ? at > test_section : at < test_section);
         if (o[i].env)
             assert_non_null(strstr(buf, o[i].env));
-        if (o[i].def && o[i].type != LUGRE_OPT_STR)
+        if (o[i].def && o[i].type != LUGRI_OPT_STR)
             assert_non_null(strstr(buf, o[i].def));
-        assert_non_null(lugre_option_find(o[i].name));
+        assert_non_null(lugri_option_find(o[i].name));
     }
     for (const char *line = buf; *line;) {
         const char *nl = strchr(line, '\n');
@@ -216,10 +216,10 @@ static void test_help_from_table(void **state)
     }
     /* a short buffer is truncated, not overrun, and still says how much it needed */
     char small[16];
-    assert_int_equal(lugre_config_help(small, sizeof small, "lugred"), n);
+    assert_int_equal(lugri_config_help(small, sizeof small, "lugred"), n);
     assert_int_equal(strlen(small), sizeof small - 1);
     free(buf);
-    assert_null(lugre_option_find("nope"));
+    assert_null(lugri_option_find("nope"));
 }
 
 int main(void)

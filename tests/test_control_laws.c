@@ -269,15 +269,15 @@ static void test_observer_presliding(void **state)
     lugre_model m;
     char err[128];
     assert_int_equal(lugre_model_preset(&m, "canudas1995", err, sizeof err), LUGRE_OK);
-    lugre_observer o;
-    lugre_observer_init(&o, &m.p, 0, 0);
+    lugri_observer o;
+    lugri_observer_init(&o, &m.p, 0, 0);
     double h = 1e-3, A = 1e-7, w = 20;
     /* what the dissipation sigma0 |v| / g z_hat can take away by time t: at most
      * sigma0 (A w) / Fc * A * t; the rest of z_hat is the displacement itself */
     double rate = m.p.sigma0 * A * w / m.p.Fc * A;
     for (int i = 0; i <= 100; i++) {
         double t = i * h, x = A * sin(w * t), v = A * w * cos(w * t);
-        lugre_observer_update(&o, x, v, 0, i ? h : 0);
+        lugri_observer_update(&o, x, v, 0, i ? h : 0);
         assert_true(fabs(o.z_hat - x) <= rate * t + 1e-18);
     }
     assert_true(rate * 0.1 < 0.03 * A); /* and that is a few percent of the wiggle */
@@ -289,19 +289,19 @@ static void test_observer_update_exact(void **state)
     (void)state;
     lugre_model m;
     lugre_model_default(&m);
-    lugre_observer o;
+    lugri_observer o;
     double L = 0.5, e = 0.01, v = 0.3, h = 0.01;
-    lugre_observer_init(&o, &m.p, L, 0);
-    lugre_observer_update(&o, 0, v, e, 0);
-    lugre_observer_update(&o, v * h, v, e, h);
+    lugri_observer_init(&o, &m.p, L, 0);
+    lugri_observer_update(&o, 0, v, e, 0);
+    lugri_observer_update(&o, v * h, v, e, h);
     double a = m.p.sigma0 * v / lugre_g(&m.p, v);
     double zss = (v - L * e) / a;
     assert_true(fabs(o.z_hat - zss * (1 - exp(-a * h))) < 1e-15);
     /* a long slide at constant v: the steady state, F_hat = g(v) + sigma2 v - sigma0 L e/a */
     for (int i = 2; i < 200; i++)
-        lugre_observer_update(&o, v * h * i, v, e, h);
+        lugri_observer_update(&o, v * h * i, v, e, h);
     assert_true(fabs(o.z_hat - zss) < 1e-12);
-    double f = lugre_observer_force(&o, v, e);
+    double f = lugri_observer_force(&o, v, e);
     assert_true(fabs(f - (m.p.sigma0 * zss + m.p.sigma2 * v)) < 1e-9);
 }
 
@@ -313,15 +313,15 @@ static void test_observer_tracks_plant(void **state)
     plant pl;
     plant_init(&pl, "canudas1995");
     pl.p.k = 0; /* no spring: the force alone drives it */
-    lugre_observer o;
-    lugre_observer_init(&o, &pl.p, 0, 0);
+    lugri_observer o;
+    lugri_observer_init(&o, &pl.p, 0, 0);
     lugre_inputs in = {.vp = 0, .u = 1.6};
     ctl_meas m = plant_meas(&pl);
-    lugre_observer_update(&o, m.x, m.v, 0, 0);
+    lugri_observer_update(&o, m.x, m.v, 0, 0);
     double h = 1e-3, worst = 0;
     for (int i = 0; i < 1000; i++) {
         plant_step(&pl, &in, h, &m);
-        double fh = lugre_observer_update(&o, m.x, m.v, 0, h);
+        double fh = lugri_observer_update(&o, m.x, m.v, 0, h);
         lugre_state s = {.x = pl.y[0], .l = pl.y[1], .v = pl.y[2], .z = pl.y[3]};
         lugre_outputs out;
         lugre_plant_outputs(&pl.p, &in, &s, &out);

@@ -115,13 +115,13 @@ static long long s_disk_step(const char *dir, uint32_t id)
     uint8_t *f = fs_read_file(path, &n);
     if (!f)
         return -1;
-    lugre_persist_record r;
+    lugri_persist_record r;
     lugre_sim_saved sv;
-    lugre_snapshot_meta m;
+    lugri_snapshot_meta m;
     char err[256];
     long long step = -1;
-    if (lugre_persist_decode(f, n, &r, err, sizeof err) == LUGRE_OK &&
-        lugre_snapshot_decode(r.snapshot, r.snapshot_len, &sv, &m, err, sizeof err) == LUGRE_OK)
+    if (lugri_persist_decode(f, n, &r, err, sizeof err) == LUGRE_OK &&
+        lugri_snapshot_decode(r.snapshot, r.snapshot_len, &sv, &m, err, sizeof err) == LUGRE_OK)
         step = (long long)sv.step_index;
     free(f);
     return step;

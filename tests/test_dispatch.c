@@ -1,5 +1,5 @@
 /* test_dispatch.c: the dispatch table and the handlers behind it, driven through
- * lugre_dispatch() with no socket at all (server/dispatch.c, handlers_*.c, service.c):
+ * lugri_dispatch() with no socket at all (server/dispatch.c, handlers_*.c, service.c):
  * common validation, every request's happy path and its typed errors, exactly-once Step,
  * a solver failure mid-batch, quotas, Run and real time through the timer, idle expiry. */
 #include <stdarg.h>
@@ -22,8 +22,8 @@
 #define ERRLEN 256
 
 typedef struct world {
-    lugre_service *svc;
-    lugre_log log;
+    lugri_service *svc;
+    lugri_log log;
     uint64_t next_id;
     int published; /* TraceBatch messages the sink saw */
 } world;
@@ -45,9 +45,9 @@ static int setup_with(void **state, void (*tweak)(lugre_server_config *))
         tweak(&c);
     w->log.level = c.log_level;
     char err[ERRLEN];
-    if (lugre_service_new(&w->svc, &c, &w->log, err, sizeof err) != LUGRE_OK)
+    if (lugri_service_new(&w->svc, &c, &w->log, err, sizeof err) != LUGRE_OK)
         return -1;
-    lugre_service_set_sink(w->svc, s_sink, w);
+    lugri_service_set_sink(w->svc, s_sink, w);
     *state = w;
     return 0;
 }
@@ -60,7 +60,7 @@ static int setup(void **state)
 static int teardown(void **state)
 {
     world *w = *state;
-    lugre_service_destroy(&w->svc);
+    lugri_service_destroy(&w->svc);
     assert_null(w->svc);
     free(w);
     return 0;
@@ -218,35 +218,35 @@ static void test_table(void **state)
         int needs;
         int mutates;
     } want[] = {
-        {LUGRE__V1__REQUEST__BODY_HELLO, "hello", LUGRE_NEEDS_NONE, 0},
-        {LUGRE__V1__REQUEST__BODY_CREATE, "create", LUGRE_NEEDS_NONE, 1},
-        {LUGRE__V1__REQUEST__BODY_DESTROY, "destroy", LUGRE_NEEDS_SESSION, 1},
-        {LUGRE__V1__REQUEST__BODY_LIST, "list", LUGRE_NEEDS_NONE, 0},
-        {LUGRE__V1__REQUEST__BODY_GET, "get", LUGRE_NEEDS_SESSION, 0},
-        {LUGRE__V1__REQUEST__BODY_CONFIGURE, "configure", LUGRE_NEEDS_SESSION, 1},
-        {LUGRE__V1__REQUEST__BODY_SET_INPUTS, "set_inputs", LUGRE_NEEDS_SESSION, 1},
-        {LUGRE__V1__REQUEST__BODY_STEP, "step", LUGRE_NEEDS_SESSION, 1},
-        {LUGRE__V1__REQUEST__BODY_RUN, "run", LUGRE_NEEDS_SESSION, 1},
-        {LUGRE__V1__REQUEST__BODY_RESET, "reset", LUGRE_NEEDS_SESSION, 1},
-        {LUGRE__V1__REQUEST__BODY_SNAPSHOT, "snapshot", LUGRE_NEEDS_SESSION, 0},
-        {LUGRE__V1__REQUEST__BODY_RESTORE, "restore", LUGRE_NEEDS_SESSION_OPT, 1},
-        {LUGRE__V1__REQUEST__BODY_READ_TRACE, "read_trace", LUGRE_NEEDS_SESSION, 0},
-        {LUGRE__V1__REQUEST__BODY_LINEARIZE, "linearize", LUGRE_NEEDS_SESSION_OPT, 0},
-        {LUGRE__V1__REQUEST__BODY_STATS, "stats", LUGRE_NEEDS_NONE, 0},
+        {LUGRE__V1__REQUEST__BODY_HELLO, "hello", LUGRI_NEEDS_NONE, 0},
+        {LUGRE__V1__REQUEST__BODY_CREATE, "create", LUGRI_NEEDS_NONE, 1},
+        {LUGRE__V1__REQUEST__BODY_DESTROY, "destroy", LUGRI_NEEDS_SESSION, 1},
+        {LUGRE__V1__REQUEST__BODY_LIST, "list", LUGRI_NEEDS_NONE, 0},
+        {LUGRE__V1__REQUEST__BODY_GET, "get", LUGRI_NEEDS_SESSION, 0},
+        {LUGRE__V1__REQUEST__BODY_CONFIGURE, "configure", LUGRI_NEEDS_SESSION, 1},
+        {LUGRE__V1__REQUEST__BODY_SET_INPUTS, "set_inputs", LUGRI_NEEDS_SESSION, 1},
+        {LUGRE__V1__REQUEST__BODY_STEP, "step", LUGRI_NEEDS_SESSION, 1},
+        {LUGRE__V1__REQUEST__BODY_RUN, "run", LUGRI_NEEDS_SESSION, 1},
+        {LUGRE__V1__REQUEST__BODY_RESET, "reset", LUGRI_NEEDS_SESSION, 1},
+        {LUGRE__V1__REQUEST__BODY_SNAPSHOT, "snapshot", LUGRI_NEEDS_SESSION, 0},
+        {LUGRE__V1__REQUEST__BODY_RESTORE, "restore", LUGRI_NEEDS_SESSION_OPT, 1},
+        {LUGRE__V1__REQUEST__BODY_READ_TRACE, "read_trace", LUGRI_NEEDS_SESSION, 0},
+        {LUGRE__V1__REQUEST__BODY_LINEARIZE, "linearize", LUGRI_NEEDS_SESSION_OPT, 0},
+        {LUGRE__V1__REQUEST__BODY_STATS, "stats", LUGRI_NEEDS_NONE, 0},
     };
     for (size_t i = 0; i < sizeof want / sizeof want[0]; i++) {
-        const lugre_dispatch_entry *e = lugre_dispatch_lookup(want[i].body);
+        const lugri_dispatch_entry *e = lugri_dispatch_lookup(want[i].body);
         assert_non_null(e);
         assert_string_equal(e->name, want[i].name);
         assert_int_equal(e->needs, want[i].needs);
         assert_int_equal(e->mutates, want[i].mutates);
         assert_non_null(e->handler);
     }
-    assert_null(lugre_dispatch_lookup(0));
-    assert_null(lugre_dispatch_lookup(9));
-    assert_null(lugre_dispatch_lookup(25));
-    assert_null(lugre_dispatch_lookup(-1));
-    assert_null(lugre_dispatch_lookup(1 << 20));
+    assert_null(lugri_dispatch_lookup(0));
+    assert_null(lugri_dispatch_lookup(9));
+    assert_null(lugri_dispatch_lookup(25));
+    assert_null(lugri_dispatch_lookup(-1));
+    assert_null(lugri_dispatch_lookup(1 << 20));
 }
 
 static void test_common_validation(void **state)
@@ -653,8 +653,8 @@ static void test_run_through_the_timer(void **state)
     r = do_step(w, id, 0, 0, 1, NULL, NULL);
     assert_error(r, E_PRECOND, "session_id");
     done(r);
-    for (int i = 0; i < 1000 && lugre_registry_active_count(w->svc->reg); i++)
-        lugre_service_tick(w->svc, 0.5, 0);
+    for (int i = 0; i < 1000 && lugri_registry_active_count(w->svc->reg); i++)
+        lugri_service_tick(w->svc, 0.5, 0);
     Lugre__V1__GetReply *g = get(w, id, &keep);
     assert_int_equal(g->info->step_index, 300);
     assert_false(g->info->running);
@@ -679,16 +679,16 @@ static void test_realtime(void **state)
 {
     world *w = *state;
     /* 100 simulated seconds per wall second at dt 0.01: 10 steps per wall millisecond */
-    double t_before = lugre_mono_ms();
+    double t_before = lugri_mono_ms();
     uint32_t id = create(w, (create_args){.realtime = 1, .factor = 100});
-    double t0 = lugre_mono_ms(), t_tick = t0;
-    while (lugre_mono_ms() - t0 < 50) {
-        t_tick = lugre_mono_ms();
-        int wait = lugre_service_tick(w->svc, 5, 100);
+    double t0 = lugri_mono_ms(), t_tick = t0;
+    while (lugri_mono_ms() - t0 < 50) {
+        t_tick = lugri_mono_ms();
+        int wait = lugri_service_tick(w->svc, 5, 100);
         assert_true(wait >= 0 && wait <= 100);
         sleep_ms(1);
     }
-    double t_after = lugre_mono_ms();
+    double t_after = lugri_mono_ms();
     Lugre__V1__Reply *keep;
     uint64_t k = get(w, id, &keep)->info->step_index;
     assert_true(keep->get->info->running);
@@ -705,7 +705,7 @@ static void test_realtime(void **state)
     uint64_t p = get(w, id, &keep)->info->step_index;
     done(keep);
     sleep_ms(20);
-    lugre_service_tick(w->svc, 5, 100);
+    lugri_service_tick(w->svc, 5, 100);
     assert_int_equal(get(w, id, &keep)->info->step_index, p);
     done(keep);
     Lugre__V1__Reply *r = do_step(w, id, 0, p, 2, NULL, NULL);
@@ -717,9 +717,9 @@ static void test_realtime(void **state)
     uint64_t target = r->run->target_step;
     assert_true(target >= p + 2 + 50 && target <= p + 2 + 51); /* ceil(until / dt) */
     done(r);
-    t0 = lugre_mono_ms();
-    while (lugre_registry_active_count(w->svc->reg) && lugre_mono_ms() - t0 < 2000) {
-        lugre_service_tick(w->svc, 5, 100);
+    t0 = lugri_mono_ms();
+    while (lugri_registry_active_count(w->svc->reg) && lugri_mono_ms() - t0 < 2000) {
+        lugri_service_tick(w->svc, 5, 100);
         sleep_ms(1);
     }
     assert_int_equal(get(w, id, &keep)->info->step_index, target);
@@ -758,12 +758,12 @@ static void test_idle_expiry(void **state)
 {
     world *w = *state;
     uint32_t a = create(w, (create_args){.idle = 5}), b = create(w, (create_args){0});
-    lugre_session *s = lugre_registry_get(w->svc->reg, a);
+    lugri_session *s = lugri_registry_get(w->svc->reg, a);
     s->last_used_ms -= 6000; /* as if unused for 6 s */
     w->svc->last_expire_mono_ms -= 2000;
-    lugre_service_tick(w->svc, 1, 0);
-    assert_null(lugre_registry_get(w->svc->reg, a));
-    assert_non_null(lugre_registry_get(w->svc->reg, b));
+    lugri_service_tick(w->svc, 1, 0);
+    assert_null(lugri_registry_get(w->svc->reg, a));
+    assert_non_null(lugri_registry_get(w->svc->reg, b));
     assert_int_equal(w->svc->stats.sessions_expired, 1);
     Lugre__V1__Reply *r = do_ref(w, LUGRE__V1__REQUEST__BODY_GET, a);
     assert_error(r, E_NOTFOUND, "session_id");
@@ -802,7 +802,7 @@ static void test_snapshot_restore(void **state)
     assert_ok(r);
     uint32_t fork = r->restore->info->id;
     done(r);
-    lugre_session *fs = lugre_registry_get(w->svc->reg, fork);
+    lugri_session *fs = lugri_registry_get(w->svc->reg, fork);
     assert_non_null(fs->stream);
     assert_int_equal(fs->batch, 8);
     /* garbage and an empty blob */
@@ -950,29 +950,29 @@ static void test_fuzz(void **state)
         in.vp = 1;
         st.inputs = &in;
         q.request_id = 1, q.body_case = LUGRE__V1__REQUEST__BODY_STEP, q.step = &st;
-        lugre_codec_pack(&q.base, &seeds[0], &seed_len[0]);
+        lugri_codec_pack(&q.base, &seeds[0], &seed_len[0]);
         Lugre__V1__Create c = LUGRE__V1__CREATE__INIT;
         Lugre__V1__Param p = LUGRE__V1__PARAM__INIT, *pp = &p;
         p.name = (char *)"sigma2", p.value = 0.3;
         c.params = &pp, c.n_params = 1, c.label = (char *)"fz", c.ring_capacity = 100;
         q.body_case = LUGRE__V1__REQUEST__BODY_CREATE, q.create = &c;
-        lugre_codec_pack(&q.base, &seeds[1], &seed_len[1]);
+        lugri_codec_pack(&q.base, &seeds[1], &seed_len[1]);
         Lugre__V1__Restore r = LUGRE__V1__RESTORE__INIT;
         r.snapshot = snap->snapshot->snapshot;
         q.body_case = LUGRE__V1__REQUEST__BODY_RESTORE, q.restore = &r;
-        lugre_codec_pack(&q.base, &seeds[2], &seed_len[2]);
+        lugri_codec_pack(&q.base, &seeds[2], &seed_len[2]);
         Lugre__V1__ReadTrace rt = LUGRE__V1__READ_TRACE__INIT;
         rt.session_id = id, rt.max_samples = 10;
         q.body_case = LUGRE__V1__REQUEST__BODY_READ_TRACE, q.read_trace = &rt;
-        lugre_codec_pack(&q.base, &seeds[3], &seed_len[3]);
+        lugri_codec_pack(&q.base, &seeds[3], &seed_len[3]);
         Lugre__V1__Configure cf = LUGRE__V1__CONFIGURE__INIT;
         cf.session_id = id, cf.params = &pp, cf.n_params = 1;
         q.body_case = LUGRE__V1__REQUEST__BODY_CONFIGURE, q.configure = &cf;
-        lugre_codec_pack(&q.base, &seeds[4], &seed_len[4]);
+        lugri_codec_pack(&q.base, &seeds[4], &seed_len[4]);
         Lugre__V1__Linearize li = LUGRE__V1__LINEARIZE__INIT;
         li.params = &pp, li.n_params = 1;
         q.body_case = LUGRE__V1__REQUEST__BODY_LINEARIZE, q.linearize = &li;
-        lugre_codec_pack(&q.base, &seeds[5], &seed_len[5]);
+        lugri_codec_pack(&q.base, &seeds[5], &seed_len[5]);
     }
     uint64_t x = 0x2545F4914F6CDD1Dull;
     uint8_t buf[4096];
@@ -1013,7 +1013,7 @@ static void test_fuzz(void **state)
         }
         uint8_t *out = NULL;
         size_t n = 0;
-        assert_int_equal(lugre_dispatch(w->svc, buf, len, "fuzz", &out, &n), LUGRE_OK);
+        assert_int_equal(lugri_dispatch(w->svc, buf, len, "fuzz", &out, &n), LUGRE_OK);
         Lugre__V1__Reply *r = lugre__v1__reply__unpack(NULL, n, out);
         assert_non_null(r);
         /* an error reply always has a code and no body */
@@ -1022,13 +1022,13 @@ static void test_fuzz(void **state)
         done(r);
         free(out);
         if (iter % 64 == 0)
-            lugre_service_tick(w->svc, 0.2, 0); /* let mutated Runs advance a little */
+            lugri_service_tick(w->svc, 0.2, 0); /* let mutated Runs advance a little */
     }
     for (int k = 0; k < 6; k++)
         free(seeds[k]);
     done(snap);
     /* the daemon still works */
-    assert_true(create(w, (create_args){0}) > 0 || lugre_registry_count(w->svc->reg) == 200);
+    assert_true(create(w, (create_args){0}) > 0 || lugri_registry_count(w->svc->reg) == 200);
 }
 
 int main(void)

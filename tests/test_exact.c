@@ -33,8 +33,8 @@ static lugre_method g_method = LUGRE_METHOD_BDF;
 /* ---- an in-process service ------------------------------------------------------------ */
 
 typedef struct world {
-    lugre_service *svc;
-    lugre_log log;
+    lugri_service *svc;
+    lugri_log log;
     char dir[256]; /* "" : no --state-dir */
     uint64_t next_id;
 } world;
@@ -53,13 +53,13 @@ static void s_open(world *w)
     c.checkpoint_interval_s = 3600; /* only the clean stop writes */
     c.max_step_ms = 3600000;        /* a slow machine never cuts a Step short */
     char err[256];
-    int rc = lugre_service_new(&w->svc, &c, &w->log, err, sizeof err);
+    int rc = lugri_service_new(&w->svc, &c, &w->log, err, sizeof err);
     if (rc != LUGRE_OK)
         print_error("%s\n", err);
     assert_int_equal(rc, LUGRE_OK);
 }
 
-static void s_close(world *w) { lugre_service_destroy(&w->svc); }
+static void s_close(world *w) { lugri_service_destroy(&w->svc); }
 
 static Lugre__V1__Reply *s_rq(world *w, Lugre__V1__Request *q)
 {
@@ -89,9 +89,9 @@ static uint32_t s_create(world *w)
     return id;
 }
 
-static lugre_session *s_get(world *w, uint32_t id)
+static lugri_session *s_get(world *w, uint32_t id)
 {
-    lugre_session *s = lugre_registry_get(w->svc->reg, id);
+    lugri_session *s = lugri_registry_get(w->svc->reg, id);
     assert_non_null(s);
     return s;
 }

@@ -94,15 +94,15 @@ static int refuse_check(double t, double h, const double *y, void *vctx)
     return t > c->check_t ? 1 : 0;
 }
 
-static lugre_ode decay_ode(test_ctx *c)
+static lugri_ode decay_ode(test_ctx *c)
 {
-    lugre_ode o = {.dim = 1, .rhs = decay_rhs, .jac = decay_jac, .ctx = c};
+    lugri_ode o = {.dim = 1, .rhs = decay_rhs, .jac = decay_jac, .ctx = c};
     return o;
 }
 
-static lugre_ode osc_ode(test_ctx *c)
+static lugri_ode osc_ode(test_ctx *c)
 {
-    lugre_ode o = {.dim = 2, .rhs = osc_rhs, .jac = osc_jac, .ctx = c};
+    lugri_ode o = {.dim = 2, .rhs = osc_rhs, .jac = osc_jac, .ctx = c};
     return o;
 }
 
@@ -131,11 +131,11 @@ static lugre_solver_opts tight(lugre_method m)
 }
 
 /* Advances to tout expecting no root and no failure. */
-static void advance_ok(lugre_integ *it, double tout, double *y)
+static void advance_ok(lugri_integ *it, double tout, double *y)
 {
     char err[ERRLEN] = "";
     double t = -1;
-    int rc = lugre_integ_advance(it, tout, &t, y, NULL, err, sizeof err);
+    int rc = lugri_integ_advance(it, tout, &t, y, NULL, err, sizeof err);
     if (rc != 0)
         fail_msg("advance to %g returned %d: %s", tout, rc, err);
     assert_true(fabs(t - tout) <= 1e-12 * fmax(1.0, fabs(tout)));
@@ -145,15 +145,15 @@ static void advance_ok(lugre_integ *it, double tout, double *y)
 static double osc_error_at(const lugre_solver_opts *o, double w, double T)
 {
     test_ctx c = {.w = w};
-    lugre_ode ode = osc_ode(&c);
+    lugri_ode ode = osc_ode(&c);
     double y0[2] = {1, 0}, y[2];
-    lugre_integ *it = NULL;
+    lugri_integ *it = NULL;
     char err[ERRLEN] = "";
-    int rc = lugre_integ_new(&it, &ode, o, 0.0, y0, err, sizeof err);
+    int rc = lugri_integ_new(&it, &ode, o, 0.0, y0, err, sizeof err);
     if (rc != LUGRE_OK)
         fail_msg("new: %s", err);
     advance_ok(it, T, y);
-    lugre_integ_destroy(&it);
+    lugri_integ_destroy(&it);
     double e1 = fabs(y[0] - cos(w * T));
     double e2 = fabs(y[1] + w * sin(w * T)) / w; /* y2 scaled to the amplitude of y1 */
     return fmax(e1, e2);
@@ -177,12 +177,12 @@ static void test_decay_exact_all_methods(void **state)
     int bad = 0;
     for (size_t m = 0; m < NMETHODS; m++) {
         test_ctx c = {.a = a};
-        lugre_ode ode = decay_ode(&c);
+        lugri_ode ode = decay_ode(&c);
         lugre_solver_opts o = tight(all_methods[m]);
         double y0 = 1.0, y = 0;
-        lugre_integ *it = NULL;
+        lugri_integ *it = NULL;
         char err[ERRLEN] = "";
-        assert_int_equal(lugre_integ_new(&it, &ode, &o, 0.0, &y0, err, sizeof err), LUGRE_OK);
+        assert_int_equal(lugri_integ_new(&it, &ode, &o, 0.0, &y0, err, sizeof err), LUGRE_OK);
         for (int i = 1; i <= 20; i++) {
             double t = 0.25 * i;
             advance_ok(it, t, &y);
@@ -190,7 +190,7 @@ static void test_decay_exact_all_methods(void **state)
             EXPECT(bad, decay_close(y, ex), "%s: decay y(%g) = %.17g, exact %.17g",
                    lugre_method_name(all_methods[m]), t, y, ex);
         }
-        lugre_integ_destroy(&it);
+        lugri_integ_destroy(&it);
     }
     assert_int_equal(bad, 0);
 }
@@ -206,12 +206,12 @@ static void test_oscillator_exact_all_methods(void **state)
     int bad = 0;
     for (size_t m = 0; m < NMETHODS; m++) {
         test_ctx c = {.w = w};
-        lugre_ode ode = osc_ode(&c);
+        lugri_ode ode = osc_ode(&c);
         lugre_solver_opts o = tight(all_methods[m]);
         double y0[2] = {1, 0}, y[2];
-        lugre_integ *it = NULL;
+        lugri_integ *it = NULL;
         char err[ERRLEN] = "";
-        assert_int_equal(lugre_integ_new(&it, &ode, &o, 0.0, y0, err, sizeof err), LUGRE_OK);
+        assert_int_equal(lugri_integ_new(&it, &ode, &o, 0.0, y0, err, sizeof err), LUGRE_OK);
         double worst = 0, tworst = 0;
         for (int i = 1; i <= 20; i++) {
             double t = 0.5 * i;
@@ -222,7 +222,7 @@ static void test_oscillator_exact_all_methods(void **state)
         }
         EXPECT(bad, worst <= 1e-7, "%s: oscillator error %.3g at t = %g (bound 1e-7)",
                lugre_method_name(all_methods[m]), worst, tworst);
-        lugre_integ_destroy(&it);
+        lugri_integ_destroy(&it);
     }
     assert_int_equal(bad, 0);
 }
@@ -244,12 +244,12 @@ static void test_rk4_steps_are_classical_rk4(void **state)
             R[i] += P[i];
     }
     test_ctx c = {.w = w};
-    lugre_ode ode = osc_ode(&c);
+    lugri_ode ode = osc_ode(&c);
     lugre_solver_opts o = opts_for(LUGRE_METHOD_RK4, 1e-6, 1e-10, h);
     double y0[2] = {1, 0}, y[2], ref[2] = {1, 0};
-    lugre_integ *it = NULL;
+    lugri_integ *it = NULL;
     char err[ERRLEN] = "";
-    assert_int_equal(lugre_integ_new(&it, &ode, &o, 0.0, y0, err, sizeof err), LUGRE_OK);
+    assert_int_equal(lugri_integ_new(&it, &ode, &o, 0.0, y0, err, sizeof err), LUGRE_OK);
     int bad = 0;
     for (int n = 1; n <= 5; n++) {
         advance_ok(it, n * h, y);
@@ -260,11 +260,11 @@ static void test_rk4_steps_are_classical_rk4(void **state)
                ref[0], ref[1]);
     }
     lugre_work wk;
-    lugre_integ_work(it, &wk);
+    lugri_integ_work(it, &wk);
     /* 4 stages per step, none shared between steps (b != last row of A: not FSAL) */
     EXPECT(bad, wk.rhs_evals >= 4 * wk.steps, "rk4: %ld rhs evaluations for %ld steps",
            wk.rhs_evals, wk.steps);
-    lugre_integ_destroy(&it);
+    lugri_integ_destroy(&it);
     assert_int_equal(bad, 0);
 }
 
@@ -331,19 +331,19 @@ static void test_roots_oscillator(void **state)
     int bad = 0;
     for (size_t m = 0; m < NMETHODS; m++) {
         test_ctx c = {.w = w};
-        lugre_ode ode = osc_ode(&c);
+        lugri_ode ode = osc_ode(&c);
         ode.nroots = 1;
         ode.roots = osc_root;
         lugre_solver_opts o = tight(all_methods[m]);
         const char *name = lugre_method_name(all_methods[m]);
         double y0[2] = {1, 0}, y[2], t = 0;
-        lugre_integ *it = NULL;
+        lugri_integ *it = NULL;
         char err[ERRLEN] = "";
-        assert_int_equal(lugre_integ_new(&it, &ode, &o, 0.0, y0, err, sizeof err), LUGRE_OK);
+        assert_int_equal(lugri_integ_new(&it, &ode, &o, 0.0, y0, err, sizeof err), LUGRE_OK);
         int n = 0;
         for (int guard = 0; guard < 100; guard++) {
             int roots[1] = {0};
-            int rc = lugre_integ_advance(it, T, &t, y, roots, err, sizeof err);
+            int rc = lugri_integ_advance(it, T, &t, y, roots, err, sizeof err);
             if (rc < 0)
                 fail_msg("%s: advance failed: %s", name, err);
             if (rc == 0)
@@ -363,9 +363,9 @@ static void test_roots_oscillator(void **state)
         EXPECT(bad, n == 6, "%s: %d roots in [0, 10], expected 6", name, n);
         EXPECT(bad, fabs(t - T) < 1e-12, "%s: stopped at %.15g", name, t);
         lugre_work wk;
-        lugre_integ_work(it, &wk);
+        lugri_integ_work(it, &wk);
         EXPECT(bad, wk.root_evals > 0, "%s: no root evaluations counted", name);
-        lugre_integ_destroy(&it);
+        lugri_integ_destroy(&it);
     }
     assert_int_equal(bad, 0);
 }
@@ -382,18 +382,18 @@ static void test_rhs_fatal_failure(void **state)
     for (size_t m = 0; m < NMETHODS; m++)
         for (size_t f = 0; f < 2; f++) {
             test_ctx c = {.w = 2.0, .fail_t = fail_at[f], .fail_rc = -1};
-            lugre_ode ode = osc_ode(&c);
+            lugri_ode ode = osc_ode(&c);
             lugre_solver_opts o = tight(all_methods[m]);
             double y0[2] = {1, 0}, y[2] = {0, 0}, t = 0;
-            lugre_integ *it = NULL;
+            lugri_integ *it = NULL;
             char err[ERRLEN] = "";
-            assert_int_equal(lugre_integ_new(&it, &ode, &o, 0.0, y0, err, sizeof err), LUGRE_OK);
+            assert_int_equal(lugri_integ_new(&it, &ode, &o, 0.0, y0, err, sizeof err), LUGRE_OK);
             err[0] = '\0';
-            int rc = lugre_integ_advance(it, 1.0, &t, y, NULL, err, sizeof err);
+            int rc = lugri_integ_advance(it, 1.0, &t, y, NULL, err, sizeof err);
             EXPECT(bad, rc == LUGRE_ESOLVER && strlen(err) > 0,
                    "%s, fatal rhs from t=%g: rc %d (%s)", lugre_method_name(all_methods[m]),
                    fail_at[f], rc, err);
-            lugre_integ_destroy(&it);
+            lugri_integ_destroy(&it);
         }
     assert_int_equal(bad, 0);
 }
@@ -406,20 +406,20 @@ static void test_rhs_recoverable_always(void **state)
     int bad = 0;
     for (size_t m = 0; m < NMETHODS; m++) {
         test_ctx c = {.w = 2.0, .fail_t = 0.5, .fail_rc = 1};
-        lugre_ode ode = osc_ode(&c);
+        lugri_ode ode = osc_ode(&c);
         lugre_solver_opts o = tight(all_methods[m]);
         /* an adaptive method may creep towards t = 0.5 with ever smaller successful steps until
          * it runs out of steps: a bounded budget keeps that short, the outcome is the same */
         o.max_internal_steps = 20000;
         double y0[2] = {1, 0}, y[2] = {0, 0}, t = 0;
-        lugre_integ *it = NULL;
+        lugri_integ *it = NULL;
         char err[ERRLEN] = "";
-        assert_int_equal(lugre_integ_new(&it, &ode, &o, 0.0, y0, err, sizeof err), LUGRE_OK);
+        assert_int_equal(lugri_integ_new(&it, &ode, &o, 0.0, y0, err, sizeof err), LUGRE_OK);
         err[0] = '\0';
-        int rc = lugre_integ_advance(it, 1.0, &t, y, NULL, err, sizeof err);
+        int rc = lugri_integ_advance(it, 1.0, &t, y, NULL, err, sizeof err);
         EXPECT(bad, rc == LUGRE_ESOLVER && strlen(err) > 0, "%s: rc %d (%s)",
                lugre_method_name(all_methods[m]), rc, err);
-        lugre_integ_destroy(&it);
+        lugri_integ_destroy(&it);
     }
     assert_int_equal(bad, 0);
 }
@@ -439,14 +439,14 @@ static void test_rhs_recoverable_once(void **state)
     for (size_t m = 0; m < sizeof ms / sizeof ms[0]; m++) {
         for (size_t k = 0; k < sizeof thresholds / sizeof thresholds[0]; k++) {
             test_ctx c = {.a = a, .once_y = thresholds[k]};
-            lugre_ode ode = decay_ode(&c);
+            lugri_ode ode = decay_ode(&c);
             lugre_solver_opts o = tight(ms[m]);
             double y0 = 1.0, y = 0, t = 0;
-            lugre_integ *it = NULL;
+            lugri_integ *it = NULL;
             char err[ERRLEN] = "";
-            assert_int_equal(lugre_integ_new(&it, &ode, &o, 0.0, &y0, err, sizeof err),
+            assert_int_equal(lugri_integ_new(&it, &ode, &o, 0.0, &y0, err, sizeof err),
                              LUGRE_OK);
-            int rc = lugre_integ_advance(it, T, &t, &y, NULL, err, sizeof err);
+            int rc = lugri_integ_advance(it, T, &t, &y, NULL, err, sizeof err);
             EXPECT(bad, c.once_fired == 1, "%s: the failure was never triggered",
                    lugre_method_name(ms[m]));
             if (ms[m] == LUGRE_METHOD_BDF)
@@ -457,7 +457,7 @@ static void test_rhs_recoverable_once(void **state)
             double ex = exp(-a * T);
             EXPECT(bad, rc != 0 || decay_close(y, ex), "%s: y(T) = %.15g, exact %.15g",
                    lugre_method_name(ms[m]), y, ex);
-            lugre_integ_destroy(&it);
+            lugri_integ_destroy(&it);
         }
     }
     assert_int_equal(bad, 0);
@@ -469,53 +469,53 @@ static void test_rk4_check_refuses_step(void **state)
 {
     (void)state;
     test_ctx c = {.w = 2.0, .check_t = 0.3};
-    lugre_ode ode = osc_ode(&c);
+    lugri_ode ode = osc_ode(&c);
     ode.check = refuse_check;
     lugre_solver_opts o = opts_for(LUGRE_METHOD_RK4, 1e-6, 1e-10, 1e-2);
     double y0[2] = {1, 0}, y[2];
-    lugre_integ *it = NULL;
+    lugri_integ *it = NULL;
     char err[ERRLEN] = "";
-    assert_int_equal(lugre_integ_new(&it, &ode, &o, 0.0, y0, err, sizeof err), LUGRE_OK);
+    assert_int_equal(lugri_integ_new(&it, &ode, &o, 0.0, y0, err, sizeof err), LUGRE_OK);
     advance_ok(it, 0.25, y); /* before check_t: every step accepted */
     assert_true(c.check_calls >= 25);
     assert_true(fabs(c.check_h - 1e-2) < 1e-15);
     double t = 0;
     err[0] = '\0';
-    int rc = lugre_integ_advance(it, 1.0, &t, y, NULL, err, sizeof err);
+    int rc = lugri_integ_advance(it, 1.0, &t, y, NULL, err, sizeof err);
     assert_int_equal(rc, LUGRE_EUNSTABLE);
     assert_true(strlen(err) > 0);
-    lugre_integ_destroy(&it);
+    lugri_integ_destroy(&it);
 }
 
 /* ---- restart and work counters -------------------------------------------------------------- */
 
 /* Reference: after reinit at (t0, y0) = (5, 2) the decay continues as y = 2 e^{-a (t - 5)};
- * counters are cumulative (integrator.h: lugre_integ_work), so they never drop across reinit. */
+ * counters are cumulative (integrator.h: lugri_integ_work), so they never drop across reinit. */
 static void test_reinit_and_work_counters(void **state)
 {
     (void)state;
     const double a = 3.0;
     for (size_t m = 0; m < NMETHODS; m++) {
         test_ctx c = {.a = a};
-        lugre_ode ode = decay_ode(&c);
+        lugri_ode ode = decay_ode(&c);
         lugre_solver_opts o = tight(all_methods[m]);
         double y0 = 1.0, y = 0;
-        lugre_integ *it = NULL;
+        lugri_integ *it = NULL;
         char err[ERRLEN] = "";
-        assert_int_equal(lugre_integ_new(&it, &ode, &o, 0.0, &y0, err, sizeof err), LUGRE_OK);
+        assert_int_equal(lugri_integ_new(&it, &ode, &o, 0.0, &y0, err, sizeof err), LUGRE_OK);
         lugre_work w0, w1, w2, w3;
-        lugre_integ_work(it, &w0);
+        lugri_integ_work(it, &w0);
         advance_ok(it, 1.0, &y);
         assert_true(decay_close(y, exp(-a)));
-        lugre_integ_work(it, &w1);
+        lugri_integ_work(it, &w1);
         assert_true(w1.steps > w0.steps);
         assert_true(w1.rhs_evals > w0.rhs_evals);
         if (all_methods[m] == LUGRE_METHOD_BDF || all_methods[m] == LUGRE_METHOD_DIRK)
             assert_true(w1.lin_setups > 0);
 
         double ynew = 2.0;
-        assert_int_equal(lugre_integ_reinit(it, 5.0, &ynew, err, sizeof err), LUGRE_OK);
-        lugre_integ_work(it, &w2);
+        assert_int_equal(lugri_integ_reinit(it, 5.0, &ynew, err, sizeof err), LUGRE_OK);
+        lugri_integ_work(it, &w2);
         assert_true(w2.steps >= w1.steps);
         assert_true(w2.rhs_evals >= w1.rhs_evals);
         assert_true(w2.jac_evals >= w1.jac_evals);
@@ -526,55 +526,55 @@ static void test_reinit_and_work_counters(void **state)
         if (!decay_close(y, ex))
             fail_msg("%s: after reinit y(6) = %.15g, exact %.15g",
                      lugre_method_name(all_methods[m]), y, ex);
-        lugre_integ_work(it, &w3);
+        lugri_integ_work(it, &w3);
         assert_true(w3.steps > w2.steps);
         assert_true(w3.rhs_evals > w2.rhs_evals);
-        lugre_integ_destroy(&it);
+        lugri_integ_destroy(&it);
     }
 }
 
 /* ---- bad descriptions and destroy ----------------------------------------------------------- */
 
-/* Reference: lugre_integ_new's documented preconditions: rhs set, 1 <= dim <= MAXDIM,
+/* Reference: lugri_integ_new's documented preconditions: rhs set, 1 <= dim <= MAXDIM,
  * 0 <= nroots <= MAXROOTS with a roots function when nroots > 0, valid solver settings. */
 static void test_bad_descriptions(void **state)
 {
     (void)state;
     test_ctx c = {.w = 1.0};
     lugre_solver_opts o = tight(LUGRE_METHOD_BDF);
-    double y0[LUGRE_INTEG_MAXDIM + 1] = {0};
-    lugre_ode bad[6];
+    double y0[LUGRI_INTEG_MAXDIM + 1] = {0};
+    lugri_ode bad[6];
     for (int i = 0; i < 6; i++)
         bad[i] = osc_ode(&c);
     bad[0].dim = 0;
     bad[1].nroots = 1; /* roots NULL */
     bad[2].rhs = NULL;
-    bad[3].dim = LUGRE_INTEG_MAXDIM + 1;
+    bad[3].dim = LUGRI_INTEG_MAXDIM + 1;
     bad[4].nroots = -1;
-    bad[5].nroots = LUGRE_INTEG_MAXROOTS + 1;
+    bad[5].nroots = LUGRI_INTEG_MAXROOTS + 1;
     bad[5].roots = osc_root;
     for (int i = 0; i < 6; i++) {
-        lugre_integ *it = (lugre_integ *)&c; /* must be overwritten with NULL */
+        lugri_integ *it = (lugri_integ *)&c; /* must be overwritten with NULL */
         char err[ERRLEN] = "";
-        assert_int_equal(lugre_integ_new(&it, &bad[i], &o, 0.0, y0, err, sizeof err), LUGRE_EINVAL);
+        assert_int_equal(lugri_integ_new(&it, &bad[i], &o, 0.0, y0, err, sizeof err), LUGRE_EINVAL);
         assert_null(it);
         assert_true(strlen(err) > 0);
     }
     /* A NULL description and invalid settings. */
-    lugre_integ *it = NULL;
+    lugri_integ *it = NULL;
     char err[ERRLEN] = "";
-    assert_int_equal(lugre_integ_new(&it, NULL, &o, 0.0, y0, err, sizeof err), LUGRE_EINVAL);
+    assert_int_equal(lugri_integ_new(&it, NULL, &o, 0.0, y0, err, sizeof err), LUGRE_EINVAL);
     assert_null(it);
-    lugre_ode good = osc_ode(&c);
+    lugri_ode good = osc_ode(&c);
     lugre_solver_opts bo = o;
     bo.rtol = 0;
     err[0] = '\0';
-    assert_int_equal(lugre_integ_new(&it, &good, &bo, 0.0, y0, err, sizeof err), LUGRE_EINVAL);
+    assert_int_equal(lugri_integ_new(&it, &good, &bo, 0.0, y0, err, sizeof err), LUGRE_EINVAL);
     assert_null(it);
     assert_true(strlen(err) > 0);
     bo = o;
     bo.method = LUGRE_METHOD_COUNT;
-    assert_int_equal(lugre_integ_new(&it, &good, &bo, 0.0, y0, err, sizeof err), LUGRE_EINVAL);
+    assert_int_equal(lugri_integ_new(&it, &good, &bo, 0.0, y0, err, sizeof err), LUGRE_EINVAL);
     assert_null(it);
 }
 
@@ -582,20 +582,20 @@ static void test_bad_descriptions(void **state)
 static void test_destroy_null_safe(void **state)
 {
     (void)state;
-    lugre_integ_destroy(NULL);
-    lugre_integ *it = NULL;
-    lugre_integ_destroy(&it);
+    lugri_integ_destroy(NULL);
+    lugri_integ *it = NULL;
+    lugri_integ_destroy(&it);
     assert_null(it);
     test_ctx c = {.a = 1.0};
-    lugre_ode ode = decay_ode(&c);
+    lugri_ode ode = decay_ode(&c);
     lugre_solver_opts o = tight(LUGRE_METHOD_DOPRI5);
     double y0 = 1.0;
     char err[ERRLEN] = "";
-    assert_int_equal(lugre_integ_new(&it, &ode, &o, 0.0, &y0, err, sizeof err), LUGRE_OK);
+    assert_int_equal(lugri_integ_new(&it, &ode, &o, 0.0, &y0, err, sizeof err), LUGRE_OK);
     assert_non_null(it);
-    lugre_integ_destroy(&it);
+    lugri_integ_destroy(&it);
     assert_null(it);
-    lugre_integ_destroy(&it);
+    lugri_integ_destroy(&it);
 }
 
 int main(void)

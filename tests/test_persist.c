@@ -51,7 +51,7 @@ static void s_write(const char *path, const uint8_t *b, size_t n)
 }
 
 /* Logs only with LUGRE_TEST_VERBOSE set (every rejected file is an error line). */
-static void s_quiet(lugre_log *log)
+static void s_quiet(lugri_log *log)
 {
     static FILE *devnull;
     if (getenv("LUGRE_TEST_VERBOSE")) {
@@ -67,8 +67,8 @@ static void s_quiet(lugre_log *log)
 /* ---- an in-process service ------------------------------------------------------------ */
 
 typedef struct world {
-    lugre_service *svc;
-    lugre_log log;
+    lugri_service *svc;
+    lugri_log log;
     char dir[256];
     uint64_t next_id;
 } world;
@@ -83,7 +83,7 @@ static void s_open(world *w, double interval_s)
     snprintf(c.state_dir, sizeof c.state_dir, "%s", w->dir);
     c.checkpoint_interval_s = interval_s;
     char err[256];
-    int rc = lugre_service_new(&w->svc, &c, &w->log, err, sizeof err);
+    int rc = lugri_service_new(&w->svc, &c, &w->log, err, sizeof err);
     if (rc != LUGRE_OK)
         print_error("%s\n", err);
     assert_int_equal(rc, LUGRE_OK);
@@ -91,7 +91,7 @@ static void s_open(world *w, double interval_s)
 
 static void s_close(world *w)
 {
-    lugre_service_destroy(&w->svc);
+    lugri_service_destroy(&w->svc);
 }
 
 static Lugre__V1__Reply *s_rq(world *w, Lugre__V1__Request *q)
@@ -150,9 +150,9 @@ static void s_destroy_session(world *w, uint32_t sid)
     lugre__v1__reply__free_unpacked(r, NULL);
 }
 
-static lugre_session *s_get(world *w, uint32_t id)
+static lugri_session *s_get(world *w, uint32_t id)
 {
-    return lugre_registry_get(w->svc->reg, id);
+    return lugri_registry_get(w->svc->reg, id);
 }
 
 static char *s_path(const world *w, const char *fmt, uint32_t id, char *buf, size_t len)
@@ -170,7 +170,7 @@ static void test_record_roundtrip(void **state)
     (void)state;
     const uint8_t reply[] = {1, 2, 3, 0, 5};
     const uint8_t snap[] = "not really a snapshot";
-    lugre_persist_record r = {.id = 42,
+    lugri_persist_record r = {.id = 42,
                               .created_ms = 1700000000123ull,
                               .last_used_ms = 1700000000999ull,
                               .requests = 7,
@@ -191,10 +191,10 @@ static void test_record_roundtrip(void **state)
     snprintf(r.owner, sizeof r.owner, "rq:8vxPNOrB+}x0W#%%zCLiu*RcVh$2E{4e4MmZpO");
     uint8_t *file;
     size_t len;
-    assert_int_equal(lugre_persist_encode(&r, &file, &len), LUGRE_OK);
-    lugre_persist_record b;
+    assert_int_equal(lugri_persist_encode(&r, &file, &len), LUGRE_OK);
+    lugri_persist_record b;
     char err[256];
-    assert_int_equal(lugre_persist_decode(file, len, &b, err, sizeof err), LUGRE_OK);
+    assert_int_equal(lugri_persist_decode(file, len, &b, err, sizeof err), LUGRE_OK);
     assert_int_equal(b.id, 42);
     assert_true(b.created_ms == r.created_ms && b.last_used_ms == r.last_used_ms);
     assert_true(b.next_seq == r.next_seq && b.run_target == 5000 && b.run == 1);
@@ -209,10 +209,10 @@ static void test_record_roundtrip(void **state)
     assert_memory_equal(b.snapshot, snap, sizeof snap);
     /* every truncation and every flipped bit of the frame is refused */
     for (size_t i = 0; i < len; i++) {
-        assert_int_equal(lugre_persist_decode(file, i, &b, err, sizeof err), LUGRE_EINVAL);
+        assert_int_equal(lugri_persist_decode(file, i, &b, err, sizeof err), LUGRE_EINVAL);
         for (int bit = 0; bit < 8; bit++) {
             file[i] ^= (uint8_t)(1u << bit);
-            assert_int_equal(lugre_persist_decode(file, len, &b, err, sizeof err), LUGRE_EINVAL);
+            assert_int_equal(lugri_persist_decode(file, len, &b, err, sizeof err), LUGRE_EINVAL);
             file[i] ^= (uint8_t)(1u << bit);
         }
     }
@@ -223,17 +223,17 @@ static void test_record_roundtrip(void **state)
  * client id 0; a version beyond this daemon's is refused. */
 static void s_reseal(uint8_t *file, size_t len, uint32_t version)
 {
-    uint32_t plen = (uint32_t)(len - LUGRE_PERSIST_HEADER);
+    uint32_t plen = (uint32_t)(len - LUGRI_PERSIST_HEADER);
     memcpy(file + 8, &version, 4); /* little-endian machines, as the tests run on */
     memcpy(file + 12, &plen, 4);
-    lugre_frame_checksum(file, len);
+    lugri_frame_checksum(file, len);
 }
 
 static void test_reads_version_1(void **state)
 {
     (void)state;
     const uint8_t reply[] = {7, 7};
-    lugre_persist_record r = {.id = 5,
+    lugri_persist_record r = {.id = 5,
                               .has_last = 1,
                               .last_request_id = 3,
                               .last_expected = 4,
@@ -243,23 +243,23 @@ static void test_reads_version_1(void **state)
     snprintf(r.client, sizeof r.client, "ab");
     uint8_t *file;
     size_t len;
-    assert_int_equal(lugre_persist_encode(&r, &file, &len), LUGRE_OK);
+    assert_int_equal(lugri_persist_encode(&r, &file, &len), LUGRE_OK);
     /* version 1: the same payload without last_client_id, after last_expected */
-    size_t at = LUGRE_PERSIST_HEADER + 4 + 5 * 8 + 4 + 4 + 8 + (4 + 2) + (4 + 0) + 4 + 8 + 8;
+    size_t at = LUGRI_PERSIST_HEADER + 4 + 5 * 8 + 4 + 4 + 8 + (4 + 2) + (4 + 0) + 4 + 8 + 8;
     uint64_t cid;
     memcpy(&cid, file + at, 8);
     assert_true(cid == 77);
     memmove(file + at, file + at + 8, len - at - 8);
     s_reseal(file, len - 8, 1);
-    lugre_persist_record b;
+    lugri_persist_record b;
     char err[256];
-    assert_int_equal(lugre_persist_decode(file, len - 8, &b, err, sizeof err), LUGRE_OK);
+    assert_int_equal(lugri_persist_decode(file, len - 8, &b, err, sizeof err), LUGRE_OK);
     assert_int_equal(b.id, 5);
     assert_true(b.last_request_id == 3 && b.last_expected == 4 && b.last_client_id == 0);
     assert_int_equal(b.last_len, sizeof reply);
     assert_memory_equal(b.last_reply, reply, sizeof reply);
-    s_reseal(file, len - 8, LUGRE_PERSIST_FORMAT + 1);
-    assert_int_equal(lugre_persist_decode(file, len - 8, &b, err, sizeof err), LUGRE_EINVAL);
+    s_reseal(file, len - 8, LUGRI_PERSIST_FORMAT + 1);
+    assert_int_equal(lugri_persist_decode(file, len - 8, &b, err, sizeof err), LUGRE_EINVAL);
     assert_non_null(strstr(err, "format version"));
     free(file);
 }
@@ -287,35 +287,35 @@ static void test_store(void **state)
     (void)state;
     char dir[256], err[256], path[512];
     s_tempdir(dir, sizeof dir);
-    lugre_log log = {0};
+    lugri_log log = {0};
     s_quiet(&log);
-    lugre_persist *p = NULL, *q = NULL;
-    assert_int_equal(lugre_persist_open(&p, dir, &log, err, sizeof err), LUGRE_OK);
+    lugri_persist *p = NULL, *q = NULL;
+    assert_int_equal(lugri_persist_open(&p, dir, &log, err, sizeof err), LUGRE_OK);
     int status;
-    assert_int_equal(lugre_persist_ids(p, &status), 0);
+    assert_int_equal(lugri_persist_ids(p, &status), 0);
     assert_int_equal(status, 0);
     /* one daemon per directory */
-    assert_int_equal(lugre_persist_open(&q, dir, &log, err, sizeof err), LUGRE_EIO);
+    assert_int_equal(lugri_persist_open(&q, dir, &log, err, sizeof err), LUGRE_EIO);
     assert_non_null(strstr(err, "in use"));
     for (uint32_t id = 1; id <= 3; id++) {
         uint8_t *b = malloc(5);
         memcpy(b, "hello", 5);
-        assert_int_equal(lugre_persist_put(p, id, b, 5), LUGRE_OK);
+        assert_int_equal(lugri_persist_put(p, id, b, 5), LUGRE_OK);
     }
-    lugre_persist_drain(p);
-    assert_int_equal(lugre_persist_busy(p), 0);
+    lugri_persist_drain(p);
+    assert_int_equal(lugri_persist_busy(p), 0);
     snprintf(path, sizeof path, "%s/sessions", dir);
     assert_int_equal(fs_count_files(path, ".snap"), 3);
     assert_int_equal(fs_count_files(path, ".tmp"), 0);
-    assert_int_equal(lugre_persist_remove(p, 2), LUGRE_OK);
+    assert_int_equal(lugri_persist_remove(p, 2), LUGRE_OK);
     assert_int_equal(fs_count_files(path, ".snap"), 2);
-    assert_int_equal(lugre_persist_max_name_id(p), 3);
-    assert_int_equal(lugre_persist_write_ids(p, 77, err, sizeof err), LUGRE_OK);
-    lugre_persist_stats st;
-    lugre_persist_stats_get(p, &st);
+    assert_int_equal(lugri_persist_max_name_id(p), 3);
+    assert_int_equal(lugri_persist_write_ids(p, 77, err, sizeof err), LUGRE_OK);
+    lugri_persist_stats st;
+    lugri_persist_stats_get(p, &st);
     assert_int_equal(st.files_written, 3);
     assert_int_equal(st.removed, 1);
-    lugre_persist_close(&p);
+    lugri_persist_close(&p);
     assert_null(p);
 
     /* a leftover temp file, a stray name and a bad file beside the good ones */
@@ -325,12 +325,12 @@ static void test_store(void **state)
     s_write(path, (const uint8_t *)"x", 1);
     snprintf(path, sizeof path, "%s/sessions/5.snap", dir);
     s_write(path, (const uint8_t *)"jello", 5);
-    assert_int_equal(lugre_persist_open(&p, dir, &log, err, sizeof err), LUGRE_OK);
-    assert_int_equal(lugre_persist_ids(p, &status), 77);
+    assert_int_equal(lugri_persist_open(&p, dir, &log, err, sizeof err), LUGRE_OK);
+    assert_int_equal(lugri_persist_ids(p, &status), 77);
     assert_int_equal(status, 1);
     seen s = {0};
-    lugre_persist_load_stats ls;
-    assert_int_equal(lugre_persist_load(p, s_seen, &s, &ls), LUGRE_OK);
+    lugri_persist_load_stats ls;
+    assert_int_equal(lugri_persist_load(p, s_seen, &s, &ls), LUGRE_OK);
     assert_int_equal(ls.loaded, 2);
     assert_int_equal(ls.corrupt, 1);
     assert_int_equal(ls.leftovers, 1);
@@ -344,12 +344,12 @@ static void test_store(void **state)
     /* a removal wins over a write still queued for the same session */
     uint8_t *b = malloc(5);
     memcpy(b, "hello", 5);
-    assert_int_equal(lugre_persist_put(p, 8, b, 5), LUGRE_OK);
-    assert_int_equal(lugre_persist_remove(p, 8), LUGRE_OK);
-    lugre_persist_drain(p);
+    assert_int_equal(lugri_persist_put(p, 8, b, 5), LUGRE_OK);
+    assert_int_equal(lugri_persist_remove(p, 8), LUGRE_OK);
+    lugri_persist_drain(p);
     snprintf(path, sizeof path, "%s/sessions/8.snap", dir);
     assert_int_equal(access(path, F_OK), -1);
-    lugre_persist_close(&p);
+    lugri_persist_close(&p);
 
     /* a corrupt id counter is moved aside, not trusted */
     snprintf(path, sizeof path, "%s/ids", dir);
@@ -359,10 +359,10 @@ static void test_store(void **state)
     ids[n - 1] ^= 0x40;
     s_write(path, ids, n);
     free(ids);
-    assert_int_equal(lugre_persist_open(&p, dir, &log, err, sizeof err), LUGRE_OK);
-    assert_int_equal(lugre_persist_ids(p, &status), 0);
+    assert_int_equal(lugri_persist_open(&p, dir, &log, err, sizeof err), LUGRE_OK);
+    assert_int_equal(lugri_persist_ids(p, &status), 0);
     assert_int_equal(status, -1);
-    lugre_persist_close(&p);
+    lugri_persist_close(&p);
     snprintf(path, sizeof path, "%s/corrupt", dir);
     assert_int_equal(fs_count_files(path, NULL), 2);
     fs_rm_rf(dir);
@@ -387,15 +387,15 @@ static void test_restart_keeps_sessions(void **state)
     lugre_state sa, sb;
     lugre_sim_state(s_get(&w, a)->sim, &sa);
     lugre_sim_state(s_get(&w, b)->sim, &sb);
-    uint64_t seq_b = lugre_session_next_seq(s_get(&w, b));
+    uint64_t seq_b = lugri_session_next_seq(s_get(&w, b));
     assert_int_equal(seq_b, 300);
     s_close(&w); /* a clean stop writes everything */
 
     char path[512];
     assert_int_equal(access(s_path(&w, "sessions/%u.snap", c, path, sizeof path), F_OK), -1);
     s_open(&w, 60);
-    assert_int_equal(lugre_registry_count(w.svc->reg), 3);
-    lugre_session *x = s_get(&w, a), *y = s_get(&w, b), *r = s_get(&w, rt);
+    assert_int_equal(lugri_registry_count(w.svc->reg), 3);
+    lugri_session *x = s_get(&w, a), *y = s_get(&w, b), *r = s_get(&w, rt);
     assert_non_null(x);
     assert_non_null(y);
     assert_non_null(r);
@@ -408,25 +408,25 @@ static void test_restart_keeps_sessions(void **state)
     assert_memory_equal(&ta, &sa, sizeof ta);
     assert_memory_equal(&tb, &sb, sizeof tb);
     assert_string_equal(x->label, "persisted");
-    assert_string_equal(lugre_registry_client_key(x), "test-key");
+    assert_string_equal(lugri_registry_client_key(x), "test-key");
     /* the trace numbering goes on; what the old ring held is gone, and says so */
     assert_non_null(y->ring);
     assert_non_null(y->stream);
-    assert_int_equal(lugre_session_next_seq(y), seq_b);
-    assert_int_equal(lugre_ring_oldest(y->ring), seq_b);
+    assert_int_equal(lugri_session_next_seq(y), seq_b);
+    assert_int_equal(lugri_ring_oldest(y->ring), seq_b);
     /* the real-time session is advancing again */
-    assert_int_equal(r->run, LUGRE_RUN_REALTIME);
+    assert_int_equal(r->run, LUGRI_RUN_REALTIME);
     /* the exactly-once cache survived: a retry of the last Step replays it */
     assert_int_equal(s_step(&w, a, 1001, 40, 7), 47);
     assert_int_equal(lugre_sim_step_index(x->sim), 47);
     /* stepping on works, and ids are never reused */
     assert_int_equal(s_step(&w, a, 1003, 47, 3), 50);
     assert_int_equal(s_step(&w, b, 1004, 300, 5), 305);
-    assert_int_equal(lugre_session_next_seq(y), 305);
+    assert_int_equal(lugri_session_next_seq(y), 305);
     assert_int_equal(s_create(&w, 0, 0), 5);
     s_close(&w);
     s_open(&w, 60);
-    assert_int_equal(lugre_registry_count(w.svc->reg), 4);
+    assert_int_equal(lugri_registry_count(w.svc->reg), 4);
     assert_int_equal(lugre_sim_step_index(s_get(&w, a)->sim), 50);
     assert_int_equal(s_create(&w, 0, 0), 6);
     s_close(&w);
@@ -441,14 +441,14 @@ static uint8_t *s_pack(Lugre__V1__Request *q, uint64_t client_id, uint64_t rid, 
     q->client_id = client_id;
     q->request_id = rid;
     uint8_t *buf;
-    assert_int_equal(lugre_codec_pack(&q->base, &buf, len), LUGRE_OK);
+    assert_int_equal(lugri_codec_pack(&q->base, &buf, len), LUGRE_OK);
     return buf;
 }
 
 static uint8_t *s_send(world *w, const uint8_t *in, size_t len, size_t *n)
 {
     uint8_t *out;
-    assert_int_equal(lugre_dispatch(w->svc, in, len, "test-key", &out, n), LUGRE_OK);
+    assert_int_equal(lugri_dispatch(w->svc, in, len, "test-key", &out, n), LUGRE_OK);
     return out;
 }
 
@@ -477,13 +477,13 @@ static void test_retry_cache_survives_restart(void **state)
     assert_int_equal(reply_code(r), 0);
     uint32_t id = r->create->info->id;
     lugre__v1__reply__free_unpacked(r, NULL);
-    assert_int_equal(lugre_registry_count(w.svc->reg), 1);
+    assert_int_equal(lugri_registry_count(w.svc->reg), 1);
     s_close(&w);
     s_open(&w, 3600);
     uint8_t *again = s_send(&w, create, clen, &n2);
     assert_int_equal(n2, n1);
     assert_memory_equal(again, first, n1); /* the same reply, byte for byte */
-    assert_int_equal(lugre_registry_count(w.svc->reg), 1); /* and no second session */
+    assert_int_equal(lugri_registry_count(w.svc->reg), 1); /* and no second session */
     free(again);
     free(first);
     free(create);
@@ -516,7 +516,7 @@ static void test_retry_cache_survives_restart(void **state)
     size_t dlen;
     uint8_t *destroy = s_pack(&dq, cid, 9, &dlen);
     first = s_send(&w, destroy, dlen, &n1);
-    assert_int_equal(lugre_registry_count(w.svc->reg), 0);
+    assert_int_equal(lugri_registry_count(w.svc->reg), 0);
     s_close(&w);
     s_open(&w, 3600);
     again = s_send(&w, destroy, dlen, &n2);
@@ -564,7 +564,7 @@ static void test_checkpoint_writes_changed_only(void **state)
     uint32_t ids[4];
     for (int i = 0; i < 4; i++)
         ids[i] = s_create(&w, 0, 0);
-    lugre_checkpoint_stats st;
+    lugri_checkpoint_stats st;
     char dir[512];
     snprintf(dir, sizeof dir, "%s/sessions", w.dir);
     /* new sessions go to the writer at once, without waiting for a checkpoint */
@@ -574,24 +574,24 @@ static void test_checkpoint_writes_changed_only(void **state)
     }
     assert_int_equal(fs_count_files(dir, ".snap"), 4);
     for (int i = 0; i < 40; i++) { /* a few intervals: nothing changed, nothing written */
-        lugre_service_tick(w.svc, 5, 10);
+        lugri_service_tick(w.svc, 5, 10);
         struct timespec ts = {0, 5000000};
         nanosleep(&ts, NULL);
     }
-    lugre_checkpoint_stats_get(w.svc->ckpt, &st);
+    lugri_checkpoint_stats_get(w.svc->ckpt, &st);
     uint64_t written = st.sessions_written;
     assert_int_equal(written, 0);
     /* one changes: only that one is written again */
     assert_int_equal(s_step(&w, ids[2], 1, 0, 10), 10);
     for (int i = 0; i < 400; i++) {
-        lugre_service_tick(w.svc, 5, 10);
-        lugre_checkpoint_stats_get(w.svc->ckpt, &st);
+        lugri_service_tick(w.svc, 5, 10);
+        lugri_checkpoint_stats_get(w.svc->ckpt, &st);
         if (st.sessions_written > written)
             break;
         struct timespec ts = {0, 5000000};
         nanosleep(&ts, NULL);
     }
-    lugre_checkpoint_stats_get(w.svc->ckpt, &st);
+    lugri_checkpoint_stats_get(w.svc->ckpt, &st);
     assert_int_equal(st.sessions_written, written + 1);
     assert_int_equal(st.last_sessions, 1);
     /* the file on disk is the stepped state */
@@ -599,28 +599,28 @@ static void test_checkpoint_writes_changed_only(void **state)
     size_t n = 0;
     uint8_t *file = NULL;
     for (int i = 0; i < 200; i++) { /* the writer may still have it */
-        lugre_service_tick(w.svc, 5, 10);
+        lugri_service_tick(w.svc, 5, 10);
         free(file);
         file = fs_read_file(s_path(&w, "sessions/%u.snap", ids[2], path, sizeof path), &n);
-        lugre_persist_record r;
+        lugri_persist_record r;
         lugre_sim_saved sv;
-        lugre_snapshot_meta m;
+        lugri_snapshot_meta m;
         char err[256];
-        if (file && lugre_persist_decode(file, n, &r, err, sizeof err) == LUGRE_OK &&
-            lugre_snapshot_decode(r.snapshot, r.snapshot_len, &sv, &m, err, sizeof err) ==
+        if (file && lugri_persist_decode(file, n, &r, err, sizeof err) == LUGRE_OK &&
+            lugri_snapshot_decode(r.snapshot, r.snapshot_len, &sv, &m, err, sizeof err) ==
                 LUGRE_OK &&
             sv.step_index == 10)
             break;
         struct timespec ts = {0, 5000000};
         nanosleep(&ts, NULL);
     }
-    lugre_persist_record r;
+    lugri_persist_record r;
     lugre_sim_saved sv;
-    lugre_snapshot_meta m;
+    lugri_snapshot_meta m;
     char err[256];
     assert_non_null(file);
-    assert_int_equal(lugre_persist_decode(file, n, &r, err, sizeof err), LUGRE_OK);
-    assert_int_equal(lugre_snapshot_decode(r.snapshot, r.snapshot_len, &sv, &m, err, sizeof err),
+    assert_int_equal(lugri_persist_decode(file, n, &r, err, sizeof err), LUGRE_OK);
+    assert_int_equal(lugri_snapshot_decode(r.snapshot, r.snapshot_len, &sv, &m, err, sizeof err),
                      LUGRE_OK);
     assert_int_equal(sv.step_index, 10);
     free(file);
@@ -631,19 +631,19 @@ static void test_checkpoint_writes_changed_only(void **state)
 /* ---- corrupt files -------------------------------------------------------------------- */
 
 /* A good session file for session `id`, built from the saved state of a real session. */
-static uint8_t *s_file_for(const lugre_sim_saved *sv, const lugre_snapshot_meta *m0, uint32_t id,
+static uint8_t *s_file_for(const lugre_sim_saved *sv, const lugri_snapshot_meta *m0, uint32_t id,
                            size_t *len)
 {
-    lugre_snapshot_meta m = *m0;
+    lugri_snapshot_meta m = *m0;
     m.source_id = id;
     uint8_t *blob;
     size_t blen;
-    assert_int_equal(lugre_snapshot_encode(sv, &m, &blob, &blen), LUGRE_OK);
-    lugre_persist_record r = {
+    assert_int_equal(lugri_snapshot_encode(sv, &m, &blob, &blen), LUGRE_OK);
+    lugri_persist_record r = {
         .id = id, .created_ms = 1, .last_used_ms = 2, .snapshot = blob, .snapshot_len = blen};
     snprintf(r.client, sizeof r.client, "k");
     uint8_t *file;
-    assert_int_equal(lugre_persist_encode(&r, &file, len), LUGRE_OK);
+    assert_int_equal(lugri_persist_encode(&r, &file, len), LUGRE_OK);
     free(blob);
     return file;
 }
@@ -661,15 +661,15 @@ static void test_corrupt_files_rejected(void **state)
     assert_int_equal(s_step(&w, a, 1, 0, 25), 25);
     uint8_t *good;
     size_t glen;
-    assert_int_equal(lugre_checkpoint_encode(s_get(&w, a), &good, &glen), LUGRE_OK);
+    assert_int_equal(lugri_checkpoint_encode(s_get(&w, a), &good, &glen), LUGRE_OK);
     s_close(&w);
     fs_rm_rf(w.dir);
-    lugre_persist_record gr;
+    lugri_persist_record gr;
     lugre_sim_saved sv;
-    lugre_snapshot_meta m;
+    lugri_snapshot_meta m;
     char err[256];
-    assert_int_equal(lugre_persist_decode(good, glen, &gr, err, sizeof err), LUGRE_OK);
-    assert_int_equal(lugre_snapshot_decode(gr.snapshot, gr.snapshot_len, &sv, &m, err, sizeof err),
+    assert_int_equal(lugri_persist_decode(good, glen, &gr, err, sizeof err), LUGRE_OK);
+    assert_int_equal(lugri_snapshot_decode(gr.snapshot, gr.snapshot_len, &sv, &m, err, sizeof err),
                      LUGRE_OK);
 
     /* variants: every truncation, every byte flipped (one bit, a different one per offset),
@@ -700,14 +700,14 @@ static void test_corrupt_files_rejected(void **state)
                 size_t at = done - glen;
                 f[at] ^= (uint8_t)(1u << (at % 8));
             } else if (done == 2 * glen) { /* sealed again over a shortened snapshot */
-                lugre_persist_record r;
-                assert_int_equal(lugre_persist_decode(f, len, &r, err, sizeof err), LUGRE_OK);
+                lugri_persist_record r;
+                assert_int_equal(lugri_persist_decode(f, len, &r, err, sizeof err), LUGRE_OK);
                 uint8_t *blob = malloc(r.snapshot_len);
                 memcpy(blob, r.snapshot, r.snapshot_len);
                 r.snapshot = blob;
                 r.snapshot_len -= 8;
                 uint8_t *g;
-                assert_int_equal(lugre_persist_encode(&r, &g, &len), LUGRE_OK);
+                assert_int_equal(lugri_persist_encode(&r, &g, &len), LUGRE_OK);
                 free(blob);
                 free(f);
                 f = g;
@@ -723,12 +723,12 @@ static void test_corrupt_files_rejected(void **state)
         s_open(&w, 60);
         /* only the good one loaded; every other one moved aside */
         size_t cur = 0;
-        for (lugre_session *x; (x = lugre_registry_next(w.svc->reg, &cur));)
+        for (lugri_session *x; (x = lugri_registry_next(w.svc->reg, &cur));)
             if (x->id != 1)
                 print_error("session %u loaded (variant %zu..%zu)\n", x->id, done - (size_t)k,
                             done);
-        assert_int_equal(lugre_registry_count(w.svc->reg), 1);
-        lugre_session *s = s_get(&w, 1);
+        assert_int_equal(lugri_registry_count(w.svc->reg), 1);
+        lugri_session *s = s_get(&w, 1);
         assert_non_null(s);
         assert_int_equal(lugre_sim_step_index(s->sim), 25);
         assert_int_equal(fs_count_files(sess, ".snap"), 1);

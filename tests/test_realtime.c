@@ -22,59 +22,59 @@
 static void test_heap_order(void **state)
 {
     (void)state;
-    lugre_deadline_heap h;
-    lugre_deadline d[64];
-    lugre_deadline_heap_init(&h);
-    assert_int_equal(lugre_deadline_heap_reserve(&h, 64), LUGRE_OK);
+    lugri_deadline_heap h;
+    lugri_deadline d[64];
+    lugri_deadline_heap_init(&h);
+    assert_int_equal(lugri_deadline_heap_reserve(&h, 64), LUGRE_OK);
     for (int i = 0; i < 64; i++) {
-        lugre_deadline_init(&d[i]);
-        assert_int_equal(lugre_deadline_heap_set(&h, &d[i], (i * 37) % 64), LUGRE_OK);
+        lugri_deadline_init(&d[i]);
+        assert_int_equal(lugri_deadline_heap_set(&h, &d[i], (i * 37) % 64), LUGRE_OK);
     }
-    lugre_deadline_heap_remove(&h, &d[5]);              /* key 57 */
-    lugre_deadline_heap_set(&h, &d[1], -1);            /* key 37 moves to the front */
-    lugre_deadline_heap_set(&h, &d[0], 1000);          /* key 0 moves to the back */
-    lugre_deadline_heap_remove(&h, &d[5]);              /* twice: nothing */
-    assert_ptr_equal(lugre_deadline_heap_top(&h), &d[1]);
+    lugri_deadline_heap_remove(&h, &d[5]);              /* key 57 */
+    lugri_deadline_heap_set(&h, &d[1], -1);            /* key 37 moves to the front */
+    lugri_deadline_heap_set(&h, &d[0], 1000);          /* key 0 moves to the back */
+    lugri_deadline_heap_remove(&h, &d[5]);              /* twice: nothing */
+    assert_ptr_equal(lugri_deadline_heap_top(&h), &d[1]);
     int64_t last = -2;
     size_t n = 0;
-    lugre_deadline *top;
-    while ((top = lugre_deadline_heap_top(&h))) {
+    lugri_deadline *top;
+    while ((top = lugri_deadline_heap_top(&h))) {
         assert_true(top->due_ns >= last);
         last = top->due_ns;
-        lugre_deadline_heap_remove(&h, top);
-        assert_true(top->idx == LUGRE_DEADLINE_NONE);
+        lugri_deadline_heap_remove(&h, top);
+        assert_true(top->idx == LUGRI_DEADLINE_NONE);
         n++;
     }
     assert_int_equal(n, 63);
     assert_int_equal(last, 1000);
-    lugre_deadline_heap_free(&h);
+    lugri_deadline_heap_free(&h);
 }
 
 static void test_heap_ties_round_robin(void **state)
 {
     (void)state;
-    lugre_deadline_heap h;
-    lugre_deadline a, b, c;
-    lugre_deadline_heap_init(&h);
-    lugre_deadline_init(&a), lugre_deadline_init(&b), lugre_deadline_init(&c);
-    lugre_deadline_heap_set(&h, &a, 5);
-    lugre_deadline_heap_set(&h, &b, 5);
-    lugre_deadline_heap_set(&h, &c, 5);
-    lugre_deadline_heap_set(&h, &a, 5); /* rescheduled at the same time: behind the others */
-    assert_ptr_equal(lugre_deadline_heap_top(&h), &b);
-    lugre_deadline_heap_remove(&h, &b);
-    assert_ptr_equal(lugre_deadline_heap_top(&h), &c);
-    lugre_deadline_heap_remove(&h, &c);
-    assert_ptr_equal(lugre_deadline_heap_top(&h), &a);
-    lugre_deadline_heap_free(&h);
-    assert_true(a.idx == LUGRE_DEADLINE_NONE); /* free takes every node out */
+    lugri_deadline_heap h;
+    lugri_deadline a, b, c;
+    lugri_deadline_heap_init(&h);
+    lugri_deadline_init(&a), lugri_deadline_init(&b), lugri_deadline_init(&c);
+    lugri_deadline_heap_set(&h, &a, 5);
+    lugri_deadline_heap_set(&h, &b, 5);
+    lugri_deadline_heap_set(&h, &c, 5);
+    lugri_deadline_heap_set(&h, &a, 5); /* rescheduled at the same time: behind the others */
+    assert_ptr_equal(lugri_deadline_heap_top(&h), &b);
+    lugri_deadline_heap_remove(&h, &b);
+    assert_ptr_equal(lugri_deadline_heap_top(&h), &c);
+    lugri_deadline_heap_remove(&h, &c);
+    assert_ptr_equal(lugri_deadline_heap_top(&h), &a);
+    lugri_deadline_heap_free(&h);
+    assert_true(a.idx == LUGRI_DEADLINE_NONE); /* free takes every node out */
 }
 
 /* ---- the service ------------------------------------------------------------------------ */
 
 typedef struct world {
-    lugre_service *svc;
-    lugre_log log;
+    lugri_service *svc;
+    lugri_log log;
     uint64_t next_id;
     uint64_t stream_misses; /* the largest deadline_misses a TraceBatch carried */
     int batches;
@@ -102,9 +102,9 @@ static int setup(void **state)
     c.log_level = LUGRE_LOG_ERROR;
     w->log.level = c.log_level;
     char err[ERRLEN];
-    if (lugre_service_new(&w->svc, &c, &w->log, err, sizeof err) != LUGRE_OK)
+    if (lugri_service_new(&w->svc, &c, &w->log, err, sizeof err) != LUGRE_OK)
         return -1;
-    lugre_service_set_sink(w->svc, s_sink, w);
+    lugri_service_set_sink(w->svc, s_sink, w);
     *state = w;
     return 0;
 }
@@ -112,7 +112,7 @@ static int setup(void **state)
 static int teardown(void **state)
 {
     world *w = *state;
-    lugre_service_destroy(&w->svc);
+    lugri_service_destroy(&w->svc);
     free(w);
     return 0;
 }
@@ -164,22 +164,22 @@ static Lugre__V1__Reply *s_get(world *w, uint32_t sid)
 static void test_scheduled_at_next_deadline(void **state)
 {
     world *w = *state;
-    assert_true(lugre_service_next_deadline_ns(w->svc) == -1);
-    double t0 = lugre_mono_ms();
+    assert_true(lugri_service_next_deadline_ns(w->svc) == -1);
+    double t0 = lugri_mono_ms();
     uint32_t id = s_create_rt(w, 0.5, 1.0); /* a step every 500 ms */
-    double t1 = lugre_mono_ms();
-    int64_t due = lugre_service_next_deadline_ns(w->svc);
+    double t1 = lugri_mono_ms();
+    int64_t due = lugri_service_next_deadline_ns(w->svc);
     assert_true((double)due >= (t0 + 500) * 1e6 - 1e3 && (double)due <= (t1 + 500) * 1e6 + 1e3);
     /* a tick before the deadline takes no step and asks to be woken no later than it */
-    int wait = lugre_service_tick(w->svc, 5, 100);
+    int wait = lugri_service_tick(w->svc, 5, 100);
     assert_true(wait <= 100);
-    assert_true(lugre_service_next_deadline_ns(w->svc) == due);
+    assert_true(lugri_service_next_deadline_ns(w->svc) == due);
     /* paused: out of the heap; Reset of a running one restarts its clock (a new deadline) */
-    lugre_session *s = lugre_registry_get(w->svc->reg, id);
-    lugre_service_set_running(w->svc, s, LUGRE_RUN_NONE, UINT64_MAX);
-    assert_true(lugre_service_next_deadline_ns(w->svc) == -1);
-    lugre_service_set_running(w->svc, s, LUGRE_RUN_REALTIME, UINT64_MAX);
-    assert_true(lugre_service_next_deadline_ns(w->svc) >= due);
+    lugri_session *s = lugri_registry_get(w->svc->reg, id);
+    lugri_service_set_running(w->svc, s, LUGRI_RUN_NONE, UINT64_MAX);
+    assert_true(lugri_service_next_deadline_ns(w->svc) == -1);
+    lugri_service_set_running(w->svc, s, LUGRI_RUN_REALTIME, UINT64_MAX);
+    assert_true(lugri_service_next_deadline_ns(w->svc) >= due);
     /* Destroy takes it out of the heap */
     Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
     Lugre__V1__SessionRef ref = LUGRE__V1__SESSION_REF__INIT;
@@ -187,7 +187,7 @@ static void test_scheduled_at_next_deadline(void **state)
     q.body_case = LUGRE__V1__REQUEST__BODY_DESTROY;
     q.destroy = &ref;
     lugre__v1__reply__free_unpacked(rq(w, &q), NULL);
-    assert_true(lugre_service_next_deadline_ns(w->svc) == -1);
+    assert_true(lugri_service_next_deadline_ns(w->svc) == -1);
 }
 
 /* A million simulated seconds per wall second at dt 1 ms: a step every nanosecond, which no
@@ -197,7 +197,7 @@ static void test_deadline_misses_counted(void **state)
     world *w = *state;
     uint32_t slow = s_create_rt(w, 1e-3, 1e6);
     for (int i = 0; i < 20; i++)
-        assert_int_equal(lugre_service_tick(w->svc, 0.2, 100), 0); /* always behind */
+        assert_int_equal(lugri_service_tick(w->svc, 0.2, 100), 0); /* always behind */
     Lugre__V1__Reply *r = s_get(w, slow);
     uint64_t steps = r->get->info->step_index, misses = r->get->counters->deadline_misses;
     assert_true(steps >= 20);     /* it advances: at least a step per turn */
@@ -223,7 +223,7 @@ static void test_due_sessions_share_the_turn(void **state)
     uint32_t a = s_create_rt(w, 1e-3, 1e6), b = s_create_rt(w, 1e-3, 1e6);
     uint32_t c = s_create_rt(w, 1e-3, 1e3); /* a step every microsecond */
     for (int i = 0; i < 30; i++)
-        lugre_service_tick(w->svc, 0.3, 100);
+        lugri_service_tick(w->svc, 0.3, 100);
     uint32_t ids[3] = {a, b, c};
     for (int i = 0; i < 3; i++) {
         Lugre__V1__Reply *r = s_get(w, ids[i]);

@@ -14,52 +14,52 @@
 #include "lugre/error.h"
 #include "retry_cache.h"
 
-static lugre_retry_key key(uint64_t caller, uint64_t cid, uint64_t rid)
+static lugri_retry_key key(uint64_t caller, uint64_t cid, uint64_t rid)
 {
-    lugre_retry_key k = {.caller = caller, .client_id = cid, .request_id = rid};
+    lugri_retry_key k = {.caller = caller, .client_id = cid, .request_id = rid};
     return k;
 }
 
-static lugre_retry_hit get(lugre_retry_cache *c, lugre_retry_key k, uint64_t hash,
+static lugri_retry_hit get(lugri_retry_cache *c, lugri_retry_key k, uint64_t hash,
                            const uint8_t **got, size_t *n)
 {
     uint64_t latest;
-    return lugre_retry_cache_get(c, &k, hash, got, n, &latest);
+    return lugri_retry_cache_get(c, &k, hash, got, n, &latest);
 }
 
 static void test_retry_replays_exact_bytes(void **state)
 {
     (void)state;
-    lugre_retry_cache *c;
-    assert_int_equal(lugre_retry_cache_new(&c, 16, 4096), LUGRE_OK);
+    lugri_retry_cache *c;
+    assert_int_equal(lugri_retry_cache_new(&c, 16, 4096), LUGRE_OK);
     const uint8_t reply[] = {1, 2, 3, 4, 5};
-    lugre_retry_key k = key(7, 0x1234, 5);
+    lugri_retry_key k = key(7, 0x1234, 5);
     const uint8_t *got;
     size_t n;
-    assert_int_equal(get(c, k, 99, &got, &n), LUGRE_RETRY_MISS);
+    assert_int_equal(get(c, k, 99, &got, &n), LUGRI_RETRY_MISS);
     assert_null(got);
-    assert_int_equal(lugre_retry_cache_put(c, &k, 99, reply, sizeof reply), 0);
-    assert_int_equal(get(c, k, 99, &got, &n), LUGRE_RETRY_REPLAY);
+    assert_int_equal(lugri_retry_cache_put(c, &k, 99, reply, sizeof reply), 0);
+    assert_int_equal(get(c, k, 99, &got, &n), LUGRI_RETRY_REPLAY);
     assert_int_equal(n, sizeof reply);
     assert_memory_equal(got, reply, sizeof reply);
     /* the same ids with other request bytes */
-    assert_int_equal(get(c, k, 98, &got, &n), LUGRE_RETRY_CONFLICT);
+    assert_int_equal(get(c, k, 98, &got, &n), LUGRI_RETRY_CONFLICT);
     /* an older id of that client, and its next one */
     uint64_t latest = 0;
-    lugre_retry_key old = key(7, 0x1234, 4);
-    assert_int_equal(lugre_retry_cache_get(c, &old, 99, &got, &n, &latest), LUGRE_RETRY_STALE);
+    lugri_retry_key old = key(7, 0x1234, 4);
+    assert_int_equal(lugri_retry_cache_get(c, &old, 99, &got, &n, &latest), LUGRI_RETRY_STALE);
     assert_int_equal(latest, 5);
-    assert_int_equal(get(c, key(7, 0x1234, 6), 99, &got, &n), LUGRE_RETRY_MISS);
+    assert_int_equal(get(c, key(7, 0x1234, 6), 99, &got, &n), LUGRI_RETRY_MISS);
     /* another client with the same request id, another caller key */
-    assert_int_equal(get(c, key(7, 0x1235, 5), 99, &got, &n), LUGRE_RETRY_MISS);
-    assert_int_equal(get(c, key(8, 0x1234, 5), 99, &got, &n), LUGRE_RETRY_MISS);
-    lugre_retry_stats st;
-    lugre_retry_cache_stats(c, &st);
+    assert_int_equal(get(c, key(7, 0x1235, 5), 99, &got, &n), LUGRI_RETRY_MISS);
+    assert_int_equal(get(c, key(8, 0x1234, 5), 99, &got, &n), LUGRI_RETRY_MISS);
+    lugri_retry_stats st;
+    lugri_retry_cache_stats(c, &st);
     assert_int_equal(st.clients, 1);
     assert_int_equal(st.bytes, sizeof reply);
     assert_int_equal(st.replays, 1);
     assert_int_equal(st.stale, 1);
-    lugre_retry_cache_destroy(&c);
+    lugri_retry_cache_destroy(&c);
     assert_null(c);
 }
 
@@ -67,87 +67,87 @@ static void test_retry_replays_exact_bytes(void **state)
 static void test_retry_one_entry_per_client(void **state)
 {
     (void)state;
-    lugre_retry_cache *c;
-    assert_int_equal(lugre_retry_cache_new(&c, 4, 4096), LUGRE_OK);
+    lugri_retry_cache *c;
+    assert_int_equal(lugri_retry_cache_new(&c, 4, 4096), LUGRE_OK);
     uint8_t r[8];
     for (uint64_t rid = 1; rid <= 1000; rid++) {
         memcpy(r, &rid, sizeof r);
-        lugre_retry_key k = key(0, 42, rid);
-        assert_int_equal(lugre_retry_cache_put(c, &k, rid, r, sizeof r), 0);
+        lugri_retry_key k = key(0, 42, rid);
+        assert_int_equal(lugri_retry_cache_put(c, &k, rid, r, sizeof r), 0);
         const uint8_t *got;
         size_t n;
-        assert_int_equal(get(c, k, rid, &got, &n), LUGRE_RETRY_REPLAY);
+        assert_int_equal(get(c, k, rid, &got, &n), LUGRI_RETRY_REPLAY);
         assert_memory_equal(got, r, sizeof r);
     }
-    lugre_retry_stats st;
-    lugre_retry_cache_stats(c, &st);
+    lugri_retry_stats st;
+    lugri_retry_cache_stats(c, &st);
     assert_int_equal(st.clients, 1);
     assert_int_equal(st.bytes, 8);
     assert_int_equal(st.evictions, 0);
-    lugre_retry_cache_destroy(&c);
+    lugri_retry_cache_destroy(&c);
 }
 
 static void test_retry_hash_tells_bytes_apart(void **state)
 {
     (void)state;
     const uint8_t a[] = {0x08, 0x01, 0x10, 0x02}, b[] = {0x08, 0x01, 0x10, 0x03};
-    assert_int_not_equal(lugre_retry_hash(a, sizeof a), lugre_retry_hash(b, sizeof b));
-    assert_int_equal(lugre_retry_hash(a, sizeof a), lugre_retry_hash(a, sizeof a));
-    assert_int_not_equal(lugre_retry_hash(a, 3), lugre_retry_hash(a, 4));
+    assert_int_not_equal(lugri_retry_hash(a, sizeof a), lugri_retry_hash(b, sizeof b));
+    assert_int_equal(lugri_retry_hash(a, sizeof a), lugri_retry_hash(a, sizeof a));
+    assert_int_not_equal(lugri_retry_hash(a, 3), lugri_retry_hash(a, 4));
 }
 
 static void test_retry_bad_sizes(void **state)
 {
     (void)state;
-    lugre_retry_cache *c;
-    assert_int_equal(lugre_retry_cache_new(&c, 0, 4096), LUGRE_EINVAL);
-    assert_int_equal(lugre_retry_cache_new(&c, 4, 63), LUGRE_EINVAL);
-    assert_int_equal(lugre_retry_cache_new(&c, 4, 800), LUGRE_OK);
+    lugri_retry_cache *c;
+    assert_int_equal(lugri_retry_cache_new(&c, 0, 4096), LUGRE_EINVAL);
+    assert_int_equal(lugri_retry_cache_new(&c, 4, 63), LUGRE_EINVAL);
+    assert_int_equal(lugri_retry_cache_new(&c, 4, 800), LUGRE_OK);
     uint8_t big[101] = {0};
-    lugre_retry_key k = key(1, 1, 1);
-    assert_int_equal(lugre_retry_cache_put(c, &k, 1, big, 100), 0);
+    lugri_retry_key k = key(1, 1, 1);
+    assert_int_equal(lugri_retry_cache_put(c, &k, 1, big, 100), 0);
     /* more than an eighth of the bytes, and empty replies, are not kept; the client's
      * older reply goes too (it answers no retry of the newer request) */
     k.request_id = 2;
-    assert_int_equal(lugre_retry_cache_put(c, &k, 1, big, sizeof big), -1);
+    assert_int_equal(lugri_retry_cache_put(c, &k, 1, big, sizeof big), -1);
     const uint8_t *got;
     size_t n;
-    assert_int_equal(get(c, key(1, 1, 1), 1, &got, &n), LUGRE_RETRY_MISS);
-    assert_int_equal(lugre_retry_cache_put(c, &k, 1, big, 0), -1);
-    lugre_retry_stats st;
-    lugre_retry_cache_stats(c, &st);
+    assert_int_equal(get(c, key(1, 1, 1), 1, &got, &n), LUGRI_RETRY_MISS);
+    assert_int_equal(lugri_retry_cache_put(c, &k, 1, big, 0), -1);
+    lugri_retry_stats st;
+    lugri_retry_cache_stats(c, &st);
     assert_int_equal(st.not_cached, 2);
     assert_int_equal(st.clients, 0);
     assert_int_equal(st.bytes, 0);
-    lugre_retry_cache_destroy(&c);
+    lugri_retry_cache_destroy(&c);
 }
 
 static void test_retry_least_recent_client_goes(void **state)
 {
     (void)state;
-    lugre_retry_cache *c;
-    assert_int_equal(lugre_retry_cache_new(&c, 3, 1 << 16), LUGRE_OK);
+    lugri_retry_cache *c;
+    assert_int_equal(lugri_retry_cache_new(&c, 3, 1 << 16), LUGRE_OK);
     const uint8_t r[] = {9};
     for (uint64_t cid = 1; cid <= 3; cid++) {
-        lugre_retry_key k = key(0, cid, 1);
-        assert_int_equal(lugre_retry_cache_put(c, &k, 1, r, 1), 0);
+        lugri_retry_key k = key(0, cid, 1);
+        assert_int_equal(lugri_retry_cache_put(c, &k, 1, r, 1), 0);
     }
     /* client 1 is heard from again, so client 2 is now the least recent */
-    lugre_retry_key k1 = key(0, 1, 2);
-    assert_int_equal(lugre_retry_cache_put(c, &k1, 2, r, 1), 0);
-    lugre_retry_key k4 = key(0, 4, 1);
-    assert_int_equal(lugre_retry_cache_put(c, &k4, 1, r, 1), 0);
+    lugri_retry_key k1 = key(0, 1, 2);
+    assert_int_equal(lugri_retry_cache_put(c, &k1, 2, r, 1), 0);
+    lugri_retry_key k4 = key(0, 4, 1);
+    assert_int_equal(lugri_retry_cache_put(c, &k4, 1, r, 1), 0);
     const uint8_t *got;
     size_t n;
-    assert_int_equal(get(c, key(0, 2, 1), 1, &got, &n), LUGRE_RETRY_MISS);
-    assert_int_equal(get(c, key(0, 1, 2), 2, &got, &n), LUGRE_RETRY_REPLAY);
-    assert_int_equal(get(c, key(0, 3, 1), 1, &got, &n), LUGRE_RETRY_REPLAY);
-    assert_int_equal(get(c, key(0, 4, 1), 1, &got, &n), LUGRE_RETRY_REPLAY);
-    lugre_retry_stats st;
-    lugre_retry_cache_stats(c, &st);
+    assert_int_equal(get(c, key(0, 2, 1), 1, &got, &n), LUGRI_RETRY_MISS);
+    assert_int_equal(get(c, key(0, 1, 2), 2, &got, &n), LUGRI_RETRY_REPLAY);
+    assert_int_equal(get(c, key(0, 3, 1), 1, &got, &n), LUGRI_RETRY_REPLAY);
+    assert_int_equal(get(c, key(0, 4, 1), 1, &got, &n), LUGRI_RETRY_REPLAY);
+    lugri_retry_stats st;
+    lugri_retry_cache_stats(c, &st);
     assert_int_equal(st.clients, 3);
     assert_int_equal(st.evictions, 1);
-    lugre_retry_cache_destroy(&c);
+    lugri_retry_cache_destroy(&c);
 }
 
 /* Many clients with replies of random sizes, colliding in a small index: every hit is the
@@ -163,8 +163,8 @@ static void test_retry_churn_keeps_bounds(void **state)
 {
     (void)state;
     enum { CLIENTS = 48, CAP = 32, BYTES = 8192, PUTS = 30000 };
-    lugre_retry_cache *c;
-    assert_int_equal(lugre_retry_cache_new(&c, CAP, BYTES), LUGRE_OK);
+    lugri_retry_cache *c;
+    assert_int_equal(lugri_retry_cache_new(&c, CAP, BYTES), LUGRE_OK);
     uint64_t last_rid[CLIENTS] = {0};
     size_t last_len[CLIENTS] = {0};
     uint8_t buf[BYTES / 8], want[BYTES / 8];
@@ -175,33 +175,33 @@ static void test_retry_churn_keeps_bounds(void **state)
         size_t len = 1 + (size_t)rand() % (BYTES / 8);
         last_len[cid - 1] = len;
         fill(buf, len, cid, rid);
-        lugre_retry_key k = key(3, cid, rid);
-        assert_int_equal(lugre_retry_cache_put(c, &k, rid, buf, len), 0);
-        lugre_retry_stats st;
-        lugre_retry_cache_stats(c, &st);
+        lugri_retry_key k = key(3, cid, rid);
+        assert_int_equal(lugri_retry_cache_put(c, &k, rid, buf, len), 0);
+        lugri_retry_stats st;
+        lugri_retry_cache_stats(c, &st);
         assert_true(st.clients <= CAP);
         assert_true(st.bytes <= BYTES);
         assert_true(st.memory <= BYTES + 64 * 1024);
         const uint8_t *got;
         size_t n;
-        assert_int_equal(get(c, k, rid, &got, &n), LUGRE_RETRY_REPLAY);
+        assert_int_equal(get(c, k, rid, &got, &n), LUGRI_RETRY_REPLAY);
         assert_int_equal(n, len);
         if (p % 101 != 0)
             continue;
         for (uint64_t q = 1; q <= CLIENTS; q++) { /* whoever is found answers with its own */
             if (!last_rid[q - 1])
                 continue;
-            lugre_retry_hit h = get(c, key(3, q, last_rid[q - 1]), last_rid[q - 1], &got, &n);
-            if (h == LUGRE_RETRY_REPLAY) {
+            lugri_retry_hit h = get(c, key(3, q, last_rid[q - 1]), last_rid[q - 1], &got, &n);
+            if (h == LUGRI_RETRY_REPLAY) {
                 assert_int_equal(n, last_len[q - 1]);
                 fill(want, n, q, last_rid[q - 1]);
                 assert_memory_equal(got, want, n);
             } else {
-                assert_int_equal(h, LUGRE_RETRY_MISS);
+                assert_int_equal(h, LUGRI_RETRY_MISS);
             }
         }
     }
-    lugre_retry_cache_destroy(&c);
+    lugri_retry_cache_destroy(&c);
 }
 
 /* Reference: retry_cache.h: encode then decode gives every entry back (a retry finds its
@@ -210,71 +210,71 @@ static void test_retry_churn_keeps_bounds(void **state)
 static void test_retry_encode_decode(void **state)
 {
     (void)state;
-    lugre_retry_cache *c, *d;
-    assert_int_equal(lugre_retry_cache_new(&c, 8, 4096), LUGRE_OK);
+    lugri_retry_cache *c, *d;
+    assert_int_equal(lugri_retry_cache_new(&c, 8, 4096), LUGRE_OK);
     uint8_t reply[3][40];
     for (int i = 0; i < 3; i++) {
         memset(reply[i], 'a' + i, sizeof reply[i]);
-        lugre_retry_key k = key(1, 100 + (uint64_t)i, 10 + (uint64_t)i);
-        assert_int_equal(lugre_retry_cache_put(c, &k, 500 + (uint64_t)i, reply[i], 10 + 10 * (size_t)i),
+        lugri_retry_key k = key(1, 100 + (uint64_t)i, 10 + (uint64_t)i);
+        assert_int_equal(lugri_retry_cache_put(c, &k, 500 + (uint64_t)i, reply[i], 10 + 10 * (size_t)i),
                          0);
     }
-    uint64_t gen = lugre_retry_cache_generation(c);
+    uint64_t gen = lugri_retry_cache_generation(c);
     uint8_t *buf;
     size_t len;
-    assert_int_equal(lugre_retry_cache_encode(c, &buf, &len), LUGRE_OK);
-    assert_int_equal(lugre_retry_cache_generation(c), gen); /* encoding changes nothing */
-    assert_int_equal(lugre_retry_cache_new(&d, 8, 4096), LUGRE_OK);
-    assert_int_equal(lugre_retry_cache_decode(d, buf, len), LUGRE_OK);
+    assert_int_equal(lugri_retry_cache_encode(c, &buf, &len), LUGRE_OK);
+    assert_int_equal(lugri_retry_cache_generation(c), gen); /* encoding changes nothing */
+    assert_int_equal(lugri_retry_cache_new(&d, 8, 4096), LUGRE_OK);
+    assert_int_equal(lugri_retry_cache_decode(d, buf, len), LUGRE_OK);
     for (int i = 0; i < 3; i++) {
         const uint8_t *got;
         size_t n;
         assert_int_equal(get(d, key(1, 100 + (uint64_t)i, 10 + (uint64_t)i), 500 + (uint64_t)i,
                              &got, &n),
-                         LUGRE_RETRY_REPLAY);
+                         LUGRI_RETRY_REPLAY);
         assert_int_equal(n, 10 + 10 * (size_t)i);
         assert_memory_equal(got, reply[i], n);
-        assert_int_equal(get(d, key(1, 100 + (uint64_t)i, 9), 0, &got, &n), LUGRE_RETRY_STALE);
+        assert_int_equal(get(d, key(1, 100 + (uint64_t)i, 9), 0, &got, &n), LUGRI_RETRY_STALE);
     }
     /* the order survived: in a cache of 2 clients the oldest (client 100) is pushed out */
-    lugre_retry_cache *e;
-    assert_int_equal(lugre_retry_cache_new(&e, 2, 4096), LUGRE_OK);
-    assert_int_equal(lugre_retry_cache_decode(e, buf, len), LUGRE_OK);
+    lugri_retry_cache *e;
+    assert_int_equal(lugri_retry_cache_new(&e, 2, 4096), LUGRE_OK);
+    assert_int_equal(lugri_retry_cache_decode(e, buf, len), LUGRE_OK);
     const uint8_t *got;
     size_t n;
-    assert_int_equal(get(e, key(1, 100, 10), 500, &got, &n), LUGRE_RETRY_MISS);
-    assert_int_equal(get(e, key(1, 102, 12), 502, &got, &n), LUGRE_RETRY_REPLAY);
+    assert_int_equal(get(e, key(1, 100, 10), 500, &got, &n), LUGRI_RETRY_MISS);
+    assert_int_equal(get(e, key(1, 102, 12), 502, &got, &n), LUGRI_RETRY_REPLAY);
     /* every truncation, a stray byte, and a count larger than what follows */
     for (size_t k = 0; k < len; k++) {
-        lugre_retry_cache *f;
-        assert_int_equal(lugre_retry_cache_new(&f, 8, 4096), LUGRE_OK);
-        assert_int_equal(lugre_retry_cache_decode(f, buf, k), LUGRE_EINVAL);
-        lugre_retry_cache_destroy(&f);
+        lugri_retry_cache *f;
+        assert_int_equal(lugri_retry_cache_new(&f, 8, 4096), LUGRE_OK);
+        assert_int_equal(lugri_retry_cache_decode(f, buf, k), LUGRE_EINVAL);
+        lugri_retry_cache_destroy(&f);
     }
     uint8_t *longer = malloc(len + 1);
     assert_non_null(longer);
     memcpy(longer, buf, len);
     longer[len] = 0;
-    lugre_retry_cache *f;
-    assert_int_equal(lugre_retry_cache_new(&f, 8, 4096), LUGRE_OK);
-    assert_int_equal(lugre_retry_cache_decode(f, longer, len + 1), LUGRE_EINVAL);
-    lugre_retry_cache_destroy(&f);
+    lugri_retry_cache *f;
+    assert_int_equal(lugri_retry_cache_new(&f, 8, 4096), LUGRE_OK);
+    assert_int_equal(lugri_retry_cache_decode(f, longer, len + 1), LUGRE_EINVAL);
+    lugri_retry_cache_destroy(&f);
     longer[0] = 4; /* four entries announced, three there */
-    assert_int_equal(lugre_retry_cache_new(&f, 8, 4096), LUGRE_OK);
-    assert_int_equal(lugre_retry_cache_decode(f, longer, len), LUGRE_EINVAL);
-    lugre_retry_cache_destroy(&f);
+    assert_int_equal(lugri_retry_cache_new(&f, 8, 4096), LUGRE_OK);
+    assert_int_equal(lugri_retry_cache_decode(f, longer, len), LUGRE_EINVAL);
+    lugri_retry_cache_destroy(&f);
     free(longer);
     /* an empty cache encodes to a count of 0 */
     free(buf);
-    assert_int_equal(lugre_retry_cache_new(&f, 8, 4096), LUGRE_OK);
-    assert_int_equal(lugre_retry_cache_encode(f, &buf, &len), LUGRE_OK);
+    assert_int_equal(lugri_retry_cache_new(&f, 8, 4096), LUGRE_OK);
+    assert_int_equal(lugri_retry_cache_encode(f, &buf, &len), LUGRE_OK);
     assert_int_equal(len, 4);
-    assert_int_equal(lugre_retry_cache_decode(d, buf, len), LUGRE_OK);
-    lugre_retry_cache_destroy(&f);
+    assert_int_equal(lugri_retry_cache_decode(d, buf, len), LUGRE_OK);
+    lugri_retry_cache_destroy(&f);
     free(buf);
-    lugre_retry_cache_destroy(&c);
-    lugre_retry_cache_destroy(&d);
-    lugre_retry_cache_destroy(&e);
+    lugri_retry_cache_destroy(&c);
+    lugri_retry_cache_destroy(&d);
+    lugri_retry_cache_destroy(&e);
 }
 
 int main(void)

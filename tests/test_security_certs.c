@@ -2,7 +2,7 @@
  * and writer (cert/cert.c: good files, missing sections, bad Z85, truncation at every offset,
  * modes), the allowlist directory (server/security.c), the ZAP decision, which endpoints
  * count as loopback, and the access rules of dispatch (roles, owners, shared sessions,
- * per-key quotas) driven through lugre_dispatch_as(). */
+ * per-key quotas) driven through lugri_dispatch_as(). */
 #define _XOPEN_SOURCE 700 /* POSIX 2008 with X/Open */
 #include <stdarg.h>
 #include <stddef.h>
@@ -339,17 +339,17 @@ static void test_generate_save_load(void **state)
 static void test_allowlist(void **state)
 {
     (void)state;
-    lugre_log log = {.level = LUGRE_LOG_ERROR};
+    lugri_log log = {.level = LUGRE_LOG_ERROR};
     char dir[512], err[ERRLEN], sub[600];
     s_path(dir, sizeof dir, "keys");
-    lugre_allowlist *a = NULL;
-    assert_int_equal(lugre_allowlist_load(&a, dir, &log, err, sizeof err), LUGRE_EIO);
+    lugri_allowlist *a = NULL;
+    assert_int_equal(lugri_allowlist_load(&a, dir, &log, err, sizeof err), LUGRE_EIO);
     assert_null(a);
     assert_int_equal(mkdir(dir, 0755), 0);
     /* an empty directory: no keys, no error */
-    assert_int_equal(lugre_allowlist_load(&a, dir, &log, err, sizeof err), LUGRE_OK);
-    assert_int_equal(lugre_allowlist_count(a, LUGRE_ROLE_CONTROLLER), 0);
-    lugre_allowlist_destroy(&a);
+    assert_int_equal(lugri_allowlist_load(&a, dir, &log, err, sizeof err), LUGRE_OK);
+    assert_int_equal(lugri_allowlist_count(a, LUGRI_ROLE_CONTROLLER), 0);
+    lugri_allowlist_destroy(&a);
     snprintf(sub, sizeof sub, "%s/controllers", dir);
     assert_int_equal(mkdir(sub, 0755), 0);
     snprintf(sub, sizeof sub, "%s/monitors", dir);
@@ -367,50 +367,50 @@ static void test_allowlist(void **state)
     s_write("keys/controllers/garbage.key", "\x01\x02 not zpl\n");
     s_write("keys/controllers/cut.key", "curve\n    public-key = \"abc");
     s_write("keys/monitors/secret.key", t = s_secret_text(&other)), free(t);
-    assert_int_equal(lugre_allowlist_load(&a, dir, &log, err, sizeof err), LUGRE_OK);
-    assert_int_equal(lugre_allowlist_count(a, LUGRE_ROLE_CONTROLLER), 2);
-    assert_int_equal(lugre_allowlist_count(a, LUGRE_ROLE_MONITOR), 2);
-    assert_int_equal(lugre_allowlist_count(a, LUGRE_ROLE_NONE), 3);
+    assert_int_equal(lugri_allowlist_load(&a, dir, &log, err, sizeof err), LUGRE_OK);
+    assert_int_equal(lugri_allowlist_count(a, LUGRI_ROLE_CONTROLLER), 2);
+    assert_int_equal(lugri_allowlist_count(a, LUGRI_ROLE_MONITOR), 2);
+    assert_int_equal(lugri_allowlist_count(a, LUGRI_ROLE_NONE), 3);
     uint8_t k[32];
     zmq_z85_decode(k, c1.pub);
-    assert_int_equal(lugre_allowlist_role(a, k), LUGRE_ROLE_CONTROLLER);
+    assert_int_equal(lugri_allowlist_role(a, k), LUGRI_ROLE_CONTROLLER);
     zmq_z85_decode(k, c2.pub);
-    assert_int_equal(lugre_allowlist_role(a, k), LUGRE_ROLE_CONTROLLER);
+    assert_int_equal(lugri_allowlist_role(a, k), LUGRI_ROLE_CONTROLLER);
     zmq_z85_decode(k, m1.pub);
-    assert_int_equal(lugre_allowlist_role(a, k), LUGRE_ROLE_MONITOR);
+    assert_int_equal(lugri_allowlist_role(a, k), LUGRI_ROLE_MONITOR);
     zmq_z85_decode(k, both.pub); /* in both directories: the lesser role */
-    assert_int_equal(lugre_allowlist_role(a, k), LUGRE_ROLE_MONITOR);
+    assert_int_equal(lugri_allowlist_role(a, k), LUGRI_ROLE_MONITOR);
     zmq_z85_decode(k, other.pub);
-    assert_int_equal(lugre_allowlist_role(a, k), LUGRE_ROLE_NONE);
+    assert_int_equal(lugri_allowlist_role(a, k), LUGRI_ROLE_NONE);
 
     /* the ZAP decision */
     char uid[41];
-    lugre_role role;
+    lugri_role role;
     const char *why;
     zmq_z85_decode(k, c1.pub);
-    assert_int_equal(lugre_zap_decide(a, "lugre", "CURVE", k, 32, uid, &role, &why), 200);
+    assert_int_equal(lugri_zap_decide(a, "lugre", "CURVE", k, 32, uid, &role, &why), 200);
     assert_string_equal(uid, c1.pub);
-    assert_int_equal(role, LUGRE_ROLE_CONTROLLER);
+    assert_int_equal(role, LUGRI_ROLE_CONTROLLER);
     zmq_z85_decode(k, m1.pub);
-    assert_int_equal(lugre_zap_decide(a, "lugre", "CURVE", k, 32, uid, &role, &why), 200);
-    assert_int_equal(role, LUGRE_ROLE_MONITOR);
-    assert_int_equal(lugre_zap_decide(a, "other", "CURVE", k, 32, uid, &role, &why), 400);
-    assert_int_equal(lugre_zap_decide(a, "lugre", "NULL", NULL, 0, uid, &role, &why), 400);
-    assert_int_equal(lugre_zap_decide(a, "lugre", "PLAIN", k, 32, uid, &role, &why), 400);
-    assert_int_equal(lugre_zap_decide(a, "lugre", "CURVE", k, 31, uid, &role, &why), 400);
+    assert_int_equal(lugri_zap_decide(a, "lugre", "CURVE", k, 32, uid, &role, &why), 200);
+    assert_int_equal(role, LUGRI_ROLE_MONITOR);
+    assert_int_equal(lugri_zap_decide(a, "other", "CURVE", k, 32, uid, &role, &why), 400);
+    assert_int_equal(lugri_zap_decide(a, "lugre", "NULL", NULL, 0, uid, &role, &why), 400);
+    assert_int_equal(lugri_zap_decide(a, "lugre", "PLAIN", k, 32, uid, &role, &why), 400);
+    assert_int_equal(lugri_zap_decide(a, "lugre", "CURVE", k, 31, uid, &role, &why), 400);
     assert_string_equal(uid, "");
     zmq_z85_decode(k, other.pub);
-    assert_int_equal(lugre_zap_decide(a, "lugre", "CURVE", k, 32, uid, &role, &why), 400);
-    assert_int_equal(role, LUGRE_ROLE_NONE);
+    assert_int_equal(lugri_zap_decide(a, "lugre", "CURVE", k, 32, uid, &role, &why), 400);
+    assert_int_equal(role, LUGRI_ROLE_NONE);
     assert_string_equal(why, "key not in the allowlist");
-    assert_int_equal(lugre_zap_decide(NULL, "lugre", "CURVE", k, 32, uid, &role, &why), 400);
-    lugre_allowlist_destroy(&a);
+    assert_int_equal(lugri_zap_decide(NULL, "lugre", "CURVE", k, 32, uid, &role, &why), 400);
+    lugri_allowlist_destroy(&a);
     assert_null(a);
     /* a role directory that cannot be read fails the whole load (root reads anything) */
     if (geteuid() != 0) {
         snprintf(sub, sizeof sub, "%s/monitors", dir);
         chmod(sub, 0);
-        assert_int_equal(lugre_allowlist_load(&a, dir, &log, err, sizeof err), LUGRE_EIO);
+        assert_int_equal(lugri_allowlist_load(&a, dir, &log, err, sizeof err), LUGRE_EIO);
         assert_null(a);
         chmod(sub, 0755);
     }
@@ -439,36 +439,36 @@ static void test_endpoints(void **state)
         "tcp://[::ffff:127.0.0.1]:5",
     };
     for (size_t i = 0; i < sizeof local / sizeof local[0]; i++)
-        assert_true(lugre_endpoint_is_local(local[i]));
+        assert_true(lugri_endpoint_is_local(local[i]));
     for (size_t i = 0; i < sizeof remote / sizeof remote[0]; i++) {
-        if (lugre_endpoint_is_local(remote[i]))
+        if (lugri_endpoint_is_local(remote[i]))
             print_error("%s counted as local\n", remote[i]);
-        assert_false(lugre_endpoint_is_local(remote[i]));
+        assert_false(lugri_endpoint_is_local(remote[i]));
     }
-    assert_false(lugre_endpoint_is_local(NULL));
+    assert_false(lugri_endpoint_is_local(NULL));
 
     /* without CURVE the daemon refuses what is not local, unless insecure */
     lugre_server_config c;
     lugre_server_config_default(&c);
-    lugre_log log = {.level = LUGRE_LOG_ERROR};
-    lugre_security *s = NULL;
+    lugri_log log = {.level = LUGRE_LOG_ERROR};
+    lugri_security *s = NULL;
     char err[ERRLEN];
-    assert_int_equal(lugre_security_new(&s, &c, &log, err, sizeof err), LUGRE_OK);
+    assert_int_equal(lugri_security_new(&s, &c, &log, err, sizeof err), LUGRE_OK);
     assert_null(s);
     snprintf(c.pub_endpoint, sizeof c.pub_endpoint, "tcp://0.0.0.0:5556");
-    assert_int_equal(lugre_security_new(&s, &c, &log, err, sizeof err), LUGRE_EPERM);
+    assert_int_equal(lugri_security_new(&s, &c, &log, err, sizeof err), LUGRE_EPERM);
     assert_non_null(strstr(err, "tcp://0.0.0.0:5556"));
     assert_non_null(strstr(err, "without CURVE"));
     assert_non_null(strstr(err, "--insecure"));
     c.insecure = 1;
-    assert_int_equal(lugre_security_new(&s, &c, &log, err, sizeof err), LUGRE_OK);
+    assert_int_equal(lugri_security_new(&s, &c, &log, err, sizeof err), LUGRE_OK);
     assert_null(s);
     /* one of --secret-key and --keys-dir without the other */
     snprintf(c.keys_dir, sizeof c.keys_dir, "%s", s_tmp);
-    assert_int_equal(lugre_security_new(&s, &c, &log, err, sizeof err), LUGRE_EINVAL);
+    assert_int_equal(lugri_security_new(&s, &c, &log, err, sizeof err), LUGRE_EINVAL);
     c.keys_dir[0] = '\0';
     snprintf(c.secret_key_file, sizeof c.secret_key_file, "%.200s/x", s_tmp);
-    assert_int_equal(lugre_security_new(&s, &c, &log, err, sizeof err), LUGRE_EINVAL);
+    assert_int_equal(lugri_security_new(&s, &c, &log, err, sizeof err), LUGRE_EINVAL);
     assert_null(s);
 }
 
@@ -476,26 +476,26 @@ static void test_endpoints(void **state)
 static void test_options(void **state)
 {
     (void)state;
-    lugre_daemon_config d; /* what lugred's command line sets */
+    lugri_daemon_config d; /* what lugred's command line sets */
     lugre_server_config c;
-    lugre_config_action act;
+    lugri_config_action act;
     char err[ERRLEN];
     char *a1[] = {"lugred", "--insecure", "--secret-key", "s_secret", "--allow", "dir", NULL};
-    assert_int_equal(lugre_config_parse(&d, 6, a1, NULL, &act, err, sizeof err), LUGRE_OK);
+    assert_int_equal(lugri_config_parse(&d, 6, a1, NULL, &act, err, sizeof err), LUGRE_OK);
     assert_int_equal(d.server.insecure, 1);
     assert_string_equal(d.server.secret_key_file, "s_secret");
     assert_string_equal(d.server.keys_dir, "dir");
     char *a2[] = {"lugred", "--insecure=no", "--keys-dir=k", NULL};
-    assert_int_equal(lugre_config_parse(&d, 3, a2, NULL, &act, err, sizeof err), LUGRE_OK);
+    assert_int_equal(lugri_config_parse(&d, 3, a2, NULL, &act, err, sizeof err), LUGRE_OK);
     assert_int_equal(d.server.insecure, 0);
     assert_string_equal(d.server.keys_dir, "k");
     assert_string_equal(d.server.secret_key_file, "");
     char *a3[] = {"lugred", "--insecure=maybe", NULL};
-    assert_int_equal(lugre_config_parse(&d, 2, a3, NULL, &act, err, sizeof err), LUGRE_EINVAL);
+    assert_int_equal(lugri_config_parse(&d, 2, a3, NULL, &act, err, sizeof err), LUGRE_EINVAL);
     assert_non_null(strstr(err, "--insecure"));
     char *env[] = {"LUGRED_INSECURE=yes", "LUGRED_SECRET_KEY=/k/s", "LUGRED_KEYS_DIR=/k", NULL};
     char *a4[] = {"lugred", NULL};
-    assert_int_equal(lugre_config_parse(&d, 1, a4, env, &act, err, sizeof err), LUGRE_OK);
+    assert_int_equal(lugri_config_parse(&d, 1, a4, env, &act, err, sizeof err), LUGRE_OK);
     assert_int_equal(d.server.insecure, 1);
     assert_string_equal(d.server.secret_key_file, "/k/s");
     assert_string_equal(d.server.keys_dir, "/k");
@@ -507,8 +507,8 @@ static void test_options(void **state)
 /* ---- access rules through dispatch ------------------------------------------------------ */
 
 typedef struct world {
-    lugre_service *svc;
-    lugre_log log;
+    lugri_service *svc;
+    lugri_log log;
     uint64_t next_id;
 } world;
 
@@ -521,7 +521,7 @@ static int setup_world(void **state)
     c.max_sessions_per_client = 2;
     w->log.level = c.log_level;
     char err[ERRLEN];
-    if (lugre_service_new(&w->svc, &c, &w->log, err, sizeof err) != LUGRE_OK)
+    if (lugri_service_new(&w->svc, &c, &w->log, err, sizeof err) != LUGRE_OK)
         return -1;
     *state = w;
     return 0;
@@ -530,12 +530,12 @@ static int setup_world(void **state)
 static int teardown_world(void **state)
 {
     world *w = *state;
-    lugre_service_destroy(&w->svc);
+    lugri_service_destroy(&w->svc);
     free(w);
     return 0;
 }
 
-static Lugre__V1__Reply *rq(world *w, const lugre_caller *who, Lugre__V1__Request *q)
+static Lugre__V1__Reply *rq(world *w, const lugri_caller *who, Lugre__V1__Request *q)
 {
     q->request_id = ++w->next_id;
     Lugre__V1__Reply *r = req_dispatch(w->svc, q, NULL, who, NULL, NULL);
@@ -550,7 +550,7 @@ static int code_of(Lugre__V1__Reply *r)
     return c;
 }
 
-static Lugre__V1__Reply *create_as(world *w, const lugre_caller *who, int shared)
+static Lugre__V1__Reply *create_as(world *w, const lugri_caller *who, int shared)
 {
     Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
     Lugre__V1__Create c = LUGRE__V1__CREATE__INIT;
@@ -560,7 +560,7 @@ static Lugre__V1__Reply *create_as(world *w, const lugre_caller *who, int shared
     return rq(w, who, &q);
 }
 
-static uint32_t create_ok(world *w, const lugre_caller *who, int shared)
+static uint32_t create_ok(world *w, const lugri_caller *who, int shared)
 {
     Lugre__V1__Reply *r = create_as(w, who, shared);
     assert_null(r->error ? r->error->message : NULL);
@@ -571,7 +571,7 @@ static uint32_t create_ok(world *w, const lugre_caller *who, int shared)
 }
 
 /* One request of each case on session sid. */
-static int ask(world *w, const lugre_caller *who, int body, uint32_t sid)
+static int ask(world *w, const lugri_caller *who, int body, uint32_t sid)
 {
     Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
     Lugre__V1__SessionRef ref = LUGRE__V1__SESSION_REF__INIT;
@@ -650,31 +650,31 @@ static void test_access_table(void **state)
     (void)state;
     static const struct {
         int body;
-        lugre_access access;
+        lugri_access access;
     } want[] = {
-        {LUGRE__V1__REQUEST__BODY_HELLO, LUGRE_ACCESS_READ},
-        {LUGRE__V1__REQUEST__BODY_LIST, LUGRE_ACCESS_READ},
-        {LUGRE__V1__REQUEST__BODY_GET, LUGRE_ACCESS_READ},
-        {LUGRE__V1__REQUEST__BODY_READ_TRACE, LUGRE_ACCESS_READ},
-        {LUGRE__V1__REQUEST__BODY_STATS, LUGRE_ACCESS_READ},
-        {LUGRE__V1__REQUEST__BODY_LINEARIZE, LUGRE_ACCESS_USE},
-        {LUGRE__V1__REQUEST__BODY_CREATE, LUGRE_ACCESS_OWNER},
+        {LUGRE__V1__REQUEST__BODY_HELLO, LUGRI_ACCESS_READ},
+        {LUGRE__V1__REQUEST__BODY_LIST, LUGRI_ACCESS_READ},
+        {LUGRE__V1__REQUEST__BODY_GET, LUGRI_ACCESS_READ},
+        {LUGRE__V1__REQUEST__BODY_READ_TRACE, LUGRI_ACCESS_READ},
+        {LUGRE__V1__REQUEST__BODY_STATS, LUGRI_ACCESS_READ},
+        {LUGRE__V1__REQUEST__BODY_LINEARIZE, LUGRI_ACCESS_USE},
+        {LUGRE__V1__REQUEST__BODY_CREATE, LUGRI_ACCESS_OWNER},
     };
     for (size_t i = 0; i < sizeof want / sizeof want[0]; i++)
-        assert_int_equal(lugre_dispatch_lookup(want[i].body)->access, want[i].access);
+        assert_int_equal(lugri_dispatch_lookup(want[i].body)->access, want[i].access);
     for (size_t i = 0; i < N_OWNER_ONLY; i++)
-        assert_int_equal(lugre_dispatch_lookup(s_owner_only[i])->access, LUGRE_ACCESS_OWNER);
+        assert_int_equal(lugri_dispatch_lookup(s_owner_only[i])->access, LUGRI_ACCESS_OWNER);
 }
 
 static void test_roles_and_owners(void **state)
 {
     world *w = *state;
     pair ka = s_pair(), kb = s_pair(), km = s_pair();
-    lugre_caller a = {ka.pub, ka.pub, LUGRE_ROLE_CONTROLLER, 1};
-    lugre_caller b = {kb.pub, kb.pub, LUGRE_ROLE_CONTROLLER, 1};
-    lugre_caller m = {km.pub, km.pub, LUGRE_ROLE_MONITOR, 1};
-    lugre_caller gone = {ka.pub, ka.pub, LUGRE_ROLE_NONE, 1};
-    lugre_caller plain = {"peer:00", "", LUGRE_ROLE_CONTROLLER, 0};
+    lugri_caller a = {ka.pub, ka.pub, LUGRI_ROLE_CONTROLLER, 1};
+    lugri_caller b = {kb.pub, kb.pub, LUGRI_ROLE_CONTROLLER, 1};
+    lugri_caller m = {km.pub, km.pub, LUGRI_ROLE_MONITOR, 1};
+    lugri_caller gone = {ka.pub, ka.pub, LUGRI_ROLE_NONE, 1};
+    lugri_caller plain = {"peer:00", "", LUGRI_ROLE_CONTROLLER, 0};
     uint32_t mine = create_ok(w, &a, 0), shared = create_ok(w, &a, 1);
     /* a monitor reads everything and changes nothing; Create and Linearize need a controller */
     assert_int_equal(code_of(create_as(w, &m, 0)), DENIED);
@@ -726,8 +726,8 @@ static void test_quota_per_key(void **state)
     world *w = *state;
     pair ka = s_pair(), kb = s_pair();
     /* the quota key is the CURVE key: the same on every connection */
-    lugre_caller a = {ka.pub, ka.pub, LUGRE_ROLE_CONTROLLER, 1};
-    lugre_caller b = {kb.pub, kb.pub, LUGRE_ROLE_CONTROLLER, 1};
+    lugri_caller a = {ka.pub, ka.pub, LUGRI_ROLE_CONTROLLER, 1};
+    lugri_caller b = {kb.pub, kb.pub, LUGRI_ROLE_CONTROLLER, 1};
     create_ok(w, &a, 0);
     create_ok(w, &a, 0);
     assert_int_equal(code_of(create_as(w, &a, 0)), EXHAUSTED);
@@ -735,13 +735,13 @@ static void test_quota_per_key(void **state)
     create_ok(w, &b, 0);
     assert_int_equal(code_of(create_as(w, &b, 0)), EXHAUSTED);
     /* the caller as the poll loop builds it */
-    lugre_caller who;
+    lugri_caller who;
     char buf[96];
     const uint8_t rid[] = {0x00, 0xab, 0x12};
-    lugre_security_caller(NULL, NULL, rid, sizeof rid, &who, buf, sizeof buf);
+    lugri_security_caller(NULL, NULL, rid, sizeof rid, &who, buf, sizeof buf);
     assert_string_equal(who.quota_key, "peer:00ab12");
     assert_string_equal(who.key, "");
-    assert_int_equal(who.role, LUGRE_ROLE_CONTROLLER);
+    assert_int_equal(who.role, LUGRI_ROLE_CONTROLLER);
     assert_int_equal(who.curve, 0);
 }
 

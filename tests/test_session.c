@@ -37,7 +37,7 @@ static int s_count(void *ud, const void *topic, size_t tlen, const void *data, s
     return 0;
 }
 
-static lugre_session *new_session(uint32_t ring, int stream, uint32_t batch, uint32_t dec)
+static lugri_session *new_session(uint32_t ring, int stream, uint32_t batch, uint32_t dec)
 {
     lugre_model m;
     lugre_solver_opts o;
@@ -46,15 +46,15 @@ static lugre_session *new_session(uint32_t ring, int stream, uint32_t batch, uin
     lugre_sim *sim = NULL;
     char err[ERRLEN];
     assert_int_equal(lugre_sim_new(&sim, &m, &o, err, sizeof err), LUGRE_OK);
-    lugre_session_opts so = {.label = "lbl",
+    lugri_session_opts so = {.label = "lbl",
                              .preset = "paper-fig4",
                              .rt_factor = 1,
                              .stream_enabled = stream,
                              .decimation = dec,
                              .batch = batch,
                              .ring_capacity = ring};
-    lugre_session *s = NULL;
-    assert_int_equal(lugre_session_new(&s, 5, &sim, &so, 1234, err, sizeof err), LUGRE_OK);
+    lugri_session *s = NULL;
+    assert_int_equal(lugri_session_new(&s, 5, &sim, &so, 1234, err, sizeof err), LUGRE_OK);
     assert_null(sim); /* the session owns it now */
     return s;
 }
@@ -62,7 +62,7 @@ static lugre_session *new_session(uint32_t ring, int stream, uint32_t batch, uin
 static void test_plain(void **state)
 {
     (void)state;
-    lugre_session *s = new_session(0, 0, 1, 1);
+    lugri_session *s = new_session(0, 0, 1, 1);
     assert_string_equal(s->label, "lbl");
     assert_int_equal(s->created_ms, 1234);
     assert_null(s->ring);
@@ -70,53 +70,53 @@ static void test_plain(void **state)
     lugre_step_out out;
     char err[ERRLEN];
     for (int i = 0; i < 10; i++)
-        assert_int_equal(lugre_session_step(s, &out, NULL, err, sizeof err), LUGRE_OK);
+        assert_int_equal(lugri_session_step(s, &out, NULL, err, sizeof err), LUGRE_OK);
     assert_int_equal(s->steps, 10);
     assert_int_equal(out.step_index, 10);
-    assert_int_equal(lugre_session_next_seq(s), 0);
-    assert_int_equal(lugre_session_ring_bytes(s), 0);
-    lugre_session_flush(s, NULL);
-    lugre_session_destroy(&s);
+    assert_int_equal(lugri_session_next_seq(s), 0);
+    assert_int_equal(lugri_session_ring_bytes(s), 0);
+    lugri_session_flush(s, NULL);
+    lugri_session_destroy(&s);
     assert_null(s);
-    lugre_session_destroy(&s);
+    lugri_session_destroy(&s);
 }
 
 static void test_ring_and_decimation(void **state)
 {
     (void)state;
-    lugre_session *s = new_session(8, 0, 1, 2); /* a ring for ReadTrace, no stream */
+    lugri_session *s = new_session(8, 0, 1, 2); /* a ring for ReadTrace, no stream */
     lugre_step_out out;
     char err[ERRLEN];
     for (int i = 0; i < 10; i++)
-        assert_int_equal(lugre_session_step(s, &out, NULL, err, sizeof err), LUGRE_OK);
-    assert_int_equal(lugre_session_next_seq(s), 5); /* every second step */
+        assert_int_equal(lugri_session_step(s, &out, NULL, err, sizeof err), LUGRE_OK);
+    assert_int_equal(lugri_session_next_seq(s), 5); /* every second step */
     size_t idx;
-    assert_int_equal(lugre_ring_span(s->ring, 4, 1, &idx), 1);
+    assert_int_equal(lugri_ring_span(s->ring, 4, 1, &idx), 1);
     assert_int_equal(s->ring->step[idx], 10);
-    assert_true(fabs(s->ring->col[LUGRE_COL_T][idx] - 0.1) < 1e-12);
-    assert_true(s->ring->col[LUGRE_COL_VP][idx] == 2.0); /* the paper's vp */
-    assert_true(lugre_session_ring_bytes(s) > 0);
-    lugre_session_destroy(&s);
+    assert_true(fabs(s->ring->col[LUGRI_COL_T][idx] - 0.1) < 1e-12);
+    assert_true(s->ring->col[LUGRI_COL_VP][idx] == 2.0); /* the paper's vp */
+    assert_true(lugri_session_ring_bytes(s) > 0);
+    lugri_session_destroy(&s);
 }
 
 static void test_stream_batches(void **state)
 {
     (void)state;
     counter c = {0};
-    lugre_sink sink = {.send = s_count, .ud = &c};
-    lugre_session *s = new_session(64, 1, 16, 1);
+    lugri_sink sink = {.send = s_count, .ud = &c};
+    lugri_session *s = new_session(64, 1, 16, 1);
     lugre_step_out out;
     char err[ERRLEN];
     for (int i = 0; i < 100; i++)
-        assert_int_equal(lugre_session_step(s, &out, &sink, err, sizeof err), LUGRE_OK);
+        assert_int_equal(lugri_session_step(s, &out, &sink, err, sizeof err), LUGRE_OK);
     /* full batches went out as they filled; the rest waits for the flush */
     assert_int_equal(c.samples, 96);
-    lugre_session_flush(s, &sink);
+    lugri_session_flush(s, &sink);
     assert_int_equal(c.samples, 100);
     assert_false(c.gap);
     assert_int_equal(s->stream->published, 100);
     free(sink.buf);
-    lugre_session_destroy(&s);
+    lugri_session_destroy(&s);
 }
 
 #define CID 0x0123456789abcdefull /* a client's Request.client_id */
@@ -124,63 +124,63 @@ static void test_stream_batches(void **state)
 static void test_reply_cache(void **state)
 {
     (void)state;
-    lugre_session *s = new_session(0, 0, 1, 1);
+    lugri_session *s = new_session(0, 0, 1, 1);
     size_t len;
-    assert_null(lugre_session_cached_reply(s, CID, 1, 0, &len));
+    assert_null(lugri_session_cached_reply(s, CID, 1, 0, &len));
     uint8_t bytes[3] = {1, 2, 3};
-    assert_int_equal(lugre_session_cache_reply(s, CID, 7, 40, bytes, 3), LUGRE_OK);
-    const uint8_t *b = lugre_session_cached_reply(s, CID, 7, 40, &len);
+    assert_int_equal(lugri_session_cache_reply(s, CID, 7, 40, bytes, 3), LUGRE_OK);
+    const uint8_t *b = lugri_session_cached_reply(s, CID, 7, 40, &len);
     assert_non_null(b);
     assert_int_equal(len, 3);
     assert_memory_equal(b, bytes, 3);
-    assert_null(lugre_session_cached_reply(s, CID, 7, 41, &len));     /* other expected index */
-    assert_null(lugre_session_cached_reply(s, CID, 8, 40, &len));     /* other request */
-    assert_null(lugre_session_cached_reply(s, CID + 1, 7, 40, &len)); /* another client */
-    assert_null(lugre_session_cached_reply(s, 0, 7, 40, &len));       /* one without an id */
+    assert_null(lugri_session_cached_reply(s, CID, 7, 41, &len));     /* other expected index */
+    assert_null(lugri_session_cached_reply(s, CID, 8, 40, &len));     /* other request */
+    assert_null(lugri_session_cached_reply(s, CID + 1, 7, 40, &len)); /* another client */
+    assert_null(lugri_session_cached_reply(s, 0, 7, 40, &len));       /* one without an id */
     uint8_t big[1000] = {9};
-    assert_int_equal(lugre_session_cache_reply(s, CID, 8, 41, big, sizeof big), LUGRE_OK);
-    assert_null(lugre_session_cached_reply(s, CID, 7, 40, &len)); /* only the last one */
-    assert_non_null(lugre_session_cached_reply(s, CID, 8, 41, &len));
+    assert_int_equal(lugri_session_cache_reply(s, CID, 8, 41, big, sizeof big), LUGRE_OK);
+    assert_null(lugri_session_cached_reply(s, CID, 7, 40, &len)); /* only the last one */
+    assert_non_null(lugri_session_cached_reply(s, CID, 8, 41, &len));
     assert_int_equal(len, sizeof big);
-    lugre_session_forget_reply(s);
-    assert_null(lugre_session_cached_reply(s, CID, 8, 41, &len));
-    lugre_session_destroy(&s);
+    lugri_session_forget_reply(s);
+    assert_null(lugri_session_cached_reply(s, CID, 8, 41, &len));
+    lugri_session_destroy(&s);
 }
 
 static void test_reset(void **state)
 {
     (void)state;
-    lugre_session *s = new_session(32, 0, 1, 1);
+    lugri_session *s = new_session(32, 0, 1, 1);
     lugre_step_out out;
     char err[ERRLEN];
     for (int i = 0; i < 5; i++)
-        lugre_session_step(s, &out, NULL, err, sizeof err);
+        lugri_session_step(s, &out, NULL, err, sizeof err);
     uint8_t b = 1;
-    lugre_session_cache_reply(s, CID, 1, 0, &b, 1);
-    s->run = LUGRE_RUN_UNTIL;
-    lugre_session_reset(s, 100.0);
+    lugri_session_cache_reply(s, CID, 1, 0, &b, 1);
+    s->run = LUGRI_RUN_UNTIL;
+    lugri_session_reset(s, 100.0);
     assert_int_equal(lugre_sim_step_index(s->sim), 0);
-    assert_int_equal(s->run, LUGRE_RUN_NONE);
+    assert_int_equal(s->run, LUGRI_RUN_NONE);
     size_t len;
-    assert_null(lugre_session_cached_reply(s, CID, 1, 0, &len));
+    assert_null(lugri_session_cached_reply(s, CID, 1, 0, &len));
     /* the trace sequence goes on: no number is reused */
-    lugre_session_step(s, &out, NULL, err, sizeof err);
-    assert_int_equal(lugre_session_next_seq(s), 6);
-    lugre_session_destroy(&s);
+    lugri_session_step(s, &out, NULL, err, sizeof err);
+    assert_int_equal(lugri_session_next_seq(s), 6);
+    lugri_session_destroy(&s);
 }
 
 static void test_realtime_clock(void **state)
 {
     (void)state;
-    lugre_session *s = new_session(0, 0, 1, 1);
+    lugri_session *s = new_session(0, 0, 1, 1);
     s->rt_factor = 2.0; /* two simulated seconds per wall second; dt = 0.01 */
     s->rt_wall0_ms = 1000.0;
     s->rt_step0 = 7;
-    assert_int_equal(lugre_session_rt_due(s, 900.0), 7);
-    assert_int_equal(lugre_session_rt_due(s, 1000.0), 7);
-    assert_int_equal(lugre_session_rt_due(s, 1100.0), 7 + 20);
-    assert_int_equal(lugre_session_rt_due(s, 2000.0), 7 + 200);
-    lugre_session_destroy(&s);
+    assert_int_equal(lugri_session_rt_due(s, 900.0), 7);
+    assert_int_equal(lugri_session_rt_due(s, 1000.0), 7);
+    assert_int_equal(lugri_session_rt_due(s, 1100.0), 7 + 20);
+    assert_int_equal(lugri_session_rt_due(s, 2000.0), 7 + 200);
+    lugri_session_destroy(&s);
 }
 
 int main(void)

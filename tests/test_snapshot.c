@@ -30,7 +30,7 @@ static lugre_sim *new_sim(void)
     return s;
 }
 
-static void meta_default(lugre_snapshot_meta *m)
+static void meta_default(lugri_snapshot_meta *m)
 {
     memset(m, 0, sizeof *m);
     m->source_id = 42;
@@ -57,13 +57,13 @@ static void test_round_trip(void **state)
     assert_int_equal(lugre_sim_configure(s, &p, NULL, err, sizeof err), LUGRE_OK);
     lugre_sim_saved sv, back;
     lugre_sim_save(s, &sv);
-    lugre_snapshot_meta m, mb;
+    lugri_snapshot_meta m, mb;
     meta_default(&m);
     uint8_t *blob, *again;
     size_t len, len2;
-    assert_int_equal(lugre_snapshot_encode(&sv, &m, &blob, &len), LUGRE_OK);
+    assert_int_equal(lugri_snapshot_encode(&sv, &m, &blob, &len), LUGRE_OK);
     assert_memory_equal(blob, "LUGRSNAP", 8);
-    assert_int_equal(lugre_snapshot_decode(blob, len, &back, &mb, err, sizeof err), LUGRE_OK);
+    assert_int_equal(lugri_snapshot_decode(blob, len, &back, &mb, err, sizeof err), LUGRE_OK);
     assert_int_equal(back.step_index, 150);
     assert_true(back.has_pending && back.pending.sigma2 == 0.3);
     for (int i = 0; i < LUGRE_NSTATE; i++)
@@ -74,7 +74,7 @@ static void test_round_trip(void **state)
     assert_string_equal(mb.label, "a label");
     assert_string_equal(mb.preset, "paper-k-8");
     /* deterministic: the decoded state encodes to the same bytes */
-    assert_int_equal(lugre_snapshot_encode(&back, &mb, &again, &len2), LUGRE_OK);
+    assert_int_equal(lugri_snapshot_encode(&back, &mb, &again, &len2), LUGRE_OK);
     assert_int_equal(len2, len);
     assert_memory_equal(again, blob, len);
     /* and the core accepts it: a restored simulator continues exactly like the original */
@@ -99,40 +99,40 @@ static void test_corruption_refused(void **state)
     lugre_sim *s = new_sim();
     lugre_sim_saved sv, back;
     lugre_sim_save(s, &sv);
-    lugre_snapshot_meta m, mb;
+    lugri_snapshot_meta m, mb;
     meta_default(&m);
     uint8_t *blob;
     size_t len;
     char err[ERRLEN];
-    assert_int_equal(lugre_snapshot_encode(&sv, &m, &blob, &len), LUGRE_OK);
+    assert_int_equal(lugri_snapshot_encode(&sv, &m, &blob, &len), LUGRE_OK);
     /* every single flipped bit, anywhere */
     for (size_t i = 0; i < len; i++)
         for (int bit = 0; bit < 8; bit += 3) {
             blob[i] ^= (uint8_t)(1u << bit);
-            assert_int_equal(lugre_snapshot_decode(blob, len, &back, &mb, err, sizeof err),
+            assert_int_equal(lugri_snapshot_decode(blob, len, &back, &mb, err, sizeof err),
                              LUGRE_EINVAL);
             blob[i] ^= (uint8_t)(1u << bit);
         }
     /* every truncation, and a stray byte at the end */
     for (size_t n = 0; n < len; n++)
-        assert_int_equal(lugre_snapshot_decode(blob, n, &back, &mb, err, sizeof err), LUGRE_EINVAL);
+        assert_int_equal(lugri_snapshot_decode(blob, n, &back, &mb, err, sizeof err), LUGRE_EINVAL);
     uint8_t *longer = calloc(1, len + 1);
     memcpy(longer, blob, len);
-    assert_int_equal(lugre_snapshot_decode(longer, len + 1, &back, &mb, err, sizeof err),
+    assert_int_equal(lugri_snapshot_decode(longer, len + 1, &back, &mb, err, sizeof err),
                      LUGRE_EINVAL);
     free(longer);
-    assert_int_equal(lugre_snapshot_decode(NULL, 0, &back, &mb, err, sizeof err), LUGRE_EINVAL);
+    assert_int_equal(lugri_snapshot_decode(NULL, 0, &back, &mb, err, sizeof err), LUGRE_EINVAL);
     /* the header checks say what is wrong */
     blob[0] = 'X';
-    lugre_snapshot_decode(blob, len, &back, &mb, err, sizeof err);
+    lugri_snapshot_decode(blob, len, &back, &mb, err, sizeof err);
     assert_non_null(strstr(err, "magic"));
     blob[0] = 'L';
     blob[8] = 9;
-    lugre_snapshot_decode(blob, len, &back, &mb, err, sizeof err);
+    lugri_snapshot_decode(blob, len, &back, &mb, err, sizeof err);
     assert_non_null(strstr(err, "version"));
     blob[8] = 1;
     blob[len - 1] ^= 1;
-    lugre_snapshot_decode(blob, len, &back, &mb, err, sizeof err);
+    lugri_snapshot_decode(blob, len, &back, &mb, err, sizeof err);
     assert_non_null(strstr(err, "checksum"));
     free(blob);
     lugre_sim_destroy(&s);
@@ -144,7 +144,7 @@ static void test_bad_metadata_and_state(void **state)
     lugre_sim *s = new_sim();
     lugre_sim_saved sv, back;
     lugre_sim_save(s, &sv);
-    lugre_snapshot_meta m, mb;
+    lugri_snapshot_meta m, mb;
     uint8_t *blob;
     size_t len;
     char err[ERRLEN];
@@ -161,25 +161,25 @@ static void test_bad_metadata_and_state(void **state)
             m.shared = 2;
         if (k == 4)
             m.ring_capacity = 0; /* streaming without a ring */
-        assert_int_equal(lugre_snapshot_encode(&sv, &m, &blob, &len), LUGRE_OK);
-        assert_int_equal(lugre_snapshot_decode(blob, len, &back, &mb, err, sizeof err),
+        assert_int_equal(lugri_snapshot_encode(&sv, &m, &blob, &len), LUGRE_OK);
+        assert_int_equal(lugri_snapshot_decode(blob, len, &back, &mb, err, sizeof err),
                          LUGRE_EINVAL);
         free(blob);
     }
     /* a simulator state the core refuses decodes, then fails lugre_sim_restore() */
     meta_default(&m);
     sv.y[LUGRE_IV] = NAN;
-    assert_int_equal(lugre_snapshot_encode(&sv, &m, &blob, &len), LUGRE_OK);
-    assert_int_equal(lugre_snapshot_decode(blob, len, &back, &mb, err, sizeof err), LUGRE_OK);
+    assert_int_equal(lugri_snapshot_encode(&sv, &m, &blob, &len), LUGRE_OK);
+    assert_int_equal(lugri_snapshot_decode(blob, len, &back, &mb, err, sizeof err), LUGRE_OK);
     assert_int_equal(lugre_sim_restore(s, &back, err, sizeof err), LUGRE_EINVAL);
     free(blob);
     /* the longest label travels whole */
     lugre_sim_save(s, &sv);
-    memset(m.label, 'L', LUGRE_SNAPSHOT_MAX_LABEL);
-    m.label[LUGRE_SNAPSHOT_MAX_LABEL] = '\0';
-    assert_int_equal(lugre_snapshot_encode(&sv, &m, &blob, &len), LUGRE_OK);
-    assert_int_equal(lugre_snapshot_decode(blob, len, &back, &mb, err, sizeof err), LUGRE_OK);
-    assert_int_equal(strlen(mb.label), LUGRE_SNAPSHOT_MAX_LABEL);
+    memset(m.label, 'L', LUGRI_SNAPSHOT_MAX_LABEL);
+    m.label[LUGRI_SNAPSHOT_MAX_LABEL] = '\0';
+    assert_int_equal(lugri_snapshot_encode(&sv, &m, &blob, &len), LUGRE_OK);
+    assert_int_equal(lugri_snapshot_decode(blob, len, &back, &mb, err, sizeof err), LUGRE_OK);
+    assert_int_equal(strlen(mb.label), LUGRI_SNAPSHOT_MAX_LABEL);
     free(blob);
     lugre_sim_destroy(&s);
 }
@@ -198,12 +198,12 @@ static void test_reads_format_1(void **state)
     lugre_sim_saved sv, back;
     lugre_sim_save(s, &sv);
     assert_true(sv.restart_index == 1000 && sv.step_index == 1234);
-    lugre_snapshot_meta m, mb;
+    lugri_snapshot_meta m, mb;
     meta_default(&m);
     uint8_t *blob;
     size_t len;
-    assert_int_equal(lugre_snapshot_encode(&sv, &m, &blob, &len), LUGRE_OK);
-    assert_int_equal(lugre_snapshot_decode(blob, len, &back, &mb, err, sizeof err), LUGRE_OK);
+    assert_int_equal(lugri_snapshot_encode(&sv, &m, &blob, &len), LUGRE_OK);
+    assert_int_equal(lugri_snapshot_decode(blob, len, &back, &mb, err, sizeof err), LUGRE_OK);
     assert_true(back.restart_index == 1000);
     assert_memory_equal(back.restart_y, sv.restart_y, sizeof sv.restart_y);
     /* format 1: the same bytes without the restart point (8 + 4 x 8 bytes, just before the
@@ -216,16 +216,16 @@ static void test_reads_format_1(void **state)
     memcpy(v1 + at, blob + at + cut, meta);
     size_t n1 = len - cut;
     v1[8] = 1, v1[9] = v1[10] = v1[11] = 0;
-    uint32_t plen = (uint32_t)(n1 - LUGRE_SNAPSHOT_HEADER);
+    uint32_t plen = (uint32_t)(n1 - LUGRI_SNAPSHOT_HEADER);
     for (int i = 0; i < 4; i++)
         v1[12 + i] = (uint8_t)(plen >> (8 * i));
-    v1[LUGRE_SNAPSHOT_HEADER] = 1; /* the simulator layout of format 1 */
+    v1[LUGRI_SNAPSHOT_HEADER] = 1; /* the simulator layout of format 1 */
     crypto_generichash_state st;
     crypto_generichash_init(&st, NULL, 0, 32);
     crypto_generichash_update(&st, v1, 16);
-    crypto_generichash_update(&st, v1 + LUGRE_SNAPSHOT_HEADER, plen);
+    crypto_generichash_update(&st, v1 + LUGRI_SNAPSHOT_HEADER, plen);
     crypto_generichash_final(&st, v1 + 16, 32);
-    if (lugre_snapshot_decode(v1, n1, &back, &mb, err, sizeof err) != LUGRE_OK)
+    if (lugri_snapshot_decode(v1, n1, &back, &mb, err, sizeof err) != LUGRE_OK)
         fail_msg("format 1: %s", err);
     assert_true(back.layout == LUGRE_SAVED_LAYOUT);
     assert_true(back.step_index == 1234 && back.restart_index == 1234);

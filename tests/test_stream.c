@@ -39,20 +39,20 @@ static void catcher_clear(catcher *c)
     c->n = 0;
 }
 
-static void push(lugre_ring *r, int k, uint32_t version)
+static void push(lugri_ring *r, int k, uint32_t version)
 {
-    lugre_ring_sample s = {.step = (uint64_t)k + 1, .version = version};
-    for (int c = 0; c < LUGRE_NCOLS; c++)
+    lugri_ring_sample s = {.step = (uint64_t)k + 1, .version = version};
+    for (int c = 0; c < LUGRI_NCOLS; c++)
         s.col[c] = k * 10.0 + c; /* column c of sample k */
-    lugre_ring_push(r, &s);
+    lugri_ring_push(r, &s);
 }
 
 static void test_topic(void **state)
 {
     (void)state;
     char a[32], b[32];
-    lugre_stream_topic(a, sizeof a, 1);
-    lugre_stream_topic(b, sizeof b, 12);
+    lugri_stream_topic(a, sizeof a, 1);
+    lugri_stream_topic(b, sizeof b, 12);
     assert_string_equal(a, "s/1/");
     assert_string_equal(b, "s/12/");
     assert_true(strncmp(b, a, strlen(a)) != 0); /* a SUB on s/1/ does not get session 12 */
@@ -61,40 +61,40 @@ static void test_topic(void **state)
 static void test_ring(void **state)
 {
     (void)state;
-    lugre_ring *r;
-    assert_int_equal(lugre_ring_new(&r, 0), LUGRE_EINVAL);
-    assert_int_equal(lugre_ring_new(&r, 10), LUGRE_OK);
+    lugri_ring *r;
+    assert_int_equal(lugri_ring_new(&r, 0), LUGRE_EINVAL);
+    assert_int_equal(lugri_ring_new(&r, 10), LUGRE_OK);
     for (int k = 0; k < 25; k++)
         push(r, k, 1);
     assert_int_equal(r->next_seq, 25);
-    assert_int_equal(lugre_ring_oldest(r), 15);
+    assert_int_equal(lugri_ring_oldest(r), 15);
     size_t idx;
-    assert_int_equal(lugre_ring_span(r, 14, 100, &idx), 0); /* overwritten */
-    assert_int_equal(lugre_ring_span(r, 25, 100, &idx), 0); /* not yet */
-    assert_int_equal(lugre_ring_span(r, 15, 100, &idx), 5); /* 15..19 then it wraps */
+    assert_int_equal(lugri_ring_span(r, 14, 100, &idx), 0); /* overwritten */
+    assert_int_equal(lugri_ring_span(r, 25, 100, &idx), 0); /* not yet */
+    assert_int_equal(lugri_ring_span(r, 15, 100, &idx), 5); /* 15..19 then it wraps */
     assert_int_equal(idx, 5);
-    assert_true(r->col[LUGRE_COL_X][idx] == 15 * 10.0 + LUGRE_COL_X);
-    assert_int_equal(lugre_ring_span(r, 20, 3, &idx), 3);
+    assert_true(r->col[LUGRI_COL_X][idx] == 15 * 10.0 + LUGRI_COL_X);
+    assert_int_equal(lugri_ring_span(r, 20, 3, &idx), 3);
     assert_int_equal(idx, 0);
-    assert_true(lugre_ring_bytes_for(10) > 10 * 8 * sizeof(double));
-    lugre_ring_destroy(&r);
+    assert_true(lugri_ring_bytes_for(10) > 10 * 8 * sizeof(double));
+    lugri_ring_destroy(&r);
     assert_null(r);
 }
 
 static void test_batches_gap_free(void **state)
 {
     (void)state;
-    lugre_ring *r;
-    lugre_stream *st;
+    lugri_ring *r;
+    lugri_stream *st;
     catcher c = {0};
-    lugre_sink sink = {.send = s_catch, .ud = &c};
-    assert_int_equal(lugre_ring_new(&r, 10), LUGRE_OK);
-    assert_int_equal(lugre_stream_new(&st, 8, 0), LUGRE_OK);
-    assert_int_equal(lugre_stream_flush(st, r, 7, 1, &sink), 0); /* nothing pending */
+    lugri_sink sink = {.send = s_catch, .ud = &c};
+    assert_int_equal(lugri_ring_new(&r, 10), LUGRE_OK);
+    assert_int_equal(lugri_stream_new(&st, 8, 0), LUGRE_OK);
+    assert_int_equal(lugri_stream_flush(st, r, 7, 1, &sink), 0); /* nothing pending */
     for (int k = 0; k < 8; k++)
         push(r, k, 1);
-    assert_int_equal(lugre_stream_pending(st, r), 8);
-    assert_int_equal(lugre_stream_flush(st, r, 7, 1, &sink), 1);
+    assert_int_equal(lugri_stream_pending(st, r), 8);
+    assert_int_equal(lugri_stream_flush(st, r, 7, 1, &sink), 1);
     assert_string_equal(c.topic[0], "s/7/");
     assert_int_equal(c.tb[0]->first_seq, 0);
     assert_int_equal(c.tb[0]->n_t, 8);
@@ -103,7 +103,7 @@ static void test_batches_gap_free(void **state)
     /* 8 more: storage 8, 9, then 0..5: split where the ring wraps, no gap */
     for (int k = 8; k < 16; k++)
         push(r, k, 1);
-    assert_int_equal(lugre_stream_flush(st, r, 7, 1, &sink), 2);
+    assert_int_equal(lugri_stream_flush(st, r, 7, 1, &sink), 2);
     assert_int_equal(c.tb[0]->first_seq, 8);
     assert_int_equal(c.tb[0]->n_t, 2);
     assert_int_equal(c.tb[1]->first_seq, 10);
@@ -115,9 +115,9 @@ static void test_batches_gap_free(void **state)
                     tb->n_u == tb->n_t);
         for (size_t i = 0; i < tb->n_t; i++) {
             double k = (double)(tb->first_seq + i);
-            assert_true(tb->t[i] == k * 10 + LUGRE_COL_T);
-            assert_true(tb->friction[i] == k * 10 + LUGRE_COL_F);
-            assert_true(tb->u[i] == k * 10 + LUGRE_COL_U);
+            assert_true(tb->t[i] == k * 10 + LUGRI_COL_T);
+            assert_true(tb->friction[i] == k * 10 + LUGRI_COL_F);
+            assert_true(tb->u[i] == k * 10 + LUGRI_COL_U);
         }
     }
     assert_int_equal(st->published, 16);
@@ -126,30 +126,30 @@ static void test_batches_gap_free(void **state)
     push(r, 16, 1);
     push(r, 17, 2);
     push(r, 18, 2);
-    assert_int_equal(lugre_stream_flush(st, r, 7, 2, &sink), 2);
+    assert_int_equal(lugri_stream_flush(st, r, 7, 2, &sink), 2);
     assert_int_equal(c.tb[0]->config_version, 1);
     assert_int_equal(c.tb[0]->n_t, 1);
     assert_int_equal(c.tb[1]->config_version, 2);
     assert_int_equal(c.tb[1]->first_seq, 17);
     catcher_clear(&c);
     free(sink.buf); /* the sink's owner owns its scratch buffer */
-    lugre_stream_destroy(&st);
-    lugre_ring_destroy(&r);
+    lugri_stream_destroy(&st);
+    lugri_ring_destroy(&r);
 }
 
 static void test_events(void **state)
 {
     (void)state;
-    lugre_ring *r;
-    lugre_stream *st;
+    lugri_ring *r;
+    lugri_stream *st;
     catcher c = {0};
-    lugre_sink sink = {.send = s_catch, .ud = &c};
-    assert_int_equal(lugre_ring_new(&r, 64), LUGRE_OK);
-    assert_int_equal(lugre_stream_new(&st, 4, 0), LUGRE_OK);
+    lugri_sink sink = {.send = s_catch, .ud = &c};
+    assert_int_equal(lugri_ring_new(&r, 64), LUGRE_OK);
+    assert_int_equal(lugri_stream_new(&st, 4, 0), LUGRE_OK);
     lugre_event e = {.t = 0.5, .kind = LUGRE_EV_SLIP, .direction = 1, .s = {1, 2, 3, 4}};
-    lugre_stream_event(st, &e, 50);
+    lugri_stream_event(st, &e, 50);
     /* events alone still travel, in a batch without samples */
-    assert_int_equal(lugre_stream_flush(st, r, 3, 1, &sink), 1);
+    assert_int_equal(lugri_stream_flush(st, r, 3, 1, &sink), 1);
     assert_int_equal(c.tb[0]->n_t, 0);
     assert_int_equal(c.tb[0]->n_events, 1);
     assert_int_equal(c.tb[0]->events[0]->kind, LUGRE__V1__EVENT_KIND__SLIP);
@@ -157,48 +157,48 @@ static void test_events(void **state)
     assert_true(c.tb[0]->events[0]->state->v == 3);
     catcher_clear(&c);
     /* with samples, the events ride in the first message only; too many are counted */
-    for (int i = 0; i < LUGRE_STREAM_EVENTS + 5; i++)
-        lugre_stream_event(st, &e, 60);
+    for (int i = 0; i < LUGRI_STREAM_EVENTS + 5; i++)
+        lugri_stream_event(st, &e, 60);
     for (int k = 0; k < 10; k++)
         push(r, k, 1);
-    assert_int_equal(lugre_stream_flush(st, r, 3, 1, &sink), 3);
-    assert_int_equal(c.tb[0]->n_events, LUGRE_STREAM_EVENTS);
+    assert_int_equal(lugri_stream_flush(st, r, 3, 1, &sink), 3);
+    assert_int_equal(c.tb[0]->n_events, LUGRI_STREAM_EVENTS);
     assert_int_equal(c.tb[0]->events_dropped, 5);
     assert_int_equal(c.tb[1]->n_events, 0);
     assert_int_equal(c.tb[2]->n_t, 2);
     catcher_clear(&c);
     free(sink.buf); /* the sink's owner owns its scratch buffer */
-    lugre_stream_destroy(&st);
-    lugre_ring_destroy(&r);
+    lugri_stream_destroy(&st);
+    lugri_ring_destroy(&r);
 }
 
 static void test_read(void **state)
 {
     (void)state;
-    lugre_ring *r;
-    lugre_arena a;
-    lugre_arena_init(&a, 0);
-    assert_int_equal(lugre_ring_new(&r, 10), LUGRE_OK);
+    lugri_ring *r;
+    lugri_arena a;
+    lugri_arena_init(&a, 0);
+    assert_int_equal(lugri_ring_new(&r, 10), LUGRE_OK);
     for (int k = 0; k < 25; k++)
         push(r, k, 3);
     Lugre__V1__TraceBatch tb;
     /* from before the ring: counted as lost, starts at the oldest, copies across the wrap */
-    assert_int_equal(lugre_stream_read(r, 9, 5, 100, &tb, &a), LUGRE_OK);
+    assert_int_equal(lugri_stream_read(r, 9, 5, 100, &tb, &a), LUGRE_OK);
     assert_int_equal(tb.lost, 10);
     assert_int_equal(tb.first_seq, 15);
     assert_int_equal(tb.n_t, 10);
     for (size_t i = 0; i < tb.n_t; i++)
-        assert_true(tb.x[i] == (15.0 + i) * 10 + LUGRE_COL_X);
+        assert_true(tb.x[i] == (15.0 + i) * 10 + LUGRI_COL_X);
     assert_int_equal(tb.step_index, 25);
     assert_int_equal(tb.config_version, 3);
-    assert_int_equal(lugre_stream_read(r, 9, 18, 4, &tb, &a), LUGRE_OK);
+    assert_int_equal(lugri_stream_read(r, 9, 18, 4, &tb, &a), LUGRE_OK);
     assert_int_equal(tb.lost, 0);
     assert_int_equal(tb.n_t, 4);
-    assert_true(tb.vp[3] == 21.0 * 10 + LUGRE_COL_VP);
-    assert_int_equal(lugre_stream_read(r, 9, 25, 4, &tb, &a), LUGRE_OK);
+    assert_true(tb.vp[3] == 21.0 * 10 + LUGRI_COL_VP);
+    assert_int_equal(lugri_stream_read(r, 9, 25, 4, &tb, &a), LUGRE_OK);
     assert_int_equal(tb.n_t, 0);
-    lugre_arena_free(&a);
-    lugre_ring_destroy(&r);
+    lugri_arena_free(&a);
+    lugri_ring_destroy(&r);
 }
 
 int main(void)

@@ -1,7 +1,7 @@
 /* cli.h: what the files of the `lugre` command line share: the connection context, the
  * table-driven option parser, output helpers and the command entry points. */
-#ifndef LUGRE_CLI_H
-#define LUGRE_CLI_H
+#ifndef LUGRI_CLI_H
+#define LUGRI_CLI_H
 
 #include <stdint.h>
 #include <stdio.h>
@@ -19,7 +19,7 @@ enum { CLI_EXIT_OK = 0, CLI_EXIT_FAIL = 1, CLI_EXIT_USAGE = 2 };
 
 typedef struct cli_embed cli_embed;
 
-typedef struct lugre_cli {
+typedef struct lugri_cli {
     const char *server; /* --server or LUGRE_SERVER, NULL: embedded server over inproc:// */
     const char *stream; /* --stream, NULL: from Hello (or the embedded server) */
     int timeout_ms;     /* --timeout */
@@ -32,23 +32,23 @@ typedef struct lugre_cli {
     lugre_client *client;
     lugre_hello_info hello;
     char stream_ep[256];
-} lugre_cli;
+} lugri_cli;
 
 /* Connects and says Hello: to --server (or LUGRE_SERVER), or for the commands that may
  * (cli_embedded_ok: simulate, sweep, linearize, paper) to an embedded server when neither is
  * given. The first Hello fails fast (within 3 s) when nothing answers. On failure prints one
  * line for `cmd` and returns CLI_EXIT_FAIL, or CLI_EXIT_USAGE when no daemon was named. */
-int cli_connect(lugre_cli *cli, const char *cmd);
+int cli_connect(lugri_cli *cli, const char *cmd);
 int cli_embedded_ok(const char *cmd);
 /* -1 when there is a --server, else prints why one is needed and returns CLI_EXIT_USAGE. */
-int cli_need_server(const lugre_cli *cli, const char *cmd);
+int cli_need_server(const lugri_cli *cli, const char *cmd);
 /* The stream endpoint to subscribe to: --stream, else the server's, with a wildcard host
  * replaced by the request endpoint's host. */
-const char *cli_stream_endpoint(lugre_cli *cli);
-void cli_close(lugre_cli *cli);
+const char *cli_stream_endpoint(lugri_cli *cli);
+void cli_close(lugri_cli *cli);
 /* Prints "lugre CMD: <server's message> (--flag)" for rc (with "<what>: " before it when the
  * failing request is not the command's own), in the CLI's words, and returns CLI_EXIT_FAIL. */
-int cli_fail(lugre_cli *cli, const char *cmd, const char *what, int rc);
+int cli_fail(lugri_cli *cli, const char *cmd, const char *what, int rc);
 
 /* The embedded server (cli_embed.c, or cli_embed_none.c in a build without lugre_server). */
 int cli_embed_start(cli_embed **out, void *ctx, char *rpc_ep, size_t rpc_len, char *pub_ep,
@@ -78,8 +78,8 @@ int cli_parse_session_cmd(const cli_spec *spec, cli_opt *opts, int argc, char **
  * cli_parse_cmd() (positional arguments are dropped) or cli_parse_session_cmd(), then
  * cli_connect() for the command of spec->prog ("lugre get": "get"). -1 when connected, else
  * the exit code. (cli_conn.c) */
-int cli_begin(lugre_cli *cli, const cli_spec *spec, cli_opt *opts, int argc, char **argv);
-int cli_begin_session(lugre_cli *cli, const cli_spec *spec, cli_opt *opts, int argc, char **argv,
+int cli_begin(lugri_cli *cli, const cli_spec *spec, cli_opt *opts, int argc, char **argv);
+int cli_begin_session(lugri_cli *cli, const cli_spec *spec, cli_opt *opts, int argc, char **argv,
                       uint32_t *id);
 #define cli_help opt_help
 #define cli_usage opt_usage
@@ -139,7 +139,7 @@ typedef struct cli_advance {
 } cli_advance;
 
 /* Takes the steps; returns LUGRE_OK or the error of the failing request (a->what). */
-int cli_advance_run(lugre_cli *cli, cli_advance *a);
+int cli_advance_run(lugri_cli *cli, cli_advance *a);
 
 /* ---- output (cli_out.c) ----------------------------------------------------------------- */
 
@@ -162,33 +162,33 @@ void cli_metric_values(const lugre_metrics *m, double v[CLI_N_METRICS]);
 
 /* ---- commands --------------------------------------------------------------------------- */
 
-typedef int (*cli_cmd_fn)(lugre_cli *cli, int argc, char **argv);
+typedef int (*cli_cmd_fn)(lugri_cli *cli, int argc, char **argv);
 
-int cmd_create(lugre_cli *cli, int argc, char **argv);
-int cmd_list(lugre_cli *cli, int argc, char **argv);
-int cmd_get(lugre_cli *cli, int argc, char **argv);
-int cmd_set(lugre_cli *cli, int argc, char **argv);
-int cmd_inputs(lugre_cli *cli, int argc, char **argv);
-int cmd_step(lugre_cli *cli, int argc, char **argv);
-int cmd_step_batch(lugre_cli *cli, int argc, char **argv);
-int cmd_run(lugre_cli *cli, int argc, char **argv);
-int cmd_reset(lugre_cli *cli, int argc, char **argv);
-int cmd_snapshot(lugre_cli *cli, int argc, char **argv);
-int cmd_restore(lugre_cli *cli, int argc, char **argv);
-int cmd_fork(lugre_cli *cli, int argc, char **argv);
-int cmd_destroy(lugre_cli *cli, int argc, char **argv);
-int cmd_stats(lugre_cli *cli, int argc, char **argv);
-int cmd_params(lugre_cli *cli, int argc, char **argv);
-int cmd_trace(lugre_cli *cli, int argc, char **argv);
-int cmd_watch(lugre_cli *cli, int argc, char **argv);
-int cmd_simulate(lugre_cli *cli, int argc, char **argv);
-int cmd_sweep(lugre_cli *cli, int argc, char **argv);
-int cmd_sweep_gather(lugre_cli *cli, int argc, char **argv);
-int cmd_linearize(lugre_cli *cli, int argc, char **argv);
-int cmd_keygen(lugre_cli *cli, int argc, char **argv);
-int cmd_monitor(lugre_cli *cli, int argc, char **argv);
-int cmd_plot(lugre_cli *cli, int argc, char **argv);
-int cmd_paper(lugre_cli *cli, int argc, char **argv);
-int cmd_bridge(lugre_cli *cli, int argc, char **argv);
+int cmd_create(lugri_cli *cli, int argc, char **argv);
+int cmd_list(lugri_cli *cli, int argc, char **argv);
+int cmd_get(lugri_cli *cli, int argc, char **argv);
+int cmd_set(lugri_cli *cli, int argc, char **argv);
+int cmd_inputs(lugri_cli *cli, int argc, char **argv);
+int cmd_step(lugri_cli *cli, int argc, char **argv);
+int cmd_step_batch(lugri_cli *cli, int argc, char **argv);
+int cmd_run(lugri_cli *cli, int argc, char **argv);
+int cmd_reset(lugri_cli *cli, int argc, char **argv);
+int cmd_snapshot(lugri_cli *cli, int argc, char **argv);
+int cmd_restore(lugri_cli *cli, int argc, char **argv);
+int cmd_fork(lugri_cli *cli, int argc, char **argv);
+int cmd_destroy(lugri_cli *cli, int argc, char **argv);
+int cmd_stats(lugri_cli *cli, int argc, char **argv);
+int cmd_params(lugri_cli *cli, int argc, char **argv);
+int cmd_trace(lugri_cli *cli, int argc, char **argv);
+int cmd_watch(lugri_cli *cli, int argc, char **argv);
+int cmd_simulate(lugri_cli *cli, int argc, char **argv);
+int cmd_sweep(lugri_cli *cli, int argc, char **argv);
+int cmd_sweep_gather(lugri_cli *cli, int argc, char **argv);
+int cmd_linearize(lugri_cli *cli, int argc, char **argv);
+int cmd_keygen(lugri_cli *cli, int argc, char **argv);
+int cmd_monitor(lugri_cli *cli, int argc, char **argv);
+int cmd_plot(lugri_cli *cli, int argc, char **argv);
+int cmd_paper(lugri_cli *cli, int argc, char **argv);
+int cmd_bridge(lugri_cli *cli, int argc, char **argv);
 
 #endif

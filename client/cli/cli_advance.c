@@ -20,7 +20,7 @@ static double s_now(void)
 }
 
 /* Reads the samples [a->seq, end) of one chunk. */
-static int s_read(lugre_cli *cli, cli_advance *a, uint64_t end, lugre_sample *buf, uint32_t batch)
+static int s_read(lugri_cli *cli, cli_advance *a, uint64_t end, lugre_sample *buf, uint32_t batch)
 {
     while (a->seq < end) {
         lugre_trace tr;
@@ -47,7 +47,7 @@ static int s_read(lugre_cli *cli, cli_advance *a, uint64_t end, lugre_sample *bu
     return LUGRE_OK;
 }
 
-int cli_advance_run(lugre_cli *cli, cli_advance *a)
+int cli_advance_run(lugri_cli *cli, cli_advance *a)
 {
     const lugre_limits *lim = &cli->hello.limits;
     uint32_t max = a->max_chunk ? a->max_chunk : UINT32_MAX;

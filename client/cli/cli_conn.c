@@ -28,7 +28,7 @@ int cli_embedded_ok(const char *cmd)
     return 0;
 }
 
-int cli_need_server(const lugre_cli *cli, const char *cmd)
+int cli_need_server(const lugri_cli *cli, const char *cmd)
 {
     if (cli->server)
         return -1;
@@ -39,7 +39,7 @@ int cli_need_server(const lugre_cli *cli, const char *cmd)
     return CLI_EXIT_USAGE;
 }
 
-int cli_connect(lugre_cli *cli, const char *cmd)
+int cli_connect(lugri_cli *cli, const char *cmd)
 {
     if (cli->client)
         return CLI_EXIT_OK;
@@ -122,7 +122,7 @@ int cli_connect(lugre_cli *cli, const char *cmd)
 
 /* Connects after a parse that said go on (rc < 0), naming the command as its messages always
  * have: spec->name without "lugre ". */
-static int s_begin(lugre_cli *cli, const cli_spec *spec, int rc)
+static int s_begin(lugri_cli *cli, const cli_spec *spec, int rc)
 {
     static const char prefix[] = "lugre ";
     const char *cmd = spec->prog;
@@ -133,14 +133,14 @@ static int s_begin(lugre_cli *cli, const cli_spec *spec, int rc)
     return rc;
 }
 
-int cli_begin(lugre_cli *cli, const cli_spec *spec, cli_opt *opts, int argc, char **argv)
+int cli_begin(lugri_cli *cli, const cli_spec *spec, cli_opt *opts, int argc, char **argv)
 {
     char *pos[CLI_MAXPOS];
     int npos;
     return s_begin(cli, spec, cli_parse_cmd(spec, opts, argc, argv, pos, &npos));
 }
 
-int cli_begin_session(lugre_cli *cli, const cli_spec *spec, cli_opt *opts, int argc, char **argv,
+int cli_begin_session(lugri_cli *cli, const cli_spec *spec, cli_opt *opts, int argc, char **argv,
                       uint32_t *id)
 {
     return s_begin(cli, spec, cli_parse_session_cmd(spec, opts, argc, argv, id));
@@ -171,7 +171,7 @@ static void s_fix_host(char *out, size_t len, const char *ep, const char *rpc)
     snprintf(out, len, "%.*s%.*s%s", (int)(host - ep), ep, (int)rlen, rhost, port);
 }
 
-const char *cli_stream_endpoint(lugre_cli *cli)
+const char *cli_stream_endpoint(lugri_cli *cli)
 {
     if (cli->stream)
         return cli->stream;
@@ -181,7 +181,7 @@ const char *cli_stream_endpoint(lugre_cli *cli)
     return *cli->stream_ep ? cli->stream_ep : NULL;
 }
 
-void cli_close(lugre_cli *cli)
+void cli_close(lugri_cli *cli)
 {
     lugre_client_destroy(&cli->client);
     lugre_client_keys_clear(&cli->keys);
@@ -249,7 +249,7 @@ static void s_cli_words(char *out, size_t len, const char *msg)
     out[o < len ? o : len - 1] = '\0';
 }
 
-int cli_fail(lugre_cli *cli, const char *cmd, const char *what, int rc)
+int cli_fail(lugri_cli *cli, const char *cmd, const char *what, int rc)
 {
     const lugre_client_error *e = cli->client ? lugre_client_last_error(cli->client) : NULL;
     int from_server = e && e->code == rc && *e->message;

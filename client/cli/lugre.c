@@ -52,7 +52,7 @@ static const s_command s_commands[] = {
 
 /* The man page (lugre.1) or the bash completion, from the global table and every command's
  * own: each command runs in opt_parse()'s documentation mode, which writes its table. */
-static int s_docs(lugre_cli *cli, const opt_spec *spec, const opt_row *rows, int man)
+static int s_docs(lugri_cli *cli, const opt_spec *spec, const opt_row *rows, int man)
 {
     if (man) {
         opt_man m = {.name = "lugre", .section = 1, .title = "client of lugred, the LuGre "
@@ -87,7 +87,7 @@ static int s_docs(lugre_cli *cli, const opt_spec *spec, const opt_row *rows, int
 }
 
 /* The global options: one table drives parsing, bounds and --help. */
-static int s_global(lugre_cli *cli, int argc, char **argv, char **pos, int *npos)
+static int s_global(lugri_cli *cli, int argc, char **argv, char **pos, int *npos)
 {
     static char epilog[4096];
     size_t n = (size_t)snprintf(epilog, sizeof epilog, "\ncommands:\n");
@@ -148,7 +148,7 @@ static int s_global(lugre_cli *cli, int argc, char **argv, char **pos, int *npos
 
 int main(int argc, char **argv)
 {
-    lugre_cli cli;
+    lugri_cli cli;
     memset(&cli, 0, sizeof cli);
     char **pos = calloc((size_t)argc + 1, sizeof *pos);
     if (!pos) {

@@ -1,8 +1,8 @@
 /* json_writer.h: the one JSON writer of the programs. Low level: a number (null for NaN and
  * infinities) and an escaped string onto a FILE. On top, a small streaming writer that places
  * the commas: jw_obj/jw_arr open, jw_end closes, members take their key (NULL in arrays). */
-#ifndef LUGRE_COMMON_JSON_WRITER_H
-#define LUGRE_COMMON_JSON_WRITER_H
+#ifndef LUGRI_COMMON_JSON_WRITER_H
+#define LUGRI_COMMON_JSON_WRITER_H
 
 #include <stdint.h>
 #include <stdio.h>

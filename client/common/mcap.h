@@ -6,8 +6,8 @@
  * Records are little-endian; strings are u32 length + UTF-8, maps u32 byte length + entries.
  * The writer owns its FILE and copies what the summary repeats; one writer per thread.
  */
-#ifndef LUGRE_MCAP_H
-#define LUGRE_MCAP_H
+#ifndef LUGRI_MCAP_H
+#define LUGRI_MCAP_H
 
 #include <stddef.h>
 #include <stdint.h>

@@ -1,8 +1,8 @@
 /* numfmt.h: numbers as the shortest text that reads back to the same double: %.15g or %.16g
  * when that round-trips, else %.17g (0.2, 0.30000000000000004, 1e-300). Every number the
  * programs print for a machine to read (CSV, JSON, `lugre get`) goes through here. */
-#ifndef LUGRE_COMMON_NUMFMT_H
-#define LUGRE_COMMON_NUMFMT_H
+#ifndef LUGRI_COMMON_NUMFMT_H
+#define LUGRI_COMMON_NUMFMT_H
 
 #include <stddef.h>
 #include <stdio.h>

@@ -3,8 +3,8 @@
  * environment, bounds, --help, the man page and the bash completion all come from that table,
  * so they cannot disagree. Rows bind to the caller's variables (dest); after parsing, look a
  * row up by name (opt_given) rather than by its position. */
-#ifndef LUGRE_COMMON_OPT_H
-#define LUGRE_COMMON_OPT_H
+#ifndef LUGRI_COMMON_OPT_H
+#define LUGRI_COMMON_OPT_H
 
 #include <stddef.h>
 #include <stdint.h>

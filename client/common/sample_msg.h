@@ -1,7 +1,7 @@
 /* sample_msg.h: one trace sample as a serialized lugre.v1.Sample, the per-sample message that
  * viewers plot (the bridge's channels, the ZMQ view, MCAP recordings). */
-#ifndef LUGRE_SAMPLE_MSG_H
-#define LUGRE_SAMPLE_MSG_H
+#ifndef LUGRI_SAMPLE_MSG_H
+#define LUGRI_SAMPLE_MSG_H
 
 #include <stddef.h>
 #include <stdint.h>

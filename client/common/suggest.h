@@ -1,6 +1,6 @@
 /* suggest.h: "did you mean": the candidate nearest to a mistyped word by edit distance. */
-#ifndef LUGRE_COMMON_SUGGEST_H
-#define LUGRE_COMMON_SUGGEST_H
+#ifndef LUGRI_COMMON_SUGGEST_H
+#define LUGRI_COMMON_SUGGEST_H
 
 #include <stddef.h>
 

@@ -1,8 +1,8 @@
 /* trace_csv.h: the one trace CSV writer (the lugre commands, the monitor's recording, the
  * controllers): header t,x,v,z,l,F,vp,u (F the friction force) and one row per sample, numbers
  * as text that reads back to the same doubles, so two recordings compare sample for sample. */
-#ifndef LUGRE_COMMON_TRACE_CSV_H
-#define LUGRE_COMMON_TRACE_CSV_H
+#ifndef LUGRI_COMMON_TRACE_CSV_H
+#define LUGRI_COMMON_TRACE_CSV_H
 
 #include <stddef.h>
 #include <stdio.h>

@@ -3,8 +3,8 @@
  * metadata: session_id, label, preset, mode, dt, config_version and the parameters as JSON),
  * one message per sample with log time = publish time = simulation time in ns and sequence
  * = the sample's seq (mod 2^32). Used by `lugre monitor --record` and `lugre trace --out`. */
-#ifndef LUGRE_TRACE_MCAP_H
-#define LUGRE_TRACE_MCAP_H
+#ifndef LUGRI_TRACE_MCAP_H
+#define LUGRI_TRACE_MCAP_H
 
 #include <stddef.h>
 #include <stdint.h>

@@ -7,15 +7,15 @@
 
 #include "client_internal.h"
 
-#define LUGRE_PROTOCOL_MAJOR 1u
-#define LUGRE_PROTOCOL_MINOR 1u /* 1: Request.client_id */
+#define LUGRI_PROTOCOL_MAJOR 1u
+#define LUGRI_PROTOCOL_MINOR 1u /* 1: Request.client_id */
 
 /* The reply's body, or LUGRE_EPROTO when a successful reply has none. */
 #define S_BODY(c, r, member)                                                                       \
     do {                                                                                           \
         if (!(r)->member) {                                                                        \
             lugre_client_reply_free(&(r));                                                         \
-            return lugre_client_fail((c), LUGRE_EPROTO, NULL, "reply without a body");             \
+            return lugri_client_fail((c), LUGRE_EPROTO, NULL, "reply without a body");             \
         }                                                                                          \
     } while (0)
 
@@ -27,12 +27,12 @@ static int s_call(lugre_client *c, Lugre__V1__Request *req, Lugre__V1__Reply **r
     return rc;
 }
 
-static int s_params(lugre_client *c, lugre_param_list *pl, const char *const *set, size_t n)
+static int s_params(lugre_client *c, lugri_param_list *pl, const char *const *set, size_t n)
 {
     char err[200];
-    int rc = lugre_param_list_init(pl, set, n, err, sizeof err);
+    int rc = lugri_param_list_init(pl, set, n, err, sizeof err);
     if (rc != LUGRE_OK)
-        return lugre_client_fail(c, rc, "params", "%s", err);
+        return lugri_client_fail(c, rc, "params", "%s", err);
     return LUGRE_OK;
 }
 
@@ -41,7 +41,7 @@ static int s_session_reply(lugre_client *c, Lugre__V1__Reply *r, Lugre__V1__Sess
 {
     (void)c;
     if (out)
-        lugre_info_from_wire(sr ? sr->info : NULL, out);
+        lugri_info_from_wire(sr ? sr->info : NULL, out);
     lugre_client_reply_free(&r);
     return LUGRE_OK;
 }
@@ -50,9 +50,9 @@ int lugre_client_hello(lugre_client *c, lugre_hello_info *out)
 {
     Lugre__V1__Request req = LUGRE__V1__REQUEST__INIT;
     Lugre__V1__Hello h = LUGRE__V1__HELLO__INIT;
-    h.major = LUGRE_PROTOCOL_MAJOR;
-    h.minor = LUGRE_PROTOCOL_MINOR;
-    h.client = (char *)lugre_client_name(c);
+    h.major = LUGRI_PROTOCOL_MAJOR;
+    h.minor = LUGRI_PROTOCOL_MINOR;
+    h.client = (char *)lugri_client_name(c);
     req.body_case = LUGRE__V1__REQUEST__BODY_HELLO;
     req.hello = &h;
     Lugre__V1__Reply *r = NULL;
@@ -61,12 +61,12 @@ int lugre_client_hello(lugre_client *c, lugre_hello_info *out)
         return rc;
     S_BODY(c, r, hello);
     const Lugre__V1__HelloReply *hr = r->hello;
-    if (hr->major != LUGRE_PROTOCOL_MAJOR) {
+    if (hr->major != LUGRI_PROTOCOL_MAJOR) {
         unsigned major = hr->major;
         lugre_client_reply_free(&r);
-        return lugre_client_fail(c, LUGRE_EPROTO, "major",
+        return lugri_client_fail(c, LUGRE_EPROTO, "major",
                                  "server speaks protocol %u, this client %u", major,
-                                 LUGRE_PROTOCOL_MAJOR);
+                                 LUGRI_PROTOCOL_MAJOR);
     }
     lugre_hello_info info;
     memset(&info, 0, sizeof info);
@@ -85,7 +85,7 @@ int lugre_client_hello(lugre_client *c, lugre_hello_info *out)
         info.limits.default_ring_capacity = l->default_ring_capacity;
         info.limits.max_ring_capacity = l->max_ring_capacity;
     }
-    lugre_client_set_limits(c, &info.limits);
+    lugri_client_set_limits(c, &info.limits);
     lugre_client_reply_free(&r);
     if (out)
         *out = info;
@@ -104,7 +104,7 @@ int lugre_client_create(lugre_client *c, const lugre_create_opts *o, lugre_sessi
         lugre_create_opts_init(&def);
         o = &def;
     }
-    lugre_param_list pl;
+    lugri_param_list pl;
     int rc = s_params(c, &pl, o->set, o->n_set);
     if (rc != LUGRE_OK)
         return rc;
@@ -112,7 +112,7 @@ int lugre_client_create(lugre_client *c, const lugre_create_opts *o, lugre_sessi
     Lugre__V1__Create cr = LUGRE__V1__CREATE__INIT;
     Lugre__V1__SolverSettings solver;
     Lugre__V1__StreamSettings stream = LUGRE__V1__STREAM_SETTINGS__INIT;
-    lugre_solver_to_wire(&o->solver, &solver);
+    lugri_solver_to_wire(&o->solver, &solver);
     cr.preset = (char *)(o->preset ? o->preset : "");
     cr.n_params = pl.n;
     cr.params = pl.ptrs;
@@ -132,7 +132,7 @@ int lugre_client_create(lugre_client *c, const lugre_create_opts *o, lugre_sessi
     req.create = &cr;
     Lugre__V1__Reply *r = NULL;
     rc = s_call(c, &req, &r);
-    lugre_param_list_clear(&pl);
+    lugri_param_list_clear(&pl);
     if (rc != LUGRE_OK)
         return rc;
     S_BODY(c, r, create);
@@ -160,7 +160,7 @@ static int s_ref_call(lugre_client *c, Lugre__V1__Request__BodyCase which, uint3
         req.snapshot = &ref;
         break;
     default:
-        return lugre_client_fail(c, LUGRE_EINTERNAL, NULL, "not a session request");
+        return lugri_client_fail(c, LUGRE_EINTERNAL, NULL, "not a session request");
     }
     return s_call(c, &req, r);
 }
@@ -191,10 +191,10 @@ int lugre_client_list(lugre_client *c, lugre_session_info **out, size_t *n)
         lugre_session_info *v = calloc(count, sizeof *v);
         if (!v) {
             lugre_client_reply_free(&r);
-            return lugre_client_fail(c, LUGRE_ENOMEM, NULL, "out of memory");
+            return lugri_client_fail(c, LUGRE_ENOMEM, NULL, "out of memory");
         }
         for (size_t i = 0; i < count; i++)
-            lugre_info_from_wire(r->list->sessions[i], &v[i]);
+            lugri_info_from_wire(r->list->sessions[i], &v[i]);
         *out = v;
         *n = count;
     }
@@ -211,14 +211,14 @@ int lugre_client_get(lugre_client *c, uint32_t session_id, lugre_session_detail 
     S_BODY(c, r, get);
     const Lugre__V1__GetReply *g = r->get;
     memset(out, 0, sizeof *out);
-    lugre_info_from_wire(g->info, &out->info);
-    lugre_model_from_wire(g->params, g->n_params, &out->model);
+    lugri_info_from_wire(g->info, &out->info);
+    lugri_model_from_wire(g->params, g->n_params, &out->model);
     out->n_params = g->n_params;
-    lugre_inputs_from_wire(g->inputs, &out->inputs);
-    lugre_state_from_wire(g->state, &out->state);
-    lugre_outputs_from_wire(g->outputs, &out->outputs);
-    lugre_metrics_from_wire(g->metrics, &out->metrics);
-    lugre_solver_from_wire(g->solver, &out->solver);
+    lugri_inputs_from_wire(g->inputs, &out->inputs);
+    lugri_state_from_wire(g->state, &out->state);
+    lugri_outputs_from_wire(g->outputs, &out->outputs);
+    lugri_metrics_from_wire(g->metrics, &out->metrics);
+    lugri_solver_from_wire(g->solver, &out->solver);
     if (g->counters) {
         const Lugre__V1__Counters *k = g->counters;
         out->counters.steps = k->steps;
@@ -238,7 +238,7 @@ int lugre_client_get(lugre_client *c, uint32_t session_id, lugre_session_detail 
 int lugre_client_configure(lugre_client *c, uint32_t session_id, const char *const *set,
                            size_t n_set, uint32_t *config_version, uint64_t *effective_step)
 {
-    lugre_param_list pl;
+    lugri_param_list pl;
     int rc = s_params(c, &pl, set, n_set);
     if (rc != LUGRE_OK)
         return rc;
@@ -251,7 +251,7 @@ int lugre_client_configure(lugre_client *c, uint32_t session_id, const char *con
     req.configure = &cf;
     Lugre__V1__Reply *r = NULL;
     rc = s_call(c, &req, &r);
-    lugre_param_list_clear(&pl);
+    lugri_param_list_clear(&pl);
     if (rc != LUGRE_OK)
         return rc;
     S_BODY(c, r, configure);
@@ -309,25 +309,25 @@ int lugre_client_step(lugre_client *c, uint32_t session_id, uint64_t expected_st
         return rc;
     S_BODY(c, r, step);
     if (out)
-        lugre_step_from_wire(r->step, out);
+        lugri_step_from_wire(r->step, out);
     lugre_client_reply_free(&r);
     return LUGRE_OK;
 }
 
-void lugre_step_from_wire(const Lugre__V1__StepReply *sr, lugre_step_result *out)
+void lugri_step_from_wire(const Lugre__V1__StepReply *sr, lugre_step_result *out)
 {
     out->step_index = sr->step_index;
     out->t = sr->t;
-    lugre_state_from_wire(sr->state, &out->state);
-    lugre_outputs_from_wire(sr->outputs, &out->outputs);
-    lugre_inputs_from_wire(sr->inputs, &out->inputs);
-    lugre_metrics_from_wire(sr->metrics, &out->metrics);
+    lugri_state_from_wire(sr->state, &out->state);
+    lugri_outputs_from_wire(sr->outputs, &out->outputs);
+    lugri_inputs_from_wire(sr->inputs, &out->inputs);
+    lugri_metrics_from_wire(sr->metrics, &out->metrics);
     out->config_version = sr->config_version;
     size_t keep = sr->n_events;
     if (!out->events || keep > out->events_cap)
         keep = out->events ? out->events_cap : 0;
     for (size_t i = 0; i < keep; i++)
-        lugre_event_from_wire(sr->events[i], &out->events[i]);
+        lugri_event_from_wire(sr->events[i], &out->events[i]);
     out->n_events = keep;
     out->events_dropped = (uint64_t)sr->events_dropped + (sr->n_events - keep);
 }
@@ -390,7 +390,7 @@ int lugre_client_snapshot(lugre_client *c, uint32_t session_id, void **blob, siz
     void *copy = malloc(d->len ? d->len : 1);
     if (!copy) {
         lugre_client_reply_free(&r);
-        return lugre_client_fail(c, LUGRE_ENOMEM, NULL, "out of memory");
+        return lugri_client_fail(c, LUGRE_ENOMEM, NULL, "out of memory");
     }
     if (d->len)
         memcpy(copy, d->data, d->len);
@@ -438,7 +438,7 @@ int lugre_client_read_trace(lugre_client *c, uint32_t session_id, uint64_t from_
                             uint32_t max_samples, lugre_trace *out)
 {
     if (!out || !out->samples || out->cap == 0)
-        return lugre_client_fail(c, LUGRE_EINVAL, "samples", "no sample buffer");
+        return lugri_client_fail(c, LUGRE_EINVAL, "samples", "no sample buffer");
     uint32_t want = max_samples;
     if (want == 0 || want > out->cap)
         want = out->cap > UINT32_MAX ? UINT32_MAX : (uint32_t)out->cap;
@@ -465,20 +465,20 @@ int lugre_client_read_trace(lugre_client *c, uint32_t session_id, uint64_t from_
     out->step_index = b ? b->step_index : 0;
     out->config_version = b ? b->config_version : 0;
     if (b) {
-        long len = lugre_batch_length(b);
+        long len = lugri_batch_length(b);
         if (len < 0) {
             lugre_client_reply_free(&r);
-            return lugre_client_fail(c, LUGRE_EPROTO, "batch",
+            return lugri_client_fail(c, LUGRE_EPROTO, "batch",
                                      "trace batch columns differ in length");
         }
         size_t n = (size_t)len < out->cap ? (size_t)len : out->cap;
         if (n > want)
             n = want;
-        lugre_batch_samples(b, 0, n, out->samples);
+        lugri_batch_samples(b, 0, n, out->samples);
         out->n = n;
         size_t ne = b->n_events < out->events_cap ? b->n_events : out->events_cap;
         for (size_t i = 0; out->events && i < ne; i++)
-            lugre_event_from_wire(b->events[i], &out->events[i]);
+            lugri_event_from_wire(b->events[i], &out->events[i]);
         out->n_events = out->events ? ne : 0;
     }
     lugre_client_reply_free(&r);
@@ -487,14 +487,14 @@ int lugre_client_read_trace(lugre_client *c, uint32_t session_id, uint64_t from_
 
 int lugre_client_linearize(lugre_client *c, const lugre_linearize_opts *o, lugre_linearization *out)
 {
-    lugre_param_list pl;
+    lugri_param_list pl;
     int rc = s_params(c, &pl, o->set, o->n_set);
     if (rc != LUGRE_OK)
         return rc;
     Lugre__V1__Request req = LUGRE__V1__REQUEST__INIT;
     Lugre__V1__Linearize li = LUGRE__V1__LINEARIZE__INIT;
     Lugre__V1__State ws;
-    lugre_state_to_wire(&o->state, &ws);
+    lugri_state_to_wire(&o->state, &ws);
     li.session_id = o->session_id;
     li.preset = (char *)(o->preset ? o->preset : "");
     li.n_params = pl.n;
@@ -505,7 +505,7 @@ int lugre_client_linearize(lugre_client *c, const lugre_linearize_opts *o, lugre
     req.linearize = &li;
     Lugre__V1__Reply *r = NULL;
     rc = s_call(c, &req, &r);
-    lugre_param_list_clear(&pl);
+    lugri_param_list_clear(&pl);
     if (rc != LUGRE_OK)
         return rc;
     S_BODY(c, r, linearize);
@@ -513,7 +513,7 @@ int lugre_client_linearize(lugre_client *c, const lugre_linearize_opts *o, lugre
     if (lr->n_jacobian != LUGRE_NSTATE * LUGRE_NSTATE || lr->n_eigenvalues > LUGRE_NSTATE ||
         lr->n_characteristic_polynomial > LUGRE_NSTATE + 1) {
         lugre_client_reply_free(&r);
-        return lugre_client_fail(c, LUGRE_EPROTO, "jacobian", "linearization of unexpected size");
+        return lugri_client_fail(c, LUGRE_EPROTO, "jacobian", "linearization of unexpected size");
     }
     memset(out, 0, sizeof *out);
     for (size_t i = 0; i < LUGRE_NSTATE; i++)
@@ -528,7 +528,7 @@ int lugre_client_linearize(lugre_client *c, const lugre_linearize_opts *o, lugre
     for (size_t i = 0; i < out->n_charpoly; i++)
         out->charpoly[i] = lr->characteristic_polynomial[i];
     out->critical_damping = lr->critical_damping;
-    lugre_state_from_wire(lr->state, &out->state);
+    lugri_state_from_wire(lr->state, &out->state);
     lugre_client_reply_free(&r);
     return LUGRE_OK;
 }

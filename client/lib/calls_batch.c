@@ -22,13 +22,13 @@ int lugre_client_batch_step(lugre_client *c, lugre_batch_item *items, size_t n, 
     if (n_failed)
         *n_failed = 0;
     if (n == 0 || !items)
-        return lugre_client_fail(c, LUGRE_EINVAL, "steps", "a batch needs at least one item");
+        return lugri_client_fail(c, LUGRE_EINVAL, "steps", "a batch needs at least one item");
     Lugre__V1__Step *st = calloc(n, sizeof *st);
     Lugre__V1__Step **sp = calloc(n, sizeof *sp);
     Lugre__V1__Inputs *in = calloc(n, sizeof *in);
     if (!st || !sp || !in) {
         free(st), free(sp), free(in);
-        return lugre_client_fail(c, LUGRE_ENOMEM, NULL, "out of memory");
+        return lugri_client_fail(c, LUGRE_ENOMEM, NULL, "out of memory");
     }
     for (size_t i = 0; i < n; i++) {
         lugre__v1__step__init(&st[i]);
@@ -61,7 +61,7 @@ int lugre_client_batch_step(lugre_client *c, lugre_batch_item *items, size_t n, 
     if (!br || br->n_results != n) {
         size_t got = br ? br->n_results : 0;
         lugre_client_reply_free(&r);
-        return lugre_client_fail(c, LUGRE_EPROTO, "steps", "%zu results for %zu items", got, n);
+        return lugri_client_fail(c, LUGRE_EPROTO, "steps", "%zu results for %zu items", got, n);
     }
     size_t failed = 0;
     for (size_t i = 0; i < n; i++) {
@@ -82,7 +82,7 @@ int lugre_client_batch_step(lugre_client *c, lugre_batch_item *items, size_t n, 
             it->rc = LUGRE_EPROTO;
         } else {
             it->rc = LUGRE_OK;
-            lugre_step_from_wire(res->step, &it->result);
+            lugri_step_from_wire(res->step, &it->result);
         }
         failed += it->rc != LUGRE_OK;
     }

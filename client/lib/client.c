@@ -99,7 +99,7 @@ int lugre_client_new(lugre_client **out, const char *endpoint, const lugre_clien
         }
         c->own_ctx = 1;
     }
-    int rc = lugre_client_reopen(c);
+    int rc = lugri_client_reopen(c);
     if (rc != LUGRE_OK) {
         lugre_client_destroy(&c);
         return rc;
@@ -162,13 +162,13 @@ const lugre_limits *lugre_client_limits(const lugre_client *c)
     return c->have_limits ? &c->limits : NULL;
 }
 
-void lugre_client_set_limits(lugre_client *c, const lugre_limits *l)
+void lugri_client_set_limits(lugre_client *c, const lugre_limits *l)
 {
     c->limits = *l;
     c->have_limits = 1;
 }
 
-int lugre_client_fail(lugre_client *c, int code, const char *field, const char *fmt, ...)
+int lugri_client_fail(lugre_client *c, int code, const char *field, const char *fmt, ...)
 {
     c->err.code = code;
     c->err.wire_code = 0;
@@ -215,7 +215,7 @@ int lugre_err_from_wire(int wire_code)
 }
 
 /* Opens a fresh REQ socket (closing the old one): the Lazy Pirate "reconnect". */
-int lugre_client_reopen(lugre_client *c)
+int lugri_client_reopen(lugre_client *c)
 {
     if (c->sock) {
         zmq_close(c->sock);
@@ -224,7 +224,7 @@ int lugre_client_reopen(lugre_client *c)
     }
     void *s = zmq_socket(c->ctx, ZMQ_REQ);
     if (!s)
-        return lugre_client_fail(c, LUGRE_EIO, NULL, "zmq_socket: %s", zmq_strerror(errno));
+        return lugri_client_fail(c, LUGRE_EIO, NULL, "zmq_socket: %s", zmq_strerror(errno));
     int linger = 0;
     int ivl = 100;
     int ivl_max = 1000;
@@ -240,7 +240,7 @@ int lugre_client_reopen(lugre_client *c)
     if (!ok || zmq_connect(s, c->endpoint) != 0) {
         int e = errno;
         zmq_close(s);
-        return lugre_client_fail(c, e == EINVAL || e == EPROTONOSUPPORT ? LUGRE_EINVAL : LUGRE_EIO,
+        return lugri_client_fail(c, e == EINVAL || e == EPROTONOSUPPORT ? LUGRE_EINVAL : LUGRE_EIO,
                                  "endpoint", "%s: %s", c->endpoint, zmq_strerror(e));
     }
     c->sock = s;
@@ -266,7 +266,7 @@ static int s_wait_reply(lugre_client *c, uint64_t id, int64_t deadline, Lugre__V
         if (n < 0) {
             if (errno == EINTR)
                 continue;
-            return lugre_client_fail(c, LUGRE_EIO, NULL, "zmq_poll: %s", zmq_strerror(errno));
+            return lugri_client_fail(c, LUGRE_EIO, NULL, "zmq_poll: %s", zmq_strerror(errno));
         }
         if (n == 0)
             return 0;
@@ -277,7 +277,7 @@ static int s_wait_reply(lugre_client *c, uint64_t id, int64_t deadline, Lugre__V
             zmq_msg_close(&msg);
             if (e == EAGAIN || e == EINTR)
                 continue;
-            return lugre_client_fail(c, LUGRE_EIO, NULL, "zmq_msg_recv: %s", zmq_strerror(e));
+            return lugri_client_fail(c, LUGRE_EIO, NULL, "zmq_msg_recv: %s", zmq_strerror(e));
         }
         Lugre__V1__Reply *r =
             lugre__v1__reply__unpack(NULL, zmq_msg_size(&msg), zmq_msg_data(&msg));
@@ -287,8 +287,8 @@ static int s_wait_reply(lugre_client *c, uint64_t id, int64_t deadline, Lugre__V
             if (r)
                 lugre__v1__reply__free_unpacked(r, NULL);
             /* The REQ socket is now out of step with the peer; start a fresh one. */
-            lugre_client_reopen(c);
-            return lugre_client_fail(c, LUGRE_EPROTO, NULL, "reply from %s does not decode",
+            lugri_client_reopen(c);
+            return lugri_client_fail(c, LUGRE_EPROTO, NULL, "reply from %s does not decode",
                                      c->endpoint);
         }
         if (r->request_id != id) {
@@ -312,12 +312,12 @@ int lugre_client_call(lugre_client *c, Lugre__V1__Request *req, Lugre__V1__Reply
     req->client_id = c->client_id;
     size_t len = lugre__v1__request__get_packed_size(req);
     if (c->have_limits && c->limits.max_message_bytes && len > c->limits.max_message_bytes)
-        return lugre_client_fail(c, LUGRE_ELIMIT, NULL,
+        return lugri_client_fail(c, LUGRE_ELIMIT, NULL,
                                  "request of %zu bytes exceeds the server's limit of %u", len,
                                  c->limits.max_message_bytes);
     uint8_t *buf = malloc(len ? len : 1);
     if (!buf)
-        return lugre_client_fail(c, LUGRE_ENOMEM, NULL, "out of memory");
+        return lugri_client_fail(c, LUGRE_ENOMEM, NULL, "out of memory");
     lugre__v1__request__pack(req, buf);
     c->counters.requests++;
 
@@ -325,11 +325,11 @@ int lugre_client_call(lugre_client *c, Lugre__V1__Request *req, Lugre__V1__Reply
     for (int attempt = 0; attempt <= c->retries; attempt++) {
         if (attempt > 0) {
             c->counters.retries++;
-            rc = lugre_client_reopen(c);
+            rc = lugri_client_reopen(c);
             if (rc != LUGRE_OK)
                 break;
         } else if (!c->sock) {
-            rc = lugre_client_reopen(c);
+            rc = lugri_client_reopen(c);
             if (rc != LUGRE_OK)
                 break;
         }
@@ -342,7 +342,7 @@ int lugre_client_call(lugre_client *c, Lugre__V1__Request *req, Lugre__V1__Reply
                     zmq_poll(NULL, 0, (long)(deadline - s_now_ms()));
                 continue;
             }
-            rc = lugre_client_fail(c, LUGRE_EIO, NULL, "zmq_send: %s", zmq_strerror(errno));
+            rc = lugri_client_fail(c, LUGRE_EIO, NULL, "zmq_send: %s", zmq_strerror(errno));
             break;
         }
         rc = s_wait_reply(c, req->request_id, deadline, reply);
@@ -355,8 +355,8 @@ int lugre_client_call(lugre_client *c, Lugre__V1__Request *req, Lugre__V1__Reply
     if (rc == 0) {
         c->counters.timeouts++;
         /* Leave no request outstanding on the socket. */
-        lugre_client_reopen(c);
-        return lugre_client_fail(c, LUGRE_ETIMEOUT, NULL,
+        lugri_client_reopen(c);
+        return lugri_client_fail(c, LUGRE_ETIMEOUT, NULL,
                                  "no reply from %s after %d attempt%s of %d ms", c->endpoint,
                                  c->retries + 1, c->retries ? "s" : "", c->timeout_ms);
     }
@@ -375,7 +375,7 @@ int lugre_client_call(lugre_client *c, Lugre__V1__Request *req, Lugre__V1__Reply
         return code;
     }
     if ((int)r->body_case != (int)req->body_case)
-        return lugre_client_fail(c, LUGRE_EPROTO, NULL, "reply body %d does not answer request %d",
+        return lugri_client_fail(c, LUGRE_EPROTO, NULL, "reply body %d does not answer request %d",
                                  (int)r->body_case, (int)req->body_case);
     return LUGRE_OK;
 }
@@ -388,17 +388,17 @@ void lugre_client_reply_free(Lugre__V1__Reply **reply)
     *reply = NULL;
 }
 
-void *lugre_client_zmq_ctx(const lugre_client *c)
+void *lugri_client_zmq_ctx(const lugre_client *c)
 {
     return c->ctx;
 }
 
-const char *lugre_client_name(const lugre_client *c)
+const char *lugri_client_name(const lugre_client *c)
 {
     return c->name;
 }
 
-int lugre_client_curve_keys(const lugre_client *c, const char **server_key, const char **public_key,
+int lugri_client_curve_keys(const lugre_client *c, const char **server_key, const char **public_key,
                             const char **secret_key)
 {
     int on = c && c->curve;

@@ -11,7 +11,7 @@ static void s_copy(char *dst, size_t len, const char *src)
     snprintf(dst, len, "%s", src ? src : "");
 }
 
-int lugre_param_list_init(lugre_param_list *pl, const char *const *set, size_t n, char *err,
+int lugri_param_list_init(lugri_param_list *pl, const char *const *set, size_t n, char *err,
                           size_t errlen)
 {
     memset(pl, 0, sizeof *pl);
@@ -33,7 +33,7 @@ int lugre_param_list_init(lugre_param_list *pl, const char *const *set, size_t n
     pl->ptrs = calloc(n, sizeof *pl->ptrs);
     pl->text = malloc(total);
     if (!pl->items || !pl->ptrs || !pl->text) {
-        lugre_param_list_clear(pl);
+        lugri_param_list_clear(pl);
         snprintf(err, errlen, "out of memory");
         return LUGRE_ENOMEM;
     }
@@ -44,7 +44,7 @@ int lugre_param_list_init(lugre_param_list *pl, const char *const *set, size_t n
         char *eq = strchr(p, '=');
         if (!eq || eq == p || eq[1] == '\0') {
             snprintf(err, errlen, "'%s': expected name=value", set[i]);
-            lugre_param_list_clear(pl);
+            lugri_param_list_clear(pl);
             return LUGRE_EINVAL;
         }
         *eq = '\0';
@@ -64,7 +64,7 @@ int lugre_param_list_init(lugre_param_list *pl, const char *const *set, size_t n
     return LUGRE_OK;
 }
 
-void lugre_param_list_clear(lugre_param_list *pl)
+void lugri_param_list_clear(lugri_param_list *pl)
 {
     free(pl->items);
     free(pl->ptrs);
@@ -72,7 +72,7 @@ void lugre_param_list_clear(lugre_param_list *pl)
     memset(pl, 0, sizeof *pl);
 }
 
-void lugre_info_from_wire(const Lugre__V1__SessionInfo *w, lugre_session_info *out)
+void lugri_info_from_wire(const Lugre__V1__SessionInfo *w, lugre_session_info *out)
 {
     memset(out, 0, sizeof *out);
     if (!w)
@@ -96,7 +96,7 @@ void lugre_info_from_wire(const Lugre__V1__SessionInfo *w, lugre_session_info *o
     out->realtime_epoch_step = w->realtime_epoch_step;
 }
 
-void lugre_state_from_wire(const Lugre__V1__State *w, lugre_state *out)
+void lugri_state_from_wire(const Lugre__V1__State *w, lugre_state *out)
 {
     memset(out, 0, sizeof *out);
     if (!w)
@@ -107,7 +107,7 @@ void lugre_state_from_wire(const Lugre__V1__State *w, lugre_state *out)
     out->z = w->z;
 }
 
-void lugre_state_to_wire(const lugre_state *s, Lugre__V1__State *w)
+void lugri_state_to_wire(const lugre_state *s, Lugre__V1__State *w)
 {
     lugre__v1__state__init(w);
     w->x = s->x;
@@ -116,7 +116,7 @@ void lugre_state_to_wire(const lugre_state *s, Lugre__V1__State *w)
     w->z = s->z;
 }
 
-void lugre_outputs_from_wire(const Lugre__V1__Outputs *w, lugre_outputs *out)
+void lugri_outputs_from_wire(const Lugre__V1__Outputs *w, lugre_outputs *out)
 {
     memset(out, 0, sizeof *out);
     if (!w)
@@ -127,7 +127,7 @@ void lugre_outputs_from_wire(const Lugre__V1__Outputs *w, lugre_outputs *out)
     out->accel = w->accel;
 }
 
-void lugre_inputs_from_wire(const Lugre__V1__Inputs *w, lugre_inputs *out)
+void lugri_inputs_from_wire(const Lugre__V1__Inputs *w, lugre_inputs *out)
 {
     memset(out, 0, sizeof *out);
     if (!w)
@@ -136,7 +136,7 @@ void lugre_inputs_from_wire(const Lugre__V1__Inputs *w, lugre_inputs *out)
     out->u = w->u;
 }
 
-void lugre_metrics_from_wire(const Lugre__V1__Metrics *w, lugre_metrics *out)
+void lugri_metrics_from_wire(const Lugre__V1__Metrics *w, lugre_metrics *out)
 {
     memset(out, 0, sizeof *out);
     if (!w) {
@@ -160,7 +160,7 @@ void lugre_metrics_from_wire(const Lugre__V1__Metrics *w, lugre_metrics *out)
     out->sticking = w->sticking ? 1 : 0;
 }
 
-void lugre_event_from_wire(const Lugre__V1__Event *w, lugre_step_event *out)
+void lugri_event_from_wire(const Lugre__V1__Event *w, lugre_step_event *out)
 {
     memset(out, 0, sizeof *out);
     out->ev.t = w->t;
@@ -176,11 +176,11 @@ void lugre_event_from_wire(const Lugre__V1__Event *w, lugre_step_event *out)
         break;
     }
     out->ev.direction = w->direction;
-    lugre_state_from_wire(w->state, &out->ev.s);
+    lugri_state_from_wire(w->state, &out->ev.s);
     out->step_index = w->step_index;
 }
 
-void lugre_solver_from_wire(const Lugre__V1__SolverSettings *w, lugre_solver_opts *out)
+void lugri_solver_from_wire(const Lugre__V1__SolverSettings *w, lugre_solver_opts *out)
 {
     memset(out, 0, sizeof *out);
     if (!w)
@@ -195,7 +195,7 @@ void lugre_solver_from_wire(const Lugre__V1__SolverSettings *w, lugre_solver_opt
     out->max_internal_steps = (long)w->max_internal_steps;
 }
 
-void lugre_solver_to_wire(const lugre_solver_opts *o, Lugre__V1__SolverSettings *w)
+void lugri_solver_to_wire(const lugre_solver_opts *o, Lugre__V1__SolverSettings *w)
 {
     lugre__v1__solver_settings__init(w);
     w->method = (Lugre__V1__Method)o->method;
@@ -207,7 +207,7 @@ void lugre_solver_to_wire(const lugre_solver_opts *o, Lugre__V1__SolverSettings 
     w->max_internal_steps = o->max_internal_steps;
 }
 
-void lugre_model_from_wire(Lugre__V1__Param *const *params, size_t n, lugre_model *out)
+void lugri_model_from_wire(Lugre__V1__Param *const *params, size_t n, lugre_model *out)
 {
     lugre_model_default(out);
     for (size_t i = 0; i < n; i++) {
@@ -226,7 +226,7 @@ void lugre_model_from_wire(Lugre__V1__Param *const *params, size_t n, lugre_mode
     }
 }
 
-long lugre_batch_length(const Lugre__V1__TraceBatch *b)
+long lugri_batch_length(const Lugre__V1__TraceBatch *b)
 {
     size_t n = b->n_t;
     if (b->n_x != n || b->n_v != n || b->n_z != n || b->n_l != n || b->n_friction != n ||
@@ -235,7 +235,7 @@ long lugre_batch_length(const Lugre__V1__TraceBatch *b)
     return (long)n;
 }
 
-void lugre_batch_samples(const Lugre__V1__TraceBatch *b, size_t from, size_t n, lugre_sample *out)
+void lugri_batch_samples(const Lugre__V1__TraceBatch *b, size_t from, size_t n, lugre_sample *out)
 {
     for (size_t i = 0; i < n; i++) {
         size_t k = from + i;

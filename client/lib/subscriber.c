@@ -52,7 +52,7 @@ static int s_curve(void *sock, const lugre_client_opts *o, const lugre_client *r
     const char *sk = o ? o->server_key : NULL, *pk = o ? o->public_key : NULL,
                *xk = o ? o->secret_key : NULL;
     if (!sk && !pk && !xk && rpc)
-        lugre_client_curve_keys(rpc, &sk, &pk, &xk);
+        lugri_client_curve_keys(rpc, &sk, &pk, &xk);
     if (!sk && !pk && !xk)
         return 0;
     if (!sk || !pk || !xk || strlen(sk) != 40 || strlen(pk) != 40 || strlen(xk) != 40)
@@ -228,7 +228,7 @@ static void s_emit_wire_events(lugre_subscriber *s, s_track *t, Lugre__V1__Event
     for (size_t i = 0; i < n; i++) {
         if (!w[i])
             continue;
-        lugre_event_from_wire(w[i], &s->rev[k++]);
+        lugri_event_from_wire(w[i], &s->rev[k++]);
         if (k == S_BUF_EVENTS) {
             s_emit_events(s, t, s->rev, k);
             k = 0;
@@ -307,7 +307,7 @@ static void s_handle_batch(lugre_subscriber *s, const Lugre__V1__TraceBatch *b)
     s_track *t = s_find(s, b->session_id);
     if (!t)
         return;
-    long len = lugre_batch_length(b);
+    long len = lugri_batch_length(b);
     if (len < 0) {
         t->st.malformed++;
         return;
@@ -329,7 +329,7 @@ static void s_handle_batch(lugre_subscriber *s, const Lugre__V1__TraceBatch *b)
     t->st.duplicates += start;
     for (size_t k = start; k < (size_t)len;) {
         size_t n = (size_t)len - k < S_BUF_SAMPLES ? (size_t)len - k : S_BUF_SAMPLES;
-        lugre_batch_samples(b, k, n, s->buf);
+        lugri_batch_samples(b, k, n, s->buf);
         s_emit(s, t, s->buf, n);
         k += n;
     }

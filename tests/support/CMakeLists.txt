@@ -14,7 +14,7 @@ target_include_directories(lugre_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
 target_link_libraries(lugre_test_support PUBLIC lugre_proto PkgConfig::ZMQ Threads::Threads)
 
 # lugre_test_service: for the tests of the server's modules (they see server/'s headers)
-#   requests.c    a Request through lugre_dispatch in process, its Reply unpacked
+#   requests.c    a Request through the dispatch table in process, its Reply unpacked
 if(TARGET lugre_server)
   add_library(lugre_test_service STATIC requests.c)
   target_include_directories(lugre_test_service PUBLIC ${PROJECT_SOURCE_DIR}/server)

@@ -1,7 +1,7 @@
 /* approx.h: cmocka assertions on doubles (include after <cmocka.h> and <math.h>): equal within
  * an absolute tolerance, within a relative one, NaN. A failure prints both sides. */
-#ifndef LUGRE_TEST_SUPPORT_APPROX_H
-#define LUGRE_TEST_SUPPORT_APPROX_H
+#ifndef LUGRI_TEST_SUPPORT_APPROX_H
+#define LUGRI_TEST_SUPPORT_APPROX_H
 
 #define assert_close(a, b, tol)                                                                    \
     do {                                                                                           \

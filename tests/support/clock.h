@@ -1,7 +1,7 @@
 /* clock.h: the monotonic clock in seconds, and a sleep in seconds, for tests and benchmarks
  * (deadlines and pacing only: the tests assert no speed). */
-#ifndef LUGRE_TEST_SUPPORT_CLOCK_H
-#define LUGRE_TEST_SUPPORT_CLOCK_H
+#ifndef LUGRI_TEST_SUPPORT_CLOCK_H
+#define LUGRI_TEST_SUPPORT_CLOCK_H
 
 double now_s(void);     /* CLOCK_MONOTONIC, in seconds */
 void sleep_s(double s); /* s >= 0 */

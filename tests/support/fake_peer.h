@@ -1,8 +1,8 @@
 /* fake_peer.h: a fake lugred for the client tests: a ROUTER socket served by a thread that
  * hands every decoded Request to a handler, which fills the Reply, drops it, or sends raw
  * bytes instead. */
-#ifndef LUGRE_TEST_FAKE_PEER_H
-#define LUGRE_TEST_FAKE_PEER_H
+#ifndef LUGRI_TEST_FAKE_PEER_H
+#define LUGRI_TEST_FAKE_PEER_H
 
 #include <stddef.h>
 

@@ -1,7 +1,7 @@
 /* fs.h: files and directories for the tests and the benchmarks: temporary directories, rm -rf,
  * a whole file read into memory, files counted in a directory, a line read from a pipe. */
-#ifndef LUGRE_TEST_SUPPORT_FS_H
-#define LUGRE_TEST_SUPPORT_FS_H
+#ifndef LUGRI_TEST_SUPPORT_FS_H
+#define LUGRI_TEST_SUPPORT_FS_H
 
 #include <stddef.h>
 #include <stdint.h>

@@ -1,7 +1,7 @@
 /* json_check.h: a small JSON validator for the CLI tests, with access to an object's members
  * and an array's elements as spans of the text. */
-#ifndef LUGRE_TEST_JSON_CHECK_H
-#define LUGRE_TEST_JSON_CHECK_H
+#ifndef LUGRI_TEST_JSON_CHECK_H
+#define LUGRI_TEST_JSON_CHECK_H
 
 #include <stddef.h>
 

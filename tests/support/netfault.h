@@ -3,8 +3,8 @@
  * is brought up there, and nftables rules on the daemon's TCP ports drop packets at random,
  * drop every packet (a partition) or answer packets with a TCP reset. Nothing outside the
  * namespace is touched: its loopback and its ruleset go away with the last process in it. */
-#ifndef LUGRE_TEST_NETFAULT_H
-#define LUGRE_TEST_NETFAULT_H
+#ifndef LUGRI_TEST_NETFAULT_H
+#define LUGRI_TEST_NETFAULT_H
 
 #include <stddef.h>
 #include <stdint.h>

@@ -1,8 +1,8 @@
 /* proc.h: programs as processes, for the tests and the benchmarks: a command to completion with
  * its output, or a daemon (lugred) in the background until its readiness line
  * ("rpc=EP pub=EP") appears on stdout. */
-#ifndef LUGRE_TEST_SUPPORT_PROC_H
-#define LUGRE_TEST_SUPPORT_PROC_H
+#ifndef LUGRI_TEST_SUPPORT_PROC_H
+#define LUGRI_TEST_SUPPORT_PROC_H
 
 #include <stddef.h>
 #include <sys/types.h>

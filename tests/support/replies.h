@@ -1,7 +1,7 @@
 /* replies.h: cmocka checks on a lugre.v1 Reply, for the tests that read replies themselves
  * (include after <cmocka.h>): its error code, ok, or a given error with no body. */
-#ifndef LUGRE_TEST_SUPPORT_REPLIES_H
-#define LUGRE_TEST_SUPPORT_REPLIES_H
+#ifndef LUGRI_TEST_SUPPORT_REPLIES_H
+#define LUGRI_TEST_SUPPORT_REPLIES_H
 
 #include "lugre/v1/lugre.pb-c.h"
 

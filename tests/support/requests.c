@@ -15,26 +15,26 @@ static Lugre__V1__Reply *s_unpack(uint8_t *out, size_t n, uint8_t **raw, size_t 
     return r;
 }
 
-Lugre__V1__Reply *req_dispatch_bytes(lugre_service *svc, const uint8_t *in, size_t len,
+Lugre__V1__Reply *req_dispatch_bytes(lugri_service *svc, const uint8_t *in, size_t len,
                                      const char *client, uint8_t **raw, size_t *rawlen)
 {
     uint8_t *out = NULL;
     size_t n = 0;
-    if (lugre_dispatch(svc, in, len, client, &out, &n) != LUGRE_OK)
+    if (lugri_dispatch(svc, in, len, client, &out, &n) != LUGRE_OK)
         return NULL;
     return s_unpack(out, n, raw, rawlen);
 }
 
-Lugre__V1__Reply *req_dispatch(lugre_service *svc, const Lugre__V1__Request *q,
-                               const char *client, const lugre_caller *who, uint8_t **raw,
+Lugre__V1__Reply *req_dispatch(lugri_service *svc, const Lugre__V1__Request *q,
+                               const char *client, const lugri_caller *who, uint8_t **raw,
                                size_t *rawlen)
 {
     uint8_t *buf, *out = NULL;
     size_t len, n = 0;
-    if (lugre_codec_pack(&q->base, &buf, &len) != LUGRE_OK)
+    if (lugri_codec_pack(&q->base, &buf, &len) != LUGRE_OK)
         return NULL;
-    int rc = who ? lugre_dispatch_as(svc, buf, len, who, &out, &n)
-                 : lugre_dispatch(svc, buf, len, client, &out, &n);
+    int rc = who ? lugri_dispatch_as(svc, buf, len, who, &out, &n)
+                 : lugri_dispatch(svc, buf, len, client, &out, &n);
     free(buf);
     if (rc != LUGRE_OK)
         return NULL;

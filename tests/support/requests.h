@@ -1,7 +1,7 @@
 /* requests.h: a Request handed to the service in process as a socket would hand it (packed,
- * through lugre_dispatch), and its Reply unpacked; for the tests of the server's modules. */
-#ifndef LUGRE_TEST_SUPPORT_REQUESTS_H
-#define LUGRE_TEST_SUPPORT_REQUESTS_H
+ * through lugri_dispatch), and its Reply unpacked; for the tests of the server's modules. */
+#ifndef LUGRI_TEST_SUPPORT_REQUESTS_H
+#define LUGRI_TEST_SUPPORT_REQUESTS_H
 
 #include <stddef.h>
 #include <stdint.h>
@@ -11,12 +11,12 @@
 /* in[0..len) dispatched as client; the Reply unpacked (the caller frees it with
  * lugre__v1__reply__free_unpacked), or NULL when dispatch or unpacking fails. The reply's
  * bytes stay in *raw, *rawlen (malloc'd, the caller's) when raw is not NULL. */
-Lugre__V1__Reply *req_dispatch_bytes(lugre_service *svc, const uint8_t *in, size_t len,
+Lugre__V1__Reply *req_dispatch_bytes(lugri_service *svc, const uint8_t *in, size_t len,
                                      const char *client, uint8_t **raw, size_t *rawlen);
-/* q packed and dispatched as client, or as who (lugre_dispatch_as) when who is not NULL;
+/* q packed and dispatched as client, or as who (lugri_dispatch_as) when who is not NULL;
  * otherwise as req_dispatch_bytes. */
-Lugre__V1__Reply *req_dispatch(lugre_service *svc, const Lugre__V1__Request *q,
-                               const char *client, const lugre_caller *who, uint8_t **raw,
+Lugre__V1__Reply *req_dispatch(lugri_service *svc, const Lugre__V1__Request *q,
+                               const char *client, const lugri_caller *who, uint8_t **raw,
                                size_t *rawlen);
 
 #endif

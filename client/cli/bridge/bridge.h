@@ -13,8 +13,8 @@
  *   bridge_http.c      the page at / (files of the web root), or "page not built"
  *   bridge_zmq.c       the PlotJuggler-shaped PUB (--zmq-view)
  */
-#ifndef LUGRE_BRIDGE_H
-#define LUGRE_BRIDGE_H
+#ifndef LUGRI_BRIDGE_H
+#define LUGRI_BRIDGE_H
 
 #include <signal.h>
 #include <stddef.h>

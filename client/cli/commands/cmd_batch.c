@@ -24,7 +24,7 @@ static int s_parse_item(const cli_spec *spec, const char *arg, lugre_batch_item 
     return -1;
 }
 
-int cmd_step_batch(lugre_cli *cli, int argc, char **argv)
+int cmd_step_batch(lugri_cli *cli, int argc, char **argv)
 {
     uint64_t count = 1;
     lugre_inputs in = {0, 0};

@@ -37,7 +37,7 @@ static const char *s_default_web_root(char *buf, size_t len)
     return LUGRE_WEB_ROOT;
 }
 
-int cmd_bridge(lugre_cli *cli, int argc, char **argv)
+int cmd_bridge(lugri_cli *cli, int argc, char **argv)
 {
     const char *listen = "127.0.0.1:8765", *zmq_view = NULL, *web_root = NULL;
     const char *tls_cert = NULL, *tls_key = NULL;

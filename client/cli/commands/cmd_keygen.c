@@ -6,7 +6,7 @@
 #include "cli.h"
 #include "lugre/cert.h"
 
-int cmd_keygen(lugre_cli *cli, int argc, char **argv)
+int cmd_keygen(lugri_cli *cli, int argc, char **argv)
 {
     (void)cli;
     int force = 0, json = 0;

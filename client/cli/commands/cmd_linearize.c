@@ -83,7 +83,7 @@ static void s_text(const lugre_linearization *L)
     printf("\ncritical damping 2 sqrt(k m): %s\n", NUM_STR(L->critical_damping));
 }
 
-int cmd_linearize(lugre_cli *cli, int argc, char **argv)
+int cmd_linearize(lugri_cli *cli, int argc, char **argv)
 {
     const char *preset = NULL, *state = NULL;
     cli_list set = {0};

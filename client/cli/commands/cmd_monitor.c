@@ -172,7 +172,7 @@ static int s_ids(const cli_spec *spec, char **pos, int npos, uint32_t *ids)
     return -1;
 }
 
-int cmd_monitor(lugre_cli *cli, int argc, char **argv)
+int cmd_monitor(lugri_cli *cli, int argc, char **argv)
 {
     const char *record = NULL, *summary = NULL;
     double duration = 0, window = 10, refresh = 5, status_every = 1, list_every = 1;

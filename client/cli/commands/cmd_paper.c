@@ -30,7 +30,7 @@ static double s_now(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-int cmd_paper(lugre_cli *cli, int argc, char **argv)
+int cmd_paper(lugri_cli *cli, int argc, char **argv)
 {
     static const char *const formats[] = {"png", "svg", NULL};
     const char *dir = "out/paper";

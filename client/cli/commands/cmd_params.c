@@ -54,7 +54,7 @@ static void s_json(void)
     printf("]}\n");
 }
 
-int cmd_params(lugre_cli *cli, int argc, char **argv)
+int cmd_params(lugri_cli *cli, int argc, char **argv)
 {
     (void)cli;
     int json = 0;

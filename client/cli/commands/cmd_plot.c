@@ -24,7 +24,7 @@ static int s_size(const char *s, int *w, int *h)
     return 0;
 }
 
-int cmd_plot(lugre_cli *cli, int argc, char **argv)
+int cmd_plot(lugri_cli *cli, int argc, char **argv)
 {
     (void)cli;
     const char *out = NULL, *title = NULL, *panels = NULL, *size = NULL;

@@ -9,7 +9,7 @@
 
 /* ---- create ----------------------------------------------------------------------------- */
 
-int cmd_create(lugre_cli *cli, int argc, char **argv)
+int cmd_create(lugri_cli *cli, int argc, char **argv)
 {
     const char *preset = NULL, *label = NULL;
     cli_list set = {0};
@@ -84,7 +84,7 @@ int cmd_create(lugre_cli *cli, int argc, char **argv)
 
 /* ---- list, get -------------------------------------------------------------------------- */
 
-int cmd_list(lugre_cli *cli, int argc, char **argv)
+int cmd_list(lugri_cli *cli, int argc, char **argv)
 {
     int json = 0;
     cli_opt opts[] = {{ROW_FLAG("json", &json, "print a JSON array")},
@@ -143,7 +143,7 @@ static void s_print_params(FILE *f, const lugre_model *m, int json)
     }
 }
 
-int cmd_get(lugre_cli *cli, int argc, char **argv)
+int cmd_get(lugri_cli *cli, int argc, char **argv)
 {
     int json = 0;
     cli_opt opts[] = {{ROW_FLAG("json", &json, "print JSON")},
@@ -228,7 +228,7 @@ int cmd_get(lugre_cli *cli, int argc, char **argv)
 
 /* ---- set, inputs ------------------------------------------------------------------------ */
 
-int cmd_set(lugre_cli *cli, int argc, char **argv)
+int cmd_set(lugri_cli *cli, int argc, char **argv)
 {
     cli_opt opts[] = {OPT_ROW_END};
     cli_spec spec = CLI_SPEC("lugre set", "ID NAME=VALUE...",
@@ -263,7 +263,7 @@ int cmd_set(lugre_cli *cli, int argc, char **argv)
 }
 
 /* Fills the inputs not given on the command line from the session. */
-static int s_inputs(lugre_cli *cli, const char *cmd, uint32_t id, const cli_opt *opts,
+static int s_inputs(lugri_cli *cli, const char *cmd, uint32_t id, const cli_opt *opts,
                     lugre_inputs *in)
 {
     int has_vp = opt_given(opts, "vp"), has_u = opt_given(opts, "u");
@@ -280,7 +280,7 @@ static int s_inputs(lugre_cli *cli, const char *cmd, uint32_t id, const cli_opt 
     return CLI_EXIT_OK;
 }
 
-int cmd_inputs(lugre_cli *cli, int argc, char **argv)
+int cmd_inputs(lugri_cli *cli, int argc, char **argv)
 {
     lugre_inputs in = {0, 0};
     cli_opt opts[] = {{ROW_DBL("vp", &in.vp, "V", "pulling velocity [m/s]")},
@@ -322,7 +322,7 @@ static const char *s_event_name(lugre_event_kind k)
     }
 }
 
-int cmd_step(lugre_cli *cli, int argc, char **argv)
+int cmd_step(lugri_cli *cli, int argc, char **argv)
 {
     uint64_t count = 1, expect = 0;
     lugre_inputs in = {0, 0};
@@ -398,7 +398,7 @@ int cmd_step(lugre_cli *cli, int argc, char **argv)
     return CLI_EXIT_OK;
 }
 
-int cmd_run(lugre_cli *cli, int argc, char **argv)
+int cmd_run(lugri_cli *cli, int argc, char **argv)
 {
     double until = 0;
     int stop = 0;
@@ -431,7 +431,7 @@ int cmd_run(lugre_cli *cli, int argc, char **argv)
 }
 
 /* reset and destroy: one session id, nothing else. */
-static int s_simple(lugre_cli *cli, int argc, char **argv, const char *name, const char *summary,
+static int s_simple(lugri_cli *cli, int argc, char **argv, const char *name, const char *summary,
                     int destroy)
 {
     cli_opt opts[] = {OPT_ROW_END};
@@ -447,7 +447,7 @@ static int s_simple(lugre_cli *cli, int argc, char **argv, const char *name, con
     return e == LUGRE_OK ? CLI_EXIT_OK : cli_fail(cli, name, name, e);
 }
 
-int cmd_reset(lugre_cli *cli, int argc, char **argv)
+int cmd_reset(lugri_cli *cli, int argc, char **argv)
 {
     return s_simple(cli, argc, argv, "reset",
                     "Puts a session back to step 0 at t = 0: the state to its initial values "
@@ -459,14 +459,14 @@ int cmd_reset(lugre_cli *cli, int argc, char **argv)
                     0);
 }
 
-int cmd_destroy(lugre_cli *cli, int argc, char **argv)
+int cmd_destroy(lugri_cli *cli, int argc, char **argv)
 {
     return s_simple(cli, argc, argv, "destroy", "Destroys a session; its id is never reused.", 1);
 }
 
 /* ---- stats ------------------------------------------------------------------------------ */
 
-int cmd_stats(lugre_cli *cli, int argc, char **argv)
+int cmd_stats(lugri_cli *cli, int argc, char **argv)
 {
     int json = 0;
     cli_opt opts[] = {{ROW_FLAG("json", &json, "print JSON")},

@@ -63,7 +63,7 @@ static void s_print_metrics_text(const lugre_metrics *m)
     }
 }
 
-int cmd_simulate(lugre_cli *cli, int argc, char **argv)
+int cmd_simulate(lugri_cli *cli, int argc, char **argv)
 {
     const char *preset = NULL, *csv = NULL;
     cli_list set = {0};

@@ -9,7 +9,7 @@
 
 #define S_MAX_FILE (256u << 20)
 
-int cmd_snapshot(lugre_cli *cli, int argc, char **argv)
+int cmd_snapshot(lugri_cli *cli, int argc, char **argv)
 {
     const char *out = NULL;
     cli_opt opts[] = {{ROW_STR("out", &out, "FILE", "where to write it ('-': stdout)"), ROW_REQUIRED},
@@ -97,7 +97,7 @@ static int s_read_file(const char *path, void **data, size_t *len, char *err, si
     return 0;
 }
 
-int cmd_restore(lugre_cli *cli, int argc, char **argv)
+int cmd_restore(lugri_cli *cli, int argc, char **argv)
 {
     uint64_t into = 0;
     const char *label = NULL;
@@ -143,7 +143,7 @@ int cmd_restore(lugre_cli *cli, int argc, char **argv)
     return CLI_EXIT_OK;
 }
 
-int cmd_fork(lugre_cli *cli, int argc, char **argv)
+int cmd_fork(lugri_cli *cli, int argc, char **argv)
 {
     const char *label = NULL;
     int json = 0;

@@ -132,7 +132,7 @@ static void s_identity(FILE *f, const s_sweep *w, const cli_solver_args *sa)
 }
 
 /* `lugre sweep --gather D ...` is `lugre sweep-gather D ...`. -1 when argv has no --gather. */
-static int s_gather_alias(lugre_cli *cli, int argc, char **argv)
+static int s_gather_alias(lugri_cli *cli, int argc, char **argv)
 {
     int at = -1;
     for (int i = 1; i < argc; i++) {
@@ -295,7 +295,7 @@ static int s_point_error(int rc)
 }
 
 /* Runs one point. Returns CLI_EXIT_OK (row written, possibly with an error) or FAIL. */
-static int s_run_point(lugre_cli *cli, s_sweep *w, uint64_t index)
+static int s_run_point(lugri_cli *cli, s_sweep *w, uint64_t index)
 {
     double values[S_MAX_VARY];
     s_point(w, index, values);
@@ -361,7 +361,7 @@ static int s_run_point(lugre_cli *cli, s_sweep *w, uint64_t index)
     return CLI_EXIT_OK;
 }
 
-int cmd_sweep(lugre_cli *cli, int argc, char **argv)
+int cmd_sweep(lugri_cli *cli, int argc, char **argv)
 {
     int grc = s_gather_alias(cli, argc, argv);
     if (grc >= 0)

@@ -250,7 +250,7 @@ static int s_write(s_gather *g, FILE *f)
     return ferror(f) ? -1 : 0;
 }
 
-int cmd_sweep_gather(lugre_cli *cli, int argc, char **argv)
+int cmd_sweep_gather(lugri_cli *cli, int argc, char **argv)
 {
     (void)cli;
     const char *out = NULL;

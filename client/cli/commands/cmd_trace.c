@@ -18,7 +18,7 @@ static void s_row(FILE *f, const lugre_sample *s, int seq)
     cli_csv_trace_row(f, s);
 }
 
-int cmd_trace(lugre_cli *cli, int argc, char **argv)
+int cmd_trace(lugri_cli *cli, int argc, char **argv)
 {
     uint64_t from = 0, count = 0;
     int seq = 0, units = 0;
@@ -154,7 +154,7 @@ static double s_now(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-int cmd_watch(lugre_cli *cli, int argc, char **argv)
+int cmd_watch(lugri_cli *cli, int argc, char **argv)
 {
     uint64_t from = 0, count = 0, idle_ms = 0;
     int seq = 0, units = 0;

@@ -14,8 +14,8 @@
  *
  * Pure: the variables are read through a callback, so that the table is testable without
  * touching the process environment. */
-#ifndef LUGRE_CLI_SHARD_ENV_H
-#define LUGRE_CLI_SHARD_ENV_H
+#ifndef LUGRI_CLI_SHARD_ENV_H
+#define LUGRI_CLI_SHARD_ENV_H
 
 #include <stddef.h>
 #include <stdint.h>

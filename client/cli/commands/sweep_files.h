@@ -12,8 +12,8 @@
  * Files are written atomically: a temporary file in the same folder, fsync, rename over the
  * final name, fsync of the folder. A retried shard overwrites its own file with the same
  * bytes, and a file that has its final name is whole. */
-#ifndef LUGRE_CLI_SWEEP_FILES_H
-#define LUGRE_CLI_SWEEP_FILES_H
+#ifndef LUGRI_CLI_SWEEP_FILES_H
+#define LUGRI_CLI_SWEEP_FILES_H
 
 #include <stddef.h>
 #include <stdint.h>

@@ -8,8 +8,8 @@
  *   monitor_record.c  the CSV recording
  *   cmd_monitor.c     options, the loop, signals, the summary
  */
-#ifndef LUGRE_MONITOR_H
-#define LUGRE_MONITOR_H
+#ifndef LUGRI_MONITOR_H
+#define LUGRI_MONITOR_H
 
 #include <stddef.h>
 #include <stdint.h>

@@ -8,8 +8,8 @@
  *   paper_report.c   DIR/report.md
  *   cmd_paper.c      options and progress
  */
-#ifndef LUGRE_PAPER_H
-#define LUGRE_PAPER_H
+#ifndef LUGRI_PAPER_H
+#define LUGRI_PAPER_H
 
 #include <stddef.h>
 #include <stdio.h>
@@ -54,7 +54,7 @@ typedef struct paper_result {
 
 /* Runs one study on the server of cli to `until`, writing DIR/<name>.csv (header
  * t,x,v,z,l,F,vp,u, a row at t = 0, then one per step, at %.17g). Fills r (r->ok). */
-void paper_run(lugre_cli *cli, const paper_study *st, double until, const char *dir,
+void paper_run(lugri_cli *cli, const paper_study *st, double until, const char *dir,
                paper_result *r);
 
 /* ---- claims (paper_claims.c) ------------------------------------------------------------- */

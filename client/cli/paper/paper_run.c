@@ -63,14 +63,14 @@ static double s_now(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-static void s_fail(paper_result *r, lugre_cli *cli, const char *what, int rc)
+static void s_fail(paper_result *r, lugri_cli *cli, const char *what, int rc)
 {
     const lugre_client_error *e = cli->client ? lugre_client_last_error(cli->client) : NULL;
     snprintf(r->err, sizeof r->err, "%s: %s", what,
              e && e->code == rc && *e->message ? e->message : lugre_strerror(rc));
 }
 
-void paper_run(lugre_cli *cli, const paper_study *st, double until, const char *dir,
+void paper_run(lugri_cli *cli, const paper_study *st, double until, const char *dir,
                paper_result *r)
 {
     memset(r, 0, sizeof *r);

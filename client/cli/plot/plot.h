@@ -3,8 +3,8 @@
  * The program writes a gnuplot script into a pipe (popen) and gnuplot draws it with its
  * pngcairo terminal (png when built without cairo) or svg. Columns are found by name in each
  * file's header, so a trace with extra columns (session, seq) plots too. */
-#ifndef LUGRE_PLOT_H
-#define LUGRE_PLOT_H
+#ifndef LUGRI_PLOT_H
+#define LUGRI_PLOT_H
 
 #include <stddef.h>
 #include <stdint.h>

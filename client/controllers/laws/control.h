@@ -2,8 +2,8 @@
  *
  * The measurement has no z on purpose: the bristle deflection is internal to the friction
  * and no sensor gives it. A law that needs it must estimate it (observer.h). */
-#ifndef LUGRE_CONTROL_H
-#define LUGRE_CONTROL_H
+#ifndef LUGRI_CONTROL_H
+#define LUGRI_CONTROL_H
 
 #include "lugre/sim.h"
 

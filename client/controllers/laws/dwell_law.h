@@ -11,8 +11,8 @@
  * the capsule speeds up it follows the Stribeck drop instead of overshooting. While dwelling
  * the spring is relaxed (l_des = 0): its force then stays far below Fs and the capsule sticks.
  */
-#ifndef LUGRE_DWELL_LAW_H
-#define LUGRE_DWELL_LAW_H
+#ifndef LUGRI_DWELL_LAW_H
+#define LUGRI_DWELL_LAW_H
 
 #include <stddef.h>
 

@@ -10,7 +10,7 @@
 
 #include "observer.h"
 
-void lugre_observer_init(lugre_observer *o, const lugre_params *p, double L, double z0)
+void lugri_observer_init(lugri_observer *o, const lugre_params *p, double L, double z0)
 {
     o->p = *p;
     o->L = L;
@@ -23,14 +23,14 @@ static double s_rate(const lugre_params *p, double v)
     return p->sigma0 * fabs(v) / ctl_g(p, v);
 }
 
-double lugre_observer_force(const lugre_observer *o, double v, double e)
+double lugri_observer_force(const lugri_observer *o, double v, double e)
 {
     const lugre_params *p = &o->p;
     double zdot = v - s_rate(p, v) * o->z_hat - o->L * e;
     return p->sigma0 * o->z_hat + ctl_sigma1(p, v) * zdot + p->sigma2 * v;
 }
 
-double lugre_observer_update(lugre_observer *o, double x, double v, double e, double h)
+double lugri_observer_update(lugri_observer *o, double x, double v, double e, double h)
 {
     if (!isnan(o->x_prev) && h > 0) {
         double vbar = (x - o->x_prev) / h;
@@ -45,5 +45,5 @@ double lugre_observer_update(lugre_observer *o, double x, double v, double e, do
         }
     }
     o->x_prev = x;
-    return lugre_observer_force(o, v, e);
+    return lugri_observer_force(o, v, e);
 }

@@ -9,26 +9,26 @@
  * passive, which is what the convergence proof needs; with L = 0 the observer is the friction
  * model run open loop on the measured velocity.
  */
-#ifndef LUGRE_OBSERVER_H
-#define LUGRE_OBSERVER_H
+#ifndef LUGRI_OBSERVER_H
+#define LUGRI_OBSERVER_H
 
 #include "control.h"
 
-typedef struct lugre_observer {
+typedef struct lugri_observer {
     lugre_params p;
     double L;      /* correction gain [1/s] */
     double z_hat;  /* estimated bristle deflection [m] */
     double x_prev; /* position at the previous update, NAN before the first */
-} lugre_observer;
+} lugri_observer;
 
 /* z_hat starts at z0 (0 for a capsule that starts relaxed, as every preset does). */
-void lugre_observer_init(lugre_observer *o, const lugre_params *p, double L, double z0);
+void lugri_observer_init(lugri_observer *o, const lugre_params *p, double L, double z0);
 
 /* Advances z_hat over the h seconds that ended at the sample (x, v), with the position error
  * e at that sample, and returns F_hat there. */
-double lugre_observer_update(lugre_observer *o, double x, double v, double e, double h);
+double lugri_observer_update(lugri_observer *o, double x, double v, double e, double h);
 
 /* F_hat at (v, e) for the current z_hat, without advancing it. */
-double lugre_observer_force(const lugre_observer *o, double v, double e);
+double lugri_observer_force(const lugri_observer *o, double v, double e);
 
 #endif

@@ -31,7 +31,7 @@ void position_law_init(position_law *c, const lugre_params *p, const position_ga
     c->g = *g;
     c->target = target;
     c->compensation = compensation;
-    lugre_observer_init(&c->obs, p, g->L, 0);
+    lugri_observer_init(&c->obs, p, g->L, 0);
     c->integ = 0;
     c->t_prev = NAN;
     c->t0 = NAN;
@@ -58,7 +58,7 @@ void position_law_step(position_law *c, const ctl_meas *m, lugre_inputs *out)
     double u =
         c->g.kp * (c->g.b * c->target - m->x) + c->g.ki * c->integ - c->g.kd * m->v - c->p.k * m->l;
     /* the observer's e is x - x_target, the opposite sign of the PID's */
-    double f_hat = lugre_observer_update(&c->obs, m->x, m->v, -e, h);
+    double f_hat = lugri_observer_update(&c->obs, m->x, m->v, -e, h);
     c->f_hat = c->compensation ? f_hat : 0;
     out->u = u + c->f_hat;
     out->vp = 0;

@@ -9,8 +9,8 @@
  * breaks away, friction falls to about Fc, and the stored force throws it past the target
  * where it sticks again; with it the loop sees (nearly) a bare mass and settles.
  */
-#ifndef LUGRE_POSITION_LAW_H
-#define LUGRE_POSITION_LAW_H
+#ifndef LUGRI_POSITION_LAW_H
+#define LUGRI_POSITION_LAW_H
 
 #include "observer.h"
 
@@ -31,7 +31,7 @@ typedef struct position_law {
     position_gains g;
     double target;
     int compensation; /* 1: add F_hat */
-    lugre_observer obs;
+    lugri_observer obs;
     double integ;     /* int(e) dt [m s] */
     double t_prev;    /* NAN before the first sample */
     double t0;        /* time of the first sample */

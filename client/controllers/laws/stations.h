@@ -1,6 +1,6 @@
 /* stations.h: the dwell controller's --stations list, "x1:dwell1,x2:dwell2,...". */
-#ifndef LUGRE_STATIONS_H
-#define LUGRE_STATIONS_H
+#ifndef LUGRI_STATIONS_H
+#define LUGRI_STATIONS_H
 
 #include <stddef.h>
 

@@ -1,6 +1,6 @@
 /* stats.h: order statistics of a sample (latencies, lags). */
-#ifndef LUGRE_CTL_STATS_H
-#define LUGRE_CTL_STATS_H
+#ifndef LUGRI_CTL_STATS_H
+#define LUGRI_CTL_STATS_H
 
 #include <stddef.h>
 

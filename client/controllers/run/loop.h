@@ -10,8 +10,8 @@
  *
  * The law only ever sees ctl_meas (no z). The loop writes the trace it saw (--csv).
  */
-#ifndef LUGRE_CTL_LOOP_H
-#define LUGRE_CTL_LOOP_H
+#ifndef LUGRI_CTL_LOOP_H
+#define LUGRI_CTL_LOOP_H
 
 #include <stddef.h>
 #include <stdint.h>

@@ -1,6 +1,6 @@
 /* loop_internal.h: what loop.c, loop_lockstep.c and loop_realtime.c share. */
-#ifndef LUGRE_CTL_LOOP_INTERNAL_H
-#define LUGRE_CTL_LOOP_INTERNAL_H
+#ifndef LUGRI_CTL_LOOP_INTERNAL_H
+#define LUGRI_CTL_LOOP_INTERNAL_H
 
 #include <stdio.h>
 

@@ -1,8 +1,8 @@
 /* opts.h: the controller programs' command lines, on the one option parser (client/common/
  * opt.h): the program's own rows, then the rows every controller takes; one table drives
  * parsing, bounds, --help, the man page and the completion. */
-#ifndef LUGRE_CTL_OPTS_H
-#define LUGRE_CTL_OPTS_H
+#ifndef LUGRI_CTL_OPTS_H
+#define LUGRI_CTL_OPTS_H
 
 #include <stddef.h>
 

@@ -1,7 +1,7 @@
 /* summary.h: the parts of a controller's summary that every program shares: the session, the
  * loop's timing and, in real time, the input lag and the pacing. */
-#ifndef LUGRE_CTL_SUMMARY_H
-#define LUGRE_CTL_SUMMARY_H
+#ifndef LUGRI_CTL_SUMMARY_H
+#define LUGRI_CTL_SUMMARY_H
 
 #include <stdio.h>
 
