@@ -358,8 +358,8 @@ static int s_realtime(const char *server, double duration, double dt)
                "\"gaps\":%llu,\"filled\":%llu,\"lost\":%llu}\n",
                c.preset, c.dt, duration, r.wall_s, (unsigned long long)r.samples, n, 1e3 * pm,
                1e3 * s_q(lag, n, 0.9), 1e3 * pp, 1e3 * s_q(lag, n, 0.999),
-               1e3 * (n ? lag[n - 1] : NAN), 1e3 * (n ? lag[0] : NAN), 1e3 * fm, 1e3 * fp,
-               pm / fm, pp / fp, s_same_host ? "daemon_epoch" : "create_midpoint",
+               1e3 * (n ? lag[n - 1] : NAN), 1e3 * (n ? lag[0] : NAN), 1e3 * fm, 1e3 * fp, pm / fm,
+               pp / fp, s_same_host ? "daemon_epoch" : "create_midpoint",
                1e3 * r.pace_uncertainty_s, (unsigned long long)r.inputs_sent,
                (unsigned long long)r.lag_hist[0], (unsigned long long)r.lag_hist[1],
                (unsigned long long)r.lag_hist[2], (unsigned long long)r.lag_hist[3],
@@ -456,8 +456,8 @@ static int s_realtime_multi(const char *server, uint32_t sessions, double durati
         if (i == 0)
             m->first_id = info.id;
         if (info.id != m->first_id + i) {
-            fprintf(stderr, "bench_control: session ids not consecutive (%u after %u)\n",
-                    info.id, m->first_id);
+            fprintf(stderr, "bench_control: session ids not consecutive (%u after %u)\n", info.id,
+                    m->first_id);
             rc = -1;
             break;
         }
@@ -485,10 +485,10 @@ static int s_realtime_multi(const char *server, uint32_t sessions, double durati
         double t1 = now_s();
         if (lugre_client_get(c, m->first_id + i, &sd) != LUGRE_OK)
             rc = -1;
-        m->clock0[i] = s_same_host && sd.info.realtime_epoch_ms > 0
-                           ? sd.info.realtime_epoch_ms / 1e3 -
-                                 (double)sd.info.realtime_epoch_step * dt
-                           : 0.5 * (t0 + t1) - (double)sd.info.step_index * dt;
+        m->clock0[i] =
+            s_same_host && sd.info.realtime_epoch_ms > 0
+                ? sd.info.realtime_epoch_ms / 1e3 - (double)sd.info.realtime_epoch_step * dt
+                : 0.5 * (t0 + t1) - (double)sd.info.step_index * dt;
         lugre_subscriber_poll(m->sub, 0); /* keep the SUB queue short meanwhile */
     }
     if (rc != 0)
@@ -527,8 +527,8 @@ static int s_realtime_multi(const char *server, uint32_t sessions, double durati
                "\"pace_clock\":\"%s\",\"inputs_sent\":0,\"deadline_misses\":%llu,"
                "\"steps\":%llu,\"window_s\":%.3f,\"lost\":%llu}\n",
                sessions, dt, duration, m->n_lag, 1e3 * pm, 1e3 * s_q(m->lag, m->n_lag, 0.9),
-               1e3 * pp, 1e3 * s_q(m->lag, m->n_lag, 0.999), 1e3 * m->lag[m->n_lag - 1],
-               1e3 * fm, 1e3 * fp, pm / fm, pp / fp, s_same_host ? "daemon_epoch" : "create_midpoint",
+               1e3 * pp, 1e3 * s_q(m->lag, m->n_lag, 0.999), 1e3 * m->lag[m->n_lag - 1], 1e3 * fm,
+               1e3 * fp, pm / fm, pp / fp, s_same_host ? "daemon_epoch" : "create_midpoint",
                (unsigned long long)(st1.deadline_misses - st0.deadline_misses),
                (unsigned long long)(st1.steps - st0.steps), window, (unsigned long long)lost);
         fflush(stdout);
@@ -551,10 +551,12 @@ int main(int argc, char **argv)
     int rounds = 3, quick = 0, rt_only = 0, prio = 0;
     double rt = 60;
     opt_row rows[] = {
-        {ROW_STR("server", &server, "EP", "use this lugred (default: start one on free loopback ports)")},
+        {ROW_STR("server", &server, "EP",
+                 "use this lugred (default: start one on free loopback ports)")},
         {ROW_INT("rounds", &rounds, "N", "controller/bare rounds per lockstep case (default 3)"),
          ROW_RANGE(1, 1000000)},
-        {ROW_DBL("rt-duration", &rt, "S", "length of the real-time run (default 60)"), ROW_POSITIVE},
+        {ROW_DBL("rt-duration", &rt, "S", "length of the real-time run (default 60)"),
+         ROW_POSITIVE},
         {ROW_FLAG("realtime-only", &rt_only, "skip the lockstep cases")},
         {ROW_INT("realtime-priority", &prio, "N",
                  "start lugred with --realtime-priority N (SCHED_FIFO)"),

@@ -108,7 +108,8 @@ static int parse_args(int argc, char **argv, cfg *c)
         .max_pos = 0};
     char **pos = calloc((size_t)argc + 1, sizeof *pos);
     int npos = 0;
-    int rc = pos ? opt_parse(&spec, rows, argc, argv, pos, &npos) : opt_usage(&spec, "out of memory");
+    int rc =
+        pos ? opt_parse(&spec, rows, argc, argv, pos, &npos) : opt_usage(&spec, "out of memory");
     free(pos);
     if (rc != OPT_OK)
         return rc == OPT_EXIT ? 0 : 2;
@@ -733,9 +734,8 @@ int main(int argc, char **argv)
     run_rec proj, flr, plain, ref, pref, tight;
     scipy_rec sl, sr;
     if (rec_alloc(&proj, ns_cap) || rec_alloc(&flr, ns_cap) || rec_alloc(&plain, ns_cap) ||
-        rec_alloc(&ref, ns_cap) ||
-        rec_alloc(&pref, ns_cap) || rec_alloc(&tight, ns_cap) || rec_alloc(&sl.r, ns_cap) ||
-        rec_alloc(&sr.r, ns_cap)) {
+        rec_alloc(&ref, ns_cap) || rec_alloc(&pref, ns_cap) || rec_alloc(&tight, ns_cap) ||
+        rec_alloc(&sl.r, ns_cap) || rec_alloc(&sr.r, ns_cap)) {
         fprintf(stderr, "out of memory\n");
         return 1;
     }

@@ -202,9 +202,9 @@ typedef struct load_run {
     shared sh;
     worker *w;
     pthread_t *th;
-    stall *stl; /* NULL: no stall */
+    stall *stl;       /* NULL: no stall */
     load_faults *flt; /* NULL: no --faults */
-    long rss0;  /* the daemon's resident set before the load */
+    long rss0;        /* the daemon's resident set before the load */
 } load_run;
 
 /* Sums over the clients. */
@@ -546,7 +546,8 @@ static int s_parse(opts *o, int argc, char **argv)
     uint64_t ckpt = 0;
     const char *faults = NULL;
     opt_row rows[] = {
-        {ROW_INT("clients", &o->clients, "N", "clients, each stepping its own session (default 50)"),
+        {ROW_INT("clients", &o->clients, "N",
+                 "clients, each stepping its own session (default 50)"),
          ROW_RANGE(1, 1000)},
         {ROW_UINT("steps", &o->steps, "N", "Steps per client (default 10000)"),
          ROW_RANGE(0, 100000000)},
@@ -566,8 +567,9 @@ static int s_parse(opts *o, int argc, char **argv)
                   "sessions written by a --state-dir daemon (1000 to 1000000; the daemon logs "
                   "the checkpoint figures this reads only from 1000 sessions on)"),
          ROW_RANGE(1000, 1000000)},
-        {ROW_FLAG("no-load", &o->no_load, "skip the load (for --soak-seconds or "
-                                          "--checkpoint-sessions alone)")},
+        {ROW_FLAG("no-load", &o->no_load,
+                  "skip the load (for --soak-seconds or "
+                  "--checkpoint-sessions alone)")},
         {ROW_DBL("max-seconds", &o->max_s, "S", "fail once this long has passed (default 900)"),
          ROW_RANGE(0, HUGE_VAL)},
         {ROW_STR("lugred", &o->lugred, "PATH", "the daemon to load (default: the one built here)")},
@@ -580,21 +582,22 @@ static int s_parse(opts *o, int argc, char **argv)
     opt_spec spec = {
         .prog = "bench_load",
         .args = "",
-        .summary = "lugred under load over TCP loopback, one JSON line per figure on stdout:\n"
-                   "  load        N clients each step their own session --steps times while the\n"
-                   "              daemon drops --drop of its replies; every final step index\n"
-                   "              must equal the steps asked, with no errors\n"
-                   "  stall       meanwhile one more session streams (ring 4096, batches of 64)\n"
-                   "              to a subscriber in a child process, stopped halfway through the\n"
-                   "              load for --stall-seconds while 400000 samples stream: in order,\n"
-                   "              delivered + lost = produced, what the ring held recovered by\n"
-                   "              ReadTrace, the rest counted lost\n"
-                   "  soak        --soak-seconds S more of it; the resident set fitted with a\n"
-                   "              line after a warm-up of S/5 (at most 60 s)\n"
-                   "  checkpoint  --checkpoint-sessions N sessions written by a --state-dir daemon\n"
-                   "  faults      --faults MODE: the load under nftables faults; the \"faults\"\n"
-                   "              line: requests, retries, partitions and resets survived, steps\n"
-                   "              lost and doubled",
+        .summary =
+            "lugred under load over TCP loopback, one JSON line per figure on stdout:\n"
+            "  load        N clients each step their own session --steps times while the\n"
+            "              daemon drops --drop of its replies; every final step index\n"
+            "              must equal the steps asked, with no errors\n"
+            "  stall       meanwhile one more session streams (ring 4096, batches of 64)\n"
+            "              to a subscriber in a child process, stopped halfway through the\n"
+            "              load for --stall-seconds while 400000 samples stream: in order,\n"
+            "              delivered + lost = produced, what the ring held recovered by\n"
+            "              ReadTrace, the rest counted lost\n"
+            "  soak        --soak-seconds S more of it; the resident set fitted with a\n"
+            "              line after a warm-up of S/5 (at most 60 s)\n"
+            "  checkpoint  --checkpoint-sessions N sessions written by a --state-dir daemon\n"
+            "  faults      --faults MODE: the load under nftables faults; the \"faults\"\n"
+            "              line: requests, retries, partitions and resets survived, steps\n"
+            "              lost and doubled",
         .summary_raw = 1,
         .max_pos = 0,
         .epilog = "\nExit status 1 when a check fails or --max-seconds passes.\n"};

@@ -592,8 +592,7 @@ int main(int argc, char **argv)
         if (!strcmp(only, "batch_step")) {
             bench_batch_step(d1.rpc, 1000, quick ? 3 : 10, 1e-3);
             bench_batch_step(d1.rpc, 1000, quick ? 3 : 10, 1e-2);
-        }
-        else
+        } else
             bench_gapped_and_transports(path, d1.rpc, quick ? 2000 : 10000);
         stop_lugred(&d1, 0);
         return 0;

@@ -29,9 +29,9 @@ typedef struct cvode_floor_problem {
     cvode_floor_params p;
     double y0[4]; /* x, l, v, z at t = 0 */
     double rtol, atol;
-    double dt;      /* output interval: one CVode call per output time k dt */
-    long n_out;     /* number of output times */
-    long max_steps; /* CVodeSetMaxNumSteps; 0 = 100000 */
+    double dt;          /* output interval: one CVode call per output time k dt */
+    long n_out;         /* number of output times */
+    long max_steps;     /* CVodeSetMaxNumSteps; 0 = 100000 */
     long restart_every; /* CVodeReInit at every this many outputs, as lugre_sim_step does
                            (LUGRE_RESTART_EVERY); 0 = never */
     /* Optional recording (NULL to skip): the state every sample_stride outputs, starting

@@ -75,8 +75,8 @@ static int s_run(const s_study *st, const lugre_solver_opts *o, FILE *csv, lugre
     if (csv) {
         lugre_outputs y;
         lugre_sim_outputs(sim, &y);
-        fprintf(csv, "t,x,v,z,l,F,vp,u\n%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g\n", 0.0,
-                model.x0.x, model.x0.v, model.x0.z, model.x0.l, y.F, model.in.vp, model.in.u);
+        fprintf(csv, "t,x,v,z,l,F,vp,u\n%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g\n", 0.0, model.x0.x,
+                model.x0.v, model.x0.z, model.x0.l, y.F, model.in.vp, model.in.u);
     }
     long n = lround(st->until / o->dt);
     lugre_step_out out;
@@ -158,8 +158,8 @@ int main(int argc, char **argv)
         char row[512];
         snprintf(row, sizeof row, "| %s | %s | %llu | %llu | %s | %s | %s | %.3f | %.3f | %.3f |\n",
                  s_studies[i].preset, s_studies[i].claim, (unsigned long long)m.cycles,
-                 (unsigned long long)m.breakaways, per, sti, sli, m.peak_velocity,
-                 m.mean_velocity, m.max_elongation);
+                 (unsigned long long)m.breakaways, per, sti, sli, m.peak_velocity, m.mean_velocity,
+                 m.max_elongation);
         fputs(row, stdout);
         fputs(row, md);
     }

@@ -86,7 +86,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         if ((s = lugri_registry_get(svc->reg, r.id)) &&
             lugri_checkpoint_encode(s, &file, &flen) == LUGRE_OK) {
             lugri_service_drop_session(svc, s);
-            if (lugri_checkpoint_restore(&svc->scope, r.id, file, flen, err, sizeof err) != LUGRE_OK)
+            if (lugri_checkpoint_restore(&svc->scope, r.id, file, flen, err, sizeof err) !=
+                LUGRE_OK)
                 abort();
             free(file);
         }

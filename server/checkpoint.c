@@ -18,7 +18,7 @@ struct lugri_checkpoint {
     /* DIR/ids refused (a Create on a full disk asks again each time): one line per interval */
     double ids_logged_ms;
     uint64_t ids_refused; /* since that line */
-    uint32_t *dirty; /* ids marked since they were last encoded, oldest first */
+    uint32_t *dirty;      /* ids marked since they were last encoded, oldest first */
     size_t ndirty, capdirty;
     /* the pass under way */
     int in_pass;     /* 1: encoding; 2: waiting for the writer */
@@ -116,8 +116,8 @@ int lugri_checkpoint_encode(const lugri_session *s, uint8_t **out, size_t *len)
         return LUGRE_EINVAL;                                                                       \
     } while (0)
 
-int lugri_checkpoint_restore(const lugri_checkpoint_scope *sc, uint32_t id, const uint8_t *buf, size_t len,
-                             char *err, size_t errlen)
+int lugri_checkpoint_restore(const lugri_checkpoint_scope *sc, uint32_t id, const uint8_t *buf,
+                             size_t len, char *err, size_t errlen)
 {
     const lugre_server_config *c = sc->cfg;
     lugri_persist_record r;
@@ -166,8 +166,10 @@ int lugri_checkpoint_restore(const lugri_checkpoint_scope *sc, uint32_t id, cons
         FAIL("simulator: %s", serr);
     }
     if (!lugre_sim_exact(sim))
-        LOG_WARN(sc->log, "session %u: saved by another build: it continues from its "
-                 "checkpoint, not bit for bit (docs/state.md)", r.id);
+        LOG_WARN(sc->log,
+                 "session %u: saved by another build: it continues from its "
+                 "checkpoint, not bit for bit (docs/state.md)",
+                 r.id);
     lugri_session *s = NULL;
     rc = lugri_session_new(&s, r.id, &sim, &so, r.created_ms, err, errlen);
     if (rc != LUGRE_OK) {
@@ -274,7 +276,8 @@ static int s_load_one(void *ud, uint32_t id, const uint8_t *buf, size_t len, cha
     return lugri_checkpoint_restore(ud, id, buf, len, err, errlen);
 }
 
-int lugri_checkpoint_load(lugri_checkpoint *ck, const lugri_checkpoint_scope *sc, lugri_persist_load_stats *st)
+int lugri_checkpoint_load(lugri_checkpoint *ck, const lugri_checkpoint_scope *sc,
+                          lugri_persist_load_stats *st)
 {
     int rc = lugri_persist_load(ck->persist, s_load_one, (void *)sc, st);
     s_load_retry(ck, sc);

@@ -53,8 +53,8 @@ void lugri_checkpoint_flush(lugri_checkpoint *ck, const lugri_checkpoint_scope *
 /* Decodes one session file and adds the session to sc->reg (the load path; the fuzz target
  * drives it directly). LUGRE_EINVAL with err when the file is corrupt or does not belong to
  * id (0: any id). */
-int lugri_checkpoint_restore(const lugri_checkpoint_scope *sc, uint32_t id, const uint8_t *buf, size_t len,
-                             char *err, size_t errlen);
+int lugri_checkpoint_restore(const lugri_checkpoint_scope *sc, uint32_t id, const uint8_t *buf,
+                             size_t len, char *err, size_t errlen);
 /* The session file of s (malloc'd, caller frees). */
 int lugri_checkpoint_encode(const lugri_session *s, uint8_t **out, size_t *len);
 

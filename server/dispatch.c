@@ -15,20 +15,21 @@
 /* Indexed by the body's field number: lookup is one bounds check and one load. */
 static const lugri_dispatch_entry s_table[] = {
     [LUGRE__V1__REQUEST__BODY_HELLO] = {"hello", lugri_h_hello, LUGRI_NEEDS_NONE, NOSID, 0, READ},
-    [LUGRE__V1__REQUEST__BODY_CREATE] = {"create", lugri_h_create, LUGRI_NEEDS_NONE, NOSID, 1, OWNER},
+    [LUGRE__V1__REQUEST__BODY_CREATE] = {"create", lugri_h_create, LUGRI_NEEDS_NONE, NOSID, 1,
+                                         OWNER},
     [LUGRE__V1__REQUEST__BODY_DESTROY] = {"destroy", lugri_h_destroy, LUGRI_NEEDS_SESSION,
                                           SID(Lugre__V1__SessionRef), 1, OWNER},
     [LUGRE__V1__REQUEST__BODY_LIST] = {"list", lugri_h_list, LUGRI_NEEDS_NONE, NOSID, 0, READ},
-    [LUGRE__V1__REQUEST__BODY_GET] = {"get", lugri_h_get, LUGRI_NEEDS_SESSION, SID(Lugre__V1__SessionRef),
-                                      0, READ},
+    [LUGRE__V1__REQUEST__BODY_GET] = {"get", lugri_h_get, LUGRI_NEEDS_SESSION,
+                                      SID(Lugre__V1__SessionRef), 0, READ},
     [LUGRE__V1__REQUEST__BODY_CONFIGURE] = {"configure", lugri_h_configure, LUGRI_NEEDS_SESSION,
                                             SID(Lugre__V1__Configure), 1, OWNER},
     [LUGRE__V1__REQUEST__BODY_SET_INPUTS] = {"set_inputs", lugri_h_set_inputs, LUGRI_NEEDS_SESSION,
                                              SID(Lugre__V1__SetInputs), 1, OWNER},
-    [LUGRE__V1__REQUEST__BODY_STEP] = {"step", lugri_h_step, LUGRI_NEEDS_SESSION, SID(Lugre__V1__Step), 1,
-                                       OWNER},
-    [LUGRE__V1__REQUEST__BODY_RUN] = {"run", lugri_h_run, LUGRI_NEEDS_SESSION, SID(Lugre__V1__Run), 1,
-                                      OWNER},
+    [LUGRE__V1__REQUEST__BODY_STEP] = {"step", lugri_h_step, LUGRI_NEEDS_SESSION,
+                                       SID(Lugre__V1__Step), 1, OWNER},
+    [LUGRE__V1__REQUEST__BODY_RUN] = {"run", lugri_h_run, LUGRI_NEEDS_SESSION, SID(Lugre__V1__Run),
+                                      1, OWNER},
     [LUGRE__V1__REQUEST__BODY_RESET] = {"reset", lugri_h_reset, LUGRI_NEEDS_SESSION,
                                         SID(Lugre__V1__SessionRef), 1, OWNER},
     [LUGRE__V1__REQUEST__BODY_SNAPSHOT] = {"snapshot", lugri_h_snapshot, LUGRI_NEEDS_SESSION,
@@ -41,8 +42,8 @@ static const lugri_dispatch_entry s_table[] = {
                                             SID(Lugre__V1__Linearize), 0, USE},
     [LUGRE__V1__REQUEST__BODY_STATS] = {"stats", lugri_h_stats, LUGRI_NEEDS_NONE, NOSID, 0, READ},
     /* sessions resolved and checked per item by the handler */
-    [LUGRE__V1__REQUEST__BODY_BATCH_STEP] = {"batch_step", lugri_h_batch_step, LUGRI_NEEDS_NONE, NOSID,
-                                             1, OWNER},
+    [LUGRE__V1__REQUEST__BODY_BATCH_STEP] = {"batch_step", lugri_h_batch_step, LUGRI_NEEDS_NONE,
+                                             NOSID, 1, OWNER},
 };
 
 #define NTABLE (sizeof s_table / sizeof s_table[0])

@@ -99,8 +99,7 @@ void lugri_fault_reply(lugri_fault *f, const void *id, size_t id_len, int delim,
     h->len = len;
 }
 
-int lugri_fault_flush(lugri_fault *f, int all, int max_wait_ms, lugri_fault_send_fn send,
-                      void *ud)
+int lugri_fault_flush(lugri_fault *f, int all, int max_wait_ms, lugri_fault_send_fn send, void *ud)
 {
     double now = lugri_mono_ms(), next = max_wait_ms;
     size_t k = 0;

@@ -36,8 +36,7 @@ void lugri_fault_reply(lugri_fault *f, const void *id, size_t id_len, int delim,
                        size_t len, lugri_fault_send_fn send, void *ud);
 /* Sends the held replies that are due (all when `all`); returns the ms until the next one is
  * due, or max_wait_ms when none is held. */
-int lugri_fault_flush(lugri_fault *f, int all, int max_wait_ms, lugri_fault_send_fn send,
-                      void *ud);
+int lugri_fault_flush(lugri_fault *f, int all, int max_wait_ms, lugri_fault_send_fn send, void *ud);
 
 /* The hook (server.c): faults on the reply path of a server that is not running yet. Replaces
  * what was set before; c NULL or without faults turns them off. */

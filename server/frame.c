@@ -50,8 +50,8 @@ int lugri_frame_seal(uint8_t *blob, const char magic[8], uint32_t version, size_
     } while (0)
 
 int lugri_frame_open(const uint8_t *buf, size_t len, const char magic[8], uint32_t max_version,
-                     const char *what, const char *not_magic, const uint8_t **payload,
-                     size_t *plen, uint32_t *version, char *err, size_t errlen)
+                     const char *what, const char *not_magic, const uint8_t **payload, size_t *plen,
+                     uint32_t *version, char *err, size_t errlen)
 {
     if (!buf || len < LUGRI_FRAME_HEADER)
         FAIL("%s: %zu bytes is shorter than its header", what, len);

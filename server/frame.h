@@ -28,8 +28,8 @@ int lugri_frame_seal(uint8_t *blob, const char magic[8], uint32_t version, size_
  * (may be NULL) is the blob's version. LUGRE_EINVAL otherwise, with err "WHAT: <which check>";
  * not_magic is said when the magic is wrong (e.g. "not a lugred snapshot"; NULL: nothing). */
 int lugri_frame_open(const uint8_t *buf, size_t len, const char magic[8], uint32_t max_version,
-                     const char *what, const char *not_magic, const uint8_t **payload,
-                     size_t *plen, uint32_t *version, char *err, size_t errlen);
+                     const char *what, const char *not_magic, const uint8_t **payload, size_t *plen,
+                     uint32_t *version, char *err, size_t errlen);
 
 /* Recomputes the checksum of the len bytes at blob (no-op below LUGRI_FRAME_HEADER) over
  * whatever its header says, checking nothing: for tests and fuzzers that edit a blob and want

@@ -40,6 +40,6 @@ int lugri_h_new_session(lugri_service *svc, lugri_call *call, const lugre_model 
  * count, inputs, the steps until `deadline` (monotonic ms, --max-step-ms). Step and each
  * item of a BatchStep go through here. */
 int lugri_h_step_apply(lugri_service *svc, lugri_call *call, const Lugre__V1__Step *st,
-                 double deadline);
+                       double deadline);
 
 #endif

@@ -106,8 +106,10 @@ int lugri_h_restore(lugri_service *svc, lugri_call *call)
         return lugri_reply_fail(call->rb, LUGRE_EINVAL, "snapshot", "snapshot: %s", err);
     }
     if (!lugre_sim_exact(sim))
-        LOG_WARN(svc->log, "session %u: a snapshot from another build: it continues "
-                 "from its state, not bit for bit (docs/state.md)", s->id);
+        LOG_WARN(svc->log,
+                 "session %u: a snapshot from another build: it continues "
+                 "from its state, not bit for bit (docs/state.md)",
+                 s->id);
     lugri_session_flush(s, &svc->sink);
     if (s->run == LUGRI_RUN_UNTIL)
         lugri_service_set_running(svc, s, LUGRI_RUN_NONE, UINT64_MAX);

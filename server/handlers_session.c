@@ -137,7 +137,7 @@ int lugri_h_new_session(lugri_service *svc, lugri_call *call, const lugre_model 
     }
     if (sv && !lugre_sim_exact(sim))
         LOG_WARN(svc->log, "a snapshot from another build: the new session continues "
-                 "from its state, not bit for bit (docs/state.md)");
+                           "from its state, not bit for bit (docs/state.md)");
     lugri_session *s = NULL;
     rc = lugri_session_new(&s, id, &sim, so, lugri_wall_ms(), err, sizeof err);
     if (rc == LUGRE_OK) {
@@ -169,7 +169,8 @@ static int s_session_opts(lugri_service *svc, lugri_call *call, const Lugre__V1_
     memset(so, 0, sizeof *so);
     if ((int)c->mode != LUGRE__V1__MODE__LOCKSTEP && (int)c->mode != LUGRE__V1__MODE__REALTIME)
         return lugri_reply_fail(call->rb, LUGRE_EINVAL, "mode", "mode %d is unknown", (int)c->mode);
-    so->mode = c->mode == LUGRE__V1__MODE__REALTIME ? LUGRI_SESSION_REALTIME : LUGRI_SESSION_LOCKSTEP;
+    so->mode =
+        c->mode == LUGRE__V1__MODE__REALTIME ? LUGRI_SESSION_REALTIME : LUGRI_SESSION_LOCKSTEP;
     double f = c->realtime_factor;
     if (!isfinite(f) || f < 0 || f > MAX_RT_FACTOR)
         return lugri_reply_fail(call->rb, LUGRE_EINVAL, "realtime_factor",

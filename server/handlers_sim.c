@@ -106,7 +106,8 @@ int lugri_h_step(lugri_service *svc, lugri_call *call)
     return lugri_h_step_apply(svc, call, call->req->step, lugri_mono_ms() + svc->cfg.max_step_ms);
 }
 
-int lugri_h_step_apply(lugri_service *svc, lugri_call *call, const Lugre__V1__Step *st, double deadline)
+int lugri_h_step_apply(lugri_service *svc, lugri_call *call, const Lugre__V1__Step *st,
+                       double deadline)
 {
     lugri_session *s = call->session;
     uint64_t rid = call->req->request_id;

@@ -361,7 +361,8 @@ int lugri_persist_remove(lugri_persist *p, uint32_t id)
     snprintf(path, sizeof path, "%s/%u.snap", p->sessions, id);
     int rc = LUGRE_OK;
     pthread_mutex_lock(&p->mu);
-    if ((p->busy || p->nq) && lugri_persist_push_id(&p->tomb, &p->ntomb, &p->captomb, id) != LUGRE_OK)
+    if ((p->busy || p->nq) &&
+        lugri_persist_push_id(&p->tomb, &p->ntomb, &p->captomb, id) != LUGRE_OK)
         rc = LUGRE_ENOMEM;
     /* drop its queued writes: the writer has not taken them yet */
     for (size_t i = 0; i < p->nq; i++)
@@ -436,8 +437,10 @@ void lugri_persist_reject_retry(lugri_persist *p, const char *why)
     gmtime_r(&now, &tm);
     strftime(stamp, sizeof stamp, "%Y%m%dT%H%M%SZ", &tm);
     snprintf(dst, sizeof dst, "%s/retry.%s", p->corrupt, stamp);
-    LOG_ERROR(p->log, "state: %s rejected (%s); moved to %s: retries of requests before the "
-              "restart are not recognised", path, why, dst);
+    LOG_ERROR(p->log,
+              "state: %s rejected (%s); moved to %s: retries of requests before the "
+              "restart are not recognised",
+              path, why, dst);
     if (rename(path, dst) == 0) {
         lugri_fs_fsync_dir(p->dir);
         lugri_fs_fsync_dir(p->corrupt);

@@ -25,7 +25,7 @@
 #include "log.h"
 #include "persist_record.h"
 
-#define LUGRI_PERSIST_LOG_EVERY_MS 10000    /* a failing disk: one log line per this */
+#define LUGRI_PERSIST_LOG_EVERY_MS 10000 /* a failing disk: one log line per this */
 
 typedef struct lugri_persist lugri_persist;
 
@@ -99,7 +99,7 @@ size_t lugri_persist_failed(lugri_persist *p, uint32_t *ids, size_t cap);
 typedef struct lugri_persist_stats {
     uint64_t files_written, bytes_written, removed, batches;
     uint64_t write_errors; /* session and id files the disk refused (each retried) */
-    double writer_ms; /* time the writer spent on its last round of batches */
+    double writer_ms;      /* time the writer spent on its last round of batches */
 } lugri_persist_stats;
 
 void lugri_persist_stats_get(lugri_persist *p, lugri_persist_stats *out);

@@ -113,4 +113,3 @@ int lugri_fs_probe(const char *folder, char *err, size_t errlen)
     unlink(path);
     return 0;
 }
-

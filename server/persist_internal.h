@@ -39,9 +39,9 @@ struct lugri_persist {
     int retry_failed; /* the last write of DIR/retry failed */
     lugri_persist_stats st;
     /* a failing disk is logged once per LUGRI_PERSIST_LOG_EVERY_MS, not once per file */
-    double fail_logged_ms;    /* when the last such line went out; 0: none since writes worked */
-    uint64_t fail_unlogged;   /* failures since that line */
-    int failing;              /* the last write failed: the next one that works says so */
+    double fail_logged_ms;  /* when the last such line went out; 0: none since writes worked */
+    uint64_t fail_unlogged; /* failures since that line */
+    int failing;            /* the last write failed: the next one that works says so */
 };
 
 /* Appends x to a growing array; LUGRE_ENOMEM when it cannot grow. */

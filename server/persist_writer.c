@@ -200,9 +200,11 @@ static void s_write_ops(lugri_persist *p, lugri_persist_op *ops, size_t n)
             p->st.bytes_written += ops[j].len;
         pthread_mutex_unlock(&p->mu);
         if (say)
-            LOG_ERROR(p->log, "state: %s/retry not written (%s; %llu more refused since the last "
+            LOG_ERROR(p->log,
+                      "state: %s/retry not written (%s; %llu more refused since the last "
                       "report); written again at the next checkpoint, reported at most every "
-                      "%d s", p->dir, strerror(e), (unsigned long long)more,
+                      "%d s",
+                      p->dir, strerror(e), (unsigned long long)more,
                       LUGRI_PERSIST_LOG_EVERY_MS / 1000);
         else if (!bad)
             lugri_persist_wrote(p);
@@ -241,4 +243,3 @@ void *lugri_persist_writer(void *arg)
     pthread_mutex_unlock(&p->mu);
     return NULL;
 }
-

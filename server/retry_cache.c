@@ -23,7 +23,7 @@ struct lugri_retry_cache {
     s_entry *ent;
     uint32_t cap, count;
     uint32_t newest, oldest, free_head;
-    uint32_t fresh; /* entries [fresh, cap) never used: untouched, so not resident */
+    uint32_t fresh;  /* entries [fresh, cap) never used: untouched, so not resident */
     uint32_t *index; /* entry + 1, 0 = empty */
     size_t index_mask;
     size_t max_bytes, held; /* held: the capacity of every reply buffer */
@@ -235,7 +235,10 @@ int lugri_retry_cache_put(lugri_retry_cache *c, const lugri_retry_key *k, uint64
     return 0;
 }
 
-uint64_t lugri_retry_cache_generation(const lugri_retry_cache *c) { return c->generation; }
+uint64_t lugri_retry_cache_generation(const lugri_retry_cache *c)
+{
+    return c->generation;
+}
 
 static uint8_t *s_put_le(uint8_t *p, uint64_t v, int n)
 {

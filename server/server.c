@@ -87,8 +87,7 @@ static void s_send_now(lugre_server *s, const void *id, size_t id_len, int delim
 }
 
 /* The send of fault.h's callbacks. */
-static void s_send_cb(void *ud, const void *id, size_t id_len, int delim, uint8_t *data,
-                      size_t len)
+static void s_send_cb(void *ud, const void *id, size_t id_len, int delim, uint8_t *data, size_t len)
 {
     s_send_now(ud, id, id_len, delim, data, len);
 }

@@ -47,8 +47,7 @@ int lugri_service_new(lugri_service **out, const lugre_server_config *cfg, const
         LOG_INFO(log,
                  "state: %u sessions restored from %s in %.0f ms (%u corrupt moved aside, %u "
                  "left in place); next session id %u",
-                 st.loaded, cfg->state_dir, lugri_mono_ms() - t0, st.corrupt, st.skipped,
-                 first_id);
+                 st.loaded, cfg->state_dir, lugri_mono_ms() - t0, st.corrupt, st.skipped, first_id);
     }
     /* a reply is at most a List of every session or a ReadTrace of the largest batch */
     lugri_arena_init(&svc->arena, 0);
@@ -187,9 +186,8 @@ static void s_rt_visit(lugri_service *svc, lugri_session *s, double share_end)
     if (due > step + 1 && (double)(due - step) * per_s > 1.0) {
         if (!s->rt_lagging)
             LOG_WARN(svc->log,
-                     "session %u lags real time by %llu steps (%llu deadline misses so far)",
-                     s->id, (unsigned long long)(due - step),
-                     (unsigned long long)s->deadline_misses);
+                     "session %u lags real time by %llu steps (%llu deadline misses so far)", s->id,
+                     (unsigned long long)(due - step), (unsigned long long)s->deadline_misses);
         s->rt_lagging = 1;
     } else if (due <= step) {
         s->rt_lagging = 0;
@@ -237,7 +235,8 @@ int lugri_service_tick(lugri_service *svc, double budget_ms, int max_wait_ms)
     double wait = max_wait_ms;
     s_rt_turn(svc, budget_ms);
     /* Runs: the active sessions that are not in the deadline heap */
-    uint32_t runs = lugri_registry_active_count(svc->reg) - lugri_registry_scheduled_count(svc->reg);
+    uint32_t runs =
+        lugri_registry_active_count(svc->reg) - lugri_registry_scheduled_count(svc->reg);
     if (runs > 0) {
         double per = (budget_ms - (lugri_mono_ms() - now)) / runs;
         if (per < budget_ms / 4 / runs)

@@ -39,9 +39,9 @@ typedef struct lugri_service {
     lugri_service_stats stats;
     double start_mono_ms;
     double last_expire_mono_ms;
-    lugri_arena arena; /* reply building, reset after every request */
-    lugri_checkpoint *ckpt; /* owned; NULL without --state-dir */
-    lugri_retry_cache *retry; /* owned: replies for retries of clients with a client_id */
+    lugri_arena arena;            /* reply building, reset after every request */
+    lugri_checkpoint *ckpt;       /* owned; NULL without --state-dir */
+    lugri_retry_cache *retry;     /* owned: replies for retries of clients with a client_id */
     lugri_checkpoint_scope scope; /* cfg, reg and retry, for the checkpoint's calls */
 } lugri_service;
 

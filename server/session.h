@@ -48,8 +48,8 @@ struct lugri_session {
     lugri_stream *stream; /* owned, NULL unless streaming */
     char *label;          /* owned, never NULL */
     char preset[32];
-    lugri_quota *client;              /* the registry's, counts this session against its quota */
-    char owner[48];                   /* the creator's CURVE key (Z85); "" without CURVE */
+    lugri_quota *client;               /* the registry's, counts this session against its quota */
+    char owner[48];                    /* the creator's CURVE key (Z85); "" without CURVE */
     uint64_t created_ms, last_used_ms; /* Unix time [ms] */
     uint32_t idle_timeout_s;
     lugri_session_mode mode;
@@ -61,9 +61,9 @@ struct lugri_session {
     uint64_t run_target; /* stop at this step index (UINT64_MAX: never) */
     double rt_wall0_ms;  /* real time: monotonic clock at rt_step0 */
     uint64_t rt_step0;
-    int rt_lagging; /* 1 once a lag was logged, until it catches up */
-    lugri_deadline rt_deadline; /* the next step's, in the registry's heap while it runs */
-    uint64_t deadline_misses;   /* real-time steps taken after their successor was due */
+    int rt_lagging;               /* 1 once a lag was logged, until it catches up */
+    lugri_deadline rt_deadline;   /* the next step's, in the registry's heap while it runs */
+    uint64_t deadline_misses;     /* real-time steps taken after their successor was due */
     lugri_session *rt_visit_next; /* the timer turn's list of due sessions (service.c) */
     /* counters */
     uint64_t steps, requests, errors;

@@ -18,8 +18,8 @@
 
 /* ---- linearisation ----------------------------------------------------------------------- */
 
-static void s_block(const lugre_params *p, const lugre_inputs *in, const lugre_state *s,
-                    double *a, double *b, double *c, double *d)
+static void s_block(const lugre_params *p, const lugre_inputs *in, const lugre_state *s, double *a,
+                    double *b, double *c, double *d)
 {
     double y[LUGRE_NSTATE], J[LUGRE_NSTATE][LUGRE_NSTATE];
     lugre_state_to_array(s, y);
@@ -52,10 +52,13 @@ void lugre_charpoly_origin(const lugre_params *p, double c[4])
     lugre_charpoly(p, &none, &zero, c);
 }
 
-double lugre_critical_damping(const lugre_params *p) { return 2.0 * sqrt(p->k * p->m); }
+double lugre_critical_damping(const lugre_params *p)
+{
+    return 2.0 * sqrt(p->k * p->m);
+}
 
-static void s_cpoly(const double c[4], double re, double im, double *pr, double *pi,
-                    double *dr, double *di)
+static void s_cpoly(const double c[4], double re, double im, double *pr, double *pi, double *dr,
+                    double *di)
 {
     /* Horner in complex arithmetic for p(s) and p'(s). */
     double vr = c[0], vi = 0, wr = 0, wi = 0;
@@ -89,8 +92,8 @@ static void s_polish(const double c[4], lugre_complex *r)
 static void s_sort(lugre_complex *r, int n)
 {
     for (int i = 1; i < n; i++)
-        for (int j = i; j > 0 && (r[j].re > r[j - 1].re ||
-                                  (r[j].re == r[j - 1].re && r[j].im > r[j - 1].im));
+        for (int j = i;
+             j > 0 && (r[j].re > r[j - 1].re || (r[j].re == r[j - 1].re && r[j].im > r[j - 1].im));
              j--) {
             lugre_complex t = r[j];
             r[j] = r[j - 1];

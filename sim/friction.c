@@ -4,7 +4,10 @@
 
 #include "lugre/sim.h"
 
-static double s_sgn(double v) { return (v > 0) - (v < 0); }
+static double s_sgn(double v)
+{
+    return (v > 0) - (v < 0);
+}
 
 double lugre_g(const lugre_params *p, double v)
 {

@@ -97,11 +97,9 @@ static int s_fail(char *err, size_t errlen, const char *what)
 static ARKodeButcherTable s_rk4_table(void)
 {
     static const realtype c[5] = {0.0, 0.5, 0.5, 1.0, 1.0};
-    static const realtype A[25] = {0,       0,       0,       0,       0,
-                                   0.5,     0,       0,       0,       0,
-                                   0,       0.5,     0,       0,       0,
-                                   0,       0,       1.0,     0,       0,
-                                   1.0 / 6, 1.0 / 3, 1.0 / 3, 1.0 / 6, 0};
+    static const realtype A[25] = {0, 0, 0,       0,       0,       0.5,     0, 0, 0,
+                                   0, 0, 0.5,     0,       0,       0,       0, 0, 1.0,
+                                   0, 0, 1.0 / 6, 1.0 / 3, 1.0 / 3, 1.0 / 6, 0};
     static const realtype b[5] = {1.0 / 6, 1.0 / 3, 1.0 / 3, 1.0 / 6, 0};
     return ARKodeButcherTable_Create(5, 4, 0, (realtype *)c, (realtype *)A, (realtype *)b, NULL);
 }
@@ -188,9 +186,8 @@ int lugri_integ_new(lugri_integ **out, const lugri_ode *ode, const lugre_solver_
                     const double *y0, char *err, size_t errlen)
 {
     *out = NULL;
-    if (!ode || !ode->rhs || ode->dim < 1 || ode->dim > LUGRI_INTEG_MAXDIM ||
-        ode->nroots < 0 || ode->nroots > LUGRI_INTEG_MAXROOTS ||
-        (ode->nroots > 0 && !ode->roots)) {
+    if (!ode || !ode->rhs || ode->dim < 1 || ode->dim > LUGRI_INTEG_MAXDIM || ode->nroots < 0 ||
+        ode->nroots > LUGRI_INTEG_MAXROOTS || (ode->nroots > 0 && !ode->roots)) {
         snprintf(err, errlen, "integrator: bad ODE description");
         return LUGRE_EINVAL;
     }
@@ -205,7 +202,7 @@ int lugri_integ_new(lugri_integ **out, const lugri_ode *ode, const lugre_solver_
     if (it->o.max_internal_steps <= 0)
         it->o.max_internal_steps = 100000;
     it->h_fixed = o->fixed_step > 0 ? o->fixed_step : o->dt;
-    it->be = o->method == LUGRE_METHOD_BDF   ? S_CVODE
+    it->be = o->method == LUGRE_METHOD_BDF    ? S_CVODE
              : o->method == LUGRE_METHOD_DIRK ? S_ARK
                                               : S_ERK;
     int bad = SUNContext_Create(NULL, &it->sun) != 0;

@@ -1,5 +1,6 @@
 /* integrator.h: one interface over SUNDIALS (CVODE BDF, ARKODE ERK and DIRK) and fixed-step
- * RK4, for any small ODE given as data. Internal to the core; the simulator and the tests use it. */
+ * RK4, for any small ODE given as data. Internal to the core; the simulator and the tests use it.
+ */
 #ifndef LUGRI_INTEGRATOR_H
 #define LUGRI_INTEGRATOR_H
 
@@ -19,14 +20,14 @@ typedef int (*lugri_ode_check_fn)(double t, double h, const double *y, void *ctx
 typedef struct lugri_ode {
     int dim;
     lugri_ode_rhs_fn rhs;
-    lugri_ode_jac_fn jac;     /* NULL: difference quotients (implicit methods) */
+    lugri_ode_jac_fn jac; /* NULL: difference quotients (implicit methods) */
     int nroots;
     lugri_ode_roots_fn roots; /* NULL when nroots = 0 */
     lugri_ode_check_fn check; /* NULL: none */
     void *ctx;
 } lugri_ode;
 
-#define LUGRI_INTEG_MAXDIM 8
+#define LUGRI_INTEG_MAXDIM   8
 #define LUGRI_INTEG_MAXROOTS 8
 
 typedef struct lugri_integ lugri_integ;

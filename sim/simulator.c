@@ -123,9 +123,15 @@ static int s_check(double t, double h, const double *y, void *ctx)
 
 /* ---- life cycle ---------------------------------------------------------------------------- */
 
-static int s_sticking(const lugre_sim *s, double v) { return fabs(v) < s->vth; }
+static int s_sticking(const lugre_sim *s, double v)
+{
+    return fabs(v) < s->vth;
+}
 
-static void s_apply_params(lugre_sim *s) { s->vth = lugre_stick_threshold(&s->d.model.p); }
+static void s_apply_params(lugre_sim *s)
+{
+    s->vth = lugre_stick_threshold(&s->d.model.p);
+}
 
 int lugre_sim_new(lugre_sim **out, const lugre_model *model, const lugre_solver_opts *opts,
                   char *err, size_t errlen)
@@ -220,8 +226,7 @@ int lugre_sim_configure(lugre_sim *s, const lugre_params *p, uint32_t *version, 
 
 /* ---- stepping ------------------------------------------------------------------------------ */
 
-static void s_event(lugre_sim *s, lugre_step_out *out, double t, const double *y, int root,
-                    int dir)
+static void s_event(lugre_sim *s, lugre_step_out *out, double t, const double *y, int root, int dir)
 {
     lugre_state st;
     lugre_state_from_array(y, &st);
@@ -350,7 +355,10 @@ int lugre_sim_step(lugre_sim *s, lugre_step_out *out, char *err, size_t errlen)
 
 /* ---- save / restore ------------------------------------------------------------------------ */
 
-void lugre_sim_save(const lugre_sim *s, lugre_sim_saved *out) { *out = s->d; }
+void lugre_sim_save(const lugre_sim *s, lugre_sim_saved *out)
+{
+    *out = s->d;
+}
 
 static int s_same_opts(const lugre_solver_opts *a, const lugre_solver_opts *b)
 {
@@ -443,20 +451,53 @@ int lugre_sim_restore(lugre_sim *s, const lugre_sim_saved *sv, char *err, size_t
     return LUGRE_OK;
 }
 
-int lugre_sim_exact(const lugre_sim *s) { return !s->inexact; }
+int lugre_sim_exact(const lugre_sim *s)
+{
+    return !s->inexact;
+}
 
 /* ---- accessors ----------------------------------------------------------------------------- */
 
-double lugre_sim_time(const lugre_sim *s) { return s->d.t; }
-uint64_t lugre_sim_step_index(const lugre_sim *s) { return s->d.step_index; }
-uint32_t lugre_sim_config_version(const lugre_sim *s) { return s->d.config_version; }
-void lugre_sim_state(const lugre_sim *s, lugre_state *out) { lugre_state_from_array(s->d.y, out); }
-const lugre_params *lugre_sim_params(const lugre_sim *s) { return &s->d.model.p; }
-const lugre_inputs *lugre_sim_inputs(const lugre_sim *s) { return &s->d.in; }
-const lugre_solver_opts *lugre_sim_opts(const lugre_sim *s) { return &s->d.opts; }
-const lugre_model *lugre_sim_model(const lugre_sim *s) { return &s->d.model; }
-void lugre_sim_metrics(const lugre_sim *s, lugre_metrics *out) { lugre_metrics_get(&s->d.acc, out); }
-void lugre_sim_work(const lugre_sim *s, lugre_work *out) { lugri_integ_work(s->it, out); }
+double lugre_sim_time(const lugre_sim *s)
+{
+    return s->d.t;
+}
+uint64_t lugre_sim_step_index(const lugre_sim *s)
+{
+    return s->d.step_index;
+}
+uint32_t lugre_sim_config_version(const lugre_sim *s)
+{
+    return s->d.config_version;
+}
+void lugre_sim_state(const lugre_sim *s, lugre_state *out)
+{
+    lugre_state_from_array(s->d.y, out);
+}
+const lugre_params *lugre_sim_params(const lugre_sim *s)
+{
+    return &s->d.model.p;
+}
+const lugre_inputs *lugre_sim_inputs(const lugre_sim *s)
+{
+    return &s->d.in;
+}
+const lugre_solver_opts *lugre_sim_opts(const lugre_sim *s)
+{
+    return &s->d.opts;
+}
+const lugre_model *lugre_sim_model(const lugre_sim *s)
+{
+    return &s->d.model;
+}
+void lugre_sim_metrics(const lugre_sim *s, lugre_metrics *out)
+{
+    lugre_metrics_get(&s->d.acc, out);
+}
+void lugre_sim_work(const lugre_sim *s, lugre_work *out)
+{
+    lugri_integ_work(s->it, out);
+}
 
 void lugre_sim_outputs(const lugre_sim *s, lugre_outputs *out)
 {

@@ -83,8 +83,8 @@ static void test_exactly_once_under_drops(void **state)
 {
     (void)state;
     proc_daemon d;
-    const char *extra[] = {"--fault-drop-replies", "0.3", "--fault-seed", "14",
-                           "--retry-cache-clients", "1", NULL};
+    const char *extra[] = {
+        "--fault-drop-replies", "0.3", "--fault-seed", "14", "--retry-cache-clients", "1", NULL};
     assert_int_equal(proc_lugred_start(&d, s_lugred, "error", extra, NULL, 30), 0);
     pthread_t th[F_WORKERS];
     worker w[F_WORKERS];

@@ -129,12 +129,12 @@ static void test_per_item_errors(void **state)
     world *w = *state;
     uint32_t a = s_create(w, 0), b = s_create(w, 0), c = s_create(w, 0), rt = s_create(w, 1);
     const item it[] = {
-        {a, 0, 2, 0, 0},      /* ok */
-        {9999, 0, 1, 0, 0},   /* unknown session */
-        {b, 5, 1, 0, 0},      /* wrong expected_step */
-        {c, 0, 1, 1, 0.25},   /* ok, with inputs */
-        {0, 0, 1, 0, 0},      /* no session id */
-        {rt, 0, 1, 0, 0},     /* advancing on its own */
+        {a, 0, 2, 0, 0},    /* ok */
+        {9999, 0, 1, 0, 0}, /* unknown session */
+        {b, 5, 1, 0, 0},    /* wrong expected_step */
+        {c, 0, 1, 1, 0.25}, /* ok, with inputs */
+        {0, 0, 1, 0, 0},    /* no session id */
+        {rt, 0, 1, 0, 0},   /* advancing on its own */
     };
     Lugre__V1__Reply *r = s_batch(w, it, 6, 0);
     assert_int_equal(reply_code(r), 0);

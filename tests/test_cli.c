@@ -439,8 +439,9 @@ static void test_params_table(void **state)
 static int s_daemon_up(void **state)
 {
     (void)state;
-    char *argv[] = {(char *)s_lugred, "--rpc", "tcp://127.0.0.1:*", "--pub", "tcp://127.0.0.1:*",
-                    "--log-level", "warn", NULL};
+    char *argv[] = {
+        (char *)s_lugred, "--rpc", "tcp://127.0.0.1:*", "--pub", "tcp://127.0.0.1:*", "--log-level",
+        "warn",           NULL};
     return proc_daemon_start(&s_daemon, argv, 20) == 0 ? 0 : -1;
 }
 
@@ -570,7 +571,8 @@ static int s_count(const char *hay, const char *needle)
 
 /* One line on stderr with exit status `status`, the program and command said once, and every
  * needle in it. */
-static void s_expect_line(proc_result *r, int status, const char *prefix, const char *const *needles)
+static void s_expect_line(proc_result *r, int status, const char *prefix,
+                          const char *const *needles)
 {
     if (r->status != status || s_count_lines(r->err) != 1 || s_count(r->err, prefix) != 1 ||
         strncmp(r->err, prefix, strlen(prefix)) != 0)
@@ -593,13 +595,15 @@ static void test_messages_suggest(void **state)
     assert_null(strstr(r.err, "--help-params"));
     proc_result_free(&r);
     RUN(&r, "simulate", "--preset", "paper-fg4", "--until", "1");
-    s_expect_line(&r, 2, "lugre simulate: ", (const char *const[]){"did you mean 'paper-fig4'?", NULL});
+    s_expect_line(&r, 2,
+                  "lugre simulate: ", (const char *const[]){"did you mean 'paper-fig4'?", NULL});
     proc_result_free(&r);
     RUN(&r, "simulat", "--preset", "paper-fig4");
     s_expect_line(&r, 2, "lugre: ", (const char *const[]){"did you mean 'simulate'?", NULL});
     proc_result_free(&r);
     RUN(&r, "simulate", "--preset", "paper-fig4", "--untl", "1");
-    s_expect_line(&r, 2, "lugre simulate: ", (const char *const[]){"did you mean '--until'?", NULL});
+    s_expect_line(&r, 2,
+                  "lugre simulate: ", (const char *const[]){"did you mean '--until'?", NULL});
     proc_result_free(&r);
     RUN(&r, "--servr", "tcp://127.0.0.1:1", "list");
     s_expect_line(&r, 2, "lugre: ", (const char *const[]){"did you mean '--server'?", NULL});
@@ -611,7 +615,8 @@ static void test_messages_suggest(void **state)
     s_expect_line(&r, 2, "lugre sweep: ", (const char *const[]){"did you mean 'sigma2'?", NULL});
     proc_result_free(&r);
     RUN(&r, "simulate", "--preset", "paper-fig4", "--until", "0");
-    s_expect_line(&r, 2, "lugre simulate: ", (const char *const[]){"--until 0: must be positive", NULL});
+    s_expect_line(&r, 2,
+                  "lugre simulate: ", (const char *const[]){"--until 0: must be positive", NULL});
     proc_result_free(&r);
 }
 
@@ -723,7 +728,8 @@ static void test_help_says_what_it_does(void **state)
     RUN(&r, "linearize", "--preset", "canudas1995", "--state", "0,0.5,0.01,0");
     assert_int_equal(r.status, 0);
     assert_non_null(strstr(r.out, "eigenvalues of this jacobian (at the state above)"));
-    assert_non_null(strstr(r.out, "characteristic polynomial of the (l, v, z) block at the origin"));
+    assert_non_null(
+        strstr(r.out, "characteristic polynomial of the (l, v, z) block at the origin"));
     proc_result_free(&r);
 }
 
@@ -746,7 +752,8 @@ static void test_vocabulary(void **state)
     assert_int_equal(r.status, 0);
     proc_result_free(&r);
     char *csv = s_read_file(path);
-    assert_true(strncmp(csv, "t[s],x[m],v[m/s],z[m],l[m],F[N],vp[m/s],u[N]\n0,0,0,0,0,0,2,0\n", 57) == 0);
+    assert_true(
+        strncmp(csv, "t[s],x[m],v[m/s],z[m],l[m],F[N],vp[m/s],u[N]\n0,0,0,0,0,0,2,0\n", 57) == 0);
     /* every number reads back: the rows parse as five rows after the header */
     assert_int_equal(s_count_lines(csv), 7);
     free(csv);
@@ -870,8 +877,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_sweep_point_errors),
         cmocka_unit_test(test_linearize_json),
         cmocka_unit_test(test_params_table),
-        cmocka_unit_test_setup_teardown(test_session_commands_daemon, s_daemon_up,
-                                        s_daemon_down),
+        cmocka_unit_test_setup_teardown(test_session_commands_daemon, s_daemon_up, s_daemon_down),
         cmocka_unit_test_setup_teardown(test_lugre_server_variable, s_daemon_up, s_daemon_down),
         cmocka_unit_test(test_daemon_commands_need_server),
         cmocka_unit_test(test_fail_fast),

@@ -59,7 +59,10 @@ static void s_open(world *w)
     assert_int_equal(rc, LUGRE_OK);
 }
 
-static void s_close(world *w) { lugri_service_destroy(&w->svc); }
+static void s_close(world *w)
+{
+    lugri_service_destroy(&w->svc);
+}
 
 static Lugre__V1__Reply *s_rq(world *w, Lugre__V1__Request *q)
 {
@@ -96,7 +99,10 @@ static lugri_session *s_get(world *w, uint32_t id)
     return s;
 }
 
-static uint64_t s_index(world *w, uint32_t id) { return lugre_sim_step_index(s_get(w, id)->sim); }
+static uint64_t s_index(world *w, uint32_t id)
+{
+    return lugre_sim_step_index(s_get(w, id)->sim);
+}
 
 /* Steps to index `to` in requests of `chunk` steps (the last one shorter). */
 static void s_step_to(world *w, uint32_t id, uint64_t to, uint32_t chunk)
@@ -201,12 +207,12 @@ static void s_assert_same(const bits *a, const bits *b, const char *what)
                  b->s.v, a->s.z, b->s.z);
     /* the metrics field by field (the struct has padding) */
     const lugre_metrics *p = &a->m, *q = &b->m;
-    double dp[] = {p->first_breakaway, p->period,         p->stick_time,     p->slip_time,
-                   p->displacement_per_cycle, p->peak_velocity, p->mean_velocity,
-                   p->max_friction,    p->max_elongation, p->time_in_stick};
-    double dq[] = {q->first_breakaway, q->period,         q->stick_time,     q->slip_time,
-                   q->displacement_per_cycle, q->peak_velocity, q->mean_velocity,
-                   q->max_friction,    q->max_elongation, q->time_in_stick};
+    double dp[] = {p->first_breakaway,        p->period,        p->stick_time,    p->slip_time,
+                   p->displacement_per_cycle, p->peak_velocity, p->mean_velocity, p->max_friction,
+                   p->max_elongation,         p->time_in_stick};
+    double dq[] = {q->first_breakaway,        q->period,        q->stick_time,    q->slip_time,
+                   q->displacement_per_cycle, q->peak_velocity, q->mean_velocity, q->max_friction,
+                   q->max_elongation,         q->time_in_stick};
     if (memcmp(dp, dq, sizeof dp) != 0 || p->cycles != q->cycles ||
         p->breakaways != q->breakaways || p->sticking != q->sticking)
         fail_msg("%s (%s): metrics differ", what, lugre_method_name(g_method));

@@ -444,8 +444,7 @@ static void test_rhs_recoverable_once(void **state)
             double y0 = 1.0, y = 0, t = 0;
             lugri_integ *it = NULL;
             char err[ERRLEN] = "";
-            assert_int_equal(lugri_integ_new(&it, &ode, &o, 0.0, &y0, err, sizeof err),
-                             LUGRE_OK);
+            assert_int_equal(lugri_integ_new(&it, &ode, &o, 0.0, &y0, err, sizeof err), LUGRE_OK);
             int rc = lugri_integ_advance(it, T, &t, &y, NULL, err, sizeof err);
             EXPECT(bad, c.once_fired == 1, "%s: the failure was never triggered",
                    lugre_method_name(ms[m]));

@@ -248,8 +248,8 @@ static pid_t s_monitor(const char *ep, uint32_t id, const char *tag, const char 
 /* A row as the programs write it (client/common's number format). */
 static void s_row(FILE *f, const lugre_step_result *r)
 {
-    lugre_sample s = {0, r->t, r->state.x, r->state.v, r->state.z, r->state.l, r->outputs.F,
-                      r->inputs.vp, r->inputs.u};
+    lugre_sample s = {0,          r->t,         r->state.x,   r->state.v, r->state.z,
+                      r->state.l, r->outputs.F, r->inputs.vp, r->inputs.u};
     trace_csv_row(f, &s);
 }
 
@@ -707,8 +707,8 @@ static void monitor_keys_on_a_terminal(void **state)
         dup2(fd, 1);
         dup2(fd, 2);
         close(master);
-        char *argv[] = {LUGRE_PATH, "--server", s_lugred.rpc, "monitor", sid, "--refresh", "10",
-                        NULL};
+        char *argv[] = {LUGRE_PATH, "--server",  s_lugred.rpc, "monitor",
+                        sid,        "--refresh", "10",         NULL};
         execv(argv[0], argv);
         _exit(127);
     }
@@ -744,8 +744,8 @@ static void monitor_header_follows_reset(void **state)
     snprintf(sid, sizeof sid, "%u", (unsigned)id);
     s_path(out, sizeof out, "reset.out");
     s_path(err, sizeof err, "reset.err");
-    char *argv[] = {LUGRE_PATH,       "--server", s_lugred.rpc, "monitor",      sid, "--no-tty",
-                    "--status-every", "0.1",      "--list-every", "0.1",        NULL};
+    char *argv[] = {LUGRE_PATH,       "--server", s_lugred.rpc,   "monitor", sid, "--no-tty",
+                    "--status-every", "0.1",      "--list-every", "0.1",     NULL};
     pid_t pid = s_spawn(argv, out, err);
     assert_true(pid > 0);
     assert_true(s_wait_for(out, "t 2.00 s", 30));

@@ -92,8 +92,8 @@ static void step_loop_allocates_nothing(void **st)
         assert_int_equal(lugre_sim_step(s, &out, err, sizeof err), LUGRE_OK);
         counting = 0;
         if (allocations != 0)
-            fail_msg("method %s: %ld allocations inside the step loop",
-                     lugre_method_name(o.method), allocations);
+            fail_msg("method %s: %ld allocations inside the step loop", lugre_method_name(o.method),
+                     allocations);
         lugre_sim_destroy(&s);
     }
 }

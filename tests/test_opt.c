@@ -63,7 +63,7 @@ static const char *const s_modes[] = {"lockstep", "realtime", NULL};
         {ROW_INT("count", &(v).count, "N", "a count"), ROW_RANGE(1, 10), ROW_DEF("3")},            \
         {ROW_UINT("n", &(v).n, "N", "a big count")},                                               \
         {ROW_DBL("dt", &(v).dt, "S", "a step"), ROW_POSITIVE},                                     \
-        {ROW_DBL("frac", &(v).frac, "F", "a fraction"), ROW_FLAGS(OPT_BOUNDED | OPT_MAX_OPEN),    \
+        {ROW_DBL("frac", &(v).frac, "F", "a fraction"), ROW_FLAGS(OPT_BOUNDED | OPT_MAX_OPEN),     \
          .min = 0, .max = 1},                                                                      \
         {ROW_STR("name", &(v).name, "TEXT", "a name"), ROW_ENV("TEST_OPT_NAME")},                  \
         {ROW_ENUM("mode", &(v).mode, s_modes, "MODE", "the mode")},                                \
@@ -71,8 +71,8 @@ static const char *const s_modes[] = {"lockstep", "realtime", NULL};
         {ROW_STR("param", &(v).name, "TEXT", "old name"), .alias_of = "name"},                     \
         OPT_ROW_END}
 
-static const opt_spec s_spec = {.prog = "prog cmd", .args = "[X]", .summary = "Tests.",
-                                .min_pos = 0, .max_pos = 1};
+static const opt_spec s_spec = {
+    .prog = "prog cmd", .args = "[X]", .summary = "Tests.", .min_pos = 0, .max_pos = 1};
 
 static int s_run(opt_row *rows, int argc, char **argv, int *npos)
 {
@@ -86,8 +86,8 @@ static void test_defaults_and_values(void **state)
     unsetenv("TEST_OPT_NAME");
     s_vals v = {0};
     S_ROWS(v);
-    char *argv[] = {"cmd", "--flag", "--count=7", "--n", "123", "--dt", "0.5", "--mode",
-                    "realtime", "--set", "a=1", "--set", "b=2", "pos"};
+    char *argv[] = {"cmd",    "--flag",   "--count=7", "--n", "123",   "--dt", "0.5",
+                    "--mode", "realtime", "--set",     "a=1", "--set", "b=2",  "pos"};
     int npos = 0;
     assert_int_equal(s_run(rows, 14, argv, &npos), OPT_OK);
     assert_int_equal(v.flag, 1);
@@ -162,13 +162,15 @@ static void test_bounds(void **state)
     s_expect_usage(3, (char *[]){"cmd", "--dt", "nan", NULL}, "--dt nan: not a finite number");
     s_expect_usage(3, (char *[]){"cmd", "--frac", "1", NULL}, "--frac 1: must be in [0, 1)");
     s_expect_usage(3, (char *[]){"cmd", "--n", "-3", NULL}, "--n -3: not a non-negative integer");
-    s_expect_usage(3, (char *[]){"cmd", "--mode", "realtim", NULL}, "--mode realtim: want lockstep or realtime; did you mean 'realtime'?");
+    s_expect_usage(3, (char *[]){"cmd", "--mode", "realtim", NULL},
+                   "--mode realtim: want lockstep or realtime; did you mean 'realtime'?");
     s_expect_usage(3, (char *[]){"cmd", "--name", "", NULL}, "--name: empty value");
     s_expect_usage(2, (char *[]){"cmd", "--dt", NULL}, "--dt needs an argument (S)");
     s_expect_usage(5, (char *[]){"cmd", "--dt", "1", "--dt", "2", NULL}, "--dt given twice");
     s_expect_usage(2, (char *[]){"cmd", "--flag=1", NULL}, "--flag takes no value");
     s_expect_usage(3, (char *[]){"cmd", "a", "b", NULL}, "unexpected argument 'b'");
-    s_expect_usage(2, (char *[]){"cmd", "--cuont", NULL}, "unknown option '--cuont'; did you mean '--count'?");
+    s_expect_usage(2, (char *[]){"cmd", "--cuont", NULL},
+                   "unknown option '--cuont'; did you mean '--count'?");
     s_expect_usage(2, (char *[]){"cmd", "--zzzzzz", NULL}, "unknown option '--zzzzzz' (see");
 
     /* in range is fine, at both closed ends */
@@ -290,10 +292,12 @@ static void test_writers(void **state)
     f = fmemopen(buf, sizeof buf, "w");
     trace_csv_header(f, 0);
     trace_csv_header(f, 1);
-    lugre_sample s = {.t = 0.5, .x = 1, .v = -2.5, .z = 0x1p-40, .l = 0, .F = 3, .vp = 0.125, .u = 0};
+    lugre_sample s = {
+        .t = 0.5, .x = 1, .v = -2.5, .z = 0x1p-40, .l = 0, .F = 3, .vp = 0.125, .u = 0};
     trace_csv_row(f, &s);
     fclose(f);
-    assert_string_equal(buf, "t,x,v,z,l,F,vp,u\nt[s],x[m],v[m/s],z[m],l[m],F[N],vp[m/s],u[N]\n0.5,1,-2.5,9.094947017729282e-13,0,3,0.125,0\n");
+    assert_string_equal(buf, "t,x,v,z,l,F,vp,u\nt[s],x[m],v[m/s],z[m],l[m],F[N],vp[m/"
+                             "s],u[N]\n0.5,1,-2.5,9.094947017729282e-13,0,3,0.125,0\n");
 }
 
 /* The shortest text that reads back to the same double. */
@@ -306,7 +310,8 @@ static void test_numfmt(void **state)
     assert_string_equal(num_format(b, sizeof b, 1.0 / 3), "0.3333333333333333");
     assert_string_equal(num_format(b, sizeof b, 100), "100");
     assert_string_equal(num_format(b, sizeof b, -0.0), "-0");
-    const double samples[] = {3.141592653589793, 1e-310, 5e-324, 1.7976931348623157e308, 123456789.123, 0.7, 2.0 / 3};
+    const double samples[] = {3.141592653589793, 1e-310, 5e-324, 1.7976931348623157e308,
+                              123456789.123,     0.7,    2.0 / 3};
     for (size_t i = 0; i < sizeof samples / sizeof samples[0]; i++) {
         num_format(b, sizeof b, samples[i]);
         assert_true(strtod(b, NULL) == samples[i]);

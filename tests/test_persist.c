@@ -482,7 +482,7 @@ static void test_retry_cache_survives_restart(void **state)
     s_open(&w, 3600);
     uint8_t *again = s_send(&w, create, clen, &n2);
     assert_int_equal(n2, n1);
-    assert_memory_equal(again, first, n1); /* the same reply, byte for byte */
+    assert_memory_equal(again, first, n1);                 /* the same reply, byte for byte */
     assert_int_equal(lugri_registry_count(w.svc->reg), 1); /* and no second session */
     free(again);
     free(first);

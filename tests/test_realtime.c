@@ -30,10 +30,10 @@ static void test_heap_order(void **state)
         lugri_deadline_init(&d[i]);
         assert_int_equal(lugri_deadline_heap_set(&h, &d[i], (i * 37) % 64), LUGRE_OK);
     }
-    lugri_deadline_heap_remove(&h, &d[5]);              /* key 57 */
-    lugri_deadline_heap_set(&h, &d[1], -1);            /* key 37 moves to the front */
-    lugri_deadline_heap_set(&h, &d[0], 1000);          /* key 0 moves to the back */
-    lugri_deadline_heap_remove(&h, &d[5]);              /* twice: nothing */
+    lugri_deadline_heap_remove(&h, &d[5]);    /* key 57 */
+    lugri_deadline_heap_set(&h, &d[1], -1);   /* key 37 moves to the front */
+    lugri_deadline_heap_set(&h, &d[0], 1000); /* key 0 moves to the back */
+    lugri_deadline_heap_remove(&h, &d[5]);    /* twice: nothing */
     assert_ptr_equal(lugri_deadline_heap_top(&h), &d[1]);
     int64_t last = -2;
     size_t n = 0;

@@ -216,8 +216,8 @@ static void test_retry_encode_decode(void **state)
     for (int i = 0; i < 3; i++) {
         memset(reply[i], 'a' + i, sizeof reply[i]);
         lugri_retry_key k = key(1, 100 + (uint64_t)i, 10 + (uint64_t)i);
-        assert_int_equal(lugri_retry_cache_put(c, &k, 500 + (uint64_t)i, reply[i], 10 + 10 * (size_t)i),
-                         0);
+        assert_int_equal(
+            lugri_retry_cache_put(c, &k, 500 + (uint64_t)i, reply[i], 10 + 10 * (size_t)i), 0);
     }
     uint64_t gen = lugri_retry_cache_generation(c);
     uint8_t *buf;
@@ -229,9 +229,9 @@ static void test_retry_encode_decode(void **state)
     for (int i = 0; i < 3; i++) {
         const uint8_t *got;
         size_t n;
-        assert_int_equal(get(d, key(1, 100 + (uint64_t)i, 10 + (uint64_t)i), 500 + (uint64_t)i,
-                             &got, &n),
-                         LUGRI_RETRY_REPLAY);
+        assert_int_equal(
+            get(d, key(1, 100 + (uint64_t)i, 10 + (uint64_t)i), 500 + (uint64_t)i, &got, &n),
+            LUGRI_RETRY_REPLAY);
         assert_int_equal(n, 10 + 10 * (size_t)i);
         assert_memory_equal(got, reply[i], n);
         assert_int_equal(get(d, key(1, 100 + (uint64_t)i, 9), 0, &got, &n), LUGRI_RETRY_STALE);

@@ -827,10 +827,10 @@ static void test_restore_rejects_corrupt(void **state)
 
     enum { NBAD = 14 };
     lugre_sim_saved badv[NBAD];
-    const char *what[NBAD] = {"layout",        "NaN state",       "t != step_index dt",
-                              "rtol differs",  "method differs",  "m = -1",
-                              "NaN input",     "has_pending = 2", "active > config version",
-                              "Fs < Fc patch", "infinite z",      "restart after the state",
+    const char *what[NBAD] = {"layout",          "NaN state",        "t != step_index dt",
+                              "rtol differs",    "method differs",   "m = -1",
+                              "NaN input",       "has_pending = 2",  "active > config version",
+                              "Fs < Fc patch",   "infinite z",       "restart after the state",
                               "replay too long", "NaN restart point"};
     for (int i = 0; i < NBAD; i++)
         badv[i] = good;

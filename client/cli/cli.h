@@ -20,14 +20,14 @@ enum { CLI_EXIT_OK = 0, CLI_EXIT_FAIL = 1, CLI_EXIT_USAGE = 2 };
 typedef struct cli_embed cli_embed;
 
 typedef struct lugri_cli {
-    const char *server; /* --server or LUGRE_SERVER, NULL: embedded server over inproc:// */
-    const char *stream; /* --stream, NULL: from Hello (or the embedded server) */
-    int timeout_ms;     /* --timeout */
-    int retries;        /* --retries */
+    const char *server;     /* --server or LUGRE_SERVER, NULL: embedded server over inproc:// */
+    const char *stream;     /* --stream, NULL: from Hello (or the embedded server) */
+    int timeout_ms;         /* --timeout */
+    int retries;            /* --retries */
     const char *server_key; /* --server-key FILE|Z85, NULL: LUGRE_SERVER_KEY (CURVE) */
     const char *key;        /* --key NAME (NAME, NAME_secret), NULL: LUGRE_KEY */
     lugre_client_keys keys; /* loaded by cli_connect for a --server */
-    void *ctx;          /* ZeroMQ context shared with the embedded server */
+    void *ctx;              /* ZeroMQ context shared with the embedded server */
     cli_embed *embed;
     lugre_client *client;
     lugre_hello_info hello;
@@ -62,7 +62,9 @@ typedef opt_row cli_opt;
 typedef opt_spec cli_spec;
 typedef opt_list cli_list;
 #define CLI_SPEC(p, a, s, mn, mx)                                                                  \
-    {.prog = (p), .args = (a), .summary = (s), .min_pos = (mn), .max_pos = (mx)}
+    {                                                                                              \
+        .prog = (p), .args = (a), .summary = (s), .min_pos = (mn), .max_pos = (mx)                 \
+    }
 
 /* opt_parse() for a command with at most CLI_MAXPOS arguments: -1 to go on, else the exit
  * code (CLI_EXIT_OK after --help, CLI_EXIT_USAGE after an error line). */
@@ -81,13 +83,12 @@ int cli_parse_session_cmd(const cli_spec *spec, cli_opt *opts, int argc, char **
 int cli_begin(lugri_cli *cli, const cli_spec *spec, cli_opt *opts, int argc, char **argv);
 int cli_begin_session(lugri_cli *cli, const cli_spec *spec, cli_opt *opts, int argc, char **argv,
                       uint32_t *id);
-#define cli_help opt_help
-#define cli_usage opt_usage
-#define cli_list_free opt_list_free
+#define cli_help         opt_help
+#define cli_usage        opt_usage
+#define cli_list_free    opt_list_free
 #define cli_parse_double opt_parse_double
-#define cli_parse_u64 opt_parse_u64
+#define cli_parse_u64    opt_parse_u64
 int cli_parse_session(const char *s, uint32_t *out);
-
 
 /* ---- model and solver arguments (cli_model.c) ------------------------------------------- */
 
@@ -156,9 +157,9 @@ void cli_json_info(FILE *f, const lugre_session_info *i);
 #define CLI_N_METRICS 10
 const char *const *cli_metric_names(void);
 void cli_metric_values(const lugre_metrics *m, double v[CLI_N_METRICS]);
-#define cli_csv_num trace_csv_num
+#define cli_csv_num          trace_csv_num
 #define cli_csv_trace_header trace_csv_header
-#define cli_csv_trace_row trace_csv_row
+#define cli_csv_trace_row    trace_csv_row
 
 /* ---- commands --------------------------------------------------------------------------- */
 

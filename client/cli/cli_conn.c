@@ -206,14 +206,22 @@ static const struct {
 static const struct {
     const char *field, *flag;
 } s_fields[] = {
-    {"count", "--count"},         {"expected_step", "--expect"},
-    {"until", "--until"},         {"preset", "--preset"},
-    {"params", "--set"},          {"label", "--label"},
-    {"stream.decimation", "--decimation"}, {"stream.batch_samples", "--batch"},
-    {"ring_capacity", "--ring"},  {"realtime_factor", "--realtime"},
-    {"from_seq", "--from"},       {"inputs", "--vp/--u"},
-    {"state", "--state"},         {"mode", "--realtime"},
-    {"snapshot", "FILE"},         {"solver", "--method, --dt, --rtol, --atol"},
+    {"count", "--count"},
+    {"expected_step", "--expect"},
+    {"until", "--until"},
+    {"preset", "--preset"},
+    {"params", "--set"},
+    {"label", "--label"},
+    {"stream.decimation", "--decimation"},
+    {"stream.batch_samples", "--batch"},
+    {"ring_capacity", "--ring"},
+    {"realtime_factor", "--realtime"},
+    {"from_seq", "--from"},
+    {"inputs", "--vp/--u"},
+    {"state", "--state"},
+    {"mode", "--realtime"},
+    {"snapshot", "FILE"},
+    {"solver", "--method, --dt, --rtol, --atol"},
 };
 
 /* A request name the server puts first ("destroy: "), compared with spaces for '_'. */

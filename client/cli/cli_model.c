@@ -82,7 +82,10 @@ int cli_solver_from_args(const cli_solver_args *a, lugre_solver_opts *o, char *e
             for (int i = 0; i < LUGRE_METHOD_COUNT; i++) {
                 size_t used = strlen(err);
                 snprintf(err + used, errlen - used, "%s %s",
-                         i == 0 ? "" : i + 1 == LUGRE_METHOD_COUNT ? " or" : ",", names[i]);
+                         i == 0                        ? ""
+                         : i + 1 == LUGRE_METHOD_COUNT ? " or"
+                                                       : ",",
+                         names[i]);
             }
             if (near) {
                 size_t used = strlen(err);

@@ -55,10 +55,12 @@ static const s_command s_commands[] = {
 static int s_docs(lugri_cli *cli, const opt_spec *spec, const opt_row *rows, int man)
 {
     if (man) {
-        opt_man m = {.name = "lugre", .section = 1, .title = "client of lugred, the LuGre "
-                     "stick-slip simulation service", .version = LUGRE_VERSION};
-        opt_man_header(stdout, &m, "[global options] COMMAND [options] [arguments]",
-                       spec->summary);
+        opt_man m = {.name = "lugre",
+                     .section = 1,
+                     .title = "client of lugred, the LuGre "
+                              "stick-slip simulation service",
+                     .version = LUGRE_VERSION};
+        opt_man_header(stdout, &m, "[global options] COMMAND [options] [arguments]", spec->summary);
         opt_man_options(stdout, "GLOBAL OPTIONS", 0, rows);
         printf(".SH COMMANDS\n");
     } else {
@@ -102,7 +104,8 @@ static int s_global(lugri_cli *cli, int argc, char **argv, char **pos, int *npos
     opt_row rows[] = {
         {ROW_STR("server", &cli->server, "EP", "the lugred to use (tcp://host:5555)"),
          ROW_ENV("LUGRE_SERVER")},
-        {ROW_STR("stream", &cli->stream, "EP", "its stream endpoint (default: as the server says)")},
+        {ROW_STR("stream", &cli->stream, "EP",
+                 "its stream endpoint (default: as the server says)")},
         {ROW_INT("timeout", &cli->timeout_ms, "MS",
                  "the reply timeout: wait this long for a reply before retrying"),
          ROW_FLAGS(OPT_BOUNDED | OPT_SHOW_DEF), .min = 1, .max = 3600000, ROW_DEF("5000")},
@@ -168,7 +171,8 @@ int main(int argc, char **argv)
     if (!cmd) {
         const char *near = suggest_best_in(pos[0], s_commands, S_NCOMMANDS, sizeof *s_commands);
         if (near)
-            fprintf(stderr, "lugre: unknown command '%s'; did you mean '%s'? (see 'lugre --help')\n",
+            fprintf(stderr,
+                    "lugre: unknown command '%s'; did you mean '%s'? (see 'lugre --help')\n",
                     pos[0], near);
         else
             fprintf(stderr, "lugre: unknown command '%s' (see 'lugre --help')\n", pos[0]);

@@ -146,8 +146,8 @@ static void s_help_row(FILE *f, const opt_row *o, int indent, int width)
     if (o->env && n < (int)sizeof help)
         n += snprintf(help + n, sizeof help - (size_t)n, " (env %s)", o->env);
     if (o->alias_of && n < (int)sizeof help)
-        snprintf(help + n, sizeof help - (size_t)n, "%sdeprecated: the same as --%s",
-                 n ? "; " : "", o->alias_of);
+        snprintf(help + n, sizeof help - (size_t)n, "%sdeprecated: the same as --%s", n ? "; " : "",
+                 o->alias_of);
     fputs(left, f);
     int col = (int)strlen(left);
     if (col > indent - 1) {
@@ -323,8 +323,7 @@ static int s_store(opt_row *o, const char *val, char *err, size_t errlen)
                                      i ? (i + 1 == n ? " or " : ", ") : "", o->choices[i]);
         const char *near = suggest_best(val, o->choices, n);
         if (near)
-            snprintf(err, errlen, "--%s %s: want %s; did you mean '%s'?", o->name, val, list,
-                     near);
+            snprintf(err, errlen, "--%s %s: want %s; did you mean '%s'?", o->name, val, list, near);
         else
             snprintf(err, errlen, "--%s %s: want %s", o->name, val, list);
         return -1;
@@ -425,8 +424,7 @@ int opt_parse(const opt_spec *spec, opt_row *rows, int argc, char **argv, char *
         if (!o || o->type == OPT_HEADING)
             return s_unknown(spec, rows, a, len);
         if (o->alias_of)
-            fprintf(stderr, "%s: --%s is deprecated: use --%s\n", spec->prog, o->name,
-                    o->alias_of);
+            fprintf(stderr, "%s: --%s is deprecated: use --%s\n", spec->prog, o->name, o->alias_of);
         o = s_target(rows, o);
         if (o->type != OPT_LIST && o->type != OPT_FLAG && o->seen == S_FROM_ARGV)
             return opt_usage(spec, "--%s given twice", o->name);

@@ -12,16 +12,16 @@
 #include <stdio.h>
 
 typedef enum opt_type {
-    OPT_END = 0,    /* terminates a table (name NULL) */
-    OPT_FLAG,       /* int: set to 1 */
-    OPT_INT,        /* int */
-    OPT_UINT,       /* uint64_t */
-    OPT_DOUBLE,     /* double, finite */
-    OPT_STRING,     /* const char *, not empty */
-    OPT_ENUM,       /* int: index into choices */
-    OPT_LIST,       /* opt_list: repeatable */
-    OPT_ACTION,     /* int: set to 1, parsing stops (--version, --help-man) */
-    OPT_HEADING     /* not an option: a heading in --help ("common options:") */
+    OPT_END = 0, /* terminates a table (name NULL) */
+    OPT_FLAG,    /* int: set to 1 */
+    OPT_INT,     /* int */
+    OPT_UINT,    /* uint64_t */
+    OPT_DOUBLE,  /* double, finite */
+    OPT_STRING,  /* const char *, not empty */
+    OPT_ENUM,    /* int: index into choices */
+    OPT_LIST,    /* opt_list: repeatable */
+    OPT_ACTION,  /* int: set to 1, parsing stops (--version, --help-man) */
+    OPT_HEADING  /* not an option: a heading in --help ("common options:") */
 } opt_type;
 
 /* Row flags. */
@@ -44,10 +44,10 @@ typedef struct opt_row {
     const char *name; /* long name without the dashes; NULL ends the table */
     opt_type type;
     void *dest;
-    const char *def;  /* default, parsed as a value before env and argv; NULL: dest untouched */
-    double min, max;  /* with OPT_BOUNDED */
+    const char *def; /* default, parsed as a value before env and argv; NULL: dest untouched */
+    double min, max; /* with OPT_BOUNDED */
     unsigned flags;
-    const char *env;  /* environment variable read before argv, NULL: none */
+    const char *env; /* environment variable read before argv, NULL: none */
     const char *metavar;
     const char *help;
     const char *const *choices; /* OPT_ENUM: names, NULL-terminated */
@@ -59,37 +59,44 @@ typedef struct opt_row {
 /* Shorthands for table rows: {ROW_DBL("dt", &dt, "S", "step"), ROW_POSITIVE}. The modifiers
  * that set .flags (ROW_RANGE, ROW_POSITIVE, ROW_ABOVE, ROW_FLAGS) go one to a row. */
 #define ROW_FLAG(n, d, h) .name = (n), .type = OPT_FLAG, .dest = (d), .help = (h)
-#define ROW_STR(n, d, mv, h) .name = (n), .type = OPT_STRING, .dest = (d), .metavar = (mv), .help = (h)
-#define ROW_DBL(n, d, mv, h) .name = (n), .type = OPT_DOUBLE, .dest = (d), .metavar = (mv), .help = (h)
-#define ROW_UINT(n, d, mv, h) .name = (n), .type = OPT_UINT, .dest = (d), .metavar = (mv), .help = (h)
+#define ROW_STR(n, d, mv, h)                                                                       \
+    .name = (n), .type = OPT_STRING, .dest = (d), .metavar = (mv), .help = (h)
+#define ROW_DBL(n, d, mv, h)                                                                       \
+    .name = (n), .type = OPT_DOUBLE, .dest = (d), .metavar = (mv), .help = (h)
+#define ROW_UINT(n, d, mv, h)                                                                      \
+    .name = (n), .type = OPT_UINT, .dest = (d), .metavar = (mv), .help = (h)
 #define ROW_INT(n, d, mv, h) .name = (n), .type = OPT_INT, .dest = (d), .metavar = (mv), .help = (h)
-#define ROW_LIST(n, d, mv, h) .name = (n), .type = OPT_LIST, .dest = (d), .metavar = (mv), .help = (h)
+#define ROW_LIST(n, d, mv, h)                                                                      \
+    .name = (n), .type = OPT_LIST, .dest = (d), .metavar = (mv), .help = (h)
 #define ROW_ENUM(n, d, ch, mv, h)                                                                  \
     .name = (n), .type = OPT_ENUM, .dest = (d), .choices = (ch), .metavar = (mv), .help = (h)
 #define ROW_ACTION(n, d, h) .name = (n), .type = OPT_ACTION, .dest = (d), .help = (h)
-#define ROW_HEADING(text) .name = "", .type = OPT_HEADING, .help = (text)
-#define ROW_RANGE(lo, hi) .flags = OPT_BOUNDED, .min = (lo), .max = (hi)
-#define ROW_POSITIVE .flags = OPT_BOUNDED | OPT_MIN_OPEN, .min = 0, .max = HUGE_VAL
-#define ROW_ABOVE(lo) .flags = OPT_BOUNDED | OPT_MIN_OPEN, .min = (lo), .max = HUGE_VAL
-#define ROW_FLAGS(f) .flags = (f)
-#define ROW_DEF(s) .def = (s)
-#define ROW_REQUIRED .required = 1
-#define ROW_ENV(e) .env = (e)
-#define OPT_ROW_END {.name = NULL}
+#define ROW_HEADING(text)   .name = "", .type = OPT_HEADING, .help = (text)
+#define ROW_RANGE(lo, hi)   .flags = OPT_BOUNDED, .min = (lo), .max = (hi)
+#define ROW_POSITIVE        .flags = OPT_BOUNDED | OPT_MIN_OPEN, .min = 0, .max = HUGE_VAL
+#define ROW_ABOVE(lo)       .flags = OPT_BOUNDED | OPT_MIN_OPEN, .min = (lo), .max = HUGE_VAL
+#define ROW_FLAGS(f)        .flags = (f)
+#define ROW_DEF(s)          .def = (s)
+#define ROW_REQUIRED        .required = 1
+#define ROW_ENV(e)          .env = (e)
+#define OPT_ROW_END                                                                                \
+    {                                                                                              \
+        .name = NULL                                                                               \
+    }
 
 typedef struct opt_spec {
-    const char *prog;    /* "lugre simulate": in every message */
-    const char *args;    /* positional synopsis, "" for none */
-    const char *summary; /* one paragraph for --help (word-wrapped unless summary_raw) */
+    const char *prog;     /* "lugre simulate": in every message */
+    const char *args;     /* positional synopsis, "" for none */
+    const char *summary;  /* one paragraph for --help (word-wrapped unless summary_raw) */
     int min_pos, max_pos; /* max_pos -1: any number */
     /* layout of --help: 0 means the defaults (29, 92) */
     int indent, width;
-    const char *usage;   /* the text after "usage: " when not "PROG [options] ARGS" */
+    const char *usage;         /* the text after "usage: " when not "PROG [options] ARGS" */
     const char *options_title; /* NULL: "options:" */
-    int summary_raw;     /* print summary as it is */
-    int stop_at_pos;     /* everything from the first positional on is positional (a command) */
-    int no_help_line;    /* the table has its own help row */
-    const char *epilog;  /* printed after the options */
+    int summary_raw;           /* print summary as it is */
+    int stop_at_pos;    /* everything from the first positional on is positional (a command) */
+    int no_help_line;   /* the table has its own help row */
+    const char *epilog; /* printed after the options */
 } opt_spec;
 
 enum { OPT_OK = 0, OPT_EXIT = 1, OPT_USAGE = 2 };

@@ -200,8 +200,7 @@ static void s_fn_name(FILE *f, const char *prog)
 void opt_completion_begin(FILE *f, const char *prog, const opt_row *global,
                           const char *const *commands, size_t n_commands)
 {
-    fprintf(f, "# bash completion for %s, generated from its option tables at build time.\n",
-            prog);
+    fprintf(f, "# bash completion for %s, generated from its option tables at build time.\n", prog);
     s_fn_name(f, prog);
     fputs("()\n{\n    local cur=${COMP_WORDS[COMP_CWORD]} prev=${COMP_WORDS[COMP_CWORD-1]}\n", f);
     fputs("    local gvals=\"", f);

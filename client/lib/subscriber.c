@@ -10,8 +10,8 @@
 
 #include "client_internal.h"
 
-#define S_BUF_SAMPLES 1024u
-#define S_BUF_EVENTS  256u
+#define S_BUF_SAMPLES          1024u
+#define S_BUF_EVENTS           256u
 #define S_HEARTBEAT_IVL_MS     1000 /* ZMTP PING on the SUB connection */
 #define S_HEARTBEAT_TIMEOUT_MS 3000 /* no traffic for this long: the connection is dead */
 

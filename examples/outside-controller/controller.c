@@ -75,7 +75,8 @@ int main(int argc, char **argv)
     int rc = 0;
     for (long k = 0; k < steps; k++) {
         const double kp = 200.0, kd = 28.0, k_spring = 2.0; /* k: paper-fig4's spring [N/m] */
-        lugre_inputs in = {.vp = 0.0, .u = kp * (target - x) - kd * r.state.v + k_spring * r.state.l};
+        lugre_inputs in = {.vp = 0.0,
+                           .u = kp * (target - x) - kd * r.state.v + k_spring * r.state.l};
         if (lugre_client_step(c, s.id, (uint64_t)k, 1, &in, &r) != LUGRE_OK) {
             fprintf(stderr, "controller: step %ld: %s\n", k, lugre_client_last_error(c)->message);
             rc = 1;

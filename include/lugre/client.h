@@ -203,7 +203,7 @@ typedef struct lugre_counters {
     uint64_t steps, requests, errors;
     int64_t solver_steps, rhs_evals, jac_evals;
     uint64_t samples_published;
-    uint64_t next_seq; /* sequence number of the session's next trace sample */
+    uint64_t next_seq;        /* sequence number of the session's next trace sample */
     uint64_t deadline_misses; /* real time: steps finished after the next one was due */
 } lugre_counters;
 
@@ -355,7 +355,7 @@ typedef struct lugre_stats {
     uint64_t retries_replayed; /* retried requests the daemon answered from its retry cache */
     uint64_t heap_in_use_bytes, heap_held_bytes; /* the daemon's allocator (0: not known) */
     uint64_t state_write_errors; /* --state-dir files the disk refused (each retried) */
-    uint64_t deadline_misses; /* real-time steps finished after the next one was due */
+    uint64_t deadline_misses;    /* real-time steps finished after the next one was due */
 } lugre_stats;
 
 int lugre_client_stats(lugre_client *c, lugre_stats *out);

@@ -26,11 +26,11 @@ typedef enum lugre_log_level {
 } lugre_log_level;
 
 typedef struct lugre_server_config {
-    char rpc_endpoint[256];      /* ROUTER bind, default tcp://127.0.0.1:5555 */
-    char pub_endpoint[256];      /* PUB bind, default tcp://127.0.0.1:5556 */
-    uint32_t max_message_bytes;  /* largest request, default 1 MiB: above it RESOURCE_EXHAUSTED;
-                                    ZMQ_MAXMSGSIZE on the ROUTER is twice this */
-    uint32_t max_sessions;       /* default 100000 */
+    char rpc_endpoint[256];     /* ROUTER bind, default tcp://127.0.0.1:5555 */
+    char pub_endpoint[256];     /* PUB bind, default tcp://127.0.0.1:5556 */
+    uint32_t max_message_bytes; /* largest request, default 1 MiB: above it RESOURCE_EXHAUSTED;
+                                   ZMQ_MAXMSGSIZE on the ROUTER is twice this */
+    uint32_t max_sessions;      /* default 100000 */
     uint32_t max_sessions_per_client; /* default 20000 (per peer key, or per connection) */
     uint32_t max_steps_per_request;   /* Step.count bound, default 100000 */
     uint32_t max_samples_per_batch;   /* TraceBatch / ReadTrace bound, default 4096 */
@@ -38,9 +38,9 @@ typedef struct lugre_server_config {
     uint32_t default_ring_capacity;   /* samples kept per streaming session, default 65536 */
     uint32_t max_ring_capacity;       /* default 1 << 22 */
     uint32_t default_idle_timeout_s;  /* 0: sessions never expire; default 0 */
-    double run_slice_ms;         /* work per loop turn for Run and real-time sessions, 5 ms */
-    uint32_t pub_hwm;            /* ZMQ_SNDHWM of the PUB socket (messages), default 10000 */
-    lugre_log_level log_level;   /* default INFO; logs go to stderr */
+    double run_slice_ms;              /* work per loop turn for Run and real-time sessions, 5 ms */
+    uint32_t pub_hwm;                 /* ZMQ_SNDHWM of the PUB socket (messages), default 10000 */
+    lugre_log_level log_level;        /* default INFO; logs go to stderr */
     /* Security (docs/security.md). CURVE is on when secret_key_file is set: both sockets are
      * CURVE servers and the daemon's ZAP handler admits the keys of keys_dir. */
     char secret_key_file[256]; /* the daemon's secret certificate (lugre keygen: NAME_secret) */

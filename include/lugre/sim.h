@@ -74,10 +74,10 @@ typedef struct lugre_model {
 
 /* Outputs at a state. */
 typedef struct lugre_outputs {
-    double F;       /* friction force [N] */
-    double spring;  /* spring force k l [N] */
-    double zdot;    /* bristle rate [m/s] */
-    double accel;   /* v' [m/s^2] */
+    double F;      /* friction force [N] */
+    double spring; /* spring force k l [N] */
+    double zdot;   /* bristle rate [m/s] */
+    double accel;  /* v' [m/s^2] */
 } lugre_outputs;
 
 /* ---- parameter table (params.c) --------------------------------------------------------- */
@@ -92,11 +92,11 @@ typedef struct lugre_field {
     const char *name;
     const char *unit;
     lugre_field_kind kind;
-    size_t offset;     /* into lugre_model */
-    int is_law;        /* 1: the member is a lugre_law_id parsed by name */
-    double def;        /* default (paper-fig4) */
-    double min, max;   /* closed range */
-    int min_open;      /* 1: the minimum itself is excluded (strictly positive quantities) */
+    size_t offset;   /* into lugre_model */
+    int is_law;      /* 1: the member is a lugre_law_id parsed by name */
+    double def;      /* default (paper-fig4) */
+    double min, max; /* closed range */
+    int min_open;    /* 1: the minimum itself is excluded (strictly positive quantities) */
     const char *doc;
 } lugre_field;
 
@@ -201,19 +201,19 @@ double lugre_critical_damping(const lugre_params *p);
 /* Online cycle metrics. A cycle ends when the capsule sticks again after a slip; the first
  * cycle starts from the initial state. See analysis.c for the exact definitions. */
 typedef struct lugre_metrics {
-    uint64_t cycles;          /* completed stick -> slip -> stick cycles */
-    uint64_t breakaways;      /* stick -> slip transitions */
-    double first_breakaway;   /* time of the first breakaway, NAN before it */
-    double period;            /* mean length of the complete cycles after the first, NAN if none */
-    double stick_time;        /* mean stick time per cycle after the first, NAN if none */
-    double slip_time;         /* mean slip time per cycle after the first, NAN if none */
+    uint64_t cycles;        /* completed stick -> slip -> stick cycles */
+    uint64_t breakaways;    /* stick -> slip transitions */
+    double first_breakaway; /* time of the first breakaway, NAN before it */
+    double period;          /* mean length of the complete cycles after the first, NAN if none */
+    double stick_time;      /* mean stick time per cycle after the first, NAN if none */
+    double slip_time;       /* mean slip time per cycle after the first, NAN if none */
     double displacement_per_cycle; /* mean x advance per cycle after the first, NAN if none */
-    double peak_velocity;     /* max v over the run */
-    double mean_velocity;     /* (x - x0) / t over the run, NAN at t = 0 */
-    double max_friction;      /* max |F| over the run */
-    double max_elongation;    /* max |l| over the run */
-    double time_in_stick;     /* total time spent sticking over the run */
-    int sticking;             /* 1 while |v| < the stick threshold */
+    double peak_velocity;          /* max v over the run */
+    double mean_velocity;          /* (x - x0) / t over the run, NAN at t = 0 */
+    double max_friction;           /* max |F| over the run */
+    double max_elongation;         /* max |l| over the run */
+    double time_in_stick;          /* total time spent sticking over the run */
+    int sticking;                  /* 1 while |v| < the stick threshold */
 } lugre_metrics;
 
 /* Accumulator behind lugre_metrics: plain data, saved with the simulator. */
@@ -221,13 +221,13 @@ typedef struct lugre_metrics_acc {
     double t0, x0;
     double t_last, x_last;
     int sticking;
-    int have_stick_start;      /* a stick started after a slip (end of a cycle) */
+    int have_stick_start; /* a stick started after a slip (end of a cycle) */
     double last_stick_start, last_breakaway, last_stick_x;
     double first_breakaway;
     uint64_t cycles, breakaways;
-    uint64_t n_complete;       /* complete cycles after the first */
+    uint64_t n_complete; /* complete cycles after the first */
     double sum_period, sum_stick, sum_slip, sum_disp;
-    double stick_since;        /* start of the current stick (time_in_stick) */
+    double stick_since; /* start of the current stick (time_in_stick) */
     double time_in_stick;
     double peak_v, max_F, max_l;
 } lugre_metrics_acc;
@@ -254,10 +254,10 @@ int lugre_method_from_name(const char *name, lugre_method *out);
 
 typedef struct lugre_solver_opts {
     lugre_method method;
-    double dt;         /* communication step: inputs held over it, one sample per step [s] */
-    double rtol, atol; /* adaptive methods */
-    double max_step;   /* largest internal step, 0 = unlimited [s] */
-    double fixed_step; /* RK4 internal step, 0 = dt [s] */
+    double dt;               /* communication step: inputs held over it, one sample per step [s] */
+    double rtol, atol;       /* adaptive methods */
+    double max_step;         /* largest internal step, 0 = unlimited [s] */
+    double fixed_step;       /* RK4 internal step, 0 = dt [s] */
     long max_internal_steps; /* per communication step, 0 = 100000 */
 } lugre_solver_opts;
 
@@ -265,9 +265,9 @@ void lugre_solver_opts_default(lugre_solver_opts *o);
 int lugre_solver_opts_validate(const lugre_solver_opts *o, char *err, size_t errlen);
 
 typedef enum lugre_event_kind {
-    LUGRE_EV_SLIP = 1,     /* |v| rose above the stick threshold: breakaway */
-    LUGRE_EV_STICK = 2,    /* |v| fell below the stick threshold */
-    LUGRE_EV_REVERSAL = 3  /* v crossed zero; direction gives the sign of v' */
+    LUGRE_EV_SLIP = 1,    /* |v| rose above the stick threshold: breakaway */
+    LUGRE_EV_STICK = 2,   /* |v| fell below the stick threshold */
+    LUGRE_EV_REVERSAL = 3 /* v crossed zero; direction gives the sign of v' */
 } lugre_event_kind;
 
 typedef struct lugre_event {
@@ -281,7 +281,7 @@ typedef struct lugre_event {
 
 /* What one communication step produced. */
 typedef struct lugre_step_out {
-    uint64_t step_index;    /* index after the step */
+    uint64_t step_index; /* index after the step */
     double t;
     lugre_state s;
     lugre_outputs y;
@@ -300,19 +300,19 @@ typedef struct lugre_sim lugre_sim;
 
 /* Everything needed to bring a simulator back: a plain struct, safe to copy as bytes. */
 typedef struct lugre_sim_saved {
-    uint32_t layout;          /* LUGRE_SAVED_LAYOUT */
-    lugre_model model;        /* parameters in force, initial inputs and initial state */
+    uint32_t layout;   /* LUGRE_SAVED_LAYOUT */
+    lugre_model model; /* parameters in force, initial inputs and initial state */
     lugre_solver_opts opts;
-    lugre_inputs in;          /* inputs in force */
+    lugre_inputs in; /* inputs in force */
     int has_pending;
-    lugre_params pending;     /* parameter patch waiting for the next step boundary */
+    lugre_params pending; /* parameter patch waiting for the next step boundary */
     lugre_inputs pending_in;
     int has_pending_in;
     uint64_t step_index;
-    uint32_t config_version;  /* latest accepted configuration */
-    uint32_t active_version;  /* configuration the last step ran with */
-    double t;                 /* step_index * opts.dt */
-    double y[LUGRE_NSTATE];   /* x, l, v, z */
+    uint32_t config_version; /* latest accepted configuration */
+    uint32_t active_version; /* configuration the last step ran with */
+    double t;                /* step_index * opts.dt */
+    double y[LUGRE_NSTATE];  /* x, l, v, z */
     lugre_metrics_acc acc;
     /* The last restart point: the step index at which the integrator was last started afresh
      * and the state it started from. Restore re-integrates step_index - restart_index steps

@@ -186,11 +186,11 @@ int proc_daemon_start(proc_daemon *d, char *const argv[], int timeout_s)
     return s_daemon_start(d, argv, NULL, timeout_s);
 }
 
-int proc_lugred_start(proc_daemon *d, const char *path, const char *level,
-                      const char *const *extra, const char *err_path, int timeout_s)
+int proc_lugred_start(proc_daemon *d, const char *path, const char *level, const char *const *extra,
+                      const char *err_path, int timeout_s)
 {
-    char *argv[64] = {(char *)path, "--rpc", "tcp://127.0.0.1:*", "--pub", "tcp://127.0.0.1:*",
-                      "--log-level", (char *)level};
+    char *argv[64] = {(char *)path,        "--rpc",       "tcp://127.0.0.1:*", "--pub",
+                      "tcp://127.0.0.1:*", "--log-level", (char *)level};
     size_t n = 7;
     for (size_t i = 0; extra && extra[i]; i++) {
         if (n == sizeof argv / sizeof argv[0] - 1)

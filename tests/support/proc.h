@@ -31,8 +31,8 @@ int proc_daemon_start(proc_daemon *d, char *const argv[], int timeout_s);
 /* lugred on free loopback ports: PATH --rpc tcp://127.0.0.1:* --pub tcp://127.0.0.1:*
  * --log-level LEVEL, then the NULL-terminated extra arguments (extra may be NULL); its stderr
  * appended to err_path when that is not NULL (else inherited). Waits as proc_daemon_start. */
-int proc_lugred_start(proc_daemon *d, const char *path, const char *level,
-                      const char *const *extra, const char *err_path, int timeout_s);
+int proc_lugred_start(proc_daemon *d, const char *path, const char *level, const char *const *extra,
+                      const char *err_path, int timeout_s);
 /* SIGTERM, then waits; returns the exit status as proc_run does. */
 int proc_daemon_stop(proc_daemon *d);
 

@@ -25,9 +25,8 @@ Lugre__V1__Reply *req_dispatch_bytes(lugri_service *svc, const uint8_t *in, size
     return s_unpack(out, n, raw, rawlen);
 }
 
-Lugre__V1__Reply *req_dispatch(lugri_service *svc, const Lugre__V1__Request *q,
-                               const char *client, const lugri_caller *who, uint8_t **raw,
-                               size_t *rawlen)
+Lugre__V1__Reply *req_dispatch(lugri_service *svc, const Lugre__V1__Request *q, const char *client,
+                               const lugri_caller *who, uint8_t **raw, size_t *rawlen)
 {
     uint8_t *buf, *out = NULL;
     size_t len, n = 0;

@@ -15,8 +15,7 @@ Lugre__V1__Reply *req_dispatch_bytes(lugri_service *svc, const uint8_t *in, size
                                      const char *client, uint8_t **raw, size_t *rawlen);
 /* q packed and dispatched as client, or as who (lugri_dispatch_as) when who is not NULL;
  * otherwise as req_dispatch_bytes. */
-Lugre__V1__Reply *req_dispatch(lugri_service *svc, const Lugre__V1__Request *q,
-                               const char *client, const lugri_caller *who, uint8_t **raw,
-                               size_t *rawlen);
+Lugre__V1__Reply *req_dispatch(lugri_service *svc, const Lugre__V1__Request *q, const char *client,
+                               const lugri_caller *who, uint8_t **raw, size_t *rawlen);
 
 #endif

@@ -35,11 +35,12 @@ int cmd_step_batch(lugri_cli *cli, int argc, char **argv)
         {ROW_DBL("u", &in.u, "F", "external force for every session, from its first step")},
         {ROW_FLAG("json", &json, "print one JSON object per session")},
         OPT_ROW_END};
-    cli_spec spec = CLI_SPEC("lugre step-batch", "ID[:EXPECT]...",
-                     "Steps several sessions in one request (BatchStep): each by --count steps "
-                     "from EXPECT (default: where it is); one line per session, its step or "
-                     "its error.",
-                     1, CLI_MAXPOS);
+    cli_spec spec =
+        CLI_SPEC("lugre step-batch", "ID[:EXPECT]...",
+                 "Steps several sessions in one request (BatchStep): each by --count steps "
+                 "from EXPECT (default: where it is); one line per session, its step or "
+                 "its error.",
+                 1, CLI_MAXPOS);
     char *pos[CLI_MAXPOS];
     int npos = 0;
     int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);
@@ -54,7 +55,8 @@ int cmd_step_batch(lugri_cli *cli, int argc, char **argv)
         return rc;
     if ((rc = cli_connect(cli, "step-batch")) != CLI_EXIT_OK)
         return rc;
-    int set_in = opt_given(opts, "vp") || opt_given(opts, "u"), both = opt_given(opts, "vp") && opt_given(opts, "u");
+    int set_in = opt_given(opts, "vp") || opt_given(opts, "u"),
+        both = opt_given(opts, "vp") && opt_given(opts, "u");
     lugre_inputs ins[CLI_MAXPOS];
     for (int i = 0; i < npos; i++) {
         items[i].count = (uint32_t)count;

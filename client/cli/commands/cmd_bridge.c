@@ -44,16 +44,25 @@ int cmd_bridge(lugri_cli *cli, int argc, char **argv)
     double max_rate = 1000, list_every = 0.5;
     int insecure = 0;
     cli_opt opts[] = {
-        {ROW_STR("listen", &listen, "HOST:PORT", "where to serve the Foxglove WebSocket protocol and the page (default 127.0.0.1:8765; "
-         "port 0: a free one, printed)")},
-        {ROW_STR("zmq-view", &zmq_view, "EP", "also publish for PlotJuggler's ZMQ subscriber: frames (topic, lugre.v1.Sample), "
-         "NULL security (tcp://127.0.0.1:PORT or ipc://PATH)")},
-        {ROW_DBL("max-rate", &max_rate, "HZ", "samples per simulated second per session at most (default 1000; 0: all)")},
-        {ROW_DBL("list-every", &list_every, "S", "seconds between looks for new and vanished sessions (default 0.5)")},
-        {ROW_STR("web-root", &web_root, "DIR", "the built page (default: share/lugre/web beside the program, else " LUGRE_WEB_ROOT ")")},
-        {ROW_STR("tls-cert", &tls_cert, "FILE", "serve wss:// and https:// with this PEM certificate")},
+        {ROW_STR(
+            "listen", &listen, "HOST:PORT",
+            "where to serve the Foxglove WebSocket protocol and the page (default 127.0.0.1:8765; "
+            "port 0: a free one, printed)")},
+        {ROW_STR("zmq-view", &zmq_view, "EP",
+                 "also publish for PlotJuggler's ZMQ subscriber: frames (topic, lugre.v1.Sample), "
+                 "NULL security (tcp://127.0.0.1:PORT or ipc://PATH)")},
+        {ROW_DBL("max-rate", &max_rate, "HZ",
+                 "samples per simulated second per session at most (default 1000; 0: all)")},
+        {ROW_DBL("list-every", &list_every, "S",
+                 "seconds between looks for new and vanished sessions (default 0.5)")},
+        {ROW_STR("web-root", &web_root, "DIR",
+                 "the built page (default: share/lugre/web beside the program, else " LUGRE_WEB_ROOT
+                 ")")},
+        {ROW_STR("tls-cert", &tls_cert, "FILE",
+                 "serve wss:// and https:// with this PEM certificate")},
         {ROW_STR("tls-key", &tls_key, "FILE", "the PEM private key of --tls-cert")},
-        {ROW_FLAG("insecure", &insecure, "allow a non-loopback --listen without TLS, and a non-loopback --zmq-view")},
+        {ROW_FLAG("insecure", &insecure,
+                  "allow a non-loopback --listen without TLS, and a non-loopback --zmq-view")},
         OPT_ROW_END};
     cli_spec spec = CLI_SPEC(
         "lugre bridge", "",

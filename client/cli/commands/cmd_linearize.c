@@ -74,8 +74,8 @@ static void s_text(const lugre_linearization *L)
                L->J[i][3]);
     printf("eigenvalues of this jacobian (at the state above):\n");
     for (size_t i = 0; i < L->n_eigenvalues; i++)
-        printf("  %s %c %s i\n", NUM_STR(L->eigenvalues[i].re), L->eigenvalues[i].im < 0 ? '-' : '+',
-               NUM_STR(fabs(L->eigenvalues[i].im)));
+        printf("  %s %c %s i\n", NUM_STR(L->eigenvalues[i].re),
+               L->eigenvalues[i].im < 0 ? '-' : '+', NUM_STR(fabs(L->eigenvalues[i].im)));
     printf("characteristic polynomial of the (l, v, z) block at the origin (x = l = v = z = 0, "
            "eq. 12), highest power first:");
     for (size_t i = 0; i < L->n_charpoly; i++)
@@ -95,18 +95,21 @@ int cmd_linearize(lugri_cli *cli, int argc, char **argv)
         {ROW_UINT("session", &session, "ID", "linearize a session at its state instead"),
          ROW_RANGE(1, UINT32_MAX)},
         {ROW_STR("state", &state, "X,L,V,Z", "linearize at this state (default: the origin)")},
-        {ROW_FLAG("json", &json, "print JSON: jacobian (4 rows), eigenvalues as [re, im] pairs, "
-         "characteristic_polynomial (the (l, v, z) block at the origin, highest power first), "
-         "critical_damping, state")},
+        {ROW_FLAG(
+            "json", &json,
+            "print JSON: jacobian (4 rows), eigenvalues as [re, im] pairs, "
+            "characteristic_polynomial (the (l, v, z) block at the origin, highest power first), "
+            "critical_damping, state")},
         OPT_ROW_END};
-    cli_spec spec = CLI_SPEC("lugre linearize", "",
-                     "Linearizes the plant: the Jacobian in state order x, l, v, z and its "
-                     "eigenvalues, both at --state (or the session's state with --session; "
-                     "default the origin), then the characteristic polynomial of the (l, v, z) "
-                     "block always at the origin (the paper's eq. 12, whatever --state), and the "
-                     "critical damping 2 sqrt(k m)."
-                     " Without --server (or LUGRE_SERVER) it runs on an embedded in-process server.",
-                     0, 0);
+    cli_spec spec =
+        CLI_SPEC("lugre linearize", "",
+                 "Linearizes the plant: the Jacobian in state order x, l, v, z and its "
+                 "eigenvalues, both at --state (or the session's state with --session; "
+                 "default the origin), then the characteristic polynomial of the (l, v, z) "
+                 "block always at the origin (the paper's eq. 12, whatever --state), and the "
+                 "critical damping 2 sqrt(k m)."
+                 " Without --server (or LUGRE_SERVER) it runs on an embedded in-process server.",
+                 0, 0);
     char *pos[CLI_MAXPOS];
     int npos;
     char err[512];

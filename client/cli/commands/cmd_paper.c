@@ -36,15 +36,15 @@ int cmd_paper(lugri_cli *cli, int argc, char **argv)
     const char *dir = "out/paper";
     int format = 0;
     int quick = 0, no_figures = 0, quiet = 0;
-    cli_opt opts[] = {
-        {ROW_STR("out", &dir, "DIR", "where the traces, figures and report.md go"),
-         ROW_DEF("out/paper"), ROW_FLAGS(OPT_SHOW_DEF)},
-        {ROW_FLAG("quick", &quick, "shortened runs (30 to 70 s instead of 200 to 400 s), for tests")},
-        {ROW_ENUM("format", &format, formats, "FMT", "figures as png or svg"), ROW_DEF("png"),
-         ROW_FLAGS(OPT_SHOW_DEF)},
-        {ROW_FLAG("no-figures", &no_figures, "traces and report only (no gnuplot)")},
-        {ROW_FLAG("quiet", &quiet, "no progress on stderr")},
-        OPT_ROW_END};
+    cli_opt opts[] = {{ROW_STR("out", &dir, "DIR", "where the traces, figures and report.md go"),
+                       ROW_DEF("out/paper"), ROW_FLAGS(OPT_SHOW_DEF)},
+                      {ROW_FLAG("quick", &quick,
+                                "shortened runs (30 to 70 s instead of 200 to 400 s), for tests")},
+                      {ROW_ENUM("format", &format, formats, "FMT", "figures as png or svg"),
+                       ROW_DEF("png"), ROW_FLAGS(OPT_SHOW_DEF)},
+                      {ROW_FLAG("no-figures", &no_figures, "traces and report only (no gnuplot)")},
+                      {ROW_FLAG("quiet", &quiet, "no progress on stderr")},
+                      OPT_ROW_END};
     cli_spec spec = CLI_SPEC(
         "lugre paper", "",
         "Reruns the paper's studies through the service: Figure 4; sigma2 = 0.2, 0.5, 2 sqrt 2; "

@@ -34,24 +34,29 @@ int cmd_plot(lugri_cli *cli, int argc, char **argv)
     int phase = 0;
     cli_opt opts[] = {
         {ROW_STR("out", &out, "FILE", "the figure: FILE.png (pngcairo) or FILE.svg")},
-        {ROW_FLAG("phase", &phase, "draw the l-v phase portrait (v against l) instead of the panels over time")},
+        {ROW_FLAG("phase", &phase,
+                  "draw the l-v phase portrait (v against l) instead of the panels over time")},
         {ROW_STR("title", &title, "T", "title over the figure")},
-        {ROW_STR("panels", &panels, "LIST", "variables to stack over time, from x,v,z,l,F,vp,u (default v,z,l,F: the paper's "
-         "Figure 4)")},
+        {ROW_STR("panels", &panels, "LIST",
+                 "variables to stack over time, from x,v,z,l,F,vp,u (default v,z,l,F: the paper's "
+                 "Figure 4)")},
         {ROW_DBL("from", &from, "T", "draw from this time on [s]")},
         {ROW_DBL("to", &to, "T", "draw up to this time [s]")},
-        {ROW_UINT("session", &session, "ID", "the session to draw from a recording with a session column"),
+        {ROW_UINT("session", &session, "ID",
+                  "the session to draw from a recording with a session column"),
          ROW_RANGE(1, UINT32_MAX)},
-        {ROW_LIST("label", &labels, "TEXT", "legend entry of the next trace file, in order (default: the file name)")},
+        {ROW_LIST("label", &labels, "TEXT",
+                  "legend entry of the next trace file, in order (default: the file name)")},
         {ROW_STR("size", &size, "WxH", "size in pixels (default 1000x910, phase 800x650)")},
         OPT_ROW_END};
-    cli_spec spec = CLI_SPEC("lugre plot", "TRACE.csv [TRACE.csv ...]",
-                     "Draws trace CSV files (header t,x,v,z,l,F,vp,u, as written by simulate, "
-                     "watch, monitor --record and the controllers) with gnuplot: the paper's "
-                     "four panels v, z, l, F over time, or with --phase the l-v phase portrait. "
-                     "Several files are overlaid, one colour each (the paper's Figures 7 and 8 "
-                     "with --panels v).",
-                     1, PLOT_MAX_TRACES);
+    cli_spec spec =
+        CLI_SPEC("lugre plot", "TRACE.csv [TRACE.csv ...]",
+                 "Draws trace CSV files (header t,x,v,z,l,F,vp,u, as written by simulate, "
+                 "watch, monitor --record and the controllers) with gnuplot: the paper's "
+                 "four panels v, z, l, F over time, or with --phase the l-v phase portrait. "
+                 "Several files are overlaid, one colour each (the paper's Figures 7 and 8 "
+                 "with --panels v).",
+                 1, PLOT_MAX_TRACES);
     char *pos[CLI_MAXPOS];
     int npos = 0;
     char err[512];

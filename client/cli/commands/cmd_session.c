@@ -31,11 +31,14 @@ int cmd_create(lugri_cli *cli, int argc, char **argv)
                  "advance on the server's clock at this real-time factor"),
          ROW_POSITIVE},
         {ROW_FLAG("stream", &stream, "publish the trace on the stream")},
-        {ROW_UINT("decimation", &decimation, "N", "publish every N-th step"), ROW_RANGE(0, UINT32_MAX)},
+        {ROW_UINT("decimation", &decimation, "N", "publish every N-th step"),
+         ROW_RANGE(0, UINT32_MAX)},
         {ROW_UINT("batch", &batch, "N", "samples per stream message"), ROW_RANGE(0, UINT32_MAX)},
-        {ROW_UINT("ring", &ring, "N", "trace samples kept for ReadTrace"), ROW_RANGE(0, UINT32_MAX)},
+        {ROW_UINT("ring", &ring, "N", "trace samples kept for ReadTrace"),
+         ROW_RANGE(0, UINT32_MAX)},
         {ROW_FLAG("shared", &shared, "let other controller keys drive it")},
-        {ROW_UINT("idle", &idle, "S", "expire after this many seconds unused"), ROW_RANGE(0, UINT32_MAX)},
+        {ROW_UINT("idle", &idle, "S", "expire after this many seconds unused"),
+         ROW_RANGE(0, UINT32_MAX)},
         {ROW_FLAG("json", &json, "print the session as JSON")},
         OPT_ROW_END};
     cli_spec spec = CLI_SPEC("lugre create", "", "Creates a session and prints its id.", 0, 0);
@@ -87,8 +90,7 @@ int cmd_create(lugri_cli *cli, int argc, char **argv)
 int cmd_list(lugri_cli *cli, int argc, char **argv)
 {
     int json = 0;
-    cli_opt opts[] = {{ROW_FLAG("json", &json, "print a JSON array")},
-                      OPT_ROW_END};
+    cli_opt opts[] = {{ROW_FLAG("json", &json, "print a JSON array")}, OPT_ROW_END};
     cli_spec spec = CLI_SPEC("lugre list", "", "Lists the sessions of the server.", 0, 0);
     int rc = cli_begin(cli, &spec, opts, argc, argv);
     if (rc >= 0)
@@ -146,11 +148,10 @@ static void s_print_params(FILE *f, const lugre_model *m, int json)
 int cmd_get(lugri_cli *cli, int argc, char **argv)
 {
     int json = 0;
-    cli_opt opts[] = {{ROW_FLAG("json", &json, "print JSON")},
-                      OPT_ROW_END};
-    cli_spec spec = CLI_SPEC("lugre get", "ID",
-                     "Shows a session: parameters, inputs, state, outputs, metrics, counters.", 1,
-                     1);
+    cli_opt opts[] = {{ROW_FLAG("json", &json, "print JSON")}, OPT_ROW_END};
+    cli_spec spec =
+        CLI_SPEC("lugre get", "ID",
+                 "Shows a session: parameters, inputs, state, outputs, metrics, counters.", 1, 1);
     uint32_t id = 0;
     int rc = cli_begin_session(cli, &spec, opts, argc, argv, &id);
     if (rc >= 0)
@@ -200,9 +201,8 @@ int cmd_get(lugri_cli *cli, int argc, char **argv)
             d.info.label, d.info.preset,
             d.info.mode == LUGRE_MODE_REALTIME ? "realtime" : "lockstep",
             lugre_method_name(d.solver.method), NUM_STR(d.solver.dt));
-    fprintf(f, "step      %llu  t %s  config_version %u%s\n",
-            (unsigned long long)d.info.step_index, NUM_STR(d.info.t), (unsigned)d.info.config_version,
-            d.info.running ? "  running" : "");
+    fprintf(f, "step      %llu  t %s  config_version %u%s\n", (unsigned long long)d.info.step_index,
+            NUM_STR(d.info.t), (unsigned)d.info.config_version, d.info.running ? "  running" : "");
     fprintf(f, "state     x=%s l=%s v=%s z=%s\n", NUM_STR(d.state.x), NUM_STR(d.state.l),
             NUM_STR(d.state.v), NUM_STR(d.state.z));
     fprintf(f, "outputs   F=%s spring=%s\n", NUM_STR(d.outputs.F), NUM_STR(d.outputs.spring));
@@ -231,8 +231,9 @@ int cmd_get(lugri_cli *cli, int argc, char **argv)
 int cmd_set(lugri_cli *cli, int argc, char **argv)
 {
     cli_opt opts[] = {OPT_ROW_END};
-    cli_spec spec = CLI_SPEC("lugre set", "ID NAME=VALUE...",
-                     "Changes parameters of a session, all or none, from its next step on.", 2, -1);
+    cli_spec spec =
+        CLI_SPEC("lugre set", "ID NAME=VALUE...",
+                 "Changes parameters of a session, all or none, from its next step on.", 2, -1);
     char *pos[CLI_MAXPOS];
     int npos;
     uint32_t id = 0;
@@ -286,10 +287,11 @@ int cmd_inputs(lugri_cli *cli, int argc, char **argv)
     cli_opt opts[] = {{ROW_DBL("vp", &in.vp, "V", "pulling velocity [m/s]")},
                       {ROW_DBL("u", &in.u, "F", "external force [N]")},
                       OPT_ROW_END};
-    cli_spec spec = CLI_SPEC("lugre inputs", "ID",
-                     "Sets the inputs of a session from its next step on; an input not given "
-                     "keeps its value.",
-                     1, 1);
+    cli_spec spec =
+        CLI_SPEC("lugre inputs", "ID",
+                 "Sets the inputs of a session from its next step on; an input not given "
+                 "keeps its value.",
+                 1, 1);
     uint32_t id = 0;
     int rc = cli_parse_session_cmd(&spec, opts, argc, argv, &id);
     if (rc < 0 && !opt_given(opts, "vp") && !opt_given(opts, "u"))
@@ -328,15 +330,17 @@ int cmd_step(lugri_cli *cli, int argc, char **argv)
     lugre_inputs in = {0, 0};
     int json = 0;
     cli_opt opts[] = {
-        {ROW_UINT("count", &count, "N", "steps to take"), ROW_DEF("1"), ROW_FLAGS(OPT_BOUNDED | OPT_SHOW_DEF), .min = 1,
-         .max = UINT32_MAX},
-        {ROW_UINT("expect", &expect, "K", "the step index the session must be at (default: its current one)")},
+        {ROW_UINT("count", &count, "N", "steps to take"), ROW_DEF("1"),
+         ROW_FLAGS(OPT_BOUNDED | OPT_SHOW_DEF), .min = 1, .max = UINT32_MAX},
+        {ROW_UINT("expect", &expect, "K",
+                  "the step index the session must be at (default: its current one)")},
         {ROW_DBL("vp", &in.vp, "V", "pulling velocity from the first of these steps")},
         {ROW_DBL("u", &in.u, "F", "external force from the first of these steps")},
         {ROW_FLAG("json", &json, "print JSON")},
         OPT_ROW_END};
-    cli_spec spec = CLI_SPEC("lugre step", "ID",
-                     "Advances a session by --count steps of dt and prints the state.", 1, 1);
+    cli_spec spec =
+        CLI_SPEC("lugre step", "ID",
+                 "Advances a session by --count steps of dt and prints the state.", 1, 1);
     uint32_t id = 0;
     int rc = cli_parse_session_cmd(&spec, opts, argc, argv, &id);
     if (rc >= 0)
@@ -360,7 +364,8 @@ int cmd_step(lugri_cli *cli, int argc, char **argv)
     r.events_cap = sizeof events / sizeof events[0];
     int e = lugre_client_step(cli->client, id, expect, (uint32_t)count, set_in ? &in : NULL, &r);
     const lugre_client_error *le = lugre_client_last_error(cli->client);
-    if (e == LUGRE_ESTATE && strcmp(le->field, "expected_step") == 0 && le->current_step != expect) {
+    if (e == LUGRE_ESTATE && strcmp(le->field, "expected_step") == 0 &&
+        le->current_step != expect) {
         fprintf(stderr, "lugre step: the session is at step %llu, not %llu\n",
                 (unsigned long long)lugre_client_last_error(cli->client)->current_step,
                 (unsigned long long)expect);
@@ -406,9 +411,9 @@ int cmd_run(lugri_cli *cli, int argc, char **argv)
                       {ROW_FLAG("stop", &stop, "stop a run (pause a real-time session)")},
                       OPT_ROW_END};
     cli_spec spec = CLI_SPEC("lugre run", "ID",
-                     "Lets the server advance a session to --until in the background, "
-                     "streaming as it goes; --stop stops it.",
-                     1, 1);
+                             "Lets the server advance a session to --until in the background, "
+                             "streaming as it goes; --stop stops it.",
+                             1, 1);
     uint32_t id = 0;
     int rc = cli_parse_session_cmd(&spec, opts, argc, argv, &id);
     if (rc < 0 && opt_given(opts, "until") == stop)
@@ -469,8 +474,7 @@ int cmd_destroy(lugri_cli *cli, int argc, char **argv)
 int cmd_stats(lugri_cli *cli, int argc, char **argv)
 {
     int json = 0;
-    cli_opt opts[] = {{ROW_FLAG("json", &json, "print JSON")},
-                      OPT_ROW_END};
+    cli_opt opts[] = {{ROW_FLAG("json", &json, "print JSON")}, OPT_ROW_END};
     cli_spec spec = CLI_SPEC("lugre stats", "", "Prints the server's counters and limits.", 0, 0);
     int rc = cli_begin(cli, &spec, opts, argc, argv);
     if (rc >= 0)

@@ -81,19 +81,23 @@ int cmd_simulate(lugri_cli *cli, int argc, char **argv)
         {ROW_DBL("atol", &sa.atol, "A", "absolute tolerance (default 1e-10)")},
         {ROW_DBL("max-step", &sa.max_step, "S", "largest internal step")},
         {ROW_DBL("fixed-step", &sa.fixed_step, "S", "rk4 internal step (default dt)")},
-        {ROW_STR("csv", &csv, "FILE", "write the trace: header t,x,v,z,l,F,vp,u, a row at t = 0, then one row per step "
-         "('-': stdout)")},
-        {ROW_FLAG("units", &units, "--csv's header with units: t[s],x[m],v[m/s],z[m],l[m],F[N],vp[m/s],u[N]")},
+        {ROW_STR("csv", &csv, "FILE",
+                 "write the trace: header t,x,v,z,l,F,vp,u, a row at t = 0, then one row per step "
+                 "('-': stdout)")},
+        {ROW_FLAG("units", &units,
+                  "--csv's header with units: t[s],x[m],v[m/s],z[m],l[m],F[N],vp[m/s],u[N]")},
         {ROW_FLAG("metrics", &metrics, "print the cycle metrics")},
-        {ROW_FLAG("json", &json, "print JSON: with --metrics one object with the metrics (null where undefined), "
-         "else the final state")},
+        {ROW_FLAG("json", &json,
+                  "print JSON: with --metrics one object with the metrics (null where undefined), "
+                  "else the final state")},
         {ROW_FLAG("quiet", &quiet, "no progress on stderr for long runs")},
         OPT_ROW_END};
-    cli_spec spec = CLI_SPEC("lugre simulate", "",
-                     "Runs a preset (with overrides) from t = 0 to --until on the server and "
-                     "prints its final state or cycle metrics, and writes its trace as CSV."
-                     " Without --server (or LUGRE_SERVER) it runs on an embedded in-process server.",
-                     0, 0);
+    cli_spec spec =
+        CLI_SPEC("lugre simulate", "",
+                 "Runs a preset (with overrides) from t = 0 to --until on the server and "
+                 "prints its final state or cycle metrics, and writes its trace as CSV."
+                 " Without --server (or LUGRE_SERVER) it runs on an embedded in-process server.",
+                 0, 0);
     char *pos[CLI_MAXPOS];
     int npos;
     char err[512];

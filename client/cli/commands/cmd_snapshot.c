@@ -12,11 +12,12 @@
 int cmd_snapshot(lugri_cli *cli, int argc, char **argv)
 {
     const char *out = NULL;
-    cli_opt opts[] = {{ROW_STR("out", &out, "FILE", "where to write it ('-': stdout)"), ROW_REQUIRED},
-                      OPT_ROW_END};
-    cli_spec spec = CLI_SPEC("lugre snapshot", "ID",
-                     "Writes the opaque snapshot of a session (versioned, checksummed) to --out.",
-                     1, 1);
+    cli_opt opts[] = {
+        {ROW_STR("out", &out, "FILE", "where to write it ('-': stdout)"), ROW_REQUIRED},
+        OPT_ROW_END};
+    cli_spec spec = CLI_SPEC(
+        "lugre snapshot", "ID",
+        "Writes the opaque snapshot of a session (versioned, checksummed) to --out.", 1, 1);
     uint32_t id = 0;
     int rc = cli_parse_session_cmd(&spec, opts, argc, argv, &id);
     if (rc >= 0)
@@ -102,15 +103,16 @@ int cmd_restore(lugri_cli *cli, int argc, char **argv)
     uint64_t into = 0;
     const char *label = NULL;
     int json = 0;
-    cli_opt opts[] = {
-        {ROW_UINT("into", &into, "ID", "overwrite this session (default: a new one)"), ROW_RANGE(1, UINT32_MAX)},
-        {ROW_STR("label", &label, "TEXT", "label of the new session")},
-        {ROW_FLAG("json", &json, "print the session as JSON")},
-        OPT_ROW_END};
-    cli_spec spec = CLI_SPEC("lugre restore", "FILE",
-                     "Restores a snapshot file ('-': stdin) into a new session (a fork) or into "
-                     "--into ID, and prints the session id.",
-                     1, 1);
+    cli_opt opts[] = {{ROW_UINT("into", &into, "ID", "overwrite this session (default: a new one)"),
+                       ROW_RANGE(1, UINT32_MAX)},
+                      {ROW_STR("label", &label, "TEXT", "label of the new session")},
+                      {ROW_FLAG("json", &json, "print the session as JSON")},
+                      OPT_ROW_END};
+    cli_spec spec =
+        CLI_SPEC("lugre restore", "FILE",
+                 "Restores a snapshot file ('-': stdin) into a new session (a fork) or into "
+                 "--into ID, and prints the session id.",
+                 1, 1);
     char *pos[CLI_MAXPOS];
     int npos;
     int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);
@@ -150,15 +152,16 @@ int cmd_fork(lugri_cli *cli, int argc, char **argv)
     cli_opt opts[] = {{ROW_STR("label", &label, "TEXT", "label of the new session")},
                       {ROW_FLAG("json", &json, "print the new session as JSON")},
                       OPT_ROW_END};
-    cli_spec spec = CLI_SPEC("lugre fork", "ID",
-                     "Makes a new session from session ID's current state (step, time, state, "
-                     "inputs, parameters, solver, metrics) and prints its id; ID is left as it "
-                     "was. It is a snapshot and a restore in one command: the snapshot goes "
-                     "from the daemon to this client and back, nothing is written to disk. The "
-                     "fork's solver starts afresh at that state, so it follows ID's trajectory "
-                     "to the solver's tolerance, and two forks of the same moment follow each "
-                     "other bit for bit.",
-                     1, 1);
+    cli_spec spec =
+        CLI_SPEC("lugre fork", "ID",
+                 "Makes a new session from session ID's current state (step, time, state, "
+                 "inputs, parameters, solver, metrics) and prints its id; ID is left as it "
+                 "was. It is a snapshot and a restore in one command: the snapshot goes "
+                 "from the daemon to this client and back, nothing is written to disk. The "
+                 "fork's solver starts afresh at that state, so it follows ID's trajectory "
+                 "to the solver's tolerance, and two forks of the same moment follow each "
+                 "other bit for bit.",
+                 1, 1);
     uint32_t id = 0;
     int rc = cli_begin_session(cli, &spec, opts, argc, argv, &id);
     if (rc >= 0)

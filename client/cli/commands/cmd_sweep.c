@@ -376,8 +376,10 @@ int cmd_sweep(lugri_cli *cli, int argc, char **argv)
     cli_opt opts[] = {
         {ROW_STR("preset", &preset, "NAME", "preset every point starts from")},
         {ROW_LIST("set", &set, "NAME=VALUE", "parameter override for every point")},
-        {ROW_LIST("vary", &vary, "NAME=START:STOP:COUNT", "COUNT evenly spaced values from START to STOP; several --vary make a grid")},
-        {ROW_DBL("until", &until, "T", "simulated time of each run [s]"), ROW_POSITIVE, ROW_REQUIRED},
+        {ROW_LIST("vary", &vary, "NAME=START:STOP:COUNT",
+                  "COUNT evenly spaced values from START to STOP; several --vary make a grid")},
+        {ROW_DBL("until", &until, "T", "simulated time of each run [s]"), ROW_POSITIVE,
+         ROW_REQUIRED},
         {ROW_DBL("dt", &sa.dt, "DT", "communication step (default 0.01)"), ROW_POSITIVE},
         {ROW_STR("method", &sa.method, "M", "bdf (default), dopri5, dirk or rk4")},
         {ROW_DBL("rtol", &sa.rtol, "R", "relative tolerance")},

@@ -25,17 +25,20 @@ int cmd_trace(lugri_cli *cli, int argc, char **argv)
     const char *outp = NULL;
     cli_opt opts[] = {
         {ROW_UINT("from", &from, "SEQ", "first sequence number (default: the oldest kept)")},
-        {ROW_FLAG("units", &units, "the header with units: t[s],x[m],v[m/s],z[m],l[m],F[N],vp[m/s],u[N]")},
+        {ROW_FLAG("units", &units,
+                  "the header with units: t[s],x[m],v[m/s],z[m],l[m],F[N],vp[m/s],u[N]")},
         {ROW_UINT("count", &count, "N", "at most this many samples (default: all kept)")},
         {ROW_FLAG("seq", &seq, "add a first column with the sequence number")},
-        {ROW_STR("out", &outp, "FILE",
-                 "write to FILE instead of stdout; FILE.mcap: an MCAP recording (lugre.v1.Sample)")},
+        {ROW_STR(
+            "out", &outp, "FILE",
+            "write to FILE instead of stdout; FILE.mcap: an MCAP recording (lugre.v1.Sample)")},
         OPT_ROW_END};
-    cli_spec spec = CLI_SPEC("lugre trace", "ID",
-                     "Prints samples from the session's trace ring buffer as CSV "
-                     "(t,x,v,z,l,F,vp,u; numbers that read back to the same double), or records "
-                     "them as MCAP with --out FILE.mcap.",
-                     1, 1);
+    cli_spec spec =
+        CLI_SPEC("lugre trace", "ID",
+                 "Prints samples from the session's trace ring buffer as CSV "
+                 "(t,x,v,z,l,F,vp,u; numbers that read back to the same double), or records "
+                 "them as MCAP with --out FILE.mcap.",
+                 1, 1);
     uint32_t id = 0;
     int rc = cli_begin_session(cli, &spec, opts, argc, argv, &id);
     if (rc >= 0)
@@ -159,16 +162,19 @@ int cmd_watch(lugri_cli *cli, int argc, char **argv)
     uint64_t from = 0, count = 0, idle_ms = 0;
     int seq = 0, units = 0;
     cli_opt opts[] = {
-        {ROW_FLAG("units", &units, "the header with units: t[s],x[m],v[m/s],z[m],l[m],F[N],vp[m/s],u[N]")},
-        {ROW_UINT("from", &from, "SEQ", "start at this sequence number, read back from the ring (default: now)")},
+        {ROW_FLAG("units", &units,
+                  "the header with units: t[s],x[m],v[m/s],z[m],l[m],F[N],vp[m/s],u[N]")},
+        {ROW_UINT("from", &from, "SEQ",
+                  "start at this sequence number, read back from the ring (default: now)")},
         {ROW_UINT("count", &count, "N", "stop after this many samples")},
         {ROW_UINT("idle", &idle_ms, "MS", "stop after this long without samples")},
         {ROW_FLAG("seq", &seq, "add a first column with the sequence number")},
         OPT_ROW_END};
-    cli_spec spec = CLI_SPEC("lugre watch", "ID",
-                     "Follows a streaming session and prints its samples as CSV, in order; a "
-                     "gap in the stream is filled from the ring buffer (and reported on stderr).",
-                     1, 1);
+    cli_spec spec =
+        CLI_SPEC("lugre watch", "ID",
+                 "Follows a streaming session and prints its samples as CSV, in order; a "
+                 "gap in the stream is filled from the ring buffer (and reported on stderr).",
+                 1, 1);
     uint32_t id = 0;
     int rc = cli_parse_session_cmd(&spec, opts, argc, argv, &id);
     if (rc < 0)

@@ -209,8 +209,7 @@ void mon_view_draw(FILE *out, const mon_view *v, const mon *m, int cols, int row
     double now = mon_now();
     char line[1024];
     fputs("\033[H", f);
-    snprintf(line, sizeof line,
-             " lugre monitor  [%s]  %s  %zu session%s  up %.1f s  window %g s",
+    snprintf(line, sizeof line, " lugre monitor  [%s]  %s  %zu session%s  up %.1f s  window %g s",
              v->paused ? "PAUSED: p or space resumes, q quits" : "q quits, p pauses", v->server,
              m->n, m->n == 1 ? "" : "s", now - v->t0, m->o.window);
     s_line(f, A_REV, line, cols);

@@ -282,8 +282,8 @@ static int s_data_files(const plot_spec *s, char names[][64], size_t *made, char
         }
         plot_csv_info info;
         s_block_out b = {f, NAN};
-        int rc = plot_csv_read(s->traces[*made].path, &flt, NULL, 0, s_emit_row, &b, &info, err,
-                               errlen);
+        int rc =
+            plot_csv_read(s->traces[*made].path, &flt, NULL, 0, s_emit_row, &b, &info, err, errlen);
         if (fclose(f) != 0 && rc == 0) {
             snprintf(err, errlen, "temporary file %s: write failed", name);
             rc = -1;

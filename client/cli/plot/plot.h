@@ -54,8 +54,9 @@ int plot_find_gnuplot(char *path, size_t len, char *err, size_t errlen);
 
 /* Draws the figure into s->out (written to a temporary name, renamed when gnuplot succeeded
  * and the file is not empty; gnuplot's stdout goes nowhere, so no image bytes ever reach a
- * terminal). Where time goes backwards in a trace (a reset) its line breaks. 0 ok; -1 with one line in err (a usage problem with the data
- * or the options: bad column, no rows; or gnuplot missing or failing). */
+ * terminal). Where time goes backwards in a trace (a reset) its line breaks. 0 ok; -1 with one line
+ * in err (a usage problem with the data or the options: bad column, no rows; or gnuplot missing or
+ * failing). */
 int plot_draw(const plot_spec *s, char *err, size_t errlen);
 
 /* ---- the CSV side (plot_csv.c) ---------------------------------------------------------- */

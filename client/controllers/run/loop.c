@@ -38,9 +38,10 @@ static const char *s_flag_of(const char *field)
 {
     static const struct {
         const char *field, *flag;
-    } map[] = {{"preset", "--preset"},       {"params", "--set"},     {"label", "--label"},
-               {"solver", "--method, --dt"}, {"mode", "--mode"},      {"realtime_factor", "--rt-factor"},
-               {"inputs", "the inputs"},     {"count", "--dt"}};
+    } map[] = {{"preset", "--preset"},   {"params", "--set"},
+               {"label", "--label"},     {"solver", "--method, --dt"},
+               {"mode", "--mode"},       {"realtime_factor", "--rt-factor"},
+               {"inputs", "the inputs"}, {"count", "--dt"}};
     for (size_t i = 0; i < sizeof map / sizeof map[0]; i++) {
         size_t n = strlen(map[i].field);
         if (strncmp(field, map[i].field, n) == 0 && (field[n] == '\0' || field[n] == '.'))
@@ -187,8 +188,10 @@ int ctl_loop_open(ctl_loop **out, const ctl_loop_opts *o, char *err, size_t errl
     }
     rc = lugre_client_hello(L->c, &L->hello);
     if (rc == LUGRE_ETIMEOUT) {
-        snprintf(err, errlen, "no lugred answers at %s: is it running there? (--server, "
-                 "LUGRE_SERVER)", o->server);
+        snprintf(err, errlen,
+                 "no lugred answers at %s: is it running there? (--server, "
+                 "LUGRE_SERVER)",
+                 o->server);
         ctl_loop_destroy(&L);
         return rc;
     }

@@ -97,8 +97,8 @@ int ctl_loop_realtime(ctl_loop *L, ctl_decide_fn decide, void *law, ctl_loop_res
     rt.clock0 = 0.5 * (L->t_create0 + L->t_create1) - (double)d->info.step_index * rt.per_step_s;
     res->pace_uncertainty_s = 0.5 * (L->t_create1 - L->t_create0);
     if (L->o.same_host && d->info.realtime_epoch_ms > 0) { /* the daemon's own clock */
-        rt.clock0 = d->info.realtime_epoch_ms / 1e3 -
-                    (double)d->info.realtime_epoch_step * rt.per_step_s;
+        rt.clock0 =
+            d->info.realtime_epoch_ms / 1e3 - (double)d->info.realtime_epoch_step * rt.per_step_s;
         res->pace_uncertainty_s = 0;
     }
     lugre_subscriber_handler h = {.samples = s_on_samples, .arg = &rt};

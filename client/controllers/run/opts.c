@@ -69,15 +69,16 @@ static void s_common_table(ctl_common *c, s_common_rows *x, opt_row *r)
         {ROW_ENUM("mode", &x->mode, s_modes, "MODE",
                   "lockstep (default): step, read, decide; realtime: the session runs on the "
                   "server's clock, the loop follows its stream and sets the inputs")},
-        {ROW_DBL("rt-factor", &o->rt_factor, "F", "real-time factor of --mode realtime (default 1)"),
+        {ROW_DBL("rt-factor", &o->rt_factor, "F",
+                 "real-time factor of --mode realtime (default 1)"),
          ROW_POSITIVE},
         {ROW_DBL("duration", &o->duration, "S", "stop at this session time at the latest"),
-         ROW_FLAGS(OPT_BOUNDED | OPT_MIN_OPEN | OPT_SHOW_DEF), .max = HUGE_VAL,
-         .def = x->duration},
+         ROW_FLAGS(OPT_BOUNDED | OPT_MIN_OPEN | OPT_SHOW_DEF), .max = HUGE_VAL, .def = x->duration},
         {ROW_STR("csv", &o->csv, "FILE",
                  "write the trace the controller saw (t,x,v,z,l,F,vp,u); '-': stdout, the "
                  "summary then goes to stderr")},
-        {ROW_FLAG("units", &o->units, "--csv's header with units: t[s],x[m],v[m/s],z[m],l[m],F[N],vp[m/s],u[N]")},
+        {ROW_FLAG("units", &o->units,
+                  "--csv's header with units: t[s],x[m],v[m/s],z[m],l[m],F[N],vp[m/s],u[N]")},
         {ROW_FLAG("json", &c->json, "print the summary as one JSON object")},
         {ROW_STR("label", &o->label, "TEXT", "session label (default: the program's name)")},
         {ROW_FLAG("keep", &o->keep, "leave the session on the server at the end")},
@@ -106,8 +107,8 @@ static int s_check(const opt_spec *spec, ctl_common *c, s_common_rows *x)
             size_t n = 0;
             const lugre_field *f = lugre_fields(&n);
             const char *near = suggest_best_in(name, f, n, sizeof *f);
-            return opt_usage(spec, "--set %s: unknown parameter '%s'%s%s%s (see 'lugre params')",
-                             a, name, near ? "; did you mean '" : "", near ? near : "",
+            return opt_usage(spec, "--set %s: unknown parameter '%s'%s%s%s (see 'lugre params')", a,
+                             name, near ? "; did you mean '" : "", near ? near : "",
                              near ? "'?" : "");
         }
         o->set[o->n_set++] = x->set.v[i];
