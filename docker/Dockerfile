@@ -14,11 +14,14 @@ ARG BASE=debian:bookworm-slim
 
 FROM ${BASE} AS build
 ARG DEBIAN_FRONTEND=noninteractive
-# The build packages of scripts/deps.sh, less the test, benchmark and Python-client ones.
+# The build packages of scripts/deps.sh, less the test, benchmark and Python-client ones:
+# protoc embeds the schema for lugre bridge and MCAP; libwebsockets and cJSON are the bridge's;
+# npm builds its web page (npm ci from the committed package-lock.json).
 RUN apt-get update \
  && apt-get install -y --no-install-recommends \
       build-essential cmake ninja-build pkg-config file \
       libsundials-dev libzmq3-dev libprotobuf-c-dev protobuf-c-compiler libsodium-dev \
+      protobuf-compiler libwebsockets-dev libcjson-dev nodejs npm \
  && rm -rf /var/lib/apt/lists/*
 WORKDIR /src
 # The source tree, less what docker/Dockerfile.dockerignore leaves out (.git, build/, out/,
