@@ -571,12 +571,9 @@ int main(int argc, char **argv)
                    "bare Step round trip with the same inputs; in real time (factor 1, dt 1 ms) "
                    "the pacing error.",
         .max_pos = 0};
-    char **pos = calloc((size_t)argc + 1, sizeof *pos);
-    int npos = 0;
-    int prc = pos ? opt_parse(&spec, rows, argc, argv, pos, &npos) : OPT_USAGE;
-    free(pos);
-    if (prc != OPT_OK)
-        return prc == OPT_EXIT ? 0 : 2;
+    int prc = opt_parse_exit(&spec, rows, argc, argv);
+    if (prc >= 0)
+        return prc;
     if (quick && !opt_given(rows, "rounds"))
         rounds = 1;
     if (quick && !opt_given(rows, "rt-duration"))

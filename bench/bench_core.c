@@ -106,13 +106,9 @@ static int parse_args(int argc, char **argv, cfg *c)
                    "one run, and prints one JSON line per contestant and a summary line with the "
                    "CPU-time ratios and accuracies.",
         .max_pos = 0};
-    char **pos = calloc((size_t)argc + 1, sizeof *pos);
-    int npos = 0;
-    int rc =
-        pos ? opt_parse(&spec, rows, argc, argv, pos, &npos) : opt_usage(&spec, "out of memory");
-    free(pos);
-    if (rc != OPT_OK)
-        return rc == OPT_EXIT ? 0 : 2;
+    int rc = opt_parse_exit(&spec, rows, argc, argv);
+    if (rc >= 0)
+        return rc;
     /* --quick shortens what was not given explicitly */
     if (c->quick && !opt_given(rows, "t-end"))
         c->t_end = 20;

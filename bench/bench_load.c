@@ -601,12 +601,9 @@ static int s_parse(opts *o, int argc, char **argv)
         .summary_raw = 1,
         .max_pos = 0,
         .epilog = "\nExit status 1 when a check fails or --max-seconds passes.\n"};
-    char **pos = calloc((size_t)argc + 1, sizeof *pos);
-    int npos = 0;
-    int rc = pos ? opt_parse(&spec, rows, argc, argv, pos, &npos) : OPT_USAGE;
-    free(pos);
-    if (rc != OPT_OK)
-        return rc == OPT_EXIT ? 0 : 2;
+    int rc = opt_parse_exit(&spec, rows, argc, argv);
+    if (rc >= 0)
+        return rc;
     o->ckpt_sessions = (uint32_t)ckpt;
     if (faults && (o->faults = faults_kind(faults)) <= 0) {
         fprintf(stderr, "bench_load: --faults: '%s' is not netns-drop, partition or reset\n",

@@ -576,12 +576,9 @@ int main(int argc, char **argv)
                                 "trips with idle gaps beside a bare echo, and ipc:// and "
                                 "inproc beside tcp; one JSON line per figure.",
                      .max_pos = 0};
-    char **pos = calloc((size_t)argc + 1, sizeof *pos);
-    int npos = 0;
-    int prc = pos ? opt_parse(&spec, rows, argc, argv, pos, &npos) : OPT_USAGE;
-    free(pos);
-    if (prc != OPT_OK)
-        return prc == OPT_EXIT ? 0 : 2;
+    int prc = opt_parse_exit(&spec, rows, argc, argv);
+    if (prc >= 0)
+        return prc;
     if (only && strcmp(only, "batch_step") && strcmp(only, "latency")) {
         fprintf(stderr, "bench_service: --only: '%s' is not batch_step or latency\n", only);
         return 2;

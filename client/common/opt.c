@@ -457,3 +457,12 @@ int opt_parse(const opt_spec *spec, opt_row *rows, int argc, char **argv, char *
         return opt_usage(spec, "unexpected argument '%s'", pos[spec->max_pos]);
     return OPT_OK;
 }
+
+int opt_parse_exit(const opt_spec *spec, opt_row *rows, int argc, char **argv)
+{
+    char **pos = calloc((size_t)argc + 1, sizeof *pos);
+    int npos = 0;
+    int rc = pos ? opt_parse(spec, rows, argc, argv, pos, &npos) : opt_usage(spec, "out of memory");
+    free(pos);
+    return rc == OPT_OK ? -1 : rc == OPT_EXIT ? 0 : 2;
+}

@@ -105,6 +105,9 @@ enum { OPT_OK = 0, OPT_EXIT = 1, OPT_USAGE = 2 };
  * (room for argc entries). OPT_OK; OPT_EXIT after --help (printed) or an OPT_ACTION (its dest
  * set); OPT_USAGE after one error line on stderr. */
 int opt_parse(const opt_spec *spec, opt_row *rows, int argc, char **argv, char **pos, int *npos);
+/* opt_parse() for a program that takes no positional argument (the benchmarks): -1 to go
+ * on, else the exit status to return (0 after --help or --version, 2 after a usage error). */
+int opt_parse_exit(const opt_spec *spec, opt_row *rows, int argc, char **argv);
 /* Prints --help. */
 void opt_help(FILE *f, const opt_spec *spec, const opt_row *rows);
 /* Prints "PROG: message (see 'PROG --help')" and returns OPT_USAGE (2). */
