@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "cli.h"
+#include "numfmt.h"
 
 static int s_parse_item(const cli_spec *spec, const char *arg, lugre_batch_item *it,
                         int *has_expect)
@@ -93,17 +94,19 @@ int cmd_step_batch(lugri_cli *cli, int argc, char **argv)
             cli_json_num(stdout, it->result.outputs.F);
             fputs("}\n", stdout);
         } else if (json) {
-            printf("{\"session_id\":%u,\"error\":\"%s\",\"field\":\"%s\",\"current_step\":%llu,"
-                   "\"message\":",
-                   it->session_id, lugre_strerror(it->rc), it->error.field,
+            printf("{\"session_id\":%u,\"error\":\"%s\",\"field\":", it->session_id,
+                   lugre_strerror(it->rc));
+            cli_json_str(stdout, it->error.field); /* the server's text: escaped */
+            printf(",\"current_step\":%llu,\"message\":",
                    (unsigned long long)it->error.current_step);
             cli_json_str(stdout, it->error.message);
             fputs("}\n", stdout);
         } else if (it->rc == LUGRE_OK) {
-            printf("session %u step %llu t %.17g x %.17g l %.17g v %.17g z %.17g F %.17g\n",
-                   it->session_id, (unsigned long long)it->result.step_index, it->result.t,
-                   it->result.state.x, it->result.state.l, it->result.state.v, it->result.state.z,
-                   it->result.outputs.F);
+            printf("session %u step %llu t %s x %s l %s v %s z %s F %s\n", it->session_id,
+                   (unsigned long long)it->result.step_index, NUM_STR(it->result.t),
+                   NUM_STR(it->result.state.x), NUM_STR(it->result.state.l),
+                   NUM_STR(it->result.state.v), NUM_STR(it->result.state.z),
+                   NUM_STR(it->result.outputs.F));
         } else {
             printf("session %u error %s: %s\n", it->session_id, lugre_strerror(it->rc),
                    it->error.message);

@@ -1,6 +1,7 @@
 /* cmd_bridge.c: `lugre bridge`: options and the security rule, then bridge_run()
  * (client/cli/bridge/). */
 #include <limits.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -52,9 +53,11 @@ int cmd_bridge(lugri_cli *cli, int argc, char **argv)
                  "also publish for PlotJuggler's ZMQ subscriber: frames (topic, lugre.v1.Sample), "
                  "NULL security (tcp://127.0.0.1:PORT or ipc://PATH)")},
         {ROW_DBL("max-rate", &max_rate, "HZ",
-                 "samples per simulated second per session at most (default 1000; 0: all)")},
+                 "samples per simulated second per session at most (default 1000; 0: all)"),
+         ROW_RANGE(0, HUGE_VAL)},
         {ROW_DBL("list-every", &list_every, "S",
-                 "seconds between looks for new and vanished sessions (default 0.5)")},
+                 "seconds between looks for new and vanished sessions (default 0.5)"),
+         ROW_RANGE(0.05, 3600)},
         {ROW_STR("web-root", &web_root, "DIR",
                  "the built page (default: share/lugre/web beside the program, else " LUGRE_WEB_ROOT
                  ")")},
@@ -94,10 +97,6 @@ int cmd_bridge(lugri_cli *cli, int argc, char **argv)
                        "--zmq-view %s is not loopback or ipc://: the view has no security "
                        "(PlotJuggler speaks no CURVE); give --insecure to publish it anyway",
                        zmq_view);
-    if (rc < 0 && !(max_rate >= 0))
-        rc = cli_usage(&spec, "--max-rate: must not be negative");
-    if (rc < 0 && !(list_every >= 0.05 && list_every <= 3600))
-        rc = cli_usage(&spec, "--list-every: 0.05..3600 s");
     if (rc >= 0)
         return rc;
     if ((rc = cli_connect(cli, "bridge")) != CLI_EXIT_OK)

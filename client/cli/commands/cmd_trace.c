@@ -1,6 +1,7 @@
 /* cmd_trace.c: `lugre trace` (samples from a session's ring buffer with ReadTrace, as CSV or,
  * with --out FILE.mcap, as an MCAP recording) and
  * `lugre watch` (the live stream through the subscriber, gaps filled from the ring). */
+#include <errno.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -53,14 +54,18 @@ int cmd_trace(lugri_cli *cli, int argc, char **argv)
         if (e != LUGRE_OK)
             return cli_fail(cli, "trace", "get", e);
         mc = trace_mcap_new(outp, err, sizeof err);
-        if (!mc || trace_mcap_session(mc, &d) != 0) {
+        if (!mc) {
             fprintf(stderr, "lugre trace: --out %s\n", err);
-            trace_mcap_close(&mc, err, sizeof err);
+            return CLI_EXIT_FAIL;
+        }
+        if (trace_mcap_session(mc, &d) != 0) {
+            trace_mcap_close(&mc, err, sizeof err); /* says why */
+            fprintf(stderr, "lugre trace: --out %s: %s\n", outp, err);
             return CLI_EXIT_FAIL;
         }
         out = NULL;
     } else if (outp && strcmp(outp, "-") != 0 && !(out = fopen(outp, "w"))) {
-        fprintf(stderr, "lugre trace: --out %s: cannot create\n", outp);
+        fprintf(stderr, "lugre trace: --out %s: %s\n", outp, strerror(errno));
         return CLI_EXIT_FAIL;
     }
     lugre_sample *buf = malloc(S_CHUNK * sizeof *buf);
@@ -98,7 +103,7 @@ int cmd_trace(lugri_cli *cli, int argc, char **argv)
             /* From the oldest: what lies before it is not lost, just not asked for. */
             first = 0;
             if (tr.first_seq > next)
-                tr.lost = 0;
+                next = tr.first_seq;
         }
         lost += tr.first_seq > next ? tr.first_seq - next : 0;
         if (mc && trace_mcap_samples(mc, id, buf, tr.n) != 0)

@@ -164,10 +164,11 @@ int ctl_parse(const ctl_prog *p, ctl_common *c, int argc, char **argv)
                      .epilog = "\nExit status: 0 the loop ran to its end (the summary says "
                                "whether the goals were met),\n1 failed or interrupted (SIGINT, "
                                "SIGTERM), 2 usage error.\n"};
-    if (!rows || !pos) {
+    if (!rows || !pos) { /* not a usage error: status 1, as the help says */
         free(rows);
         free(pos);
-        return opt_usage(&spec, "out of memory");
+        fprintf(stderr, "%s: out of memory\n", p->name);
+        return CTL_EXIT_FAIL;
     }
     memcpy(rows, p->opts, np * sizeof *rows);
     s_common_table(c, &x, rows + np);
