@@ -365,8 +365,12 @@ static int s_encode_some(lugri_checkpoint *ck, const lugri_checkpoint_scope *sc,
             LOG_ERROR(ck->log, "state: session %u not saved: %s", s->id, lugre_strerror(rc));
             continue;
         }
-        if (lugri_persist_put(ck->persist, s->id, file, len) == LUGRE_OK)
+        if (lugri_persist_put(ck->persist, s->id, file, len) == LUGRE_OK) {
             ck->pass_sessions++;
+        } else { /* out of memory for the queue: said, and tried again at the next pass */
+            LOG_ERROR(ck->log, "state: session %u not queued for writing", s->id);
+            s->dirty = 1;
+        }
         if (deadline > 0 && ++k % TIME_CHECK_EVERY == 0 && lugri_mono_ms() >= deadline)
             break;
     }

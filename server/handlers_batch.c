@@ -120,6 +120,8 @@ static Lugre__V1__BatchStepResult *s_item(lugri_service *svc, lugri_call *call,
         if (rc != LUGRE_OK)
             s->errors++;
     }
+    if (rc != LUGRE_OK)
+        svc->stats.errors++; /* dispatch counts only the batch's own code, which is OK */
     Lugre__V1__BatchStepResult *r = LUGRI_ARENA_NEW(call->arena, Lugre__V1__BatchStepResult);
     if (!r)
         return NULL;

@@ -13,6 +13,7 @@
 #include <unistd.h>
 
 #include "lugre/error.h"
+#include "clock.h"
 #include "persist_files.h"
 #include "persist_internal.h"
 
@@ -30,13 +31,6 @@ int lugri_persist_push_id(uint32_t **v, size_t *n, size_t *cap, uint32_t x)
     return LUGRE_OK;
 }
 
-double lugri_persist_mono_ms(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec * 1e3 + (double)ts.tv_nsec / 1e6;
-}
-
 static int s_tombstoned(const lugri_persist *p, uint32_t id)
 {
     for (size_t i = 0; i < p->ntomb; i++)
@@ -49,7 +43,7 @@ static int s_tombstoned(const lugri_persist *p, uint32_t id)
  * one line per LUGRI_PERSIST_LOG_EVERY_MS, with the count of those in between. */
 int lugri_persist_count_failure(lugri_persist *p, uint64_t *unlogged)
 {
-    double now = lugri_persist_mono_ms();
+    double now = lugri_mono_ms();
     p->st.write_errors++;
     p->failing = 1;
     p->fail_unlogged++;
@@ -229,11 +223,11 @@ void *lugri_persist_writer(void *arg)
         p->nq = p->capq = 0;
         p->busy = 1;
         pthread_mutex_unlock(&p->mu);
-        double t0 = lugri_persist_mono_ms();
+        double t0 = lugri_mono_ms();
         s_write_ops(p, ops, n);
         free(ops);
         pthread_mutex_lock(&p->mu);
-        p->st.writer_ms = lugri_persist_mono_ms() - t0;
+        p->st.writer_ms = lugri_mono_ms() - t0;
         p->busy = 0;
         if (p->nq == 0) {
             p->ntomb = 0; /* nothing in hand any more that a tombstone could stop */

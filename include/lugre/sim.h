@@ -326,7 +326,9 @@ typedef struct lugre_sim_saved {
 
 /* The integrator restarts (afresh, from the state at the step boundary) only where the request
  * history says: before the first step, after Reset, where new inputs or parameters take
- * effect, after a failed step, and after LUGRE_RESTART_EVERY steps without any of these. The
+ * effect, and after LUGRE_RESTART_EVERY steps without any of these. A failed step gets its
+ * history back by re-integrating from the last restart point (a restart only when that
+ * re-integration does not arrive at the same bits). The
  * last bounds what a restore re-integrates; it costs about 1 % more solver steps with BDF on
  * paper-fig4 (bench/README.md). Changing it changes trajectories: it is part of the build. */
 #define LUGRE_RESTART_EVERY 1000u
