@@ -8,6 +8,7 @@ pkgs=(build-essential cmake ninja-build pkg-config git
       python3-venv python3-pip python3-setuptools python3-wheel # pip install ./client/python, offline
       gnuplot-nox # gnuplot draws the figures of lugre plot / lugre paper
       clang-format # scripts/check-format.sh (CI)
+      groff-base openssl # check_docs renders the man pages; viewers_tls makes its certificate
       libwebsockets-dev libcjson-dev # lugre bridge: WebSocket + HTTP server, the clients' JSON
       chromium) # headless, for the viewer tests of the bridge's page (tests/viewers)
 pkgs+=(nftables iproute2) # test_netfaults: nft rules on lugred's ports in a namespace of its own

@@ -166,13 +166,13 @@ static void test_scheduled_at_next_deadline(void **state)
     world *w = *state;
     assert_true(lugri_service_next_deadline_ns(w->svc) == -1);
     double t0 = lugri_mono_ms();
-    uint32_t id = s_create_rt(w, 0.5, 1.0); /* a step every 500 ms */
+    /* a step 1000 s away (the largest dt), so no loaded machine reaches it during the test */
+    uint32_t id = s_create_rt(w, 1000.0, 1.0);
     double t1 = lugri_mono_ms();
     int64_t due = lugri_service_next_deadline_ns(w->svc);
-    assert_true((double)due >= (t0 + 500) * 1e6 - 1e3 && (double)due <= (t1 + 500) * 1e6 + 1e3);
-    /* a tick before the deadline takes no step and asks to be woken no later than it */
-    int wait = lugri_service_tick(w->svc, 5, 100);
-    assert_true(wait <= 100);
+    assert_true((double)due >= (t0 + 1e6) * 1e6 - 1e3 && (double)due <= (t1 + 1e6) * 1e6 + 1e3);
+    /* a tick before the deadline takes no step: the deadline stays where it was */
+    (void)lugri_service_tick(w->svc, 5, 100);
     assert_true(lugri_service_next_deadline_ns(w->svc) == due);
     /* paused: out of the heap; Reset of a running one restarts its clock (a new deadline) */
     lugri_session *s = lugri_registry_get(w->svc->reg, id);

@@ -272,8 +272,11 @@ if inits and has_keygen:
         print("check-k8s: FAIL: the keys init container: exit %d, missing %s: %s" % (r.returncode, missing, r.stdout + r.stderr)); sys.exit(1)
     keys_note = "%s -> %s" % (r.stdout.strip(), ", ".join(want))
     # ... and lugred takes that folder, and the probe (docker/lugred-health) passes with it.
-    lugred = os.path.join(os.path.dirname(os.path.abspath(cli)), "..", "server", "lugred")
-    if os.access(lugred, os.X_OK):
+    # lugred beside the lugre program, as the build tree (bin/) and an install lay them out
+    lugred = os.path.join(os.path.dirname(os.path.abspath(cli)), "lugred")
+    if not os.access(lugred, os.X_OK):
+        print("check-k8s: FAIL: no lugred beside %s to run on the init container's keys" % cli); sys.exit(1)
+    if True:
         d = subprocess.Popen([lugred, "--rpc", "tcp://127.0.0.1:*", "--pub", "tcp://127.0.0.1:*",
                               "--secret-key", k + "/server_secret", "--keys-dir", k, "--log-level", "error"],
                              stdout=subprocess.PIPE, text=True)

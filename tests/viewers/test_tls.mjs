@@ -39,7 +39,7 @@ try {
       res.on("data", (c) => (body += c));
       res.on("end", () => resolve({ status: res.statusCode, body }));
     }).on("error", reject));
-  assert.ok(page.status === 200 || page.status === 503, `https status ${page.status}`);
+  assert.equal(page.status, 200, `https status ${page.status}`); // the page is built by the test run
   assert.ok(page.body.includes("lugre bridge"));
   console.log(`wss:// and https:// served (page status ${page.status})`);
 } finally {
