@@ -190,12 +190,14 @@ static void test_scheduled_at_next_deadline(void **state)
     assert_true(lugri_service_next_deadline_ns(w->svc) == -1);
 }
 
-/* A million simulated seconds per wall second at dt 1 ms: a step every nanosecond, which no
- * machine keeps up with. The misses are counted, in Get, Stats and the stream. */
+/* A hundred thousand simulated seconds per wall second at dt 0.1 ms: a step every nanosecond,
+ * which no machine keeps up with. The misses are counted, in Get, Stats and the stream. The
+ * step is a tenth of RK4's stability limit on paper-fig4 (0.999 ms near t = 2.2 s): at dt 1 ms
+ * a fast machine reached that t within the test and the session stopped on its own. */
 static void test_deadline_misses_counted(void **state)
 {
     world *w = *state;
-    uint32_t slow = s_create_rt(w, 1e-3, 1e6);
+    uint32_t slow = s_create_rt(w, 1e-4, 1e5);
     for (int i = 0; i < 20; i++)
         assert_int_equal(lugri_service_tick(w->svc, 0.2, 100), 0); /* always behind */
     Lugre__V1__Reply *r = s_get(w, slow);
@@ -220,8 +222,8 @@ static void test_deadline_misses_counted(void **state)
 static void test_due_sessions_share_the_turn(void **state)
 {
     world *w = *state;
-    uint32_t a = s_create_rt(w, 1e-3, 1e6), b = s_create_rt(w, 1e-3, 1e6);
-    uint32_t c = s_create_rt(w, 1e-3, 1e3); /* a step every microsecond */
+    uint32_t a = s_create_rt(w, 1e-4, 1e5), b = s_create_rt(w, 1e-4, 1e5);
+    uint32_t c = s_create_rt(w, 1e-4, 1e2); /* a step every microsecond */
     for (int i = 0; i < 30; i++)
         lugri_service_tick(w->svc, 0.3, 100);
     uint32_t ids[3] = {a, b, c};
