@@ -158,6 +158,43 @@ static double s_step(s_conn *c, uint32_t sid, uint64_t *step, size_t *req_len, s
 
 /* ---- 1. batch_step ---------------------------------------------------------------------- */
 
+/* One Step request per session, each waited for; the seconds it took. */
+static double s_singles(s_conn *c, const uint32_t *sid, uint64_t *step, unsigned n)
+{
+    double t0 = now_s();
+    for (unsigned i = 0; i < n; i++)
+        s_step(c, sid[i], &step[i], NULL, NULL);
+    return now_s() - t0;
+}
+
+/* One BatchStep of a step for every session; the seconds its round trip took. */
+static double s_batch(s_conn *c, const uint32_t *sid, uint64_t *step, Lugre__V1__Step *st,
+                      Lugre__V1__Step **sp, unsigned n)
+{
+    Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
+    Lugre__V1__BatchStep b = LUGRE__V1__BATCH_STEP__INIT;
+    for (unsigned i = 0; i < n; i++) {
+        lugre__v1__step__init(&st[i]);
+        st[i].session_id = sid[i];
+        st[i].expected_step = step[i];
+        st[i].count = 1;
+        sp[i] = &st[i];
+    }
+    b.n_steps = n;
+    b.steps = sp;
+    q.body_case = LUGRE__V1__REQUEST__BODY_BATCH_STEP;
+    q.batch_step = &b;
+    double t0 = now_s();
+    Lugre__V1__Reply *rep = s_call(c, &q, NULL);
+    double t1 = now_s();
+    if (!rep->batch_step || rep->batch_step->n_results != n || rep->batch_step->failed)
+        die("batch step failed");
+    for (unsigned i = 0; i < n; i++)
+        step[i] = rep->batch_step->results[i]->step->step_index;
+    lugre__v1__reply__free_unpacked(rep, NULL);
+    return t1 - t0;
+}
+
 void bench_batch_step(const char *rpc, unsigned sessions, unsigned rounds, double dt)
 {
     s_conn c;
@@ -172,37 +209,24 @@ void bench_batch_step(const char *rpc, unsigned sessions, unsigned rounds, doubl
         sid[i] = s_create_dt(&c, dt);
     double single_s = 0, batch_s = 0;
     uint64_t single_steps = 0, batch_steps = 0;
-    for (unsigned r = 0; r < rounds + 1; r++) { /* round 0 warms up */
-        double t0 = now_s();
-        for (unsigned i = 0; i < sessions; i++)
-            s_step(&c, sid[i], &step[i], NULL, NULL);
-        double t1 = now_s();
-        Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
-        Lugre__V1__BatchStep b = LUGRE__V1__BATCH_STEP__INIT;
-        for (unsigned i = 0; i < sessions; i++) {
-            lugre__v1__step__init(&st[i]);
-            st[i].session_id = sid[i];
-            st[i].expected_step = step[i];
-            st[i].count = 1;
-            sp[i] = &st[i];
+    /* Each round takes every session two steps, one each way, and the way that goes first
+     * alternates: the integrator's cost per step alternates too (at dt 1 ms CVODE's internal
+     * step spans about two output steps, so every other one is an interpolation), and a fixed
+     * order would hand one way all the cheap steps. */
+    for (unsigned r = 0; r < 2 * rounds + 2; r++) { /* rounds 0 and 1 warm up */
+        int batch_first = r & 1;
+        double ts = 0, tb = 0;
+        for (int way = 0; way < 2; way++) {
+            if (way == batch_first)
+                ts = s_singles(&c, sid, step, sessions);
+            else
+                tb = s_batch(&c, sid, step, st, sp, sessions);
         }
-        b.n_steps = sessions;
-        b.steps = sp;
-        q.body_case = LUGRE__V1__REQUEST__BODY_BATCH_STEP;
-        q.batch_step = &b;
-        double t2 = now_s();
-        Lugre__V1__Reply *rep = s_call(&c, &q, NULL);
-        double t3 = now_s();
-        if (!rep->batch_step || rep->batch_step->n_results != sessions || rep->batch_step->failed)
-            die("batch step failed");
-        for (unsigned i = 0; i < sessions; i++)
-            step[i] = rep->batch_step->results[i]->step->step_index;
-        lugre__v1__reply__free_unpacked(rep, NULL);
-        if (r == 0)
+        if (r < 2)
             continue;
-        single_s += t1 - t0;
+        single_s += ts;
         single_steps += sessions;
-        batch_s += t3 - t2;
+        batch_s += tb;
         batch_steps += sessions;
     }
     for (unsigned i = 0; i < sessions; i++)
@@ -211,7 +235,7 @@ void bench_batch_step(const char *rpc, unsigned sessions, unsigned rounds, doubl
     printf("{\"bench\":\"batch_step\",\"sessions\":%u,\"preset\":\"paper-fig4\",\"dt\":%g,"
            "\"rounds\":%u,\"session_steps_per_s\":%.0f,\"single_step_session_steps_per_s\":%.0f,"
            "\"ratio\":%.2f,\"batch_ms\":%.3f,\"target_ratio\":20,\"pass\":%s}\n",
-           sessions, dt, rounds, bps, sps, bps / sps, 1e3 * batch_s / rounds,
+           sessions, dt, 2 * rounds, bps, sps, bps / sps, 1e3 * batch_s / (2 * rounds),
            bps / sps >= 20 ? "true" : "false");
     fflush(stdout);
     free(sid), free(step), free(st), free(sp);

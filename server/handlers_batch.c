@@ -138,15 +138,9 @@ static Lugre__V1__BatchStepResult *s_item(lugri_service *svc, lugri_call *call,
             r->step = old->step;
         return r;
     }
-    if (sub.cache_step && s) { /* applied: what a Step would have got, for retries */
-        uint8_t *bytes;
-        size_t len;
-        if (lugri_codec_pack(&rb.reply.base, &bytes, &len) == LUGRE_OK) {
-            (void)lugri_session_cache_reply(s, call->req->client_id, call->req->request_id,
-                                            sub.cache_expected, bytes, len);
-            free(bytes);
-        }
-    }
+    if (sub.cache_step && s) /* applied: what a Step would have got, for retries */
+        (void)lugri_session_cache_message(s, call->req->client_id, call->req->request_id,
+                                          sub.cache_expected, &rb.reply.base);
     if (rc != LUGRE_OK)
         r->error = s_error_copy(call->arena, &rb);
     else

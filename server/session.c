@@ -115,8 +115,8 @@ void lugri_session_replace_sim(lugri_session *s, lugre_sim **sim)
     s->dec_phase = 0;
 }
 
-int lugri_session_cache_reply(lugri_session *s, uint64_t client_id, uint64_t request_id,
-                              uint64_t expected, const uint8_t *bytes, size_t len)
+/* Room for len bytes in the cache's buffer (kept between Steps: no allocation once grown). */
+static int s_cache_room(lugri_session *s, size_t len)
 {
     if (len > s->last_cap) {
         uint8_t *nb = realloc(s->last_reply, len);
@@ -127,13 +127,39 @@ int lugri_session_cache_reply(lugri_session *s, uint64_t client_id, uint64_t req
         s->last_reply = nb;
         s->last_cap = len;
     }
-    if (len)
-        memcpy(s->last_reply, bytes, len);
+    return LUGRE_OK;
+}
+
+static void s_cache_key(lugri_session *s, uint64_t client_id, uint64_t request_id,
+                        uint64_t expected, size_t len)
+{
     s->last_len = len;
     s->last_request_id = request_id;
     s->last_expected = expected;
     s->last_client_id = client_id;
     s->has_last = 1;
+}
+
+int lugri_session_cache_reply(lugri_session *s, uint64_t client_id, uint64_t request_id,
+                              uint64_t expected, const uint8_t *bytes, size_t len)
+{
+    if (s_cache_room(s, len) != LUGRE_OK)
+        return LUGRE_ENOMEM;
+    if (len)
+        memcpy(s->last_reply, bytes, len);
+    s_cache_key(s, client_id, request_id, expected, len);
+    return LUGRE_OK;
+}
+
+int lugri_session_cache_message(lugri_session *s, uint64_t client_id, uint64_t request_id,
+                                uint64_t expected, const ProtobufCMessage *reply)
+{
+    size_t len = protobuf_c_message_get_packed_size(reply);
+    if (s_cache_room(s, len) != LUGRE_OK)
+        return LUGRE_ENOMEM;
+    if (len)
+        len = protobuf_c_message_pack(reply, s->last_reply);
+    s_cache_key(s, client_id, request_id, expected, len);
     return LUGRE_OK;
 }
 

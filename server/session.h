@@ -8,6 +8,8 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include <protobuf-c/protobuf-c.h>
+
 #include "deadline_heap.h"
 #include "lugre/sim.h"
 #include "ring.h"
@@ -104,6 +106,10 @@ void lugri_session_replace_sim(lugri_session *s, lugre_sim **sim);
 int lugri_session_snapshot(const lugri_session *s, uint8_t **blob, size_t *len);
 int lugri_session_cache_reply(lugri_session *s, uint64_t client_id, uint64_t request_id,
                               uint64_t expected, const uint8_t *bytes, size_t len);
+/* As lugri_session_cache_reply, with reply packed straight into the cache's buffer (BatchStep:
+ * an item's Step reply that is never sent on its own). */
+int lugri_session_cache_message(lugri_session *s, uint64_t client_id, uint64_t request_id,
+                                uint64_t expected, const ProtobufCMessage *reply);
 /* The cached reply when (client_id, request_id, expected) is the last applied Step; else
  * NULL. */
 const uint8_t *lugri_session_cached_reply(const lugri_session *s, uint64_t client_id,
