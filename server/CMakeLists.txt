@@ -23,6 +23,8 @@ add_library(lugre_server STATIC
   persist_files.c
   persist_writer.c
   handlers_batch.c
+  step_apply.c
+  workers.c
   persist.c
   checkpoint.c
   security.c

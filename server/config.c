@@ -86,6 +86,10 @@ static const lugri_option s_options[] = {
     {"max-internal-steps", LUGRI_OPT_U32, OFF(max_internal_steps), "1000000", 100000, 1000000000,
      "LUGRED_MAX_INTERNAL_STEPS", "N",
      "largest solver.max_internal_steps a session may ask for (bounds one communication step)", 0},
+    {"batch-threads", LUGRI_OPT_U32, OFF(batch_threads), "0", 0, 64, "LUGRED_BATCH_THREADS", "N",
+     "threads that step a BatchStep's sessions, the loop's included (0: one per CPU the daemon "
+     "may use; 1: the loop's alone)",
+     0},
     /* retries of clients that set Request.client_id are answered once (retry_cache.h) */
     {"retry-cache-clients", LUGRI_OPT_U32, OFF(retry_cache_clients), "16384", 1, 1 << 24,
      "LUGRED_RETRY_CACHE_CLIENTS", "N",

@@ -1,6 +1,11 @@
 /* handlers_batch.c: BatchStep, many sessions stepped in one request. Each item is a Step of
- * its own (lugri_h_step_apply: the exactly-once cache, expected_step, count, inputs), checked and
+ * its own (step_apply.h: the exactly-once cache, expected_step, count, inputs), checked and
  * applied alone, with its own result or error in one reply.
+ *
+ * The items' steps are taken on the batch threads (workers.h, --batch-threads), each session
+ * by one thread, in passes: every item with steps left takes up to its share of a bounded
+ * buffer of step outputs, then the loop's thread records them (ring, stream, events) in item
+ * order. A session's bits do not depend on the thread that stepped it (sim/ is pure).
  *
  * Exactly once per session: the whole reply goes into the retry cache like any
  * state-changing reply (clients with a client_id); besides, every applied item leaves in its
@@ -10,10 +15,13 @@
  * checked first: no items, a session named twice, or more steps in all than
  * max_steps_per_request refuse the whole batch; an item's own error (unknown session, another
  * owner's, wrong expected_step, a solver failure, the time budget spent) is its result alone. */
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "handlers.h"
+#include "step_apply.h"
+#include "workers.h"
 
 static void *s_arena_alloc(void *a, size_t size)
 {
@@ -95,81 +103,265 @@ static Lugre__V1__Error *s_error_copy(lugri_arena *a, const lugri_reply_buf *rb)
     return e->message && e->field ? e : NULL;
 }
 
-/* One item; NULL when out of memory. */
-static Lugre__V1__BatchStepResult *s_item(lugri_service *svc, lugri_call *call,
-                                          const Lugre__V1__Step *st, double deadline)
+/* Step outputs held between the batch threads and the recording, at most (a pass's worth). */
+#define S_OUTS_BYTES (4u << 20)
+
+typedef enum s_fate {
+    S_STEP = 0,     /* checked: to step */
+    S_ANSWERED,     /* its result is made (an error of the checks, or a replay) */
+    S_NOT_STARTED,  /* the time budget ran out before its turn: nothing applied */
+    S_INPUTS_FAILED /* the simulator refused its inputs: nothing applied */
+} s_fate;
+
+/* One item on its way through the passes. */
+typedef struct s_item {
+    const Lugre__V1__Step *st;
+    lugri_session *s;
+    s_fate fate;
+    lugri_step_plan plan;
+    int started;         /* inputs set: the item counts as applied */
+    int finished;        /* no steps left to take, or stopped */
+    int rc;              /* what stopped it */
+    uint32_t done;       /* steps taken */
+    uint32_t quota, got; /* this pass: steps it may take, steps it took (outs[out0..]) */
+    size_t out0;
+    lugre_step_out last;
+    lugri_step_events ev;
+    char err[256];
+} s_item;
+
+typedef struct s_batch {
+    lugri_service *svc;
+    s_item *items;
+    size_t *todo; /* the items with steps left, this pass */
+    lugre_step_out *outs;
+    double deadline;
+    unsigned pass;
+} s_batch;
+
+/* On a batch thread: one item's steps of this pass. Touches only its session's simulator and
+ * its own slots. */
+static void s_compute(void *ctx, size_t k)
+{
+    s_batch *b = ctx;
+    s_item *it = &b->items[b->todo[k]];
+    lugre_sim *sim = it->s->sim;
+    it->got = 0;
+    if (!it->started) {
+        /* the batch's first item always starts, as a Step always takes its first step: a
+         * budget spent on the checks alone would leave a batch that can never progress */
+        if ((b->pass > 0 || k > 0) && lugri_mono_ms() > b->deadline) {
+            it->fate = S_NOT_STARTED;
+            it->finished = 1;
+            return;
+        }
+        if (it->plan.has_inputs && (it->rc = lugre_sim_set_inputs(sim, &it->plan.in, it->err,
+                                                                  sizeof it->err)) != LUGRE_OK) {
+            it->fate = S_INPUTS_FAILED;
+            it->finished = 1;
+            return;
+        }
+        it->started = 1;
+    }
+    while (it->got < it->quota) {
+        if (it->done && (it->done & 3) == 0 && lugri_mono_ms() > b->deadline) {
+            it->rc = LUGRE_ELIMIT;
+            snprintf(it->err, sizeof it->err,
+                     "the request's time budget of %g ms ran out (--max-step-ms)",
+                     b->svc->cfg.max_step_ms);
+            break;
+        }
+        it->rc = lugre_sim_step(sim, &b->outs[it->out0 + it->got], it->err, sizeof it->err);
+        if (it->rc != LUGRE_OK)
+            break;
+        it->got++;
+        it->done++;
+    }
+    if (it->rc != LUGRE_OK || it->done == it->plan.count)
+        it->finished = 1;
+}
+
+/* A call of one item, for the step_apply.h functions. */
+static lugri_call s_sub(lugri_call *call, lugri_reply_buf *rb, lugri_session *s)
+{
+    return (lugri_call){.req = call->req,
+                        .rb = rb,
+                        .arena = call->arena,
+                        .client = call->client,
+                        .owner = call->owner,
+                        .session = s};
+}
+
+/* The result of an item whose checks failed or that replays its first reply; S_STEP when it
+ * is to be stepped; -1 out of memory. */
+static int s_check(lugri_service *svc, lugri_call *call, s_item *it, Lugre__V1__BatchStepResult *r)
 {
     lugri_reply_buf rb;
     lugri_reply_init(&rb, call->req->request_id);
-    lugri_call sub = {.req = call->req,
-                      .rb = &rb,
-                      .arena = call->arena,
-                      .client = call->client,
-                      .owner = call->owner};
-    int rc = s_resolve(svc, &sub, st->session_id);
-    if (rc == LUGRE_OK && lugri_mono_ms() > deadline)
+    lugri_call sub = s_sub(call, &rb, NULL);
+    int rc = s_resolve(svc, &sub, it->st->session_id);
+    it->s = sub.session;
+    if (rc == LUGRE_OK)
+        rc = lugri_step_check(svc, &sub, it->st, &it->plan);
+    if (rc == LUGRE_OK && !sub.raw)
+        return S_STEP;
+    it->fate = S_ANSWERED;
+    if (it->s)
+        lugri_service_touch(svc, it->s);
+    if (rc != LUGRE_OK) {
+        if (it->s)
+            it->s->errors++;
+        svc->stats.errors++; /* dispatch counts only the batch's own code, which is OK */
+        return (r->error = s_error_copy(call->arena, &rb)) ? S_ANSWERED : -1;
+    }
+    /* a retry of an applied item: its first reply, decoded into the arena */
+    ProtobufCAllocator al = {s_arena_alloc, s_arena_free, call->arena};
+    Lugre__V1__Reply *old = lugre__v1__reply__unpack(&al, sub.raw_len, sub.raw);
+    if (!old)
+        return -1;
+    if (old->error && old->error->code != LUGRE__V1__ERROR_CODE__OK)
+        r->error = old->error;
+    else
+        r->step = old->step;
+    return r->error || r->step ? S_ANSWERED : -1;
+}
+
+/* Room for n step outputs in the service's buffer (kept from batch to batch). */
+static lugre_step_out *s_outs(lugri_service *svc, size_t n)
+{
+    if (n > svc->batch_outs_cap) {
+        lugre_step_out *o = realloc(svc->batch_outs, n * sizeof *o);
+        if (!o)
+            return NULL;
+        svc->batch_outs = o;
+        svc->batch_outs_cap = n;
+    }
+    return svc->batch_outs;
+}
+
+/* The passes: steps on the batch threads, then recorded here. 0, or -1 out of memory before
+ * any item started. */
+static int s_run(lugri_service *svc, lugri_call *call, s_batch *b, size_t n)
+{
+    size_t per_pass = S_OUTS_BYTES / sizeof(lugre_step_out), ntodo = 0;
+    uint64_t left = 0;
+    for (size_t i = 0; i < n; i++)
+        if (b->items[i].fate == S_STEP) {
+            b->todo[ntodo++] = i;
+            left += b->items[i].plan.count;
+        }
+    if (!ntodo)
+        return 0;
+    if (!(b->outs = s_outs(svc, left < per_pass ? (size_t)left : per_pass)))
+        return -1;
+    size_t cap = svc->batch_outs_cap;
+    while (ntodo) {
+        size_t share = cap / ntodo, at = 0;
+        if (share == 0)
+            share = 1, ntodo = cap; /* more items than room: the first cap of them this pass */
+        for (size_t k = 0; k < ntodo; k++) {
+            s_item *it = &b->items[b->todo[k]];
+            uint32_t rest = it->plan.count - it->done;
+            it->quota = rest < share ? rest : (uint32_t)share;
+            it->out0 = at;
+            at += it->quota;
+        }
+        lugri_workers_for(svc->workers, ntodo, s_compute, b);
+        for (size_t k = 0; k < ntodo; k++) {
+            s_item *it = &b->items[b->todo[k]];
+            lugri_call sub = s_sub(call, call->rb, it->s);
+            for (uint32_t j = 0; j < it->got; j++)
+                lugri_step_record(svc, &sub, &it->ev, &b->outs[it->out0 + j]);
+            if (it->got)
+                it->last = b->outs[it->out0 + it->got - 1];
+        }
+        b->pass++;
+        size_t still = 0;
+        for (size_t i = 0; i < n; i++)
+            if (b->items[i].fate == S_STEP && !b->items[i].finished)
+                b->todo[still++] = i;
+        ntodo = still;
+    }
+    return 0;
+}
+
+/* An item's result once its steps are taken: 0, or -1 out of memory. */
+static int s_finish(lugri_service *svc, lugri_call *call, s_item *it, Lugre__V1__BatchStepResult *r)
+{
+    if (it->fate == S_ANSWERED)
+        return 0;
+    lugri_reply_buf rb;
+    lugri_reply_init(&rb, call->req->request_id);
+    lugri_call sub = s_sub(call, &rb, it->s);
+    int rc;
+    if (it->fate == S_NOT_STARTED)
         rc = lugri_reply_fail(&rb, LUGRE_ELIMIT, NULL,
                               "the request's time budget of %g ms ran out before this item "
                               "(--max-step-ms); not applied",
                               svc->cfg.max_step_ms);
-    else if (rc == LUGRE_OK)
-        rc = lugri_h_step_apply(svc, &sub, st, deadline);
-    lugri_session *s = sub.session;
-    if (s) {
-        lugri_service_touch(svc, s);
-        if (rc != LUGRE_OK)
-            s->errors++;
+    else if (it->fate == S_INPUTS_FAILED)
+        rc = lugri_reply_fail(&rb, it->rc, "inputs", "%s", it->err);
+    else
+        rc = lugri_step_reply(svc, &sub, &it->plan, &it->ev, it->done ? &it->last : NULL, it->done,
+                              it->rc, it->err);
+    lugri_service_touch(svc, it->s);
+    if (rc != LUGRE_OK) {
+        it->s->errors++;
+        svc->stats.errors++;
     }
-    if (rc != LUGRE_OK)
-        svc->stats.errors++; /* dispatch counts only the batch's own code, which is OK */
-    Lugre__V1__BatchStepResult *r = LUGRI_ARENA_NEW(call->arena, Lugre__V1__BatchStepResult);
-    if (!r)
-        return NULL;
-    lugre__v1__batch_step_result__init(r);
-    r->session_id = st->session_id;
-    if (sub.raw) { /* a retry of an applied item: its first reply, decoded into the arena */
-        ProtobufCAllocator al = {s_arena_alloc, s_arena_free, call->arena};
-        Lugre__V1__Reply *old = lugre__v1__reply__unpack(&al, sub.raw_len, sub.raw);
-        if (!old)
-            return NULL;
-        if (old->error && old->error->code != LUGRE__V1__ERROR_CODE__OK)
-            r->error = old->error;
-        else
-            r->step = old->step;
-        return r;
-    }
-    if (sub.cache_step && s) /* applied: what a Step would have got, for retries */
-        (void)lugri_session_cache_message(s, call->req->client_id, call->req->request_id,
+    if (sub.cache_step) /* applied: what a Step would have got, for retries */
+        (void)lugri_session_cache_message(it->s, call->req->client_id, call->req->request_id,
                                           sub.cache_expected, &rb.reply.base);
     if (rc != LUGRE_OK)
         r->error = s_error_copy(call->arena, &rb);
     else
         r->step = rb.reply.step;
-    return r->error || r->step ? r : NULL;
+    return r->error || r->step ? 0 : -1;
 }
 
 int lugri_h_batch_step(lugri_service *svc, lugri_call *call)
 {
-    const Lugre__V1__BatchStep *b = call->req->batch_step;
-    int rc = s_check_shape(svc, call, b);
+    const Lugre__V1__BatchStep *bs = call->req->batch_step;
+    int rc = s_check_shape(svc, call, bs);
     if (rc != LUGRE_OK)
         return rc;
+    size_t n = bs->n_steps;
     Lugre__V1__BatchStepReply *r = LUGRI_ARENA_NEW(call->arena, Lugre__V1__BatchStepReply);
-    Lugre__V1__BatchStepResult **v = lugri_arena_calloc(call->arena, b->n_steps, sizeof *v);
-    if (!r || !v)
+    Lugre__V1__BatchStepResult **v = lugri_arena_calloc(call->arena, n, sizeof *v);
+    Lugre__V1__BatchStepResult *res = lugri_arena_calloc(call->arena, n, sizeof *res);
+    s_batch b = {.svc = svc,
+                 .items = calloc(n, sizeof *b.items),
+                 .todo = calloc(n, sizeof *b.todo),
+                 .deadline = lugri_mono_ms() + svc->cfg.max_step_ms}; /* one budget for all */
+    if (!r || !v || !res || !b.items || !b.todo) {
+        free(b.items), free(b.todo);
         return lugri_reply_fail(call->rb, LUGRE_ENOMEM, NULL, "out of memory building the reply");
-    lugre__v1__batch_step_reply__init(r);
-    double deadline = lugri_mono_ms() + svc->cfg.max_step_ms; /* one budget for the batch */
-    for (size_t i = 0; i < b->n_steps; i++) {
-        if (!(v[i] = s_item(svc, call, b->steps[i], deadline)))
-            return lugri_reply_fail(call->rb, LUGRE_ENOMEM, NULL,
-                                    "out of memory building the reply (the items before %zu "
-                                    "were applied; a retry replays them)",
-                                    i);
-        if (v[i]->error)
-            r->failed++;
     }
-    r->n_results = b->n_steps;
+    lugre__v1__batch_step_reply__init(r);
+    rc = 0;
+    for (size_t i = 0; i < n && rc >= 0; i++) {
+        lugre__v1__batch_step_result__init(&res[i]);
+        res[i].session_id = bs->steps[i]->session_id;
+        v[i] = &res[i];
+        b.items[i].st = bs->steps[i];
+        rc = s_check(svc, call, &b.items[i], &res[i]);
+    }
+    if (rc >= 0)
+        rc = s_run(svc, call, &b, n);
+    if (rc < 0) { /* nothing applied yet */
+        free(b.items), free(b.todo);
+        return lugri_reply_fail(call->rb, LUGRE_ENOMEM, NULL, "out of memory for the batch");
+    }
+    size_t i = 0;
+    for (; i < n && s_finish(svc, call, &b.items[i], &res[i]) == 0; i++)
+        if (res[i].error)
+            r->failed++;
+    free(b.items), free(b.todo);
+    if (i < n)
+        return lugri_reply_fail(call->rb, LUGRE_ENOMEM, NULL,
+                                "out of memory building the reply (the items were applied; a "
+                                "retry replays them)");
+    r->n_results = n;
     r->results = v;
     call->rb->reply.body_case = LUGRE__V1__REPLY__BODY_BATCH_STEP;
     call->rb->reply.batch_step = r;

@@ -4,6 +4,7 @@
 #include <string.h>
 
 #include "handlers.h"
+#include "step_apply.h"
 
 static int s_nomem(lugri_call *call)
 {
@@ -78,29 +79,6 @@ int lugri_h_set_inputs(lugri_service *svc, lugri_call *call)
 
 /* ---- Step ------------------------------------------------------------------------------- */
 
-typedef struct s_events {
-    Lugre__V1__Event **v;
-    size_t n, cap;
-    uint32_t dropped;
-} s_events;
-
-static void s_collect(lugri_arena *a, s_events *ev, const lugre_step_out *out, size_t limit)
-{
-    ev->dropped += out->events_dropped;
-    for (unsigned i = 0; i < out->n_events; i++) {
-        if (!ev->v && limit) {
-            ev->cap = limit;
-            ev->v = lugri_arena_calloc(a, ev->cap, sizeof *ev->v);
-        }
-        Lugre__V1__Event *e =
-            ev->v && ev->n < ev->cap ? lugri_pb_event(a, &out->events[i], out->step_index) : NULL;
-        if (e)
-            ev->v[ev->n++] = e;
-        else
-            ev->dropped++;
-    }
-}
-
 int lugri_h_step(lugri_service *svc, lugri_call *call)
 {
     return lugri_h_step_apply(svc, call, call->req->step, lugri_mono_ms() + svc->cfg.max_step_ms);
@@ -109,104 +87,29 @@ int lugri_h_step(lugri_service *svc, lugri_call *call)
 int lugri_h_step_apply(lugri_service *svc, lugri_call *call, const Lugre__V1__Step *st,
                        double deadline)
 {
-    lugri_session *s = call->session;
-    uint64_t rid = call->req->request_id;
-    /* a retry of the last applied Step: the same bytes again, no stepping. The daemon's
-     * retry cache (dispatch.c) answers most retries of clients with a client_id before this;
-     * this one also serves clients without, and retries that cross a restart. */
-    uint64_t cid = call->req->client_id;
-    size_t len;
-    const uint8_t *cached = lugri_session_cached_reply(s, cid, rid, st->expected_step, &len);
-    if (cached) {
-        LOG_DEBUG(svc->log, "session %u: request %llu is a retry, replaying its reply", s->id,
-                  (unsigned long long)rid);
-        call->raw = cached;
-        call->raw_len = len;
-        svc->stats.step_replays++;
-        return LUGRE_OK;
-    }
-    uint32_t max = svc->cfg.max_steps_per_request;
-    if (st->count == 0)
-        return lugri_reply_fail(call->rb, LUGRE_EINVAL, "count", "count must be at least 1");
-    if (st->count > max)
-        return lugri_reply_fail(call->rb, LUGRE_ELIMIT, "count",
-                                "count %u exceeds max_steps_per_request %u (use Run for long "
-                                "spans)",
-                                st->count, max);
-    uint64_t now = lugre_sim_step_index(s->sim);
-    if (s->run != LUGRI_RUN_NONE) {
-        lugri_reply_fail(call->rb, LUGRE_ESTATE, "session_id",
-                         "session %u is advancing on its own (Run or real time); stop it "
-                         "with Run{stop} first",
-                         s->id);
-        call->rb->error.current_step = now;
-        return LUGRE_ESTATE;
-    }
-    if (st->expected_step != now) {
-        lugri_reply_fail(call->rb, LUGRE_ESTATE, "expected_step",
-                         "expected_step %llu but session %u is at step %llu",
-                         (unsigned long long)st->expected_step, s->id, (unsigned long long)now);
-        call->rb->error.current_step = now;
-        return LUGRE_ESTATE;
-    }
-    if (st->set_inputs) {
-        int rc = s_set_inputs(call, s, st->inputs);
-        if (rc != LUGRE_OK)
-            return rc;
-    }
-    /* from here the request counts as applied: its reply is cached, error or not */
-    call->cache_step = 1;
-    call->cache_expected = st->expected_step;
+    lugri_step_plan plan;
+    int rc = lugri_step_check(svc, call, st, &plan);
+    if (rc != LUGRE_OK || call->raw)
+        return rc;
+    if ((rc = lugri_step_set_inputs(call, &plan)) != LUGRE_OK)
+        return rc;
     lugre_step_out out;
-    s_events ev = {0};
-    char err[256];
+    lugri_step_events ev = {0};
+    char err[256] = "";
     uint32_t done = 0;
-    int rc = LUGRE_OK;
-    for (; done < st->count; done++) { /* no request holds the loop: the deadline */
+    for (; done < plan.count; done++) { /* no request holds the loop: the deadline */
         if (done && (done & 3) == 0 && lugri_mono_ms() > deadline) {
             rc = LUGRE_ELIMIT;
             snprintf(err, sizeof err, "the request's time budget of %g ms ran out (--max-step-ms)",
                      svc->cfg.max_step_ms);
             break;
         }
-        rc = lugri_session_step(s, &out, &svc->sink, err, sizeof err);
+        rc = lugre_sim_step(call->session->sim, &out, err, sizeof err);
         if (rc != LUGRE_OK)
             break;
-        s_collect(call->arena, &ev, &out, svc->cfg.max_samples_per_batch);
+        lugri_step_record(svc, call, &ev, &out);
     }
-    svc->stats.steps += done;
-    lugri_session_flush(s, &svc->sink);
-    if (rc != LUGRE_OK) {
-        uint64_t at = lugre_sim_step_index(s->sim);
-        lugri_reply_fail(
-            call->rb, rc, NULL, "step %u of %u failed: %s; %s (session at step %llu, intact)",
-            done + 1, st->count, err,
-            done ? "the steps before it were kept" : "no step was applied", (unsigned long long)at);
-        call->rb->error.current_step = at;
-        return rc;
-    }
-    lugri_arena *a = call->arena;
-    Lugre__V1__StepReply *r = LUGRI_ARENA_NEW(a, Lugre__V1__StepReply);
-    lugre_metrics m;
-    lugre_sim_metrics(s->sim, &m);
-    if (!r)
-        return s_nomem(call);
-    lugre__v1__step_reply__init(r);
-    r->step_index = out.step_index;
-    r->t = out.t;
-    r->state = lugri_pb_state(a, &out.s);
-    r->outputs = lugri_pb_outputs(a, &out.y);
-    r->inputs = lugri_pb_inputs(a, lugre_sim_inputs(s->sim));
-    r->metrics = lugri_pb_metrics(a, &m);
-    r->n_events = ev.n;
-    r->events = ev.v;
-    r->events_dropped = ev.dropped;
-    r->config_version = out.config_version;
-    if (!r->state || !r->outputs || !r->inputs || !r->metrics)
-        return s_nomem(call);
-    call->rb->reply.body_case = LUGRE__V1__REPLY__BODY_STEP;
-    call->rb->reply.step = r;
-    return LUGRE_OK;
+    return lugri_step_reply(svc, call, &plan, &ev, done ? &out : NULL, done, rc, err);
 }
 
 /* ---- Run, Reset ------------------------------------------------------------------------- */

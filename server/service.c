@@ -31,11 +31,15 @@ int lugri_service_new(lugri_service **out, const lugre_server_config *cfg, const
     if (rc == LUGRE_OK)
         rc = lugri_retry_cache_new(&svc->retry, cfg->retry_cache_clients,
                                    (size_t)cfg->retry_cache_kib * 1024);
+    if (rc != LUGRE_OK)
+        snprintf(err, errlen, "registry or retry cache: %s", lugre_strerror(rc));
+    else
+        rc = lugri_workers_new(&svc->workers, cfg->batch_threads, err, errlen);
     if (rc != LUGRE_OK) {
+        lugri_retry_cache_destroy(&svc->retry);
         lugri_registry_destroy(&svc->reg);
         lugri_checkpoint_close(&svc->ckpt, NULL);
         free(svc);
-        snprintf(err, errlen, "registry or retry cache: %s", lugre_strerror(rc));
         return rc;
     }
     svc->scope = (lugri_checkpoint_scope){
@@ -65,6 +69,8 @@ void lugri_service_destroy(lugri_service **sp)
     lugri_checkpoint_close(&svc->ckpt, &svc->scope); /* every changed session to disk first */
     lugri_registry_destroy(&svc->reg);
     lugri_retry_cache_destroy(&svc->retry);
+    lugri_workers_destroy(&svc->workers);
+    free(svc->batch_outs);
     lugri_arena_free(&svc->arena);
     free(svc->sink.buf);
     free(svc);

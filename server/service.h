@@ -16,6 +16,7 @@
 #include "registry.h"
 #include "retry_cache.h"
 #include "stream.h"
+#include "workers.h"
 
 #define LUGRI_SERVER_VERSION "0.1.0"
 #define LUGRI_PROTO_MAJOR    1u
@@ -43,6 +44,9 @@ typedef struct lugri_service {
     lugri_checkpoint *ckpt;       /* owned; NULL without --state-dir */
     lugri_retry_cache *retry;     /* owned: replies for retries of clients with a client_id */
     lugri_checkpoint_scope scope; /* cfg, reg and retry, for the checkpoint's calls */
+    lugri_workers *workers;       /* owned: BatchStep's threads (NULL: the loop's alone) */
+    lugre_step_out *batch_outs;   /* owned: BatchStep's step outputs between threads */
+    size_t batch_outs_cap;
 } lugri_service;
 
 int lugri_service_new(lugri_service **out, const lugre_server_config *cfg, const lugri_log *log,

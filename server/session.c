@@ -76,15 +76,19 @@ int lugri_session_step(lugri_session *s, lugre_step_out *out, lugri_sink *sink, 
                        size_t errlen)
 {
     int rc = lugre_sim_step(s->sim, out, err, errlen);
-    if (rc != LUGRE_OK)
-        return rc;
+    if (rc == LUGRE_OK)
+        lugri_session_record(s, out, sink);
+    return rc;
+}
+
+void lugri_session_record(lugri_session *s, const lugre_step_out *out, lugri_sink *sink)
+{
     s->steps++;
     if (s->ring) {
         s_record(s, out);
         if (s->stream && lugri_stream_pending(s->stream, s->ring) >= s->stream->batch)
             lugri_session_flush(s, sink);
     }
-    return LUGRE_OK;
 }
 
 void lugri_session_flush(lugri_session *s, lugri_sink *sink)

@@ -91,6 +91,9 @@ void lugri_session_destroy(lugri_session **sp);
  * when one is full. On failure the simulator is as before and err says why. */
 int lugri_session_step(lugri_session *s, lugre_step_out *out, lugri_sink *sink, char *err,
                        size_t errlen);
+/* What lugri_session_step does after the simulator's step: the step counted, its sample
+ * recorded, a full batch published. For steps taken elsewhere (BatchStep's threads). */
+void lugri_session_record(lugri_session *s, const lugre_step_out *out, lugri_sink *sink);
 /* Publishes whatever is pending (end of a request, end of a timer slice). */
 void lugri_session_flush(lugri_session *s, lugri_sink *sink);
 

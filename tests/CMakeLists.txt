@@ -90,6 +90,8 @@ if(TARGET lugre_server)
   set_tests_properties(test_realtime PROPERTIES LABELS unit)
   lugre_server_test(test_batch_step m)
   set_tests_properties(test_batch_step PROPERTIES LABELS unit)
+  lugre_server_test(test_workers Threads::Threads)
+  set_tests_properties(test_workers PROPERTIES LABELS unit)
   # lugred as a separate process over TCP, and lugre_server_* in a thread over inproc
   lugre_server_test(test_server_sockets Threads::Threads)
   target_compile_definitions(test_server_sockets PRIVATE LUGRED_PATH="$<TARGET_FILE:lugred>")

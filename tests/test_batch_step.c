@@ -2,7 +2,9 @@
  * per-item errors (unknown session, wrong expected_step, no session id, count 0, bad inputs,
  * a real-time session) while the other items step; typed errors for a malformed batch (no
  * items, a session twice, too many steps in all) with nothing applied; a resent batch
- * without client_id replays each applied item from its session's Step cache.
+ * without client_id replays each applied item from its session's Step cache; the same
+ * batches on one batch thread and on four change no bit of any reply or trace; one time
+ * budget for the batch, with the items after it not applied.
  * Under dropped replies: test_batch_faults.c. */
 #include <stdarg.h>
 #include <stddef.h>
@@ -238,12 +240,171 @@ static void test_resent_batch_replays(void **state)
     assert_int_equal(ka, 3);
 }
 
+/* ---- on the batch threads --------------------------------------------------------------- */
+
+/* A world stepping BatchStep's sessions on `threads` threads, with room for long items. */
+static world *s_world_threads(unsigned threads)
+{
+    world *w = calloc(1, sizeof *w);
+    assert_non_null(w);
+    lugre_server_config c;
+    lugre_server_config_default(&c);
+    c.log_level = LUGRE_LOG_ERROR;
+    c.max_steps_per_request = 100000;
+    c.batch_threads = threads;
+    w->log.level = c.log_level;
+    char err[ERRLEN];
+    assert_int_equal(lugri_service_new(&w->svc, &c, &w->log, err, sizeof err), LUGRE_OK);
+    assert_int_equal(lugri_workers_threads(w->svc->workers), threads);
+    return w;
+}
+
+/* A streaming session (its ring records every step) with the paper's Figure 4 at dt. */
+static uint32_t s_create_streaming(world *w, double dt)
+{
+    Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
+    Lugre__V1__Create c = LUGRE__V1__CREATE__INIT;
+    Lugre__V1__SolverSettings so = LUGRE__V1__SOLVER_SETTINGS__INIT;
+    Lugre__V1__StreamSettings st = LUGRE__V1__STREAM_SETTINGS__INIT;
+    so.dt = dt;
+    st.enabled = 1;
+    c.solver = &so;
+    c.stream = &st;
+    q.body_case = LUGRE__V1__REQUEST__BODY_CREATE;
+    q.create = &c;
+    Lugre__V1__Reply *r = rq(w, &q);
+    assert_int_equal(reply_code(r), 0);
+    uint32_t id = r->create->info->id;
+    lugre__v1__reply__free_unpacked(r, NULL);
+    return id;
+}
+
+static uint8_t *s_packed(const ProtobufCMessage *m, size_t *len)
+{
+    *len = protobuf_c_message_get_packed_size(m);
+    uint8_t *b = malloc(*len + 1);
+    assert_non_null(b);
+    protobuf_c_message_pack(m, b);
+    return b;
+}
+
+/* The ReadTrace reply of session sid from sequence 0, packed. */
+static uint8_t *s_trace(world *w, uint32_t sid, size_t *len)
+{
+    Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
+    Lugre__V1__ReadTrace rt = LUGRE__V1__READ_TRACE__INIT;
+    rt.session_id = sid;
+    q.body_case = LUGRE__V1__REQUEST__BODY_READ_TRACE;
+    q.read_trace = &rt;
+    Lugre__V1__Reply *r = rq(w, &q);
+    assert_int_equal(reply_code(r), 0);
+    r->request_id = 0; /* the worlds number their requests alike, but to be sure */
+    uint8_t *b = s_packed(&r->read_trace->base, len);
+    lugre__v1__reply__free_unpacked(r, NULL);
+    return b;
+}
+
+/* The same batches on one thread and on four leave every session with the same bits: the
+ * same replies byte for byte, the same trace. One item's 12,000 steps exceed a pass's buffer
+ * of step outputs, so the items are stepped over several passes. */
+static void test_threads_change_no_bit(void **state)
+{
+    (void)state;
+    enum { N = 12 };
+    world *w1 = s_world_threads(1), *w4 = s_world_threads(4);
+    uint32_t sid[N];
+    for (int i = 0; i < N; i++) {
+        double dt = i % 3 == 0 ? 1e-3 : 1e-2;
+        sid[i] = s_create_streaming(w1, dt);
+        assert_int_equal(s_create_streaming(w4, dt), sid[i]);
+    }
+    uint64_t at[N] = {0};
+    for (int round = 0; round < 3; round++) {
+        item it[N];
+        for (int i = 0; i < N; i++)
+            it[i] = (item){sid[i], at[i], round == 1 && i == 5 ? 12000 : (uint32_t)(1 + i % 4),
+                           i % 2, 0.5 + 0.1 * i};
+        Lugre__V1__Reply *r1 = s_batch(w1, it, N, 100 + round);
+        Lugre__V1__Reply *r4 = s_batch(w4, it, N, 100 + round);
+        assert_int_equal(reply_code(r1), 0);
+        assert_int_equal(r1->batch_step->failed, 0);
+        size_t l1, l4;
+        uint8_t *b1 = s_packed(&r1->base, &l1), *b4 = s_packed(&r4->base, &l4);
+        assert_int_equal(l1, l4);
+        assert_memory_equal(b1, b4, l1);
+        for (int i = 0; i < N; i++)
+            at[i] = r1->batch_step->results[i]->step->step_index;
+        free(b1), free(b4);
+        lugre__v1__reply__free_unpacked(r1, NULL);
+        lugre__v1__reply__free_unpacked(r4, NULL);
+    }
+    assert_true(at[5] > 12000);
+    for (int i = 0; i < N; i++) {
+        size_t l1, l4;
+        uint8_t *t1 = s_trace(w1, sid[i], &l1), *t4 = s_trace(w4, sid[i], &l4);
+        assert_int_equal(l1, l4);
+        assert_memory_equal(t1, t4, l1);
+        free(t1), free(t4);
+    }
+    world *ws[2] = {w1, w4};
+    for (int k = 0; k < 2; k++) {
+        lugri_service_destroy(&ws[k]->svc);
+        free(ws[k]);
+    }
+}
+
+/* One time budget for the whole batch (--max-step-ms): an item that started keeps the steps
+ * it took (RESOURCE_EXHAUSTED at its current step), one whose turn came after the budget ran
+ * out is not applied at all (its inputs untouched), on one thread and on two. */
+static void test_budget_spent(void **state)
+{
+    (void)state;
+    for (unsigned threads = 1; threads <= 2; threads++) {
+        world *w = s_world_threads(threads);
+        w->svc->cfg.max_step_ms = 1;
+        enum { N = 6 };
+        uint32_t sid[N];
+        item it[N];
+        for (int i = 0; i < N; i++) {
+            sid[i] = s_create_streaming(w, 1e-4);
+            it[i] = (item){sid[i], 0, 16000, 1, 0.75}; /* far more than 1 ms of work each */
+        }
+        Lugre__V1__Reply *r = s_batch(w, it, N, 1);
+        assert_int_equal(reply_code(r), 0);
+        assert_int_equal(r->batch_step->failed, N);
+        int started = 0, untouched = 0;
+        for (int i = 0; i < N; i++) {
+            const Lugre__V1__Error *e = r->batch_step->results[i]->error;
+            assert_non_null(e);
+            assert_int_equal(e->code, LUGRE__V1__ERROR_CODE__RESOURCE_EXHAUSTED);
+            lugri_session *s = lugri_registry_get(w->svc->reg, sid[i]);
+            uint64_t at = lugre_sim_step_index(s->sim);
+            if (strstr(e->message, "not applied")) {
+                untouched++;
+                assert_int_equal(at, 0);
+                assert_true(lugre_sim_inputs(s->sim)->vp != 0.75);
+            } else {
+                started++;
+                assert_true(at > 0 && at < 16000);
+                assert_int_equal(e->current_step, at);
+                assert_true(lugre_sim_inputs(s->sim)->vp == 0.75);
+            }
+        }
+        assert_true(started >= 1 && started + untouched == N);
+        lugre__v1__reply__free_unpacked(r, NULL);
+        lugri_service_destroy(&w->svc);
+        free(w);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test_setup_teardown(test_per_item_errors, setup, teardown),
         cmocka_unit_test_setup_teardown(test_malformed_batch, setup, teardown),
         cmocka_unit_test_setup_teardown(test_resent_batch_replays, setup, teardown),
+        cmocka_unit_test(test_threads_change_no_bit),
+        cmocka_unit_test(test_budget_spent),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -64,6 +64,9 @@ typedef struct lugre_server_config {
      * the one that runs the loop) and the ZeroMQ I/O threads it starts under SCHED_FIFO at
      * this priority and locks memory (mlockall), logging what the system refuses; 0: off. */
     uint32_t realtime_priority;
+    /* BatchStep: its sessions are stepped on this many threads, the loop's included; 0: the
+     * CPUs the daemon may run on (at most 64); 1: the loop's thread alone. Default 0. */
+    uint32_t batch_threads;
 } lugre_server_config;
 
 /* Every field from the daemon's option table (server/config.c), the same defaults lugred uses. */

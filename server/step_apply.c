@@ -1,0 +1,141 @@
+/* step_apply.c: what Step and BatchStep's items share (step_apply.h). The exactly-once rule:
+ * once the inputs are set, the request counts as applied and its reply is cached, error or
+ * not; everything before that changes nothing. */
+#include <stdio.h>
+
+#include "handlers.h"
+#include "step_apply.h"
+
+int lugri_step_check(lugri_service *svc, lugri_call *call, const Lugre__V1__Step *st,
+                     lugri_step_plan *plan)
+{
+    lugri_session *s = call->session;
+    uint64_t rid = call->req->request_id;
+    /* a retry of the last applied Step: the same bytes again, no stepping. The daemon's
+     * retry cache (dispatch.c) answers most retries of clients with a client_id before this;
+     * this one also serves clients without, and retries that cross a restart. */
+    size_t len;
+    const uint8_t *cached =
+        lugri_session_cached_reply(s, call->req->client_id, rid, st->expected_step, &len);
+    if (cached) {
+        LOG_DEBUG(svc->log, "session %u: request %llu is a retry, replaying its reply", s->id,
+                  (unsigned long long)rid);
+        call->raw = cached;
+        call->raw_len = len;
+        svc->stats.step_replays++;
+        return LUGRE_OK;
+    }
+    uint32_t max = svc->cfg.max_steps_per_request;
+    if (st->count == 0)
+        return lugri_reply_fail(call->rb, LUGRE_EINVAL, "count", "count must be at least 1");
+    if (st->count > max)
+        return lugri_reply_fail(call->rb, LUGRE_ELIMIT, "count",
+                                "count %u exceeds max_steps_per_request %u (use Run for long "
+                                "spans)",
+                                st->count, max);
+    uint64_t now = lugre_sim_step_index(s->sim);
+    if (s->run != LUGRI_RUN_NONE) {
+        lugri_reply_fail(call->rb, LUGRE_ESTATE, "session_id",
+                         "session %u is advancing on its own (Run or real time); stop it "
+                         "with Run{stop} first",
+                         s->id);
+        call->rb->error.current_step = now;
+        return LUGRE_ESTATE;
+    }
+    if (st->expected_step != now) {
+        lugri_reply_fail(call->rb, LUGRE_ESTATE, "expected_step",
+                         "expected_step %llu but session %u is at step %llu",
+                         (unsigned long long)st->expected_step, s->id, (unsigned long long)now);
+        call->rb->error.current_step = now;
+        return LUGRE_ESTATE;
+    }
+    plan->count = st->count;
+    plan->expected = st->expected_step;
+    plan->has_inputs = st->set_inputs;
+    if (st->set_inputs) {
+        char err[256], field[96] = "";
+        if (!st->inputs)
+            return lugri_reply_fail(call->rb, LUGRE_EINVAL, "inputs", "inputs are not set");
+        int rc = lugri_pb_to_inputs(st->inputs, &plan->in, "inputs.", field, sizeof field, err,
+                                    sizeof err);
+        if (rc != LUGRE_OK)
+            return lugri_reply_fail(call->rb, rc, field[0] ? field : "inputs", "%s", err);
+    }
+    return LUGRE_OK;
+}
+
+int lugri_step_set_inputs(lugri_call *call, const lugri_step_plan *plan)
+{
+    char err[256];
+    int rc = plan->has_inputs ? lugre_sim_set_inputs(call->session->sim, &plan->in, err, sizeof err)
+                              : LUGRE_OK;
+    return rc == LUGRE_OK ? rc : lugri_reply_fail(call->rb, rc, "inputs", "%s", err);
+}
+
+void lugri_step_record(lugri_service *svc, lugri_call *call, lugri_step_events *ev,
+                       const lugre_step_out *out)
+{
+    lugri_session_record(call->session, out, &svc->sink);
+    size_t limit = svc->cfg.max_samples_per_batch;
+    ev->dropped += out->events_dropped;
+    for (unsigned i = 0; i < out->n_events; i++) {
+        if (!ev->v && limit) {
+            ev->cap = limit;
+            ev->v = lugri_arena_calloc(call->arena, ev->cap, sizeof *ev->v);
+        }
+        Lugre__V1__Event *e = ev->v && ev->n < ev->cap
+                                  ? lugri_pb_event(call->arena, &out->events[i], out->step_index)
+                                  : NULL;
+        if (e)
+            ev->v[ev->n++] = e;
+        else
+            ev->dropped++;
+    }
+}
+
+static int s_nomem(lugri_call *call)
+{
+    return lugri_reply_fail(call->rb, LUGRE_ENOMEM, NULL, "out of memory building the reply");
+}
+
+int lugri_step_reply(lugri_service *svc, lugri_call *call, const lugri_step_plan *plan,
+                     const lugri_step_events *ev, const lugre_step_out *last, uint32_t done, int rc,
+                     const char *err)
+{
+    lugri_session *s = call->session;
+    call->cache_step = 1; /* applied: its reply is what a retry gets, error or not */
+    call->cache_expected = plan->expected;
+    svc->stats.steps += done;
+    lugri_session_flush(s, &svc->sink);
+    if (rc != LUGRE_OK) {
+        uint64_t at = lugre_sim_step_index(s->sim);
+        lugri_reply_fail(
+            call->rb, rc, NULL, "step %u of %u failed: %s; %s (session at step %llu, intact)",
+            done + 1, plan->count, err,
+            done ? "the steps before it were kept" : "no step was applied", (unsigned long long)at);
+        call->rb->error.current_step = at;
+        return rc;
+    }
+    lugri_arena *a = call->arena;
+    Lugre__V1__StepReply *r = LUGRI_ARENA_NEW(a, Lugre__V1__StepReply);
+    lugre_metrics m;
+    lugre_sim_metrics(s->sim, &m);
+    if (!r || !last)
+        return s_nomem(call);
+    lugre__v1__step_reply__init(r);
+    r->step_index = last->step_index;
+    r->t = last->t;
+    r->state = lugri_pb_state(a, &last->s);
+    r->outputs = lugri_pb_outputs(a, &last->y);
+    r->inputs = lugri_pb_inputs(a, lugre_sim_inputs(s->sim));
+    r->metrics = lugri_pb_metrics(a, &m);
+    r->n_events = ev->n;
+    r->events = ev->v;
+    r->events_dropped = ev->dropped;
+    r->config_version = last->config_version;
+    if (!r->state || !r->outputs || !r->inputs || !r->metrics)
+        return s_nomem(call);
+    call->rb->reply.body_case = LUGRE__V1__REPLY__BODY_STEP;
+    call->rb->reply.step = r;
+    return LUGRE_OK;
+}

@@ -1,0 +1,45 @@
+/* step_apply.h: the parts of a Step that Step (handlers_sim.c) and every item of a BatchStep
+ * (handlers_batch.c) share: the checks before anything changes, the record of each step
+ * taken (ring, stream, events), and the reply of an applied Step. Step takes its steps one
+ * by one in the loop's thread; BatchStep takes them on the batch threads and records them
+ * afterwards in the loop's. */
+#ifndef LUGRI_SERVER_STEP_APPLY_H
+#define LUGRI_SERVER_STEP_APPLY_H
+
+#include "dispatch.h"
+
+/* What a checked Step will do. */
+typedef struct lugri_step_plan {
+    uint32_t count;
+    uint64_t expected; /* the step it starts from */
+    int has_inputs;
+    lugre_inputs in; /* converted from the request, not yet validated by the simulator */
+} lugri_step_plan;
+
+/* The events of the steps taken so far, for the reply (at most max_samples_per_batch). */
+typedef struct lugri_step_events {
+    Lugre__V1__Event **v;
+    size_t n, cap;
+    uint32_t dropped;
+} lugri_step_events;
+
+/* The checks of Step st on call->session, nothing changed: a retry of the last applied Step
+ * (call->raw set to its first reply, LUGRE_OK, plan untouched), count, a session advancing
+ * on its own, expected_step, the inputs' fields. LUGRE_OK with *plan, or the code of
+ * lugri_reply_fail. */
+int lugri_step_check(lugri_service *svc, lugri_call *call, const Lugre__V1__Step *st,
+                     lugri_step_plan *plan);
+/* plan's inputs given to the simulator (it checks their ranges); the error reply if not. */
+int lugri_step_set_inputs(lugri_call *call, const lugri_step_plan *plan);
+/* One step taken (lugre_sim_step's out) recorded in call->session: counted, into its ring and
+ * stream, its events into ev. */
+void lugri_step_record(lugri_service *svc, lugri_call *call, lugri_step_events *ev,
+                       const lugre_step_out *out);
+/* The reply of an applied Step (its inputs set): `done` of plan->count steps taken, `last`
+ * the latest (NULL when none), rc and err what stopped it (LUGRE_OK: nothing). Publishes what
+ * the stream holds, and marks the reply for the session's exactly-once cache. */
+int lugri_step_reply(lugri_service *svc, lugri_call *call, const lugri_step_plan *plan,
+                     const lugri_step_events *ev, const lugre_step_out *last, uint32_t done, int rc,
+                     const char *err);
+
+#endif
