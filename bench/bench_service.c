@@ -14,9 +14,11 @@
  * The daemon is the built lugred binary, started as a separate process on free loopback
  * ports; the echo baseline is a separate process too. Usage: bench_service [--quick]
  * [--lugred PATH]. */
+#define _GNU_SOURCE /* sched_getaffinity */
 #include <errno.h>
 #include <math.h>
 #include <poll.h>
+#include <sched.h>
 #include <signal.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -61,13 +63,42 @@ static double sorted_q(double *v, size_t n, double q)
 
 /* ---- processes -------------------------------------------------------------------------- */
 
-/* lugred with room for the 10,000 sessions of sessions_10k, logging warnings only. */
-static void start_service_lugred(daemon_proc *d, const char *path)
+/* lugred with room for the 10,000 sessions of sessions_10k, logging warnings only, its
+ * BatchStep on batch_threads threads ("0": one per CPU, its default). */
+static void start_service_lugred(daemon_proc *d, const char *path, const char *batch_threads)
 {
-    const char *const extra[] = {
-        "--log-level", "warn", "--max-sessions", "30000", "--max-sessions-per-client",
-        "30000",       NULL};
+    const char *const extra[] = {"--log-level",
+                                 "warn",
+                                 "--max-sessions",
+                                 "30000",
+                                 "--max-sessions-per-client",
+                                 "30000",
+                                 "--batch-threads",
+                                 batch_threads,
+                                 NULL};
     start_lugred(d, path, extra);
+}
+
+/* What --batch-threads 0 resolves to in a daemon started from here (it inherits our mask). */
+static unsigned s_cpus(void)
+{
+    cpu_set_t set;
+    unsigned n = sched_getaffinity(0, sizeof set, &set) == 0 ? (unsigned)CPU_COUNT(&set) : 1;
+    return n < 1 ? 1 : n > 64 ? 64 : n;
+}
+
+/* batch_step at dt 1 ms and 10 ms, against a daemon with one batch thread (the baseline of
+ * what the threads add) and against the default one at rpc. */
+static void s_batch_steps(const char *path, const char *rpc, unsigned rounds)
+{
+    daemon_proc one;
+    start_service_lugred(&one, path, "1");
+    for (int k = 0; k < 2; k++) {
+        double dt = k ? 1e-2 : 1e-3;
+        bench_batch_step(one.rpc, 1000, rounds, dt, 1);
+        bench_batch_step(rpc, 1000, rounds, dt, s_cpus());
+    }
+    stop_lugred(&one, 0);
 }
 
 static void stop_proc(pid_t pid)
@@ -413,7 +444,7 @@ static uint64_t stats_ring_bytes(client *c)
 static void bench_sessions(const char *path, size_t nsess, size_t nlat)
 {
     daemon_proc d;
-    start_service_lugred(&d, path);
+    start_service_lugred(&d, path, "0");
     client c = {0};
     client_open(&c, d.rpc);
     uint32_t one = create(&c, 0, 0, 0);
@@ -585,24 +616,22 @@ int main(int argc, char **argv)
     }
     if (only) {
         daemon_proc d1;
-        start_service_lugred(&d1, path);
-        if (!strcmp(only, "batch_step")) {
-            bench_batch_step(d1.rpc, 1000, quick ? 3 : 10, 1e-3);
-            bench_batch_step(d1.rpc, 1000, quick ? 3 : 10, 1e-2);
-        } else
+        start_service_lugred(&d1, path, "0");
+        if (!strcmp(only, "batch_step"))
+            s_batch_steps(path, d1.rpc, quick ? 3 : 10);
+        else
             bench_gapped_and_transports(path, d1.rpc, quick ? 2000 : 10000);
         stop_lugred(&d1, 0);
         return 0;
     }
     signal(SIGPIPE, SIG_IGN);
     daemon_proc d;
-    start_service_lugred(&d, path);
+    start_service_lugred(&d, path, "0");
     client c = {0};
     client_open(&c, d.rpc);
     bench_round_trip(&c, quick ? 2000 : 20000);
     bench_stream(&c, d.pub, quick ? 500000 : 5000000);
-    bench_batch_step(d.rpc, 1000, quick ? 3 : 10, 1e-3);
-    bench_batch_step(d.rpc, 1000, quick ? 3 : 10, 1e-2);
+    s_batch_steps(path, d.rpc, quick ? 3 : 10);
     bench_gapped_and_transports(path, d.rpc, quick ? 2000 : 10000);
     client_close(&c);
     stop_lugred(&d, 0);

@@ -195,7 +195,8 @@ static double s_batch(s_conn *c, const uint32_t *sid, uint64_t *step, Lugre__V1_
     return t1 - t0;
 }
 
-void bench_batch_step(const char *rpc, unsigned sessions, unsigned rounds, double dt)
+void bench_batch_step(const char *rpc, unsigned sessions, unsigned rounds, double dt,
+                      unsigned batch_threads)
 {
     s_conn c;
     s_conn_open(&c, NULL, rpc);
@@ -232,11 +233,12 @@ void bench_batch_step(const char *rpc, unsigned sessions, unsigned rounds, doubl
     for (unsigned i = 0; i < sessions; i++)
         s_destroy(&c, sid[i]);
     double bps = (double)batch_steps / batch_s, sps = (double)single_steps / single_s;
-    printf("{\"bench\":\"batch_step\",\"sessions\":%u,\"preset\":\"paper-fig4\",\"dt\":%g,"
+    printf("{\"bench\":\"batch_step\",\"sessions\":%u,\"batch_threads\":%u,"
+           "\"preset\":\"paper-fig4\",\"dt\":%g,"
            "\"rounds\":%u,\"session_steps_per_s\":%.0f,\"single_step_session_steps_per_s\":%.0f,"
            "\"ratio\":%.2f,\"batch_ms\":%.3f,\"target_ratio\":20,\"pass\":%s}\n",
-           sessions, dt, 2 * rounds, bps, sps, bps / sps, 1e3 * batch_s / (2 * rounds),
-           bps / sps >= 20 ? "true" : "false");
+           sessions, batch_threads, dt, 2 * rounds, bps, sps, bps / sps,
+           1e3 * batch_s / (2 * rounds), bps / sps >= 20 ? "true" : "false");
     fflush(stdout);
     free(sid), free(step), free(st), free(sp);
     s_conn_close(&c);

@@ -14,8 +14,10 @@
 
 #include <stddef.h>
 
-/* rpc: a running lugred's request endpoint (tcp); sessions of the default preset at step dt. */
-void bench_batch_step(const char *rpc, unsigned sessions, unsigned rounds, double dt);
+/* rpc: a running lugred's request endpoint (tcp); sessions of the default preset at step dt;
+ * batch_threads: the daemon's --batch-threads as resolved (printed with the figures). */
+void bench_batch_step(const char *rpc, unsigned sessions, unsigned rounds, double dt,
+                      unsigned batch_threads);
 /* Starts what it needs itself: lugred on ipc://, the embedded server in a thread, echoes. */
 void bench_gapped_and_transports(const char *lugred_path, const char *tcp_rpc, size_t n);
 
