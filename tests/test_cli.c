@@ -166,6 +166,9 @@ static void s_check_csv(const char *path, size_t steps, double until)
     free(csv);
 }
 
+static void s_expect_line(proc_result *r, int status, const char *prefix,
+                          const char *const *needles);
+
 static void test_simulate_csv(void **state)
 {
     (void)state;
@@ -194,6 +197,11 @@ static void test_simulate_csv(void **state)
     assert_int_equal(r.status, 0);
     assert_int_equal(strncmp(r.out, "t,x,v,z,l,F,vp,u\n", 17), 0);
     assert_int_equal(s_count_lines(r.out), 12);
+    proc_result_free(&r);
+    /* a file that cannot take the rows (a full disk): exit 1 and say so, never a quiet loss */
+    RUN(&r, "simulate", "--preset", "paper-fig4", "--until", "20", "--csv", "/dev/full");
+    s_expect_line(
+        &r, 1, "lugre simulate: ", (const char *const[]){"--csv /dev/full: writing failed", NULL});
     proc_result_free(&r);
 }
 
@@ -637,6 +645,17 @@ static void test_messages_daemon(void **state)
     RUN(&r, "--server", s_daemon.rpc, "trace", id);
     s_expect_line(&r, 1, "lugre trace: ", (const char *const[]){"lugre create --stream", NULL});
     assert_null(strstr(r.err, "stream.enabled"));
+    proc_result_free(&r);
+    /* a trace whose file is full: exit 1 and say so */
+    RUN(&r, "--server", s_daemon.rpc, "create", "--preset", "paper-fig4", "--stream");
+    snprintf(id, sizeof id, "%ld", strtol(r.out, NULL, 10));
+    proc_result_free(&r);
+    RUN(&r, "--server", s_daemon.rpc, "step", id, "--count", "2000");
+    assert_int_equal(r.status, 0);
+    proc_result_free(&r);
+    RUN(&r, "--server", s_daemon.rpc, "trace", id, "--out", "/dev/full");
+    s_expect_line(&r, 1,
+                  "lugre trace: ", (const char *const[]){"--out /dev/full: writing failed", NULL});
     proc_result_free(&r);
     RUN(&r, "--server", s_daemon.rpc, "create", "--preset", "paper-fig4", "--realtime", "1");
     snprintf(id, sizeof id, "%ld", strtol(r.out, NULL, 10));

@@ -214,10 +214,10 @@ int cmd_simulate(lugri_cli *cli, int argc, char **argv)
     }
     rc = CLI_EXIT_OK;
 done:
-    if (f) {
-        int bad = csv_stdout ? fflush(f) != 0 : fclose(f) != 0;
-        if (bad && rc == CLI_EXIT_OK) {
-            fprintf(stderr, "lugre simulate: --csv %s: write failed\n", csv);
+    if (f) { /* any write that failed, not only the last flush: a full disk loses no row quietly */
+        char werr[320];
+        if (trace_csv_close(f, "--csv", csv, werr, sizeof werr) != 0 && rc == CLI_EXIT_OK) {
+            fprintf(stderr, "lugre simulate: %s\n", werr);
             rc = CLI_EXIT_FAIL;
         }
     }

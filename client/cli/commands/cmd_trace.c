@@ -121,8 +121,8 @@ int cmd_trace(lugri_cli *cli, int argc, char **argv)
         fprintf(stderr, "lugre trace: --out %s: %s\n", outp, err);
         rc = CLI_EXIT_FAIL;
     }
-    if (out && out != stdout && fclose(out) != 0) {
-        fprintf(stderr, "lugre trace: --out %s: writing failed\n", outp);
+    if (out && trace_csv_close(out, "--out", outp ? outp : "-", err, sizeof err) != 0) {
+        fprintf(stderr, "lugre trace: %s\n", err); /* any write that failed, stdout's too */
         rc = CLI_EXIT_FAIL;
     }
     if (lost)
