@@ -13,7 +13,8 @@
  *               RESOURCE_EXHAUSTED saying why, Steps served, one log line; space: Create works.
  *   unwritable  a state dir on a read-only file system (new or existing): exit status 2 and
  *               one line on stderr, before anything starts.
- * Without root or `unshare -m` it exits 77 (SKIPPED in ctest). */
+ * Without root or `unshare -m` it exits 77 (SKIPPED in ctest), or fails with
+ * LUGRE_TESTS_NO_SKIP set (CI). */
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdint.h>
@@ -435,16 +436,16 @@ int main(int argc, char **argv)
     char why[256];
     int rc = netfault_reexec(argv, "-m", why, sizeof why);
     if (rc == NETFAULT_SKIP)
-        fprintf(stderr, "SKIPPED: %s\n", why);
+        return netfault_skip(why);
     if (rc != NETFAULT_INSIDE)
         return rc;
     char probe[] = "/tmp/lugre-disk-probe-XXXXXX";
     if (!mkdtemp(probe))
         return 1;
     if (mount("tmpfs", probe, "tmpfs", 0, "size=1m") != 0) { /* a container may forbid it */
-        fprintf(stderr, "SKIPPED: mount -t tmpfs: %s\n", strerror(errno));
+        snprintf(why, sizeof why, "mount -t tmpfs: %s", strerror(errno));
         rmdir(probe);
-        return NETFAULT_SKIP;
+        return netfault_skip(why);
     }
     umount2(probe, MNT_DETACH);
     rmdir(probe);

@@ -13,7 +13,8 @@
  * those steps applied once (Get's step_index and steps), every Create and Destroy applied
  * once (Stats), no client stuck (each finishes; none runs out of retries), and the subscriber
  * delivered every sample in order exactly once: gaps filled from the ring, nothing lost.
- * Without root, `unshare`, iproute2 or nftables it exits 77 (SKIPPED in ctest). */
+ * Without root, `unshare`, iproute2 or nftables it exits 77 (SKIPPED in ctest), or fails with
+ * LUGRE_TESTS_NO_SKIP set (CI). */
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdint.h>
@@ -391,11 +392,9 @@ int main(int argc, char **argv)
     if (rc == NETFAULT_INSIDE)
         rc = netfault_setup(why, sizeof why);
     else
-        return rc == NETFAULT_SKIP ? (fprintf(stderr, "SKIPPED: %s\n", why), rc) : rc;
-    if (rc == NETFAULT_SKIP) {
-        fprintf(stderr, "SKIPPED: %s\n", why);
-        return rc;
-    }
+        return rc == NETFAULT_SKIP ? netfault_skip(why) : rc;
+    if (rc == NETFAULT_SKIP)
+        return netfault_skip(why);
     s_lugred = argc > 1 ? argv[1] : "lugred";
     signal(SIGPIPE, SIG_IGN);
     const struct CMUnitTest tests[] = {

@@ -203,3 +203,14 @@ const char *netfault_name(netfault_kind kind)
         return "none";
     }
 }
+
+int netfault_skip(const char *why)
+{
+    const char *no = getenv("LUGRE_TESTS_NO_SKIP");
+    if (no && *no && strcmp(no, "0") != 0) {
+        fprintf(stderr, "FAILED (LUGRE_TESTS_NO_SKIP is set, so no skip): %s\n", why);
+        return 1;
+    }
+    fprintf(stderr, "SKIPPED: %s\n", why);
+    return NETFAULT_SKIP;
+}

@@ -9,7 +9,12 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#define NETFAULT_SKIP   77 /* ctest's SKIP_RETURN_CODE: no namespaces, no nft, not root */
+#define NETFAULT_SKIP 77 /* ctest's SKIP_RETURN_CODE: no namespaces, no nft, not root */
+
+/* A test that cannot run here: prints "SKIPPED: why" and returns NETFAULT_SKIP, or, with
+ * LUGRE_TESTS_NO_SKIP set in the environment (CI, where root and the tools are there), prints
+ * "FAILED: why" and returns 1, so that a broken set-up cannot pass for a skip. */
+int netfault_skip(const char *why);
 #define NETFAULT_INSIDE -1 /* netfault_reexec: this is the process inside the namespace */
 
 /* In the outer process: runs this program (argv as given, argv[0] replaced by its own
