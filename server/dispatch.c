@@ -87,15 +87,25 @@ static int s_check_role(const lugri_dispatch_entry *e, const lugri_caller *who, 
 
 /* A session of another key: only its owner may change, run, snapshot or destroy it, unless
  * it was created shared. A session without an owner (made without CURVE) is everyone's. */
-static int s_check_owner(const lugri_dispatch_entry *e, const lugri_caller *who,
-                         const lugri_session *s, lugri_call *call)
+int lugri_dispatch_resolve(lugri_service *svc, lugri_call *call, const char *name, uint32_t sid,
+                           int owner_only, const char *key)
 {
-    if (e->access != LUGRI_ACCESS_OWNER || !who->curve || s->shared || !s->owner[0] ||
-        strcmp(s->owner, who->key) == 0)
-        return LUGRE_OK;
-    return lugri_reply_fail(call->rb, LUGRE_EPERM, "session_id",
-                            "%s: session %u belongs to key %.8s... and was not created shared",
-                            e->name, s->id, s->owner);
+    if (sid == 0)
+        return lugri_reply_fail(call->rb, LUGRE_EINVAL, "session_id",
+                                "%s: session_id is required (ids start at 1)", name);
+    lugri_session *s = lugri_registry_get(svc->reg, sid);
+    if (!s)
+        return lugri_reply_fail(call->rb, LUGRE_ENOTFOUND, "session_id",
+                                "%s: no session %u (destroyed, expired or never created)", name,
+                                sid);
+    if (owner_only && key[0] && !s->shared && s->owner[0] && strcmp(s->owner, key) != 0)
+        return lugri_reply_fail(call->rb, LUGRE_EPERM, "session_id",
+                                "%s: session %u belongs to key %.8s... and was not created shared",
+                                name, s->id, s->owner); /* refused: not counted as use */
+    s->requests++;
+    s->last_used_ms = lugri_wall_ms();
+    call->session = s;
+    return LUGRE_OK;
 }
 
 /* Checks after the role's; LUGRE_OK with call->session resolved, or the error reply. */
@@ -111,24 +121,10 @@ static int s_check(lugri_service *svc, const lugri_dispatch_entry *e, const lugr
         return lugri_reply_fail(call->rb, LUGRE_EPROTO, "body", "%s: empty body", e->name);
     uint32_t sid;
     memcpy(&sid, body + e->sid_offset, sizeof sid);
-    if (sid == 0) {
-        if (e->needs == LUGRI_NEEDS_SESSION_OPT)
-            return LUGRE_OK;
-        return lugri_reply_fail(call->rb, LUGRE_EINVAL, "session_id",
-                                "%s: session_id is required (ids start at 1)", e->name);
-    }
-    lugri_session *s = lugri_registry_get(svc->reg, sid);
-    if (!s)
-        return lugri_reply_fail(call->rb, LUGRE_ENOTFOUND, "session_id",
-                                "%s: no session %u (destroyed, expired or never created)", e->name,
-                                sid);
-    int rc = s_check_owner(e, who, s, call);
-    if (rc != LUGRE_OK)
-        return rc; /* refused requests do not count as use (idle expiry) */
-    s->requests++;
-    s->last_used_ms = lugri_wall_ms();
-    call->session = s;
-    return LUGRE_OK;
+    if (sid == 0 && e->needs == LUGRI_NEEDS_SESSION_OPT)
+        return LUGRE_OK;
+    return lugri_dispatch_resolve(svc, call, e->name, sid, e->access == LUGRI_ACCESS_OWNER,
+                                  who->curve && who->key ? who->key : "");
 }
 
 static int s_pack(lugri_service *svc, lugri_call *call, uint8_t **out, size_t *outlen)

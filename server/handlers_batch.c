@@ -69,29 +69,6 @@ static int s_check_shape(lugri_service *svc, lugri_call *call, const Lugre__V1__
     return LUGRE_OK;
 }
 
-/* What dispatch checks for a Step, for one item: the session exists and the caller may drive
- * it. Counts the item as a request to the session. */
-static int s_resolve(lugri_service *svc, lugri_call *sub, uint32_t sid)
-{
-    if (sid == 0)
-        return lugri_reply_fail(sub->rb, LUGRE_EINVAL, "session_id",
-                                "batch_step: session_id is required (ids start at 1)");
-    lugri_session *s = lugri_registry_get(svc->reg, sid);
-    if (!s)
-        return lugri_reply_fail(sub->rb, LUGRE_ENOTFOUND, "session_id",
-                                "batch_step: no session %u (destroyed, expired or never created)",
-                                sid);
-    if (sub->owner[0] && !s->shared && s->owner[0] && strcmp(s->owner, sub->owner) != 0)
-        return lugri_reply_fail(sub->rb, LUGRE_EPERM, "session_id",
-                                "batch_step: session %u belongs to key %.8s... and was not "
-                                "created shared",
-                                s->id, s->owner);
-    s->requests++;
-    s->last_used_ms = lugri_wall_ms();
-    sub->session = s;
-    return LUGRE_OK;
-}
-
 static Lugre__V1__Error *s_error_copy(lugri_arena *a, const lugri_reply_buf *rb)
 {
     Lugre__V1__Error *e = LUGRI_ARENA_NEW(a, Lugre__V1__Error);
@@ -199,7 +176,8 @@ static int s_check(lugri_service *svc, lugri_call *call, s_item *it, Lugre__V1__
     lugri_reply_buf rb;
     lugri_reply_init(&rb, call->req->request_id);
     lugri_call sub = s_sub(call, &rb, NULL);
-    int rc = s_resolve(svc, &sub, it->st->session_id);
+    /* what dispatch checks for a Step, for this item */
+    int rc = lugri_dispatch_resolve(svc, &sub, "batch_step", it->st->session_id, 1, call->owner);
     it->s = sub.session;
     if (rc == LUGRE_OK)
         rc = lugri_step_check(svc, &sub, it->st, &it->plan);
