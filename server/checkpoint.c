@@ -157,8 +157,10 @@ int lugri_checkpoint_restore(const lugri_checkpoint_scope *sc, uint32_t id, cons
     lugre_sim *sim = NULL;
     char serr[256];
     int rc = lugre_sim_new(&sim, &sv.model, &sv.opts, serr, sizeof serr);
-    if (rc == LUGRE_OK)
+    if (rc == LUGRE_OK) {
+        lugre_sim_set_replay_budget(sim, (long)c->max_internal_steps);
         rc = lugre_sim_restore(sim, &sv, serr, sizeof serr);
+    }
     if (rc != LUGRE_OK) {
         lugre_sim_destroy(&sim);
         if (rc == LUGRE_ENOMEM)
@@ -167,9 +169,9 @@ int lugri_checkpoint_restore(const lugri_checkpoint_scope *sc, uint32_t id, cons
     }
     if (!lugre_sim_exact(sim))
         LOG_WARN(sc->log,
-                 "session %u: saved by another build: it continues from its "
-                 "checkpoint, not bit for bit (docs/state.md)",
-                 r.id);
+                 "session %u: checkpoint restored not bit for bit: %s; it continues from its "
+                 "checkpoint (docs/state.md)",
+                 r.id, lugre_inexact_text(lugre_sim_inexact(sim)));
     lugri_session *s = NULL;
     rc = lugri_session_new(&s, r.id, &sim, &so, r.created_ms, err, errlen);
     if (rc != LUGRE_OK) {

@@ -99,17 +99,19 @@ int lugri_h_restore(lugri_service *svc, lugri_call *call)
                                 sv.opts.max_internal_steps, svc->cfg.max_internal_steps);
     lugre_sim *sim = NULL;
     rc = lugre_sim_new(&sim, &sv.model, &sv.opts, err, sizeof err);
-    if (rc == LUGRE_OK)
+    if (rc == LUGRE_OK) {
+        lugre_sim_set_replay_budget(sim, (long)svc->cfg.max_internal_steps);
         rc = lugre_sim_restore(sim, &sv, err, sizeof err);
+    }
     if (rc != LUGRE_OK) {
         lugre_sim_destroy(&sim);
         return lugri_reply_fail(call->rb, LUGRE_EINVAL, "snapshot", "snapshot: %s", err);
     }
     if (!lugre_sim_exact(sim))
         LOG_WARN(svc->log,
-                 "session %u: a snapshot from another build: it continues "
-                 "from its state, not bit for bit (docs/state.md)",
-                 s->id);
+                 "session %u: a snapshot restored not bit for bit: %s; it continues from its "
+                 "state (docs/state.md)",
+                 s->id, lugre_inexact_text(lugre_sim_inexact(sim)));
     lugri_session_flush(s, &svc->sink);
     if (s->run == LUGRI_RUN_UNTIL)
         lugri_service_set_running(svc, s, LUGRI_RUN_NONE, UINT64_MAX);

@@ -131,13 +131,17 @@ int lugri_h_new_session(lugri_service *svc, lugri_call *call, const lugre_model 
                                 : rc == LUGRE_ESOLVER ? "solver"
                                                       : "params",
                                 "%s", err);
+    /* a restore or a failed step's undo re-integrates at most what one step may take here */
+    lugre_sim_set_replay_budget(sim, (long)svc->cfg.max_internal_steps);
     if (sv && (rc = lugre_sim_restore(sim, sv, err, sizeof err)) != LUGRE_OK) {
         lugre_sim_destroy(&sim);
         return lugri_reply_fail(call->rb, LUGRE_EINVAL, "snapshot", "snapshot: %s", err);
     }
     if (sv && !lugre_sim_exact(sim))
-        LOG_WARN(svc->log, "a snapshot from another build: the new session continues "
-                           "from its state, not bit for bit (docs/state.md)");
+        LOG_WARN(svc->log,
+                 "a snapshot restored not bit for bit: %s; the new session continues from its "
+                 "state (docs/state.md)",
+                 lugre_inexact_text(lugre_sim_inexact(sim)));
     lugri_session *s = NULL;
     rc = lugri_session_new(&s, id, &sim, so, lugri_wall_ms(), err, sizeof err);
     if (rc == LUGRE_OK) {

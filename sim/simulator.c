@@ -27,7 +27,8 @@ struct lugre_sim {
     /* set by the RK4 stability check when it refuses a step */
     int unstable;
     double unstable_t, unstable_h, unstable_hmax;
-    int inexact; /* the last restore took the saved state as it was (see sim.h) */
+    lugre_inexact inexact; /* why the last restore or undo restarted at a state (see sim.h) */
+    long replay_budget;    /* solver steps one re-integration may take; 0: max_internal_steps */
 };
 
 /* ---- the ODE as data ---------------------------------------------------------------------- */
@@ -153,7 +154,8 @@ int lugre_sim_new(lugre_sim **out, const lugre_model *model, const lugre_solver_
     s->d.config_version = s->d.active_version = 1;
     s_apply_params(s);
     lugre_sim_reset(s);
-    s->inexact = 0;
+    s->inexact = LUGRE_EXACT;
+    s->replay_budget = 0;
     lugri_ode ode = {.dim = LUGRE_NSTATE,
                      .rhs = s_rhs,
                      .jac = s_jac,
@@ -257,6 +259,26 @@ static void s_event(lugre_sim *s, lugre_step_out *out, double t, const double *y
 
 static int s_replay(lugre_sim *s, const lugre_sim_saved *sv);
 
+static const char *const s_inexact_text[] = {
+    [LUGRE_INEXACT_BITS] = "the re-integration arrived at other bits (a save from another "
+                           "build or CPU?)",
+    [LUGRE_INEXACT_BUDGET] = "the re-integration would pass the replay budget",
+};
+
+/* Puts note in front of err, cutting err's end if it must: a caller's buffer may be short. */
+static void s_prepend(char *err, size_t errlen, const char *note)
+{
+    size_t n = strlen(note);
+    if (!err || n >= errlen)
+        return;
+    size_t len = strnlen(err, errlen - 1);
+    if (len > errlen - 1 - n)
+        len = errlen - 1 - n;
+    memmove(err + n, err, len);
+    memcpy(err, note, n);
+    err[n + len] = '\0';
+}
+
 static int s_fail_step(lugre_sim *s, const lugre_sim_saved *before, int rc, char *err,
                        size_t errlen)
 {
@@ -271,10 +293,17 @@ static int s_fail_step(lugre_sim *s, const lugre_sim_saved *before, int rc, char
     s_apply_params(s);
     /* back to the integrator history of before the call, by re-integration from the restart
      * point, so that a failed step leaves no trace (restarting here would be one) */
-    if (s_replay(s, before) != LUGRE_OK) {
+    int replayed = s_replay(s, before);
+    if (replayed != LUGRE_OK) {
+        /* the step is still undone, but the integrator starts afresh here: say so */
         s->d = *before;
         char tmp[8];
         s_restart(s, tmp, sizeof tmp);
+        s->inexact = replayed == LUGRE_ELIMIT ? LUGRE_INEXACT_BUDGET : LUGRE_INEXACT_BITS;
+        char note[128];
+        snprintf(note, sizeof note,
+                 "step undone, not bit for bit (%s): ", s_inexact_text[s->inexact]);
+        s_prepend(err, errlen, note);
         return rc;
     }
     s->d = *before;
@@ -367,12 +396,26 @@ static int s_same_opts(const lugre_solver_opts *a, const lugre_solver_opts *b)
            a->max_internal_steps == b->max_internal_steps;
 }
 
+/* Solver steps spent so far (monotonic across re-inits). */
+static long s_solver_steps(const lugre_sim *s)
+{
+    lugre_work w;
+    lugri_integ_work(s->it, &w);
+    return w.steps;
+}
+
 /* From the restart point of sv with its parameters and inputs in force (nothing pending:
  * that was applied at the restart point or is still to come), the steps up to sv's index.
- * LUGRE_OK when that arrives at sv's state bit for bit. */
+ * LUGRE_OK when that arrives at sv's state bit for bit; LUGRE_ELIMIT when the replay budget
+ * ran out first. The budget is checked between steps, so the overshoot is at most one step,
+ * which max_internal_steps bounds as it bounds any step. */
 static int s_replay(lugre_sim *s, const lugre_sim_saved *sv)
 {
     char err[8];
+    long budget = s->replay_budget > 0 ? s->replay_budget : s->d.opts.max_internal_steps;
+    if (budget <= 0)
+        budget = 100000; /* max_internal_steps' own default */
+    long spent0 = s_solver_steps(s);
     s->d.step_index = sv->restart_index;
     s->d.t = (double)sv->restart_index * sv->opts.dt;
     memcpy(s->d.y, sv->restart_y, sizeof s->d.y);
@@ -381,6 +424,8 @@ static int s_replay(lugre_sim *s, const lugre_sim_saved *sv)
         return LUGRE_ESOLVER;
     lugre_step_out out; /* events and metrics of the replay are already in sv */
     while (s->d.step_index < sv->step_index) {
+        if (s_solver_steps(s) - spent0 >= budget)
+            return LUGRE_ELIMIT;
         double tout = (double)(s->d.step_index + 1) * sv->opts.dt;
         if (s_integrate(s, &out, tout, err, sizeof err) != LUGRE_OK)
             return LUGRE_ESOLVER;
@@ -432,12 +477,14 @@ int lugre_sim_restore(lugre_sim *s, const lugre_sim_saved *sv, char *err, size_t
     lugre_sim_saved before = s->d;
     s->d = *sv;
     s_apply_params(s);
-    if (s_replay(s, sv) == LUGRE_OK) {
+    int replayed = s_replay(s, sv);
+    if (replayed == LUGRE_OK) {
         s->d = *sv;
-        s->inexact = 0;
+        s->inexact = LUGRE_EXACT;
         return LUGRE_OK;
     }
-    /* not the saved state bit for bit: take it as it is and restart there */
+    /* not the saved state bit for bit, or too costly to find out: take it as it is and
+     * restart there */
     s->d = *sv;
     rc = s_restart(s, err, errlen);
     if (rc != LUGRE_OK) {
@@ -447,13 +494,29 @@ int lugre_sim_restore(lugre_sim *s, const lugre_sim_saved *sv, char *err, size_t
         lugri_integ_reinit(s->it, s->d.t, s->d.y, tmp, sizeof tmp);
         return rc;
     }
-    s->inexact = 1;
+    s->inexact = replayed == LUGRE_ELIMIT ? LUGRE_INEXACT_BUDGET : LUGRE_INEXACT_BITS;
     return LUGRE_OK;
 }
 
 int lugre_sim_exact(const lugre_sim *s)
 {
-    return !s->inexact;
+    return s->inexact == LUGRE_EXACT;
+}
+
+lugre_inexact lugre_sim_inexact(const lugre_sim *s)
+{
+    return s->inexact;
+}
+
+const char *lugre_inexact_text(lugre_inexact why)
+{
+    return why == LUGRE_INEXACT_BITS || why == LUGRE_INEXACT_BUDGET ? s_inexact_text[why]
+                                                                    : "bit for bit";
+}
+
+void lugre_sim_set_replay_budget(lugre_sim *s, long solver_steps)
+{
+    s->replay_budget = solver_steps > 0 ? solver_steps : 0;
 }
 
 /* ---- accessors ----------------------------------------------------------------------------- */

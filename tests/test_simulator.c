@@ -900,6 +900,109 @@ static void test_restore_inexact_taken_as_is(void **state)
     lugre_sim_destroy(&s);
 }
 
+static long solver_steps(const lugre_sim *s)
+{
+    lugre_work w;
+    lugre_sim_work(s, &w);
+    return w.steps;
+}
+
+/* Reference: sim.h (lugre_sim_set_replay_budget): a restore re-integrates at most the replay
+ * budget of solver steps, by default max_internal_steps, plus one step; past it the saved
+ * state is taken as it is, as for a save from another build, and lugre_sim_inexact() says
+ * LUGRE_INEXACT_BUDGET. RK4 at fixed_step dt / 100 makes every step exactly 100 solver
+ * steps, so 300 steps since the restart point are 30000 to re-integrate, against a budget
+ * of 200 (regression: a crafted snapshot made one Restore re-integrate up to 1000 steps of
+ * max_internal_steps each). */
+static void test_restore_over_replay_budget(void **state)
+{
+    (void)state;
+    lugre_model m = paper_model();
+    lugre_solver_opts o = sim_opts(LUGRE_METHOD_RK4, 1e-6, 1e-10, DT / 100);
+    o.max_internal_steps = 200;
+    lugre_sim *s = make_sim(&m, &o);
+    lugre_step_out out;
+    run_steps(s, 300, &out);
+    lugre_sim_saved sv;
+    save_of(s, &sv);
+    assert_true(sv.restart_index == 0);
+
+    lugre_sim *r = make_sim(&sv.model, &sv.opts);
+    long w0 = solver_steps(r);
+    char err[ERRLEN] = "";
+    assert_int_equal(lugre_sim_restore(r, &sv, err, sizeof err), LUGRE_OK);
+    long spent = solver_steps(r) - w0;
+    if (spent > 2 * o.max_internal_steps)
+        fail_msg("the restore re-integrated %ld solver steps, budget %ld", spent,
+                 o.max_internal_steps);
+    assert_false(lugre_sim_exact(r));
+    assert_int_equal(lugre_sim_inexact(r), LUGRE_INEXACT_BUDGET);
+    assert_non_null(strstr(lugre_inexact_text(LUGRE_INEXACT_BUDGET), "budget"));
+    lugre_sim_saved now;
+    save_of(r, &now); /* taken as it is, restarted there */
+    assert_memory_equal(now.y, sv.y, sizeof now.y);
+    assert_true(now.step_index == sv.step_index && now.t == sv.t);
+    assert_true(now.restart_index == sv.step_index);
+    run_steps(r, 10, &out); /* and it goes on */
+    assert_true(lugre_sim_step_index(r) == 310);
+
+    /* a larger budget re-integrates the whole way, bit for bit */
+    lugre_sim_set_replay_budget(r, 100 * 300 + 1);
+    assert_int_equal(lugre_sim_restore(r, &sv, err, sizeof err), LUGRE_OK);
+    assert_true(lugre_sim_exact(r));
+    assert_int_equal(lugre_sim_inexact(r), LUGRE_EXACT);
+    lugre_sim_destroy(&r);
+    lugre_sim_destroy(&s);
+}
+
+/* Reference: sim.h: a failed step is undone by re-integration from the restart point, within
+ * the same replay budget; past it the step is still undone (the simulator is bit for bit as
+ * before the call but for its restart point, now there: the integrator restarts there),
+ * lugre_sim_exact() says so and the step's err names the budget. RK4 at fixed_step = dt is refused
+ * past its stability limit (as in test_rk4_too_large_step_is_refused) after more steps than the
+ * budget of 3. */
+static void test_failed_step_over_replay_budget(void **state)
+{
+    (void)state;
+    lugre_model m = paper_model();
+    lugre_solver_opts o = sim_opts(LUGRE_METHOD_RK4, 1e-6, 1e-10, 0.0);
+    o.max_internal_steps = 3;
+    lugre_sim *s = make_sim(&m, &o);
+    lugre_sim_saved before, after;
+    char err[ERRLEN] = "";
+    int rc = LUGRE_OK;
+    lugre_step_out out;
+    long w0 = 0;
+    while (lugre_sim_time(s) < 5.0 - 1e-9) {
+        save_of(s, &before);
+        w0 = solver_steps(s);
+        err[0] = '\0';
+        rc = lugre_sim_step(s, &out, err, sizeof err);
+        if (rc != LUGRE_OK)
+            break;
+    }
+    assert_int_equal(rc, LUGRE_EUNSTABLE);
+    assert_true(before.step_index - before.restart_index > 3 * (uint64_t)o.max_internal_steps);
+    long spent = solver_steps(s) - w0;
+    if (spent > 3 * o.max_internal_steps)
+        fail_msg("the failed step and its undo took %ld solver steps, budget %ld", spent,
+                 o.max_internal_steps);
+    save_of(s, &after);
+    lugre_sim_saved want = before; /* with the restart point moved to the step boundary */
+    want.restart_index = before.step_index;
+    memcpy(want.restart_y, before.y, sizeof want.restart_y);
+    assert_true(saved_same(&want, &after));
+    assert_false(lugre_sim_exact(s));
+    assert_int_equal(lugre_sim_inexact(s), LUGRE_INEXACT_BUDGET);
+    if (!strstr(err, "stability") || !strstr(err, "replay budget"))
+        fail_msg("reason does not name stability and the replay budget: '%s'", err);
+    /* failing again from there re-integrates nothing and changes nothing */
+    assert_int_equal(lugre_sim_step(s, &out, err, sizeof err), LUGRE_EUNSTABLE);
+    save_of(s, &before);
+    assert_true(saved_same(&want, &before));
+    lugre_sim_destroy(&s);
+}
+
 /* ---- construction ------------------------------------------------------------------------- */
 
 /* Reference: lugre_model_validate / lugre_solver_opts_validate's documented ranges; sim.h:
@@ -1013,6 +1116,8 @@ int main(void)
         cmocka_unit_test(test_save_restore_rk4_bitwise),
         cmocka_unit_test(test_restore_rejects_corrupt),
         cmocka_unit_test(test_restore_inexact_taken_as_is),
+        cmocka_unit_test(test_restore_over_replay_budget),
+        cmocka_unit_test(test_failed_step_over_replay_budget),
         cmocka_unit_test(test_new_rejects_invalid_and_destroy_null),
         cmocka_unit_test(test_tiny_velocity_at_rest),
     };

@@ -359,10 +359,31 @@ void lugre_sim_save(const lugre_sim *s, lugre_sim_saved *out);
  * LUGRE_RESTART_EVERY), so s continues bit for bit as the simulator that was saved. Should the
  * re-integration not arrive at the saved state bit for bit (a save from another build or CPU),
  * the saved state is taken as it is, the integrator restarts there, and lugre_sim_exact()
- * returns 0 until the next restore. No allocation. */
+ * returns 0 until the next restore; the same when the re-integration would take more than
+ * the replay budget (lugre_sim_set_replay_budget). No allocation. */
 int lugre_sim_restore(lugre_sim *s, const lugre_sim_saved *saved, char *err, size_t errlen);
-/* 1 unless the last restore had to restart at the saved state (see lugre_sim_restore). */
+/* 1 unless the last restore had to restart at the saved state (see lugre_sim_restore), or
+ * the undo of a failed step had to restart at the state before it. */
 int lugre_sim_exact(const lugre_sim *s);
+
+/* Why a simulator is not exact (lugre_sim_exact() = 0). */
+typedef enum lugre_inexact {
+    LUGRE_EXACT = 0,
+    LUGRE_INEXACT_BITS = 1,  /* the re-integration arrived at other bits (another build) */
+    LUGRE_INEXACT_BUDGET = 2 /* the re-integration ran past the replay budget */
+} lugre_inexact;
+lugre_inexact lugre_sim_inexact(const lugre_sim *s);
+/* Static text for why; never NULL. */
+const char *lugre_inexact_text(lugre_inexact why);
+
+/* The most solver steps (lugre_work.steps) one re-integration may take: that of a restore, or
+ * of the undo of a failed step. It is checked between communication steps, so one step more
+ * may run. When it is spent, the restore (or undo) takes the state as it is and restarts
+ * there, as for a save from another build, and lugre_sim_inexact() says
+ * LUGRE_INEXACT_BUDGET; a failed step's err says so too. solver_steps <= 0: the
+ * simulator's max_internal_steps, so that by default a re-integration costs at most what
+ * one communication step may. A server holding many sessions sets its own bound here. */
+void lugre_sim_set_replay_budget(lugre_sim *s, long solver_steps);
 
 double lugre_sim_time(const lugre_sim *s);
 uint64_t lugre_sim_step_index(const lugre_sim *s);
