@@ -142,7 +142,6 @@ void lugri_persist_close(lugri_persist **pp)
     for (size_t i = 0; i < p->nq; i++)
         free(p->q[i].data);
     free(p->q);
-    free(p->tomb);
     free(p->failed);
     if (p->sessions_fd >= 0)
         close(p->sessions_fd);
@@ -361,9 +360,11 @@ int lugri_persist_remove(lugri_persist *p, uint32_t id)
     snprintf(path, sizeof path, "%s/%u.snap", p->sessions, id);
     int rc = LUGRE_OK;
     pthread_mutex_lock(&p->mu);
-    if ((p->busy || p->nq) &&
-        lugri_persist_push_id(&p->tomb, &p->ntomb, &p->captomb, id) != LUGRE_OK)
-        rc = LUGRE_ENOMEM;
+    /* mark its writes in the writer's hands: it looks before and after each rename. A mark in
+     * place, not a list of removed ids, so that a removal cannot fail for want of memory */
+    for (size_t i = 0; i < p->nhand; i++)
+        if (p->hand[i].id == id)
+            p->hand[i].gone = 1;
     /* drop its queued writes: the writer has not taken them yet */
     for (size_t i = 0; i < p->nq; i++)
         if (p->q[i].id == id && p->q[i].data) {

@@ -1,5 +1,6 @@
 /* persist_internal.h: the state directory object shared by persist.c (open, load, queue) and
- * persist_writer.c (the writer thread). Nothing outside those two includes it. */
+ * persist_writer.c (the writer thread). Nothing outside those two includes it (but for
+ * tests/test_persist.c, which waits on the writer's queue). */
 #ifndef LUGRI_SERVER_PERSIST_INTERNAL_H
 #define LUGRI_SERVER_PERSIST_INTERNAL_H
 
@@ -16,6 +17,7 @@ typedef struct s_op {
     uint32_t id; /* 0: fsync the folder only (after a removal), or DIR/retry when data is set */
     uint8_t *data;
     size_t len;
+    int gone; /* under mu: the session was removed while the writer had this write in hand */
 } lugri_persist_op;
 
 struct lugri_persist {
@@ -32,8 +34,9 @@ struct lugri_persist {
     lugri_persist_op *q;
     size_t nq, capq;
     int busy, stop;
-    uint32_t *tomb; /* removed while a write of them may be in hand */
-    size_t ntomb, captomb;
+    lugri_persist_op *hand; /* the writes the writer has taken (its ops), NULL when idle: a
+                               removal marks its id's there, so it needs no memory of its own */
+    size_t nhand;
     uint32_t *failed;
     size_t nfailed, capfailed;
     int retry_failed; /* the last write of DIR/retry failed */

@@ -1,8 +1,8 @@
 /* persist_writer.c: the writer thread of the state directory (persist_internal.h). It owns
  * nothing but its queue: the loop hands it finished file images and asks it to drain. A
- * removal leaves a tombstone (under the mutex) and unlinks; the writer checks for a tombstone
- * before and after each rename, so a write still in hand cannot bring a removed file back.
- * The mutex is never held across a syscall. */
+ * removal marks the writes of its id that the writer has in hand (under the mutex) and
+ * unlinks; the writer checks the mark before and after each rename, so a write still in hand
+ * cannot bring a removed file back. The mutex is never held across a syscall. */
 #include <errno.h>
 #include <fcntl.h>
 #include <pthread.h>
@@ -29,14 +29,6 @@ int lugri_persist_push_id(uint32_t **v, size_t *n, size_t *cap, uint32_t x)
     }
     (*v)[(*n)++] = x;
     return LUGRE_OK;
-}
-
-static int s_tombstoned(const lugri_persist *p, uint32_t id)
-{
-    for (size_t i = 0; i < p->ntomb; i++)
-        if (p->tomb[i] == id)
-            return 1;
-    return 0;
 }
 
 /* Counts a refused write (under mu) and tells whether to log it: the first failure and then
@@ -132,7 +124,7 @@ static void s_write_batch(lugri_persist *p, lugri_persist_op *ops, size_t n)
         snprintf(tmp, sizeof tmp, "%s/%u.snap.tmp", p->sessions, ops[i].id);
         snprintf(dst, sizeof dst, "%s/%u.snap", p->sessions, ops[i].id);
         pthread_mutex_lock(&p->mu);
-        int gone = s_tombstoned(p, ops[i].id);
+        int gone = ops[i].gone;
         pthread_mutex_unlock(&p->mu);
         if (gone) {
             unlink(tmp); /* destroyed meanwhile: its file must not come back */
@@ -144,7 +136,7 @@ static void s_write_batch(lugri_persist *p, lugri_persist_op *ops, size_t n)
             continue;
         }
         pthread_mutex_lock(&p->mu);
-        gone = s_tombstoned(p, ops[i].id);
+        gone = ops[i].gone;
         if (!gone) {
             p->st.files_written++;
             p->st.bytes_written += ops[i].len;
@@ -222,17 +214,21 @@ void *lugri_persist_writer(void *arg)
         p->q = NULL;
         p->nq = p->capq = 0;
         p->busy = 1;
+        p->hand = ops;
+        p->nhand = n;
         pthread_mutex_unlock(&p->mu);
         double t0 = lugri_mono_ms();
         s_write_ops(p, ops, n);
-        free(ops);
         pthread_mutex_lock(&p->mu);
+        p->hand = NULL;
+        p->nhand = 0;
         p->st.writer_ms = lugri_mono_ms() - t0;
         p->busy = 0;
-        if (p->nq == 0) {
-            p->ntomb = 0; /* nothing in hand any more that a tombstone could stop */
+        if (p->nq == 0)
             pthread_cond_broadcast(&p->idle);
-        }
+        pthread_mutex_unlock(&p->mu);
+        free(ops);
+        pthread_mutex_lock(&p->mu);
     }
     pthread_mutex_unlock(&p->mu);
     return NULL;

@@ -122,6 +122,8 @@ if(TARGET lugre_server AND TARGET lugre_client AND TARGET lugred)
   find_package(Threads REQUIRED)
   lugre_test(test_persist test_persist.c lugre_server lugre_test_service)
   target_include_directories(test_persist PRIVATE ${PROJECT_SOURCE_DIR}/server)
+  # a realloc that fails on demand (ENOMEM on the test's thread): removal without memory
+  target_link_options(test_persist PRIVATE "LINKER:--wrap=realloc")
   # exact state (docs/state.md): fork, restart, in-place restore and Step sizes, bit for bit,
   # one test per method
   add_executable(test_exact test_exact.c)

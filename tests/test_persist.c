@@ -13,6 +13,7 @@
 
 #include <dirent.h>
 #include <errno.h>
+#include <fcntl.h>
 #include <math.h>
 #include <pthread.h>
 #include <signal.h>
@@ -30,6 +31,7 @@
 #include "codec.h"
 #include "dispatch.h"
 #include "persist.h"
+#include "persist_internal.h"
 #include "snapshot.h"
 #include "support/fs.h"
 #include "support/requests.h"
@@ -365,6 +367,111 @@ static void test_store(void **state)
     lugri_persist_close(&p);
     snprintf(path, sizeof path, "%s/corrupt", dir);
     assert_int_equal(fs_count_files(path, NULL), 2);
+    fs_rm_rf(dir);
+}
+
+/* realloc, wrapped at link time (tests/CMakeLists.txt): fails with ENOMEM on the thread
+ * that sets s_fail_realloc, and only there (the writer thread allocates as usual). */
+void *__real_realloc(void *ptr, size_t size);
+void *__wrap_realloc(void *ptr, size_t size);
+static _Thread_local int s_fail_realloc;
+
+void *__wrap_realloc(void *ptr, size_t size)
+{
+    if (s_fail_realloc) {
+        errno = ENOMEM;
+        return NULL;
+    }
+    return __real_realloc(ptr, size);
+}
+
+static void s_put(lugri_persist *p, uint32_t id)
+{
+    uint8_t *b = malloc(5);
+    assert_non_null(b);
+    memcpy(b, "hello", 5);
+    assert_int_equal(lugri_persist_put(p, id, b, 5), LUGRE_OK);
+}
+
+/* Waits until the writer has taken the whole queue (it is busy, nothing is queued). */
+static void s_wait_taken(lugri_persist *p)
+{
+    int taken = 0;
+    for (int i = 0; i < 30000 && !taken; i++) {
+        pthread_mutex_lock(&p->mu);
+        taken = p->busy && p->nq == 0;
+        pthread_mutex_unlock(&p->mu);
+        if (!taken)
+            nanosleep(&(struct timespec){0, 1000000}, NULL);
+    }
+    assert_true(taken);
+}
+
+/* Lets the writer past a FIFO it is opening as a temp file: reads what it writes there. */
+static void s_read_fifo(const char *fifo)
+{
+    int fd = open(fifo, O_RDONLY | O_CLOEXEC);
+    assert_true(fd >= 0);
+    char b[16];
+    assert_int_equal(read(fd, b, sizeof b), 5);
+    close(fd);
+}
+
+/* Reference: persist_writer.c: a removal stops a write of its session that the writer has in
+ * hand, so a destroyed session's file never comes back, and it needs no memory to do so
+ * (regression: it pushed a tombstone; when that push failed for want of memory the write
+ * went on and recreated the file, and the session came back at the next start). Session 2
+ * has a file; its next write is held in the writer's hand behind session 1's, whose temp
+ * file is a FIFO (the writer's open blocks until the test reads it). Session 3's FIFO holds
+ * the writer first, so that it takes 1 and 2 together. The removal runs with every realloc
+ * on its thread failing. */
+static void test_remove_stops_write_in_hand_without_memory(void **state)
+{
+    (void)state;
+    char dir[256], err[256], fifo1[512], fifo3[512], path[512];
+    s_tempdir(dir, sizeof dir);
+    lugri_log log = {0};
+    s_quiet(&log);
+    lugri_persist *p = NULL;
+    assert_int_equal(lugri_persist_open(&p, dir, &log, err, sizeof err), LUGRE_OK);
+    s_put(p, 2);
+    lugri_persist_drain(p);
+    snprintf(path, sizeof path, "%s/sessions/2.snap", dir);
+    assert_int_equal(access(path, F_OK), 0);
+    snprintf(fifo1, sizeof fifo1, "%s/sessions/1.snap.tmp", dir);
+    snprintf(fifo3, sizeof fifo3, "%s/sessions/3.snap.tmp", dir);
+    assert_int_equal(mkfifo(fifo1, 0600), 0);
+    assert_int_equal(mkfifo(fifo3, 0600), 0);
+    s_put(p, 3);
+    s_wait_taken(p); /* held on 3's FIFO */
+    s_put(p, 1);
+    s_put(p, 2);
+    s_read_fifo(fifo3);
+    s_wait_taken(p); /* 1 and 2 in hand, held on 1's FIFO */
+
+    s_fail_realloc = 1;
+    int rc = lugri_persist_remove(p, 2);
+    s_fail_realloc = 0;
+    s_read_fifo(fifo1);
+    lugri_persist_drain(p);
+    assert_int_equal(access(path, F_OK), -1); /* not brought back */
+    assert_int_equal(rc, LUGRE_OK);
+    lugri_persist_close(&p);
+
+    /* and the next start does not load it (nor 1 or 3: whatever became of their FIFOs) */
+    for (uint32_t id = 1; id <= 3; id += 2) {
+        char name[512];
+        snprintf(name, sizeof name, "%s/sessions/%u.snap", dir, id);
+        unlink(name);
+        snprintf(name, sizeof name, "%s/sessions/%u.snap.tmp", dir, id);
+        unlink(name);
+    }
+    assert_int_equal(lugri_persist_open(&p, dir, &log, err, sizeof err), LUGRE_OK);
+    seen s = {0};
+    lugri_persist_load_stats ls;
+    assert_int_equal(lugri_persist_load(p, s_seen, &s, &ls), LUGRE_OK);
+    assert_int_equal(s.n, 0);
+    lugri_persist_close(&p);
     fs_rm_rf(dir);
 }
 
@@ -753,6 +860,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_record_roundtrip),
         cmocka_unit_test(test_reads_version_1),
         cmocka_unit_test(test_store),
+        cmocka_unit_test(test_remove_stops_write_in_hand_without_memory),
         cmocka_unit_test(test_restart_keeps_sessions),
         cmocka_unit_test(test_retry_cache_survives_restart),
         cmocka_unit_test(test_checkpoint_writes_changed_only),
