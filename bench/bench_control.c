@@ -51,10 +51,14 @@ typedef struct s_daemon {
     char rpc[256], pub[256];
 } s_daemon;
 
-static int s_daemon_start(s_daemon *d, const char *rt_priority)
+static int s_daemon_start(s_daemon *d, const char *rt_priority, const char *spin_us)
 {
     proc_daemon p;
-    const char *extra[] = {rt_priority ? "--realtime-priority" : NULL, rt_priority, NULL};
+    const char *extra[5] = {NULL}, **e = extra;
+    if (rt_priority)
+        *e++ = "--realtime-priority", *e++ = rt_priority;
+    if (spin_us)
+        *e++ = "--spin-us", *e++ = spin_us;
     if (proc_lugred_start(&p, LUGRED_PATH, "warn", extra, NULL, 10) != 0)
         return -1;
     close(p.out_fd); /* read only for its readiness line */
@@ -548,7 +552,7 @@ static int s_realtime_multi(const char *server, uint32_t sessions, double durati
 int main(int argc, char **argv)
 {
     const char *server = NULL;
-    int rounds = 3, quick = 0, rt_only = 0, prio = 0;
+    int rounds = 3, quick = 0, rt_only = 0, prio = 0, spin = 0;
     double rt = 60;
     opt_row rows[] = {
         {ROW_STR("server", &server, "EP",
@@ -561,6 +565,9 @@ int main(int argc, char **argv)
         {ROW_INT("realtime-priority", &prio, "N",
                  "start lugred with --realtime-priority N (SCHED_FIFO)"),
          ROW_RANGE(1, 99)},
+        {ROW_INT("spin-us", &spin, "N",
+                 "start lugred with --spin-us N (busy-wait the last N us before a deadline)"),
+         ROW_RANGE(0, 1000)},
         {ROW_FLAG("quick", &quick, "--rounds 1 --rt-duration 5 (unless given)")},
         OPT_ROW_END};
     opt_spec spec = {
@@ -581,9 +588,11 @@ int main(int argc, char **argv)
     char prio_text[8];
     snprintf(prio_text, sizeof prio_text, "%d", prio);
     const char *rt_priority = prio ? prio_text : NULL; /* for the lugred started here */
+    char spin_text[8];
+    snprintf(spin_text, sizeof spin_text, "%d", spin);
     s_daemon d = {0};
     if (!server) {
-        if (s_daemon_start(&d, rt_priority) != 0) {
+        if (s_daemon_start(&d, rt_priority, spin ? spin_text : NULL) != 0) {
             fprintf(stderr, "bench_control: cannot start %s\n", LUGRED_PATH);
             return 1;
         }
@@ -599,9 +608,9 @@ int main(int argc, char **argv)
     }
     printf("{\"bench\":\"control_config\",\"server\":\"%s\",\"own_lugred\":%s,\"rounds\":%d,"
            "\"rt_duration_s\":%g,\"cpus\":%ld,\"loadavg_1min\":%.2f,"
-           "\"realtime_priority\":%s}\n",
+           "\"realtime_priority\":%s,\"spin_us\":%d}\n",
            server, d.pid ? "true" : "false", rounds, rt, sysconf(_SC_NPROCESSORS_ONLN), load[0],
-           rt_priority ? rt_priority : "0");
+           rt_priority ? rt_priority : "0", d.pid ? spin : 0);
     fflush(stdout);
     const s_case cases[] = {
         {.name = "position",

@@ -6,6 +6,7 @@
 #include <stdint.h>
 
 double lugri_mono_ms(void);   /* CLOCK_MONOTONIC [ms] */
+int64_t lugri_mono_ns(void);  /* the same clock [ns] */
 uint64_t lugri_wall_ms(void); /* CLOCK_REALTIME [ms since the epoch] */
 
 #endif

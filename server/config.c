@@ -103,6 +103,11 @@ static const lugri_option s_options[] = {
      "CAP_SYS_NICE (docker: --cap-add=SYS_NICE --ulimit rtprio=99), logs what is refused; "
      "0: the normal scheduler",
      0},
+    {"spin-us", LUGRI_OPT_U32, OFF(spin_us), "0", 0, 1000, "LUGRED_SPIN_US", "N",
+     "wake N microseconds before each real-time step's deadline and busy-wait the rest "
+     "(requests are still answered), so the step starts without the timer's wake-up "
+     "latency; costs that much CPU per step (1 kHz, N 100: a tenth of a core); 0: off",
+     0},
     /* # end of real time */
     {"fault-drop-replies", LUGRI_OPT_F64, FOFF(drop_replies), "0", 0, 1, NULL, "FRACTION",
      "TEST ONLY: never send this fraction of replies (exercises client retries)", 1},

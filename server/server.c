@@ -2,7 +2,9 @@
  * DEALER clients too), PUB for the trace stream. Each turn handles the requests that are
  * waiting (at most a few dozen, so timers are never starved), then gives the running sessions
  * one slice of simulation (run_slice_ms in all) and sleeps in zmq_poll until the next request
- * or timer, never longer than 100 ms so a stop is noticed promptly. With CURVE the same loop
+ * or timer, never longer than 100 ms so a stop is noticed promptly (with --spin-us the timer
+ * wakes it that much before a real-time deadline and it busy-waits the rest, polling the
+ * sockets without blocking, so a request in that window is answered). With CURVE the same loop
  * answers the ZAP requests of both sockets' handshakes first (security.c), and rereads the
  * allowlist when lugre_server_reload_keys() (SIGHUP) asked for it, and logs the handshakes
  * libzmq refuses without asking ZAP (handshake_log.c: socket monitors read in this loop).
@@ -23,6 +25,7 @@
 #include <sodium.h>
 #include <zmq.h>
 
+#include "clock.h"
 #include "codec.h"
 #include "config.h"
 #include "dispatch.h"
@@ -323,13 +326,16 @@ void lugre_server_destroy(lugre_server **sp)
     *sp = NULL;
 }
 
-/* Arms the timerfd at the earliest real-time deadline (absolute, so a late arm fires at
- * once), or disarms it; a syscall only when the deadline changed. */
+/* Arms the timerfd at the earliest real-time deadline, --spin-us before it (absolute, so a
+ * late arm fires at once), or disarms it; a syscall only when the deadline changed. */
 static void s_arm(lugre_server *s)
 {
     if (s->tfd < 0)
         return;
     int64_t due = lugri_service_next_deadline_ns(s->svc);
+    int64_t spin = (int64_t)s->cfg.spin_us * 1000;
+    if (due >= 0 && spin > 0)
+        due = due > spin ? due - spin : 0;
     if (due == s->armed_ns)
         return;
     struct itimerspec its = {{0, 0}, {0, 0}};
@@ -341,6 +347,24 @@ static void s_arm(lugre_server *s)
     }
     if (timerfd_settime(s->tfd, TFD_TIMER_ABSTIME, &its, NULL) == 0)
         s->armed_ns = due;
+}
+
+/* --spin-us: the timer woke the loop up to spin_us before the earliest deadline (s_arm);
+ * busy-wait the rest of the way on the clock, polling every socket without blocking in
+ * between, so that the step starts at its deadline instead of one wake-up latency after it.
+ * Returns what the last zmq_poll returned: > 0 when traffic came during the window (it is
+ * handled this turn; the timer, re-armed in the past, brings the loop back at once). */
+static int s_spin(lugre_server *s, zmq_pollitem_t *items, int n_items)
+{
+    int64_t due = lugri_service_next_deadline_ns(s->svc);
+    if (due < 0 || due - lugri_mono_ns() > (int64_t)s->cfg.spin_us * 1000)
+        return 0; /* woken by something else, far from a deadline */
+    while (lugri_mono_ns() < due && !atomic_load(&s->stop)) {
+        int rc = zmq_poll(items, n_items, 0);
+        if (rc != 0)
+            return rc;
+    }
+    return 0;
 }
 
 int lugre_server_poll_once(lugre_server *s, int timeout_ms)
@@ -367,16 +391,21 @@ int lugre_server_poll_once(lugre_server *s, int timeout_ms)
     }
     n_items += lugri_handshake_log_poll_items(s->hlog, items + n_items, HANDSHAKE_WATCH_MAX);
     int rc = zmq_poll(items, n_items, wait);
-    if (rc < 0 && zmq_errno() != EINTR) {
-        LOG_ERROR(&s->log, "zmq_poll: %s", zmq_strerror(zmq_errno()));
-        return LUGRE_EIO;
-    }
-    if (rc > 0 && s->tfd >= 0 && (items[1].revents & ZMQ_POLLIN)) {
+    int fired = rc > 0 && s->tfd >= 0 && (items[1].revents & ZMQ_POLLIN);
+    if (fired) {
         uint64_t expirations;
         if (read(s->tfd, &expirations, sizeof expirations) < 0) {
             /* EAGAIN: re-armed since; nothing to clear */
         }
         s->armed_ns = -1; /* fired: a one-shot timer is disarmed now */
+    }
+    /* only the timer, or the wait ran out (wait 0: Runs have work, they yield at the
+     * deadline themselves; an embedder's poll_once(0) never blocks) */
+    if (s->cfg.spin_us > 0 && wait > 0 && rc == fired)
+        rc = s_spin(s, items, n_items);
+    if (rc < 0 && zmq_errno() != EINTR) {
+        LOG_ERROR(&s->log, "zmq_poll: %s", zmq_strerror(zmq_errno()));
+        return LUGRE_EIO;
     }
     if (rc > 0 && s->sec) /* handshakes wait on these: answer them first */
         lugri_security_handle_zap(s->sec, MAX_PER_TURN);

@@ -166,6 +166,31 @@ static void test_relations(void **state)
     assert_int_equal(lugri_config_validate(&c, err, sizeof err), LUGRE_EINVAL);
 }
 
+/* --spin-us: off by default, from the environment or a flag, bounded to a millisecond. */
+static void test_spin_us(void **state)
+{
+    (void)state;
+    lugre_server_config c;
+    lugri_config_action act;
+    char err[ERRLEN];
+    lugre_server_config_default(&c);
+    assert_int_equal(c.spin_us, 0);
+    char *argv[] = {"lugred", NULL};
+    char *envp[] = {"LUGRED_SPIN_US=50", NULL};
+    assert_int_equal(parse(&c, argv, envp, &act, err), LUGRE_OK);
+    assert_int_equal(c.spin_us, 50);
+    char *a1[] = {"lugred", "--spin-us", "1000", NULL};
+    assert_int_equal(parse(&c, a1, envp, &act, err), LUGRE_OK);
+    assert_int_equal(c.spin_us, 1000);
+    char *a2[] = {"lugred", "--spin-us", "1001", NULL};
+    expect_error(a2, NULL, "out of range");
+    char *a3[] = {"lugred", "--spin-us", "-1", NULL};
+    expect_error(a3, NULL, "--spin-us");
+    lugre_server_config_default(&c);
+    c.spin_us = 5000; /* embedding: held to the same bound */
+    assert_int_equal(lugri_config_validate(&c, err, sizeof err), LUGRE_EINVAL);
+}
+
 static void test_actions(void **state)
 {
     (void)state;
@@ -228,6 +253,7 @@ int main(void)
         cmocka_unit_test(test_defaults),   cmocka_unit_test(test_env_then_flags),
         cmocka_unit_test(test_bad_values), cmocka_unit_test(test_relations),
         cmocka_unit_test(test_actions),    cmocka_unit_test(test_help_from_table),
+        cmocka_unit_test(test_spin_us),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

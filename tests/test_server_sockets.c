@@ -2,8 +2,9 @@
  * lugred binary (LUGRED_PATH from CMake) runs as a separate process on loopback with ports
  * it picks itself ("tcp://127.0.0.1:*") and reports on its stdout readiness line; the test
  * talks raw ZeroMQ + protobuf-c to it. Group "inproc": the same checks against
- * lugre_server_* running in a thread of this process over inproc://. Group "dropped replies":
- * a lugred that drops replies on purpose, retried by hand. */
+ * lugre_server_* running in a thread of this process over inproc://. Group "--spin-us": the
+ * loop busy-waiting before real-time deadlines still answers, steps on the clock and counts
+ * misses. Group "dropped replies": a lugred that drops replies on purpose, retried by hand. */
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdint.h>
@@ -366,7 +367,7 @@ static void *s_serve(void *arg)
     return (void *)(intptr_t)rc;
 }
 
-static int start_inproc(void **state)
+static int s_start_inproc(void **state, uint32_t spin_us)
 {
     fixture *f = calloc(1, sizeof *f);
     f->ctx = zmq_ctx_new();
@@ -376,6 +377,7 @@ static int start_inproc(void **state)
     snprintf(c.pub_endpoint, sizeof c.pub_endpoint, "inproc://lugred-test-pub");
     c.max_message_bytes = MAX_MSG;
     c.log_level = LUGRE_LOG_WARN;
+    c.spin_us = spin_us;
     char err[256];
     if (lugre_server_new(&f->srv, &c, f->ctx, err, sizeof err) != 0) {
         fprintf(stderr, "lugre_server_new: %s\n", err);
@@ -388,6 +390,18 @@ static int start_inproc(void **state)
     f->req = open_req(f, TIMEOUT_MS);
     *state = f;
     return 0;
+}
+
+static int start_inproc(void **state)
+{
+    return s_start_inproc(state, 0);
+}
+
+/* --spin-us at its largest (a millisecond): with a 1 kHz session the loop spins between all
+ * of its steps, so every request below arrives while it spins */
+static int start_inproc_spin(void **state)
+{
+    return s_start_inproc(state, 1000);
 }
 
 static int stop_inproc(void **state)
@@ -871,6 +885,100 @@ static void test_linearize_and_list(void **state)
     destroy(f, b);
 }
 
+/* ---- --spin-us (the hybrid wait of real-time deployments) ------------------------------- */
+
+/* A REALTIME session at factor (default preset and method) with a step of dt [s]. */
+static uint32_t create_rt(fixture *f, double dt, double factor)
+{
+    Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
+    Lugre__V1__Create c = LUGRE__V1__CREATE__INIT;
+    Lugre__V1__SolverSettings so = LUGRE__V1__SOLVER_SETTINGS__INIT;
+    so.dt = dt;
+    c.solver = &so;
+    c.mode = LUGRE__V1__MODE__REALTIME;
+    c.realtime_factor = factor;
+    q.body_case = LUGRE__V1__REQUEST__BODY_CREATE;
+    q.create = &c;
+    Lugre__V1__Reply *r = call(f, &q);
+    assert_ok(r);
+    uint32_t id = r->create->info->id;
+    done(r);
+    return id;
+}
+
+/* The loop spins before each deadline of a 1 kHz session, and meanwhile: every request is
+ * answered, the session keeps stepping and never takes a step before its deadline (step
+ * index n is due at epoch + (n - epoch_step) * dt on the daemon's clock, this process's
+ * CLOCK_MONOTONIC), and a Run beside it still runs to its end. */
+static void test_spin_steps_at_deadlines(void **state)
+{
+    fixture *f = *state;
+    uint32_t rt = create_rt(f, 1e-3, 1.0), other = create(f, 0), run = create(f, 0);
+    assert_int_equal(run_ok(f, run, 2.0), 200);
+    void *b = open_req(f, TIMEOUT_MS);
+    uint64_t first = UINT64_MAX, last = 0, k = 0;
+    for (int i = 0; i < 200; i++) {
+        k = step_ok(f, b, other, k, 1); /* a lockstep session's Step, answered */
+        Lugre__V1__Reply *r = do_ref(f, LUGRE__V1__REQUEST__BODY_GET, rt);
+        double now = now_ms();
+        assert_ok(r);
+        Lugre__V1__SessionInfo *in = r->get->info;
+        assert_true(in->running);
+        assert_true(in->realtime_epoch_ms > 0);
+        double due = (double)in->realtime_epoch_step +
+                     floor((now - in->realtime_epoch_ms) / 1.0 + 1e-6); /* dt 1 ms */
+        if ((double)in->step_index > due)
+            print_error("step %llu taken before its deadline (due: %.0f)\n",
+                        (unsigned long long)in->step_index, due);
+        assert_true((double)in->step_index <= due);
+        if (first == UINT64_MAX)
+            first = in->step_index;
+        last = in->step_index;
+        done(r);
+    }
+    assert_int_equal(k, 200);
+    double deadline = now_ms() + 30000; /* a deadline, not a speed bound */
+    while ((last == first || session_step(f, run) < 200) && now_ms() < deadline) {
+        sleep_ms(2);
+        last = session_step(f, rt);
+    }
+    assert_true(last > first);                   /* it stepped meanwhile */
+    assert_int_equal(session_step(f, run), 200); /* and the Run ended */
+    zmq_close(b);
+    destroy(f, rt);
+    destroy(f, other);
+    destroy(f, run);
+}
+
+/* A session no machine keeps up with (a step every nanosecond) under the spin: it advances
+ * and its misses are still counted, in Get and Stats. */
+static void test_spin_misses_counted(void **state)
+{
+    fixture *f = *state;
+    uint32_t slow = create_rt(f, 1e-4, 1e5);
+    uint64_t misses = 0, steps = 0;
+    double deadline = now_ms() + 30000;
+    while ((misses == 0 || steps < 20) && now_ms() < deadline) {
+        sleep_ms(5);
+        Lugre__V1__Reply *r = do_ref(f, LUGRE__V1__REQUEST__BODY_GET, slow);
+        assert_ok(r);
+        misses = r->get->counters->deadline_misses;
+        steps = r->get->info->step_index;
+        done(r);
+    }
+    assert_true(steps >= 20);
+    assert_true(misses > 0 && misses <= steps);
+    Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
+    Lugre__V1__Stats st = LUGRE__V1__STATS__INIT;
+    q.body_case = LUGRE__V1__REQUEST__BODY_STATS;
+    q.stats = &st;
+    Lugre__V1__Reply *r = call(f, &q);
+    assert_ok(r);
+    assert_true(r->stats->deadline_misses >= misses);
+    done(r);
+    destroy(f, slow);
+}
+
 /* Lazy Pirate by hand against a daemon that drops half its replies on purpose: on a timeout
  * the REQ socket is closed and reopened and the very same bytes are sent again. Every Step is
  * applied exactly once. */
@@ -941,6 +1049,10 @@ int main(void)
         cmocka_run_group_tests_name("lugred process over tcp", tests, start_process, stop_process);
     failed += cmocka_run_group_tests_name("lugre_server in a thread over inproc", tests,
                                           start_inproc, stop_inproc);
+    const struct CMUnitTest spin[] = {cmocka_unit_test(test_spin_steps_at_deadlines),
+                                      cmocka_unit_test(test_spin_misses_counted)};
+    failed += cmocka_run_group_tests_name("lugre_server in a thread with --spin-us 1000", spin,
+                                          start_inproc_spin, stop_inproc);
     const struct CMUnitTest faults[] = {cmocka_unit_test(test_dropped_replies_retried_once)};
     failed += cmocka_run_group_tests_name("lugred with dropped replies", faults, NULL, NULL);
     return failed;

@@ -64,6 +64,10 @@ typedef struct lugre_server_config {
      * the one that runs the loop) and the ZeroMQ I/O threads it starts under SCHED_FIFO at
      * this priority and locks memory (mlockall), logging what the system refuses; 0: off. */
     uint32_t realtime_priority;
+    /* The hybrid wait (server/README.md): the loop's timer wakes it spin_us microseconds
+     * before the earliest real-time deadline and it busy-waits the rest (still answering
+     * requests), trading that much CPU per step for the timer's wake-up latency; 0: off. */
+    uint32_t spin_us;
 } lugre_server_config;
 
 /* Every field from the daemon's option table (server/config.c), the same defaults lugred uses. */
