@@ -67,6 +67,10 @@ typedef struct lugre_server_config {
     /* BatchStep: its sessions are stepped on this many threads, the loop's included; 0: the
      * CPUs the daemon may run on (at most 64); 1: the loop's thread alone. Default 0. */
     uint32_t batch_threads;
+    /* The hybrid wait (server/README.md): the loop's timer wakes it spin_us microseconds
+     * before the earliest real-time deadline and it busy-waits the rest (still answering
+     * requests), trading that much CPU per step for the timer's wake-up latency; 0: off. */
+    uint32_t spin_us;
 } lugre_server_config;
 
 /* Every field from the daemon's option table (server/config.c), the same defaults lugred uses. */
