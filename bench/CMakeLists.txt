@@ -35,7 +35,7 @@ endif()
 # Step round trip, and the pacing of a real-time session (JSON lines; see bench_control.c).
 if(TARGET lugred AND TARGET lugre_ctlrun)
   add_executable(bench_control bench_control.c)
-  target_link_libraries(bench_control PRIVATE lugre_ctlrun lugre_common lugre_test_support)
+  target_link_libraries(bench_control PRIVATE lugre_ctlrun lugre_server lugre_common lugre_test_support)
   target_compile_definitions(bench_control PRIVATE LUGRED_PATH="$<TARGET_FILE:lugred>")
   add_dependencies(bench_control lugred)
 endif()

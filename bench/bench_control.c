@@ -16,9 +16,13 @@
  *    controller can answer 100 kHz of samples through one REQ socket), with the daemon's
  *    deadline misses from Stats.
  *
- * lugred is started here (LUGRED_PATH, free loopback ports) unless --server names one. */
+ * lugred is started here (LUGRED_PATH, free loopback ports) unless --server names one;
+ * --transport ipc starts it on ipc:// endpoints, --transport inproc runs the server embedded
+ * in this process (lugre_server on inproc:// of a shared context, as `lugre` embeds it), the
+ * paths for controllers on the daemon's machine. Every line names its transport. */
 #include <math.h>
 #include <poll.h>
+#include <pthread.h>
 #include <stdint.h>
 #include <sys/timerfd.h>
 #include <signal.h>
@@ -33,6 +37,7 @@
 #include "loop.h"
 #include "opt.h"
 #include "lugre/client.h"
+#include "lugre/server.h"
 #include "position_law.h"
 #include "stations.h"
 #include "stats.h"
@@ -51,7 +56,8 @@ typedef struct s_daemon {
     char rpc[256], pub[256];
 } s_daemon;
 
-static int s_daemon_start(s_daemon *d, const char *rt_priority, const char *spin_us)
+/* lugred on free loopback ports, or on ipc:// endpoints in /tmp when ipc. */
+static int s_daemon_start(s_daemon *d, const char *rt_priority, const char *spin_us, int ipc)
 {
     proc_daemon p;
     const char *extra[5] = {NULL}, **e = extra;
@@ -59,7 +65,14 @@ static int s_daemon_start(s_daemon *d, const char *rt_priority, const char *spin
         *e++ = "--realtime-priority", *e++ = rt_priority;
     if (spin_us)
         *e++ = "--spin-us", *e++ = spin_us;
-    if (proc_lugred_start(&p, LUGRED_PATH, "warn", extra, NULL, 10) != 0)
+    char rpc[128], pub[128];
+    snprintf(rpc, sizeof rpc, "ipc:///tmp/bench_control-%d-rpc", (int)getpid());
+    snprintf(pub, sizeof pub, "ipc:///tmp/bench_control-%d-pub", (int)getpid());
+    char *argv[16] = {LUGRED_PATH, "--rpc", rpc, "--pub", pub, "--log-level", "warn"};
+    for (size_t i = 0; ipc && extra[i]; i++)
+        argv[7 + i] = (char *)extra[i];
+    if ((ipc ? proc_daemon_start(&p, argv, 10)
+             : proc_lugred_start(&p, LUGRED_PATH, "warn", extra, NULL, 10)) != 0)
         return -1;
     close(p.out_fd); /* read only for its readiness line */
     d->pid = p.pid;
@@ -77,6 +90,75 @@ static void s_daemon_stop(s_daemon *d)
 /* 1 when this program started lugred: it shares our CLOCK_MONOTONIC, so samples are paced
  * against the daemon's own real-time epoch (SessionInfo.realtime_epoch_ms) */
 static int s_same_host;
+
+/* --transport inproc: the context every client here shares with the embedded server */
+static void *s_ctx;
+static const char *s_transport = "tcp";
+
+/* ---- the embedded server (--transport inproc) ------------------------------------------- */
+
+typedef struct s_embed {
+    lugre_server *srv;
+    pthread_t th;
+    unsigned prio, spin;
+    int rc, ready;
+    char err[256];
+    pthread_mutex_t mu;
+    pthread_cond_t cv;
+} s_embed;
+
+/* The server is made in its own thread: --realtime-priority applies to the thread that makes
+ * it, which should be the one that runs its loop. */
+static void *s_embed_main(void *arg)
+{
+    s_embed *e = arg;
+    lugre_server_config cfg;
+    lugre_server_config_default(&cfg);
+    snprintf(cfg.rpc_endpoint, sizeof cfg.rpc_endpoint, "inproc://bench-control-rpc");
+    snprintf(cfg.pub_endpoint, sizeof cfg.pub_endpoint, "inproc://bench-control-pub");
+    cfg.log_level = LUGRE_LOG_WARN;
+    cfg.realtime_priority = e->prio;
+    cfg.spin_us = e->spin;
+    int rc = lugre_server_new(&e->srv, &cfg, s_ctx, e->err, sizeof e->err);
+    pthread_mutex_lock(&e->mu);
+    e->rc = rc;
+    e->ready = 1;
+    pthread_cond_signal(&e->cv);
+    pthread_mutex_unlock(&e->mu);
+    if (rc == LUGRE_OK)
+        e->rc = lugre_server_run(e->srv);
+    return NULL;
+}
+
+static int s_embed_start(s_embed *e, unsigned prio, unsigned spin, char *rpc, size_t len)
+{
+    e->prio = prio;
+    e->spin = spin;
+    pthread_mutex_init(&e->mu, NULL);
+    pthread_cond_init(&e->cv, NULL);
+    if (!(s_ctx = zmq_ctx_new()) || pthread_create(&e->th, NULL, s_embed_main, e) != 0)
+        return -1;
+    pthread_mutex_lock(&e->mu);
+    while (!e->ready)
+        pthread_cond_wait(&e->cv, &e->mu);
+    pthread_mutex_unlock(&e->mu);
+    if (e->rc != LUGRE_OK) {
+        pthread_join(e->th, NULL);
+        fprintf(stderr, "bench_control: the embedded server: %s\n", e->err);
+        return -1;
+    }
+    snprintf(rpc, len, "%s", lugre_server_rpc_endpoint(e->srv));
+    return 0;
+}
+
+static void s_embed_stop(s_embed *e)
+{
+    lugre_server_stop(e->srv);
+    pthread_join(e->th, NULL);
+    lugre_server_destroy(&e->srv);
+    zmq_ctx_term(s_ctx);
+    s_ctx = NULL;
+}
 
 /* ---- laws wrapped to record what they decide -------------------------------------------- */
 
@@ -170,6 +252,7 @@ static int s_run_case(const char *server, const s_case *c, s_rec *rec, double *t
     o.rt_factor = c->factor;
     o.duration = c->duration;
     o.same_host = s_same_host;
+    o.zmq_ctx = s_ctx;
     char err[512];
     ctl_loop *L = NULL;
     if (ctl_loop_open(&L, &o, err, sizeof err) != LUGRE_OK) {
@@ -250,7 +333,10 @@ static int s_lockstep(const char *server, const s_case *c, int rounds)
     size_t n_ctl = 0, n_bare = 0, n_dec = 0;
     lugre_client *cl = NULL;
     int rc = rec.in && rec.decide_s && ctl && bare && dec ? 0 : -1;
-    if (rc == 0 && lugre_client_new(&cl, server, NULL) != LUGRE_OK)
+    lugre_client_opts co;
+    lugre_client_opts_default(&co);
+    co.zmq_ctx = s_ctx;
+    if (rc == 0 && lugre_client_new(&cl, server, &co) != LUGRE_OK)
         rc = -1;
     ctl_loop_result res;
     for (int k = 0; rc == 0 && k < rounds; k++) {
@@ -265,13 +351,14 @@ static int s_lockstep(const char *server, const s_case *c, int rounds)
         double cm = s_q(ctl, n_ctl, 0.5), cp = s_q(ctl, n_ctl, 0.99);
         double bm = s_q(bare, n_bare, 0.5), bp = s_q(bare, n_bare, 0.99);
         double dm = s_q(dec, n_dec, 0.5), dp = s_q(dec, n_dec, 0.99);
-        printf("{\"bench\":\"control_lockstep\",\"law\":\"%s\",\"preset\":\"%s\",\"dt\":%g,"
+        printf("{\"bench\":\"control_lockstep\",\"transport\":\"%s\",\"law\":\"%s\",\"preset\":\"%"
+               "s\",\"dt\":%g,"
                "\"rounds\":%d,\"cycles\":%zu,\"controller_cycle_median_us\":%.2f,"
                "\"controller_cycle_p99_us\":%.2f,\"bare_step_median_us\":%.2f,"
                "\"bare_step_p99_us\":%.2f,\"ratio_median\":%.3f,\"ratio_p99\":%.3f,"
                "\"decide_median_us\":%.3f,\"decide_p99_us\":%.3f}\n",
-               c->name, c->preset, c->dt, rounds, n_ctl, 1e6 * cm, 1e6 * cp, 1e6 * bm, 1e6 * bp,
-               cm / bm, cp / bp, 1e6 * dm, 1e6 * dp);
+               s_transport, c->name, c->preset, c->dt, rounds, n_ctl, 1e6 * cm, 1e6 * cp, 1e6 * bm,
+               1e6 * bp, cm / bm, cp / bp, 1e6 * dm, 1e6 * dp);
         fflush(stdout);
     }
     lugre_client_destroy(&cl);
@@ -350,7 +437,8 @@ static int s_realtime(const char *server, double duration, double dt)
     if (rc == 0) {
         /* lag is ascending already */
         double pm = s_q(lag, n, 0.5), pp = s_q(lag, n, 0.99);
-        printf("{\"bench\":\"control_realtime_pacing\",\"law\":\"position\",\"preset\":\"%s\","
+        printf("{\"bench\":\"control_realtime_pacing\",\"transport\":\"%s\","
+               "\"law\":\"position\",\"preset\":\"%s\","
                "\"sessions\":1,\"factor\":1,\"dt\":%g,\"duration_s\":%g,\"wall_s\":%.3f,"
                "\"samples\":%llu,\"paced_samples\":%zu,\"pace_median_ms\":%.3f,"
                "\"pace_p90_ms\":%.3f,\"pace_p99_ms\":%.3f,\"pace_p999_ms\":%.3f,"
@@ -360,8 +448,8 @@ static int s_realtime(const char *server, double duration, double dt)
                "\"input_lag_hist\":[%llu,%llu,%llu,%llu],\"inputs_next_step_pct\":%.3f,"
                "\"input_lag_mean\":%.4f,\"input_lag_max\":%llu,\"deadline_misses\":%llu,"
                "\"gaps\":%llu,\"filled\":%llu,\"lost\":%llu}\n",
-               c.preset, c.dt, duration, r.wall_s, (unsigned long long)r.samples, n, 1e3 * pm,
-               1e3 * s_q(lag, n, 0.9), 1e3 * pp, 1e3 * s_q(lag, n, 0.999),
+               s_transport, c.preset, c.dt, duration, r.wall_s, (unsigned long long)r.samples, n,
+               1e3 * pm, 1e3 * s_q(lag, n, 0.9), 1e3 * pp, 1e3 * s_q(lag, n, 0.999),
                1e3 * (n ? lag[n - 1] : NAN), 1e3 * (n ? lag[0] : NAN), 1e3 * fm, 1e3 * fp, pm / fm,
                pp / fp, s_same_host ? "daemon_epoch" : "create_midpoint",
                1e3 * r.pace_uncertainty_s, (unsigned long long)r.inputs_sent,
@@ -416,7 +504,7 @@ static int s_realtime_multi(const char *server, uint32_t sessions, double durati
     lugre_client *c = NULL;
     lugre_client_opts o;
     lugre_client_opts_default(&o);
-    void *ctx = zmq_ctx_new();
+    void *ctx = s_ctx ? s_ctx : zmq_ctx_new();
     o.zmq_ctx = ctx;
     int rc = m && sessions <= MULTI_MAX && lugre_client_new(&c, server, &o) == LUGRE_OK ? 0 : -1;
     lugre_hello_info hi = {0};
@@ -523,23 +611,25 @@ static int s_realtime_multi(const char *server, uint32_t sessions, double durati
     if (rc == 0 && m->n_lag) {
         qsort(m->lag, m->n_lag, sizeof *m->lag, cmp_dbl_asc);
         double pm = s_q(m->lag, m->n_lag, 0.5), pp = s_q(m->lag, m->n_lag, 0.99);
-        printf("{\"bench\":\"control_realtime_pacing\",\"law\":\"none\",\"preset\":\"canudas1995\","
+        printf("{\"bench\":\"control_realtime_pacing\",\"transport\":\"%s\","
+               "\"law\":\"none\",\"preset\":\"canudas1995\","
                "\"sessions\":%u,\"factor\":1,\"dt\":%g,\"duration_s\":%g,\"paced_samples\":%zu,"
                "\"pace_median_ms\":%.3f,\"pace_p90_ms\":%.3f,\"pace_p99_ms\":%.3f,"
                "\"pace_p999_ms\":%.3f,\"pace_max_ms\":%.3f,\"floor_median_ms\":%.3f,"
                "\"floor_p99_ms\":%.3f,\"ratio_median\":%.2f,\"ratio_p99\":%.2f,"
                "\"pace_clock\":\"%s\",\"inputs_sent\":0,\"deadline_misses\":%llu,"
                "\"steps\":%llu,\"window_s\":%.3f,\"lost\":%llu}\n",
-               sessions, dt, duration, m->n_lag, 1e3 * pm, 1e3 * s_q(m->lag, m->n_lag, 0.9),
-               1e3 * pp, 1e3 * s_q(m->lag, m->n_lag, 0.999), 1e3 * m->lag[m->n_lag - 1], 1e3 * fm,
-               1e3 * fp, pm / fm, pp / fp, s_same_host ? "daemon_epoch" : "create_midpoint",
+               s_transport, sessions, dt, duration, m->n_lag, 1e3 * pm,
+               1e3 * s_q(m->lag, m->n_lag, 0.9), 1e3 * pp, 1e3 * s_q(m->lag, m->n_lag, 0.999),
+               1e3 * m->lag[m->n_lag - 1], 1e3 * fm, 1e3 * fp, pm / fm, pp / fp,
+               s_same_host ? "daemon_epoch" : "create_midpoint",
                (unsigned long long)(st1.deadline_misses - st0.deadline_misses),
                (unsigned long long)(st1.steps - st0.steps), window, (unsigned long long)lost);
         fflush(stdout);
     }
     lugre_subscriber_destroy(&m->sub);
     lugre_client_destroy(&c);
-    if (ctx)
+    if (ctx && ctx != s_ctx)
         zmq_ctx_term(ctx);
     if (m)
         free(m->lag);
@@ -551,8 +641,9 @@ static int s_realtime_multi(const char *server, uint32_t sessions, double durati
 
 int main(int argc, char **argv)
 {
+    static const char *const transports[] = {"tcp", "ipc", "inproc", NULL};
     const char *server = NULL;
-    int rounds = 3, quick = 0, rt_only = 0, prio = 0, spin = 0;
+    int rounds = 3, quick = 0, rt_only = 0, prio = 0, spin = 0, tr = 0;
     double rt = 60;
     opt_row rows[] = {
         {ROW_STR("server", &server, "EP",
@@ -568,6 +659,10 @@ int main(int argc, char **argv)
         {ROW_INT("spin-us", &spin, "N",
                  "start lugred with --spin-us N (busy-wait the last N us before a deadline)"),
          ROW_RANGE(0, 1000)},
+        {ROW_ENUM("transport", &tr, transports, "T",
+                  "how the controllers reach the server this program starts: tcp (loopback, "
+                  "default), ipc (ipc:// endpoints) or inproc (the server embedded in this "
+                  "process)")},
         {ROW_FLAG("quick", &quick, "--rounds 1 --rt-duration 5 (unless given)")},
         OPT_ROW_END};
     opt_spec spec = {
@@ -591,8 +686,23 @@ int main(int argc, char **argv)
     char spin_text[8];
     snprintf(spin_text, sizeof spin_text, "%d", spin);
     s_daemon d = {0};
-    if (!server) {
-        if (s_daemon_start(&d, rt_priority, spin ? spin_text : NULL) != 0) {
+    s_embed emb = {0};
+    char emb_rpc[256];
+    const char *transport = transports[tr];
+    s_transport = transport;
+    if (server && strcmp(transport, "tcp") != 0) {
+        fprintf(stderr, "bench_control: --transport is for the server this program starts, "
+                        "not with --server\n");
+        return 2;
+    }
+    if (!server && !strcmp(transport, "inproc")) {
+        if (s_embed_start(&emb, (unsigned)prio, (unsigned)spin, emb_rpc, sizeof emb_rpc) != 0)
+            return 1;
+        server = emb_rpc;
+        s_same_host = 1;
+    } else if (!server) {
+        if (s_daemon_start(&d, rt_priority, spin ? spin_text : NULL, !strcmp(transport, "ipc")) !=
+            0) {
             fprintf(stderr, "bench_control: cannot start %s\n", LUGRED_PATH);
             return 1;
         }
@@ -606,11 +716,13 @@ int main(int argc, char **argv)
             load[0] = NAN;
         fclose(lf);
     }
-    printf("{\"bench\":\"control_config\",\"server\":\"%s\",\"own_lugred\":%s,\"rounds\":%d,"
+    printf("{\"bench\":\"control_config\",\"transport\":\"%s\",\"server\":\"%s\","
+           "\"own_lugred\":%s,\"rounds\":%d,"
            "\"rt_duration_s\":%g,\"cpus\":%ld,\"loadavg_1min\":%.2f,"
            "\"realtime_priority\":%s,\"spin_us\":%d}\n",
-           server, d.pid ? "true" : "false", rounds, rt, sysconf(_SC_NPROCESSORS_ONLN), load[0],
-           rt_priority ? rt_priority : "0", d.pid ? spin : 0);
+           transport, server, d.pid || emb.srv ? "true" : "false", rounds, rt,
+           sysconf(_SC_NPROCESSORS_ONLN), load[0], rt_priority ? rt_priority : "0",
+           d.pid || emb.srv ? spin : 0);
     fflush(stdout);
     const s_case cases[] = {
         {.name = "position",
@@ -639,5 +751,7 @@ int main(int argc, char **argv)
         rc = s_realtime_multi(server, 100, rt, 1e-3);
     if (d.pid)
         s_daemon_stop(&d);
+    if (emb.srv)
+        s_embed_stop(&emb);
     return rc == 0 ? 0 : 1;
 }

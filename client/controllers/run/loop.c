@@ -155,7 +155,7 @@ int ctl_loop_open(ctl_loop **out, const ctl_loop_opts *o, char *err, size_t errl
     if (!L)
         return LUGRE_ENOMEM;
     L->o = *o;
-    L->ctx = zmq_ctx_new();
+    L->ctx = o->zmq_ctx ? o->zmq_ctx : zmq_ctx_new();
     if (!L->ctx) {
         free(L);
         snprintf(err, errlen, "cannot create a ZeroMQ context");
@@ -296,7 +296,7 @@ void ctl_loop_destroy(ctl_loop **Lp)
         (void)lugre_client_destroy_session(L->c, L->sid);
     lugre_client_destroy(&L->c);
     free(L->times);
-    if (L->ctx)
+    if (L->ctx && L->ctx != L->o.zmq_ctx)
         zmq_ctx_term(L->ctx);
     free(L);
     *Lp = NULL;

@@ -46,6 +46,8 @@ typedef struct ctl_loop_opts {
     int keep;          /* leave the session on the server at the end */
     int same_host;     /* real time: the daemon shares this host's CLOCK_MONOTONIC, so pace
                           against its SessionInfo.realtime_epoch_ms, not the Create round trip */
+    void *zmq_ctx;     /* a context to share (inproc:// to a server embedded in this process);
+                          NULL: the loop makes and owns one */
 } ctl_loop_opts;
 
 /* A law: decides the inputs for the next step from a sample; returns 1 when it is done. */

@@ -8,7 +8,7 @@
 
 struct ctl_loop {
     ctl_loop_opts o;
-    void *ctx;       /* ZeroMQ context, owned */
+    void *ctx;       /* ZeroMQ context, owned unless ctl_loop_opts.zmq_ctx gave it */
     lugre_client *c; /* owned */
     lugre_hello_info hello;
     char stream_ep[256];
