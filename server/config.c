@@ -117,6 +117,8 @@ static const lugri_option s_options[] = {
      "TEST ONLY: never send this fraction of replies (exercises client retries)", 1},
     {"fault-delay-ms", LUGRI_OPT_U32, FOFF(delay_ms), "0", 0, 60000, NULL, "N",
      "TEST ONLY: hold every reply this long before sending it", 1},
+    {"fault-delay-after", LUGRI_OPT_U32, FOFF(delay_after), "0", 0, 4294967295.0, NULL, "N",
+     "TEST ONLY: send the first N replies at once, and hold only those after them", 1},
     {"fault-seed", LUGRI_OPT_U32, FOFF(seed), "1", 0, 4294967295.0, NULL, "N",
      "TEST ONLY: seed of the reply-drop draw", 1},
     {"help", LUGRI_OPT_ACTION, NONE, NULL, 0, 0, NULL, NULL, "print this help and exit", 0},

@@ -22,6 +22,7 @@ struct lugri_fault {
     uint64_t rng; /* xorshift64 state of the drop draw */
     s_held *held;
     size_t n, cap;
+    uint64_t sent; /* replies not dropped so far: the first cfg.delay_after go out at once */
 };
 
 int lugri_fault_active(const lugri_fault_config *c)
@@ -76,7 +77,7 @@ void lugri_fault_reply(lugri_fault *f, const void *id, size_t id_len, int delim,
         free(data);
         return;
     }
-    if (f->cfg.delay_ms == 0 || id_len > sizeof f->held[0].id) {
+    if (f->cfg.delay_ms == 0 || f->sent++ < f->cfg.delay_after || id_len > sizeof f->held[0].id) {
         send(ud, id, id_len, delim, data, len);
         return;
     }

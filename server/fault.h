@@ -12,9 +12,10 @@
 #include "log.h"
 
 typedef struct lugri_fault_config {
-    double drop_replies; /* fraction of replies never sent, 0..1 */
-    uint32_t delay_ms;   /* every reply held this long */
-    uint32_t seed;       /* of the drop draw */
+    double drop_replies;  /* fraction of replies never sent, 0..1 */
+    uint32_t delay_ms;    /* every reply held this long ... */
+    uint32_t delay_after; /* ... except the first delay_after replies (a fast Hello) */
+    uint32_t seed;        /* of the drop draw */
 } lugri_fault_config;
 
 /* 1 when c asks for any fault. */

@@ -568,6 +568,35 @@ static void test_fail_fast(void **state)
     proc_result_free(&r);
 }
 
+/* The first Hello is short (it fails fast when nothing answers), but a call after it keeps
+ * --timeout: against a daemon that answers Hello at once and holds every later reply 1.5 s
+ * (three times the Hello's attempt), a call with --timeout 10000 and no retries succeeds. */
+static void test_slow_call_after_fast_hello(void **state)
+{
+    (void)state;
+    char *argv[] = {(char *)s_lugred,
+                    "--rpc",
+                    "tcp://127.0.0.1:*",
+                    "--pub",
+                    "tcp://127.0.0.1:*",
+                    "--log-level",
+                    "warn",
+                    "--fault-delay-ms",
+                    "1500",
+                    "--fault-delay-after",
+                    "1",
+                    NULL};
+    proc_daemon d;
+    assert_int_equal(proc_daemon_start(&d, argv, 20), 0);
+    proc_result r;
+    RUN(&r, "--server", d.rpc, "--timeout", "10000", "--retries", "0", "stats", "--json");
+    if (r.status != 0)
+        fail_msg("lugre stats after a fast Hello: status %d, '%s'", r.status, r.err);
+    assert_true(json_valid(r.out, r.out_len));
+    proc_result_free(&r);
+    assert_int_equal(proc_daemon_stop(&d), 0);
+}
+
 /* How often needle occurs in hay. */
 static int s_count(const char *hay, const char *needle)
 {
@@ -900,6 +929,7 @@ int main(int argc, char **argv)
         cmocka_unit_test_setup_teardown(test_lugre_server_variable, s_daemon_up, s_daemon_down),
         cmocka_unit_test(test_daemon_commands_need_server),
         cmocka_unit_test(test_fail_fast),
+        cmocka_unit_test(test_slow_call_after_fast_hello),
         cmocka_unit_test(test_messages_suggest),
         cmocka_unit_test(test_plot),
         cmocka_unit_test(test_vocabulary),
