@@ -145,6 +145,8 @@ static int s_embed_start(s_embed *e, unsigned prio, unsigned spin, char *rpc, si
     if (e->rc != LUGRE_OK) {
         pthread_join(e->th, NULL);
         fprintf(stderr, "bench_control: the embedded server: %s\n", e->err);
+        zmq_ctx_term(s_ctx);
+        s_ctx = NULL;
         return -1;
     }
     snprintf(rpc, len, "%s", lugre_server_rpc_endpoint(e->srv));

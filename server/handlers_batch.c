@@ -80,9 +80,6 @@ static Lugre__V1__Error *s_error_copy(lugri_arena *a, const lugri_reply_buf *rb)
     return e->message && e->field ? e : NULL;
 }
 
-/* Step outputs held between the batch threads and the recording, at most (a pass's worth). */
-#define S_OUTS_BYTES (4u << 20)
-
 typedef enum s_fate {
     S_STEP = 0,     /* checked: to step */
     S_ANSWERED,     /* its result is made (an error of the checks, or a replay) */
@@ -93,6 +90,7 @@ typedef enum s_fate {
 /* One item on its way through the passes. */
 typedef struct s_item {
     const Lugre__V1__Step *st;
+    size_t res; /* its result's index in the reply */
     lugri_session *s;
     s_fate fate;
     lugri_step_plan plan;
@@ -109,7 +107,8 @@ typedef struct s_item {
 
 typedef struct s_batch {
     lugri_service *svc;
-    s_item *items;
+    s_item *items; /* the items that passed their checks (the others are answered) */
+    size_t n, cap;
     size_t *todo; /* the items with steps left, this pass */
     lugre_step_out *outs;
     double deadline;
@@ -217,22 +216,38 @@ static lugre_step_out *s_outs(lugri_service *svc, size_t n)
     return svc->batch_outs;
 }
 
+/* An item that passed its checks, kept for the passes; 0, or -1 out of memory. */
+static int s_keep(s_batch *b, const s_item *it)
+{
+    if (b->n == b->cap) {
+        size_t nc = b->cap ? 2 * b->cap : 64;
+        s_item *ni = realloc(b->items, nc * sizeof *ni);
+        if (!ni)
+            return -1;
+        b->items = ni;
+        b->cap = nc;
+    }
+    b->items[b->n++] = *it;
+    return 0;
+}
+
 /* The passes: steps on the batch threads, then recorded here. 0, or -1 out of memory before
  * any item started. */
-static int s_run(lugri_service *svc, lugri_call *call, s_batch *b, size_t n)
+static int s_run(lugri_service *svc, lugri_call *call, s_batch *b)
 {
-    size_t per_pass = S_OUTS_BYTES / sizeof(lugre_step_out), ntodo = 0;
+    size_t per_pass = svc->batch_outs_bytes / sizeof(lugre_step_out), ntodo = b->n;
+    if (per_pass == 0)
+        per_pass = 1;
     uint64_t left = 0;
-    for (size_t i = 0; i < n; i++)
-        if (b->items[i].fate == S_STEP) {
-            b->todo[ntodo++] = i;
-            left += b->items[i].plan.count;
-        }
+    for (size_t i = 0; i < b->n; i++) {
+        b->todo[i] = i;
+        left += b->items[i].plan.count;
+    }
     if (!ntodo)
         return 0;
     if (!(b->outs = s_outs(svc, left < per_pass ? (size_t)left : per_pass)))
         return -1;
-    size_t cap = svc->batch_outs_cap;
+    size_t cap = left < per_pass ? (size_t)left : per_pass;
     while (ntodo) {
         size_t share = cap / ntodo, at = 0;
         if (share == 0)
@@ -255,8 +270,8 @@ static int s_run(lugri_service *svc, lugri_call *call, s_batch *b, size_t n)
         }
         b->pass++;
         size_t still = 0;
-        for (size_t i = 0; i < n; i++)
-            if (b->items[i].fate == S_STEP && !b->items[i].finished)
+        for (size_t i = 0; i < b->n; i++)
+            if (!b->items[i].finished)
                 b->todo[still++] = i;
         ntodo = still;
     }
@@ -266,8 +281,6 @@ static int s_run(lugri_service *svc, lugri_call *call, s_batch *b, size_t n)
 /* An item's result once its steps are taken: 0, or -1 out of memory. */
 static int s_finish(lugri_service *svc, lugri_call *call, s_item *it, Lugre__V1__BatchStepResult *r)
 {
-    if (it->fate == S_ANSWERED)
-        return 0;
     lugri_reply_buf rb;
     lugri_reply_init(&rb, call->req->request_id);
     lugri_call sub = s_sub(call, &rb, it->s);
@@ -307,35 +320,43 @@ int lugri_h_batch_step(lugri_service *svc, lugri_call *call)
     Lugre__V1__BatchStepReply *r = LUGRI_ARENA_NEW(call->arena, Lugre__V1__BatchStepReply);
     Lugre__V1__BatchStepResult **v = lugri_arena_calloc(call->arena, n, sizeof *v);
     Lugre__V1__BatchStepResult *res = lugri_arena_calloc(call->arena, n, sizeof *res);
-    s_batch b = {.svc = svc,
-                 .items = calloc(n, sizeof *b.items),
-                 .todo = calloc(n, sizeof *b.todo),
-                 .deadline = lugri_mono_ms() + svc->cfg.max_step_ms}; /* one budget for all */
-    if (!r || !v || !res || !b.items || !b.todo) {
-        free(b.items), free(b.todo);
+    s_batch b = {.svc = svc, .deadline = lugri_mono_ms() + svc->cfg.max_step_ms}; /* one budget */
+    if (!r || !v || !res)
         return lugri_reply_fail(call->rb, LUGRE_ENOMEM, NULL, "out of memory building the reply");
-    }
     lugre__v1__batch_step_reply__init(r);
+    /* the checks, in order; only the items that pass them take room for the passes */
     rc = 0;
+    s_item it;
     for (size_t i = 0; i < n && rc >= 0; i++) {
         lugre__v1__batch_step_result__init(&res[i]);
         res[i].session_id = bs->steps[i]->session_id;
         v[i] = &res[i];
-        b.items[i].st = bs->steps[i];
-        rc = s_check(svc, call, &b.items[i], &res[i]);
+        memset(&it, 0, sizeof it);
+        it.st = bs->steps[i];
+        it.res = i;
+        rc = s_check(svc, call, &it, &res[i]);
+        if (rc == S_STEP)
+            rc = s_keep(&b, &it);
+        else if (rc == S_ANSWERED && res[i].error)
+            r->failed++;
     }
+    if (rc >= 0 && b.n && !(b.todo = calloc(b.n, sizeof *b.todo)))
+        rc = -1;
     if (rc >= 0)
-        rc = s_run(svc, call, &b, n);
+        rc = s_run(svc, call, &b);
     if (rc < 0) { /* nothing applied yet */
         free(b.items), free(b.todo);
         return lugri_reply_fail(call->rb, LUGRE_ENOMEM, NULL, "out of memory for the batch");
     }
-    size_t i = 0;
-    for (; i < n && s_finish(svc, call, &b.items[i], &res[i]) == 0; i++)
-        if (res[i].error)
+    int lost = 0; /* every item is finished (cached, flushed, counted) even when one reply fails */
+    for (size_t k = 0; k < b.n; k++) {
+        if (s_finish(svc, call, &b.items[k], &res[b.items[k].res]) != 0)
+            lost = 1;
+        else if (res[b.items[k].res].error)
             r->failed++;
+    }
     free(b.items), free(b.todo);
-    if (i < n)
+    if (lost)
         return lugri_reply_fail(call->rb, LUGRE_ENOMEM, NULL,
                                 "out of memory building the reply (the items were applied; a "
                                 "retry replays them)");

@@ -33,8 +33,9 @@ int lugri_service_new(lugri_service **out, const lugre_server_config *cfg, const
                                    (size_t)cfg->retry_cache_kib * 1024);
     if (rc != LUGRE_OK)
         snprintf(err, errlen, "registry or retry cache: %s", lugre_strerror(rc));
-    else
-        rc = lugri_workers_new(&svc->workers, cfg->batch_threads, err, errlen);
+    else if ((rc = lugri_workers_new(&svc->workers, cfg->batch_threads, err, errlen)) == LUGRE_OK &&
+             err[0])
+        LOG_WARN(log, "--batch-threads: %s", err);
     if (rc != LUGRE_OK) {
         lugri_retry_cache_destroy(&svc->retry);
         lugri_registry_destroy(&svc->reg);
@@ -57,6 +58,7 @@ int lugri_service_new(lugri_service **out, const lugre_server_config *cfg, const
     lugri_arena_init(&svc->arena, 0);
     snprintf(svc->pub_endpoint, sizeof svc->pub_endpoint, "%s", cfg->pub_endpoint);
     svc->start_mono_ms = svc->last_expire_mono_ms = lugri_mono_ms();
+    svc->batch_outs_bytes = (size_t)4 << 20;
     *out = svc;
     return LUGRE_OK;
 }

@@ -47,6 +47,7 @@ typedef struct lugri_service {
     lugri_workers *workers;       /* owned: BatchStep's threads (NULL: the loop's alone) */
     lugre_step_out *batch_outs;   /* owned: BatchStep's step outputs between threads */
     size_t batch_outs_cap;
+    size_t batch_outs_bytes; /* at most this much of them (a pass's worth): 4 MiB */
 } lugri_service;
 
 int lugri_service_new(lugri_service **out, const lugre_server_config *cfg, const lugri_log *log,

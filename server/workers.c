@@ -5,6 +5,7 @@
 #define _GNU_SOURCE
 #include <pthread.h>
 #include <sched.h>
+#include <signal.h>
 #include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -14,11 +15,19 @@
 #include "lugre/error.h"
 #include "workers.h"
 
+/* A pool thread's own: its pool and its place in it. */
+typedef struct s_slot {
+    struct lugri_workers *w;
+    unsigned idx;
+} s_slot;
+
 struct lugri_workers {
     pthread_mutex_t mu;
     pthread_cond_t start, done;
     pthread_t *th;
+    s_slot *slot;
     unsigned nth;      /* pool threads (the caller's not counted) */
+    unsigned want;     /* pool threads the current job wakes: the first `want` of them */
     unsigned busy;     /* pool threads still in the current job */
     unsigned long gen; /* job number: a pool thread starts when it changes */
     int stop;
@@ -36,11 +45,15 @@ static void s_take(lugri_workers *w)
 
 static void *s_main(void *arg)
 {
-    lugri_workers *w = arg;
+    s_slot *me = arg;
+    lugri_workers *w = me->w;
     unsigned long seen = 0;
+    sigset_t all; /* signals are the loop's: a stop request must reach its poll */
+    sigfillset(&all);
+    pthread_sigmask(SIG_BLOCK, &all, NULL);
     pthread_mutex_lock(&w->mu);
     for (;;) {
-        while (!w->stop && w->gen == seen)
+        while (!w->stop && (w->gen == seen || me->idx >= w->want))
             pthread_cond_wait(&w->start, &w->mu);
         if (w->stop)
             break;
@@ -67,6 +80,8 @@ static unsigned s_cpus(void)
 int lugri_workers_new(lugri_workers **out, unsigned threads, char *err, size_t errlen)
 {
     *out = NULL;
+    if (errlen)
+        err[0] = '\0';
     if (threads == 0)
         threads = s_cpus();
     if (threads > LUGRI_WORKERS_MAX)
@@ -74,7 +89,10 @@ int lugri_workers_new(lugri_workers **out, unsigned threads, char *err, size_t e
     if (threads <= 1)
         return LUGRE_OK;
     lugri_workers *w = calloc(1, sizeof *w);
-    if (!w || !(w->th = calloc(threads - 1, sizeof *w->th))) {
+    if (!w || !(w->th = calloc(threads - 1, sizeof *w->th)) ||
+        !(w->slot = calloc(threads - 1, sizeof *w->slot))) {
+        if (w)
+            free(w->th);
         free(w);
         snprintf(err, errlen, "out of memory for %u batch threads", threads);
         return LUGRE_ENOMEM;
@@ -83,14 +101,24 @@ int lugri_workers_new(lugri_workers **out, unsigned threads, char *err, size_t e
     pthread_cond_init(&w->start, NULL);
     pthread_cond_init(&w->done, NULL);
     atomic_init(&w->next, 0);
+    /* a small stack: a step needs little, and under mlockall (--realtime-priority) every
+     * thread's whole stack is locked in memory */
+    pthread_attr_t attr;
+    pthread_attr_init(&attr);
+    pthread_attr_setstacksize(&attr, LUGRI_WORKERS_STACK);
     for (; w->nth < threads - 1; w->nth++) {
-        int rc = pthread_create(&w->th[w->nth], NULL, s_main, w);
-        if (rc != 0) {
-            snprintf(err, errlen, "cannot start batch thread %u of %u: %s", w->nth + 2, threads,
+        w->slot[w->nth] = (s_slot){w, w->nth};
+        int rc = pthread_create(&w->th[w->nth], &attr, s_main, &w->slot[w->nth]);
+        if (rc != 0) { /* fewer threads (a container's limit): the batch still runs on those */
+            snprintf(err, errlen, "started %u of %u batch threads: %s", w->nth + 1, threads,
                      strerror(rc));
-            lugri_workers_destroy(&w);
-            return LUGRE_EINTERNAL;
+            break;
         }
+    }
+    pthread_attr_destroy(&attr);
+    if (w->nth == 0) {
+        lugri_workers_destroy(&w);
+        return LUGRE_OK;
     }
     *out = w;
     return LUGRE_OK;
@@ -111,6 +139,7 @@ void lugri_workers_destroy(lugri_workers **wp)
     pthread_cond_destroy(&w->start);
     pthread_mutex_destroy(&w->mu);
     free(w->th);
+    free(w->slot);
     free(w);
     *wp = NULL;
 }
@@ -132,7 +161,8 @@ void lugri_workers_for(lugri_workers *w, size_t n, void (*fn)(void *ctx, size_t 
     w->ctx = ctx;
     w->n = n;
     atomic_store_explicit(&w->next, 0, memory_order_relaxed);
-    w->busy = w->nth;
+    w->want = n - 1 < w->nth ? (unsigned)(n - 1) : w->nth; /* the caller takes one share */
+    w->busy = w->want;
     w->gen++;
     pthread_cond_broadcast(&w->start);
     pthread_mutex_unlock(&w->mu);

@@ -10,8 +10,10 @@
 typedef struct lugri_workers lugri_workers;
 
 /* threads in all, the caller's included: 0 means the CPUs this process may run on (at most
- * LUGRI_WORKERS_MAX). *out is NULL for one thread. LUGRE_OK or LUGRE_ENOMEM / LUGRE_EINTERNAL. */
-#define LUGRI_WORKERS_MAX 64
+ * LUGRI_WORKERS_MAX). *out is NULL for one thread. LUGRE_OK or LUGRE_ENOMEM; when the system
+ * starts fewer threads than asked, LUGRE_OK with those, and err says so (else err is ""). */
+#define LUGRI_WORKERS_MAX   64
+#define LUGRI_WORKERS_STACK (1u << 20) /* bytes of stack per pool thread */
 int lugri_workers_new(lugri_workers **out, unsigned threads, char *err, size_t errlen);
 void lugri_workers_destroy(lugri_workers **w);
 /* Threads in all, the caller's included (1 for NULL). */

@@ -353,6 +353,53 @@ static void test_threads_change_no_bit(void **state)
     }
 }
 
+/* A pass's buffer with room for only 3 step outputs, so that 8 items never fit one pass: the
+ * items take turns over many passes, with replies and traces the same as with the whole
+ * buffer on one thread. */
+static void test_more_items_than_room(void **state)
+{
+    (void)state;
+    enum { N = 8 };
+    world *ref = s_world_threads(1), *tiny = s_world_threads(2);
+    tiny->svc->batch_outs_bytes = 3 * sizeof(lugre_step_out);
+    uint32_t sid[N];
+    for (int i = 0; i < N; i++) {
+        sid[i] = s_create_streaming(ref, 1e-2);
+        assert_int_equal(s_create_streaming(tiny, 1e-2), sid[i]);
+    }
+    uint64_t at[N] = {0};
+    for (int round = 0; round < 3; round++) {
+        item it[N];
+        for (int i = 0; i < N; i++)
+            it[i] = (item){sid[i], at[i], (uint32_t)(1 + (i + round) % 5), i % 2, 0.3 + 0.1 * i};
+        Lugre__V1__Reply *a = s_batch(ref, it, N, 200 + round);
+        Lugre__V1__Reply *b = s_batch(tiny, it, N, 200 + round);
+        assert_int_equal(reply_code(b), 0);
+        assert_int_equal(b->batch_step->failed, 0);
+        size_t la, lb;
+        uint8_t *pa = s_packed(&a->base, &la), *pb = s_packed(&b->base, &lb);
+        assert_int_equal(la, lb);
+        assert_memory_equal(pa, pb, la);
+        for (int i = 0; i < N; i++)
+            at[i] = a->batch_step->results[i]->step->step_index;
+        free(pa), free(pb);
+        lugre__v1__reply__free_unpacked(a, NULL);
+        lugre__v1__reply__free_unpacked(b, NULL);
+    }
+    for (int i = 0; i < N; i++) {
+        size_t la, lb;
+        uint8_t *ta = s_trace(ref, sid[i], &la), *tb = s_trace(tiny, sid[i], &lb);
+        assert_int_equal(la, lb);
+        assert_memory_equal(ta, tb, la);
+        free(ta), free(tb);
+    }
+    world *ws[2] = {ref, tiny};
+    for (int k = 0; k < 2; k++) {
+        lugri_service_destroy(&ws[k]->svc);
+        free(ws[k]);
+    }
+}
+
 /* One time budget for the whole batch (--max-step-ms): an item that started keeps the steps
  * it took (RESOURCE_EXHAUSTED at its current step), one whose turn came after the budget ran
  * out is not applied at all (its inputs untouched), on one thread and on two. */
@@ -405,6 +452,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_resent_batch_replays, setup, teardown),
         cmocka_unit_test(test_threads_change_no_bit),
         cmocka_unit_test(test_budget_spent),
+        cmocka_unit_test(test_more_items_than_room),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
