@@ -361,43 +361,90 @@ static int s_run_point(lugri_cli *cli, s_sweep *w, uint64_t index)
     return CLI_EXIT_OK;
 }
 
-int cmd_sweep(lugri_cli *cli, int argc, char **argv)
+/* The command line as the option table fills it, kept apart from the sweep it describes. */
+typedef struct s_args {
+    cli_list set, vary;
+    cli_solver_args sa;
+    const char *preset, *shard, *out_dir, *gather;
+    int json, csv, quiet;
+    double until;
+} s_args;
+
+/* The --vary grids into w->vary and w->points: the first bad --vary is a usage error. */
+static int s_parse_grid(const cli_spec *spec, const cli_list *vary, s_sweep *w, int rc)
 {
-    int grc = s_gather_alias(cli, argc, argv);
-    if (grc >= 0)
-        return grc;
-    s_sweep w;
-    memset(&w, 0, sizeof w);
-    cli_list set = {0}, vary = {0};
-    cli_solver_args sa = {0};
-    const char *preset = NULL, *shard = NULL, *out_dir = NULL, *gather = NULL;
-    int json = 0, csv = 0, quiet = 0;
-    double until = 0;
+    char err[512];
+    w->points = 1;
+    for (size_t k = 0; rc < 0 && k < vary->n; k++) {
+        if (s_parse_vary(vary->v[k], &w->vary[k], err, sizeof err) != 0) {
+            rc = cli_usage(spec, "%s", err);
+            break;
+        }
+        for (size_t j = 0; j < k; j++)
+            if (strcmp(w->vary[j].name, w->vary[k].name) == 0)
+                rc = cli_usage(spec, "--vary %s given twice", w->vary[k].name);
+        if (w->points > S_MAX_POINTS / w->vary[k].count)
+            rc = cli_usage(spec, "more than %llu points", S_MAX_POINTS);
+        w->points *= w->vary[k].count;
+        w->n_vary = k + 1;
+    }
+    return rc;
+}
+
+/* Every check before connecting, in the order their usage lines are given; -1 to go on. */
+static int s_check_args(const cli_spec *spec, s_args *a, s_sweep *w, shard_choice *sc, int rc)
+{
+    char err[512];
+    if (rc < 0 && !a->preset)
+        rc = cli_usage(spec, "--preset NAME is required (see 'lugre params')");
+    if (rc < 0 && a->vary.n == 0)
+        rc = cli_usage(spec, "at least one --vary NAME=START:STOP:COUNT is required");
+    if (rc < 0 && a->vary.n > S_MAX_VARY)
+        rc = cli_usage(spec, "at most %d --vary", S_MAX_VARY);
+    if (rc < 0 && a->json && a->csv)
+        rc = cli_usage(spec, "give --json or --csv, not both");
+    if (rc < 0 && cli_model_check(a->preset, &a->set, NULL, err, sizeof err) != LUGRE_OK)
+        rc = cli_usage(spec, "%s", err);
+    if (rc < 0 && cli_solver_from_args(&a->sa, &w->solver, err, sizeof err) != LUGRE_OK)
+        rc = cli_usage(spec, "%s", err);
+    rc = s_parse_grid(spec, &a->vary, w, rc);
+    if (rc < 0 && a->out_dir && a->json)
+        rc = cli_usage(spec, "--out-dir writes CSV: leave out --json");
+    if (rc < 0 && a->out_dir && !*a->out_dir)
+        rc = cli_usage(spec, "--out-dir: empty folder name");
+    if (rc < 0 && shard_resolve(a->shard, s_getenv, NULL, sc, err, sizeof err) != 0)
+        rc = cli_usage(spec, "%s", err);
+    return rc;
+}
+
+/* The option table and --help of `lugre sweep`, then s_check_args(); -1 to go on. */
+static int s_parse_args(s_args *a, s_sweep *w, shard_choice *sc, int argc, char **argv)
+{
     cli_opt opts[] = {
-        {ROW_STR("preset", &preset, "NAME", "preset every point starts from")},
-        {ROW_LIST("set", &set, "NAME=VALUE", "parameter override for every point")},
-        {ROW_LIST("vary", &vary, "NAME=START:STOP:COUNT",
+        {ROW_STR("preset", &a->preset, "NAME", "preset every point starts from")},
+        {ROW_LIST("set", &a->set, "NAME=VALUE", "parameter override for every point")},
+        {ROW_LIST("vary", &a->vary, "NAME=START:STOP:COUNT",
                   "COUNT evenly spaced values from START to STOP; several --vary make a grid")},
-        {ROW_DBL("until", &until, "T", "simulated time of each run [s]"), ROW_POSITIVE,
+        {ROW_DBL("until", &a->until, "T", "simulated time of each run [s]"), ROW_POSITIVE,
          ROW_REQUIRED},
-        {ROW_DBL("dt", &sa.dt, "DT", "communication step (default 0.01)"), ROW_POSITIVE},
-        {ROW_STR("method", &sa.method, "M", "bdf (default), dopri5, dirk or rk4")},
-        {ROW_DBL("rtol", &sa.rtol, "R", "relative tolerance")},
-        {ROW_DBL("atol", &sa.atol, "A", "absolute tolerance")},
-        {ROW_FLAG("json", &json, "one JSON object per point (JSON lines)")},
-        {ROW_FLAG("csv", &csv, "CSV with a header line (the default)")},
-        {ROW_STR("shard", &shard, "I/N",
+        {ROW_DBL("dt", &a->sa.dt, "DT", "communication step (default 0.01)"), ROW_POSITIVE},
+        {ROW_STR("method", &a->sa.method, "M", "bdf (default), dopri5, dirk or rk4")},
+        {ROW_DBL("rtol", &a->sa.rtol, "R", "relative tolerance")},
+        {ROW_DBL("atol", &a->sa.atol, "A", "absolute tolerance")},
+        {ROW_FLAG("json", &a->json, "one JSON object per point (JSON lines)")},
+        {ROW_FLAG("csv", &a->csv, "CSV with a header line (the default)")},
+        {ROW_STR("shard", &a->shard, "I/N",
                  "run only the points with index % N == I; without it the shard comes from "
                  "LUGRE_SHARD=I/N, JOB_COMPLETION_INDEX + LUGRE_SHARD_COUNT (Kubernetes), "
                  "SLURM_ARRAY_TASK_ID (Slurm: (ID - MIN) / STEP of SLURM_ARRAY_TASK_COUNT, or ID "
                  "of LUGRE_SHARD_COUNT when that is set), AWS_BATCH_JOB_ARRAY_INDEX + "
                  "AWS_BATCH_JOB_ARRAY_SIZE, in this order; with none of them, the whole sweep")},
-        {ROW_STR("out-dir", &out_dir, "D",
+        {ROW_STR("out-dir", &a->out_dir, "D",
                  "write the CSV to D/shard-IIII-of-NNNN.csv atomically (a first '# lugre-sweep' "
                  "line names the shard and the grid), so a retried shard rewrites its own file")},
-        {ROW_STR("gather", &gather, "D",
+        {ROW_STR("gather", &a->gather, "D",
                  "join the shard files of D instead of sweeping: 'lugre sweep-gather D'")},
-        {ROW_FLAG("quiet", &quiet, "no progress on stderr")},
+        {ROW_FLAG("quiet", &a->quiet, "no progress on stderr")},
         OPT_ROW_END};
     cli_spec spec = CLI_SPEC(
         "lugre sweep", "",
@@ -410,101 +457,107 @@ int cmd_sweep(lugri_cli *cli, int argc, char **argv)
         0, 0);
     char *pos[CLI_MAXPOS];
     int npos;
-    char err[512];
     int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);
-    if (rc < 0 && !preset)
-        rc = cli_usage(&spec, "--preset NAME is required (see 'lugre params')");
-    if (rc < 0 && vary.n == 0)
-        rc = cli_usage(&spec, "at least one --vary NAME=START:STOP:COUNT is required");
-    if (rc < 0 && vary.n > S_MAX_VARY)
-        rc = cli_usage(&spec, "at most %d --vary", S_MAX_VARY);
-    if (rc < 0 && json && csv)
-        rc = cli_usage(&spec, "give --json or --csv, not both");
-    if (rc < 0 && cli_model_check(preset, &set, NULL, err, sizeof err) != LUGRE_OK)
-        rc = cli_usage(&spec, "%s", err);
-    if (rc < 0 && cli_solver_from_args(&sa, &w.solver, err, sizeof err) != LUGRE_OK)
-        rc = cli_usage(&spec, "%s", err);
-    w.points = 1;
-    for (size_t k = 0; rc < 0 && k < vary.n; k++) {
-        if (s_parse_vary(vary.v[k], &w.vary[k], err, sizeof err) != 0) {
-            rc = cli_usage(&spec, "%s", err);
-            break;
-        }
-        for (size_t j = 0; j < k; j++)
-            if (strcmp(w.vary[j].name, w.vary[k].name) == 0)
-                rc = cli_usage(&spec, "--vary %s given twice", w.vary[k].name);
-        if (w.points > S_MAX_POINTS / w.vary[k].count)
-            rc = cli_usage(&spec, "more than %llu points", S_MAX_POINTS);
-        w.points *= w.vary[k].count;
-        w.n_vary = k + 1;
+    return s_check_args(&spec, a, w, sc, rc);
+}
+
+/* --out-dir: creates D and opens the shard's temporary file there; -1 to go on, else FAIL. */
+static int s_open_out_dir(const char *out_dir, const shard_choice *sc, sweep_atomic *file,
+                          char *path, size_t pathlen)
+{
+    char err[512];
+    char name[96];
+    sweep_file_name(name, sizeof name, sc->index, sc->count);
+    snprintf(path, pathlen, "%s/%s", out_dir, name);
+    if (sweep_mkdirs(out_dir, err, sizeof err) != 0 ||
+        sweep_atomic_open(file, path, err, sizeof err) != 0) {
+        fprintf(stderr, "lugre sweep: --out-dir: %s\n", err);
+        return CLI_EXIT_FAIL;
     }
-    if (rc < 0 && out_dir && json)
-        rc = cli_usage(&spec, "--out-dir writes CSV: leave out --json");
-    if (rc < 0 && out_dir && !*out_dir)
-        rc = cli_usage(&spec, "--out-dir: empty folder name");
-    shard_choice sc;
-    if (rc < 0 && shard_resolve(shard, s_getenv, NULL, &sc, err, sizeof err) != 0)
-        rc = cli_usage(&spec, "%s", err);
-    sweep_atomic file = {0};
-    char path[4096];
-    if (rc < 0 && out_dir) {
-        char name[96];
-        sweep_file_name(name, sizeof name, sc.index, sc.count);
-        snprintf(path, sizeof path, "%s/%s", out_dir, name);
-        if (sweep_mkdirs(out_dir, err, sizeof err) != 0 ||
-            sweep_atomic_open(&file, path, err, sizeof err) != 0) {
-            fprintf(stderr, "lugre sweep: --out-dir: %s\n", err);
-            rc = CLI_EXIT_FAIL;
-        }
-    }
-    if (rc >= 0 || (rc = cli_connect(cli, "sweep")) != CLI_EXIT_OK) {
-        sweep_atomic_abort(&file);
-        cli_list_free(&set);
-        cli_list_free(&vary);
-        return rc;
-    }
-    w.preset = preset;
-    w.set = &set;
-    w.until = until;
-    w.json = json;
-    w.quiet = quiet;
-    w.shard = sc.index;
-    w.shards = sc.count;
-    w.out = out_dir ? file.f : stdout;
-    w.mine = w.points / w.shards + (w.shard < w.points % w.shards ? 1 : 0);
-    w.t0 = w.last_print = s_now();
+    return -1;
+}
+
+/* Fills the sweep from the arguments and the shard, and says on stderr which part it runs. */
+static void s_start(s_sweep *w, s_args *a, const shard_choice *sc, FILE *out)
+{
+    w->preset = a->preset;
+    w->set = &a->set;
+    w->until = a->until;
+    w->json = a->json;
+    w->quiet = a->quiet;
+    w->shard = sc->index;
+    w->shards = sc->count;
+    w->out = out;
+    w->mine = w->points / w->shards + (w->shard < w->points % w->shards ? 1 : 0);
+    w->t0 = w->last_print = s_now();
     /* The shard and its source: always when an engine's variable chose it (a log line that
      * says which part of the study this task ran), else unless --quiet. */
-    if (!quiet || sc.from_env)
+    if (!a->quiet || sc->from_env)
         fprintf(stderr, "lugre sweep: %llu of %llu points (shard %llu/%llu, from %s)\n",
-                (unsigned long long)w.mine, (unsigned long long)w.points,
-                (unsigned long long)w.shard, (unsigned long long)w.shards, sc.source);
-    if (out_dir)
-        s_identity(w.out, &w, &sa);
-    s_header(&w);
-    rc = CLI_EXIT_OK;
-    for (uint64_t i = w.shard; i < w.points; i += w.shards) {
-        rc = s_run_point(cli, &w, i);
+                (unsigned long long)w->mine, (unsigned long long)w->points,
+                (unsigned long long)w->shard, (unsigned long long)w->shards, sc->source);
+}
+
+/* The shard's points in index order, with progress; stops at the first whole-sweep failure. */
+static int s_run_points(lugri_cli *cli, s_sweep *w)
+{
+    int rc = CLI_EXIT_OK;
+    for (uint64_t i = w->shard; i < w->points; i += w->shards) {
+        rc = s_run_point(cli, w, i);
         if (rc != CLI_EXIT_OK)
             break;
-        w.done++;
-        s_progress(&w, 0);
+        w->done++;
+        s_progress(w, 0);
     }
-    s_progress(&w, 1);
-    if (out_dir) {
-        /* Only a shard that ran every point gets its final name; rows with a point's own
-         * error are part of the result (the same on every retry). */
-        if (rc == CLI_EXIT_OK && sweep_atomic_commit(&file, err, sizeof err) != 0) {
-            fprintf(stderr, "lugre sweep: --out-dir: %s\n", err);
-            rc = CLI_EXIT_FAIL;
-        } else if (rc == CLI_EXIT_OK && !quiet) {
-            fprintf(stderr, "lugre sweep: wrote %s (%llu rows)\n", path,
-                    (unsigned long long)w.done);
-        }
+    s_progress(w, 1);
+    return rc;
+}
+
+/* --out-dir: only a shard that ran every point gets its final name (a retry rewrites it). */
+static int s_commit_out_dir(sweep_atomic *file, const char *path, const s_sweep *w, int rc)
+{
+    char err[512];
+    /* Rows with a point's own error are part of the result (the same on every retry). */
+    if (rc == CLI_EXIT_OK && sweep_atomic_commit(file, err, sizeof err) != 0) {
+        fprintf(stderr, "lugre sweep: --out-dir: %s\n", err);
+        rc = CLI_EXIT_FAIL;
+    } else if (rc == CLI_EXIT_OK && !w->quiet) {
+        fprintf(stderr, "lugre sweep: wrote %s (%llu rows)\n", path, (unsigned long long)w->done);
+    }
+    sweep_atomic_abort(file);
+    return rc;
+}
+
+int cmd_sweep(lugri_cli *cli, int argc, char **argv)
+{
+    int grc = s_gather_alias(cli, argc, argv);
+    if (grc >= 0)
+        return grc;
+    s_sweep w;
+    memset(&w, 0, sizeof w);
+    s_args a;
+    memset(&a, 0, sizeof a);
+    shard_choice sc;
+    int rc = s_parse_args(&a, &w, &sc, argc, argv);
+    sweep_atomic file = {0};
+    char path[4096];
+    if (rc < 0 && a.out_dir)
+        rc = s_open_out_dir(a.out_dir, &sc, &file, path, sizeof path);
+    if (rc >= 0 || (rc = cli_connect(cli, "sweep")) != CLI_EXIT_OK) {
         sweep_atomic_abort(&file);
+        cli_list_free(&a.set);
+        cli_list_free(&a.vary);
+        return rc;
     }
-    cli_list_free(&set);
-    cli_list_free(&vary);
+    s_start(&w, &a, &sc, a.out_dir ? file.f : stdout);
+    if (a.out_dir)
+        s_identity(w.out, &w, &a.sa);
+    s_header(&w);
+    rc = s_run_points(cli, &w);
+    if (a.out_dir)
+        rc = s_commit_out_dir(&file, path, &w, rc);
+    cli_list_free(&a.set);
+    cli_list_free(&a.vary);
     if (rc == CLI_EXIT_OK && w.failed)
         rc = CLI_EXIT_FAIL;
     return rc;
