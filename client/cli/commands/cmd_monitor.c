@@ -161,6 +161,17 @@ static void s_summary_json(FILE *f, const mon *m, uint64_t rows, double wall, co
     fputs("]}\n", f);
 }
 
+/* The command line: what the options table fills in, kept together so the pieces below share it. */
+typedef struct s_args {
+    const char *record, *summary;
+    double duration, window, refresh, status_every, list_every;
+    uint64_t idle_ms;
+    int no_tty, from_now, ascii, units;
+    uint32_t ids[CLI_MAXPOS]; /* the named sessions; mon keeps a pointer to them */
+    int npos;
+    int tty; /* a screen, not status lines */
+} s_args;
+
 /* The session ids; -1 to go on, else the usage exit code. */
 static int s_ids(const cli_spec *spec, char **pos, int npos, uint32_t *ids)
 {
@@ -172,41 +183,40 @@ static int s_ids(const cli_spec *spec, char **pos, int npos, uint32_t *ids)
     return -1;
 }
 
-int cmd_monitor(lugri_cli *cli, int argc, char **argv)
+/* Options, --help and the checks made before connecting; -1 to go on, else the exit code. */
+static int s_parse(lugri_cli *cli, s_args *a, int argc, char **argv)
 {
-    const char *record = NULL, *summary = NULL;
-    double duration = 0, window = 10, refresh = 5, status_every = 1, list_every = 1;
-    uint64_t idle_ms = 0;
-    int no_tty = 0, from_now = 0, ascii = 0, units = 0;
+    *a = (s_args){.window = 10, .refresh = 5, .status_every = 1, .list_every = 1};
     cli_opt opts[] = {
-        {ROW_STR("record", &record, "FILE",
+        {ROW_STR("record", &a->record, "FILE",
                  "write every sample as CSV: t,x,v,z,l,F,vp,u (numbers that read back to the "
                  "same double), after a session column unless exactly one SESSION is given "
                  "('-': stdout, with --no-tty); a FILE ending in .mcap is an MCAP recording "
                  "instead (lugre.v1.Sample, one channel per session)")},
-        {ROW_FLAG("units", &units, "--record's header with units: t[s],x[m],v[m/s],...,F[N],...")},
+        {ROW_FLAG("units", &a->units,
+                  "--record's header with units: t[s],x[m],v[m/s],...,F[N],...")},
         {ROW_FLAG(
-            "no-tty", &no_tty,
+            "no-tty", &a->no_tty,
             "no screen: a status line every --status-every seconds (also when stdout is not a "
             "terminal)")},
-        {ROW_DBL("duration", &duration, "S", "end after this many seconds"), ROW_POSITIVE},
-        {ROW_UINT("until-idle", &idle_ms, "MS",
+        {ROW_DBL("duration", &a->duration, "S", "end after this many seconds"), ROW_POSITIVE},
+        {ROW_UINT("until-idle", &a->idle_ms, "MS",
                   "end once no sample has come for this long (counted from the first sample)"),
          ROW_RANGE(1, 86400000)},
-        {ROW_DBL("window", &window, "S", "simulated seconds in the plots"), ROW_DEF("10"),
+        {ROW_DBL("window", &a->window, "S", "simulated seconds in the plots"), ROW_DEF("10"),
          ROW_FLAGS(OPT_BOUNDED | OPT_MIN_OPEN | OPT_SHOW_DEF), .max = HUGE_VAL},
-        {ROW_DBL("refresh", &refresh, "HZ", "redraws per second"), ROW_DEF("5"),
+        {ROW_DBL("refresh", &a->refresh, "HZ", "redraws per second"), ROW_DEF("5"),
          ROW_FLAGS(OPT_BOUNDED | OPT_SHOW_DEF), .min = 0.2, .max = 50},
-        {ROW_DBL("status-every", &status_every, "S",
+        {ROW_DBL("status-every", &a->status_every, "S",
                  "seconds between status lines without a terminal"),
          ROW_DEF("1"), ROW_FLAGS(OPT_BOUNDED | OPT_SHOW_DEF), .min = 0.05, .max = HUGE_VAL},
-        {ROW_DBL("list-every", &list_every, "S",
+        {ROW_DBL("list-every", &a->list_every, "S",
                  "seconds between looks for new and vanished sessions"),
          ROW_DEF("1"), ROW_FLAGS(OPT_BOUNDED | OPT_SHOW_DEF), .min = 0.05, .max = HUGE_VAL},
-        {ROW_FLAG("from-now", &from_now,
+        {ROW_FLAG("from-now", &a->from_now,
                   "follow from the sessions' current end instead of their oldest kept sample")},
-        {ROW_FLAG("ascii", &ascii, "plot with ASCII instead of Unicode braille")},
-        {ROW_STR("summary", &summary, "FILE", "also write the summary as JSON to FILE")},
+        {ROW_FLAG("ascii", &a->ascii, "plot with ASCII instead of Unicode braille")},
+        {ROW_STR("summary", &a->summary, "FILE", "also write the summary as JSON to FILE")},
         OPT_ROW_END};
     cli_spec spec = CLI_SPEC(
         "lugre monitor", "[SESSION ...]",
@@ -221,16 +231,177 @@ int cmd_monitor(lugri_cli *cli, int argc, char **argv)
         "Restore. Exit status 1 when samples of a recording were lost.",
         0, CLI_MAXPOS);
     char *pos[CLI_MAXPOS];
-    int npos = 0;
-    uint32_t ids[CLI_MAXPOS];
-    int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);
+    int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &a->npos);
     if (rc < 0)
-        rc = s_ids(&spec, pos, npos, ids);
+        rc = s_ids(&spec, pos, a->npos, a->ids);
     if (rc < 0)
         rc = cli_need_server(cli, "monitor");
-    int tty = !no_tty && isatty(STDOUT_FILENO);
-    if (rc < 0 && record && strcmp(record, "-") == 0 && tty)
+    a->tty = !a->no_tty && isatty(STDOUT_FILENO);
+    if (rc < 0 && a->record && strcmp(a->record, "-") == 0 && a->tty)
         rc = cli_usage(&spec, "--record - writes to stdout: give --no-tty");
+    return rc;
+}
+
+/* The follower, told where the stream is and whom to tell what it notices. */
+static int s_mon_start(mon *m, lugri_cli *cli, const s_args *a, const char *ep, s_ui *ui,
+                       mon_record *rec, char *err, size_t errlen)
+{
+    mon_opts mo = {.ids = a->ids,
+                   .n_ids = (size_t)a->npos,
+                   .from_now = a->from_now,
+                   .window = a->window,
+                   .quiet_s = 0.5,
+                   .stream = ep,
+                   .note = s_note,
+                   .note_arg = ui};
+    if (mon_init(m, cli->client, cli->ctx, &mo, rec, err, errlen) != LUGRE_OK)
+        return -1;
+    return mon_discover(m, err, errlen) != LUGRE_OK ? -1 : 0;
+}
+
+/* SIGINT and SIGTERM end the loop instead of the process, so the summary is still written. */
+static void s_signals_on(void)
+{
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = s_on_signal; /* no SA_RESTART: the poll returns at once */
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGTERM, &sa, NULL);
+}
+
+/* One frame at the terminal's current size (it may have been resized since the last). */
+static void s_draw(s_ui *ui, const mon *m)
+{
+    int cols, rows;
+    s_term_size(&cols, &rows);
+    mon_view_draw(stdout, &ui->view, m, cols, rows);
+}
+
+/* The keys: 1 on q; p or space toggles the pause and asks for a redraw at once. */
+static int s_on_key(const s_keys *keys, s_ui *ui, const mon *m, double *next_out)
+{
+    int key = s_key(keys);
+    if (key == 'q' || key == 'Q')
+        return 1;
+    if (key == 'p' || key == 'P' || key == ' ') {
+        ui->view.paused = !ui->view.paused;
+        *next_out = mon_now(); /* show the change at once */
+        if (ui->view.paused)   /* one last frame that says so, then it stands still */
+            s_draw(ui, m);
+    }
+    return 0;
+}
+
+/* Why the monitor ends now (--duration, --until-idle, the named sessions gone), or NULL. */
+static const char *s_end_reason(const s_args *a, const mon *m, double now, double t0)
+{
+    if (a->duration > 0 && now - t0 >= a->duration)
+        return "duration";
+    if (a->idle_ms && m->last_sample_wall > 0 &&
+        (now - m->last_sample_wall) * 1000.0 >= (double)a->idle_ms)
+        return "idle";
+    if (mon_all_gone(m))
+        return "sessions gone";
+    return NULL;
+}
+
+/* The loop: keys, the end conditions, List now and then, redraw or status, flush, poll. Sets
+ * *ended; returns the exit code so far. */
+static int s_follow(const s_args *a, mon *m, s_ui *ui, const s_keys *keys, mon_record *rec,
+                    FILE *status, const char **ended)
+{
+    char err[512];
+    double t0 = ui->view.t0, next_list = t0 + a->list_every, next_out = t0, next_flush = t0 + 0.25;
+    double out_every = a->tty ? 1.0 / a->refresh : a->status_every;
+    while (!s_stop) {
+        if (s_on_key(keys, ui, m, &next_out)) {
+            *ended = "q";
+            break;
+        }
+        double now = mon_now();
+        const char *why = s_end_reason(a, m, now, t0);
+        if (why) {
+            *ended = why;
+            break;
+        }
+        if (now >= next_list) {
+            int e = mon_discover(m, err, sizeof err);
+            if (e == LUGRE_ETIMEOUT) {
+                s_note(ui, "the server does not answer: stopping");
+                *ended = "server lost";
+                return CLI_EXIT_FAIL;
+            }
+            next_list = now + a->list_every;
+        }
+        if (now >= next_out && !(a->tty && ui->view.paused)) {
+            if (a->tty)
+                s_draw(ui, m);
+            else
+                mon_view_status(status, &ui->view, m);
+            next_out = now + out_every;
+        }
+        if (rec && now >= next_flush) {
+            mon_record_flush(rec);
+            next_flush = now + 0.25;
+        }
+        double draw_at = a->tty && ui->view.paused ? mon_now() + 0.1 : next_out;
+        double wait = fmin(fmin(draw_at, next_list) - mon_now(), 0.1);
+        int e = mon_poll(m, wait > 0 ? (int)ceil(wait * 1000) : 0);
+        if (e != LUGRE_OK && e != LUGRE_ETIMEOUT) {
+            snprintf(err, sizeof err, "stream: %s", lugre_strerror(e));
+            s_note(ui, err);
+            *ended = "stream failed";
+            return CLI_EXIT_FAIL;
+        }
+    }
+    return CLI_EXIT_OK;
+}
+
+/* --summary FILE: the JSON summary; 0, or -1 when it could not be written. */
+static int s_write_summary(const char *path, const mon *m, uint64_t rows, double wall,
+                           const char *ended)
+{
+    FILE *f = fopen(path, "w");
+    if (f) {
+        s_summary_json(f, m, rows, wall, ended);
+        if (fclose(f) != 0)
+            f = NULL;
+    }
+    return f ? 0 : -1;
+}
+
+/* After the loop: closes the recording, writes the summaries, and turns lost samples of a
+ * recording into exit status 1. */
+static int s_report(const s_args *a, const mon *m, mon_record **rec, double t0, const char *ended,
+                    int rc)
+{
+    char err[512];
+    double wall = mon_now() - t0;
+    uint64_t rows = *rec ? mon_record_rows(*rec) : 0;
+    const char *rec_path = a->record && strcmp(a->record, "-") != 0 ? a->record
+                           : a->record                              ? "stdout"
+                                                                    : NULL;
+    if (*rec && mon_record_close(rec, err, sizeof err) != 0) {
+        fprintf(stderr, "lugre monitor: %s\n", err);
+        rc = CLI_EXIT_FAIL;
+    }
+    s_summary_text(stderr, m, rec_path, rows, wall, ended);
+    if (a->summary && s_write_summary(a->summary, m, rows, wall, ended) != 0) {
+        fprintf(stderr, "lugre monitor: --summary %s: cannot write\n", a->summary);
+        rc = CLI_EXIT_FAIL;
+    }
+    lugre_subscriber_stats tot;
+    mon_totals(m, &tot);
+    if (a->record && tot.lost)
+        rc = CLI_EXIT_FAIL;
+    return rc;
+}
+
+int cmd_monitor(lugri_cli *cli, int argc, char **argv)
+{
+    s_args a;
+    int rc = s_parse(cli, &a, argc, argv);
     if (rc >= 0)
         return rc;
     if ((rc = cli_connect(cli, "monitor")) != CLI_EXIT_OK)
@@ -243,145 +414,42 @@ int cmd_monitor(lugri_cli *cli, int argc, char **argv)
 
     char err[512];
     mon_record *rec = NULL;
-    if (record && mon_record_open(&rec, record, npos != 1, units, err, sizeof err) != LUGRE_OK) {
+    if (a.record &&
+        mon_record_open(&rec, a.record, a.npos != 1, a.units, err, sizeof err) != LUGRE_OK) {
         fprintf(stderr, "lugre monitor: %s\n", err);
         return CLI_EXIT_FAIL;
     }
     s_ui ui;
     memset(&ui, 0, sizeof ui);
-    ui.tty = tty;
-    ui.view.ascii = ascii || !s_utf8_locale();
+    ui.tty = a.tty;
+    ui.view.ascii = a.ascii || !s_utf8_locale();
     ui.view.server = cli->server;
     ui.view.t0 = mon_now();
-    mon_opts mo = {.ids = ids,
-                   .n_ids = (size_t)npos,
-                   .from_now = from_now,
-                   .window = window,
-                   .quiet_s = 0.5,
-                   .stream = ep,
-                   .note = s_note,
-                   .note_arg = &ui};
     mon m;
-    if (mon_init(&m, cli->client, cli->ctx, &mo, rec, err, sizeof err) != LUGRE_OK ||
-        mon_discover(&m, err, sizeof err) != LUGRE_OK) {
+    if (s_mon_start(&m, cli, &a, ep, &ui, rec, err, sizeof err) != 0) {
         fprintf(stderr, "lugre monitor: %s\n", err);
         mon_fini(&m);
         mon_record_close(&rec, err, sizeof err);
         return CLI_EXIT_FAIL;
     }
 
-    struct sigaction sa;
-    memset(&sa, 0, sizeof sa);
-    sa.sa_handler = s_on_signal; /* no SA_RESTART: the poll returns at once */
-    sigemptyset(&sa.sa_mask);
-    sigaction(SIGINT, &sa, NULL);
-    sigaction(SIGTERM, &sa, NULL);
+    s_signals_on();
     s_keys keys = {0};
-    if (tty) {
+    if (a.tty) {
         mon_view_enter(stdout);
         s_keys_on(&keys);
     }
-
     const char *ended = "signal";
-    double t0 = ui.view.t0, next_list = t0 + list_every, next_out = t0, next_flush = t0 + 0.25;
-    double out_every = tty ? 1.0 / refresh : status_every;
     /* status lines go to stdout, unless the recording does */
-    FILE *status = record && strcmp(record, "-") == 0 ? stderr : stdout;
-    rc = CLI_EXIT_OK;
-    while (!s_stop) {
-        int key = s_key(&keys);
-        if (key == 'q' || key == 'Q') {
-            ended = "q";
-            break;
-        }
-        if (key == 'p' || key == 'P' || key == ' ') {
-            ui.view.paused = !ui.view.paused;
-            next_out = mon_now(); /* show the change at once */
-            if (ui.view.paused) { /* one last frame that says so, then it stands still */
-                int cols, rows;
-                s_term_size(&cols, &rows);
-                mon_view_draw(stdout, &ui.view, &m, cols, rows);
-            }
-        }
-        double now = mon_now();
-        if (duration > 0 && now - t0 >= duration) {
-            ended = "duration";
-            break;
-        }
-        if (idle_ms && m.last_sample_wall > 0 &&
-            (now - m.last_sample_wall) * 1000.0 >= (double)idle_ms) {
-            ended = "idle";
-            break;
-        }
-        if (mon_all_gone(&m)) {
-            ended = "sessions gone";
-            break;
-        }
-        if (now >= next_list) {
-            int e = mon_discover(&m, err, sizeof err);
-            if (e == LUGRE_ETIMEOUT) {
-                s_note(&ui, "the server does not answer: stopping");
-                ended = "server lost";
-                rc = CLI_EXIT_FAIL;
-                break;
-            }
-            next_list = now + list_every;
-        }
-        if (now >= next_out && !(tty && ui.view.paused)) {
-            if (tty) {
-                int cols, rows;
-                s_term_size(&cols, &rows);
-                mon_view_draw(stdout, &ui.view, &m, cols, rows);
-            } else {
-                mon_view_status(status, &ui.view, &m);
-            }
-            next_out = now + out_every;
-        }
-        if (rec && now >= next_flush) {
-            mon_record_flush(rec);
-            next_flush = now + 0.25;
-        }
-        double draw_at = tty && ui.view.paused ? mon_now() + 0.1 : next_out;
-        double wait = fmin(fmin(draw_at, next_list) - mon_now(), 0.1);
-        int e = mon_poll(&m, wait > 0 ? (int)ceil(wait * 1000) : 0);
-        if (e != LUGRE_OK && e != LUGRE_ETIMEOUT) {
-            snprintf(err, sizeof err, "stream: %s", lugre_strerror(e));
-            s_note(&ui, err);
-            ended = "stream failed";
-            rc = CLI_EXIT_FAIL;
-            break;
-        }
-    }
+    FILE *status = a.record && strcmp(a.record, "-") == 0 ? stderr : stdout;
+    rc = s_follow(&a, &m, &ui, &keys, rec, status, &ended);
     mon_finish(&m); /* what the rings still hold of the last moments */
     s_keys_off(&keys);
-    if (tty)
+    if (a.tty)
         mon_view_leave(stdout);
     else
         mon_view_status(status, &ui.view, &m);
-    double wall = mon_now() - t0;
-    uint64_t rows = rec ? mon_record_rows(rec) : 0;
-    const char *rec_path = record && strcmp(record, "-") != 0 ? record : record ? "stdout" : NULL;
-    if (rec && mon_record_close(&rec, err, sizeof err) != 0) {
-        fprintf(stderr, "lugre monitor: %s\n", err);
-        rc = CLI_EXIT_FAIL;
-    }
-    s_summary_text(stderr, &m, rec_path, rows, wall, ended);
-    if (summary) {
-        FILE *f = fopen(summary, "w");
-        if (f) {
-            s_summary_json(f, &m, rows, wall, ended);
-            if (fclose(f) != 0)
-                f = NULL;
-        }
-        if (!f) {
-            fprintf(stderr, "lugre monitor: --summary %s: cannot write\n", summary);
-            rc = CLI_EXIT_FAIL;
-        }
-    }
-    lugre_subscriber_stats tot;
-    mon_totals(&m, &tot);
-    if (record && tot.lost)
-        rc = CLI_EXIT_FAIL;
+    rc = s_report(&a, &m, &rec, ui.view.t0, ended, rc);
     mon_fini(&m);
     return rc;
 }

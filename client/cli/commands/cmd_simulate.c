@@ -63,34 +63,43 @@ static void s_print_metrics_text(const lugre_metrics *m)
     }
 }
 
-int cmd_simulate(lugri_cli *cli, int argc, char **argv)
+/* The command line: what the options table fills in and the create options built from it. */
+typedef struct s_args {
+    const char *preset, *csv;
+    cli_list set; /* owned: freed once the session is created */
+    cli_solver_args sa;
+    double until;
+    int metrics, json, quiet, units;
+    int csv_stdout; /* --csv - */
+    lugre_create_opts co;
+} s_args;
+
+/* Options, --help and every check that needs no server; -1 to go on, else the exit code. */
+static int s_parse(s_args *a, int argc, char **argv)
 {
-    const char *preset = NULL, *csv = NULL;
-    cli_list set = {0};
-    cli_solver_args sa = {0};
-    double until = 0;
-    int metrics = 0, json = 0, quiet = 0, units = 0;
+    *a = (s_args){0};
     cli_opt opts[] = {
-        {ROW_STR("preset", &preset, "NAME", "preset to run (see 'lugre params')")},
-        {ROW_LIST("set", &set, "NAME=VALUE", "parameter override on the preset")},
-        {ROW_DBL("until", &until, "T", "simulated time to reach [s]"), ROW_POSITIVE, ROW_REQUIRED},
-        {ROW_DBL("dt", &sa.dt, "DT", "communication step, one sample each (default 0.01)"),
+        {ROW_STR("preset", &a->preset, "NAME", "preset to run (see 'lugre params')")},
+        {ROW_LIST("set", &a->set, "NAME=VALUE", "parameter override on the preset")},
+        {ROW_DBL("until", &a->until, "T", "simulated time to reach [s]"), ROW_POSITIVE,
+         ROW_REQUIRED},
+        {ROW_DBL("dt", &a->sa.dt, "DT", "communication step, one sample each (default 0.01)"),
          ROW_POSITIVE},
-        {ROW_STR("method", &sa.method, "M", "bdf (default), dopri5, dirk or rk4")},
-        {ROW_DBL("rtol", &sa.rtol, "R", "relative tolerance (default 1e-6)")},
-        {ROW_DBL("atol", &sa.atol, "A", "absolute tolerance (default 1e-10)")},
-        {ROW_DBL("max-step", &sa.max_step, "S", "largest internal step")},
-        {ROW_DBL("fixed-step", &sa.fixed_step, "S", "rk4 internal step (default dt)")},
-        {ROW_STR("csv", &csv, "FILE",
+        {ROW_STR("method", &a->sa.method, "M", "bdf (default), dopri5, dirk or rk4")},
+        {ROW_DBL("rtol", &a->sa.rtol, "R", "relative tolerance (default 1e-6)")},
+        {ROW_DBL("atol", &a->sa.atol, "A", "absolute tolerance (default 1e-10)")},
+        {ROW_DBL("max-step", &a->sa.max_step, "S", "largest internal step")},
+        {ROW_DBL("fixed-step", &a->sa.fixed_step, "S", "rk4 internal step (default dt)")},
+        {ROW_STR("csv", &a->csv, "FILE",
                  "write the trace: header t,x,v,z,l,F,vp,u, a row at t = 0, then one row per step "
                  "('-': stdout)")},
-        {ROW_FLAG("units", &units,
+        {ROW_FLAG("units", &a->units,
                   "--csv's header with units: t[s],x[m],v[m/s],z[m],l[m],F[N],vp[m/s],u[N]")},
-        {ROW_FLAG("metrics", &metrics, "print the cycle metrics")},
-        {ROW_FLAG("json", &json,
+        {ROW_FLAG("metrics", &a->metrics, "print the cycle metrics")},
+        {ROW_FLAG("json", &a->json,
                   "print JSON: with --metrics one object with the metrics (null where undefined), "
                   "else the final state")},
-        {ROW_FLAG("quiet", &quiet, "no progress on stderr for long runs")},
+        {ROW_FLAG("quiet", &a->quiet, "no progress on stderr for long runs")},
         OPT_ROW_END};
     cli_spec spec =
         CLI_SPEC("lugre simulate", "",
@@ -101,122 +110,144 @@ int cmd_simulate(lugri_cli *cli, int argc, char **argv)
     char *pos[CLI_MAXPOS];
     int npos;
     char err[512];
-    lugre_create_opts co;
-    lugre_create_opts_init(&co);
+    lugre_create_opts_init(&a->co);
     int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);
-    if (rc < 0 && !preset)
+    if (rc < 0 && !a->preset)
         rc = cli_usage(&spec, "--preset NAME is required (see 'lugre params')");
-    if (rc < 0 && cli_model_check(preset, &set, NULL, err, sizeof err) != LUGRE_OK)
+    if (rc < 0 && cli_model_check(a->preset, &a->set, NULL, err, sizeof err) != LUGRE_OK)
         rc = cli_usage(&spec, "%s", err);
-    if (rc < 0 && cli_solver_from_args(&sa, &co.solver, err, sizeof err) != LUGRE_OK)
+    if (rc < 0 && cli_solver_from_args(&a->sa, &a->co.solver, err, sizeof err) != LUGRE_OK)
         rc = cli_usage(&spec, "%s", err);
-    int csv_stdout = csv && strcmp(csv, "-") == 0;
-    if (rc < 0 && csv_stdout && (metrics || json))
+    a->csv_stdout = a->csv && strcmp(a->csv, "-") == 0;
+    if (rc < 0 && a->csv_stdout && (a->metrics || a->json))
         rc = cli_usage(&spec, "--csv - writes to stdout: give --csv FILE with --metrics/--json");
-    if (rc < 0 && sa.dt > 0 && until / sa.dt > 1e12)
+    if (rc < 0 && a->sa.dt > 0 && a->until / a->sa.dt > 1e12)
         rc = cli_usage(&spec, "--until / --dt: more than 1e12 steps");
-    if (rc >= 0) {
-        cli_list_free(&set);
-        return rc;
-    }
-    if ((rc = cli_connect(cli, "simulate")) != CLI_EXIT_OK) {
-        cli_list_free(&set);
-        return rc;
-    }
+    return rc;
+}
 
+/* The lockstep session, with a ring that holds a whole chunk when the trace is written; frees
+ * the --set list. */
+static int s_create(lugri_cli *cli, s_args *a, uint32_t ring, lugre_session_info *info)
+{
+    a->co.preset = a->preset;
+    a->co.set = a->set.v;
+    a->co.n_set = a->set.n;
+    a->co.label = "lugre simulate";
+    a->co.ring_capacity = a->csv ? ring : 0;
+    int e = lugre_client_create(cli->client, &a->co, info);
+    cli_list_free(&a->set);
+    return e;
+}
+
+/* --csv: opens the file (or takes stdout), writes the header and the row at t = 0 from the
+ * session's state before the first step. */
+static int s_csv_open(const s_args *a, const lugre_session_detail *d, s_csv *out)
+{
+    FILE *f = a->csv_stdout ? stdout : fopen(a->csv, "w");
+    if (!f) {
+        fprintf(stderr, "lugre simulate: --csv %s: %s\n", a->csv, strerror(errno));
+        return CLI_EXIT_FAIL;
+    }
+    setvbuf(f, NULL, _IOFBF, 1 << 16);
+    out->f = f;
+    cli_csv_trace_header(f, a->units);
+    lugre_sample s0 = {0,          d->info.t,    d->state.x,   d->state.v, d->state.z,
+                       d->state.l, d->outputs.F, d->inputs.vp, d->inputs.u};
+    s_on_sample(out, &s0);
+    return CLI_EXIT_OK;
+}
+
+/* What stdout gets after the run: the metrics, JSON or one line (nothing more with --csv). */
+static void s_print_result(const s_args *a, const cli_advance *adv)
+{
+    if (a->metrics && a->json) {
+        cli_json_metrics(stdout, &adv->last.metrics);
+    } else if (a->metrics) {
+        s_print_metrics_text(&adv->last.metrics);
+    } else if (a->json) {
+        printf("{\"steps\":%llu,\"t\":", (unsigned long long)adv->last.step_index);
+        cli_json_num(stdout, adv->last.t);
+        printf(",\"state\":");
+        cli_json_state(stdout, &adv->last.state);
+        printf(",\"F\":");
+        cli_json_num(stdout, adv->last.outputs.F);
+        printf("}\n");
+    } else if (!a->csv) {
+        printf("steps %llu t %s x %s l %s v %s z %s F %s\n",
+               (unsigned long long)adv->last.step_index, NUM_STR(adv->last.t),
+               NUM_STR(adv->last.state.x), NUM_STR(adv->last.state.l), NUM_STR(adv->last.state.v),
+               NUM_STR(adv->last.state.z), NUM_STR(adv->last.outputs.F));
+    }
+}
+
+/* The run on the created session: its start (Get), the CSV's first row, the steps in chunks,
+ * the checks that no sample went missing, the result; returns the exit code. */
+static int s_run(lugri_cli *cli, const s_args *a, const lugre_session_info *info, uint32_t ring,
+                 s_csv *out)
+{
+    cli_advance adv;
+    memset(&adv, 0, sizeof adv);
+    lugre_session_detail d;
+    int e = lugre_client_get(cli->client, info->id, &d);
+    if (e != LUGRE_OK)
+        return cli_fail(cli, "simulate", "get", e);
+    double dt = a->sa.dt > 0 ? a->sa.dt : (info->dt > 0 ? info->dt : d.solver.dt);
+    if (!(dt > 0)) {
+        fprintf(stderr, "lugre simulate: the server reported no dt; give --dt\n");
+        return CLI_EXIT_FAIL;
+    }
+    if (a->csv && s_csv_open(a, &d, out) != CLI_EXIT_OK)
+        return CLI_EXIT_FAIL;
+    adv.id = info->id;
+    adv.step0 = d.info.step_index;
+    adv.steps = cli_steps_to(a->until, dt);
+    adv.read_trace = a->csv != NULL;
+    adv.max_chunk = a->csv ? ring : 0;
+    adv.seq = d.counters.next_seq;
+    adv.on_sample = a->csv ? s_on_sample : NULL;
+    adv.on_progress = s_on_progress;
+    adv.arg = out;
+    e = cli_advance_run(cli, &adv);
+    if (e == LUGRE_ELIMIT && adv.lost) {
+        fprintf(stderr, "lugre simulate: %llu samples were no longer in the ring\n",
+                (unsigned long long)adv.lost);
+        return CLI_EXIT_FAIL;
+    }
+    if (e != LUGRE_OK)
+        return cli_fail(cli, "simulate", adv.what ? adv.what : "step", e);
+    if (a->csv && out->rows != adv.steps + 1) {
+        fprintf(stderr, "lugre simulate: %llu rows for %llu steps\n", (unsigned long long)out->rows,
+                (unsigned long long)adv.steps);
+        return CLI_EXIT_FAIL;
+    }
+    s_print_result(a, &adv);
+    return CLI_EXIT_OK;
+}
+
+int cmd_simulate(lugri_cli *cli, int argc, char **argv)
+{
+    s_args a;
+    int rc = s_parse(&a, argc, argv);
+    if (rc >= 0 || (rc = cli_connect(cli, "simulate")) != CLI_EXIT_OK) {
+        cli_list_free(&a.set);
+        return rc;
+    }
     uint32_t ring = S_RING;
     const lugre_limits *lim = &cli->hello.limits;
     if (lim->max_ring_capacity && lim->max_ring_capacity < ring)
         ring = lim->max_ring_capacity;
-    co.preset = preset;
-    co.set = set.v;
-    co.n_set = set.n;
-    co.label = "lugre simulate";
-    co.ring_capacity = csv ? ring : 0;
     lugre_session_info info;
-    int e = lugre_client_create(cli->client, &co, &info);
-    cli_list_free(&set);
+    int e = s_create(cli, &a, ring, &info);
     if (e != LUGRE_OK)
         return cli_fail(cli, "simulate", "create", e);
 
-    FILE *f = NULL;
-    s_csv out = {NULL, 0, 0, quiet, s_now(), 0};
-    cli_advance a;
-    memset(&a, 0, sizeof a);
-    lugre_session_detail d;
-    e = lugre_client_get(cli->client, info.id, &d);
-    if (e != LUGRE_OK) {
-        rc = cli_fail(cli, "simulate", "get", e);
-        goto done;
-    }
-    double dt = sa.dt > 0 ? sa.dt : (info.dt > 0 ? info.dt : d.solver.dt);
-    if (!(dt > 0)) {
-        fprintf(stderr, "lugre simulate: the server reported no dt; give --dt\n");
-        rc = CLI_EXIT_FAIL;
-        goto done;
-    }
-    if (csv) {
-        f = csv_stdout ? stdout : fopen(csv, "w");
-        if (!f) {
-            fprintf(stderr, "lugre simulate: --csv %s: %s\n", csv, strerror(errno));
-            rc = CLI_EXIT_FAIL;
-            goto done;
-        }
-        setvbuf(f, NULL, _IOFBF, 1 << 16);
-        out.f = f;
-        cli_csv_trace_header(f, units);
-        lugre_sample s0 = {0,         d.info.t,    d.state.x,   d.state.v, d.state.z,
-                           d.state.l, d.outputs.F, d.inputs.vp, d.inputs.u};
-        s_on_sample(&out, &s0);
-    }
-    a.id = info.id;
-    a.step0 = d.info.step_index;
-    a.steps = cli_steps_to(until, dt);
-    a.read_trace = csv != NULL;
-    a.max_chunk = csv ? ring : 0;
-    a.seq = d.counters.next_seq;
-    a.on_sample = csv ? s_on_sample : NULL;
-    a.on_progress = s_on_progress;
-    a.arg = &out;
-    e = cli_advance_run(cli, &a);
-    if (e == LUGRE_ELIMIT && a.lost) {
-        fprintf(stderr, "lugre simulate: %llu samples were no longer in the ring\n",
-                (unsigned long long)a.lost);
-        rc = CLI_EXIT_FAIL;
-        goto done;
-    }
-    if (e != LUGRE_OK) {
-        rc = cli_fail(cli, "simulate", a.what ? a.what : "step", e);
-        goto done;
-    }
-    if (csv && out.rows != a.steps + 1) {
-        fprintf(stderr, "lugre simulate: %llu rows for %llu steps\n", (unsigned long long)out.rows,
-                (unsigned long long)a.steps);
-        rc = CLI_EXIT_FAIL;
-        goto done;
-    }
-    if (metrics && json) {
-        cli_json_metrics(stdout, &a.last.metrics);
-    } else if (metrics) {
-        s_print_metrics_text(&a.last.metrics);
-    } else if (json) {
-        printf("{\"steps\":%llu,\"t\":", (unsigned long long)a.last.step_index);
-        cli_json_num(stdout, a.last.t);
-        printf(",\"state\":");
-        cli_json_state(stdout, &a.last.state);
-        printf(",\"F\":");
-        cli_json_num(stdout, a.last.outputs.F);
-        printf("}\n");
-    } else if (!csv) {
-        printf("steps %llu t %s x %s l %s v %s z %s F %s\n", (unsigned long long)a.last.step_index,
-               NUM_STR(a.last.t), NUM_STR(a.last.state.x), NUM_STR(a.last.state.l),
-               NUM_STR(a.last.state.v), NUM_STR(a.last.state.z), NUM_STR(a.last.outputs.F));
-    }
-    rc = CLI_EXIT_OK;
-done:
-    if (f) { /* any write that failed, not only the last flush: a full disk loses no row quietly */
+    s_csv out = {NULL, 0, 0, a.quiet, s_now(), 0};
+    rc = s_run(cli, &a, &info, ring, &out);
+    /* any write that failed, not only the last flush: a full disk loses no row quietly */
+    if (out.f) {
         char werr[320];
-        if (trace_csv_close(f, "--csv", csv, werr, sizeof werr) != 0 && rc == CLI_EXIT_OK) {
+        if (trace_csv_close(out.f, "--csv", a.csv, werr, sizeof werr) != 0 && rc == CLI_EXIT_OK) {
             fprintf(stderr, "lugre simulate: %s\n", werr);
             rc = CLI_EXIT_FAIL;
         }
