@@ -304,53 +304,89 @@ static uint8_t *s_trace(world *w, uint32_t sid, size_t *len)
     return b;
 }
 
+/* The batches of one case: session i's step dt, and item i's count in a round. */
+typedef struct s_case {
+    double (*dt)(int i);
+    uint32_t (*count)(int round, int i);
+} s_case;
+
+static void s_world_free(world *w)
+{
+    lugri_service_destroy(&w->svc);
+    free(w);
+}
+
+/* The same n sessions in worlds a and b, the same three rounds of batches to each: every
+ * reply equal byte for byte, then every session's trace. Frees both worlds. */
+static void s_expect_same_bits(world *a, world *b, int n, const s_case *c)
+{
+    uint32_t sid[16];
+    uint64_t at[16] = {0};
+    assert_true(n <= 16);
+    for (int i = 0; i < n; i++) {
+        sid[i] = s_create_streaming(a, c->dt(i));
+        assert_int_equal(s_create_streaming(b, c->dt(i)), sid[i]);
+    }
+    for (int round = 0; round < 3; round++) {
+        item it[16];
+        for (int i = 0; i < n; i++)
+            it[i] = (item){sid[i], at[i], c->count(round, i), i % 2, 0.3 + 0.1 * i};
+        Lugre__V1__Reply *ra = s_batch(a, it, (size_t)n, 100 + round);
+        Lugre__V1__Reply *rb = s_batch(b, it, (size_t)n, 100 + round);
+        assert_int_equal(reply_code(ra), 0);
+        assert_int_equal(ra->batch_step->failed, 0);
+        size_t la, lb;
+        uint8_t *pa = s_packed(&ra->base, &la), *pb = s_packed(&rb->base, &lb);
+        assert_int_equal(la, lb);
+        assert_memory_equal(pa, pb, la);
+        for (int i = 0; i < n; i++)
+            at[i] = ra->batch_step->results[i]->step->step_index;
+        free(pa), free(pb);
+        lugre__v1__reply__free_unpacked(ra, NULL);
+        lugre__v1__reply__free_unpacked(rb, NULL);
+    }
+    for (int i = 0; i < n; i++) {
+        size_t la, lb;
+        uint8_t *ta = s_trace(a, sid[i], &la), *tb = s_trace(b, sid[i], &lb);
+        assert_int_equal(la, lb);
+        assert_memory_equal(ta, tb, la);
+        free(ta), free(tb);
+    }
+    for (int i = 0; i < n; i++) /* every step taken: item 5's 12,000 too, where asked */
+        assert_int_equal(at[i], c->count(0, i) + c->count(1, i) + c->count(2, i));
+    s_world_free(a);
+    s_world_free(b);
+}
+
+static double s_dt_mixed(int i)
+{
+    return i % 3 == 0 ? 1e-3 : 1e-2;
+}
+
+static double s_dt_10ms(int i)
+{
+    (void)i;
+    return 1e-2;
+}
+
+/* item 5 takes 12,000 steps in round 1: more than a pass's buffer of step outputs */
+static uint32_t s_count_one_long(int round, int i)
+{
+    return round == 1 && i == 5 ? 12000 : (uint32_t)(1 + i % 4);
+}
+
+static uint32_t s_count_short(int round, int i)
+{
+    return (uint32_t)(1 + (i + round) % 5);
+}
+
 /* The same batches on one thread and on four leave every session with the same bits: the
- * same replies byte for byte, the same trace. One item's 12,000 steps exceed a pass's buffer
- * of step outputs, so the items are stepped over several passes. */
+ * same replies byte for byte, the same trace, over several passes. */
 static void test_threads_change_no_bit(void **state)
 {
     (void)state;
-    enum { N = 12 };
-    world *w1 = s_world_threads(1), *w4 = s_world_threads(4);
-    uint32_t sid[N];
-    for (int i = 0; i < N; i++) {
-        double dt = i % 3 == 0 ? 1e-3 : 1e-2;
-        sid[i] = s_create_streaming(w1, dt);
-        assert_int_equal(s_create_streaming(w4, dt), sid[i]);
-    }
-    uint64_t at[N] = {0};
-    for (int round = 0; round < 3; round++) {
-        item it[N];
-        for (int i = 0; i < N; i++)
-            it[i] = (item){sid[i], at[i], round == 1 && i == 5 ? 12000 : (uint32_t)(1 + i % 4),
-                           i % 2, 0.5 + 0.1 * i};
-        Lugre__V1__Reply *r1 = s_batch(w1, it, N, 100 + round);
-        Lugre__V1__Reply *r4 = s_batch(w4, it, N, 100 + round);
-        assert_int_equal(reply_code(r1), 0);
-        assert_int_equal(r1->batch_step->failed, 0);
-        size_t l1, l4;
-        uint8_t *b1 = s_packed(&r1->base, &l1), *b4 = s_packed(&r4->base, &l4);
-        assert_int_equal(l1, l4);
-        assert_memory_equal(b1, b4, l1);
-        for (int i = 0; i < N; i++)
-            at[i] = r1->batch_step->results[i]->step->step_index;
-        free(b1), free(b4);
-        lugre__v1__reply__free_unpacked(r1, NULL);
-        lugre__v1__reply__free_unpacked(r4, NULL);
-    }
-    assert_true(at[5] > 12000);
-    for (int i = 0; i < N; i++) {
-        size_t l1, l4;
-        uint8_t *t1 = s_trace(w1, sid[i], &l1), *t4 = s_trace(w4, sid[i], &l4);
-        assert_int_equal(l1, l4);
-        assert_memory_equal(t1, t4, l1);
-        free(t1), free(t4);
-    }
-    world *ws[2] = {w1, w4};
-    for (int k = 0; k < 2; k++) {
-        lugri_service_destroy(&ws[k]->svc);
-        free(ws[k]);
-    }
+    const s_case c = {s_dt_mixed, s_count_one_long};
+    s_expect_same_bits(s_world_threads(1), s_world_threads(4), 12, &c);
 }
 
 /* A pass's buffer with room for only 3 step outputs, so that 8 items never fit one pass: the
@@ -359,45 +395,10 @@ static void test_threads_change_no_bit(void **state)
 static void test_more_items_than_room(void **state)
 {
     (void)state;
-    enum { N = 8 };
-    world *ref = s_world_threads(1), *tiny = s_world_threads(2);
+    world *tiny = s_world_threads(2);
     tiny->svc->batch_outs_bytes = 3 * sizeof(lugre_step_out);
-    uint32_t sid[N];
-    for (int i = 0; i < N; i++) {
-        sid[i] = s_create_streaming(ref, 1e-2);
-        assert_int_equal(s_create_streaming(tiny, 1e-2), sid[i]);
-    }
-    uint64_t at[N] = {0};
-    for (int round = 0; round < 3; round++) {
-        item it[N];
-        for (int i = 0; i < N; i++)
-            it[i] = (item){sid[i], at[i], (uint32_t)(1 + (i + round) % 5), i % 2, 0.3 + 0.1 * i};
-        Lugre__V1__Reply *a = s_batch(ref, it, N, 200 + round);
-        Lugre__V1__Reply *b = s_batch(tiny, it, N, 200 + round);
-        assert_int_equal(reply_code(b), 0);
-        assert_int_equal(b->batch_step->failed, 0);
-        size_t la, lb;
-        uint8_t *pa = s_packed(&a->base, &la), *pb = s_packed(&b->base, &lb);
-        assert_int_equal(la, lb);
-        assert_memory_equal(pa, pb, la);
-        for (int i = 0; i < N; i++)
-            at[i] = a->batch_step->results[i]->step->step_index;
-        free(pa), free(pb);
-        lugre__v1__reply__free_unpacked(a, NULL);
-        lugre__v1__reply__free_unpacked(b, NULL);
-    }
-    for (int i = 0; i < N; i++) {
-        size_t la, lb;
-        uint8_t *ta = s_trace(ref, sid[i], &la), *tb = s_trace(tiny, sid[i], &lb);
-        assert_int_equal(la, lb);
-        assert_memory_equal(ta, tb, la);
-        free(ta), free(tb);
-    }
-    world *ws[2] = {ref, tiny};
-    for (int k = 0; k < 2; k++) {
-        lugri_service_destroy(&ws[k]->svc);
-        free(ws[k]);
-    }
+    const s_case c = {s_dt_10ms, s_count_short};
+    s_expect_same_bits(s_world_threads(1), tiny, 8, &c);
 }
 
 /* One time budget for the whole batch (--max-step-ms): an item that started keeps the steps
@@ -439,8 +440,7 @@ static void test_budget_spent(void **state)
         }
         assert_true(started >= 1 && started + untouched == N);
         lugre__v1__reply__free_unpacked(r, NULL);
-        lugri_service_destroy(&w->svc);
-        free(w);
+        s_world_free(w);
     }
 }
 
