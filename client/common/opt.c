@@ -237,10 +237,29 @@ static int s_in_bounds(const opt_row *o, double v)
     return o->flags & OPT_MAX_OPEN ? v < o->max : v <= o->max;
 }
 
+/* 1 with the message when v is outside o's bounds. */
+static int s_out_of_bounds(const opt_row *o, const char *val, double v, char *err, size_t errlen)
+{
+    if (s_in_bounds(o, v))
+        return 0;
+    char bounds[96];
+    s_bounds_text(o, bounds, sizeof bounds);
+    snprintf(err, errlen, "--%s %s: %s", o->name, val, bounds);
+    return 1;
+}
+
+/* 1 with the message for an empty value of a string or list option. */
+static int s_empty(const opt_row *o, const char *val, char *err, size_t errlen)
+{
+    if (*val)
+        return 0;
+    snprintf(err, errlen, "--%s: empty value", o->name);
+    return 1;
+}
+
 /* Stores val into o's dest; 0, or -1 with the reason in err. */
 static int s_store(opt_row *o, const char *val, char *err, size_t errlen)
 {
-    char bounds[96];
     switch (o->type) {
     case OPT_FLAG:
     case OPT_ACTION:
@@ -251,17 +270,13 @@ static int s_store(opt_row *o, const char *val, char *err, size_t errlen)
         *(int *)o->dest = !val || strcmp(val, "0") != 0;
         return 0;
     case OPT_STRING:
-        if (!*val) {
-            snprintf(err, errlen, "--%s: empty value", o->name);
+        if (s_empty(o, val, err, errlen))
             return -1;
-        }
         *(const char **)o->dest = val;
         return 0;
     case OPT_LIST:
-        if (!*val) {
-            snprintf(err, errlen, "--%s: empty value", o->name);
+        if (s_empty(o, val, err, errlen))
             return -1;
-        }
         if (s_list_push((opt_list *)o->dest, val) != 0) {
             snprintf(err, errlen, "out of memory");
             return -1;
@@ -273,11 +288,8 @@ static int s_store(opt_row *o, const char *val, char *err, size_t errlen)
             snprintf(err, errlen, "--%s %s: not a finite number", o->name, val);
             return -1;
         }
-        if (!s_in_bounds(o, v)) {
-            s_bounds_text(o, bounds, sizeof bounds);
-            snprintf(err, errlen, "--%s %s: %s", o->name, val, bounds);
+        if (s_out_of_bounds(o, val, v, err, errlen))
             return -1;
-        }
         *(double *)o->dest = v;
         return 0;
     }
@@ -287,11 +299,8 @@ static int s_store(opt_row *o, const char *val, char *err, size_t errlen)
             snprintf(err, errlen, "--%s %s: not a non-negative integer", o->name, val);
             return -1;
         }
-        if (!s_in_bounds(o, (double)v)) {
-            s_bounds_text(o, bounds, sizeof bounds);
-            snprintf(err, errlen, "--%s %s: %s", o->name, val, bounds);
+        if (s_out_of_bounds(o, val, (double)v, err, errlen))
             return -1;
-        }
         *(uint64_t *)o->dest = v;
         return 0;
     }
@@ -301,11 +310,8 @@ static int s_store(opt_row *o, const char *val, char *err, size_t errlen)
             snprintf(err, errlen, "--%s %s: not an integer", o->name, val);
             return -1;
         }
-        if (!s_in_bounds(o, (double)v)) {
-            s_bounds_text(o, bounds, sizeof bounds);
-            snprintf(err, errlen, "--%s %s: %s", o->name, val, bounds);
+        if (s_out_of_bounds(o, val, (double)v, err, errlen))
             return -1;
-        }
         *(int *)o->dest = (int)v;
         return 0;
     }
