@@ -153,6 +153,8 @@ void cli_json_metrics_fields(FILE *f, const lugre_metrics *m);
 void cli_json_metrics(FILE *f, const lugre_metrics *m);
 void cli_json_state(FILE *f, const lugre_state *s);
 void cli_json_info(FILE *f, const lugre_session_info *i);
+/* A session a command made (create, restore, fork): its id, or with json its info line. */
+void cli_print_new_session(const lugre_session_info *i, int json);
 /* Metric names in output order, and their values (NaN where undefined). */
 #define CLI_N_METRICS 10
 const char *const *cli_metric_names(void);

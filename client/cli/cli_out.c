@@ -60,6 +60,16 @@ void cli_json_state(FILE *f, const lugre_state *s)
     fputc('}', f);
 }
 
+void cli_print_new_session(const lugre_session_info *i, int json)
+{
+    if (json) {
+        cli_json_info(stdout, i);
+        fputc('\n', stdout);
+    } else {
+        printf("%u\n", (unsigned)i->id);
+    }
+}
+
 void cli_json_info(FILE *f, const lugre_session_info *i)
 {
     fprintf(f, "{\"id\":%u,\"label\":", (unsigned)i->id);

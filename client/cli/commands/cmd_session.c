@@ -72,14 +72,10 @@ int cmd_create(lugri_cli *cli, int argc, char **argv)
         co.idle_timeout_s = (uint32_t)idle;
         lugre_session_info info;
         int e = lugre_client_create(cli->client, &co, &info);
-        if (e != LUGRE_OK) {
+        if (e != LUGRE_OK)
             rc = cli_fail(cli, "create", "create", e);
-        } else if (json) {
-            cli_json_info(stdout, &info);
-            fputc('\n', stdout);
-        } else {
-            printf("%u\n", (unsigned)info.id);
-        }
+        else
+            cli_print_new_session(&info, json);
     }
     cli_list_free(&set);
     return rc;

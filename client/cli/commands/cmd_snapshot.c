@@ -136,12 +136,7 @@ int cmd_restore(lugri_cli *cli, int argc, char **argv)
     free(blob);
     if (e != LUGRE_OK)
         return cli_fail(cli, "restore", "restore", e);
-    if (json) {
-        cli_json_info(stdout, &info);
-        fputc('\n', stdout);
-    } else {
-        printf("%u\n", (unsigned)info.id);
-    }
+    cli_print_new_session(&info, json);
     return CLI_EXIT_OK;
 }
 
@@ -170,11 +165,6 @@ int cmd_fork(lugri_cli *cli, int argc, char **argv)
     int e = lugre_client_fork(cli->client, id, label, &info);
     if (e != LUGRE_OK)
         return cli_fail(cli, "fork", "fork", e);
-    if (json) {
-        cli_json_info(stdout, &info);
-        fputc('\n', stdout);
-    } else {
-        printf("%u\n", (unsigned)info.id);
-    }
+    cli_print_new_session(&info, json);
     return CLI_EXIT_OK;
 }
