@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "cli.h"
+#include "read_file.h"
 
 #define S_MAX_FILE (256u << 20)
 
@@ -50,54 +51,6 @@ int cmd_snapshot(lugri_cli *cli, int argc, char **argv)
     return CLI_EXIT_OK;
 }
 
-/* Reads a whole file (at most S_MAX_FILE bytes) into a malloc'd buffer. */
-static int s_read_file(const char *path, void **data, size_t *len, char *err, size_t errlen)
-{
-    FILE *f = strcmp(path, "-") == 0 ? stdin : fopen(path, "rb");
-    if (!f) {
-        snprintf(err, errlen, "%s: %s", path, strerror(errno));
-        return -1;
-    }
-    size_t cap = 1 << 16, n = 0;
-    unsigned char *buf = malloc(cap);
-    while (buf) {
-        size_t got = fread(buf + n, 1, cap - n, f);
-        n += got;
-        if (got == 0)
-            break;
-        if (n == cap) {
-            if (cap >= S_MAX_FILE) {
-                snprintf(err, errlen, "%s: larger than %u bytes", path, S_MAX_FILE);
-                free(buf);
-                buf = NULL;
-                break;
-            }
-            unsigned char *nb = realloc(buf, cap * 2);
-            if (!nb) {
-                free(buf);
-                buf = NULL;
-                snprintf(err, errlen, "out of memory");
-                break;
-            }
-            buf = nb;
-            cap *= 2;
-        }
-    }
-    int bad = ferror(f);
-    if (f != stdin)
-        fclose(f);
-    if (!buf)
-        return -1;
-    if (bad) {
-        snprintf(err, errlen, "%s: read failed", path);
-        free(buf);
-        return -1;
-    }
-    *data = buf;
-    *len = n;
-    return 0;
-}
-
 int cmd_restore(lugri_cli *cli, int argc, char **argv)
 {
     uint64_t into = 0;
@@ -120,10 +73,10 @@ int cmd_restore(lugri_cli *cli, int argc, char **argv)
         rc = cli_need_server(cli, "restore");
     if (rc >= 0)
         return rc;
-    void *blob = NULL;
+    char *blob = NULL;
     size_t len = 0;
     char err[512];
-    if (s_read_file(pos[0], &blob, &len, err, sizeof err) != 0) {
+    if (read_file(pos[0], S_MAX_FILE, &blob, &len, err, sizeof err) != 0) {
         fprintf(stderr, "lugre restore: %s\n", err);
         return CLI_EXIT_FAIL;
     }

@@ -5,6 +5,7 @@
 #include <dirent.h>
 #include <errno.h>
 #include <stdarg.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -12,6 +13,7 @@
 #include <time.h>
 
 #include "cli.h"
+#include "read_file.h"
 #include "sweep_files.h"
 
 #define S_MAX_LISTED 32 /* missing shards named on the error line, at most */
@@ -50,41 +52,6 @@ static int s_fail(const char *fmt, ...)
     fputc('\n', stderr);
     va_end(ap);
     return CLI_EXIT_FAIL;
-}
-
-static char *s_slurp(const char *path, size_t *len)
-{
-    FILE *f = fopen(path, "rb");
-    if (!f)
-        return NULL;
-    size_t cap = 1 << 16, n = 0;
-    char *buf = malloc(cap);
-    while (buf) {
-        if (n + 1 >= cap) {
-            char *b = realloc(buf, cap * 2);
-            if (!b) {
-                free(buf);
-                buf = NULL;
-                break;
-            }
-            buf = b;
-            cap *= 2;
-        }
-        size_t got = fread(buf + n, 1, cap - n - 1, f);
-        n += got;
-        if (got == 0)
-            break;
-    }
-    if (buf && ferror(f)) {
-        free(buf);
-        buf = NULL;
-    }
-    fclose(f);
-    if (buf) {
-        buf[n] = '\0';
-        *len = n;
-    }
-    return buf;
 }
 
 /* Lists D: the shard count and which shards are there. */
@@ -172,9 +139,9 @@ static int s_load(s_gather *g, uint64_t i)
     snprintf(path, sizeof path, "%s/%s", g->dir, name);
     size_t len = 0;
     s_shard *s = &g->shard[i];
-    s->buf = s_slurp(path, &len);
-    if (!s->buf)
-        return s_fail("%s: %s", path, strerror(errno ? errno : ENOMEM));
+    char err[4200];
+    if (read_file(path, SIZE_MAX / 4, &s->buf, &len, err, sizeof err) != 0)
+        return s_fail("%s", err);
     if (strlen(s->buf) != len)
         return s_fail("%s: a NUL byte: not a shard file", path);
     if (len == 0 || s->buf[len - 1] != '\n')
