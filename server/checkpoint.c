@@ -157,10 +157,8 @@ int lugri_checkpoint_restore(const lugri_checkpoint_scope *sc, uint32_t id, cons
     lugre_sim *sim = NULL;
     char serr[256];
     int rc = lugre_sim_new(&sim, &sv.model, &sv.opts, serr, sizeof serr);
-    if (rc == LUGRE_OK) {
-        lugre_sim_set_replay_budget(sim, (long)c->max_internal_steps);
+    if (rc == LUGRE_OK) /* replay budget: the session's own max_internal_steps, one step's worth */
         rc = lugre_sim_restore(sim, &sv, serr, sizeof serr);
-    }
     if (rc != LUGRE_OK) {
         lugre_sim_destroy(&sim);
         if (rc == LUGRE_ENOMEM)

@@ -99,10 +99,8 @@ int lugri_h_restore(lugri_service *svc, lugri_call *call)
                                 sv.opts.max_internal_steps, svc->cfg.max_internal_steps);
     lugre_sim *sim = NULL;
     rc = lugre_sim_new(&sim, &sv.model, &sv.opts, err, sizeof err);
-    if (rc == LUGRE_OK) {
-        lugre_sim_set_replay_budget(sim, (long)svc->cfg.max_internal_steps);
+    if (rc == LUGRE_OK) /* replay budget: the session's own max_internal_steps, one step's worth */
         rc = lugre_sim_restore(sim, &sv, err, sizeof err);
-    }
     if (rc != LUGRE_OK) {
         lugre_sim_destroy(&sim);
         return lugri_reply_fail(call->rb, LUGRE_EINVAL, "snapshot", "snapshot: %s", err);

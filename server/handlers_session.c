@@ -131,8 +131,8 @@ int lugri_h_new_session(lugri_service *svc, lugri_call *call, const lugre_model 
                                 : rc == LUGRE_ESOLVER ? "solver"
                                                       : "params",
                                 "%s", err);
-    /* a restore or a failed step's undo re-integrates at most what one step may take here */
-    lugre_sim_set_replay_budget(sim, (long)svc->cfg.max_internal_steps);
+    /* a restore or a failed step's undo re-integrates at most what one of its steps may take
+     * (the replay budget defaults to the session's max_internal_steps, bounded by the daemon's) */
     if (sv && (rc = lugre_sim_restore(sim, sv, err, sizeof err)) != LUGRE_OK) {
         lugre_sim_destroy(&sim);
         return lugri_reply_fail(call->rb, LUGRE_EINVAL, "snapshot", "snapshot: %s", err);

@@ -413,8 +413,6 @@ static int s_replay(lugre_sim *s, const lugre_sim_saved *sv)
 {
     char err[8];
     long budget = s->replay_budget > 0 ? s->replay_budget : s->d.opts.max_internal_steps;
-    if (budget <= 0)
-        budget = 100000; /* max_internal_steps' own default */
     long spent0 = s_solver_steps(s);
     s->d.step_index = sv->restart_index;
     s->d.t = (double)sv->restart_index * sv->opts.dt;
