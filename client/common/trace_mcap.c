@@ -23,7 +23,6 @@ struct trace_mcap {
     uint16_t schema;
     s_chan ch[S_MAX_SESSIONS];
     size_t n;
-    char err[160];
 };
 
 #ifndef LUGRE_VERSION

@@ -85,7 +85,6 @@ typedef struct bridge_decimator {
     double min_dt; /* simulated seconds between kept samples, 0: keep all */
     double next_t; /* a sample at or after this is kept */
     int started;
-    uint64_t kept, dropped;
 } bridge_decimator;
 
 void bridge_decimator_init(bridge_decimator *d, double max_rate);

@@ -9,7 +9,6 @@ void bridge_decimator_init(bridge_decimator *d, double max_rate)
     d->min_dt = max_rate > 0 ? 1.0 / max_rate : 0;
     d->next_t = 0;
     d->started = 0;
-    d->kept = d->dropped = 0;
 }
 
 int bridge_decimator_keep(bridge_decimator *d, double t)
@@ -20,9 +19,7 @@ int bridge_decimator_keep(bridge_decimator *d, double t)
     if (d->min_dt == 0 || !d->started || t + slack >= d->next_t || t < d->next_t - 2 * d->min_dt) {
         d->started = 1;
         d->next_t = t + d->min_dt;
-        d->kept++;
         return 1;
     }
-    d->dropped++;
     return 0;
 }

@@ -410,8 +410,6 @@ static int s_check_args(const cli_spec *spec, s_args *a, s_sweep *w, shard_choic
     rc = s_parse_grid(spec, &a->vary, w, rc);
     if (rc < 0 && a->out_dir && a->json)
         rc = cli_usage(spec, "--out-dir writes CSV: leave out --json");
-    if (rc < 0 && a->out_dir && !*a->out_dir)
-        rc = cli_usage(spec, "--out-dir: empty folder name");
     if (rc < 0 && shard_resolve(a->shard, s_getenv, NULL, sc, err, sizeof err) != 0)
         rc = cli_usage(spec, "%s", err);
     return rc;

@@ -240,8 +240,6 @@ int cmd_sweep_gather(lugri_cli *cli, int argc, char **argv)
     int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);
     if (rc < 0 && !*pos[0])
         rc = cli_usage(&spec, "D: empty folder name");
-    if (rc < 0 && opt_given(opts, "out") && !*out)
-        rc = cli_usage(&spec, "--out: empty file name");
     if (rc >= 0)
         return rc;
 
