@@ -298,7 +298,6 @@ static uint8_t *s_trace(world *w, uint32_t sid, size_t *len)
     q.read_trace = &rt;
     Lugre__V1__Reply *r = rq(w, &q);
     assert_int_equal(reply_code(r), 0);
-    r->request_id = 0; /* the worlds number their requests alike, but to be sure */
     uint8_t *b = s_packed(&r->read_trace->base, len);
     lugre__v1__reply__free_unpacked(r, NULL);
     return b;
@@ -439,6 +438,7 @@ static void test_budget_spent(void **state)
             }
         }
         assert_true(started >= 1 && started + untouched == N);
+        assert_true(untouched >= 1); /* the budget did stop the items after it */
         lugre__v1__reply__free_unpacked(r, NULL);
         s_world_free(w);
     }
