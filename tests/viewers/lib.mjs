@@ -142,3 +142,15 @@ export function readText(p) {
 
 // Exit code that CTest counts as skipped (SKIP_RETURN_CODE).
 export const SKIP = 77;
+
+// A test that cannot run here: says why and exits SKIP, or 1 with LUGRE_TESTS_NO_SKIP set
+// (CI, where everything it needs is installed: a broken set-up must not pass for a skip).
+export function skip(why) {
+  const no = process.env.LUGRE_TESTS_NO_SKIP;
+  if (no && no !== "0") {
+    console.error(`FAILED (LUGRE_TESTS_NO_SKIP is set, so no skip): ${why}`);
+    process.exit(1);
+  }
+  console.log(`skipped: ${why}`);
+  process.exit(SKIP);
+}

@@ -4,10 +4,20 @@ import { existsSync } from "node:fs";
 import { dirname, join } from "node:path";
 import { fileURLToPath, pathToFileURL } from "node:url";
 
+// lib.mjs's skip(), which this cannot import: lib.mjs needs the packages it checks for
+function skip(why) {
+  const no = process.env.LUGRE_TESTS_NO_SKIP;
+  if (no && no !== "0") {
+    console.error(`FAILED (LUGRE_TESTS_NO_SKIP is set, so no skip): ${why}`);
+    process.exit(1);
+  }
+  console.log(`skipped: ${why}`);
+  process.exit(77);
+}
+
 const here = dirname(fileURLToPath(import.meta.url));
 if (!existsSync(join(here, "node_modules", "@foxglove", "ws-protocol"))) {
-  console.log("skipped: tests/viewers/node_modules is missing (run tests/viewers/setup.sh)");
-  process.exit(77);
+  skip("tests/viewers/node_modules is missing (run tests/viewers/setup.sh)");
 }
 const test = process.argv[2];
 const timer = setTimeout(() => {
@@ -19,5 +29,7 @@ try {
   await import(pathToFileURL(join(here, test)).href);
 } catch (e) {
   console.error(e);
-  process.exit(e && e.skip ? 77 : 1);
+  if (e && e.skip)
+    skip(e.message);
+  process.exit(1);
 }

@@ -8,12 +8,11 @@ import { existsSync, mkdirSync, mkdtempSync } from "node:fs";
 import { tmpdir } from "node:os";
 import { join } from "node:path";
 import puppeteer from "puppeteer-core";
-import { lugre, sleep, startBridge, startLugred, stop } from "./lib.mjs";
+import { lugre, skip, sleep, startBridge, startLugred, stop } from "./lib.mjs";
 
 const CHROMIUM = process.env.CHROMIUM || "/usr/bin/chromium";
 if (!existsSync(CHROMIUM)) {
-  console.log(`skipped: no Chromium at ${CHROMIUM} (apt-get install chromium)`);
-  process.exit(77);
+  skip(`no Chromium at ${CHROMIUM} (apt-get install chromium)`);
 }
 const outDir = join(process.env.LUGRE_BUILD_DIR || tmpdir(), "viewers");
 mkdirSync(outDir, { recursive: true });

@@ -9,7 +9,7 @@ import { tmpdir } from "node:os";
 import { join } from "node:path";
 import wsProtocol from "@foxglove/ws-protocol";
 import WebSocket from "ws";
-import { lugre, startBridge, startLugred, stop, waitFor } from "./lib.mjs";
+import { lugre, skip, startBridge, startLugred, stop, waitFor } from "./lib.mjs";
 
 const dir = mkdtempSync(join(tmpdir(), "lugre-tls-"));
 const cert = join(dir, "cert.pem"), key = join(dir, "key.pem");
@@ -17,8 +17,7 @@ try {
   execFileSync("openssl", ["req", "-x509", "-newkey", "rsa:2048", "-nodes", "-keyout", key, "-out",
     cert, "-days", "2", "-subj", "/CN=127.0.0.1"], { stdio: "ignore" });
 } catch {
-  console.log("skipped: no openssl program to make a certificate");
-  process.exit(77);
+  skip("no openssl program to make a certificate");
 }
 const d = await startLugred();
 const bridge = await startBridge(d.rpc, ["--tls-cert", cert, "--tls-key", key]);
