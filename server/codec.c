@@ -86,6 +86,11 @@ Lugre__V1__ErrorCode lugri_err_to_code(int err)
     }
 }
 
+int lugri_reply_nomem(lugri_reply_buf *rb)
+{
+    return lugri_reply_fail(rb, LUGRE_ENOMEM, NULL, "out of memory building the reply");
+}
+
 int lugri_reply_fail(lugri_reply_buf *rb, int err, const char *field, const char *fmt, ...)
 {
     va_list ap;

@@ -38,6 +38,8 @@ void lugri_reply_init(lugri_reply_buf *rb, uint64_t request_id);
  * (may be NULL), a one-line message. Returns err so handlers can `return lugri_reply_fail()`. */
 int lugri_reply_fail(lugri_reply_buf *rb, int err, const char *field, const char *fmt, ...)
     __attribute__((format(printf, 4, 5)));
+/* lugri_reply_fail with RESOURCE_EXHAUSTED "out of memory building the reply". */
+int lugri_reply_nomem(lugri_reply_buf *rb);
 /* The wire code of a lugre_err. */
 Lugre__V1__ErrorCode lugri_err_to_code(int err);
 

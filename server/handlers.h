@@ -36,10 +36,4 @@ int lugri_h_new_session(lugri_service *svc, lugri_call *call, const lugre_model 
                         const lugre_solver_opts *opts, const lugri_session_opts *so,
                         const lugre_sim_saved *sv, lugri_session **out);
 
-/* Step st on call->session (resolved and checked): the exactly-once cache, expected_step,
- * count, inputs, the steps until `deadline` (monotonic ms, --max-step-ms). BatchStep's items
- * share its parts (step_apply.h) but take their steps on the batch threads. */
-int lugri_h_step_apply(lugri_service *svc, lugri_call *call, const Lugre__V1__Step *st,
-                       double deadline);
-
 #endif

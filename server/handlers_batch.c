@@ -140,11 +140,9 @@ static void s_compute(void *ctx, size_t k)
         it->started = 1;
     }
     while (it->got < it->quota) {
-        if (it->done && (it->done & 3) == 0 && lugri_mono_ms() > b->deadline) {
+        if (lugri_step_budget_spent(it->done, b->deadline, b->svc->cfg.max_step_ms, it->err,
+                                    sizeof it->err)) {
             it->rc = LUGRE_ELIMIT;
-            snprintf(it->err, sizeof it->err,
-                     "the request's time budget of %g ms ran out (--max-step-ms)",
-                     b->svc->cfg.max_step_ms);
             break;
         }
         it->rc = lugre_sim_step(sim, &b->outs[it->out0 + it->got], it->err, sizeof it->err);

@@ -8,11 +8,6 @@
 #include "handlers.h"
 #include "snapshot.h"
 
-static int s_nomem(lugri_call *call)
-{
-    return lugri_reply_fail(call->rb, LUGRE_ENOMEM, NULL, "out of memory building the reply");
-}
-
 /* ---- Snapshot, Restore ------------------------------------------------------------------ */
 
 int lugri_h_snapshot(lugri_service *svc, lugri_call *call)
@@ -28,7 +23,7 @@ int lugri_h_snapshot(lugri_service *svc, lugri_call *call)
     uint8_t *copy = lugri_arena_alloc(call->arena, len);
     if (!r || !copy) {
         free(blob);
-        return s_nomem(call);
+        return lugri_reply_nomem(call->rb);
     }
     memcpy(copy, blob, len);
     free(blob);
@@ -142,10 +137,10 @@ int lugri_h_read_trace(lugri_service *svc, lugri_call *call)
     Lugre__V1__ReadTraceReply *r = LUGRI_ARENA_NEW(call->arena, Lugre__V1__ReadTraceReply);
     Lugre__V1__TraceBatch *tb = LUGRI_ARENA_NEW(call->arena, Lugre__V1__TraceBatch);
     if (!r || !tb)
-        return s_nomem(call);
+        return lugri_reply_nomem(call->rb);
     lugre__v1__read_trace_reply__init(r);
     if (lugri_stream_read(s->ring, s->id, rt->from_seq, max, tb, call->arena) != LUGRE_OK)
-        return s_nomem(call);
+        return lugri_reply_nomem(call->rb);
     if (tb->n_t == 0) {
         tb->step_index = lugre_sim_step_index(s->sim);
         tb->config_version = lugre_sim_config_version(s->sim);
@@ -212,7 +207,7 @@ int lugri_h_linearize(lugri_service *svc, lugri_call *call)
     Lugre__V1__Complex *cx = lugri_arena_calloc(a, LUGRE_NSTATE, sizeof *cx);
     Lugre__V1__Complex **cxp = lugri_arena_calloc(a, LUGRE_NSTATE, sizeof *cxp);
     if (!r || !jac || !poly || !cx || !cxp)
-        return s_nomem(call);
+        return lugri_reply_nomem(call->rb);
     lugre__v1__linearize_reply__init(r);
     memcpy(jac, J, sizeof J);
     memcpy(poly, c, sizeof c);
@@ -230,7 +225,7 @@ int lugri_h_linearize(lugri_service *svc, lugri_call *call)
     r->characteristic_polynomial = poly;
     r->critical_damping = lugre_critical_damping(&p);
     if (!(r->state = lugri_pb_state(a, &st)))
-        return s_nomem(call);
+        return lugri_reply_nomem(call->rb);
     call->rb->reply.body_case = LUGRE__V1__REPLY__BODY_LINEARIZE;
     call->rb->reply.linearize = r;
     return LUGRE_OK;

@@ -44,20 +44,15 @@ Lugre__V1__SessionInfo *lugri_h_session_info(lugri_arena *a, const lugri_session
     return m;
 }
 
-static int s_nomem(lugri_call *call)
-{
-    return lugri_reply_fail(call->rb, LUGRE_ENOMEM, NULL, "out of memory building the reply");
-}
-
 int lugri_h_session_reply(lugri_call *call, const lugri_session *s, int body_case)
 {
     Lugre__V1__SessionReply *r = LUGRI_ARENA_NEW(call->arena, Lugre__V1__SessionReply);
     if (!r)
-        return s_nomem(call);
+        return lugri_reply_nomem(call->rb);
     lugre__v1__session_reply__init(r);
     r->info = lugri_h_session_info(call->arena, s);
     if (!r->info)
-        return s_nomem(call);
+        return lugri_reply_nomem(call->rb);
     call->rb->reply.body_case = (Lugre__V1__Reply__BodyCase)body_case;
     call->rb->reply.create = r; /* every SessionReply case shares the union slot */
     return LUGRE_OK;
@@ -78,7 +73,7 @@ int lugri_h_hello(lugri_service *svc, lugri_call *call)
     Lugre__V1__HelloReply *r = LUGRI_ARENA_NEW(call->arena, Lugre__V1__HelloReply);
     Lugre__V1__Limits *l = LUGRI_ARENA_NEW(call->arena, Lugre__V1__Limits);
     if (!r || !l)
-        return s_nomem(call);
+        return lugri_reply_nomem(call->rb);
     lugre__v1__hello_reply__init(r);
     lugre__v1__limits__init(l);
     const lugre_server_config *c = &svc->cfg;
@@ -268,13 +263,13 @@ int lugri_h_list(lugri_service *svc, lugri_call *call)
     Lugre__V1__ListReply *r = LUGRI_ARENA_NEW(call->arena, Lugre__V1__ListReply);
     Lugre__V1__SessionInfo **v = lugri_arena_calloc(call->arena, n ? n : 1, sizeof *v);
     if (!r || !v)
-        return s_nomem(call);
+        return lugri_reply_nomem(call->rb);
     lugre__v1__list_reply__init(r);
     size_t cursor = 0, k = 0;
     lugri_session *s;
     while (k < n && (s = lugri_registry_next(svc->reg, &cursor)))
         if (!(v[k++] = lugri_h_session_info(call->arena, s)))
-            return s_nomem(call);
+            return lugri_reply_nomem(call->rb);
     qsort(v, k, sizeof *v, s_by_id);
     r->n_sessions = k;
     r->sessions = v;
@@ -312,7 +307,7 @@ int lugri_h_get(lugri_service *svc, lugri_call *call)
     lugri_arena *a = call->arena;
     Lugre__V1__GetReply *r = LUGRI_ARENA_NEW(a, Lugre__V1__GetReply);
     if (!r)
-        return s_nomem(call);
+        return lugri_reply_nomem(call->rb);
     lugre__v1__get_reply__init(r);
     lugre_state st;
     lugre_outputs y;
@@ -330,7 +325,7 @@ int lugri_h_get(lugri_service *svc, lugri_call *call)
     r->solver = lugri_pb_solver(a, lugre_sim_opts(s->sim));
     if (!r->info || !r->params || !r->inputs || !r->state || !r->outputs || !r->metrics ||
         !r->counters || !r->solver)
-        return s_nomem(call);
+        return lugri_reply_nomem(call->rb);
     call->rb->reply.body_case = LUGRE__V1__REPLY__BODY_GET;
     call->rb->reply.get = r;
     return LUGRE_OK;
@@ -342,7 +337,7 @@ int lugri_h_stats(lugri_service *svc, lugri_call *call)
 {
     Lugre__V1__StatsReply *r = LUGRI_ARENA_NEW(call->arena, Lugre__V1__StatsReply);
     if (!r)
-        return s_nomem(call);
+        return lugri_reply_nomem(call->rb);
     lugre__v1__stats_reply__init(r);
     uint64_t published = svc->stats.samples_published_gone, ring = 0;
     size_t cursor = 0;

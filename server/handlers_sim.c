@@ -6,11 +6,6 @@
 #include "handlers.h"
 #include "step_apply.h"
 
-static int s_nomem(lugri_call *call)
-{
-    return lugri_reply_fail(call->rb, LUGRE_ENOMEM, NULL, "out of memory building the reply");
-}
-
 /* ---- Configure, SetInputs --------------------------------------------------------------- */
 
 int lugri_h_configure(lugri_service *svc, lugri_call *call)
@@ -37,7 +32,7 @@ int lugri_h_configure(lugri_service *svc, lugri_call *call)
         return lugri_reply_fail(call->rb, rc, "params", "%s", err);
     Lugre__V1__ConfigureReply *r = LUGRI_ARENA_NEW(call->arena, Lugre__V1__ConfigureReply);
     if (!r)
-        return s_nomem(call);
+        return lugri_reply_nomem(call->rb);
     lugre__v1__configure_reply__init(r);
     r->config_version = version;
     r->effective_step = lugre_sim_step_index(s->sim) + 1;
@@ -69,7 +64,7 @@ int lugri_h_set_inputs(lugri_service *svc, lugri_call *call)
         return rc;
     Lugre__V1__SetInputsReply *r = LUGRI_ARENA_NEW(call->arena, Lugre__V1__SetInputsReply);
     if (!r)
-        return s_nomem(call);
+        return lugri_reply_nomem(call->rb);
     lugre__v1__set_inputs_reply__init(r);
     r->effective_step = lugre_sim_step_index(s->sim) + 1;
     call->rb->reply.body_case = LUGRE__V1__REPLY__BODY_SET_INPUTS;
@@ -79,14 +74,12 @@ int lugri_h_set_inputs(lugri_service *svc, lugri_call *call)
 
 /* ---- Step ------------------------------------------------------------------------------- */
 
+/* Step on call->session (resolved): step_apply.h's checks, the steps one by one in the loop's
+ * thread until the request's budget (--max-step-ms), the reply. */
 int lugri_h_step(lugri_service *svc, lugri_call *call)
 {
-    return lugri_h_step_apply(svc, call, call->req->step, lugri_mono_ms() + svc->cfg.max_step_ms);
-}
-
-int lugri_h_step_apply(lugri_service *svc, lugri_call *call, const Lugre__V1__Step *st,
-                       double deadline)
-{
+    const Lugre__V1__Step *st = call->req->step;
+    double deadline = lugri_mono_ms() + svc->cfg.max_step_ms;
     lugri_step_plan plan;
     int rc = lugri_step_check(svc, call, st, &plan);
     if (rc != LUGRE_OK || call->raw)
@@ -98,10 +91,8 @@ int lugri_h_step_apply(lugri_service *svc, lugri_call *call, const Lugre__V1__St
     char err[256] = "";
     uint32_t done = 0;
     for (; done < plan.count; done++) { /* no request holds the loop: the deadline */
-        if (done && (done & 3) == 0 && lugri_mono_ms() > deadline) {
+        if (lugri_step_budget_spent(done, deadline, svc->cfg.max_step_ms, err, sizeof err)) {
             rc = LUGRE_ELIMIT;
-            snprintf(err, sizeof err, "the request's time budget of %g ms ran out (--max-step-ms)",
-                     svc->cfg.max_step_ms);
             break;
         }
         rc = lugre_sim_step(call->session->sim, &out, err, sizeof err);
@@ -118,7 +109,7 @@ static int s_run_reply(lugri_call *call, uint64_t target, double dt)
 {
     Lugre__V1__RunReply *r = LUGRI_ARENA_NEW(call->arena, Lugre__V1__RunReply);
     if (!r)
-        return s_nomem(call);
+        return lugri_reply_nomem(call->rb);
     lugre__v1__run_reply__init(r);
     r->target_step = target;
     r->target_t = (double)target * dt;
@@ -177,10 +168,10 @@ int lugri_h_reset(lugri_service *svc, lugri_call *call)
         lugri_service_set_running(svc, s, LUGRI_RUN_REALTIME, s->run_target);
     Lugre__V1__SessionReply *r = LUGRI_ARENA_NEW(call->arena, Lugre__V1__SessionReply);
     if (!r)
-        return s_nomem(call);
+        return lugri_reply_nomem(call->rb);
     lugre__v1__session_reply__init(r);
     if (!(r->info = lugri_h_session_info(call->arena, s)))
-        return s_nomem(call);
+        return lugri_reply_nomem(call->rb);
     call->rb->reply.body_case = LUGRE__V1__REPLY__BODY_RESET;
     call->rb->reply.reset = r;
     return LUGRE_OK;

@@ -72,6 +72,16 @@ int lugri_step_set_inputs(lugri_call *call, const lugri_step_plan *plan)
     return rc == LUGRE_OK ? rc : lugri_reply_fail(call->rb, rc, "inputs", "%s", err);
 }
 
+int lugri_step_budget_spent(uint32_t done, double deadline, double max_step_ms, char *err,
+                            size_t errlen)
+{
+    if (!done || (done & 3) != 0 || lugri_mono_ms() <= deadline)
+        return 0;
+    snprintf(err, errlen, "the request's time budget of %g ms ran out (--max-step-ms)",
+             max_step_ms);
+    return 1;
+}
+
 void lugri_step_record(lugri_service *svc, lugri_call *call, lugri_step_events *ev,
                        const lugre_step_out *out)
 {
@@ -91,11 +101,6 @@ void lugri_step_record(lugri_service *svc, lugri_call *call, lugri_step_events *
         else
             ev->dropped++;
     }
-}
-
-static int s_nomem(lugri_call *call)
-{
-    return lugri_reply_fail(call->rb, LUGRE_ENOMEM, NULL, "out of memory building the reply");
 }
 
 int lugri_step_reply(lugri_service *svc, lugri_call *call, const lugri_step_plan *plan,
@@ -121,7 +126,7 @@ int lugri_step_reply(lugri_service *svc, lugri_call *call, const lugri_step_plan
     lugre_metrics m;
     lugre_sim_metrics(s->sim, &m);
     if (!r || !last)
-        return s_nomem(call);
+        return lugri_reply_nomem(call->rb);
     lugre__v1__step_reply__init(r);
     r->step_index = last->step_index;
     r->t = last->t;
@@ -134,7 +139,7 @@ int lugri_step_reply(lugri_service *svc, lugri_call *call, const lugri_step_plan
     r->events_dropped = ev->dropped;
     r->config_version = last->config_version;
     if (!r->state || !r->outputs || !r->inputs || !r->metrics)
-        return s_nomem(call);
+        return lugri_reply_nomem(call->rb);
     call->rb->reply.body_case = LUGRE__V1__REPLY__BODY_STEP;
     call->rb->reply.step = r;
     return LUGRE_OK;

@@ -35,6 +35,11 @@ int lugri_step_set_inputs(lugri_call *call, const lugri_step_plan *plan);
  * stream, its events into ev. */
 void lugri_step_record(lugri_service *svc, lugri_call *call, lugri_step_events *ev,
                        const lugre_step_out *out);
+/* Whether a request's time budget (--max-step-ms) is spent after `done` of its steps: looked
+ * at every fourth step, never before the first (a Step always takes one). 1 with the reason
+ * in err. Safe on any thread. */
+int lugri_step_budget_spent(uint32_t done, double deadline, double max_step_ms, char *err,
+                            size_t errlen);
 /* The reply of an applied Step (its inputs set): `done` of plan->count steps taken, `last`
  * the latest (NULL when none), rc and err what stopped it (LUGRE_OK: nothing). Publishes what
  * the stream holds, and marks the reply for the session's exactly-once cache. */
