@@ -1,6 +1,7 @@
 /* test_workers.c: the batch threads' parallel for (server/workers.c): every index exactly
  * once, whatever the count of items and threads, call after call; one thread or none runs
  * everything in the caller, in order; threads 0 means one per CPU. */
+#define _GNU_SOURCE /* sched_getaffinity */
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdint.h>
@@ -8,6 +9,7 @@
 #include <cmocka.h>
 
 #include <pthread.h>
+#include <sched.h>
 #include <stdatomic.h>
 #include <stdlib.h>
 
@@ -66,6 +68,8 @@ static void test_every_index_once(void **state)
                 s_check(w, sizes[k], &off);
         if (threads == 1)
             assert_false(off);
+        else /* 20 rounds of 100,000 items: the pool took some of them */
+            assert_true(off);
         lugri_workers_destroy(&w);
         assert_null(w);
         lugri_workers_destroy(&w); /* twice: nothing */
@@ -78,8 +82,10 @@ static void test_threads_zero_is_one_per_cpu(void **state)
     char err[256];
     lugri_workers *w;
     assert_int_equal(lugri_workers_new(&w, 0, err, sizeof err), LUGRE_OK);
-    unsigned n = lugri_workers_threads(w);
-    assert_true(n >= 1 && n <= LUGRI_WORKERS_MAX);
+    cpu_set_t set;
+    assert_int_equal(sched_getaffinity(0, sizeof set, &set), 0);
+    unsigned cpus = (unsigned)CPU_COUNT(&set);
+    assert_int_equal(lugri_workers_threads(w), cpus < LUGRI_WORKERS_MAX ? cpus : LUGRI_WORKERS_MAX);
     lugri_workers_destroy(&w);
     assert_int_equal(lugri_workers_new(&w, 1000, err, sizeof err), LUGRE_OK);
     assert_int_equal(lugri_workers_threads(w), LUGRI_WORKERS_MAX); /* capped */
