@@ -194,7 +194,12 @@ static void test_out_dir_and_gather(void **state)
     char *csv = strchr(first, '\n') + 1;
     assert_int_equal(n1 - (size_t)(csv - first), s_shard1.out_len);
     assert_memory_equal(csv, s_shard1.out, s_shard1.out_len);
-    /* a retry (here through --shard) rewrites the same bytes */
+    /* a retry (here through --shard) rewrites the same bytes: over a spoilt file, so that a
+     * retry that kept the old file could not pass */
+    FILE *spoil = fopen(f1, "w");
+    assert_non_null(spoil);
+    fputs("spoilt\n", spoil);
+    assert_int_equal(fclose(spoil), 0);
     RUN(&r, "sweep", GRID, "--quiet", "--shard", "1/3", "--out-dir", dir);
     assert_int_equal(r.status, 0);
     proc_result_free(&r);
