@@ -96,10 +96,6 @@ int cli_parse_session(const char *s, uint32_t *out);
  * 'lugre params'; errors start with flag ("--set"; NULL for a positional assignment). */
 int cli_model_set(lugre_model *m, const char *flag, const char *assignment, char *err,
                   size_t errlen);
-/* 1 (with the message in err) when the name before '=' in word is no parameter, else 0. */
-int cli_param_unknown(const char *flag, const char *word, char *err, size_t errlen);
-/* The parameter name nearest to name, or NULL. */
-const char *cli_param_suggest(const char *name);
 /* Builds the model of preset + assignments locally, to check them before anything is sent.
  * On error writes one line into err. */
 int cli_model_check(const char *preset, const cli_list *set, lugre_model *out, char *err,

@@ -7,31 +7,10 @@
 #include "cli.h"
 #include "suggest.h"
 
-const char *cli_param_suggest(const char *name)
-{
-    size_t n = 0;
-    const lugre_field *f = lugre_fields(&n);
-    return suggest_best_in(name, f, n, sizeof *f);
-}
-
-int cli_param_unknown(const char *flag, const char *word, char *err, size_t errlen)
-{
-    char name[64];
-    size_t len = strcspn(word, "=");
-    snprintf(name, sizeof name, "%.*s", (int)(len < sizeof name ? len : sizeof name - 1), word);
-    if (lugre_field_find(name))
-        return 0;
-    const char *near = cli_param_suggest(name);
-    snprintf(err, errlen, "%s%s%s: unknown parameter '%s'%s%s%s (see 'lugre params')",
-             flag ? flag : "", flag ? " " : "", word, name, near ? "; did you mean '" : "",
-             near ? near : "", near ? "'?" : "");
-    return 1;
-}
-
 int cli_model_set(lugre_model *m, const char *flag, const char *assignment, char *err,
                   size_t errlen)
 {
-    if (strchr(assignment, '=') && cli_param_unknown(flag, assignment, err, errlen))
+    if (strchr(assignment, '=') && suggest_param_unknown(flag, assignment, err, errlen))
         return LUGRE_ENOTFOUND;
     int rc = lugre_model_set(m, assignment, err, errlen);
     if (rc != LUGRE_OK && flag) {

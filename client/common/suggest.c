@@ -1,6 +1,8 @@
 /* suggest.c: see suggest.h. */
+#include <stdio.h>
 #include <string.h>
 
+#include "lugre/sim.h"
 #include "suggest.h"
 
 /* Optimal string alignment: insertions, deletions, substitutions and swaps of neighbours. */
@@ -57,4 +59,25 @@ const char *suggest_best_in(const char *word, const void *base, size_t n, size_t
 const char *suggest_best(const char *word, const char *const *cands, size_t n)
 {
     return suggest_best_in(word, cands, n, sizeof *cands);
+}
+
+const char *suggest_param(const char *name)
+{
+    size_t n = 0;
+    const lugre_field *f = lugre_fields(&n);
+    return suggest_best_in(name, f, n, sizeof *f);
+}
+
+int suggest_param_unknown(const char *flag, const char *word, char *err, size_t errlen)
+{
+    char name[64];
+    size_t len = strcspn(word, "=");
+    snprintf(name, sizeof name, "%.*s", (int)(len < sizeof name ? len : sizeof name - 1), word);
+    if (lugre_field_find(name))
+        return 0;
+    const char *near = suggest_param(name);
+    snprintf(err, errlen, "%s%s%s: unknown parameter '%s'%s%s%s (see 'lugre params')",
+             flag ? flag : "", flag ? " " : "", word, name, near ? "; did you mean '" : "",
+             near ? near : "", near ? "'?" : "");
+    return 1;
 }

@@ -11,6 +11,7 @@
 #include <time.h>
 
 #include "cli.h"
+#include "suggest.h"
 #include "shard_env.h"
 #include "sweep_files.h"
 
@@ -58,7 +59,7 @@ static int s_parse_vary(const char *arg, s_vary *v, char *err, size_t errlen)
     v->name[eq - arg] = '\0';
     const lugre_field *f = lugre_field_find(v->name);
     if (!f) {
-        cli_param_unknown("--vary", arg, err, errlen);
+        suggest_param_unknown("--vary", arg, err, errlen);
         return -1;
     }
     if (f->is_law) {

@@ -100,17 +100,9 @@ static int s_check(const opt_spec *spec, ctl_common *c, s_common_rows *x)
         const char *a = x->set.v[i];
         if (!strchr(a, '='))
             return opt_usage(spec, "--set %s: want NAME=VALUE", a);
-        char name[64];
-        size_t len = strcspn(a, "=");
-        snprintf(name, sizeof name, "%.*s", (int)(len < sizeof name ? len : sizeof name - 1), a);
-        if (!lugre_field_find(name)) {
-            size_t n = 0;
-            const lugre_field *f = lugre_fields(&n);
-            const char *near = suggest_best_in(name, f, n, sizeof *f);
-            return opt_usage(spec, "--set %s: unknown parameter '%s'%s%s%s (see 'lugre params')", a,
-                             name, near ? "; did you mean '" : "", near ? near : "",
-                             near ? "'?" : "");
-        }
+        char why[256];
+        if (suggest_param_unknown("--set", a, why, sizeof why))
+            return opt_usage(spec, "%s", why);
         o->set[o->n_set++] = x->set.v[i];
     }
     lugre_method mth;
