@@ -109,8 +109,7 @@ int lugri_dispatch_resolve(lugri_service *svc, lugri_call *call, const char *nam
 }
 
 /* Checks after the role's; LUGRE_OK with call->session resolved, or the error reply. */
-static int s_check(lugri_service *svc, const lugri_dispatch_entry *e, const lugri_caller *who,
-                   lugri_call *call)
+static int s_check(lugri_service *svc, const lugri_dispatch_entry *e, lugri_call *call)
 {
     const Lugre__V1__Request *req = call->req;
     if (e->needs == LUGRI_NEEDS_NONE)
@@ -124,7 +123,7 @@ static int s_check(lugri_service *svc, const lugri_dispatch_entry *e, const lugr
     if (sid == 0 && e->needs == LUGRI_NEEDS_SESSION_OPT)
         return LUGRE_OK;
     return lugri_dispatch_resolve(svc, call, e->name, sid, e->access == LUGRI_ACCESS_OWNER,
-                                  who->curve && who->key ? who->key : "");
+                                  call->owner);
 }
 
 static int s_pack(lugri_service *svc, lugri_call *call, uint8_t **out, size_t *outlen)
@@ -244,7 +243,7 @@ int lugri_dispatch_as(lugri_service *svc, const uint8_t *in, size_t len, const l
             /* refused before anything else */
         } else if (e->mutates && req->client_id && s_retry_lookup(svc, who, in, len, &call)) {
             rc = call.raw ? LUGRE_OK : LUGRE_ESTATE; /* a replay, or CONFLICT / STALE */
-        } else if ((rc = s_check(svc, e, who, &call)) == LUGRE_OK) {
+        } else if ((rc = s_check(svc, e, &call)) == LUGRE_OK) {
             rc = e->handler(svc, &call);
             if (e->mutates && call.session) /* even when it failed part way (a Step) */
                 lugri_service_touch(svc, call.session);

@@ -180,7 +180,6 @@ static int s_check(lugri_service *svc, lugri_call *call, s_item *it, Lugre__V1__
         rc = lugri_step_check(svc, &sub, it->st, &it->plan);
     if (rc == LUGRE_OK && !sub.raw)
         return S_STEP;
-    it->fate = S_ANSWERED;
     if (it->s)
         lugri_service_touch(svc, it->s);
     if (rc != LUGRE_OK) {
@@ -243,9 +242,9 @@ static int s_run(lugri_service *svc, lugri_call *call, s_batch *b)
     }
     if (!ntodo)
         return 0;
-    if (!(b->outs = s_outs(svc, left < per_pass ? (size_t)left : per_pass)))
-        return -1;
     size_t cap = left < per_pass ? (size_t)left : per_pass;
+    if (!(b->outs = s_outs(svc, cap)))
+        return -1;
     while (ntodo) {
         size_t share = cap / ntodo, at = 0;
         if (share == 0)
