@@ -49,13 +49,6 @@
 
 static const char *s_lugred;
 
-static double s_wall(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_REALTIME, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
 typedef struct disk {
     char mnt[64];   /* the tmpfs */
     char state[96]; /* --state-dir, on it */
@@ -173,21 +166,65 @@ static int s_stat_file(const disk *k, uint32_t id, struct stat *sb)
     return stat(path, sb);
 }
 
-/* Waits (at most 30 s) until every session's file was replaced after wall time t. */
-static void s_await_checkpoint(const disk *k, const uint32_t *ids, size_t n, double t)
+/* A session file's identity: the writer replaces a file by renaming a new one over it, so a
+ * rewrite changes the inode (and mostly the mtime). Wall-clock comparisons are not used: the
+ * file system stamps files with the coarse clock, a tick behind CLOCK_REALTIME, so a file
+ * written just after a time read could look older than it. */
+static int s_same_file(const struct stat *a, const struct stat *b)
 {
-    double deadline = now_s() + 30;
+    return a->st_ino == b->st_ino && a->st_size == b->st_size &&
+           a->st_mtim.tv_sec == b->st_mtim.tv_sec && a->st_mtim.tv_nsec == b->st_mtim.tv_nsec;
+}
+
+/* Stats every session file; how many exist. */
+static size_t s_stat_all(const disk *k, const uint32_t *ids, size_t n, struct stat *sb)
+{
+    size_t there = 0;
+    for (size_t i = 0; i < n; i++) {
+        if (s_stat_file(k, ids[i], &sb[i]) == 0)
+            there++;
+        else
+            memset(&sb[i], 0, sizeof sb[i]);
+    }
+    return there;
+}
+
+static void s_fail_waiting(const disk *k, const char *what, size_t got, size_t n)
+{
+    s_log_lines(k, "", 1);
+    fail_msg("%s: %zu of %zu session files after 30 s", what, got, n);
+}
+
+#define STABLE_S 1.0 /* five checkpoint intervals with no file rewritten: the writer is done */
+
+/* Waits (at most 30 s) until every session file exists, none is still the one in `old` (the
+ * first n_old of them; NULL: none), and none has been rewritten for STABLE_S; their stats in
+ * `out`. A session made dirty before the call is written within one interval, and a clean one
+ * is not rewritten, so a quiet second means the files hold the sessions' present state. */
+static void s_await_written(const disk *k, const uint32_t *ids, size_t n, const struct stat *old,
+                            size_t n_old, struct stat *out)
+{
+    struct stat cur[SESSIONS + 1], last[SESSIONS + 1];
+    assert_true(n <= SESSIONS + 1);
+    double deadline = now_s() + 30, quiet_since = now_s();
+    s_stat_all(k, ids, n, last);
     for (;;) {
-        size_t fresh = 0;
+        size_t there = s_stat_all(k, ids, n, cur), renewed = 0, changed = 0;
         for (size_t i = 0; i < n; i++) {
-            struct stat sb;
-            fresh += s_stat_file(k, ids[i], &sb) == 0 &&
-                     (double)sb.st_mtim.tv_sec + 1e-9 * (double)sb.st_mtim.tv_nsec > t;
+            int exists = cur[i].st_ino != 0;
+            renewed += exists && (old == NULL || i >= n_old || !s_same_file(&cur[i], &old[i]));
+            changed += !s_same_file(&cur[i], &last[i]);
         }
-        if (fresh == n)
+        memcpy(last, cur, n * sizeof cur[0]);
+        if (changed || renewed < n)
+            quiet_since = now_s();
+        else if (now_s() - quiet_since >= STABLE_S) {
+            memcpy(out, cur, n * sizeof cur[0]);
             return;
+        }
         if (now_s() > deadline)
-            fail_msg("only %zu of %zu session files written after the Steps", fresh, n);
+            s_fail_waiting(k, renewed < n ? "not rewritten" : "still being rewritten",
+                           renewed < n ? renewed : there, n);
         sleep_s(0.05);
     }
 }
@@ -268,12 +305,10 @@ static void test_disk_full(void **state)
         assert_int_equal(lugre_client_create(c, &co, &info), LUGRE_OK);
         ids[i] = info.id;
     }
+    struct stat created[SESSIONS], before[SESSIONS + 1];
+    s_await_written(&k, ids, SESSIONS, NULL, 0, created); /* at step 0 */
     s_step_all(c, ids, SESSIONS, 0, 100);
-    double t = s_wall();
-    s_await_checkpoint(&k, ids, SESSIONS, t);
-    struct stat before[SESSIONS];
-    for (int i = 0; i < SESSIONS; i++)
-        assert_int_equal(s_stat_file(&k, ids[i], &before[i]), 0);
+    s_await_written(&k, ids, SESSIONS, created, SESSIONS, before); /* at step 100 */
 
     /* full: the daemon serves on, counts and logs the refusals, keeps the old files */
     long filled = s_fill(&k);
@@ -301,17 +336,15 @@ static void test_disk_full(void **state)
     for (int i = 0; i < SESSIONS; i++) {
         struct stat sb;
         assert_int_equal(s_stat_file(&k, ids[i], &sb), 0);
-        assert_int_equal(sb.st_size, before[i].st_size); /* the old file stands, whole */
-        assert_true(sb.st_mtim.tv_sec == before[i].st_mtim.tv_sec &&
-                    sb.st_mtim.tv_nsec == before[i].st_mtim.tv_nsec);
+        assert_true(s_same_file(&sb, &before[i])); /* the old file stands, whole */
     }
     struct stat sb;
     assert_int_equal(s_stat_file(&k, ids[SESSIONS], &sb), -1); /* never written */
 
     /* space again: every session written at its steps now, said once */
     assert_int_equal(unlink(k.filler), 0);
-    t = s_wall();
-    s_await_checkpoint(&k, ids, SESSIONS + 1, t);
+    struct stat freed[SESSIONS + 1];
+    s_await_written(&k, ids, SESSIONS + 1, before, SESSIONS, freed); /* at step 200 */
     assert_int_equal(s_log_lines(&k, "writing again", 1), 1);
     uint64_t e2 = s_write_errors(c);
 

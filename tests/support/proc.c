@@ -151,12 +151,42 @@ void proc_result_free(proc_result *r)
     memset(r, 0, sizeof *r);
 }
 
+/* Daemons started here, killed at exit if still running: a failed assertion skips the test's
+ * stop, and a daemon left behind would hold ctest's stderr pipe open until its timeout. */
+#define S_TRACKED 256
+static pid_t s_started[S_TRACKED];
+static unsigned s_n_started;
+
+/* Only a child of ours not yet reaped (waitpid WNOHANG gives 0) is killed: its pid cannot have
+ * been reused by another process. */
+static void s_kill_left(void)
+{
+    unsigned n = __atomic_load_n(&s_n_started, __ATOMIC_ACQUIRE);
+    for (unsigned i = 0; i < n && i < S_TRACKED; i++) {
+        int st;
+        if (s_started[i] > 0 && waitpid(s_started[i], &st, WNOHANG) == 0) {
+            kill(s_started[i], SIGKILL);
+            waitpid(s_started[i], &st, 0);
+        }
+    }
+}
+
+static void s_track(pid_t pid)
+{
+    unsigned i = __atomic_fetch_add(&s_n_started, 1, __ATOMIC_ACQ_REL);
+    if (i == 0)
+        atexit(s_kill_left);
+    if (i < S_TRACKED)
+        s_started[i] = pid;
+}
+
 static int s_daemon_start(proc_daemon *d, char *const argv[], const char *err_path, int timeout_s)
 {
     memset(d, 0, sizeof *d);
     d->pid = s_spawn(argv, &d->out_fd, NULL, err_path);
     if (d->pid < 0)
         return -1;
+    s_track(d->pid);
     char line[1024];
     size_t n = 0;
     double deadline = now_s() + timeout_s;

@@ -26,7 +26,8 @@ typedef struct proc_daemon {
     char pub[256];
 } proc_daemon;
 
-/* Starts argv and waits (at most timeout_s) for "rpc=EP pub=EP" on its stdout. */
+/* Starts argv and waits (at most timeout_s) for "rpc=EP pub=EP" on its stdout. A daemon still
+ * running when the test program exits (a failed assertion skipped its stop) is killed then. */
 int proc_daemon_start(proc_daemon *d, char *const argv[], int timeout_s);
 /* lugred on free loopback ports: PATH --rpc tcp://127.0.0.1:* --pub tcp://127.0.0.1:*
  * --log-level LEVEL, then the NULL-terminated extra arguments (extra may be NULL); its stderr
