@@ -15,6 +15,7 @@
 
 #include "checkpoint.h"
 #include "codec.h"
+#include "dispatch.h"
 #include "fuzz_common.h"
 #include "snapshot.h"
 
@@ -224,6 +225,35 @@ int main(int argc, char **argv)
         s_file("fuzz_snapshot", name, &zero, 1, rec.snapshot, rec.snapshot_len);
         free(file);
     }
+    /* a session made by a client with a client_id: its file keeps the Create's retry entry
+     * (format 3) */
+    Lugre__V1__Create cm = LUGRE__V1__CREATE__INIT;
+    cm.label = (char *)"made";
+    q.body_case = LUGRE__V1__REQUEST__BODY_CREATE, q.create = &cm;
+    q.client_id = 0xa4093822299f31d0ull;
+    q.request_id = 30;
+    uint8_t *mq;
+    size_t mlen;
+    if (lugri_codec_pack(&q.base, &mq, &mlen) != LUGRE_OK)
+        return 1;
+    uint8_t *mrep;
+    size_t mrlen;
+    if (lugri_dispatch(svc, mq, mlen, "gen_corpus", &mrep, &mrlen) != LUGRE_OK)
+        return 1;
+    free(mq);
+    free(mrep);
+    q.client_id = 0;
+    lugri_session *made = NULL;
+    size_t cursor = 0;
+    for (lugri_session *s; (s = lugri_registry_next(svc->reg, &cursor));)
+        if (s->has_made)
+            made = s;
+    uint8_t *mfile;
+    size_t mflen;
+    if (!made || lugri_checkpoint_encode(made, &mfile, &mflen) != LUGRE_OK)
+        return 1;
+    s_file("fuzz_session_file", "session_made", &zero, 1, mfile, mflen);
+    free(mfile);
     s_file("fuzz_snapshot", "restored_blob", &zero, 1, r->snapshot->snapshot.data,
            r->snapshot->snapshot.len);
     lugre__v1__reply__free_unpacked(r, NULL);

@@ -101,6 +101,13 @@ int lugri_checkpoint_encode(const lugri_session *s, uint8_t **out, size_t *len)
         r.last_reply = s->last_reply;
         r.last_len = s->last_len;
     }
+    if (s->has_made && s->made_len <= LUGRI_PERSIST_MAX_REPLY) {
+        r.has_made = 1;
+        r.made_key = s->made_key;
+        r.made_hash = s->made_hash;
+        r.made_reply = s->made_reply;
+        r.made_len = s->made_len;
+    }
     r.snapshot = blob;
     r.snapshot_len = blen;
     rc = lugri_persist_encode(&r, out, len);
@@ -193,11 +200,20 @@ int lugri_checkpoint_restore(const lugri_checkpoint_scope *sc, uint32_t id, cons
         lugri_session_destroy(&s);
         return LUGRE_ENOMEM;
     }
+    if (r.has_made && lugri_session_keep_made(s, &r.made_key, r.made_hash, r.made_reply,
+                                              r.made_len) != LUGRE_OK) {
+        lugri_session_destroy(&s);
+        return LUGRE_ENOMEM;
+    }
     rc = lugri_registry_add(sc->reg, s, r.client, err, errlen);
     if (rc != LUGRE_OK) {
         lugri_session_destroy(&s);
         return rc == LUGRE_EINVAL ? LUGRE_EINTERNAL : rc;
     }
+    /* DIR/retry (loaded first) may predate this file: a retry of the Create is answered */
+    if (r.has_made && sc->retry)
+        (void)lugri_retry_cache_offer(sc->retry, &r.made_key, r.made_hash, r.made_reply,
+                                      r.made_len);
     uint64_t step = lugre_sim_step_index(s->sim);
     if (r.run == LUGRI_RUN_UNTIL && r.run_target > step)
         lugri_registry_set_running(sc->reg, s, LUGRI_RUN_UNTIL, r.run_target);
@@ -279,8 +295,8 @@ static int s_load_one(void *ud, uint32_t id, const uint8_t *buf, size_t len, cha
 int lugri_checkpoint_load(lugri_checkpoint *ck, const lugri_checkpoint_scope *sc,
                           lugri_persist_load_stats *st)
 {
+    s_load_retry(ck, sc); /* first: a session file's newer Create entry goes over it */
     int rc = lugri_persist_load(ck->persist, s_load_one, (void *)sc, st);
-    s_load_retry(ck, sc);
     lugri_registry_hooks h = {.removed = s_removed,
                               .reserve = s_reserve,
                               .ud = ck,

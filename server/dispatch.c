@@ -150,6 +150,9 @@ static int s_pack(lugri_service *svc, lugri_call *call, uint8_t **out, size_t *o
                                         call->cache_expected, *out, *outlen);
     if (call->retry_put)
         (void)lugri_retry_cache_put(svc->retry, &call->retry_key, call->retry_hash, *out, *outlen);
+    if (call->retry_put && call->made && call->session)
+        (void)lugri_session_keep_made(call->session, &call->retry_key, call->retry_hash, *out,
+                                      *outlen);
     return LUGRE_OK;
 }
 
@@ -222,6 +225,7 @@ int lugri_dispatch_as(lugri_service *svc, const uint8_t *in, size_t len, const l
     Lugre__V1__Request *req = NULL;
     char err[256];
     const lugri_dispatch_entry *e = NULL;
+    int touch = 0;
     int rc = lugri_codec_decode_request(in, len, svc->cfg.max_message_bytes, &req, err, sizeof err);
     if (rc != LUGRE_OK) {
         lugri_reply_fail(&rb, rc, NULL, "%s", err);
@@ -245,8 +249,7 @@ int lugri_dispatch_as(lugri_service *svc, const uint8_t *in, size_t len, const l
             rc = call.raw ? LUGRE_OK : LUGRE_ESTATE; /* a replay, or CONFLICT / STALE */
         } else if ((rc = s_check(svc, e, &call)) == LUGRE_OK) {
             rc = e->handler(svc, &call);
-            if (e->mutates && call.session) /* even when it failed part way (a Step) */
-                lugri_service_touch(svc, call.session);
+            touch = e->mutates && call.session; /* even when it failed part way (a Step) */
         }
         if (rc == LUGRE_ENOMEM)
             call.retry_put = 0; /* a retry may find memory */
@@ -261,6 +264,8 @@ int lugri_dispatch_as(lugri_service *svc, const uint8_t *in, size_t len, const l
               call.session ? call.session->id : 0, rc == LUGRE_OK ? "ok" : lugre_strerror(rc),
               rc == LUGRE_OK ? "" : ": ", rc == LUGRE_OK ? "" : rb.message);
     int prc = s_pack(svc, &call, out, outlen);
+    if (touch) /* after s_pack: a new session's file, written at once, holds its reply */
+        lugri_service_touch(svc, call.session);
     lugri_codec_free_request(req);
     lugri_arena_reset(&svc->arena);
     if (prc == LUGRE_OK)

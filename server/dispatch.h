@@ -47,6 +47,7 @@ typedef struct lugri_call {
     size_t raw_len;
     int cache_step; /* cache the packed reply in session for (request_id, expected) */
     uint64_t cache_expected;
+    int made; /* session is new: the retry cache's entry for this request is kept in it too */
     /* set by dispatch: keep the packed reply for retries (retry_cache.h) */
     int retry_put;
     lugri_retry_key retry_key;

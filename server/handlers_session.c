@@ -156,6 +156,7 @@ int lugri_h_new_session(lugri_service *svc, lugri_call *call, const lugre_model 
               so->label ? so->label : "",
               so->mode == LUGRI_SESSION_REALTIME ? "real time" : "lockstep", opts->dt,
               so->ring_capacity, call->client);
+    call->made = 1;
     *out = s;
     return LUGRE_OK;
 }

@@ -123,9 +123,11 @@ int lugri_persist_encode(const lugri_persist_record *r, uint8_t **out, size_t *l
     size_t klen = strnlen(r->client, sizeof r->client);
     size_t olen = strnlen(r->owner, sizeof r->owner);
     if (klen > LUGRI_PERSIST_MAX_KEY || olen > LUGRI_PERSIST_MAX_KEY ||
-        r->last_len > LUGRI_PERSIST_MAX_REPLY || r->snapshot_len > LUGRI_PERSIST_MAX_FILE / 2)
+        r->last_len > LUGRI_PERSIST_MAX_REPLY || r->snapshot_len > LUGRI_PERSIST_MAX_FILE / 2 ||
+        r->made_len > LUGRI_PERSIST_MAX_REPLY)
         return LUGRE_EINVAL;
-    size_t cap = LUGRI_PERSIST_HEADER + 128 + klen + olen + r->last_len + r->snapshot_len;
+    size_t cap = LUGRI_PERSIST_HEADER + 192 + klen + olen + r->last_len + r->snapshot_len +
+                 (r->has_made ? r->made_len : 0);
     uint8_t *file = calloc(1, cap);
     if (!file)
         return LUGRE_ENOMEM;
@@ -147,6 +149,12 @@ int lugri_persist_encode(const lugri_persist_record *r, uint8_t **out, size_t *l
     s_put_u64(&b, r->last_client_id);
     s_put_bytes(&b, r->last_reply, r->has_last ? r->last_len : 0);
     s_put_bytes(&b, r->snapshot, r->snapshot_len);
+    s_put_u32(&b, r->has_made ? 1u : 0u);
+    s_put_u64(&b, r->made_key.caller);
+    s_put_u64(&b, r->made_key.client_id);
+    s_put_u64(&b, r->made_key.request_id);
+    s_put_u64(&b, r->made_hash);
+    s_put_bytes(&b, r->made_reply, r->has_made ? r->made_len : 0);
     if (b.bad) {
         free(file);
         return LUGRE_EINTERNAL;
@@ -188,6 +196,14 @@ int lugri_persist_decode(const uint8_t *buf, size_t len, lugri_persist_record *r
     x.last_client_id = version >= 2 ? s_get_u64(&b) : 0;
     x.last_reply = s_get_bytes(&b, LUGRI_PERSIST_MAX_REPLY, &x.last_len);
     x.snapshot = s_get_bytes(&b, LUGRI_PERSIST_MAX_FILE, &x.snapshot_len);
+    if (version >= 3) {
+        x.has_made = s_get_u32(&b);
+        x.made_key.caller = s_get_u64(&b);
+        x.made_key.client_id = s_get_u64(&b);
+        x.made_key.request_id = s_get_u64(&b);
+        x.made_hash = s_get_u64(&b);
+        x.made_reply = s_get_bytes(&b, LUGRI_PERSIST_MAX_REPLY, &x.made_len);
+    }
     if (b.bad)
         FAIL("session file: payload is malformed");
     if (b.pos != b.cap)
@@ -198,6 +214,8 @@ int lugri_persist_decode(const uint8_t *buf, size_t len, lugri_persist_record *r
         FAIL("session file: run kind %u is unknown", x.run);
     if (x.has_last > 1 || (!x.has_last && x.last_len))
         FAIL("session file: a cached reply without its flag");
+    if (x.has_made > 1 || (!x.has_made && x.made_len) || (x.has_made && !x.made_key.client_id))
+        FAIL("session file: a malformed Create reply");
     if ((klen && memchr(key, '\0', klen)) || (olen && memchr(owner, '\0', olen)))
         FAIL("session file: a NUL inside a key");
     if (klen)

@@ -5,7 +5,10 @@
  *      errors u64, next_seq u64, dec_phase u32, run u32, run_target u64, client (u32 length +
  *      bytes), owner (u32 length + bytes), has_last u32, last_request_id u64, last_expected
  *      u64, last_client_id u64 (since version 2), last reply (u32 length + bytes), snapshot
- *      blob (u32 length + bytes). Version 1 files (no last_client_id: 0) are read as well.
+ *      blob (u32 length + bytes); since version 3 the retry entry of the request that made
+ *      the session: has_made u32, caller u64, client_id u64, request_id u64, request hash
+ *      u64, reply (u32 length + bytes). Files of versions 1 (no last_client_id: 0) and 2
+ *      (no retry entry) are read as well.
  *   "LUGRNXID" DIR/ids: next_id u64.
  *   "LUGRRTRY" DIR/retry: lugri_retry_cache_encode's payload.
  * Decoding checks magic, version, length, checksum and every length and range before it
@@ -17,8 +20,9 @@
 #include <stdint.h>
 
 #include "frame.h"
+#include "retry_cache.h"
 
-#define LUGRI_PERSIST_FORMAT    2u
+#define LUGRI_PERSIST_FORMAT    3u
 #define LUGRI_PERSIST_HEADER    LUGRI_FRAME_HEADER
 #define LUGRI_PERSIST_MAX_KEY   255u       /* client key bytes */
 #define LUGRI_PERSIST_MAX_REPLY (1u << 20) /* cached Step reply bytes kept in a file */
@@ -46,6 +50,12 @@ typedef struct lugri_persist_record {
     size_t last_len;
     const uint8_t *snapshot; /* the Snapshot blob (snapshot.h); decode: into the buffer */
     size_t snapshot_len;
+    /* the retry cache's entry for the request that made the session (session.h has_made) */
+    uint32_t has_made;
+    lugri_retry_key made_key;
+    uint64_t made_hash;
+    const uint8_t *made_reply; /* decode: into the buffer */
+    size_t made_len;
 } lugri_persist_record;
 
 /* A malloc'd session file in *out (caller frees). */

@@ -235,6 +235,15 @@ int lugri_retry_cache_put(lugri_retry_cache *c, const lugri_retry_key *k, uint64
     return 0;
 }
 
+int lugri_retry_cache_offer(lugri_retry_cache *c, const lugri_retry_key *k, uint64_t request_hash,
+                            const uint8_t *reply, size_t len)
+{
+    size_t i = s_find(c, k->caller, k->client_id);
+    if (c->index[i] && c->ent[c->index[i] - 1].request_id >= k->request_id)
+        return 0; /* the client's entry is this request's or a later one's */
+    return lugri_retry_cache_put(c, k, request_hash, reply, len) == 0 ? 1 : -1;
+}
+
 uint64_t lugri_retry_cache_generation(const lugri_retry_cache *c)
 {
     return c->generation;

@@ -55,6 +55,13 @@ lugri_retry_hit lugri_retry_cache_get(lugri_retry_cache *c, const lugri_retry_ke
 int lugri_retry_cache_put(lugri_retry_cache *c, const lugri_retry_key *k, uint64_t request_hash,
                           const uint8_t *reply, size_t len);
 
+/* Puts reply as the client's latest only when the cache holds nothing newer for it: no entry,
+ * or one of a smaller request id. For an entry kept elsewhere (a session file keeps the reply
+ * of the Create that made it, and may be newer on disk than DIR/retry). 1 when put, 0 when the
+ * cache already had this or a later request, -1 when not kept (as lugri_retry_cache_put). */
+int lugri_retry_cache_offer(lugri_retry_cache *c, const lugri_retry_key *k, uint64_t request_hash,
+                            const uint8_t *reply, size_t len);
+
 /* Counts every change of what the cache holds: a checkpoint writes it again only when this
  * moved. */
 uint64_t lugri_retry_cache_generation(const lugri_retry_cache *c);

@@ -52,6 +52,7 @@ void lugri_session_destroy(lugri_session **sp)
     lugri_stream_destroy(&s->stream);
     free(s->label);
     free(s->last_reply);
+    free(s->made_reply);
     free(s);
     *sp = NULL;
 }
@@ -180,6 +181,23 @@ const uint8_t *lugri_session_cached_reply(const lugri_session *s, uint64_t clien
 void lugri_session_forget_reply(lugri_session *s)
 {
     s->has_last = 0;
+}
+
+int lugri_session_keep_made(lugri_session *s, const lugri_retry_key *k, uint64_t request_hash,
+                            const uint8_t *reply, size_t len)
+{
+    uint8_t *b = malloc(len ? len : 1);
+    if (!b)
+        return LUGRE_ENOMEM;
+    if (len)
+        memcpy(b, reply, len);
+    free(s->made_reply);
+    s->made_reply = b;
+    s->made_len = len;
+    s->made_key = *k;
+    s->made_hash = request_hash;
+    s->has_made = 1;
+    return LUGRE_OK;
 }
 
 uint64_t lugri_session_next_seq(const lugri_session *s)

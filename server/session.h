@@ -12,6 +12,7 @@
 
 #include "deadline_heap.h"
 #include "lugre/sim.h"
+#include "retry_cache.h"
 #include "ring.h"
 #include "stream.h"
 
@@ -74,6 +75,14 @@ struct lugri_session {
     uint64_t last_request_id, last_expected, last_client_id;
     uint8_t *last_reply;
     size_t last_len, last_cap;
+    /* exactly-once Create: the reply of the request that made this session (Create, or a
+     * Restore into a new one) when its client deduplicates, kept in the session's files: a
+     * SIGKILL may come after the file and before DIR/retry (checkpoint.c) */
+    int has_made;
+    lugri_retry_key made_key;
+    uint64_t made_hash;
+    uint8_t *made_reply;
+    size_t made_len;
     /* persistence (checkpoint.c): 1 while it has changes not yet handed to the writer; saved:
      * 1 once a file of it was handed to the writer (a new session is written at once) */
     int dirty, saved;
@@ -118,6 +127,9 @@ int lugri_session_cache_message(lugri_session *s, uint64_t client_id, uint64_t r
 const uint8_t *lugri_session_cached_reply(const lugri_session *s, uint64_t client_id,
                                           uint64_t request_id, uint64_t expected, size_t *len);
 void lugri_session_forget_reply(lugri_session *s);
+/* Keeps a copy of the reply to the request that made s (has_made). LUGRE_ENOMEM: not kept. */
+int lugri_session_keep_made(lugri_session *s, const lugri_retry_key *k, uint64_t request_hash,
+                            const uint8_t *reply, size_t len);
 
 uint64_t lugri_session_next_seq(const lugri_session *s);
 size_t lugri_session_ring_bytes(const lugri_session *s);

@@ -172,6 +172,7 @@ static void test_record_roundtrip(void **state)
     (void)state;
     const uint8_t reply[] = {1, 2, 3, 0, 5};
     const uint8_t snap[] = "not really a snapshot";
+    const uint8_t made[] = {9, 8, 7};
     lugri_persist_record r = {.id = 42,
                               .created_ms = 1700000000123ull,
                               .last_used_ms = 1700000000999ull,
@@ -188,7 +189,14 @@ static void test_record_roundtrip(void **state)
                               .last_reply = reply,
                               .last_len = sizeof reply,
                               .snapshot = snap,
-                              .snapshot_len = sizeof snap};
+                              .snapshot_len = sizeof snap,
+                              .has_made = 1,
+                              .made_key = {.caller = 0x1111222233334444ull,
+                                           .client_id = 0x5555666677778888ull,
+                                           .request_id = 12},
+                              .made_hash = 0x9999aaaabbbbccccull,
+                              .made_reply = made,
+                              .made_len = sizeof made};
     snprintf(r.client, sizeof r.client, "peer:00ab");
     snprintf(r.owner, sizeof r.owner, "rq:8vxPNOrB+}x0W#%%zCLiu*RcVh$2E{4e4MmZpO");
     uint8_t *file;
@@ -209,6 +217,11 @@ static void test_record_roundtrip(void **state)
     assert_true(b.last_client_id == 0xfedcba9876543210ull);
     assert_int_equal(b.snapshot_len, sizeof snap);
     assert_memory_equal(b.snapshot, snap, sizeof snap);
+    assert_int_equal(b.has_made, 1);
+    assert_memory_equal(&b.made_key, &r.made_key, sizeof r.made_key);
+    assert_true(b.made_hash == r.made_hash);
+    assert_int_equal(b.made_len, sizeof made);
+    assert_memory_equal(b.made_reply, made, sizeof made);
     /* every truncation and every flipped bit of the frame is refused */
     for (size_t i = 0; i < len; i++) {
         assert_int_equal(lugri_persist_decode(file, i, &b, err, sizeof err), LUGRE_EINVAL);
@@ -221,8 +234,9 @@ static void test_record_roundtrip(void **state)
     free(file);
 }
 
-/* A version 1 file, written before Step's cached reply recorded its client_id: read, with
- * client id 0; a version beyond this daemon's is refused. */
+/* Files of older versions are read: version 2 (no retry entry of the Create: has_made 0)
+ * and version 1 (nor the cached Step reply's client_id: 0); a version beyond this daemon's
+ * is refused. */
 static void s_reseal(uint8_t *file, size_t len, uint32_t version)
 {
     uint32_t plen = (uint32_t)(len - LUGRI_PERSIST_HEADER);
@@ -231,7 +245,9 @@ static void s_reseal(uint8_t *file, size_t len, uint32_t version)
     lugri_frame_checksum(file, len);
 }
 
-static void test_reads_version_1(void **state)
+#define MADE_TAIL (4 + 4 * 8 + 4) /* version 3's retry entry, has_made 0 */
+
+static void test_reads_older_versions(void **state)
 {
     (void)state;
     const uint8_t reply[] = {7, 7};
@@ -246,15 +262,20 @@ static void test_reads_version_1(void **state)
     uint8_t *file;
     size_t len;
     assert_int_equal(lugri_persist_encode(&r, &file, &len), LUGRE_OK);
-    /* version 1: the same payload without last_client_id, after last_expected */
+    lugri_persist_record b;
+    char err[256];
+    /* version 2: the payload without the retry entry at its end */
+    len -= MADE_TAIL;
+    s_reseal(file, len, 2);
+    assert_int_equal(lugri_persist_decode(file, len, &b, err, sizeof err), LUGRE_OK);
+    assert_true(b.id == 5 && b.last_client_id == 77 && b.has_made == 0 && b.made_len == 0);
+    /* version 1: nor last_client_id, after last_expected */
     size_t at = LUGRI_PERSIST_HEADER + 4 + 5 * 8 + 4 + 4 + 8 + (4 + 2) + (4 + 0) + 4 + 8 + 8;
     uint64_t cid;
     memcpy(&cid, file + at, 8);
     assert_true(cid == 77);
     memmove(file + at, file + at + 8, len - at - 8);
     s_reseal(file, len - 8, 1);
-    lugri_persist_record b;
-    char err[256];
     assert_int_equal(lugri_persist_decode(file, len - 8, &b, err, sizeof err), LUGRE_OK);
     assert_int_equal(b.id, 5);
     assert_true(b.last_request_id == 3 && b.last_expected == 4 && b.last_client_id == 0);
@@ -552,6 +573,17 @@ static uint8_t *s_pack(Lugre__V1__Request *q, uint64_t client_id, uint64_t rid, 
     return buf;
 }
 
+/* A Create (label "once") as client cid sends it as its request rid. */
+static uint8_t *s_pack_create(uint64_t cid, uint64_t rid, size_t *len)
+{
+    Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
+    Lugre__V1__Create c = LUGRE__V1__CREATE__INIT;
+    c.label = (char *)"once";
+    q.body_case = LUGRE__V1__REQUEST__BODY_CREATE;
+    q.create = &c;
+    return s_pack(&q, cid, rid, len);
+}
+
 static uint8_t *s_send(world *w, const uint8_t *in, size_t len, size_t *n)
 {
     uint8_t *out;
@@ -571,13 +603,8 @@ static void test_retry_cache_survives_restart(void **state)
     s_open(&w, 3600);
     const uint64_t cid = 0x5eed1234abcd0001ull;
     /* Create: its reply is "lost" */
-    Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
-    Lugre__V1__Create c = LUGRE__V1__CREATE__INIT;
-    c.label = (char *)"once";
-    q.body_case = LUGRE__V1__REQUEST__BODY_CREATE;
-    q.create = &c;
     size_t clen, n1, n2;
-    uint8_t *create = s_pack(&q, cid, 7, &clen);
+    uint8_t *create = s_pack_create(cid, 7, &clen);
     uint8_t *first = s_send(&w, create, clen, &n1);
     Lugre__V1__Reply *r = lugre__v1__reply__unpack(NULL, n1, first);
     assert_non_null(r);
@@ -659,6 +686,139 @@ static void test_retry_cache_survives_restart(void **state)
     free(again);
     free(destroy);
     s_close(&w);
+    fs_rm_rf(w.dir);
+}
+
+/* What a SIGKILL leaves: the files of src as they are now (ids, sessions/), copied to a new
+ * temp dir in dst; DIR/retry is left behind, as a kill before the next pass would. */
+static void s_copy_as_killed(const char *src, char *dst, size_t dlen)
+{
+    s_tempdir(dst, dlen);
+    char from[512], to[512];
+    snprintf(to, sizeof to, "%s/sessions", dst);
+    assert_int_equal(mkdir(to, 0700), 0);
+    snprintf(from, sizeof from, "%s/sessions", src);
+    DIR *d = opendir(from);
+    assert_non_null(d);
+    struct dirent *e;
+    while ((e = readdir(d))) {
+        size_t n = strlen(e->d_name);
+        if (n < 5 || strcmp(e->d_name + n - 5, ".snap") != 0)
+            continue;
+        snprintf(from, sizeof from, "%s/sessions/%s", src, e->d_name);
+        snprintf(to, sizeof to, "%s/sessions/%s", dst, e->d_name);
+        size_t len = 0;
+        uint8_t *b = fs_read_file(from, &len);
+        assert_non_null(b);
+        s_write(to, b, len);
+        free(b);
+    }
+    closedir(d);
+    snprintf(from, sizeof from, "%s/ids", src);
+    snprintf(to, sizeof to, "%s/ids", dst);
+    size_t len = 0;
+    uint8_t *b = fs_read_file(from, &len);
+    assert_non_null(b);
+    s_write(to, b, len);
+    free(b);
+}
+
+/* Waits (at most 10 s) for the writer to put session id's file in place. */
+static void s_await_file(const world *w, uint32_t id)
+{
+    char path[512];
+    s_path(w, "sessions/%u.snap", id, path, sizeof path);
+    for (int i = 0; i < 1000 && access(path, F_OK) != 0; i++)
+        nanosleep(&(struct timespec){0, 10000000}, NULL);
+    assert_int_equal(access(path, F_OK), 0);
+}
+
+static uint32_t s_reply_session(const uint8_t *b, size_t n)
+{
+    Lugre__V1__Reply *r = lugre__v1__reply__unpack(NULL, n, b);
+    assert_non_null(r);
+    assert_int_equal(reply_code(r), 0);
+    uint32_t id =
+        r->body_case == LUGRE__V1__REPLY__BODY_CREATE ? r->create->info->id : r->restore->info->id;
+    lugre__v1__reply__free_unpacked(r, NULL);
+    return id;
+}
+
+/* Reference: issue 13 item 2. A new session's file is written at once, DIR/retry only at the
+ * next checkpoint pass: killed in between, the restarted daemon has the session but not the
+ * retry cache's entry for the Create. The session file holds that entry too, so the retried
+ * Create (and a retried Restore into a new session, a fork) gets its first reply and makes
+ * no second session. */
+static void test_create_retry_after_kill_before_retry_file(void **state)
+{
+    (void)state;
+    world w = {0};
+    s_tempdir(w.dir, sizeof w.dir);
+    s_open(&w, 3600); /* no pass: DIR/retry is not written before the "kill" */
+    const uint64_t cid = 0x5eed1234abcd0002ull;
+    size_t clen, n1, n2;
+    uint8_t *create = s_pack_create(cid, 7, &clen);
+    uint8_t *first = s_send(&w, create, clen, &n1);
+    uint32_t id = s_reply_session(first, n1);
+    s_await_file(&w, id);
+    char path[512];
+    snprintf(path, sizeof path, "%s/retry", w.dir);
+    assert_int_equal(access(path, F_OK), -1);
+    world k = {0};
+    s_copy_as_killed(w.dir, k.dir, sizeof k.dir);
+    s_open(&k, 3600);
+    uint8_t *again = s_send(&k, create, clen, &n2);
+    assert_int_equal(n2, n1);
+    assert_memory_equal(again, first, n1);                 /* the same reply, byte for byte */
+    assert_int_equal(lugri_registry_count(k.svc->reg), 1); /* and no second session */
+    free(again);
+    free(first);
+
+    /* a fork of it by the same client: the same, across a second kill */
+    Lugre__V1__Request sq = LUGRE__V1__REQUEST__INIT;
+    Lugre__V1__SessionRef ref = LUGRE__V1__SESSION_REF__INIT;
+    ref.session_id = id;
+    sq.body_case = LUGRE__V1__REQUEST__BODY_SNAPSHOT;
+    sq.snapshot = &ref;
+    Lugre__V1__Reply *sr = s_rq(&k, &sq);
+    assert_int_equal(reply_code(sr), 0);
+    Lugre__V1__Request fq = LUGRE__V1__REQUEST__INIT;
+    Lugre__V1__Restore rs = LUGRE__V1__RESTORE__INIT;
+    rs.snapshot = sr->snapshot->snapshot;
+    rs.label = (char *)"fork";
+    fq.body_case = LUGRE__V1__REQUEST__BODY_RESTORE;
+    fq.restore = &rs;
+    size_t flen;
+    uint8_t *fork = s_pack(&fq, cid, 8, &flen);
+    lugre__v1__reply__free_unpacked(sr, NULL);
+    first = s_send(&k, fork, flen, &n1);
+    uint32_t fid = s_reply_session(first, n1);
+    assert_true(fid != id);
+    s_await_file(&k, fid);
+    world k2 = {0};
+    s_copy_as_killed(k.dir, k2.dir, sizeof k2.dir);
+    s_open(&k2, 3600);
+    again = s_send(&k2, fork, flen, &n2);
+    assert_int_equal(n2, n1);
+    assert_memory_equal(again, first, n1);
+    assert_int_equal(lugri_registry_count(k2.svc->reg), 2);
+    free(again);
+    /* the Create is older than the client's latest request now: stale, not applied */
+    again = s_send(&k2, create, clen, &n2);
+    Lugre__V1__Reply *r = lugre__v1__reply__unpack(NULL, n2, again);
+    assert_non_null(r);
+    assert_int_equal(reply_code(r), LUGRE__V1__ERROR_CODE__FAILED_PRECONDITION);
+    lugre__v1__reply__free_unpacked(r, NULL);
+    assert_int_equal(lugri_registry_count(k2.svc->reg), 2);
+    free(again);
+    free(first);
+    free(fork);
+    free(create);
+    s_close(&k2);
+    s_close(&k);
+    s_close(&w);
+    fs_rm_rf(k2.dir);
+    fs_rm_rf(k.dir);
     fs_rm_rf(w.dir);
 }
 
@@ -858,11 +1018,12 @@ int main(int argc, char **argv)
     (void)argc, (void)argv;
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_record_roundtrip),
-        cmocka_unit_test(test_reads_version_1),
+        cmocka_unit_test(test_reads_older_versions),
         cmocka_unit_test(test_store),
         cmocka_unit_test(test_remove_stops_write_in_hand_without_memory),
         cmocka_unit_test(test_restart_keeps_sessions),
         cmocka_unit_test(test_retry_cache_survives_restart),
+        cmocka_unit_test(test_create_retry_after_kill_before_retry_file),
         cmocka_unit_test(test_checkpoint_writes_changed_only),
         cmocka_unit_test(test_corrupt_files_rejected),
     };

@@ -63,6 +63,32 @@ static void test_retry_replays_exact_bytes(void **state)
     assert_null(c);
 }
 
+/* An entry offered from elsewhere (a session file's Create) goes in only over an older one of
+ * its client, never over the same or a later request's. */
+static void test_retry_offer_only_newer(void **state)
+{
+    (void)state;
+    lugri_retry_cache *c;
+    assert_int_equal(lugri_retry_cache_new(&c, 16, 4096), LUGRE_OK);
+    const uint8_t a[] = {1}, b[] = {2, 2}, d[] = {3, 3, 3};
+    const uint8_t *got;
+    size_t n;
+    lugri_retry_key k5 = key(7, 0x1234, 5), k6 = key(7, 0x1234, 6), k4 = key(7, 0x1234, 4);
+    assert_int_equal(lugri_retry_cache_offer(c, &k5, 50, a, sizeof a), 1); /* none: put */
+    assert_int_equal(get(c, k5, 50, &got, &n), LUGRI_RETRY_REPLAY);
+    uint64_t g = lugri_retry_cache_generation(c);
+    assert_int_equal(lugri_retry_cache_offer(c, &k5, 50, b, sizeof b), 0); /* the same id */
+    assert_int_equal(lugri_retry_cache_offer(c, &k4, 40, b, sizeof b), 0); /* an older one */
+    assert_true(lugri_retry_cache_generation(c) == g);
+    assert_int_equal(get(c, k5, 50, &got, &n), LUGRI_RETRY_REPLAY);
+    assert_memory_equal(got, a, sizeof a);
+    assert_int_equal(lugri_retry_cache_offer(c, &k6, 60, d, sizeof d), 1); /* a later one */
+    assert_int_equal(get(c, k6, 60, &got, &n), LUGRI_RETRY_REPLAY);
+    assert_int_equal(n, sizeof d);
+    assert_int_equal(lugri_retry_cache_offer(c, &k4, 40, a, 0), 0); /* older, even empty */
+    lugri_retry_cache_destroy(&c);
+}
+
 /* A client's next request replaces its reply: one entry per client, whatever its rate. */
 static void test_retry_one_entry_per_client(void **state)
 {
@@ -281,6 +307,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_retry_replays_exact_bytes),
+        cmocka_unit_test(test_retry_offer_only_newer),
         cmocka_unit_test(test_retry_one_entry_per_client),
         cmocka_unit_test(test_retry_hash_tells_bytes_apart),
         cmocka_unit_test(test_retry_bad_sizes),
