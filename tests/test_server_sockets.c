@@ -46,6 +46,10 @@ typedef struct fixture {
     lugre_server *srv;
     pthread_t thread;
     uint64_t next_id;
+    /* the sockets open on ctx: a failed assertion skips a test's zmq_close, and zmq_ctx_term
+     * in the teardown would wait for them for ever */
+    void *open[16];
+    int n_open;
 } fixture;
 
 static double now_ms(void)
@@ -61,9 +65,35 @@ static void sleep_ms(int ms)
     nanosleep(&ts, NULL);
 }
 
+/* A socket of f's context, closed by close_sock() or else by the group's teardown. */
+static void *open_sock(fixture *f, int type)
+{
+    void *s = zmq_socket(f->ctx, type);
+    assert_non_null(s);
+    assert_true(f->n_open < (int)(sizeof f->open / sizeof f->open[0]));
+    f->open[f->n_open++] = s;
+    return s;
+}
+
+static void close_sock(fixture *f, void *s)
+{
+    for (int i = 0; i < f->n_open; i++)
+        if (f->open[i] == s) {
+            f->open[i] = f->open[--f->n_open];
+            break;
+        }
+    zmq_close(s);
+}
+
+static void close_all_socks(fixture *f)
+{
+    while (f->n_open > 0)
+        zmq_close(f->open[--f->n_open]);
+}
+
 static void *open_req(fixture *f, int timeout_ms)
 {
-    void *s = zmq_socket(f->ctx, ZMQ_REQ);
+    void *s = open_sock(f, ZMQ_REQ);
     int linger = 0;
     zmq_setsockopt(s, ZMQ_LINGER, &linger, sizeof linger);
     zmq_setsockopt(s, ZMQ_RCVTIMEO, &timeout_ms, sizeof timeout_ms);
@@ -353,7 +383,7 @@ static int start_process(void **state)
 static int stop_process(void **state)
 {
     fixture *f = *state;
-    zmq_close(f->req);
+    close_all_socks(f); /* f->req, and any a failed test left open */
     zmq_ctx_term(f->ctx);
     int rc = reap(f->pid);
     free(f);
@@ -407,7 +437,7 @@ static int start_inproc_spin(void **state)
 static int stop_inproc(void **state)
 {
     fixture *f = *state;
-    zmq_close(f->req);
+    close_all_socks(f); /* f->req, and any a failed test left open */
     lugre_server_stop(f->srv);
     void *ret = NULL;
     pthread_join(f->thread, &ret);
@@ -614,7 +644,7 @@ static void test_late_subscriber_fills_gap(void **state)
     uint32_t id = create(f, 1); /* streaming, 16 samples per batch */
     /* steps nobody hears */
     uint64_t step = step_ok(f, f->req, id, 0, 100);
-    void *sub = zmq_socket(f->ctx, ZMQ_SUB);
+    void *sub = open_sock(f, ZMQ_SUB);
     char topic[32];
     snprintf(topic, sizeof topic, "s/%u/", id);
     zmq_setsockopt(sub, ZMQ_SUBSCRIBE, topic, strlen(topic));
@@ -669,7 +699,7 @@ static void test_late_subscriber_fills_gap(void **state)
     /* the gap is exactly closed: the ring's sample before the batch is one dt before it */
     assert_true(fabs(tb->t[0] - t_prev - 0.01) < 1e-9);
     lugre__v1__trace_batch__free_unpacked(tb, NULL);
-    zmq_close(sub);
+    close_sock(f, sub);
     destroy(f, id);
 }
 
@@ -702,8 +732,8 @@ static void test_two_clients_two_sessions(void **state)
     }
     assert_int_equal(ka, 60);
     assert_int_equal(kb, 140);
-    zmq_close(a);
-    zmq_close(b);
+    close_sock(f, a);
+    close_sock(f, b);
     destroy(f, sa);
     destroy(f, sb);
 }
@@ -728,7 +758,12 @@ static void test_run_does_not_block(void **state)
      * Steps only after the whole ten-million-step run, so all twenty answered while the run
      * is still going, and the run having advanced meanwhile, is the proof. */
     print_message("steps beside a Run: worst %.1f ms of 20\n", worst);
+    /* the Run advances in slices between turns, and a turn answers up to MAX_PER_TURN (64)
+     * requests that are waiting: over inproc the twenty Steps can all fall in the turn before
+     * the Run's first slice, so its advance is waited for (a deadline, not a speed bound) */
     uint64_t at = session_step(f, busy);
+    for (double deadline = now_ms() + 30000; at == 0 && now_ms() < deadline;)
+        sleep_ms(2), at = session_step(f, busy);
     assert_true(at > 0);
     assert_true(at < 10000000u);
     expect_error(do_step(f, busy, 0, at, 1), LUGRE__V1__ERROR_CODE__FAILED_PRECONDITION, NULL);
@@ -738,7 +773,7 @@ static void test_run_does_not_block(void **state)
     assert_false(r->get->info->running);
     assert_true(r->get->info->step_index < 10000000u);
     done(r);
-    zmq_close(b);
+    close_sock(f, b);
     destroy(f, busy);
     destroy(f, other);
 }
@@ -774,7 +809,7 @@ static void test_oversized(void **state)
         big = calloc(1, n);
         assert_null(raw_call(s, big, n));
         free(big);
-        zmq_close(s);
+        close_sock(f, s);
     }
     expect_ok(do_hello(f, 1));
 }
@@ -782,7 +817,7 @@ static void test_oversized(void **state)
 static void test_wrong_frame_count(void **state)
 {
     fixture *f = *state;
-    void *d = zmq_socket(f->ctx, ZMQ_DEALER);
+    void *d = open_sock(f, ZMQ_DEALER);
     int to = TIMEOUT_MS, linger = 0;
     zmq_setsockopt(d, ZMQ_RCVTIMEO, &to, sizeof to);
     zmq_setsockopt(d, ZMQ_LINGER, &linger, sizeof linger);
@@ -807,7 +842,7 @@ static void test_wrong_frame_count(void **state)
     assert_int_equal(r->body_case, LUGRE__V1__REPLY__BODY_STATS);
     assert_true(r->stats->requests > 0);
     done(r);
-    zmq_close(d);
+    close_sock(f, d);
 }
 
 static void test_snapshot_fork(void **state)
@@ -944,7 +979,7 @@ static void test_spin_steps_at_deadlines(void **state)
     }
     assert_true(last > first);                   /* it stepped meanwhile */
     assert_int_equal(session_step(f, run), 200); /* and the Run ended */
-    zmq_close(b);
+    close_sock(f, b);
     destroy(f, rt);
     destroy(f, other);
     destroy(f, run);
@@ -1009,7 +1044,7 @@ static void test_dropped_replies_retried_once(void **state)
         for (int attempt = 0; attempt < 30 && !r; attempt++) {
             void *s = open_req(&f, 150);
             r = raw_call(s, buf, n);
-            zmq_close(s);
+            close_sock(&f, s);
             if (!r)
                 retries++;
         }
