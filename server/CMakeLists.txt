@@ -1,6 +1,7 @@
 # The daemon as a library (embeddable: the lugre CLI serves inproc with it) and lugred.
 add_library(lugre_server STATIC
   log.c
+  log_limit.c
   arena.c
   config.c
   codec.c

@@ -6,6 +6,7 @@
 
 #include "checkpoint.h"
 #include "clock.h"
+#include "log_limit.h"
 #include "snapshot.h"
 
 #define TIME_CHECK_EVERY 8 /* sessions encoded between two looks at the clock */
@@ -16,9 +17,8 @@ struct lugri_checkpoint {
     double interval_ms;
     double next_due_ms;
     /* DIR/ids refused (a Create on a full disk asks again each time): one line per interval */
-    double ids_logged_ms;
-    uint64_t ids_refused; /* since that line */
-    uint32_t *dirty;      /* ids marked since they were last encoded, oldest first */
+    lugri_log_limit ids_log;
+    uint32_t *dirty; /* ids marked since they were last encoded, oldest first */
     size_t ndirty, capdirty;
     /* the pass under way */
     int in_pass;     /* 1: encoding; 2: waiting for the writer */
@@ -163,15 +163,12 @@ int lugri_checkpoint_restore(const lugri_checkpoint_scope *sc, uint32_t id, cons
         sv.opts.max_internal_steps = (long)c->max_internal_steps;
     lugre_sim *sim = NULL;
     char serr[256];
-    int rc = lugre_sim_new(&sim, &sv.model, &sv.opts, serr, sizeof serr);
-    if (rc == LUGRE_OK) /* replay budget: the session's own max_internal_steps, one step's worth */
-        rc = lugre_sim_restore(sim, &sv, serr, sizeof serr);
-    if (rc != LUGRE_OK) {
-        lugre_sim_destroy(&sim);
-        if (rc == LUGRE_ENOMEM)
-            return rc;
+    int restoring;
+    int rc = lugri_session_make_sim(&sim, &sv.model, &sv.opts, &sv, &restoring, serr, sizeof serr);
+    if (rc == LUGRE_ENOMEM)
+        return rc;
+    if (rc != LUGRE_OK)
         FAIL("simulator: %s", serr);
-    }
     if (!lugre_sim_exact(sim))
         LOG_WARN(sc->log,
                  "session %u: checkpoint restored not bit for bit: %s; it continues from its "
@@ -233,6 +230,7 @@ int lugri_checkpoint_open(lugri_checkpoint **out, const lugre_server_config *cfg
         return LUGRE_ENOMEM;
     ck->log = log;
     ck->interval_ms = cfg->checkpoint_interval_s * 1e3;
+    lugri_log_limit_init(&ck->ids_log, LUGRI_PERSIST_LOG_EVERY_MS);
     int rc = lugri_persist_open(&ck->persist, cfg->state_dir, log, err, errlen);
     if (rc != LUGRE_OK) {
         free(ck);
@@ -267,21 +265,17 @@ static int s_reserve(void *ud, uint32_t next_id, uint64_t *limit)
         want = (uint64_t)UINT32_MAX + 1;
     char err[256];
     if (lugri_persist_write_ids(ck->persist, want, err, sizeof err) != LUGRE_OK) {
-        double now = lugri_mono_ms();
-        ck->ids_refused++;
-        if (ck->ids_logged_ms == 0 || now - ck->ids_logged_ms >= LUGRI_PERSIST_LOG_EVERY_MS) {
+        uint64_t more = 0;
+        if (lugri_log_limit_fail(&ck->ids_log, lugri_mono_ms(), &more))
             LOG_ERROR(ck->log,
                       "%s: DIR/ids not written, so no new block of session ids (Creates "
                       "refused) until it can be; %llu refused since the last report, reported at "
                       "most every %d s",
-                      err, (unsigned long long)(ck->ids_refused - 1),
-                      LUGRI_PERSIST_LOG_EVERY_MS / 1000);
-            ck->ids_logged_ms = now;
-            ck->ids_refused = 0;
-        }
+                      err, (unsigned long long)more, LUGRI_PERSIST_LOG_EVERY_MS / 1000);
         return LUGRE_EIO;
     }
-    ck->ids_logged_ms = 0;
+    uint64_t missed;
+    (void)lugri_log_limit_ok(&ck->ids_log, &missed); /* the writer says "writing again" */
     *limit = want;
     return LUGRE_OK;
 }

@@ -93,13 +93,10 @@ int lugri_h_restore(lugri_service *svc, lugri_call *call)
                                 "limit %u (--max-internal-steps)",
                                 sv.opts.max_internal_steps, svc->cfg.max_internal_steps);
     lugre_sim *sim = NULL;
-    rc = lugre_sim_new(&sim, &sv.model, &sv.opts, err, sizeof err);
-    if (rc == LUGRE_OK) /* replay budget: the session's own max_internal_steps, one step's worth */
-        rc = lugre_sim_restore(sim, &sv, err, sizeof err);
-    if (rc != LUGRE_OK) {
-        lugre_sim_destroy(&sim);
+    int restoring;
+    if (lugri_session_make_sim(&sim, &sv.model, &sv.opts, &sv, &restoring, err, sizeof err) !=
+        LUGRE_OK)
         return lugri_reply_fail(call->rb, LUGRE_EINVAL, "snapshot", "snapshot: %s", err);
-    }
     if (!lugre_sim_exact(sim))
         LOG_WARN(svc->log,
                  "session %u: a snapshot restored not bit for bit: %s; it continues from its "

@@ -119,19 +119,16 @@ int lugri_h_new_session(lugri_service *svc, lugri_call *call, const lugre_model 
     if (id == 0)
         return lugri_reply_fail(call->rb, LUGRE_ELIMIT, NULL, "session ids are exhausted");
     lugre_sim *sim = NULL;
-    rc = lugre_sim_new(&sim, model, opts, err, sizeof err);
+    int restoring;
+    rc = lugri_session_make_sim(&sim, model, opts, sv, &restoring, err, sizeof err);
+    if (rc != LUGRE_OK && restoring)
+        return lugri_reply_fail(call->rb, LUGRE_EINVAL, "snapshot", "snapshot: %s", err);
     if (rc != LUGRE_OK)
         return lugri_reply_fail(call->rb, rc,
                                 sv                    ? "snapshot"
                                 : rc == LUGRE_ESOLVER ? "solver"
                                                       : "params",
                                 "%s", err);
-    /* a restore or a failed step's undo re-integrates at most what one of its steps may take
-     * (the replay budget defaults to the session's max_internal_steps, bounded by the daemon's) */
-    if (sv && (rc = lugre_sim_restore(sim, sv, err, sizeof err)) != LUGRE_OK) {
-        lugre_sim_destroy(&sim);
-        return lugri_reply_fail(call->rb, LUGRE_EINVAL, "snapshot", "snapshot: %s", err);
-    }
     if (sv && !lugre_sim_exact(sim))
         LOG_WARN(svc->log,
                  "a snapshot restored not bit for bit: %s; the new session continues from its "

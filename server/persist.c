@@ -89,6 +89,7 @@ int lugri_persist_open(lugri_persist **out, const char *dir, const lugri_log *lo
         return LUGRE_ENOMEM;
     p->log = log;
     p->lock_fd = p->sessions_fd = -1;
+    lugri_log_limit_init(&p->fail_log, LUGRI_PERSIST_LOG_EVERY_MS);
     snprintf(p->dir, sizeof p->dir, "%s", dir);
     snprintf(p->sessions, sizeof p->sessions, "%s/sessions", dir);
     snprintf(p->corrupt, sizeof p->corrupt, "%s/corrupt", dir);
@@ -181,7 +182,7 @@ int lugri_persist_write_ids(lugri_persist *p, uint64_t next_id, char *err, size_
          * own interval): this takes no slot from the session files' log line */
         pthread_mutex_lock(&p->mu);
         p->st.write_errors++;
-        p->failing = 1;
+        p->fail_log.failing = 1;
         pthread_mutex_unlock(&p->mu);
         return LUGRE_EIO;
     }

@@ -8,6 +8,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "log_limit.h"
 #include "persist.h"
 
 #define DIR_LEN     3072 /* the folders kept; checked at open */
@@ -41,10 +42,9 @@ struct lugri_persist {
     size_t nfailed, capfailed;
     int retry_failed; /* the last write of DIR/retry failed */
     lugri_persist_stats st;
-    /* a failing disk is logged once per LUGRI_PERSIST_LOG_EVERY_MS, not once per file */
-    double fail_logged_ms;  /* when the last such line went out; 0: none since writes worked */
-    uint64_t fail_unlogged; /* failures since that line */
-    int failing;            /* the last write failed: the next one that works says so */
+    /* a failing disk is logged once per LUGRI_PERSIST_LOG_EVERY_MS, not once per file; the
+     * next write that works says so */
+    lugri_log_limit fail_log;
 };
 
 /* Appends x to a growing array; LUGRE_ENOMEM when it cannot grow. */

@@ -35,28 +35,8 @@ int lugri_persist_push_id(uint32_t **v, size_t *n, size_t *cap, uint32_t x)
  * one line per LUGRI_PERSIST_LOG_EVERY_MS, with the count of those in between. */
 int lugri_persist_count_failure(lugri_persist *p, uint64_t *unlogged)
 {
-    double now = lugri_mono_ms();
     p->st.write_errors++;
-    p->failing = 1;
-    p->fail_unlogged++;
-    if (p->fail_logged_ms > 0 && now - p->fail_logged_ms < LUGRI_PERSIST_LOG_EVERY_MS)
-        return 0;
-    p->fail_logged_ms = now;
-    *unlogged = p->fail_unlogged - 1;
-    p->fail_unlogged = 0;
-    return 1;
-}
-
-/* A write that worked after failures: one line saying so (under mu; logged by the caller). */
-static int s_count_success(lugri_persist *p, uint64_t *unlogged)
-{
-    if (!p->failing)
-        return 0;
-    p->failing = 0;
-    p->fail_logged_ms = 0;
-    *unlogged = p->fail_unlogged;
-    p->fail_unlogged = 0;
-    return 1;
+    return lugri_log_limit_fail(&p->fail_log, lugri_mono_ms(), unlogged);
 }
 
 static void s_fail_id(lugri_persist *p, uint32_t id, const char *what)
@@ -80,7 +60,7 @@ void lugri_persist_wrote(lugri_persist *p)
 {
     uint64_t missed = 0;
     pthread_mutex_lock(&p->mu);
-    int say = s_count_success(p, &missed);
+    int say = lugri_log_limit_ok(&p->fail_log, &missed); /* after failures: said once */
     pthread_mutex_unlock(&p->mu);
     if (say)
         LOG_WARN(p->log, "state: writing again in %s (%llu writes refused since the last report)",

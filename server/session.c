@@ -42,6 +42,21 @@ int lugri_session_new(lugri_session **out, uint32_t id, lugre_sim **sim,
     return LUGRE_OK;
 }
 
+int lugri_session_make_sim(lugre_sim **out, const lugre_model *m, const lugre_solver_opts *o,
+                           const lugre_sim_saved *sv, int *restoring, char *err, size_t errlen)
+{
+    *restoring = 0;
+    int rc = lugre_sim_new(out, m, o, err, errlen);
+    if (rc != LUGRE_OK || !sv)
+        return rc;
+    rc = lugre_sim_restore(*out, sv, err, errlen);
+    if (rc != LUGRE_OK) {
+        lugre_sim_destroy(out);
+        *restoring = 1;
+    }
+    return rc;
+}
+
 void lugri_session_destroy(lugri_session **sp)
 {
     if (!sp || !*sp)

@@ -91,6 +91,14 @@ struct lugri_session {
     int in_active;
 };
 
+/* The simulator a Create or a saved state describes: lugre_sim_new(m, o), then, when sv is not
+ * NULL, lugre_sim_restore(sv) (its replay budget: the session's own max_internal_steps, one
+ * step's worth). LUGRE_OK with *out (lugre_sim_exact() says whether bit for bit); otherwise
+ * *out is NULL, err says why and *restoring is 1 when the restore failed, 0 when the simulator
+ * did (its code returned: LUGRE_EINVAL, LUGRE_ESOLVER, LUGRE_ENOMEM). */
+int lugri_session_make_sim(lugre_sim **out, const lugre_model *m, const lugre_solver_opts *o,
+                           const lugre_sim_saved *sv, int *restoring, char *err, size_t errlen);
+
 /* Takes ownership of *sim (set to NULL) on success. */
 int lugri_session_new(lugri_session **out, uint32_t id, lugre_sim **sim,
                       const lugri_session_opts *o, uint64_t now_ms, char *err, size_t errlen);

@@ -83,6 +83,7 @@ if(TARGET lugre_server)
   lugre_server_test(test_dispatch)
   lugre_server_test(test_registry)
   lugre_server_test(test_retry_cache)
+  lugre_server_test(test_log_limit)
   lugre_server_test(test_session)
   lugre_server_test(test_stream)
   lugre_server_test(test_snapshot)
@@ -262,7 +263,7 @@ endif()
 # A new test names its label where it is added; scripts/test.sh fails on a test without one.
 set(s_unit test_params test_friction test_plant test_integrator test_simulator test_analysis
     test_paper test_noalloc test_client test_subscriber test_config test_codec test_dispatch
-    test_registry test_retry_cache test_session test_stream test_snapshot test_control_laws
+    test_registry test_retry_cache test_log_limit test_session test_stream test_snapshot test_control_laws
     test_security_certs replay_fuzz_request replay_fuzz_snapshot replay_fuzz_session_file)
 set(s_integration test_cli test_client_server test_server_sockets test_controllers test_security)
 set(s_slow test_persist test_crash test_faults test_monitor)
