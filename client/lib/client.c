@@ -18,6 +18,7 @@ struct lugre_client {
     void *sock; /* REQ, NULL between a timeout and the next attempt */
     char endpoint[256];
     int timeout_ms, retries, connect_timeout_ms;
+    int first_timeout_ms, first_retries; /* caps of the first request, 0: none */
     char name[64];
     char server_key[41], public_key[41], secret_key[41];
     int curve;
@@ -62,7 +63,8 @@ int lugre_client_new(lugre_client **out, const char *endpoint, const lugre_clien
     }
     if (!endpoint || !*endpoint || strlen(endpoint) >= sizeof((lugre_client *)0)->endpoint)
         return LUGRE_EINVAL;
-    if (o->timeout_ms <= 0 || o->retries < 0 || o->connect_timeout_ms < 0)
+    if (o->timeout_ms <= 0 || o->retries < 0 || o->connect_timeout_ms < 0 ||
+        o->first_timeout_ms < 0 || o->first_retries < 0)
         return LUGRE_EINVAL;
     int keys = (o->server_key != NULL) + (o->public_key != NULL) + (o->secret_key != NULL);
     if (keys != 0 && keys != 3)
@@ -80,6 +82,8 @@ int lugre_client_new(lugre_client **out, const char *endpoint, const lugre_clien
     c->timeout_ms = o->timeout_ms;
     c->retries = o->retries;
     c->connect_timeout_ms = o->connect_timeout_ms ? o->connect_timeout_ms : o->timeout_ms;
+    c->first_timeout_ms = o->first_timeout_ms;
+    c->first_retries = o->first_retries;
     s_copy(c->name, sizeof c->name, o->name ? o->name : "liblugre-client");
     if (keys == 3) {
         c->curve = 1;
@@ -319,10 +323,18 @@ int lugre_client_call(lugre_client *c, Lugre__V1__Request *req, Lugre__V1__Reply
     if (!buf)
         return lugri_client_fail(c, LUGRE_ENOMEM, NULL, "out of memory");
     lugre__v1__request__pack(req, buf);
+    /* The first request fails fast when nothing answers; the later ones wait as asked. */
+    int timeout_ms = c->timeout_ms, retries = c->retries;
+    if (c->counters.requests == 0) {
+        if (c->first_timeout_ms && c->first_timeout_ms < timeout_ms)
+            timeout_ms = c->first_timeout_ms;
+        if (c->first_retries && c->first_retries < retries)
+            retries = c->first_retries;
+    }
     c->counters.requests++;
 
     int rc = 0;
-    for (int attempt = 0; attempt <= c->retries; attempt++) {
+    for (int attempt = 0; attempt <= retries; attempt++) {
         if (attempt > 0) {
             c->counters.retries++;
             rc = lugri_client_reopen(c);
@@ -334,7 +346,7 @@ int lugre_client_call(lugre_client *c, Lugre__V1__Request *req, Lugre__V1__Reply
                 break;
         }
         c->counters.attempts++;
-        int64_t deadline = s_now_ms() + c->timeout_ms;
+        int64_t deadline = s_now_ms() + timeout_ms;
         if (zmq_send(c->sock, buf, len, ZMQ_DONTWAIT) < 0) {
             if (errno == EAGAIN || errno == EINTR) {
                 rc = 0; /* could not even queue it: counts as a lost attempt */
@@ -358,7 +370,7 @@ int lugre_client_call(lugre_client *c, Lugre__V1__Request *req, Lugre__V1__Reply
         lugri_client_reopen(c);
         return lugri_client_fail(c, LUGRE_ETIMEOUT, NULL,
                                  "no reply from %s after %d attempt%s of %d ms", c->endpoint,
-                                 c->retries + 1, c->retries ? "s" : "", c->timeout_ms);
+                                 retries + 1, retries ? "s" : "", timeout_ms);
     }
 
     Lugre__V1__Reply *r = *reply;

@@ -45,6 +45,12 @@ typedef struct lugre_client_opts {
     const char *server_key;
     const char *public_key;
     const char *secret_key;
+    /* The first request (normally Hello) waits at most first_timeout_ms per attempt and is
+     * resent at most first_retries times, never more than timeout_ms and retries allow: then
+     * nothing answering is said within a few seconds while later calls keep the patience
+     * asked for. 0: as timeout_ms, as retries. */
+    int first_timeout_ms;
+    int first_retries;
 } lugre_client_opts;
 
 void lugre_client_opts_default(lugre_client_opts *o);
@@ -78,9 +84,10 @@ int lugre_client_new(lugre_client **out, const char *endpoint, const lugre_clien
 void lugre_client_destroy(lugre_client **cp);
 
 const char *lugre_client_endpoint(const lugre_client *c);
-/* Changes the reply timeout and the resends of the calls from now on: a short first Hello that
- * fails fast when nothing answers, then the long timeout once the daemon has answered.
- * LUGRE_EINVAL for timeout_ms <= 0 or retries < 0. */
+/* Changes the reply timeout and the resends of the calls from now on (connect_timeout_ms
+ * stays). Before the first request, first_timeout_ms and first_retries still cap that one
+ * (by the new values when those are smaller). LUGRE_EINVAL for timeout_ms <= 0 or
+ * retries < 0. */
 int lugre_client_set_timeout(lugre_client *c, int timeout_ms, int retries);
 
 /* What the last failed call said. `code` is a lugre_err; `wire_code` the lugre.v1.ErrorCode
