@@ -15,11 +15,6 @@
 /* The commands that may run on the embedded server: they need no daemon's sessions. */
 static const char *const s_embedded[] = {"simulate", "sweep", "linearize", "paper"};
 
-/* The first Hello: this long per attempt at most, this many resends. Nothing answering is
- * then said within 3 s, while the calls after it keep --timeout and --retries. */
-#define S_HELLO_MS      500
-#define S_HELLO_RETRIES 3
-
 int cli_embedded_ok(const char *cmd)
 {
     for (size_t i = 0; i < sizeof s_embedded / sizeof s_embedded[0]; i++)
@@ -74,10 +69,9 @@ int cli_connect(lugri_cli *cli, const char *cmd)
     lugre_client_opts_default(&o);
     o.timeout_ms = cli->timeout_ms;
     o.retries = cli->retries;
-    if (cli->server) { /* fail fast when nothing answers; connect as patiently as before */
-        o.connect_timeout_ms = cli->timeout_ms;
-        o.timeout_ms = cli->timeout_ms < S_HELLO_MS ? cli->timeout_ms : S_HELLO_MS;
-        o.retries = cli->retries < S_HELLO_RETRIES ? cli->retries : S_HELLO_RETRIES;
+    if (cli->server) { /* the first Hello says within about 2 s that nothing answers */
+        o.first_timeout_ms = 500;
+        o.first_retries = 3;
     }
     o.zmq_ctx = cli->ctx;
     o.name = "lugre-cli " LUGRE_VERSION;
@@ -116,7 +110,6 @@ int cli_connect(lugri_cli *cli, const char *cmd)
     }
     if (rc != LUGRE_OK)
         return cli_fail(cli, cmd, "hello", rc);
-    lugre_client_set_timeout(cli->client, cli->timeout_ms, cli->retries);
     return CLI_EXIT_OK;
 }
 

@@ -163,11 +163,12 @@ int ctl_loop_open(ctl_loop **out, const ctl_loop_opts *o, char *err, size_t errl
     }
     lugre_client_opts co;
     lugre_client_opts_default(&co);
-    /* the first Hello fails fast (within 3 s) when nothing answers; the calls after it wait
+    co.timeout_ms = o->timeout_ms;
+    co.retries = o->retries;
+    /* the first Hello says within about 2 s that nothing answers; the calls after it wait
      * --timeout, as patiently as asked */
-    co.connect_timeout_ms = o->timeout_ms;
-    co.timeout_ms = o->timeout_ms < CTL_HELLO_MS ? o->timeout_ms : CTL_HELLO_MS;
-    co.retries = o->retries < CTL_HELLO_RETRIES ? o->retries : CTL_HELLO_RETRIES;
+    co.first_timeout_ms = 500;
+    co.first_retries = 3;
     co.zmq_ctx = L->ctx;
     co.name = o->prog;
     lugre_client_keys keys; /* CURVE when given (or in the environment) */
@@ -202,7 +203,6 @@ int ctl_loop_open(ctl_loop **out, const ctl_loop_opts *o, char *err, size_t errl
         ctl_loop_destroy(&L);
         return rc;
     }
-    lugre_client_set_timeout(L->c, o->timeout_ms, o->retries);
     s_stream_endpoint(L);
     if ((rc = s_create(L, err, errlen)) != LUGRE_OK) {
         ctl_loop_destroy(&L);

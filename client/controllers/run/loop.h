@@ -21,10 +21,6 @@
 
 #define CTL_MAX_SET 32
 
-/* The first Hello: this long per attempt at most, this many resends (within 3 s in all). */
-#define CTL_HELLO_MS      500
-#define CTL_HELLO_RETRIES 3
-
 typedef struct ctl_loop_opts {
     const char *prog;        /* program name, for the Hello and the label */
     const char *server;      /* request endpoint */
