@@ -1,7 +1,8 @@
 /* test_client.c: the client library against a fake lugred (a ROUTER peer on a thread):
  * request ids, Lazy Pirate retries with the same id, exactly-once Step over a dropped reply,
- * the timeout after N retries, server errors mapped with message and field, replies that do
- * not decode or do not answer, and the conversions of the typed calls. */
+ * the timeout after N retries, the fast first call (first_timeout_ms, first_retries), server
+ * errors mapped with message and field, replies that do not decode or do not answer, and the
+ * conversions of the typed calls. */
 #include <math.h>
 #include <pthread.h>
 #include <setjmp.h>
@@ -36,6 +37,7 @@ typedef struct peer_state {
     int garbage_next;  /* reply once with bytes that do not decode */
     int mismatch_next; /* reply once with a body of another request */
     int err_code;      /* reply with this error (when != 0) */
+    int delay_ms;      /* hold every reply this long (the peer's thread sleeps) */
     char err_msg[128];
     char err_field[64];
     uint64_t err_step;
@@ -136,6 +138,11 @@ static fake_action s_handle(void *arg, const Lugre__V1__Request *req, Lugre__V1_
                             fake_raw *raw)
 {
     peer_state *st = arg;
+    pthread_mutex_lock(&st->mu);
+    int delay_ms = st->delay_ms;
+    pthread_mutex_unlock(&st->mu);
+    if (delay_ms > 0)
+        sleep_s(delay_ms / 1000.0);
     pthread_mutex_lock(&st->mu);
     s_record(st, req);
     fake_action a = FAKE_REPLY;
@@ -302,7 +309,8 @@ out:
     return a;
 }
 
-static int s_setup_opts(void **state, int timeout_ms, int retries)
+static int s_setup_opts(void **state, int timeout_ms, int retries, int first_timeout_ms,
+                        int first_retries)
 {
     static unsigned counter;
     fixture *f = calloc(1, sizeof *f);
@@ -317,6 +325,8 @@ static int s_setup_opts(void **state, int timeout_ms, int retries)
     lugre_client_opts_default(&o);
     o.timeout_ms = timeout_ms;
     o.retries = retries;
+    o.first_timeout_ms = first_timeout_ms;
+    o.first_retries = first_retries;
     o.zmq_ctx = f->ctx;
     if (lugre_client_new(&f->c, f->ep, &o) != LUGRE_OK)
         return -1;
@@ -326,7 +336,7 @@ static int s_setup_opts(void **state, int timeout_ms, int retries)
 
 static int s_setup(void **state)
 {
-    return s_setup_opts(state, 1000, 3);
+    return s_setup_opts(state, 1000, 3, 0, 0);
 }
 
 static int s_teardown(void **state)
@@ -490,7 +500,129 @@ static void test_timeout_after_retries(void **state)
 
 static int s_setup_short(void **state)
 {
-    return s_setup_opts(state, 100, 2);
+    return s_setup_opts(state, 100, 2, 0, 0);
+}
+
+static void s_peer_set(fixture *f, int drop_all, int delay_ms)
+{
+    pthread_mutex_lock(&f->st.mu);
+    f->st.drop_all = drop_all;
+    f->st.delay_ms = delay_ms;
+    pthread_mutex_unlock(&f->st.mu);
+}
+
+static lugre_client_counters s_counters(const lugre_client *c)
+{
+    lugre_client_counters k;
+    lugre_client_counters_get(c, &k);
+    return k;
+}
+
+/* A patient client (10 s per attempt, 3 resends) whose first call may take 100 ms per attempt
+ * and 2 resends. */
+static int s_setup_first(void **state)
+{
+    return s_setup_opts(state, 10000, 3, 100, 2);
+}
+
+/* Against a silent peer the first call gives up after its own 3 attempts of 100 ms, long
+ * before one attempt of timeout_ms; the call after it waits timeout_ms, so a reply held 400 ms
+ * (four first attempts) arrives at its first attempt. */
+static void test_first_call_fails_fast(void **state)
+{
+    fixture *f = *state;
+    s_peer_set(f, 1, 0);
+    double t0 = now_s();
+    assert_int_equal(lugre_client_hello(f->c, NULL), LUGRE_ETIMEOUT);
+    assert_true(now_s() - t0 < 9.0); /* one attempt of timeout_ms would be 10 s */
+    const lugre_client_error *e = lugre_client_last_error(f->c);
+    assert_int_equal(e->code, LUGRE_ETIMEOUT);
+    assert_non_null(strstr(e->message, "after 3 attempts of 100 ms"));
+    uint64_t ids[8];
+    assert_int_equal(s_seen(f, ids, 8), 3); /* the same request three times */
+    assert_int_equal(ids[0], 1);
+    assert_int_equal(ids[2], 1);
+    lugre_client_counters k = s_counters(f->c);
+    assert_int_equal(k.attempts, 3);
+    assert_int_equal(k.retries, 2);
+    assert_int_equal(k.timeouts, 1);
+
+    s_peer_set(f, 0, 400);
+    lugre_stats st;
+    assert_int_equal(lugre_client_stats(f->c, &st), LUGRE_OK);
+    k = s_counters(f->c);
+    assert_int_equal(k.attempts, 4); /* no resend: the held reply came in time */
+    assert_int_equal(k.retries, 2);
+    assert_int_equal(k.timeouts, 1);
+    /* and every later call keeps that patience */
+    assert_int_equal(lugre_client_hello(f->c, NULL), LUGRE_OK);
+    assert_int_equal(s_counters(f->c).attempts, 5);
+}
+
+/* A reply held longer than first_timeout_ms fails the first call and answers the second. */
+static void test_first_call_held_reply(void **state)
+{
+    fixture *f = *state;
+    s_peer_set(f, 0, 400);
+    assert_int_equal(lugre_client_hello(f->c, NULL), LUGRE_ETIMEOUT);
+    assert_int_equal(s_counters(f->c).attempts, 3);
+    lugre_hello_info h;
+    assert_int_equal(lugre_client_hello(f->c, &h), LUGRE_OK);
+    assert_string_equal(h.server, "fake 0");
+    assert_int_equal(s_counters(f->c).attempts, 4);
+}
+
+/* A client of the fixture's peer with these timeouts. */
+static lugre_client *s_client(fixture *f, int timeout_ms, int retries, int first_timeout_ms,
+                              int first_retries)
+{
+    lugre_client_opts o;
+    lugre_client_opts_default(&o);
+    o.timeout_ms = timeout_ms;
+    o.retries = retries;
+    o.first_timeout_ms = first_timeout_ms;
+    o.first_retries = first_retries;
+    o.zmq_ctx = f->ctx;
+    lugre_client *c = NULL;
+    assert_int_equal(lugre_client_new(&c, f->ep, &o), LUGRE_OK);
+    return c;
+}
+
+/* The first call's caps never make it wait longer or resend more than timeout_ms and retries
+ * (also as lugre_client_set_timeout() changed them before it); a 0 leaves that value alone. */
+static void test_first_call_caps(void **state)
+{
+    fixture *f = *state;
+    s_peer_set(f, 1, 0);
+    lugre_client *c = s_client(f, 100, 1, 5000, 3);
+    assert_int_equal(lugre_client_hello(c, NULL), LUGRE_ETIMEOUT);
+    assert_non_null(strstr(lugre_client_last_error(c)->message, "after 2 attempts of 100 ms"));
+    lugre_client_destroy(&c);
+
+    c = s_client(f, 10000, 3, 100, 2);
+    assert_int_equal(lugre_client_set_timeout(c, 50, 0), LUGRE_OK);
+    assert_int_equal(lugre_client_hello(c, NULL), LUGRE_ETIMEOUT);
+    assert_non_null(strstr(lugre_client_last_error(c)->message, "after 1 attempt of 50 ms"));
+    lugre_client_destroy(&c);
+
+    c = s_client(f, 10000, 3, 100, 2);
+    assert_int_equal(lugre_client_set_timeout(c, 10000, 1), LUGRE_OK);
+    assert_int_equal(lugre_client_hello(c, NULL), LUGRE_ETIMEOUT);
+    assert_non_null(strstr(lugre_client_last_error(c)->message, "after 2 attempts of 100 ms"));
+    lugre_client_destroy(&c);
+
+    c = s_client(f, 100, 2, 0, 1); /* first_retries alone: timeout_ms per attempt */
+    assert_int_equal(lugre_client_hello(c, NULL), LUGRE_ETIMEOUT);
+    assert_non_null(strstr(lugre_client_last_error(c)->message, "after 2 attempts of 100 ms"));
+    lugre_client_destroy(&c);
+
+    c = s_client(f, 100, 2, 50, 0); /* first_timeout_ms alone: retries resends */
+    assert_int_equal(lugre_client_hello(c, NULL), LUGRE_ETIMEOUT);
+    assert_non_null(strstr(lugre_client_last_error(c)->message, "after 3 attempts of 50 ms"));
+    /* the second call is no longer capped */
+    assert_int_equal(lugre_client_hello(c, NULL), LUGRE_ETIMEOUT);
+    assert_non_null(strstr(lugre_client_last_error(c)->message, "after 3 attempts of 100 ms"));
+    lugre_client_destroy(&c);
 }
 
 static void test_server_errors_mapped(void **state)
@@ -593,6 +725,12 @@ static void test_local_errors(void **state)
     o.timeout_ms = 0;
     assert_int_equal(lugre_client_new(&c, f->ep, &o), LUGRE_EINVAL);
     o.timeout_ms = 100;
+    o.first_timeout_ms = -1;
+    assert_int_equal(lugre_client_new(&c, f->ep, &o), LUGRE_EINVAL);
+    o.first_timeout_ms = 0;
+    o.first_retries = -1;
+    assert_int_equal(lugre_client_new(&c, f->ep, &o), LUGRE_EINVAL);
+    o.first_retries = 0;
     o.server_key = "short";
     assert_int_equal(lugre_client_new(&c, f->ep, &o), LUGRE_EINVAL);
     lugre_client_destroy(&c); /* NULL is fine */
@@ -689,6 +827,9 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_client_id_on_every_request, s_setup, s_teardown),
         cmocka_unit_test_setup_teardown(test_retried_step_applies_once, s_setup, s_teardown),
         cmocka_unit_test_setup_teardown(test_timeout_after_retries, s_setup_short, s_teardown),
+        cmocka_unit_test_setup_teardown(test_first_call_fails_fast, s_setup_first, s_teardown),
+        cmocka_unit_test_setup_teardown(test_first_call_held_reply, s_setup_first, s_teardown),
+        cmocka_unit_test_setup_teardown(test_first_call_caps, s_setup, s_teardown),
         cmocka_unit_test_setup_teardown(test_server_errors_mapped, s_setup, s_teardown),
         cmocka_unit_test_setup_teardown(test_bad_replies, s_setup, s_teardown),
         cmocka_unit_test_setup_teardown(test_local_errors, s_setup, s_teardown),
