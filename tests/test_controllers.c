@@ -2,7 +2,8 @@
  * lugred, itself a separate process on loopback with free ports. Each controller runs with
  * --json and its own figures are checked: the dwell controller's stations reached and held,
  * the compensated position controller settling where the uncompensated one hunts, in lockstep,
- * and one short real-time run against the stream. Binary paths come from CMake. */
+ * one short real-time run against the stream, and calls slower than the first Hello's short
+ * attempts that still end. Binary paths come from CMake. */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -342,6 +343,37 @@ static void test_command_lines(void **state)
              "tcp://127.0.0.1:1", "--timeout", "200", "--retries", "0", NULL);
 }
 
+/* The first Hello is short (it fails fast when nothing answers), but the calls after it keep
+ * --timeout: against a daemon that answers Hello at once and holds every later reply 700 ms
+ * (longer than the Hello's attempt), a short run with --timeout 10000 and no retries ends. */
+static void test_slow_calls_after_fast_hello(void **state)
+{
+    (void)state;
+    char *argv[] = {LUGRED_PATH,
+                    "--rpc",
+                    "tcp://127.0.0.1:*",
+                    "--pub",
+                    "tcp://127.0.0.1:*",
+                    "--log-level",
+                    "warn",
+                    "--fault-delay-ms",
+                    "700",
+                    "--fault-delay-after",
+                    "1",
+                    NULL};
+    proc_daemon d;
+    assert_int_equal(proc_daemon_start(&d, argv, 20), 0);
+    char *run[] = {LUGRE_POSITION_PATH, "--target", "0.001", "--duration", "0.002", "--server",
+                   d.rpc, "--timeout", "10000", "--retries", "0", "--json", NULL};
+    proc_result r;
+    assert_int_equal(proc_run(run, &r, RUN_TIMEOUT_S), 0);
+    if (r.status != 0)
+        fail_msg("lugre-position after a fast Hello: status %d, '%s'", r.status, r.err);
+    assert_true(json_valid(r.out, r.out_len));
+    proc_result_free(&r);
+    assert_int_equal(proc_daemon_stop(&d), 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -350,6 +382,7 @@ int main(void)
         cmocka_unit_test(test_dwell_canudas_trace),
         cmocka_unit_test(test_position_hunts_then_settles),
         cmocka_unit_test(test_position_realtime),
+        cmocka_unit_test(test_slow_calls_after_fast_hello),
     };
     return cmocka_run_group_tests(tests, s_setup, s_teardown);
 }
