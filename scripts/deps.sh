@@ -10,6 +10,7 @@ pkgs=(build-essential cmake ninja-build pkg-config git
       clang-format # scripts/check-format.sh (CI)
       groff-base openssl # check_docs renders the man pages; viewers_tls makes its certificate
       libwebsockets-dev libcjson-dev # lugre bridge: WebSocket + HTTP server, the clients' JSON
+                                     # cJSON also reads the programs' JSON in tests/support
       chromium) # headless, for the viewer tests of the bridge's page (tests/viewers)
 pkgs+=(nftables iproute2) # test_netfaults: nft rules on lugred's ports in a namespace of its own
 for arg in "$@"; do

@@ -22,6 +22,10 @@ if(NOT LUGRE_SANITIZE)
   lugre_test(test_noalloc test_noalloc.c lugre_sim)
 endif()
 
+# the tests' own JSON checker (support/json_check.c): RFC 8259 strictly, over cJSON
+lugre_test(test_json_check test_json_check.c)
+set_tests_properties(test_json_check PROPERTIES LABELS unit)
+
 # the paper cited by its title, never by a path outside the repository
 add_test(NAME check_paper_citation
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/check_paper_citation.sh ${PROJECT_SOURCE_DIR})

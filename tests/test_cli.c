@@ -16,8 +16,8 @@
 
 #include <cmocka.h>
 
-#include "json_check.h"
 #include "proc_util.h"
+#include "support/json_check.h"
 
 static const char *s_lugre;  /* path of the binary under test (argv[1]) */
 static const char *s_lugred; /* the daemon (argv[2]) */
@@ -211,24 +211,20 @@ static const char *const s_metric_keys[] = {
 
 static void s_check_metrics(const char *json, size_t len, int expect_cycles)
 {
-    assert_true(json_valid(json, len));
-    assert_int_equal(json_object_size(json, len), 10);
+    cJSON *o = json_must_parse(json, len);
+    assert_true(cJSON_IsObject(o));
+    assert_int_equal(cJSON_GetArraySize(o), 10);
     for (size_t i = 0; i < 10; i++) {
-        const char *v;
-        size_t vl;
-        if (!json_member(json, len, s_metric_keys[i], &v, &vl))
-            fail_msg("no key %s in %.*s", s_metric_keys[i], (int)len, json);
-        assert_true(json_is_number(v, vl) || json_is_null(v, vl));
+        const cJSON *v = json_must_member(o, s_metric_keys[i]);
+        assert_true(cJSON_IsNumber(v) || cJSON_IsNull(v));
     }
-    const char *v;
-    size_t vl;
-    assert_true(json_member(json, len, "cycles", &v, &vl));
-    assert_true(json_is_number(v, vl));
-    assert_true(json_member(json, len, "period", &v, &vl));
+    assert_true(cJSON_IsNumber(json_must_member(o, "cycles")));
+    const cJSON *period = json_must_member(o, "period");
     if (expect_cycles)
-        assert_true(json_is_number(v, vl));
+        assert_true(cJSON_IsNumber(period));
     else
-        assert_true(json_is_null(v, vl));
+        assert_true(cJSON_IsNull(period));
+    cJSON_Delete(o);
 }
 
 static void test_simulate_metrics_json(void **state)
@@ -294,16 +290,14 @@ static void test_sweep_shards_union(void **state)
     size_t n_all = s_lines(whole.out, all, 16);
     assert_int_equal(n_all, 9);
     for (size_t i = 0; i < n_all; i++) {
-        assert_true(json_valid(all[i], strlen(all[i])));
+        cJSON *row = json_must_parse(all[i], strlen(all[i]));
         char want[32];
         snprintf(want, sizeof want, "{\"index\":%zu,", i);
         assert_int_equal(strncmp(all[i], want, strlen(want)), 0);
-        const char *v;
-        size_t vl;
-        assert_true(json_member(all[i], strlen(all[i]), "error", &v, &vl));
-        assert_true(json_is_null(v, vl));
+        assert_true(cJSON_IsNull(json_must_member(row, "error")));
         for (size_t k = 0; k < 10; k++)
-            assert_true(json_member(all[i], strlen(all[i]), s_metric_keys[k], &v, &vl));
+            json_must_member(row, s_metric_keys[k]);
+        cJSON_Delete(row);
     }
     /* the last --vary varies fastest */
     assert_non_null(strstr(all[1], "\"sigma2\":0,\"k\":2.5"));
@@ -376,12 +370,11 @@ static void test_sweep_point_errors(void **state)
     assert_int_equal(r.status, 1);
     char *l[4];
     assert_int_equal(s_lines(r.out, l, 4), 2);
-    const char *v;
-    size_t vl;
-    assert_true(json_member(l[0], strlen(l[0]), "error", &v, &vl));
-    assert_false(json_is_null(v, vl));
-    assert_true(json_member(l[1], strlen(l[1]), "error", &v, &vl));
-    assert_true(json_is_null(v, vl));
+    cJSON *bad = json_must_parse(l[0], strlen(l[0])), *good = json_must_parse(l[1], strlen(l[1]));
+    assert_false(cJSON_IsNull(json_must_member(bad, "error")));
+    assert_true(cJSON_IsNull(json_must_member(good, "error")));
+    cJSON_Delete(bad);
+    cJSON_Delete(good);
     proc_result_free(&r);
 }
 
@@ -393,35 +386,33 @@ static void test_linearize_json(void **state)
     proc_result r;
     RUN(&r, "linearize", "--preset", "paper-fig4", "--set", "sigma2=0.5", "--json");
     assert_int_equal(r.status, 0);
-    assert_true(json_valid(r.out, r.out_len));
-    const char *v, *e;
-    size_t vl, el;
-    assert_true(json_member(r.out, r.out_len, "jacobian", &v, &vl));
-    assert_int_equal(json_array_len(v, vl), 4);
-    for (size_t i = 0; i < 4; i++) {
-        assert_true(json_array_at(v, vl, i, &e, &el));
-        assert_int_equal(json_array_len(e, el), 4);
+    cJSON *o = json_must_parse(r.out, r.out_len);
+    const cJSON *jac = json_must_member(o, "jacobian");
+    assert_true(cJSON_IsArray(jac));
+    assert_int_equal(cJSON_GetArraySize(jac), 4);
+    for (const cJSON *row = jac->child; row; row = row->next) {
+        assert_true(cJSON_IsArray(row));
+        assert_int_equal(cJSON_GetArraySize(row), 4);
     }
-    assert_true(json_member(r.out, r.out_len, "eigenvalues", &v, &vl));
-    int n = json_array_len(v, vl);
+    const cJSON *eig = json_must_member(o, "eigenvalues");
+    assert_true(cJSON_IsArray(eig));
+    int n = cJSON_GetArraySize(eig);
     assert_true(n >= 3 && n <= 4);
-    for (int i = 0; i < n; i++) {
-        assert_true(json_array_at(v, vl, (size_t)i, &e, &el));
-        assert_int_equal(json_array_len(e, el), 2); /* [re, im] */
-        const char *x;
-        size_t xl;
-        assert_true(json_array_at(e, el, 0, &x, &xl));
-        assert_true(json_is_number(x, xl));
-        assert_true(json_array_at(e, el, 1, &x, &xl));
-        assert_true(json_is_number(x, xl));
+    for (const cJSON *e = eig->child; e; e = e->next) {
+        assert_true(cJSON_IsArray(e));
+        assert_int_equal(cJSON_GetArraySize(e), 2); /* [re, im] */
+        assert_true(cJSON_IsNumber(cJSON_GetArrayItem(e, 0)));
+        assert_true(cJSON_IsNumber(cJSON_GetArrayItem(e, 1)));
     }
-    assert_true(json_member(r.out, r.out_len, "characteristic_polynomial", &v, &vl));
-    assert_int_equal(json_array_len(v, vl), 4);
-    assert_true(json_array_at(v, vl, 0, &e, &el));
-    assert_true(el == 1 && e[0] == '1'); /* monic, highest power first */
-    assert_true(json_member(r.out, r.out_len, "critical_damping", &v, &vl));
-    assert_true(json_is_number(v, vl));
-    assert_true(fabs(strtod(v, NULL) - 2.0 * sqrt(2.0)) < 1e-12);
+    const cJSON *poly = json_must_member(o, "characteristic_polynomial");
+    assert_true(cJSON_IsArray(poly));
+    assert_int_equal(cJSON_GetArraySize(poly), 4);
+    const cJSON *lead = cJSON_GetArrayItem(poly, 0);
+    assert_true(cJSON_IsNumber(lead) && lead->valuedouble == 1.0); /* monic, highest power first */
+    const cJSON *damping = json_must_member(o, "critical_damping");
+    assert_true(cJSON_IsNumber(damping));
+    assert_true(fabs(damping->valuedouble - 2.0 * sqrt(2.0)) < 1e-12);
+    cJSON_Delete(o);
     proc_result_free(&r);
     RUN(&r, "linearize", "--preset", "canudas1995", "--state", "0,0.5,0.01,0");
     assert_int_equal(r.status, 0);
@@ -440,7 +431,7 @@ static void test_params_table(void **state)
     proc_result_free(&r);
     RUN(&r, "params", "--json");
     assert_int_equal(r.status, 0);
-    assert_true(json_valid(r.out, r.out_len));
+    assert_json_valid(r.out, r.out_len);
     proc_result_free(&r);
 }
 
@@ -475,7 +466,7 @@ static void test_session_commands_daemon(void **state)
     proc_result_free(&r);
     RUN(&r, "--server", s_daemon.rpc, "stats", "--json");
     assert_int_equal(r.status, 0);
-    assert_true(json_valid(r.out, r.out_len));
+    assert_json_valid(r.out, r.out_len);
     proc_result_free(&r);
 }
 
@@ -592,7 +583,7 @@ static void test_slow_call_after_fast_hello(void **state)
     RUN(&r, "--server", d.rpc, "--timeout", "10000", "--retries", "0", "stats", "--json");
     if (r.status != 0)
         fail_msg("lugre stats after a fast Hello: status %d, '%s'", r.status, r.err);
-    assert_true(json_valid(r.out, r.out_len));
+    assert_json_valid(r.out, r.out_len);
     proc_result_free(&r);
     assert_int_equal(proc_daemon_stop(&d), 0);
 }
@@ -725,7 +716,7 @@ static void test_fork(void **state)
     proc_result_free(&r);
     RUN(&r, "--server", s_daemon.rpc, "fork", src, "--label", "branch", "--json");
     assert_int_equal(r.status, 0);
-    assert_true(json_valid(r.out, r.out_len));
+    assert_json_valid(r.out, r.out_len);
     assert_non_null(strstr(r.out, "\"label\":\"branch\""));
     assert_non_null(strstr(r.out, "\"step_index\":137"));
     const char *idp = strstr(r.out, "\"id\":");

@@ -15,9 +15,9 @@
 
 #include <cmocka.h>
 
-#include "json_check.h"
 #include "lugre/client.h"
 #include "proc_util.h"
+#include "support/json_check.h"
 
 #if !defined(LUGRED_PATH) || !defined(LUGRE_DWELL_PATH) || !defined(LUGRE_POSITION_PATH)
 #error "LUGRED_PATH, LUGRE_DWELL_PATH and LUGRE_POSITION_PATH must name the built binaries"
@@ -69,45 +69,28 @@ static void s_run(const char *prog, int json, proc_result *r, ...)
         fprintf(stderr, "%s exited %d\nstdout: %s\nstderr: %s\n", prog, r->status, r->out, r->err);
 }
 
-typedef struct span {
-    const char *p;
-    size_t n;
-} span;
-
-static span s_member(span obj, const char *key)
-{
-    span v = {0};
-    if (!json_member(obj.p, obj.n, key, &v.p, &v.n)) {
-        fprintf(stderr, "no member '%s' in %.*s\n", key, (int)obj.n, obj.p);
-        fail();
-    }
-    return v;
-}
-
 /* A number member; null reads as NAN. */
-static double s_num(span obj, const char *key)
+static double s_num(const cJSON *obj, const char *key)
 {
-    span v = s_member(obj, key);
-    if (json_is_null(v.p, v.n))
+    const cJSON *v = json_must_member(obj, key);
+    if (cJSON_IsNull(v))
         return NAN;
-    assert_true(json_is_number(v.p, v.n));
-    return strtod(v.p, NULL);
+    assert_true(cJSON_IsNumber(v));
+    return v->valuedouble;
 }
 
-static int s_bool(span obj, const char *key)
+static int s_bool(const cJSON *obj, const char *key)
 {
-    span v = s_member(obj, key);
-    if (v.n == 4 && !strncmp(v.p, "true", 4))
-        return 1;
-    assert_true(v.n == 5 && !strncmp(v.p, "false", 5));
-    return 0;
+    const cJSON *v = json_must_member(obj, key);
+    assert_true(cJSON_IsBool(v));
+    return cJSON_IsTrue(v);
 }
 
-static span s_json(const proc_result *r)
+/* The program's --json output (the caller frees it with cJSON_Delete). */
+static cJSON *s_json(const proc_result *r)
 {
     assert_int_equal(r->status, 0);
-    assert_true(json_valid(r->out, r->out_len));
-    return (span){r->out, r->out_len};
+    return json_must_parse(r->out, r->out_len);
 }
 
 /* ---- the dwell controller --------------------------------------------------------------- */
@@ -116,18 +99,17 @@ static span s_json(const proc_result *r)
  * band is max(v_max dt, 4 Fs/sigma0): a capsule at full speed covers v_max dt between two
  * decisions, and the relaxed bristles give way by up to Fs/sigma0) and below `bound`, the
  * drift while dwelling below Fs/sigma0 more, at rest for >= 95 % of each dwell. */
-static void s_check_dwell(span o, size_t n_stations, double bound)
+static void s_check_dwell(const cJSON *o, size_t n_stations, double bound)
 {
-    span g = s_member(o, "gains");
+    const cJSON *g = json_must_member(o, "gains");
     double tol = s_num(g, "tol");
     assert_true(tol <= bound);
     assert_true(s_bool(o, "all_reached"));
     assert_true(s_bool(o, "controller_finished"));
-    span st = s_member(o, "stations");
-    assert_int_equal(json_array_len(st.p, st.n), (int)n_stations);
-    for (size_t i = 0; i < n_stations; i++) {
-        span s;
-        assert_true(json_array_at(st.p, st.n, i, &s.p, &s.n));
+    const cJSON *st = json_must_member(o, "stations");
+    assert_true(cJSON_IsArray(st));
+    assert_int_equal(cJSON_GetArraySize(st), (int)n_stations);
+    for (const cJSON *s = st->child; s; s = s->next) {
         assert_true(s_bool(s, "reached") && s_bool(s, "completed"));
         assert_true(fabs(s_num(s, "error")) <= tol);
         assert_true(fabs(s_num(s, "error_end")) <= 1.5 * tol);
@@ -144,11 +126,11 @@ static void test_dwell_fig4(void **state)
     (void)state;
     proc_result r;
     s_run(LUGRE_DWELL_PATH, 1, &r, "--stations", "1:1,2.5:1,0.5:1,0.52:0.5", NULL);
-    span o = s_json(&r);
+    cJSON *o = s_json(&r);
     /* paper-fig4 at dt = 0.01 s: v_max = 1 m/s, so the band is 1 cm */
     s_check_dwell(o, 4, 0.01);
-    span m = s_member(o, "metrics");
-    assert_true(s_num(m, "breakaways") >= 4);
+    assert_true(s_num(json_must_member(o, "metrics"), "breakaways") >= 4);
+    cJSON_Delete(o);
     proc_result_free(&r);
 }
 
@@ -163,11 +145,12 @@ static void test_dwell_canudas_trace(void **state)
     proc_result r;
     s_run(LUGRE_DWELL_PATH, 1, &r, "--preset", "canudas1995", "--stations",
           "0.02:1,0.05:1,0.01:0.5", "--csv", csv, "--keep", NULL);
-    span o = s_json(&r);
+    cJSON *o = s_json(&r);
     /* v_max = 10 vs = 1 cm/s, so the band is 0.1 mm */
     s_check_dwell(o, 3, 1e-4);
     uint32_t sid = (uint32_t)s_num(o, "session");
     size_t samples = (size_t)s_num(o, "samples");
+    cJSON_Delete(o);
     proc_result_free(&r);
 
     lugre_client *c = NULL;
@@ -224,7 +207,7 @@ static void test_position_hunts_then_settles(void **state)
           "--duration", "20", NULL);
     s_run(LUGRE_POSITION_PATH, 1, &on, "--target", "0.1", "--compensation", "on", "--dt", "0.005",
           "--duration", "20", NULL);
-    span a = s_json(&off), b = s_json(&on);
+    cJSON *a = s_json(&off), *b = s_json(&on);
     double band = s_num(a, "band");
     assert_true(band == 1e-3);
     /* the plain PID hunts: the move and at least three stick-slip cycles, off target */
@@ -238,6 +221,8 @@ static void test_position_hunts_then_settles(void **state)
     assert_true(fabs(s_num(b, "final_error")) < 1e-6);
     assert_true(s_num(b, "breakaways") <= 2);
     assert_true(s_num(b, "max_error_after_entry") <= band);
+    cJSON_Delete(a);
+    cJSON_Delete(b);
     proc_result_free(&off);
     proc_result_free(&on);
 }
@@ -253,19 +238,19 @@ static void test_position_realtime(void **state)
      * shared machine is (pacing itself is measured by bench/bench_control). */
     s_run(LUGRE_POSITION_PATH, 1, &r, "--target", "0.1", "--mode", "realtime", "--dt", "0.002",
           "--rt-factor", "0.25", "--duration", "3", NULL);
-    span o = s_json(&r);
+    cJSON *o = s_json(&r);
     assert_true(s_bool(o, "settled"));
     assert_true(fabs(s_num(o, "final_error")) <= s_num(o, "band"));
     assert_true(s_num(o, "samples") >= 1400); /* 3 s of 2 ms steps, the loop saw them all */
-    span rt = s_member(o, "realtime");
+    const cJSON *rt = json_must_member(o, "realtime");
     double sent = s_num(rt, "inputs_sent");
     assert_true(sent > 100);
-    span h = s_member(rt, "lag_hist");
+    const cJSON *h = json_must_member(rt, "lag_hist");
     double sum = 0;
-    for (size_t i = 0; i < 4; i++) {
-        span e;
-        assert_true(json_array_at(h.p, h.n, i, &e.p, &e.n));
-        sum += strtod(e.p, NULL);
+    for (int i = 0; i < 4; i++) {
+        const cJSON *e = cJSON_GetArrayItem(h, i);
+        assert_true(cJSON_IsNumber(e));
+        sum += e->valuedouble;
     }
     assert_true(sum == sent);
     assert_true(s_num(rt, "lost") == 0);
@@ -274,6 +259,7 @@ static void test_position_realtime(void **state)
             "%.3g ms p99 %.3g ms\n",
             sent, s_num(rt, "lag_mean"), s_num(rt, "lag_max"), 1e3 * s_num(rt, "pace_median_s"),
             1e3 * s_num(rt, "pace_p99_s"));
+    cJSON_Delete(o);
     proc_result_free(&r);
 }
 

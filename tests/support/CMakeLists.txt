@@ -5,13 +5,15 @@
 #   clock.c       now_s and sleep_s: the monotonic clock in seconds
 #   approx.h      cmocka assertions on doubles (assert_close, assert_rel, assert_nan), EXPECT
 #   replies.h     cmocka checks on a Reply: reply_code, assert_ok, assert_error
-#   json_check.c  a small JSON validator with access to members and elements
+#   json_check.c  JSON read strictly (RFC 8259) through cJSON (Debian: libcjson-dev)
 #   fake_peer.c   a fake lugred (ROUTER on a thread) for the client library's tests
 #   netfault.c    real network faults in a namespace of the test's own (unshare, nftables)
 find_package(Threads REQUIRED)
 add_library(lugre_test_support STATIC proc.c fs.c clock.c json_check.c fake_peer.c netfault.c)
 target_include_directories(lugre_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(lugre_test_support PUBLIC lugre_proto PkgConfig::ZMQ Threads::Threads)
+pkg_check_modules(CJSON REQUIRED IMPORTED_TARGET libcjson)
+target_link_libraries(lugre_test_support PUBLIC PkgConfig::CJSON)
 
 # lugre_test_service: for the tests of the server's modules (they see server/'s headers)
 #   requests.c    a Request through the dispatch table in process, its Reply unpacked

@@ -1,267 +1,180 @@
-/* json_check.c: see json_check.h. A recursive-descent reader of RFC 8259 JSON. */
+/* json_check.c: see json_check.h. cJSON parses; what cJSON lets through but RFC 8259 (and the
+ * tools that read the programs' output: Python's json, JavaScript's JSON.parse, jq) rejects is
+ * checked on top, so that a test passes only on output those tools accept:
+ *   - numbers: cJSON hands any run of [0-9+-.eE] to strtod, so 01, 1., -.5 and 1.e5 pass it;
+ *   - whitespace: cJSON skips every byte up to 0x20 (NUL, \f, \v ...), JSON only space, tab,
+ *     LF and CR; and cJSON skips a UTF-8 byte order mark, which RFC 8259 forbids;
+ *   - strings: cJSON takes raw control bytes (tab, NUL ...) and \u escapes with non-hex digits;
+ *   - nesting beyond 64 levels (cJSON allows 1000): kept from the checker this one replaces;
+ *     nothing the programs write nests more than a few levels, so deeper output is a bug;
+ *   - a key twice in one object: cJSON keeps both and finds the first, Python's json keeps the
+ *     last, so a test would read a value other than the one users see. */
+#include <stdarg.h>
+#include <stdio.h>
 #include <string.h>
 
 #include "json_check.h"
 
-typedef struct s_rd {
-    const char *p, *end;
-    int depth;
-} s_rd;
+enum { S_MAX_DEPTH = 64 };
 
-static void s_ws(s_rd *r)
+/* "byte OFF: what, at: <up to 24 bytes from there, escaped>" into why. Returns 0. */
+static int s_why(char *why, size_t whylen, const char *s, size_t len, size_t off, const char *fmt,
+                 ...)
 {
-    while (r->p < r->end && (*r->p == ' ' || *r->p == '\t' || *r->p == '\n' || *r->p == '\r'))
-        r->p++;
-}
-
-static int s_lit(s_rd *r, const char *w)
-{
-    size_t n = strlen(w);
-    if ((size_t)(r->end - r->p) < n || memcmp(r->p, w, n) != 0)
+    if (!why || whylen == 0)
         return 0;
-    r->p += n;
-    return 1;
-}
-
-static int s_digits(s_rd *r)
-{
-    const char *s = r->p;
-    while (r->p < r->end && *r->p >= '0' && *r->p <= '9')
-        r->p++;
-    return r->p > s;
-}
-
-static int s_number(s_rd *r)
-{
-    if (r->p < r->end && *r->p == '-')
-        r->p++;
-    if (r->p < r->end && *r->p == '0')
-        r->p++;
-    else if (!s_digits(r))
+    int n = snprintf(why, whylen, "byte %zu: ", off);
+    va_list ap;
+    va_start(ap, fmt);
+    if (n >= 0 && (size_t)n < whylen)
+        n += vsnprintf(why + n, whylen - (size_t)n, fmt, ap);
+    va_end(ap);
+    if (n < 0 || (size_t)n >= whylen)
         return 0;
-    if (r->p < r->end && *r->p == '.') {
-        r->p++;
-        if (!s_digits(r))
-            return 0;
+    n += snprintf(why + n, whylen - (size_t)n, off < len ? ", at: " : " (the end of the text)");
+    for (size_t i = off; i < len && i < off + 24 && (size_t)n + 5 < whylen; i++) {
+        unsigned char c = (unsigned char)s[i];
+        n += snprintf(why + n, whylen - (size_t)n, c >= 0x20 && c < 0x7f ? "%c" : "\\x%02x", c);
     }
-    if (r->p < r->end && (*r->p == 'e' || *r->p == 'E')) {
-        r->p++;
-        if (r->p < r->end && (*r->p == '+' || *r->p == '-'))
-            r->p++;
-        if (!s_digits(r))
-            return 0;
-    }
-    return 1;
+    return 0;
 }
 
-static int s_string(s_rd *r)
+static int s_ws(char c)
 {
-    if (r->p >= r->end || *r->p != '"')
+    return c == ' ' || c == '\t' || c == '\n' || c == '\r';
+}
+
+static int s_digit(char c)
+{
+    return c >= '0' && c <= '9';
+}
+
+/* The length of the RFC 8259 number at s[0..n), or 0 when it is none. */
+static size_t s_number(const char *s, size_t n)
+{
+    size_t i = 0;
+    if (i < n && s[i] == '-')
+        i++;
+    if (i < n && s[i] == '0')
+        i++;
+    else if (i < n && s_digit(s[i]))
+        while (i < n && s_digit(s[i]))
+            i++;
+    else
         return 0;
-    r->p++;
-    while (r->p < r->end && *r->p != '"') {
-        unsigned char c = (unsigned char)*r->p;
-        if (c < 0x20)
+    if (i < n && s[i] == '.') {
+        if (++i >= n || !s_digit(s[i]))
             return 0;
-        if (c == '\\') {
-            r->p++;
-            if (r->p >= r->end)
-                return 0;
-            if (*r->p == 'u') {
-                for (int i = 0; i < 4; i++) {
-                    r->p++;
-                    if (r->p >= r->end || !strchr("0123456789abcdefABCDEF", *r->p))
-                        return 0;
-                }
-            } else if (!strchr("\"\\/bfnrt", *r->p)) {
-                return 0;
+        while (i < n && s_digit(s[i]))
+            i++;
+    }
+    if (i < n && (s[i] == 'e' || s[i] == 'E')) {
+        i++;
+        if (i < n && (s[i] == '+' || s[i] == '-'))
+            i++;
+        if (i >= n || !s_digit(s[i]))
+            return 0;
+        while (i < n && s_digit(s[i]))
+            i++;
+    }
+    return i;
+}
+
+/* The lexical rules cJSON does not check, over text cJSON has parsed (so its strings end). */
+static int s_lexical(const char *s, size_t len, char *why, size_t whylen)
+{
+    for (size_t i = 0; i < len;) {
+        unsigned char c = (unsigned char)s[i];
+        if (c == '"') {
+            for (i++; i < len && s[i] != '"'; i++) {
+                c = (unsigned char)s[i];
+                if (c < 0x20)
+                    return s_why(why, whylen, s, len, i,
+                                 "control byte 0x%02x inside a string (it must be escaped)", c);
+                if (c != '\\' || ++i >= len || s[i] != 'u')
+                    continue;
+                for (size_t k = 1; k <= 4; k++)
+                    if (i + k >= len || !strchr("0123456789abcdefABCDEF", s[i + k]) ||
+                        s[i + k] == '\0')
+                        return s_why(why, whylen, s, len, i - 1,
+                                     "\\u escape without four hex digits");
+                i += 4;
             }
+            i++;
+        } else if (c == '-' || s_digit((char)c)) {
+            size_t run = 0; /* what cJSON took as the number */
+            while (i + run < len && strchr("0123456789+-.eE", s[i + run]) && s[i + run] != '\0')
+                run++;
+            if (s_number(s + i, run) != run)
+                return s_why(why, whylen, s, len, i,
+                             "malformed number '%.*s' (RFC 8259: no leading zeros, digits on "
+                             "both sides of '.', digits after 'e')",
+                             (int)run, s + i);
+            i += run;
+        } else if (c < 0x20 && !s_ws((char)c)) {
+            return s_why(why, whylen, s, len, i,
+                         "control byte 0x%02x outside a string (JSON whitespace is space, tab, "
+                         "LF and CR only)",
+                         c);
+        } else if (c >= 0x80) {
+            return s_why(why, whylen, s, len, i, "byte 0x%02x outside a string", c);
+        } else {
+            i++;
         }
-        r->p++;
     }
-    if (r->p >= r->end)
-        return 0;
-    r->p++;
     return 1;
 }
 
-static int s_value(s_rd *r);
-
-static int s_array(s_rd *r)
+/* Nesting depth and duplicate keys, over the tree (depth 1 is the top value). */
+static int s_tree(const cJSON *j, int depth, char *why, size_t whylen)
 {
-    r->p++;
-    s_ws(r);
-    if (r->p < r->end && *r->p == ']') {
-        r->p++;
-        return 1;
-    }
-    for (;;) {
-        if (!s_value(r))
-            return 0;
-        s_ws(r);
-        if (r->p < r->end && *r->p == ',') {
-            r->p++;
-            continue;
-        }
-        if (r->p < r->end && *r->p == ']') {
-            r->p++;
-            return 1;
-        }
+    if (depth > S_MAX_DEPTH) {
+        if (why)
+            snprintf(why, whylen, "nested deeper than %d levels", S_MAX_DEPTH);
         return 0;
     }
+    for (const cJSON *c = j->child; c; c = c->next) {
+        if (cJSON_IsObject(j))
+            for (const cJSON *d = c->next; d; d = d->next)
+                if (!strcmp(c->string, d->string)) {
+                    if (why)
+                        snprintf(why, whylen, "key \"%s\" twice in one object", c->string);
+                    return 0;
+                }
+        if (!s_tree(c, depth + 1, why, whylen))
+            return 0;
+    }
+    return 1;
 }
 
-static int s_object(s_rd *r)
+cJSON *json_parse(const char *s, size_t len, char *why, size_t whylen)
 {
-    r->p++;
-    s_ws(r);
-    if (r->p < r->end && *r->p == '}') {
-        r->p++;
-        return 1;
+    if (why && whylen)
+        why[0] = '\0';
+    const char *end = NULL;
+    cJSON *j = cJSON_ParseWithLengthOpts(s, len, &end, 0);
+    size_t off = end ? (size_t)(end - s) : 0;
+    if (!j) {
+        s_why(why, whylen, s, len, off, "not a JSON value");
+        return NULL;
     }
-    for (;;) {
-        s_ws(r);
-        if (!s_string(r))
-            return 0;
-        s_ws(r);
-        if (r->p >= r->end || *r->p != ':')
-            return 0;
-        r->p++;
-        if (!s_value(r))
-            return 0;
-        s_ws(r);
-        if (r->p < r->end && *r->p == ',') {
-            r->p++;
-            continue;
-        }
-        if (r->p < r->end && *r->p == '}') {
-            r->p++;
-            return 1;
-        }
-        return 0;
+    while (off < len && s_ws(s[off]))
+        off++;
+    if (off < len) {
+        s_why(why, whylen, s, len, off, "more text after the value");
+    } else if (s_lexical(s, len, why, whylen) && s_tree(j, 1, why, whylen)) {
+        return j;
     }
-}
-
-static int s_value(s_rd *r)
-{
-    if (++r->depth > 64)
-        return 0;
-    s_ws(r);
-    int ok = 0;
-    if (r->p < r->end) {
-        switch (*r->p) {
-        case '{':
-            ok = s_object(r);
-            break;
-        case '[':
-            ok = s_array(r);
-            break;
-        case '"':
-            ok = s_string(r);
-            break;
-        case 't':
-            ok = s_lit(r, "true");
-            break;
-        case 'f':
-            ok = s_lit(r, "false");
-            break;
-        case 'n':
-            ok = s_lit(r, "null");
-            break;
-        default:
-            ok = s_number(r);
-            break;
-        }
-    }
-    r->depth--;
-    return ok;
+    cJSON_Delete(j);
+    return NULL;
 }
 
 int json_valid(const char *s, size_t len)
 {
-    s_rd r = {s, s + len, 0};
-    if (!s_value(&r))
-        return 0;
-    s_ws(&r);
-    return r.p == r.end;
-}
-
-/* Walks the members (object) or elements (array) of s, calling back with each span. */
-static int s_walk(const char *s, size_t len, int object, const char *key, size_t index,
-                  const char **val, size_t *vlen)
-{
-    s_rd r = {s, s + len, 0};
-    s_ws(&r);
-    if (r.p >= r.end || *r.p != (object ? '{' : '['))
-        return -1;
-    r.p++;
-    s_ws(&r);
-    int count = 0;
-    if (r.p < r.end && *r.p == (object ? '}' : ']'))
-        return 0;
-    for (;;) {
-        const char *k = NULL;
-        size_t klen = 0;
-        s_ws(&r);
-        if (object) {
-            k = r.p + 1;
-            if (!s_string(&r))
-                return -1;
-            klen = (size_t)(r.p - k - 1);
-            s_ws(&r);
-            if (r.p >= r.end || *r.p != ':')
-                return -1;
-            r.p++;
-        }
-        s_ws(&r);
-        const char *v = r.p;
-        if (!s_value(&r))
-            return -1;
-        size_t n = (size_t)(r.p - v);
-        if (val && ((object && key && strlen(key) == klen && memcmp(key, k, klen) == 0) ||
-                    (!object && (size_t)count == index))) {
-            *val = v;
-            *vlen = n;
-            return 1;
-        }
-        count++;
-        s_ws(&r);
-        if (r.p < r.end && *r.p == ',') {
-            r.p++;
-            continue;
-        }
-        break;
-    }
-    return val ? 0 : count;
-}
-
-int json_member(const char *s, size_t len, const char *key, const char **val, size_t *vlen)
-{
-    return s_walk(s, len, 1, key, 0, val, vlen) == 1;
-}
-
-int json_object_size(const char *s, size_t len)
-{
-    return s_walk(s, len, 1, NULL, 0, NULL, NULL);
-}
-
-int json_array_at(const char *s, size_t len, size_t i, const char **val, size_t *vlen)
-{
-    return s_walk(s, len, 0, NULL, i, val, vlen) == 1;
-}
-
-int json_array_len(const char *s, size_t len)
-{
-    return s_walk(s, len, 0, NULL, 0, NULL, NULL);
-}
-
-int json_is_number(const char *s, size_t len)
-{
-    s_rd r = {s, s + len, 0};
-    return s_number(&r) && r.p == r.end;
-}
-
-int json_is_null(const char *s, size_t len)
-{
-    return len == 4 && memcmp(s, "null", 4) == 0;
+    char why[256];
+    cJSON *j = json_parse(s, len, why, sizeof why);
+    if (!j)
+        fprintf(stderr, "json_valid: %s\n", why);
+    cJSON_Delete(j);
+    return j != NULL;
 }
