@@ -17,6 +17,7 @@
 #include <cmocka.h>
 
 #include "proc_util.h"
+#include "support/fs.h"
 #include "support/json_check.h"
 
 static const char *s_lugre;  /* path of the binary under test (argv[1]) */
@@ -35,21 +36,6 @@ static size_t s_count_lines(const char *s)
     for (; *s; s++)
         n += *s == '\n';
     return n;
-}
-
-static char *s_read_file(const char *path)
-{
-    FILE *f = fopen(path, "rb");
-    assert_non_null(f);
-    fseek(f, 0, SEEK_END);
-    long n = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    char *buf = malloc((size_t)n + 1);
-    assert_non_null(buf);
-    assert_int_equal(fread(buf, 1, (size_t)n, f), (size_t)n);
-    buf[n] = '\0';
-    fclose(f);
-    return buf;
 }
 
 static void s_tmpname(char *buf, size_t len, const char *tag)
@@ -142,7 +128,8 @@ static void test_usage_errors_exit_2(void **state)
 
 static void s_check_csv(const char *path, size_t steps, double until)
 {
-    char *csv = s_read_file(path);
+    char *csv = (char *)fs_read_file(path, NULL);
+    assert_non_null(csv);
     assert_int_equal(strncmp(csv, "t,x,v,z,l,F,vp,u\n", 17), 0);
     assert_int_equal(s_count_lines(csv), steps + 2);
     /* rows: 8 numbers, t from 0 up, strictly increasing */
@@ -790,7 +777,8 @@ static void test_vocabulary(void **state)
     RUN(&r, "simulate", "--preset", "paper-fig4", "--until", "0.05", "--csv", path, "--units");
     assert_int_equal(r.status, 0);
     proc_result_free(&r);
-    char *csv = s_read_file(path);
+    char *csv = (char *)fs_read_file(path, NULL);
+    assert_non_null(csv);
     assert_true(
         strncmp(csv, "t[s],x[m],v[m/s],z[m],l[m],F[N],vp[m/s],u[N]\n0,0,0,0,0,0,2,0\n", 57) == 0);
     /* every number reads back: the rows parse as five rows after the header */
@@ -848,7 +836,8 @@ static void test_plot(void **state)
     assert_int_equal(r.out_len, 0);
     proc_result_free(&r);
     /* the data block breaks (a blank line) where time goes back, and only there */
-    char *block = s_read_file(data);
+    char *block = (char *)fs_read_file(data, NULL);
+    assert_non_null(block);
     const char *gap = strstr(block, "\n\n");
     assert_non_null(gap);
     assert_null(strstr(gap + 2, "\n\n"));
@@ -869,9 +858,7 @@ static void test_plot(void **state)
     assert_int_equal(s_count_lines(r.err), 1);
     assert_non_null(strstr(r.err, "the folder /nonexistent/dir does not exist"));
     proc_result_free(&r);
-    char cmd[600];
-    snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
-    assert_int_equal(system(cmd), 0);
+    assert_int_equal(fs_rm_rf(dir), 0);
 }
 
 /* step-batch: usage, help, and per-session outcomes on a daemon (a fresh one: sessions 7 and 8

@@ -15,6 +15,7 @@
 #include <cmocka.h>
 
 #include "mcap.h"
+#include "support/fs.h"
 #include "trace_mcap.h"
 
 static const unsigned char s_magic[8] = {0x89, 'M', 'C', 'A', 'P', '0', '\r', '\n'};
@@ -25,21 +26,6 @@ static uint64_t s_le(const unsigned char *p, int n)
     for (int i = n - 1; i >= 0; i--)
         v = v << 8 | p[i];
     return v;
-}
-
-static unsigned char *s_slurp(const char *path, size_t *len)
-{
-    FILE *f = fopen(path, "rb");
-    assert_non_null(f);
-    fseek(f, 0, SEEK_END);
-    long n = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    unsigned char *b = malloc((size_t)n);
-    assert_non_null(b);
-    assert_int_equal(fread(b, 1, (size_t)n, f), (size_t)n);
-    fclose(f);
-    *len = (size_t)n;
-    return b;
 }
 
 typedef struct s_rec {
@@ -66,16 +52,18 @@ static size_t s_records(const unsigned char *b, size_t n, s_rec *out, size_t max
     return k;
 }
 
-static void s_tmp(char *path, size_t len)
+/* A fresh scratch directory in dir, and the recording's path in it (fs_rm_rf(dir) after). */
+static void s_tmp(char *dir, size_t dlen, char *path, size_t len)
 {
-    snprintf(path, len, "/tmp/lugre-test-mcap-%ld.mcap", (long)getpid());
+    assert_non_null(fs_temp_dir(dir, dlen, "lugre-test-mcap"));
+    snprintf(path, len, "%s/t.mcap", dir);
 }
 
 static void test_layout(void **state)
 {
     (void)state;
-    char path[64], err[128] = "";
-    s_tmp(path, sizeof path);
+    char dir[64], path[80], err[128] = "";
+    s_tmp(dir, sizeof dir, path, sizeof path);
     mcap_writer *w = mcap_writer_new(path, "test", err, sizeof err);
     assert_non_null(w);
     uint16_t sid = 0, cid = 0;
@@ -94,7 +82,8 @@ static void test_layout(void **state)
     assert_null(w);
 
     size_t n;
-    unsigned char *b = s_slurp(path, &n);
+    unsigned char *b = fs_read_file(path, &n);
+    assert_non_null(b);
     s_rec r[32];
     size_t k = s_records(b, n, r, 32);
     static const unsigned ops[] = {0x01, 0x03, 0x04, 0x05, 0x05, 0x05, 0x0F,
@@ -154,7 +143,7 @@ static void test_layout(void **state)
     assert_int_equal(s_le(r[13].c + 8, 8), r[10].at);
     assert_int_equal(s_le(r[13].c + 16, 4), 0);
     free(b);
-    unlink(path);
+    assert_int_equal(fs_rm_rf(dir), 0);
 }
 
 static void test_unwritable(void **state)
@@ -171,8 +160,8 @@ static void test_unwritable(void **state)
 static void test_trace_recording(void **state)
 {
     (void)state;
-    char path[64], err[128] = "";
-    s_tmp(path, sizeof path);
+    char dir[64], path[80], err[128] = "";
+    s_tmp(dir, sizeof dir, path, sizeof path);
     trace_mcap *t = trace_mcap_new(path, err, sizeof err);
     assert_non_null(t);
     lugre_sample s[2] = {{.seq = 5, .t = 0.5, .v = 1}, {.seq = 6, .t = 0.501, .v = 0}};
@@ -180,7 +169,8 @@ static void test_trace_recording(void **state)
     assert_int_equal(trace_mcap_rows(t), 2);
     assert_int_equal(trace_mcap_close(&t, err, sizeof err), 0);
     size_t n;
-    unsigned char *b = s_slurp(path, &n);
+    unsigned char *b = fs_read_file(path, &n);
+    assert_non_null(b);
     s_rec r[32];
     size_t k = s_records(b, n, r, 32);
     assert_true(k >= 5);
@@ -192,7 +182,7 @@ static void test_trace_recording(void **state)
     assert_int_equal(s_le(r[3].c + 6, 8), 500000000);
     assert_int_equal(s_le(r[4].c + 6, 8), 501000000);
     free(b);
-    unlink(path);
+    assert_int_equal(fs_rm_rf(dir), 0);
     assert_int_equal(trace_mcap_time_ns(-1), 0);
     assert_int_equal(trace_mcap_time_ns(0), 0);
     assert_int_equal(trace_mcap_time_ns(1.5), 1500000000);

@@ -38,6 +38,8 @@
 
 #include "lugre/client.h"
 #include "proc_util.h"
+#include "support/clock.h"
+#include "support/fs.h"
 #include "trace_csv.h"
 
 #if !defined(LUGRED_PATH) || !defined(LUGRE_PATH)
@@ -51,20 +53,6 @@ static proc_daemon s_lossy;  /* --pub-hwm 1: its stream drops under bursts */
 static char s_dir[64];       /* scratch directory of this run */
 
 /* ---- processes and files ------------------------------------------------------------------ */
-
-static double s_now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
-static void s_sleep(double s)
-{
-    struct timespec ts = {(time_t)s, (long)((s - (double)(time_t)s) * 1e9)};
-    while (nanosleep(&ts, &ts) != 0 && errno == EINTR)
-        ;
-}
 
 static void s_path(char *out, size_t len, const char *name)
 {
@@ -88,7 +76,7 @@ static pid_t s_spawn(char *const argv[], const char *out, const char *err)
 /* Waits for pid (killing it after timeout_s); its exit status, 128 + signal when killed. */
 static int s_wait(pid_t pid, double timeout_s)
 {
-    double end = s_now() + timeout_s;
+    double end = now_s() + timeout_s;
     int st = 0;
     for (;;) {
         pid_t w = waitpid(pid, &st, WNOHANG);
@@ -96,56 +84,27 @@ static int s_wait(pid_t pid, double timeout_s)
             break;
         if (w < 0 && errno != EINTR)
             return -1;
-        if (s_now() > end) {
+        if (now_s() > end) {
             kill(pid, SIGKILL);
             waitpid(pid, &st, 0);
             break;
         }
-        s_sleep(0.02);
+        sleep_s(0.02);
     }
     return WIFEXITED(st) ? WEXITSTATUS(st) : WIFSIGNALED(st) ? 128 + WTERMSIG(st) : -1;
-}
-
-/* The whole file, NUL-terminated (malloc'd), or NULL. */
-static char *s_slurp(const char *path, size_t *len)
-{
-    FILE *f = fopen(path, "rb");
-    if (!f)
-        return NULL;
-    size_t cap = 1 << 16, n = 0;
-    char *buf = malloc(cap);
-    for (size_t got; buf && (got = fread(buf + n, 1, cap - n - 1, f)) > 0;) {
-        n += got;
-        if (cap - n < 2) {
-            char *nb = realloc(buf, cap * 2);
-            if (!nb) {
-                free(buf);
-                buf = NULL;
-                break;
-            }
-            buf = nb;
-            cap *= 2;
-        }
-    }
-    fclose(f);
-    if (buf)
-        buf[n] = '\0';
-    if (len)
-        *len = n;
-    return buf;
 }
 
 /* Waits until the file contains needle. */
 static int s_wait_for(const char *path, const char *needle, double timeout_s)
 {
-    double end = s_now() + timeout_s;
-    while (s_now() < end) {
-        char *s = s_slurp(path, NULL);
+    double end = now_s() + timeout_s;
+    while (now_s() < end) {
+        char *s = (char *)fs_read_file(path, NULL);
         int found = s && strstr(s, needle);
         free(s);
         if (found)
             return 1;
-        s_sleep(0.02);
+        sleep_s(0.02);
     }
     return 0;
 }
@@ -172,8 +131,7 @@ static size_t s_lines(const char *s)
 static int s_setup(void **state)
 {
     (void)state;
-    snprintf(s_dir, sizeof s_dir, "/tmp/lugre-test-monitor-XXXXXX");
-    if (!mkdtemp(s_dir))
+    if (!fs_temp_dir(s_dir, sizeof s_dir, "lugre-test-monitor"))
         return -1;
     char *a[] = {
         LUGRED_PATH, "--rpc", "tcp://127.0.0.1:*", "--pub", "tcp://127.0.0.1:*", "--log-level",
@@ -191,9 +149,7 @@ static int s_teardown(void **state)
 {
     (void)state;
     int rc = proc_daemon_stop(&s_lugred) == 0 && proc_daemon_stop(&s_lossy) == 0 ? 0 : -1;
-    char cmd[128];
-    snprintf(cmd, sizeof cmd, "rm -rf '%s'", s_dir);
-    if (system(cmd) != 0)
+    if (fs_rm_rf(s_dir) != 0)
         rc = -1;
     return rc;
 }
@@ -283,13 +239,13 @@ static void recording_equals_lockstep_trace(void **state)
     s_path(rec, sizeof rec, "lockstep.csv");
     s_path(sum, sizeof sum, "lockstep.json");
     size_t la, lb;
-    char *a = s_slurp(ref, &la), *b = s_slurp(rec, &lb);
+    char *a = (char *)fs_read_file(ref, &la), *b = (char *)fs_read_file(rec, &lb);
     assert_non_null(a);
     assert_non_null(b);
     assert_int_equal(s_lines(b), 2001);
     assert_int_equal(la, lb);
     assert_memory_equal(a, b, la);
-    char *js = s_slurp(sum, NULL);
+    char *js = (char *)fs_read_file(sum, NULL);
     assert_true(s_json_num(js, "lost") == 0);
     assert_true(s_json_num(js, "recorded") == 2000);
     assert_true(s_json_num(js, "filled") >= 300); /* the first 300 came from the ring */
@@ -308,7 +264,7 @@ static void recording_equals_realtime_ring(void **state)
     lugre_client *c = s_client(s_lugred.rpc);
     uint32_t id = s_create(c, LUGRE_MODE_REALTIME, 10, 16, 0);
     pid_t mon = s_monitor(s_lugred.rpc, id, "realtime", "1000");
-    s_sleep(1.5);
+    sleep_s(1.5);
     assert_int_equal(lugre_client_run_stop(c, id), LUGRE_OK);
     assert_int_equal(s_wait(mon, 60), 0);
     lugre_session_detail d;
@@ -338,7 +294,7 @@ static void recording_equals_realtime_ring(void **state)
     free(buf);
     assert_int_equal(fclose(f), 0);
     size_t la, lb;
-    char *a = s_slurp(ref, &la), *b = s_slurp(rec, &lb);
+    char *a = (char *)fs_read_file(ref, &la), *b = (char *)fs_read_file(rec, &lb);
     assert_non_null(a);
     assert_non_null(b);
     assert_int_equal(s_lines(b), n + 1);
@@ -381,7 +337,7 @@ static void recording_equals_dwell_trace(void **state)
     assert_true(sid > 0);
     assert_int_equal(s_wait(mon, 60), 0);
     /* the controller's session's rows, without their session column */
-    char *all = s_slurp(rec, NULL), *want = s_slurp(ref, NULL);
+    char *all = (char *)fs_read_file(rec, NULL), *want = (char *)fs_read_file(ref, NULL);
     assert_non_null(all);
     assert_non_null(want);
     assert_int_equal(strncmp(all, "session,t,x,v,z,l,F,vp,u\n", 25), 0);
@@ -431,9 +387,9 @@ static void lost_samples_reported(void **state)
     s_path(rec, sizeof rec, "lost.csv");
     s_path(sum, sizeof sum, "lost.json");
     s_path(err, sizeof err, "lost.err");
-    double end = s_now() + 20;
-    for (char *s = NULL; s_now() < end; s_sleep(0.02)) {
-        s = s_slurp(rec, NULL);
+    double end = now_s() + 20;
+    for (char *s = NULL; now_s() < end; sleep_s(0.02)) {
+        s = (char *)fs_read_file(rec, NULL);
         size_t rows = s_lines(s);
         free(s);
         if (rows == 21)
@@ -459,7 +415,7 @@ static void lost_samples_reported(void **state)
         assert_int_equal(lugre_client_step(c, ref, k, n, NULL, &r), LUGRE_OK);
         k += n;
     }
-    char *got = s_slurp(rec, NULL);
+    char *got = (char *)fs_read_file(rec, NULL);
     assert_non_null(got);
     char *line = strchr(got, '\n');
     assert_non_null(line);
@@ -492,7 +448,7 @@ static void lost_samples_reported(void **state)
     }
     free(buf);
     assert_int_equal(*line, '\0'); /* every row is a sample of the run, in order */
-    char *js = s_slurp(sum, NULL);
+    char *js = (char *)fs_read_file(sum, NULL);
     double lost = s_json_num(js, "lost");
     print_message("lost test: %llu steps, ring %u: %llu recorded, %llu missing, %g reported "
                   "lost\n",
@@ -529,7 +485,7 @@ static void s_run_ok(char *const argv[], proc_result *r)
 static int s_is_png(const char *path)
 {
     size_t n;
-    char *s = s_slurp(path, &n);
+    char *s = (char *)fs_read_file(path, &n);
     int ok = s && n > 1000 && memcmp(s, "\x89PNG\r\n\x1a\n", 8) == 0;
     free(s);
     return ok;
@@ -560,7 +516,7 @@ static void plot_png_and_svg(void **state)
     s_run_ok(b, &r);
     assert_int_equal(r.status, 0);
     proc_result_free(&r);
-    char *s = s_slurp(svg, NULL);
+    char *s = (char *)fs_read_file(svg, NULL);
     assert_non_null(s);
     assert_non_null(strstr(s, "<svg"));
     assert_non_null(strstr(s, "</svg>"));
@@ -614,7 +570,7 @@ static void paper_quick_report(void **state)
     proc_result_free(&r);
     char path[256];
     snprintf(path, sizeof path, "%s/report.md", dir);
-    char *md = s_slurp(path, NULL);
+    char *md = (char *)fs_read_file(path, NULL);
     assert_non_null(md);
     static const char *const studies[][2] = {{"fig4", "paper-fig4"},
                                              {"sigma2-0.2", "paper-sigma2-0.2"},
@@ -656,8 +612,8 @@ static void paper_quick_report(void **state)
 static int s_pty_wait(int fd, char *buf, size_t cap, size_t *len, const char *needle,
                       double timeout_s)
 {
-    double end = s_now() + timeout_s;
-    while (s_now() < end) {
+    double end = now_s() + timeout_s;
+    while (now_s() < end) {
         buf[*len] = '\0';
         if (needle && strstr(buf, needle))
             return 1;

@@ -1,6 +1,7 @@
 /* clock.c: see clock.h. */
 #include "clock.h"
 
+#include <errno.h>
 #include <time.h>
 
 double now_s(void)
@@ -13,5 +14,6 @@ double now_s(void)
 void sleep_s(double s)
 {
     struct timespec ts = {(time_t)s, (long)((s - (double)(time_t)s) * 1e9)};
-    nanosleep(&ts, NULL);
+    while (nanosleep(&ts, &ts) != 0 && errno == EINTR) /* the rest, after a signal */
+        ;
 }

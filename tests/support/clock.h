@@ -4,6 +4,6 @@
 #define LUGRI_TEST_SUPPORT_CLOCK_H
 
 double now_s(void);     /* CLOCK_MONOTONIC, in seconds */
-void sleep_s(double s); /* s >= 0 */
+void sleep_s(double s); /* s >= 0, the whole of it even when a signal comes */
 
 #endif
