@@ -24,6 +24,7 @@
 #include "lugre/server.h"
 #include "lugre/v1/lugre.pb-c.h"
 #include "proc_util.h"
+#include "support/clock.h"
 
 static const char *s_lugred; /* argv[1] */
 static const char *s_lugre;  /* argv[2] */
@@ -260,8 +261,7 @@ static void test_session_life(void **state)
         assert_int_equal(lugre_client_get(c, fork.id, &d), LUGRE_OK);
         if (!d.info.running)
             break;
-        struct timespec ts = {0, 10000000};
-        nanosleep(&ts, NULL);
+        sleep_ms(10);
     }
     assert_int_equal(d.info.step_index, 1000);
 

@@ -25,6 +25,7 @@
 
 #include "lugre/client.h"
 #include "persist.h"
+#include "support/clock.h"
 #include "support/fs.h"
 #include "support/proc.h"
 #include "snapshot.h"
@@ -277,8 +278,7 @@ static void test_crash_loop(void **state)
             wk[i] = (worker){c, i * PER_WORKER, c->seed + (unsigned)i * 7919u + (unsigned)round};
             assert_int_equal(pthread_create(&th[i], NULL, s_stepper, &wk[i]), 0);
         }
-        struct timespec ts = {0, (long)(50 + rand_r(&c->seed) % 350) * 1000000L};
-        nanosleep(&ts, NULL);
+        sleep_ms((int)(50 + rand_r(&c->seed) % 350));
         /* what is on disk now is a floor: the restart must not go below it */
         for (int i = 0; i < c->nt; i++)
             if (c->t[i].alive) {

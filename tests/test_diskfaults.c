@@ -472,8 +472,8 @@ int main(int argc, char **argv)
         return netfault_skip(why);
     if (rc != NETFAULT_INSIDE)
         return rc;
-    char probe[] = "/tmp/lugre-disk-probe-XXXXXX";
-    if (!mkdtemp(probe))
+    char probe[64];
+    if (!fs_temp_dir(probe, sizeof probe, "lugre-disk-probe"))
         return 1;
     if (mount("tmpfs", probe, "tmpfs", 0, "size=1m") != 0) { /* a container may forbid it */
         snprintf(why, sizeof why, "mount -t tmpfs: %s", strerror(errno));

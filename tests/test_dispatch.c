@@ -16,6 +16,7 @@
 
 #include "dispatch.h"
 #include "handlers.h"
+#include "support/clock.h"
 #include "support/requests.h"
 #include "support/replies.h"
 
@@ -199,12 +200,6 @@ static Lugre__V1__GetReply *get(world *w, uint32_t sid, Lugre__V1__Reply **keep)
     *keep = do_ref(w, LUGRE__V1__REQUEST__BODY_GET, sid);
     assert_ok(*keep);
     return (*keep)->get;
-}
-
-static void sleep_ms(int ms)
-{
-    struct timespec ts = {.tv_sec = ms / 1000, .tv_nsec = (long)(ms % 1000) * 1000000L};
-    nanosleep(&ts, NULL);
 }
 
 /* ---- tests ------------------------------------------------------------------------------ */

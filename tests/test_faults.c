@@ -322,8 +322,7 @@ static void test_stalled_subscriber_recovers(void **state)
     assert_int_equal(kill(pid, SIGSTOP), 0);
     at = s_step_n(c, info.id, at, STALL_STEPS);
     while (now_s() - t0 < 3.0) {
-        struct timespec ts = {0, 50000000};
-        nanosleep(&ts, NULL);
+        sleep_ms(50);
     }
     double stalled = now_s() - t0;
     assert_int_equal(kill(pid, SIGCONT), 0);

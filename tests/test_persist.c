@@ -33,6 +33,7 @@
 #include "persist.h"
 #include "persist_internal.h"
 #include "snapshot.h"
+#include "support/clock.h"
 #include "support/fs.h"
 #include "support/requests.h"
 #include "support/replies.h"
@@ -423,7 +424,7 @@ static void s_wait_taken(lugri_persist *p)
         taken = p->busy && p->nq == 0;
         pthread_mutex_unlock(&p->mu);
         if (!taken)
-            nanosleep(&(struct timespec){0, 1000000}, NULL);
+            sleep_ms(1);
     }
     assert_true(taken);
 }
@@ -729,7 +730,7 @@ static void s_await_file(const world *w, uint32_t id)
     char path[512];
     s_path(w, "sessions/%u.snap", id, path, sizeof path);
     for (int i = 0; i < 1000 && access(path, F_OK) != 0; i++)
-        nanosleep(&(struct timespec){0, 10000000}, NULL);
+        sleep_ms(10);
     assert_int_equal(access(path, F_OK), 0);
 }
 
@@ -836,14 +837,12 @@ static void test_checkpoint_writes_changed_only(void **state)
     snprintf(dir, sizeof dir, "%s/sessions", w.dir);
     /* new sessions go to the writer at once, without waiting for a checkpoint */
     for (int i = 0; i < 400 && fs_count_files(dir, ".snap") < 4; i++) {
-        struct timespec ts = {0, 5000000};
-        nanosleep(&ts, NULL);
+        sleep_ms(5);
     }
     assert_int_equal(fs_count_files(dir, ".snap"), 4);
     for (int i = 0; i < 40; i++) { /* a few intervals: nothing changed, nothing written */
         lugri_service_tick(w.svc, 5, 10);
-        struct timespec ts = {0, 5000000};
-        nanosleep(&ts, NULL);
+        sleep_ms(5);
     }
     lugri_checkpoint_stats_get(w.svc->ckpt, &st);
     uint64_t written = st.sessions_written;
@@ -855,8 +854,7 @@ static void test_checkpoint_writes_changed_only(void **state)
         lugri_checkpoint_stats_get(w.svc->ckpt, &st);
         if (st.sessions_written > written)
             break;
-        struct timespec ts = {0, 5000000};
-        nanosleep(&ts, NULL);
+        sleep_ms(5);
     }
     lugri_checkpoint_stats_get(w.svc->ckpt, &st);
     assert_int_equal(st.sessions_written, written + 1);
@@ -878,8 +876,7 @@ static void test_checkpoint_writes_changed_only(void **state)
                 LUGRE_OK &&
             sv.step_index == 10)
             break;
-        struct timespec ts = {0, 5000000};
-        nanosleep(&ts, NULL);
+        sleep_ms(5);
     }
     lugri_persist_record r;
     lugre_sim_saved sv;

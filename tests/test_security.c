@@ -65,12 +65,6 @@ static fixture s_f;
 
 /* ---- helpers ---------------------------------------------------------------------------- */
 
-static void sleep_ms(int ms)
-{
-    struct timespec ts = {.tv_sec = ms / 1000, .tv_nsec = (long)(ms % 1000) * 1000000L};
-    nanosleep(&ts, NULL);
-}
-
 static void s_path(char *out, size_t len, const char *rel)
 {
     snprintf(out, len, "%s/%s", s_f.dir, rel);

@@ -28,6 +28,7 @@
 
 #include "lugre/server.h"
 #include "lugre/v1/lugre.pb-c.h"
+#include "support/clock.h"
 #include "support/proc.h"
 #include "support/replies.h"
 
@@ -47,19 +48,6 @@ typedef struct fixture {
     pthread_t thread;
     uint64_t next_id;
 } fixture;
-
-static double now_ms(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return ts.tv_sec * 1e3 + ts.tv_nsec / 1e6;
-}
-
-static void sleep_ms(int ms)
-{
-    struct timespec ts = {.tv_sec = ms / 1000, .tv_nsec = (long)(ms % 1000) * 1000000L};
-    nanosleep(&ts, NULL);
-}
 
 static void *open_req(fixture *f, int timeout_ms)
 {
