@@ -37,6 +37,7 @@
 #include <zmq.h>
 
 #include "bench_proc.h"
+#include "support/clock.h"
 #include "support/fs.h"
 #include "service_latency.h"
 #include "lugre/sim.h"
@@ -49,9 +50,7 @@
 
 static double now_us(void)
 {
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return ts.tv_sec * 1e6 + ts.tv_nsec / 1e3;
+    return 1e6 * now_s();
 }
 
 /* The q-quantile of v, sorting v first. */

@@ -347,8 +347,7 @@ static void s_idle(double gap_ms)
 {
     if (gap_ms <= 0)
         return;
-    struct timespec ts = {0, (long)(gap_ms * 1e6)};
-    nanosleep(&ts, NULL);
+    sleep_s(gap_ms * 1e-3);
 }
 
 /* Step round trips on daemon_ep beside echo round trips on echo_ep, gap_ms of idle time
