@@ -28,6 +28,7 @@
 
 #include "lugre/server.h"
 #include "lugre/v1/lugre.pb-c.h"
+#include "support/clock.h"
 #include "support/proc.h"
 #include "support/replies.h"
 
@@ -51,19 +52,6 @@ typedef struct fixture {
     void *open[16];
     int n_open;
 } fixture;
-
-static double now_ms(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return ts.tv_sec * 1e3 + ts.tv_nsec / 1e6;
-}
-
-static void sleep_ms(int ms)
-{
-    struct timespec ts = {.tv_sec = ms / 1000, .tv_nsec = (long)(ms % 1000) * 1000000L};
-    nanosleep(&ts, NULL);
-}
 
 /* A socket of f's context, closed by close_sock() or else by the group's teardown. */
 static void *open_sock(fixture *f, int type)
