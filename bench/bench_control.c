@@ -22,7 +22,6 @@
  * paths for controllers on the daemon's machine. Every line names its transport. */
 #include <math.h>
 #include <poll.h>
-#include <pthread.h>
 #include <stdint.h>
 #include <sys/timerfd.h>
 #include <signal.h>
@@ -97,67 +96,34 @@ static const char *s_transport = "tcp";
 
 /* ---- the embedded server (--transport inproc) ------------------------------------------- */
 
-typedef struct s_embed {
-    lugre_server *srv;
-    pthread_t th;
-    unsigned prio, spin;
-    int rc, ready;
-    char err[256];
-    pthread_mutex_t mu;
-    pthread_cond_t cv;
-} s_embed;
-
-/* The server is made in its own thread: --realtime-priority applies to the thread that makes
- * it, which should be the one that runs its loop. */
-static void *s_embed_main(void *arg)
+/* The server thread is lugre_server_thread (lugre/server.h): it makes the server in the thread
+ * that runs its loop, so --realtime-priority lands there. */
+static int s_embed_start(lugre_server_thread **t, unsigned prio, unsigned spin, char *rpc,
+                         size_t len)
 {
-    s_embed *e = arg;
     lugre_server_config cfg;
     lugre_server_config_default(&cfg);
     snprintf(cfg.rpc_endpoint, sizeof cfg.rpc_endpoint, "inproc://bench-control-rpc");
     snprintf(cfg.pub_endpoint, sizeof cfg.pub_endpoint, "inproc://bench-control-pub");
     cfg.log_level = LUGRE_LOG_WARN;
-    cfg.realtime_priority = e->prio;
-    cfg.spin_us = e->spin;
-    int rc = lugre_server_new(&e->srv, &cfg, s_ctx, e->err, sizeof e->err);
-    pthread_mutex_lock(&e->mu);
-    e->rc = rc;
-    e->ready = 1;
-    pthread_cond_signal(&e->cv);
-    pthread_mutex_unlock(&e->mu);
-    if (rc == LUGRE_OK)
-        e->rc = lugre_server_run(e->srv);
-    return NULL;
-}
-
-static int s_embed_start(s_embed *e, unsigned prio, unsigned spin, char *rpc, size_t len)
-{
-    e->prio = prio;
-    e->spin = spin;
-    pthread_mutex_init(&e->mu, NULL);
-    pthread_cond_init(&e->cv, NULL);
-    if (!(s_ctx = zmq_ctx_new()) || pthread_create(&e->th, NULL, s_embed_main, e) != 0)
+    cfg.realtime_priority = prio;
+    cfg.spin_us = spin;
+    char err[512];
+    if (!(s_ctx = zmq_ctx_new()))
         return -1;
-    pthread_mutex_lock(&e->mu);
-    while (!e->ready)
-        pthread_cond_wait(&e->cv, &e->mu);
-    pthread_mutex_unlock(&e->mu);
-    if (e->rc != LUGRE_OK) {
-        pthread_join(e->th, NULL);
-        fprintf(stderr, "bench_control: the embedded server: %s\n", e->err);
+    if (lugre_server_thread_start(t, &cfg, s_ctx, err, sizeof err) != LUGRE_OK) {
+        fprintf(stderr, "bench_control: the embedded server: %s\n", err);
         zmq_ctx_term(s_ctx);
         s_ctx = NULL;
         return -1;
     }
-    snprintf(rpc, len, "%s", lugre_server_rpc_endpoint(e->srv));
+    snprintf(rpc, len, "%s", lugre_server_thread_rpc_endpoint(*t));
     return 0;
 }
 
-static void s_embed_stop(s_embed *e)
+static void s_embed_stop(lugre_server_thread **t)
 {
-    lugre_server_stop(e->srv);
-    pthread_join(e->th, NULL);
-    lugre_server_destroy(&e->srv);
+    (void)lugre_server_thread_stop(t);
     zmq_ctx_term(s_ctx);
     s_ctx = NULL;
 }
@@ -688,7 +654,7 @@ int main(int argc, char **argv)
     char spin_text[8];
     snprintf(spin_text, sizeof spin_text, "%d", spin);
     s_daemon d = {0};
-    s_embed emb = {0};
+    lugre_server_thread *emb = NULL;
     char emb_rpc[256];
     const char *transport = transports[tr];
     s_transport = transport;
@@ -722,9 +688,9 @@ int main(int argc, char **argv)
            "\"own_lugred\":%s,\"rounds\":%d,"
            "\"rt_duration_s\":%g,\"cpus\":%ld,\"loadavg_1min\":%.2f,"
            "\"realtime_priority\":%s,\"spin_us\":%d}\n",
-           transport, server, d.pid || emb.srv ? "true" : "false", rounds, rt,
+           transport, server, d.pid || emb ? "true" : "false", rounds, rt,
            sysconf(_SC_NPROCESSORS_ONLN), load[0], rt_priority ? rt_priority : "0",
-           d.pid || emb.srv ? spin : 0);
+           d.pid || emb ? spin : 0);
     fflush(stdout);
     const s_case cases[] = {
         {.name = "position",
@@ -753,7 +719,7 @@ int main(int argc, char **argv)
         rc = s_realtime_multi(server, 100, rt, 1e-3);
     if (d.pid)
         s_daemon_stop(&d);
-    if (emb.srv)
+    if (emb)
         s_embed_stop(&emb);
     return rc == 0 ? 0 : 1;
 }

@@ -395,37 +395,20 @@ static void s_pair(const char *bench, const char *transport, void *ctx, const ch
 }
 
 /* The embedded server (what `lugre` runs without --server) in a thread, on inproc://. */
-typedef struct s_embedded {
-    lugre_server *srv;
-    pthread_t th;
-} s_embedded;
-
-static void *s_serve(void *arg)
-{
-    lugre_server_run(((s_embedded *)arg)->srv);
-    return NULL;
-}
-
-static void s_embedded_start(s_embedded *e, void *ctx)
+static lugre_server_thread *s_embedded_start(void *ctx)
 {
     lugre_server_config cfg;
     lugre_server_config_default(&cfg);
     snprintf(cfg.rpc_endpoint, sizeof cfg.rpc_endpoint, "inproc://bench-rpc");
     snprintf(cfg.pub_endpoint, sizeof cfg.pub_endpoint, "inproc://bench-pub");
     cfg.log_level = LUGRE_LOG_ERROR;
-    char err[256];
-    if (lugre_server_new(&e->srv, &cfg, ctx, err, sizeof err) != LUGRE_OK) {
+    char err[512];
+    lugre_server_thread *t = NULL;
+    if (lugre_server_thread_start(&t, &cfg, ctx, err, sizeof err) != LUGRE_OK) {
         fprintf(stderr, "bench_service: embedded server: %s\n", err);
         die("embedded server");
     }
-    pthread_create(&e->th, NULL, s_serve, e);
-}
-
-static void s_embedded_stop(s_embedded *e)
-{
-    lugre_server_stop(e->srv);
-    pthread_join(e->th, NULL);
-    lugre_server_destroy(&e->srv);
+    return t;
 }
 
 void bench_gapped_and_transports(const char *lugred_path, const char *tcp_rpc, size_t n)
@@ -454,8 +437,7 @@ void bench_gapped_and_transports(const char *lugred_path, const char *tcp_rpc, s
     s_echo_start(&ipc, NULL, ipc_echo, rep_len);
     /* inproc: the embedded server and an echo thread in one context */
     void *ctx = zmq_ctx_new();
-    s_embedded emb;
-    s_embedded_start(&emb, ctx);
+    lugre_server_thread *emb = s_embedded_start(ctx);
     s_echo inp;
     s_echo_start(&inp, ctx, "inproc://bench-echo", rep_len);
 
@@ -468,7 +450,7 @@ void bench_gapped_and_transports(const char *lugred_path, const char *tcp_rpc, s
     s_pair("step_round_trip_transport", "inproc", ctx, "inproc://bench-rpc", inp.ep, 0, 0, n);
 
     s_echo_stop(&inp);
-    s_embedded_stop(&emb);
+    (void)lugre_server_thread_stop(&emb);
     zmq_ctx_term(ctx);
     s_echo_stop(&ipc);
     stop_lugred(&ipcd, 0);

@@ -31,7 +31,8 @@ add_library(lugre_server STATIC
   handshake_log.c
   rt_priority.c
   fault.c
-  server.c)
+  server.c
+  server_thread.c)
 target_include_directories(lugre_server
   PUBLIC ${PROJECT_SOURCE_DIR}/include
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

@@ -67,6 +67,11 @@ if(TARGET lugre_client)
     add_test(NAME test_client_server
              COMMAND test_client_server $<TARGET_FILE:lugred> $<TARGET_FILE:lugre>)
     set_tests_properties(test_cli test_client_server PROPERTIES TIMEOUT 600)
+    # lugre_server_thread: the server in a thread of the test, on inproc://
+    lugre_client_exe(test_server_thread test_server_thread.c)
+    target_link_libraries(test_server_thread PRIVATE lugre_server)
+    add_test(NAME test_server_thread COMMAND test_server_thread)
+    set_tests_properties(test_server_thread PROPERTIES TIMEOUT 120 LABELS unit)
   endif()
 endif()
 

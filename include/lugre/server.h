@@ -99,6 +99,25 @@ void lugre_server_reload_keys(lugre_server *s);
 const char *lugre_server_rpc_endpoint(const lugre_server *s);
 const char *lugre_server_pub_endpoint(const lugre_server *s);
 
+/* ---- the server in a thread of the calling process (server/server_thread.c) -------------
+ * What an embedding program runs (the lugre CLI without --server, a controller's --embed, the
+ * benchmarks): the server is made (its sockets bound) and served in a thread of its own, so
+ * that realtime_priority applies to that thread; the thread has every signal blocked, so the
+ * program's handlers run on its own threads. With inproc:// endpoints pass the context the
+ * program's clients use. */
+typedef struct lugre_server_thread lugre_server_thread;
+
+/* Starts the thread and returns once the server is bound and answering, or has failed: then
+ * err says why, *out is NULL and no thread is left. */
+int lugre_server_thread_start(lugre_server_thread **out, const lugre_server_config *c,
+                              void *zmq_ctx, char *err, size_t errlen);
+/* Stops the loop, joins the thread, destroys the server and sets *tp to NULL; returns what
+ * lugre_server_run() returned (LUGRE_OK after a clean stop). NULL or *tp NULL: LUGRE_OK. */
+int lugre_server_thread_stop(lugre_server_thread **tp);
+/* The endpoints the server bound, as lugre_server_rpc_endpoint() and _pub_endpoint(). */
+const char *lugre_server_thread_rpc_endpoint(const lugre_server_thread *t);
+const char *lugre_server_thread_pub_endpoint(const lugre_server_thread *t);
+
 #ifdef __cplusplus
 }
 #endif

@@ -1,0 +1,129 @@
+/* test_server_thread.c: lugre_server_thread (lugre/server.h), the server in a thread of this
+ * process: started on inproc:// endpoints of a context, a client on the same context says
+ * Hello, creates a session and steps it, then the thread stops cleanly; a start that cannot
+ * bind says why and leaves no thread and no server behind. */
+#include <setjmp.h>
+#include <signal.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <string.h>
+
+#include <cmocka.h>
+#include <zmq.h>
+
+#include "lugre/client.h"
+#include "lugre/server.h"
+
+static void s_config(lugre_server_config *cfg, const char *rpc, const char *pub)
+{
+    lugre_server_config_default(cfg);
+    snprintf(cfg->rpc_endpoint, sizeof cfg->rpc_endpoint, "%s", rpc);
+    snprintf(cfg->pub_endpoint, sizeof cfg->pub_endpoint, "%s", pub);
+    cfg->log_level = LUGRE_LOG_ERROR;
+}
+
+static void test_serves_inproc(void **state)
+{
+    (void)state;
+    void *ctx = zmq_ctx_new();
+    assert_non_null(ctx);
+    lugre_server_config cfg;
+    s_config(&cfg, "inproc://st-rpc", "inproc://st-pub");
+    sigset_t before, after;
+    pthread_sigmask(SIG_SETMASK, NULL, &before);
+    char err[512] = "";
+    lugre_server_thread *t = NULL;
+    assert_int_equal(lugre_server_thread_start(&t, &cfg, ctx, err, sizeof err), LUGRE_OK);
+    assert_non_null(t);
+    /* the caller's own signal mask is what it was */
+    pthread_sigmask(SIG_SETMASK, NULL, &after);
+    assert_int_equal(sigismember(&before, SIGINT), sigismember(&after, SIGINT));
+    assert_int_equal(sigismember(&before, SIGTERM), sigismember(&after, SIGTERM));
+    assert_string_equal(lugre_server_thread_rpc_endpoint(t), "inproc://st-rpc");
+    assert_string_equal(lugre_server_thread_pub_endpoint(t), "inproc://st-pub");
+
+    lugre_client_opts co;
+    lugre_client_opts_default(&co);
+    co.zmq_ctx = ctx;
+    co.timeout_ms = 10000; /* generous: only so that nothing hangs */
+    lugre_client *c = NULL;
+    assert_int_equal(lugre_client_new(&c, lugre_server_thread_rpc_endpoint(t), &co), LUGRE_OK);
+    lugre_hello_info hi;
+    assert_int_equal(lugre_client_hello(c, &hi), LUGRE_OK);
+    assert_int_equal(hi.major, 1);
+    assert_string_equal(hi.stream_endpoint, "inproc://st-pub");
+    lugre_create_opts o;
+    lugre_create_opts_init(&o);
+    o.preset = "canudas1995";
+    o.solver.dt = 1e-3;
+    lugre_session_info info;
+    assert_int_equal(lugre_client_create(c, &o, &info), LUGRE_OK);
+    assert_true(info.id > 0);
+    lugre_step_result r;
+    memset(&r, 0, sizeof r);
+    assert_int_equal(lugre_client_step(c, info.id, 0, 10, NULL, &r), LUGRE_OK);
+    assert_int_equal(r.step_index, 10);
+    assert_true(r.t > 9e-3 && r.t < 11e-3);
+    lugre_client_destroy(&c);
+
+    assert_int_equal(lugre_server_thread_stop(&t), LUGRE_OK);
+    assert_null(t);
+    assert_int_equal(lugre_server_thread_stop(&t), LUGRE_OK); /* NULL: nothing to do */
+    assert_int_equal(lugre_server_thread_stop(NULL), LUGRE_OK);
+    assert_int_equal(zmq_ctx_term(ctx), 0); /* nothing of the server left open in it */
+}
+
+static void test_bind_failure(void **state)
+{
+    (void)state;
+    void *ctx = zmq_ctx_new();
+    assert_non_null(ctx);
+    lugre_server_config cfg;
+    char err[512] = "";
+    lugre_server_thread *t = (lugre_server_thread *)&err; /* overwritten with NULL */
+    /* not an endpoint */
+    s_config(&cfg, "nowhere://x", "inproc://bf-pub");
+    assert_int_not_equal(lugre_server_thread_start(&t, &cfg, ctx, err, sizeof err), LUGRE_OK);
+    assert_null(t);
+    assert_non_null(strstr(err, "nowhere://x"));
+
+    /* an endpoint already bound: the second server's start fails, the first keeps serving */
+    lugre_server_thread *first = NULL;
+    s_config(&cfg, "inproc://bf-rpc", "inproc://bf-pub");
+    assert_int_equal(lugre_server_thread_start(&first, &cfg, ctx, err, sizeof err), LUGRE_OK);
+    err[0] = '\0';
+    s_config(&cfg, "inproc://bf-rpc2", "inproc://bf-pub");
+    assert_int_not_equal(lugre_server_thread_start(&t, &cfg, ctx, err, sizeof err), LUGRE_OK);
+    assert_null(t);
+    assert_non_null(strstr(err, "inproc://bf-pub"));
+    lugre_client_opts co;
+    lugre_client_opts_default(&co);
+    co.zmq_ctx = ctx;
+    co.timeout_ms = 10000;
+    lugre_client *c = NULL;
+    assert_int_equal(lugre_client_new(&c, "inproc://bf-rpc", &co), LUGRE_OK);
+    lugre_hello_info hi;
+    assert_int_equal(lugre_client_hello(c, &hi), LUGRE_OK);
+    lugre_client_destroy(&c);
+    assert_int_equal(lugre_server_thread_stop(&first), LUGRE_OK);
+
+    /* a bad configuration is refused before any thread */
+    s_config(&cfg, "inproc://bf-rpc", "inproc://bf-pub");
+    cfg.max_message_bytes = 0;
+    err[0] = '\0';
+    assert_int_not_equal(lugre_server_thread_start(&t, &cfg, ctx, err, sizeof err), LUGRE_OK);
+    assert_null(t);
+    assert_true(err[0] != '\0');
+    assert_int_equal(zmq_ctx_term(ctx), 0);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_serves_inproc),
+        cmocka_unit_test(test_bind_failure),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
