@@ -296,9 +296,13 @@ int lugre_server_new(lugre_server **out, const lugre_server_config *c, void *zmq
         return s_fail(s, LUGRE_EIO, err, errlen, "bind", c->pub_endpoint);
     s_endpoint(s->router, s->rpc_ep, sizeof s->rpc_ep, c->rpc_endpoint);
     s_endpoint(s->pub, s->pub_ep, sizeof s->pub_ep, c->pub_endpoint);
+    /* after s_endpoint: ZMQ_LAST_ENDPOINT would name this one */
+    if (c->pub_extra_endpoint[0] && zmq_bind(s->pub, c->pub_extra_endpoint) != 0)
+        return s_fail(s, LUGRE_EIO, err, errlen, "bind", c->pub_extra_endpoint);
     snprintf(s->svc->pub_endpoint, sizeof s->svc->pub_endpoint, "%s", s->pub_ep);
-    LOG_INFO(&s->log, "lugred %s: requests on %s, stream on %s", LUGRI_SERVER_VERSION, s->rpc_ep,
-             s->pub_ep);
+    LOG_INFO(&s->log, "lugred %s: requests on %s, stream on %s%s%s", LUGRI_SERVER_VERSION,
+             s->rpc_ep, s->pub_ep, c->pub_extra_endpoint[0] ? " and " : "",
+             c->pub_extra_endpoint);
     *out = s;
     return LUGRE_OK;
 }

@@ -1,7 +1,8 @@
 /* test_server_thread.c: lugre_server_thread (lugre/server.h), the server in a thread of this
  * process: started on inproc:// endpoints of a context, a client on the same context says
  * Hello, creates a session and steps it, then the thread stops cleanly; a start that cannot
- * bind says why and leaves no thread and no server behind. */
+ * bind says why and leaves no thread and no server behind; a second PUB endpoint
+ * (pub_extra_endpoint) carries the stream too. */
 #include <setjmp.h>
 #include <signal.h>
 #include <stdarg.h>
@@ -119,11 +120,72 @@ static void test_bind_failure(void **state)
     assert_int_equal(zmq_ctx_term(ctx), 0);
 }
 
+/* pub_extra_endpoint: the PUB socket also bound there; a session's stream arrives on it. A
+ * non-loopback one is refused without CURVE, as the other endpoints are. */
+static void test_pub_extra(void **state)
+{
+    (void)state;
+    void *ctx = zmq_ctx_new();
+    lugre_server_config cfg;
+    s_config(&cfg, "inproc://px-rpc", "inproc://px-pub");
+    snprintf(cfg.pub_extra_endpoint, sizeof cfg.pub_extra_endpoint, "tcp://0.0.0.0:1");
+    char err[512] = "";
+    lugre_server_thread *t = NULL;
+    assert_int_not_equal(lugre_server_thread_start(&t, &cfg, ctx, err, sizeof err), LUGRE_OK);
+    assert_null(t);
+    assert_non_null(strstr(err, "tcp://0.0.0.0:1"));
+
+    snprintf(cfg.pub_extra_endpoint, sizeof cfg.pub_extra_endpoint, "inproc://px-pub2");
+    assert_int_equal(lugre_server_thread_start(&t, &cfg, ctx, err, sizeof err), LUGRE_OK);
+    assert_string_equal(lugre_server_thread_pub_endpoint(t), "inproc://px-pub");
+    void *sub = zmq_socket(ctx, ZMQ_SUB);
+    assert_int_equal(zmq_connect(sub, "inproc://px-pub2"), 0);
+    assert_int_equal(zmq_setsockopt(sub, ZMQ_SUBSCRIBE, "", 0), 0);
+    lugre_client_opts co;
+    lugre_client_opts_default(&co);
+    co.zmq_ctx = ctx;
+    co.timeout_ms = 10000;
+    lugre_client *c = NULL;
+    assert_int_equal(lugre_client_new(&c, "inproc://px-rpc", &co), LUGRE_OK);
+    lugre_create_opts o;
+    lugre_create_opts_init(&o);
+    o.preset = "canudas1995";
+    o.stream = 1;
+    o.batch_samples = 1;
+    lugre_session_info info;
+    assert_int_equal(lugre_client_create(c, &o, &info), LUGRE_OK);
+    /* step until a batch comes: the subscription reaches the PUB socket asynchronously */
+    int timeout = 100, got = 0;
+    assert_int_equal(zmq_setsockopt(sub, ZMQ_RCVTIMEO, &timeout, sizeof timeout), 0);
+    for (int i = 0; i < 200 && !got; i++) { /* 20 s at most: only so that nothing hangs */
+        lugre_step_result r;
+        memset(&r, 0, sizeof r);
+        assert_int_equal(lugre_client_step(c, info.id, (uint64_t)i, 1, NULL, &r), LUGRE_OK);
+        char topic[64];
+        int n = zmq_recv(sub, topic, sizeof topic - 1, 0);
+        if (n > 0) {
+            topic[n < (int)sizeof topic - 1 ? n : (int)sizeof topic - 1] = '\0';
+            char want[32];
+            snprintf(want, sizeof want, "s/%u/", (unsigned)info.id);
+            assert_non_null(strstr(topic, want));
+            got = 1;
+        }
+    }
+    assert_true(got);
+    lugre_client_destroy(&c);
+    int linger = 0;
+    zmq_setsockopt(sub, ZMQ_LINGER, &linger, sizeof linger);
+    zmq_close(sub);
+    assert_int_equal(lugre_server_thread_stop(&t), LUGRE_OK);
+    assert_int_equal(zmq_ctx_term(ctx), 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_serves_inproc),
         cmocka_unit_test(test_bind_failure),
+        cmocka_unit_test(test_pub_extra),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

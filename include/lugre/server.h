@@ -71,6 +71,11 @@ typedef struct lugre_server_config {
      * before the earliest real-time deadline and it busy-waits the rest (still answering
      * requests), trading that much CPU per step for the timer's wake-up latency; 0: off. */
     uint32_t spin_us;
+    /* A second endpoint the PUB socket binds besides pub_endpoint, for monitors in other
+     * processes when pub_endpoint is inproc:// (a controller's --pub with --embed); "": none.
+     * It is checked as the others are (loopback, or CURVE, or insecure); Hello still names
+     * pub_endpoint. */
+    char pub_extra_endpoint[256];
 } lugre_server_config;
 
 /* Every field from the daemon's option table (server/config.c), the same defaults lugred uses. */
