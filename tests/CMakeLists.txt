@@ -118,6 +118,7 @@ if(TARGET lugre_control AND TARGET lugre-dwell AND TARGET lugre-position AND TAR
     LUGRE_DWELL_PATH="$<TARGET_FILE:lugre-dwell>"
     LUGRE_POSITION_PATH="$<TARGET_FILE:lugre-position>")
   add_dependencies(test_controllers lugred lugre-dwell lugre-position)
+  target_link_libraries(test_controllers PRIVATE Threads::Threads) # --embed --pub's subscriber
   add_test(NAME test_controllers COMMAND test_controllers)
   set_tests_properties(test_controllers PROPERTIES TIMEOUT 300)
 endif()

@@ -2,7 +2,9 @@
  * lugred, itself a separate process on loopback with free ports. Each controller runs with
  * --json and its own figures are checked: the dwell controller's stations reached and held,
  * the compensated position controller settling where the uncompensated one hunts, in lockstep,
- * and one short real-time run against the stream. Binary paths come from CMake. */
+ * and one short real-time run against the stream; and with --embed (the daemon in the
+ * controller), lockstep, and a subscriber here following its --pub stream over loopback.
+ * Binary paths come from CMake. */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -12,6 +14,12 @@
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
+
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <pthread.h>
+#include <stdatomic.h>
+#include <sys/socket.h>
 
 #include <cmocka.h>
 
@@ -48,25 +56,44 @@ static int s_teardown(void **state)
 
 /* ---- running a controller --------------------------------------------------------------- */
 
-/* Runs prog with the given arguments plus --server (and --json when json), into r. */
-static void s_run(const char *prog, int json, proc_result *r, ...)
+/* Runs prog with the arguments plus --server (--embed when embed) and --json when json. */
+static void s_vrun(const char *prog, int json, int embed, proc_result *r, va_list ap)
 {
     char *argv[64];
     int n = 0;
     argv[n++] = (char *)prog;
-    va_list ap;
-    va_start(ap, r);
     for (const char *a; (a = va_arg(ap, const char *)) != NULL && n < 58;)
         argv[n++] = (char *)a;
-    va_end(ap);
-    argv[n++] = "--server";
-    argv[n++] = s_lugred.rpc;
+    if (embed) {
+        argv[n++] = "--embed";
+    } else {
+        argv[n++] = "--server";
+        argv[n++] = s_lugred.rpc;
+    }
     if (json)
         argv[n++] = "--json";
     argv[n] = NULL;
     assert_int_equal(proc_run(argv, r, RUN_TIMEOUT_S), 0);
     if (r->status != 0 || (json && !json_valid(r->out, r->out_len)))
         fprintf(stderr, "%s exited %d\nstdout: %s\nstderr: %s\n", prog, r->status, r->out, r->err);
+}
+
+/* Runs prog with the given arguments plus --server (and --json when json), into r. */
+static void s_run(const char *prog, int json, proc_result *r, ...)
+{
+    va_list ap;
+    va_start(ap, r);
+    s_vrun(prog, json, 0, r, ap);
+    va_end(ap);
+}
+
+/* The same with --embed: the daemon in the controller's own process. */
+static void s_run_embed(const char *prog, int json, proc_result *r, ...)
+{
+    va_list ap;
+    va_start(ap, r);
+    s_vrun(prog, json, 1, r, ap);
+    va_end(ap);
 }
 
 typedef struct span {
@@ -277,6 +304,115 @@ static void test_position_realtime(void **state)
     proc_result_free(&r);
 }
 
+/* ---- --embed: the daemon in the controller ---------------------------------------------- */
+
+/* Lockstep on the embedded server: the same settling as against lugred, no --server. */
+static void test_position_embed(void **state)
+{
+    (void)state;
+    proc_result r;
+    s_run_embed(LUGRE_POSITION_PATH, 1, &r, "--target", "0.1", "--dt", "0.005", "--duration", "5",
+                NULL);
+    span o = s_json(&r);
+    assert_int_equal((int)s_num(o, "session"), 1); /* a server of its own: the first session */
+    assert_true(s_bool(o, "settled"));
+    assert_true(fabs(s_num(o, "final_error")) < 1e-6);
+    assert_int_equal((int)s_num(o, "samples"), 1001); /* 5 s of 5 ms steps and the start */
+    proc_result_free(&r);
+    /* dwell too, through the same common options */
+    s_run_embed(LUGRE_DWELL_PATH, 1, &r, "--stations", "1:1,0.5:0.5", NULL);
+    o = s_json(&r);
+    s_check_dwell(o, 2, 0.01);
+    proc_result_free(&r);
+}
+
+/* A free TCP port on 127.0.0.1 (asked of the kernel, then released for the program). */
+static unsigned s_free_port(void)
+{
+    int fd = socket(AF_INET, SOCK_STREAM, 0);
+    assert_true(fd >= 0);
+    struct sockaddr_in a = {.sin_family = AF_INET, .sin_addr.s_addr = htonl(INADDR_LOOPBACK)};
+    socklen_t n = sizeof a;
+    assert_int_equal(bind(fd, (struct sockaddr *)&a, sizeof a), 0);
+    assert_int_equal(getsockname(fd, (struct sockaddr *)&a, &n), 0);
+    close(fd);
+    return ntohs(a.sin_port);
+}
+
+/* A controller running in a thread of the test (no cmocka assertion there). */
+typedef struct s_bg {
+    char *argv[24];
+    proc_result r;
+    int rc;
+    atomic_int done;
+} s_bg;
+
+static void *s_bg_main(void *arg)
+{
+    s_bg *b = arg;
+    b->rc = proc_run(b->argv, &b->r, RUN_TIMEOUT_S);
+    atomic_store(&b->done, 1);
+    return NULL;
+}
+
+typedef struct s_got {
+    uint64_t samples;
+    double t_max;
+    int ordered; /* every delivery continued the last one's sequence */
+    uint64_t next;
+} s_got;
+
+static void s_on_samples(void *arg, uint32_t sid, const lugre_sample *x, size_t n)
+{
+    s_got *g = arg;
+    (void)sid;
+    if (g->samples && x[0].seq < g->next)
+        g->ordered = 0;
+    g->samples += n;
+    g->next = x[n - 1].seq + 1;
+    if (x[n - 1].t > g->t_max)
+        g->t_max = x[n - 1].t;
+}
+
+/* --embed --pub: a subscriber in another process (this test) follows the embedded server's
+ * session over TCP loopback while the controller runs it in real time. */
+static void test_position_embed_pub(void **state)
+{
+    (void)state;
+    char ep[64];
+    snprintf(ep, sizeof ep, "tcp://127.0.0.1:%u", s_free_port());
+    s_got got = {.ordered = 1};
+    lugre_subscriber_handler h = {.samples = s_on_samples, .arg = &got};
+    lugre_subscriber *sub = NULL;
+    /* connected first: ZeroMQ reconnects until the controller has bound ep */
+    assert_int_equal(lugre_subscriber_new(&sub, ep, NULL, &h, NULL), LUGRE_OK);
+    assert_int_equal(lugre_subscriber_add(sub, 1, 0), LUGRE_OK);
+    /* a quarter of real time: 2 s of 2 ms steps over 8 s of wall clock, time enough for the
+     * subscription to reach the server whatever the load */
+    s_bg b = {.argv = {LUGRE_POSITION_PATH, "--embed", "--pub", ep, "--target", "0.1", "--mode",
+                       "realtime", "--dt", "0.002", "--rt-factor", "0.25", "--duration", "2",
+                       "--json", NULL}};
+    atomic_init(&b.done, 0);
+    pthread_t th;
+    assert_int_equal(pthread_create(&th, NULL, s_bg_main, &b), 0);
+    while (!atomic_load(&b.done))
+        assert_true(lugre_subscriber_poll(sub, 100) >= 0);
+    pthread_join(th, NULL);
+    lugre_subscriber_destroy(&sub);
+    assert_int_equal(b.rc, 0);
+    if (b.r.status != 0)
+        fprintf(stderr, "stdout: %s\nstderr: %s\n", b.r.out, b.r.err);
+    span o = s_json(&b.r);
+    assert_int_equal((int)s_num(o, "session"), 1);
+    assert_true(s_bool(o, "settled"));
+    fprintf(stderr, "--pub: the subscriber received %llu of %.0f samples, to t = %.3f s\n",
+            (unsigned long long)got.samples, s_num(o, "samples"), got.t_max);
+    assert_true(got.samples > 0);
+    assert_true(got.ordered);
+    assert_true(got.t_max > 0 && got.t_max <= 2.0 + 1e-9);
+    proc_result_free(&b.r);
+}
+
 /* ---- the command lines ------------------------------------------------------------------ */
 
 static void s_expect(int status, const char *in_err, const char *prog, ...)
@@ -315,6 +451,8 @@ static void test_command_lines(void **state)
     assert_int_equal(proc_run(help2, &r, RUN_TIMEOUT_S), 0);
     assert_int_equal(r.status, 0);
     assert_non_null(strstr(r.out, "--compensation"));
+    assert_non_null(strstr(r.out, "--embed"));
+    assert_non_null(strstr(r.out, "--pub EP"));
     proc_result_free(&r);
 
     s_expect(2, "--stations is required", LUGRE_DWELL_PATH, NULL);
@@ -325,6 +463,13 @@ static void test_command_lines(void **state)
     s_expect(2, "unknown option", LUGRE_DWELL_PATH, "--stations", "1:1", "--bogus", NULL);
     s_expect(2, "needs an argument", LUGRE_DWELL_PATH, "--stations", NULL);
     s_expect(2, "--target is required", LUGRE_POSITION_PATH, NULL);
+    s_expect(2, "--embed and --server exclude each other", LUGRE_POSITION_PATH, "--target", "1",
+             "--embed", "--server", "tcp://127.0.0.1:1", NULL);
+    s_expect(2, "--pub EP needs --embed", LUGRE_DWELL_PATH, "--stations", "1:1", "--pub",
+             "tcp://127.0.0.1:1", NULL);
+    /* a stream endpoint the embedded server may not bind: said, status 1 */
+    s_expect(1, "refusing to bind tcp://0.0.0.0:1", LUGRE_POSITION_PATH, "--target", "1",
+             "--embed", "--pub", "tcp://0.0.0.0:1", NULL);
     /* the old name of --stations still works, with a note */
     s_expect(1, "--station is deprecated: use --stations", LUGRE_DWELL_PATH, "--station", "1:1",
              "--server", "tcp://127.0.0.1:1", "--retries", "0", NULL);
@@ -350,6 +495,8 @@ int main(void)
         cmocka_unit_test(test_dwell_canudas_trace),
         cmocka_unit_test(test_position_hunts_then_settles),
         cmocka_unit_test(test_position_realtime),
+        cmocka_unit_test(test_position_embed),
+        cmocka_unit_test(test_position_embed_pub),
     };
     return cmocka_run_group_tests(tests, s_setup, s_teardown);
 }

@@ -14,6 +14,7 @@ target_link_libraries(lugre_control PUBLIC lugre_sim m)
 
 add_library(lugre_ctlrun STATIC
   run/loop.c
+  run/loop_embed.c
   run/loop_lockstep.c
   run/loop_realtime.c
   run/opts.c
@@ -21,6 +22,11 @@ add_library(lugre_ctlrun STATIC
 target_include_directories(lugre_ctlrun PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/run)
 target_link_libraries(lugre_ctlrun PUBLIC lugre_control lugre_common lugre_client PkgConfig::ZMQ)
 target_compile_definitions(lugre_ctlrun PRIVATE LUGRE_VERSION="${PROJECT_VERSION}")
+# --embed: the daemon in the controller's own process (run/loop_embed.c)
+if(TARGET lugre_server)
+  target_link_libraries(lugre_ctlrun PUBLIC lugre_server)
+  target_compile_definitions(lugre_ctlrun PRIVATE LUGRE_CTL_HAVE_SERVER=1)
+endif()
 
 add_executable(lugre-dwell dwell.c)
 target_link_libraries(lugre-dwell PRIVATE lugre_ctlrun)

@@ -161,6 +161,16 @@ int ctl_loop_open(ctl_loop **out, const ctl_loop_opts *o, char *err, size_t errl
         snprintf(err, errlen, "cannot create a ZeroMQ context");
         return LUGRE_EIO;
     }
+    int rc;
+    if (o->embed) { /* the daemon in this process: requests on inproc:// of L->ctx */
+        if ((rc = ctl_embed_start(&L->embed, L->ctx, o->pub, &L->o.server, err, errlen)) !=
+            LUGRE_OK) {
+            ctl_loop_destroy(&L);
+            return rc;
+        }
+        L->o.same_host = 1;
+    }
+    const char *server = L->o.server;
     lugre_client_opts co;
     lugre_client_opts_default(&co);
     /* the first Hello fails fast (within 3 s) when nothing answers; the calls after it wait
@@ -171,16 +181,16 @@ int ctl_loop_open(ctl_loop **out, const ctl_loop_opts *o, char *err, size_t errl
     co.zmq_ctx = L->ctx;
     co.name = o->prog;
     lugre_client_keys keys; /* CURVE when given (or in the environment) */
-    int rc = lugre_client_keys_load(&keys, o->server_key, o->key, err, errlen);
+    rc = lugre_client_keys_load(&keys, o->server_key, o->key, err, errlen);
     if (rc != LUGRE_OK) {
         ctl_loop_destroy(&L);
         return rc;
     }
     lugre_client_keys_apply(&keys, &co);
-    rc = lugre_client_new(&L->c, o->server, &co);
+    rc = lugre_client_new(&L->c, server, &co);
     lugre_client_keys_clear(&keys); /* the client keeps its own copy */
     if (rc != LUGRE_OK) {
-        snprintf(err, errlen, "--server %s: %s", o->server,
+        snprintf(err, errlen, "--server %s: %s", server,
                  rc == LUGRE_EINVAL ? "not a ZeroMQ endpoint (e.g. tcp://127.0.0.1:5555)"
                                     : lugre_strerror(rc));
         ctl_loop_destroy(&L);
@@ -191,13 +201,13 @@ int ctl_loop_open(ctl_loop **out, const ctl_loop_opts *o, char *err, size_t errl
         snprintf(err, errlen,
                  "no lugred answers at %s: is it running there? (--server, "
                  "LUGRE_SERVER)",
-                 o->server);
+                 server);
         ctl_loop_destroy(&L);
         return rc;
     }
     if (rc != LUGRE_OK) {
         char what[300];
-        snprintf(what, sizeof what, "no lugred answers at %s", o->server);
+        snprintf(what, sizeof what, "no lugred answers at %s", server);
         ctl_loop_fail(L, what, rc, err, errlen);
         ctl_loop_destroy(&L);
         return rc;
@@ -295,6 +305,7 @@ void ctl_loop_destroy(ctl_loop **Lp)
     if (L->c && L->sid && !L->o.keep)
         (void)lugre_client_destroy_session(L->c, L->sid);
     lugre_client_destroy(&L->c);
+    ctl_embed_stop(&L->embed); /* after its clients, before the context they share */
     free(L->times);
     if (L->ctx && L->ctx != L->o.zmq_ctx)
         zmq_ctx_term(L->ctx);

@@ -48,6 +48,10 @@ typedef struct ctl_loop_opts {
                           against its SessionInfo.realtime_epoch_ms, not the Create round trip */
     void *zmq_ctx;     /* a context to share (inproc:// to a server embedded in this process);
                           NULL: the loop makes and owns one */
+    int embed;         /* run the daemon in this process (lugre_server_thread on inproc:// of
+                          the loop's context) instead of reaching one at server */
+    const char *pub;   /* with embed: an endpoint its PUB socket binds too, for monitors in
+                          other processes; NULL: none */
 } ctl_loop_opts;
 
 /* A law: decides the inputs for the next step from a sample; returns 1 when it is done. */

@@ -6,10 +6,13 @@
 
 #include "loop.h"
 
+typedef struct ctl_embed ctl_embed;
+
 struct ctl_loop {
     ctl_loop_opts o;
     void *ctx;       /* ZeroMQ context, owned unless ctl_loop_opts.zmq_ctx gave it */
     lugre_client *c; /* owned */
+    ctl_embed *embed; /* the daemon in this process (--embed), owned; NULL: none */
     lugre_hello_info hello;
     char stream_ep[256];
     uint32_t sid;                /* 0 until created */
@@ -19,6 +22,12 @@ struct ctl_loop {
     double *times;               /* per-cycle times or pacing lags [s], owned */
     size_t n_times, cap_times;
 };
+
+/* The embedded daemon of --embed (loop_embed.c): lugre_server_thread on inproc:// of ctx,
+ * its PUB socket also on pub when not NULL; *rpc names its request endpoint. */
+int ctl_embed_start(ctl_embed **out, void *ctx, const char *pub, const char **rpc, char *err,
+                    size_t errlen);
+void ctl_embed_stop(ctl_embed **ep);
 
 /* Appends to L->times; -1 when out of memory. */
 int ctl_loop_time(ctl_loop *L, double t);

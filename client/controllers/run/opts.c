@@ -34,7 +34,7 @@ typedef struct s_common_rows {
     char dt[32], duration[32];
 } s_common_rows;
 
-#define S_NCOMMON 22
+#define S_NCOMMON 24
 
 static void s_common_table(ctl_common *c, s_common_rows *x, opt_row *r)
 {
@@ -49,6 +49,12 @@ static void s_common_table(ctl_common *c, s_common_rows *x, opt_row *r)
          ROW_ENV("LUGRE_SERVER")},
         {ROW_STR("stream", &o->stream, "EP",
                  "its stream endpoint, for --mode realtime (default: as the server says)")},
+        {ROW_FLAG("embed", &o->embed,
+                  "run lugred inside this program, on inproc:// (no network), instead of "
+                  "reaching one at --server")},
+        {ROW_STR("pub", &o->pub, "EP",
+                 "with --embed: its stream also on EP (e.g. tcp://127.0.0.1:5556), for "
+                 "monitors in other processes")},
         {ROW_INT("timeout", &o->timeout_ms, "MS",
                  "wait this long for a reply before retrying (default 5000)"),
          ROW_RANGE(1, 3600000)},
@@ -112,6 +118,22 @@ static int s_check(const opt_spec *spec, ctl_common *c, s_common_rows *x)
     return OPT_OK;
 }
 
+/* --embed replaces --server: both on the command line is a usage error, while LUGRE_SERVER
+ * in the environment is ignored with --embed (the row then holds getenv's own pointer).
+ * --pub is the embedded server's: it needs --embed. */
+static int s_check_embed(const opt_spec *spec, const ctl_common *c, const opt_row *server)
+{
+    const ctl_loop_opts *o = &c->loop;
+    const char *env = getenv("LUGRE_SERVER");
+    int from_argv = server && server->seen && !(env && o->server == env);
+    if (o->embed && from_argv)
+        return opt_usage(spec, "--embed and --server exclude each other: --embed runs lugred "
+                               "in this program, --server reaches one elsewhere");
+    if (o->pub && !o->embed)
+        return opt_usage(spec, "--pub EP needs --embed (a lugred of its own has its own --pub)");
+    return OPT_OK;
+}
+
 /* The man page or the bash completion of the program, from its rows. */
 static void s_docs(const ctl_prog *p, const opt_spec *spec, const opt_row *rows, int man)
 {
@@ -124,7 +146,7 @@ static void s_docs(const ctl_prog *p, const opt_spec *spec, const opt_row *rows,
     opt_man_header(stdout, &m, spec->usage + strlen(p->name) + 1, p->about);
     opt_man_options(stdout, "OPTIONS", 0, rows);
     opt_man_section(stdout, "ENVIRONMENT",
-                    "LUGRE_SERVER: the default of --server. LUGRE_SERVER_KEY, LUGRE_KEY: the "
+                    "LUGRE_SERVER: the default of --server (ignored with --embed). LUGRE_SERVER_KEY, LUGRE_KEY: the "
                     "CURVE keys of --server-key and --key.");
     opt_man_section(stdout, "EXIT STATUS",
                     "0 the loop ran to its end (the summary says whether the goals were met), 1 "
@@ -172,6 +194,8 @@ int ctl_parse(const ctl_prog *p, ctl_common *c, int argc, char **argv)
         c->help = 1;
     else if (rc == OPT_OK)
         rc = s_check(&spec, c, &x);
+    if (rc == OPT_OK)
+        rc = s_check_embed(&spec, c, opt_find(rows + np, "server"));
     /* the caller's rows learn what was given */
     for (size_t i = 0; i < np; i++)
         p->opts[i].seen = rows[i].seen;
