@@ -146,8 +146,8 @@ static void s_docs(const ctl_prog *p, const opt_spec *spec, const opt_row *rows,
     opt_man_header(stdout, &m, spec->usage + strlen(p->name) + 1, p->about);
     opt_man_options(stdout, "OPTIONS", 0, rows);
     opt_man_section(stdout, "ENVIRONMENT",
-                    "LUGRE_SERVER: the default of --server (ignored with --embed). LUGRE_SERVER_KEY, LUGRE_KEY: the "
-                    "CURVE keys of --server-key and --key.");
+                    "LUGRE_SERVER: the default of --server (ignored with --embed). "
+                    "LUGRE_SERVER_KEY, LUGRE_KEY: the CURVE keys of --server-key and --key.");
     opt_man_section(stdout, "EXIT STATUS",
                     "0 the loop ran to its end (the summary says whether the goals were met), 1 "
                     "failed or interrupted (SIGINT, SIGTERM), 2 usage error.");
