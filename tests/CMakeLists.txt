@@ -71,6 +71,11 @@ if(TARGET lugre_client)
     add_test(NAME test_client_server
              COMMAND test_client_server $<TARGET_FILE:lugred> $<TARGET_FILE:lugre>)
     set_tests_properties(test_cli test_client_server PROPERTIES TIMEOUT 600)
+    # lugre_server_thread: the server in a thread of the test, on inproc://
+    lugre_client_exe(test_server_thread test_server_thread.c)
+    target_link_libraries(test_server_thread PRIVATE lugre_server)
+    add_test(NAME test_server_thread COMMAND test_server_thread)
+    set_tests_properties(test_server_thread PROPERTIES TIMEOUT 120 LABELS unit)
   endif()
 endif()
 
@@ -118,6 +123,7 @@ if(TARGET lugre_control AND TARGET lugre-dwell AND TARGET lugre-position AND TAR
     LUGRE_DWELL_PATH="$<TARGET_FILE:lugre-dwell>"
     LUGRE_POSITION_PATH="$<TARGET_FILE:lugre-position>")
   add_dependencies(test_controllers lugred lugre-dwell lugre-position)
+  target_link_libraries(test_controllers PRIVATE Threads::Threads) # --embed --pub's subscriber
   add_test(NAME test_controllers COMMAND test_controllers)
   set_tests_properties(test_controllers PROPERTIES TIMEOUT 300)
 endif()

@@ -71,6 +71,11 @@ typedef struct lugre_server_config {
      * before the earliest real-time deadline and it busy-waits the rest (still answering
      * requests), trading that much CPU per step for the timer's wake-up latency; 0: off. */
     uint32_t spin_us;
+    /* A second endpoint the PUB socket binds besides pub_endpoint, for monitors in other
+     * processes when pub_endpoint is inproc:// (a controller's --pub with --embed); "": none.
+     * It is checked as the others are (loopback, or CURVE, or insecure); Hello still names
+     * pub_endpoint. */
+    char pub_extra_endpoint[256];
 } lugre_server_config;
 
 /* Every field from the daemon's option table (server/config.c), the same defaults lugred uses. */
@@ -98,6 +103,25 @@ void lugre_server_reload_keys(lugre_server *s);
 /* The endpoints actually bound (a "tcp://127.0.0.1:*" bind resolves to its port). */
 const char *lugre_server_rpc_endpoint(const lugre_server *s);
 const char *lugre_server_pub_endpoint(const lugre_server *s);
+
+/* ---- the server in a thread of the calling process (server/server_thread.c) -------------
+ * What an embedding program runs (the lugre CLI without --server, a controller's --embed, the
+ * benchmarks): the server is made (its sockets bound) and served in a thread of its own, so
+ * that realtime_priority applies to that thread; the thread has every signal blocked, so the
+ * program's handlers run on its own threads. With inproc:// endpoints pass the context the
+ * program's clients use. */
+typedef struct lugre_server_thread lugre_server_thread;
+
+/* Starts the thread and returns once the server is bound and answering, or has failed: then
+ * err says why, *out is NULL and no thread is left. */
+int lugre_server_thread_start(lugre_server_thread **out, const lugre_server_config *c,
+                              void *zmq_ctx, char *err, size_t errlen);
+/* Stops the loop, joins the thread, destroys the server and sets *tp to NULL; returns what
+ * lugre_server_run() returned (LUGRE_OK after a clean stop). NULL or *tp NULL: LUGRE_OK. */
+int lugre_server_thread_stop(lugre_server_thread **tp);
+/* The endpoints the server bound, as lugre_server_rpc_endpoint() and _pub_endpoint(). */
+const char *lugre_server_thread_rpc_endpoint(const lugre_server_thread *t);
+const char *lugre_server_thread_pub_endpoint(const lugre_server_thread *t);
 
 #ifdef __cplusplus
 }
