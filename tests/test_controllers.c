@@ -482,22 +482,14 @@ static void test_command_lines(void **state)
 static void test_slow_calls_after_fast_hello(void **state)
 {
     (void)state;
-    char *argv[] = {LUGRED_PATH,
-                    "--rpc",
-                    "tcp://127.0.0.1:*",
-                    "--pub",
-                    "tcp://127.0.0.1:*",
-                    "--log-level",
-                    "warn",
-                    "--fault-delay-ms",
-                    "700",
-                    "--fault-delay-after",
-                    "1",
-                    NULL};
+    char *argv[] = {LUGRED_PATH,   "--rpc", "tcp://127.0.0.1:*", "--pub", "tcp://127.0.0.1:*",
+                    "--log-level", "warn",  "--fault-delay-ms",  "700",   "--fault-delay-after",
+                    "1",           NULL};
     proc_daemon d;
     assert_int_equal(proc_daemon_start(&d, argv, 20), 0);
-    char *run[] = {LUGRE_POSITION_PATH, "--target", "0.001", "--duration", "0.002", "--server",
-                   d.rpc, "--timeout", "10000", "--retries", "0", "--json", NULL};
+    char *run[] = {
+        LUGRE_POSITION_PATH, "--target", "0.001",     "--duration", "0.002",  "--server", d.rpc,
+        "--timeout",         "10000",    "--retries", "0",          "--json", NULL};
     proc_result r;
     assert_int_equal(proc_run(run, &r, RUN_TIMEOUT_S), 0);
     if (r.status != 0)

@@ -10,8 +10,8 @@ typedef struct ctl_embed ctl_embed;
 
 struct ctl_loop {
     ctl_loop_opts o;
-    void *ctx;       /* ZeroMQ context, owned unless ctl_loop_opts.zmq_ctx gave it */
-    lugre_client *c; /* owned */
+    void *ctx;        /* ZeroMQ context, owned unless ctl_loop_opts.zmq_ctx gave it */
+    lugre_client *c;  /* owned */
     ctl_embed *embed; /* the daemon in this process (--embed), owned; NULL: none */
     lugre_hello_info hello;
     char stream_ep[256];
