@@ -221,12 +221,15 @@ id=$(timeout 20 "${L[@]}" create --stream --batch 50 --label docker-ci) || fail 
 [[ "$id" =~ ^[0-9]+$ ]] || fail "lugre create printed '$id', not a session id"
 
 # The stream: lugre watch (the CLI's SUB, gaps filled from the ring) and a raw SUB on the topic.
+# The raw SUB has no ring to fill from, so it must be joined before the steps: it also follows
+# a warm-up session, stepped one at a time until its first message arrives (no fixed sleep).
+wid=$(timeout 20 "${L[@]}" create --stream --batch 1 --label docker-ci-warmup) || fail "lugre create (warm-up) failed"
 NSTEPS=500
 timeout 60 "${LM[@]}" watch --seq --count "$NSTEPS" --idle 20000 "$id" > "$WORK/watch.csv" 2> "$WORK/watch.err" &
 BG_PIDS+=($!); WATCH_PID=$!
-timeout 60 /usr/bin/python3 - "$PUB" "$id" "${CK:-}" "$CURVE" > "$WORK/sub.txt" 2>&1 <<'EOF' &
+timeout 120 /usr/bin/python3 - "$PUB" "$id" "${CK:-}" "$CURVE" "$wid" > "$WORK/sub.txt" 2>&1 <<'EOF' &
 import re, sys, time, zmq
-ep, sid, ck, curve = sys.argv[1:5]
+ep, sid, ck, curve, wid = sys.argv[1:6]
 ctx = zmq.Context()
 s = ctx.socket(zmq.SUB)
 if curve:   # czmq certificate files: public-key = "...", secret-key = "..."
@@ -235,14 +238,22 @@ if curve:   # czmq certificate files: public-key = "...", secret-key = "..."
     s.curve_serverkey = key(ck + "/server", "public")
     s.curve_publickey = key(ck + "/monitor", "public")
     s.curve_secretkey = key(ck + "/monitor_secret", "secret")
-s.setsockopt(zmq.SUBSCRIBE, ("s/%s/" % sid).encode())
+mine, warm = ("s/%s/" % sid).encode(), ("s/%s/" % wid).encode()
+s.setsockopt(zmq.SUBSCRIBE, mine)
+s.setsockopt(zmq.SUBSCRIBE, warm)
 s.connect(ep)
 print("subscribed", flush=True)
 msgs = nbytes = 0
-deadline = time.time() + 30
+joined = False
+deadline = time.time() + 90
 while time.time() < deadline:
     if s.poll(2000 if msgs else 20000):
         frames = s.recv_multipart()
+        if frames[0].startswith(warm):
+            if not joined:
+                print("joined", flush=True)
+            joined = True
+            continue
         msgs += 1
         nbytes += sum(len(f) for f in frames[1:])
         topic = frames[0].decode(errors="replace")
@@ -252,9 +263,14 @@ print("messages %d bytes %d topic %s" % (msgs, nbytes, topic if msgs else "-"))
 sys.exit(0 if msgs else 1)
 EOF
 BG_PIDS+=($!); SUB_PID=$!
-# Give both subscriptions time to reach the PUB (ZeroMQ's slow joiner) before stepping.
-for _ in $(seq 1 50); do grep -q subscribed "$WORK/sub.txt" 2>/dev/null && break; sleep 0.1; done
-sleep 1.5
+# ZeroMQ's slow joiner: step the warm-up session until the raw SUB hears it (60 s at most).
+joined=
+for w in $(seq 0 299); do
+  grep -q joined "$WORK/sub.txt" 2>/dev/null && { joined=1; break; }
+  timeout 20 "${L[@]}" step --count 1 --expect "$w" "$wid" > /dev/null || fail "lugre step (warm-up) failed"
+  sleep 0.2
+done
+[ -n "$joined" ] || fail "the raw SUB on $PUB heard nothing of the warm-up session in 60 s: $(cat "$WORK/sub.txt")"
 for i in $(seq 1 10); do
   timeout 20 "${L[@]}" step --count $((NSTEPS / 10)) --expect $(( (i - 1) * NSTEPS / 10 )) "$id" > "$WORK/step.txt" \
     || fail "lugre step $i failed: $(cat "$WORK/step.txt")"

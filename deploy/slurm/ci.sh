@@ -186,11 +186,18 @@ points=$(($(wc -l < "$RUN/out/whole.csv") - 1))
 say "[unsharded sweep] $points points (${ARGS[*]}) in $t_serial s, directly, no Slurm"
 
 # wait_job TIMEOUT ID: polls squeue once a second until job ID (every task of an array) is
-# neither pending nor running, or pends on a dependency that can never be satisfied.
+# neither pending nor running, or pends on a dependency that can never be satisfied. Gone is
+# an empty answer, or "Invalid job id" once slurmctld has purged it; any other failure of
+# squeue (slurmctld busy) is asked again.
 wait_job() {
   local timeout=$1 id=$2 s=0 q
-  while q=$(squeue -h -j "$id" -o %r 2> /dev/null) && [ -n "$q" ]; do
-    [ "$q" = DependencyNeverSatisfied ] && return 0
+  while :; do
+    if q=$(squeue -h -j "$id" -o %r 2> "$RUN/squeue.err"); then
+      [ -n "$q" ] || return 0
+      [ "$q" = DependencyNeverSatisfied ] && return 0
+    elif grep -q "Invalid job id" "$RUN/squeue.err"; then
+      return 0
+    fi
     [ $s -lt "$timeout" ] || fail "job $id still queued after $timeout s: $(squeue -j "$id" 2>&1)"
     sleep 1
     s=$((s + 1))

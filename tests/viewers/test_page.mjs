@@ -8,7 +8,7 @@ import { existsSync, mkdirSync, mkdtempSync } from "node:fs";
 import { tmpdir } from "node:os";
 import { join } from "node:path";
 import puppeteer from "puppeteer-core";
-import { lugre, skip, sleep, startBridge, startLugred, stop } from "./lib.mjs";
+import { lugre, skip, startBridge, startLugred, stop } from "./lib.mjs";
 
 const CHROMIUM = process.env.CHROMIUM || "/usr/bin/chromium";
 if (!existsSync(CHROMIUM)) {
@@ -41,9 +41,13 @@ try {
   await page.waitForFunction((t) => document.body.innerText.includes(t), { timeout: 120000 },
     `/lugre/session/${id}`);
   const count = async () => Number(await page.$eval("#samples", (e) => e.textContent));
-  await sleep(3000);
+  // waits on the page's count, not on fixed sleeps: a loaded machine may take a while to
+  // subscribe and draw (a deadline, not a speed bound)
+  const above = (n) => page.waitForFunction(
+    (k) => Number(document.querySelector("#samples").textContent) > k, { timeout: 120000 }, n);
+  await above(200); // enough of the trace to be worth a screenshot
   const first = await count();
-  await sleep(4000);
+  await above(first);
   const second = await count();
   const shot = join(outDir, "bridge-page.png");
   await page.screenshot({ path: shot });

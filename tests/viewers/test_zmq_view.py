@@ -10,7 +10,6 @@ from __future__ import annotations
 import csv
 import io
 import os
-import socket
 import subprocess
 import sys
 import time
@@ -25,12 +24,6 @@ LUGRE = os.environ.get("LUGRE", "")
 STEPS = 400
 
 
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 class ZmqView(unittest.TestCase):
     def setUp(self) -> None:
         self.daemon = Daemon()
@@ -41,12 +34,16 @@ class ZmqView(unittest.TestCase):
                               capture_output=True, text=True, timeout=60).stdout
 
     def test_plotjuggler_reads_the_view(self) -> None:
-        view = f"tcp://127.0.0.1:{free_port()}"
+        # port *: the bridge binds a free one and prints it (no port picked here and raced for)
         bridge = subprocess.Popen([LUGRE, "--server", self.daemon.rpc, "bridge", "--listen",
-                                   "127.0.0.1:0", "--zmq-view", view, "--list-every", "0.1"],
+                                   "127.0.0.1:0", "--zmq-view", "tcp://127.0.0.1:*",
+                                   "--list-every", "0.1"],
                                   stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         self.addCleanup(bridge.kill)
-        self.assertIn("PlotJuggler ZMQ view", bridge.stdout.readline())
+        line = bridge.stdout.readline()
+        self.assertIn("PlotJuggler ZMQ view at tcp://127.0.0.1:", line)
+        view = line.split("PlotJuggler ZMQ view at ")[1].split()[0]
+        self.assertNotIn("*", view)
         ctx = zmq.Context.instance()
         sub = ctx.socket(zmq.SUB)
         self.addCleanup(sub.close, 0)
@@ -95,7 +92,8 @@ class ZmqView(unittest.TestCase):
     def test_non_loopback_refused(self) -> None:
         for extra in (["--listen", "0.0.0.0:0"],
                       ["--listen", "127.0.0.1:0", "--zmq-view", "tcp://0.0.0.0:1"],
-                      ["--listen", "127.0.0.1:0", "--zmq-view", "tcp://*:1"]):
+                      ["--listen", "127.0.0.1:0", "--zmq-view", "tcp://*:1"],
+                      ["--listen", "127.0.0.1:0", "--zmq-view", "tcp://0.0.0.0:*"]):
             p = subprocess.run([LUGRE, "--server", self.daemon.rpc, "bridge", *extra],
                                capture_output=True, text=True, timeout=60)
             self.assertEqual(p.returncode, 2, p.stderr)

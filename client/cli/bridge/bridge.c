@@ -65,7 +65,7 @@ int bridge_run(lugre_client *c, void *zmq_ctx, const bridge_opts *o)
            o->tls_cert ? "wss" : "ws", h, host, t, bridge_ws_port(ws),
            o->tls_cert ? "https" : "http", h, host, t, bridge_ws_port(ws));
     if (view)
-        printf(", PlotJuggler ZMQ view at %s", o->zmq_view);
+        printf(", PlotJuggler ZMQ view at %s", bridge_zmq_endpoint(view));
     printf("\n");
     fflush(stdout);
 

@@ -137,6 +137,8 @@ bridge_zmq *bridge_zmq_new(void *ctx, const char *endpoint, char *err, size_t er
 /* Two frames: topic, payload (no timestamp frame). Never blocks: a full queue drops. */
 void bridge_zmq_send(bridge_zmq *self, const char *topic, const void *p, size_t len);
 uint64_t bridge_zmq_sent(const bridge_zmq *self);
+/* The endpoint bound (a wildcard port resolved), for the start line. */
+const char *bridge_zmq_endpoint(const bridge_zmq *self);
 void bridge_zmq_destroy(bridge_zmq **self_p);
 
 /* ---- the lugred side (bridge_lugred.c) ------------------------------------------------- */

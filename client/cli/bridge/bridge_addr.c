@@ -59,8 +59,14 @@ int bridge_zmq_is_local(const char *ep)
         return 1;
     if (strncmp(ep, "tcp://", 6) != 0)
         return 0;
-    char host[256];
+    char hostport[300], host[256];
     int port;
-    return bridge_parse_listen(ep + 6, host, sizeof host, &port) == 0 &&
+    size_t n = strlen(ep + 6);
+    if (n >= sizeof hostport)
+        return 0;
+    memcpy(hostport, ep + 6, n + 1);
+    if (n >= 2 && strcmp(hostport + n - 2, ":*") == 0) /* ZeroMQ's wildcard port */
+        hostport[n - 1] = '0';
+    return bridge_parse_listen(hostport, host, sizeof host, &port) == 0 &&
            bridge_host_is_loopback(host);
 }

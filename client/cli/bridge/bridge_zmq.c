@@ -13,6 +13,7 @@
 struct bridge_zmq {
     void *pub;
     uint64_t sent;
+    char endpoint[256]; /* as bound: "tcp://127.0.0.1:*" becomes the port the kernel chose */
 };
 
 bridge_zmq *bridge_zmq_new(void *ctx, const char *endpoint, char *err, size_t errlen)
@@ -33,7 +34,15 @@ bridge_zmq *bridge_zmq_new(void *ctx, const char *endpoint, char *err, size_t er
         free(z);
         return NULL;
     }
+    size_t n = sizeof z->endpoint;
+    if (zmq_getsockopt(z->pub, ZMQ_LAST_ENDPOINT, z->endpoint, &n) != 0)
+        snprintf(z->endpoint, sizeof z->endpoint, "%s", endpoint);
     return z;
+}
+
+const char *bridge_zmq_endpoint(const bridge_zmq *self)
+{
+    return self->endpoint;
 }
 
 void bridge_zmq_send(bridge_zmq *self, const char *topic, const void *p, size_t len)

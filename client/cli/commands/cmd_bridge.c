@@ -51,7 +51,8 @@ int cmd_bridge(lugri_cli *cli, int argc, char **argv)
             "port 0: a free one, printed)")},
         {ROW_STR("zmq-view", &zmq_view, "EP",
                  "also publish for PlotJuggler's ZMQ subscriber: frames (topic, lugre.v1.Sample), "
-                 "NULL security (tcp://127.0.0.1:PORT or ipc://PATH)")},
+                 "NULL security (tcp://127.0.0.1:PORT or ipc://PATH; port *: a free one, "
+                 "printed)")},
         {ROW_DBL("max-rate", &max_rate, "HZ",
                  "samples per simulated second per session at most (default 1000; 0: all)"),
          ROW_RANGE(0, HUGE_VAL)},
