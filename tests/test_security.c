@@ -456,7 +456,7 @@ static void test_refused(void **state)
     char pub[41], sec[41], apub[41], asec[41];
     /* a key that is not in the allowlist: the daemon's ZAP handler says 400 */
     s_read_keys("eve", pub, sec);
-    probe p = s_probe("unknown key", 1, s_f.server_pub, pub, sec, 1000);
+    probe p = s_probe("unknown key", 1, s_f.server_pub, pub, sec, 10000); /* see s_admitted */
     assert_false(p.replied);
     assert_false(p.succeeded);
     assert_int_equal(p.auth_status, 400);
