@@ -820,15 +820,24 @@ static void test_idle_expiry_logged(void **state)
     (void)state;
     lugre_client *a = s_client("alice", NULL, 5000, 1);
     uint32_t id = s_create(a, 0, 0, 1);
-    lugre_session_detail d;
-    sleep_ms(2500); /* the daemon checks once a second; a Get would count as use */
-    assert_int_equal(lugre_client_get(a, id, &d), LUGRE_ENOTFOUND);
-    lugre_client_destroy(&a);
     char want[96];
     snprintf(want, sizeof want, "session %u (no label) expired after 1 s idle", id);
-    char *log = s_read_log();
+    /* the daemon checks about once a second; wait for its line in the log (reading the log
+     * is no use of the session, a Get would be) */
+    char *log = NULL;
+    double end = now_s() + 30;
+    do {
+        free(log);
+        log = s_read_log();
+        if (strstr(log, want))
+            break;
+        sleep_ms(100);
+    } while (now_s() < end);
     assert_non_null(strstr(log, want));
     free(log);
+    lugre_session_detail d;
+    assert_int_equal(lugre_client_get(a, id, &d), LUGRE_ENOTFOUND);
+    lugre_client_destroy(&a);
 }
 
 static void test_bind_policy(void **state)
