@@ -625,7 +625,6 @@ static void test_monitor_reads_only(void **state)
     zmq_setsockopt(plain, ZMQ_LINGER, &linger, sizeof linger);
     zmq_setsockopt(plain, ZMQ_SUBSCRIBE, "", 0);
     assert_int_equal(zmq_connect(plain, s_f.d.pub), 0);
-    lugre_subscriber_poll(sub, 300); /* let the subscriptions reach the PUB socket */
 
     lugre_step_result r;
     memset(&r, 0, sizeof r);
@@ -640,11 +639,28 @@ static void test_monitor_reads_only(void **state)
     lugre_create_opts_init(&co);
     lugre_session_info info;
     assert_int_equal(lugre_client_create(m, &co, &info), LUGRE_EPERM);
-    /* what it may do */
-    assert_int_equal(lugre_client_step(a, id, 0, 50, NULL, &r), LUGRE_OK);
+    /* what it may do: subscribe over CURVE. The subscription reaches the PUB socket some time
+     * after the connect (a slow joiner), so step one at a time until a batch comes on the
+     * stream; what was published before is filled by ReadTrace. Then the rest of TOTAL. */
+    enum { TOTAL = 50 };
+    lugre_subscriber_stats ss;
+    uint64_t total = 0;
+    double end = now_s() + 30;
+    do {
+        assert_int_equal(lugre_client_step(a, id, total, 1, NULL, &r), LUGRE_OK);
+        total++;
+        lugre_subscriber_poll(sub, 100);
+        assert_int_equal(lugre_subscriber_stats_get(sub, id, &ss), LUGRE_OK);
+    } while (ss.batches == 0 && now_s() < end);
+    assert_true(ss.batches >= 1); /* at least one came on the stream, not all by ReadTrace */
+    print_message("the first batch came after %llu single steps\n", (unsigned long long)total);
+    if (total < TOTAL) {
+        assert_int_equal(lugre_client_step(a, id, total, (uint32_t)(TOTAL - total), NULL, &r), LUGRE_OK);
+        total = TOTAL;
+    }
     lugre_session_detail d;
     assert_int_equal(lugre_client_get(m, id, &d), LUGRE_OK);
-    assert_int_equal(d.info.step_index, 50);
+    assert_int_equal(d.info.step_index, total);
     lugre_session_info *list = NULL;
     size_t n = 0;
     assert_int_equal(lugre_client_list(m, &list, &n), LUGRE_OK);
@@ -652,19 +668,19 @@ static void test_monitor_reads_only(void **state)
     free(list);
     lugre_stats st;
     assert_int_equal(lugre_client_stats(m, &st), LUGRE_OK);
-    lugre_sample samples[64];
-    lugre_trace t = {.samples = samples, .cap = 64};
+    lugre_sample *samples = calloc(total, sizeof *samples);
+    assert_non_null(samples);
+    lugre_trace t = {.samples = samples, .cap = total};
     assert_int_equal(lugre_client_read_trace(m, id, 0, 0, &t), LUGRE_OK);
-    assert_int_equal(t.n, 50);
-    /* the stream over CURVE */
-    lugre_subscriber_stats ss;
-    double end = now_s() + 5;
+    assert_int_equal(t.n, total);
+    free(samples);
+    /* every sample once, by the stream or ReadTrace */
+    end = now_s() + 30;
     do {
         lugre_subscriber_poll(sub, 100);
         assert_int_equal(lugre_subscriber_stats_get(sub, id, &ss), LUGRE_OK);
-    } while (ss.delivered < 50 && now_s() < end);
-    assert_int_equal(ss.delivered, 50);
-    assert_true(ss.batches >= 1); /* at least one came on the stream, not all by ReadTrace */
+    } while (ss.delivered < total && now_s() < end);
+    assert_int_equal(ss.delivered, total);
     char buf[256];
     assert_int_equal(zmq_recv(plain, buf, sizeof buf, ZMQ_DONTWAIT), -1);
     zmq_close(plain);
