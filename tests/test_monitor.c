@@ -52,6 +52,10 @@ static proc_daemon s_lugred; /* ordinary */
 static proc_daemon s_lossy;  /* --pub-hwm 1: its stream drops under bursts */
 static char s_dir[64];       /* scratch directory of this run */
 
+/* --until-idle for monitors the tests end by SIGTERM: only so that one left behind by a failed
+ * test ends on its own */
+#define S_LONG_IDLE "120000"
+
 /* ---- processes and files ------------------------------------------------------------------ */
 
 static void s_path(char *out, size_t len, const char *name)
@@ -124,6 +128,43 @@ static size_t s_lines(const char *s)
     for (; s && *s; s++)
         n += *s == '\n';
     return n;
+}
+
+/* The whole lines of the file that begin with prefix (NULL: all of them). */
+static size_t s_file_lines(const char *path, const char *prefix)
+{
+    char *s = (char *)fs_read_file(path, NULL);
+    size_t n = 0, plen = prefix ? strlen(prefix) : 0;
+    for (const char *p = s; p && *p;) {
+        const char *e = strchr(p, '\n');
+        if (!e)
+            break; /* a row still being written */
+        n += !prefix || strncmp(p, prefix, plen) == 0;
+        p = e + 1;
+    }
+    free(s);
+    return n;
+}
+
+/* Waits until the recording holds at least `rows` such lines. A monitor is ended this way
+ * (then SIGTERM, on which it writes its summary and exits 0 unless samples were lost) rather
+ * than by --until-idle, which a stall anywhere on a loaded machine would set off early. */
+static int s_wait_rows(const char *path, const char *prefix, size_t rows, double timeout_s)
+{
+    double end = now_s() + timeout_s;
+    while (now_s() < end) {
+        if (s_file_lines(path, prefix) >= rows)
+            return 1;
+        sleep_s(0.05);
+    }
+    return s_file_lines(path, prefix) >= rows;
+}
+
+/* SIGTERM, and the monitor's exit status. */
+static int s_stop(pid_t pid)
+{
+    assert_int_equal(kill(pid, SIGTERM), 0);
+    return s_wait(pid, 60);
 }
 
 /* ---- fixtures --------------------------------------------------------------------------- */
@@ -228,16 +269,17 @@ static void recording_equals_lockstep_trace(void **state)
     lugre_step_result r = {0};
     for (uint64_t k = 0; k < 2000; k++) {
         if (k == 300)
-            mon = s_monitor(s_lugred.rpc, id, "lockstep", "1500");
+            mon = s_monitor(s_lugred.rpc, id, "lockstep", S_LONG_IDLE);
         lugre_inputs in = {2.0 + sin(0.01 * (double)k), 0.1 * cos(0.02 * (double)k)};
         assert_int_equal(lugre_client_step(c, id, k, 1, &in, &r), LUGRE_OK);
         s_row(f, &r);
     }
     assert_int_equal(fclose(f), 0);
-    assert_int_equal(s_wait(mon, 60), 0);
     char rec[128], sum[128];
     s_path(rec, sizeof rec, "lockstep.csv");
     s_path(sum, sizeof sum, "lockstep.json");
+    assert_true(s_wait_rows(rec, NULL, 2001, 60));
+    assert_int_equal(s_stop(mon), 0);
     size_t la, lb;
     char *a = (char *)fs_read_file(ref, &la), *b = (char *)fs_read_file(rec, &lb);
     assert_non_null(a);
@@ -263,10 +305,9 @@ static void recording_equals_realtime_ring(void **state)
     (void)state;
     lugre_client *c = s_client(s_lugred.rpc);
     uint32_t id = s_create(c, LUGRE_MODE_REALTIME, 10, 16, 0);
-    pid_t mon = s_monitor(s_lugred.rpc, id, "realtime", "1000");
+    pid_t mon = s_monitor(s_lugred.rpc, id, "realtime", S_LONG_IDLE);
     sleep_s(1.5);
     assert_int_equal(lugre_client_run_stop(c, id), LUGRE_OK);
-    assert_int_equal(s_wait(mon, 60), 0);
     lugre_session_detail d;
     assert_int_equal(lugre_client_get(c, id, &d), LUGRE_OK);
     uint64_t n = d.counters.next_seq;
@@ -274,6 +315,8 @@ static void recording_equals_realtime_ring(void **state)
     char ref[128], rec[128];
     s_path(ref, sizeof ref, "realtime-ring.csv");
     s_path(rec, sizeof rec, "realtime.csv");
+    assert_true(s_wait_rows(rec, NULL, n + 1, 60));
+    assert_int_equal(s_stop(mon), 0);
     FILE *f = fopen(ref, "w");
     assert_non_null(f);
     fputs("t,x,v,z,l,F,vp,u\n", f);
@@ -323,7 +366,7 @@ static void recording_equals_dwell_trace(void **state)
     s_path(ref, sizeof ref, "dwell.csv");
     char *mon_argv[] = {
         LUGRE_PATH,     "--server", s_lugred.rpc,   "monitor", "--no-tty",  "--record", rec,
-        "--until-idle", "1500",     "--list-every", "0.1",     "--summary", sum,        NULL};
+        "--until-idle", S_LONG_IDLE, "--list-every", "0.1",    "--summary", sum,        NULL};
     pid_t mon = s_spawn(mon_argv, out, err);
     assert_true(mon > 0);
     assert_true(s_wait_for(out, "monitor", 30)); /* it is up and listing */
@@ -335,18 +378,20 @@ static void recording_equals_dwell_trace(void **state)
     double sid = s_json_num(r.out, "session");
     proc_result_free(&r);
     assert_true(sid > 0);
-    assert_int_equal(s_wait(mon, 60), 0);
-    /* the controller's session's rows, without their session column */
-    char *all = (char *)fs_read_file(rec, NULL), *want = (char *)fs_read_file(ref, NULL);
-    assert_non_null(all);
+    char prefix[32];
+    int plen = snprintf(prefix, sizeof prefix, "%u,", (unsigned)sid);
+    char *want = (char *)fs_read_file(ref, NULL);
     assert_non_null(want);
+    assert_true(s_wait_rows(rec, prefix, s_lines(want) - 1, 60)); /* want has a header */
+    assert_int_equal(s_stop(mon), 0);
+    /* the controller's session's rows, without their session column */
+    char *all = (char *)fs_read_file(rec, NULL);
+    assert_non_null(all);
     assert_int_equal(strncmp(all, "session,t,x,v,z,l,F,vp,u\n", 25), 0);
     size_t cap = strlen(all) + 32, n = 0;
     char *mine = malloc(cap);
     assert_non_null(mine);
     n += (size_t)snprintf(mine, cap, "t,x,v,z,l,F,vp,u\n");
-    char prefix[32];
-    int plen = snprintf(prefix, sizeof prefix, "%u,", (unsigned)sid);
     for (char *p = strchr(all, '\n') + 1; *p;) {
         char *e = strchr(p, '\n');
         size_t len = e ? (size_t)(e - p) + 1 : strlen(p);
@@ -378,7 +423,7 @@ static void lost_samples_reported(void **state)
     (void)state;
     lugre_client *c = s_client(s_lossy.rpc);
     uint32_t id = s_create(c, LUGRE_MODE_LOCKSTEP, 0, 1, S_RING);
-    pid_t mon = s_monitor(s_lossy.rpc, id, "lost", "1500");
+    pid_t mon = s_monitor(s_lossy.rpc, id, "lost", S_LONG_IDLE);
     lugre_step_result r = {0};
     /* live first: a few steps that arrive */
     for (uint64_t k = 0; k < 20; k++)
@@ -403,8 +448,28 @@ static void lost_samples_reported(void **state)
         step += 1000;
     }
     assert_int_equal(kill(mon, SIGCONT), 0);
-    assert_int_equal(s_wait(mon, 60), 1); /* a recording with lost samples fails */
     uint64_t total = step;
+    /* it has caught up when its recording ends with the run's last sample (from the stream or
+     * the ring; the ring still holds it) */
+    lugre_sample last;
+    lugre_trace lt = {.samples = &last, .cap = 1};
+    assert_int_equal(lugre_client_read_trace(c, id, total - 1, 1, &lt), LUGRE_OK);
+    assert_int_equal(lt.n, 1);
+    char last_row[512];
+    FILE *lw = fmemopen(last_row, sizeof last_row, "w");
+    assert_non_null(lw);
+    trace_csv_row(lw, &last);
+    fclose(lw);
+    int caught_up = 0;
+    for (end = now_s() + 60; !caught_up && now_s() < end; sleep_s(0.05)) {
+        size_t n;
+        char *s = (char *)fs_read_file(rec, &n);
+        size_t k = strlen(last_row);
+        caught_up = s && n > k && s[n - k - 1] == '\n' && strcmp(s + n - k, last_row) == 0;
+        free(s);
+    }
+    assert_true(caught_up);
+    assert_int_equal(s_stop(mon), 1); /* a recording with lost samples fails */
 
     /* the reference: the same run in a session with a ring that holds it all */
     uint32_t ref = s_create(c, LUGRE_MODE_LOCKSTEP, 0, 0, 32768);
