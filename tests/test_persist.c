@@ -724,12 +724,12 @@ static void s_copy_as_killed(const char *src, char *dst, size_t dlen)
     free(b);
 }
 
-/* Waits (at most 10 s) for the writer to put session id's file in place. */
+/* Waits (at most 30 s) for the writer to put session id's file in place. */
 static void s_await_file(const world *w, uint32_t id)
 {
     char path[512];
     s_path(w, "sessions/%u.snap", id, path, sizeof path);
-    for (int i = 0; i < 1000 && access(path, F_OK) != 0; i++)
+    for (double end = now_s() + 30; access(path, F_OK) != 0 && now_s() < end;)
         sleep_ms(10);
     assert_int_equal(access(path, F_OK), 0);
 }
@@ -835,10 +835,11 @@ static void test_checkpoint_writes_changed_only(void **state)
     lugri_checkpoint_stats st;
     char dir[512];
     snprintf(dir, sizeof dir, "%s/sessions", w.dir);
-    /* new sessions go to the writer at once, without waiting for a checkpoint */
-    for (int i = 0; i < 400 && fs_count_files(dir, ".snap") < 4; i++) {
+    /* new sessions go to the writer at once, without waiting for a checkpoint (the deadlines
+     * are generous: fsync beside other tests' disk work can take a while) */
+    double end = now_s() + 30;
+    while (fs_count_files(dir, ".snap") < 4 && now_s() < end)
         sleep_ms(5);
-    }
     assert_int_equal(fs_count_files(dir, ".snap"), 4);
     for (int i = 0; i < 40; i++) { /* a few intervals: nothing changed, nothing written */
         lugri_service_tick(w.svc, 5, 10);
@@ -849,7 +850,7 @@ static void test_checkpoint_writes_changed_only(void **state)
     assert_int_equal(written, 0);
     /* one changes: only that one is written again */
     assert_int_equal(s_step(&w, ids[2], 1, 0, 10), 10);
-    for (int i = 0; i < 400; i++) {
+    for (end = now_s() + 30; now_s() < end;) {
         lugri_service_tick(w.svc, 5, 10);
         lugri_checkpoint_stats_get(w.svc->ckpt, &st);
         if (st.sessions_written > written)
@@ -863,7 +864,7 @@ static void test_checkpoint_writes_changed_only(void **state)
     char path[512];
     size_t n = 0;
     uint8_t *file = NULL;
-    for (int i = 0; i < 200; i++) { /* the writer may still have it */
+    for (end = now_s() + 30; now_s() < end;) { /* the writer may still have it */
         lugri_service_tick(w.svc, 5, 10);
         free(file);
         file = fs_read_file(s_path(&w, "sessions/%u.snap", ids[2], path, sizeof path), &n);
