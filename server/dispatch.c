@@ -212,6 +212,12 @@ int lugri_dispatch(lugri_service *svc, const uint8_t *in, size_t len, const char
 int lugri_dispatch_as(lugri_service *svc, const uint8_t *in, size_t len, const lugri_caller *who,
                       uint8_t **out, size_t *outlen)
 {
+    return lugri_dispatch_via(svc, in, len, who, 0, out, outlen);
+}
+
+int lugri_dispatch_via(lugri_service *svc, const uint8_t *in, size_t len, const lugri_caller *who,
+                       int networked, uint8_t **out, size_t *outlen)
+{
     *out = NULL;
     *outlen = 0;
     svc->stats.requests++;
@@ -221,7 +227,8 @@ int lugri_dispatch_as(lugri_service *svc, const uint8_t *in, size_t len, const l
     lugri_call call = {.rb = &rb,
                        .arena = &svc->arena,
                        .client = who->quota_key ? who->quota_key : "",
-                       .owner = who->curve && who->key ? who->key : ""};
+                       .owner = who->curve && who->key ? who->key : "",
+                       .networked = networked};
     Lugre__V1__Request *req = NULL;
     char err[256];
     const lugri_dispatch_entry *e = NULL;

@@ -287,8 +287,9 @@ int lugri_endpoint_is_local(const char *ep)
 static int s_check_binds(const lugre_server_config *cfg, const lugri_log *log, char *err,
                          size_t errlen)
 {
-    const char *eps[3] = {cfg->rpc_endpoint, cfg->pub_endpoint, cfg->pub_extra_endpoint};
-    for (int i = 0; i < 3; i++) {
+    const char *eps[4] = {cfg->rpc_endpoint, cfg->pub_endpoint, cfg->pub_extra_endpoint,
+                          cfg->rpc_extra_endpoint};
+    for (int i = 0; i < 4; i++) {
         if (!eps[i][0] || lugri_endpoint_is_local(eps[i]))
             continue;
         if (cfg->insecure) {

@@ -190,10 +190,13 @@ static int s_handle_one(lugre_server *s)
         lugri_security_caller(s->sec, s->sec ? zmq_msg_gets(&parts[first], "User-Id") : NULL,
                               zmq_msg_data(&parts[0]), zmq_msg_size(&parts[0]), &who, key,
                               sizeof key);
+        /* libzmq puts the peer's address on what a tcp:// or ipc:// connection brings, never
+         * on inproc:// (no kernel socket) */
+        int networked = zmq_msg_gets(&parts[first], "Peer-Address") != NULL;
         uint8_t *out = NULL;
         size_t len = 0;
-        if (lugri_dispatch_as(s->svc, zmq_msg_data(&parts[first]), zmq_msg_size(&parts[first]),
-                              &who, &out, &len) == LUGRE_OK)
+        if (lugri_dispatch_via(s->svc, zmq_msg_data(&parts[first]), zmq_msg_size(&parts[first]),
+                               &who, networked, &out, &len) == LUGRE_OK)
             s_reply(s, zmq_msg_data(&parts[0]), zmq_msg_size(&parts[0]), delim, out, len);
         else
             LOG_ERROR(&s->log, "out of memory: a request from %s went unanswered", key);
@@ -296,12 +299,18 @@ int lugre_server_new(lugre_server **out, const lugre_server_config *c, void *zmq
         return s_fail(s, LUGRE_EIO, err, errlen, "bind", c->pub_endpoint);
     s_endpoint(s->router, s->rpc_ep, sizeof s->rpc_ep, c->rpc_endpoint);
     s_endpoint(s->pub, s->pub_ep, sizeof s->pub_ep, c->pub_endpoint);
-    /* after s_endpoint: ZMQ_LAST_ENDPOINT would name this one */
+    /* after s_endpoint: ZMQ_LAST_ENDPOINT would name these */
     if (c->pub_extra_endpoint[0] && zmq_bind(s->pub, c->pub_extra_endpoint) != 0)
         return s_fail(s, LUGRE_EIO, err, errlen, "bind", c->pub_extra_endpoint);
+    if (c->pub_extra_endpoint[0])
+        s_endpoint(s->pub, s->svc->pub_extra_endpoint, sizeof s->svc->pub_extra_endpoint,
+                   c->pub_extra_endpoint);
+    if (c->rpc_extra_endpoint[0] && zmq_bind(s->router, c->rpc_extra_endpoint) != 0)
+        return s_fail(s, LUGRE_EIO, err, errlen, "bind", c->rpc_extra_endpoint);
     snprintf(s->svc->pub_endpoint, sizeof s->svc->pub_endpoint, "%s", s->pub_ep);
-    LOG_INFO(&s->log, "lugred %s: requests on %s, stream on %s%s%s", LUGRI_SERVER_VERSION,
-             s->rpc_ep, s->pub_ep, c->pub_extra_endpoint[0] ? " and " : "", c->pub_extra_endpoint);
+    LOG_INFO(&s->log, "lugred %s: requests on %s%s%s, stream on %s%s%s", LUGRI_SERVER_VERSION,
+             s->rpc_ep, c->rpc_extra_endpoint[0] ? " and " : "", c->rpc_extra_endpoint,
+             s->pub_ep, c->pub_extra_endpoint[0] ? " and " : "", s->svc->pub_extra_endpoint);
     *out = s;
     return LUGRE_OK;
 }

@@ -37,6 +37,7 @@ typedef struct lugri_service {
     lugri_registry *reg;    /* owned */
     lugri_sink sink;        /* send() set by the owner of the PUB socket; buf owned */
     char pub_endpoint[256]; /* as bound, for Hello */
+    char pub_extra_endpoint[256]; /* cfg.pub_extra_endpoint as bound ("" none), for Hello */
     lugri_service_stats stats;
     double start_mono_ms;
     double last_expire_mono_ms;

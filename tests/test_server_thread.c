@@ -2,7 +2,9 @@
  * process: started on inproc:// endpoints of a context, a client on the same context says
  * Hello, creates a session and steps it, then the thread stops cleanly; a start that cannot
  * bind says why and leaves no thread and no server behind; a second PUB endpoint
- * (pub_extra_endpoint) carries the stream too. */
+ * (pub_extra_endpoint) carries the stream too; a second request endpoint (rpc_extra_endpoint)
+ * on loopback TCP serves a client of its own while the inproc:// one still works, and Hello
+ * names each the stream it can reach. */
 #include <setjmp.h>
 #include <signal.h>
 #include <stdarg.h>
@@ -10,6 +12,11 @@
 #include <stdint.h>
 #include <stdio.h>
 #include <string.h>
+#include <unistd.h>
+
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
 
 #include <cmocka.h>
 #include <zmq.h>
@@ -180,12 +187,112 @@ static void test_pub_extra(void **state)
     assert_int_equal(zmq_ctx_term(ctx), 0);
 }
 
+/* A TCP port of 127.0.0.1 that nothing listens on at the moment. */
+static unsigned s_free_port(void)
+{
+    int fd = socket(AF_INET, SOCK_STREAM, 0);
+    assert_true(fd >= 0);
+    struct sockaddr_in a = {.sin_family = AF_INET, .sin_addr.s_addr = htonl(INADDR_LOOPBACK)};
+    socklen_t n = sizeof a;
+    assert_int_equal(bind(fd, (struct sockaddr *)&a, sizeof a), 0);
+    assert_int_equal(getsockname(fd, (struct sockaddr *)&a, &n), 0);
+    close(fd);
+    return ntohs(a.sin_port);
+}
+
+/* Hello, Create and ten Steps on c; returns the session id. */
+static uint32_t s_create_step(lugre_client *c, const char *want_stream)
+{
+    lugre_hello_info hi;
+    assert_int_equal(lugre_client_hello(c, &hi), LUGRE_OK);
+    assert_string_equal(hi.stream_endpoint, want_stream);
+    lugre_create_opts o;
+    lugre_create_opts_init(&o);
+    o.preset = "canudas1995";
+    o.solver.dt = 1e-3;
+    lugre_session_info info;
+    assert_int_equal(lugre_client_create(c, &o, &info), LUGRE_OK);
+    assert_true(info.id > 0);
+    lugre_step_result r;
+    memset(&r, 0, sizeof r);
+    assert_int_equal(lugre_client_step(c, info.id, 0, 10, NULL, &r), LUGRE_OK);
+    assert_int_equal(r.step_index, 10);
+    return info.id;
+}
+
+/* rpc_extra_endpoint: the ROUTER socket also bound on loopback TCP; a client there says
+ * Hello, creates and steps while one on inproc:// does the same. Hello tells the TCP client
+ * the second PUB endpoint (it cannot reach inproc://) and the inproc:// one its own. A
+ * non-loopback or unbindable extra endpoint is refused at start, saying which. */
+static void test_rpc_extra(void **state)
+{
+    (void)state;
+    void *ctx = zmq_ctx_new();
+    lugre_server_config cfg;
+    char err[512] = "";
+    lugre_server_thread *t = NULL;
+    s_config(&cfg, "inproc://rx-rpc", "inproc://rx-pub");
+    snprintf(cfg.rpc_extra_endpoint, sizeof cfg.rpc_extra_endpoint, "tcp://0.0.0.0:1");
+    assert_int_not_equal(lugre_server_thread_start(&t, &cfg, ctx, err, sizeof err), LUGRE_OK);
+    assert_null(t);
+    assert_non_null(strstr(err, "tcp://0.0.0.0:1"));
+    assert_non_null(strstr(err, "CURVE"));
+    err[0] = '\0';
+    snprintf(cfg.rpc_extra_endpoint, sizeof cfg.rpc_extra_endpoint, "nowhere://x");
+    assert_int_not_equal(lugre_server_thread_start(&t, &cfg, ctx, err, sizeof err), LUGRE_OK);
+    assert_null(t);
+    assert_non_null(strstr(err, "nowhere://x"));
+
+    char rpc[64], pub[64];
+    snprintf(rpc, sizeof rpc, "tcp://127.0.0.1:%u", s_free_port());
+    snprintf(pub, sizeof pub, "tcp://127.0.0.1:%u", s_free_port());
+    snprintf(cfg.rpc_extra_endpoint, sizeof cfg.rpc_extra_endpoint, "%s", rpc);
+    snprintf(cfg.pub_extra_endpoint, sizeof cfg.pub_extra_endpoint, "%s", pub);
+    assert_int_equal(lugre_server_thread_start(&t, &cfg, ctx, err, sizeof err), LUGRE_OK);
+    assert_string_equal(lugre_server_thread_rpc_endpoint(t), "inproc://rx-rpc");
+    lugre_client_opts co;
+    lugre_client_opts_default(&co);
+    co.timeout_ms = 10000; /* generous: only so that nothing hangs */
+    lugre_client *net = NULL, *in = NULL;
+    assert_int_equal(lugre_client_new(&net, rpc, &co), LUGRE_OK); /* a context of its own */
+    co.zmq_ctx = ctx;
+    assert_int_equal(lugre_client_new(&in, "inproc://rx-rpc", &co), LUGRE_OK);
+    uint32_t a = s_create_step(net, pub);
+    uint32_t b = s_create_step(in, "inproc://rx-pub");
+    assert_int_not_equal(a, b);
+    /* each sees the other's session: one server behind both endpoints */
+    lugre_session_detail d;
+    assert_int_equal(lugre_client_get(net, b, &d), LUGRE_OK);
+    assert_int_equal(d.counters.steps, 10);
+    assert_int_equal(lugre_client_get(in, a, &d), LUGRE_OK);
+    assert_int_equal(d.counters.steps, 10);
+    lugre_client_destroy(&net);
+    lugre_client_destroy(&in);
+    assert_int_equal(lugre_server_thread_stop(&t), LUGRE_OK);
+
+    /* without pub_extra_endpoint a TCP client is told pub_endpoint, the only one there is
+     * (a new port: libzmq closes the old listener asynchronously) */
+    cfg.pub_extra_endpoint[0] = '\0';
+    snprintf(rpc, sizeof rpc, "tcp://127.0.0.1:%u", s_free_port());
+    snprintf(cfg.rpc_extra_endpoint, sizeof cfg.rpc_extra_endpoint, "%s", rpc);
+    assert_int_equal(lugre_server_thread_start(&t, &cfg, ctx, err, sizeof err), LUGRE_OK);
+    co.zmq_ctx = NULL;
+    assert_int_equal(lugre_client_new(&net, rpc, &co), LUGRE_OK);
+    lugre_hello_info hi;
+    assert_int_equal(lugre_client_hello(net, &hi), LUGRE_OK);
+    assert_string_equal(hi.stream_endpoint, "inproc://rx-pub");
+    lugre_client_destroy(&net);
+    assert_int_equal(lugre_server_thread_stop(&t), LUGRE_OK);
+    assert_int_equal(zmq_ctx_term(ctx), 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_serves_inproc),
         cmocka_unit_test(test_bind_failure),
         cmocka_unit_test(test_pub_extra),
+        cmocka_unit_test(test_rpc_extra),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -73,9 +73,14 @@ typedef struct lugre_server_config {
     uint32_t spin_us;
     /* A second endpoint the PUB socket binds besides pub_endpoint, for monitors in other
      * processes when pub_endpoint is inproc:// (a controller's --pub with --embed); "": none.
-     * It is checked as the others are (loopback, or CURVE, or insecure); Hello still names
-     * pub_endpoint. */
+     * It is checked as the others are (loopback, or CURVE, or insecure); Hello names
+     * pub_endpoint, except to a client that came over tcp:// or ipc:// while pub_endpoint
+     * is inproc:// (which it cannot reach): that one is told pub_extra_endpoint (as bound). */
     char pub_extra_endpoint[256];
+    /* A second endpoint the ROUTER socket binds besides rpc_endpoint, so that a monitor in
+     * another process can make requests too (List, ReadTrace: `lugre monitor --server EP` on
+     * a controller's --embed --rpc EP --pub EP2); "": none. Checked as pub_extra_endpoint. */
+    char rpc_extra_endpoint[256];
 } lugre_server_config;
 
 /* Every field from the daemon's option table (server/config.c), the same defaults lugred uses. */
