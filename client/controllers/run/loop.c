@@ -163,7 +163,7 @@ int ctl_loop_open(ctl_loop **out, const ctl_loop_opts *o, char *err, size_t errl
     }
     int rc;
     if (o->embed) { /* the daemon in this process: requests on inproc:// of L->ctx */
-        if ((rc = ctl_embed_start(&L->embed, L->ctx, o->pub, &L->o.server, err, errlen)) !=
+        if ((rc = ctl_embed_start(&L->embed, L->ctx, o->pub, o->rpc, &L->o.server, err, errlen)) !=
             LUGRE_OK) {
             ctl_loop_destroy(&L);
             return rc;

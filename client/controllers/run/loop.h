@@ -48,6 +48,8 @@ typedef struct ctl_loop_opts {
                           the loop's context) instead of reaching one at server */
     const char *pub;   /* with embed: an endpoint its PUB socket binds too, for monitors in
                           other processes; NULL: none */
+    const char *rpc;   /* with embed: an endpoint its ROUTER socket binds too, for monitors
+                          that make requests (lugre monitor --server); NULL: none */
 } ctl_loop_opts;
 
 /* A law: decides the inputs for the next step from a sample; returns 1 when it is done. */

@@ -1,7 +1,8 @@
 /* loop_embed.c: a controller's --embed: the daemon served in a thread of the controller
  * (lugre_server_thread, lugre/server.h) on inproc:// of the loop's ZeroMQ context, so that
- * requests and the stream go through no socket of the kernel. A build without the server
- * library has no --embed to give. */
+ * requests and the stream go through no socket of the kernel; --pub and --rpc bind its
+ * sockets on a second endpoint each, for monitors in other processes. A build without the
+ * server library has no --embed to give. */
 #include <stdio.h>
 #include <stdlib.h>
 
@@ -14,8 +15,8 @@ struct ctl_embed {
     lugre_server_thread *t;
 };
 
-int ctl_embed_start(ctl_embed **out, void *ctx, const char *pub, const char **rpc, char *err,
-                    size_t errlen)
+int ctl_embed_start(ctl_embed **out, void *ctx, const char *pub, const char *rpc_extra,
+                    const char **rpc, char *err, size_t errlen)
 {
     *out = NULL;
     lugre_server_config cfg;
@@ -26,6 +27,13 @@ int ctl_embed_start(ctl_embed **out, void *ctx, const char *pub, const char **rp
                    (int)sizeof cfg.pub_extra_endpoint) {
         snprintf(err, errlen, "--pub %s: longer than %zu bytes", pub,
                  sizeof cfg.pub_extra_endpoint - 1);
+        return LUGRE_EINVAL;
+    }
+    if (rpc_extra &&
+        snprintf(cfg.rpc_extra_endpoint, sizeof cfg.rpc_extra_endpoint, "%s", rpc_extra) >=
+            (int)sizeof cfg.rpc_extra_endpoint) {
+        snprintf(err, errlen, "--rpc %s: longer than %zu bytes", rpc_extra,
+                 sizeof cfg.rpc_extra_endpoint - 1);
         return LUGRE_EINVAL;
     }
     cfg.log_level = LUGRE_LOG_WARN;
@@ -57,11 +65,12 @@ void ctl_embed_stop(ctl_embed **ep)
 
 #else
 
-int ctl_embed_start(ctl_embed **out, void *ctx, const char *pub, const char **rpc, char *err,
-                    size_t errlen)
+int ctl_embed_start(ctl_embed **out, void *ctx, const char *pub, const char *rpc_extra,
+                    const char **rpc, char *err, size_t errlen)
 {
     (void)ctx;
     (void)pub;
+    (void)rpc_extra;
     (void)rpc;
     *out = NULL;
     snprintf(err, errlen, "--embed: this build has no server library; give --server EP");

@@ -24,9 +24,10 @@ struct ctl_loop {
 };
 
 /* The embedded daemon of --embed (loop_embed.c): lugre_server_thread on inproc:// of ctx,
- * its PUB socket also on pub when not NULL; *rpc names its request endpoint. */
-int ctl_embed_start(ctl_embed **out, void *ctx, const char *pub, const char **rpc, char *err,
-                    size_t errlen);
+ * its PUB socket also on pub and its ROUTER socket also on rpc_extra when not NULL; *rpc
+ * names its (inproc://) request endpoint. */
+int ctl_embed_start(ctl_embed **out, void *ctx, const char *pub, const char *rpc_extra,
+                    const char **rpc, char *err, size_t errlen);
 void ctl_embed_stop(ctl_embed **ep);
 
 /* Appends to L->times; -1 when out of memory. */

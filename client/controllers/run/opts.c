@@ -34,7 +34,7 @@ typedef struct s_common_rows {
     char dt[32], duration[32];
 } s_common_rows;
 
-#define S_NCOMMON 24
+#define S_NCOMMON 25
 
 static void s_common_table(ctl_common *c, s_common_rows *x, opt_row *r)
 {
@@ -55,6 +55,9 @@ static void s_common_table(ctl_common *c, s_common_rows *x, opt_row *r)
         {ROW_STR("pub", &o->pub, "EP",
                  "with --embed: its stream also on EP (e.g. tcp://127.0.0.1:5556), for "
                  "monitors in other processes")},
+        {ROW_STR("rpc", &o->rpc, "EP",
+                 "with --embed: its requests also on EP (e.g. tcp://127.0.0.1:5555), for "
+                 "lugre --server EP monitor (give --pub too)")},
         {ROW_INT("timeout", &o->timeout_ms, "MS",
                  "wait this long for a reply before retrying (default 5000)"),
          ROW_RANGE(1, 3600000)},
@@ -120,7 +123,7 @@ static int s_check(const opt_spec *spec, ctl_common *c, s_common_rows *x)
 
 /* --embed replaces --server: both on the command line is a usage error, while LUGRE_SERVER
  * in the environment is ignored with --embed (the row then holds getenv's own pointer).
- * --pub is the embedded server's: it needs --embed. */
+ * --pub and --rpc are the embedded server's: they need --embed. */
 static int s_check_embed(const opt_spec *spec, const ctl_common *c, const opt_row *server)
 {
     const ctl_loop_opts *o = &c->loop;
@@ -131,6 +134,8 @@ static int s_check_embed(const opt_spec *spec, const ctl_common *c, const opt_ro
                                "in this program, --server reaches one elsewhere");
     if (o->pub && !o->embed)
         return opt_usage(spec, "--pub EP needs --embed (a lugred of its own has its own --pub)");
+    if (o->rpc && !o->embed)
+        return opt_usage(spec, "--rpc EP needs --embed (a lugred of its own has its own --rpc)");
     return OPT_OK;
 }
 
