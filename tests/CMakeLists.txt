@@ -124,6 +124,10 @@ if(TARGET lugre_control AND TARGET lugre-dwell AND TARGET lugre-position AND TAR
     LUGRE_POSITION_PATH="$<TARGET_FILE:lugre-position>")
   add_dependencies(test_controllers lugred lugre-dwell lugre-position)
   target_link_libraries(test_controllers PRIVATE Threads::Threads) # --embed --pub's subscriber
+  if(TARGET lugre) # --embed --rpc: lugre monitor records the embedded server's session
+    target_compile_definitions(test_controllers PRIVATE LUGRE_PATH="$<TARGET_FILE:lugre>")
+    add_dependencies(test_controllers lugre)
+  endif()
   add_test(NAME test_controllers COMMAND test_controllers)
   set_tests_properties(test_controllers PROPERTIES TIMEOUT 300)
 endif()

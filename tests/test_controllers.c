@@ -3,8 +3,9 @@
  * --json and its own figures are checked: the dwell controller's stations reached and held,
  * the compensated position controller settling where the uncompensated one hunts, in lockstep,
  * one short real-time run against the stream, calls slower than the first Hello's short
- * attempts that still end; and with --embed (the daemon in the controller), lockstep, and a
- * subscriber here following its --pub stream over loopback. Binary paths come from CMake. */
+ * attempts that still end; and with --embed (the daemon in the controller), lockstep, a
+ * subscriber here following its --pub stream over loopback, and `lugre monitor` recording it
+ * through --rpc and --pub. Binary paths come from CMake. */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -25,6 +26,7 @@
 
 #include "lugre/client.h"
 #include "proc_util.h"
+#include "support/fs.h"
 #include "support/json_check.h"
 
 #if !defined(LUGRED_PATH) || !defined(LUGRE_DWELL_PATH) || !defined(LUGRE_POSITION_PATH)
@@ -402,6 +404,83 @@ static void test_position_embed_pub(void **state)
     proc_result_free(&b.r);
 }
 
+#ifdef LUGRE_PATH
+/* --embed --rpc EP --pub EP2: `lugre --server EP monitor` in another process finds session 1
+ * of the embedded server over EP, follows it on the stream Hello names for it (EP2: the
+ * controller's own is inproc://) and records it; after both end the recording holds samples
+ * of session 1 in order. The monitor stops on its --duration, half of the controller's wall
+ * clock, so that it never races the embedded server's exit ("server lost", status 1). */
+static void test_position_embed_monitor(void **state)
+{
+    (void)state;
+    char rpc[64], pub[64], dir[64], rec[128];
+    unsigned p1 = s_free_port(), p2;
+    while ((p2 = s_free_port()) == p1)
+        ;
+    snprintf(rpc, sizeof rpc, "tcp://127.0.0.1:%u", p1);
+    snprintf(pub, sizeof pub, "tcp://127.0.0.1:%u", p2);
+    assert_non_null(fs_temp_dir(dir, sizeof dir, "lugre-embed-monitor"));
+    snprintf(rec, sizeof rec, "%s/rec.csv", dir);
+    /* a quarter of real time, as test_position_embed_pub: 8 s of wall clock */
+    s_bg ctl = {.argv = {LUGRE_POSITION_PATH, "--embed", "--rpc", rpc, "--pub", pub, "--target",
+                         "0.1", "--mode", "realtime", "--dt", "0.002", "--rt-factor", "0.25",
+                         "--duration", "2", "--json", NULL}};
+    atomic_init(&ctl.done, 0);
+    pthread_t tc, tm;
+    assert_int_equal(pthread_create(&tc, NULL, s_bg_main, &ctl), 0);
+    /* the monitor once the embedded server answers on EP; Hello names EP2 to this client */
+    lugre_client_opts co;
+    lugre_client_opts_default(&co);
+    co.timeout_ms = 20000; /* generous: ZeroMQ reconnects until the controller has bound EP */
+    lugre_client *c = NULL;
+    assert_int_equal(lugre_client_new(&c, rpc, &co), LUGRE_OK);
+    lugre_hello_info hi;
+    int hello = lugre_client_hello(c, &hi);
+    lugre_client_destroy(&c);
+    assert_int_equal(hello, LUGRE_OK);
+    assert_string_equal(hi.stream_endpoint, pub);
+    s_bg mon = {.argv = {LUGRE_PATH, "--server", rpc, "monitor", "--no-tty", "--record", rec,
+                         "--duration", "4", "1", NULL}};
+    atomic_init(&mon.done, 0);
+    assert_int_equal(pthread_create(&tm, NULL, s_bg_main, &mon), 0);
+    pthread_join(tc, NULL);
+    pthread_join(tm, NULL);
+    assert_int_equal(ctl.rc, 0);
+    assert_int_equal(mon.rc, 0);
+    if (ctl.r.status != 0 || mon.r.status != 0)
+        fprintf(stderr, "controller: %d %s\nmonitor: %d %s\n", ctl.r.status, ctl.r.err,
+                mon.r.status, mon.r.err);
+    cJSON *o = s_json(&ctl.r);
+    assert_int_equal((int)s_num(o, "session"), 1);
+    double samples = s_num(o, "samples");
+    cJSON_Delete(o);
+    assert_int_equal(mon.r.status, 0);
+    assert_non_null(strstr(mon.r.err, "session 1"));
+    /* one SESSION given: no session column; rows in order of t, within the run */
+    char *csv = (char *)fs_read_file(rec, NULL);
+    assert_non_null(csv);
+    assert_memory_equal(csv, "t,x,v,z,l,F,vp,u\n", 17);
+    size_t rows = 0;
+    double last = 0;
+    for (char *line = strchr(csv, '\n'); line && line[1]; line = strchr(line + 1, '\n')) {
+        char *end;
+        double t = strtod(line + 1, &end);
+        assert_true(end > line + 1 && *end == ',');
+        assert_true(t > last);
+        assert_true(t <= 2.0 + 1e-9);
+        last = t;
+        rows++;
+    }
+    fprintf(stderr, "--rpc: the monitor recorded %zu of %.0f samples, to t = %.3f s\n", rows,
+            samples, last);
+    assert_true(rows > 0);
+    free(csv);
+    fs_rm_rf(dir);
+    proc_result_free(&ctl.r);
+    proc_result_free(&mon.r);
+}
+#endif
+
 /* ---- the command lines ------------------------------------------------------------------ */
 
 static void s_expect(int status, const char *in_err, const char *prog, ...)
@@ -442,6 +521,7 @@ static void test_command_lines(void **state)
     assert_non_null(strstr(r.out, "--compensation"));
     assert_non_null(strstr(r.out, "--embed"));
     assert_non_null(strstr(r.out, "--pub EP"));
+    assert_non_null(strstr(r.out, "--rpc EP"));
     proc_result_free(&r);
 
     s_expect(2, "--stations is required", LUGRE_DWELL_PATH, NULL);
@@ -456,9 +536,13 @@ static void test_command_lines(void **state)
              "--embed", "--server", "tcp://127.0.0.1:1", NULL);
     s_expect(2, "--pub EP needs --embed", LUGRE_DWELL_PATH, "--stations", "1:1", "--pub",
              "tcp://127.0.0.1:1", NULL);
+    s_expect(2, "--rpc EP needs --embed", LUGRE_POSITION_PATH, "--target", "1", "--rpc",
+             "tcp://127.0.0.1:1", NULL);
     /* a stream endpoint the embedded server may not bind: said, status 1 */
     s_expect(1, "refusing to bind tcp://0.0.0.0:1", LUGRE_POSITION_PATH, "--target", "1", "--embed",
              "--pub", "tcp://0.0.0.0:1", NULL);
+    s_expect(1, "refusing to bind tcp://0.0.0.0:2", LUGRE_POSITION_PATH, "--target", "1",
+             "--embed", "--rpc", "tcp://0.0.0.0:2", NULL);
     /* the old name of --stations still works, with a note */
     s_expect(1, "--station is deprecated: use --stations", LUGRE_DWELL_PATH, "--station", "1:1",
              "--server", "tcp://127.0.0.1:1", "--retries", "0", NULL);
@@ -510,6 +594,9 @@ int main(void)
         cmocka_unit_test(test_slow_calls_after_fast_hello),
         cmocka_unit_test(test_position_embed),
         cmocka_unit_test(test_position_embed_pub),
+#ifdef LUGRE_PATH
+        cmocka_unit_test(test_position_embed_monitor),
+#endif
     };
     return cmocka_run_group_tests(tests, s_setup, s_teardown);
 }
