@@ -91,8 +91,8 @@ int lugri_h_hello(lugri_service *svc, lugri_call *call)
     /* an inproc:// stream is out of reach of a client in another process: it gets the
      * second PUB endpoint when there is one (a controller's --embed --rpc EP --pub EP2) */
     int unreachable = call->networked && strncmp(svc->pub_endpoint, "inproc://", 9) == 0;
-    r->stream_endpoint = unreachable && svc->pub_extra_endpoint[0] ? svc->pub_extra_endpoint
-                                                                   : svc->pub_endpoint;
+    r->stream_endpoint =
+        unreachable && svc->pub_extra_endpoint[0] ? svc->pub_extra_endpoint : svc->pub_endpoint;
     call->rb->reply.body_case = LUGRE__V1__REPLY__BODY_HELLO;
     call->rb->reply.hello = r;
     return LUGRE_OK;

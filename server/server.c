@@ -309,8 +309,8 @@ int lugre_server_new(lugre_server **out, const lugre_server_config *c, void *zmq
         return s_fail(s, LUGRE_EIO, err, errlen, "bind", c->rpc_extra_endpoint);
     snprintf(s->svc->pub_endpoint, sizeof s->svc->pub_endpoint, "%s", s->pub_ep);
     LOG_INFO(&s->log, "lugred %s: requests on %s%s%s, stream on %s%s%s", LUGRI_SERVER_VERSION,
-             s->rpc_ep, c->rpc_extra_endpoint[0] ? " and " : "", c->rpc_extra_endpoint,
-             s->pub_ep, c->pub_extra_endpoint[0] ? " and " : "", s->svc->pub_extra_endpoint);
+             s->rpc_ep, c->rpc_extra_endpoint[0] ? " and " : "", c->rpc_extra_endpoint, s->pub_ep,
+             c->pub_extra_endpoint[0] ? " and " : "", s->svc->pub_extra_endpoint);
     *out = s;
     return LUGRE_OK;
 }

@@ -34,9 +34,9 @@ typedef struct lugri_service_stats {
 typedef struct lugri_service {
     lugre_server_config cfg;
     const lugri_log *log;
-    lugri_registry *reg;    /* owned */
-    lugri_sink sink;        /* send() set by the owner of the PUB socket; buf owned */
-    char pub_endpoint[256]; /* as bound, for Hello */
+    lugri_registry *reg;          /* owned */
+    lugri_sink sink;              /* send() set by the owner of the PUB socket; buf owned */
+    char pub_endpoint[256];       /* as bound, for Hello */
     char pub_extra_endpoint[256]; /* cfg.pub_extra_endpoint as bound ("" none), for Hello */
     lugri_service_stats stats;
     double start_mono_ms;

@@ -541,8 +541,8 @@ static void test_command_lines(void **state)
     /* a stream endpoint the embedded server may not bind: said, status 1 */
     s_expect(1, "refusing to bind tcp://0.0.0.0:1", LUGRE_POSITION_PATH, "--target", "1", "--embed",
              "--pub", "tcp://0.0.0.0:1", NULL);
-    s_expect(1, "refusing to bind tcp://0.0.0.0:2", LUGRE_POSITION_PATH, "--target", "1",
-             "--embed", "--rpc", "tcp://0.0.0.0:2", NULL);
+    s_expect(1, "refusing to bind tcp://0.0.0.0:2", LUGRE_POSITION_PATH, "--target", "1", "--embed",
+             "--rpc", "tcp://0.0.0.0:2", NULL);
     /* the old name of --stations still works, with a note */
     s_expect(1, "--station is deprecated: use --stations", LUGRE_DWELL_PATH, "--station", "1:1",
              "--server", "tcp://127.0.0.1:1", "--retries", "0", NULL);

@@ -365,8 +365,8 @@ static void recording_equals_dwell_trace(void **state)
     s_path(err, sizeof err, "all.err");
     s_path(ref, sizeof ref, "dwell.csv");
     char *mon_argv[] = {
-        LUGRE_PATH,     "--server", s_lugred.rpc,   "monitor", "--no-tty",  "--record", rec,
-        "--until-idle", S_LONG_IDLE, "--list-every", "0.1",    "--summary", sum,        NULL};
+        LUGRE_PATH,     "--server",  s_lugred.rpc,   "monitor", "--no-tty",  "--record", rec,
+        "--until-idle", S_LONG_IDLE, "--list-every", "0.1",     "--summary", sum,        NULL};
     pid_t mon = s_spawn(mon_argv, out, err);
     assert_true(mon > 0);
     assert_true(s_wait_for(out, "monitor", 30)); /* it is up and listing */

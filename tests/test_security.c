@@ -655,7 +655,8 @@ static void test_monitor_reads_only(void **state)
     assert_true(ss.batches >= 1); /* at least one came on the stream, not all by ReadTrace */
     print_message("the first batch came after %llu single steps\n", (unsigned long long)total);
     if (total < TOTAL) {
-        assert_int_equal(lugre_client_step(a, id, total, (uint32_t)(TOTAL - total), NULL, &r), LUGRE_OK);
+        assert_int_equal(lugre_client_step(a, id, total, (uint32_t)(TOTAL - total), NULL, &r),
+                         LUGRE_OK);
         total = TOTAL;
     }
     lugre_session_detail d;

@@ -29,9 +29,8 @@ int ctl_embed_start(ctl_embed **out, void *ctx, const char *pub, const char *rpc
                  sizeof cfg.pub_extra_endpoint - 1);
         return LUGRE_EINVAL;
     }
-    if (rpc_extra &&
-        snprintf(cfg.rpc_extra_endpoint, sizeof cfg.rpc_extra_endpoint, "%s", rpc_extra) >=
-            (int)sizeof cfg.rpc_extra_endpoint) {
+    if (rpc_extra && snprintf(cfg.rpc_extra_endpoint, sizeof cfg.rpc_extra_endpoint, "%s",
+                              rpc_extra) >= (int)sizeof cfg.rpc_extra_endpoint) {
         snprintf(err, errlen, "--rpc %s: longer than %zu bytes", rpc_extra,
                  sizeof cfg.rpc_extra_endpoint - 1);
         return LUGRE_EINVAL;
