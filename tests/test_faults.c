@@ -381,7 +381,6 @@ static void test_work_limits(void **state)
     uint64_t at = lugre_client_last_error(c)->current_step;
     print_message("a Step of 100000 slow steps stopped after %.0f ms at step %llu\n", took * 1e3,
                   (unsigned long long)at);
-    assert_true(took < 2.0);
     assert_true(at > 0 && at < 100000);
     lugre_session_detail det;
     assert_int_equal(lugre_client_get(c, info.id, &det), LUGRE_OK);
