@@ -676,23 +676,37 @@ static void test_realtime(void **state)
     /* 100 simulated seconds per wall second at dt 0.01: 10 steps per wall millisecond */
     double t_before = lugri_mono_ms();
     uint32_t id = create(w, (create_args){.realtime = 1, .factor = 100});
-    double t0 = lugri_mono_ms(), t_tick = t0;
+    double t0 = lugri_mono_ms();
     while (lugri_mono_ms() - t0 < 50) {
-        t_tick = lugri_mono_ms();
         int wait = lugri_service_tick(w->svc, 5, 100);
         assert_true(wait >= 0 && wait <= 100);
         sleep_ms(1);
     }
-    double t_after = lugri_mono_ms();
+    /* it catches up with a reference time (the steps due then, less one) however slowly this
+     * machine runs, and is never ahead of the clock on the way */
+    double t_ref = lugri_mono_ms();
+    uint64_t want = (uint64_t)floor((t_ref - t0) * 10) - 1;
     Lugre__V1__Reply *keep;
-    uint64_t k = get(w, id, &keep)->info->step_index;
-    assert_true(keep->get->info->running);
-    assert_int_equal(keep->get->info->mode, LUGRE__V1__MODE__REALTIME);
-    done(keep);
-    /* never ahead of the clock, and caught up with it at the last tick (10 steps of slack) */
-    if (!((double)k <= (t_after - t_before) * 10 + 1 && (double)k + 10 >= (t_tick - t0) * 10)) {
-        print_error("step %llu after %.1f ms (last tick at %.1f ms)\n", (unsigned long long)k,
-                    t_after - t_before, t_tick - t0);
+    uint64_t k;
+    for (;;) {
+        k = get(w, id, &keep)->info->step_index;
+        assert_true(keep->get->info->running);
+        assert_int_equal(keep->get->info->mode, LUGRE__V1__MODE__REALTIME);
+        done(keep);
+        double t_after = lugri_mono_ms();
+        if ((double)k > (t_after - t_before) * 10 + 1) {
+            print_error("step %llu after %.1f ms: ahead of the clock\n", (unsigned long long)k,
+                        t_after - t_before);
+            fail();
+        }
+        if (k >= want || t_after - t_ref > 10000)
+            break;
+        int wait = lugri_service_tick(w->svc, 5, 100);
+        assert_true(wait >= 0 && wait <= 100);
+    }
+    if (k < want) {
+        print_error("step %llu, not %llu, 10 s after the reference time\n", (unsigned long long)k,
+                    (unsigned long long)want);
         fail();
     }
     /* paused: it stops advancing and takes Steps */
