@@ -37,7 +37,6 @@ static const char *s_lugred;
 #define CRASH_ROUNDS  20
 #define CRASH_WORKERS 3
 #define PER_WORKER    2
-#define HISTORY       4096
 
 typedef struct hist {
     uint64_t step;
@@ -52,8 +51,8 @@ typedef struct tracked {
     uint64_t inflight_to; /* its target step index */
     uint64_t floor;       /* step index on disk read just before the kill */
     int on_disk;          /* its file was there then: it must come back */
-    hist h[HISTORY];      /* acknowledged (step, state) pairs since the last restart */
-    size_t nh;
+    hist *h;              /* every acknowledged (step, state) pair since the last restart: */
+    size_t nh, cap;       /* all of them, however many Steps a round gets done */
 } tracked;
 
 typedef struct crash_ctx {
@@ -74,6 +73,22 @@ typedef struct worker {
     int first; /* its tracked entries: first .. first + PER_WORKER - 1 */
     unsigned seed;
 } worker;
+
+/* Appends to t's history (on the thread that steps t); out of memory ends the test. */
+static void s_hist_add(tracked *t, uint64_t step, const lugre_state *st)
+{
+    if (t->nh == t->cap) {
+        size_t cap = t->cap ? 2 * t->cap : 4096;
+        hist *h = realloc(t->h, cap * sizeof *h);
+        if (!h) {
+            fprintf(stderr, "crash test: out of memory for the step history\n");
+            abort();
+        }
+        t->h = h;
+        t->cap = cap;
+    }
+    t->h[t->nh++] = (hist){step, *st};
+}
 
 static void *s_stepper(void *arg)
 {
@@ -100,8 +115,7 @@ static void *s_stepper(void *arg)
             break; /* the daemon is gone: this Step may or may not have been applied */
         t->inflight = 0;
         t->acked = r.step_index;
-        if (t->nh < HISTORY)
-            t->h[t->nh++] = (hist){r.step_index, r.state};
+        s_hist_add(t, r.step_index, &r.state);
     }
     lugre_client_destroy(&cl);
     return NULL;
@@ -198,7 +212,7 @@ static void s_check_restored(crash_ctx *c, lugre_client *cl, int exact)
         t->acked = k;
         t->inflight = 0;
         t->nh = 0;
-        t->h[t->nh++] = (hist){k, d.state};
+        s_hist_add(t, k, &d.state);
     }
 }
 
@@ -212,6 +226,8 @@ static int s_teardown(void **state)
         s_kill9(c);
     if (c->dir[0])
         fs_rm_rf(c->dir);
+    for (int i = 0; i < c->nt; i++)
+        free(c->t[i].h);
     free(c);
     *state = NULL;
     return 0;
@@ -255,7 +271,7 @@ static void test_crash_loop(void **state)
                 continue;
             if (i < c->nt) { /* the gone one stays tracked: it must never come back */
                 assert_true(c->nt < 64);
-                c->t[c->nt++] = c->t[i];
+                c->t[c->nt++] = c->t[i]; /* its history goes with it */
             } else {
                 c->nt = i + 1;
             }
@@ -302,7 +318,7 @@ static void test_crash_loop(void **state)
         memset(&r, 0, sizeof r);
         assert_int_equal(lugre_client_step(cl, t->id, t->acked, 3, NULL, &r), LUGRE_OK);
         t->acked = r.step_index;
-        t->h[t->nh++] = (hist){r.step_index, r.state};
+        s_hist_add(t, r.step_index, &r.state);
     }
     lugre_client_destroy(&cl);
     assert_int_equal(proc_daemon_stop(&c->d), 0);
