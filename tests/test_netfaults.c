@@ -67,6 +67,9 @@ typedef struct worker {
     uint64_t asked; /* steps requested and acknowledged */
     int progress;   /* Steps done (atomic) */
     int done;       /* atomic */
+    const int *go;  /* when set: after gate_at Steps, wait there until *go (atomic) */
+    int gate_at;
+    int waiting; /* atomic: at the gate */
     lugre_client_counters k;
     int rc;
     char msg[256];
@@ -84,6 +87,11 @@ static void *s_worker(void *arg)
     if (w->rc == LUGRE_OK && (w->rc = lugre_client_create(c, &co, &info)) == LUGRE_OK)
         w->sid = info.id;
     for (int n = 0; n < w->requests && w->rc == LUGRE_OK; n++) {
+        if (w->go && n == w->gate_at) {
+            __atomic_store_n(&w->waiting, 1, __ATOMIC_RELEASE);
+            while (!__atomic_load_n(w->go, __ATOMIC_ACQUIRE))
+                sleep_s(0.001);
+        }
         uint32_t count = 1 + rand_r(&w->seed) % 7;
         lugre_step_result r;
         memset(&r, 0, sizeof r);
@@ -211,18 +219,17 @@ static int s_count_fds(pid_t pid)
     return n - 2;
 }
 
-/* Waits until every client has done at least `at` Steps; 0 when one finished first. */
-static int s_all_at(worker *w, int at)
+/* Waits until every client waits at its gate (1) or has ended (0: one failed before it). */
+static int s_all_at_gate(worker *w)
 {
     for (;;) {
-        int ready = 1;
+        int waiting = 0, ended = 0;
         for (int i = 0; i < CLIENTS; i++) {
-            if (__atomic_load_n(&w[i].done, __ATOMIC_ACQUIRE))
-                return 0;
-            ready &= __atomic_load_n(&w[i].progress, __ATOMIC_RELAXED) >= at;
+            waiting += __atomic_load_n(&w[i].waiting, __ATOMIC_ACQUIRE);
+            ended += __atomic_load_n(&w[i].done, __ATOMIC_ACQUIRE);
         }
-        if (ready)
-            return 1;
+        if (waiting + ended == CLIENTS)
+            return ended == 0;
         sleep_s(0.005);
     }
 }
@@ -259,6 +266,9 @@ static void s_run(const scenario *sc)
         assert_int_equal(netfault_apply(sc->kind, sc->per_mille, ports, 2), 0);
     double t_start = now_s();
     assert_int_equal(pthread_create(&stream_th, NULL, s_streamer, &st), 0);
+    /* the partition: every client waits at its gate (a quarter of its Steps) until the
+     * partition is in place, then goes on under it; none may get through while it lasts */
+    int go = 0;
     worker w[CLIENTS];
     for (int i = 0; i < CLIENTS; i++) {
         memset(&w[i], 0, sizeof w[i]);
@@ -266,15 +276,24 @@ static void s_run(const scenario *sc)
         w[i].requests = sc->requests;
         w[i].pace_s = sc->pace_s;
         w[i].seed = 1000u + (unsigned)i;
+        w[i].go = sc->kind == NETFAULT_PARTITION ? &go : NULL;
+        w[i].gate_at = sc->requests / 4;
         assert_int_equal(pthread_create(&th[i], NULL, s_worker, &w[i]), 0);
     }
     int partitioned = 0;
-    if (sc->kind == NETFAULT_PARTITION && s_all_at(w, sc->requests / 4)) {
-        assert_int_equal(netfault_apply(NETFAULT_PARTITION, 0, ports, 2), 0);
-        sleep_s(PARTITION_S);
-        for (int i = 0; i < CLIENTS; i++)
-            partitioned += !__atomic_load_n(&w[i].done, __ATOMIC_ACQUIRE);
-        assert_int_equal(netfault_apply(NETFAULT_NONE, 0, ports, 2), 0);
+    if (sc->kind == NETFAULT_PARTITION) {
+        int gated = s_all_at_gate(w);
+        if (gated)
+            assert_int_equal(netfault_apply(NETFAULT_PARTITION, 0, ports, 2), 0);
+        else
+            print_error("%s: a client ended before Step %d\n", sc->name, sc->requests / 4);
+        __atomic_store_n(&go, 1, __ATOMIC_RELEASE);
+        if (gated) {
+            sleep_s(PARTITION_S);
+            for (int i = 0; i < CLIENTS; i++)
+                partitioned += !__atomic_load_n(&w[i].done, __ATOMIC_ACQUIRE);
+            assert_int_equal(netfault_apply(NETFAULT_NONE, 0, ports, 2), 0);
+        }
     }
     assert_int_equal(partitioned, sc->kind == NETFAULT_PARTITION ? CLIENTS : 0);
 
