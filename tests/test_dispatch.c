@@ -709,6 +709,14 @@ static void test_realtime(void **state)
                     (unsigned long long)want);
         fail();
     }
+    /* and its clock runs at 10 steps per ms: step k + 1 is due 0.1 ms * (k + 1) after the
+     * session's start, which lay between t_before and t0 */
+    double due = (double)lugri_service_next_deadline_ns(w->svc) / 1e6, per = 0.1 * (double)(k + 1);
+    if (!(due >= t_before + per - 0.01 && due <= t0 + per + 0.01)) {
+        print_error("step %llu due %.3f ms after the start, not %.3f\n", (unsigned long long)k + 1,
+                    due - t_before, per);
+        fail();
+    }
     /* paused: it stops advancing and takes Steps */
     done(do_run(w, id, 0, 1));
     uint64_t p = get(w, id, &keep)->info->step_index;
