@@ -488,7 +488,7 @@ static void test_timeout_after_retries(void **state)
     double t0 = now_s();
     assert_int_equal(lugre_client_hello(f->c, NULL), LUGRE_ETIMEOUT);
     double el = now_s() - t0;
-    assert_true(el >= 0.1 * 3 * 0.9); /* it waited out three attempts of 100 ms */
+    assert_true(el >= 0.5 * 3 * 0.9); /* it waited out three attempts of 500 ms */
     const lugre_client_error *e = lugre_client_last_error(f->c);
     assert_int_equal(e->code, LUGRE_ETIMEOUT);
     assert_int_equal(e->wire_code, 0);
@@ -509,9 +509,12 @@ static void test_timeout_after_retries(void **state)
     assert_int_equal(lugre_client_hello(f->c, NULL), LUGRE_OK);
 }
 
+/* Attempts of 500 ms: long enough that the fake peer, a thread polling every 10 ms, has read
+ * each before the client closes its socket (closing drops what the peer has not read), even on
+ * a loaded machine. */
 static int s_setup_short(void **state)
 {
-    return s_setup_opts(state, 100, 2, 0, 0);
+    return s_setup_opts(state, 500, 2, 0, 0);
 }
 
 static void s_peer_set(fixture *f, int drop_all, int delay_ms)
@@ -529,16 +532,18 @@ static lugre_client_counters s_counters(const lugre_client *c)
     return k;
 }
 
-/* A patient client (10 s per attempt, 3 resends) whose first call may take 100 ms per attempt
- * and 2 resends. */
+/* A patient client (10 s per attempt, 3 resends) whose first call may take 300 ms per attempt
+ * and 2 resends (long enough for the peer thread to read each attempt, as s_setup_short). */
 static int s_setup_first(void **state)
 {
-    return s_setup_opts(state, 10000, 3, 100, 2);
+    return s_setup_opts(state, 10000, 3, 300, 2);
 }
 
-/* Against a silent peer the first call gives up after its own 3 attempts of 100 ms, long
- * before one attempt of timeout_ms; the call after it waits timeout_ms, so a reply held 400 ms
- * (four first attempts) arrives at its first attempt. */
+#define HELD_MS 1200 /* a reply held longer than the first call's three attempts in all */
+
+/* Against a silent peer the first call gives up after its own 3 attempts of 300 ms, long
+ * before one attempt of timeout_ms; the call after it waits timeout_ms, so a reply held
+ * HELD_MS arrives at its first attempt. */
 static void test_first_call_fails_fast(void **state)
 {
     fixture *f = *state;
@@ -547,7 +552,7 @@ static void test_first_call_fails_fast(void **state)
     assert_int_equal(lugre_client_hello(f->c, NULL), LUGRE_ETIMEOUT);
     const lugre_client_error *e = lugre_client_last_error(f->c);
     assert_int_equal(e->code, LUGRE_ETIMEOUT);
-    assert_non_null(strstr(e->message, "after 3 attempts of 100 ms"));
+    assert_non_null(strstr(e->message, "after 3 attempts of 300 ms"));
     uint64_t ids[8];
     assert_int_equal(s_seen_at_least(f, ids, 8, 3), 3); /* the same request three times */
     assert_int_equal(ids[0], 1);
@@ -557,7 +562,7 @@ static void test_first_call_fails_fast(void **state)
     assert_int_equal(k.retries, 2);
     assert_int_equal(k.timeouts, 1);
 
-    s_peer_set(f, 0, 400);
+    s_peer_set(f, 0, HELD_MS);
     lugre_stats st;
     assert_int_equal(lugre_client_stats(f->c, &st), LUGRE_OK);
     k = s_counters(f->c);
@@ -573,7 +578,7 @@ static void test_first_call_fails_fast(void **state)
 static void test_first_call_held_reply(void **state)
 {
     fixture *f = *state;
-    s_peer_set(f, 0, 400);
+    s_peer_set(f, 0, HELD_MS);
     assert_int_equal(lugre_client_hello(f->c, NULL), LUGRE_ETIMEOUT);
     assert_int_equal(s_counters(f->c).attempts, 3);
     lugre_hello_info h;
