@@ -7,7 +7,7 @@
  * run:
  *   drop       5 % of the packets dropped at random, both ways, the whole run;
  *   partition  every packet to or from the daemon's ports dropped for 10 s while the clients
- *              are halfway, then healed;
+ *              are a quarter of the way (each waits there until it is in place), then healed;
  *   reset      2 % of the packets answered with a TCP reset, both ways, the whole run.
  * Must hold, each time: every session at exactly the steps its client asked for and each of
  * those steps applied once (Get's step_index and steps), every Create and Destroy applied
@@ -200,7 +200,7 @@ static void *s_subscriber(void *arg)
 
 typedef struct scenario {
     const char *name;
-    netfault_kind kind; /* in force the whole run (DROP, RESET), or PARTITION halfway */
+    netfault_kind kind; /* in force the whole run (DROP, RESET), or PARTITION at the gate */
     unsigned per_mille;
     int requests;
     double pace_s;
