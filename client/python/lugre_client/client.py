@@ -140,14 +140,18 @@ class Client:
     """
 
     def __init__(self, endpoint: str | None = None, *, timeout_ms: int = 5000,
-                 retries: int = 3, name: str = "lugre_client.py",
+                 retries: int = 3, first_timeout_ms: int = 0, first_retries: int = 0,
+                 name: str = "lugre_client.py",
                  context: zmq.Context | None = None,
                  server_key: PathArg | Certificate | None = None,
                  key: PathArg | Certificate | tuple[str, str] | None = None,
                  curve: CurveKeys | None = None) -> None:
         """``endpoint``: the daemon's request endpoint; None or "": ``$LUGRE_SERVER``, else
         tcp://127.0.0.1:5555. ``timeout_ms``: the wait for one reply; ``retries``: resends
-        after a timeout (the same bytes, so applied once).
+        after a timeout (the same bytes, so applied once). ``first_timeout_ms`` and
+        ``first_retries`` (0: as the others) cap the first call only, as the C library's
+        options of the same names: nothing answering is said within a few seconds, while
+        later calls keep the patience asked for.
 
         ``server_key``: the daemon's public certificate file or its Z85 key; ``key``: this
         client's pair, ``NAME`` as written by ``lugre keygen NAME`` (reads ``NAME_secret``) or
@@ -156,10 +160,14 @@ class Client:
         missing key raises CertificateError (a ValueError) here, before anything is sent."""
         if timeout_ms <= 0 or retries < 0:
             raise ValueError("timeout_ms must be > 0 and retries >= 0")
+        if first_timeout_ms < 0 or first_retries < 0:
+            raise ValueError("first_timeout_ms and first_retries must be >= 0 (0: as the others)")
         self._curve = resolve(curve, server_key, key)
         self.endpoint = endpoint or default_endpoint()
         self.timeout_ms = timeout_ms
         self.retries = retries
+        self._first = (first_timeout_ms, first_retries)
+        self._called = False
         self.name = name
         self.counters = Counters()
         self._ctx = context or zmq.Context.instance()
@@ -216,10 +224,18 @@ class Client:
 
     # ---- one request -----------------------------------------------------------------------
 
-    def _wait(self, request_id: int) -> pb.Reply | None:
-        """The reply to request_id, or None when none came within the timeout."""
+    def _limits(self) -> tuple[int, int]:
+        """(timeout_ms, retries) of the call being made: the first one's caps, if any."""
+        if self._called:
+            return self.timeout_ms, self.retries
+        ft, fr = self._first
+        return (min(ft, self.timeout_ms) if ft else self.timeout_ms,
+                min(fr, self.retries) if fr else self.retries)
+
+    def _wait(self, request_id: int, timeout_ms: int) -> pb.Reply | None:
+        """The reply to request_id, or None when none came within timeout_ms."""
         assert self._sock is not None
-        deadline = time.monotonic() + self.timeout_ms / 1000
+        deadline = time.monotonic() + timeout_ms / 1000
         while True:
             left_ms = max(0, int((deadline - time.monotonic()) * 1000))
             if not self._sock.poll(left_ms, zmq.POLLIN):
@@ -254,8 +270,10 @@ class Client:
         self._next_id += 1
         data = request.SerializeToString()
         self.counters.requests += 1
+        timeout_ms, retries = self._limits()
+        self._called = True
         reply: pb.Reply | None = None
-        for attempt in range(self.retries + 1):
+        for attempt in range(retries + 1):
             if attempt:
                 self.counters.retries += 1
                 self._open()
@@ -266,17 +284,17 @@ class Client:
                 # CURVE handshake) has no pipe to queue on, and send() would wait forever
                 self._sock.send(data, zmq.NOBLOCK)
             except zmq.Again:
-                time.sleep(self.timeout_ms / 1000.0)  # counts as a lost attempt
+                time.sleep(timeout_ms / 1000.0)  # counts as a lost attempt
                 continue
-            reply = self._wait(request.request_id)
+            reply = self._wait(request.request_id, timeout_ms)
             if reply is not None:
                 break
         if reply is None:
             self.counters.timeouts += 1
             self._open()  # leave no request outstanding on the socket
-            n = self.retries + 1
+            n = retries + 1
             raise LugreTimeout(f"{case or 'request'}: no reply from {self.endpoint} after {n} "
-                               f"attempt{'s' if n > 1 else ''} of {self.timeout_ms} ms")
+                               f"attempt{'s' if n > 1 else ''} of {timeout_ms} ms")
         if reply.HasField("error") and reply.error.code != pb.OK:
             raise LugreError.from_wire(reply.error, case)
         got = reply.WhichOneof("body")

@@ -301,6 +301,29 @@ class ClientIdTest(unittest.TestCase):
             a.close()
             b.close()
 
+    def test_first_call_fails_fast_then_waits(self) -> None:
+        # nothing listens on port 9: the first call gives up after its own caps, and the calls
+        # after it keep timeout_ms and retries
+        c = Client("tcp://127.0.0.1:9", timeout_ms=10000, retries=3, first_timeout_ms=300,
+                   first_retries=2)
+        try:
+            self.assertEqual(c._limits(), (300, 2))
+            with self.assertRaises(LugreTimeout) as ctx:
+                c.hello()
+            self.assertIn("after 3 attempts of 300 ms", str(ctx.exception))
+            self.assertEqual((c.counters.attempts, c.counters.retries), (3, 2))
+            self.assertEqual(c._limits(), (10000, 3))
+        finally:
+            c.close()
+        # caps above the others are the others; 0 is "as the others"; negative is refused
+        with Client("tcp://127.0.0.1:9", timeout_ms=100, retries=1, first_timeout_ms=500,
+                    first_retries=5) as big, Client("tcp://127.0.0.1:9", timeout_ms=100,
+                                                    retries=1) as none:
+            self.assertEqual(big._limits(), (100, 1))
+            self.assertEqual(none._limits(), (100, 1))
+        with self.assertRaises(ValueError):
+            Client("tcp://127.0.0.1:9", first_timeout_ms=-1)
+
     def test_id_in_the_request_bytes_and_retries_resend_them(self) -> None:
         fake = FakeDaemon(silent=1)
         a = Client(fake.endpoint, timeout_ms=2000, retries=5)
