@@ -538,6 +538,13 @@ static void test_command_lines(void **state)
              "tcp://127.0.0.1:1", NULL);
     s_expect(2, "--rpc EP needs --embed", LUGRE_POSITION_PATH, "--target", "1", "--rpc",
              "tcp://127.0.0.1:1", NULL);
+    s_expect(2, "--server-key and --key need --server", LUGRE_POSITION_PATH, "--target", "1",
+             "--embed", "--key", "ctl", NULL);
+    /* CURVE keys in the environment are for a daemon elsewhere: --embed runs without them (a
+     * key file that does not exist would fail the run if it were read) */
+    setenv("LUGRE_SERVER_KEY", "/nonexistent/lugre-server.key", 1);
+    s_expect(0, NULL, LUGRE_POSITION_PATH, "--target", "0.1", "--duration", "0.1", "--embed", NULL);
+    unsetenv("LUGRE_SERVER_KEY");
     /* a stream endpoint the embedded server may not bind: said, status 1 */
     s_expect(1, "refusing to bind tcp://0.0.0.0:1", LUGRE_POSITION_PATH, "--target", "1", "--embed",
              "--pub", "tcp://0.0.0.0:1", NULL);

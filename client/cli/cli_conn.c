@@ -70,8 +70,8 @@ int cli_connect(lugri_cli *cli, const char *cmd)
     o.timeout_ms = cli->timeout_ms;
     o.retries = cli->retries;
     if (cli->server) { /* the first Hello says within about 2 s that nothing answers */
-        o.first_timeout_ms = 500;
-        o.first_retries = 3;
+        o.first_timeout_ms = LUGRE_CLIENT_FAST_FIRST_TIMEOUT_MS;
+        o.first_retries = LUGRE_CLIENT_FAST_FIRST_RETRIES;
     }
     o.zmq_ctx = cli->ctx;
     o.name = "lugre-cli " LUGRE_VERSION;

@@ -9,8 +9,6 @@
 #include "opt.h"
 #include "suggest.h"
 
-enum { S_FROM_ENV = 1, S_FROM_ARGV = 2 };
-
 int opt_parse_double(const char *s, double *out)
 {
     if (!s || !*s)
@@ -201,6 +199,12 @@ int opt_given(const opt_row *rows, const char *name)
     return o && o->seen;
 }
 
+int opt_given_on_argv(const opt_row *rows, const char *name)
+{
+    const opt_row *o = opt_find((opt_row *)rows, name);
+    return o && o->seen == OPT_FROM_ARGV;
+}
+
 static opt_row *s_find_n(opt_row *rows, const char *name, size_t len)
 {
     for (opt_row *o = rows; o && o->name; o++)
@@ -364,7 +368,7 @@ static int s_defaults_env(const opt_spec *spec, opt_row *rows)
             continue;
         if (s_store(o, v, err, sizeof err) != 0)
             return opt_usage(spec, "%s (from %s)", err, o->env);
-        o->seen = S_FROM_ENV;
+        o->seen = OPT_FROM_ENV;
     }
     return OPT_OK;
 }
@@ -432,7 +436,7 @@ int opt_parse(const opt_spec *spec, opt_row *rows, int argc, char **argv, char *
         if (o->alias_of)
             fprintf(stderr, "%s: --%s is deprecated: use --%s\n", spec->prog, o->name, o->alias_of);
         o = s_target(rows, o);
-        if (o->type != OPT_LIST && o->type != OPT_FLAG && o->seen == S_FROM_ARGV)
+        if (o->type != OPT_LIST && o->type != OPT_FLAG && o->seen == OPT_FROM_ARGV)
             return opt_usage(spec, "--%s given twice", o->name);
         const char *val = NULL;
         if (o->type == OPT_FLAG || o->type == OPT_ACTION) {
@@ -448,7 +452,7 @@ int opt_parse(const opt_spec *spec, opt_row *rows, int argc, char **argv, char *
         }
         if (s_store(o, val, err, sizeof err) != 0)
             return opt_usage(spec, "%s", err);
-        o->seen = S_FROM_ARGV;
+        o->seen = OPT_FROM_ARGV;
         if (o->type == OPT_ACTION)
             return OPT_EXIT;
     }

@@ -40,6 +40,8 @@ typedef struct opt_list {
     size_t n, cap;
 } opt_list;
 
+enum { OPT_FROM_ENV = 1, OPT_FROM_ARGV = 2 }; /* where a row's value came from (seen) */
+
 typedef struct opt_row {
     const char *name; /* long name without the dashes; NULL ends the table */
     opt_type type;
@@ -53,7 +55,7 @@ typedef struct opt_row {
     const char *const *choices; /* OPT_ENUM: names, NULL-terminated */
     const char *alias_of;       /* an old name: the row it stands for (a deprecation note) */
     int required;               /* "--NAME METAVAR is required" when not given */
-    int seen;                   /* set by the parser: given on the command line or in env */
+    int seen;                   /* set by the parser: 0, OPT_FROM_ENV or OPT_FROM_ARGV */
 } opt_row;
 
 /* Shorthands for table rows: {ROW_DBL("dt", &dt, "S", "step"), ROW_POSITIVE}. The modifiers
@@ -116,6 +118,8 @@ int opt_usage(const opt_spec *spec, const char *fmt, ...) __attribute__((format(
 /* The row of that name (NULL: none), and whether it was given. */
 opt_row *opt_find(opt_row *rows, const char *name);
 int opt_given(const opt_row *rows, const char *name);
+/* Whether it was given on the command line (not only in the environment). */
+int opt_given_on_argv(const opt_row *rows, const char *name);
 void opt_list_free(opt_list *l);
 
 /* Strict number parsing: the whole string. 0 ok, -1 bad. */

@@ -53,6 +53,11 @@ typedef struct lugre_client_opts {
     int first_retries;
 } lugre_client_opts;
 
+/* The first call's caps the lugre programs use: a daemon that is not there is said within
+ * about 2 s (4 attempts of 500 ms). */
+#define LUGRE_CLIENT_FAST_FIRST_TIMEOUT_MS 500
+#define LUGRE_CLIENT_FAST_FIRST_RETRIES    3
+
 void lugre_client_opts_default(lugre_client_opts *o);
 
 /* CURVE keys from czmq certificate files (lugre/cert.h, `lugre keygen`), for the opts. */

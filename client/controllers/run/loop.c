@@ -177,17 +177,20 @@ int ctl_loop_open(ctl_loop **out, const ctl_loop_opts *o, char *err, size_t errl
     co.retries = o->retries;
     /* the first Hello says within about 2 s that nothing answers; the calls after it wait
      * --timeout, as patiently as asked */
-    co.first_timeout_ms = 500;
-    co.first_retries = 3;
+    co.first_timeout_ms = LUGRE_CLIENT_FAST_FIRST_TIMEOUT_MS;
+    co.first_retries = LUGRE_CLIENT_FAST_FIRST_RETRIES;
     co.zmq_ctx = L->ctx;
     co.name = o->prog;
     lugre_client_keys keys; /* CURVE when given (or in the environment) */
-    rc = lugre_client_keys_load(&keys, o->server_key, o->key, err, errlen);
+    memset(&keys, 0, sizeof keys);
+    /* the embedded server has no CURVE: keys in the environment are not for it */
+    rc = o->embed ? LUGRE_OK : lugre_client_keys_load(&keys, o->server_key, o->key, err, errlen);
     if (rc != LUGRE_OK) {
         ctl_loop_destroy(&L);
         return rc;
     }
-    lugre_client_keys_apply(&keys, &co);
+    if (!o->embed)
+        lugre_client_keys_apply(&keys, &co);
     rc = lugre_client_new(&L->c, server, &co);
     lugre_client_keys_clear(&keys); /* the client keeps its own copy */
     if (rc != LUGRE_OK) {

@@ -122,16 +122,17 @@ static int s_check(const opt_spec *spec, ctl_common *c, s_common_rows *x)
 }
 
 /* --embed replaces --server: both on the command line is a usage error, while LUGRE_SERVER
- * in the environment is ignored with --embed (the row then holds getenv's own pointer).
- * --pub and --rpc are the embedded server's: they need --embed. */
-static int s_check_embed(const opt_spec *spec, const ctl_common *c, const opt_row *server)
+ * in the environment is ignored with --embed. --pub and --rpc are the embedded server's: they
+ * need --embed. */
+static int s_check_embed(const opt_spec *spec, const ctl_common *c, const opt_row *rows)
 {
     const ctl_loop_opts *o = &c->loop;
-    const char *env = getenv("LUGRE_SERVER");
-    int from_argv = server && server->seen && !(env && o->server == env);
-    if (o->embed && from_argv)
+    if (o->embed && opt_given_on_argv(rows, "server"))
         return opt_usage(spec, "--embed and --server exclude each other: --embed runs lugred "
                                "in this program, --server reaches one elsewhere");
+    if (o->embed && (opt_given_on_argv(rows, "server-key") || opt_given_on_argv(rows, "key")))
+        return opt_usage(spec, "--server-key and --key need --server (the embedded server has "
+                               "no CURVE)");
     if (o->pub && !o->embed)
         return opt_usage(spec, "--pub EP needs --embed (a lugred of its own has its own --pub)");
     if (o->rpc && !o->embed)
@@ -200,7 +201,7 @@ int ctl_parse(const ctl_prog *p, ctl_common *c, int argc, char **argv)
     else if (rc == OPT_OK)
         rc = s_check(&spec, c, &x);
     if (rc == OPT_OK)
-        rc = s_check_embed(&spec, c, opt_find(rows + np, "server"));
+        rc = s_check_embed(&spec, c, rows + np);
     /* the caller's rows learn what was given */
     for (size_t i = 0; i < np; i++)
         p->opts[i].seen = rows[i].seen;
