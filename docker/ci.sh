@@ -225,8 +225,6 @@ id=$(timeout 20 "${L[@]}" create --stream --batch 50 --label docker-ci) || fail 
 # a warm-up session, stepped one at a time until its first message arrives (no fixed sleep).
 wid=$(timeout 20 "${L[@]}" create --stream --batch 1 --label docker-ci-warmup) || fail "lugre create (warm-up) failed"
 NSTEPS=500
-timeout 60 "${LM[@]}" watch --seq --count "$NSTEPS" --idle 20000 "$id" > "$WORK/watch.csv" 2> "$WORK/watch.err" &
-BG_PIDS+=($!); WATCH_PID=$!
 timeout 120 /usr/bin/python3 - "$PUB" "$id" "${CK:-}" "$CURVE" "$wid" > "$WORK/sub.txt" 2>&1 <<'EOF' &
 import re, sys, time, zmq
 ep, sid, ck, curve, wid = sys.argv[1:6]
@@ -263,14 +261,19 @@ print("messages %d bytes %d topic %s" % (msgs, nbytes, topic if msgs else "-"))
 sys.exit(0 if msgs else 1)
 EOF
 BG_PIDS+=($!); SUB_PID=$!
-# ZeroMQ's slow joiner: step the warm-up session until the raw SUB hears it (60 s at most).
-joined=
-for w in $(seq 0 299); do
+# ZeroMQ's slow joiner: step the warm-up session until the raw SUB hears it (60 s of wall
+# clock at most).
+joined= w=0 until=$((SECONDS + 60))
+while [ $SECONDS -lt $until ]; do
   grep -q joined "$WORK/sub.txt" 2>/dev/null && { joined=1; break; }
   timeout 20 "${L[@]}" step --count 1 --expect "$w" "$wid" > /dev/null || fail "lugre step (warm-up) failed"
+  w=$((w + 1))
   sleep 0.2
 done
 [ -n "$joined" ] || fail "the raw SUB on $PUB heard nothing of the warm-up session in 60 s: $(cat "$WORK/sub.txt")"
+# lugre watch after the warm-up (its --idle counts from its start); it fills from the ring
+timeout 60 "${LM[@]}" watch --seq --count "$NSTEPS" --idle 20000 "$id" > "$WORK/watch.csv" 2> "$WORK/watch.err" &
+BG_PIDS+=($!); WATCH_PID=$!
 for i in $(seq 1 10); do
   timeout 20 "${L[@]}" step --count $((NSTEPS / 10)) --expect $(( (i - 1) * NSTEPS / 10 )) "$id" > "$WORK/step.txt" \
     || fail "lugre step $i failed: $(cat "$WORK/step.txt")"

@@ -4,7 +4,8 @@
  *                      one per file, and a few sequences (step, snapshot, restore, get; a
  *                      BatchStep and its retry)
  *   fuzz_snapshot      Snapshot blobs of the fuzz service's sessions (first byte 0: as is)
- *   fuzz_session_file  session files of the same sessions (first byte 0: as is)
+ *   fuzz_session_file  session files of the same sessions, and of one made by a client with
+ *                      a client_id (format 3, its Create's retry entry) (first byte 0: as is)
  * Everything comes from a live service (fuzz_common.c), so the seeds are what the daemon
  * really reads. */
 #include <errno.h>
@@ -15,7 +16,6 @@
 
 #include "checkpoint.h"
 #include "codec.h"
-#include "dispatch.h"
 #include "fuzz_common.h"
 #include "snapshot.h"
 
@@ -232,25 +232,17 @@ int main(int argc, char **argv)
     q.body_case = LUGRE__V1__REQUEST__BODY_CREATE, q.create = &cm;
     q.client_id = 0xa4093822299f31d0ull;
     q.request_id = 30;
-    uint8_t *mq;
-    size_t mlen;
-    if (lugri_codec_pack(&q.base, &mq, &mlen) != LUGRE_OK)
-        return 1;
     uint8_t *mrep;
     size_t mrlen;
-    if (lugri_dispatch(svc, mq, mlen, "gen_corpus", &mrep, &mrlen) != LUGRE_OK)
-        return 1;
-    free(mq);
-    free(mrep);
+    fuzz_request(svc, &q, &mrep, &mrlen);
     q.client_id = 0;
-    lugri_session *made = NULL;
-    size_t cursor = 0;
-    for (lugri_session *s; (s = lugri_registry_next(svc->reg, &cursor));)
-        if (s->has_made)
-            made = s;
+    Lugre__V1__Reply *mr = lugre__v1__reply__unpack(NULL, mrlen, mrep);
+    lugri_session *made = mr ? lugri_registry_get(svc->reg, mr->create->info->id) : NULL;
+    lugre__v1__reply__free_unpacked(mr, NULL);
+    free(mrep);
     uint8_t *mfile;
     size_t mflen;
-    if (!made || lugri_checkpoint_encode(made, &mfile, &mflen) != LUGRE_OK)
+    if (!made || !made->has_made || lugri_checkpoint_encode(made, &mfile, &mflen) != LUGRE_OK)
         return 1;
     s_file("fuzz_session_file", "session_made", &zero, 1, mfile, mflen);
     free(mfile);

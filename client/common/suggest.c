@@ -61,7 +61,8 @@ const char *suggest_best(const char *word, const char *const *cands, size_t n)
     return suggest_best_in(word, cands, n, sizeof *cands);
 }
 
-const char *suggest_param(const char *name)
+/* The model parameter name (lugre_fields) nearest to name, or NULL. */
+static const char *suggest_param(const char *name)
 {
     size_t n = 0;
     const lugre_field *f = lugre_fields(&n);

@@ -12,8 +12,6 @@ int suggest_distance(const char *a, const char *b);
 const char *suggest_best(const char *word, const char *const *cands, size_t n);
 /* The same over an array of structs whose first member is the name: stride in bytes. */
 const char *suggest_best_in(const char *word, const void *base, size_t n, size_t stride);
-/* The model parameter name (lugre_fields) nearest to name, or NULL. */
-const char *suggest_param(const char *name);
 /* 1, with "FLAG WORD: unknown parameter 'NAME'; did you mean ...? (see 'lugre params')" in err
  * (flag NULL: none), when the name before '=' in word is no parameter; else 0. For every
  * program that takes NAME=VALUE (--set, --vary). */

@@ -45,15 +45,14 @@ try {
   // subscribe and draw (a deadline, not a speed bound)
   const above = (n) => page.waitForFunction(
     (k) => Number(document.querySelector("#samples").textContent) > k, { timeout: 120000 }, n);
-  await above(200); // enough of the trace to be worth a screenshot
+  // enough of the trace to be worth a screenshot
+  await above(200).catch(() => assert.fail("samples arrived: #samples stayed at or below 200"));
   const first = await count();
-  await above(first);
+  await above(first).catch(() => assert.fail(`the count grows: #samples stayed at ${first}`));
   const second = await count();
   const shot = join(outDir, "bridge-page.png");
   await page.screenshot({ path: shot });
   console.log(`#samples ${first} then ${second}; screenshot ${shot}`);
-  assert.ok(first > 0, "samples arrived");
-  assert.ok(second > first, "the count grows");
   assert.deepEqual(errors, []);
   assert.equal(await page.$$eval("canvas", (c) => c.length) >= 4, true, "four plots");
 } finally {

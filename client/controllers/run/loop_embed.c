@@ -1,8 +1,8 @@
 /* loop_embed.c: a controller's --embed: the daemon served in a thread of the controller
  * (lugre_server_thread, lugre/server.h) on inproc:// of the loop's ZeroMQ context, so that
  * requests and the stream go through no socket of the kernel; --pub and --rpc bind its
- * sockets on a second endpoint each, for monitors in other processes. A build without the
- * server library has no --embed to give. */
+ * sockets on a second endpoint each, for monitors in other processes. In a build without the
+ * server library the options are still listed, and --embed fails at start saying why. */
 #include <stdio.h>
 #include <stdlib.h>
 

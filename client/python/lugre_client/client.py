@@ -167,7 +167,6 @@ class Client:
         self.timeout_ms = timeout_ms
         self.retries = retries
         self._first = (first_timeout_ms, first_retries)
-        self._called = False
         self.name = name
         self.counters = Counters()
         self._ctx = context or zmq.Context.instance()
@@ -226,7 +225,7 @@ class Client:
 
     def _limits(self) -> tuple[int, int]:
         """(timeout_ms, retries) of the call being made: the first one's caps, if any."""
-        if self._called:
+        if self.counters.requests:  # not the first call
             return self.timeout_ms, self.retries
         ft, fr = self._first
         return (min(ft, self.timeout_ms) if ft else self.timeout_ms,
@@ -260,7 +259,8 @@ class Client:
         The request is serialized once: every attempt sends the same bytes.
 
         Raises LugreError when the Reply carries an error, LugreTimeout when no reply came
-        after 1 + retries attempts, LugreProtocolError on a malformed reply.
+        after 1 + retries attempts (the first call: within its caps, first_timeout_ms and
+        first_retries), LugreProtocolError on a malformed reply.
         """
         if self._sock is None:
             self._open()
@@ -269,9 +269,8 @@ class Client:
         request.client_id = self._client_id
         self._next_id += 1
         data = request.SerializeToString()
-        self.counters.requests += 1
         timeout_ms, retries = self._limits()
-        self._called = True
+        self.counters.requests += 1
         reply: pb.Reply | None = None
         for attempt in range(retries + 1):
             if attempt:
