@@ -290,8 +290,9 @@ static void s_run(const scenario *sc)
         __atomic_store_n(&go, 1, __ATOMIC_RELEASE);
         if (gated) {
             sleep_s(PARTITION_S);
-            for (int i = 0; i < CLIENTS; i++)
-                partitioned += !__atomic_load_n(&w[i].done, __ATOMIC_ACQUIRE);
+            for (int i = 0; i < CLIENTS; i++) /* held at its gate: not one Step through */
+                partitioned += !__atomic_load_n(&w[i].done, __ATOMIC_ACQUIRE) &&
+                               __atomic_load_n(&w[i].progress, __ATOMIC_RELAXED) == w[i].gate_at;
             assert_int_equal(netfault_apply(NETFAULT_NONE, 0, ports, 2), 0);
         }
     }
