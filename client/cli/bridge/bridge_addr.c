@@ -59,14 +59,17 @@ int bridge_zmq_is_local(const char *ep)
         return 1;
     if (strncmp(ep, "tcp://", 6) != 0)
         return 0;
-    char hostport[300], host[256];
-    int port;
-    size_t n = strlen(ep + 6);
-    if (n >= sizeof hostport)
+    /* only the host counts: the port may be a number or ZeroMQ's wildcard '*' */
+    const char *h = ep + 6, *colon = strrchr(h, ':');
+    if (!colon || colon == h)
         return 0;
-    memcpy(hostport, ep + 6, n + 1);
-    if (n >= 2 && strcmp(hostport + n - 2, ":*") == 0) /* ZeroMQ's wildcard port */
-        hostport[n - 1] = '0';
-    return bridge_parse_listen(hostport, host, sizeof host, &port) == 0 &&
-           bridge_host_is_loopback(host);
+    size_t n = (size_t)(colon - h);
+    if (h[0] == '[' && h[n - 1] == ']') /* [::1] */
+        h++, n -= 2;
+    char host[256];
+    if (n == 0 || n >= sizeof host)
+        return 0;
+    memcpy(host, h, n);
+    host[n] = '\0';
+    return bridge_host_is_loopback(host);
 }
