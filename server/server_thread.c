@@ -37,6 +37,14 @@ static void *s_main(void *arg)
     return NULL;
 }
 
+/* What start made, unmade: the thread has been joined or never ran. */
+static void s_free(lugre_server_thread *t)
+{
+    pthread_cond_destroy(&t->cv);
+    pthread_mutex_destroy(&t->mu);
+    free(t);
+}
+
 int lugre_server_thread_start(lugre_server_thread **out, const lugre_server_config *c,
                               void *zmq_ctx, char *err, size_t errlen)
 {
@@ -58,9 +66,7 @@ int lugre_server_thread_start(lugre_server_thread **out, const lugre_server_conf
     pthread_sigmask(SIG_SETMASK, &old, NULL);
     if (prc != 0) {
         snprintf(err, errlen, "cannot start the server thread");
-        pthread_cond_destroy(&t->cv);
-        pthread_mutex_destroy(&t->mu);
-        free(t);
+        s_free(t);
         return LUGRE_EIO;
     }
     pthread_mutex_lock(&t->mu);
@@ -71,9 +77,7 @@ int lugre_server_thread_start(lugre_server_thread **out, const lugre_server_conf
         int rc = t->rc;
         pthread_join(t->th, NULL);
         snprintf(err, errlen, "%s", t->err);
-        pthread_cond_destroy(&t->cv);
-        pthread_mutex_destroy(&t->mu);
-        free(t);
+        s_free(t);
         return rc;
     }
     *out = t;
@@ -89,9 +93,7 @@ int lugre_server_thread_stop(lugre_server_thread **tp)
     pthread_join(t->th, NULL);
     int rc = t->rc;
     lugre_server_destroy(&t->srv);
-    pthread_cond_destroy(&t->cv);
-    pthread_mutex_destroy(&t->mu);
-    free(t);
+    s_free(t);
     *tp = NULL;
     return rc;
 }

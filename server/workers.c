@@ -48,9 +48,6 @@ static void *s_main(void *arg)
     s_slot *me = arg;
     lugri_workers *w = me->w;
     unsigned long seen = 0;
-    sigset_t all; /* signals are the loop's: a stop request must reach its poll */
-    sigfillset(&all);
-    pthread_sigmask(SIG_BLOCK, &all, NULL);
     pthread_mutex_lock(&w->mu);
     for (;;) {
         while (!w->stop && (w->gen == seen || me->idx >= w->want))
@@ -106,6 +103,11 @@ int lugri_workers_new(lugri_workers **out, unsigned threads, char *err, size_t e
     pthread_attr_t attr;
     pthread_attr_init(&attr);
     pthread_attr_setstacksize(&attr, LUGRI_WORKERS_STACK);
+    /* signals are the loop's (a stop request must reach its poll): the threads inherit a
+     * mask with every signal blocked from their first instruction on */
+    sigset_t all, old;
+    sigfillset(&all);
+    pthread_sigmask(SIG_SETMASK, &all, &old);
     for (; w->nth < threads - 1; w->nth++) {
         w->slot[w->nth] = (s_slot){w, w->nth};
         int rc = pthread_create(&w->th[w->nth], &attr, s_main, &w->slot[w->nth]);
@@ -115,6 +117,7 @@ int lugri_workers_new(lugri_workers **out, unsigned threads, char *err, size_t e
             break;
         }
     }
+    pthread_sigmask(SIG_SETMASK, &old, NULL);
     pthread_attr_destroy(&attr);
     if (w->nth == 0) {
         lugri_workers_destroy(&w);
