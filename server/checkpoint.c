@@ -163,12 +163,12 @@ int lugri_checkpoint_restore(const lugri_checkpoint_scope *sc, uint32_t id, cons
         sv.opts.max_internal_steps = (long)c->max_internal_steps;
     lugre_sim *sim = NULL;
     char serr[256];
-    int restoring;
-    int rc = lugri_session_make_sim(&sim, &sv.model, &sv.opts, &sv, &restoring, serr, sizeof serr);
+    int rc = lugri_session_make_sim(&sim, &sv.model, &sv.opts, &sv, serr, sizeof serr);
     if (rc == LUGRE_ENOMEM)
         return rc;
-    if (rc != LUGRE_OK)
-        FAIL("simulator: %s", serr);
+    if (rc != LUGRE_OK) /* the file's fault either way: named as the simulator's */
+        FAIL("simulator: %s",
+             serr + (lugri_session_restore_failed(serr) ? strlen(LUGRI_SESSION_RESTORE_ERR) : 0));
     if (!lugre_sim_exact(sim))
         LOG_WARN(sc->log,
                  "session %u: checkpoint restored not bit for bit: %s; it continues from its "

@@ -88,8 +88,9 @@ static int s_check_role(const lugri_dispatch_entry *e, const lugri_caller *who, 
 /* A session of another key: only its owner may change, run, snapshot or destroy it, unless
  * it was created shared. A session without an owner (made without CURVE) is everyone's. */
 int lugri_dispatch_resolve(lugri_service *svc, lugri_call *call, const char *name, uint32_t sid,
-                           int owner_only, const char *key)
+                           int owner_only)
 {
+    const char *key = call->owner;
     if (sid == 0)
         return lugri_reply_fail(call->rb, LUGRE_EINVAL, "session_id",
                                 "%s: session_id is required (ids start at 1)", name);
@@ -122,8 +123,7 @@ static int s_check(lugri_service *svc, const lugri_dispatch_entry *e, lugri_call
     memcpy(&sid, body + e->sid_offset, sizeof sid);
     if (sid == 0 && e->needs == LUGRI_NEEDS_SESSION_OPT)
         return LUGRE_OK;
-    return lugri_dispatch_resolve(svc, call, e->name, sid, e->access == LUGRI_ACCESS_OWNER,
-                                  call->owner);
+    return lugri_dispatch_resolve(svc, call, e->name, sid, e->access == LUGRI_ACCESS_OWNER);
 }
 
 static int s_pack(lugri_service *svc, lugri_call *call, uint8_t **out, size_t *outlen)

@@ -77,11 +77,12 @@ typedef struct lugri_dispatch_entry {
 const lugri_dispatch_entry *lugri_dispatch_lookup(int body_case);
 
 /* call->session := session sid, for request `name` (in the error messages): it must exist
- * and, when owner_only, belong to key or have been created shared (a session without an owner,
- * or a caller without a key, passes). Counts the request as the session's use. LUGRE_OK, or
- * the error reply. Dispatch resolves every request's session so; BatchStep each item's. */
+ * and, when owner_only, belong to call->owner or have been created shared (a session without
+ * an owner, or a caller without a key, passes). Counts the request as the session's use.
+ * LUGRE_OK, or the error reply. Dispatch resolves every request's session so; BatchStep each
+ * item's. */
 int lugri_dispatch_resolve(lugri_service *svc, lugri_call *call, const char *name, uint32_t sid,
-                           int owner_only, const char *key);
+                           int owner_only);
 
 /* Handles one request: bytes in, a malloc'd reply out (the caller frees *out). Never fails
  * to produce a reply except when out of memory (then LUGRE_ENOMEM and *out NULL). */

@@ -174,7 +174,7 @@ static int s_check(lugri_service *svc, lugri_call *call, s_item *it, Lugre__V1__
     lugri_reply_init(&rb, call->req->request_id);
     lugri_call sub = s_sub(call, &rb, NULL);
     /* what dispatch checks for a Step, for this item */
-    int rc = lugri_dispatch_resolve(svc, &sub, "batch_step", it->st->session_id, 1, call->owner);
+    int rc = lugri_dispatch_resolve(svc, &sub, "batch_step", it->st->session_id, 1);
     it->s = sub.session;
     if (rc == LUGRE_OK)
         rc = lugri_step_check(svc, &sub, it->st, &it->plan);

@@ -93,10 +93,9 @@ int lugri_h_restore(lugri_service *svc, lugri_call *call)
                                 "limit %u (--max-internal-steps)",
                                 sv.opts.max_internal_steps, svc->cfg.max_internal_steps);
     lugre_sim *sim = NULL;
-    int restoring;
-    if (lugri_session_make_sim(&sim, &sv.model, &sv.opts, &sv, &restoring, err, sizeof err) !=
-        LUGRE_OK)
-        return lugri_reply_fail(call->rb, LUGRE_EINVAL, "snapshot", "snapshot: %s", err);
+    if (lugri_session_make_sim(&sim, &sv.model, &sv.opts, &sv, err, sizeof err) != LUGRE_OK)
+        return lugri_reply_fail(call->rb, LUGRE_EINVAL, "snapshot", "%s%s",
+                                lugri_session_restore_failed(err) ? "" : "snapshot: ", err);
     if (!lugre_sim_exact(sim))
         LOG_WARN(svc->log,
                  "session %u: a snapshot restored not bit for bit: %s; it continues from its "

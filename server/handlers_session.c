@@ -123,11 +123,8 @@ int lugri_h_new_session(lugri_service *svc, lugri_call *call, const lugre_model 
     if (id == 0)
         return lugri_reply_fail(call->rb, LUGRE_ELIMIT, NULL, "session ids are exhausted");
     lugre_sim *sim = NULL;
-    int restoring;
-    rc = lugri_session_make_sim(&sim, model, opts, sv, &restoring, err, sizeof err);
-    if (rc != LUGRE_OK && restoring)
-        return lugri_reply_fail(call->rb, LUGRE_EINVAL, "snapshot", "snapshot: %s", err);
-    if (rc != LUGRE_OK)
+    rc = lugri_session_make_sim(&sim, model, opts, sv, err, sizeof err);
+    if (rc != LUGRE_OK) /* a failed restore's err says "snapshot: " already */
         return lugri_reply_fail(call->rb, rc,
                                 sv                    ? "snapshot"
                                 : rc == LUGRE_ESOLVER ? "solver"

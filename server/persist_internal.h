@@ -47,8 +47,6 @@ struct lugri_persist {
     lugri_log_limit fail_log;
 };
 
-/* Appends x to a growing array; LUGRE_ENOMEM when it cannot grow. */
-int lugri_persist_push_id(uint32_t **v, size_t *n, size_t *cap, uint32_t x);
 /* Counts a refused write (under mu) and tells whether to log it: the first failure, then one
  * line per LUGRI_PERSIST_LOG_EVERY_MS with *unlogged, the count of those in between. */
 int lugri_persist_count_failure(lugri_persist *p, uint64_t *unlogged);

@@ -17,7 +17,8 @@
 #include "persist_files.h"
 #include "persist_internal.h"
 
-int lugri_persist_push_id(uint32_t **v, size_t *n, size_t *cap, uint32_t x)
+/* Appends x to a growing array; LUGRE_ENOMEM when it cannot grow. */
+static int s_push_id(uint32_t **v, size_t *n, size_t *cap, uint32_t x)
 {
     if (*n == *cap) {
         size_t nc = *cap ? *cap * 2 : 16;
@@ -45,7 +46,7 @@ static void s_fail_id(lugri_persist *p, uint32_t id, const char *what)
     uint64_t more = 0;
     pthread_mutex_lock(&p->mu);
     int say = lugri_persist_count_failure(p, &more);
-    (void)lugri_persist_push_id(&p->failed, &p->nfailed, &p->capfailed, id);
+    (void)s_push_id(&p->failed, &p->nfailed, &p->capfailed, id);
     pthread_mutex_unlock(&p->mu);
     if (say)
         LOG_ERROR(p->log,

@@ -43,18 +43,23 @@ int lugri_session_new(lugri_session **out, uint32_t id, lugre_sim **sim,
 }
 
 int lugri_session_make_sim(lugre_sim **out, const lugre_model *m, const lugre_solver_opts *o,
-                           const lugre_sim_saved *sv, int *restoring, char *err, size_t errlen)
+                           const lugre_sim_saved *sv, char *err, size_t errlen)
 {
-    *restoring = 0;
     int rc = lugre_sim_new(out, m, o, err, errlen);
     if (rc != LUGRE_OK || !sv)
         return rc;
-    rc = lugre_sim_restore(*out, sv, err, errlen);
-    if (rc != LUGRE_OK) {
-        lugre_sim_destroy(out);
-        *restoring = 1;
-    }
-    return rc;
+    char why[256];
+    rc = lugre_sim_restore(*out, sv, why, sizeof why);
+    if (rc == LUGRE_OK)
+        return LUGRE_OK;
+    lugre_sim_destroy(out);
+    snprintf(err, errlen, LUGRI_SESSION_RESTORE_ERR "%s", why);
+    return rc == LUGRE_ENOMEM ? LUGRE_ENOMEM : LUGRE_EINVAL;
+}
+
+int lugri_session_restore_failed(const char *err)
+{
+    return strncmp(err, LUGRI_SESSION_RESTORE_ERR, strlen(LUGRI_SESSION_RESTORE_ERR)) == 0;
 }
 
 void lugri_session_destroy(lugri_session **sp)

@@ -94,10 +94,15 @@ struct lugri_session {
 /* The simulator a Create or a saved state describes: lugre_sim_new(m, o), then, when sv is not
  * NULL, lugre_sim_restore(sv) (its replay budget: the session's own max_internal_steps, one
  * step's worth). LUGRE_OK with *out (lugre_sim_exact() says whether bit for bit); otherwise
- * *out is NULL, err says why and *restoring is 1 when the restore failed, 0 when the simulator
- * did (its code returned: LUGRE_EINVAL, LUGRE_ESOLVER, LUGRE_ENOMEM). */
+ * *out is NULL and err says why. A failed restore returns LUGRE_EINVAL (LUGRE_ENOMEM when out
+ * of memory) with err starting LUGRI_SESSION_RESTORE_ERR; a failed simulator its own code
+ * (LUGRE_EINVAL, LUGRE_ESOLVER, LUGRE_ENOMEM) and err as lugre_sim_new() wrote it. */
 int lugri_session_make_sim(lugre_sim **out, const lugre_model *m, const lugre_solver_opts *o,
-                           const lugre_sim_saved *sv, int *restoring, char *err, size_t errlen);
+                           const lugre_sim_saved *sv, char *err, size_t errlen);
+/* What err of a failed restore starts with: the snapshot is at fault, not the model. */
+#define LUGRI_SESSION_RESTORE_ERR "snapshot: "
+/* 1 when err (of lugri_session_make_sim) says the restore failed, not the simulator. */
+int lugri_session_restore_failed(const char *err);
 
 /* Takes ownership of *sim (set to NULL) on success. */
 int lugri_session_new(lugri_session **out, uint32_t id, lugre_sim **sim,
@@ -109,7 +114,8 @@ void lugri_session_destroy(lugri_session **sp);
 int lugri_session_step(lugri_session *s, lugre_step_out *out, lugri_sink *sink, char *err,
                        size_t errlen);
 /* What lugri_session_step does after the simulator's step: the step counted, its sample
- * recorded, a full batch published. For steps taken elsewhere (BatchStep's threads). */
+ * recorded, a full batch published. For steps a request takes itself with lugre_sim_step (Step
+ * and BatchStep, through lugri_step_record). */
 void lugri_session_record(lugri_session *s, const lugre_step_out *out, lugri_sink *sink);
 /* Publishes whatever is pending (end of a request, end of a timer slice). */
 void lugri_session_flush(lugri_session *s, lugri_sink *sink);
