@@ -274,8 +274,7 @@ static int s_reserve(void *ud, uint32_t next_id, uint64_t *limit)
                       err, (unsigned long long)more, LUGRI_PERSIST_LOG_EVERY_MS / 1000);
         return LUGRE_EIO;
     }
-    uint64_t missed;
-    (void)lugri_log_limit_ok(&ck->ids_log, &missed); /* the writer says "writing again" */
+    (void)lugri_log_limit_ok(&ck->ids_log, NULL); /* the writer says "writing again" */
     *limit = want;
     return LUGRE_OK;
 }

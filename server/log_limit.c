@@ -18,13 +18,19 @@ int lugri_log_limit_fail(lugri_log_limit *l, double now_ms, uint64_t *unlogged)
     return 1;
 }
 
+void lugri_log_limit_mark(lugri_log_limit *l)
+{
+    l->failing = 1;
+}
+
 int lugri_log_limit_ok(lugri_log_limit *l, uint64_t *unlogged)
 {
     l->logged_ms = 0;
     if (!l->failing)
         return 0;
     l->failing = 0;
-    *unlogged = l->unlogged;
+    if (unlogged)
+        *unlogged = l->unlogged;
     l->unlogged = 0;
     return 1;
 }

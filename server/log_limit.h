@@ -19,8 +19,12 @@ void lugri_log_limit_init(lugri_log_limit *l, double every_ms);
 /* Counts a failure at now_ms: 1 when it is to be logged, with *unlogged the failures since the
  * last line that were not; 0 when it is only counted. */
 int lugri_log_limit_fail(lugri_log_limit *l, double now_ms, uint64_t *unlogged);
-/* A success: 1 when failures came before it (to be said once), with *unlogged the failures
- * not logged since the last line; 0 otherwise. The next failure is logged at once. */
+/* Marks a failure that another limit logs: the next success is said, but this takes no line's
+ * slot and is not counted. */
+void lugri_log_limit_mark(lugri_log_limit *l);
+/* A success: 1 when failures came before it (to be said once), with *unlogged (unless NULL)
+ * the failures not logged since the last line; 0 otherwise. The next failure is logged at
+ * once. */
 int lugri_log_limit_ok(lugri_log_limit *l, uint64_t *unlogged);
 
 #endif

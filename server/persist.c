@@ -182,7 +182,7 @@ int lugri_persist_write_ids(lugri_persist *p, uint64_t next_id, char *err, size_
          * own interval): this takes no slot from the session files' log line */
         pthread_mutex_lock(&p->mu);
         p->st.write_errors++;
-        p->fail_log.failing = 1;
+        lugri_log_limit_mark(&p->fail_log);
         pthread_mutex_unlock(&p->mu);
         return LUGRE_EIO;
     }

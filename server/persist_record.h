@@ -25,7 +25,7 @@
 #define LUGRI_PERSIST_FORMAT    3u
 #define LUGRI_PERSIST_HEADER    LUGRI_FRAME_HEADER
 #define LUGRI_PERSIST_MAX_KEY   255u       /* client key bytes */
-#define LUGRI_PERSIST_MAX_REPLY (1u << 20) /* cached Step reply bytes kept in a file */
+#define LUGRI_PERSIST_MAX_REPLY (1u << 20) /* a kept reply: Step's, or the one making it */
 #define LUGRI_PERSIST_MAX_FILE  (4u << 20) /* larger session files are corrupt */
 #define LUGRI_PERSIST_MAX_RETRY (1u << 30) /* retry cache payload bytes */
 #define LUGRI_PERSIST_IDS_FILE  (LUGRI_PERSIST_HEADER + 8u)

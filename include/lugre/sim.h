@@ -382,7 +382,7 @@ const char *lugre_inexact_text(lugre_inexact why);
  * there, as for a save from another build, and lugre_sim_inexact() says
  * LUGRE_INEXACT_BUDGET; a failed step's err says so too. solver_steps <= 0: the
  * simulator's max_internal_steps, so that by default a re-integration costs at most what
- * one communication step may. A server holding many sessions sets its own bound here. */
+ * one communication step may; lugred keeps this default, bounded by --max-internal-steps. */
 void lugre_sim_set_replay_budget(lugre_sim *s, long solver_steps);
 
 double lugre_sim_time(const lugre_sim *s);
