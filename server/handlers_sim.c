@@ -41,25 +41,11 @@ int lugri_h_configure(lugri_service *svc, lugri_call *call)
     return LUGRE_OK;
 }
 
-static int s_set_inputs(lugri_call *call, lugri_session *s, const Lugre__V1__Inputs *pb)
-{
-    char err[256], field[96];
-    if (!pb)
-        return lugri_reply_fail(call->rb, LUGRE_EINVAL, "inputs", "inputs are not set");
-    lugre_inputs in;
-    int rc = lugri_pb_to_inputs(pb, &in, "inputs.", field, sizeof field, err, sizeof err);
-    if (rc == LUGRE_OK)
-        rc = lugre_sim_set_inputs(s->sim, &in, err, sizeof err);
-    if (rc != LUGRE_OK)
-        return lugri_reply_fail(call->rb, rc, field[0] ? field : "inputs", "%s", err);
-    return LUGRE_OK;
-}
-
 int lugri_h_set_inputs(lugri_service *svc, lugri_call *call)
 {
     (void)svc;
     lugri_session *s = call->session;
-    int rc = s_set_inputs(call, s, call->req->set_inputs->inputs);
+    int rc = lugri_step_set_inputs_pb(call, call->req->set_inputs->inputs);
     if (rc != LUGRE_OK)
         return rc;
     Lugre__V1__SetInputsReply *r = LUGRI_ARENA_NEW(call->arena, Lugre__V1__SetInputsReply);

@@ -52,24 +52,38 @@ int lugri_step_check(lugri_service *svc, lugri_call *call, const Lugre__V1__Step
     plan->count = st->count;
     plan->expected = st->expected_step;
     plan->has_inputs = st->set_inputs;
-    if (st->set_inputs) {
-        char err[256], field[96] = "";
-        if (!st->inputs)
-            return lugri_reply_fail(call->rb, LUGRE_EINVAL, "inputs", "inputs are not set");
-        int rc = lugri_pb_to_inputs(st->inputs, &plan->in, "inputs.", field, sizeof field, err,
-                                    sizeof err);
-        if (rc != LUGRE_OK)
-            return lugri_reply_fail(call->rb, rc, field[0] ? field : "inputs", "%s", err);
-    }
+    return st->set_inputs ? lugri_step_inputs_from_pb(call, st->inputs, &plan->in) : LUGRE_OK;
+}
+
+int lugri_step_inputs_from_pb(lugri_call *call, const Lugre__V1__Inputs *pb, lugre_inputs *in)
+{
+    char err[256], field[96] = "";
+    if (!pb)
+        return lugri_reply_fail(call->rb, LUGRE_EINVAL, "inputs", "inputs are not set");
+    int rc = lugri_pb_to_inputs(pb, in, "inputs.", field, sizeof field, err, sizeof err);
+    if (rc != LUGRE_OK)
+        return lugri_reply_fail(call->rb, rc, field[0] ? field : "inputs", "%s", err);
     return LUGRE_OK;
+}
+
+/* The simulator checks the ranges again: a refusal names the inputs as a whole. */
+static int s_give_inputs(lugri_call *call, const lugre_inputs *in)
+{
+    char err[256];
+    int rc = lugre_sim_set_inputs(call->session->sim, in, err, sizeof err);
+    return rc == LUGRE_OK ? rc : lugri_reply_fail(call->rb, rc, "inputs", "%s", err);
 }
 
 int lugri_step_set_inputs(lugri_call *call, const lugri_step_plan *plan)
 {
-    char err[256];
-    int rc = plan->has_inputs ? lugre_sim_set_inputs(call->session->sim, &plan->in, err, sizeof err)
-                              : LUGRE_OK;
-    return rc == LUGRE_OK ? rc : lugri_reply_fail(call->rb, rc, "inputs", "%s", err);
+    return plan->has_inputs ? s_give_inputs(call, &plan->in) : LUGRE_OK;
+}
+
+int lugri_step_set_inputs_pb(lugri_call *call, const Lugre__V1__Inputs *pb)
+{
+    lugre_inputs in;
+    int rc = lugri_step_inputs_from_pb(call, pb, &in);
+    return rc == LUGRE_OK ? s_give_inputs(call, &in) : rc;
 }
 
 int lugri_step_budget_spent(uint32_t done, double deadline, double max_step_ms, char *err,

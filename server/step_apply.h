@@ -1,6 +1,7 @@
 /* step_apply.h: the parts of a Step that Step (handlers_sim.c) and every item of a BatchStep
  * (handlers_batch.c) share: the checks before anything changes, the record of each step
- * taken (ring, stream, events), and the reply of an applied Step. Step takes its steps one
+ * taken (ring, stream, events), and the reply of an applied Step; SetInputs sets its inputs
+ * as a Step does. Step takes its steps one
  * by one in the loop's thread; BatchStep takes them on the batch threads and records them
  * afterwards in the loop's. */
 #ifndef LUGRI_SERVER_STEP_APPLY_H
@@ -31,6 +32,11 @@ int lugri_step_check(lugri_service *svc, lugri_call *call, const Lugre__V1__Step
                      lugri_step_plan *plan);
 /* plan's inputs given to the simulator (it checks their ranges); the error reply if not. */
 int lugri_step_set_inputs(lugri_call *call, const lugri_step_plan *plan);
+/* A request's inputs (pb, NULL when not sent) converted into *in: LUGRE_OK, or the error reply
+ * naming the field ("inputs.vp", ...). Nothing changed. */
+int lugri_step_inputs_from_pb(lugri_call *call, const Lugre__V1__Inputs *pb, lugre_inputs *in);
+/* Both of the above for SetInputs: pb converted and given to call->session's simulator. */
+int lugri_step_set_inputs_pb(lugri_call *call, const Lugre__V1__Inputs *pb);
 /* One step taken (lugre_sim_step's out) recorded in call->session: counted, into its ring and
  * stream, its events into ev. */
 void lugri_step_record(lugri_service *svc, lugri_call *call, lugri_step_events *ev,
