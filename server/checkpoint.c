@@ -166,9 +166,8 @@ int lugri_checkpoint_restore(const lugri_checkpoint_scope *sc, uint32_t id, cons
     int rc = lugri_session_make_sim(&sim, &sv.model, &sv.opts, &sv, serr, sizeof serr);
     if (rc == LUGRE_ENOMEM)
         return rc;
-    if (rc != LUGRE_OK) /* the file's fault either way: named as the simulator's */
-        FAIL("simulator: %s",
-             serr + (lugri_session_restore_failed(serr) ? strlen(LUGRI_SESSION_RESTORE_ERR) : 0));
+    if (rc != LUGRE_OK) /* the file's fault either way ("simulator: snapshot: ..." a restore) */
+        FAIL("simulator: %s", serr);
     if (!lugre_sim_exact(sim))
         LOG_WARN(sc->log,
                  "session %u: checkpoint restored not bit for bit: %s; it continues from its "

@@ -212,12 +212,6 @@ int lugri_dispatch(lugri_service *svc, const uint8_t *in, size_t len, const char
 int lugri_dispatch_as(lugri_service *svc, const uint8_t *in, size_t len, const lugri_caller *who,
                       uint8_t **out, size_t *outlen)
 {
-    return lugri_dispatch_via(svc, in, len, who, 0, out, outlen);
-}
-
-int lugri_dispatch_via(lugri_service *svc, const uint8_t *in, size_t len, const lugri_caller *who,
-                       int networked, uint8_t **out, size_t *outlen)
-{
     *out = NULL;
     *outlen = 0;
     svc->stats.requests++;
@@ -228,7 +222,7 @@ int lugri_dispatch_via(lugri_service *svc, const uint8_t *in, size_t len, const 
                        .arena = &svc->arena,
                        .client = who->quota_key ? who->quota_key : "",
                        .owner = who->curve && who->key ? who->key : "",
-                       .networked = networked};
+                       .networked = who->networked};
     Lugre__V1__Request *req = NULL;
     char err[256];
     const lugri_dispatch_entry *e = NULL;

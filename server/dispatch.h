@@ -23,7 +23,8 @@ typedef struct lugri_caller {
     const char *quota_key; /* what quotas count by: the Z85 key with CURVE, else "peer:<id>" */
     const char *key;       /* the Z85 public key with CURVE, "" without */
     lugri_role role;
-    int curve; /* 1: authenticated with CURVE, so sessions have owners to check */
+    int curve;     /* 1: authenticated with CURVE, so sessions have owners to check */
+    int networked; /* 1: over tcp:// or ipc://, 0: inproc:// (Hello names a reachable stream) */
 } lugri_caller;
 
 /* Which callers an entry admits; checked in lugri_dispatch before the handler runs. */
@@ -40,7 +41,7 @@ typedef struct lugri_call {
     lugri_arena *arena;     /* for reply sub-messages */
     const char *client;     /* quota key of the caller (CURVE key, or ROUTER routing id) */
     const char *owner;      /* the caller's CURVE key (Z85) for sessions it creates; "" */
-    int networked;          /* 1: came over tcp:// or ipc:// (lugri_dispatch_via) */
+    int networked;          /* 1: came over tcp:// or ipc:// (lugri_caller.networked) */
     lugri_session *session; /* resolved by dispatch when the entry needs one; a handler that
                                destroys it sets this to NULL */
     /* set by a handler: */
@@ -92,9 +93,5 @@ int lugri_dispatch(lugri_service *svc, const uint8_t *in, size_t len, const char
  * per-key quotas apply. lugri_dispatch() is this with a controller that has no key. */
 int lugri_dispatch_as(lugri_service *svc, const uint8_t *in, size_t len, const lugri_caller *who,
                       uint8_t **out, size_t *outlen);
-/* lugri_dispatch_as() saying how the request came: networked 1 over tcp:// or ipc://, 0 over
- * inproc:// (what lugri_dispatch_as() assumes), so that Hello names a stream it can reach. */
-int lugri_dispatch_via(lugri_service *svc, const uint8_t *in, size_t len, const lugri_caller *who,
-                       int networked, uint8_t **out, size_t *outlen);
 
 #endif

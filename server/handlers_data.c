@@ -94,8 +94,7 @@ int lugri_h_restore(lugri_service *svc, lugri_call *call)
                                 sv.opts.max_internal_steps, svc->cfg.max_internal_steps);
     lugre_sim *sim = NULL;
     if (lugri_session_make_sim(&sim, &sv.model, &sv.opts, &sv, err, sizeof err) != LUGRE_OK)
-        return lugri_reply_fail(call->rb, LUGRE_EINVAL, "snapshot", "%s%s",
-                                lugri_session_restore_failed(err) ? "" : "snapshot: ", err);
+        return lugri_reply_fail(call->rb, LUGRE_EINVAL, "snapshot", "%s", err);
     if (!lugre_sim_exact(sim))
         LOG_WARN(svc->log,
                  "session %u: a snapshot restored not bit for bit: %s; it continues from its "

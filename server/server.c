@@ -192,11 +192,11 @@ static int s_handle_one(lugre_server *s)
                               sizeof key);
         /* libzmq puts the peer's address on what a tcp:// or ipc:// connection brings, never
          * on inproc:// (no kernel socket) */
-        int networked = zmq_msg_gets(&parts[first], "Peer-Address") != NULL;
+        who.networked = zmq_msg_gets(&parts[first], "Peer-Address") != NULL;
         uint8_t *out = NULL;
         size_t len = 0;
-        if (lugri_dispatch_via(s->svc, zmq_msg_data(&parts[first]), zmq_msg_size(&parts[first]),
-                               &who, networked, &out, &len) == LUGRE_OK)
+        if (lugri_dispatch_as(s->svc, zmq_msg_data(&parts[first]), zmq_msg_size(&parts[first]),
+                              &who, &out, &len) == LUGRE_OK)
             s_reply(s, zmq_msg_data(&parts[0]), zmq_msg_size(&parts[0]), delim, out, len);
         else
             LOG_ERROR(&s->log, "out of memory: a request from %s went unanswered", key);

@@ -57,11 +57,6 @@ int lugri_session_make_sim(lugre_sim **out, const lugre_model *m, const lugre_so
     return rc == LUGRE_ENOMEM ? LUGRE_ENOMEM : LUGRE_EINVAL;
 }
 
-int lugri_session_restore_failed(const char *err)
-{
-    return strncmp(err, LUGRI_SESSION_RESTORE_ERR, strlen(LUGRI_SESSION_RESTORE_ERR)) == 0;
-}
-
 void lugri_session_destroy(lugri_session **sp)
 {
     if (!sp || !*sp)

@@ -101,8 +101,6 @@ int lugri_session_make_sim(lugre_sim **out, const lugre_model *m, const lugre_so
                            const lugre_sim_saved *sv, char *err, size_t errlen);
 /* What err of a failed restore starts with: the snapshot is at fault, not the model. */
 #define LUGRI_SESSION_RESTORE_ERR "snapshot: "
-/* 1 when err (of lugri_session_make_sim) says the restore failed, not the simulator. */
-int lugri_session_restore_failed(const char *err);
 
 /* Takes ownership of *sim (set to NULL) on success. */
 int lugri_session_new(lugri_session **out, uint32_t id, lugre_sim **sim,

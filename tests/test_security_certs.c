@@ -670,11 +670,11 @@ static void test_roles_and_owners(void **state)
 {
     world *w = *state;
     pair ka = s_pair(), kb = s_pair(), km = s_pair();
-    lugri_caller a = {ka.pub, ka.pub, LUGRI_ROLE_CONTROLLER, 1};
-    lugri_caller b = {kb.pub, kb.pub, LUGRI_ROLE_CONTROLLER, 1};
-    lugri_caller m = {km.pub, km.pub, LUGRI_ROLE_MONITOR, 1};
-    lugri_caller gone = {ka.pub, ka.pub, LUGRI_ROLE_NONE, 1};
-    lugri_caller plain = {"peer:00", "", LUGRI_ROLE_CONTROLLER, 0};
+    lugri_caller a = {ka.pub, ka.pub, LUGRI_ROLE_CONTROLLER, 1, 0};
+    lugri_caller b = {kb.pub, kb.pub, LUGRI_ROLE_CONTROLLER, 1, 0};
+    lugri_caller m = {km.pub, km.pub, LUGRI_ROLE_MONITOR, 1, 0};
+    lugri_caller gone = {ka.pub, ka.pub, LUGRI_ROLE_NONE, 1, 0};
+    lugri_caller plain = {"peer:00", "", LUGRI_ROLE_CONTROLLER, 0, 0};
     uint32_t mine = create_ok(w, &a, 0), shared = create_ok(w, &a, 1);
     /* a monitor reads everything and changes nothing; Create and Linearize need a controller */
     assert_int_equal(code_of(create_as(w, &m, 0)), DENIED);
@@ -726,8 +726,8 @@ static void test_quota_per_key(void **state)
     world *w = *state;
     pair ka = s_pair(), kb = s_pair();
     /* the quota key is the CURVE key: the same on every connection */
-    lugri_caller a = {ka.pub, ka.pub, LUGRI_ROLE_CONTROLLER, 1};
-    lugri_caller b = {kb.pub, kb.pub, LUGRI_ROLE_CONTROLLER, 1};
+    lugri_caller a = {ka.pub, ka.pub, LUGRI_ROLE_CONTROLLER, 1, 0};
+    lugri_caller b = {kb.pub, kb.pub, LUGRI_ROLE_CONTROLLER, 1, 0};
     create_ok(w, &a, 0);
     create_ok(w, &a, 0);
     assert_int_equal(code_of(create_as(w, &a, 0)), EXHAUSTED);
