@@ -402,13 +402,16 @@ static void test_more_items_than_room(void **state)
 
 /* One time budget for the whole batch (--max-step-ms): an item that started keeps the steps
  * it took (RESOURCE_EXHAUSTED at its current step), one whose turn came after the budget ran
- * out is not applied at all (its inputs untouched), on one thread and on two. */
+ * out is not applied at all (its inputs untouched), on one thread and on two. A pass holds one
+ * step output, so item 0 takes its steps one pass at a time until the budget is spent and the
+ * others' turns can only come after: whatever the machine's speed, they are not applied. */
 static void test_budget_spent(void **state)
 {
     (void)state;
     for (unsigned threads = 1; threads <= 2; threads++) {
         world *w = s_world_threads(threads);
         w->svc->cfg.max_step_ms = 1;
+        w->svc->batch_outs_bytes = sizeof(lugre_step_out);
         enum { N = 6 };
         uint32_t sid[N];
         item it[N];

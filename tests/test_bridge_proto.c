@@ -135,14 +135,10 @@ static void test_decimator(void **state)
     for (int i = 0; i < 10000; i++) /* dt = 1 / max_rate: every sample */
         assert_true(bridge_decimator_keep(&d, i * 0.001));
     bridge_decimator_init(&d, 1000);
-    int kept = 0, dropped = 0;
-    for (int i = 0; i < 100000; i++) { /* 10 kHz for 10 s: 1000 per simulated second */
-        int k = bridge_decimator_keep(&d, i * 0.0001);
-        kept += k;
-        dropped += !k;
-    }
+    int kept = 0;
+    for (int i = 0; i < 100000; i++) /* 10 kHz for 10 s: 1000 per simulated second */
+        kept += bridge_decimator_keep(&d, i * 0.0001);
     assert_int_equal(kept, 10000);
-    assert_int_equal(dropped, 90000);
     assert_true(bridge_decimator_keep(&d, 0)); /* a Reset starts afresh */
     bridge_decimator_init(&d, 0);
     for (int i = 0; i < 100; i++)

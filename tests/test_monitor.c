@@ -432,14 +432,7 @@ static void lost_samples_reported(void **state)
     s_path(rec, sizeof rec, "lost.csv");
     s_path(sum, sizeof sum, "lost.json");
     s_path(err, sizeof err, "lost.err");
-    double end = now_s() + 20;
-    for (char *s = NULL; now_s() < end; sleep_s(0.02)) {
-        s = (char *)fs_read_file(rec, NULL);
-        size_t rows = s_lines(s);
-        free(s);
-        if (rows == 21)
-            break;
-    }
+    assert_true(s_wait_rows(rec, NULL, 21, 20)); /* the header and the 20 live rows */
     /* stalled while the session steps far past its ring */
     assert_int_equal(kill(mon, SIGSTOP), 0);
     uint64_t step = 20;
@@ -461,7 +454,7 @@ static void lost_samples_reported(void **state)
     trace_csv_row(lw, &last);
     fclose(lw);
     int caught_up = 0;
-    for (end = now_s() + 60; !caught_up && now_s() < end; sleep_s(0.05)) {
+    for (double end = now_s() + 60; !caught_up && now_s() < end; sleep_s(0.05)) {
         size_t n;
         char *s = (char *)fs_read_file(rec, &n);
         size_t k = strlen(last_row);

@@ -12,6 +12,7 @@
 #include <sched.h>
 #include <stdatomic.h>
 #include <stdlib.h>
+#include <time.h>
 
 #include "lugre/error.h"
 #include "workers.h"
@@ -22,6 +23,7 @@ typedef struct hits {
     atomic_int off_caller; /* items run on another thread than the caller's */
     atomic_size_t last;    /* in order, for the one-thread case */
     atomic_int in_order;
+    int wait_off; /* item 0 waits for the pool to take an item (a pool and items to take) */
 } hits;
 
 static void s_hit(void *ctx, size_t i)
@@ -30,6 +32,10 @@ static void s_hit(void *ctx, size_t i)
     atomic_fetch_add(&h->n[i], 1);
     if (!pthread_equal(pthread_self(), h->caller))
         atomic_fetch_add(&h->off_caller, 1);
+    /* so that the pool certainly takes part, however late its threads wake: bounded (10 s) so
+     * that a pool that never does fails the assertion rather than hangs */
+    for (int ms = 0; i == 0 && h->wait_off && !atomic_load(&h->off_caller) && ms < 10000; ms++)
+        nanosleep(&(struct timespec){0, 1000000}, NULL);
     size_t last = atomic_exchange(&h->last, i);
     if (i != last + 1)
         atomic_store(&h->in_order, 0);
@@ -40,7 +46,8 @@ static void s_check(lugri_workers *w, size_t n, int *any_off_caller)
     hits h = {.n = calloc(n ? n : 1, sizeof(atomic_int)),
               .caller = pthread_self(),
               .last = (size_t)-1,
-              .in_order = 1};
+              .in_order = 1,
+              .wait_off = w && n > 1};
     assert_non_null(h.n);
     lugri_workers_for(w, n, s_hit, &h);
     for (size_t i = 0; i < n; i++)
@@ -68,7 +75,7 @@ static void test_every_index_once(void **state)
                 s_check(w, sizes[k], &off);
         if (threads == 1)
             assert_false(off);
-        else /* 20 rounds of 100,000 items: the pool took some of them */
+        else /* item 0 waited for it: the pool took some of them */
             assert_true(off);
         lugri_workers_destroy(&w);
         assert_null(w);
