@@ -425,10 +425,7 @@ static void test_params_table(void **state)
 static int s_daemon_up(void **state)
 {
     (void)state;
-    char *argv[] = {
-        (char *)s_lugred, "--rpc", "tcp://127.0.0.1:*", "--pub", "tcp://127.0.0.1:*", "--log-level",
-        "warn",           NULL};
-    return proc_daemon_start(&s_daemon, argv, 20) == 0 ? 0 : -1;
+    return proc_lugred_start(&s_daemon, s_lugred, "warn", NULL, NULL, 20) == 0 ? 0 : -1;
 }
 
 static int s_daemon_down(void **state)
@@ -552,20 +549,9 @@ static void test_fail_fast(void **state)
 static void test_slow_call_after_fast_hello(void **state)
 {
     (void)state;
-    char *argv[] = {(char *)s_lugred,
-                    "--rpc",
-                    "tcp://127.0.0.1:*",
-                    "--pub",
-                    "tcp://127.0.0.1:*",
-                    "--log-level",
-                    "warn",
-                    "--fault-delay-ms",
-                    "1500",
-                    "--fault-delay-after",
-                    "1",
-                    NULL};
+    const char *extra[] = {"--fault-delay-ms", "1500", "--fault-delay-after", "1", NULL};
     proc_daemon d;
-    assert_int_equal(proc_daemon_start(&d, argv, 20), 0);
+    assert_int_equal(proc_lugred_start(&d, s_lugred, "warn", extra, NULL, 20), 0);
     proc_result r;
     RUN(&r, "--server", d.rpc, "--timeout", "10000", "--retries", "0", "stats", "--json");
     if (r.status != 0)

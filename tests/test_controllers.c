@@ -16,11 +16,8 @@
 #include <string.h>
 #include <unistd.h>
 
-#include <arpa/inet.h>
-#include <netinet/in.h>
 #include <pthread.h>
 #include <stdatomic.h>
-#include <sys/socket.h>
 
 #include <cmocka.h>
 
@@ -316,19 +313,6 @@ static void test_position_embed(void **state)
     proc_result_free(&r);
 }
 
-/* A free TCP port on 127.0.0.1 (asked of the kernel, then released for the program). */
-static unsigned s_free_port(void)
-{
-    int fd = socket(AF_INET, SOCK_STREAM, 0);
-    assert_true(fd >= 0);
-    struct sockaddr_in a = {.sin_family = AF_INET, .sin_addr.s_addr = htonl(INADDR_LOOPBACK)};
-    socklen_t n = sizeof a;
-    assert_int_equal(bind(fd, (struct sockaddr *)&a, sizeof a), 0);
-    assert_int_equal(getsockname(fd, (struct sockaddr *)&a, &n), 0);
-    close(fd);
-    return ntohs(a.sin_port);
-}
-
 /* A controller running in a thread of the test (no cmocka assertion there). */
 typedef struct s_bg {
     char *argv[24];
@@ -370,7 +354,9 @@ static void test_position_embed_pub(void **state)
 {
     (void)state;
     char ep[64];
-    snprintf(ep, sizeof ep, "tcp://127.0.0.1:%u", s_free_port());
+    unsigned port = proc_free_port();
+    assert_true(port > 0);
+    snprintf(ep, sizeof ep, "tcp://127.0.0.1:%u", port);
     s_got got = {.ordered = 1};
     lugre_subscriber_handler h = {.samples = s_on_samples, .arg = &got};
     lugre_subscriber *sub = NULL;
@@ -414,9 +400,11 @@ static void test_position_embed_monitor(void **state)
 {
     (void)state;
     char rpc[64], pub[64], dir[64], rec[128];
-    unsigned p1 = s_free_port(), p2;
-    while ((p2 = s_free_port()) == p1)
+    unsigned p1 = proc_free_port(), p2;
+    assert_true(p1 > 0);
+    while ((p2 = proc_free_port()) == p1)
         ;
+    assert_true(p2 > 0);
     snprintf(rpc, sizeof rpc, "tcp://127.0.0.1:%u", p1);
     snprintf(pub, sizeof pub, "tcp://127.0.0.1:%u", p2);
     assert_non_null(fs_temp_dir(dir, sizeof dir, "lugre-embed-monitor"));
@@ -573,11 +561,9 @@ static void test_command_lines(void **state)
 static void test_slow_calls_after_fast_hello(void **state)
 {
     (void)state;
-    char *argv[] = {LUGRED_PATH,   "--rpc", "tcp://127.0.0.1:*", "--pub", "tcp://127.0.0.1:*",
-                    "--log-level", "warn",  "--fault-delay-ms",  "700",   "--fault-delay-after",
-                    "1",           NULL};
+    const char *extra[] = {"--fault-delay-ms", "700", "--fault-delay-after", "1", NULL};
     proc_daemon d;
-    assert_int_equal(proc_daemon_start(&d, argv, 20), 0);
+    assert_int_equal(proc_lugred_start(&d, LUGRED_PATH, "warn", extra, NULL, 20), 0);
     char *run[] = {
         LUGRE_POSITION_PATH, "--target", "0.001",     "--duration", "0.002",  "--server", d.rpc,
         "--timeout",         "10000",    "--retries", "0",          "--json", NULL};

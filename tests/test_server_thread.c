@@ -14,15 +14,12 @@
 #include <string.h>
 #include <unistd.h>
 
-#include <arpa/inet.h>
-#include <netinet/in.h>
-#include <sys/socket.h>
-
 #include <cmocka.h>
 #include <zmq.h>
 
 #include "lugre/client.h"
 #include "lugre/server.h"
+#include "support/proc.h"
 
 static void s_config(lugre_server_config *cfg, const char *rpc, const char *pub)
 {
@@ -30,6 +27,29 @@ static void s_config(lugre_server_config *cfg, const char *rpc, const char *pub)
     snprintf(cfg->rpc_endpoint, sizeof cfg->rpc_endpoint, "%s", rpc);
     snprintf(cfg->pub_endpoint, sizeof cfg->pub_endpoint, "%s", pub);
     cfg->log_level = LUGRE_LOG_ERROR;
+}
+
+/* Hello (stream_endpoint want_stream), Create and ten Steps of 1 ms on c; returns the session
+ * id. */
+static uint32_t s_create_step(lugre_client *c, const char *want_stream)
+{
+    lugre_hello_info hi;
+    assert_int_equal(lugre_client_hello(c, &hi), LUGRE_OK);
+    assert_int_equal(hi.major, 1);
+    assert_string_equal(hi.stream_endpoint, want_stream);
+    lugre_create_opts o;
+    lugre_create_opts_init(&o);
+    o.preset = "canudas1995";
+    o.solver.dt = 1e-3;
+    lugre_session_info info;
+    assert_int_equal(lugre_client_create(c, &o, &info), LUGRE_OK);
+    assert_true(info.id > 0);
+    lugre_step_result r;
+    memset(&r, 0, sizeof r);
+    assert_int_equal(lugre_client_step(c, info.id, 0, 10, NULL, &r), LUGRE_OK);
+    assert_int_equal(r.step_index, 10);
+    assert_true(r.t > 9e-3 && r.t < 11e-3);
+    return info.id;
 }
 
 static void test_serves_inproc(void **state)
@@ -58,22 +78,7 @@ static void test_serves_inproc(void **state)
     co.timeout_ms = 10000; /* generous: only so that nothing hangs */
     lugre_client *c = NULL;
     assert_int_equal(lugre_client_new(&c, lugre_server_thread_rpc_endpoint(t), &co), LUGRE_OK);
-    lugre_hello_info hi;
-    assert_int_equal(lugre_client_hello(c, &hi), LUGRE_OK);
-    assert_int_equal(hi.major, 1);
-    assert_string_equal(hi.stream_endpoint, "inproc://st-pub");
-    lugre_create_opts o;
-    lugre_create_opts_init(&o);
-    o.preset = "canudas1995";
-    o.solver.dt = 1e-3;
-    lugre_session_info info;
-    assert_int_equal(lugre_client_create(c, &o, &info), LUGRE_OK);
-    assert_true(info.id > 0);
-    lugre_step_result r;
-    memset(&r, 0, sizeof r);
-    assert_int_equal(lugre_client_step(c, info.id, 0, 10, NULL, &r), LUGRE_OK);
-    assert_int_equal(r.step_index, 10);
-    assert_true(r.t > 9e-3 && r.t < 11e-3);
+    assert_true(s_create_step(c, "inproc://st-pub") > 0);
     lugre_client_destroy(&c);
 
     assert_int_equal(lugre_server_thread_stop(&t), LUGRE_OK);
@@ -187,39 +192,6 @@ static void test_pub_extra(void **state)
     assert_int_equal(zmq_ctx_term(ctx), 0);
 }
 
-/* A TCP port of 127.0.0.1 that nothing listens on at the moment. */
-static unsigned s_free_port(void)
-{
-    int fd = socket(AF_INET, SOCK_STREAM, 0);
-    assert_true(fd >= 0);
-    struct sockaddr_in a = {.sin_family = AF_INET, .sin_addr.s_addr = htonl(INADDR_LOOPBACK)};
-    socklen_t n = sizeof a;
-    assert_int_equal(bind(fd, (struct sockaddr *)&a, sizeof a), 0);
-    assert_int_equal(getsockname(fd, (struct sockaddr *)&a, &n), 0);
-    close(fd);
-    return ntohs(a.sin_port);
-}
-
-/* Hello, Create and ten Steps on c; returns the session id. */
-static uint32_t s_create_step(lugre_client *c, const char *want_stream)
-{
-    lugre_hello_info hi;
-    assert_int_equal(lugre_client_hello(c, &hi), LUGRE_OK);
-    assert_string_equal(hi.stream_endpoint, want_stream);
-    lugre_create_opts o;
-    lugre_create_opts_init(&o);
-    o.preset = "canudas1995";
-    o.solver.dt = 1e-3;
-    lugre_session_info info;
-    assert_int_equal(lugre_client_create(c, &o, &info), LUGRE_OK);
-    assert_true(info.id > 0);
-    lugre_step_result r;
-    memset(&r, 0, sizeof r);
-    assert_int_equal(lugre_client_step(c, info.id, 0, 10, NULL, &r), LUGRE_OK);
-    assert_int_equal(r.step_index, 10);
-    return info.id;
-}
-
 /* rpc_extra_endpoint: the ROUTER socket also bound on loopback TCP; a client there says
  * Hello, creates and steps while one on inproc:// does the same. Hello tells the TCP client
  * the second PUB endpoint (it cannot reach inproc://) and the inproc:// one its own. A
@@ -244,8 +216,13 @@ static void test_rpc_extra(void **state)
     assert_non_null(strstr(err, "nowhere://x"));
 
     char rpc[64], pub[64];
-    snprintf(rpc, sizeof rpc, "tcp://127.0.0.1:%u", s_free_port());
-    snprintf(pub, sizeof pub, "tcp://127.0.0.1:%u", s_free_port());
+    unsigned p1 = proc_free_port(), p2;
+    assert_true(p1 > 0);
+    while ((p2 = proc_free_port()) == p1) /* two different ports */
+        ;
+    assert_true(p2 > 0);
+    snprintf(rpc, sizeof rpc, "tcp://127.0.0.1:%u", p1);
+    snprintf(pub, sizeof pub, "tcp://127.0.0.1:%u", p2);
     snprintf(cfg.rpc_extra_endpoint, sizeof cfg.rpc_extra_endpoint, "%s", rpc);
     snprintf(cfg.pub_extra_endpoint, sizeof cfg.pub_extra_endpoint, "%s", pub);
     assert_int_equal(lugre_server_thread_start(&t, &cfg, ctx, err, sizeof err), LUGRE_OK);
@@ -273,7 +250,9 @@ static void test_rpc_extra(void **state)
     /* without pub_extra_endpoint a TCP client is told pub_endpoint, the only one there is
      * (a new port: libzmq closes the old listener asynchronously) */
     cfg.pub_extra_endpoint[0] = '\0';
-    snprintf(rpc, sizeof rpc, "tcp://127.0.0.1:%u", s_free_port());
+    p1 = proc_free_port();
+    assert_true(p1 > 0);
+    snprintf(rpc, sizeof rpc, "tcp://127.0.0.1:%u", p1);
     snprintf(cfg.rpc_extra_endpoint, sizeof cfg.rpc_extra_endpoint, "%s", rpc);
     assert_int_equal(lugre_server_thread_start(&t, &cfg, ctx, err, sizeof err), LUGRE_OK);
     co.zmq_ctx = NULL;

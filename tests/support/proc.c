@@ -11,6 +11,10 @@
 #include <time.h>
 #include <unistd.h>
 
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+
 #include "clock.h"
 #include "proc.h"
 
@@ -257,4 +261,17 @@ int proc_daemon_stop(proc_daemon *d)
     d->out_fd = -1;
     d->pid = 0;
     return s_status(st);
+}
+
+unsigned proc_free_port(void)
+{
+    int fd = socket(AF_INET, SOCK_STREAM, 0);
+    if (fd < 0)
+        return 0;
+    struct sockaddr_in a = {.sin_family = AF_INET, .sin_addr.s_addr = htonl(INADDR_LOOPBACK)};
+    socklen_t n = sizeof a;
+    int ok = bind(fd, (struct sockaddr *)&a, sizeof a) == 0 &&
+             getsockname(fd, (struct sockaddr *)&a, &n) == 0;
+    close(fd);
+    return ok ? ntohs(a.sin_port) : 0;
 }

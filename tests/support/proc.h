@@ -37,4 +37,9 @@ int proc_lugred_start(proc_daemon *d, const char *path, const char *level, const
 /* SIGTERM, then waits; returns the exit status as proc_run does. */
 int proc_daemon_stop(proc_daemon *d);
 
+/* A TCP port of 127.0.0.1 that nothing listens on at the moment (asked of the kernel, then
+ * released for the program to bind); 0 when the kernel gave none. Two calls can return the
+ * same port: a caller that needs two different ones asks again. */
+unsigned proc_free_port(void);
+
 #endif
