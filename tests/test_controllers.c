@@ -332,7 +332,7 @@ static void *s_bg_main(void *arg)
 typedef struct s_got {
     uint64_t samples;
     double t_max;
-    int ordered; /* every delivery continued the last one's sequence */
+    int ordered; /* no delivery's sequence went back */
     uint64_t next;
 } s_got;
 

@@ -743,8 +743,8 @@ static void test_run_does_not_block(void **state)
             worst = lat[i];
     }
     /* No timing bound (the machines are shared and noisy): a blocked loop would answer these
-     * Steps only after the whole ten-million-step run, so all twenty answered while the run
-     * is still going, and the run having advanced meanwhile, is the proof. */
+     * Steps only after the whole ten-million-step run, so all twenty answered with the run
+     * still short of its end (at < 10000000, checked below) is the proof. */
     print_message("steps beside a Run: worst %.1f ms of 20\n", worst);
     /* the Run advances in slices between turns, and a turn answers up to MAX_PER_TURN (64)
      * requests that are waiting: over inproc the twenty Steps can all fall in the turn before
