@@ -63,19 +63,25 @@ static Lugre__V1__Reply *rq(world *w, Lugre__V1__Request *q)
     return r;
 }
 
-static uint32_t s_create(world *w, int realtime)
+/* Sends c as a Create that must succeed; the new session's id. */
+static uint32_t s_create_with(world *w, Lugre__V1__Create *c)
 {
     Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
-    Lugre__V1__Create c = LUGRE__V1__CREATE__INIT;
-    c.mode = realtime ? LUGRE__V1__MODE__REALTIME : LUGRE__V1__MODE__LOCKSTEP;
-    c.realtime_factor = 1e-3; /* real time, but hardly moving */
     q.body_case = LUGRE__V1__REQUEST__BODY_CREATE;
-    q.create = &c;
+    q.create = c;
     Lugre__V1__Reply *r = rq(w, &q);
     assert_int_equal(reply_code(r), 0);
     uint32_t id = r->create->info->id;
     lugre__v1__reply__free_unpacked(r, NULL);
     return id;
+}
+
+static uint32_t s_create(world *w, int realtime)
+{
+    Lugre__V1__Create c = LUGRE__V1__CREATE__INIT;
+    c.mode = realtime ? LUGRE__V1__MODE__REALTIME : LUGRE__V1__MODE__LOCKSTEP;
+    c.realtime_factor = 1e-3; /* real time, but hardly moving */
+    return s_create_with(w, &c);
 }
 
 static uint64_t s_steps_of(world *w, uint32_t sid, uint64_t *counted)
@@ -262,7 +268,6 @@ static world *s_world_threads(unsigned threads)
 /* A streaming session (its ring records every step) with the paper's Figure 4 at dt. */
 static uint32_t s_create_streaming(world *w, double dt)
 {
-    Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
     Lugre__V1__Create c = LUGRE__V1__CREATE__INIT;
     Lugre__V1__SolverSettings so = LUGRE__V1__SOLVER_SETTINGS__INIT;
     Lugre__V1__StreamSettings st = LUGRE__V1__STREAM_SETTINGS__INIT;
@@ -270,13 +275,7 @@ static uint32_t s_create_streaming(world *w, double dt)
     st.enabled = 1;
     c.solver = &so;
     c.stream = &st;
-    q.body_case = LUGRE__V1__REQUEST__BODY_CREATE;
-    q.create = &c;
-    Lugre__V1__Reply *r = rq(w, &q);
-    assert_int_equal(reply_code(r), 0);
-    uint32_t id = r->create->info->id;
-    lugre__v1__reply__free_unpacked(r, NULL);
-    return id;
+    return s_create_with(w, &c);
 }
 
 static uint8_t *s_packed(const ProtobufCMessage *m, size_t *len)

@@ -309,6 +309,22 @@ out:
     return a;
 }
 
+/* A client of the fixture's peer with these timeouts. */
+static lugre_client *s_client(fixture *f, int timeout_ms, int retries, int first_timeout_ms,
+                              int first_retries)
+{
+    lugre_client_opts o;
+    lugre_client_opts_default(&o);
+    o.timeout_ms = timeout_ms;
+    o.retries = retries;
+    o.first_timeout_ms = first_timeout_ms;
+    o.first_retries = first_retries;
+    o.zmq_ctx = f->ctx;
+    lugre_client *c = NULL;
+    assert_int_equal(lugre_client_new(&c, f->ep, &o), LUGRE_OK);
+    return c;
+}
+
 static int s_setup_opts(void **state, int timeout_ms, int retries, int first_timeout_ms,
                         int first_retries)
 {
@@ -321,15 +337,7 @@ static int s_setup_opts(void **state, int timeout_ms, int retries, int first_tim
     snprintf(f->ep, sizeof f->ep, "inproc://fake-%u", counter++);
     if (fake_peer_start(&f->peer, f->ctx, f->ep, s_handle, &f->st) != 0)
         return -1;
-    lugre_client_opts o;
-    lugre_client_opts_default(&o);
-    o.timeout_ms = timeout_ms;
-    o.retries = retries;
-    o.first_timeout_ms = first_timeout_ms;
-    o.first_retries = first_retries;
-    o.zmq_ctx = f->ctx;
-    if (lugre_client_new(&f->c, f->ep, &o) != LUGRE_OK)
-        return -1;
+    f->c = s_client(f, timeout_ms, retries, first_timeout_ms, first_retries);
     *state = f;
     return 0;
 }
@@ -585,22 +593,6 @@ static void test_first_call_held_reply(void **state)
     assert_int_equal(lugre_client_hello(f->c, &h), LUGRE_OK);
     assert_string_equal(h.server, "fake 0");
     assert_int_equal(s_counters(f->c).attempts, 4);
-}
-
-/* A client of the fixture's peer with these timeouts. */
-static lugre_client *s_client(fixture *f, int timeout_ms, int retries, int first_timeout_ms,
-                              int first_retries)
-{
-    lugre_client_opts o;
-    lugre_client_opts_default(&o);
-    o.timeout_ms = timeout_ms;
-    o.retries = retries;
-    o.first_timeout_ms = first_timeout_ms;
-    o.first_retries = first_retries;
-    o.zmq_ctx = f->ctx;
-    lugre_client *c = NULL;
-    assert_int_equal(lugre_client_new(&c, f->ep, &o), LUGRE_OK);
-    return c;
 }
 
 /* The first call's caps never make it wait longer or resend more than timeout_ms and retries
