@@ -30,6 +30,7 @@ struct lugri_integ {
     SUNLinearSolver LS;
     ARKodeButcherTable rk4;
     double h_fixed;
+    long max_steps;  /* the solver's limit of steps per advance, as last set */
     lugre_work base; /* counters of solver runs before the last re-init */
     long root_calls; /* root function evaluations, counted here: SUNDIALS leaves its own
                         counter uninitialised when a run fails before its first step */
@@ -202,6 +203,7 @@ int lugri_integ_new(lugri_integ **out, const lugri_ode *ode, const lugre_solver_
     if (it->o.max_internal_steps <= 0)
         it->o.max_internal_steps = 100000;
     it->h_fixed = o->fixed_step > 0 ? o->fixed_step : o->dt;
+    it->max_steps = it->o.max_internal_steps;
     it->be = o->method == LUGRE_METHOD_BDF    ? S_CVODE
              : o->method == LUGRE_METHOD_DIRK ? S_ARK
                                               : S_ERK;
@@ -308,6 +310,35 @@ static void s_work_add(lugre_work *a, const lugre_work *b)
     a->lin_setups = s_count_add(a->lin_setups, b->lin_setups);
     a->err_fails = s_count_add(a->err_fails, b->err_fails);
     a->conv_fails = s_count_add(a->conv_fails, b->conv_fails);
+}
+
+long lugri_integ_steps(const lugri_integ *it)
+{
+    long n = 0;
+    if (it->be == S_CVODE)
+        CVodeGetNumSteps(it->mem, &n);
+    else if (it->be == S_ERK)
+        ERKStepGetNumSteps(it->mem, &n);
+    else
+        ARKStepGetNumSteps(it->mem, &n);
+    return s_count_add(it->base.steps, n);
+}
+
+void lugri_integ_limit_steps(lugri_integ *it, long n)
+{
+    if (n < 1)
+        n = 1;
+    if (n > it->o.max_internal_steps)
+        n = it->o.max_internal_steps;
+    if (n == it->max_steps)
+        return;
+    if (it->be == S_CVODE)
+        CVodeSetMaxNumSteps(it->mem, n);
+    else if (it->be == S_ERK)
+        ERKStepSetMaxNumSteps(it->mem, n);
+    else
+        ARKStepSetMaxNumSteps(it->mem, n);
+    it->max_steps = n;
 }
 
 void lugri_integ_work(const lugri_integ *it, lugre_work *w)

@@ -46,5 +46,10 @@ int lugri_integ_advance(lugri_integ *it, double tout, double *t, double *y, int 
                         size_t errlen);
 
 void lugri_integ_work(const lugri_integ *it, lugre_work *w);
+/* Solver steps taken so far, across re-inits (lugri_integ_work's steps, cheaper). */
+long lugri_integ_steps(const lugri_integ *it);
+/* The most solver steps the next advances may take each, in [1, max_internal_steps]; the
+ * solver's own limit counts per advance, and an advance ends at every root. */
+void lugri_integ_limit_steps(lugri_integ *it, long n);
 
 #endif

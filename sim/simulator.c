@@ -311,14 +311,23 @@ static int s_fail_step(lugre_sim *s, const lugre_sim_saved *before, int rc, char
 }
 
 /* Integrates from s->d.t to the end of the current step with everything in force; events go
- * to out. Leaves step_index and t to the caller. */
+ * to out. Leaves step_index and t to the caller. max_internal_steps bounds the whole step:
+ * the solver counts its limit per advance, and every stick/slip event ends one. */
 static int s_integrate(lugre_sim *s, lugre_step_out *out, double tout, char *err, size_t errlen)
 {
     out->n_events = 0;
     out->events_dropped = 0;
     double t = s->d.t;
+    long steps0 = lugri_integ_steps(s->it);
     for (int stops = 0;; stops++) {
         int roots[NROOTS] = {0};
+        long left = s->d.opts.max_internal_steps - (lugri_integ_steps(s->it) - steps0);
+        if (left < 1) {
+            snprintf(err, errlen, "too much work (max_internal_steps %ld reached in one step)",
+                     s->d.opts.max_internal_steps);
+            return LUGRE_ESOLVER;
+        }
+        lugri_integ_limit_steps(s->it, left);
         int rc = lugri_integ_advance(s->it, tout, &t, s->d.y, roots, err, errlen);
         if (rc < 0)
             return rc;
@@ -399,9 +408,7 @@ static int s_same_opts(const lugre_solver_opts *a, const lugre_solver_opts *b)
 /* Solver steps spent so far (monotonic across re-inits). */
 static long s_solver_steps(const lugre_sim *s)
 {
-    lugre_work w;
-    lugri_integ_work(s->it, &w);
-    return w.steps;
+    return lugri_integ_steps(s->it);
 }
 
 /* From the restart point of sv with its parameters and inputs in force (nothing pending:

@@ -1003,6 +1003,46 @@ static void test_failed_step_over_replay_budget(void **state)
     lugre_sim_destroy(&s);
 }
 
+/* Reference: sim.h (lugre_sim_step), lugre_solver_opts.max_internal_steps bounds the solver
+ * steps of one communication step, stick/slip stops included. BDF with max_step 1e-3 takes
+ * at least 20000 solver steps for one step of 20 s of paper-fig4, which stops at several
+ * stick/slip events on the way, each part below the limit of 5000: the step must fail as too much
+ * work and be undone (regression: the limit held per part between events, so one step could
+ * take the limit times 100000 stops; a fuzzed snapshot held the fuzzer 32 s). */
+static void test_max_internal_steps_spans_events(void **state)
+{
+    (void)state;
+    lugre_model m = paper_model();
+    lugre_solver_opts o = sim_opts(LUGRE_METHOD_BDF, 1e-6, 1e-10, 0.0);
+    o.dt = 20.0;
+    o.max_step = 1e-3;
+    o.max_internal_steps = 5000;
+    lugre_sim *s = make_sim(&m, &o);
+    lugre_sim_saved before, after;
+    save_of(s, &before);
+    long w0 = solver_steps(s);
+    char err[ERRLEN] = "";
+    lugre_step_out out;
+    int rc = lugre_sim_step(s, &out, err, sizeof err);
+    assert_int_equal(rc, LUGRE_ESOLVER);
+    if (!strstr(err, "max_internal_steps"))
+        fail_msg("reason does not name max_internal_steps: '%s'", err);
+    long spent = solver_steps(s) - w0;
+    if (spent > o.max_internal_steps)
+        fail_msg("the failed step took %ld solver steps, limit %ld", spent, o.max_internal_steps);
+    save_of(s, &after);
+    assert_true(saved_same(&before, &after));
+    assert_true(lugre_sim_exact(s));
+
+    /* the same step with room for it passes, stopping at events on the way */
+    o.max_internal_steps = 100000;
+    lugre_sim *t = make_sim(&m, &o);
+    step_ok(t, &out);
+    assert_true(out.n_events >= 2);
+    lugre_sim_destroy(&t);
+    lugre_sim_destroy(&s);
+}
+
 /* ---- construction ------------------------------------------------------------------------- */
 
 /* Reference: lugre_model_validate / lugre_solver_opts_validate's documented ranges; sim.h:
@@ -1118,6 +1158,7 @@ int main(void)
         cmocka_unit_test(test_restore_inexact_taken_as_is),
         cmocka_unit_test(test_restore_over_replay_budget),
         cmocka_unit_test(test_failed_step_over_replay_budget),
+        cmocka_unit_test(test_max_internal_steps_spans_events),
         cmocka_unit_test(test_new_rejects_invalid_and_destroy_null),
         cmocka_unit_test(test_tiny_velocity_at_rest),
     };
