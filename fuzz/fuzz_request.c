@@ -3,10 +3,14 @@
  * running), through service.c without sockets. An input is one or more requests, each as a
  * 2-byte little-endian length and that many bytes (a last one shorter than its length takes
  * what is left); after each one the timer work of a loop turn runs. Every reply must decode
- * and name its request, every published batch must decode. */
+ * and name its request, every published batch must decode. The daemon bounds the work of one
+ * request (a step's max_internal_steps, a replay's budget, --max-step-ms), not of sixteen:
+ * an input stops taking requests after 5 s of them, so that only one request that runs past
+ * its bound can reach libFuzzer's timeout. */
 #include <stddef.h>
 #include <stdint.h>
 #include <stdlib.h>
+#include <time.h>
 
 #include "fuzz_common.h"
 
@@ -15,7 +19,12 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
     lugri_service *svc = fuzz_service();
+    struct timespec t0, now;
+    clock_gettime(CLOCK_MONOTONIC, &t0);
     for (int n = 0; size >= 2 && n < 16; n++) {
+        clock_gettime(CLOCK_MONOTONIC, &now);
+        if (now.tv_sec - t0.tv_sec >= 5)
+            break;
         size_t len = (size_t)data[0] | (size_t)data[1] << 8;
         data += 2;
         size -= 2;

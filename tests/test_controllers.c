@@ -533,9 +533,13 @@ static void test_command_lines(void **state)
     setenv("LUGRE_SERVER_KEY", "/nonexistent/lugre-server.key", 1);
     s_expect(0, NULL, LUGRE_POSITION_PATH, "--target", "0.1", "--duration", "0.1", "--embed", NULL);
     unsetenv("LUGRE_SERVER_KEY");
-    /* a stream endpoint the embedded server may not bind: said, status 1 */
-    s_expect(1, "refusing to bind tcp://0.0.0.0:1", LUGRE_POSITION_PATH, "--target", "1", "--embed",
-             "--pub", "tcp://0.0.0.0:1", NULL);
+    /* a stream endpoint the embedded server may not bind: said in the controller's words (no
+     * lugred key options), status 1; only the endpoint at fault is named */
+    s_expect(1, "refusing to bind tcp://0.0.0.0:1 without CURVE, which the embedded server",
+             LUGRE_POSITION_PATH, "--target", "1", "--embed", "--pub", "tcp://0.0.0.0:1", NULL);
+    s_expect(1, "--embed: refusing to bind tcp://0.0.0.0:2 without", LUGRE_POSITION_PATH,
+             "--target", "1", "--embed", "--pub", "ipc:///nonexistent/x", "--rpc",
+             "tcp://0.0.0.0:2", NULL);
     s_expect(1, "refusing to bind tcp://0.0.0.0:2", LUGRE_POSITION_PATH, "--target", "1", "--embed",
              "--rpc", "tcp://0.0.0.0:2", NULL);
     /* the old name of --stations still works, with a note */

@@ -43,8 +43,17 @@ int ctl_embed_start(ctl_embed **out, void *ctx, const char *pub, const char *rpc
     }
     char why[512];
     int rc = lugre_server_thread_start(&e->t, &cfg, ctx, why, sizeof why);
+    char ep[256] = "";
+    if (rc == LUGRE_EPERM && sscanf(why, "refusing to bind %255s", ep) == 1)
+        /* the server's reason names lugred's key options, which a controller does not have */
+        snprintf(err, errlen,
+                 "--embed: refusing to bind %s without CURVE, which the embedded server does "
+                 "not have: bind a loopback address (tcp://127.0.0.1:PORT) or ipc://, or run "
+                 "lugred with its keys (docs/security.md) and give --server EP",
+                 ep);
     if (rc != LUGRE_OK) {
-        snprintf(err, errlen, "--embed: the server did not start: %s", why);
+        if (!ep[0])
+            snprintf(err, errlen, "--embed: the server did not start: %s", why);
         free(e);
         return rc;
     }
