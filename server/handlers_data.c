@@ -90,7 +90,7 @@ int lugri_h_restore(lugri_service *svc, lugri_call *call)
     if (sv.opts.max_internal_steps > (long)svc->cfg.max_internal_steps)
         return lugri_reply_fail(call->rb, LUGRE_ELIMIT, "snapshot",
                                 "the snapshot's max_internal_steps %ld exceeds this daemon's "
-                                "limit %u (--max-internal-steps)",
+                                "limit %u (lugred --max-internal-steps)",
                                 sv.opts.max_internal_steps, svc->cfg.max_internal_steps);
     lugre_sim *sim = NULL;
     if (lugri_session_make_sim(&sim, &sv.model, &sv.opts, &sv, err, sizeof err) != LUGRE_OK)

@@ -113,7 +113,7 @@ int lugri_h_new_session(lugri_service *svc, lugri_call *call, const lugre_model 
         return lugri_reply_fail(call->rb, LUGRE_ELIMIT,
                                 sv ? "snapshot" : "solver.max_internal_steps",
                                 "max_internal_steps %ld exceeds this daemon's limit %u "
-                                "(--max-internal-steps)",
+                                "(lugred --max-internal-steps)",
                                 opts->max_internal_steps, svc->cfg.max_internal_steps);
     uint32_t id = lugri_registry_take_id(svc->reg);
     if (id == 0 && lugri_registry_peek_id(svc->reg) != 0) /* the id block was not reserved */

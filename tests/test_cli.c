@@ -621,6 +621,35 @@ static void test_messages_suggest(void **state)
     proc_result_free(&r);
 }
 
+/* --max-internal-steps bounds one communication step, stick/slip stops included (sim.h): one
+ * step of 20 s of paper-fig4 with --max-step 1e-3 takes at least 20000 solver steps, so it fails
+ * at 5000 as too much work, naming the flag, and passes at 100000; a limit past the daemon's
+ * names the daemon's option and the user's flag. */
+static void test_max_internal_steps(void **state)
+{
+    (void)state;
+    proc_result r;
+    RUN(&r, "simulate", "--preset", "paper-fig4", "--until", "20", "--dt", "20", "--max-step",
+        "1e-3", "--max-internal-steps", "5000", "--quiet");
+    s_expect_line(&r, 1, "lugre simulate: ",
+                  (const char *const[]){"too much work", "max_internal_steps", "intact", NULL});
+    proc_result_free(&r);
+    RUN(&r, "simulate", "--preset", "paper-fig4", "--until", "20", "--dt", "20", "--max-step",
+        "1e-3", "--max-internal-steps", "100000", "--quiet");
+    assert_int_equal(r.status, 0);
+    assert_non_null(strstr(r.out, "t 20"));
+    proc_result_free(&r);
+    RUN(&r, "simulate", "--preset", "paper-fig4", "--until", "1", "--max-internal-steps",
+        "20000000");
+    s_expect_line(
+        &r, 1, "lugre simulate: ",
+        (const char *const[]){"lugred --max-internal-steps", "(--max-internal-steps)", NULL});
+    proc_result_free(&r);
+    RUN(&r, "create", "--max-internal-steps", "0");
+    assert_int_equal(r.status, 2);
+    proc_result_free(&r);
+}
+
 /* The server's errors: the program and command once, in the words of the CLI. */
 static void test_messages_daemon(void **state)
 {
@@ -895,6 +924,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_fail_fast),
         cmocka_unit_test(test_slow_call_after_fast_hello),
         cmocka_unit_test(test_messages_suggest),
+        cmocka_unit_test(test_max_internal_steps),
         cmocka_unit_test(test_plot),
         cmocka_unit_test(test_vocabulary),
         cmocka_unit_test_setup_teardown(test_fork, s_daemon_up, s_daemon_down),

@@ -104,8 +104,13 @@ int cli_model_check(const char *preset, const cli_list *set, lugre_model *out, c
 /* Solver options shared by create, simulate and sweep. */
 typedef struct cli_solver_args {
     double dt, rtol, atol, max_step, fixed_step;
+    uint64_t max_internal_steps;
     const char *method;
 } cli_solver_args;
+
+#define MAX_INTERNAL_HELP                                                                          \
+    "most solver steps one communication step may take, stick/slip stops included (default "       \
+    "100000, at most the daemon's --max-internal-steps)"
 
 /* Fills o from the arguments (zero: server default); err on a bad method name. */
 int cli_solver_from_args(const cli_solver_args *a, lugre_solver_opts *o, char *err, size_t errlen);

@@ -214,7 +214,14 @@ static const struct {
     {"state", "--state"},
     {"mode", "--realtime"},
     {"snapshot", "FILE"},
-    {"solver", "--method, --dt, --rtol, --atol"},
+    {"solver.max_internal_steps", "--max-internal-steps"},
+    {"solver.max_step", "--max-step"},
+    {"solver.fixed_step", "--fixed-step"},
+    {"solver.method", "--method"},
+    {"solver.dt", "--dt"},
+    {"solver.rtol", "--rtol"},
+    {"solver.atol", "--atol"},
+    {"solver", "--method, --dt, --rtol, --atol"}, /* after every solver.NAME: the first match */
 };
 
 /* A request name the server puts first ("destroy: "), compared with spaces for '_'. */

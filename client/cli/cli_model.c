@@ -92,6 +92,7 @@ int cli_solver_from_args(const cli_solver_args *a, lugre_solver_opts *o, char *e
     o->atol = a->atol;
     o->max_step = a->max_step;
     o->fixed_step = a->fixed_step;
+    o->max_internal_steps = (long)a->max_internal_steps;
     return LUGRE_OK;
 }
 
