@@ -313,14 +313,20 @@ class Client:
                *, dt: float = 0.0, method: int = pb.BDF, mode: int = pb.LOCKSTEP,
                realtime_factor: float = 0.0, stream: bool = False, decimation: int = 0,
                batch_samples: int = 0, ring_capacity: int = 0, label: str = "",
-               shared: bool = False, idle_timeout_s: int = 0) -> pb.SessionInfo:
+               shared: bool = False, idle_timeout_s: int = 0,
+               solver: pb.SolverSettings | None = None) -> pb.SessionInfo:
         """Creates a session from a preset with parameter overrides; returns its SessionInfo.
 
         Zero values mean the server's defaults (dt 0.01 s, BDF, its ring capacity).
         ``stream`` publishes the trace on the PUB socket (and keeps it for read_trace).
+        ``solver`` gives every solver setting (tolerances, max_step, fixed_step,
+        max_internal_steps) instead of ``dt`` and ``method`` alone.
         """
-        body = pb.Create(preset=preset, params=make_params(params),
-                         solver=pb.SolverSettings(method=method, dt=dt), mode=mode,
+        if solver is None:
+            solver = pb.SolverSettings(method=method, dt=dt)
+        elif dt or method != pb.BDF:
+            raise ValueError("create: give dt and method inside solver=, not beside it")
+        body = pb.Create(preset=preset, params=make_params(params), solver=solver, mode=mode,
                          realtime_factor=realtime_factor,
                          stream=pb.StreamSettings(enabled=stream, decimation=decimation,
                                                   batch_samples=batch_samples),

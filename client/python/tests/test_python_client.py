@@ -204,6 +204,23 @@ class ClientTest(unittest.TestCase):
             self.c.create(params={"m": -1.0})
         self.assertWireError(ctx.exception, pb.INVALID_ARGUMENT, "params.m")
 
+    def test_create_with_solver_settings(self) -> None:
+        # one step of 20 s with max_step 1e-3 is at least 20000 solver steps: past a limit of
+        # 5000 it fails as too much work and is undone
+        s = pb.SolverSettings(dt=20.0, max_step=1e-3, max_internal_steps=5000)
+        sid = self.c.create(solver=s).id
+        try:
+            with self.assertRaises(LugreError) as ctx:
+                self.c.step(sid, 0, 1)
+            self.assertIn("max_internal_steps", ctx.exception.message)
+            g = self.c.get(sid)
+            self.assertEqual(g.info.step_index, 0)
+            self.assertEqual(g.solver.max_internal_steps, 5000)
+        finally:
+            self.c.destroy(sid)
+        with self.assertRaises(ValueError):
+            self.c.create(dt=0.1, solver=s)
+
     def test_timeout_without_server(self) -> None:
         c = Client("tcp://127.0.0.1:9", timeout_ms=100, retries=2)
         t0 = time.monotonic()
