@@ -5,6 +5,7 @@
  * reseal the file (and the blob inside it) so that the fields behind the checksums get
  * fuzzed too. */
 #include <sodium.h>
+#include <stdio.h>
 #include <stddef.h>
 #include <stdint.h>
 #include <stdlib.h>
@@ -91,8 +92,10 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             lugri_checkpoint_encode(s, &file, &flen) == LUGRE_OK) {
             lugri_service_drop_session(svc, s);
             if (lugri_checkpoint_restore(&svc->scope, r.id, file, flen, err, sizeof err) !=
-                LUGRE_OK)
+                LUGRE_OK) {
+                fprintf(stderr, "a restored session's own file does not restore: %s\n", err);
                 abort();
+            }
             free(file);
         }
     }

@@ -310,6 +310,14 @@ static int s_fail_step(lugre_sim *s, const lugre_sim_saved *before, int rc, char
     return rc;
 }
 
+static int s_finite_state(const double *y)
+{
+    for (int i = 0; i < LUGRE_NSTATE; i++)
+        if (!isfinite(y[i]))
+            return 0;
+    return 1;
+}
+
 /* Integrates from s->d.t to the end of the current step with everything in force; events go
  * to out. Leaves step_index and t to the caller. max_internal_steps bounds the whole step:
  * the solver counts its limit per advance, and every stick/slip event ends one. */
@@ -374,6 +382,12 @@ int lugre_sim_step(lugre_sim *s, lugre_step_out *out, char *err, size_t errlen)
     }
     double tout = (double)(s->d.step_index + 1) * s->d.opts.dt;
     int rc = s_integrate(s, out, tout, err, errlen);
+    if (rc == LUGRE_OK && !s_finite_state(s->d.y)) {
+        /* a guard: the right-hand side refuses non-finite values, but a solver may still
+         * arrive at one (as at a dt of a few denormals, now refused): never a NaN state */
+        snprintf(err, errlen, "the solver arrived at a non-finite state at t = %.17g", tout);
+        rc = LUGRE_ESOLVER;
+    }
     if (rc != LUGRE_OK)
         return s_fail_step(s, &before, rc, err, errlen);
     s->d.step_index++;
@@ -462,16 +476,14 @@ int lugre_sim_restore(lugre_sim *s, const lugre_sim_saved *sv, char *err, size_t
         snprintf(err, errlen, "saved solver settings differ from this simulator's");
         return LUGRE_EINVAL;
     }
-    for (int i = 0; i < LUGRE_NSTATE; i++)
-        if (!isfinite(sv->y[i])) {
-            snprintf(err, errlen, "saved state is not finite");
-            return LUGRE_EINVAL;
-        }
-    for (int i = 0; i < LUGRE_NSTATE; i++)
-        if (!isfinite(sv->restart_y[i])) {
-            snprintf(err, errlen, "saved restart point is not finite");
-            return LUGRE_EINVAL;
-        }
+    if (!s_finite_state(sv->y)) {
+        snprintf(err, errlen, "saved state is not finite");
+        return LUGRE_EINVAL;
+    }
+    if (!s_finite_state(sv->restart_y)) {
+        snprintf(err, errlen, "saved restart point is not finite");
+        return LUGRE_EINVAL;
+    }
     if (sv->t != (double)sv->step_index * sv->opts.dt || (sv->has_pending & ~1) ||
         (sv->has_pending_in & ~1) || sv->active_version > sv->config_version ||
         sv->restart_index > sv->step_index ||

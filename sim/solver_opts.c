@@ -46,7 +46,9 @@ int lugre_solver_opts_validate(const lugre_solver_opts *o, char *err, size_t err
 {
     CHECK(o->method >= 0 && o->method < LUGRE_METHOD_COUNT,
           "method: unknown (bdf, dopri5, dirk, rk4)");
-    CHECK(isfinite(o->dt) && o->dt > 0 && o->dt <= 1e3, "dt = %g must be in (0, 1000] s", o->dt);
+    /* a floor, since at dt of a few denormals the solvers step to NaN without an error */
+    CHECK(isfinite(o->dt) && o->dt >= 1e-9 && o->dt <= 1e3, "dt = %g must be in [1e-9, 1000] s",
+          o->dt);
     CHECK(isfinite(o->rtol) && o->rtol >= 1e-14 && o->rtol < 1, "rtol = %g must be in [1e-14, 1)",
           o->rtol);
     CHECK(isfinite(o->atol) && o->atol > 0 && o->atol <= 1, "atol = %g must be in (0, 1]", o->atol);

@@ -254,7 +254,7 @@ int lugre_method_from_name(const char *name, lugre_method *out);
 
 typedef struct lugre_solver_opts {
     lugre_method method;
-    double dt;               /* communication step: inputs held over it, one sample per step [s] */
+    double dt; /* communication step: inputs held over it, one sample per step, [1e-9, 1000] s */
     double rtol, atol;       /* adaptive methods */
     double max_step;         /* largest internal step, 0 = unlimited [s] */
     double fixed_step;       /* RK4 internal step, 0 = dt [s] */
