@@ -752,6 +752,8 @@ static void test_local_errors(void **state)
     lugre_trace tr;
     memset(&tr, 0, sizeof tr);
     assert_int_equal(lugre_client_read_trace(f->c, 7, 0, 10, &tr), LUGRE_EINVAL);
+    /* nothing sent: the client's own count (the peer's alone could lag behind a send) */
+    assert_int_equal(s_counters(f->c).attempts, 0);
     uint64_t ids[4];
     assert_int_equal(s_seen(f, ids, 4), 0);
 }
