@@ -30,7 +30,9 @@ struct lugri_integ {
     SUNLinearSolver LS;
     ARKodeButcherTable rk4;
     double h_fixed;
-    long max_steps;  /* the solver's limit of steps per advance, as last set */
+    long max_steps; /* the solver's limit of steps per advance, as last set */
+    int bad_root;   /* 1: the last advance ended at a root function value that was not finite */
+    double bad_root_t;
     lugre_work base; /* counters of solver runs before the last re-init */
     long root_calls; /* root function evaluations, counted here: SUNDIALS leaves its own
                         counter uninitialised when a run fails before its first step */
@@ -65,7 +67,17 @@ static int s_roots(realtype t, N_Vector y, realtype *g, void *ud)
 {
     lugri_integ *it = ud;
     it->root_calls++;
-    return it->ode.roots(t, N_VGetArrayPointer(y), g, it->ode.ctx);
+    int rc = it->ode.roots(t, N_VGetArrayPointer(y), g, it->ode.ctx);
+    if (rc != 0)
+        return rc;
+    /* SUNDIALS' root finding never ends on a NaN (its sign tests all fail): refuse it */
+    for (int i = 0; i < it->ode.nroots; i++)
+        if (!isfinite(g[i])) {
+            it->bad_root = 1;
+            it->bad_root_t = t;
+            return -1;
+        }
+    return 0;
 }
 
 static int s_post_step(realtype t, N_Vector y, void *ud)
@@ -366,6 +378,10 @@ int lugri_integ_reinit(lugri_integ *it, double t0, const double *y0, char *err, 
 
 static int s_map_error(const lugri_integ *it, int rc, char *err, size_t errlen)
 {
+    if (it->bad_root) {
+        snprintf(err, errlen, "a root function was not finite at t = %.6g", it->bad_root_t);
+        return LUGRE_ESOLVER;
+    }
     /* ARKODE and CVODE share the meaning of these codes; -37 is ARKODE's refused step. */
     if (it->be != S_CVODE && rc == ARK_POSTPROCESS_STEP_FAIL) {
         snprintf(err, errlen, "step refused by the stability check");
@@ -388,6 +404,7 @@ int lugri_integ_advance(lugri_integ *it, double tout, double *t, double *y, int 
     realtype tret = 0;
     int rc;
     it->msg[0] = '\0';
+    it->bad_root = 0;
     switch (it->be) {
     case S_CVODE:
         rc = CVode(it->mem, tout, it->y, &tret, CV_NORMAL);

@@ -54,6 +54,9 @@ int lugre_solver_opts_validate(const lugre_solver_opts *o, char *err, size_t err
     CHECK(isfinite(o->atol) && o->atol > 0 && o->atol <= 1, "atol = %g must be in (0, 1]", o->atol);
     CHECK(isfinite(o->max_step) && o->max_step >= 0, "max_step = %g must be >= 0 (0: none)",
           o->max_step);
+    /* as for fixed_step: a subnormal max_step made the solvers' time arithmetic degenerate */
+    CHECK(o->max_step == 0 || o->dt / o->max_step <= 1e7,
+          "max_step = %g: more than 1e7 steps per dt (0: none)", o->max_step);
     CHECK(isfinite(o->fixed_step) && o->fixed_step >= 0 && o->fixed_step <= o->dt,
           "fixed_step = %g must be in [0, dt] (0: dt)", o->fixed_step);
     CHECK(o->fixed_step == 0 || o->dt / o->fixed_step <= 1e7,

@@ -85,6 +85,14 @@ static int osc_root(double t, const double *y, double *g, void *vctx)
     return 0;
 }
 
+/* The oscillator's y1 as the root function, but NaN for t in (0.5, 0.9) */
+static int nan_root(double t, const double *y, double *g, void *vctx)
+{
+    (void)vctx;
+    g[0] = t > 0.5 && t < 0.9 ? NAN : y[0];
+    return 0;
+}
+
 static int refuse_check(double t, double h, const double *y, void *vctx)
 {
     (void)y;
@@ -372,6 +380,31 @@ static void test_roots_oscillator(void **state)
 
 /* ---- failing callbacks ---------------------------------------------------------------------- */
 
+/* Reference: integrator.h: a failure is LUGRE_ESOLVER with a reason. A root function that is
+ * NaN somewhere in a step must end the advance so (regression: SUNDIALS' root finding never
+ * ended on a NaN, for every method; a fuzzed session file held a Step for ever). The
+ * oscillator's first root is at pi/4 = 0.785, inside the NaN window. */
+static void test_root_not_finite(void **state)
+{
+    (void)state;
+    for (size_t m = 0; m < NMETHODS; m++) {
+        test_ctx c = {.w = 2.0};
+        lugri_ode ode = osc_ode(&c);
+        ode.nroots = 1;
+        ode.roots = nan_root;
+        lugre_solver_opts o = tight(all_methods[m]);
+        double y0[2] = {1, 0}, y[2], t = 0;
+        lugri_integ *it = NULL;
+        char err[ERRLEN] = "";
+        assert_int_equal(lugri_integ_new(&it, &ode, &o, 0.0, y0, err, sizeof err), LUGRE_OK);
+        int roots[1] = {0};
+        int rc = lugri_integ_advance(it, 2.0, &t, y, roots, err, sizeof err);
+        if (rc != LUGRE_ESOLVER || !strstr(err, "root function was not finite"))
+            fail_msg("%s: rc %d, '%s'", lugre_method_name(all_methods[m]), rc, err);
+        lugri_integ_destroy(&it);
+    }
+}
+
 /* Reference: the interface contract (integrator.h): a fatal (<0) right-hand side stops the
  * solver, which must report LUGRE_ESOLVER with a reason; both at the first call and mid-run. */
 static void test_rhs_fatal_failure(void **state)
@@ -606,6 +639,7 @@ int main(void)
         cmocka_unit_test(test_rk4_order_of_convergence),
         cmocka_unit_test(test_adaptive_error_decreases_with_rtol),
         cmocka_unit_test(test_roots_oscillator),
+        cmocka_unit_test(test_root_not_finite),
         cmocka_unit_test(test_rhs_fatal_failure),
         cmocka_unit_test(test_rhs_recoverable_always),
         cmocka_unit_test(test_rhs_recoverable_once),

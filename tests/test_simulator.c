@@ -1052,7 +1052,7 @@ static void test_new_rejects_invalid_and_destroy_null(void **state)
     (void)state;
     lugre_model good = paper_model();
     lugre_solver_opts go = tight_opts(LUGRE_METHOD_BDF);
-    enum { NM = 7, NO = 10 };
+    enum { NM = 7, NO = 11 };
     lugre_model bm[NM];
     for (int i = 0; i < NM; i++)
         bm[i] = good;
@@ -1076,6 +1076,7 @@ static void test_new_rejects_invalid_and_destroy_null(void **state)
     bo[7].max_step = -1;
     bo[8].dt = 4.9406564584124654e-324; /* the least double: every method stepped to NaN */
     bo[9].dt = 0.99e-9;
+    bo[10].max_step = go.dt / 2e7; /* a subnormal one made CVODE's root finding spin */
     int bad = 0;
     for (int i = 0; i < NM + NO; i++) {
         lugre_sim *s = (lugre_sim *)&bad; /* must come back NULL */
