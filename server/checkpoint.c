@@ -6,6 +6,7 @@
 
 #include "checkpoint.h"
 #include "clock.h"
+#include "codec.h"
 #include "log_limit.h"
 #include "snapshot.h"
 
@@ -61,7 +62,7 @@ static void s_load_retry(lugri_checkpoint *ck, const lugri_checkpoint_scope *sc)
     size_t len;
     if (!sc->retry || lugri_persist_read_retry(ck->persist, &file, &payload, &len) != 1)
         return;
-    if (lugri_retry_cache_decode(sc->retry, payload, len) != LUGRE_OK)
+    if (lugri_retry_cache_decode(sc->retry, payload, len, lugri_codec_reply_names) != LUGRE_OK)
         lugri_persist_reject_retry(ck->persist, "malformed payload");
     free(file);
     lugri_retry_stats rs;
@@ -144,6 +145,13 @@ int lugri_checkpoint_restore(const lugri_checkpoint_scope *sc, uint32_t id, cons
         FAIL("session %u is already loaded", r.id);
     if (strlen(r.owner) >= sizeof((lugri_session *)0)->owner)
         FAIL("an owner key of %zu bytes", strlen(r.owner));
+    /* kept replies are sent as they are to a retry: each must answer its request */
+    if (r.has_last && !lugri_codec_reply_names(r.last_reply, r.last_len, r.last_request_id))
+        FAIL("the reply kept for a retry is not a Reply to request %llu",
+             (unsigned long long)r.last_request_id);
+    if (r.has_made && !lugri_codec_reply_names(r.made_reply, r.made_len, r.made_key.request_id))
+        FAIL("the Create reply kept is not a Reply to request %llu",
+             (unsigned long long)r.made_key.request_id);
     /* this daemon's limits may have changed since: hold the session to them */
     lugri_session_opts so = {
         .label = m.label,

@@ -36,6 +36,15 @@ void lugri_codec_free_request(Lugre__V1__Request *r)
         lugre__v1__request__free_unpacked(r, NULL);
 }
 
+int lugri_codec_reply_names(const uint8_t *bytes, size_t len, uint64_t request_id)
+{
+    Lugre__V1__Reply *r = lugre__v1__reply__unpack(NULL, len, bytes);
+    int ok = r && r->request_id == request_id;
+    if (r)
+        lugre__v1__reply__free_unpacked(r, NULL);
+    return ok;
+}
+
 int lugri_codec_pack(const ProtobufCMessage *m, uint8_t **out, size_t *len)
 {
     size_t n = protobuf_c_message_get_packed_size(m);

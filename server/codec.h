@@ -19,6 +19,10 @@ int lugri_codec_decode_request(const void *data, size_t len, size_t max_bytes,
                                Lugre__V1__Request **out, char *err, size_t errlen);
 void lugri_codec_free_request(Lugre__V1__Request *r);
 
+/* 1 when bytes are a Reply that names request_id: a reply kept for retries, read back from
+ * --state-dir, is sent as it is, so it must answer the request it is kept for. */
+int lugri_codec_reply_names(const uint8_t *bytes, size_t len, uint64_t request_id);
+
 /* Packs any message into a malloc'd buffer the caller frees; LUGRE_ENOMEM. */
 int lugri_codec_pack(const ProtobufCMessage *m, uint8_t **out, size_t *len);
 

@@ -288,7 +288,9 @@ int lugri_retry_cache_encode(const lugri_retry_cache *c, uint8_t **out, size_t *
     return LUGRE_OK;
 }
 
-int lugri_retry_cache_decode(lugri_retry_cache *c, const uint8_t *buf, size_t len)
+/* One pass over the payload: checks every entry, and puts them into c when put is 1. */
+static int s_decode_pass(lugri_retry_cache *c, const uint8_t *buf, size_t len,
+                         lugri_retry_reply_check check, int put)
 {
     if (len < 4)
         return LUGRE_EINVAL;
@@ -306,10 +308,20 @@ int lugri_retry_cache_decode(lugri_retry_cache *c, const uint8_t *buf, size_t le
         pos += ENTRY_HEAD;
         if (k.client_id == 0 || n == 0 || n > len - pos)
             return LUGRE_EINVAL;
-        (void)lugri_retry_cache_put(c, &k, hash, buf + pos, n); /* this cache's bounds apply */
+        if (!put && check && !check(buf + pos, n, k.request_id))
+            return LUGRE_EINVAL;
+        if (put)
+            (void)lugri_retry_cache_put(c, &k, hash, buf + pos, n); /* c's bounds apply */
         pos += n;
     }
     return pos == len ? LUGRE_OK : LUGRE_EINVAL;
+}
+
+int lugri_retry_cache_decode(lugri_retry_cache *c, const uint8_t *buf, size_t len,
+                             lugri_retry_reply_check check)
+{
+    int rc = s_decode_pass(c, buf, len, check, 0);
+    return rc == LUGRE_OK ? s_decode_pass(c, buf, len, NULL, 1) : rc;
 }
 
 void lugri_retry_cache_stats(const lugri_retry_cache *c, lugri_retry_stats *out)

@@ -70,10 +70,15 @@ uint64_t lugri_retry_cache_generation(const lugri_retry_cache *c);
  * frees), little-endian: count u32, then per entry caller u64, client_id u64, request_id
  * u64, request hash u64, reply length u32, reply bytes. */
 int lugri_retry_cache_encode(const lugri_retry_cache *c, uint8_t **out, size_t *len);
+/* 1 when reply is fit to answer request_id (lugri_codec_reply_names); the cache itself holds
+ * bytes only. */
+typedef int (*lugri_retry_reply_check)(const uint8_t *reply, size_t len, uint64_t request_id);
+
 /* Puts the entries of such a payload into c, in their order (so the least recent stays
- * least recent; c's own bounds apply). LUGRE_EINVAL when the payload is malformed: then c
- * holds what came before the bad entry. */
-int lugri_retry_cache_decode(lugri_retry_cache *c, const uint8_t *buf, size_t len);
+ * least recent; c's own bounds apply). LUGRE_EINVAL when the payload is malformed or an
+ * entry's reply fails check (NULL: none): then c is left as it was. */
+int lugri_retry_cache_decode(lugri_retry_cache *c, const uint8_t *buf, size_t len,
+                             lugri_retry_reply_check check);
 
 typedef struct lugri_retry_stats {
     uint32_t clients;    /* clients with a reply kept */

@@ -27,6 +27,19 @@ static lugri_retry_hit get(lugri_retry_cache *c, lugri_retry_key k, uint64_t has
     return lugri_retry_cache_get(c, &k, hash, got, n, &latest);
 }
 
+/* Checks for lugri_retry_cache_decode: one refuses the entry kept for request 11. */
+static int s_not_request_11(const uint8_t *reply, size_t len, uint64_t request_id)
+{
+    (void)reply, (void)len;
+    return request_id != 11;
+}
+
+static int s_any_reply(const uint8_t *reply, size_t len, uint64_t request_id)
+{
+    (void)reply, (void)len, (void)request_id;
+    return 1;
+}
+
 static void test_retry_replays_exact_bytes(void **state)
 {
     (void)state;
@@ -251,7 +264,7 @@ static void test_retry_encode_decode(void **state)
     assert_int_equal(lugri_retry_cache_encode(c, &buf, &len), LUGRE_OK);
     assert_int_equal(lugri_retry_cache_generation(c), gen); /* encoding changes nothing */
     assert_int_equal(lugri_retry_cache_new(&d, 8, 4096), LUGRE_OK);
-    assert_int_equal(lugri_retry_cache_decode(d, buf, len), LUGRE_OK);
+    assert_int_equal(lugri_retry_cache_decode(d, buf, len, NULL), LUGRE_OK);
     for (int i = 0; i < 3; i++) {
         const uint8_t *got;
         size_t n;
@@ -265,7 +278,7 @@ static void test_retry_encode_decode(void **state)
     /* the order survived: in a cache of 2 clients the oldest (client 100) is pushed out */
     lugri_retry_cache *e;
     assert_int_equal(lugri_retry_cache_new(&e, 2, 4096), LUGRE_OK);
-    assert_int_equal(lugri_retry_cache_decode(e, buf, len), LUGRE_OK);
+    assert_int_equal(lugri_retry_cache_decode(e, buf, len, NULL), LUGRE_OK);
     const uint8_t *got;
     size_t n;
     assert_int_equal(get(e, key(1, 100, 10), 500, &got, &n), LUGRI_RETRY_MISS);
@@ -274,7 +287,24 @@ static void test_retry_encode_decode(void **state)
     for (size_t k = 0; k < len; k++) {
         lugri_retry_cache *f;
         assert_int_equal(lugri_retry_cache_new(&f, 8, 4096), LUGRE_OK);
-        assert_int_equal(lugri_retry_cache_decode(f, buf, k), LUGRE_EINVAL);
+        assert_int_equal(lugri_retry_cache_decode(f, buf, k, NULL), LUGRE_EINVAL);
+        lugri_retry_stats st;
+        lugri_retry_cache_stats(f, &st);
+        assert_int_equal(st.clients, 0); /* left as it was: nothing before the bad entry */
+        lugri_retry_cache_destroy(&f);
+    }
+    /* an entry whose reply fails the check (the daemon's: it must answer its request) fails
+     * the whole payload, and nothing of it is put */
+    {
+        lugri_retry_cache *f;
+        assert_int_equal(lugri_retry_cache_new(&f, 8, 4096), LUGRE_OK);
+        assert_int_equal(lugri_retry_cache_decode(f, buf, len, s_not_request_11), LUGRE_EINVAL);
+        lugri_retry_stats st;
+        lugri_retry_cache_stats(f, &st);
+        assert_int_equal(st.clients, 0);
+        assert_int_equal(lugri_retry_cache_decode(f, buf, len, s_any_reply), LUGRE_OK);
+        lugri_retry_cache_stats(f, &st);
+        assert_int_equal(st.clients, 3);
         lugri_retry_cache_destroy(&f);
     }
     uint8_t *longer = malloc(len + 1);
@@ -283,11 +313,11 @@ static void test_retry_encode_decode(void **state)
     longer[len] = 0;
     lugri_retry_cache *f;
     assert_int_equal(lugri_retry_cache_new(&f, 8, 4096), LUGRE_OK);
-    assert_int_equal(lugri_retry_cache_decode(f, longer, len + 1), LUGRE_EINVAL);
+    assert_int_equal(lugri_retry_cache_decode(f, longer, len + 1, NULL), LUGRE_EINVAL);
     lugri_retry_cache_destroy(&f);
     longer[0] = 4; /* four entries announced, three there */
     assert_int_equal(lugri_retry_cache_new(&f, 8, 4096), LUGRE_OK);
-    assert_int_equal(lugri_retry_cache_decode(f, longer, len), LUGRE_EINVAL);
+    assert_int_equal(lugri_retry_cache_decode(f, longer, len, NULL), LUGRE_EINVAL);
     lugri_retry_cache_destroy(&f);
     free(longer);
     /* an empty cache encodes to a count of 0 */
@@ -295,7 +325,7 @@ static void test_retry_encode_decode(void **state)
     assert_int_equal(lugri_retry_cache_new(&f, 8, 4096), LUGRE_OK);
     assert_int_equal(lugri_retry_cache_encode(f, &buf, &len), LUGRE_OK);
     assert_int_equal(len, 4);
-    assert_int_equal(lugri_retry_cache_decode(d, buf, len), LUGRE_OK);
+    assert_int_equal(lugri_retry_cache_decode(d, buf, len, NULL), LUGRE_OK);
     lugri_retry_cache_destroy(&f);
     free(buf);
     lugri_retry_cache_destroy(&c);
