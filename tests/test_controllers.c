@@ -262,10 +262,31 @@ static void test_position_realtime(void **state)
     /* At a quarter of real time each 2 ms step leaves the loop 8 ms of wall clock: the test
      * is about the loop closing over the stream, and must not depend on how loaded the
      * shared machine is (pacing itself is measured by bench/bench_control). */
+    char csv[] = "/tmp/lugre-test-rt-XXXXXX";
+    int fd = mkstemp(csv);
+    assert_true(fd >= 0);
+    close(fd);
     s_run(LUGRE_POSITION_PATH, 1, &r, "--target", "0.1", "--mode", "realtime", "--dt", "0.002",
-          "--rt-factor", "0.25", "--duration", "3", NULL);
+          "--rt-factor", "0.25", "--duration", "3", "--csv", csv, NULL);
     cJSON *o = s_json(&r);
     assert_true(s_bool(o, "settled"));
+    /* --csv: a row per sample the loop saw, in order (written after the inputs went out) */
+    FILE *f = fopen(csv, "r");
+    assert_non_null(f);
+    char line[512];
+    assert_non_null(fgets(line, sizeof line, f));
+    assert_string_equal(line, "t,x,v,z,l,F,vp,u\n");
+    size_t rows = 0;
+    double last = -1;
+    while (fgets(line, sizeof line, f)) {
+        double t = strtod(line, NULL);
+        assert_true(t > last);
+        last = t;
+        rows++;
+    }
+    fclose(f);
+    unlink(csv);
+    assert_int_equal(rows, (size_t)s_num(o, "samples"));
     assert_true(fabs(s_num(o, "final_error")) <= s_num(o, "band"));
     assert_true(s_num(o, "samples") >= 1400); /* 3 s of 2 ms steps, the loop saw them all */
     const cJSON *rt = json_must_member(o, "realtime");

@@ -1,8 +1,10 @@
 /* loop_realtime.c: the session runs on the daemon's clock; the loop follows its stream,
  * lets the law decide on every sample and sends the inputs with SetInputs once per batch of
  * samples that arrived together (deciding on each keeps the law's integrators and phases
- * exact; sending only the newest keeps the requests from piling up behind the clock). */
+ * exact; sending only the newest keeps the requests from piling up behind the clock). --csv
+ * rows are kept and written after the send, so formatting them never delays the inputs. */
 #include <math.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "loop_internal.h"
@@ -23,7 +25,31 @@ typedef struct s_rt {
     double last_arrival;
     lugre_subscriber *sub;
     uint64_t filled_seen; /* the subscriber's `filled` count at the last delivery */
+    lugre_sample *csv;    /* --csv rows not yet written: they go out after the inputs */
+    size_t ncsv, csv_cap;
 } s_rt;
+
+/* Keeps a sample for --csv; 0 when out of memory. */
+static int s_csv_keep(s_rt *rt, const lugre_sample *s)
+{
+    if (rt->ncsv == rt->csv_cap) {
+        size_t cap = rt->csv_cap ? 2 * rt->csv_cap : 64;
+        lugre_sample *nb = realloc(rt->csv, cap * sizeof *nb);
+        if (!nb)
+            return 0;
+        rt->csv = nb;
+        rt->csv_cap = cap;
+    }
+    rt->csv[rt->ncsv++] = *s;
+    return 1;
+}
+
+static void s_csv_flush(s_rt *rt)
+{
+    for (size_t i = 0; i < rt->ncsv; i++)
+        trace_csv_row(rt->L->csv, &rt->csv[i]);
+    rt->ncsv = 0;
+}
 
 static void s_decide(s_rt *rt, const ctl_meas *m, uint64_t step)
 {
@@ -55,8 +81,8 @@ static void s_on_samples(void *arg, uint32_t sid, const lugre_sample *s, size_t 
         uint64_t step = (uint64_t)llround(s[i].t / rt->dt);
         if (live && ctl_loop_time(rt->L, now - (rt->clock0 + (double)step * rt->per_step_s)) != 0)
             rt->nomem = 1;
-        if (rt->L->csv)
-            trace_csv_row(rt->L->csv, &s[i]);
+        if (rt->L->csv && !s_csv_keep(rt, &s[i]))
+            rt->nomem = 1;
         ctl_meas m;
         ctl_meas_from_sample(&s[i], &m);
         rt->res->samples++;
@@ -135,6 +161,7 @@ int ctl_loop_realtime(ctl_loop *L, ctl_decide_fn decide, void *law, ctl_loop_res
             }
             break;
         }
+        s_csv_flush(&rt); /* after the inputs went out: formatting rows would delay them */
         int got = lugre_subscriber_poll(sub, 100);
         if (got < 0 && ctl_loop_interrupted())
             continue; /* the loop's head says so */
@@ -150,6 +177,8 @@ int ctl_loop_realtime(ctl_loop *L, ctl_decide_fn decide, void *law, ctl_loop_res
                      L->sid, L->stream_ep, S_SILENCE_S);
         }
     }
+    s_csv_flush(&rt); /* the rows of the last delivery, and of one cut short */
+    free(rt.csv);
     if (rc != LUGRE_OK && !*err)
         ctl_loop_fail(L, "follow the stream", rc, err, errlen);
     lugre_subscriber_stats st;
