@@ -49,6 +49,7 @@ struct lugre_server {
     int own_ctx;
     void *router, *pub;
     char rpc_ep[256], pub_ep[256];
+    char rpc_extra_ep[256]; /* rpc_extra_endpoint as bound; "": none */
     lugri_service *svc;
     lugri_security *sec; /* NULL without CURVE */
     atomic_int stop;     /* set by lugre_server_stop(), from any thread or a signal */
@@ -306,11 +307,11 @@ int lugre_server_new(lugre_server **out, const lugre_server_config *c, void *zmq
         s_endpoint(s->pub, s->svc->pub_extra_endpoint, sizeof s->svc->pub_extra_endpoint,
                    c->pub_extra_endpoint);
     }
-    char rpc_extra[256] = ""; /* as bound, for the log line */
+    char *rpc_extra = s->rpc_extra_ep;
     if (c->rpc_extra_endpoint[0]) {
         if (zmq_bind(s->router, c->rpc_extra_endpoint) != 0)
             return s_fail(s, LUGRE_EIO, err, errlen, "bind", c->rpc_extra_endpoint);
-        s_endpoint(s->router, rpc_extra, sizeof rpc_extra, c->rpc_extra_endpoint);
+        s_endpoint(s->router, rpc_extra, sizeof s->rpc_extra_ep, c->rpc_extra_endpoint);
     }
     snprintf(s->svc->pub_endpoint, sizeof s->svc->pub_endpoint, "%s", s->pub_ep);
     LOG_INFO(&s->log, "lugred %s: requests on %s%s%s, stream on %s%s%s", LUGRI_SERVER_VERSION,
@@ -469,4 +470,14 @@ const char *lugre_server_rpc_endpoint(const lugre_server *s)
 const char *lugre_server_pub_endpoint(const lugre_server *s)
 {
     return s->pub_ep;
+}
+
+const char *lugre_server_rpc_extra_endpoint(const lugre_server *s)
+{
+    return s->rpc_extra_ep;
+}
+
+const char *lugre_server_pub_extra_endpoint(const lugre_server *s)
+{
+    return s->svc->pub_extra_endpoint;
 }

@@ -107,3 +107,13 @@ const char *lugre_server_thread_pub_endpoint(const lugre_server_thread *t)
 {
     return lugre_server_pub_endpoint(t->srv);
 }
+
+const char *lugre_server_thread_rpc_extra_endpoint(const lugre_server_thread *t)
+{
+    return lugre_server_rpc_extra_endpoint(t->srv);
+}
+
+const char *lugre_server_thread_pub_extra_endpoint(const lugre_server_thread *t)
+{
+    return lugre_server_pub_extra_endpoint(t->srv);
+}

@@ -563,6 +563,31 @@ static void test_command_lines(void **state)
              "tcp://0.0.0.0:2", NULL);
     s_expect(1, "refusing to bind tcp://0.0.0.0:2", LUGRE_POSITION_PATH, "--target", "1", "--embed",
              "--rpc", "tcp://0.0.0.0:2", NULL);
+    /* a port given as * is bound to a free one, and the endpoints as bound are said */
+    proc_result r2;
+    char *star[] = {(char *)LUGRE_POSITION_PATH,
+                    "--embed",
+                    "--rpc",
+                    "tcp://127.0.0.1:*",
+                    "--pub",
+                    "tcp://127.0.0.1:*",
+                    "--target",
+                    "0.1",
+                    "--duration",
+                    "0.1",
+                    NULL};
+    assert_int_equal(proc_run(star, &r2, RUN_TIMEOUT_S), 0);
+    assert_int_equal(r2.status, 0);
+    unsigned port = 0;
+    const char *at = strstr(r2.err, "--rpc: requests on tcp://127.0.0.1:");
+    assert_non_null(at);
+    assert_int_equal(sscanf(at, "--rpc: requests on tcp://127.0.0.1:%u", &port), 1);
+    assert_true(port > 0);
+    at = strstr(r2.err, "--pub: stream on tcp://127.0.0.1:");
+    assert_non_null(at);
+    assert_int_equal(sscanf(at, "--pub: stream on tcp://127.0.0.1:%u", &port), 1);
+    assert_true(port > 0);
+    proc_result_free(&r2);
     /* the old name of --stations still works, with a note */
     s_expect(1, "--station is deprecated: use --stations", LUGRE_DWELL_PATH, "--station", "1:1",
              "--server", "tcp://127.0.0.1:1", "--retries", "0", NULL);

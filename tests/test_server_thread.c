@@ -215,18 +215,19 @@ static void test_rpc_extra(void **state)
     assert_null(t);
     assert_non_null(strstr(err, "nowhere://x"));
 
-    char rpc[64], pub[64];
-    unsigned p1 = proc_free_port(), p2;
-    assert_true(p1 > 0);
-    while ((p2 = proc_free_port()) == p1) /* two different ports */
-        ;
-    assert_true(p2 > 0);
-    snprintf(rpc, sizeof rpc, "tcp://127.0.0.1:%u", p1);
-    snprintf(pub, sizeof pub, "tcp://127.0.0.1:%u", p2);
-    snprintf(cfg.rpc_extra_endpoint, sizeof cfg.rpc_extra_endpoint, "%s", rpc);
-    snprintf(cfg.pub_extra_endpoint, sizeof cfg.pub_extra_endpoint, "%s", pub);
+    /* ports *: bound to free ones, and the server says which */
+    snprintf(cfg.rpc_extra_endpoint, sizeof cfg.rpc_extra_endpoint, "tcp://127.0.0.1:*");
+    snprintf(cfg.pub_extra_endpoint, sizeof cfg.pub_extra_endpoint, "tcp://127.0.0.1:*");
     assert_int_equal(lugre_server_thread_start(&t, &cfg, ctx, err, sizeof err), LUGRE_OK);
     assert_string_equal(lugre_server_thread_rpc_endpoint(t), "inproc://rx-rpc");
+    char rpc[64], pub[64];
+    snprintf(rpc, sizeof rpc, "%s", lugre_server_thread_rpc_extra_endpoint(t));
+    snprintf(pub, sizeof pub, "%s", lugre_server_thread_pub_extra_endpoint(t));
+    assert_memory_equal(rpc, "tcp://127.0.0.1:", 16);
+    assert_memory_equal(pub, "tcp://127.0.0.1:", 16);
+    assert_null(strchr(rpc, '*'));
+    assert_null(strchr(pub, '*'));
+    assert_string_not_equal(rpc, pub);
     lugre_client_opts co;
     lugre_client_opts_default(&co);
     co.timeout_ms = 10000; /* generous: only so that nothing hangs */
@@ -248,13 +249,11 @@ static void test_rpc_extra(void **state)
     assert_int_equal(lugre_server_thread_stop(&t), LUGRE_OK);
 
     /* without pub_extra_endpoint a TCP client is told pub_endpoint, the only one there is
-     * (a new port: libzmq closes the old listener asynchronously) */
+     * (a new port: libzmq closes the old listener asynchronously); no extra stream: "" */
     cfg.pub_extra_endpoint[0] = '\0';
-    p1 = proc_free_port();
-    assert_true(p1 > 0);
-    snprintf(rpc, sizeof rpc, "tcp://127.0.0.1:%u", p1);
-    snprintf(cfg.rpc_extra_endpoint, sizeof cfg.rpc_extra_endpoint, "%s", rpc);
     assert_int_equal(lugre_server_thread_start(&t, &cfg, ctx, err, sizeof err), LUGRE_OK);
+    assert_string_equal(lugre_server_thread_pub_extra_endpoint(t), "");
+    snprintf(rpc, sizeof rpc, "%s", lugre_server_thread_rpc_extra_endpoint(t));
     co.zmq_ctx = NULL;
     assert_int_equal(lugre_client_new(&net, rpc, &co), LUGRE_OK);
     lugre_hello_info hi;

@@ -108,6 +108,9 @@ void lugre_server_reload_keys(lugre_server *s);
 /* The endpoints actually bound (a "tcp://127.0.0.1:*" bind resolves to its port). */
 const char *lugre_server_rpc_endpoint(const lugre_server *s);
 const char *lugre_server_pub_endpoint(const lugre_server *s);
+/* rpc_extra_endpoint and pub_extra_endpoint as bound ("*" resolved); "" when not set. */
+const char *lugre_server_rpc_extra_endpoint(const lugre_server *s);
+const char *lugre_server_pub_extra_endpoint(const lugre_server *s);
 
 /* ---- the server in a thread of the calling process (server/server_thread.c) -------------
  * What an embedding program runs (the lugre CLI without --server, a controller's --embed, the
@@ -127,6 +130,8 @@ int lugre_server_thread_stop(lugre_server_thread **tp);
 /* The endpoints the server bound, as lugre_server_rpc_endpoint() and _pub_endpoint(). */
 const char *lugre_server_thread_rpc_endpoint(const lugre_server_thread *t);
 const char *lugre_server_thread_pub_endpoint(const lugre_server_thread *t);
+const char *lugre_server_thread_rpc_extra_endpoint(const lugre_server_thread *t);
+const char *lugre_server_thread_pub_extra_endpoint(const lugre_server_thread *t);
 
 #ifdef __cplusplus
 }

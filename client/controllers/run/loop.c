@@ -2,6 +2,7 @@
  * loop_lockstep.c and loop_realtime.c. */
 #include <math.h>
 #include <signal.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
@@ -169,6 +170,11 @@ int ctl_loop_open(ctl_loop **out, const ctl_loop_opts *o, char *err, size_t errl
             return rc;
         }
         L->o.same_host = 1;
+        /* as bound: a port given as * is known only now, and a monitor needs it */
+        if (o->rpc)
+            fprintf(stderr, "%s: --rpc: requests on %s\n", o->prog, ctl_embed_rpc_extra(L->embed));
+        if (o->pub)
+            fprintf(stderr, "%s: --pub: stream on %s\n", o->prog, ctl_embed_pub_extra(L->embed));
     }
     const char *server = L->o.server;
     lugre_client_opts co;

@@ -62,6 +62,16 @@ int ctl_embed_start(ctl_embed **out, void *ctx, const char *pub, const char *rpc
     return LUGRE_OK;
 }
 
+const char *ctl_embed_rpc_extra(const ctl_embed *e)
+{
+    return lugre_server_thread_rpc_extra_endpoint(e->t);
+}
+
+const char *ctl_embed_pub_extra(const ctl_embed *e)
+{
+    return lugre_server_thread_pub_extra_endpoint(e->t);
+}
+
 void ctl_embed_stop(ctl_embed **ep)
 {
     if (!ep || !*ep)
@@ -83,6 +93,18 @@ int ctl_embed_start(ctl_embed **out, void *ctx, const char *pub, const char *rpc
     *out = NULL;
     snprintf(err, errlen, "--embed: this build has no server library; give --server EP");
     return LUGRE_EUNIMPL;
+}
+
+const char *ctl_embed_rpc_extra(const ctl_embed *e)
+{
+    (void)e;
+    return "";
+}
+
+const char *ctl_embed_pub_extra(const ctl_embed *e)
+{
+    (void)e;
+    return "";
 }
 
 void ctl_embed_stop(ctl_embed **ep)

@@ -28,6 +28,9 @@ struct ctl_loop {
  * names its (inproc://) request endpoint. */
 int ctl_embed_start(ctl_embed **out, void *ctx, const char *pub, const char *rpc_extra,
                     const char **rpc, char *err, size_t errlen);
+/* rpc_extra and pub as bound (a port * resolved); "" when not given. */
+const char *ctl_embed_rpc_extra(const ctl_embed *e);
+const char *ctl_embed_pub_extra(const ctl_embed *e);
 void ctl_embed_stop(ctl_embed **ep);
 
 /* Appends to L->times; -1 when out of memory. */

@@ -53,11 +53,13 @@ static void s_common_table(ctl_common *c, s_common_rows *x, opt_row *r)
                   "run lugred inside this program, on inproc:// (no network), instead of "
                   "reaching one at --server")},
         {ROW_STR("pub", &o->pub, "EP",
-                 "with --embed: its stream also on EP (e.g. tcp://127.0.0.1:5556), for "
-                 "monitors in other processes")},
+                 "with --embed: its stream also on EP (e.g. tcp://127.0.0.1:5556; port *: "
+                 "any free one), for monitors in other processes; the bound EP is printed on "
+                 "stderr")},
         {ROW_STR("rpc", &o->rpc, "EP",
-                 "with --embed: its requests also on EP (e.g. tcp://127.0.0.1:5555), for "
-                 "lugre --server EP monitor (give --pub too)")},
+                 "with --embed: its requests also on EP (e.g. tcp://127.0.0.1:5555; port *: "
+                 "any free one), for lugre --server EP monitor (give --pub too); the bound EP "
+                 "is printed on stderr")},
         {ROW_INT("timeout", &o->timeout_ms, "MS",
                  "wait this long for a reply before retrying (default 5000)"),
          ROW_RANGE(1, 3600000)},
