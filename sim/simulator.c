@@ -329,13 +329,15 @@ static int s_integrate(lugre_sim *s, lugre_step_out *out, double tout, char *err
     long steps0 = lugri_integ_steps(s->it);
     for (int stops = 0;; stops++) {
         int roots[NROOTS] = {0};
-        long left = s->d.opts.max_internal_steps - (lugri_integ_steps(s->it) - steps0);
+        long left = s->d.opts.max_internal_steps;
+        if (stops > 0) /* after an event: what the advances before it left */
+            left -= lugri_integ_steps(s->it) - steps0;
         if (left < 1) {
             snprintf(err, errlen, "too much work (max_internal_steps %ld reached in one step)",
                      s->d.opts.max_internal_steps);
             return LUGRE_ESOLVER;
         }
-        lugri_integ_limit_steps(s->it, left);
+        lugri_integ_limit_steps(s->it, left); /* a no-op when unchanged */
         int rc = lugri_integ_advance(s->it, tout, &t, s->d.y, roots, err, errlen);
         if (rc < 0)
             return rc;
