@@ -57,10 +57,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     if (data[0] & 1)
         s_reseal(b, size - 1);
     lugri_service *svc = fuzz_service();
-    /* a file's max_internal_steps is clamped to the daemon's limit on load (checkpoint.c); a
-     * fifth of the least limit keeps the worst input (a replay of the budget, two steps each
-     * undone by a replay, a second load) seconds under ASan, on the same solver paths */
-    svc->cfg.max_internal_steps /= 5;
+    /* a file's max_internal_steps is clamped to the daemon's limit on load (checkpoint.c) */
+    svc->cfg.max_internal_steps = FUZZ_RUN_INTERNAL_STEPS;
     char err[256];
     lugri_persist_record r;
     int rc = lugri_checkpoint_restore(&svc->scope, 0, b, size - 1, err, sizeof err);

@@ -42,14 +42,11 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         lugre_sim *sim = NULL;
         /* The daemon refuses a snapshot asking for more solver work per step than its limit
          * (--max-internal-steps; handlers_data.c, checkpoint.c): so does this. Then the run
-         * takes at most a fifth of the daemon's least limit, so that its worst input (a
-         * replay of the budget, a step past it, three steps, each failed one undone by a
-         * replay) stays seconds under ASan: the solver paths are the same at any limit.
-         * 0 means 100000 (sim.h). */
+         * takes at most FUZZ_RUN_INTERNAL_STEPS (0 means 100000, sim.h). */
         lugre_sim_saved run = sv;
-        long cap = (long)cfg.max_internal_steps / 5;
-        if (run.opts.max_internal_steps == 0 || run.opts.max_internal_steps > cap)
-            run.opts.max_internal_steps = cap;
+        if (run.opts.max_internal_steps == 0 ||
+            run.opts.max_internal_steps > FUZZ_RUN_INTERNAL_STEPS)
+            run.opts.max_internal_steps = FUZZ_RUN_INTERNAL_STEPS;
         if (sv.opts.max_internal_steps <= (long)cfg.max_internal_steps &&
             lugre_sim_new(&sim, &run.model, &run.opts, err, sizeof err) == LUGRE_OK &&
             lugre_sim_restore(sim, &run, err, sizeof err) == LUGRE_OK) {
