@@ -307,15 +307,14 @@ int lugre_server_new(lugre_server **out, const lugre_server_config *c, void *zmq
         s_endpoint(s->pub, s->svc->pub_extra_endpoint, sizeof s->svc->pub_extra_endpoint,
                    c->pub_extra_endpoint);
     }
-    char *rpc_extra = s->rpc_extra_ep;
     if (c->rpc_extra_endpoint[0]) {
         if (zmq_bind(s->router, c->rpc_extra_endpoint) != 0)
             return s_fail(s, LUGRE_EIO, err, errlen, "bind", c->rpc_extra_endpoint);
-        s_endpoint(s->router, rpc_extra, sizeof s->rpc_extra_ep, c->rpc_extra_endpoint);
+        s_endpoint(s->router, s->rpc_extra_ep, sizeof s->rpc_extra_ep, c->rpc_extra_endpoint);
     }
     snprintf(s->svc->pub_endpoint, sizeof s->svc->pub_endpoint, "%s", s->pub_ep);
     LOG_INFO(&s->log, "lugred %s: requests on %s%s%s, stream on %s%s%s", LUGRI_SERVER_VERSION,
-             s->rpc_ep, rpc_extra[0] ? " and " : "", rpc_extra, s->pub_ep,
+             s->rpc_ep, s->rpc_extra_ep[0] ? " and " : "", s->rpc_extra_ep, s->pub_ep,
              c->pub_extra_endpoint[0] ? " and " : "", s->svc->pub_extra_endpoint);
     *out = s;
     return LUGRE_OK;

@@ -108,7 +108,7 @@ typedef struct cli_solver_args {
     const char *method;
 } cli_solver_args;
 
-#define MAX_INTERNAL_HELP                                                                          \
+#define CLI_MAX_INTERNAL_HELP                                                                      \
     "most solver steps one communication step may take, stick/slip stops included (default "       \
     "100000, at most the daemon's --max-internal-steps)"
 

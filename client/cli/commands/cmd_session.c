@@ -26,7 +26,7 @@ int cmd_create(lugri_cli *cli, int argc, char **argv)
         {ROW_DBL("atol", &sa.atol, "A", "absolute tolerance")},
         {ROW_DBL("max-step", &sa.max_step, "S", "largest internal step")},
         {ROW_DBL("fixed-step", &sa.fixed_step, "S", "rk4 internal step")},
-        {ROW_UINT("max-internal-steps", &sa.max_internal_steps, "N", MAX_INTERNAL_HELP),
+        {ROW_UINT("max-internal-steps", &sa.max_internal_steps, "N", CLI_MAX_INTERNAL_HELP),
          ROW_RANGE(1, 1000000000)},
         {ROW_STR("label", &label, "TEXT", "free-text label")},
         {ROW_DBL("realtime", &realtime, "FACTOR",

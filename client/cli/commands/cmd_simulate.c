@@ -90,7 +90,7 @@ static int s_parse(s_args *a, int argc, char **argv)
         {ROW_DBL("atol", &a->sa.atol, "A", "absolute tolerance (default 1e-10)")},
         {ROW_DBL("max-step", &a->sa.max_step, "S", "largest internal step")},
         {ROW_DBL("fixed-step", &a->sa.fixed_step, "S", "rk4 internal step (default dt)")},
-        {ROW_UINT("max-internal-steps", &a->sa.max_internal_steps, "N", MAX_INTERNAL_HELP),
+        {ROW_UINT("max-internal-steps", &a->sa.max_internal_steps, "N", CLI_MAX_INTERNAL_HELP),
          ROW_RANGE(1, 1000000000)},
         {ROW_STR("csv", &a->csv, "FILE",
                  "write the trace: header t,x,v,z,l,F,vp,u, a row at t = 0, then one row per step "
