@@ -160,14 +160,31 @@ static void test_dwell_fig4(void **state)
     proc_result_free(&r);
 }
 
+/* An empty temporary file for a controller's --csv, named in path (a mkstemp template). */
+static void s_temp_csv(char *path)
+{
+    int fd = mkstemp(path);
+    assert_true(fd >= 0);
+    close(fd);
+}
+
+/* A --csv trace opened for reading, past its header (which must be the CLI's). */
+static FILE *s_open_trace(const char *path)
+{
+    FILE *f = fopen(path, "r");
+    assert_non_null(f);
+    char line[512];
+    assert_non_null(fgets(line, sizeof line, f));
+    assert_string_equal(line, "t,x,v,z,l,F,vp,u\n");
+    return f;
+}
+
 /* canudas1995, and the CSV it wrote is the session's own trace, sample for sample. */
 static void test_dwell_canudas_trace(void **state)
 {
     (void)state;
     char csv[] = "/tmp/lugre-test-dwell-XXXXXX";
-    int fd = mkstemp(csv);
-    assert_true(fd >= 0);
-    close(fd);
+    s_temp_csv(csv);
     proc_result r;
     s_run(LUGRE_DWELL_PATH, 1, &r, "--preset", "canudas1995", "--stations",
           "0.02:1,0.05:1,0.01:0.5", "--csv", csv, "--keep", NULL);
@@ -192,11 +209,8 @@ static void test_dwell_canudas_trace(void **state)
         if (tr.n == 0 || have >= tr.next_seq)
             break;
     }
-    FILE *f = fopen(csv, "r");
-    assert_non_null(f);
+    FILE *f = s_open_trace(csv);
     char line[512];
-    assert_non_null(fgets(line, sizeof line, f));
-    assert_string_equal(line, "t,x,v,z,l,F,vp,u\n");
     size_t rows = 0;
     while (fgets(line, sizeof line, f)) {
         double col[8];
@@ -263,19 +277,14 @@ static void test_position_realtime(void **state)
      * is about the loop closing over the stream, and must not depend on how loaded the
      * shared machine is (pacing itself is measured by bench/bench_control). */
     char csv[] = "/tmp/lugre-test-rt-XXXXXX";
-    int fd = mkstemp(csv);
-    assert_true(fd >= 0);
-    close(fd);
+    s_temp_csv(csv);
     s_run(LUGRE_POSITION_PATH, 1, &r, "--target", "0.1", "--mode", "realtime", "--dt", "0.002",
           "--rt-factor", "0.25", "--duration", "3", "--csv", csv, NULL);
     cJSON *o = s_json(&r);
     assert_true(s_bool(o, "settled"));
     /* --csv: a row per sample the loop saw, in order (written after the inputs went out) */
-    FILE *f = fopen(csv, "r");
-    assert_non_null(f);
+    FILE *f = s_open_trace(csv);
     char line[512];
-    assert_non_null(fgets(line, sizeof line, f));
-    assert_string_equal(line, "t,x,v,z,l,F,vp,u\n");
     size_t rows = 0;
     double last = -1;
     while (fgets(line, sizeof line, f)) {

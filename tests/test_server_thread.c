@@ -29,6 +29,19 @@ static void s_config(lugre_server_config *cfg, const char *rpc, const char *pub)
     cfg->log_level = LUGRE_LOG_ERROR;
 }
 
+/* A client of ep, on ctx (NULL: a context of its own), with a generous timeout: only so that
+ * nothing hangs. */
+static lugre_client *s_client(void *ctx, const char *ep)
+{
+    lugre_client_opts co;
+    lugre_client_opts_default(&co);
+    co.zmq_ctx = ctx;
+    co.timeout_ms = 10000;
+    lugre_client *c = NULL;
+    assert_int_equal(lugre_client_new(&c, ep, &co), LUGRE_OK);
+    return c;
+}
+
 /* Hello (stream_endpoint want_stream), Create and ten Steps of 1 ms on c; returns the session
  * id. */
 static uint32_t s_create_step(lugre_client *c, const char *want_stream)
@@ -72,12 +85,7 @@ static void test_serves_inproc(void **state)
     assert_string_equal(lugre_server_thread_rpc_endpoint(t), "inproc://st-rpc");
     assert_string_equal(lugre_server_thread_pub_endpoint(t), "inproc://st-pub");
 
-    lugre_client_opts co;
-    lugre_client_opts_default(&co);
-    co.zmq_ctx = ctx;
-    co.timeout_ms = 10000; /* generous: only so that nothing hangs */
-    lugre_client *c = NULL;
-    assert_int_equal(lugre_client_new(&c, lugre_server_thread_rpc_endpoint(t), &co), LUGRE_OK);
+    lugre_client *c = s_client(ctx, lugre_server_thread_rpc_endpoint(t));
     assert_true(s_create_step(c, "inproc://st-pub") > 0);
     lugre_client_destroy(&c);
 
@@ -111,12 +119,7 @@ static void test_bind_failure(void **state)
     assert_int_not_equal(lugre_server_thread_start(&t, &cfg, ctx, err, sizeof err), LUGRE_OK);
     assert_null(t);
     assert_non_null(strstr(err, "inproc://bf-pub"));
-    lugre_client_opts co;
-    lugre_client_opts_default(&co);
-    co.zmq_ctx = ctx;
-    co.timeout_ms = 10000;
-    lugre_client *c = NULL;
-    assert_int_equal(lugre_client_new(&c, "inproc://bf-rpc", &co), LUGRE_OK);
+    lugre_client *c = s_client(ctx, "inproc://bf-rpc");
     lugre_hello_info hi;
     assert_int_equal(lugre_client_hello(c, &hi), LUGRE_OK);
     lugre_client_destroy(&c);
@@ -153,12 +156,7 @@ static void test_pub_extra(void **state)
     void *sub = zmq_socket(ctx, ZMQ_SUB);
     assert_int_equal(zmq_connect(sub, "inproc://px-pub2"), 0);
     assert_int_equal(zmq_setsockopt(sub, ZMQ_SUBSCRIBE, "", 0), 0);
-    lugre_client_opts co;
-    lugre_client_opts_default(&co);
-    co.zmq_ctx = ctx;
-    co.timeout_ms = 10000;
-    lugre_client *c = NULL;
-    assert_int_equal(lugre_client_new(&c, "inproc://px-rpc", &co), LUGRE_OK);
+    lugre_client *c = s_client(ctx, "inproc://px-rpc");
     lugre_create_opts o;
     lugre_create_opts_init(&o);
     o.preset = "canudas1995";
@@ -228,13 +226,7 @@ static void test_rpc_extra(void **state)
     assert_null(strchr(rpc, '*'));
     assert_null(strchr(pub, '*'));
     assert_string_not_equal(rpc, pub);
-    lugre_client_opts co;
-    lugre_client_opts_default(&co);
-    co.timeout_ms = 10000; /* generous: only so that nothing hangs */
-    lugre_client *net = NULL, *in = NULL;
-    assert_int_equal(lugre_client_new(&net, rpc, &co), LUGRE_OK); /* a context of its own */
-    co.zmq_ctx = ctx;
-    assert_int_equal(lugre_client_new(&in, "inproc://rx-rpc", &co), LUGRE_OK);
+    lugre_client *net = s_client(NULL, rpc), *in = s_client(ctx, "inproc://rx-rpc");
     uint32_t a = s_create_step(net, pub);
     uint32_t b = s_create_step(in, "inproc://rx-pub");
     assert_int_not_equal(a, b);
@@ -254,8 +246,7 @@ static void test_rpc_extra(void **state)
     assert_int_equal(lugre_server_thread_start(&t, &cfg, ctx, err, sizeof err), LUGRE_OK);
     assert_string_equal(lugre_server_thread_pub_extra_endpoint(t), "");
     snprintf(rpc, sizeof rpc, "%s", lugre_server_thread_rpc_extra_endpoint(t));
-    co.zmq_ctx = NULL;
-    assert_int_equal(lugre_client_new(&net, rpc, &co), LUGRE_OK);
+    net = s_client(NULL, rpc);
     lugre_hello_info hi;
     assert_int_equal(lugre_client_hello(net, &hi), LUGRE_OK);
     assert_string_equal(hi.stream_endpoint, "inproc://rx-pub");
