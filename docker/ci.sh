@@ -271,8 +271,11 @@ while [ $SECONDS -lt $until ]; do
   sleep 0.2
 done
 [ -n "$joined" ] || fail "the raw SUB on $PUB heard nothing of the warm-up session in 60 s: $(cat "$WORK/sub.txt")"
-# lugre watch after the warm-up (its --idle counts from its start); it fills from the ring
-timeout 60 "${LM[@]}" watch --seq --count "$NSTEPS" --idle 20000 "$id" > "$WORK/watch.csv" 2> "$WORK/watch.err" &
+# lugre watch after the warm-up (its --idle counts from its start), from seq 0: without
+# --from it starts at the session's next sample when it asks, which the steps below may
+# already have passed on a busy machine. What the stream brought before its SUB joined comes
+# from the ring.
+timeout 60 "${LM[@]}" watch --seq --from 0 --count "$NSTEPS" --idle 20000 "$id" > "$WORK/watch.csv" 2> "$WORK/watch.err" &
 BG_PIDS+=($!); WATCH_PID=$!
 for i in $(seq 1 10); do
   timeout 20 "${L[@]}" step --count $((NSTEPS / 10)) --expect $(( (i - 1) * NSTEPS / 10 )) "$id" > "$WORK/step.txt" \

@@ -71,6 +71,11 @@ if(TARGET lugre_client)
     add_test(NAME test_client_server
              COMMAND test_client_server $<TARGET_FILE:lugred> $<TARGET_FILE:lugre>)
     set_tests_properties(test_cli test_client_server PROPERTIES TIMEOUT 600)
+    # lugre watch: every sample owed comes from the ring when the stream brings nothing
+    lugre_client_exe(test_cli_watch test_cli_watch.c)
+    add_dependencies(test_cli_watch lugre lugred)
+    add_test(NAME test_cli_watch COMMAND test_cli_watch $<TARGET_FILE:lugre> $<TARGET_FILE:lugred>)
+    set_tests_properties(test_cli_watch PROPERTIES TIMEOUT 120 LABELS integration)
     # lugre_server_thread: the server in a thread of the test, on inproc://
     lugre_client_exe(test_server_thread test_server_thread.c)
     target_link_libraries(test_server_thread PRIVATE lugre_server)

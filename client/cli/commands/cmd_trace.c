@@ -214,9 +214,10 @@ int cmd_watch(lugri_cli *cli, int argc, char **argv)
     if (seq)
         fputs("seq,", stdout);
     cli_csv_trace_header(stdout, units);
+    fflush(stdout); /* a reader through a pipe or a file sees that it is following */
     if (opt_given(opts, "from"))
         lugre_subscriber_catch_up(sub, id);
-    double last = s_now();
+    double last = s_now(), last_read = last;
     uint64_t seen = w.got;
     while (!count || w.got < count) {
         e = lugre_subscriber_poll(sub, 100);
@@ -225,11 +226,23 @@ int cmd_watch(lugri_cli *cli, int argc, char **argv)
             rc = CLI_EXIT_FAIL;
             break;
         }
+        double now = s_now();
         if (w.got != seen) {
             seen = w.got;
-            last = s_now();
-        } else if (idle_ms && (s_now() - last) * 1000.0 >= (double)idle_ms) {
+            last = last_read = now;
+            continue;
+        }
+        if (idle_ms && (now - last) * 1000.0 >= (double)idle_ms)
             break;
+        /* A gap shows only when a later batch comes: samples published before the SUB had
+         * joined, with nothing after them, would wait for ever. When the stream is quiet,
+         * read the ring's end (twice a second at most). */
+        if (now - last_read >= 0.5) {
+            last_read = now;
+            if ((e = lugre_subscriber_catch_up(sub, id)) != LUGRE_OK) {
+                rc = cli_fail(cli, "watch", "read trace", e);
+                break;
+            }
         }
     }
     lugre_subscriber_destroy(&sub);
