@@ -1,6 +1,7 @@
 /* snapshot.c: see snapshot.h. One visitor (s_visit_*) lists the fields once and serves both
  * directions, so writer and reader cannot disagree on the order. */
 #include <math.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -110,6 +111,15 @@ static void s_str(s_io *io, char *s, size_t size)
     }
 }
 
+/* The list below must name every parameter: a field added to lugre_params without a place in
+ * the snapshot format (and a format version) fails here, not in a restored session. */
+#define S_PARAM_DOUBLES 12
+_Static_assert(sizeof(lugre_params) == offsetof(lugre_params, m) + S_PARAM_DOUBLES * sizeof(double),
+               "lugre_params changed: add the parameter to s_visit_params and the format version");
+_Static_assert(offsetof(lugre_params, v_reg) ==
+                   offsetof(lugre_params, m) + (S_PARAM_DOUBLES - 1) * sizeof(double),
+               "lugre_params' doubles are not m..v_reg in a row: update s_visit_params");
+
 static void s_visit_params(s_io *io, lugre_params *p)
 {
     int law = (int)p->law;
@@ -117,6 +127,7 @@ static void s_visit_params(s_io *io, lugre_params *p)
     p->law = (lugre_law_id)law;
     double *d[] = {&p->m,  &p->k,  &p->sigma0, &p->sigma1, &p->sigma2,  &p->Fc,
                    &p->Fs, &p->vs, &p->alpha,  &p->vd,     &p->v_stick, &p->v_reg};
+    _Static_assert(sizeof d / sizeof d[0] == S_PARAM_DOUBLES, "s_visit_params lists every double");
     for (size_t i = 0; i < sizeof d / sizeof d[0]; i++)
         s_f64(io, d[i]);
 }
