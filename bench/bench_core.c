@@ -12,6 +12,7 @@
  */
 #include <errno.h>
 #include <math.h>
+#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -694,340 +695,364 @@ static int check_preset(const lugre_model *m)
     return same ? 0 : -1;
 }
 
-int main(int argc, char **argv)
+/* ---- the run: every contestant measured, then reported ------------------------------------ */
+
+/* What one invocation measures: the settings, the preset and every contestant's record. */
+typedef struct bench {
+    cfg c;
+    FILE *info; /* progress lines (stderr), NULL with --json-only */
+    lugre_model model;
+    size_t ns_cap;
+    run_rec proj, flr, plain, ref, pref, tight;
+    scipy_rec sl, sr;
+    int have_l, have_r;
+    double rs_us, rs_new_us, rs0_us, rs0_new_us; /* restore timings */
+    run_rec sweep[MAX_SWEEP];
+    double sweep_rtol[MAX_SWEEP], sweep_atol[MAX_SWEEP];
+    int nsweep;
+    accuracy a_proj, a_flr, a_pref, a_sl, a_sr, a_proj_s, a_ref, a_sw[MAX_SWEEP];
+} bench;
+
+/* The ratios of the summary line and of the commentary. */
+typedef struct ratios {
+    double p_med, f_med, l_ratio, r_ratio;
+    double pair[MAX_REPEAT];
+    int npair;
+    double overhead, ovh_med, ovh_min, ovh_plain, sched_cost, maxdiff;
+    /* at equal accuracy with LSODA [0] and Radau [1] */
+    double eq_rtol[2], eq_atol[2], eq_ratio[2], eq_interp[2];
+    int eq_upper[2];
+} ratios;
+
+static void s_info(const bench *b, const char *fmt, ...)
 {
-    cfg c = {0};
-    int prc = parse_args(argc, argv, &c);
+    if (!b->info)
+        return;
+    va_list ap;
+    va_start(ap, fmt);
+    vfprintf(b->info, fmt, ap);
+    va_end(ap);
+    fflush(b->info);
+}
+
+/* The settings, the preset and the records: -1 to go on, else the exit status. */
+static int s_setup(bench *b, int argc, char **argv)
+{
+    cfg *c = &b->c;
+    int prc = parse_args(argc, argv, c);
     if (prc >= 0)
         return prc;
-    if (c.scipy_t_end <= 0 || c.scipy_t_end > c.t_end)
-        c.scipy_t_end = c.t_end;
-    long stride = stride_of(&c);
-    if (fabs((double)stride * c.dt - c.sample_every) > 1e-9 * c.sample_every ||
-        fabs((double)n_out_of(&c) * c.dt - c.t_end) > 1e-9 * c.t_end) {
+    if (c->scipy_t_end <= 0 || c->scipy_t_end > c->t_end)
+        c->scipy_t_end = c->t_end;
+    long stride = stride_of(c);
+    if (fabs((double)stride * c->dt - c->sample_every) > 1e-9 * c->sample_every ||
+        fabs((double)n_out_of(c) * c->dt - c->t_end) > 1e-9 * c->t_end) {
         fprintf(stderr, "t_end and sample_every must be multiples of dt\n");
         return 2;
     }
-    FILE *info = c.json_only ? NULL : stderr;
-#define INFO(...)                                                                                  \
-    do {                                                                                           \
-        if (info) {                                                                                \
-            fprintf(info, __VA_ARGS__);                                                            \
-            fflush(info);                                                                          \
-        }                                                                                          \
-    } while (0)
-
-    lugre_model model;
+    b->info = c->json_only ? NULL : stderr;
     char err[256];
-    if (lugre_model_preset(&model, "paper-fig4", err, sizeof err) != LUGRE_OK) {
+    if (lugre_model_preset(&b->model, "paper-fig4", err, sizeof err) != LUGRE_OK) {
         fprintf(stderr, "preset paper-fig4: %s\n", err);
         return 1;
     }
-    if (check_preset(&model) != 0)
+    if (check_preset(&b->model) != 0)
         return 1;
-
-    size_t ns_cap = (size_t)(n_out_of(&c) / stride) + 2;
-    run_rec proj, flr, plain, ref, pref, tight;
-    scipy_rec sl, sr;
-    if (rec_alloc(&proj, ns_cap) || rec_alloc(&flr, ns_cap) || rec_alloc(&plain, ns_cap) ||
-        rec_alloc(&ref, ns_cap) || rec_alloc(&pref, ns_cap) || rec_alloc(&tight, ns_cap) ||
-        rec_alloc(&sl.r, ns_cap) || rec_alloc(&sr.r, ns_cap)) {
+    b->ns_cap = (size_t)(n_out_of(c) / stride) + 2;
+    size_t cap = b->ns_cap;
+    if (rec_alloc(&b->proj, cap) || rec_alloc(&b->flr, cap) || rec_alloc(&b->plain, cap) ||
+        rec_alloc(&b->ref, cap) || rec_alloc(&b->pref, cap) || rec_alloc(&b->tight, cap) ||
+        rec_alloc(&b->sl.r, cap) || rec_alloc(&b->sr.r, cap)) {
         fprintf(stderr, "out of memory\n");
         return 1;
     }
+    return -1;
+}
 
-    /* warm-up, untimed: page faults, lazy symbol binding of the SUNDIALS and libm calls
-     * both share, caches; otherwise whichever runs first pays for them */
-    {
-        cfg w = c;
-        w.t_end = c.t_end < 10 ? c.t_end : 10;
-        run_rec tmp;
-        if (rec_alloc(&tmp, ns_cap) != 0)
-            return 1;
-        if ((!c.only || c.only[0] == 'p') && run_project(&w, &model, c.rtol, c.atol, &tmp) != 0)
-            return 1;
-        tmp.nrep = 0;
-        if ((!c.only || c.only[0] == 'f') && run_floor(&w, &model, c.rtol, c.atol, &tmp) != 0)
-            return 1;
-        rec_free(&tmp);
-    }
-    if (c.only) {
-        int is_p = c.only[0] == 'p';
-        run_rec *r = is_p ? &proj : &flr;
-        for (int rep = 0; rep < c.repeat; rep++)
-            if ((is_p ? run_project(&c, &model, c.rtol, c.atol, r)
-                      : run_floor(&c, &model, c.rtol, c.atol, r)) != 0)
-                return 1;
-        print_rec(is_p ? "project" : "cvode_floor", "--only: no reference, no accuracy", &c, c.rtol,
-                  c.atol, r, NULL, NULL);
-        return 0;
-    }
+/* Untimed: page faults, lazy symbol binding of the SUNDIALS and libm calls both share,
+ * caches; otherwise whichever runs first pays for them. */
+static int s_warm_up(const bench *b)
+{
+    cfg w = b->c;
+    w.t_end = b->c.t_end < 10 ? b->c.t_end : 10;
+    run_rec tmp;
+    if (rec_alloc(&tmp, b->ns_cap) != 0)
+        return 1;
+    int rc = 0;
+    if (!b->c.only || b->c.only[0] == 'p')
+        rc = run_project(&w, &b->model, b->c.rtol, b->c.atol, &tmp);
+    tmp.nrep = 0;
+    if (rc == 0 && (!b->c.only || b->c.only[0] == 'f'))
+        rc = run_floor(&w, &b->model, b->c.rtol, b->c.atol, &tmp);
+    rec_free(&tmp);
+    return rc != 0;
+}
 
-    /* (a) + (b): project and floor, interleaved, alternating which goes first */
-    INFO("bench_core: paper-fig4, t_end %g s, dt %g s (%ld steps), rtol %g, atol %g, "
-         "%d repetitions\n",
-         c.t_end, c.dt, n_out_of(&c), c.rtol, c.atol, c.repeat);
-    for (int rep = 0; rep < c.repeat; rep++) {
+/* --only: one contestant, --repeat times, for perf stat / callgrind. */
+static int s_run_only(bench *b)
+{
+    const cfg *c = &b->c;
+    int is_p = c->only[0] == 'p';
+    run_rec *r = is_p ? &b->proj : &b->flr;
+    for (int rep = 0; rep < c->repeat; rep++)
+        if ((is_p ? run_project(c, &b->model, c->rtol, c->atol, r)
+                  : run_floor(c, &b->model, c->rtol, c->atol, r)) != 0)
+            return 1;
+    print_rec(is_p ? "project" : "cvode_floor", "--only: no reference, no accuracy", c, c->rtol,
+              c->atol, r, NULL, NULL);
+    return 0;
+}
+
+/* (a) + (b): project and floor, interleaved, alternating which goes first. */
+static int s_measure_pairs(bench *b)
+{
+    const cfg *c = &b->c;
+    s_info(b,
+           "bench_core: paper-fig4, t_end %g s, dt %g s (%ld steps), rtol %g, atol %g, "
+           "%d repetitions\n",
+           c->t_end, c->dt, n_out_of(c), c->rtol, c->atol, c->repeat);
+    for (int rep = 0; rep < c->repeat; rep++) {
         int fail;
         if (rep % 2 == 0)
-            fail = run_project(&c, &model, c.rtol, c.atol, &proj) ||
-                   run_floor(&c, &model, c.rtol, c.atol, &flr) ||
-                   run_floor_plain(&c, &model, &plain);
+            fail = run_project(c, &b->model, c->rtol, c->atol, &b->proj) ||
+                   run_floor(c, &b->model, c->rtol, c->atol, &b->flr) ||
+                   run_floor_plain(c, &b->model, &b->plain);
         else
-            fail = run_floor_plain(&c, &model, &plain) ||
-                   run_floor(&c, &model, c.rtol, c.atol, &flr) ||
-                   run_project(&c, &model, c.rtol, c.atol, &proj);
+            fail = run_floor_plain(c, &b->model, &b->plain) ||
+                   run_floor(c, &b->model, c->rtol, c->atol, &b->flr) ||
+                   run_project(c, &b->model, c->rtol, c->atol, &b->proj);
         if (fail)
             return 1;
-        INFO("  repetition %d: project %.4f s, floor %.4f s, plain floor %.4f s CPU\n", rep + 1,
-             proj.cpu[proj.nrep - 1], flr.cpu[flr.nrep - 1], plain.cpu[plain.nrep - 1]);
+        s_info(b, "  repetition %d: project %.4f s, floor %.4f s, plain floor %.4f s CPU\n",
+               rep + 1, b->proj.cpu[b->proj.nrep - 1], b->flr.cpu[b->flr.nrep - 1],
+               b->plain.cpu[b->plain.nrep - 1]);
     }
+    return 0;
+}
 
-    /* the time a restore takes: the longest re-integration (LUGRE_RESTART_EVERY steps, a save
-     * just before a scheduled restart) and the shortest (1 step, just after one) */
-    double rs_us = NAN, rs_new_us = NAN, rs0_us = NAN, rs0_new_us = NAN;
-    if (time_restore(&c, &model, LUGRE_RESTART_EVERY, 4 * c.repeat + 1, &rs_us, &rs_new_us) ||
-        time_restore(&c, &model, 1, 4 * c.repeat + 1, &rs0_us, &rs0_new_us)) {
+/* The time a restore takes: the longest re-integration (LUGRE_RESTART_EVERY steps, a save
+ * just before a scheduled restart) and the shortest (1 step, just after one). */
+static int s_measure_restore(bench *b)
+{
+    b->rs_us = b->rs_new_us = b->rs0_us = b->rs0_new_us = NAN;
+    int n = 4 * b->c.repeat + 1;
+    if (time_restore(&b->c, &b->model, LUGRE_RESTART_EVERY, n, &b->rs_us, &b->rs_new_us) ||
+        time_restore(&b->c, &b->model, 1, n, &b->rs0_us, &b->rs0_new_us)) {
         fprintf(stderr, "restore timing failed (not exact?)\n");
         return 1;
     }
+    return 0;
+}
 
-    /* (c): the reference, and the project at the same tight tolerance as a cross-check */
-    INFO("reference: cvode_floor at rtol %g atol %g\n", c.ref_rtol, c.ref_atol);
-    if (run_floor(&c, &model, c.ref_rtol, c.ref_atol, &ref) != 0)
+/* (c): the reference, and the project at the same tight tolerance as a cross-check. */
+static int s_measure_reference(bench *b)
+{
+    const cfg *c = &b->c;
+    s_info(b, "reference: cvode_floor at rtol %g atol %g\n", c->ref_rtol, c->ref_atol);
+    if (run_floor(c, &b->model, c->ref_rtol, c->ref_atol, &b->ref) != 0)
         return 1;
-    if (!c.no_ref_check) {
-        INFO("reference cross-check: project at rtol %g atol %g\n", c.ref_rtol, c.ref_atol);
-        if (run_project(&c, &model, c.ref_rtol, c.ref_atol, &pref) != 0)
+    if (c->no_ref_check)
+        return 0;
+    s_info(b, "reference cross-check: project at rtol %g atol %g\n", c->ref_rtol, c->ref_atol);
+    if (run_project(c, &b->model, c->ref_rtol, c->ref_atol, &b->pref) != 0)
+        return 1;
+    s_info(b, "reference error estimate: cvode_floor at rtol %g atol %g\n", c->ref_rtol / 10,
+           c->ref_atol / 10);
+    return run_floor(c, &b->model, c->ref_rtol / 10, c->ref_atol / 10, &b->tight) != 0;
+}
+
+/* The project at tighter tolerances, atol scaled with rtol (z is ~1e-3: a fixed atol would
+ * cap its accuracy): what it costs to be as accurate as scipy. */
+static int s_measure_sweep(bench *b)
+{
+    const cfg *c = &b->c;
+    if (c->no_sweep)
+        return 0;
+    for (double rt = c->rtol / 10; b->nsweep < 4 && rt >= 10 * c->ref_rtol * 0.999; rt /= 10) {
+        double at = c->atol * (rt / c->rtol);
+        s_info(b, "sweep: project at rtol %g atol %g\n", rt, at);
+        run_rec *r = &b->sweep[b->nsweep];
+        if (rec_alloc(r, b->ns_cap) != 0)
             return 1;
-        INFO("reference error estimate: cvode_floor at rtol %g atol %g\n", c.ref_rtol / 10,
-             c.ref_atol / 10);
-        if (run_floor(&c, &model, c.ref_rtol / 10, c.ref_atol / 10, &tight) != 0)
+        b->sweep_rtol[b->nsweep] = rt;
+        b->sweep_atol[b->nsweep++] = at; /* counted now: freed with the others on failure */
+        if (run_project(c, &b->model, rt, at, r) != 0)
             return 1;
     }
+    return 0;
+}
 
-    /* the project at tighter tolerances, atol scaled with rtol (z is ~1e-3: a fixed atol
-     * would cap its accuracy): what it costs to be as accurate as scipy */
-    run_rec sweep[MAX_SWEEP];
-    double sweep_rtol[MAX_SWEEP], sweep_atol[MAX_SWEEP];
-    int nsweep = 0;
-    if (!c.no_sweep) {
-        for (double rt = c.rtol / 10; nsweep < 4 && rt >= 10 * c.ref_rtol * 0.999; rt /= 10) {
-            double at = c.atol * (rt / c.rtol);
-            INFO("sweep: project at rtol %g atol %g\n", rt, at);
-            if (rec_alloc(&sweep[nsweep], ns_cap) != 0 ||
-                run_project(&c, &model, rt, at, &sweep[nsweep]) != 0)
-                return 1;
-            sweep_rtol[nsweep] = rt;
-            sweep_atol[nsweep++] = at;
-        }
-    }
-
-    /* (d): scipy */
+/* (d): scipy, when it is there. */
+static void s_measure_scipy(bench *b, const char *argv0)
+{
+    const cfg *c = &b->c;
     char sbuf[4096];
-    const char *script = find_script(&c, argv[0], sbuf, sizeof sbuf);
-    int have_l = 0, have_r = 0;
-    if (!c.no_scipy) {
-        for (int rep = 0; rep < c.scipy_repeat; rep++) {
-            INFO("scipy LSODA over %g s (%s)\n", c.scipy_t_end, script);
-            have_l = run_scipy(&c, script, "LSODA", c.scipy_t_end, &sl) == 0;
-            INFO("scipy Radau over %g s\n", c.scipy_t_end);
-            have_r = run_scipy(&c, script, "Radau", c.scipy_t_end, &sr) == 0;
-            if (!have_l || !have_r)
-                break;
-        }
+    const char *script = find_script(c, argv0, sbuf, sizeof sbuf);
+    if (c->no_scipy)
+        return;
+    for (int rep = 0; rep < c->scipy_repeat; rep++) {
+        s_info(b, "scipy LSODA over %g s (%s)\n", c->scipy_t_end, script);
+        b->have_l = run_scipy(c, script, "LSODA", c->scipy_t_end, &b->sl) == 0;
+        s_info(b, "scipy Radau over %g s\n", c->scipy_t_end);
+        b->have_r = run_scipy(c, script, "Radau", c->scipy_t_end, &b->sr) == 0;
+        if (!b->have_l || !b->have_r)
+            break;
     }
+}
 
-    /* ---- report ---- */
-    accuracy a_proj, a_flr, a_pref, a_sl, a_sr, a_proj_s, a_ref;
-    accuracy_of(&proj, &ref, proj.span, &a_proj);
-    accuracy_of(&flr, &ref, flr.span, &a_flr);
-    accuracy_of(&proj, &ref, c.scipy_t_end, &a_proj_s);
-    if (!c.no_ref_check) {
-        accuracy_of(&pref, &ref, pref.span, &a_pref);
-        accuracy_of(&ref, &tight, ref.span, &a_ref); /* the reference's own error */
+static void s_accuracies(bench *b)
+{
+    accuracy_of(&b->proj, &b->ref, b->proj.span, &b->a_proj);
+    accuracy_of(&b->flr, &b->ref, b->flr.span, &b->a_flr);
+    accuracy_of(&b->proj, &b->ref, b->c.scipy_t_end, &b->a_proj_s);
+    if (!b->c.no_ref_check) {
+        accuracy_of(&b->pref, &b->ref, b->pref.span, &b->a_pref);
+        accuracy_of(&b->ref, &b->tight, b->ref.span, &b->a_ref); /* the reference's own error */
     }
-    if (have_l)
-        accuracy_of(&sl.r, &ref, sl.r.span, &a_sl);
-    if (have_r)
-        accuracy_of(&sr.r, &ref, sr.r.span, &a_sr);
+    if (b->have_l)
+        accuracy_of(&b->sl.r, &b->ref, b->sl.r.span, &b->a_sl);
+    if (b->have_r)
+        accuracy_of(&b->sr.r, &b->ref, b->sr.r.span, &b->a_sr);
+    for (int i = 0; i < b->nsweep; i++) /* over scipy's span, for equal accuracy */
+        accuracy_of(&b->sweep[i], &b->ref, b->c.scipy_t_end, &b->a_sw[i]);
+}
 
-    double maxdiff = 0; /* project vs floor, same settings */
-    for (int i = 0; i < 4; i++)
-        if (fabs(proj.final[i] - flr.final[i]) > maxdiff)
-            maxdiff = fabs(proj.final[i] - flr.final[i]);
-
+/* One JSON line per contestant. */
+static void s_print_records(const bench *b)
+{
+    const cfg *c = &b->c;
     char extra[512];
-    snprintf(extra, sizeof extra, "\"period_lugre_metrics\":%.10g", proj.period_metrics);
-    if (!isfinite(proj.period_metrics))
+    snprintf(extra, sizeof extra, "\"period_lugre_metrics\":%.10g", b->proj.period_metrics);
+    if (!isfinite(b->proj.period_metrics))
         snprintf(extra, sizeof extra, "\"period_lugre_metrics\":null");
-    print_rec("project", "lugre_sim_new(preset paper-fig4, bdf) + lugre_sim_step per dt", &c,
-              c.rtol, c.atol, &proj, &a_proj, extra);
+    print_rec("project", "lugre_sim_new(preset paper-fig4, bdf) + lugre_sim_step per dt", c,
+              c->rtol, c->atol, &b->proj, &b->a_proj, extra);
     snprintf(extra, sizeof extra, "\"restart_every\":%u", LUGRE_RESTART_EVERY);
-    print_rec("cvode_floor", "minimal CVODE program (bench/cvode_floor.c), same settings", &c,
-              c.rtol, c.atol, &flr, &a_flr, extra);
-    print_rec("cvode_floor_plain", "the floor without the restart schedule", &c, c.rtol, c.atol,
-              &plain, NULL, "\"restart_every\":0");
+    print_rec("cvode_floor", "minimal CVODE program (bench/cvode_floor.c), same settings", c,
+              c->rtol, c->atol, &b->flr, &b->a_flr, extra);
+    print_rec("cvode_floor_plain", "the floor without the restart schedule", c, c->rtol, c->atol,
+              &b->plain, NULL, "\"restart_every\":0");
     printf("{\"contestant\":\"restore\",\"what\":\"lugre_sim_restore into a new simulator, "
            "median of %d\",",
-           4 * c.repeat + 1);
+           4 * c->repeat + 1);
     printf("\"replayed_steps\":%u,", LUGRE_RESTART_EVERY);
-    jnum("restore_us", rs_us, 1);
-    jnum("restore_one_step_us", rs0_us, 1);
-    jnum("sim_new_us", rs_new_us, 0);
+    jnum("restore_us", b->rs_us, 1);
+    jnum("restore_one_step_us", b->rs0_us, 1);
+    jnum("sim_new_us", b->rs_new_us, 0);
     printf("}\n");
-    if (!c.no_ref_check) {
+    if (!c->no_ref_check) {
         snprintf(extra, sizeof extra,
                  "\"note\":\"accuracy here is the reference against cvode_floor at rtol %g "
                  "atol %g: an estimate of the reference's own error\"",
-                 c.ref_rtol / 10, c.ref_atol / 10);
-        print_rec("reference", "cvode_floor at the reference tolerance", &c, c.ref_rtol, c.ref_atol,
-                  &ref, &a_ref, extra);
-    } else {
-        print_rec("reference", "cvode_floor at the reference tolerance", &c, c.ref_rtol, c.ref_atol,
-                  &ref, NULL, NULL);
-    }
-    if (!c.no_ref_check) {
+                 c->ref_rtol / 10, c->ref_atol / 10);
+        print_rec("reference", "cvode_floor at the reference tolerance", c, c->ref_rtol,
+                  c->ref_atol, &b->ref, &b->a_ref, extra);
         snprintf(extra, sizeof extra,
                  "\"note\":\"project at the reference tolerance; its accuracy is the "
                  "disagreement between two references\"");
-        print_rec("reference_check", "project at the reference tolerance", &c, c.ref_rtol,
-                  c.ref_atol, &pref, &a_pref, extra);
+        print_rec("reference_check", "project at the reference tolerance", c, c->ref_rtol,
+                  c->ref_atol, &b->pref, &b->a_pref, extra);
+    } else {
+        print_rec("reference", "cvode_floor at the reference tolerance", c, c->ref_rtol,
+                  c->ref_atol, &b->ref, NULL, NULL);
     }
-    if (have_l) {
-        snprintf(extra, sizeof extra, "\"nlu\":%ld,\"scipy\":\"%s\",\"message\":\"%s\"", sl.nlu,
-                 sl.version, sl.message);
-        print_rec("scipy_lsoda", "scipy.integrate.solve_ivp LSODA, analytic jac, 3 events", &c,
-                  c.rtol, c.atol, &sl.r, &a_sl, extra);
+    const scipy_rec *sp[2] = {&b->sl, &b->sr};
+    const accuracy *as[2] = {&b->a_sl, &b->a_sr};
+    const int have[2] = {b->have_l, b->have_r};
+    static const char *const name[2] = {"scipy_lsoda", "scipy_radau"};
+    static const char *const what[2] = {"scipy.integrate.solve_ivp LSODA, analytic jac, 3 events",
+                                        "scipy.integrate.solve_ivp Radau, analytic jac, 3 events"};
+    for (int m = 0; m < 2; m++) {
+        if (!have[m])
+            continue;
+        snprintf(extra, sizeof extra, "\"nlu\":%ld,\"scipy\":\"%s\",\"message\":\"%s\"", sp[m]->nlu,
+                 sp[m]->version, sp[m]->message);
+        print_rec(name[m], what[m], c, c->rtol, c->atol, &sp[m]->r, as[m], extra);
     }
-    if (have_r) {
-        snprintf(extra, sizeof extra, "\"nlu\":%ld,\"scipy\":\"%s\",\"message\":\"%s\"", sr.nlu,
-                 sr.version, sr.message);
-        print_rec("scipy_radau", "scipy.integrate.solve_ivp Radau, analytic jac, 3 events", &c,
-                  c.rtol, c.atol, &sr.r, &a_sr, extra);
-    }
-
-    /* sweep: accuracy over scipy's span, for the comparison at equal accuracy */
-    accuracy a_sw[MAX_SWEEP];
-    for (int i = 0; i < nsweep; i++) {
-        accuracy_of(&sweep[i], &ref, c.scipy_t_end, &a_sw[i]);
+    for (int i = 0; i < b->nsweep; i++) {
         accuracy full;
-        accuracy_of(&sweep[i], &ref, sweep[i].span, &full);
-        print_rec("project_sweep", "project at a tighter rtol (one run), for equal accuracy", &c,
-                  sweep_rtol[i], sweep_atol[i], &sweep[i], &full, NULL);
+        accuracy_of(&b->sweep[i], &b->ref, b->sweep[i].span, &full);
+        print_rec("project_sweep", "project at a tighter rtol (one run), for equal accuracy", c,
+                  b->sweep_rtol[i], b->sweep_atol[i], &b->sweep[i], &full, NULL);
     }
+}
 
-    double p_med = median(proj.cpu, proj.nrep), f_med = median(flr.cpu, flr.nrep);
-    double p_per_s = p_med / proj.span;
-    double l_ratio = have_l ? (median(sl.r.cpu, sl.r.nrep) / sl.r.span) / p_per_s : NAN;
-    double r_ratio = have_r ? (median(sr.r.cpu, sr.r.nrep) / sr.r.span) / p_per_s : NAN;
+static void s_ratios(const bench *b, ratios *r)
+{
+    const run_rec *proj = &b->proj, *flr = &b->flr, *plain = &b->plain;
+    r->maxdiff = 0; /* project vs floor, same settings */
+    for (int i = 0; i < 4; i++)
+        if (fabs(proj->final[i] - flr->final[i]) > r->maxdiff)
+            r->maxdiff = fabs(proj->final[i] - flr->final[i]);
+    r->p_med = median(proj->cpu, proj->nrep);
+    r->f_med = median(flr->cpu, flr->nrep);
+    double p_per_s = r->p_med / proj->span;
+    r->l_ratio = b->have_l ? (median(b->sl.r.cpu, b->sl.r.nrep) / b->sl.r.span) / p_per_s : NAN;
+    r->r_ratio = b->have_r ? (median(b->sr.r.cpu, b->sr.r.nrep) / b->sr.r.span) / p_per_s : NAN;
     /* The overhead is the median of the per-repetition ratios: the two runs of a pair are
      * adjacent in time and see the same machine load, so drifting load cancels in the ratio.
      * The ratio of the medians and of the minima (noise only ever adds time) are reported
      * beside it. */
-    double pair[MAX_REPEAT];
-    for (int i = 0; i < proj.nrep && i < flr.nrep; i++)
-        pair[i] = proj.cpu[i] / flr.cpu[i];
-    int npair = proj.nrep < flr.nrep ? proj.nrep : flr.nrep;
-    double overhead = median(pair, npair);
-    double ovh_med = p_med / f_med;
-    double ovh_min = min_of(proj.cpu, proj.nrep) / min_of(flr.cpu, flr.nrep);
+    r->npair = proj->nrep < flr->nrep ? proj->nrep : flr->nrep;
+    for (int i = 0; i < r->npair; i++)
+        r->pair[i] = proj->cpu[i] / flr->cpu[i];
+    r->overhead = median(r->pair, r->npair);
+    r->ovh_med = r->p_med / r->f_med;
+    r->ovh_min = min_of(proj->cpu, proj->nrep) / min_of(flr->cpu, flr->nrep);
     /* the same against the floor without the restart schedule: what exact state costs */
     double pair_plain[MAX_REPEAT], pair_sched[MAX_REPEAT];
-    int nplain = proj.nrep < plain.nrep ? proj.nrep : plain.nrep;
+    int nplain = proj->nrep < plain->nrep ? proj->nrep : plain->nrep;
     for (int i = 0; i < nplain; i++) {
-        pair_plain[i] = proj.cpu[i] / plain.cpu[i];
-        pair_sched[i] = flr.cpu[i] / plain.cpu[i];
+        pair_plain[i] = proj->cpu[i] / plain->cpu[i];
+        pair_sched[i] = flr->cpu[i] / plain->cpu[i];
     }
-    double ovh_plain = median(pair_plain, nplain), sched_cost = median(pair_sched, nplain);
+    r->ovh_plain = median(pair_plain, nplain);
+    r->sched_cost = median(pair_sched, nplain);
+}
 
-    printf("{\"summary\":true,\"case\":\"paper-fig4\",");
-    jnum("t_end", c.t_end, 1);
-    jnum("dt", c.dt, 1);
-    jnum("rtol", c.rtol, 1);
-    jnum("atol", c.atol, 1);
-    printf("\"reference\":\"cvode_floor rtol %g atol %g\",", c.ref_rtol, c.ref_atol);
-    printf("\"repetitions\":%d,", c.repeat);
-    jnum("project_cpu_s", p_med, 1);
-    jnum("floor_cpu_s", f_med, 1);
-    jnum("project_over_floor", overhead, 1);
-    jnum("project_over_floor_of_medians", ovh_med, 1);
-    jnum("project_over_floor_of_minima", ovh_min, 1);
-    jnum("project_over_floor_pair_min", min_of(pair, npair), 1);
-    jnum("project_over_floor_pair_max", max_of(pair, npair), 1);
-    printf("\"project_over_floor_target_max\":1.10,\"overhead_ok\":%s,",
-           overhead <= 1.10 ? "true" : "false");
-    printf("\"same_work_as_floor\":%s,", proj.steps == flr.steps &&
-                                                 proj.rhs_evals == flr.rhs_evals &&
-                                                 proj.root_evals == flr.root_evals
-                                             ? "true"
-                                             : "false");
-    jnum("project_vs_floor_final_maxdiff", maxdiff, 1);
-    printf("\"restart_every\":%u,", LUGRE_RESTART_EVERY);
-    jnum("floor_plain_cpu_s", median(plain.cpu, plain.nrep), 1);
-    jnum("project_over_floor_plain", ovh_plain, 1);
-    jnum("floor_over_floor_plain", sched_cost, 1);
-    printf("\"plain_floor_steps\":%ld,\"plain_floor_rhs_evals\":%ld,", plain.steps,
-           plain.rhs_evals);
-    jnum("restore_us", rs_us, 1);
-    jnum("scipy_span_s", c.no_scipy ? NAN : c.scipy_t_end, 1);
-    printf("\"scipy_compared\":\"%s\",", c.scipy_t_end < c.t_end
-                                             ? "CPU per simulated second (scipy ran a shorter span)"
-                                             : "CPU over the same span");
-    jnum("lsoda_over_project", l_ratio, 1);
-    jnum("radau_over_project", r_ratio, 1);
-    printf("\"speedup_target_min\":100,\"lsoda_speedup_ok\":%s,\"radau_speedup_ok\":%s,",
-           l_ratio >= 100 ? "true" : "false", r_ratio >= 100 ? "true" : "false");
-    printf("\"accuracy_over_scipy_span\":{");
-    jnum("project_max_err_x", a_proj_s.err_x, 1);
-    jnum("project_max_err_v", a_proj_s.err_v, 1);
-    jnum("project_err_period", a_proj_s.err_period, 1);
-    jnum("lsoda_max_err_x", have_l ? a_sl.err_x : NAN, 1);
-    jnum("lsoda_max_err_v", have_l ? a_sl.err_v : NAN, 1);
-    jnum("lsoda_err_period", have_l ? a_sl.err_period : NAN, 1);
-    jnum("radau_max_err_x", have_r ? a_sr.err_x : NAN, 1);
-    jnum("radau_max_err_v", have_r ? a_sr.err_v : NAN, 1);
-    jnum("radau_err_period", have_r ? a_sr.err_period : NAN, 0);
-    printf("},");
-    /* at equal accuracy: the loosest project rtol (1e-6 or the sweep's) at least as accurate
-     * as the scipy run in both x and v over scipy's span (conservative: that run is more
-     * accurate than scipy's), and the ratio interpolated between the two bracketing runs */
-    double eq_rtol[2] = {NAN, NAN}, eq_atol[2] = {NAN, NAN}, eq_ratio[2] = {NAN, NAN};
-    int eq_upper[2] = {0, 0};
-    double eq_interp[2] = {NAN, NAN};
+/* The "equal_accuracy" object of the summary: for each scipy method, the loosest project rtol
+ * (1e-6 or the sweep's) at least as accurate as the scipy run in both x and v over scipy's
+ * span (conservative: that run is more accurate than scipy's), and the ratio interpolated
+ * between the two bracketing runs. */
+static void s_print_equal_accuracy(const bench *b, ratios *r)
+{
+    for (int m = 0; m < 2; m++) {
+        r->eq_rtol[m] = r->eq_atol[m] = r->eq_ratio[m] = r->eq_interp[m] = NAN;
+        r->eq_upper[m] = 0;
+    }
     printf("\"equal_accuracy\":{");
     for (int m = 0; m < 2; m++) {
-        int have = m == 0 ? have_l : have_r;
-        const accuracy *as = m == 0 ? &a_sl : &a_sr;
-        const scipy_rec *sp = m == 0 ? &sl : &sr;
+        int have = m == 0 ? b->have_l : b->have_r;
+        const accuracy *as = m == 0 ? &b->a_sl : &b->a_sr;
+        const scipy_rec *sp = m == 0 ? &b->sl : &b->sr;
         printf("\"%s\":", m == 0 ? "lsoda" : "radau");
         int pick = -2; /* -1: the main run */
         if (have) {
-            if (a_proj_s.err_x <= as->err_x && a_proj_s.err_v <= as->err_v)
+            if (b->a_proj_s.err_x <= as->err_x && b->a_proj_s.err_v <= as->err_v)
                 pick = -1;
-            for (int i = 0; pick == -2 && i < nsweep; i++)
-                if (a_sw[i].err_x <= as->err_x && a_sw[i].err_v <= as->err_v)
+            for (int i = 0; pick == -2 && i < b->nsweep; i++)
+                if (b->a_sw[i].err_x <= as->err_x && b->a_sw[i].err_v <= as->err_v)
                     pick = i;
         }
         /* not reached: the most accurate sweep run gives an upper bound of the ratio */
         int upper = 0;
-        if (pick == -2 && have && nsweep > 0)
-            pick = nsweep - 1, upper = 1;
+        if (pick == -2 && have && b->nsweep > 0)
+            pick = b->nsweep - 1, upper = 1;
         if (pick == -2) {
             printf("null%s", m == 0 ? "," : "");
             continue;
         }
-        eq_upper[m] = upper;
-        const run_rec *pr = pick == -1 ? &proj : &sweep[pick];
-        const accuracy *ap = pick == -1 ? &a_proj_s : &a_sw[pick];
+        r->eq_upper[m] = upper;
+        const run_rec *pr = pick == -1 ? &b->proj : &b->sweep[pick];
+        const accuracy *ap = pick == -1 ? &b->a_proj_s : &b->a_sw[pick];
         double pc = median(pr->cpu, pr->nrep) / pr->span;
         double sc = median(sp->r.cpu, sp->r.nrep) / sp->r.span;
-        eq_rtol[m] = pick == -1 ? c.rtol : sweep_rtol[pick];
-        eq_atol[m] = pick == -1 ? c.atol : sweep_atol[pick];
-        eq_ratio[m] = sc / pc;
+        r->eq_rtol[m] = pick == -1 ? b->c.rtol : b->sweep_rtol[pick];
+        r->eq_atol[m] = pick == -1 ? b->c.atol : b->sweep_atol[pick];
+        r->eq_ratio[m] = sc / pc;
         printf("{");
-        jnum("project_rtol", eq_rtol[m], 1);
-        jnum("project_atol", eq_atol[m], 1);
+        jnum("project_rtol", r->eq_rtol[m], 1);
+        jnum("project_atol", r->eq_atol[m], 1);
         jnum("project_max_err_x", ap->err_x, 1);
         jnum("project_max_err_v", ap->err_v, 1);
         jnum("scipy_max_err_x", as->err_x, 1);
@@ -1039,9 +1064,9 @@ int main(int argc, char **argv)
         /* between the grid points: log CPU interpolated in log q, q = max(err_x / scipy's,
          * err_v / scipy's), at q = 1 */
         double ip = NAN;
-        for (int i = -1; !upper && i + 1 < nsweep; i++) {
-            const accuracy *a0 = i < 0 ? &a_proj_s : &a_sw[i], *a1 = &a_sw[i + 1];
-            const run_rec *r0 = i < 0 ? &proj : &sweep[i], *r1 = &sweep[i + 1];
+        for (int i = -1; !upper && i + 1 < b->nsweep; i++) {
+            const accuracy *a0 = i < 0 ? &b->a_proj_s : &b->a_sw[i], *a1 = &b->a_sw[i + 1];
+            const run_rec *r0 = i < 0 ? &b->proj : &b->sweep[i], *r1 = &b->sweep[i + 1];
             double q0 = fmax(a0->err_x / as->err_x, a0->err_v / as->err_v);
             double q1 = fmax(a1->err_x / as->err_x, a1->err_v / as->err_v);
             if (q0 > 1 && q1 <= 1 && q1 > 0) {
@@ -1054,81 +1079,174 @@ int main(int argc, char **argv)
         }
         if (pick == -1)
             ip = sc / pc;
-        eq_interp[m] = ip;
+        r->eq_interp[m] = ip;
         jnum("scipy_over_project_interpolated", ip, 0);
         printf("}%s", m == 0 ? "," : "");
     }
     printf("},");
+}
+
+/* The summary line: the ratios against the baselines of this run. */
+static void s_print_summary(const bench *b, ratios *r)
+{
+    const cfg *c = &b->c;
+    const run_rec *proj = &b->proj, *flr = &b->flr, *plain = &b->plain;
+    printf("{\"summary\":true,\"case\":\"paper-fig4\",");
+    jnum("t_end", c->t_end, 1);
+    jnum("dt", c->dt, 1);
+    jnum("rtol", c->rtol, 1);
+    jnum("atol", c->atol, 1);
+    printf("\"reference\":\"cvode_floor rtol %g atol %g\",", c->ref_rtol, c->ref_atol);
+    printf("\"repetitions\":%d,", c->repeat);
+    jnum("project_cpu_s", r->p_med, 1);
+    jnum("floor_cpu_s", r->f_med, 1);
+    jnum("project_over_floor", r->overhead, 1);
+    jnum("project_over_floor_of_medians", r->ovh_med, 1);
+    jnum("project_over_floor_of_minima", r->ovh_min, 1);
+    jnum("project_over_floor_pair_min", min_of(r->pair, r->npair), 1);
+    jnum("project_over_floor_pair_max", max_of(r->pair, r->npair), 1);
+    printf("\"project_over_floor_target_max\":1.10,\"overhead_ok\":%s,",
+           r->overhead <= 1.10 ? "true" : "false");
+    printf("\"same_work_as_floor\":%s,", proj->steps == flr->steps &&
+                                                 proj->rhs_evals == flr->rhs_evals &&
+                                                 proj->root_evals == flr->root_evals
+                                             ? "true"
+                                             : "false");
+    jnum("project_vs_floor_final_maxdiff", r->maxdiff, 1);
+    printf("\"restart_every\":%u,", LUGRE_RESTART_EVERY);
+    jnum("floor_plain_cpu_s", median(plain->cpu, plain->nrep), 1);
+    jnum("project_over_floor_plain", r->ovh_plain, 1);
+    jnum("floor_over_floor_plain", r->sched_cost, 1);
+    printf("\"plain_floor_steps\":%ld,\"plain_floor_rhs_evals\":%ld,", plain->steps,
+           plain->rhs_evals);
+    jnum("restore_us", b->rs_us, 1);
+    jnum("scipy_span_s", c->no_scipy ? NAN : c->scipy_t_end, 1);
+    printf("\"scipy_compared\":\"%s\",", c->scipy_t_end < c->t_end
+                                             ? "CPU per simulated second (scipy ran a shorter span)"
+                                             : "CPU over the same span");
+    jnum("lsoda_over_project", r->l_ratio, 1);
+    jnum("radau_over_project", r->r_ratio, 1);
+    printf("\"speedup_target_min\":100,\"lsoda_speedup_ok\":%s,\"radau_speedup_ok\":%s,",
+           r->l_ratio >= 100 ? "true" : "false", r->r_ratio >= 100 ? "true" : "false");
+    const accuracy *ps = &b->a_proj_s;
+    printf("\"accuracy_over_scipy_span\":{");
+    jnum("project_max_err_x", ps->err_x, 1);
+    jnum("project_max_err_v", ps->err_v, 1);
+    jnum("project_err_period", ps->err_period, 1);
+    jnum("lsoda_max_err_x", b->have_l ? b->a_sl.err_x : NAN, 1);
+    jnum("lsoda_max_err_v", b->have_l ? b->a_sl.err_v : NAN, 1);
+    jnum("lsoda_err_period", b->have_l ? b->a_sl.err_period : NAN, 1);
+    jnum("radau_max_err_x", b->have_r ? b->a_sr.err_x : NAN, 1);
+    jnum("radau_max_err_v", b->have_r ? b->a_sr.err_v : NAN, 1);
+    jnum("radau_err_period", b->have_r ? b->a_sr.err_period : NAN, 0);
+    printf("},");
+    s_print_equal_accuracy(b, r);
+    int nr = c->no_ref_check;
     printf("\"accuracy_full_span\":{");
-    jnum("project_max_err_x", a_proj.err_x, 1);
-    jnum("project_max_err_v", a_proj.err_v, 1);
-    jnum("project_err_period", a_proj.err_period, 1);
-    jnum("floor_max_err_x", a_flr.err_x, 1);
-    jnum("floor_max_err_v", a_flr.err_v, 1);
-    jnum("reference_disagreement_x", c.no_ref_check ? NAN : a_pref.err_x, 1);
-    jnum("reference_disagreement_v", c.no_ref_check ? NAN : a_pref.err_v, 1);
-    jnum("reference_error_x", c.no_ref_check ? NAN : a_ref.err_x, 1);
-    jnum("reference_error_v", c.no_ref_check ? NAN : a_ref.err_v, 0);
+    jnum("project_max_err_x", b->a_proj.err_x, 1);
+    jnum("project_max_err_v", b->a_proj.err_v, 1);
+    jnum("project_err_period", b->a_proj.err_period, 1);
+    jnum("floor_max_err_x", b->a_flr.err_x, 1);
+    jnum("floor_max_err_v", b->a_flr.err_v, 1);
+    jnum("reference_disagreement_x", nr ? NAN : b->a_pref.err_x, 1);
+    jnum("reference_disagreement_v", nr ? NAN : b->a_pref.err_v, 1);
+    jnum("reference_error_x", nr ? NAN : b->a_ref.err_x, 1);
+    jnum("reference_error_v", nr ? NAN : b->a_ref.err_v, 0);
     printf("}}\n");
     fflush(stdout);
+}
 
-    if (!c.json_only) {
-        printf("# project/floor CPU = %.3f (target <= 1.10; median of %d paired ratios; ratio "
-               "of medians %.3f, of minima %.3f): project %.4f s, floor %.4f s\n",
-               overhead, npair, ovh_med, ovh_min, p_med, f_med);
-        printf("# work: project %ld steps %ld rhs, floor %ld steps %ld rhs\n", proj.steps,
-               proj.rhs_evals, flr.steps, flr.rhs_evals);
-        printf("#   per repetition %.3f .. %.3f; same work as the floor: %s; final states differ "
-               "by %.3g\n",
-               min_of(pair, npair), max_of(pair, npair),
-               proj.steps == flr.steps && proj.rhs_evals == flr.rhs_evals ? "yes" : "NO", maxdiff);
-        printf("# exact state (restart every %u steps): project/plain floor CPU = %.3f, "
-               "floor/plain floor = %.3f (plain floor %ld steps %ld rhs); a restore that "
-               "re-integrates %u steps takes %.0f us (%.0f us for 1 step; lugre_sim_new "
-               "%.0f us)\n",
-               LUGRE_RESTART_EVERY, ovh_plain, sched_cost, plain.steps, plain.rhs_evals,
-               LUGRE_RESTART_EVERY, rs_us, rs0_us, rs_new_us);
-        printf("# reference: cvode_floor at rtol %g atol %g", c.ref_rtol, c.ref_atol);
-        if (!c.no_ref_check)
-            printf(" (its own error, vs rtol %g: max|dx| %.3g max|dv| %.3g)", c.ref_rtol / 10,
-                   a_ref.err_x, a_ref.err_v);
-        printf("\n");
-        printf("# accuracy over %g s: project max|dx| %.3g m, max|dv| %.3g m/s, period %.9g s "
-               "(error %.3g s)\n",
-               a_proj.span, a_proj.err_x, a_proj.err_v, a_proj.period, a_proj.err_period);
-        if (have_l || have_r) {
-            printf("# scipy span %g s%s\n", c.scipy_t_end,
-                   c.scipy_t_end < c.t_end ? " (shorter: CPU compared per simulated second)" : "");
-            for (int m = 0; m < 2; m++) {
-                int have = m == 0 ? have_l : have_r;
-                const accuracy *as = m == 0 ? &a_sl : &a_sr;
-                if (!have)
-                    continue;
-                printf("# %s/project CPU at rtol %g: %.1f (target >= 100); scipy max|dx| %.3g "
-                       "max|dv| %.3g (project %.3g, %.3g)",
-                       m == 0 ? "LSODA" : "Radau", c.rtol, m == 0 ? l_ratio : r_ratio, as->err_x,
-                       as->err_v, a_proj_s.err_x, a_proj_s.err_v);
-                if (isfinite(eq_ratio[m]) && !eq_upper[m])
-                    printf("; at equal accuracy: %.1f interpolated, %.1f against the project "
-                           "at rtol %g atol %g\n",
-                           eq_interp[m], eq_ratio[m], eq_rtol[m], eq_atol[m]);
-                else if (isfinite(eq_ratio[m]))
-                    printf("; at equal accuracy: at most %.1f (project rtol %g atol %g is still "
-                           "less accurate)\n",
-                           eq_ratio[m], eq_rtol[m], eq_atol[m]);
-                else
-                    printf("; at equal accuracy: not measured (no sweep)\n");
-            }
-        }
+/* The '# ' commentary after the JSON, for a person. */
+static void s_print_commentary(const bench *b, const ratios *r)
+{
+    const cfg *c = &b->c;
+    const run_rec *proj = &b->proj, *flr = &b->flr, *plain = &b->plain;
+    printf("# project/floor CPU = %.3f (target <= 1.10; median of %d paired ratios; ratio "
+           "of medians %.3f, of minima %.3f): project %.4f s, floor %.4f s\n",
+           r->overhead, r->npair, r->ovh_med, r->ovh_min, r->p_med, r->f_med);
+    printf("# work: project %ld steps %ld rhs, floor %ld steps %ld rhs\n", proj->steps,
+           proj->rhs_evals, flr->steps, flr->rhs_evals);
+    printf("#   per repetition %.3f .. %.3f; same work as the floor: %s; final states differ "
+           "by %.3g\n",
+           min_of(r->pair, r->npair), max_of(r->pair, r->npair),
+           proj->steps == flr->steps && proj->rhs_evals == flr->rhs_evals ? "yes" : "NO",
+           r->maxdiff);
+    printf("# exact state (restart every %u steps): project/plain floor CPU = %.3f, "
+           "floor/plain floor = %.3f (plain floor %ld steps %ld rhs); a restore that "
+           "re-integrates %u steps takes %.0f us (%.0f us for 1 step; lugre_sim_new "
+           "%.0f us)\n",
+           LUGRE_RESTART_EVERY, r->ovh_plain, r->sched_cost, plain->steps, plain->rhs_evals,
+           LUGRE_RESTART_EVERY, b->rs_us, b->rs0_us, b->rs_new_us);
+    printf("# reference: cvode_floor at rtol %g atol %g", c->ref_rtol, c->ref_atol);
+    if (!c->no_ref_check)
+        printf(" (its own error, vs rtol %g: max|dx| %.3g max|dv| %.3g)", c->ref_rtol / 10,
+               b->a_ref.err_x, b->a_ref.err_v);
+    printf("\n");
+    printf("# accuracy over %g s: project max|dx| %.3g m, max|dv| %.3g m/s, period %.9g s "
+           "(error %.3g s)\n",
+           b->a_proj.span, b->a_proj.err_x, b->a_proj.err_v, b->a_proj.period,
+           b->a_proj.err_period);
+    if (!b->have_l && !b->have_r)
+        return;
+    printf("# scipy span %g s%s\n", c->scipy_t_end,
+           c->scipy_t_end < c->t_end ? " (shorter: CPU compared per simulated second)" : "");
+    for (int m = 0; m < 2; m++) {
+        int have = m == 0 ? b->have_l : b->have_r;
+        const accuracy *as = m == 0 ? &b->a_sl : &b->a_sr;
+        if (!have)
+            continue;
+        printf("# %s/project CPU at rtol %g: %.1f (target >= 100); scipy max|dx| %.3g "
+               "max|dv| %.3g (project %.3g, %.3g)",
+               m == 0 ? "LSODA" : "Radau", c->rtol, m == 0 ? r->l_ratio : r->r_ratio, as->err_x,
+               as->err_v, b->a_proj_s.err_x, b->a_proj_s.err_v);
+        if (isfinite(r->eq_ratio[m]) && !r->eq_upper[m])
+            printf("; at equal accuracy: %.1f interpolated, %.1f against the project "
+                   "at rtol %g atol %g\n",
+                   r->eq_interp[m], r->eq_ratio[m], r->eq_rtol[m], r->eq_atol[m]);
+        else if (isfinite(r->eq_ratio[m]))
+            printf("; at equal accuracy: at most %.1f (project rtol %g atol %g is still "
+                   "less accurate)\n",
+                   r->eq_ratio[m], r->eq_rtol[m], r->eq_atol[m]);
+        else
+            printf("; at equal accuracy: not measured (no sweep)\n");
     }
-    rec_free(&proj);
-    rec_free(&flr);
-    rec_free(&ref);
-    rec_free(&pref);
-    rec_free(&tight);
-    rec_free(&sl.r);
-    rec_free(&sr.r);
-    for (int i = 0; i < nsweep; i++)
-        rec_free(&sweep[i]);
+}
+
+static void s_free(bench *b)
+{
+    run_rec *r[] = {&b->proj, &b->flr, &b->plain, &b->ref, &b->pref, &b->tight, &b->sl.r, &b->sr.r};
+    for (size_t i = 0; i < sizeof r / sizeof r[0]; i++)
+        rec_free(r[i]);
+    for (int i = 0; i < b->nsweep; i++)
+        rec_free(&b->sweep[i]);
+}
+
+static int s_run(bench *b, const char *argv0)
+{
+    if (s_warm_up(b) != 0)
+        return 1;
+    if (b->c.only)
+        return s_run_only(b);
+    if (s_measure_pairs(b) || s_measure_restore(b) || s_measure_reference(b) || s_measure_sweep(b))
+        return 1;
+    s_measure_scipy(b, argv0);
+    s_accuracies(b);
+    ratios r;
+    s_ratios(b, &r);
+    s_print_records(b);
+    s_print_summary(b, &r);
+    if (!b->c.json_only)
+        s_print_commentary(b, &r);
     return 0;
+}
+
+int main(int argc, char **argv)
+{
+    static bench b; /* large (the records' fixed arrays): not on the stack */
+    int rc = s_setup(&b, argc, argv);
+    if (rc >= 0)
+        return rc;
+    rc = s_run(&b, argv[0]);
+    s_free(&b);
+    return rc;
 }
