@@ -45,7 +45,7 @@ int lugri_h_set_inputs(lugri_service *svc, lugri_call *call)
 {
     (void)svc;
     lugri_session *s = call->session;
-    int rc = lugri_step_set_inputs_pb(call, call->req->set_inputs->inputs);
+    int rc = lugri_step_set_inputs_request(call, call->req->set_inputs);
     if (rc != LUGRE_OK)
         return rc;
     Lugre__V1__SetInputsReply *r = LUGRI_ARENA_NEW(call->arena, Lugre__V1__SetInputsReply);

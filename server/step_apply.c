@@ -86,6 +86,25 @@ int lugri_step_set_inputs_pb(lugri_call *call, const Lugre__V1__Inputs *pb)
     return rc == LUGRE_OK ? s_give_inputs(call, &in) : rc;
 }
 
+int lugri_step_set_inputs_request(lugri_call *call, const Lugre__V1__SetInputs *si)
+{
+    if (!si->vp && !si->u)
+        return lugri_step_set_inputs_pb(call, si->inputs);
+    if (si->inputs)
+        return lugri_reply_fail(call->rb, LUGRE_EINVAL, "inputs",
+                                "give inputs, or vp and/or u alone, not both");
+    const lugre_inputs *next = lugre_sim_next_inputs(call->session->sim);
+    Lugre__V1__Inputs pb = LUGRE__V1__INPUTS__INIT;
+    pb.vp = si->vp ? si->vp->value : next->vp;
+    pb.u = si->u ? si->u->value : next->u;
+    char err[256], field[96] = "";
+    lugre_inputs in;
+    int rc = lugri_pb_to_inputs(&pb, &in, "", field, sizeof field, err, sizeof err);
+    if (rc != LUGRE_OK)
+        return lugri_reply_fail(call->rb, rc, field[0] ? field : "inputs", "%s", err);
+    return s_give_inputs(call, &in);
+}
+
 int lugri_step_budget_spent(uint32_t done, double deadline, double max_step_ms, char *err,
                             size_t errlen)
 {

@@ -37,6 +37,9 @@ int lugri_step_set_inputs(lugri_call *call, const lugri_step_plan *plan);
 int lugri_step_inputs_from_pb(lugri_call *call, const Lugre__V1__Inputs *pb, lugre_inputs *in);
 /* Both of the above for SetInputs: pb converted and given to call->session's simulator. */
 int lugri_step_set_inputs_pb(lugri_call *call, const Lugre__V1__Inputs *pb);
+/* SetInputs: its whole `inputs`, or its `vp` and/or `u` over the inputs the next step would
+ * hold; a refusal names the field as the request gave it (inputs.vp, or vp). */
+int lugri_step_set_inputs_request(lugri_call *call, const Lugre__V1__SetInputs *si);
 /* One step taken (lugre_sim_step's out) recorded in call->session: counted, into its ring and
  * stream, its events into ev. */
 void lugri_step_record(lugri_service *svc, lugri_call *call, lugri_step_events *ev,

@@ -564,6 +564,10 @@ const lugre_inputs *lugre_sim_inputs(const lugre_sim *s)
 {
     return &s->d.in;
 }
+const lugre_inputs *lugre_sim_next_inputs(const lugre_sim *s)
+{
+    return s->d.has_pending_in ? &s->d.pending_in : &s->d.in;
+}
 const lugre_solver_opts *lugre_sim_opts(const lugre_sim *s)
 {
     return &s->d.opts;

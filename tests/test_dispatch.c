@@ -632,6 +632,33 @@ static void test_configure_and_inputs(void **state)
     r = rq(w, &q);
     assert_error(r, E_INVAL, "inputs");
     done(r);
+    /* vp alone keeps u, and u alone then keeps that vp though no step has taken it yet */
+    Lugre__V1__DoubleValue vp = LUGRE__V1__DOUBLE_VALUE__INIT, u = LUGRE__V1__DOUBLE_VALUE__INIT;
+    vp.value = 0.25, u.value = -0.2;
+    si.vp = &vp;
+    r = rq(w, &q);
+    assert_ok(r);
+    done(r);
+    si.vp = NULL, si.u = &u;
+    r = rq(w, &q);
+    assert_ok(r);
+    done(r);
+    r = do_step(w, id, 0, 2, 1, NULL, NULL);
+    assert_true(r->step->inputs->vp == 0.25 && r->step->inputs->u == -0.2);
+    done(r);
+    /* a bad value names the field as given; both forms at once are refused */
+    vp.value = NAN;
+    si.u = NULL, si.vp = &vp;
+    r = rq(w, &q);
+    assert_error(r, E_INVAL, "vp");
+    done(r);
+    vp.value = 0.3, si.inputs = &in;
+    r = rq(w, &q);
+    assert_error(r, E_INVAL, "inputs");
+    done(r);
+    r = do_step(w, id, 0, 3, 1, NULL, NULL);
+    assert_true(r->step->inputs->vp == 0.25 && r->step->inputs->u == -0.2);
+    done(r);
 }
 
 static void test_run_through_the_timer(void **state)

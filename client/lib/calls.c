@@ -263,18 +263,12 @@ int lugre_client_configure(lugre_client *c, uint32_t session_id, const char *con
     return LUGRE_OK;
 }
 
-int lugre_client_set_inputs(lugre_client *c, uint32_t session_id, const lugre_inputs *in,
-                            uint64_t *effective_step)
+/* SetInputs with si's inputs filled in by the caller. */
+static int s_set_inputs(lugre_client *c, Lugre__V1__SetInputs *si, uint64_t *effective_step)
 {
     Lugre__V1__Request req = LUGRE__V1__REQUEST__INIT;
-    Lugre__V1__SetInputs si = LUGRE__V1__SET_INPUTS__INIT;
-    Lugre__V1__Inputs wi = LUGRE__V1__INPUTS__INIT;
-    wi.vp = in->vp;
-    wi.u = in->u;
-    si.session_id = session_id;
-    si.inputs = &wi;
     req.body_case = LUGRE__V1__REQUEST__BODY_SET_INPUTS;
-    req.set_inputs = &si;
+    req.set_inputs = si;
     Lugre__V1__Reply *r = NULL;
     int rc = s_call(c, &req, &r);
     if (rc != LUGRE_OK)
@@ -284,6 +278,37 @@ int lugre_client_set_inputs(lugre_client *c, uint32_t session_id, const lugre_in
         *effective_step = r->set_inputs->effective_step;
     lugre_client_reply_free(&r);
     return LUGRE_OK;
+}
+
+int lugre_client_update_inputs(lugre_client *c, uint32_t session_id, const double *vp,
+                               const double *u, uint64_t *effective_step)
+{
+    if (!vp && !u)
+        return lugri_client_fail(c, LUGRE_EINVAL, NULL, "give vp and/or u");
+    Lugre__V1__SetInputs si = LUGRE__V1__SET_INPUTS__INIT;
+    Lugre__V1__DoubleValue wvp = LUGRE__V1__DOUBLE_VALUE__INIT, wu = LUGRE__V1__DOUBLE_VALUE__INIT;
+    si.session_id = session_id;
+    if (vp) {
+        wvp.value = *vp;
+        si.vp = &wvp;
+    }
+    if (u) {
+        wu.value = *u;
+        si.u = &wu;
+    }
+    return s_set_inputs(c, &si, effective_step);
+}
+
+int lugre_client_set_inputs(lugre_client *c, uint32_t session_id, const lugre_inputs *in,
+                            uint64_t *effective_step)
+{
+    Lugre__V1__SetInputs si = LUGRE__V1__SET_INPUTS__INIT;
+    Lugre__V1__Inputs wi = LUGRE__V1__INPUTS__INIT;
+    wi.vp = in->vp;
+    wi.u = in->u;
+    si.session_id = session_id;
+    si.inputs = &wi;
+    return s_set_inputs(c, &si, effective_step);
 }
 
 int lugre_client_step(lugre_client *c, uint32_t session_id, uint64_t expected_step, uint32_t count,

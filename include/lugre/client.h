@@ -239,6 +239,10 @@ int lugre_client_configure(lugre_client *c, uint32_t session_id, const char *con
                            size_t n_set, uint32_t *config_version, uint64_t *effective_step);
 int lugre_client_set_inputs(lugre_client *c, uint32_t session_id, const lugre_inputs *in,
                             uint64_t *effective_step);
+/* Changes only the inputs given (vp, u: NULL keeps that input's value for the next step), in
+ * one request; at least one must be given. */
+int lugre_client_update_inputs(lugre_client *c, uint32_t session_id, const double *vp,
+                               const double *u, uint64_t *effective_step);
 
 /* An event with the step it happened in. */
 typedef struct lugre_step_event {

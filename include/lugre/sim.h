@@ -392,6 +392,9 @@ void lugre_sim_state(const lugre_sim *s, lugre_state *out);
 void lugre_sim_outputs(const lugre_sim *s, lugre_outputs *out);
 const lugre_params *lugre_sim_params(const lugre_sim *s);
 const lugre_inputs *lugre_sim_inputs(const lugre_sim *s);
+/* The inputs the next step will hold: those of the latest lugre_sim_set_inputs while it waits
+ * for that step, else those in force. */
+const lugre_inputs *lugre_sim_next_inputs(const lugre_sim *s);
 const lugre_solver_opts *lugre_sim_opts(const lugre_sim *s);
 const lugre_model *lugre_sim_model(const lugre_sim *s);
 void lugre_sim_metrics(const lugre_sim *s, lugre_metrics *out);

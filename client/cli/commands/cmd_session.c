@@ -298,10 +298,11 @@ int cmd_inputs(lugri_cli *cli, int argc, char **argv)
         return rc;
     if ((rc = cli_connect(cli, "inputs")) != CLI_EXIT_OK)
         return rc;
-    if ((rc = s_inputs(cli, "inputs", id, opts, &in)) != CLI_EXIT_OK)
-        return rc;
+    /* one request: the daemon keeps the input not given */
+    int has_vp = opt_given(opts, "vp"), has_u = opt_given(opts, "u");
     uint64_t eff = 0;
-    int e = lugre_client_set_inputs(cli->client, id, &in, &eff);
+    int e = lugre_client_update_inputs(cli->client, id, has_vp ? &in.vp : NULL,
+                                       has_u ? &in.u : NULL, &eff);
     if (e != LUGRE_OK)
         return cli_fail(cli, "inputs", "set inputs", e);
     printf("effective_step %llu\n", (unsigned long long)eff);

@@ -20,6 +20,7 @@ import secrets
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import Optional
 
 import zmq
 from google.protobuf.message import DecodeError
@@ -389,9 +390,20 @@ class Client:
         return [LugreError.from_wire(r.error, "batch_step")
                 if r.HasField("error") and r.error.code != pb.OK else r.step for r in results]
 
-    def set_inputs(self, session_id: int, vp: float, u: float = 0.0) -> int:
-        """Sets the inputs from the next step on; returns that step (its index after it)."""
-        body = pb.SetInputs(session_id=session_id, inputs=pb.Inputs(vp=vp, u=u))
+    def set_inputs(self, session_id: int, vp: Optional[float] = None,
+                   u: Optional[float] = None) -> int:
+        """Sets the inputs from the next step on; returns that step (its index after it). An
+        input not given keeps its value (one request either way)."""
+        if vp is None and u is None:
+            raise ValueError("set_inputs: give vp and/or u")
+        if vp is not None and u is not None:
+            body = pb.SetInputs(session_id=session_id, inputs=pb.Inputs(vp=vp, u=u))
+        else:
+            body = pb.SetInputs(session_id=session_id)
+            if vp is not None:
+                body.vp.value = vp
+            if u is not None:
+                body.u.value = u
         return self.call(pb.Request(set_inputs=body)).set_inputs.effective_step
 
     def get(self, session_id: int) -> pb.GetReply:

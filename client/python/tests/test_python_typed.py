@@ -126,7 +126,14 @@ class TypedTest(unittest.TestCase):
         self.assertEqual((r.inputs.vp, r.inputs.u), (0.25, 0.5))
         with self.assertRaises(LugreError) as ctx:
             self.c.set_inputs(sid, vp=math.nan)
-        self.assertCode(ctx, pb.INVALID_ARGUMENT, "inputs.vp")
+        self.assertCode(ctx, pb.INVALID_ARGUMENT, "vp")
+        # one input alone keeps the other, also over a change still waiting for its step
+        self.c.set_inputs(sid, vp=0.75)
+        self.c.set_inputs(sid, u=-0.5)
+        r = self.c.step(sid, 5)
+        self.assertEqual((r.inputs.vp, r.inputs.u), (0.75, -0.5))
+        with self.assertRaises(ValueError):
+            self.c.set_inputs(sid)
 
     def test_step(self) -> None:
         sid = self.new().id
