@@ -16,6 +16,14 @@ target_include_directories(lugre_proto PUBLIC ${LUGRE_PROTO_OUT})
 target_link_libraries(lugre_proto PUBLIC PkgConfig::PROTOBUFC)
 set_target_properties(lugre_proto PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
+# The lugre.v1 wire in C, defined once for the daemon and the client library (wire/wire.h):
+# the protocol version and the error map both ways.
+add_library(lugre_wire STATIC wire/wire_errors.c)
+target_include_directories(lugre_wire PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/wire
+                           ${PROJECT_SOURCE_DIR}/include)
+target_link_libraries(lugre_wire PUBLIC lugre_proto)
+set_target_properties(lugre_wire PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
 # The FileDescriptorSet of lugre.v1 (with its imports), the schema that viewers and MCAP
 # recordings carry for lugre.v1.Sample, embedded as a C array by embed.cmake.
 find_program(PROTOC NAMES protoc REQUIRED)

@@ -66,35 +66,6 @@ void lugri_reply_init(lugri_reply_buf *rb, uint64_t request_id)
     rb->message[0] = rb->field[0] = '\0';
 }
 
-Lugre__V1__ErrorCode lugri_err_to_code(int err)
-{
-    switch (err) {
-    case LUGRE_OK:
-        return LUGRE__V1__ERROR_CODE__OK;
-    case LUGRE_EINVAL:
-    case LUGRE_EPROTO:
-        return LUGRE__V1__ERROR_CODE__INVALID_ARGUMENT;
-    case LUGRE_ENOTFOUND:
-        return LUGRE__V1__ERROR_CODE__NOT_FOUND;
-    case LUGRE_ESTATE:
-        return LUGRE__V1__ERROR_CODE__FAILED_PRECONDITION;
-    case LUGRE_ELIMIT:
-    case LUGRE_ENOMEM:
-        return LUGRE__V1__ERROR_CODE__RESOURCE_EXHAUSTED;
-    case LUGRE_EPERM:
-        return LUGRE__V1__ERROR_CODE__PERMISSION_DENIED;
-    case LUGRE_EAUTH:
-        return LUGRE__V1__ERROR_CODE__UNAUTHENTICATED;
-    case LUGRE_ESOLVER:
-    case LUGRE_EUNSTABLE:
-        return LUGRE__V1__ERROR_CODE__SOLVER_FAILED;
-    case LUGRE_EUNIMPL:
-        return LUGRE__V1__ERROR_CODE__UNIMPLEMENTED;
-    default:
-        return LUGRE__V1__ERROR_CODE__INTERNAL;
-    }
-}
-
 int lugri_reply_nomem(lugri_reply_buf *rb)
 {
     return lugri_reply_fail(rb, LUGRE_ENOMEM, NULL, "out of memory building the reply");
@@ -107,7 +78,7 @@ int lugri_reply_fail(lugri_reply_buf *rb, int err, const char *field, const char
     vsnprintf(rb->message, sizeof rb->message, fmt, ap);
     va_end(ap);
     snprintf(rb->field, sizeof rb->field, "%s", field ? field : "");
-    rb->error.code = lugri_err_to_code(err);
+    rb->error.code = lugri_wire_code_from_err(err);
     rb->error.message = rb->message;
     rb->error.field = rb->field;
     rb->reply.error = &rb->error;

@@ -10,6 +10,7 @@
 #include "arena.h"
 #include "lugre/sim.h"
 #include "lugre/v1/lugre.pb-c.h"
+#include "wire.h" /* the version and the error map, defined once */
 
 /* ---- bytes ------------------------------------------------------------------------------ */
 
@@ -44,8 +45,6 @@ int lugri_reply_fail(lugri_reply_buf *rb, int err, const char *field, const char
     __attribute__((format(printf, 4, 5)));
 /* lugri_reply_fail with RESOURCE_EXHAUSTED "out of memory building the reply". */
 int lugri_reply_nomem(lugri_reply_buf *rb);
-/* The wire code of a lugre_err. */
-Lugre__V1__ErrorCode lugri_err_to_code(int err);
 
 /* ---- conversions: core -> wire (sub-messages taken from the arena, NULL when it is full) -- */
 

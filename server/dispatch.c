@@ -238,7 +238,7 @@ int lugri_dispatch_as(lugri_service *svc, const uint8_t *in, size_t len, const l
             rc = lugri_reply_fail(&rb, LUGRE_EUNIMPL, "body",
                                   "request case %u is unknown to this server (lugred %s, "
                                   "lugre.v1.%u)",
-                                  tag, LUGRI_SERVER_VERSION, LUGRI_PROTO_MINOR);
+                                  tag, LUGRI_SERVER_VERSION, LUGRI_WIRE_MINOR);
         } else if (req->body_case == LUGRE__V1__REQUEST__BODY__NOT_SET) {
             rc = lugri_reply_fail(&rb, LUGRE_EINVAL, "body", "request body is not set");
         } else if (!(e = lugri_dispatch_lookup(req->body_case))) {

@@ -63,11 +63,11 @@ int lugri_h_session_reply(lugri_call *call, const lugri_session *s, int body_cas
 int lugri_h_hello(lugri_service *svc, lugri_call *call)
 {
     const Lugre__V1__Hello *h = call->req->hello;
-    if (h->major != LUGRI_PROTO_MAJOR)
+    if (h->major != LUGRI_WIRE_MAJOR)
         return lugri_reply_fail(call->rb, LUGRE_ESTATE, "major",
                                 "this server speaks lugre.v%u (major %u); the client speaks "
                                 "major %u",
-                                LUGRI_PROTO_MAJOR, LUGRI_PROTO_MAJOR, h->major);
+                                LUGRI_WIRE_MAJOR, LUGRI_WIRE_MAJOR, h->major);
     LOG_DEBUG(svc->log, "hello from '%.80s' (%s), lugre.v%u.%u", h->client ? h->client : "",
               call->client, h->major, h->minor);
     Lugre__V1__HelloReply *r = LUGRI_ARENA_NEW(call->arena, Lugre__V1__HelloReply);
@@ -84,8 +84,8 @@ int lugri_h_hello(lugri_service *svc, lugri_call *call)
     l->max_samples_per_batch = c->max_samples_per_batch;
     l->default_ring_capacity = c->default_ring_capacity;
     l->max_ring_capacity = c->max_ring_capacity;
-    r->major = LUGRI_PROTO_MAJOR;
-    r->minor = LUGRI_PROTO_MINOR;
+    r->major = LUGRI_WIRE_MAJOR;
+    r->minor = LUGRI_WIRE_MINOR;
     r->server = (char *)"lugred " LUGRI_SERVER_VERSION;
     r->limits = l;
     /* an inproc:// stream is out of reach of a client in another process: it gets the

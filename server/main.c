@@ -57,8 +57,8 @@ int main(int argc, char **argv)
     if (action == LUGRI_CONFIG_HELP || action == LUGRI_CONFIG_HELP_PARAMS)
         return s_print_help(action == LUGRI_CONFIG_HELP_PARAMS);
     if (action == LUGRI_CONFIG_VERSION) {
-        printf("lugred %s (lugre.v%u.%u)\n", LUGRI_SERVER_VERSION, LUGRI_PROTO_MAJOR,
-               LUGRI_PROTO_MINOR);
+        printf("lugred %s (lugre.v%u.%u)\n", LUGRI_SERVER_VERSION, LUGRI_WIRE_MAJOR,
+               LUGRI_WIRE_MINOR);
         return 0;
     }
     /* a state dir it cannot write is a wrong setting, said before anything starts */

@@ -16,11 +16,10 @@
 #include "registry.h"
 #include "retry_cache.h"
 #include "stream.h"
+#include "wire.h"
 #include "workers.h"
 
 #define LUGRI_SERVER_VERSION "0.1.0"
-#define LUGRI_PROTO_MAJOR    1u
-#define LUGRI_PROTO_MINOR    1u
 
 typedef struct lugri_service_stats {
     uint64_t requests, steps, errors;

@@ -22,6 +22,10 @@ if(NOT LUGRE_SANITIZE)
   lugre_test(test_noalloc test_noalloc.c lugre_sim)
 endif()
 
+# proto/wire: the protocol version from the .proto, the error map both ways
+lugre_test(test_wire test_wire.c lugre_wire)
+set_tests_properties(test_wire PROPERTIES LABELS unit)
+
 # the tests' own JSON checker (support/json_check.c): RFC 8259 strictly, over cJSON
 lugre_test(test_json_check test_json_check.c)
 set_tests_properties(test_json_check PROPERTIES LABELS unit)

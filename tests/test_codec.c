@@ -79,7 +79,7 @@ static void test_errors(void **state)
         {LUGRE_OK, LUGRE__V1__ERROR_CODE__OK},
     };
     for (size_t i = 0; i < sizeof map / sizeof map[0]; i++)
-        assert_int_equal(lugri_err_to_code(map[i].err), map[i].code);
+        assert_int_equal(lugri_wire_code_from_err(map[i].err), map[i].code);
     lugri_reply_buf rb;
     lugri_reply_init(&rb, 17);
     rb.reply.body_case = LUGRE__V1__REPLY__BODY_STATS; /* a half-built body is dropped */

@@ -7,8 +7,6 @@
 
 #include "client_internal.h"
 
-#define LUGRI_PROTOCOL_MAJOR 1u
-#define LUGRI_PROTOCOL_MINOR 1u /* 1: Request.client_id */
 
 /* The reply's body, or LUGRE_EPROTO when a successful reply has none. */
 #define S_BODY(c, r, member)                                                                       \
@@ -50,8 +48,8 @@ int lugre_client_hello(lugre_client *c, lugre_hello_info *out)
 {
     Lugre__V1__Request req = LUGRE__V1__REQUEST__INIT;
     Lugre__V1__Hello h = LUGRE__V1__HELLO__INIT;
-    h.major = LUGRI_PROTOCOL_MAJOR;
-    h.minor = LUGRI_PROTOCOL_MINOR;
+    h.major = LUGRI_WIRE_MAJOR;
+    h.minor = LUGRI_WIRE_MINOR;
     h.client = (char *)lugri_client_name(c);
     req.body_case = LUGRE__V1__REQUEST__BODY_HELLO;
     req.hello = &h;
@@ -61,12 +59,12 @@ int lugre_client_hello(lugre_client *c, lugre_hello_info *out)
         return rc;
     S_BODY(c, r, hello);
     const Lugre__V1__HelloReply *hr = r->hello;
-    if (hr->major != LUGRI_PROTOCOL_MAJOR) {
+    if (hr->major != LUGRI_WIRE_MAJOR) {
         unsigned major = hr->major;
         lugre_client_reply_free(&r);
         return lugri_client_fail(c, LUGRE_EPROTO, "major",
                                  "server speaks protocol %u, this client %u", major,
-                                 LUGRI_PROTOCOL_MAJOR);
+                                 LUGRI_WIRE_MAJOR);
     }
     lugre_hello_info info;
     memset(&info, 0, sizeof info);

@@ -192,30 +192,7 @@ static void s_ok(lugre_client *c)
 
 int lugre_err_from_wire(int wire_code)
 {
-    switch (wire_code) {
-    case LUGRE__V1__ERROR_CODE__OK:
-        return LUGRE_OK;
-    case LUGRE__V1__ERROR_CODE__INVALID_ARGUMENT:
-        return LUGRE_EINVAL;
-    case LUGRE__V1__ERROR_CODE__NOT_FOUND:
-        return LUGRE_ENOTFOUND;
-    case LUGRE__V1__ERROR_CODE__FAILED_PRECONDITION:
-        return LUGRE_ESTATE;
-    case LUGRE__V1__ERROR_CODE__RESOURCE_EXHAUSTED:
-        return LUGRE_ELIMIT;
-    case LUGRE__V1__ERROR_CODE__PERMISSION_DENIED:
-        return LUGRE_EPERM;
-    case LUGRE__V1__ERROR_CODE__UNAUTHENTICATED:
-        return LUGRE_EAUTH;
-    case LUGRE__V1__ERROR_CODE__SOLVER_FAILED:
-        return LUGRE_ESOLVER;
-    case LUGRE__V1__ERROR_CODE__UNIMPLEMENTED:
-        return LUGRE_EUNIMPL;
-    case LUGRE__V1__ERROR_CODE__INTERNAL:
-        return LUGRE_EINTERNAL;
-    default:
-        return LUGRE_EPROTO;
-    }
+    return lugri_wire_err_from_code(wire_code);
 }
 
 /* Opens a fresh REQ socket (closing the old one): the Lazy Pirate "reconnect". */

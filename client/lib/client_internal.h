@@ -4,6 +4,7 @@
 
 #include "lugre/client.h"
 #include "lugre/v1/lugre.pb-c.h"
+#include "wire.h"
 
 /* client.c */
 int lugri_client_reopen(lugre_client *c);

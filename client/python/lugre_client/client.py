@@ -30,8 +30,8 @@ from .curve import Certificate, CurveKeys, PathArg, apply, resolve
 
 DEFAULT_ENDPOINT = "tcp://127.0.0.1:5555"
 SERVER_ENV = "LUGRE_SERVER"  # the request endpoint when none is given, as for the C tools
-PROTOCOL_MAJOR = 1
-PROTOCOL_MINOR = 1  # lugre.v1.1: Request.client_id
+PROTOCOL_MAJOR = pb.PROTOCOL_MAJOR  # the .proto's Protocol enum: written once
+PROTOCOL_MINOR = pb.PROTOCOL_MINOR
 
 ParamValue = float | int | str
 
