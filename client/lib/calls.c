@@ -7,7 +7,6 @@
 
 #include "client_internal.h"
 
-
 /* The reply's body, or LUGRE_EPROTO when a successful reply has none. */
 #define S_BODY(c, r, member)                                                                       \
     do {                                                                                           \
