@@ -6,44 +6,29 @@
 #include "dispatch.h"
 #include "handlers.h"
 
-#define SID(type) offsetof(type, session_id)
-#define NOSID     0
-#define READ      LUGRI_ACCESS_READ
-#define USE       LUGRI_ACCESS_USE
-#define OWNER     LUGRI_ACCESS_OWNER
+#define READ  LUGRI_ACCESS_READ
+#define USE   LUGRI_ACCESS_USE
+#define OWNER LUGRI_ACCESS_OWNER
 
 /* Indexed by the body's field number: lookup is one bounds check and one load. */
 static const lugri_dispatch_entry s_table[] = {
-    [LUGRE__V1__REQUEST__BODY_HELLO] = {"hello", lugri_h_hello, LUGRI_NEEDS_NONE, NOSID, 0, READ},
-    [LUGRE__V1__REQUEST__BODY_CREATE] = {"create", lugri_h_create, LUGRI_NEEDS_NONE, NOSID, 1,
-                                         OWNER},
-    [LUGRE__V1__REQUEST__BODY_DESTROY] = {"destroy", lugri_h_destroy, LUGRI_NEEDS_SESSION,
-                                          SID(Lugre__V1__SessionRef), 1, OWNER},
-    [LUGRE__V1__REQUEST__BODY_LIST] = {"list", lugri_h_list, LUGRI_NEEDS_NONE, NOSID, 0, READ},
-    [LUGRE__V1__REQUEST__BODY_GET] = {"get", lugri_h_get, LUGRI_NEEDS_SESSION,
-                                      SID(Lugre__V1__SessionRef), 0, READ},
-    [LUGRE__V1__REQUEST__BODY_CONFIGURE] = {"configure", lugri_h_configure, LUGRI_NEEDS_SESSION,
-                                            SID(Lugre__V1__Configure), 1, OWNER},
-    [LUGRE__V1__REQUEST__BODY_SET_INPUTS] = {"set_inputs", lugri_h_set_inputs, LUGRI_NEEDS_SESSION,
-                                             SID(Lugre__V1__SetInputs), 1, OWNER},
-    [LUGRE__V1__REQUEST__BODY_STEP] = {"step", lugri_h_step, LUGRI_NEEDS_SESSION,
-                                       SID(Lugre__V1__Step), 1, OWNER},
-    [LUGRE__V1__REQUEST__BODY_RUN] = {"run", lugri_h_run, LUGRI_NEEDS_SESSION, SID(Lugre__V1__Run),
-                                      1, OWNER},
-    [LUGRE__V1__REQUEST__BODY_RESET] = {"reset", lugri_h_reset, LUGRI_NEEDS_SESSION,
-                                        SID(Lugre__V1__SessionRef), 1, OWNER},
-    [LUGRE__V1__REQUEST__BODY_SNAPSHOT] = {"snapshot", lugri_h_snapshot, LUGRI_NEEDS_SESSION,
-                                           SID(Lugre__V1__SessionRef), 0, OWNER},
-    [LUGRE__V1__REQUEST__BODY_RESTORE] = {"restore", lugri_h_restore, LUGRI_NEEDS_SESSION_OPT,
-                                          SID(Lugre__V1__Restore), 1, OWNER},
-    [LUGRE__V1__REQUEST__BODY_READ_TRACE] = {"read_trace", lugri_h_read_trace, LUGRI_NEEDS_SESSION,
-                                             SID(Lugre__V1__ReadTrace), 0, READ},
-    [LUGRE__V1__REQUEST__BODY_LINEARIZE] = {"linearize", lugri_h_linearize, LUGRI_NEEDS_SESSION_OPT,
-                                            SID(Lugre__V1__Linearize), 0, USE},
-    [LUGRE__V1__REQUEST__BODY_STATS] = {"stats", lugri_h_stats, LUGRI_NEEDS_NONE, NOSID, 0, READ},
+    [LUGRE__V1__REQUEST__BODY_HELLO] = {lugri_h_hello, LUGRI_NEEDS_NONE, 0, READ},
+    [LUGRE__V1__REQUEST__BODY_CREATE] = {lugri_h_create, LUGRI_NEEDS_NONE, 1, OWNER},
+    [LUGRE__V1__REQUEST__BODY_DESTROY] = {lugri_h_destroy, LUGRI_NEEDS_SESSION, 1, OWNER},
+    [LUGRE__V1__REQUEST__BODY_LIST] = {lugri_h_list, LUGRI_NEEDS_NONE, 0, READ},
+    [LUGRE__V1__REQUEST__BODY_GET] = {lugri_h_get, LUGRI_NEEDS_SESSION, 0, READ},
+    [LUGRE__V1__REQUEST__BODY_CONFIGURE] = {lugri_h_configure, LUGRI_NEEDS_SESSION, 1, OWNER},
+    [LUGRE__V1__REQUEST__BODY_SET_INPUTS] = {lugri_h_set_inputs, LUGRI_NEEDS_SESSION, 1, OWNER},
+    [LUGRE__V1__REQUEST__BODY_STEP] = {lugri_h_step, LUGRI_NEEDS_SESSION, 1, OWNER},
+    [LUGRE__V1__REQUEST__BODY_RUN] = {lugri_h_run, LUGRI_NEEDS_SESSION, 1, OWNER},
+    [LUGRE__V1__REQUEST__BODY_RESET] = {lugri_h_reset, LUGRI_NEEDS_SESSION, 1, OWNER},
+    [LUGRE__V1__REQUEST__BODY_SNAPSHOT] = {lugri_h_snapshot, LUGRI_NEEDS_SESSION, 0, OWNER},
+    [LUGRE__V1__REQUEST__BODY_RESTORE] = {lugri_h_restore, LUGRI_NEEDS_SESSION_OPT, 1, OWNER},
+    [LUGRE__V1__REQUEST__BODY_READ_TRACE] = {lugri_h_read_trace, LUGRI_NEEDS_SESSION, 0, READ},
+    [LUGRE__V1__REQUEST__BODY_LINEARIZE] = {lugri_h_linearize, LUGRI_NEEDS_SESSION_OPT, 0, USE},
+    [LUGRE__V1__REQUEST__BODY_STATS] = {lugri_h_stats, LUGRI_NEEDS_NONE, 0, READ},
     /* sessions resolved and checked per item by the handler */
-    [LUGRE__V1__REQUEST__BODY_BATCH_STEP] = {"batch_step", lugri_h_batch_step, LUGRI_NEEDS_NONE,
-                                             NOSID, 1, OWNER},
+    [LUGRE__V1__REQUEST__BODY_BATCH_STEP] = {lugri_h_batch_step, LUGRI_NEEDS_NONE, 1, OWNER},
 };
 
 #define NTABLE (sizeof s_table / sizeof s_table[0])
@@ -53,6 +38,33 @@ const lugri_dispatch_entry *lugri_dispatch_lookup(int body_case)
     if (body_case <= 0 || (size_t)body_case >= NTABLE || !s_table[body_case].handler)
         return NULL;
     return &s_table[body_case];
+}
+
+static const ProtobufCFieldDescriptor *s_body_field(int body_case)
+{
+    if (body_case <= 0)
+        return NULL;
+    return protobuf_c_message_descriptor_get_field(&lugre__v1__request__descriptor,
+                                                   (unsigned)body_case);
+}
+
+const char *lugri_dispatch_name(int body_case)
+{
+    const ProtobufCFieldDescriptor *f = s_body_field(body_case);
+    return f ? f->name : "?";
+}
+
+int lugri_dispatch_sid_offset(int body_case, size_t *off)
+{
+    const ProtobufCFieldDescriptor *f = s_body_field(body_case);
+    if (!f || f->type != PROTOBUF_C_TYPE_MESSAGE || !f->descriptor)
+        return -1;
+    const ProtobufCFieldDescriptor *sid = protobuf_c_message_descriptor_get_field_by_name(
+        (const ProtobufCMessageDescriptor *)f->descriptor, "session_id");
+    if (!sid || sid->type != PROTOBUF_C_TYPE_UINT32 || sid->label == PROTOBUF_C_LABEL_REPEATED)
+        return -1;
+    *off = sid->offset;
+    return 0;
 }
 
 /* A body field number this server does not know arrives as an unknown field: that is
@@ -72,16 +84,17 @@ static uint32_t s_unknown_body_field(const Lugre__V1__Request *req)
 /* The caller's role against the entry, before anything else is looked at. */
 static int s_check_role(const lugri_dispatch_entry *e, const lugri_caller *who, lugri_call *call)
 {
+    const char *name = lugri_dispatch_name(call->req->body_case);
     if (who->role == LUGRI_ROLE_NONE)
         return lugri_reply_fail(call->rb, LUGRE_EAUTH, NULL,
                                 "%s: this connection's key is not (or no longer) in the "
                                 "daemon's allowlist",
-                                e->name);
+                                name);
     if (who->role == LUGRI_ROLE_MONITOR && e->access != LUGRI_ACCESS_READ)
         return lugri_reply_fail(call->rb, LUGRE_EPERM, NULL,
                                 "%s: a monitor key may only read (Hello, List, Get, ReadTrace, "
                                 "Stats, and subscribe); this needs a controller key",
-                                e->name);
+                                name);
     return LUGRE_OK;
 }
 
@@ -116,14 +129,18 @@ static int s_check(lugri_service *svc, const lugri_dispatch_entry *e, lugri_call
     if (e->needs == LUGRI_NEEDS_NONE)
         return LUGRE_OK;
     /* every body case is a pointer in one union: read it through any member */
+    const char *name = lugri_dispatch_name(req->body_case);
     const char *body = (const char *)(const void *)req->hello;
     if (!body)
-        return lugri_reply_fail(call->rb, LUGRE_EPROTO, "body", "%s: empty body", e->name);
+        return lugri_reply_fail(call->rb, LUGRE_EPROTO, "body", "%s: empty body", name);
+    size_t off;
+    if (lugri_dispatch_sid_offset(req->body_case, &off) != 0) /* test_table: never */
+        return lugri_reply_fail(call->rb, LUGRE_EINTERNAL, "body", "%s: no session_id", name);
     uint32_t sid;
-    memcpy(&sid, body + e->sid_offset, sizeof sid);
+    memcpy(&sid, body + off, sizeof sid);
     if (sid == 0 && e->needs == LUGRI_NEEDS_SESSION_OPT)
         return LUGRE_OK;
-    return lugri_dispatch_resolve(svc, call, e->name, sid, e->access == LUGRI_ACCESS_OWNER);
+    return lugri_dispatch_resolve(svc, call, name, sid, e->access == LUGRI_ACCESS_OWNER);
 }
 
 static int s_pack(lugri_service *svc, lugri_call *call, uint8_t **out, size_t *outlen)
@@ -261,9 +278,10 @@ int lugri_dispatch_as(lugri_service *svc, const uint8_t *in, size_t len, const l
             call.session->errors++;
     }
     LOG_DEBUG(svc->log, "request %llu %s session %u: %s%s%s",
-              (unsigned long long)rb.reply.request_id, e ? e->name : "?",
-              call.session ? call.session->id : 0, rc == LUGRE_OK ? "ok" : lugre_strerror(rc),
-              rc == LUGRE_OK ? "" : ": ", rc == LUGRE_OK ? "" : rb.message);
+              (unsigned long long)rb.reply.request_id,
+              e ? lugri_dispatch_name(req->body_case) : "?", call.session ? call.session->id : 0,
+              rc == LUGRE_OK ? "ok" : lugre_strerror(rc), rc == LUGRE_OK ? "" : ": ",
+              rc == LUGRE_OK ? "" : rb.message);
     int prc = s_pack(svc, &call, out, outlen);
     if (touch) /* after s_pack: a new session's file, written at once, holds its reply */
         lugri_service_touch(svc, call.session);

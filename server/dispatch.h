@@ -65,17 +65,22 @@ typedef enum lugri_needs {
     LUGRI_NEEDS_SESSION_OPT = 2 /* 0: none; otherwise it must exist */
 } lugri_needs;
 
+/* A row holds policy only: the request's name and where its session_id is come from the
+ * protobuf-c descriptors (lugri_dispatch_name, lugri_dispatch_sid_offset), so they cannot
+ * drift from lugre.proto. */
 typedef struct lugri_dispatch_entry {
-    const char *name;
     lugri_handler_fn handler;
     lugri_needs needs;
-    size_t sid_offset;   /* of session_id in the body message */
     int mutates;         /* changes a session */
     lugri_access access; /* who may send it */
 } lugri_dispatch_entry;
 
 /* The entry for a body case, NULL when this server does not know it. */
 const lugri_dispatch_entry *lugri_dispatch_lookup(int body_case);
+/* The body case's field name in lugre.v1's Request ("set_inputs"), "?" when there is none. */
+const char *lugri_dispatch_name(int body_case);
+/* 0 with the offset of the body message's uint32 session_id in *off, -1 when it has none. */
+int lugri_dispatch_sid_offset(int body_case, size_t *off);
 
 /* call->session := session sid, for request `name` (in the error messages): it must exist
  * and, when owner_only, belong to call->owner or have been created shared (a session without

@@ -228,15 +228,57 @@ static void test_table(void **state)
         {LUGRE__V1__REQUEST__BODY_READ_TRACE, "read_trace", LUGRI_NEEDS_SESSION, 0},
         {LUGRE__V1__REQUEST__BODY_LINEARIZE, "linearize", LUGRI_NEEDS_SESSION_OPT, 0},
         {LUGRE__V1__REQUEST__BODY_STATS, "stats", LUGRI_NEEDS_NONE, 0},
+        {LUGRE__V1__REQUEST__BODY_BATCH_STEP, "batch_step", LUGRI_NEEDS_NONE, 1},
     };
     for (size_t i = 0; i < sizeof want / sizeof want[0]; i++) {
         const lugri_dispatch_entry *e = lugri_dispatch_lookup(want[i].body);
         assert_non_null(e);
-        assert_string_equal(e->name, want[i].name);
+        assert_string_equal(lugri_dispatch_name(want[i].body), want[i].name);
         assert_int_equal(e->needs, want[i].needs);
         assert_int_equal(e->mutates, want[i].mutates);
         assert_non_null(e->handler);
     }
+    /* Every case of Request has a row, and the derived column holds for each: a row that needs
+     * a session has a session_id in its body, at the offset the generated struct has it. */
+    const ProtobufCMessageDescriptor *rd = &lugre__v1__request__descriptor;
+    size_t cases = 0;
+    for (unsigned i = 0; i < rd->n_fields; i++) {
+        const ProtobufCFieldDescriptor *f = &rd->fields[i];
+        if (f->id < LUGRE__V1__REQUEST__BODY_HELLO)
+            continue; /* request_id, client_id */
+        cases++;
+        const lugri_dispatch_entry *e = lugri_dispatch_lookup((int)f->id);
+        if (!e)
+            fail_msg("Request.%s (%u) has no dispatch row", f->name, f->id);
+        assert_string_equal(lugri_dispatch_name((int)f->id), f->name);
+        size_t off = 0;
+        int has = lugri_dispatch_sid_offset((int)f->id, &off) == 0;
+        if (e->needs != LUGRI_NEEDS_NONE && !has)
+            fail_msg("%s needs a session but its body has no session_id", f->name);
+    }
+    assert_int_equal(cases, sizeof want / sizeof want[0]);
+    static const struct {
+        int body;
+        size_t off;
+    } sid[] = {
+        {LUGRE__V1__REQUEST__BODY_DESTROY, offsetof(Lugre__V1__SessionRef, session_id)},
+        {LUGRE__V1__REQUEST__BODY_CONFIGURE, offsetof(Lugre__V1__Configure, session_id)},
+        {LUGRE__V1__REQUEST__BODY_SET_INPUTS, offsetof(Lugre__V1__SetInputs, session_id)},
+        {LUGRE__V1__REQUEST__BODY_STEP, offsetof(Lugre__V1__Step, session_id)},
+        {LUGRE__V1__REQUEST__BODY_RUN, offsetof(Lugre__V1__Run, session_id)},
+        {LUGRE__V1__REQUEST__BODY_RESTORE, offsetof(Lugre__V1__Restore, session_id)},
+        {LUGRE__V1__REQUEST__BODY_READ_TRACE, offsetof(Lugre__V1__ReadTrace, session_id)},
+        {LUGRE__V1__REQUEST__BODY_LINEARIZE, offsetof(Lugre__V1__Linearize, session_id)},
+    };
+    for (size_t i = 0; i < sizeof sid / sizeof sid[0]; i++) {
+        size_t off = 0;
+        assert_int_equal(lugri_dispatch_sid_offset(sid[i].body, &off), 0);
+        assert_int_equal(off, sid[i].off);
+    }
+    size_t off;
+    assert_int_equal(lugri_dispatch_sid_offset(LUGRE__V1__REQUEST__BODY_HELLO, &off), -1);
+    assert_int_equal(lugri_dispatch_sid_offset(LUGRE__V1__REQUEST__BODY_BATCH_STEP, &off), -1);
+    assert_string_equal(lugri_dispatch_name(9), "?");
     assert_null(lugri_dispatch_lookup(0));
     assert_null(lugri_dispatch_lookup(9));
     assert_null(lugri_dispatch_lookup(25));
