@@ -4,7 +4,7 @@
 
 #include "fault.h"
 #include "lugre/error.h"
-#include "service.h"
+#include "clock.h"
 
 /* A reply held back by delay_ms. */
 typedef struct s_held {

@@ -16,7 +16,7 @@
 
 #include <cmocka.h>
 
-#include "proc_util.h"
+#include "support/proc.h"
 #include "support/fs.h"
 #include "support/json_check.h"
 

@@ -23,7 +23,7 @@
 #include "fault.h" /* server/: the test-only hook */
 #include "lugre/server.h"
 #include "lugre/v1/lugre.pb-c.h"
-#include "proc_util.h"
+#include "support/proc.h"
 #include "support/clock.h"
 
 static const char *s_lugred; /* argv[1] */

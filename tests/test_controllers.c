@@ -22,7 +22,7 @@
 #include <cmocka.h>
 
 #include "lugre/client.h"
-#include "proc_util.h"
+#include "support/proc.h"
 #include "support/fs.h"
 #include "support/json_check.h"
 

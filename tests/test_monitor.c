@@ -37,7 +37,7 @@
 #include <cmocka.h>
 
 #include "lugre/client.h"
-#include "proc_util.h"
+#include "support/proc.h"
 #include "support/clock.h"
 #include "support/fs.h"
 #include "trace_csv.h"
