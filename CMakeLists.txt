@@ -11,6 +11,7 @@ option(LUGRE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitize
 option(LUGRE_BUILD_TESTS "Build the cmocka tests" ON)
 option(LUGRE_BUILD_BENCH "Build the benchmarks" ON)
 option(LUGRE_FUZZ "Build the libFuzzer targets in fuzz/ (clang only; see scripts/fuzz.sh)" OFF)
+option(LUGRE_BUILD_FMU "Build the plant as FMUs (FMI 3.0 and 2.0 Co-Simulation, fmu/)" ON)
 
 add_compile_options(-Wall -Wextra -Wshadow -Wstrict-prototypes -Wmissing-prototypes)
 if(LUGRE_WERROR)
@@ -46,6 +47,12 @@ foreach(part server client)
     add_subdirectory(${part})
   endif()
 endforeach()
+
+# the plant as FMI 3.0 / 2.0 FMUs (GNUInstallDirs for its install destination)
+if(LUGRE_BUILD_FMU)
+  include(GNUInstallDirs)
+  add_subdirectory(fmu)
+endif()
 
 # man pages and bash completions from the programs' option tables (cmake/docs.cmake)
 include(cmake/docs.cmake)
