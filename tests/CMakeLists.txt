@@ -325,3 +325,28 @@ if(LUGRE_GIT AND EXISTS ${PROJECT_SOURCE_DIR}/.git)
                    --build-dir ${PROJECT_BINARY_DIR} --check)
   set_tests_properties(rename_internal_check PROPERTIES LABELS unit)
 endif()
+
+# ---- fmu (issue 21): the FMUs through the project's own importer (fmu_import.c) ----------------
+# test_fmu dlopens the binaries unpacked from the FMUs; in the sanitize preset the binaries are
+# instrumented too and resolve the sanitizer runtime from this test program.
+if(TARGET lugre_fmus)
+  find_program(LUGRE_XMLLINT xmllint REQUIRED) # Debian: libxml2-utils (scripts/deps.sh)
+  add_executable(test_fmu test_fmu.c fmu_import.c)
+  target_include_directories(test_fmu PRIVATE ${PROJECT_SOURCE_DIR}/fmu)
+  target_link_libraries(test_fmu PRIVATE lugre_test_support PkgConfig::CMOCKA ${CMAKE_DL_LIBS} m)
+  if(LUGRE_SANITIZE)
+    set(s_fmu_sanitized 1)
+  else()
+    set(s_fmu_sanitized 0)
+  endif()
+  target_compile_definitions(test_fmu PRIVATE
+    LUGRE_FMU3_PATH="${LUGRE_FMU3}" LUGRE_FMU2_PATH="${LUGRE_FMU2}"
+    LUGRE_CMAKE="${CMAKE_COMMAND}" LUGRE_NM="${CMAKE_NM}" LUGRE_XMLLINT="${LUGRE_XMLLINT}"
+    LUGRE_CLI="$<TARGET_FILE:lugre>" LUGRE_SANITIZED=${s_fmu_sanitized})
+  add_dependencies(test_fmu lugre_fmus lugre)
+  add_test(NAME test_fmu COMMAND test_fmu)
+  set_tests_properties(test_fmu PROPERTIES TIMEOUT 300 LABELS unit)
+  # the trace against `lugre simulate` (the CLI and its embedded server as a process)
+  add_test(NAME test_fmu_simulate COMMAND test_fmu simulate)
+  set_tests_properties(test_fmu_simulate PROPERTIES TIMEOUT 300 LABELS integration)
+endif()
