@@ -54,3 +54,14 @@ if(TARGET lugred AND TARGET lugre_client)
   target_compile_definitions(bench_load PRIVATE LUGRED_PATH="$<TARGET_FILE:lugred>")
   add_dependencies(bench_load lugred)
 endif()
+
+# bench_fmu: the FMU's fmi3DoStep (dlopened from the unpacked lugre-capsule.fmu, as an importer
+# does) against the core's lugre_sim_step for the same steps, ratios in one run.
+if(TARGET lugre_fmus)
+  add_executable(bench_fmu bench_fmu.c ${PROJECT_SOURCE_DIR}/tests/fmu_import.c)
+  target_include_directories(bench_fmu PRIVATE ${PROJECT_SOURCE_DIR}/fmu ${PROJECT_SOURCE_DIR}/tests)
+  target_link_libraries(bench_fmu PRIVATE lugre_sim lugre_test_support ${CMAKE_DL_LIBS} m)
+  target_compile_definitions(bench_fmu PRIVATE LUGRE_FMU3_PATH="${LUGRE_FMU3}"
+                             LUGRE_CMAKE="${CMAKE_COMMAND}")
+  add_dependencies(bench_fmu lugre_fmus)
+endif()

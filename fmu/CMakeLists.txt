@@ -15,10 +15,12 @@ foreach(lib IN LISTS s_sim_libs)
       message(FATAL_ERROR "fmu: lugre_sim links ${lib} but SUNDIALS::${CMAKE_MATCH_1}_static "
                           "does not exist (the FMU links SUNDIALS statically)")
     endif()
-    list(APPEND LUGRE_FMU_STATIC_LIBS SUNDIALS::${CMAKE_MATCH_1}_static)
+    # the archive itself: Debian's SUNDIALS::*_static targets link some shared ones again
+    # (sunlinsoldense_static brings sunmatrixdense_shared)
+    list(APPEND LUGRE_FMU_STATIC_LIBS $<TARGET_FILE:SUNDIALS::${CMAKE_MATCH_1}_static>)
   endif()
 endforeach()
-message(STATUS "fmu: SUNDIALS linked statically: ${LUGRE_FMU_STATIC_LIBS}")
+message(STATUS "fmu: SUNDIALS linked statically: ${s_sim_libs} as their _static archives")
 
 set(s_ver LUGRE_FMU_VERSION="${PROJECT_VERSION}")
 
@@ -39,7 +41,9 @@ function(lugre_fmu_binary target stage platform api)
   target_include_directories(${target} PRIVATE
     $<TARGET_PROPERTY:lugre_sim,INTERFACE_INCLUDE_DIRECTORIES>)
   # the core's archive itself, not the target: its interface would bring shared SUNDIALS
-  target_link_libraries(${target} PRIVATE $<TARGET_FILE:lugre_sim> ${LUGRE_FMU_STATIC_LIBS} m)
+  # a group: archives that need each other resolve in any order, never from a shared library
+  target_link_libraries(${target} PRIVATE
+    -Wl,--start-group $<TARGET_FILE:lugre_sim> ${LUGRE_FMU_STATIC_LIBS} -Wl,--end-group m)
   add_dependencies(${target} lugre_sim)
   target_link_options(${target} PRIVATE -Wl,--exclude-libs,ALL)
   if(NOT LUGRE_SANITIZE) # a sanitized build resolves the runtime's symbols from the importer

@@ -81,22 +81,33 @@ static int s_find(lugri_fmu *f, uint32_t vr, lugri_fmu_var *v)
     return 0;
 }
 
-static void s_outputs(const lugri_fmu *f, double out[LUGRI_NOUT])
+/* Output k now: the state, or the friction force at it (the only one that costs a
+ * friction law evaluation). */
+static double s_output(const lugri_fmu *f, size_t k)
 {
     lugre_state s;
-    lugre_outputs y;
-    if (f->sim) {
+    if (f->sim)
         lugre_sim_state(f->sim, &s);
-        lugre_sim_outputs(f->sim, &y);
-    } else {
+    else
         s = f->model.x0;
-        lugre_plant_outputs(&f->model.p, &f->model.in, &s, &y);
+    switch (k) {
+    case LUGRI_OUT_X:
+        return s.x;
+    case LUGRI_OUT_V:
+        return s.v;
+    case LUGRI_OUT_L:
+        return s.l;
+    case LUGRI_OUT_Z:
+        return s.z;
+    default:
+        break;
     }
-    out[LUGRI_OUT_X] = s.x;
-    out[LUGRI_OUT_V] = s.v;
-    out[LUGRI_OUT_F] = y.F;
-    out[LUGRI_OUT_L] = s.l;
-    out[LUGRI_OUT_Z] = s.z;
+    lugre_outputs y;
+    if (f->sim)
+        lugre_sim_outputs(f->sim, &y);
+    else
+        lugre_plant_outputs(&f->model.p, &f->model.in, &s, &y);
+    return y.F;
 }
 
 int lugri_fmu_get_real(lugri_fmu *f, uint32_t vr, double *out)
@@ -109,9 +120,7 @@ int lugri_fmu_get_real(lugri_fmu *f, uint32_t vr, double *out)
     if (v.role == LUGRI_ROLE_TIME) {
         *out = lugri_fmu_time(f);
     } else if (v.role == LUGRI_ROLE_OUTPUT) {
-        double y[LUGRI_NOUT];
-        s_outputs(f, y);
-        *out = y[v.index];
+        *out = s_output(f, v.index);
     } else {
         *out = lugre_field_get(&f->model, &lugre_fields(NULL)[v.index]);
     }

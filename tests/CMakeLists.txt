@@ -341,7 +341,8 @@ if(TARGET lugre_fmus)
   endif()
   target_compile_definitions(test_fmu PRIVATE
     LUGRE_FMU3_PATH="${LUGRE_FMU3}" LUGRE_FMU2_PATH="${LUGRE_FMU2}"
-    LUGRE_CMAKE="${CMAKE_COMMAND}" LUGRE_NM="${CMAKE_NM}" LUGRE_XMLLINT="${LUGRE_XMLLINT}"
+    LUGRE_CMAKE="${CMAKE_COMMAND}" LUGRE_NM="${CMAKE_NM}" LUGRE_OBJDUMP="${CMAKE_OBJDUMP}"
+    LUGRE_XMLLINT="${LUGRE_XMLLINT}"
     LUGRE_CLI="$<TARGET_FILE:lugre>" LUGRE_SANITIZED=${s_fmu_sanitized})
   add_dependencies(test_fmu lugre_fmus lugre)
   add_test(NAME test_fmu COMMAND test_fmu)

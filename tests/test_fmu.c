@@ -740,6 +740,25 @@ static void s_check_exports(const char *dir, const char *platform, const char *c
     assert_int_equal(found, n);
     if (!LUGRE_SANITIZED)
         assert_int_equal(other, 0);
+    /* self-contained: libc and libm only (a sanitized build: its runtime too) */
+    char *dump[] = {LUGRE_OBJDUMP, "-p", so, NULL};
+    assert_int_equal(proc_run(dump, &r, 60), 0);
+    assert_int_equal(r.status, 0);
+    int needed = 0;
+    save = NULL;
+    for (char *line = strtok_r(r.out, "\n", &save); line; line = strtok_r(NULL, "\n", &save)) {
+        char lib[128];
+        if (sscanf(line, " NEEDED %127s", lib) != 1)
+            continue;
+        needed++;
+        int ok = strcmp(lib, "libc.so.6") == 0 || strcmp(lib, "libm.so.6") == 0 ||
+                 (LUGRE_SANITIZED &&
+                  (strncmp(lib, "libasan", 7) == 0 || strncmp(lib, "libubsan", 8) == 0));
+        if (!ok)
+            fail_msg("%s needs %s", so, lib);
+    }
+    proc_result_free(&r);
+    assert_true(needed >= 1);
 }
 
 static void test_exports(void **state)
