@@ -80,11 +80,9 @@ static void s_log(fmi3InstanceEnvironment env, fmi3Status st, fmi3String cat, fm
         fprintf(stderr, "bench_fmu: FMU: %s\n", msg);
 }
 
-static double s_fmu(const fmu3 *f, const cfg *c, long steps, int mode, double y[5], long *done,
-                    double *failed_at)
+static double s_fmu(const fmu3 *f, const cfg *c, long steps, int mode, double y[5], long *retried)
 {
-    *done = 0;
-    *failed_at = NAN;
+    *retried = 0;
     fmi3Instance in = f->InstantiateCoSimulation("bench", f->token, f->resources, false, false,
                                                  false, false, NULL, 0, NULL, s_log, NULL);
     if (!in || f->EnterInitializationMode(in, false, 0, 0, false, 0) != fmi3OK ||
@@ -104,16 +102,16 @@ static double s_fmu(const fmu3 *f, const cfg *c, long steps, int mode, double y[
             exit(1);
         if (f->DoStep(in, t, h, false, &ev, &term, &early, &last) != fmi3OK) {
             /* the core refuses to restart shortly before v grazes the stick threshold
-             * (bench/README.md); variable steps restart at every step: stop there, count
-             * the steps done */
-            if (mode != MODE_VARSTEP) {
+             * (bench/README.md); a refused step leaves the FMU as it was, and the step size
+             * before needs no restart: an importer's answer */
+            h = mode == MODE_VARSTEP && i > 0 && !(i % 2) ? 0.5 * c->dt : c->dt;
+            if (mode != MODE_VARSTEP ||
+                f->DoStep(in, t, h, false, &ev, &term, &early, &last) != fmi3OK) {
                 fprintf(stderr, "bench_fmu: DoStep %ld failed\n", i);
                 exit(1);
             }
-            *failed_at = t;
-            break;
+            (*retried)++;
         }
-        (*done)++;
         t += h;
         if (mode == MODE_LOOP && f->GetFloat64(in, outs, 5, y, 5) != fmi3OK)
             exit(1);
@@ -171,25 +169,21 @@ int main(int argc, char **argv)
     long steps = lround(c.t_end / c.dt);
     const char *names[4] = {"core", "fmu_dostep", "fmu_loop", "fmu_varstep"};
     double cpu[4][MAX_REPEAT], y[4][5];
-    long done[4] = {steps, steps, steps, steps};
-    double failed_at[4] = {NAN, NAN, NAN, NAN};
+    long retried[4] = {0};
     for (int r = 0; r < c.repeat; r++) {
         cpu[0][r] = s_core(&c, steps, y[0]);
         for (int k = 0; k < 3; k++)
-            cpu[1 + k][r] = s_fmu(&f, &c, steps, k, y[1 + k], &done[1 + k], &failed_at[1 + k]);
+            cpu[1 + k][r] = s_fmu(&f, &c, steps, k, y[1 + k], &retried[1 + k]);
         fprintf(stderr, "# repetition %d/%d done\n", r + 1, c.repeat);
     }
     /* the same steps, the same numbers: the FMU adds calls, not arithmetic */
     int same = memcmp(y[0], y[1], sizeof y[0]) == 0 && memcmp(y[0], y[2], sizeof y[0]) == 0;
-    /* per step: fmu_varstep may stop early (see s_fmu) */
     double ns[4];
     for (int k = 0; k < 4; k++) {
-        ns[k] = 1e9 * s_median(cpu[k], c.repeat) / (double)(done[k] > 0 ? done[k] : 1);
-        printf("{\"contestant\":\"%s\",\"steps\":%ld,\"dt\":%g,\"ns_per_step\":%.1f", names[k],
-               done[k], c.dt, ns[k]);
-        if (!isnan(failed_at[k]))
-            printf(",\"stopped_by_a_refused_step_at_t\":%.17g", failed_at[k]);
-        printf("}\n");
+        ns[k] = 1e9 * s_median(cpu[k], c.repeat) / (double)steps;
+        printf("{\"contestant\":\"%s\",\"steps\":%ld,\"dt\":%g,\"ns_per_step\":%.1f,"
+               "\"steps_retried_at_the_size_before\":%ld}\n",
+               names[k], steps, c.dt, ns[k], retried[k]);
     }
     printf("{\"summary\":\"fmu\",\"t_end\":%g,\"repeat\":%d,\"fmu_dostep_over_core\":%.4f,"
            "\"fmu_loop_over_core\":%.4f,\"fmu_varstep_over_core\":%.4f,\"same_final_state\":%s}"

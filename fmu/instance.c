@@ -264,22 +264,26 @@ int lugri_fmu_terminate(lugri_fmu *f)
 
 /* ---- stepping ---------------------------------------------------------------------------- */
 
-/* A new segment at step size h from the current state, parameters and inputs in force. */
-static int s_segment(lugri_fmu *f, double h)
+/* A simulator for a new segment at step size h, from the current state, parameters and
+ * inputs in force; NULL (logged) when refused. */
+static lugre_sim *s_segment(lugri_fmu *f, double h, lugre_solver_opts *o)
 {
     char err[256];
-    lugre_solver_opts o = f->opts;
-    o.dt = h;
-    if (lugre_solver_opts_validate(&o, err, sizeof err) != LUGRE_OK)
-        return lugri_fmu_fail(f, "communication step size %.17g: %s", h, err);
+    *o = f->opts;
+    o->dt = h;
+    if (lugre_solver_opts_validate(o, err, sizeof err) != LUGRE_OK) {
+        lugri_fmu_fail(f, "communication step size %.17g: %s", h, err);
+        return NULL;
+    }
     lugre_sim_saved old, sv;
     lugre_sim_save(f->sim, &old);
     lugre_model m = f->model;
     m.p = old.model.p;
     m.in = old.in;
     lugre_sim *ns = NULL;
-    int rc = lugre_sim_new(&ns, &m, &o, err, sizeof err);
+    int rc = lugre_sim_new(&ns, &m, o, err, sizeof err);
     if (rc == LUGRE_OK) {
+        /* the current state as the new simulator's restart point at its t = 0 */
         lugre_sim_save(ns, &sv);
         memcpy(sv.y, old.y, sizeof sv.y);
         memcpy(sv.restart_y, old.y, sizeof sv.restart_y);
@@ -287,12 +291,28 @@ static int s_segment(lugri_fmu *f, double h)
     }
     if (rc != LUGRE_OK) {
         lugre_sim_destroy(&ns);
-        return lugri_fmu_fail(f, "communication step size %.17g: %s", h, err);
+        lugri_fmu_fail(f, "communication step size %.17g: %s", h, err);
     }
-    f->t_seg = lugri_fmu_time(f);
-    lugre_sim_destroy(&f->sim);
-    f->sim = ns;
-    f->opts = o;
+    return ns;
+}
+
+/* The parameters as set differ (in any bit) from those in force in sim. An importer may set
+ * every tunable parameter at every step: only a change reaches the core, whose configure
+ * restarts the integrator. */
+static int s_params_differ(const lugri_fmu *f, const lugre_sim *sim)
+{
+    lugre_model in_force = f->model;
+    in_force.p = *lugre_sim_params(sim);
+    size_t n;
+    const lugre_field *fields = lugre_fields(&n);
+    for (size_t i = 0; i < n; i++) {
+        if (fields[i].kind != LUGRE_FIELD_PARAM)
+            continue;
+        double a = lugre_field_get(&f->model, &fields[i]);
+        double b = lugre_field_get(&in_force, &fields[i]);
+        if (memcmp(&a, &b, sizeof a) != 0)
+            return 1;
+    }
     return 0;
 }
 
@@ -308,16 +328,38 @@ int lugri_fmu_do_step(lugri_fmu *f, double t, double h, double *t_end)
     double tol = 1e-6 * h + 1e-9 * fabs(now);
     if (!isfinite(t) || fabs(t - now) > tol)
         return lugri_fmu_fail(f, "communication point %.17g is not the FMU's time %.17g", t, now);
-    if (h != f->opts.dt && s_segment(f, h) != 0)
+    /* a new segment takes over only once its first step is done: a refused step leaves the
+     * instance as it was, so the importer may go on at the step size before */
+    lugre_solver_opts o = f->opts;
+    lugre_sim *ns = h != f->opts.dt ? s_segment(f, h, &o) : NULL;
+    if (h != f->opts.dt && !ns)
         return -1;
+    lugre_sim *sim = ns ? ns : f->sim;
     char err[256];
-    if (f->params_dirty && lugre_sim_configure(f->sim, &f->model.p, NULL, err, sizeof err))
-        return lugri_fmu_fail(f, "the parameters are refused: %s", err);
-    if (lugre_sim_set_inputs(f->sim, &f->model.in, err, sizeof err) != LUGRE_OK)
-        return lugri_fmu_fail(f, "the inputs are refused: %s", err);
+    int rc = 0;
+    int configure = f->params_dirty && s_params_differ(f, sim);
+    lugre_sim_saved before;
+    if (configure && !ns)
+        lugre_sim_save(sim, &before); /* to take a refused step's patch back */
+    if (configure && lugre_sim_configure(sim, &f->model.p, NULL, err, sizeof err))
+        rc = lugri_fmu_fail(f, "the parameters are refused: %s", err);
+    else if (lugre_sim_set_inputs(sim, &f->model.in, err, sizeof err) != LUGRE_OK)
+        rc = lugri_fmu_fail(f, "the inputs are refused: %s", err);
     lugre_step_out out;
-    if (lugre_sim_step(f->sim, &out, err, sizeof err) != LUGRE_OK)
-        return lugri_fmu_fail(f, "step from t = %.17g by %.17g: %s", now, h, err);
+    if (rc == 0 && lugre_sim_step(sim, &out, err, sizeof err) != LUGRE_OK)
+        rc = lugri_fmu_fail(f, "step from t = %.17g by %.17g: %s", now, h, err);
+    if (rc != 0) {
+        if (configure && !ns && lugre_sim_restore(sim, &before, err, sizeof err) != LUGRE_OK)
+            lugri_fmu_fail(f, "after the refused step: %s", err);
+        lugre_sim_destroy(&ns);
+        return -1;
+    }
+    if (ns) {
+        lugre_sim_destroy(&f->sim);
+        f->sim = ns;
+        f->t_seg = now;
+        f->opts = o;
+    }
     f->params_dirty = 0;
     *t_end = lugri_fmu_time(f);
     return 0;

@@ -454,10 +454,21 @@ static void test_fmi3_bad_input(void **state)
     assert_int_equal(s_set3(in, "Fs", 1.0), fmi3OK);
     assert_int_equal(s_step3(in, t, 0.01), fmi3Error);
     assert_logged("Fs");
+    assert_int_equal(s_set3(in, "Fs", 1.0), fmi3OK);
+    assert_int_equal(s_step3(in, t, 0.02), fmi3Error); /* refused at another step size */
+    assert_logged("Fs");
     assert_int_equal(s_set3(in, "Fs", 5.88), fmi3OK);
-    /* still working, and unchanged by all of it */
+    /* still working, and no trace of any of it: the same bits as a run that saw none */
     s_run3(in, &t, 0.01, 10);
     assert_close(s_get3(in, "time"), 0.2, 1e-12);
+    fmi3Instance ref = s_new3();
+    s_init3(ref);
+    double tr = 0, y[NOUT], yr[NOUT];
+    s_run3(ref, &tr, 0.01, 20);
+    s_outs3(in, y);
+    s_outs3(ref, yr);
+    assert_same_outputs(y, yr);
+    F3.FreeInstance(ref);
     F3.FreeInstance(in);
 }
 
