@@ -343,7 +343,8 @@ if(TARGET lugre_fmus)
     LUGRE_FMU3_PATH="${LUGRE_FMU3}" LUGRE_FMU2_PATH="${LUGRE_FMU2}"
     LUGRE_CMAKE="${CMAKE_COMMAND}" LUGRE_NM="${CMAKE_NM}" LUGRE_OBJDUMP="${CMAKE_OBJDUMP}"
     LUGRE_XMLLINT="${LUGRE_XMLLINT}"
-    LUGRE_CLI="$<TARGET_FILE:lugre>" LUGRE_SANITIZED=${s_fmu_sanitized})
+    LUGRE_CLI="$<TARGET_FILE:lugre>" LUGRE_SANITIZED=${s_fmu_sanitized}
+    LUGRE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   add_dependencies(test_fmu lugre_fmus lugre)
   add_test(NAME test_fmu COMMAND test_fmu)
   set_tests_properties(test_fmu PROPERTIES TIMEOUT 300 LABELS unit)

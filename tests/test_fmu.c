@@ -10,6 +10,7 @@
 #include <setjmp.h>
 #include <cmocka.h>
 
+#include <ctype.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -858,6 +859,40 @@ static void test_xmllint(void **state)
     }
 }
 
+/* docs/fmi.md's table of variables names every variable of modelDescription.xml with its
+ * value reference, and no other. */
+static void test_docs_table(void **state)
+{
+    (void)state;
+    char path[512];
+    snprintf(path, sizeof path, "%s/modelDescription.xml", F3.dir);
+    char *md = (char *)fs_read_file(path, NULL);
+    char *doc = (char *)fs_read_file(LUGRE_SOURCE_DIR "/docs/fmi.md", NULL);
+    assert_non_null(md);
+    assert_non_null(doc);
+    int vars = 0, rows = 0;
+    const char *key = " name=\"";
+    for (const char *p = strstr(md, "<ModelVariables>"); p && (p = strstr(p, key)) != NULL;) {
+        p += strlen(key);
+        char name[64];
+        unsigned vr;
+        if (sscanf(p, "%63[^\"]\" valueReference=\"%u\"", name, &vr) != 2)
+            continue;
+        char row[128];
+        snprintf(row, sizeof row, "\n| `%s` | %u |", name, vr);
+        if (!strstr(doc, row))
+            fail_msg("docs/fmi.md has no row '%s'", row + 1);
+        vars++;
+    }
+    for (const char *p = doc; (p = strstr(p, "\n| `")) != NULL; p++)
+        if (strstr(p, "` | ") && isdigit((unsigned char)*(strstr(p, "` | ") + 4)))
+            rows++;
+    assert_int_equal(vars, 26);
+    assert_int_equal(rows, vars);
+    free(md);
+    free(doc);
+}
+
 /* ---- the trace against `lugre simulate` ---------------------------------------------------- */
 
 /* lugre simulate and the FMU at the same settings (paper-fig4, dt = h = 0.01, bdf): the same
@@ -933,7 +968,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_fmi3_out_of_order), cmocka_unit_test(test_fmi3_bad_input),
         cmocka_unit_test(test_fmi2_sequence),     cmocka_unit_test(test_fmi2_refusals),
         cmocka_unit_test(test_exports),           cmocka_unit_test(test_zip_rules),
-        cmocka_unit_test(test_xmllint),
+        cmocka_unit_test(test_xmllint),           cmocka_unit_test(test_docs_table),
     };
     const struct CMUnitTest simulate[] = {
         cmocka_unit_test(test_trace_vs_simulate),
