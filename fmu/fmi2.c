@@ -13,6 +13,7 @@
 typedef struct s_inst {
     uint32_t magic;
     lugri_fmu core;
+    struct s_state *states; /* FMU states of this instance, not freed yet */
     char name[128];
     fmi2CallbackLogger logger;
     fmi2ComponentEnvironment env;
@@ -21,10 +22,16 @@ typedef struct s_inst {
     double tolerance, start_time;
 } s_inst;
 
+/* The instance's states are on a list: a pointer from the importer is looked up there before
+ * it is ever dereferenced (an importer that passes a state where its address is due must get
+ * an error, not a crash). */
 typedef struct s_state {
     uint32_t magic;
+    struct s_state *next;
     lugri_fmu_state st;
 } s_state;
+
+static void s_state_free(s_inst *in, s_state *s);
 
 static void s_log(void *ctx, int error, const char *msg)
 {
@@ -129,6 +136,8 @@ void fmi2FreeInstance(fmi2Component c)
     if (!in)
         return;
     lugri_fmu_free(&in->core);
+    while (in->states) /* those the importer did not free */
+        s_state_free(in, in->states);
     in->magic = 0;
     free(in);
 }
@@ -281,22 +290,35 @@ fmi2Status fmi2SetString(fmi2Component c, LUGRI_VRS2, const fmi2String value[])
 
 static s_state *s_state_get(s_inst *in, fmi2FMUstate state)
 {
-    s_state *s = state;
-    if (!s || s->magic != S_STATE_MAGIC) {
-        lugri_fmu_fail(&in->core, "not an FMU state of this FMU");
+    for (s_state *s = in->states; s; s = s->next)
+        if (s == state && s->magic == S_STATE_MAGIC)
+            return s;
+    lugri_fmu_fail(&in->core, "not an FMU state of this instance");
+    return NULL;
+}
+
+static s_state *s_state_alloc(s_inst *in)
+{
+    s_state *s = calloc(1, sizeof *s);
+    if (!s) {
+        lugri_fmu_fail(&in->core, "out of memory");
         return NULL;
     }
+    s->magic = S_STATE_MAGIC;
+    s->next = in->states;
+    in->states = s;
     return s;
 }
 
-static s_state *s_state_new(s_inst *in, fmi2FMUstate *state)
+static void s_state_free(s_inst *in, s_state *s)
 {
-    if (*state)
-        return s_state_get(in, *state);
-    s_state *s = calloc(1, sizeof *s);
-    if (!s)
-        lugri_fmu_fail(&in->core, "out of memory");
-    return s;
+    for (s_state **p = &in->states; *p; p = &(*p)->next)
+        if (*p == s) {
+            *p = s->next;
+            break;
+        }
+    s->magic = 0;
+    free(s);
 }
 
 fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state)
@@ -304,15 +326,13 @@ fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state)
     s_inst *in = s_get(c);
     if (!in || !state)
         return fmi2Error;
-    s_state *s = s_state_new(in, state);
+    lugri_fmu_state st;
+    if (lugri_fmu_get_state(&in->core, &st) != 0)
+        return fmi2Error;
+    s_state *s = *state ? s_state_get(in, *state) : s_state_alloc(in);
     if (!s)
         return fmi2Error;
-    if (lugri_fmu_get_state(&in->core, &s->st) != 0) {
-        if (!*state)
-            free(s);
-        return fmi2Error;
-    }
-    s->magic = S_STATE_MAGIC;
+    s->st = st;
     *state = s;
     return fmi2OK;
 }
@@ -336,8 +356,7 @@ fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *state)
     s_state *s = s_state_get(in, *state);
     if (!s)
         return fmi2Error;
-    s->magic = 0;
-    free(s);
+    s_state_free(in, s);
     *state = NULL;
     return fmi2OK;
 }
@@ -372,10 +391,9 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serialized[],
     lugri_fmu_state st;
     if (lugri_fmu_deserialize(&in->core, serialized, size, &st) != 0)
         return fmi2Error;
-    s_state *s = s_state_new(in, state);
+    s_state *s = *state ? s_state_get(in, *state) : s_state_alloc(in);
     if (!s)
         return fmi2Error;
-    s->magic = S_STATE_MAGIC;
     s->st = st;
     *state = s;
     return fmi2OK;

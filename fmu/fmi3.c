@@ -14,15 +14,22 @@
 typedef struct s_inst {
     uint32_t magic;
     lugri_fmu core;
+    struct s_state *states; /* FMU states of this instance, not freed yet */
     fmi3InstanceEnvironment env;
     fmi3LogMessageCallback log;
     int logging_on;
 } s_inst;
 
+/* The instance's states are on a list: a pointer from the importer is looked up there before
+ * it is ever dereferenced (an importer that passes a state where its address is due must get
+ * an error, not a crash). */
 typedef struct s_state {
     uint32_t magic;
+    struct s_state *next;
     lugri_fmu_state st;
 } s_state;
+
+static void s_state_free(s_inst *in, s_state *s);
 
 static void s_log(void *ctx, int error, const char *msg)
 {
@@ -148,6 +155,8 @@ void fmi3FreeInstance(fmi3Instance inst)
     if (!in)
         return;
     lugri_fmu_free(&in->core);
+    while (in->states) /* those the importer did not free */
+        s_state_free(in, in->states);
     in->magic = 0;
     free(in);
 }
@@ -339,12 +348,35 @@ fmi3Status fmi3GetVariableDependencies(fmi3Instance inst, fmi3ValueReference dep
 
 static s_state *s_state_get(s_inst *in, fmi3FMUState state)
 {
-    s_state *s = state;
-    if (!s || s->magic != S_STATE_MAGIC) {
-        lugri_fmu_fail(&in->core, "not an FMU state of this FMU");
+    for (s_state *s = in->states; s; s = s->next)
+        if (s == state && s->magic == S_STATE_MAGIC)
+            return s;
+    lugri_fmu_fail(&in->core, "not an FMU state of this instance");
+    return NULL;
+}
+
+static s_state *s_state_alloc(s_inst *in)
+{
+    s_state *s = calloc(1, sizeof *s);
+    if (!s) {
+        lugri_fmu_fail(&in->core, "out of memory");
         return NULL;
     }
+    s->magic = S_STATE_MAGIC;
+    s->next = in->states;
+    in->states = s;
     return s;
+}
+
+static void s_state_free(s_inst *in, s_state *s)
+{
+    for (s_state **p = &in->states; *p; p = &(*p)->next)
+        if (*p == s) {
+            *p = s->next;
+            break;
+        }
+    s->magic = 0;
+    free(s);
 }
 
 fmi3Status fmi3GetFMUState(fmi3Instance inst, fmi3FMUState *state)
@@ -352,15 +384,13 @@ fmi3Status fmi3GetFMUState(fmi3Instance inst, fmi3FMUState *state)
     s_inst *in = s_get(inst);
     if (!in || !state)
         return fmi3Error;
-    s_state *s = *state ? s_state_get(in, *state) : calloc(1, sizeof *s);
-    if (!s)
-        return *state ? fmi3Error : (lugri_fmu_fail(&in->core, "out of memory"), fmi3Error);
-    if (lugri_fmu_get_state(&in->core, &s->st) != 0) {
-        if (!*state)
-            free(s);
+    lugri_fmu_state st;
+    if (lugri_fmu_get_state(&in->core, &st) != 0)
         return fmi3Error;
-    }
-    s->magic = S_STATE_MAGIC;
+    s_state *s = *state ? s_state_get(in, *state) : s_state_alloc(in);
+    if (!s)
+        return fmi3Error;
+    s->st = st;
     *state = s;
     return fmi3OK;
 }
@@ -384,8 +414,7 @@ fmi3Status fmi3FreeFMUState(fmi3Instance inst, fmi3FMUState *state)
     s_state *s = s_state_get(in, *state);
     if (!s)
         return fmi3Error;
-    s->magic = 0;
-    free(s);
+    s_state_free(in, s);
     *state = NULL;
     return fmi3OK;
 }
@@ -420,10 +449,9 @@ fmi3Status fmi3DeserializeFMUState(fmi3Instance inst, const fmi3Byte serialized[
     lugri_fmu_state st;
     if (lugri_fmu_deserialize(&in->core, serialized, size, &st) != 0)
         return fmi3Error;
-    s_state *s = *state ? s_state_get(in, *state) : calloc(1, sizeof *s);
+    s_state *s = *state ? s_state_get(in, *state) : s_state_alloc(in);
     if (!s)
-        return *state ? fmi3Error : (lugri_fmu_fail(&in->core, "out of memory"), fmi3Error);
-    s->magic = S_STATE_MAGIC;
+        return fmi3Error;
     s->st = st;
     *state = s;
     return fmi3OK;

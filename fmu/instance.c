@@ -10,6 +10,7 @@
  * the core's root finding, as in every other use of the core. */
 #include "instance.h"
 
+#include <float.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -328,11 +329,16 @@ int lugri_fmu_do_step(lugri_fmu *f, double t, double h, double *t_end)
     double tol = 1e-6 * h + 1e-9 * fabs(now);
     if (!isfinite(t) || fabs(t - now) > tol)
         return lugri_fmu_fail(f, "communication point %.17g is not the FMU's time %.17g", t, now);
+    /* The same step size: h itself, or a step to where the current one ends, to rounding.
+     * An importer on a grid of output points (fmusim) asks t_{i+1} - t_i, which is not its
+     * interval bit for bit: snapping keeps one segment, hence the core's trajectory. */
+    double next = f->t_seg + (double)(lugre_sim_step_index(f->sim) + 1) * f->opts.dt;
+    int same = h == f->opts.dt || fabs(next - (t + h)) <= 1e-9 * h + 16 * DBL_EPSILON * fabs(t + h);
     /* a new segment takes over only once its first step is done: a refused step leaves the
      * instance as it was, so the importer may go on at the step size before */
     lugre_solver_opts o = f->opts;
-    lugre_sim *ns = h != f->opts.dt ? s_segment(f, h, &o) : NULL;
-    if (h != f->opts.dt && !ns)
+    lugre_sim *ns = same ? NULL : s_segment(f, h, &o);
+    if (!same && !ns)
         return -1;
     lugre_sim *sim = ns ? ns : f->sim;
     char err[256];

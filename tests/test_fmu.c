@@ -287,7 +287,17 @@ static void test_fmi3_state(void **state)
     s_outs3(other, y);
     assert_same_outputs(y, ref);
     free(buf);
+    /* a state where its address is due (fmusim v0.0.39 frees so), or another instance's:
+     * refused, never dereferenced */
+    s_log_clear();
+    assert_int_equal(F3.FreeFMUState(other, (fmi3FMUState *)back), fmi3Error);
+    assert_logged("not an FMU state");
+    assert_int_equal(F3.SetFMUState(in, back), fmi3Error);
+    assert_logged("not an FMU state");
     assert_int_equal(F3.FreeFMUState(other, &back), fmi3OK);
+    assert_null(back);
+    fmi3FMUState left = NULL; /* one the importer never frees: FreeInstance does */
+    assert_int_equal(F3.GetFMUState(other, &left), fmi3OK);
     F3.FreeInstance(other);
     F3.FreeInstance(in);
 }
@@ -896,7 +906,9 @@ static void test_docs_table(void **state)
 /* ---- the trace against `lugre simulate` ---------------------------------------------------- */
 
 /* lugre simulate and the FMU at the same settings (paper-fig4, dt = h = 0.01, bdf): the same
- * core stepping, so the same numbers, row by row. */
+ * core stepping, so the same numbers, row by row; for an importer that adds up its step size
+ * and for one on a grid of output points that asks t_{i+1} - t_i (fmusim does), which is 0.01
+ * only to rounding. */
 static void test_trace_vs_simulate(void **state)
 {
     (void)state;
@@ -906,38 +918,49 @@ static void test_trace_vs_simulate(void **state)
     assert_int_equal(proc_run(argv, &r, 120), 0);
     if (r.status != 0)
         fail_msg("lugre simulate: status %d: %s", r.status, r.err);
-    fmi3Instance in = s_new3();
-    s_init3(in);
+    enum { ROWS = 501 };
+    static double csv[ROWS][8];
     char *save = NULL;
     char *line = strtok_r(r.out, "\n", &save);
     assert_non_null(line);
     assert_string_equal(line, "t,x,v,z,l,F,vp,u");
     int rows = 0;
-    double t = 0;
     while ((line = strtok_r(NULL, "\n", &save)) != NULL) {
-        double c[8];
+        assert_true(rows < ROWS);
         char *p = line;
         for (int i = 0; i < 8; i++) {
-            c[i] = strtod(p, &p);
+            csv[rows][i] = strtod(p, &p);
             if (*p == ',')
                 p++;
         }
-        if (rows > 0)
-            s_run3(in, &t, 0.01, 1);
-        double y[NOUT];
-        s_outs3(in, y);
-        double time = s_get3(in, "time");
-        if (time != c[0])
-            fail_msg("row %d: time %.17g, lugre simulate %.17g", rows, time, c[0]);
-        for (int i = 0; i < NOUT; i++)
-            if (memcmp(&y[i], &c[1 + i], sizeof y[i]) != 0)
-                fail_msg("row %d (t = %g): %s = %.17g, lugre simulate %.17g", rows, c[0],
-                         s_out_names[i], y[i], c[1 + i]);
         rows++;
     }
-    assert_int_equal(rows, 501);
+    assert_int_equal(rows, ROWS);
     proc_result_free(&r);
-    F3.FreeInstance(in);
+    for (int grid = 0; grid < 2; grid++) {
+        fmi3Instance in = s_new3();
+        s_init3(in);
+        double t = 0;
+        for (int row = 0; row < ROWS; row++) {
+            if (row > 0 && !grid) {
+                s_run3(in, &t, 0.01, 1);
+            } else if (row > 0) {
+                double t0 = (row - 1) * 0.01, t1 = row * 0.01;
+                assert_int_equal(s_step3(in, t0, t1 - t0), fmi3OK);
+            }
+            double y[NOUT], time = s_get3(in, "time");
+            s_outs3(in, y);
+            if (time != csv[row][0])
+                fail_msg("%s importer, row %d: time %.17g, lugre simulate %.17g",
+                         grid ? "grid" : "adding", row, time, csv[row][0]);
+            for (int i = 0; i < NOUT; i++)
+                if (memcmp(&y[i], &csv[row][1 + i], sizeof y[i]) != 0)
+                    fail_msg("%s importer, row %d (t = %g): %s = %.17g, lugre simulate %.17g",
+                             grid ? "grid" : "adding", row, csv[row][0], s_out_names[i], y[i],
+                             csv[row][1 + i]);
+        }
+        F3.FreeInstance(in);
+    }
 }
 
 /* ---- main ---------------------------------------------------------------------------------- */
