@@ -19,9 +19,9 @@
 
 static const char *const s_mode_names[] = {
     [LUGRI_MODE_INSTANTIATED] = "instantiated",
-    [LUGRI_MODE_CONFIGURATION] = "configuration mode",
-    [LUGRI_MODE_INITIALIZATION] = "initialization mode",
-    [LUGRI_MODE_STEP] = "step mode",
+    [LUGRI_MODE_CONFIGURATION] = "in configuration mode",
+    [LUGRI_MODE_INITIALIZATION] = "in initialization mode",
+    [LUGRI_MODE_STEP] = "in step mode",
     [LUGRI_MODE_TERMINATED] = "terminated",
 };
 

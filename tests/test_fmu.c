@@ -65,7 +65,30 @@ static void s_log_clear(void)
 
 /* ---- variables by name, from modelDescription.xml, as an importer finds them -------------- */
 
+static fmi3ValueReference s_vr_read(const char *dir, const char *name);
+
+/* Looked up once per FMU and name. */
 static fmi3ValueReference s_vr(const char *dir, const char *name)
+{
+    static struct {
+        const char *dir;
+        char name[32];
+        fmi3ValueReference vr;
+    } cache[64];
+    static size_t n;
+    for (size_t i = 0; i < n; i++)
+        if (cache[i].dir == dir && strcmp(cache[i].name, name) == 0)
+            return cache[i].vr;
+    fmi3ValueReference vr = s_vr_read(dir, name);
+    if (n < sizeof cache / sizeof cache[0] && strlen(name) < sizeof cache[0].name) {
+        cache[n].dir = dir;
+        strcpy(cache[n].name, name);
+        cache[n++].vr = vr;
+    }
+    return vr;
+}
+
+static fmi3ValueReference s_vr_read(const char *dir, const char *name)
 {
     char path[512], key[96];
     snprintf(path, sizeof path, "%s/modelDescription.xml", dir);
@@ -605,6 +628,140 @@ static void test_fmi2_refusals(void **state)
     F2.FreeInstance(c);
 }
 
+/* An importer gone wrong: a long fixed-seed sequence of random calls with random arguments
+ * (NaN, infinities, negative and huge steps, unknown references, calls out of order, garbled
+ * serialized states). Every call answers OK or Error, nothing crashes (the sanitize preset
+ * checks memory too), and after every accepted step the outputs are finite. */
+static uint64_t s_rng = 0x2545f4914f6cdd1dull;
+
+static uint32_t s_rand(void)
+{
+    s_rng ^= s_rng << 13;
+    s_rng ^= s_rng >> 7;
+    s_rng ^= s_rng << 17;
+    return (uint32_t)(s_rng >> 11);
+}
+
+static double s_rand_value(void)
+{
+    static const double special[] = {NAN,    INFINITY, -INFINITY, 0.0,  -0.0, 1e300, -1e300,
+                                     1e-300, 5e-324,   1.0,       -1.0, 2.0,  0.01};
+    if (s_rand() % 3 == 0)
+        return special[s_rand() % (sizeof special / sizeof special[0])];
+    return ((double)s_rand() / 4294967296.0 - 0.5) * pow(10.0, (double)(s_rand() % 12) - 4);
+}
+
+static void test_fmi3_random_calls(void **state)
+{
+    (void)state;
+    fmi3Instance in = s_new3();
+    fmi3FMUState st = NULL;
+    size_t size = 0;
+    fmi3Byte *buf = NULL;
+    int steps_ok = 0, refused = 0;
+    for (int i = 0; i < 20000; i++) {
+        fmi3Status rc = fmi3OK;
+        fmi3ValueReference vr = s_rand() % 32;
+        double x = s_rand_value();
+        double now = s_get3(in, "time");
+        switch (s_rand() % 16) {
+        case 0:
+            rc = F3.SetFloat64(in, &vr, 1, &x, 1);
+            break;
+        case 1: {
+            double y;
+            rc = F3.GetFloat64(in, &vr, 1, &y, 1);
+            break;
+        }
+        case 2: {
+            fmi3Int64 e = (fmi3Int64)(s_rand() % 6) - 1;
+            rc = F3.SetInt64(in, &vr, 1, &e, 1);
+            break;
+        }
+        case 3:
+        case 4:
+        case 5: { /* mostly sensible steps, so that the instance gets somewhere */
+            double h = s_rand() % 4 ? 0.001 * (1 + s_rand() % 50) : x;
+            double t = s_rand() % 8 ? now : x;
+            rc = s_step3(in, t, h);
+            steps_ok += rc == fmi3OK;
+            if (rc == fmi3OK) {
+                double y[NOUT];
+                s_outs3(in, y);
+                for (int k = 0; k < NOUT; k++)
+                    if (!isfinite(y[k]))
+                        fail_msg("call %d: %s = %g after an accepted step", i, s_out_names[k],
+                                 y[k]);
+            }
+            break;
+        }
+        case 6:
+            rc = s_rand() % 4 ? F3.EnterInitializationMode(in, false, 0, 0, false, 0)
+                              : F3.EnterInitializationMode(in, s_rand() % 2, x, x, s_rand() % 2, x);
+            break;
+        case 7:
+            rc = F3.ExitInitializationMode(in);
+            break;
+        case 8:
+            rc = s_rand() % 2 ? F3.EnterConfigurationMode(in) : F3.ExitConfigurationMode(in);
+            break;
+        case 9: /* now and then a terminate, else the paper's values back (a random value may
+                 * break a relation, Fs >= Fc, which refuses every step until repaired) */
+            if (s_rand() % 64 == 0) {
+                rc = F3.Terminate(in);
+            } else {
+                const char *names[] = {"m",  "k",     "sigma0", "sigma1",  "sigma2", "Fc", "Fs",
+                                       "vs", "alpha", "vd",     "v_stick", "v_reg",  "vp", "u"};
+                const double paper[] = {1, 2, 2900, 107, 0, 2.94, 5.88, 0.1, 1, 0, 0, 1e-3, 2, 0};
+                for (size_t k = 0; k < sizeof paper / sizeof paper[0]; k++)
+                    s_set3(in, names[k], paper[k]); /* refused outside the modes that allow it */
+            }
+            break;
+        case 10:
+            rc = s_rand() % 4 ? fmi3OK : F3.Reset(in);
+            break;
+        case 11:
+            rc = F3.GetFMUState(in, &st);
+            break;
+        case 12:
+            rc = st ? F3.SetFMUState(in, st) : fmi3OK;
+            break;
+        case 13:
+            if (st && F3.SerializedFMUStateSize(in, st, &size) == fmi3OK) {
+                free(buf);
+                buf = malloc(size);
+                assert_non_null(buf);
+                rc = F3.SerializeFMUState(in, st, buf, size);
+            }
+            break;
+        case 14:
+            if (buf) {
+                fmi3FMUState d = NULL;
+                if (s_rand() % 2)
+                    buf[s_rand() % size] ^= (fmi3Byte)(1u << (s_rand() % 8));
+                rc = F3.DeserializeFMUState(in, buf, size, &d);
+                if (rc == fmi3OK) {
+                    rc = F3.SetFMUState(in, d);
+                    assert_int_equal(F3.FreeFMUState(in, &d), fmi3OK);
+                }
+            }
+            break;
+        default:
+            rc = s_rand() % 2 ? F3.EnterEventMode(in) : F3.EnterStepMode(in);
+            break;
+        }
+        if (rc != fmi3OK && rc != fmi3Error)
+            fail_msg("call %d: status %d", i, rc);
+        refused += rc == fmi3Error;
+    }
+    print_message("random calls: %d steps accepted, %d calls refused of 20000\n", steps_ok,
+                  refused);
+    assert_true(steps_ok > 1000 && refused > 1000); /* both paths taken, many times */
+    free(buf);
+    assert_int_equal(F3.FreeFMUState(in, &st), fmi3OK);
+    F3.FreeInstance(in);
+}
+
 /* ---- the binaries and the ZIPs ------------------------------------------------------------- */
 
 /* The function lists of FMI 3.0.2 and FMI 2.0.5. */
@@ -989,9 +1146,10 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_fmi3_state),        cmocka_unit_test(test_fmi3_parameter_change),
         cmocka_unit_test(test_fmi3_structural),   cmocka_unit_test(test_fmi3_wrong_token),
         cmocka_unit_test(test_fmi3_out_of_order), cmocka_unit_test(test_fmi3_bad_input),
-        cmocka_unit_test(test_fmi2_sequence),     cmocka_unit_test(test_fmi2_refusals),
-        cmocka_unit_test(test_exports),           cmocka_unit_test(test_zip_rules),
-        cmocka_unit_test(test_xmllint),           cmocka_unit_test(test_docs_table),
+        cmocka_unit_test(test_fmi3_random_calls), cmocka_unit_test(test_fmi2_sequence),
+        cmocka_unit_test(test_fmi2_refusals),     cmocka_unit_test(test_exports),
+        cmocka_unit_test(test_zip_rules),         cmocka_unit_test(test_xmllint),
+        cmocka_unit_test(test_docs_table),
     };
     const struct CMUnitTest simulate[] = {
         cmocka_unit_test(test_trace_vs_simulate),
