@@ -45,6 +45,13 @@ if nm -D --defined-only "$P/lib/liblugre-server.so" | awk '{print $3}' | grep -v
   fail "liblugre-server.so exports more than include/lugre/server.h declares: $(nm -D --defined-only "$P/lib/liblugre-server.so" | awk '{print $3}' | grep -v '^lugre_server_' | head -3 | tr '\n' ' ')"
 fi
 ok "SONAME $soname; liblugre-server.so exports only lugre_server_* ($(nm -D --defined-only "$P/lib/liblugre-server.so" | grep -c ' T ') functions)"
+# the FMUs (fmu/, docs/fmi.md), unless the build left them out (-DLUGRE_BUILD_FMU=OFF)
+if grep -q '^LUGRE_BUILD_FMU:BOOL=ON' "$B/CMakeCache.txt"; then
+  for f in share/lugre/fmu/lugre-capsule.fmu share/lugre/fmu/lugre-capsule-fmi2.fmu; do
+    [ -s "$P/$f" ] || fail "cmake --install left no $f"
+  done
+  ok "the FMUs in share/lugre/fmu/"
+fi
 
 cp -r examples/outside-controller "$W/src"
 export PKG_CONFIG_PATH=$P/lib/pkgconfig
