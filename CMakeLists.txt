@@ -23,7 +23,7 @@ if(LUGRE_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
-find_package(SUNDIALS 6.0 REQUIRED COMPONENTS cvode arkode nvecserial sunmatrixdense sunlinsoldense)
+find_package(SUNDIALS 6.0 REQUIRED COMPONENTS cvodes arkode nvecserial sunmatrixdense sunlinsoldense)
 find_package(PkgConfig REQUIRED)
 
 pkg_check_modules(ZMQ REQUIRED IMPORTED_TARGET libzmq)
@@ -37,6 +37,7 @@ if(LUGRE_BUILD_TESTS)
 endif()
 
 add_subdirectory(sim)
+add_subdirectory(fit) # lugre fit's engine (parameter identification)
 add_subdirectory(proto)
 add_subdirectory(cert) # CURVE certificate files, shared by the server and the clients
 add_subdirectory(examples)

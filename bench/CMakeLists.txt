@@ -14,7 +14,7 @@ endif()
 # bench_core: project vs. a minimal CVODE program vs. scipy on the paper's Figure 4 case.
 add_executable(bench_core bench_core.c cvode_floor.c)
 target_link_libraries(bench_core PRIVATE lugre_common lugre_sim
-  SUNDIALS::cvode SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense m)
+  SUNDIALS::cvodes SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense m)
 # Where bench_core finds scipy_baseline.py by default (--scipy-script overrides it).
 target_compile_definitions(bench_core PRIVATE BENCH_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 
@@ -23,7 +23,7 @@ target_compile_definitions(bench_core PRIVATE BENCH_SOURCE_DIR="${CMAKE_CURRENT_
 if(TARGET lugred)
   add_executable(bench_service bench_service.c bench_proc.c service_latency.c)
   target_link_libraries(bench_service PRIVATE lugre_common lugre_sim lugre_proto PkgConfig::ZMQ
-    SUNDIALS::cvode SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense m)
+    SUNDIALS::cvodes SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense m)
   # batch_step, gapped round trips, ipc and the embedded inproc server (service_latency.c)
   find_package(Threads REQUIRED)
   target_link_libraries(bench_service PRIVATE lugre_server Threads::Threads lugre_test_support)

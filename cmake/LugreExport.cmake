@@ -78,7 +78,7 @@ function(s_export_library)
           DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
 endfunction()
 
-set(LUGRE_SUNDIALS_LIBS SUNDIALS::cvode SUNDIALS::arkode SUNDIALS::nvecserial
+set(LUGRE_SUNDIALS_LIBS SUNDIALS::cvodes SUNDIALS::arkode SUNDIALS::nvecserial
     SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense m)
 s_export_library(NAME sim OBJECTS lugre_sim HEADERS error.h sim.h
                  PRIVATE_DEPS ${LUGRE_SUNDIALS_LIBS})

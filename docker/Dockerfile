@@ -21,7 +21,7 @@ RUN apt-get update \
  && apt-get install -y --no-install-recommends \
       build-essential cmake ninja-build pkg-config file \
       libsundials-dev libzmq3-dev libprotobuf-c-dev protobuf-c-compiler libsodium-dev \
-      protobuf-compiler libwebsockets-dev libcjson-dev nodejs npm \
+      protobuf-compiler libwebsockets-dev libcjson-dev libcminpack-dev nodejs npm \
  && rm -rf /var/lib/apt/lists/*
 WORKDIR /src
 # The source tree, less what docker/Dockerfile.dockerignore leaves out (.git, build/, out/,
