@@ -21,6 +21,12 @@ extern const char *const lugri_fit_col_names[LUGRI_FIT_NCOL];
 
 #define LUGRI_FIT_MAXP 8
 
+/* The parameters a fit can estimate (lugre_params members), by name. */
+#define LUGRI_FIT_PARAMS "m, k, sigma0, sigma1, sigma2, Fc, Fs, vs, alpha, vd"
+int lugri_fit_param_find(const char *name); /* -1: not one of them */
+const char *lugri_fit_param_name(int id);
+double lugri_fit_param_get(const lugre_params *p, int id);
+
 /* ---- traces (fit_trace.c) ---------------------------------------------------------------- */
 
 typedef struct lugri_trace {

@@ -33,6 +33,8 @@ typedef struct s_fit {
     int iterations;
     int stopped;    /* 1 cancelled, 2 time limit, 3 model failed (in one LM run) */
     int run_failed; /* the last LM run ended on a failed model run */
+    int stage1;     /* the first of several stages: short runs, the best start goes on */
+    double h1;
     char err[256];
     lugri_fit_progress prog;
 } s_fit;
@@ -181,6 +183,8 @@ static int s_lm(s_fit *f, double *theta, double *r, double *fjac)
     if (!wa4)
         return -100;
     int maxit = f->spec->max_iterations > 0 ? f->spec->max_iterations : 200;
+    if (f->stage1 && maxit > 60)
+        maxit = 60;
     int nfev = 0, njev = 0, info;
     f->cached = 0;
     if (f->spec->fd_jacobian)
@@ -234,6 +238,21 @@ static void s_start_point(int k, int np, const double *q0, const double *qlo, co
         double span = qhi[j] - qlo[j];
         q[j] = fmin(fmax(q0[j] + d, qlo[j] + 0.01 * span), qhi[j] - 0.01 * span);
     }
+}
+
+int lugri_fit_param_find(const char *name)
+{
+    return lugri_sens_param_find(name);
+}
+
+const char *lugri_fit_param_name(int id)
+{
+    return lugri_sens_param_name((lugri_sens_param)id);
+}
+
+double lugri_fit_param_get(const lugre_params *p, int id)
+{
+    return lugri_sens_param_get(p, (lugri_sens_param)id);
 }
 
 void lugri_fit_default_bounds(int param, double p0, double *lo, double *hi)
@@ -302,6 +321,23 @@ static size_t s_samples_until(const lugri_trace *tr, double t)
     return n;
 }
 
+static double s_first_activity(const lugri_trace *tr)
+{
+    static const int order[] = {LUGRI_FC_V, LUGRI_FC_F, LUGRI_FC_L};
+    for (size_t k = 0; k < sizeof order / sizeof order[0]; k++) {
+        const double *y = tr->col[order[k]];
+        if (!y)
+            continue;
+        double peak = 0;
+        for (size_t i = 0; i < tr->n; i++)
+            peak = fmax(peak, fabs(y[i] - y[0]));
+        for (size_t i = 0; i < tr->n; i++)
+            if (fabs(y[i] - y[0]) >= 0.5 * peak)
+                return tr->t[i] - tr->t[0];
+    }
+    return 0;
+}
+
 int lugri_fit_run(const lugri_trace *tr, const lugri_fit_spec *sp, lugri_fit_result *res, char *err,
                   size_t errlen)
 {
@@ -359,6 +395,17 @@ int lugri_fit_run(const lugri_trace *tr, const lugri_fit_spec *sp, lugri_fit_res
     double T = tr->t[tr->n - 1] - tr->t[0];
     while (stages > 1 && s_samples_until(tr, tr->t[0] + T / pow(2, stages - 1)) < 20)
         stages--;
+    /* the first horizon must hold the first slip (a stick alone determines only sigma0):
+     * at least 1.5 times the time to the first sample where |v| (else |F|, else |l|)
+     * reaches half its largest value */
+    double t_first = s_first_activity(tr);
+    double h1 = T / pow(2, stages - 1);
+    if (t_first > 0 && h1 < 1.5 * t_first) {
+        while (stages > 1 && T / pow(2, stages - 1) < 1.5 * t_first)
+            stages--;
+        h1 = T / pow(2, stages - 1);
+    }
+    f->h1 = h1;
     int nstarts = sp->starts > 0 ? sp->starts : 8;
     double theta[LUGRI_FIT_MAXP], best_theta[LUGRI_FIT_MAXP];
     int info = 0;
@@ -366,6 +413,7 @@ int lugri_fit_run(const lugri_trace *tr, const lugri_fit_spec *sp, lugri_fit_res
     for (int st = 1; st <= stages && !f->stopped; st++) {
         f->prog.stage = st;
         f->prog.horizon = T / pow(2, stages - st);
+        f->stage1 = st == 1 && stages > 1;
         f->nh = st == stages ? tr->n : s_samples_until(tr, tr->t[0] + f->prog.horizon);
         f->m = (int)(f->nh * (size_t)f->fm.ncols);
         f->fm.step_budget = 0;

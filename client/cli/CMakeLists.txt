@@ -31,6 +31,9 @@ set(LUGRE_CLI_SOURCES
   commands/cmd_plot.c
   commands/cmd_paper.c
   commands/cmd_bridge.c
+  commands/cmd_fit.c
+  fit/fit_out.c
+  fit/fit_plot.c
   monitor/monitor.c
   monitor/monitor_series.c
   monitor/monitor_canvas.c
@@ -60,10 +63,10 @@ add_executable(lugre ${LUGRE_CLI_SOURCES})
 target_include_directories(lugre PRIVATE
   ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/monitor
   ${CMAKE_CURRENT_SOURCE_DIR}/plot ${CMAKE_CURRENT_SOURCE_DIR}/paper
-  ${CMAKE_CURRENT_SOURCE_DIR}/bridge)
+  ${CMAKE_CURRENT_SOURCE_DIR}/bridge ${CMAKE_CURRENT_SOURCE_DIR}/fit)
 target_compile_definitions(lugre PRIVATE LUGRE_VERSION="${PROJECT_VERSION}"
                           LUGRE_WEB_ROOT="${CMAKE_INSTALL_FULL_DATADIR}/lugre/web")
-target_link_libraries(lugre PRIVATE lugre_client lugre_common PkgConfig::LWS PkgConfig::CJSON
+target_link_libraries(lugre PRIVATE lugre_client lugre_common lugre_fit PkgConfig::LWS PkgConfig::CJSON
                       Threads::Threads m)
 if(TARGET lugre_server)
   target_link_libraries(lugre PRIVATE lugre_server)

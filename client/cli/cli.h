@@ -194,5 +194,6 @@ int cmd_monitor(lugri_cli *cli, int argc, char **argv);
 int cmd_plot(lugri_cli *cli, int argc, char **argv);
 int cmd_paper(lugri_cli *cli, int argc, char **argv);
 int cmd_bridge(lugri_cli *cli, int argc, char **argv);
+int cmd_fit(lugri_cli *cli, int argc, char **argv);
 
 #endif

@@ -23,6 +23,7 @@ static const s_command s_commands[] = {
     {"simulate", cmd_simulate, "one run of a preset: trace as CSV, cycle metrics"},
     {"sweep", cmd_sweep, "a parameter study: metrics over a grid of parameter values"},
     {"sweep-gather", cmd_sweep_gather, "join the shard files of sweep --out-dir, in grid order"},
+    {"fit", cmd_fit, "estimate the model's parameters from a measured trace (docs/fit.md)"},
     {"linearize", cmd_linearize, "Jacobian, eigenvalues and characteristic polynomial"},
     {"params", cmd_params, "the parameter table, presets, laws and methods"},
     {"create", cmd_create, "create a session"},

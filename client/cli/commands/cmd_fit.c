@@ -1,0 +1,319 @@
+/* cmd_fit.c: `lugre fit`: the model's parameters from a measured trace (and, with --stribeck,
+ * the static ones from a steady-state curve first). The engine is fit/ (lugre_fit); this file
+ * turns the options into a lugri_fit_spec and the result into the table or the JSON object.
+ * It runs in this process (the daemon's Fit request is not there yet). docs/fit.md. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "cli.h"
+#include "fit.h"
+#include "fit_cli.h"
+#include "plot.h"
+#include "read_file.h"
+
+#define S_MAX_FILE ((size_t)512 << 20)
+
+typedef struct s_prog {
+    int quiet;
+    double last;
+    int stage;
+} s_prog;
+
+static double s_now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* a line per stage and start, and at most one a second in between */
+static int s_progress(void *arg, const lugri_fit_progress *p)
+{
+    s_prog *sp = arg;
+    double now = s_now();
+    int key = p->stage * 1000 + p->start;
+    if (sp->quiet || (key == sp->stage && now - sp->last < 1.0))
+        return 0;
+    sp->stage = key;
+    sp->last = now;
+    fprintf(stderr,
+            "lugre fit: stage %d/%d (first %.4g s)%s%.0d: iteration %d, %d model runs, cost "
+            "%.4g\n",
+            p->stage, p->stages, p->horizon, p->stage == 1 ? ", start " : "",
+            p->stage == 1 ? p->start + 1 : 0, p->iterations, p->evaluations, p->cost);
+    return 0;
+}
+
+static int s_col_of(const char *name)
+{
+    for (int c = 0; c < LUGRI_FIT_NCOL; c++)
+        if (strcmp(name, lugri_fit_col_names[c]) == 0)
+            return c;
+    return -1;
+}
+
+/* --free NAME[,NAME...] into parameter ids */
+static int s_parse_free(const cli_spec *spec, const char *list, lugri_fit_spec *fs)
+{
+    char buf[512];
+    snprintf(buf, sizeof buf, "%s", list);
+    char *save = NULL;
+    fs->np = 0;
+    for (char *tok = strtok_r(buf, ",", &save); tok; tok = strtok_r(NULL, ",", &save)) {
+        int id = lugri_fit_param_find(tok);
+        if (id < 0) {
+            if (lugre_field_find(tok))
+                return cli_usage(spec, "--free %s: not a parameter that can be fitted (%s)", tok,
+                                 LUGRI_FIT_PARAMS);
+            return cli_usage(spec, "--free %s: unknown parameter (%s)", tok, LUGRI_FIT_PARAMS);
+        }
+        for (int k = 0; k < fs->np; k++)
+            if (fs->free[k] == id)
+                return cli_usage(spec, "--free: %s named twice", tok);
+        if (fs->np == LUGRI_FIT_MAXP)
+            return cli_usage(spec, "--free: at most %d parameters", LUGRI_FIT_MAXP);
+        fs->free[fs->np++] = id;
+    }
+    if (fs->np == 0)
+        return cli_usage(spec, "--free: no parameter named");
+    return -1;
+}
+
+static int s_parse_bounds(const cli_spec *spec, const cli_list *b, lugri_fit_spec *fs)
+{
+    for (size_t i = 0; i < b->n; i++) {
+        char buf[256];
+        snprintf(buf, sizeof buf, "%s", b->v[i]);
+        char *eq = strchr(buf, '='), *colon = eq ? strchr(eq, ':') : NULL;
+        if (!eq || !colon)
+            return cli_usage(spec, "--bounds %s: expected NAME=LO:HI", b->v[i]);
+        *eq = *colon = '\0';
+        int id = lugri_fit_param_find(buf), k = -1;
+        for (int j = 0; id >= 0 && j < fs->np; j++)
+            if (fs->free[j] == id)
+                k = j;
+        if (k < 0)
+            return cli_usage(spec, "--bounds %s: %s is not among --free", b->v[i], buf);
+        double lo, hi;
+        if (cli_parse_double(eq + 1, &lo) != 0 || cli_parse_double(colon + 1, &hi) != 0)
+            return cli_usage(spec, "--bounds %s: LO and HI must be numbers", b->v[i]);
+        if (!(lo > 0) || !(hi > lo))
+            return cli_usage(spec, "--bounds %s: need 0 < LO < HI (the search is in log scale)",
+                             b->v[i]);
+        fs->lo[k] = lo;
+        fs->hi[k] = hi;
+    }
+    return -1;
+}
+
+static int s_parse_weights(const cli_spec *spec, const char *list, double w[LUGRI_FIT_NCOL])
+{
+    char buf[256];
+    snprintf(buf, sizeof buf, "%s", list);
+    char *save = NULL;
+    for (char *tok = strtok_r(buf, ",", &save); tok; tok = strtok_r(NULL, ",", &save)) {
+        char *eq = strchr(tok, '=');
+        if (!eq)
+            return cli_usage(spec, "--weights %s: expected COLUMN=W", tok);
+        *eq = '\0';
+        int c = s_col_of(tok);
+        double v;
+        if (c < 0)
+            return cli_usage(spec, "--weights: unknown column '%s' (x, v, l, F, z)", tok);
+        if (cli_parse_double(eq + 1, &v) != 0 || v < 0)
+            return cli_usage(spec, "--weights %s=%s: W must be a number >= 0", tok, eq + 1);
+        w[c] = v;
+    }
+    return -1;
+}
+
+static int s_read(const cli_spec *spec, const char *flag, const char *path, char **data,
+                  size_t *len)
+{
+    char err[512];
+    if (read_file(path, S_MAX_FILE, data, len, err, sizeof err) != 0)
+        return cli_usage(spec, "%s%s%s", flag ? flag : "", flag ? " " : "", err);
+    return -1;
+}
+
+int cmd_fit(lugri_cli *cli, int argc, char **argv)
+{
+    (void)cli;
+    const char *preset = NULL, *free_list = NULL, *weights = NULL, *plot = NULL, *stribeck = NULL;
+    cli_list set = {0}, bounds = {0};
+    int json = 0, quiet = 0, starts = 0, stages = 0, max_iter = 0;
+    double max_seconds = 0;
+    cli_opt opts[] = {
+        {ROW_STR("preset", &preset, "NAME", "the model to start from (see 'lugre params')"),
+         ROW_DEF("paper-fig4")},
+        {ROW_LIST("set", &set, "NAME=VALUE", "parameter override on the preset (the start)")},
+        {ROW_STR("free", &free_list, "NAME[,NAME...]",
+                 "the parameters to estimate (" LUGRI_FIT_PARAMS ")")},
+        {ROW_LIST("bounds", &bounds, "NAME=LO:HI",
+                  "bounds of a free parameter (default: the parameter table's range, within "
+                  "1e-6..1e6 times the start)")},
+        {ROW_STR("weights", &weights, "COL=W[,...]",
+                 "residual weights of the columns x, v, l, F, z (0 leaves one out; default: 1 / "
+                 "the noise estimated from the data)")},
+        {ROW_FLAG("json", &json,
+                  "print one JSON object: parameters (value, stderr, start, ...), rms, noise, "
+                  "cost, converged, iterations, evaluations, seconds, correlation")},
+        {ROW_STR("plot", &plot, "FILE.png",
+                 "draw measured against fitted, per column, with the residuals (gnuplot)"),
+         ROW_FLAGS(OPT_PATH)},
+        {ROW_STR("stribeck", &stribeck, "CURVE.csv",
+                 "first fit Fc, Fs, vs, alpha, sigma2 to a steady-state curve (columns v,F)"),
+         ROW_FLAGS(OPT_PATH)},
+        {ROW_INT("starts", &starts, "N", "starts of the first stage (default 8)"),
+         ROW_RANGE(1, 64)},
+        {ROW_INT("stages", &stages, "N",
+                 "growing-horizon stages: the first fits 1/2^(N-1) of the trace (default 4)"),
+         ROW_RANGE(1, 10)},
+        {ROW_INT("max-iterations", &max_iter, "N", "iterations per least-squares run (200)"),
+         ROW_RANGE(1, 100000)},
+        {ROW_DBL("max-seconds", &max_seconds, "S", "give up after this long (exit 1)"),
+         ROW_POSITIVE},
+        {ROW_FLAG("quiet", &quiet, "no progress lines on stderr")},
+        OPT_ROW_END};
+    cli_spec spec = CLI_SPEC(
+        "lugre fit", "[TRACE.csv]",
+        "Estimates the --free parameters of the model from a measured trace: the columns among "
+        "x, v, l, F, z that TRACE.csv has (the header of 'lugre simulate --csv', or any subset "
+        "with t) are the measurements; vp and u, when present, are the inputs sample by sample. "
+        "Weighted least squares over log parameters (Levenberg-Marquardt, MINPACK) with the "
+        "exact Jacobian from CVODES sensitivities, a growing horizon and several starts. "
+        "Prints estimates with standard errors; a parameter the data cannot determine is "
+        "reported with its correlated partner. Exit 1 when the fit did not converge. With "
+        "--stribeck alone, only the static fit. docs/fit.md describes the procedure.",
+        0, 1);
+    char *pos[CLI_MAXPOS];
+    int npos;
+    int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);
+    if (rc >= 0)
+        goto done;
+    if (npos == 0 && !stribeck) {
+        rc = cli_usage(&spec, "no TRACE.csv given (or --stribeck CURVE.csv alone)");
+        goto done;
+    }
+    if (npos == 1 && !free_list) {
+        rc = cli_usage(&spec, "--free NAME[,NAME...] is required with a trace");
+        goto done;
+    }
+    char err[512];
+    lugri_fit_spec fs;
+    memset(&fs, 0, sizeof fs);
+    if (cli_model_check(preset, &set, &fs.model, err, sizeof err) != LUGRE_OK) {
+        rc = cli_usage(&spec, "%s", err);
+        goto done;
+    }
+    for (int c = 0; c < LUGRI_FIT_NCOL; c++)
+        fs.weight[c] = -1;
+    if (npos == 1) {
+        if ((rc = s_parse_free(&spec, free_list, &fs)) >= 0)
+            goto done;
+        for (int j = 0; j < fs.np; j++)
+            lugri_fit_default_bounds(fs.free[j], lugri_fit_param_get(&fs.model.p, fs.free[j]),
+                                     &fs.lo[j], &fs.hi[j]);
+        if ((rc = s_parse_bounds(&spec, &bounds, &fs)) >= 0)
+            goto done;
+        if (weights && (rc = s_parse_weights(&spec, weights, fs.weight)) >= 0)
+            goto done;
+    } else if (bounds.n || weights || plot) {
+        rc = cli_usage(&spec, "--bounds, --weights and --plot need a TRACE.csv");
+        goto done;
+    }
+    if (plot && plot_check_out(plot, err, sizeof err) != 0) {
+        rc = cli_usage(&spec, "--plot: %s", err);
+        goto done;
+    }
+    fit_cli_out out;
+    memset(&out, 0, sizeof out);
+    /* step 1 of the procedure: the static parameters from the curve */
+    if (stribeck) {
+        char *data = NULL;
+        size_t len = 0;
+        if ((rc = s_read(&spec, "--stribeck", stribeck, &data, &len)) >= 0)
+            goto done;
+        lugri_curve curve;
+        int prc = lugri_curve_parse(data, len, &curve, err, sizeof err);
+        free(data);
+        if (prc != LUGRE_OK) {
+            rc = cli_usage(&spec, "--stribeck %s: %s", stribeck, err);
+            goto done;
+        }
+        int st_free[LUGRI_STRIBECK_NP] = {1, 1, 1, 1, 1};
+        prc = lugri_stribeck_fit(&curve, &fs.model.p, st_free, &out.st, err, sizeof err);
+        lugri_curve_free(&curve);
+        if (prc != LUGRE_OK) {
+            rc = cli_usage(&spec, "%s", err);
+            goto done;
+        }
+        out.has_stribeck = 1;
+        fs.model.p.Fc = out.st.value[0];
+        fs.model.p.Fs = out.st.value[1];
+        fs.model.p.vs = out.st.value[2];
+        fs.model.p.alpha = out.st.value[3];
+        fs.model.p.sigma2 = out.st.value[4];
+        /* the dynamic step starts from the static result, within the bounds */
+        for (int j = 0; j < fs.np && !opt_given(opts, "bounds"); j++)
+            lugri_fit_default_bounds(fs.free[j], lugri_fit_param_get(&fs.model.p, fs.free[j]),
+                                     &fs.lo[j], &fs.hi[j]);
+    }
+    lugri_trace tr;
+    memset(&tr, 0, sizeof tr);
+    if (npos == 1) {
+        char *data = NULL;
+        size_t len = 0;
+        if ((rc = s_read(&spec, NULL, pos[0], &data, &len)) >= 0)
+            goto done;
+        int prc = lugri_trace_parse(data, len, &tr, err, sizeof err);
+        free(data);
+        if (prc != LUGRE_OK) {
+            rc = cli_usage(&spec, "%s: %s", pos[0], err);
+            goto done;
+        }
+        s_prog prog = {.quiet = quiet, .last = 0, .stage = -1};
+        fs.starts = starts;
+        fs.stages = stages;
+        fs.max_iterations = max_iter;
+        fs.max_seconds = max_seconds;
+        fs.progress = s_progress;
+        fs.progress_arg = &prog;
+        prc = lugri_fit_run(&tr, &fs, &out.res, err, sizeof err);
+        if (prc == LUGRE_EINVAL) {
+            lugri_trace_free(&tr);
+            rc = cli_usage(&spec, "%s", err);
+            goto done;
+        }
+        if (prc != LUGRE_OK) {
+            lugri_trace_free(&tr);
+            fprintf(stderr, "lugre fit: %s\n", err);
+            rc = CLI_EXIT_FAIL;
+            goto done;
+        }
+        out.has_fit = 1;
+        out.spec = &fs;
+    }
+    if (json)
+        fit_cli_json(stdout, &out);
+    else
+        fit_cli_table(stdout, &out);
+    rc = CLI_EXIT_OK;
+    if (out.has_fit && plot && fit_cli_plot(plot, &tr, &fs, &out.res, err, sizeof err) != 0) {
+        fprintf(stderr, "lugre fit: --plot %s: %s\n", plot, err);
+        rc = CLI_EXIT_FAIL;
+    }
+    if ((out.has_fit && !out.res.converged) || (out.has_stribeck && !out.st.converged)) {
+        fprintf(stderr, "lugre fit: did not converge: %s\n",
+                out.has_fit && !out.res.converged ? out.res.reason : out.st.reason);
+        rc = CLI_EXIT_FAIL;
+    }
+    lugri_trace_free(&tr);
+done:
+    cli_list_free(&set);
+    cli_list_free(&bounds);
+    return rc;
+}
