@@ -270,6 +270,20 @@ if(TARGET lugre AND TARGET lugre_client)
   set_tests_properties(test_sweep_shards PROPERTIES TIMEOUT 300 LABELS integration)
 endif()
 
+# ---- lugre fit (#20): the fitting engine, the sensitivities under it, and the command ----
+if(TARGET lugre_fit)
+  lugre_test(test_fit test_fit.c lugre_fit)
+  set_tests_properties(test_fit PROPERTIES LABELS unit)
+  # the 20 s six-parameter fit of docs/fit.md's worked example
+  add_test(NAME test_fit_six COMMAND test_fit slow)
+  set_tests_properties(test_fit_six PROPERTIES LABELS slow TIMEOUT 600)
+  if(TARGET lugre)
+    add_test(NAME test_fit_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_fit_cli.sh
+                                       $<TARGET_FILE:lugre>)
+    set_tests_properties(test_fit_cli PROPERTIES LABELS integration TIMEOUT 300)
+  endif()
+endif()
+
 # Labels, for a fast inner loop (`ctest --preset default -L unit`):
 #   unit         one module in-process, no daemon process (seconds in all)
 #   integration  programs as processes on loopback (lugred, lugre, controllers)
