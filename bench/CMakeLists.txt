@@ -54,3 +54,11 @@ if(TARGET lugred AND TARGET lugre_client)
   target_compile_definitions(bench_load PRIVATE LUGRED_PATH="$<TARGET_FILE:lugred>")
   add_dependencies(bench_load lugred)
 endif()
+
+# bench_fit: a six-parameter fit of a 20 s trace, the sensitivity Jacobian of lugre fit
+# against finite differences in the same run (seconds, model runs; see bench/README.md).
+if(TARGET lugre_fit)
+  add_executable(bench_fit bench_fit.c)
+  target_link_libraries(bench_fit PRIVATE lugre_fit lugre_common)
+  target_include_directories(bench_fit PRIVATE ${PROJECT_SOURCE_DIR}/sim)
+endif()
