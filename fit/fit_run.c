@@ -382,10 +382,12 @@ int lugri_fit_run(const lugri_trace *tr, const lugri_fit_spec *sp, lugri_fit_res
         f->qhi[j] = log(sp->hi[j]);
     }
     size_t mmax = tr->n * (size_t)f->fm.ncols;
-    double *r = malloc(mmax * sizeof *r);
-    double *fjac = malloc(mmax * (size_t)sp->np * sizeof *fjac);
-    f->Jq = malloc(mmax * (size_t)sp->np * sizeof *f->Jq);
-    if (!r || !fjac || !f->Jq || mmax > (size_t)1 << 30) {
+    /* lmder counts residuals in an int */
+    int too_big = mmax * (size_t)sp->np > (size_t)1 << 30;
+    double *r = too_big ? NULL : malloc(mmax * sizeof *r);
+    double *fjac = too_big ? NULL : malloc(mmax * (size_t)sp->np * sizeof *fjac);
+    f->Jq = too_big ? NULL : malloc(mmax * (size_t)sp->np * sizeof *f->Jq);
+    if (!r || !fjac || !f->Jq) {
         snprintf(err, errlen, "fit: out of memory for %zu residuals", mmax);
         rc = LUGRE_ENOMEM;
         goto out;

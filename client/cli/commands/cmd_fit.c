@@ -141,7 +141,6 @@ static int s_read(const cli_spec *spec, const char *flag, const char *path, char
 
 int cmd_fit(lugri_cli *cli, int argc, char **argv)
 {
-    (void)cli;
     const char *preset = NULL, *free_list = NULL, *weights = NULL, *plot = NULL, *stribeck = NULL;
     cli_list set = {0}, bounds = {0};
     int json = 0, quiet = 0, starts = 0, stages = 0, max_iter = 0;
@@ -194,6 +193,9 @@ int cmd_fit(lugri_cli *cli, int argc, char **argv)
     int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);
     if (rc >= 0)
         goto done;
+    if (cli->server && !quiet)
+        fprintf(stderr, "lugre fit: the fit runs in this process (lugred has no Fit request "
+                        "yet); --server is not used\n");
     if (npos == 0 && !stribeck) {
         rc = cli_usage(&spec, "no TRACE.csv given (or --stribeck CURVE.csv alone)");
         goto done;
@@ -217,8 +219,6 @@ int cmd_fit(lugri_cli *cli, int argc, char **argv)
         for (int j = 0; j < fs.np; j++)
             lugri_fit_default_bounds(fs.free[j], lugri_fit_param_get(&fs.model.p, fs.free[j]),
                                      &fs.lo[j], &fs.hi[j]);
-        if ((rc = s_parse_bounds(&spec, &bounds, &fs)) >= 0)
-            goto done;
         if (weights && (rc = s_parse_weights(&spec, weights, fs.weight)) >= 0)
             goto done;
     } else if (bounds.n || weights || plot) {
@@ -257,11 +257,13 @@ int cmd_fit(lugri_cli *cli, int argc, char **argv)
         fs.model.p.vs = out.st.value[2];
         fs.model.p.alpha = out.st.value[3];
         fs.model.p.sigma2 = out.st.value[4];
-        /* the dynamic step starts from the static result, within the bounds */
-        for (int j = 0; j < fs.np && !opt_given(opts, "bounds"); j++)
+        /* the dynamic step starts from the static result: the default bounds around it */
+        for (int j = 0; j < fs.np; j++)
             lugri_fit_default_bounds(fs.free[j], lugri_fit_param_get(&fs.model.p, fs.free[j]),
                                      &fs.lo[j], &fs.hi[j]);
     }
+    if (npos == 1 && (rc = s_parse_bounds(&spec, &bounds, &fs)) >= 0)
+        goto done;
     lugri_trace tr;
     memset(&tr, 0, sizeof tr);
     if (npos == 1) {
