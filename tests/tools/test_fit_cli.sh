@@ -51,4 +51,30 @@ assert abs(v/107-1) < 1e-3, v' "$tmp/fit.json" || fail "sigma1 not recovered: $(
   --max-iterations 1 --stages 1 --starts 1 --quiet >/dev/null 2>"$tmp/err"; st=$?
 [ $st -eq 1 ] || fail "one iteration: exit $st, not 1"
 grep -q "did not converge" "$tmp/err" || fail "one iteration: no reason: $(cat "$tmp/err")"
+# the static fit alone: a Stribeck curve (Fc 2.94, Fs 5.88, vs 0.1, alpha 1, sigma2 0.2)
+python3 -c '
+import math
+print("v,F")
+for i in range(20):
+    v = 0.005 * (3 / 0.005) ** (i / 19)
+    for s in (1, -1):
+        g = 2.94 + (5.88 - 2.94) * math.exp(-v / 0.1)
+        print("%.9g,%.9g" % (s * v, s * (g + 0.2 * v) + 0.01 * math.sin(7 * i + s)))
+' >"$tmp/curve.csv"
+"$lugre" fit --stribeck "$tmp/curve.csv" --set sigma2=0.1 --json >"$tmp/st.json" 2>"$tmp/err"; st=$?
+[ $st -eq 0 ] || fail "--stribeck: exit $st: $(cat "$tmp/err")"
+python3 -c 'import json,sys; p=json.load(open(sys.argv[1]))["stribeck"]["parameters"]
+assert abs(p["Fc"]["value"]/2.94-1) < 0.02 and abs(p["vs"]["value"]/0.1-1) < 0.1, p' \
+  "$tmp/st.json" || fail "--stribeck: not recovered: $(cat "$tmp/st.json")"
+printf 'v,F\n0.1,3\n0.2,3\n' >"$tmp/curve_short.csv"
+expect_usage "at least 6 velocities" --stribeck "$tmp/curve_short.csv"
+printf 'v,G\n0.1,3\n' >"$tmp/curve_bad.csv"
+expect_usage "the columns must be v,F" --stribeck "$tmp/curve_bad.csv"
+# --plot draws measured against fitted (gnuplot, from scripts/deps.sh)
+if command -v gnuplot >/dev/null; then
+  "$lugre" fit "$tmp/xvl.csv" --preset paper-sigma2-0.2 --set sigma1=140 --free sigma1 \
+    --starts 1 --plot "$tmp/fit.png" >/dev/null 2>"$tmp/err" || fail "--plot: $(cat "$tmp/err")"
+  [ -s "$tmp/fit.png" ] || fail "--plot wrote no image"
+  grep -q "stage 1/" "$tmp/err" || fail "no progress line on stderr: $(cat "$tmp/err")"
+fi
 exit $rc
