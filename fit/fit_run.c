@@ -364,7 +364,8 @@ int lugri_fit_run(const lugri_trace *tr, const lugri_fit_spec *sp, lugri_fit_res
             lo = fmin(lo, tr->col[c][i]);
             hi = fmax(hi, tr->col[c][i]);
         }
-        double floor = fmax(1e-9 * (hi - lo), 1e-15);
+        /* noise-free data (a simulation): the model's own accuracy is the floor */
+        double floor = fmax(1e-6 * (hi - lo), 1e-15);
         w[c] = sp->weight[c] < 0 ? 1.0 / fmax(res->noise[c], floor) : sp->weight[c];
         res->weight[c] = w[c];
     }
