@@ -14,7 +14,7 @@ endif()
 # bench_core: project vs. a minimal CVODE program vs. scipy on the paper's Figure 4 case.
 add_executable(bench_core bench_core.c cvode_floor.c)
 target_link_libraries(bench_core PRIVATE lugre_common lugre_sim
-  SUNDIALS::cvode SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense m)
+  SUNDIALS::cvodes SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense m)
 # Where bench_core finds scipy_baseline.py by default (--scipy-script overrides it).
 target_compile_definitions(bench_core PRIVATE BENCH_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 
@@ -23,7 +23,7 @@ target_compile_definitions(bench_core PRIVATE BENCH_SOURCE_DIR="${CMAKE_CURRENT_
 if(TARGET lugred)
   add_executable(bench_service bench_service.c bench_proc.c service_latency.c)
   target_link_libraries(bench_service PRIVATE lugre_common lugre_sim lugre_proto PkgConfig::ZMQ
-    SUNDIALS::cvode SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense m)
+    SUNDIALS::cvodes SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense m)
   # batch_step, gapped round trips, ipc and the embedded inproc server (service_latency.c)
   find_package(Threads REQUIRED)
   target_link_libraries(bench_service PRIVATE lugre_server Threads::Threads lugre_test_support)
@@ -64,4 +64,12 @@ if(TARGET lugre_fmus)
   target_compile_definitions(bench_fmu PRIVATE LUGRE_FMU3_PATH="${LUGRE_FMU3}"
                              LUGRE_CMAKE="${CMAKE_COMMAND}")
   add_dependencies(bench_fmu lugre_fmus)
+endif()
+
+# bench_fit: a six-parameter fit of a 20 s trace, the sensitivity Jacobian of lugre fit
+# against finite differences in the same run (seconds, model runs; see bench/README.md).
+if(TARGET lugre_fit)
+  add_executable(bench_fit bench_fit.c)
+  target_link_libraries(bench_fit PRIVATE lugre_fit lugre_common)
+  target_include_directories(bench_fit PRIVATE ${PROJECT_SOURCE_DIR}/sim)
 endif()
