@@ -59,8 +59,13 @@ static int s_roots(double t, const double *y, double *g, void *ctx)
      * error ("root found at and very near t"). Below 1e-100 vth only the sign matters. */
     double floor_g = 1e-100 * s->vth;
     g[ROOT_V] = fabs(v) > floor_g ? v : (v < 0 ? -floor_g : floor_g);
-    g[ROOT_VPLUS] = v - s->vth;
-    g[ROOT_VMINUS] = v + s->vth;
+    /* The threshold roots are never exactly 0 either, nor so small that their products
+     * underflow: just after a root was located at v = vth, t is small and CVODE's probe step
+     * (about 1e-14 t) does not move v by an ulp, so an exact 0 there and at the probe is the
+     * same error. |v| = vth counts as inside the band [-vth, vth]. */
+    double up = v - s->vth, down = v + s->vth;
+    g[ROOT_VPLUS] = up != 0 ? up : -floor_g;
+    g[ROOT_VMINUS] = down != 0 ? down : floor_g;
     return 0;
 }
 

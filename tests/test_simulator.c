@@ -1109,6 +1109,26 @@ static void test_new_rejects_invalid_and_destroy_null(void **state)
  * stay events (regression: v ~ 1e-159 gave "more than 100000 events in one step", and a
  * subnormal v CVODE's "root found at and very near t"). Both states come from a controller
  * holding the capsule with vp = 0; 30 s of rest must step cleanly with few events. */
+/* A restart just before v reaches the stick threshold (bench_fmu's variable steps found it):
+ * the root is located at t ~ 7e-5, where CVODE's probe step does not move v by an ulp, and an
+ * exact 0 of v - vth at the root and at the probe was "root found at and very near t". */
+static void test_threshold_root_near_a_restart(void **state)
+{
+    (void)state;
+    lugre_model m = paper_model();
+    m.x0.x = 66.108051910206441;
+    m.x0.l = 2.8519480897937828;
+    m.x0.v = 0.04992709692100139;
+    m.x0.z = 0.0017430277461878102;
+    lugre_solver_opts o;
+    lugre_solver_opts_default(&o);
+    lugre_sim *s = make_sim(&m, &o);
+    lugre_step_out out;
+    run_steps(s, 10, &out);
+    assert_true(out.s.v > 0.05);
+    lugre_sim_destroy(&s);
+}
+
 static void test_tiny_velocity_at_rest(void **state)
 {
     (void)state;
@@ -1164,6 +1184,7 @@ int main(void)
         cmocka_unit_test(test_max_internal_steps_spans_events),
         cmocka_unit_test(test_new_rejects_invalid_and_destroy_null),
         cmocka_unit_test(test_tiny_velocity_at_rest),
+        cmocka_unit_test(test_threshold_root_near_a_restart),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
