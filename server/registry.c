@@ -14,6 +14,12 @@
 struct lugri_quota {
     lugri_quota *next; /* hash chain */
     uint32_t sessions;
+    /* batch work: the ring of this client's Runs (bat_cur: the next to get a slice), and
+     * this client's place in the ring of clients with Runs */
+    lugri_session *bat_cur;
+    uint32_t nbatch;
+    lugri_quota *bq_prev, *bq_next;
+    uint64_t slices; /* batch slices given to this client's Runs */
     char key[];
 };
 
@@ -29,6 +35,8 @@ struct lugri_registry {
     lugri_session *active;
     uint32_t nactive;
     lugri_deadline_heap due; /* real-time sessions by their next step's deadline */
+    lugri_quota *bq_cur;     /* the client whose Run gets the next batch slice */
+    uint32_t nbatch, nbatch_clients;
     lugri_registry_hooks hooks;
 };
 
@@ -313,6 +321,94 @@ lugri_session *lugri_registry_next(const lugri_registry *r, size_t *cursor)
     return NULL;
 }
 
+/* ---- batch work: Runs, round robin over clients, then over each client's Runs ---------- */
+
+/* A new Run or client joins at the end of its ring's round: just before the current one. */
+static void s_batch_add(lugri_registry *r, lugri_session *s)
+{
+    lugri_quota *c = s->client;
+    if (s->in_batch || !c)
+        return;
+    if (c->bat_cur) {
+        s->bat_next = c->bat_cur;
+        s->bat_prev = c->bat_cur->bat_prev;
+        s->bat_prev->bat_next = s;
+        c->bat_cur->bat_prev = s;
+    } else {
+        s->bat_prev = s->bat_next = s;
+        c->bat_cur = s;
+        if (r->bq_cur) {
+            c->bq_next = r->bq_cur;
+            c->bq_prev = r->bq_cur->bq_prev;
+            c->bq_prev->bq_next = c;
+            r->bq_cur->bq_prev = c;
+        } else {
+            c->bq_prev = c->bq_next = c;
+            r->bq_cur = c;
+        }
+        r->nbatch_clients++;
+    }
+    c->nbatch++;
+    s->in_batch = 1;
+    r->nbatch++;
+}
+
+static void s_batch_remove(lugri_registry *r, lugri_session *s)
+{
+    lugri_quota *c = s->client;
+    if (!s->in_batch)
+        return;
+    if (--c->nbatch == 0) {
+        c->bat_cur = NULL;
+        if (c->bq_next == c) {
+            r->bq_cur = NULL;
+        } else {
+            c->bq_prev->bq_next = c->bq_next;
+            c->bq_next->bq_prev = c->bq_prev;
+            if (r->bq_cur == c)
+                r->bq_cur = c->bq_next;
+        }
+        c->bq_prev = c->bq_next = NULL;
+        r->nbatch_clients--;
+    } else {
+        s->bat_prev->bat_next = s->bat_next;
+        s->bat_next->bat_prev = s->bat_prev;
+        if (c->bat_cur == s)
+            c->bat_cur = s->bat_next;
+    }
+    s->bat_prev = s->bat_next = NULL;
+    s->in_batch = 0;
+    r->nbatch--;
+}
+
+lugri_session *lugri_registry_batch_next(lugri_registry *r)
+{
+    lugri_quota *c = r->bq_cur;
+    if (!c)
+        return NULL;
+    lugri_session *s = c->bat_cur;
+    c->bat_cur = s->bat_next;
+    c->slices++;
+    r->bq_cur = c->bq_next;
+    return s;
+}
+
+uint32_t lugri_registry_batch_count(const lugri_registry *r)
+{
+    return r->nbatch;
+}
+
+uint32_t lugri_registry_batch_clients(const lugri_registry *r)
+{
+    return r->nbatch_clients;
+}
+
+uint64_t lugri_registry_client_slices(const lugri_registry *r, const char *client_key)
+{
+    const lugri_quota *c = s_client_find(r, client_key ? client_key : "");
+    return c ? c->slices : 0;
+}
+
 /* ---- active list -------------------------------------------------------------------------- */
 
 void lugri_registry_set_active(lugri_registry *r, lugri_session *s, int active)
@@ -327,6 +423,7 @@ void lugri_registry_set_active(lugri_registry *r, lugri_session *s, int active)
         r->nactive++;
     } else if (!active && s->in_active) {
         lugri_deadline_heap_remove(&r->due, &s->rt_deadline);
+        s_batch_remove(r, s);
         if (s->act_prev)
             s->act_prev->act_next = s->act_next;
         else
@@ -415,6 +512,8 @@ void lugri_registry_set_running(lugri_registry *r, lugri_session *s, lugri_run_k
     s->run = run;
     s->run_target = target;
     s->rt_lagging = 0;
+    if (run != LUGRI_RUN_UNTIL)
+        s_batch_remove(r, s);
     if (run == LUGRI_RUN_REALTIME) {
         s->rt_wall0_ms = lugri_mono_ms();
         s->rt_step0 = lugre_sim_step_index(s->sim);
@@ -422,5 +521,7 @@ void lugri_registry_set_running(lugri_registry *r, lugri_session *s, lugri_run_k
     } else {
         lugri_registry_unschedule(r, s);
         lugri_registry_set_active(r, s, run != LUGRI_RUN_NONE);
+        if (run == LUGRI_RUN_UNTIL)
+            s_batch_add(r, s);
     }
 }

@@ -60,6 +60,16 @@ void lugri_registry_unschedule(lugri_registry *r, lugri_session *s);
  * next step's deadline), or LUGRI_RUN_NONE; in the active list or the deadline heap. */
 void lugri_registry_set_running(lugri_registry *r, lugri_session *s, lugri_run_kind run,
                                 uint64_t target);
+/* Batch work: the Runs (LUGRI_RUN_UNTIL), in a ring per client and a ring of the clients
+ * that have Runs (the client as the quota counts it). batch_next gives the next slice: to the
+ * next client in turn, and of that client to its next Run, so that a client with one Run gets
+ * as many slices as a client with 200; NULL when no Run is left. Starting, stopping or
+ * removing a Run keeps both rings in order. */
+lugri_session *lugri_registry_batch_next(lugri_registry *r);
+uint32_t lugri_registry_batch_count(const lugri_registry *r);   /* Runs */
+uint32_t lugri_registry_batch_clients(const lugri_registry *r); /* clients with a Run */
+/* The slices batch_next gave to a client key's Runs so far (0 when it holds no session). */
+uint64_t lugri_registry_client_slices(const lugri_registry *r, const char *client_key);
 /* The session whose deadline comes first (*due_ns when not NULL), NULL when none. */
 lugri_session *lugri_registry_next_due(const lugri_registry *r, int64_t *due_ns);
 uint32_t lugri_registry_scheduled_count(const lugri_registry *r);

@@ -1,7 +1,9 @@
 /* server.c: the poll loop. One thread owns both sockets: ROUTER for requests (REQ clients;
  * DEALER clients too), PUB for the trace stream. Each turn handles the requests that are
- * waiting (at most a few dozen, so timers are never starved), then gives the running sessions
- * one slice of simulation (run_slice_ms in all) and sleeps in zmq_poll until the next request
+ * waiting (at most a few dozen, so timers are never starved), then the timer work: real-time
+ * sessions that are due, then Runs in short slices (run_slice_ms in all), which end the turn
+ * early when a request waits (service.h, docs/scheduling.md), and sleeps in zmq_poll until
+ * the next request
  * or timer, never longer than 100 ms so a stop is noticed promptly (with --spin-us the timer
  * wakes it that much before a real-time deadline and it busy-waits the rest, polling the
  * sockets without blocking, so a request in that window is answered). With CURVE the same loop
@@ -134,6 +136,22 @@ static int s_publish(void *ud, const void *topic, size_t topic_len, const void *
 
 /* ---- receiving -------------------------------------------------------------------------- */
 
+/* The timer work's question between batch slices (service.h: requests before batch work):
+ * does a request or a CURVE handshake wait? ZMQ_EVENTS takes in what libzmq's I/O threads
+ * delivered, without blocking. */
+static int s_pending(void *ud)
+{
+    lugre_server *s = ud;
+    int ev = 0;
+    size_t len = sizeof ev;
+    if (zmq_getsockopt(s->router, ZMQ_EVENTS, &ev, &len) == 0 && (ev & ZMQ_POLLIN))
+        return 1;
+    void *zap = lugri_security_zap_socket(s->sec);
+    len = sizeof ev;
+    ev = 0;
+    return zap && zmq_getsockopt(zap, ZMQ_EVENTS, &ev, &len) == 0 && (ev & ZMQ_POLLIN);
+}
+
 static void s_frame_error(lugre_server *s, const zmq_msg_t *id, int delim, const char *fmt,
                           size_t nframes)
 {
@@ -257,6 +275,7 @@ int lugre_server_new(lugre_server **out, const lugre_server_config *c, void *zmq
         return rc;
     }
     lugri_service_set_sink(s->svc, s_publish, s);
+    lugri_service_set_sched_hooks(s->svc, &(lugri_sched_hooks){.pending = s_pending, .ud = s});
     /* --realtime-priority: this thread (the loop's, in lugred) before the first socket, so
      * that libzmq's I/O threads, started with it, inherit the priority; the --state-dir
      * writer thread, started by lugri_service_new(), keeps the normal scheduler */

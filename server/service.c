@@ -107,6 +107,25 @@ static int64_t s_ns(double ms)
     return (int64_t)llround(ms * 1e6);
 }
 
+void lugri_service_set_sched_hooks(lugri_service *svc, const lugri_sched_hooks *h)
+{
+    if (h)
+        svc->sched = *h;
+    else
+        memset(&svc->sched, 0, sizeof svc->sched);
+}
+
+static double s_now(const lugri_service *svc)
+{
+    return svc->sched.now_ms ? svc->sched.now_ms(svc->sched.ud) : lugri_mono_ms();
+}
+
+static void s_event(const lugri_service *svc, lugri_sched_event ev, const lugri_session *s)
+{
+    if (svc->sched.event)
+        svc->sched.event(svc->sched.ud, ev, s);
+}
+
 void lugri_service_set_running(lugri_service *svc, lugri_session *s, lugri_run_kind run,
                                uint64_t target)
 {
@@ -123,27 +142,37 @@ static void s_step_failed(lugri_service *svc, lugri_session *s, const char *err)
     lugri_service_set_running(svc, s, LUGRI_RUN_NONE, UINT64_MAX);
 }
 
-/* Advances a Run until its target, or until slice_end. Returns the wait (ms) it needs before
- * more work: 0 when work is left, INFINITY when it is done. */
+/* One slice of a Run: steps until its target, or until slice_end (at least one step; the
+ * clock is read after every step, a step being far longer than a clock read). What it
+ * recorded is published when the Run ends, or when the session last published run_slice_ms
+ * ago: a lone Run publishes full batches, as it did with one slice per turn. Returns the wait
+ * (ms) it needs before more work: 0 when work is left, INFINITY when it is done. */
 static double s_advance(lugri_service *svc, lugri_session *s, double slice_end)
 {
     uint64_t k = 0;
     char err[256];
+    double now = 0;
     while (lugre_sim_step_index(s->sim) < s->run_target) {
         lugre_step_out out;
         if (lugri_session_step(s, &out, &svc->sink, err, sizeof err) != LUGRE_OK) {
             s_step_failed(svc, s, err);
             break;
         }
-        if ((++k & 15) == 0 && lugri_mono_ms() >= slice_end)
+        k++;
+        if ((now = s_now(svc)) >= slice_end)
             break;
     }
     svc->stats.steps += k;
+    svc->stats.batch_slices++;
     lugri_service_touch(svc, s);
-    lugri_session_flush(s, &svc->sink);
+    int done = s->run == LUGRI_RUN_NONE || lugre_sim_step_index(s->sim) >= s->run_target;
+    if (done || now - s->bat_flush_ms >= svc->cfg.run_slice_ms || now < s->bat_flush_ms) {
+        lugri_session_flush(s, &svc->sink);
+        s->bat_flush_ms = now;
+    }
     if (s->run == LUGRI_RUN_NONE)
         return INFINITY;
-    if (lugre_sim_step_index(s->sim) >= s->run_target) {
+    if (done) {
         LOG_DEBUG(svc->log, "session %u reached step %llu", s->id,
                   (unsigned long long)lugre_sim_step_index(s->sim));
         lugri_service_set_running(svc, s, LUGRI_RUN_NONE, UINT64_MAX);
@@ -161,8 +190,9 @@ static void s_rt_visit(lugri_service *svc, lugri_session *s, double share_end)
 {
     uint64_t k = 0, step = lugre_sim_step_index(s->sim);
     char err[256];
+    s_event(svc, LUGRI_SCHED_RT_VISIT, s);
     while (step < s->run_target) {
-        double now = lugri_mono_ms();
+        double now = s_now(svc);
         if (lugri_session_rt_deadline_ms(s, step + 1) > now || (k > 0 && now >= share_end))
             break;
         lugre_step_out out;
@@ -172,7 +202,7 @@ static void s_rt_visit(lugri_service *svc, lugri_session *s, double share_end)
         }
         k++;
         step = lugre_sim_step_index(s->sim);
-        if (lugri_mono_ms() > lugri_session_rt_deadline_ms(s, step + 1)) {
+        if (s_now(svc) > lugri_session_rt_deadline_ms(s, step + 1)) {
             s->deadline_misses++;
             svc->stats.deadline_misses++;
         }
@@ -188,7 +218,7 @@ static void s_rt_visit(lugri_service *svc, lugri_session *s, double share_end)
         lugri_service_set_running(svc, s, LUGRI_RUN_NONE, UINT64_MAX);
         return;
     }
-    double now = lugri_mono_ms();
+    double now = s_now(svc);
     uint64_t due = lugri_session_rt_due(s, now);
     double per_s = lugre_sim_opts(s->sim)->dt / s->rt_factor;
     if (due > step + 1 && (double)(due - step) * per_s > 1.0) {
@@ -208,7 +238,7 @@ static void s_rt_visit(lugri_service *svc, lugri_session *s, double share_end)
  * turn but never starves the others. */
 static void s_rt_turn(lugri_service *svc, double budget_ms)
 {
-    double now = lugri_mono_ms();
+    double now = s_now(svc);
     int64_t now_ns = s_ns(now), due;
     lugri_session *batch = NULL, **tail = &batch, *s;
     uint32_t n = 0;
@@ -223,7 +253,7 @@ static void s_rt_turn(lugri_service *svc, double budget_ms)
     for (lugri_session *next; batch; batch = next) {
         next = batch->rt_visit_next;
         batch->rt_visit_next = NULL;
-        s_rt_visit(svc, batch, lugri_mono_ms() + share);
+        s_rt_visit(svc, batch, s_now(svc) + share);
     }
 }
 
@@ -231,6 +261,16 @@ int64_t lugri_service_next_deadline_ns(const lugri_service *svc)
 {
     int64_t due;
     return lugri_registry_next_due(svc->reg, &due) ? due : -1;
+}
+
+/* Real time first: before every batch slice, the real-time sessions due by now get their
+ * visit. */
+static void s_rt_check(lugri_service *svc, double budget_ms)
+{
+    s_event(svc, LUGRI_SCHED_RT_CHECK, NULL);
+    int64_t due = lugri_service_next_deadline_ns(svc);
+    if (due >= 0 && (double)due / 1e6 <= s_now(svc))
+        s_rt_turn(svc, budget_ms);
 }
 
 int lugri_service_tick(lugri_service *svc, double budget_ms, int max_wait_ms)
@@ -242,27 +282,32 @@ int lugri_service_tick(lugri_service *svc, double budget_ms, int max_wait_ms)
     }
     double wait = max_wait_ms;
     s_rt_turn(svc, budget_ms);
-    /* Runs: the active sessions that are not in the deadline heap */
-    uint32_t runs =
-        lugri_registry_active_count(svc->reg) - lugri_registry_scheduled_count(svc->reg);
-    if (runs > 0) {
-        double per = (budget_ms - (lugri_mono_ms() - now)) / runs;
-        if (per < budget_ms / 4 / runs)
-            per = budget_ms / 4 / runs; /* real time took the turn: Runs still move */
-        /* a Run yields at the next real-time deadline (after 16 steps at least) */
-        int64_t rt_next = lugri_service_next_deadline_ns(svc);
-        for (lugri_session *s = lugri_registry_active(svc->reg), *next; s; s = next) {
-            next = s->act_next; /* s may leave the list */
-            if (s->run != LUGRI_RUN_UNTIL)
-                continue;
-            double end = lugri_mono_ms() + per;
-            if (rt_next >= 0 && (double)rt_next / 1e6 < end)
-                end = (double)rt_next / 1e6;
-            double w = s_advance(svc, s, end);
-            if (w < wait)
-                wait = w;
+    /* then batch work: Runs in short slices, round robin over the clients, for up to
+     * budget_ms; a waiting request ends the turn (the loop answers it and comes back), but
+     * not before one slice, so that batch work moves however busy the sockets are */
+    double end = s_now(svc) + budget_ms;
+    for (uint32_t k = 0; lugri_registry_batch_count(svc->reg) > 0; k++) {
+        if (k > 0 && s_now(svc) >= end)
+            break;
+        if (k > 0 && svc->sched.pending && svc->sched.pending(svc->sched.ud)) {
+            svc->stats.batch_yields++;
+            s_event(svc, LUGRI_SCHED_YIELD, NULL);
+            break;
         }
+        s_rt_check(svc, budget_ms);
+        lugri_session *s = lugri_registry_batch_next(svc->reg);
+        if (!s)
+            break; /* the real-time visits ended the last Run (a solver failure's stop) */
+        /* a slice also yields at the next real-time deadline */
+        double slice_end = s_now(svc) + LUGRI_BATCH_SLICE_MS;
+        int64_t rt_next = lugri_service_next_deadline_ns(svc);
+        if (rt_next >= 0 && (double)rt_next / 1e6 < slice_end)
+            slice_end = (double)rt_next / 1e6;
+        s_event(svc, LUGRI_SCHED_SLICE, s);
+        (void)s_advance(svc, s, slice_end);
     }
+    if (lugri_registry_batch_count(svc->reg) > 0)
+        wait = 0;
     if (svc->ckpt) { /* what time is left of the turn, and at least a little */
         double ck_budget = budget_ms - (lugri_mono_ms() - now);
         int w = lugri_checkpoint_tick(svc->ckpt, &svc->scope, ck_budget > 1.0 ? ck_budget : 1.0);
@@ -271,7 +316,7 @@ int lugri_service_tick(lugri_service *svc, double budget_ms, int max_wait_ms)
     }
     int64_t due = lugri_service_next_deadline_ns(svc);
     if (due >= 0) {
-        double w = (double)due / 1e6 - lugri_mono_ms();
+        double w = (double)due / 1e6 - s_now(svc);
         if (w < wait)
             wait = w;
     }

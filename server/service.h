@@ -1,5 +1,5 @@
 /* service.h: the daemon without its sockets: configuration, the session registry, the stream
- * sink, statistics and the timer work (Run slices, real-time sessions, idle expiry). The
+ * sink, statistics and the timer work (real-time sessions, Run slices, idle expiry). The
  * poll loop (server.c) feeds it request bytes and takes reply bytes; the tests drive it the
  * same way with no socket at all. Single-threaded. */
 #ifndef LUGRI_SERVER_SERVICE_H
@@ -29,7 +29,24 @@ typedef struct lugri_service_stats {
     uint64_t bytes_in, bytes_out;
     uint64_t deadline_misses; /* real-time steps taken after their successor was due */
     uint64_t step_replays;    /* Step retries answered from a session's last Step (no client_id) */
+    uint64_t batch_slices;    /* slices of Run work (service.c: the order of work) */
+    uint64_t batch_yields;    /* turns of Run work cut short by a waiting request */
 } lugri_service_stats;
+
+/* What the timer work asks of the outside, and tells it (lugri_service_set_sched_hooks). */
+typedef enum lugri_sched_event {
+    LUGRI_SCHED_RT_CHECK, /* the deadline heap was looked at (before every batch slice) */
+    LUGRI_SCHED_RT_VISIT, /* a real-time session got its visit */
+    LUGRI_SCHED_SLICE,    /* a Run got a slice */
+    LUGRI_SCHED_YIELD     /* a request waits: the turn ends */
+} lugri_sched_event;
+
+typedef struct lugri_sched_hooks {
+    int (*pending)(void *ud);   /* 1 when a request waits on a socket (NULL: never) */
+    double (*now_ms)(void *ud); /* the monotonic clock [ms] (NULL: lugri_mono_ms); tests */
+    void (*event)(void *ud, lugri_sched_event ev, const lugri_session *s); /* NULL; tests */
+    void *ud;
+} lugri_sched_hooks;
 
 typedef struct lugri_service {
     lugre_server_config cfg;
@@ -49,6 +66,7 @@ typedef struct lugri_service {
     lugre_step_out *batch_outs;   /* owned: BatchStep's step outputs between threads */
     size_t batch_outs_cap;
     size_t batch_outs_bytes; /* at most this much of them (a pass's worth): 4 MiB */
+    lugri_sched_hooks sched; /* the timer work's view of the sockets and the clock */
 } lugri_service;
 
 int lugri_service_new(lugri_service **out, const lugre_server_config *cfg, const lugri_log *log,
@@ -68,11 +86,22 @@ void lugri_service_drop_session(lugri_service *svc, lugri_session *s);
 void lugri_service_set_running(lugri_service *svc, lugri_session *s, lugri_run_kind run,
                                uint64_t target);
 
+/* The order of work (docs/scheduling.md): real time first, then requests, then batch. NULL
+ * hooks: the defaults (no request ever waits, the real clock, no events). */
+void lugri_service_set_sched_hooks(lugri_service *svc, const lugri_sched_hooks *h);
+
+/* A Run's slice [ms]: the longest it steps before the real-time heap and the sockets are
+ * looked at again, and the unit of the fair share between clients. */
+#define LUGRI_BATCH_SLICE_MS 0.1
+
 /* The timer work of one loop turn: every real-time session whose step is due gets one visit
- * (in deadline order, an equal share of budget_ms each), then the Runs advance for what is
- * left of budget_ms; batches are published, idle sessions expired once a second. Returns how
- * long the loop may wait for traffic before the next timer work is due (rounded up to whole
- * ms, real-time deadlines included): 0 when work is left, at most max_wait_ms. */
+ * (in deadline order, an equal share of budget_ms each); then Runs take slices of
+ * LUGRI_BATCH_SLICE_MS, round robin over clients and then over each client's Runs
+ * (lugri_registry_batch_next), for up to budget_ms. Before every slice the due real-time
+ * sessions get their visit, and after the first a waiting request (hooks.pending) ends the
+ * turn. Batches are published, idle sessions expired once a second. Returns how long the loop
+ * may wait for traffic before the next timer work is due (rounded up to whole ms, real-time
+ * deadlines included): 0 when work is left, at most max_wait_ms. */
 int lugri_service_tick(lugri_service *svc, double budget_ms, int max_wait_ms);
 /* When the earliest real-time step is due, CLOCK_MONOTONIC [ns] (lugri_mono_ms() * 1e6);
  * -1 with no real-time session running. The poll loop arms its timerfd at this. */

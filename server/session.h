@@ -89,6 +89,10 @@ struct lugri_session {
     /* the registry's list of sessions that advance outside requests */
     lugri_session *act_prev, *act_next;
     int in_active;
+    /* the registry's ring of its client's Runs (batch work, served round robin) */
+    lugri_session *bat_prev, *bat_next;
+    int in_batch;
+    double bat_flush_ms; /* when its Run last published a partial batch (service.c) */
 };
 
 /* The simulator a Create or a saved state describes: lugre_sim_new(m, o), then, when sv is not

@@ -270,6 +270,13 @@ if(TARGET lugre AND TARGET lugre_client)
   set_tests_properties(test_sweep_shards PROPERTIES TIMEOUT 300 LABELS integration)
 endif()
 
+# sched: the order of work (real time, then requests, then batch) and the fair share between
+# clients, on a fake clock (server/service.c, registry.c; docs/scheduling.md)
+if(TARGET lugre_server)
+  lugre_server_test(test_sched)
+  set_tests_properties(test_sched PROPERTIES LABELS unit)
+endif()
+
 # Labels, for a fast inner loop (`ctest --preset default -L unit`):
 #   unit         one module in-process, no daemon process (seconds in all)
 #   integration  programs as processes on loopback (lugred, lugre, controllers)
