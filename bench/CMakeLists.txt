@@ -21,7 +21,7 @@ target_compile_definitions(bench_core PRIVATE BENCH_SOURCE_DIR="${CMAKE_CURRENT_
 # bench_service: lugred over TCP loopback (Step round trip vs a bare REQ/REP echo, stream
 # throughput, 10,000 sessions) and where a session's memory goes.
 if(TARGET lugred)
-  add_executable(bench_service bench_service.c bench_proc.c service_latency.c)
+  add_executable(bench_service bench_service.c bench_proc.c service_latency.c bench_tenancy.c)
   target_link_libraries(bench_service PRIVATE lugre_common lugre_sim lugre_proto PkgConfig::ZMQ
     SUNDIALS::cvode SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense m)
   # batch_step, gapped round trips, ipc and the embedded inproc server (service_latency.c)

@@ -11,6 +11,8 @@
  *   4. session_memory_parts  where a session's bytes go: the SUNDIALS pieces one simulator
  *                        holds, measured in this process
  *   5. batch_step, step_round_trip_gapped, step_round_trip_transport  (service_latency.c)
+ *   6. tenancy           real time, lockstep Steps and batch work of different clients on one
+ *                        daemon, and the fair share between clients (bench_tenancy.c)
  * The daemon is the built lugred binary, started as a separate process on free loopback
  * ports; the echo baseline is a separate process too. Usage: bench_service [--quick]
  * [--lugred PATH]. */
@@ -37,6 +39,7 @@
 #include <zmq.h>
 
 #include "bench_proc.h"
+#include "bench_tenancy.h"
 #include "support/clock.h"
 #include "support/fs.h"
 #include "service_latency.h"
@@ -596,22 +599,29 @@ int main(int argc, char **argv)
     opt_row rows[] = {
         {ROW_FLAG("quick", &quick, "short runs (a tenth of the counts), for a smoke test")},
         {ROW_STR("lugred", &path, "PATH", "the daemon to measure (default: the one built here)")},
-        {ROW_STR("only", &only, "PART", "batch_step or latency: that part alone")},
+        {ROW_STR("only", &only, "PART", "batch_step, latency or tenancy: that part alone")},
         OPT_ROW_END};
     opt_spec spec = {.prog = "bench_service",
                      .args = "",
                      .summary = "lugred over TCP loopback: the Step round trip beside a bare "
                                 "REQ/REP echo, stream throughput, 10,000 sessions, where a "
                                 "session's memory goes, BatchStep against single Steps, round "
-                                "trips with idle gaps beside a bare echo, and ipc:// and "
-                                "inproc beside tcp; one JSON line per figure.",
+                                "trips with idle gaps beside a bare echo, ipc:// and "
+                                "inproc beside tcp, and many clients on one daemon "
+                                "(tenancy); one JSON line per figure.",
                      .max_pos = 0};
     int prc = opt_parse_exit(&spec, rows, argc, argv);
     if (prc >= 0)
         return prc;
-    if (only && strcmp(only, "batch_step") && strcmp(only, "latency")) {
-        fprintf(stderr, "bench_service: --only: '%s' is not batch_step or latency\n", only);
+    if (only && strcmp(only, "batch_step") && strcmp(only, "latency") && strcmp(only, "tenancy")) {
+        fprintf(stderr, "bench_service: --only: '%s' is not batch_step, latency or tenancy\n",
+                only);
         return 2;
+    }
+    if (only && !strcmp(only, "tenancy")) {
+        signal(SIGPIPE, SIG_IGN);
+        bench_tenancy(path, quick);
+        return 0;
     }
     if (only) {
         daemon_proc d1;
@@ -636,5 +646,6 @@ int main(int argc, char **argv)
     stop_lugred(&d, 0);
     bench_sessions(path, quick ? 2000 : 10000, quick ? 1000 : 5000);
     bench_memory_parts(quick ? 1000 : 10000);
+    bench_tenancy(path, quick);
     return 0;
 }
