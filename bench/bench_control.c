@@ -11,7 +11,13 @@
  *    clock: SessionInfo.realtime_epoch_ms; for --server, the midpoint of the Create round
  *    trip), and how many steps the inputs lagged. Beside it, in the same run, the floor: a
  *    bare timerfd loop (poll, then read) at the same period for up to 3 s, the lateness of
- *    each wake-up behind its expiry (floor_median_ms, floor_p99_ms). The same at 10 kHz
+ *    each wake-up behind its expiry (floor_median_ms, floor_p99_ms); and the floor across
+ *    processes, which a sample that reaches a controller crosses too: a bare timerfd loop in
+ *    a child process (this program's second mode, --pubsub-floor-child) publishing each
+ *    deadline over a plain libzmq PUB to a SUB here, on the run's transport, each deadline's
+ *    arrival lateness (pubsub_floor_median_ms, pubsub_floor_p99_ms; ratio_median_pubsub and
+ *    ratio_p99_pubsub: the pacing over them; target at 1 kHz over TCP loopback: <= 1.3 and
+ *    <= 2). The same at 10 kHz
  *    (dt 0.1 ms), and 100 sessions at 1 kHz followed by one subscriber (pacing only: no
  *    controller can answer 100 kHz of samples through one REQ socket), with the daemon's
  *    deadline misses from Stats.
@@ -383,6 +389,127 @@ static void s_floor_json(double dt, double duration, double *floor_med, double *
     free(f);
 }
 
+/* ---- the cross-process floor: a timerfd loop publishing each deadline over PUB ----------- */
+
+#define PUBSUB_CHILD "--pubsub-floor-child" /* bench_control's second mode: the publisher */
+
+/* The publisher, in a process of its own (bench_control --pubsub-floor-child EP DT SECONDS):
+ * a bare timerfd loop at period DT that sends each wake-up's deadline (int64 ns on
+ * CLOCK_MONOTONIC) over a plain libzmq PUB connected to EP, then a one-byte end. */
+static int s_pubsub_child(int argc, char **argv)
+{
+    if (argc != 5)
+        return 2;
+    double dt = atof(argv[3]), duration = atof(argv[4]);
+    void *ctx = zmq_ctx_new(), *pub = zmq_socket(ctx, ZMQ_PUB);
+    int hwm = 1000000, linger = 2000;
+    zmq_setsockopt(pub, ZMQ_SNDHWM, &hwm, sizeof hwm);
+    zmq_setsockopt(pub, ZMQ_LINGER, &linger, sizeof linger);
+    int fd = timerfd_create(CLOCK_MONOTONIC, 0);
+    if (!(dt > 0) || fd < 0 || zmq_connect(pub, argv[2]) != 0)
+        return 1;
+    struct timespec ts = {0, 300000000};
+    nanosleep(&ts, NULL); /* the subscription reaches the PUB side */
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    int64_t per = llround(dt * 1e9), start = (int64_t)ts.tv_sec * 1000000000 + ts.tv_nsec + per;
+    struct itimerspec its = {.it_interval = {per / 1000000000, per % 1000000000},
+                             .it_value = {start / 1000000000, start % 1000000000}};
+    timerfd_settime(fd, TFD_TIMER_ABSTIME, &its, NULL);
+    for (uint64_t k = 0, total = (uint64_t)(duration / dt); k < total;) {
+        struct pollfd p = {fd, POLLIN, 0};
+        uint64_t exp = 0;
+        if (poll(&p, 1, 1000) <= 0 || read(fd, &exp, sizeof exp) != sizeof exp)
+            break;
+        k += exp; /* the latest expiry is the one this wake-up answers */
+        int64_t due = start + (int64_t)(k - 1) * per;
+        zmq_send(pub, &due, sizeof due, 0);
+    }
+    zmq_send(pub, "", 1, 0);
+    close(fd);
+    zmq_close(pub);
+    zmq_ctx_term(ctx);
+    return 0;
+}
+
+/* The floor of pacing across processes: the publisher above in a child process, a SUB here
+ * (bound on the transport of the run: tcp loopback or ipc), each deadline's arrival lateness
+ * [s]. NAN for inproc (no second process there) or when nothing arrived. */
+static void s_pubsub_floor(double dt, double duration, double *med, double *p99)
+{
+    *med = *p99 = NAN;
+    if (!strcmp(s_transport, "inproc"))
+        return;
+    size_t cap = (size_t)(duration / dt) + 16, n = 0;
+    double *lag = calloc(cap, sizeof *lag);
+    void *ctx = zmq_ctx_new(), *sub = zmq_socket(ctx, ZMQ_SUB);
+    int hwm = 1000000, to = 3000, linger = 0;
+    zmq_setsockopt(sub, ZMQ_RCVHWM, &hwm, sizeof hwm);
+    zmq_setsockopt(sub, ZMQ_RCVTIMEO, &to, sizeof to);
+    zmq_setsockopt(sub, ZMQ_LINGER, &linger, sizeof linger);
+    zmq_setsockopt(sub, ZMQ_SUBSCRIBE, "", 0);
+    char ep[256], bind[128];
+    size_t eplen = sizeof ep;
+    if (!strcmp(s_transport, "ipc"))
+        snprintf(bind, sizeof bind, "ipc:///tmp/bench_control-%d-floor", (int)getpid());
+    else
+        snprintf(bind, sizeof bind, "tcp://127.0.0.1:*");
+    pid_t pid = -1;
+    if (lag && zmq_bind(sub, bind) == 0 &&
+        zmq_getsockopt(sub, ZMQ_LAST_ENDPOINT, ep, &eplen) == 0) {
+        char dts[32], durs[32];
+        snprintf(dts, sizeof dts, "%.17g", dt);
+        snprintf(durs, sizeof durs, "%.17g", duration);
+        char *argv[] = {(char *)"bench_control", (char *)PUBSUB_CHILD, ep, dts, durs, NULL};
+        pid = fork();
+        if (pid == 0) { /* this process has threads and contexts: nothing but exec */
+            execv("/proc/self/exe", argv);
+            _exit(127);
+        }
+    }
+    while (pid > 0 && n < cap) {
+        int64_t due;
+        int got = zmq_recv(sub, &due, sizeof due, 0);
+        struct timespec ts;
+        clock_gettime(CLOCK_MONOTONIC, &ts);
+        if (got != (int)sizeof due)
+            break; /* the end, or nothing for 3 s */
+        lag[n++] = (double)((int64_t)ts.tv_sec * 1000000000 + ts.tv_nsec - due) * 1e-9;
+    }
+    if (pid > 0) {
+        kill(pid, SIGTERM);
+        waitpid(pid, NULL, 0);
+    }
+    zmq_close(sub);
+    zmq_ctx_term(ctx);
+    if (n) {
+        qsort(lag, n, sizeof *lag, cmp_dbl_asc);
+        *med = s_q(lag, n, 0.5);
+        *p99 = s_q(lag, n, 0.99);
+    } else {
+        fprintf(stderr, "bench_control: the pub/sub floor: no deadline arrived\n");
+    }
+    free(lag);
+}
+
+/* A JSON number in ms, or null when not measured. */
+static const char *s_ms(char *buf, size_t len, double s)
+{
+    if (isfinite(s))
+        snprintf(buf, len, "%.3f", 1e3 * s);
+    else
+        snprintf(buf, len, "null");
+    return buf;
+}
+
+static const char *s_ratio(char *buf, size_t len, double x, double floor)
+{
+    if (isfinite(x / floor) && floor > 0)
+        snprintf(buf, len, "%.2f", x / floor);
+    else
+        snprintf(buf, len, "null");
+    return buf;
+}
+
 static int s_realtime(const char *server, double duration, double dt)
 {
     s_case c = {.name = "position",
@@ -392,8 +519,9 @@ static int s_realtime(const char *server, double duration, double dt)
                 .target = 0.1,
                 .mode = LUGRE_MODE_REALTIME,
                 .factor = 1.0};
-    double fm, fp;
+    double fm, fp, qm, qp;
     s_floor_json(dt, duration < 3 ? duration : 3, &fm, &fp);
+    s_pubsub_floor(dt, duration < 3 ? duration : 3, &qm, &qp);
     size_t per = (size_t)(duration / c.dt) + 1024;
     s_rec rec = {.cap = per};
     rec.in = calloc(per, sizeof *rec.in);
@@ -405,6 +533,7 @@ static int s_realtime(const char *server, double duration, double dt)
     if (rc == 0) {
         /* lag is ascending already */
         double pm = s_q(lag, n, 0.5), pp = s_q(lag, n, 0.99);
+        char b[4][32];
         printf("{\"bench\":\"control_realtime_pacing\",\"transport\":\"%s\","
                "\"law\":\"position\",\"preset\":\"%s\","
                "\"sessions\":1,\"factor\":1,\"dt\":%g,\"duration_s\":%g,\"wall_s\":%.3f,"
@@ -415,7 +544,8 @@ static int s_realtime(const char *server, double duration, double dt)
                "\"pace_clock\":\"%s\",\"clock_start_uncertainty_ms\":%.3f,\"inputs_sent\":%llu,"
                "\"input_lag_hist\":[%llu,%llu,%llu,%llu],\"inputs_next_step_pct\":%.3f,"
                "\"input_lag_mean\":%.4f,\"input_lag_max\":%llu,\"deadline_misses\":%llu,"
-               "\"gaps\":%llu,\"filled\":%llu,\"lost\":%llu}\n",
+               "\"gaps\":%llu,\"filled\":%llu,\"lost\":%llu,\"pubsub_floor_median_ms\":%s,"
+               "\"pubsub_floor_p99_ms\":%s,\"ratio_median_pubsub\":%s,\"ratio_p99_pubsub\":%s}\n",
                s_transport, c.preset, c.dt, duration, r.wall_s, (unsigned long long)r.samples, n,
                1e3 * pm, 1e3 * s_q(lag, n, 0.9), 1e3 * pp, 1e3 * s_q(lag, n, 0.999),
                1e3 * (n ? lag[n - 1] : NAN), 1e3 * (n ? lag[0] : NAN), 1e3 * fm, 1e3 * fp, pm / fm,
@@ -425,8 +555,9 @@ static int s_realtime(const char *server, double duration, double dt)
                (unsigned long long)r.lag_hist[2], (unsigned long long)r.lag_hist[3],
                r.inputs_sent ? 100.0 * (double)r.lag_hist[0] / (double)r.inputs_sent : NAN,
                r.lag_mean, (unsigned long long)r.lag_max, (unsigned long long)r.deadline_misses,
-               (unsigned long long)r.gaps, (unsigned long long)r.filled,
-               (unsigned long long)r.lost);
+               (unsigned long long)r.gaps, (unsigned long long)r.filled, (unsigned long long)r.lost,
+               s_ms(b[0], sizeof b[0], qm), s_ms(b[1], sizeof b[1], qp),
+               s_ratio(b[2], sizeof b[2], pm, qm), s_ratio(b[3], sizeof b[3], pp, qp));
         fflush(stdout);
     }
     free(rec.in);
@@ -466,8 +597,9 @@ static void s_multi_samples(void *arg, uint32_t sid, const lugre_sample *smp, si
 
 static int s_realtime_multi(const char *server, uint32_t sessions, double duration, double dt)
 {
-    double fm, fp;
+    double fm, fp, qm, qp;
     s_floor_json(dt, duration < 3 ? duration : 3, &fm, &fp);
+    s_pubsub_floor(dt, duration < 3 ? duration : 3, &qm, &qp);
     s_multi *m = calloc(1, sizeof *m);
     lugre_client *c = NULL;
     lugre_client_opts o;
@@ -579,6 +711,7 @@ static int s_realtime_multi(const char *server, uint32_t sessions, double durati
     if (rc == 0 && m->n_lag) {
         qsort(m->lag, m->n_lag, sizeof *m->lag, cmp_dbl_asc);
         double pm = s_q(m->lag, m->n_lag, 0.5), pp = s_q(m->lag, m->n_lag, 0.99);
+        char b[4][32];
         printf("{\"bench\":\"control_realtime_pacing\",\"transport\":\"%s\","
                "\"law\":\"none\",\"preset\":\"canudas1995\","
                "\"sessions\":%u,\"factor\":1,\"dt\":%g,\"duration_s\":%g,\"paced_samples\":%zu,"
@@ -586,13 +719,16 @@ static int s_realtime_multi(const char *server, uint32_t sessions, double durati
                "\"pace_p999_ms\":%.3f,\"pace_max_ms\":%.3f,\"floor_median_ms\":%.3f,"
                "\"floor_p99_ms\":%.3f,\"ratio_median\":%.2f,\"ratio_p99\":%.2f,"
                "\"pace_clock\":\"%s\",\"inputs_sent\":0,\"deadline_misses\":%llu,"
-               "\"steps\":%llu,\"window_s\":%.3f,\"lost\":%llu}\n",
+               "\"steps\":%llu,\"window_s\":%.3f,\"lost\":%llu,\"pubsub_floor_median_ms\":%s,"
+               "\"pubsub_floor_p99_ms\":%s,\"ratio_median_pubsub\":%s,\"ratio_p99_pubsub\":%s}\n",
                s_transport, sessions, dt, duration, m->n_lag, 1e3 * pm,
                1e3 * s_q(m->lag, m->n_lag, 0.9), 1e3 * pp, 1e3 * s_q(m->lag, m->n_lag, 0.999),
                1e3 * m->lag[m->n_lag - 1], 1e3 * fm, 1e3 * fp, pm / fm, pp / fp,
                s_same_host ? "daemon_epoch" : "create_midpoint",
                (unsigned long long)(st1.deadline_misses - st0.deadline_misses),
-               (unsigned long long)(st1.steps - st0.steps), window, (unsigned long long)lost);
+               (unsigned long long)(st1.steps - st0.steps), window, (unsigned long long)lost,
+               s_ms(b[0], sizeof b[0], qm), s_ms(b[1], sizeof b[1], qp),
+               s_ratio(b[2], sizeof b[2], pm, qm), s_ratio(b[3], sizeof b[3], pp, qp));
         fflush(stdout);
     }
     lugre_subscriber_destroy(&m->sub);
@@ -610,6 +746,8 @@ static int s_realtime_multi(const char *server, uint32_t sessions, double durati
 int main(int argc, char **argv)
 {
     static const char *const transports[] = {"tcp", "ipc", "inproc", NULL};
+    if (argc >= 2 && !strcmp(argv[1], PUBSUB_CHILD))
+        return s_pubsub_child(argc, argv);
     const char *server = NULL;
     int rounds = 3, quick = 0, rt_only = 0, prio = 0, spin = 0, tr = 0;
     double rt = 60;
