@@ -147,10 +147,15 @@ static uint64_t s_steps_of(s_cl *c, const uint32_t *ids, size_t n)
     return sum;
 }
 
-/* n lockstep Step round trips of one step each [us] into lat (sorted). */
+/* n lockstep Step round trips of one step each [us] into lat (sorted), one every
+ * STEP_PERIOD_S as a controller at 1 kHz sends them (flat out, the client itself would take
+ * a core of the two from the daemon and the figure would measure the machine). */
+#define STEP_PERIOD_S 1e-3
 static void s_steps(s_cl *c, uint32_t id, uint64_t *step, double *lat, size_t n)
 {
+    double next = now_s();
     for (size_t i = 0; i < n; i++) {
+        next += STEP_PERIOD_S;
         Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
         Lugre__V1__Step st = LUGRE__V1__STEP__INIT;
         st.session_id = id;
@@ -163,6 +168,9 @@ static void s_steps(s_cl *c, uint32_t id, uint64_t *step, double *lat, size_t n)
         lat[i] = (now_s() - t0) * 1e6;
         *step = r->step->step_index;
         lugre__v1__reply__free_unpacked(r, NULL);
+        double left = next - now_s();
+        if (left > 0)
+            sleep_s(left);
     }
     qsort(lat, n, sizeof *lat, cmp_dbl);
 }
@@ -231,7 +239,7 @@ static double s_fair_share(s_cl *one, s_cl *many, double secs)
 void bench_tenancy(const char *lugred_path, int quick)
 {
     const double secs = quick ? 3.0 : 10.0;
-    const size_t nsteps = quick ? 2000 : 10000;
+    const size_t nsteps = quick ? 2500 : 9000; /* at 1 kHz: within the window */
     daemon_proc d;
     const char *const extra[] = {"--log-level", "warn", NULL}; /* the default options */
     start_lugred(&d, lugred_path, extra);

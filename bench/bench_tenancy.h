@@ -3,8 +3,8 @@
  * in Run at dt 1 ms flat out, beside
  *   - a real-time session at 1 kHz: its deadline misses (rt_miss_pct_alone,
  *     rt_miss_pct_beside_batch; target <= 1 % and <= 2x alone, one miss of slack);
- *   - a client stepping its own lockstep session: the Step median against the same client
- *     alone (step_median_ratio_beside_batch; target <= 2x + 0.1 ms);
+ *   - a client stepping its own lockstep session at 1 kHz: the Step median against the same
+ *     client alone (step_median_ratio_beside_batch; target <= 2x + 0.1 ms);
  *   - and the batch work's own steps/s against what it gets alone (batch_throughput_ratio;
  *     target >= 0.8);
  * and the fair share: the part of the Run steps a client with one Run gets beside a client
@@ -13,7 +13,7 @@
 #ifndef LUGRI_BENCH_TENANCY_H
 #define LUGRI_BENCH_TENANCY_H
 
-/* quick: 3 s windows and 2,000 Steps (else 10 s and 10,000). */
+/* quick: 3 s windows and 2,500 Steps (else 10 s and 9,000). */
 void bench_tenancy(const char *lugred_path, int quick);
 
 #endif
