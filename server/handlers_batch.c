@@ -5,7 +5,10 @@
  * The items' steps are taken on the batch threads (workers.h, --batch-threads), each session
  * by one thread, in passes: every item with steps left takes up to its share of a bounded
  * buffer of step outputs, then the loop's thread records them (ring, stream, events) in item
- * order. A session's bits do not depend on the thread that stepped it (sim/ is pure).
+ * order. A session's bits do not depend on the thread that stepped it (sim/ is pure). With
+ * real-time sessions running, a pass also ends at the next real-time deadline, and the
+ * sessions due get their visits between passes (real time first: docs/scheduling.md); the
+ * items are not running sessions, so none of them is stepped by both.
  *
  * Exactly once per session: the whole reply goes into the retry cache like any
  * state-changing reply (clients with a client_id); besides, every applied item leaves in its
@@ -15,6 +18,7 @@
  * checked first: no items, a session named twice, or more steps in all than
  * max_steps_per_request refuse the whole batch; an item's own error (unknown session, another
  * owner's, wrong expected_step, a solver failure, the time budget spent) is its result alone. */
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -112,6 +116,7 @@ typedef struct s_batch {
     size_t *todo; /* the items with steps left, this pass */
     lugre_step_out *outs;
     double deadline;
+    double pass_end; /* real time first: a pass ends by the next real-time deadline */
     unsigned pass;
 } s_batch;
 
@@ -123,6 +128,8 @@ static void s_compute(void *ctx, size_t k)
     s_item *it = &b->items[b->todo[k]];
     lugre_sim *sim = it->s->sim;
     it->got = 0;
+    if (k > 0 && lugri_mono_ms() >= b->pass_end)
+        return; /* its turn in the next pass, after the real-time sessions due */
     if (!it->started) {
         /* the batch's first item always starts, as a Step always takes its first step: a
          * budget spent on the checks alone would leave a batch that can never progress */
@@ -150,6 +157,8 @@ static void s_compute(void *ctx, size_t k)
             break;
         it->got++;
         it->done++;
+        if (lugri_mono_ms() >= b->pass_end)
+            break;
     }
     if (it->rc != LUGRE_OK || it->done == it->plan.count)
         it->finished = 1;
@@ -249,6 +258,14 @@ static int s_run(lugri_service *svc, lugri_call *call, s_batch *b)
         size_t share = cap / ntodo, at = 0;
         if (share == 0)
             share = 1, ntodo = cap; /* more items than room: the first cap of them this pass */
+        /* a pass ends at the next real-time deadline (at most LUGRI_BATCH_PASS_MS away), and
+         * the sessions due then get their visits before the next one; with no real-time
+         * session, passes go by the buffer alone */
+        int64_t rt_next = lugri_service_next_deadline_ns(svc);
+        double now = lugri_mono_ms();
+        b->pass_end = INFINITY;
+        if (rt_next >= 0)
+            b->pass_end = fmin((double)rt_next / 1e6, now + LUGRI_BATCH_PASS_MS);
         for (size_t k = 0; k < ntodo; k++) {
             s_item *it = &b->items[b->todo[k]];
             uint32_t rest = it->plan.count - it->done;
@@ -266,6 +283,7 @@ static int s_run(lugri_service *svc, lugri_call *call, s_batch *b)
                 it->last = b->outs[it->out0 + it->got - 1];
         }
         b->pass++;
+        lugri_service_realtime_due(svc);
         size_t still = 0;
         for (size_t i = 0; i < b->n; i++)
             if (!b->items[i].finished)

@@ -273,6 +273,11 @@ static void s_rt_check(lugri_service *svc, double budget_ms)
         s_rt_turn(svc, budget_ms);
 }
 
+void lugri_service_realtime_due(lugri_service *svc)
+{
+    s_rt_check(svc, svc->cfg.run_slice_ms);
+}
+
 int lugri_service_tick(lugri_service *svc, double budget_ms, int max_wait_ms)
 {
     double now = lugri_mono_ms();

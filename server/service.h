@@ -103,6 +103,10 @@ void lugri_service_set_sched_hooks(lugri_service *svc, const lugri_sched_hooks *
  * may wait for traffic before the next timer work is due (rounded up to whole ms, real-time
  * deadlines included): 0 when work is left, at most max_wait_ms. */
 int lugri_service_tick(lugri_service *svc, double budget_ms, int max_wait_ms);
+/* The visits of the real-time sessions due by now (as before every batch slice), for work
+ * inside a request that takes long: BatchStep between its passes. */
+#define LUGRI_BATCH_PASS_MS 0.5 /* the longest BatchStep pass while real time runs */
+void lugri_service_realtime_due(lugri_service *svc);
 /* When the earliest real-time step is due, CLOCK_MONOTONIC [ns] (lugri_mono_ms() * 1e6);
  * -1 with no real-time session running. The poll loop arms its timerfd at this. */
 int64_t lugri_service_next_deadline_ns(const lugri_service *svc);

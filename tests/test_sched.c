@@ -1,6 +1,7 @@
-/* test_sched.c: the order of the daemon's work (server/service.c, registry.c; docs/
- * scheduling.md): real time first, then requests, then batch work (Runs) in short slices,
- * round robin over clients and then over each client's Runs. The service runs on a fake clock
+/* test_sched.c: the order of the daemon's work (server/service.c, registry.c,
+ * handlers_batch.c; docs/scheduling.md): real time first, then requests, then batch work (Runs
+ * in short slices, round robin over clients and then over each client's Runs; BatchStep's
+ * passes). The service runs on a fake clock
  * that moves a little at every read, so every figure here follows from the code and none
  * from the speed of the machine. */
 #include <stdarg.h>
@@ -260,12 +261,65 @@ static void test_request_ends_turn(void **state)
     assert_int_equal(w->svc->stats.batch_yields - y0, 1);
 }
 
+static double s_still(void *ud)
+{
+    return ((world *)ud)->now_ms; /* a clock that stands still */
+}
+
+/* BatchStep beside real time: the real-time session due gets its visit between the batch's
+ * passes, inside the request. The clock the real-time work reads stands still just past the
+ * session's first deadline: it is due for one step, and that step is taken during the batch
+ * (the passes, which read the real clock, end at the deadline: already past). */
+static void test_batch_step_yields_to_realtime(void **state)
+{
+    world *w = *state;
+    uint32_t a = s_session(w, "batch", 0, 1e-4), b = s_session(w, "batch", 0, 1e-4);
+    for (uint32_t id = a; id <= b; id++) { /* stopped: BatchStep steps sessions not running */
+        lugri_session *x = s_get(w, id);
+        lugri_service_set_running(w->svc, x, LUGRI_RUN_NONE, UINT64_MAX);
+    }
+    uint32_t rt = s_session(w, "rt", 1, 1e-3);
+    lugri_session *s = s_get(w, rt);
+    w->now_ms = s->rt_wall0_ms + 1.5;
+    lugri_sched_hooks h = {.now_ms = s_still, .event = s_record, .ud = w};
+    lugri_service_set_sched_hooks(w->svc, &h);
+    Lugre__V1__Step st[2] = {LUGRE__V1__STEP__INIT, LUGRE__V1__STEP__INIT};
+    Lugre__V1__Step *sp[2] = {&st[0], &st[1]};
+    st[0].session_id = a, st[1].session_id = b;
+    st[0].expected_step = lugre_sim_step_index(s_get(w, a)->sim);
+    st[1].expected_step = lugre_sim_step_index(s_get(w, b)->sim);
+    st[0].count = st[1].count = 20;
+    Lugre__V1__BatchStep bs = LUGRE__V1__BATCH_STEP__INIT;
+    bs.n_steps = 2;
+    bs.steps = sp;
+    Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
+    q.body_case = LUGRE__V1__REQUEST__BODY_BATCH_STEP;
+    q.batch_step = &bs;
+    q.request_id = ++w->next_id;
+    w->nev = 0;
+    Lugre__V1__Reply *r = req_dispatch(w->svc, &q, "batch", NULL, NULL, NULL);
+    assert_non_null(r);
+    assert_int_equal(r->body_case, LUGRE__V1__REPLY__BODY_BATCH_STEP);
+    for (int i = 0; i < 2; i++) {
+        assert_null(r->batch_step->results[i]->error);
+        assert_int_equal(r->batch_step->results[i]->step->step_index, st[i].expected_step + 20);
+    }
+    lugre__v1__reply__free_unpacked(r, NULL);
+    size_t visits = 0;
+    for (size_t i = 0; i < w->nev; i++)
+        visits += w->ev[i] == LUGRI_SCHED_RT_VISIT;
+    assert_int_equal(visits, 1);
+    assert_int_equal(lugre_sim_step_index(s->sim), 1);
+    assert_int_equal(s->deadline_misses, 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test_setup_teardown(test_fair_share_rings, setup, teardown),
         cmocka_unit_test_setup_teardown(test_realtime_between_slices, setup, teardown),
         cmocka_unit_test_setup_teardown(test_request_ends_turn, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_batch_step_yields_to_realtime, setup, teardown),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
