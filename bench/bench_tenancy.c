@@ -179,33 +179,33 @@ static void s_steps(s_cl *c, uint32_t id, uint64_t *step, double *lat, size_t n)
 
 typedef struct s_phase {
     uint64_t rt_steps, rt_misses;
-    double step_med_us, step_p99_us;
+    double *lat; /* every round's Step round trips [us] */
+    size_t n_lat;
 } s_phase;
 
 /* A fresh real-time session at 1 kHz of client rt runs for secs; meanwhile client ls steps
- * its own session nsteps times (then waits out the window). Stopped at the end. */
+ * its own session nsteps times (then waits out the window). Both destroyed at the end. */
 static void s_phase_run(s_cl *rt, s_cl *ls, double secs, size_t nsteps, s_phase *out)
 {
     uint32_t ls_id = s_create(ls, 0, 1e-3, 0, 0);
     uint64_t ls_step = 0;
-    double *lat = malloc(nsteps * sizeof *lat);
-    s_steps(ls, ls_id, &ls_step, lat, nsteps / 10 + 1); /* warm up: out of rest */
+    double *warm = malloc((nsteps / 10 + 1) * sizeof *warm);
+    s_steps(ls, ls_id, &ls_step, warm, nsteps / 10 + 1); /* out of rest */
+    free(warm);
     uint32_t rt_id = s_create(rt, 1, 1e-3, 0, 1);
     double t0 = now_s();
     uint64_t step0, miss0, step1, miss1;
     s_get(rt, rt_id, &step0, &miss0);
-    s_steps(ls, ls_id, &ls_step, lat, nsteps);
-    out->step_med_us = quantile(lat, nsteps, 0.5);
-    out->step_p99_us = quantile(lat, nsteps, 0.99);
+    s_steps(ls, ls_id, &ls_step, out->lat + out->n_lat, nsteps);
+    out->n_lat += nsteps;
     double left = secs - (now_s() - t0);
     if (left > 0)
         sleep_s(left);
     s_get(rt, rt_id, &step1, &miss1);
-    out->rt_steps = step1 - step0;
-    out->rt_misses = miss1 - miss0;
+    out->rt_steps += step1 - step0;
+    out->rt_misses += miss1 - miss0;
     s_destroy(rt, rt_id);
     s_destroy(ls, ls_id);
-    free(lat);
 }
 
 /* ---- the figure ------------------------------------------------------------------------- */
@@ -238,8 +238,10 @@ static double s_fair_share(s_cl *one, s_cl *many, double secs)
 
 void bench_tenancy(const char *lugred_path, int quick)
 {
-    const double secs = quick ? 3.0 : 10.0;
-    const size_t nsteps = quick ? 2500 : 9000; /* at 1 kHz: within the window */
+    /* rounds of alone, batch alone, beside: load from elsewhere hits all three alike */
+    const int rounds = quick ? 1 : 3;
+    const double secs = quick ? 3.0 : 4.0;
+    const size_t nsteps = quick ? 2500 : 3500; /* at 1 kHz: within the window */
     daemon_proc d;
     const char *const extra[] = {"--log-level", "warn", NULL}; /* the default options */
     start_lugred(&d, lugred_path, extra);
@@ -248,39 +250,58 @@ void bench_tenancy(const char *lugred_path, int quick)
     s_open(&ls, d.rpc);
     s_open(&batch, d.rpc);
     s_open(&one, d.rpc);
-    fprintf(stderr, "bench_service: tenancy: alone (%.0f s)\n", secs);
-    s_phase alone, beside;
-    s_phase_run(&rt, &ls, secs, nsteps, &alone);
+    s_phase alone = {0}, beside = {0};
+    alone.lat = malloc((size_t)rounds * nsteps * sizeof *alone.lat);
+    beside.lat = malloc((size_t)rounds * nsteps * sizeof *beside.lat);
     /* batch work: 200 sessions of one client, Run flat out at dt 1 ms */
     uint32_t ids[BATCH_SESSIONS];
     for (int i = 0; i < BATCH_SESSIONS; i++)
         ids[i] = s_create(&batch, 0, 1e-3, 0, 0);
-    for (int i = 0; i < BATCH_SESSIONS; i++)
-        s_run(&batch, ids[i], 1e6, 0);
-    fprintf(stderr, "bench_service: tenancy: batch alone (%.0f s)\n", secs);
-    sleep_s(0.5); /* out of rest, where a step costs the solver the most */
-    uint64_t b0 = s_steps_of(&batch, ids, BATCH_SESSIONS);
-    double t0 = now_s();
-    sleep_s(secs);
-    uint64_t b1 = s_steps_of(&batch, ids, BATCH_SESSIONS);
-    double t1 = now_s();
-    fprintf(stderr, "bench_service: tenancy: beside batch (%.0f s)\n", secs);
-    s_phase_run(&rt, &ls, secs, nsteps, &beside);
-    uint64_t b2 = s_steps_of(&batch, ids, BATCH_SESSIONS);
-    double t2 = now_s();
+    uint64_t b_alone = 0, b_beside = 0;
+    double s_alone = 0, s_beside = 0;
+    for (int k = 0; k < rounds; k++) {
+        fprintf(stderr, "bench_service: tenancy: round %d of %d: alone (%.0f s)\n", k + 1, rounds,
+                secs);
+        s_phase_run(&rt, &ls, secs, nsteps, &alone);
+        for (int i = 0; i < BATCH_SESSIONS; i++)
+            s_run(&batch, ids[i], 1e6, 0);
+        fprintf(stderr, "bench_service: tenancy: round %d of %d: batch alone, beside batch\n",
+                k + 1, rounds);
+        sleep_s(k ? 0.2 : 0.5); /* out of rest, where a step costs the solver the most */
+        uint64_t b0 = s_steps_of(&batch, ids, BATCH_SESSIONS);
+        double t0 = now_s();
+        sleep_s(secs);
+        uint64_t b1 = s_steps_of(&batch, ids, BATCH_SESSIONS);
+        double t1 = now_s();
+        s_phase_run(&rt, &ls, secs, nsteps, &beside);
+        uint64_t b2 = s_steps_of(&batch, ids, BATCH_SESSIONS);
+        double t2 = now_s();
+        for (int i = 0; i < BATCH_SESSIONS; i++)
+            s_run(&batch, ids[i], 0, 1);
+        b_alone += b1 - b0, s_alone += t1 - t0;
+        b_beside += b2 - b1, s_beside += t2 - t1;
+    }
     for (int i = 0; i < BATCH_SESSIONS; i++)
         s_destroy(&batch, ids[i]);
-    fprintf(stderr, "bench_service: tenancy: fair share (%.0f s)\n", secs / 2);
-    double share = s_fair_share(&one, &batch, secs / 2);
+    double fs = quick ? secs / 2 : 2 * secs;
+    fprintf(stderr, "bench_service: tenancy: fair share (%.0f s)\n", fs);
+    double share = s_fair_share(&one, &batch, fs);
     s_close(&rt), s_close(&ls), s_close(&batch), s_close(&one);
     stop_lugred(&d, 0);
+    qsort(alone.lat, alone.n_lat, sizeof *alone.lat, cmp_dbl);
+    qsort(beside.lat, beside.n_lat, sizeof *beside.lat, cmp_dbl);
+    double am = quantile(alone.lat, alone.n_lat, 0.5), ap = quantile(alone.lat, alone.n_lat, 0.99);
+    double bm = quantile(beside.lat, beside.n_lat, 0.5),
+           bp = quantile(beside.lat, beside.n_lat, 0.99);
+    free(alone.lat);
+    free(beside.lat);
 
-    double alone_rate = (double)(b1 - b0) / (t1 - t0), beside_rate = (double)(b2 - b1) / (t2 - t1);
+    double alone_rate = (double)b_alone / s_alone, beside_rate = (double)b_beside / s_beside;
     double pa = alone.rt_steps ? 100.0 * (double)alone.rt_misses / (double)alone.rt_steps : NAN;
     double pb = beside.rt_steps ? 100.0 * (double)beside.rt_misses / (double)beside.rt_steps : NAN;
-    double sr = beside.step_med_us / alone.step_med_us, tr = beside_rate / alone_rate;
+    double sr = bm / am, tr = beside_rate / alone_rate;
     int rt_ok = pb <= 1.0 && beside.rt_misses <= 2 * alone.rt_misses + 1;
-    int step_ok = beside.step_med_us <= 2 * alone.step_med_us + 100.0;
+    int step_ok = bm <= 2 * am + 100.0;
     int tp_ok = tr >= 0.8;
     double load = NAN;
     FILE *lf = fopen("/proc/loadavg", "r");
@@ -290,7 +311,7 @@ void bench_tenancy(const char *lugred_path, int quick)
         fclose(lf);
     }
     printf("{\"bench\":\"tenancy\",\"batch_sessions\":%d,\"batch_dt\":0.001,\"rt_hz\":1000,"
-           "\"window_s\":%g,\"rt_steps_alone\":%llu,\"rt_misses_alone\":%llu,"
+           "\"rounds\":%d,\"window_s\":%g,\"rt_steps_alone\":%llu,\"rt_misses_alone\":%llu,"
            "\"rt_miss_pct_alone\":%.3f,\"rt_steps_beside_batch\":%llu,"
            "\"rt_misses_beside_batch\":%llu,\"rt_miss_pct_beside_batch\":%.3f,"
            "\"step_median_us_alone\":%.2f,\"step_p99_us_alone\":%.2f,"
@@ -299,11 +320,10 @@ void bench_tenancy(const char *lugred_path, int quick)
            "\"batch_steps_per_s_beside\":%.0f,\"batch_throughput_ratio\":%.3f,"
            "\"fair_share_one_session_client\":%.3f,\"fair_share_ratio\":%.3f,"
            "\"rt_pass\":%s,\"step_pass\":%s,\"throughput_pass\":%s,\"loadavg_1min\":%.2f}\n",
-           BATCH_SESSIONS, secs, (unsigned long long)alone.rt_steps,
+           BATCH_SESSIONS, rounds, secs, (unsigned long long)alone.rt_steps,
            (unsigned long long)alone.rt_misses, pa, (unsigned long long)beside.rt_steps,
-           (unsigned long long)beside.rt_misses, pb, alone.step_med_us, alone.step_p99_us,
-           beside.step_med_us, beside.step_p99_us, sr, alone_rate, beside_rate, tr, share,
-           share / 0.5, rt_ok ? "true" : "false", step_ok ? "true" : "false",
+           (unsigned long long)beside.rt_misses, pb, am, ap, bm, bp, sr, alone_rate, beside_rate,
+           tr, share, share / 0.5, rt_ok ? "true" : "false", step_ok ? "true" : "false",
            tp_ok ? "true" : "false", load);
     fflush(stdout);
 }

@@ -13,7 +13,8 @@
 #ifndef LUGRI_BENCH_TENANCY_H
 #define LUGRI_BENCH_TENANCY_H
 
-/* quick: 3 s windows and 2,500 Steps (else 10 s and 9,000). */
+/* quick: one round of 3 s windows and 2,500 Steps (else three rounds of 4 s and 3,500:
+ * alone, batch alone, beside batch in each, so that load from elsewhere hits all alike). */
 void bench_tenancy(const char *lugred_path, int quick);
 
 #endif
