@@ -96,6 +96,8 @@ void lugri_service_touch(lugri_service *svc, lugri_session *s)
 
 void lugri_service_drop_session(lugri_service *svc, lugri_session *s)
 {
+    if (s->run == LUGRI_RUN_UNTIL)
+        lugri_session_flush(s, &svc->sink); /* what its last slices recorded */
     lugri_session *x = lugri_registry_remove(svc->reg, s->id);
     if (x && x->stream)
         svc->stats.samples_published_gone += x->stream->published;
@@ -129,6 +131,8 @@ static void s_event(const lugri_service *svc, lugri_sched_event ev, const lugri_
 void lugri_service_set_running(lugri_service *svc, lugri_session *s, lugri_run_kind run,
                                uint64_t target)
 {
+    if (s->run == LUGRI_RUN_UNTIL && run != LUGRI_RUN_UNTIL)
+        lugri_session_flush(s, &svc->sink); /* its slices publish every run_slice_ms */
     lugri_registry_set_running(svc->reg, s, run, target);
 }
 

@@ -30,11 +30,18 @@ typedef struct world {
     lugri_sched_event ev[MAX_EVTS];
     uint32_t ev_sid[MAX_EVTS];
     size_t nev;
+    uint64_t published; /* samples the sink saw */
 } world;
 
 static int s_sink(void *ud, const void *topic, size_t tlen, const void *data, size_t len)
 {
-    (void)ud, (void)topic, (void)tlen, (void)data, (void)len;
+    (void)topic, (void)tlen;
+    world *w = ud;
+    Lugre__V1__TraceBatch *tb = lugre__v1__trace_batch__unpack(NULL, len, data);
+    if (tb) {
+        w->published += tb->n_t;
+        lugre__v1__trace_batch__free_unpacked(tb, NULL);
+    }
     return 0;
 }
 
@@ -261,6 +268,51 @@ static void test_request_ends_turn(void **state)
     assert_int_equal(w->svc->stats.batch_yields - y0, 1);
 }
 
+/* A Run publishes partial batches at most every --run-slice-ms, so its last samples wait in
+ * the ring between slices: stopping the Run publishes them, as destroying it does. */
+static void test_run_stop_publishes_the_rest(void **state)
+{
+    world *w = *state;
+    Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
+    Lugre__V1__Create c = LUGRE__V1__CREATE__INIT;
+    Lugre__V1__SolverSettings so = LUGRE__V1__SOLVER_SETTINGS__INIT;
+    Lugre__V1__StreamSettings st = LUGRE__V1__STREAM_SETTINGS__INIT;
+    so.method = LUGRE__V1__METHOD__RK4;
+    so.dt = 1e-4;
+    st.enabled = 1;
+    st.batch_samples = 4096; /* not full here */
+    c.ring_capacity = 8192;
+    c.preset = (char *)"canudas1995";
+    c.solver = &so;
+    c.stream = &st;
+    q.body_case = LUGRE__V1__REQUEST__BODY_CREATE;
+    q.create = &c;
+    uint32_t ids[2];
+    for (int k = 0; k < 2; k++) {
+        rq(w, &q, "batch", &ids[k]);
+        Lugre__V1__Request r = LUGRE__V1__REQUEST__INIT;
+        Lugre__V1__Run run = LUGRE__V1__RUN__INIT;
+        run.session_id = ids[k];
+        run.until = 1e6;
+        r.body_case = LUGRE__V1__REQUEST__BODY_RUN;
+        r.run = &run;
+        rq(w, &r, "batch", NULL);
+    }
+    (void)lugri_service_tick(w->svc, 2.0, 100); /* 2 ms: within one publishing interval */
+    uint64_t taken =
+        lugre_sim_step_index(s_get(w, ids[0])->sim) + lugre_sim_step_index(s_get(w, ids[1])->sim);
+    assert_true(w->published < taken); /* the slices after each Run's first kept theirs */
+    Lugre__V1__Request r = LUGRE__V1__REQUEST__INIT;
+    Lugre__V1__Run run = LUGRE__V1__RUN__INIT;
+    run.session_id = ids[0];
+    run.stop = 1;
+    r.body_case = LUGRE__V1__REQUEST__BODY_RUN;
+    r.run = &run;
+    rq(w, &r, "batch", NULL);
+    lugri_service_drop_session(w->svc, s_get(w, ids[1]));
+    assert_int_equal(w->published, taken);
+}
+
 static double s_still(void *ud)
 {
     return ((world *)ud)->now_ms; /* a clock that stands still */
@@ -320,6 +372,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_realtime_between_slices, setup, teardown),
         cmocka_unit_test_setup_teardown(test_request_ends_turn, setup, teardown),
         cmocka_unit_test_setup_teardown(test_batch_step_yields_to_realtime, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_run_stop_publishes_the_rest, setup, teardown),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
