@@ -481,6 +481,8 @@ static void s_pubsub_floor(double dt, double duration, double *med, double *p99)
     }
     zmq_close(sub);
     zmq_ctx_term(ctx);
+    if (!strncmp(bind, "ipc://", 6))
+        unlink(bind + 6); /* the socket file the bind made */
     if (n) {
         qsort(lag, n, sizeof *lag, cmp_dbl_asc);
         *med = s_q(lag, n, 0.5);
