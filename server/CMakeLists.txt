@@ -30,6 +30,7 @@ add_library(lugre_server STATIC
   checkpoint.c
   security.c
   handshake_log.c
+  fd_limit.c
   rt_priority.c
   fault.c
   server.c

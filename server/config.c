@@ -113,6 +113,17 @@ static const lugri_option s_options[] = {
      "latency; costs that much CPU per step (1 kHz, N 100: a tenth of a core); 0: off",
      0},
     /* # end of real time */
+    /* # floods: peers without keys cannot lock others out (server.c, docs/security.md) */
+    {"handshake-timeout", LUGRI_OPT_U32, OFF(handshake_timeout_ms), "5000", 100, 600000,
+     "LUGRED_HANDSHAKE_TIMEOUT", "MS",
+     "close a connection that has not finished its ZMTP/CURVE greeting this long after it "
+     "was accepted (ZMQ_HANDSHAKE_IVL, on every listening socket)",
+     0},
+    {"heartbeat", LUGRI_OPT_U32, OFF(heartbeat_ms), "10000", 0, 600000, "LUGRED_HEARTBEAT", "MS",
+     "ping every peer this often and close those silent for three times as long "
+     "(ZMQ_HEARTBEAT_IVL, _TIMEOUT, _TTL); 0: no heartbeats",
+     0},
+    /* # end of floods */
     {"fault-drop-replies", LUGRI_OPT_F64, FOFF(drop_replies), "0", 0, 1, NULL, "FRACTION",
      "TEST ONLY: never send this fraction of replies (exercises client retries)", 1},
     {"fault-delay-ms", LUGRI_OPT_U32, FOFF(delay_ms), "0", 0, 60000, NULL, "N",

@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "checkpoint.h"
+#include "fd_limit.h"
 #include "handlers.h"
 
 #define MAX_LABEL      256u
@@ -358,6 +359,15 @@ int lugri_h_stats(lugri_service *svc, lugri_call *call)
     r->ring_bytes = ring;
     r->sessions_running = lugri_registry_active_count(svc->reg);
     r->deadline_misses = svc->stats.deadline_misses;
+    const lugri_conn_counts *cc = &svc->stats.conn;
+    r->connections_accepted = cc->accepted;
+    r->accept_failures = cc->accept_failures;
+    r->handshake_failures = cc->handshake_failures;
+    r->connections_closed = cc->disconnected;
+    r->connections_open =
+        cc->accepted > cc->disconnected ? (uint32_t)(cc->accepted - cc->disconnected) : 0;
+    r->fd_limit = lugri_fd_limit_soft();
+    r->fds_open = lugri_fd_count();
     lugri_retry_stats rs;
     lugri_retry_cache_stats(svc->retry, &rs);
     r->retries_replayed = rs.replays + svc->stats.step_replays; /* both kinds of retry */

@@ -6,12 +6,19 @@
 
 #include <zmq.h>
 
+#include "clock.h"
+#include "fd_limit.h"
 #include "handshake_log.h"
 
-#define WATCHED_EVENTS                                                                             \
+#define HANDSHAKE_FAILED_EVENTS                                                                    \
     (ZMQ_EVENT_HANDSHAKE_FAILED_NO_DETAIL | ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL |                  \
      ZMQ_EVENT_HANDSHAKE_FAILED_AUTH)
-#define EVENT_HWM 100000 /* events queued for the loop before libzmq's I/O thread waits */
+#define WATCHED_EVENTS                                                                             \
+    (HANDSHAKE_FAILED_EVENTS | ZMQ_EVENT_ACCEPTED | ZMQ_EVENT_ACCEPT_FAILED |                      \
+     ZMQ_EVENT_DISCONNECTED)
+/* events queued for the loop before libzmq's I/O thread waits: the monitor's send blocks when
+ * this is full, so it is large, and the loop reads them every turn */
+#define EVENT_HWM 100000
 
 typedef struct s_watch {
     void *sock;    /* the watched socket (the daemon's) */
@@ -24,6 +31,10 @@ struct lugri_handshake_log {
     void *ctx;
     s_watch w[HANDSHAKE_WATCH_MAX];
     int n;
+    int curve; /* the sockets are CURVE servers: a refusal line each (at most HANDSHAKE_LINES_PER_S)
+                */
+    lugri_conn_counts *counts;
+    lugri_log_limit accept_lim, plain_lim; /* accept failures; plaintext handshake failures */
     uint64_t refused;
     time_t second; /* rate limit: the second counted, its lines, what it did not log */
     unsigned lines;
@@ -153,9 +164,75 @@ static void s_refusal(lugri_handshake_log *h, const s_watch *w, uint16_t event, 
                     w->name, endpoint[0] ? endpoint : "?", reason, (unsigned long long)h->refused);
 }
 
+/* Without CURVE a failed greeting is a peer that is not a ZMTP client (a scanner, a flood, a
+ * browser) or one that stopped half-way: one line per HANDSHAKE_LOG_EVERY_MS at most. */
+static void s_plain_failure(lugri_handshake_log *h, const s_watch *w, uint16_t event,
+                            uint32_t value, const char *endpoint)
+{
+    uint64_t unlogged;
+    if (!lugri_log_limit_fail(&h->plain_lim, lugri_mono_ms(), &unlogged))
+        return;
+    char reason[256];
+    s_reason(event, value, reason, sizeof reason);
+    LOG_WARN(h->log,
+             "handshake failed on the %s %s: %s; %llu more not logged since the last line, "
+             "%llu in all",
+             w->name, endpoint[0] ? endpoint : "?", reason, (unsigned long long)unlogged,
+             (unsigned long long)h->counts->handshake_failures);
+}
+
+/* accept() refused: EMFILE (the descriptor limit) while a flood holds the descriptors, or a
+ * peer that reset the connection before it was accepted. */
+static void s_accept_failure(lugri_handshake_log *h, const s_watch *w, uint32_t value,
+                             const char *endpoint)
+{
+    uint64_t unlogged;
+    if (!lugri_log_limit_fail(&h->accept_lim, lugri_mono_ms(), &unlogged))
+        return;
+    LOG_WARN(h->log,
+             "accept failed on the %s %s: %s (descriptor limit %llu); %llu more not logged "
+             "since the last line, %llu in all",
+             w->name, endpoint[0] ? endpoint : "?", strerror((int)value),
+             (unsigned long long)lugri_fd_limit_soft(), (unsigned long long)unlogged,
+             (unsigned long long)h->counts->accept_failures);
+}
+
+/* The failures counted but not logged, once their interval is over: a flood's end is said. */
+static void s_limited_summaries(lugri_handshake_log *h)
+{
+    uint64_t n;
+    double now = lugri_mono_ms();
+    if (lugri_log_limit_due(&h->accept_lim, now, &n))
+        LOG_WARN(h->log, "accept failed %llu more times since the last line, %llu in all",
+                 (unsigned long long)n, (unsigned long long)h->counts->accept_failures);
+    if (lugri_log_limit_due(&h->plain_lim, now, &n))
+        LOG_WARN(h->log, "handshakes failed %llu more times since the last line, %llu in all",
+                 (unsigned long long)n, (unsigned long long)h->counts->handshake_failures);
+}
+
 /* ---- events ----------------------------------------------------------------------------- */
 
-/* Reads one event and logs it when it is a refusal; 0 when none was waiting. */
+static void s_event(lugri_handshake_log *h, const s_watch *w, uint16_t event, uint32_t value,
+                    const char *endpoint)
+{
+    lugri_conn_counts *c = h->counts;
+    if (event == ZMQ_EVENT_ACCEPTED) {
+        c->accepted++;
+    } else if (event == ZMQ_EVENT_DISCONNECTED) {
+        c->disconnected++;
+    } else if (event == ZMQ_EVENT_ACCEPT_FAILED) {
+        c->accept_failures++;
+        s_accept_failure(h, w, value, endpoint);
+    } else if (event & HANDSHAKE_FAILED_EVENTS) {
+        c->handshake_failures++;
+        if (h->curve)
+            s_refusal(h, w, event, value, endpoint);
+        else
+            s_plain_failure(h, w, event, value, endpoint);
+    }
+}
+
+/* Reads one event, counts it and logs it when it is a failure; 0 when none was waiting. */
 static int s_read_one(lugri_handshake_log *h, s_watch *w)
 {
     zmq_msg_t a, b;
@@ -181,8 +258,7 @@ static int s_read_one(lugri_handshake_log *h, s_watch *w)
         uint32_t value;
         memcpy(&event, zmq_msg_data(&a), 2);
         memcpy(&value, (const uint8_t *)zmq_msg_data(&a) + 2, 4);
-        if (event & WATCHED_EVENTS)
-            s_refusal(h, w, event, value, endpoint);
+        s_event(h, w, event, value, endpoint);
     }
     zmq_msg_close(&a);
     zmq_msg_close(&b);
@@ -191,7 +267,8 @@ static int s_read_one(lugri_handshake_log *h, s_watch *w)
 
 /* ---- life cycle ------------------------------------------------------------------------- */
 
-int lugri_handshake_log_new(lugri_handshake_log **out, void *ctx, const lugri_log *log, char *err,
+int lugri_handshake_log_new(lugri_handshake_log **out, void *ctx, int curve,
+                            lugri_conn_counts *counts, const lugri_log *log, char *err,
                             size_t errlen)
 {
     (void)err, (void)errlen;
@@ -201,6 +278,10 @@ int lugri_handshake_log_new(lugri_handshake_log **out, void *ctx, const lugri_lo
         return LUGRE_ENOMEM;
     h->log = log;
     h->ctx = ctx;
+    h->curve = curve;
+    h->counts = counts;
+    lugri_log_limit_init(&h->accept_lim, HANDSHAKE_LOG_EVERY_MS);
+    lugri_log_limit_init(&h->plain_lim, HANDSHAKE_LOG_EVERY_MS);
     h->second = s_second();
     *out = h;
     return LUGRE_OK;
@@ -252,6 +333,7 @@ void lugri_handshake_log_handle(lugri_handshake_log *h, int max)
         for (int k = 0; h->w[i].pair && k < max && s_read_one(h, &h->w[i]); k++)
             ;
     s_summary(h, s_second());
+    s_limited_summaries(h);
 }
 
 void lugri_handshake_log_destroy(lugri_handshake_log **hp)

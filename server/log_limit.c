@@ -34,3 +34,13 @@ int lugri_log_limit_ok(lugri_log_limit *l, uint64_t *unlogged)
     l->unlogged = 0;
     return 1;
 }
+
+int lugri_log_limit_due(lugri_log_limit *l, double now_ms, uint64_t *unlogged)
+{
+    if (!l->unlogged || l->logged_ms <= 0 || now_ms - l->logged_ms < l->every_ms)
+        return 0;
+    l->logged_ms = now_ms > 0 ? now_ms : 1e-3;
+    *unlogged = l->unlogged;
+    l->unlogged = 0;
+    return 1;
+}

@@ -26,5 +26,9 @@ void lugri_log_limit_mark(lugri_log_limit *l);
  * the failures not logged since the last line; 0 otherwise. The next failure is logged at
  * once. */
 int lugri_log_limit_ok(lugri_log_limit *l, uint64_t *unlogged);
+/* For failures that come in bursts and then stop (a connection flood): 1 when failures were
+ * counted but not logged and the interval since the last line is over, with *unlogged their
+ * count (then taken as logged); 0 otherwise. Call it now and then to say the end of a burst. */
+int lugri_log_limit_due(lugri_log_limit *l, double now_ms, uint64_t *unlogged);
 
 #endif

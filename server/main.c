@@ -10,6 +10,7 @@
 #include <string.h>
 
 #include "config.h"
+#include "fd_limit.h"
 #include "lugre/server.h"
 #include "persist.h"
 #include "lugre/sim.h"
@@ -67,6 +68,11 @@ int main(int argc, char **argv)
         fprintf(stderr, "lugred: %s\n", err);
         return 2;
     }
+    /* every connection costs a descriptor before its handshake: as many as allowed */
+    lugri_fd_limit fdl;
+    lugri_log boot = {.level = d.server.log_level};
+    if (lugri_fd_limit_raise(&fdl) == 0)
+        lugri_fd_limit_log(&fdl, &boot);
     lugre_server *srv = NULL;
     if (lugre_server_new(&srv, &d.server, NULL, err, sizeof err) != LUGRE_OK) {
         fprintf(stderr, "lugred: %s\n", err);

@@ -6,8 +6,9 @@
  * wakes it that much before a real-time deadline and it busy-waits the rest, polling the
  * sockets without blocking, so a request in that window is answered). With CURVE the same loop
  * answers the ZAP requests of both sockets' handshakes first (security.c), and rereads the
- * allowlist when lugre_server_reload_keys() (SIGHUP) asked for it, and logs the handshakes
- * libzmq refuses without asking ZAP (handshake_log.c: socket monitors read in this loop).
+ * allowlist when lugre_server_reload_keys() (SIGHUP) asked for it. Socket monitors read in
+ * this loop count the connections and log failed handshakes and accepts (handshake_log.c);
+ * --handshake-timeout and --heartbeat close the peers that hold a socket without using it.
  *
  * Frames: a REQ request arrives as [routing id][empty][Request]; a DEALER may omit the empty
  * delimiter. Anything else (no request frame, several) gets an INVALID_ARGUMENT reply on the
@@ -41,6 +42,9 @@
 #define MAX_PER_TURN 64   /* requests handled per loop turn before timers run */
 #define MAX_WAIT_MS  100  /* longest sleep in zmq_poll: bounds the reaction to a stop */
 #define LINGER_MS    1000 /* how long close waits for replies still queued */
+/* connections the kernel holds for accept (libzmq's default: 100): a burst of a flood then
+ * does not fill the queue and make a new client's connect wait for a SYN retry (1 s, 3 s) */
+#define LISTEN_BACKLOG 1024
 
 struct lugre_server {
     lugre_server_config cfg;
@@ -56,7 +60,7 @@ struct lugre_server {
     atomic_int reload;   /* set by lugre_server_reload_keys() (SIGHUP) */
     int next_wait;       /* what the timers asked for after the last turn */
     lugri_fault *fault;  /* test-only fault injection (fault.h); NULL: replies go at once */
-    /* the handshakes libzmq refuses, logged (with CURVE; NULL without) */
+    /* the listening sockets' monitor: connections counted, failed handshakes logged */
     lugri_handshake_log *hlog;
     /* the real-time deadlines: a timerfd armed at the earliest one wakes zmq_poll with
      * sub-millisecond resolution (-1 when the kernel refused one: whole ms then) */
@@ -224,6 +228,23 @@ static void s_endpoint(void *sock, char *buf, size_t len, const char *fallback)
         snprintf(buf, len, "%s", fallback);
 }
 
+/* What keeps peers without keys from holding the sockets (docs/security.md): a connection
+ * that has not finished its greeting in handshake_timeout_ms is closed, and established peers
+ * that stop answering pings are closed after three heartbeats. Before bind: a listener's
+ * connections take the options it had then. */
+static void s_flood_options(void *sock, const lugre_server_config *c)
+{
+    int hs = (int)c->handshake_timeout_ms, ivl = (int)c->heartbeat_ms, dead = 3 * ivl;
+    int backlog = LISTEN_BACKLOG;
+    zmq_setsockopt(sock, ZMQ_HANDSHAKE_IVL, &hs, sizeof hs);
+    zmq_setsockopt(sock, ZMQ_BACKLOG, &backlog, sizeof backlog);
+    if (ivl > 0) {
+        zmq_setsockopt(sock, ZMQ_HEARTBEAT_IVL, &ivl, sizeof ivl);
+        zmq_setsockopt(sock, ZMQ_HEARTBEAT_TIMEOUT, &dead, sizeof dead);
+        zmq_setsockopt(sock, ZMQ_HEARTBEAT_TTL, &dead, sizeof dead);
+    }
+}
+
 int lugre_server_new(lugre_server **out, const lugre_server_config *c, void *zmq_ctx, char *err,
                      size_t errlen)
 {
@@ -279,15 +300,17 @@ int lugre_server_new(lugre_server **out, const lugre_server_config *c, void *zmq
     s->pub = zmq_socket(s->ctx, ZMQ_PUB);
     if (!s->router || !s->pub)
         return s_fail(s, LUGRE_EIO, err, errlen, "zmq_socket", "");
-    if (s->sec &&
-        ((rc = lugri_security_apply(s->sec, s->router, err, errlen)) != LUGRE_OK ||
-         (rc = lugri_security_apply(s->sec, s->pub, err, errlen)) != LUGRE_OK ||
-         (rc = lugri_handshake_log_new(&s->hlog, s->ctx, &s->log, err, errlen)) != LUGRE_OK ||
-         (rc = lugri_handshake_log_watch(s->hlog, s->router, "ROUTER", err, errlen)) != LUGRE_OK ||
-         (rc = lugri_handshake_log_watch(s->hlog, s->pub, "PUB", err, errlen)) != LUGRE_OK)) {
+    if ((s->sec && ((rc = lugri_security_apply(s->sec, s->router, err, errlen)) != LUGRE_OK ||
+                    (rc = lugri_security_apply(s->sec, s->pub, err, errlen)) != LUGRE_OK)) ||
+        (rc = lugri_handshake_log_new(&s->hlog, s->ctx, s->sec != NULL, &s->svc->stats.conn,
+                                      &s->log, err, errlen)) != LUGRE_OK ||
+        (rc = lugri_handshake_log_watch(s->hlog, s->router, "ROUTER", err, errlen)) != LUGRE_OK ||
+        (rc = lugri_handshake_log_watch(s->hlog, s->pub, "PUB", err, errlen)) != LUGRE_OK) {
         lugre_server_destroy(&s);
         return rc;
     }
+    s_flood_options(s->router, c);
+    s_flood_options(s->pub, c);
     int linger = LINGER_MS, hwm = (int)c->pub_hwm;
     int64_t maxmsg = (int64_t)c->max_message_bytes * 2;
     zmq_setsockopt(s->router, ZMQ_LINGER, &linger, sizeof linger);

@@ -11,6 +11,7 @@
 #include "arena.h"
 #include "checkpoint.h"
 #include "clock.h"
+#include "conn_counts.h"
 #include "log.h"
 #include "lugre/server.h"
 #include "registry.h"
@@ -29,6 +30,7 @@ typedef struct lugri_service_stats {
     uint64_t bytes_in, bytes_out;
     uint64_t deadline_misses; /* real-time steps taken after their successor was due */
     uint64_t step_replays;    /* Step retries answered from a session's last Step (no client_id) */
+    lugri_conn_counts conn;   /* the listening sockets' connections (handshake_log.c) */
 } lugri_service_stats;
 
 typedef struct lugri_service {

@@ -12,7 +12,8 @@ add_library(lugre_common STATIC
   mcap.c
   sample_msg.c
   trace_mcap.c
-  read_file.c)
+  read_file.c
+  fd_limit.c)
 target_include_directories(lugre_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(lugre_common PRIVATE LUGRE_VERSION="${PROJECT_VERSION}")
 target_link_libraries(lugre_common PUBLIC lugre_client lugre_descriptor lugre_proto m)

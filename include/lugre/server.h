@@ -81,6 +81,12 @@ typedef struct lugre_server_config {
      * another process can make requests too (List, ReadTrace: `lugre monitor --server EP` on
      * a controller's --embed --rpc EP --pub EP2); "": none. Checked as pub_extra_endpoint. */
     char rpc_extra_endpoint[256];
+    /* Floods (docs/security.md): a connection that has not finished its ZMTP (or CURVE)
+     * greeting this long after it was accepted is closed (ZMQ_HANDSHAKE_IVL), default 5000;
+     * and both sockets ping their peers every heartbeat_ms and close those silent for three
+     * times that (ZMQ_HEARTBEAT_IVL, _TIMEOUT, _TTL), default 10000, 0: no heartbeats. */
+    uint32_t handshake_timeout_ms;
+    uint32_t heartbeat_ms;
 } lugre_server_config;
 
 /* Every field from the daemon's option table (server/config.c), the same defaults lugred uses. */

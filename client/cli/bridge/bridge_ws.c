@@ -12,13 +12,20 @@
 #include <libwebsockets.h>
 
 #include "bridge.h"
+#include "fd_limit.h"
 
 #define S_MAX_CHANNELS    1024
 #define S_MAX_SUBS        256
 #define S_MAX_QUEUE       50000 /* frames waiting per connection, then drops */
 #define S_WRITES_PER_TURN 512
-#define S_RX_MAX          65536 /* largest client text message */
-#define S_DRAIN           1024
+/* Floods: connections served at once (HTTP and WebSocket), the descriptors libwebsockets
+ * keeps for itself (the listener, its wake-up pipe) and the time a connection has to send
+ * its request headers (libwebsockets' timeout_secs and timeout_secs_ah_idle). */
+#define BRIDGE_MAX_CONNECTIONS  1024
+#define BRIDGE_LWS_OWN_FDS      4
+#define BRIDGE_HEADER_TIMEOUT_S 5
+#define S_RX_MAX                65536 /* largest client text message */
+#define S_DRAIN                 1024
 
 typedef struct s_frame {
     struct s_frame *next;
@@ -371,6 +378,16 @@ bridge_ws *bridge_ws_new(const bridge_opts *o, bridge_hub *hub, char *err, size_
         snprintf(err, errlen, "--listen %s: not HOST:PORT", o->listen);
         return NULL;
     }
+    /* as many descriptors as allowed (a flood needs far more connections than the limit of
+     * BRIDGE_MAX_CONNECTIONS to reach it); before the context, which sizes its table by it */
+    unsigned long long fd_before, fd_now;
+    int fd_err = fd_limit_raise(&fd_before, &fd_now);
+    if (fd_err)
+        fprintf(stderr, "lugre bridge: descriptor limit %llu: raising it failed: %s\n", fd_now,
+                strerror(fd_err));
+    else
+        fprintf(stderr, "lugre bridge: descriptor limit %llu%s, %d connections at once\n", fd_now,
+                fd_now > fd_before ? " (raised to the hard limit)" : "", BRIDGE_MAX_CONNECTIONS);
     bridge_ws *w = calloc(1, sizeof *w);
     if (!w) {
         snprintf(err, errlen, "out of memory");
@@ -391,6 +408,11 @@ bridge_ws *bridge_ws_new(const bridge_opts *o, bridge_hub *hub, char *err, size_
     info.uid = -1;
     if (!strchr(info.iface, ':'))
         info.options |= LWS_SERVER_OPTION_DISABLE_IPV6;
+    /* floods (docs/security.md): connections past the limit are accepted and closed at once,
+     * and one that has not sent its request headers in time is closed */
+    info.fd_limit_per_thread = BRIDGE_MAX_CONNECTIONS + BRIDGE_LWS_OWN_FDS;
+    info.timeout_secs = BRIDGE_HEADER_TIMEOUT_S;
+    info.timeout_secs_ah_idle = BRIDGE_HEADER_TIMEOUT_S;
     if (o->tls_cert) {
         info.options |= LWS_SERVER_OPTION_DO_SSL_GLOBAL_INIT;
         info.ssl_cert_filepath = o->tls_cert;
