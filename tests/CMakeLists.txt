@@ -270,6 +270,17 @@ if(TARGET lugre AND TARGET lugre_client)
   set_tests_properties(test_sweep_shards PROPERTIES TIMEOUT 300 LABELS integration)
 endif()
 
+# floods (issue 24, docs/security.md): lugred and lugre bridge as processes under a soft
+# descriptor limit of 1024; connection floods on loopback, plaintext and CURVE
+if(TARGET lugre AND TARGET lugred)
+  add_executable(test_flood test_flood.c)
+  target_link_libraries(test_flood PRIVATE lugre_client lugre_test_support PkgConfig::ZMQ
+                        PkgConfig::CMOCKA m)
+  add_dependencies(test_flood lugred lugre)
+  add_test(NAME test_flood COMMAND test_flood $<TARGET_FILE:lugred> $<TARGET_FILE:lugre>)
+  set_tests_properties(test_flood PROPERTIES TIMEOUT 600 LABELS slow)
+endif()
+
 # Labels, for a fast inner loop (`ctest --preset default -L unit`):
 #   unit         one module in-process, no daemon process (seconds in all)
 #   integration  programs as processes on loopback (lugred, lugre, controllers)

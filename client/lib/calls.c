@@ -561,6 +561,13 @@ int lugre_client_stats(lugre_client *c, lugre_stats *out)
     out->heap_held_bytes = s->heap_held_bytes;
     out->state_write_errors = s->state_write_errors;
     out->deadline_misses = s->deadline_misses;
+    out->connections_accepted = s->connections_accepted;
+    out->accept_failures = s->accept_failures;
+    out->handshake_failures = s->handshake_failures;
+    out->connections_closed = s->connections_closed;
+    out->connections_open = s->connections_open;
+    out->fds_open = s->fds_open;
+    out->fd_limit = s->fd_limit;
     lugre_client_reply_free(&r);
     return LUGRE_OK;
 }

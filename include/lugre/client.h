@@ -368,6 +368,11 @@ typedef struct lugre_stats {
     uint64_t heap_in_use_bytes, heap_held_bytes; /* the daemon's allocator (0: not known) */
     uint64_t state_write_errors; /* --state-dir files the disk refused (each retried) */
     uint64_t deadline_misses;    /* real-time steps finished after the next one was due */
+    /* lugred's listening sockets (docs/security.md, floods): tcp/ipc connections accepted,
+     * accept() refused (EMFILE), greetings not finished, closed, open now; descriptors */
+    uint64_t connections_accepted, accept_failures, handshake_failures, connections_closed;
+    uint32_t connections_open, fds_open;
+    uint64_t fd_limit; /* the daemon's descriptor limit (0: not known) */
 } lugre_stats;
 
 int lugre_client_stats(lugre_client *c, lugre_stats *out);

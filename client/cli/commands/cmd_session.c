@@ -496,13 +496,19 @@ int cmd_stats(lugri_cli *cli, int argc, char **argv)
                "\"limits\":{\"max_message_bytes\":%u,\"max_sessions\":%u,"
                "\"max_sessions_per_client\":%u,\"max_steps_per_request\":%u,"
                "\"max_samples_per_batch\":%u,\"default_ring_capacity\":%u,"
-               "\"max_ring_capacity\":%u}}\n",
+               "\"max_ring_capacity\":%u}",
                (unsigned long long)s.samples_published, (unsigned long long)s.sessions_created,
                (unsigned long long)s.sessions_expired, (unsigned long long)s.bytes_in,
                (unsigned long long)s.bytes_out, (unsigned long long)s.retries_replayed,
                (unsigned long long)s.state_write_errors, l->max_message_bytes, l->max_sessions,
                l->max_sessions_per_client, l->max_steps_per_request, l->max_samples_per_batch,
                l->default_ring_capacity, l->max_ring_capacity);
+        printf(",\"connections\":{\"accepted\":%llu,\"accept_failures\":%llu,"
+               "\"handshake_failures\":%llu,\"closed\":%llu,\"open\":%u,\"fds_open\":%u,"
+               "\"fd_limit\":%llu}}\n",
+               (unsigned long long)s.connections_accepted, (unsigned long long)s.accept_failures,
+               (unsigned long long)s.handshake_failures, (unsigned long long)s.connections_closed,
+               (unsigned)s.connections_open, (unsigned)s.fds_open, (unsigned long long)s.fd_limit);
         return CLI_EXIT_OK;
     }
     printf("server             %s (protocol %u.%u)\n", cli->hello.server,
@@ -520,6 +526,13 @@ int cmd_stats(lugri_cli *cli, int argc, char **argv)
     printf("samples published  %llu\n", (unsigned long long)s.samples_published);
     printf("bytes in / out     %llu / %llu\n", (unsigned long long)s.bytes_in,
            (unsigned long long)s.bytes_out);
+    printf("connections        %u open (accepted %llu, closed %llu; failed accepts %llu, "
+           "handshakes %llu)\n",
+           (unsigned)s.connections_open, (unsigned long long)s.connections_accepted,
+           (unsigned long long)s.connections_closed, (unsigned long long)s.accept_failures,
+           (unsigned long long)s.handshake_failures);
+    printf("descriptors        %u open, limit %llu\n", (unsigned)s.fds_open,
+           (unsigned long long)s.fd_limit);
     printf("limits             steps/request %u, samples/batch %u, sessions %u (%u per "
            "client), message %u bytes, ring %u (max %u)\n",
            l->max_steps_per_request, l->max_samples_per_batch, l->max_sessions,
