@@ -2,8 +2,8 @@
  * that accept connections (`lugre bridge`): each connection costs a descriptor before it has
  * said anything, so the default 1024 is a flood of a thousand connections away. lugred does
  * the same in server/fd_limit.c (docs/security.md). */
-#ifndef LUGRE_COMMON_FD_LIMIT_H
-#define LUGRE_COMMON_FD_LIMIT_H
+#ifndef LUGRI_COMMON_FD_LIMIT_H
+#define LUGRI_COMMON_FD_LIMIT_H
 
 /* Raises it (to fs.nr_open when the hard limit is unlimited); *before and *now: the soft limit
  * found and the one in force after. 0, or an errno when it was not raised (*now: unchanged). */
