@@ -54,3 +54,13 @@ if(TARGET lugred AND TARGET lugre_client)
   target_compile_definitions(bench_load PRIVATE LUGRED_PATH="$<TARGET_FILE:lugred>")
   add_dependencies(bench_load lugred)
 endif()
+
+# bench_flood: lugred's descriptors, CPU and a new client's Hello latency before, during and
+# after a flood of 2000 silent connections, as shipped and at a hard limit of 1024 (floods,
+# docs/security.md; JSON lines).
+if(TARGET lugred AND TARGET lugre_client)
+  add_executable(bench_flood bench_flood.c)
+  target_link_libraries(bench_flood PRIVATE lugre_client lugre_test_support)
+  target_compile_definitions(bench_flood PRIVATE LUGRED_PATH="$<TARGET_FILE:lugred>")
+  add_dependencies(bench_flood lugred)
+endif()

@@ -1,9 +1,11 @@
 /* fd_limit.c: see fd_limit.h. */
 #include <dirent.h>
 #include <errno.h>
+#include <fcntl.h>
 #include <stdio.h>
 #include <string.h>
 #include <sys/resource.h>
+#include <unistd.h>
 
 #include "fd_limit.h"
 
@@ -59,6 +61,19 @@ uint64_t lugri_fd_limit_soft(void)
 {
     struct rlimit rl;
     return getrlimit(RLIMIT_NOFILE, &rl) == 0 ? (uint64_t)rl.rlim_cur : 0;
+}
+
+int lugri_fd_limit_near(int any_fd, unsigned margin)
+{
+    uint64_t limit = lugri_fd_limit_soft();
+    if (any_fd < 0 || limit <= margin || limit > (uint64_t)INT32_MAX)
+        return 0;
+    int fd = fcntl(any_fd, F_DUPFD_CLOEXEC, (int)(limit - margin));
+    if (fd >= 0) {
+        close(fd);
+        return 0;
+    }
+    return errno == EMFILE;
 }
 
 uint32_t lugri_fd_count(void)

@@ -25,5 +25,10 @@ void lugri_fd_limit_log(const lugri_fd_limit *l, const lugri_log *log);
 uint64_t lugri_fd_limit_soft(void);
 /* Descriptors open in this process (entries of /proc/self/fd); 0 when unknown. */
 uint32_t lugri_fd_count(void);
+/* 1 when fewer than margin descriptors are left below the soft limit (new connections are
+ * refused then: accept() fails with EMFILE), 0 otherwise. O(1): it asks the kernel for a
+ * descriptor at or above limit - margin (a copy of any_fd, closed at once); descriptors are
+ * handed out lowest first, so those slots are taken only when nearly all are. */
+int lugri_fd_limit_near(int any_fd, unsigned margin);
 
 #endif

@@ -361,7 +361,7 @@ int lugri_h_stats(lugri_service *svc, lugri_call *call)
     r->deadline_misses = svc->stats.deadline_misses;
     const lugri_conn_counts *cc = &svc->stats.conn;
     r->connections_accepted = cc->accepted;
-    r->accept_failures = cc->accept_failures;
+    r->fd_limit_reached = cc->fd_limit_reached;
     r->handshake_failures = cc->handshake_failures;
     r->connections_closed = cc->disconnected;
     r->connections_open =

@@ -13,9 +13,10 @@
 #define HANDSHAKE_FAILED_EVENTS                                                                    \
     (ZMQ_EVENT_HANDSHAKE_FAILED_NO_DETAIL | ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL |                  \
      ZMQ_EVENT_HANDSHAKE_FAILED_AUTH)
-#define WATCHED_EVENTS                                                                             \
-    (HANDSHAKE_FAILED_EVENTS | ZMQ_EVENT_ACCEPTED | ZMQ_EVENT_ACCEPT_FAILED |                      \
-     ZMQ_EVENT_DISCONNECTED)
+/* not ZMQ_EVENT_ACCEPT_FAILED: at the descriptor limit libzmq 4.3's listener retries accept()
+ * at once, for ever, and an event for each try (some 200000 a second) would make this loop
+ * spin with it; the limit is watched with one probe a second instead (s_fd_check) */
+#define WATCHED_EVENTS (HANDSHAKE_FAILED_EVENTS | ZMQ_EVENT_ACCEPTED | ZMQ_EVENT_DISCONNECTED)
 /* events queued for the loop before libzmq's I/O thread waits: the monitor's send blocks when
  * this is full, so it is large, and the loop reads them every turn */
 #define EVENT_HWM 100000
@@ -34,7 +35,8 @@ struct lugri_handshake_log {
     int curve; /* the sockets are CURVE servers: a refusal line each (at most HANDSHAKE_LINES_PER_S)
                 */
     lugri_conn_counts *counts;
-    lugri_log_limit accept_lim, plain_lim; /* accept failures; plaintext handshake failures */
+    lugri_log_limit fd_lim, plain_lim; /* the descriptor limit; plaintext handshake failures */
+    double next_fd_check_ms;
     uint64_t refused;
     time_t second; /* rate limit: the second counted, its lines, what it did not log */
     unsigned lines;
@@ -181,20 +183,27 @@ static void s_plain_failure(lugri_handshake_log *h, const s_watch *w, uint16_t e
              (unsigned long long)h->counts->handshake_failures);
 }
 
-/* accept() refused: EMFILE (the descriptor limit) while a flood holds the descriptors, or a
- * peer that reset the connection before it was accepted. */
-static void s_accept_failure(lugri_handshake_log *h, const s_watch *w, uint32_t value,
-                             const char *endpoint)
+/* Once a second: are the descriptors (nearly) all taken? Then accept() fails with EMFILE and
+ * nobody new gets in until some close (a flood's, after --handshake-timeout). */
+static void s_fd_check(lugri_handshake_log *h, double now)
 {
-    uint64_t unlogged;
-    if (!lugri_log_limit_fail(&h->accept_lim, lugri_mono_ms(), &unlogged))
+    if (now < h->next_fd_check_ms || h->n == 0)
         return;
-    LOG_WARN(h->log,
-             "accept failed on the %s %s: %s (descriptor limit %llu); %llu more not logged "
-             "since the last line, %llu in all",
-             w->name, endpoint[0] ? endpoint : "?", strerror((int)value),
-             (unsigned long long)lugri_fd_limit_soft(), (unsigned long long)unlogged,
-             (unsigned long long)h->counts->accept_failures);
+    h->next_fd_check_ms = now + 1000;
+    int fd = -1;
+    size_t len = sizeof fd;
+    if (zmq_getsockopt(h->w[0].pair, ZMQ_FD, &fd, &len) != 0 ||
+        !lugri_fd_limit_near(fd, HANDSHAKE_FD_MARGIN))
+        return;
+    h->counts->fd_limit_reached++;
+    uint64_t unlogged;
+    if (lugri_log_limit_fail(&h->fd_lim, now, &unlogged))
+        LOG_WARN(h->log,
+                 "descriptors: fewer than %d of the limit %llu are left; new connections are "
+                 "refused (accept() fails with EMFILE, and libzmq retries it at once, which "
+                 "costs CPU) until some close (docs/security.md); %llu s like this in all",
+                 HANDSHAKE_FD_MARGIN, (unsigned long long)lugri_fd_limit_soft(),
+                 (unsigned long long)h->counts->fd_limit_reached);
 }
 
 /* The failures counted but not logged, once their interval is over: a flood's end is said. */
@@ -202,9 +211,10 @@ static void s_limited_summaries(lugri_handshake_log *h)
 {
     uint64_t n;
     double now = lugri_mono_ms();
-    if (lugri_log_limit_due(&h->accept_lim, now, &n))
-        LOG_WARN(h->log, "accept failed %llu more times since the last line, %llu in all",
-                 (unsigned long long)n, (unsigned long long)h->counts->accept_failures);
+    s_fd_check(h, now);
+    if (lugri_log_limit_due(&h->fd_lim, now, &n))
+        LOG_WARN(h->log, "descriptors: still (nearly) all taken, %llu s more; %llu s in all",
+                 (unsigned long long)n, (unsigned long long)h->counts->fd_limit_reached);
     if (lugri_log_limit_due(&h->plain_lim, now, &n))
         LOG_WARN(h->log, "handshakes failed %llu more times since the last line, %llu in all",
                  (unsigned long long)n, (unsigned long long)h->counts->handshake_failures);
@@ -220,9 +230,6 @@ static void s_event(lugri_handshake_log *h, const s_watch *w, uint16_t event, ui
         c->accepted++;
     } else if (event == ZMQ_EVENT_DISCONNECTED) {
         c->disconnected++;
-    } else if (event == ZMQ_EVENT_ACCEPT_FAILED) {
-        c->accept_failures++;
-        s_accept_failure(h, w, value, endpoint);
     } else if (event & HANDSHAKE_FAILED_EVENTS) {
         c->handshake_failures++;
         if (h->curve)
@@ -280,7 +287,7 @@ int lugri_handshake_log_new(lugri_handshake_log **out, void *ctx, int curve,
     h->ctx = ctx;
     h->curve = curve;
     h->counts = counts;
-    lugri_log_limit_init(&h->accept_lim, HANDSHAKE_LOG_EVERY_MS);
+    lugri_log_limit_init(&h->fd_lim, HANDSHAKE_LOG_EVERY_MS);
     lugri_log_limit_init(&h->plain_lim, HANDSHAKE_LOG_EVERY_MS);
     h->second = s_second();
     *out = h;

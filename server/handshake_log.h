@@ -8,7 +8,9 @@
  * - without CURVE, failed greetings (a port scanner, a flood of silent connections, a peer
  *   that stopped half-way) through the log limiter: the first, then one line per
  *   HANDSHAKE_LOG_EVERY_MS with the count of those in between;
- * - accept failures (EMFILE when a flood has taken the descriptors) the same way.
+ * - the descriptor limit, reached (a flood has taken the descriptors: accept() fails with
+ *   EMFILE), the same way: checked once a second (not libzmq's ACCEPT_FAILED events, which
+ *   come as fast as its listener retries, some 200000 a second).
  *
  * It watches the sockets with zmq_socket_monitor() and reads the events from PAIR sockets that
  * the daemon's poll loop polls, in the same thread. The v1 events of Debian's libzmq 4.3 name
@@ -32,9 +34,11 @@
 #include "log.h"
 #include "log_limit.h"
 
-#define HANDSHAKE_LINES_PER_S  10    /* refusal lines a second at most; then a count */
-#define HANDSHAKE_WATCH_MAX    2     /* sockets watched (the ROUTER and the PUB) */
-#define HANDSHAKE_LOG_EVERY_MS 10000 /* without CURVE, and accept failures: a line this often */
+#define HANDSHAKE_LINES_PER_S 10 /* refusal lines a second at most; then a count */
+#define HANDSHAKE_WATCH_MAX   2  /* sockets watched (the ROUTER and the PUB) */
+#define HANDSHAKE_LOG_EVERY_MS                                                                     \
+    10000                      /* without CURVE, and the descriptor limit: a line this often */
+#define HANDSHAKE_FD_MARGIN 16 /* fewer descriptors left than this: the limit is reached */
 
 typedef struct lugri_handshake_log lugri_handshake_log;
 

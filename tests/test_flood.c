@@ -280,7 +280,7 @@ static void test_plaintext_flood(void **state)
     assert_true(s_http_get(s_f.bridge_port, 30)); /* past its connection limit: may wait */
     lugre_stats st;
     s_stats(old, &st);
-    assert_int_equal(st.accept_failures, st0.accept_failures);
+    assert_int_equal(st.fd_limit_reached, st0.fd_limit_reached);
     assert_true(st.fd_limit >= FDS_NEEDED);
 
     /* the daemon and the bridge close the flood's connections themselves */
@@ -309,7 +309,7 @@ static void test_plaintext_flood(void **state)
     assert_true(rss1 <= rss0 + RSS_MARGIN_KIB);
     assert_true(s_wait_fds(s_f.bridge.pid, 0, bfds0, DEADLINE_S) <= bfds0);
     s_stats(old, &st);
-    assert_int_equal(st.accept_failures, st0.accept_failures);
+    assert_int_equal(st.fd_limit_reached, st0.fd_limit_reached);
     assert_true(st.connections_open <= st0.connections_open);
     lugre_client_destroy(&old);
 }
@@ -421,7 +421,7 @@ static void test_curve_flood(void **state)
     fprintf(stderr, "CURVE flood: %llu handshakes failed\n",
             (unsigned long long)(st.handshake_failures - st0.handshake_failures));
     assert_true(st.handshake_failures >= st0.handshake_failures + FLOOD_N + 2 * CURVE_BAD_N);
-    assert_int_equal(st.accept_failures, st0.accept_failures);
+    assert_int_equal(st.fd_limit_reached, st0.fd_limit_reached);
     assert_true(s_wait_fds(s_f.d.pid, 0, fds0 + 8, DEADLINE_S) <= fds0 + 8);
     assert_int_equal(s_wait_closed(&silent, DEADLINE_S), FLOOD_N);
 

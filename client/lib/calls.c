@@ -562,7 +562,7 @@ int lugre_client_stats(lugre_client *c, lugre_stats *out)
     out->state_write_errors = s->state_write_errors;
     out->deadline_misses = s->deadline_misses;
     out->connections_accepted = s->connections_accepted;
-    out->accept_failures = s->accept_failures;
+    out->fd_limit_reached = s->fd_limit_reached;
     out->handshake_failures = s->handshake_failures;
     out->connections_closed = s->connections_closed;
     out->connections_open = s->connections_open;

@@ -369,8 +369,9 @@ typedef struct lugre_stats {
     uint64_t state_write_errors; /* --state-dir files the disk refused (each retried) */
     uint64_t deadline_misses;    /* real-time steps finished after the next one was due */
     /* lugred's listening sockets (docs/security.md, floods): tcp/ipc connections accepted,
-     * accept() refused (EMFILE), greetings not finished, closed, open now; descriptors */
-    uint64_t connections_accepted, accept_failures, handshake_failures, connections_closed;
+     * greetings not finished, closed, open now; seconds its descriptors were (nearly) all
+     * taken (new connections refused then); descriptors open */
+    uint64_t connections_accepted, handshake_failures, connections_closed, fd_limit_reached;
     uint32_t connections_open, fds_open;
     uint64_t fd_limit; /* the daemon's descriptor limit (0: not known) */
 } lugre_stats;

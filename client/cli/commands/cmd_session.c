@@ -503,10 +503,10 @@ int cmd_stats(lugri_cli *cli, int argc, char **argv)
                (unsigned long long)s.state_write_errors, l->max_message_bytes, l->max_sessions,
                l->max_sessions_per_client, l->max_steps_per_request, l->max_samples_per_batch,
                l->default_ring_capacity, l->max_ring_capacity);
-        printf(",\"connections\":{\"accepted\":%llu,\"accept_failures\":%llu,"
+        printf(",\"connections\":{\"accepted\":%llu,\"fd_limit_reached_s\":%llu,"
                "\"handshake_failures\":%llu,\"closed\":%llu,\"open\":%u,\"fds_open\":%u,"
                "\"fd_limit\":%llu}}\n",
-               (unsigned long long)s.connections_accepted, (unsigned long long)s.accept_failures,
+               (unsigned long long)s.connections_accepted, (unsigned long long)s.fd_limit_reached,
                (unsigned long long)s.handshake_failures, (unsigned long long)s.connections_closed,
                (unsigned)s.connections_open, (unsigned)s.fds_open, (unsigned long long)s.fd_limit);
         return CLI_EXIT_OK;
@@ -526,13 +526,15 @@ int cmd_stats(lugri_cli *cli, int argc, char **argv)
     printf("samples published  %llu\n", (unsigned long long)s.samples_published);
     printf("bytes in / out     %llu / %llu\n", (unsigned long long)s.bytes_in,
            (unsigned long long)s.bytes_out);
-    printf("connections        %u open (accepted %llu, closed %llu; failed accepts %llu, "
-           "handshakes %llu)\n",
+    printf("connections        %u open (accepted %llu, closed %llu, failed handshakes %llu)\n",
            (unsigned)s.connections_open, (unsigned long long)s.connections_accepted,
-           (unsigned long long)s.connections_closed, (unsigned long long)s.accept_failures,
-           (unsigned long long)s.handshake_failures);
-    printf("descriptors        %u open, limit %llu\n", (unsigned)s.fds_open,
+           (unsigned long long)s.connections_closed, (unsigned long long)s.handshake_failures);
+    printf("descriptors        %u open, limit %llu", (unsigned)s.fds_open,
            (unsigned long long)s.fd_limit);
+    if (s.fd_limit_reached)
+        printf(" (all taken for %llu s: new connections refused then)",
+               (unsigned long long)s.fd_limit_reached);
+    printf("\n");
     printf("limits             steps/request %u, samples/batch %u, sessions %u (%u per "
            "client), message %u bytes, ring %u (max %u)\n",
            l->max_steps_per_request, l->max_samples_per_batch, l->max_sessions,
