@@ -32,8 +32,7 @@ struct lugri_handshake_log {
     void *ctx;
     s_watch w[HANDSHAKE_WATCH_MAX];
     int n;
-    int curve; /* the sockets are CURVE servers: a refusal line each (at most HANDSHAKE_LINES_PER_S)
-                */
+    int curve; /* CURVE servers: a refusal line each (HANDSHAKE_LINES_PER_S at most) */
     lugri_conn_counts *counts;
     lugri_log_limit fd_lim, plain_lim; /* the descriptor limit; plaintext handshake failures */
     double next_fd_check_ms;

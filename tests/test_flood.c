@@ -9,7 +9,7 @@
  * - the daemon and the bridge close the flood's connections themselves after their handshake
  *   (header) timeout, while the flood still holds its ends;
  * - after the flood the descriptors are back to their level before, and the resident memory
- *   within RSS_MARGIN_KIB of it;
+ *   within RSS_MARGIN_KIB of it (32 MiB; 128 MiB under ASan);
  * - under CURVE: a flood of silent connections and of handshakes with the wrong server key or
  *   a key nobody listed, the same way.
  * Every flood is bounded in count and stops when the test closes it; every wait is on a state
@@ -41,13 +41,18 @@
 #include "support/fs.h"
 #include "support/proc.h"
 
-#define FLOOD_N        1100   /* connections per port */
-#define CURVE_BAD_N    200    /* wrong-key handshakes of each kind */
-#define SOFT_LIMIT     1024   /* the limit lugred is started with (a shell's default) */
-#define FDS_NEEDED     5000   /* this process: four floods at once, and the daemon 2 * FLOOD_N */
-#define HANDSHAKE_MS   "4000" /* --handshake-timeout */
-#define DEADLINE_S     60.0   /* for anything the daemon is waited on */
-#define RSS_MARGIN_KIB 32768  /* what the daemon may keep of a flood (allocator caches) */
+#define FLOOD_N      1100   /* connections per port */
+#define CURVE_BAD_N  200    /* wrong-key handshakes of each kind */
+#define SOFT_LIMIT   1024   /* the limit lugred is started with (a shell's default) */
+#define FDS_NEEDED   5000   /* this process: four floods at once, and the daemon 2 * FLOOD_N */
+#define HANDSHAKE_MS "4000" /* --handshake-timeout */
+#define DEADLINE_S   60.0   /* for anything the daemon is waited on */
+/* what the daemon may keep of a flood (allocator caches); ASan's quarantine holds freed memory */
+#if defined(__SANITIZE_ADDRESS__)
+#define RSS_MARGIN_KIB (128 * 1024)
+#else
+#define RSS_MARGIN_KIB (32 * 1024)
+#endif
 
 static const char *s_lugred, *s_lugre;
 
