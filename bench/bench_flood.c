@@ -11,7 +11,9 @@
  *            at once, for ever (its CPU during the flood says how much that costs), and new
  *            clients get no answer.
  * --handshake-timeout is the bench's (default 10000 ms: the flood holds for the measurement);
- * "after" is measured once the daemon has closed the flood's connections by itself.
+ * "after" is measured once the daemon has closed the flood's connections by itself. Then
+ * (raised) --rounds more floods, closed by this side once the daemon holds them, and the
+ * daemon's resident set after each: a leak grows with them, an allocator's cache does not.
  * Ratios are against "before" of the same scenario, in the same run. */
 #include <errno.h>
 #include <stdio.h>
@@ -36,7 +38,8 @@ typedef struct opts {
     unsigned connections, hellos;
     double window_s;
     const char *handshake_ms;
-    int only; /* 0: both scenarios, 1: raised, 2: at_limit */
+    int only;        /* 0: both scenarios, 1: raised, 2: at_limit */
+    unsigned rounds; /* raised: floods more after "after", the resident set after each */
 } opts;
 
 typedef struct phase {
@@ -48,6 +51,7 @@ typedef struct phase {
     unsigned hello_ok;     /* Hellos answered (of o->hellos) */
     unsigned hello_failed; /* not answered in 2 s (after three the phase stops trying) */
     double old_p50_ms;     /* a Hello of the client connected before the flood (-1: failed) */
+    long rss_kib;          /* the daemon's resident set */
 } phase;
 
 /* utime + stime of a /proc stat file, in seconds; 0 when unknown. */
@@ -112,6 +116,7 @@ static void s_measure(const opts *o, const proc_daemon *d, lugre_client *old, ph
     p->cpu_loop = (s_stat_cpu(path) - l0) / dt;
     p->cpu_io = (io1 - io0) / dt;
     p->fds = proc_fds(d->pid);
+    p->rss_kib = proc_rss_kib(d->pid);
     double lat[MAX_HELLOS];
     unsigned n = 0;
     p->hello_ok = p->hello_failed = 0;
@@ -152,9 +157,9 @@ static void s_print_phase(const char *name, const phase *p, const phase *base, i
 {
     printf("\"%s\":{\"fds\":%u,\"cpu_core\":%.3f,\"cpu_loop\":%.3f,\"cpu_zmq_io\":%.3f,"
            "\"hello_ok\":%u,\"hello_failed\":%u,\"hello_p50_ms\":%.3f,\"hello_max_ms\":%.3f,"
-           "\"old_client_hello_p50_ms\":%.3f",
+           "\"old_client_hello_p50_ms\":%.3f,\"rss_kib\":%ld",
            name, p->fds, p->cpu, p->cpu_loop, p->cpu_io, p->hello_ok, p->hello_failed,
-           p->hello_p50_ms, p->hello_max_ms, p->old_p50_ms);
+           p->hello_p50_ms, p->hello_max_ms, p->old_p50_ms, p->rss_kib);
     if (base && base->hello_p50_ms > 0 && p->hello_p50_ms > 0)
         printf(",\"hello_p50_vs_before\":%.2f", p->hello_p50_ms / base->hello_p50_ms);
     if (base && base->fds)
@@ -242,6 +247,23 @@ static int s_scenario(const opts *o, int at_limit)
     s_print_phase("before", &before, NULL, 0);
     s_print_phase("during", &during, &before, 0);
     s_print_phase("after", &after, &before, 1);
+    /* more floods, each closed by this side once the daemon holds it: does memory grow? */
+    if (!at_limit && o->rounds) {
+        printf(",\"rounds_rss_kib\":[");
+        for (unsigned r = 0; r < o->rounds; r++) {
+            flood g = {0};
+            flood_open(&g, endpoint_port(d.rpc), o->connections, FLOOD_SILENT, 20);
+            double until = now_s() + 20;
+            while (proc_fds(d.pid) < before.fds + g.n && now_s() < until)
+                sleep_s(0.05);
+            flood_close(&g);
+            until = now_s() + 20;
+            while (proc_fds(d.pid) > before.fds && now_s() < until)
+                sleep_s(0.05);
+            printf("%s%ld", r ? "," : "", proc_rss_kib(d.pid));
+        }
+        printf("]");
+    }
     lugre_stats stats;
     memset(&stats, 0, sizeof stats);
     (void)lugre_client_stats(old, &stats);
@@ -258,16 +280,18 @@ static int s_scenario(const opts *o, int at_limit)
 
 static void s_usage(FILE *f)
 {
-    fprintf(f, "usage: bench_flood [--lugred PATH] [--connections N] [--hellos N] [--window S]\n"
-               "                   [--handshake-timeout MS] [--only raised|at_limit]\n"
-               "lugred's descriptors, CPU and a new client's Hello latency before, during and\n"
-               "after a flood of N silent connections (default 2000), as shipped (raised) and\n"
-               "with a hard descriptor limit of 1024 (at_limit); one JSON line per scenario.\n");
+    fprintf(
+        f, "usage: bench_flood [--lugred PATH] [--connections N] [--hellos N] [--window S]\n"
+           "                   [--handshake-timeout MS] [--only raised|at_limit] [--rounds N]\n"
+           "lugred's descriptors, CPU and a new client's Hello latency before, during and\n"
+           "after a flood of N silent connections (default 2000), as shipped (raised) and\n"
+           "with a hard descriptor limit of 1024 (at_limit); then (raised) N more floods (default\n"
+           "10), the resident set after each; one JSON line per scenario.\n");
 }
 
 int main(int argc, char **argv)
 {
-    opts o = {LUGRED_PATH, 2000, 20, 1.0, "10000", 0};
+    opts o = {LUGRED_PATH, 2000, 20, 1.0, "10000", 0, 10};
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
         if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
@@ -289,6 +313,8 @@ int main(int argc, char **argv)
             o.window_s = strtod(v, NULL);
         else if (!strcmp(a, "--handshake-timeout"))
             o.handshake_ms = v;
+        else if (!strcmp(a, "--rounds"))
+            o.rounds = (unsigned)strtoul(v, NULL, 10);
         else if (!strcmp(a, "--only") && (!strcmp(v, "raised") || !strcmp(v, "at_limit")))
             o.only = !strcmp(v, "raised") ? 1 : 2;
         else {
@@ -298,7 +324,7 @@ int main(int argc, char **argv)
         }
     }
     if (o.connections < 1 || o.connections > 60000 || o.hellos < 1 || o.hellos > MAX_HELLOS ||
-        !(o.window_s > 0 && o.window_s <= 60)) {
+        o.rounds > 1000 || !(o.window_s > 0 && o.window_s <= 60)) {
         fprintf(stderr, "bench_flood: --connections 1..60000, --hellos 1..%d, --window (0, 60]\n",
                 MAX_HELLOS);
         return 2;
