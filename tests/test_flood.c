@@ -11,7 +11,8 @@
  * - after the flood the descriptors are back to their level before, and the resident memory
  *   within RSS_MARGIN_KIB of it (32 MiB; 128 MiB under ASan);
  * - under CURVE: a flood of silent connections and of handshakes with the wrong server key or
- *   a key nobody listed, the same way.
+ *   a key nobody listed, the same way;
+ * - --heartbeat: a peer that finished its ZMTP handshake and then answers no PING is closed.
  * Every flood is bounded in count and stops when the test closes it; every wait is on a state
  * with a generous deadline. Needs a hard descriptor limit of at least FDS_NEEDED (skipped
  * below it unless LUGRE_TESTS_NO_SKIP=1). */
@@ -24,6 +25,7 @@
 #include <cmocka.h>
 
 #include <arpa/inet.h>
+#include <fcntl.h>
 #include <netinet/in.h>
 #include <poll.h>
 #include <stdio.h>
@@ -31,6 +33,7 @@
 #include <string.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
+#include <sys/time.h>
 #include <unistd.h>
 
 #include <zmq.h>
@@ -448,6 +451,55 @@ static void test_curve_flood(void **state)
     lugre_client_keys_clear(&k);
 }
 
+/* A ZMTP 3.1 peer (NULL mechanism, a DEALER) that finishes its handshake on fd and then never
+ * says anything again, not even an answer to a PING. 1 when the handshake went through. */
+static int s_zmtp_ready_then_silent(int fd)
+{
+    unsigned char greeting[64] = {0xff, 0, 0, 0, 0, 0, 0, 0, 0, 0x7f, 3, 1, 'N', 'U', 'L', 'L'};
+    static const unsigned char ready[] = {0x04, 28,  0x05, 'R', 'E', 'A', 'D', 'Y', 11,  'S',
+                                          'o',  'c', 'k',  'e', 't', '-', 'T', 'y', 'p', 'e',
+                                          0,    0,   0,    6,   'D', 'E', 'A', 'L', 'E', 'R'};
+    int flags = fcntl(fd, F_GETFL);
+    fcntl(fd, F_SETFL, flags & ~O_NONBLOCK);
+    struct timeval tv = {10, 0};
+    setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
+    if (send(fd, greeting, sizeof greeting, MSG_NOSIGNAL) != (ssize_t)sizeof greeting ||
+        send(fd, ready, sizeof ready, MSG_NOSIGNAL) != (ssize_t)sizeof ready)
+        return 0;
+    /* the daemon's greeting (64 bytes) and its READY command */
+    unsigned char buf[256];
+    size_t got = 0;
+    while (got < 64 + 2) {
+        ssize_t n = recv(fd, buf + got, sizeof buf - got, 0);
+        if (n <= 0)
+            return 0;
+        got += (size_t)n;
+    }
+    return buf[0] == 0xff && buf[10] == 3 && (buf[64] & 0x04);
+}
+
+/* --heartbeat: a peer that finished its handshake and then went dead (answers no PING) is
+ * closed by the daemon after three heartbeat intervals; a live client is not. */
+static void test_heartbeat_closes_dead_peers(void **state)
+{
+    (void)state;
+    const char *extra[] = {"--heartbeat", "300", NULL};
+    s_start_lugred(extra);
+    lugre_client *live = s_client(s_f.d.rpc, NULL);
+    s_ok(live, lugre_client_hello(live, NULL), "hello");
+    flood dead = {0};
+    assert_int_equal(flood_open(&dead, endpoint_port(s_f.d.rpc), 1, FLOOD_SILENT, 20), 1);
+    assert_true(s_zmtp_ready_then_silent(dead.fd[0]));
+    fcntl(dead.fd[0], F_SETFL, fcntl(dead.fd[0], F_GETFL) | O_NONBLOCK);
+    double t0 = now_s();
+    assert_int_equal(s_wait_closed(&dead, DEADLINE_S), 1);
+    fprintf(stderr, "a dead peer was closed %.2f s after its handshake (--heartbeat 300)\n",
+            now_s() - t0);
+    flood_close(&dead);
+    s_ok(live, lugre_client_hello(live, NULL), "hello of the live client");
+    lugre_client_destroy(&live);
+}
+
 int main(int argc, char **argv)
 {
     if (argc < 3) {
@@ -459,6 +511,7 @@ int main(int argc, char **argv)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test_setup_teardown(test_plaintext_flood, setup, teardown),
         cmocka_unit_test_setup_teardown(test_curve_flood, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_heartbeat_closes_dead_peers, setup, teardown),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
