@@ -2,9 +2,9 @@
  * (argv[1]) and `lugre bridge` (argv[2]) as processes on loopback, started with a soft
  * descriptor limit of 1024 and this process's higher hard limit:
  * - both raise the soft limit to the hard one at start;
- * - a flood of FLOOD_N silent connections on the ROUTER port, FLOOD_N that stop half-way
- *   through the ZMTP greeting on the PUB port, and FLOOD_N silent or half-sent HTTP requests
- *   on the bridge's port: meanwhile a new client's Hello succeeds, a client connected before
+ * - a flood of FLOOD_N connections on each of the ROUTER, PUB and bridge ports, half of them
+ *   silent, half stopping half-way through the ZMTP greeting (the HTTP request's headers on
+ *   the bridge's): meanwhile a new client's Hello succeeds, a client connected before
  *   keeps stepping, and the bridge still serves its page;
  * - the daemon and the bridge close the flood's connections themselves after their handshake
  *   (header) timeout, while the flood still holds its ends;
@@ -186,6 +186,14 @@ static int s_http_get(unsigned port, double timeout_s)
     return got == 9 && memcmp(buf, "HTTP/1.1 ", 9) == 0;
 }
 
+/* FLOOD_N connections to port: FLOOD_N / 2 silent, the others sending what half says. */
+static void s_flood_half_and_half(flood *f, unsigned port, flood_kind half)
+{
+    assert_int_equal(flood_open(f, port, FLOOD_N / 2, FLOOD_SILENT, 20), FLOOD_N / 2);
+    assert_int_equal(flood_open(f, port, FLOOD_N - FLOOD_N / 2, half, 20), FLOOD_N - FLOOD_N / 2);
+    assert_int_equal(f->n, FLOOD_N);
+}
+
 static void s_stats(lugre_client *c, lugre_stats *st)
 {
     s_ok(c, lugre_client_stats(c, st), "stats");
@@ -266,15 +274,10 @@ static void test_plaintext_flood(void **state)
     /* the flood */
     flood router = {0}, pub = {0}, bridge = {0};
     double t0 = now_s();
-    assert_int_equal(flood_open(&router, endpoint_port(s_f.d.rpc), FLOOD_N, FLOOD_SILENT, 20),
-                     FLOOD_N);
-    assert_int_equal(flood_open(&pub, endpoint_port(s_f.d.pub), FLOOD_N, FLOOD_HALF_GREETING, 20),
-                     FLOOD_N);
-    assert_int_equal(flood_open(&bridge, s_f.bridge_port, FLOOD_N / 2, FLOOD_SILENT, 20),
-                     FLOOD_N / 2);
-    assert_int_equal(
-        flood_open(&bridge, s_f.bridge_port, FLOOD_N - FLOOD_N / 2, FLOOD_HALF_HTTP, 20),
-        FLOOD_N - FLOOD_N / 2);
+    /* half of each port's silent, half stopping part-way (ZMTP greeting, HTTP headers) */
+    s_flood_half_and_half(&router, endpoint_port(s_f.d.rpc), FLOOD_HALF_GREETING);
+    s_flood_half_and_half(&pub, endpoint_port(s_f.d.pub), FLOOD_HALF_GREETING);
+    s_flood_half_and_half(&bridge, s_f.bridge_port, FLOOD_HALF_HTTP);
     /* it holds more descriptors of the daemon than the limit it was started with */
     unsigned peak = s_wait_fds(s_f.d.pid, 1, SOFT_LIMIT, DEADLINE_S);
     fprintf(stderr, "flood of %u connections: lugred holds %u descriptors (%u before), %.2f s\n",
