@@ -44,12 +44,13 @@
 #include "support/fs.h"
 #include "support/proc.h"
 
-#define FLOOD_N      1100   /* connections per port */
-#define CURVE_BAD_N  200    /* wrong-key handshakes of each kind */
-#define SOFT_LIMIT   1024   /* the limit lugred is started with (a shell's default) */
-#define FDS_NEEDED   5000   /* this process: four floods at once, and the daemon 2 * FLOOD_N */
-#define HANDSHAKE_MS "4000" /* --handshake-timeout */
-#define DEADLINE_S   60.0   /* for anything the daemon is waited on */
+#define FLOOD_N                1100 /* connections per port */
+#define CURVE_BAD_N            200  /* wrong-key handshakes of each kind */
+#define SOFT_LIMIT             1024 /* the limit lugred is started with (a shell's default) */
+#define FDS_NEEDED             5000 /* this process: four floods at once, and the daemon 2 * FLOOD_N */
+#define HANDSHAKE_MS           "4000" /* --handshake-timeout */
+#define DEADLINE_S             60.0   /* for anything the daemon is waited on */
+#define BRIDGE_MAX_CONNECTIONS 1024   /* lugre bridge's (bridge_ws.c) */
 /* what the daemon may keep of a flood (allocator caches); ASan's quarantine holds freed memory */
 #if defined(__SANITIZE_ADDRESS__)
 #define RSS_MARGIN_KIB (128 * 1024)
@@ -288,6 +289,11 @@ static void test_plaintext_flood(void **state)
     s_new_hello(s_f.d.rpc, NULL);
     s_steps(old, id, &step, 10);
     s_steps(old, id, &step, 10);
+    /* the bridge holds at most its limit of connections (1024), the rest wait to be accepted */
+    unsigned bfds = proc_fds(s_f.bridge.pid);
+    fprintf(stderr, "the bridge holds %u descriptors (%u before) of a flood of %u\n", bfds, bfds0,
+            FLOOD_N);
+    assert_true(bfds <= bfds0 + BRIDGE_MAX_CONNECTIONS + 8);
     assert_true(s_http_get(s_f.bridge_port, 30)); /* past its connection limit: may wait */
     lugre_stats st;
     s_stats(old, &st);
