@@ -11,6 +11,7 @@
 #include "arena.h"
 #include "checkpoint.h"
 #include "clock.h"
+#include "conn_counts.h"
 #include "log.h"
 #include "lugre/server.h"
 #include "registry.h"
@@ -30,6 +31,7 @@ typedef struct lugri_service_stats {
     uint64_t step_replays;    /* Step retries answered from a session's last Step (no client_id) */
     uint64_t batch_slices;    /* slices of Run work (service.c: the order of work) */
     uint64_t batch_yields;    /* turns of Run work cut short by a waiting request */
+    lugri_conn_counts conn;   /* the listening sockets' connections (handshake_log.c) */
 } lugri_service_stats;
 
 /* What the timer work asks of the outside, and tells it (lugri_service_set_sched_hooks). */
