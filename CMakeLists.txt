@@ -62,6 +62,5 @@ if(LUGRE_FUZZ)
   add_subdirectory(fuzz)
 endif()
 
-# What `cmake --install` lays out, and the .deb made from it (cpack -G DEB).
+# What `cmake --install` lays out (the Debian packages are made from it: packaging/debian/).
 include(cmake/LugreExport.cmake)
-include(cmake/LugrePackage.cmake)

@@ -13,6 +13,8 @@ pkgs=(build-essential cmake ninja-build pkg-config git
                                      # cJSON also reads the programs' JSON in tests/support
       chromium) # headless, for the viewer tests of the bridge's page (tests/viewers)
 pkgs+=(nftables iproute2) # test_netfaults: nft rules on lugred's ports in a namespace of its own
+pkgs+=(debhelper lintian systemd) # scripts/build-deb.sh (dh), scripts/check-deb.sh (lintian,
+                                 # systemd-analyze verify/security on lugred.service)
 for arg in "$@"; do
   case "$arg" in
     --bench) pkgs+=(python3 python3-numpy python3-scipy) ;;
