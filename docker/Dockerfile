@@ -1,7 +1,7 @@
-# lugred image: a build stage with the -dev packages that builds the project's Debian package
-# (scripts/build-deb.sh: a Release build, `cpack -G DEB`), and a runtime stage that installs
-# that package with apt-get (which brings the runtime libraries its Depends name), a non-root
-# user and volumes for the state folder and for keys.
+# lugred image: a build stage with the -dev packages that builds the project's Debian packages
+# (scripts/build-deb.sh: debhelper, packaging/debian/), and a runtime stage that installs two of
+# them, lugred and lugre-tools, with apt-get (which brings the runtime libraries their Depends
+# name), a non-root user and volumes for the state folder and for keys.
 #
 #   docker build -f docker/Dockerfile -t lugred .            (from the repository root)
 #   podman build --format docker -f docker/Dockerfile --ignorefile docker/Dockerfile.dockerignore \
@@ -16,10 +16,11 @@ FROM ${BASE} AS build
 ARG DEBIAN_FRONTEND=noninteractive
 # The build packages of scripts/deps.sh, less the test, benchmark and Python-client ones:
 # protoc embeds the schema for lugre bridge and MCAP; libwebsockets and cJSON are the bridge's;
-# npm builds its web page (npm ci from the committed package-lock.json).
+# npm builds its web page (npm ci from the committed package-lock.json); debhelper makes the
+# packages (packaging/debian/control's Build-Depends lists the same).
 RUN apt-get update \
  && apt-get install -y --no-install-recommends \
-      build-essential cmake ninja-build pkg-config file \
+      build-essential cmake ninja-build pkg-config file debhelper \
       libsundials-dev libzmq3-dev libprotobuf-c-dev protobuf-c-compiler libsodium-dev \
       protobuf-compiler libwebsockets-dev libcjson-dev nodejs npm \
  && rm -rf /var/lib/apt/lists/*
@@ -28,19 +29,22 @@ WORKDIR /src
 # docker/ but for the three scripts the runtime stage takes). The build goes to /build, so even a
 # build/ that slipped in (a builder that reads no ignore file) changes nothing.
 COPY . .
-# Release (-O3) with the project's -Werror: the optimised build is warning-free too. The .deb
-# holds what `cmake --install` lays out under /usr: programs, libraries, headers, pkg-config.
-RUN bash scripts/build-deb.sh /out && ls -l /out
+# Debian's build flags (-O2, hardening) with the project's -Werror; binaries stripped, their
+# debug symbols in the -dbgsym packages (left in the build stage).
+RUN LUGRE_DEB_BUILD=/build bash scripts/build-deb.sh /out && ls -l /out
 
 FROM ${BASE}
 ARG DEBIAN_FRONTEND=noninteractive
 COPY --from=build /out/ /tmp/deb/
-# The package and the runtime libraries its Depends name (dpkg-shlibdeps): nothing else.
-RUN apt-get update \
- && apt-get install -y --no-install-recommends /tmp/deb/lugred_*.deb \
- && rm -rf /tmp/deb /var/lib/apt/lists/* /var/cache/apt/archives/*.deb /var/log/apt /var/log/dpkg.log \
- && useradd --uid 10001 --user-group --no-create-home --no-log-init \
+# The user first, with the uid the Kubernetes manifests name (10001): the package's sysusers.d
+# entry then finds it there. The daemon and the CLI (the health check's) with the runtime
+# libraries their Depends name (dpkg-shlibdeps): nothing else. No systemd runs here, so the
+# package's unit is installed but unused; the entry point starts lugred.
+RUN useradd --uid 10001 --user-group --no-create-home --no-log-init \
       --home-dir /var/lib/lugred --shell /usr/sbin/nologin lugred \
+ && apt-get update \
+ && apt-get install -y --no-install-recommends /tmp/deb/lugred_*.deb /tmp/deb/lugre-tools_*.deb \
+ && rm -rf /tmp/deb /var/lib/apt/lists/* /var/cache/apt/archives/*.deb /var/log/apt /var/log/dpkg.log \
  && mkdir -p /var/lib/lugred /etc/lugred/keys /etc/lugre/keys /var/lib/lugre-monitor \
  && chown lugred:lugred /var/lib/lugred /etc/lugred/keys /etc/lugre/keys /var/lib/lugre-monitor \
  && chmod 0750 /var/lib/lugred && chmod 0700 /etc/lugred/keys /etc/lugre/keys

@@ -7,8 +7,8 @@
 #   3. makes or reuses a Debian base image (docker/base-image.sh: debootstrap --variant=minbase
 #      from the machine's apt mirror, cached as a tar under $LUGRE_CI_CACHE);
 #   4. builds docker/Dockerfile with --build-arg BASE=<that image> (its build stage makes the
-#      lugred .deb, its runtime stage installs it with apt-get) and prints its size; checks the
-#      package is installed and `lugred --help` runs from it;
+#      Debian packages, its runtime stage installs lugred and lugre-tools with apt-get) and
+#      prints its size; checks both packages are installed and `lugred --help` runs from it;
 #   5. when this lugred has CURVE: makes the keys with the image's lugred-keys-init into two
 #      volumes (daemon, clients), as compose does; starts lugred with both ports published on
 #      127.0.0.1 (ports picked by podman); checks that a client without keys gets no answer
@@ -140,14 +140,14 @@ user=$(podman image inspect --format '{{.Config.User}}' "$IMAGE")
 case "$user" in ""|root|0|0:*|root:*) fail "the image runs as root ('$user')" ;; esac
 label "image built" "$IMAGE from $BASE in $(( $(date +%s) - t )) s, user $user"
 label "image size" "$size_mb MB ($bytes bytes; the base alone is $base_mb MB)"
-# The runtime stage installed the project's .deb with apt-get; the package must be there, and
-# its lugred must run from it.
-pkg=$(podman run --rm --entrypoint dpkg-query "$IMAGE" -W -f '${Package} ${Version} ${Status}' lugred 2>"$WORK/dpkg.err") \
-  || fail "the image has no lugred package installed: $(head -3 "$WORK/dpkg.err")"
+# The runtime stage installed the project's packages with apt-get; they must be there, and
+# lugred must run from them.
+pkg=$(podman run --rm --entrypoint dpkg-query "$IMAGE" -W -f '${Package} ${Version} ${db:Status-Abbrev}; ' lugred lugre-tools 2>"$WORK/dpkg.err") \
+  || fail "the image lacks the lugred or lugre-tools package: $(head -3 "$WORK/dpkg.err")"
 podman run --rm --entrypoint lugred "$IMAGE" --help > "$WORK/help.txt" 2>&1 \
   || fail "lugred --help failed in the image: $(head -3 "$WORK/help.txt")"
 where=$(podman run --rm --entrypoint sh "$IMAGE" -c 'command -v lugred' 2>/dev/null)
-label "installed from the .deb" "package $pkg; $where --help ok"
+label "installed from the packages" "${pkg% }; $where --help ok"
 
 # --- 5. lugred in a container -------------------------------------------------------------------
 # With CURVE in this lugred (the security work), keys first: the image's own lugred-keys-init
