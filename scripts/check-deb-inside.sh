@@ -8,7 +8,9 @@
 #      capabilities;
 #   3. a session created, stepped and read back with the installed CLI over loopback; SIGTERM
 #      (exit 0) writes it to the state folder, owned by lugred; a second start brings it back;
-#   4. apt-get purge of the packages and autoremove of their dependencies; the file system must
+#   4. with liblugre-dev: pkg-config finds lugre-client, and examples/outside-controller (in
+#      /check/controller) builds against it, when a compiler is there, and drives lugred;
+#   5. apt-get purge of the packages and autoremove of their dependencies; the file system must
 #      be as before the install but for what purge leaves: the system user lugred (Debian leaves
 #      system users) and apt's and dpkg's own records.
 # Environment: CHECK_PACKAGES, the names of the packages to purge (all of /debs).
@@ -94,6 +96,23 @@ at() { timeout 20 "${L[@]}" get --json "$id" | grep -o '"step_index":[0-9]*' | c
 n=$(at) || fail "lugre get"
 [ "$n" = 250 ] || fail "session $id is at step '$n' after 250 steps"
 say "[ok] session $id created, stepped 250 times and read back with $(command -v lugre)"
+
+# liblugre-dev: an outside program finds the libraries through pkg-config and runs against lugred
+if dpkg-query -W -f '${db:Status-Abbrev}' liblugre-dev 2>/dev/null | grep -q '^ii'; then
+  mv=$(pkg-config --modversion lugre-client) || fail "pkg-config finds no lugre-client"
+  [ "$mv" = "${want%%-*}" ] || fail "pkg-config says lugre-client $mv, the package is $want"
+  CC=$(command -v cc || command -v gcc || ls /usr/bin/gcc-[0-9]* 2>/dev/null | head -1 || true)
+  if [ -n "$CC" ] && [ -f /usr/include/stdio.h ] && [ -f /check/controller/controller.c ]; then
+    # shellcheck disable=SC2046  # pkg-config's flags are words
+    "$CC" -O2 -Wall -Wextra -Werror -o "$W/controller" /check/controller/controller.c \
+      $(pkg-config --cflags --libs lugre-client) -lm || fail "examples/outside-controller does not build against liblugre-dev"
+    timeout 60 "$W/controller" --server "$RPC" --target 1.0 > "$W/controller.out" 2>&1 \
+      || { cat "$W/controller.out"; fail "the outside controller missed its target"; }
+    say "[ok] liblugre-dev: pkg-config lugre-client $mv; examples/outside-controller built with $CC against it, linked to $(ldd "$W/controller" | grep -o 'liblugre-client.so.0 => [^ ]*'), drove lugred to its target"
+  else
+    say "[ok] liblugre-dev: pkg-config lugre-client $mv (no C compiler and libc headers here: the outside controller is built by scripts/check-install.sh)"
+  fi
+fi
 
 stop
 snap=$SD/sessions/$id.snap

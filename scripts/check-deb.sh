@@ -50,8 +50,6 @@ fi
 
 # --- 1. the packages ----------------------------------------------------------------------------
 t=$SECONDS
-mkdir -p "$OUT"
-rm -f "$OUT"/*.deb
 mapfile -t debs < <(bash scripts/build-deb.sh "$OUT") || fail "scripts/build-deb.sh failed"
 [ ${#debs[@]} -ge 4 ] || fail "scripts/build-deb.sh made ${#debs[@]} packages: ${debs[*]}"
 names=()
@@ -123,6 +121,7 @@ done
 t=$SECONDS
 timeout 1500 podman run --rm --name "$CN" -e CHECK_PACKAGES="${inst[*]}" \
   -v "$W/debs:/debs:ro" -v "$ROOT/scripts/check-deb-inside.sh:/check/inside.sh:ro" \
+  -v "$ROOT/examples/outside-controller:/check/controller:ro" \
   "$BASE" bash /check/inside.sh || fail "the clean-system check failed"
 say "[ok] clean Debian 12: installed, used and purged in $((SECONDS - t)) s"
 say "all checks passed in $((SECONDS - T0)) s"
