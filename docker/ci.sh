@@ -142,12 +142,13 @@ label "image built" "$IMAGE from $BASE in $(( $(date +%s) - t )) s, user $user"
 label "image size" "$size_mb MB ($bytes bytes; the base alone is $base_mb MB)"
 # The runtime stage installed the project's packages with apt-get; they must be there, and
 # lugred must run from them.
-pkg=$(podman run --rm --entrypoint dpkg-query "$IMAGE" -W -f '${Package} ${Version} ${db:Status-Abbrev}; ' lugred lugre-tools 2>"$WORK/dpkg.err") \
+pkg=$(podman run --rm --entrypoint dpkg-query "$IMAGE" -W -f '${db:Status-Abbrev}${Package} ${Version}\n' lugred lugre-tools 2>"$WORK/dpkg.err") \
   || fail "the image lacks the lugred or lugre-tools package: $(head -3 "$WORK/dpkg.err")"
+[ "$(grep -c '^ii ' <<< "$pkg")" = 2 ] || fail "lugred and lugre-tools are not both installed in the image: $pkg"
 podman run --rm --entrypoint lugred "$IMAGE" --help > "$WORK/help.txt" 2>&1 \
   || fail "lugred --help failed in the image: $(head -3 "$WORK/help.txt")"
 where=$(podman run --rm --entrypoint sh "$IMAGE" -c 'command -v lugred' 2>/dev/null)
-label "installed from the packages" "${pkg% }; $where --help ok"
+label "installed from the packages" "$(sed 's/^ii //' <<< "$pkg" | paste -sd, -); $where --help ok"
 
 # --- 5. lugred in a container -------------------------------------------------------------------
 # With CURVE in this lugred (the security work), keys first: the image's own lugred-keys-init

@@ -8,7 +8,7 @@
 #   lugre-matlab   the Octave/MATLAB client } (with a line saying so) otherwise
 # and a -dbgsym package of each package with binaries (the debug symbols; the binaries are
 # stripped). Prints each package's path, one a line, on stdout; progress goes to stderr.
-# Install on a server with: apt-get install ./liblugre0_*.deb ./lugred_*.deb ./lugre-tools_*.deb
+# Install on a server with: apt-get install ./lugred_*.deb ./lugre-tools_*.deb (docs/debian.md)
 #
 # usage: scripts/build-deb.sh [OUT_DIR]   (default out/deb)
 # The build happens in a copy of the source tree, $LUGRE_DEB_BUILD/src (default build/deb/src),
@@ -22,7 +22,7 @@
 #   SOURCE_DATE_EPOCH     the changelog's date (default: the last commit's, else CMakeLists.txt's)
 set -euo pipefail
 cd "$(dirname "$0")/.."
-case "${1:-}" in -h|--help) sed -n '2,23p' "$0"; exit 0 ;; esac
+case "${1:-}" in -h|--help) sed -n '2,22p' "$0"; exit 0 ;; esac
 ROOT=$PWD
 OUT=${1:-out/deb}
 B=${LUGRE_DEB_BUILD:-build/deb}

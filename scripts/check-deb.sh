@@ -17,7 +17,7 @@
 # libsundials-dev, and with it MPI and PETSc); the maintainer/homepage variables of build-deb.sh.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-case "${1:-}" in -h|--help) sed -n '2,18p' "$0"; exit 0 ;; esac
+case "${1:-}" in -h|--help) sed -n '2,17p' "$0"; exit 0 ;; esac
 ROOT=$PWD
 OUT=$(realpath -m "${1:-out/deb}")
 CACHE=${LUGRE_CI_CACHE:-/var/cache/lugred-ci}
@@ -64,9 +64,9 @@ lintian --fail-on none --show-overrides "${debs[@]}" > "$W/lintian.txt" 2>&1 \
   || { cat "$W/lintian.txt"; fail "lintian could not check the packages"; }
 bad=0
 for n in "${names[@]}"; do
-  count() { grep -c "^$1: $n[: ]" "$W/lintian.txt" || true; }
+  count() { grep -c "^$1: ${n}[: ]" "$W/lintian.txt" || true; }
   say "lintian $n: $(count E) errors, $(count W) warnings, $(count I) info, $(count O) overridden"
-  grep "^[EWO]: $n[: ]" "$W/lintian.txt" | sed 's/^/  /' || true
+  grep "^[EWO]: ${n}[: ]" "$W/lintian.txt" | sed 's/^/  /' || true
   [ "$(count E)" -eq 0 ] && [ "$(count W)" -eq 0 ] || bad=$((bad + 1))
 done
 [ "$bad" -eq 0 ] || fail "lintian: $bad packages with errors or warnings not overridden"
