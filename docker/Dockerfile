@@ -21,7 +21,7 @@ ARG DEBIAN_FRONTEND=noninteractive
 RUN apt-get update \
  && apt-get install -y --no-install-recommends \
       build-essential cmake ninja-build pkg-config file debhelper \
-      libsundials-dev libzmq3-dev libprotobuf-c-dev protobuf-c-compiler libsodium-dev \
+      libsundials-dev libzmq3-dev libprotobuf-c-dev protobuf-c-compiler libsodium-dev libsystemd-dev \
       protobuf-compiler libwebsockets-dev libcjson-dev nodejs npm \
  && rm -rf /var/lib/apt/lists/*
 WORKDIR /src

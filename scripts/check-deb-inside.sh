@@ -5,7 +5,7 @@
 #   2. lugred --version; lugred started as lugred.service starts it: its User/Group, a clean
 #      environment plus EnvironmentFile, StateDirectory (made as systemd makes it), UMask and the
 #      ExecStart line, all read from the installed unit; with setpriv: no new privileges, no
-#      capabilities;
+#      capabilities; a Type=notify unit needs a lugred with sd_notify (linked to libsystemd);
 #   3. a session created, stepped and read back with the installed CLI over loopback; SIGTERM
 #      (exit 0) writes it to the state folder, owned by lugred; a second start brings it back;
 #   4. with liblugre-dev: pkg-config finds lugre-client, and examples/outside-controller (in
@@ -55,6 +55,9 @@ U=$(key User); G=$(key Group); EXEC=$(key ExecStart); ENVF=$(key EnvironmentFile
 SD=/var/lib/$(key StateDirectory); SDMODE=$(key StateDirectoryMode); UMASK=$(key UMask)
 ENVF=${ENVF#-}
 [ -n "$U" ] && [ -n "$EXEC" ] && [ -f "$ENVF" ] || fail "$UNIT lacks User=, ExecStart= or its EnvironmentFile $ENVF"
+if [ "$(key Type)" = notify ]; then   # systemd would wait for READY=1 in vain without it
+  ldd /usr/bin/lugred | grep -q 'libsystemd\.so' || fail "$UNIT is Type=notify, but lugred has no sd_notify (built without libsystemd)"
+fi
 pw=$(getent passwd "$U") || fail "no user $U after the install (sysusers.d)"
 [ "$(echo "$pw" | cut -d: -f3)" -lt 1000 ] || fail "user $U is not a system user: $pw"
 install -d -o "$U" -g "$G" -m "${SDMODE:-0755}" "$SD"   # what StateDirectory= does at start

@@ -15,6 +15,7 @@ pkgs=(build-essential cmake ninja-build pkg-config git
 pkgs+=(nftables iproute2) # test_netfaults: nft rules on lugred's ports in a namespace of its own
 pkgs+=(debhelper lintian systemd) # scripts/build-deb.sh (dh), scripts/check-deb.sh (lintian,
                                  # systemd-analyze verify/security on lugred.service)
+pkgs+=(libsystemd-dev) # sd_notify: lugred tells lugred.service (Type=notify) it is ready
 for arg in "$@"; do
   case "$arg" in
     --bench) pkgs+=(python3 python3-numpy python3-scipy) ;;

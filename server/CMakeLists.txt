@@ -44,7 +44,16 @@ find_package(Threads REQUIRED)
 target_link_libraries(lugre_server PUBLIC Threads::Threads)
 set_target_properties(lugre_server PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
+# lugred's readiness for systemd (lugred.service, Type=notify): sd_notify from libsystemd when
+# its development files are there; without them lugri_sd_ready does nothing.
+pkg_check_modules(SYSTEMD IMPORTED_TARGET libsystemd)
+add_library(lugre_sd_ready STATIC sd_ready.c)
+if(SYSTEMD_FOUND)
+  target_compile_definitions(lugre_sd_ready PRIVATE LUGRI_HAVE_SYSTEMD)
+  target_link_libraries(lugre_sd_ready PRIVATE PkgConfig::SYSTEMD)
+endif()
+
 add_executable(lugred main.c)
 target_include_directories(lugred PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(lugred PRIVATE lugre_server)
+target_link_libraries(lugred PRIVATE lugre_server lugre_sd_ready)
 set_target_properties(lugred PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)

@@ -12,6 +12,7 @@
 #include "config.h"
 #include "lugre/server.h"
 #include "persist.h"
+#include "sd_ready.h"
 #include "lugre/sim.h"
 #include "service.h"
 
@@ -88,6 +89,7 @@ int main(int argc, char **argv)
     signal(SIGPIPE, SIG_IGN);
     printf("rpc=%s pub=%s\n", lugre_server_rpc_endpoint(srv), lugre_server_pub_endpoint(srv));
     fflush(stdout);
+    lugri_sd_ready(lugre_server_rpc_endpoint(srv), lugre_server_pub_endpoint(srv)); /* systemd */
     int rc = lugre_server_run(srv);
     /* no handler may see the pointer while the server goes away */
     sigset_t block;
