@@ -3,7 +3,8 @@
 # administrator would check them (CI runs it):
 #   1. builds them: scripts/build-deb.sh OUT;
 #   2. lintian on each: fails on any error, and on any warning that packaging/debian/ does not
-#      override (each override there says why it is kept);
+#      override (each override there says why it is kept); every installed binary stripped,
+#      its debug symbols (by build id) in a -dbgsym package;
 #   3. lugred.service from the package: `systemd-analyze verify`, and `systemd-analyze security
 #      --offline`, whose exposure must not pass LUGRE_DEB_MAX_EXPOSURE (default 2.0: "OK");
 #   4. in a fresh Debian 12 container (podman, the base image of docker/base-image.sh; the
@@ -17,7 +18,7 @@
 # libsundials-dev, and with it MPI and PETSc); the maintainer/homepage variables of build-deb.sh.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-case "${1:-}" in -h|--help) sed -n '2,17p' "$0"; exit 0 ;; esac
+case "${1:-}" in -h|--help) sed -n '2,18p' "$0"; exit 0 ;; esac
 ROOT=$PWD
 OUT=$(realpath -m "${1:-out/deb}")
 CACHE=${LUGRE_CI_CACHE:-/var/cache/lugred-ci}
@@ -71,6 +72,21 @@ for n in "${names[@]}"; do
 done
 [ "$bad" -eq 0 ] || fail "lintian: $bad packages with errors or warnings not overridden"
 say "[ok] lintian: no error, no warning not overridden, in ${#debs[@]} packages ($((SECONDS - t)) s)"
+
+# --- 2b. stripped, with the debug symbols in the -dbgsym packages ------------------------------
+A=$W/all
+for d in "${debs[@]}"; do dpkg-deb -x "$d" "$A"; done
+nelf=0
+while IFS= read -r f; do
+  case "$(file -b "$f")" in ELF*) ;; *) continue ;; esac
+  case "$(file -b "$f")" in *"not stripped"*) fail "${f#"$A"} is not stripped" ;; esac
+  id=$(readelf -n "$f" | sed -n 's/^ *Build ID: *//p')
+  [ -n "$id" ] || fail "${f#"$A"} has no build id"
+  [ -s "$A/usr/lib/debug/.build-id/${id:0:2}/${id:2}.debug" ] || fail "no -dbgsym package holds the debug symbols of ${f#"$A"} (build id $id)"
+  nelf=$((nelf + 1))
+done < <(find "$A" -path "$A/usr/lib/debug" -prune -o -type f -print)
+[ "$nelf" -gt 0 ] || fail "no ELF file in the packages"
+say "[ok] $nelf binaries and libraries stripped, each one's debug symbols (by build id) in a -dbgsym package"
 
 # --- 3. the unit --------------------------------------------------------------------------------
 # A root holding the lugred package and the targets the unit names, so that verify checks the
