@@ -15,6 +15,9 @@ pkgs=(build-essential cmake ninja-build pkg-config git
 pkgs+=(nftables iproute2) # test_netfaults: nft rules on lugred's ports in a namespace of its own
 pkgs+=(libxml2-utils) # test_fmu: xmllint --noout on the FMUs' modelDescription.xml
 pkgs+=(libcminpack-dev) # lugre fit: MINPACK's Levenberg-Marquardt (lmder, user Jacobian), BSD-3
+pkgs+=(debhelper lintian systemd) # scripts/build-deb.sh (dh), scripts/check-deb.sh (lintian,
+                                 # systemd-analyze verify/security on lugred.service)
+pkgs+=(libsystemd-dev) # sd_notify: lugred tells lugred.service (Type=notify) it is ready
 for arg in "$@"; do
   case "$arg" in
     --bench) pkgs+=(python3 python3-numpy python3-scipy) ;;
