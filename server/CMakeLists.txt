@@ -9,6 +9,7 @@ add_library(lugre_server STATIC
   stream.c
   session.c
   retry_cache.c
+  budget.c
   deadline_heap.c
   registry.c
   snapshot.c

@@ -169,9 +169,17 @@ int lugri_checkpoint_restore(const lugri_checkpoint_scope *sc, uint32_t id, cons
         so.ring_capacity = so.batch;
     if (sv.opts.max_internal_steps > (long)c->max_internal_steps)
         sv.opts.max_internal_steps = (long)c->max_internal_steps;
+    /* a budget smaller than what the state dir holds: the session stays on disk, unloaded */
+    uint64_t cost = lugri_session_cost(&so);
+    lugri_budget_acct *acct = NULL;
+    int rc = lugri_budget_reserve(sc->budget, r.client, cost, "the session", &acct, err, errlen);
+    if (rc != LUGRE_OK)
+        return rc;
     lugre_sim *sim = NULL;
     char serr[256];
-    int rc = lugri_session_make_sim(&sim, &sv.model, &sv.opts, &sv, serr, sizeof serr);
+    rc = lugri_session_make_sim(&sim, &sv.model, &sv.opts, &sv, serr, sizeof serr);
+    if (rc != LUGRE_OK)
+        lugri_budget_release(sc->budget, &acct, cost);
     if (rc == LUGRE_ENOMEM)
         return rc;
     if (rc != LUGRE_OK) /* the file's fault either way ("simulator: snapshot: ..." a restore) */
@@ -184,9 +192,11 @@ int lugri_checkpoint_restore(const lugri_checkpoint_scope *sc, uint32_t id, cons
     lugri_session *s = NULL;
     rc = lugri_session_new(&s, r.id, &sim, &so, r.created_ms, err, errlen);
     if (rc != LUGRE_OK) {
+        lugri_budget_release(sc->budget, &acct, cost);
         lugre_sim_destroy(&sim);
         return rc == LUGRE_EINVAL ? LUGRE_EINVAL : rc;
     }
+    lugri_session_hold(s, sc->budget, &acct, cost);
     s->last_used_ms = lugri_wall_ms(); /* a restart counts as a use: clients get to reconnect */
     s->saved = 1;
     s->steps = m.steps;
@@ -286,17 +296,42 @@ static int s_reserve(void *ud, uint32_t next_id, uint64_t *limit)
     return LUGRE_OK;
 }
 
+/* The load's context: the scope, and the ids the memory budget left on disk (for one line). */
+typedef struct s_load_ctx {
+    const lugri_checkpoint_scope *sc;
+    uint32_t over; /* sessions left on disk for the budget */
+    char ids[512]; /* their ids, as many as fit */
+    size_t ids_len;
+} s_load_ctx;
+
 static int s_load_one(void *ud, uint32_t id, const uint8_t *buf, size_t len, char *err,
                       size_t errlen)
 {
-    return lugri_checkpoint_restore(ud, id, buf, len, err, errlen);
+    s_load_ctx *x = ud;
+    int rc = lugri_checkpoint_restore(x->sc, id, buf, len, err, errlen);
+    if (rc == LUGRE_ELIMIT && strncmp(err, "memory budget", 13) == 0) {
+        x->over++;
+        if (x->ids_len + 16 < sizeof x->ids)
+            x->ids_len += (size_t)snprintf(x->ids + x->ids_len, sizeof x->ids - x->ids_len, "%s%u",
+                                           x->over > 1 ? " " : "", id);
+        else if (x->ids_len + 4 < sizeof x->ids && x->ids[x->ids_len - 1] != '.')
+            x->ids_len += (size_t)snprintf(x->ids + x->ids_len, 5, " ...");
+    }
+    return rc;
 }
 
 int lugri_checkpoint_load(lugri_checkpoint *ck, const lugri_checkpoint_scope *sc,
                           lugri_persist_load_stats *st)
 {
     s_load_retry(ck, sc); /* first: a session file's newer Create entry goes over it */
-    int rc = lugri_persist_load(ck->persist, s_load_one, (void *)sc, st);
+    s_load_ctx x = {.sc = sc};
+    int rc = lugri_persist_load(ck->persist, s_load_one, &x, st);
+    if (x.over)
+        LOG_WARN(sc->log,
+                 "state: %u sessions stay on disk unloaded, past the memory budget "
+                 "(--memory-limit, --memory-limit-per-client; loaded in id order, nothing "
+                 "deleted): %s",
+                 x.over, x.ids);
     lugri_registry_hooks h = {.removed = s_removed,
                               .reserve = s_reserve,
                               .ud = ck,

@@ -14,6 +14,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "budget.h"
 #include "lugre/server.h"
 #include "persist.h"
 #include "registry.h"
@@ -30,6 +31,7 @@ typedef struct lugri_checkpoint_scope {
     lugri_registry *reg;
     lugri_retry_cache *retry; /* NULL: none kept */
     const lugri_log *log;
+    lugri_budget *budget; /* NULL: none; a session that does not fit stays on disk */
 } lugri_checkpoint_scope;
 
 /* Opens the state directory (cfg->state_dir) and computes the first session id to hand

@@ -8,6 +8,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "budget.h"
 #include "config.h"
 #include "log.h"
 
@@ -113,6 +114,18 @@ static const lugri_option s_options[] = {
      "latency; costs that much CPU per step (1 kHz, N 100: a tenth of a core); 0: off",
      0},
     /* # end of real time */
+    /* # memory budget (budget.c, docs/tenancy.md) */
+    {"memory-limit", LUGRI_OPT_SIZE, OFF(memory_limit), "auto", 0, 0, "LUGRED_MEMORY_LIMIT", "SIZE",
+     "memory the sessions, trace rings and buffers may take in all (bytes, or K/M/G); past it "
+     "requests get RESOURCE_EXHAUSTED; auto: half of the smaller of the cgroup's memory.max "
+     "and MemTotal; 0: no limit",
+     0},
+    {"memory-limit-per-client", LUGRI_OPT_SIZE, OFF(memory_limit_per_client), "auto", 0, 0,
+     "LUGRED_MEMORY_LIMIT_PER_CLIENT", "SIZE",
+     "the share of it one client may take (a client as for --max-sessions-per-client); auto: "
+     "half of --memory-limit; 0: no limit but the total",
+     0},
+    /* # end of memory budget */
     {"fault-drop-replies", LUGRI_OPT_F64, FOFF(drop_replies), "0", 0, 1, NULL, "FRACTION",
      "TEST ONLY: never send this fraction of replies (exercises client retries)", 1},
     {"fault-delay-ms", LUGRI_OPT_U32, FOFF(delay_ms), "0", 0, 60000, NULL, "N",
@@ -206,6 +219,16 @@ int lugri_option_set(lugri_daemon_config *c, const lugri_option *o, const char *
             return LUGRE_EINVAL;
         }
         memcpy(base, &on, sizeof on);
+        return LUGRE_OK;
+    }
+    case LUGRI_OPT_SIZE: {
+        uint64_t v = LUGRE_MEMORY_AUTO;
+        if (strcmp(text, "auto") != 0 && lugri_budget_parse_size(text, &v) != 0) {
+            snprintf(err, errlen, "--%s: '%s' is not a size (bytes, or with K, M or G; auto; 0)",
+                     o->name, text);
+            return LUGRE_EINVAL;
+        }
+        memcpy(base, &v, sizeof v);
         return LUGRE_OK;
     }
     case LUGRI_OPT_ACTION:
@@ -348,6 +371,14 @@ int lugri_config_validate(const lugre_server_config *c, char *err, size_t errlen
                      o->max);
             return LUGRE_EINVAL;
         }
+    }
+    if (c->memory_limit != LUGRE_MEMORY_AUTO && c->memory_limit &&
+        c->memory_limit_per_client != LUGRE_MEMORY_AUTO &&
+        c->memory_limit_per_client > c->memory_limit) {
+        snprintf(err, errlen, "--memory-limit-per-client %llu exceeds --memory-limit %llu",
+                 (unsigned long long)c->memory_limit_per_client,
+                 (unsigned long long)c->memory_limit);
+        return LUGRE_EINVAL;
     }
     if (c->log_level < LUGRE_LOG_ERROR || c->log_level > LUGRE_LOG_DEBUG) {
         snprintf(err, errlen, "log-level %d is not a level", (int)c->log_level);

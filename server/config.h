@@ -15,7 +15,8 @@ typedef enum lugri_opt_type {
     LUGRI_OPT_F64 = 2,    /* double member */
     LUGRI_OPT_LEVEL = 3,  /* lugre_log_level member, by name */
     LUGRI_OPT_ACTION = 4, /* --help, --help-params, --version: no member, no value */
-    LUGRI_OPT_FLAG = 5    /* int member: 1 when given without a value; env 1/0, true/false */
+    LUGRI_OPT_FLAG = 5,   /* int member: 1 when given without a value; env 1/0, true/false */
+    LUGRI_OPT_SIZE = 6    /* uint64_t member: bytes, or with a K/M/G suffix; "auto": UINT64_MAX */
 } lugri_opt_type;
 
 typedef struct lugri_option {

@@ -307,12 +307,41 @@ static int s_finish(lugri_service *svc, lugri_call *call, s_item *it, Lugre__V1_
     return r->error || r->step ? 0 : -1;
 }
 
+/* What a batch takes while it runs, for the memory budget: its items and results, and its
+ * share of the step outputs (the buffer itself is the daemon's, counted once at start). */
+static uint64_t s_cost(const lugri_service *svc, const Lugre__V1__BatchStep *b)
+{
+    uint64_t steps = 0, per_pass = svc->batch_outs_bytes / sizeof(lugre_step_out);
+    for (size_t i = 0; i < b->n_steps; i++)
+        steps += b->steps[i]->count;
+    return (uint64_t)b->n_steps * (sizeof(s_item) + sizeof(size_t) +
+                                   sizeof(Lugre__V1__BatchStepResult) + sizeof(void *)) +
+           (steps < per_pass ? steps : per_pass) * sizeof(lugre_step_out);
+}
+
+static int s_batch_step(lugri_service *svc, lugri_call *call);
+
 int lugri_h_batch_step(lugri_service *svc, lugri_call *call)
 {
     const Lugre__V1__BatchStep *bs = call->req->batch_step;
     int rc = s_check_shape(svc, call, bs);
     if (rc != LUGRE_OK)
         return rc;
+    char err[256];
+    uint64_t cost = s_cost(svc, bs);
+    lugri_budget_acct *acct = NULL;
+    rc = lugri_budget_reserve(svc->budget, call->client, cost, "the batch", &acct, err, sizeof err);
+    if (rc != LUGRE_OK)
+        return lugri_reply_fail(call->rb, rc, "steps", "%s", err);
+    rc = s_batch_step(svc, call);
+    lugri_budget_release(svc->budget, &acct, cost);
+    return rc;
+}
+
+static int s_batch_step(lugri_service *svc, lugri_call *call)
+{
+    const Lugre__V1__BatchStep *bs = call->req->batch_step;
+    int rc;
     size_t n = bs->n_steps;
     Lugre__V1__BatchStepReply *r = LUGRI_ARENA_NEW(call->arena, Lugre__V1__BatchStepReply);
     Lugre__V1__BatchStepResult **v = lugri_arena_calloc(call->arena, n, sizeof *v);

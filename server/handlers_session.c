@@ -84,6 +84,8 @@ int lugri_h_hello(lugri_service *svc, lugri_call *call)
     l->max_samples_per_batch = c->max_samples_per_batch;
     l->default_ring_capacity = c->default_ring_capacity;
     l->max_ring_capacity = c->max_ring_capacity;
+    l->memory_limit_bytes = c->memory_limit; /* as resolved at start */
+    l->memory_limit_per_client_bytes = c->memory_limit_per_client;
     r->major = LUGRI_PROTO_MAJOR;
     r->minor = LUGRI_PROTO_MINOR;
     r->server = (char *)"lugred " LUGRI_SERVER_VERSION;
@@ -115,7 +117,24 @@ int lugri_h_new_session(lugri_service *svc, lugri_call *call, const lugre_model 
                                 "max_internal_steps %ld exceeds this daemon's limit %u "
                                 "(lugred --max-internal-steps)",
                                 opts->max_internal_steps, svc->cfg.max_internal_steps);
+    /* the budget before any allocation or id: a refused session takes nothing */
+    uint64_t cost = lugri_session_cost(so);
+    lugri_budget_acct *acct = NULL;
+    char what[96];
+    if (so->ring_capacity)
+        snprintf(what, sizeof what, "the session (a ring of %u samples)", so->ring_capacity);
+    else
+        snprintf(what, sizeof what, "the session");
+    rc = lugri_budget_reserve(svc->budget, call->client, cost, what, &acct, err, sizeof err);
+    if (rc != LUGRE_OK)
+        return lugri_reply_fail(call->rb, rc,
+                                sv                  ? "snapshot"
+                                : so->ring_capacity ? "ring_capacity"
+                                                    : NULL,
+                                "%s", err);
     uint32_t id = lugri_registry_take_id(svc->reg);
+    if (id == 0)
+        lugri_budget_release(svc->budget, &acct, cost);
     if (id == 0 && lugri_registry_peek_id(svc->reg) != 0) /* the id block was not reserved */
         return lugri_reply_fail(call->rb, LUGRE_ELIMIT, NULL,
                                 "no session ids: the state dir refused to reserve more (disk "
@@ -125,6 +144,8 @@ int lugri_h_new_session(lugri_service *svc, lugri_call *call, const lugre_model 
     lugre_sim *sim = NULL;
     rc = lugri_session_make_sim(&sim, model, opts, sv, err, sizeof err);
     if (rc != LUGRE_OK) /* a failed restore's err says "snapshot: " already */
+        lugri_budget_release(svc->budget, &acct, cost);
+    if (rc != LUGRE_OK)
         return lugri_reply_fail(call->rb, rc,
                                 sv                    ? "snapshot"
                                 : rc == LUGRE_ESOLVER ? "solver"
@@ -137,7 +158,10 @@ int lugri_h_new_session(lugri_service *svc, lugri_call *call, const lugre_model 
                  lugre_inexact_text(lugre_sim_inexact(sim)));
     lugri_session *s = NULL;
     rc = lugri_session_new(&s, id, &sim, so, lugri_wall_ms(), err, sizeof err);
+    if (rc != LUGRE_OK)
+        lugri_budget_release(svc->budget, &acct, cost);
     if (rc == LUGRE_OK) {
+        lugri_session_hold(s, svc->budget, &acct, cost); /* given back when s is destroyed */
         snprintf(s->owner, sizeof s->owner, "%s", call->owner ? call->owner : "");
         rc = lugri_registry_add(svc->reg, s, call->client, err, sizeof err);
     }
@@ -364,6 +388,13 @@ int lugri_h_stats(lugri_service *svc, lugri_call *call)
     r->retry_cache_clients = rs.clients;
     r->retry_cache_bytes = rs.memory;
     r->state_write_errors = lugri_checkpoint_write_errors(svc->ckpt);
+    lugri_budget_stats bs;
+    lugri_budget_stats_get(svc->budget, &bs);
+    r->memory_limit_bytes = bs.limit;
+    r->memory_used_bytes = bs.used;
+    r->memory_largest_client_bytes = bs.largest_client;
+    r->memory_limit_per_client_bytes = bs.per_client;
+    r->memory_daemon_bytes = bs.daemon;
 #if defined(__GLIBC__) && (__GLIBC__ > 2 || __GLIBC_MINOR__ >= 33)
     /* growth of in_use is a leak or a cache; of held alone, the allocator's fragmentation */
     struct mallinfo2 mi = mallinfo2();

@@ -254,6 +254,20 @@ int lugri_persist_quarantine(lugri_persist *p, const char *name, const char *why
     return LUGRE_OK;
 }
 
+/* Session files in id order (what a budget smaller than the directory loads is the oldest
+ * sessions, the same at every start); other names after them. */
+static int s_by_id(const void *a, const void *b)
+{
+    const char *x = *(const char *const *)a, *y = *(const char *const *)b;
+    uint32_t i = 0, j = 0;
+    int px = s_parse_name(x, &i), py = s_parse_name(y, &j);
+    if (px != py)
+        return py - px;
+    if (px && i != j)
+        return (i > j) - (i < j);
+    return strcmp(x, y);
+}
+
 int lugri_persist_load(lugri_persist *p, lugri_persist_load_fn fn, void *ud,
                        lugri_persist_load_stats *st)
 {
@@ -283,6 +297,8 @@ int lugri_persist_load(lugri_persist *p, lugri_persist_load_fn fn, void *ud,
         n++;
     }
     closedir(d);
+    if (n > 1)
+        qsort(names, n, sizeof *names, s_by_id);
     for (size_t i = 0; i < n; i++) {
         const char *name = names[i];
         char path[PATH_LEN], err[256];

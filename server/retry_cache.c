@@ -336,3 +336,9 @@ void lugri_retry_cache_stats(const lugri_retry_cache *c, lugri_retry_stats *out)
     out->evictions = c->evictions;
     out->not_cached = c->not_cached;
 }
+
+size_t lugri_retry_cache_ceiling(const lugri_retry_cache *c)
+{
+    return sizeof *c + (size_t)c->cap * sizeof *c->ent + (c->index_mask + 1) * sizeof *c->index +
+           c->max_bytes;
+}

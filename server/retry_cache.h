@@ -90,5 +90,8 @@ typedef struct lugri_retry_stats {
     uint64_t not_cached; /* replies not kept */
 } lugri_retry_stats;
 void lugri_retry_cache_stats(const lugri_retry_cache *c, lugri_retry_stats *out);
+/* The most the cache can hold (its tables and max_bytes of replies): what the memory budget
+ * counts for it. */
+size_t lugri_retry_cache_ceiling(const lugri_retry_cache *c);
 
 #endif

@@ -9,6 +9,45 @@
 #include "config.h"
 #include "service.h"
 
+/* The memory budget from cfg (auto: budget.h's default), with the daemon's own share taken:
+ * the retry cache at its ceiling. svc->cfg gets the limits as resolved (Hello, Stats). */
+static int s_budget_new(lugri_service *svc, char *err, size_t errlen)
+{
+    lugre_server_config *c = &svc->cfg;
+    const char *src = "--memory-limit";
+    if (c->memory_limit == LUGRE_MEMORY_AUTO)
+        c->memory_limit = lugri_budget_default_limit("/proc", "/sys/fs/cgroup", &src);
+    if (c->memory_limit_per_client == LUGRE_MEMORY_AUTO)
+        c->memory_limit_per_client = c->memory_limit / 2;
+    if (c->memory_limit && c->memory_limit_per_client > c->memory_limit)
+        c->memory_limit_per_client = c->memory_limit;
+    int rc = lugri_budget_new(&svc->budget, c->memory_limit, c->memory_limit_per_client);
+    if (rc != LUGRE_OK) {
+        snprintf(err, errlen, "memory budget: %s", lugre_strerror(rc));
+        return rc;
+    }
+    char total[32], per[32], why[256];
+    lugri_budget_format(total, sizeof total, c->memory_limit);
+    lugri_budget_format(per, sizeof per, c->memory_limit_per_client);
+    if (!c->memory_limit)
+        LOG_INFO(svc->log, "memory budget: no limit (--memory-limit 0%s)",
+                 src[0] == '-' ? "" : ": neither memory.max nor MemTotal could be read");
+    else
+        LOG_INFO(svc->log, "memory budget: %s in all (%s), %s per client", total,
+                 src[0] == '-' ? "--memory-limit" : src,
+                 c->memory_limit_per_client ? per : "no limit");
+    /* the daemon's own buffers, at their ceilings: the retry cache and BatchStep's outputs */
+    uint64_t own = lugri_retry_cache_ceiling(svc->retry) + LUGRI_SERVICE_BATCH_OUTS_BYTES;
+    if (lugri_budget_reserve_daemon(svc->budget, own,
+                                    "the retry cache (--retry-cache-kib) and BatchStep's buffer",
+                                    why, sizeof why) != LUGRE_OK) {
+        snprintf(err, errlen, "--memory-limit %s leaves no room for the daemon's own buffers: %s",
+                 total, why);
+        return LUGRE_EINVAL;
+    }
+    return LUGRE_OK;
+}
+
 int lugri_service_new(lugri_service **out, const lugre_server_config *cfg, const lugri_log *log,
                       char *err, size_t errlen)
 {
@@ -36,7 +75,10 @@ int lugri_service_new(lugri_service **out, const lugre_server_config *cfg, const
     else if ((rc = lugri_workers_new(&svc->workers, cfg->batch_threads, err, errlen)) == LUGRE_OK &&
              err[0])
         LOG_WARN(log, "--batch-threads: %s", err);
+    if (rc == LUGRE_OK)
+        rc = s_budget_new(svc, err, errlen);
     if (rc != LUGRE_OK) {
+        lugri_budget_destroy(&svc->budget);
         lugri_retry_cache_destroy(&svc->retry);
         lugri_registry_destroy(&svc->reg);
         lugri_checkpoint_close(&svc->ckpt, NULL);
@@ -44,7 +86,7 @@ int lugri_service_new(lugri_service **out, const lugre_server_config *cfg, const
         return rc;
     }
     svc->scope = (lugri_checkpoint_scope){
-        .cfg = &svc->cfg, .reg = svc->reg, .retry = svc->retry, .log = log};
+        .cfg = &svc->cfg, .reg = svc->reg, .retry = svc->retry, .log = log, .budget = svc->budget};
     if (svc->ckpt) {
         lugri_persist_load_stats st;
         double t0 = lugri_mono_ms();
@@ -58,7 +100,7 @@ int lugri_service_new(lugri_service **out, const lugre_server_config *cfg, const
     lugri_arena_init(&svc->arena, 0);
     snprintf(svc->pub_endpoint, sizeof svc->pub_endpoint, "%s", cfg->pub_endpoint);
     svc->start_mono_ms = svc->last_expire_mono_ms = lugri_mono_ms();
-    svc->batch_outs_bytes = (size_t)4 << 20;
+    svc->batch_outs_bytes = LUGRI_SERVICE_BATCH_OUTS_BYTES;
     *out = svc;
     return LUGRE_OK;
 }
@@ -69,10 +111,11 @@ void lugri_service_destroy(lugri_service **sp)
         return;
     lugri_service *svc = *sp;
     lugri_checkpoint_close(&svc->ckpt, &svc->scope); /* every changed session to disk first */
-    lugri_registry_destroy(&svc->reg);
+    lugri_registry_destroy(&svc->reg); /* the sessions give their bytes back to the budget */
     lugri_retry_cache_destroy(&svc->retry);
     lugri_workers_destroy(&svc->workers);
     free(svc->batch_outs);
+    lugri_budget_destroy(&svc->budget);
     lugri_arena_free(&svc->arena);
     free(svc->sink.buf);
     free(svc);

@@ -9,6 +9,7 @@
 #include <stdint.h>
 
 #include "arena.h"
+#include "budget.h"
 #include "checkpoint.h"
 #include "clock.h"
 #include "log.h"
@@ -21,6 +22,9 @@
 #define LUGRI_SERVER_VERSION "0.1.0"
 #define LUGRI_PROTO_MAJOR    1u
 #define LUGRI_PROTO_MINOR    1u
+
+/* BatchStep's step outputs between the threads, at most (a pass's worth) */
+#define LUGRI_SERVICE_BATCH_OUTS_BYTES ((size_t)4 << 20)
 
 typedef struct lugri_service_stats {
     uint64_t requests, steps, errors;
@@ -49,6 +53,7 @@ typedef struct lugri_service {
     lugre_step_out *batch_outs;   /* owned: BatchStep's step outputs between threads */
     size_t batch_outs_cap;
     size_t batch_outs_bytes; /* at most this much of them (a pass's worth): 4 MiB */
+    lugri_budget *budget;    /* owned: the memory budget (cfg.memory_limit* as resolved) */
 } lugri_service;
 
 int lugri_service_new(lugri_service **out, const lugre_server_config *cfg, const lugri_log *log,

@@ -62,6 +62,7 @@ void lugri_session_destroy(lugri_session **sp)
     if (!sp || !*sp)
         return;
     lugri_session *s = *sp;
+    lugri_budget_release(s->budget, &s->budget_acct, s->budget_bytes);
     lugre_sim_destroy(&s->sim);
     lugri_ring_destroy(&s->ring);
     lugri_stream_destroy(&s->stream);
@@ -213,6 +214,24 @@ int lugri_session_keep_made(lugri_session *s, const lugri_retry_key *k, uint64_t
     s->made_hash = request_hash;
     s->has_made = 1;
     return LUGRE_OK;
+}
+
+uint64_t lugri_session_cost(const lugri_session_opts *o)
+{
+    uint64_t b = LUGRI_SESSION_SIM_BYTES + sizeof(lugri_session) + LUGRI_SESSION_EXTRA_BYTES;
+    if (o->stream_enabled)
+        b += sizeof(lugri_stream);
+    if (o->ring_capacity > 0)
+        b += lugri_ring_bytes_for(o->ring_capacity);
+    return b;
+}
+
+void lugri_session_hold(lugri_session *s, lugri_budget *b, lugri_budget_acct **acct, uint64_t bytes)
+{
+    s->budget = b;
+    s->budget_acct = *acct;
+    s->budget_bytes = bytes;
+    *acct = NULL;
 }
 
 uint64_t lugri_session_next_seq(const lugri_session *s)

@@ -10,6 +10,7 @@
 
 #include <protobuf-c/protobuf-c.h>
 
+#include "budget.h"
 #include "deadline_heap.h"
 #include "lugre/sim.h"
 #include "retry_cache.h"
@@ -89,7 +90,24 @@ struct lugri_session {
     /* the registry's list of sessions that advance outside requests */
     lugri_session *act_prev, *act_next;
     int in_active;
+    /* the memory budget: the bytes this session holds of its client's share (budget.h),
+     * given back when it is destroyed */
+    lugri_budget *budget;
+    lugri_budget_acct *budget_acct;
+    uint64_t budget_bytes;
 };
+
+/* What the budget counts for a session of these options: the simulator (LUGRI_SESSION_SIM_BYTES,
+ * measured: lugre_sim_new of every method and its first steps took 12.6 to 18.5 KB,
+ * tests/test_budget.c checks it), the session and stream structures, room for its label and
+ * cached replies, and the trace ring at its full capacity (ring.h). */
+#define LUGRI_SESSION_SIM_BYTES   32768u
+#define LUGRI_SESSION_EXTRA_BYTES 4096u
+uint64_t lugri_session_cost(const lugri_session_opts *o);
+/* Hands s a reservation of b (lugri_budget_reserve, made before anything was allocated),
+ * given back when s is destroyed; *acct is set to NULL. b NULL: none. */
+void lugri_session_hold(lugri_session *s, lugri_budget *b, lugri_budget_acct **acct,
+                        uint64_t bytes);
 
 /* The simulator a Create or a saved state describes: lugre_sim_new(m, o), then, when sv is not
  * NULL, lugre_sim_restore(sv) (its replay budget: the session's own max_internal_steps, one

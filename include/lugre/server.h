@@ -81,7 +81,17 @@ typedef struct lugre_server_config {
      * another process can make requests too (List, ReadTrace: `lugre monitor --server EP` on
      * a controller's --embed --rpc EP --pub EP2); "": none. Checked as pub_extra_endpoint. */
     char rpc_extra_endpoint[256];
+    /* The memory budget (docs/tenancy.md): the bytes the daemon's sessions, trace rings and
+     * buffers may take in all, and per client (a client is its CURVE key, or its ROUTER
+     * routing id); a request past either gets RESOURCE_EXHAUSTED. 0: no limit.
+     * LUGRE_MEMORY_AUTO: memory_limit is half of the smaller of the cgroup's memory.max and
+     * MemTotal, memory_limit_per_client half of memory_limit (the defaults, also for an
+     * embedded server: it shares its process's memory the same way). */
+    uint64_t memory_limit;
+    uint64_t memory_limit_per_client;
 } lugre_server_config;
+
+#define LUGRE_MEMORY_AUTO UINT64_MAX
 
 /* Every field from the daemon's option table (server/config.c), the same defaults lugred uses. */
 void lugre_server_config_default(lugre_server_config *c);
