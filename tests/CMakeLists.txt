@@ -108,6 +108,12 @@ if(TARGET lugre_server)
   add_dependencies(test_server_sockets lugred)
 endif()
 
+# the memory budget (#19 part 1, docs/tenancy.md): budget.c alone and through the service
+if(TARGET lugre_server)
+  lugre_server_test(test_budget)
+  set_tests_properties(test_budget PROPERTIES LABELS unit)
+endif()
+
 # controllers
 if(TARGET lugre_control)
   # the laws alone, against a plant integrated in the test
