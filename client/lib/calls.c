@@ -561,6 +561,11 @@ int lugre_client_stats(lugre_client *c, lugre_stats *out)
     out->heap_held_bytes = s->heap_held_bytes;
     out->state_write_errors = s->state_write_errors;
     out->deadline_misses = s->deadline_misses;
+    out->memory_limit_bytes = s->memory_limit_bytes;
+    out->memory_used_bytes = s->memory_used_bytes;
+    out->memory_largest_client_bytes = s->memory_largest_client_bytes;
+    out->memory_limit_per_client_bytes = s->memory_limit_per_client_bytes;
+    out->memory_daemon_bytes = s->memory_daemon_bytes;
     lugre_client_reply_free(&r);
     return LUGRE_OK;
 }

@@ -368,6 +368,9 @@ typedef struct lugre_stats {
     uint64_t heap_in_use_bytes, heap_held_bytes; /* the daemon's allocator (0: not known) */
     uint64_t state_write_errors; /* --state-dir files the disk refused (each retried) */
     uint64_t deadline_misses;    /* real-time steps finished after the next one was due */
+    /* the memory budget (docs/tenancy.md): what it counts, not the daemon's RSS; 0: none */
+    uint64_t memory_limit_bytes, memory_used_bytes, memory_largest_client_bytes;
+    uint64_t memory_limit_per_client_bytes, memory_daemon_bytes;
 } lugre_stats;
 
 int lugre_client_stats(lugre_client *c, lugre_stats *out);

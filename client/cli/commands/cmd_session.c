@@ -493,6 +493,9 @@ int cmd_stats(lugri_cli *cli, int argc, char **argv)
         printf(",\"samples_published\":%llu,\"sessions_created\":%llu,"
                "\"sessions_expired\":%llu,\"bytes_in\":%llu,\"bytes_out\":%llu,"
                "\"retries_replayed\":%llu,\"state_write_errors\":%llu,"
+               "\"memory_limit_bytes\":%llu,\"memory_used_bytes\":%llu,"
+               "\"memory_largest_client_bytes\":%llu,\"memory_limit_per_client_bytes\":%llu,"
+               "\"memory_daemon_bytes\":%llu,"
                "\"limits\":{\"max_message_bytes\":%u,\"max_sessions\":%u,"
                "\"max_sessions_per_client\":%u,\"max_steps_per_request\":%u,"
                "\"max_samples_per_batch\":%u,\"default_ring_capacity\":%u,"
@@ -500,7 +503,11 @@ int cmd_stats(lugri_cli *cli, int argc, char **argv)
                (unsigned long long)s.samples_published, (unsigned long long)s.sessions_created,
                (unsigned long long)s.sessions_expired, (unsigned long long)s.bytes_in,
                (unsigned long long)s.bytes_out, (unsigned long long)s.retries_replayed,
-               (unsigned long long)s.state_write_errors, l->max_message_bytes, l->max_sessions,
+               (unsigned long long)s.state_write_errors, (unsigned long long)s.memory_limit_bytes,
+               (unsigned long long)s.memory_used_bytes,
+               (unsigned long long)s.memory_largest_client_bytes,
+               (unsigned long long)s.memory_limit_per_client_bytes,
+               (unsigned long long)s.memory_daemon_bytes, l->max_message_bytes, l->max_sessions,
                l->max_sessions_per_client, l->max_steps_per_request, l->max_samples_per_batch,
                l->default_ring_capacity, l->max_ring_capacity);
         return CLI_EXIT_OK;
@@ -520,6 +527,15 @@ int cmd_stats(lugri_cli *cli, int argc, char **argv)
     printf("samples published  %llu\n", (unsigned long long)s.samples_published);
     printf("bytes in / out     %llu / %llu\n", (unsigned long long)s.bytes_in,
            (unsigned long long)s.bytes_out);
+    char total[48] = "no limit", per[48] = "no limit";
+    if (s.memory_limit_bytes)
+        snprintf(total, sizeof total, "%.1f MiB", s.memory_limit_bytes / 1048576.0);
+    if (s.memory_limit_per_client_bytes)
+        snprintf(per, sizeof per, "%.1f MiB", s.memory_limit_per_client_bytes / 1048576.0);
+    printf("memory budget      %.1f MiB used of %s (the largest client %.1f MiB of %s; the "
+           "daemon's own buffers %.1f MiB)\n",
+           s.memory_used_bytes / 1048576.0, total, s.memory_largest_client_bytes / 1048576.0, per,
+           s.memory_daemon_bytes / 1048576.0);
     printf("limits             steps/request %u, samples/batch %u, sessions %u (%u per "
            "client), message %u bytes, ring %u (max %u)\n",
            l->max_steps_per_request, l->max_samples_per_batch, l->max_sessions,
