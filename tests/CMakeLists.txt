@@ -113,6 +113,13 @@ if(TARGET lugre_server)
   lugre_server_test(test_budget)
   set_tests_properties(test_budget PROPERTIES LABELS unit)
 endif()
+if(TARGET lugre_client AND TARGET lugred)
+  # lugred as a process under an adversary: RSS within the budget, inside a memory cgroup too
+  lugre_client_exe(test_budget_proc test_budget_proc.c)
+  add_dependencies(test_budget_proc lugred)
+  add_test(NAME test_budget_proc COMMAND test_budget_proc $<TARGET_FILE:lugred>)
+  set_tests_properties(test_budget_proc PROPERTIES TIMEOUT 600 LABELS slow RUN_SERIAL TRUE)
+endif()
 
 # controllers
 if(TARGET lugre_control)
