@@ -33,6 +33,13 @@
 #define RING     (1u << 20)   /* 76 MiB a ring: three fill a 256 MiB budget */
 #define OVERHEAD (48.0 * MIB) /* what lugred holds beside the budget: see docs/tenancy.md */
 
+/* ASan's shadow memory and quarantine are not lugred's: its RSS is checked without them */
+#if defined(__SANITIZE_ADDRESS__)
+#define CHECK_RSS 0
+#else
+#define CHECK_RSS 1
+#endif
+
 static const char *s_lugred;
 
 /* A field of /proc/PID/status in bytes ("VmRSS", "VmHWM"); 0 when not there. */
@@ -155,7 +162,8 @@ static void s_adversary(const proc_daemon *d, run_result *out)
             double rss = s_status_kb(d->pid, "VmRSS");
             if (det.counters.next_seq >= RING)
                 break;
-            assert_true(rss <= out->budget + OVERHEAD);
+            if (CHECK_RSS)
+                assert_true(rss <= out->budget + OVERHEAD);
             assert_true(now_s() < deadline);
             sleep_ms(50);
         }
@@ -192,9 +200,8 @@ static void s_adversary(const proc_daemon *d, run_result *out)
                   "(VmHWM) %.1f MiB: %.1f MiB above the budget (allowed: %.0f MiB)\n",
                   out->budget / MIB, st.memory_used_bytes / MIB, out->rss_start / MIB,
                   out->hwm / MIB, (out->hwm - out->budget) / MIB, OVERHEAD / MIB);
-#if !defined(__SANITIZE_ADDRESS__) /* ASan's shadow and quarantine are not lugred's */
-    assert_true(out->hwm <= out->budget + OVERHEAD);
-#endif
+    if (CHECK_RSS)
+        assert_true(out->hwm <= out->budget + OVERHEAD);
     assert_int_equal(kill(d->pid, 0), 0); /* alive */
     for (size_t k = 0; k < 8; k++)
         lugre_client_destroy(&adv[k]);
