@@ -199,11 +199,13 @@ static void test_default_limit(void **state)
 
 /* ---- what a simulator takes ---------------------------------------------------------------- */
 
+#if !defined(__SANITIZE_ADDRESS__) /* ASan's allocator does not report through mallinfo2 */
 static size_t s_in_use(void)
 {
     struct mallinfo2 mi = mallinfo2();
     return mi.uordblks + mi.hblkhd;
 }
+#endif
 
 /* lugre_sim_new of each method and its first 1000 steps (the integrators allocate some of
  * their work space at the first step), per simulator, against LUGRI_SESSION_SIM_BYTES. */

@@ -306,6 +306,12 @@ static void test_default_budget_in_cgroup(void **state)
     (void)state;
     char parent[600], cg[700];
     int v2 = 0;
+    if (!CHECK_RSS) { /* the ASan build's lugred peaked at 593 MiB where the default's 235 */
+        print_message("  SKIP: under AddressSanitizer lugred's shadow memory and allocator more "
+                      "than double its RSS, so a cgroup limit would measure ASan, not the "
+                      "budget (the default build runs this)\n");
+        skip();
+    }
     if (s_memory_cgroup(parent, sizeof parent, &v2) != 0) {
         print_message("  SKIP: no memory cgroup (v2 memory controller or v1 memory hierarchy) "
                       "for this process\n");
