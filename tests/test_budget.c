@@ -19,6 +19,7 @@
 
 #include "budget.h"
 #include "clock.h"
+#include "config.h"
 #include "dispatch.h"
 #include "handlers.h"
 #include "support/fs.h"
@@ -140,6 +141,55 @@ static void test_parse_size(void **state)
     assert_string_equal(buf, "1.5 MiB");
     lugri_budget_format(buf, sizeof buf, 12);
     assert_string_equal(buf, "12 bytes");
+}
+
+static int s_parse(lugre_server_config *c, char **argv, char **envp, char *err, size_t errlen)
+{
+    lugri_daemon_config d;
+    lugri_config_action act;
+    int argc = 0;
+    while (argv[argc])
+        argc++;
+    int rc = lugri_config_parse(&d, argc, argv, envp, &act, err, errlen);
+    *c = d.server;
+    return rc;
+}
+
+/* The flags and their environment variables, as lugred reads them. */
+static void test_config_flags(void **state)
+{
+    (void)state;
+    lugre_server_config c;
+    char err[256];
+    char *none[] = {"lugred", NULL};
+    assert_int_equal(s_parse(&c, none, NULL, err, sizeof err), 0);
+    assert_true(c.memory_limit == LUGRE_MEMORY_AUTO);
+    assert_true(c.memory_limit_per_client == LUGRE_MEMORY_AUTO);
+    lugre_server_config def;
+    lugre_server_config_default(&def); /* the embedded server's default is the same */
+    assert_true(def.memory_limit == LUGRE_MEMORY_AUTO);
+    char *flags[] = {"lugred", "--memory-limit", "256M", "--memory-limit-per-client=64M", NULL};
+    assert_int_equal(s_parse(&c, flags, NULL, err, sizeof err), 0);
+    assert_int_equal(c.memory_limit, 256u << 20);
+    assert_int_equal(c.memory_limit_per_client, 64u << 20);
+    char *env[] = {"LUGRED_MEMORY_LIMIT=1G", "LUGRED_MEMORY_LIMIT_PER_CLIENT=0", NULL};
+    assert_int_equal(s_parse(&c, none, env, err, sizeof err), 0);
+    assert_int_equal(c.memory_limit, 1u << 30);
+    assert_int_equal(c.memory_limit_per_client, 0);
+    char *zero[] = {"lugred", "--memory-limit", "0", NULL};
+    assert_int_equal(s_parse(&c, zero, env, err, sizeof err), 0);
+    assert_int_equal(c.memory_limit, 0);
+    char *bad[] = {"lugred", "--memory-limit", "lots", NULL};
+    assert_int_equal(s_parse(&c, bad, NULL, err, sizeof err), LUGRE_EINVAL);
+    assert_string_equal(err, "--memory-limit: 'lots' is not a size (bytes, or with K, M or G; "
+                             "auto; 0)");
+    char *above[] = {"lugred", "--memory-limit", "1M", "--memory-limit-per-client", "2M", NULL};
+    assert_int_equal(s_parse(&c, above, NULL, err, sizeof err), LUGRE_EINVAL);
+    assert_non_null(strstr(err, "--memory-limit-per-client 2097152 exceeds --memory-limit"));
+    char help[16384];
+    lugri_config_help(help, sizeof help, "lugred");
+    assert_non_null(strstr(help, "--memory-limit SIZE"));
+    assert_non_null(strstr(help, "--memory-limit-per-client SIZE"));
 }
 
 static void s_write(const char *path, const char *text)
@@ -626,6 +676,7 @@ int main(void)
         cmocka_unit_test(test_reserve_release),
         cmocka_unit_test(test_no_limit_and_many_clients),
         cmocka_unit_test(test_parse_size),
+        cmocka_unit_test(test_config_flags),
         cmocka_unit_test(test_default_limit),
         cmocka_unit_test(test_sim_bytes_measured),
         cmocka_unit_test(test_session_bytes_measured),
