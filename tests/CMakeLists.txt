@@ -117,6 +117,19 @@ if(TARGET lugre_server)
   add_dependencies(test_server_sockets lugred)
 endif()
 
+# the memory budget (#19 part 1, docs/tenancy.md): budget.c alone and through the service
+if(TARGET lugre_server)
+  lugre_server_test(test_budget)
+  set_tests_properties(test_budget PROPERTIES LABELS unit)
+endif()
+if(TARGET lugre_client AND TARGET lugred)
+  # lugred as a process under an adversary: RSS within the budget, inside a memory cgroup too
+  lugre_client_exe(test_budget_proc test_budget_proc.c)
+  add_dependencies(test_budget_proc lugred)
+  add_test(NAME test_budget_proc COMMAND test_budget_proc $<TARGET_FILE:lugred>)
+  set_tests_properties(test_budget_proc PROPERTIES TIMEOUT 600 LABELS slow RUN_SERIAL TRUE)
+endif()
+
 # controllers
 if(TARGET lugre_control)
   # the laws alone, against a plant integrated in the test

@@ -590,6 +590,11 @@ int lugre_client_stats(lugre_client *c, lugre_stats *out)
     out->connections_open = s->connections_open;
     out->fds_open = s->fds_open;
     out->fd_limit = s->fd_limit;
+    out->memory_limit_bytes = s->memory_limit_bytes;
+    out->memory_used_bytes = s->memory_used_bytes;
+    out->memory_largest_client_bytes = s->memory_largest_client_bytes;
+    out->memory_limit_per_client_bytes = s->memory_limit_per_client_bytes;
+    out->memory_daemon_bytes = s->memory_daemon_bytes;
     lugre_client_reply_free(&r);
     return LUGRE_OK;
 }

@@ -378,6 +378,9 @@ typedef struct lugre_stats {
     uint64_t connections_accepted, handshake_failures, connections_closed, fd_limit_reached;
     uint32_t connections_open, fds_open;
     uint64_t fd_limit; /* the daemon's descriptor limit (0: not known) */
+    /* the memory budget (docs/tenancy.md): what it counts, not the daemon's RSS; 0: none */
+    uint64_t memory_limit_bytes, memory_used_bytes, memory_largest_client_bytes;
+    uint64_t memory_limit_per_client_bytes, memory_daemon_bytes;
 } lugre_stats;
 
 int lugre_client_stats(lugre_client *c, lugre_stats *out);
