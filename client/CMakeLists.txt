@@ -1,7 +1,9 @@
-# client/: the client library (lib/), the lugre program (cli/), the controllers and the Python
-# client. Programs land in the build tree's bin/, as they are laid out when installed.
+# client/: the client library (lib/), the lugre program (cli/), the controllers, the Python
+# client and the Octave/MATLAB client (matlab/, when Octave's mkoctfile is there). Programs land
+# in the build tree's bin/, as they are laid out when installed.
 add_subdirectory(lib)
 add_subdirectory(common)
 add_subdirectory(cli)
 add_subdirectory(python)
 add_subdirectory(controllers)
+add_subdirectory(matlab)

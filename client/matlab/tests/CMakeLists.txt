@@ -1,0 +1,28 @@
+# Tests of the Octave/MATLAB client: Octave scripts (test_matlab_*.m) run by run_octave.py
+# against lugred on loopback; trace_ref is the C client doing the requests the trace test does.
+if(NOT LUGRE_BUILD_TESTS OR NOT TARGET lugred OR NOT TARGET lugre)
+  return()
+endif()
+set(LUGRE_PYTHON3 /usr/bin/python3 CACHE FILEPATH "Python 3 (Debian's python3)")
+
+add_executable(matlab_trace_ref trace_ref.c)
+target_link_libraries(matlab_trace_ref PRIVATE lugre_client)
+
+set(s_env
+    "PYTHONPATH=${PROJECT_SOURCE_DIR}/client/python/tests"
+    "LUGRED=$<TARGET_FILE:lugred>" "LUGRE=$<TARGET_FILE:lugre>"
+    "LUGRE_MATLAB_DIR=${LUGRE_MATLAB_DIR}" "LUGRE_BUILD_DIR=${PROJECT_BINARY_DIR}"
+    "LUGRE_TRACE_REF=$<TARGET_FILE:matlab_trace_ref>"
+    "LUGRE_POSITION=$<TARGET_FILE:lugre-position>"
+    "LUGRE_SOURCE_DIR=${PROJECT_SOURCE_DIR}" "PYTHONDONTWRITEBYTECODE=1")
+# s_octave_test(NAME SCRIPT [FLAGS...])
+function(s_octave_test name script)
+  add_test(NAME ${name}
+           COMMAND ${LUGRE_PYTHON3} -B ${CMAKE_CURRENT_SOURCE_DIR}/run_octave.py ${script} ${ARGN})
+  set_tests_properties(${name} PROPERTIES TIMEOUT 900 LABELS integration SKIP_RETURN_CODE 77
+                       ENVIRONMENT "${s_env}")
+endfunction()
+# every call, the errors and their identifiers, the handles freed
+s_octave_test(matlab_client test_matlab_client.m)
+# the trace of the same requests equals the C client's bit for bit
+s_octave_test(matlab_trace test_matlab_trace.m)
