@@ -80,9 +80,14 @@ void lugri_mex_client_fail(const lugre_client *c, const char *what, int rc)
     int wire = e ? e->wire_code : 0;
     const char *msg = e && e->message[0] ? e->message : lugre_strerror(rc);
     const char *code = lugri_mex_code_name(rc, wire);
+    /* the daemon's messages name the request already ("step: no session 9 ...") */
+    size_t n = strlen(what);
+    const char *sep = ": ";
+    if (strncmp(msg, what, n) == 0 && msg[n] == ':')
+        what = sep = "";
     if (e && e->field[0])
-        lugri_mex_fail(code, "%s: %s (field %s)", what, msg, e->field);
-    lugri_mex_fail(code, "%s: %s", what, msg);
+        lugri_mex_fail(code, "%s%s%s (field %s)", what, sep, msg, e->field);
+    lugri_mex_fail(code, "%s%s%s", what, sep, msg);
 }
 
 /* ---- arguments --------------------------------------------------------------------------- */

@@ -24,5 +24,13 @@ function(s_octave_test name script)
 endfunction()
 # every call, the errors and their identifiers, the handles freed
 s_octave_test(matlab_client test_matlab_client.m)
+# CURVE: keys by file, as Z85 and from the environment, a key the daemon does not know
+s_octave_test(matlab_curve test_matlab_curve.m --curve)
+# the subscriber: every sample once, in order, gaps filled from the ring, losses counted
+s_octave_test(matlab_subscriber test_matlab_subscriber.m)
+# the example controller reaches its target, and its trace is lugre-position's bit for bit
+s_octave_test(matlab_position test_matlab_position.m)
 # the trace of the same requests equals the C client's bit for bit
 s_octave_test(matlab_trace test_matlab_trace.m)
+# the installed folder (cmake --install): the MEX finds liblugre-client through $ORIGIN
+s_octave_test(matlab_install test_matlab_install.m --install)

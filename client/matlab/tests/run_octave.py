@@ -8,7 +8,7 @@ and named to the script by LUGRE_SERVER (requests) and LUGRE_PUB (stream). With 
 second daemon runs with CURVE: keys made by `lugre keygen` (LUGRE) in a temporary folder, the
 client's public key in its allowlist; the script gets LUGRE_CURVE_SERVER, LUGRE_TEST_SERVER_CERT
 (the daemon's public certificate), LUGRE_TEST_KEY (the client's NAME) and LUGRE_TEST_OTHER_KEY
-(a pair the daemon does not know). With --install the build tree is installed with
+(a pair the daemon does not know): docs/security.md's layout. With --install the build tree is installed with
 `cmake --install` into a temporary prefix (LUGRE_BUILD_DIR) and the script runs on the
 installed folder PREFIX/share/lugre/matlab instead of the build tree's (LUGRE_MATLAB_DIR).
 
@@ -76,11 +76,10 @@ def main(argv: list[str]) -> int:
         env.update(LUGRE_SERVER=d.rpc, LUGRE_PUB=d.pub, LUGRE_TEST_TMP=str(root))
         if "--curve" in flags:
             keys = root / "keys"
-            keys.mkdir()
-            keygen(root / "server")
-            keygen(root / "alice")
-            keygen(root / "mallory")
-            shutil.copy(root / "alice", keys / "alice")
+            (keys / "controllers").mkdir(parents=True)
+            for name in ("server", "alice", "mallory"):
+                keygen(root / name)
+            shutil.copy(root / "alice", keys / "controllers" / "alice.key")
             cd = Daemon("--secret-key", str(root / "server_secret"), "--keys-dir", str(keys),
                         log_dir=str(root))
             daemons.append(cd)
