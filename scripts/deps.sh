@@ -14,6 +14,7 @@ pkgs=(build-essential cmake ninja-build pkg-config git
       chromium) # headless, for the viewer tests of the bridge's page (tests/viewers)
 pkgs+=(nftables iproute2) # test_netfaults: nft rules on lugred's ports in a namespace of its own
 pkgs+=(octave liboctave-dev) # the Octave/MATLAB client: mkoctfile builds its MEX, octave-cli tests it
+pkgs+=(fonts-freefont-otf) # Octave's plot font (octave-common recommends it): docs/matlab.md's live plot
 for arg in "$@"; do
   case "$arg" in
     --bench) pkgs+=(python3 python3-numpy python3-scipy) ;;

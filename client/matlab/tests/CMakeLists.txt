@@ -9,7 +9,6 @@ add_executable(matlab_trace_ref trace_ref.c)
 target_link_libraries(matlab_trace_ref PRIVATE lugre_client)
 
 set(s_env
-    "PYTHONPATH=${PROJECT_SOURCE_DIR}/client/python/tests"
     "LUGRED=$<TARGET_FILE:lugred>" "LUGRE=$<TARGET_FILE:lugre>"
     "LUGRE_MATLAB_DIR=${LUGRE_MATLAB_DIR}" "LUGRE_BUILD_DIR=${PROJECT_BINARY_DIR}"
     "LUGRE_TRACE_REF=$<TARGET_FILE:matlab_trace_ref>"
@@ -20,7 +19,7 @@ function(s_octave_test name script)
   add_test(NAME ${name}
            COMMAND ${LUGRE_PYTHON3} -B ${CMAKE_CURRENT_SOURCE_DIR}/run_octave.py ${script} ${ARGN})
   set_tests_properties(${name} PROPERTIES TIMEOUT 900 LABELS integration SKIP_RETURN_CODE 77
-                       ENVIRONMENT "${s_env}")
+    ENVIRONMENT "PYTHONPATH=${PROJECT_SOURCE_DIR}/client/python/tests;${s_env}")
 endfunction()
 # every call, the errors and their identifiers, the handles freed
 s_octave_test(matlab_client test_matlab_client.m)
@@ -34,3 +33,8 @@ s_octave_test(matlab_position test_matlab_position.m)
 s_octave_test(matlab_trace test_matlab_trace.m)
 # the installed folder (cmake --install): the MEX finds liblugre-client through $ORIGIN
 s_octave_test(matlab_install test_matlab_install.m --install)
+# docs/matlab.md cannot rot: every block of the guide runs against lugred (tests/docs/)
+add_test(NAME docs_matlab
+         COMMAND ${LUGRE_PYTHON3} -B ${PROJECT_SOURCE_DIR}/tests/docs/test_docs_matlab.py -v)
+set_tests_properties(docs_matlab PROPERTIES TIMEOUT 900 LABELS integration SKIP_RETURN_CODE 77
+  ENVIRONMENT "PYTHONPATH=${PROJECT_SOURCE_DIR}/tests/docs:${PROJECT_SOURCE_DIR}/client/python/tests;${s_env}")
