@@ -54,3 +54,13 @@ if(TARGET lugred AND TARGET lugre_client)
   target_compile_definitions(bench_load PRIVATE LUGRED_PATH="$<TARGET_FILE:lugred>")
   add_dependencies(bench_load lugred)
 endif()
+
+# bench_matlab: the Octave client's Step round trip against the C client's, one lugred, one run
+# (octave-cli runs bench_matlab_step.m on the build tree's client/matlab).
+if(TARGET lugred AND TARGET lugre_matlab)
+  add_executable(bench_matlab bench_matlab.c bench_proc.c)
+  target_link_libraries(bench_matlab PRIVATE lugre_client lugre_test_support m)
+  target_compile_definitions(bench_matlab PRIVATE LUGRED_PATH="$<TARGET_FILE:lugred>"
+    LUGRE_MATLAB_DIR="${LUGRE_MATLAB_DIR}" BENCH_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+  add_dependencies(bench_matlab lugred lugre_matlab)
+endif()
