@@ -16,13 +16,35 @@ if(NOT LUGRE_MKOCTFILE)
                  "client is not built (scripts/deps.sh installs it)")
   return()
 endif()
-# octave is not built with AddressSanitizer: a MEX on the sanitized liblugre-client cannot be
-# loaded into it (the ASan runtime must come first in the process), so that preset skips it.
+# Under LUGRE_SANITIZE the MEX is built with the sanitizers too (mkoctfile takes CFLAGS and
+# LDFLAGS from the environment) and linked to the sanitized liblugre-client. octave itself is
+# not built with AddressSanitizer, so its runtime must come first in the process: the tests
+# preload it (LUGRE_OCTAVE_PRELOAD, GCC's libasan and libubsan) into octave-cli.
+set(s_mex_env "")
+set(LUGRE_OCTAVE_PRELOAD "" CACHE INTERNAL "sanitizer runtimes octave-cli must preload")
 if(LUGRE_SANITIZE)
-  message(STATUS "client/matlab: not built under LUGRE_SANITIZE (octave itself is not built "
-                 "with AddressSanitizer, so the sanitized liblugre-client cannot load into it); "
-                 "the default preset builds and tests it")
-  return()
+  set(s_rt "")
+  foreach(lib libasan.so libubsan.so)
+    execute_process(COMMAND ${CMAKE_C_COMPILER} -print-file-name=${lib}
+                    OUTPUT_VARIABLE s_path OUTPUT_STRIP_TRAILING_WHITESPACE)
+    if(NOT IS_ABSOLUTE "${s_path}" OR NOT EXISTS "${s_path}")
+      message(STATUS "client/matlab: not built under LUGRE_SANITIZE: ${CMAKE_C_COMPILER} does not "
+                     "name its ${lib} (octave, not built with the sanitizers, must preload it)")
+      return()
+    endif()
+    list(APPEND s_rt ${s_path})
+  endforeach()
+  list(JOIN s_rt ":" s_preload)
+  set(LUGRE_OCTAVE_PRELOAD "${s_preload}" CACHE INTERNAL "sanitizer runtimes octave-cli must preload")
+  execute_process(COMMAND ${LUGRE_MKOCTFILE} -p CFLAGS OUTPUT_VARIABLE s_cflags
+                  OUTPUT_STRIP_TRAILING_WHITESPACE)
+  execute_process(COMMAND ${LUGRE_MKOCTFILE} -p LDFLAGS OUTPUT_VARIABLE s_ldflags
+                  OUTPUT_STRIP_TRAILING_WHITESPACE)
+  set(s_mex_env ${CMAKE_COMMAND} -E env
+      "CFLAGS=${s_cflags} -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer"
+      "LDFLAGS=${s_ldflags} -fsanitize=address,undefined")
+  message(STATUS "client/matlab: the MEX with ASan and UBSan; its tests preload ${s_preload} "
+                 "into octave-cli")
 endif()
 message(STATUS "client/matlab: the Octave/MATLAB client, with ${LUGRE_MKOCTFILE}")
 include(GNUInstallDirs)
@@ -47,7 +69,7 @@ set(s_build_mex ${CMAKE_CURRENT_BINARY_DIR}/lugre_mex.mex)
 set(s_install_mex ${CMAKE_CURRENT_BINARY_DIR}/install/lugre_mex.mex)
 add_custom_command(
   OUTPUT ${s_build_mex}
-  COMMAND ${LUGRE_MKOCTFILE} --mex ${s_mex_flags} ${s_mex_sources} ${s_mex_libs}
+  COMMAND ${s_mex_env} ${LUGRE_MKOCTFILE} --mex ${s_mex_flags} ${s_mex_sources} ${s_mex_libs}
           -Wl,-rpath,$<TARGET_FILE_DIR:lugre_client_shared> -o ${s_build_mex}
   DEPENDS ${s_mex_deps} lugre_client_shared lugre_sim_shared
   COMMENT "mkoctfile --mex lugre_mex.mex (build tree)"
@@ -55,7 +77,7 @@ add_custom_command(
 add_custom_command(
   OUTPUT ${s_install_mex}
   COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_CURRENT_BINARY_DIR}/install
-  COMMAND ${LUGRE_MKOCTFILE} --mex ${s_mex_flags} ${s_mex_sources} ${s_mex_libs}
+  COMMAND ${s_mex_env} ${LUGRE_MKOCTFILE} --mex ${s_mex_flags} ${s_mex_sources} ${s_mex_libs}
           "-Wl,-rpath,\\$ORIGIN/${s_to_lib}" -o ${s_install_mex}
   DEPENDS ${s_mex_deps} lugre_client_shared lugre_sim_shared
   COMMENT "mkoctfile --mex lugre_mex.mex (installed: run path $ORIGIN/${s_to_lib})"

@@ -39,6 +39,13 @@ static uint64_t s_opt_uint(const mxArray *o, const char *name, uint64_t max)
     return v && !mxIsEmpty(v) ? lugri_mex_uint(v, name, max) : 0;
 }
 
+/* A whole-number option of at most INT32_MAX, or def when it is not there or []. */
+static int s_opt_int(const mxArray *o, const char *name, int def)
+{
+    const mxArray *v = lugri_mex_field(o, name);
+    return v && !mxIsEmpty(v) ? (int)lugri_mex_uint(v, name, INT32_MAX) : def;
+}
+
 static char *s_opt_str(const mxArray *o, const char *name)
 {
     return lugri_mex_string(lugri_mex_field(o, name), name);
@@ -54,12 +61,12 @@ lugre_client *lugri_mex_connect(const char *endpoint, const mxArray *o)
 {
     lugre_client_opts co;
     lugre_client_opts_default(&co);
-    co.timeout_ms = (int)s_opt_num(o, "timeout_ms", co.timeout_ms);
-    co.retries = (int)s_opt_num(o, "retries", co.retries);
-    co.first_timeout_ms = (int)s_opt_uint(o, "first_timeout_ms", INT32_MAX);
-    co.first_retries = (int)s_opt_uint(o, "first_retries", INT32_MAX);
-    if (co.timeout_ms <= 0 || co.retries < 0)
-        lugri_mex_fail("INVALID_ARGUMENT", "timeout_ms must be > 0 and retries >= 0");
+    co.timeout_ms = s_opt_int(o, "timeout_ms", co.timeout_ms);
+    co.retries = s_opt_int(o, "retries", co.retries);
+    co.first_timeout_ms = s_opt_int(o, "first_timeout_ms", 0);
+    co.first_retries = s_opt_int(o, "first_retries", 0);
+    if (co.timeout_ms <= 0)
+        lugri_mex_fail("INVALID_ARGUMENT", "timeout_ms must be > 0");
     char *name = s_opt_str(o, "name");
     co.name = *name ? name : "lugre.Client (MEX)";
     char *server_key = s_opt_str(o, "server_key"), *key = s_opt_str(o, "key");

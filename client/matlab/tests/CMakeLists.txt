@@ -13,7 +13,8 @@ set(s_env
     "LUGRE_MATLAB_DIR=${LUGRE_MATLAB_DIR}" "LUGRE_BUILD_DIR=${PROJECT_BINARY_DIR}"
     "LUGRE_TRACE_REF=$<TARGET_FILE:matlab_trace_ref>"
     "LUGRE_POSITION=$<TARGET_FILE:lugre-position>"
-    "LUGRE_SOURCE_DIR=${PROJECT_SOURCE_DIR}" "PYTHONDONTWRITEBYTECODE=1")
+    "LUGRE_SOURCE_DIR=${PROJECT_SOURCE_DIR}" "PYTHONDONTWRITEBYTECODE=1"
+    "LUGRE_OCTAVE_PRELOAD=${LUGRE_OCTAVE_PRELOAD}")
 # s_octave_test(NAME SCRIPT [FLAGS...])
 function(s_octave_test name script)
   add_test(NAME ${name}
@@ -33,7 +34,12 @@ s_octave_test(matlab_position test_matlab_position.m)
 s_octave_test(matlab_trace test_matlab_trace.m)
 # the installed folder (cmake --install): the MEX finds liblugre-client through $ORIGIN
 s_octave_test(matlab_install test_matlab_install.m --install)
-# docs/matlab.md cannot rot: every block of the guide runs against lugred (tests/docs/)
+# docs/matlab.md cannot rot: every block of the guide runs against lugred (tests/docs/). In the
+# default preset only: under LUGRE_SANITIZE every program its shell blocks start would run with
+# the sanitizers' runtimes preloaded.
+if(LUGRE_SANITIZE)
+  return()
+endif()
 add_test(NAME docs_matlab
          COMMAND ${LUGRE_PYTHON3} -B ${PROJECT_SOURCE_DIR}/tests/docs/test_docs_matlab.py -v)
 set_tests_properties(docs_matlab PROPERTIES TIMEOUT 900 LABELS integration SKIP_RETURN_CODE 77

@@ -15,7 +15,8 @@ installed folder PREFIX/share/lugre/matlab instead of the build tree's (LUGRE_MA
 octave-cli runs with --no-gui --no-history (without --no-history Octave 7 prints a spurious
 "ignoring const execution_exception" at exit). The script fails the test by raising an error;
 the daemons must still be alive afterwards and stop cleanly. Without octave-cli the test is
-skipped (exit 77) unless LUGRE_TESTS_NO_SKIP=1.
+skipped (exit 77) unless LUGRE_TESTS_NO_SKIP=1. In the sanitize preset LUGRE_OCTAVE_PRELOAD
+names the sanitizer runtimes octave-cli preloads (the MEX there is built with ASan and UBSan).
 """
 from __future__ import annotations
 
@@ -86,6 +87,14 @@ def main(argv: list[str]) -> int:
             env.update(LUGRE_CURVE_SERVER=cd.rpc, LUGRE_TEST_SERVER_CERT=str(root / "server"),
                        LUGRE_TEST_KEY=str(root / "alice"),
                        LUGRE_TEST_OTHER_KEY=str(root / "mallory"))
+        preload = os.environ.get("LUGRE_OCTAVE_PRELOAD", "")
+        if preload:
+            # the sanitize preset: octave is not built with the sanitizers, so their runtimes
+            # must come first in its process for the MEX and liblugre-client; leaks are not
+            # checked there (octave's own allocations at exit are not this project's)
+            env["LD_PRELOAD"] = preload
+            env["ASAN_OPTIONS"] = ":".join(
+                x for x in (env.get("ASAN_OPTIONS", ""), "detect_leaks=0") if x)
         paths = [mdir, str(HERE), str(HERE.parent / "examples")]
         code = ("".join(f"addpath({octave_str(p)}); " for p in paths) +
                 f"try, run({octave_str(str(script))}); "

@@ -127,6 +127,17 @@ expect_error(@() c.step('one', 0, 1), 'lugre:INVALID_ARGUMENT');
 expect_error(@() c.step(1, 0, 1, [1 2], 0), 'lugre:INVALID_ARGUMENT', 'vp');
 expect_error(@() c.set_inputs(1, 'fast'), 'lugre:INVALID_ARGUMENT', 'vp');
 expect_error(@() lugre_mex('no_such_command'), 'lugre:INVALID_ARGUMENT');
+expect_error(@() lugre.Client(ep, 'timeout_ms', 0), 'lugre:INVALID_ARGUMENT', 'timeout_ms');
+expect_error(@() lugre.Client(ep, 'retries', -1), 'lugre:INVALID_ARGUMENT', 'retries');
+expect_error(@() lugre.Client(ep, 'timeout_ms', 1e20), 'lugre:INVALID_ARGUMENT', 'timeout_ms');
+% what only the daemon can judge comes back as its error, the session unharmed
+s1 = c.create('paper-fig4');
+expect_error(@() c.step(s1.id, 0, 1, NaN, 0), 'lugre:INVALID_ARGUMENT');
+expect_error(@() c.step(s1.id, 0, 0), 'lugre:INVALID_ARGUMENT');
+expect_error(@() c.create('paper-fig4', struct(), 'dt', -1), 'lugre:INVALID_ARGUMENT');
+r1 = c.step(s1.id, 0, 1);
+assert(r1.step_index == 1);
+c.destroy(s1.id);
 expect_error(@() lugre.Client('not an endpoint'), 'lugre:INVALID_ARGUMENT', 'endpoint');
 expect_error(@() lugre.Client(ep, 'server_key', 'x'), 'lugre:INVALID_ARGUMENT', 'CURVE');
 
