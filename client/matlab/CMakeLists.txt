@@ -11,7 +11,7 @@ if(NOT LUGRE_MATLAB_CLIENT)
   return()
 endif()
 find_program(LUGRE_MKOCTFILE mkoctfile)
-if(NOT LUGRE_MKOCTFILE)
+if(NOT LUGRE_MKOCTFILE OR NOT EXISTS "${LUGRE_MKOCTFILE}")
   message(STATUS "client/matlab: mkoctfile not found (Debian: liboctave-dev): the Octave/MATLAB "
                  "client is not built (scripts/deps.sh installs it)")
   return()
