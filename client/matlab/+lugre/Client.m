@@ -196,7 +196,8 @@ classdef Client < handle
     end
 
     function k = counters(c)
-      % What this connection did: requests, attempts, retries, reconnects, timeouts.
+      % What this connection did: requests, attempts, retries, reconnects, timeouts; and
+      % handles, the clients and subscribers the MEX holds open (for tests).
       k = lugre_mex('counters', c.h);
     end
   end
