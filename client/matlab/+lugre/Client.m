@@ -42,16 +42,16 @@ classdef Client < handle
     end
 
     function delete(c)
-      % Closes the connection (also when the last reference to c goes).
+      % Closes the connection when the last reference to c goes.
+      c.close();
+    end
+
+    function close(c)
+      % Closes the connection now; later calls raise lugre:CLOSED. Twice is no error.
       if c.h
         lugre_mex('client_close', c.h);
         c.h = 0;
       end
-    end
-
-    function close(c)
-      % Closes the connection now; later calls raise lugre:CLOSED.
-      c.delete();
     end
 
     function info = hello(c)

@@ -43,14 +43,15 @@ classdef Subscriber < handle
     end
 
     function delete(s)
+      s.close();
+    end
+
+    function close(s)
+      % Closes the subscriber now; later reads raise lugre:CLOSED.
       if s.h
         lugre_mex('sub_close', s.h);
         s.h = 0;
       end
-    end
-
-    function close(s)
-      s.delete();
     end
 
     function r = read(s, timeout_ms)
