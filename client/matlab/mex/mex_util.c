@@ -25,7 +25,14 @@ void lugri_mex_fail(const char *code, const char *fmt, ...)
     va_start(ap, fmt);
     vsnprintf(msg, sizeof msg, fmt, ap);
     va_end(ap);
-    mexErrMsgIdAndTxt(id, "%s", msg);
+    /* error(struct('message', ..., 'identifier', ...)) raises the message as it is: Octave's
+     * mexErrMsgIdAndTxt would put the MEX's name in front of it */
+    static const char *const names[] = {"message", "identifier"};
+    mxArray *e = mxCreateStructMatrix(1, 1, 2, (const char **)names);
+    mxSetField(e, 0, "message", mxCreateString(msg));
+    mxSetField(e, 0, "identifier", mxCreateString(id));
+    mexCallMATLAB(0, NULL, 1, &e, "error");
+    mexErrMsgIdAndTxt(id, "%s", msg); /* not reached: error() does not return */
 }
 
 const char *lugri_mex_code_name(int rc, int wire_code)

@@ -34,7 +34,7 @@ assert(r.metrics.breakaways >= 1, 'no breakaway in 5 s');
 assert(iscell(r.events.kind) && numel(r.events.t) == numel(r.events.kind));
 
 % a stale expected_step: FAILED_PRECONDITION, the session's step in the message
-e = expect_error(@() c.step(info.id, 3, 1), 'lugre:FAILED_PRECONDITION', '517');
+e = expect_error(@() c.step(info.id, 3, 1), 'lugre:FAILED_PRECONDITION', '^step: .*517');
 assert(~isempty(strfind(e.message, 'expected_step')), e.message);
 
 % ---- configure, set_inputs, get ------------------------------------------------------------
@@ -110,7 +110,9 @@ c.stop(info2.id);                        % stopping an idle session is no error
 for id = [info.id info2.id f1.id f2.id]
   c.destroy(id);
 end
-expect_error(@() c.get(info.id), 'lugre:NOT_FOUND', 'no session');
+e = expect_error(@() c.get(info.id), 'lugre:NOT_FOUND', 'no session');
+assert(strncmp(e.message, 'get: no session', 15), 'the message as the daemon wrote it: %s', ...
+       e.message);
 expect_error(@() c.destroy(info.id), 'lugre:NOT_FOUND');
 expect_error(@() c.step(info.id, 0, 1), 'lugre:NOT_FOUND');
 
