@@ -18,6 +18,8 @@ pkgs+=(libcminpack-dev) # lugre fit: MINPACK's Levenberg-Marquardt (lmder, user 
 pkgs+=(debhelper lintian systemd) # scripts/build-deb.sh (dh), scripts/check-deb.sh (lintian,
                                  # systemd-analyze verify/security on lugred.service)
 pkgs+=(libsystemd-dev) # sd_notify: lugred tells lugred.service (Type=notify) it is ready
+pkgs+=(octave liboctave-dev) # the Octave/MATLAB client: mkoctfile builds its MEX, octave-cli tests it
+pkgs+=(fonts-freefont-otf) # Octave's plot font (octave-common recommends it): docs/matlab.md's live plot
 for arg in "$@"; do
   case "$arg" in
     --bench) pkgs+=(python3 python3-numpy python3-scipy) ;;
