@@ -28,8 +28,12 @@ s_octave_test(matlab_client test_matlab_client.m)
 s_octave_test(matlab_curve test_matlab_curve.m --curve)
 # the subscriber: every sample once, in order, gaps filled from the ring, losses counted
 s_octave_test(matlab_subscriber test_matlab_subscriber.m)
-# the example controller reaches its target, and its trace is lugre-position's bit for bit
-s_octave_test(matlab_position test_matlab_position.m)
+# the example controller reaches its target, and its trace is lugre-position's bit for bit. In
+# the default preset only: it is Octave code over MEX calls the other tests run under the
+# sanitizers already, and with their runtimes preloaded its 25 s of control take 7 minutes.
+if(NOT LUGRE_SANITIZE)
+  s_octave_test(matlab_position test_matlab_position.m)
+endif()
 # the trace of the same requests equals the C client's bit for bit
 s_octave_test(matlab_trace test_matlab_trace.m)
 # the installed folder (cmake --install): the MEX finds liblugre-client through $ORIGIN
