@@ -325,3 +325,18 @@ if(LUGRE_GIT AND EXISTS ${PROJECT_SOURCE_DIR}/.git)
                    --build-dir ${PROJECT_BINARY_DIR} --check)
   set_tests_properties(rename_internal_check PROPERTIES LABELS unit)
 endif()
+
+# ---- runtime (#23): what happens when things go wrong at run time ----
+# every follower of a daemon SIGKILLed under it says "lugred at EP stopped answering"
+if(TARGET lugre AND TARGET lugred AND TARGET lugre-dwell)
+  add_executable(test_dead_daemon test_dead_daemon.c)
+  target_link_libraries(test_dead_daemon PRIVATE lugre_test_support lugre_client
+                        PkgConfig::CMOCKA m)
+  target_compile_definitions(test_dead_daemon PRIVATE
+    LUGRED_PATH="$<TARGET_FILE:lugred>"
+    LUGRE_PATH="$<TARGET_FILE:lugre>"
+    LUGRE_DWELL_PATH="$<TARGET_FILE:lugre-dwell>")
+  add_dependencies(test_dead_daemon lugred lugre lugre-dwell)
+  add_test(NAME test_dead_daemon COMMAND test_dead_daemon)
+  set_tests_properties(test_dead_daemon PROPERTIES TIMEOUT 600 LABELS integration)
+endif()

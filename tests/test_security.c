@@ -469,12 +469,14 @@ static void test_refused(void **state)
     p = s_probe("wrong server key", 1, pub, apub, asec, 1000);
     assert_false(p.replied);
     assert_false(p.succeeded);
-    /* the same through the client library: time-outs */
+    /* the same through the client library: the refusals it is told of are said as such */
     lugre_client *e = s_client("eve", NULL, SHORT_MS, 0);
-    assert_int_equal(lugre_client_hello(e, NULL), LUGRE_ETIMEOUT);
+    assert_int_equal(lugre_client_hello(e, NULL), LUGRE_EAUTH);
+    assert_non_null(strstr(lugre_client_last_error(e)->message, "refused this client's CURVE key"));
     lugre_client_destroy(&e);
     lugre_client *c = s_client(NULL, NULL, SHORT_MS, 1);
-    assert_int_equal(lugre_client_hello(c, NULL), LUGRE_ETIMEOUT);
+    assert_int_equal(lugre_client_hello(c, NULL), LUGRE_EAUTH); /* MECHANISM_MISMATCH */
+    assert_non_null(strstr(lugre_client_last_error(c)->message, "wants CURVE keys"));
     lugre_client_destroy(&c);
     char wrong[512];
     s_path(wrong, sizeof wrong, "eve");

@@ -7,6 +7,7 @@ add_library(lugre_client STATIC
   calls_batch.c
   convert.c
   keys.c
+  link.c
   subscriber.c)
 target_include_directories(lugre_client
   PUBLIC ${PROJECT_SOURCE_DIR}/include

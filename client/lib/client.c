@@ -28,6 +28,8 @@ struct lugre_client {
     lugre_client_counters counters;
     lugre_limits limits;
     int have_limits;
+    lugri_link link;        /* is the daemon there (link.c) */
+    int64_t sock_opened_ms; /* when sock was opened: it has tried to connect since */
 };
 
 void lugre_client_opts_default(lugre_client_opts *o)
@@ -118,8 +120,10 @@ void lugre_client_destroy(lugre_client **cp)
     if (!cp || !*cp)
         return;
     lugre_client *c = *cp;
-    if (c->sock)
+    if (c->sock) {
+        lugri_link_detach(&c->link, c->sock);
         zmq_close(c->sock);
+    }
     if (c->own_ctx)
         zmq_ctx_term(c->ctx);
     sodium_memzero(c->secret_key, sizeof c->secret_key); /* not left in freed memory */
@@ -159,6 +163,11 @@ uint64_t lugre_client_next_request_id(const lugre_client *c)
 uint64_t lugre_client_id(const lugre_client *c)
 {
     return c->client_id;
+}
+
+int64_t lugre_client_down_ms(lugre_client *c)
+{
+    return c ? lugri_link_down_ms(&c->link) : 0;
 }
 
 const lugre_limits *lugre_client_limits(const lugre_client *c)
@@ -222,6 +231,7 @@ int lugre_err_from_wire(int wire_code)
 int lugri_client_reopen(lugre_client *c)
 {
     if (c->sock) {
+        lugri_link_detach(&c->link, c->sock);
         zmq_close(c->sock);
         c->sock = NULL;
         c->counters.reconnects++;
@@ -236,44 +246,67 @@ int lugri_client_reopen(lugre_client *c)
              zmq_setsockopt(s, ZMQ_RECONNECT_IVL, &ivl, sizeof ivl) == 0 &&
              zmq_setsockopt(s, ZMQ_RECONNECT_IVL_MAX, &ivl_max, sizeof ivl_max) == 0 &&
              zmq_setsockopt(s, ZMQ_CONNECT_TIMEOUT, &c->connect_timeout_ms,
-                            sizeof c->connect_timeout_ms) == 0;
+                            sizeof c->connect_timeout_ms) == 0 &&
+             lugri_link_heartbeats(s) == 0;
     if (ok && c->curve)
         ok = zmq_setsockopt(s, ZMQ_CURVE_SERVERKEY, c->server_key, 40) == 0 &&
              zmq_setsockopt(s, ZMQ_CURVE_PUBLICKEY, c->public_key, 40) == 0 &&
              zmq_setsockopt(s, ZMQ_CURVE_SECRETKEY, c->secret_key, 40) == 0;
+    if (ok && lugri_link_attach(&c->link, c->ctx, s) != 0)
+        ok = 0;
     if (!ok || zmq_connect(s, c->endpoint) != 0) {
         int e = errno;
+        lugri_link_detach(&c->link, s);
         zmq_close(s);
         return lugri_client_fail(c, e == EINVAL || e == EPROTONOSUPPORT ? LUGRE_EINVAL : LUGRE_EIO,
                                  "endpoint", "%s: %s", c->endpoint, zmq_strerror(e));
     }
     c->sock = s;
+    c->sock_opened_ms = lugri_now_ms();
     return LUGRE_OK;
 }
 
-static int64_t s_now_ms(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (int64_t)ts.tv_sec * 1000 + ts.tv_nsec / 1000000;
-}
+#define s_now_ms lugri_now_ms
 
-/* Waits for the reply to request `id` until deadline. 1: *reply set; 0: timeout; <0: error. */
+/* A new socket gives a daemon that just came back this long to take its connection, even
+ * when the link has been down for longer than LUGRE_CLIENT_DEAD_AFTER_MS. */
+#define S_DEAD_GRACE_MS 500
+
+/* What s_wait_reply saw besides a reply (1) or a timeout (0). */
+enum { S_LOST = 2, S_DEAD = 3, S_REFUSED = 4 };
+
+/* Waits for the reply to request `id` until deadline. 1: *reply set; 0: timeout; S_LOST: the
+ * connection dropped under the request (it cannot be answered: resend it); S_DEAD: the link
+ * has been down too long; S_REFUSED: the daemon refused the handshake; <0: error. */
 static int s_wait_reply(lugre_client *c, uint64_t id, int64_t deadline, Lugre__V1__Reply **reply)
 {
     for (;;) {
+        int was_up = c->link.up;
+        int64_t down = lugri_link_down_ms(&c->link);
+        if (c->link.handshake_error)
+            return S_REFUSED;
+        if (was_up && !c->link.up)
+            return S_LOST;
+        if (down >= LUGRE_CLIENT_DEAD_AFTER_MS && s_now_ms() - c->sock_opened_ms >= S_DEAD_GRACE_MS)
+            return S_DEAD;
         int64_t left = deadline - s_now_ms();
         if (left < 0)
             left = 0;
-        zmq_pollitem_t item = {.socket = c->sock, .events = ZMQ_POLLIN};
-        int n = zmq_poll(&item, 1, (long)left);
+        if (down && left > 100)
+            left = 100; /* judge the absence again soon */
+        zmq_pollitem_t item[2] = {{.socket = c->sock, .events = ZMQ_POLLIN},
+                                  {.socket = lugri_link_socket(&c->link), .events = ZMQ_POLLIN}};
+        int n = zmq_poll(item, item[1].socket ? 2 : 1, (long)left);
         if (n < 0) {
             if (errno == EINTR)
                 continue;
             return lugri_client_fail(c, LUGRE_EIO, NULL, "zmq_poll: %s", zmq_strerror(errno));
         }
-        if (n == 0)
+        if (!(item[0].revents & ZMQ_POLLIN)) {
+            if (s_now_ms() < deadline)
+                continue; /* a monitor event, or a look at the absence */
             return 0;
+        }
         zmq_msg_t msg;
         zmq_msg_init(&msg);
         if (zmq_msg_recv(&msg, c->sock, ZMQ_DONTWAIT) < 0) {
@@ -304,6 +337,30 @@ static int s_wait_reply(lugre_client *c, uint64_t id, int64_t deadline, Lugre__V
         *reply = r;
         return 1;
     }
+}
+
+/* The daemon refused the ZMTP handshake: say what it wants instead of waiting for a reply
+ * that cannot come. */
+static int s_refused(lugre_client *c)
+{
+    int e = c->link.handshake_error;
+    c->link.handshake_error = 0;
+    lugri_client_reopen(c);
+    if (e == -1)
+        return lugri_client_fail(c, LUGRE_EAUTH, NULL,
+                                 "lugred at %s refused this client's CURVE key", c->endpoint);
+    if (e == ZMQ_PROTOCOL_ERROR_ZMTP_MECHANISM_MISMATCH && c->curve)
+        return lugri_client_fail(c, LUGRE_EAUTH, NULL,
+                                 "lugred at %s does not use CURVE: connect without keys",
+                                 c->endpoint);
+    if (e == ZMQ_PROTOCOL_ERROR_ZMTP_MECHANISM_MISMATCH)
+        return lugri_client_fail(c, LUGRE_EAUTH, NULL,
+                                 "lugred at %s wants CURVE keys (--server-key and --key, or "
+                                 "LUGRE_SERVER_KEY and LUGRE_KEY)",
+                                 c->endpoint);
+    return lugri_client_fail(c, LUGRE_EPROTO, NULL,
+                             "lugred at %s: the ZMTP handshake failed (0x%x)", c->endpoint,
+                             (unsigned)e);
 }
 
 int lugre_client_call(lugre_client *c, Lugre__V1__Request *req, Lugre__V1__Reply **reply)
@@ -358,16 +415,24 @@ int lugre_client_call(lugre_client *c, Lugre__V1__Request *req, Lugre__V1__Reply
             break;
         }
         rc = s_wait_reply(c, req->request_id, deadline, reply);
+        if (rc == S_LOST) {
+            rc = 0;
+            continue; /* resent at once on a new connection: the daemon answers it once */
+        }
         if (rc != 0)
             break;
     }
     free(buf);
     if (rc < 0)
         return rc;
-    if (rc == 0) {
+    if (rc == S_REFUSED)
+        return s_refused(c);
+    if (rc == 0 || rc == S_DEAD) {
         c->counters.timeouts++;
         /* Leave no request outstanding on the socket. */
         lugri_client_reopen(c);
+        if (rc == S_DEAD || (c->link.ever_up && !c->link.up))
+            return lugri_client_fail(c, LUGRE_ETIMEOUT, NULL, LUGRE_STOPPED_ANSWERING, c->endpoint);
         return lugri_client_fail(c, LUGRE_ETIMEOUT, NULL,
                                  "no reply from %s after %d attempt%s of %d ms", c->endpoint,
                                  retries + 1, retries ? "s" : "", timeout_ms);

@@ -10,10 +10,8 @@
 
 #include "client_internal.h"
 
-#define S_BUF_SAMPLES          1024u
-#define S_BUF_EVENTS           256u
-#define S_HEARTBEAT_IVL_MS     1000 /* ZMTP PING on the SUB connection */
-#define S_HEARTBEAT_TIMEOUT_MS 3000 /* no traffic for this long: the connection is dead */
+#define S_BUF_SAMPLES 1024u
+#define S_BUF_EVENTS  256u
 
 typedef struct s_track {
     uint32_t id;
@@ -35,6 +33,8 @@ struct lugre_subscriber {
     lugre_step_event ev[S_BUF_EVENTS];  /* events handed to the caller */
     lugre_step_event rev[S_BUF_EVENTS]; /* events as received */
     uint32_t fill_chunk;
+    lugri_link link; /* is the daemon there (link.c) */
+    char endpoint[256];
 };
 
 int lugre_subscriber_new(lugre_subscriber **out, const char *endpoint, lugre_client *rpc,
@@ -95,12 +95,11 @@ int lugre_subscriber_new_opts(lugre_subscriber **out, const char *endpoint, lugr
     /* A SUB never sends after its subscriptions: when the daemon's end of the connection is
      * gone (reset, or a partition it gave up on), only heartbeats find that out; then the
      * socket reconnects and the next batch shows the gap. */
-    int hb_ivl = S_HEARTBEAT_IVL_MS, hb_timeout = S_HEARTBEAT_TIMEOUT_MS;
+    snprintf(s->endpoint, sizeof s->endpoint, "%s", endpoint);
     if (!s->sock || zmq_setsockopt(s->sock, ZMQ_LINGER, &linger, sizeof linger) != 0 ||
         zmq_setsockopt(s->sock, ZMQ_RCVHWM, &hwm, sizeof hwm) != 0 ||
-        zmq_setsockopt(s->sock, ZMQ_HEARTBEAT_IVL, &hb_ivl, sizeof hb_ivl) != 0 ||
-        zmq_setsockopt(s->sock, ZMQ_HEARTBEAT_TIMEOUT, &hb_timeout, sizeof hb_timeout) != 0 ||
-        s_curve(s->sock, o, rpc) != 0 || zmq_connect(s->sock, endpoint) != 0) {
+        lugri_link_heartbeats(s->sock) != 0 || s_curve(s->sock, o, rpc) != 0 ||
+        lugri_link_attach(&s->link, s->ctx, s->sock) != 0 || zmq_connect(s->sock, endpoint) != 0) {
         int e = errno;
         lugre_subscriber_destroy(&s);
         return e == EINVAL || e == EPROTONOSUPPORT ? LUGRE_EINVAL : LUGRE_EIO;
@@ -114,8 +113,10 @@ void lugre_subscriber_destroy(lugre_subscriber **sp)
     if (!sp || !*sp)
         return;
     lugre_subscriber *s = *sp;
-    if (s->sock)
+    if (s->sock) {
+        lugri_link_detach(&s->link, s->sock);
         zmq_close(s->sock);
+    }
     if (s->own_ctx)
         zmq_ctx_term(s->ctx);
     free(s->tracks);
@@ -126,6 +127,16 @@ void lugre_subscriber_destroy(lugre_subscriber **sp)
 void *lugre_subscriber_socket(lugre_subscriber *s)
 {
     return s->sock;
+}
+
+int64_t lugre_subscriber_down_ms(lugre_subscriber *s)
+{
+    return lugri_link_down_ms(&s->link);
+}
+
+const char *lugre_subscriber_endpoint(const lugre_subscriber *s)
+{
+    return s->endpoint;
 }
 
 void lugre_subscriber_set_fill_chunk(lugre_subscriber *s, uint32_t max_samples)
@@ -382,10 +393,13 @@ static int s_recv_one(lugre_subscriber *s)
 
 int lugre_subscriber_poll(lugre_subscriber *s, int timeout_ms)
 {
-    zmq_pollitem_t item = {.socket = s->sock, .events = ZMQ_POLLIN};
-    int n = zmq_poll(&item, 1, timeout_ms);
+    /* the monitor's events wake the wait too: a follower hears of a lost daemon at once */
+    zmq_pollitem_t item[2] = {{.socket = s->sock, .events = ZMQ_POLLIN},
+                              {.socket = lugri_link_socket(&s->link), .events = ZMQ_POLLIN}};
+    int n = zmq_poll(item, item[1].socket ? 2 : 1, timeout_ms);
     if (n < 0)
         return errno == EINTR ? 0 : LUGRE_EIO;
+    lugri_link_drain(&s->link);
     int handled = 0;
     for (;;) {
         int rc = s_recv_one(s);

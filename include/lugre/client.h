@@ -60,6 +60,17 @@ typedef struct lugre_client_opts {
 
 void lugre_client_opts_default(lugre_client_opts *o);
 
+/* A daemon that goes away is noticed within a few seconds: every connection sends ZMTP
+ * heartbeats (answered by the daemon's I/O thread, so a busy daemon is never taken for
+ * gone), a killed daemon's connection closes at once and a frozen or cut-off one misses its
+ * heartbeats for 1.5 s. A connection that was up and has been down for
+ * LUGRE_CLIENT_DEAD_AFTER_MS ends the call waiting on it (and the next ones, after a short
+ * chance to reconnect) with LUGRE_ETIMEOUT and the message LUGRE_STOPPED_ANSWERING; a daemon
+ * back within that time answers the resent request. */
+#define LUGRE_CLIENT_DEAD_AFTER_MS 1500
+/* The words every program uses for it, with the endpoint for %s. */
+#define LUGRE_STOPPED_ANSWERING "lugred at %s stopped answering"
+
 /* CURVE keys from czmq certificate files (lugre/cert.h, `lugre keygen`), for the opts. */
 typedef struct lugre_client_keys {
     char server_key[41], public_key[41], secret_key[41]; /* Z85 */
@@ -80,6 +91,10 @@ void lugre_client_keys_apply(const lugre_client_keys *k, lugre_client_opts *o);
 void lugre_client_keys_clear(lugre_client_keys *k);
 
 typedef struct lugre_client lugre_client;
+
+/* How long (ms) the client's connection has been down (events read without waiting): 0 while
+ * it is up or before it was ever up. An event read late counts from when it was read. */
+int64_t lugre_client_down_ms(lugre_client *c);
 
 /* Creates a client connected (asynchronously, as ZeroMQ does) to endpoint; o may be NULL for
  * the defaults. No traffic until the first request: call lugre_client_hello() to check that a
@@ -430,6 +445,13 @@ int lugre_subscriber_stats_get(const lugre_subscriber *s, uint32_t session_id,
                                lugre_subscriber_stats *out);
 /* The SUB socket, for zmq_poll in a caller's loop; owned by the subscriber. */
 void *lugre_subscriber_socket(lugre_subscriber *s);
+/* How long (ms) the stream's connection to the daemon has been down: 0 while it is up, and
+ * before it was ever up (a wrong endpoint is not a daemon gone). Reads the connection's
+ * events without waiting; lugre_subscriber_poll reads them too. A follower that sees
+ * LUGRE_CLIENT_DEAD_AFTER_MS or more says LUGRE_STOPPED_ANSWERING. */
+int64_t lugre_subscriber_down_ms(lugre_subscriber *s);
+/* The endpoint the subscriber connected to. */
+const char *lugre_subscriber_endpoint(const lugre_subscriber *s);
 
 #ifdef __cplusplus
 }

@@ -278,6 +278,19 @@ static void s_draw(s_ui *ui, const mon *m)
     mon_view_draw(stdout, &ui->view, m, cols, rows);
 }
 
+/* The daemon's state on the screen: gone (the words, once, as a note too) or back (a List
+ * answered and the stream is up again). */
+static void s_daemon(s_ui *ui, const mon *m, int gone, int answered)
+{
+    if (gone && !ui->view.down[0]) {
+        snprintf(ui->view.down, sizeof ui->view.down, LUGRE_STOPPED_ANSWERING, ui->view.server);
+        s_note(ui, ui->view.down);
+    } else if (answered && ui->view.down[0] && lugre_subscriber_down_ms(m->sub) == 0) {
+        s_note(ui, "lugred answers again");
+        ui->view.down[0] = '\0';
+    }
+}
+
 /* The keys: 1 on q; p or space toggles the pause and asks for a redraw at once. */
 static int s_on_key(const s_keys *keys, s_ui *ui, const mon *m, double *next_out)
 {
@@ -327,12 +340,13 @@ static int s_follow(const s_args *a, mon *m, s_ui *ui, const s_keys *keys, mon_r
         }
         if (now >= next_list) {
             int e = mon_discover(m, err, sizeof err);
-            if (e == LUGRE_ETIMEOUT) {
-                s_note(ui, "the server does not answer: stopping");
-                *ended = "server lost";
-                return CLI_EXIT_FAIL;
-            }
-            next_list = now + a->list_every;
+            s_daemon(ui, m, e == LUGRE_ETIMEOUT, e == LUGRE_OK);
+            next_list = mon_now() + a->list_every;
+        }
+        s_daemon(ui, m, lugre_subscriber_down_ms(m->sub) >= LUGRE_CLIENT_DEAD_AFTER_MS, 0);
+        if (ui->view.down[0] && !a->tty) { /* no screen to show it on: the follower ends */
+            *ended = "lugred stopped answering";
+            return CLI_EXIT_FAIL;
         }
         if (now >= next_out && !(a->tty && ui->view.paused)) {
             if (a->tty)

@@ -241,6 +241,8 @@ int mon_discover(mon *m, char *err, size_t errlen)
 int mon_poll(mon *m, int timeout_ms)
 {
     int rc = lugre_subscriber_poll(m->sub, timeout_ms);
+    if (lugre_subscriber_down_ms(m->sub) > 0)
+        return rc < 0 ? rc : LUGRE_OK; /* no ring to read while the daemon is away */
     double now = mon_now();
     for (size_t i = 0; i < m->n; i++) {
         mon_sess *s = &m->s[i];
@@ -256,6 +258,8 @@ int mon_poll(mon *m, int timeout_ms)
 
 void mon_finish(mon *m)
 {
+    if (lugre_subscriber_down_ms(m->sub) > 0)
+        return; /* no ring to read */
     for (size_t i = 0; i < m->n; i++)
         if (m->s[i].state == MON_FOLLOWING)
             s_catch_up(m, &m->s[i]);

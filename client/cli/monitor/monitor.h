@@ -149,8 +149,9 @@ typedef struct mon_view {
     int ascii;      /* no braille (not a UTF-8 locale, or --ascii) */
     char note[300]; /* the last message, shown at the bottom */
     const char *server;
-    double t0;  /* wall clock at start */
-    int paused; /* the view is frozen (p or space); the session and the recording go on */
+    double t0;      /* wall clock at start */
+    int paused;     /* the view is frozen (p or space); the session and the recording go on */
+    char down[300]; /* "lugred at EP stopped answering" while it does not; "" while it does */
 } mon_view;
 
 /* Enters the alternate screen and hides the cursor; mon_view_leave() undoes it. */

@@ -68,7 +68,7 @@ static void s_line(FILE *f, const char *style, const char *text, int cols)
     fprintf(f, "%s%.*s" A_RESET "\033[K\n", style, cols, text);
 }
 
-static void s_header(char *buf, size_t len, const mon_sess *s, double now)
+static void s_header(char *buf, size_t len, const mon_sess *s, double now, int down)
 {
     const lugre_session_info *i = &s->info;
     int from_info = mon_info_newer(s);
@@ -87,7 +87,7 @@ static void s_header(char *buf, size_t len, const mon_sess *s, double now)
     snprintf(buf, len, "session %u  %s  %s  %s%s  dt %g s  step %llu  t %.3f s  %s%s  [%s]",
              (unsigned)s->id, i->label[0] ? i->label : "-", i->preset[0] ? i->preset : "paper-fig4",
              i->mode == LUGRE_MODE_REALTIME ? "realtime" : "lockstep", rt, i->dt, step, t,
-             mon_phase(s), since, s_state(s, now));
+             mon_phase(s), since, down ? "not answering" : s_state(s, now));
 }
 
 static void s_values(char *buf, size_t len, const mon_sess *s)
@@ -209,10 +209,15 @@ void mon_view_draw(FILE *out, const mon_view *v, const mon *m, int cols, int row
     double now = mon_now();
     char line[1024];
     fputs("\033[H", f);
-    snprintf(line, sizeof line, " lugre monitor  [%s]  %s  %zu session%s  up %.1f s  window %g s",
-             v->paused ? "PAUSED: p or space resumes, q quits" : "q quits, p pauses", v->server,
-             m->n, m->n == 1 ? "" : "s", now - v->t0, m->o.window);
-    s_line(f, A_REV, line, cols);
+    if (v->down[0]) /* what the screen shows is what was, until the daemon is back */
+        snprintf(line, sizeof line, " lugre monitor  [%s: waiting for it, q quits]  up %.1f s",
+                 v->down, now - v->t0);
+    else
+        snprintf(line, sizeof line,
+                 " lugre monitor  [%s]  %s  %zu session%s  up %.1f s  window %g s",
+                 v->paused ? "PAUSED: p or space resumes, q quits" : "q quits, p pauses", v->server,
+                 m->n, m->n == 1 ? "" : "s", now - v->t0, m->o.window);
+    s_line(f, v->down[0] ? A_REV "\033[31m" : A_REV, line, cols);
     int avail = rows - 2, n = (int)m->n;
     int k = 0, ph = 0;
     for (int tryk = n; tryk >= 1; tryk--) { /* sessions with plots: as many as fit */
@@ -233,7 +238,7 @@ void mon_view_draw(FILE *out, const mon_view *v, const mon *m, int cols, int row
     }
     for (int i = 0; i < n && used + 2 <= avail; i++) {
         const mon_sess *s = &m->s[i];
-        s_header(line, sizeof line, s, now);
+        s_header(line, sizeof line, s, now, v->down[0] != '\0');
         s_line(f, strcmp(mon_phase(s), "STICK") == 0 ? A_BOLD "\033[31m" : A_BOLD, line, cols);
         s_values(line, sizeof line, s);
         s_line(f, "", line, cols);

@@ -54,6 +54,8 @@ static const char *s_flag_of(const char *field)
 int ctl_loop_fail(ctl_loop *L, const char *what, int rc, char *err, size_t errlen)
 {
     const lugre_client_error *e = L && L->c ? lugre_client_last_error(L->c) : NULL;
+    if (L && L->c && rc == LUGRE_ETIMEOUT && lugre_client_down_ms(L->c) > 0)
+        L->gone = 1;
     int from_server = e && e->code == rc && *e->message;
     const char *msg = from_server ? e->message : lugre_strerror(rc);
     const char *flag = from_server && *e->field ? s_flag_of(e->field) : NULL;
@@ -311,7 +313,7 @@ void ctl_loop_destroy(ctl_loop **Lp)
     ctl_loop *L = *Lp;
     if (L->csv && L->csv != stdout)
         fclose(L->csv);
-    if (L->c && L->sid && !L->o.keep)
+    if (L->c && L->sid && !L->o.keep && !L->gone)
         (void)lugre_client_destroy_session(L->c, L->sid);
     lugre_client_destroy(&L->c);
     ctl_embed_stop(&L->embed); /* after its clients, before the context they share */

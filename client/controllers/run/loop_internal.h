@@ -21,6 +21,7 @@ struct ctl_loop {
     double t_create0, t_create1; /* monotonic clock around the Create round trip [s] */
     double *times;               /* per-cycle times or pacing lags [s], owned */
     size_t n_times, cap_times;
+    int gone; /* lugred stopped answering: nothing is left to clean up there */
 };
 
 /* The embedded daemon of --embed (loop_embed.c): lugre_server_thread on inproc:// of ctx,

@@ -171,6 +171,10 @@ int ctl_loop_realtime(ctl_loop *L, ctl_decide_fn decide, void *law, ctl_loop_res
         } else if (rt.nomem) {
             rc = LUGRE_ENOMEM;
             snprintf(err, errlen, "out of memory");
+        } else if (lugre_subscriber_down_ms(sub) >= LUGRE_CLIENT_DEAD_AFTER_MS) {
+            rc = LUGRE_ETIMEOUT; /* the daemon is gone, not the stream misdirected */
+            L->gone = 1;
+            snprintf(err, errlen, LUGRE_STOPPED_ANSWERING, L->o.server);
         } else if (ctl_now() - rt.last_arrival > S_SILENCE_S) {
             rc = LUGRE_ETIMEOUT;
             snprintf(err, errlen, "no sample of session %u on %s for %.0f s (is --stream right?)",
@@ -188,6 +192,8 @@ int ctl_loop_realtime(ctl_loop *L, ctl_decide_fn decide, void *law, ctl_loop_res
         res->lost = st.lost;
     }
     lugre_subscriber_destroy(&sub);
+    if (rc == LUGRE_ETIMEOUT)
+        return rc; /* nobody there to stop the session or report its metrics */
     int rc2 = lugre_client_run_stop(L->c, L->sid);
     if (rc == LUGRE_OK && rc2 != LUGRE_OK)
         rc = ctl_loop_fail(L, "stop the session", rc2, err, errlen);

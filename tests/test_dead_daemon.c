@@ -1,0 +1,398 @@
+/* test_dead_daemon.c: every program that follows or drives a daemon notices when it is killed
+ * (SIGKILL, so nothing is said on the way out) and says so in the same words, "lugred at EP
+ * stopped answering":
+ *
+ * - a library call on a connection that was up ends with LUGRE_ETIMEOUT and those words;
+ * - lugre-dwell (lockstep and real time), `lugre simulate` and `lugre sweep` exit non-zero;
+ * - `lugre monitor --no-tty` exits non-zero; `lugre monitor` on a terminal shows it and
+ *   picks up again when a daemon is back on the same endpoints.
+ *
+ * Each test starts its own lugred on free loopback ports and kills only that pid; it waits on
+ * states (a session stepping, a line of output, the follower's exit) with generous deadlines
+ * and prints the time from the kill to the follower's exit as a figure: no timed assertion. */
+#define _XOPEN_SOURCE 700 /* posix_openpt, grantpt, unlockpt, ptsname */
+#include <errno.h>
+#include <fcntl.h>
+#include <poll.h>
+#include <setjmp.h>
+#include <signal.h>
+#include <spawn.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/ioctl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmocka.h>
+
+#include "lugre/client.h"
+#include "support/clock.h"
+#include "support/fs.h"
+#include "support/proc.h"
+
+#if !defined(LUGRED_PATH) || !defined(LUGRE_PATH) || !defined(LUGRE_DWELL_PATH)
+#error "LUGRED_PATH, LUGRE_PATH and LUGRE_DWELL_PATH must name the built binaries"
+#endif
+
+extern char **environ;
+
+#define S_DEADLINE_S 60.0 /* for any state waited on: generous, never a measurement */
+
+static char s_dir[64];
+
+static void s_path(char *out, size_t len, const char *name)
+{
+    snprintf(out, len, "%s/%s", s_dir, name);
+}
+
+static void s_start(proc_daemon *d)
+{
+    char log[128];
+    s_path(log, sizeof log, "lugred.err");
+    assert_int_equal(proc_lugred_start(d, LUGRED_PATH, "warn", NULL, log, 30), 0);
+}
+
+/* The kill; returns the time it happened. */
+static double s_kill(proc_daemon *d)
+{
+    assert_int_equal(kill(d->pid, SIGKILL), 0);
+    double t = now_s();
+    waitpid(d->pid, NULL, 0);
+    d->pid = 0;
+    return t;
+}
+
+static lugre_client *s_client(const char *ep)
+{
+    lugre_client *c = NULL;
+    assert_int_equal(lugre_client_new(&c, ep, NULL), LUGRE_OK);
+    lugre_hello_info h;
+    assert_int_equal(lugre_client_hello(c, &h), LUGRE_OK);
+    return c;
+}
+
+static pid_t s_spawn(char *const argv[], const char *out, const char *err)
+{
+    posix_spawn_file_actions_t fa;
+    posix_spawn_file_actions_init(&fa);
+    posix_spawn_file_actions_addopen(&fa, 0, "/dev/null", O_RDONLY, 0);
+    posix_spawn_file_actions_addopen(&fa, 1, out, O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    posix_spawn_file_actions_addopen(&fa, 2, err, O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    pid_t pid = -1;
+    int rc = posix_spawn(&pid, argv[0], &fa, NULL, argv, environ);
+    posix_spawn_file_actions_destroy(&fa);
+    return rc == 0 ? pid : -1;
+}
+
+/* Waits for pid (killing it after timeout_s); its exit status, 128 + signal when killed. */
+static int s_wait(pid_t pid, double timeout_s)
+{
+    double end = now_s() + timeout_s;
+    int st = 0;
+    for (;;) {
+        pid_t w = waitpid(pid, &st, WNOHANG);
+        if (w == pid)
+            break;
+        if (w < 0 && errno != EINTR)
+            return -1;
+        if (now_s() > end) {
+            kill(pid, SIGKILL);
+            waitpid(pid, &st, 0);
+            break;
+        }
+        sleep_s(0.02);
+    }
+    return WIFEXITED(st) ? WEXITSTATUS(st) : WIFSIGNALED(st) ? 128 + WTERMSIG(st) : -1;
+}
+
+static int s_file_has(const char *path, const char *needle, double timeout_s)
+{
+    double end = now_s() + timeout_s;
+    do {
+        char *s = (char *)fs_read_file(path, NULL);
+        int found = s && strstr(s, needle);
+        free(s);
+        if (found)
+            return 1;
+        sleep_s(0.02);
+    } while (now_s() < end);
+    return 0;
+}
+
+/* Waits until some session of the daemon has taken more than `steps` steps. */
+static void s_wait_stepping(const char *ep, uint64_t steps)
+{
+    lugre_client *c = s_client(ep);
+    double end = now_s() + S_DEADLINE_S;
+    int ok = 0;
+    while (!ok && now_s() < end) {
+        lugre_session_info *v = NULL;
+        size_t n = 0;
+        if (lugre_client_list(c, &v, &n) == LUGRE_OK)
+            for (size_t i = 0; i < n; i++)
+                ok |= v[i].step_index > steps;
+        free(v);
+        if (!ok)
+            sleep_s(0.05);
+    }
+    lugre_client_destroy(&c);
+    assert_true(ok);
+}
+
+static void s_words(char *out, size_t len, const char *ep)
+{
+    snprintf(out, len, LUGRE_STOPPED_ANSWERING, ep);
+}
+
+/* Runs argv against a fresh lugred (EP substituted for "@RPC"), waits until it steps, kills
+ * the daemon and checks the follower's exit and words; prints the detection time. */
+static void s_follower_notices(const char *name, char **argv)
+{
+    proc_daemon d;
+    s_start(&d);
+    for (char **a = argv; *a; a++)
+        if (strcmp(*a, "@RPC") == 0)
+            *a = d.rpc;
+    char out[128], err[128], words[300];
+    s_path(out, sizeof out, "follower.out");
+    s_path(err, sizeof err, "follower.err");
+    pid_t pid = s_spawn(argv, out, err);
+    assert_true(pid > 0);
+    s_wait_stepping(d.rpc, 100);
+    double t_kill = s_kill(&d);
+    int st = s_wait(pid, S_DEADLINE_S);
+    double took = now_s() - t_kill;
+    char *text = (char *)fs_read_file(err, NULL);
+    s_words(words, sizeof words, d.rpc);
+    if (!text || !strstr(text, words))
+        print_message("%s said: %s\n", name, text ? text : "(nothing)");
+    assert_non_null(text);
+    assert_non_null(strstr(text, words));
+    free(text);
+    assert_int_not_equal(st, 0);
+    assert_true(st < 128); /* it exited, it was not killed at the deadline */
+    print_message("detection: %s exited %.2f s after lugred was killed\n", name, took);
+}
+
+/* ---- the library ---------------------------------------------------------------------- */
+
+static void library_call_says_stopped_answering(void **state)
+{
+    (void)state;
+    proc_daemon d;
+    s_start(&d);
+    lugre_client *c = s_client(d.rpc);
+    lugre_session_info info;
+    lugre_create_opts co;
+    lugre_create_opts_init(&co);
+    assert_int_equal(lugre_client_create(c, &co, &info), LUGRE_OK);
+    assert_int_equal(lugre_client_down_ms(c), 0);
+    double t_kill = s_kill(&d);
+    lugre_session_detail det;
+    int rc = lugre_client_get(c, info.id, &det);
+    double took = now_s() - t_kill;
+    assert_int_equal(rc, LUGRE_ETIMEOUT);
+    char words[300];
+    s_words(words, sizeof words, d.rpc);
+    assert_string_equal(lugre_client_last_error(c)->message, words);
+    assert_true(lugre_client_down_ms(c) > 0);
+    /* the next call says the same without waiting as long again */
+    double t1 = now_s();
+    assert_int_equal(lugre_client_get(c, info.id, &det), LUGRE_ETIMEOUT);
+    assert_string_equal(lugre_client_last_error(c)->message, words);
+    print_message("detection: a Get returned %.2f s after the kill; the next %.2f s\n", took,
+                  now_s() - t1);
+    lugre_client_destroy(&c);
+}
+
+/* ---- the programs that drive sessions ---------------------------------------------------- */
+
+static void dwell_lockstep_notices(void **state)
+{
+    (void)state;
+    char *argv[] = {LUGRE_DWELL_PATH, "--server",   "@RPC",   "--stations",
+                    "1:100000",       "--duration", "100000", NULL};
+    s_follower_notices("lugre-dwell (lockstep)", argv);
+}
+
+static void dwell_realtime_notices(void **state)
+{
+    (void)state;
+    char *argv[] = {LUGRE_DWELL_PATH, "--server",    "@RPC",   "--stations",
+                    "1:100000",       "--duration",  "100000", "--mode",
+                    "realtime",       "--rt-factor", "20",     NULL};
+    s_follower_notices("lugre-dwell (realtime)", argv);
+}
+
+static void simulate_notices(void **state)
+{
+    (void)state;
+    char *argv[] = {LUGRE_PATH,   "--server", "@RPC",    "simulate", "--preset",
+                    "paper-fig4", "--until",  "1000000", "--quiet",  NULL};
+    s_follower_notices("lugre simulate", argv);
+}
+
+static void sweep_notices(void **state)
+{
+    (void)state;
+    char *argv[] = {LUGRE_PATH, "--server", "@RPC",   "sweep",      "--preset", "paper-fig4",
+                    "--until",  "100000",   "--vary", "k=1:100:20", NULL};
+    s_follower_notices("lugre sweep", argv);
+}
+
+/* ---- the monitor ------------------------------------------------------------------------- */
+
+/* A real-time session stepping on its own (fast), for the monitors to follow. */
+static uint32_t s_running_session(const char *ep)
+{
+    lugre_client *c = s_client(ep);
+    lugre_create_opts co;
+    lugre_create_opts_init(&co);
+    co.mode = LUGRE_MODE_REALTIME;
+    co.realtime_factor = 10;
+    co.stream = 1;
+    lugre_session_info info;
+    assert_int_equal(lugre_client_create(c, &co, &info), LUGRE_OK);
+    lugre_client_destroy(&c);
+    s_wait_stepping(ep, 10);
+    return info.id;
+}
+
+static void monitor_no_tty_exits(void **state)
+{
+    (void)state;
+    proc_daemon d;
+    s_start(&d);
+    s_running_session(d.rpc);
+    char out[128], err[128], words[300];
+    s_path(out, sizeof out, "monitor.out");
+    s_path(err, sizeof err, "monitor.err");
+    char *argv[] = {LUGRE_PATH, "--server", d.rpc, "monitor", "--no-tty", NULL};
+    pid_t pid = s_spawn(argv, out, err);
+    assert_true(pid > 0);
+    assert_true(s_file_has(out, "monitor ", S_DEADLINE_S)); /* its first status line */
+    double t_kill = s_kill(&d);
+    int st = s_wait(pid, S_DEADLINE_S);
+    double took = now_s() - t_kill;
+    s_words(words, sizeof words, d.rpc);
+    assert_true(s_file_has(err, words, 0));
+    assert_int_equal(st, 1);
+    print_message("detection: lugre monitor --no-tty exited %.2f s after the kill\n", took);
+}
+
+/* Reads what the pty shows into buf (keeping the tail) until needle appears or timeout_s. */
+static int s_pty_wait(int fd, char *buf, size_t cap, size_t *len, const char *needle,
+                      double timeout_s)
+{
+    double end = now_s() + timeout_s;
+    for (;;) {
+        buf[*len] = '\0';
+        if (needle && strstr(buf, needle))
+            return 1;
+        if (now_s() >= end)
+            return !needle;
+        struct pollfd p = {.fd = fd, .events = POLLIN};
+        if (poll(&p, 1, 100) == 1) {
+            char tmp[4096];
+            ssize_t n = read(fd, tmp, sizeof tmp);
+            if (n <= 0)
+                return !needle;
+            if (*len + (size_t)n >= cap) {
+                size_t keep = cap / 2;
+                memmove(buf, buf + *len - keep, keep);
+                *len = keep;
+            }
+            memcpy(buf + *len, tmp, (size_t)n);
+            *len += (size_t)n;
+        }
+    }
+}
+
+static void monitor_tty_shows_and_picks_up(void **state)
+{
+    (void)state;
+    proc_daemon d;
+    s_start(&d);
+    s_running_session(d.rpc);
+    char rpc[256], pub[256], words[300];
+    snprintf(rpc, sizeof rpc, "%s", d.rpc);
+    snprintf(pub, sizeof pub, "%s", d.pub);
+    int master = posix_openpt(O_RDWR | O_NOCTTY);
+    assert_true(master >= 0);
+    assert_int_equal(grantpt(master), 0);
+    assert_int_equal(unlockpt(master), 0);
+    const char *slave = ptsname(master);
+    assert_non_null(slave);
+    struct winsize ws = {.ws_row = 40, .ws_col = 200};
+    ioctl(master, TIOCSWINSZ, &ws);
+    pid_t pid = fork();
+    assert_true(pid >= 0);
+    if (pid == 0) {
+        setsid();
+        int fd = open(slave, O_RDWR);
+        if (fd < 0)
+            _exit(127);
+        dup2(fd, 0);
+        dup2(fd, 1);
+        dup2(fd, 2);
+        close(master);
+        char *argv[] = {LUGRE_PATH, "--server", rpc, "monitor", "--refresh", "10", NULL};
+        execv(argv[0], argv);
+        _exit(127);
+    }
+    static char screen[1 << 16];
+    size_t len = 0;
+    assert_true(s_pty_wait(master, screen, sizeof screen, &len, "q quits, p pauses", 30));
+    double t_kill = s_kill(&d);
+    s_words(words, sizeof words, rpc);
+    len = 0;
+    assert_true(s_pty_wait(master, screen, sizeof screen, &len, words, S_DEADLINE_S));
+    double took = now_s() - t_kill;
+    /* a daemon back on the same endpoints: the monitor follows it again */
+    char *argv[] = {LUGRED_PATH, "--rpc", rpc, "--pub", pub, "--log-level", "warn", NULL};
+    assert_int_equal(proc_daemon_start(&d, argv, 30), 0);
+    len = 0;
+    assert_true(
+        s_pty_wait(master, screen, sizeof screen, &len, "lugred answers again", S_DEADLINE_S));
+    assert_true(s_pty_wait(master, screen, sizeof screen, &len, "q quits, p pauses", S_DEADLINE_S));
+    assert_int_equal(write(master, "q", 1), 1);
+    s_pty_wait(master, screen, sizeof screen, &len, NULL, 5);
+    int st = s_wait(pid, S_DEADLINE_S);
+    close(master);
+    proc_daemon_stop(&d);
+    assert_int_equal(st, 0);
+    print_message("detection: lugre monitor on a terminal showed it %.2f s after the kill\n", took);
+}
+
+static int s_setup(void **state)
+{
+    (void)state;
+    snprintf(s_dir, sizeof s_dir, "/tmp/lugre-dead-XXXXXX");
+    return mkdtemp(s_dir) ? 0 : -1;
+}
+
+static int s_teardown(void **state)
+{
+    (void)state;
+    fs_rm_rf(s_dir);
+    return 0;
+}
+
+int main(void)
+{
+    signal(SIGPIPE, SIG_IGN);
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(library_call_says_stopped_answering),
+        cmocka_unit_test(dwell_lockstep_notices),
+        cmocka_unit_test(dwell_realtime_notices),
+        cmocka_unit_test(simulate_notices),
+        cmocka_unit_test(sweep_notices),
+        cmocka_unit_test(monitor_no_tty_exits),
+        cmocka_unit_test(monitor_tty_shows_and_picks_up),
+    };
+    return cmocka_run_group_tests(tests, s_setup, s_teardown);
+}
