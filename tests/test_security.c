@@ -476,12 +476,13 @@ static void test_refused(void **state)
     lugre_client_destroy(&e);
     lugre_client *c = s_client(NULL, NULL, SHORT_MS, 1);
     assert_int_equal(lugre_client_hello(c, NULL), LUGRE_EAUTH); /* MECHANISM_MISMATCH */
-    assert_non_null(strstr(lugre_client_last_error(c)->message, "wants CURVE keys"));
+    assert_non_null(strstr(lugre_client_last_error(c)->message, "CURVE keys"));
     lugre_client_destroy(&c);
     char wrong[512];
     s_path(wrong, sizeof wrong, "eve");
     c = s_client("alice", wrong, SHORT_MS, 0);
-    assert_int_equal(lugre_client_hello(c, NULL), LUGRE_ETIMEOUT);
+    int rc = lugre_client_hello(c, NULL); /* the daemon closes the handshake, or is silent */
+    assert_true(rc == LUGRE_EAUTH || rc == LUGRE_ETIMEOUT);
     lugre_client_destroy(&c);
     /* none of it reached dispatch: only the two Stats of s_requests_served() */
     assert_int_equal(s_requests_served(), before + 1);
@@ -969,12 +970,13 @@ static void test_cli_with_keys(void **state)
     assert_int_equal(r.status, 1);
     assert_non_null(strstr(r.err, "monitor key may only read"));
     proc_result_free(&r);
-    /* without keys: no answer */
+    /* without keys: told that the daemon wants CURVE keys (MECHANISM_MISMATCH) */
     char *plain[] = {(char *)s_lugre, "--server", s_f.d.rpc, "--timeout", "300",
                      "--retries",     "0",        "list",    NULL};
     assert_int_equal(proc_run(plain, &r, 30), 0);
     assert_int_equal(r.status, 1);
-    assert_non_null(strstr(r.err, "no reply"));
+    assert_non_null(strstr(r.err, "CURVE keys"));
+    assert_null(strstr(r.err, "is lugred running there"));
     proc_result_free(&r);
     /* one half of the pair is a usage error */
     char *half[] = {(char *)s_lugre, "--server", s_f.d.rpc, "--key", akey, "list", NULL};

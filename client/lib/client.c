@@ -363,6 +363,26 @@ static int s_refused(lugre_client *c)
                              (unsigned)e);
 }
 
+/* No reply, and every handshake was cut short by the daemon: it is there, but will not take
+ * this client as it is. */
+static int s_cut_short(lugre_client *c)
+{
+    c->counters.timeouts++;
+    c->link.handshake_closed = 0;
+    lugri_client_reopen(c);
+    if (c->curve)
+        return lugri_client_fail(c, LUGRE_EAUTH, NULL,
+                                 "lugred at %s closed every connection during the handshake: "
+                                 "it does not accept this client's key, or the server key is "
+                                 "not its own",
+                                 c->endpoint);
+    return lugri_client_fail(c, LUGRE_EAUTH, NULL,
+                             "lugred at %s closed every connection during the handshake: it "
+                             "may want CURVE keys (--server-key and --key, or LUGRE_SERVER_KEY "
+                             "and LUGRE_KEY), or take no more connections",
+                             c->endpoint);
+}
+
 int lugre_client_call(lugre_client *c, Lugre__V1__Request *req, Lugre__V1__Reply **reply)
 {
     if (!c || !req || !reply)
@@ -427,6 +447,8 @@ int lugre_client_call(lugre_client *c, Lugre__V1__Request *req, Lugre__V1__Reply
         return rc;
     if (rc == S_REFUSED)
         return s_refused(c);
+    if (rc == 0 && !c->link.up && c->link.handshake_closed > 0)
+        return s_cut_short(c);
     if (rc == 0 || rc == S_DEAD) {
         c->counters.timeouts++;
         /* Leave no request outstanding on the socket. */

@@ -16,6 +16,7 @@ typedef struct lugri_link {
     int up, ever_up;       /* a ZMTP handshake succeeded (and no disconnection since) */
     int64_t down_since_ms; /* when it went down (monotonic), while !up && ever_up */
     int handshake_error;   /* the last failed handshake: a ZMQ_PROTOCOL_ERROR_*, -1 auth */
+    int handshake_closed;  /* handshakes the peer cut short (no detail) since the last success */
 } lugri_link;
 int64_t lugri_now_ms(void);
 /* Sets the heartbeat options on sock (before it connects); 0 or -1. */

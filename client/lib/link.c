@@ -34,7 +34,9 @@ int lugri_link_heartbeats(void *sock)
 int lugri_link_attach(lugri_link *l, void *ctx, void *sock)
 {
     static const int events = ZMQ_EVENT_HANDSHAKE_SUCCEEDED | ZMQ_EVENT_DISCONNECTED |
-                              ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL | ZMQ_EVENT_HANDSHAKE_FAILED_AUTH;
+                              ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL |
+                              ZMQ_EVENT_HANDSHAKE_FAILED_AUTH |
+                              ZMQ_EVENT_HANDSHAKE_FAILED_NO_DETAIL;
     /* a name no other monitor of the process has had: an old one may still be bound while
      * its socket is reaped, and a new link can sit at a freed link's address */
     static unsigned s_serial;
@@ -95,13 +97,17 @@ static int s_event(lugri_link *l)
     }
     if (ev == ZMQ_EVENT_HANDSHAKE_SUCCEEDED) {
         l->up = l->ever_up = 1;
-        l->handshake_error = 0;
+        l->handshake_error = l->handshake_closed = 0;
     } else if (ev == ZMQ_EVENT_DISCONNECTED) {
         if (l->up)
             l->down_since_ms = lugri_now_ms();
         l->up = 0;
     } else if (ev == ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL || ev == ZMQ_EVENT_HANDSHAKE_FAILED_AUTH) {
         l->handshake_error = ev == ZMQ_EVENT_HANDSHAKE_FAILED_AUTH ? -1 : (int)value;
+    } else if (ev == ZMQ_EVENT_HANDSHAKE_FAILED_NO_DETAIL) {
+        /* a daemon that refuses the mechanism can close before its greeting is read (the
+         * client's next bytes turn its close into a reset): counted, judged at the timeout */
+        l->handshake_closed++;
     }
     return 1;
 }

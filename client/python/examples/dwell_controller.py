@@ -39,7 +39,7 @@ from typing import TextIO
 
 try:
     from lugre_client import (DEFAULT_ENDPOINT, CertificateError, Client, CurveKeys, LugreError,
-                              LugreTimeout, default_endpoint, pb)
+                              LugreGone, LugreRefused, LugreTimeout, default_endpoint, pb)
 except ImportError as _e:  # no PYTHONPATH to the package or to the generated module
     print(f"dwell_controller: {_e}", file=sys.stderr)
     sys.exit(3)
@@ -334,6 +334,14 @@ def main(argv: list[str] | None = None) -> int:
             summary.cycle_ms_median = statistics.median(ms)
             summary.cycle_ms_p99 = ms[min(len(ms) - 1, int(0.99 * len(ms)))]
         summary.retries = client.counters.retries
+    except LugreRefused as e:
+        hint = ("does its allowlist (--keys-dir) hold this key, and is --server-key its key?"
+                if keys else "give --server-key and --key")
+        print(f"dwell_controller: {e}: {hint}", file=sys.stderr)
+        return 3
+    except LugreGone as e:  # it was there: no hint about starting it
+        print(f"dwell_controller: {e}", file=sys.stderr)
+        return 3
     except LugreTimeout as e:
         hint = ("is lugred running there, and does its allowlist (--keys-dir) hold this key and "
                 "--server-key its key?" if keys else

@@ -7,13 +7,16 @@ Both speak CurveZMQ when given keys (``CurveKeys``, certificate files from ``lug
 """
 from ._pb import pb
 from .client import (DEFAULT_ENDPOINT, SERVER_ENV, Client, Counters, Linearization, LugreError,
-                     LugreProtocolError, LugreTimeout, default_endpoint, make_params)
+                     LugreGone, LugreProtocolError, LugreRefused, LugreTimeout,
+                     default_endpoint, make_params)
+from .link import DEAD_AFTER_MS, STOPPED_ANSWERING
 from .curve import (Certificate, CertificateError, CurveKeys, is_z85_key, load_certificate,
                     parse_certificate)
 from .subscriber import DEFAULT_STREAM_ENDPOINT, Sample, StreamStats, Subscriber, samples, topic
 
 __all__ = [
     "pb", "Client", "Counters", "LugreError", "LugreProtocolError", "LugreTimeout", "make_params",
+    "LugreGone", "LugreRefused", "DEAD_AFTER_MS", "STOPPED_ANSWERING",
     "Linearization", "SERVER_ENV", "default_endpoint",
     "Subscriber", "StreamStats", "Sample", "samples", "topic",
     "DEFAULT_ENDPOINT", "DEFAULT_STREAM_ENDPOINT",

@@ -26,6 +26,8 @@ from google.protobuf.message import DecodeError
 
 from ._pb import pb
 from .curve import Certificate, CurveKeys, PathArg, apply, resolve
+from .link import (AUTH_REFUSED, DEAD_AFTER_MS, MECHANISM_MISMATCH, STOPPED_ANSWERING, Link,
+                   heartbeats)
 
 DEFAULT_ENDPOINT = "tcp://127.0.0.1:5555"
 SERVER_ENV = "LUGRE_SERVER"  # the request endpoint when none is given, as for the C tools
@@ -68,8 +70,25 @@ class LugreTimeout(TimeoutError):
     """No reply came after every attempt (the daemon is down, unreachable or overloaded)."""
 
 
+class LugreGone(LugreTimeout):
+    """The daemon stopped answering: the connection was up and has been down for
+    ``DEAD_AFTER_MS`` (killed, frozen or cut off). Its text has the words every lugre program
+    uses, "lugred at EP stopped answering"; a LugreTimeout, so code that catches those
+    catches this too."""
+
+
 class LugreProtocolError(RuntimeError):
     """A reply that does not decode, has the wrong shape, or answers another request."""
+
+
+class LugreRefused(LugreTimeout):
+    """No reply can come: the daemon refused the connection's handshake. It wants CURVE keys
+    this client does not have (or the other way round), or it does not accept this client's
+    key. A LugreTimeout, as a refusal was before the client could tell."""
+
+
+_LOST, _DEAD, _REFUSED = object(), object(), object()  # what _wait saw besides a reply
+_DEAD_GRACE_S = 0.5  # a new socket gives a daemon that came back this long to answer
 
 
 @dataclass
@@ -171,6 +190,8 @@ class Client:
         self.counters = Counters()
         self._ctx = context or zmq.Context.instance()
         self._sock: zmq.Socket | None = None
+        self._link = Link()  # is the daemon there (link.py)
+        self._opened = 0.0  # when the socket was opened: it has tried to connect since
         # Ids are unique per client; a random start keeps a restarted client from matching
         # the reply a session cached for its predecessor.
         self._next_id = secrets.randbits(48) + 1
@@ -195,25 +216,36 @@ class Client:
 
     def _open(self) -> None:
         if self._sock is not None:
+            self._link.detach(self._sock)
             self._sock.close(linger=0)
         s = self._ctx.socket(zmq.REQ)
         s.setsockopt(zmq.LINGER, 0)
         s.setsockopt(zmq.RECONNECT_IVL, 100)
         s.setsockopt(zmq.RECONNECT_IVL_MAX, 1000)
         s.setsockopt(zmq.CONNECT_TIMEOUT, self.timeout_ms)
+        heartbeats(s)
         apply(s, self._curve)  # on every socket, the ones a retry opens too
         try:
+            self._link.attach(self._ctx, s)
             s.connect(self.endpoint)
         except zmq.ZMQError as e:
+            self._link.detach(s)
             s.close(linger=0)
             raise ValueError(f"cannot connect to {self.endpoint!r}: {e}") from e
         self._sock = s
+        self._opened = time.monotonic()
 
     def close(self) -> None:
         """Closes the socket (the shared ZeroMQ context stays)."""
         if self._sock is not None:
+            self._link.detach(self._sock)
             self._sock.close(linger=0)
             self._sock = None
+
+    def down_ms(self) -> int:
+        """How long the connection to the daemon has been down (ms): 0 while it is up or
+        before it was ever up."""
+        return self._link.down_ms()
 
     def __enter__(self) -> "Client":
         return self
@@ -231,13 +263,33 @@ class Client:
         return (min(ft, self.timeout_ms) if ft else self.timeout_ms,
                 min(fr, self.retries) if fr else self.retries)
 
-    def _wait(self, request_id: int, timeout_ms: int) -> pb.Reply | None:
-        """The reply to request_id, or None when none came within timeout_ms."""
+    def _wait(self, request_id: int, timeout_ms: int):
+        """The reply to request_id, or None when none came within timeout_ms; _LOST when the
+        connection dropped under the request, _DEAD when it has been down too long, _REFUSED
+        when the daemon refused the handshake."""
         assert self._sock is not None
         deadline = time.monotonic() + timeout_ms / 1000
+        link = self._link
         while True:
+            was_up = link.up
+            down = link.down_ms()
+            if link.handshake_error:
+                return _REFUSED
+            if was_up and not link.up:
+                return _LOST
+            if down >= DEAD_AFTER_MS and time.monotonic() - self._opened >= _DEAD_GRACE_S:
+                return _DEAD
             left_ms = max(0, int((deadline - time.monotonic()) * 1000))
-            if not self._sock.poll(left_ms, zmq.POLLIN):
+            if down:
+                left_ms = min(left_ms, 100)  # judge the absence again soon
+            poller = zmq.Poller()
+            poller.register(self._sock, zmq.POLLIN)
+            if link.mon is not None:
+                poller.register(link.mon, zmq.POLLIN)
+            ready = dict(poller.poll(left_ms))
+            if self._sock not in ready:
+                if time.monotonic() < deadline:
+                    continue  # a monitor event, or a look at the absence
                 return None
             frames = self._sock.recv_multipart()
             try:
@@ -252,6 +304,19 @@ class Client:
             # A REQ socket never sees a stale reply; a peer that sends one is confused.
             # Treat it as lost: the retry resends the same id.
             return None
+
+    def _refused(self, case: str) -> None:
+        e, self._link.handshake_error = self._link.handshake_error, 0
+        self._open()
+        where = f"{case or 'request'}: lugred at {self.endpoint}"
+        if e == AUTH_REFUSED:
+            raise LugreRefused(f"{where} refused this client's CURVE key")
+        if e == MECHANISM_MISMATCH and self._curve is not None:
+            raise LugreRefused(f"{where} does not use CURVE: connect without keys")
+        if e == MECHANISM_MISMATCH:
+            raise LugreRefused(f"{where} wants CURVE keys (server_key= and key=, or "
+                               "LUGRE_SERVER_KEY and LUGRE_KEY)")
+        raise LugreRefused(f"{where}: the ZMTP handshake failed (0x{e:x})")
 
     def call(self, request: pb.Request) -> pb.Reply:
         """Sends request (its request_id and client_id are set here) and returns the Reply.
@@ -285,12 +350,30 @@ class Client:
             except zmq.Again:
                 time.sleep(timeout_ms / 1000.0)  # counts as a lost attempt
                 continue
-            reply = self._wait(request.request_id, timeout_ms)
+            got = self._wait(request.request_id, timeout_ms)
+            if got is _LOST:
+                continue  # resent at once on a new connection: the daemon answers it once
+            if got is _REFUSED:
+                self._refused(case)
+            if got is _DEAD:
+                break
+            reply = got
             if reply is not None:
                 break
         if reply is None:
             self.counters.timeouts += 1
             self._open()  # leave no request outstanding on the socket
+            if not self._link.up and self._link.handshake_closed:
+                self._link.handshake_closed = 0
+                where = f"{case or 'request'}: lugred at {self.endpoint}"
+                raise LugreRefused(
+                    f"{where} closed every connection during the handshake: " +
+                    ("it does not accept this client's key, or the server key is not its own"
+                     if self._curve is not None else
+                     "it may want CURVE keys (server_key= and key=, or LUGRE_SERVER_KEY and "
+                     "LUGRE_KEY), or take no more connections"))
+            if self._link.ever_up and not self._link.up:
+                raise LugreGone(f"{case or 'request'}: {STOPPED_ANSWERING.format(self.endpoint)}")
             n = retries + 1
             raise LugreTimeout(f"{case or 'request'}: no reply from {self.endpoint} after {n} "
                                f"attempt{'s' if n > 1 else ''} of {timeout_ms} ms")

@@ -25,8 +25,9 @@ from dataclasses import dataclass
 import zmq
 
 from ._pb import pb
-from .client import SERVER_ENV, Client, LugreError, LugreTimeout
+from .client import SERVER_ENV, Client, LugreError, LugreGone, LugreTimeout
 from .curve import Certificate, CurveKeys, PathArg, apply, resolve
+from .link import DEAD_AFTER_MS, STOPPED_ANSWERING, Link, heartbeats
 
 DEFAULT_STREAM_ENDPOINT = "tcp://127.0.0.1:5556"
 COLUMNS = ("t", "x", "v", "z", "l", "friction", "vp", "u")
@@ -118,13 +119,16 @@ class Subscriber:
         self._sock = self._ctx.socket(zmq.SUB)
         self._sock.setsockopt(zmq.LINGER, 0)
         # A SUB never sends after subscribing: ZMTP heartbeats find a connection whose daemon
-        # end was reset or given up in a partition; it is made again (as the C library does).
-        self._sock.setsockopt(zmq.HEARTBEAT_IVL, 1000)
-        self._sock.setsockopt(zmq.HEARTBEAT_TIMEOUT, 3000)
+        # end was reset or given up in a partition; it is made again (as the C library does),
+        # and the link's monitor says how long the daemon has been away (down_ms).
+        heartbeats(self._sock)
+        self._link = Link()
         try:
             apply(self._sock, curve)
+            self._link.attach(self._ctx, self._sock)
             self._sock.connect(endpoint)
         except zmq.ZMQError as e:
+            self._link.detach(self._sock)
             self._sock.close(linger=0)
             raise ValueError(f"cannot connect to {endpoint!r}: {e}") from e
 
@@ -142,7 +146,21 @@ class Subscriber:
 
     def close(self) -> None:
         """Closes the socket."""
+        self._link.detach(self._sock)
         self._sock.close(linger=0)
+
+    def down_ms(self) -> int:
+        """How long the stream's connection to the daemon has been down (ms): 0 while it is
+        up, and before it was ever up (a wrong endpoint is not a daemon gone)."""
+        return self._link.down_ms()
+
+    def check(self) -> None:
+        """Raises LugreGone ("lugred at EP stopped answering", EP the client's request
+        endpoint when there is a client, else the stream's) once the connection has been down
+        for DEAD_AFTER_MS; poll() calls it."""
+        if self._link.down_ms() >= DEAD_AFTER_MS:
+            ep = self.client.endpoint if self.client is not None else self.endpoint
+            raise LugreGone(STOPPED_ANSWERING.format(ep))
 
     def __enter__(self) -> "Subscriber":
         return self
@@ -171,9 +189,21 @@ class Subscriber:
 
     def poll(self, timeout_ms: int = 0) -> list[pb.TraceBatch]:
         """Waits up to ``timeout_ms`` for a message, then takes every queued one; returns the
-        batches in order with gaps filled and overlaps removed (possibly an empty list)."""
+        batches in order with gaps filled and overlaps removed (possibly an empty list).
+        Raises LugreGone when the daemon stopped answering (see check())."""
         out: list[pb.TraceBatch] = []
+        self.check()
         wait = timeout_ms
+        if self._link.mon is not None and wait:
+            # the monitor's events wake the wait too: a lost daemon is heard of at once
+            poller = zmq.Poller()
+            poller.register(self._sock, zmq.POLLIN)
+            poller.register(self._link.mon, zmq.POLLIN)
+            ready = dict(poller.poll(wait))
+            wait = 0
+            if self._sock not in ready:
+                self.check()
+                return out
         while self._sock.poll(wait, zmq.POLLIN):
             wait = 0
             frames = self._sock.recv_multipart()

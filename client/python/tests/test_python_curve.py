@@ -32,8 +32,8 @@ import time
 import unittest
 from pathlib import Path
 
-from lugre_client import (Client, CurveKeys, LugreError, LugreTimeout, Subscriber,
-                          load_certificate, pb, samples)
+from lugre_client import (Client, CurveKeys, LugreError, LugreTimeout,
+                          Subscriber, load_certificate, pb, samples)
 from lugred_proc import Daemon, keygen, need, LUGRE, LUGRED
 
 HERE = Path(__file__).resolve().parent
@@ -227,13 +227,21 @@ class RefusedTest(unittest.TestCase):
             "wrong server key": client("alice", server_key=k("eve"), timeout_ms=SHORT_MS,
                                        retries=1),
         }
+        words = {"unknown key": "refused this client's CURVE key",
+                 "plaintext": "CURVE keys",
+                 "wrong server key": "lugred at"}
         try:
             for what, c in cases.items():
                 with self.subTest(what):
                     with self.assertRaises(LugreTimeout) as ctx:
                         c.hello()
-                    self.assertIn("no reply from", str(ctx.exception))
-                    self.assertEqual((c.counters.attempts, c.counters.retries), (2, 1))
+                    # said as a refusal (a LugreRefused) where the handshake tells, else a
+                    # time-out
+                    self.assertIn(words[what], str(ctx.exception))
+                    # at most both attempts: a refusal the handshake tells ends the call
+                    # at the attempt that hears of it
+                    self.assertIn(c.counters.attempts, (1, 2))
+                    self.assertEqual(c.counters.retries, c.counters.attempts - 1)
                     with self.assertRaises(LugreTimeout):
                         c.create("paper-fig4")
             self.assertEqual(requests_served() - before, base, "a refused request got through")
@@ -294,7 +302,7 @@ class ControllerCliTest(unittest.TestCase):
         r = self.run_controller("--server-key", k("server"), "--key", k("eve"),
                                 "--timeout-ms", str(SHORT_MS))
         self.assertEqual(r.returncode, 3, r.stderr)
-        self.assertIn("no reply from", r.stderr)
+        self.assertIn("refused this client's CURVE key", r.stderr)
         self.assertIn("allowlist", r.stderr)
         r = self.run_controller("--server-key", k("server"), "--key", k("nobody"))
         self.assertEqual(r.returncode, 2, r.stderr)
