@@ -18,6 +18,7 @@
 #define S_QUIET_S      0.3  /* a session silent this long has its ring read to the end */
 #define S_CATCH_UP_S   0.5  /* at most this often */
 #define S_TIME_EVERY_S 0.02 /* time messages at most 50 per second */
+#define S_DOWN_AGAIN_S 2.0  /* lugred away: the pages are told again this often */
 
 typedef struct s_sess {
     uint32_t id;
@@ -40,6 +41,8 @@ struct bridge_lugred {
     double last_t; /* simulation time of the newest sample out */
     int have_t;
     double last_time_msg;
+    int down;         /* lugred stopped answering, until it answers again */
+    double down_said; /* when the pages were last told (pages that open later hear it too) */
     bridge_lugred_stats st;
 };
 
@@ -208,6 +211,27 @@ static void s_catch_up_quiet(bridge_lugred *b, double now)
     }
 }
 
+/* lugred gone (a List timed out, or the stream's connection has been down too long) or back
+ * (a List answered and the stream is up): told once each way, to the pages as a status and
+ * on stderr. The bridge goes on either way: pages keep what they drew and follow again. */
+static void s_daemon(bridge_lugred *b, int gone, int answered)
+{
+    const char *ep = b->o.server ? b->o.server : b->o.stream;
+    if (gone && !b->down) {
+        b->down = 1;
+        b->down_said = s_now();
+        s_status(b, 2, LUGRE_STOPPED_ANSWERING, ep);
+        fprintf(stderr, "lugre bridge: " LUGRE_STOPPED_ANSWERING "; waiting for it\n", ep);
+    } else if (b->down && s_now() - b->down_said >= S_DOWN_AGAIN_S) {
+        b->down_said = s_now();
+        s_status(b, 2, LUGRE_STOPPED_ANSWERING, ep);
+    } else if (answered && b->down && lugre_subscriber_down_ms(b->sub) == 0) {
+        b->down = 0;
+        s_status(b, 0, "lugred at %s answers again", ep);
+        fprintf(stderr, "lugre bridge: lugred at %s answers again\n", ep);
+    }
+}
+
 int bridge_lugred_run(bridge_lugred *self, volatile sig_atomic_t *stop)
 {
     double next_list = 0;
@@ -216,13 +240,8 @@ int bridge_lugred_run(bridge_lugred *self, volatile sig_atomic_t *stop)
         double now = s_now();
         if (now >= next_list) {
             int e = s_discover(self);
-            if (e == LUGRE_ETIMEOUT) {
-                s_status(self, 2, "lugred does not answer");
-                fprintf(stderr, "lugre bridge: lugred does not answer: stopping\n");
-                rc = e;
-                break;
-            }
-            next_list = now + self->o.list_every;
+            s_daemon(self, e == LUGRE_ETIMEOUT, e == LUGRE_OK);
+            next_list = s_now() + self->o.list_every;
         }
         int e = lugre_subscriber_poll(self->sub, 20);
         if (e < 0 && e != LUGRE_ETIMEOUT) {
@@ -230,8 +249,10 @@ int bridge_lugred_run(bridge_lugred *self, volatile sig_atomic_t *stop)
             rc = e;
             break;
         }
+        s_daemon(self, lugre_subscriber_down_ms(self->sub) >= LUGRE_CLIENT_DEAD_AFTER_MS, 0);
         now = s_now();
-        s_catch_up_quiet(self, now);
+        if (!self->down)
+            s_catch_up_quiet(self, now); /* no ring to read while lugred is away */
         if (self->have_t && now - self->last_time_msg >= S_TIME_EVERY_S) {
             hub_event t = {.kind = HUB_TIME, .ns = trace_mcap_time_ns(self->last_t)};
             s_push(self, &t);

@@ -24,8 +24,11 @@ let nextSub = 1;
 let received = 0;
 let ws;
 
-function status(text) {
+// The line beside the title; level 2 (lugred stopped answering, an error) shows in red until
+// a later status replaces it (lugred answers again).
+function status(text, level = 0) {
   $("status").textContent = text;
+  $("status").className = level >= 2 ? "down" : "";
 }
 
 function sampleType(ch) {
@@ -193,7 +196,7 @@ function connect() {
     if (m.op === "serverInfo") status(`connected to ${m.name}`);
     else if (m.op === "advertise") advertise(m.channels);
     else if (m.op === "unadvertise") unadvertise(m.channelIds);
-    else if (m.op === "status" && m.level > 0) status(m.message);
+    else if (m.op === "status") status(m.message, m.level);
   };
 }
 
