@@ -1,12 +1,13 @@
 /* controller.c: a controller written outside the lugred tree, against the installed client
  * library only (lugre/client.h). It holds the pulling end still (vp = 0) and drives the
  * capsule to a target position with the external force u, one lockstep Step per decision:
- * a PD law that also cancels the spring's pull, u = kp (target - x) - kd v + k l. Friction
- * stops it where |kp e| < Fs, so kp sets the final error (5.88 N / 200 N/m: 3 cm).
+ * a PD law that also cancels the spring's pull (m v' = k l - F + u), u = kp (target - x) -
+ * kd v - k l. Friction stops it where |kp e| < Fs, so kp sets the final error (5.88 N / 200
+ * N/m: about 3 cm).
  *
  *   controller [--server EP] [--target X] [--steps N]     (EP default: $LUGRE_SERVER, else
  *                                                          tcp://127.0.0.1:5555)
- * Prints the final position and exits 0 when it is within 5 cm of the target. */
+ * Prints the final position and exits 0 when it is within Fs / kp of the target. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -76,7 +77,7 @@ int main(int argc, char **argv)
     for (long k = 0; k < steps; k++) {
         const double kp = 200.0, kd = 28.0, k_spring = 2.0; /* k: paper-fig4's spring [N/m] */
         lugre_inputs in = {.vp = 0.0,
-                           .u = kp * (target - x) - kd * r.state.v + k_spring * r.state.l};
+                           .u = kp * (target - x) - kd * r.state.v - k_spring * r.state.l};
         if (lugre_client_step(c, s.id, (uint64_t)k, 1, &in, &r) != LUGRE_OK) {
             fprintf(stderr, "controller: step %ld: %s\n", k, lugre_client_last_error(c)->message);
             rc = 1;
@@ -85,7 +86,7 @@ int main(int argc, char **argv)
         x = r.state.x;
     }
     printf("session %u: t = %.3f s, x = %.4f m (target %.4f m)\n", s.id, r.t, x, target);
-    if (rc == 0 && fabs(x - target) > 0.05)
+    if (rc == 0 && fabs(x - target) > 5.88 / 200.0) /* Fs / kp of paper-fig4, about 3 cm */
         rc = 1;
     lugre_client_destroy_session(c, s.id);
     lugre_client_destroy(&c);

@@ -23,9 +23,11 @@ from __future__ import annotations
 import os
 import re
 import shutil
+import socket
 import subprocess
 import sys
 import tempfile
+import time
 import unittest
 from pathlib import Path
 
@@ -40,6 +42,7 @@ C_BIN = os.environ.get("DOCS_C_BIN", "")
 GIVEN_PREFIX = os.environ.get("LUGRE_DOCS_PREFIX", "")
 INSTALL = os.environ.get("LUGRE_DOCS_INSTALL", "0") == "1"
 BLOCK_TIMEOUT = 600  # [s] generous: pip builds a wheel, cmake configures a project
+FS, KP = 5.88, 200.0  # paper-fig4's stiction force [N] and the guide's kp [N/m]
 
 
 class GuideTest(unittest.TestCase):
@@ -156,9 +159,64 @@ class GuideTest(unittest.TestCase):
         m = re.search(r"x = (-?[0-9.]+) m", r.stdout)
         self.assertIsNotNone(m, r.stdout)
         assert m is not None
-        self.assertLess(abs(float(m.group(1)) - 1.0), 0.05)
+        # what the guide claims: it stops within Fs / kp (5.88 N / 200 N/m), about 3 cm
+        self.assertLessEqual(abs(float(m.group(1)) - 1.0), FS / KP)
         self.assertEqual(d.stop(), 0)
         self.daemons.remove(d)
+
+    def py_env(self, daemon_rpc: str) -> dict[str, str]:
+        """The build tree's lugre_client for the guide's Python programs, outside the venv."""
+        env = dict(os.environ, LUGRE_SERVER=daemon_rpc, PYTHONDONTWRITEBYTECODE="1")
+        env["PYTHONPATH"] = f"{SRC / 'client' / 'python'}:{Path(BUILD) / 'client/python/gen'}"
+        for k in ("LUGRE_SERVER_KEY", "LUGRE_KEY"):
+            env.pop(k, None)
+        return env
+
+    def test_no_daemon_fails_fast(self) -> None:
+        """The guide's C and Python controllers against a port nothing listens on: a clear
+        message and exit 1, no traceback (the time it takes is printed, not asserted)."""
+        blocks = {b.file: b for b in parse(GUIDE)}
+        work = Path(self.tmp.name) / "nodaemon"
+        write(list(blocks.values()), work)
+        with socket.socket() as sk:  # a loopback port that nothing listens on
+            sk.bind(("127.0.0.1", 0))
+            ep = f"tcp://127.0.0.1:{sk.getsockname()[1]}"
+        for name, cmd in (("controller", [lugred_proc.need(C_BIN, "DOCS_C_BIN")]),
+                          ("controller.py", [sys.executable, str(work / "controller.py")])):
+            t0 = time.monotonic()
+            r = subprocess.run(cmd, env=self.py_env(ep), capture_output=True, text=True,
+                               timeout=BLOCK_TIMEOUT)
+            took = time.monotonic() - t0
+            self.assertEqual(r.returncode, 1, r.stdout + r.stderr)
+            self.assertIn(f"no reply from {ep}", r.stderr)
+            self.assertNotIn("Traceback", r.stderr)
+            sys.stderr.write(f"--- {name} without a daemon: exit 1 after {took:.2f} s\n")
+
+    def test_realtime_daemon_killed(self) -> None:
+        """realtime.py with its daemon SIGKILLed once its session exists: the words, exit 1,
+        no traceback."""
+        blocks = {b.file: b for b in parse(GUIDE)}
+        work = Path(self.tmp.name) / "killed"
+        write(list(blocks.values()), work)
+        d = self.daemon()
+        p = subprocess.Popen([sys.executable, str(work / "realtime.py")], env=self.py_env(d.rpc),
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        sys.path[:0] = self.py_env(d.rpc)["PYTHONPATH"].split(":")  # as the program has it
+        from lugre_client import Client  # pylint: disable=import-outside-toplevel
+        with Client(d.rpc) as c:  # its session exists: it runs for 0.3 s of wall time at least
+            end = time.monotonic() + BLOCK_TIMEOUT
+            while not any(s.label == "my-realtime-controller" for s in c.list()):
+                self.assertLess(time.monotonic(), end, "realtime.py made no session")
+                time.sleep(0.01)
+        d.kill()
+        t0 = time.monotonic()
+        out, err = p.communicate(timeout=BLOCK_TIMEOUT)
+        took = time.monotonic() - t0
+        self.daemons.remove(d)
+        self.assertEqual(p.returncode, 1, out + err)
+        self.assertIn(f"lugred at {d.rpc} stopped answering", err)
+        self.assertNotIn("Traceback", err)
+        sys.stderr.write(f"--- realtime.py: exit 1 {took:.2f} s after the kill\n")
 
 
 if __name__ == "__main__":
