@@ -1,4 +1,5 @@
 /* checkpoint.c: see checkpoint.h. */
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -189,6 +190,8 @@ int lugri_checkpoint_restore(const lugri_checkpoint_scope *sc, uint32_t id, cons
     }
     s->last_used_ms = lugri_wall_ms(); /* a restart counts as a use: clients get to reconnect */
     s->saved = 1;
+    s->on_disk = 1; /* it was read from its file */
+    s->disk_step = lugre_sim_step_index(s->sim);
     s->steps = m.steps;
     s->requests = r.requests;
     s->errors = r.errors;
@@ -306,27 +309,78 @@ int lugri_checkpoint_load(lugri_checkpoint *ck, const lugri_checkpoint_scope *sc
     return rc;
 }
 
-void lugri_checkpoint_close(lugri_checkpoint **ckp, const lugri_checkpoint_scope *sc)
+#define S_REPORT_MAX 8 /* sessions named in the last line; the others are counted */
+
+/* The last lines: what is on disk, session by session where it is not their latest state.
+ * Returns the sessions whose latest state is not there. */
+static uint32_t s_report(lugri_checkpoint *ck, const lugri_checkpoint_scope *sc, int ids_ok)
+{
+    char line[2048];
+    size_t o = 0;
+    uint32_t total = 0, on_disk = 0, behind = 0, named = 0;
+    size_t cur = 0;
+    for (lugri_session *s; (s = lugri_registry_next(sc->reg, &cur)) != NULL;) {
+        total++;
+        on_disk += s->on_disk != 0;
+        uint64_t step = lugre_sim_step_index(s->sim);
+        int whole = s->on_disk && s->disk_err == 0 && !s->dirty && s->disk_step == step;
+        if (whole)
+            continue;
+        behind++;
+        const char *why = s->disk_err ? strerror(s->disk_err) : "not written";
+        char item[256];
+        if (!s->on_disk)
+            snprintf(item, sizeof item, "; session %u not saved: %s", s->id, why);
+        else if (s->disk_step != step)
+            snprintf(item, sizeof item, "; session %u saved at step %llu, not %llu (%s)", s->id,
+                     (unsigned long long)s->disk_step, (unsigned long long)step, why);
+        else
+            snprintf(item, sizeof item,
+                     "; session %u saved at step %llu without its later changes "
+                     "(%s)",
+                     s->id, (unsigned long long)step, why);
+        LOG_ERROR(ck->log, "state: %s", item + 2);
+        if (named++ < S_REPORT_MAX && o < sizeof line)
+            o += (size_t)snprintf(line + o, sizeof line - o, "%s", item);
+    }
+    if (named > S_REPORT_MAX && o < sizeof line)
+        snprintf(line + o, sizeof line - o, "; and %u more", named - S_REPORT_MAX);
+    if (o >= sizeof line)
+        o = sizeof line - 1;
+    line[o] = '\0';
+    if (behind == 0 && ids_ok)
+        LOG_INFO(ck->log, "state: %u of %u sessions saved in %s", on_disk, total,
+                 lugri_persist_dir(ck->persist));
+    else
+        LOG_ERROR(ck->log, "state: %u of %u sessions saved in %s%s%s", on_disk, total,
+                  lugri_persist_dir(ck->persist), line, ids_ok ? "" : "; the id counter not saved");
+    return behind;
+}
+
+int lugri_checkpoint_close(lugri_checkpoint **ckp, const lugri_checkpoint_scope *sc)
 {
     if (!ckp || !*ckp)
-        return;
+        return LUGRE_OK;
     lugri_checkpoint *ck = *ckp;
+    int rc = LUGRE_OK;
     if (sc && sc->reg) {
         lugri_checkpoint_flush(ck, sc);
         uint64_t next = lugri_registry_peek_id(sc->reg);
         char err[256];
         if (next == 0)
             next = (uint64_t)UINT32_MAX + 1; /* exhausted */
-        if (lugri_persist_write_ids(ck->persist, next, err, sizeof err) != LUGRE_OK)
+        int ids_ok = lugri_persist_write_ids(ck->persist, next, err, sizeof err) == LUGRE_OK;
+        if (!ids_ok)
             LOG_ERROR(ck->log, "%s", err);
         lugri_registry_set_hooks(sc->reg, NULL);
-        LOG_INFO(ck->log, "state: %u sessions saved in %s", lugri_registry_count(sc->reg),
-                 lugri_persist_dir(ck->persist));
+        if (s_report(ck, sc, ids_ok) > 0 || !ids_ok)
+            rc = LUGRE_EIO;
     }
     lugri_persist_close(&ck->persist);
     free(ck->dirty);
     free(ck);
     *ckp = NULL;
+    return rc;
 }
 
 /* ---- marking and passes --------------------------------------------------------------- */
@@ -337,9 +391,11 @@ static void s_write_now(lugri_checkpoint *ck, lugri_session *s)
     size_t len;
     int rc = lugri_checkpoint_encode(s, &file, &len);
     if (rc == LUGRE_OK)
-        rc = lugri_persist_put(ck->persist, s->id, file, len);
-    if (rc != LUGRE_OK)
+        rc = lugri_persist_put_tagged(ck->persist, s->id, lugre_sim_step_index(s->sim), file, len);
+    if (rc != LUGRE_OK) {
         LOG_ERROR(ck->log, "state: session %u not saved: %s", s->id, lugre_strerror(rc));
+        s->disk_err = rc == LUGRE_ENOMEM ? ENOMEM : EIO;
+    }
     s->saved = 1;
 }
 
@@ -381,7 +437,8 @@ static int s_encode_some(lugri_checkpoint *ck, const lugri_checkpoint_scope *sc,
             LOG_ERROR(ck->log, "state: session %u not saved: %s", s->id, lugre_strerror(rc));
             continue;
         }
-        if (lugri_persist_put(ck->persist, s->id, file, len) == LUGRE_OK) {
+        if (lugri_persist_put_tagged(ck->persist, s->id, lugre_sim_step_index(s->sim), file, len) ==
+            LUGRE_OK) {
             ck->pass_sessions++;
         } else { /* out of memory for the queue: said, and tried again at the next pass */
             LOG_ERROR(ck->log, "state: session %u not queued for writing", s->id);
@@ -401,8 +458,40 @@ static int s_encode_some(lugri_checkpoint *ck, const lugri_checkpoint_scope *sc,
     return 1;
 }
 
+/* What the writer made of the files handed to it, onto the sessions (those since destroyed
+ * are skipped): the state dir's truth that Get, Stats and the last lines tell. */
+static void s_take_outcomes(lugri_checkpoint *ck, const lugri_checkpoint_scope *sc)
+{
+    lugri_persist_outcome o[64];
+    size_t n;
+    while ((n = lugri_persist_outcomes(ck->persist, o, 64)) > 0)
+        for (size_t i = 0; i < n; i++) {
+            lugri_session *s = lugri_registry_get(sc->reg, o[i].id);
+            if (!s)
+                continue;
+            s->disk_err = o[i].err;
+            if (o[i].err == 0) {
+                s->on_disk = 1;
+                s->disk_step = o[i].tag;
+            }
+        }
+}
+
+uint32_t lugri_checkpoint_unsaved(lugri_checkpoint *ck, const lugri_checkpoint_scope *sc)
+{
+    if (!ck || !sc || !sc->reg)
+        return 0;
+    s_take_outcomes(ck, sc);
+    uint32_t n = 0;
+    size_t cur = 0;
+    for (lugri_session *s; (s = lugri_registry_next(sc->reg, &cur)) != NULL;)
+        n += s->disk_err != 0;
+    return n;
+}
+
 static void s_retry_failed(lugri_checkpoint *ck, const lugri_checkpoint_scope *sc)
 {
+    s_take_outcomes(ck, sc);
     uint32_t ids[64];
     size_t n;
     while ((n = lugri_persist_failed(ck->persist, ids, 64)) > 0)
@@ -483,6 +572,7 @@ void lugri_checkpoint_flush(lugri_checkpoint *ck, const lugri_checkpoint_scope *
     ck->in_pass = 0;
     lugri_persist_drain(ck->persist);
     ck->st.sessions_written += ck->pass_sessions;
+    s_take_outcomes(ck, sc);
 }
 
 void lugri_checkpoint_stats_get(const lugri_checkpoint *ck, lugri_checkpoint_stats *out)

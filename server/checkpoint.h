@@ -39,8 +39,13 @@ int lugri_checkpoint_open(lugri_checkpoint **out, const lugre_server_config *cfg
 /* Restores every session file into sc->reg and installs the registry hooks. */
 int lugri_checkpoint_load(lugri_checkpoint *ck, const lugri_checkpoint_scope *sc,
                           lugri_persist_load_stats *st);
-/* Writes every changed session and the id counter, waits for the disk, closes. NULL ok. */
-void lugri_checkpoint_close(lugri_checkpoint **ckp, const lugri_checkpoint_scope *sc);
+/* Writes every changed session and the id counter, waits for the disk, logs what is on disk
+ * ("state: 1 of 2 sessions saved in DIR; session 2 not saved: ...; session 1 saved at step
+ * 100, not 200 (...)"), closes. LUGRE_EIO when some session's latest state or the id counter
+ * is not on disk. NULL ok (LUGRE_OK). */
+int lugri_checkpoint_close(lugri_checkpoint **ckp, const lugri_checkpoint_scope *sc);
+/* Sessions whose last write the disk refused (SessionInfo.state_unsaved), for Stats. */
+uint32_t lugri_checkpoint_unsaved(lugri_checkpoint *ck, const lugri_checkpoint_scope *sc);
 
 /* Marks s changed since its last write. */
 void lugri_checkpoint_touch(lugri_checkpoint *ck, lugri_session *s);

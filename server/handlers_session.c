@@ -37,6 +37,7 @@ Lugre__V1__SessionInfo *lugri_h_session_info(lugri_arena *a, const lugri_session
     m->running = s->run != LUGRI_RUN_NONE;
     m->shared = s->shared != 0;
     m->dt = lugre_sim_opts(s->sim)->dt;
+    m->state_unsaved = s->disk_err != 0;
     if (s->run == LUGRI_RUN_REALTIME) {
         m->realtime_epoch_ms = s->rt_wall0_ms;
         m->realtime_epoch_step = s->rt_step0;
@@ -364,6 +365,7 @@ int lugri_h_stats(lugri_service *svc, lugri_call *call)
     r->retry_cache_clients = rs.clients;
     r->retry_cache_bytes = rs.memory;
     r->state_write_errors = lugri_checkpoint_write_errors(svc->ckpt);
+    r->state_unsaved_sessions = lugri_checkpoint_unsaved(svc->ckpt, &svc->scope);
 #if defined(__GLIBC__) && (__GLIBC__ > 2 || __GLIBC_MINOR__ >= 33)
     /* growth of in_use is a leak or a cache; of held alone, the allocator's fragmentation */
     struct mallinfo2 mi = mallinfo2();

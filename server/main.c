@@ -97,6 +97,9 @@ int main(int argc, char **argv)
     sigaddset(&block, SIGHUP);
     sigprocmask(SIG_BLOCK, &block, NULL);
     s_server = NULL;
+    /* exit 1 when the state dir does not hold every session's latest state: a supervisor
+     * (systemd, k8s) then knows that the restart will not bring everything back */
+    int saved = lugre_server_save_state(srv);
     lugre_server_destroy(&srv);
-    return rc == LUGRE_OK ? 0 : 1;
+    return rc == LUGRE_OK && saved == LUGRE_OK ? 0 : 1;
 }

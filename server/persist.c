@@ -144,6 +144,7 @@ void lugri_persist_close(lugri_persist **pp)
         free(p->q[i].data);
     free(p->q);
     free(p->failed);
+    free(p->outs);
     if (p->sessions_fd >= 0)
         close(p->sessions_fd);
     if (p->lock_fd >= 0)
@@ -337,6 +338,35 @@ int lugri_persist_load(lugri_persist *p, lugri_persist_load_fn fn, void *ud,
 
 int lugri_persist_put(lugri_persist *p, uint32_t id, uint8_t *data, size_t len)
 {
+    return lugri_persist_put_tagged(p, id, 0, data, len);
+}
+
+void lugri_persist_outcome_add(lugri_persist *p, uint32_t id, int err, uint64_t tag)
+{
+    if (p->nouts == p->capouts) {
+        size_t nc = p->capouts ? p->capouts * 2 : 64;
+        lugri_persist_outcome *no = realloc(p->outs, nc * sizeof *no);
+        if (!no)
+            return; /* the session keeps the state it had: said at the next outcome */
+        p->outs = no;
+        p->capouts = nc;
+    }
+    p->outs[p->nouts++] = (lugri_persist_outcome){.id = id, .err = err, .tag = tag};
+}
+
+size_t lugri_persist_outcomes(lugri_persist *p, lugri_persist_outcome *out, size_t cap)
+{
+    pthread_mutex_lock(&p->mu);
+    size_t n = p->nouts < cap ? p->nouts : cap;
+    memcpy(out, p->outs, n * sizeof *out);
+    memmove(p->outs, p->outs + n, (p->nouts - n) * sizeof *p->outs);
+    p->nouts -= n;
+    pthread_mutex_unlock(&p->mu);
+    return n;
+}
+
+int lugri_persist_put_tagged(lugri_persist *p, uint32_t id, uint64_t tag, uint8_t *data, size_t len)
+{
     pthread_mutex_lock(&p->mu);
     if (p->nq == p->capq) {
         size_t nc = p->capq ? p->capq * 2 : 64;
@@ -349,7 +379,7 @@ int lugri_persist_put(lugri_persist *p, uint32_t id, uint8_t *data, size_t len)
         p->q = nq;
         p->capq = nc;
     }
-    p->q[p->nq++] = (lugri_persist_op){.id = id, .data = data, .len = len};
+    p->q[p->nq++] = (lugri_persist_op){.id = id, .data = data, .len = len, .tag = tag};
     pthread_cond_signal(&p->wake);
     pthread_mutex_unlock(&p->mu);
     return LUGRE_OK;

@@ -75,6 +75,18 @@ int lugri_persist_quarantine(lugri_persist *p, const char *name, const char *why
 
 /* Queues a session file for the writer; takes data (malloc'd) in every case. */
 int lugri_persist_put(lugri_persist *p, uint32_t id, uint8_t *data, size_t len);
+/* The same with a tag (the step index it holds, for checkpoint.c) that its outcome carries. */
+int lugri_persist_put_tagged(lugri_persist *p, uint32_t id, uint64_t tag, uint8_t *data,
+                             size_t len);
+
+/* What became of a session file put: on disk (err 0) or refused (err an errno). */
+typedef struct lugri_persist_outcome {
+    uint32_t id;
+    int err;
+    uint64_t tag;
+} lugri_persist_outcome;
+/* The outcomes since the last call, oldest first (at most cap; the rest next time). */
+size_t lugri_persist_outcomes(lugri_persist *p, lugri_persist_outcome *out, size_t cap);
 /* Removes DIR/sessions/<id>.snap now; a write of it still queued or in hand is dropped. */
 int lugri_persist_remove(lugri_persist *p, uint32_t id);
 /* Queues DIR/retry with this payload (copied) for the writer, which writes it after the

@@ -18,7 +18,8 @@ typedef struct s_op {
     uint32_t id; /* 0: fsync the folder only (after a removal), or DIR/retry when data is set */
     uint8_t *data;
     size_t len;
-    int gone; /* under mu: the session was removed while the writer had this write in hand */
+    int gone;     /* under mu: the session was removed while the writer had this write in hand */
+    uint64_t tag; /* carried to its outcome */
 } lugri_persist_op;
 
 struct lugri_persist {
@@ -40,6 +41,8 @@ struct lugri_persist {
     size_t nhand;
     uint32_t *failed;
     size_t nfailed, capfailed;
+    lugri_persist_outcome *outs; /* what became of each session file, for checkpoint.c */
+    size_t nouts, capouts;
     int retry_failed; /* the last write of DIR/retry failed */
     lugri_persist_stats st;
     /* a failing disk is logged once per LUGRI_PERSIST_LOG_EVERY_MS, not once per file; the
@@ -50,6 +53,8 @@ struct lugri_persist {
 /* Counts a refused write (under mu) and tells whether to log it: the first failure, then one
  * line per LUGRI_PERSIST_LOG_EVERY_MS with *unlogged, the count of those in between. */
 int lugri_persist_count_failure(lugri_persist *p, uint64_t *unlogged);
+/* Records what became of a session file (under mu); dropped when out of memory. */
+void lugri_persist_outcome_add(lugri_persist *p, uint32_t id, int err, uint64_t tag);
 /* A write that worked: after failures, one line saying so (takes mu). */
 void lugri_persist_wrote(lugri_persist *p);
 /* The writer thread's body; arg is the lugri_persist. */

@@ -40,13 +40,15 @@ int lugri_persist_count_failure(lugri_persist *p, uint64_t *unlogged)
     return lugri_log_limit_fail(&p->fail_log, lugri_mono_ms(), unlogged);
 }
 
-static void s_fail_id(lugri_persist *p, uint32_t id, const char *what)
+static void s_fail_id(lugri_persist *p, const lugri_persist_op *op, const char *what)
 {
     int e = errno;
+    uint32_t id = op->id;
     uint64_t more = 0;
     pthread_mutex_lock(&p->mu);
     int say = lugri_persist_count_failure(p, &more);
     (void)s_push_id(&p->failed, &p->nfailed, &p->capfailed, id);
+    lugri_persist_outcome_add(p, id, e ? e : EIO, op->tag);
     pthread_mutex_unlock(&p->mu);
     if (say)
         LOG_ERROR(p->log,
@@ -80,7 +82,7 @@ static void s_write_batch(lugri_persist *p, lugri_persist_op *ops, size_t n)
         snprintf(tmp, sizeof tmp, "%s/%u.snap.tmp", p->sessions, ops[i].id);
         fds[i] = open(tmp, O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0600);
         if (fds[i] < 0 || lugri_fs_write_all(fds[i], ops[i].data, ops[i].len) != 0) {
-            s_fail_id(p, ops[i].id, "write");
+            s_fail_id(p, &ops[i], "write");
             if (fds[i] >= 0)
                 close(fds[i]);
             fds[i] = -1;
@@ -89,7 +91,7 @@ static void s_write_batch(lugri_persist *p, lugri_persist_op *ops, size_t n)
     }
     for (size_t i = 0; i < n; i++)
         if (fds[i] >= 0 && fsync(fds[i]) != 0) {
-            s_fail_id(p, ops[i].id, "fsync");
+            s_fail_id(p, &ops[i], "fsync");
             close(fds[i]);
             fds[i] = -1;
             snprintf(tmp, sizeof tmp, "%s/%u.snap.tmp", p->sessions, ops[i].id);
@@ -112,7 +114,7 @@ static void s_write_batch(lugri_persist *p, lugri_persist_op *ops, size_t n)
             continue;
         }
         if (rename(tmp, dst) != 0) {
-            s_fail_id(p, ops[i].id, "rename");
+            s_fail_id(p, &ops[i], "rename");
             unlink(tmp);
             continue;
         }
@@ -121,6 +123,7 @@ static void s_write_batch(lugri_persist *p, lugri_persist_op *ops, size_t n)
         if (!gone) {
             p->st.files_written++;
             p->st.bytes_written += ops[i].len;
+            lugri_persist_outcome_add(p, ops[i].id, 0, ops[i].tag);
         }
         pthread_mutex_unlock(&p->mu);
         if (gone)

@@ -320,6 +320,11 @@ int lugre_server_new(lugre_server **out, const lugre_server_config *c, void *zmq
     return LUGRE_OK;
 }
 
+int lugre_server_save_state(lugre_server *s)
+{
+    return s ? lugri_service_close_state(s->svc) : LUGRE_OK;
+}
+
 void lugre_server_destroy(lugre_server **sp)
 {
     if (!sp || !*sp)

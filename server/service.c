@@ -63,6 +63,11 @@ int lugri_service_new(lugri_service **out, const lugre_server_config *cfg, const
     return LUGRE_OK;
 }
 
+int lugri_service_close_state(lugri_service *svc)
+{
+    return svc ? lugri_checkpoint_close(&svc->ckpt, &svc->scope) : LUGRE_OK;
+}
+
 void lugri_service_destroy(lugri_service **sp)
 {
     if (!sp || !*sp)

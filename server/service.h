@@ -54,6 +54,9 @@ typedef struct lugri_service {
 int lugri_service_new(lugri_service **out, const lugre_server_config *cfg, const lugri_log *log,
                       char *err, size_t errlen);
 void lugri_service_destroy(lugri_service **sp);
+/* Writes every session to the state dir and closes it, logging what is on disk; LUGRE_EIO
+ * when something is not (lugred then exits 1). Without --state-dir, or called again: OK. */
+int lugri_service_close_state(lugri_service *svc);
 
 void lugri_service_set_sink(lugri_service *svc,
                             int (*send)(void *ud, const void *topic, size_t topic_len,

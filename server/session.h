@@ -86,6 +86,11 @@ struct lugri_session {
     /* persistence (checkpoint.c): 1 while it has changes not yet handed to the writer; saved:
      * 1 once a file of it was handed to the writer (a new session is written at once) */
     int dirty, saved;
+    /* what the state dir holds of it (checkpoint.c, from the writer's outcomes): on_disk 1
+     * once a file of it is there, at step disk_step; disk_err the errno of its last write that
+     * failed, 0 after one that worked */
+    int on_disk, disk_err;
+    uint64_t disk_step;
     /* the registry's list of sessions that advance outside requests */
     lugri_session *act_prev, *act_next;
     int in_active;

@@ -340,3 +340,13 @@ if(TARGET lugre AND TARGET lugred AND TARGET lugre-dwell)
   add_test(NAME test_dead_daemon COMMAND test_dead_daemon)
   set_tests_properties(test_dead_daemon PROPERTIES TIMEOUT 600 LABELS integration)
 endif()
+# lugred's last lines and exit status tell what is on disk when its state dir turned read-only
+if(TARGET lugred)
+  add_executable(test_shutdown_truth test_shutdown_truth.c)
+  target_link_libraries(test_shutdown_truth PRIVATE lugre_test_support lugre_client
+                        PkgConfig::CMOCKA m)
+  add_dependencies(test_shutdown_truth lugred)
+  add_test(NAME test_shutdown_truth COMMAND test_shutdown_truth $<TARGET_FILE:lugred>)
+  set_tests_properties(test_shutdown_truth PROPERTIES TIMEOUT 300 LABELS slow
+                       SKIP_RETURN_CODE 77)
+endif()

@@ -86,9 +86,10 @@ void cli_json_info(FILE *f, const lugre_session_info *i)
     fputs(",\"dt\":", f);
     cli_json_num(f, i->dt);
     fprintf(f,
-            ",\"config_version\":%u,\"running\":%s,\"shared\":%s,\"idle_timeout_s\":%u,"
-            "\"created_ms\":%llu,\"last_used_ms\":%llu}",
+            ",\"config_version\":%u,\"running\":%s,\"shared\":%s,\"state_unsaved\":%s,"
+            "\"idle_timeout_s\":%u,\"created_ms\":%llu,\"last_used_ms\":%llu}",
             (unsigned)i->config_version, i->running ? "true" : "false",
-            i->shared ? "true" : "false", (unsigned)i->idle_timeout_s,
-            (unsigned long long)i->created_ms, (unsigned long long)i->last_used_ms);
+            i->shared ? "true" : "false", i->state_unsaved ? "true" : "false",
+            (unsigned)i->idle_timeout_s, (unsigned long long)i->created_ms,
+            (unsigned long long)i->last_used_ms);
 }

@@ -561,6 +561,7 @@ int lugre_client_stats(lugre_client *c, lugre_stats *out)
     out->heap_held_bytes = s->heap_held_bytes;
     out->state_write_errors = s->state_write_errors;
     out->deadline_misses = s->deadline_misses;
+    out->state_unsaved_sessions = s->state_unsaved_sessions;
     lugre_client_reply_free(&r);
     return LUGRE_OK;
 }

@@ -94,6 +94,7 @@ void lugri_info_from_wire(const Lugre__V1__SessionInfo *w, lugre_session_info *o
     out->shared = w->shared ? 1 : 0;
     out->realtime_epoch_ms = w->realtime_epoch_ms;
     out->realtime_epoch_step = w->realtime_epoch_step;
+    out->state_unsaved = w->state_unsaved;
 }
 
 void lugri_state_from_wire(const Lugre__V1__State *w, lugre_state *out)

@@ -200,6 +200,7 @@ typedef struct lugre_session_info {
      * daemon's CLOCK_MONOTONIC (the same clock as this process's only on the same host) */
     double realtime_epoch_ms;
     uint64_t realtime_epoch_step;
+    int state_unsaved; /* --state-dir refused its last write: a restart would bring back less */
 } lugre_session_info;
 
 /* Create. Zero everywhere means the server's default; lugre_create_opts_init() zeroes. */
@@ -381,8 +382,9 @@ typedef struct lugre_stats {
     uint64_t samples_published, sessions_created, sessions_expired, bytes_in, bytes_out;
     uint64_t retries_replayed; /* retried requests the daemon answered from its retry cache */
     uint64_t heap_in_use_bytes, heap_held_bytes; /* the daemon's allocator (0: not known) */
-    uint64_t state_write_errors; /* --state-dir files the disk refused (each retried) */
-    uint64_t deadline_misses;    /* real-time steps finished after the next one was due */
+    uint64_t state_write_errors;     /* --state-dir files the disk refused (each retried) */
+    uint64_t deadline_misses;        /* real-time steps finished after the next one was due */
+    uint32_t state_unsaved_sessions; /* sessions whose last --state-dir write was refused */
 } lugre_stats;
 
 int lugre_client_stats(lugre_client *c, lugre_stats *out);

@@ -93,6 +93,11 @@ typedef struct lugre_server lugre_server;
 int lugre_server_new(lugre_server **out, const lugre_server_config *c, void *zmq_ctx, char *err,
                      size_t errlen);
 void lugre_server_destroy(lugre_server **sp);
+/* After the last turn of the loop: writes every session to the state dir (--state-dir) and
+ * closes it, logging what is on disk (which sessions are not, or not at their latest step).
+ * LUGRE_EIO when some session's latest state or the id counter is not on disk; LUGRE_OK
+ * without a state dir. lugre_server_destroy() does it too when this was not called. */
+int lugre_server_save_state(lugre_server *s);
 
 /* Serves until lugre_server_stop(); returns LUGRE_OK after a clean stop (replies in flight
  * are sent, sockets closed on destroy). Returns at once when stop was asked for before. */

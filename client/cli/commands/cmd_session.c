@@ -201,6 +201,10 @@ int cmd_get(lugri_cli *cli, int argc, char **argv)
             lugre_method_name(d.solver.method), NUM_STR(d.solver.dt));
     fprintf(f, "step      %llu  t %s  config_version %u%s\n", (unsigned long long)d.info.step_index,
             NUM_STR(d.info.t), (unsigned)d.info.config_version, d.info.running ? "  running" : "");
+    if (d.info.state_unsaved)
+        fputs("durable   no: the state dir refused its last write (a restart brings back an "
+              "older state, or nothing)\n",
+              f);
     fprintf(f, "state     x=%s l=%s v=%s z=%s\n", NUM_STR(d.state.x), NUM_STR(d.state.l),
             NUM_STR(d.state.v), NUM_STR(d.state.z));
     fprintf(f, "outputs   F=%s spring=%s\n", NUM_STR(d.outputs.F), NUM_STR(d.outputs.spring));
@@ -493,6 +497,7 @@ int cmd_stats(lugri_cli *cli, int argc, char **argv)
         printf(",\"samples_published\":%llu,\"sessions_created\":%llu,"
                "\"sessions_expired\":%llu,\"bytes_in\":%llu,\"bytes_out\":%llu,"
                "\"retries_replayed\":%llu,\"state_write_errors\":%llu,"
+               "\"state_unsaved_sessions\":%u,"
                "\"limits\":{\"max_message_bytes\":%u,\"max_sessions\":%u,"
                "\"max_sessions_per_client\":%u,\"max_steps_per_request\":%u,"
                "\"max_samples_per_batch\":%u,\"default_ring_capacity\":%u,"
@@ -500,9 +505,10 @@ int cmd_stats(lugri_cli *cli, int argc, char **argv)
                (unsigned long long)s.samples_published, (unsigned long long)s.sessions_created,
                (unsigned long long)s.sessions_expired, (unsigned long long)s.bytes_in,
                (unsigned long long)s.bytes_out, (unsigned long long)s.retries_replayed,
-               (unsigned long long)s.state_write_errors, l->max_message_bytes, l->max_sessions,
-               l->max_sessions_per_client, l->max_steps_per_request, l->max_samples_per_batch,
-               l->default_ring_capacity, l->max_ring_capacity);
+               (unsigned long long)s.state_write_errors, (unsigned)s.state_unsaved_sessions,
+               l->max_message_bytes, l->max_sessions, l->max_sessions_per_client,
+               l->max_steps_per_request, l->max_samples_per_batch, l->default_ring_capacity,
+               l->max_ring_capacity);
         return CLI_EXIT_OK;
     }
     printf("server             %s (protocol %u.%u)\n", cli->hello.server,
@@ -517,6 +523,10 @@ int cmd_stats(lugri_cli *cli, int argc, char **argv)
     if (s.state_write_errors)
         printf("state write errors %llu (files the disk refused; each retried)\n",
                (unsigned long long)s.state_write_errors);
+    if (s.state_unsaved_sessions)
+        printf("not durable        %u session%s (the state dir refused the last write; "
+               "`lugre get ID` says which)\n",
+               (unsigned)s.state_unsaved_sessions, s.state_unsaved_sessions == 1 ? "" : "s");
     printf("samples published  %llu\n", (unsigned long long)s.samples_published);
     printf("bytes in / out     %llu / %llu\n", (unsigned long long)s.bytes_in,
            (unsigned long long)s.bytes_out);
