@@ -7,6 +7,10 @@
  * - `lugre monitor --no-tty` exits non-zero; `lugre monitor` on a terminal shows it and
  *   picks up again when a daemon is back on the same endpoints.
  *
+ * And the other way round, the command interrupted (issue 23, item 4): `lugre simulate --csv`
+ * and `lugre sweep` given SIGINT or SIGTERM while they step leave no session on the daemon and
+ * no file cut short, say "interrupted" and exit 128 + the signal.
+ *
  * Each test starts its own lugred on free loopback ports and kills only that pid; it waits on
  * states (a session stepping, a line of output, the follower's exit) with generous deadlines
  * and prints the time from the kill to the follower's exit as a figure: no timed assertion. */
@@ -368,6 +372,73 @@ static void monitor_tty_shows_and_picks_up(void **state)
     print_message("detection: lugre monitor on a terminal showed it %.2f s after the kill\n", took);
 }
 
+/* ---- interrupted commands ----------------------------------------------------------------- */
+
+static uint32_t s_sessions(const char *ep)
+{
+    lugre_client *c = s_client(ep);
+    lugre_session_info *v = NULL;
+    size_t n = 0;
+    assert_int_equal(lugre_client_list(c, &v, &n), LUGRE_OK);
+    free(v);
+    lugre_client_destroy(&c);
+    return (uint32_t)n;
+}
+
+/* argv (with "@RPC") against a fresh lugred, sig once it steps: exit 128 + sig, "interrupted",
+ * no session left; returns its stderr (caller frees). */
+static char *s_interrupted(char **argv, int sig)
+{
+    proc_daemon d;
+    s_start(&d);
+    for (char **a = argv; *a; a++)
+        if (strcmp(*a, "@RPC") == 0)
+            *a = d.rpc;
+    char out[128], err[128];
+    s_path(out, sizeof out, "cmd.out");
+    s_path(err, sizeof err, "cmd.err");
+    pid_t pid = s_spawn(argv, out, err);
+    assert_true(pid > 0);
+    s_wait_stepping(d.rpc, 1000);
+    assert_int_equal(kill(pid, sig), 0);
+    int st = s_wait(pid, S_DEADLINE_S);
+    char *text = (char *)fs_read_file(err, NULL);
+    assert_non_null(text);
+    if (st != 128 + sig || !strstr(text, "interrupted"))
+        print_message("exit %d, stderr:\n%s\n", st, text);
+    assert_int_equal(st, 128 + sig);
+    assert_non_null(strstr(text, "interrupted"));
+    assert_int_equal(s_sessions(d.rpc), 0); /* nothing left behind on the daemon */
+    assert_int_equal(proc_daemon_stop(&d), 0);
+    return text;
+}
+
+static void simulate_interrupted_leaves_nothing(void **state)
+{
+    (void)state;
+    char csv[128], part[160];
+    s_path(csv, sizeof csv, "trace.csv");
+    snprintf(part, sizeof part, "%s.part", csv);
+    char *argv[] = {LUGRE_PATH, "--server", "@RPC",  "simulate", "--preset", "paper-fig4",
+                    "--until",  "1000000",  "--csv", csv,        "--quiet",  NULL};
+    char *err = s_interrupted(argv, SIGINT);
+    assert_non_null(strstr(err, "not written"));
+    assert_non_null(strstr(err, "destroyed"));
+    free(err);
+    assert_int_not_equal(access(csv, F_OK), 0); /* no file cut mid-row */
+    assert_int_not_equal(access(part, F_OK), 0);
+}
+
+static void sweep_interrupted_leaves_nothing(void **state)
+{
+    (void)state;
+    char *argv[] = {LUGRE_PATH, "--server", "@RPC",   "sweep",      "--preset", "paper-fig4",
+                    "--until",  "100000",   "--vary", "k=1:100:20", NULL};
+    char *err = s_interrupted(argv, SIGTERM);
+    assert_non_null(strstr(err, "sessions destroyed"));
+    free(err);
+}
+
 static int s_setup(void **state)
 {
     (void)state;
@@ -393,6 +464,8 @@ int main(void)
         cmocka_unit_test(sweep_notices),
         cmocka_unit_test(monitor_no_tty_exits),
         cmocka_unit_test(monitor_tty_shows_and_picks_up),
+        cmocka_unit_test(simulate_interrupted_leaves_nothing),
+        cmocka_unit_test(sweep_interrupted_leaves_nothing),
     };
     return cmocka_run_group_tests(tests, s_setup, s_teardown);
 }

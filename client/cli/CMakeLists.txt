@@ -15,6 +15,7 @@ set(LUGRE_CLI_SOURCES
   cli_model.c
   cli_conn.c
   cli_advance.c
+  cli_interrupt.c
   commands/cmd_session.c
   commands/cmd_batch.c
   commands/cmd_snapshot.c

@@ -138,7 +138,17 @@ typedef struct cli_advance {
     uint64_t lost;          /* samples the ring no longer had (then LUGRE_ELIMIT) */
     lugre_step_result last; /* the last Step's reply: state, metrics */
     const char *what;       /* the request that failed */
+    int interrupted;        /* SIGINT or SIGTERM stopped it between two requests */
 } cli_advance;
+
+/* ---- interrupts (cli_interrupt.c) ------------------------------------------------------- */
+
+/* SIGINT and SIGTERM set a flag instead of ending the process. */
+void cli_interrupt_on(void);
+/* The signal that came (0: none). */
+int cli_interrupted(void);
+/* 128 + that signal, the exit status of a command it stopped. */
+int cli_interrupt_exit(void);
 
 /* Takes the steps; returns LUGRE_OK or the error of the failing request (a->what). */
 int cli_advance_run(lugri_cli *cli, cli_advance *a);

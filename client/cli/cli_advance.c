@@ -68,6 +68,10 @@ int cli_advance_run(lugri_cli *cli, cli_advance *a)
     int rc = LUGRE_OK;
     memset(&a->last, 0, sizeof a->last);
     while (a->done < a->steps) {
+        if (cli_interrupted()) { /* between two requests: nothing half done */
+            a->interrupted = 1;
+            break;
+        }
         uint64_t left = a->steps - a->done;
         uint32_t n = left < chunk ? (uint32_t)left : chunk;
         double t0 = s_now();

@@ -7,7 +7,9 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <time.h>
+#include <unistd.h>
 
 #include "cli.h"
 
@@ -15,6 +17,7 @@
 
 typedef struct s_csv {
     FILE *f;
+    char tmp[4200]; /* --csv FILE is written here and renamed over FILE when whole ("": stdout) */
     uint64_t rows;
     double last_t;
     int quiet;
@@ -146,9 +149,19 @@ static int s_create(lugri_cli *cli, s_args *a, uint32_t ring, lugre_session_info
  * session's state before the first step. */
 static int s_csv_open(const s_args *a, const lugre_session_detail *d, s_csv *out)
 {
-    FILE *f = a->csv_stdout ? stdout : fopen(a->csv, "w");
+    FILE *f = stdout;
+    out->tmp[0] = '\0';
+    struct stat st;
+    int special = stat(a->csv, &st) == 0 && !S_ISREG(st.st_mode); /* /dev/null, a FIFO */
+    if (!a->csv_stdout && special) {
+        f = fopen(a->csv, "w");
+    } else if (!a->csv_stdout) { /* whole or not at all: a temporary name beside it, renamed */
+        snprintf(out->tmp, sizeof out->tmp, "%s.part", a->csv);
+        f = fopen(out->tmp, "w");
+    }
     if (!f) {
         fprintf(stderr, "lugre simulate: --csv %s: %s\n", a->csv, strerror(errno));
+        out->tmp[0] = '\0';
         return CLI_EXIT_FAIL;
     }
     setvbuf(f, NULL, _IOFBF, 1 << 16);
@@ -211,6 +224,11 @@ static int s_run(lugri_cli *cli, const s_args *a, const lugre_session_info *info
     adv.on_progress = s_on_progress;
     adv.arg = out;
     e = cli_advance_run(cli, &adv);
+    if (adv.interrupted) {
+        fprintf(stderr, "lugre simulate: interrupted at step %llu of %llu\n",
+                (unsigned long long)adv.done, (unsigned long long)adv.steps);
+        return cli_interrupt_exit();
+    }
     if (e == LUGRE_ELIMIT && adv.lost) {
         fprintf(stderr, "lugre simulate: %llu samples were no longer in the ring\n",
                 (unsigned long long)adv.lost);
@@ -235,6 +253,7 @@ int cmd_simulate(lugri_cli *cli, int argc, char **argv)
         cli_list_free(&a.set);
         return rc;
     }
+    cli_interrupt_on(); /* Ctrl-C: the session destroyed and no file cut mid-row */
     uint32_t ring = S_RING;
     const lugre_limits *lim = &cli->hello.limits;
     if (lim->max_ring_capacity && lim->max_ring_capacity < ring)
@@ -244,7 +263,7 @@ int cmd_simulate(lugri_cli *cli, int argc, char **argv)
     if (e != LUGRE_OK)
         return cli_fail(cli, "simulate", "create", e);
 
-    s_csv out = {NULL, 0, 0, a.quiet, s_now(), 0};
+    s_csv out = {.quiet = a.quiet, .t0 = s_now()};
     rc = s_run(cli, &a, &info, ring, &out);
     /* any write that failed, not only the last flush: a full disk loses no row quietly */
     if (out.f) {
@@ -254,6 +273,17 @@ int cmd_simulate(lugri_cli *cli, int argc, char **argv)
             rc = CLI_EXIT_FAIL;
         }
     }
-    lugre_client_destroy_session(cli->client, info.id);
+    if (out.tmp[0] && rc == CLI_EXIT_OK && rename(out.tmp, a.csv) != 0) {
+        fprintf(stderr, "lugre simulate: --csv %s: %s\n", a.csv, strerror(errno));
+        rc = CLI_EXIT_FAIL;
+    }
+    if (out.tmp[0] && rc != CLI_EXIT_OK) {
+        unlink(out.tmp);
+        fprintf(stderr, "lugre simulate: --csv %s not written\n", a.csv);
+    }
+    if (lugre_client_down_ms(cli->client) == 0) /* a daemon that is gone keeps nothing */
+        lugre_client_destroy_session(cli->client, info.id);
+    if (cli_interrupted())
+        fprintf(stderr, "lugre simulate: session %u destroyed\n", (unsigned)info.id);
     return rc;
 }

@@ -347,8 +347,11 @@ static int s_run_point(lugri_cli *cli, s_sweep *w, uint64_t index)
             rc = cli_advance_run(cli, &a);
             what = a.what ? a.what : "step";
         }
-        lugre_client_destroy_session(cli->client, info.id);
+        if (lugre_client_down_ms(cli->client) == 0) /* a daemon that is gone keeps nothing */
+            lugre_client_destroy_session(cli->client, info.id);
     }
+    if (a.interrupted)
+        return cli_interrupt_exit(); /* its session destroyed, no row for it */
     if (rc == LUGRE_OK) {
         s_row(w, index, values, &a.last.metrics, NULL);
         return CLI_EXIT_OK;
@@ -502,13 +505,19 @@ static int s_run_points(lugri_cli *cli, s_sweep *w)
 {
     int rc = CLI_EXIT_OK;
     for (uint64_t i = w->shard; i < w->points; i += w->shards) {
-        rc = s_run_point(cli, w, i);
+        rc = cli_interrupted() ? cli_interrupt_exit() : s_run_point(cli, w, i);
         if (rc != CLI_EXIT_OK)
             break;
         w->done++;
         s_progress(w, 0);
     }
     s_progress(w, 1);
+    if (cli_interrupted())
+        fprintf(stderr,
+                "lugre sweep: interrupted after %llu of %llu points: their rows are written, "
+                "the sessions destroyed%s\n",
+                (unsigned long long)w->done, (unsigned long long)w->mine,
+                w->out != stdout ? ", the shard file not (a rerun writes it whole)" : "");
     return rc;
 }
 
@@ -552,6 +561,7 @@ int cmd_sweep(lugri_cli *cli, int argc, char **argv)
     if (a.out_dir)
         s_identity(w.out, &w, &a.sa);
     s_header(&w);
+    cli_interrupt_on(); /* Ctrl-C: the point's session destroyed, the rows so far kept */
     rc = s_run_points(cli, &w);
     if (a.out_dir)
         rc = s_commit_out_dir(&file, path, &w, rc);

@@ -18,7 +18,8 @@ from __future__ import annotations
 import os
 import secrets
 import time
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 import zmq
@@ -416,6 +417,29 @@ class Client:
                          label=label, shared=shared, idle_timeout_s=idle_timeout_s,
                          ring_capacity=ring_capacity)
         return self.call(pb.Request(create=body)).create.info
+
+    @contextmanager
+    def session(self, preset: str = "paper-fig4",
+                params: Mapping[str, ParamValue] | None = None,
+                **create_args) -> Iterator[pb.SessionInfo]:
+        """A session for the length of a ``with`` block: created as ``create`` does (the same
+        arguments) and destroyed when the block ends, however it ends (an exception, Ctrl-C's
+        KeyboardInterrupt, SystemExit), so an interrupted program leaves nothing on the
+        daemon. A daemon that stopped answering is not asked (nothing is left there to
+        clean up), and a failing Destroy does not hide the block's own exception.
+
+        >>> with Client() as c, c.session("paper-fig4", label="tmp") as s:
+        ...     c.step(s.id, expected_step=0, count=100)
+        """
+        info = self.create(preset, params, **create_args)
+        try:
+            yield info
+        finally:
+            if self._sock is not None and self.down_ms() == 0:
+                try:
+                    self.destroy(info.id)
+                except (LugreError, LugreTimeout):
+                    pass
 
     def step(self, session_id: int, expected_step: int, count: int = 1, *,
              vp: float | None = None, u: float = 0.0) -> pb.StepReply:

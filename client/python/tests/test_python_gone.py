@@ -1,6 +1,7 @@
 """The Python client when the daemon goes away or refuses: a daemon SIGKILLed under a Client
 and under a Subscriber raises LugreGone ("lugred at EP stopped answering"), a LugreTimeout;
-a plaintext Client of a CURVE daemon raises LugreRefused saying that it wants CURVE keys.
+a plaintext Client of a CURVE daemon raises LugreRefused saying that it wants CURVE keys; a
+Client.session() block that ends by an exception (Ctrl-C's too) destroys its session.
 The time from the kill to the exception is printed as a figure, never asserted."""
 from __future__ import annotations
 
@@ -54,6 +55,22 @@ class GoneTest(unittest.TestCase):
             self.assertIn(STOPPED_ANSWERING.format(d.rpc), str(cm.exception))
         sys.stderr.write(f"detection: Subscriber.poll raised LugreGone {took:.2f} s after the "
                          "kill\n")
+
+    def test_session_context_cleans_up(self) -> None:
+        """Client.session(): the session is destroyed when the block ends by an exception,
+        KeyboardInterrupt included (what Ctrl-C raises)."""
+        d = Daemon()
+        try:
+            with Client(d.rpc) as c:
+                for exc in (KeyboardInterrupt, ValueError):
+                    with self.assertRaises(exc):
+                        with c.session("paper-fig4", label="tmp") as s:
+                            c.step(s.id, expected_step=0, count=10)
+                            self.assertEqual(len(c.list()), 1)
+                            raise exc()
+                    self.assertEqual(c.list(), [])
+        finally:
+            self.assertEqual(d.stop(), 0)
 
     def test_plaintext_client_of_curve_daemon(self) -> None:
         with tempfile.TemporaryDirectory(prefix="lugre-gone-") as tmp:
