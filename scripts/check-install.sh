@@ -49,7 +49,8 @@ ok "SONAME $soname; liblugre-server.so exports only lugre_server_* ($(nm -D --de
 cp -r examples/outside-controller "$W/src"
 export PKG_CONFIG_PATH=$P/lib/pkgconfig
 say "pkg-config --libs lugre-client: $(pkg-config --libs lugre-client)"
-make -s -C "$W/src" CFLAGS="-O2 -Wall -Wextra -Werror" LDFLAGS="-Wl,-rpath,$P/lib" controller
+# as a user runs it: the Makefile's own rpath, no LD_LIBRARY_PATH (the controller runs below)
+make -s -C "$W/src" CFLAGS="-O2 -Wall -Wextra -Werror" controller
 mv "$W/src/controller" "$W/controller-pkgconfig"
 cmake -S "$W/src" -B "$W/cmake-build" -DCMAKE_PREFIX_PATH="$P" -DCMAKE_BUILD_TYPE=Release >/dev/null
 cmake --build "$W/cmake-build" >/dev/null

@@ -140,4 +140,8 @@ main job done in $(($(date +%s) - t_start)) s. Controller: $controller.
   $out/paper/*.csv              the traces of the eight studies
   $out/lugred.log               the daemon's log
   $out/bridge.log               lugre bridge's summary (it served $page while the job ran)
+
+The programs are in $B/bin (lugred, lugre, lugre-dwell, lugre-position): run them from there,
+or install them, \`cmake --install $B --prefix \$PREFIX\`, and put \$PREFIX/bin on PATH
+(export PATH=\$PREFIX/bin:\$PATH).
 EOF

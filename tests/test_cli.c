@@ -664,6 +664,15 @@ static void test_messages_daemon(void **state)
     char id[32];
     snprintf(id, sizeof id, "%ld", strtol(r.out, NULL, 10));
     proc_result_free(&r);
+    /* an input given to `set` is named with the command that sets it, and that one works */
+    RUN(&r, "--server", s_daemon.rpc, "set", id, "vp=0.5");
+    char want[96];
+    snprintf(want, sizeof want, "use lugre inputs %s --vp 0.5", id);
+    s_expect_line(&r, 2, "lugre set: ", (const char *const[]){want, NULL});
+    proc_result_free(&r);
+    RUN(&r, "--server", s_daemon.rpc, "inputs", id, "--vp", "0.5");
+    assert_int_equal(r.status, 0);
+    proc_result_free(&r);
     RUN(&r, "--server", s_daemon.rpc, "trace", id);
     s_expect_line(&r, 1, "lugre trace: ", (const char *const[]){"lugre create --stream", NULL});
     assert_null(strstr(r.err, "stream.enabled"));

@@ -247,6 +247,17 @@ int cmd_set(lugri_cli *cli, int argc, char **argv)
     for (int i = 1; rc < 0 && i < npos; i++) {
         lugre_model m;
         char err[256];
+        /* an input is set with its own command: named with this session and this value */
+        const char *eq = strchr(pos[i], '=');
+        char name[32];
+        snprintf(name, sizeof name, "%.*s", eq ? (int)(eq - pos[i]) : 0, pos[i]);
+        const lugre_field *f = eq ? lugre_field_find(name) : NULL;
+        if (f && f->kind == LUGRE_FIELD_INPUT) {
+            fprintf(stderr,
+                    "lugre set: %s is an input, not a parameter: use lugre inputs %u --%s %s\n",
+                    f->name, (unsigned)id, f->name, eq + 1);
+            return CLI_EXIT_USAGE;
+        }
         lugre_model_default(&m);
         if (cli_model_set(&m, NULL, pos[i], err, sizeof err) != LUGRE_OK)
             rc = cli_usage(&spec, "%s", err);
