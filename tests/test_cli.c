@@ -663,6 +663,7 @@ static void test_messages_daemon(void **state)
     RUN(&r, "--server", s_daemon.rpc, "create", "--preset", "paper-fig4");
     char id[32];
     snprintf(id, sizeof id, "%ld", strtol(r.out, NULL, 10));
+    assert_non_null(strstr(r.err, "keeps no trace")); /* said at once, not at the plot */
     proc_result_free(&r);
     /* an input given to `set` is named with the command that sets it, and that one works */
     RUN(&r, "--server", s_daemon.rpc, "set", id, "vp=0.5");

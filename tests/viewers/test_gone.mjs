@@ -54,6 +54,11 @@ try {
   if (ui) {
     await ui.p.waitForFunction((t) => document.body.innerText.includes(t), { timeout: 120000 },
       `/lugre/session/${id}`);
+    // the inputs' panels (vp, u): hidden until the header's box is ticked
+    const shown = () => ui.p.$$eval(".input-plot", (d) => d.filter((e) => e.offsetParent).length);
+    assert.equal(await shown(), 0);
+    await ui.p.click("#inputs");
+    assert.equal(await shown(), 2, "vp and u shown with the box ticked");
   }
   const words = `lugred at ${d.rpc} stopped answering`;
   d.child.kill("SIGKILL");

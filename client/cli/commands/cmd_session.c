@@ -78,6 +78,11 @@ int cmd_create(lugri_cli *cli, int argc, char **argv)
             rc = cli_fail(cli, "create", "create", e);
         else
             cli_print_new_session(&info, json);
+        if (e == LUGRE_OK && !stream && !ring) /* said now, not when a plot finds nothing */
+            fprintf(stderr,
+                    "lugre create: session %u keeps no trace: lugre trace and lugre plot need "
+                    "--ring N or --stream\n",
+                    (unsigned)info.id);
     }
     cli_list_free(&set);
     return rc;

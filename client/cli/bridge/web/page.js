@@ -9,11 +9,15 @@ import descriptor from "protobufjs/ext/descriptor";
 
 const WINDOW_S = 10; // simulation seconds shown
 const MAX_POINTS = 20000; // per session
+const PLOT_HEIGHT = 240; // px
+// field, title, colour, and whether it is one of the inputs (shown with the "vp, u" box)
 const PLOTS = [
-  ["x", "x [m]", "#1f77b4"],
-  ["v", "v [m/s]", "#ff7f0e"],
-  ["friction", "F [N]", "#2ca02c"],
-  ["l", "l [m]", "#9467bd"],
+  ["x", "x [m]", "#1f77b4", false],
+  ["v", "v [m/s]", "#ff7f0e", false],
+  ["friction", "F [N]", "#2ca02c", false],
+  ["l", "l [m]", "#9467bd", false],
+  ["vp", "vp [m/s]", "#8c564b", true],
+  ["u", "u [N]", "#e377c2", true],
 ];
 
 const $ = (id) => document.getElementById(id);
@@ -65,12 +69,13 @@ function makePanel(id, topic) {
   el.innerHTML = `<h2>${topic} <span class="phase">–</span> <span class="info"></span></h2><div class="charts"></div>`;
   $("panels").appendChild(el);
   const panel = { el, t: [], stick: [], cols: PLOTS.map(() => []), charts: [], dirty: false };
-  const width = Math.max(300, Math.floor((document.body.clientWidth - 40) / 2));
-  for (const [i, [, label, color]] of PLOTS.entries()) {
+  const width = Math.max(360, Math.floor((document.body.clientWidth - 40) / 2));
+  for (const [i, [, label, color, input]] of PLOTS.entries()) {
     const div = document.createElement("div");
+    if (input) div.className = "input-plot";
     el.querySelector(".charts").appendChild(div);
     panel.charts.push(new uPlot({
-      width, height: 170, title: label,
+      width, height: PLOT_HEIGHT, title: label,
       scales: { x: { time: false } },
       legend: { show: false },
       series: [{ label: "t [s]" }, { label, stroke: color, width: 1.2 }],
@@ -199,6 +204,13 @@ function connect() {
     else if (m.op === "status") status(m.message, m.level);
   };
 }
+
+// the vp and u panels: shown while the header's box is ticked
+function showInputs(on) {
+  document.body.classList.toggle("show-inputs", on);
+}
+$("inputs").addEventListener("change", (ev) => showInputs(ev.target.checked));
+showInputs($("inputs").checked);
 
 connect();
 requestAnimationFrame(redraw);
