@@ -439,6 +439,50 @@ static void sweep_interrupted_leaves_nothing(void **state)
     free(err);
 }
 
+/* A monitor that starts after the ring dropped the session's first samples records what the
+ * ring still holds, counts nothing as lost and exits 0 (issue 23, item 7). */
+static void monitor_late_start_loses_nothing(void **state)
+{
+    (void)state;
+    proc_daemon d;
+    s_start(&d);
+    lugre_client *c = s_client(d.rpc);
+    lugre_create_opts co;
+    lugre_create_opts_init(&co);
+    co.stream = 1;
+    co.ring_capacity = 100;
+    lugre_session_info info;
+    assert_int_equal(lugre_client_create(c, &co, &info), LUGRE_OK);
+    lugre_step_result r;
+    memset(&r, 0, sizeof r);
+    assert_int_equal(lugre_client_step(c, info.id, 0, 1000, NULL, &r), LUGRE_OK);
+    lugre_client_destroy(&c);
+    char rec[128], sum[128], out[128], err[128], sid[16];
+    s_path(rec, sizeof rec, "late.csv");
+    s_path(sum, sizeof sum, "late.json");
+    s_path(out, sizeof out, "late.out");
+    s_path(err, sizeof err, "late.err");
+    snprintf(sid, sizeof sid, "%u", (unsigned)info.id);
+    char *argv[] = {LUGRE_PATH, "--server",  d.rpc, "monitor",    sid, "--no-tty", "--record",
+                    rec,        "--summary", sum,   "--duration", "1", NULL};
+    pid_t pid = s_spawn(argv, out, err);
+    assert_true(pid > 0);
+    int st = s_wait(pid, S_DEADLINE_S);
+    char *json = (char *)fs_read_file(sum, NULL);
+    if (st != 0)
+        print_message("exit %d; summary %s\n", st, json ? json : "(none)");
+    assert_int_equal(st, 0);
+    assert_non_null(json);
+    int keys = 0; /* every "lost" of the summary, the session's and the total, is 0 */
+    for (const char *p = strstr(json, "\"lost\":"); p; p = strstr(p + 1, "\"lost\":")) {
+        keys++;
+        assert_int_equal(strtol(p + 7, NULL, 10), 0);
+    }
+    assert_true(keys > 0);
+    free(json);
+    assert_int_equal(proc_daemon_stop(&d), 0);
+}
+
 static int s_setup(void **state)
 {
     (void)state;
@@ -466,6 +510,7 @@ int main(void)
         cmocka_unit_test(monitor_tty_shows_and_picks_up),
         cmocka_unit_test(simulate_interrupted_leaves_nothing),
         cmocka_unit_test(sweep_interrupted_leaves_nothing),
+        cmocka_unit_test(monitor_late_start_loses_nothing),
     };
     return cmocka_run_group_tests(tests, s_setup, s_teardown);
 }

@@ -135,6 +135,18 @@ static void s_catch_up(mon *m, mon_sess *s)
     s_refresh_stats(m, s);
 }
 
+/* The oldest sample the session's ring still holds (0 when it keeps none): what left the
+ * ring before the monitor began is not lost to it, only what it misses afterwards. */
+static uint64_t s_oldest(mon *m, uint32_t id)
+{
+    lugre_sample one;
+    lugre_trace tr;
+    memset(&tr, 0, sizeof tr);
+    tr.samples = &one;
+    tr.cap = 1;
+    return lugre_client_read_trace(m->c, id, 0, 1, &tr) == LUGRE_OK ? tr.oldest_seq : 0;
+}
+
 static void s_follow(mon *m, mon_sess *s, const lugre_session_info *info)
 {
     lugre_session_detail d;
@@ -146,7 +158,7 @@ static void s_follow(mon *m, mon_sess *s, const lugre_session_info *info)
     s->v_stick = d.model.p.v_stick > 0 ? d.model.p.v_stick : d.model.p.vs / 2;
     if (m->rec)
         mon_record_session(m->rec, &d);
-    uint64_t from = m->o.from_now ? d.counters.next_seq : 0;
+    uint64_t from = m->o.from_now ? d.counters.next_seq : s_oldest(m, s->id);
     if (lugre_subscriber_add(m->sub, s->id, from) != LUGRE_OK)
         return;
     s->state = MON_FOLLOWING;
