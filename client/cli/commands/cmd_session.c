@@ -52,6 +52,9 @@ int cmd_create(lugri_cli *cli, int argc, char **argv)
     lugre_create_opts_init(&co);
     if (rc < 0 && cli_model_check(preset, &set, NULL, err, sizeof err) != LUGRE_OK)
         rc = cli_usage(&spec, "%s", err);
+    if (rc < 0 && opt_given(opts, "dt") && !(sa.dt > 0)) /* 0 would mean the default */
+        rc = cli_usage(&spec, "--dt %g: must be > 0 (leave --dt out for the server's 0.01 s)",
+                       sa.dt);
     if (rc < 0 && cli_solver_from_args(&sa, &co.solver, err, sizeof err) != LUGRE_OK)
         rc = cli_usage(&spec, "%s", err);
     int go = 0;
