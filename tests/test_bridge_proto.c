@@ -111,6 +111,18 @@ static void test_json_ops(void **state)
     assert_string_equal(cJSON_GetObjectItem(c, "schemaEncoding")->valuestring, "protobuf");
     size_t b64 = strlen(cJSON_GetObjectItem(c, "schema")->valuestring);
     assert_int_equal(b64, 4 * ((lugre_descriptor_set_len + 2) / 3));
+    assert_null(cJSON_GetObjectItem(c, "lugre")); /* a topic alone: no description */
+    cJSON_Delete(o);
+    free(s);
+    /* the session's description after the topic: a "lugre" object, the topic alone */
+    s = fox_advertise(4, "/lugre/session/4\nlabel=my run\npreset=paper-fig4");
+    o = cJSON_Parse(s);
+    c = cJSON_GetArrayItem(cJSON_GetObjectItem(o, "channels"), 0);
+    assert_string_equal(cJSON_GetObjectItem(c, "topic")->valuestring, "/lugre/session/4");
+    cJSON *meta = cJSON_GetObjectItem(c, "lugre");
+    assert_non_null(meta);
+    assert_string_equal(cJSON_GetObjectItem(meta, "label")->valuestring, "my run");
+    assert_string_equal(cJSON_GetObjectItem(meta, "preset")->valuestring, "paper-fig4");
     cJSON_Delete(o);
     free(s);
     s = fox_status(1, "quote \" and newline \n");

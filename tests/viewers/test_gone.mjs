@@ -50,10 +50,13 @@ try {
   client.on("unadvertise", (ids) => ids.forEach((i) => channels.delete(i)));
   await waitFor(() => [...channels.values()].some((c) => c.topic.endsWith(`/${id}`)), DEADLINE_MS,
     "the session's channel");
+  // its label and preset come with it, and the page shows them beside the checkbox
+  const ch = [...channels.values()].find((c) => c.topic === `/lugre/session/${id}`);
+  assert.deepEqual(ch.lugre, { label: "gone", preset: "paper-fig4" });
   ui = await page(bridge.port);
   if (ui) {
     await ui.p.waitForFunction((t) => document.body.innerText.includes(t), { timeout: 120000 },
-      `/lugre/session/${id}`);
+      `/lugre/session/${id}: gone (paper-fig4)`);
     // the inputs' panels (vp, u): hidden until the header's box is ticked
     const shown = () => ui.p.$$eval(".input-plot", (d) => d.filter((e) => e.offsetParent).length);
     assert.equal(await shown(), 0);

@@ -48,7 +48,8 @@ int bridge_zmq_is_local(const char *ep);
 /* ---- the handoff (bridge_hub.c) -------------------------------------------------------- */
 
 typedef enum hub_kind {
-    HUB_ADVERTISE = 0, /* a channel appeared: data = topic */
+    HUB_ADVERTISE = 0, /* a channel appeared: data = topic, then "\nNAME=VALUE" lines (label,
+                        * preset) that fox_advertise() puts in the channel's "lugre" object */
     HUB_UNADVERTISE,   /* a channel went */
     HUB_MESSAGE,       /* data = serialized lugre.v1.Sample, ns = log time */
     HUB_TIME,          /* ns = simulation time */
@@ -100,6 +101,8 @@ enum { FOX_OP_MESSAGE_DATA = 0x01, FOX_OP_TIME = 0x02 };
 /* JSON texts, malloc'd (free()), NULL when out of memory. */
 char *fox_server_info(const char *name, const char *lugred, const char *session_id);
 /* One channel with the schema (base64 FileDescriptorSet, computed once). */
+/* topic: the channel's topic, optionally followed by "\nNAME=VALUE" lines: those go into a
+ * "lugre" object of the channel (Foxglove's clients ignore it; the page shows label, preset). */
 char *fox_advertise(uint32_t channel, const char *topic);
 char *fox_unadvertise(uint32_t channel);
 char *fox_status(int level, const char *message);

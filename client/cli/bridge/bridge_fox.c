@@ -61,7 +61,24 @@ char *fox_advertise(uint32_t channel, const char *topic)
     cJSON *c = cJSON_CreateObject();
     cJSON_AddItemToArray(chs, c);
     cJSON_AddNumberToObject(c, "id", channel);
-    cJSON_AddStringToObject(c, "topic", topic);
+    const char *nl = strchr(topic, '\n');
+    char name[HUB_DATA_MAX + 1];
+    snprintf(name, sizeof name, "%.*s", nl ? (int)(nl - topic) : (int)strlen(topic), topic);
+    cJSON_AddStringToObject(c, "topic", name);
+    if (nl) { /* "\nNAME=VALUE" lines: the session's description */
+        cJSON *meta = cJSON_AddObjectToObject(c, "lugre");
+        for (const char *p = nl + 1; *p;) {
+            const char *end = strchr(p, '\n'), *eq = strchr(p, '=');
+            size_t n = end ? (size_t)(end - p) : strlen(p);
+            if (eq && (size_t)(eq - p) < n) {
+                char key[64], val[HUB_DATA_MAX + 1];
+                snprintf(key, sizeof key, "%.*s", (int)(eq - p), p);
+                snprintf(val, sizeof val, "%.*s", (int)(n - (size_t)(eq - p) - 1), eq + 1);
+                cJSON_AddStringToObject(meta, key, val);
+            }
+            p += n + (end != NULL);
+        }
+    }
     cJSON_AddStringToObject(c, "encoding", "protobuf");
     cJSON_AddStringToObject(c, "schemaName", LUGRE_SAMPLE_SCHEMA);
     cJSON_AddStringToObject(c, "schema", schema);

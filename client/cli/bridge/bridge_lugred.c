@@ -160,8 +160,18 @@ static void s_follow(bridge_lugred *b, const lugre_session_info *info)
     snprintf(s->topic, sizeof s->topic, BRIDGE_TOPIC_FMT, (unsigned)info->id);
     s->last_data = s->last_catch_up = s_now();
     hub_event e = {.kind = HUB_ADVERTISE, .channel = info->id};
-    e.len = (uint16_t)strlen(s->topic);
-    memcpy(e.data, s->topic, e.len);
+    char desc[HUB_DATA_MAX], label[65], preset[65];
+    snprintf(label, sizeof label, "%s", d.info.label);
+    snprintf(preset, sizeof preset, "%s", d.info.preset);
+    for (char *p = label; *p; p++) /* a label's own line breaks would start lines of ours */
+        if ((unsigned char)*p < 0x20)
+            *p = ' ';
+    for (char *p = preset; *p; p++)
+        if ((unsigned char)*p < 0x20)
+            *p = ' ';
+    int n = snprintf(desc, sizeof desc, "%s\nlabel=%s\npreset=%s", s->topic, label, preset);
+    e.len = (uint16_t)(n < 0 ? 0 : n >= (int)sizeof desc ? (int)sizeof desc - 1 : n);
+    memcpy(e.data, desc, e.len);
     s_push(b, &e);
     b->st.sessions_seen++;
 }

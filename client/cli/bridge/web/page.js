@@ -63,10 +63,18 @@ function stickBands(panel) {
   };
 }
 
-function makePanel(id, topic) {
+// "/lugre/session/3: my-controller (paper-fig4)": the topic and what the bridge said of it
+function describe(ch) {
+  const m = ch.lugre || {};
+  const label = m.label ? `: ${m.label}` : "";
+  return m.preset ? `${ch.topic}${label} (${m.preset})` : `${ch.topic}${label}`;
+}
+
+function makePanel(id, title) {
   const el = document.createElement("div");
   el.className = "panel";
-  el.innerHTML = `<h2>${topic} <span class="phase">–</span> <span class="info"></span></h2><div class="charts"></div>`;
+  el.innerHTML = `<h2><span class="title"></span> <span class="phase">–</span> <span class="info"></span></h2><div class="charts"></div>`;
+  el.querySelector(".title").textContent = title; // a label is text, never markup
   $("panels").appendChild(el);
   const panel = { el, t: [], stick: [], cols: PLOTS.map(() => []), charts: [], dirty: false };
   const width = Math.max(360, Math.floor((document.body.clientWidth - 40) / 2));
@@ -137,7 +145,7 @@ function choose(id, on) {
   if (on && !ch.sub) {
     ch.sub = nextSub++;
     subs.set(ch.sub, id);
-    panels.set(id, makePanel(id, ch.topic));
+    panels.set(id, makePanel(id, ch.title));
     send({ op: "subscribe", subscriptions: [{ id: ch.sub, channelId: id }] });
   } else if (!on && ch.sub) {
     send({ op: "unsubscribe", subscriptionIds: [ch.sub] });
@@ -152,11 +160,13 @@ function advertise(list) {
   for (const c of list) {
     if (channels.has(c.id) || c.schemaName !== "lugre.v1.Sample") continue;
     const label = document.createElement("label");
-    label.innerHTML = `<input type="checkbox"> ${c.topic}`;
+    label.innerHTML = `<input type="checkbox"> <span></span>`;
+    label.querySelector("span").textContent = describe(c);
     const box = label.querySelector("input");
     box.addEventListener("change", () => choose(c.id, box.checked));
     $("sessions").appendChild(label);
-    channels.set(c.id, { topic: c.topic, type: sampleType(c), label, box, sub: 0 });
+    channels.set(c.id, { topic: c.topic, title: describe(c), type: sampleType(c), label, box,
+      sub: 0 });
     if (![...channels.values()].some((x) => x.sub)) { // the first session is shown at once
       box.checked = true;
       choose(c.id, true);
