@@ -358,9 +358,11 @@ size_t lugri_persist_outcomes(lugri_persist *p, lugri_persist_outcome *out, size
 {
     pthread_mutex_lock(&p->mu);
     size_t n = p->nouts < cap ? p->nouts : cap;
-    memcpy(out, p->outs, n * sizeof *out);
-    memmove(p->outs, p->outs + n, (p->nouts - n) * sizeof *p->outs);
-    p->nouts -= n;
+    if (n) {
+        memcpy(out, p->outs, n * sizeof *out);
+        memmove(p->outs, p->outs + n, (p->nouts - n) * sizeof *p->outs);
+        p->nouts -= n;
+    }
     pthread_mutex_unlock(&p->mu);
     return n;
 }
