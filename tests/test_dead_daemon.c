@@ -7,9 +7,9 @@
  * - `lugre monitor --no-tty` exits non-zero; `lugre monitor` on a terminal shows it and
  *   picks up again when a daemon is back on the same endpoints.
  *
- * And the other way round, the command interrupted (issue 23, item 4): `lugre simulate --csv`
- * and `lugre sweep` given SIGINT or SIGTERM while they step leave no session on the daemon and
- * no file cut short, say "interrupted" and exit 128 + the signal.
+ * And the other way round, the command interrupted (issue 23, item 4): `lugre simulate --csv`,
+ * `lugre sweep` and `lugre paper` given SIGINT or SIGTERM while they step leave no session on
+ * the daemon and no file cut short, say "interrupted" and exit 128 + the signal.
  *
  * Each test starts its own lugred on free loopback ports and kills only that pid; it waits on
  * states (a session stepping, a line of output, the follower's exit) with generous deadlines
@@ -439,6 +439,21 @@ static void sweep_interrupted_leaves_nothing(void **state)
     free(err);
 }
 
+static void paper_interrupted_leaves_nothing_cut(void **state)
+{
+    (void)state;
+    char dir[128], report[160];
+    s_path(dir, sizeof dir, "paper");
+    snprintf(report, sizeof report, "%s/report.md", dir);
+    char *argv[] = {LUGRE_PATH, "--server", "@RPC", "paper", "--out", dir, "--quiet", NULL};
+    char *err = s_interrupted(argv, SIGINT);
+    print_message("%s", err);
+    assert_non_null(strstr(err, "no report.md"));
+    free(err);
+    assert_int_equal(fs_count_files(dir, ".part"), 0); /* no trace or figure cut short */
+    assert_int_not_equal(access(report, F_OK), 0);
+}
+
 /* A monitor that starts after the ring dropped the session's first samples records what the
  * ring still holds, counts nothing as lost and exits 0 (issue 23, item 7). */
 static void monitor_late_start_loses_nothing(void **state)
@@ -511,6 +526,7 @@ int main(void)
         cmocka_unit_test(simulate_interrupted_leaves_nothing),
         cmocka_unit_test(sweep_interrupted_leaves_nothing),
         cmocka_unit_test(monitor_late_start_loses_nothing),
+        cmocka_unit_test(paper_interrupted_leaves_nothing_cut),
     };
     return cmocka_run_group_tests(tests, s_setup, s_teardown);
 }

@@ -23,6 +23,20 @@ static int s_mkdir_p(const char *dir)
     return mkdir(buf, 0755) != 0 && errno != EEXIST ? -1 : 0;
 }
 
+/* What an interrupted run kept: the whole traces of the studies done, what else, no report. */
+static int s_interrupted(const char *dir, const paper_result *res, size_t ran, size_t n,
+                         const char *also)
+{
+    size_t whole = 0;
+    for (size_t i = 0; i < ran; i++)
+        whole += res[i].ok != 0;
+    fprintf(stderr,
+            "lugre paper: interrupted: kept the traces of %zu of %zu studies in %s (each whole), "
+            "%s; no report.md\n",
+            whole, n, dir, also);
+    return cli_interrupt_exit();
+}
+
 static double s_now(void)
 {
     struct timespec ts;
@@ -82,13 +96,19 @@ int cmd_paper(lugri_cli *cli, int argc, char **argv)
     const paper_study *st = paper_studies(&n);
     paper_result res[16];
     int failed = 0;
-    for (size_t i = 0; i < n && i < 16; i++) {
+    size_t ran = 0;
+    cli_interrupt_on(); /* Ctrl-C: no trace, figure or report cut short */
+    for (size_t i = 0; i < n && i < 16 && !cli_interrupted(); i++, ran++) {
         double until = quick ? st[i].quick_until : st[i].until;
         if (!quiet)
             fprintf(stderr, "lugre paper: [%zu/%zu] %s for %g s ...\n", i + 1, n, st[i].preset,
                     until);
         paper_run(cli, &st[i], until, dir, &res[i]);
         const paper_result *r = &res[i];
+        if (!r->ok && cli_interrupted()) {
+            ran++;
+            break; /* said below */
+        }
         if (!r->ok) {
             failed = 1;
             fprintf(stderr, "lugre paper: %s failed: %s\n", st[i].preset, r->err);
@@ -100,10 +120,14 @@ int cmd_paper(lugri_cli *cli, int argc, char **argv)
                     (unsigned long long)r->m.cycles, r->m.period, r->m.peak_velocity, r->csv);
         }
     }
+    if (cli_interrupted())
+        return s_interrupted(dir, res, ran, n, "no figures");
     paper_claim claims[PAPER_MAX_CLAIMS];
     size_t n_claims = paper_claims(res, n, claims);
     paper_figure figs[PAPER_MAX_FIGURES];
     size_t n_figs = no_figures ? 0 : paper_figures(res, n, dir, fmt, figs, !quiet);
+    if (cli_interrupted())
+        return s_interrupted(dir, res, ran, n, "the figures drawn before it");
     for (size_t k = 0; k < n_figs; k++)
         if (!figs[k].ok)
             failed = 1;

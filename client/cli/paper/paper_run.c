@@ -7,6 +7,7 @@
 #include <stdio.h>
 #include <string.h>
 #include <time.h>
+#include <unistd.h>
 
 #include "paper.h"
 
@@ -95,12 +96,14 @@ void paper_run(lugri_cli *cli, const paper_study *st, double until, const char *
         return;
     }
     FILE *f = NULL;
+    char part[sizeof r->csv + 8]; /* the trace is written here, renamed when whole */
+    snprintf(part, sizeof part, "%s.part", r->csv);
     lugre_session_detail d;
     if ((rc = lugre_client_get(cli->client, info.id, &d)) != LUGRE_OK) {
         s_fail(r, cli, "get", rc);
         goto done;
     }
-    if (!(f = fopen(r->csv, "w"))) {
+    if (!(f = fopen(part, "w"))) {
         snprintf(r->err, sizeof r->err, "%s: %s", r->csv, strerror(errno));
         goto done;
     }
@@ -124,6 +127,10 @@ void paper_run(lugri_cli *cli, const paper_study *st, double until, const char *
     a.on_sample = s_on_sample;
     a.arg = &sc;
     rc = cli_advance_run(cli, &a);
+    if (a.interrupted) {
+        snprintf(r->err, sizeof r->err, "interrupted");
+        goto done;
+    }
     if (rc != LUGRE_OK) {
         if (rc == LUGRE_ELIMIT && a.lost)
             snprintf(r->err, sizeof r->err, "%llu samples were no longer in the ring",
@@ -153,9 +160,16 @@ done:
             snprintf(r->err, sizeof r->err, "%s: write failed", r->csv);
             r->ok = 0;
         }
+        if (r->ok && rename(part, r->csv) != 0) {
+            snprintf(r->err, sizeof r->err, "%s: %s", r->csv, strerror(errno));
+            r->ok = 0;
+        }
         if (r->ok)
             r->rows = r->steps + 1;
+        else
+            unlink(part); /* no trace cut short */
     }
-    lugre_client_destroy_session(cli->client, info.id);
+    if (lugre_client_down_ms(cli->client) == 0)
+        lugre_client_destroy_session(cli->client, info.id);
     r->wall_s = s_now() - t0;
 }
