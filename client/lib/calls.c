@@ -595,6 +595,7 @@ int lugre_client_stats(lugre_client *c, lugre_stats *out)
     out->memory_largest_client_bytes = s->memory_largest_client_bytes;
     out->memory_limit_per_client_bytes = s->memory_limit_per_client_bytes;
     out->memory_daemon_bytes = s->memory_daemon_bytes;
+    out->state_unsaved_sessions = s->state_unsaved_sessions;
     lugre_client_reply_free(&r);
     return LUGRE_OK;
 }

@@ -52,6 +52,9 @@ int cmd_create(lugri_cli *cli, int argc, char **argv)
     lugre_create_opts_init(&co);
     if (rc < 0 && cli_model_check(preset, &set, NULL, err, sizeof err) != LUGRE_OK)
         rc = cli_usage(&spec, "%s", err);
+    if (rc < 0 && opt_given(opts, "dt") && !(sa.dt > 0)) /* 0 would mean the default */
+        rc = cli_usage(&spec, "--dt %g: must be > 0 (leave --dt out for the server's 0.01 s)",
+                       sa.dt);
     if (rc < 0 && cli_solver_from_args(&sa, &co.solver, err, sizeof err) != LUGRE_OK)
         rc = cli_usage(&spec, "%s", err);
     int go = 0;
@@ -78,6 +81,11 @@ int cmd_create(lugri_cli *cli, int argc, char **argv)
             rc = cli_fail(cli, "create", "create", e);
         else
             cli_print_new_session(&info, json);
+        if (e == LUGRE_OK && !stream && !ring) /* said now, not when a plot finds nothing */
+            fprintf(stderr,
+                    "lugre create: session %u keeps no trace: lugre trace and lugre plot need "
+                    "--ring N or --stream\n",
+                    (unsigned)info.id);
     }
     cli_list_free(&set);
     return rc;
@@ -201,6 +209,10 @@ int cmd_get(lugri_cli *cli, int argc, char **argv)
             lugre_method_name(d.solver.method), NUM_STR(d.solver.dt));
     fprintf(f, "step      %llu  t %s  config_version %u%s\n", (unsigned long long)d.info.step_index,
             NUM_STR(d.info.t), (unsigned)d.info.config_version, d.info.running ? "  running" : "");
+    if (d.info.state_unsaved)
+        fputs("durable   no: the state dir refused its last write (a restart brings back an "
+              "older state, or nothing)\n",
+              f);
     fprintf(f, "state     x=%s l=%s v=%s z=%s\n", NUM_STR(d.state.x), NUM_STR(d.state.l),
             NUM_STR(d.state.v), NUM_STR(d.state.z));
     fprintf(f, "outputs   F=%s spring=%s\n", NUM_STR(d.outputs.F), NUM_STR(d.outputs.spring));
@@ -243,6 +255,17 @@ int cmd_set(lugri_cli *cli, int argc, char **argv)
     for (int i = 1; rc < 0 && i < npos; i++) {
         lugre_model m;
         char err[256];
+        /* an input is set with its own command: named with this session and this value */
+        const char *eq = strchr(pos[i], '=');
+        char name[32];
+        snprintf(name, sizeof name, "%.*s", eq ? (int)(eq - pos[i]) : 0, pos[i]);
+        const lugre_field *f = eq ? lugre_field_find(name) : NULL;
+        if (f && f->kind == LUGRE_FIELD_INPUT) {
+            fprintf(stderr,
+                    "lugre set: %s is an input, not a parameter: use lugre inputs %u --%s %s\n",
+                    f->name, (unsigned)id, f->name, eq + 1);
+            return CLI_EXIT_USAGE;
+        }
         lugre_model_default(&m);
         if (cli_model_set(&m, NULL, pos[i], err, sizeof err) != LUGRE_OK)
             rc = cli_usage(&spec, "%s", err);
@@ -497,6 +520,7 @@ int cmd_stats(lugri_cli *cli, int argc, char **argv)
                "\"memory_limit_bytes\":%llu,\"memory_used_bytes\":%llu,"
                "\"memory_largest_client_bytes\":%llu,\"memory_limit_per_client_bytes\":%llu,"
                "\"memory_daemon_bytes\":%llu,"
+               "\"state_unsaved_sessions\":%u,"
                "\"limits\":{\"max_message_bytes\":%u,\"max_sessions\":%u,"
                "\"max_sessions_per_client\":%u,\"max_steps_per_request\":%u,"
                "\"max_samples_per_batch\":%u,\"default_ring_capacity\":%u,"
@@ -508,9 +532,10 @@ int cmd_stats(lugri_cli *cli, int argc, char **argv)
                (unsigned long long)s.memory_used_bytes,
                (unsigned long long)s.memory_largest_client_bytes,
                (unsigned long long)s.memory_limit_per_client_bytes,
-               (unsigned long long)s.memory_daemon_bytes, l->max_message_bytes, l->max_sessions,
-               l->max_sessions_per_client, l->max_steps_per_request, l->max_samples_per_batch,
-               l->default_ring_capacity, l->max_ring_capacity);
+               (unsigned long long)s.memory_daemon_bytes, (unsigned)s.state_unsaved_sessions,
+               l->max_message_bytes, l->max_sessions, l->max_sessions_per_client,
+               l->max_steps_per_request, l->max_samples_per_batch, l->default_ring_capacity,
+               l->max_ring_capacity);
         printf(",\"connections\":{\"accepted\":%llu,\"fd_limit_reached_s\":%llu,"
                "\"handshake_failures\":%llu,\"closed\":%llu,\"open\":%u,\"fds_open\":%u,"
                "\"fd_limit\":%llu}}\n",
@@ -531,6 +556,10 @@ int cmd_stats(lugri_cli *cli, int argc, char **argv)
     if (s.state_write_errors)
         printf("state write errors %llu (files the disk refused; each retried)\n",
                (unsigned long long)s.state_write_errors);
+    if (s.state_unsaved_sessions)
+        printf("not durable        %u session%s (the state dir refused the last write; "
+               "`lugre get ID` says which)\n",
+               (unsigned)s.state_unsaved_sessions, s.state_unsaved_sessions == 1 ? "" : "s");
     printf("samples published  %llu\n", (unsigned long long)s.samples_published);
     printf("bytes in / out     %llu / %llu\n", (unsigned long long)s.bytes_in,
            (unsigned long long)s.bytes_out);

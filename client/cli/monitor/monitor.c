@@ -135,6 +135,18 @@ static void s_catch_up(mon *m, mon_sess *s)
     s_refresh_stats(m, s);
 }
 
+/* The oldest sample the session's ring still holds (0 when it keeps none): what left the
+ * ring before the monitor began is not lost to it, only what it misses afterwards. */
+static uint64_t s_oldest(mon *m, uint32_t id)
+{
+    lugre_sample one;
+    lugre_trace tr;
+    memset(&tr, 0, sizeof tr);
+    tr.samples = &one;
+    tr.cap = 1;
+    return lugre_client_read_trace(m->c, id, 0, 1, &tr) == LUGRE_OK ? tr.oldest_seq : 0;
+}
+
 static void s_follow(mon *m, mon_sess *s, const lugre_session_info *info)
 {
     lugre_session_detail d;
@@ -146,7 +158,7 @@ static void s_follow(mon *m, mon_sess *s, const lugre_session_info *info)
     s->v_stick = d.model.p.v_stick > 0 ? d.model.p.v_stick : d.model.p.vs / 2;
     if (m->rec)
         mon_record_session(m->rec, &d);
-    uint64_t from = m->o.from_now ? d.counters.next_seq : 0;
+    uint64_t from = m->o.from_now ? d.counters.next_seq : s_oldest(m, s->id);
     if (lugre_subscriber_add(m->sub, s->id, from) != LUGRE_OK)
         return;
     s->state = MON_FOLLOWING;
@@ -241,6 +253,8 @@ int mon_discover(mon *m, char *err, size_t errlen)
 int mon_poll(mon *m, int timeout_ms)
 {
     int rc = lugre_subscriber_poll(m->sub, timeout_ms);
+    if (lugre_subscriber_down_ms(m->sub) > 0)
+        return rc < 0 ? rc : LUGRE_OK; /* no ring to read while the daemon is away */
     double now = mon_now();
     for (size_t i = 0; i < m->n; i++) {
         mon_sess *s = &m->s[i];
@@ -256,6 +270,8 @@ int mon_poll(mon *m, int timeout_ms)
 
 void mon_finish(mon *m)
 {
+    if (lugre_subscriber_down_ms(m->sub) > 0)
+        return; /* no ring to read */
     for (size_t i = 0; i < m->n; i++)
         if (m->s[i].state == MON_FOLLOWING)
             s_catch_up(m, &m->s[i]);

@@ -9,11 +9,15 @@ import descriptor from "protobufjs/ext/descriptor";
 
 const WINDOW_S = 10; // simulation seconds shown
 const MAX_POINTS = 20000; // per session
+const PLOT_HEIGHT = 240; // px
+// field, title, colour, and whether it is one of the inputs (shown with the "vp, u" box)
 const PLOTS = [
-  ["x", "x [m]", "#1f77b4"],
-  ["v", "v [m/s]", "#ff7f0e"],
-  ["friction", "F [N]", "#2ca02c"],
-  ["l", "l [m]", "#9467bd"],
+  ["x", "x [m]", "#1f77b4", false],
+  ["v", "v [m/s]", "#ff7f0e", false],
+  ["friction", "F [N]", "#2ca02c", false],
+  ["l", "l [m]", "#9467bd", false],
+  ["vp", "vp [m/s]", "#8c564b", true],
+  ["u", "u [N]", "#e377c2", true],
 ];
 
 const $ = (id) => document.getElementById(id);
@@ -24,8 +28,11 @@ let nextSub = 1;
 let received = 0;
 let ws;
 
-function status(text) {
+// The line beside the title; level 2 (lugred stopped answering, an error) shows in red until
+// a later status replaces it (lugred answers again).
+function status(text, level = 0) {
   $("status").textContent = text;
+  $("status").className = level >= 2 ? "down" : "";
 }
 
 function sampleType(ch) {
@@ -56,18 +63,27 @@ function stickBands(panel) {
   };
 }
 
-function makePanel(id, topic) {
+// "/lugre/session/3: my-controller (paper-fig4)": the topic and what the bridge said of it
+function describe(ch) {
+  const m = ch.lugre || {};
+  const label = m.label ? `: ${m.label}` : "";
+  return m.preset ? `${ch.topic}${label} (${m.preset})` : `${ch.topic}${label}`;
+}
+
+function makePanel(id, title) {
   const el = document.createElement("div");
   el.className = "panel";
-  el.innerHTML = `<h2>${topic} <span class="phase">–</span> <span class="info"></span></h2><div class="charts"></div>`;
+  el.innerHTML = `<h2><span class="title"></span> <span class="phase">–</span> <span class="info"></span></h2><div class="charts"></div>`;
+  el.querySelector(".title").textContent = title; // a label is text, never markup
   $("panels").appendChild(el);
   const panel = { el, t: [], stick: [], cols: PLOTS.map(() => []), charts: [], dirty: false };
-  const width = Math.max(300, Math.floor((document.body.clientWidth - 40) / 2));
-  for (const [i, [, label, color]] of PLOTS.entries()) {
+  const width = Math.max(360, Math.floor((document.body.clientWidth - 40) / 2));
+  for (const [i, [, label, color, input]] of PLOTS.entries()) {
     const div = document.createElement("div");
+    if (input) div.className = "input-plot";
     el.querySelector(".charts").appendChild(div);
     panel.charts.push(new uPlot({
-      width, height: 170, title: label,
+      width, height: PLOT_HEIGHT, title: label,
       scales: { x: { time: false } },
       legend: { show: false },
       series: [{ label: "t [s]" }, { label, stroke: color, width: 1.2 }],
@@ -129,7 +145,7 @@ function choose(id, on) {
   if (on && !ch.sub) {
     ch.sub = nextSub++;
     subs.set(ch.sub, id);
-    panels.set(id, makePanel(id, ch.topic));
+    panels.set(id, makePanel(id, ch.title));
     send({ op: "subscribe", subscriptions: [{ id: ch.sub, channelId: id }] });
   } else if (!on && ch.sub) {
     send({ op: "unsubscribe", subscriptionIds: [ch.sub] });
@@ -144,11 +160,13 @@ function advertise(list) {
   for (const c of list) {
     if (channels.has(c.id) || c.schemaName !== "lugre.v1.Sample") continue;
     const label = document.createElement("label");
-    label.innerHTML = `<input type="checkbox"> ${c.topic}`;
+    label.innerHTML = `<input type="checkbox"> <span></span>`;
+    label.querySelector("span").textContent = describe(c);
     const box = label.querySelector("input");
     box.addEventListener("change", () => choose(c.id, box.checked));
     $("sessions").appendChild(label);
-    channels.set(c.id, { topic: c.topic, type: sampleType(c), label, box, sub: 0 });
+    channels.set(c.id, { topic: c.topic, title: describe(c), type: sampleType(c), label, box,
+      sub: 0 });
     if (![...channels.values()].some((x) => x.sub)) { // the first session is shown at once
       box.checked = true;
       choose(c.id, true);
@@ -193,9 +211,16 @@ function connect() {
     if (m.op === "serverInfo") status(`connected to ${m.name}`);
     else if (m.op === "advertise") advertise(m.channels);
     else if (m.op === "unadvertise") unadvertise(m.channelIds);
-    else if (m.op === "status" && m.level > 0) status(m.message);
+    else if (m.op === "status") status(m.message, m.level);
   };
 }
+
+// the vp and u panels: shown while the header's box is ticked
+function showInputs(on) {
+  document.body.classList.toggle("show-inputs", on);
+}
+$("inputs").addEventListener("change", (ev) => showInputs(ev.target.checked));
+showInputs($("inputs").checked);
 
 connect();
 requestAnimationFrame(redraw);
