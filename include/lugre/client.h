@@ -397,8 +397,6 @@ typedef struct lugre_stats {
     /* the memory budget (docs/tenancy.md): what it counts, not the daemon's RSS; 0: none */
     uint64_t memory_limit_bytes, memory_used_bytes, memory_largest_client_bytes;
     uint64_t memory_limit_per_client_bytes, memory_daemon_bytes;
-    uint64_t state_write_errors;     /* --state-dir files the disk refused (each retried) */
-    uint64_t deadline_misses;        /* real-time steps finished after the next one was due */
     uint32_t state_unsaved_sessions; /* sessions whose last --state-dir write was refused */
 } lugre_stats;
 
