@@ -86,10 +86,12 @@ s_export_library(NAME client OBJECTS lugre_client lugre_wire lugre_proto lugre_c
                  HEADERS client.h cert.h PUBLIC_DEPS sim
                  PRIVATE_DEPS PkgConfig::ZMQ PkgConfig::PROTOBUFC PkgConfig::SODIUM m)
 if(TARGET lugre_server)
-  s_export_library(NAME server OBJECTS lugre_server lugre_wire lugre_proto lugre_cert
+  # the fit jobs carry the fit engine and the core's sensitivities (internal to lugre-sim)
+  s_export_library(NAME server OBJECTS lugre_server lugre_fit lugre_sim lugre_wire lugre_proto
+                                       lugre_cert
                    HEADERS server.h PUBLIC_DEPS sim
                    PRIVATE_DEPS PkgConfig::ZMQ PkgConfig::PROTOBUFC PkgConfig::SODIUM
-                                Threads::Threads m)
+                                PkgConfig::CMINPACK ${LUGRE_SUNDIALS_LIBS} Threads::Threads m)
 endif()
 
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/include/lugre DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}

@@ -26,6 +26,7 @@ extern const char *const lugri_fit_col_names[LUGRI_FIT_NCOL];
 int lugri_fit_param_find(const char *name); /* -1: not one of them */
 const char *lugri_fit_param_name(int id);
 double lugri_fit_param_get(const lugre_params *p, int id);
+void lugri_fit_param_set(lugre_params *p, int id, double value);
 
 /* ---- traces (fit_trace.c) ---------------------------------------------------------------- */
 
@@ -116,6 +117,9 @@ typedef struct lugri_fit_result {
  * res->converged saying whether it converged and res->reason why not. */
 int lugri_fit_run(const lugri_trace *tr, const lugri_fit_spec *spec, lugri_fit_result *res,
                   char *err, size_t errlen);
+/* The checks lugri_fit_run makes before it starts (LUGRE_EINVAL with err, or LUGRE_OK): for
+ * a caller that must refuse a bad spec at once (the daemon's Fit request, fit_jobs.c). */
+int lugri_fit_validate(const lugri_trace *tr, const lugri_fit_spec *spec, char *err, size_t errlen);
 
 /* The model with params at the trace's times: out[c] (n values, for every column c the
  * trace measures; NULL entries skipped). For plots and tests. */

@@ -250,6 +250,11 @@ const char *lugri_fit_param_name(int id)
     return lugri_sens_param_name((lugri_sens_param)id);
 }
 
+void lugri_fit_param_set(lugre_params *p, int id, double value)
+{
+    lugri_sens_param_set(p, (lugri_sens_param)id, value);
+}
+
 double lugri_fit_param_get(const lugre_params *p, int id)
 {
     return lugri_sens_param_get(p, (lugri_sens_param)id);
@@ -311,6 +316,11 @@ static int s_validate(const lugri_trace *tr, const lugri_fit_spec *sp, char *err
         return LUGRE_EINVAL;
     }
     return LUGRE_OK;
+}
+
+int lugri_fit_validate(const lugri_trace *tr, const lugri_fit_spec *spec, char *err, size_t errlen)
+{
+    return s_validate(tr, spec, err, errlen);
 }
 
 static size_t s_samples_until(const lugri_trace *tr, double t)

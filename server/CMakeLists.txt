@@ -24,6 +24,8 @@ add_library(lugre_server STATIC
   persist_files.c
   persist_writer.c
   handlers_batch.c
+  handlers_fit.c # Fit, FitStatus, FitCancel
+  fit_jobs.c     # the fit jobs' threads
   step_apply.c
   workers.c
   persist.c
@@ -42,6 +44,8 @@ target_link_libraries(lugre_server PUBLIC lugre_sim lugre_wire lugre_proto lugre
 # persistence: the state directory's writer thread (persist.c)
 find_package(Threads REQUIRED)
 target_link_libraries(lugre_server PUBLIC Threads::Threads)
+# Fit jobs run the engine of lugre fit (fit/)
+target_link_libraries(lugre_server PUBLIC lugre_fit)
 set_target_properties(lugre_server PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 add_executable(lugred main.c)

@@ -17,7 +17,9 @@ int lugri_codec_decode_request(const void *data, size_t len, size_t max_bytes,
 {
     *out = NULL;
     if (max_bytes && len > max_bytes) {
-        snprintf(err, errlen, "request of %zu bytes exceeds max_message_bytes %zu", len, max_bytes);
+        snprintf(err, errlen,
+                 "request of %zu bytes exceeds max_message_bytes %zu (lugred --max-message-bytes)",
+                 len, max_bytes);
         return LUGRE_ELIMIT;
     }
     /* protobuf-c reads len bytes and no more: no terminator is needed */

@@ -113,6 +113,22 @@ static const lugri_option s_options[] = {
      "latency; costs that much CPU per step (1 kHz, N 100: a tenth of a core); 0: off",
      0},
     /* # end of real time */
+    /* # fit jobs: Fit, FitStatus, FitCancel on threads of their own (fit_jobs.c) */
+    {"fit-jobs", LUGRI_OPT_U32, OFF(fit_jobs), "2", 0, 64, "LUGRED_FIT_JOBS", "N",
+     "fit jobs running at once, in all, each on a thread of its own (a Fit past it gets "
+     "RESOURCE_EXHAUSTED); 0: Fit is refused",
+     0},
+    {"fit-jobs-per-client", LUGRI_OPT_U32, OFF(fit_jobs_per_client), "1", 1, 64,
+     "LUGRED_FIT_JOBS_PER_CLIENT", "N", "fit jobs one client may have running at once", 0},
+    {"fit-max-seconds", LUGRI_OPT_F64, OFF(fit_max_seconds), "3600", 1, 604800,
+     "LUGRED_FIT_MAX_SECONDS", "SECONDS",
+     "a fit job stops after this long (its best estimate so far, not converged); a Fit asking "
+     "for more is refused",
+     0},
+    {"fit-keep-seconds", LUGRI_OPT_F64, OFF(fit_keep_seconds), "600", 1, 604800,
+     "LUGRED_FIT_KEEP_SECONDS", "SECONDS",
+     "a finished fit job's result is kept this long for FitStatus, then dropped", 0},
+    /* # end of fit jobs */
     {"fault-drop-replies", LUGRI_OPT_F64, FOFF(drop_replies), "0", 0, 1, NULL, "FRACTION",
      "TEST ONLY: never send this fraction of replies (exercises client retries)", 1},
     {"fault-delay-ms", LUGRI_OPT_U32, FOFF(delay_ms), "0", 0, 60000, NULL, "N",

@@ -29,6 +29,10 @@ static const lugri_dispatch_entry s_table[] = {
     [LUGRE__V1__REQUEST__BODY_STATS] = {lugri_h_stats, LUGRI_NEEDS_NONE, 0, READ},
     /* sessions resolved and checked per item by the handler */
     [LUGRE__V1__REQUEST__BODY_BATCH_STEP] = {lugri_h_batch_step, LUGRI_NEEDS_NONE, 1, OWNER},
+    /* fit jobs: no session; mutates for the retry cache (a retried Fit starts one job) */
+    [LUGRE__V1__REQUEST__BODY_FIT] = {lugri_h_fit, LUGRI_NEEDS_NONE, 1, USE},
+    [LUGRE__V1__REQUEST__BODY_FIT_STATUS] = {lugri_h_fit_status, LUGRI_NEEDS_NONE, 0, USE},
+    [LUGRE__V1__REQUEST__BODY_FIT_CANCEL] = {lugri_h_fit_cancel, LUGRI_NEEDS_NONE, 1, USE},
 };
 
 #define NTABLE (sizeof s_table / sizeof s_table[0])

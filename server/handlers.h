@@ -3,7 +3,8 @@
  *   handlers_session.c  Hello, Create, Destroy, List, Get, Stats
  *   handlers_sim.c      Configure, SetInputs, Step, Run, Reset
  *   handlers_data.c     Snapshot, Restore, ReadTrace, Linearize
- *   handlers_batch.c    BatchStep */
+ *   handlers_batch.c    BatchStep
+ *   handlers_fit.c      Fit, FitStatus, FitCancel (the jobs: fit_jobs.c) */
 #ifndef LUGRI_SERVER_HANDLERS_H
 #define LUGRI_SERVER_HANDLERS_H
 
@@ -35,5 +36,9 @@ int lugri_h_session_reply(lugri_call *call, const lugri_session *s, int body_cas
 int lugri_h_new_session(lugri_service *svc, lugri_call *call, const lugre_model *model,
                         const lugre_solver_opts *opts, const lugri_session_opts *so,
                         const lugre_sim_saved *sv, lugri_session **out);
+
+int lugri_h_fit(lugri_service *svc, lugri_call *call);
+int lugri_h_fit_status(lugri_service *svc, lugri_call *call);
+int lugri_h_fit_cancel(lugri_service *svc, lugri_call *call);
 
 #endif

@@ -59,6 +59,9 @@ int lugri_service_new(lugri_service **out, const lugre_server_config *cfg, const
     snprintf(svc->pub_endpoint, sizeof svc->pub_endpoint, "%s", cfg->pub_endpoint);
     svc->start_mono_ms = svc->last_expire_mono_ms = lugri_mono_ms();
     svc->batch_outs_bytes = (size_t)4 << 20;
+    if (lugri_fit_jobs_new(&svc->fit_jobs, cfg->fit_jobs, cfg->fit_jobs_per_client,
+                           cfg->fit_keep_seconds) != LUGRE_OK)
+        LOG_WARN(log, "fit jobs: out of memory; Fit requests are refused");
     *out = svc;
     return LUGRE_OK;
 }
@@ -71,6 +74,7 @@ void lugri_service_destroy(lugri_service **sp)
     lugri_checkpoint_close(&svc->ckpt, &svc->scope); /* every changed session to disk first */
     lugri_registry_destroy(&svc->reg);
     lugri_retry_cache_destroy(&svc->retry);
+    lugri_fit_jobs_destroy(&svc->fit_jobs); /* cancels and joins the fit threads */
     lugri_workers_destroy(&svc->workers);
     free(svc->batch_outs);
     lugri_arena_free(&svc->arena);

@@ -11,6 +11,7 @@
 #include "arena.h"
 #include "checkpoint.h"
 #include "clock.h"
+#include "fit_jobs.h"
 #include "log.h"
 #include "lugre/server.h"
 #include "registry.h"
@@ -48,6 +49,8 @@ typedef struct lugri_service {
     lugre_step_out *batch_outs;   /* owned: BatchStep's step outputs between threads */
     size_t batch_outs_cap;
     size_t batch_outs_bytes; /* at most this much of them (a pass's worth): 4 MiB */
+    /* owned: the Fit jobs, on threads of their own (fit_jobs.h) */
+    lugri_fit_jobs *fit_jobs;
 } lugri_service;
 
 int lugri_service_new(lugri_service **out, const lugre_server_config *cfg, const lugri_log *log,

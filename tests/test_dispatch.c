@@ -229,6 +229,9 @@ static void test_table(void **state)
         {LUGRE__V1__REQUEST__BODY_LINEARIZE, "linearize", LUGRI_NEEDS_SESSION_OPT, 0},
         {LUGRE__V1__REQUEST__BODY_STATS, "stats", LUGRI_NEEDS_NONE, 0},
         {LUGRE__V1__REQUEST__BODY_BATCH_STEP, "batch_step", LUGRI_NEEDS_NONE, 1},
+        {LUGRE__V1__REQUEST__BODY_FIT, "fit", LUGRI_NEEDS_NONE, 1},
+        {LUGRE__V1__REQUEST__BODY_FIT_STATUS, "fit_status", LUGRI_NEEDS_NONE, 0},
+        {LUGRE__V1__REQUEST__BODY_FIT_CANCEL, "fit_cancel", LUGRI_NEEDS_NONE, 1},
     };
     for (size_t i = 0; i < sizeof want / sizeof want[0]; i++) {
         const lugri_dispatch_entry *e = lugri_dispatch_lookup(want[i].body);

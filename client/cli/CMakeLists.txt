@@ -34,6 +34,7 @@ set(LUGRE_CLI_SOURCES
   commands/cmd_fit.c
   fit/fit_out.c
   fit/fit_plot.c
+  fit/fit_remote.c
   monitor/monitor.c
   monitor/monitor_series.c
   monitor/monitor_canvas.c

@@ -13,7 +13,7 @@
 #endif
 
 /* The commands that may run on the embedded server: they need no daemon's sessions. */
-static const char *const s_embedded[] = {"simulate", "sweep", "linearize", "paper"};
+static const char *const s_embedded[] = {"simulate", "sweep", "linearize", "paper", "fit"};
 
 int cli_embedded_ok(const char *cmd)
 {

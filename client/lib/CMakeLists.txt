@@ -5,6 +5,7 @@ add_library(lugre_client STATIC
   client.c
   calls.c
   calls_batch.c
+  calls_fit.c
   convert.c
   keys.c
   subscriber.c)

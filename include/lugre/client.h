@@ -376,6 +376,85 @@ typedef struct lugre_stats {
 
 int lugre_client_stats(lugre_client *c, lugre_stats *out);
 
+/* ---- fit jobs (docs/fit.md, "In the daemon") --------------------------------------------
+ * lugre_client_fit() starts a job that estimates parameters from a measured trace on the
+ * daemon (what `lugre fit` does); lugre_client_fit_status() reads its progress and, once it
+ * is over, its result; lugre_client_fit_cancel() stops it. Jobs belong to the client that
+ * started them (its CURVE key, else its connection: a reconnect after a timeout loses sight
+ * of the jobs of a client without CURVE). */
+
+#define LUGRE_FIT_MAXP 8 /* free parameters at most */
+#define LUGRE_FIT_NCOL 5 /* measured columns: x, v, l, F, z, in this order */
+
+typedef struct lugre_fit_opts {
+    const char *preset;     /* the start; NULL or "": paper-fig4 */
+    const char *const *set; /* "name=value" overrides on the preset */
+    size_t n_set;
+    size_t n;                          /* samples */
+    const double *t;                   /* n increasing times [s] */
+    const double *col[LUGRE_FIT_NCOL]; /* x, v, l, F, z measured (n each); NULL: not */
+    const double *vp, *u;              /* inputs sample by sample; NULL: the model's */
+    const char *const *free_names;     /* the parameters to estimate */
+    size_t n_free;
+    const double *lo, *hi; /* n_free bounds each (0 < lo < start < hi); NULL: the defaults */
+    /* residual weight per column: > 0 a multiplier, 0 left out, < 0 (the default from
+     * lugre_fit_opts_init) 1 / the column's noise estimated from the data */
+    double weight[LUGRE_FIT_NCOL];
+    uint32_t starts, stages, max_iterations; /* 0: 8, 4, 200 */
+    double max_seconds;                      /* 0: the daemon's --fit-max-seconds */
+} lugre_fit_opts;
+
+void lugre_fit_opts_init(lugre_fit_opts *o);
+
+/* The same numbers as lugre.v1.FitState. */
+typedef enum lugre_fit_state {
+    LUGRE_FIT_RUNNING = 1,
+    LUGRE_FIT_DONE = 2,      /* result set; result.converged says whether it converged */
+    LUGRE_FIT_CANCELLED = 3, /* result set: the estimate when it was stopped */
+    LUGRE_FIT_FAILED = 4     /* message says why */
+} lugre_fit_state;
+
+typedef struct lugre_fit_param {
+    char name[16];
+    double value, std_error, start; /* std_error NaN when not determined */
+    double lo, hi;                  /* the bounds searched */
+    int determined;                 /* 0: the data cannot determine it */
+    int bound;                      /* -1 at lo, +1 at hi, 0 inside */
+    int partner;                    /* index of the most correlated other parameter, -1 none */
+} lugre_fit_param;
+
+typedef struct lugre_fit_result {
+    size_t np;
+    lugre_fit_param param[LUGRE_FIT_MAXP];
+    double corr[LUGRE_FIT_MAXP][LUGRE_FIT_MAXP];
+    /* per column x, v, l, F, z: NaN where the trace has no such column */
+    double rms[LUGRE_FIT_NCOL], noise[LUGRE_FIT_NCOL], weight[LUGRE_FIT_NCOL];
+    double cost; /* weighted sum of squares per degree of freedom: 1 at the noise floor */
+    int converged;
+    char reason[256];
+    uint32_t iterations, evaluations;
+    double seconds;
+    uint64_t residuals;
+} lugre_fit_result;
+
+typedef struct lugre_fit_status {
+    uint64_t job_id;
+    lugre_fit_state state;
+    int cancel_requested;
+    /* progress: growing-horizon stage of stages over the first horizon seconds, the start of
+     * the first stage, the iterations, model runs and cost so far */
+    uint32_t stage, stages, start, iterations, evaluations;
+    double horizon, cost, elapsed_s;
+    char message[256]; /* LUGRE_FIT_FAILED: why */
+    int has_result;    /* DONE, CANCELLED */
+    lugre_fit_result result;
+} lugre_fit_status;
+
+int lugre_client_fit(lugre_client *c, const lugre_fit_opts *o, uint64_t *job_id);
+int lugre_client_fit_status(lugre_client *c, uint64_t job_id, lugre_fit_status *out);
+/* Asks the job to stop (it ends at its next iteration); out (may be NULL): its status then. */
+int lugre_client_fit_cancel(lugre_client *c, uint64_t job_id, lugre_fit_status *out);
+
 /* ---- stream subscriber ------------------------------------------------------------------ */
 
 typedef struct lugre_subscriber_handler {

@@ -81,6 +81,13 @@ typedef struct lugre_server_config {
      * another process can make requests too (List, ReadTrace: `lugre monitor --server EP` on
      * a controller's --embed --rpc EP --pub EP2); "": none. Checked as pub_extra_endpoint. */
     char rpc_extra_endpoint[256];
+    /* Fit jobs (docs/fit.md, "In the daemon"): each runs on a thread of its own; at most
+     * fit_jobs at once in all and fit_jobs_per_client per client (0 fit_jobs: Fit refused),
+     * each for fit_max_seconds at most; a finished job's result is kept fit_keep_seconds. */
+    uint32_t fit_jobs;            /* default 2 */
+    uint32_t fit_jobs_per_client; /* default 1 */
+    double fit_max_seconds;       /* default 3600 */
+    double fit_keep_seconds;      /* default 600 */
 } lugre_server_config;
 
 /* Every field from the daemon's option table (server/config.c), the same defaults lugred uses. */

@@ -1,12 +1,13 @@
 /* cmd_fit.c: `lugre fit`: the model's parameters from a measured trace (and, with --stribeck,
  * the static ones from a steady-state curve first). The engine is fit/ (lugre_fit); this file
- * turns the options into a lugri_fit_spec and the result into the table or the JSON object.
- * It runs in this process (the daemon's Fit request is not there yet). docs/fit.md. */
+ * turns the options into a lugri_fit_spec, checks them and the trace here (usage errors, exit
+ * 2), runs the dynamic fit as a job of the daemon (--server, else the embedded server:
+ * fit_remote.c) and prints the result as the table or the JSON object. The static fit of
+ * --stribeck is quick and runs in this process. docs/fit.md. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
 #include "cli.h"
 #include "fit.h"
@@ -15,37 +16,6 @@
 #include "read_file.h"
 
 #define S_MAX_FILE ((size_t)512 << 20)
-
-typedef struct s_prog {
-    int quiet;
-    double last;
-    int stage;
-} s_prog;
-
-static double s_now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
-/* a line per stage and start, and at most one a second in between */
-static int s_progress(void *arg, const lugri_fit_progress *p)
-{
-    s_prog *sp = arg;
-    double now = s_now();
-    int key = p->stage * 1000 + p->start;
-    if (sp->quiet || (key == sp->stage && now - sp->last < 1.0))
-        return 0;
-    sp->stage = key;
-    sp->last = now;
-    fprintf(stderr,
-            "lugre fit: stage %d/%d (first %.4g s)%s%.0d: iteration %d, %d model runs, cost "
-            "%.4g\n",
-            p->stage, p->stages, p->horizon, p->stage == 1 ? ", start " : "",
-            p->stage == 1 ? p->start + 1 : 0, p->iterations, p->evaluations, p->cost);
-    return 0;
-}
 
 static int s_col_of(const char *name)
 {
@@ -193,9 +163,6 @@ int cmd_fit(lugri_cli *cli, int argc, char **argv)
     int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);
     if (rc >= 0)
         goto done;
-    if (cli->server && !quiet)
-        fprintf(stderr, "lugre fit: the fit runs in this process (lugred has no Fit request "
-                        "yet); --server is not used\n");
     if (npos == 0 && !stribeck) {
         rc = cli_usage(&spec, "no TRACE.csv given (or --stribeck CURVE.csv alone)");
         goto done;
@@ -277,23 +244,19 @@ int cmd_fit(lugri_cli *cli, int argc, char **argv)
             rc = cli_usage(&spec, "%s: %s", pos[0], err);
             goto done;
         }
-        s_prog prog = {.quiet = quiet, .last = 0, .stage = -1};
         fs.starts = starts;
         fs.stages = stages;
         fs.max_iterations = max_iter;
         fs.max_seconds = max_seconds;
-        fs.progress = s_progress;
-        fs.progress_arg = &prog;
-        prc = lugri_fit_run(&tr, &fs, &out.res, err, sizeof err);
-        if (prc == LUGRE_EINVAL) {
+        /* what the daemon would refuse, said here first with the CLI's words */
+        if (lugri_fit_validate(&tr, &fs, err, sizeof err) != LUGRE_OK) {
             lugri_trace_free(&tr);
             rc = cli_usage(&spec, "%s", err);
             goto done;
         }
-        if (prc != LUGRE_OK) {
+        if ((rc = cli_connect(cli, "fit")) != CLI_EXIT_OK ||
+            (rc = fit_cli_remote(cli, &tr, &fs, preset, &set, quiet, &out.res)) != CLI_EXIT_OK) {
             lugri_trace_free(&tr);
-            fprintf(stderr, "lugre fit: %s\n", err);
-            rc = CLI_EXIT_FAIL;
             goto done;
         }
         out.has_fit = 1;
