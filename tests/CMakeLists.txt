@@ -293,6 +293,18 @@ if(TARGET lugre_fit)
   endif()
 endif()
 
+# ---- fit jobs in the daemon (#20 part 4): Fit, FitStatus, FitCancel ----
+if(TARGET lugre_server AND TARGET lugre_fit)
+  lugre_server_test(test_fit_jobs)
+  set_tests_properties(test_fit_jobs PROPERTIES LABELS unit)
+  if(TARGET lugre)
+    # lugre fit --server against a lugred, Ctrl-C cancelling the job
+    add_test(NAME test_fit_server COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_fit_server.sh
+                                          $<TARGET_FILE:lugre> $<TARGET_FILE:lugred>)
+    set_tests_properties(test_fit_server PROPERTIES LABELS integration TIMEOUT 300)
+  endif()
+endif()
+
 # Labels, for a fast inner loop (`ctest --preset default -L unit`):
 #   unit         one module in-process, no daemon process (seconds in all)
 #   integration  programs as processes on loopback (lugred, lugre, controllers)
