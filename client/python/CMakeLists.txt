@@ -54,10 +54,11 @@ set(LUGRE_PYTHONPATH "${LUGRE_PY_GEN}:${CMAKE_CURRENT_SOURCE_DIR}")
 if(LUGRE_BUILD_TESTS AND TARGET lugred)
   # python_client: plaintext lugred; python_certs: the certificate reader (no daemon; `lugre
   # keygen` makes the files); python_curve: lugred with CURVE and an allowlist directory;
-  # python_batch: BatchStep; python_typed: every typed call of Client, and LUGRE_SERVER.
+  # python_batch: BatchStep; python_typed: every typed call of Client, and LUGRE_SERVER;
+  # python_fit: Client.fit and the fit-job calls.
   set(lugre_py_test_env
       "PYTHONPATH=${LUGRE_PYTHONPATH};LUGRED=$<TARGET_FILE:lugred>;LUGRE=$<TARGET_FILE:lugre>;PYTHONDONTWRITEBYTECODE=1")
-  foreach(t python_client python_certs python_curve python_batch python_typed)
+  foreach(t python_client python_certs python_curve python_batch python_typed python_fit)
     add_test(NAME ${t}
              COMMAND ${LUGRE_PYTHON3} -B ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_${t}.py -v)
     set_tests_properties(${t} PROPERTIES TIMEOUT 300 ENVIRONMENT "${lugre_py_test_env}"

@@ -10,6 +10,7 @@ from .client import (DEFAULT_ENDPOINT, SERVER_ENV, Client, Counters, Linearizati
                      LugreProtocolError, LugreTimeout, default_endpoint, make_params)
 from .curve import (Certificate, CertificateError, CurveKeys, is_z85_key, load_certificate,
                     parse_certificate)
+from .fit import fit_request, result_dict
 from .subscriber import DEFAULT_STREAM_ENDPOINT, Sample, StreamStats, Subscriber, samples, topic
 
 __all__ = [
@@ -18,5 +19,5 @@ __all__ = [
     "Subscriber", "StreamStats", "Sample", "samples", "topic",
     "DEFAULT_ENDPOINT", "DEFAULT_STREAM_ENDPOINT",
     "Certificate", "CertificateError", "CurveKeys", "is_z85_key", "load_certificate",
-    "parse_certificate",
+    "parse_certificate", "fit_request", "result_dict",
 ]

@@ -18,7 +18,7 @@ from __future__ import annotations
 import os
 import secrets
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Optional
 
@@ -27,6 +27,7 @@ from google.protobuf.message import DecodeError
 
 from ._pb import pb
 from .curve import Certificate, CurveKeys, PathArg, apply, resolve
+from .fit import fit_request, result_dict
 
 DEFAULT_ENDPOINT = "tcp://127.0.0.1:5555"
 SERVER_ENV = "LUGRE_SERVER"  # the request endpoint when none is given, as for the C tools
@@ -510,6 +511,61 @@ class Client:
     def stats(self) -> pb.StatsReply:
         """The daemon's counters: sessions, requests, steps, retries replayed, ..."""
         return self.call(pb.Request(stats=pb.Stats())).stats
+
+    # ---- fit jobs (docs/fit.md, "In the daemon") ----------------------------------------
+
+    def fit_start(self, columns: Mapping[str, Sequence[float]], free: Iterable[str] | str, *,
+                  preset: str = "", params: Mapping[str, ParamValue] | None = None,
+                  **kw: object) -> int:
+        """Starts a fit job (see ``fit``) and returns its id at once."""
+        body = fit_request(columns, free, preset=preset, params=make_params(params),
+                           **kw)  # type: ignore[arg-type]
+        return self.call(pb.Request(fit=body)).fit.job_id
+
+    def fit_status(self, job_id: int) -> pb.FitStatusReply:
+        """A fit job's state and progress (stage, iterations, evaluations, cost) and, once it
+        is over, its ``result``. NOT_FOUND for another client's job or one dropped."""
+        return self.call(pb.Request(fit_status=pb.FitJobRef(job_id=job_id))).fit_status
+
+    def fit_cancel(self, job_id: int) -> pb.FitStatusReply:
+        """Asks a fit job to stop; it ends CANCELLED at its next iteration."""
+        return self.call(pb.Request(fit_cancel=pb.FitJobRef(job_id=job_id))).fit_cancel
+
+    def fit(self, columns: Mapping[str, Sequence[float]], free: Iterable[str] | str, *,
+            preset: str = "", params: Mapping[str, ParamValue] | None = None,
+            bounds: Mapping[str, tuple[float, float]] | None = None,
+            weights: Mapping[str, float] | None = None, starts: int = 0, stages: int = 0,
+            max_iterations: int = 0, max_seconds: float = 0.0,
+            progress: Callable[[pb.FitStatusReply], object] | None = None,
+            poll_s: float = 0.2) -> dict:
+        """Fits the ``free`` parameters of ``preset`` with ``params`` to a measured trace on
+        the daemon (``lugre fit``) and returns the object ``lugre fit --json`` prints.
+
+        ``columns`` maps t and the measured x, v, l, F, z (and the inputs vp, u) to equally
+        long sequences; ``bounds`` maps a free parameter to (lo, hi), ``weights`` a column to
+        its weight (default: 1 / its noise). ``progress`` is called with each FitStatusReply
+        while the job runs (every ``poll_s``). A KeyboardInterrupt cancels the job and is
+        raised again; a job that fails raises LugreError (SOLVER_FAILED). A job that did not
+        converge (or was cancelled) returns its result with ``converged`` false and the
+        ``reason``."""
+        job = self.fit_start(columns, free, preset=preset, params=params, bounds=bounds,
+                             weights=weights, starts=starts, stages=stages,
+                             max_iterations=max_iterations, max_seconds=max_seconds)
+        try:
+            while True:
+                st = self.fit_status(job)
+                if progress is not None:
+                    progress(st)
+                if st.state != pb.FIT_RUNNING:
+                    break
+                time.sleep(poll_s)
+        except KeyboardInterrupt:
+            self.fit_cancel(job)
+            raise
+        if st.state == pb.FIT_FAILED or not st.HasField("result"):
+            raise LugreError(pb.SOLVER_FAILED, st.message or "the fit job ended without a result",
+                             request="fit")
+        return result_dict(st.result)
 
     def read_trace(self, session_id: int, from_seq: int, max_samples: int = 0) -> pb.ReadTraceReply:
         """Samples kept in a session's ring from ``from_seq`` (0 max_samples: the server's bound).
