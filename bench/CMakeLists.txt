@@ -73,3 +73,10 @@ if(TARGET lugre_fit)
   target_link_libraries(bench_fit PRIVATE lugre_fit lugre_common)
   target_include_directories(bench_fit PRIVATE ${PROJECT_SOURCE_DIR}/sim)
 endif()
+
+# bench_fit_service: Step round trips with and without a fit job running beside them on the
+# daemon (lugre fit in the daemon, docs/fit.md), and how long a cancel takes.
+if(TARGET lugre_server AND TARGET lugre_fit)
+  add_executable(bench_fit_service bench_fit_service.c)
+  target_link_libraries(bench_fit_service PRIVATE lugre_client lugre_server PkgConfig::ZMQ m)
+endif()
