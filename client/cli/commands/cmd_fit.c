@@ -155,8 +155,10 @@ int cmd_fit(lugri_cli *cli, int argc, char **argv)
         "Weighted least squares over log parameters (Levenberg-Marquardt, MINPACK) with the "
         "exact Jacobian from CVODES sensitivities, a growing horizon and several starts. "
         "Prints estimates with standard errors; a parameter the data cannot determine is "
-        "reported with its correlated partner. Exit 1 when the fit did not converge. With "
-        "--stribeck alone, only the static fit. docs/fit.md describes the procedure.",
+        "reported with its correlated partner. The fit runs as a job of the daemon (--server, "
+        "else the embedded server) with progress on stderr; Ctrl-C cancels it. Exit 1 when the "
+        "fit did not converge. With --stribeck alone, only the static fit (in this process). "
+        "docs/fit.md describes the procedure.",
         0, 1);
     char *pos[CLI_MAXPOS];
     int npos;
