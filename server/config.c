@@ -128,6 +128,11 @@ static const lugri_option s_options[] = {
     {"fit-keep-seconds", LUGRI_OPT_F64, OFF(fit_keep_seconds), "600", 1, 604800,
      "LUGRED_FIT_KEEP_SECONDS", "SECONDS",
      "a finished fit job's result is kept this long for FitStatus, then dropped", 0},
+    {"fit-orphan-seconds", LUGRI_OPT_F64, OFF(fit_orphan_seconds), "60", 1, 604800,
+     "LUGRED_FIT_ORPHAN_SECONDS", "SECONDS",
+     "a running fit job whose client sent no FitStatus for this long is cancelled (the client "
+     "is gone), so that it does not hold its slot until --fit-max-seconds",
+     0},
     /* # end of fit jobs */
     {"fault-drop-replies", LUGRI_OPT_F64, FOFF(drop_replies), "0", 0, 1, NULL, "FRACTION",
      "TEST ONLY: never send this fraction of replies (exercises client retries)", 1},

@@ -22,6 +22,7 @@ typedef struct s_job {
     int joined; /* the thread was joined (or never started) */
     lugri_fit_progress prog;
     double t_start, t_end;
+    double last_seen; /* the owner's latest start, view or cancel of it */
     char message[256];
     lugri_fit_result res;
     pthread_t thread;
@@ -32,7 +33,7 @@ struct lugri_fit_jobs {
     s_job *head; /* newest first */
     uint64_t next_id;
     uint32_t max_running, max_per_client;
-    double keep_s;
+    double keep_s, orphan_s;
 };
 
 static double s_now(void)
@@ -43,7 +44,7 @@ static double s_now(void)
 }
 
 int lugri_fit_jobs_new(lugri_fit_jobs **out, uint32_t max_running, uint32_t max_per_client,
-                       double keep_s)
+                       double keep_s, double orphan_s)
 {
     *out = NULL;
     lugri_fit_jobs *j = calloc(1, sizeof *j);
@@ -57,6 +58,7 @@ int lugri_fit_jobs_new(lugri_fit_jobs **out, uint32_t max_running, uint32_t max_
     j->max_running = max_running;
     j->max_per_client = max_per_client;
     j->keep_s = keep_s;
+    j->orphan_s = orphan_s;
     *out = j;
     return LUGRE_OK;
 }
@@ -104,6 +106,12 @@ static void s_sweep_locked(lugri_fit_jobs *j)
     double now = s_now();
     for (s_job **pp = &j->head; *pp;) {
         s_job *job = *pp;
+        if (job->state == LUGRI_FIT_RUNNING && !job->cancel && now - job->last_seen > j->orphan_s) {
+            job->cancel = 1;
+            snprintf(job->message, sizeof job->message,
+                     "cancelled: its client sent no FitStatus for %g s (--fit-orphan-seconds)",
+                     j->orphan_s);
+        }
         if (job->state != LUGRI_FIT_RUNNING && !job->joined) {
             pthread_join(job->thread, NULL);
             job->joined = 1;
@@ -201,7 +209,7 @@ int lugri_fit_jobs_start(lugri_fit_jobs *j, const char *owner, lugri_trace *tr,
     job->spec.progress = s_progress;
     job->spec.progress_arg = job;
     job->state = LUGRI_FIT_RUNNING;
-    job->t_start = s_now();
+    job->t_start = job->last_seen = s_now();
     /* the job's thread takes no signals: they are the loop's (lugred's handlers) */
     sigset_t all, old;
     sigfillset(&all);
@@ -253,8 +261,10 @@ int lugri_fit_jobs_view(lugri_fit_jobs *j, const char *owner, uint64_t id, lugri
     pthread_mutex_lock(&j->mu);
     s_sweep_locked(j);
     s_job *job = s_find(j, owner, id);
-    if (job)
+    if (job) {
+        job->last_seen = s_now();
         s_view(job, out);
+    }
     pthread_mutex_unlock(&j->mu);
     return job ? LUGRE_OK : LUGRE_ENOTFOUND;
 }
@@ -266,6 +276,7 @@ int lugri_fit_jobs_cancel(lugri_fit_jobs *j, const char *owner, uint64_t id,
     s_sweep_locked(j);
     s_job *job = s_find(j, owner, id);
     if (job) {
+        job->last_seen = s_now();
         if (job->state == LUGRI_FIT_RUNNING)
             job->cancel = 1;
         s_view(job, out);

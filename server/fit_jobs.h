@@ -4,7 +4,9 @@
  * fit. A job belongs to its owner (the caller's quota key); another owner's id is not found.
  * Bounded: at most max_running jobs hold a thread in all and max_per_client per owner; a
  * finished job is kept keep_s seconds (and at most LUGRI_FIT_KEEP_PER_OWNER per owner),
- * then dropped. Threads end when their fit ends; destroy cancels and joins every one. */
+ * then dropped. A running job its owner has not asked about (start, view, cancel) for
+ * orphan_s seconds is cancelled: its client is gone and it would hold its slot until its
+ * time limit. Threads end when their fit ends; destroy cancels and joins every one. */
 #ifndef LUGRI_SERVER_FIT_JOBS_H
 #define LUGRI_SERVER_FIT_JOBS_H
 
@@ -40,7 +42,7 @@ typedef struct lugri_fit_job_view {
 } lugri_fit_job_view;
 
 int lugri_fit_jobs_new(lugri_fit_jobs **out, uint32_t max_running, uint32_t max_per_client,
-                       double keep_s);
+                       double keep_s, double orphan_s);
 /* Cancels every running job, joins its thread and frees everything. */
 void lugri_fit_jobs_destroy(lugri_fit_jobs **jp);
 
@@ -56,8 +58,8 @@ int lugri_fit_jobs_view(lugri_fit_jobs *j, const char *owner, uint64_t id, lugri
  * estimate); a finished job is left as it is. *out as lugri_fit_jobs_view. */
 int lugri_fit_jobs_cancel(lugri_fit_jobs *j, const char *owner, uint64_t id,
                           lugri_fit_job_view *out);
-/* Joins the threads of the jobs that ended and drops results older than keep_s. Every call
- * above does this first; the loop need not call it. */
+/* Joins the threads of the jobs that ended, drops results older than keep_s and cancels the
+ * orphans. Every call above does this first; the loop need not call it. */
 void lugri_fit_jobs_sweep(lugri_fit_jobs *j);
 /* Jobs holding a thread, and jobs held in all (running or finished). */
 void lugri_fit_jobs_count(lugri_fit_jobs *j, uint32_t *running, uint32_t *held);

@@ -60,7 +60,7 @@ int lugri_service_new(lugri_service **out, const lugre_server_config *cfg, const
     svc->start_mono_ms = svc->last_expire_mono_ms = lugri_mono_ms();
     svc->batch_outs_bytes = (size_t)4 << 20;
     if (lugri_fit_jobs_new(&svc->fit_jobs, cfg->fit_jobs, cfg->fit_jobs_per_client,
-                           cfg->fit_keep_seconds) != LUGRE_OK)
+                           cfg->fit_keep_seconds, cfg->fit_orphan_seconds) != LUGRE_OK)
         LOG_WARN(log, "fit jobs: out of memory; Fit requests are refused");
     *out = svc;
     return LUGRE_OK;

@@ -2,7 +2,8 @@
  * (server/handlers_fit.c, fit_jobs.c): a job to completion on a small synthetic trace whose
  * result is the in-process engine's for the same input, bit for bit; cancel; each bad input's
  * typed error and field; the limits (jobs per client and in all, time, message size); another
- * client's job is not found; a running job at shutdown is cancelled and joined. */
+ * client's job is not found; a job nobody polls is cancelled; a running job at shutdown is
+ * cancelled and joined. */
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdint.h>
@@ -40,6 +41,11 @@ static void s_tweak_limits(lugre_server_config *c)
     c->fit_jobs_per_client = 1;
     c->fit_max_seconds = 100;
     c->max_message_bytes = 16384;
+}
+
+static void s_tweak_orphan(lugre_server_config *c)
+{
+    c->fit_orphan_seconds = 1;
 }
 
 static void s_tweak_off(lugre_server_config *c)
@@ -88,6 +94,11 @@ static int setup(void **state)
 static int setup_limits(void **state)
 {
     return s_setup_with(state, s_tweak_limits);
+}
+
+static int setup_orphan(void **state)
+{
+    return s_setup_with(state, s_tweak_orphan);
 }
 
 static int setup_off(void **state)
@@ -468,6 +479,28 @@ static void test_limits(void **state)
     /* b and a2 are still running: teardown cancels and joins them */
 }
 
+/* A job nobody asks about (its client is gone) is cancelled after --fit-orphan-seconds. */
+static void test_orphan(void **state)
+{
+    world *w = *state;
+    s_fit_req q;
+    s_long(&q, &w->tr);
+    uint64_t id = s_start(w, &q, "peer:a");
+    double t0 = s_now();
+    uint32_t running = 1;
+    while (running) { /* counting looks at the jobs without asking about one */
+        lugri_fit_jobs_count(w->svc->fit_jobs, &running, NULL);
+        if (s_now() - t0 > DEADLINE)
+            fail_msg("the orphaned job still runs after %g s", DEADLINE);
+        s_sleep_ms(20);
+    }
+    Lugre__V1__Reply *r = s_job(w, id, "peer:a", 0);
+    assert_ok(r);
+    assert_int_equal(r->fit_status->state, LUGRE__V1__FIT_STATE__FIT_CANCELLED);
+    assert_non_null(strstr(r->fit_status->message, "--fit-orphan-seconds"));
+    lugre__v1__reply__free_unpacked(r, NULL);
+}
+
 static void test_off(void **state)
 {
     world *w = *state;
@@ -483,6 +516,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_cancel, setup, teardown),
         cmocka_unit_test_setup_teardown(test_bad_inputs, setup, teardown),
         cmocka_unit_test_setup_teardown(test_limits, setup_limits, teardown),
+        cmocka_unit_test_setup_teardown(test_orphan, setup_orphan, teardown),
         cmocka_unit_test_setup_teardown(test_off, setup_off, teardown),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -83,11 +83,13 @@ typedef struct lugre_server_config {
     char rpc_extra_endpoint[256];
     /* Fit jobs (docs/fit.md, "In the daemon"): each runs on a thread of its own; at most
      * fit_jobs at once in all and fit_jobs_per_client per client (0 fit_jobs: Fit refused),
-     * each for fit_max_seconds at most; a finished job's result is kept fit_keep_seconds. */
+     * each for fit_max_seconds at most; a finished job's result is kept fit_keep_seconds; a
+     * running job nobody asked about for fit_orphan_seconds is cancelled (its client is gone). */
     uint32_t fit_jobs;            /* default 2 */
     uint32_t fit_jobs_per_client; /* default 1 */
     double fit_max_seconds;       /* default 3600 */
     double fit_keep_seconds;      /* default 600 */
+    double fit_orphan_seconds;    /* default 60 */
 } lugre_server_config;
 
 /* Every field from the daemon's option table (server/config.c), the same defaults lugred uses. */
