@@ -93,3 +93,10 @@ if(TARGET lugred AND TARGET lugre_matlab)
     LUGRE_MATLAB_DIR="${LUGRE_MATLAB_DIR}" BENCH_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
   add_dependencies(bench_matlab lugred lugre_matlab)
 endif()
+
+# bench_fit_service: Step round trips with and without a fit job running beside them on the
+# daemon (lugre fit in the daemon, docs/fit.md), and how long a cancel takes.
+if(TARGET lugre_server AND TARGET lugre_fit)
+  add_executable(bench_fit_service bench_fit_service.c)
+  target_link_libraries(bench_fit_service PRIVATE lugre_client lugre_server PkgConfig::ZMQ m)
+endif()

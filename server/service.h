@@ -13,6 +13,7 @@
 #include "checkpoint.h"
 #include "clock.h"
 #include "conn_counts.h"
+#include "fit_jobs.h"
 #include "log.h"
 #include "lugre/server.h"
 #include "registry.h"
@@ -73,6 +74,8 @@ typedef struct lugri_service {
     size_t batch_outs_bytes; /* at most this much of them (a pass's worth): 4 MiB */
     lugri_sched_hooks sched; /* the timer work's view of the sockets and the clock */
     lugri_budget *budget;    /* owned: the memory budget (cfg.memory_limit* as resolved) */
+    /* owned: the Fit jobs, on threads of their own (fit_jobs.h) */
+    lugri_fit_jobs *fit_jobs;
 } lugri_service;
 
 int lugri_service_new(lugri_service **out, const lugre_server_config *cfg, const lugri_log *log,

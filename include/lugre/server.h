@@ -95,6 +95,15 @@ typedef struct lugre_server_config {
      * embedded server: it shares its process's memory the same way). */
     uint64_t memory_limit;
     uint64_t memory_limit_per_client;
+    /* Fit jobs (docs/fit.md, "In the daemon"): each runs on a thread of its own; at most
+     * fit_jobs at once in all and fit_jobs_per_client per client (0 fit_jobs: Fit refused),
+     * each for fit_max_seconds at most; a finished job's result is kept fit_keep_seconds; a
+     * running job nobody asked about for fit_orphan_seconds is cancelled (its client is gone). */
+    uint32_t fit_jobs;            /* default 2 */
+    uint32_t fit_jobs_per_client; /* default 1 */
+    double fit_max_seconds;       /* default 3600 */
+    double fit_keep_seconds;      /* default 600 */
+    double fit_orphan_seconds;    /* default 60 */
 } lugre_server_config;
 
 #define LUGRE_MEMORY_AUTO UINT64_MAX
