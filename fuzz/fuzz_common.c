@@ -39,6 +39,8 @@ void fuzz_config(lugre_server_config *c)
     c->max_internal_steps = 100000;
     c->retry_cache_clients = 4; /* small: inputs of a few clients reach its evictions */
     c->retry_cache_kib = 4;
+    c->fit_jobs = 0; /* a Fit is checked whole, then refused: no job threads, whose timing
+                      * would make a run depend on the machine */
 }
 
 void fuzz_dispatch(lugri_service *svc, const uint8_t *data, size_t len)

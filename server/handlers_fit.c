@@ -184,9 +184,6 @@ int lugri_h_fit(lugri_service *svc, lugri_call *call)
     const Lugre__V1__Fit *q = call->req->fit;
     if (!q)
         return lugri_reply_fail(call->rb, LUGRE_EPROTO, "body", "fit: empty body");
-    if (!svc->fit_jobs || svc->cfg.fit_jobs == 0)
-        return lugri_reply_fail(call->rb, LUGRE_ELIMIT, NULL,
-                                "fit: this daemon runs no fit jobs (--fit-jobs 0)");
     char err[256], field[96];
     lugri_fit_spec *fs = calloc(1, sizeof *fs);
     if (!fs)
@@ -208,6 +205,11 @@ int lugri_h_fit(lugri_service *svc, lugri_call *call)
                             : strstr(err, "law")             ? "params"
                                                              : "weights";
             rc = lugri_reply_fail(call->rb, LUGRE_EINVAL, f, "fit: %s", err);
+        } else if (!svc->fit_jobs || svc->cfg.fit_jobs == 0) {
+            /* after the checks: a daemon without jobs still says what is wrong with a request
+             * (and the fuzzer, which runs none, reaches every check) */
+            rc = lugri_reply_fail(call->rb, LUGRE_ELIMIT, NULL,
+                                  "fit: this daemon runs no fit jobs (--fit-jobs 0)");
         } else {
             uint64_t id = 0;
             size_t n = tr.n;
