@@ -82,33 +82,7 @@ int lugri_checkpoint_encode(const lugri_session *s, uint8_t **out, size_t *len)
     if (rc != LUGRE_OK)
         return rc;
     lugri_persist_record r;
-    memset(&r, 0, sizeof r);
-    r.id = s->id;
-    r.created_ms = s->created_ms;
-    r.last_used_ms = s->last_used_ms;
-    r.requests = s->requests;
-    r.errors = s->errors;
-    r.next_seq = lugri_session_next_seq(s);
-    r.dec_phase = s->dec_phase;
-    r.run = (uint32_t)s->run;
-    r.run_target = s->run_target;
-    snprintf(r.client, sizeof r.client, "%s", lugri_registry_client_key(s));
-    snprintf(r.owner, sizeof r.owner, "%s", s->owner);
-    if (s->has_last && s->last_len <= LUGRI_PERSIST_MAX_REPLY) {
-        r.has_last = 1;
-        r.last_request_id = s->last_request_id;
-        r.last_expected = s->last_expected;
-        r.last_client_id = s->last_client_id;
-        r.last_reply = s->last_reply;
-        r.last_len = s->last_len;
-    }
-    if (s->has_made && s->made_len <= LUGRI_PERSIST_MAX_REPLY) {
-        r.has_made = 1;
-        r.made_key = s->made_key;
-        r.made_hash = s->made_hash;
-        r.made_reply = s->made_reply;
-        r.made_len = s->made_len;
-    }
+    lugri_session_to_record(s, lugri_registry_client_key(s), &r);
     r.snapshot = blob;
     r.snapshot_len = blen;
     rc = lugri_persist_encode(&r, out, len);
@@ -143,7 +117,7 @@ int lugri_checkpoint_restore(const lugri_checkpoint_scope *sc, uint32_t id, cons
         FAIL("decimation phase %u of %u", r.dec_phase, m.decimation);
     if (lugri_registry_get(sc->reg, r.id))
         FAIL("session %u is already loaded", r.id);
-    if (strlen(r.owner) >= sizeof((lugri_session *)0)->owner)
+    if (strlen(r.owner) >= LUGRI_SESSION_OWNER_LEN)
         FAIL("an owner key of %zu bytes", strlen(r.owner));
     /* kept replies are sent as they are to a retry: each must answer its request */
     if (r.has_last && !lugri_codec_reply_names(r.last_reply, r.last_len, r.last_request_id))
@@ -197,25 +171,9 @@ int lugri_checkpoint_restore(const lugri_checkpoint_scope *sc, uint32_t id, cons
         return rc == LUGRE_EINVAL ? LUGRE_EINVAL : rc;
     }
     lugri_session_hold(s, sc->budget, &acct, cost);
-    s->last_used_ms = lugri_wall_ms(); /* a restart counts as a use: clients get to reconnect */
     s->saved = 1;
-    s->steps = m.steps;
-    s->requests = r.requests;
-    s->errors = r.errors;
-    s->dec_phase = r.dec_phase;
-    memcpy(s->owner, r.owner, strlen(r.owner) + 1); /* its length was checked above */
-    if (s->ring)
-        lugri_ring_start_at(s->ring, r.next_seq);
-    if (s->stream)
-        s->stream->unpublished = r.next_seq;
-    if (r.has_last &&
-        lugri_session_cache_reply(s, r.last_client_id, r.last_request_id, r.last_expected,
-                                  r.last_reply, r.last_len) != LUGRE_OK) {
-        lugri_session_destroy(&s);
-        return LUGRE_ENOMEM;
-    }
-    if (r.has_made && lugri_session_keep_made(s, &r.made_key, r.made_hash, r.made_reply,
-                                              r.made_len) != LUGRE_OK) {
+    /* a restart counts as a use: clients get to reconnect */
+    if (lugri_session_from_record(s, &r, m.steps, lugri_wall_ms()) != LUGRE_OK) {
         lugri_session_destroy(&s);
         return LUGRE_ENOMEM;
     }

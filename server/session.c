@@ -234,6 +234,60 @@ void lugri_session_hold(lugri_session *s, lugri_budget *b, lugri_budget_acct **a
     *acct = NULL;
 }
 
+void lugri_session_to_record(const lugri_session *s, const char *client, lugri_persist_record *r)
+{
+    memset(r, 0, sizeof *r);
+    r->id = s->id;
+    r->created_ms = s->created_ms;
+    r->last_used_ms = s->last_used_ms;
+    r->requests = s->requests;
+    r->errors = s->errors;
+    r->next_seq = lugri_session_next_seq(s);
+    r->dec_phase = s->dec_phase;
+    r->run = (uint32_t)s->run;
+    r->run_target = s->run_target;
+    snprintf(r->client, sizeof r->client, "%s", client);
+    snprintf(r->owner, sizeof r->owner, "%s", s->owner);
+    if (s->has_last && s->last_len <= LUGRI_PERSIST_MAX_REPLY) {
+        r->has_last = 1;
+        r->last_request_id = s->last_request_id;
+        r->last_expected = s->last_expected;
+        r->last_client_id = s->last_client_id;
+        r->last_reply = s->last_reply;
+        r->last_len = s->last_len;
+    }
+    if (s->has_made && s->made_len <= LUGRI_PERSIST_MAX_REPLY) {
+        r->has_made = 1;
+        r->made_key = s->made_key;
+        r->made_hash = s->made_hash;
+        r->made_reply = s->made_reply;
+        r->made_len = s->made_len;
+    }
+}
+
+int lugri_session_from_record(lugri_session *s, const lugri_persist_record *r, uint64_t steps,
+                              uint64_t now_ms)
+{
+    s->last_used_ms = now_ms;
+    s->steps = steps;
+    s->requests = r->requests;
+    s->errors = r->errors;
+    s->dec_phase = r->dec_phase;
+    memcpy(s->owner, r->owner, strlen(r->owner) + 1); /* its length checked by the caller */
+    if (s->ring)
+        lugri_ring_start_at(s->ring, r->next_seq);
+    if (s->stream)
+        s->stream->unpublished = r->next_seq;
+    if (r->has_last &&
+        lugri_session_cache_reply(s, r->last_client_id, r->last_request_id, r->last_expected,
+                                  r->last_reply, r->last_len) != LUGRE_OK)
+        return LUGRE_ENOMEM;
+    if (r->has_made && lugri_session_keep_made(s, &r->made_key, r->made_hash, r->made_reply,
+                                               r->made_len) != LUGRE_OK)
+        return LUGRE_ENOMEM;
+    return LUGRE_OK;
+}
+
 uint64_t lugri_session_next_seq(const lugri_session *s)
 {
     return s->ring ? s->ring->next_seq : 0;

@@ -13,6 +13,7 @@
 #include "budget.h"
 #include "deadline_heap.h"
 #include "lugre/sim.h"
+#include "persist_record.h"
 #include "retry_cache.h"
 #include "ring.h"
 #include "stream.h"
@@ -27,6 +28,9 @@ typedef enum lugri_run_kind {
     LUGRI_RUN_UNTIL = 1,   /* a Run: as fast as the solver goes, up to run_target */
     LUGRI_RUN_REALTIME = 2 /* on the daemon's clock at rt_factor, up to run_target */
 } lugri_run_kind;
+
+/* Room for an owner key: the Z85 of a CURVE key and its NUL, with some to spare. */
+#define LUGRI_SESSION_OWNER_LEN 48
 
 typedef struct lugri_quota lugri_quota; /* the registry's per-client quota entry */
 
@@ -52,9 +56,9 @@ struct lugri_session {
     lugri_stream *stream; /* owned, NULL unless streaming */
     char *label;          /* owned, never NULL */
     char preset[32];
-    lugri_quota *client;               /* the registry's, counts this session against its quota */
-    char owner[48];                    /* the creator's CURVE key (Z85); "" without CURVE */
-    uint64_t created_ms, last_used_ms; /* Unix time [ms] */
+    lugri_quota *client;                 /* the registry's, counts this session against its quota */
+    char owner[LUGRI_SESSION_OWNER_LEN]; /* the creator's CURVE key (Z85); "" without CURVE */
+    uint64_t created_ms, last_used_ms;   /* Unix time [ms] */
     uint32_t idle_timeout_s;
     lugri_session_mode mode;
     int shared;
@@ -164,6 +168,17 @@ void lugri_session_forget_reply(lugri_session *s);
 /* Keeps a copy of the reply to the request that made s (has_made). LUGRE_ENOMEM: not kept. */
 int lugri_session_keep_made(lugri_session *s, const lugri_retry_key *k, uint64_t request_hash,
                             const uint8_t *reply, size_t len);
+
+/* Session <-> its state file's record (persist_record.h), in one place. To: every field of r
+ * but the snapshot blob, client the quota key it counts against; a kept reply larger than
+ * LUGRI_PERSIST_MAX_REPLY is left out. r's pointers point into s. */
+void lugri_session_to_record(const lugri_session *s, const char *client, lugri_persist_record *r);
+/* From: what a session restored from r continues with besides its simulator and options:
+ * counters (steps from its snapshot), decimation phase, owner (shorter than
+ * LUGRI_SESSION_OWNER_LEN, checked by the caller), trace sequence, kept replies; its
+ * last_used_ms is now_ms. LUGRE_ENOMEM: a kept reply not copied. */
+int lugri_session_from_record(lugri_session *s, const lugri_persist_record *r, uint64_t steps,
+                              uint64_t now_ms);
 
 uint64_t lugri_session_next_seq(const lugri_session *s);
 size_t lugri_session_ring_bytes(const lugri_session *s);
