@@ -116,8 +116,7 @@ int lugri_dispatch_resolve(lugri_service *svc, lugri_call *call, const char *nam
         return lugri_reply_fail(call->rb, LUGRE_EPERM, "session_id",
                                 "%s: session %u belongs to key %.8s... and was not created shared",
                                 name, s->id, s->owner); /* refused: not counted as use */
-    s->requests++;
-    s->last_used_ms = lugri_wall_ms();
+    lugri_session_count_request(s, lugri_wall_ms());
     call->session = s;
     return LUGRE_OK;
 }
@@ -275,7 +274,7 @@ int lugri_dispatch_as(lugri_service *svc, const uint8_t *in, size_t len, const l
     if (rc != LUGRE_OK) {
         svc->stats.errors++;
         if (call.session)
-            call.session->errors++;
+            lugri_session_count_error(call.session);
     }
     LOG_DEBUG(svc->log, "request %llu %s session %u: %s%s%s",
               (unsigned long long)rb.reply.request_id,

@@ -193,7 +193,7 @@ static int s_check(lugri_service *svc, lugri_call *call, s_item *it, Lugre__V1__
         lugri_service_touch(svc, it->s);
     if (rc != LUGRE_OK) {
         if (it->s)
-            it->s->errors++;
+            lugri_session_count_error(it->s);
         svc->stats.errors++; /* dispatch counts only the batch's own code, which is OK */
         return (r->error = s_error_copy(call->arena, &rb)) ? S_ANSWERED : -1;
     }
@@ -312,7 +312,7 @@ static int s_finish(lugri_service *svc, lugri_call *call, s_item *it, Lugre__V1_
                               it->rc, it->err);
     lugri_service_touch(svc, it->s);
     if (rc != LUGRE_OK) {
-        it->s->errors++;
+        lugri_session_count_error(it->s);
         svc->stats.errors++;
     }
     if (sub.cache_step) /* applied: what a Step would have got, for retries */

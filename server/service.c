@@ -185,7 +185,7 @@ static void s_step_failed(lugri_service *svc, lugri_session *s, const char *err)
     LOG_WARN(svc->log, "session %u: %s stopped at step %llu: %s", s->id,
              s->run == LUGRI_RUN_UNTIL ? "run" : "real-time advance",
              (unsigned long long)lugre_sim_step_index(s->sim), err);
-    s->errors++;
+    lugri_session_count_error(s);
     lugri_service_set_running(svc, s, LUGRI_RUN_NONE, UINT64_MAX);
 }
 
@@ -250,7 +250,7 @@ static void s_rt_visit(lugri_service *svc, lugri_session *s, double share_end)
         k++;
         step = lugre_sim_step_index(s->sim);
         if (s_now(svc) > lugri_session_rt_deadline_ms(s, step + 1)) {
-            s->deadline_misses++;
+            lugri_session_count_miss(s);
             svc->stats.deadline_misses++;
         }
     }

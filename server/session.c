@@ -116,6 +116,22 @@ void lugri_session_flush(lugri_session *s, lugri_sink *sink)
         (void)lugri_stream_flush(s->stream, s->ring, s->id, lugre_sim_config_version(s->sim), sink);
 }
 
+void lugri_session_count_request(lugri_session *s, uint64_t now_ms)
+{
+    s->requests++;
+    s->last_used_ms = now_ms;
+}
+
+void lugri_session_count_error(lugri_session *s)
+{
+    s->errors++;
+}
+
+void lugri_session_count_miss(lugri_session *s)
+{
+    s->deadline_misses++;
+}
+
 void lugri_session_reset(lugri_session *s, double now_mono_ms)
 {
     lugre_sim_reset(s->sim);

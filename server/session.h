@@ -144,6 +144,13 @@ void lugri_session_record(lugri_session *s, const lugre_step_out *out, lugri_sin
 /* Publishes whatever is pending (end of a request, end of a timer slice). */
 void lugri_session_flush(lugri_session *s, lugri_sink *sink);
 
+/* The counters, each written here only: a request the session took (and its use, which
+ * postpones idle expiry; now_ms Unix time), a request or step of it that failed, a real-time
+ * step taken after its successor was due. */
+void lugri_session_count_request(lugri_session *s, uint64_t now_ms);
+void lugri_session_count_error(lugri_session *s);
+void lugri_session_count_miss(lugri_session *s);
+
 /* Back to t = 0 (lugre_sim_reset); stops a Run; the trace sequence goes on. */
 void lugri_session_reset(lugri_session *s, double now_mono_ms);
 /* Swaps in another simulator (Restore); the old one is destroyed. */
