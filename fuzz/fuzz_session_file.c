@@ -71,7 +71,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
         Lugre__V1__Step st = LUGRE__V1__STEP__INIT;
         st.session_id = r.id;
-        st.expected_step = lugre_sim_step_index(s->sim);
+        st.expected_step = lugre_sim_step_index(lugri_session_sim(s));
         st.count = 2;
         q.request_id = r.has_last ? r.last_request_id : 5;
         q.client_id = r.has_last ? r.last_client_id : 0;

@@ -242,7 +242,8 @@ int main(int argc, char **argv)
     free(mrep);
     uint8_t *mfile;
     size_t mflen;
-    if (!made || !made->has_made || lugri_checkpoint_encode(made, &mfile, &mflen) != LUGRE_OK)
+    if (!made || !lugri_session_has_made(made) ||
+        lugri_checkpoint_encode(made, &mfile, &mflen) != LUGRE_OK)
         return 1;
     s_file("fuzz_session_file", "session_made", &zero, 1, mfile, mflen);
     free(mfile);

@@ -171,7 +171,7 @@ int lugri_checkpoint_restore(const lugri_checkpoint_scope *sc, uint32_t id, cons
         return rc == LUGRE_EINVAL ? LUGRE_EINVAL : rc;
     }
     lugri_session_hold(s, sc->budget, &acct, cost);
-    s->saved = 1;
+    lugri_session_marks_of(s)->saved = 1;
     /* a restart counts as a use: clients get to reconnect */
     if (lugri_session_from_record(s, &r, m.steps, lugri_wall_ms()) != LUGRE_OK) {
         lugri_session_destroy(&s);
@@ -186,7 +186,7 @@ int lugri_checkpoint_restore(const lugri_checkpoint_scope *sc, uint32_t id, cons
     if (r.has_made && sc->retry)
         (void)lugri_retry_cache_offer(sc->retry, &r.made_key, r.made_hash, r.made_reply,
                                       r.made_len);
-    uint64_t step = lugre_sim_step_index(s->sim);
+    uint64_t step = lugre_sim_step_index(lugri_session_sim(s));
     if (r.run == LUGRI_RUN_UNTIL && r.run_target > step)
         lugri_registry_set_running(sc->reg, s, LUGRI_RUN_UNTIL, r.run_target);
     else if (r.run == LUGRI_RUN_REALTIME && r.run_target > step)
@@ -228,8 +228,8 @@ int lugri_checkpoint_open(lugri_checkpoint **out, const lugre_server_config *cfg
 static void s_removed(void *ud, lugri_session *s)
 {
     lugri_checkpoint *ck = ud;
-    s->dirty = 0;
-    (void)lugri_persist_remove(ck->persist, s->id);
+    lugri_session_marks_of(s)->dirty = 0;
+    (void)lugri_persist_remove(ck->persist, lugri_session_id(s));
 }
 
 static int s_reserve(void *ud, uint32_t next_id, uint64_t *limit)
@@ -330,19 +330,21 @@ static void s_write_now(lugri_checkpoint *ck, lugri_session *s)
     size_t len;
     int rc = lugri_checkpoint_encode(s, &file, &len);
     if (rc == LUGRE_OK)
-        rc = lugri_persist_put(ck->persist, s->id, file, len);
+        rc = lugri_persist_put(ck->persist, lugri_session_id(s), file, len);
     if (rc != LUGRE_OK)
-        LOG_ERROR(ck->log, "state: session %u not saved: %s", s->id, lugre_strerror(rc));
-    s->saved = 1;
+        LOG_ERROR(ck->log, "state: session %u not saved: %s", lugri_session_id(s),
+                  lugre_strerror(rc));
+    lugri_session_marks_of(s)->saved = 1;
 }
 
 void lugri_checkpoint_touch(lugri_checkpoint *ck, lugri_session *s)
 {
-    if (!s->saved) { /* a new session: on disk within the writer's latency, not an interval */
+    /* a new session: on disk within the writer's latency, not an interval */
+    if (!lugri_session_marks_of(s)->saved) {
         s_write_now(ck, s);
         return;
     }
-    if (s->dirty)
+    if (lugri_session_marks_of(s)->dirty)
         return;
     if (ck->ndirty == ck->capdirty) {
         size_t nc = ck->capdirty ? ck->capdirty * 2 : 256;
@@ -352,8 +354,8 @@ void lugri_checkpoint_touch(lugri_checkpoint *ck, lugri_session *s)
         ck->dirty = nd;
         ck->capdirty = nc;
     }
-    ck->dirty[ck->ndirty++] = s->id;
-    s->dirty = 1;
+    ck->dirty[ck->ndirty++] = lugri_session_id(s);
+    lugri_session_marks_of(s)->dirty = 1;
 }
 
 /* Encodes and queues dirty[pass_pos..pass_end) until done or past the deadline (<= 0: none).
@@ -363,22 +365,23 @@ static int s_encode_some(lugri_checkpoint *ck, const lugri_checkpoint_scope *sc,
     unsigned k = 0;
     while (ck->pass_pos < ck->pass_end) {
         lugri_session *s = lugri_registry_get(sc->reg, ck->dirty[ck->pass_pos++]);
-        if (!s || !s->dirty)
+        if (!s || !lugri_session_marks_of(s)->dirty)
             continue; /* destroyed, or already written */
         uint8_t *file;
         size_t len;
         int rc = lugri_checkpoint_encode(s, &file, &len);
-        s->dirty = 0;
-        s->saved = 1;
+        lugri_session_marks_of(s)->dirty = 0;
+        lugri_session_marks_of(s)->saved = 1;
         if (rc != LUGRE_OK) {
-            LOG_ERROR(ck->log, "state: session %u not saved: %s", s->id, lugre_strerror(rc));
+            LOG_ERROR(ck->log, "state: session %u not saved: %s", lugri_session_id(s),
+                      lugre_strerror(rc));
             continue;
         }
-        if (lugri_persist_put(ck->persist, s->id, file, len) == LUGRE_OK) {
+        if (lugri_persist_put(ck->persist, lugri_session_id(s), file, len) == LUGRE_OK) {
             ck->pass_sessions++;
         } else { /* out of memory for the queue: said, and tried again at the next pass */
-            LOG_ERROR(ck->log, "state: session %u not queued for writing", s->id);
-            s->dirty = 1;
+            LOG_ERROR(ck->log, "state: session %u not queued for writing", lugri_session_id(s));
+            lugri_session_marks_of(s)->dirty = 1;
         }
         if (deadline > 0 && ++k % TIME_CHECK_EVERY == 0 && lugri_mono_ms() >= deadline)
             break;

@@ -112,10 +112,12 @@ int lugri_dispatch_resolve(lugri_service *svc, lugri_call *call, const char *nam
         return lugri_reply_fail(call->rb, LUGRE_ENOTFOUND, "session_id",
                                 "%s: no session %u (destroyed, expired or never created)", name,
                                 sid);
-    if (owner_only && key[0] && !s->shared && s->owner[0] && strcmp(s->owner, key) != 0)
+    if (owner_only && key[0] && !lugri_session_shared(s) && lugri_session_owner(s)[0] &&
+        strcmp(lugri_session_owner(s), key) != 0)
         return lugri_reply_fail(call->rb, LUGRE_EPERM, "session_id",
                                 "%s: session %u belongs to key %.8s... and was not created shared",
-                                name, s->id, s->owner); /* refused: not counted as use */
+                                name, lugri_session_id(s),
+                                lugri_session_owner(s)); /* refused: not counted as use */
     lugri_session_count_request(s, lugri_wall_ms());
     call->session = s;
     return LUGRE_OK;
@@ -278,7 +280,8 @@ int lugri_dispatch_as(lugri_service *svc, const uint8_t *in, size_t len, const l
     }
     LOG_DEBUG(svc->log, "request %llu %s session %u: %s%s%s",
               (unsigned long long)rb.reply.request_id,
-              e ? lugri_dispatch_name(req->body_case) : "?", call.session ? call.session->id : 0,
+              e ? lugri_dispatch_name(req->body_case) : "?",
+              call.session ? lugri_session_id(call.session) : 0,
               rc == LUGRE_OK ? "ok" : lugre_strerror(rc), rc == LUGRE_OK ? "" : ": ",
               rc == LUGRE_OK ? "" : rb.message);
     int prc = s_pack(svc, &call, out, outlen);

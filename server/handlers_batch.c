@@ -126,7 +126,7 @@ static void s_compute(void *ctx, size_t k)
 {
     s_batch *b = ctx;
     s_item *it = &b->items[b->todo[k]];
-    lugre_sim *sim = it->s->sim;
+    lugre_sim *sim = lugri_session_sim(it->s);
     it->got = 0;
     if (k > 0 && lugri_mono_ms() >= b->pass_end)
         return; /* its turn in the next pass, after the real-time sessions due */

@@ -31,7 +31,7 @@ int lugri_h_snapshot(lugri_service *svc, lugri_call *call)
     r->snapshot.data = copy;
     r->snapshot.len = len;
     r->format_version = LUGRI_SNAPSHOT_FORMAT;
-    r->step_index = lugre_sim_step_index(s->sim);
+    r->step_index = lugre_sim_step_index(lugri_session_sim(s));
     call->rb->reply.body_case = LUGRE__V1__REPLY__BODY_SNAPSHOT;
     call->rb->reply.snapshot = r;
     return LUGRE_OK;
@@ -81,8 +81,8 @@ int lugri_h_restore(lugri_service *svc, lugri_call *call)
             return rc;
         if ((rc = lugri_h_new_session(svc, call, &sv.model, &sv.opts, &so, &sv, &s)) != LUGRE_OK)
             return rc;
-        LOG_DEBUG(svc->log, "session %u restored from a snapshot of session %u at step %llu", s->id,
-                  m.source_id, (unsigned long long)sv.step_index);
+        LOG_DEBUG(svc->log, "session %u restored from a snapshot of session %u at step %llu",
+                  lugri_session_id(s), m.source_id, (unsigned long long)sv.step_index);
         call->session = s;
         return lugri_h_session_reply(call, s, LUGRE__V1__REPLY__BODY_RESTORE);
     }
@@ -99,14 +99,16 @@ int lugri_h_restore(lugri_service *svc, lugri_call *call)
         LOG_WARN(svc->log,
                  "session %u: a snapshot restored not bit for bit: %s; it continues from its "
                  "state (docs/state.md)",
-                 s->id, lugre_inexact_text(lugre_sim_inexact(sim)));
+                 lugri_session_id(s), lugre_inexact_text(lugre_sim_inexact(sim)));
     lugri_session_flush(s, &svc->sink);
-    if (s->run == LUGRI_RUN_UNTIL)
+    if (lugri_session_sched_get(s)->run == LUGRI_RUN_UNTIL)
         lugri_service_set_running(svc, s, LUGRI_RUN_NONE, UINT64_MAX);
     lugri_session_replace_sim(s, &sim);
-    if (s->run == LUGRI_RUN_REALTIME) /* the clock restarts from the restored step */
-        lugri_service_set_running(svc, s, LUGRI_RUN_REALTIME, s->run_target);
-    LOG_DEBUG(svc->log, "session %u restored in place to step %llu", s->id,
+    if (lugri_session_sched_get(s)->run ==
+        LUGRI_RUN_REALTIME) /* the clock restarts from the restored step */
+        lugri_service_set_running(svc, s, LUGRI_RUN_REALTIME,
+                                  lugri_session_sched_get(s)->run_target);
+    LOG_DEBUG(svc->log, "session %u restored in place to step %llu", lugri_session_id(s),
               (unsigned long long)sv.step_index);
     return lugri_h_session_reply(call, s, LUGRE__V1__REPLY__BODY_RESTORE);
 }
@@ -117,15 +119,15 @@ int lugri_h_read_trace(lugri_service *svc, lugri_call *call)
 {
     const lugri_session *s = call->session;
     const Lugre__V1__ReadTrace *rt = call->req->read_trace;
-    if (!s->ring)
+    if (!lugri_session_ring(s))
         return lugri_reply_fail(call->rb, LUGRE_ESTATE, "session_id",
                                 "session %u keeps no trace (Create it with stream.enabled or "
                                 "ring_capacity)",
-                                s->id);
-    if (rt->from_seq > s->ring->next_seq)
+                                lugri_session_id(s));
+    if (rt->from_seq > lugri_session_ring(s)->next_seq)
         return lugri_reply_fail(
             call->rb, LUGRE_EINVAL, "from_seq", "from_seq %llu is beyond next_seq %llu",
-            (unsigned long long)rt->from_seq, (unsigned long long)s->ring->next_seq);
+            (unsigned long long)rt->from_seq, (unsigned long long)lugri_session_ring(s)->next_seq);
     size_t max = svc->cfg.max_samples_per_batch;
     if (rt->max_samples && rt->max_samples < max)
         max = rt->max_samples;
@@ -134,15 +136,16 @@ int lugri_h_read_trace(lugri_service *svc, lugri_call *call)
     if (!r || !tb)
         return lugri_reply_nomem(call->rb);
     lugre__v1__read_trace_reply__init(r);
-    if (lugri_stream_read(s->ring, s->id, rt->from_seq, max, tb, call->arena) != LUGRE_OK)
+    if (lugri_stream_read(lugri_session_ring(s), lugri_session_id(s), rt->from_seq, max, tb,
+                          call->arena) != LUGRE_OK)
         return lugri_reply_nomem(call->rb);
     if (tb->n_t == 0) {
-        tb->step_index = lugre_sim_step_index(s->sim);
-        tb->config_version = lugre_sim_config_version(s->sim);
+        tb->step_index = lugre_sim_step_index(lugri_session_sim(s));
+        tb->config_version = lugre_sim_config_version(lugri_session_sim(s));
     }
     r->batch = tb;
-    r->oldest_seq = lugri_ring_oldest(s->ring);
-    r->next_seq = s->ring->next_seq;
+    r->oldest_seq = lugri_ring_oldest(lugri_session_ring(s));
+    r->next_seq = lugri_session_ring(s)->next_seq;
     call->rb->reply.body_case = LUGRE__V1__REPLY__BODY_READ_TRACE;
     call->rb->reply.read_trace = r;
     return LUGRE_OK;
@@ -163,9 +166,9 @@ int lugri_h_linearize(lugri_service *svc, lugri_call *call)
         if ((q->preset && q->preset[0]) || q->n_params)
             return lugri_reply_fail(call->rb, LUGRE_EINVAL, "preset",
                                     "give a session_id or a preset with params, not both");
-        p = *lugre_sim_params(s->sim);
-        in = *lugre_sim_inputs(s->sim);
-        lugre_sim_state(s->sim, &st);
+        p = *lugre_sim_params(lugri_session_sim(s));
+        in = *lugre_sim_inputs(lugri_session_sim(s));
+        lugre_sim_state(lugri_session_sim(s), &st);
     } else {
         lugre_model m;
         const char *preset = q->preset && q->preset[0] ? q->preset : "paper-fig4";

@@ -20,27 +20,27 @@ Lugre__V1__SessionInfo *lugri_h_session_info(lugri_arena *a, const lugri_session
     if (!m)
         return NULL;
     lugre__v1__session_info__init(m);
-    m->id = s->id;
-    m->label = lugri_arena_strdup(a, s->label);
-    m->preset = lugri_arena_strdup(a, s->preset);
-    m->owner = lugri_arena_strdup(a, s->owner); /* "" without CURVE */
+    m->id = lugri_session_id(s);
+    m->label = lugri_arena_strdup(a, lugri_session_label(s));
+    m->preset = lugri_arena_strdup(a, lugri_session_preset(s));
+    m->owner = lugri_arena_strdup(a, lugri_session_owner(s)); /* "" without CURVE */
     if (!m->label || !m->preset || !m->owner)
         return NULL;
-    m->created_ms = s->created_ms;
-    m->last_used_ms = s->last_used_ms;
-    m->idle_timeout_s = s->idle_timeout_s;
-    m->mode =
-        s->mode == LUGRI_SESSION_REALTIME ? LUGRE__V1__MODE__REALTIME : LUGRE__V1__MODE__LOCKSTEP;
-    m->realtime_factor = s->rt_factor;
-    m->step_index = lugre_sim_step_index(s->sim);
-    m->t = lugre_sim_time(s->sim);
-    m->config_version = lugre_sim_config_version(s->sim);
-    m->running = s->run != LUGRI_RUN_NONE;
-    m->shared = s->shared != 0;
-    m->dt = lugre_sim_opts(s->sim)->dt;
-    if (s->run == LUGRI_RUN_REALTIME) {
-        m->realtime_epoch_ms = s->rt_wall0_ms;
-        m->realtime_epoch_step = s->rt_step0;
+    m->created_ms = lugri_session_created_ms(s);
+    m->last_used_ms = lugri_session_last_used_ms(s);
+    m->idle_timeout_s = lugri_session_idle_timeout_s(s);
+    m->mode = lugri_session_mode_of(s) == LUGRI_SESSION_REALTIME ? LUGRE__V1__MODE__REALTIME
+                                                                 : LUGRE__V1__MODE__LOCKSTEP;
+    m->realtime_factor = lugri_session_rt_factor(s);
+    m->step_index = lugre_sim_step_index(lugri_session_sim(s));
+    m->t = lugre_sim_time(lugri_session_sim(s));
+    m->config_version = lugre_sim_config_version(lugri_session_sim(s));
+    m->running = lugri_session_sched_get(s)->run != LUGRI_RUN_NONE;
+    m->shared = lugri_session_shared(s) != 0;
+    m->dt = lugre_sim_opts(lugri_session_sim(s))->dt;
+    if (lugri_session_sched_get(s)->run == LUGRI_RUN_REALTIME) {
+        m->realtime_epoch_ms = lugri_session_sched_get(s)->rt_wall0_ms;
+        m->realtime_epoch_step = lugri_session_sched_get(s)->rt_step0;
     }
     return m;
 }
@@ -163,7 +163,7 @@ int lugri_h_new_session(lugri_service *svc, lugri_call *call, const lugre_model 
         lugri_budget_release(svc->budget, &acct, cost);
     if (rc == LUGRE_OK) {
         lugri_session_hold(s, svc->budget, &acct, cost); /* given back when s is destroyed */
-        snprintf(s->owner, sizeof s->owner, "%s", call->owner ? call->owner : "");
+        lugri_session_set_owner(s, call->owner ? call->owner : "");
         rc = lugri_registry_add(svc->reg, s, call->client, err, sizeof err);
     }
     if (rc != LUGRE_OK) {
@@ -267,8 +267,8 @@ int lugri_h_destroy(lugri_service *svc, lugri_call *call)
         lugri_h_session_reply(call, s, LUGRE__V1__REPLY__BODY_DESTROY); /* copies the strings */
     if (rc != LUGRE_OK)
         return rc;
-    LOG_DEBUG(svc->log, "session %u destroyed at step %llu", s->id,
-              (unsigned long long)lugre_sim_step_index(s->sim));
+    LOG_DEBUG(svc->log, "session %u destroyed at step %llu", lugri_session_id(s),
+              (unsigned long long)lugre_sim_step_index(lugri_session_sim(s)));
     lugri_service_drop_session(svc, s);
     call->session = NULL;
     return LUGRE_OK;
@@ -311,16 +311,16 @@ static Lugre__V1__Counters *s_counters(lugri_arena *a, const lugri_session *s)
         return NULL;
     lugre__v1__counters__init(c);
     lugre_work w;
-    lugre_sim_work(s->sim, &w);
-    c->steps = s->steps;
-    c->requests = s->requests;
-    c->errors = s->errors;
+    lugre_sim_work(lugri_session_sim(s), &w);
+    c->steps = lugri_session_steps(s);
+    c->requests = lugri_session_requests(s);
+    c->errors = lugri_session_errors(s);
     c->solver_steps = w.steps;
     c->rhs_evals = w.rhs_evals;
     c->jac_evals = w.jac_evals;
-    c->samples_published = s->stream ? s->stream->published : 0;
+    c->samples_published = lugri_session_stream(s) ? lugri_session_stream(s)->published : 0;
     c->next_seq = lugri_session_next_seq(s);
-    c->deadline_misses = s->deadline_misses;
+    c->deadline_misses = lugri_session_deadline_misses(s);
     return c;
 }
 
@@ -336,17 +336,17 @@ int lugri_h_get(lugri_service *svc, lugri_call *call)
     lugre_state st;
     lugre_outputs y;
     lugre_metrics m;
-    lugre_sim_state(s->sim, &st);
-    lugre_sim_outputs(s->sim, &y);
-    lugre_sim_metrics(s->sim, &m);
+    lugre_sim_state(lugri_session_sim(s), &st);
+    lugre_sim_outputs(lugri_session_sim(s), &y);
+    lugre_sim_metrics(lugri_session_sim(s), &m);
     r->info = lugri_h_session_info(a, s);
-    r->params = lugri_pb_params(a, lugre_sim_model(s->sim), &r->n_params);
-    r->inputs = lugri_pb_inputs(a, lugre_sim_inputs(s->sim));
+    r->params = lugri_pb_params(a, lugre_sim_model(lugri_session_sim(s)), &r->n_params);
+    r->inputs = lugri_pb_inputs(a, lugre_sim_inputs(lugri_session_sim(s)));
     r->state = lugri_pb_state(a, &st);
     r->outputs = lugri_pb_outputs(a, &y);
     r->metrics = lugri_pb_metrics(a, &m);
     r->counters = s_counters(a, s);
-    r->solver = lugri_pb_solver(a, lugre_sim_opts(s->sim));
+    r->solver = lugri_pb_solver(a, lugre_sim_opts(lugri_session_sim(s)));
     if (!r->info || !r->params || !r->inputs || !r->state || !r->outputs || !r->metrics ||
         !r->counters || !r->solver)
         return lugri_reply_nomem(call->rb);
@@ -367,7 +367,7 @@ int lugri_h_stats(lugri_service *svc, lugri_call *call)
     size_t cursor = 0;
     lugri_session *s;
     while ((s = lugri_registry_next(svc->reg, &cursor))) {
-        published += s->stream ? s->stream->published : 0;
+        published += lugri_session_stream(s) ? lugri_session_stream(s)->published : 0;
         ring += lugri_session_ring_bytes(s);
     }
     r->sessions = lugri_registry_count(svc->reg);

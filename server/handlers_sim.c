@@ -18,7 +18,7 @@ int lugri_h_configure(lugri_service *svc, lugri_call *call)
         return lugri_reply_fail(call->rb, LUGRE_EINVAL, "params", "an empty patch changes nothing");
     /* patch on top of what the next step will use: a pending patch replaces the model's */
     lugre_sim_saved sv;
-    lugre_sim_save(s->sim, &sv);
+    lugre_sim_save(lugri_session_sim(s), &sv);
     lugre_model m = sv.model;
     if (sv.has_pending)
         m.p = sv.pending;
@@ -27,7 +27,7 @@ int lugri_h_configure(lugri_service *svc, lugri_call *call)
     if (rc != LUGRE_OK)
         return lugri_reply_fail(call->rb, rc, field, "%s", err);
     uint32_t version = 0;
-    rc = lugre_sim_configure(s->sim, &m.p, &version, err, sizeof err);
+    rc = lugre_sim_configure(lugri_session_sim(s), &m.p, &version, err, sizeof err);
     if (rc != LUGRE_OK)
         return lugri_reply_fail(call->rb, rc, "params", "%s", err);
     Lugre__V1__ConfigureReply *r = LUGRI_ARENA_NEW(call->arena, Lugre__V1__ConfigureReply);
@@ -35,7 +35,7 @@ int lugri_h_configure(lugri_service *svc, lugri_call *call)
         return lugri_reply_nomem(call->rb);
     lugre__v1__configure_reply__init(r);
     r->config_version = version;
-    r->effective_step = lugre_sim_step_index(s->sim) + 1;
+    r->effective_step = lugre_sim_step_index(lugri_session_sim(s)) + 1;
     call->rb->reply.body_case = LUGRE__V1__REPLY__BODY_CONFIGURE;
     call->rb->reply.configure = r;
     return LUGRE_OK;
@@ -52,7 +52,7 @@ int lugri_h_set_inputs(lugri_service *svc, lugri_call *call)
     if (!r)
         return lugri_reply_nomem(call->rb);
     lugre__v1__set_inputs_reply__init(r);
-    r->effective_step = lugre_sim_step_index(s->sim) + 1;
+    r->effective_step = lugre_sim_step_index(lugri_session_sim(s)) + 1;
     call->rb->reply.body_case = LUGRE__V1__REPLY__BODY_SET_INPUTS;
     call->rb->reply.set_inputs = r;
     return LUGRE_OK;
@@ -81,7 +81,7 @@ int lugri_h_step(lugri_service *svc, lugri_call *call)
             rc = LUGRE_ELIMIT;
             break;
         }
-        rc = lugre_sim_step(call->session->sim, &out, err, sizeof err);
+        rc = lugre_sim_step(lugri_session_sim(call->session), &out, err, sizeof err);
         if (rc != LUGRE_OK)
             break;
         lugri_step_record(svc, call, &ev, &out);
@@ -108,11 +108,12 @@ int lugri_h_run(lugri_service *svc, lugri_call *call)
 {
     lugri_session *s = call->session;
     const Lugre__V1__Run *run = call->req->run;
-    uint64_t step = lugre_sim_step_index(s->sim);
-    double dt = lugre_sim_opts(s->sim)->dt, t = lugre_sim_time(s->sim);
+    uint64_t step = lugre_sim_step_index(lugri_session_sim(s));
+    double dt = lugre_sim_opts(lugri_session_sim(s))->dt, t = lugre_sim_time(lugri_session_sim(s));
     if (run->stop) {
-        if (s->run != LUGRI_RUN_NONE)
-            LOG_DEBUG(svc->log, "session %u stopped at step %llu", s->id, (unsigned long long)step);
+        if (lugri_session_sched_get(s)->run != LUGRI_RUN_NONE)
+            LOG_DEBUG(svc->log, "session %u stopped at step %llu", lugri_session_id(s),
+                      (unsigned long long)step);
         lugri_service_set_running(svc, s, LUGRI_RUN_NONE, UINT64_MAX);
         return s_run_reply(call, step, dt);
     }
@@ -124,7 +125,7 @@ int lugri_h_run(lugri_service *svc, lugri_call *call)
                                 "until = %g is more than 9e15 steps of dt = %g away", run->until,
                                 dt);
     uint64_t target = (uint64_t)ceil(run->until / dt - 1e-9);
-    if (s->mode == LUGRI_SESSION_REALTIME) {
+    if (lugri_session_mode_of(s) == LUGRI_SESSION_REALTIME) {
         /* real time: (re)start the clock; until 0 means no end */
         uint64_t end = run->until == 0 ? UINT64_MAX : target;
         if (end <= step)
@@ -146,12 +147,14 @@ int lugri_h_run(lugri_service *svc, lugri_call *call)
 int lugri_h_reset(lugri_service *svc, lugri_call *call)
 {
     lugri_session *s = call->session;
-    if (s->run == LUGRI_RUN_UNTIL)
+    if (lugri_session_sched_get(s)->run == LUGRI_RUN_UNTIL)
         lugri_service_set_running(svc, s, LUGRI_RUN_NONE, UINT64_MAX);
     lugri_session_flush(s, &svc->sink);
     lugri_session_reset(s, lugri_mono_ms());
-    if (s->run == LUGRI_RUN_REALTIME) /* its clock restarts at step 0: a new deadline */
-        lugri_service_set_running(svc, s, LUGRI_RUN_REALTIME, s->run_target);
+    if (lugri_session_sched_get(s)->run ==
+        LUGRI_RUN_REALTIME) /* its clock restarts at step 0: a new deadline */
+        lugri_service_set_running(svc, s, LUGRI_RUN_REALTIME,
+                                  lugri_session_sched_get(s)->run_target);
     Lugre__V1__SessionReply *r = LUGRI_ARENA_NEW(call->arena, Lugre__V1__SessionReply);
     if (!r)
         return lugri_reply_nomem(call->rb);

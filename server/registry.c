@@ -11,6 +11,12 @@
 #include "hash.h"
 #include "registry.h"
 
+/* The session's scheduling part (session.h), which this module and service.c write. */
+static lugri_session_sched *s_q(lugri_session *s)
+{
+    return lugri_session_sched_of(s);
+}
+
 struct lugri_quota {
     lugri_quota *next; /* hash chain */
     uint32_t sessions;
@@ -209,7 +215,7 @@ static int s_grow(lugri_registry *r)
         lugri_session *s = r->slots[i];
         if (!s)
             continue;
-        size_t h = s_hash_id(s->id, nc);
+        size_t h = s_hash_id(lugri_session_id(s), nc);
         while (ns[h])
             h = (h + 1) & (nc - 1);
         ns[h] = s;
@@ -227,8 +233,8 @@ int lugri_registry_add(lugri_registry *r, lugri_session *s, const char *client_k
     int rc = lugri_registry_check_quota(r, key, err, errlen);
     if (rc != LUGRE_OK)
         return rc;
-    if (s->id == 0 || lugri_registry_get(r, s->id)) {
-        snprintf(err, errlen, "session id %u is not free", s->id);
+    if (lugri_session_id(s) == 0 || lugri_registry_get(r, lugri_session_id(s))) {
+        snprintf(err, errlen, "session id %u is not free", lugri_session_id(s));
         return LUGRE_EINTERNAL;
     }
     if (((size_t)(r->count + 1) * 2 > r->cap && s_grow(r) != LUGRE_OK) ||
@@ -242,8 +248,8 @@ int lugri_registry_add(lugri_registry *r, lugri_session *s, const char *client_k
         return LUGRE_ENOMEM;
     }
     c->sessions++;
-    s->client = c;
-    size_t h = s_hash_id(s->id, r->cap);
+    s_q(s)->client = c;
+    size_t h = s_hash_id(lugri_session_id(s), r->cap);
     while (r->slots[h])
         h = (h + 1) & (r->cap - 1);
     r->slots[h] = s;
@@ -259,7 +265,7 @@ lugri_session *lugri_registry_get(const lugri_registry *r, uint32_t id)
         lugri_session *s = r->slots[h];
         if (!s)
             return NULL;
-        if (s->id == id)
+        if (lugri_session_id(s) == id)
             return s;
     }
 }
@@ -269,7 +275,7 @@ lugri_session *lugri_registry_remove(lugri_registry *r, uint32_t id)
     if (id == 0)
         return NULL;
     size_t h = s_hash_id(id, r->cap);
-    while (r->slots[h] && r->slots[h]->id != id)
+    while (r->slots[h] && lugri_session_id(r->slots[h]) != id)
         h = (h + 1) & (r->cap - 1);
     lugri_session *s = r->slots[h];
     if (!s)
@@ -278,7 +284,7 @@ lugri_session *lugri_registry_remove(lugri_registry *r, uint32_t id)
      * them reachable from their home slot */
     size_t hole = h;
     for (size_t j = (h + 1) & (r->cap - 1); r->slots[j]; j = (j + 1) & (r->cap - 1)) {
-        size_t home = s_hash_id(r->slots[j]->id, r->cap);
+        size_t home = s_hash_id(lugri_session_id(r->slots[j]), r->cap);
         int movable = hole <= j ? (home <= hole || home > j) : (home <= hole && home > j);
         if (movable) {
             r->slots[hole] = r->slots[j];
@@ -290,8 +296,8 @@ lugri_session *lugri_registry_remove(lugri_registry *r, uint32_t id)
     if (r->hooks.removed)
         r->hooks.removed(r->hooks.ud, s);
     lugri_registry_set_active(r, s, 0);
-    s_client_release(r, s->client);
-    s->client = NULL;
+    s_client_release(r, s_q(s)->client);
+    s_q(s)->client = NULL;
     return s;
 }
 
@@ -302,7 +308,8 @@ uint32_t lugri_registry_count(const lugri_registry *r)
 
 const char *lugri_registry_client_key(const lugri_session *s)
 {
-    return s->client ? s->client->key : "";
+    const lugri_quota *c = lugri_session_sched_get(s)->client;
+    return c ? c->key : "";
 }
 
 uint32_t lugri_registry_client_count(const lugri_registry *r, const char *client_key)
@@ -326,16 +333,16 @@ lugri_session *lugri_registry_next(const lugri_registry *r, size_t *cursor)
 /* A new Run or client joins at the end of its ring's round: just before the current one. */
 static void s_batch_add(lugri_registry *r, lugri_session *s)
 {
-    lugri_quota *c = s->client;
-    if (s->in_batch || !c)
+    lugri_quota *c = s_q(s)->client;
+    if (s_q(s)->in_batch || !c)
         return;
     if (c->bat_cur) {
-        s->bat_next = c->bat_cur;
-        s->bat_prev = c->bat_cur->bat_prev;
-        s->bat_prev->bat_next = s;
-        c->bat_cur->bat_prev = s;
+        s_q(s)->bat_next = c->bat_cur;
+        s_q(s)->bat_prev = s_q(c->bat_cur)->bat_prev;
+        s_q(s_q(s)->bat_prev)->bat_next = s;
+        s_q(c->bat_cur)->bat_prev = s;
     } else {
-        s->bat_prev = s->bat_next = s;
+        s_q(s)->bat_prev = s_q(s)->bat_next = s;
         c->bat_cur = s;
         if (r->bq_cur) {
             c->bq_next = r->bq_cur;
@@ -349,14 +356,14 @@ static void s_batch_add(lugri_registry *r, lugri_session *s)
         r->nbatch_clients++;
     }
     c->nbatch++;
-    s->in_batch = 1;
+    s_q(s)->in_batch = 1;
     r->nbatch++;
 }
 
 static void s_batch_remove(lugri_registry *r, lugri_session *s)
 {
-    lugri_quota *c = s->client;
-    if (!s->in_batch)
+    lugri_quota *c = s_q(s)->client;
+    if (!s_q(s)->in_batch)
         return;
     if (--c->nbatch == 0) {
         c->bat_cur = NULL;
@@ -371,13 +378,13 @@ static void s_batch_remove(lugri_registry *r, lugri_session *s)
         c->bq_prev = c->bq_next = NULL;
         r->nbatch_clients--;
     } else {
-        s->bat_prev->bat_next = s->bat_next;
-        s->bat_next->bat_prev = s->bat_prev;
+        s_q(s_q(s)->bat_prev)->bat_next = s_q(s)->bat_next;
+        s_q(s_q(s)->bat_next)->bat_prev = s_q(s)->bat_prev;
         if (c->bat_cur == s)
-            c->bat_cur = s->bat_next;
+            c->bat_cur = s_q(s)->bat_next;
     }
-    s->bat_prev = s->bat_next = NULL;
-    s->in_batch = 0;
+    s_q(s)->bat_prev = s_q(s)->bat_next = NULL;
+    s_q(s)->in_batch = 0;
     r->nbatch--;
 }
 
@@ -387,7 +394,7 @@ lugri_session *lugri_registry_batch_next(lugri_registry *r)
     if (!c)
         return NULL;
     lugri_session *s = c->bat_cur;
-    c->bat_cur = s->bat_next;
+    c->bat_cur = s_q(s)->bat_next;
     c->slices++;
     r->bq_cur = c->bq_next;
     return s;
@@ -413,25 +420,25 @@ uint64_t lugri_registry_client_slices(const lugri_registry *r, const char *clien
 
 void lugri_registry_set_active(lugri_registry *r, lugri_session *s, int active)
 {
-    if (active && !s->in_active) {
-        s->act_prev = NULL;
-        s->act_next = r->active;
+    if (active && !s_q(s)->in_active) {
+        s_q(s)->act_prev = NULL;
+        s_q(s)->act_next = r->active;
         if (r->active)
-            r->active->act_prev = s;
+            s_q(r->active)->act_prev = s;
         r->active = s;
-        s->in_active = 1;
+        s_q(s)->in_active = 1;
         r->nactive++;
-    } else if (!active && s->in_active) {
-        lugri_deadline_heap_remove(&r->due, &s->rt_deadline);
+    } else if (!active && s_q(s)->in_active) {
+        lugri_deadline_heap_remove(&r->due, &s_q(s)->rt_deadline);
         s_batch_remove(r, s);
-        if (s->act_prev)
-            s->act_prev->act_next = s->act_next;
+        if (s_q(s)->act_prev)
+            s_q(s_q(s)->act_prev)->act_next = s_q(s)->act_next;
         else
-            r->active = s->act_next;
-        if (s->act_next)
-            s->act_next->act_prev = s->act_prev;
-        s->act_prev = s->act_next = NULL;
-        s->in_active = 0;
+            r->active = s_q(s)->act_next;
+        if (s_q(s)->act_next)
+            s_q(s_q(s)->act_next)->act_prev = s_q(s)->act_prev;
+        s_q(s)->act_prev = s_q(s)->act_next = NULL;
+        s_q(s)->in_active = 0;
         r->nactive--;
     }
 }
@@ -450,12 +457,12 @@ uint32_t lugri_registry_active_count(const lugri_registry *r)
 void lugri_registry_schedule(lugri_registry *r, lugri_session *s, int64_t due_ns)
 {
     lugri_registry_set_active(r, s, 1);
-    (void)lugri_deadline_heap_set(&r->due, &s->rt_deadline, due_ns); /* room: registry_add */
+    (void)lugri_deadline_heap_set(&r->due, &s_q(s)->rt_deadline, due_ns); /* room: registry_add */
 }
 
 void lugri_registry_unschedule(lugri_registry *r, lugri_session *s)
 {
-    lugri_deadline_heap_remove(&r->due, &s->rt_deadline);
+    lugri_deadline_heap_remove(&r->due, &s_q(s)->rt_deadline);
 }
 
 lugri_session *lugri_registry_next_due(const lugri_registry *r, int64_t *due_ns)
@@ -465,7 +472,7 @@ lugri_session *lugri_registry_next_due(const lugri_registry *r, int64_t *due_ns)
         return NULL;
     if (due_ns)
         *due_ns = d->due_ns;
-    return (lugri_session *)(void *)((char *)d - offsetof(lugri_session, rt_deadline));
+    return lugri_session_of_deadline(d);
 }
 
 uint32_t lugri_registry_scheduled_count(const lugri_registry *r)
@@ -483,16 +490,18 @@ uint32_t lugri_registry_expire(lugri_registry *r, uint64_t now_ms, const lugri_l
         size_t n = 0, cursor = 0;
         lugri_session *s;
         while (n < 256 && (s = lugri_registry_next(r, &cursor))) {
-            uint64_t limit = (uint64_t)s->idle_timeout_s * 1000u;
-            if (limit && now_ms >= s->last_used_ms && now_ms - s->last_used_ms >= limit)
-                ids[n++] = s->id;
+            uint64_t limit = (uint64_t)lugri_session_idle_timeout_s(s) * 1000u;
+            if (limit && now_ms >= lugri_session_last_used_ms(s) &&
+                now_ms - lugri_session_last_used_ms(s) >= limit)
+                ids[n++] = lugri_session_id(s);
         }
         for (size_t i = 0; i < n; i++) {
             lugri_session *x = lugri_registry_remove(r, ids[i]);
             if (!x)
                 continue;
-            LOG_INFO(log, "session %u (%s) expired after %u s idle", x->id,
-                     x->label[0] ? x->label : "no label", x->idle_timeout_s);
+            LOG_INFO(log, "session %u (%s) expired after %u s idle", lugri_session_id(x),
+                     lugri_session_label(x)[0] ? lugri_session_label(x) : "no label",
+                     lugri_session_idle_timeout_s(x));
             lugri_session_destroy(&x);
             expired++;
         }
@@ -509,15 +518,15 @@ static int64_t s_ns(double ms)
 void lugri_registry_set_running(lugri_registry *r, lugri_session *s, lugri_run_kind run,
                                 uint64_t target)
 {
-    s->run = run;
-    s->run_target = target;
-    s->rt_lagging = 0;
+    s_q(s)->run = run;
+    s_q(s)->run_target = target;
+    s_q(s)->rt_lagging = 0;
     if (run != LUGRI_RUN_UNTIL)
         s_batch_remove(r, s);
     if (run == LUGRI_RUN_REALTIME) {
-        s->rt_wall0_ms = lugri_mono_ms();
-        s->rt_step0 = lugre_sim_step_index(s->sim);
-        lugri_registry_schedule(r, s, s_ns(lugri_session_rt_deadline_ms(s, s->rt_step0 + 1)));
+        s_q(s)->rt_wall0_ms = lugri_mono_ms();
+        s_q(s)->rt_step0 = lugre_sim_step_index(lugri_session_sim(s));
+        lugri_registry_schedule(r, s, s_ns(lugri_session_rt_deadline_ms(s, s_q(s)->rt_step0 + 1)));
     } else {
         lugri_registry_unschedule(r, s);
         lugri_registry_set_active(r, s, run != LUGRI_RUN_NONE);

@@ -9,6 +9,12 @@
 #include "config.h"
 #include "service.h"
 
+/* The session's scheduling part (session.h), which the timer work and registry.c write. */
+static lugri_session_sched *s_q(lugri_session *s)
+{
+    return lugri_session_sched_of(s);
+}
+
 /* The memory budget from cfg (auto: budget.h's default), with the daemon's own share taken:
  * the retry cache at its ceiling. svc->cfg gets the limits as resolved (Hello, Stats). */
 static int s_budget_new(lugri_service *svc, char *err, size_t errlen)
@@ -139,11 +145,11 @@ void lugri_service_touch(lugri_service *svc, lugri_session *s)
 
 void lugri_service_drop_session(lugri_service *svc, lugri_session *s)
 {
-    if (s->run == LUGRI_RUN_UNTIL)
+    if (s_q(s)->run == LUGRI_RUN_UNTIL)
         lugri_session_flush(s, &svc->sink); /* what its last slices recorded */
-    lugri_session *x = lugri_registry_remove(svc->reg, s->id);
-    if (x && x->stream)
-        svc->stats.samples_published_gone += x->stream->published;
+    lugri_session *x = lugri_registry_remove(svc->reg, lugri_session_id(s));
+    if (x && lugri_session_stream(x))
+        svc->stats.samples_published_gone += lugri_session_stream(x)->published;
     lugri_session_destroy(&x);
 }
 
@@ -174,7 +180,7 @@ static void s_event(const lugri_service *svc, lugri_sched_event ev, const lugri_
 void lugri_service_set_running(lugri_service *svc, lugri_session *s, lugri_run_kind run,
                                uint64_t target)
 {
-    if (s->run == LUGRI_RUN_UNTIL && run != LUGRI_RUN_UNTIL)
+    if (s_q(s)->run == LUGRI_RUN_UNTIL && run != LUGRI_RUN_UNTIL)
         lugri_session_flush(s, &svc->sink); /* its slices publish every run_slice_ms */
     lugri_registry_set_running(svc->reg, s, run, target);
 }
@@ -182,9 +188,9 @@ void lugri_service_set_running(lugri_service *svc, lugri_session *s, lugri_run_k
 /* A session that stopped stepping on its own: logged and counted, then it is stopped. */
 static void s_step_failed(lugri_service *svc, lugri_session *s, const char *err)
 {
-    LOG_WARN(svc->log, "session %u: %s stopped at step %llu: %s", s->id,
-             s->run == LUGRI_RUN_UNTIL ? "run" : "real-time advance",
-             (unsigned long long)lugre_sim_step_index(s->sim), err);
+    LOG_WARN(svc->log, "session %u: %s stopped at step %llu: %s", lugri_session_id(s),
+             s_q(s)->run == LUGRI_RUN_UNTIL ? "run" : "real-time advance",
+             (unsigned long long)lugre_sim_step_index(lugri_session_sim(s)), err);
     lugri_session_count_error(s);
     lugri_service_set_running(svc, s, LUGRI_RUN_NONE, UINT64_MAX);
 }
@@ -199,7 +205,7 @@ static double s_advance(lugri_service *svc, lugri_session *s, double slice_end)
     uint64_t k = 0;
     char err[256];
     double now = 0;
-    while (lugre_sim_step_index(s->sim) < s->run_target) {
+    while (lugre_sim_step_index(lugri_session_sim(s)) < s_q(s)->run_target) {
         lugre_step_out out;
         if (lugri_session_step(s, &out, &svc->sink, err, sizeof err) != LUGRE_OK) {
             s_step_failed(svc, s, err);
@@ -212,16 +218,17 @@ static double s_advance(lugri_service *svc, lugri_session *s, double slice_end)
     svc->stats.steps += k;
     svc->stats.batch_slices++;
     lugri_service_touch(svc, s);
-    int done = s->run == LUGRI_RUN_NONE || lugre_sim_step_index(s->sim) >= s->run_target;
-    if (done || now - s->bat_flush_ms >= svc->cfg.run_slice_ms || now < s->bat_flush_ms) {
+    int done = s_q(s)->run == LUGRI_RUN_NONE ||
+               lugre_sim_step_index(lugri_session_sim(s)) >= s_q(s)->run_target;
+    if (done || now - s_q(s)->bat_flush_ms >= svc->cfg.run_slice_ms || now < s_q(s)->bat_flush_ms) {
         lugri_session_flush(s, &svc->sink);
-        s->bat_flush_ms = now;
+        s_q(s)->bat_flush_ms = now;
     }
-    if (s->run == LUGRI_RUN_NONE)
+    if (s_q(s)->run == LUGRI_RUN_NONE)
         return INFINITY;
     if (done) {
-        LOG_DEBUG(svc->log, "session %u reached step %llu", s->id,
-                  (unsigned long long)lugre_sim_step_index(s->sim));
+        LOG_DEBUG(svc->log, "session %u reached step %llu", lugri_session_id(s),
+                  (unsigned long long)lugre_sim_step_index(lugri_session_sim(s)));
         lugri_service_set_running(svc, s, LUGRI_RUN_NONE, UINT64_MAX);
         return INFINITY;
     }
@@ -235,10 +242,10 @@ static double s_advance(lugri_service *svc, lugri_session *s, double slice_end)
  * session goes back into the heap at its next step's deadline. */
 static void s_rt_visit(lugri_service *svc, lugri_session *s, double share_end)
 {
-    uint64_t k = 0, step = lugre_sim_step_index(s->sim);
+    uint64_t k = 0, step = lugre_sim_step_index(lugri_session_sim(s));
     char err[256];
     s_event(svc, LUGRI_SCHED_RT_VISIT, s);
-    while (step < s->run_target) {
+    while (step < s_q(s)->run_target) {
         double now = s_now(svc);
         if (lugri_session_rt_deadline_ms(s, step + 1) > now || (k > 0 && now >= share_end))
             break;
@@ -248,7 +255,7 @@ static void s_rt_visit(lugri_service *svc, lugri_session *s, double share_end)
             break;
         }
         k++;
-        step = lugre_sim_step_index(s->sim);
+        step = lugre_sim_step_index(lugri_session_sim(s));
         if (s_now(svc) > lugri_session_rt_deadline_ms(s, step + 1)) {
             lugri_session_count_miss(s);
             svc->stats.deadline_misses++;
@@ -258,24 +265,26 @@ static void s_rt_visit(lugri_service *svc, lugri_session *s, double share_end)
     lugri_session_flush(s, &svc->sink);
     if (k)
         lugri_service_touch(svc, s);
-    if (s->run != LUGRI_RUN_REALTIME)
+    if (s_q(s)->run != LUGRI_RUN_REALTIME)
         return; /* it failed */
-    if (step >= s->run_target) {
-        LOG_DEBUG(svc->log, "session %u reached step %llu", s->id, (unsigned long long)step);
+    if (step >= s_q(s)->run_target) {
+        LOG_DEBUG(svc->log, "session %u reached step %llu", lugri_session_id(s),
+                  (unsigned long long)step);
         lugri_service_set_running(svc, s, LUGRI_RUN_NONE, UINT64_MAX);
         return;
     }
     double now = s_now(svc);
     uint64_t due = lugri_session_rt_due(s, now);
-    double per_s = lugre_sim_opts(s->sim)->dt / s->rt_factor;
+    double per_s = lugre_sim_opts(lugri_session_sim(s))->dt / lugri_session_rt_factor(s);
     if (due > step + 1 && (double)(due - step) * per_s > 1.0) {
-        if (!s->rt_lagging)
+        if (!s_q(s)->rt_lagging)
             LOG_WARN(svc->log,
-                     "session %u lags real time by %llu steps (%llu deadline misses so far)", s->id,
-                     (unsigned long long)(due - step), (unsigned long long)s->deadline_misses);
-        s->rt_lagging = 1;
+                     "session %u lags real time by %llu steps (%llu deadline misses so far)",
+                     lugri_session_id(s), (unsigned long long)(due - step),
+                     (unsigned long long)lugri_session_deadline_misses(s));
+        s_q(s)->rt_lagging = 1;
     } else if (due <= step) {
-        s->rt_lagging = 0;
+        s_q(s)->rt_lagging = 0;
     }
     lugri_registry_schedule(svc->reg, s, s_ns(lugri_session_rt_deadline_ms(s, step + 1)));
 }
@@ -291,15 +300,15 @@ static void s_rt_turn(lugri_service *svc, double budget_ms)
     uint32_t n = 0;
     while ((s = lugri_registry_next_due(svc->reg, &due)) && due <= now_ns) {
         lugri_registry_unschedule(svc->reg, s);
-        s->rt_visit_next = NULL;
+        s_q(s)->rt_visit_next = NULL;
         *tail = s;
-        tail = &s->rt_visit_next;
+        tail = &s_q(s)->rt_visit_next;
         n++;
     }
     double share = n ? budget_ms / n : 0;
     for (lugri_session *next; batch; batch = next) {
-        next = batch->rt_visit_next;
-        batch->rt_visit_next = NULL;
+        next = s_q(batch)->rt_visit_next;
+        s_q(batch)->rt_visit_next = NULL;
         s_rt_visit(svc, batch, s_now(svc) + share);
     }
 }

@@ -1,10 +1,11 @@
 /* session.c: see session.h. */
 #include <math.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
-#include "session.h"
+#include "session_impl.h"
 #include "snapshot.h"
 
 int lugri_session_new(lugri_session **out, uint32_t id, lugre_sim **sim,
@@ -34,8 +35,8 @@ int lugri_session_new(lugri_session **out, uint32_t id, lugre_sim **sim,
     s->shared = o->shared;
     s->decimation = o->decimation ? o->decimation : 1;
     s->batch = o->batch ? o->batch : 1;
-    s->run_target = UINT64_MAX;
-    lugri_deadline_init(&s->rt_deadline);
+    s->q.run_target = UINT64_MAX;
+    lugri_deadline_init(&s->q.rt_deadline);
     s->sim = *sim;
     *sim = NULL;
     *out = s;
@@ -116,6 +117,11 @@ void lugri_session_flush(lugri_session *s, lugri_sink *sink)
         (void)lugri_stream_flush(s->stream, s->ring, s->id, lugre_sim_config_version(s->sim), sink);
 }
 
+void lugri_session_set_owner(lugri_session *s, const char *key)
+{
+    snprintf(s->owner, sizeof s->owner, "%s", key);
+}
+
 void lugri_session_count_request(lugri_session *s, uint64_t now_ms)
 {
     s->requests++;
@@ -137,10 +143,10 @@ void lugri_session_reset(lugri_session *s, double now_mono_ms)
     lugre_sim_reset(s->sim);
     lugri_session_forget_reply(s);
     s->dec_phase = 0;
-    if (s->run == LUGRI_RUN_UNTIL)
-        s->run = LUGRI_RUN_NONE;
-    s->rt_step0 = 0;
-    s->rt_wall0_ms = now_mono_ms;
+    if (s->q.run == LUGRI_RUN_UNTIL)
+        s->q.run = LUGRI_RUN_NONE;
+    s->q.rt_step0 = 0;
+    s->q.rt_wall0_ms = now_mono_ms;
 }
 
 void lugri_session_replace_sim(lugri_session *s, lugre_sim **sim)
@@ -260,8 +266,8 @@ void lugri_session_to_record(const lugri_session *s, const char *client, lugri_p
     r->errors = s->errors;
     r->next_seq = lugri_session_next_seq(s);
     r->dec_phase = s->dec_phase;
-    r->run = (uint32_t)s->run;
-    r->run_target = s->run_target;
+    r->run = (uint32_t)s->q.run;
+    r->run_target = s->q.run_target;
     snprintf(r->client, sizeof r->client, "%s", client);
     snprintf(r->owner, sizeof r->owner, "%s", s->owner);
     if (s->has_last && s->last_len <= LUGRI_PERSIST_MAX_REPLY) {
@@ -317,20 +323,21 @@ size_t lugri_session_ring_bytes(const lugri_session *s)
 uint64_t lugri_session_rt_due(const lugri_session *s, double now_mono_ms)
 {
     double dt = lugre_sim_opts(s->sim)->dt;
-    double elapsed = (now_mono_ms - s->rt_wall0_ms) / 1000.0 * s->rt_factor;
+    double elapsed = (now_mono_ms - s->q.rt_wall0_ms) / 1000.0 * s->rt_factor;
     if (!(elapsed > 0))
-        return s->rt_step0;
+        return s->q.rt_step0;
     double steps = floor(elapsed / dt + 1e-9);
     if (steps > 9e15)
         steps = 9e15;
-    return s->rt_step0 + (uint64_t)steps;
+    return s->q.rt_step0 + (uint64_t)steps;
 }
 
 double lugri_session_rt_deadline_ms(const lugri_session *s, uint64_t step)
 {
     double dt = lugre_sim_opts(s->sim)->dt;
-    double k = step >= s->rt_step0 ? (double)(step - s->rt_step0) : -(double)(s->rt_step0 - step);
-    return s->rt_wall0_ms + k * dt / s->rt_factor * 1e3;
+    double k =
+        step >= s->q.rt_step0 ? (double)(step - s->q.rt_step0) : -(double)(s->q.rt_step0 - step);
+    return s->q.rt_wall0_ms + k * dt / s->rt_factor * 1e3;
 }
 
 int lugri_session_snapshot(const lugri_session *s, uint8_t **blob, size_t *len)
@@ -352,4 +359,114 @@ int lugri_session_snapshot(const lugri_session *s, uint8_t **blob, size_t *len)
     snprintf(m.label, sizeof m.label, "%s", s->label);
     snprintf(m.preset, sizeof m.preset, "%s", s->preset);
     return lugri_snapshot_encode(&sv, &m, blob, len);
+}
+
+lugri_session_sched *lugri_session_sched_of(lugri_session *s)
+{
+    return &s->q;
+}
+
+const lugri_session_sched *lugri_session_sched_get(const lugri_session *s)
+{
+    return &s->q;
+}
+
+lugri_session_marks *lugri_session_marks_of(lugri_session *s)
+{
+    return &s->marks;
+}
+
+lugri_session *lugri_session_of_deadline(lugri_deadline *d)
+{
+    return (lugri_session *)(void *)((char *)d - offsetof(lugri_session, q.rt_deadline));
+}
+
+uint32_t lugri_session_id(const lugri_session *s)
+{
+    return s->id;
+}
+
+lugre_sim *lugri_session_sim(const lugri_session *s)
+{
+    return s->sim;
+}
+
+lugri_ring *lugri_session_ring(const lugri_session *s)
+{
+    return s->ring;
+}
+
+lugri_stream *lugri_session_stream(const lugri_session *s)
+{
+    return s->stream;
+}
+
+const char *lugri_session_label(const lugri_session *s)
+{
+    return s->label;
+}
+
+const char *lugri_session_preset(const lugri_session *s)
+{
+    return s->preset;
+}
+
+const char *lugri_session_owner(const lugri_session *s)
+{
+    return s->owner;
+}
+
+int lugri_session_shared(const lugri_session *s)
+{
+    return s->shared;
+}
+
+lugri_session_mode lugri_session_mode_of(const lugri_session *s)
+{
+    return s->mode;
+}
+
+double lugri_session_rt_factor(const lugri_session *s)
+{
+    return s->rt_factor;
+}
+
+uint64_t lugri_session_created_ms(const lugri_session *s)
+{
+    return s->created_ms;
+}
+
+uint64_t lugri_session_last_used_ms(const lugri_session *s)
+{
+    return s->last_used_ms;
+}
+
+uint32_t lugri_session_idle_timeout_s(const lugri_session *s)
+{
+    return s->idle_timeout_s;
+}
+
+uint64_t lugri_session_steps(const lugri_session *s)
+{
+    return s->steps;
+}
+
+uint64_t lugri_session_requests(const lugri_session *s)
+{
+    return s->requests;
+}
+
+uint64_t lugri_session_errors(const lugri_session *s)
+{
+    return s->errors;
+}
+
+uint64_t lugri_session_deadline_misses(const lugri_session *s)
+{
+    return s->deadline_misses;
+}
+
+int lugri_session_has_made(const lugri_session *s)
+{
+    return s->has_made;
 }

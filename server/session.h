@@ -48,49 +48,25 @@ typedef struct lugri_session_opts {
     uint32_t ring_capacity; /* 0: no ring (no ReadTrace, no stream) */
 } lugri_session_opts;
 
+/* The session is opaque outside session.c (its layout: session_impl.h, for session.c and
+ * white-box tests). Its parts each have one writer:
+ *   - what Create made it (id, simulator, ring, stream, label, options), the counters, the
+ *     exactly-once replies and the memory budget's hold: session.c, through its verbs;
+ *   - the scheduling (lugri_session_sched): registry.c and service.c's timer work;
+ *   - the persistence marks (lugri_session_marks): checkpoint.c.
+ * Everyone else reads through the accessors below. */
 typedef struct lugri_session lugri_session;
-struct lugri_session {
-    uint32_t id;
-    lugre_sim *sim;       /* owned */
-    lugri_ring *ring;     /* owned, NULL unless streaming or a ring was asked for */
-    lugri_stream *stream; /* owned, NULL unless streaming */
-    char *label;          /* owned, never NULL */
-    char preset[32];
-    lugri_quota *client;                 /* the registry's, counts this session against its quota */
-    char owner[LUGRI_SESSION_OWNER_LEN]; /* the creator's CURVE key (Z85); "" without CURVE */
-    uint64_t created_ms, last_used_ms;   /* Unix time [ms] */
-    uint32_t idle_timeout_s;
-    lugri_session_mode mode;
-    int shared;
-    double rt_factor;
-    uint32_t decimation, dec_phase, batch;
-    /* advancing outside requests */
+
+/* The scheduler's part: Runs, real time, the registry's lists and the client's quota entry. */
+typedef struct lugri_session_sched {
+    lugri_quota *client; /* the registry's, counts this session against its quota */
     lugri_run_kind run;
     uint64_t run_target; /* stop at this step index (UINT64_MAX: never) */
     double rt_wall0_ms;  /* real time: monotonic clock at rt_step0 */
     uint64_t rt_step0;
     int rt_lagging;               /* 1 once a lag was logged, until it catches up */
     lugri_deadline rt_deadline;   /* the next step's, in the registry's heap while it runs */
-    uint64_t deadline_misses;     /* real-time steps taken after their successor was due */
     lugri_session *rt_visit_next; /* the timer turn's list of due sessions (service.c) */
-    /* counters */
-    uint64_t steps, requests, errors;
-    /* exactly-once Step: the reply of the last applied Step, as sent, and who sent it */
-    int has_last;
-    uint64_t last_request_id, last_expected, last_client_id;
-    uint8_t *last_reply;
-    size_t last_len, last_cap;
-    /* exactly-once Create: the reply of the request that made this session (Create, or a
-     * Restore into a new one) when its client deduplicates, kept in the session's files: a
-     * SIGKILL may come after the file and before DIR/retry (checkpoint.c) */
-    int has_made;
-    lugri_retry_key made_key;
-    uint64_t made_hash;
-    uint8_t *made_reply;
-    size_t made_len;
-    /* persistence (checkpoint.c): 1 while it has changes not yet handed to the writer; saved:
-     * 1 once a file of it was handed to the writer (a new session is written at once) */
-    int dirty, saved;
     /* the registry's list of sessions that advance outside requests */
     lugri_session *act_prev, *act_next;
     int in_active;
@@ -98,12 +74,41 @@ struct lugri_session {
     lugri_session *bat_prev, *bat_next;
     int in_batch;
     double bat_flush_ms; /* when its Run last published a partial batch (service.c) */
-    /* the memory budget: the bytes this session holds of its client's share (budget.h),
-     * given back when it is destroyed */
-    lugri_budget *budget;
-    lugri_budget_acct *budget_acct;
-    uint64_t budget_bytes;
-};
+} lugri_session_sched;
+
+/* checkpoint.c's marks: dirty, 1 while it has changes not yet handed to the writer; saved, 1
+ * once a file of it was handed to the writer (a new session is written at once). */
+typedef struct lugri_session_marks {
+    int dirty, saved;
+} lugri_session_marks;
+
+/* The parts, for their writers (and readers). */
+lugri_session_sched *lugri_session_sched_of(lugri_session *s);
+const lugri_session_sched *lugri_session_sched_get(const lugri_session *s);
+lugri_session_marks *lugri_session_marks_of(lugri_session *s);
+/* The session whose sched.rt_deadline d is (the registry's heap holds deadlines). */
+lugri_session *lugri_session_of_deadline(lugri_deadline *d);
+
+/* Read accessors. The simulator, ring and stream are objects of their own, used through their
+ * own verbs (a handler steps and configures the simulator). */
+uint32_t lugri_session_id(const lugri_session *s);
+lugre_sim *lugri_session_sim(const lugri_session *s);
+lugri_ring *lugri_session_ring(const lugri_session *s);     /* NULL: none */
+lugri_stream *lugri_session_stream(const lugri_session *s); /* NULL: not streaming */
+const char *lugri_session_label(const lugri_session *s);
+const char *lugri_session_preset(const lugri_session *s);
+const char *lugri_session_owner(const lugri_session *s); /* "" without CURVE */
+int lugri_session_shared(const lugri_session *s);
+lugri_session_mode lugri_session_mode_of(const lugri_session *s);
+double lugri_session_rt_factor(const lugri_session *s);
+uint64_t lugri_session_created_ms(const lugri_session *s);
+uint64_t lugri_session_last_used_ms(const lugri_session *s);
+uint32_t lugri_session_idle_timeout_s(const lugri_session *s);
+uint64_t lugri_session_steps(const lugri_session *s);
+uint64_t lugri_session_requests(const lugri_session *s);
+uint64_t lugri_session_errors(const lugri_session *s);
+uint64_t lugri_session_deadline_misses(const lugri_session *s);
+int lugri_session_has_made(const lugri_session *s); /* a Create reply kept (keep_made) */
 
 /* What the budget counts for a session of these options: the simulator (LUGRI_SESSION_SIM_BYTES,
  * measured: lugre_sim_new of every method and its first steps took 12.6 to 18.5 KB,
@@ -147,6 +152,8 @@ void lugri_session_flush(lugri_session *s, lugri_sink *sink);
 /* The counters, each written here only: a request the session took (and its use, which
  * postpones idle expiry; now_ms Unix time), a request or step of it that failed, a real-time
  * step taken after its successor was due. */
+/* The creator's CURVE key (Z85; "" without CURVE), cut to LUGRI_SESSION_OWNER_LEN - 1. */
+void lugri_session_set_owner(lugri_session *s, const char *key);
 void lugri_session_count_request(lugri_session *s, uint64_t now_ms);
 void lugri_session_count_error(lugri_session *s);
 void lugri_session_count_miss(lugri_session *s);

@@ -18,8 +18,8 @@ int lugri_step_check(lugri_service *svc, lugri_call *call, const Lugre__V1__Step
     const uint8_t *cached =
         lugri_session_cached_reply(s, call->req->client_id, rid, st->expected_step, &len);
     if (cached) {
-        LOG_DEBUG(svc->log, "session %u: request %llu is a retry, replaying its reply", s->id,
-                  (unsigned long long)rid);
+        LOG_DEBUG(svc->log, "session %u: request %llu is a retry, replaying its reply",
+                  lugri_session_id(s), (unsigned long long)rid);
         call->raw = cached;
         call->raw_len = len;
         svc->stats.step_replays++;
@@ -33,19 +33,20 @@ int lugri_step_check(lugri_service *svc, lugri_call *call, const Lugre__V1__Step
                                 "count %u exceeds max_steps_per_request %u (use Run for long "
                                 "spans)",
                                 st->count, max);
-    uint64_t now = lugre_sim_step_index(s->sim);
-    if (s->run != LUGRI_RUN_NONE) {
+    uint64_t now = lugre_sim_step_index(lugri_session_sim(s));
+    if (lugri_session_sched_get(s)->run != LUGRI_RUN_NONE) {
         lugri_reply_fail(call->rb, LUGRE_ESTATE, "session_id",
                          "session %u is advancing on its own (Run or real time); stop it "
                          "with Run{stop} first",
-                         s->id);
+                         lugri_session_id(s));
         call->rb->error.current_step = now;
         return LUGRE_ESTATE;
     }
     if (st->expected_step != now) {
         lugri_reply_fail(call->rb, LUGRE_ESTATE, "expected_step",
                          "expected_step %llu but session %u is at step %llu",
-                         (unsigned long long)st->expected_step, s->id, (unsigned long long)now);
+                         (unsigned long long)st->expected_step, lugri_session_id(s),
+                         (unsigned long long)now);
         call->rb->error.current_step = now;
         return LUGRE_ESTATE;
     }
@@ -70,7 +71,7 @@ int lugri_step_inputs_from_pb(lugri_call *call, const Lugre__V1__Inputs *pb, lug
 static int s_give_inputs(lugri_call *call, const lugre_inputs *in)
 {
     char err[256];
-    int rc = lugre_sim_set_inputs(call->session->sim, in, err, sizeof err);
+    int rc = lugre_sim_set_inputs(lugri_session_sim(call->session), in, err, sizeof err);
     return rc == LUGRE_OK ? rc : lugri_reply_fail(call->rb, rc, "inputs", "%s", err);
 }
 
@@ -93,7 +94,7 @@ int lugri_step_set_inputs_request(lugri_call *call, const Lugre__V1__SetInputs *
     if (si->inputs)
         return lugri_reply_fail(call->rb, LUGRE_EINVAL, "inputs",
                                 "give inputs, or vp and/or u alone, not both");
-    const lugre_inputs *next = lugre_sim_next_inputs(call->session->sim);
+    const lugre_inputs *next = lugre_sim_next_inputs(lugri_session_sim(call->session));
     Lugre__V1__Inputs pb = LUGRE__V1__INPUTS__INIT;
     pb.vp = si->vp ? si->vp->value : next->vp;
     pb.u = si->u ? si->u->value : next->u;
@@ -146,7 +147,7 @@ int lugri_step_reply(lugri_service *svc, lugri_call *call, const lugri_step_plan
     svc->stats.steps += done;
     lugri_session_flush(s, &svc->sink);
     if (rc != LUGRE_OK) {
-        uint64_t at = lugre_sim_step_index(s->sim);
+        uint64_t at = lugre_sim_step_index(lugri_session_sim(s));
         lugri_reply_fail(
             call->rb, rc, NULL, "step %u of %u failed: %s; %s (session at step %llu, intact)",
             done + 1, plan->count, err,
@@ -157,7 +158,7 @@ int lugri_step_reply(lugri_service *svc, lugri_call *call, const lugri_step_plan
     lugri_arena *a = call->arena;
     Lugre__V1__StepReply *r = LUGRI_ARENA_NEW(a, Lugre__V1__StepReply);
     lugre_metrics m;
-    lugre_sim_metrics(s->sim, &m);
+    lugre_sim_metrics(lugri_session_sim(s), &m);
     if (!r || !last)
         return lugri_reply_nomem(call->rb);
     lugre__v1__step_reply__init(r);
@@ -165,7 +166,7 @@ int lugri_step_reply(lugri_service *svc, lugri_call *call, const lugri_step_plan
     r->t = last->t;
     r->state = lugri_pb_state(a, &last->s);
     r->outputs = lugri_pb_outputs(a, &last->y);
-    r->inputs = lugri_pb_inputs(a, lugre_sim_inputs(s->sim));
+    r->inputs = lugri_pb_inputs(a, lugre_sim_inputs(lugri_session_sim(s)));
     r->metrics = lugri_pb_metrics(a, &m);
     r->n_events = ev->n;
     r->events = ev->v;

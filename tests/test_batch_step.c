@@ -89,8 +89,8 @@ static uint64_t s_steps_of(world *w, uint32_t sid, uint64_t *counted)
     lugri_session *s = lugri_registry_get(w->svc->reg, sid);
     assert_non_null(s);
     if (counted)
-        *counted = s->steps;
-    return lugre_sim_step_index(s->sim);
+        *counted = lugri_session_steps(s);
+    return lugre_sim_step_index(lugri_session_sim(s));
 }
 
 typedef struct item {
@@ -427,16 +427,16 @@ static void test_budget_spent(void **state)
             assert_non_null(e);
             assert_int_equal(e->code, LUGRE__V1__ERROR_CODE__RESOURCE_EXHAUSTED);
             lugri_session *s = lugri_registry_get(w->svc->reg, sid[i]);
-            uint64_t at = lugre_sim_step_index(s->sim);
+            uint64_t at = lugre_sim_step_index(lugri_session_sim(s));
             if (strstr(e->message, "not applied")) {
                 untouched++;
                 assert_int_equal(at, 0);
-                assert_true(lugre_sim_inputs(s->sim)->vp != 0.75);
+                assert_true(lugre_sim_inputs(lugri_session_sim(s))->vp != 0.75);
             } else {
                 started++;
                 assert_true(at > 0 && at < 16000);
                 assert_int_equal(e->current_step, at);
-                assert_true(lugre_sim_inputs(s->sim)->vp == 0.75);
+                assert_true(lugre_sim_inputs(lugri_session_sim(s))->vp == 0.75);
             }
         }
         assert_true(started >= 1 && started + untouched == N);

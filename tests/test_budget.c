@@ -21,6 +21,7 @@
 #include "clock.h"
 #include "config.h"
 #include "dispatch.h"
+#include "session_impl.h" /* white-box: sets fields directly */
 #include "handlers.h"
 #include "support/fs.h"
 #include "support/replies.h"

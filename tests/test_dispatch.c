@@ -15,6 +15,7 @@
 #include <time.h>
 
 #include "dispatch.h"
+#include "session_impl.h" /* white-box: sets fields directly */
 #include "handlers.h"
 #include "support/clock.h"
 #include "support/requests.h"

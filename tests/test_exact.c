@@ -101,7 +101,7 @@ static lugri_session *s_get(world *w, uint32_t id)
 
 static uint64_t s_index(world *w, uint32_t id)
 {
-    return lugre_sim_step_index(s_get(w, id)->sim);
+    return lugre_sim_step_index(lugri_session_sim(s_get(w, id)));
 }
 
 /* Steps to index `to` in requests of `chunk` steps (the last one shorter). */
@@ -185,7 +185,7 @@ typedef struct bits {
 
 static void s_bits(world *w, uint32_t id, bits *b)
 {
-    const lugre_sim *sim = s_get(w, id)->sim;
+    const lugre_sim *sim = lugri_session_sim(s_get(w, id));
     memset(b, 0, sizeof *b);
     b->index = lugre_sim_step_index(sim);
     b->t = lugre_sim_time(sim);

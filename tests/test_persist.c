@@ -514,8 +514,8 @@ static void test_restart_keeps_sessions(void **state)
     assert_int_equal(s_step(&w, b, 1002, 0, 300), 300); /* streams; wraps its 256-sample ring */
     s_destroy_session(&w, c);
     lugre_state sa, sb;
-    lugre_sim_state(s_get(&w, a)->sim, &sa);
-    lugre_sim_state(s_get(&w, b)->sim, &sb);
+    lugre_sim_state(lugri_session_sim(s_get(&w, a)), &sa);
+    lugre_sim_state(lugri_session_sim(s_get(&w, b)), &sb);
     uint64_t seq_b = lugri_session_next_seq(s_get(&w, b));
     assert_int_equal(seq_b, 300);
     s_close(&w); /* a clean stop writes everything */
@@ -529,25 +529,25 @@ static void test_restart_keeps_sessions(void **state)
     assert_non_null(y);
     assert_non_null(r);
     assert_null(s_get(&w, c));
-    assert_int_equal(lugre_sim_step_index(x->sim), 47);
-    assert_int_equal(x->steps, 47);
+    assert_int_equal(lugre_sim_step_index(lugri_session_sim(x)), 47);
+    assert_int_equal(lugri_session_steps(x), 47);
     lugre_state ta, tb;
-    lugre_sim_state(x->sim, &ta);
-    lugre_sim_state(y->sim, &tb);
+    lugre_sim_state(lugri_session_sim(x), &ta);
+    lugre_sim_state(lugri_session_sim(y), &tb);
     assert_memory_equal(&ta, &sa, sizeof ta);
     assert_memory_equal(&tb, &sb, sizeof tb);
-    assert_string_equal(x->label, "persisted");
+    assert_string_equal(lugri_session_label(x), "persisted");
     assert_string_equal(lugri_registry_client_key(x), "test-key");
     /* the trace numbering goes on; what the old ring held is gone, and says so */
-    assert_non_null(y->ring);
-    assert_non_null(y->stream);
+    assert_non_null(lugri_session_ring(y));
+    assert_non_null(lugri_session_stream(y));
     assert_int_equal(lugri_session_next_seq(y), seq_b);
-    assert_int_equal(lugri_ring_oldest(y->ring), seq_b);
+    assert_int_equal(lugri_ring_oldest(lugri_session_ring(y)), seq_b);
     /* the real-time session is advancing again */
-    assert_int_equal(r->run, LUGRI_RUN_REALTIME);
+    assert_int_equal(lugri_session_sched_get(r)->run, LUGRI_RUN_REALTIME);
     /* the exactly-once cache survived: a retry of the last Step replays it */
     assert_int_equal(s_step(&w, a, 1001, 40, 7), 47);
-    assert_int_equal(lugre_sim_step_index(x->sim), 47);
+    assert_int_equal(lugre_sim_step_index(lugri_session_sim(x)), 47);
     /* stepping on works, and ids are never reused */
     assert_int_equal(s_step(&w, a, 1003, 47, 3), 50);
     assert_int_equal(s_step(&w, b, 1004, 300, 5), 305);
@@ -556,7 +556,7 @@ static void test_restart_keeps_sessions(void **state)
     s_close(&w);
     s_open(&w, 60);
     assert_int_equal(lugri_registry_count(w.svc->reg), 4);
-    assert_int_equal(lugre_sim_step_index(s_get(&w, a)->sim), 50);
+    assert_int_equal(lugre_sim_step_index(lugri_session_sim(s_get(&w, a))), 50);
     assert_int_equal(s_create(&w, 0, 0), 6);
     s_close(&w);
     fs_rm_rf(w.dir);
@@ -637,7 +637,7 @@ static void test_retry_cache_survives_restart(void **state)
     again = s_send(&w, step, slen, &n2);
     assert_int_equal(n2, n1);
     assert_memory_equal(again, first, n1);
-    assert_int_equal(lugre_sim_step_index(s_get(&w, id)->sim), 5);
+    assert_int_equal(lugre_sim_step_index(lugri_session_sim(s_get(&w, id))), 5);
     free(again);
     free(first);
     free(step);
@@ -989,13 +989,13 @@ static void test_corrupt_files_rejected(void **state)
         /* only the good one loaded; every other one moved aside */
         size_t cur = 0;
         for (lugri_session *x; (x = lugri_registry_next(w.svc->reg, &cur));)
-            if (x->id != 1)
-                print_error("session %u loaded (variant %zu..%zu)\n", x->id, done - (size_t)k,
-                            done);
+            if (lugri_session_id(x) != 1)
+                print_error("session %u loaded (variant %zu..%zu)\n", lugri_session_id(x),
+                            done - (size_t)k, done);
         assert_int_equal(lugri_registry_count(w.svc->reg), 1);
         lugri_session *s = s_get(&w, 1);
         assert_non_null(s);
-        assert_int_equal(lugre_sim_step_index(s->sim), 25);
+        assert_int_equal(lugre_sim_step_index(lugri_session_sim(s)), 25);
         assert_int_equal(fs_count_files(sess, ".snap"), 1);
         assert_int_equal(fs_count_files(corrupt, NULL), k);
         /* the good one goes on; the ids of the rejected files are never handed out */

@@ -13,6 +13,7 @@
 #include <string.h>
 
 #include "registry.h"
+#include "session_impl.h" /* white-box: sets fields directly */
 
 #define ERRLEN 256
 
@@ -98,7 +99,7 @@ static void test_churn(void **state)
     for (size_t i = 0; i < nlive; i++) {
         lugri_session *s = lugri_registry_get(r, live[i]);
         assert_non_null(s);
-        assert_int_equal(s->id, live[i]);
+        assert_int_equal(lugri_session_id(s), live[i]);
     }
     assert_int_equal(lugri_registry_client_count(r, "a") + lugri_registry_client_count(r, "b"),
                      nlive);
@@ -169,7 +170,7 @@ static void test_active_list(void **state)
     lugri_registry_set_active(r, sb, 0);
     assert_int_equal(lugri_registry_active_count(r), 2);
     int n = 0;
-    for (lugri_session *s = lugri_registry_active(r); s; s = s->act_next) {
+    for (lugri_session *s = lugri_registry_active(r); s; s = lugri_session_sched_of(s)->act_next) {
         assert_true(s == sa || s == sc);
         n++;
     }

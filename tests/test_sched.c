@@ -63,7 +63,7 @@ static void s_record(void *ud, lugri_sched_event ev, const lugri_session *s)
     world *w = ud;
     if (w->nev < MAX_EVTS) {
         w->ev[w->nev] = ev;
-        w->ev_sid[w->nev++] = s ? s->id : 0;
+        w->ev_sid[w->nev++] = s ? lugri_session_id(s) : 0;
     }
 }
 
@@ -161,7 +161,7 @@ static void test_fair_share_rings(void **state)
         lugri_session *s = lugri_registry_batch_next(r);
         assert_non_null(s);
         if (strcmp(lugri_registry_client_key(s), "many") == 0)
-            got[s->id - many[0]]++;
+            got[lugri_session_id(s) - many[0]]++;
         int64_t a = (int64_t)lugri_registry_client_slices(r, "one"),
                 b = (int64_t)lugri_registry_client_slices(r, "many");
         assert_true(a - b <= 1 && b - a <= 1);
@@ -212,15 +212,16 @@ static void test_realtime_between_slices(void **state)
     uint32_t one = s_session(w, "one", 0, 1e-4);
     uint32_t rt = s_session(w, "rt", 1, 1e-3);
     lugri_session *s = s_get(w, rt);
-    w->now_ms = s->rt_wall0_ms; /* the fake clock from the session's start */
+    w->now_ms =
+        lugri_session_sched_of(s)->rt_wall0_ms; /* the fake clock from the session's start */
     w->nev = 0;
     for (int turn = 0; turn < 8; turn++) /* 8 turns of 5 ms: the default --run-slice-ms */
         assert_int_equal(lugri_service_tick(w->svc, 5.0, 100), 0);
-    double elapsed = w->now_ms - s->rt_wall0_ms;
+    double elapsed = w->now_ms - lugri_session_sched_of(s)->rt_wall0_ms;
     uint64_t due = (uint64_t)(elapsed / 1.0);
     assert_true(elapsed >= 40.0);
-    assert_int_equal(s->deadline_misses, 0);
-    uint64_t step = lugre_sim_step_index(s->sim);
+    assert_int_equal(lugri_session_deadline_misses(s), 0);
+    uint64_t step = lugre_sim_step_index(lugri_session_sim(s));
     assert_true(step + 1 >= due && step <= due);
     /* every slice follows a look at the heap; visits happen only between slices */
     size_t slices = 0, visits = 0;
@@ -243,8 +244,8 @@ static void test_realtime_between_slices(void **state)
     int64_t a = (int64_t)lugri_registry_client_slices(w->svc->reg, "one"),
             b = (int64_t)lugri_registry_client_slices(w->svc->reg, "batch");
     assert_true(a - b <= 1 && b - a <= 1);
-    assert_true(lugre_sim_step_index(s_get(w, one)->sim) >
-                20 * lugre_sim_step_index(s_get(w, first)->sim));
+    assert_true(lugre_sim_step_index(lugri_session_sim(s_get(w, one))) >
+                20 * lugre_sim_step_index(lugri_session_sim(s_get(w, first))));
 }
 
 /* Requests before batch: with a request waiting, a turn gives one slice and ends, asking
@@ -299,8 +300,8 @@ static void test_run_stop_publishes_the_rest(void **state)
         rq(w, &r, "batch", NULL);
     }
     (void)lugri_service_tick(w->svc, 2.0, 100); /* 2 ms: within one publishing interval */
-    uint64_t taken =
-        lugre_sim_step_index(s_get(w, ids[0])->sim) + lugre_sim_step_index(s_get(w, ids[1])->sim);
+    uint64_t taken = lugre_sim_step_index(lugri_session_sim(s_get(w, ids[0]))) +
+                     lugre_sim_step_index(lugri_session_sim(s_get(w, ids[1])));
     assert_true(w->published < taken); /* the slices after each Run's first kept theirs */
     Lugre__V1__Request r = LUGRE__V1__REQUEST__INIT;
     Lugre__V1__Run run = LUGRE__V1__RUN__INIT;
@@ -332,14 +333,14 @@ static void test_batch_step_yields_to_realtime(void **state)
     }
     uint32_t rt = s_session(w, "rt", 1, 1e-3);
     lugri_session *s = s_get(w, rt);
-    w->now_ms = s->rt_wall0_ms + 1.5;
+    w->now_ms = lugri_session_sched_of(s)->rt_wall0_ms + 1.5;
     lugri_sched_hooks h = {.now_ms = s_still, .event = s_record, .ud = w};
     lugri_service_set_sched_hooks(w->svc, &h);
     Lugre__V1__Step st[2] = {LUGRE__V1__STEP__INIT, LUGRE__V1__STEP__INIT};
     Lugre__V1__Step *sp[2] = {&st[0], &st[1]};
     st[0].session_id = a, st[1].session_id = b;
-    st[0].expected_step = lugre_sim_step_index(s_get(w, a)->sim);
-    st[1].expected_step = lugre_sim_step_index(s_get(w, b)->sim);
+    st[0].expected_step = lugre_sim_step_index(lugri_session_sim(s_get(w, a)));
+    st[1].expected_step = lugre_sim_step_index(lugri_session_sim(s_get(w, b)));
     st[0].count = st[1].count = 20;
     Lugre__V1__BatchStep bs = LUGRE__V1__BATCH_STEP__INIT;
     bs.n_steps = 2;
@@ -361,8 +362,8 @@ static void test_batch_step_yields_to_realtime(void **state)
     for (size_t i = 0; i < w->nev; i++)
         visits += w->ev[i] == LUGRI_SCHED_RT_VISIT;
     assert_int_equal(visits, 1);
-    assert_int_equal(lugre_sim_step_index(s->sim), 1);
-    assert_int_equal(s->deadline_misses, 0);
+    assert_int_equal(lugre_sim_step_index(lugri_session_sim(s)), 1);
+    assert_int_equal(lugri_session_deadline_misses(s), 0);
 }
 
 int main(void)

@@ -13,6 +13,7 @@
 #include <string.h>
 
 #include "session.h"
+#include "session_impl.h" /* white-box: sets fields directly */
 
 #define ERRLEN 256
 
@@ -63,15 +64,15 @@ static void test_plain(void **state)
 {
     (void)state;
     lugri_session *s = new_session(0, 0, 1, 1);
-    assert_string_equal(s->label, "lbl");
-    assert_int_equal(s->created_ms, 1234);
-    assert_null(s->ring);
-    assert_null(s->stream);
+    assert_string_equal(lugri_session_label(s), "lbl");
+    assert_int_equal(lugri_session_created_ms(s), 1234);
+    assert_null(lugri_session_ring(s));
+    assert_null(lugri_session_stream(s));
     lugre_step_out out;
     char err[ERRLEN];
     for (int i = 0; i < 10; i++)
         assert_int_equal(lugri_session_step(s, &out, NULL, err, sizeof err), LUGRE_OK);
-    assert_int_equal(s->steps, 10);
+    assert_int_equal(lugri_session_steps(s), 10);
     assert_int_equal(out.step_index, 10);
     assert_int_equal(lugri_session_next_seq(s), 0);
     assert_int_equal(lugri_session_ring_bytes(s), 0);
@@ -91,10 +92,10 @@ static void test_ring_and_decimation(void **state)
         assert_int_equal(lugri_session_step(s, &out, NULL, err, sizeof err), LUGRE_OK);
     assert_int_equal(lugri_session_next_seq(s), 5); /* every second step */
     size_t idx;
-    assert_int_equal(lugri_ring_span(s->ring, 4, 1, &idx), 1);
-    assert_int_equal(s->ring->step[idx], 10);
-    assert_true(fabs(s->ring->col[LUGRI_COL_T][idx] - 0.1) < 1e-12);
-    assert_true(s->ring->col[LUGRI_COL_VP][idx] == 2.0); /* the paper's vp */
+    assert_int_equal(lugri_ring_span(lugri_session_ring(s), 4, 1, &idx), 1);
+    assert_int_equal(lugri_session_ring(s)->step[idx], 10);
+    assert_true(fabs(lugri_session_ring(s)->col[LUGRI_COL_T][idx] - 0.1) < 1e-12);
+    assert_true(lugri_session_ring(s)->col[LUGRI_COL_VP][idx] == 2.0); /* the paper's vp */
     assert_true(lugri_session_ring_bytes(s) > 0);
     lugri_session_destroy(&s);
 }
@@ -114,7 +115,7 @@ static void test_stream_batches(void **state)
     lugri_session_flush(s, &sink);
     assert_int_equal(c.samples, 100);
     assert_false(c.gap);
-    assert_int_equal(s->stream->published, 100);
+    assert_int_equal(lugri_session_stream(s)->published, 100);
     free(sink.buf);
     lugri_session_destroy(&s);
 }
@@ -157,10 +158,10 @@ static void test_reset(void **state)
         lugri_session_step(s, &out, NULL, err, sizeof err);
     uint8_t b = 1;
     lugri_session_cache_reply(s, CID, 1, 0, &b, 1);
-    s->run = LUGRI_RUN_UNTIL;
+    lugri_session_sched_of(s)->run = LUGRI_RUN_UNTIL;
     lugri_session_reset(s, 100.0);
-    assert_int_equal(lugre_sim_step_index(s->sim), 0);
-    assert_int_equal(s->run, LUGRI_RUN_NONE);
+    assert_int_equal(lugre_sim_step_index(lugri_session_sim(s)), 0);
+    assert_int_equal(lugri_session_sched_of(s)->run, LUGRI_RUN_NONE);
     size_t len;
     assert_null(lugri_session_cached_reply(s, CID, 1, 0, &len));
     /* the trace sequence goes on: no number is reused */
@@ -174,8 +175,8 @@ static void test_realtime_clock(void **state)
     (void)state;
     lugri_session *s = new_session(0, 0, 1, 1);
     s->rt_factor = 2.0; /* two simulated seconds per wall second; dt = 0.01 */
-    s->rt_wall0_ms = 1000.0;
-    s->rt_step0 = 7;
+    lugri_session_sched_of(s)->rt_wall0_ms = 1000.0;
+    lugri_session_sched_of(s)->rt_step0 = 7;
     assert_int_equal(lugri_session_rt_due(s, 900.0), 7);
     assert_int_equal(lugri_session_rt_due(s, 1000.0), 7);
     assert_int_equal(lugri_session_rt_due(s, 1100.0), 7 + 20);
