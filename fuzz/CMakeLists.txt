@@ -10,9 +10,8 @@ if(NOT CMAKE_C_COMPILER_ID MATCHES "Clang")
 endif()
 
 add_library(lugre_fuzz_common STATIC fuzz_common.c)
-target_include_directories(lugre_fuzz_common PUBLIC ${PROJECT_SOURCE_DIR}/server
-                           ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(lugre_fuzz_common PUBLIC lugre_server)
+target_include_directories(lugre_fuzz_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(lugre_fuzz_common PUBLIC lugre_server lugre_server_headers)
 
 foreach(target fuzz_request fuzz_snapshot fuzz_session_file)
   add_executable(${target} ${target}.c)

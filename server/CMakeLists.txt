@@ -1,44 +1,56 @@
 # The daemon as a library (embeddable: the lugre CLI serves inproc with it) and lugred.
+# Its rooms by capability (README.md): persist/ (the state directory, snapshots, frames),
+# security/ (CURVE, ZAP, handshakes, descriptors), rt/ (real time and the batch threads),
+# requests/ (decode, dispatch, handlers, reply); what ties them together stays at the top.
+# Headers are included by name from every room: #include lines do not say where a file lives.
+set(LUGRI_SERVER_DIRS ${CMAKE_CURRENT_SOURCE_DIR})
+foreach(room persist security rt requests)
+  list(APPEND LUGRI_SERVER_DIRS ${CMAKE_CURRENT_SOURCE_DIR}/${room})
+endforeach()
+# the server's internal headers, for what reaches inside (tests, fuzzers, tools); never exported
+add_library(lugre_server_headers INTERFACE)
+target_include_directories(lugre_server_headers INTERFACE ${LUGRI_SERVER_DIRS})
+
 add_library(lugre_server STATIC
   log.c
   log_limit.c
-  arena.c
+  requests/arena.c
   config.c
-  codec.c
+  requests/codec.c
   ring.c
   stream.c
   session.c
   retry_cache.c
   budget.c
-  deadline_heap.c
+  rt/deadline_heap.c
   registry.c
-  snapshot.c
+  persist/snapshot.c
   clock.c
   hash.c
   service.c
-  dispatch.c
-  handlers_session.c
-  handlers_sim.c
-  handlers_data.c
-  frame.c
-  persist_record.c
-  persist_files.c
-  persist_writer.c
-  handlers_batch.c
-  step_apply.c
-  workers.c
-  persist.c
-  checkpoint.c
-  security.c
-  handshake_log.c
-  fd_limit.c
-  rt_priority.c
+  requests/dispatch.c
+  requests/handlers_session.c
+  requests/handlers_sim.c
+  requests/handlers_data.c
+  persist/frame.c
+  persist/persist_record.c
+  persist/persist_files.c
+  persist/persist_writer.c
+  requests/handlers_batch.c
+  requests/step_apply.c
+  rt/workers.c
+  persist/persist.c
+  persist/checkpoint.c
+  security/security.c
+  security/handshake_log.c
+  security/fd_limit.c
+  rt/rt_priority.c
   fault.c
   server.c
   server_thread.c)
 target_include_directories(lugre_server
   PUBLIC ${PROJECT_SOURCE_DIR}/include
-  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  PRIVATE ${LUGRI_SERVER_DIRS})
 target_link_libraries(lugre_server PUBLIC lugre_sim lugre_wire lugre_proto lugre_cert PkgConfig::ZMQ
                       PkgConfig::SODIUM)
 # persistence: the state directory's writer thread (persist.c)
@@ -56,6 +68,6 @@ if(SYSTEMD_FOUND)
 endif()
 
 add_executable(lugred main.c)
-target_include_directories(lugred PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(lugred PRIVATE ${LUGRI_SERVER_DIRS})
 target_link_libraries(lugred PRIVATE lugre_server lugre_sd_ready)
 set_target_properties(lugred PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)

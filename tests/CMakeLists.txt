@@ -70,7 +70,7 @@ if(TARGET lugre_client)
     # lugred as a process on loopback and the embedded server; the library and the CLI on them
     lugre_client_exe(test_client_server test_client_server.c)
     target_link_libraries(test_client_server PRIVATE lugre_server)
-    target_include_directories(test_client_server PRIVATE ${PROJECT_SOURCE_DIR}/server)
+    target_link_libraries(test_client_server PRIVATE lugre_server_headers)
     add_dependencies(test_client_server lugred lugre)
     add_test(NAME test_client_server
              COMMAND test_client_server $<TARGET_FILE:lugred> $<TARGET_FILE:lugre>)
@@ -91,10 +91,11 @@ endif()
 # server
 if(TARGET lugre_server)
   find_package(Threads REQUIRED)
-  # lugre_server_test(NAME LIBS...): a server module test that sees server/'s private headers.
+  # lugre_server_test(NAME LIBS...): a server module test that sees server/'s private headers
+  # (every room's: lugre_server_headers).
   function(lugre_server_test name)
     lugre_test(${name} ${name}.c lugre_server lugre_test_service ${ARGN})
-    target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/server)
+    target_link_libraries(${name} PRIVATE lugre_server_headers)
   endfunction()
   lugre_server_test(test_config)
   lugre_server_test(test_codec)
@@ -160,14 +161,14 @@ endif()
 if(TARGET lugre_server AND TARGET lugre_client AND TARGET lugred)
   find_package(Threads REQUIRED)
   lugre_test(test_persist test_persist.c lugre_server lugre_test_service)
-  target_include_directories(test_persist PRIVATE ${PROJECT_SOURCE_DIR}/server)
+  target_link_libraries(test_persist PRIVATE lugre_server_headers)
   # a realloc that fails on demand (ENOMEM on the test's thread): removal without memory
   target_link_options(test_persist PRIVATE "LINKER:--wrap=realloc")
   # exact state (docs/state.md): fork, restart, in-place restore and Step sizes, bit for bit,
   # one test per method
   add_executable(test_exact test_exact.c)
   target_link_libraries(test_exact PRIVATE lugre_test_service PkgConfig::CMOCKA)
-  target_include_directories(test_exact PRIVATE ${PROJECT_SOURCE_DIR}/server)
+  target_link_libraries(test_exact PRIVATE lugre_server_headers)
   foreach(method bdf dopri5 dirk rk4)
     add_test(NAME test_exact_${method} COMMAND test_exact ${method})
     set_tests_properties(test_exact_${method} PROPERTIES TIMEOUT 300 LABELS integration)
@@ -175,7 +176,7 @@ if(TARGET lugre_server AND TARGET lugre_client AND TARGET lugred)
   add_executable(test_crash test_crash.c)
   target_link_libraries(test_crash PRIVATE lugre_server lugre_client PkgConfig::CMOCKA
                         Threads::Threads m lugre_test_support)
-  target_include_directories(test_crash PRIVATE ${PROJECT_SOURCE_DIR}/server)
+  target_link_libraries(test_crash PRIVATE lugre_server_headers)
   add_dependencies(test_crash lugred)
   add_test(NAME test_crash COMMAND test_crash $<TARGET_FILE:lugred>)
   # faults: exactly-once Steps under 20 % dropped replies; a subscriber stopped with SIGSTOP
@@ -213,8 +214,8 @@ if(TARGET lugre_server AND TARGET lugre_client AND TARGET lugred)
     add_executable(replay_${target} fuzz_replay.c ${PROJECT_SOURCE_DIR}/fuzz/${target}.c
                    ${PROJECT_SOURCE_DIR}/fuzz/fuzz_common.c)
     target_link_libraries(replay_${target} PRIVATE lugre_server lugre_test_support)
-    target_include_directories(replay_${target} PRIVATE ${PROJECT_SOURCE_DIR}/server
-                               ${PROJECT_SOURCE_DIR}/fuzz)
+    target_link_libraries(replay_${target} PRIVATE lugre_server_headers)
+    target_include_directories(replay_${target} PRIVATE ${PROJECT_SOURCE_DIR}/fuzz)
     add_test(NAME replay_${target} COMMAND replay_${target}
              ${PROJECT_SOURCE_DIR}/fuzz/corpus/${target}
              ${PROJECT_SOURCE_DIR}/fuzz/regressions/${target})
@@ -226,7 +227,7 @@ endif()
 # checks of dispatch, without sockets.
 if(TARGET lugre_server AND TARGET lugre_cert)
   lugre_test(test_security_certs test_security_certs.c lugre_server lugre_cert lugre_test_service)
-  target_include_directories(test_security_certs PRIVATE ${PROJECT_SOURCE_DIR}/server)
+  target_link_libraries(test_security_certs PRIVATE lugre_server_headers)
 endif()
 # lugred with CURVE as a process on loopback: keys from `lugre keygen`, roles, owners,
 # quotas per key, SIGHUP reloads, the bind rule, the CLI's key options.
@@ -410,7 +411,7 @@ endif()
 # lugred's readiness for systemd (server/sd_ready.c; the deb helper's, #25)
 if(TARGET lugre_sd_ready)
   lugre_test(test_sd_ready test_sd_ready.c lugre_sd_ready)
-  target_include_directories(test_sd_ready PRIVATE ${PROJECT_SOURCE_DIR}/server)
+  target_link_libraries(test_sd_ready PRIVATE lugre_server_headers)
   if(SYSTEMD_FOUND)
     target_compile_definitions(test_sd_ready PRIVATE LUGRI_HAVE_SYSTEMD)
   endif()

@@ -1,4 +1,4 @@
-/* test_batch_step.c: BatchStep through dispatch with no socket (server/handlers_batch.c):
+/* test_batch_step.c: BatchStep through dispatch with no socket (server/requests/handlers_batch.c):
  * per-item errors (unknown session, wrong expected_step, no session id, count 0, bad inputs,
  * a real-time session) while the other items step; typed errors for a malformed batch (no
  * items, a session twice, too many steps in all) with nothing applied; a resent batch

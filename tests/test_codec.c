@@ -1,6 +1,6 @@
 /* test_codec.c: bytes <-> messages with limits, the error-reply builder and code mapping,
- * and the wire <-> core conversions with their field naming (server/codec.c), plus the
- * reply arena (server/arena.c) they allocate from. */
+ * and the wire <-> core conversions with their field naming (server/requests/codec.c), plus the
+ * reply arena (server/requests/arena.c) they allocate from. */
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdint.h>

@@ -1,5 +1,5 @@
 /* test_dispatch.c: the dispatch table and the handlers behind it, driven through
- * lugri_dispatch() with no socket at all (server/dispatch.c, handlers_*.c, service.c):
+ * lugri_dispatch() with no socket at all (server/requests/dispatch.c, handlers_*.c, service.c):
  * common validation, every request's happy path and its typed errors, exactly-once Step,
  * a solver failure mid-batch, quotas, Run and real time through the timer, idle expiry. */
 #include <stdarg.h>

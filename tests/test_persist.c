@@ -1,4 +1,4 @@
-/* test_persist.c: the state directory (server/persist.c, checkpoint.c) against temp dirs.
+/* test_persist.c: the state directory (server/persist/persist.c, checkpoint.c) against temp dirs.
  * In-process: the session file format; the store (atomic writes, removal, the lock, the id
  * counter); a service that stops and starts again with its sessions, ids, trace numbering
  * and exactly-once cache intact; checkpoints that rewrite only changed sessions; session

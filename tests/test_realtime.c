@@ -1,4 +1,4 @@
-/* test_realtime.c: the deadline-driven loop without sockets (server/deadline_heap.c,
+/* test_realtime.c: the deadline-driven loop without sockets (server/rt/deadline_heap.c,
  * registry.c, service.c): the heap's order, real-time sessions scheduled at their next
  * step's deadline, deadline misses counted (Get, Stats and the stream) for a session that
  * cannot keep up, and due sessions sharing a turn so that none starves another. */

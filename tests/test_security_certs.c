@@ -1,6 +1,6 @@
 /* test_security_certs.c: the security pieces without sockets: the czmq certificate parser
  * and writer (cert/cert.c: good files, missing sections, bad Z85, truncation at every offset,
- * modes), the allowlist directory (server/security.c), the ZAP decision, which endpoints
+ * modes), the allowlist directory (server/security/security.c), the ZAP decision, which endpoints
  * count as loopback, and the access rules of dispatch (roles, owners, shared sessions,
  * per-key quotas) driven through lugri_dispatch_as(). */
 #define _XOPEN_SOURCE 700 /* POSIX 2008 with X/Open */

@@ -1,4 +1,4 @@
-/* test_snapshot.c: the session blob (server/snapshot.c): a round trip is exact and
+/* test_snapshot.c: the session blob (server/persist/snapshot.c): a round trip is exact and
  * deterministic, and every corruption, truncation, bad header or bad metadata is refused
  * before anything is used. */
 #include <stdarg.h>

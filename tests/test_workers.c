@@ -1,4 +1,4 @@
-/* test_workers.c: the batch threads' parallel for (server/workers.c): every index exactly
+/* test_workers.c: the batch threads' parallel for (server/rt/workers.c): every index exactly
  * once, whatever the count of items and threads, call after call; one thread or none runs
  * everything in the caller, in order; threads 0 means one per CPU. */
 #define _GNU_SOURCE /* sched_getaffinity */

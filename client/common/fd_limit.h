@@ -1,7 +1,7 @@
 /* fd_limit.h: raises the soft descriptor limit (RLIMIT_NOFILE) to the hard one, for programs
  * that accept connections (`lugre bridge`): each connection costs a descriptor before it has
  * said anything, so the default 1024 is a flood of a thousand connections away. lugred does
- * the same in server/fd_limit.c (docs/security.md). */
+ * the same in server/security/fd_limit.c (docs/security.md). */
 #ifndef LUGRI_COMMON_FD_LIMIT_H
 #define LUGRI_COMMON_FD_LIMIT_H
 

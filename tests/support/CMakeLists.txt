@@ -21,6 +21,6 @@ target_link_libraries(lugre_test_support PUBLIC PkgConfig::CJSON)
 #   requests.c    a Request through the dispatch table in process, its Reply unpacked
 if(TARGET lugre_server)
   add_library(lugre_test_service STATIC requests.c)
-  target_include_directories(lugre_test_service PUBLIC ${PROJECT_SOURCE_DIR}/server)
-  target_link_libraries(lugre_test_service PUBLIC lugre_test_support lugre_server)
+  target_link_libraries(lugre_test_service PUBLIC lugre_test_support lugre_server
+                        lugre_server_headers)
 endif()

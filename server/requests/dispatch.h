@@ -18,7 +18,7 @@ typedef enum lugri_role {
     LUGRI_ROLE_MONITOR = 2     /* Hello, List, Get, ReadTrace, Stats, and subscribe */
 } lugri_role;
 
-/* Who sent a request, as the poll loop found out (server/security.c). */
+/* Who sent a request, as the poll loop found out (server/security/security.c). */
 typedef struct lugri_caller {
     const char *quota_key; /* what quotas count by: the Z85 key with CURVE, else "peer:<id>" */
     const char *key;       /* the Z85 public key with CURVE, "" without */
