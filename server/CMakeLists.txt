@@ -71,3 +71,16 @@ add_executable(lugred main.c)
 target_include_directories(lugred PRIVATE ${LUGRI_SERVER_DIRS})
 target_link_libraries(lugred PRIVATE lugre_server lugre_sd_ready)
 set_target_properties(lugred PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+
+# The session's layout is session.c's (session.h): no other server file may include
+# session_impl.h (the white-box tests under tests/ may). Checked at configure time.
+file(GLOB_RECURSE _lugri_server_srcs ${CMAKE_CURRENT_SOURCE_DIR}/*.c ${CMAKE_CURRENT_SOURCE_DIR}/*.h)
+foreach(f ${_lugri_server_srcs})
+  get_filename_component(n ${f} NAME)
+  if(NOT n MATCHES "^session(_impl)?\\.[ch]$")
+    file(STRINGS ${f} hit REGEX "#include \"session_impl\\.h\"")
+    if(hit)
+      message(FATAL_ERROR "${f} includes session_impl.h: use session.h's verbs and accessors")
+    endif()
+  endif()
+endforeach()
