@@ -83,33 +83,7 @@ int lugri_checkpoint_encode(const lugri_session *s, uint8_t **out, size_t *len)
     if (rc != LUGRE_OK)
         return rc;
     lugri_persist_record r;
-    memset(&r, 0, sizeof r);
-    r.id = s->id;
-    r.created_ms = s->created_ms;
-    r.last_used_ms = s->last_used_ms;
-    r.requests = s->requests;
-    r.errors = s->errors;
-    r.next_seq = lugri_session_next_seq(s);
-    r.dec_phase = s->dec_phase;
-    r.run = (uint32_t)s->run;
-    r.run_target = s->run_target;
-    snprintf(r.client, sizeof r.client, "%s", lugri_registry_client_key(s));
-    snprintf(r.owner, sizeof r.owner, "%s", s->owner);
-    if (s->has_last && s->last_len <= LUGRI_PERSIST_MAX_REPLY) {
-        r.has_last = 1;
-        r.last_request_id = s->last_request_id;
-        r.last_expected = s->last_expected;
-        r.last_client_id = s->last_client_id;
-        r.last_reply = s->last_reply;
-        r.last_len = s->last_len;
-    }
-    if (s->has_made && s->made_len <= LUGRI_PERSIST_MAX_REPLY) {
-        r.has_made = 1;
-        r.made_key = s->made_key;
-        r.made_hash = s->made_hash;
-        r.made_reply = s->made_reply;
-        r.made_len = s->made_len;
-    }
+    lugri_session_to_record(s, lugri_registry_client_key(s), &r);
     r.snapshot = blob;
     r.snapshot_len = blen;
     rc = lugri_persist_encode(&r, out, len);
@@ -144,7 +118,7 @@ int lugri_checkpoint_restore(const lugri_checkpoint_scope *sc, uint32_t id, cons
         FAIL("decimation phase %u of %u", r.dec_phase, m.decimation);
     if (lugri_registry_get(sc->reg, r.id))
         FAIL("session %u is already loaded", r.id);
-    if (strlen(r.owner) >= sizeof((lugri_session *)0)->owner)
+    if (strlen(r.owner) >= LUGRI_SESSION_OWNER_LEN)
         FAIL("an owner key of %zu bytes", strlen(r.owner));
     /* kept replies are sent as they are to a retry: each must answer its request */
     if (r.has_last && !lugri_codec_reply_names(r.last_reply, r.last_len, r.last_request_id))
@@ -198,27 +172,12 @@ int lugri_checkpoint_restore(const lugri_checkpoint_scope *sc, uint32_t id, cons
         return rc == LUGRE_EINVAL ? LUGRE_EINVAL : rc;
     }
     lugri_session_hold(s, sc->budget, &acct, cost);
-    s->last_used_ms = lugri_wall_ms(); /* a restart counts as a use: clients get to reconnect */
-    s->saved = 1;
-    s->on_disk = 1; /* it was read from its file */
-    s->disk_step = lugre_sim_step_index(s->sim);
-    s->steps = m.steps;
-    s->requests = r.requests;
-    s->errors = r.errors;
-    s->dec_phase = r.dec_phase;
-    memcpy(s->owner, r.owner, strlen(r.owner) + 1); /* its length was checked above */
-    if (s->ring)
-        lugri_ring_start_at(s->ring, r.next_seq);
-    if (s->stream)
-        s->stream->unpublished = r.next_seq;
-    if (r.has_last &&
-        lugri_session_cache_reply(s, r.last_client_id, r.last_request_id, r.last_expected,
-                                  r.last_reply, r.last_len) != LUGRE_OK) {
-        lugri_session_destroy(&s);
-        return LUGRE_ENOMEM;
-    }
-    if (r.has_made && lugri_session_keep_made(s, &r.made_key, r.made_hash, r.made_reply,
-                                              r.made_len) != LUGRE_OK) {
+    lugri_session_marks *mk = lugri_session_marks_of(s);
+    mk->saved = 1;
+    mk->on_disk = 1; /* it was read from its file */
+    mk->disk_step = lugre_sim_step_index(lugri_session_sim(s));
+    /* a restart counts as a use: clients get to reconnect */
+    if (lugri_session_from_record(s, &r, m.steps, lugri_wall_ms()) != LUGRE_OK) {
         lugri_session_destroy(&s);
         return LUGRE_ENOMEM;
     }
@@ -231,7 +190,7 @@ int lugri_checkpoint_restore(const lugri_checkpoint_scope *sc, uint32_t id, cons
     if (r.has_made && sc->retry)
         (void)lugri_retry_cache_offer(sc->retry, &r.made_key, r.made_hash, r.made_reply,
                                       r.made_len);
-    uint64_t step = lugre_sim_step_index(s->sim);
+    uint64_t step = lugre_sim_step_index(lugri_session_sim(s));
     if (r.run == LUGRI_RUN_UNTIL && r.run_target > step)
         lugri_registry_set_running(sc->reg, s, LUGRI_RUN_UNTIL, r.run_target);
     else if (r.run == LUGRI_RUN_REALTIME && r.run_target > step)
@@ -273,8 +232,8 @@ int lugri_checkpoint_open(lugri_checkpoint **out, const lugre_server_config *cfg
 static void s_removed(void *ud, lugri_session *s)
 {
     lugri_checkpoint *ck = ud;
-    s->dirty = 0;
-    (void)lugri_persist_remove(ck->persist, s->id);
+    lugri_session_marks_of(s)->dirty = 0;
+    (void)lugri_persist_remove(ck->persist, lugri_session_id(s));
 }
 
 static int s_reserve(void *ud, uint32_t next_id, uint64_t *limit)
@@ -355,25 +314,27 @@ static uint32_t s_report(lugri_checkpoint *ck, const lugri_checkpoint_scope *sc,
     uint32_t total = 0, on_disk = 0, behind = 0, named = 0;
     size_t cur = 0;
     for (lugri_session *s; (s = lugri_registry_next(sc->reg, &cur)) != NULL;) {
+        const lugri_session_marks *mk = lugri_session_marks_get(s);
+        uint32_t id = lugri_session_id(s);
         total++;
-        on_disk += s->on_disk != 0;
-        uint64_t step = lugre_sim_step_index(s->sim);
-        int whole = s->on_disk && s->disk_err == 0 && !s->dirty && s->disk_step == step;
+        on_disk += mk->on_disk != 0;
+        uint64_t step = lugre_sim_step_index(lugri_session_sim(s));
+        int whole = mk->on_disk && mk->disk_err == 0 && !mk->dirty && mk->disk_step == step;
         if (whole)
             continue;
         behind++;
-        const char *why = s->disk_err ? strerror(s->disk_err) : "not written";
+        const char *why = mk->disk_err ? strerror(mk->disk_err) : "not written";
         char item[256];
-        if (!s->on_disk)
-            snprintf(item, sizeof item, "; session %u not saved: %s", s->id, why);
-        else if (s->disk_step != step)
-            snprintf(item, sizeof item, "; session %u saved at step %llu, not %llu (%s)", s->id,
-                     (unsigned long long)s->disk_step, (unsigned long long)step, why);
+        if (!mk->on_disk)
+            snprintf(item, sizeof item, "; session %u not saved: %s", id, why);
+        else if (mk->disk_step != step)
+            snprintf(item, sizeof item, "; session %u saved at step %llu, not %llu (%s)", id,
+                     (unsigned long long)mk->disk_step, (unsigned long long)step, why);
         else
             snprintf(item, sizeof item,
                      "; session %u saved at step %llu without its later changes "
                      "(%s)",
-                     s->id, (unsigned long long)step, why);
+                     id, (unsigned long long)step, why);
         LOG_ERROR(ck->log, "state: %s", item + 2);
         if (named++ < S_REPORT_MAX && o < sizeof line)
             o += (size_t)snprintf(line + o, sizeof line - o, "%s", item);
@@ -426,21 +387,24 @@ static void s_write_now(lugri_checkpoint *ck, lugri_session *s)
     size_t len;
     int rc = lugri_checkpoint_encode(s, &file, &len);
     if (rc == LUGRE_OK)
-        rc = lugri_persist_put_tagged(ck->persist, s->id, lugre_sim_step_index(s->sim), file, len);
+        rc = lugri_persist_put_tagged(ck->persist, lugri_session_id(s),
+                                      lugre_sim_step_index(lugri_session_sim(s)), file, len);
     if (rc != LUGRE_OK) {
-        LOG_ERROR(ck->log, "state: session %u not saved: %s", s->id, lugre_strerror(rc));
-        s->disk_err = rc == LUGRE_ENOMEM ? ENOMEM : EIO;
+        LOG_ERROR(ck->log, "state: session %u not saved: %s", lugri_session_id(s),
+                  lugre_strerror(rc));
+        lugri_session_marks_of(s)->disk_err = rc == LUGRE_ENOMEM ? ENOMEM : EIO;
     }
-    s->saved = 1;
+    lugri_session_marks_of(s)->saved = 1;
 }
 
 void lugri_checkpoint_touch(lugri_checkpoint *ck, lugri_session *s)
 {
-    if (!s->saved) { /* a new session: on disk within the writer's latency, not an interval */
+    /* a new session: on disk within the writer's latency, not an interval */
+    if (!lugri_session_marks_of(s)->saved) {
         s_write_now(ck, s);
         return;
     }
-    if (s->dirty)
+    if (lugri_session_marks_of(s)->dirty)
         return;
     if (ck->ndirty == ck->capdirty) {
         size_t nc = ck->capdirty ? ck->capdirty * 2 : 256;
@@ -450,8 +414,8 @@ void lugri_checkpoint_touch(lugri_checkpoint *ck, lugri_session *s)
         ck->dirty = nd;
         ck->capdirty = nc;
     }
-    ck->dirty[ck->ndirty++] = s->id;
-    s->dirty = 1;
+    ck->dirty[ck->ndirty++] = lugri_session_id(s);
+    lugri_session_marks_of(s)->dirty = 1;
 }
 
 /* Encodes and queues dirty[pass_pos..pass_end) until done or past the deadline (<= 0: none).
@@ -461,23 +425,25 @@ static int s_encode_some(lugri_checkpoint *ck, const lugri_checkpoint_scope *sc,
     unsigned k = 0;
     while (ck->pass_pos < ck->pass_end) {
         lugri_session *s = lugri_registry_get(sc->reg, ck->dirty[ck->pass_pos++]);
-        if (!s || !s->dirty)
+        if (!s || !lugri_session_marks_of(s)->dirty)
             continue; /* destroyed, or already written */
         uint8_t *file;
         size_t len;
         int rc = lugri_checkpoint_encode(s, &file, &len);
-        s->dirty = 0;
-        s->saved = 1;
+        lugri_session_marks_of(s)->dirty = 0;
+        lugri_session_marks_of(s)->saved = 1;
         if (rc != LUGRE_OK) {
-            LOG_ERROR(ck->log, "state: session %u not saved: %s", s->id, lugre_strerror(rc));
+            LOG_ERROR(ck->log, "state: session %u not saved: %s", lugri_session_id(s),
+                      lugre_strerror(rc));
             continue;
         }
-        if (lugri_persist_put_tagged(ck->persist, s->id, lugre_sim_step_index(s->sim), file, len) ==
-            LUGRE_OK) {
+        if (lugri_persist_put_tagged(ck->persist, lugri_session_id(s),
+                                     lugre_sim_step_index(lugri_session_sim(s)), file,
+                                     len) == LUGRE_OK) {
             ck->pass_sessions++;
         } else { /* out of memory for the queue: said, and tried again at the next pass */
-            LOG_ERROR(ck->log, "state: session %u not queued for writing", s->id);
-            s->dirty = 1;
+            LOG_ERROR(ck->log, "state: session %u not queued for writing", lugri_session_id(s));
+            lugri_session_marks_of(s)->dirty = 1;
         }
         if (deadline > 0 && ++k % TIME_CHECK_EVERY == 0 && lugri_mono_ms() >= deadline)
             break;
@@ -504,10 +470,11 @@ static void s_take_outcomes(lugri_checkpoint *ck, const lugri_checkpoint_scope *
             lugri_session *s = lugri_registry_get(sc->reg, o[i].id);
             if (!s)
                 continue;
-            s->disk_err = o[i].err;
+            lugri_session_marks *mk = lugri_session_marks_of(s);
+            mk->disk_err = o[i].err;
             if (o[i].err == 0) {
-                s->on_disk = 1;
-                s->disk_step = o[i].tag;
+                mk->on_disk = 1;
+                mk->disk_step = o[i].tag;
             }
         }
 }
@@ -520,7 +487,7 @@ uint32_t lugri_checkpoint_unsaved(lugri_checkpoint *ck, const lugri_checkpoint_s
     uint32_t n = 0;
     size_t cur = 0;
     for (lugri_session *s; (s = lugri_registry_next(sc->reg, &cur)) != NULL;)
-        n += s->disk_err != 0;
+        n += lugri_session_marks_get(s)->disk_err != 0;
     return n;
 }
 
