@@ -243,13 +243,17 @@ static void test_rpc_extra(void **state)
     /* without pub_extra_endpoint a TCP client is told pub_endpoint, the only one there is
      * (a new port: libzmq closes the old listener asynchronously); no extra stream: "" */
     cfg.pub_extra_endpoint[0] = '\0';
+    /* new inproc names too: libzmq unbinds the old ones asynchronously as well, and binding
+     * one again at once failed now and then on a busy machine (EADDRINUSE) */
+    snprintf(cfg.rpc_endpoint, sizeof cfg.rpc_endpoint, "inproc://rx-rpc2");
+    snprintf(cfg.pub_endpoint, sizeof cfg.pub_endpoint, "inproc://rx-pub2");
     assert_int_equal(lugre_server_thread_start(&t, &cfg, ctx, err, sizeof err), LUGRE_OK);
     assert_string_equal(lugre_server_thread_pub_extra_endpoint(t), "");
     snprintf(rpc, sizeof rpc, "%s", lugre_server_thread_rpc_extra_endpoint(t));
     net = s_client(NULL, rpc);
     lugre_hello_info hi;
     assert_int_equal(lugre_client_hello(net, &hi), LUGRE_OK);
-    assert_string_equal(hi.stream_endpoint, "inproc://rx-pub");
+    assert_string_equal(hi.stream_endpoint, "inproc://rx-pub2");
     lugre_client_destroy(&net);
     assert_int_equal(lugre_server_thread_stop(&t), LUGRE_OK);
     assert_int_equal(zmq_ctx_term(ctx), 0);
