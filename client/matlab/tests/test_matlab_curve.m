@@ -53,11 +53,12 @@ setenv('LUGRE_KEY', '');
 expect_error(@() lugre.Client(ep), 'lugre:INVALID_ARGUMENT', 'CURVE');   % half a pair
 setenv('LUGRE_SERVER_KEY', '');
 
-% ---- refused: a key the daemon does not know, and no key at all: no reply ------------------
-m = lugre.Client(ep, 'server_key', cert, 'key', mallory, 'timeout_ms', 500, 'retries', 0);
-expect_error(@() m.hello(), 'lugre:TIMEOUT');
-p = lugre.Client(ep, 'timeout_ms', 500, 'retries', 0);
-expect_error(@() p.hello(), 'lugre:TIMEOUT');
+% ---- refused: a key the daemon does not know, and no key at all: the client library sees the
+% refused handshake and says so (not a timeout; the timeout is only a generous bound) --------
+m = lugre.Client(ep, 'server_key', cert, 'key', mallory, 'timeout_ms', 10000, 'retries', 0);
+expect_error(@() m.hello(), 'lugre:UNAUTHENTICATED');
+p = lugre.Client(ep, 'timeout_ms', 10000, 'retries', 0);
+expect_error(@() p.hello(), 'lugre:UNAUTHENTICATED');
 clear m p;
 
 % ---- bad key arguments, found before anything is sent --------------------------------------
