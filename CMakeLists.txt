@@ -38,6 +38,8 @@ if(LUGRE_BUILD_TESTS)
 endif()
 
 add_subdirectory(sim)
+# the programs' toolkit, the daemon's too: options, JSON, clocks (common/README.md)
+add_subdirectory(common)
 add_subdirectory(fit) # lugre fit's engine (parameter identification)
 add_subdirectory(proto)
 add_subdirectory(cert) # CURVE certificate files, shared by the server and the clients

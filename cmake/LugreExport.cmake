@@ -82,11 +82,11 @@ set(LUGRE_SUNDIALS_LIBS SUNDIALS::cvodes SUNDIALS::arkode SUNDIALS::nvecserial
     SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense m)
 s_export_library(NAME sim OBJECTS lugre_sim HEADERS error.h sim.h
                  PRIVATE_DEPS ${LUGRE_SUNDIALS_LIBS})
-s_export_library(NAME client OBJECTS lugre_client lugre_wire lugre_proto lugre_cert
+s_export_library(NAME client OBJECTS lugre_client lugre_clock lugre_wire lugre_proto lugre_cert
                  HEADERS client.h cert.h PUBLIC_DEPS sim
                  PRIVATE_DEPS PkgConfig::ZMQ PkgConfig::PROTOBUFC PkgConfig::SODIUM m)
 if(TARGET lugre_server)
-  s_export_library(NAME server OBJECTS lugre_server lugre_wire lugre_proto lugre_cert
+  s_export_library(NAME server OBJECTS lugre_server lugre_clock lugre_wire lugre_proto lugre_cert
                    HEADERS server.h PUBLIC_DEPS sim
                    PRIVATE_DEPS PkgConfig::ZMQ PkgConfig::PROTOBUFC PkgConfig::SODIUM
                                 Threads::Threads m)

@@ -12,4 +12,5 @@ add_library(lugre_fit STATIC
 target_include_directories(lugre_fit
   PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
   PRIVATE ${PROJECT_SOURCE_DIR}/sim)
-target_link_libraries(lugre_fit PUBLIC lugre_sim PkgConfig::CMINPACK m)
+target_link_libraries(lugre_fit PUBLIC lugre_sim PkgConfig::CMINPACK m
+                      PRIVATE lugre_clock)

@@ -17,6 +17,7 @@
 
 #include <cminpack.h>
 
+#include "clock.h"
 #include "fit_model.h"
 
 typedef struct s_fit {
@@ -38,13 +39,6 @@ typedef struct s_fit {
     char err[256];
     lugri_fit_progress prog;
 } s_fit;
-
-static double s_now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
 
 static double s_sigmoid(double x)
 {
@@ -68,7 +62,7 @@ static void s_q_to_theta(const s_fit *f, const double *q, double *theta)
 
 static int s_should_stop(s_fit *f)
 {
-    if (f->spec->max_seconds > 0 && s_now() - f->t_start > f->spec->max_seconds) {
+    if (f->spec->max_seconds > 0 && lugri_mono_s() - f->t_start > f->spec->max_seconds) {
         f->stopped = 2;
         return 1;
     }
@@ -349,7 +343,7 @@ int lugri_fit_run(const lugri_trace *tr, const lugri_fit_spec *sp, lugri_fit_res
     if (!f)
         return LUGRE_ENOMEM;
     f->spec = sp;
-    f->t_start = s_now();
+    f->t_start = lugri_mono_s();
     res->np = sp->np;
     /* weights: given, or 1/noise (noise from the data, floored where it is 0) */
     double w[LUGRI_FIT_NCOL];
@@ -513,7 +507,7 @@ int lugri_fit_run(const lugri_trace *tr, const lugri_fit_spec *sp, lugri_fit_res
         lugri_sens_param_set(&res->params, (lugri_sens_param)sp->free[j], res->value[j]);
     res->iterations = f->iterations;
     res->evaluations = (int)f->fm.evaluations;
-    res->seconds = s_now() - f->t_start;
+    res->seconds = lugri_mono_s() - f->t_start;
     rc = LUGRE_OK;
 out:
     free(r);

@@ -10,8 +10,7 @@
 #include <stddef.h>
 #include <stdint.h>
 #include <stdlib.h>
-#include <time.h>
-
+#include "clock.h"
 #include "fuzz_common.h"
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
@@ -19,11 +18,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
     lugri_service *svc = fuzz_service();
-    struct timespec t0, now;
-    clock_gettime(CLOCK_MONOTONIC, &t0);
+    double t0 = lugri_mono_s();
     for (int n = 0; size >= 2 && n < 16; n++) {
-        clock_gettime(CLOCK_MONOTONIC, &now);
-        if (now.tv_sec - t0.tv_sec >= 5)
+        if (lugri_mono_s() - t0 >= 5)
             break;
         size_t len = (size_t)data[0] | (size_t)data[1] << 8;
         data += 2;

@@ -13,7 +13,6 @@ add_library(lugre_server STATIC
   deadline_heap.c
   registry.c
   snapshot.c
-  clock.c
   hash.c
   service.c
   dispatch.c
@@ -39,7 +38,7 @@ add_library(lugre_server STATIC
 target_include_directories(lugre_server
   PUBLIC ${PROJECT_SOURCE_DIR}/include
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(lugre_server PUBLIC lugre_sim lugre_wire lugre_proto lugre_cert PkgConfig::ZMQ
+target_link_libraries(lugre_server PUBLIC lugre_clock lugre_sim lugre_wire lugre_proto lugre_cert PkgConfig::ZMQ
                       PkgConfig::SODIUM)
 # persistence: the state directory's writer thread (persist.c)
 find_package(Threads REQUIRED)

@@ -7,17 +7,11 @@
 #include <time.h>
 
 #include "cli.h"
+#include "clock.h"
 
 #define S_FIRST_CHUNK 256u
 #define S_TARGET_S    0.25 /* wall time one Step request should take at most, roughly */
 #define S_READ_CHUNK  4096u
-
-static double s_now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
 
 /* Reads the samples [a->seq, end) of one chunk. */
 static int s_read(lugri_cli *cli, cli_advance *a, uint64_t end, lugre_sample *buf, uint32_t batch)
@@ -70,7 +64,7 @@ int cli_advance_run(lugri_cli *cli, cli_advance *a)
     while (a->done < a->steps) {
         uint64_t left = a->steps - a->done;
         uint32_t n = left < chunk ? (uint32_t)left : chunk;
-        double t0 = s_now();
+        double t0 = lugri_mono_s();
         rc = lugre_client_step(cli->client, a->id, a->step0 + a->done, n, NULL, &a->last);
         if (rc != LUGRE_OK) {
             a->what = "step";
@@ -86,7 +80,7 @@ int cli_advance_run(lugri_cli *cli, cli_advance *a)
             break;
         if (a->on_progress)
             a->on_progress(a->arg, a->done, a->steps);
-        double dt = s_now() - t0;
+        double dt = lugri_mono_s() - t0;
         if (dt < S_TARGET_S / 2 && chunk < max)
             chunk = chunk > max / 2 ? max : chunk * 2;
         else if (dt > S_TARGET_S * 2 && chunk > 1)

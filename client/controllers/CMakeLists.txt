@@ -1,7 +1,7 @@
 # Controller programs: separate processes that close the loop over the client library.
 # laws/ (lugre_control): the control laws, pure (no I/O), for the programs, the tests and the
 # benchmark. run/ (lugre_ctlrun): the loop (lockstep and real time), options, summaries; the
-# option parser, JSON and trace CSV writers are client/common's (lugre_common).
+# option parser and JSON writer are common/'s, the trace CSV writer client/common's (lugre_common).
 add_library(lugre_control STATIC
   laws/control.c
   laws/dwell_law.c

@@ -12,5 +12,5 @@ target_include_directories(lugre_client
   PUBLIC ${PROJECT_SOURCE_DIR}/include
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(lugre_client PUBLIC lugre_wire lugre_proto lugre_sim lugre_cert PkgConfig::ZMQ
-                      PRIVATE PkgConfig::SODIUM)
+                      PRIVATE lugre_clock PkgConfig::SODIUM)
 set_target_properties(lugre_client PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -11,6 +11,7 @@
 #include <zmq.h>
 
 #include "client_internal.h"
+#include "clock.h"
 
 struct lugre_client {
     void *ctx; /* shared or owned (own_ctx) */
@@ -228,18 +229,11 @@ int lugri_client_reopen(lugre_client *c)
     return LUGRE_OK;
 }
 
-static int64_t s_now_ms(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (int64_t)ts.tv_sec * 1000 + ts.tv_nsec / 1000000;
-}
-
 /* Waits for the reply to request `id` until deadline. 1: *reply set; 0: timeout; <0: error. */
 static int s_wait_reply(lugre_client *c, uint64_t id, int64_t deadline, Lugre__V1__Reply **reply)
 {
     for (;;) {
-        int64_t left = deadline - s_now_ms();
+        int64_t left = deadline - (lugri_mono_ns() / 1000000);
         if (left < 0)
             left = 0;
         zmq_pollitem_t item = {.socket = c->sock, .events = ZMQ_POLLIN};
@@ -323,12 +317,12 @@ int lugre_client_call(lugre_client *c, Lugre__V1__Request *req, Lugre__V1__Reply
                 break;
         }
         c->counters.attempts++;
-        int64_t deadline = s_now_ms() + timeout_ms;
+        int64_t deadline = (lugri_mono_ns() / 1000000) + timeout_ms;
         if (zmq_send(c->sock, buf, len, ZMQ_DONTWAIT) < 0) {
             if (errno == EAGAIN || errno == EINTR) {
                 rc = 0; /* could not even queue it: counts as a lost attempt */
-                while (s_now_ms() < deadline)
-                    zmq_poll(NULL, 0, (long)(deadline - s_now_ms()));
+                while ((lugri_mono_ns() / 1000000) < deadline)
+                    zmq_poll(NULL, 0, (long)(deadline - (lugri_mono_ns() / 1000000)));
                 continue;
             }
             rc = lugri_client_fail(c, LUGRE_EIO, NULL, "zmq_send: %s", zmq_strerror(errno));

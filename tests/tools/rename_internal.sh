@@ -21,7 +21,7 @@
 # what the tree defines (code merged after an earlier run). It stops, changing nothing, when
 # two old names would become one new name (then add an override below).
 #
-# Rewritten, with word boundaries (sed \< \>): *.c, *.h and *.md under server/ sim/ cert/
+# Rewritten, with word boundaries (sed \< \>): *.c, *.h and *.md under common/ server/ sim/ cert/
 # client/ tests/ fuzz/ bench/ examples/ docs/, and every README*.md. Never touched:
 # include/lugre/, file names, CMake files, scripts, Python, the proto.
 #
@@ -78,7 +78,7 @@ trap 'rm -rf "$tmp"' EXIT
 # The files: rewritten (C and Markdown in the listed folders, READMEs) and bound (the rest
 # of the checkout's text files, where a name is not a C identifier only).
 git ls-files -co --exclude-standard >"$tmp/all"
-grep -E '^(server|sim|cert|client|tests|fuzz|bench|examples|docs)/.*\.(c|h|md)$|(^|/)README[^/]*\.md$' \
+grep -E '^(common|server|sim|cert|client|tests|fuzz|bench|examples|docs)/.*\.(c|h|md)$|(^|/)README[^/]*\.md$' \
   "$tmp/all" | grep -v '^include/' >"$tmp/rewrite" || true
 grep -E '\.(c|h)$' "$tmp/rewrite" >"$tmp/cfiles" || true
 grep -vxF -f "$tmp/rewrite" "$tmp/all" | grep -v '^include/lugre/' | grep -vxF "$self" |

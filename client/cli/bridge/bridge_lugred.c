@@ -11,6 +11,7 @@
 #include <time.h>
 
 #include "bridge.h"
+#include "clock.h"
 #include "sample_msg.h"
 #include "trace_mcap.h"
 
@@ -42,13 +43,6 @@ struct bridge_lugred {
     double last_time_msg;
     bridge_lugred_stats st;
 };
-
-static double s_now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
 
 static s_sess *s_find(bridge_lugred *b, uint32_t id)
 {
@@ -84,7 +78,7 @@ static void s_on_samples(void *arg, uint32_t id, const lugre_sample *x, size_t n
     s_sess *s = s_find(b, id);
     if (!s)
         return;
-    s->last_data = s_now();
+    s->last_data = lugri_mono_s();
     b->st.samples_in += n;
     for (size_t i = 0; i < n; i++) {
         if (!bridge_decimator_keep(&s->dec, x[i].t)) {
@@ -155,7 +149,7 @@ static void s_follow(bridge_lugred *b, const lugre_session_info *info)
     s->ctx.v_stick = sample_v_stick(&d);
     bridge_decimator_init(&s->dec, b->o.max_rate);
     snprintf(s->topic, sizeof s->topic, BRIDGE_TOPIC_FMT, (unsigned)info->id);
-    s->last_data = s->last_catch_up = s_now();
+    s->last_data = s->last_catch_up = lugri_mono_s();
     hub_event e = {.kind = HUB_ADVERTISE, .channel = info->id};
     e.len = (uint16_t)strlen(s->topic);
     memcpy(e.data, s->topic, e.len);
@@ -213,7 +207,7 @@ int bridge_lugred_run(bridge_lugred *self, volatile sig_atomic_t *stop)
     double next_list = 0;
     int rc = LUGRE_OK;
     while (!*stop) {
-        double now = s_now();
+        double now = lugri_mono_s();
         if (now >= next_list) {
             int e = s_discover(self);
             if (e == LUGRE_ETIMEOUT) {
@@ -230,7 +224,7 @@ int bridge_lugred_run(bridge_lugred *self, volatile sig_atomic_t *stop)
             rc = e;
             break;
         }
-        now = s_now();
+        now = lugri_mono_s();
         s_catch_up_quiet(self, now);
         if (self->have_t && now - self->last_time_msg >= S_TIME_EVERY_S) {
             hub_event t = {.kind = HUB_TIME, .ns = trace_mcap_time_ns(self->last_t)};

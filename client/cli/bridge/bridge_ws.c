@@ -12,6 +12,7 @@
 #include <libwebsockets.h>
 
 #include "bridge.h"
+#include "clock.h"
 #include "fd_limit.h"
 
 #define S_MAX_CHANNELS    1024
@@ -65,13 +66,6 @@ struct bridge_ws {
     hub_event drain[S_DRAIN];
     bridge_ws_stats st;
 };
-
-static double s_now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
 
 /* Queues a frame (copied); drops it when the connection's queue is full. */
 static int s_queue(bridge_ws *w, s_conn *c, const void *p, size_t len, int binary)
@@ -262,7 +256,7 @@ static void s_drain(bridge_ws *w)
     while ((n = bridge_hub_drain(w->hub, w->drain, S_DRAIN)) > 0)
         for (size_t i = 0; i < n; i++)
             s_fan_out(w, &w->drain[i]);
-    s_drop_notes(w, s_now());
+    s_drop_notes(w, lugri_mono_s());
     for (s_conn *c = w->conns; c; c = c->next)
         if (c->head)
             lws_callback_on_writable(c->wsi);

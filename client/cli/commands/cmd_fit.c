@@ -9,6 +9,7 @@
 #include <time.h>
 
 #include "cli.h"
+#include "clock.h"
 #include "fit.h"
 #include "fit_cli.h"
 #include "plot.h"
@@ -22,18 +23,11 @@ typedef struct s_prog {
     int stage;
 } s_prog;
 
-static double s_now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
 /* a line per stage and start, and at most one a second in between */
 static int s_progress(void *arg, const lugri_fit_progress *p)
 {
     s_prog *sp = arg;
-    double now = s_now();
+    double now = lugri_mono_s();
     int key = p->stage * 1000 + p->start;
     if (sp->quiet || (key == sp->stage && now - sp->last < 1.0))
         return 0;

@@ -14,6 +14,7 @@
 #include <unistd.h>
 
 #include "cli.h"
+#include "clock.h"
 #include "monitor.h"
 
 static volatile sig_atomic_t s_stop;
@@ -286,8 +287,8 @@ static int s_on_key(const s_keys *keys, s_ui *ui, const mon *m, double *next_out
         return 1;
     if (key == 'p' || key == 'P' || key == ' ') {
         ui->view.paused = !ui->view.paused;
-        *next_out = mon_now(); /* show the change at once */
-        if (ui->view.paused)   /* one last frame that says so, then it stands still */
+        *next_out = lugri_mono_s(); /* show the change at once */
+        if (ui->view.paused)        /* one last frame that says so, then it stands still */
             s_draw(ui, m);
     }
     return 0;
@@ -319,7 +320,7 @@ static int s_follow(const s_args *a, mon *m, s_ui *ui, const s_keys *keys, mon_r
             *ended = "q";
             break;
         }
-        double now = mon_now();
+        double now = lugri_mono_s();
         const char *why = s_end_reason(a, m, now, t0);
         if (why) {
             *ended = why;
@@ -345,8 +346,8 @@ static int s_follow(const s_args *a, mon *m, s_ui *ui, const s_keys *keys, mon_r
             mon_record_flush(rec);
             next_flush = now + 0.25;
         }
-        double draw_at = a->tty && ui->view.paused ? mon_now() + 0.1 : next_out;
-        double wait = fmin(fmin(draw_at, next_list) - mon_now(), 0.1);
+        double draw_at = a->tty && ui->view.paused ? lugri_mono_s() + 0.1 : next_out;
+        double wait = fmin(fmin(draw_at, next_list) - lugri_mono_s(), 0.1);
         int e = mon_poll(m, wait > 0 ? (int)ceil(wait * 1000) : 0);
         if (e != LUGRE_OK && e != LUGRE_ETIMEOUT) {
             snprintf(err, sizeof err, "stream: %s", lugre_strerror(e));
@@ -377,7 +378,7 @@ static int s_report(const s_args *a, const mon *m, mon_record **rec, double t0, 
                     int rc)
 {
     char err[512];
-    double wall = mon_now() - t0;
+    double wall = lugri_mono_s() - t0;
     uint64_t rows = *rec ? mon_record_rows(*rec) : 0;
     const char *rec_path = a->record && strcmp(a->record, "-") != 0 ? a->record
                            : a->record                              ? "stdout"
@@ -424,7 +425,7 @@ int cmd_monitor(lugri_cli *cli, int argc, char **argv)
     ui.tty = a.tty;
     ui.view.ascii = a.ascii || !s_utf8_locale();
     ui.view.server = cli->server;
-    ui.view.t0 = mon_now();
+    ui.view.t0 = lugri_mono_s();
     mon m;
     if (s_mon_start(&m, cli, &a, ep, &ui, rec, err, sizeof err) != 0) {
         fprintf(stderr, "lugre monitor: %s\n", err);

@@ -6,6 +6,7 @@
 #include <sys/stat.h>
 #include <time.h>
 
+#include "clock.h"
 #include "paper.h"
 #include "plot.h"
 
@@ -21,13 +22,6 @@ static int s_mkdir_p(const char *dir)
             *p = '/';
         }
     return mkdir(buf, 0755) != 0 && errno != EEXIST ? -1 : 0;
-}
-
-static double s_now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
 int cmd_paper(lugri_cli *cli, int argc, char **argv)
@@ -77,7 +71,7 @@ int cmd_paper(lugri_cli *cli, int argc, char **argv)
     }
     if ((rc = cli_connect(cli, "paper")) != CLI_EXIT_OK)
         return rc;
-    double t0 = s_now();
+    double t0 = lugri_mono_s();
     size_t n;
     const paper_study *st = paper_studies(&n);
     paper_result res[16];
@@ -114,7 +108,7 @@ int cmd_paper(lugri_cli *cli, int argc, char **argv)
         fprintf(stderr, "lugre paper: %s: %s\n", path, strerror(errno));
         return CLI_EXIT_FAIL;
     }
-    paper_report_info ri = {cli->server, quick, s_now() - t0};
+    paper_report_info ri = {cli->server, quick, lugri_mono_s() - t0};
     paper_report(f, &ri, res, n, claims, n_claims, figs, n_figs);
     if (fclose(f) != 0) {
         fprintf(stderr, "lugre paper: %s: write failed\n", path);
@@ -125,7 +119,7 @@ int cmd_paper(lugri_cli *cli, int argc, char **argv)
             fprintf(stderr, "lugre paper: %-13s  %s: %s\n", paper_verdict_name(claims[k].verdict),
                     claims[k].where, claims[k].claim);
         fprintf(stderr, "lugre paper: wrote %s (%zu claims, %zu figures) in %.1f s\n", path,
-                n_claims, n_figs, s_now() - t0);
+                n_claims, n_figs, lugri_mono_s() - t0);
     }
     return failed ? CLI_EXIT_FAIL : CLI_EXIT_OK;
 }

@@ -10,6 +10,7 @@
 #include <time.h>
 
 #include "cli.h"
+#include "clock.h"
 
 #define S_RING 32768u /* samples per chunk when writing CSV */
 
@@ -21,18 +22,11 @@ typedef struct s_csv {
     double t0, last_print; /* progress on stderr for long runs */
 } s_csv;
 
-static double s_now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
 /* A line on stderr about every 2 s once a run has taken more than 2 s. */
 static void s_on_progress(void *arg, uint64_t done, uint64_t steps)
 {
     s_csv *c = arg;
-    double now = s_now();
+    double now = lugri_mono_s();
     if (c->quiet || done >= steps || now - c->t0 < 2.0 || now - c->last_print < 2.0)
         return;
     c->last_print = now;
@@ -244,7 +238,7 @@ int cmd_simulate(lugri_cli *cli, int argc, char **argv)
     if (e != LUGRE_OK)
         return cli_fail(cli, "simulate", "create", e);
 
-    s_csv out = {NULL, 0, 0, a.quiet, s_now(), 0};
+    s_csv out = {NULL, 0, 0, a.quiet, lugri_mono_s(), 0};
     rc = s_run(cli, &a, &info, ring, &out);
     /* any write that failed, not only the last flush: a full disk loses no row quietly */
     if (out.f) {

@@ -11,6 +11,7 @@
 #include <time.h>
 
 #include "cli.h"
+#include "clock.h"
 #include "suggest.h"
 #include "shard_env.h"
 #include "sweep_files.h"
@@ -40,13 +41,6 @@ typedef struct s_sweep {
     uint64_t mine, done, failed;
     double t0, last_print;
 } s_sweep;
-
-static double s_now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
 
 static int s_parse_vary(const char *arg, s_vary *v, char *err, size_t errlen)
 {
@@ -273,7 +267,7 @@ static void s_progress(s_sweep *w, int final)
 {
     if (w->quiet)
         return;
-    double now = s_now();
+    double now = lugri_mono_s();
     if (!final && now - w->last_print < 1.0)
         return;
     w->last_print = now;
@@ -488,7 +482,7 @@ static void s_start(s_sweep *w, s_args *a, const shard_choice *sc, FILE *out)
     w->shards = sc->count;
     w->out = out;
     w->mine = w->points / w->shards + (w->shard < w->points % w->shards ? 1 : 0);
-    w->t0 = w->last_print = s_now();
+    w->t0 = w->last_print = lugri_mono_s();
     /* The shard and its source: always when an engine's variable chose it (a log line that
      * says which part of the study this task ran), else unless --quiet. */
     if (!a->quiet || sc->from_env)

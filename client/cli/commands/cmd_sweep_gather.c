@@ -13,6 +13,7 @@
 #include <time.h>
 
 #include "cli.h"
+#include "clock.h"
 #include "read_file.h"
 #include "sweep_files.h"
 
@@ -34,13 +35,6 @@ typedef struct s_gather {
     const char *header; /* shard 0's header line, with its newline */
     size_t header_len;
 } s_gather;
-
-static double s_now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
 
 static int s_fail(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
 static int s_fail(const char *fmt, ...)
@@ -246,7 +240,7 @@ int cmd_sweep_gather(lugri_cli *cli, int argc, char **argv)
     s_gather g;
     memset(&g, 0, sizeof g);
     g.dir = pos[0];
-    double t0 = s_now(), last = t0;
+    double t0 = lugri_mono_s(), last = t0;
     unsigned char *present = NULL;
     size_t temps = 0;
     rc = s_scan(&g, &present, &temps);
@@ -264,7 +258,7 @@ int cmd_sweep_gather(lugri_cli *cli, int argc, char **argv)
         return s_fail("out of memory for %llu shards", (unsigned long long)g.count);
     for (uint64_t i = 0; rc == CLI_EXIT_OK && i < g.count; i++) {
         rc = s_load(&g, i);
-        double now = s_now();
+        double now = lugri_mono_s();
         if (rc == CLI_EXIT_OK && !quiet && now - last >= 1.0) {
             last = now;
             fprintf(stderr, "lugre sweep-gather: %llu/%llu shards checked, %.1f s\n",
@@ -289,7 +283,7 @@ int cmd_sweep_gather(lugri_cli *cli, int argc, char **argv)
     if (rc == CLI_EXIT_OK && !quiet)
         fprintf(stderr, "lugre sweep-gather: %llu shards, %llu rows in index order -> %s, %.1f s\n",
                 (unsigned long long)g.count, (unsigned long long)g.points, out ? out : "stdout",
-                s_now() - t0);
+                lugri_mono_s() - t0);
     for (uint64_t i = 0; i < g.count; i++)
         free(g.shard[i].buf);
     free(g.shard);

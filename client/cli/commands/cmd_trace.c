@@ -8,6 +8,7 @@
 #include <time.h>
 
 #include "cli.h"
+#include "clock.h"
 #include "trace_mcap.h"
 
 #define S_CHUNK 4096u
@@ -155,13 +156,6 @@ static void s_on_gap(void *arg, uint32_t id, uint64_t from, uint64_t to, uint64_
             (unsigned long long)from, (unsigned long long)to, (unsigned long long)lost);
 }
 
-static double s_now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
 int cmd_watch(lugri_cli *cli, int argc, char **argv)
 {
     uint64_t from = 0, count = 0, idle_ms = 0;
@@ -217,7 +211,7 @@ int cmd_watch(lugri_cli *cli, int argc, char **argv)
     fflush(stdout); /* a reader through a pipe or a file sees that it is following */
     if (opt_given(opts, "from"))
         lugre_subscriber_catch_up(sub, id);
-    double last = s_now(), last_read = last;
+    double last = lugri_mono_s(), last_read = last;
     uint64_t seen = w.got;
     while (!count || w.got < count) {
         e = lugre_subscriber_poll(sub, 100);
@@ -226,7 +220,7 @@ int cmd_watch(lugri_cli *cli, int argc, char **argv)
             rc = CLI_EXIT_FAIL;
             break;
         }
-        double now = s_now();
+        double now = lugri_mono_s();
         if (w.got != seen) {
             seen = w.got;
             last = last_read = now;

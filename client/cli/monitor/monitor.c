@@ -12,16 +12,10 @@
 #include <string.h>
 #include <time.h>
 
+#include "clock.h"
 #include "monitor.h"
 
 #define S_SERIES_CAP 2048 /* points per plot window */
-
-double mon_now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
 
 static void s_note(mon *m, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 static void s_note(mon *m, const char *fmt, ...)
@@ -80,7 +74,7 @@ static void s_on_samples(void *arg, uint32_t id, const lugre_sample *x, size_t n
     s->last = x[n - 1];
     s->samples += n;
     m->samples += n;
-    s->last_data_wall = m->last_sample_wall = mon_now();
+    s->last_data_wall = m->last_sample_wall = lugri_mono_s();
     if (m->rec)
         mon_record_samples(m->rec, id, x, n);
 }
@@ -120,7 +114,7 @@ static void s_refresh_stats(mon *m, mon_sess *s)
 /* Reads the session's ring to its end; classifies a failure. */
 static void s_catch_up(mon *m, mon_sess *s)
 {
-    s->last_catch_up_wall = mon_now();
+    s->last_catch_up_wall = lugri_mono_s();
     int rc = lugre_subscriber_catch_up(m->sub, s->id);
     if (rc == LUGRE_ESTATE) {
         s->state = MON_NO_TRACE; /* keeps no ring: nothing to read, and nothing streams */
@@ -142,7 +136,7 @@ static void s_follow(mon *m, mon_sess *s, const lugre_session_info *info)
     if (rc != LUGRE_OK)
         return; /* destroyed since the List, or no answer: the next List tells */
     s->info = d.info;
-    s->info_wall = mon_now();
+    s->info_wall = lugri_mono_s();
     s->v_stick = d.model.p.v_stick > 0 ? d.model.p.v_stick : d.model.p.vs / 2;
     if (m->rec)
         mon_record_session(m->rec, &d);
@@ -150,7 +144,7 @@ static void s_follow(mon *m, mon_sess *s, const lugre_session_info *info)
     if (lugre_subscriber_add(m->sub, s->id, from) != LUGRE_OK)
         return;
     s->state = MON_FOLLOWING;
-    s->last_data_wall = mon_now();
+    s->last_data_wall = lugri_mono_s();
     s_note(m, "following session %u (%s, %s, %s, step %llu)", (unsigned)s->id,
            info->label[0] ? info->label : "no label", info->preset[0] ? info->preset : "paper-fig4",
            info->mode == LUGRE_MODE_REALTIME ? "realtime" : "lockstep",
@@ -215,7 +209,7 @@ int mon_discover(mon *m, char *err, size_t errlen)
                 found = &v[k];
         if (found) {
             s->info = *found;
-            s->info_wall = mon_now();
+            s->info_wall = lugri_mono_s();
             if (s->state == MON_WAITING)
                 s_follow(m, s, found);
         } else if (s->state == MON_FOLLOWING || s->state == MON_NO_TRACE) {
@@ -231,7 +225,7 @@ int mon_discover(mon *m, char *err, size_t errlen)
             if (!s)
                 break;
             s->info = v[k];
-            s->info_wall = mon_now();
+            s->info_wall = lugri_mono_s();
             s_follow(m, s, &v[k]);
         }
     free(v);
@@ -241,7 +235,7 @@ int mon_discover(mon *m, char *err, size_t errlen)
 int mon_poll(mon *m, int timeout_ms)
 {
     int rc = lugre_subscriber_poll(m->sub, timeout_ms);
-    double now = mon_now();
+    double now = lugri_mono_s();
     for (size_t i = 0; i < m->n; i++) {
         mon_sess *s = &m->s[i];
         if (s->state != MON_FOLLOWING)

@@ -126,7 +126,6 @@ typedef struct mon {
     double last_sample_wall; /* 0 before the first sample */
 } mon;
 
-double mon_now(void);
 int mon_init(mon *m, lugre_client *c, void *zmq_ctx, const mon_opts *o, mon_record *rec, char *err,
              size_t errlen);
 /* Lists the server's sessions: follows new ones (named, or all), marks the vanished as gone,

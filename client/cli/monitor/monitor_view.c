@@ -8,6 +8,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "clock.h"
 #include "monitor.h"
 
 #define S_LABEL_W 11 /* left margin of the plots: variable name and axis values */
@@ -206,7 +207,7 @@ void mon_view_draw(FILE *out, const mon_view *v, const mon *m, int cols, int row
         return;
     if (cols > 512)
         cols = 512;
-    double now = mon_now();
+    double now = lugri_mono_s();
     char line[1024];
     fputs("\033[H", f);
     snprintf(line, sizeof line, " lugre monitor  [%s]  %s  %zu session%s  up %.1f s  window %g s",
@@ -257,7 +258,7 @@ void mon_view_draw(FILE *out, const mon_view *v, const mon *m, int cols, int row
 
 void mon_view_status(FILE *f, const mon_view *v, const mon *m)
 {
-    double now = mon_now();
+    double now = lugri_mono_s();
     fprintf(f, "monitor %.1f s:", now - v->t0);
     if (m->n == 0)
         fputs(m->o.n_ids ? " waiting for the sessions" : " no sessions yet", f);

@@ -8,6 +8,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "clock.h"
 #include "paper.h"
 
 #define S_RING 32768u
@@ -56,13 +57,6 @@ static void s_on_sample(void *arg, const lugre_sample *s)
     c->last_t = s->t;
 }
 
-static double s_now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
 static void s_fail(paper_result *r, lugri_cli *cli, const char *what, int rc)
 {
     const lugre_client_error *e = cli->client ? lugre_client_last_error(cli->client) : NULL;
@@ -77,7 +71,7 @@ void paper_run(lugri_cli *cli, const paper_study *st, double until, const char *
     r->st = st;
     r->until = until;
     r->last_stick_start = NAN;
-    double t0 = s_now();
+    double t0 = lugri_mono_s();
     snprintf(r->csv, sizeof r->csv, "%s/%s.csv", dir, st->name);
     uint32_t ring = S_RING;
     const lugre_limits *lim = &cli->hello.limits;
@@ -157,5 +151,5 @@ done:
             r->rows = r->steps + 1;
     }
     lugre_client_destroy_session(cli->client, info.id);
-    r->wall_s = s_now() - t0;
+    r->wall_s = lugri_mono_s() - t0;
 }

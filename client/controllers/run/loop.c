@@ -9,6 +9,7 @@
 
 #include <zmq.h>
 
+#include "clock.h"
 #include "loop_internal.h"
 #include "stats.h"
 #include "trace_csv.h"
@@ -25,13 +26,6 @@ static void s_on_signal(int sig)
 int ctl_loop_interrupted(void)
 {
     return s_interrupted != 0;
-}
-
-double ctl_now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
 }
 
 /* The flag of a request field the server names (the programs' words, not the protocol's). */
@@ -137,9 +131,9 @@ static int s_create(ctl_loop *L, char *err, size_t errlen)
     co.batch_samples = o->mode == LUGRE_MODE_REALTIME ? 1 : 0; /* every step as it happens */
     co.label = o->label ? o->label : o->prog;
     lugre_session_info info;
-    L->t_create0 = ctl_now();
+    L->t_create0 = lugri_mono_s();
     int rc = lugre_client_create(L->c, &co, &info);
-    L->t_create1 = ctl_now();
+    L->t_create1 = lugri_mono_s();
     if (rc != LUGRE_OK)
         return ctl_loop_fail(L, "create the session", rc, err, errlen);
     L->sid = info.id;
@@ -286,10 +280,10 @@ int ctl_loop_run(ctl_loop *L, ctl_decide_fn decide, void *law, ctl_loop_result *
     s_interrupted = 0;
     sigaction(SIGINT, &sa, &old_int);
     sigaction(SIGTERM, &sa, &old_term);
-    double t0 = ctl_now();
+    double t0 = lugri_mono_s();
     int rc = L->o.mode == LUGRE_MODE_REALTIME ? ctl_loop_realtime(L, decide, law, res, err, errlen)
                                               : ctl_loop_lockstep(L, decide, law, res, err, errlen);
-    res->wall_s = ctl_now() - t0;
+    res->wall_s = lugri_mono_s() - t0;
     sigaction(SIGINT, &old_int, NULL);
     sigaction(SIGTERM, &old_term, NULL);
     if (L->csv) {

@@ -42,8 +42,6 @@ void ctl_loop_time_stats(ctl_loop *L, double *median, double *p99, double *max);
 int ctl_loop_interrupted(void);
 /* "what: the server's message (field F)" into err; returns rc. */
 int ctl_loop_fail(ctl_loop *L, const char *what, int rc, char *err, size_t errlen);
-/* Monotonic clock [s]. */
-double ctl_now(void);
 /* The sample a loop writes to the trace, from a step result. */
 void ctl_sample_from_step(const lugre_step_result *r, lugre_sample *s);
 /* What the law sees of a sample. */

@@ -3,6 +3,7 @@
  * controller can have. */
 #include <math.h>
 
+#include "clock.h"
 #include "loop_internal.h"
 #include "trace_csv.h"
 
@@ -36,7 +37,7 @@ int ctl_loop_lockstep(ctl_loop *L, ctl_decide_fn decide, void *law, ctl_loop_res
          * decides on the last one is not applied */
         int last = m.t >= L->o.duration - eps;
         /* one cycle: decide, step round trip, read; the trace is written outside it */
-        double t0 = ctl_now();
+        double t0 = lugri_mono_s();
         lugre_inputs in;
         if (decide(law, &m, &in)) {
             res->law_done = 1;
@@ -57,7 +58,7 @@ int ctl_loop_lockstep(ctl_loop *L, ctl_decide_fn decide, void *law, ctl_loop_res
         }
         ctl_sample_from_step(&r, &s);
         ctl_meas_from_sample(&s, &m); /* the law sees this, never s.z */
-        if (ctl_loop_time(L, ctl_now() - t0) != 0)
+        if (ctl_loop_time(L, lugri_mono_s() - t0) != 0)
             return LUGRE_ENOMEM;
         stepped = 1;
         step = r.step_index;

@@ -7,6 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "clock.h"
 #include "loop_internal.h"
 #include "trace_csv.h"
 
@@ -67,7 +68,7 @@ static void s_decide(s_rt *rt, const ctl_meas *m, uint64_t step)
 static void s_on_samples(void *arg, uint32_t sid, const lugre_sample *s, size_t n)
 {
     s_rt *rt = arg;
-    double now = ctl_now();
+    double now = lugri_mono_s();
     rt->last_arrival = now;
     /* samples read back with ReadTrace (published before the SUB socket joined, or lost on
      * the way) say nothing about the pacing: the subscriber counts them before it delivers */
@@ -148,7 +149,7 @@ int ctl_loop_realtime(ctl_loop *L, ctl_decide_fn decide, void *law, ctl_loop_res
                    .vp = d->inputs.vp,
                    .u = d->inputs.u};
     s_decide(&rt, &m0, d->info.step_index);
-    rt.last_arrival = ctl_now();
+    rt.last_arrival = lugri_mono_s();
     while (rc == LUGRE_OK && !rt.done && !rt.over) {
         if (ctl_loop_interrupted()) {
             res->interrupted = 1;
@@ -171,7 +172,7 @@ int ctl_loop_realtime(ctl_loop *L, ctl_decide_fn decide, void *law, ctl_loop_res
         } else if (rt.nomem) {
             rc = LUGRE_ENOMEM;
             snprintf(err, errlen, "out of memory");
-        } else if (ctl_now() - rt.last_arrival > S_SILENCE_S) {
+        } else if (lugri_mono_s() - rt.last_arrival > S_SILENCE_S) {
             rc = LUGRE_ETIMEOUT;
             snprintf(err, errlen, "no sample of session %u on %s for %.0f s (is --stream right?)",
                      L->sid, L->stream_ep, S_SILENCE_S);

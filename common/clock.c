@@ -3,6 +3,13 @@
 
 #include "clock.h"
 
+double lugri_mono_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
 double lugri_mono_ms(void)
 {
     struct timespec ts;
