@@ -1,7 +1,7 @@
 # Man pages (lugred.8, lugre.1, lugre-dwell.1, lugre-position.1) and bash completions,
 # generated after the build from the programs' own option tables: each program prints them
-# with a hidden --help-man / --help-completion (lugred's come from server/config.c's table
-# through the build tool lugred_doc), so they cannot disagree with what the programs parse.
+# with a hidden --help-man / --help-completion (lugred's from server/config.c's rows, on the
+# same parser: common/opt.h), so they cannot disagree with what the programs parse.
 # Installed by `cmake --install` (component doc) into ${CMAKE_INSTALL_MANDIR} and
 # ${CMAKE_INSTALL_DATADIR}/bash-completion/completions.
 include(GNUInstallDirs)
@@ -29,15 +29,13 @@ function(lugre_doc target section name man_args completion_args)
   set(_lugre_doc_outs ${_lugre_doc_outs} ${man} ${comp} PARENT_SCOPE)
 endfunction()
 
-if(TARGET lugre_server AND TARGET lugre_common)
-  add_executable(lugred_doc ${PROJECT_SOURCE_DIR}/server/lugred_doc.c)
-  target_include_directories(lugred_doc PRIVATE ${PROJECT_SOURCE_DIR}/server)
-  target_link_libraries(lugred_doc PRIVATE lugre_server lugre_common)
-  lugre_doc(lugred_doc 8 lugred "man|${PROJECT_VERSION}" "completion|${PROJECT_VERSION}")
-endif()
-foreach(prog lugre lugre-dwell lugre-position)
+foreach(prog lugred lugre lugre-dwell lugre-position)
   if(TARGET ${prog})
-    lugre_doc(${prog} 1 ${prog} "--help-man" "--help-completion")
+    if(prog STREQUAL "lugred")
+      lugre_doc(${prog} 8 ${prog} "--help-man" "--help-completion")
+    else()
+      lugre_doc(${prog} 1 ${prog} "--help-man" "--help-completion")
+    endif()
   endif()
 endforeach()
 if(_lugre_doc_outs)

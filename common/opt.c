@@ -139,8 +139,13 @@ static void s_help_row(FILE *f, const opt_row *o, int indent, int width)
     int n = snprintf(help, sizeof help, "%s", o->help ? o->help : "");
     if (o->type == OPT_LIST && n < (int)sizeof help)
         n += snprintf(help + n, sizeof help - (size_t)n, " (repeatable)");
-    if ((o->flags & OPT_SHOW_DEF) && o->def && n < (int)sizeof help)
-        n += snprintf(help + n, sizeof help - (size_t)n, " (default %s)", o->def);
+    if ((o->flags & OPT_SHOW_DEF) && o->def && n < (int)sizeof help) {
+        if ((o->flags & OPT_SHOW_RANGE) && (o->flags & OPT_BOUNDED))
+            n += snprintf(help + n, sizeof help - (size_t)n, " (default %s, range [%.10g, %.10g])",
+                          o->def, o->min, o->max);
+        else
+            n += snprintf(help + n, sizeof help - (size_t)n, " (default %s)", o->def);
+    }
     if (o->env && n < (int)sizeof help)
         n += snprintf(help + n, sizeof help - (size_t)n, " (env %s)", o->env);
     if (o->alias_of && n < (int)sizeof help)

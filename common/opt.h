@@ -26,12 +26,13 @@ typedef enum opt_type {
 
 /* Row flags. */
 enum {
-    OPT_BOUNDED = 1 << 0,  /* min and max apply */
-    OPT_MIN_OPEN = 1 << 1, /* the value must be > min, not >= */
-    OPT_HIDDEN = 1 << 2,   /* parsed, but left out of --help, the man page and completion */
-    OPT_SHOW_DEF = 1 << 3, /* --help appends " (default DEF)" */
-    OPT_PATH = 1 << 4,     /* the value is a file name (for completion) */
-    OPT_MAX_OPEN = 1 << 5  /* the value must be < max, not <= */
+    OPT_BOUNDED = 1 << 0,   /* min and max apply */
+    OPT_MIN_OPEN = 1 << 1,  /* the value must be > min, not >= */
+    OPT_HIDDEN = 1 << 2,    /* parsed, but left out of --help, the man page and completion */
+    OPT_SHOW_DEF = 1 << 3,  /* --help appends " (default DEF)" */
+    OPT_PATH = 1 << 4,      /* the value is a file name (for completion) */
+    OPT_MAX_OPEN = 1 << 5,  /* the value must be < max, not <= */
+    OPT_SHOW_RANGE = 1 << 6 /* with OPT_SHOW_DEF: " (default DEF, range [MIN, MAX])" */
 };
 
 /* A repeatable option's values, in order; they point into argv. */
@@ -56,6 +57,12 @@ typedef struct opt_row {
     const char *alias_of;       /* an old name: the row it stands for (a deprecation note) */
     int required;               /* "--NAME METAVAR is required" when not given */
     int seen;                   /* set by the parser: 0, OPT_FROM_ENV or OPT_FROM_ARGV */
+    /* Offset rows: a const table over a struct (lugred's configuration, server/config.c),
+     * whose program stores each value itself at .offset in the struct, .size bytes wide, as
+     * its own .kind says; dest stays NULL. --help, the man page and completion use these rows
+     * as any others; opt_parse() does not take them. */
+    size_t offset, size;
+    int kind;
 } opt_row;
 
 /* Shorthands for table rows: {ROW_DBL("dt", &dt, "S", "step"), ROW_POSITIVE}. The modifiers

@@ -38,7 +38,7 @@ add_library(lugre_server STATIC
 target_include_directories(lugre_server
   PUBLIC ${PROJECT_SOURCE_DIR}/include
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(lugre_server PUBLIC lugre_clock lugre_sim lugre_wire lugre_proto lugre_cert PkgConfig::ZMQ
+target_link_libraries(lugre_server PUBLIC lugre_toolkit lugre_sim lugre_wire lugre_proto lugre_cert PkgConfig::ZMQ
                       PkgConfig::SODIUM)
 # persistence: the state directory's writer thread (persist.c)
 find_package(Threads REQUIRED)
@@ -54,7 +54,13 @@ if(SYSTEMD_FOUND)
   target_link_libraries(lugre_sd_ready PRIVATE PkgConfig::SYSTEMD)
 endif()
 
+# lugred's --help, man page and completion from config.c's rows, by the toolkit's writers;
+# apart from lugre_server so that the embeddable library takes none of them.
+add_library(lugre_config_doc STATIC config_doc.c)
+target_include_directories(lugre_config_doc PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(lugre_config_doc PUBLIC lugre_server lugre_toolkit)
+
 add_executable(lugred main.c)
 target_include_directories(lugred PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(lugred PRIVATE lugre_server lugre_sd_ready)
+target_link_libraries(lugred PRIVATE lugre_server lugre_config_doc lugre_sd_ready)
 set_target_properties(lugred PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)

@@ -58,6 +58,13 @@ int main(int argc, char **argv)
     }
     if (action == LUGRI_CONFIG_HELP || action == LUGRI_CONFIG_HELP_PARAMS)
         return s_print_help(action == LUGRI_CONFIG_HELP_PARAMS);
+    if (action == LUGRI_CONFIG_HELP_MAN || action == LUGRI_CONFIG_HELP_COMPLETION) {
+        if (action == LUGRI_CONFIG_HELP_MAN)
+            lugri_config_man(stdout, LUGRI_SERVER_VERSION);
+        else
+            lugri_config_completion(stdout);
+        return fflush(stdout) == 0 ? 0 : 1;
+    }
     if (action == LUGRI_CONFIG_VERSION) {
         printf("lugred %s (lugre.v%u.%u)\n", LUGRI_SERVER_VERSION, LUGRI_WIRE_MAJOR,
                LUGRI_WIRE_MINOR);

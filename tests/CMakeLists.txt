@@ -96,7 +96,7 @@ if(TARGET lugre_server)
     lugre_test(${name} ${name}.c lugre_server lugre_test_service ${ARGN})
     target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/server)
   endfunction()
-  lugre_server_test(test_config)
+  lugre_server_test(test_config lugre_config_doc) # lugred's --help, man page, completion
   lugre_server_test(test_codec)
   lugre_server_test(test_dispatch)
   lugre_server_test(test_registry)
@@ -119,7 +119,7 @@ endif()
 
 # the memory budget (#19 part 1, docs/tenancy.md): budget.c alone and through the service
 if(TARGET lugre_server)
-  lugre_server_test(test_budget)
+  lugre_server_test(test_budget lugre_config_doc)
   set_tests_properties(test_budget PROPERTIES LABELS unit)
 endif()
 if(TARGET lugre_client AND TARGET lugred)

@@ -217,19 +217,24 @@ static void test_help_from_table(void **state)
     assert_int_equal(lugri_config_help(buf, (size_t)n + 1, "lugred"), n);
     assert_int_equal((int)strlen(buf), n);
     size_t count;
-    const lugri_option *o = lugri_options(&count);
+    const opt_row *o = lugri_options(&count);
     const char *test_section = strstr(buf, "Test-only options");
     assert_non_null(test_section);
     for (size_t i = 0; i < count; i++) {
+        if (o[i].type == OPT_HEADING)
+            continue;
+        assert_non_null(lugri_option_find(o[i].name));
+        if (o[i].flags & OPT_HIDDEN) /* --help-man, --help-completion: for the build */
+            continue;
         char flag[80];
         snprintf(flag, sizeof flag, "--%s", o[i].name);
         const char *at = strstr(buf, flag);
         assert_non_null(at);
         /* test-only options are listed apart, after the heading */
-        assert_true(o[i].test_only ? at > test_section : at < test_section);
+        assert_true(lugri_option_test_only(&o[i]) ? at > test_section : at < test_section);
         if (o[i].env)
             assert_non_null(strstr(buf, o[i].env));
-        if (o[i].def && o[i].type != LUGRI_OPT_STR)
+        if (o[i].def && o[i].kind != LUGRI_OPT_STR)
             assert_non_null(strstr(buf, o[i].def));
         assert_non_null(lugri_option_find(o[i].name));
     }
@@ -247,13 +252,92 @@ static void test_help_from_table(void **state)
     assert_null(lugri_option_find("nope"));
 }
 
+/* The man page and the bash completion come from the same rows as --help (--help-man,
+ * --help-completion, as every other program's): every production option in both, the
+ * test-only ones in a section of their own and never completed, the log levels completed. */
+static char *s_capture(int man)
+{
+    char *text = NULL;
+    size_t n = 0;
+    FILE *f = open_memstream(&text, &n);
+    assert_non_null(f);
+    if (man)
+        lugri_config_man(f, "9.9.9");
+    else
+        lugri_config_completion(f);
+    assert_int_equal(fclose(f), 0);
+    return text;
+}
+
+static void test_man_and_completion(void **state)
+{
+    (void)state;
+    char *man = s_capture(1), *comp = s_capture(0);
+    assert_non_null(strstr(man, ".TH LUGRED 8"));
+    assert_non_null(strstr(man, "9.9.9"));
+    const char *test_section = strstr(man, ".SH TEST\\-ONLY OPTIONS");
+    assert_non_null(test_section);
+    size_t count;
+    const opt_row *o = lugri_options(&count);
+    for (size_t i = 0; i < count; i++) {
+        if (o[i].type == OPT_HEADING || (o[i].flags & OPT_HIDDEN))
+            continue;
+        char roff[96], word[96];
+        size_t k = (size_t)snprintf(roff, sizeof roff, "\\fB");
+        for (const char *p = "--"; *p; p++)
+            k += (size_t)snprintf(roff + k, sizeof roff - k, "\\-");
+        for (const char *p = o[i].name; *p; p++)
+            k += (size_t)snprintf(roff + k, sizeof roff - k, *p == '-' ? "\\-" : "%c", *p);
+        snprintf(roff + k, sizeof roff - k, "\\fR");
+        const char *at = strstr(man, roff);
+        if (!at) {
+            print_error("lugred.8 lacks %s\n", roff);
+            fail();
+        }
+        int test_only = lugri_option_test_only(&o[i]);
+        assert_true(test_only ? at > test_section : at < test_section);
+        snprintf(word, sizeof word, " --%s ", o[i].name);
+        char *line = strstr(comp, "opts=\"");
+        assert_non_null(line);
+        char opts[4096];
+        snprintf(opts, sizeof opts, " %.*s ", (int)strcspn(line + 6, "\""), line + 6);
+        assert_true(test_only ? !strstr(opts, word) : strstr(opts, word) != NULL);
+    }
+    assert_null(strstr(man, "help\\-man")); /* the build's own actions stay hidden */
+    assert_non_null(strstr(comp, "--log-level) COMPREPLY=($(compgen -W \"error warn info debug\""));
+    free(man);
+    free(comp);
+    /* the actions that print them */
+    lugre_server_config c;
+    lugri_config_action act;
+    char err[ERRLEN];
+    char *a1[] = {"lugred", "--help-man", NULL};
+    assert_int_equal(parse(&c, a1, NULL, &act, err), LUGRE_OK);
+    assert_int_equal(act, LUGRI_CONFIG_HELP_MAN);
+    char *a2[] = {"lugred", "--help-completion", NULL};
+    assert_int_equal(parse(&c, a2, NULL, &act, err), LUGRE_OK);
+    assert_int_equal(act, LUGRI_CONFIG_HELP_COMPLETION);
+    /* --help keeps the defaults and closed ranges of the numbers */
+    char help[16384];
+    lugri_config_help(help, sizeof help, "lugred");
+    size_t k = 0; /* the words as one line: the wrapping does not matter */
+    for (size_t i = 0; help[i]; i++)
+        if (help[i] != ' ' && help[i] != '\n')
+            help[k++] = help[i];
+        else if (k && help[k - 1] != ' ')
+            help[k++] = ' ';
+    help[k] = '\0';
+    assert_non_null(strstr(help, "(default 100000, range [1, 10000000])"));
+    assert_non_null(strstr(help, "(default 5, range [0.05, 1000])"));
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_defaults),   cmocka_unit_test(test_env_then_flags),
         cmocka_unit_test(test_bad_values), cmocka_unit_test(test_relations),
         cmocka_unit_test(test_actions),    cmocka_unit_test(test_help_from_table),
-        cmocka_unit_test(test_spin_us),
+        cmocka_unit_test(test_spin_us),    cmocka_unit_test(test_man_and_completion),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
