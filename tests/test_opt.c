@@ -1,4 +1,4 @@
-/* test_opt.c: the one option parser (client/common/opt.c), "did you mean" (suggest.c), and
+/* test_opt.c: the one option parser (common/opt.c), "did you mean" (suggest.c), and
  * the JSON, trace CSV and number writers the programs share. */
 #include <math.h>
 #include <setjmp.h>
@@ -241,6 +241,26 @@ static void test_help_from_table(void **state)
     assert_int_equal(rc, OPT_EXIT);
 }
 
+/* OPT_SHOW_RANGE: the closed range beside the default (lugred's --help), only when asked. */
+static void test_help_range(void **state)
+{
+    (void)state;
+    uint64_t n = 0;
+    double x = 0;
+    opt_row rows[] = {{ROW_UINT("n", &n, "N", "count"), ROW_DEF("5"),
+                       .flags = OPT_BOUNDED | OPT_SHOW_DEF | OPT_SHOW_RANGE, .min = 1,
+                       .max = 1 << 20},
+                      {ROW_DBL("x", &x, "X", "ratio"), ROW_DEF("0.5"), ROW_RANGE(0, 1)},
+                      OPT_ROW_END};
+    opt_spec spec = {.prog = "prog", .summary = "s"};
+    char buf[2048];
+    FILE *f = fmemopen(buf, sizeof buf, "w");
+    opt_help(f, &spec, rows);
+    fclose(f);
+    assert_non_null(strstr(buf, "count (default 5, range [1, 1048576])"));
+    assert_non_null(strstr(buf, "ratio\n")); /* neither default nor range unless asked */
+}
+
 static void test_stop_at_positional(void **state)
 {
     (void)state;
@@ -327,6 +347,7 @@ int main(void)
         cmocka_unit_test(test_bounds),
         cmocka_unit_test(test_required_and_alias),
         cmocka_unit_test(test_help_from_table),
+        cmocka_unit_test(test_help_range),
         cmocka_unit_test(test_stop_at_positional),
         cmocka_unit_test(test_suggest),
         cmocka_unit_test(test_writers),
