@@ -82,12 +82,12 @@ set(LUGRE_SUNDIALS_LIBS SUNDIALS::cvodes SUNDIALS::arkode SUNDIALS::nvecserial
     SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense m)
 s_export_library(NAME sim OBJECTS lugre_sim HEADERS error.h sim.h
                  PRIVATE_DEPS ${LUGRE_SUNDIALS_LIBS})
-s_export_library(NAME client OBJECTS lugre_client lugre_wire lugre_proto lugre_cert
+s_export_library(NAME client OBJECTS lugre_client lugre_clock lugre_wire lugre_proto lugre_cert
                  HEADERS client.h cert.h PUBLIC_DEPS sim
                  PRIVATE_DEPS PkgConfig::ZMQ PkgConfig::PROTOBUFC PkgConfig::SODIUM m)
 if(TARGET lugre_server)
   # the fit jobs carry the fit engine and the core's sensitivities (internal to lugre-sim)
-  s_export_library(NAME server OBJECTS lugre_server lugre_fit lugre_sim lugre_wire lugre_proto
+  s_export_library(NAME server OBJECTS lugre_server lugre_fit lugre_sim lugre_clock lugre_wire lugre_proto
                                        lugre_cert
                    HEADERS server.h PUBLIC_DEPS sim
                    PRIVATE_DEPS PkgConfig::ZMQ PkgConfig::PROTOBUFC PkgConfig::SODIUM

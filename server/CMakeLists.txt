@@ -25,7 +25,6 @@ add_library(lugre_server STATIC
   rt/deadline_heap.c
   registry.c
   persist/snapshot.c
-  clock.c
   hash.c
   service.c
   requests/dispatch.c
@@ -53,7 +52,7 @@ add_library(lugre_server STATIC
 target_include_directories(lugre_server
   PUBLIC ${PROJECT_SOURCE_DIR}/include
   PRIVATE ${LUGRI_SERVER_DIRS})
-target_link_libraries(lugre_server PUBLIC lugre_sim lugre_wire lugre_proto lugre_cert PkgConfig::ZMQ
+target_link_libraries(lugre_server PUBLIC lugre_toolkit lugre_sim lugre_wire lugre_proto lugre_cert PkgConfig::ZMQ
                       PkgConfig::SODIUM)
 # persistence: the state directory's writer thread (persist.c)
 find_package(Threads REQUIRED)
@@ -71,9 +70,15 @@ if(SYSTEMD_FOUND)
   target_link_libraries(lugre_sd_ready PRIVATE PkgConfig::SYSTEMD)
 endif()
 
+# lugred's --help, man page and completion from config.c's rows, by the toolkit's writers;
+# apart from lugre_server so that the embeddable library takes none of them.
+add_library(lugre_config_doc STATIC config_doc.c)
+target_include_directories(lugre_config_doc PRIVATE ${LUGRI_SERVER_DIRS})
+target_link_libraries(lugre_config_doc PUBLIC lugre_server lugre_toolkit)
+
 add_executable(lugred main.c)
 target_include_directories(lugred PRIVATE ${LUGRI_SERVER_DIRS})
-target_link_libraries(lugred PRIVATE lugre_server lugre_sd_ready)
+target_link_libraries(lugred PRIVATE lugre_server lugre_config_doc lugre_sd_ready)
 set_target_properties(lugred PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 
 # The session's layout is session.c's (session.h): no other server file may include

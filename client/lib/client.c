@@ -11,6 +11,7 @@
 #include <zmq.h>
 
 #include "client_internal.h"
+#include "clock.h"
 
 struct lugre_client {
     void *ctx; /* shared or owned (own_ctx) */
@@ -400,12 +401,12 @@ int lugre_client_call(lugre_client *c, Lugre__V1__Request *req, Lugre__V1__Reply
                 break;
         }
         c->counters.attempts++;
-        int64_t deadline = s_now_ms() + timeout_ms;
+        int64_t deadline = (lugri_mono_ns() / 1000000) + timeout_ms;
         if (zmq_send(c->sock, buf, len, ZMQ_DONTWAIT) < 0) {
             if (errno == EAGAIN || errno == EINTR) {
                 rc = 0; /* could not even queue it: counts as a lost attempt */
-                while (s_now_ms() < deadline)
-                    zmq_poll(NULL, 0, (long)(deadline - s_now_ms()));
+                while ((lugri_mono_ns() / 1000000) < deadline)
+                    zmq_poll(NULL, 0, (long)(deadline - (lugri_mono_ns() / 1000000)));
                 continue;
             }
             rc = lugri_client_fail(c, LUGRE_EIO, NULL, "zmq_send: %s", zmq_strerror(errno));

@@ -11,6 +11,7 @@
 #include <time.h>
 
 #include "bridge.h"
+#include "clock.h"
 #include "sample_msg.h"
 #include "trace_mcap.h"
 
@@ -46,13 +47,6 @@ struct bridge_lugred {
     bridge_lugred_stats st;
 };
 
-static double s_now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
 static s_sess *s_find(bridge_lugred *b, uint32_t id)
 {
     for (size_t i = 0; i < b->n; i++)
@@ -87,7 +81,7 @@ static void s_on_samples(void *arg, uint32_t id, const lugre_sample *x, size_t n
     s_sess *s = s_find(b, id);
     if (!s)
         return;
-    s->last_data = s_now();
+    s->last_data = lugri_mono_s();
     b->st.samples_in += n;
     for (size_t i = 0; i < n; i++) {
         if (!bridge_decimator_keep(&s->dec, x[i].t)) {
@@ -158,7 +152,7 @@ static void s_follow(bridge_lugred *b, const lugre_session_info *info)
     s->ctx.v_stick = sample_v_stick(&d);
     bridge_decimator_init(&s->dec, b->o.max_rate);
     snprintf(s->topic, sizeof s->topic, BRIDGE_TOPIC_FMT, (unsigned)info->id);
-    s->last_data = s->last_catch_up = s_now();
+    s->last_data = s->last_catch_up = lugri_mono_s();
     hub_event e = {.kind = HUB_ADVERTISE, .channel = info->id};
     char desc[HUB_DATA_MAX], label[65], preset[65];
     snprintf(label, sizeof label, "%s", d.info.label);
@@ -229,11 +223,11 @@ static void s_daemon(bridge_lugred *b, int gone, int answered)
     const char *ep = b->o.server ? b->o.server : b->o.stream;
     if (gone && !b->down) {
         b->down = 1;
-        b->down_said = s_now();
+        b->down_said = lugri_mono_s();
         s_status(b, 2, LUGRE_STOPPED_ANSWERING, ep);
         fprintf(stderr, "lugre bridge: " LUGRE_STOPPED_ANSWERING "; waiting for it\n", ep);
-    } else if (b->down && s_now() - b->down_said >= S_DOWN_AGAIN_S) {
-        b->down_said = s_now();
+    } else if (b->down && lugri_mono_s() - b->down_said >= S_DOWN_AGAIN_S) {
+        b->down_said = lugri_mono_s();
         s_status(b, 2, LUGRE_STOPPED_ANSWERING, ep);
     } else if (answered && b->down && lugre_subscriber_down_ms(b->sub) == 0) {
         b->down = 0;
@@ -247,11 +241,11 @@ int bridge_lugred_run(bridge_lugred *self, volatile sig_atomic_t *stop)
     double next_list = 0;
     int rc = LUGRE_OK;
     while (!*stop) {
-        double now = s_now();
+        double now = lugri_mono_s();
         if (now >= next_list) {
             int e = s_discover(self);
             s_daemon(self, e == LUGRE_ETIMEOUT, e == LUGRE_OK);
-            next_list = s_now() + self->o.list_every;
+            next_list = lugri_mono_s() + self->o.list_every;
         }
         int e = lugre_subscriber_poll(self->sub, 20);
         if (e < 0 && e != LUGRE_ETIMEOUT) {
@@ -260,7 +254,7 @@ int bridge_lugred_run(bridge_lugred *self, volatile sig_atomic_t *stop)
             break;
         }
         s_daemon(self, lugre_subscriber_down_ms(self->sub) >= LUGRE_CLIENT_DEAD_AFTER_MS, 0);
-        now = s_now();
+        now = lugri_mono_s();
         if (!self->down)
             s_catch_up_quiet(self, now); /* no ring to read while lugred is away */
         if (self->have_t && now - self->last_time_msg >= S_TIME_EVERY_S) {

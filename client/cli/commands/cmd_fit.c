@@ -10,6 +10,7 @@
 #include <string.h>
 
 #include "cli.h"
+#include "clock.h"
 #include "fit.h"
 #include "fit_cli.h"
 #include "plot.h"

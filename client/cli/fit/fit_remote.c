@@ -9,6 +9,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "clock.h"
 #include "fit_cli.h"
 
 static volatile sig_atomic_t s_interrupted;
@@ -17,13 +18,6 @@ static void s_on_sigint(int sig)
 {
     (void)sig;
     s_interrupted = 1;
-}
-
-static double s_now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
 static void s_sleep_ms(int ms)
@@ -145,7 +139,7 @@ int fit_cli_remote(lugri_cli *cli, const lugri_trace *tr, const lugri_fit_spec *
         if ((rc = lugre_client_fit_status(cli->client, job, st)) != LUGRE_OK)
             break;
         /* a line per stage and start, at most one a second in between, and the last */
-        double now = s_now();
+        double now = lugri_mono_s();
         uint32_t k = st->stage * 1000 + st->start;
         int over = st->state != LUGRE_FIT_RUNNING;
         if (!quiet && st->stage > 0 && (k != key || now - last >= 1.0 || over)) {
