@@ -425,7 +425,9 @@ int lugre_client_call(lugre_client *c, Lugre__V1__Request *req, Lugre__V1__Reply
         return rc;
     if (rc == S_REFUSED)
         return s_refused(c);
-    if (rc == 0 && !c->link.up && c->link.handshake_closed > 0)
+    /* cut short before the link was ever up: the daemon will not take this client; once it was
+     * up, handshakes that die are a daemon going away (killed while one was under way) */
+    if (rc == 0 && !c->link.up && c->link.handshake_closed > 0 && !c->link.ever_up)
         return s_cut_short(c);
     if (rc == 0 || rc == S_DEAD) {
         c->counters.timeouts++;

@@ -366,7 +366,9 @@ class Client:
         if reply is None:
             self.counters.timeouts += 1
             self._open()  # leave no request outstanding on the socket
-            if not self._link.up and self._link.handshake_closed:
+            # cut short before it was ever up: it will not take this client; once it was up,
+            # handshakes that die are a daemon going away (killed while one was under way)
+            if not self._link.up and self._link.handshake_closed and not self._link.ever_up:
                 self._link.handshake_closed = 0
                 where = f"{case or 'request'}: lugred at {self.endpoint}"
                 raise LugreRefused(
