@@ -32,7 +32,7 @@ target_compile_definitions(lugre_fmu_md PRIVATE ${s_ver})
 # lugre_fmu_binary(TARGET STAGE PLATFORM API_SOURCE): the shared object of one FMU, written
 # where the FMU's ZIP takes it from: STAGE/binaries/PLATFORM/lugre_capsule.so.
 function(lugre_fmu_binary target stage platform api)
-  add_library(${target} MODULE ${api} instance.c vars.c)
+  add_library(${target} MODULE ${api} instance.c states.c vars.c)
   set_target_properties(${target} PROPERTIES
     PREFIX "" OUTPUT_NAME lugre_capsule
     LIBRARY_OUTPUT_DIRECTORY ${stage}/binaries/${platform}

@@ -6,14 +6,13 @@
 
 #include "fmi2_api.h"
 #include "instance.h"
+#include "states.h"
 
-#define S_MAGIC       0x4c464d32u /* "LFM2" */
-#define S_STATE_MAGIC 0x4c534d32u
+#define S_MAGIC 0x4c464d32u /* "LFM2" */
 
 typedef struct s_inst {
     uint32_t magic;
     lugri_fmu core;
-    struct s_state *states; /* FMU states of this instance, not freed yet */
     char name[128];
     fmi2CallbackLogger logger;
     fmi2ComponentEnvironment env;
@@ -21,17 +20,6 @@ typedef struct s_inst {
     int tolerance_defined;
     double tolerance, start_time;
 } s_inst;
-
-/* The instance's states are on a list: a pointer from the importer is looked up there before
- * it is ever dereferenced (an importer that passes a state where its address is due must get
- * an error, not a crash). */
-typedef struct s_state {
-    uint32_t magic;
-    struct s_state *next;
-    lugri_fmu_state st;
-} s_state;
-
-static void s_state_free(s_inst *in, s_state *s);
 
 static void s_log(void *ctx, int error, const char *msg)
 {
@@ -82,14 +70,8 @@ fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nC
     s_inst *in = s_get(c);
     if (!in)
         return fmi2Error;
-    for (size_t i = 0; i < nCategories; i++) {
-        const char *cat = categories ? categories[i] : NULL;
-        if (!cat || (strcmp(cat, "logStatusError") != 0 && strcmp(cat, "logStatusWarning") != 0)) {
-            lugri_fmu_fail(&in->core, "fmi2SetDebugLogging: unknown log category '%s'",
-                           cat ? cat : "(null)");
-            return fmi2Error;
-        }
-    }
+    if (lugri_fmu_check_categories(&in->core, __func__, nCategories, categories) != 0)
+        return fmi2Error;
     in->logging_on = loggingOn != fmi2False;
     return fmi2OK;
 }
@@ -135,9 +117,7 @@ void fmi2FreeInstance(fmi2Component c)
     s_inst *in = s_get(c);
     if (!in)
         return;
-    lugri_fmu_free(&in->core);
-    while (in->states) /* those the importer did not free */
-        s_state_free(in, in->states);
+    lugri_fmu_free(&in->core); /* and the FMU states the importer did not free */
     in->magic = 0;
     free(in);
 }
@@ -196,11 +176,7 @@ fmi2Status fmi2Reset(fmi2Component c)
 static s_inst *s_check(fmi2Component c, const void *vr, size_t nvr, const void *value)
 {
     s_inst *in = s_get(c);
-    if (in && nvr > 0 && (!vr || !value)) {
-        lugri_fmu_fail(&in->core, "NULL value references or values");
-        return NULL;
-    }
-    return in;
+    return in && lugri_fmu_check_values(&in->core, vr, nvr, value) == 0 ? in : NULL;
 }
 
 fmi2Status fmi2GetReal(fmi2Component c, LUGRI_VRS2, fmi2Real value[])
@@ -208,10 +184,7 @@ fmi2Status fmi2GetReal(fmi2Component c, LUGRI_VRS2, fmi2Real value[])
     s_inst *in = s_check(c, vr, nvr, value);
     if (!in)
         return fmi2Error;
-    for (size_t i = 0; i < nvr; i++)
-        if (lugri_fmu_get_real(&in->core, vr[i], &value[i]) != 0)
-            return fmi2Error;
-    return fmi2OK;
+    return s_rc(lugri_fmu_get_reals(&in->core, vr, nvr, value));
 }
 
 fmi2Status fmi2SetReal(fmi2Component c, LUGRI_VRS2, const fmi2Real value[])
@@ -219,10 +192,7 @@ fmi2Status fmi2SetReal(fmi2Component c, LUGRI_VRS2, const fmi2Real value[])
     s_inst *in = s_check(c, vr, nvr, value);
     if (!in)
         return fmi2Error;
-    for (size_t i = 0; i < nvr; i++)
-        if (lugri_fmu_set_real(&in->core, vr[i], value[i]) != 0)
-            return fmi2Error;
-    return fmi2OK;
+    return s_rc(lugri_fmu_set_reals(&in->core, vr, nvr, value));
 }
 
 /* Enumerations are read and written as Integer. */
@@ -254,12 +224,7 @@ fmi2Status fmi2SetInteger(fmi2Component c, LUGRI_VRS2, const fmi2Integer value[]
 static fmi2Status s_no_type(fmi2Component c, size_t nvr, const char *type)
 {
     s_inst *in = s_get(c);
-    if (!in)
-        return fmi2Error;
-    if (nvr == 0)
-        return fmi2OK;
-    lugri_fmu_fail(&in->core, "this FMU has no variable of type %s", type);
-    return fmi2Error;
+    return in ? s_rc(lugri_fmu_no_type(&in->core, nvr, type)) : fmi2Error;
 }
 
 fmi2Status fmi2GetBoolean(fmi2Component c, LUGRI_VRS2, fmi2Boolean value[])
@@ -288,115 +253,43 @@ fmi2Status fmi2SetString(fmi2Component c, LUGRI_VRS2, const fmi2String value[])
 
 /* ---- FMU state --------------------------------------------------------------------------- */
 
-static s_state *s_state_get(s_inst *in, fmi2FMUstate state)
-{
-    for (s_state *s = in->states; s; s = s->next)
-        if (s == state && s->magic == S_STATE_MAGIC)
-            return s;
-    lugri_fmu_fail(&in->core, "not an FMU state of this instance");
-    return NULL;
-}
-
-static s_state *s_state_alloc(s_inst *in)
-{
-    s_state *s = calloc(1, sizeof *s);
-    if (!s) {
-        lugri_fmu_fail(&in->core, "out of memory");
-        return NULL;
-    }
-    s->magic = S_STATE_MAGIC;
-    s->next = in->states;
-    in->states = s;
-    return s;
-}
-
-static void s_state_free(s_inst *in, s_state *s)
-{
-    for (s_state **p = &in->states; *p; p = &(*p)->next)
-        if (*p == s) {
-            *p = s->next;
-            break;
-        }
-    s->magic = 0;
-    free(s);
-}
-
 fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state)
 {
     s_inst *in = s_get(c);
-    if (!in || !state)
-        return fmi2Error;
-    lugri_fmu_state st;
-    if (lugri_fmu_get_state(&in->core, &st) != 0)
-        return fmi2Error;
-    s_state *s = *state ? s_state_get(in, *state) : s_state_alloc(in);
-    if (!s)
-        return fmi2Error;
-    s->st = st;
-    *state = s;
-    return fmi2OK;
+    return in && state ? s_rc(lugri_fmu_states_save(&in->core, state)) : fmi2Error;
 }
 
 fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state)
 {
     s_inst *in = s_get(c);
-    if (!in)
-        return fmi2Error;
-    s_state *s = s_state_get(in, state);
-    return s ? s_rc(lugri_fmu_set_state(&in->core, &s->st)) : fmi2Error;
+    return in ? s_rc(lugri_fmu_states_restore(&in->core, state)) : fmi2Error;
 }
 
 fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *state)
 {
     s_inst *in = s_get(c);
-    if (!in || !state)
-        return fmi2Error;
-    if (!*state)
-        return fmi2OK;
-    s_state *s = s_state_get(in, *state);
-    if (!s)
-        return fmi2Error;
-    s_state_free(in, s);
-    *state = NULL;
-    return fmi2OK;
+    return in && state ? s_rc(lugri_fmu_states_release(&in->core, state)) : fmi2Error;
 }
 
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate state, size_t *size)
 {
     s_inst *in = s_get(c);
-    if (!in || !size || !s_state_get(in, state))
-        return fmi2Error;
-    *size = lugri_fmu_serialized_size();
-    return fmi2OK;
+    return in && size ? s_rc(lugri_fmu_states_size(&in->core, state, size)) : fmi2Error;
 }
 
 fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate state, fmi2Byte serialized[],
                                  size_t size)
 {
     s_inst *in = s_get(c);
-    if (!in)
-        return fmi2Error;
-    s_state *s = s_state_get(in, state);
-    if (!s || !serialized)
-        return fmi2Error;
-    return s_rc(lugri_fmu_serialize(&in->core, &s->st, serialized, size));
+    return in ? s_rc(lugri_fmu_states_serialize(&in->core, state, serialized, size)) : fmi2Error;
 }
 
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serialized[], size_t size,
                                    fmi2FMUstate *state)
 {
     s_inst *in = s_get(c);
-    if (!in || !state)
-        return fmi2Error;
-    lugri_fmu_state st;
-    if (lugri_fmu_deserialize(&in->core, serialized, size, &st) != 0)
-        return fmi2Error;
-    s_state *s = *state ? s_state_get(in, *state) : s_state_alloc(in);
-    if (!s)
-        return fmi2Error;
-    s->st = st;
-    *state = s;
-    return fmi2OK;
+    return in && state ? s_rc(lugri_fmu_states_deserialize(&in->core, serialized, size, state))
+                       : fmi2Error;
 }
 
 fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference unknowns[],

@@ -7,29 +7,17 @@
 
 #include "fmi3_api.h"
 #include "instance.h"
+#include "states.h"
 
-#define S_MAGIC       0x4c464d33u /* "LFM3": an instance of this FMU */
-#define S_STATE_MAGIC 0x4c534d33u
+#define S_MAGIC 0x4c464d33u /* "LFM3": an instance of this FMU */
 
 typedef struct s_inst {
     uint32_t magic;
     lugri_fmu core;
-    struct s_state *states; /* FMU states of this instance, not freed yet */
     fmi3InstanceEnvironment env;
     fmi3LogMessageCallback log;
     int logging_on;
 } s_inst;
-
-/* The instance's states are on a list: a pointer from the importer is looked up there before
- * it is ever dereferenced (an importer that passes a state where its address is due must get
- * an error, not a crash). */
-typedef struct s_state {
-    uint32_t magic;
-    struct s_state *next;
-    lugri_fmu_state st;
-} s_state;
-
-static void s_state_free(s_inst *in, s_state *s);
 
 static void s_log(void *ctx, int error, const char *msg)
 {
@@ -77,14 +65,8 @@ fmi3Status fmi3SetDebugLogging(fmi3Instance inst, fmi3Boolean loggingOn, size_t 
     s_inst *in = s_get(inst);
     if (!in)
         return fmi3Error;
-    for (size_t i = 0; i < nCategories; i++) {
-        const char *c = categories ? categories[i] : NULL;
-        if (!c || (strcmp(c, "logStatusError") != 0 && strcmp(c, "logStatusWarning") != 0)) {
-            lugri_fmu_fail(&in->core, "fmi3SetDebugLogging: unknown log category '%s'",
-                           c ? c : "(null)");
-            return fmi3Error;
-        }
-    }
+    if (lugri_fmu_check_categories(&in->core, __func__, nCategories, categories) != 0)
+        return fmi3Error;
     in->logging_on = loggingOn;
     return fmi3OK;
 }
@@ -154,9 +136,7 @@ void fmi3FreeInstance(fmi3Instance inst)
     s_inst *in = s_get(inst);
     if (!in)
         return;
-    lugri_fmu_free(&in->core);
-    while (in->states) /* those the importer did not free */
-        s_state_free(in, in->states);
+    lugri_fmu_free(&in->core); /* and the FMU states the importer did not free */
     in->magic = 0;
     free(in);
 }
@@ -214,11 +194,7 @@ static s_inst *s_check_n(fmi3Instance inst, const void *vrs, size_t nvr, const v
                        nValues, nvr);
         return NULL;
     }
-    if (nvr > 0 && (!vrs || !values)) {
-        lugri_fmu_fail(&in->core, "NULL value references or values");
-        return NULL;
-    }
-    return in;
+    return lugri_fmu_check_values(&in->core, vrs, nvr, values) == 0 ? in : NULL;
 }
 
 fmi3Status fmi3GetFloat64(fmi3Instance inst, LUGRI_VRS, fmi3Float64 values[], size_t nValues)
@@ -226,10 +202,7 @@ fmi3Status fmi3GetFloat64(fmi3Instance inst, LUGRI_VRS, fmi3Float64 values[], si
     s_inst *in = s_check_n(inst, vrs, nvr, values, nValues);
     if (!in)
         return fmi3Error;
-    for (size_t i = 0; i < nvr; i++)
-        if (lugri_fmu_get_real(&in->core, vrs[i], &values[i]) != 0)
-            return fmi3Error;
-    return fmi3OK;
+    return s_rc(lugri_fmu_get_reals(&in->core, vrs, nvr, values));
 }
 
 fmi3Status fmi3SetFloat64(fmi3Instance inst, LUGRI_VRS, const fmi3Float64 values[], size_t nValues)
@@ -237,10 +210,7 @@ fmi3Status fmi3SetFloat64(fmi3Instance inst, LUGRI_VRS, const fmi3Float64 values
     s_inst *in = s_check_n(inst, vrs, nvr, values, nValues);
     if (!in)
         return fmi3Error;
-    for (size_t i = 0; i < nvr; i++)
-        if (lugri_fmu_set_real(&in->core, vrs[i], values[i]) != 0)
-            return fmi3Error;
-    return fmi3OK;
+    return s_rc(lugri_fmu_set_reals(&in->core, vrs, nvr, values));
 }
 
 /* Enumerations are read and written as Int64. */
@@ -249,10 +219,7 @@ fmi3Status fmi3GetInt64(fmi3Instance inst, LUGRI_VRS, fmi3Int64 values[], size_t
     s_inst *in = s_check_n(inst, vrs, nvr, values, nValues);
     if (!in)
         return fmi3Error;
-    for (size_t i = 0; i < nvr; i++)
-        if (lugri_fmu_get_int(&in->core, vrs[i], &values[i]) != 0)
-            return fmi3Error;
-    return fmi3OK;
+    return s_rc(lugri_fmu_get_ints(&in->core, vrs, nvr, values));
 }
 
 fmi3Status fmi3SetInt64(fmi3Instance inst, LUGRI_VRS, const fmi3Int64 values[], size_t nValues)
@@ -260,22 +227,14 @@ fmi3Status fmi3SetInt64(fmi3Instance inst, LUGRI_VRS, const fmi3Int64 values[], 
     s_inst *in = s_check_n(inst, vrs, nvr, values, nValues);
     if (!in)
         return fmi3Error;
-    for (size_t i = 0; i < nvr; i++)
-        if (lugri_fmu_set_int(&in->core, vrs[i], values[i]) != 0)
-            return fmi3Error;
-    return fmi3OK;
+    return s_rc(lugri_fmu_set_ints(&in->core, vrs, nvr, values));
 }
 
 /* No variable has any of the other types. */
 static fmi3Status s_no_type(fmi3Instance inst, size_t nvr, const char *type)
 {
     s_inst *in = s_get(inst);
-    if (!in)
-        return fmi3Error;
-    if (nvr == 0)
-        return fmi3OK;
-    lugri_fmu_fail(&in->core, "this FMU has no variable of type %s", type);
-    return fmi3Error;
+    return in ? s_rc(lugri_fmu_no_type(&in->core, nvr, type)) : fmi3Error;
 }
 
 #define S_NO_TYPE(T, N)                                                                            \
@@ -346,115 +305,43 @@ fmi3Status fmi3GetVariableDependencies(fmi3Instance inst, fmi3ValueReference dep
 
 /* ---- FMU state --------------------------------------------------------------------------- */
 
-static s_state *s_state_get(s_inst *in, fmi3FMUState state)
-{
-    for (s_state *s = in->states; s; s = s->next)
-        if (s == state && s->magic == S_STATE_MAGIC)
-            return s;
-    lugri_fmu_fail(&in->core, "not an FMU state of this instance");
-    return NULL;
-}
-
-static s_state *s_state_alloc(s_inst *in)
-{
-    s_state *s = calloc(1, sizeof *s);
-    if (!s) {
-        lugri_fmu_fail(&in->core, "out of memory");
-        return NULL;
-    }
-    s->magic = S_STATE_MAGIC;
-    s->next = in->states;
-    in->states = s;
-    return s;
-}
-
-static void s_state_free(s_inst *in, s_state *s)
-{
-    for (s_state **p = &in->states; *p; p = &(*p)->next)
-        if (*p == s) {
-            *p = s->next;
-            break;
-        }
-    s->magic = 0;
-    free(s);
-}
-
 fmi3Status fmi3GetFMUState(fmi3Instance inst, fmi3FMUState *state)
 {
     s_inst *in = s_get(inst);
-    if (!in || !state)
-        return fmi3Error;
-    lugri_fmu_state st;
-    if (lugri_fmu_get_state(&in->core, &st) != 0)
-        return fmi3Error;
-    s_state *s = *state ? s_state_get(in, *state) : s_state_alloc(in);
-    if (!s)
-        return fmi3Error;
-    s->st = st;
-    *state = s;
-    return fmi3OK;
+    return in && state ? s_rc(lugri_fmu_states_save(&in->core, state)) : fmi3Error;
 }
 
 fmi3Status fmi3SetFMUState(fmi3Instance inst, fmi3FMUState state)
 {
     s_inst *in = s_get(inst);
-    if (!in)
-        return fmi3Error;
-    s_state *s = s_state_get(in, state);
-    return s ? s_rc(lugri_fmu_set_state(&in->core, &s->st)) : fmi3Error;
+    return in ? s_rc(lugri_fmu_states_restore(&in->core, state)) : fmi3Error;
 }
 
 fmi3Status fmi3FreeFMUState(fmi3Instance inst, fmi3FMUState *state)
 {
     s_inst *in = s_get(inst);
-    if (!in || !state)
-        return fmi3Error;
-    if (!*state)
-        return fmi3OK;
-    s_state *s = s_state_get(in, *state);
-    if (!s)
-        return fmi3Error;
-    s_state_free(in, s);
-    *state = NULL;
-    return fmi3OK;
+    return in && state ? s_rc(lugri_fmu_states_release(&in->core, state)) : fmi3Error;
 }
 
 fmi3Status fmi3SerializedFMUStateSize(fmi3Instance inst, fmi3FMUState state, size_t *size)
 {
     s_inst *in = s_get(inst);
-    if (!in || !size || !s_state_get(in, state))
-        return fmi3Error;
-    *size = lugri_fmu_serialized_size();
-    return fmi3OK;
+    return in && size ? s_rc(lugri_fmu_states_size(&in->core, state, size)) : fmi3Error;
 }
 
 fmi3Status fmi3SerializeFMUState(fmi3Instance inst, fmi3FMUState state, fmi3Byte serialized[],
                                  size_t size)
 {
     s_inst *in = s_get(inst);
-    if (!in)
-        return fmi3Error;
-    s_state *s = s_state_get(in, state);
-    if (!s || !serialized)
-        return fmi3Error;
-    return s_rc(lugri_fmu_serialize(&in->core, &s->st, serialized, size));
+    return in ? s_rc(lugri_fmu_states_serialize(&in->core, state, serialized, size)) : fmi3Error;
 }
 
 fmi3Status fmi3DeserializeFMUState(fmi3Instance inst, const fmi3Byte serialized[], size_t size,
                                    fmi3FMUState *state)
 {
     s_inst *in = s_get(inst);
-    if (!in || !state)
-        return fmi3Error;
-    lugri_fmu_state st;
-    if (lugri_fmu_deserialize(&in->core, serialized, size, &st) != 0)
-        return fmi3Error;
-    s_state *s = *state ? s_state_get(in, *state) : s_state_alloc(in);
-    if (!s)
-        return fmi3Error;
-    s->st = st;
-    *state = s;
-    return fmi3OK;
+    return in && state ? s_rc(lugri_fmu_states_deserialize(&in->core, serialized, size, state))
+                       : fmi3Error;
 }
 
 fmi3Status fmi3GetDirectionalDerivative(fmi3Instance inst, const fmi3ValueReference unknowns[],

@@ -17,6 +17,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "states.h"
+
 static const char *const s_mode_names[] = {
     [LUGRI_MODE_INSTANTIATED] = "instantiated",
     [LUGRI_MODE_CONFIGURATION] = "in configuration mode",
@@ -66,6 +68,7 @@ void lugri_fmu_reset(lugri_fmu *f)
 void lugri_fmu_free(lugri_fmu *f)
 {
     lugre_sim_destroy(&f->sim);
+    lugri_fmu_states_free_all(f);
 }
 
 double lugri_fmu_time(const lugri_fmu *f)
@@ -204,6 +207,62 @@ int lugri_fmu_set_int(lugri_fmu *f, uint32_t vr, int64_t value)
         f->opts.method = (lugre_method)value;
     else
         lugre_field_set(&f->model, &lugre_fields(NULL)[v.index], (double)value);
+    return 0;
+}
+
+int lugri_fmu_check_values(lugri_fmu *f, const void *vr, size_t nvr, const void *values)
+{
+    if (nvr > 0 && (!vr || !values))
+        return lugri_fmu_fail(f, "NULL value references or values");
+    return 0;
+}
+
+int lugri_fmu_get_reals(lugri_fmu *f, const uint32_t vr[], size_t nvr, double out[])
+{
+    for (size_t i = 0; i < nvr; i++)
+        if (lugri_fmu_get_real(f, vr[i], &out[i]) != 0)
+            return -1;
+    return 0;
+}
+
+int lugri_fmu_set_reals(lugri_fmu *f, const uint32_t vr[], size_t nvr, const double values[])
+{
+    for (size_t i = 0; i < nvr; i++)
+        if (lugri_fmu_set_real(f, vr[i], values[i]) != 0)
+            return -1;
+    return 0;
+}
+
+int lugri_fmu_get_ints(lugri_fmu *f, const uint32_t vr[], size_t nvr, int64_t out[])
+{
+    for (size_t i = 0; i < nvr; i++)
+        if (lugri_fmu_get_int(f, vr[i], &out[i]) != 0)
+            return -1;
+    return 0;
+}
+
+int lugri_fmu_set_ints(lugri_fmu *f, const uint32_t vr[], size_t nvr, const int64_t values[])
+{
+    for (size_t i = 0; i < nvr; i++)
+        if (lugri_fmu_set_int(f, vr[i], values[i]) != 0)
+            return -1;
+    return 0;
+}
+
+int lugri_fmu_no_type(lugri_fmu *f, size_t nvr, const char *type)
+{
+    if (nvr == 0)
+        return 0;
+    return lugri_fmu_fail(f, "this FMU has no variable of type %s", type);
+}
+
+int lugri_fmu_check_categories(lugri_fmu *f, const char *fn, size_t n, const char *const cats[])
+{
+    for (size_t i = 0; i < n; i++) {
+        const char *c = cats ? cats[i] : NULL;
+        if (!c || (strcmp(c, "logStatusError") != 0 && strcmp(c, "logStatusWarning") != 0))
+            return lugri_fmu_fail(f, "%s: unknown log category '%s'", fn, c ? c : "(null)");
+    }
     return 0;
 }
 

@@ -31,6 +31,7 @@ typedef struct lugri_fmu {
     int params_dirty;       /* model.p changed since the last step */
     lugri_log_fn log;
     void *log_ctx;
+    struct lugri_fmu_slot *states; /* FMU states handed out, not freed yet (states.c) */
 } lugri_fmu;
 
 /* The FMU state: plain data, serialized as bytes behind a header. */
@@ -44,6 +45,7 @@ typedef struct lugri_fmu_state {
 } lugri_fmu_state;
 
 void lugri_fmu_init(lugri_fmu *f, int fmi_version, lugri_log_fn log, void *ctx);
+/* Frees the simulator and the FMU states the importer did not free. */
 void lugri_fmu_free(lugri_fmu *f);
 /* Logs an error through the instance's logger (printf format); returns -1. */
 int lugri_fmu_fail(lugri_fmu *f, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
@@ -56,6 +58,16 @@ int lugri_fmu_get_real(lugri_fmu *f, uint32_t vr, double *out);
 int lugri_fmu_set_real(lugri_fmu *f, uint32_t vr, double value);
 int lugri_fmu_get_int(lugri_fmu *f, uint32_t vr, int64_t *out);
 int lugri_fmu_set_int(lugri_fmu *f, uint32_t vr, int64_t value);
+/* The same over arrays, after a check that they are not NULL when nvr > 0. */
+int lugri_fmu_check_values(lugri_fmu *f, const void *vr, size_t nvr, const void *values);
+int lugri_fmu_get_reals(lugri_fmu *f, const uint32_t vr[], size_t nvr, double out[]);
+int lugri_fmu_set_reals(lugri_fmu *f, const uint32_t vr[], size_t nvr, const double values[]);
+int lugri_fmu_get_ints(lugri_fmu *f, const uint32_t vr[], size_t nvr, int64_t out[]);
+int lugri_fmu_set_ints(lugri_fmu *f, const uint32_t vr[], size_t nvr, const int64_t values[]);
+/* A get or set of a type no variable has: fine for no references, else an error. */
+int lugri_fmu_no_type(lugri_fmu *f, size_t nvr, const char *type);
+/* The categories of SetDebugLogging (fn: the caller's name, for the message). */
+int lugri_fmu_check_categories(lugri_fmu *f, const char *fn, size_t n, const char *const cats[]);
 
 int lugri_fmu_enter_config(lugri_fmu *f);
 int lugri_fmu_exit_config(lugri_fmu *f);
