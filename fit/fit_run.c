@@ -342,21 +342,10 @@ static double s_first_activity(const lugri_trace *tr)
     return 0;
 }
 
-int lugri_fit_run(const lugri_trace *tr, const lugri_fit_spec *sp, lugri_fit_result *res, char *err,
-                  size_t errlen)
+/* the weights: given, or 1/noise (noise from the data, floored where it is 0) */
+static void s_weights(const lugri_trace *tr, const lugri_fit_spec *sp, lugri_fit_result *res,
+                      double w[LUGRI_FIT_NCOL])
 {
-    memset(res, 0, sizeof *res);
-    int rc = s_validate(tr, sp, err, errlen);
-    if (rc != LUGRE_OK)
-        return rc;
-    s_fit *f = calloc(1, sizeof *f);
-    if (!f)
-        return LUGRE_ENOMEM;
-    f->spec = sp;
-    f->t_start = lugri_mono_s();
-    res->np = sp->np;
-    /* weights: given, or 1/noise (noise from the data, floored where it is 0) */
-    double w[LUGRI_FIT_NCOL];
     for (int c = 0; c < LUGRI_FIT_NCOL; c++) {
         res->noise[c] = res->rms[c] = NAN;
         res->weight[c] = w[c] = 0;
@@ -373,31 +362,39 @@ int lugri_fit_run(const lugri_trace *tr, const lugri_fit_spec *sp, lugri_fit_res
         w[c] = sp->weight[c] < 0 ? 1.0 / fmax(res->noise[c], floor) : sp->weight[c];
         res->weight[c] = w[c];
     }
-    rc = lugri_fit_model_init(&f->fm, tr, &sp->model, sp->np, sp->free, w,
-                              sp->rtol > 0 ? sp->rtol : 1e-8, err, errlen);
-    if (rc != LUGRE_OK) {
-        free(f);
-        return rc;
-    }
-    double q0[LUGRI_FIT_MAXP];
+}
+
+/* the start and the bounds in log p */
+static void s_log_bounds(s_fit *f, const lugri_fit_spec *sp, lugri_fit_result *res, double *q0)
+{
     for (int j = 0; j < sp->np; j++) {
         res->start[j] = lugri_sens_param_get(&sp->model.p, (lugri_sens_param)sp->free[j]);
         q0[j] = log(res->start[j]);
         f->qlo[j] = log(sp->lo[j]);
         f->qhi[j] = log(sp->hi[j]);
     }
+}
+
+/* the residuals and the Jacobians of the full trace (f->Jq as well) */
+static int s_buffers(s_fit *f, const lugri_trace *tr, int np, double **r, double **fjac, char *err,
+                     size_t errlen)
+{
     size_t mmax = tr->n * (size_t)f->fm.ncols;
     /* lmder counts residuals in an int */
-    int too_big = mmax * (size_t)sp->np > (size_t)1 << 30;
-    double *r = too_big ? NULL : malloc(mmax * sizeof *r);
-    double *fjac = too_big ? NULL : malloc(mmax * (size_t)sp->np * sizeof *fjac);
-    f->Jq = too_big ? NULL : malloc(mmax * (size_t)sp->np * sizeof *f->Jq);
-    if (!r || !fjac || !f->Jq) {
+    int too_big = mmax * (size_t)np > (size_t)1 << 30;
+    *r = too_big ? NULL : malloc(mmax * sizeof **r);
+    *fjac = too_big ? NULL : malloc(mmax * (size_t)np * sizeof **fjac);
+    f->Jq = too_big ? NULL : malloc(mmax * (size_t)np * sizeof *f->Jq);
+    if (!*r || !*fjac || !f->Jq) {
         snprintf(err, errlen, "fit: out of memory for %zu residuals", mmax);
-        rc = LUGRE_ENOMEM;
-        goto out;
+        return LUGRE_ENOMEM;
     }
-    /* stages: horizons T/2^(S-1), ..., T/2, T, the first with at least 20 samples */
+    return LUGRE_OK;
+}
+
+/* stages: horizons T/2^(S-1), ..., T/2, T, the first with at least 20 samples; sets f->h1 */
+static int s_plan_stages(s_fit *f, const lugri_trace *tr, const lugri_fit_spec *sp)
+{
     int stages = sp->stages > 0 ? sp->stages : 4;
     double T = tr->t[tr->n - 1] - tr->t[0];
     while (stages > 1 && s_samples_until(tr, tr->t[0] + T / pow(2, stages - 1)) < 20)
@@ -413,9 +410,46 @@ int lugri_fit_run(const lugri_trace *tr, const lugri_fit_spec *sp, lugri_fit_res
         h1 = T / pow(2, stages - 1);
     }
     f->h1 = h1;
-    int nstarts = sp->starts > 0 ? sp->starts : 8;
-    double theta[LUGRI_FIT_MAXP], best_theta[LUGRI_FIT_MAXP];
-    int info = 0;
+    return stages;
+}
+
+/* one stage: LM from each start (the first stage) or from the last stage's best; the best
+ * point goes to best_theta, lmder's last info to *info */
+static void s_stage(s_fit *f, int st, const double *q0, double *r, double *fjac, double *best_theta,
+                    int *info)
+{
+    const lugri_fit_spec *sp = f->spec;
+    int ns = st == 1 ? (sp->starts > 0 ? sp->starts : 8) : 1;
+    double theta[LUGRI_FIT_MAXP];
+    double best = HUGE_VAL;
+    for (int k = 0; k < ns && !f->stopped; k++) {
+        f->prog.start = k;
+        f->run_failed = 0;
+        double q[LUGRI_FIT_MAXP];
+        if (st == 1) {
+            s_start_point(k, sp->np, q0, f->qlo, f->qhi, q);
+            s_q_to_theta(f, q, theta);
+        } else {
+            memcpy(theta, best_theta, sizeof theta);
+        }
+        *info = s_lm(f, theta, r, fjac);
+        double c = s_sumsq(r, f->m);
+        if (*info > 0 && c < best) {
+            best = c;
+            memcpy(best_theta, theta, sizeof theta);
+        }
+        if (ns == 1)
+            memcpy(best_theta, theta, sizeof theta);
+    }
+    if (best == HUGE_VAL && !f->stopped)
+        memcpy(best_theta, theta, sizeof theta);
+}
+
+/* the growing horizon, stage by stage, each from the last one's best */
+static int s_search(s_fit *f, const lugri_trace *tr, int stages, const double *q0, double *r,
+                    double *fjac, double *best_theta, int *info, char *err, size_t errlen)
+{
+    double T = tr->t[tr->n - 1] - tr->t[0];
     f->prog.stages = stages;
     for (int st = 1; st <= stages && !f->stopped; st++) {
         f->prog.stage = st;
@@ -424,36 +458,75 @@ int lugri_fit_run(const lugri_trace *tr, const lugri_fit_spec *sp, lugri_fit_res
         f->nh = st == stages ? tr->n : s_samples_until(tr, tr->t[0] + f->prog.horizon);
         f->m = (int)(f->nh * (size_t)f->fm.ncols);
         f->fm.step_budget = 0;
-        if (f->m <= sp->np) {
-            snprintf(err, errlen, "fit: %d residuals for %d parameters", f->m, sp->np);
-            rc = LUGRE_EINVAL;
-            goto out;
+        if (f->m <= f->spec->np) {
+            snprintf(err, errlen, "fit: %d residuals for %d parameters", f->m, f->spec->np);
+            return LUGRE_EINVAL;
         }
-        int ns = st == 1 ? nstarts : 1;
-        double best = HUGE_VAL;
-        for (int k = 0; k < ns && !f->stopped; k++) {
-            f->prog.start = k;
-            f->run_failed = 0;
-            double q[LUGRI_FIT_MAXP];
-            if (st == 1) {
-                s_start_point(k, sp->np, q0, f->qlo, f->qhi, q);
-                s_q_to_theta(f, q, theta);
-            } else {
-                memcpy(theta, best_theta, sizeof theta);
-            }
-            info = s_lm(f, theta, r, fjac);
-            double c = s_sumsq(r, f->m);
-            if (info > 0 && c < best) {
-                best = c;
-                memcpy(best_theta, theta, sizeof theta);
-            }
-            if (ns == 1)
-                memcpy(best_theta, theta, sizeof theta);
-        }
-        if (best == HUGE_VAL && !f->stopped)
-            memcpy(best_theta, theta, sizeof theta);
+        s_stage(f, st, q0, r, fjac, best_theta, info);
     }
-    /* the result: the full horizon at best_theta, J in log p for the statistics */
+    return LUGRE_OK;
+}
+
+/* the estimates, their standard errors and the rms of each column, from r and f->Jq */
+static void s_statistics(const s_fit *f, const double *q, const double *r, lugri_fit_result *res)
+{
+    const lugri_fit_spec *sp = f->spec;
+    double ss = s_sumsq(r, f->m);
+    res->n_residuals = (size_t)f->m;
+    res->cost = ss / fmax(1.0, (double)(f->m - sp->np));
+    double se[LUGRI_FIT_MAXP];
+    lugri_fit_stats(f->Jq, (size_t)f->m, sp->np, res->cost, se, res->corr, res->determined,
+                    res->partner);
+    for (int j = 0; j < sp->np; j++) {
+        res->value[j] = exp(q[j]);
+        res->stderr_[j] = isfinite(se[j]) ? res->value[j] * se[j] : INFINITY;
+        double u = (q[j] - f->qlo[j]) / (f->qhi[j] - f->qlo[j]);
+        res->bound[j] = u < 1e-3 ? -1 : u > 1 - 1e-3 ? 1 : 0;
+    }
+    for (int k = 0; k < f->fm.ncols; k++) {
+        int c = f->fm.cols[k];
+        double acc = 0;
+        for (size_t i = 0; i < f->nh; i++) {
+            double d = r[i * (size_t)f->fm.ncols + (size_t)k] / f->fm.w[k];
+            acc += d * d;
+        }
+        res->rms[c] = sqrt(acc / (double)f->nh);
+    }
+}
+
+/* converged or not, and why */
+static void s_verdict(const s_fit *f, const lugri_trace *tr, int info, lugri_fit_result *res)
+{
+    const lugri_fit_spec *sp = f->spec;
+    res->converged = !f->stopped && !f->run_failed && info >= 1 && info != 5;
+    if (f->stopped == 1)
+        snprintf(res->reason, sizeof res->reason, "cancelled");
+    else if (f->stopped == 2)
+        snprintf(res->reason, sizeof res->reason, "the time limit of %g s was reached",
+                 sp->max_seconds);
+    else if (f->run_failed)
+        snprintf(res->reason, sizeof res->reason, "the model failed: %.200s", f->err);
+    else
+        snprintf(res->reason, sizeof res->reason, "%s", s_info_text(info));
+    /* with the noise as the weights the optimum's cost is about 1; far above it, the
+     * search stopped in a local minimum (a phase slip of the stick-slip cycles) */
+    int noise_weights = 1;
+    for (int c = 0; c < LUGRI_FIT_NCOL; c++)
+        noise_weights &= !(tr->col[c] && sp->weight[c] >= 0);
+    if (res->converged && noise_weights && res->cost > 4.0) {
+        res->converged = 0;
+        snprintf(res->reason, sizeof res->reason,
+                 "stopped in a local minimum: cost %.3g where the noise floor is 1 (more "
+                 "--starts, or a start closer to the answer with --set)",
+                 res->cost);
+    }
+}
+
+/* the result: the full horizon at best_theta, J in log p for the statistics */
+static void s_result(s_fit *f, const lugri_trace *tr, const double *best_theta, int info, double *r,
+                     lugri_fit_result *res)
+{
+    const lugri_fit_spec *sp = f->spec;
     f->nh = tr->n;
     f->m = (int)(f->nh * (size_t)f->fm.ncols);
     double q[LUGRI_FIT_MAXP];
@@ -468,49 +541,8 @@ int lugri_fit_run(const lugri_trace *tr, const lugri_fit_spec *sp, lugri_fit_res
             res->partner[j] = -1;
         }
     } else {
-        double ss = s_sumsq(r, f->m);
-        res->n_residuals = (size_t)f->m;
-        res->cost = ss / fmax(1.0, (double)(f->m - sp->np));
-        double se[LUGRI_FIT_MAXP];
-        lugri_fit_stats(f->Jq, (size_t)f->m, sp->np, res->cost, se, res->corr, res->determined,
-                        res->partner);
-        for (int j = 0; j < sp->np; j++) {
-            res->value[j] = exp(q[j]);
-            res->stderr_[j] = isfinite(se[j]) ? res->value[j] * se[j] : INFINITY;
-            double u = (q[j] - f->qlo[j]) / (f->qhi[j] - f->qlo[j]);
-            res->bound[j] = u < 1e-3 ? -1 : u > 1 - 1e-3 ? 1 : 0;
-        }
-        for (int k = 0; k < f->fm.ncols; k++) {
-            int c = f->fm.cols[k];
-            double acc = 0;
-            for (size_t i = 0; i < f->nh; i++) {
-                double d = r[i * (size_t)f->fm.ncols + (size_t)k] / f->fm.w[k];
-                acc += d * d;
-            }
-            res->rms[c] = sqrt(acc / (double)f->nh);
-        }
-        res->converged = !f->stopped && !f->run_failed && info >= 1 && info != 5;
-        if (f->stopped == 1)
-            snprintf(res->reason, sizeof res->reason, "cancelled");
-        else if (f->stopped == 2)
-            snprintf(res->reason, sizeof res->reason, "the time limit of %g s was reached",
-                     sp->max_seconds);
-        else if (f->run_failed)
-            snprintf(res->reason, sizeof res->reason, "the model failed: %.200s", f->err);
-        else
-            snprintf(res->reason, sizeof res->reason, "%s", s_info_text(info));
-        /* with the noise as the weights the optimum's cost is about 1; far above it, the
-         * search stopped in a local minimum (a phase slip of the stick-slip cycles) */
-        int noise_weights = 1;
-        for (int c = 0; c < LUGRI_FIT_NCOL; c++)
-            noise_weights &= !(tr->col[c] && sp->weight[c] >= 0);
-        if (res->converged && noise_weights && res->cost > 4.0) {
-            res->converged = 0;
-            snprintf(res->reason, sizeof res->reason,
-                     "stopped in a local minimum: cost %.3g where the noise floor is 1 (more "
-                     "--starts, or a start closer to the answer with --set)",
-                     res->cost);
-        }
+        s_statistics(f, q, r, res);
+        s_verdict(f, tr, info, res);
     }
     res->params = sp->model.p;
     for (int j = 0; j < sp->np; j++)
@@ -518,8 +550,39 @@ int lugri_fit_run(const lugri_trace *tr, const lugri_fit_spec *sp, lugri_fit_res
     res->iterations = f->iterations;
     res->evaluations = (int)f->fm.evaluations;
     res->seconds = lugri_mono_s() - f->t_start;
-    rc = LUGRE_OK;
-out:
+}
+
+int lugri_fit_run(const lugri_trace *tr, const lugri_fit_spec *sp, lugri_fit_result *res, char *err,
+                  size_t errlen)
+{
+    memset(res, 0, sizeof *res);
+    int rc = s_validate(tr, sp, err, errlen);
+    if (rc != LUGRE_OK)
+        return rc;
+    s_fit *f = calloc(1, sizeof *f);
+    if (!f)
+        return LUGRE_ENOMEM;
+    f->spec = sp;
+    f->t_start = lugri_mono_s();
+    res->np = sp->np;
+    double w[LUGRI_FIT_NCOL];
+    s_weights(tr, sp, res, w);
+    rc = lugri_fit_model_init(&f->fm, tr, &sp->model, sp->np, sp->free, w,
+                              sp->rtol > 0 ? sp->rtol : 1e-8, err, errlen);
+    if (rc != LUGRE_OK) {
+        free(f);
+        return rc;
+    }
+    double q0[LUGRI_FIT_MAXP];
+    s_log_bounds(f, sp, res, q0);
+    double *r = NULL, *fjac = NULL;
+    rc = s_buffers(f, tr, sp->np, &r, &fjac, err, errlen);
+    double best_theta[LUGRI_FIT_MAXP];
+    int info = 0;
+    if (rc == LUGRE_OK)
+        rc = s_search(f, tr, s_plan_stages(f, tr, sp), q0, r, fjac, best_theta, &info, err, errlen);
+    if (rc == LUGRE_OK)
+        s_result(f, tr, best_theta, info, r, res);
     free(r);
     free(fjac);
     free(f->Jq);
