@@ -110,43 +110,194 @@ static int s_read(const cli_spec *spec, const char *flag, const char *path, char
     return -1;
 }
 
+/* the options of `lugre fit` */
+typedef struct s_args {
+    const char *preset, *free_list, *weights, *plot, *stribeck;
+    cli_list set, bounds;
+    int json, quiet, starts, stages, max_iter;
+    double max_seconds;
+} s_args;
+
+/* the start model, --free, the default bounds and --weights into fs; the usage checks that
+ * need no file. -1 to go on, else the exit code. */
+static int s_spec(const cli_spec *spec, const s_args *a, int has_trace, lugri_fit_spec *fs)
+{
+    if (!has_trace && !a->stribeck)
+        return cli_usage(spec, "no TRACE.csv given (or --stribeck CURVE.csv alone)");
+    if (has_trace && !a->free_list)
+        return cli_usage(spec, "--free NAME[,NAME...] is required with a trace");
+    char err[512];
+    memset(fs, 0, sizeof *fs);
+    if (cli_model_check(a->preset, &a->set, &fs->model, err, sizeof err) != LUGRE_OK)
+        return cli_usage(spec, "%s", err);
+    for (int c = 0; c < LUGRI_FIT_NCOL; c++)
+        fs->weight[c] = -1;
+    int rc;
+    if (has_trace) {
+        if ((rc = s_parse_free(spec, a->free_list, fs)) >= 0)
+            return rc;
+        for (int j = 0; j < fs->np; j++)
+            lugri_fit_default_bounds(fs->free[j], lugri_fit_param_get(&fs->model.p, fs->free[j]),
+                                     &fs->lo[j], &fs->hi[j]);
+        if (a->weights && (rc = s_parse_weights(spec, a->weights, fs->weight)) >= 0)
+            return rc;
+    } else if (a->bounds.n || a->weights || a->plot) {
+        return cli_usage(spec, "--bounds, --weights and --plot need a TRACE.csv");
+    }
+    if (a->plot && plot_check_out(a->plot, err, sizeof err) != 0)
+        return cli_usage(spec, "--plot: %s", err);
+    return -1;
+}
+
+/* step 1 of the procedure: the static parameters from the curve, the start of the dynamic
+ * step. -1 to go on, else the exit code. */
+static int s_stribeck(const cli_spec *spec, const char *path, lugri_fit_spec *fs, fit_cli_out *out)
+{
+    char err[512];
+    char *data = NULL;
+    size_t len = 0;
+    int rc;
+    if ((rc = s_read(spec, "--stribeck", path, &data, &len)) >= 0)
+        return rc;
+    lugri_curve curve;
+    int prc = lugri_curve_parse(data, len, &curve, err, sizeof err);
+    free(data);
+    if (prc != LUGRE_OK)
+        return cli_usage(spec, "--stribeck %s: %s", path, err);
+    int st_free[LUGRI_STRIBECK_NP] = {1, 1, 1, 1, 1};
+    prc = lugri_stribeck_fit(&curve, &fs->model.p, st_free, &out->st, err, sizeof err);
+    lugri_curve_free(&curve);
+    if (prc != LUGRE_OK)
+        return cli_usage(spec, "%s", err);
+    out->has_stribeck = 1;
+    fs->model.p.Fc = out->st.value[0];
+    fs->model.p.Fs = out->st.value[1];
+    fs->model.p.vs = out->st.value[2];
+    fs->model.p.alpha = out->st.value[3];
+    fs->model.p.sigma2 = out->st.value[4];
+    /* the dynamic step starts from the static result: the default bounds around it */
+    for (int j = 0; j < fs->np; j++)
+        lugri_fit_default_bounds(fs->free[j], lugri_fit_param_get(&fs->model.p, fs->free[j]),
+                                 &fs->lo[j], &fs->hi[j]);
+    return -1;
+}
+
+/* step 2: the trace, checked here, fitted as a job of the daemon. -1 to go on (tr to be
+ * freed), else the exit code (tr freed). */
+static int s_dynamic(lugri_cli *cli, const cli_spec *spec, const s_args *a, const char *path,
+                     lugri_fit_spec *fs, lugri_trace *tr, fit_cli_out *out)
+{
+    char err[512];
+    char *data = NULL;
+    size_t len = 0;
+    int rc;
+    if ((rc = s_read(spec, NULL, path, &data, &len)) >= 0)
+        return rc;
+    int prc = lugri_trace_parse(data, len, tr, err, sizeof err);
+    free(data);
+    if (prc != LUGRE_OK)
+        return cli_usage(spec, "%s: %s", path, err);
+    fs->starts = a->starts;
+    fs->stages = a->stages;
+    fs->max_iterations = a->max_iter;
+    fs->max_seconds = a->max_seconds;
+    /* what the daemon would refuse, said here first with the CLI's words */
+    if (lugri_fit_validate(tr, fs, err, sizeof err) != LUGRE_OK) {
+        lugri_trace_free(tr);
+        return cli_usage(spec, "%s", err);
+    }
+    if ((rc = cli_connect(cli, "fit")) != CLI_EXIT_OK ||
+        (rc = fit_cli_remote(cli, tr, fs, a->preset, &a->set, a->quiet, &out->res)) !=
+            CLI_EXIT_OK) {
+        lugri_trace_free(tr);
+        return rc;
+    }
+    out->has_fit = 1;
+    out->spec = fs;
+    return -1;
+}
+
+/* the table or the JSON object, the plot, and the exit code */
+static int s_report(const s_args *a, const fit_cli_out *out, const lugri_trace *tr,
+                    const lugri_fit_spec *fs)
+{
+    char err[512];
+    if (a->json)
+        fit_cli_json(stdout, out);
+    else
+        fit_cli_table(stdout, out);
+    int rc = CLI_EXIT_OK;
+    if (out->has_fit && a->plot && fit_cli_plot(a->plot, tr, fs, &out->res, err, sizeof err) != 0) {
+        fprintf(stderr, "lugre fit: --plot %s: %s\n", a->plot, err);
+        rc = CLI_EXIT_FAIL;
+    }
+    if ((out->has_fit && !out->res.converged) || (out->has_stribeck && !out->st.converged)) {
+        fprintf(stderr, "lugre fit: did not converge: %s\n",
+                out->has_fit && !out->res.converged ? out->res.reason : out->st.reason);
+        rc = CLI_EXIT_FAIL;
+    }
+    return rc;
+}
+
+/* the steps in order, once the options are parsed */
+static int s_run(lugri_cli *cli, const cli_spec *spec, const s_args *a, const char *trace)
+{
+    lugri_fit_spec fs;
+    int rc = s_spec(spec, a, trace != NULL, &fs);
+    if (rc >= 0)
+        return rc;
+    fit_cli_out out;
+    memset(&out, 0, sizeof out);
+    if (a->stribeck && (rc = s_stribeck(spec, a->stribeck, &fs, &out)) >= 0)
+        return rc;
+    lugri_trace tr;
+    memset(&tr, 0, sizeof tr);
+    if (trace) {
+        if ((rc = s_parse_bounds(spec, &a->bounds, &fs)) >= 0)
+            return rc;
+        if ((rc = s_dynamic(cli, spec, a, trace, &fs, &tr, &out)) >= 0)
+            return rc;
+    }
+    rc = s_report(a, &out, &tr, &fs);
+    lugri_trace_free(&tr);
+    return rc;
+}
+
 int cmd_fit(lugri_cli *cli, int argc, char **argv)
 {
-    const char *preset = NULL, *free_list = NULL, *weights = NULL, *plot = NULL, *stribeck = NULL;
-    cli_list set = {0}, bounds = {0};
-    int json = 0, quiet = 0, starts = 0, stages = 0, max_iter = 0;
-    double max_seconds = 0;
+    s_args a;
+    memset(&a, 0, sizeof a);
     cli_opt opts[] = {
-        {ROW_STR("preset", &preset, "NAME", "the model to start from (see 'lugre params')"),
+        {ROW_STR("preset", &a.preset, "NAME", "the model to start from (see 'lugre params')"),
          ROW_DEF("paper-fig4")},
-        {ROW_LIST("set", &set, "NAME=VALUE", "parameter override on the preset (the start)")},
-        {ROW_STR("free", &free_list, "NAME[,NAME...]",
+        {ROW_LIST("set", &a.set, "NAME=VALUE", "parameter override on the preset (the start)")},
+        {ROW_STR("free", &a.free_list, "NAME[,NAME...]",
                  "the parameters to estimate (" LUGRI_FIT_PARAMS ")")},
-        {ROW_LIST("bounds", &bounds, "NAME=LO:HI",
+        {ROW_LIST("bounds", &a.bounds, "NAME=LO:HI",
                   "bounds of a free parameter (default: the parameter table's range, within "
                   "1e-6..1e6 times the start)")},
-        {ROW_STR("weights", &weights, "COL=W[,...]",
+        {ROW_STR("weights", &a.weights, "COL=W[,...]",
                  "residual weights of the columns x, v, l, F, z (0 leaves one out; default: 1 / "
                  "the noise estimated from the data)")},
-        {ROW_FLAG("json", &json,
+        {ROW_FLAG("json", &a.json,
                   "print one JSON object: parameters (value, stderr, start, ...), rms, noise, "
                   "cost, converged, iterations, evaluations, seconds, correlation")},
-        {ROW_STR("plot", &plot, "FILE.png",
+        {ROW_STR("plot", &a.plot, "FILE.png",
                  "draw measured against fitted, per column, with the residuals (gnuplot)"),
          ROW_FLAGS(OPT_PATH)},
-        {ROW_STR("stribeck", &stribeck, "CURVE.csv",
+        {ROW_STR("stribeck", &a.stribeck, "CURVE.csv",
                  "first fit Fc, Fs, vs, alpha, sigma2 to a steady-state curve (columns v,F)"),
          ROW_FLAGS(OPT_PATH)},
-        {ROW_INT("starts", &starts, "N", "starts of the first stage (default 8)"),
+        {ROW_INT("starts", &a.starts, "N", "starts of the first stage (default 8)"),
          ROW_RANGE(1, 64)},
-        {ROW_INT("stages", &stages, "N",
+        {ROW_INT("stages", &a.stages, "N",
                  "growing-horizon stages: the first fits 1/2^(N-1) of the trace (default 4)"),
          ROW_RANGE(1, 10)},
-        {ROW_INT("max-iterations", &max_iter, "N", "iterations per least-squares run (200)"),
+        {ROW_INT("max-iterations", &a.max_iter, "N", "iterations per least-squares run (200)"),
          ROW_RANGE(1, 100000)},
-        {ROW_DBL("max-seconds", &max_seconds, "S", "give up after this long (exit 1)"),
+        {ROW_DBL("max-seconds", &a.max_seconds, "S", "give up after this long (exit 1)"),
          ROW_POSITIVE},
-        {ROW_FLAG("quiet", &quiet, "no progress lines on stderr")},
+        {ROW_FLAG("quiet", &a.quiet, "no progress lines on stderr")},
         OPT_ROW_END};
     cli_spec spec = CLI_SPEC(
         "lugre fit", "[TRACE.csv]",
@@ -164,124 +315,9 @@ int cmd_fit(lugri_cli *cli, int argc, char **argv)
     char *pos[CLI_MAXPOS];
     int npos;
     int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);
-    if (rc >= 0)
-        goto done;
-    if (npos == 0 && !stribeck) {
-        rc = cli_usage(&spec, "no TRACE.csv given (or --stribeck CURVE.csv alone)");
-        goto done;
-    }
-    if (npos == 1 && !free_list) {
-        rc = cli_usage(&spec, "--free NAME[,NAME...] is required with a trace");
-        goto done;
-    }
-    char err[512];
-    lugri_fit_spec fs;
-    memset(&fs, 0, sizeof fs);
-    if (cli_model_check(preset, &set, &fs.model, err, sizeof err) != LUGRE_OK) {
-        rc = cli_usage(&spec, "%s", err);
-        goto done;
-    }
-    for (int c = 0; c < LUGRI_FIT_NCOL; c++)
-        fs.weight[c] = -1;
-    if (npos == 1) {
-        if ((rc = s_parse_free(&spec, free_list, &fs)) >= 0)
-            goto done;
-        for (int j = 0; j < fs.np; j++)
-            lugri_fit_default_bounds(fs.free[j], lugri_fit_param_get(&fs.model.p, fs.free[j]),
-                                     &fs.lo[j], &fs.hi[j]);
-        if (weights && (rc = s_parse_weights(&spec, weights, fs.weight)) >= 0)
-            goto done;
-    } else if (bounds.n || weights || plot) {
-        rc = cli_usage(&spec, "--bounds, --weights and --plot need a TRACE.csv");
-        goto done;
-    }
-    if (plot && plot_check_out(plot, err, sizeof err) != 0) {
-        rc = cli_usage(&spec, "--plot: %s", err);
-        goto done;
-    }
-    fit_cli_out out;
-    memset(&out, 0, sizeof out);
-    /* step 1 of the procedure: the static parameters from the curve */
-    if (stribeck) {
-        char *data = NULL;
-        size_t len = 0;
-        if ((rc = s_read(&spec, "--stribeck", stribeck, &data, &len)) >= 0)
-            goto done;
-        lugri_curve curve;
-        int prc = lugri_curve_parse(data, len, &curve, err, sizeof err);
-        free(data);
-        if (prc != LUGRE_OK) {
-            rc = cli_usage(&spec, "--stribeck %s: %s", stribeck, err);
-            goto done;
-        }
-        int st_free[LUGRI_STRIBECK_NP] = {1, 1, 1, 1, 1};
-        prc = lugri_stribeck_fit(&curve, &fs.model.p, st_free, &out.st, err, sizeof err);
-        lugri_curve_free(&curve);
-        if (prc != LUGRE_OK) {
-            rc = cli_usage(&spec, "%s", err);
-            goto done;
-        }
-        out.has_stribeck = 1;
-        fs.model.p.Fc = out.st.value[0];
-        fs.model.p.Fs = out.st.value[1];
-        fs.model.p.vs = out.st.value[2];
-        fs.model.p.alpha = out.st.value[3];
-        fs.model.p.sigma2 = out.st.value[4];
-        /* the dynamic step starts from the static result: the default bounds around it */
-        for (int j = 0; j < fs.np; j++)
-            lugri_fit_default_bounds(fs.free[j], lugri_fit_param_get(&fs.model.p, fs.free[j]),
-                                     &fs.lo[j], &fs.hi[j]);
-    }
-    if (npos == 1 && (rc = s_parse_bounds(&spec, &bounds, &fs)) >= 0)
-        goto done;
-    lugri_trace tr;
-    memset(&tr, 0, sizeof tr);
-    if (npos == 1) {
-        char *data = NULL;
-        size_t len = 0;
-        if ((rc = s_read(&spec, NULL, pos[0], &data, &len)) >= 0)
-            goto done;
-        int prc = lugri_trace_parse(data, len, &tr, err, sizeof err);
-        free(data);
-        if (prc != LUGRE_OK) {
-            rc = cli_usage(&spec, "%s: %s", pos[0], err);
-            goto done;
-        }
-        fs.starts = starts;
-        fs.stages = stages;
-        fs.max_iterations = max_iter;
-        fs.max_seconds = max_seconds;
-        /* what the daemon would refuse, said here first with the CLI's words */
-        if (lugri_fit_validate(&tr, &fs, err, sizeof err) != LUGRE_OK) {
-            lugri_trace_free(&tr);
-            rc = cli_usage(&spec, "%s", err);
-            goto done;
-        }
-        if ((rc = cli_connect(cli, "fit")) != CLI_EXIT_OK ||
-            (rc = fit_cli_remote(cli, &tr, &fs, preset, &set, quiet, &out.res)) != CLI_EXIT_OK) {
-            lugri_trace_free(&tr);
-            goto done;
-        }
-        out.has_fit = 1;
-        out.spec = &fs;
-    }
-    if (json)
-        fit_cli_json(stdout, &out);
-    else
-        fit_cli_table(stdout, &out);
-    rc = CLI_EXIT_OK;
-    if (out.has_fit && plot && fit_cli_plot(plot, &tr, &fs, &out.res, err, sizeof err) != 0) {
-        fprintf(stderr, "lugre fit: --plot %s: %s\n", plot, err);
-        rc = CLI_EXIT_FAIL;
-    }
-    if ((out.has_fit && !out.res.converged) || (out.has_stribeck && !out.st.converged)) {
-        fprintf(stderr, "lugre fit: did not converge: %s\n",
-                out.has_fit && !out.res.converged ? out.res.reason : out.st.reason);
-        rc = CLI_EXIT_FAIL;
-    }
-    lugri_trace_free(&tr);
-done:
-    cli_list_free(&set);
-    cli_list_free(&bounds);
+    if (rc < 0)
+        rc = s_run(cli, &spec, &a, npos == 1 ? pos[0] : NULL);
+    cli_list_free(&a.set);
+    cli_list_free(&a.bounds);
     return rc;
 }
