@@ -59,24 +59,13 @@ static void s_result(const lugre_fit_result *w, const lugri_fit_spec *fs, lugri_
         lugri_fit_param_set(&r->params, fs->free[j], r->value[j]);
 }
 
-int fit_cli_remote(lugri_cli *cli, const lugri_trace *tr, const lugri_fit_spec *fs,
-                   const char *preset, const cli_list *set, int quiet, lugri_fit_result *res)
+/* the start as the daemon must build it: the preset, --set, and what the static fit changed
+ * (the model's values of the five static parameters, exactly); sv has set->n + 5 rows */
+static void s_start_set(const cli_list *set, const lugre_params *p, const char **sv,
+                        char extra[5][64])
 {
-    /* the start as the daemon must build it: the preset, --set, and what the static fit
-     * changed (the model's values of the five static parameters, exactly) */
-    size_t nset = set->n + 5;
-    const char **sv = calloc(nset, sizeof *sv);
-    char(*extra)[64] = calloc(5, sizeof *extra);
-    const char *fnames[LUGRI_FIT_MAXP];
-    if (!sv || !extra) {
-        free(sv);
-        free(extra);
-        fprintf(stderr, "lugre fit: out of memory\n");
-        return CLI_EXIT_FAIL;
-    }
     for (size_t i = 0; i < set->n; i++)
         sv[i] = set->v[i];
-    const lugre_params *p = &fs->model.p;
     snprintf(extra[0], 64, "Fc=%.17g", p->Fc);
     snprintf(extra[1], 64, "Fs=%.17g", p->Fs);
     snprintf(extra[2], 64, "vs=%.17g", p->vs);
@@ -84,51 +73,90 @@ int fit_cli_remote(lugri_cli *cli, const lugri_trace *tr, const lugri_fit_spec *
     snprintf(extra[4], 64, "sigma2=%.17g", p->sigma2);
     for (int k = 0; k < 5; k++)
         sv[set->n + (size_t)k] = extra[k];
-    lugre_fit_opts o;
-    lugre_fit_opts_init(&o);
-    o.preset = preset;
-    o.set = sv;
-    o.n_set = nset;
-    o.n = tr->n;
-    o.t = tr->t;
+}
+
+/* the Fit request: the trace, the start (sv) and the fit's settings from fs */
+static void s_opts(const lugri_trace *tr, const lugri_fit_spec *fs, const char *preset,
+                   const char **sv, size_t nset, const char *fnames[LUGRI_FIT_MAXP],
+                   lugre_fit_opts *o)
+{
+    lugre_fit_opts_init(o);
+    o->preset = preset;
+    o->set = sv;
+    o->n_set = nset;
+    o->n = tr->n;
+    o->t = tr->t;
     for (int c = 0; c < LUGRI_FIT_NCOL; c++) {
-        o.col[c] = tr->col[c];
-        o.weight[c] = fs->weight[c];
+        o->col[c] = tr->col[c];
+        o->weight[c] = fs->weight[c];
     }
-    o.vp = tr->vp;
-    o.u = tr->u;
+    o->vp = tr->vp;
+    o->u = tr->u;
     for (int j = 0; j < fs->np; j++)
         fnames[j] = lugri_fit_param_name(fs->free[j]);
-    o.free_names = fnames;
-    o.n_free = (size_t)fs->np;
-    o.lo = fs->lo;
-    o.hi = fs->hi;
-    o.starts = (uint32_t)fs->starts;
-    o.stages = (uint32_t)fs->stages;
-    o.max_iterations = (uint32_t)fs->max_iterations;
-    o.max_seconds = fs->max_seconds;
-    uint64_t job = 0;
-    int rc = lugre_client_fit(cli->client, &o, &job);
+    o->free_names = fnames;
+    o->n_free = (size_t)fs->np;
+    o->lo = fs->lo;
+    o->hi = fs->hi;
+    o->starts = (uint32_t)fs->starts;
+    o->stages = (uint32_t)fs->stages;
+    o->max_iterations = (uint32_t)fs->max_iterations;
+    o->max_seconds = fs->max_seconds;
+}
+
+/* the job submitted (its id in *job); the exit code */
+static int s_submit(lugri_cli *cli, const lugri_trace *tr, const lugri_fit_spec *fs,
+                    const char *preset, const cli_list *set, uint64_t *job)
+{
+    size_t nset = set->n + 5;
+    const char **sv = calloc(nset, sizeof *sv);
+    if (!sv) {
+        fprintf(stderr, "lugre fit: out of memory\n");
+        return CLI_EXIT_FAIL;
+    }
+    char extra[5][64];
+    s_start_set(set, &fs->model.p, sv, extra);
+    const char *fnames[LUGRI_FIT_MAXP];
+    lugre_fit_opts o;
+    s_opts(tr, fs, preset, sv, nset, fnames, &o);
+    int rc = lugre_client_fit(cli->client, &o, job);
     free(sv);
-    free(extra);
     if (rc != LUGRE_OK) {
         cli_fail(cli, "fit", "fit", rc);
         return rc == LUGRE_EINVAL ? CLI_EXIT_USAGE : CLI_EXIT_FAIL;
     }
+    return CLI_EXIT_OK;
+}
+
+/* a line per stage and start, at most one a second in between, and the last */
+static void s_progress_line(const lugre_fit_status *st, int over, uint32_t *key, double *last)
+{
+    double now = lugri_mono_s();
+    uint32_t k = st->stage * 1000 + st->start;
+    if (st->stage > 0 && (k != *key || now - *last >= 1.0 || over)) {
+        *key = k;
+        *last = now;
+        fprintf(stderr,
+                "lugre fit: stage %u/%u (first %.4g s)%s%.0u: iteration %u, %u model runs, "
+                "cost %.4g\n",
+                st->stage, st->stages, st->horizon, st->stage == 1 ? ", start " : "",
+                st->stage == 1 ? st->start + 1 : 0, st->iterations, st->evaluations, st->cost);
+    }
+}
+
+/* FitStatus every 200 ms until the job is over, FitCancel on Ctrl-C; the last call's code */
+static int s_poll(lugri_cli *cli, uint64_t job, int quiet, lugre_fit_status *st)
+{
     struct sigaction sa, old;
     memset(&sa, 0, sizeof sa);
     sa.sa_handler = s_on_sigint;
     sigemptyset(&sa.sa_mask);
     s_interrupted = 0;
     sigaction(SIGINT, &sa, &old);
-    lugre_fit_status *st = malloc(sizeof *st);
-    int exit_code = CLI_EXIT_FAIL, asked = 0;
+    int rc = LUGRE_OK, asked = 0;
     double last = 0;
     uint32_t key = UINT32_MAX;
-    if (!quiet)
-        fprintf(stderr, "lugre fit: job %llu on the daemon (Ctrl-C cancels it)\n",
-                (unsigned long long)job);
-    while (st) {
+    for (;;) {
         if (s_interrupted && !asked) {
             asked = 1;
             if (!quiet)
@@ -138,24 +166,30 @@ int fit_cli_remote(lugri_cli *cli, const lugri_trace *tr, const lugri_fit_spec *
         }
         if ((rc = lugre_client_fit_status(cli->client, job, st)) != LUGRE_OK)
             break;
-        /* a line per stage and start, at most one a second in between, and the last */
-        double now = lugri_mono_s();
-        uint32_t k = st->stage * 1000 + st->start;
         int over = st->state != LUGRE_FIT_RUNNING;
-        if (!quiet && st->stage > 0 && (k != key || now - last >= 1.0 || over)) {
-            key = k;
-            last = now;
-            fprintf(stderr,
-                    "lugre fit: stage %u/%u (first %.4g s)%s%.0u: iteration %u, %u model runs, "
-                    "cost %.4g\n",
-                    st->stage, st->stages, st->horizon, st->stage == 1 ? ", start " : "",
-                    st->stage == 1 ? st->start + 1 : 0, st->iterations, st->evaluations, st->cost);
-        }
+        if (!quiet)
+            s_progress_line(st, over, &key, &last);
         if (over)
             break;
         s_sleep_ms(200);
     }
     sigaction(SIGINT, &old, NULL);
+    return rc;
+}
+
+int fit_cli_remote(lugri_cli *cli, const lugri_trace *tr, const lugri_fit_spec *fs,
+                   const char *preset, const cli_list *set, int quiet, lugri_fit_result *res)
+{
+    uint64_t job = 0;
+    int exit_code = s_submit(cli, tr, fs, preset, set, &job);
+    if (exit_code != CLI_EXIT_OK)
+        return exit_code;
+    exit_code = CLI_EXIT_FAIL;
+    lugre_fit_status *st = malloc(sizeof *st);
+    if (!quiet)
+        fprintf(stderr, "lugre fit: job %llu on the daemon (Ctrl-C cancels it)\n",
+                (unsigned long long)job);
+    int rc = st ? s_poll(cli, job, quiet, st) : LUGRE_OK;
     if (!st) {
         fprintf(stderr, "lugre fit: out of memory\n");
     } else if (rc != LUGRE_OK) {
