@@ -79,40 +79,6 @@ static lugre_client *s_client(const char *ep)
     return c;
 }
 
-static pid_t s_spawn(char *const argv[], const char *out, const char *err)
-{
-    posix_spawn_file_actions_t fa;
-    posix_spawn_file_actions_init(&fa);
-    posix_spawn_file_actions_addopen(&fa, 0, "/dev/null", O_RDONLY, 0);
-    posix_spawn_file_actions_addopen(&fa, 1, out, O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    posix_spawn_file_actions_addopen(&fa, 2, err, O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    pid_t pid = -1;
-    int rc = posix_spawn(&pid, argv[0], &fa, NULL, argv, environ);
-    posix_spawn_file_actions_destroy(&fa);
-    return rc == 0 ? pid : -1;
-}
-
-/* Waits for pid (killing it after timeout_s); its exit status, 128 + signal when killed. */
-static int s_wait(pid_t pid, double timeout_s)
-{
-    double end = now_s() + timeout_s;
-    int st = 0;
-    for (;;) {
-        pid_t w = waitpid(pid, &st, WNOHANG);
-        if (w == pid)
-            break;
-        if (w < 0 && errno != EINTR)
-            return -1;
-        if (now_s() > end) {
-            kill(pid, SIGKILL);
-            waitpid(pid, &st, 0);
-            break;
-        }
-        sleep_s(0.02);
-    }
-    return WIFEXITED(st) ? WEXITSTATUS(st) : WIFSIGNALED(st) ? 128 + WTERMSIG(st) : -1;
-}
-
 static int s_file_has(const char *path, const char *needle, double timeout_s)
 {
     double end = now_s() + timeout_s;
@@ -164,11 +130,11 @@ static void s_follower_notices(const char *name, char **argv)
     char out[128], err[128], words[300];
     s_path(out, sizeof out, "follower.out");
     s_path(err, sizeof err, "follower.err");
-    pid_t pid = s_spawn(argv, out, err);
+    pid_t pid = proc_spawn_files(argv, out, err);
     assert_true(pid > 0);
     s_wait_stepping(d.rpc, 100);
     double t_kill = s_kill(&d);
-    int st = s_wait(pid, S_DEADLINE_S);
+    int st = proc_wait(pid, S_DEADLINE_S);
     double took = now_s() - t_kill;
     char *text = (char *)fs_read_file(err, NULL);
     s_words(words, sizeof words, d.rpc);
@@ -276,11 +242,11 @@ static void monitor_no_tty_exits(void **state)
     s_path(out, sizeof out, "monitor.out");
     s_path(err, sizeof err, "monitor.err");
     char *argv[] = {LUGRE_PATH, "--server", d.rpc, "monitor", "--no-tty", NULL};
-    pid_t pid = s_spawn(argv, out, err);
+    pid_t pid = proc_spawn_files(argv, out, err);
     assert_true(pid > 0);
     assert_true(s_file_has(out, "monitor ", S_DEADLINE_S)); /* its first status line */
     double t_kill = s_kill(&d);
-    int st = s_wait(pid, S_DEADLINE_S);
+    int st = proc_wait(pid, S_DEADLINE_S);
     double took = now_s() - t_kill;
     s_words(words, sizeof words, d.rpc);
     assert_true(s_file_has(err, words, 0));
@@ -365,7 +331,7 @@ static void monitor_tty_shows_and_picks_up(void **state)
     assert_true(s_pty_wait(master, screen, sizeof screen, &len, "q quits, p pauses", S_DEADLINE_S));
     assert_int_equal(write(master, "q", 1), 1);
     s_pty_wait(master, screen, sizeof screen, &len, NULL, 5);
-    int st = s_wait(pid, S_DEADLINE_S);
+    int st = proc_wait(pid, S_DEADLINE_S);
     close(master);
     proc_daemon_stop(&d);
     assert_int_equal(st, 0);
@@ -397,11 +363,11 @@ static char *s_interrupted(char **argv, int sig)
     char out[128], err[128];
     s_path(out, sizeof out, "cmd.out");
     s_path(err, sizeof err, "cmd.err");
-    pid_t pid = s_spawn(argv, out, err);
+    pid_t pid = proc_spawn_files(argv, out, err);
     assert_true(pid > 0);
     s_wait_stepping(d.rpc, 1000);
     assert_int_equal(kill(pid, sig), 0);
-    int st = s_wait(pid, S_DEADLINE_S);
+    int st = proc_wait(pid, S_DEADLINE_S);
     char *text = (char *)fs_read_file(err, NULL);
     assert_non_null(text);
     if (st != 128 + sig || !strstr(text, "interrupted"))
@@ -480,9 +446,9 @@ static void monitor_late_start_loses_nothing(void **state)
     snprintf(sid, sizeof sid, "%u", (unsigned)info.id);
     char *argv[] = {LUGRE_PATH, "--server",  d.rpc, "monitor",    sid, "--no-tty", "--record",
                     rec,        "--summary", sum,   "--duration", "1", NULL};
-    pid_t pid = s_spawn(argv, out, err);
+    pid_t pid = proc_spawn_files(argv, out, err);
     assert_true(pid > 0);
-    int st = s_wait(pid, S_DEADLINE_S);
+    int st = proc_wait(pid, S_DEADLINE_S);
     char *json = (char *)fs_read_file(sum, NULL);
     if (st != 0)
         print_message("exit %d; summary %s\n", st, json ? json : "(none)");

@@ -63,41 +63,6 @@ static void s_path(char *out, size_t len, const char *name)
     snprintf(out, len, "%s/%s", s_dir, name);
 }
 
-/* Starts argv with stdin from /dev/null and stdout/stderr into files. */
-static pid_t s_spawn(char *const argv[], const char *out, const char *err)
-{
-    posix_spawn_file_actions_t fa;
-    posix_spawn_file_actions_init(&fa);
-    posix_spawn_file_actions_addopen(&fa, 0, "/dev/null", O_RDONLY, 0);
-    posix_spawn_file_actions_addopen(&fa, 1, out, O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    posix_spawn_file_actions_addopen(&fa, 2, err, O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    pid_t pid = -1;
-    int rc = posix_spawn(&pid, argv[0], &fa, NULL, argv, environ);
-    posix_spawn_file_actions_destroy(&fa);
-    return rc == 0 ? pid : -1;
-}
-
-/* Waits for pid (killing it after timeout_s); its exit status, 128 + signal when killed. */
-static int s_wait(pid_t pid, double timeout_s)
-{
-    double end = now_s() + timeout_s;
-    int st = 0;
-    for (;;) {
-        pid_t w = waitpid(pid, &st, WNOHANG);
-        if (w == pid)
-            break;
-        if (w < 0 && errno != EINTR)
-            return -1;
-        if (now_s() > end) {
-            kill(pid, SIGKILL);
-            waitpid(pid, &st, 0);
-            break;
-        }
-        sleep_s(0.02);
-    }
-    return WIFEXITED(st) ? WEXITSTATUS(st) : WIFSIGNALED(st) ? 128 + WTERMSIG(st) : -1;
-}
-
 /* Waits until the file contains needle. */
 static int s_wait_for(const char *path, const char *needle, double timeout_s)
 {
@@ -164,7 +129,7 @@ static int s_wait_rows(const char *path, const char *prefix, size_t rows, double
 static int s_stop(pid_t pid)
 {
     assert_int_equal(kill(pid, SIGTERM), 0);
-    return s_wait(pid, 60);
+    return proc_wait(pid, 60);
 }
 
 /* ---- fixtures --------------------------------------------------------------------------- */
@@ -236,7 +201,7 @@ static pid_t s_monitor(const char *ep, uint32_t id, const char *tag, const char 
     char *argv[] = {LUGRE_PATH,  "--server", (char *)ep, "monitor",      sid,
                     "--no-tty",  "--record", rec,        "--until-idle", (char *)idle_ms,
                     "--summary", sum,        NULL};
-    pid_t pid = s_spawn(argv, out, err);
+    pid_t pid = proc_spawn_files(argv, out, err);
     assert_true(pid > 0);
     assert_true(s_wait_for(err, "following session", 30));
     return pid;
@@ -367,7 +332,7 @@ static void recording_equals_dwell_trace(void **state)
     char *mon_argv[] = {
         LUGRE_PATH,     "--server",  s_lugred.rpc,   "monitor", "--no-tty",  "--record", rec,
         "--until-idle", S_LONG_IDLE, "--list-every", "0.1",     "--summary", sum,        NULL};
-    pid_t mon = s_spawn(mon_argv, out, err);
+    pid_t mon = proc_spawn_files(mon_argv, out, err);
     assert_true(mon > 0);
     assert_true(s_wait_for(out, "monitor", 30)); /* it is up and listing */
     proc_result r;
@@ -736,7 +701,7 @@ static void monitor_keys_on_a_terminal(void **state)
     assert_true(s_pty_wait(master, screen, sizeof screen, &len, "q quits, p pauses", 30));
     assert_int_equal(write(master, "q", 1), 1);
     s_pty_wait(master, screen, sizeof screen, &len, NULL, 5);
-    int st = s_wait(pid, 30);
+    int st = proc_wait(pid, 30);
     close(master);
     assert_int_equal(st, 0);
     /* the session went on: pausing the view is not pausing the session */
@@ -760,14 +725,14 @@ static void monitor_header_follows_reset(void **state)
     s_path(err, sizeof err, "reset.err");
     char *argv[] = {LUGRE_PATH,       "--server", s_lugred.rpc,   "monitor", sid, "--no-tty",
                     "--status-every", "0.1",      "--list-every", "0.1",     NULL};
-    pid_t pid = s_spawn(argv, out, err);
+    pid_t pid = proc_spawn_files(argv, out, err);
     assert_true(pid > 0);
     assert_true(s_wait_for(out, "t 2.00 s", 30));
     assert_int_equal(lugre_client_reset(c, id, NULL), LUGRE_OK);
     /* the status follows the Reset although no sample came since */
     assert_true(s_wait_for(out, "t 0.00 s step 0, no sample since", 30));
     kill(pid, SIGTERM);
-    assert_int_equal(s_wait(pid, 30), 0);
+    assert_int_equal(proc_wait(pid, 30), 0);
     lugre_client_destroy_session(c, id);
     lugre_client_destroy(&c);
 }

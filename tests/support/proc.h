@@ -34,6 +34,13 @@ int proc_daemon_start(proc_daemon *d, char *const argv[], int timeout_s);
  * appended to err_path when that is not NULL (else inherited). Waits as proc_daemon_start. */
 int proc_lugred_start(proc_daemon *d, const char *path, const char *level, const char *const *extra,
                       const char *err_path, int timeout_s);
+/* Starts argv (argv[0] a path) in the background, stdin from /dev/null, stdout and stderr into
+ * the files out and err (created or truncated); its pid, or -1. */
+pid_t proc_spawn_files(char *const argv[], const char *out, const char *err);
+/* Waits for pid, killing it after timeout_s; its exit status, 128 + signal when killed, -1 on
+ * error. */
+int proc_wait(pid_t pid, double timeout_s);
+
 /* SIGTERM, then waits; returns the exit status as proc_run does. */
 int proc_daemon_stop(proc_daemon *d);
 
