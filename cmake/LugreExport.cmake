@@ -87,8 +87,9 @@ s_export_library(NAME client OBJECTS lugre_client lugre_clock lugre_wire lugre_p
                  PRIVATE_DEPS PkgConfig::ZMQ PkgConfig::PROTOBUFC PkgConfig::SODIUM m)
 if(TARGET lugre_server)
   # the fit jobs carry the fit engine and the core's sensitivities (internal to lugre-sim)
+  # lugred's "did you mean" (config.c) needs common's suggester, hidden by the version script
   s_export_library(NAME server OBJECTS lugre_server lugre_fit lugre_sim lugre_clock lugre_wire lugre_proto
-                                       lugre_cert
+                                       lugre_cert lugre_suggest
                    HEADERS server.h PUBLIC_DEPS sim
                    PRIVATE_DEPS PkgConfig::ZMQ PkgConfig::PROTOBUFC PkgConfig::SODIUM
                                 PkgConfig::CMINPACK ${LUGRE_SUNDIALS_LIBS} Threads::Threads m)

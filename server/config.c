@@ -10,6 +10,7 @@
 #include "budget.h"
 #include "config.h"
 #include "log.h"
+#include "suggest.h"
 
 #define SRV(member, k)                                                                             \
     .offset = offsetof(lugri_daemon_config, server.member),                                        \
@@ -247,6 +248,42 @@ int lugri_option_test_only(const opt_row *o)
            o->offset >= offsetof(lugri_daemon_config, fault);
 }
 
+/* "did you mean", worded as every lugre command's parser words it (common/opt.c) */
+static void s_did_you_mean(char *err, size_t errlen, const char *near, const char *dashes)
+{
+    size_t n = strlen(err);
+    if (near && n < errlen)
+        snprintf(err + n, errlen - n, "; did you mean '%s%s'?", dashes, near);
+}
+
+static void s_bad_choice(const opt_row *o, const char *text, char *err, size_t errlen)
+{
+    size_t n = 0, used = 0;
+    char list[128] = "";
+    for (; o->choices && o->choices[n]; n++)
+        ;
+    for (size_t i = 0; i < n && used < sizeof list; i++)
+        used += (size_t)snprintf(list + used, sizeof list - used, "%s%s",
+                                 i ? (i + 1 == n ? " or " : ", ") : "", o->choices[i]);
+    snprintf(err, errlen, "--%s %s: want %s", o->name, text, list);
+    s_did_you_mean(err, errlen, suggest_best(text, o->choices, n), "");
+}
+
+/* An unknown --NAME: the nearest row --help shows, if one is near. */
+static void s_unknown(const char *name, char *err, size_t errlen)
+{
+    const char *names[NOPTIONS];
+    size_t k = 0;
+    for (size_t i = 0; i < NOPTIONS; i++)
+        if (s_options[i].type != OPT_HEADING && !(s_options[i].flags & OPT_HIDDEN))
+            names[k++] = s_options[i].name;
+    snprintf(err, errlen, "unknown option '--%s'", name);
+    s_did_you_mean(err, errlen, suggest_best(name, names, k), "--");
+    size_t n = strlen(err);
+    if (n < errlen)
+        snprintf(err + n, errlen - n, " (see 'lugred --help')");
+}
+
 int lugri_option_set(lugri_daemon_config *c, const opt_row *o, const char *text, char *err,
                      size_t errlen)
 {
@@ -266,8 +303,7 @@ int lugri_option_set(lugri_daemon_config *c, const opt_row *o, const char *text,
     case LUGRI_OPT_LEVEL: {
         lugre_log_level lv;
         if (lugri_log_level_parse(text, &lv) != 0) {
-            snprintf(err, errlen, "--%s: '%s' is not one of error, warn, info, debug", o->name,
-                     text);
+            s_bad_choice(o, text, err, errlen);
             return LUGRE_EINVAL;
         }
         memcpy(base, &lv, sizeof lv);
@@ -390,7 +426,7 @@ int lugri_config_parse(lugri_daemon_config *c, int argc, char *const *argv, char
         name[n] = '\0';
         const opt_row *o = lugri_option_find(name);
         if (!o) {
-            snprintf(err, errlen, "--%s: unknown option (see --help)", name);
+            s_unknown(name, err, errlen);
             return LUGRE_EINVAL;
         }
         if (o->kind == LUGRI_OPT_ACTION) {

@@ -142,6 +142,44 @@ static void test_bad_values(void **state)
     expect_error(argv, envp, "LUGRED_MAX_STEPS_PER_REQUEST");
 }
 
+/* The whole message, not a part of it: lugred words "did you mean" as lugre does. */
+static void expect_exact(char **argv, char **envp, const char *want)
+{
+    lugre_server_config c;
+    lugri_config_action act;
+    char err[ERRLEN] = "";
+    assert_int_equal(parse(&c, argv, envp, &act, err), LUGRE_EINVAL);
+    assert_string_equal(err, want);
+}
+
+/* A misspelt option or log level gets the nearest one, as every lugre command does
+ * (common/opt.c); a word near nothing gets none; the build's hidden actions are never offered. */
+static void test_did_you_mean(void **state)
+{
+    (void)state;
+    char *a1[] = {"lugred", "--rcp", "tcp://127.0.0.1:*", NULL};
+    expect_exact(a1, NULL, "unknown option '--rcp'; did you mean '--rpc'? (see 'lugred --help')");
+    char *a2[] = {"lugred", "--max-sesions=5", NULL};
+    expect_exact(a2, NULL,
+                 "unknown option '--max-sesions'; did you mean '--max-sessions'? (see 'lugred "
+                 "--help')");
+    char *a3[] = {"lugred", "--zzzzzz", NULL};
+    expect_exact(a3, NULL, "unknown option '--zzzzzz' (see 'lugred --help')");
+    char *a4[] = {"lugred", "--help-mam", NULL};
+    expect_exact(a4, NULL, "unknown option '--help-mam' (see 'lugred --help')");
+    char *a5[] = {"lugred", "--log-level", "debgu", NULL};
+    expect_exact(a5, NULL,
+                 "--log-level debgu: want error, warn, info or debug; did you mean "
+                 "'debug'?");
+    char *a6[] = {"lugred", "--log-level=loud", NULL};
+    expect_exact(a6, NULL, "--log-level loud: want error, warn, info or debug");
+    char *argv[] = {"lugred", NULL};
+    char *envp[] = {"LUGRED_LOG_LEVEL=wran", NULL};
+    expect_exact(argv, envp,
+                 "--log-level wran: want error, warn, info or debug; did you mean 'warn'? (from "
+                 "LUGRED_LOG_LEVEL)");
+}
+
 static void test_relations(void **state)
 {
     (void)state;
@@ -334,10 +372,11 @@ static void test_man_and_completion(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_defaults),   cmocka_unit_test(test_env_then_flags),
-        cmocka_unit_test(test_bad_values), cmocka_unit_test(test_relations),
-        cmocka_unit_test(test_actions),    cmocka_unit_test(test_help_from_table),
-        cmocka_unit_test(test_spin_us),    cmocka_unit_test(test_man_and_completion),
+        cmocka_unit_test(test_defaults),     cmocka_unit_test(test_env_then_flags),
+        cmocka_unit_test(test_bad_values),   cmocka_unit_test(test_relations),
+        cmocka_unit_test(test_actions),      cmocka_unit_test(test_help_from_table),
+        cmocka_unit_test(test_spin_us),      cmocka_unit_test(test_man_and_completion),
+        cmocka_unit_test(test_did_you_mean),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
