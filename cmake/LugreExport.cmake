@@ -35,7 +35,11 @@ function(s_version_script out)
   list(REMOVE_DUPLICATES names)
   list(SORT names)
   list(JOIN names ";\n    " body)
-  file(WRITE ${out} "/* generated from include/lugre/{${ARGN}} */\nLUGRE_${LUGRE_SOVERSION} {\n  global:\n    ${body};\n  local: *;\n};\n")
+  # written only when it changes: every shared library relinks when its script is newer, and
+  # a configure that rewrote it each time made a no-op build relink them all
+  file(WRITE ${out}.new "/* generated from include/lugre/{${ARGN}} */\nLUGRE_${LUGRE_SOVERSION} {\n  global:\n    ${body};\n  local: *;\n};\n")
+  file(COPY_FILE ${out}.new ${out} ONLY_IF_DIFFERENT)
+  file(REMOVE ${out}.new)
 endfunction()
 
 # s_export_library(NAME name OBJECTS targets... HEADERS h... PUBLIC_DEPS t... PRIVATE_DEPS t...)

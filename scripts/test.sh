@@ -12,6 +12,8 @@ for preset in default sanitize; do
   echo "== preset $preset: configure and build"
   cmake --preset "$preset" >/dev/null
   cmake --build --preset "$preset" -j "$jobs"
+  # a second configure and build must do nothing (no relink, no custom command run again)
+  bash scripts/check-noop-build.sh --no-build "$preset"
   unlabelled=$(ctest --preset "$preset" -N -LE '^(unit|integration|slow)$' | sed -n 's/^Total Tests: //p')
   if [ "${unlabelled:-0}" != 0 ]; then
     echo "test.sh: $unlabelled test(s) without a unit, integration or slow label:" >&2
