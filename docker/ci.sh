@@ -2,8 +2,8 @@
 # docker/ci.sh: builds the lugred image and runs it for real, with podman, without any registry.
 #
 #   1. installs podman, debootstrap and runc (and Debian's python3-zmq) with apt-get if missing;
-#   2. writes a containers.conf (runtime runc, ulimits within this machine's limits, cgroupfs)
-#      and exports CONTAINERS_CONF;
+#   2. exports CONTAINERS_CONF=docker/containers.conf (runtime runc, ulimits within this
+#      machine's limits, cgroupfs: the file the documented podman commands use too);
 #   3. makes or reuses a Debian base image (docker/base-image.sh: debootstrap --variant=minbase
 #      from the machine's apt mirror, cached as a tar under $LUGRE_CI_CACHE);
 #   4. builds docker/Dockerfile with --build-arg BASE=<that image> (its build stage makes the
@@ -24,8 +24,8 @@
 #
 # Every wait is bounded; all traffic is on loopback. Exits non-zero with a FAIL line on any
 # failure. Run as root from anywhere: bash docker/ci.sh
-# Environment: LUGRE_CI_CACHE (default /var/cache/lugred-ci) keeps the base tar and the
-# containers.conf; LUGRE_CLI: the host's lugre binary (default: build it in build/default);
+# Environment: LUGRE_CI_CACHE (default /var/cache/lugred-ci) keeps the base tar and the build
+# log; LUGRE_CLI: the host's lugre binary (default: build it in build/default);
 # LUGRE_CI_KEEP=1 keeps the container after the run.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -82,20 +82,10 @@ fi
 say "podman $(podman --version | awk '{print $3}'), runc $(runc --version | awk 'NR==1{print $3}')"
 
 # --- 2. containers.conf -------------------------------------------------------------------------
-# runc: crun refuses this machine's mixed cgroup v1/v2 layout. Ulimits: podman's defaults exceed
-# what this machine allows. cgroupfs and a file event log: there is no systemd here.
+# docker/containers.conf says why: runc (crun refuses this machine's mixed cgroup v1/v2 layout),
+# ulimits within what this machine allows, cgroupfs and a file event log (no systemd here).
 mkdir -p "$CACHE"
-cat > "$CACHE/containers.conf" <<'EOF'
-# Written by docker/ci.sh for rootful podman on this kind of machine.
-[containers]
-default_ulimits = ["nofile=20000:20000", "nproc=4096:4096"]
-
-[engine]
-runtime = "runc"
-cgroup_manager = "cgroupfs"
-events_logger = "file"
-EOF
-export CONTAINERS_CONF=$CACHE/containers.conf
+export CONTAINERS_CONF=$ROOT/docker/containers.conf
 timeout 60 podman info > "$WORK/podman-info.txt" 2>&1 || { cat "$WORK/podman-info.txt"; fail "podman info failed"; }
 
 # --- the host's CLI -----------------------------------------------------------------------------

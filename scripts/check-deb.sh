@@ -13,7 +13,7 @@
 #      does, drives a session with the installed CLI, and purges them again.
 # Run as root (rootful podman, debootstrap). Exits non-zero with a FAIL line on any failure.
 # usage: scripts/check-deb.sh [OUT_DIR]   (default out/deb)
-# Environment: LUGRE_CI_CACHE (default /var/cache/lugred-ci): the base image's tar, containers.conf;
+# Environment: LUGRE_CI_CACHE (default /var/cache/lugred-ci): the base image's tar;
 # LUGRE_CHECK_DEB_DEV=0 leaves liblugre-dev out of the container (its Depends pull in
 # libsundials-dev, and with it MPI and PETSc); the maintainer/homepage variables of build-deb.sh.
 set -euo pipefail
@@ -116,12 +116,7 @@ awk -v s="$score" -v m="$MAX_EXPOSURE" 'BEGIN { exit !(s <= m) }' \
 say "[ok] systemd-analyze security lugred.service: exposure $overall (at most $MAX_EXPOSURE)"
 
 # --- 4. a clean Debian 12 -----------------------------------------------------------------------
-if [ ! -f "$CACHE/containers.conf" ]; then   # as docker/ci.sh writes it (runc, ulimits, no systemd)
-  mkdir -p "$CACHE"
-  printf '%s\n' '[containers]' 'default_ulimits = ["nofile=20000:20000", "nproc=4096:4096"]' '' \
-    '[engine]' 'runtime = "runc"' 'cgroup_manager = "cgroupfs"' 'events_logger = "file"' > "$CACHE/containers.conf"
-fi
-export CONTAINERS_CONF=$CACHE/containers.conf
+export CONTAINERS_CONF=$PWD/docker/containers.conf # as docker/ci.sh: runc, ulimits, no systemd
 t=$SECONDS
 BASE=$(LUGRE_CI_CACHE=$CACHE bash docker/base-image.sh 2> "$W/base.log" | tail -1) \
   || { cat "$W/base.log"; fail "docker/base-image.sh failed"; }
