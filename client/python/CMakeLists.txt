@@ -56,10 +56,12 @@ if(LUGRE_BUILD_TESTS AND TARGET lugred)
   # keygen` makes the files); python_curve: lugred with CURVE and an allowlist directory;
   # python_batch: BatchStep; python_typed: every typed call of Client, and LUGRE_SERVER;
   # python_gone: a daemon killed under a Client and a Subscriber, a refused handshake;
-  # python_fit: Client.fit and the fit-job calls.
+  # python_fit: Client.fit and the fit-job calls; python_sample: Sample's names are the trace
+  # CSV's (F the friction force; friction deprecated), no daemon.
   set(lugre_py_test_env
       "PYTHONPATH=${LUGRE_PYTHONPATH};LUGRED=$<TARGET_FILE:lugred>;LUGRE=$<TARGET_FILE:lugre>;PYTHONDONTWRITEBYTECODE=1")
-  foreach(t python_client python_certs python_curve python_batch python_typed python_gone python_fit)
+  foreach(t python_client python_certs python_curve python_batch python_typed python_gone python_fit
+           python_sample)
     add_test(NAME ${t}
              COMMAND ${LUGRE_PYTHON3} -B ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_${t}.py -v)
     set_tests_properties(${t} PROPERTIES TIMEOUT 300 ENVIRONMENT "${lugre_py_test_env}"

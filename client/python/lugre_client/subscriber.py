@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import os
 import time
+import warnings
 from collections.abc import Iterator
 from dataclasses import dataclass
 
@@ -30,6 +31,7 @@ from .curve import Certificate, CurveKeys, PathArg, apply, resolve
 from .link import DEAD_AFTER_MS, STOPPED_ANSWERING, Link, heartbeats
 
 DEFAULT_STREAM_ENDPOINT = "tcp://127.0.0.1:5556"
+# TraceBatch's columns by their wire names (the wire calls the friction force F `friction`)
 COLUMNS = ("t", "x", "v", "z", "l", "friction", "vp", "u")
 
 
@@ -40,7 +42,12 @@ def topic(session_id: int) -> bytes:
 
 @dataclass(frozen=True)
 class Sample:
-    """One trace sample: its sequence number and the columns of TraceBatch."""
+    """One trace sample: its sequence number and the columns of TraceBatch.
+
+    The names are those of the trace CSV, C (``lugre_sample``) and MATLAB: the friction force
+    is ``F``. ``friction`` (its name on the wire, and this class's before) still reads it, with
+    a DeprecationWarning.
+    """
 
     seq: int
     t: float
@@ -48,14 +55,16 @@ class Sample:
     v: float
     z: float
     l: float  # noqa: E741 - the model's name for the spring elongation
-    friction: float
+    F: float  # noqa: N815 - the friction force [N], column F of the trace CSV
     vp: float
     u: float
 
     @property
-    def F(self) -> float:  # noqa: N802 - the column's name in the C tools' trace CSV
-        """The friction force [N], ``friction`` by the name of the trace CSV column."""
-        return self.friction
+    def friction(self) -> float:
+        """Deprecated: the friction force [N] is ``F``."""
+        warnings.warn("Sample.friction is deprecated; use Sample.F (the trace CSV's column F)",
+                      DeprecationWarning, stacklevel=2)
+        return self.F
 
 
 def samples(batch: pb.TraceBatch) -> Iterator[Sample]:

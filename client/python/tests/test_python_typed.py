@@ -213,7 +213,7 @@ class TypedTest(unittest.TestCase):
         self.assertEqual(tr.next_seq, 12)
         # sample k is the state after step k
         self.assertEqual([s.x for s in got], [r.state.x for r in steps[2:7]])
-        self.assertEqual(got[0].F, got[0].friction)
+        self.assertEqual([s.F for s in got], list(tr.batch.friction))  # the wire's name
 
     def test_linearize(self) -> None:
         lin = self.c.linearize(preset="paper-fig4")
