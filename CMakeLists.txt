@@ -28,6 +28,9 @@ find_package(SUNDIALS 6.0 REQUIRED COMPONENTS cvodes arkode nvecserial sunmatrix
 find_package(PkgConfig REQUIRED)
 
 pkg_check_modules(ZMQ REQUIRED IMPORTED_TARGET libzmq)
+# the same compile commands from every configure, the first included (cmake/pkg_isystem.cmake)
+include(cmake/pkg_isystem.cmake)
+lugri_pkg_isystem_to_includes(PkgConfig::ZMQ)
 pkg_check_modules(PROTOBUFC REQUIRED IMPORTED_TARGET libprotobuf-c)
 pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET libsodium)
 
