@@ -66,6 +66,11 @@ if(LUGRE_BUILD_TESTS AND TARGET lugred)
                          LABELS integration)
   endforeach()
   set_tests_properties(python_batch PROPERTIES LABELS integration)
+  # python_cleanup: `with Client(...)` destroys the sessions it created, keep() leaves one
+  add_test(NAME python_cleanup
+           COMMAND ${LUGRE_PYTHON3} -B ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_python_cleanup.py -v)
+  set_tests_properties(python_cleanup PROPERTIES TIMEOUT 300 ENVIRONMENT "${lugre_py_test_env}"
+                       LABELS integration)
   # two daemons, two controller runs and the stream: minutes on a loaded machine
   set_tests_properties(python_curve PROPERTIES TIMEOUT 600)
   # python_package: pip install ./client/python offline into a fresh venv, no PYTHONPATH

@@ -11,6 +11,11 @@ SetInputs, ...) with the reply of its first attempt, so it is applied at most on
 With ``server_key`` and ``key`` (or ``curve``, a ``CurveKeys``) the socket is a CurveZMQ
 client; the keys are set again on every socket a retry opens.
 
+Used as a context manager (``with Client(...) as c:``) a Client destroys, when the block ends
+however it ends, the sessions it created (``create``, ``restore`` into a new session) and did
+not destroy or hand over (``keep``, or ``create(..., keep=True)``). A Client not used as a
+context manager leaves its sessions on the daemon, as ``close`` always does.
+
 Without an endpoint a Client connects to ``$LUGRE_SERVER``, else to tcp://127.0.0.1:5555.
 """
 from __future__ import annotations
@@ -159,6 +164,8 @@ class Client:
     >>> with Client("tcp://127.0.0.1:5555") as c:
     ...     info = c.create("paper-fig4")
     ...     r = c.step(info.id, expected_step=0, count=100, vp=2.0)
+    ...     kept = c.create("paper-fig4", keep=True).id   # outlives the block
+    >>> # the block's end destroyed info.id, not kept
     """
 
     def __init__(self, endpoint: str | None = None, *, timeout_ms: int = 5000,
@@ -203,6 +210,8 @@ class Client:
         while client_id == 0:
             client_id = secrets.randbits(64)
         self._client_id = client_id
+        self._owned: dict[int, None] = {}  # sessions made here, in order (an ordered set)
+        self._managing = False  # inside ``with``: the block's end destroys what is owned
         self._open()
 
     @property
@@ -251,10 +260,51 @@ class Client:
         return self._link.down_ms()
 
     def __enter__(self) -> "Client":
+        self._managing = True
         return self
 
     def __exit__(self, *exc: object) -> None:
-        self.close()
+        try:
+            if self._managing:
+                self._destroy_owned()
+        finally:
+            self._managing = False
+            self.close()
+
+    # ---- the sessions this client made -----------------------------------------------------
+
+    @property
+    def owned(self) -> tuple[int, ...]:
+        """The sessions this client created and has neither destroyed nor handed over with
+        ``keep``, oldest first: the ones the end of a ``with Client(...)`` block destroys."""
+        return tuple(self._owned)
+
+    def keep(self, session_id: int) -> int:
+        """Hands a session over: the end of the ``with`` block leaves it on the daemon.
+        Returns ``session_id``. A session this client did not create is left alone anyway."""
+        self._owned.pop(session_id, None)
+        return session_id
+
+    def _own(self, info: pb.SessionInfo, keep: bool) -> pb.SessionInfo:
+        if not keep:
+            self._owned[info.id] = None
+        return info
+
+    def _destroy_owned(self) -> None:
+        """Destroys the owned sessions, newest first. A daemon that stopped answering (or
+        one Destroy that times out) is not asked further: nothing is left there to clean up,
+        or it cannot be told; a session already gone (NOT_FOUND) is not an error. Never
+        raises a LugreError or LugreTimeout, so the block's own exception stays the one."""
+        while self._owned and self._sock is not None and self.down_ms() == 0:
+            sid = next(reversed(self._owned))
+            try:
+                self.destroy(sid)
+            except (LugreError, LugreProtocolError):
+                pass  # gone already, not this client's to destroy any more, or a bad reply
+            except LugreTimeout:
+                break  # the daemon does not answer: asking about the others would not help
+            finally:
+                self._owned.pop(sid, None)
 
     # ---- one request -----------------------------------------------------------------------
 
@@ -402,13 +452,14 @@ class Client:
                realtime_factor: float = 0.0, stream: bool = False, decimation: int = 0,
                batch_samples: int = 0, ring_capacity: int = 0, label: str = "",
                shared: bool = False, idle_timeout_s: int = 0,
-               solver: pb.SolverSettings | None = None) -> pb.SessionInfo:
+               solver: pb.SolverSettings | None = None, keep: bool = False) -> pb.SessionInfo:
         """Creates a session from a preset with parameter overrides; returns its SessionInfo.
 
         Zero values mean the server's defaults (dt 0.01 s, BDF, its ring capacity).
         ``stream`` publishes the trace on the PUB socket (and keeps it for read_trace).
         ``solver`` gives every solver setting (tolerances, max_step, fixed_step,
-        max_internal_steps) instead of ``dt`` and ``method`` alone.
+        max_internal_steps) instead of ``dt`` and ``method`` alone. ``keep``: the end of a
+        ``with Client(...)`` block leaves this session on the daemon (see ``keep()``).
         """
         if solver is None:
             solver = pb.SolverSettings(method=method, dt=dt)
@@ -420,7 +471,7 @@ class Client:
                                                   batch_samples=batch_samples),
                          label=label, shared=shared, idle_timeout_s=idle_timeout_s,
                          ring_capacity=ring_capacity)
-        return self.call(pb.Request(create=body)).create.info
+        return self._own(self.call(pb.Request(create=body)).create.info, keep)
 
     @contextmanager
     def session(self, preset: str = "paper-fig4",
@@ -521,8 +572,17 @@ class Client:
         return self.call(pb.Request(get=pb.SessionRef(session_id=session_id))).get
 
     def destroy(self, session_id: int) -> pb.SessionInfo:
-        """Destroys a session; returns its last SessionInfo."""
-        return self.call(pb.Request(destroy=pb.SessionRef(session_id=session_id))).destroy.info
+        """Destroys a session; returns its last SessionInfo. The client no longer owns it,
+        also when the daemon says it is gone already (NOT_FOUND)."""
+        try:
+            info = self.call(
+                pb.Request(destroy=pb.SessionRef(session_id=session_id))).destroy.info
+        except LugreError as e:
+            if e.code == pb.NOT_FOUND:
+                self._owned.pop(session_id, None)
+            raise
+        self._owned.pop(session_id, None)
+        return info
 
     def list_sessions(self) -> list[pb.SessionInfo]:
         """Every session the daemon has (with CURVE: that this key may see)."""
@@ -587,13 +647,17 @@ class Client:
         return self.call(pb.Request(snapshot=pb.SessionRef(session_id=session_id))).snapshot
 
     def restore(self, snapshot: bytes | pb.SnapshotReply, *, into: int = 0,
-                label: str = "") -> pb.SessionInfo:
+                label: str = "", keep: bool = False) -> pb.SessionInfo:
         """Restores a snapshot: into session ``into`` (overwritten), or with ``into`` = 0 into
         a new session labelled ``label`` (a fork). The session continues exactly where the
-        snapshot was taken. Returns its SessionInfo."""
+        snapshot was taken. Returns its SessionInfo. A fork is this client's, as a Create's
+        session is (``keep``: the end of a ``with Client(...)`` block leaves it). Restoring
+        into a session cuts its trace there: the samples after the snapshot's time leave the
+        ring (docs/failures.md)."""
         data = snapshot.snapshot if isinstance(snapshot, pb.SnapshotReply) else bytes(snapshot)
         body = pb.Restore(snapshot=data, session_id=into, label=label)
-        return self.call(pb.Request(restore=body)).restore.info
+        info = self.call(pb.Request(restore=body)).restore.info
+        return info if into else self._own(info, keep)
 
     def linearize(self, session_id: int = 0, *, preset: str = "",
                   params: Mapping[str, ParamValue] | None = None,
