@@ -55,26 +55,79 @@ void lugri_ring_push(lugri_ring *r, const lugri_ring_sample *s)
 void lugri_ring_start_at(lugri_ring *r, uint64_t seq)
 {
     r->next_seq = r->start_seq = seq;
+    r->cut_from = r->cut_to = 0;
 }
 
-uint64_t lugri_ring_oldest(const lugri_ring *r)
+/* The oldest before a cut is taken into account. */
+static uint64_t s_oldest_stored(const lugri_ring *r)
 {
     uint64_t held = r->next_seq - r->start_seq;
     return held > r->cap ? r->next_seq - r->cap : r->start_seq;
 }
 
+static int s_in_cut(const lugri_ring *r, uint64_t seq)
+{
+    return seq >= r->cut_from && seq < r->cut_to;
+}
+
+uint64_t lugri_ring_oldest(const lugri_ring *r)
+{
+    uint64_t o = s_oldest_stored(r);
+    return s_in_cut(r, o) ? r->cut_to : o;
+}
+
+uint64_t lugri_ring_first_held(const lugri_ring *r, uint64_t from)
+{
+    uint64_t o = lugri_ring_oldest(r);
+    if (from < o)
+        from = o;
+    if (s_in_cut(r, from))
+        from = r->cut_to;
+    return from < r->next_seq ? from : r->next_seq;
+}
+
 size_t lugri_ring_span(const lugri_ring *r, uint64_t from, size_t max, size_t *index)
 {
     uint64_t oldest = lugri_ring_oldest(r);
-    if (from < oldest || from >= r->next_seq) {
+    if (from < oldest || from >= r->next_seq || s_in_cut(r, from)) {
         *index = 0;
         return 0;
     }
     size_t i = (size_t)(from % r->cap);
-    uint64_t avail = r->next_seq - from;
+    uint64_t avail = (from < r->cut_from ? r->cut_from : r->next_seq) - from;
     size_t n = avail < (uint64_t)(r->cap - i) ? (size_t)avail : (size_t)(r->cap - i);
     if (n > max)
         n = max;
     *index = i;
     return n;
+}
+
+uint64_t lugri_ring_cut_after(lugri_ring *r, double t)
+{
+    uint64_t oldest = lugri_ring_oldest(r), keep_to = r->next_seq;
+    /* newest first: past the samples after t, skipping those an older cut dropped */
+    while (keep_to > oldest) {
+        uint64_t prev = keep_to - 1;
+        if (s_in_cut(r, prev))
+            keep_to = r->cut_from;
+        else if (r->col[LUGRI_COL_T][prev % r->cap] > t)
+            keep_to = prev;
+        else
+            break;
+    }
+    if (keep_to < oldest)
+        keep_to = oldest;
+    if (keep_to == r->next_seq)
+        return 0;
+    uint64_t dropped = 0;
+    for (uint64_t q = keep_to; q < r->next_seq; q++)
+        dropped += !s_in_cut(r, q);
+    /* one cut at a time: an older one still stored is inside the new one (keep_to <= its
+     * start), or samples lie between the two and everything up to its end goes too */
+    int older = r->cut_to > r->cut_from && r->cut_to > s_oldest_stored(r);
+    if (older && keep_to > r->cut_from)
+        r->start_seq = r->cut_to;
+    r->cut_from = keep_to;
+    r->cut_to = r->next_seq;
+    return dropped;
 }

@@ -86,11 +86,6 @@ int lugri_stream_flush(lugri_stream *st, const lugri_ring *ring, uint32_t sessio
 {
     char topic[24];
     lugri_stream_topic(topic, sizeof topic, session_id);
-    uint64_t oldest = lugri_ring_oldest(ring);
-    if (st->unpublished < oldest) { /* cannot happen while cap >= batch; counted if it does */
-        st->skipped += oldest - st->unpublished;
-        st->unpublished = oldest;
-    }
     int sent = 0;
     /* events travel once, in the first message of the flush; up to 16 events per step */
     Lugre__V1__Event evs[LUGRI_STREAM_EVENTS], *evp[LUGRI_STREAM_EVENTS];
@@ -108,6 +103,11 @@ int lugri_stream_flush(lugri_stream *st, const lugri_ring *ring, uint32_t sessio
         evp[i] = &evs[i];
     }
     while (st->unpublished < ring->next_seq || st->n_events > 0 || st->events_dropped > 0) {
+        /* what the ring no longer holds (overwritten, or cut by a Restore) cannot be sent:
+         * it cannot happen while cap >= batch and a cut follows a flush; counted if it does */
+        uint64_t held = lugri_ring_first_held(ring, st->unpublished);
+        st->skipped += held - st->unpublished;
+        st->unpublished = held;
         size_t idx = 0;
         size_t n = lugri_ring_span(ring, st->unpublished, st->batch, &idx);
         /* one configuration version per batch */
@@ -147,13 +147,15 @@ int lugri_stream_read(const lugri_ring *ring, uint32_t session_id, uint64_t from
 {
     lugre__v1__trace_batch__init(tb);
     tb->session_id = session_id;
-    uint64_t oldest = lugri_ring_oldest(ring);
-    if (from < oldest) {
-        tb->lost = oldest - from;
-        from = oldest;
+    uint64_t held = lugri_ring_first_held(ring, from); /* past what was overwritten or cut */
+    if (from < held) {
+        tb->lost = held - from;
+        from = held;
     }
     tb->first_seq = from;
-    uint64_t avail = ring->next_seq > from ? ring->next_seq - from : 0;
+    /* up to the ring's end, or to a cut that follows */
+    uint64_t end = from < ring->cut_from ? ring->cut_from : ring->next_seq;
+    uint64_t avail = end > from ? end - from : 0;
     size_t n = avail < max ? (size_t)avail : max;
     if (n == 0)
         return LUGRE_OK;

@@ -104,12 +104,18 @@ int lugri_h_restore(lugri_service *svc, lugri_call *call)
     if (lugri_session_sched_get(s)->run == LUGRI_RUN_UNTIL)
         lugri_service_set_running(svc, s, LUGRI_RUN_NONE, UINT64_MAX);
     lugri_session_replace_sim(s, &sim);
+    /* the branch left behind leaves the trace (flushed above, so the stream has sent it):
+     * read from the ring, t goes on from the restored time and never back */
+    lugri_ring *ring = lugri_session_ring(s);
+    uint64_t cut = ring ? lugri_ring_cut_after(ring, lugre_sim_time(lugri_session_sim(s))) : 0;
     if (lugri_session_sched_get(s)->run ==
         LUGRI_RUN_REALTIME) /* the clock restarts from the restored step */
         lugri_service_set_running(svc, s, LUGRI_RUN_REALTIME,
                                   lugri_session_sched_get(s)->run_target);
-    LOG_DEBUG(svc->log, "session %u restored in place to step %llu", lugri_session_id(s),
-              (unsigned long long)sv.step_index);
+    LOG_DEBUG(svc->log,
+              "session %u restored in place to step %llu; %llu samples after it cut from its "
+              "trace",
+              lugri_session_id(s), (unsigned long long)sv.step_index, (unsigned long long)cut);
     return lugri_h_session_reply(call, s, LUGRE__V1__REPLY__BODY_RESTORE);
 }
 
