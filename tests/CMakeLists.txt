@@ -80,6 +80,13 @@ if(TARGET lugre_client)
     add_dependencies(test_cli_watch lugre lugred)
     add_test(NAME test_cli_watch COMMAND test_cli_watch $<TARGET_FILE:lugre> $<TARGET_FILE:lugred>)
     set_tests_properties(test_cli_watch PROPERTIES TIMEOUT 120 LABELS integration)
+    # pyrestore (#23): the trace after `restore --into` reads monotone t; `lugre run ID` with
+    # no --until runs until Ctrl-C and says where the session stopped
+    lugre_client_exe(test_cli_run_restore test_cli_run_restore.c)
+    add_dependencies(test_cli_run_restore lugre lugred)
+    add_test(NAME test_cli_run_restore
+             COMMAND test_cli_run_restore $<TARGET_FILE:lugre> $<TARGET_FILE:lugred>)
+    set_tests_properties(test_cli_run_restore PROPERTIES TIMEOUT 300 LABELS integration)
     # lugre_server_thread: the server in a thread of the test, on inproc://
     lugre_client_exe(test_server_thread test_server_thread.c)
     target_link_libraries(test_server_thread PRIVATE lugre_server)

@@ -104,7 +104,7 @@ static void test_usage_errors_exit_2(void **state)
         {"get", "zero", NULL},
         {"step", "0", NULL},
         {"set", "1", "sigma2", NULL},
-        {"run", "1", NULL},
+        {"run", "1", "--until", "1", "--stop", NULL},
         {"params", "--bogus", NULL},
     };
     for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {

@@ -4,6 +4,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "cli.h"
 
@@ -425,6 +426,46 @@ int cmd_step(lugri_cli *cli, int argc, char **argv)
     return CLI_EXIT_OK;
 }
 
+/* Steps of dt a lockstep run without --until is given: the server's bound is 9e15. */
+#define S_OPEN_STEPS 8e15
+
+/* `lugre run ID` without --until: the server advances the session with no end in sight (a
+ * real-time one with until 0, a lockstep one to a target it never reaches) while this waits;
+ * Ctrl-C (or SIGTERM) stops the run and says where the session is. Exit 0 then, or when the
+ * run was stopped otherwise (`run --stop`, a Reset, a solver failure). */
+static int s_run_open(lugri_cli *cli, uint32_t id)
+{
+    lugre_session_detail d;
+    int e = lugre_client_get(cli->client, id, &d);
+    if (e != LUGRE_OK)
+        return cli_fail(cli, "run", "get", e);
+    cli_interrupt_on();
+    int rt = d.info.mode == LUGRE_MODE_REALTIME;
+    e = lugre_client_run(cli->client, id, rt ? 0.0 : S_OPEN_STEPS * d.info.dt, NULL, NULL);
+    if (e != LUGRE_OK)
+        return cli_fail(cli, "run", "run", e);
+    fprintf(stderr, "lugre run: session %u runs from t %s with no end: Ctrl-C stops it\n",
+            (unsigned)id, NUM_STR(d.info.t));
+    while (!cli_interrupted()) {
+        nanosleep(&(struct timespec){0, 100 * 1000 * 1000}, NULL); /* a signal ends it early */
+        if (cli_interrupted())
+            break;
+        if ((e = lugre_client_get(cli->client, id, &d)) != LUGRE_OK)
+            return cli_fail(cli, "run", "get", e);
+        if (!d.info.running) {
+            printf("session %u stopped (not by this command) at step %llu t %s\n", (unsigned)id,
+                   (unsigned long long)d.info.step_index, NUM_STR(d.info.t));
+            return CLI_EXIT_OK;
+        }
+    }
+    if ((e = lugre_client_run_stop(cli->client, id)) != LUGRE_OK ||
+        (e = lugre_client_get(cli->client, id, &d)) != LUGRE_OK)
+        return cli_fail(cli, "run", "stop", e);
+    printf("session %u stopped at step %llu t %s\n", (unsigned)id,
+           (unsigned long long)d.info.step_index, NUM_STR(d.info.t));
+    return CLI_EXIT_OK;
+}
+
 int cmd_run(lugri_cli *cli, int argc, char **argv)
 {
     double until = 0;
@@ -434,16 +475,20 @@ int cmd_run(lugri_cli *cli, int argc, char **argv)
                       OPT_ROW_END};
     cli_spec spec = CLI_SPEC("lugre run", "ID",
                              "Lets the server advance a session to --until in the background, "
-                             "streaming as it goes; --stop stops it.",
+                             "streaming as it goes, and returns; --stop stops it. Without "
+                             "--until it runs open-ended while this command waits: Ctrl-C stops "
+                             "the run and prints the step and t the session is at.",
                              1, 1);
     uint32_t id = 0;
     int rc = cli_parse_session_cmd(&spec, opts, argc, argv, &id);
-    if (rc < 0 && opt_given(opts, "until") == stop)
-        rc = cli_usage(&spec, "give either --until T or --stop");
+    if (rc < 0 && opt_given(opts, "until") && stop)
+        rc = cli_usage(&spec, "give --until T or --stop, not both");
     if (rc >= 0)
         return rc;
     if ((rc = cli_connect(cli, "run")) != CLI_EXIT_OK)
         return rc;
+    if (!stop && !opt_given(opts, "until"))
+        return s_run_open(cli, id);
     if (stop) {
         int e = lugre_client_run_stop(cli->client, id);
         return e == LUGRE_OK ? CLI_EXIT_OK : cli_fail(cli, "run", "stop", e);
