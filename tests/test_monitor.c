@@ -12,7 +12,8 @@
  * - `lugre plot` writes a PNG (signature checked) and an SVG, and says clearly when gnuplot is
  *   missing;
  * - `lugre paper --quick` writes the report with every study, claim and figure;
- * - on a terminal (a pty) p pauses the view and q ends the monitor; the header follows a
+ * - on a terminal (a pty) p pauses the view (its top line keeps saying PAUSED, for how long,
+ *   and shows a daemon that stopped answering) and q ends the monitor; the header follows a
  *   Reset. */
 #define _XOPEN_SOURCE 700 /* posix_openpt, grantpt, unlockpt, ptsname */
 #include <errno.h>
@@ -660,13 +661,10 @@ static int s_pty_wait(int fd, char *buf, size_t cap, size_t *len, const char *ne
     return needle ? strstr(buf, needle) != NULL : 1;
 }
 
-static void monitor_keys_on_a_terminal(void **state)
+/* `lugre --server EP monitor SID --refresh 10` on a new pty of 160 x 40; its pid, the
+ * master side in *master. */
+static pid_t s_monitor_on_a_pty(const char *ep, const char *sid, int *master_out)
 {
-    (void)state;
-    lugre_client *c = s_client(s_lugred.rpc);
-    uint32_t id = s_create(c, LUGRE_MODE_LOCKSTEP, 0, 0, 0);
-    char sid[16];
-    snprintf(sid, sizeof sid, "%u", (unsigned)id);
     int master = posix_openpt(O_RDWR | O_NOCTTY);
     assert_true(master >= 0);
     assert_int_equal(grantpt(master), 0);
@@ -686,16 +684,31 @@ static void monitor_keys_on_a_terminal(void **state)
         dup2(fd, 1);
         dup2(fd, 2);
         close(master);
-        char *argv[] = {LUGRE_PATH, "--server",  s_lugred.rpc, "monitor",
-                        sid,        "--refresh", "10",         NULL};
+        char *argv[] = {LUGRE_PATH,  "--server",  (char *)ep, "monitor",
+                        (char *)sid, "--refresh", "10",       NULL};
         execv(argv[0], argv);
         _exit(127);
     }
+    *master_out = master;
+    return pid;
+}
+
+static void monitor_keys_on_a_terminal(void **state)
+{
+    (void)state;
+    lugre_client *c = s_client(s_lugred.rpc);
+    uint32_t id = s_create(c, LUGRE_MODE_LOCKSTEP, 0, 0, 0);
+    char sid[16];
+    snprintf(sid, sizeof sid, "%u", (unsigned)id);
+    int master = -1;
+    pid_t pid = s_monitor_on_a_pty(s_lugred.rpc, sid, &master);
     static char screen[1 << 16];
     size_t len = 0;
     assert_true(s_pty_wait(master, screen, sizeof screen, &len, "q quits, p pauses", 30));
     assert_int_equal(write(master, "p", 1), 1);
-    assert_true(s_pty_wait(master, screen, sizeof screen, &len, "PAUSED", 30));
+    assert_true(s_pty_wait(master, screen, sizeof screen, &len, "PAUSED for 0 s", 30));
+    /* the frame stands still, its top line goes on saying so */
+    assert_true(s_pty_wait(master, screen, sizeof screen, &len, "PAUSED for 1 s", 30));
     assert_int_equal(write(master, " ", 1), 1); /* space resumes */
     len = 0;
     assert_true(s_pty_wait(master, screen, sizeof screen, &len, "q quits, p pauses", 30));
@@ -709,6 +722,40 @@ static void monitor_keys_on_a_terminal(void **state)
     assert_int_equal(lugre_client_get(c, id, &d), LUGRE_OK);
     lugre_client_destroy_session(c, id);
     lugre_client_destroy(&c);
+}
+
+/* A daemon that stops answering while the view is paused is said on the top line at once
+ * (the frame would otherwise show a live-looking past), PAUSED still with it. */
+static void monitor_paused_sees_daemon_gone(void **state)
+{
+    (void)state;
+    char *a[] = {
+        LUGRED_PATH, "--rpc", "tcp://127.0.0.1:*", "--pub", "tcp://127.0.0.1:*", "--log-level",
+        "warn",      NULL};
+    proc_daemon d;
+    assert_int_equal(proc_daemon_start(&d, a, 20), 0);
+    lugre_client *c = s_client(d.rpc);
+    uint32_t id = s_create(c, LUGRE_MODE_LOCKSTEP, 0, 0, 0);
+    lugre_client_destroy(&c);
+    char sid[16];
+    snprintf(sid, sizeof sid, "%u", (unsigned)id);
+    int master = -1;
+    pid_t pid = s_monitor_on_a_pty(d.rpc, sid, &master);
+    static char screen[1 << 16];
+    size_t len = 0;
+    assert_true(s_pty_wait(master, screen, sizeof screen, &len, "q quits, p pauses", 30));
+    assert_int_equal(write(master, "p", 1), 1);
+    assert_true(s_pty_wait(master, screen, sizeof screen, &len, "PAUSED for 0 s", 30));
+    kill(d.pid, SIGKILL);
+    waitpid(d.pid, NULL, 0);
+    close(d.out_fd);
+    len = 0;
+    assert_true(s_pty_wait(master, screen, sizeof screen, &len,
+                           "stopped answering: waiting for it; PAUSED", 30));
+    assert_int_equal(write(master, "q", 1), 1);
+    s_pty_wait(master, screen, sizeof screen, &len, NULL, 5);
+    proc_wait(pid, 30); /* its exit status is the daemon's absence: not what is tested */
+    close(master);
 }
 
 static void monitor_header_follows_reset(void **state)
@@ -745,6 +792,7 @@ int main(void)
         cmocka_unit_test(recording_equals_dwell_trace),
         cmocka_unit_test(lost_samples_reported),
         cmocka_unit_test(monitor_keys_on_a_terminal),
+        cmocka_unit_test(monitor_paused_sees_daemon_gone),
         cmocka_unit_test(monitor_header_follows_reset),
         cmocka_unit_test(plot_png_and_svg),
         cmocka_unit_test(plot_without_gnuplot),

@@ -228,7 +228,8 @@ static int s_parse(lugri_cli *cli, s_args *a, int argc, char **argv)
         "from its oldest kept sample, so --record holds every sample while the ring still had "
         "it, and the summary (stderr) says how many it did not. Ends on --duration, "
         "--until-idle, when every named session is gone, on Ctrl-C, or on q at a terminal; p or "
-        "space pauses the view (the session and --record go on). The header follows Reset and "
+        "space pauses the view (the session and --record go on; the top line says PAUSED). The "
+        "header follows Reset and "
         "Restore. Exit status 1 when samples of a recording were lost.",
         0, CLI_MAXPOS);
     char *pos[CLI_MAXPOS];
@@ -292,7 +293,7 @@ static void s_daemon(s_ui *ui, const mon *m, int gone, int answered)
     }
 }
 
-/* The keys: 1 on q; p or space toggles the pause and asks for a redraw at once. */
+/* The keys: 1 on q; p or space toggles the pause and shows it at once. */
 static int s_on_key(const s_keys *keys, s_ui *ui, const mon *m, double *next_out)
 {
     int key = s_key(keys);
@@ -300,9 +301,12 @@ static int s_on_key(const s_keys *keys, s_ui *ui, const mon *m, double *next_out
         return 1;
     if (key == 'p' || key == 'P' || key == ' ') {
         ui->view.paused = !ui->view.paused;
-        *next_out = lugri_mono_s(); /* show the change at once */
-        if (ui->view.paused)        /* one last frame that says so, then it stands still */
+        *next_out = lugri_mono_s(); /* resumed: the next frame at once */
+        if (ui->view.paused) {      /* one last frame that says so, then it stands still */
+            ui->view.paused_at = *next_out;
             s_draw(ui, m);
+            *next_out += 1.0; /* its top line is redrawn once a second */
+        }
     }
     return 0;
 }
@@ -349,7 +353,12 @@ static int s_follow(const s_args *a, mon *m, s_ui *ui, const s_keys *keys, mon_r
             *ended = "lugred stopped answering";
             return CLI_EXIT_FAIL;
         }
-        if (now >= next_out && !(a->tty && ui->view.paused)) {
+        if (now >= next_out && a->tty && ui->view.paused) { /* the frame stands still */
+            int cols, rows;
+            s_term_size(&cols, &rows);
+            mon_view_title(stdout, &ui->view, m, cols);
+            next_out = now + 1.0;
+        } else if (now >= next_out) {
             if (a->tty)
                 s_draw(ui, m);
             else
@@ -360,8 +369,7 @@ static int s_follow(const s_args *a, mon *m, s_ui *ui, const s_keys *keys, mon_r
             mon_record_flush(rec);
             next_flush = now + 0.25;
         }
-        double draw_at = a->tty && ui->view.paused ? lugri_mono_s() + 0.1 : next_out;
-        double wait = fmin(fmin(draw_at, next_list) - lugri_mono_s(), 0.1);
+        double wait = fmin(fmin(next_out, next_list) - lugri_mono_s(), 0.1);
         int e = mon_poll(m, wait > 0 ? (int)ceil(wait * 1000) : 0);
         if (e != LUGRE_OK && e != LUGRE_ETIMEOUT) {
             snprintf(err, sizeof err, "stream: %s", lugre_strerror(e));

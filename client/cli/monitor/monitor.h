@@ -148,9 +148,10 @@ typedef struct mon_view {
     int ascii;      /* no braille (not a UTF-8 locale, or --ascii) */
     char note[300]; /* the last message, shown at the bottom */
     const char *server;
-    double t0;      /* wall clock at start */
-    int paused;     /* the view is frozen (p or space); the session and the recording go on */
-    char down[300]; /* "lugred at EP stopped answering" while it does not; "" while it does */
+    double t0;        /* wall clock at start */
+    int paused;       /* the view is frozen (p or space); the session and the recording go on */
+    double paused_at; /* wall clock when it was */
+    char down[300];   /* "lugred at EP stopped answering" while it does not; "" while it does */
 } mon_view;
 
 /* Enters the alternate screen and hides the cursor; mon_view_leave() undoes it. */
@@ -158,6 +159,9 @@ void mon_view_enter(FILE *f);
 void mon_view_leave(FILE *f);
 /* Draws one frame for a terminal of the given size. */
 void mon_view_draw(FILE *f, const mon_view *v, const mon *m, int cols, int rows);
+/* Redraws the top line alone (the rest of the frame stands still): while paused it keeps
+ * saying PAUSED and for how long, and shows a daemon that stopped answering. */
+void mon_view_title(FILE *f, const mon_view *v, const mon *m, int cols);
 /* One line of status (no terminal). */
 void mon_view_status(FILE *f, const mon_view *v, const mon *m);
 /* 1 when the last List is newer than the last sample and says the session is elsewhere (a

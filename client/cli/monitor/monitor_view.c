@@ -198,6 +198,36 @@ static void s_time_axis(FILE *f, const mon_sess *s, int cols)
     fprintf(f, A_DIM "%*s%s%*s%s" A_RESET "\033[K\n", S_LABEL_W, "", left, gap, "", right);
 }
 
+/* The top line: the keys first (a narrow terminal still shows them), PAUSED and for how long
+ * while the view stands still, the daemon's absence in red. */
+static void s_title(FILE *f, const mon_view *v, const mon *m, double now, int cols)
+{
+    char line[1024], keys[96];
+    if (v->paused)
+        snprintf(keys, sizeof keys, "PAUSED for %.0f s: p or space resumes, q quits",
+                 floor(now - v->paused_at));
+    else
+        snprintf(keys, sizeof keys, "q quits, p pauses");
+    if (v->down[0]) /* what the screen shows is what was, until the daemon is back */
+        snprintf(line, sizeof line, " lugre monitor  [%s: waiting for it%s]  up %.1f s", v->down,
+                 v->paused ? "; PAUSED: p or space resumes, q quits" : ", q quits", now - v->t0);
+    else
+        snprintf(line, sizeof line,
+                 " lugre monitor  [%s]  %s  %zu session%s  up %.1f s  window %g s", keys, v->server,
+                 m->n, m->n == 1 ? "" : "s", now - v->t0, m->o.window);
+    s_line(f, v->down[0] ? A_REV "\033[31m" : A_REV, line, cols);
+}
+
+void mon_view_title(FILE *out, const mon_view *v, const mon *m, int cols)
+{
+    if (cols > 512)
+        cols = 512;
+    fputs("\0337\033[H", out); /* save the cursor, home; restored after the line */
+    s_title(out, v, m, lugri_mono_s(), cols);
+    fputs("\0338", out);
+    fflush(out);
+}
+
 void mon_view_draw(FILE *out, const mon_view *v, const mon *m, int cols, int rows)
 {
     char *buf = NULL;
@@ -210,15 +240,7 @@ void mon_view_draw(FILE *out, const mon_view *v, const mon *m, int cols, int row
     double now = lugri_mono_s();
     char line[1024];
     fputs("\033[H", f);
-    if (v->down[0]) /* what the screen shows is what was, until the daemon is back */
-        snprintf(line, sizeof line, " lugre monitor  [%s: waiting for it, q quits]  up %.1f s",
-                 v->down, now - v->t0);
-    else
-        snprintf(line, sizeof line,
-                 " lugre monitor  [%s]  %s  %zu session%s  up %.1f s  window %g s",
-                 v->paused ? "PAUSED: p or space resumes, q quits" : "q quits, p pauses", v->server,
-                 m->n, m->n == 1 ? "" : "s", now - v->t0, m->o.window);
-    s_line(f, v->down[0] ? A_REV "\033[31m" : A_REV, line, cols);
+    s_title(f, v, m, now, cols);
     int avail = rows - 2, n = (int)m->n;
     int k = 0, ph = 0;
     for (int tryk = n; tryk >= 1; tryk--) { /* sessions with plots: as many as fit */
