@@ -105,9 +105,12 @@ int lugri_h_restore(lugri_service *svc, lugri_call *call)
         lugri_service_set_running(svc, s, LUGRI_RUN_NONE, UINT64_MAX);
     lugri_session_replace_sim(s, &sim);
     /* the branch left behind leaves the trace (flushed above, so the stream has sent it):
-     * read from the ring, t goes on from the restored time and never back */
+     * read from the ring, t goes on from the restored time and never back. Half a step of
+     * slack keeps the sample of the restored step itself whatever the rounding of its t. */
+    const lugre_sim *now = lugri_session_sim(s);
     lugri_ring *ring = lugri_session_ring(s);
-    uint64_t cut = ring ? lugri_ring_cut_after(ring, lugre_sim_time(lugri_session_sim(s))) : 0;
+    uint64_t cut =
+        ring ? lugri_ring_cut_after(ring, lugre_sim_time(now) + 0.5 * lugre_sim_opts(now)->dt) : 0;
     if (lugri_session_sched_get(s)->run ==
         LUGRI_RUN_REALTIME) /* the clock restarts from the restored step */
         lugri_service_set_running(svc, s, LUGRI_RUN_REALTIME,
