@@ -64,7 +64,8 @@ int cmd_restore(lugri_cli *cli, int argc, char **argv)
     cli_spec spec =
         CLI_SPEC("lugre restore", "FILE",
                  "Restores a snapshot file ('-': stdin) into a new session (a fork) or into "
-                 "--into ID, and prints the session id.",
+                 "--into ID, and prints the session id. Into ID, its trace is cut there: the "
+                 "samples after the snapshot's time leave its ring.",
                  1, 1);
     char *pos[CLI_MAXPOS];
     int npos;
