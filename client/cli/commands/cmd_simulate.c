@@ -2,25 +2,23 @@
  * of the server. Every step's sample is read back from the session's ring buffer right after
  * its chunk of steps (the ring holds a whole chunk), so nothing is lost; the CSV has the
  * initial state at t = 0 and then one row per step, numbers that read back to the same double. */
-#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/stat.h>
 #include <time.h>
-#include <unistd.h>
 
 #include "cli.h"
 #include "clock.h"
+#include "trace_sink.h"
 
 #define S_RING 32768u /* samples per chunk when writing CSV */
 
 typedef struct s_csv {
-    FILE *f;
-    char tmp[4200]; /* --csv FILE is written here and renamed over FILE when whole ("": stdout) */
+    trace_sink *sink; /* --csv FILE: CSV, or MCAP for FILE.mcap; whole or not at all */
     uint64_t rows;
     double last_t;
+    uint32_t session;
     int quiet;
     double t0, last_print; /* progress on stderr for long runs */
 } s_csv;
@@ -41,8 +39,8 @@ static void s_on_sample(void *arg, const lugre_sample *s)
 {
     s_csv *c = arg;
     if (c->rows > 0 && !(s->t > c->last_t))
-        return; /* never two rows for one time */
-    cli_csv_trace_row(c->f, s);
+        return;                                    /* never two rows for one time */
+    trace_sink_samples(c->sink, c->session, s, 1); /* a failed write: the close says so */
     c->rows++;
     c->last_t = s->t;
 }
@@ -143,24 +141,15 @@ static int s_create(lugri_cli *cli, s_args *a, uint32_t ring, lugre_session_info
  * session's state before the first step. */
 static int s_csv_open(const s_args *a, const lugre_session_detail *d, s_csv *out)
 {
-    FILE *f = stdout;
-    out->tmp[0] = '\0';
-    struct stat st;
-    int special = stat(a->csv, &st) == 0 && !S_ISREG(st.st_mode); /* /dev/null, a FIFO */
-    if (!a->csv_stdout && special) {
-        f = fopen(a->csv, "w");
-    } else if (!a->csv_stdout) { /* whole or not at all: a temporary name beside it, renamed */
-        snprintf(out->tmp, sizeof out->tmp, "%s.part", a->csv);
-        f = fopen(out->tmp, "w");
-    }
-    if (!f) {
-        fprintf(stderr, "lugre simulate: --csv %s: %s\n", a->csv, strerror(errno));
-        out->tmp[0] = '\0';
+    char err[600];
+    trace_sink_opts so = {.flag = "--csv", .units = a->units};
+    out->sink = trace_sink_open(a->csv, &so, err, sizeof err);
+    if (!out->sink) {
+        fprintf(stderr, "lugre simulate: %s\n", err);
         return CLI_EXIT_FAIL;
     }
-    setvbuf(f, NULL, _IOFBF, 1 << 16);
-    out->f = f;
-    cli_csv_trace_header(f, a->units);
+    out->session = d->info.id;
+    trace_sink_session(out->sink, d);
     lugre_sample s0 = {0,          d->info.t,    d->state.x,   d->state.v, d->state.z,
                        d->state.l, d->outputs.F, d->inputs.vp, d->inputs.u};
     s_on_sample(out, &s0);
@@ -259,21 +248,16 @@ int cmd_simulate(lugri_cli *cli, int argc, char **argv)
 
     s_csv out = {.quiet = a.quiet, .t0 = lugri_mono_s()};
     rc = s_run(cli, &a, &info, ring, &out);
-    /* any write that failed, not only the last flush: a full disk loses no row quietly */
-    if (out.f) {
-        char werr[320];
-        if (trace_csv_close(out.f, "--csv", a.csv, werr, sizeof werr) != 0 && rc == CLI_EXIT_OK) {
+    if (out.sink) { /* any write that failed: a full disk loses no row quietly */
+        char werr[600];
+        int atomic = trace_sink_atomic(out.sink);
+        if (trace_sink_close(&out.sink, rc == CLI_EXIT_OK, werr, sizeof werr) != 0 &&
+            rc == CLI_EXIT_OK) {
             fprintf(stderr, "lugre simulate: %s\n", werr);
             rc = CLI_EXIT_FAIL;
         }
-    }
-    if (out.tmp[0] && rc == CLI_EXIT_OK && rename(out.tmp, a.csv) != 0) {
-        fprintf(stderr, "lugre simulate: --csv %s: %s\n", a.csv, strerror(errno));
-        rc = CLI_EXIT_FAIL;
-    }
-    if (out.tmp[0] && rc != CLI_EXIT_OK) {
-        unlink(out.tmp);
-        fprintf(stderr, "lugre simulate: --csv %s not written\n", a.csv);
+        if (atomic && rc != CLI_EXIT_OK)
+            fprintf(stderr, "lugre simulate: --csv %s not written\n", a.csv);
     }
     if (lugre_client_down_ms(cli->client) == 0) /* a daemon that is gone keeps nothing */
         lugre_client_destroy_session(cli->client, info.id);

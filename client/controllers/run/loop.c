@@ -12,7 +12,6 @@
 #include "clock.h"
 #include "loop_internal.h"
 #include "stats.h"
-#include "trace_csv.h"
 
 /* The one static: what the signal handler may touch (an atomic flag). */
 static volatile sig_atomic_t s_interrupted;
@@ -223,10 +222,13 @@ int ctl_loop_open(ctl_loop **out, const ctl_loop_opts *o, char *err, size_t errl
         ctl_loop_destroy(&L);
         return rc;
     }
-    if (o->csv && !(L->csv = trace_csv_open("--csv", o->csv, o->units, err, errlen))) {
+    trace_sink_opts so = {.flag = "--csv", .units = o->units};
+    if (o->csv && !(L->csv = trace_sink_open(o->csv, &so, err, errlen))) {
         ctl_loop_destroy(&L);
         return LUGRE_EIO;
     }
+    if (L->csv)
+        trace_sink_session(L->csv, &L->detail); /* MCAP: the channel's metadata */
     *out = L;
     return LUGRE_OK;
 }
@@ -288,11 +290,9 @@ int ctl_loop_run(ctl_loop *L, ctl_decide_fn decide, void *law, ctl_loop_result *
     res->wall_s = lugri_mono_s() - t0;
     sigaction(SIGINT, &old_int, NULL);
     sigaction(SIGTERM, &old_term, NULL);
-    if (L->csv) {
-        FILE *f = L->csv;
-        L->csv = NULL;
+    if (L->csv) { /* kept also after a failure: the trace of what the loop saw up to it */
         char cerr[300];
-        if (trace_csv_close(f, "--csv", L->o.csv, cerr, sizeof cerr) != 0 && rc == LUGRE_OK) {
+        if (trace_sink_close(&L->csv, 1, cerr, sizeof cerr) != 0 && rc == LUGRE_OK) {
             snprintf(err, errlen, "%s", cerr);
             rc = LUGRE_EIO;
         }
@@ -305,8 +305,8 @@ void ctl_loop_destroy(ctl_loop **Lp)
     if (!Lp || !*Lp)
         return;
     ctl_loop *L = *Lp;
-    if (L->csv && L->csv != stdout)
-        fclose(L->csv);
+    char cerr[300];
+    trace_sink_close(&L->csv, 1, cerr, sizeof cerr); /* never run: the header only */
     if (L->c && L->sid && !L->o.keep && !L->gone)
         (void)lugre_client_destroy_session(L->c, L->sid);
     lugre_client_destroy(&L->c);

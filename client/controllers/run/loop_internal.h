@@ -5,6 +5,7 @@
 #include <stdio.h>
 
 #include "loop.h"
+#include "trace_sink.h"
 
 typedef struct ctl_embed ctl_embed;
 
@@ -17,7 +18,7 @@ struct ctl_loop {
     char stream_ep[256];
     uint32_t sid;                /* 0 until created */
     lugre_session_detail detail; /* as created */
-    FILE *csv;                   /* NULL: no trace */
+    trace_sink *csv;             /* --csv FILE (CSV, or MCAP for FILE.mcap); NULL: none */
     double t_create0, t_create1; /* monotonic clock around the Create round trip [s] */
     double *times;               /* per-cycle times or pacing lags [s], owned */
     size_t n_times, cap_times;

@@ -5,7 +5,6 @@
 
 #include "clock.h"
 #include "loop_internal.h"
-#include "trace_csv.h"
 
 int ctl_loop_lockstep(ctl_loop *L, ctl_decide_fn decide, void *law, ctl_loop_result *res, char *err,
                       size_t errlen)
@@ -63,7 +62,7 @@ int ctl_loop_lockstep(ctl_loop *L, ctl_decide_fn decide, void *law, ctl_loop_res
         stepped = 1;
         step = r.step_index;
         if (L->csv)
-            trace_csv_row(L->csv, &s);
+            trace_sink_samples(L->csv, L->sid, &s, 1); /* the close says if it failed */
     }
     res->metrics = stepped ? r.metrics : d->metrics;
     ctl_loop_time_stats(L, &res->cycle_median_s, &res->cycle_p99_s, &res->cycle_max_s);

@@ -9,7 +9,6 @@
 
 #include "clock.h"
 #include "loop_internal.h"
-#include "trace_csv.h"
 
 #define S_SILENCE_S 5.0 /* no sample for this long: the stream is not reaching us */
 
@@ -47,8 +46,8 @@ static int s_csv_keep(s_rt *rt, const lugre_sample *s)
 
 static void s_csv_flush(s_rt *rt)
 {
-    for (size_t i = 0; i < rt->ncsv; i++)
-        trace_csv_row(rt->L->csv, &rt->csv[i]);
+    if (rt->ncsv) /* a write that failed: the close says so */
+        trace_sink_samples(rt->L->csv, rt->L->sid, rt->csv, rt->ncsv);
     rt->ncsv = 0;
 }
 
