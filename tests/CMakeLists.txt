@@ -454,3 +454,18 @@ if(TARGET lugred)
   set_tests_properties(test_shutdown_truth PROPERTIES TIMEOUT 300 LABELS slow
                        SKIP_RETURN_CODE 77)
 endif()
+
+# ---- the trace sink and lugre plot on MCAP and sweep CSVs (#22, #23 item 7) ----
+# The sink every recording command writes through (CSV or MCAP, FILE.part renamed when whole);
+# `lugre plot` on an MCAP recording and a sweep CSV, as processes, with a fake gnuplot that
+# keeps what it was given (and the real one for the PNG when installed).
+if(TARGET lugre_common)
+  lugre_test(test_trace_sink test_trace_sink.c lugre_common)
+  set_tests_properties(test_trace_sink PROPERTIES LABELS unit)
+endif()
+if(TARGET lugre AND TARGET lugre_common)
+  lugre_test(test_plot test_plot.c lugre_common)
+  target_compile_definitions(test_plot PRIVATE LUGRE_PATH="$<TARGET_FILE:lugre>")
+  add_dependencies(test_plot lugre)
+  set_tests_properties(test_plot PROPERTIES LABELS integration)
+endif()

@@ -43,6 +43,8 @@ set(LUGRE_CLI_SOURCES
   monitor/monitor_record.c
   plot/plot.c
   plot/plot_csv.c
+  plot/plot_mcap.c
+  plot/plot_sweep.c
   paper/paper_run.c
   paper/paper_claims.c
   paper/paper_report.c

@@ -136,6 +136,8 @@ int plot_csv_read(const char *path, const plot_filter *flt, const int *need, siz
             fn(arg, v);
     }
     info->sessions = n_seen;
+    for (size_t k = 0; k < n_seen && k < PLOT_MAX_TRACES; k++)
+        info->session_id[k] = (uint32_t)seen[k];
     if (ferror(f)) {
         snprintf(err, errlen, "%s: read error: %s", path, strerror(errno));
         rc = -1;
