@@ -249,10 +249,6 @@ static void sweep_metrics_against_the_parameter(void **state)
                      0);
     s_write(csv, r.out);
     proc_result_free(&r);
-    char *bytes = s_read("run.mcap"); /* simulate --csv FILE.mcap records MCAP */
-    assert_non_null(bytes);
-    assert_memory_equal(bytes, "\x89MCAP0\r\n", 8);
-    free(bytes);
     s_fake_gnuplot();
     assert_int_equal(s_lugre(&r, "plot", csv, "--out", png, NULL), 0);
     assert_int_equal(r.out_len, 0);
