@@ -76,9 +76,10 @@ static int s_open_mcap(trace_sink *s, const char *name, char *err, size_t errlen
     }
     char why[300] = "";
     s->mcap = trace_mcap_new(name, why, sizeof why);
-    if (!s->mcap) { /* why is "NAME: reason": say the name asked for */
-        const char *colon = strstr(why, ": ");
-        snprintf(err, errlen, "%s %s: %s", s->o.flag, s->path, colon ? colon + 2 : why);
+    if (!s->mcap) { /* why is "NAME: reason": say the name asked for, not the temporary one */
+        size_t n = strlen(name);
+        const char *reason = strncmp(why, name, n) == 0 && why[n] == ':' ? why + n + 2 : why;
+        snprintf(err, errlen, "%s %s: %s", s->o.flag, s->path, reason);
         return -1;
     }
     return 0;
