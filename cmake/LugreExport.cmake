@@ -87,7 +87,7 @@ s_export_library(NAME client OBJECTS lugre_client lugre_clock lugre_wire lugre_p
                  PRIVATE_DEPS PkgConfig::ZMQ PkgConfig::PROTOBUFC PkgConfig::SODIUM m)
 if(TARGET lugre_server)
   # the fit jobs carry the fit engine and the core's sensitivities (internal to lugre-sim)
-  s_export_library(NAME server OBJECTS lugre_server lugre_fit lugre_sim lugre_clock lugre_wire lugre_proto
+  s_export_library(NAME server OBJECTS lugre_server lugre_fit lugre_sim lugre_clock lugre_wire lugre_wire_fit lugre_proto
                                        lugre_cert
                    HEADERS server.h PUBLIC_DEPS sim
                    PRIVATE_DEPS PkgConfig::ZMQ PkgConfig::PROTOBUFC PkgConfig::SODIUM

@@ -58,7 +58,7 @@ target_link_libraries(lugre_server PUBLIC lugre_toolkit lugre_sim lugre_wire lug
 find_package(Threads REQUIRED)
 target_link_libraries(lugre_server PUBLIC Threads::Threads)
 # Fit jobs run the engine of lugre fit (fit/)
-target_link_libraries(lugre_server PUBLIC lugre_fit)
+target_link_libraries(lugre_server PUBLIC lugre_fit lugre_wire_fit)
 set_target_properties(lugre_server PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # lugred's readiness for systemd (lugred.service, Type=notify): sd_notify from libsystemd when

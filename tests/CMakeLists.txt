@@ -22,8 +22,9 @@ if(NOT LUGRE_SANITIZE)
   lugre_test(test_noalloc test_noalloc.c lugre_sim)
 endif()
 
-# proto/wire: the protocol version from the .proto, the error map both ways
-lugre_test(test_wire test_wire.c lugre_wire)
+# proto/wire: the protocol version from the .proto, the error map both ways, every conversion
+# between a core type and its message (round trips, every field covered)
+lugre_test(test_wire test_wire.c lugre_wire lugre_wire_fit)
 set_tests_properties(test_wire PROPERTIES LABELS unit)
 
 # the tests' own JSON checker (support/json_check.c): RFC 8259 strictly, over cJSON

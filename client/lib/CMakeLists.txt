@@ -6,7 +6,6 @@ add_library(lugre_client STATIC
   calls.c
   calls_batch.c
   calls_fit.c
-  convert.c
   keys.c
   link.c
   subscriber.c)

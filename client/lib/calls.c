@@ -24,10 +24,10 @@ static int s_call(lugre_client *c, Lugre__V1__Request *req, Lugre__V1__Reply **r
     return rc;
 }
 
-static int s_params(lugre_client *c, lugri_param_list *pl, const char *const *set, size_t n)
+static int s_params(lugre_client *c, lugri_wire_params *pl, const char *const *set, size_t n)
 {
     char err[200];
-    int rc = lugri_param_list_init(pl, set, n, err, sizeof err);
+    int rc = lugri_wire_assignments_to_msg(set, n, pl, err, sizeof err);
     if (rc != LUGRE_OK)
         return lugri_client_fail(c, rc, "params", "%s", err);
     return LUGRE_OK;
@@ -38,7 +38,7 @@ static int s_session_reply(lugre_client *c, Lugre__V1__Reply *r, Lugre__V1__Sess
 {
     (void)c;
     if (out)
-        lugri_info_from_wire(sr ? sr->info : NULL, out);
+        lugri_wire_session_info_from_msg(sr ? sr->info : NULL, out);
     lugre_client_reply_free(&r);
     return LUGRE_OK;
 }
@@ -66,22 +66,7 @@ int lugre_client_hello(lugre_client *c, lugre_hello_info *out)
                                  LUGRI_WIRE_MAJOR);
     }
     lugre_hello_info info;
-    memset(&info, 0, sizeof info);
-    info.major = hr->major;
-    info.minor = hr->minor;
-    snprintf(info.server, sizeof info.server, "%s", hr->server ? hr->server : "");
-    snprintf(info.stream_endpoint, sizeof info.stream_endpoint, "%s",
-             hr->stream_endpoint ? hr->stream_endpoint : "");
-    if (hr->limits) {
-        const Lugre__V1__Limits *l = hr->limits;
-        info.limits.max_message_bytes = l->max_message_bytes;
-        info.limits.max_sessions = l->max_sessions;
-        info.limits.max_sessions_per_client = l->max_sessions_per_client;
-        info.limits.max_steps_per_request = l->max_steps_per_request;
-        info.limits.max_samples_per_batch = l->max_samples_per_batch;
-        info.limits.default_ring_capacity = l->default_ring_capacity;
-        info.limits.max_ring_capacity = l->max_ring_capacity;
-    }
+    lugri_wire_hello_from_msg(hr, &info);
     lugri_client_set_limits(c, &info.limits);
     lugre_client_reply_free(&r);
     if (out)
@@ -101,35 +86,17 @@ int lugre_client_create(lugre_client *c, const lugre_create_opts *o, lugre_sessi
         lugre_create_opts_init(&def);
         o = &def;
     }
-    lugri_param_list pl;
+    lugri_wire_params pl;
     int rc = s_params(c, &pl, o->set, o->n_set);
     if (rc != LUGRE_OK)
         return rc;
     Lugre__V1__Request req = LUGRE__V1__REQUEST__INIT;
-    Lugre__V1__Create cr = LUGRE__V1__CREATE__INIT;
-    Lugre__V1__SolverSettings solver;
-    Lugre__V1__StreamSettings stream = LUGRE__V1__STREAM_SETTINGS__INIT;
-    lugri_solver_to_wire(&o->solver, &solver);
-    cr.preset = (char *)(o->preset ? o->preset : "");
-    cr.n_params = pl.n;
-    cr.params = pl.ptrs;
-    cr.solver = &solver;
-    cr.mode =
-        o->mode == LUGRE_MODE_REALTIME ? LUGRE__V1__MODE__REALTIME : LUGRE__V1__MODE__LOCKSTEP;
-    cr.realtime_factor = o->realtime_factor;
-    stream.enabled = o->stream ? 1 : 0;
-    stream.decimation = o->decimation;
-    stream.batch_samples = o->batch_samples;
-    cr.stream = &stream;
-    cr.label = (char *)(o->label ? o->label : "");
-    cr.shared = o->shared ? 1 : 0;
-    cr.idle_timeout_s = o->idle_timeout_s;
-    cr.ring_capacity = o->ring_capacity;
+    lugri_wire_create_msg cr;
     req.body_case = LUGRE__V1__REQUEST__BODY_CREATE;
-    req.create = &cr;
+    req.create = lugri_wire_create_to_msg(o, &pl, &cr);
     Lugre__V1__Reply *r = NULL;
     rc = s_call(c, &req, &r);
-    lugri_param_list_clear(&pl);
+    lugri_wire_params_free(&pl);
     if (rc != LUGRE_OK)
         return rc;
     S_BODY(c, r, create);
@@ -191,7 +158,7 @@ int lugre_client_list(lugre_client *c, lugre_session_info **out, size_t *n)
             return lugri_client_fail(c, LUGRE_ENOMEM, NULL, "out of memory");
         }
         for (size_t i = 0; i < count; i++)
-            lugri_info_from_wire(r->list->sessions[i], &v[i]);
+            lugri_wire_session_info_from_msg(r->list->sessions[i], &v[i]);
         *out = v;
         *n = count;
     }
@@ -208,26 +175,15 @@ int lugre_client_get(lugre_client *c, uint32_t session_id, lugre_session_detail 
     S_BODY(c, r, get);
     const Lugre__V1__GetReply *g = r->get;
     memset(out, 0, sizeof *out);
-    lugri_info_from_wire(g->info, &out->info);
-    lugri_model_from_wire(g->params, g->n_params, &out->model);
+    lugri_wire_session_info_from_msg(g->info, &out->info);
+    lugri_wire_params_from_msg(g->params, g->n_params, &out->model);
     out->n_params = g->n_params;
-    lugri_inputs_from_wire(g->inputs, &out->inputs);
-    lugri_state_from_wire(g->state, &out->state);
-    lugri_outputs_from_wire(g->outputs, &out->outputs);
-    lugri_metrics_from_wire(g->metrics, &out->metrics);
-    lugri_solver_from_wire(g->solver, &out->solver);
-    if (g->counters) {
-        const Lugre__V1__Counters *k = g->counters;
-        out->counters.steps = k->steps;
-        out->counters.requests = k->requests;
-        out->counters.errors = k->errors;
-        out->counters.solver_steps = k->solver_steps;
-        out->counters.rhs_evals = k->rhs_evals;
-        out->counters.jac_evals = k->jac_evals;
-        out->counters.samples_published = k->samples_published;
-        out->counters.next_seq = k->next_seq;
-        out->counters.deadline_misses = k->deadline_misses;
-    }
+    lugri_wire_inputs_from_msg(g->inputs, &out->inputs);
+    lugri_wire_state_from_msg(g->state, &out->state);
+    lugri_wire_outputs_from_msg(g->outputs, &out->outputs);
+    lugri_wire_metrics_from_msg(g->metrics, &out->metrics);
+    lugri_wire_solver_from_msg(g->solver, &out->solver);
+    lugri_wire_counters_from_msg(g->counters, &out->counters);
     lugre_client_reply_free(&r);
     return LUGRE_OK;
 }
@@ -235,7 +191,7 @@ int lugre_client_get(lugre_client *c, uint32_t session_id, lugre_session_detail 
 int lugre_client_configure(lugre_client *c, uint32_t session_id, const char *const *set,
                            size_t n_set, uint32_t *config_version, uint64_t *effective_step)
 {
-    lugri_param_list pl;
+    lugri_wire_params pl;
     int rc = s_params(c, &pl, set, n_set);
     if (rc != LUGRE_OK)
         return rc;
@@ -248,7 +204,7 @@ int lugre_client_configure(lugre_client *c, uint32_t session_id, const char *con
     req.configure = &cf;
     Lugre__V1__Reply *r = NULL;
     rc = s_call(c, &req, &r);
-    lugri_param_list_clear(&pl);
+    lugri_wire_params_free(&pl);
     if (rc != LUGRE_OK)
         return rc;
     S_BODY(c, r, configure);
@@ -300,9 +256,8 @@ int lugre_client_set_inputs(lugre_client *c, uint32_t session_id, const lugre_in
                             uint64_t *effective_step)
 {
     Lugre__V1__SetInputs si = LUGRE__V1__SET_INPUTS__INIT;
-    Lugre__V1__Inputs wi = LUGRE__V1__INPUTS__INIT;
-    wi.vp = in->vp;
-    wi.u = in->u;
+    Lugre__V1__Inputs wi;
+    lugri_wire_inputs_to_msg(in, &wi);
     si.session_id = session_id;
     si.inputs = &wi;
     return s_set_inputs(c, &si, effective_step);
@@ -312,17 +267,11 @@ int lugre_client_step(lugre_client *c, uint32_t session_id, uint64_t expected_st
                       const lugre_inputs *in, lugre_step_result *out)
 {
     Lugre__V1__Request req = LUGRE__V1__REQUEST__INIT;
-    Lugre__V1__Step st = LUGRE__V1__STEP__INIT;
-    Lugre__V1__Inputs wi = LUGRE__V1__INPUTS__INIT;
-    st.session_id = session_id;
-    st.expected_step = expected_step;
-    st.count = count;
-    if (in) {
-        wi.vp = in->vp;
-        wi.u = in->u;
-        st.set_inputs = 1;
-        st.inputs = &wi;
-    }
+    Lugre__V1__Step st;
+    Lugre__V1__Inputs wi;
+    const lugre_batch_item it = {
+        .session_id = session_id, .expected_step = expected_step, .count = count, .inputs = in};
+    lugri_wire_step_request_to_msg(&it, &st, &wi);
     req.body_case = LUGRE__V1__REQUEST__BODY_STEP;
     req.step = &st;
     Lugre__V1__Reply *r = NULL;
@@ -331,27 +280,9 @@ int lugre_client_step(lugre_client *c, uint32_t session_id, uint64_t expected_st
         return rc;
     S_BODY(c, r, step);
     if (out)
-        lugri_step_from_wire(r->step, out);
+        lugri_wire_step_from_msg(r->step, out);
     lugre_client_reply_free(&r);
     return LUGRE_OK;
-}
-
-void lugri_step_from_wire(const Lugre__V1__StepReply *sr, lugre_step_result *out)
-{
-    out->step_index = sr->step_index;
-    out->t = sr->t;
-    lugri_state_from_wire(sr->state, &out->state);
-    lugri_outputs_from_wire(sr->outputs, &out->outputs);
-    lugri_inputs_from_wire(sr->inputs, &out->inputs);
-    lugri_metrics_from_wire(sr->metrics, &out->metrics);
-    out->config_version = sr->config_version;
-    size_t keep = sr->n_events;
-    if (!out->events || keep > out->events_cap)
-        keep = out->events ? out->events_cap : 0;
-    for (size_t i = 0; i < keep; i++)
-        lugri_event_from_wire(sr->events[i], &out->events[i]);
-    out->n_events = keep;
-    out->events_dropped = (uint64_t)sr->events_dropped + (sr->n_events - keep);
 }
 
 static int s_run(lugre_client *c, uint32_t session_id, double until, int stop,
@@ -476,82 +407,35 @@ int lugre_client_read_trace(lugre_client *c, uint32_t session_id, uint64_t from_
     if (rc != LUGRE_OK)
         return rc;
     S_BODY(c, r, read_trace);
-    const Lugre__V1__ReadTraceReply *tr = r->read_trace;
-    const Lugre__V1__TraceBatch *b = tr->batch;
-    out->n = 0;
-    out->n_events = 0;
-    out->oldest_seq = tr->oldest_seq;
-    out->next_seq = tr->next_seq;
-    out->first_seq = b ? b->first_seq : from_seq;
-    out->lost = b ? b->lost : 0;
-    out->step_index = b ? b->step_index : 0;
-    out->config_version = b ? b->config_version : 0;
-    if (b) {
-        long len = lugri_batch_length(b);
-        if (len < 0) {
-            lugre_client_reply_free(&r);
-            return lugri_client_fail(c, LUGRE_EPROTO, "batch",
-                                     "trace batch columns differ in length");
-        }
-        size_t n = (size_t)len < out->cap ? (size_t)len : out->cap;
-        if (n > want)
-            n = want;
-        lugri_batch_samples(b, 0, n, out->samples);
-        out->n = n;
-        size_t ne = b->n_events < out->events_cap ? b->n_events : out->events_cap;
-        for (size_t i = 0; out->events && i < ne; i++)
-            lugri_event_from_wire(b->events[i], &out->events[i]);
-        out->n_events = out->events ? ne : 0;
-    }
+    rc = lugri_wire_trace_from_msg(r->read_trace, from_seq, want, out);
     lugre_client_reply_free(&r);
+    if (rc != LUGRE_OK)
+        return lugri_client_fail(c, rc, "batch", "trace batch columns differ in length");
     return LUGRE_OK;
 }
 
 int lugre_client_linearize(lugre_client *c, const lugre_linearize_opts *o, lugre_linearization *out)
 {
-    lugri_param_list pl;
+    lugri_wire_params pl;
     int rc = s_params(c, &pl, o->set, o->n_set);
     if (rc != LUGRE_OK)
         return rc;
     Lugre__V1__Request req = LUGRE__V1__REQUEST__INIT;
-    Lugre__V1__Linearize li = LUGRE__V1__LINEARIZE__INIT;
+    Lugre__V1__Linearize li;
     Lugre__V1__State ws;
-    lugri_state_to_wire(&o->state, &ws);
-    li.session_id = o->session_id;
-    li.preset = (char *)(o->preset ? o->preset : "");
-    li.n_params = pl.n;
-    li.params = pl.ptrs;
-    li.at_state = o->at_state ? 1 : 0;
-    li.state = o->at_state ? &ws : NULL;
+    lugri_wire_linearize_to_msg(o, &pl, &li, &ws);
     req.body_case = LUGRE__V1__REQUEST__BODY_LINEARIZE;
     req.linearize = &li;
     Lugre__V1__Reply *r = NULL;
     rc = s_call(c, &req, &r);
-    lugri_param_list_clear(&pl);
+    lugri_wire_params_free(&pl);
     if (rc != LUGRE_OK)
         return rc;
     S_BODY(c, r, linearize);
-    const Lugre__V1__LinearizeReply *lr = r->linearize;
-    if (lr->n_jacobian != LUGRE_NSTATE * LUGRE_NSTATE || lr->n_eigenvalues > LUGRE_NSTATE ||
-        lr->n_characteristic_polynomial > LUGRE_NSTATE + 1) {
-        lugre_client_reply_free(&r);
-        return lugri_client_fail(c, LUGRE_EPROTO, "jacobian", "linearization of unexpected size");
-    }
-    memset(out, 0, sizeof *out);
-    for (size_t i = 0; i < LUGRE_NSTATE; i++)
-        for (size_t j = 0; j < LUGRE_NSTATE; j++)
-            out->J[i][j] = lr->jacobian[i * LUGRE_NSTATE + j];
-    out->n_eigenvalues = lr->n_eigenvalues;
-    for (size_t i = 0; i < lr->n_eigenvalues; i++) {
-        out->eigenvalues[i].re = lr->eigenvalues[i] ? lr->eigenvalues[i]->re : NAN;
-        out->eigenvalues[i].im = lr->eigenvalues[i] ? lr->eigenvalues[i]->im : NAN;
-    }
-    out->n_charpoly = lr->n_characteristic_polynomial;
-    for (size_t i = 0; i < out->n_charpoly; i++)
-        out->charpoly[i] = lr->characteristic_polynomial[i];
-    out->critical_damping = lr->critical_damping;
-    lugri_state_from_wire(lr->state, &out->state);
+    rc = lugri_wire_linearization_from_msg(r->linearize, out);
     lugre_client_reply_free(&r);
+    if (rc != LUGRE_OK)
+        return lugri_client_fail(c, rc, "jacobian", "linearization of unexpected size");
     return LUGRE_OK;
 }
 
@@ -566,36 +450,7 @@ int lugre_client_stats(lugre_client *c, lugre_stats *out)
     if (rc != LUGRE_OK)
         return rc;
     S_BODY(c, r, stats);
-    const Lugre__V1__StatsReply *s = r->stats;
-    memset(out, 0, sizeof *out);
-    out->sessions = s->sessions;
-    out->requests = s->requests;
-    out->steps = s->steps;
-    out->errors = s->errors;
-    out->uptime_s = s->uptime_s;
-    out->samples_published = s->samples_published;
-    out->sessions_created = s->sessions_created;
-    out->sessions_expired = s->sessions_expired;
-    out->bytes_in = s->bytes_in;
-    out->bytes_out = s->bytes_out;
-    out->retries_replayed = s->retries_replayed;
-    out->heap_in_use_bytes = s->heap_in_use_bytes;
-    out->heap_held_bytes = s->heap_held_bytes;
-    out->state_write_errors = s->state_write_errors;
-    out->deadline_misses = s->deadline_misses;
-    out->connections_accepted = s->connections_accepted;
-    out->fd_limit_reached = s->fd_limit_reached;
-    out->handshake_failures = s->handshake_failures;
-    out->connections_closed = s->connections_closed;
-    out->connections_open = s->connections_open;
-    out->fds_open = s->fds_open;
-    out->fd_limit = s->fd_limit;
-    out->memory_limit_bytes = s->memory_limit_bytes;
-    out->memory_used_bytes = s->memory_used_bytes;
-    out->memory_largest_client_bytes = s->memory_largest_client_bytes;
-    out->memory_limit_per_client_bytes = s->memory_limit_per_client_bytes;
-    out->memory_daemon_bytes = s->memory_daemon_bytes;
-    out->state_unsaved_sessions = s->state_unsaved_sessions;
+    lugri_wire_stats_from_msg(r->stats, out);
     lugre_client_reply_free(&r);
     return LUGRE_OK;
 }

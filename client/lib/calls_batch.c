@@ -31,17 +31,7 @@ int lugre_client_batch_step(lugre_client *c, lugre_batch_item *items, size_t n, 
         return lugri_client_fail(c, LUGRE_ENOMEM, NULL, "out of memory");
     }
     for (size_t i = 0; i < n; i++) {
-        lugre__v1__step__init(&st[i]);
-        st[i].session_id = items[i].session_id;
-        st[i].expected_step = items[i].expected_step;
-        st[i].count = items[i].count;
-        if (items[i].inputs) {
-            lugre__v1__inputs__init(&in[i]);
-            in[i].vp = items[i].inputs->vp;
-            in[i].u = items[i].inputs->u;
-            st[i].set_inputs = 1;
-            st[i].inputs = &in[i];
-        }
+        lugri_wire_step_request_to_msg(&items[i], &st[i], &in[i]);
         sp[i] = &st[i];
     }
     Lugre__V1__Request req = LUGRE__V1__REQUEST__INIT;
@@ -82,7 +72,7 @@ int lugre_client_batch_step(lugre_client *c, lugre_batch_item *items, size_t n, 
             it->rc = LUGRE_EPROTO;
         } else {
             it->rc = LUGRE_OK;
-            lugri_step_from_wire(res->step, &it->result);
+            lugri_wire_step_from_msg(res->step, &it->result);
         }
         failed += it->rc != LUGRE_OK;
     }

@@ -44,39 +44,7 @@ const char *lugri_client_name(const lugre_client *c);
 int lugri_client_curve_keys(const lugre_client *c, const char **server_key, const char **public_key,
                             const char **secret_key);
 
-/* convert.c: wire messages <-> the plain structs of sim.h and client.h */
-
-/* "name=value" assignments as Param messages; storage owned by the list. */
-typedef struct lugri_param_list {
-    Lugre__V1__Param *items;
-    Lugre__V1__Param **ptrs;
-    char *text; /* copies of the assignments, split in place */
-    size_t n;
-} lugri_param_list;
-
-/* Parses the assignments (syntax only: "name=value", value a number or, for text-valued
- * fields, a word); on error writes the reason into err and returns LUGRE_EINVAL. */
-int lugri_param_list_init(lugri_param_list *pl, const char *const *set, size_t n, char *err,
-                          size_t errlen);
-void lugri_param_list_clear(lugri_param_list *pl);
-
-void lugri_info_from_wire(const Lugre__V1__SessionInfo *w, lugre_session_info *out);
-void lugri_state_from_wire(const Lugre__V1__State *w, lugre_state *out);
-void lugri_state_to_wire(const lugre_state *s, Lugre__V1__State *w);
-void lugri_outputs_from_wire(const Lugre__V1__Outputs *w, lugre_outputs *out);
-void lugri_inputs_from_wire(const Lugre__V1__Inputs *w, lugre_inputs *out);
-void lugri_metrics_from_wire(const Lugre__V1__Metrics *w, lugre_metrics *out);
-void lugri_event_from_wire(const Lugre__V1__Event *w, lugre_step_event *out);
-/* calls.c: a StepReply into out (events into out->events, up to out->events_cap). */
-void lugri_step_from_wire(const Lugre__V1__StepReply *sr, lugre_step_result *out);
-void lugri_solver_from_wire(const Lugre__V1__SolverSettings *w, lugre_solver_opts *out);
-void lugri_solver_to_wire(const lugre_solver_opts *o, Lugre__V1__SolverSettings *w);
-/* Applies the parameters the server sent over the defaults; unknown names are skipped. */
-void lugri_model_from_wire(Lugre__V1__Param *const *params, size_t n, lugre_model *out);
-
-/* Checks that the columns of a TraceBatch all have the same length; returns it or -1. */
-long lugri_batch_length(const Lugre__V1__TraceBatch *b);
-/* Copies samples [from, from + n) of the batch (indices into its columns). */
-void lugri_batch_samples(const Lugre__V1__TraceBatch *b, size_t from, size_t n, lugre_sample *out);
+/* The conversions between the wire's messages and the structs of sim.h and client.h are the
+ * wire library's (proto/wire/wire.h), shared with the daemon. */
 
 #endif

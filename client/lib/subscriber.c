@@ -239,7 +239,7 @@ static void s_emit_wire_events(lugre_subscriber *s, s_track *t, Lugre__V1__Event
     for (size_t i = 0; i < n; i++) {
         if (!w[i])
             continue;
-        lugri_event_from_wire(w[i], &s->rev[k++]);
+        lugri_wire_event_from_msg(w[i], &s->rev[k++]);
         if (k == S_BUF_EVENTS) {
             s_emit_events(s, t, s->rev, k);
             k = 0;
@@ -318,7 +318,7 @@ static void s_handle_batch(lugre_subscriber *s, const Lugre__V1__TraceBatch *b)
     s_track *t = s_find(s, b->session_id);
     if (!t)
         return;
-    long len = lugri_batch_length(b);
+    long len = lugri_wire_batch_length(b);
     if (len < 0) {
         t->st.malformed++;
         return;
@@ -340,7 +340,7 @@ static void s_handle_batch(lugre_subscriber *s, const Lugre__V1__TraceBatch *b)
     t->st.duplicates += start;
     for (size_t k = start; k < (size_t)len;) {
         size_t n = (size_t)len - k < S_BUF_SAMPLES ? (size_t)len - k : S_BUF_SAMPLES;
-        lugri_batch_samples(b, k, n, s->buf);
+        lugri_wire_samples_from_msg(b, k, n, s->buf);
         s_emit(s, t, s->buf, n);
         k += n;
     }

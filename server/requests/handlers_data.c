@@ -175,8 +175,8 @@ int lugri_h_linearize(lugri_service *svc, lugri_call *call)
         int rc = lugre_model_preset(&m, preset, err, sizeof err);
         if (rc != LUGRE_OK)
             return lugri_reply_fail(call->rb, rc, "preset", "%s", err);
-        rc = lugri_pb_apply_params(&m, q->params, q->n_params, LUGRI_PATCH_ALL, field, sizeof field,
-                                   err, sizeof err);
+        rc = lugri_wire_params_from_msg_checked(q->params, q->n_params, LUGRI_WIRE_PATCH_ALL, &m,
+                                                field, sizeof field, err, sizeof err);
         if (rc != LUGRE_OK)
             return lugri_reply_fail(call->rb, rc, field, "%s", err);
         p = m.p;
@@ -186,44 +186,24 @@ int lugri_h_linearize(lugri_service *svc, lugri_call *call)
     if (q->at_state) {
         if (!q->state)
             return lugri_reply_fail(call->rb, LUGRE_EINVAL, "state", "at_state without a state");
-        int rc = lugri_pb_to_state(q->state, &st, "state.", field, sizeof field, err, sizeof err);
+        int rc = lugri_wire_state_from_msg_checked(q->state, &st, "state.", field, sizeof field,
+                                                   err, sizeof err);
         if (rc != LUGRE_OK)
             return lugri_reply_fail(call->rb, rc, field, "%s", err);
     }
-    double y[LUGRE_NSTATE], J[LUGRE_NSTATE][LUGRE_NSTATE], c[4];
-    lugre_complex ev[LUGRE_NSTATE];
+    lugre_linearization lin = {.n_eigenvalues = LUGRE_NSTATE, .n_charpoly = 4, .state = st};
+    double y[LUGRE_NSTATE];
     lugre_state_to_array(&st, y);
-    lugre_plant_jac(&p, &in, y, J);
-    int rc = lugre_eigenvalues(&p, &in, &st, ev);
+    lugre_plant_jac(&p, &in, y, lin.J);
+    int rc = lugre_eigenvalues(&p, &in, &st, lin.eigenvalues);
     if (rc != LUGRE_OK)
         return lugri_reply_fail(call->rb, rc, "state", "eigenvalues: %s", lugre_strerror(rc));
-    lugre_charpoly_origin(&p, c);
-    lugri_arena *a = call->arena;
-    Lugre__V1__LinearizeReply *r = LUGRI_ARENA_NEW(a, Lugre__V1__LinearizeReply);
-    double *jac = lugri_arena_calloc(a, LUGRE_NSTATE * LUGRE_NSTATE, sizeof *jac);
-    double *poly = lugri_arena_calloc(a, 4, sizeof *poly);
-    Lugre__V1__Complex *cx = lugri_arena_calloc(a, LUGRE_NSTATE, sizeof *cx);
-    Lugre__V1__Complex **cxp = lugri_arena_calloc(a, LUGRE_NSTATE, sizeof *cxp);
-    if (!r || !jac || !poly || !cx || !cxp)
+    lugre_charpoly_origin(&p, lin.charpoly);
+    lin.critical_damping = lugre_critical_damping(&p);
+    lugri_wire_linearization_msg *buf = LUGRI_ARENA_NEW(call->arena, lugri_wire_linearization_msg);
+    if (!buf)
         return lugri_reply_nomem(call->rb);
-    lugre__v1__linearize_reply__init(r);
-    memcpy(jac, J, sizeof J);
-    memcpy(poly, c, sizeof c);
-    for (int i = 0; i < LUGRE_NSTATE; i++) {
-        lugre__v1__complex__init(&cx[i]);
-        cx[i].re = ev[i].re;
-        cx[i].im = ev[i].im;
-        cxp[i] = &cx[i];
-    }
-    r->n_jacobian = LUGRE_NSTATE * LUGRE_NSTATE;
-    r->jacobian = jac;
-    r->n_eigenvalues = LUGRE_NSTATE;
-    r->eigenvalues = cxp;
-    r->n_characteristic_polynomial = 4;
-    r->characteristic_polynomial = poly;
-    r->critical_damping = lugre_critical_damping(&p);
-    if (!(r->state = lugri_pb_state(a, &st)))
-        return lugri_reply_nomem(call->rb);
+    Lugre__V1__LinearizeReply *r = lugri_wire_linearization_to_msg(&lin, buf);
     call->rb->reply.body_case = LUGRE__V1__REPLY__BODY_LINEARIZE;
     call->rb->reply.linearize = r;
     return LUGRE_OK;

@@ -240,12 +240,12 @@ int lugri_h_create(lugri_service *svc, lugri_call *call)
     int rc = lugre_model_preset(&m, preset, err, sizeof err);
     if (rc != LUGRE_OK)
         return lugri_reply_fail(call->rb, rc, "preset", "%s", err);
-    rc = lugri_pb_apply_params(&m, c->params, c->n_params, LUGRI_PATCH_ALL, field, sizeof field,
-                               err, sizeof err);
+    rc = lugri_wire_params_from_msg_checked(c->params, c->n_params, LUGRI_WIRE_PATCH_ALL, &m, field,
+                                            sizeof field, err, sizeof err);
     if (rc != LUGRE_OK)
         return lugri_reply_fail(call->rb, rc, field, "%s", err);
     lugre_solver_opts opts;
-    rc = lugri_pb_to_solver(c->solver, &opts, field, sizeof field, err, sizeof err);
+    rc = lugri_wire_solver_from_msg_checked(c->solver, &opts, field, sizeof field, err, sizeof err);
     if (rc != LUGRE_OK)
         return lugri_reply_fail(call->rb, rc, field, "%s", err);
     lugri_session_opts so;
@@ -305,51 +305,73 @@ int lugri_h_list(lugri_service *svc, lugri_call *call)
 
 /* ---- Get -------------------------------------------------------------------------------- */
 
-static Lugre__V1__Counters *s_counters(lugri_arena *a, const lugri_session *s)
+static void s_counters(const lugri_session *s, lugre_counters *c)
 {
-    Lugre__V1__Counters *c = LUGRI_ARENA_NEW(a, Lugre__V1__Counters);
-    if (!c)
-        return NULL;
-    lugre__v1__counters__init(c);
     lugre_work w;
     lugre_sim_work(lugri_session_sim(s), &w);
-    c->steps = lugri_session_steps(s);
-    c->requests = lugri_session_requests(s);
-    c->errors = lugri_session_errors(s);
-    c->solver_steps = w.steps;
-    c->rhs_evals = w.rhs_evals;
-    c->jac_evals = w.jac_evals;
-    c->samples_published = lugri_session_stream(s) ? lugri_session_stream(s)->published : 0;
-    c->next_seq = lugri_session_next_seq(s);
-    c->deadline_misses = lugri_session_deadline_misses(s);
-    return c;
+    *c = (lugre_counters){
+        .steps = lugri_session_steps(s),
+        .requests = lugri_session_requests(s),
+        .errors = lugri_session_errors(s),
+        .solver_steps = w.steps,
+        .rhs_evals = w.rhs_evals,
+        .jac_evals = w.jac_evals,
+        .samples_published = lugri_session_stream(s) ? lugri_session_stream(s)->published : 0,
+        .next_seq = lugri_session_next_seq(s),
+        .deadline_misses = lugri_session_deadline_misses(s),
+    };
 }
+
+/* The Get reply's sub-messages, in one arena allocation. */
+typedef struct s_get_msg {
+    Lugre__V1__GetReply reply;
+    Lugre__V1__Inputs inputs;
+    Lugre__V1__State state;
+    Lugre__V1__Outputs outputs;
+    Lugre__V1__Metrics metrics;
+    Lugre__V1__Counters counters;
+    Lugre__V1__SolverSettings solver;
+} s_get_msg;
 
 int lugri_h_get(lugri_service *svc, lugri_call *call)
 {
     (void)svc;
     const lugri_session *s = call->session;
+    const lugre_sim *sim = lugri_session_sim(s);
     lugri_arena *a = call->arena;
-    Lugre__V1__GetReply *r = LUGRI_ARENA_NEW(a, Lugre__V1__GetReply);
-    if (!r)
+    size_t np = lugri_wire_params_count();
+    s_get_msg *g = LUGRI_ARENA_NEW(a, s_get_msg);
+    Lugre__V1__Param *p = lugri_arena_calloc(a, np, sizeof *p);
+    Lugre__V1__Param **pv = lugri_arena_calloc(a, np, sizeof *pv);
+    if (!g || !p || !pv)
         return lugri_reply_nomem(call->rb);
+    Lugre__V1__GetReply *r = &g->reply;
     lugre__v1__get_reply__init(r);
+    r->info = lugri_h_session_info(a, s);
     lugre_state st;
     lugre_outputs y;
     lugre_metrics m;
-    lugre_sim_state(lugri_session_sim(s), &st);
-    lugre_sim_outputs(lugri_session_sim(s), &y);
-    lugre_sim_metrics(lugri_session_sim(s), &m);
-    r->info = lugri_h_session_info(a, s);
-    r->params = lugri_pb_params(a, lugre_sim_model(lugri_session_sim(s)), &r->n_params);
-    r->inputs = lugri_pb_inputs(a, lugre_sim_inputs(lugri_session_sim(s)));
-    r->state = lugri_pb_state(a, &st);
-    r->outputs = lugri_pb_outputs(a, &y);
-    r->metrics = lugri_pb_metrics(a, &m);
-    r->counters = s_counters(a, s);
-    r->solver = lugri_pb_solver(a, lugre_sim_opts(lugri_session_sim(s)));
-    if (!r->info || !r->params || !r->inputs || !r->state || !r->outputs || !r->metrics ||
-        !r->counters || !r->solver)
+    lugre_counters k;
+    lugre_sim_state(sim, &st);
+    lugre_sim_outputs(sim, &y);
+    lugre_sim_metrics(sim, &m);
+    s_counters(s, &k);
+    lugri_wire_params_to_msg(lugre_sim_model(sim), p, pv);
+    lugri_wire_inputs_to_msg(lugre_sim_inputs(sim), &g->inputs);
+    lugri_wire_state_to_msg(&st, &g->state);
+    lugri_wire_outputs_to_msg(&y, &g->outputs);
+    lugri_wire_metrics_to_msg(&m, &g->metrics);
+    lugri_wire_counters_to_msg(&k, &g->counters);
+    lugri_wire_solver_to_msg(lugre_sim_opts(sim), &g->solver);
+    r->n_params = np;
+    r->params = pv;
+    r->inputs = &g->inputs;
+    r->state = &g->state;
+    r->outputs = &g->outputs;
+    r->metrics = &g->metrics;
+    r->counters = &g->counters;
+    r->solver = &g->solver;
+    if (!r->info)
         return lugri_reply_nomem(call->rb);
     call->rb->reply.body_case = LUGRE__V1__REPLY__BODY_GET;
     call->rb->reply.get = r;

@@ -22,8 +22,8 @@ int lugri_h_configure(lugri_service *svc, lugri_call *call)
     lugre_model m = sv.model;
     if (sv.has_pending)
         m.p = sv.pending;
-    int rc = lugri_pb_apply_params(&m, c->params, c->n_params, LUGRI_PATCH_PARAMS, field,
-                                   sizeof field, err, sizeof err);
+    int rc = lugri_wire_params_from_msg_checked(c->params, c->n_params, LUGRI_WIRE_PATCH_PARAMS, &m,
+                                                field, sizeof field, err, sizeof err);
     if (rc != LUGRE_OK)
         return lugri_reply_fail(call->rb, rc, field, "%s", err);
     uint32_t version = 0;

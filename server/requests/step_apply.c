@@ -61,7 +61,8 @@ int lugri_step_inputs_from_pb(lugri_call *call, const Lugre__V1__Inputs *pb, lug
     char err[256], field[96] = "";
     if (!pb)
         return lugri_reply_fail(call->rb, LUGRE_EINVAL, "inputs", "inputs are not set");
-    int rc = lugri_pb_to_inputs(pb, in, "inputs.", field, sizeof field, err, sizeof err);
+    int rc =
+        lugri_wire_inputs_from_msg_checked(pb, in, "inputs.", field, sizeof field, err, sizeof err);
     if (rc != LUGRE_OK)
         return lugri_reply_fail(call->rb, rc, field[0] ? field : "inputs", "%s", err);
     return LUGRE_OK;
@@ -100,7 +101,7 @@ int lugri_step_set_inputs_request(lugri_call *call, const Lugre__V1__SetInputs *
     pb.u = si->u ? si->u->value : next->u;
     char err[256], field[96] = "";
     lugre_inputs in;
-    int rc = lugri_pb_to_inputs(&pb, &in, "", field, sizeof field, err, sizeof err);
+    int rc = lugri_wire_inputs_from_msg_checked(&pb, &in, "", field, sizeof field, err, sizeof err);
     if (rc != LUGRE_OK)
         return lugri_reply_fail(call->rb, rc, field[0] ? field : "inputs", "%s", err);
     return s_give_inputs(call, &in);
@@ -127,13 +128,18 @@ void lugri_step_record(lugri_service *svc, lugri_call *call, lugri_step_events *
             ev->cap = limit;
             ev->v = lugri_arena_calloc(call->arena, ev->cap, sizeof *ev->v);
         }
-        Lugre__V1__Event *e = ev->v && ev->n < ev->cap
-                                  ? lugri_pb_event(call->arena, &out->events[i], out->step_index)
-                                  : NULL;
-        if (e)
+        Lugre__V1__Event *e = NULL;
+        Lugre__V1__State *es = NULL;
+        if (ev->v && ev->n < ev->cap) {
+            e = LUGRI_ARENA_NEW(call->arena, Lugre__V1__Event);
+            es = LUGRI_ARENA_NEW(call->arena, Lugre__V1__State);
+        }
+        if (e && es) {
+            lugri_wire_event_to_msg(&out->events[i], out->step_index, e, es);
             ev->v[ev->n++] = e;
-        else
+        } else {
             ev->dropped++;
+        }
     }
 }
 
@@ -155,25 +161,20 @@ int lugri_step_reply(lugri_service *svc, lugri_call *call, const lugri_step_plan
         call->rb->error.current_step = at;
         return rc;
     }
-    lugri_arena *a = call->arena;
-    Lugre__V1__StepReply *r = LUGRI_ARENA_NEW(a, Lugre__V1__StepReply);
-    lugre_metrics m;
-    lugre_sim_metrics(lugri_session_sim(s), &m);
-    if (!r || !last)
+    lugri_wire_step_msg *buf = LUGRI_ARENA_NEW(call->arena, lugri_wire_step_msg);
+    if (!buf || !last)
         return lugri_reply_nomem(call->rb);
-    lugre__v1__step_reply__init(r);
-    r->step_index = last->step_index;
-    r->t = last->t;
-    r->state = lugri_pb_state(a, &last->s);
-    r->outputs = lugri_pb_outputs(a, &last->y);
-    r->inputs = lugri_pb_inputs(a, lugre_sim_inputs(lugri_session_sim(s)));
-    r->metrics = lugri_pb_metrics(a, &m);
-    r->n_events = ev->n;
+    lugre_step_result res = {.step_index = last->step_index,
+                             .t = last->t,
+                             .state = last->s,
+                             .outputs = last->y,
+                             .inputs = *lugre_sim_inputs(lugri_session_sim(s)),
+                             .events_dropped = ev->dropped,
+                             .config_version = last->config_version};
+    lugre_sim_metrics(lugri_session_sim(s), &res.metrics);
+    Lugre__V1__StepReply *r = lugri_wire_step_to_msg(&res, buf, NULL, NULL, NULL);
+    r->n_events = ev->n; /* already messages in the arena (lugri_step_record) */
     r->events = ev->v;
-    r->events_dropped = ev->dropped;
-    r->config_version = last->config_version;
-    if (!r->state || !r->outputs || !r->inputs || !r->metrics)
-        return lugri_reply_nomem(call->rb);
     call->rb->reply.body_case = LUGRE__V1__REPLY__BODY_STEP;
     call->rb->reply.step = r;
     return LUGRE_OK;
