@@ -447,6 +447,32 @@ static lugre_limits s_limits(void)
 
 /* ---- round trips ------------------------------------------------------------------------ */
 
+static void test_errors_round_trip(void **state)
+{
+    (void)state;
+    for (int err = LUGRE_EINVAL; err >= LUGRE_EINTERNAL; err--) {
+        Lugre__V1__ErrorCode code = lugri_wire_code_from_err(err);
+        if (code == LUGRE__V1__ERROR_CODE__INTERNAL && err != LUGRE_EINTERNAL)
+            continue; /* client-side codes a daemon never sends */
+        lugre_client_error e = {.code = lugri_wire_err_from_code((int)code),
+                                .wire_code = (int)code,
+                                .current_step = 12};
+        snprintf(e.message, sizeof e.message, "dt = -1: out of range");
+        snprintf(e.field, sizeof e.field, "solver.dt");
+        Lugre__V1__Error m;
+        lugri_wire_error_to_msg(&e, &m);
+        s_all_set(&m.base, NULL);
+        Lugre__V1__Error *b = S_REPACK(Lugre__V1__Error, &m);
+        lugre_client_error e2;
+        assert_int_equal(lugri_wire_error_from_msg(b, &e2), e.code);
+        assert_memory_equal(&e, &e2, sizeof e);
+        b->message[0] = '\0'; /* no message: the code's own words */
+        lugri_wire_error_from_msg(b, &e2);
+        assert_string_equal(e2.message, lugre_strerror(e.code));
+        S_FREE(b);
+    }
+}
+
 static void test_sim_types_round_trip(void **state)
 {
     (void)state;
@@ -655,7 +681,7 @@ static void test_requests_set_every_field(void **state)
     lugri_wire_params_free(&pl);
 }
 
-static void test_steps_and_traces_round_trip(void **state)
+static void test_steps_round_trip(void **state)
 {
     (void)state;
     lugre_step_event ev[2], ev2[2];
@@ -695,7 +721,20 @@ static void test_steps_and_traces_round_trip(void **state)
     assert_int_equal(r2.n_events, 0);
     assert_int_equal(r2.events_dropped, 7);
     S_FREE(b);
+}
 
+static void test_traces_round_trip(void **state)
+{
+    (void)state;
+    lugre_step_event ev[2], ev2[2];
+    memset(ev, 0, sizeof ev);
+    for (int i = 0; i < 2; i++) {
+        ev[i].ev =
+            (lugre_event){.t = i + 0.25, .kind = LUGRE_EV_SLIP, .direction = -1, .s = s_state(i)};
+        ev[i].step_index = 40 + (uint64_t)i;
+    }
+    Lugre__V1__Event me[2], *mp[2];
+    Lugre__V1__State mes[2];
     lugre_sample smp[3], smp2[3];
     for (int i = 0; i < 3; i++)
         smp[i] = (lugre_sample){.seq = 40 + (uint64_t)i,
@@ -897,12 +936,14 @@ int main(void)
         cmocka_unit_test(test_solver),
         cmocka_unit_test(test_params),
         cmocka_unit_test(test_core_to_wire),
+        cmocka_unit_test(test_errors_round_trip),
         cmocka_unit_test(test_sim_types_round_trip),
         cmocka_unit_test(test_events_round_trip),
         cmocka_unit_test(test_params_cover_the_table),
         cmocka_unit_test(test_sessions_round_trip),
         cmocka_unit_test(test_requests_set_every_field),
-        cmocka_unit_test(test_steps_and_traces_round_trip),
+        cmocka_unit_test(test_steps_round_trip),
+        cmocka_unit_test(test_traces_round_trip),
         cmocka_unit_test(test_linearization_round_trip),
         cmocka_unit_test(test_fit_status_round_trip),
         cmocka_unit_test(test_fit_request_round_trip),

@@ -8,13 +8,7 @@
 
 static void s_item_error(lugre_batch_item *it, const Lugre__V1__Error *e)
 {
-    it->rc = lugre_err_from_wire((int)e->code);
-    it->error.code = it->rc;
-    it->error.wire_code = (int)e->code;
-    it->error.current_step = e->current_step;
-    snprintf(it->error.message, sizeof it->error.message, "%s",
-             e->message && e->message[0] ? e->message : lugre_strerror(it->rc));
-    snprintf(it->error.field, sizeof it->error.field, "%s", e->field ? e->field : "");
+    it->rc = lugri_wire_error_from_msg(e, &it->error);
 }
 
 int lugre_client_batch_step(lugre_client *c, lugre_batch_item *items, size_t n, size_t *n_failed)

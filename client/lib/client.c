@@ -361,44 +361,48 @@ static int s_cut_short(lugre_client *c)
                              c->endpoint);
 }
 
-int lugre_client_call(lugre_client *c, Lugre__V1__Request *req, Lugre__V1__Reply **reply)
+/* Numbers req (request and client id) and packs it into a malloc'd *buf; refuses one above
+ * the daemon's limit. */
+static int s_pack(lugre_client *c, Lugre__V1__Request *req, uint8_t **buf, size_t *len)
 {
-    if (!c || !req || !reply)
-        return LUGRE_EINVAL;
-    *reply = NULL;
-    s_ok(c);
     req->request_id = c->next_id++;
     req->client_id = c->client_id;
-    size_t len = lugre__v1__request__get_packed_size(req);
-    if (c->have_limits && c->limits.max_message_bytes && len > c->limits.max_message_bytes)
+    *len = lugre__v1__request__get_packed_size(req);
+    if (c->have_limits && c->limits.max_message_bytes && *len > c->limits.max_message_bytes)
         return lugri_client_fail(c, LUGRE_ELIMIT, NULL,
-                                 "request of %zu bytes exceeds the server's limit of %u", len,
+                                 "request of %zu bytes exceeds the server's limit of %u", *len,
                                  c->limits.max_message_bytes);
-    uint8_t *buf = malloc(len ? len : 1);
-    if (!buf)
+    if (!(*buf = malloc(*len ? *len : 1)))
         return lugri_client_fail(c, LUGRE_ENOMEM, NULL, "out of memory");
-    lugre__v1__request__pack(req, buf);
-    /* The first request fails fast when nothing answers; the later ones wait as asked. */
-    int timeout_ms = c->timeout_ms, retries = c->retries;
+    lugre__v1__request__pack(req, *buf);
+    return LUGRE_OK;
+}
+
+/* The first request fails fast when nothing answers; the later ones wait as asked. */
+static void s_patience(lugre_client *c, int *timeout_ms, int *retries)
+{
+    *timeout_ms = c->timeout_ms, *retries = c->retries;
     if (c->counters.requests == 0) {
-        if (c->first_timeout_ms && c->first_timeout_ms < timeout_ms)
-            timeout_ms = c->first_timeout_ms;
-        if (c->first_retries && c->first_retries < retries)
-            retries = c->first_retries;
+        if (c->first_timeout_ms && c->first_timeout_ms < *timeout_ms)
+            *timeout_ms = c->first_timeout_ms;
+        if (c->first_retries && c->first_retries < *retries)
+            *retries = c->first_retries;
     }
     c->counters.requests++;
+}
 
+/* Sends buf up to retries + 1 times (Lazy Pirate): s_wait_reply's outcome of the last try. */
+static int s_attempts(lugre_client *c, uint64_t id, const uint8_t *buf, size_t len, int timeout_ms,
+                      int retries, Lugre__V1__Reply **reply)
+{
     int rc = 0;
     for (int attempt = 0; attempt <= retries; attempt++) {
-        if (attempt > 0) {
+        if (attempt > 0)
             c->counters.retries++;
+        if (attempt > 0 || !c->sock) {
             rc = lugri_client_reopen(c);
             if (rc != LUGRE_OK)
-                break;
-        } else if (!c->sock) {
-            rc = lugri_client_reopen(c);
-            if (rc != LUGRE_OK)
-                break;
+                return rc;
         }
         c->counters.attempts++;
         int64_t deadline = (lugri_mono_ns() / 1000000) + timeout_ms;
@@ -409,50 +413,60 @@ int lugre_client_call(lugre_client *c, Lugre__V1__Request *req, Lugre__V1__Reply
                     zmq_poll(NULL, 0, (long)(deadline - (lugri_mono_ns() / 1000000)));
                 continue;
             }
-            rc = lugri_client_fail(c, LUGRE_EIO, NULL, "zmq_send: %s", zmq_strerror(errno));
-            break;
+            return lugri_client_fail(c, LUGRE_EIO, NULL, "zmq_send: %s", zmq_strerror(errno));
         }
-        rc = s_wait_reply(c, req->request_id, deadline, reply);
+        rc = s_wait_reply(c, id, deadline, reply);
         if (rc == S_LOST) {
             rc = 0;
             continue; /* resent at once on a new connection: the daemon answers it once */
         }
         if (rc != 0)
-            break;
+            return rc;
     }
-    free(buf);
-    if (rc < 0)
-        return rc;
+    return rc;
+}
+
+/* No reply came (rc: 0, S_DEAD, S_REFUSED): say why. */
+static int s_no_reply(lugre_client *c, int rc, int timeout_ms, int retries)
+{
     if (rc == S_REFUSED)
         return s_refused(c);
     /* cut short before the link was ever up: the daemon will not take this client; once it was
      * up, handshakes that die are a daemon going away (killed while one was under way) */
     if (rc == 0 && !c->link.up && c->link.handshake_closed > 0 && !c->link.ever_up)
         return s_cut_short(c);
-    if (rc == 0 || rc == S_DEAD) {
-        c->counters.timeouts++;
-        /* Leave no request outstanding on the socket. */
-        lugri_client_reopen(c);
-        if (rc == S_DEAD || (c->link.ever_up && !c->link.up))
-            return lugri_client_fail(c, LUGRE_ETIMEOUT, NULL, LUGRE_STOPPED_ANSWERING, c->endpoint);
-        return lugri_client_fail(c, LUGRE_ETIMEOUT, NULL,
-                                 "no reply from %s after %d attempt%s of %d ms", c->endpoint,
-                                 retries + 1, retries ? "s" : "", timeout_ms);
-    }
+    c->counters.timeouts++;
+    /* Leave no request outstanding on the socket. */
+    lugri_client_reopen(c);
+    if (rc == S_DEAD || (c->link.ever_up && !c->link.up))
+        return lugri_client_fail(c, LUGRE_ETIMEOUT, NULL, LUGRE_STOPPED_ANSWERING, c->endpoint);
+    return lugri_client_fail(c, LUGRE_ETIMEOUT, NULL,
+                             "no reply from %s after %d attempt%s of %d ms", c->endpoint,
+                             retries + 1, retries ? "s" : "", timeout_ms);
+}
 
-    Lugre__V1__Reply *r = *reply;
-    if (r->error && r->error->code != LUGRE__V1__ERROR_CODE__OK) {
-        int code = lugre_err_from_wire((int)r->error->code);
-        c->err.code = code;
-        c->err.wire_code = (int)r->error->code;
-        c->err.current_step = r->error->current_step;
-        s_copy(c->err.field, sizeof c->err.field, r->error->field);
-        if (r->error->message && *r->error->message)
-            s_copy(c->err.message, sizeof c->err.message, r->error->message);
-        else
-            s_copy(c->err.message, sizeof c->err.message, lugre_strerror(code));
-        return code;
-    }
+int lugre_client_call(lugre_client *c, Lugre__V1__Request *req, Lugre__V1__Reply **reply)
+{
+    if (!c || !req || !reply)
+        return LUGRE_EINVAL;
+    *reply = NULL;
+    s_ok(c);
+    uint8_t *buf = NULL;
+    size_t len = 0;
+    int rc = s_pack(c, req, &buf, &len);
+    if (rc != LUGRE_OK)
+        return rc;
+    int timeout_ms, retries;
+    s_patience(c, &timeout_ms, &retries);
+    rc = s_attempts(c, req->request_id, buf, len, timeout_ms, retries, reply);
+    free(buf);
+    if (rc < 0)
+        return rc;
+    if (rc != 1)
+        return s_no_reply(c, rc, timeout_ms, retries);
+    const Lugre__V1__Reply *r = *reply;
+    if (r->error && r->error->code != LUGRE__V1__ERROR_CODE__OK)
+        return lugri_wire_error_from_msg(r->error, &c->err);
     if ((int)r->body_case != (int)req->body_case)
         return lugri_client_fail(c, LUGRE_EPROTO, NULL, "reply body %d does not answer request %d",
                                  (int)r->body_case, (int)req->body_case);

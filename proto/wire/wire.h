@@ -45,6 +45,11 @@ Lugre__V1__ErrorCode lugri_wire_code_from_err(int err);
  * daemon's). */
 int lugri_wire_err_from_code(int code);
 
+/* An error (code from e->code) as the Error message. */
+void lugri_wire_error_to_msg(const lugre_client_error *e, Lugre__V1__Error *m);
+/* The Error into *e (an empty message: lugre_strerror's); returns e->code. */
+int lugri_wire_error_from_msg(const Lugre__V1__Error *m, lugre_client_error *e);
+
 /* ---- state, inputs, outputs, metrics, events, solver (wire_sim.c) ----------------------- */
 
 void lugri_wire_state_to_msg(const lugre_state *s, Lugre__V1__State *m);

@@ -1,5 +1,8 @@
-/* wire_errors.c: the one table between lugre_err and lugre.v1's ErrorCode (wire.h). */
+/* wire_errors.c: the one table between lugre_err and lugre.v1's ErrorCode, and the Error
+ * message to and from lugre_client_error (wire.h). */
 #include <stddef.h>
+#include <stdio.h>
+#include <string.h>
 
 #include "lugre/error.h"
 #include "wire.h"
@@ -39,4 +42,27 @@ int lugri_wire_err_from_code(int code)
         if ((int)s_map[i].code == code)
             return s_map[i].err;
     return LUGRE_EPROTO;
+}
+
+/* ---- the Error message ------------------------------------------------------------------ */
+
+void lugri_wire_error_to_msg(const lugre_client_error *e, Lugre__V1__Error *m)
+{
+    lugre__v1__error__init(m);
+    m->code = lugri_wire_code_from_err(e->code);
+    m->message = (char *)e->message;
+    m->field = (char *)e->field;
+    m->current_step = e->current_step;
+}
+
+int lugri_wire_error_from_msg(const Lugre__V1__Error *m, lugre_client_error *e)
+{
+    memset(e, 0, sizeof *e);
+    e->code = lugri_wire_err_from_code((int)m->code);
+    e->wire_code = (int)m->code;
+    e->current_step = m->current_step;
+    snprintf(e->message, sizeof e->message, "%s",
+             m->message && m->message[0] ? m->message : lugre_strerror(e->code));
+    snprintf(e->field, sizeof e->field, "%s", m->field ? m->field : "");
+    return e->code;
 }
