@@ -907,7 +907,29 @@ static void test_fit_request_round_trip(void **state)
     for (int c = 0; c < LUGRE_FIT_NCOL; c++)
         assert_memory_equal(tr.col[c], col[c], sizeof col[c]);
     lugri_trace_free(&tr);
-    /* the daemon's refusals keep their fields and codes */
+    free(fs);
+    S_FREE(b);
+}
+
+/* The daemon's refusals of a Fit keep their codes, fields and texts. */
+static void test_fit_request_refusals(void **state)
+{
+    (void)state;
+    double t[3] = {0, 0.1, 0.2}, x[3] = {0, 1e-3, 2e-3};
+    Lugre__V1__FitColumn ct = LUGRE__V1__FIT_COLUMN__INIT, cx = LUGRE__V1__FIT_COLUMN__INIT;
+    ct.name = "t", ct.n_values = 3, ct.values = t;
+    cx.name = "x", cx.n_values = 3, cx.values = x;
+    Lugre__V1__FitColumn *cols[] = {&ct, &cx};
+    char *free_names[] = {"sigma0"};
+    Lugre__V1__Fit f = LUGRE__V1__FIT__INIT, *b = &f;
+    f.n_columns = 2, f.columns = cols, f.n_free = 1, f.free = free_names;
+    char err[320], field[96];
+    lugri_fit_spec *fs = calloc(1, sizeof *fs);
+    lugri_trace tr;
+    assert_int_equal(
+        lugri_wire_fit_spec_from_msg_checked(b, 60, fs, field, sizeof field, err, sizeof err),
+        LUGRE_OK);
+    assert_true(fs->max_seconds == 60); /* 0 asks for the daemon's limit */
     b->max_seconds = 100;
     memset(fs, 0, sizeof *fs);
     assert_int_equal(
@@ -915,15 +937,27 @@ static void test_fit_request_round_trip(void **state)
         LUGRE_ELIMIT);
     assert_string_equal(field, "max_seconds");
     assert_non_null(strstr(err, "--fit-max-seconds"));
-    b->columns[1]->values[2] = NAN;
+    b->n_free = 0;
+    assert_int_equal(
+        lugri_wire_fit_spec_from_msg_checked(b, 60, fs, field, sizeof field, err, sizeof err),
+        LUGRE_EINVAL);
+    assert_string_equal(field, "free");
+    assert_string_equal(err, "fit: no parameter to estimate");
+    x[2] = NAN;
     assert_int_equal(
         lugri_wire_fit_trace_from_msg_checked(b, &tr, field, sizeof field, err, sizeof err),
         LUGRE_EINVAL);
     assert_string_equal(field, "columns.x");
     assert_string_equal(err, "fit: column x, sample 2: nan is not a finite number");
     lugri_trace_free(&tr);
+    ct.n_values = 2;
+    assert_int_equal(
+        lugri_wire_fit_trace_from_msg_checked(b, &tr, field, sizeof field, err, sizeof err),
+        LUGRE_EINVAL);
+    assert_string_equal(field, "columns.t");
+    assert_string_equal(err, "fit: 2 samples, at least 3 needed");
+    lugri_trace_free(&tr);
     free(fs);
-    S_FREE(b);
 }
 
 int main(void)
@@ -947,6 +981,7 @@ int main(void)
         cmocka_unit_test(test_linearization_round_trip),
         cmocka_unit_test(test_fit_status_round_trip),
         cmocka_unit_test(test_fit_request_round_trip),
+        cmocka_unit_test(test_fit_request_refusals),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
