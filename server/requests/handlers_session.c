@@ -77,15 +77,17 @@ int lugri_h_hello(lugri_service *svc, lugri_call *call)
     if (!r || !l)
         return lugri_reply_nomem(call->rb);
     lugre__v1__hello_reply__init(r);
-    lugre__v1__limits__init(l);
     const lugre_server_config *c = &svc->cfg;
-    l->max_message_bytes = c->max_message_bytes;
-    l->max_sessions = c->max_sessions;
-    l->max_sessions_per_client = c->max_sessions_per_client;
-    l->max_steps_per_request = c->max_steps_per_request;
-    l->max_samples_per_batch = c->max_samples_per_batch;
-    l->default_ring_capacity = c->default_ring_capacity;
-    l->max_ring_capacity = c->max_ring_capacity;
+    const lugre_limits lim = {
+        .max_message_bytes = c->max_message_bytes,
+        .max_sessions = c->max_sessions,
+        .max_sessions_per_client = c->max_sessions_per_client,
+        .max_steps_per_request = c->max_steps_per_request,
+        .max_samples_per_batch = c->max_samples_per_batch,
+        .default_ring_capacity = c->default_ring_capacity,
+        .max_ring_capacity = c->max_ring_capacity,
+    };
+    lugri_wire_limits_to_msg(&lim, l);
     l->memory_limit_bytes = c->memory_limit; /* as resolved at start */
     l->memory_limit_per_client_bytes = c->memory_limit_per_client;
     r->major = LUGRI_WIRE_MAJOR;
@@ -385,7 +387,8 @@ int lugri_h_stats(lugri_service *svc, lugri_call *call)
     Lugre__V1__StatsReply *r = LUGRI_ARENA_NEW(call->arena, Lugre__V1__StatsReply);
     if (!r)
         return lugri_reply_nomem(call->rb);
-    lugre__v1__stats_reply__init(r);
+    lugre_stats st; /* what lugre_client_stats shows; the daemon's internals after it */
+    memset(&st, 0, sizeof st);
     uint64_t published = svc->stats.samples_published_gone, ring = 0;
     size_t cursor = 0;
     lugri_session *s;
@@ -393,48 +396,49 @@ int lugri_h_stats(lugri_service *svc, lugri_call *call)
         published += lugri_session_stream(s) ? lugri_session_stream(s)->published : 0;
         ring += lugri_session_ring_bytes(s);
     }
-    r->sessions = lugri_registry_count(svc->reg);
-    r->requests = svc->stats.requests;
-    r->steps = svc->stats.steps;
-    r->errors = svc->stats.errors;
-    r->uptime_s = (lugri_mono_ms() - svc->start_mono_ms) / 1e3;
-    r->samples_published = published;
-    r->sessions_created = svc->stats.sessions_created;
-    r->sessions_expired = svc->stats.sessions_expired;
-    r->bytes_in = svc->stats.bytes_in;
-    r->bytes_out = svc->stats.bytes_out;
-    r->ring_bytes = ring;
-    r->sessions_running = lugri_registry_active_count(svc->reg);
-    r->deadline_misses = svc->stats.deadline_misses;
+    st.sessions = lugri_registry_count(svc->reg);
+    st.requests = svc->stats.requests;
+    st.steps = svc->stats.steps;
+    st.errors = svc->stats.errors;
+    st.uptime_s = (lugri_mono_ms() - svc->start_mono_ms) / 1e3;
+    st.samples_published = published;
+    st.sessions_created = svc->stats.sessions_created;
+    st.sessions_expired = svc->stats.sessions_expired;
+    st.bytes_in = svc->stats.bytes_in;
+    st.bytes_out = svc->stats.bytes_out;
+    st.deadline_misses = svc->stats.deadline_misses;
     const lugri_conn_counts *cc = &svc->stats.conn;
-    r->connections_accepted = cc->accepted;
-    r->fd_limit_reached = cc->fd_limit_reached;
-    r->handshake_failures = cc->handshake_failures;
-    r->connections_closed = cc->disconnected;
-    r->connections_open =
+    st.connections_accepted = cc->accepted;
+    st.fd_limit_reached = cc->fd_limit_reached;
+    st.handshake_failures = cc->handshake_failures;
+    st.connections_closed = cc->disconnected;
+    st.connections_open =
         cc->accepted > cc->disconnected ? (uint32_t)(cc->accepted - cc->disconnected) : 0;
-    r->fd_limit = lugri_fd_limit_soft();
-    r->fds_open = lugri_fd_count();
+    st.fd_limit = lugri_fd_limit_soft();
+    st.fds_open = lugri_fd_count();
     lugri_retry_stats rs;
     lugri_retry_cache_stats(svc->retry, &rs);
-    r->retries_replayed = rs.replays + svc->stats.step_replays; /* both kinds of retry */
-    r->retry_cache_clients = rs.clients;
-    r->retry_cache_bytes = rs.memory;
-    r->state_write_errors = lugri_checkpoint_write_errors(svc->ckpt);
+    st.retries_replayed = rs.replays + svc->stats.step_replays; /* both kinds of retry */
+    st.state_write_errors = lugri_checkpoint_write_errors(svc->ckpt);
     lugri_budget_stats bs;
     lugri_budget_stats_get(svc->budget, &bs);
-    r->memory_limit_bytes = bs.limit;
-    r->memory_used_bytes = bs.used;
-    r->memory_largest_client_bytes = bs.largest_client;
-    r->memory_limit_per_client_bytes = bs.per_client;
-    r->memory_daemon_bytes = bs.daemon;
-    r->state_unsaved_sessions = lugri_checkpoint_unsaved(svc->ckpt, &svc->scope);
+    st.memory_limit_bytes = bs.limit;
+    st.memory_used_bytes = bs.used;
+    st.memory_largest_client_bytes = bs.largest_client;
+    st.memory_limit_per_client_bytes = bs.per_client;
+    st.memory_daemon_bytes = bs.daemon;
+    st.state_unsaved_sessions = lugri_checkpoint_unsaved(svc->ckpt, &svc->scope);
 #if defined(__GLIBC__) && (__GLIBC__ > 2 || __GLIBC_MINOR__ >= 33)
     /* growth of in_use is a leak or a cache; of held alone, the allocator's fragmentation */
     struct mallinfo2 mi = mallinfo2();
-    r->heap_in_use_bytes = mi.uordblks + mi.hblkhd;
-    r->heap_held_bytes = mi.arena + mi.hblkhd;
+    st.heap_in_use_bytes = mi.uordblks + mi.hblkhd;
+    st.heap_held_bytes = mi.arena + mi.hblkhd;
 #endif
+    lugri_wire_stats_to_msg(&st, r);
+    r->ring_bytes = ring;
+    r->sessions_running = lugri_registry_active_count(svc->reg);
+    r->retry_cache_clients = rs.clients;
+    r->retry_cache_bytes = rs.memory;
     call->rb->reply.body_case = LUGRE__V1__REPLY__BODY_STATS;
     call->rb->reply.stats = r;
     return LUGRE_OK;
