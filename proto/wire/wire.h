@@ -12,7 +12,8 @@
  *   _to_msg(core, msg, ...)   fills a message the caller owns (stack, the daemon's reply
  *                             arena); sub-messages and arrays are the caller's storage too,
  *                             passed in or held by a lugri_wire_<thing>_msg struct; strings
- *                             point into the core value (or static tables), never copied.
+ *                             point into the core value (or static tables; FitStatusReply's
+ *                             into the copy its struct holds).
  *   _from_msg(msg, core)      copies what a peer sent, as it is: a NULL sub-message gives
  *                             zeros (metrics: NaN for the undefined ones); the client reads
  *                             the daemon's replies so.
@@ -21,9 +22,12 @@
  *                             failure a negative lugre_err, `field` names the offending field
  *                             (prefix prepended) and `err` says why in one line.
  * Nothing here allocates except lugri_wire_assignments_to_msg (freed by
- * lugri_wire_params_free). tests/test_wire.c round-trips every conversion and checks that a
- * fully populated core value sets every field of its message (a field added to the .proto
- * without its conversion fails it). */
+ * lugri_wire_params_free). tests/test_wire.c round-trips every conversion through bytes
+ * (core -> msg -> core bit for bit; the Fit request into the daemon's spec and trace) and
+ * checks that a fully populated core value sets every field of its message, the requests
+ * the daemon reads field by field (Create, Step, Linearize) included: a field added to the
+ * .proto without its conversion fails it, unless the test names it as one the core type
+ * has no member for. */
 #ifndef LUGRI_WIRE_H
 #define LUGRI_WIRE_H
 
@@ -161,7 +165,8 @@ Lugre__V1__StepReply *lugri_wire_step_to_msg(const lugre_step_result *r, lugri_w
                                              Lugre__V1__Event **ev_ptr);
 /* Events into out->events (up to out->events_cap; the rest count as dropped). */
 void lugri_wire_step_from_msg(const Lugre__V1__StepReply *m, lugre_step_result *out);
-/* out's session_id, expected_step, count and inputs as a Step request; *inputs is storage. */
+/* The item's session_id, expected_step, count and inputs as a Step request; *inputs is
+ * storage. */
 void lugri_wire_step_request_to_msg(const lugre_batch_item *it, Lugre__V1__Step *m,
                                     Lugre__V1__Inputs *inputs);
 
