@@ -92,7 +92,7 @@ s_export_library(NAME client OBJECTS lugre_client lugre_clock lugre_wire lugre_p
 if(TARGET lugre_server)
   # the fit jobs carry the fit engine and the core's sensitivities (internal to lugre-sim)
   # lugred's "did you mean" (config.c) needs common's suggester, hidden by the version script
-  s_export_library(NAME server OBJECTS lugre_server lugre_fit lugre_sim lugre_clock lugre_wire lugre_proto
+  s_export_library(NAME server OBJECTS lugre_server lugre_fit lugre_sim lugre_clock lugre_wire lugre_wire_fit lugre_proto
                                        lugre_cert lugre_suggest
                    HEADERS server.h PUBLIC_DEPS sim
                    PRIVATE_DEPS PkgConfig::ZMQ PkgConfig::PROTOBUFC PkgConfig::SODIUM

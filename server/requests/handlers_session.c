@@ -77,15 +77,17 @@ int lugri_h_hello(lugri_service *svc, lugri_call *call)
     if (!r || !l)
         return lugri_reply_nomem(call->rb);
     lugre__v1__hello_reply__init(r);
-    lugre__v1__limits__init(l);
     const lugre_server_config *c = &svc->cfg;
-    l->max_message_bytes = c->max_message_bytes;
-    l->max_sessions = c->max_sessions;
-    l->max_sessions_per_client = c->max_sessions_per_client;
-    l->max_steps_per_request = c->max_steps_per_request;
-    l->max_samples_per_batch = c->max_samples_per_batch;
-    l->default_ring_capacity = c->default_ring_capacity;
-    l->max_ring_capacity = c->max_ring_capacity;
+    const lugre_limits lim = {
+        .max_message_bytes = c->max_message_bytes,
+        .max_sessions = c->max_sessions,
+        .max_sessions_per_client = c->max_sessions_per_client,
+        .max_steps_per_request = c->max_steps_per_request,
+        .max_samples_per_batch = c->max_samples_per_batch,
+        .default_ring_capacity = c->default_ring_capacity,
+        .max_ring_capacity = c->max_ring_capacity,
+    };
+    lugri_wire_limits_to_msg(&lim, l);
     l->memory_limit_bytes = c->memory_limit; /* as resolved at start */
     l->memory_limit_per_client_bytes = c->memory_limit_per_client;
     r->major = LUGRI_WIRE_MAJOR;
@@ -240,12 +242,12 @@ int lugri_h_create(lugri_service *svc, lugri_call *call)
     int rc = lugre_model_preset(&m, preset, err, sizeof err);
     if (rc != LUGRE_OK)
         return lugri_reply_fail(call->rb, rc, "preset", "%s", err);
-    rc = lugri_pb_apply_params(&m, c->params, c->n_params, LUGRI_PATCH_ALL, field, sizeof field,
-                               err, sizeof err);
+    rc = lugri_wire_params_from_msg_checked(c->params, c->n_params, LUGRI_WIRE_PATCH_ALL, &m, field,
+                                            sizeof field, err, sizeof err);
     if (rc != LUGRE_OK)
         return lugri_reply_fail(call->rb, rc, field, "%s", err);
     lugre_solver_opts opts;
-    rc = lugri_pb_to_solver(c->solver, &opts, field, sizeof field, err, sizeof err);
+    rc = lugri_wire_solver_from_msg_checked(c->solver, &opts, field, sizeof field, err, sizeof err);
     if (rc != LUGRE_OK)
         return lugri_reply_fail(call->rb, rc, field, "%s", err);
     lugri_session_opts so;
@@ -305,51 +307,73 @@ int lugri_h_list(lugri_service *svc, lugri_call *call)
 
 /* ---- Get -------------------------------------------------------------------------------- */
 
-static Lugre__V1__Counters *s_counters(lugri_arena *a, const lugri_session *s)
+static void s_counters(const lugri_session *s, lugre_counters *c)
 {
-    Lugre__V1__Counters *c = LUGRI_ARENA_NEW(a, Lugre__V1__Counters);
-    if (!c)
-        return NULL;
-    lugre__v1__counters__init(c);
     lugre_work w;
     lugre_sim_work(lugri_session_sim(s), &w);
-    c->steps = lugri_session_steps(s);
-    c->requests = lugri_session_requests(s);
-    c->errors = lugri_session_errors(s);
-    c->solver_steps = w.steps;
-    c->rhs_evals = w.rhs_evals;
-    c->jac_evals = w.jac_evals;
-    c->samples_published = lugri_session_stream(s) ? lugri_session_stream(s)->published : 0;
-    c->next_seq = lugri_session_next_seq(s);
-    c->deadline_misses = lugri_session_deadline_misses(s);
-    return c;
+    *c = (lugre_counters){
+        .steps = lugri_session_steps(s),
+        .requests = lugri_session_requests(s),
+        .errors = lugri_session_errors(s),
+        .solver_steps = w.steps,
+        .rhs_evals = w.rhs_evals,
+        .jac_evals = w.jac_evals,
+        .samples_published = lugri_session_stream(s) ? lugri_session_stream(s)->published : 0,
+        .next_seq = lugri_session_next_seq(s),
+        .deadline_misses = lugri_session_deadline_misses(s),
+    };
 }
+
+/* The Get reply's sub-messages, in one arena allocation. */
+typedef struct s_get_msg {
+    Lugre__V1__GetReply reply;
+    Lugre__V1__Inputs inputs;
+    Lugre__V1__State state;
+    Lugre__V1__Outputs outputs;
+    Lugre__V1__Metrics metrics;
+    Lugre__V1__Counters counters;
+    Lugre__V1__SolverSettings solver;
+} s_get_msg;
 
 int lugri_h_get(lugri_service *svc, lugri_call *call)
 {
     (void)svc;
     const lugri_session *s = call->session;
+    const lugre_sim *sim = lugri_session_sim(s);
     lugri_arena *a = call->arena;
-    Lugre__V1__GetReply *r = LUGRI_ARENA_NEW(a, Lugre__V1__GetReply);
-    if (!r)
+    size_t np = lugri_wire_params_count();
+    s_get_msg *g = LUGRI_ARENA_NEW(a, s_get_msg);
+    Lugre__V1__Param *p = lugri_arena_calloc(a, np, sizeof *p);
+    Lugre__V1__Param **pv = lugri_arena_calloc(a, np, sizeof *pv);
+    if (!g || !p || !pv)
         return lugri_reply_nomem(call->rb);
+    Lugre__V1__GetReply *r = &g->reply;
     lugre__v1__get_reply__init(r);
+    r->info = lugri_h_session_info(a, s);
     lugre_state st;
     lugre_outputs y;
     lugre_metrics m;
-    lugre_sim_state(lugri_session_sim(s), &st);
-    lugre_sim_outputs(lugri_session_sim(s), &y);
-    lugre_sim_metrics(lugri_session_sim(s), &m);
-    r->info = lugri_h_session_info(a, s);
-    r->params = lugri_pb_params(a, lugre_sim_model(lugri_session_sim(s)), &r->n_params);
-    r->inputs = lugri_pb_inputs(a, lugre_sim_inputs(lugri_session_sim(s)));
-    r->state = lugri_pb_state(a, &st);
-    r->outputs = lugri_pb_outputs(a, &y);
-    r->metrics = lugri_pb_metrics(a, &m);
-    r->counters = s_counters(a, s);
-    r->solver = lugri_pb_solver(a, lugre_sim_opts(lugri_session_sim(s)));
-    if (!r->info || !r->params || !r->inputs || !r->state || !r->outputs || !r->metrics ||
-        !r->counters || !r->solver)
+    lugre_counters k;
+    lugre_sim_state(sim, &st);
+    lugre_sim_outputs(sim, &y);
+    lugre_sim_metrics(sim, &m);
+    s_counters(s, &k);
+    lugri_wire_params_to_msg(lugre_sim_model(sim), p, pv);
+    lugri_wire_inputs_to_msg(lugre_sim_inputs(sim), &g->inputs);
+    lugri_wire_state_to_msg(&st, &g->state);
+    lugri_wire_outputs_to_msg(&y, &g->outputs);
+    lugri_wire_metrics_to_msg(&m, &g->metrics);
+    lugri_wire_counters_to_msg(&k, &g->counters);
+    lugri_wire_solver_to_msg(lugre_sim_opts(sim), &g->solver);
+    r->n_params = np;
+    r->params = pv;
+    r->inputs = &g->inputs;
+    r->state = &g->state;
+    r->outputs = &g->outputs;
+    r->metrics = &g->metrics;
+    r->counters = &g->counters;
+    r->solver = &g->solver;
+    if (!r->info)
         return lugri_reply_nomem(call->rb);
     call->rb->reply.body_case = LUGRE__V1__REPLY__BODY_GET;
     call->rb->reply.get = r;
@@ -363,7 +387,8 @@ int lugri_h_stats(lugri_service *svc, lugri_call *call)
     Lugre__V1__StatsReply *r = LUGRI_ARENA_NEW(call->arena, Lugre__V1__StatsReply);
     if (!r)
         return lugri_reply_nomem(call->rb);
-    lugre__v1__stats_reply__init(r);
+    lugre_stats st; /* what lugre_client_stats shows; the daemon's internals after it */
+    memset(&st, 0, sizeof st);
     uint64_t published = svc->stats.samples_published_gone, ring = 0;
     size_t cursor = 0;
     lugri_session *s;
@@ -371,48 +396,49 @@ int lugri_h_stats(lugri_service *svc, lugri_call *call)
         published += lugri_session_stream(s) ? lugri_session_stream(s)->published : 0;
         ring += lugri_session_ring_bytes(s);
     }
-    r->sessions = lugri_registry_count(svc->reg);
-    r->requests = svc->stats.requests;
-    r->steps = svc->stats.steps;
-    r->errors = svc->stats.errors;
-    r->uptime_s = (lugri_mono_ms() - svc->start_mono_ms) / 1e3;
-    r->samples_published = published;
-    r->sessions_created = svc->stats.sessions_created;
-    r->sessions_expired = svc->stats.sessions_expired;
-    r->bytes_in = svc->stats.bytes_in;
-    r->bytes_out = svc->stats.bytes_out;
-    r->ring_bytes = ring;
-    r->sessions_running = lugri_registry_active_count(svc->reg);
-    r->deadline_misses = svc->stats.deadline_misses;
+    st.sessions = lugri_registry_count(svc->reg);
+    st.requests = svc->stats.requests;
+    st.steps = svc->stats.steps;
+    st.errors = svc->stats.errors;
+    st.uptime_s = (lugri_mono_ms() - svc->start_mono_ms) / 1e3;
+    st.samples_published = published;
+    st.sessions_created = svc->stats.sessions_created;
+    st.sessions_expired = svc->stats.sessions_expired;
+    st.bytes_in = svc->stats.bytes_in;
+    st.bytes_out = svc->stats.bytes_out;
+    st.deadline_misses = svc->stats.deadline_misses;
     const lugri_conn_counts *cc = &svc->stats.conn;
-    r->connections_accepted = cc->accepted;
-    r->fd_limit_reached = cc->fd_limit_reached;
-    r->handshake_failures = cc->handshake_failures;
-    r->connections_closed = cc->disconnected;
-    r->connections_open =
+    st.connections_accepted = cc->accepted;
+    st.fd_limit_reached = cc->fd_limit_reached;
+    st.handshake_failures = cc->handshake_failures;
+    st.connections_closed = cc->disconnected;
+    st.connections_open =
         cc->accepted > cc->disconnected ? (uint32_t)(cc->accepted - cc->disconnected) : 0;
-    r->fd_limit = lugri_fd_limit_soft();
-    r->fds_open = lugri_fd_count();
+    st.fd_limit = lugri_fd_limit_soft();
+    st.fds_open = lugri_fd_count();
     lugri_retry_stats rs;
     lugri_retry_cache_stats(svc->retry, &rs);
-    r->retries_replayed = rs.replays + svc->stats.step_replays; /* both kinds of retry */
-    r->retry_cache_clients = rs.clients;
-    r->retry_cache_bytes = rs.memory;
-    r->state_write_errors = lugri_checkpoint_write_errors(svc->ckpt);
+    st.retries_replayed = rs.replays + svc->stats.step_replays; /* both kinds of retry */
+    st.state_write_errors = lugri_checkpoint_write_errors(svc->ckpt);
     lugri_budget_stats bs;
     lugri_budget_stats_get(svc->budget, &bs);
-    r->memory_limit_bytes = bs.limit;
-    r->memory_used_bytes = bs.used;
-    r->memory_largest_client_bytes = bs.largest_client;
-    r->memory_limit_per_client_bytes = bs.per_client;
-    r->memory_daemon_bytes = bs.daemon;
-    r->state_unsaved_sessions = lugri_checkpoint_unsaved(svc->ckpt, &svc->scope);
+    st.memory_limit_bytes = bs.limit;
+    st.memory_used_bytes = bs.used;
+    st.memory_largest_client_bytes = bs.largest_client;
+    st.memory_limit_per_client_bytes = bs.per_client;
+    st.memory_daemon_bytes = bs.daemon;
+    st.state_unsaved_sessions = lugri_checkpoint_unsaved(svc->ckpt, &svc->scope);
 #if defined(__GLIBC__) && (__GLIBC__ > 2 || __GLIBC_MINOR__ >= 33)
     /* growth of in_use is a leak or a cache; of held alone, the allocator's fragmentation */
     struct mallinfo2 mi = mallinfo2();
-    r->heap_in_use_bytes = mi.uordblks + mi.hblkhd;
-    r->heap_held_bytes = mi.arena + mi.hblkhd;
+    st.heap_in_use_bytes = mi.uordblks + mi.hblkhd;
+    st.heap_held_bytes = mi.arena + mi.hblkhd;
 #endif
+    lugri_wire_stats_to_msg(&st, r);
+    r->ring_bytes = ring;
+    r->sessions_running = lugri_registry_active_count(svc->reg);
+    r->retry_cache_clients = rs.clients;
+    r->retry_cache_bytes = rs.memory;
     call->rb->reply.body_case = LUGRE__V1__REPLY__BODY_STATS;
     call->rb->reply.stats = r;
     return LUGRE_OK;
