@@ -221,7 +221,7 @@ static int s_run_case(const char *server, const s_case *c, s_rec *rec, double *t
     o.timeout_ms = 5000;
     o.retries = 3;
     o.preset = c->preset;
-    o.dt = c->dt;
+    o.solver.dt = c->dt;
     o.mode = c->mode;
     o.rt_factor = c->factor;
     o.duration = c->duration;

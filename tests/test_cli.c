@@ -665,9 +665,10 @@ static void test_messages_daemon(void **state)
     snprintf(id, sizeof id, "%ld", strtol(r.out, NULL, 10));
     assert_non_null(strstr(r.err, "keeps no trace")); /* said at once, not at the plot */
     proc_result_free(&r);
-    /* --dt 0 is refused, not taken for the default */
+    /* --dt 0 is refused, not taken for the default (the core's bounds: test_solver_rows) */
     RUN(&r, "--server", s_daemon.rpc, "create", "--dt", "0");
-    s_expect_line(&r, 2, "lugre create: ", (const char *const[]){"--dt 0: must be > 0", NULL});
+    s_expect_line(
+        &r, 2, "lugre create: ", (const char *const[]){"--dt 0: must be in [1e-09, 1000]", NULL});
     proc_result_free(&r);
     /* an input given to `set` is named with the command that sets it, and that one works */
     RUN(&r, "--server", s_daemon.rpc, "set", id, "vp=0.5");

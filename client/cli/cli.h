@@ -10,6 +10,7 @@
 #include "json_writer.h"
 #include "numfmt.h"
 #include "opt.h"
+#include "opt_solver.h"
 #include "trace_csv.h"
 
 /* Exit codes of every command. */
@@ -101,19 +102,8 @@ int cli_model_set(lugre_model *m, const char *flag, const char *assignment, char
 int cli_model_check(const char *preset, const cli_list *set, lugre_model *out, char *err,
                     size_t errlen);
 
-/* Solver options shared by create, simulate and sweep. */
-typedef struct cli_solver_args {
-    double dt, rtol, atol, max_step, fixed_step;
-    uint64_t max_internal_steps;
-    const char *method;
-} cli_solver_args;
-
-#define CLI_MAX_INTERNAL_HELP                                                                      \
-    "most solver steps one communication step may take, stick/slip stops included (default "       \
-    "100000, at most the daemon's --max-internal-steps)"
-
-/* Fills o from the arguments (zero: server default); err on a bad method name. */
-int cli_solver_from_args(const cli_solver_args *a, lugre_solver_opts *o, char *err, size_t errlen);
+/* The solver options of create, simulate and sweep are common/opt_solver.h's rows
+ * (OPT_SOLVER_ROWS), filled into an opt_solver and sent with opt_solver_to(). */
 
 /* Number of steps of dt to reach time until. */
 uint64_t cli_steps_to(double until, double dt);

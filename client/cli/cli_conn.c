@@ -214,15 +214,22 @@ static const struct {
     {"state", "--state"},
     {"mode", "--realtime"},
     {"snapshot", "FILE"},
-    {"solver.max_internal_steps", "--max-internal-steps"},
-    {"solver.max_step", "--max-step"},
-    {"solver.fixed_step", "--fixed-step"},
-    {"solver.method", "--method"},
-    {"solver.dt", "--dt"},
-    {"solver.rtol", "--rtol"},
-    {"solver.atol", "--atol"},
-    {"solver", "--method, --dt, --rtol, --atol"}, /* after every solver.NAME: the first match */
-};
+}; /* the solver's fields: opt_solver_flag(), from the rows */
+
+/* The flag a user types for a request field, into out: 0, or -1 for none worth naming. */
+static int s_field_flag(const char *field, char *out, size_t len)
+{
+    if (opt_solver_flag(field, out, len) == 0)
+        return 0;
+    for (size_t i = 0; i < sizeof s_fields / sizeof s_fields[0]; i++) {
+        size_t n = strlen(s_fields[i].field);
+        if (strncmp(field, s_fields[i].field, n) == 0 && (field[n] == '\0' || field[n] == '.')) {
+            snprintf(out, len, "%s", s_fields[i].flag);
+            return 0;
+        }
+    }
+    return -1;
+}
 
 /* A request name the server puts first ("destroy: "), compared with spaces for '_'. */
 static size_t s_prefix(const char *msg, const char *what, const char *cmd)
@@ -269,13 +276,9 @@ int cli_fail(lugri_cli *cli, const char *cmd, const char *what, int rc)
         fprintf(stderr, "lugre %s: %s", cmd, text);
     else
         fprintf(stderr, "lugre %s: %s: %s", cmd, what, text);
-    for (size_t i = 0; from_server && *e->field && i < sizeof s_fields / sizeof s_fields[0]; i++)
-        if (strcmp(e->field, s_fields[i].field) == 0 ||
-            (strncmp(e->field, s_fields[i].field, strlen(s_fields[i].field)) == 0 &&
-             e->field[strlen(s_fields[i].field)] == '.')) {
-            fprintf(stderr, " (%s)", s_fields[i].flag);
-            break;
-        }
+    char flag[160];
+    if (from_server && *e->field && s_field_flag(e->field, flag, sizeof flag) == 0)
+        fprintf(stderr, " (%s)", flag);
     fputc('\n', stderr);
     return CLI_EXIT_FAIL;
 }

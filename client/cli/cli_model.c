@@ -1,4 +1,4 @@
-/* cli_model.c: checks of model and solver arguments before anything is sent, with the same
+/* cli_model.c: checks of model arguments before anything is sent, with the same
  * parameter table the server uses. */
 #include <math.h>
 #include <stdio.h>
@@ -44,55 +44,6 @@ int cli_model_check(const char *preset, const cli_list *set, lugre_model *out, c
         return rc;
     if (out)
         *out = m;
-    return LUGRE_OK;
-}
-
-int cli_solver_from_args(const cli_solver_args *a, lugre_solver_opts *o, char *err, size_t errlen)
-{
-    memset(o, 0, sizeof *o);
-    if (a->method) {
-        lugre_method m;
-        if (lugre_method_from_name(a->method, &m) != LUGRE_OK) {
-            const char *names[LUGRE_METHOD_COUNT];
-            for (int i = 0; i < LUGRE_METHOD_COUNT; i++)
-                names[i] = lugre_method_name((lugre_method)i);
-            const char *near = suggest_best(a->method, names, LUGRE_METHOD_COUNT);
-            snprintf(err, errlen, "--method %s: want", a->method);
-            for (int i = 0; i < LUGRE_METHOD_COUNT; i++) {
-                size_t used = strlen(err);
-                snprintf(err + used, errlen - used, "%s %s",
-                         i == 0                        ? ""
-                         : i + 1 == LUGRE_METHOD_COUNT ? " or"
-                                                       : ",",
-                         names[i]);
-            }
-            if (near) {
-                size_t used = strlen(err);
-                snprintf(err + used, errlen - used, "; did you mean '%s'?", near);
-            }
-            return LUGRE_EINVAL;
-        }
-        o->method = m;
-    }
-    struct {
-        const char *name;
-        double v;
-    } pos[] = {{"dt", a->dt},
-               {"rtol", a->rtol},
-               {"atol", a->atol},
-               {"max-step", a->max_step},
-               {"fixed-step", a->fixed_step}};
-    for (size_t i = 0; i < sizeof pos / sizeof pos[0]; i++)
-        if (pos[i].v < 0) {
-            snprintf(err, errlen, "--%s: must be positive", pos[i].name);
-            return LUGRE_EINVAL;
-        }
-    o->dt = a->dt;
-    o->rtol = a->rtol;
-    o->atol = a->atol;
-    o->max_step = a->max_step;
-    o->fixed_step = a->fixed_step;
-    o->max_internal_steps = (long)a->max_internal_steps;
     return LUGRE_OK;
 }
 

@@ -143,7 +143,7 @@ int main(int argc, char **argv)
     ctl_common c;
     ctl_common_defaults(&c, prog.name);
     c.loop.preset = "canudas1995";
-    c.loop.dt = 0.001;
+    c.loop.solver.dt = 0.001;
     c.loop.duration = 20;
     int rc = ctl_parse(&prog, &c, argc, argv);
     if (rc != CTL_EXIT_OK || c.help)

@@ -9,85 +9,82 @@
 
 /* ---- create ----------------------------------------------------------------------------- */
 
-int cmd_create(lugri_cli *cli, int argc, char **argv)
+/* The command line of create, as its table fills it. */
+typedef struct s_create_args {
+    const char *preset, *label;
+    cli_list set;
+    opt_solver sa;
+    double realtime;
+    uint64_t decimation, batch, ring, idle;
+    int stream, shared, json;
+} s_create_args;
+
+/* The table, --help and every check before connecting, then the request's options in co;
+ * -1 to go on, else the exit code. */
+static int s_create_parse(s_create_args *a, lugre_create_opts *co, int argc, char **argv)
 {
-    const char *preset = NULL, *label = NULL;
-    cli_list set = {0};
-    cli_solver_args sa = {0};
-    double realtime = 0;
-    uint64_t decimation = 0, batch = 0, ring = 0, idle = 0;
-    int stream = 0, shared = 0, json = 0;
     cli_opt opts[] = {
-        {ROW_STR("preset", &preset, "NAME", "preset to start from (default paper-fig4)")},
-        {ROW_LIST("set", &set, "NAME=VALUE", "parameter override on the preset")},
-        {ROW_DBL("dt", &sa.dt, "S", "communication step (server default 0.01)")},
-        {ROW_STR("method", &sa.method, "M", "bdf, dopri5, dirk or rk4 (default bdf)")},
-        {ROW_DBL("rtol", &sa.rtol, "R", "relative tolerance")},
-        {ROW_DBL("atol", &sa.atol, "A", "absolute tolerance")},
-        {ROW_DBL("max-step", &sa.max_step, "S", "largest internal step")},
-        {ROW_DBL("fixed-step", &sa.fixed_step, "S", "rk4 internal step")},
-        {ROW_UINT("max-internal-steps", &sa.max_internal_steps, "N", CLI_MAX_INTERNAL_HELP),
-         ROW_RANGE(1, 1000000000)},
-        {ROW_STR("label", &label, "TEXT", "free-text label")},
-        {ROW_DBL("realtime", &realtime, "FACTOR",
+        {ROW_STR("preset", &a->preset, "NAME", "preset to start from (default paper-fig4)")},
+        {ROW_LIST("set", &a->set, "NAME=VALUE", "parameter override on the preset")},
+        OPT_SOLVER_ROWS(&a->sa, OPT_SOLVER_DT_DEFAULT),
+        {ROW_STR("label", &a->label, "TEXT", "free-text label")},
+        {ROW_DBL("realtime", &a->realtime, "FACTOR",
                  "advance on the server's clock at this real-time factor"),
          ROW_POSITIVE},
-        {ROW_FLAG("stream", &stream, "publish the trace on the stream")},
-        {ROW_UINT("decimation", &decimation, "N", "publish every N-th step"),
+        {ROW_FLAG("stream", &a->stream, "publish the trace on the stream")},
+        {ROW_UINT("decimation", &a->decimation, "N", "publish every N-th step"),
          ROW_RANGE(0, UINT32_MAX)},
-        {ROW_UINT("batch", &batch, "N", "samples per stream message"), ROW_RANGE(0, UINT32_MAX)},
-        {ROW_UINT("ring", &ring, "N", "trace samples kept for ReadTrace"),
+        {ROW_UINT("batch", &a->batch, "N", "samples per stream message"), ROW_RANGE(0, UINT32_MAX)},
+        {ROW_UINT("ring", &a->ring, "N", "trace samples kept for ReadTrace"),
          ROW_RANGE(0, UINT32_MAX)},
-        {ROW_FLAG("shared", &shared, "let other controller keys drive it")},
-        {ROW_UINT("idle", &idle, "S", "expire after this many seconds unused"),
+        {ROW_FLAG("shared", &a->shared, "let other controller keys drive it")},
+        {ROW_UINT("idle", &a->idle, "S", "expire after this many seconds unused"),
          ROW_RANGE(0, UINT32_MAX)},
-        {ROW_FLAG("json", &json, "print the session as JSON")},
+        {ROW_FLAG("json", &a->json, "print the session as JSON")},
         OPT_ROW_END};
     cli_spec spec = CLI_SPEC("lugre create", "", "Creates a session and prints its id.", 0, 0);
     char *pos[CLI_MAXPOS];
     int npos;
     int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);
     char err[512];
+    if (rc < 0 && cli_model_check(a->preset, &a->set, NULL, err, sizeof err) != LUGRE_OK)
+        rc = cli_usage(&spec, "%s", err);
+    lugre_create_opts_init(co);
+    opt_solver_to(&a->sa, &co->solver);
+    co->preset = a->preset;
+    co->set = a->set.v;
+    co->n_set = a->set.n;
+    co->label = a->label;
+    co->mode = opt_given(opts, "realtime") ? LUGRE_MODE_REALTIME : LUGRE_MODE_LOCKSTEP;
+    co->realtime_factor = a->realtime;
+    co->stream = a->stream;
+    co->decimation = (uint32_t)a->decimation;
+    co->batch_samples = (uint32_t)a->batch;
+    co->ring_capacity = (uint32_t)a->ring;
+    co->shared = a->shared;
+    co->idle_timeout_s = (uint32_t)a->idle;
+    return rc;
+}
+
+int cmd_create(lugri_cli *cli, int argc, char **argv)
+{
+    s_create_args a = {0};
     lugre_create_opts co;
-    lugre_create_opts_init(&co);
-    if (rc < 0 && cli_model_check(preset, &set, NULL, err, sizeof err) != LUGRE_OK)
-        rc = cli_usage(&spec, "%s", err);
-    if (rc < 0 && opt_given(opts, "dt") && !(sa.dt > 0)) /* 0 would mean the default */
-        rc = cli_usage(&spec, "--dt %g: must be > 0 (leave --dt out for the server's 0.01 s)",
-                       sa.dt);
-    if (rc < 0 && cli_solver_from_args(&sa, &co.solver, err, sizeof err) != LUGRE_OK)
-        rc = cli_usage(&spec, "%s", err);
-    int go = 0;
-    if (rc < 0) {
-        rc = cli_connect(cli, "create");
-        go = rc == CLI_EXIT_OK;
-    }
-    if (go) {
-        co.preset = preset;
-        co.set = set.v;
-        co.n_set = set.n;
-        co.label = label;
-        co.mode = opt_given(opts, "realtime") ? LUGRE_MODE_REALTIME : LUGRE_MODE_LOCKSTEP;
-        co.realtime_factor = realtime;
-        co.stream = stream;
-        co.decimation = (uint32_t)decimation;
-        co.batch_samples = (uint32_t)batch;
-        co.ring_capacity = (uint32_t)ring;
-        co.shared = shared;
-        co.idle_timeout_s = (uint32_t)idle;
+    int rc = s_create_parse(&a, &co, argc, argv);
+    if (rc < 0 && (rc = cli_connect(cli, "create")) == CLI_EXIT_OK) {
         lugre_session_info info;
         int e = lugre_client_create(cli->client, &co, &info);
         if (e != LUGRE_OK)
             rc = cli_fail(cli, "create", "create", e);
         else
-            cli_print_new_session(&info, json);
-        if (e == LUGRE_OK && !stream && !ring) /* said now, not when a plot finds nothing */
+            cli_print_new_session(&info, a.json);
+        if (e == LUGRE_OK && !a.stream && !a.ring) /* said now, not when a plot finds nothing */
             fprintf(stderr,
                     "lugre create: session %u keeps no trace: lugre trace and lugre plot need "
                     "--ring N or --stream\n",
                     (unsigned)info.id);
     }
-    cli_list_free(&set);
+    cli_list_free(&a.set);
     return rc;
 }
 

@@ -64,7 +64,7 @@ static void s_print_metrics_text(const lugre_metrics *m)
 typedef struct s_args {
     const char *preset, *csv;
     cli_list set; /* owned: freed once the session is created */
-    cli_solver_args sa;
+    opt_solver sa;
     double until;
     int metrics, json, quiet, units;
     int csv_stdout; /* --csv - */
@@ -80,15 +80,7 @@ static int s_parse(s_args *a, int argc, char **argv)
         {ROW_LIST("set", &a->set, "NAME=VALUE", "parameter override on the preset")},
         {ROW_DBL("until", &a->until, "T", "simulated time to reach [s]"), ROW_POSITIVE,
          ROW_REQUIRED},
-        {ROW_DBL("dt", &a->sa.dt, "DT", "communication step, one sample each (default 0.01)"),
-         ROW_POSITIVE},
-        {ROW_STR("method", &a->sa.method, "M", "bdf (default), dopri5, dirk or rk4")},
-        {ROW_DBL("rtol", &a->sa.rtol, "R", "relative tolerance (default 1e-6)")},
-        {ROW_DBL("atol", &a->sa.atol, "A", "absolute tolerance (default 1e-10)")},
-        {ROW_DBL("max-step", &a->sa.max_step, "S", "largest internal step")},
-        {ROW_DBL("fixed-step", &a->sa.fixed_step, "S", "rk4 internal step (default dt)")},
-        {ROW_UINT("max-internal-steps", &a->sa.max_internal_steps, "N", CLI_MAX_INTERNAL_HELP),
-         ROW_RANGE(1, 1000000000)},
+        OPT_SOLVER_ROWS(&a->sa, OPT_SOLVER_DT_DEFAULT),
         {ROW_STR("csv", &a->csv, "FILE",
                  "write the trace: header t,x,v,z,l,F,vp,u, a row at t = 0, then one row per step "
                  "('-': stdout)")},
@@ -115,8 +107,7 @@ static int s_parse(s_args *a, int argc, char **argv)
         rc = cli_usage(&spec, "--preset NAME is required (see 'lugre params')");
     if (rc < 0 && cli_model_check(a->preset, &a->set, NULL, err, sizeof err) != LUGRE_OK)
         rc = cli_usage(&spec, "%s", err);
-    if (rc < 0 && cli_solver_from_args(&a->sa, &a->co.solver, err, sizeof err) != LUGRE_OK)
-        rc = cli_usage(&spec, "%s", err);
+    opt_solver_to(&a->sa, &a->co.solver);
     a->csv_stdout = a->csv && strcmp(a->csv, "-") == 0;
     if (rc < 0 && a->csv_stdout && (a->metrics || a->json))
         rc = cli_usage(&spec, "--csv - writes to stdout: give --csv FILE with --metrics/--json");

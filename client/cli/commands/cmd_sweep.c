@@ -98,8 +98,9 @@ static const char *s_getenv(void *arg, const char *name)
     return getenv(name);
 }
 
-/* The identity line of a shard file (sweep_files.h): everything that decides the rows. */
-static void s_identity(FILE *f, const s_sweep *w, const cli_solver_args *sa)
+/* The identity line of a shard file (sweep_files.h): everything that decides the rows, the
+ * solver options among them (those left to the daemon's defaults are left out). */
+static void s_identity(FILE *f, const s_sweep *w)
 {
     fprintf(f, SWEEP_ID_PREFIX "shard=%llu/%llu points=%llu grid=lugre %s --preset ",
             (unsigned long long)w->shard, (unsigned long long)w->shards,
@@ -112,17 +113,25 @@ static void s_identity(FILE *f, const s_sweep *w, const cli_solver_args *sa)
             fputc(*p == '\n' || *p == '\r' ? ' ' : *p, f);
     }
     for (size_t k = 0; k < w->n_vary; k++)
-        fprintf(f, " --vary %s=%.17g:%.17g:%llu", w->vary[k].name, w->vary[k].start,
-                w->vary[k].stop, (unsigned long long)w->vary[k].count);
-    fprintf(f, " --until %.17g", w->until);
-    if (sa->dt > 0)
-        fprintf(f, " --dt %.17g", sa->dt);
-    if (sa->method)
-        fprintf(f, " --method %s", sa->method);
-    if (sa->rtol > 0)
-        fprintf(f, " --rtol %.17g", sa->rtol);
-    if (sa->atol > 0)
-        fprintf(f, " --atol %.17g", sa->atol);
+        fprintf(f, " --vary %s=%s:%s:%llu", w->vary[k].name, NUM_STR(w->vary[k].start),
+                NUM_STR(w->vary[k].stop), (unsigned long long)w->vary[k].count);
+    fprintf(f, " --until %s", NUM_STR(w->until));
+    const lugre_solver_opts *o = &w->solver;
+    if (o->dt > 0)
+        fprintf(f, " --dt %s", NUM_STR(o->dt));
+    if (o->method != LUGRE_METHOD_BDF)
+        fprintf(f, " --method %s", lugre_method_name(o->method));
+    const struct {
+        const char *flag;
+        double v;
+    } num[] = {{"rtol", o->rtol},
+               {"atol", o->atol},
+               {"max-step", o->max_step},
+               {"fixed-step", o->fixed_step},
+               {"max-internal-steps", (double)o->max_internal_steps}};
+    for (size_t i = 0; i < sizeof num / sizeof num[0]; i++)
+        if (num[i].v > 0)
+            fprintf(f, " --%s %s", num[i].flag, NUM_STR(num[i].v));
     fputc('\n', f);
 }
 
@@ -362,7 +371,7 @@ static int s_run_point(lugri_cli *cli, s_sweep *w, uint64_t index)
 /* The command line as the option table fills it, kept apart from the sweep it describes. */
 typedef struct s_args {
     cli_list set, vary;
-    cli_solver_args sa;
+    opt_solver sa;
     const char *preset, *shard, *out_dir, *gather;
     int json, csv, quiet;
     double until;
@@ -403,8 +412,7 @@ static int s_check_args(const cli_spec *spec, s_args *a, s_sweep *w, shard_choic
         rc = cli_usage(spec, "give --json or --csv, not both");
     if (rc < 0 && cli_model_check(a->preset, &a->set, NULL, err, sizeof err) != LUGRE_OK)
         rc = cli_usage(spec, "%s", err);
-    if (rc < 0 && cli_solver_from_args(&a->sa, &w->solver, err, sizeof err) != LUGRE_OK)
-        rc = cli_usage(spec, "%s", err);
+    opt_solver_to(&a->sa, &w->solver);
     rc = s_parse_grid(spec, &a->vary, w, rc);
     if (rc < 0 && a->out_dir && a->json)
         rc = cli_usage(spec, "--out-dir writes CSV: leave out --json");
@@ -423,10 +431,7 @@ static int s_parse_args(s_args *a, s_sweep *w, shard_choice *sc, int argc, char 
                   "COUNT evenly spaced values from START to STOP; several --vary make a grid")},
         {ROW_DBL("until", &a->until, "T", "simulated time of each run [s]"), ROW_POSITIVE,
          ROW_REQUIRED},
-        {ROW_DBL("dt", &a->sa.dt, "DT", "communication step (default 0.01)"), ROW_POSITIVE},
-        {ROW_STR("method", &a->sa.method, "M", "bdf (default), dopri5, dirk or rk4")},
-        {ROW_DBL("rtol", &a->sa.rtol, "R", "relative tolerance")},
-        {ROW_DBL("atol", &a->sa.atol, "A", "absolute tolerance")},
+        OPT_SOLVER_ROWS(&a->sa, OPT_SOLVER_DT_DEFAULT),
         {ROW_FLAG("json", &a->json, "one JSON object per point (JSON lines)")},
         {ROW_FLAG("csv", &a->csv, "CSV with a header line (the default)")},
         {ROW_STR("shard", &a->shard, "I/N",
@@ -553,7 +558,7 @@ int cmd_sweep(lugri_cli *cli, int argc, char **argv)
     }
     s_start(&w, &a, &sc, a.out_dir ? file.f : stdout);
     if (a.out_dir)
-        s_identity(w.out, &w, &a.sa);
+        s_identity(w.out, &w);
     s_header(&w);
     cli_interrupt_on(); /* Ctrl-C: the point's session destroyed, the rows so far kept */
     rc = s_run_points(cli, &w);

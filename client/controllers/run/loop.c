@@ -33,10 +33,13 @@ static const char *s_flag_of(const char *field)
 {
     static const struct {
         const char *field, *flag;
-    } map[] = {{"preset", "--preset"},   {"params", "--set"},
-               {"label", "--label"},     {"solver", "--method, --dt"},
-               {"mode", "--mode"},       {"realtime_factor", "--rt-factor"},
-               {"inputs", "the inputs"}, {"count", "--dt"}};
+    } map[] = {{"preset", "--preset"},
+               {"params", "--set"},
+               {"label", "--label"},
+               {"mode", "--mode"},
+               {"realtime_factor", "--rt-factor"},
+               {"inputs", "the inputs"},
+               {"count", "--dt"}};
     for (size_t i = 0; i < sizeof map / sizeof map[0]; i++) {
         size_t n = strlen(map[i].field);
         if (strncmp(field, map[i].field, n) == 0 && (field[n] == '\0' || field[n] == '.'))
@@ -52,7 +55,12 @@ int ctl_loop_fail(ctl_loop *L, const char *what, int rc, char *err, size_t errle
         L->gone = 1;
     int from_server = e && e->code == rc && *e->message;
     const char *msg = from_server ? e->message : lugre_strerror(rc);
-    const char *flag = from_server && *e->field ? s_flag_of(e->field) : NULL;
+    char solver_flag[160]; /* the solver's fields: their options from the rows */
+    const char *flag = NULL;
+    if (from_server && *e->field)
+        flag = opt_solver_flag(e->field, solver_flag, sizeof solver_flag) == 0
+                   ? solver_flag
+                   : s_flag_of(e->field);
     if (flag)
         snprintf(err, errlen, "%s: %s (%s)", what, msg, flag);
     else
@@ -122,11 +130,7 @@ static int s_create(ctl_loop *L, char *err, size_t errlen)
     co.preset = o->preset;
     co.set = set;
     co.n_set = n;
-    co.solver.dt = o->dt;
-    if (o->method && lugre_method_from_name(o->method, &co.solver.method) != LUGRE_OK) {
-        snprintf(err, errlen, "--method %s: not a method (bdf, dopri5, dirk, rk4)", o->method);
-        return LUGRE_EINVAL;
-    }
+    opt_solver_to(&o->solver, &co.solver);
     co.mode = o->mode;
     co.realtime_factor = o->mode == LUGRE_MODE_REALTIME ? o->rt_factor : 0;
     co.stream = 1;                                             /* a monitor can watch either mode */

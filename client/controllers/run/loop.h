@@ -18,6 +18,7 @@
 
 #include "control.h"
 #include "lugre/client.h"
+#include "opt_solver.h"
 
 #define CTL_MAX_SET 32
 
@@ -31,8 +32,8 @@ typedef struct ctl_loop_opts {
     const char *preset;
     const char *set[CTL_MAX_SET]; /* "name=value" on the preset, after the loop's vp=0 u=0 */
     size_t n_set;
-    double dt;          /* communication step [s] */
-    const char *method; /* NULL: the server's default */
+    opt_solver solver; /* the solver rows (opt_solver.h): dt the program's default, the
+                          other fields zero for the server's */
     lugre_mode mode;
     double rt_factor;  /* real time: simulated seconds per wall second */
     double duration;   /* stop at this session time at the latest [s] */

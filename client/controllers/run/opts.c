@@ -4,6 +4,7 @@
 #include <string.h>
 
 #include "lugre/sim.h"
+#include "numfmt.h"
 #include "opts.h"
 #include "suggest.h"
 
@@ -18,7 +19,7 @@ void ctl_common_defaults(ctl_common *c, const char *prog)
     c->loop.server = "tcp://127.0.0.1:5555";
     c->loop.timeout_ms = 5000;
     c->loop.retries = 3;
-    c->loop.dt = 0.01;
+    c->loop.solver.dt = 0.01;
     c->loop.mode = LUGRE_MODE_LOCKSTEP;
     c->loop.rt_factor = 1.0;
     c->loop.duration = 60;
@@ -34,12 +35,12 @@ typedef struct s_common_rows {
     char dt[32], duration[32];
 } s_common_rows;
 
-#define S_NCOMMON 25
+#define S_NCOMMON 30
 
 static void s_common_table(ctl_common *c, s_common_rows *x, opt_row *r)
 {
     ctl_loop_opts *o = &c->loop;
-    snprintf(x->dt, sizeof x->dt, "%g", o->dt);
+    snprintf(x->dt, sizeof x->dt, "%s", NUM_STR(o->solver.dt));
     snprintf(x->duration, sizeof x->duration, "%g", o->duration);
     x->mode = o->mode == LUGRE_MODE_REALTIME;
     const opt_row rows[S_NCOMMON] = {
@@ -73,10 +74,7 @@ static void s_common_table(ctl_common *c, s_common_rows *x, opt_row *r)
         {ROW_STR("preset", &o->preset, "NAME", "model preset of the session"),
          ROW_FLAGS(OPT_SHOW_DEF), .def = o->preset},
         {ROW_LIST("set", &x->set, "NAME=VALUE", "parameter override on the preset")},
-        {ROW_DBL("dt", &o->dt, "S", "communication step: the controller decides once per step"),
-         ROW_FLAGS(OPT_BOUNDED | OPT_MIN_OPEN | OPT_SHOW_DEF), .max = HUGE_VAL, .def = x->dt},
-        {ROW_STR("method", &o->method, "M",
-                 "solver: bdf, dopri5, dirk or rk4 (default: the server's, bdf)")},
+        OPT_SOLVER_ROWS(&o->solver, x->dt),
         {ROW_ENUM("mode", &x->mode, s_modes, "MODE",
                   "lockstep (default): step, read, decide; realtime: the session runs on the "
                   "server's clock, the loop follows its stream and sets the inputs")},
@@ -116,9 +114,6 @@ static int s_check(const opt_spec *spec, ctl_common *c, s_common_rows *x)
             return opt_usage(spec, "%s", why);
         o->set[o->n_set++] = x->set.v[i];
     }
-    lugre_method mth;
-    if (o->method && lugre_method_from_name(o->method, &mth) != LUGRE_OK)
-        return opt_usage(spec, "--method %s: want bdf, dopri5, dirk or rk4", o->method);
     o->mode = x->mode ? LUGRE_MODE_REALTIME : LUGRE_MODE_LOCKSTEP;
     return OPT_OK;
 }
