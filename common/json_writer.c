@@ -48,6 +48,13 @@ void jw_init(jw *w, FILE *f)
     w->depth = 0;
     w->count[0] = 0;
     w->digits = 0;
+    w->inline_value = 0;
+}
+
+void jw_init_inline(jw *w, FILE *f)
+{
+    jw_init(w, f);
+    w->inline_value = 1;
 }
 
 /* The comma and the key in front of every member. */
@@ -86,7 +93,7 @@ void jw_end(jw *w, char close)
     fputc(close, w->f);
     if (w->depth > 0)
         w->depth--;
-    if (w->depth == 0)
+    if (w->depth == 0 && !w->inline_value)
         fputc('\n', w->f);
 }
 
@@ -105,6 +112,12 @@ void jw_u64(jw *w, const char *key, uint64_t v)
 {
     s_member(w, key);
     fprintf(w->f, "%llu", (unsigned long long)v);
+}
+
+void jw_i64(jw *w, const char *key, int64_t v)
+{
+    s_member(w, key);
+    fprintf(w->f, "%lld", (long long)v);
 }
 
 void jw_bool(jw *w, const char *key, int v)

@@ -28,8 +28,8 @@ extern const char *const opt_solver_methods[];
 /* The rows, bound to the opt_solver *s; dt_def is the text of the program's default dt
  * (OPT_SOLVER_DT_DEFAULT, or a controller's own), shown in --help. */
 #define OPT_SOLVER_ROWS(s, dt_def)                                                                 \
-    {ROW_DBL("dt", &(s)->dt, "S", "communication step [s]: the inputs are held over it, one "      \
-                                  "sample each"),                                                  \
+    {ROW_DBL("dt", &(s)->dt, "S",                                                                  \
+             "communication step [s]: the inputs are held over it, one sample each"),              \
      ROW_DEF(dt_def), .flags = OPT_BOUNDED | OPT_SHOW_DEF, .min = 1e-9, .max = 1e3},               \
         {ROW_ENUM("method", &(s)->method, opt_solver_methods, "M",                                 \
                   "solver: bdf, dopri5, dirk or rk4 (default bdf)")},                              \

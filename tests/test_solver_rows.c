@@ -65,9 +65,9 @@ static void test_bounds_are_the_core_s(void **state)
 {
     (void)state;
     const char *names[] = {"dt", "rtol", "atol"};
-    const char *probes[] = {"-1",   "0",     "1e-300", "1e-15", "1e-14", "1e-10", "9e-10",
-                            "1e-9", "1e-6",  "0.01",   "0.5",   "0.999", "1",     "1.5",
-                            "999",  "1000",  "1001",   "1e9"};
+    const char *probes[] = {"-1",    "0",    "1e-300", "1e-15", "1e-14", "1e-10",
+                            "9e-10", "1e-9", "1e-6",   "0.01",  "0.5",   "0.999",
+                            "1",     "1.5",  "999",    "1000",  "1001",  "1e9"};
     for (size_t i = 0; i < sizeof names / sizeof names[0]; i++)
         for (size_t k = 0; k < sizeof probes / sizeof probes[0]; k++) {
             double v = strtod(probes[k], NULL);
@@ -118,15 +118,15 @@ static void test_defaults_are_the_core_s(void **state)
     s_expect_default(rows, "rtol", d.rtol);
     s_expect_default(rows, "atol", d.atol);
     s_expect_default(rows, "max-internal-steps", (double)d.max_internal_steps);
-    assert_non_null(strstr(opt_find(rows, "method")->help,
-                           "(default bdf)")); /* lugre_method_name(d.method) */
+    assert_non_null(
+        strstr(opt_find(rows, "method")->help, "(default bdf)")); /* lugre_method_name(d.method) */
     assert_string_equal(lugre_method_name(d.method), "bdf");
     /* nothing given: zero fields, the daemon's defaults */
     lugre_solver_opts o;
     opt_solver none = {0};
     opt_solver_to(&none, &o);
-    assert_true(o.dt == 0 && o.rtol == 0 && o.atol == 0 && o.max_step == 0 &&
-                o.fixed_step == 0 && o.max_internal_steps == 0 && o.method == LUGRE_METHOD_BDF);
+    assert_true(o.dt == 0 && o.rtol == 0 && o.atol == 0 && o.max_step == 0 && o.fixed_step == 0 &&
+                o.max_internal_steps == 0 && o.method == LUGRE_METHOD_BDF);
 }
 
 static void test_flag_of_field(void **state)
@@ -159,10 +159,10 @@ static const char *const *s_prog_args(int i, const char **path)
                                            "0.05",     "--quiet",  NULL};
     static const char *const sweep[] = {"sweep",   "--preset", "paper-fig4", "--vary", "k=1:2:2",
                                         "--until", "0.05",     "--quiet",    NULL};
-    static const char *const dwell[] = {"--embed", "--stations", "0.001:0.01", "--duration",
-                                        "0.05",    NULL};
-    static const char *const position[] = {"--embed", "--target", "0.001", "--duration", "0.05",
-                                           NULL};
+    static const char *const dwell[] = {"--embed",    "--stations", "0.001:0.01",
+                                        "--duration", "0.05",       NULL};
+    static const char *const position[] = {"--embed",    "--target", "0.001",
+                                           "--duration", "0.05",     NULL};
     const char *const *v[S_NPROG] = {create, simulate, sweep, dwell, position};
     const char *p[S_NPROG] = {LUGRE_PATH, LUGRE_PATH, LUGRE_PATH, LUGRE_DWELL_PATH,
                               LUGRE_POSITION_PATH};
@@ -265,8 +265,8 @@ static void s_help_row(const char *help, const char *name, char *out, size_t len
 static void test_same_help(void **state)
 {
     (void)state;
-    const char *rows[] = {"dt", "method", "rtol", "atol", "max-step", "fixed-step",
-                          "max-internal-steps"};
+    const char *rows[] = {
+        "dt", "method", "rtol", "atol", "max-step", "fixed-step", "max-internal-steps"};
     char *help[S_NPROG];
     for (int i = 0; i < S_NPROG; i++) {
         proc_result r;
@@ -297,10 +297,19 @@ static void test_same_help(void **state)
 static void test_same_good_values(void **state)
 {
     (void)state;
-    const char *good[] = {"--dt",       "0.01",  "--method", "dopri5",
-                          "--rtol",     "1e-8",  "--atol",   "1e-12",
-                          "--max-step", "0.005", "--max-internal-steps",
-                          "50000",      NULL};
+    const char *good[] = {"--dt",
+                          "0.01",
+                          "--method",
+                          "dopri5",
+                          "--rtol",
+                          "1e-8",
+                          "--atol",
+                          "1e-12",
+                          "--max-step",
+                          "0.005",
+                          "--max-internal-steps",
+                          "50000",
+                          NULL};
     const char *rk4[] = {"--dt", "0.01", "--method", "rk4", "--fixed-step", "0.001", NULL};
     proc_daemon d;
     assert_int_equal(proc_lugred_start(&d, LUGRED_PATH, "warn", NULL, NULL, 30), 0);

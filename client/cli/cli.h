@@ -148,12 +148,16 @@ int cli_advance_run(lugri_cli *cli, cli_advance *a);
 /* The JSON and trace-CSV writers are client/common's (json_writer.h, trace_csv.h). */
 #define cli_json_num json_put_num
 #define cli_json_str json_put_str
-/* The metrics object: cycles, period, first_breakaway, stick_time, slip_time, peak_velocity,
- * mean_velocity, displacement_per_cycle, max_friction, max_elongation. */
-void cli_json_metrics_fields(FILE *f, const lugre_metrics *m);
+/* The metrics' members in the open object: cycles, period, first_breakaway, stick_time,
+ * slip_time, peak_velocity, mean_velocity, displacement_per_cycle, max_friction,
+ * max_elongation; and as one object on a line of its own. */
+void cli_jw_metrics(jw *w, const lugre_metrics *m);
 void cli_json_metrics(FILE *f, const lugre_metrics *m);
+/* The state {x, l, v, z} as a member (key) or array element (NULL), or inline on f. */
+void cli_jw_state(jw *w, const char *key, const lugre_state *s);
 void cli_json_state(FILE *f, const lugre_state *s);
-void cli_json_info(FILE *f, const lugre_session_info *i);
+/* The session's info object. */
+void cli_jw_info(jw *w, const char *key, const lugre_session_info *i);
 /* A session a command made (create, restore, fork): its id, or with json its info line. */
 void cli_print_new_session(const lugre_session_info *i, int json);
 /* Metric names in output order, and their values (NaN where undefined). */

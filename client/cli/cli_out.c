@@ -1,5 +1,5 @@
 /* cli_out.c: the JSON objects of the `lugre` commands (session info, state, metrics), written
- * with client/common's JSON writer: numbers read back to the same double, null where a value
+ * with common/'s JSON writer (jw_*): numbers read back to the same double, null where a value
  * is NaN or infinite. */
 #include <math.h>
 #include <stdio.h>
@@ -29,67 +29,70 @@ void cli_metric_values(const lugre_metrics *m, double v[CLI_N_METRICS])
     v[9] = m->max_elongation;
 }
 
-void cli_json_metrics_fields(FILE *f, const lugre_metrics *m)
+void cli_jw_metrics(jw *w, const lugre_metrics *m)
 {
     double v[CLI_N_METRICS];
     cli_metric_values(m, v);
-    fprintf(f, "\"cycles\":%llu", (unsigned long long)m->cycles);
-    for (int i = 1; i < CLI_N_METRICS; i++) {
-        fprintf(f, ",\"%s\":", s_metric_names[i]);
-        cli_json_num(f, v[i]);
-    }
+    jw_u64(w, s_metric_names[0], m->cycles);
+    for (int i = 1; i < CLI_N_METRICS; i++)
+        jw_num(w, s_metric_names[i], v[i]);
 }
 
 void cli_json_metrics(FILE *f, const lugre_metrics *m)
 {
-    fputc('{', f);
-    cli_json_metrics_fields(f, m);
-    fputs("}\n", f);
+    jw w;
+    jw_init(&w, f);
+    jw_obj(&w, NULL);
+    cli_jw_metrics(&w, m);
+    jw_end(&w, '}');
+}
+
+void cli_jw_state(jw *w, const char *key, const lugre_state *s)
+{
+    jw_obj(w, key);
+    jw_num(w, "x", s->x);
+    jw_num(w, "l", s->l);
+    jw_num(w, "v", s->v);
+    jw_num(w, "z", s->z);
+    jw_end(w, '}');
 }
 
 void cli_json_state(FILE *f, const lugre_state *s)
 {
-    fputs("{\"x\":", f);
-    cli_json_num(f, s->x);
-    fputs(",\"l\":", f);
-    cli_json_num(f, s->l);
-    fputs(",\"v\":", f);
-    cli_json_num(f, s->v);
-    fputs(",\"z\":", f);
-    cli_json_num(f, s->z);
-    fputc('}', f);
+    jw w;
+    jw_init_inline(&w, f);
+    cli_jw_state(&w, NULL, s);
 }
 
 void cli_print_new_session(const lugre_session_info *i, int json)
 {
     if (json) {
-        cli_json_info(stdout, i);
-        fputc('\n', stdout);
+        jw w;
+        jw_init(&w, stdout);
+        cli_jw_info(&w, NULL, i);
     } else {
         printf("%u\n", (unsigned)i->id);
     }
 }
 
-void cli_json_info(FILE *f, const lugre_session_info *i)
+void cli_jw_info(jw *w, const char *key, const lugre_session_info *i)
 {
-    fprintf(f, "{\"id\":%u,\"label\":", (unsigned)i->id);
-    cli_json_str(f, i->label);
-    fputs(",\"preset\":", f);
-    cli_json_str(f, i->preset);
-    fputs(",\"owner\":", f);
-    cli_json_str(f, i->owner);
-    fprintf(f, ",\"mode\":\"%s\",\"realtime_factor\":",
-            i->mode == LUGRE_MODE_REALTIME ? "realtime" : "lockstep");
-    cli_json_num(f, i->realtime_factor);
-    fprintf(f, ",\"step_index\":%llu,\"t\":", (unsigned long long)i->step_index);
-    cli_json_num(f, i->t);
-    fputs(",\"dt\":", f);
-    cli_json_num(f, i->dt);
-    fprintf(f,
-            ",\"config_version\":%u,\"running\":%s,\"shared\":%s,\"state_unsaved\":%s,"
-            "\"idle_timeout_s\":%u,\"created_ms\":%llu,\"last_used_ms\":%llu}",
-            (unsigned)i->config_version, i->running ? "true" : "false",
-            i->shared ? "true" : "false", i->state_unsaved ? "true" : "false",
-            (unsigned)i->idle_timeout_s, (unsigned long long)i->created_ms,
-            (unsigned long long)i->last_used_ms);
+    jw_obj(w, key);
+    jw_u64(w, "id", i->id);
+    jw_str(w, "label", i->label);
+    jw_str(w, "preset", i->preset);
+    jw_str(w, "owner", i->owner);
+    jw_str(w, "mode", i->mode == LUGRE_MODE_REALTIME ? "realtime" : "lockstep");
+    jw_num(w, "realtime_factor", i->realtime_factor);
+    jw_u64(w, "step_index", i->step_index);
+    jw_num(w, "t", i->t);
+    jw_num(w, "dt", i->dt);
+    jw_u64(w, "config_version", i->config_version);
+    jw_bool(w, "running", i->running);
+    jw_bool(w, "shared", i->shared);
+    jw_bool(w, "state_unsaved", i->state_unsaved);
+    jw_u64(w, "idle_timeout_s", i->idle_timeout_s);
+    jw_u64(w, "created_ms", i->created_ms);
+    jw_u64(w, "last_used_ms", i->last_used_ms);
+    jw_end(w, '}');
 }

@@ -25,6 +25,38 @@ static int s_parse_item(const cli_spec *spec, const char *arg, lugre_batch_item 
     return -1;
 }
 
+/* One session's line: its step, or its error with the server's field and message. */
+static void s_print_item(const lugre_batch_item *it, int json)
+{
+    if (json) {
+        jw w;
+        jw_init(&w, stdout);
+        jw_obj(&w, NULL);
+        jw_u64(&w, "session_id", it->session_id);
+        if (it->rc == LUGRE_OK) {
+            jw_u64(&w, "step_index", it->result.step_index);
+            jw_num(&w, "t", it->result.t);
+            cli_jw_state(&w, "state", &it->result.state);
+            jw_num(&w, "F", it->result.outputs.F);
+        } else {
+            jw_str(&w, "error", lugre_strerror(it->rc));
+            jw_str(&w, "field", it->error.field);
+            jw_u64(&w, "current_step", it->error.current_step);
+            jw_str(&w, "message", it->error.message);
+        }
+        jw_end(&w, '}');
+    } else if (it->rc == LUGRE_OK) {
+        printf("session %u step %llu t %s x %s l %s v %s z %s F %s\n", it->session_id,
+               (unsigned long long)it->result.step_index, NUM_STR(it->result.t),
+               NUM_STR(it->result.state.x), NUM_STR(it->result.state.l),
+               NUM_STR(it->result.state.v), NUM_STR(it->result.state.z),
+               NUM_STR(it->result.outputs.F));
+    } else {
+        printf("session %u error %s: %s\n", it->session_id, lugre_strerror(it->rc),
+               it->error.message);
+    }
+}
+
 int cmd_step_batch(lugri_cli *cli, int argc, char **argv)
 {
     uint64_t count = 1;
@@ -82,35 +114,7 @@ int cmd_step_batch(lugri_cli *cli, int argc, char **argv)
     int e = lugre_client_batch_step(cli->client, items, (size_t)npos, &failed);
     if (e != LUGRE_OK)
         return cli_fail(cli, "step-batch", "batch step", e);
-    for (int i = 0; i < npos; i++) {
-        const lugre_batch_item *it = &items[i];
-        if (json && it->rc == LUGRE_OK) {
-            printf("{\"session_id\":%u,\"step_index\":%llu,\"t\":", it->session_id,
-                   (unsigned long long)it->result.step_index);
-            cli_json_num(stdout, it->result.t);
-            fputs(",\"state\":", stdout);
-            cli_json_state(stdout, &it->result.state);
-            fputs(",\"F\":", stdout);
-            cli_json_num(stdout, it->result.outputs.F);
-            fputs("}\n", stdout);
-        } else if (json) {
-            printf("{\"session_id\":%u,\"error\":\"%s\",\"field\":", it->session_id,
-                   lugre_strerror(it->rc));
-            cli_json_str(stdout, it->error.field); /* the server's text: escaped */
-            printf(",\"current_step\":%llu,\"message\":",
-                   (unsigned long long)it->error.current_step);
-            cli_json_str(stdout, it->error.message);
-            fputs("}\n", stdout);
-        } else if (it->rc == LUGRE_OK) {
-            printf("session %u step %llu t %s x %s l %s v %s z %s F %s\n", it->session_id,
-                   (unsigned long long)it->result.step_index, NUM_STR(it->result.t),
-                   NUM_STR(it->result.state.x), NUM_STR(it->result.state.l),
-                   NUM_STR(it->result.state.v), NUM_STR(it->result.state.z),
-                   NUM_STR(it->result.outputs.F));
-        } else {
-            printf("session %u error %s: %s\n", it->session_id, lugre_strerror(it->rc),
-                   it->error.message);
-        }
-    }
+    for (int i = 0; i < npos; i++)
+        s_print_item(&items[i], json);
     return failed ? CLI_EXIT_FAIL : CLI_EXIT_OK;
 }

@@ -104,13 +104,12 @@ int cmd_list(lugri_cli *cli, int argc, char **argv)
     if (e != LUGRE_OK)
         return cli_fail(cli, "list", "list", e);
     if (json) {
-        fputc('[', stdout);
-        for (size_t i = 0; i < n; i++) {
-            if (i)
-                fputc(',', stdout);
-            cli_json_info(stdout, &v[i]);
-        }
-        fputs("]\n", stdout);
+        jw w;
+        jw_init(&w, stdout);
+        jw_arr(&w, NULL);
+        for (size_t i = 0; i < n; i++)
+            cli_jw_info(&w, NULL, &v[i]);
+        jw_end(&w, ']');
     } else {
         printf("%-8s %-16s %-18s %-8s %12s %14s %s\n", "id", "label", "preset", "mode", "step", "t",
                "running");
@@ -123,29 +122,115 @@ int cmd_list(lugri_cli *cli, int argc, char **argv)
     return CLI_EXIT_OK;
 }
 
-static void s_print_params(FILE *f, const lugre_model *m, int json)
+/* The parameters of a model: a law by its name, the others as numbers. */
+static void s_jw_params(jw *w, const lugre_model *m)
 {
     size_t n = 0;
     const lugre_field *fields = lugre_fields(&n);
-    int first = 1;
+    jw_obj(w, "params");
     for (size_t i = 0; i < n; i++) {
         const lugre_field *fd = &fields[i];
         if (fd->kind != LUGRE_FIELD_PARAM)
             continue;
         double v = lugre_field_get(m, fd);
-        if (json) {
-            fprintf(f, "%s\"%s\":", first ? "" : ",", fd->name);
-            if (fd->is_law)
-                cli_json_str(f, lugre_law_name((lugre_law_id)(int)v));
-            else
-                cli_json_num(f, v);
-        } else if (fd->is_law) {
-            fprintf(f, "%s%s=%s", first ? "" : " ", fd->name, lugre_law_name((lugre_law_id)(int)v));
-        } else {
-            fprintf(f, "%s%s=%s", first ? "" : " ", fd->name, NUM_STR(v));
-        }
-        first = 0;
+        if (fd->is_law)
+            jw_str(w, fd->name, lugre_law_name((lugre_law_id)(int)v));
+        else
+            jw_num(w, fd->name, v);
     }
+    jw_end(w, '}');
+}
+
+static void s_print_params(FILE *f, const lugre_model *m)
+{
+    size_t n = 0;
+    const lugre_field *fields = lugre_fields(&n);
+    const char *sep = "";
+    for (size_t i = 0; i < n; i++) {
+        const lugre_field *fd = &fields[i];
+        if (fd->kind != LUGRE_FIELD_PARAM)
+            continue;
+        double v = lugre_field_get(m, fd);
+        if (fd->is_law)
+            fprintf(f, "%s%s=%s", sep, fd->name, lugre_law_name((lugre_law_id)(int)v));
+        else
+            fprintf(f, "%s%s=%s", sep, fd->name, NUM_STR(v));
+        sep = " ";
+    }
+}
+
+static void s_get_json(FILE *f, const lugre_session_detail *d)
+{
+    jw w;
+    jw_init(&w, f);
+    jw_obj(&w, NULL);
+    cli_jw_info(&w, "info", &d->info);
+    s_jw_params(&w, &d->model);
+    jw_obj(&w, "inputs");
+    jw_num(&w, "vp", d->inputs.vp);
+    jw_num(&w, "u", d->inputs.u);
+    jw_end(&w, '}');
+    cli_jw_state(&w, "state", &d->state);
+    jw_obj(&w, "outputs");
+    jw_num(&w, "F", d->outputs.F);
+    jw_num(&w, "spring", d->outputs.spring);
+    jw_num(&w, "zdot", d->outputs.zdot);
+    jw_num(&w, "accel", d->outputs.accel);
+    jw_end(&w, '}');
+    jw_obj(&w, "metrics");
+    cli_jw_metrics(&w, &d->metrics);
+    jw_end(&w, '}');
+    jw_obj(&w, "solver");
+    jw_str(&w, "method", lugre_method_name(d->solver.method));
+    jw_num(&w, "dt", d->solver.dt);
+    jw_end(&w, '}');
+    const lugre_counters *c = &d->counters;
+    jw_obj(&w, "counters");
+    jw_u64(&w, "steps", c->steps);
+    jw_u64(&w, "requests", c->requests);
+    jw_u64(&w, "errors", c->errors);
+    jw_i64(&w, "solver_steps", c->solver_steps);
+    jw_i64(&w, "rhs_evals", c->rhs_evals);
+    jw_i64(&w, "jac_evals", c->jac_evals);
+    jw_u64(&w, "samples_published", c->samples_published);
+    jw_u64(&w, "next_seq", c->next_seq);
+    jw_u64(&w, "deadline_misses", c->deadline_misses);
+    jw_end(&w, '}');
+    jw_end(&w, '}');
+}
+
+static void s_get_text(FILE *f, const lugre_session_detail *d)
+{
+    const lugre_session_info *i = &d->info;
+    fprintf(f, "session   %u \"%s\" preset %s, %s, method %s, dt %s\n", (unsigned)i->id, i->label,
+            i->preset, i->mode == LUGRE_MODE_REALTIME ? "realtime" : "lockstep",
+            lugre_method_name(d->solver.method), NUM_STR(d->solver.dt));
+    fprintf(f, "step      %llu  t %s  config_version %u%s\n", (unsigned long long)i->step_index,
+            NUM_STR(i->t), (unsigned)i->config_version, i->running ? "  running" : "");
+    if (i->state_unsaved)
+        fputs("durable   no: the state dir refused its last write (a restart brings back an "
+              "older state, or nothing)\n",
+              f);
+    fprintf(f, "state     x=%s l=%s v=%s z=%s\n", NUM_STR(d->state.x), NUM_STR(d->state.l),
+            NUM_STR(d->state.v), NUM_STR(d->state.z));
+    fprintf(f, "outputs   F=%s spring=%s\n", NUM_STR(d->outputs.F), NUM_STR(d->outputs.spring));
+    fprintf(f, "inputs    vp=%s u=%s\n", NUM_STR(d->inputs.vp), NUM_STR(d->inputs.u));
+    fputs("params    ", f);
+    s_print_params(f, &d->model);
+    fputc('\n', f);
+    double mv[CLI_N_METRICS];
+    cli_metric_values(&d->metrics, mv);
+    fputs("metrics  ", f);
+    for (int k = 0; k < CLI_N_METRICS; k++)
+        fprintf(f, " %s=%s", cli_metric_names()[k], NUM_STR(mv[k]));
+    fputc('\n', f);
+    const lugre_counters *c = &d->counters;
+    fprintf(f,
+            "counters  steps=%llu requests=%llu errors=%llu solver_steps=%lld next_seq=%llu "
+            "deadline_misses=%llu\n",
+            (unsigned long long)c->steps, (unsigned long long)c->requests,
+            (unsigned long long)c->errors, (long long)c->solver_steps,
+            (unsigned long long)c->next_seq, (unsigned long long)c->deadline_misses);
 }
 
 int cmd_get(lugri_cli *cli, int argc, char **argv)
@@ -163,73 +248,10 @@ int cmd_get(lugri_cli *cli, int argc, char **argv)
     int e = lugre_client_get(cli->client, id, &d);
     if (e != LUGRE_OK)
         return cli_fail(cli, "get", "get", e);
-    FILE *f = stdout;
-    if (json) {
-        fputs("{\"info\":", f);
-        cli_json_info(f, &d.info);
-        fputs(",\"params\":{", f);
-        s_print_params(f, &d.model, 1);
-        fputs("},\"inputs\":{\"vp\":", f);
-        cli_json_num(f, d.inputs.vp);
-        fputs(",\"u\":", f);
-        cli_json_num(f, d.inputs.u);
-        fputs("},\"state\":", f);
-        cli_json_state(f, &d.state);
-        fputs(",\"outputs\":{\"F\":", f);
-        cli_json_num(f, d.outputs.F);
-        fputs(",\"spring\":", f);
-        cli_json_num(f, d.outputs.spring);
-        fputs(",\"zdot\":", f);
-        cli_json_num(f, d.outputs.zdot);
-        fputs(",\"accel\":", f);
-        cli_json_num(f, d.outputs.accel);
-        fputs("},\"metrics\":", f);
-        fputc('{', f);
-        cli_json_metrics_fields(f, &d.metrics);
-        fprintf(f, "},\"solver\":{\"method\":\"%s\",\"dt\":", lugre_method_name(d.solver.method));
-        cli_json_num(f, d.solver.dt);
-        fprintf(f,
-                "},\"counters\":{\"steps\":%llu,\"requests\":%llu,\"errors\":%llu,"
-                "\"solver_steps\":%lld,\"rhs_evals\":%lld,\"jac_evals\":%lld,"
-                "\"samples_published\":%llu,\"next_seq\":%llu,\"deadline_misses\":%llu}}\n",
-                (unsigned long long)d.counters.steps, (unsigned long long)d.counters.requests,
-                (unsigned long long)d.counters.errors, (long long)d.counters.solver_steps,
-                (long long)d.counters.rhs_evals, (long long)d.counters.jac_evals,
-                (unsigned long long)d.counters.samples_published,
-                (unsigned long long)d.counters.next_seq,
-                (unsigned long long)d.counters.deadline_misses);
-        return CLI_EXIT_OK;
-    }
-    fprintf(f, "session   %u \"%s\" preset %s, %s, method %s, dt %s\n", (unsigned)d.info.id,
-            d.info.label, d.info.preset,
-            d.info.mode == LUGRE_MODE_REALTIME ? "realtime" : "lockstep",
-            lugre_method_name(d.solver.method), NUM_STR(d.solver.dt));
-    fprintf(f, "step      %llu  t %s  config_version %u%s\n", (unsigned long long)d.info.step_index,
-            NUM_STR(d.info.t), (unsigned)d.info.config_version, d.info.running ? "  running" : "");
-    if (d.info.state_unsaved)
-        fputs("durable   no: the state dir refused its last write (a restart brings back an "
-              "older state, or nothing)\n",
-              f);
-    fprintf(f, "state     x=%s l=%s v=%s z=%s\n", NUM_STR(d.state.x), NUM_STR(d.state.l),
-            NUM_STR(d.state.v), NUM_STR(d.state.z));
-    fprintf(f, "outputs   F=%s spring=%s\n", NUM_STR(d.outputs.F), NUM_STR(d.outputs.spring));
-    fprintf(f, "inputs    vp=%s u=%s\n", NUM_STR(d.inputs.vp), NUM_STR(d.inputs.u));
-    fputs("params    ", f);
-    s_print_params(f, &d.model, 0);
-    fputc('\n', f);
-    double mv[CLI_N_METRICS];
-    cli_metric_values(&d.metrics, mv);
-    fputs("metrics  ", f);
-    for (int i = 0; i < CLI_N_METRICS; i++)
-        fprintf(f, " %s=%.9g", cli_metric_names()[i], mv[i]);
-    fputc('\n', f);
-    fprintf(f,
-            "counters  steps=%llu requests=%llu errors=%llu solver_steps=%lld next_seq=%llu "
-            "deadline_misses=%llu\n",
-            (unsigned long long)d.counters.steps, (unsigned long long)d.counters.requests,
-            (unsigned long long)d.counters.errors, (long long)d.counters.solver_steps,
-            (unsigned long long)d.counters.next_seq,
-            (unsigned long long)d.counters.deadline_misses);
+    if (json)
+        s_get_json(stdout, &d);
+    else
+        s_get_text(stdout, &d);
     return CLI_EXIT_OK;
 }
 
@@ -343,6 +365,42 @@ static const char *s_event_name(lugre_event_kind k)
     }
 }
 
+static void s_step_json(FILE *f, const lugre_step_result *r)
+{
+    jw w;
+    jw_init(&w, f);
+    jw_obj(&w, NULL);
+    jw_u64(&w, "step_index", r->step_index);
+    jw_num(&w, "t", r->t);
+    cli_jw_state(&w, "state", &r->state);
+    jw_num(&w, "F", r->outputs.F);
+    jw_arr(&w, "events");
+    for (size_t i = 0; i < r->n_events; i++) {
+        jw_obj(&w, NULL);
+        jw_num(&w, "t", r->events[i].ev.t);
+        jw_str(&w, "kind", s_event_name(r->events[i].ev.kind));
+        jw_i64(&w, "direction", r->events[i].ev.direction);
+        jw_u64(&w, "step_index", r->events[i].step_index);
+        jw_end(&w, '}');
+    }
+    jw_end(&w, ']');
+    jw_u64(&w, "events_dropped", r->events_dropped);
+    jw_obj(&w, "metrics");
+    cli_jw_metrics(&w, &r->metrics);
+    jw_end(&w, '}');
+    jw_end(&w, '}');
+}
+
+static void s_step_text(FILE *f, const lugre_step_result *r)
+{
+    fprintf(f, "step %llu t %s x %s l %s v %s z %s F %s\n", (unsigned long long)r->step_index,
+            NUM_STR(r->t), NUM_STR(r->state.x), NUM_STR(r->state.l), NUM_STR(r->state.v),
+            NUM_STR(r->state.z), NUM_STR(r->outputs.F));
+    for (size_t i = 0; i < r->n_events; i++)
+        fprintf(f, "event %s t %s step %llu\n", s_event_name(r->events[i].ev.kind),
+                NUM_STR(r->events[i].ev.t), (unsigned long long)r->events[i].step_index);
+}
+
 int cmd_step(lugri_cli *cli, int argc, char **argv)
 {
     uint64_t count = 1, expect = 0;
@@ -392,33 +450,10 @@ int cmd_step(lugri_cli *cli, int argc, char **argv)
     }
     if (e != LUGRE_OK)
         return cli_fail(cli, "step", "step", e);
-    FILE *f = stdout;
-    if (json) {
-        fprintf(f, "{\"step_index\":%llu,\"t\":", (unsigned long long)r.step_index);
-        cli_json_num(f, r.t);
-        fputs(",\"state\":", f);
-        cli_json_state(f, &r.state);
-        fputs(",\"F\":", f);
-        cli_json_num(f, r.outputs.F);
-        fputs(",\"events\":[", f);
-        for (size_t i = 0; i < r.n_events; i++) {
-            fprintf(f, "%s{\"t\":", i ? "," : "");
-            cli_json_num(f, r.events[i].ev.t);
-            fprintf(f, ",\"kind\":\"%s\",\"direction\":%d,\"step_index\":%llu}",
-                    s_event_name(r.events[i].ev.kind), r.events[i].ev.direction,
-                    (unsigned long long)r.events[i].step_index);
-        }
-        fprintf(f, "],\"events_dropped\":%llu,\"metrics\":{", (unsigned long long)r.events_dropped);
-        cli_json_metrics_fields(f, &r.metrics);
-        fputs("}}\n", f);
-    } else {
-        fprintf(f, "step %llu t %s x %s l %s v %s z %s F %s\n", (unsigned long long)r.step_index,
-                NUM_STR(r.t), NUM_STR(r.state.x), NUM_STR(r.state.l), NUM_STR(r.state.v),
-                NUM_STR(r.state.z), NUM_STR(r.outputs.F));
-        for (size_t i = 0; i < r.n_events; i++)
-            fprintf(f, "event %s t %s step %llu\n", s_event_name(r.events[i].ev.kind),
-                    NUM_STR(r.events[i].ev.t), (unsigned long long)r.events[i].step_index);
-    }
+    if (json)
+        s_step_json(stdout, &r);
+    else
+        s_step_text(stdout, &r);
     return CLI_EXIT_OK;
 }
 
@@ -490,6 +525,105 @@ int cmd_destroy(lugri_cli *cli, int argc, char **argv)
 
 /* ---- stats ------------------------------------------------------------------------------ */
 
+static void s_stats_json(const lugri_cli *cli, const lugre_stats *s)
+{
+    const lugre_limits *l = &cli->hello.limits;
+    jw w;
+    jw_init(&w, stdout);
+    jw_obj(&w, NULL);
+    jw_str(&w, "server", cli->hello.server);
+    jw_u64(&w, "sessions", s->sessions);
+    jw_u64(&w, "requests", s->requests);
+    jw_u64(&w, "steps", s->steps);
+    jw_u64(&w, "errors", s->errors);
+    jw_num(&w, "uptime_s", s->uptime_s);
+    jw_u64(&w, "samples_published", s->samples_published);
+    jw_u64(&w, "sessions_created", s->sessions_created);
+    jw_u64(&w, "sessions_expired", s->sessions_expired);
+    jw_u64(&w, "bytes_in", s->bytes_in);
+    jw_u64(&w, "bytes_out", s->bytes_out);
+    jw_u64(&w, "retries_replayed", s->retries_replayed);
+    jw_u64(&w, "state_write_errors", s->state_write_errors);
+    jw_u64(&w, "memory_limit_bytes", s->memory_limit_bytes);
+    jw_u64(&w, "memory_used_bytes", s->memory_used_bytes);
+    jw_u64(&w, "memory_largest_client_bytes", s->memory_largest_client_bytes);
+    jw_u64(&w, "memory_limit_per_client_bytes", s->memory_limit_per_client_bytes);
+    jw_u64(&w, "memory_daemon_bytes", s->memory_daemon_bytes);
+    jw_u64(&w, "state_unsaved_sessions", s->state_unsaved_sessions);
+    jw_obj(&w, "limits");
+    jw_u64(&w, "max_message_bytes", l->max_message_bytes);
+    jw_u64(&w, "max_sessions", l->max_sessions);
+    jw_u64(&w, "max_sessions_per_client", l->max_sessions_per_client);
+    jw_u64(&w, "max_steps_per_request", l->max_steps_per_request);
+    jw_u64(&w, "max_samples_per_batch", l->max_samples_per_batch);
+    jw_u64(&w, "default_ring_capacity", l->default_ring_capacity);
+    jw_u64(&w, "max_ring_capacity", l->max_ring_capacity);
+    jw_end(&w, '}');
+    jw_obj(&w, "connections");
+    jw_u64(&w, "accepted", s->connections_accepted);
+    jw_u64(&w, "fd_limit_reached_s", s->fd_limit_reached);
+    jw_u64(&w, "handshake_failures", s->handshake_failures);
+    jw_u64(&w, "closed", s->connections_closed);
+    jw_u64(&w, "open", s->connections_open);
+    jw_u64(&w, "fds_open", s->fds_open);
+    jw_u64(&w, "fd_limit", s->fd_limit);
+    jw_end(&w, '}');
+    jw_end(&w, '}');
+}
+
+/* The counters of the daemon's work: sessions, requests, steps, durability, traffic. */
+static void s_stats_work(const lugri_cli *cli, const lugre_stats *s)
+{
+    printf("server             %s (protocol %u.%u)\n", cli->hello.server,
+           (unsigned)cli->hello.major, (unsigned)cli->hello.minor);
+    printf("uptime             %.3f s\n", s->uptime_s);
+    printf("sessions           %u (created %llu, expired %llu)\n", (unsigned)s->sessions,
+           (unsigned long long)s->sessions_created, (unsigned long long)s->sessions_expired);
+    printf("requests           %llu (errors %llu, retries answered again %llu)\n",
+           (unsigned long long)s->requests, (unsigned long long)s->errors,
+           (unsigned long long)s->retries_replayed);
+    printf("steps              %llu\n", (unsigned long long)s->steps);
+    if (s->state_write_errors)
+        printf("state write errors %llu (files the disk refused; each retried)\n",
+               (unsigned long long)s->state_write_errors);
+    if (s->state_unsaved_sessions)
+        printf("not durable        %u session%s (the state dir refused the last write; "
+               "`lugre get ID` says which)\n",
+               (unsigned)s->state_unsaved_sessions, s->state_unsaved_sessions == 1 ? "" : "s");
+    printf("samples published  %llu\n", (unsigned long long)s->samples_published);
+    printf("bytes in / out     %llu / %llu\n", (unsigned long long)s->bytes_in,
+           (unsigned long long)s->bytes_out);
+}
+
+/* Connections, descriptors, memory and the limits a client meets. */
+static void s_stats_limits(const lugri_cli *cli, const lugre_stats *s)
+{
+    const lugre_limits *l = &cli->hello.limits;
+    printf("connections        %u open (accepted %llu, closed %llu, failed handshakes %llu)\n",
+           (unsigned)s->connections_open, (unsigned long long)s->connections_accepted,
+           (unsigned long long)s->connections_closed, (unsigned long long)s->handshake_failures);
+    printf("descriptors        %u open, limit %llu", (unsigned)s->fds_open,
+           (unsigned long long)s->fd_limit);
+    if (s->fd_limit_reached)
+        printf(" (all taken for %llu s: new connections refused then)",
+               (unsigned long long)s->fd_limit_reached);
+    printf("\n");
+    char total[48] = "no limit", per[48] = "no limit";
+    if (s->memory_limit_bytes)
+        snprintf(total, sizeof total, "%.1f MiB", s->memory_limit_bytes / 1048576.0);
+    if (s->memory_limit_per_client_bytes)
+        snprintf(per, sizeof per, "%.1f MiB", s->memory_limit_per_client_bytes / 1048576.0);
+    printf("memory budget      %.1f MiB used of %s (the largest client %.1f MiB of %s; the "
+           "daemon's own buffers %.1f MiB)\n",
+           s->memory_used_bytes / 1048576.0, total, s->memory_largest_client_bytes / 1048576.0, per,
+           s->memory_daemon_bytes / 1048576.0);
+    printf("limits             steps/request %u, samples/batch %u, sessions %u (%u per "
+           "client), message %u bytes, ring %u (max %u)\n",
+           l->max_steps_per_request, l->max_samples_per_batch, l->max_sessions,
+           l->max_sessions_per_client, l->max_message_bytes, l->default_ring_capacity,
+           l->max_ring_capacity);
+}
+
 int cmd_stats(lugri_cli *cli, int argc, char **argv)
 {
     int json = 0;
@@ -502,86 +636,11 @@ int cmd_stats(lugri_cli *cli, int argc, char **argv)
     int e = lugre_client_stats(cli->client, &s);
     if (e != LUGRE_OK)
         return cli_fail(cli, "stats", "stats", e);
-    const lugre_limits *l = &cli->hello.limits;
     if (json) {
-        printf("{\"server\":");
-        cli_json_str(stdout, cli->hello.server);
-        printf(",\"sessions\":%u,\"requests\":%llu,\"steps\":%llu,\"errors\":%llu,"
-               "\"uptime_s\":",
-               (unsigned)s.sessions, (unsigned long long)s.requests, (unsigned long long)s.steps,
-               (unsigned long long)s.errors);
-        cli_json_num(stdout, s.uptime_s);
-        printf(",\"samples_published\":%llu,\"sessions_created\":%llu,"
-               "\"sessions_expired\":%llu,\"bytes_in\":%llu,\"bytes_out\":%llu,"
-               "\"retries_replayed\":%llu,\"state_write_errors\":%llu,"
-               "\"memory_limit_bytes\":%llu,\"memory_used_bytes\":%llu,"
-               "\"memory_largest_client_bytes\":%llu,\"memory_limit_per_client_bytes\":%llu,"
-               "\"memory_daemon_bytes\":%llu,"
-               "\"state_unsaved_sessions\":%u,"
-               "\"limits\":{\"max_message_bytes\":%u,\"max_sessions\":%u,"
-               "\"max_sessions_per_client\":%u,\"max_steps_per_request\":%u,"
-               "\"max_samples_per_batch\":%u,\"default_ring_capacity\":%u,"
-               "\"max_ring_capacity\":%u}",
-               (unsigned long long)s.samples_published, (unsigned long long)s.sessions_created,
-               (unsigned long long)s.sessions_expired, (unsigned long long)s.bytes_in,
-               (unsigned long long)s.bytes_out, (unsigned long long)s.retries_replayed,
-               (unsigned long long)s.state_write_errors, (unsigned long long)s.memory_limit_bytes,
-               (unsigned long long)s.memory_used_bytes,
-               (unsigned long long)s.memory_largest_client_bytes,
-               (unsigned long long)s.memory_limit_per_client_bytes,
-               (unsigned long long)s.memory_daemon_bytes, (unsigned)s.state_unsaved_sessions,
-               l->max_message_bytes, l->max_sessions, l->max_sessions_per_client,
-               l->max_steps_per_request, l->max_samples_per_batch, l->default_ring_capacity,
-               l->max_ring_capacity);
-        printf(",\"connections\":{\"accepted\":%llu,\"fd_limit_reached_s\":%llu,"
-               "\"handshake_failures\":%llu,\"closed\":%llu,\"open\":%u,\"fds_open\":%u,"
-               "\"fd_limit\":%llu}}\n",
-               (unsigned long long)s.connections_accepted, (unsigned long long)s.fd_limit_reached,
-               (unsigned long long)s.handshake_failures, (unsigned long long)s.connections_closed,
-               (unsigned)s.connections_open, (unsigned)s.fds_open, (unsigned long long)s.fd_limit);
-        return CLI_EXIT_OK;
+        s_stats_json(cli, &s);
+    } else {
+        s_stats_work(cli, &s);
+        s_stats_limits(cli, &s);
     }
-    printf("server             %s (protocol %u.%u)\n", cli->hello.server,
-           (unsigned)cli->hello.major, (unsigned)cli->hello.minor);
-    printf("uptime             %.3f s\n", s.uptime_s);
-    printf("sessions           %u (created %llu, expired %llu)\n", (unsigned)s.sessions,
-           (unsigned long long)s.sessions_created, (unsigned long long)s.sessions_expired);
-    printf("requests           %llu (errors %llu, retries answered again %llu)\n",
-           (unsigned long long)s.requests, (unsigned long long)s.errors,
-           (unsigned long long)s.retries_replayed);
-    printf("steps              %llu\n", (unsigned long long)s.steps);
-    if (s.state_write_errors)
-        printf("state write errors %llu (files the disk refused; each retried)\n",
-               (unsigned long long)s.state_write_errors);
-    if (s.state_unsaved_sessions)
-        printf("not durable        %u session%s (the state dir refused the last write; "
-               "`lugre get ID` says which)\n",
-               (unsigned)s.state_unsaved_sessions, s.state_unsaved_sessions == 1 ? "" : "s");
-    printf("samples published  %llu\n", (unsigned long long)s.samples_published);
-    printf("bytes in / out     %llu / %llu\n", (unsigned long long)s.bytes_in,
-           (unsigned long long)s.bytes_out);
-    printf("connections        %u open (accepted %llu, closed %llu, failed handshakes %llu)\n",
-           (unsigned)s.connections_open, (unsigned long long)s.connections_accepted,
-           (unsigned long long)s.connections_closed, (unsigned long long)s.handshake_failures);
-    printf("descriptors        %u open, limit %llu", (unsigned)s.fds_open,
-           (unsigned long long)s.fd_limit);
-    if (s.fd_limit_reached)
-        printf(" (all taken for %llu s: new connections refused then)",
-               (unsigned long long)s.fd_limit_reached);
-    printf("\n");
-    char total[48] = "no limit", per[48] = "no limit";
-    if (s.memory_limit_bytes)
-        snprintf(total, sizeof total, "%.1f MiB", s.memory_limit_bytes / 1048576.0);
-    if (s.memory_limit_per_client_bytes)
-        snprintf(per, sizeof per, "%.1f MiB", s.memory_limit_per_client_bytes / 1048576.0);
-    printf("memory budget      %.1f MiB used of %s (the largest client %.1f MiB of %s; the "
-           "daemon's own buffers %.1f MiB)\n",
-           s.memory_used_bytes / 1048576.0, total, s.memory_largest_client_bytes / 1048576.0, per,
-           s.memory_daemon_bytes / 1048576.0);
-    printf("limits             steps/request %u, samples/batch %u, sessions %u (%u per "
-           "client), message %u bytes, ring %u (max %u)\n",
-           l->max_steps_per_request, l->max_samples_per_batch, l->max_sessions,
-           l->max_sessions_per_client, l->max_message_bytes, l->default_ring_capacity,
-           l->max_ring_capacity);
     return CLI_EXIT_OK;
 }

@@ -224,52 +224,58 @@ static void s_header(const s_sweep *w)
     fprintf(w->out, ",error\n");
 }
 
+/* One point's JSON line: index, the varied values, the metrics (null when it failed), error. */
+static void s_row_json(FILE *f, const s_sweep *w, uint64_t index, const double *values,
+                       const lugre_metrics *m, const char *error)
+{
+    jw j;
+    jw_init(&j, f);
+    jw_obj(&j, NULL);
+    jw_u64(&j, "index", index);
+    for (size_t k = 0; k < w->n_vary; k++)
+        jw_num(&j, w->vary[k].name, values[k]);
+    if (m)
+        cli_jw_metrics(&j, m);
+    else
+        for (int i = 0; i < CLI_N_METRICS; i++)
+            jw_null(&j, cli_metric_names()[i]);
+    jw_str(&j, "error", error);
+    jw_end(&j, '}');
+}
+
+static void s_row_csv(FILE *f, const s_sweep *w, uint64_t index, const double *values,
+                      const lugre_metrics *m, const char *error)
+{
+    fprintf(f, "%llu", (unsigned long long)index);
+    for (size_t k = 0; k < w->n_vary; k++) {
+        fputc(',', f);
+        cli_csv_num(f, values[k]);
+    }
+    double v[CLI_N_METRICS];
+    if (m)
+        cli_metric_values(m, v);
+    for (int i = 0; i < CLI_N_METRICS; i++) {
+        fputc(',', f);
+        if (m && i == 0)
+            fprintf(f, "%llu", (unsigned long long)m->cycles);
+        else if (m)
+            cli_csv_num(f, v[i]);
+    }
+    fputc(',', f);
+    if (error)
+        s_csv_text(f, error);
+    fputc('\n', f);
+}
+
 static void s_row(const s_sweep *w, uint64_t index, const double *values, const lugre_metrics *m,
                   const char *error)
 {
-    FILE *f = w->out;
-    if (w->json) {
-        fprintf(f, "{\"index\":%llu", (unsigned long long)index);
-        for (size_t k = 0; k < w->n_vary; k++) {
-            fprintf(f, ",\"%s\":", w->vary[k].name);
-            cli_json_num(f, values[k]);
-        }
-        if (m) {
-            fputc(',', f);
-            cli_json_metrics_fields(f, m);
-        } else {
-            for (int i = 0; i < CLI_N_METRICS; i++)
-                fprintf(f, ",\"%s\":null", cli_metric_names()[i]);
-        }
-        fputs(",\"error\":", f);
-        if (error)
-            cli_json_str(f, error);
-        else
-            fputs("null", f);
-        fputs("}\n", f);
-    } else {
-        fprintf(f, "%llu", (unsigned long long)index);
-        for (size_t k = 0; k < w->n_vary; k++) {
-            fputc(',', f);
-            cli_csv_num(f, values[k]);
-        }
-        double v[CLI_N_METRICS];
-        if (m)
-            cli_metric_values(m, v);
-        for (int i = 0; i < CLI_N_METRICS; i++) {
-            fputc(',', f);
-            if (m && i == 0)
-                fprintf(f, "%llu", (unsigned long long)m->cycles);
-            else if (m)
-                cli_csv_num(f, v[i]);
-        }
-        fputc(',', f);
-        if (error)
-            s_csv_text(f, error);
-        fputc('\n', f);
-    }
-    if (f == stdout)
-        fflush(f);
+    if (w->json)
+        s_row_json(w->out, w, index, values, m, error);
+    else
+        s_row_csv(w->out, w, index, values, m, error);
+    if (w->out == stdout)
+        fflush(w->out);
 }
 
 static void s_progress(s_sweep *w, int final)
