@@ -48,13 +48,6 @@ void jw_init(jw *w, FILE *f)
     w->depth = 0;
     w->count[0] = 0;
     w->digits = 0;
-    w->inline_value = 0;
-}
-
-void jw_init_inline(jw *w, FILE *f)
-{
-    jw_init(w, f);
-    w->inline_value = 1;
 }
 
 /* The comma and the key in front of every member. */
@@ -93,7 +86,7 @@ void jw_end(jw *w, char close)
     fputc(close, w->f);
     if (w->depth > 0)
         w->depth--;
-    if (w->depth == 0 && !w->inline_value)
+    if (w->depth == 0)
         fputc('\n', w->f);
 }
 

@@ -18,14 +18,11 @@ typedef struct jw {
     int depth;
     int count[JW_DEPTH]; /* members written at each level, for the commas */
     int digits;          /* significant digits of jw_num, 0: shortest round trip */
-    int inline_value;    /* no newline after the outermost value (jw_init_inline) */
 } jw;
 
 /* A writer for one document: a newline follows its outermost value. For JSON lines, one
  * jw_init per line. */
 void jw_init(jw *w, FILE *f);
-/* A writer for one value inside text written otherwise (no newline after it). */
-void jw_init_inline(jw *w, FILE *f);
 void jw_obj(jw *w, const char *key); /* opens { */
 void jw_arr(jw *w, const char *key); /* opens [ */
 void jw_end(jw *w, char close);      /* '}' or ']'; a newline after the outermost */

@@ -153,9 +153,8 @@ int cli_advance_run(lugri_cli *cli, cli_advance *a);
  * max_elongation; and as one object on a line of its own. */
 void cli_jw_metrics(jw *w, const lugre_metrics *m);
 void cli_json_metrics(FILE *f, const lugre_metrics *m);
-/* The state {x, l, v, z} as a member (key) or array element (NULL), or inline on f. */
+/* The state {x, l, v, z} as a member (key) or array element (NULL). */
 void cli_jw_state(jw *w, const char *key, const lugre_state *s);
-void cli_json_state(FILE *f, const lugre_state *s);
 /* The session's info object. */
 void cli_jw_info(jw *w, const char *key, const lugre_session_info *i);
 /* A session a command made (create, restore, fork): its id, or with json its info line. */

@@ -57,13 +57,6 @@ void cli_jw_state(jw *w, const char *key, const lugre_state *s)
     jw_end(w, '}');
 }
 
-void cli_json_state(FILE *f, const lugre_state *s)
-{
-    jw w;
-    jw_init_inline(&w, f);
-    cli_jw_state(&w, NULL, s);
-}
-
 void cli_print_new_session(const lugre_session_info *i, int json)
 {
     if (json) {

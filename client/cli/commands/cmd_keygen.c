@@ -52,15 +52,16 @@ int cmd_keygen(lugri_cli *cli, int argc, char **argv)
         return CLI_EXIT_FAIL;
     }
     if (json) {
-        fputs("{\"public\":", stdout);
-        cli_json_str(stdout, path);
-        printf(",\"secret\":");
         char spath[4200];
         snprintf(spath, sizeof spath, "%s_secret", path);
-        cli_json_str(stdout, spath);
-        printf(",\"public_key\":\"%s\",\"name\":", c.public_key);
-        cli_json_str(stdout, c.name);
-        printf("}\n");
+        jw w;
+        jw_init(&w, stdout);
+        jw_obj(&w, NULL);
+        jw_str(&w, "public", path);
+        jw_str(&w, "secret", spath);
+        jw_str(&w, "public_key", c.public_key);
+        jw_str(&w, "name", c.name);
+        jw_end(&w, '}');
     } else {
         printf("public key %s\nwrote %s (public) and %s_secret (secret, mode 0600)\n", c.public_key,
                path, path);

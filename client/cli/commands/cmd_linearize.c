@@ -31,36 +31,32 @@ static int s_parse_state(const char *arg, lugre_state *s)
 
 static void s_json(const lugre_linearization *L)
 {
-    FILE *f = stdout;
-    fputs("{\"jacobian\":[", f);
+    jw w;
+    jw_init(&w, stdout);
+    jw_obj(&w, NULL);
+    jw_arr(&w, "jacobian");
     for (int i = 0; i < LUGRE_NSTATE; i++) {
-        fputs(i ? ",[" : "[", f);
-        for (int j = 0; j < LUGRE_NSTATE; j++) {
-            if (j)
-                fputc(',', f);
-            cli_json_num(f, L->J[i][j]);
-        }
-        fputc(']', f);
+        jw_arr(&w, NULL);
+        for (int j = 0; j < LUGRE_NSTATE; j++)
+            jw_num(&w, NULL, L->J[i][j]);
+        jw_end(&w, ']');
     }
-    fputs("],\"eigenvalues\":[", f);
+    jw_end(&w, ']');
+    jw_arr(&w, "eigenvalues");
     for (size_t i = 0; i < L->n_eigenvalues; i++) {
-        fputs(i ? ",[" : "[", f);
-        cli_json_num(f, L->eigenvalues[i].re);
-        fputc(',', f);
-        cli_json_num(f, L->eigenvalues[i].im);
-        fputc(']', f);
+        jw_arr(&w, NULL);
+        jw_num(&w, NULL, L->eigenvalues[i].re);
+        jw_num(&w, NULL, L->eigenvalues[i].im);
+        jw_end(&w, ']');
     }
-    fputs("],\"characteristic_polynomial\":[", f);
-    for (size_t i = 0; i < L->n_charpoly; i++) {
-        if (i)
-            fputc(',', f);
-        cli_json_num(f, L->charpoly[i]);
-    }
-    fputs("],\"critical_damping\":", f);
-    cli_json_num(f, L->critical_damping);
-    fputs(",\"state\":", f);
-    cli_json_state(f, &L->state);
-    fputs("}\n", f);
+    jw_end(&w, ']');
+    jw_arr(&w, "characteristic_polynomial");
+    for (size_t i = 0; i < L->n_charpoly; i++)
+        jw_num(&w, NULL, L->charpoly[i]);
+    jw_end(&w, ']');
+    jw_num(&w, "critical_damping", L->critical_damping);
+    cli_jw_state(&w, "state", &L->state);
+    jw_end(&w, '}');
 }
 
 static void s_text(const lugre_linearization *L)

@@ -9,49 +9,47 @@ static void s_json(void)
 {
     size_t n = 0;
     const lugre_field *f = lugre_fields(&n);
-    printf("{\"params\":[");
+    jw w;
+    jw_init(&w, stdout);
+    jw_obj(&w, NULL);
+    jw_arr(&w, "params");
     for (size_t i = 0; i < n; i++) {
         static const char *const kinds[] = {"param", "input", "initial"};
-        printf("%s{\"name\":", i ? "," : "");
-        cli_json_str(stdout, f[i].name);
-        printf(",\"unit\":");
-        cli_json_str(stdout, f[i].unit);
-        printf(",\"kind\":\"%s\",\"default\":", kinds[f[i].kind]);
+        jw_obj(&w, NULL);
+        jw_str(&w, "name", f[i].name);
+        jw_str(&w, "unit", f[i].unit ? f[i].unit : "");
+        jw_str(&w, "kind", kinds[f[i].kind]);
         if (f[i].is_law)
-            cli_json_str(stdout, lugre_law_name((lugre_law_id)(int)f[i].def));
+            jw_str(&w, "default", lugre_law_name((lugre_law_id)(int)f[i].def));
         else
-            cli_json_num(stdout, f[i].def);
-        printf(",\"min\":");
-        cli_json_num(stdout, f[i].min);
-        printf(",\"max\":");
-        cli_json_num(stdout, f[i].max);
-        printf(",\"min_open\":%s,\"doc\":", f[i].min_open ? "true" : "false");
-        cli_json_str(stdout, f[i].doc);
-        printf("}");
+            jw_num(&w, "default", f[i].def);
+        jw_num(&w, "min", f[i].min);
+        jw_num(&w, "max", f[i].max);
+        jw_bool(&w, "min_open", f[i].min_open);
+        jw_str(&w, "doc", f[i].doc ? f[i].doc : "");
+        jw_end(&w, '}');
     }
+    jw_end(&w, ']');
     size_t np = 0;
     const lugre_preset *p = lugre_presets(&np);
-    printf("],\"presets\":[");
+    jw_arr(&w, "presets");
     for (size_t i = 0; i < np; i++) {
-        printf("%s{\"name\":", i ? "," : "");
-        cli_json_str(stdout, p[i].name);
-        printf(",\"overrides\":");
-        cli_json_str(stdout, p[i].overrides);
-        printf(",\"doc\":");
-        cli_json_str(stdout, p[i].doc);
-        printf("}");
+        jw_obj(&w, NULL);
+        jw_str(&w, "name", p[i].name);
+        jw_str(&w, "overrides", p[i].overrides ? p[i].overrides : "");
+        jw_str(&w, "doc", p[i].doc ? p[i].doc : "");
+        jw_end(&w, '}');
     }
-    printf("],\"laws\":[");
-    for (int i = 0; i < LUGRE_LAW_COUNT; i++) {
-        printf("%s", i ? "," : "");
-        cli_json_str(stdout, lugre_law_name((lugre_law_id)i));
-    }
-    printf("],\"methods\":[");
-    for (int i = 0; i < LUGRE_METHOD_COUNT; i++) {
-        printf("%s", i ? "," : "");
-        cli_json_str(stdout, lugre_method_name((lugre_method)i));
-    }
-    printf("]}\n");
+    jw_end(&w, ']');
+    jw_arr(&w, "laws");
+    for (int i = 0; i < LUGRE_LAW_COUNT; i++)
+        jw_str(&w, NULL, lugre_law_name((lugre_law_id)i));
+    jw_end(&w, ']');
+    jw_arr(&w, "methods");
+    for (int i = 0; i < LUGRE_METHOD_COUNT; i++)
+        jw_str(&w, NULL, lugre_method_name((lugre_method)i));
+    jw_end(&w, ']');
+    jw_end(&w, '}');
 }
 
 int cmd_params(lugri_cli *cli, int argc, char **argv)

@@ -166,13 +166,14 @@ static void s_print_result(const s_args *a, const cli_advance *adv)
     } else if (a->metrics) {
         s_print_metrics_text(&adv->last.metrics);
     } else if (a->json) {
-        printf("{\"steps\":%llu,\"t\":", (unsigned long long)adv->last.step_index);
-        cli_json_num(stdout, adv->last.t);
-        printf(",\"state\":");
-        cli_json_state(stdout, &adv->last.state);
-        printf(",\"F\":");
-        cli_json_num(stdout, adv->last.outputs.F);
-        printf("}\n");
+        jw w;
+        jw_init(&w, stdout);
+        jw_obj(&w, NULL);
+        jw_u64(&w, "steps", adv->last.step_index);
+        jw_num(&w, "t", adv->last.t);
+        cli_jw_state(&w, "state", &adv->last.state);
+        jw_num(&w, "F", adv->last.outputs.F);
+        jw_end(&w, '}');
     } else if (!a->csv) {
         printf("steps %llu t %s x %s l %s v %s z %s F %s\n",
                (unsigned long long)adv->last.step_index, NUM_STR(adv->last.t),
