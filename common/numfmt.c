@@ -1,12 +1,22 @@
 /* numfmt.c: see numfmt.h. */
+#include <float.h>
+#include <math.h>
 #include <stdlib.h>
 
 #include "numfmt.h"
 
 char *num_format(char *buf, size_t len, double v)
 {
-    /* %.17g always reads back; shorter is nicer to read (0.2, not 0.20000000000000001) */
-    for (int p = 15; p < 17; p++) {
+    if (!isfinite(v)) { /* inf, -inf, nan: as printf says them (the JSON writer says null) */
+        snprintf(buf, len, "%g", v);
+        return buf;
+    }
+    /* The fewest digits that read back: a normal double's form of up to 15 digits is what
+     * %.15g prints (DBL_DIG), so its search starts there; a subnormal carries fewer bits and
+     * may need fewer digits than %.15g gives (5e-324, not 4.94065645841247e-324). %.17g always
+     * reads back. */
+    int p = v != 0 && fabs(v) < DBL_MIN ? 1 : DBL_DIG;
+    for (; p < 17; p++) {
         snprintf(buf, len, "%.*g", p, v);
         if (strtod(buf, NULL) == v)
             return buf;

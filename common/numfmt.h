@@ -1,6 +1,7 @@
-/* numfmt.h: numbers as the shortest text that reads back to the same double: %.15g or %.16g
- * when that round-trips, else %.17g (0.2, 0.30000000000000004, 1e-300). Every number the
- * programs print for a machine to read (CSV, JSON, `lugre get`) goes through here. */
+/* numfmt.h: numbers as the shortest text that reads back to the same double, bit for bit
+ * (0.2, 0.30000000000000004, 1e-300, 5e-324; inf, -inf and nan as printf says them). Every
+ * number the programs print for a machine or a person to read (CSV, JSON, MCAP metadata, the
+ * commands' text) goes through here. */
 #ifndef LUGRI_COMMON_NUMFMT_H
 #define LUGRI_COMMON_NUMFMT_H
 

@@ -46,6 +46,9 @@ endif()
 if(TARGET lugre_common)
   lugre_test(test_opt test_opt.c lugre_common)
   set_tests_properties(test_opt PROPERTIES LABELS unit)
+  # numbers as the shortest text that reads back bit for bit (issue 23, common/numfmt.c)
+  lugre_test(test_numfmt test_numfmt.c lugre_toolkit)
+  set_tests_properties(test_numfmt PROPERTIES LABELS unit)
 endif()
 
 # client

@@ -13,7 +13,6 @@
 #include <cmocka.h>
 
 #include "json_writer.h"
-#include "numfmt.h"
 #include "opt.h"
 #include "suggest.h"
 #include "trace_csv.h"
@@ -320,24 +319,6 @@ static void test_writers(void **state)
                              "s],u[N]\n0.5,1,-2.5,9.094947017729282e-13,0,3,0.125,0\n");
 }
 
-/* The shortest text that reads back to the same double. */
-static void test_numfmt(void **state)
-{
-    (void)state;
-    char b[40];
-    assert_string_equal(num_format(b, sizeof b, 0.2), "0.2");
-    assert_string_equal(num_format(b, sizeof b, 0.1 + 0.2), "0.30000000000000004");
-    assert_string_equal(num_format(b, sizeof b, 1.0 / 3), "0.3333333333333333");
-    assert_string_equal(num_format(b, sizeof b, 100), "100");
-    assert_string_equal(num_format(b, sizeof b, -0.0), "-0");
-    const double samples[] = {3.141592653589793, 1e-310, 5e-324, 1.7976931348623157e308,
-                              123456789.123,     0.7,    2.0 / 3};
-    for (size_t i = 0; i < sizeof samples / sizeof samples[0]; i++) {
-        num_format(b, sizeof b, samples[i]);
-        assert_true(strtod(b, NULL) == samples[i]);
-    }
-}
-
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -351,7 +332,6 @@ int main(void)
         cmocka_unit_test(test_stop_at_positional),
         cmocka_unit_test(test_suggest),
         cmocka_unit_test(test_writers),
-        cmocka_unit_test(test_numfmt),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -8,6 +8,7 @@
 
 #include "descriptor.h"
 #include "mcap.h"
+#include "numfmt.h"
 #include "sample_msg.h"
 
 #define S_MAX_SESSIONS 1024
@@ -72,8 +73,8 @@ static void s_params_json(const lugre_model *m, char *out, size_t len)
             n += (size_t)snprintf(out + n, len - n, "%s\"%s\":\"%s\"", n > 1 ? "," : "", f[i].name,
                                   lugre_law_name((lugre_law_id)v));
         else if (isfinite(v))
-            n += (size_t)snprintf(out + n, len - n, "%s\"%s\":%.17g", n > 1 ? "," : "", f[i].name,
-                                  v);
+            n += (size_t)snprintf(out + n, len - n, "%s\"%s\":%s", n > 1 ? "," : "", f[i].name,
+                                  NUM_STR(v));
     }
     if (n < len)
         snprintf(out + n, len - n, "}");
@@ -91,7 +92,7 @@ static s_chan *s_channel(trace_mcap *t, uint32_t session, const lugre_session_de
     meta[nm++] = (mcap_kv){"session_id", sid};
     if (d) {
         snprintf(cv, sizeof cv, "%u", (unsigned)d->info.config_version);
-        snprintf(dt, sizeof dt, "%.17g", d->info.dt);
+        num_format(dt, sizeof dt, d->info.dt);
         s_params_json(&d->model, params, sizeof params);
         meta[nm++] = (mcap_kv){"label", d->info.label};
         meta[nm++] = (mcap_kv){"preset", d->info.preset[0] ? d->info.preset : "paper-fig4"};

@@ -62,12 +62,12 @@ static void s_json(const lugre_linearization *L)
 static void s_text(const lugre_linearization *L)
 {
     static const char *const names[LUGRE_NSTATE] = {"x", "l", "v", "z"};
-    printf("jacobian at x=%.9g l=%.9g v=%.9g z=%.9g (rows d/dt of, columns d by):\n", L->state.x,
-           L->state.l, L->state.v, L->state.z);
-    printf("     %16s %16s %16s %16s\n", names[0], names[1], names[2], names[3]);
+    printf("jacobian at x=%s l=%s v=%s z=%s (rows d/dt of, columns d by):\n", NUM_STR(L->state.x),
+           NUM_STR(L->state.l), NUM_STR(L->state.v), NUM_STR(L->state.z));
+    printf("     %23s %23s %23s %23s\n", names[0], names[1], names[2], names[3]);
     for (int i = 0; i < LUGRE_NSTATE; i++)
-        printf("  %s' %16.9g %16.9g %16.9g %16.9g\n", names[i], L->J[i][0], L->J[i][1], L->J[i][2],
-               L->J[i][3]);
+        printf("  %s' %23s %23s %23s %23s\n", names[i], NUM_STR(L->J[i][0]), NUM_STR(L->J[i][1]),
+               NUM_STR(L->J[i][2]), NUM_STR(L->J[i][3]));
     printf("eigenvalues of this jacobian (at the state above):\n");
     for (size_t i = 0; i < L->n_eigenvalues; i++)
         printf("  %s %c %s i\n", NUM_STR(L->eigenvalues[i].re),

@@ -114,9 +114,10 @@ int cmd_list(lugri_cli *cli, int argc, char **argv)
         printf("%-8s %-16s %-18s %-8s %12s %14s %s\n", "id", "label", "preset", "mode", "step", "t",
                "running");
         for (size_t i = 0; i < n; i++)
-            printf("%-8u %-16s %-18s %-8s %12llu %14.6g %s\n", (unsigned)v[i].id, v[i].label,
+            printf("%-8u %-16s %-18s %-8s %12llu %14s %s\n", (unsigned)v[i].id, v[i].label,
                    v[i].preset, v[i].mode == LUGRE_MODE_REALTIME ? "realtime" : "lockstep",
-                   (unsigned long long)v[i].step_index, v[i].t, v[i].running ? "yes" : "no");
+                   (unsigned long long)v[i].step_index, NUM_STR(v[i].t),
+                   v[i].running ? "yes" : "no");
     }
     free(v);
     return CLI_EXIT_OK;

@@ -1,6 +1,8 @@
 /* summary.c: see summary.h. */
 #include "summary.h"
 
+#include "numfmt.h"
+
 static const char *s_mode(const ctl_loop_opts *o)
 {
     return o->mode == LUGRE_MODE_REALTIME ? "realtime" : "lockstep";
@@ -10,9 +12,9 @@ void ctl_summary_text(FILE *f, const ctl_loop_opts *o, const lugre_session_detai
                       const ctl_loop_result *r)
 {
     const lugre_metrics *m = &r->metrics;
-    fprintf(f, "session   %u, preset %s, %s, method %s, dt %g s\n", r->session_id,
+    fprintf(f, "session   %u, preset %s, %s, method %s, dt %s s\n", r->session_id,
             d->info.preset[0] ? d->info.preset : "paper-fig4", s_mode(o),
-            lugre_method_name(d->solver.method), d->info.dt);
+            lugre_method_name(d->solver.method), NUM_STR(d->info.dt));
     fprintf(f, "run       %llu samples to t = %.6g s in %.3g s wall (%s)\n",
             (unsigned long long)r->samples, r->t_end, r->wall_s,
             r->interrupted ? "interrupted"
