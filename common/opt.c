@@ -266,6 +266,63 @@ static int s_empty(const opt_row *o, const char *val, char *err, size_t errlen)
     return 1;
 }
 
+/* A number row (OPT_DOUBLE, OPT_UINT, OPT_INT): parsed whole, within its bounds. */
+static int s_store_number(opt_row *o, const char *val, char *err, size_t errlen)
+{
+    double v;
+    uint64_t u = 0;
+    long long i = 0;
+    int bad;
+    const char *want;
+    if (o->type == OPT_DOUBLE) {
+        bad = opt_parse_double(val, &v) != 0;
+        want = "a finite number";
+    } else if (o->type == OPT_UINT) {
+        bad = opt_parse_u64(val, &u) != 0;
+        v = (double)u;
+        want = "a non-negative integer";
+    } else {
+        bad = s_parse_int(val, &i) != 0 || i < INT_MIN || i > INT_MAX;
+        v = (double)i;
+        want = "an integer";
+    }
+    if (bad) {
+        snprintf(err, errlen, "--%s %s: not %s", o->name, val, want);
+        return -1;
+    }
+    if (s_out_of_bounds(o, val, v, err, errlen))
+        return -1;
+    if (o->type == OPT_DOUBLE)
+        *(double *)o->dest = v;
+    else if (o->type == OPT_UINT)
+        *(uint64_t *)o->dest = u;
+    else
+        *(int *)o->dest = (int)i;
+    return 0;
+}
+
+/* An OPT_ENUM row: the index of its choice, else the choices and the nearest one. */
+static int s_store_enum(opt_row *o, const char *val, char *err, size_t errlen)
+{
+    size_t n = 0;
+    for (; o->choices && o->choices[n]; n++)
+        if (strcmp(o->choices[n], val) == 0) {
+            *(int *)o->dest = (int)n;
+            return 0;
+        }
+    char list[256] = "";
+    size_t used = 0;
+    for (size_t i = 0; i < n && used < sizeof list; i++)
+        used += (size_t)snprintf(list + used, sizeof list - used, "%s%s",
+                                 i ? (i + 1 == n ? " or " : ", ") : "", o->choices[i]);
+    const char *near = suggest_best(val, o->choices, n);
+    if (near)
+        snprintf(err, errlen, "--%s %s: want %s; did you mean '%s'?", o->name, val, list, near);
+    else
+        snprintf(err, errlen, "--%s %s: want %s", o->name, val, list);
+    return -1;
+}
+
 /* Stores val into o's dest; 0, or -1 with the reason in err. */
 static int s_store(opt_row *o, const char *val, char *err, size_t errlen)
 {
@@ -291,58 +348,12 @@ static int s_store(opt_row *o, const char *val, char *err, size_t errlen)
             return -1;
         }
         return 0;
-    case OPT_DOUBLE: {
-        double v;
-        if (opt_parse_double(val, &v) != 0) {
-            snprintf(err, errlen, "--%s %s: not a finite number", o->name, val);
-            return -1;
-        }
-        if (s_out_of_bounds(o, val, v, err, errlen))
-            return -1;
-        *(double *)o->dest = v;
-        return 0;
-    }
-    case OPT_UINT: {
-        uint64_t v;
-        if (opt_parse_u64(val, &v) != 0) {
-            snprintf(err, errlen, "--%s %s: not a non-negative integer", o->name, val);
-            return -1;
-        }
-        if (s_out_of_bounds(o, val, (double)v, err, errlen))
-            return -1;
-        *(uint64_t *)o->dest = v;
-        return 0;
-    }
-    case OPT_INT: {
-        long long v;
-        if (s_parse_int(val, &v) != 0 || v < INT_MIN || v > INT_MAX) {
-            snprintf(err, errlen, "--%s %s: not an integer", o->name, val);
-            return -1;
-        }
-        if (s_out_of_bounds(o, val, (double)v, err, errlen))
-            return -1;
-        *(int *)o->dest = (int)v;
-        return 0;
-    }
-    case OPT_ENUM: {
-        size_t n = 0;
-        for (; o->choices && o->choices[n]; n++)
-            if (strcmp(o->choices[n], val) == 0) {
-                *(int *)o->dest = (int)n;
-                return 0;
-            }
-        char list[256] = "";
-        size_t used = 0;
-        for (size_t i = 0; i < n && used < sizeof list; i++)
-            used += (size_t)snprintf(list + used, sizeof list - used, "%s%s",
-                                     i ? (i + 1 == n ? " or " : ", ") : "", o->choices[i]);
-        const char *near = suggest_best(val, o->choices, n);
-        if (near)
-            snprintf(err, errlen, "--%s %s: want %s; did you mean '%s'?", o->name, val, list, near);
-        else
-            snprintf(err, errlen, "--%s %s: want %s", o->name, val, list);
-        return -1;
-    }
+    case OPT_DOUBLE:
+    case OPT_UINT:
+    case OPT_INT:
+        return s_store_number(o, val, err, errlen);
+    case OPT_ENUM:
+        return s_store_enum(o, val, err, errlen);
     case OPT_END:
     case OPT_HEADING:
         break;
@@ -403,6 +414,56 @@ static int s_unknown(const opt_spec *spec, opt_row *rows, const char *a, size_t 
 
 int opt_doc_emit(const opt_spec *spec, const opt_row *rows); /* opt_doc.c */
 
+/* One "--NAME", "--NAME=VALUE" or "--NAME VALUE" at argv[*i] (*i moves past its value): OPT_OK,
+ * OPT_EXIT after an action, OPT_USAGE after an error line. */
+static int s_option(const opt_spec *spec, opt_row *rows, int argc, char **argv, int *i)
+{
+    const char *a = argv[*i];
+    const char *name = a + 2;
+    const char *eq = strchr(name, '=');
+    size_t len = eq ? (size_t)(eq - name) : strlen(name);
+    opt_row *o = s_find_n(rows, name, len);
+    if (!o || o->type == OPT_HEADING)
+        return s_unknown(spec, rows, a, len);
+    if (o->alias_of)
+        fprintf(stderr, "%s: --%s is deprecated: use --%s\n", spec->prog, o->name, o->alias_of);
+    o = s_target(rows, o);
+    if (o->type != OPT_LIST && o->type != OPT_FLAG && o->seen == OPT_FROM_ARGV)
+        return opt_usage(spec, "--%s given twice", o->name);
+    const char *val = NULL;
+    if (o->type == OPT_FLAG || o->type == OPT_ACTION) {
+        if (eq)
+            return opt_usage(spec, "--%s takes no value", o->name);
+    } else if (eq) {
+        val = eq + 1;
+    } else if (*i + 1 < argc) {
+        val = argv[++*i];
+    } else {
+        return opt_usage(spec, "--%s needs an argument (%s)", o->name,
+                         o->metavar ? o->metavar : "X");
+    }
+    char err[768];
+    if (s_store(o, val, err, sizeof err) != 0)
+        return opt_usage(spec, "%s", err);
+    o->seen = OPT_FROM_ARGV;
+    return o->type == OPT_ACTION ? OPT_EXIT : OPT_OK;
+}
+
+/* What must hold once argv is read: the required rows given, the positional count. */
+static int s_check_after(const opt_spec *spec, const opt_row *rows, char **pos, int npos)
+{
+    for (const opt_row *o = rows; o && o->name; o++)
+        if (o->required && !o->seen)
+            return opt_usage(spec, "--%s%s%s is required", o->name, o->metavar ? " " : "",
+                             o->metavar ? o->metavar : "");
+    if (npos < spec->min_pos)
+        return opt_usage(spec, "missing argument%s%s", spec->args && *spec->args ? " " : "",
+                         spec->args ? spec->args : "");
+    if (spec->max_pos >= 0 && npos > spec->max_pos)
+        return opt_usage(spec, "unexpected argument '%s'", pos[spec->max_pos]);
+    return OPT_OK;
+}
+
 int opt_parse(const opt_spec *spec, opt_row *rows, int argc, char **argv, char **pos, int *npos)
 {
     *npos = 0;
@@ -412,7 +473,6 @@ int opt_parse(const opt_spec *spec, opt_row *rows, int argc, char **argv, char *
     if (rc != OPT_OK)
         return rc;
     int only_pos = 0;
-    char err[768];
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
         if (only_pos || a[0] != '-' || a[1] == '\0' || (a[1] != '-' && a[1] != 'h')) {
@@ -432,45 +492,10 @@ int opt_parse(const opt_spec *spec, opt_row *rows, int argc, char **argv, char *
         }
         if (a[1] != '-')
             return opt_usage(spec, "unknown option '%s'", a);
-        const char *name = a + 2;
-        const char *eq = strchr(name, '=');
-        size_t len = eq ? (size_t)(eq - name) : strlen(name);
-        opt_row *o = s_find_n(rows, name, len);
-        if (!o || o->type == OPT_HEADING)
-            return s_unknown(spec, rows, a, len);
-        if (o->alias_of)
-            fprintf(stderr, "%s: --%s is deprecated: use --%s\n", spec->prog, o->name, o->alias_of);
-        o = s_target(rows, o);
-        if (o->type != OPT_LIST && o->type != OPT_FLAG && o->seen == OPT_FROM_ARGV)
-            return opt_usage(spec, "--%s given twice", o->name);
-        const char *val = NULL;
-        if (o->type == OPT_FLAG || o->type == OPT_ACTION) {
-            if (eq)
-                return opt_usage(spec, "--%s takes no value", o->name);
-        } else if (eq) {
-            val = eq + 1;
-        } else if (i + 1 < argc) {
-            val = argv[++i];
-        } else {
-            return opt_usage(spec, "--%s needs an argument (%s)", o->name,
-                             o->metavar ? o->metavar : "X");
-        }
-        if (s_store(o, val, err, sizeof err) != 0)
-            return opt_usage(spec, "%s", err);
-        o->seen = OPT_FROM_ARGV;
-        if (o->type == OPT_ACTION)
-            return OPT_EXIT;
+        if ((rc = s_option(spec, rows, argc, argv, &i)) != OPT_OK)
+            return rc;
     }
-    for (const opt_row *o = rows; o && o->name; o++)
-        if (o->required && !o->seen)
-            return opt_usage(spec, "--%s%s%s is required", o->name, o->metavar ? " " : "",
-                             o->metavar ? o->metavar : "");
-    if (*npos < spec->min_pos)
-        return opt_usage(spec, "missing argument%s%s", spec->args && *spec->args ? " " : "",
-                         spec->args ? spec->args : "");
-    if (spec->max_pos >= 0 && *npos > spec->max_pos)
-        return opt_usage(spec, "unexpected argument '%s'", pos[spec->max_pos]);
-    return OPT_OK;
+    return s_check_after(spec, rows, pos, *npos);
 }
 
 int opt_parse_exit(const opt_spec *spec, opt_row *rows, int argc, char **argv)

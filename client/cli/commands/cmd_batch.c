@@ -57,6 +57,36 @@ static void s_print_item(const lugre_batch_item *it, int json)
     }
 }
 
+/* Each item's count, inputs and expected step: what is not given comes from the session (its
+ * step index; the input not given keeps its value). */
+static int s_fill_items(lugri_cli *cli, const cli_opt *opts, lugre_batch_item *items,
+                        const int *has_expect, lugre_inputs *ins, int n, uint64_t count,
+                        const lugre_inputs *in)
+{
+    int has_vp = opt_given(opts, "vp"), has_u = opt_given(opts, "u");
+    int set_in = has_vp || has_u, both = has_vp && has_u;
+    for (int i = 0; i < n; i++) {
+        items[i].count = (uint32_t)count;
+        ins[i] = *in;
+        items[i].inputs = set_in ? &ins[i] : NULL;
+        if (has_expect[i] && (!set_in || both))
+            continue;
+        lugre_session_detail d;
+        int e = lugre_client_get(cli->client, items[i].session_id, &d);
+        if (e == LUGRE_ENOTFOUND)
+            continue; /* the batch reports it, beside the others */
+        if (e != LUGRE_OK)
+            return cli_fail(cli, "step-batch", "get", e);
+        if (!has_expect[i])
+            items[i].expected_step = d.info.step_index;
+        if (!has_vp)
+            ins[i].vp = d.inputs.vp;
+        if (!has_u)
+            ins[i].u = d.inputs.u;
+    }
+    return CLI_EXIT_OK;
+}
+
 int cmd_step_batch(lugri_cli *cli, int argc, char **argv)
 {
     uint64_t count = 1;
@@ -88,28 +118,9 @@ int cmd_step_batch(lugri_cli *cli, int argc, char **argv)
         return rc;
     if ((rc = cli_connect(cli, "step-batch")) != CLI_EXIT_OK)
         return rc;
-    int set_in = opt_given(opts, "vp") || opt_given(opts, "u"),
-        both = opt_given(opts, "vp") && opt_given(opts, "u");
     lugre_inputs ins[CLI_MAXPOS];
-    for (int i = 0; i < npos; i++) {
-        items[i].count = (uint32_t)count;
-        ins[i] = in;
-        items[i].inputs = set_in ? &ins[i] : NULL;
-        if (has_expect[i] && (!set_in || both))
-            continue;
-        lugre_session_detail d; /* where it is, and the input not given keeps its value */
-        int e = lugre_client_get(cli->client, items[i].session_id, &d);
-        if (e == LUGRE_ENOTFOUND)
-            continue; /* the batch reports it, beside the others */
-        if (e != LUGRE_OK)
-            return cli_fail(cli, "step-batch", "get", e);
-        if (!has_expect[i])
-            items[i].expected_step = d.info.step_index;
-        if (!opt_given(opts, "vp"))
-            ins[i].vp = d.inputs.vp;
-        if (!opt_given(opts, "u"))
-            ins[i].u = d.inputs.u;
-    }
+    if ((rc = s_fill_items(cli, opts, items, has_expect, ins, npos, count, &in)) != CLI_EXIT_OK)
+        return rc;
     size_t failed = 0;
     int e = lugre_client_batch_step(cli->client, items, (size_t)npos, &failed);
     if (e != LUGRE_OK)

@@ -304,6 +304,41 @@ static int s_point_error(int rc)
            rc == LUGRE_EUNSTABLE || rc == LUGRE_ESTATE;
 }
 
+/* The point's session: created with the point's assignments, advanced to --until, destroyed.
+ * LUGRE_OK with the last step in a, else the error of the request named in *what. */
+static int s_point_session(lugri_cli *cli, const s_sweep *w, uint64_t index, const char **set,
+                           size_t n, cli_advance *a, const char **what)
+{
+    memset(a, 0, sizeof *a);
+    lugre_create_opts co;
+    lugre_create_opts_init(&co);
+    co.preset = w->preset;
+    co.set = set;
+    co.n_set = n;
+    co.solver = w->solver;
+    char label[48];
+    snprintf(label, sizeof label, "lugre sweep %llu", (unsigned long long)index);
+    co.label = label;
+    lugre_session_info info;
+    *what = "create";
+    int rc = lugre_client_create(cli->client, &co, &info);
+    if (rc != LUGRE_OK)
+        return rc;
+    a->id = info.id;
+    a->step0 = info.step_index;
+    a->steps = cli_steps_to(w->until, w->solver.dt > 0 ? w->solver.dt : info.dt);
+    if (a->steps == 0) {
+        rc = LUGRE_EPROTO;
+        *what = "create (the server reported no dt)";
+    } else {
+        rc = cli_advance_run(cli, a);
+        *what = a->what ? a->what : "step";
+    }
+    if (lugre_client_down_ms(cli->client) == 0) /* a daemon that is gone keeps nothing */
+        lugre_client_destroy_session(cli->client, info.id);
+    return rc;
+}
+
 /* Runs one point. Returns CLI_EXIT_OK (row written, possibly with an error) or FAIL. */
 static int s_run_point(lugri_cli *cli, s_sweep *w, uint64_t index)
 {
@@ -330,35 +365,10 @@ static int s_run_point(lugri_cli *cli, s_sweep *w, uint64_t index)
         s_row(w, index, values, NULL, err);
         return CLI_EXIT_OK;
     }
-    lugre_create_opts co;
-    lugre_create_opts_init(&co);
-    co.preset = w->preset;
-    co.set = v;
-    co.n_set = n;
-    co.solver = w->solver;
-    char label[48];
-    snprintf(label, sizeof label, "lugre sweep %llu", (unsigned long long)index);
-    co.label = label;
-    lugre_session_info info;
-    int rc = lugre_client_create(cli->client, &co, &info);
-    free(v);
     const char *what = "create";
     cli_advance a;
-    memset(&a, 0, sizeof a);
-    if (rc == LUGRE_OK) {
-        a.id = info.id;
-        a.step0 = info.step_index;
-        a.steps = cli_steps_to(w->until, w->solver.dt > 0 ? w->solver.dt : info.dt);
-        if (a.steps == 0) {
-            rc = LUGRE_EPROTO;
-            what = "create (the server reported no dt)";
-        } else {
-            rc = cli_advance_run(cli, &a);
-            what = a.what ? a.what : "step";
-        }
-        if (lugre_client_down_ms(cli->client) == 0) /* a daemon that is gone keeps nothing */
-            lugre_client_destroy_session(cli->client, info.id);
-    }
+    int rc = s_point_session(cli, w, index, v, n, &a, &what);
+    free(v);
     if (a.interrupted)
         return cli_interrupt_exit(); /* its session destroyed, no row for it */
     if (rc == LUGRE_OK) {

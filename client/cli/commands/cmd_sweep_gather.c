@@ -124,6 +124,31 @@ static int s_missing(const s_gather *g, const unsigned char *present)
     return CLI_EXIT_FAIL;
 }
 
+/* Shard i's rows (from s->rows on) are exactly the points i, i + N, i + 2N, ... */
+static int s_check_rows(const s_gather *g, uint64_t i, const char *path)
+{
+    uint64_t want = g->points / g->count + (i < g->points % g->count ? 1 : 0);
+    uint64_t k = 0;
+    for (const char *r = g->shard[i].rows; *r; k++) {
+        char *end;
+        errno = 0;
+        unsigned long long idx = strtoull(r, &end, 10);
+        if (end == r || *end != ',' || errno)
+            return s_fail("%s: row %llu does not start with a point index", path,
+                          (unsigned long long)k + 1);
+        if (k >= want || idx != i + k * g->count)
+            return s_fail("%s: row %llu is point %llu, expected %s%llu", path,
+                          (unsigned long long)k + 1, idx, k >= want ? "none after point " : "",
+                          k >= want ? (unsigned long long)(i + (k - 1) * g->count)
+                                    : (unsigned long long)(i + k * g->count));
+        r = strchr(r, '\n') + 1;
+    }
+    if (k != want)
+        return s_fail("%s: %llu rows, expected %llu: the shard did not finish", path,
+                      (unsigned long long)k, (unsigned long long)want);
+    return CLI_EXIT_OK;
+}
+
 /* Reads and checks shard i: its identity line against its name and shard 0's, its header, and
  * that its rows are exactly the points i, i + N, i + 2N, ... */
 static int s_load(s_gather *g, uint64_t i)
@@ -174,28 +199,8 @@ static int s_load(s_gather *g, uint64_t i)
         if (header_len != g->header_len || memcmp(header, g->header, header_len) != 0)
             return s_fail("%s: another CSV header than shard 0's", path);
     }
-    /* rows */
     s->rows = s->cur = (char *)header + header_len;
-    uint64_t want = g->points / g->count + (i < g->points % g->count ? 1 : 0);
-    uint64_t k = 0;
-    for (const char *r = s->rows; *r; k++) {
-        char *end;
-        errno = 0;
-        unsigned long long idx = strtoull(r, &end, 10);
-        if (end == r || *end != ',' || errno)
-            return s_fail("%s: row %llu does not start with a point index", path,
-                          (unsigned long long)k + 1);
-        if (k >= want || idx != i + k * g->count)
-            return s_fail("%s: row %llu is point %llu, expected %s%llu", path,
-                          (unsigned long long)k + 1, idx, k >= want ? "none after point " : "",
-                          k >= want ? (unsigned long long)(i + (k - 1) * g->count)
-                                    : (unsigned long long)(i + k * g->count));
-        r = strchr(r, '\n') + 1;
-    }
-    if (k != want)
-        return s_fail("%s: %llu rows, expected %llu: the shard did not finish", path,
-                      (unsigned long long)k, (unsigned long long)want);
-    return CLI_EXIT_OK;
+    return s_check_rows(g, i, path);
 }
 
 /* Header, then point 0, 1, 2, ...: point p is the next row of shard p % N. */
@@ -209,6 +214,43 @@ static int s_write(s_gather *g, FILE *f)
         s->cur = nl + 1;
     }
     return ferror(f) ? -1 : 0;
+}
+
+/* Every shard loaded and checked, with progress about once a second. */
+static int s_load_all(s_gather *g, int quiet, double t0)
+{
+    double last = t0;
+    int rc = CLI_EXIT_OK;
+    for (uint64_t i = 0; rc == CLI_EXIT_OK && i < g->count; i++) {
+        rc = s_load(g, i);
+        double now = lugri_mono_s();
+        if (rc == CLI_EXIT_OK && !quiet && now - last >= 1.0) {
+            last = now;
+            fprintf(stderr, "lugre sweep-gather: %llu/%llu shards checked, %.1f s\n",
+                    (unsigned long long)i + 1, (unsigned long long)g->count, now - t0);
+        }
+    }
+    return rc;
+}
+
+/* The joined CSV on stdout, or into --out FILE whole (a temporary name, renamed). */
+static int s_output(s_gather *g, const char *out)
+{
+    char err[512];
+    sweep_atomic a;
+    if (!out) {
+        if (s_write(g, stdout) != 0 || fflush(stdout) != 0)
+            return s_fail("writing stdout: %s", strerror(errno));
+    } else if (sweep_atomic_open(&a, out, err, sizeof err) != 0) {
+        return s_fail("--out: %s", err);
+    } else if (s_write(g, a.f) != 0) {
+        int rc = s_fail("--out: writing %s: %s", out, strerror(errno));
+        sweep_atomic_abort(&a);
+        return rc;
+    } else if (sweep_atomic_commit(&a, err, sizeof err) != 0) {
+        return s_fail("--out: %s", err);
+    }
+    return CLI_EXIT_OK;
 }
 
 int cmd_sweep_gather(lugri_cli *cli, int argc, char **argv)
@@ -240,7 +282,7 @@ int cmd_sweep_gather(lugri_cli *cli, int argc, char **argv)
     s_gather g;
     memset(&g, 0, sizeof g);
     g.dir = pos[0];
-    double t0 = lugri_mono_s(), last = t0;
+    double t0 = lugri_mono_s();
     unsigned char *present = NULL;
     size_t temps = 0;
     rc = s_scan(&g, &present, &temps);
@@ -256,30 +298,9 @@ int cmd_sweep_gather(lugri_cli *cli, int argc, char **argv)
     g.shard = calloc((size_t)g.count, sizeof *g.shard);
     if (!g.shard)
         return s_fail("out of memory for %llu shards", (unsigned long long)g.count);
-    for (uint64_t i = 0; rc == CLI_EXIT_OK && i < g.count; i++) {
-        rc = s_load(&g, i);
-        double now = lugri_mono_s();
-        if (rc == CLI_EXIT_OK && !quiet && now - last >= 1.0) {
-            last = now;
-            fprintf(stderr, "lugre sweep-gather: %llu/%llu shards checked, %.1f s\n",
-                    (unsigned long long)i + 1, (unsigned long long)g.count, now - t0);
-        }
-    }
-    if (rc == CLI_EXIT_OK) {
-        char err[512];
-        sweep_atomic a;
-        if (!out) {
-            if (s_write(&g, stdout) != 0 || fflush(stdout) != 0)
-                rc = s_fail("writing stdout: %s", strerror(errno));
-        } else if (sweep_atomic_open(&a, out, err, sizeof err) != 0) {
-            rc = s_fail("--out: %s", err);
-        } else if (s_write(&g, a.f) != 0) {
-            rc = s_fail("--out: writing %s: %s", out, strerror(errno));
-            sweep_atomic_abort(&a);
-        } else if (sweep_atomic_commit(&a, err, sizeof err) != 0) {
-            rc = s_fail("--out: %s", err);
-        }
-    }
+    rc = s_load_all(&g, quiet, t0);
+    if (rc == CLI_EXIT_OK)
+        rc = s_output(&g, out);
     if (rc == CLI_EXIT_OK && !quiet)
         fprintf(stderr, "lugre sweep-gather: %llu shards, %llu rows in index order -> %s, %.1f s\n",
                 (unsigned long long)g.count, (unsigned long long)g.points, out ? out : "stdout",
