@@ -84,11 +84,9 @@ int cli_parse_session_cmd(const cli_spec *spec, cli_opt *opts, int argc, char **
 int cli_begin(lugri_cli *cli, const cli_spec *spec, cli_opt *opts, int argc, char **argv);
 int cli_begin_session(lugri_cli *cli, const cli_spec *spec, cli_opt *opts, int argc, char **argv,
                       uint32_t *id);
-#define cli_help         opt_help
 #define cli_usage        opt_usage
 #define cli_list_free    opt_list_free
 #define cli_parse_double opt_parse_double
-#define cli_parse_u64    opt_parse_u64
 int cli_parse_session(const char *s, uint32_t *out);
 
 /* ---- model and solver arguments (cli_model.c) ------------------------------------------- */
@@ -163,7 +161,6 @@ void cli_print_new_session(const lugre_session_info *i, int json);
 #define CLI_N_METRICS 10
 const char *const *cli_metric_names(void);
 void cli_metric_values(const lugre_metrics *m, double v[CLI_N_METRICS]);
-#define cli_csv_num          trace_csv_num
 #define cli_csv_trace_header trace_csv_header
 #define cli_csv_trace_row    trace_csv_row
 

@@ -20,7 +20,7 @@ static int s_parse_item(const cli_spec *spec, const char *arg, lugre_batch_item 
     if (cli_session_arg(spec, buf, &it->session_id) >= 0)
         return CLI_EXIT_USAGE;
     *has_expect = colon != NULL;
-    if (colon && cli_parse_u64(colon + 1, &it->expected_step) != 0)
+    if (colon && opt_parse_u64(colon + 1, &it->expected_step) != 0)
         return cli_usage(spec, "'%s': the expected step after ':' is not a whole number", arg);
     return -1;
 }

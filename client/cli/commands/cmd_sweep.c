@@ -75,7 +75,7 @@ static int s_parse_vary(const char *arg, s_vary *v, char *err, size_t errlen)
         snprintf(err, errlen, "--vary '%s': start and stop must be finite numbers", arg);
         return -1;
     }
-    if (cli_parse_u64(c, &v->count) != 0 || v->count == 0 || v->count > 10000000) {
+    if (opt_parse_u64(c, &v->count) != 0 || v->count == 0 || v->count > 10000000) {
         snprintf(err, errlen, "--vary '%s': count must be 1..10000000", arg);
         return -1;
     }
@@ -249,7 +249,7 @@ static void s_row_csv(FILE *f, const s_sweep *w, uint64_t index, const double *v
     fprintf(f, "%llu", (unsigned long long)index);
     for (size_t k = 0; k < w->n_vary; k++) {
         fputc(',', f);
-        cli_csv_num(f, values[k]);
+        trace_csv_num(f, values[k]);
     }
     double v[CLI_N_METRICS];
     if (m)
@@ -259,7 +259,7 @@ static void s_row_csv(FILE *f, const s_sweep *w, uint64_t index, const double *v
         if (m && i == 0)
             fprintf(f, "%llu", (unsigned long long)m->cycles);
         else if (m)
-            cli_csv_num(f, v[i]);
+            trace_csv_num(f, v[i]);
     }
     fputc(',', f);
     if (error)
