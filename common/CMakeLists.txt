@@ -12,6 +12,7 @@ set_target_properties(lugre_clock PROPERTIES POSITION_INDEPENDENT_CODE ON)
 add_library(lugre_toolkit STATIC
   opt.c
   opt_doc.c
+  opt_model.c
   opt_solver.c
   suggest.c
   json_writer.c

@@ -158,18 +158,18 @@ if(TARGET lugre_control AND TARGET lugre-dwell AND TARGET lugre-position AND TAR
   set_tests_properties(test_controllers PROPERTIES TIMEOUT 300)
 endif()
 
-# ---- the solver options declared once (issue 22, common/opt_solver.h) -------------------------
-# The rows against the core's bounds and defaults in process; then lugre create, simulate,
-# sweep, lugre-dwell and lugre-position as processes (embedded servers, and one lugred on
-# loopback for create): the same refusals, help rows and accepted values.
+# ---- the model and solver options declared once (issue 22, common/opt_model.h, opt_solver.h) ----
+# The solver rows against the core's bounds and defaults in process; then lugre create,
+# simulate, sweep, lugre-dwell and lugre-position as processes (embedded servers, and one
+# lugred on loopback for create): the same refusals, help rows and accepted values.
 if(TARGET lugre AND TARGET lugred AND TARGET lugre-dwell AND TARGET lugre-position)
-  lugre_test(test_solver_rows test_solver_rows.c lugre_toolkit)
-  target_compile_definitions(test_solver_rows PRIVATE
+  lugre_test(test_shared_rows test_shared_rows.c lugre_toolkit)
+  target_compile_definitions(test_shared_rows PRIVATE
     LUGRE_PATH="$<TARGET_FILE:lugre>" LUGRED_PATH="$<TARGET_FILE:lugred>"
     LUGRE_DWELL_PATH="$<TARGET_FILE:lugre-dwell>"
     LUGRE_POSITION_PATH="$<TARGET_FILE:lugre-position>")
-  add_dependencies(test_solver_rows lugre lugred lugre-dwell lugre-position)
-  set_tests_properties(test_solver_rows PROPERTIES LABELS integration)
+  add_dependencies(test_shared_rows lugre lugred lugre-dwell lugre-position)
+  set_tests_properties(test_shared_rows PROPERTIES LABELS integration)
 endif()
 
 # persistence

@@ -606,9 +606,13 @@ static void test_command_lines(void **state)
     /* a model the law cannot drive: no spring for vp to act through */
     s_expect(2, "k = 0", LUGRE_DWELL_PATH, "--stations", "1:1", "--set", "k=0", "--server",
              s_lugred.rpc, NULL);
-    /* what the server refuses is said, with its field */
-    s_expect(1, "create the session", LUGRE_DWELL_PATH, "--stations", "1:1", "--preset",
-             "no-such-preset", "--server", s_lugred.rpc, NULL);
+    /* the model is checked before anything is sent, as lugre simulate checks it */
+    s_expect(2, "--preset no-such-preset: unknown preset", LUGRE_DWELL_PATH, "--stations", "1:1",
+             "--preset", "no-such-preset", "--server", s_lugred.rpc, NULL);
+    /* what the server refuses is said, with its field in the program's words (past lugred's
+     * --max-internal-steps) */
+    s_expect(1, "(--max-internal-steps)", LUGRE_DWELL_PATH, "--stations", "1:1",
+             "--max-internal-steps", "20000000", "--server", s_lugred.rpc, NULL);
     /* nobody there: said, after the timeout, with exit status 1 */
     s_expect(1, "no lugred answers", LUGRE_POSITION_PATH, "--target", "1", "--server",
              "tcp://127.0.0.1:1", "--timeout", "200", "--retries", "0", NULL);

@@ -12,7 +12,6 @@ set(LUGRE_CLI_SOURCES
   lugre.c
   cli_opt.c
   cli_out.c
-  cli_model.c
   cli_conn.c
   cli_advance.c
   cli_interrupt.c

@@ -10,6 +10,7 @@
 #include "json_writer.h"
 #include "numfmt.h"
 #include "opt.h"
+#include "opt_model.h"
 #include "opt_solver.h"
 #include "trace_csv.h"
 
@@ -89,22 +90,11 @@ int cli_begin_session(lugri_cli *cli, const cli_spec *spec, cli_opt *opts, int a
 #define cli_parse_double opt_parse_double
 int cli_parse_session(const char *s, uint32_t *out);
 
-/* ---- model and solver arguments (cli_model.c) ------------------------------------------- */
+/* ---- model and solver arguments ------------------------------------------------------- */
 
-/* lugre_model_set() with the CLI's words: an unknown name gets "did you mean" and the pointer
- * 'lugre params'; errors start with flag ("--set"; NULL for a positional assignment). */
-int cli_model_set(lugre_model *m, const char *flag, const char *assignment, char *err,
-                  size_t errlen);
-/* Builds the model of preset + assignments locally, to check them before anything is sent.
- * On error writes one line into err. */
-int cli_model_check(const char *preset, const cli_list *set, lugre_model *out, char *err,
-                    size_t errlen);
-
-/* The solver options of create, simulate and sweep are common/opt_solver.h's rows
- * (OPT_SOLVER_ROWS), filled into an opt_solver and sent with opt_solver_to(). */
-
-/* Number of steps of dt to reach time until. */
-uint64_t cli_steps_to(double until, double dt);
+/* The model options (--preset, --set) and the solver options of the commands are common/'s
+ * row fragments: OPT_MODEL_ROWS with opt_model_check() (opt_model.h), OPT_SOLVER_ROWS with
+ * opt_solver_to() (opt_solver.h). */
 
 /* ---- advancing a session (cli_advance.c) ----------------------------------------------- */
 
@@ -140,6 +130,8 @@ int cli_interrupt_exit(void);
 
 /* Takes the steps; returns LUGRE_OK or the error of the failing request (a->what). */
 int cli_advance_run(lugri_cli *cli, cli_advance *a);
+/* Number of steps of dt to reach time until. */
+uint64_t cli_steps_to(double until, double dt);
 
 /* ---- output (cli_out.c) ----------------------------------------------------------------- */
 

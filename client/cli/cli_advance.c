@@ -1,6 +1,8 @@
 /* cli_advance.c: advancing a lockstep session by a number of steps in chunks, optionally
  * reading every step's sample back from the session's ring (simulate and sweep). Chunks grow
- * while a request stays short, so no request runs into the client's timeout. */
+ * while a request stays short, so no request runs into the client's timeout; cli_steps_to()
+ * says how many steps reach a time. */
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -92,4 +94,15 @@ int cli_advance_run(lugri_cli *cli, cli_advance *a)
     }
     free(buf);
     return rc;
+}
+
+uint64_t cli_steps_to(double until, double dt)
+{
+    if (!(until > 0) || !(dt > 0))
+        return 0;
+    double r = until / dt;
+    double n = nearbyint(r);
+    if (fabs(r - n) <= 1e-9 * (r > 1 ? r : 1))
+        return (uint64_t)n;
+    return (uint64_t)ceil(r);
 }

@@ -128,7 +128,7 @@ static int s_spec(const cli_spec *spec, const s_args *a, int has_trace, lugri_fi
         return cli_usage(spec, "--free NAME[,NAME...] is required with a trace");
     char err[512];
     memset(fs, 0, sizeof *fs);
-    if (cli_model_check(a->preset, &a->set, &fs->model, err, sizeof err) != LUGRE_OK)
+    if (opt_model_check(a->preset, &a->set, &fs->model, err, sizeof err) != LUGRE_OK)
         return cli_usage(spec, "%s", err);
     for (int c = 0; c < LUGRI_FIT_NCOL; c++)
         fs->weight[c] = -1;

@@ -86,8 +86,7 @@ int cmd_linearize(lugri_cli *cli, int argc, char **argv)
     uint64_t session = 0;
     int json = 0;
     cli_opt opts[] = {
-        {ROW_STR("preset", &preset, "NAME", "preset to linearize (see 'lugre params')")},
-        {ROW_LIST("set", &set, "NAME=VALUE", "parameter override on the preset")},
+        OPT_MODEL_ROWS(&preset, &set, NULL),
         {ROW_UINT("session", &session, "ID", "linearize a session at its state instead"),
          ROW_RANGE(1, UINT32_MAX)},
         {ROW_STR("state", &state, "X,L,V,Z", "linearize at this state (default: the origin)")},
@@ -117,7 +116,7 @@ int cmd_linearize(lugri_cli *cli, int argc, char **argv)
         rc = cli_usage(&spec, "--session and --preset/--set exclude each other");
     if (rc < 0 && !has_session && !preset)
         rc = cli_usage(&spec, "--preset NAME is required (see 'lugre params')");
-    if (rc < 0 && preset && cli_model_check(preset, &set, NULL, err, sizeof err) != LUGRE_OK)
+    if (rc < 0 && preset && opt_model_check(preset, &set, NULL, err, sizeof err) != LUGRE_OK)
         rc = cli_usage(&spec, "%s", err);
     if (rc < 0 && state && s_parse_state(state, &lo.state) != 0)
         rc = cli_usage(&spec, "--state '%s': expected four numbers X,L,V,Z", state);

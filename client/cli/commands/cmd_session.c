@@ -24,8 +24,7 @@ typedef struct s_create_args {
 static int s_create_parse(s_create_args *a, lugre_create_opts *co, int argc, char **argv)
 {
     cli_opt opts[] = {
-        {ROW_STR("preset", &a->preset, "NAME", "preset to start from (default paper-fig4)")},
-        {ROW_LIST("set", &a->set, "NAME=VALUE", "parameter override on the preset")},
+        OPT_MODEL_ROWS(&a->preset, &a->set, "paper-fig4"),
         OPT_SOLVER_ROWS(&a->sa, OPT_SOLVER_DT_DEFAULT),
         {ROW_STR("label", &a->label, "TEXT", "free-text label")},
         {ROW_DBL("realtime", &a->realtime, "FACTOR",
@@ -47,7 +46,7 @@ static int s_create_parse(s_create_args *a, lugre_create_opts *co, int argc, cha
     int npos;
     int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);
     char err[512];
-    if (rc < 0 && cli_model_check(a->preset, &a->set, NULL, err, sizeof err) != LUGRE_OK)
+    if (rc < 0 && opt_model_check(a->preset, &a->set, NULL, err, sizeof err) != LUGRE_OK)
         rc = cli_usage(&spec, "%s", err);
     lugre_create_opts_init(co);
     opt_solver_to(&a->sa, &co->solver);
@@ -287,7 +286,7 @@ int cmd_set(lugri_cli *cli, int argc, char **argv)
             return CLI_EXIT_USAGE;
         }
         lugre_model_default(&m);
-        if (cli_model_set(&m, NULL, pos[i], err, sizeof err) != LUGRE_OK)
+        if (opt_model_set(&m, NULL, pos[i], err, sizeof err) != LUGRE_OK)
             rc = cli_usage(&spec, "%s", err);
     }
     if (rc >= 0)

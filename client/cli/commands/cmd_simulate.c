@@ -76,8 +76,7 @@ static int s_parse(s_args *a, int argc, char **argv)
 {
     *a = (s_args){0};
     cli_opt opts[] = {
-        {ROW_STR("preset", &a->preset, "NAME", "preset to run (see 'lugre params')")},
-        {ROW_LIST("set", &a->set, "NAME=VALUE", "parameter override on the preset")},
+        OPT_MODEL_ROWS(&a->preset, &a->set, NULL),
         {ROW_DBL("until", &a->until, "T", "simulated time to reach [s]"), ROW_POSITIVE,
          ROW_REQUIRED},
         OPT_SOLVER_ROWS(&a->sa, OPT_SOLVER_DT_DEFAULT),
@@ -105,7 +104,7 @@ static int s_parse(s_args *a, int argc, char **argv)
     int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);
     if (rc < 0 && !a->preset)
         rc = cli_usage(&spec, "--preset NAME is required (see 'lugre params')");
-    if (rc < 0 && cli_model_check(a->preset, &a->set, NULL, err, sizeof err) != LUGRE_OK)
+    if (rc < 0 && opt_model_check(a->preset, &a->set, NULL, err, sizeof err) != LUGRE_OK)
         rc = cli_usage(&spec, "%s", err);
     opt_solver_to(&a->sa, &a->co.solver);
     a->csv_stdout = a->csv && strcmp(a->csv, "-") == 0;

@@ -359,7 +359,7 @@ static int s_run_point(lugri_cli *cli, s_sweep *w, uint64_t index)
     }
     cli_list all = {v, n, n};
     char err[512];
-    if (cli_model_check(w->preset, &all, NULL, err, sizeof err) != LUGRE_OK) {
+    if (opt_model_check(w->preset, &all, NULL, err, sizeof err) != LUGRE_OK) {
         free(v);
         w->failed++;
         s_row(w, index, values, NULL, err);
@@ -426,7 +426,7 @@ static int s_check_args(const cli_spec *spec, s_args *a, s_sweep *w, shard_choic
         rc = cli_usage(spec, "at most %d --vary", S_MAX_VARY);
     if (rc < 0 && a->json && a->csv)
         rc = cli_usage(spec, "give --json or --csv, not both");
-    if (rc < 0 && cli_model_check(a->preset, &a->set, NULL, err, sizeof err) != LUGRE_OK)
+    if (rc < 0 && opt_model_check(a->preset, &a->set, NULL, err, sizeof err) != LUGRE_OK)
         rc = cli_usage(spec, "%s", err);
     opt_solver_to(&a->sa, &w->solver);
     rc = s_parse_grid(spec, &a->vary, w, rc);
@@ -441,8 +441,7 @@ static int s_check_args(const cli_spec *spec, s_args *a, s_sweep *w, shard_choic
 static int s_parse_args(s_args *a, s_sweep *w, shard_choice *sc, int argc, char **argv)
 {
     cli_opt opts[] = {
-        {ROW_STR("preset", &a->preset, "NAME", "preset every point starts from")},
-        {ROW_LIST("set", &a->set, "NAME=VALUE", "parameter override for every point")},
+        OPT_MODEL_ROWS(&a->preset, &a->set, NULL),
         {ROW_LIST("vary", &a->vary, "NAME=START:STOP:COUNT",
                   "COUNT evenly spaced values from START to STOP; several --vary make a grid")},
         {ROW_DBL("until", &a->until, "T", "simulated time of each run [s]"), ROW_POSITIVE,

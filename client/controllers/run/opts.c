@@ -5,8 +5,8 @@
 
 #include "lugre/sim.h"
 #include "numfmt.h"
+#include "opt_model.h"
 #include "opts.h"
-#include "suggest.h"
 
 #ifndef LUGRE_VERSION
 #define LUGRE_VERSION "0"
@@ -71,9 +71,7 @@ static void s_common_table(ctl_common *c, s_common_rows *x, opt_row *r)
                  "CURVE: the daemon's public key (default: env LUGRE_SERVER_KEY)")},
         {ROW_STR("key", &o->key, "NAME",
                  "CURVE: this controller's key pair NAME, NAME_secret (default: LUGRE_KEY)")},
-        {ROW_STR("preset", &o->preset, "NAME", "model preset of the session"),
-         ROW_FLAGS(OPT_SHOW_DEF), .def = o->preset},
-        {ROW_LIST("set", &x->set, "NAME=VALUE", "parameter override on the preset")},
+        OPT_MODEL_ROWS(&o->preset, &x->set, o->preset),
         OPT_SOLVER_ROWS(&o->solver, x->dt),
         {ROW_ENUM("mode", &x->mode, s_modes, "MODE",
                   "lockstep (default): step, read, decide; realtime: the session runs on the "
@@ -105,15 +103,11 @@ static int s_check(const opt_spec *spec, ctl_common *c, s_common_rows *x)
     ctl_loop_opts *o = &c->loop;
     if (x->set.n > CTL_MAX_SET)
         return opt_usage(spec, "--set: at most %d overrides", CTL_MAX_SET);
-    for (size_t i = 0; i < x->set.n; i++) {
-        const char *a = x->set.v[i];
-        if (!strchr(a, '='))
-            return opt_usage(spec, "--set %s: want NAME=VALUE", a);
-        char why[256];
-        if (suggest_param_unknown("--set", a, why, sizeof why))
-            return opt_usage(spec, "%s", why);
+    char why[512];
+    if (opt_model_check(o->preset, &x->set, NULL, why, sizeof why) != LUGRE_OK)
+        return opt_usage(spec, "%s", why);
+    for (size_t i = 0; i < x->set.n; i++)
         o->set[o->n_set++] = x->set.v[i];
-    }
     o->mode = x->mode ? LUGRE_MODE_REALTIME : LUGRE_MODE_LOCKSTEP;
     return OPT_OK;
 }

@@ -1,13 +1,11 @@
-/* cli_model.c: checks of model arguments before anything is sent, with the same
- * parameter table the server uses. */
-#include <math.h>
+/* opt_model.c: see opt_model.h. */
 #include <stdio.h>
 #include <string.h>
 
-#include "cli.h"
+#include "opt_model.h"
 #include "suggest.h"
 
-int cli_model_set(lugre_model *m, const char *flag, const char *assignment, char *err,
+int opt_model_set(lugre_model *m, const char *flag, const char *assignment, char *err,
                   size_t errlen)
 {
     if (strchr(assignment, '=') && suggest_param_unknown(flag, assignment, err, errlen))
@@ -21,7 +19,7 @@ int cli_model_set(lugre_model *m, const char *flag, const char *assignment, char
     return rc;
 }
 
-int cli_model_check(const char *preset, const cli_list *set, lugre_model *out, char *err,
+int opt_model_check(const char *preset, const opt_list *set, lugre_model *out, char *err,
                     size_t errlen)
 {
     lugre_model m;
@@ -35,7 +33,7 @@ int cli_model_check(const char *preset, const cli_list *set, lugre_model *out, c
         return rc;
     }
     for (size_t i = 0; set && i < set->n; i++) {
-        rc = cli_model_set(&m, "--set", set->v[i], err, errlen);
+        rc = opt_model_set(&m, "--set", set->v[i], err, errlen);
         if (rc != LUGRE_OK)
             return rc;
     }
@@ -45,15 +43,4 @@ int cli_model_check(const char *preset, const cli_list *set, lugre_model *out, c
     if (out)
         *out = m;
     return LUGRE_OK;
-}
-
-uint64_t cli_steps_to(double until, double dt)
-{
-    if (!(until > 0) || !(dt > 0))
-        return 0;
-    double r = until / dt;
-    double n = nearbyint(r);
-    if (fabs(r - n) <= 1e-9 * (r > 1 ? r : 1))
-        return (uint64_t)n;
-    return (uint64_t)ceil(r);
 }

@@ -1,8 +1,8 @@
-/* test_solver_rows.c: the solver options are declared once (common/opt_solver.h), so every
- * program that makes a session takes them alike: the rows' bounds are the core's
- * (lugre_solver_opts_validate), their help names the core's defaults, and lugre create,
- * simulate, sweep, lugre-dwell and lugre-position refuse the same bad values with the same
- * text, show the same help rows and accept the same good values. */
+/* test_shared_rows.c: the model and solver options are declared once (common/opt_model.h,
+ * opt_solver.h), so every program that makes a session takes them alike: the solver rows'
+ * bounds are the core's (lugre_solver_opts_validate), their help names the core's defaults,
+ * and lugre create, simulate, sweep, lugre-dwell and lugre-position refuse the same bad values
+ * with the same text, show the same help rows and accept the same good values. */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -183,8 +183,16 @@ static void s_run_on(const char *server, int i, const char *const *extra, proc_r
         argv[n++] = "--server";
         argv[n++] = (char *)server;
     }
-    for (; *args; args++)
+    int own_preset = 0; /* extra's --preset replaces the program's */
+    for (const char *const *e = extra; e && *e; e++)
+        own_preset |= strcmp(*e, "--preset") == 0;
+    for (; *args; args++) {
+        if (own_preset && strcmp(*args, "--preset") == 0) {
+            args++;
+            continue;
+        }
         argv[n++] = (char *)*args;
+    }
     for (; extra && *extra; extra++)
         argv[n++] = (char *)*extra;
     argv[n] = NULL;
@@ -222,7 +230,11 @@ static void test_same_refusals(void **state)
                             {"--fixed-step", "-1"},
                             {"--max-internal-steps", "0"},
                             {"--max-internal-steps", "1000000001"},
-                            {"--method", "rk5"}};
+                            {"--method", "rk5"},
+                            {"--set", "foo"},
+                            {"--set", "sigm2=1"},
+                            {"--set", "sigma2=-1"},
+                            {"--preset", "paper-fig"}};
     for (size_t k = 0; k < sizeof bad / sizeof bad[0]; k++) {
         char first[512] = "";
         for (int i = 0; i < S_NPROG; i++) {
