@@ -20,6 +20,8 @@ set_target_properties(lugre_suggest PROPERTIES POSITION_INDEPENDENT_CODE ON)
 add_library(lugre_toolkit STATIC
   opt.c
   opt_doc.c
+  opt_model.c
+  opt_solver.c
   json_writer.c
   numfmt.c)
 target_include_directories(lugre_toolkit PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -107,6 +107,12 @@ void jw_u64(jw *w, const char *key, uint64_t v)
     fprintf(w->f, "%llu", (unsigned long long)v);
 }
 
+void jw_i64(jw *w, const char *key, int64_t v)
+{
+    s_member(w, key);
+    fprintf(w->f, "%lld", (long long)v);
+}
+
 void jw_bool(jw *w, const char *key, int v)
 {
     s_member(w, key);

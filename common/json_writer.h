@@ -20,12 +20,15 @@ typedef struct jw {
     int digits;          /* significant digits of jw_num, 0: shortest round trip */
 } jw;
 
+/* A writer for one document: a newline follows its outermost value. For JSON lines, one
+ * jw_init per line. */
 void jw_init(jw *w, FILE *f);
 void jw_obj(jw *w, const char *key); /* opens { */
 void jw_arr(jw *w, const char *key); /* opens [ */
 void jw_end(jw *w, char close);      /* '}' or ']'; a newline after the outermost */
 void jw_num(jw *w, const char *key, double v);
 void jw_u64(jw *w, const char *key, uint64_t v);
+void jw_i64(jw *w, const char *key, int64_t v);
 void jw_bool(jw *w, const char *key, int v);
 void jw_str(jw *w, const char *key, const char *s); /* NULL: null */
 void jw_null(jw *w, const char *key);

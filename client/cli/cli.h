@@ -10,6 +10,8 @@
 #include "json_writer.h"
 #include "numfmt.h"
 #include "opt.h"
+#include "opt_model.h"
+#include "opt_solver.h"
 #include "trace_csv.h"
 
 /* Exit codes of every command. */
@@ -83,40 +85,16 @@ int cli_parse_session_cmd(const cli_spec *spec, cli_opt *opts, int argc, char **
 int cli_begin(lugri_cli *cli, const cli_spec *spec, cli_opt *opts, int argc, char **argv);
 int cli_begin_session(lugri_cli *cli, const cli_spec *spec, cli_opt *opts, int argc, char **argv,
                       uint32_t *id);
-#define cli_help         opt_help
 #define cli_usage        opt_usage
 #define cli_list_free    opt_list_free
 #define cli_parse_double opt_parse_double
-#define cli_parse_u64    opt_parse_u64
 int cli_parse_session(const char *s, uint32_t *out);
 
-/* ---- model and solver arguments (cli_model.c) ------------------------------------------- */
+/* ---- model and solver arguments ------------------------------------------------------- */
 
-/* lugre_model_set() with the CLI's words: an unknown name gets "did you mean" and the pointer
- * 'lugre params'; errors start with flag ("--set"; NULL for a positional assignment). */
-int cli_model_set(lugre_model *m, const char *flag, const char *assignment, char *err,
-                  size_t errlen);
-/* Builds the model of preset + assignments locally, to check them before anything is sent.
- * On error writes one line into err. */
-int cli_model_check(const char *preset, const cli_list *set, lugre_model *out, char *err,
-                    size_t errlen);
-
-/* Solver options shared by create, simulate and sweep. */
-typedef struct cli_solver_args {
-    double dt, rtol, atol, max_step, fixed_step;
-    uint64_t max_internal_steps;
-    const char *method;
-} cli_solver_args;
-
-#define CLI_MAX_INTERNAL_HELP                                                                      \
-    "most solver steps one communication step may take, stick/slip stops included (default "       \
-    "100000, at most the daemon's --max-internal-steps)"
-
-/* Fills o from the arguments (zero: server default); err on a bad method name. */
-int cli_solver_from_args(const cli_solver_args *a, lugre_solver_opts *o, char *err, size_t errlen);
-
-/* Number of steps of dt to reach time until. */
-uint64_t cli_steps_to(double until, double dt);
+/* The model options (--preset, --set) and the solver options of the commands are common/'s
+ * row fragments: OPT_MODEL_ROWS with opt_model_check() (opt_model.h), OPT_SOLVER_ROWS with
+ * opt_solver_to() (opt_solver.h). */
 
 /* ---- advancing a session (cli_advance.c) ----------------------------------------------- */
 
@@ -152,25 +130,29 @@ int cli_interrupt_exit(void);
 
 /* Takes the steps; returns LUGRE_OK or the error of the failing request (a->what). */
 int cli_advance_run(lugri_cli *cli, cli_advance *a);
+/* Number of steps of dt to reach time until. */
+uint64_t cli_steps_to(double until, double dt);
 
 /* ---- output (cli_out.c) ----------------------------------------------------------------- */
 
 /* The JSON and trace-CSV writers are client/common's (json_writer.h, trace_csv.h). */
 #define cli_json_num json_put_num
 #define cli_json_str json_put_str
-/* The metrics object: cycles, period, first_breakaway, stick_time, slip_time, peak_velocity,
- * mean_velocity, displacement_per_cycle, max_friction, max_elongation. */
-void cli_json_metrics_fields(FILE *f, const lugre_metrics *m);
+/* The metrics' members in the open object: cycles, period, first_breakaway, stick_time,
+ * slip_time, peak_velocity, mean_velocity, displacement_per_cycle, max_friction,
+ * max_elongation; and as one object on a line of its own. */
+void cli_jw_metrics(jw *w, const lugre_metrics *m);
 void cli_json_metrics(FILE *f, const lugre_metrics *m);
-void cli_json_state(FILE *f, const lugre_state *s);
-void cli_json_info(FILE *f, const lugre_session_info *i);
+/* The state {x, l, v, z} as a member (key) or array element (NULL). */
+void cli_jw_state(jw *w, const char *key, const lugre_state *s);
+/* The session's info object. */
+void cli_jw_info(jw *w, const char *key, const lugre_session_info *i);
 /* A session a command made (create, restore, fork): its id, or with json its info line. */
 void cli_print_new_session(const lugre_session_info *i, int json);
 /* Metric names in output order, and their values (NaN where undefined). */
 #define CLI_N_METRICS 10
 const char *const *cli_metric_names(void);
 void cli_metric_values(const lugre_metrics *m, double v[CLI_N_METRICS]);
-#define cli_csv_num          trace_csv_num
 #define cli_csv_trace_header trace_csv_header
 #define cli_csv_trace_row    trace_csv_row
 

@@ -20,9 +20,71 @@ static int s_parse_item(const cli_spec *spec, const char *arg, lugre_batch_item 
     if (cli_session_arg(spec, buf, &it->session_id) >= 0)
         return CLI_EXIT_USAGE;
     *has_expect = colon != NULL;
-    if (colon && cli_parse_u64(colon + 1, &it->expected_step) != 0)
+    if (colon && opt_parse_u64(colon + 1, &it->expected_step) != 0)
         return cli_usage(spec, "'%s': the expected step after ':' is not a whole number", arg);
     return -1;
+}
+
+/* One session's line: its step, or its error with the server's field and message. */
+static void s_print_item(const lugre_batch_item *it, int json)
+{
+    if (json) {
+        jw w;
+        jw_init(&w, stdout);
+        jw_obj(&w, NULL);
+        jw_u64(&w, "session_id", it->session_id);
+        if (it->rc == LUGRE_OK) {
+            jw_u64(&w, "step_index", it->result.step_index);
+            jw_num(&w, "t", it->result.t);
+            cli_jw_state(&w, "state", &it->result.state);
+            jw_num(&w, "F", it->result.outputs.F);
+        } else {
+            jw_str(&w, "error", lugre_strerror(it->rc));
+            jw_str(&w, "field", it->error.field);
+            jw_u64(&w, "current_step", it->error.current_step);
+            jw_str(&w, "message", it->error.message);
+        }
+        jw_end(&w, '}');
+    } else if (it->rc == LUGRE_OK) {
+        printf("session %u step %llu t %s x %s l %s v %s z %s F %s\n", it->session_id,
+               (unsigned long long)it->result.step_index, NUM_STR(it->result.t),
+               NUM_STR(it->result.state.x), NUM_STR(it->result.state.l),
+               NUM_STR(it->result.state.v), NUM_STR(it->result.state.z),
+               NUM_STR(it->result.outputs.F));
+    } else {
+        printf("session %u error %s: %s\n", it->session_id, lugre_strerror(it->rc),
+               it->error.message);
+    }
+}
+
+/* Each item's count, inputs and expected step: what is not given comes from the session (its
+ * step index; the input not given keeps its value). */
+static int s_fill_items(lugri_cli *cli, const cli_opt *opts, lugre_batch_item *items,
+                        const int *has_expect, lugre_inputs *ins, int n, uint64_t count,
+                        const lugre_inputs *in)
+{
+    int has_vp = opt_given(opts, "vp"), has_u = opt_given(opts, "u");
+    int set_in = has_vp || has_u, both = has_vp && has_u;
+    for (int i = 0; i < n; i++) {
+        items[i].count = (uint32_t)count;
+        ins[i] = *in;
+        items[i].inputs = set_in ? &ins[i] : NULL;
+        if (has_expect[i] && (!set_in || both))
+            continue;
+        lugre_session_detail d;
+        int e = lugre_client_get(cli->client, items[i].session_id, &d);
+        if (e == LUGRE_ENOTFOUND)
+            continue; /* the batch reports it, beside the others */
+        if (e != LUGRE_OK)
+            return cli_fail(cli, "step-batch", "get", e);
+        if (!has_expect[i])
+            items[i].expected_step = d.info.step_index;
+        if (!has_vp)
+            ins[i].vp = d.inputs.vp;
+        if (!has_u)
+            ins[i].u = d.inputs.u;
+    }
+    return CLI_EXIT_OK;
 }
 
 int cmd_step_batch(lugri_cli *cli, int argc, char **argv)
@@ -56,61 +118,14 @@ int cmd_step_batch(lugri_cli *cli, int argc, char **argv)
         return rc;
     if ((rc = cli_connect(cli, "step-batch")) != CLI_EXIT_OK)
         return rc;
-    int set_in = opt_given(opts, "vp") || opt_given(opts, "u"),
-        both = opt_given(opts, "vp") && opt_given(opts, "u");
     lugre_inputs ins[CLI_MAXPOS];
-    for (int i = 0; i < npos; i++) {
-        items[i].count = (uint32_t)count;
-        ins[i] = in;
-        items[i].inputs = set_in ? &ins[i] : NULL;
-        if (has_expect[i] && (!set_in || both))
-            continue;
-        lugre_session_detail d; /* where it is, and the input not given keeps its value */
-        int e = lugre_client_get(cli->client, items[i].session_id, &d);
-        if (e == LUGRE_ENOTFOUND)
-            continue; /* the batch reports it, beside the others */
-        if (e != LUGRE_OK)
-            return cli_fail(cli, "step-batch", "get", e);
-        if (!has_expect[i])
-            items[i].expected_step = d.info.step_index;
-        if (!opt_given(opts, "vp"))
-            ins[i].vp = d.inputs.vp;
-        if (!opt_given(opts, "u"))
-            ins[i].u = d.inputs.u;
-    }
+    if ((rc = s_fill_items(cli, opts, items, has_expect, ins, npos, count, &in)) != CLI_EXIT_OK)
+        return rc;
     size_t failed = 0;
     int e = lugre_client_batch_step(cli->client, items, (size_t)npos, &failed);
     if (e != LUGRE_OK)
         return cli_fail(cli, "step-batch", "batch step", e);
-    for (int i = 0; i < npos; i++) {
-        const lugre_batch_item *it = &items[i];
-        if (json && it->rc == LUGRE_OK) {
-            printf("{\"session_id\":%u,\"step_index\":%llu,\"t\":", it->session_id,
-                   (unsigned long long)it->result.step_index);
-            cli_json_num(stdout, it->result.t);
-            fputs(",\"state\":", stdout);
-            cli_json_state(stdout, &it->result.state);
-            fputs(",\"F\":", stdout);
-            cli_json_num(stdout, it->result.outputs.F);
-            fputs("}\n", stdout);
-        } else if (json) {
-            printf("{\"session_id\":%u,\"error\":\"%s\",\"field\":", it->session_id,
-                   lugre_strerror(it->rc));
-            cli_json_str(stdout, it->error.field); /* the server's text: escaped */
-            printf(",\"current_step\":%llu,\"message\":",
-                   (unsigned long long)it->error.current_step);
-            cli_json_str(stdout, it->error.message);
-            fputs("}\n", stdout);
-        } else if (it->rc == LUGRE_OK) {
-            printf("session %u step %llu t %s x %s l %s v %s z %s F %s\n", it->session_id,
-                   (unsigned long long)it->result.step_index, NUM_STR(it->result.t),
-                   NUM_STR(it->result.state.x), NUM_STR(it->result.state.l),
-                   NUM_STR(it->result.state.v), NUM_STR(it->result.state.z),
-                   NUM_STR(it->result.outputs.F));
-        } else {
-            printf("session %u error %s: %s\n", it->session_id, lugre_strerror(it->rc),
-                   it->error.message);
-        }
-    }
+    for (int i = 0; i < npos; i++)
+        s_print_item(&items[i], json);
     return failed ? CLI_EXIT_FAIL : CLI_EXIT_OK;
 }

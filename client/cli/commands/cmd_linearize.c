@@ -31,47 +31,43 @@ static int s_parse_state(const char *arg, lugre_state *s)
 
 static void s_json(const lugre_linearization *L)
 {
-    FILE *f = stdout;
-    fputs("{\"jacobian\":[", f);
+    jw w;
+    jw_init(&w, stdout);
+    jw_obj(&w, NULL);
+    jw_arr(&w, "jacobian");
     for (int i = 0; i < LUGRE_NSTATE; i++) {
-        fputs(i ? ",[" : "[", f);
-        for (int j = 0; j < LUGRE_NSTATE; j++) {
-            if (j)
-                fputc(',', f);
-            cli_json_num(f, L->J[i][j]);
-        }
-        fputc(']', f);
+        jw_arr(&w, NULL);
+        for (int j = 0; j < LUGRE_NSTATE; j++)
+            jw_num(&w, NULL, L->J[i][j]);
+        jw_end(&w, ']');
     }
-    fputs("],\"eigenvalues\":[", f);
+    jw_end(&w, ']');
+    jw_arr(&w, "eigenvalues");
     for (size_t i = 0; i < L->n_eigenvalues; i++) {
-        fputs(i ? ",[" : "[", f);
-        cli_json_num(f, L->eigenvalues[i].re);
-        fputc(',', f);
-        cli_json_num(f, L->eigenvalues[i].im);
-        fputc(']', f);
+        jw_arr(&w, NULL);
+        jw_num(&w, NULL, L->eigenvalues[i].re);
+        jw_num(&w, NULL, L->eigenvalues[i].im);
+        jw_end(&w, ']');
     }
-    fputs("],\"characteristic_polynomial\":[", f);
-    for (size_t i = 0; i < L->n_charpoly; i++) {
-        if (i)
-            fputc(',', f);
-        cli_json_num(f, L->charpoly[i]);
-    }
-    fputs("],\"critical_damping\":", f);
-    cli_json_num(f, L->critical_damping);
-    fputs(",\"state\":", f);
-    cli_json_state(f, &L->state);
-    fputs("}\n", f);
+    jw_end(&w, ']');
+    jw_arr(&w, "characteristic_polynomial");
+    for (size_t i = 0; i < L->n_charpoly; i++)
+        jw_num(&w, NULL, L->charpoly[i]);
+    jw_end(&w, ']');
+    jw_num(&w, "critical_damping", L->critical_damping);
+    cli_jw_state(&w, "state", &L->state);
+    jw_end(&w, '}');
 }
 
 static void s_text(const lugre_linearization *L)
 {
     static const char *const names[LUGRE_NSTATE] = {"x", "l", "v", "z"};
-    printf("jacobian at x=%.9g l=%.9g v=%.9g z=%.9g (rows d/dt of, columns d by):\n", L->state.x,
-           L->state.l, L->state.v, L->state.z);
-    printf("     %16s %16s %16s %16s\n", names[0], names[1], names[2], names[3]);
+    printf("jacobian at x=%s l=%s v=%s z=%s (rows d/dt of, columns d by):\n", NUM_STR(L->state.x),
+           NUM_STR(L->state.l), NUM_STR(L->state.v), NUM_STR(L->state.z));
+    printf("     %23s %23s %23s %23s\n", names[0], names[1], names[2], names[3]);
     for (int i = 0; i < LUGRE_NSTATE; i++)
-        printf("  %s' %16.9g %16.9g %16.9g %16.9g\n", names[i], L->J[i][0], L->J[i][1], L->J[i][2],
-               L->J[i][3]);
+        printf("  %s' %23s %23s %23s %23s\n", names[i], NUM_STR(L->J[i][0]), NUM_STR(L->J[i][1]),
+               NUM_STR(L->J[i][2]), NUM_STR(L->J[i][3]));
     printf("eigenvalues of this jacobian (at the state above):\n");
     for (size_t i = 0; i < L->n_eigenvalues; i++)
         printf("  %s %c %s i\n", NUM_STR(L->eigenvalues[i].re),
@@ -90,8 +86,7 @@ int cmd_linearize(lugri_cli *cli, int argc, char **argv)
     uint64_t session = 0;
     int json = 0;
     cli_opt opts[] = {
-        {ROW_STR("preset", &preset, "NAME", "preset to linearize (see 'lugre params')")},
-        {ROW_LIST("set", &set, "NAME=VALUE", "parameter override on the preset")},
+        OPT_MODEL_ROWS(&preset, &set, NULL),
         {ROW_UINT("session", &session, "ID", "linearize a session at its state instead"),
          ROW_RANGE(1, UINT32_MAX)},
         {ROW_STR("state", &state, "X,L,V,Z", "linearize at this state (default: the origin)")},
@@ -121,7 +116,7 @@ int cmd_linearize(lugri_cli *cli, int argc, char **argv)
         rc = cli_usage(&spec, "--session and --preset/--set exclude each other");
     if (rc < 0 && !has_session && !preset)
         rc = cli_usage(&spec, "--preset NAME is required (see 'lugre params')");
-    if (rc < 0 && preset && cli_model_check(preset, &set, NULL, err, sizeof err) != LUGRE_OK)
+    if (rc < 0 && preset && opt_model_check(preset, &set, NULL, err, sizeof err) != LUGRE_OK)
         rc = cli_usage(&spec, "%s", err);
     if (rc < 0 && state && s_parse_state(state, &lo.state) != 0)
         rc = cli_usage(&spec, "--state '%s': expected four numbers X,L,V,Z", state);

@@ -62,7 +62,7 @@ static void s_print_metrics_text(const lugre_metrics *m)
 typedef struct s_args {
     const char *preset, *csv;
     cli_list set; /* owned: freed once the session is created */
-    cli_solver_args sa;
+    opt_solver sa;
     double until;
     int metrics, json, quiet, units;
     int csv_stdout; /* --csv - */
@@ -74,19 +74,10 @@ static int s_parse(s_args *a, int argc, char **argv)
 {
     *a = (s_args){0};
     cli_opt opts[] = {
-        {ROW_STR("preset", &a->preset, "NAME", "preset to run (see 'lugre params')")},
-        {ROW_LIST("set", &a->set, "NAME=VALUE", "parameter override on the preset")},
+        OPT_MODEL_ROWS(&a->preset, &a->set, NULL),
         {ROW_DBL("until", &a->until, "T", "simulated time to reach [s]"), ROW_POSITIVE,
          ROW_REQUIRED},
-        {ROW_DBL("dt", &a->sa.dt, "DT", "communication step, one sample each (default 0.01)"),
-         ROW_POSITIVE},
-        {ROW_STR("method", &a->sa.method, "M", "bdf (default), dopri5, dirk or rk4")},
-        {ROW_DBL("rtol", &a->sa.rtol, "R", "relative tolerance (default 1e-6)")},
-        {ROW_DBL("atol", &a->sa.atol, "A", "absolute tolerance (default 1e-10)")},
-        {ROW_DBL("max-step", &a->sa.max_step, "S", "largest internal step")},
-        {ROW_DBL("fixed-step", &a->sa.fixed_step, "S", "rk4 internal step (default dt)")},
-        {ROW_UINT("max-internal-steps", &a->sa.max_internal_steps, "N", CLI_MAX_INTERNAL_HELP),
-         ROW_RANGE(1, 1000000000)},
+        OPT_SOLVER_ROWS(&a->sa, OPT_SOLVER_DT_DEFAULT),
         {ROW_STR("csv", &a->csv, "FILE",
                  "write the trace: header t,x,v,z,l,F,vp,u, a row at t = 0, then one row per step "
                  "('-': stdout)")},
@@ -111,10 +102,9 @@ static int s_parse(s_args *a, int argc, char **argv)
     int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);
     if (rc < 0 && !a->preset)
         rc = cli_usage(&spec, "--preset NAME is required (see 'lugre params')");
-    if (rc < 0 && cli_model_check(a->preset, &a->set, NULL, err, sizeof err) != LUGRE_OK)
+    if (rc < 0 && opt_model_check(a->preset, &a->set, NULL, err, sizeof err) != LUGRE_OK)
         rc = cli_usage(&spec, "%s", err);
-    if (rc < 0 && cli_solver_from_args(&a->sa, &a->co.solver, err, sizeof err) != LUGRE_OK)
-        rc = cli_usage(&spec, "%s", err);
+    opt_solver_to(&a->sa, &a->co.solver);
     a->csv_stdout = a->csv && strcmp(a->csv, "-") == 0;
     if (rc < 0 && a->csv_stdout && (a->metrics || a->json))
         rc = cli_usage(&spec, "--csv - writes to stdout: give --csv FILE with --metrics/--json");
@@ -164,13 +154,14 @@ static void s_print_result(const s_args *a, const cli_advance *adv)
     } else if (a->metrics) {
         s_print_metrics_text(&adv->last.metrics);
     } else if (a->json) {
-        printf("{\"steps\":%llu,\"t\":", (unsigned long long)adv->last.step_index);
-        cli_json_num(stdout, adv->last.t);
-        printf(",\"state\":");
-        cli_json_state(stdout, &adv->last.state);
-        printf(",\"F\":");
-        cli_json_num(stdout, adv->last.outputs.F);
-        printf("}\n");
+        jw w;
+        jw_init(&w, stdout);
+        jw_obj(&w, NULL);
+        jw_u64(&w, "steps", adv->last.step_index);
+        jw_num(&w, "t", adv->last.t);
+        cli_jw_state(&w, "state", &adv->last.state);
+        jw_num(&w, "F", adv->last.outputs.F);
+        jw_end(&w, '}');
     } else if (!a->csv) {
         printf("steps %llu t %s x %s l %s v %s z %s F %s\n",
                (unsigned long long)adv->last.step_index, NUM_STR(adv->last.t),

@@ -75,7 +75,7 @@ static int s_parse_vary(const char *arg, s_vary *v, char *err, size_t errlen)
         snprintf(err, errlen, "--vary '%s': start and stop must be finite numbers", arg);
         return -1;
     }
-    if (cli_parse_u64(c, &v->count) != 0 || v->count == 0 || v->count > 10000000) {
+    if (opt_parse_u64(c, &v->count) != 0 || v->count == 0 || v->count > 10000000) {
         snprintf(err, errlen, "--vary '%s': count must be 1..10000000", arg);
         return -1;
     }
@@ -98,8 +98,9 @@ static const char *s_getenv(void *arg, const char *name)
     return getenv(name);
 }
 
-/* The identity line of a shard file (sweep_files.h): everything that decides the rows. */
-static void s_identity(FILE *f, const s_sweep *w, const cli_solver_args *sa)
+/* The identity line of a shard file (sweep_files.h): everything that decides the rows, the
+ * solver options among them (those left to the daemon's defaults are left out). */
+static void s_identity(FILE *f, const s_sweep *w)
 {
     fprintf(f, SWEEP_ID_PREFIX "shard=%llu/%llu points=%llu grid=lugre %s --preset ",
             (unsigned long long)w->shard, (unsigned long long)w->shards,
@@ -112,17 +113,25 @@ static void s_identity(FILE *f, const s_sweep *w, const cli_solver_args *sa)
             fputc(*p == '\n' || *p == '\r' ? ' ' : *p, f);
     }
     for (size_t k = 0; k < w->n_vary; k++)
-        fprintf(f, " --vary %s=%.17g:%.17g:%llu", w->vary[k].name, w->vary[k].start,
-                w->vary[k].stop, (unsigned long long)w->vary[k].count);
-    fprintf(f, " --until %.17g", w->until);
-    if (sa->dt > 0)
-        fprintf(f, " --dt %.17g", sa->dt);
-    if (sa->method)
-        fprintf(f, " --method %s", sa->method);
-    if (sa->rtol > 0)
-        fprintf(f, " --rtol %.17g", sa->rtol);
-    if (sa->atol > 0)
-        fprintf(f, " --atol %.17g", sa->atol);
+        fprintf(f, " --vary %s=%s:%s:%llu", w->vary[k].name, NUM_STR(w->vary[k].start),
+                NUM_STR(w->vary[k].stop), (unsigned long long)w->vary[k].count);
+    fprintf(f, " --until %s", NUM_STR(w->until));
+    const lugre_solver_opts *o = &w->solver;
+    if (o->dt > 0)
+        fprintf(f, " --dt %s", NUM_STR(o->dt));
+    if (o->method != LUGRE_METHOD_BDF)
+        fprintf(f, " --method %s", lugre_method_name(o->method));
+    const struct {
+        const char *flag;
+        double v;
+    } num[] = {{"rtol", o->rtol},
+               {"atol", o->atol},
+               {"max-step", o->max_step},
+               {"fixed-step", o->fixed_step},
+               {"max-internal-steps", (double)o->max_internal_steps}};
+    for (size_t i = 0; i < sizeof num / sizeof num[0]; i++)
+        if (num[i].v > 0)
+            fprintf(f, " --%s %s", num[i].flag, NUM_STR(num[i].v));
     fputc('\n', f);
 }
 
@@ -215,52 +224,58 @@ static void s_header(const s_sweep *w)
     fprintf(w->out, ",error\n");
 }
 
+/* One point's JSON line: index, the varied values, the metrics (null when it failed), error. */
+static void s_row_json(FILE *f, const s_sweep *w, uint64_t index, const double *values,
+                       const lugre_metrics *m, const char *error)
+{
+    jw j;
+    jw_init(&j, f);
+    jw_obj(&j, NULL);
+    jw_u64(&j, "index", index);
+    for (size_t k = 0; k < w->n_vary; k++)
+        jw_num(&j, w->vary[k].name, values[k]);
+    if (m)
+        cli_jw_metrics(&j, m);
+    else
+        for (int i = 0; i < CLI_N_METRICS; i++)
+            jw_null(&j, cli_metric_names()[i]);
+    jw_str(&j, "error", error);
+    jw_end(&j, '}');
+}
+
+static void s_row_csv(FILE *f, const s_sweep *w, uint64_t index, const double *values,
+                      const lugre_metrics *m, const char *error)
+{
+    fprintf(f, "%llu", (unsigned long long)index);
+    for (size_t k = 0; k < w->n_vary; k++) {
+        fputc(',', f);
+        trace_csv_num(f, values[k]);
+    }
+    double v[CLI_N_METRICS];
+    if (m)
+        cli_metric_values(m, v);
+    for (int i = 0; i < CLI_N_METRICS; i++) {
+        fputc(',', f);
+        if (m && i == 0)
+            fprintf(f, "%llu", (unsigned long long)m->cycles);
+        else if (m)
+            trace_csv_num(f, v[i]);
+    }
+    fputc(',', f);
+    if (error)
+        s_csv_text(f, error);
+    fputc('\n', f);
+}
+
 static void s_row(const s_sweep *w, uint64_t index, const double *values, const lugre_metrics *m,
                   const char *error)
 {
-    FILE *f = w->out;
-    if (w->json) {
-        fprintf(f, "{\"index\":%llu", (unsigned long long)index);
-        for (size_t k = 0; k < w->n_vary; k++) {
-            fprintf(f, ",\"%s\":", w->vary[k].name);
-            cli_json_num(f, values[k]);
-        }
-        if (m) {
-            fputc(',', f);
-            cli_json_metrics_fields(f, m);
-        } else {
-            for (int i = 0; i < CLI_N_METRICS; i++)
-                fprintf(f, ",\"%s\":null", cli_metric_names()[i]);
-        }
-        fputs(",\"error\":", f);
-        if (error)
-            cli_json_str(f, error);
-        else
-            fputs("null", f);
-        fputs("}\n", f);
-    } else {
-        fprintf(f, "%llu", (unsigned long long)index);
-        for (size_t k = 0; k < w->n_vary; k++) {
-            fputc(',', f);
-            cli_csv_num(f, values[k]);
-        }
-        double v[CLI_N_METRICS];
-        if (m)
-            cli_metric_values(m, v);
-        for (int i = 0; i < CLI_N_METRICS; i++) {
-            fputc(',', f);
-            if (m && i == 0)
-                fprintf(f, "%llu", (unsigned long long)m->cycles);
-            else if (m)
-                cli_csv_num(f, v[i]);
-        }
-        fputc(',', f);
-        if (error)
-            s_csv_text(f, error);
-        fputc('\n', f);
-    }
-    if (f == stdout)
-        fflush(f);
+    if (w->json)
+        s_row_json(w->out, w, index, values, m, error);
+    else
+        s_row_csv(w->out, w, index, values, m, error);
+    if (w->out == stdout)
+        fflush(w->out);
 }
 
 static void s_progress(s_sweep *w, int final)
@@ -289,6 +304,41 @@ static int s_point_error(int rc)
            rc == LUGRE_EUNSTABLE || rc == LUGRE_ESTATE;
 }
 
+/* The point's session: created with the point's assignments, advanced to --until, destroyed.
+ * LUGRE_OK with the last step in a, else the error of the request named in *what. */
+static int s_point_session(lugri_cli *cli, const s_sweep *w, uint64_t index, const char **set,
+                           size_t n, cli_advance *a, const char **what)
+{
+    memset(a, 0, sizeof *a);
+    lugre_create_opts co;
+    lugre_create_opts_init(&co);
+    co.preset = w->preset;
+    co.set = set;
+    co.n_set = n;
+    co.solver = w->solver;
+    char label[48];
+    snprintf(label, sizeof label, "lugre sweep %llu", (unsigned long long)index);
+    co.label = label;
+    lugre_session_info info;
+    *what = "create";
+    int rc = lugre_client_create(cli->client, &co, &info);
+    if (rc != LUGRE_OK)
+        return rc;
+    a->id = info.id;
+    a->step0 = info.step_index;
+    a->steps = cli_steps_to(w->until, w->solver.dt > 0 ? w->solver.dt : info.dt);
+    if (a->steps == 0) {
+        rc = LUGRE_EPROTO;
+        *what = "create (the server reported no dt)";
+    } else {
+        rc = cli_advance_run(cli, a);
+        *what = a->what ? a->what : "step";
+    }
+    if (lugre_client_down_ms(cli->client) == 0) /* a daemon that is gone keeps nothing */
+        lugre_client_destroy_session(cli->client, info.id);
+    return rc;
+}
+
 /* Runs one point. Returns CLI_EXIT_OK (row written, possibly with an error) or FAIL. */
 static int s_run_point(lugri_cli *cli, s_sweep *w, uint64_t index)
 {
@@ -309,41 +359,16 @@ static int s_run_point(lugri_cli *cli, s_sweep *w, uint64_t index)
     }
     cli_list all = {v, n, n};
     char err[512];
-    if (cli_model_check(w->preset, &all, NULL, err, sizeof err) != LUGRE_OK) {
+    if (opt_model_check(w->preset, &all, NULL, err, sizeof err) != LUGRE_OK) {
         free(v);
         w->failed++;
         s_row(w, index, values, NULL, err);
         return CLI_EXIT_OK;
     }
-    lugre_create_opts co;
-    lugre_create_opts_init(&co);
-    co.preset = w->preset;
-    co.set = v;
-    co.n_set = n;
-    co.solver = w->solver;
-    char label[48];
-    snprintf(label, sizeof label, "lugre sweep %llu", (unsigned long long)index);
-    co.label = label;
-    lugre_session_info info;
-    int rc = lugre_client_create(cli->client, &co, &info);
-    free(v);
     const char *what = "create";
     cli_advance a;
-    memset(&a, 0, sizeof a);
-    if (rc == LUGRE_OK) {
-        a.id = info.id;
-        a.step0 = info.step_index;
-        a.steps = cli_steps_to(w->until, w->solver.dt > 0 ? w->solver.dt : info.dt);
-        if (a.steps == 0) {
-            rc = LUGRE_EPROTO;
-            what = "create (the server reported no dt)";
-        } else {
-            rc = cli_advance_run(cli, &a);
-            what = a.what ? a.what : "step";
-        }
-        if (lugre_client_down_ms(cli->client) == 0) /* a daemon that is gone keeps nothing */
-            lugre_client_destroy_session(cli->client, info.id);
-    }
+    int rc = s_point_session(cli, w, index, v, n, &a, &what);
+    free(v);
     if (a.interrupted)
         return cli_interrupt_exit(); /* its session destroyed, no row for it */
     if (rc == LUGRE_OK) {
@@ -362,7 +387,7 @@ static int s_run_point(lugri_cli *cli, s_sweep *w, uint64_t index)
 /* The command line as the option table fills it, kept apart from the sweep it describes. */
 typedef struct s_args {
     cli_list set, vary;
-    cli_solver_args sa;
+    opt_solver sa;
     const char *preset, *shard, *out_dir, *gather;
     int json, csv, quiet;
     double until;
@@ -401,10 +426,9 @@ static int s_check_args(const cli_spec *spec, s_args *a, s_sweep *w, shard_choic
         rc = cli_usage(spec, "at most %d --vary", S_MAX_VARY);
     if (rc < 0 && a->json && a->csv)
         rc = cli_usage(spec, "give --json or --csv, not both");
-    if (rc < 0 && cli_model_check(a->preset, &a->set, NULL, err, sizeof err) != LUGRE_OK)
+    if (rc < 0 && opt_model_check(a->preset, &a->set, NULL, err, sizeof err) != LUGRE_OK)
         rc = cli_usage(spec, "%s", err);
-    if (rc < 0 && cli_solver_from_args(&a->sa, &w->solver, err, sizeof err) != LUGRE_OK)
-        rc = cli_usage(spec, "%s", err);
+    opt_solver_to(&a->sa, &w->solver);
     rc = s_parse_grid(spec, &a->vary, w, rc);
     if (rc < 0 && a->out_dir && a->json)
         rc = cli_usage(spec, "--out-dir writes CSV: leave out --json");
@@ -417,16 +441,12 @@ static int s_check_args(const cli_spec *spec, s_args *a, s_sweep *w, shard_choic
 static int s_parse_args(s_args *a, s_sweep *w, shard_choice *sc, int argc, char **argv)
 {
     cli_opt opts[] = {
-        {ROW_STR("preset", &a->preset, "NAME", "preset every point starts from")},
-        {ROW_LIST("set", &a->set, "NAME=VALUE", "parameter override for every point")},
+        OPT_MODEL_ROWS(&a->preset, &a->set, NULL),
         {ROW_LIST("vary", &a->vary, "NAME=START:STOP:COUNT",
                   "COUNT evenly spaced values from START to STOP; several --vary make a grid")},
         {ROW_DBL("until", &a->until, "T", "simulated time of each run [s]"), ROW_POSITIVE,
          ROW_REQUIRED},
-        {ROW_DBL("dt", &a->sa.dt, "DT", "communication step (default 0.01)"), ROW_POSITIVE},
-        {ROW_STR("method", &a->sa.method, "M", "bdf (default), dopri5, dirk or rk4")},
-        {ROW_DBL("rtol", &a->sa.rtol, "R", "relative tolerance")},
-        {ROW_DBL("atol", &a->sa.atol, "A", "absolute tolerance")},
+        OPT_SOLVER_ROWS(&a->sa, OPT_SOLVER_DT_DEFAULT),
         {ROW_FLAG("json", &a->json, "one JSON object per point (JSON lines)")},
         {ROW_FLAG("csv", &a->csv, "CSV with a header line (the default)")},
         {ROW_STR("shard", &a->shard, "I/N",
@@ -553,7 +573,7 @@ int cmd_sweep(lugri_cli *cli, int argc, char **argv)
     }
     s_start(&w, &a, &sc, a.out_dir ? file.f : stdout);
     if (a.out_dir)
-        s_identity(w.out, &w, &a.sa);
+        s_identity(w.out, &w);
     s_header(&w);
     cli_interrupt_on(); /* Ctrl-C: the point's session destroyed, the rows so far kept */
     rc = s_run_points(cli, &w);
