@@ -259,17 +259,12 @@ if(TARGET lugre AND TARGET lugred)
   set_tests_properties(test_monitor PROPERTIES TIMEOUT 600)
 endif()
 
-# viewers: the MCAP writer; the bridge's protocol parts (compiled in from client/cli/bridge)
+# viewers: the MCAP writer; the bridge's protocol parts (the bridge library, client/bridge)
 if(TARGET lugre_common AND TARGET lugre)
   lugre_test(test_mcap test_mcap.c lugre_common)
-  set(bridge_dir ${PROJECT_SOURCE_DIR}/client/cli/bridge)
-  pkg_check_modules(LWS REQUIRED IMPORTED_TARGET libwebsockets)
   pkg_check_modules(CJSON REQUIRED IMPORTED_TARGET libcjson)
-  lugre_test(test_bridge_proto test_bridge_proto.c lugre_client lugre_descriptor
-             PkgConfig::LWS PkgConfig::CJSON)
-  target_sources(test_bridge_proto PRIVATE ${bridge_dir}/bridge_fox.c
-                 ${bridge_dir}/bridge_decimate.c ${bridge_dir}/bridge_addr.c)
-  target_include_directories(test_bridge_proto PRIVATE ${bridge_dir})
+  lugre_test(test_bridge_proto test_bridge_proto.c lugre_bridge lugre_client lugre_descriptor
+             PkgConfig::CJSON)
   set_tests_properties(test_mcap test_bridge_proto PROPERTIES LABELS unit)
 endif()
 # the viewers' own code against lugre bridge and the MCAP recordings (node, Chromium, Python)

@@ -1,4 +1,4 @@
-/* test_bridge_proto.c: the bridge's pure parts (client/cli/bridge): the Foxglove protocol's
+/* test_bridge_proto.c: the bridge's pure parts (client/bridge): the Foxglove protocol's
  * JSON ops from clients (every malformed one is a typed refusal, never a crash), its binary
  * frames, the advertise with the embedded schema, the decimator, and the loopback rule. */
 #include <setjmp.h>
@@ -12,7 +12,7 @@
 #include <cJSON.h>
 #include <cmocka.h>
 
-#include "bridge.h"
+#include "bridge_internal.h"
 #include "descriptor.h"
 
 static void s_parse(const char *text, fox_op *op)

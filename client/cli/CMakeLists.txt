@@ -1,12 +1,8 @@
 # The lugre program: global options and dispatch (lugre.c, cli_*.c), one file per command in
 # commands/, and the monitor, plot and paper parts in their own folders. With the server
 # library in the tree it embeds a server (inproc://) for the commands that need no daemon.
+# `lugre bridge` is a front end of the bridge library (client/bridge/).
 find_package(Threads REQUIRED)
-# lugre bridge: libwebsockets (with OpenSSL) for the WebSocket and HTTP server, cJSON for the
-# clients' JSON messages (Debian: libwebsockets-dev, libcjson-dev).
-pkg_check_modules(LWS REQUIRED IMPORTED_TARGET libwebsockets)
-pkg_check_modules(CJSON REQUIRED IMPORTED_TARGET libcjson)
-include(GNUInstallDirs)
 
 set(LUGRE_CLI_SOURCES
   lugre.c
@@ -46,16 +42,7 @@ set(LUGRE_CLI_SOURCES
   paper/paper_run.c
   paper/paper_claims.c
   paper/paper_report.c
-  paper/paper_figures.c
-  bridge/bridge.c
-  bridge/bridge_addr.c
-  bridge/bridge_hub.c
-  bridge/bridge_lugred.c
-  bridge/bridge_decimate.c
-  bridge/bridge_fox.c
-  bridge/bridge_ws.c
-  bridge/bridge_http.c
-  bridge/bridge_zmq.c)
+  paper/paper_figures.c)
 if(TARGET lugre_server)
   list(APPEND LUGRE_CLI_SOURCES cli_embed.c)
 else()
@@ -65,13 +52,11 @@ add_executable(lugre ${LUGRE_CLI_SOURCES})
 target_include_directories(lugre PRIVATE
   ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/monitor
   ${CMAKE_CURRENT_SOURCE_DIR}/plot ${CMAKE_CURRENT_SOURCE_DIR}/paper
-  ${CMAKE_CURRENT_SOURCE_DIR}/bridge ${CMAKE_CURRENT_SOURCE_DIR}/fit)
-target_compile_definitions(lugre PRIVATE LUGRE_VERSION="${PROJECT_VERSION}"
-                          LUGRE_WEB_ROOT="${CMAKE_INSTALL_FULL_DATADIR}/lugre/web")
-target_link_libraries(lugre PRIVATE lugre_client lugre_common lugre_fit PkgConfig::LWS PkgConfig::CJSON
+  ${CMAKE_CURRENT_SOURCE_DIR}/fit)
+target_compile_definitions(lugre PRIVATE LUGRE_VERSION="${PROJECT_VERSION}")
+target_link_libraries(lugre PRIVATE lugre_client lugre_common lugre_fit lugre_bridge
                       Threads::Threads m)
 if(TARGET lugre_server)
   target_link_libraries(lugre PRIVATE lugre_server)
 endif()
 set_target_properties(lugre PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
-add_subdirectory(bridge/web) # the bridge's page

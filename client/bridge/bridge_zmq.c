@@ -8,7 +8,7 @@
 
 #include <zmq.h>
 
-#include "bridge.h"
+#include "bridge_internal.h"
 
 struct bridge_zmq {
     void *pub;

@@ -2,7 +2,8 @@
  * sessions (advertised as channels) and see them go, Get for each new one (where its stream
  * stands, its stick threshold), the subscriber for the stream with ReadTrace filling gaps.
  * Samples pass the decimator, become lugre.v1.Sample messages and go to the hub (and the ZMQ
- * view). Samples the ring no longer held are counted as lost and told in a status message. */
+ * view). Samples the ring no longer held are counted as lost and told in a status message.
+ * Between polls it answers the WebSocket side's backfill requests (bridge_backfill.c). */
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -10,7 +11,7 @@
 #include <string.h>
 #include <time.h>
 
-#include "bridge.h"
+#include "bridge_internal.h"
 #include "clock.h"
 #include "sample_msg.h"
 #include "trace_mcap.h"
@@ -28,12 +29,13 @@ typedef struct s_sess {
     bridge_decimator dec;
     char topic[40];
     double last_data, last_catch_up;
+    uint64_t next; /* the seq the subscriber delivers next: a backfill reads up to it */
 } s_sess;
 
 struct bridge_lugred {
     lugre_client *c;
     bridge_opts o;
-    bridge_hub *hub;
+    bridge_hub *hub, *reqs;
     bridge_zmq *view;
     lugre_subscriber *sub;
     s_sess s[S_MAX_SESSIONS];
@@ -82,6 +84,7 @@ static void s_on_samples(void *arg, uint32_t id, const lugre_sample *x, size_t n
     if (!s)
         return;
     s->last_data = lugri_mono_s();
+    s->next = x[n - 1].seq + 1;
     b->st.samples_in += n;
     for (size_t i = 0; i < n; i++) {
         if (!bridge_decimator_keep(&s->dec, x[i].t)) {
@@ -112,7 +115,8 @@ static void s_on_gap(void *arg, uint32_t id, uint64_t from, uint64_t to, uint64_
 }
 
 bridge_lugred *bridge_lugred_new(lugre_client *c, void *zmq_ctx, const bridge_opts *o,
-                                 bridge_hub *hub, bridge_zmq *view, char *err, size_t errlen)
+                                 bridge_hub *hub, bridge_hub *reqs, bridge_zmq *view, char *err,
+                                 size_t errlen)
 {
     bridge_lugred *b = calloc(1, sizeof *b);
     if (!b) {
@@ -122,6 +126,7 @@ bridge_lugred *bridge_lugred_new(lugre_client *c, void *zmq_ctx, const bridge_op
     b->c = c;
     b->o = *o;
     b->hub = hub;
+    b->reqs = reqs;
     b->view = view;
     lugre_subscriber_handler h = {.samples = s_on_samples, .gap = s_on_gap, .arg = b};
     int rc = lugre_subscriber_new(&b->sub, o->stream, c, &h, zmq_ctx);
@@ -150,6 +155,7 @@ static void s_follow(bridge_lugred *b, const lugre_session_info *info)
     s->ctx.session_id = info->id;
     s->ctx.config_version = d.info.config_version;
     s->ctx.v_stick = sample_v_stick(&d);
+    s->next = d.counters.next_seq;
     bridge_decimator_init(&s->dec, b->o.max_rate);
     snprintf(s->topic, sizeof s->topic, BRIDGE_TOPIC_FMT, (unsigned)info->id);
     s->last_data = s->last_catch_up = lugri_mono_s();
@@ -215,6 +221,28 @@ static void s_catch_up_quiet(bridge_lugred *b, double now)
     }
 }
 
+/* The backfill requests of the WebSocket side: the last --backfill samples before the
+ * subscriber's next seq, then the end (also for a session not followed, or while lugred is
+ * away: the client then starts with the live samples). */
+static void s_serve_backfills(bridge_lugred *b)
+{
+    hub_event r[16];
+    size_t n;
+    while ((n = bridge_hub_drain(b->reqs, r, sizeof r / sizeof r[0])) > 0)
+        for (size_t i = 0; i < n; i++) {
+            s_sess *s = s_find(b, r[i].channel);
+            if (s && b->o.backfill && !b->down) {
+                uint64_t from = s->next > b->o.backfill ? s->next - b->o.backfill : 0;
+                b->st.backfilled +=
+                    bridge_backfill_read(b->c, b->hub, &s->ctx, from, s->next, b->o.max_rate,
+                                         r[i].req, &b->st.hub_dropped);
+            }
+            b->st.backfills++;
+            hub_event end = {.kind = HUB_BACKFILL_END, .channel = r[i].channel, .req = r[i].req};
+            s_push(b, &end);
+        }
+}
+
 /* lugred gone (a List timed out, or the stream's connection has been down too long) or back
  * (a List answered and the stream is up): told once each way, to the pages as a status and
  * on stderr. The bridge goes on either way: pages keep what they drew and follow again. */
@@ -257,6 +285,7 @@ int bridge_lugred_run(bridge_lugred *self, volatile sig_atomic_t *stop)
         now = lugri_mono_s();
         if (!self->down)
             s_catch_up_quiet(self, now); /* no ring to read while lugred is away */
+        s_serve_backfills(self);
         if (self->have_t && now - self->last_time_msg >= S_TIME_EVERY_S) {
             hub_event t = {.kind = HUB_TIME, .ns = trace_mcap_time_ns(self->last_t)};
             s_push(self, &t);

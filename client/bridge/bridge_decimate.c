@@ -2,7 +2,7 @@
  * 10 kHz session does not flood a browser. Counted in simulated time, the samples kept do not
  * depend on how fast the session runs or how its steps were batched; at a real-time factor
  * of 1 that is the same rate in wall time. What is dropped here is on purpose, never "lost". */
-#include "bridge.h"
+#include "bridge_internal.h"
 
 void bridge_decimator_init(bridge_decimator *d, double max_rate)
 {

@@ -9,7 +9,7 @@
 #include <cJSON.h>
 #include <libwebsockets.h>
 
-#include "bridge.h"
+#include "bridge_internal.h"
 #include "descriptor.h"
 
 static char *s_print(cJSON *o)

@@ -4,7 +4,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "bridge.h"
+#include "bridge_internal.h"
 
 struct bridge_hub {
     pthread_mutex_t mu;

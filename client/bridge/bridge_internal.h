@@ -1,40 +1,34 @@
-/* bridge.h: `lugre bridge`, a client of lugred that speaks what viewers speak. Two threads:
- * the lugred side (REQ + SUB through the client library) turns trace samples into
+/* bridge_internal.h: inside the bridge library (its interface: bridge.h). Two threads: the
+ * lugred side (REQ + SUB through the client library) turns trace samples into
  * lugre.v1.Sample messages and hands them over through the hub; the WebSocket side (one
- * libwebsockets service loop) serves the Foxglove WebSocket protocol and the page.
+ * libwebsockets service loop) serves the Foxglove WebSocket protocol and the page. A second
+ * hub carries the WebSocket side's requests back: the ring of a session a client subscribed
+ * to (the backfill).
  *
- *   bridge.c           options in, threads up, signals, the summary
+ *   bridge.c           threads up, signals, the summary
+ *   bridge_opts.c      the options' defaults and checks, the default web root
  *   bridge_addr.c      --listen / --zmq-view parsing and the loopback rule
  *   bridge_hub.c       the handoff between the two threads (a locked ring of events)
  *   bridge_lugred.c    the lugred side: List to find sessions, Get, the subscriber, ReadTrace
+ *   bridge_backfill.c  the ring of a session read for a new subscription (ReadTrace)
  *   bridge_decimate.c  per-channel decimation to --max-rate samples per simulated second
  *   bridge_fox.c       the Foxglove protocol: JSON ops and binary frames
  *   bridge_ws.c        libwebsockets: connections, subscriptions, write queues
  *   bridge_http.c      the page at / (files of the web root), or "page not built"
  *   bridge_zmq.c       the PlotJuggler-shaped PUB (--zmq-view)
  */
-#ifndef LUGRI_BRIDGE_H
-#define LUGRI_BRIDGE_H
+#ifndef LUGRI_BRIDGE_INTERNAL_H
+#define LUGRI_BRIDGE_INTERNAL_H
 
 #include <signal.h>
 #include <stddef.h>
 #include <stdint.h>
 
+#include "bridge.h"
 #include "lugre/client.h"
+#include "sample_msg.h"
 
 #define BRIDGE_TOPIC_FMT "/lugre/session/%u"
-
-typedef struct bridge_opts {
-    const char *listen;   /* host:port of the WebSocket + HTTP server */
-    const char *zmq_view; /* PUB endpoint, NULL: none */
-    const char *web_root; /* the built page */
-    const char *tls_cert, *tls_key;
-    int insecure;       /* allow a non-loopback --listen / --zmq-view without TLS */
-    double max_rate;    /* samples per simulated second per channel, 0: all */
-    double list_every;  /* seconds between Lists */
-    const char *stream; /* lugred's stream endpoint */
-    const char *server; /* lugred's request endpoint (for serverInfo) */
-} bridge_opts;
 
 /* ---- addresses (bridge_addr.c) --------------------------------------------------------- */
 
@@ -53,7 +47,14 @@ typedef enum hub_kind {
     HUB_UNADVERTISE,   /* a channel went */
     HUB_MESSAGE,       /* data = serialized lugre.v1.Sample, ns = log time */
     HUB_TIME,          /* ns = simulation time */
-    HUB_STATUS         /* data = text, level 0 info, 1 warning, 2 error */
+    HUB_STATUS,        /* data = text, level 0 info, 1 warning, 2 error */
+    /* the backfill: the WebSocket side asks (to the lugred side's hub) for the ring of
+     * session `channel` for its request `req`; the answer is the ring's samples as
+     * HUB_BACKFILL (data, ns as HUB_MESSAGE) then HUB_BACKFILL_END, between the live samples
+     * before and after the point it was read up to */
+    HUB_BACKFILL_REQ,
+    HUB_BACKFILL,
+    HUB_BACKFILL_END
 } hub_kind;
 
 #define HUB_DATA_MAX 240
@@ -62,6 +63,7 @@ typedef struct hub_event {
     uint8_t kind, level;
     uint16_t len;
     uint32_t channel;
+    uint32_t req; /* the backfill request (HUB_BACKFILL_*) */
     uint64_t ns;
     uint8_t data[HUB_DATA_MAX];
 } hub_event;
@@ -148,17 +150,29 @@ void bridge_zmq_destroy(bridge_zmq **self_p);
 
 typedef struct bridge_lugred_stats {
     uint64_t sessions_seen, samples_in, samples_out, decimated, lost, gaps, hub_dropped;
+    uint64_t backfills, backfilled; /* requests answered, samples sent in them */
 } bridge_lugred_stats;
 
 typedef struct bridge_lugred bridge_lugred;
 
 /* c (borrowed) is used only by the thread bridge_lugred_run runs in. */
+/* requests (the backfill) come in through reqs; answers and samples go out through hub. */
 bridge_lugred *bridge_lugred_new(lugre_client *c, void *zmq_ctx, const bridge_opts *o,
-                                 bridge_hub *hub, bridge_zmq *view, char *err, size_t errlen);
+                                 bridge_hub *hub, bridge_hub *reqs, bridge_zmq *view, char *err,
+                                 size_t errlen);
 /* Follows sessions until *stop; returns a lugre_err. */
 int bridge_lugred_run(bridge_lugred *self, volatile sig_atomic_t *stop);
 void bridge_lugred_stats_get(const bridge_lugred *self, bridge_lugred_stats *out);
 void bridge_lugred_destroy(bridge_lugred **self_p);
+
+/* ---- the backfill (bridge_backfill.c) ------------------------------------------------- */
+
+/* Reads the ring of session ctx->session_id over [from, to) (from the oldest sample it still
+ * holds when that is later), keeps what a fresh decimator at max_rate keeps, and pushes each
+ * sample to hub as HUB_BACKFILL of request req (not the end). Returns the samples pushed;
+ * *dropped counts those the full hub refused. The lugred thread's client only. */
+size_t bridge_backfill_read(lugre_client *c, bridge_hub *hub, const sample_ctx *ctx, uint64_t from,
+                            uint64_t to, double max_rate, uint32_t req, uint64_t *dropped);
 
 /* ---- the WebSocket + HTTP server (bridge_ws.c, bridge_http.c) -------------------------- */
 
@@ -168,7 +182,9 @@ typedef struct bridge_ws_stats {
     uint64_t connections, messages_sent, frames_dropped; /* dropped: a client too slow */
 } bridge_ws_stats;
 
-bridge_ws *bridge_ws_new(const bridge_opts *o, bridge_hub *hub, char *err, size_t errlen);
+/* Events come in through hub; backfill requests go out through reqs. */
+bridge_ws *bridge_ws_new(const bridge_opts *o, bridge_hub *hub, bridge_hub *reqs, char *err,
+                         size_t errlen);
 /* The port bound (for a --listen with port 0). */
 int bridge_ws_port(const bridge_ws *self);
 /* Serves until *stop. */
@@ -182,8 +198,5 @@ struct lws;
 /* The HTTP side: serves GET path from the web root, or the "page not built" message. Returns
  * what the lws HTTP callback returns. */
 int bridge_http_serve(struct lws *wsi, const char *web_root, const char *path);
-
-/* Runs the bridge (cmd_bridge.c parsed the options, cli_connect() said Hello). */
-int bridge_run(lugre_client *c, void *zmq_ctx, const bridge_opts *o);
 
 #endif

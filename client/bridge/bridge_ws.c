@@ -3,7 +3,8 @@
  * page over HTTP on the same port. Events from the hub arrive through lws_cancel_service();
  * every connection has its own queue of frames, written as the socket takes them. A client
  * too slow to take its frames loses the excess (counted, and told in a status message), never
- * the others' data. */
+ * the others' data. A new subscription asks the lugred side for the session's ring and
+ * holds the live samples back until it came (they are in it): the backfill, then live. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -11,7 +12,7 @@
 
 #include <libwebsockets.h>
 
-#include "bridge.h"
+#include "bridge_internal.h"
 #include "clock.h"
 #include "fd_limit.h"
 
@@ -27,6 +28,7 @@
 #define BRIDGE_HEADER_TIMEOUT_S 5
 #define S_RX_MAX                65536 /* largest client text message */
 #define S_DRAIN                 1024
+#define S_BACKFILL_WAIT_S       10.0 /* a backfill not come by then: live from there on */
 
 typedef struct s_frame {
     struct s_frame *next;
@@ -35,12 +37,21 @@ typedef struct s_frame {
     unsigned char buf[]; /* LWS_PRE + len */
 } s_frame;
 
+/* A subscription; req: the backfill it waits for (0: none, live samples go out). The
+ * backfill is decimated on its own: live samples closer than --max-rate allows to its last
+ * one (before seam_t, while seam) are dropped at the join. */
+typedef struct s_sub {
+    uint32_t id, channel, req;
+    int seam;
+    double since, seam_t;
+} s_sub;
+
 typedef struct s_conn {
     struct lws *wsi;
     struct s_conn *next;
     s_frame *head, *tail;
     size_t queued;
-    fox_sub subs[S_MAX_SUBS];
+    s_sub subs[S_MAX_SUBS];
     size_t n_subs;
     uint64_t dropped, dropped_told;
     double last_drop_note;
@@ -55,7 +66,9 @@ typedef struct s_channel {
 
 struct bridge_ws {
     bridge_opts o;
-    bridge_hub *hub;
+    bridge_hub *hub, *reqs;
+    uint32_t next_req;
+    double min_dt; /* simulated seconds between samples, from --max-rate (0: all) */
     struct lws_context *ctx;
     int port;
     s_conn *conns;
@@ -125,6 +138,49 @@ static s_channel *s_channel_find(bridge_ws *w, uint32_t id)
 
 /* ---- client operations ----------------------------------------------------------------- */
 
+/* Asks the lugred side for the ring of sub's session (with --backfill); live samples for sub
+ * wait until it came. */
+static void s_backfill_ask(bridge_ws *w, s_sub *sub)
+{
+    if (!w->o.backfill)
+        return;
+    if (++w->next_req == 0)
+        w->next_req = 1;
+    hub_event e = {.kind = HUB_BACKFILL_REQ, .channel = sub->channel, .req = w->next_req};
+    if (bridge_hub_push(w->reqs, &e) == 0) {
+        sub->req = w->next_req;
+        sub->since = lugri_mono_s();
+    }
+}
+
+/* The subscription that waits for backfill req, or NULL (closed, unsubscribed, given up). */
+static s_sub *s_backfill_sub(bridge_ws *w, uint32_t req, s_conn **conn)
+{
+    for (s_conn *c = w->conns; c; c = c->next)
+        for (size_t k = 0; k < c->n_subs; k++)
+            if (c->subs[k].req == req) {
+                *conn = c;
+                return &c->subs[k];
+            }
+    return NULL;
+}
+
+/* Backfills not come in S_BACKFILL_WAIT_S (the request or its end was dropped on a full hub):
+ * the subscription goes live, and its client is told. */
+static void s_backfill_give_up(bridge_ws *w, double now)
+{
+    for (s_conn *c = w->conns; c; c = c->next)
+        for (size_t k = 0; k < c->n_subs; k++)
+            if (c->subs[k].req && now - c->subs[k].since >= S_BACKFILL_WAIT_S) {
+                char msg[128];
+                snprintf(msg, sizeof msg,
+                         "channel %u: its recent trace did not come; live samples from here",
+                         (unsigned)c->subs[k].channel);
+                c->subs[k].req = 0;
+                s_queue_text(w, c, fox_status(1, msg));
+            }
+}
+
 static void s_subscribe(bridge_ws *w, s_conn *c, const fox_op *op)
 {
     for (size_t i = 0; i < op->n; i++) {
@@ -141,7 +197,9 @@ static void s_subscribe(bridge_ws *w, s_conn *c, const fox_op *op)
         } else if (c->n_subs == S_MAX_SUBS) {
             snprintf(msg, sizeof msg, "at most %d subscriptions per connection", S_MAX_SUBS);
         } else {
-            c->subs[c->n_subs++] = *s;
+            s_sub *sub = &c->subs[c->n_subs++];
+            *sub = (s_sub){.id = s->id, .channel = s->channel};
+            s_backfill_ask(w, sub);
             continue;
         }
         s_queue_text(w, c, fox_status(2, msg));
@@ -177,6 +235,39 @@ static void s_handle_text(bridge_ws *w, s_conn *c, const char *text, size_t len)
 
 /* ---- hub events -------------------------------------------------------------------------- */
 
+/* A sample of a backfill to the subscription that waits for it, or its end: live from then. */
+static void s_backfill_in(bridge_ws *w, const hub_event *e)
+{
+    s_conn *c;
+    s_sub *sub = s_backfill_sub(w, e->req, &c);
+    if (!sub)
+        return;
+    if (e->kind == HUB_BACKFILL_END) {
+        sub->req = 0;
+        return;
+    }
+    sub->seam = w->min_dt > 0;
+    sub->seam_t = (double)e->ns * 1e-9 + w->min_dt;
+    uint8_t frame[FOX_MESSAGE_HEADER + HUB_DATA_MAX];
+    size_t n = fox_message_data(frame, sub->id, e->ns, e->data, e->len);
+    if (s_queue(w, c, frame, n, 1) == 0)
+        w->st.messages_sent++;
+}
+
+/* Whether a live sample at ns goes to sub: not while it waits for its backfill, nor at the
+ * join closer to the backfill's last sample than --max-rate allows (a time further back is a
+ * Reset: sent, as the decimator does). */
+static int s_live_to(const bridge_ws *w, s_sub *sub, uint64_t ns)
+{
+    if (sub->req)
+        return 0;
+    double t = (double)ns * 1e-9;
+    if (sub->seam && t + w->min_dt * 1e-6 < sub->seam_t && t >= sub->seam_t - 2 * w->min_dt)
+        return 0;
+    sub->seam = 0;
+    return 1;
+}
+
 static void s_fan_out(bridge_ws *w, const hub_event *e)
 {
     uint8_t frame[FOX_MESSAGE_HEADER + HUB_DATA_MAX];
@@ -207,14 +298,18 @@ static void s_fan_out(bridge_ws *w, const hub_event *e)
         }
         break;
     }
-    case HUB_MESSAGE:
+    case HUB_MESSAGE: /* not to a subscription waiting for its backfill: it holds them */
         for (s_conn *c = w->conns; c; c = c->next)
             for (size_t k = 0; k < c->n_subs; k++)
-                if (c->subs[k].channel == e->channel) {
+                if (c->subs[k].channel == e->channel && s_live_to(w, &c->subs[k], e->ns)) {
                     size_t n = fox_message_data(frame, c->subs[k].id, e->ns, e->data, e->len);
                     if (s_queue(w, c, frame, n, 1) == 0)
                         w->st.messages_sent++;
                 }
+        break;
+    case HUB_BACKFILL:
+    case HUB_BACKFILL_END:
+        s_backfill_in(w, e);
         break;
     case HUB_TIME: {
         size_t n = fox_time(frame, e->ns);
@@ -257,6 +352,7 @@ static void s_drain(bridge_ws *w)
         for (size_t i = 0; i < n; i++)
             s_fan_out(w, &w->drain[i]);
     s_drop_notes(w, lugri_mono_s());
+    s_backfill_give_up(w, lugri_mono_s());
     for (s_conn *c = w->conns; c; c = c->next)
         if (c->head)
             lws_callback_on_writable(c->wsi);
@@ -364,7 +460,8 @@ static const struct lws_protocols s_protocols[] = {
     {"foxglove.sdk.v1", s_fox_cb, sizeof(s_conn), 4096, 0, NULL, 0},
     {NULL, NULL, 0, 0, 0, NULL, 0}};
 
-bridge_ws *bridge_ws_new(const bridge_opts *o, bridge_hub *hub, char *err, size_t errlen)
+bridge_ws *bridge_ws_new(const bridge_opts *o, bridge_hub *hub, bridge_hub *reqs, char *err,
+                         size_t errlen)
 {
     char host[256];
     int port;
@@ -389,6 +486,8 @@ bridge_ws *bridge_ws_new(const bridge_opts *o, bridge_hub *hub, char *err, size_
     }
     w->o = *o;
     w->hub = hub;
+    w->reqs = reqs;
+    w->min_dt = o->max_rate > 0 ? 1.0 / o->max_rate : 0;
     snprintf(w->name, sizeof w->name, "lugre bridge %s", LUGRE_VERSION);
     snprintf(w->session_id, sizeof w->session_id, "%lld", (long long)time(NULL));
     lws_set_log_level(LLL_ERR | LLL_WARN, NULL);

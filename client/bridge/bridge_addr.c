@@ -7,7 +7,7 @@
 
 #include <arpa/inet.h>
 
-#include "bridge.h"
+#include "bridge_internal.h"
 
 int bridge_parse_listen(const char *s, char *host, size_t hostlen, int *port)
 {

@@ -7,7 +7,7 @@
 
 #include <libwebsockets.h>
 
-#include "bridge.h"
+#include "bridge_internal.h"
 
 static const char *s_mime(const char *path)
 {
