@@ -8,7 +8,7 @@ if(NOT LUGRE_NODE OR NOT TARGET lugre OR NOT TARGET lugred)
   return()
 endif()
 set(viewers_env "LUGRED=$<TARGET_FILE:lugred>;LUGRE=$<TARGET_FILE:lugre>;LUGRE_BUILD_DIR=${PROJECT_BINARY_DIR}")
-foreach(t ws_protocol mcap page tls rate gone backfill)
+foreach(t ws_protocol mcap page tls rate gone backfill page_backfill)
   add_test(NAME viewers_${t}
            COMMAND ${LUGRE_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/run.mjs test_${t}.mjs)
   set_tests_properties(viewers_${t} PROPERTIES LABELS integration TIMEOUT 300

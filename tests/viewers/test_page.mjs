@@ -1,19 +1,14 @@
-// The bridge's page in a real browser: Debian's Chromium, headless, driven by puppeteer-core,
-// waiting in real time (a virtual time budget would run the page's timers ahead of the
-// WebSocket). A real-time session streams; the page must list it, plot it and show a growing
+// The bridge's page in a real browser: Debian's Chromium, headless, driven by puppeteer-core
+// (browser.mjs). A real-time session streams; the page must list it, plot it and show a growing
 // count in #samples, with no page errors. The screenshot is kept in the build tree
 // (viewers/bridge-page.png).
 import assert from "node:assert/strict";
-import { existsSync, mkdirSync, mkdtempSync } from "node:fs";
+import { mkdirSync } from "node:fs";
 import { tmpdir } from "node:os";
 import { join } from "node:path";
-import puppeteer from "puppeteer-core";
-import { lugre, skip, startBridge, startLugred, stop } from "./lib.mjs";
+import { launchChromium, openPage } from "./browser.mjs";
+import { lugre, startBridge, startLugred, stop } from "./lib.mjs";
 
-const CHROMIUM = process.env.CHROMIUM || "/usr/bin/chromium";
-if (!existsSync(CHROMIUM)) {
-  skip(`no Chromium at ${CHROMIUM} (apt-get install chromium)`);
-}
 const outDir = join(process.env.LUGRE_BUILD_DIR || tmpdir(), "viewers");
 mkdirSync(outDir, { recursive: true });
 
@@ -23,21 +18,8 @@ let browser;
 try {
   const id = lugre(d.rpc, "create", "--stream", "--realtime", "1", "--dt", "0.001", "--label",
     "page").trim();
-  browser = await puppeteer.launch({
-    executablePath: CHROMIUM,
-    headless: true,
-    timeout: 120000,
-    protocolTimeout: 120000,
-    args: ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-      "--disable-background-networking", "--disable-component-update", "--disable-sync",
-      `--user-data-dir=${mkdtempSync(join(tmpdir(), "lugre-chromium-"))}`],
-  });
-  const page = await browser.newPage();
-  await page.setViewport({ width: 1200, height: 900 });
-  const errors = [];
-  page.on("pageerror", (e) => errors.push(String(e)));
-  page.on("console", (m) => m.type() === "error" && errors.push(m.text()));
-  await page.goto(`http://127.0.0.1:${bridge.port}/`, { waitUntil: "load", timeout: 120000 });
+  browser = await launchChromium();
+  const { page, errors } = await openPage(browser, `http://127.0.0.1:${bridge.port}/`);
   await page.waitForFunction((t) => document.body.innerText.includes(t), { timeout: 120000 },
     `/lugre/session/${id}`);
   const count = async () => Number(await page.$eval("#samples", (e) => e.textContent));

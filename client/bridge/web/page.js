@@ -1,7 +1,9 @@
 // The page lugre bridge serves: a client of the Foxglove WebSocket protocol on the same port
 // (serverInfo, advertise/unadvertise, subscribe, binary message data), lugre.v1.Sample decoded
 // with protobufjs from the schema the channel advertises, x, v, F and l of the chosen sessions
-// plotted live with uPlot over a scrolling window of simulation time, stick phases shaded.
+// plotted live with uPlot over a scrolling window of simulation time, stick phases shaded. A
+// session ticked (the first one at once) starts with its recent trace: the bridge sends the
+// samples lugred's ring holds (its --backfill) before the live ones, in seq order.
 import uPlot from "uplot";
 import "uplot/dist/uPlot.min.css";
 import protobuf from "protobufjs";
@@ -76,7 +78,8 @@ function makePanel(id, title) {
   el.innerHTML = `<h2><span class="title"></span> <span class="phase">–</span> <span class="info"></span></h2><div class="charts"></div>`;
   el.querySelector(".title").textContent = title; // a label is text, never markup
   $("panels").appendChild(el);
-  const panel = { el, t: [], stick: [], cols: PLOTS.map(() => []), charts: [], dirty: false };
+  const panel = { el, t: [], seq: [], stick: [], cols: PLOTS.map(() => []), charts: [],
+    dirty: false };
   const width = Math.max(360, Math.floor((document.body.clientWidth - 40) / 2));
   for (const [i, [, label, color, input]] of PLOTS.entries()) {
     const div = document.createElement("div");
@@ -95,13 +98,21 @@ function makePanel(id, title) {
   return panel;
 }
 
+// A sample this panel holds already (same seq, same time): the bridge sends none twice, this
+// keeps it so should one come. A seq or time going back otherwise is a Reset or a restore.
+function held(p, s) {
+  const n = p.seq.length, k = n - 1 - (p.seq[n - 1] - s.seq);
+  return n > 0 && k >= 0 && k < n && p.seq[k] === s.seq && p.t[k] === s.timestamp;
+}
+
 function onSample(chId, s) {
   const p = panels.get(chId);
-  if (!p) return;
+  if (!p || held(p, s)) return;
   if (p.t.length && s.timestamp < p.t[p.t.length - 1]) { // a Reset: start afresh
-    p.t.length = 0; p.stick.length = 0; p.cols.forEach((c) => (c.length = 0));
+    p.t.length = 0; p.seq.length = 0; p.stick.length = 0; p.cols.forEach((c) => (c.length = 0));
   }
   p.t.push(s.timestamp);
+  p.seq.push(s.seq);
   p.stick.push(s.phase === 1);
   PLOTS.forEach(([f], i) => p.cols[i].push(s[f] || 0));
   p.last = s;
@@ -115,7 +126,7 @@ function trim(p) {
   let k = 0;
   while (k < t.length && (t[k] < from || t.length - k > MAX_POINTS)) k++;
   if (k > 0) {
-    t.splice(0, k); p.stick.splice(0, k); p.cols.forEach((c) => c.splice(0, k));
+    t.splice(0, k); p.seq.splice(0, k); p.stick.splice(0, k); p.cols.forEach((c) => c.splice(0, k));
   }
 }
 
@@ -221,6 +232,9 @@ function showInputs(on) {
 }
 $("inputs").addEventListener("change", (ev) => showInputs(ev.target.checked));
 showInputs($("inputs").checked);
+
+// What the panels hold, for tests and the console: the seqs of session id's samples in order.
+window.lugrePage = { seqs: (id) => (panels.has(id) ? [...panels.get(id).seq] : []) };
 
 connect();
 requestAnimationFrame(redraw);
