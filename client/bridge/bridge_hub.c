@@ -97,3 +97,11 @@ uint64_t bridge_hub_dropped(const bridge_hub *self)
     pthread_mutex_unlock((pthread_mutex_t *)&self->mu);
     return d;
 }
+
+size_t bridge_hub_room(bridge_hub *self)
+{
+    pthread_mutex_lock(&self->mu);
+    size_t room = self->cap - self->n;
+    pthread_mutex_unlock(&self->mu);
+    return room;
+}

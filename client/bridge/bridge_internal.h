@@ -50,8 +50,9 @@ typedef enum hub_kind {
     HUB_STATUS,        /* data = text, level 0 info, 1 warning, 2 error */
     /* the backfill: the WebSocket side asks (to the lugred side's hub) for the ring of
      * session `channel` for its request `req`; the answer is the ring's samples as
-     * HUB_BACKFILL (data, ns as HUB_MESSAGE) then HUB_BACKFILL_END, between the live samples
-     * before and after the point it was read up to */
+     * HUB_BACKFILL (data, ns as HUB_MESSAGE) then HUB_BACKFILL_END (level 1: skipped, the
+     * hub had no room), between the live samples before and after the point it was read up
+     * to */
     HUB_BACKFILL_REQ,
     HUB_BACKFILL,
     HUB_BACKFILL_END
@@ -81,6 +82,8 @@ void bridge_hub_wake(bridge_hub *self);
 /* Moves up to max events out, oldest first; returns how many. */
 size_t bridge_hub_drain(bridge_hub *self, hub_event *out, size_t max);
 uint64_t bridge_hub_dropped(const bridge_hub *self);
+/* Events that can be pushed now before the ring is full. */
+size_t bridge_hub_room(bridge_hub *self);
 
 /* ---- decimation (bridge_decimate.c) ---------------------------------------------------- */
 

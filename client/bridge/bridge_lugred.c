@@ -21,6 +21,7 @@
 #define S_CATCH_UP_S   0.5  /* at most this often */
 #define S_TIME_EVERY_S 0.02 /* time messages at most 50 per second */
 #define S_DOWN_AGAIN_S 2.0  /* lugred away: the pages are told again this often */
+#define S_HUB_SPARE    4096 /* hub room a backfill leaves for the live samples */
 
 typedef struct s_sess {
     uint32_t id;
@@ -231,14 +232,16 @@ static void s_serve_backfills(bridge_lugred *b)
     while ((n = bridge_hub_drain(b->reqs, r, sizeof r / sizeof r[0])) > 0)
         for (size_t i = 0; i < n; i++) {
             s_sess *s = s_find(b, r[i].channel);
-            if (s && b->o.backfill && !b->down) {
+            hub_event end = {.kind = HUB_BACKFILL_END, .channel = r[i].channel, .req = r[i].req};
+            /* a backfill the hub has no room for would crowd out the live samples */
+            end.level = bridge_hub_room(b->hub) < b->o.backfill + S_HUB_SPARE;
+            if (s && b->o.backfill && !b->down && !end.level) {
                 uint64_t from = s->next > b->o.backfill ? s->next - b->o.backfill : 0;
                 b->st.backfilled +=
                     bridge_backfill_read(b->c, b->hub, &s->ctx, from, s->next, b->o.max_rate,
                                          r[i].req, &b->st.hub_dropped);
             }
-            b->st.backfills++;
-            hub_event end = {.kind = HUB_BACKFILL_END, .channel = r[i].channel, .req = r[i].req};
+            b->st.backfills += !end.level;
             s_push(b, &end);
         }
 }

@@ -29,6 +29,7 @@
 #define S_RX_MAX                65536 /* largest client text message */
 #define S_DRAIN                 1024
 #define S_BACKFILL_WAIT_S       10.0 /* a backfill not come by then: live from there on */
+#define S_MAX_PENDING           8    /* backfills under way per connection */
 
 typedef struct s_frame {
     struct s_frame *next;
@@ -139,18 +140,28 @@ static s_channel *s_channel_find(bridge_ws *w, uint32_t id)
 /* ---- client operations ----------------------------------------------------------------- */
 
 /* Asks the lugred side for the ring of sub's session (with --backfill); live samples for sub
- * wait until it came. */
-static void s_backfill_ask(bridge_ws *w, s_sub *sub)
+ * wait until it came. A connection has S_MAX_PENDING backfills under way at most: one that
+ * subscribes faster gets the live samples only (and is told), so no client keeps lugred and
+ * the hub busy with reads for it. */
+static void s_backfill_ask(bridge_ws *w, s_conn *c, s_sub *sub)
 {
     if (!w->o.backfill)
         return;
+    size_t pending = 0;
+    for (size_t k = 0; k < c->n_subs; k++)
+        pending += c->subs[k].req != 0;
     if (++w->next_req == 0)
         w->next_req = 1;
     hub_event e = {.kind = HUB_BACKFILL_REQ, .channel = sub->channel, .req = w->next_req};
-    if (bridge_hub_push(w->reqs, &e) == 0) {
+    if (pending < S_MAX_PENDING && bridge_hub_push(w->reqs, &e) == 0) {
         sub->req = w->next_req;
         sub->since = lugri_mono_s();
+        return;
     }
+    char msg[128];
+    snprintf(msg, sizeof msg, "channel %u: no recent trace (too many at once); live samples",
+             (unsigned)sub->channel);
+    s_queue_text(w, c, fox_status(1, msg));
 }
 
 /* The subscription that waits for backfill req, or NULL (closed, unsubscribed, given up). */
@@ -199,7 +210,7 @@ static void s_subscribe(bridge_ws *w, s_conn *c, const fox_op *op)
         } else {
             s_sub *sub = &c->subs[c->n_subs++];
             *sub = (s_sub){.id = s->id, .channel = s->channel};
-            s_backfill_ask(w, sub);
+            s_backfill_ask(w, c, sub);
             continue;
         }
         s_queue_text(w, c, fox_status(2, msg));
@@ -244,6 +255,14 @@ static void s_backfill_in(bridge_ws *w, const hub_event *e)
         return;
     if (e->kind == HUB_BACKFILL_END) {
         sub->req = 0;
+        if (e->level) { /* the lugred side skipped it: its hub had no room */
+            char msg[128];
+            snprintf(msg, sizeof msg,
+                     "channel %u: no recent trace (the bridge is busy); live "
+                     "samples",
+                     (unsigned)sub->channel);
+            s_queue_text(w, c, fox_status(1, msg));
+        }
         return;
     }
     sub->seam = w->min_dt > 0;

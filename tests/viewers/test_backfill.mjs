@@ -3,7 +3,8 @@
 // samples, with no gap and no double between them (by seq), and values equal to what
 // ReadTrace (lugre trace --seq) returns. The session steps before the bridge starts, while
 // the bridge runs with no client, and after the subscriptions; a second client that
-// subscribes when the session is idle gets exactly the last --backfill samples.
+// subscribes when the session is idle gets exactly the last --backfill samples; a client gets
+// 8 backfills under way at most.
 import assert from "node:assert/strict";
 import { compare, connect, lugre, readTraceCsv, sampleType, startBridge, startLugred, stop,
   waitFor } from "./lib.mjs";
@@ -72,8 +73,20 @@ try {
   assert.deepEqual(compare(b.samples, rows), []);
   for (const f of [a, b])
     assert.equal(f.statuses.filter((s) => s.level > 0).length, 0, JSON.stringify(f.statuses));
+
+  // a client that subscribes 12 times at once: 8 backfills under way per connection at most,
+  // the other 4 subscriptions start live and are told
+  const c = await follower(bridge.port, id);
+  const bySub = new Map();
+  c.client.on("message", (m) => bySub.set(m.subscriptionId, (bySub.get(m.subscriptionId) || 0) + 1));
+  c.ws.send(JSON.stringify({ op: "subscribe",
+    subscriptions: range(100, 112).map((k) => ({ id: k, channelId: c.ch.id })) }));
+  await waitFor(() => bySub.size === 8 && [...bySub.values()].every((n) => n === N) &&
+    c.statuses.length === 4, 60000, "8 backfills and 4 statuses");
+  for (const s of c.statuses) assert.match(s.message, /no recent trace \(too many at once\)/);
   a.client.close();
   b.client.close();
+  c.client.close();
   console.log(`first client: seqs ${first}..999 (${a.samples.length}); second: ` +
     `${900 - N}..999 (${b.samples.length})`);
 } finally {
