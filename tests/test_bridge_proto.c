@@ -1,6 +1,7 @@
 /* test_bridge_proto.c: the bridge's pure parts (client/bridge): the Foxglove protocol's
  * JSON ops from clients (every malformed one is a typed refusal, never a crash), its binary
- * frames, the advertise with the embedded schema, the decimator, and the loopback rule. */
+ * frames, the advertise with the embedded schema, the decimator, the loopback rule, and a
+ * connection's subscriptions with their backfill states. */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -157,6 +158,47 @@ static void test_decimator(void **state)
         assert_true(bridge_decimator_keep(&d, 1e-9 * i));
 }
 
+/* A connection's subscriptions: ids once each, the bound, removal by id and by channel, and a
+ * backfill's states: live samples held while it is under way, then at the join none closer
+ * to its last sample than 1 / --max-rate, a Reset (time far back) sent. */
+static void test_subs(void **state)
+{
+    (void)state;
+    static bridge_subs s;
+    memset(&s, 0, sizeof s);
+    bridge_sub *a = bridge_subs_add(&s, 1, 7);
+    assert_non_null(a);
+    assert_null(bridge_subs_add(&s, 1, 8)); /* the id is in use */
+    assert_non_null(bridge_subs_add(&s, 2, 8));
+    assert_non_null(bridge_subs_add(&s, 3, 7));
+    bridge_subs_drop_channel(&s, 7);
+    assert_int_equal(s.n, 1);
+    assert_int_equal(s.v[0].id, 2);
+    bridge_subs_remove(&s, 2);
+    assert_int_equal(s.n, 0);
+    for (uint32_t i = 0; i < BRIDGE_MAX_SUBS; i++)
+        assert_non_null(bridge_subs_add(&s, i + 10, 1));
+    assert_null(bridge_subs_add(&s, 9, 1));
+    s.n = 0;
+
+    const double min_dt = 1e-3; /* --max-rate 1000 */
+    bridge_sub *b = bridge_subs_add(&s, 5, 1);
+    b->req = 42;
+    assert_int_equal(bridge_subs_pending(&s), 1);
+    assert_ptr_equal(bridge_subs_by_req(&s, 42), b);
+    assert_null(bridge_subs_by_req(&s, 0));
+    assert_false(bridge_sub_live(b, 0, min_dt)); /* held: it is in the backfill */
+    bridge_sub_backfilled(b, 2000000, min_dt);   /* its last sample at t = 2 ms */
+    b->req = 0;
+    assert_false(bridge_sub_live(b, 2500000, min_dt)); /* 0.5 ms after it: decimated */
+    assert_true(bridge_sub_live(b, 3000000, min_dt));  /* 1 ms after it */
+    assert_true(bridge_sub_live(b, 3100000, min_dt));  /* the join is passed: all live */
+    bridge_sub_backfilled(b, 2000000, min_dt);
+    assert_true(bridge_sub_live(b, 0, min_dt)); /* a Reset */
+    bridge_sub_backfilled(b, 2000000, 0);       /* --max-rate 0: nothing dropped */
+    assert_true(bridge_sub_live(b, 2000100, 0));
+}
+
 static void test_addresses(void **state)
 {
     (void)state;
@@ -194,6 +236,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_subscribe), cmocka_unit_test(test_malformed),
         cmocka_unit_test(test_frames),    cmocka_unit_test(test_json_ops),
-        cmocka_unit_test(test_decimator), cmocka_unit_test(test_addresses)};
+        cmocka_unit_test(test_decimator), cmocka_unit_test(test_addresses),
+        cmocka_unit_test(test_subs)};
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

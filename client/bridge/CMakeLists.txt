@@ -17,6 +17,7 @@ add_library(lugre_bridge STATIC
   bridge_decimate.c
   bridge_fox.c
   bridge_ws.c
+  bridge_subs.c
   bridge_http.c
   bridge_zmq.c)
 target_include_directories(lugre_bridge PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -13,7 +13,8 @@
  *   bridge_backfill.c  the ring of a session read for a new subscription (ReadTrace)
  *   bridge_decimate.c  per-channel decimation to --max-rate samples per simulated second
  *   bridge_fox.c       the Foxglove protocol: JSON ops and binary frames
- *   bridge_ws.c        libwebsockets: connections, subscriptions, write queues
+ *   bridge_ws.c        libwebsockets: connections, client operations, write queues
+ *   bridge_subs.c      a connection's subscriptions and where their backfills stand
  *   bridge_http.c      the page at / (files of the web root), or "page not built"
  *   bridge_zmq.c       the PlotJuggler-shaped PUB (--zmq-view)
  */
@@ -176,6 +177,38 @@ void bridge_lugred_destroy(bridge_lugred **self_p);
  * *dropped counts those the full hub refused. The lugred thread's client only. */
 size_t bridge_backfill_read(lugre_client *c, bridge_hub *hub, const sample_ctx *ctx, uint64_t from,
                             uint64_t to, double max_rate, uint32_t req, uint64_t *dropped);
+
+/* ---- a connection's subscriptions (bridge_subs.c) -------------------------------------- */
+
+#define BRIDGE_MAX_SUBS    256 /* per connection */
+#define BRIDGE_MAX_PENDING 8   /* backfills under way per connection */
+
+typedef struct bridge_sub {
+    uint32_t id, channel;
+    uint32_t req; /* the backfill it waits for (its live samples are held back), 0: none */
+    int seam;     /* after a backfill: live samples before seam_t are dropped at the join */
+    double since, seam_t;
+} bridge_sub;
+
+typedef struct bridge_subs {
+    bridge_sub v[BRIDGE_MAX_SUBS];
+    size_t n;
+} bridge_subs;
+
+bridge_sub *bridge_subs_find(bridge_subs *s, uint32_t id);
+/* NULL when id is in use or BRIDGE_MAX_SUBS are. */
+bridge_sub *bridge_subs_add(bridge_subs *s, uint32_t id, uint32_t channel);
+void bridge_subs_remove(bridge_subs *s, uint32_t id);
+void bridge_subs_drop_channel(bridge_subs *s, uint32_t channel);
+/* Subscriptions waiting for their backfill. */
+size_t bridge_subs_pending(const bridge_subs *s);
+/* The subscription waiting for backfill req (nonzero), or NULL. */
+bridge_sub *bridge_subs_by_req(bridge_subs *s, uint32_t req);
+/* A backfill sample at log time ns went to b; min_dt: 1 / --max-rate (0: all). */
+void bridge_sub_backfilled(bridge_sub *b, uint64_t ns, double min_dt);
+/* 1: the live sample at ns goes to b (not while it waits for its backfill, nor at the join
+ * closer than min_dt to the backfill's last sample). */
+int bridge_sub_live(bridge_sub *b, uint64_t ns, double min_dt);
 
 /* ---- the WebSocket + HTTP server (bridge_ws.c, bridge_http.c) -------------------------- */
 

@@ -17,7 +17,6 @@
 #include "fd_limit.h"
 
 #define S_MAX_CHANNELS    1024
-#define S_MAX_SUBS        256
 #define S_MAX_QUEUE       50000 /* frames waiting per connection, then drops */
 #define S_WRITES_PER_TURN 512
 /* Floods: connections served at once (HTTP and WebSocket), the descriptors libwebsockets
@@ -29,7 +28,6 @@
 #define S_RX_MAX                65536 /* largest client text message */
 #define S_DRAIN                 1024
 #define S_BACKFILL_WAIT_S       10.0 /* a backfill not come by then: live from there on */
-#define S_MAX_PENDING           8    /* backfills under way per connection */
 
 typedef struct s_frame {
     struct s_frame *next;
@@ -38,22 +36,12 @@ typedef struct s_frame {
     unsigned char buf[]; /* LWS_PRE + len */
 } s_frame;
 
-/* A subscription; req: the backfill it waits for (0: none, live samples go out). The
- * backfill is decimated on its own: live samples closer than --max-rate allows to its last
- * one (before seam_t, while seam) are dropped at the join. */
-typedef struct s_sub {
-    uint32_t id, channel, req;
-    int seam;
-    double since, seam_t;
-} s_sub;
-
 typedef struct s_conn {
     struct lws *wsi;
     struct s_conn *next;
     s_frame *head, *tail;
     size_t queued;
-    s_sub subs[S_MAX_SUBS];
-    size_t n_subs;
+    bridge_subs subs;
     uint64_t dropped, dropped_told;
     double last_drop_note;
     char *rx;
@@ -140,20 +128,18 @@ static s_channel *s_channel_find(bridge_ws *w, uint32_t id)
 /* ---- client operations ----------------------------------------------------------------- */
 
 /* Asks the lugred side for the ring of sub's session (with --backfill); live samples for sub
- * wait until it came. A connection has S_MAX_PENDING backfills under way at most: one that
- * subscribes faster gets the live samples only (and is told), so no client keeps lugred and
- * the hub busy with reads for it. */
-static void s_backfill_ask(bridge_ws *w, s_conn *c, s_sub *sub)
+ * wait until it came. A connection has BRIDGE_MAX_PENDING backfills under way at most: one
+ * that subscribes faster gets the live samples only (and is told), so no client keeps lugred
+ * and the hub busy with reads for it. */
+static void s_backfill_ask(bridge_ws *w, s_conn *c, bridge_sub *sub)
 {
     if (!w->o.backfill)
         return;
-    size_t pending = 0;
-    for (size_t k = 0; k < c->n_subs; k++)
-        pending += c->subs[k].req != 0;
+    size_t pending = bridge_subs_pending(&c->subs);
     if (++w->next_req == 0)
         w->next_req = 1;
     hub_event e = {.kind = HUB_BACKFILL_REQ, .channel = sub->channel, .req = w->next_req};
-    if (pending < S_MAX_PENDING && bridge_hub_push(w->reqs, &e) == 0) {
+    if (pending < BRIDGE_MAX_PENDING && bridge_hub_push(w->reqs, &e) == 0) {
         sub->req = w->next_req;
         sub->since = lugri_mono_s();
         return;
@@ -165,14 +151,15 @@ static void s_backfill_ask(bridge_ws *w, s_conn *c, s_sub *sub)
 }
 
 /* The subscription that waits for backfill req, or NULL (closed, unsubscribed, given up). */
-static s_sub *s_backfill_sub(bridge_ws *w, uint32_t req, s_conn **conn)
+static bridge_sub *s_backfill_sub(bridge_ws *w, uint32_t req, s_conn **conn)
 {
-    for (s_conn *c = w->conns; c; c = c->next)
-        for (size_t k = 0; k < c->n_subs; k++)
-            if (c->subs[k].req == req) {
-                *conn = c;
-                return &c->subs[k];
-            }
+    for (s_conn *c = w->conns; c; c = c->next) {
+        bridge_sub *b = bridge_subs_by_req(&c->subs, req);
+        if (b) {
+            *conn = c;
+            return b;
+        }
+    }
     return NULL;
 }
 
@@ -181,15 +168,17 @@ static s_sub *s_backfill_sub(bridge_ws *w, uint32_t req, s_conn **conn)
 static void s_backfill_give_up(bridge_ws *w, double now)
 {
     for (s_conn *c = w->conns; c; c = c->next)
-        for (size_t k = 0; k < c->n_subs; k++)
-            if (c->subs[k].req && now - c->subs[k].since >= S_BACKFILL_WAIT_S) {
+        for (size_t k = 0; k < c->subs.n; k++) {
+            bridge_sub *b = &c->subs.v[k];
+            if (b->req && now - b->since >= S_BACKFILL_WAIT_S) {
                 char msg[128];
                 snprintf(msg, sizeof msg,
                          "channel %u: its recent trace did not come; live samples from here",
-                         (unsigned)c->subs[k].channel);
-                c->subs[k].req = 0;
+                         (unsigned)b->channel);
+                b->req = 0;
                 s_queue_text(w, c, fox_status(1, msg));
             }
+        }
 }
 
 static void s_subscribe(bridge_ws *w, s_conn *c, const fox_op *op)
@@ -197,20 +186,15 @@ static void s_subscribe(bridge_ws *w, s_conn *c, const fox_op *op)
     for (size_t i = 0; i < op->n; i++) {
         const fox_sub *s = &op->subs[i];
         char msg[160];
-        int dup = 0;
-        for (size_t k = 0; k < c->n_subs; k++)
-            dup |= c->subs[k].id == s->id;
-        if (dup) {
+        if (bridge_subs_find(&c->subs, s->id)) {
             snprintf(msg, sizeof msg, "subscription id %u is already in use", (unsigned)s->id);
         } else if (!s_channel_find(w, s->channel)) {
             snprintf(msg, sizeof msg, "no channel %u (advertised channels only)",
                      (unsigned)s->channel);
-        } else if (c->n_subs == S_MAX_SUBS) {
-            snprintf(msg, sizeof msg, "at most %d subscriptions per connection", S_MAX_SUBS);
+        } else if (c->subs.n == BRIDGE_MAX_SUBS) {
+            snprintf(msg, sizeof msg, "at most %d subscriptions per connection", BRIDGE_MAX_SUBS);
         } else {
-            s_sub *sub = &c->subs[c->n_subs++];
-            *sub = (s_sub){.id = s->id, .channel = s->channel};
-            s_backfill_ask(w, c, sub);
+            s_backfill_ask(w, c, bridge_subs_add(&c->subs, s->id, s->channel));
             continue;
         }
         s_queue_text(w, c, fox_status(2, msg));
@@ -220,11 +204,7 @@ static void s_subscribe(bridge_ws *w, s_conn *c, const fox_op *op)
 static void s_unsubscribe(s_conn *c, const fox_op *op)
 {
     for (size_t i = 0; i < op->n; i++)
-        for (size_t k = 0; k < c->n_subs; k++)
-            if (c->subs[k].id == op->subs[i].id) {
-                c->subs[k] = c->subs[--c->n_subs];
-                break;
-            }
+        bridge_subs_remove(&c->subs, op->subs[i].id);
 }
 
 static void s_handle_text(bridge_ws *w, s_conn *c, const char *text, size_t len)
@@ -250,7 +230,7 @@ static void s_handle_text(bridge_ws *w, s_conn *c, const char *text, size_t len)
 static void s_backfill_in(bridge_ws *w, const hub_event *e)
 {
     s_conn *c;
-    s_sub *sub = s_backfill_sub(w, e->req, &c);
+    bridge_sub *sub = s_backfill_sub(w, e->req, &c);
     if (!sub)
         return;
     if (e->kind == HUB_BACKFILL_END) {
@@ -265,26 +245,11 @@ static void s_backfill_in(bridge_ws *w, const hub_event *e)
         }
         return;
     }
-    sub->seam = w->min_dt > 0;
-    sub->seam_t = (double)e->ns * 1e-9 + w->min_dt;
+    bridge_sub_backfilled(sub, e->ns, w->min_dt);
     uint8_t frame[FOX_MESSAGE_HEADER + HUB_DATA_MAX];
     size_t n = fox_message_data(frame, sub->id, e->ns, e->data, e->len);
     if (s_queue(w, c, frame, n, 1) == 0)
         w->st.messages_sent++;
-}
-
-/* Whether a live sample at ns goes to sub: not while it waits for its backfill, nor at the
- * join closer to the backfill's last sample than --max-rate allows (a time further back is a
- * Reset: sent, as the decimator does). */
-static int s_live_to(const bridge_ws *w, s_sub *sub, uint64_t ns)
-{
-    if (sub->req)
-        return 0;
-    double t = (double)ns * 1e-9;
-    if (sub->seam && t + w->min_dt * 1e-6 < sub->seam_t && t >= sub->seam_t - 2 * w->min_dt)
-        return 0;
-    sub->seam = 0;
-    return 1;
 }
 
 static void s_fan_out(bridge_ws *w, const hub_event *e)
@@ -308,20 +273,17 @@ static void s_fan_out(bridge_ws *w, const hub_event *e)
             return;
         *ch = w->ch[--w->n_ch];
         for (s_conn *c = w->conns; c; c = c->next) {
-            for (size_t k = 0; k < c->n_subs;)
-                if (c->subs[k].channel == e->channel)
-                    c->subs[k] = c->subs[--c->n_subs];
-                else
-                    k++;
+            bridge_subs_drop_channel(&c->subs, e->channel);
             s_queue_text(w, c, fox_unadvertise(e->channel));
         }
         break;
     }
     case HUB_MESSAGE: /* not to a subscription waiting for its backfill: it holds them */
         for (s_conn *c = w->conns; c; c = c->next)
-            for (size_t k = 0; k < c->n_subs; k++)
-                if (c->subs[k].channel == e->channel && s_live_to(w, &c->subs[k], e->ns)) {
-                    size_t n = fox_message_data(frame, c->subs[k].id, e->ns, e->data, e->len);
+            for (size_t k = 0; k < c->subs.n; k++)
+                if (c->subs.v[k].channel == e->channel &&
+                    bridge_sub_live(&c->subs.v[k], e->ns, w->min_dt)) {
+                    size_t n = fox_message_data(frame, c->subs.v[k].id, e->ns, e->data, e->len);
                     if (s_queue(w, c, frame, n, 1) == 0)
                         w->st.messages_sent++;
                 }
