@@ -4,7 +4,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "bridge.h"
+#include "bridge_internal.h"
 
 struct bridge_hub {
     pthread_mutex_t mu;
@@ -96,4 +96,12 @@ uint64_t bridge_hub_dropped(const bridge_hub *self)
     uint64_t d = self->dropped;
     pthread_mutex_unlock((pthread_mutex_t *)&self->mu);
     return d;
+}
+
+size_t bridge_hub_room(bridge_hub *self)
+{
+    pthread_mutex_lock(&self->mu);
+    size_t room = self->cap - self->n;
+    pthread_mutex_unlock(&self->mu);
+    return room;
 }

@@ -1,40 +1,35 @@
-/* bridge.h: `lugre bridge`, a client of lugred that speaks what viewers speak. Two threads:
- * the lugred side (REQ + SUB through the client library) turns trace samples into
+/* bridge_internal.h: inside the bridge library (its interface: bridge.h). Two threads: the
+ * lugred side (REQ + SUB through the client library) turns trace samples into
  * lugre.v1.Sample messages and hands them over through the hub; the WebSocket side (one
- * libwebsockets service loop) serves the Foxglove WebSocket protocol and the page.
+ * libwebsockets service loop) serves the Foxglove WebSocket protocol and the page. A second
+ * hub carries the WebSocket side's requests back: the ring of a session a client subscribed
+ * to (the backfill).
  *
- *   bridge.c           options in, threads up, signals, the summary
+ *   bridge.c           threads up, signals, the summary
+ *   bridge_opts.c      the options' defaults and checks, the default web root
  *   bridge_addr.c      --listen / --zmq-view parsing and the loopback rule
  *   bridge_hub.c       the handoff between the two threads (a locked ring of events)
  *   bridge_lugred.c    the lugred side: List to find sessions, Get, the subscriber, ReadTrace
+ *   bridge_backfill.c  the ring of a session read for a new subscription (ReadTrace)
  *   bridge_decimate.c  per-channel decimation to --max-rate samples per simulated second
  *   bridge_fox.c       the Foxglove protocol: JSON ops and binary frames
- *   bridge_ws.c        libwebsockets: connections, subscriptions, write queues
+ *   bridge_ws.c        libwebsockets: connections, client operations, write queues
+ *   bridge_subs.c      a connection's subscriptions and where their backfills stand
  *   bridge_http.c      the page at / (files of the web root), or "page not built"
  *   bridge_zmq.c       the PlotJuggler-shaped PUB (--zmq-view)
  */
-#ifndef LUGRI_BRIDGE_H
-#define LUGRI_BRIDGE_H
+#ifndef LUGRI_BRIDGE_INTERNAL_H
+#define LUGRI_BRIDGE_INTERNAL_H
 
 #include <signal.h>
 #include <stddef.h>
 #include <stdint.h>
 
+#include "bridge.h"
 #include "lugre/client.h"
+#include "sample_msg.h"
 
 #define BRIDGE_TOPIC_FMT "/lugre/session/%u"
-
-typedef struct bridge_opts {
-    const char *listen;   /* host:port of the WebSocket + HTTP server */
-    const char *zmq_view; /* PUB endpoint, NULL: none */
-    const char *web_root; /* the built page */
-    const char *tls_cert, *tls_key;
-    int insecure;       /* allow a non-loopback --listen / --zmq-view without TLS */
-    double max_rate;    /* samples per simulated second per channel, 0: all */
-    double list_every;  /* seconds between Lists */
-    const char *stream; /* lugred's stream endpoint */
-    const char *server; /* lugred's request endpoint (for serverInfo) */
-} bridge_opts;
 
 /* ---- addresses (bridge_addr.c) --------------------------------------------------------- */
 
@@ -53,7 +48,15 @@ typedef enum hub_kind {
     HUB_UNADVERTISE,   /* a channel went */
     HUB_MESSAGE,       /* data = serialized lugre.v1.Sample, ns = log time */
     HUB_TIME,          /* ns = simulation time */
-    HUB_STATUS         /* data = text, level 0 info, 1 warning, 2 error */
+    HUB_STATUS,        /* data = text, level 0 info, 1 warning, 2 error */
+    /* the backfill: the WebSocket side asks (to the lugred side's hub) for the ring of
+     * session `channel` for its request `req`; the answer is the ring's samples as
+     * HUB_BACKFILL (data, ns as HUB_MESSAGE) then HUB_BACKFILL_END (level 1: skipped, the
+     * hub had no room), between the live samples before and after the point it was read up
+     * to */
+    HUB_BACKFILL_REQ,
+    HUB_BACKFILL,
+    HUB_BACKFILL_END
 } hub_kind;
 
 #define HUB_DATA_MAX 240
@@ -62,6 +65,7 @@ typedef struct hub_event {
     uint8_t kind, level;
     uint16_t len;
     uint32_t channel;
+    uint32_t req; /* the backfill request (HUB_BACKFILL_*) */
     uint64_t ns;
     uint8_t data[HUB_DATA_MAX];
 } hub_event;
@@ -79,6 +83,8 @@ void bridge_hub_wake(bridge_hub *self);
 /* Moves up to max events out, oldest first; returns how many. */
 size_t bridge_hub_drain(bridge_hub *self, hub_event *out, size_t max);
 uint64_t bridge_hub_dropped(const bridge_hub *self);
+/* Events that can be pushed now before the ring is full. */
+size_t bridge_hub_room(bridge_hub *self);
 
 /* ---- decimation (bridge_decimate.c) ---------------------------------------------------- */
 
@@ -148,17 +154,61 @@ void bridge_zmq_destroy(bridge_zmq **self_p);
 
 typedef struct bridge_lugred_stats {
     uint64_t sessions_seen, samples_in, samples_out, decimated, lost, gaps, hub_dropped;
+    uint64_t backfills, backfilled; /* requests answered, samples sent in them */
 } bridge_lugred_stats;
 
 typedef struct bridge_lugred bridge_lugred;
 
 /* c (borrowed) is used only by the thread bridge_lugred_run runs in. */
+/* requests (the backfill) come in through reqs; answers and samples go out through hub. */
 bridge_lugred *bridge_lugred_new(lugre_client *c, void *zmq_ctx, const bridge_opts *o,
-                                 bridge_hub *hub, bridge_zmq *view, char *err, size_t errlen);
+                                 bridge_hub *hub, bridge_hub *reqs, bridge_zmq *view, char *err,
+                                 size_t errlen);
 /* Follows sessions until *stop; returns a lugre_err. */
 int bridge_lugred_run(bridge_lugred *self, volatile sig_atomic_t *stop);
 void bridge_lugred_stats_get(const bridge_lugred *self, bridge_lugred_stats *out);
 void bridge_lugred_destroy(bridge_lugred **self_p);
+
+/* ---- the backfill (bridge_backfill.c) ------------------------------------------------- */
+
+/* Reads the ring of session ctx->session_id over [from, to) (from the oldest sample it still
+ * holds when that is later), keeps what a fresh decimator at max_rate keeps, and pushes each
+ * sample to hub as HUB_BACKFILL of request req (not the end). Returns the samples pushed;
+ * *dropped counts those the full hub refused. The lugred thread's client only. */
+size_t bridge_backfill_read(lugre_client *c, bridge_hub *hub, const sample_ctx *ctx, uint64_t from,
+                            uint64_t to, double max_rate, uint32_t req, uint64_t *dropped);
+
+/* ---- a connection's subscriptions (bridge_subs.c) -------------------------------------- */
+
+#define BRIDGE_MAX_SUBS    256 /* per connection */
+#define BRIDGE_MAX_PENDING 8   /* backfills under way per connection */
+
+typedef struct bridge_sub {
+    uint32_t id, channel;
+    uint32_t req; /* the backfill it waits for (its live samples are held back), 0: none */
+    int seam;     /* after a backfill: live samples before seam_t are dropped at the join */
+    double since, seam_t;
+} bridge_sub;
+
+typedef struct bridge_subs {
+    bridge_sub v[BRIDGE_MAX_SUBS];
+    size_t n;
+} bridge_subs;
+
+bridge_sub *bridge_subs_find(bridge_subs *s, uint32_t id);
+/* NULL when id is in use or BRIDGE_MAX_SUBS are. */
+bridge_sub *bridge_subs_add(bridge_subs *s, uint32_t id, uint32_t channel);
+void bridge_subs_remove(bridge_subs *s, uint32_t id);
+void bridge_subs_drop_channel(bridge_subs *s, uint32_t channel);
+/* Subscriptions waiting for their backfill. */
+size_t bridge_subs_pending(const bridge_subs *s);
+/* The subscription waiting for backfill req (nonzero), or NULL. */
+bridge_sub *bridge_subs_by_req(bridge_subs *s, uint32_t req);
+/* A backfill sample at log time ns went to b; min_dt: 1 / --max-rate (0: all). */
+void bridge_sub_backfilled(bridge_sub *b, uint64_t ns, double min_dt);
+/* 1: the live sample at ns goes to b (not while it waits for its backfill, nor at the join
+ * closer than min_dt to the backfill's last sample). */
+int bridge_sub_live(bridge_sub *b, uint64_t ns, double min_dt);
 
 /* ---- the WebSocket + HTTP server (bridge_ws.c, bridge_http.c) -------------------------- */
 
@@ -168,7 +218,9 @@ typedef struct bridge_ws_stats {
     uint64_t connections, messages_sent, frames_dropped; /* dropped: a client too slow */
 } bridge_ws_stats;
 
-bridge_ws *bridge_ws_new(const bridge_opts *o, bridge_hub *hub, char *err, size_t errlen);
+/* Events come in through hub; backfill requests go out through reqs. */
+bridge_ws *bridge_ws_new(const bridge_opts *o, bridge_hub *hub, bridge_hub *reqs, char *err,
+                         size_t errlen);
 /* The port bound (for a --listen with port 0). */
 int bridge_ws_port(const bridge_ws *self);
 /* Serves until *stop. */
@@ -182,8 +234,5 @@ struct lws;
 /* The HTTP side: serves GET path from the web root, or the "page not built" message. Returns
  * what the lws HTTP callback returns. */
 int bridge_http_serve(struct lws *wsi, const char *web_root, const char *path);
-
-/* Runs the bridge (cmd_bridge.c parsed the options, cli_connect() said Hello). */
-int bridge_run(lugre_client *c, void *zmq_ctx, const bridge_opts *o);
 
 #endif

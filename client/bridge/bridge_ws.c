@@ -3,7 +3,8 @@
  * page over HTTP on the same port. Events from the hub arrive through lws_cancel_service();
  * every connection has its own queue of frames, written as the socket takes them. A client
  * too slow to take its frames loses the excess (counted, and told in a status message), never
- * the others' data. */
+ * the others' data. A new subscription asks the lugred side for the session's ring and
+ * holds the live samples back until it came (they are in it): the backfill, then live. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -11,12 +12,11 @@
 
 #include <libwebsockets.h>
 
-#include "bridge.h"
+#include "bridge_internal.h"
 #include "clock.h"
 #include "fd_limit.h"
 
 #define S_MAX_CHANNELS    1024
-#define S_MAX_SUBS        256
 #define S_MAX_QUEUE       50000 /* frames waiting per connection, then drops */
 #define S_WRITES_PER_TURN 512
 /* Floods: connections served at once (HTTP and WebSocket), the descriptors libwebsockets
@@ -27,6 +27,7 @@
 #define BRIDGE_HEADER_TIMEOUT_S 5
 #define S_RX_MAX                65536 /* largest client text message */
 #define S_DRAIN                 1024
+#define S_BACKFILL_WAIT_S       10.0 /* a backfill not come by then: live from there on */
 
 typedef struct s_frame {
     struct s_frame *next;
@@ -40,8 +41,7 @@ typedef struct s_conn {
     struct s_conn *next;
     s_frame *head, *tail;
     size_t queued;
-    fox_sub subs[S_MAX_SUBS];
-    size_t n_subs;
+    bridge_subs subs;
     uint64_t dropped, dropped_told;
     double last_drop_note;
     char *rx;
@@ -55,7 +55,9 @@ typedef struct s_channel {
 
 struct bridge_ws {
     bridge_opts o;
-    bridge_hub *hub;
+    bridge_hub *hub, *reqs;
+    uint32_t next_req;
+    double min_dt; /* simulated seconds between samples, from --max-rate (0: all) */
     struct lws_context *ctx;
     int port;
     s_conn *conns;
@@ -125,23 +127,74 @@ static s_channel *s_channel_find(bridge_ws *w, uint32_t id)
 
 /* ---- client operations ----------------------------------------------------------------- */
 
+/* Asks the lugred side for the ring of sub's session (with --backfill); live samples for sub
+ * wait until it came. A connection has BRIDGE_MAX_PENDING backfills under way at most: one
+ * that subscribes faster gets the live samples only (and is told), so no client keeps lugred
+ * and the hub busy with reads for it. */
+static void s_backfill_ask(bridge_ws *w, s_conn *c, bridge_sub *sub)
+{
+    if (!w->o.backfill)
+        return;
+    size_t pending = bridge_subs_pending(&c->subs);
+    if (++w->next_req == 0)
+        w->next_req = 1;
+    hub_event e = {.kind = HUB_BACKFILL_REQ, .channel = sub->channel, .req = w->next_req};
+    if (pending < BRIDGE_MAX_PENDING && bridge_hub_push(w->reqs, &e) == 0) {
+        sub->req = w->next_req;
+        sub->since = lugri_mono_s();
+        return;
+    }
+    char msg[128];
+    snprintf(msg, sizeof msg, "channel %u: no recent trace (too many at once); live samples",
+             (unsigned)sub->channel);
+    s_queue_text(w, c, fox_status(1, msg));
+}
+
+/* The subscription that waits for backfill req, or NULL (closed, unsubscribed, given up). */
+static bridge_sub *s_backfill_sub(bridge_ws *w, uint32_t req, s_conn **conn)
+{
+    for (s_conn *c = w->conns; c; c = c->next) {
+        bridge_sub *b = bridge_subs_by_req(&c->subs, req);
+        if (b) {
+            *conn = c;
+            return b;
+        }
+    }
+    return NULL;
+}
+
+/* Backfills not come in S_BACKFILL_WAIT_S (the request or its end was dropped on a full hub):
+ * the subscription goes live, and its client is told. */
+static void s_backfill_give_up(bridge_ws *w, double now)
+{
+    for (s_conn *c = w->conns; c; c = c->next)
+        for (size_t k = 0; k < c->subs.n; k++) {
+            bridge_sub *b = &c->subs.v[k];
+            if (b->req && now - b->since >= S_BACKFILL_WAIT_S) {
+                char msg[128];
+                snprintf(msg, sizeof msg,
+                         "channel %u: its recent trace did not come; live samples from here",
+                         (unsigned)b->channel);
+                b->req = 0;
+                s_queue_text(w, c, fox_status(1, msg));
+            }
+        }
+}
+
 static void s_subscribe(bridge_ws *w, s_conn *c, const fox_op *op)
 {
     for (size_t i = 0; i < op->n; i++) {
         const fox_sub *s = &op->subs[i];
         char msg[160];
-        int dup = 0;
-        for (size_t k = 0; k < c->n_subs; k++)
-            dup |= c->subs[k].id == s->id;
-        if (dup) {
+        if (bridge_subs_find(&c->subs, s->id)) {
             snprintf(msg, sizeof msg, "subscription id %u is already in use", (unsigned)s->id);
         } else if (!s_channel_find(w, s->channel)) {
             snprintf(msg, sizeof msg, "no channel %u (advertised channels only)",
                      (unsigned)s->channel);
-        } else if (c->n_subs == S_MAX_SUBS) {
-            snprintf(msg, sizeof msg, "at most %d subscriptions per connection", S_MAX_SUBS);
+        } else if (c->subs.n == BRIDGE_MAX_SUBS) {
+            snprintf(msg, sizeof msg, "at most %d subscriptions per connection", BRIDGE_MAX_SUBS);
         } else {
-            c->subs[c->n_subs++] = *s;
+            s_backfill_ask(w, c, bridge_subs_add(&c->subs, s->id, s->channel));
             continue;
         }
         s_queue_text(w, c, fox_status(2, msg));
@@ -151,11 +204,7 @@ static void s_subscribe(bridge_ws *w, s_conn *c, const fox_op *op)
 static void s_unsubscribe(s_conn *c, const fox_op *op)
 {
     for (size_t i = 0; i < op->n; i++)
-        for (size_t k = 0; k < c->n_subs; k++)
-            if (c->subs[k].id == op->subs[i].id) {
-                c->subs[k] = c->subs[--c->n_subs];
-                break;
-            }
+        bridge_subs_remove(&c->subs, op->subs[i].id);
 }
 
 static void s_handle_text(bridge_ws *w, s_conn *c, const char *text, size_t len)
@@ -176,6 +225,32 @@ static void s_handle_text(bridge_ws *w, s_conn *c, const char *text, size_t len)
 }
 
 /* ---- hub events -------------------------------------------------------------------------- */
+
+/* A sample of a backfill to the subscription that waits for it, or its end: live from then. */
+static void s_backfill_in(bridge_ws *w, const hub_event *e)
+{
+    s_conn *c;
+    bridge_sub *sub = s_backfill_sub(w, e->req, &c);
+    if (!sub)
+        return;
+    if (e->kind == HUB_BACKFILL_END) {
+        sub->req = 0;
+        if (e->level) { /* the lugred side skipped it: its hub had no room */
+            char msg[128];
+            snprintf(msg, sizeof msg,
+                     "channel %u: no recent trace (the bridge is busy); live "
+                     "samples",
+                     (unsigned)sub->channel);
+            s_queue_text(w, c, fox_status(1, msg));
+        }
+        return;
+    }
+    bridge_sub_backfilled(sub, e->ns, w->min_dt);
+    uint8_t frame[FOX_MESSAGE_HEADER + HUB_DATA_MAX];
+    size_t n = fox_message_data(frame, sub->id, e->ns, e->data, e->len);
+    if (s_queue(w, c, frame, n, 1) == 0)
+        w->st.messages_sent++;
+}
 
 static void s_fan_out(bridge_ws *w, const hub_event *e)
 {
@@ -198,23 +273,24 @@ static void s_fan_out(bridge_ws *w, const hub_event *e)
             return;
         *ch = w->ch[--w->n_ch];
         for (s_conn *c = w->conns; c; c = c->next) {
-            for (size_t k = 0; k < c->n_subs;)
-                if (c->subs[k].channel == e->channel)
-                    c->subs[k] = c->subs[--c->n_subs];
-                else
-                    k++;
+            bridge_subs_drop_channel(&c->subs, e->channel);
             s_queue_text(w, c, fox_unadvertise(e->channel));
         }
         break;
     }
-    case HUB_MESSAGE:
+    case HUB_MESSAGE: /* not to a subscription waiting for its backfill: it holds them */
         for (s_conn *c = w->conns; c; c = c->next)
-            for (size_t k = 0; k < c->n_subs; k++)
-                if (c->subs[k].channel == e->channel) {
-                    size_t n = fox_message_data(frame, c->subs[k].id, e->ns, e->data, e->len);
+            for (size_t k = 0; k < c->subs.n; k++)
+                if (c->subs.v[k].channel == e->channel &&
+                    bridge_sub_live(&c->subs.v[k], e->ns, w->min_dt)) {
+                    size_t n = fox_message_data(frame, c->subs.v[k].id, e->ns, e->data, e->len);
                     if (s_queue(w, c, frame, n, 1) == 0)
                         w->st.messages_sent++;
                 }
+        break;
+    case HUB_BACKFILL:
+    case HUB_BACKFILL_END:
+        s_backfill_in(w, e);
         break;
     case HUB_TIME: {
         size_t n = fox_time(frame, e->ns);
@@ -257,6 +333,7 @@ static void s_drain(bridge_ws *w)
         for (size_t i = 0; i < n; i++)
             s_fan_out(w, &w->drain[i]);
     s_drop_notes(w, lugri_mono_s());
+    s_backfill_give_up(w, lugri_mono_s());
     for (s_conn *c = w->conns; c; c = c->next)
         if (c->head)
             lws_callback_on_writable(c->wsi);
@@ -364,7 +441,8 @@ static const struct lws_protocols s_protocols[] = {
     {"foxglove.sdk.v1", s_fox_cb, sizeof(s_conn), 4096, 0, NULL, 0},
     {NULL, NULL, 0, 0, 0, NULL, 0}};
 
-bridge_ws *bridge_ws_new(const bridge_opts *o, bridge_hub *hub, char *err, size_t errlen)
+bridge_ws *bridge_ws_new(const bridge_opts *o, bridge_hub *hub, bridge_hub *reqs, char *err,
+                         size_t errlen)
 {
     char host[256];
     int port;
@@ -389,6 +467,8 @@ bridge_ws *bridge_ws_new(const bridge_opts *o, bridge_hub *hub, char *err, size_
     }
     w->o = *o;
     w->hub = hub;
+    w->reqs = reqs;
+    w->min_dt = o->max_rate > 0 ? 1.0 / o->max_rate : 0;
     snprintf(w->name, sizeof w->name, "lugre bridge %s", LUGRE_VERSION);
     snprintf(w->session_id, sizeof w->session_id, "%lld", (long long)time(NULL));
     lws_set_log_level(LLL_ERR | LLL_WARN, NULL);
