@@ -133,33 +133,41 @@ static void s_summary_text(FILE *f, const mon *m, const char *rec, uint64_t rows
 
 static void s_summary_json(FILE *f, const mon *m, uint64_t rows, double wall, const char *ended)
 {
+    static const char *const st[] = {"waiting", "following", "no_trace", "gone"};
     lugre_subscriber_stats t;
     mon_totals(m, &t);
-    fprintf(f, "{\"ended\":");
-    cli_json_str(f, ended);
-    fprintf(f,
-            ",\"wall_s\":%.6g,\"samples\":%llu,\"recorded\":%llu,\"gaps\":%llu,\"filled\":%llu,"
-            "\"lost\":%llu,\"sessions\":[",
-            wall, (unsigned long long)m->samples, (unsigned long long)rows,
-            (unsigned long long)t.gaps, (unsigned long long)t.filled, (unsigned long long)t.lost);
+    jw w;
+    jw_init(&w, f);
+    jw_obj(&w, NULL);
+    jw_str(&w, "ended", ended);
+    w.digits = 6; /* a wall time, to the microsecond */
+    jw_num(&w, "wall_s", wall);
+    w.digits = 0;
+    jw_u64(&w, "samples", m->samples);
+    jw_u64(&w, "recorded", rows);
+    jw_u64(&w, "gaps", t.gaps);
+    jw_u64(&w, "filled", t.filled);
+    jw_u64(&w, "lost", t.lost);
+    jw_arr(&w, "sessions");
     for (size_t i = 0; i < m->n; i++) {
         const mon_sess *s = &m->s[i];
-        static const char *const st[] = {"waiting", "following", "no_trace", "gone"};
-        fprintf(f, "%s{\"id\":%u,\"label\":", i ? "," : "", (unsigned)s->id);
-        cli_json_str(f, s->info.label);
-        fprintf(f, ",\"state\":\"%s\",\"samples\":%llu,\"first_t\":", st[s->state],
-                (unsigned long long)s->samples);
-        cli_json_num(f, s->have ? s->first.t : NAN);
-        fputs(",\"last_t\":", f);
-        cli_json_num(f, s->have ? s->last.t : NAN);
-        fprintf(f,
-                ",\"slips\":%llu,\"sticks\":%llu,\"gaps\":%llu,\"filled\":%llu,\"lost\":%llu,"
-                "\"duplicates\":%llu}",
-                (unsigned long long)s->slips, (unsigned long long)s->sticks,
-                (unsigned long long)s->st.gaps, (unsigned long long)s->st.filled,
-                (unsigned long long)s->st.lost, (unsigned long long)s->st.duplicates);
+        jw_obj(&w, NULL);
+        jw_u64(&w, "id", s->id);
+        jw_str(&w, "label", s->info.label);
+        jw_str(&w, "state", st[s->state]);
+        jw_u64(&w, "samples", s->samples);
+        jw_num(&w, "first_t", s->have ? s->first.t : NAN);
+        jw_num(&w, "last_t", s->have ? s->last.t : NAN);
+        jw_u64(&w, "slips", s->slips);
+        jw_u64(&w, "sticks", s->sticks);
+        jw_u64(&w, "gaps", s->st.gaps);
+        jw_u64(&w, "filled", s->st.filled);
+        jw_u64(&w, "lost", s->st.lost);
+        jw_u64(&w, "duplicates", s->st.duplicates);
+        jw_end(&w, '}');
     }
-    fputs("]}\n", f);
+    jw_end(&w, ']');
+    jw_end(&w, '}');
 }
 
 /* The command line: what the options table fills in, kept together so the pieces below share it. */

@@ -80,7 +80,7 @@ static int s_parse(s_args *a, int argc, char **argv)
         OPT_SOLVER_ROWS(&a->sa, OPT_SOLVER_DT_DEFAULT),
         {ROW_STR("csv", &a->csv, "FILE",
                  "write the trace: header t,x,v,z,l,F,vp,u, a row at t = 0, then one row per step "
-                 "('-': stdout)")},
+                 "('-': stdout; FILE.mcap: an MCAP recording)")},
         {ROW_FLAG("units", &a->units,
                   "--csv's header with units: t[s],x[m],v[m/s],z[m],l[m],F[N],vp[m/s],u[N]")},
         {ROW_FLAG("metrics", &a->metrics, "print the cycle metrics")},

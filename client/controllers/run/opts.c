@@ -83,7 +83,7 @@ static void s_common_table(ctl_common *c, s_common_rows *x, opt_row *r)
          ROW_FLAGS(OPT_BOUNDED | OPT_MIN_OPEN | OPT_SHOW_DEF), .max = HUGE_VAL, .def = x->duration},
         {ROW_STR("csv", &o->csv, "FILE",
                  "write the trace the controller saw (t,x,v,z,l,F,vp,u); '-': stdout, the "
-                 "summary then goes to stderr")},
+                 "summary then goes to stderr; FILE.mcap: an MCAP recording")},
         {ROW_FLAG("units", &o->units,
                   "--csv's header with units: t[s],x[m],v[m/s],z[m],l[m],F[N],vp[m/s],u[N]")},
         {ROW_FLAG("json", &c->json, "print the summary as one JSON object")},
