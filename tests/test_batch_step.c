@@ -35,12 +35,9 @@ static int setup(void **state)
 {
     world *w = calloc(1, sizeof *w);
     lugre_server_config c;
-    lugre_server_config_default(&c);
-    c.log_level = LUGRE_LOG_ERROR;
+    req_config(&c);
     c.max_steps_per_request = 50;
-    w->log.level = c.log_level;
-    char err[ERRLEN];
-    if (lugri_service_new(&w->svc, &c, &w->log, err, sizeof err) != LUGRE_OK)
+    if (req_service_new(&w->svc, &c, &w->log) != LUGRE_OK)
         return -1;
     *state = w;
     return 0;

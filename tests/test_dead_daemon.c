@@ -14,7 +14,6 @@
  * Each test starts its own lugred on free loopback ports and kills only that pid; it waits on
  * states (a session stepping, a line of output, the follower's exit) with generous deadlines
  * and prints the time from the kill to the follower's exit as a figure: no timed assertion. */
-#define _XOPEN_SOURCE 700 /* posix_openpt, grantpt, unlockpt, ptsname */
 #include <errno.h>
 #include <fcntl.h>
 #include <poll.h>
@@ -27,7 +26,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/ioctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -37,6 +35,7 @@
 #include "support/clock.h"
 #include "support/fs.h"
 #include "support/proc.h"
+#include "support/pty.h"
 
 #if !defined(LUGRED_PATH) || !defined(LUGRE_PATH) || !defined(LUGRE_DWELL_PATH)
 #error "LUGRED_PATH, LUGRE_PATH and LUGRE_DWELL_PATH must name the built binaries"
@@ -255,33 +254,6 @@ static void monitor_no_tty_exits(void **state)
 }
 
 /* Reads what the pty shows into buf (keeping the tail) until needle appears or timeout_s. */
-static int s_pty_wait(int fd, char *buf, size_t cap, size_t *len, const char *needle,
-                      double timeout_s)
-{
-    double end = now_s() + timeout_s;
-    for (;;) {
-        buf[*len] = '\0';
-        if (needle && strstr(buf, needle))
-            return 1;
-        if (now_s() >= end)
-            return !needle;
-        struct pollfd p = {.fd = fd, .events = POLLIN};
-        if (poll(&p, 1, 100) == 1) {
-            char tmp[4096];
-            ssize_t n = read(fd, tmp, sizeof tmp);
-            if (n <= 0)
-                return !needle;
-            if (*len + (size_t)n >= cap) {
-                size_t keep = cap / 2;
-                memmove(buf, buf + *len - keep, keep);
-                *len = keep;
-            }
-            memcpy(buf + *len, tmp, (size_t)n);
-            *len += (size_t)n;
-        }
-    }
-}
-
 static void monitor_tty_shows_and_picks_up(void **state)
 {
     (void)state;
@@ -291,46 +263,27 @@ static void monitor_tty_shows_and_picks_up(void **state)
     char rpc[256], pub[256], words[300];
     snprintf(rpc, sizeof rpc, "%s", d.rpc);
     snprintf(pub, sizeof pub, "%s", d.pub);
-    int master = posix_openpt(O_RDWR | O_NOCTTY);
-    assert_true(master >= 0);
-    assert_int_equal(grantpt(master), 0);
-    assert_int_equal(unlockpt(master), 0);
-    const char *slave = ptsname(master);
-    assert_non_null(slave);
-    struct winsize ws = {.ws_row = 40, .ws_col = 200};
-    ioctl(master, TIOCSWINSZ, &ws);
-    pid_t pid = fork();
-    assert_true(pid >= 0);
-    if (pid == 0) {
-        setsid();
-        int fd = open(slave, O_RDWR);
-        if (fd < 0)
-            _exit(127);
-        dup2(fd, 0);
-        dup2(fd, 1);
-        dup2(fd, 2);
-        close(master);
-        char *argv[] = {LUGRE_PATH, "--server", rpc, "monitor", "--refresh", "10", NULL};
-        execv(argv[0], argv);
-        _exit(127);
-    }
+    char *argv[] = {LUGRE_PATH, "--server", rpc, "monitor", "--refresh", "10", NULL};
+    int master = -1;
+    pid_t pid = pty_spawn(argv, 40, 200, &master);
+    assert_true(pid > 0);
     static char screen[1 << 16];
     size_t len = 0;
-    assert_true(s_pty_wait(master, screen, sizeof screen, &len, "q quits, p pauses", 30));
+    assert_true(pty_wait(master, screen, sizeof screen, &len, "q quits, p pauses", 30));
     double t_kill = s_kill(&d);
     s_words(words, sizeof words, rpc);
     len = 0;
-    assert_true(s_pty_wait(master, screen, sizeof screen, &len, words, S_DEADLINE_S));
+    assert_true(pty_wait(master, screen, sizeof screen, &len, words, S_DEADLINE_S));
     double took = now_s() - t_kill;
     /* a daemon back on the same endpoints: the monitor follows it again */
-    char *argv[] = {LUGRED_PATH, "--rpc", rpc, "--pub", pub, "--log-level", "warn", NULL};
-    assert_int_equal(proc_daemon_start(&d, argv, 30), 0);
+    char *dargv[] = {LUGRED_PATH, "--rpc", rpc, "--pub", pub, "--log-level", "warn", NULL};
+    assert_int_equal(proc_daemon_start(&d, dargv, 30), 0);
     len = 0;
     assert_true(
-        s_pty_wait(master, screen, sizeof screen, &len, "lugred answers again", S_DEADLINE_S));
-    assert_true(s_pty_wait(master, screen, sizeof screen, &len, "q quits, p pauses", S_DEADLINE_S));
+        pty_wait(master, screen, sizeof screen, &len, "lugred answers again", S_DEADLINE_S));
+    assert_true(pty_wait(master, screen, sizeof screen, &len, "q quits, p pauses", S_DEADLINE_S));
     assert_int_equal(write(master, "q", 1), 1);
-    s_pty_wait(master, screen, sizeof screen, &len, NULL, 5);
+    pty_wait(master, screen, sizeof screen, &len, NULL, 5);
     int st = proc_wait(pid, S_DEADLINE_S);
     close(master);
     proc_daemon_stop(&d);

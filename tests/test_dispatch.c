@@ -21,8 +21,6 @@
 #include "support/requests.h"
 #include "support/replies.h"
 
-#define ERRLEN 256
-
 typedef struct world {
     lugri_service *svc;
     lugri_log log;
@@ -41,13 +39,10 @@ static int setup_with(void **state, void (*tweak)(lugre_server_config *))
 {
     world *w = calloc(1, sizeof *w);
     lugre_server_config c;
-    lugre_server_config_default(&c);
-    c.log_level = LUGRE_LOG_ERROR;
+    req_config(&c);
     if (tweak)
         tweak(&c);
-    w->log.level = c.log_level;
-    char err[ERRLEN];
-    if (lugri_service_new(&w->svc, &c, &w->log, err, sizeof err) != LUGRE_OK)
+    if (req_service_new(&w->svc, &c, &w->log) != LUGRE_OK)
         return -1;
     lugri_service_set_sink(w->svc, s_sink, w);
     *state = w;

@@ -44,19 +44,13 @@ static void s_open(world *w)
     static FILE *devnull;
     if (!devnull)
         devnull = fopen("/dev/null", "w");
-    w->log.level = LUGRE_LOG_ERROR;
     w->log.out = devnull;
     lugre_server_config c;
-    lugre_server_config_default(&c);
-    c.log_level = LUGRE_LOG_ERROR;
+    req_config(&c);
     snprintf(c.state_dir, sizeof c.state_dir, "%s", w->dir);
     c.checkpoint_interval_s = 3600; /* only the clean stop writes */
     c.max_step_ms = 3600000;        /* a slow machine never cuts a Step short */
-    char err[256];
-    int rc = lugri_service_new(&w->svc, &c, &w->log, err, sizeof err);
-    if (rc != LUGRE_OK)
-        print_error("%s\n", err);
-    assert_int_equal(rc, LUGRE_OK);
+    assert_int_equal(req_service_new(&w->svc, &c, &w->log), LUGRE_OK);
 }
 
 static void s_close(world *w)

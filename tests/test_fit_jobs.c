@@ -57,13 +57,11 @@ static int s_setup_with(void **state, void (*tweak)(lugre_server_config *))
 {
     world *w = calloc(1, sizeof *w);
     lugre_server_config c;
-    lugre_server_config_default(&c);
-    c.log_level = LUGRE_LOG_ERROR;
+    req_config(&c);
     tweak(&c);
-    w->log.level = c.log_level;
-    char err[ERRLEN];
-    if (lugri_service_new(&w->svc, &c, &w->log, err, sizeof err) != LUGRE_OK)
+    if (req_service_new(&w->svc, &c, &w->log) != LUGRE_OK)
         return -1;
+    char err[ERRLEN];
     /* the trace: the model's x, v, l at 100 Hz (what the CLI test fits too) */
     lugre_model m;
     if (lugre_model_preset(&m, "paper-sigma2-0.2", err, sizeof err) != LUGRE_OK)

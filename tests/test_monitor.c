@@ -14,7 +14,6 @@
  * - `lugre paper --quick` writes the report with every study, claim and figure;
  * - on a terminal (a pty) p pauses the view and q ends the monitor; the header follows a
  *   Reset. */
-#define _XOPEN_SOURCE 700 /* posix_openpt, grantpt, unlockpt, ptsname */
 #include <errno.h>
 #include <fcntl.h>
 #include <math.h>
@@ -28,7 +27,6 @@
 #include <stdlib.h>
 #include <string.h>
 #include <poll.h>
-#include <sys/ioctl.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <time.h>
@@ -38,6 +36,7 @@
 
 #include "lugre/client.h"
 #include "support/proc.h"
+#include "support/pty.h"
 #include "support/clock.h"
 #include "support/fs.h"
 #include "trace_csv.h"
@@ -632,34 +631,6 @@ static void paper_quick_report(void **state)
 /* ---- keys and the header ---------------------------------------------------------------- */
 
 /* Reads what the pty shows into buf (appending) for up to timeout_s or until needle appears. */
-static int s_pty_wait(int fd, char *buf, size_t cap, size_t *len, const char *needle,
-                      double timeout_s)
-{
-    double end = now_s() + timeout_s;
-    while (now_s() < end) {
-        buf[*len] = '\0';
-        if (needle && strstr(buf, needle))
-            return 1;
-        struct pollfd p = {.fd = fd, .events = POLLIN};
-        if (poll(&p, 1, 100) == 1) {
-            char tmp[4096];
-            ssize_t n = read(fd, tmp, sizeof tmp);
-            if (n <= 0)
-                return needle ? 0 : 1;
-            /* keep the tail: the frames repeat */
-            if (*len + (size_t)n >= cap) {
-                size_t keep = cap / 2;
-                memmove(buf, buf + *len - keep, keep);
-                *len = keep;
-            }
-            memcpy(buf + *len, tmp, (size_t)n);
-            *len += (size_t)n;
-        }
-    }
-    buf[*len] = '\0';
-    return needle ? strstr(buf, needle) != NULL : 1;
-}
-
 static void monitor_keys_on_a_terminal(void **state)
 {
     (void)state;
@@ -667,40 +638,20 @@ static void monitor_keys_on_a_terminal(void **state)
     uint32_t id = s_create(c, LUGRE_MODE_LOCKSTEP, 0, 0, 0);
     char sid[16];
     snprintf(sid, sizeof sid, "%u", (unsigned)id);
-    int master = posix_openpt(O_RDWR | O_NOCTTY);
-    assert_true(master >= 0);
-    assert_int_equal(grantpt(master), 0);
-    assert_int_equal(unlockpt(master), 0);
-    const char *slave = ptsname(master);
-    assert_non_null(slave);
-    struct winsize ws = {.ws_row = 40, .ws_col = 160};
-    ioctl(master, TIOCSWINSZ, &ws);
-    pid_t pid = fork();
-    assert_true(pid >= 0);
-    if (pid == 0) {
-        setsid();
-        int fd = open(slave, O_RDWR); /* the controlling terminal of the new session */
-        if (fd < 0)
-            _exit(127);
-        dup2(fd, 0);
-        dup2(fd, 1);
-        dup2(fd, 2);
-        close(master);
-        char *argv[] = {LUGRE_PATH, "--server",  s_lugred.rpc, "monitor",
-                        sid,        "--refresh", "10",         NULL};
-        execv(argv[0], argv);
-        _exit(127);
-    }
+    char *argv[] = {LUGRE_PATH, "--server", s_lugred.rpc, "monitor", sid, "--refresh", "10", NULL};
+    int master = -1;
+    pid_t pid = pty_spawn(argv, 40, 160, &master);
+    assert_true(pid > 0);
     static char screen[1 << 16];
     size_t len = 0;
-    assert_true(s_pty_wait(master, screen, sizeof screen, &len, "q quits, p pauses", 30));
+    assert_true(pty_wait(master, screen, sizeof screen, &len, "q quits, p pauses", 30));
     assert_int_equal(write(master, "p", 1), 1);
-    assert_true(s_pty_wait(master, screen, sizeof screen, &len, "PAUSED", 30));
+    assert_true(pty_wait(master, screen, sizeof screen, &len, "PAUSED", 30));
     assert_int_equal(write(master, " ", 1), 1); /* space resumes */
     len = 0;
-    assert_true(s_pty_wait(master, screen, sizeof screen, &len, "q quits, p pauses", 30));
+    assert_true(pty_wait(master, screen, sizeof screen, &len, "q quits, p pauses", 30));
     assert_int_equal(write(master, "q", 1), 1);
-    s_pty_wait(master, screen, sizeof screen, &len, NULL, 5);
+    pty_wait(master, screen, sizeof screen, &len, NULL, 5);
     int st = proc_wait(pid, 30);
     close(master);
     assert_int_equal(st, 0);

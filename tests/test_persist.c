@@ -79,17 +79,12 @@ typedef struct world {
 static void s_open(world *w, double interval_s)
 {
     lugre_server_config c;
-    lugre_server_config_default(&c);
-    c.log_level = LUGRE_LOG_ERROR;
+    req_config(&c);
     s_quiet(&w->log);
     c.log_level = w->log.level;
     snprintf(c.state_dir, sizeof c.state_dir, "%s", w->dir);
     c.checkpoint_interval_s = interval_s;
-    char err[256];
-    int rc = lugri_service_new(&w->svc, &c, &w->log, err, sizeof err);
-    if (rc != LUGRE_OK)
-        print_error("%s\n", err);
-    assert_int_equal(rc, LUGRE_OK);
+    assert_int_equal(req_service_new(&w->svc, &c, &w->log), LUGRE_OK);
 }
 
 static void s_close(world *w)

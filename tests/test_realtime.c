@@ -15,8 +15,6 @@
 #include "dispatch.h"
 #include "support/requests.h"
 
-#define ERRLEN 256
-
 /* ---- the heap --------------------------------------------------------------------------- */
 
 static void test_heap_order(void **state)
@@ -98,11 +96,8 @@ static int setup(void **state)
 {
     world *w = calloc(1, sizeof *w);
     lugre_server_config c;
-    lugre_server_config_default(&c);
-    c.log_level = LUGRE_LOG_ERROR;
-    w->log.level = c.log_level;
-    char err[ERRLEN];
-    if (lugri_service_new(&w->svc, &c, &w->log, err, sizeof err) != LUGRE_OK)
+    req_config(&c);
+    if (req_service_new(&w->svc, &c, &w->log) != LUGRE_OK)
         return -1;
     lugri_service_set_sink(w->svc, s_sink, w);
     *state = w;

@@ -16,7 +16,6 @@
 #include "dispatch.h"
 #include "support/requests.h"
 
-#define ERRLEN   256
 #define READ_MS  0.002 /* the fake clock moves this much at every read */
 #define MAX_EVTS 200000
 
@@ -71,12 +70,9 @@ static int setup(void **state)
 {
     world *w = calloc(1, sizeof *w);
     lugre_server_config c;
-    lugre_server_config_default(&c);
-    c.log_level = LUGRE_LOG_ERROR;
+    req_config(&c);
     c.max_sessions_per_client = 1000;
-    w->log.level = c.log_level;
-    char err[ERRLEN];
-    if (lugri_service_new(&w->svc, &c, &w->log, err, sizeof err) != LUGRE_OK)
+    if (req_service_new(&w->svc, &c, &w->log) != LUGRE_OK)
         return -1;
     lugri_service_set_sink(w->svc, s_sink, w);
     w->now_ms = lugri_mono_ms();

@@ -175,22 +175,9 @@ static void shutdown_tells_what_is_on_disk(void **state)
 
 int main(int argc, char **argv)
 {
-    char why[256];
-    int rc = netfault_reexec(argv, "-m", why, sizeof why);
-    if (rc == NETFAULT_SKIP)
-        return netfault_skip(why);
+    int rc = netfault_reexec_tmpfs(argv, "lugre-ro-probe");
     if (rc != NETFAULT_INSIDE)
         return rc;
-    char probe[64];
-    if (!fs_temp_dir(probe, sizeof probe, "lugre-ro-probe"))
-        return 1;
-    if (mount("tmpfs", probe, "tmpfs", 0, "size=1m") != 0) { /* a container may forbid it */
-        snprintf(why, sizeof why, "mount -t tmpfs: %s", strerror(errno));
-        rmdir(probe);
-        return netfault_skip(why);
-    }
-    umount2(probe, MNT_DETACH);
-    rmdir(probe);
     s_lugred = argc > 1 ? argv[1] : "lugred";
     signal(SIGPIPE, SIG_IGN);
     const struct CMUnitTest tests[] = {

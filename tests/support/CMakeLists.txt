@@ -9,9 +9,10 @@
 #   fake_peer.c   a fake lugred (ROUTER on a thread) for the client library's tests
 #   netfault.c    real network faults in a namespace of the test's own (unshare, nftables)
 #   flood.c       connection floods on loopback; descriptors, CPU and memory of a process
+#   pty.c         a program on a pseudo-terminal of the test's own: spawned, its screen read
 find_package(Threads REQUIRED)
 add_library(lugre_test_support STATIC proc.c fs.c clock.c json_check.c fake_peer.c netfault.c
-  flood.c)
+  flood.c pty.c)
 target_include_directories(lugre_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(lugre_test_support PUBLIC lugre_proto PkgConfig::ZMQ Threads::Threads)
 pkg_check_modules(CJSON REQUIRED IMPORTED_TARGET libcjson)

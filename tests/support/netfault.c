@@ -1,6 +1,7 @@
 /* netfault.c: see netfault.h. nft and ip run as programs (posix_spawnp), the way a person
  * would type them; their counters are read back from `nft list`. */
 #include "netfault.h"
+#include "fs.h"
 
 #include <errno.h>
 #include <fcntl.h>
@@ -10,6 +11,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/mount.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -213,4 +215,25 @@ int netfault_skip(const char *why)
     }
     fprintf(stderr, "SKIPPED: %s\n", why);
     return NETFAULT_SKIP;
+}
+
+int netfault_reexec_tmpfs(char **argv, const char *prefix)
+{
+    char why[256];
+    int rc = netfault_reexec(argv, "-m", why, sizeof why);
+    if (rc == NETFAULT_SKIP)
+        return netfault_skip(why);
+    if (rc != NETFAULT_INSIDE)
+        return rc;
+    char probe[64];
+    if (!fs_temp_dir(probe, sizeof probe, prefix))
+        return 1;
+    if (mount("tmpfs", probe, "tmpfs", 0, "size=1m") != 0) { /* a container may forbid it */
+        snprintf(why, sizeof why, "mount -t tmpfs: %s", strerror(errno));
+        rmdir(probe);
+        return netfault_skip(why);
+    }
+    umount2(probe, MNT_DETACH);
+    rmdir(probe);
+    return NETFAULT_INSIDE;
 }

@@ -23,6 +23,12 @@ int netfault_skip(const char *why);
  * inside (the environment says so): returns NETFAULT_INSIDE at once. */
 int netfault_reexec(char **argv, const char *flags, char *why, size_t len);
 
+/* netfault_reexec with "-m", and inside a check that a tmpfs can be mounted there (a container
+ * may forbid it; the probe directory is /tmp/PREFIX-XXXXXX): NETFAULT_INSIDE in the process
+ * inside when it can, otherwise the status for main to return (the skip said, as by
+ * netfault_skip, or the status of the process inside). */
+int netfault_reexec_tmpfs(char **argv, const char *prefix);
+
 /* Inside the namespace: loopback up, an empty nftables table of ours. 0, or NETFAULT_SKIP
  * with why (no iproute2, no nftables in the kernel). */
 int netfault_setup(char *why, size_t len);

@@ -1,7 +1,24 @@
 /* requests.c: see requests.h. */
 #include "requests.h"
 
+#include <stdio.h>
 #include <stdlib.h>
+
+void req_config(lugre_server_config *c)
+{
+    lugre_server_config_default(c);
+    c->log_level = LUGRE_LOG_ERROR;
+}
+
+int req_service_new(lugri_service **svc, const lugre_server_config *c, lugri_log *log)
+{
+    log->level = c->log_level;
+    char err[256];
+    int rc = lugri_service_new(svc, c, log, err, sizeof err);
+    if (rc != LUGRE_OK)
+        fprintf(stderr, "lugri_service_new: %s\n", err);
+    return rc;
+}
 
 static Lugre__V1__Reply *s_unpack(uint8_t *out, size_t n, uint8_t **raw, size_t *rawlen)
 {

@@ -1,5 +1,5 @@
-/* requests.h: a Request handed to the service in process as a socket would hand it (packed,
- * through lugri_dispatch), and its Reply unpacked; for the tests of the server's modules. */
+/* requests.h: for the tests of the server's modules, a service in process, and a Request handed
+ * to it as a socket would hand it (packed, through lugri_dispatch), its Reply unpacked. */
 #ifndef LUGRI_TEST_SUPPORT_REQUESTS_H
 #define LUGRI_TEST_SUPPORT_REQUESTS_H
 
@@ -7,6 +7,13 @@
 #include <stdint.h>
 
 #include "dispatch.h"
+
+/* The daemon's default configuration with its log at LUGRE_LOG_ERROR: what the tests of the
+ * service start from before they change what they test. */
+void req_config(lugre_server_config *c);
+/* lugri_service_new on c, *log at c's log level; LUGRE_OK, or its error (the reason printed on
+ * stderr). */
+int req_service_new(lugri_service **svc, const lugre_server_config *c, lugri_log *log);
 
 /* in[0..len) dispatched as client; the Reply unpacked (the caller frees it with
  * lugre__v1__reply__free_unpacked), or NULL when dispatch or unpacking fails. The reply's
