@@ -131,14 +131,15 @@ static void s_print_json(FILE *out, const ctl_common *c, const lugre_session_det
     jw_end(&w, '}');
 }
 
-int main(int argc, char **argv)
+/* The command line into d and c, the stations into st[0..*n); CTL_EXIT_OK to go on (c->help:
+ * the help was printed), else the exit status. */
+static int s_parse(s_dwell *d, ctl_common *c, int argc, char **argv, dwell_station *st, size_t *n)
 {
-    s_dwell d = {.over = {NAN, NAN, NAN, NAN, NAN, NAN, NAN, NAN, NAN}};
-    dwell_gains *ov = &d.over;
+    dwell_gains *ov = &d->over;
     opt_row opts[] = {
-        {ROW_STR("stations", &d.stations_text, "X:T,...",
+        {ROW_STR("stations", &d->stations_text, "X:T,...",
                  "stations: positions [m] and dwell times [s], e.g. 1:2,2.5:2,0.5:1 (required)")},
-        {ROW_STR("station", &d.stations_text, "X:T,...", NULL), .alias_of = "stations"},
+        {ROW_STR("station", &d->stations_text, "X:T,...", NULL), .alias_of = "stations"},
         {ROW_DBL("tol", &ov->tol, "M",
                  "arrival band on |x - target| (default max(v_max dt, 4 Fs/sigma0))"),
          ROW_POSITIVE},
@@ -167,33 +168,37 @@ int main(int argc, char **argv)
                  "from the session; the bristle state z is never used.",
         .opts = opts,
     };
-    ctl_common c;
-    ctl_common_defaults(&c, prog.name);
-    c.loop.preset = "paper-fig4";
-    c.loop.duration = 600;
-    int rc = ctl_parse(&prog, &c, argc, argv);
-    if (rc != CTL_EXIT_OK || c.help)
+    ctl_common_defaults(c, prog.name);
+    c->loop.preset = "paper-fig4";
+    c->loop.duration = 600;
+    int rc = ctl_parse(&prog, c, argc, argv);
+    if (rc != CTL_EXIT_OK || c->help)
         return rc;
     char err[512];
-    static dwell_station st[CTL_MAX_STATIONS];
-    static dwell_result res[CTL_MAX_STATIONS];
-    size_t n = 0;
-    if (!d.stations_text) {
+    if (!d->stations_text) {
         fprintf(stderr, "lugre-dwell: --stations is required (e.g. --stations 1:2,2.5:2)\n");
         return CTL_EXIT_USAGE;
     }
-    if (ctl_stations_parse(d.stations_text, st, CTL_MAX_STATIONS, &n, err, sizeof err) != 0) {
+    if (ctl_stations_parse(d->stations_text, st, CTL_MAX_STATIONS, n, err, sizeof err) != 0) {
         fprintf(stderr, "lugre-dwell: --stations: %s\n", err);
         return CTL_EXIT_USAGE;
     }
+    return CTL_EXIT_OK;
+}
+
+/* The session, the law's gains checked against its model, the run, the summary. */
+static int s_control(const s_dwell *d, ctl_common *c, const dwell_station *st, dwell_result *res,
+                     size_t n)
+{
+    char err[512];
     ctl_loop *L = NULL;
-    if (ctl_loop_open(&L, &c.loop, err, sizeof err) != LUGRE_OK) {
+    if (ctl_loop_open(&L, &c->loop, err, sizeof err) != LUGRE_OK) {
         fprintf(stderr, "lugre-dwell: %s\n", err);
         return CTL_EXIT_FAIL;
     }
     const lugre_session_detail *sd = ctl_loop_session(L);
     dwell_gains g;
-    s_gains(&d, &sd->model.p, sd->info.dt, &g);
+    s_gains(d, &sd->model.p, sd->info.dt, &g);
     if (dwell_gains_check(&g, &sd->model.p, sd->info.dt, err, sizeof err) != 0) {
         fprintf(stderr, "lugre-dwell: %s\n", err);
         ctl_loop_destroy(&L);
@@ -208,11 +213,24 @@ int main(int argc, char **argv)
         return CTL_EXIT_FAIL;
     }
     /* with the trace on stdout the summary goes to stderr */
-    FILE *out = c.loop.csv && !strcmp(c.loop.csv, "-") ? stderr : stdout;
-    if (c.json)
-        s_print_json(out, &c, sd, &r, &g, st, res, n);
+    FILE *out = c->loop.csv && !strcmp(c->loop.csv, "-") ? stderr : stdout;
+    if (c->json)
+        s_print_json(out, c, sd, &r, &g, st, res, n);
     else
-        s_print_text(out, &c, sd, &r, &g, st, res, n);
+        s_print_text(out, c, sd, &r, &g, st, res, n);
     ctl_loop_destroy(&L);
     return r.interrupted ? CTL_EXIT_FAIL : CTL_EXIT_OK;
+}
+
+int main(int argc, char **argv)
+{
+    s_dwell d = {.over = {NAN, NAN, NAN, NAN, NAN, NAN, NAN, NAN, NAN}};
+    ctl_common c;
+    static dwell_station st[CTL_MAX_STATIONS];
+    static dwell_result res[CTL_MAX_STATIONS];
+    size_t n = 0;
+    int rc = s_parse(&d, &c, argc, argv, st, &n);
+    if (rc != CTL_EXIT_OK || c.help)
+        return rc;
+    return s_control(&d, &c, st, res, n);
 }

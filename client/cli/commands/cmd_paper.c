@@ -38,6 +38,97 @@ static int s_interrupted(const char *dir, const paper_result *res, size_t ran, s
     return cli_interrupt_exit();
 }
 
+/* One run of `lugre paper`: what the options asked for. */
+typedef struct s_job {
+    lugri_cli *cli;
+    const char *dir, *fmt;
+    int quick, no_figures, quiet;
+    double t0; /* when it started, for the report's wall time */
+} s_job;
+
+/* The studies one after another, with progress; how many ran (one that Ctrl-C cut short
+ * counted), *failed set when one failed. */
+static size_t s_studies(const s_job *j, const paper_study *st, size_t n, paper_result *res,
+                        int *failed)
+{
+    size_t ran = 0;
+    for (size_t i = 0; i < n && i < 16 && !cli_interrupted(); i++, ran++) {
+        double until = j->quick ? st[i].quick_until : st[i].until;
+        if (!j->quiet)
+            fprintf(stderr, "lugre paper: [%zu/%zu] %s for %g s ...\n", i + 1, n, st[i].preset,
+                    until);
+        paper_run(j->cli, &st[i], until, j->dir, &res[i]);
+        const paper_result *r = &res[i];
+        if (!r->ok && cli_interrupted()) {
+            ran++;
+            break; /* said by the caller */
+        }
+        if (!r->ok) {
+            *failed = 1;
+            fprintf(stderr, "lugre paper: %s failed: %s\n", st[i].preset, r->err);
+        } else if (!j->quiet) {
+            fprintf(stderr,
+                    "lugre paper: [%zu/%zu] %s: %llu steps in %.2f s, %llu cycles, period "
+                    "%.4g s, peak v %.4g m/s -> %s\n",
+                    i + 1, n, st[i].preset, (unsigned long long)r->steps, r->wall_s,
+                    (unsigned long long)r->m.cycles, r->m.period, r->m.peak_velocity, r->csv);
+        }
+    }
+    return ran;
+}
+
+/* DIR/report.md, then the verdicts on stderr (unless --quiet); CLI_EXIT_OK or CLI_EXIT_FAIL. */
+static int s_report(const s_job *j, const paper_result *res, size_t n, const paper_claim *claims,
+                    size_t n_claims, const paper_figure *figs, size_t n_figs)
+{
+    char path[600];
+    snprintf(path, sizeof path, "%s/report.md", j->dir);
+    FILE *f = fopen(path, "w");
+    if (!f) {
+        fprintf(stderr, "lugre paper: %s: %s\n", path, strerror(errno));
+        return CLI_EXIT_FAIL;
+    }
+    paper_report_info ri = {j->cli->server, j->quick, lugri_mono_s() - j->t0};
+    paper_report(f, &ri, res, n, claims, n_claims, figs, n_figs);
+    if (fclose(f) != 0) {
+        fprintf(stderr, "lugre paper: %s: write failed\n", path);
+        return CLI_EXIT_FAIL;
+    }
+    if (!j->quiet) {
+        for (size_t k = 0; k < n_claims; k++)
+            fprintf(stderr, "lugre paper: %-13s  %s: %s\n", paper_verdict_name(claims[k].verdict),
+                    claims[k].where, claims[k].claim);
+        fprintf(stderr, "lugre paper: wrote %s (%zu claims, %zu figures) in %.1f s\n", path,
+                n_claims, n_figs, lugri_mono_s() - j->t0);
+    }
+    return CLI_EXIT_OK;
+}
+
+/* The studies, their claims and figures, the report; the exit status. */
+static int s_paper(s_job *j)
+{
+    j->t0 = lugri_mono_s();
+    size_t n;
+    const paper_study *st = paper_studies(&n);
+    paper_result res[16];
+    int failed = 0;
+    cli_interrupt_on(); /* Ctrl-C: no trace, figure or report cut short */
+    size_t ran = s_studies(j, st, n, res, &failed);
+    if (cli_interrupted())
+        return s_interrupted(j->dir, res, ran, n, "no figures");
+    paper_claim claims[PAPER_MAX_CLAIMS];
+    size_t n_claims = paper_claims(res, n, claims);
+    paper_figure figs[PAPER_MAX_FIGURES];
+    size_t n_figs = j->no_figures ? 0 : paper_figures(res, n, j->dir, j->fmt, figs, !j->quiet);
+    if (cli_interrupted())
+        return s_interrupted(j->dir, res, ran, n, "the figures drawn before it");
+    for (size_t k = 0; k < n_figs; k++)
+        if (!figs[k].ok)
+            failed = 1;
+    int rc = s_report(j, res, n, claims, n_claims, figs, n_figs);
+    return rc != CLI_EXIT_OK ? rc : failed ? CLI_EXIT_FAIL : CLI_EXIT_OK;
+}
+
 int cmd_paper(lugri_cli *cli, int argc, char **argv)
 {
     static const char *const formats[] = {"png", "svg", NULL};
@@ -69,7 +160,6 @@ int cmd_paper(lugri_cli *cli, int argc, char **argv)
     int npos;
     char err[512];
     int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);
-    const char *fmt = formats[format];
     if (rc < 0 && strlen(dir) > 400)
         rc = cli_usage(&spec, "--out: path too long");
     if (rc >= 0)
@@ -85,65 +175,6 @@ int cmd_paper(lugri_cli *cli, int argc, char **argv)
     }
     if ((rc = cli_connect(cli, "paper")) != CLI_EXIT_OK)
         return rc;
-    double t0 = lugri_mono_s();
-    size_t n;
-    const paper_study *st = paper_studies(&n);
-    paper_result res[16];
-    int failed = 0;
-    size_t ran = 0;
-    cli_interrupt_on(); /* Ctrl-C: no trace, figure or report cut short */
-    for (size_t i = 0; i < n && i < 16 && !cli_interrupted(); i++, ran++) {
-        double until = quick ? st[i].quick_until : st[i].until;
-        if (!quiet)
-            fprintf(stderr, "lugre paper: [%zu/%zu] %s for %g s ...\n", i + 1, n, st[i].preset,
-                    until);
-        paper_run(cli, &st[i], until, dir, &res[i]);
-        const paper_result *r = &res[i];
-        if (!r->ok && cli_interrupted()) {
-            ran++;
-            break; /* said below */
-        }
-        if (!r->ok) {
-            failed = 1;
-            fprintf(stderr, "lugre paper: %s failed: %s\n", st[i].preset, r->err);
-        } else if (!quiet) {
-            fprintf(stderr,
-                    "lugre paper: [%zu/%zu] %s: %llu steps in %.2f s, %llu cycles, period "
-                    "%.4g s, peak v %.4g m/s -> %s\n",
-                    i + 1, n, st[i].preset, (unsigned long long)r->steps, r->wall_s,
-                    (unsigned long long)r->m.cycles, r->m.period, r->m.peak_velocity, r->csv);
-        }
-    }
-    if (cli_interrupted())
-        return s_interrupted(dir, res, ran, n, "no figures");
-    paper_claim claims[PAPER_MAX_CLAIMS];
-    size_t n_claims = paper_claims(res, n, claims);
-    paper_figure figs[PAPER_MAX_FIGURES];
-    size_t n_figs = no_figures ? 0 : paper_figures(res, n, dir, fmt, figs, !quiet);
-    if (cli_interrupted())
-        return s_interrupted(dir, res, ran, n, "the figures drawn before it");
-    for (size_t k = 0; k < n_figs; k++)
-        if (!figs[k].ok)
-            failed = 1;
-    char path[600];
-    snprintf(path, sizeof path, "%s/report.md", dir);
-    FILE *f = fopen(path, "w");
-    if (!f) {
-        fprintf(stderr, "lugre paper: %s: %s\n", path, strerror(errno));
-        return CLI_EXIT_FAIL;
-    }
-    paper_report_info ri = {cli->server, quick, lugri_mono_s() - t0};
-    paper_report(f, &ri, res, n, claims, n_claims, figs, n_figs);
-    if (fclose(f) != 0) {
-        fprintf(stderr, "lugre paper: %s: write failed\n", path);
-        return CLI_EXIT_FAIL;
-    }
-    if (!quiet) {
-        for (size_t k = 0; k < n_claims; k++)
-            fprintf(stderr, "lugre paper: %-13s  %s: %s\n", paper_verdict_name(claims[k].verdict),
-                    claims[k].where, claims[k].claim);
-        fprintf(stderr, "lugre paper: wrote %s (%zu claims, %zu figures) in %.1f s\n", path,
-                n_claims, n_figs, lugri_mono_s() - t0);
-    }
-    return failed ? CLI_EXIT_FAIL : CLI_EXIT_OK;
+    s_job j = {cli, dir, formats[format], quick, no_figures, quiet, 0};
+    return s_paper(&j);
 }

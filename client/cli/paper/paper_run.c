@@ -65,6 +65,103 @@ static void s_fail(paper_result *r, lugri_cli *cli, const char *what, int rc)
              e && e->code == rc && *e->message ? e->message : lugre_strerror(rc));
 }
 
+/* The study's lockstep session; its ring (in *ring) no larger than the daemon allows. */
+static int s_create(lugri_cli *cli, const paper_study *st, uint32_t *ring, lugre_session_info *info)
+{
+    *ring = S_RING;
+    const lugre_limits *lim = &cli->hello.limits;
+    if (lim->max_ring_capacity && lim->max_ring_capacity < *ring)
+        *ring = lim->max_ring_capacity;
+    lugre_create_opts co;
+    lugre_create_opts_init(&co);
+    co.preset = st->preset;
+    co.label = "lugre paper";
+    co.ring_capacity = *ring;
+    return lugre_client_create(cli->client, &co, info);
+}
+
+/* From the session's detail: its step and parameters kept in r, the trace's header and first
+ * row (the state before the first step) written to f, the scan that follows it set up. */
+static void s_trace_start(paper_result *r, const lugre_session_detail *d, FILE *f, s_scan *sc)
+{
+    r->dt = d->info.dt > 0 ? d->info.dt : d->solver.dt;
+    r->p = d->model.p;
+    r->v_stick = r->p.v_stick > 0 ? r->p.v_stick : r->p.vs / 2;
+    *sc = (s_scan){f, r->v_stick, 0, 0, 0, 0, NAN};
+    cli_csv_trace_header(f, 0);
+    lugre_sample s0 = {0,          d->info.t,    d->state.x,   d->state.v, d->state.z,
+                       d->state.l, d->outputs.F, d->inputs.vp, d->inputs.u};
+    s_on_sample(sc, &s0);
+}
+
+/* Steps the session to until, every sample read back into the trace; its last step's metrics,
+ * state and inputs kept in r. 0, or -1 with r->err said. */
+static int s_advance(lugri_cli *cli, uint32_t id, const lugre_session_detail *d, uint32_t ring,
+                     double until, s_scan *sc, paper_result *r)
+{
+    cli_advance a;
+    memset(&a, 0, sizeof a);
+    a.id = id;
+    a.step0 = d->info.step_index;
+    a.steps = cli_steps_to(until, r->dt);
+    a.read_trace = 1;
+    a.max_chunk = ring;
+    a.seq = d->counters.next_seq;
+    a.on_sample = s_on_sample;
+    a.arg = sc;
+    int rc = cli_advance_run(cli, &a);
+    if (a.interrupted) {
+        snprintf(r->err, sizeof r->err, "interrupted");
+        return -1;
+    }
+    if (rc != LUGRE_OK) {
+        if (rc == LUGRE_ELIMIT && a.lost)
+            snprintf(r->err, sizeof r->err, "%llu samples were no longer in the ring",
+                     (unsigned long long)a.lost);
+        else
+            s_fail(r, cli, a.what ? a.what : "step", rc);
+        return -1;
+    }
+    r->steps = a.done;
+    r->m = a.last.metrics;
+    r->final = a.last.state;
+    r->in = a.last.inputs;
+    r->last_stick_start = sc->last_stick_start;
+    return 0;
+}
+
+/* The linearisation at the final state, when the daemon gives it. */
+static void s_linearize(lugri_cli *cli, uint32_t id, paper_result *r)
+{
+    lugre_linearize_opts lo = {.session_id = id};
+    lugre_linearization lz;
+    if (lugre_client_linearize(cli->client, &lo, &lz) == LUGRE_OK) {
+        r->have_eig = 1;
+        r->n_eig = lz.n_eigenvalues;
+        memcpy(r->eig, lz.eigenvalues, sizeof r->eig);
+        r->critical_damping = lz.critical_damping;
+    }
+}
+
+/* The trace file closed: renamed from part to r->csv when the run is whole, removed otherwise
+ * (no trace cut short). */
+static void s_trace_close(paper_result *r, FILE *f, const char *part)
+{
+    r->rows = 0;
+    if (fclose(f) != 0 && r->ok) {
+        snprintf(r->err, sizeof r->err, "%s: write failed", r->csv);
+        r->ok = 0;
+    }
+    if (r->ok && rename(part, r->csv) != 0) {
+        snprintf(r->err, sizeof r->err, "%s: %s", r->csv, strerror(errno));
+        r->ok = 0;
+    }
+    if (r->ok)
+        r->rows = r->steps + 1;
+    else
+        unlink(part);
+}
+
 void paper_run(lugri_cli *cli, const paper_study *st, double until, const char *dir,
                paper_result *r)
 {
@@ -74,17 +171,9 @@ void paper_run(lugri_cli *cli, const paper_study *st, double until, const char *
     r->last_stick_start = NAN;
     double t0 = lugri_mono_s();
     snprintf(r->csv, sizeof r->csv, "%s/%s.csv", dir, st->name);
-    uint32_t ring = S_RING;
-    const lugre_limits *lim = &cli->hello.limits;
-    if (lim->max_ring_capacity && lim->max_ring_capacity < ring)
-        ring = lim->max_ring_capacity;
-    lugre_create_opts co;
-    lugre_create_opts_init(&co);
-    co.preset = st->preset;
-    co.label = "lugre paper";
-    co.ring_capacity = ring;
+    uint32_t ring;
     lugre_session_info info;
-    int rc = lugre_client_create(cli->client, &co, &info);
+    int rc = s_create(cli, st, &ring, &info);
     if (rc != LUGRE_OK) {
         s_fail(r, cli, "create", rc);
         return;
@@ -95,74 +184,19 @@ void paper_run(lugri_cli *cli, const paper_study *st, double until, const char *
     lugre_session_detail d;
     if ((rc = lugre_client_get(cli->client, info.id, &d)) != LUGRE_OK) {
         s_fail(r, cli, "get", rc);
-        goto done;
-    }
-    if (!(f = fopen(part, "w"))) {
+    } else if (!(f = fopen(part, "w"))) {
         snprintf(r->err, sizeof r->err, "%s: %s", r->csv, strerror(errno));
-        goto done;
-    }
-    setvbuf(f, NULL, _IOFBF, 1 << 16);
-    r->dt = d.info.dt > 0 ? d.info.dt : d.solver.dt;
-    r->p = d.model.p;
-    r->v_stick = r->p.v_stick > 0 ? r->p.v_stick : r->p.vs / 2;
-    s_scan sc = {f, r->v_stick, 0, 0, 0, 0, NAN};
-    cli_csv_trace_header(f, 0);
-    lugre_sample s0 = {0,         d.info.t,    d.state.x,   d.state.v, d.state.z,
-                       d.state.l, d.outputs.F, d.inputs.vp, d.inputs.u};
-    s_on_sample(&sc, &s0);
-    cli_advance a;
-    memset(&a, 0, sizeof a);
-    a.id = info.id;
-    a.step0 = d.info.step_index;
-    a.steps = cli_steps_to(until, r->dt);
-    a.read_trace = 1;
-    a.max_chunk = ring;
-    a.seq = d.counters.next_seq;
-    a.on_sample = s_on_sample;
-    a.arg = &sc;
-    rc = cli_advance_run(cli, &a);
-    if (a.interrupted) {
-        snprintf(r->err, sizeof r->err, "interrupted");
-        goto done;
-    }
-    if (rc != LUGRE_OK) {
-        if (rc == LUGRE_ELIMIT && a.lost)
-            snprintf(r->err, sizeof r->err, "%llu samples were no longer in the ring",
-                     (unsigned long long)a.lost);
-        else
-            s_fail(r, cli, a.what ? a.what : "step", rc);
-        goto done;
-    }
-    r->steps = a.done;
-    r->m = a.last.metrics;
-    r->final = a.last.state;
-    r->in = a.last.inputs;
-    r->last_stick_start = sc.last_stick_start;
-    lugre_linearize_opts lo = {.session_id = info.id};
-    lugre_linearization lz;
-    if (lugre_client_linearize(cli->client, &lo, &lz) == LUGRE_OK) {
-        r->have_eig = 1;
-        r->n_eig = lz.n_eigenvalues;
-        memcpy(r->eig, lz.eigenvalues, sizeof r->eig);
-        r->critical_damping = lz.critical_damping;
-    }
-    r->ok = 1;
-done:
-    if (f) {
-        r->rows = 0;
-        if (fclose(f) != 0 && r->ok) {
-            snprintf(r->err, sizeof r->err, "%s: write failed", r->csv);
-            r->ok = 0;
+    } else {
+        setvbuf(f, NULL, _IOFBF, 1 << 16);
+        s_scan sc;
+        s_trace_start(r, &d, f, &sc);
+        if (s_advance(cli, info.id, &d, ring, until, &sc, r) == 0) {
+            s_linearize(cli, info.id, r);
+            r->ok = 1;
         }
-        if (r->ok && rename(part, r->csv) != 0) {
-            snprintf(r->err, sizeof r->err, "%s: %s", r->csv, strerror(errno));
-            r->ok = 0;
-        }
-        if (r->ok)
-            r->rows = r->steps + 1;
-        else
-            unlink(part); /* no trace cut short */
     }
+    if (f)
+        s_trace_close(r, f, part);
     if (lugre_client_down_ms(cli->client) == 0)
         lugre_client_destroy_session(cli->client, info.id);
     r->wall_s = lugri_mono_s() - t0;

@@ -145,33 +145,25 @@ static int s_create(ctl_loop *L, char *err, size_t errlen)
     return LUGRE_OK;
 }
 
-int ctl_loop_open(ctl_loop **out, const ctl_loop_opts *o, char *err, size_t errlen)
+/* The daemon in this process (--embed): requests on inproc:// of L->ctx, L->o.server set to
+ * them; the endpoints bound for --rpc and --pub said on stderr. */
+static int s_embed(ctl_loop *L, const ctl_loop_opts *o, char *err, size_t errlen)
 {
-    *out = NULL;
-    ctl_loop *L = calloc(1, sizeof *L);
-    if (!L)
-        return LUGRE_ENOMEM;
-    L->o = *o;
-    L->ctx = o->zmq_ctx ? o->zmq_ctx : zmq_ctx_new();
-    if (!L->ctx) {
-        free(L);
-        snprintf(err, errlen, "cannot create a ZeroMQ context");
-        return LUGRE_EIO;
-    }
-    int rc;
-    if (o->embed) { /* the daemon in this process: requests on inproc:// of L->ctx */
-        if ((rc = ctl_embed_start(&L->embed, L->ctx, o->pub, o->rpc, &L->o.server, err, errlen)) !=
-            LUGRE_OK) {
-            ctl_loop_destroy(&L);
-            return rc;
-        }
-        L->o.same_host = 1;
-        /* as bound: a port given as * is known only now, and a monitor needs it */
-        if (o->rpc)
-            fprintf(stderr, "%s: --rpc: requests on %s\n", o->prog, ctl_embed_rpc_extra(L->embed));
-        if (o->pub)
-            fprintf(stderr, "%s: --pub: stream on %s\n", o->prog, ctl_embed_pub_extra(L->embed));
-    }
+    int rc = ctl_embed_start(&L->embed, L->ctx, o->pub, o->rpc, &L->o.server, err, errlen);
+    if (rc != LUGRE_OK)
+        return rc;
+    L->o.same_host = 1;
+    /* as bound: a port given as * is known only now, and a monitor needs it */
+    if (o->rpc)
+        fprintf(stderr, "%s: --rpc: requests on %s\n", o->prog, ctl_embed_rpc_extra(L->embed));
+    if (o->pub)
+        fprintf(stderr, "%s: --pub: stream on %s\n", o->prog, ctl_embed_pub_extra(L->embed));
+    return LUGRE_OK;
+}
+
+/* The client on L->o.server (with CURVE keys when given, or in the environment). */
+static int s_client(ctl_loop *L, const ctl_loop_opts *o, char *err, size_t errlen)
+{
     const char *server = L->o.server;
     lugre_client_opts co;
     lugre_client_opts_default(&co);
@@ -186,46 +178,67 @@ int ctl_loop_open(ctl_loop **out, const ctl_loop_opts *o, char *err, size_t errl
     lugre_client_keys keys; /* CURVE when given (or in the environment) */
     memset(&keys, 0, sizeof keys);
     /* the embedded server has no CURVE: keys in the environment are not for it */
-    rc = o->embed ? LUGRE_OK : lugre_client_keys_load(&keys, o->server_key, o->key, err, errlen);
-    if (rc != LUGRE_OK) {
-        ctl_loop_destroy(&L);
+    int rc =
+        o->embed ? LUGRE_OK : lugre_client_keys_load(&keys, o->server_key, o->key, err, errlen);
+    if (rc != LUGRE_OK)
         return rc;
-    }
     if (!o->embed)
         lugre_client_keys_apply(&keys, &co);
     rc = lugre_client_new(&L->c, server, &co);
     lugre_client_keys_clear(&keys); /* the client keeps its own copy */
-    if (rc != LUGRE_OK) {
+    if (rc != LUGRE_OK)
         snprintf(err, errlen, "--server %s: %s", server,
                  rc == LUGRE_EINVAL ? "not a ZeroMQ endpoint (e.g. tcp://127.0.0.1:5555)"
                                     : lugre_strerror(rc));
-        ctl_loop_destroy(&L);
-        return rc;
-    }
-    rc = lugre_client_hello(L->c, &L->hello);
+    return rc;
+}
+
+/* The first Hello: the daemon's limits and stream endpoint, or that nothing answers. */
+static int s_hello(ctl_loop *L, char *err, size_t errlen)
+{
+    const char *server = L->o.server;
+    int rc = lugre_client_hello(L->c, &L->hello);
     if (rc == LUGRE_ETIMEOUT) {
         snprintf(err, errlen,
                  "no lugred answers at %s: is it running there? (--server, "
                  "LUGRE_SERVER)",
                  server);
-        ctl_loop_destroy(&L);
-        return rc;
-    }
-    if (rc != LUGRE_OK) {
+    } else if (rc != LUGRE_OK) {
         char what[300];
         snprintf(what, sizeof what, "no lugred answers at %s", server);
         ctl_loop_fail(L, what, rc, err, errlen);
-        ctl_loop_destroy(&L);
-        return rc;
     }
-    s_stream_endpoint(L);
-    if ((rc = s_create(L, err, errlen)) != LUGRE_OK) {
-        ctl_loop_destroy(&L);
-        return rc;
-    }
-    if (o->csv && !(L->csv = trace_csv_open("--csv", o->csv, o->units, err, errlen))) {
-        ctl_loop_destroy(&L);
+    return rc;
+}
+
+int ctl_loop_open(ctl_loop **out, const ctl_loop_opts *o, char *err, size_t errlen)
+{
+    *out = NULL;
+    ctl_loop *L = calloc(1, sizeof *L);
+    if (!L)
+        return LUGRE_ENOMEM;
+    L->o = *o;
+    L->ctx = o->zmq_ctx ? o->zmq_ctx : zmq_ctx_new();
+    if (!L->ctx) {
+        free(L);
+        snprintf(err, errlen, "cannot create a ZeroMQ context");
         return LUGRE_EIO;
+    }
+    int rc = o->embed ? s_embed(L, o, err, errlen) : LUGRE_OK;
+    if (rc == LUGRE_OK)
+        rc = s_client(L, o, err, errlen);
+    if (rc == LUGRE_OK)
+        rc = s_hello(L, err, errlen);
+    if (rc == LUGRE_OK) {
+        s_stream_endpoint(L);
+        rc = s_create(L, err, errlen);
+    }
+    if (rc == LUGRE_OK && o->csv &&
+        !(L->csv = trace_csv_open("--csv", o->csv, o->units, err, errlen)))
+        rc = LUGRE_EIO;
+    if (rc != LUGRE_OK) {
+        ctl_loop_destroy(&L);
+        return rc;
     }
     *out = L;
     return LUGRE_OK;

@@ -114,20 +114,101 @@ static int s_send(s_rt *rt, char *err, size_t errlen)
     return LUGRE_OK;
 }
 
+/* Where the session's clock started, in our monotonic seconds: the middle of the Create call
+ * (the uncertainty half of it), or the daemon's own epoch when it runs on this host. */
+static void s_clock(s_rt *rt, const ctl_loop *L, ctl_loop_result *res)
+{
+    const lugre_session_detail *d = &L->detail;
+    double f = d->info.realtime_factor > 0 ? d->info.realtime_factor : 1.0;
+    rt->per_step_s = rt->dt / f;
+    rt->clock0 = 0.5 * (L->t_create0 + L->t_create1) - (double)d->info.step_index * rt->per_step_s;
+    res->pace_uncertainty_s = 0.5 * (L->t_create1 - L->t_create0);
+    if (L->o.same_host && d->info.realtime_epoch_ms > 0) { /* the daemon's own clock */
+        rt->clock0 =
+            d->info.realtime_epoch_ms / 1e3 - (double)d->info.realtime_epoch_step * rt->per_step_s;
+        res->pace_uncertainty_s = 0;
+    }
+}
+
+/* After a poll that gave got: LUGRE_OK while the stream is healthy, else why not (in err). */
+static int s_health(s_rt *rt, int got, char *err, size_t errlen)
+{
+    ctl_loop *L = rt->L;
+    if (got < 0) {
+        snprintf(err, errlen, "stream %s: %s", L->stream_ep, lugre_strerror(got));
+        return got;
+    }
+    if (rt->nomem) {
+        snprintf(err, errlen, "out of memory");
+        return LUGRE_ENOMEM;
+    }
+    if (lugre_subscriber_down_ms(rt->sub) >= LUGRE_CLIENT_DEAD_AFTER_MS) {
+        L->gone = 1; /* the daemon is gone, not the stream misdirected */
+        snprintf(err, errlen, LUGRE_STOPPED_ANSWERING, L->o.server);
+        return LUGRE_ETIMEOUT;
+    }
+    if (lugri_mono_s() - rt->last_arrival > S_SILENCE_S) {
+        snprintf(err, errlen, "no sample of session %u on %s for %.0f s (is --stream right?)",
+                 L->sid, L->stream_ep, S_SILENCE_S);
+        return LUGRE_ETIMEOUT;
+    }
+    return LUGRE_OK;
+}
+
+/* Follows the stream until the law is done, the duration is over, Ctrl-C or a failure,
+ * sending the inputs decided on each delivery; rc is the subscription's so far. */
+static int s_follow(s_rt *rt, int rc, char *err, size_t errlen)
+{
+    while (rc == LUGRE_OK && !rt->done && !rt->over) {
+        if (ctl_loop_interrupted()) {
+            rt->res->interrupted = 1;
+            break;
+        }
+        if (rt->have && (rc = s_send(rt, err, errlen)) != LUGRE_OK) {
+            if (ctl_loop_interrupted()) {
+                rc = LUGRE_OK;
+                continue;
+            }
+            break;
+        }
+        s_csv_flush(rt); /* after the inputs went out: formatting rows would delay them */
+        int got = lugre_subscriber_poll(rt->sub, 100);
+        if (got < 0 && ctl_loop_interrupted())
+            continue; /* the loop's head says so */
+        rc = s_health(rt, got, err, errlen);
+    }
+    return rc;
+}
+
+/* The session stopped, its metrics and the loop's figures read into res. */
+static int s_finish(ctl_loop *L, ctl_loop_result *res, int rc, char *err, size_t errlen)
+{
+    int rc2 = lugre_client_run_stop(L->c, L->sid);
+    if (rc == LUGRE_OK && rc2 != LUGRE_OK)
+        rc = ctl_loop_fail(L, "stop the session", rc2, err, errlen);
+    lugre_session_detail end;
+    if (rc == LUGRE_OK) {
+        rc2 = lugre_client_get(L->c, L->sid, &end);
+        if (rc2 != LUGRE_OK)
+            rc = ctl_loop_fail(L, "read the session's metrics", rc2, err, errlen);
+        else
+            res->metrics = end.metrics;
+        res->deadline_misses = end.counters.deadline_misses;
+    }
+    if (res->inputs_sent)
+        res->lag_mean /= (double)res->inputs_sent;
+    else
+        res->lag_mean = NAN;
+    ctl_loop_time_stats(L, &res->pace_median_s, &res->pace_p99_s, &res->pace_max_s);
+    return rc;
+}
+
 int ctl_loop_realtime(ctl_loop *L, ctl_decide_fn decide, void *law, ctl_loop_result *res, char *err,
                       size_t errlen)
 {
     const lugre_session_detail *d = &L->detail;
     s_rt rt = {.L = L, .decide = decide, .law = law, .res = res, .dt = d->info.dt};
-    double f = d->info.realtime_factor > 0 ? d->info.realtime_factor : 1.0;
-    rt.per_step_s = rt.dt / f;
-    rt.clock0 = 0.5 * (L->t_create0 + L->t_create1) - (double)d->info.step_index * rt.per_step_s;
-    res->pace_uncertainty_s = 0.5 * (L->t_create1 - L->t_create0);
-    if (L->o.same_host && d->info.realtime_epoch_ms > 0) { /* the daemon's own clock */
-        rt.clock0 =
-            d->info.realtime_epoch_ms / 1e3 - (double)d->info.realtime_epoch_step * rt.per_step_s;
-        res->pace_uncertainty_s = 0;
-    }
+    s_clock(&rt, L, res);
     lugre_subscriber_handler h = {.samples = s_on_samples, .arg = &rt};
     lugre_subscriber *sub = NULL;
     if (errlen)
@@ -150,38 +231,7 @@ int ctl_loop_realtime(ctl_loop *L, ctl_decide_fn decide, void *law, ctl_loop_res
                    .u = d->inputs.u};
     s_decide(&rt, &m0, d->info.step_index);
     rt.last_arrival = lugri_mono_s();
-    while (rc == LUGRE_OK && !rt.done && !rt.over) {
-        if (ctl_loop_interrupted()) {
-            res->interrupted = 1;
-            break;
-        }
-        if (rt.have && (rc = s_send(&rt, err, errlen)) != LUGRE_OK) {
-            if (ctl_loop_interrupted()) {
-                rc = LUGRE_OK;
-                continue;
-            }
-            break;
-        }
-        s_csv_flush(&rt); /* after the inputs went out: formatting rows would delay them */
-        int got = lugre_subscriber_poll(sub, 100);
-        if (got < 0 && ctl_loop_interrupted())
-            continue; /* the loop's head says so */
-        if (got < 0) {
-            rc = got;
-            snprintf(err, errlen, "stream %s: %s", L->stream_ep, lugre_strerror(rc));
-        } else if (rt.nomem) {
-            rc = LUGRE_ENOMEM;
-            snprintf(err, errlen, "out of memory");
-        } else if (lugre_subscriber_down_ms(sub) >= LUGRE_CLIENT_DEAD_AFTER_MS) {
-            rc = LUGRE_ETIMEOUT; /* the daemon is gone, not the stream misdirected */
-            L->gone = 1;
-            snprintf(err, errlen, LUGRE_STOPPED_ANSWERING, L->o.server);
-        } else if (lugri_mono_s() - rt.last_arrival > S_SILENCE_S) {
-            rc = LUGRE_ETIMEOUT;
-            snprintf(err, errlen, "no sample of session %u on %s for %.0f s (is --stream right?)",
-                     L->sid, L->stream_ep, S_SILENCE_S);
-        }
-    }
+    rc = s_follow(&rt, rc, err, errlen);
     s_csv_flush(&rt); /* the rows of the last delivery, and of one cut short */
     free(rt.csv);
     if (rc != LUGRE_OK && !*err)
@@ -195,22 +245,5 @@ int ctl_loop_realtime(ctl_loop *L, ctl_decide_fn decide, void *law, ctl_loop_res
     lugre_subscriber_destroy(&sub);
     if (rc == LUGRE_ETIMEOUT)
         return rc; /* nobody there to stop the session or report its metrics */
-    int rc2 = lugre_client_run_stop(L->c, L->sid);
-    if (rc == LUGRE_OK && rc2 != LUGRE_OK)
-        rc = ctl_loop_fail(L, "stop the session", rc2, err, errlen);
-    lugre_session_detail end;
-    if (rc == LUGRE_OK) {
-        rc2 = lugre_client_get(L->c, L->sid, &end);
-        if (rc2 != LUGRE_OK)
-            rc = ctl_loop_fail(L, "read the session's metrics", rc2, err, errlen);
-        else
-            res->metrics = end.metrics;
-        res->deadline_misses = end.counters.deadline_misses;
-    }
-    if (res->inputs_sent)
-        res->lag_mean /= (double)res->inputs_sent;
-    else
-        res->lag_mean = NAN;
-    ctl_loop_time_stats(L, &res->pace_median_s, &res->pace_p99_s, &res->pace_max_s);
-    return rc;
+    return s_finish(L, res, rc, err, errlen);
 }
