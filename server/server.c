@@ -231,12 +231,11 @@ static int s_handle_one(lugre_server *s)
 
 /* ---- life cycle ------------------------------------------------------------------------- */
 
-static int s_fail(lugre_server *s, int rc, char *err, size_t errlen, const char *what,
-                  const char *ep)
+/* libzmq's last error on what (an endpoint ep), in err; LUGRE_EIO. */
+static int s_zmq_fail(char *err, size_t errlen, const char *what, const char *ep)
 {
     snprintf(err, errlen, "%s %s: %s", what, ep, zmq_strerror(zmq_errno()));
-    lugre_server_destroy(&s);
-    return rc;
+    return LUGRE_EIO;
 }
 
 static void s_endpoint(void *sock, char *buf, size_t len, const char *fallback)
@@ -263,17 +262,10 @@ static void s_flood_options(void *sock, const lugre_server_config *c)
     }
 }
 
-int lugre_server_new(lugre_server **out, const lugre_server_config *c, void *zmq_ctx, char *err,
-                     size_t errlen)
+/* The server's struct, on zmq_ctx or a context of its own. */
+static int s_alloc(lugre_server **out, const lugre_server_config *c, void *zmq_ctx, char *err,
+                   size_t errlen)
 {
-    *out = NULL;
-    int rc = lugri_config_validate(c, err, errlen);
-    if (rc != LUGRE_OK)
-        return rc;
-    if (sodium_init() < 0) {
-        snprintf(err, errlen, "libsodium failed to initialise");
-        return LUGRE_EINTERNAL;
-    }
     lugre_server *s = calloc(1, sizeof *s);
     if (!s)
         return LUGRE_ENOMEM;
@@ -290,11 +282,17 @@ int lugre_server_new(lugre_server **out, const lugre_server_config *c, void *zmq
         snprintf(err, errlen, "zmq_ctx_new: %s", zmq_strerror(zmq_errno()));
         return LUGRE_EIO;
     }
-    rc = lugri_service_new(&s->svc, c, &s->log, err, errlen);
-    if (rc != LUGRE_OK) {
-        lugre_server_destroy(&s);
+    *out = s;
+    return LUGRE_OK;
+}
+
+/* The service and what the loop needs before any socket: its hooks, the thread's priority,
+ * the timer, CURVE and the ZAP handler. */
+static int s_service(lugre_server *s, const lugre_server_config *c, char *err, size_t errlen)
+{
+    int rc = lugri_service_new(&s->svc, c, &s->log, err, errlen);
+    if (rc != LUGRE_OK)
         return rc;
-    }
     lugri_service_set_sink(s->svc, s_publish, s);
     lugri_service_set_sched_hooks(s->svc, &(lugri_sched_hooks){.pending = s_pending, .ud = s});
     /* --realtime-priority: this thread (the loop's, in lugred) before the first socket, so
@@ -311,23 +309,24 @@ int lugre_server_new(lugre_server **out, const lugre_server_config *c, void *zmq
     rc = lugri_security_new(&s->sec, c, &s->log, err, errlen);
     if (rc == LUGRE_OK && s->sec)
         rc = lugri_security_bind_zap(s->sec, s->ctx, err, errlen);
-    if (rc != LUGRE_OK) {
-        lugre_server_destroy(&s);
-        return rc;
-    }
+    return rc;
+}
+
+/* The ROUTER and the PUB socket, with CURVE, the handshake log and their options, unbound. */
+static int s_sockets(lugre_server *s, const lugre_server_config *c, char *err, size_t errlen)
+{
+    int rc = LUGRE_OK;
     s->router = zmq_socket(s->ctx, ZMQ_ROUTER);
     s->pub = zmq_socket(s->ctx, ZMQ_PUB);
     if (!s->router || !s->pub)
-        return s_fail(s, LUGRE_EIO, err, errlen, "zmq_socket", "");
+        return s_zmq_fail(err, errlen, "zmq_socket", "");
     if ((s->sec && ((rc = lugri_security_apply(s->sec, s->router, err, errlen)) != LUGRE_OK ||
                     (rc = lugri_security_apply(s->sec, s->pub, err, errlen)) != LUGRE_OK)) ||
         (rc = lugri_handshake_log_new(&s->hlog, s->ctx, s->sec != NULL, &s->svc->stats.conn,
                                       &s->log, err, errlen)) != LUGRE_OK ||
         (rc = lugri_handshake_log_watch(s->hlog, s->router, "ROUTER", err, errlen)) != LUGRE_OK ||
-        (rc = lugri_handshake_log_watch(s->hlog, s->pub, "PUB", err, errlen)) != LUGRE_OK) {
-        lugre_server_destroy(&s);
+        (rc = lugri_handshake_log_watch(s->hlog, s->pub, "PUB", err, errlen)) != LUGRE_OK)
         return rc;
-    }
     s_flood_options(s->router, c);
     s_flood_options(s->pub, c);
     int linger = LINGER_MS, hwm = (int)c->pub_hwm;
@@ -336,25 +335,54 @@ int lugre_server_new(lugre_server **out, const lugre_server_config *c, void *zmq
     zmq_setsockopt(s->pub, ZMQ_LINGER, &linger, sizeof linger);
     zmq_setsockopt(s->router, ZMQ_MAXMSGSIZE, &maxmsg, sizeof maxmsg);
     zmq_setsockopt(s->pub, ZMQ_SNDHWM, &hwm, sizeof hwm);
+    return LUGRE_OK;
+}
+
+/* The sockets bound to their endpoints (and the extra ones), the endpoints as bound kept. */
+static int s_bind(lugre_server *s, const lugre_server_config *c, char *err, size_t errlen)
+{
     if (zmq_bind(s->router, c->rpc_endpoint) != 0)
-        return s_fail(s, LUGRE_EIO, err, errlen, "bind", c->rpc_endpoint);
+        return s_zmq_fail(err, errlen, "bind", c->rpc_endpoint);
     if (zmq_bind(s->pub, c->pub_endpoint) != 0)
-        return s_fail(s, LUGRE_EIO, err, errlen, "bind", c->pub_endpoint);
+        return s_zmq_fail(err, errlen, "bind", c->pub_endpoint);
     s_endpoint(s->router, s->rpc_ep, sizeof s->rpc_ep, c->rpc_endpoint);
     s_endpoint(s->pub, s->pub_ep, sizeof s->pub_ep, c->pub_endpoint);
     /* after s_endpoint: ZMQ_LAST_ENDPOINT would name these */
     if (c->pub_extra_endpoint[0]) {
         if (zmq_bind(s->pub, c->pub_extra_endpoint) != 0)
-            return s_fail(s, LUGRE_EIO, err, errlen, "bind", c->pub_extra_endpoint);
+            return s_zmq_fail(err, errlen, "bind", c->pub_extra_endpoint);
         s_endpoint(s->pub, s->svc->pub_extra_endpoint, sizeof s->svc->pub_extra_endpoint,
                    c->pub_extra_endpoint);
     }
     if (c->rpc_extra_endpoint[0]) {
         if (zmq_bind(s->router, c->rpc_extra_endpoint) != 0)
-            return s_fail(s, LUGRE_EIO, err, errlen, "bind", c->rpc_extra_endpoint);
+            return s_zmq_fail(err, errlen, "bind", c->rpc_extra_endpoint);
         s_endpoint(s->router, s->rpc_extra_ep, sizeof s->rpc_extra_ep, c->rpc_extra_endpoint);
     }
     snprintf(s->svc->pub_endpoint, sizeof s->svc->pub_endpoint, "%s", s->pub_ep);
+    return LUGRE_OK;
+}
+
+int lugre_server_new(lugre_server **out, const lugre_server_config *c, void *zmq_ctx, char *err,
+                     size_t errlen)
+{
+    *out = NULL;
+    int rc = lugri_config_validate(c, err, errlen);
+    if (rc != LUGRE_OK)
+        return rc;
+    if (sodium_init() < 0) {
+        snprintf(err, errlen, "libsodium failed to initialise");
+        return LUGRE_EINTERNAL;
+    }
+    lugre_server *s = NULL;
+    if ((rc = s_alloc(&s, c, zmq_ctx, err, errlen)) != LUGRE_OK)
+        return rc;
+    if ((rc = s_service(s, c, err, errlen)) != LUGRE_OK ||
+        (rc = s_sockets(s, c, err, errlen)) != LUGRE_OK ||
+        (rc = s_bind(s, c, err, errlen)) != LUGRE_OK) {
+        lugre_server_destroy(&s);
+        return rc;
+    }
     LOG_INFO(&s->log, "lugred %s: requests on %s%s%s, stream on %s%s%s", LUGRI_SERVER_VERSION,
              s->rpc_ep, s->rpc_extra_ep[0] ? " and " : "", s->rpc_extra_ep, s->pub_ep,
              c->pub_extra_endpoint[0] ? " and " : "", s->svc->pub_extra_endpoint);

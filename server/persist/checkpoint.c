@@ -99,60 +99,73 @@ int lugri_checkpoint_encode(const lugri_session *s, uint8_t **out, size_t *len)
         return LUGRE_EINVAL;                                                                       \
     } while (0)
 
-int lugri_checkpoint_restore(const lugri_checkpoint_scope *sc, uint32_t id, const uint8_t *buf,
-                             size_t len, char *err, size_t errlen)
+/* The record and the snapshot inside it decoded and checked against each other and against
+ * what is loaded (id: the session the file is named for, 0 for any). */
+static int s_decode(const lugri_checkpoint_scope *sc, uint32_t id, const uint8_t *buf, size_t len,
+                    lugri_persist_record *r, lugre_sim_saved *sv, lugri_snapshot_meta *m, char *err,
+                    size_t errlen)
 {
-    const lugre_server_config *c = sc->cfg;
-    lugri_persist_record r;
-    if (lugri_persist_decode(buf, len, &r, err, errlen) != LUGRE_OK)
+    if (lugri_persist_decode(buf, len, r, err, errlen) != LUGRE_OK)
         return LUGRE_EINVAL;
-    if (id && r.id != id)
-        FAIL("the file of session %u holds session %u", id, r.id);
-    lugre_sim_saved sv;
-    lugri_snapshot_meta m;
-    if (lugri_snapshot_decode(r.snapshot, r.snapshot_len, &sv, &m, err, errlen) != LUGRE_OK)
+    if (id && r->id != id)
+        FAIL("the file of session %u holds session %u", id, r->id);
+    if (lugri_snapshot_decode(r->snapshot, r->snapshot_len, sv, m, err, errlen) != LUGRE_OK)
         return LUGRE_EINVAL;
-    if (m.source_id != r.id)
-        FAIL("the snapshot inside is of session %u, not %u", m.source_id, r.id);
-    if (r.dec_phase >= m.decimation)
-        FAIL("decimation phase %u of %u", r.dec_phase, m.decimation);
-    if (lugri_registry_get(sc->reg, r.id))
-        FAIL("session %u is already loaded", r.id);
-    if (strlen(r.owner) >= LUGRI_SESSION_OWNER_LEN)
-        FAIL("an owner key of %zu bytes", strlen(r.owner));
+    if (m->source_id != r->id)
+        FAIL("the snapshot inside is of session %u, not %u", m->source_id, r->id);
+    if (r->dec_phase >= m->decimation)
+        FAIL("decimation phase %u of %u", r->dec_phase, m->decimation);
+    if (lugri_registry_get(sc->reg, r->id))
+        FAIL("session %u is already loaded", r->id);
+    if (strlen(r->owner) >= LUGRI_SESSION_OWNER_LEN)
+        FAIL("an owner key of %zu bytes", strlen(r->owner));
     /* kept replies are sent as they are to a retry: each must answer its request */
-    if (r.has_last && !lugri_codec_reply_names(r.last_reply, r.last_len, r.last_request_id))
+    if (r->has_last && !lugri_codec_reply_names(r->last_reply, r->last_len, r->last_request_id))
         FAIL("the reply kept for a retry is not a Reply to request %llu",
-             (unsigned long long)r.last_request_id);
-    if (r.has_made && !lugri_codec_reply_names(r.made_reply, r.made_len, r.made_key.request_id))
+             (unsigned long long)r->last_request_id);
+    if (r->has_made && !lugri_codec_reply_names(r->made_reply, r->made_len, r->made_key.request_id))
         FAIL("the Create reply kept is not a Reply to request %llu",
-             (unsigned long long)r.made_key.request_id);
-    /* this daemon's limits may have changed since: hold the session to them */
-    lugri_session_opts so = {
-        .label = m.label,
-        .preset = m.preset,
-        .mode = m.mode ? LUGRI_SESSION_REALTIME : LUGRI_SESSION_LOCKSTEP,
-        .rt_factor = m.rt_factor,
-        .shared = (int)m.shared,
-        .idle_timeout_s = m.idle_timeout_s,
-        .stream_enabled = (int)m.stream_enabled,
-        .decimation = m.decimation,
-        .batch = m.batch < c->max_samples_per_batch ? m.batch : c->max_samples_per_batch,
+             (unsigned long long)r->made_key.request_id);
+    return LUGRE_OK;
+}
+
+/* The session's options from its snapshot, held to this daemon's limits (they may have changed
+ * since). */
+static void s_opts(const lugre_server_config *c, const lugri_snapshot_meta *m, lugre_sim_saved *sv,
+                   lugri_session_opts *so)
+{
+    *so = (lugri_session_opts){
+        .label = m->label,
+        .preset = m->preset,
+        .mode = m->mode ? LUGRI_SESSION_REALTIME : LUGRI_SESSION_LOCKSTEP,
+        .rt_factor = m->rt_factor,
+        .shared = (int)m->shared,
+        .idle_timeout_s = m->idle_timeout_s,
+        .stream_enabled = (int)m->stream_enabled,
+        .decimation = m->decimation,
+        .batch = m->batch < c->max_samples_per_batch ? m->batch : c->max_samples_per_batch,
         .ring_capacity =
-            m.ring_capacity < c->max_ring_capacity ? m.ring_capacity : c->max_ring_capacity};
-    if (so.stream_enabled && so.ring_capacity < so.batch)
-        so.ring_capacity = so.batch;
-    if (sv.opts.max_internal_steps > (long)c->max_internal_steps)
-        sv.opts.max_internal_steps = (long)c->max_internal_steps;
-    /* a budget smaller than what the state dir holds: the session stays on disk, unloaded */
-    uint64_t cost = lugri_session_cost(&so);
+            m->ring_capacity < c->max_ring_capacity ? m->ring_capacity : c->max_ring_capacity};
+    if (so->stream_enabled && so->ring_capacity < so->batch)
+        so->ring_capacity = so->batch;
+    if (sv->opts.max_internal_steps > (long)c->max_internal_steps)
+        sv->opts.max_internal_steps = (long)c->max_internal_steps;
+}
+
+/* The session made from the saved simulator, its memory held in the budget (a budget smaller
+ * than what the state dir holds: the session stays on disk, unloaded). */
+static int s_make(const lugri_checkpoint_scope *sc, const lugri_persist_record *r,
+                  const lugre_sim_saved *sv, const lugri_session_opts *so, lugri_session **out,
+                  char *err, size_t errlen)
+{
+    uint64_t cost = lugri_session_cost(so);
     lugri_budget_acct *acct = NULL;
-    int rc = lugri_budget_reserve(sc->budget, r.client, cost, "the session", &acct, err, errlen);
+    int rc = lugri_budget_reserve(sc->budget, r->client, cost, "the session", &acct, err, errlen);
     if (rc != LUGRE_OK)
         return rc;
     lugre_sim *sim = NULL;
     char serr[256];
-    rc = lugri_session_make_sim(&sim, &sv.model, &sv.opts, &sv, serr, sizeof serr);
+    rc = lugri_session_make_sim(&sim, &sv->model, &sv->opts, sv, serr, sizeof serr);
     if (rc != LUGRE_OK)
         lugri_budget_release(sc->budget, &acct, cost);
     if (rc == LUGRE_ENOMEM)
@@ -163,39 +176,63 @@ int lugri_checkpoint_restore(const lugri_checkpoint_scope *sc, uint32_t id, cons
         LOG_WARN(sc->log,
                  "session %u: checkpoint restored not bit for bit: %s; it continues from its "
                  "checkpoint (docs/state.md)",
-                 r.id, lugre_inexact_text(lugre_sim_inexact(sim)));
-    lugri_session *s = NULL;
-    rc = lugri_session_new(&s, r.id, &sim, &so, r.created_ms, err, errlen);
+                 r->id, lugre_inexact_text(lugre_sim_inexact(sim)));
+    rc = lugri_session_new(out, r->id, &sim, so, r->created_ms, err, errlen);
     if (rc != LUGRE_OK) {
         lugri_budget_release(sc->budget, &acct, cost);
         lugre_sim_destroy(&sim);
         return rc == LUGRE_EINVAL ? LUGRE_EINVAL : rc;
     }
-    lugri_session_hold(s, sc->budget, &acct, cost);
+    lugri_session_hold(*out, sc->budget, &acct, cost);
+    return LUGRE_OK;
+}
+
+/* The session as its file left it (marks, counters, kept replies) in the registry, running
+ * again when it was; on failure it is destroyed. */
+static int s_register(const lugri_checkpoint_scope *sc, const lugri_persist_record *r,
+                      uint64_t steps, lugri_session *s, char *err, size_t errlen)
+{
     lugri_session_marks *mk = lugri_session_marks_of(s);
     mk->saved = 1;
     mk->on_disk = 1; /* it was read from its file */
     mk->disk_step = lugre_sim_step_index(lugri_session_sim(s));
     /* a restart counts as a use: clients get to reconnect */
-    if (lugri_session_from_record(s, &r, m.steps, lugri_wall_ms()) != LUGRE_OK) {
+    if (lugri_session_from_record(s, r, steps, lugri_wall_ms()) != LUGRE_OK) {
         lugri_session_destroy(&s);
         return LUGRE_ENOMEM;
     }
-    rc = lugri_registry_add(sc->reg, s, r.client, err, errlen);
+    int rc = lugri_registry_add(sc->reg, s, r->client, err, errlen);
     if (rc != LUGRE_OK) {
         lugri_session_destroy(&s);
         return rc == LUGRE_EINVAL ? LUGRE_EINTERNAL : rc;
     }
     /* DIR/retry (loaded first) may predate this file: a retry of the Create is answered */
-    if (r.has_made && sc->retry)
-        (void)lugri_retry_cache_offer(sc->retry, &r.made_key, r.made_hash, r.made_reply,
-                                      r.made_len);
+    if (r->has_made && sc->retry)
+        (void)lugri_retry_cache_offer(sc->retry, &r->made_key, r->made_hash, r->made_reply,
+                                      r->made_len);
     uint64_t step = lugre_sim_step_index(lugri_session_sim(s));
-    if (r.run == LUGRI_RUN_UNTIL && r.run_target > step)
-        lugri_registry_set_running(sc->reg, s, LUGRI_RUN_UNTIL, r.run_target);
-    else if (r.run == LUGRI_RUN_REALTIME && r.run_target > step)
-        lugri_registry_set_running(sc->reg, s, LUGRI_RUN_REALTIME, r.run_target);
+    if (r->run == LUGRI_RUN_UNTIL && r->run_target > step)
+        lugri_registry_set_running(sc->reg, s, LUGRI_RUN_UNTIL, r->run_target);
+    else if (r->run == LUGRI_RUN_REALTIME && r->run_target > step)
+        lugri_registry_set_running(sc->reg, s, LUGRI_RUN_REALTIME, r->run_target);
     return LUGRE_OK;
+}
+
+int lugri_checkpoint_restore(const lugri_checkpoint_scope *sc, uint32_t id, const uint8_t *buf,
+                             size_t len, char *err, size_t errlen)
+{
+    lugri_persist_record r;
+    lugre_sim_saved sv;
+    lugri_snapshot_meta m;
+    int rc = s_decode(sc, id, buf, len, &r, &sv, &m, err, errlen);
+    if (rc != LUGRE_OK)
+        return rc;
+    lugri_session_opts so;
+    s_opts(sc->cfg, &m, &sv, &so);
+    lugri_session *s = NULL;
+    if ((rc = s_make(sc, &r, &sv, &so, &s, err, errlen)) != LUGRE_OK)
+        return rc;
+    return s_register(sc, &r, m.steps, s, err, errlen);
 }
 
 /* ---- open, load, close ---------------------------------------------------------------- */
