@@ -17,6 +17,7 @@
 #include <string.h>
 
 #include "lugre/client.h"
+#include "support/client.h"
 #include "support/proc.h"
 
 static const char *s_lugred;
@@ -101,19 +102,10 @@ static void test_exactly_once_under_drops(void **state)
         assert_int_equal(w[i].rc, LUGRE_OK);
         retries += w[i].k.retries;
     }
-    lugre_client_opts o;
-    lugre_client_opts_default(&o);
-    o.timeout_ms = 150;
-    o.retries = 40;
-    lugre_client *c = NULL;
-    assert_int_equal(lugre_client_new(&c, d.rpc, &o), LUGRE_OK);
+    lugre_client *c = client_patient(d.rpc);
     for (int i = 0; i < F_WORKERS; i++)
-        for (int j = 0; j < F_SESSIONS; j++) {
-            lugre_session_detail det;
-            assert_int_equal(lugre_client_get(c, w[i].sid[j], &det), LUGRE_OK);
-            assert_int_equal(det.info.step_index, w[i].asked[j]);
-            assert_int_equal(det.counters.steps, w[i].asked[j]); /* none applied twice */
-        }
+        for (int j = 0; j < F_SESSIONS; j++)
+            client_assert_steps(c, w[i].sid[j], w[i].asked[j]);
     lugre_client_destroy(&c);
     print_message("%llu retries over %d batches; every session exactly at the steps asked\n",
                   (unsigned long long)retries, F_WORKERS * F_BATCHES);

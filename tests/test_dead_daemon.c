@@ -32,6 +32,7 @@
 #include <cmocka.h>
 
 #include "lugre/client.h"
+#include "support/client.h"
 #include "support/clock.h"
 #include "support/fs.h"
 #include "support/proc.h"
@@ -69,33 +70,10 @@ static double s_kill(proc_daemon *d)
     return t;
 }
 
-static lugre_client *s_client(const char *ep)
-{
-    lugre_client *c = NULL;
-    assert_int_equal(lugre_client_new(&c, ep, NULL), LUGRE_OK);
-    lugre_hello_info h;
-    assert_int_equal(lugre_client_hello(c, &h), LUGRE_OK);
-    return c;
-}
-
-static int s_file_has(const char *path, const char *needle, double timeout_s)
-{
-    double end = now_s() + timeout_s;
-    do {
-        char *s = (char *)fs_read_file(path, NULL);
-        int found = s && strstr(s, needle);
-        free(s);
-        if (found)
-            return 1;
-        sleep_s(0.02);
-    } while (now_s() < end);
-    return 0;
-}
-
 /* Waits until some session of the daemon has taken more than `steps` steps. */
 static void s_wait_stepping(const char *ep, uint64_t steps)
 {
-    lugre_client *c = s_client(ep);
+    lugre_client *c = client_ready(ep);
     double end = now_s() + S_DEADLINE_S;
     int ok = 0;
     while (!ok && now_s() < end) {
@@ -154,7 +132,7 @@ static void library_call_says_stopped_answering(void **state)
     (void)state;
     proc_daemon d;
     s_start(&d);
-    lugre_client *c = s_client(d.rpc);
+    lugre_client *c = client_ready(d.rpc);
     lugre_session_info info;
     lugre_create_opts co;
     lugre_create_opts_init(&co);
@@ -218,7 +196,7 @@ static void sweep_notices(void **state)
 /* A real-time session stepping on its own (fast), for the monitors to follow. */
 static uint32_t s_running_session(const char *ep)
 {
-    lugre_client *c = s_client(ep);
+    lugre_client *c = client_ready(ep);
     lugre_create_opts co;
     lugre_create_opts_init(&co);
     co.mode = LUGRE_MODE_REALTIME;
@@ -243,12 +221,12 @@ static void monitor_no_tty_exits(void **state)
     char *argv[] = {LUGRE_PATH, "--server", d.rpc, "monitor", "--no-tty", NULL};
     pid_t pid = proc_spawn_files(argv, out, err);
     assert_true(pid > 0);
-    assert_true(s_file_has(out, "monitor ", S_DEADLINE_S)); /* its first status line */
+    assert_true(fs_wait_for(out, 0, "monitor ", S_DEADLINE_S)); /* its first status line */
     double t_kill = s_kill(&d);
     int st = proc_wait(pid, S_DEADLINE_S);
     double took = now_s() - t_kill;
     s_words(words, sizeof words, d.rpc);
-    assert_true(s_file_has(err, words, 0));
+    assert_true(fs_wait_for(err, 0, words, 0));
     assert_int_equal(st, 1);
     print_message("detection: lugre monitor --no-tty exited %.2f s after the kill\n", took);
 }
@@ -295,7 +273,7 @@ static void monitor_tty_shows_and_picks_up(void **state)
 
 static uint32_t s_sessions(const char *ep)
 {
-    lugre_client *c = s_client(ep);
+    lugre_client *c = client_ready(ep);
     lugre_session_info *v = NULL;
     size_t n = 0;
     assert_int_equal(lugre_client_list(c, &v, &n), LUGRE_OK);
@@ -380,7 +358,7 @@ static void monitor_late_start_loses_nothing(void **state)
     (void)state;
     proc_daemon d;
     s_start(&d);
-    lugre_client *c = s_client(d.rpc);
+    lugre_client *c = client_ready(d.rpc);
     lugre_create_opts co;
     lugre_create_opts_init(&co);
     co.stream = 1;

@@ -35,6 +35,7 @@
 #include <unistd.h>
 
 #include "lugre/client.h"
+#include "support/client.h"
 #include "support/clock.h"
 #include "support/fs.h"
 #include "support/proc.h"
@@ -138,19 +139,11 @@ static void test_exactly_once_under_drops(void **state)
         requests += w[i].k.requests;
     }
     /* the daemon's own count, with a client that sees no drops only by retrying */
-    lugre_client_opts o;
-    lugre_client_opts_default(&o);
-    o.timeout_ms = 150;
-    o.retries = 40;
-    lugre_client *c = NULL;
-    assert_int_equal(lugre_client_new(&c, d.rpc, &o), LUGRE_OK);
+    lugre_client *c = client_patient(d.rpc);
     uint64_t total = 0;
     for (int i = 0; i < DROP_WORKERS; i++)
         for (int j = 0; j < DROP_SESSIONS; j++) {
-            lugre_session_detail det;
-            assert_int_equal(lugre_client_get(c, w[i].sid[j], &det), LUGRE_OK);
-            assert_int_equal(det.info.step_index, w[i].asked[j]);
-            assert_int_equal(det.counters.steps, w[i].asked[j]); /* none applied twice */
+            client_assert_steps(c, w[i].sid[j], w[i].asked[j]);
             total += w[i].asked[j];
         }
     /* no spare session from a retried Create, none created twice */

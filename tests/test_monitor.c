@@ -37,6 +37,7 @@
 #include "lugre/client.h"
 #include "support/proc.h"
 #include "support/pty.h"
+#include "support/client.h"
 #include "support/clock.h"
 #include "support/fs.h"
 #include "trace_csv.h"
@@ -60,21 +61,6 @@ static char s_dir[64];       /* scratch directory of this run */
 static void s_path(char *out, size_t len, const char *name)
 {
     snprintf(out, len, "%s/%s", s_dir, name);
-}
-
-/* Waits until the file contains needle. */
-static int s_wait_for(const char *path, const char *needle, double timeout_s)
-{
-    double end = now_s() + timeout_s;
-    while (now_s() < end) {
-        char *s = (char *)fs_read_file(path, NULL);
-        int found = s && strstr(s, needle);
-        free(s);
-        if (found)
-            return 1;
-        sleep_s(0.02);
-    }
-    return 0;
 }
 
 /* A number member of a flat JSON object ("key":123), or -1. */
@@ -159,15 +145,6 @@ static int s_teardown(void **state)
     return rc;
 }
 
-static lugre_client *s_client(const char *ep)
-{
-    lugre_client *c = NULL;
-    assert_int_equal(lugre_client_new(&c, ep, NULL), LUGRE_OK);
-    lugre_hello_info h;
-    assert_int_equal(lugre_client_hello(c, &h), LUGRE_OK);
-    return c;
-}
-
 static uint32_t s_create(lugre_client *c, lugre_mode mode, double rt, uint32_t batch, uint32_t ring)
 {
     lugre_create_opts co;
@@ -202,7 +179,7 @@ static pid_t s_monitor(const char *ep, uint32_t id, const char *tag, const char 
                     "--summary", sum,        NULL};
     pid_t pid = proc_spawn_files(argv, out, err);
     assert_true(pid > 0);
-    assert_true(s_wait_for(err, "following session", 30));
+    assert_true(fs_wait_for(err, 0, "following session", 30));
     return pid;
 }
 
@@ -222,7 +199,7 @@ static void s_row(FILE *f, const lugre_step_result *r)
 static void recording_equals_lockstep_trace(void **state)
 {
     (void)state;
-    lugre_client *c = s_client(s_lugred.rpc);
+    lugre_client *c = client_ready(s_lugred.rpc);
     uint32_t id = s_create(c, LUGRE_MODE_LOCKSTEP, 0, 0, 0);
     char ref[128];
     s_path(ref, sizeof ref, "stepper.csv");
@@ -267,7 +244,7 @@ static void recording_equals_lockstep_trace(void **state)
 static void recording_equals_realtime_ring(void **state)
 {
     (void)state;
-    lugre_client *c = s_client(s_lugred.rpc);
+    lugre_client *c = client_ready(s_lugred.rpc);
     uint32_t id = s_create(c, LUGRE_MODE_REALTIME, 10, 16, 0);
     pid_t mon = s_monitor(s_lugred.rpc, id, "realtime", S_LONG_IDLE);
     sleep_s(1.5);
@@ -333,7 +310,7 @@ static void recording_equals_dwell_trace(void **state)
         "--until-idle", S_LONG_IDLE, "--list-every", "0.1",     "--summary", sum,        NULL};
     pid_t mon = proc_spawn_files(mon_argv, out, err);
     assert_true(mon > 0);
-    assert_true(s_wait_for(out, "monitor", 30)); /* it is up and listing */
+    assert_true(fs_wait_for(out, 0, "monitor", 30)); /* it is up and listing */
     proc_result r;
     char *dw[] = {LUGRE_DWELL_PATH, "--server", s_lugred.rpc, "--stations", "1:1,0.5:1",
                   "--csv",          ref,        "--keep",     "--json",     NULL};
@@ -371,7 +348,7 @@ static void recording_equals_dwell_trace(void **state)
     free(mine);
     free(all);
     free(want);
-    lugre_client *c = s_client(s_lugred.rpc);
+    lugre_client *c = client_ready(s_lugred.rpc);
     lugre_client_destroy_session(c, (uint32_t)sid);
     lugre_client_destroy(&c);
 #endif
@@ -385,7 +362,7 @@ static void recording_equals_dwell_trace(void **state)
 static void lost_samples_reported(void **state)
 {
     (void)state;
-    lugre_client *c = s_client(s_lossy.rpc);
+    lugre_client *c = client_ready(s_lossy.rpc);
     uint32_t id = s_create(c, LUGRE_MODE_LOCKSTEP, 0, 1, S_RING);
     pid_t mon = s_monitor(s_lossy.rpc, id, "lost", S_LONG_IDLE);
     lugre_step_result r = {0};
@@ -483,7 +460,7 @@ static void lost_samples_reported(void **state)
     assert_true(last_missing < total - S_RING);
     free(js);
     free(got);
-    assert_true(s_wait_for(err, "no longer in the ring", 1));
+    assert_true(fs_wait_for(err, 0, "no longer in the ring", 1));
     lugre_client_destroy_session(c, id);
     lugre_client_destroy_session(c, ref);
     lugre_client_destroy(&c);
@@ -634,7 +611,7 @@ static void paper_quick_report(void **state)
 static void monitor_keys_on_a_terminal(void **state)
 {
     (void)state;
-    lugre_client *c = s_client(s_lugred.rpc);
+    lugre_client *c = client_ready(s_lugred.rpc);
     uint32_t id = s_create(c, LUGRE_MODE_LOCKSTEP, 0, 0, 0);
     char sid[16];
     snprintf(sid, sizeof sid, "%u", (unsigned)id);
@@ -665,7 +642,7 @@ static void monitor_keys_on_a_terminal(void **state)
 static void monitor_header_follows_reset(void **state)
 {
     (void)state;
-    lugre_client *c = s_client(s_lugred.rpc);
+    lugre_client *c = client_ready(s_lugred.rpc);
     uint32_t id = s_create(c, LUGRE_MODE_LOCKSTEP, 0, 0, 0);
     lugre_step_result r;
     memset(&r, 0, sizeof r);
@@ -678,10 +655,10 @@ static void monitor_header_follows_reset(void **state)
                     "--status-every", "0.1",      "--list-every", "0.1",     NULL};
     pid_t pid = proc_spawn_files(argv, out, err);
     assert_true(pid > 0);
-    assert_true(s_wait_for(out, "t 2.00 s", 30));
+    assert_true(fs_wait_for(out, 0, "t 2.00 s", 30));
     assert_int_equal(lugre_client_reset(c, id, NULL), LUGRE_OK);
     /* the status follows the Reset although no sample came since */
-    assert_true(s_wait_for(out, "t 0.00 s step 0, no sample since", 30));
+    assert_true(fs_wait_for(out, 0, "t 0.00 s step 0, no sample since", 30));
     kill(pid, SIGTERM);
     assert_int_equal(proc_wait(pid, 30), 0);
     lugre_client_destroy_session(c, id);

@@ -45,22 +45,6 @@ static long s_size(const char *path)
     return stat(path, &st) == 0 ? (long)st.st_size : 0;
 }
 
-/* Waits until the text after offset `from` of the file contains needle. */
-static int s_log_has(const char *path, long from, const char *needle, double timeout_s)
-{
-    double end = now_s() + timeout_s;
-    do {
-        size_t n = 0;
-        char *s = (char *)fs_read_file(path, &n);
-        int found = s && (long)n > from && strstr(s + from, needle);
-        free(s);
-        if (found)
-            return 1;
-        sleep_s(0.05);
-    } while (now_s() < end);
-    return 0;
-}
-
 static void s_start(proc_daemon *d, const char *state, const char *log)
 {
     const char *extra[] = {"--state-dir", state, "--checkpoint-interval", "0.1", NULL};
@@ -115,7 +99,7 @@ static void shutdown_tells_what_is_on_disk(void **state)
     long from = s_size(log);
     assert_int_equal(lugre_client_step(c, s1.id, 0, 100, NULL, &r), LUGRE_OK);
     /* a checkpoint pass after the steps: session 1 on disk at step 100 */
-    assert_true(s_log_has(log, from, "checkpoint: 1 sessions in", S_DEADLINE_S));
+    assert_true(fs_wait_for(log, from, "checkpoint: 1 sessions in", S_DEADLINE_S));
 
     int bound = s_readonly(mnt);
     assert_int_equal(lugre_client_create(c, &co, &s2), LUGRE_OK);
@@ -167,7 +151,7 @@ static void shutdown_tells_what_is_on_disk(void **state)
     lugre_client_destroy(&c);
     from = s_size(log);
     assert_int_equal(proc_daemon_stop(&d), 0); /* everything there is on disk */
-    assert_true(s_log_has(log, from, "state: 1 of 1 sessions saved in", 0));
+    assert_true(fs_wait_for(log, from, "state: 1 of 1 sessions saved in", 0));
     umount2(mnt, MNT_DETACH);
     rmdir(mnt);
     unlink(log);

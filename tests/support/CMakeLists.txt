@@ -1,10 +1,12 @@
 # lugre_test_support: what the tests and the benchmarks share instead of copying it, one concern
 # a file (include them as "support/NAME.h"):
 #   proc.c        programs as processes: run to completion, lugred on free ports until ready
-#   fs.c          temporary directories, rm -rf, a whole file, files counted, a line from a pipe
+#   fs.c          temporary directories, rm -rf, a whole file (or waited on for a text), files
+#                 counted, a line from a pipe
 #   clock.c       now_s and sleep_s: the monotonic clock in seconds
 #   approx.h      cmocka assertions on doubles (assert_close, assert_rel, assert_nan), EXPECT
 #   replies.h     cmocka checks on a Reply: reply_code, assert_ok, assert_error
+#   client.h      cmocka helpers on the client library: client_ready (new, first Hello)
 #   json_check.c  JSON read strictly (RFC 8259) through cJSON (Debian: libcjson-dev)
 #   fake_peer.c   a fake lugred (ROUTER on a thread) for the client library's tests
 #   netfault.c    real network faults in a namespace of the test's own (unshare, nftables)

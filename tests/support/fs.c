@@ -74,6 +74,21 @@ uint8_t *fs_read_file(const char *path, size_t *n)
     return b;
 }
 
+int fs_wait_for(const char *path, long from, const char *needle, double timeout_s)
+{
+    double end = now_s() + timeout_s;
+    do {
+        size_t n = 0;
+        char *s = (char *)fs_read_file(path, &n);
+        int found = s && (long)n > from && strstr(s + from, needle);
+        free(s);
+        if (found)
+            return 1;
+        sleep_s(0.02);
+    } while (now_s() < end);
+    return 0;
+}
+
 int fs_count_files(const char *dir, const char *suffix)
 {
     DIR *d = opendir(dir);

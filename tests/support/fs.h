@@ -1,5 +1,6 @@
 /* fs.h: files and directories for the tests and the benchmarks: temporary directories, rm -rf,
- * a whole file read into memory, files counted in a directory, a line read from a pipe. */
+ * a whole file read into memory or waited on for a text, files counted in a directory, a line
+ * read from a pipe. */
 #ifndef LUGRI_TEST_SUPPORT_FS_H
 #define LUGRI_TEST_SUPPORT_FS_H
 
@@ -17,6 +18,9 @@ uint8_t *fs_read_file(const char *path, size_t *n);
 /* The entries of dir whose names do not start with '.' and end with suffix (any when suffix is
  * NULL); 0 when dir cannot be opened. */
 int fs_count_files(const char *dir, const char *suffix);
+/* Waits (at most timeout_s, reading it again every 20 ms) until the text of the file after its
+ * first `from` bytes contains needle; 1 when it does, 0 on timeout. */
+int fs_wait_for(const char *path, long from, const char *needle, double timeout_s);
 /* A line from fd within timeout_s seconds, without its newline, NUL-terminated in buf; 0, or -1
  * on timeout, end of file or a line longer than len - 1. */
 int fs_read_line(int fd, char *buf, size_t len, double timeout_s);
