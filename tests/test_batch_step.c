@@ -229,12 +229,10 @@ static void test_resent_batch_replays(void **state)
     lugre__v1__reply__free_unpacked(r1, NULL);
     lugre__v1__reply__free_unpacked(r2, NULL);
     /* a Step retried with the batch's id and the item's expected step gets the item's reply */
-    Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
-    Lugre__V1__Step st = LUGRE__V1__STEP__INIT;
-    st.session_id = a, st.expected_step = 0, st.count = 3;
+    Lugre__V1__Request q;
+    Lugre__V1__Step st;
+    req_step(&q, &st, a, 0, 3);
     q.request_id = 777;
-    q.body_case = LUGRE__V1__REQUEST__BODY_STEP;
-    q.step = &st;
     Lugre__V1__Reply *r = rq(w, &q);
     assert_int_equal(reply_code(r), 0);
     assert_int_equal(r->step->step_index, 3);

@@ -364,11 +364,9 @@ static uint32_t s_create(world *w, const char *client, uint32_t ring)
 static Lugre__V1__Reply *do_step(world *w, const char *client, uint32_t sid, uint64_t expected,
                                  uint32_t count)
 {
-    Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
-    Lugre__V1__Step s = LUGRE__V1__STEP__INIT;
-    s.session_id = sid, s.expected_step = expected, s.count = count;
-    q.body_case = LUGRE__V1__REQUEST__BODY_STEP;
-    q.step = &s;
+    Lugre__V1__Request q;
+    Lugre__V1__Step s;
+    req_step(&q, &s, sid, expected, count);
     return rq(w, &q, client);
 }
 
@@ -388,11 +386,9 @@ static Lugre__V1__Reply *do_batch(world *w, const char *client, uint32_t sid, ui
 
 static Lugre__V1__Reply *do_ref(world *w, int body, uint32_t sid, const char *client)
 {
-    Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
-    Lugre__V1__SessionRef ref = LUGRE__V1__SESSION_REF__INIT;
-    ref.session_id = sid;
-    q.body_case = (Lugre__V1__Request__BodyCase)body;
-    q.get = &ref;
+    Lugre__V1__Request q;
+    Lugre__V1__SessionRef ref;
+    req_ref(&q, &ref, (Lugre__V1__Request__BodyCase)body, sid);
     return rq(w, &q, client);
 }
 

@@ -146,23 +146,19 @@ static uint32_t create(world *w, create_args a)
 
 static Lugre__V1__Reply *do_ref(world *w, int body, uint32_t sid)
 {
-    Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
-    Lugre__V1__SessionRef ref = LUGRE__V1__SESSION_REF__INIT;
-    ref.session_id = sid;
-    q.body_case = (Lugre__V1__Request__BodyCase)body;
-    q.get = &ref;
+    Lugre__V1__Request q;
+    Lugre__V1__SessionRef ref;
+    req_ref(&q, &ref, (Lugre__V1__Request__BodyCase)body, sid);
     return rq(w, &q);
 }
 
 static Lugre__V1__Reply *do_step(world *w, uint32_t sid, uint64_t rid, uint64_t expected,
                                  uint32_t count, uint8_t **raw, size_t *rawlen)
 {
-    Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
-    Lugre__V1__Step s = LUGRE__V1__STEP__INIT;
-    s.session_id = sid, s.expected_step = expected, s.count = count;
+    Lugre__V1__Request q;
+    Lugre__V1__Step s;
+    req_step(&q, &s, sid, expected, count);
     q.request_id = rid;
-    q.body_case = LUGRE__V1__REQUEST__BODY_STEP;
-    q.step = &s;
     return rq_as(w, &q, "t", raw, rawlen);
 }
 
@@ -566,11 +562,9 @@ static void test_retries_with_client_id(void **state)
     expect_as(w, &gq, 0, 91, 0, 6);
 
     /* Destroy retried: the second attempt gets the first's OK, not NOT_FOUND */
-    Lugre__V1__Request dq = LUGRE__V1__REQUEST__INIT;
-    Lugre__V1__SessionRef dref = LUGRE__V1__SESSION_REF__INIT;
-    dref.session_id = other;
-    dq.body_case = LUGRE__V1__REQUEST__BODY_DESTROY;
-    dq.destroy = &dref;
+    Lugre__V1__Request dq;
+    Lugre__V1__SessionRef dref;
+    req_ref(&dq, &dref, LUGRE__V1__REQUEST__BODY_DESTROY, other);
     for (int attempt = 0; attempt < 2; attempt++) {
         r1 = send_as(w, &dq, B, 3, NULL, NULL);
         assert_ok(r1);

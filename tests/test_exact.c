@@ -102,12 +102,9 @@ static uint64_t s_index(world *w, uint32_t id)
 static void s_step_to(world *w, uint32_t id, uint64_t to, uint32_t chunk)
 {
     for (uint64_t at = s_index(w, id); at < to; at = s_index(w, id)) {
-        Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
-        Lugre__V1__Step s = LUGRE__V1__STEP__INIT;
-        s.session_id = id, s.expected_step = at;
-        s.count = to - at < chunk ? (uint32_t)(to - at) : chunk;
-        q.body_case = LUGRE__V1__REQUEST__BODY_STEP;
-        q.step = &s;
+        Lugre__V1__Request q;
+        Lugre__V1__Step s;
+        req_step(&q, &s, id, at, to - at < chunk ? (uint32_t)(to - at) : chunk);
         lugre__v1__reply__free_unpacked(s_rq(w, &q), NULL);
     }
 }
@@ -139,11 +136,9 @@ static void s_configure(world *w, uint32_t id, const char *name, double value)
 /* The snapshot blob (malloc'd) in *len bytes. */
 static uint8_t *s_snapshot(world *w, uint32_t id, size_t *len)
 {
-    Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
-    Lugre__V1__SessionRef ref = LUGRE__V1__SESSION_REF__INIT;
-    ref.session_id = id;
-    q.body_case = LUGRE__V1__REQUEST__BODY_SNAPSHOT;
-    q.snapshot = &ref;
+    Lugre__V1__Request q;
+    Lugre__V1__SessionRef ref;
+    req_ref(&q, &ref, LUGRE__V1__REQUEST__BODY_SNAPSHOT, id);
     Lugre__V1__Reply *r = s_rq(w, &q);
     *len = r->snapshot->snapshot.len;
     uint8_t *b = malloc(*len);

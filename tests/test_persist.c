@@ -124,12 +124,10 @@ static uint32_t s_create(world *w, int stream, int realtime)
 /* A Step; returns the raw reply's step index, or -1 - error code. */
 static long long s_step(world *w, uint32_t sid, uint64_t rid, uint64_t expected, uint32_t count)
 {
-    Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
-    Lugre__V1__Step s = LUGRE__V1__STEP__INIT;
-    s.session_id = sid, s.expected_step = expected, s.count = count;
+    Lugre__V1__Request q;
+    Lugre__V1__Step s;
+    req_step(&q, &s, sid, expected, count);
     q.request_id = rid;
-    q.body_case = LUGRE__V1__REQUEST__BODY_STEP;
-    q.step = &s;
     Lugre__V1__Reply *r = s_rq(w, &q);
     long long v = reply_code(r) ? -1 - reply_code(r) : (long long)r->step->step_index;
     lugre__v1__reply__free_unpacked(r, NULL);
@@ -138,11 +136,9 @@ static long long s_step(world *w, uint32_t sid, uint64_t rid, uint64_t expected,
 
 static void s_destroy_session(world *w, uint32_t sid)
 {
-    Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
-    Lugre__V1__SessionRef ref = LUGRE__V1__SESSION_REF__INIT;
-    ref.session_id = sid;
-    q.body_case = LUGRE__V1__REQUEST__BODY_DESTROY;
-    q.destroy = &ref;
+    Lugre__V1__Request q;
+    Lugre__V1__SessionRef ref;
+    req_ref(&q, &ref, LUGRE__V1__REQUEST__BODY_DESTROY, sid);
     Lugre__V1__Reply *r = s_rq(w, &q);
     assert_int_equal(reply_code(r), 0);
     lugre__v1__reply__free_unpacked(r, NULL);
@@ -619,11 +615,9 @@ static void test_retry_cache_survives_restart(void **state)
     free(create);
 
     /* Step: applied once, its reply lost, retried after a restart */
-    Lugre__V1__Request sq = LUGRE__V1__REQUEST__INIT;
-    Lugre__V1__Step st = LUGRE__V1__STEP__INIT;
-    st.session_id = id, st.expected_step = 0, st.count = 5;
-    sq.body_case = LUGRE__V1__REQUEST__BODY_STEP;
-    sq.step = &st;
+    Lugre__V1__Request sq;
+    Lugre__V1__Step st;
+    req_step(&sq, &st, id, 0, 5);
     size_t slen;
     uint8_t *step = s_pack(&sq, cid, 8, &slen);
     first = s_send(&w, step, slen, &n1);
@@ -638,11 +632,9 @@ static void test_retry_cache_survives_restart(void **state)
     free(step);
 
     /* Destroy: the retry after a restart is OK again, not NOT_FOUND */
-    Lugre__V1__Request dq = LUGRE__V1__REQUEST__INIT;
-    Lugre__V1__SessionRef ref = LUGRE__V1__SESSION_REF__INIT;
-    ref.session_id = id;
-    dq.body_case = LUGRE__V1__REQUEST__BODY_DESTROY;
-    dq.destroy = &ref;
+    Lugre__V1__Request dq;
+    Lugre__V1__SessionRef ref;
+    req_ref(&dq, &ref, LUGRE__V1__REQUEST__BODY_DESTROY, id);
     size_t dlen;
     uint8_t *destroy = s_pack(&dq, cid, 9, &dlen);
     first = s_send(&w, destroy, dlen, &n1);
@@ -771,11 +763,9 @@ static void test_create_retry_after_kill_before_retry_file(void **state)
     free(first);
 
     /* a fork of it by the same client: the same, across a second kill */
-    Lugre__V1__Request sq = LUGRE__V1__REQUEST__INIT;
-    Lugre__V1__SessionRef ref = LUGRE__V1__SESSION_REF__INIT;
-    ref.session_id = id;
-    sq.body_case = LUGRE__V1__REQUEST__BODY_SNAPSHOT;
-    sq.snapshot = &ref;
+    Lugre__V1__Request sq;
+    Lugre__V1__SessionRef ref;
+    req_ref(&sq, &ref, LUGRE__V1__REQUEST__BODY_SNAPSHOT, id);
     Lugre__V1__Reply *sr = s_rq(&k, &sq);
     assert_int_equal(reply_code(sr), 0);
     Lugre__V1__Request fq = LUGRE__V1__REQUEST__INIT;

@@ -148,11 +148,9 @@ static uint32_t s_create_rt(world *w, double dt, double factor)
 
 static Lugre__V1__Reply *s_get(world *w, uint32_t sid)
 {
-    Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
-    Lugre__V1__SessionRef ref = LUGRE__V1__SESSION_REF__INIT;
-    ref.session_id = sid;
-    q.body_case = LUGRE__V1__REQUEST__BODY_GET;
-    q.get = &ref;
+    Lugre__V1__Request q;
+    Lugre__V1__SessionRef ref;
+    req_ref(&q, &ref, LUGRE__V1__REQUEST__BODY_GET, sid);
     return rq(w, &q);
 }
 
@@ -176,11 +174,9 @@ static void test_scheduled_at_next_deadline(void **state)
     lugri_service_set_running(w->svc, s, LUGRI_RUN_REALTIME, UINT64_MAX);
     assert_true(lugri_service_next_deadline_ns(w->svc) >= due);
     /* Destroy takes it out of the heap */
-    Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
-    Lugre__V1__SessionRef ref = LUGRE__V1__SESSION_REF__INIT;
-    ref.session_id = id;
-    q.body_case = LUGRE__V1__REQUEST__BODY_DESTROY;
-    q.destroy = &ref;
+    Lugre__V1__Request q;
+    Lugre__V1__SessionRef ref;
+    req_ref(&q, &ref, LUGRE__V1__REQUEST__BODY_DESTROY, id);
     lugre__v1__reply__free_unpacked(rq(w, &q), NULL);
     assert_true(lugri_service_next_deadline_ns(w->svc) == -1);
 }

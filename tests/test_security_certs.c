@@ -702,11 +702,9 @@ static void test_roles_and_owners(void **state)
     /* without CURVE there are no owners: a plain controller may use any session */
     assert_int_equal(ask(w, &plain, LUGRE__V1__REQUEST__BODY_SET_INPUTS, mine), 0);
     /* refused requests do not count as use */
-    Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
-    Lugre__V1__SessionRef ref = LUGRE__V1__SESSION_REF__INIT;
-    ref.session_id = mine;
-    q.body_case = LUGRE__V1__REQUEST__BODY_GET;
-    q.get = &ref;
+    Lugre__V1__Request q;
+    Lugre__V1__SessionRef ref;
+    req_ref(&q, &ref, LUGRE__V1__REQUEST__BODY_GET, mine);
     Lugre__V1__Reply *r = rq(w, &a, &q);
     uint64_t before = r->get->counters->requests;
     lugre__v1__reply__free_unpacked(r, NULL);

@@ -20,6 +20,26 @@ int req_service_new(lugri_service **svc, const lugre_server_config *c, lugri_log
     return rc;
 }
 
+void req_step(Lugre__V1__Request *q, Lugre__V1__Step *s, uint32_t sid, uint64_t expected,
+              uint32_t count)
+{
+    *s = (Lugre__V1__Step)LUGRE__V1__STEP__INIT;
+    s->session_id = sid, s->expected_step = expected, s->count = count;
+    *q = (Lugre__V1__Request)LUGRE__V1__REQUEST__INIT;
+    q->body_case = LUGRE__V1__REQUEST__BODY_STEP;
+    q->step = s;
+}
+
+void req_ref(Lugre__V1__Request *q, Lugre__V1__SessionRef *ref, Lugre__V1__Request__BodyCase body,
+             uint32_t sid)
+{
+    *ref = (Lugre__V1__SessionRef)LUGRE__V1__SESSION_REF__INIT;
+    ref->session_id = sid;
+    *q = (Lugre__V1__Request)LUGRE__V1__REQUEST__INIT;
+    q->body_case = body;
+    q->get = ref; /* the bodies are one union: every SessionRef one is this pointer */
+}
+
 static Lugre__V1__Reply *s_unpack(uint8_t *out, size_t n, uint8_t **raw, size_t *rawlen)
 {
     Lugre__V1__Reply *r = lugre__v1__reply__unpack(NULL, n, out);

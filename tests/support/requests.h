@@ -15,6 +15,14 @@ void req_config(lugre_server_config *c);
  * stderr). */
 int req_service_new(lugri_service **svc, const lugre_server_config *c, lugri_log *log);
 
+/* *q a Step of session sid: count steps from expected (request id 0); its body in *s. */
+void req_step(Lugre__V1__Request *q, Lugre__V1__Step *s, uint32_t sid, uint64_t expected,
+              uint32_t count);
+/* *q a request whose body is a SessionRef (Get, Destroy, Snapshot, ...: body says which) of
+ * session sid (request id 0); the ref in *ref. */
+void req_ref(Lugre__V1__Request *q, Lugre__V1__SessionRef *ref, Lugre__V1__Request__BodyCase body,
+             uint32_t sid);
+
 /* in[0..len) dispatched as client; the Reply unpacked (the caller frees it with
  * lugre__v1__reply__free_unpacked), or NULL when dispatch or unpacking fails. The reply's
  * bytes stay in *raw, *rawlen (malloc'd, the caller's) when raw is not NULL. */
