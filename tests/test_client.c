@@ -134,147 +134,165 @@ static void s_do_step(peer_state *st, const Lugre__V1__Request *req, Lugre__V1__
     s_fill_step(st, rep);
 }
 
-static fake_action s_handle(void *arg, const Lugre__V1__Request *req, Lugre__V1__Reply *rep,
-                            fake_raw *raw)
+static void s_do_hello(peer_state *st, Lugre__V1__Reply *rep)
 {
-    peer_state *st = arg;
-    pthread_mutex_lock(&st->mu);
-    int delay_ms = st->delay_ms;
-    pthread_mutex_unlock(&st->mu);
-    if (delay_ms > 0)
-        sleep_s(delay_ms / 1000.0);
-    pthread_mutex_lock(&st->mu);
-    s_record(st, req);
-    fake_action a = FAKE_REPLY;
-    if (st->err_code) {
-        lugre__v1__error__init(&st->error);
-        st->error.code = (Lugre__V1__ErrorCode)st->err_code;
-        st->error.message = st->err_msg;
-        st->error.field = st->err_field;
-        st->error.current_step = st->err_step;
-        rep->error = &st->error;
-        goto out;
+    lugre__v1__hello_reply__init(&st->hello);
+    lugre__v1__limits__init(&st->limits);
+    st->limits.max_steps_per_request = 1000;
+    st->limits.max_samples_per_batch = 64;
+    st->hello.major = 1;
+    st->hello.server = "fake 0";
+    st->hello.stream_endpoint = "tcp://*:5556";
+    st->hello.limits = &st->limits;
+    rep->body_case = LUGRE__V1__REPLY__BODY_HELLO;
+    rep->hello = &st->hello;
+}
+
+/* The first of the params a Create or Configure carried, kept for the test to check. */
+static void s_keep_param(peer_state *st, size_t n, Lugre__V1__Param *const *params)
+{
+    st->n_params = n;
+    if (n > 0) {
+        snprintf(st->param_name, sizeof st->param_name, "%s", params[0]->name);
+        snprintf(st->param_text, sizeof st->param_text, "%s", params[0]->text);
+        st->param_value = params[0]->value;
     }
+}
+
+static void s_do_create(peer_state *st, const Lugre__V1__Request *req, Lugre__V1__Reply *rep)
+{
+    s_keep_param(st, req->create->n_params, req->create->params);
+    lugre__v1__session_reply__init(&st->sr);
+    lugre__v1__session_info__init(&st->info);
+    st->info.id = 7;
+    st->info.label = req->create->label;
+    st->info.label = "lbl";
+    st->info.dt = 0.01;
+    st->sr.info = &st->info;
+    rep->body_case = LUGRE__V1__REPLY__BODY_CREATE;
+    rep->create = &st->sr;
+}
+
+static void s_do_get(peer_state *st, const Lugre__V1__Request *req, Lugre__V1__Reply *rep)
+{
+    lugre__v1__get_reply__init(&st->get);
+    lugre__v1__session_info__init(&st->info);
+    lugre__v1__counters__init(&st->counters);
+    lugre__v1__param__init(&st->params[0]);
+    lugre__v1__param__init(&st->params[1]);
+    st->params[0].name = "sigma2";
+    st->params[0].value = 0.25;
+    st->params[1].name = "law";
+    st->params[1].text = "dahl";
+    st->pparams[0] = &st->params[0];
+    st->pparams[1] = &st->params[1];
+    st->info.id = req->get->session_id;
+    st->info.step_index = st->step_index;
+    st->counters.next_seq = 42;
+    st->get.info = &st->info;
+    st->get.n_params = 2;
+    st->get.params = st->pparams;
+    st->get.counters = &st->counters;
+    rep->body_case = LUGRE__V1__REPLY__BODY_GET;
+    rep->get = &st->get;
+}
+
+static void s_do_configure(peer_state *st, const Lugre__V1__Request *req, Lugre__V1__Reply *rep)
+{
+    s_keep_param(st, req->configure->n_params, req->configure->params);
+    lugre__v1__configure_reply__init(&st->conf);
+    st->conf.config_version = 2;
+    st->conf.effective_step = st->step_index;
+    rep->body_case = LUGRE__V1__REPLY__BODY_CONFIGURE;
+    rep->configure = &st->conf;
+}
+
+static void s_do_stats(peer_state *st, Lugre__V1__Reply *rep)
+{
+    lugre__v1__stats_reply__init(&st->stats);
+    st->stats.sessions = 1;
+    st->stats.steps = st->step_index;
+    rep->body_case = LUGRE__V1__REPLY__BODY_STATS;
+    rep->stats = &st->stats;
+}
+
+static void s_do_linearize(peer_state *st, Lugre__V1__Reply *rep)
+{
+    lugre__v1__linearize_reply__init(&st->lin);
+    for (int i = 0; i < 16; i++)
+        st->jac[i] = i;
+    for (int i = 0; i < 4; i++) {
+        lugre__v1__complex__init(&st->ev[i]);
+        st->ev[i].re = -i;
+        st->ev[i].im = i == 2 ? 1.5 : 0;
+        st->pev[i] = &st->ev[i];
+        st->cp[i] = 1 + i;
+    }
+    st->lin.n_jacobian = 16;
+    st->lin.jacobian = st->jac;
+    st->lin.n_eigenvalues = 4;
+    st->lin.eigenvalues = st->pev;
+    st->lin.n_characteristic_polynomial = 4;
+    st->lin.characteristic_polynomial = st->cp;
+    st->lin.critical_damping = 2.8;
+    rep->body_case = LUGRE__V1__REPLY__BODY_LINEARIZE;
+    rep->linearize = &st->lin;
+}
+
+/* At most five samples from from_seq; column c of sample i is 100 c + its seq. */
+static void s_do_read_trace(peer_state *st, const Lugre__V1__Request *req, Lugre__V1__Reply *rep)
+{
+    lugre__v1__read_trace_reply__init(&st->rt);
+    lugre__v1__trace_batch__init(&st->tb);
+    size_t n = req->read_trace->max_samples < 5 ? req->read_trace->max_samples : 5;
+    for (int c = 0; c < 8; c++)
+        for (size_t i = 0; i < n; i++)
+            st->cols[c][i] = 100.0 * c + (double)(req->read_trace->from_seq + i);
+    st->tb.first_seq = req->read_trace->from_seq;
+    st->tb.n_t = st->tb.n_x = st->tb.n_v = st->tb.n_z = st->tb.n_l = n;
+    st->tb.n_friction = st->tb.n_vp = st->tb.n_u = n;
+    st->tb.t = st->cols[0];
+    st->tb.x = st->cols[1];
+    st->tb.v = st->cols[2];
+    st->tb.z = st->cols[3];
+    st->tb.l = st->cols[4];
+    st->tb.friction = st->cols[5];
+    st->tb.vp = st->cols[6];
+    st->tb.u = st->cols[7];
+    st->rt.batch = &st->tb;
+    st->rt.next_seq = req->read_trace->from_seq + n;
+    rep->body_case = LUGRE__V1__REPLY__BODY_READ_TRACE;
+    rep->read_trace = &st->rt;
+}
+
+/* The reply a well-behaved peer would give (an error for what it does not fake). */
+static void s_answer(peer_state *st, const Lugre__V1__Request *req, Lugre__V1__Reply *rep)
+{
     switch (req->body_case) {
     case LUGRE__V1__REQUEST__BODY_HELLO:
-        lugre__v1__hello_reply__init(&st->hello);
-        lugre__v1__limits__init(&st->limits);
-        st->limits.max_steps_per_request = 1000;
-        st->limits.max_samples_per_batch = 64;
-        st->hello.major = 1;
-        st->hello.server = "fake 0";
-        st->hello.stream_endpoint = "tcp://*:5556";
-        st->hello.limits = &st->limits;
-        rep->body_case = LUGRE__V1__REPLY__BODY_HELLO;
-        rep->hello = &st->hello;
+        s_do_hello(st, rep);
         break;
     case LUGRE__V1__REQUEST__BODY_CREATE:
-        st->n_params = req->create->n_params;
-        if (req->create->n_params > 0) {
-            snprintf(st->param_name, sizeof st->param_name, "%s", req->create->params[0]->name);
-            snprintf(st->param_text, sizeof st->param_text, "%s", req->create->params[0]->text);
-            st->param_value = req->create->params[0]->value;
-        }
-        lugre__v1__session_reply__init(&st->sr);
-        lugre__v1__session_info__init(&st->info);
-        st->info.id = 7;
-        st->info.label = req->create->label;
-        st->info.label = "lbl";
-        st->info.dt = 0.01;
-        st->sr.info = &st->info;
-        rep->body_case = LUGRE__V1__REPLY__BODY_CREATE;
-        rep->create = &st->sr;
+        s_do_create(st, req, rep);
         break;
     case LUGRE__V1__REQUEST__BODY_GET:
-        lugre__v1__get_reply__init(&st->get);
-        lugre__v1__session_info__init(&st->info);
-        lugre__v1__counters__init(&st->counters);
-        lugre__v1__param__init(&st->params[0]);
-        lugre__v1__param__init(&st->params[1]);
-        st->params[0].name = "sigma2";
-        st->params[0].value = 0.25;
-        st->params[1].name = "law";
-        st->params[1].text = "dahl";
-        st->pparams[0] = &st->params[0];
-        st->pparams[1] = &st->params[1];
-        st->info.id = req->get->session_id;
-        st->info.step_index = st->step_index;
-        st->counters.next_seq = 42;
-        st->get.info = &st->info;
-        st->get.n_params = 2;
-        st->get.params = st->pparams;
-        st->get.counters = &st->counters;
-        rep->body_case = LUGRE__V1__REPLY__BODY_GET;
-        rep->get = &st->get;
+        s_do_get(st, req, rep);
         break;
     case LUGRE__V1__REQUEST__BODY_CONFIGURE:
-        st->n_params = req->configure->n_params;
-        if (req->configure->n_params > 0) {
-            snprintf(st->param_name, sizeof st->param_name, "%s", req->configure->params[0]->name);
-            snprintf(st->param_text, sizeof st->param_text, "%s", req->configure->params[0]->text);
-            st->param_value = req->configure->params[0]->value;
-        }
-        lugre__v1__configure_reply__init(&st->conf);
-        st->conf.config_version = 2;
-        st->conf.effective_step = st->step_index;
-        rep->body_case = LUGRE__V1__REPLY__BODY_CONFIGURE;
-        rep->configure = &st->conf;
+        s_do_configure(st, req, rep);
         break;
     case LUGRE__V1__REQUEST__BODY_STEP:
         s_do_step(st, req, rep);
         break;
     case LUGRE__V1__REQUEST__BODY_STATS:
-        lugre__v1__stats_reply__init(&st->stats);
-        st->stats.sessions = 1;
-        st->stats.steps = st->step_index;
-        rep->body_case = LUGRE__V1__REPLY__BODY_STATS;
-        rep->stats = &st->stats;
+        s_do_stats(st, rep);
         break;
     case LUGRE__V1__REQUEST__BODY_LINEARIZE:
-        lugre__v1__linearize_reply__init(&st->lin);
-        for (int i = 0; i < 16; i++)
-            st->jac[i] = i;
-        for (int i = 0; i < 4; i++) {
-            lugre__v1__complex__init(&st->ev[i]);
-            st->ev[i].re = -i;
-            st->ev[i].im = i == 2 ? 1.5 : 0;
-            st->pev[i] = &st->ev[i];
-            st->cp[i] = 1 + i;
-        }
-        st->lin.n_jacobian = 16;
-        st->lin.jacobian = st->jac;
-        st->lin.n_eigenvalues = 4;
-        st->lin.eigenvalues = st->pev;
-        st->lin.n_characteristic_polynomial = 4;
-        st->lin.characteristic_polynomial = st->cp;
-        st->lin.critical_damping = 2.8;
-        rep->body_case = LUGRE__V1__REPLY__BODY_LINEARIZE;
-        rep->linearize = &st->lin;
+        s_do_linearize(st, rep);
         break;
-    case LUGRE__V1__REQUEST__BODY_READ_TRACE: {
-        lugre__v1__read_trace_reply__init(&st->rt);
-        lugre__v1__trace_batch__init(&st->tb);
-        size_t n = req->read_trace->max_samples < 5 ? req->read_trace->max_samples : 5;
-        for (int c = 0; c < 8; c++)
-            for (size_t i = 0; i < n; i++)
-                st->cols[c][i] = 100.0 * c + (double)(req->read_trace->from_seq + i);
-        st->tb.first_seq = req->read_trace->from_seq;
-        st->tb.n_t = st->tb.n_x = st->tb.n_v = st->tb.n_z = st->tb.n_l = n;
-        st->tb.n_friction = st->tb.n_vp = st->tb.n_u = n;
-        st->tb.t = st->cols[0];
-        st->tb.x = st->cols[1];
-        st->tb.v = st->cols[2];
-        st->tb.z = st->cols[3];
-        st->tb.l = st->cols[4];
-        st->tb.friction = st->cols[5];
-        st->tb.vp = st->cols[6];
-        st->tb.u = st->cols[7];
-        st->rt.batch = &st->tb;
-        st->rt.next_seq = req->read_trace->from_seq + n;
-        rep->body_case = LUGRE__V1__REPLY__BODY_READ_TRACE;
-        rep->read_trace = &st->rt;
+    case LUGRE__V1__REQUEST__BODY_READ_TRACE:
+        s_do_read_trace(st, req, rep);
         break;
-    }
     default:
         lugre__v1__error__init(&st->error);
         st->error.code = LUGRE__V1__ERROR_CODE__UNIMPLEMENTED;
@@ -289,13 +307,18 @@ static fake_action s_handle(void *arg, const Lugre__V1__Request *req, Lugre__V1_
         rep->body_case = LUGRE__V1__REPLY__BODY_HELLO;
         rep->hello = &st->hello;
     }
-out:
-    if (st->drop_all) {
-        a = FAKE_DROP;
-    } else if (st->drop_next > 0) {
+}
+
+/* What the test asked the peer to do wrong with the next reply (or all of them). */
+static fake_action s_misbehave(peer_state *st, Lugre__V1__Reply *rep, fake_raw *raw)
+{
+    if (st->drop_all)
+        return FAKE_DROP;
+    if (st->drop_next > 0) {
         st->drop_next--;
-        a = FAKE_DROP;
-    } else if (st->wrong_id_next) {
+        return FAKE_DROP;
+    }
+    if (st->wrong_id_next) {
         st->wrong_id_next = 0;
         rep->request_id += 1000;
     } else if (st->garbage_next) {
@@ -303,8 +326,33 @@ out:
         static const unsigned char junk[] = {0xff, 0xff, 0xff, 0xff, 0x0f, 0x08};
         raw->data = junk;
         raw->len = sizeof junk;
-        a = FAKE_RAW;
+        return FAKE_RAW;
     }
+    return FAKE_REPLY;
+}
+
+static fake_action s_handle(void *arg, const Lugre__V1__Request *req, Lugre__V1__Reply *rep,
+                            fake_raw *raw)
+{
+    peer_state *st = arg;
+    pthread_mutex_lock(&st->mu);
+    int delay_ms = st->delay_ms;
+    pthread_mutex_unlock(&st->mu);
+    if (delay_ms > 0)
+        sleep_s(delay_ms / 1000.0);
+    pthread_mutex_lock(&st->mu);
+    s_record(st, req);
+    if (st->err_code) {
+        lugre__v1__error__init(&st->error);
+        st->error.code = (Lugre__V1__ErrorCode)st->err_code;
+        st->error.message = st->err_msg;
+        st->error.field = st->err_field;
+        st->error.current_step = st->err_step;
+        rep->error = &st->error;
+    } else {
+        s_answer(st, req, rep);
+    }
+    fake_action a = s_misbehave(st, rep, raw);
     pthread_mutex_unlock(&st->mu);
     return a;
 }

@@ -234,22 +234,13 @@ static int s_all_at_gate(worker *w)
     }
 }
 
-/* The clients, the streamer and the subscriber under sc's fault; every check. */
-static void s_run(const scenario *sc)
+/* The streaming session (st->sid) and the checking client it was made with. */
+static lugre_client *s_stream_session(const proc_daemon *d, stream *st)
 {
-    proc_daemon d;
-    assert_int_equal(proc_lugred_start(&d, s_lugred, "error", NULL, NULL, 30), 0);
-    unsigned ports[2] = {netfault_port(d.rpc), netfault_port(d.pub)};
-    assert_true(ports[0] && ports[1]);
-    netfault_tally t0;
-    netfault_tally_get(&t0);
-
-    /* the streaming session, and its subscriber, before the faults */
-    stream st;
-    memset(&st, 0, sizeof st);
-    st.rpc = d.rpc;
-    st.pub = d.pub;
-    lugre_client *c = s_client(d.rpc, "test_netfaults-check");
+    memset(st, 0, sizeof *st);
+    st->rpc = d->rpc;
+    st->pub = d->pub;
+    lugre_client *c = s_client(d->rpc, "test_netfaults-check");
     assert_non_null(c);
     lugre_create_opts co;
     lugre_create_opts_init(&co);
@@ -258,47 +249,51 @@ static void s_run(const scenario *sc)
     co.ring_capacity = RING;
     lugre_session_info info;
     assert_int_equal(lugre_client_create(c, &co, &info), LUGRE_OK);
-    st.sid = info.id;
-    pthread_t sub_th, stream_th, th[CLIENTS];
-    assert_int_equal(pthread_create(&sub_th, NULL, s_subscriber, &st), 0);
+    st->sid = info.id;
+    return c;
+}
 
-    if (sc->kind != NETFAULT_PARTITION)
-        assert_int_equal(netfault_apply(sc->kind, sc->per_mille, ports, 2), 0);
-    double t_start = now_s();
-    assert_int_equal(pthread_create(&stream_th, NULL, s_streamer, &st), 0);
-    /* the partition: every client waits at its gate (a quarter of its Steps) until the
-     * partition is in place, then goes on under it; none may get through while it lasts */
-    int go = 0;
-    worker w[CLIENTS];
+/* The clients, each on its thread; under a partition each waits at its gate (a quarter of its
+ * Steps) until *go. */
+static void s_start_workers(const scenario *sc, const char *rpc, const int *go, worker *w,
+                            pthread_t *th)
+{
     for (int i = 0; i < CLIENTS; i++) {
         memset(&w[i], 0, sizeof w[i]);
-        w[i].rpc = d.rpc;
+        w[i].rpc = rpc;
         w[i].requests = sc->requests;
         w[i].pace_s = sc->pace_s;
         w[i].seed = 1000u + (unsigned)i;
-        w[i].go = sc->kind == NETFAULT_PARTITION ? &go : NULL;
+        w[i].go = sc->kind == NETFAULT_PARTITION ? go : NULL;
         w[i].gate_at = sc->requests / 4;
         assert_int_equal(pthread_create(&th[i], NULL, s_worker, &w[i]), 0);
     }
-    int partitioned = 0;
-    if (sc->kind == NETFAULT_PARTITION) {
-        int gated = s_all_at_gate(w);
-        if (gated)
-            assert_int_equal(netfault_apply(NETFAULT_PARTITION, 0, ports, 2), 0);
-        else
-            print_error("%s: a client ended before Step %d\n", sc->name, sc->requests / 4);
-        __atomic_store_n(&go, 1, __ATOMIC_RELEASE);
-        if (gated) {
-            sleep_s(PARTITION_S);
-            for (int i = 0; i < CLIENTS; i++) /* held at its gate: not one Step through */
-                partitioned += !__atomic_load_n(&w[i].done, __ATOMIC_ACQUIRE) &&
-                               __atomic_load_n(&w[i].progress, __ATOMIC_RELAXED) == w[i].gate_at;
-            assert_int_equal(netfault_apply(NETFAULT_NONE, 0, ports, 2), 0);
-        }
-    }
-    assert_int_equal(partitioned, sc->kind == NETFAULT_PARTITION ? CLIENTS : 0);
+}
 
-    /* no client stuck: each finishes long before its retries would run out */
+/* The partition: in place once every client waits at its gate, then the clients go on under it
+ * for PARTITION_S; none may get through while it lasts. How many were held at their gate. */
+static int s_partition(const scenario *sc, worker *w, const unsigned *ports, int *go)
+{
+    int partitioned = 0;
+    int gated = s_all_at_gate(w);
+    if (gated)
+        assert_int_equal(netfault_apply(NETFAULT_PARTITION, 0, ports, 2), 0);
+    else
+        print_error("%s: a client ended before Step %d\n", sc->name, sc->requests / 4);
+    __atomic_store_n(go, 1, __ATOMIC_RELEASE);
+    if (gated) {
+        sleep_s(PARTITION_S);
+        for (int i = 0; i < CLIENTS; i++) /* held at its gate: not one Step through */
+            partitioned += !__atomic_load_n(&w[i].done, __ATOMIC_ACQUIRE) &&
+                           __atomic_load_n(&w[i].progress, __ATOMIC_RELAXED) == w[i].gate_at;
+        assert_int_equal(netfault_apply(NETFAULT_NONE, 0, ports, 2), 0);
+    }
+    return partitioned;
+}
+
+/* No client stuck: each finishes long before its retries would run out. */
+static void s_join_workers(const scenario *sc, worker *w, pthread_t *th)
+{
     double deadline = now_s() + 120;
     for (int i = 0; i < CLIENTS; i++) {
         while (!__atomic_load_n(&w[i].done, __ATOMIC_ACQUIRE) && now_s() < deadline)
@@ -310,6 +305,98 @@ static void s_run(const scenario *sc)
         }
         pthread_join(th[i], NULL);
     }
+}
+
+typedef struct totals {
+    uint64_t requests, attempts, retries, reconnects, steps, lost, doubled;
+} totals;
+
+/* Every client ended well, and the daemon (healed) holds each one's session at the steps it
+ * asked; the clients' counters summed, with the steps lost or applied twice. */
+static totals s_check_clients(const scenario *sc, const worker *w, lugre_client *c)
+{
+    totals k;
+    memset(&k, 0, sizeof k);
+    for (int i = 0; i < CLIENTS; i++) {
+        if (w[i].rc != LUGRE_OK)
+            print_error("%s: client %d: %s: %s\n", sc->name, i, lugre_strerror(w[i].rc), w[i].msg);
+        assert_int_equal(w[i].rc, LUGRE_OK);
+        k.requests += w[i].k.requests;
+        k.attempts += w[i].k.attempts;
+        k.retries += w[i].k.retries;
+        k.reconnects += w[i].k.reconnects;
+        lugre_session_detail det;
+        assert_int_equal(lugre_client_get(c, w[i].sid, &det), LUGRE_OK);
+        uint64_t got = det.counters.steps;
+        k.lost += got < w[i].asked ? w[i].asked - got : 0;
+        k.doubled += got > w[i].asked ? got - w[i].asked : 0;
+        assert_int_equal(det.info.step_index, w[i].asked);
+        k.steps += w[i].asked;
+    }
+    return k;
+}
+
+static void s_print(const scenario *sc, double wall, const totals *k, const lugre_stats *s,
+                    const netfault_tally *t0, const netfault_tally *t1, int fds, const stream *st)
+{
+    print_message("%s: %d clients, %.1f s: %llu requests, %llu attempts, %llu retries, %llu "
+                  "reconnects, %llu answered from the retry cache; %llu steps, lost %llu, "
+                  "doubled %llu; nft: %llu packets dropped, %llu resets, %llu partition(s) "
+                  "healed; lugred holds %d fds under the fault\n",
+                  sc->name, CLIENTS, wall, (unsigned long long)k->requests,
+                  (unsigned long long)k->attempts, (unsigned long long)k->retries,
+                  (unsigned long long)k->reconnects, (unsigned long long)s->retries_replayed,
+                  (unsigned long long)k->steps, (unsigned long long)k->lost,
+                  (unsigned long long)k->doubled, (unsigned long long)(t1->dropped - t0->dropped),
+                  (unsigned long long)(t1->resets - t0->resets),
+                  (unsigned long long)(t1->partitions - t0->partitions), fds);
+    print_message("%s: stream: %llu samples, delivered %llu (%llu recovered by ReadTrace), "
+                  "%llu gaps, %llu duplicates, lost %llu, out of order %llu\n",
+                  sc->name, (unsigned long long)st->total, (unsigned long long)st->ss.delivered,
+                  (unsigned long long)st->ss.filled, (unsigned long long)st->ss.gaps,
+                  (unsigned long long)st->ss.duplicates, (unsigned long long)st->ss.lost,
+                  (unsigned long long)st->bad);
+}
+
+/* The subscriber: every sample once, in order; the ring held them all, so none lost. */
+static void s_check_stream(const scenario *sc, const stream *st)
+{
+    if (st->stream_rc != LUGRE_OK || st->sub_rc != LUGRE_OK)
+        print_error("%s: stream %s, subscriber %s: %s\n", sc->name, lugre_strerror(st->stream_rc),
+                    lugre_strerror(st->sub_rc), st->msg);
+    assert_int_equal(st->stream_rc, LUGRE_OK);
+    assert_int_equal(st->sub_rc, LUGRE_OK);
+    assert_true(st->total > 0);
+    assert_int_equal(st->bad, 0);
+    assert_int_equal(st->ss.next_seq, st->total);
+    assert_int_equal(st->ss.delivered, st->total);
+    assert_int_equal(st->ss.lost, 0);
+}
+
+/* The clients, the streamer and the subscriber under sc's fault; every check. */
+static void s_run(const scenario *sc)
+{
+    proc_daemon d;
+    assert_int_equal(proc_lugred_start(&d, s_lugred, "error", NULL, NULL, 30), 0);
+    unsigned ports[2] = {netfault_port(d.rpc), netfault_port(d.pub)};
+    assert_true(ports[0] && ports[1]);
+    netfault_tally t0;
+    netfault_tally_get(&t0);
+    /* the streaming session, and its subscriber, before the faults */
+    stream st;
+    lugre_client *c = s_stream_session(&d, &st);
+    pthread_t sub_th, stream_th, th[CLIENTS];
+    assert_int_equal(pthread_create(&sub_th, NULL, s_subscriber, &st), 0);
+    if (sc->kind != NETFAULT_PARTITION)
+        assert_int_equal(netfault_apply(sc->kind, sc->per_mille, ports, 2), 0);
+    double t_start = now_s();
+    assert_int_equal(pthread_create(&stream_th, NULL, s_streamer, &st), 0);
+    int go = 0;
+    worker w[CLIENTS];
+    s_start_workers(sc, d.rpc, &go, w, th);
+    int partitioned = sc->kind == NETFAULT_PARTITION ? s_partition(sc, w, ports, &go) : 0;
+    assert_int_equal(partitioned, sc->kind == NETFAULT_PARTITION ? CLIENTS : 0);
+    s_join_workers(sc, w, th);
     double wall = now_s() - t_start;
     __atomic_store_n(&st.stop, 1, __ATOMIC_RELAXED);
     pthread_join(stream_th, NULL);
@@ -318,47 +405,13 @@ static void s_run(const scenario *sc)
     netfault_tally_get(&t1);
     int fds_faulted = s_count_fds(d.pid);
     assert_int_equal(netfault_apply(NETFAULT_NONE, 0, ports, 2), 0);
-
     /* the daemon's own view, healed */
-    uint64_t requests = 0, attempts = 0, retries = 0, reconnects = 0, steps = 0;
-    uint64_t lost = 0, doubled = 0;
-    for (int i = 0; i < CLIENTS; i++) {
-        if (w[i].rc != LUGRE_OK)
-            print_error("%s: client %d: %s: %s\n", sc->name, i, lugre_strerror(w[i].rc), w[i].msg);
-        assert_int_equal(w[i].rc, LUGRE_OK);
-        requests += w[i].k.requests;
-        attempts += w[i].k.attempts;
-        retries += w[i].k.retries;
-        reconnects += w[i].k.reconnects;
-        lugre_session_detail det;
-        assert_int_equal(lugre_client_get(c, w[i].sid, &det), LUGRE_OK);
-        uint64_t got = det.counters.steps;
-        lost += got < w[i].asked ? w[i].asked - got : 0;
-        doubled += got > w[i].asked ? got - w[i].asked : 0;
-        assert_int_equal(det.info.step_index, w[i].asked);
-        steps += w[i].asked;
-    }
+    totals k = s_check_clients(sc, w, c);
     lugre_stats s;
     assert_int_equal(lugre_client_stats(c, &s), LUGRE_OK);
-    print_message("%s: %d clients, %.1f s: %llu requests, %llu attempts, %llu retries, %llu "
-                  "reconnects, %llu answered from the retry cache; %llu steps, lost %llu, "
-                  "doubled %llu; nft: %llu packets dropped, %llu resets, %llu partition(s) "
-                  "healed; lugred holds %d fds under the fault\n",
-                  sc->name, CLIENTS, wall, (unsigned long long)requests,
-                  (unsigned long long)attempts, (unsigned long long)retries,
-                  (unsigned long long)reconnects, (unsigned long long)s.retries_replayed,
-                  (unsigned long long)steps, (unsigned long long)lost, (unsigned long long)doubled,
-                  (unsigned long long)(t1.dropped - t0.dropped),
-                  (unsigned long long)(t1.resets - t0.resets),
-                  (unsigned long long)(t1.partitions - t0.partitions), fds_faulted);
-    print_message("%s: stream: %llu samples, delivered %llu (%llu recovered by ReadTrace), "
-                  "%llu gaps, %llu duplicates, lost %llu, out of order %llu\n",
-                  sc->name, (unsigned long long)st.total, (unsigned long long)st.ss.delivered,
-                  (unsigned long long)st.ss.filled, (unsigned long long)st.ss.gaps,
-                  (unsigned long long)st.ss.duplicates, (unsigned long long)st.ss.lost,
-                  (unsigned long long)st.bad);
-    assert_int_equal(lost, 0);
-    assert_int_equal(doubled, 0);
+    s_print(sc, wall, &k, &s, &t0, &t1, fds_faulted, &st);
+    assert_int_equal(k.lost, 0);
+    assert_int_equal(k.doubled, 0);
     assert_int_equal(s.sessions, CLIENTS + 1);
     assert_int_equal(s.sessions_created, CLIENTS * (1 + CHURN) + 1);
     /* the fault did happen */
@@ -366,20 +419,10 @@ static void s_run(const scenario *sc)
         assert_true(t1.resets > t0.resets);
     else
         assert_true(t1.dropped > t0.dropped);
-    assert_true(retries > 0);
+    assert_true(k.retries > 0);
     if (sc->kind == NETFAULT_PARTITION)
         assert_int_equal(t1.partitions - t0.partitions, 1);
-    /* the subscriber: every sample once, in order; the ring held them all, so none lost */
-    if (st.stream_rc != LUGRE_OK || st.sub_rc != LUGRE_OK)
-        print_error("%s: stream %s, subscriber %s: %s\n", sc->name, lugre_strerror(st.stream_rc),
-                    lugre_strerror(st.sub_rc), st.msg);
-    assert_int_equal(st.stream_rc, LUGRE_OK);
-    assert_int_equal(st.sub_rc, LUGRE_OK);
-    assert_true(st.total > 0);
-    assert_int_equal(st.bad, 0);
-    assert_int_equal(st.ss.next_seq, st.total);
-    assert_int_equal(st.ss.delivered, st.total);
-    assert_int_equal(st.ss.lost, 0);
+    s_check_stream(sc, &st);
     lugre_client_destroy(&c);
     assert_int_equal(proc_daemon_stop(&d), 0);
 }
