@@ -73,6 +73,19 @@ void ctl_sample_from_step(const lugre_step_result *r, lugre_sample *s)
                         .u = r->inputs.u};
 }
 
+void ctl_sample_from_detail(const lugre_session_detail *d, lugre_sample *s)
+{
+    *s = (lugre_sample){.seq = d->info.step_index,
+                        .t = d->info.t,
+                        .x = d->state.x,
+                        .v = d->state.v,
+                        .z = d->state.z,
+                        .l = d->state.l,
+                        .F = d->outputs.F,
+                        .vp = d->inputs.vp,
+                        .u = d->inputs.u};
+}
+
 void ctl_meas_from_sample(const lugre_sample *s, ctl_meas *m)
 {
     *m = (ctl_meas){.t = s->t, .x = s->x, .v = s->v, .l = s->l, .vp = s->vp, .u = s->u};

@@ -47,6 +47,8 @@ int ctl_loop_fail(ctl_loop *L, const char *what, int rc, char *err, size_t errle
 void ctl_sample_from_step(const lugre_step_result *r, lugre_sample *s);
 /* What the law sees of a sample. */
 void ctl_meas_from_sample(const lugre_sample *s, ctl_meas *m);
+/* The state a session was read back in (its Get), as a sample. */
+void ctl_sample_from_detail(const lugre_session_detail *d, lugre_sample *s);
 
 int ctl_loop_lockstep(ctl_loop *L, ctl_decide_fn decide, void *law, ctl_loop_result *res, char *err,
                       size_t errlen);

@@ -11,15 +11,8 @@ int ctl_loop_lockstep(ctl_loop *L, ctl_decide_fn decide, void *law, ctl_loop_res
                       size_t errlen)
 {
     const lugre_session_detail *d = &L->detail;
-    lugre_sample s = {.seq = d->info.step_index,
-                      .t = d->info.t,
-                      .x = d->state.x,
-                      .v = d->state.v,
-                      .z = d->state.z,
-                      .l = d->state.l,
-                      .F = d->outputs.F,
-                      .vp = d->inputs.vp,
-                      .u = d->inputs.u};
+    lugre_sample s;
+    ctl_sample_from_detail(d, &s);
     ctl_meas m;
     ctl_meas_from_sample(&s, &m);
     uint64_t step = d->info.step_index;

@@ -223,12 +223,10 @@ int ctl_loop_realtime(ctl_loop *L, ctl_decide_fn decide, void *law, ctl_loop_res
     /* from the first sample: what went out before the SUB socket joined is read back */
     rc = lugre_subscriber_add(sub, L->sid, 0);
     /* the first decision is on the state the session was created in */
-    ctl_meas m0 = {.t = d->info.t,
-                   .x = d->state.x,
-                   .v = d->state.v,
-                   .l = d->state.l,
-                   .vp = d->inputs.vp,
-                   .u = d->inputs.u};
+    lugre_sample s0;
+    ctl_meas m0;
+    ctl_sample_from_detail(d, &s0);
+    ctl_meas_from_sample(&s0, &m0);
     s_decide(&rt, &m0, d->info.step_index);
     rt.last_arrival = lugri_mono_s();
     rc = s_follow(&rt, rc, err, errlen);
