@@ -116,6 +116,15 @@ static void s_start(proc_daemon *d, const disk *k)
     assert_int_equal(proc_daemon_start(d, argv, 30), 0);
 }
 
+/* lugred started as s_start does, and a client of it. */
+static lugre_client *s_start_client(proc_daemon *d, const disk *k)
+{
+    s_start(d, k);
+    lugre_client *c = NULL;
+    assert_int_equal(lugre_client_new(&c, d->rpc, NULL), LUGRE_OK);
+    return c;
+}
+
 static void s_kill(proc_daemon *d)
 {
     kill(d->pid, SIGKILL);
@@ -287,31 +296,12 @@ static int s_kill_mid_pass(proc_daemon *d, const disk *k)
     return caught;
 }
 
-static void test_disk_full(void **state)
+/* The disk full: the daemon serves on, counts and logs the refusals (once per 10 s, not per
+ * file), keeps the old files (before[]) and writes none for the session created meanwhile
+ * (ids[SESSIONS]). */
+static void s_while_full(const disk *k, lugre_client *c, uint32_t *ids, const struct stat *before)
 {
-    (void)state;
-    disk k;
-    s_disk(&k, "size=1m");
-    proc_daemon d;
-    s_start(&d, &k);
-    lugre_client *c = NULL;
-    assert_int_equal(lugre_client_new(&c, d.rpc, NULL), LUGRE_OK);
-    uint32_t ids[SESSIONS + 1];
-    for (int i = 0; i < SESSIONS; i++) {
-        lugre_create_opts co;
-        lugre_create_opts_init(&co);
-        co.label = "diskfaults";
-        lugre_session_info info;
-        assert_int_equal(lugre_client_create(c, &co, &info), LUGRE_OK);
-        ids[i] = info.id;
-    }
-    struct stat created[SESSIONS], before[SESSIONS + 1];
-    s_await_written(&k, ids, SESSIONS, NULL, 0, created); /* at step 0 */
-    s_step_all(c, ids, SESSIONS, 0, 100);
-    s_await_written(&k, ids, SESSIONS, created, SESSIONS, before); /* at step 100 */
-
-    /* full: the daemon serves on, counts and logs the refusals, keeps the old files */
-    long filled = s_fill(&k);
+    long filled = s_fill(k);
     double t_full = now_s();
     uint64_t e0 = s_write_errors(c);
     s_step_all(c, ids, SESSIONS, 100, 200);
@@ -327,7 +317,7 @@ static void test_disk_full(void **state)
         sleep_s(0.1);
     uint64_t e1 = s_write_errors(c);
     double full_s = now_s() - t_full;
-    int lines = s_log_lines(&k, "not written", 1);
+    int lines = s_log_lines(k, "not written", 1);
     print_message("disk full (%ld bytes of filler): %llu files refused in %.1f s, %d log "
                   "line(s)\n",
                   filled, (unsigned long long)(e1 - e0), full_s, lines);
@@ -335,11 +325,56 @@ static void test_disk_full(void **state)
     assert_true(lines <= 1 + (int)(full_s / 10.0) + 1); /* once per 10 s, not per file */
     for (int i = 0; i < SESSIONS; i++) {
         struct stat sb;
-        assert_int_equal(s_stat_file(&k, ids[i], &sb), 0);
+        assert_int_equal(s_stat_file(k, ids[i], &sb), 0);
         assert_true(s_same_file(&sb, &before[i])); /* the old file stands, whole */
     }
     struct stat sb;
-    assert_int_equal(s_stat_file(&k, ids[SESSIONS], &sb), -1); /* never written */
+    assert_int_equal(s_stat_file(k, ids[SESSIONS], &sb), -1); /* never written */
+}
+
+/* Restarted on the full disk: every session at its last checkpoint (200; the one created
+ * while full at 0), none half-loaded, nothing corrupt. How many sessions it restored. */
+static size_t s_check_restart(const disk *k, lugre_client *c, const uint32_t *ids)
+{
+    lugre_session_info *list = NULL;
+    size_t n = 0;
+    assert_int_equal(lugre_client_list(c, &list, &n), LUGRE_OK);
+    assert_int_equal(n, SESSIONS + 1);
+    for (size_t i = 0; i < n; i++) {
+        uint64_t want = list[i].id == ids[SESSIONS] ? 0 : 200;
+        if (list[i].step_index != want)
+            fail_msg("session %u restored at step %llu, its checkpoint was %llu", list[i].id,
+                     (unsigned long long)list[i].step_index, (unsigned long long)want);
+    }
+    free(list);
+    char corrupt[128];
+    snprintf(corrupt, sizeof corrupt, "%s/corrupt", k->state);
+    assert_int_equal(s_files_in(corrupt), 0);
+    assert_int_equal(s_log_count(k, "(0 corrupt moved aside, 0 left in place)"), 2);
+    return n;
+}
+
+static void test_disk_full(void **state)
+{
+    (void)state;
+    disk k;
+    s_disk(&k, "size=1m");
+    proc_daemon d;
+    lugre_client *c = s_start_client(&d, &k);
+    uint32_t ids[SESSIONS + 1];
+    for (int i = 0; i < SESSIONS; i++) {
+        lugre_create_opts co;
+        lugre_create_opts_init(&co);
+        co.label = "diskfaults";
+        lugre_session_info info;
+        assert_int_equal(lugre_client_create(c, &co, &info), LUGRE_OK);
+        ids[i] = info.id;
+    }
+    struct stat created[SESSIONS], before[SESSIONS + 1];
+    s_await_written(&k, ids, SESSIONS, NULL, 0, created); /* at step 0 */
+    s_step_all(c, ids, SESSIONS, 0, 100);
+    s_await_written(&k, ids, SESSIONS, created, SESSIONS, before); /* at step 100 */
+    s_while_full(&k, c, ids, before);
 
     /* space again: every session written at its steps now, said once */
     assert_int_equal(unlink(k.filler), 0);
@@ -354,26 +389,8 @@ static void test_disk_full(void **state)
     uint64_t e3 = s_await_errors(c, e2);
     lugre_client_destroy(&c);
     assert_int_equal(s_kill_mid_pass(&d, &k), 1);
-
-    /* restarted on the full disk: every session at its last checkpoint (200; the one created
-     * while full at 0), none half-loaded, nothing corrupt */
-    s_start(&d, &k);
-    assert_int_equal(lugre_client_new(&c, d.rpc, NULL), LUGRE_OK);
-    lugre_session_info *list = NULL;
-    size_t n = 0;
-    assert_int_equal(lugre_client_list(c, &list, &n), LUGRE_OK);
-    assert_int_equal(n, SESSIONS + 1);
-    for (size_t i = 0; i < n; i++) {
-        uint64_t want = list[i].id == ids[SESSIONS] ? 0 : 200;
-        if (list[i].step_index != want)
-            fail_msg("session %u restored at step %llu, its checkpoint was %llu", list[i].id,
-                     (unsigned long long)list[i].step_index, (unsigned long long)want);
-    }
-    free(list);
-    char corrupt[128];
-    snprintf(corrupt, sizeof corrupt, "%s/corrupt", k.state);
-    assert_int_equal(s_files_in(corrupt), 0);
-    assert_int_equal(s_log_count(&k, "(0 corrupt moved aside, 0 left in place)"), 2);
+    c = s_start_client(&d, &k);
+    size_t n = s_check_restart(&k, c, ids);
     print_message("space freed: written again (%llu refused before); full again: %llu more "
                   "refused, SIGKILL mid-pass; restarted: %zu sessions, each at its last "
                   "checkpoint, 0 corrupt, %d unfinished temp file(s) removed\n",
@@ -394,9 +411,7 @@ static void test_ids_on_full_disk(void **state)
     disk k;
     s_disk(&k, "size=1m");
     proc_daemon d;
-    s_start(&d, &k);
-    lugre_client *c = NULL;
-    assert_int_equal(lugre_client_new(&c, d.rpc, NULL), LUGRE_OK);
+    lugre_client *c = s_start_client(&d, &k);
     lugre_create_opts co;
     lugre_create_opts_init(&co);
     lugre_session_info info;
