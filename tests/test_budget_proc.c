@@ -102,25 +102,13 @@ typedef struct run_result {
     int refused_client, refused_daemon;
 } run_result;
 
-/* The adversary and the honest client against lugred d (its budget: Stats). */
-static void s_adversary(const proc_daemon *d, run_result *out)
+/* Ring after ring, a new connection (a new client, in adv[]) whenever one is refused, until
+ * the daemon's total refuses: bounded by the budget, at most 8 connections. The sessions made
+ * (each Run far ahead) in ids; how many. */
+static size_t s_fill_budget(const proc_daemon *d, lugre_client **adv, uint32_t *ids,
+                            run_result *out)
 {
-    memset(out, 0, sizeof *out);
-    out->rss_start = s_status_kb(d->pid, "VmRSS");
-    lugre_client *mon = s_client(d->rpc);
-    lugre_stats st;
-    assert_int_equal(lugre_client_stats(mon, &st), LUGRE_OK);
-    out->budget = (double)st.memory_limit_bytes;
-    assert_true(st.memory_limit_bytes > 0);
-    double one = RING * 76.0; /* a session's ring; the rest of a session is ~37 KB */
-    /* the largest ring at once: past this client's share (or the total) */
-    lugre_client *adv[8] = {0};
-    uint32_t ids[64] = {0};
     size_t n = 0;
-    adv[0] = s_client(d->rpc);
-    s_expect_refused(adv[0], 4194304, "--memory-limit");
-    /* then ring after ring, a new connection (a new client) whenever one is refused, until the
-     * daemon's total refuses: bounded by the budget, at most 8 connections */
     for (size_t k = 0; k < 8; k++) {
         if (!adv[k])
             adv[k] = s_client(d->rpc);
@@ -148,12 +136,14 @@ static void s_adversary(const proc_daemon *d, run_result *out)
         if (!made) /* the total is spent: even a new client's first is refused */
             break;
     }
-    print_message("  %zu sessions of a %u-sample ring (%.1f MiB each) made; refused %d times by a "
-                  "client's share, %d by the total\n",
-                  n, RING, one / MIB, out->refused_client, out->refused_daemon);
-    assert_true(n >= 1);
-    assert_true(out->refused_daemon >= 1);
-    /* wait (on the state, with a generous deadline) until every ring is full */
+    return n;
+}
+
+/* Waits (on the state, with a generous deadline) until every ring is full, lugred's RSS within
+ * the budget all the while. */
+static void s_await_rings_full(const proc_daemon *d, lugre_client *mon, const uint32_t *ids,
+                               size_t n, const run_result *out)
+{
     double deadline = now_s() + 240;
     for (size_t i = 0; i < n; i++) {
         lugre_session_detail det;
@@ -168,19 +158,16 @@ static void s_adversary(const proc_daemon *d, run_result *out)
             sleep_ms(50);
         }
     }
-    /* the honest client: it creates and steps while the adversary holds everything it may */
-    lugre_client *honest = s_client(d->rpc);
-    uint32_t hid = 0;
-    assert_int_equal(s_create(honest, 0, 0, &hid), LUGRE_OK);
-    lugre_step_result sr;
-    assert_int_equal(lugre_client_step(honest, hid, 0, 100, NULL, &sr), LUGRE_OK);
-    assert_int_equal(sr.step_index, 100);
-    /* how long a refusal takes (the adversary's next try) */
+}
+
+/* How long a refusal takes (the adversary's next try): median and p99 of 1000, printed. */
+static void s_refusal_times(lugre_client *adv)
+{
     enum { NT = 1000 };
     static double t[NT];
     for (int i = 0; i < NT; i++) {
         double t0 = now_s();
-        assert_int_equal(s_create(adv[0], RING, 1, NULL), LUGRE_ELIMIT);
+        assert_int_equal(s_create(adv, RING, 1, NULL), LUGRE_ELIMIT);
         t[i] = (now_s() - t0) * 1e3;
     }
     for (int i = 1; i < NT; i++) /* insertion sort: 1000 values */
@@ -192,6 +179,39 @@ static void s_adversary(const proc_daemon *d, run_result *out)
     print_message("  a refused Create takes %.3f ms (median of %d round trips over TCP loopback), "
                   "p99 %.3f ms\n",
                   t[NT / 2], NT, t[NT * 99 / 100]);
+}
+
+/* The adversary and the honest client against lugred d (its budget: Stats). */
+static void s_adversary(const proc_daemon *d, run_result *out)
+{
+    memset(out, 0, sizeof *out);
+    out->rss_start = s_status_kb(d->pid, "VmRSS");
+    lugre_client *mon = s_client(d->rpc);
+    lugre_stats st;
+    assert_int_equal(lugre_client_stats(mon, &st), LUGRE_OK);
+    out->budget = (double)st.memory_limit_bytes;
+    assert_true(st.memory_limit_bytes > 0);
+    double one = RING * 76.0; /* a session's ring; the rest of a session is ~37 KB */
+    /* the largest ring at once: past this client's share (or the total) */
+    lugre_client *adv[8] = {0};
+    uint32_t ids[64] = {0};
+    adv[0] = s_client(d->rpc);
+    s_expect_refused(adv[0], 4194304, "--memory-limit");
+    size_t n = s_fill_budget(d, adv, ids, out);
+    print_message("  %zu sessions of a %u-sample ring (%.1f MiB each) made; refused %d times by a "
+                  "client's share, %d by the total\n",
+                  n, RING, one / MIB, out->refused_client, out->refused_daemon);
+    assert_true(n >= 1);
+    assert_true(out->refused_daemon >= 1);
+    s_await_rings_full(d, mon, ids, n, out);
+    /* the honest client: it creates and steps while the adversary holds everything it may */
+    lugre_client *honest = s_client(d->rpc);
+    uint32_t hid = 0;
+    assert_int_equal(s_create(honest, 0, 0, &hid), LUGRE_OK);
+    lugre_step_result sr;
+    assert_int_equal(lugre_client_step(honest, hid, 0, 100, NULL, &sr), LUGRE_OK);
+    assert_int_equal(sr.step_index, 100);
+    s_refusal_times(adv[0]);
     assert_int_equal(lugre_client_stats(mon, &st), LUGRE_OK);
     assert_true(st.memory_used_bytes <= st.memory_limit_bytes);
     assert_true(st.memory_largest_client_bytes <= st.memory_limit_per_client_bytes);

@@ -233,6 +233,88 @@ static int s_teardown(void **state)
     return 0;
 }
 
+/* The workers' slots: a Destroy now and then (round % 5 == 4), and a new session in every
+ * slot whose session is gone; new ids are above every id ever handed out. */
+static void s_churn(crash_ctx *c, lugre_client *cl, int round)
+{
+    if (round % 5 == 4) {
+        int i = (int)(rand_r(&c->seed) % (unsigned)(CRASH_WORKERS * PER_WORKER));
+        if (i < c->nt && c->t[i].alive) {
+            assert_int_equal(lugre_client_destroy_session(cl, c->t[i].id), LUGRE_OK);
+            c->t[i].alive = 0;
+        }
+    }
+    for (int i = 0; i < CRASH_WORKERS * PER_WORKER; i++) {
+        if (i < c->nt && c->t[i].alive)
+            continue;
+        if (i < c->nt) { /* the gone one stays tracked: it must never come back */
+            assert_true(c->nt < 64);
+            c->t[c->nt++] = c->t[i]; /* its history goes with it */
+        } else {
+            c->nt = i + 1;
+        }
+        lugre_create_opts co;
+        lugre_create_opts_init(&co);
+        lugre_session_info info;
+        assert_int_equal(lugre_client_create(cl, &co, &info), LUGRE_OK);
+        assert_true(info.id > c->max_id);
+        c->max_id = info.id;
+        memset(&c->t[i], 0, sizeof c->t[i]);
+        c->t[i].id = info.id;
+        c->t[i].alive = 1;
+    }
+}
+
+/* The workers step the first CRASH_WORKERS * PER_WORKER entries for a random while; what is
+ * on disk then is each session's floor; SIGKILL. */
+static void s_step_and_kill(crash_ctx *c, int round)
+{
+    c->stop = 0;
+    pthread_t th[CRASH_WORKERS];
+    worker wk[CRASH_WORKERS];
+    for (int i = 0; i < CRASH_WORKERS; i++) {
+        wk[i] = (worker){c, i * PER_WORKER, c->seed + (unsigned)i * 7919u + (unsigned)round};
+        assert_int_equal(pthread_create(&th[i], NULL, s_stepper, &wk[i]), 0);
+    }
+    sleep_ms((int)(50 + rand_r(&c->seed) % 350));
+    /* what is on disk now is a floor: the restart must not go below it */
+    for (int i = 0; i < c->nt; i++)
+        if (c->t[i].alive) {
+            long long f = s_disk_step(c->dir, c->t[i].id);
+            c->t[i].floor = f > 0 ? (uint64_t)f : 0;
+            c->t[i].on_disk = f >= 0;
+        }
+    s_kill9(c);
+    c->stop = 1;
+    for (int i = 0; i < CRASH_WORKERS; i++)
+        pthread_join(th[i], NULL);
+}
+
+/* A clean stop at the end: everything acknowledged comes back exactly. */
+static void s_clean_stop(crash_ctx *c, const lugre_client_opts *o)
+{
+    lugre_client *cl = NULL;
+    assert_int_equal(lugre_client_new(&cl, c->d.rpc, o), LUGRE_OK);
+    for (int i = 0; i < c->nt; i++) {
+        tracked *t = &c->t[i];
+        if (!t->alive)
+            continue;
+        lugre_step_result r;
+        memset(&r, 0, sizeof r);
+        assert_int_equal(lugre_client_step(cl, t->id, t->acked, 3, NULL, &r), LUGRE_OK);
+        t->acked = r.step_index;
+        s_hist_add(t, r.step_index, &r.state);
+    }
+    lugre_client_destroy(&cl);
+    assert_int_equal(proc_daemon_stop(&c->d), 0);
+    s_start_lugred(c);
+    assert_int_equal(lugre_client_new(&cl, c->d.rpc, o), LUGRE_OK);
+    s_check_restored(c, cl, 1);
+    lugre_client_destroy(&cl);
+    assert_int_equal(proc_daemon_stop(&c->d), 0);
+    c->d.pid = 0;
+}
+
 static void test_crash_loop(void **state)
 {
     crash_ctx *c = calloc(1, sizeof *c);
@@ -257,77 +339,11 @@ static void test_crash_loop(void **state)
             lugre_client_destroy(&cl);
             break;
         }
-        /* the workers' slots: a Destroy now and then (round % 5 == 4), and a new session in
-         * every slot whose session is gone; new ids are above every id ever handed out */
-        if (round % 5 == 4) {
-            int i = (int)(rand_r(&c->seed) % (unsigned)(CRASH_WORKERS * PER_WORKER));
-            if (i < c->nt && c->t[i].alive) {
-                assert_int_equal(lugre_client_destroy_session(cl, c->t[i].id), LUGRE_OK);
-                c->t[i].alive = 0;
-            }
-        }
-        for (int i = 0; i < CRASH_WORKERS * PER_WORKER; i++) {
-            if (i < c->nt && c->t[i].alive)
-                continue;
-            if (i < c->nt) { /* the gone one stays tracked: it must never come back */
-                assert_true(c->nt < 64);
-                c->t[c->nt++] = c->t[i]; /* its history goes with it */
-            } else {
-                c->nt = i + 1;
-            }
-            lugre_create_opts co;
-            lugre_create_opts_init(&co);
-            lugre_session_info info;
-            assert_int_equal(lugre_client_create(cl, &co, &info), LUGRE_OK);
-            assert_true(info.id > c->max_id);
-            c->max_id = info.id;
-            memset(&c->t[i], 0, sizeof c->t[i]);
-            c->t[i].id = info.id;
-            c->t[i].alive = 1;
-        }
+        s_churn(c, cl, round);
         lugre_client_destroy(&cl);
-        /* the workers step the first CRASH_WORKERS * PER_WORKER entries */
-        c->stop = 0;
-        pthread_t th[CRASH_WORKERS];
-        worker wk[CRASH_WORKERS];
-        for (int i = 0; i < CRASH_WORKERS; i++) {
-            wk[i] = (worker){c, i * PER_WORKER, c->seed + (unsigned)i * 7919u + (unsigned)round};
-            assert_int_equal(pthread_create(&th[i], NULL, s_stepper, &wk[i]), 0);
-        }
-        sleep_ms((int)(50 + rand_r(&c->seed) % 350));
-        /* what is on disk now is a floor: the restart must not go below it */
-        for (int i = 0; i < c->nt; i++)
-            if (c->t[i].alive) {
-                long long f = s_disk_step(c->dir, c->t[i].id);
-                c->t[i].floor = f > 0 ? (uint64_t)f : 0;
-                c->t[i].on_disk = f >= 0;
-            }
-        s_kill9(c);
-        c->stop = 1;
-        for (int i = 0; i < CRASH_WORKERS; i++)
-            pthread_join(th[i], NULL);
+        s_step_and_kill(c, round);
     }
-    /* a clean stop at the end: everything acknowledged comes back exactly */
-    lugre_client *cl = NULL;
-    assert_int_equal(lugre_client_new(&cl, c->d.rpc, &o), LUGRE_OK);
-    for (int i = 0; i < c->nt; i++) {
-        tracked *t = &c->t[i];
-        if (!t->alive)
-            continue;
-        lugre_step_result r;
-        memset(&r, 0, sizeof r);
-        assert_int_equal(lugre_client_step(cl, t->id, t->acked, 3, NULL, &r), LUGRE_OK);
-        t->acked = r.step_index;
-        s_hist_add(t, r.step_index, &r.state);
-    }
-    lugre_client_destroy(&cl);
-    assert_int_equal(proc_daemon_stop(&c->d), 0);
-    s_start_lugred(c);
-    assert_int_equal(lugre_client_new(&cl, c->d.rpc, &o), LUGRE_OK);
-    s_check_restored(c, cl, 1);
-    lugre_client_destroy(&cl);
-    assert_int_equal(proc_daemon_stop(&c->d), 0);
-    c->d.pid = 0;
+    s_clean_stop(c, &o);
     print_message("%d rounds, %llu restored sessions checked: %llu at the last acknowledged step, "
                   "%llu at the Step in flight, %llu behind it (%llu acknowledged steps after the "
                   "last checkpoint lost), %llu with a checkpoint on disk before the kill, %llu "
