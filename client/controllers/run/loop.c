@@ -242,16 +242,18 @@ int ctl_loop_open(ctl_loop **out, const ctl_loop_opts *o, char *err, size_t errl
         rc = s_client(L, o, err, errlen);
     if (rc == LUGRE_OK)
         rc = s_hello(L, err, errlen);
-    if (rc == LUGRE_OK) {
-        s_stream_endpoint(L);
-        rc = s_create(L, err, errlen);
-    }
-    if (rc == LUGRE_OK && o->csv &&
-        !(L->csv = trace_csv_open("--csv", o->csv, o->units, err, errlen)))
-        rc = LUGRE_EIO;
     if (rc != LUGRE_OK) {
         ctl_loop_destroy(&L);
         return rc;
+    }
+    s_stream_endpoint(L);
+    if ((rc = s_create(L, err, errlen)) != LUGRE_OK) {
+        ctl_loop_destroy(&L);
+        return rc;
+    }
+    if (o->csv && !(L->csv = trace_csv_open("--csv", o->csv, o->units, err, errlen))) {
+        ctl_loop_destroy(&L);
+        return LUGRE_EIO;
     }
     *out = L;
     return LUGRE_OK;
