@@ -80,13 +80,21 @@ typedef struct s_gen {
     Lugre__V1__Reply *snap;
 } s_gen;
 
-static void s_init(s_gen *g)
+/* One valid request of each kind on no session or a session's life, a file each. */
+static void s_singles_sessions(s_gen *g)
 {
-    g->q = (Lugre__V1__Request)LUGRE__V1__REQUEST__INIT;
+    Lugre__V1__Request *q = &g->q;
+    *q = (Lugre__V1__Request)LUGRE__V1__REQUEST__INIT;
     g->h = (Lugre__V1__Hello)LUGRE__V1__HELLO__INIT;
     g->h.major = 1, g->h.client = (char *)"gen_corpus";
+    q->body_case = LUGRE__V1__REQUEST__BODY_HELLO, q->hello = &g->h;
+    s_req("hello", q);
     g->ls = (Lugre__V1__List)LUGRE__V1__LIST__INIT;
+    q->body_case = LUGRE__V1__REQUEST__BODY_LIST, q->list = &g->ls;
+    s_req("list", q);
     g->sts = (Lugre__V1__Stats)LUGRE__V1__STATS__INIT;
+    q->body_case = LUGRE__V1__REQUEST__BODY_STATS, q->stats = &g->sts;
+    s_req("stats", q);
     g->c = (Lugre__V1__Create)LUGRE__V1__CREATE__INIT;
     g->ss = (Lugre__V1__StreamSettings)LUGRE__V1__STREAM_SETTINGS__INIT;
     g->so = (Lugre__V1__SolverSettings)LUGRE__V1__SOLVER_SETTINGS__INIT;
@@ -97,41 +105,13 @@ static void s_init(s_gen *g)
     g->so.method = LUGRE__V1__METHOD__RK4, g->so.dt = 0.005;
     g->c.preset = (char *)"paper-sigma2-0.2", g->c.label = (char *)"seed", g->c.n_params = 1;
     g->c.params = g->pp, g->c.stream = &g->ss, g->c.solver = &g->so, g->c.ring_capacity = 64;
-    g->c2 = (Lugre__V1__Create)LUGRE__V1__CREATE__INIT;
-    g->c2.mode = LUGRE__V1__MODE__REALTIME, g->c2.realtime_factor = 100, g->c2.idle_timeout_s = 1;
-    g->ref = (Lugre__V1__SessionRef)LUGRE__V1__SESSION_REF__INIT;
-    g->in = (Lugre__V1__Inputs)LUGRE__V1__INPUTS__INIT;
-    g->in.vp = 0.5, g->in.u = 0.1;
-    g->st = (Lugre__V1__Step)LUGRE__V1__STEP__INIT;
-    g->st.session_id = 1, g->st.expected_step = 0, g->st.count = 10, g->st.set_inputs = 1;
-    g->st.inputs = &g->in;
-    g->cf = (Lugre__V1__Configure)LUGRE__V1__CONFIGURE__INIT;
-    g->cf.session_id = 1, g->cf.n_params = 1, g->cf.params = g->pp;
-    g->si = (Lugre__V1__SetInputs)LUGRE__V1__SET_INPUTS__INIT;
-    g->si.session_id = 1, g->si.inputs = &g->in;
-    g->run = (Lugre__V1__Run)LUGRE__V1__RUN__INIT;
-    g->run.session_id = 1, g->run.until = 0.2;
-    g->rt = (Lugre__V1__ReadTrace)LUGRE__V1__READ_TRACE__INIT;
-    g->rt.session_id = 1, g->rt.from_seq = 1, g->rt.max_samples = 10;
-    g->li = (Lugre__V1__Linearize)LUGRE__V1__LINEARIZE__INIT;
-    g->li.preset = (char *)"paper-fig4";
-    g->rs = (Lugre__V1__Restore)LUGRE__V1__RESTORE__INIT;
-}
-
-/* One valid request of each kind, a file each. */
-static void s_singles(s_gen *g)
-{
-    Lugre__V1__Request *q = &g->q;
-    q->body_case = LUGRE__V1__REQUEST__BODY_HELLO, q->hello = &g->h;
-    s_req("hello", q);
-    q->body_case = LUGRE__V1__REQUEST__BODY_LIST, q->list = &g->ls;
-    s_req("list", q);
-    q->body_case = LUGRE__V1__REQUEST__BODY_STATS, q->stats = &g->sts;
-    s_req("stats", q);
     q->body_case = LUGRE__V1__REQUEST__BODY_CREATE, q->create = &g->c;
     s_req("create_stream_rk4", q);
+    g->c2 = (Lugre__V1__Create)LUGRE__V1__CREATE__INIT;
+    g->c2.mode = LUGRE__V1__MODE__REALTIME, g->c2.realtime_factor = 100, g->c2.idle_timeout_s = 1;
     q->create = &g->c2;
     s_req("create_realtime", q);
+    g->ref = (Lugre__V1__SessionRef)LUGRE__V1__SESSION_REF__INIT;
     g->ref.session_id = 1;
     q->body_case = LUGRE__V1__REQUEST__BODY_GET, q->get = &g->ref;
     s_req("get", q);
@@ -142,16 +122,37 @@ static void s_singles(s_gen *g)
     g->ref.session_id = 3;
     q->body_case = LUGRE__V1__REQUEST__BODY_DESTROY, q->destroy = &g->ref;
     s_req("destroy", q);
+}
+
+/* One valid request of each kind that drives or reads a session, a file each. */
+static void s_singles_steps(s_gen *g)
+{
+    Lugre__V1__Request *q = &g->q;
+    g->st = (Lugre__V1__Step)LUGRE__V1__STEP__INIT;
+    g->in = (Lugre__V1__Inputs)LUGRE__V1__INPUTS__INIT;
+    g->in.vp = 0.5, g->in.u = 0.1;
+    g->st.session_id = 1, g->st.expected_step = 0, g->st.count = 10, g->st.set_inputs = 1;
+    g->st.inputs = &g->in;
     q->body_case = LUGRE__V1__REQUEST__BODY_STEP, q->step = &g->st;
     s_req("step", q);
+    g->cf = (Lugre__V1__Configure)LUGRE__V1__CONFIGURE__INIT;
+    g->cf.session_id = 1, g->cf.n_params = 1, g->cf.params = g->pp;
     q->body_case = LUGRE__V1__REQUEST__BODY_CONFIGURE, q->configure = &g->cf;
     s_req("configure", q);
+    g->si = (Lugre__V1__SetInputs)LUGRE__V1__SET_INPUTS__INIT;
+    g->si.session_id = 1, g->si.inputs = &g->in;
     q->body_case = LUGRE__V1__REQUEST__BODY_SET_INPUTS, q->set_inputs = &g->si;
     s_req("set_inputs", q);
+    g->run = (Lugre__V1__Run)LUGRE__V1__RUN__INIT;
+    g->run.session_id = 1, g->run.until = 0.2;
     q->body_case = LUGRE__V1__REQUEST__BODY_RUN, q->run = &g->run;
     s_req("run", q);
+    g->rt = (Lugre__V1__ReadTrace)LUGRE__V1__READ_TRACE__INIT;
+    g->rt.session_id = 1, g->rt.from_seq = 1, g->rt.max_samples = 10;
     q->body_case = LUGRE__V1__REQUEST__BODY_READ_TRACE, q->read_trace = &g->rt;
     s_req("read_trace", q);
+    g->li = (Lugre__V1__Linearize)LUGRE__V1__LINEARIZE__INIT;
+    g->li.preset = (char *)"paper-fig4";
     q->body_case = LUGRE__V1__REQUEST__BODY_LINEARIZE, q->linearize = &g->li;
     s_req("linearize", q);
 }
@@ -185,6 +186,7 @@ static int s_restore(s_gen *g)
     g->snap = lugre__v1__reply__unpack(NULL, g->snap_len, g->snap_bytes);
     if (!g->snap || !g->snap->snapshot)
         return 1;
+    g->rs = (Lugre__V1__Restore)LUGRE__V1__RESTORE__INIT;
     g->rs.snapshot = g->snap->snapshot->snapshot;
     g->q.body_case = LUGRE__V1__REQUEST__BODY_RESTORE, g->q.restore = &g->rs;
     s_req("restore_fork", &g->q);
@@ -316,8 +318,8 @@ int main(int argc, char **argv)
     mkdir(s_dir, 0755);
     static s_gen g; /* its bodies point at each other: one place for the whole run */
     g.svc = fuzz_service();
-    s_init(&g);
-    s_singles(&g);
+    s_singles_sessions(&g);
+    s_singles_steps(&g);
     s_batch(&g);
     if (s_restore(&g) != 0)
         return 1;

@@ -125,6 +125,13 @@ static lugre_client *s_start_client(proc_daemon *d, const disk *k)
     return c;
 }
 
+/* A 1 MiB disk, lugred on it and a client of it. */
+static lugre_client *s_open(disk *k, proc_daemon *d)
+{
+    s_disk(k, "size=1m");
+    return s_start_client(d, k);
+}
+
 static void s_kill(proc_daemon *d)
 {
     kill(d->pid, SIGKILL);
@@ -358,9 +365,8 @@ static void test_disk_full(void **state)
 {
     (void)state;
     disk k;
-    s_disk(&k, "size=1m");
     proc_daemon d;
-    lugre_client *c = s_start_client(&d, &k);
+    lugre_client *c = s_open(&k, &d);
     uint32_t ids[SESSIONS + 1];
     for (int i = 0; i < SESSIONS; i++) {
         lugre_create_opts co;
@@ -409,9 +415,8 @@ static void test_ids_on_full_disk(void **state)
 {
     (void)state;
     disk k;
-    s_disk(&k, "size=1m");
     proc_daemon d;
-    lugre_client *c = s_start_client(&d, &k);
+    lugre_client *c = s_open(&k, &d);
     lugre_create_opts co;
     lugre_create_opts_init(&co);
     lugre_session_info info;

@@ -75,15 +75,10 @@ void ctl_sample_from_step(const lugre_step_result *r, lugre_sample *s)
 
 void ctl_sample_from_detail(const lugre_session_detail *d, lugre_sample *s)
 {
-    *s = (lugre_sample){.seq = d->info.step_index,
-                        .t = d->info.t,
-                        .x = d->state.x,
-                        .v = d->state.v,
-                        .z = d->state.z,
-                        .l = d->state.l,
-                        .F = d->outputs.F,
-                        .vp = d->inputs.vp,
-                        .u = d->inputs.u};
+    lugre_step_result r = {.step_index = d->info.step_index, .t = d->info.t, .state = d->state};
+    r.outputs = d->outputs;
+    r.inputs = d->inputs;
+    ctl_sample_from_step(&r, s);
 }
 
 void ctl_meas_from_sample(const lugre_sample *s, ctl_meas *m)
