@@ -151,10 +151,9 @@ static int s_teardown(void **state)
 
 /* ---- a session's life ------------------------------------------------------------------- */
 
-static void test_session_life(void **state)
+/* A session of paper-fig4 with two parameters set and a label, read back; its id. */
+static uint32_t s_life_create(lugre_client *c)
 {
-    target *t = *state;
-    lugre_client *c = s_client(t, 5000, 3);
     lugre_create_opts co;
     lugre_create_opts_init(&co);
     co.preset = "paper-fig4";
@@ -175,7 +174,13 @@ static void test_session_life(void **state)
     assert_true(d.model.p.sigma2 == 0.2);
     assert_true(d.model.p.k == 3.0);
     assert_true(d.inputs.vp == 2.0);
+    return id;
+}
 
+/* 300 steps with their events, every one's sample in the ring; then a Configure and inputs
+ * that the next 10 steps take. */
+static void s_life_steps(lugre_client *c, uint32_t id)
+{
     lugre_step_event ev[32];
     lugre_step_result r;
     memset(&r, 0, sizeof r);
@@ -188,7 +193,6 @@ static void test_session_life(void **state)
     assert_int_equal(r.events[0].ev.kind, LUGRE_EV_SLIP);
     assert_true(r.metrics.first_breakaway > 0);
 
-    lugre_step_result a, b;
     /* the ring has every step's sample */
     lugre_sample smp[400];
     lugre_trace tr;
@@ -213,8 +217,13 @@ static void test_session_life(void **state)
     assert_int_equal(lugre_client_step(c, id, 300, 10, NULL, &r), LUGRE_OK);
     assert_int_equal(r.config_version, version);
     assert_true(r.inputs.vp == 1.0);
+}
 
-    /* snapshot; restore it into a fork and over the original: both go on alike */
+/* Snapshot at step 310; restore it into a fork and over the original: both go on alike. The
+ * fork's id. */
+static uint32_t s_life_fork(lugre_client *c, uint32_t id)
+{
+    lugre_step_result a, b;
     void *blob = NULL;
     size_t len = 0;
     uint64_t at = 0;
@@ -235,6 +244,16 @@ static void test_session_life(void **state)
     assert_int_equal(lugre_client_step(c, id, 310, 50, NULL, &a), LUGRE_OK);
     assert_int_equal(lugre_client_step(c, fork.id, 310, 50, NULL, &b), LUGRE_OK);
     assert_true(a.state.x == b.state.x && a.state.v == b.state.v && a.state.z == b.state.z);
+    return fork.id;
+}
+
+static void test_session_life(void **state)
+{
+    target *t = *state;
+    lugre_client *c = s_client(t, 5000, 3);
+    uint32_t id = s_life_create(c);
+    s_life_steps(c, id);
+    uint32_t fork = s_life_fork(c, id);
 
     lugre_session_info *v = NULL;
     size_t n = 0;
@@ -242,6 +261,7 @@ static void test_session_life(void **state)
     assert_int_equal(n, 2);
     free(v);
 
+    lugre_session_info info;
     assert_int_equal(lugre_client_reset(c, id, &info), LUGRE_OK);
     assert_int_equal(info.step_index, 0);
 
@@ -255,10 +275,11 @@ static void test_session_life(void **state)
 
     /* a Run advances in the background */
     uint64_t target_step = 0;
-    assert_int_equal(lugre_client_run(c, fork.id, 10.0, &target_step, NULL), LUGRE_OK);
+    assert_int_equal(lugre_client_run(c, fork, 10.0, &target_step, NULL), LUGRE_OK);
     assert_int_equal(target_step, 1000);
+    lugre_session_detail d;
     for (int i = 0; i < 500; i++) {
-        assert_int_equal(lugre_client_get(c, fork.id, &d), LUGRE_OK);
+        assert_int_equal(lugre_client_get(c, fork, &d), LUGRE_OK);
         if (!d.info.running)
             break;
         sleep_ms(10);
@@ -271,58 +292,16 @@ static void test_session_life(void **state)
     assert_true(st.steps >= 1000);
 
     assert_int_equal(lugre_client_destroy_session(c, id), LUGRE_OK);
-    assert_int_equal(lugre_client_destroy_session(c, fork.id), LUGRE_OK);
+    assert_int_equal(lugre_client_destroy_session(c, fork), LUGRE_OK);
     assert_int_equal(lugre_client_get(c, id, &d), LUGRE_ENOTFOUND);
 }
 
 /* ---- errors ----------------------------------------------------------------------------- */
 
-static void test_server_errors(void **state)
+/* Raw bytes on a REQ socket of the test's own: garbage, a truncated message, an unset body
+ * (each an INVALID_ARGUMENT reply), and a Hello with an unknown field (answered). */
+static void s_raw_requests(target *t)
 {
-    target *t = *state;
-    lugre_client *c = s_client(t, 5000, 0);
-    const lugre_client_error *e = lugre_client_last_error(c);
-    lugre_session_detail d;
-    assert_int_equal(lugre_client_get(c, 999999, &d), LUGRE_ENOTFOUND);
-    assert_true(*e->message);
-
-    lugre_create_opts co;
-    lugre_create_opts_init(&co);
-    co.preset = "no-such-preset";
-    lugre_session_info info;
-    assert_int_equal(lugre_client_create(c, &co, &info), LUGRE_ENOTFOUND);
-
-    const char *nan_set[] = {"sigma2=nan"};
-    co.preset = "paper-fig4";
-    co.set = nan_set;
-    co.n_set = 1;
-    assert_int_equal(lugre_client_create(c, &co, &info), LUGRE_EINVAL);
-    assert_non_null(strstr(e->field, "sigma2"));
-    const char *inf_set[] = {"m=inf"};
-    co.set = inf_set;
-    assert_int_equal(lugre_client_create(c, &co, &info), LUGRE_EINVAL);
-    const char *unknown[] = {"zeta=1"};
-    co.set = unknown;
-    int rc = lugre_client_create(c, &co, &info);
-    assert_true(rc == LUGRE_EINVAL || rc == LUGRE_ENOTFOUND);
-    assert_int_equal(e->code, rc);
-    assert_int_equal(lugre_err_from_wire(e->wire_code), rc);
-
-    co.set = NULL;
-    co.n_set = 0;
-    assert_int_equal(lugre_client_create(c, &co, &info), LUGRE_OK);
-    lugre_step_result r;
-    memset(&r, 0, sizeof r);
-    assert_int_equal(lugre_client_step(c, info.id, 0, 4000000000u, NULL, &r), LUGRE_ELIMIT);
-    assert_string_equal(e->field, "count");
-    assert_int_equal(lugre_client_step(c, info.id, 0, 0, NULL, &r), LUGRE_EINVAL);
-    assert_int_equal(lugre_client_step(c, info.id, 5, 1, NULL, &r), LUGRE_ESTATE);
-    assert_int_equal(e->current_step, 0);
-    lugre_inputs bad = {NAN, 0};
-    assert_int_equal(lugre_client_set_inputs(c, info.id, &bad, NULL), LUGRE_EINVAL);
-    assert_int_equal(lugre_client_restore(c, "junk", 4, 0, NULL, &info), LUGRE_EINVAL);
-
-    /* raw bytes: garbage, a truncated message, an unset body, an unknown field */
     void *req = t->raw = zmq_socket(t->ctx, ZMQ_REQ);
     int linger = 0, to = 5000;
     zmq_setsockopt(req, ZMQ_LINGER, &linger, sizeof linger);
@@ -371,6 +350,54 @@ static void test_server_errors(void **state)
     }
     zmq_close(req);
     t->raw = NULL;
+}
+
+static void test_server_errors(void **state)
+{
+    target *t = *state;
+    lugre_client *c = s_client(t, 5000, 0);
+    const lugre_client_error *e = lugre_client_last_error(c);
+    lugre_session_detail d;
+    assert_int_equal(lugre_client_get(c, 999999, &d), LUGRE_ENOTFOUND);
+    assert_true(*e->message);
+
+    lugre_create_opts co;
+    lugre_create_opts_init(&co);
+    co.preset = "no-such-preset";
+    lugre_session_info info;
+    assert_int_equal(lugre_client_create(c, &co, &info), LUGRE_ENOTFOUND);
+
+    const char *nan_set[] = {"sigma2=nan"};
+    co.preset = "paper-fig4";
+    co.set = nan_set;
+    co.n_set = 1;
+    assert_int_equal(lugre_client_create(c, &co, &info), LUGRE_EINVAL);
+    assert_non_null(strstr(e->field, "sigma2"));
+    const char *inf_set[] = {"m=inf"};
+    co.set = inf_set;
+    assert_int_equal(lugre_client_create(c, &co, &info), LUGRE_EINVAL);
+    const char *unknown[] = {"zeta=1"};
+    co.set = unknown;
+    int rc = lugre_client_create(c, &co, &info);
+    assert_true(rc == LUGRE_EINVAL || rc == LUGRE_ENOTFOUND);
+    assert_int_equal(e->code, rc);
+    assert_int_equal(lugre_err_from_wire(e->wire_code), rc);
+
+    co.set = NULL;
+    co.n_set = 0;
+    assert_int_equal(lugre_client_create(c, &co, &info), LUGRE_OK);
+    lugre_step_result r;
+    memset(&r, 0, sizeof r);
+    assert_int_equal(lugre_client_step(c, info.id, 0, 4000000000u, NULL, &r), LUGRE_ELIMIT);
+    assert_string_equal(e->field, "count");
+    assert_int_equal(lugre_client_step(c, info.id, 0, 0, NULL, &r), LUGRE_EINVAL);
+    assert_int_equal(lugre_client_step(c, info.id, 5, 1, NULL, &r), LUGRE_ESTATE);
+    assert_int_equal(e->current_step, 0);
+    lugre_inputs bad = {NAN, 0};
+    assert_int_equal(lugre_client_set_inputs(c, info.id, &bad, NULL), LUGRE_EINVAL);
+    assert_int_equal(lugre_client_restore(c, "junk", 4, 0, NULL, &info), LUGRE_EINVAL);
+
+    s_raw_requests(t);
     /* and the server still serves */
     lugre_stats st;
     assert_int_equal(lugre_client_stats(c, &st), LUGRE_OK);
@@ -567,126 +594,118 @@ static size_t s_lines(const char *s)
     return n;
 }
 
+/* `lugre --server rpc ARG...` (NULL-terminated) run to completion within timeout_s (that it
+ * ran is asserted); its result in *r. */
+static void s_cli(proc_result *r, int timeout_s, const char *rpc, ...)
+{
+    char *argv[24] = {(char *)s_lugre, "--server", (char *)rpc};
+    size_t n = 3;
+    va_list ap;
+    va_start(ap, rpc);
+    for (const char *a = va_arg(ap, const char *); a; a = va_arg(ap, const char *)) {
+        assert_true(n < sizeof argv / sizeof argv[0] - 1);
+        argv[n++] = (char *)a;
+    }
+    va_end(ap);
+    argv[n] = NULL;
+    assert_int_equal(proc_run(argv, r, timeout_s), 0);
+}
+
+/* `lugre simulate --csv --metrics --json` on the daemon: the metrics, the header and a row a
+ * step. */
+static void s_cli_simulate(const target *t)
+{
+    proc_result r;
+    char path[256];
+    snprintf(path, sizeof path, "/tmp/lugre-it-%ld.csv", (long)getpid());
+    s_cli(&r, 120, t->rpc, "simulate", "--preset", "paper-fig4", "--until", "3", "--csv", path,
+          "--metrics", "--json", NULL);
+    assert_int_equal(r.status, 0);
+    assert_non_null(strstr(r.out, "\"cycles\":"));
+    proc_result_free(&r);
+    FILE *f = fopen(path, "r");
+    assert_non_null(f);
+    char line[512];
+    size_t rows = 0;
+    assert_non_null(fgets(line, sizeof line, f));
+    assert_string_equal(line, "t,x,v,z,l,F,vp,u\n");
+    while (fgets(line, sizeof line, f))
+        rows++;
+    fclose(f);
+    unlink(path);
+    assert_int_equal(rows, 301);
+}
+
+/* A session made by `lugre create`, stepped, patched, read (step, get, trace, watch). */
+static void s_cli_session(const target *t, char *id, size_t idlen)
+{
+    proc_result r;
+    s_cli(&r, 60, t->rpc, "create", "--preset", "paper-fig4", "--stream", NULL);
+    assert_int_equal(r.status, 0);
+    snprintf(id, idlen, "%ld", strtol(r.out, NULL, 10));
+    proc_result_free(&r);
+    assert_true(strtol(id, NULL, 10) > 0);
+    s_cli(&r, 60, t->rpc, "step", id, "--count", "25", NULL);
+    assert_int_equal(r.status, 0);
+    assert_non_null(strstr(r.out, "step 25 "));
+    proc_result_free(&r);
+    s_cli(&r, 60, t->rpc, "set", id, "sigma2=0.4", NULL);
+    assert_int_equal(r.status, 0);
+    assert_non_null(strstr(r.out, "config_version"));
+    proc_result_free(&r);
+    /* the patch is in force from the next step on */
+    s_cli(&r, 60, t->rpc, "step", id, "--json", NULL);
+    assert_int_equal(r.status, 0);
+    assert_non_null(strstr(r.out, "\"step_index\":26"));
+    proc_result_free(&r);
+    s_cli(&r, 60, t->rpc, "get", id, "--json", NULL);
+    assert_int_equal(r.status, 0);
+    assert_non_null(strstr(r.out, "\"step_index\":26"));
+    assert_non_null(strstr(r.out, "\"sigma2\":0.4"));
+    proc_result_free(&r);
+    s_cli(&r, 60, t->rpc, "trace", id, NULL);
+    assert_int_equal(r.status, 0);
+    assert_int_equal(s_lines(r.out), 27);
+    proc_result_free(&r);
+    s_cli(&r, 60, t->rpc, "watch", id, "--from", "0", "--count", "26", NULL);
+    assert_int_equal(r.status, 0);
+    assert_int_equal(s_lines(r.out), 27);
+    proc_result_free(&r);
+}
+
 static void test_cli_against_daemon(void **state)
 {
     target *t = *state;
     proc_result r;
-    char path[256];
-    snprintf(path, sizeof path, "/tmp/lugre-it-%ld.csv", (long)getpid());
-    {
-        char *argv[] = {(char *)s_lugre, "--server", t->rpc, "simulate", "--preset",
-                        "paper-fig4",    "--until",  "3",    "--csv",    path,
-                        "--metrics",     "--json",   NULL};
-        assert_int_equal(proc_run(argv, &r, 120), 0);
-        assert_int_equal(r.status, 0);
-        assert_non_null(strstr(r.out, "\"cycles\":"));
-        proc_result_free(&r);
-        FILE *f = fopen(path, "r");
-        assert_non_null(f);
-        char line[512];
-        size_t rows = 0;
-        assert_non_null(fgets(line, sizeof line, f));
-        assert_string_equal(line, "t,x,v,z,l,F,vp,u\n");
-        while (fgets(line, sizeof line, f))
-            rows++;
-        fclose(f);
-        unlink(path);
-        assert_int_equal(rows, 301);
-    }
+    s_cli_simulate(t);
     char id[32];
-    {
-        char *argv[] = {(char *)s_lugre, "--server",   t->rpc,     "create",
-                        "--preset",      "paper-fig4", "--stream", NULL};
-        assert_int_equal(proc_run(argv, &r, 60), 0);
-        assert_int_equal(r.status, 0);
-        snprintf(id, sizeof id, "%ld", strtol(r.out, NULL, 10));
-        proc_result_free(&r);
-        assert_true(strtol(id, NULL, 10) > 0);
-    }
-    {
-        char *argv[] = {(char *)s_lugre, "--server", t->rpc, "step", id, "--count", "25", NULL};
-        assert_int_equal(proc_run(argv, &r, 60), 0);
-        assert_int_equal(r.status, 0);
-        assert_non_null(strstr(r.out, "step 25 "));
-        proc_result_free(&r);
-    }
-    {
-        char *argv[] = {(char *)s_lugre, "--server", t->rpc, "set", id, "sigma2=0.4", NULL};
-        assert_int_equal(proc_run(argv, &r, 60), 0);
-        assert_int_equal(r.status, 0);
-        assert_non_null(strstr(r.out, "config_version"));
-        proc_result_free(&r);
-    }
-    {
-        /* the patch is in force from the next step on */
-        char *argv1[] = {(char *)s_lugre, "--server", t->rpc, "step", id, "--json", NULL};
-        assert_int_equal(proc_run(argv1, &r, 60), 0);
-        assert_int_equal(r.status, 0);
-        assert_non_null(strstr(r.out, "\"step_index\":26"));
-        proc_result_free(&r);
-        char *argv[] = {(char *)s_lugre, "--server", t->rpc, "get", id, "--json", NULL};
-        assert_int_equal(proc_run(argv, &r, 60), 0);
-        assert_int_equal(r.status, 0);
-        assert_non_null(strstr(r.out, "\"step_index\":26"));
-        assert_non_null(strstr(r.out, "\"sigma2\":0.4"));
-        proc_result_free(&r);
-    }
-    {
-        char *argv[] = {(char *)s_lugre, "--server", t->rpc, "trace", id, NULL};
-        assert_int_equal(proc_run(argv, &r, 60), 0);
-        assert_int_equal(r.status, 0);
-        assert_int_equal(s_lines(r.out), 27);
-        proc_result_free(&r);
-    }
-    {
-        char *argv[] = {(char *)s_lugre, "--server", t->rpc,    "watch", id,
-                        "--from",        "0",        "--count", "26",    NULL};
-        assert_int_equal(proc_run(argv, &r, 60), 0);
-        assert_int_equal(r.status, 0);
-        assert_int_equal(s_lines(r.out), 27);
-        proc_result_free(&r);
-    }
-    {
-        char snap[256];
-        snprintf(snap, sizeof snap, "/tmp/lugre-it-%ld.snap", (long)getpid());
-        char *argv[] = {(char *)s_lugre, "--server", t->rpc, "snapshot", id, "--out", snap, NULL};
-        assert_int_equal(proc_run(argv, &r, 60), 0);
-        assert_int_equal(r.status, 0);
-        proc_result_free(&r);
-        char *argv2[] = {(char *)s_lugre, "--server", t->rpc, "restore", snap, NULL};
-        assert_int_equal(proc_run(argv2, &r, 60), 0);
-        assert_int_equal(r.status, 0);
-        assert_true(strtol(r.out, NULL, 10) > strtol(id, NULL, 10));
-        proc_result_free(&r);
-        unlink(snap);
-    }
-    {
-        char *argv[] = {(char *)s_lugre, "--server", t->rpc, "list", NULL};
-        assert_int_equal(proc_run(argv, &r, 60), 0);
-        assert_int_equal(r.status, 0);
-        assert_int_equal(s_lines(r.out), 3); /* header, the session, its fork */
-        proc_result_free(&r);
-    }
-    {
-        char *argv[] = {(char *)s_lugre, "--server", t->rpc, "destroy", id, NULL};
-        assert_int_equal(proc_run(argv, &r, 60), 0);
-        assert_int_equal(r.status, 0);
-        proc_result_free(&r);
-        assert_int_equal(proc_run(argv, &r, 60), 0);
-        assert_int_equal(r.status, 1); /* already gone */
-        assert_non_null(strstr(r.err, "lugre destroy"));
-        proc_result_free(&r);
-    }
-    {
-        /* nobody there: a timeout after the retries, exit 1 */
-        char *argv[] = {
-            (char *)s_lugre, "--server", "tcp://127.0.0.1:1", "--timeout", "100", "--retries", "1",
-            "stats",         NULL};
-        assert_int_equal(proc_run(argv, &r, 60), 0);
-        assert_int_equal(r.status, 1);
-        assert_non_null(strstr(r.err, "no reply"));
-        proc_result_free(&r);
-    }
+    s_cli_session(t, id, sizeof id);
+    char snap[256];
+    snprintf(snap, sizeof snap, "/tmp/lugre-it-%ld.snap", (long)getpid());
+    s_cli(&r, 60, t->rpc, "snapshot", id, "--out", snap, NULL);
+    assert_int_equal(r.status, 0);
+    proc_result_free(&r);
+    s_cli(&r, 60, t->rpc, "restore", snap, NULL);
+    assert_int_equal(r.status, 0);
+    assert_true(strtol(r.out, NULL, 10) > strtol(id, NULL, 10));
+    proc_result_free(&r);
+    unlink(snap);
+    s_cli(&r, 60, t->rpc, "list", NULL);
+    assert_int_equal(r.status, 0);
+    assert_int_equal(s_lines(r.out), 3); /* header, the session, its fork */
+    proc_result_free(&r);
+    s_cli(&r, 60, t->rpc, "destroy", id, NULL);
+    assert_int_equal(r.status, 0);
+    proc_result_free(&r);
+    s_cli(&r, 60, t->rpc, "destroy", id, NULL);
+    assert_int_equal(r.status, 1); /* already gone */
+    assert_non_null(strstr(r.err, "lugre destroy"));
+    proc_result_free(&r);
+    /* nobody there: a timeout after the retries, exit 1 */
+    s_cli(&r, 60, "tcp://127.0.0.1:1", "--timeout", "100", "--retries", "1", "stats", NULL);
+    assert_int_equal(r.status, 1);
+    assert_non_null(strstr(r.err, "no reply"));
+    proc_result_free(&r);
 }
 
 int main(int argc, char **argv)
