@@ -233,6 +233,35 @@ static void test_fmi3_step_size_change(void **state)
 
 /* ---- FMI 3: FMU state ---------------------------------------------------------------------- */
 
+/* A damaged or short serialised state (buf, size bytes) is refused with a reason; one whose
+ * content is broken is refused on set, and other stays as it was (its outputs ref). */
+static void s_bad_states3(fmi3Instance other, fmi3Byte *buf, size_t size, const double *ref)
+{
+    double y[NOUT];
+    s_log_clear();
+    fmi3FMUState bad = NULL;
+    assert_int_equal(F3.DeserializeFMUState(other, buf, size - 1, &bad), fmi3Error);
+    assert_logged("deserialize");
+    buf[3] ^= 0x5a;
+    assert_int_equal(F3.DeserializeFMUState(other, buf, size, &bad), fmi3Error);
+    assert_logged("not a state of this FMU");
+    assert_null(bad);
+    /* a state whose content is broken: the core refuses it on set */
+    buf[3] ^= 0x5a;
+    {
+        size_t off = size - 64; /* the core's restart point: a restart index past the end */
+        memset(buf + off, 0xff, 32);
+        assert_int_equal(F3.DeserializeFMUState(other, buf, size, &bad), fmi3OK);
+        s_log_clear();
+        assert_int_equal(F3.SetFMUState(other, bad), fmi3Error);
+        assert_logged("FMU state refused");
+        assert_int_equal(F3.FreeFMUState(other, &bad), fmi3OK);
+    }
+    /* the instance is as before the refusal */
+    s_outs3(other, y);
+    assert_same_outputs(y, ref);
+}
+
 static void test_fmi3_state(void **state)
 {
     (void)state;
@@ -286,29 +315,7 @@ static void test_fmi3_state(void **state)
     s_outs3(other, y);
     assert_same_outputs(y, ref);
 
-    /* a damaged or short buffer is refused with a reason */
-    s_log_clear();
-    fmi3FMUState bad = NULL;
-    assert_int_equal(F3.DeserializeFMUState(other, buf, size - 1, &bad), fmi3Error);
-    assert_logged("deserialize");
-    buf[3] ^= 0x5a;
-    assert_int_equal(F3.DeserializeFMUState(other, buf, size, &bad), fmi3Error);
-    assert_logged("not a state of this FMU");
-    assert_null(bad);
-    /* a state whose content is broken: the core refuses it on set */
-    buf[3] ^= 0x5a;
-    {
-        size_t off = size - 64; /* the core's restart point: a restart index past the end */
-        memset(buf + off, 0xff, 32);
-        assert_int_equal(F3.DeserializeFMUState(other, buf, size, &bad), fmi3OK);
-        s_log_clear();
-        assert_int_equal(F3.SetFMUState(other, bad), fmi3Error);
-        assert_logged("FMU state refused");
-        assert_int_equal(F3.FreeFMUState(other, &bad), fmi3OK);
-    }
-    /* the instance is as before the refusal */
-    s_outs3(other, y);
-    assert_same_outputs(y, ref);
+    s_bad_states3(other, buf, size, ref);
     free(buf);
     /* a state where its address is due (fmusim v0.0.39 frees so), or another instance's:
      * refused, never dereferenced */
@@ -651,115 +658,137 @@ static double s_rand_value(void)
     return ((double)s_rand() / 4294967296.0 - 0.5) * pow(10.0, (double)(s_rand() % 12) - 4);
 }
 
+/* What the random calls share: the instance, a state got from it, that state serialised. */
+typedef struct s_fuzz3 {
+    fmi3Instance in;
+    fmi3FMUState st;
+    size_t size;
+    fmi3Byte *buf;
+    int steps_ok;
+} s_fuzz3;
+
+/* Mostly sensible steps, so that the instance gets somewhere; an accepted one has finite
+ * outputs. */
+static fmi3Status s_random_step3(s_fuzz3 *f, int i, double x, double now)
+{
+    double h = s_rand() % 4 ? 0.001 * (1 + s_rand() % 50) : x;
+    double t = s_rand() % 8 ? now : x;
+    fmi3Status rc = s_step3(f->in, t, h);
+    f->steps_ok += rc == fmi3OK;
+    if (rc == fmi3OK) {
+        double y[NOUT];
+        s_outs3(f->in, y);
+        for (int k = 0; k < NOUT; k++)
+            if (!isfinite(y[k]))
+                fail_msg("call %d: %s = %g after an accepted step", i, s_out_names[k], y[k]);
+    }
+    return rc;
+}
+
+/* Now and then a terminate, else the paper's values back (a random value may break a
+ * relation, Fs >= Fc, which refuses every step until repaired). */
+static fmi3Status s_random_repair3(fmi3Instance in)
+{
+    if (s_rand() % 64 == 0)
+        return F3.Terminate(in);
+    const char *names[] = {"m",  "k",     "sigma0", "sigma1",  "sigma2", "Fc", "Fs",
+                           "vs", "alpha", "vd",     "v_stick", "v_reg",  "vp", "u"};
+    const double paper[] = {1, 2, 2900, 107, 0, 2.94, 5.88, 0.1, 1, 0, 0, 1e-3, 2, 0};
+    for (size_t k = 0; k < sizeof paper / sizeof paper[0]; k++)
+        s_set3(in, names[k], paper[k]); /* refused outside the modes that allow it */
+    return fmi3OK;
+}
+
+/* Calls 11 to 14: get, set, serialise and (now and then a bit flipped) deserialise a state. */
+static fmi3Status s_random_state3(s_fuzz3 *f, unsigned call)
+{
+    fmi3Status rc = fmi3OK;
+    if (call == 11) {
+        rc = F3.GetFMUState(f->in, &f->st);
+    } else if (call == 12) {
+        rc = f->st ? F3.SetFMUState(f->in, f->st) : fmi3OK;
+    } else if (call == 13) {
+        if (f->st && F3.SerializedFMUStateSize(f->in, f->st, &f->size) == fmi3OK) {
+            free(f->buf);
+            f->buf = malloc(f->size);
+            assert_non_null(f->buf);
+            rc = F3.SerializeFMUState(f->in, f->st, f->buf, f->size);
+        }
+    } else if (f->buf) {
+        fmi3FMUState d = NULL;
+        if (s_rand() % 2)
+            f->buf[s_rand() % f->size] ^= (fmi3Byte)(1u << (s_rand() % 8));
+        rc = F3.DeserializeFMUState(f->in, f->buf, f->size, &d);
+        if (rc == fmi3OK) {
+            rc = F3.SetFMUState(f->in, d);
+            assert_int_equal(F3.FreeFMUState(f->in, &d), fmi3OK);
+        }
+    }
+    return rc;
+}
+
+/* One random call of the kind `call` (0 to 15) with a random value reference and value. */
+static fmi3Status s_random_call3(s_fuzz3 *f, int i, unsigned call, fmi3ValueReference vr, double x,
+                                 double now)
+{
+    fmi3Instance in = f->in;
+    switch (call) {
+    case 0:
+        return F3.SetFloat64(in, &vr, 1, &x, 1);
+    case 1: {
+        double y;
+        return F3.GetFloat64(in, &vr, 1, &y, 1);
+    }
+    case 2: {
+        fmi3Int64 e = (fmi3Int64)(s_rand() % 6) - 1;
+        return F3.SetInt64(in, &vr, 1, &e, 1);
+    }
+    case 3:
+    case 4:
+    case 5:
+        return s_random_step3(f, i, x, now);
+    case 6:
+        return s_rand() % 4 ? F3.EnterInitializationMode(in, false, 0, 0, false, 0)
+                            : F3.EnterInitializationMode(in, s_rand() % 2, x, x, s_rand() % 2, x);
+    case 7:
+        return F3.ExitInitializationMode(in);
+    case 8:
+        return s_rand() % 2 ? F3.EnterConfigurationMode(in) : F3.ExitConfigurationMode(in);
+    case 9:
+        return s_random_repair3(in);
+    case 10:
+        return s_rand() % 4 ? fmi3OK : F3.Reset(in);
+    case 11:
+    case 12:
+    case 13:
+    case 14:
+        return s_random_state3(f, call);
+    default:
+        return s_rand() % 2 ? F3.EnterEventMode(in) : F3.EnterStepMode(in);
+    }
+}
+
 static void test_fmi3_random_calls(void **state)
 {
     (void)state;
-    fmi3Instance in = s_new3();
-    fmi3FMUState st = NULL;
-    size_t size = 0;
-    fmi3Byte *buf = NULL;
-    int steps_ok = 0, refused = 0;
+    s_fuzz3 f = {s_new3(), NULL, 0, NULL, 0};
+    int refused = 0;
     for (int i = 0; i < 20000; i++) {
-        fmi3Status rc = fmi3OK;
         fmi3ValueReference vr = s_rand() % 32;
         double x = s_rand_value();
-        double now = s_get3(in, "time");
-        switch (s_rand() % 16) {
-        case 0:
-            rc = F3.SetFloat64(in, &vr, 1, &x, 1);
-            break;
-        case 1: {
-            double y;
-            rc = F3.GetFloat64(in, &vr, 1, &y, 1);
-            break;
-        }
-        case 2: {
-            fmi3Int64 e = (fmi3Int64)(s_rand() % 6) - 1;
-            rc = F3.SetInt64(in, &vr, 1, &e, 1);
-            break;
-        }
-        case 3:
-        case 4:
-        case 5: { /* mostly sensible steps, so that the instance gets somewhere */
-            double h = s_rand() % 4 ? 0.001 * (1 + s_rand() % 50) : x;
-            double t = s_rand() % 8 ? now : x;
-            rc = s_step3(in, t, h);
-            steps_ok += rc == fmi3OK;
-            if (rc == fmi3OK) {
-                double y[NOUT];
-                s_outs3(in, y);
-                for (int k = 0; k < NOUT; k++)
-                    if (!isfinite(y[k]))
-                        fail_msg("call %d: %s = %g after an accepted step", i, s_out_names[k],
-                                 y[k]);
-            }
-            break;
-        }
-        case 6:
-            rc = s_rand() % 4 ? F3.EnterInitializationMode(in, false, 0, 0, false, 0)
-                              : F3.EnterInitializationMode(in, s_rand() % 2, x, x, s_rand() % 2, x);
-            break;
-        case 7:
-            rc = F3.ExitInitializationMode(in);
-            break;
-        case 8:
-            rc = s_rand() % 2 ? F3.EnterConfigurationMode(in) : F3.ExitConfigurationMode(in);
-            break;
-        case 9: /* now and then a terminate, else the paper's values back (a random value may
-                 * break a relation, Fs >= Fc, which refuses every step until repaired) */
-            if (s_rand() % 64 == 0) {
-                rc = F3.Terminate(in);
-            } else {
-                const char *names[] = {"m",  "k",     "sigma0", "sigma1",  "sigma2", "Fc", "Fs",
-                                       "vs", "alpha", "vd",     "v_stick", "v_reg",  "vp", "u"};
-                const double paper[] = {1, 2, 2900, 107, 0, 2.94, 5.88, 0.1, 1, 0, 0, 1e-3, 2, 0};
-                for (size_t k = 0; k < sizeof paper / sizeof paper[0]; k++)
-                    s_set3(in, names[k], paper[k]); /* refused outside the modes that allow it */
-            }
-            break;
-        case 10:
-            rc = s_rand() % 4 ? fmi3OK : F3.Reset(in);
-            break;
-        case 11:
-            rc = F3.GetFMUState(in, &st);
-            break;
-        case 12:
-            rc = st ? F3.SetFMUState(in, st) : fmi3OK;
-            break;
-        case 13:
-            if (st && F3.SerializedFMUStateSize(in, st, &size) == fmi3OK) {
-                free(buf);
-                buf = malloc(size);
-                assert_non_null(buf);
-                rc = F3.SerializeFMUState(in, st, buf, size);
-            }
-            break;
-        case 14:
-            if (buf) {
-                fmi3FMUState d = NULL;
-                if (s_rand() % 2)
-                    buf[s_rand() % size] ^= (fmi3Byte)(1u << (s_rand() % 8));
-                rc = F3.DeserializeFMUState(in, buf, size, &d);
-                if (rc == fmi3OK) {
-                    rc = F3.SetFMUState(in, d);
-                    assert_int_equal(F3.FreeFMUState(in, &d), fmi3OK);
-                }
-            }
-            break;
-        default:
-            rc = s_rand() % 2 ? F3.EnterEventMode(in) : F3.EnterStepMode(in);
-            break;
-        }
+        double now = s_get3(f.in, "time");
+        unsigned call = s_rand() % 16;
+        fmi3Status rc = s_random_call3(&f, i, call, vr, x, now);
         if (rc != fmi3OK && rc != fmi3Error)
             fail_msg("call %d: status %d", i, rc);
         refused += rc == fmi3Error;
     }
-    print_message("random calls: %d steps accepted, %d calls refused of 20000\n", steps_ok,
+    print_message("random calls: %d steps accepted, %d calls refused of 20000\n", f.steps_ok,
                   refused);
-    assert_true(steps_ok > 1000 && refused > 1000); /* both paths taken, many times */
-    free(buf);
-    assert_int_equal(F3.FreeFMUState(in, &st), fmi3OK);
-    F3.FreeInstance(in);
+    assert_true(f.steps_ok > 1000 && refused > 1000); /* both paths taken, many times */
+    free(f.buf);
+    assert_int_equal(F3.FreeFMUState(f.in, &f.st), fmi3OK);
+    F3.FreeInstance(f.in);
 }
 
 /* ---- the binaries and the ZIPs ------------------------------------------------------------- */
