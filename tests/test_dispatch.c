@@ -1011,6 +1011,84 @@ static int setup_fuzz(void **state)
 
 /* Random bytes and mutated valid requests: every one gets a reply that parses, and nothing
  * crashes or leaks (run under the sanitize preset). */
+/* The fuzz seeds: one valid request of several kinds on session id (snap: its Snapshot). */
+static void s_fuzz_seeds(uint32_t id, const Lugre__V1__Reply *snap, uint8_t **seeds,
+                         size_t *seed_len)
+{
+    Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
+    Lugre__V1__Step st = LUGRE__V1__STEP__INIT;
+    st.session_id = id, st.expected_step = 20, st.count = 3, st.set_inputs = 1;
+    Lugre__V1__Inputs in = LUGRE__V1__INPUTS__INIT;
+    in.vp = 1;
+    st.inputs = &in;
+    q.request_id = 1, q.body_case = LUGRE__V1__REQUEST__BODY_STEP, q.step = &st;
+    lugri_codec_pack(&q.base, &seeds[0], &seed_len[0]);
+    Lugre__V1__Create c = LUGRE__V1__CREATE__INIT;
+    Lugre__V1__Param p = LUGRE__V1__PARAM__INIT, *pp = &p;
+    p.name = (char *)"sigma2", p.value = 0.3;
+    c.params = &pp, c.n_params = 1, c.label = (char *)"fz", c.ring_capacity = 100;
+    q.body_case = LUGRE__V1__REQUEST__BODY_CREATE, q.create = &c;
+    lugri_codec_pack(&q.base, &seeds[1], &seed_len[1]);
+    Lugre__V1__Restore r = LUGRE__V1__RESTORE__INIT;
+    r.snapshot = snap->snapshot->snapshot;
+    q.body_case = LUGRE__V1__REQUEST__BODY_RESTORE, q.restore = &r;
+    lugri_codec_pack(&q.base, &seeds[2], &seed_len[2]);
+    Lugre__V1__ReadTrace rt = LUGRE__V1__READ_TRACE__INIT;
+    rt.session_id = id, rt.max_samples = 10;
+    q.body_case = LUGRE__V1__REQUEST__BODY_READ_TRACE, q.read_trace = &rt;
+    lugri_codec_pack(&q.base, &seeds[3], &seed_len[3]);
+    Lugre__V1__Configure cf = LUGRE__V1__CONFIGURE__INIT;
+    cf.session_id = id, cf.params = &pp, cf.n_params = 1;
+    q.body_case = LUGRE__V1__REQUEST__BODY_CONFIGURE, q.configure = &cf;
+    lugri_codec_pack(&q.base, &seeds[4], &seed_len[4]);
+    Lugre__V1__Linearize li = LUGRE__V1__LINEARIZE__INIT;
+    li.params = &pp, li.n_params = 1;
+    q.body_case = LUGRE__V1__REQUEST__BODY_LINEARIZE, q.linearize = &li;
+    lugri_codec_pack(&q.base, &seeds[5], &seed_len[5]);
+}
+
+/* The next input (xorshift state *x): a quarter pure noise, else a seed with a few bytes
+ * changed, cut or grown; its length. */
+static size_t s_fuzz_input(uint64_t *x, int iter, uint8_t *const *seeds, const size_t *seed_len,
+                           uint8_t *buf, size_t cap)
+{
+    *x ^= *x << 13, *x ^= *x >> 7, *x ^= *x << 17;
+    size_t len;
+    if (iter % 4 == 0) { /* pure noise */
+        len = (size_t)(*x % 64);
+        for (size_t i = 0; i < len; i++) {
+            *x ^= *x << 13, *x ^= *x >> 7, *x ^= *x << 17;
+            buf[i] = (uint8_t)*x;
+        }
+        return len;
+    }
+    int k = (int)((*x >> 8) % 6);
+    len = seed_len[k];
+    memcpy(buf, seeds[k], len);
+    int muts = 1 + (int)((*x >> 16) % 4);
+    for (int m = 0; m < muts; m++) {
+        *x ^= *x << 13, *x ^= *x >> 7, *x ^= *x << 17;
+        size_t at = (size_t)(*x % (len ? len : 1));
+        switch ((*x >> 32) % 4) {
+        case 0:
+            buf[at] = (uint8_t)(*x >> 40);
+            break;
+        case 1:
+            buf[at] ^= (uint8_t)(1u << ((*x >> 40) % 8));
+            break;
+        case 2:
+            len = at;
+            break;
+        default:
+            if (len + 8 < cap) {
+                memset(buf + len, (int)(*x >> 48), 8);
+                len += 8;
+            }
+        }
+    }
+    return len;
+}
+
 static void test_fuzz(void **state)
 {
     world *w = *state;
@@ -1018,78 +1096,13 @@ static void test_fuzz(void **state)
     done(do_step(w, id, 0, 0, 20, NULL, NULL));
     Lugre__V1__Reply *snap = do_ref(w, LUGRE__V1__REQUEST__BODY_SNAPSHOT, id);
     assert_ok(snap);
-    /* seeds: one valid request of several kinds */
     uint8_t *seeds[6];
     size_t seed_len[6];
-    {
-        Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
-        Lugre__V1__Step st = LUGRE__V1__STEP__INIT;
-        st.session_id = id, st.expected_step = 20, st.count = 3, st.set_inputs = 1;
-        Lugre__V1__Inputs in = LUGRE__V1__INPUTS__INIT;
-        in.vp = 1;
-        st.inputs = &in;
-        q.request_id = 1, q.body_case = LUGRE__V1__REQUEST__BODY_STEP, q.step = &st;
-        lugri_codec_pack(&q.base, &seeds[0], &seed_len[0]);
-        Lugre__V1__Create c = LUGRE__V1__CREATE__INIT;
-        Lugre__V1__Param p = LUGRE__V1__PARAM__INIT, *pp = &p;
-        p.name = (char *)"sigma2", p.value = 0.3;
-        c.params = &pp, c.n_params = 1, c.label = (char *)"fz", c.ring_capacity = 100;
-        q.body_case = LUGRE__V1__REQUEST__BODY_CREATE, q.create = &c;
-        lugri_codec_pack(&q.base, &seeds[1], &seed_len[1]);
-        Lugre__V1__Restore r = LUGRE__V1__RESTORE__INIT;
-        r.snapshot = snap->snapshot->snapshot;
-        q.body_case = LUGRE__V1__REQUEST__BODY_RESTORE, q.restore = &r;
-        lugri_codec_pack(&q.base, &seeds[2], &seed_len[2]);
-        Lugre__V1__ReadTrace rt = LUGRE__V1__READ_TRACE__INIT;
-        rt.session_id = id, rt.max_samples = 10;
-        q.body_case = LUGRE__V1__REQUEST__BODY_READ_TRACE, q.read_trace = &rt;
-        lugri_codec_pack(&q.base, &seeds[3], &seed_len[3]);
-        Lugre__V1__Configure cf = LUGRE__V1__CONFIGURE__INIT;
-        cf.session_id = id, cf.params = &pp, cf.n_params = 1;
-        q.body_case = LUGRE__V1__REQUEST__BODY_CONFIGURE, q.configure = &cf;
-        lugri_codec_pack(&q.base, &seeds[4], &seed_len[4]);
-        Lugre__V1__Linearize li = LUGRE__V1__LINEARIZE__INIT;
-        li.params = &pp, li.n_params = 1;
-        q.body_case = LUGRE__V1__REQUEST__BODY_LINEARIZE, q.linearize = &li;
-        lugri_codec_pack(&q.base, &seeds[5], &seed_len[5]);
-    }
+    s_fuzz_seeds(id, snap, seeds, seed_len);
     uint64_t x = 0x2545F4914F6CDD1Dull;
     uint8_t buf[4096];
     for (int iter = 0; iter < 20000; iter++) {
-        x ^= x << 13, x ^= x >> 7, x ^= x << 17;
-        size_t len;
-        if (iter % 4 == 0) { /* pure noise */
-            len = (size_t)(x % 64);
-            for (size_t i = 0; i < len; i++) {
-                x ^= x << 13, x ^= x >> 7, x ^= x << 17;
-                buf[i] = (uint8_t)x;
-            }
-        } else { /* a seed with a few bytes changed, cut or grown */
-            int k = (int)((x >> 8) % 6);
-            len = seed_len[k];
-            memcpy(buf, seeds[k], len);
-            int muts = 1 + (int)((x >> 16) % 4);
-            for (int m = 0; m < muts; m++) {
-                x ^= x << 13, x ^= x >> 7, x ^= x << 17;
-                size_t at = (size_t)(x % (len ? len : 1));
-                switch ((x >> 32) % 4) {
-                case 0:
-                    buf[at] = (uint8_t)(x >> 40);
-                    break;
-                case 1:
-                    buf[at] ^= (uint8_t)(1u << ((x >> 40) % 8));
-                    break;
-                case 2:
-                    len = at;
-                    break;
-                default:
-                    if (len + 8 < sizeof buf) {
-                        memset(buf + len, (int)(x >> 48), 8);
-                        len += 8;
-                    }
-                }
-            }
-        }
+        size_t len = s_fuzz_input(&x, iter, seeds, seed_len, buf, sizeof buf);
         uint8_t *out = NULL;
         size_t n = 0;
         assert_int_equal(lugri_dispatch(w->svc, buf, len, "fuzz", &out, &n), LUGRE_OK);
