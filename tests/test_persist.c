@@ -898,6 +898,65 @@ static uint8_t *s_file_for(const lugre_sim_saved *sv, const lugri_snapshot_meta 
     return file;
 }
 
+/* Variant v of the file of session *id (glen: a good file's length), in *len bytes: the
+ * first glen every truncation, the next glen every byte flipped (one bit, a different one per
+ * offset), then a correctly sealed file with a damaged snapshot inside, then a file under
+ * another session's name (in *id). */
+static uint8_t *s_variant(const lugre_sim_saved *sv, const lugri_snapshot_meta *m, size_t v,
+                          size_t glen, uint32_t *id, size_t *len)
+{
+    uint8_t *f = s_file_for(sv, m, *id, len);
+    if (v < glen) {
+        *len = v; /* truncated */
+    } else if (v < 2 * glen) {
+        size_t at = v - glen;
+        f[at] ^= (uint8_t)(1u << (at % 8));
+    } else if (v == 2 * glen) { /* sealed again over a shortened snapshot */
+        lugri_persist_record r;
+        char err[256];
+        assert_int_equal(lugri_persist_decode(f, *len, &r, err, sizeof err), LUGRE_OK);
+        uint8_t *blob = malloc(r.snapshot_len);
+        memcpy(blob, r.snapshot, r.snapshot_len);
+        r.snapshot = blob;
+        r.snapshot_len -= 8;
+        uint8_t *g;
+        assert_int_equal(lugri_persist_encode(&r, &g, len), LUGRE_OK);
+        free(blob);
+        free(f);
+        f = g;
+    } else { /* the file of session `id` under another id's name */
+        *id = 99;
+        free(f);
+        f = s_file_for(sv, m, 98, len);
+    }
+    return f;
+}
+
+/* A load of a state dir with the good file of session 1 and k variants (the last one done):
+ * only the good one loaded, every other one moved aside; the good one goes on, and the ids of
+ * the rejected files (up to maxid) are never handed out. */
+static void s_check_round(world *w, int k, size_t done, uint32_t maxid)
+{
+    char sess[512], corrupt[512];
+    snprintf(sess, sizeof sess, "%s/sessions", w->dir);
+    snprintf(corrupt, sizeof corrupt, "%s/corrupt", w->dir);
+    s_open(w, 60);
+    size_t cur = 0;
+    for (lugri_session *x; (x = lugri_registry_next(w->svc->reg, &cur));)
+        if (lugri_session_id(x) != 1)
+            print_error("session %u loaded (variant %zu..%zu)\n", lugri_session_id(x),
+                        done - (size_t)k, done);
+    assert_int_equal(lugri_registry_count(w->svc->reg), 1);
+    lugri_session *s = s_get(w, 1);
+    assert_non_null(s);
+    assert_int_equal(lugre_sim_step_index(lugri_session_sim(s)), 25);
+    assert_int_equal(fs_count_files(sess, ".snap"), 1);
+    assert_int_equal(fs_count_files(corrupt, NULL), k);
+    assert_int_equal(s_step(w, 1, 7, 25, 5), 30);
+    assert_true(s_create(w, 0, 0) > maxid);
+    s_close(w);
+}
+
 #define PER_ROUND 128
 
 static void test_corrupt_files_rejected(void **state)
@@ -930,9 +989,8 @@ static void test_corrupt_files_rejected(void **state)
     while (done < nvar) {
         memset(&w, 0, sizeof w);
         s_tempdir(w.dir, sizeof w.dir);
-        char path[512], sess[512], corrupt[512];
+        char path[512], sess[512];
         snprintf(sess, sizeof sess, "%s/sessions", w.dir);
-        snprintf(corrupt, sizeof corrupt, "%s/corrupt", w.dir);
         mkdir(sess, 0700);
         size_t n = 0;
         uint8_t *ok = s_file_for(&sv, &m, 1, &n);
@@ -943,50 +1001,12 @@ static void test_corrupt_files_rejected(void **state)
         for (; k < PER_ROUND && done < nvar; k++, done++) {
             uint32_t id = 100 + (uint32_t)k;
             size_t len;
-            uint8_t *f = s_file_for(&sv, &m, id, &len);
-            if (done < glen) {
-                len = done; /* truncated */
-            } else if (done < 2 * glen) {
-                size_t at = done - glen;
-                f[at] ^= (uint8_t)(1u << (at % 8));
-            } else if (done == 2 * glen) { /* sealed again over a shortened snapshot */
-                lugri_persist_record r;
-                assert_int_equal(lugri_persist_decode(f, len, &r, err, sizeof err), LUGRE_OK);
-                uint8_t *blob = malloc(r.snapshot_len);
-                memcpy(blob, r.snapshot, r.snapshot_len);
-                r.snapshot = blob;
-                r.snapshot_len -= 8;
-                uint8_t *g;
-                assert_int_equal(lugri_persist_encode(&r, &g, &len), LUGRE_OK);
-                free(blob);
-                free(f);
-                f = g;
-            } else { /* the file of session `id` under another id's name */
-                id = 99;
-                free(f);
-                f = s_file_for(&sv, &m, 98, &len);
-            }
+            uint8_t *f = s_variant(&sv, &m, done, glen, &id, &len);
             s_write(s_path(&w, "sessions/%u.snap", id, path, sizeof path), f, len);
             free(f);
             maxid = id > maxid ? id : maxid;
         }
-        s_open(&w, 60);
-        /* only the good one loaded; every other one moved aside */
-        size_t cur = 0;
-        for (lugri_session *x; (x = lugri_registry_next(w.svc->reg, &cur));)
-            if (lugri_session_id(x) != 1)
-                print_error("session %u loaded (variant %zu..%zu)\n", lugri_session_id(x),
-                            done - (size_t)k, done);
-        assert_int_equal(lugri_registry_count(w.svc->reg), 1);
-        lugri_session *s = s_get(&w, 1);
-        assert_non_null(s);
-        assert_int_equal(lugre_sim_step_index(lugri_session_sim(s)), 25);
-        assert_int_equal(fs_count_files(sess, ".snap"), 1);
-        assert_int_equal(fs_count_files(corrupt, NULL), k);
-        /* the good one goes on; the ids of the rejected files are never handed out */
-        assert_int_equal(s_step(&w, 1, 7, 25, 5), 30);
-        assert_true(s_create(&w, 0, 0) > maxid);
-        s_close(&w);
+        s_check_round(&w, k, done, maxid);
         fs_rm_rf(w.dir);
         rounds++;
     }
