@@ -249,16 +249,7 @@ static void s_do_read_trace(peer_state *st, const Lugre__V1__Request *req, Lugre
         for (size_t i = 0; i < n; i++)
             st->cols[c][i] = 100.0 * c + (double)(req->read_trace->from_seq + i);
     st->tb.first_seq = req->read_trace->from_seq;
-    st->tb.n_t = st->tb.n_x = st->tb.n_v = st->tb.n_z = st->tb.n_l = n;
-    st->tb.n_friction = st->tb.n_vp = st->tb.n_u = n;
-    st->tb.t = st->cols[0];
-    st->tb.x = st->cols[1];
-    st->tb.v = st->cols[2];
-    st->tb.z = st->cols[3];
-    st->tb.l = st->cols[4];
-    st->tb.friction = st->cols[5];
-    st->tb.vp = st->cols[6];
-    st->tb.u = st->cols[7];
+    FAKE_BATCH_COLUMNS(&st->tb, st->cols, n);
     st->rt.batch = &st->tb;
     st->rt.next_seq = req->read_trace->from_seq + n;
     rep->body_case = LUGRE__V1__REPLY__BODY_READ_TRACE;

@@ -70,16 +70,7 @@ static fake_action s_ring_handle(void *arg, const Lugre__V1__Request *req, Lugre
     st->tb.session_id = r->session_id;
     st->tb.first_seq = from;
     st->tb.lost = from - r->from_seq;
-    st->tb.n_t = st->tb.n_x = st->tb.n_v = st->tb.n_z = st->tb.n_l = (size_t)n;
-    st->tb.n_friction = st->tb.n_vp = st->tb.n_u = (size_t)n;
-    st->tb.t = st->cols[0];
-    st->tb.x = st->cols[1];
-    st->tb.v = st->cols[2];
-    st->tb.z = st->cols[3];
-    st->tb.l = st->cols[4];
-    st->tb.friction = st->cols[5];
-    st->tb.vp = st->cols[6];
-    st->tb.u = st->cols[7];
+    FAKE_BATCH_COLUMNS(&st->tb, st->cols, (size_t)n);
     st->rt.batch = &st->tb;
     st->rt.oldest_seq = st->oldest;
     st->rt.next_seq = st->next;
@@ -208,17 +199,9 @@ static void s_publish(fixture *f, uint32_t sid, uint64_t first, size_t n, const 
     tb.session_id = sid;
     tb.first_seq = first;
     tb.step_index = first + n;
-    tb.n_t = tb.n_x = tb.n_v = tb.n_z = tb.n_l = tb.n_friction = tb.n_vp = tb.n_u = n;
+    FAKE_BATCH_COLUMNS(&tb, cols, n);
     if (bad)
         tb.n_u = n - 1;
-    tb.t = cols[0];
-    tb.x = cols[1];
-    tb.v = cols[2];
-    tb.z = cols[3];
-    tb.l = cols[4];
-    tb.friction = cols[5];
-    tb.vp = cols[6];
-    tb.u = cols[7];
     Lugre__V1__Event evs[8];
     Lugre__V1__Event *pev[8];
     for (size_t i = 0; i < n_ev && i < 8; i++) {

@@ -30,4 +30,15 @@ int fake_peer_start(fake_peer **out, void *ctx, const char *endpoint, fake_handl
 /* Stops the thread and closes the socket. */
 void fake_peer_stop(fake_peer **pp);
 
+/* A fake TraceBatch's eight columns (t, x, v, z, l, friction, vp, u) on rows 0 to 7 of cols
+ * (a double cols[8][N]), n samples each. */
+#define FAKE_BATCH_COLUMNS(tb, cols, n)                                                            \
+    do {                                                                                           \
+        (tb)->n_t = (tb)->n_x = (tb)->n_v = (tb)->n_z = (tb)->n_l = (n);                           \
+        (tb)->n_friction = (tb)->n_vp = (tb)->n_u = (n);                                           \
+        (tb)->t = (cols)[0], (tb)->x = (cols)[1], (tb)->v = (cols)[2], (tb)->z = (cols)[3];        \
+        (tb)->l = (cols)[4], (tb)->friction = (cols)[5], (tb)->vp = (cols)[6];                     \
+        (tb)->u = (cols)[7];                                                                       \
+    } while (0)
+
 #endif
