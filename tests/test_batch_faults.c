@@ -73,10 +73,7 @@ static void *s_worker(void *arg)
             w->asked[i] += it[i].count;
         }
     }
-    if (w->rc != LUGRE_OK && !w->msg[0])
-        snprintf(w->msg, sizeof w->msg, "%s", lugre_client_last_error(c)->message);
-    lugre_client_counters_get(c, &w->k);
-    lugre_client_destroy(&c);
+    client_worker_end(&c, w->rc, w->msg, sizeof w->msg, &w->k);
     return NULL;
 }
 

@@ -107,10 +107,7 @@ static void *s_drop_worker(void *arg)
         /* a retried Destroy answers OK: NOT_FOUND here would be a retry applied twice */
         w->rc = lugre_client_destroy_session(c, info.id);
     }
-    if (w->rc != LUGRE_OK && !w->msg[0])
-        snprintf(w->msg, sizeof w->msg, "%s", lugre_client_last_error(c)->message);
-    lugre_client_counters_get(c, &w->k);
-    lugre_client_destroy(&c);
+    client_worker_end(&c, w->rc, w->msg, sizeof w->msg, &w->k);
     return NULL;
 }
 

@@ -31,6 +31,7 @@
 #include <unistd.h>
 
 #include "lugre/client.h"
+#include "support/client.h"
 #include "support/clock.h"
 #include "support/proc.h"
 #include "support/netfault.h"
@@ -110,11 +111,7 @@ static void *s_worker(void *arg)
     for (int n = 0; n < CHURN && w->rc == LUGRE_OK; n++)
         if ((w->rc = lugre_client_create(c, &co, &info)) == LUGRE_OK)
             w->rc = lugre_client_destroy_session(c, info.id);
-    if (w->rc != LUGRE_OK && !w->msg[0])
-        snprintf(w->msg, sizeof w->msg, "%s", c ? lugre_client_last_error(c)->message : "new");
-    if (c)
-        lugre_client_counters_get(c, &w->k);
-    lugre_client_destroy(&c);
+    client_worker_end(&c, w->rc, w->msg, sizeof w->msg, &w->k);
     __atomic_store_n(&w->done, 1, __ATOMIC_RELEASE);
     return NULL;
 }

@@ -6,7 +6,8 @@
 #   clock.c       now_s and sleep_s: the monotonic clock in seconds
 #   approx.h      cmocka assertions on doubles (assert_close, assert_rel, assert_nan), EXPECT
 #   replies.h     cmocka checks on a Reply: reply_code, assert_ok, assert_error
-#   client.h      cmocka helpers on the client library: client_ready (new, first Hello)
+#   client.h      cmocka helpers on the client library: a client ready or patient, steps
+#                 checked, a worker thread's client ended
 #   json_check.c  JSON read strictly (RFC 8259) through cJSON (Debian: libcjson-dev)
 #   fake_peer.c   a fake lugred (ROUTER on a thread) for the client library's tests
 #   netfault.c    real network faults in a namespace of the test's own (unshare, nftables)
@@ -21,7 +22,8 @@ pkg_check_modules(CJSON REQUIRED IMPORTED_TARGET libcjson)
 target_link_libraries(lugre_test_support PUBLIC PkgConfig::CJSON)
 
 # lugre_test_service: for the tests of the server's modules (they see server/'s headers)
-#   requests.c    a Request through the dispatch table in process, its Reply unpacked
+#   requests.c    a service in process (req_config, req_service_new), Step and SessionRef
+#                 requests built, a Request through the dispatch table, its Reply unpacked
 if(TARGET lugre_server)
   add_library(lugre_test_service STATIC requests.c)
   target_link_libraries(lugre_test_service PUBLIC lugre_test_support lugre_server

@@ -1,8 +1,10 @@
 /* client.h: cmocka helpers on the client library for the tests that drive a daemon: a client
- * ready, a patient one, a session's steps checked (include after <cmocka.h>; the test links
- * lugre_client). */
+ * ready, a patient one, a session's steps checked, a worker's client ended (include after
+ * <cmocka.h>; the test links lugre_client). */
 #ifndef LUGRI_TEST_SUPPORT_CLIENT_H
 #define LUGRI_TEST_SUPPORT_CLIENT_H
+
+#include <stdio.h>
 
 #include "lugre/client.h"
 
@@ -35,6 +37,18 @@ static inline void client_assert_steps(lugre_client *c, uint32_t id, uint64_t as
     assert_int_equal(lugre_client_get(c, id, &det), LUGRE_OK);
     assert_int_equal(det.info.step_index, asked);
     assert_int_equal(det.counters.steps, asked); /* none applied twice */
+}
+
+/* The end of a worker thread's client c: when rc says it failed and msg says nothing yet, the
+ * client's last error (or "new": there was none) into msg; its counters into *k; c destroyed. */
+static inline void client_worker_end(lugre_client **c, int rc, char *msg, size_t len,
+                                     lugre_client_counters *k)
+{
+    if (rc != LUGRE_OK && !msg[0])
+        snprintf(msg, len, "%s", *c ? lugre_client_last_error(*c)->message : "new");
+    if (*c)
+        lugre_client_counters_get(*c, k);
+    lugre_client_destroy(c);
 }
 
 #endif
