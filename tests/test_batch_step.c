@@ -26,7 +26,7 @@
 /* ---- through dispatch ------------------------------------------------------------------- */
 
 typedef struct world {
-    lugri_service *svc;
+    lugri_service *svc; /* first: req_world_teardown finds it there */
     lugri_log log;
     uint64_t next_id;
 } world;
@@ -40,14 +40,6 @@ static int setup(void **state)
     if (req_service_new(&w->svc, &c, &w->log) != LUGRE_OK)
         return -1;
     *state = w;
-    return 0;
-}
-
-static int teardown(void **state)
-{
-    world *w = *state;
-    lugri_service_destroy(&w->svc);
-    free(w);
     return 0;
 }
 
@@ -444,9 +436,9 @@ static void test_budget_spent(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test_setup_teardown(test_per_item_errors, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_malformed_batch, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_resent_batch_replays, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_per_item_errors, setup, req_world_teardown),
+        cmocka_unit_test_setup_teardown(test_malformed_batch, setup, req_world_teardown),
+        cmocka_unit_test_setup_teardown(test_resent_batch_replays, setup, req_world_teardown),
         cmocka_unit_test(test_threads_change_no_bit),
         cmocka_unit_test(test_budget_spent),
         cmocka_unit_test(test_more_items_than_room),

@@ -71,7 +71,7 @@ static void test_heap_ties_round_robin(void **state)
 /* ---- the service ------------------------------------------------------------------------ */
 
 typedef struct world {
-    lugri_service *svc;
+    lugri_service *svc; /* first: req_world_teardown finds it there */
     lugri_log log;
     uint64_t next_id;
     uint64_t stream_misses; /* the largest deadline_misses a TraceBatch carried */
@@ -101,14 +101,6 @@ static int setup(void **state)
         return -1;
     lugri_service_set_sink(w->svc, s_sink, w);
     *state = w;
-    return 0;
-}
-
-static int teardown(void **state)
-{
-    world *w = *state;
-    lugri_service_destroy(&w->svc);
-    free(w);
     return 0;
 }
 
@@ -230,9 +222,10 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_heap_order),
         cmocka_unit_test(test_heap_ties_round_robin),
-        cmocka_unit_test_setup_teardown(test_scheduled_at_next_deadline, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_deadline_misses_counted, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_due_sessions_share_the_turn, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_scheduled_at_next_deadline, setup, req_world_teardown),
+        cmocka_unit_test_setup_teardown(test_deadline_misses_counted, setup, req_world_teardown),
+        cmocka_unit_test_setup_teardown(test_due_sessions_share_the_turn, setup,
+                                        req_world_teardown),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

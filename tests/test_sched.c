@@ -20,7 +20,7 @@
 #define MAX_EVTS 200000
 
 typedef struct world {
-    lugri_service *svc;
+    lugri_service *svc; /* first: req_world_teardown finds it there */
     lugri_log log;
     uint64_t next_id;
     double now_ms; /* the fake clock */
@@ -79,14 +79,6 @@ static int setup(void **state)
     lugri_sched_hooks h = {.pending = s_pending, .now_ms = s_clock, .event = s_record, .ud = w};
     lugri_service_set_sched_hooks(w->svc, &h);
     *state = w;
-    return 0;
-}
-
-static int teardown(void **state)
-{
-    world *w = *state;
-    lugri_service_destroy(&w->svc);
-    free(w);
     return 0;
 }
 
@@ -365,11 +357,13 @@ static void test_batch_step_yields_to_realtime(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test_setup_teardown(test_fair_share_rings, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_realtime_between_slices, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_request_ends_turn, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_batch_step_yields_to_realtime, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_run_stop_publishes_the_rest, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_fair_share_rings, setup, req_world_teardown),
+        cmocka_unit_test_setup_teardown(test_realtime_between_slices, setup, req_world_teardown),
+        cmocka_unit_test_setup_teardown(test_request_ends_turn, setup, req_world_teardown),
+        cmocka_unit_test_setup_teardown(test_batch_step_yields_to_realtime, setup,
+                                        req_world_teardown),
+        cmocka_unit_test_setup_teardown(test_run_stop_publishes_the_rest, setup,
+                                        req_world_teardown),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

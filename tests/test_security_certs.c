@@ -507,7 +507,7 @@ static void test_options(void **state)
 /* ---- access rules through dispatch ------------------------------------------------------ */
 
 typedef struct world {
-    lugri_service *svc;
+    lugri_service *svc; /* first: req_world_teardown finds it there */
     lugri_log log;
     uint64_t next_id;
 } world;
@@ -521,14 +521,6 @@ static int setup_world(void **state)
     if (req_service_new(&w->svc, &c, &w->log) != LUGRE_OK)
         return -1;
     *state = w;
-    return 0;
-}
-
-static int teardown_world(void **state)
-{
-    world *w = *state;
-    lugri_service_destroy(&w->svc);
-    free(w);
     return 0;
 }
 
@@ -755,8 +747,8 @@ int main(void)
     };
     const struct CMUnitTest access[] = {
         cmocka_unit_test(test_access_table),
-        cmocka_unit_test_setup_teardown(test_roles_and_owners, setup_world, teardown_world),
-        cmocka_unit_test_setup_teardown(test_quota_per_key, setup_world, teardown_world),
+        cmocka_unit_test_setup_teardown(test_roles_and_owners, setup_world, req_world_teardown),
+        cmocka_unit_test_setup_teardown(test_quota_per_key, setup_world, req_world_teardown),
     };
     int failed = cmocka_run_group_tests_name("parser", parser, NULL, NULL);
     failed += cmocka_run_group_tests_name("files", files, setup_tmp, teardown_tmp);

@@ -20,6 +20,15 @@ int req_service_new(lugri_service **svc, const lugre_server_config *c, lugri_log
     return rc;
 }
 
+int req_world_teardown(void **state)
+{
+    lugri_service **svc = *state; /* the world's first member */
+    lugri_service_destroy(svc);
+    free(*state);
+    *state = NULL;
+    return 0;
+}
+
 void req_step(Lugre__V1__Request *q, Lugre__V1__Step *s, uint32_t sid, uint64_t expected,
               uint32_t count)
 {

@@ -15,6 +15,11 @@ void req_config(lugre_server_config *c);
  * stderr). */
 int req_service_new(lugri_service **svc, const lugre_server_config *c, lugri_log *log);
 
+/* A cmocka teardown for a test's world, malloc'd, whose first member is its service
+ * (lugri_service *svc; a pointer to a struct is one to its first member): the service
+ * destroyed, the world freed. */
+int req_world_teardown(void **state);
+
 /* *q a Step of session sid: count steps from expected (request id 0); its body in *s. */
 void req_step(Lugre__V1__Request *q, Lugre__V1__Step *s, uint32_t sid, uint64_t expected,
               uint32_t count);
