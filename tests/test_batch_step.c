@@ -26,7 +26,7 @@
 /* ---- through dispatch ------------------------------------------------------------------- */
 
 typedef struct world {
-    lugri_service *svc;
+    lugri_service *svc; /* first: req_world_teardown finds it there */
     lugri_log log;
     uint64_t next_id;
 } world;
@@ -35,22 +35,11 @@ static int setup(void **state)
 {
     world *w = calloc(1, sizeof *w);
     lugre_server_config c;
-    lugre_server_config_default(&c);
-    c.log_level = LUGRE_LOG_ERROR;
+    req_config(&c);
     c.max_steps_per_request = 50;
-    w->log.level = c.log_level;
-    char err[ERRLEN];
-    if (lugri_service_new(&w->svc, &c, &w->log, err, sizeof err) != LUGRE_OK)
+    if (req_service_new(&w->svc, &c, &w->log) != LUGRE_OK)
         return -1;
     *state = w;
-    return 0;
-}
-
-static int teardown(void **state)
-{
-    world *w = *state;
-    lugri_service_destroy(&w->svc);
-    free(w);
     return 0;
 }
 
@@ -232,12 +221,10 @@ static void test_resent_batch_replays(void **state)
     lugre__v1__reply__free_unpacked(r1, NULL);
     lugre__v1__reply__free_unpacked(r2, NULL);
     /* a Step retried with the batch's id and the item's expected step gets the item's reply */
-    Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
-    Lugre__V1__Step st = LUGRE__V1__STEP__INIT;
-    st.session_id = a, st.expected_step = 0, st.count = 3;
+    Lugre__V1__Request q;
+    Lugre__V1__Step st;
+    req_step(&q, &st, a, 0, 3);
     q.request_id = 777;
-    q.body_case = LUGRE__V1__REQUEST__BODY_STEP;
-    q.step = &st;
     Lugre__V1__Reply *r = rq(w, &q);
     assert_int_equal(reply_code(r), 0);
     assert_int_equal(r->step->step_index, 3);
@@ -449,9 +436,9 @@ static void test_budget_spent(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test_setup_teardown(test_per_item_errors, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_malformed_batch, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_resent_batch_replays, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_per_item_errors, setup, req_world_teardown),
+        cmocka_unit_test_setup_teardown(test_malformed_batch, setup, req_world_teardown),
+        cmocka_unit_test_setup_teardown(test_resent_batch_replays, setup, req_world_teardown),
         cmocka_unit_test(test_threads_change_no_bit),
         cmocka_unit_test(test_budget_spent),
         cmocka_unit_test(test_more_items_than_room),

@@ -14,7 +14,6 @@
  * Each test starts its own lugred on free loopback ports and kills only that pid; it waits on
  * states (a session stepping, a line of output, the follower's exit) with generous deadlines
  * and prints the time from the kill to the follower's exit as a figure: no timed assertion. */
-#define _XOPEN_SOURCE 700 /* posix_openpt, grantpt, unlockpt, ptsname */
 #include <errno.h>
 #include <fcntl.h>
 #include <poll.h>
@@ -27,16 +26,17 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/ioctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <cmocka.h>
 
 #include "lugre/client.h"
+#include "support/client.h"
 #include "support/clock.h"
 #include "support/fs.h"
 #include "support/proc.h"
+#include "support/pty.h"
 
 #if !defined(LUGRED_PATH) || !defined(LUGRE_PATH) || !defined(LUGRE_DWELL_PATH)
 #error "LUGRED_PATH, LUGRE_PATH and LUGRE_DWELL_PATH must name the built binaries"
@@ -70,33 +70,10 @@ static double s_kill(proc_daemon *d)
     return t;
 }
 
-static lugre_client *s_client(const char *ep)
-{
-    lugre_client *c = NULL;
-    assert_int_equal(lugre_client_new(&c, ep, NULL), LUGRE_OK);
-    lugre_hello_info h;
-    assert_int_equal(lugre_client_hello(c, &h), LUGRE_OK);
-    return c;
-}
-
-static int s_file_has(const char *path, const char *needle, double timeout_s)
-{
-    double end = now_s() + timeout_s;
-    do {
-        char *s = (char *)fs_read_file(path, NULL);
-        int found = s && strstr(s, needle);
-        free(s);
-        if (found)
-            return 1;
-        sleep_s(0.02);
-    } while (now_s() < end);
-    return 0;
-}
-
 /* Waits until some session of the daemon has taken more than `steps` steps. */
 static void s_wait_stepping(const char *ep, uint64_t steps)
 {
-    lugre_client *c = s_client(ep);
+    lugre_client *c = client_ready(ep);
     double end = now_s() + S_DEADLINE_S;
     int ok = 0;
     while (!ok && now_s() < end) {
@@ -155,7 +132,7 @@ static void library_call_says_stopped_answering(void **state)
     (void)state;
     proc_daemon d;
     s_start(&d);
-    lugre_client *c = s_client(d.rpc);
+    lugre_client *c = client_ready(d.rpc);
     lugre_session_info info;
     lugre_create_opts co;
     lugre_create_opts_init(&co);
@@ -219,7 +196,7 @@ static void sweep_notices(void **state)
 /* A real-time session stepping on its own (fast), for the monitors to follow. */
 static uint32_t s_running_session(const char *ep)
 {
-    lugre_client *c = s_client(ep);
+    lugre_client *c = client_ready(ep);
     lugre_create_opts co;
     lugre_create_opts_init(&co);
     co.mode = LUGRE_MODE_REALTIME;
@@ -244,44 +221,17 @@ static void monitor_no_tty_exits(void **state)
     char *argv[] = {LUGRE_PATH, "--server", d.rpc, "monitor", "--no-tty", NULL};
     pid_t pid = proc_spawn_files(argv, out, err);
     assert_true(pid > 0);
-    assert_true(s_file_has(out, "monitor ", S_DEADLINE_S)); /* its first status line */
+    assert_true(fs_wait_for(out, 0, "monitor ", S_DEADLINE_S)); /* its first status line */
     double t_kill = s_kill(&d);
     int st = proc_wait(pid, S_DEADLINE_S);
     double took = now_s() - t_kill;
     s_words(words, sizeof words, d.rpc);
-    assert_true(s_file_has(err, words, 0));
+    assert_true(fs_wait_for(err, 0, words, 0));
     assert_int_equal(st, 1);
     print_message("detection: lugre monitor --no-tty exited %.2f s after the kill\n", took);
 }
 
 /* Reads what the pty shows into buf (keeping the tail) until needle appears or timeout_s. */
-static int s_pty_wait(int fd, char *buf, size_t cap, size_t *len, const char *needle,
-                      double timeout_s)
-{
-    double end = now_s() + timeout_s;
-    for (;;) {
-        buf[*len] = '\0';
-        if (needle && strstr(buf, needle))
-            return 1;
-        if (now_s() >= end)
-            return !needle;
-        struct pollfd p = {.fd = fd, .events = POLLIN};
-        if (poll(&p, 1, 100) == 1) {
-            char tmp[4096];
-            ssize_t n = read(fd, tmp, sizeof tmp);
-            if (n <= 0)
-                return !needle;
-            if (*len + (size_t)n >= cap) {
-                size_t keep = cap / 2;
-                memmove(buf, buf + *len - keep, keep);
-                *len = keep;
-            }
-            memcpy(buf + *len, tmp, (size_t)n);
-            *len += (size_t)n;
-        }
-    }
-}
-
 static void monitor_tty_shows_and_picks_up(void **state)
 {
     (void)state;
@@ -291,46 +241,27 @@ static void monitor_tty_shows_and_picks_up(void **state)
     char rpc[256], pub[256], words[300];
     snprintf(rpc, sizeof rpc, "%s", d.rpc);
     snprintf(pub, sizeof pub, "%s", d.pub);
-    int master = posix_openpt(O_RDWR | O_NOCTTY);
-    assert_true(master >= 0);
-    assert_int_equal(grantpt(master), 0);
-    assert_int_equal(unlockpt(master), 0);
-    const char *slave = ptsname(master);
-    assert_non_null(slave);
-    struct winsize ws = {.ws_row = 40, .ws_col = 200};
-    ioctl(master, TIOCSWINSZ, &ws);
-    pid_t pid = fork();
-    assert_true(pid >= 0);
-    if (pid == 0) {
-        setsid();
-        int fd = open(slave, O_RDWR);
-        if (fd < 0)
-            _exit(127);
-        dup2(fd, 0);
-        dup2(fd, 1);
-        dup2(fd, 2);
-        close(master);
-        char *argv[] = {LUGRE_PATH, "--server", rpc, "monitor", "--refresh", "10", NULL};
-        execv(argv[0], argv);
-        _exit(127);
-    }
+    char *argv[] = {LUGRE_PATH, "--server", rpc, "monitor", "--refresh", "10", NULL};
+    int master = -1;
+    pid_t pid = pty_spawn(argv, 40, 200, &master);
+    assert_true(pid > 0);
     static char screen[1 << 16];
     size_t len = 0;
-    assert_true(s_pty_wait(master, screen, sizeof screen, &len, "q quits, p pauses", 30));
+    assert_true(pty_wait(master, screen, sizeof screen, &len, "q quits, p pauses", 30));
     double t_kill = s_kill(&d);
     s_words(words, sizeof words, rpc);
     len = 0;
-    assert_true(s_pty_wait(master, screen, sizeof screen, &len, words, S_DEADLINE_S));
+    assert_true(pty_wait(master, screen, sizeof screen, &len, words, S_DEADLINE_S));
     double took = now_s() - t_kill;
     /* a daemon back on the same endpoints: the monitor follows it again */
-    char *argv[] = {LUGRED_PATH, "--rpc", rpc, "--pub", pub, "--log-level", "warn", NULL};
-    assert_int_equal(proc_daemon_start(&d, argv, 30), 0);
+    char *dargv[] = {LUGRED_PATH, "--rpc", rpc, "--pub", pub, "--log-level", "warn", NULL};
+    assert_int_equal(proc_daemon_start(&d, dargv, 30), 0);
     len = 0;
     assert_true(
-        s_pty_wait(master, screen, sizeof screen, &len, "lugred answers again", S_DEADLINE_S));
-    assert_true(s_pty_wait(master, screen, sizeof screen, &len, "q quits, p pauses", S_DEADLINE_S));
+        pty_wait(master, screen, sizeof screen, &len, "lugred answers again", S_DEADLINE_S));
+    assert_true(pty_wait(master, screen, sizeof screen, &len, "q quits, p pauses", S_DEADLINE_S));
     assert_int_equal(write(master, "q", 1), 1);
-    s_pty_wait(master, screen, sizeof screen, &len, NULL, 5);
+    pty_wait(master, screen, sizeof screen, &len, NULL, 5);
     int st = proc_wait(pid, S_DEADLINE_S);
     close(master);
     proc_daemon_stop(&d);
@@ -342,7 +273,7 @@ static void monitor_tty_shows_and_picks_up(void **state)
 
 static uint32_t s_sessions(const char *ep)
 {
-    lugre_client *c = s_client(ep);
+    lugre_client *c = client_ready(ep);
     lugre_session_info *v = NULL;
     size_t n = 0;
     assert_int_equal(lugre_client_list(c, &v, &n), LUGRE_OK);
@@ -427,7 +358,7 @@ static void monitor_late_start_loses_nothing(void **state)
     (void)state;
     proc_daemon d;
     s_start(&d);
-    lugre_client *c = s_client(d.rpc);
+    lugre_client *c = client_ready(d.rpc);
     lugre_create_opts co;
     lugre_create_opts_init(&co);
     co.stream = 1;

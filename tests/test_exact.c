@@ -44,19 +44,13 @@ static void s_open(world *w)
     static FILE *devnull;
     if (!devnull)
         devnull = fopen("/dev/null", "w");
-    w->log.level = LUGRE_LOG_ERROR;
     w->log.out = devnull;
     lugre_server_config c;
-    lugre_server_config_default(&c);
-    c.log_level = LUGRE_LOG_ERROR;
+    req_config(&c);
     snprintf(c.state_dir, sizeof c.state_dir, "%s", w->dir);
     c.checkpoint_interval_s = 3600; /* only the clean stop writes */
     c.max_step_ms = 3600000;        /* a slow machine never cuts a Step short */
-    char err[256];
-    int rc = lugri_service_new(&w->svc, &c, &w->log, err, sizeof err);
-    if (rc != LUGRE_OK)
-        print_error("%s\n", err);
-    assert_int_equal(rc, LUGRE_OK);
+    assert_int_equal(req_service_new(&w->svc, &c, &w->log), LUGRE_OK);
 }
 
 static void s_close(world *w)
@@ -108,12 +102,9 @@ static uint64_t s_index(world *w, uint32_t id)
 static void s_step_to(world *w, uint32_t id, uint64_t to, uint32_t chunk)
 {
     for (uint64_t at = s_index(w, id); at < to; at = s_index(w, id)) {
-        Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
-        Lugre__V1__Step s = LUGRE__V1__STEP__INIT;
-        s.session_id = id, s.expected_step = at;
-        s.count = to - at < chunk ? (uint32_t)(to - at) : chunk;
-        q.body_case = LUGRE__V1__REQUEST__BODY_STEP;
-        q.step = &s;
+        Lugre__V1__Request q;
+        Lugre__V1__Step s;
+        req_step(&q, &s, id, at, to - at < chunk ? (uint32_t)(to - at) : chunk);
         lugre__v1__reply__free_unpacked(s_rq(w, &q), NULL);
     }
 }
@@ -145,11 +136,9 @@ static void s_configure(world *w, uint32_t id, const char *name, double value)
 /* The snapshot blob (malloc'd) in *len bytes. */
 static uint8_t *s_snapshot(world *w, uint32_t id, size_t *len)
 {
-    Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
-    Lugre__V1__SessionRef ref = LUGRE__V1__SESSION_REF__INIT;
-    ref.session_id = id;
-    q.body_case = LUGRE__V1__REQUEST__BODY_SNAPSHOT;
-    q.snapshot = &ref;
+    Lugre__V1__Request q;
+    Lugre__V1__SessionRef ref;
+    req_ref(&q, &ref, LUGRE__V1__REQUEST__BODY_SNAPSHOT, id);
     Lugre__V1__Reply *r = s_rq(w, &q);
     *len = r->snapshot->snapshot.len;
     uint8_t *b = malloc(*len);

@@ -79,17 +79,12 @@ typedef struct world {
 static void s_open(world *w, double interval_s)
 {
     lugre_server_config c;
-    lugre_server_config_default(&c);
-    c.log_level = LUGRE_LOG_ERROR;
+    req_config(&c);
     s_quiet(&w->log);
     c.log_level = w->log.level;
     snprintf(c.state_dir, sizeof c.state_dir, "%s", w->dir);
     c.checkpoint_interval_s = interval_s;
-    char err[256];
-    int rc = lugri_service_new(&w->svc, &c, &w->log, err, sizeof err);
-    if (rc != LUGRE_OK)
-        print_error("%s\n", err);
-    assert_int_equal(rc, LUGRE_OK);
+    assert_int_equal(req_service_new(&w->svc, &c, &w->log), LUGRE_OK);
 }
 
 static void s_close(world *w)
@@ -129,12 +124,10 @@ static uint32_t s_create(world *w, int stream, int realtime)
 /* A Step; returns the raw reply's step index, or -1 - error code. */
 static long long s_step(world *w, uint32_t sid, uint64_t rid, uint64_t expected, uint32_t count)
 {
-    Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
-    Lugre__V1__Step s = LUGRE__V1__STEP__INIT;
-    s.session_id = sid, s.expected_step = expected, s.count = count;
+    Lugre__V1__Request q;
+    Lugre__V1__Step s;
+    req_step(&q, &s, sid, expected, count);
     q.request_id = rid;
-    q.body_case = LUGRE__V1__REQUEST__BODY_STEP;
-    q.step = &s;
     Lugre__V1__Reply *r = s_rq(w, &q);
     long long v = reply_code(r) ? -1 - reply_code(r) : (long long)r->step->step_index;
     lugre__v1__reply__free_unpacked(r, NULL);
@@ -143,11 +136,9 @@ static long long s_step(world *w, uint32_t sid, uint64_t rid, uint64_t expected,
 
 static void s_destroy_session(world *w, uint32_t sid)
 {
-    Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
-    Lugre__V1__SessionRef ref = LUGRE__V1__SESSION_REF__INIT;
-    ref.session_id = sid;
-    q.body_case = LUGRE__V1__REQUEST__BODY_DESTROY;
-    q.destroy = &ref;
+    Lugre__V1__Request q;
+    Lugre__V1__SessionRef ref;
+    req_ref(&q, &ref, LUGRE__V1__REQUEST__BODY_DESTROY, sid);
     Lugre__V1__Reply *r = s_rq(w, &q);
     assert_int_equal(reply_code(r), 0);
     lugre__v1__reply__free_unpacked(r, NULL);
@@ -624,11 +615,9 @@ static void test_retry_cache_survives_restart(void **state)
     free(create);
 
     /* Step: applied once, its reply lost, retried after a restart */
-    Lugre__V1__Request sq = LUGRE__V1__REQUEST__INIT;
-    Lugre__V1__Step st = LUGRE__V1__STEP__INIT;
-    st.session_id = id, st.expected_step = 0, st.count = 5;
-    sq.body_case = LUGRE__V1__REQUEST__BODY_STEP;
-    sq.step = &st;
+    Lugre__V1__Request sq;
+    Lugre__V1__Step st;
+    req_step(&sq, &st, id, 0, 5);
     size_t slen;
     uint8_t *step = s_pack(&sq, cid, 8, &slen);
     first = s_send(&w, step, slen, &n1);
@@ -643,11 +632,9 @@ static void test_retry_cache_survives_restart(void **state)
     free(step);
 
     /* Destroy: the retry after a restart is OK again, not NOT_FOUND */
-    Lugre__V1__Request dq = LUGRE__V1__REQUEST__INIT;
-    Lugre__V1__SessionRef ref = LUGRE__V1__SESSION_REF__INIT;
-    ref.session_id = id;
-    dq.body_case = LUGRE__V1__REQUEST__BODY_DESTROY;
-    dq.destroy = &ref;
+    Lugre__V1__Request dq;
+    Lugre__V1__SessionRef ref;
+    req_ref(&dq, &ref, LUGRE__V1__REQUEST__BODY_DESTROY, id);
     size_t dlen;
     uint8_t *destroy = s_pack(&dq, cid, 9, &dlen);
     first = s_send(&w, destroy, dlen, &n1);
@@ -776,11 +763,9 @@ static void test_create_retry_after_kill_before_retry_file(void **state)
     free(first);
 
     /* a fork of it by the same client: the same, across a second kill */
-    Lugre__V1__Request sq = LUGRE__V1__REQUEST__INIT;
-    Lugre__V1__SessionRef ref = LUGRE__V1__SESSION_REF__INIT;
-    ref.session_id = id;
-    sq.body_case = LUGRE__V1__REQUEST__BODY_SNAPSHOT;
-    sq.snapshot = &ref;
+    Lugre__V1__Request sq;
+    Lugre__V1__SessionRef ref;
+    req_ref(&sq, &ref, LUGRE__V1__REQUEST__BODY_SNAPSHOT, id);
     Lugre__V1__Reply *sr = s_rq(&k, &sq);
     assert_int_equal(reply_code(sr), 0);
     Lugre__V1__Request fq = LUGRE__V1__REQUEST__INIT;
@@ -913,6 +898,65 @@ static uint8_t *s_file_for(const lugre_sim_saved *sv, const lugri_snapshot_meta 
     return file;
 }
 
+/* Variant v of the file of session *id (glen: a good file's length), in *len bytes: the
+ * first glen every truncation, the next glen every byte flipped (one bit, a different one per
+ * offset), then a correctly sealed file with a damaged snapshot inside, then a file under
+ * another session's name (in *id). */
+static uint8_t *s_variant(const lugre_sim_saved *sv, const lugri_snapshot_meta *m, size_t v,
+                          size_t glen, uint32_t *id, size_t *len)
+{
+    uint8_t *f = s_file_for(sv, m, *id, len);
+    if (v < glen) {
+        *len = v; /* truncated */
+    } else if (v < 2 * glen) {
+        size_t at = v - glen;
+        f[at] ^= (uint8_t)(1u << (at % 8));
+    } else if (v == 2 * glen) { /* sealed again over a shortened snapshot */
+        lugri_persist_record r;
+        char err[256];
+        assert_int_equal(lugri_persist_decode(f, *len, &r, err, sizeof err), LUGRE_OK);
+        uint8_t *blob = malloc(r.snapshot_len);
+        memcpy(blob, r.snapshot, r.snapshot_len);
+        r.snapshot = blob;
+        r.snapshot_len -= 8;
+        uint8_t *g;
+        assert_int_equal(lugri_persist_encode(&r, &g, len), LUGRE_OK);
+        free(blob);
+        free(f);
+        f = g;
+    } else { /* the file of session `id` under another id's name */
+        *id = 99;
+        free(f);
+        f = s_file_for(sv, m, 98, len);
+    }
+    return f;
+}
+
+/* A load of a state dir with the good file of session 1 and k variants (the last one done):
+ * only the good one loaded, every other one moved aside; the good one goes on, and the ids of
+ * the rejected files (up to maxid) are never handed out. */
+static void s_check_round(world *w, int k, size_t done, uint32_t maxid)
+{
+    char sess[512], corrupt[512];
+    snprintf(sess, sizeof sess, "%s/sessions", w->dir);
+    snprintf(corrupt, sizeof corrupt, "%s/corrupt", w->dir);
+    s_open(w, 60);
+    size_t cur = 0;
+    for (lugri_session *x; (x = lugri_registry_next(w->svc->reg, &cur));)
+        if (lugri_session_id(x) != 1)
+            print_error("session %u loaded (variant %zu..%zu)\n", lugri_session_id(x),
+                        done - (size_t)k, done);
+    assert_int_equal(lugri_registry_count(w->svc->reg), 1);
+    lugri_session *s = s_get(w, 1);
+    assert_non_null(s);
+    assert_int_equal(lugre_sim_step_index(lugri_session_sim(s)), 25);
+    assert_int_equal(fs_count_files(sess, ".snap"), 1);
+    assert_int_equal(fs_count_files(corrupt, NULL), k);
+    assert_int_equal(s_step(w, 1, 7, 25, 5), 30);
+    assert_true(s_create(w, 0, 0) > maxid);
+    s_close(w);
+}
+
 #define PER_ROUND 128
 
 static void test_corrupt_files_rejected(void **state)
@@ -945,9 +989,8 @@ static void test_corrupt_files_rejected(void **state)
     while (done < nvar) {
         memset(&w, 0, sizeof w);
         s_tempdir(w.dir, sizeof w.dir);
-        char path[512], sess[512], corrupt[512];
+        char path[512], sess[512];
         snprintf(sess, sizeof sess, "%s/sessions", w.dir);
-        snprintf(corrupt, sizeof corrupt, "%s/corrupt", w.dir);
         mkdir(sess, 0700);
         size_t n = 0;
         uint8_t *ok = s_file_for(&sv, &m, 1, &n);
@@ -958,50 +1001,12 @@ static void test_corrupt_files_rejected(void **state)
         for (; k < PER_ROUND && done < nvar; k++, done++) {
             uint32_t id = 100 + (uint32_t)k;
             size_t len;
-            uint8_t *f = s_file_for(&sv, &m, id, &len);
-            if (done < glen) {
-                len = done; /* truncated */
-            } else if (done < 2 * glen) {
-                size_t at = done - glen;
-                f[at] ^= (uint8_t)(1u << (at % 8));
-            } else if (done == 2 * glen) { /* sealed again over a shortened snapshot */
-                lugri_persist_record r;
-                assert_int_equal(lugri_persist_decode(f, len, &r, err, sizeof err), LUGRE_OK);
-                uint8_t *blob = malloc(r.snapshot_len);
-                memcpy(blob, r.snapshot, r.snapshot_len);
-                r.snapshot = blob;
-                r.snapshot_len -= 8;
-                uint8_t *g;
-                assert_int_equal(lugri_persist_encode(&r, &g, &len), LUGRE_OK);
-                free(blob);
-                free(f);
-                f = g;
-            } else { /* the file of session `id` under another id's name */
-                id = 99;
-                free(f);
-                f = s_file_for(&sv, &m, 98, &len);
-            }
+            uint8_t *f = s_variant(&sv, &m, done, glen, &id, &len);
             s_write(s_path(&w, "sessions/%u.snap", id, path, sizeof path), f, len);
             free(f);
             maxid = id > maxid ? id : maxid;
         }
-        s_open(&w, 60);
-        /* only the good one loaded; every other one moved aside */
-        size_t cur = 0;
-        for (lugri_session *x; (x = lugri_registry_next(w.svc->reg, &cur));)
-            if (lugri_session_id(x) != 1)
-                print_error("session %u loaded (variant %zu..%zu)\n", lugri_session_id(x),
-                            done - (size_t)k, done);
-        assert_int_equal(lugri_registry_count(w.svc->reg), 1);
-        lugri_session *s = s_get(&w, 1);
-        assert_non_null(s);
-        assert_int_equal(lugre_sim_step_index(lugri_session_sim(s)), 25);
-        assert_int_equal(fs_count_files(sess, ".snap"), 1);
-        assert_int_equal(fs_count_files(corrupt, NULL), k);
-        /* the good one goes on; the ids of the rejected files are never handed out */
-        assert_int_equal(s_step(&w, 1, 7, 25, 5), 30);
-        assert_true(s_create(&w, 0, 0) > maxid);
-        s_close(&w);
+        s_check_round(&w, k, done, maxid);
         fs_rm_rf(w.dir);
         rounds++;
     }

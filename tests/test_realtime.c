@@ -15,8 +15,6 @@
 #include "dispatch.h"
 #include "support/requests.h"
 
-#define ERRLEN 256
-
 /* ---- the heap --------------------------------------------------------------------------- */
 
 static void test_heap_order(void **state)
@@ -73,7 +71,7 @@ static void test_heap_ties_round_robin(void **state)
 /* ---- the service ------------------------------------------------------------------------ */
 
 typedef struct world {
-    lugri_service *svc;
+    lugri_service *svc; /* first: req_world_teardown finds it there */
     lugri_log log;
     uint64_t next_id;
     uint64_t stream_misses; /* the largest deadline_misses a TraceBatch carried */
@@ -98,22 +96,11 @@ static int setup(void **state)
 {
     world *w = calloc(1, sizeof *w);
     lugre_server_config c;
-    lugre_server_config_default(&c);
-    c.log_level = LUGRE_LOG_ERROR;
-    w->log.level = c.log_level;
-    char err[ERRLEN];
-    if (lugri_service_new(&w->svc, &c, &w->log, err, sizeof err) != LUGRE_OK)
+    req_config(&c);
+    if (req_service_new(&w->svc, &c, &w->log) != LUGRE_OK)
         return -1;
     lugri_service_set_sink(w->svc, s_sink, w);
     *state = w;
-    return 0;
-}
-
-static int teardown(void **state)
-{
-    world *w = *state;
-    lugri_service_destroy(&w->svc);
-    free(w);
     return 0;
 }
 
@@ -153,11 +140,9 @@ static uint32_t s_create_rt(world *w, double dt, double factor)
 
 static Lugre__V1__Reply *s_get(world *w, uint32_t sid)
 {
-    Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
-    Lugre__V1__SessionRef ref = LUGRE__V1__SESSION_REF__INIT;
-    ref.session_id = sid;
-    q.body_case = LUGRE__V1__REQUEST__BODY_GET;
-    q.get = &ref;
+    Lugre__V1__Request q;
+    Lugre__V1__SessionRef ref;
+    req_ref(&q, &ref, LUGRE__V1__REQUEST__BODY_GET, sid);
     return rq(w, &q);
 }
 
@@ -181,11 +166,9 @@ static void test_scheduled_at_next_deadline(void **state)
     lugri_service_set_running(w->svc, s, LUGRI_RUN_REALTIME, UINT64_MAX);
     assert_true(lugri_service_next_deadline_ns(w->svc) >= due);
     /* Destroy takes it out of the heap */
-    Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
-    Lugre__V1__SessionRef ref = LUGRE__V1__SESSION_REF__INIT;
-    ref.session_id = id;
-    q.body_case = LUGRE__V1__REQUEST__BODY_DESTROY;
-    q.destroy = &ref;
+    Lugre__V1__Request q;
+    Lugre__V1__SessionRef ref;
+    req_ref(&q, &ref, LUGRE__V1__REQUEST__BODY_DESTROY, id);
     lugre__v1__reply__free_unpacked(rq(w, &q), NULL);
     assert_true(lugri_service_next_deadline_ns(w->svc) == -1);
 }
@@ -239,9 +222,10 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_heap_order),
         cmocka_unit_test(test_heap_ties_round_robin),
-        cmocka_unit_test_setup_teardown(test_scheduled_at_next_deadline, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_deadline_misses_counted, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_due_sessions_share_the_turn, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_scheduled_at_next_deadline, setup, req_world_teardown),
+        cmocka_unit_test_setup_teardown(test_deadline_misses_counted, setup, req_world_teardown),
+        cmocka_unit_test_setup_teardown(test_due_sessions_share_the_turn, setup,
+                                        req_world_teardown),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -16,12 +16,11 @@
 #include "dispatch.h"
 #include "support/requests.h"
 
-#define ERRLEN   256
 #define READ_MS  0.002 /* the fake clock moves this much at every read */
 #define MAX_EVTS 200000
 
 typedef struct world {
-    lugri_service *svc;
+    lugri_service *svc; /* first: req_world_teardown finds it there */
     lugri_log log;
     uint64_t next_id;
     double now_ms; /* the fake clock */
@@ -71,26 +70,15 @@ static int setup(void **state)
 {
     world *w = calloc(1, sizeof *w);
     lugre_server_config c;
-    lugre_server_config_default(&c);
-    c.log_level = LUGRE_LOG_ERROR;
+    req_config(&c);
     c.max_sessions_per_client = 1000;
-    w->log.level = c.log_level;
-    char err[ERRLEN];
-    if (lugri_service_new(&w->svc, &c, &w->log, err, sizeof err) != LUGRE_OK)
+    if (req_service_new(&w->svc, &c, &w->log) != LUGRE_OK)
         return -1;
     lugri_service_set_sink(w->svc, s_sink, w);
     w->now_ms = lugri_mono_ms();
     lugri_sched_hooks h = {.pending = s_pending, .now_ms = s_clock, .event = s_record, .ud = w};
     lugri_service_set_sched_hooks(w->svc, &h);
     *state = w;
-    return 0;
-}
-
-static int teardown(void **state)
-{
-    world *w = *state;
-    lugri_service_destroy(&w->svc);
-    free(w);
     return 0;
 }
 
@@ -369,11 +357,13 @@ static void test_batch_step_yields_to_realtime(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test_setup_teardown(test_fair_share_rings, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_realtime_between_slices, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_request_ends_turn, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_batch_step_yields_to_realtime, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_run_stop_publishes_the_rest, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_fair_share_rings, setup, req_world_teardown),
+        cmocka_unit_test_setup_teardown(test_realtime_between_slices, setup, req_world_teardown),
+        cmocka_unit_test_setup_teardown(test_request_ends_turn, setup, req_world_teardown),
+        cmocka_unit_test_setup_teardown(test_batch_step_yields_to_realtime, setup,
+                                        req_world_teardown),
+        cmocka_unit_test_setup_teardown(test_run_stop_publishes_the_rest, setup,
+                                        req_world_teardown),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

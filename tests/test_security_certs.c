@@ -507,7 +507,7 @@ static void test_options(void **state)
 /* ---- access rules through dispatch ------------------------------------------------------ */
 
 typedef struct world {
-    lugri_service *svc;
+    lugri_service *svc; /* first: req_world_teardown finds it there */
     lugri_log log;
     uint64_t next_id;
 } world;
@@ -516,22 +516,11 @@ static int setup_world(void **state)
 {
     world *w = calloc(1, sizeof *w);
     lugre_server_config c;
-    lugre_server_config_default(&c);
-    c.log_level = LUGRE_LOG_ERROR;
+    req_config(&c);
     c.max_sessions_per_client = 2;
-    w->log.level = c.log_level;
-    char err[ERRLEN];
-    if (lugri_service_new(&w->svc, &c, &w->log, err, sizeof err) != LUGRE_OK)
+    if (req_service_new(&w->svc, &c, &w->log) != LUGRE_OK)
         return -1;
     *state = w;
-    return 0;
-}
-
-static int teardown_world(void **state)
-{
-    world *w = *state;
-    lugri_service_destroy(&w->svc);
-    free(w);
     return 0;
 }
 
@@ -705,11 +694,9 @@ static void test_roles_and_owners(void **state)
     /* without CURVE there are no owners: a plain controller may use any session */
     assert_int_equal(ask(w, &plain, LUGRE__V1__REQUEST__BODY_SET_INPUTS, mine), 0);
     /* refused requests do not count as use */
-    Lugre__V1__Request q = LUGRE__V1__REQUEST__INIT;
-    Lugre__V1__SessionRef ref = LUGRE__V1__SESSION_REF__INIT;
-    ref.session_id = mine;
-    q.body_case = LUGRE__V1__REQUEST__BODY_GET;
-    q.get = &ref;
+    Lugre__V1__Request q;
+    Lugre__V1__SessionRef ref;
+    req_ref(&q, &ref, LUGRE__V1__REQUEST__BODY_GET, mine);
     Lugre__V1__Reply *r = rq(w, &a, &q);
     uint64_t before = r->get->counters->requests;
     lugre__v1__reply__free_unpacked(r, NULL);
@@ -760,8 +747,8 @@ int main(void)
     };
     const struct CMUnitTest access[] = {
         cmocka_unit_test(test_access_table),
-        cmocka_unit_test_setup_teardown(test_roles_and_owners, setup_world, teardown_world),
-        cmocka_unit_test_setup_teardown(test_quota_per_key, setup_world, teardown_world),
+        cmocka_unit_test_setup_teardown(test_roles_and_owners, setup_world, req_world_teardown),
+        cmocka_unit_test_setup_teardown(test_quota_per_key, setup_world, req_world_teardown),
     };
     int failed = cmocka_run_group_tests_name("parser", parser, NULL, NULL);
     failed += cmocka_run_group_tests_name("files", files, setup_tmp, teardown_tmp);

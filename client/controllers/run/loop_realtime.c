@@ -113,87 +113,75 @@ static int s_send(s_rt *rt, char *err, size_t errlen)
     return LUGRE_OK;
 }
 
-int ctl_loop_realtime(ctl_loop *L, ctl_decide_fn decide, void *law, ctl_loop_result *res, char *err,
-                      size_t errlen)
+/* Where the session's clock started, in our monotonic seconds: the middle of the Create call
+ * (the uncertainty half of it), or the daemon's own epoch when it runs on this host. */
+static void s_clock(s_rt *rt, const ctl_loop *L, ctl_loop_result *res)
 {
     const lugre_session_detail *d = &L->detail;
-    s_rt rt = {.L = L, .decide = decide, .law = law, .res = res, .dt = d->info.dt};
     double f = d->info.realtime_factor > 0 ? d->info.realtime_factor : 1.0;
-    rt.per_step_s = rt.dt / f;
-    rt.clock0 = 0.5 * (L->t_create0 + L->t_create1) - (double)d->info.step_index * rt.per_step_s;
+    rt->per_step_s = rt->dt / f;
+    rt->clock0 = 0.5 * (L->t_create0 + L->t_create1) - (double)d->info.step_index * rt->per_step_s;
     res->pace_uncertainty_s = 0.5 * (L->t_create1 - L->t_create0);
     if (L->o.same_host && d->info.realtime_epoch_ms > 0) { /* the daemon's own clock */
-        rt.clock0 =
-            d->info.realtime_epoch_ms / 1e3 - (double)d->info.realtime_epoch_step * rt.per_step_s;
+        rt->clock0 =
+            d->info.realtime_epoch_ms / 1e3 - (double)d->info.realtime_epoch_step * rt->per_step_s;
         res->pace_uncertainty_s = 0;
     }
-    lugre_subscriber_handler h = {.samples = s_on_samples, .arg = &rt};
-    lugre_subscriber *sub = NULL;
-    if (errlen)
-        err[0] = '\0';
-    res->lag_mean = 0;
-    int rc = lugre_subscriber_new(&sub, L->stream_ep, L->c, &h, L->ctx);
-    if (rc != LUGRE_OK) {
-        snprintf(err, errlen, "subscribe to %s: %s", L->stream_ep, lugre_strerror(rc));
-        return rc;
+}
+
+/* After a poll that gave got: LUGRE_OK while the stream is healthy, else why not (in err). */
+static int s_health(s_rt *rt, int got, char *err, size_t errlen)
+{
+    ctl_loop *L = rt->L;
+    if (got < 0) {
+        snprintf(err, errlen, "stream %s: %s", L->stream_ep, lugre_strerror(got));
+        return got;
     }
-    rt.sub = sub;
-    /* from the first sample: what went out before the SUB socket joined is read back */
-    rc = lugre_subscriber_add(sub, L->sid, 0);
-    /* the first decision is on the state the session was created in */
-    ctl_meas m0 = {.t = d->info.t,
-                   .x = d->state.x,
-                   .v = d->state.v,
-                   .l = d->state.l,
-                   .vp = d->inputs.vp,
-                   .u = d->inputs.u};
-    s_decide(&rt, &m0, d->info.step_index);
-    rt.last_arrival = lugri_mono_s();
-    while (rc == LUGRE_OK && !rt.done && !rt.over) {
+    if (rt->nomem) {
+        snprintf(err, errlen, "out of memory");
+        return LUGRE_ENOMEM;
+    }
+    if (lugre_subscriber_down_ms(rt->sub) >= LUGRE_CLIENT_DEAD_AFTER_MS) {
+        L->gone = 1; /* the daemon is gone, not the stream misdirected */
+        snprintf(err, errlen, LUGRE_STOPPED_ANSWERING, L->o.server);
+        return LUGRE_ETIMEOUT;
+    }
+    if (lugri_mono_s() - rt->last_arrival > S_SILENCE_S) {
+        snprintf(err, errlen, "no sample of session %u on %s for %.0f s (is --stream right?)",
+                 L->sid, L->stream_ep, S_SILENCE_S);
+        return LUGRE_ETIMEOUT;
+    }
+    return LUGRE_OK;
+}
+
+/* Follows the stream until the law is done, the duration is over, Ctrl-C or a failure,
+ * sending the inputs decided on each delivery; rc is the subscription's so far. */
+static int s_follow(s_rt *rt, int rc, char *err, size_t errlen)
+{
+    while (rc == LUGRE_OK && !rt->done && !rt->over) {
         if (ctl_loop_interrupted()) {
-            res->interrupted = 1;
+            rt->res->interrupted = 1;
             break;
         }
-        if (rt.have && (rc = s_send(&rt, err, errlen)) != LUGRE_OK) {
+        if (rt->have && (rc = s_send(rt, err, errlen)) != LUGRE_OK) {
             if (ctl_loop_interrupted()) {
                 rc = LUGRE_OK;
                 continue;
             }
             break;
         }
-        s_csv_flush(&rt); /* after the inputs went out: formatting rows would delay them */
-        int got = lugre_subscriber_poll(sub, 100);
+        s_csv_flush(rt); /* after the inputs went out: formatting rows would delay them */
+        int got = lugre_subscriber_poll(rt->sub, 100);
         if (got < 0 && ctl_loop_interrupted())
             continue; /* the loop's head says so */
-        if (got < 0) {
-            rc = got;
-            snprintf(err, errlen, "stream %s: %s", L->stream_ep, lugre_strerror(rc));
-        } else if (rt.nomem) {
-            rc = LUGRE_ENOMEM;
-            snprintf(err, errlen, "out of memory");
-        } else if (lugre_subscriber_down_ms(sub) >= LUGRE_CLIENT_DEAD_AFTER_MS) {
-            rc = LUGRE_ETIMEOUT; /* the daemon is gone, not the stream misdirected */
-            L->gone = 1;
-            snprintf(err, errlen, LUGRE_STOPPED_ANSWERING, L->o.server);
-        } else if (lugri_mono_s() - rt.last_arrival > S_SILENCE_S) {
-            rc = LUGRE_ETIMEOUT;
-            snprintf(err, errlen, "no sample of session %u on %s for %.0f s (is --stream right?)",
-                     L->sid, L->stream_ep, S_SILENCE_S);
-        }
+        rc = s_health(rt, got, err, errlen);
     }
-    s_csv_flush(&rt); /* the rows of the last delivery, and of one cut short */
-    free(rt.csv);
-    if (rc != LUGRE_OK && !*err)
-        ctl_loop_fail(L, "follow the stream", rc, err, errlen);
-    lugre_subscriber_stats st;
-    if (lugre_subscriber_stats_get(sub, L->sid, &st) == LUGRE_OK) {
-        res->gaps = st.gaps;
-        res->filled = st.filled;
-        res->lost = st.lost;
-    }
-    lugre_subscriber_destroy(&sub);
-    if (rc == LUGRE_ETIMEOUT)
-        return rc; /* nobody there to stop the session or report its metrics */
+    return rc;
+}
+
+/* The session stopped, its metrics and the loop's figures read into res. */
+static int s_finish(ctl_loop *L, ctl_loop_result *res, int rc, char *err, size_t errlen)
+{
     int rc2 = lugre_client_run_stop(L->c, L->sid);
     if (rc == LUGRE_OK && rc2 != LUGRE_OK)
         rc = ctl_loop_fail(L, "stop the session", rc2, err, errlen);
@@ -212,4 +200,47 @@ int ctl_loop_realtime(ctl_loop *L, ctl_decide_fn decide, void *law, ctl_loop_res
         res->lag_mean = NAN;
     ctl_loop_time_stats(L, &res->pace_median_s, &res->pace_p99_s, &res->pace_max_s);
     return rc;
+}
+
+int ctl_loop_realtime(ctl_loop *L, ctl_decide_fn decide, void *law, ctl_loop_result *res, char *err,
+                      size_t errlen)
+{
+    const lugre_session_detail *d = &L->detail;
+    s_rt rt = {.L = L, .decide = decide, .law = law, .res = res, .dt = d->info.dt};
+    s_clock(&rt, L, res);
+    lugre_subscriber_handler h = {.samples = s_on_samples, .arg = &rt};
+    lugre_subscriber *sub = NULL;
+    if (errlen)
+        err[0] = '\0';
+    res->lag_mean = 0;
+    int rc = lugre_subscriber_new(&sub, L->stream_ep, L->c, &h, L->ctx);
+    if (rc != LUGRE_OK) {
+        snprintf(err, errlen, "subscribe to %s: %s", L->stream_ep, lugre_strerror(rc));
+        return rc;
+    }
+    rt.sub = sub;
+    /* from the first sample: what went out before the SUB socket joined is read back */
+    rc = lugre_subscriber_add(sub, L->sid, 0);
+    /* the first decision is on the state the session was created in */
+    lugre_sample s0;
+    ctl_meas m0;
+    ctl_sample_from_detail(d, &s0);
+    ctl_meas_from_sample(&s0, &m0);
+    s_decide(&rt, &m0, d->info.step_index);
+    rt.last_arrival = lugri_mono_s();
+    rc = s_follow(&rt, rc, err, errlen);
+    s_csv_flush(&rt); /* the rows of the last delivery, and of one cut short */
+    free(rt.csv);
+    if (rc != LUGRE_OK && !*err)
+        ctl_loop_fail(L, "follow the stream", rc, err, errlen);
+    lugre_subscriber_stats st;
+    if (lugre_subscriber_stats_get(sub, L->sid, &st) == LUGRE_OK) {
+        res->gaps = st.gaps;
+        res->filled = st.filled;
+        res->lost = st.lost;
+    }
+    lugre_subscriber_destroy(&sub);
+    if (rc == LUGRE_ETIMEOUT)
+        return rc; /* nobody there to stop the session or report its metrics */
+    return s_finish(L, res, rc, err, errlen);
 }
