@@ -57,12 +57,9 @@ int cli_embed_start(cli_embed **out, void *ctx, char *rpc_ep, size_t rpc_len, ch
                     size_t pub_len, char *err, size_t errlen);
 void cli_embed_stop(cli_embed **ep);
 
-/* ---- options (cli_opt.c) ---------------------------------------------------------------- */
+/* ---- options (opt_row.c) ---------------------------------------------------------------- */
 
-/* The option parser is client/common/opt.h; these are its names in the commands. */
-typedef opt_row cli_opt;
-typedef opt_spec cli_spec;
-typedef opt_list cli_list;
+/* The option parser is common/opt.h; the commands use its names (opt_row, opt_spec, opt_list). */
 #define CLI_SPEC(p, a, s, mn, mx)                                                                  \
     {                                                                                              \
         .prog = (p), .args = (a), .summary = (s), .min_pos = (mn), .max_pos = (mx)                 \
@@ -71,23 +68,20 @@ typedef opt_list cli_list;
 /* opt_parse() for a command with at most CLI_MAXPOS arguments: -1 to go on, else the exit
  * code (CLI_EXIT_OK after --help, CLI_EXIT_USAGE after an error line). */
 #define CLI_MAXPOS 64
-int cli_parse_cmd(const cli_spec *spec, cli_opt *opts, int argc, char **argv, char **pos,
+int cli_parse_cmd(const opt_spec *spec, opt_row *opts, int argc, char **argv, char **pos,
                   int *npos);
 /* A positional session id: -1 when good, else the usage exit code. */
-int cli_session_arg(const cli_spec *spec, const char *arg, uint32_t *id);
+int cli_session_arg(const opt_spec *spec, const char *arg, uint32_t *id);
 /* cli_parse_cmd() then cli_session_arg() of the first argument, for a command whose one
  * argument is a session id (min_pos = max_pos = 1): -1 to go on, else the exit code. */
-int cli_parse_session_cmd(const cli_spec *spec, cli_opt *opts, int argc, char **argv, uint32_t *id);
+int cli_parse_session_cmd(const opt_spec *spec, opt_row *opts, int argc, char **argv, uint32_t *id);
 /* The opening of a command that has no checks of its own between parsing and connecting:
  * cli_parse_cmd() (positional arguments are dropped) or cli_parse_session_cmd(), then
  * cli_connect() for the command of spec->prog ("lugre get": "get"). -1 when connected, else
  * the exit code. (cli_conn.c) */
-int cli_begin(lugri_cli *cli, const cli_spec *spec, cli_opt *opts, int argc, char **argv);
-int cli_begin_session(lugri_cli *cli, const cli_spec *spec, cli_opt *opts, int argc, char **argv,
+int cli_begin(lugri_cli *cli, const opt_spec *spec, opt_row *opts, int argc, char **argv);
+int cli_begin_session(lugri_cli *cli, const opt_spec *spec, opt_row *opts, int argc, char **argv,
                       uint32_t *id);
-#define cli_usage        opt_usage
-#define cli_list_free    opt_list_free
-#define cli_parse_double opt_parse_double
 int cli_parse_session(const char *s, uint32_t *out);
 
 /* ---- model and solver arguments ------------------------------------------------------- */
@@ -135,9 +129,7 @@ uint64_t cli_steps_to(double until, double dt);
 
 /* ---- output (cli_out.c) ----------------------------------------------------------------- */
 
-/* The JSON and trace-CSV writers are client/common's (json_writer.h, trace_csv.h). */
-#define cli_json_num json_put_num
-#define cli_json_str json_put_str
+/* The JSON writer is common/json_writer.h, the trace sinks client/common/trace_sink.h. */
 /* The metrics' members in the open object: cycles, period, first_breakaway, stick_time,
  * slip_time, peak_velocity, mean_velocity, displacement_per_cycle, max_friction,
  * max_elongation; and as one object on a line of its own. */
@@ -153,8 +145,6 @@ void cli_print_new_session(const lugre_session_info *i, int json);
 #define CLI_N_METRICS 10
 const char *const *cli_metric_names(void);
 void cli_metric_values(const lugre_metrics *m, double v[CLI_N_METRICS]);
-#define cli_csv_trace_header trace_csv_header
-#define cli_csv_trace_row    trace_csv_row
 
 /* ---- commands --------------------------------------------------------------------------- */
 

@@ -115,7 +115,7 @@ int cli_connect(lugri_cli *cli, const char *cmd)
 
 /* Connects after a parse that said go on (rc < 0), naming the command as its messages always
  * have: spec->name without "lugre ". */
-static int s_begin(lugri_cli *cli, const cli_spec *spec, int rc)
+static int s_begin(lugri_cli *cli, const opt_spec *spec, int rc)
 {
     static const char prefix[] = "lugre ";
     const char *cmd = spec->prog;
@@ -126,14 +126,14 @@ static int s_begin(lugri_cli *cli, const cli_spec *spec, int rc)
     return rc;
 }
 
-int cli_begin(lugri_cli *cli, const cli_spec *spec, cli_opt *opts, int argc, char **argv)
+int cli_begin(lugri_cli *cli, const opt_spec *spec, opt_row *opts, int argc, char **argv)
 {
     char *pos[CLI_MAXPOS];
     int npos;
     return s_begin(cli, spec, cli_parse_cmd(spec, opts, argc, argv, pos, &npos));
 }
 
-int cli_begin_session(lugri_cli *cli, const cli_spec *spec, cli_opt *opts, int argc, char **argv,
+int cli_begin_session(lugri_cli *cli, const opt_spec *spec, opt_row *opts, int argc, char **argv,
                       uint32_t *id)
 {
     return s_begin(cli, spec, cli_parse_session_cmd(spec, opts, argc, argv, id));

@@ -1,4 +1,4 @@
-/* cli_opt.c: the commands' openings on top of the one option parser (client/common/opt.c):
+/* opt_row.c: the commands' openings on top of the one option parser (client/common/opt.c):
  * parse with the command's table, then the positional session id most commands take. */
 #include <stdlib.h>
 #include <string.h>
@@ -14,10 +14,10 @@ int cli_parse_session(const char *s, uint32_t *out)
     return 0;
 }
 
-int cli_parse_cmd(const cli_spec *spec, cli_opt *opts, int argc, char **argv, char **pos, int *npos)
+int cli_parse_cmd(const opt_spec *spec, opt_row *opts, int argc, char **argv, char **pos, int *npos)
 {
     if (argc - 1 > CLI_MAXPOS)
-        return cli_usage(spec, "too many arguments");
+        return opt_usage(spec, "too many arguments");
     int rc = opt_parse(spec, opts, argc, argv, pos, npos);
     if (rc == OPT_EXIT)
         return CLI_EXIT_OK;
@@ -26,14 +26,14 @@ int cli_parse_cmd(const cli_spec *spec, cli_opt *opts, int argc, char **argv, ch
     return -1;
 }
 
-int cli_session_arg(const cli_spec *spec, const char *arg, uint32_t *id)
+int cli_session_arg(const opt_spec *spec, const char *arg, uint32_t *id)
 {
     if (cli_parse_session(arg, id) != 0)
-        return cli_usage(spec, "'%s' is not a session id (a positive integer)", arg);
+        return opt_usage(spec, "'%s' is not a session id (a positive integer)", arg);
     return -1;
 }
 
-int cli_parse_session_cmd(const cli_spec *spec, cli_opt *opts, int argc, char **argv, uint32_t *id)
+int cli_parse_session_cmd(const opt_spec *spec, opt_row *opts, int argc, char **argv, uint32_t *id)
 {
     char *pos[CLI_MAXPOS];
     int npos;

@@ -9,7 +9,7 @@
 #include "cli.h"
 #include "numfmt.h"
 
-static int s_parse_item(const cli_spec *spec, const char *arg, lugre_batch_item *it,
+static int s_parse_item(const opt_spec *spec, const char *arg, lugre_batch_item *it,
                         int *has_expect)
 {
     char buf[64];
@@ -21,7 +21,7 @@ static int s_parse_item(const cli_spec *spec, const char *arg, lugre_batch_item 
         return CLI_EXIT_USAGE;
     *has_expect = colon != NULL;
     if (colon && opt_parse_u64(colon + 1, &it->expected_step) != 0)
-        return cli_usage(spec, "'%s': the expected step after ':' is not a whole number", arg);
+        return opt_usage(spec, "'%s': the expected step after ':' is not a whole number", arg);
     return -1;
 }
 
@@ -59,7 +59,7 @@ static void s_print_item(const lugre_batch_item *it, int json)
 
 /* Each item's count, inputs and expected step: what is not given comes from the session (its
  * step index; the input not given keeps its value). */
-static int s_fill_items(lugri_cli *cli, const cli_opt *opts, lugre_batch_item *items,
+static int s_fill_items(lugri_cli *cli, const opt_row *opts, lugre_batch_item *items,
                         const int *has_expect, lugre_inputs *ins, int n, uint64_t count,
                         const lugre_inputs *in)
 {
@@ -92,13 +92,13 @@ int cmd_step_batch(lugri_cli *cli, int argc, char **argv)
     uint64_t count = 1;
     lugre_inputs in = {0, 0};
     int json = 0;
-    cli_opt opts[] = {
+    opt_row opts[] = {
         {ROW_UINT("count", &count, "N", "steps to take in each session (default 1)")},
         {ROW_DBL("vp", &in.vp, "V", "pulling velocity for every session, from its first step")},
         {ROW_DBL("u", &in.u, "F", "external force for every session, from its first step")},
         {ROW_FLAG("json", &json, "print one JSON object per session")},
         OPT_ROW_END};
-    cli_spec spec =
+    opt_spec spec =
         CLI_SPEC("lugre step-batch", "ID[:EXPECT]...",
                  "Steps several sessions in one request (BatchStep): each by --count steps "
                  "from EXPECT (default: where it is); one line per session, its step or "
@@ -108,7 +108,7 @@ int cmd_step_batch(lugri_cli *cli, int argc, char **argv)
     int npos = 0;
     int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);
     if (rc < 0 && (count == 0 || count > UINT32_MAX))
-        rc = cli_usage(&spec, "--count: must be 1..%u", UINT32_MAX);
+        rc = opt_usage(&spec, "--count: must be 1..%u", UINT32_MAX);
     lugre_batch_item items[CLI_MAXPOS];
     int has_expect[CLI_MAXPOS];
     memset(items, 0, sizeof items);

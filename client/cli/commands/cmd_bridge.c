@@ -13,7 +13,7 @@ int cmd_bridge(lugri_cli *cli, int argc, char **argv)
 {
     bridge_opts o;
     bridge_opts_init(&o);
-    cli_opt opts[] = {
+    opt_row opts[] = {
         {ROW_STR("listen", &o.listen, "HOST:PORT",
                  "where to serve the Foxglove WebSocket protocol and the page "
                  "(default " BRIDGE_DEFAULT_LISTEN "; port 0: a free one, printed)")},
@@ -41,7 +41,7 @@ int cmd_bridge(lugri_cli *cli, int argc, char **argv)
         {ROW_FLAG("insecure", &o.insecure,
                   "allow a non-loopback --listen without TLS, and a non-loopback --zmq-view")},
         OPT_ROW_END};
-    cli_spec spec = CLI_SPEC(
+    opt_spec spec = CLI_SPEC(
         "lugre bridge", "",
         "Serves lugred's sessions to viewers: the Foxglove WebSocket protocol (Foxglove, "
         "Lichtblick; subprotocols foxglove.websocket.v1 and foxglove.sdk.v1), one channel per "
@@ -54,9 +54,9 @@ int cmd_bridge(lugri_cli *cli, int argc, char **argv)
     char *pos[CLI_MAXPOS], err[512];
     int npos, rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);
     if (rc < 0 && !cli->server)
-        rc = cli_usage(&spec, "needs --server: the embedded server has no sessions to serve");
+        rc = opt_usage(&spec, "needs --server: the embedded server has no sessions to serve");
     if (rc < 0 && bridge_opts_check(&o, err, sizeof err) != 0)
-        rc = cli_usage(&spec, "%s", err);
+        rc = opt_usage(&spec, "%s", err);
     if (rc >= 0 || (rc = cli_connect(cli, "bridge")) != CLI_EXIT_OK)
         return rc;
     if (!(o.stream = cli_stream_endpoint(cli))) {

@@ -27,7 +27,7 @@ static int s_col_of(const char *name)
 }
 
 /* --free NAME[,NAME...] into parameter ids */
-static int s_parse_free(const cli_spec *spec, const char *list, lugri_fit_spec *fs)
+static int s_parse_free(const opt_spec *spec, const char *list, lugri_fit_spec *fs)
 {
     char buf[512];
     snprintf(buf, sizeof buf, "%s", list);
@@ -37,42 +37,42 @@ static int s_parse_free(const cli_spec *spec, const char *list, lugri_fit_spec *
         int id = lugri_fit_param_find(tok);
         if (id < 0) {
             if (lugre_field_find(tok))
-                return cli_usage(spec, "--free %s: not a parameter that can be fitted (%s)", tok,
+                return opt_usage(spec, "--free %s: not a parameter that can be fitted (%s)", tok,
                                  LUGRI_FIT_PARAMS);
-            return cli_usage(spec, "--free %s: unknown parameter (%s)", tok, LUGRI_FIT_PARAMS);
+            return opt_usage(spec, "--free %s: unknown parameter (%s)", tok, LUGRI_FIT_PARAMS);
         }
         for (int k = 0; k < fs->np; k++)
             if (fs->free[k] == id)
-                return cli_usage(spec, "--free: %s named twice", tok);
+                return opt_usage(spec, "--free: %s named twice", tok);
         if (fs->np == LUGRI_FIT_MAXP)
-            return cli_usage(spec, "--free: at most %d parameters", LUGRI_FIT_MAXP);
+            return opt_usage(spec, "--free: at most %d parameters", LUGRI_FIT_MAXP);
         fs->free[fs->np++] = id;
     }
     if (fs->np == 0)
-        return cli_usage(spec, "--free: no parameter named");
+        return opt_usage(spec, "--free: no parameter named");
     return -1;
 }
 
-static int s_parse_bounds(const cli_spec *spec, const cli_list *b, lugri_fit_spec *fs)
+static int s_parse_bounds(const opt_spec *spec, const opt_list *b, lugri_fit_spec *fs)
 {
     for (size_t i = 0; i < b->n; i++) {
         char buf[256];
         snprintf(buf, sizeof buf, "%s", b->v[i]);
         char *eq = strchr(buf, '='), *colon = eq ? strchr(eq, ':') : NULL;
         if (!eq || !colon)
-            return cli_usage(spec, "--bounds %s: expected NAME=LO:HI", b->v[i]);
+            return opt_usage(spec, "--bounds %s: expected NAME=LO:HI", b->v[i]);
         *eq = *colon = '\0';
         int id = lugri_fit_param_find(buf), k = -1;
         for (int j = 0; id >= 0 && j < fs->np; j++)
             if (fs->free[j] == id)
                 k = j;
         if (k < 0)
-            return cli_usage(spec, "--bounds %s: %s is not among --free", b->v[i], buf);
+            return opt_usage(spec, "--bounds %s: %s is not among --free", b->v[i], buf);
         double lo, hi;
-        if (cli_parse_double(eq + 1, &lo) != 0 || cli_parse_double(colon + 1, &hi) != 0)
-            return cli_usage(spec, "--bounds %s: LO and HI must be numbers", b->v[i]);
+        if (opt_parse_double(eq + 1, &lo) != 0 || opt_parse_double(colon + 1, &hi) != 0)
+            return opt_usage(spec, "--bounds %s: LO and HI must be numbers", b->v[i]);
         if (!(lo > 0) || !(hi > lo))
-            return cli_usage(spec, "--bounds %s: need 0 < LO < HI (the search is in log scale)",
+            return opt_usage(spec, "--bounds %s: need 0 < LO < HI (the search is in log scale)",
                              b->v[i]);
         fs->lo[k] = lo;
         fs->hi[k] = hi;
@@ -80,7 +80,7 @@ static int s_parse_bounds(const cli_spec *spec, const cli_list *b, lugri_fit_spe
     return -1;
 }
 
-static int s_parse_weights(const cli_spec *spec, const char *list, double w[LUGRI_FIT_NCOL])
+static int s_parse_weights(const opt_spec *spec, const char *list, double w[LUGRI_FIT_NCOL])
 {
     char buf[256];
     snprintf(buf, sizeof buf, "%s", list);
@@ -88,48 +88,48 @@ static int s_parse_weights(const cli_spec *spec, const char *list, double w[LUGR
     for (char *tok = strtok_r(buf, ",", &save); tok; tok = strtok_r(NULL, ",", &save)) {
         char *eq = strchr(tok, '=');
         if (!eq)
-            return cli_usage(spec, "--weights %s: expected COLUMN=W", tok);
+            return opt_usage(spec, "--weights %s: expected COLUMN=W", tok);
         *eq = '\0';
         int c = s_col_of(tok);
         double v;
         if (c < 0)
-            return cli_usage(spec, "--weights: unknown column '%s' (x, v, l, F, z)", tok);
-        if (cli_parse_double(eq + 1, &v) != 0 || v < 0)
-            return cli_usage(spec, "--weights %s=%s: W must be a number >= 0", tok, eq + 1);
+            return opt_usage(spec, "--weights: unknown column '%s' (x, v, l, F, z)", tok);
+        if (opt_parse_double(eq + 1, &v) != 0 || v < 0)
+            return opt_usage(spec, "--weights %s=%s: W must be a number >= 0", tok, eq + 1);
         w[c] = v;
     }
     return -1;
 }
 
-static int s_read(const cli_spec *spec, const char *flag, const char *path, char **data,
+static int s_read(const opt_spec *spec, const char *flag, const char *path, char **data,
                   size_t *len)
 {
     char err[512];
     if (read_file(path, S_MAX_FILE, data, len, err, sizeof err) != 0)
-        return cli_usage(spec, "%s%s%s", flag ? flag : "", flag ? " " : "", err);
+        return opt_usage(spec, "%s%s%s", flag ? flag : "", flag ? " " : "", err);
     return -1;
 }
 
 /* the options of `lugre fit` */
 typedef struct s_args {
     const char *preset, *free_list, *weights, *plot, *stribeck;
-    cli_list set, bounds;
+    opt_list set, bounds;
     int json, quiet, starts, stages, max_iter;
     double max_seconds;
 } s_args;
 
 /* the start model, --free, the default bounds and --weights into fs; the usage checks that
  * need no file. -1 to go on, else the exit code. */
-static int s_spec(const cli_spec *spec, const s_args *a, int has_trace, lugri_fit_spec *fs)
+static int s_spec(const opt_spec *spec, const s_args *a, int has_trace, lugri_fit_spec *fs)
 {
     if (!has_trace && !a->stribeck)
-        return cli_usage(spec, "no TRACE.csv given (or --stribeck CURVE.csv alone)");
+        return opt_usage(spec, "no TRACE.csv given (or --stribeck CURVE.csv alone)");
     if (has_trace && !a->free_list)
-        return cli_usage(spec, "--free NAME[,NAME...] is required with a trace");
+        return opt_usage(spec, "--free NAME[,NAME...] is required with a trace");
     char err[512];
     memset(fs, 0, sizeof *fs);
     if (opt_model_check(a->preset, &a->set, &fs->model, err, sizeof err) != LUGRE_OK)
-        return cli_usage(spec, "%s", err);
+        return opt_usage(spec, "%s", err);
     for (int c = 0; c < LUGRI_FIT_NCOL; c++)
         fs->weight[c] = -1;
     int rc;
@@ -142,16 +142,16 @@ static int s_spec(const cli_spec *spec, const s_args *a, int has_trace, lugri_fi
         if (a->weights && (rc = s_parse_weights(spec, a->weights, fs->weight)) >= 0)
             return rc;
     } else if (a->bounds.n || a->weights || a->plot) {
-        return cli_usage(spec, "--bounds, --weights and --plot need a TRACE.csv");
+        return opt_usage(spec, "--bounds, --weights and --plot need a TRACE.csv");
     }
     if (a->plot && plot_check_out(a->plot, err, sizeof err) != 0)
-        return cli_usage(spec, "--plot: %s", err);
+        return opt_usage(spec, "--plot: %s", err);
     return -1;
 }
 
 /* step 1 of the procedure: the static parameters from the curve, the start of the dynamic
  * step. -1 to go on, else the exit code. */
-static int s_stribeck(const cli_spec *spec, const char *path, lugri_fit_spec *fs, fit_cli_out *out)
+static int s_stribeck(const opt_spec *spec, const char *path, lugri_fit_spec *fs, fit_cli_out *out)
 {
     char err[512];
     char *data = NULL;
@@ -163,12 +163,12 @@ static int s_stribeck(const cli_spec *spec, const char *path, lugri_fit_spec *fs
     int prc = lugri_curve_parse(data, len, &curve, err, sizeof err);
     free(data);
     if (prc != LUGRE_OK)
-        return cli_usage(spec, "--stribeck %s: %s", path, err);
+        return opt_usage(spec, "--stribeck %s: %s", path, err);
     int st_free[LUGRI_STRIBECK_NP] = {1, 1, 1, 1, 1};
     prc = lugri_stribeck_fit(&curve, &fs->model.p, st_free, &out->st, err, sizeof err);
     lugri_curve_free(&curve);
     if (prc != LUGRE_OK)
-        return cli_usage(spec, "%s", err);
+        return opt_usage(spec, "%s", err);
     out->has_stribeck = 1;
     fs->model.p.Fc = out->st.value[0];
     fs->model.p.Fs = out->st.value[1];
@@ -184,7 +184,7 @@ static int s_stribeck(const cli_spec *spec, const char *path, lugri_fit_spec *fs
 
 /* step 2: the trace, checked here, fitted as a job of the daemon. -1 to go on (tr to be
  * freed), else the exit code (tr freed). */
-static int s_dynamic(lugri_cli *cli, const cli_spec *spec, const s_args *a, const char *path,
+static int s_dynamic(lugri_cli *cli, const opt_spec *spec, const s_args *a, const char *path,
                      lugri_fit_spec *fs, lugri_trace *tr, fit_cli_out *out)
 {
     char err[512];
@@ -196,7 +196,7 @@ static int s_dynamic(lugri_cli *cli, const cli_spec *spec, const s_args *a, cons
     int prc = lugri_trace_parse(data, len, tr, err, sizeof err);
     free(data);
     if (prc != LUGRE_OK)
-        return cli_usage(spec, "%s: %s", path, err);
+        return opt_usage(spec, "%s: %s", path, err);
     fs->starts = a->starts;
     fs->stages = a->stages;
     fs->max_iterations = a->max_iter;
@@ -204,7 +204,7 @@ static int s_dynamic(lugri_cli *cli, const cli_spec *spec, const s_args *a, cons
     /* what the daemon would refuse, said here first with the CLI's words */
     if (lugri_fit_validate(tr, fs, err, sizeof err) != LUGRE_OK) {
         lugri_trace_free(tr);
-        return cli_usage(spec, "%s", err);
+        return opt_usage(spec, "%s", err);
     }
     if ((rc = cli_connect(cli, "fit")) != CLI_EXIT_OK ||
         (rc = fit_cli_remote(cli, tr, fs, a->preset, &a->set, a->quiet, &out->res)) !=
@@ -240,7 +240,7 @@ static int s_report(const s_args *a, const fit_cli_out *out, const lugri_trace *
 }
 
 /* the steps in order, once the options are parsed */
-static int s_run(lugri_cli *cli, const cli_spec *spec, const s_args *a, const char *trace)
+static int s_run(lugri_cli *cli, const opt_spec *spec, const s_args *a, const char *trace)
 {
     lugri_fit_spec fs;
     int rc = s_spec(spec, a, trace != NULL, &fs);
@@ -267,7 +267,7 @@ int cmd_fit(lugri_cli *cli, int argc, char **argv)
 {
     s_args a;
     memset(&a, 0, sizeof a);
-    cli_opt opts[] = {
+    opt_row opts[] = {
         {ROW_STR("preset", &a.preset, "NAME", "the model to start from (see 'lugre params')"),
          ROW_DEF("paper-fig4")},
         {ROW_LIST("set", &a.set, "NAME=VALUE", "parameter override on the preset (the start)")},
@@ -299,7 +299,7 @@ int cmd_fit(lugri_cli *cli, int argc, char **argv)
          ROW_POSITIVE},
         {ROW_FLAG("quiet", &a.quiet, "no progress lines on stderr")},
         OPT_ROW_END};
-    cli_spec spec = CLI_SPEC(
+    opt_spec spec = CLI_SPEC(
         "lugre fit", "[TRACE.csv]",
         "Estimates the --free parameters of the model from a measured trace: the columns among "
         "x, v, l, F, z that TRACE.csv has (the header of 'lugre simulate --csv', or any subset "
@@ -317,7 +317,7 @@ int cmd_fit(lugri_cli *cli, int argc, char **argv)
     int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);
     if (rc < 0)
         rc = s_run(cli, &spec, &a, npos == 1 ? pos[0] : NULL);
-    cli_list_free(&a.set);
-    cli_list_free(&a.bounds);
+    opt_list_free(&a.set);
+    opt_list_free(&a.bounds);
     return rc;
 }

@@ -11,12 +11,12 @@ int cmd_keygen(lugri_cli *cli, int argc, char **argv)
     (void)cli;
     int force = 0, json = 0;
     const char *label = NULL;
-    cli_opt opts[] = {
+    opt_row opts[] = {
         {ROW_FLAG("force", &force, "overwrite NAME and NAME_secret when they exist")},
         {ROW_STR("name", &label, "TEXT", "metadata name in the files (default: NAME's file name)")},
         {ROW_FLAG("json", &json, "print the files and the public key as JSON")},
         OPT_ROW_END};
-    cli_spec spec = CLI_SPEC(
+    opt_spec spec = CLI_SPEC(
         "lugre keygen", "NAME",
         "Makes a CURVE key pair with libzmq (zmq_curve_keypair) and writes it in the czmq "
         "certificate format: NAME holds the public key, NAME_secret the public and the "
@@ -32,7 +32,7 @@ int cmd_keygen(lugri_cli *cli, int argc, char **argv)
         return rc;
     const char *path = pos[0];
     if (!*path)
-        return cli_usage(&spec, "NAME is empty");
+        return opt_usage(&spec, "NAME is empty");
     if (!label) {
         const char *slash = strrchr(path, '/');
         label = slash ? slash + 1 : path;

@@ -18,7 +18,7 @@ static int s_parse_state(const char *arg, lugre_state *s)
             return -1;
         if (comma)
             *comma = '\0';
-        if (cli_parse_double(p, &v[i]) != 0)
+        if (opt_parse_double(p, &v[i]) != 0)
             return -1;
         p = comma ? comma + 1 : p;
     }
@@ -82,10 +82,10 @@ static void s_text(const lugre_linearization *L)
 int cmd_linearize(lugri_cli *cli, int argc, char **argv)
 {
     const char *preset = NULL, *state = NULL;
-    cli_list set = {0};
+    opt_list set = {0};
     uint64_t session = 0;
     int json = 0;
-    cli_opt opts[] = {
+    opt_row opts[] = {
         OPT_MODEL_ROWS(&preset, &set, NULL),
         {ROW_UINT("session", &session, "ID", "linearize a session at its state instead"),
          ROW_RANGE(1, UINT32_MAX)},
@@ -96,7 +96,7 @@ int cmd_linearize(lugri_cli *cli, int argc, char **argv)
             "characteristic_polynomial (the (l, v, z) block at the origin, highest power first), "
             "critical_damping, state")},
         OPT_ROW_END};
-    cli_spec spec =
+    opt_spec spec =
         CLI_SPEC("lugre linearize", "",
                  "Linearizes the plant: the Jacobian in state order x, l, v, z and its "
                  "eigenvalues, both at --state (or the session's state with --session; "
@@ -113,15 +113,15 @@ int cmd_linearize(lugri_cli *cli, int argc, char **argv)
     int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);
     int has_session = rc < 0 && opt_given(opts, "session");
     if (rc < 0 && has_session && (preset || set.n))
-        rc = cli_usage(&spec, "--session and --preset/--set exclude each other");
+        rc = opt_usage(&spec, "--session and --preset/--set exclude each other");
     if (rc < 0 && !has_session && !preset)
-        rc = cli_usage(&spec, "--preset NAME is required (see 'lugre params')");
+        rc = opt_usage(&spec, "--preset NAME is required (see 'lugre params')");
     if (rc < 0 && preset && opt_model_check(preset, &set, NULL, err, sizeof err) != LUGRE_OK)
-        rc = cli_usage(&spec, "%s", err);
+        rc = opt_usage(&spec, "%s", err);
     if (rc < 0 && state && s_parse_state(state, &lo.state) != 0)
-        rc = cli_usage(&spec, "--state '%s': expected four numbers X,L,V,Z", state);
+        rc = opt_usage(&spec, "--state '%s': expected four numbers X,L,V,Z", state);
     if (rc >= 0 || (rc = cli_connect(cli, "linearize")) != CLI_EXIT_OK) {
-        cli_list_free(&set);
+        opt_list_free(&set);
         return rc;
     }
     lo.session_id = (uint32_t)session;
@@ -131,7 +131,7 @@ int cmd_linearize(lugri_cli *cli, int argc, char **argv)
     lo.at_state = state != NULL;
     lugre_linearization L;
     int e = lugre_client_linearize(cli->client, &lo, &L);
-    cli_list_free(&set);
+    opt_list_free(&set);
     if (e != LUGRE_OK)
         return cli_fail(cli, "linearize", "linearize", e);
     if (json)

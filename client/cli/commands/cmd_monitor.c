@@ -182,7 +182,7 @@ typedef struct s_args {
 } s_args;
 
 /* The session ids; -1 to go on, else the usage exit code. */
-static int s_ids(const cli_spec *spec, char **pos, int npos, uint32_t *ids)
+static int s_ids(const opt_spec *spec, char **pos, int npos, uint32_t *ids)
 {
     for (int i = 0; i < npos; i++) {
         int rc = cli_session_arg(spec, pos[i], &ids[i]);
@@ -196,7 +196,7 @@ static int s_ids(const cli_spec *spec, char **pos, int npos, uint32_t *ids)
 static int s_parse(lugri_cli *cli, s_args *a, int argc, char **argv)
 {
     *a = (s_args){.window = 10, .refresh = 5, .status_every = 1, .list_every = 1};
-    cli_opt opts[] = {
+    opt_row opts[] = {
         {ROW_STR("record", &a->record, "FILE",
                  "write every sample as CSV: t,x,v,z,l,F,vp,u (numbers that read back to the "
                  "same double), after a session column unless exactly one SESSION is given "
@@ -227,7 +227,7 @@ static int s_parse(lugri_cli *cli, s_args *a, int argc, char **argv)
         {ROW_FLAG("ascii", &a->ascii, "plot with ASCII instead of Unicode braille")},
         {ROW_STR("summary", &a->summary, "FILE", "also write the summary as JSON to FILE")},
         OPT_ROW_END};
-    cli_spec spec = CLI_SPEC(
+    opt_spec spec = CLI_SPEC(
         "lugre monitor", "[SESSION ...]",
         "Follows sessions live: each one's state, stick/slip phase and plots of v, F and l over "
         "a scrolling window. Without SESSION it follows every session and picks up new ones; a "
@@ -248,7 +248,7 @@ static int s_parse(lugri_cli *cli, s_args *a, int argc, char **argv)
         rc = cli_need_server(cli, "monitor");
     a->tty = !a->no_tty && isatty(STDOUT_FILENO);
     if (rc < 0 && a->record && strcmp(a->record, "-") == 0 && a->tty)
-        rc = cli_usage(&spec, "--record - writes to stdout: give --no-tty");
+        rc = opt_usage(&spec, "--record - writes to stdout: give --no-tty");
     return rc;
 }
 

@@ -135,7 +135,7 @@ int cmd_paper(lugri_cli *cli, int argc, char **argv)
     const char *dir = "out/paper";
     int format = 0;
     int quick = 0, no_figures = 0, quiet = 0;
-    cli_opt opts[] = {{ROW_STR("out", &dir, "DIR", "where the traces, figures and report.md go"),
+    opt_row opts[] = {{ROW_STR("out", &dir, "DIR", "where the traces, figures and report.md go"),
                        ROW_DEF("out/paper"), ROW_FLAGS(OPT_SHOW_DEF)},
                       {ROW_FLAG("quick", &quick,
                                 "shortened runs (30 to 70 s instead of 200 to 400 s), for tests")},
@@ -144,7 +144,7 @@ int cmd_paper(lugri_cli *cli, int argc, char **argv)
                       {ROW_FLAG("no-figures", &no_figures, "traces and report only (no gnuplot)")},
                       {ROW_FLAG("quiet", &quiet, "no progress on stderr")},
                       OPT_ROW_END};
-    cli_spec spec = CLI_SPEC(
+    opt_spec spec = CLI_SPEC(
         "lugre paper", "",
         "Reruns the paper's studies through the service: Figure 4; sigma2 = 0.2, 0.5, 2 sqrt 2; "
         "vp = 0.2 and 2.3 sqrt 2; k = 0.5 and 8 (presets paper-fig4, paper-sigma2-0.2, "
@@ -161,7 +161,7 @@ int cmd_paper(lugri_cli *cli, int argc, char **argv)
     char err[512];
     int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);
     if (rc < 0 && strlen(dir) > 400)
-        rc = cli_usage(&spec, "--out: path too long");
+        rc = opt_usage(&spec, "--out: path too long");
     if (rc >= 0)
         return rc;
     char gp[1024];

@@ -56,8 +56,8 @@ int cmd_params(lugri_cli *cli, int argc, char **argv)
 {
     (void)cli;
     int json = 0;
-    cli_opt opts[] = {{ROW_FLAG("json", &json, "print JSON")}, OPT_ROW_END};
-    cli_spec spec =
+    opt_row opts[] = {{ROW_FLAG("json", &json, "print JSON")}, OPT_ROW_END};
+    opt_spec spec =
         CLI_SPEC("lugre params", "",
                  "Prints the parameter table (name, unit, default, range, meaning) that "
                  "--set, set and --vary accept, the presets, the laws and the methods.",

@@ -28,7 +28,7 @@ static int s_size(const char *s, int *w, int *h)
 /* The command line. */
 typedef struct s_args {
     const char *out, *title, *panels, *size, *xname;
-    cli_list labels;
+    opt_list labels;
     double from, to;
     uint64_t session;
     int phase, has_session, sweep, width, height;
@@ -37,52 +37,52 @@ typedef struct s_args {
 } s_args;
 
 /* The checks of a sweep CSV's command line: alone, and none of the trace options. */
-static int s_check_sweep(const cli_spec *spec, cli_opt *opts, const s_args *a)
+static int s_check_sweep(const opt_spec *spec, opt_row *opts, const s_args *a)
 {
     static const char *const trace_only[] = {"phase", "from", "to", "session", "label"};
     if (a->npos > 1)
-        return cli_usage(spec, "%s is a sweep CSV: it is drawn alone", a->pos[0]);
+        return opt_usage(spec, "%s is a sweep CSV: it is drawn alone", a->pos[0]);
     for (size_t i = 0; i < sizeof trace_only / sizeof trace_only[0]; i++)
         if (opt_given(opts, trace_only[i]))
-            return cli_usage(spec, "--%s is for traces; %s is a sweep CSV", trace_only[i],
+            return opt_usage(spec, "--%s is for traces; %s is a sweep CSV", trace_only[i],
                              a->pos[0]);
     return -1;
 }
 
 /* Every check that needs no data: -1 to go on, else the exit code. */
-static int s_check(const cli_spec *spec, cli_opt *opts, s_args *a)
+static int s_check(const opt_spec *spec, opt_row *opts, s_args *a)
 {
     char err[512];
     int cols[PLOT_MAX_PANELS];
     size_t n_cols;
     if (!a->out)
-        return cli_usage(spec, "--out FILE.png|FILE.svg is required");
+        return opt_usage(spec, "--out FILE.png|FILE.svg is required");
     if (!plot_format(a->out))
-        return cli_usage(spec, "--out %s: the name must end in .png or .svg", a->out);
+        return opt_usage(spec, "--out %s: the name must end in .png or .svg", a->out);
     if (plot_check_out(a->out, err, sizeof err) != 0)
-        return cli_usage(spec, "%s", err);
+        return opt_usage(spec, "%s", err);
     if (a->size && s_size(a->size, &a->width, &a->height) != 0)
-        return cli_usage(spec, "--size: '%s' is not WxH in pixels (100..10000 each)", a->size);
+        return opt_usage(spec, "--size: '%s' is not WxH in pixels (100..10000 each)", a->size);
     a->sweep = plot_is_sweep(a->pos[0]);
     if (a->sweep)
         return s_check_sweep(spec, opts, a);
     if (a->xname)
-        return cli_usage(spec, "--x is for a sweep CSV (%s is a trace)", a->pos[0]);
+        return opt_usage(spec, "--x is for a sweep CSV (%s is a trace)", a->pos[0]);
     if (a->phase && a->panels)
-        return cli_usage(spec, "--panels and --phase do not go together");
+        return opt_usage(spec, "--panels and --phase do not go together");
     if (!a->phase && plot_parse_panels(a->panels, cols, &n_cols, err, sizeof err) != 0)
-        return cli_usage(spec, "%s", err);
+        return opt_usage(spec, "%s", err);
     if (!isnan(a->from) && !isnan(a->to) && !(a->to > a->from))
-        return cli_usage(spec, "--to must be after --from");
+        return opt_usage(spec, "--to must be after --from");
     if (a->labels.n > (size_t)a->npos)
-        return cli_usage(spec, "%zu --label for %d trace files", a->labels.n, a->npos);
+        return opt_usage(spec, "%zu --label for %d trace files", a->labels.n, a->npos);
     return -1;
 }
 
 /* Options and --help; -1 to go on, else the exit code. */
 static int s_parse(s_args *a, int argc, char **argv)
 {
-    cli_opt opts[] = {
+    opt_row opts[] = {
         {ROW_STR("out", &a->out, "FILE", "the figure: FILE.png (pngcairo) or FILE.svg")},
         {ROW_FLAG("phase", &a->phase,
                   "draw the l-v phase portrait (v against l) instead of the panels over time")},
@@ -104,7 +104,7 @@ static int s_parse(s_args *a, int argc, char **argv)
         {ROW_STR("x", &a->xname, "NAME",
                  "a sweep CSV: the swept parameter on the x axis (default: the first)")},
         OPT_ROW_END};
-    cli_spec spec =
+    opt_spec spec =
         CLI_SPEC("lugre plot", "TRACE.csv|TRACE.mcap [...] | SWEEP.csv",
                  "Draws trace CSV files (header t,x,v,z,l,F,vp,u, as written by simulate, "
                  "trace, watch, monitor --record and the controllers) or their MCAP recordings "
@@ -162,6 +162,6 @@ int cmd_plot(lugri_cli *cli, int argc, char **argv)
             fprintf(stderr, "lugre plot: %s\n", err);
         rc = bad ? CLI_EXIT_FAIL : CLI_EXIT_OK;
     }
-    cli_list_free(&a.labels);
+    opt_list_free(&a.labels);
     return rc;
 }

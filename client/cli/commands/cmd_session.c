@@ -13,7 +13,7 @@
 /* The command line of create, as its table fills it. */
 typedef struct s_create_args {
     const char *preset, *label;
-    cli_list set;
+    opt_list set;
     opt_solver sa;
     double realtime;
     uint64_t decimation, batch, ring, idle;
@@ -24,7 +24,7 @@ typedef struct s_create_args {
  * -1 to go on, else the exit code. */
 static int s_create_parse(s_create_args *a, lugre_create_opts *co, int argc, char **argv)
 {
-    cli_opt opts[] = {
+    opt_row opts[] = {
         OPT_MODEL_ROWS(&a->preset, &a->set, "paper-fig4"),
         OPT_SOLVER_ROWS(&a->sa, OPT_SOLVER_DT_DEFAULT),
         {ROW_STR("label", &a->label, "TEXT", "free-text label")},
@@ -42,13 +42,13 @@ static int s_create_parse(s_create_args *a, lugre_create_opts *co, int argc, cha
          ROW_RANGE(0, UINT32_MAX)},
         {ROW_FLAG("json", &a->json, "print the session as JSON")},
         OPT_ROW_END};
-    cli_spec spec = CLI_SPEC("lugre create", "", "Creates a session and prints its id.", 0, 0);
+    opt_spec spec = CLI_SPEC("lugre create", "", "Creates a session and prints its id.", 0, 0);
     char *pos[CLI_MAXPOS];
     int npos;
     int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);
     char err[512];
     if (rc < 0 && opt_model_check(a->preset, &a->set, NULL, err, sizeof err) != LUGRE_OK)
-        rc = cli_usage(&spec, "%s", err);
+        rc = opt_usage(&spec, "%s", err);
     lugre_create_opts_init(co);
     opt_solver_to(&a->sa, &co->solver);
     co->preset = a->preset;
@@ -84,7 +84,7 @@ int cmd_create(lugri_cli *cli, int argc, char **argv)
                     "--ring N or --stream\n",
                     (unsigned)info.id);
     }
-    cli_list_free(&a.set);
+    opt_list_free(&a.set);
     return rc;
 }
 
@@ -93,8 +93,8 @@ int cmd_create(lugri_cli *cli, int argc, char **argv)
 int cmd_list(lugri_cli *cli, int argc, char **argv)
 {
     int json = 0;
-    cli_opt opts[] = {{ROW_FLAG("json", &json, "print a JSON array")}, OPT_ROW_END};
-    cli_spec spec = CLI_SPEC("lugre list", "", "Lists the sessions of the server.", 0, 0);
+    opt_row opts[] = {{ROW_FLAG("json", &json, "print a JSON array")}, OPT_ROW_END};
+    opt_spec spec = CLI_SPEC("lugre list", "", "Lists the sessions of the server.", 0, 0);
     int rc = cli_begin(cli, &spec, opts, argc, argv);
     if (rc >= 0)
         return rc;
@@ -237,8 +237,8 @@ static void s_get_text(FILE *f, const lugre_session_detail *d)
 int cmd_get(lugri_cli *cli, int argc, char **argv)
 {
     int json = 0;
-    cli_opt opts[] = {{ROW_FLAG("json", &json, "print JSON")}, OPT_ROW_END};
-    cli_spec spec =
+    opt_row opts[] = {{ROW_FLAG("json", &json, "print JSON")}, OPT_ROW_END};
+    opt_spec spec =
         CLI_SPEC("lugre get", "ID",
                  "Shows a session: parameters, inputs, state, outputs, metrics, counters.", 1, 1);
     uint32_t id = 0;
@@ -260,8 +260,8 @@ int cmd_get(lugri_cli *cli, int argc, char **argv)
 
 int cmd_set(lugri_cli *cli, int argc, char **argv)
 {
-    cli_opt opts[] = {OPT_ROW_END};
-    cli_spec spec =
+    opt_row opts[] = {OPT_ROW_END};
+    opt_spec spec =
         CLI_SPEC("lugre set", "ID NAME=VALUE...",
                  "Changes parameters of a session, all or none, from its next step on.", 2, -1);
     char *pos[CLI_MAXPOS];
@@ -288,7 +288,7 @@ int cmd_set(lugri_cli *cli, int argc, char **argv)
         }
         lugre_model_default(&m);
         if (opt_model_set(&m, NULL, pos[i], err, sizeof err) != LUGRE_OK)
-            rc = cli_usage(&spec, "%s", err);
+            rc = opt_usage(&spec, "%s", err);
     }
     if (rc >= 0)
         return rc;
@@ -305,7 +305,7 @@ int cmd_set(lugri_cli *cli, int argc, char **argv)
 }
 
 /* Fills the inputs not given on the command line from the session. */
-static int s_inputs(lugri_cli *cli, const char *cmd, uint32_t id, const cli_opt *opts,
+static int s_inputs(lugri_cli *cli, const char *cmd, uint32_t id, const opt_row *opts,
                     lugre_inputs *in)
 {
     int has_vp = opt_given(opts, "vp"), has_u = opt_given(opts, "u");
@@ -325,10 +325,10 @@ static int s_inputs(lugri_cli *cli, const char *cmd, uint32_t id, const cli_opt 
 int cmd_inputs(lugri_cli *cli, int argc, char **argv)
 {
     lugre_inputs in = {0, 0};
-    cli_opt opts[] = {{ROW_DBL("vp", &in.vp, "V", "pulling velocity [m/s]")},
+    opt_row opts[] = {{ROW_DBL("vp", &in.vp, "V", "pulling velocity [m/s]")},
                       {ROW_DBL("u", &in.u, "F", "external force [N]")},
                       OPT_ROW_END};
-    cli_spec spec =
+    opt_spec spec =
         CLI_SPEC("lugre inputs", "ID",
                  "Sets the inputs of a session from its next step on; an input not given "
                  "keeps its value.",
@@ -336,7 +336,7 @@ int cmd_inputs(lugri_cli *cli, int argc, char **argv)
     uint32_t id = 0;
     int rc = cli_parse_session_cmd(&spec, opts, argc, argv, &id);
     if (rc < 0 && !opt_given(opts, "vp") && !opt_given(opts, "u"))
-        rc = cli_usage(&spec, "give --vp and/or --u");
+        rc = opt_usage(&spec, "give --vp and/or --u");
     if (rc >= 0)
         return rc;
     if ((rc = cli_connect(cli, "inputs")) != CLI_EXIT_OK)
@@ -407,7 +407,7 @@ int cmd_step(lugri_cli *cli, int argc, char **argv)
     uint64_t count = 1, expect = 0;
     lugre_inputs in = {0, 0};
     int json = 0;
-    cli_opt opts[] = {
+    opt_row opts[] = {
         {ROW_UINT("count", &count, "N", "steps to take"), ROW_DEF("1"),
          ROW_FLAGS(OPT_BOUNDED | OPT_SHOW_DEF), .min = 1, .max = UINT32_MAX},
         {ROW_UINT("expect", &expect, "K",
@@ -416,7 +416,7 @@ int cmd_step(lugri_cli *cli, int argc, char **argv)
         {ROW_DBL("u", &in.u, "F", "external force from the first of these steps")},
         {ROW_FLAG("json", &json, "print JSON")},
         OPT_ROW_END};
-    cli_spec spec =
+    opt_spec spec =
         CLI_SPEC("lugre step", "ID",
                  "Advances a session by --count steps of dt and prints the state.", 1, 1);
     uint32_t id = 0;
@@ -502,10 +502,10 @@ int cmd_run(lugri_cli *cli, int argc, char **argv)
 {
     double until = 0;
     int stop = 0;
-    cli_opt opts[] = {{ROW_DBL("until", &until, "T", "simulated time to reach [s]"), ROW_POSITIVE},
+    opt_row opts[] = {{ROW_DBL("until", &until, "T", "simulated time to reach [s]"), ROW_POSITIVE},
                       {ROW_FLAG("stop", &stop, "stop a run (pause a real-time session)")},
                       OPT_ROW_END};
-    cli_spec spec = CLI_SPEC("lugre run", "ID",
+    opt_spec spec = CLI_SPEC("lugre run", "ID",
                              "Lets the server advance a session to --until in the background, "
                              "streaming as it goes, and returns; --stop stops it. Without "
                              "--until it runs open-ended while this command waits: Ctrl-C stops "
@@ -514,7 +514,7 @@ int cmd_run(lugri_cli *cli, int argc, char **argv)
     uint32_t id = 0;
     int rc = cli_parse_session_cmd(&spec, opts, argc, argv, &id);
     if (rc < 0 && opt_given(opts, "until") && stop)
-        rc = cli_usage(&spec, "give --until T or --stop, not both");
+        rc = opt_usage(&spec, "give --until T or --stop, not both");
     if (rc >= 0)
         return rc;
     if ((rc = cli_connect(cli, "run")) != CLI_EXIT_OK)
@@ -538,10 +538,10 @@ int cmd_run(lugri_cli *cli, int argc, char **argv)
 static int s_simple(lugri_cli *cli, int argc, char **argv, const char *name, const char *summary,
                     int destroy)
 {
-    cli_opt opts[] = {OPT_ROW_END};
+    opt_row opts[] = {OPT_ROW_END};
     char full[32];
     snprintf(full, sizeof full, "lugre %s", name);
-    cli_spec spec = CLI_SPEC(full, "ID", summary, 1, 1);
+    opt_spec spec = CLI_SPEC(full, "ID", summary, 1, 1);
     uint32_t id = 0;
     int rc = cli_begin_session(cli, &spec, opts, argc, argv, &id);
     if (rc >= 0)
@@ -672,8 +672,8 @@ static void s_stats_limits(const lugri_cli *cli, const lugre_stats *s)
 int cmd_stats(lugri_cli *cli, int argc, char **argv)
 {
     int json = 0;
-    cli_opt opts[] = {{ROW_FLAG("json", &json, "print JSON")}, OPT_ROW_END};
-    cli_spec spec = CLI_SPEC("lugre stats", "", "Prints the server's counters and limits.", 0, 0);
+    opt_row opts[] = {{ROW_FLAG("json", &json, "print JSON")}, OPT_ROW_END};
+    opt_spec spec = CLI_SPEC("lugre stats", "", "Prints the server's counters and limits.", 0, 0);
     int rc = cli_begin(cli, &spec, opts, argc, argv);
     if (rc >= 0)
         return rc;

@@ -61,7 +61,7 @@ static void s_print_metrics_text(const lugre_metrics *m)
 /* The command line: what the options table fills in and the create options built from it. */
 typedef struct s_args {
     const char *preset, *csv;
-    cli_list set; /* owned: freed once the session is created */
+    opt_list set; /* owned: freed once the session is created */
     opt_solver sa;
     double until;
     int metrics, json, quiet, units;
@@ -73,7 +73,7 @@ typedef struct s_args {
 static int s_parse(s_args *a, int argc, char **argv)
 {
     *a = (s_args){0};
-    cli_opt opts[] = {
+    opt_row opts[] = {
         OPT_MODEL_ROWS(&a->preset, &a->set, NULL),
         {ROW_DBL("until", &a->until, "T", "simulated time to reach [s]"), ROW_POSITIVE,
          ROW_REQUIRED},
@@ -89,7 +89,7 @@ static int s_parse(s_args *a, int argc, char **argv)
                   "else the final state")},
         {ROW_FLAG("quiet", &a->quiet, "no progress on stderr for long runs")},
         OPT_ROW_END};
-    cli_spec spec =
+    opt_spec spec =
         CLI_SPEC("lugre simulate", "",
                  "Runs a preset (with overrides) from t = 0 to --until on the server and "
                  "prints its final state or cycle metrics, and writes its trace as CSV."
@@ -101,15 +101,15 @@ static int s_parse(s_args *a, int argc, char **argv)
     lugre_create_opts_init(&a->co);
     int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);
     if (rc < 0 && !a->preset)
-        rc = cli_usage(&spec, "--preset NAME is required (see 'lugre params')");
+        rc = opt_usage(&spec, "--preset NAME is required (see 'lugre params')");
     if (rc < 0 && opt_model_check(a->preset, &a->set, NULL, err, sizeof err) != LUGRE_OK)
-        rc = cli_usage(&spec, "%s", err);
+        rc = opt_usage(&spec, "%s", err);
     opt_solver_to(&a->sa, &a->co.solver);
     a->csv_stdout = a->csv && strcmp(a->csv, "-") == 0;
     if (rc < 0 && a->csv_stdout && (a->metrics || a->json))
-        rc = cli_usage(&spec, "--csv - writes to stdout: give --csv FILE with --metrics/--json");
+        rc = opt_usage(&spec, "--csv - writes to stdout: give --csv FILE with --metrics/--json");
     if (rc < 0 && a->sa.dt > 0 && a->until / a->sa.dt > 1e12)
-        rc = cli_usage(&spec, "--until / --dt: more than 1e12 steps");
+        rc = opt_usage(&spec, "--until / --dt: more than 1e12 steps");
     return rc;
 }
 
@@ -123,7 +123,7 @@ static int s_create(lugri_cli *cli, s_args *a, uint32_t ring, lugre_session_info
     a->co.label = "lugre simulate";
     a->co.ring_capacity = a->csv ? ring : 0;
     int e = lugre_client_create(cli->client, &a->co, info);
-    cli_list_free(&a->set);
+    opt_list_free(&a->set);
     return e;
 }
 
@@ -224,7 +224,7 @@ int cmd_simulate(lugri_cli *cli, int argc, char **argv)
     s_args a;
     int rc = s_parse(&a, argc, argv);
     if (rc >= 0 || (rc = cli_connect(cli, "simulate")) != CLI_EXIT_OK) {
-        cli_list_free(&a.set);
+        opt_list_free(&a.set);
         return rc;
     }
     cli_interrupt_on(); /* Ctrl-C: the session destroyed and no file cut mid-row */

@@ -13,10 +13,10 @@
 int cmd_snapshot(lugri_cli *cli, int argc, char **argv)
 {
     const char *out = NULL;
-    cli_opt opts[] = {
+    opt_row opts[] = {
         {ROW_STR("out", &out, "FILE", "where to write it ('-': stdout)"), ROW_REQUIRED},
         OPT_ROW_END};
-    cli_spec spec = CLI_SPEC(
+    opt_spec spec = CLI_SPEC(
         "lugre snapshot", "ID",
         "Writes the opaque snapshot of a session (versioned, checksummed) to --out.", 1, 1);
     uint32_t id = 0;
@@ -56,12 +56,12 @@ int cmd_restore(lugri_cli *cli, int argc, char **argv)
     uint64_t into = 0;
     const char *label = NULL;
     int json = 0;
-    cli_opt opts[] = {{ROW_UINT("into", &into, "ID", "overwrite this session (default: a new one)"),
+    opt_row opts[] = {{ROW_UINT("into", &into, "ID", "overwrite this session (default: a new one)"),
                        ROW_RANGE(1, UINT32_MAX)},
                       {ROW_STR("label", &label, "TEXT", "label of the new session")},
                       {ROW_FLAG("json", &json, "print the session as JSON")},
                       OPT_ROW_END};
-    cli_spec spec =
+    opt_spec spec =
         CLI_SPEC("lugre restore", "FILE",
                  "Restores a snapshot file ('-': stdin) into a new session (a fork) or into "
                  "--into ID, and prints the session id. Into ID, its trace is cut there: the "
@@ -98,10 +98,10 @@ int cmd_fork(lugri_cli *cli, int argc, char **argv)
 {
     const char *label = NULL;
     int json = 0;
-    cli_opt opts[] = {{ROW_STR("label", &label, "TEXT", "label of the new session")},
+    opt_row opts[] = {{ROW_STR("label", &label, "TEXT", "label of the new session")},
                       {ROW_FLAG("json", &json, "print the new session as JSON")},
                       OPT_ROW_END};
-    cli_spec spec =
+    opt_spec spec =
         CLI_SPEC("lugre fork", "ID",
                  "Makes a new session from session ID's current state (step, time, state, "
                  "inputs, parameters, solver, metrics) and prints its id; ID is left as it "

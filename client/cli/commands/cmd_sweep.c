@@ -27,7 +27,7 @@ typedef struct s_vary {
 
 typedef struct s_sweep {
     const char *preset;
-    cli_list *set;
+    opt_list *set;
     lugre_solver_opts solver;
     double until;
     s_vary vary[S_MAX_VARY];
@@ -71,7 +71,7 @@ static int s_parse_vary(const char *arg, s_vary *v, char *err, size_t errlen)
     }
     *b++ = '\0';
     *c++ = '\0';
-    if (cli_parse_double(a, &v->start) != 0 || cli_parse_double(b, &v->stop) != 0) {
+    if (opt_parse_double(a, &v->start) != 0 || opt_parse_double(b, &v->stop) != 0) {
         snprintf(err, errlen, "--vary '%s': start and stop must be finite numbers", arg);
         return -1;
     }
@@ -357,7 +357,7 @@ static int s_run_point(lugri_cli *cli, s_sweep *w, uint64_t index)
         snprintf(assign[k], sizeof assign[k], "%s=%s", w->vary[k].name, NUM_STR(values[k]));
         v[w->set->n + k] = assign[k];
     }
-    cli_list all = {v, n, n};
+    opt_list all = {v, n, n};
     char err[512];
     if (opt_model_check(w->preset, &all, NULL, err, sizeof err) != LUGRE_OK) {
         free(v);
@@ -386,7 +386,7 @@ static int s_run_point(lugri_cli *cli, s_sweep *w, uint64_t index)
 
 /* The command line as the option table fills it, kept apart from the sweep it describes. */
 typedef struct s_args {
-    cli_list set, vary;
+    opt_list set, vary;
     opt_solver sa;
     const char *preset, *shard, *out_dir, *gather;
     int json, csv, quiet;
@@ -394,20 +394,20 @@ typedef struct s_args {
 } s_args;
 
 /* The --vary grids into w->vary and w->points: the first bad --vary is a usage error. */
-static int s_parse_grid(const cli_spec *spec, const cli_list *vary, s_sweep *w, int rc)
+static int s_parse_grid(const opt_spec *spec, const opt_list *vary, s_sweep *w, int rc)
 {
     char err[512];
     w->points = 1;
     for (size_t k = 0; rc < 0 && k < vary->n; k++) {
         if (s_parse_vary(vary->v[k], &w->vary[k], err, sizeof err) != 0) {
-            rc = cli_usage(spec, "%s", err);
+            rc = opt_usage(spec, "%s", err);
             break;
         }
         for (size_t j = 0; j < k; j++)
             if (strcmp(w->vary[j].name, w->vary[k].name) == 0)
-                rc = cli_usage(spec, "--vary %s given twice", w->vary[k].name);
+                rc = opt_usage(spec, "--vary %s given twice", w->vary[k].name);
         if (w->points > S_MAX_POINTS / w->vary[k].count)
-            rc = cli_usage(spec, "more than %llu points", S_MAX_POINTS);
+            rc = opt_usage(spec, "more than %llu points", S_MAX_POINTS);
         w->points *= w->vary[k].count;
         w->n_vary = k + 1;
     }
@@ -415,32 +415,32 @@ static int s_parse_grid(const cli_spec *spec, const cli_list *vary, s_sweep *w, 
 }
 
 /* Every check before connecting, in the order their usage lines are given; -1 to go on. */
-static int s_check_args(const cli_spec *spec, s_args *a, s_sweep *w, shard_choice *sc, int rc)
+static int s_check_args(const opt_spec *spec, s_args *a, s_sweep *w, shard_choice *sc, int rc)
 {
     char err[512];
     if (rc < 0 && !a->preset)
-        rc = cli_usage(spec, "--preset NAME is required (see 'lugre params')");
+        rc = opt_usage(spec, "--preset NAME is required (see 'lugre params')");
     if (rc < 0 && a->vary.n == 0)
-        rc = cli_usage(spec, "at least one --vary NAME=START:STOP:COUNT is required");
+        rc = opt_usage(spec, "at least one --vary NAME=START:STOP:COUNT is required");
     if (rc < 0 && a->vary.n > S_MAX_VARY)
-        rc = cli_usage(spec, "at most %d --vary", S_MAX_VARY);
+        rc = opt_usage(spec, "at most %d --vary", S_MAX_VARY);
     if (rc < 0 && a->json && a->csv)
-        rc = cli_usage(spec, "give --json or --csv, not both");
+        rc = opt_usage(spec, "give --json or --csv, not both");
     if (rc < 0 && opt_model_check(a->preset, &a->set, NULL, err, sizeof err) != LUGRE_OK)
-        rc = cli_usage(spec, "%s", err);
+        rc = opt_usage(spec, "%s", err);
     opt_solver_to(&a->sa, &w->solver);
     rc = s_parse_grid(spec, &a->vary, w, rc);
     if (rc < 0 && a->out_dir && a->json)
-        rc = cli_usage(spec, "--out-dir writes CSV: leave out --json");
+        rc = opt_usage(spec, "--out-dir writes CSV: leave out --json");
     if (rc < 0 && shard_resolve(a->shard, s_getenv, NULL, sc, err, sizeof err) != 0)
-        rc = cli_usage(spec, "%s", err);
+        rc = opt_usage(spec, "%s", err);
     return rc;
 }
 
 /* The option table and --help of `lugre sweep`, then s_check_args(); -1 to go on. */
 static int s_parse_args(s_args *a, s_sweep *w, shard_choice *sc, int argc, char **argv)
 {
-    cli_opt opts[] = {
+    opt_row opts[] = {
         OPT_MODEL_ROWS(&a->preset, &a->set, NULL),
         {ROW_LIST("vary", &a->vary, "NAME=START:STOP:COUNT",
                   "COUNT evenly spaced values from START to STOP; several --vary make a grid")},
@@ -462,7 +462,7 @@ static int s_parse_args(s_args *a, s_sweep *w, shard_choice *sc, int argc, char 
                  "join the shard files of D instead of sweeping: 'lugre sweep-gather D'")},
         {ROW_FLAG("quiet", &a->quiet, "no progress on stderr")},
         OPT_ROW_END};
-    cli_spec spec = CLI_SPEC(
+    opt_spec spec = CLI_SPEC(
         "lugre sweep", "",
         "A parameter study: runs the preset at every point of the grid of --vary values to "
         "--until and prints one row of cycle metrics per point: index, the varied values, "
@@ -567,8 +567,8 @@ int cmd_sweep(lugri_cli *cli, int argc, char **argv)
         rc = s_open_out_dir(a.out_dir, &sc, &file, path, sizeof path);
     if (rc >= 0 || (rc = cli_connect(cli, "sweep")) != CLI_EXIT_OK) {
         sweep_atomic_abort(&file);
-        cli_list_free(&a.set);
-        cli_list_free(&a.vary);
+        opt_list_free(&a.set);
+        opt_list_free(&a.vary);
         return rc;
     }
     s_start(&w, &a, &sc, a.out_dir ? file.f : stdout);
@@ -579,8 +579,8 @@ int cmd_sweep(lugri_cli *cli, int argc, char **argv)
     rc = s_run_points(cli, &w);
     if (a.out_dir)
         rc = s_commit_out_dir(&file, path, &w, rc);
-    cli_list_free(&a.set);
-    cli_list_free(&a.vary);
+    opt_list_free(&a.set);
+    opt_list_free(&a.vary);
     if (rc == CLI_EXIT_OK && w.failed)
         rc = CLI_EXIT_FAIL;
     return rc;

@@ -258,11 +258,11 @@ int cmd_sweep_gather(lugri_cli *cli, int argc, char **argv)
     (void)cli;
     const char *out = NULL;
     int quiet = 0;
-    cli_opt opts[] = {
+    opt_row opts[] = {
         {ROW_STR("out", &out, "FILE", "write the joined CSV to FILE (atomically), not stdout")},
         {ROW_FLAG("quiet", &quiet, "no progress on stderr")},
         OPT_ROW_END};
-    cli_spec spec = CLI_SPEC(
+    opt_spec spec = CLI_SPEC(
         "lugre sweep-gather", "D",
         "Joins the shard files that 'lugre sweep --out-dir D' wrote (D/shard-IIII-of-NNNN.csv) "
         "into the CSV the unsharded sweep prints: checks that every shard 0..N-1 is there "
@@ -275,7 +275,7 @@ int cmd_sweep_gather(lugri_cli *cli, int argc, char **argv)
     int npos;
     int rc = cli_parse_cmd(&spec, opts, argc, argv, pos, &npos);
     if (rc < 0 && !*pos[0])
-        rc = cli_usage(&spec, "D: empty folder name");
+        rc = opt_usage(&spec, "D: empty folder name");
     if (rc >= 0)
         return rc;
 

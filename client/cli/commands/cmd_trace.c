@@ -101,14 +101,14 @@ static int s_read_all(lugri_cli *cli, const s_args *a, uint32_t id, trace_sink *
 int cmd_trace(lugri_cli *cli, int argc, char **argv)
 {
     s_args a = {0};
-    cli_opt opts[] = {
+    opt_row opts[] = {
         {ROW_UINT("from", &a.from, "SEQ", "first sequence number (default: the oldest kept)")},
         {ROW_FLAG("units", &a.units, S_UNITS_HELP)},
         {ROW_UINT("count", &a.count, "N", "at most this many samples (default: all kept)")},
         {ROW_FLAG("seq", &a.seq, "add a first column with the sequence number")},
         {ROW_STR("out", &a.out, "FILE", S_OUT_HELP)},
         OPT_ROW_END};
-    cli_spec spec =
+    opt_spec spec =
         CLI_SPEC("lugre trace", "ID",
                  "Prints samples from the session's trace ring buffer as CSV "
                  "(t,x,v,z,l,F,vp,u; numbers that read back to the same double), or records "
@@ -230,7 +230,7 @@ static int s_watch_run(lugri_cli *cli, const s_args *a, uint32_t id, const char 
 int cmd_watch(lugri_cli *cli, int argc, char **argv)
 {
     s_args a = {0};
-    cli_opt opts[] = {
+    opt_row opts[] = {
         {ROW_FLAG("units", &a.units, S_UNITS_HELP)},
         {ROW_UINT("from", &a.from, "SEQ",
                   "start at this sequence number, read back from the ring (default: now)")},
@@ -239,7 +239,7 @@ int cmd_watch(lugri_cli *cli, int argc, char **argv)
         {ROW_FLAG("seq", &a.seq, "add a first column with the sequence number")},
         {ROW_STR("out", &a.out, "FILE", S_OUT_HELP)},
         OPT_ROW_END};
-    cli_spec spec =
+    opt_spec spec =
         CLI_SPEC("lugre watch", "ID",
                  "Follows a streaming session and prints its samples as CSV, in order, or "
                  "records them with --out FILE (FILE.mcap: MCAP); a gap in the stream is filled "

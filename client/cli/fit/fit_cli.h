@@ -27,6 +27,6 @@ int fit_cli_plot(const char *out, const lugri_trace *tr, const lugri_fit_spec *s
  * start is preset with set and the model's static parameters (after a --stribeck fit).
  * (fit_remote.c) */
 int fit_cli_remote(lugri_cli *cli, const lugri_trace *tr, const lugri_fit_spec *spec,
-                   const char *preset, const cli_list *set, int quiet, lugri_fit_result *res);
+                   const char *preset, const opt_list *set, int quiet, lugri_fit_result *res);
 
 #endif

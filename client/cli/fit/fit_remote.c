@@ -61,7 +61,7 @@ static void s_result(const lugre_fit_result *w, const lugri_fit_spec *fs, lugri_
 
 /* the start as the daemon must build it: the preset, --set, and what the static fit changed
  * (the model's values of the five static parameters, exactly); sv has set->n + 5 rows */
-static void s_start_set(const cli_list *set, const lugre_params *p, const char **sv,
+static void s_start_set(const opt_list *set, const lugre_params *p, const char **sv,
                         char extra[5][64])
 {
     for (size_t i = 0; i < set->n; i++)
@@ -106,7 +106,7 @@ static void s_opts(const lugri_trace *tr, const lugri_fit_spec *fs, const char *
 
 /* the job submitted (its id in *job); the exit code */
 static int s_submit(lugri_cli *cli, const lugri_trace *tr, const lugri_fit_spec *fs,
-                    const char *preset, const cli_list *set, uint64_t *job)
+                    const char *preset, const opt_list *set, uint64_t *job)
 {
     size_t nset = set->n + 5;
     const char **sv = calloc(nset, sizeof *sv);
@@ -178,7 +178,7 @@ static int s_poll(lugri_cli *cli, uint64_t job, int quiet, lugre_fit_status *st)
 }
 
 int fit_cli_remote(lugri_cli *cli, const lugri_trace *tr, const lugri_fit_spec *fs,
-                   const char *preset, const cli_list *set, int quiet, lugri_fit_result *res)
+                   const char *preset, const opt_list *set, int quiet, lugri_fit_result *res)
 {
     uint64_t job = 0;
     int exit_code = s_submit(cli, tr, fs, preset, set, &job);

@@ -47,7 +47,7 @@ static void s_on_sample(void *arg, const lugre_sample *s)
     s_scan *c = arg;
     if (c->have && !(s->t > c->last_t))
         return; /* one row per time */
-    cli_csv_trace_row(c->f, s);
+    trace_csv_row(c->f, s);
     int stick = fabs(s->v) < c->v_stick;
     if (c->have && stick && !c->sticking && c->slipped)
         c->last_stick_start = s->t;
@@ -88,7 +88,7 @@ static void s_trace_start(paper_result *r, const lugre_session_detail *d, FILE *
     r->p = d->model.p;
     r->v_stick = r->p.v_stick > 0 ? r->p.v_stick : r->p.vs / 2;
     *sc = (s_scan){f, r->v_stick, 0, 0, 0, 0, NAN};
-    cli_csv_trace_header(f, 0);
+    trace_csv_header(f, 0);
     lugre_sample s0 = {0,          d->info.t,    d->state.x,   d->state.v, d->state.z,
                        d->state.l, d->outputs.F, d->inputs.vp, d->inputs.u};
     s_on_sample(sc, &s0);
