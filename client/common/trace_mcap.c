@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "descriptor.h"
+#include "json_writer.h"
 #include "mcap.h"
 #include "numfmt.h"
 #include "sample_msg.h"
@@ -59,25 +60,37 @@ static s_chan *s_find(trace_mcap *t, uint32_t session)
     return NULL;
 }
 
-/* The parameters (the Configure-able fields) as a JSON object. */
+/* The parameters (the Configure-able fields) as a JSON object, through the JSON writer onto
+ * out (an empty object when it does not fit, rather than a cut one). */
 static void s_params_json(const lugre_model *m, char *out, size_t len)
 {
-    size_t n = 0, count = 0;
+    size_t count = 0;
     const lugre_field *f = lugre_fields(&count);
-    n += (size_t)snprintf(out + n, len - n, "{");
-    for (size_t i = 0; i < count && n < len; i++) {
+    FILE *mem = fmemopen(out, len, "w");
+    if (!mem) {
+        snprintf(out, len, "{}");
+        return;
+    }
+    jw w;
+    jw_init(&w, mem);
+    jw_obj(&w, NULL);
+    for (size_t i = 0; i < count; i++) {
         if (f[i].kind != LUGRE_FIELD_PARAM)
             continue;
         double v = lugre_field_get(m, &f[i]);
         if (f[i].is_law)
-            n += (size_t)snprintf(out + n, len - n, "%s\"%s\":\"%s\"", n > 1 ? "," : "", f[i].name,
-                                  lugre_law_name((lugre_law_id)v));
+            jw_str(&w, f[i].name, lugre_law_name((lugre_law_id)v));
         else if (isfinite(v))
-            n += (size_t)snprintf(out + n, len - n, "%s\"%s\":%s", n > 1 ? "," : "", f[i].name,
-                                  NUM_STR(v));
+            jw_num(&w, f[i].name, v);
     }
-    if (n < len)
-        snprintf(out + n, len - n, "}");
+    jw_end(&w, '}');
+    long n = fflush(mem) == 0 && !ferror(mem) ? ftell(mem) : -1;
+    fclose(mem);
+    if (n < 1 || (size_t)n >= len) {
+        snprintf(out, len, "{}");
+        return;
+    }
+    out[n - 1] = '\0'; /* the writer's newline after the object: a metadata value has none */
 }
 
 static s_chan *s_channel(trace_mcap *t, uint32_t session, const lugre_session_detail *d)
