@@ -40,7 +40,9 @@
 #include "lugre/client.h"
 #include "support/proc.h"
 #include "support/clock.h"
+#include "support/client.h"
 #include "support/fs.h"
+#include "support/pty.h"
 #include "trace_csv.h"
 
 #if !defined(LUGRED_PATH) || !defined(LUGRE_PATH)
@@ -62,21 +64,6 @@ static char s_dir[64];       /* scratch directory of this run */
 static void s_path(char *out, size_t len, const char *name)
 {
     snprintf(out, len, "%s/%s", s_dir, name);
-}
-
-/* Waits until the file contains needle. */
-static int s_wait_for(const char *path, const char *needle, double timeout_s)
-{
-    double end = now_s() + timeout_s;
-    while (now_s() < end) {
-        char *s = (char *)fs_read_file(path, NULL);
-        int found = s && strstr(s, needle);
-        free(s);
-        if (found)
-            return 1;
-        sleep_s(0.02);
-    }
-    return 0;
 }
 
 /* A number member of a flat JSON object ("key":123), or -1. */
@@ -161,15 +148,6 @@ static int s_teardown(void **state)
     return rc;
 }
 
-static lugre_client *s_client(const char *ep)
-{
-    lugre_client *c = NULL;
-    assert_int_equal(lugre_client_new(&c, ep, NULL), LUGRE_OK);
-    lugre_hello_info h;
-    assert_int_equal(lugre_client_hello(c, &h), LUGRE_OK);
-    return c;
-}
-
 static uint32_t s_create(lugre_client *c, lugre_mode mode, double rt, uint32_t batch, uint32_t ring)
 {
     lugre_create_opts co;
@@ -204,7 +182,7 @@ static pid_t s_monitor(const char *ep, uint32_t id, const char *tag, const char 
                     "--summary", sum,        NULL};
     pid_t pid = proc_spawn_files(argv, out, err);
     assert_true(pid > 0);
-    assert_true(s_wait_for(err, "following session", 30));
+    assert_true(fs_wait_for(err, 0, "following session", 30));
     return pid;
 }
 
@@ -224,7 +202,7 @@ static void s_row(FILE *f, const lugre_step_result *r)
 static void recording_equals_lockstep_trace(void **state)
 {
     (void)state;
-    lugre_client *c = s_client(s_lugred.rpc);
+    lugre_client *c = client_ready(s_lugred.rpc);
     uint32_t id = s_create(c, LUGRE_MODE_LOCKSTEP, 0, 0, 0);
     char ref[128];
     s_path(ref, sizeof ref, "stepper.csv");
@@ -269,7 +247,7 @@ static void recording_equals_lockstep_trace(void **state)
 static void recording_equals_realtime_ring(void **state)
 {
     (void)state;
-    lugre_client *c = s_client(s_lugred.rpc);
+    lugre_client *c = client_ready(s_lugred.rpc);
     uint32_t id = s_create(c, LUGRE_MODE_REALTIME, 10, 16, 0);
     pid_t mon = s_monitor(s_lugred.rpc, id, "realtime", S_LONG_IDLE);
     sleep_s(1.5);
@@ -335,7 +313,7 @@ static void recording_equals_dwell_trace(void **state)
         "--until-idle", S_LONG_IDLE, "--list-every", "0.1",     "--summary", sum,        NULL};
     pid_t mon = proc_spawn_files(mon_argv, out, err);
     assert_true(mon > 0);
-    assert_true(s_wait_for(out, "monitor", 30)); /* it is up and listing */
+    assert_true(fs_wait_for(out, 0, "monitor", 30)); /* it is up and listing */
     proc_result r;
     char *dw[] = {LUGRE_DWELL_PATH, "--server", s_lugred.rpc, "--stations", "1:1,0.5:1",
                   "--csv",          ref,        "--keep",     "--json",     NULL};
@@ -373,7 +351,7 @@ static void recording_equals_dwell_trace(void **state)
     free(mine);
     free(all);
     free(want);
-    lugre_client *c = s_client(s_lugred.rpc);
+    lugre_client *c = client_ready(s_lugred.rpc);
     lugre_client_destroy_session(c, (uint32_t)sid);
     lugre_client_destroy(&c);
 #endif
@@ -387,7 +365,7 @@ static void recording_equals_dwell_trace(void **state)
 static void lost_samples_reported(void **state)
 {
     (void)state;
-    lugre_client *c = s_client(s_lossy.rpc);
+    lugre_client *c = client_ready(s_lossy.rpc);
     uint32_t id = s_create(c, LUGRE_MODE_LOCKSTEP, 0, 1, S_RING);
     pid_t mon = s_monitor(s_lossy.rpc, id, "lost", S_LONG_IDLE);
     lugre_step_result r = {0};
@@ -485,7 +463,7 @@ static void lost_samples_reported(void **state)
     assert_true(last_missing < total - S_RING);
     free(js);
     free(got);
-    assert_true(s_wait_for(err, "no longer in the ring", 1));
+    assert_true(fs_wait_for(err, 0, "no longer in the ring", 1));
     lugre_client_destroy_session(c, id);
     lugre_client_destroy_session(c, ref);
     lugre_client_destroy(&c);
@@ -632,71 +610,21 @@ static void paper_quick_report(void **state)
 
 /* ---- keys and the header ---------------------------------------------------------------- */
 
-/* Reads what the pty shows into buf (appending) for up to timeout_s or until needle appears. */
-static int s_pty_wait(int fd, char *buf, size_t cap, size_t *len, const char *needle,
-                      double timeout_s)
-{
-    double end = now_s() + timeout_s;
-    while (now_s() < end) {
-        buf[*len] = '\0';
-        if (needle && strstr(buf, needle))
-            return 1;
-        struct pollfd p = {.fd = fd, .events = POLLIN};
-        if (poll(&p, 1, 100) == 1) {
-            char tmp[4096];
-            ssize_t n = read(fd, tmp, sizeof tmp);
-            if (n <= 0)
-                return needle ? 0 : 1;
-            /* keep the tail: the frames repeat */
-            if (*len + (size_t)n >= cap) {
-                size_t keep = cap / 2;
-                memmove(buf, buf + *len - keep, keep);
-                *len = keep;
-            }
-            memcpy(buf + *len, tmp, (size_t)n);
-            *len += (size_t)n;
-        }
-    }
-    buf[*len] = '\0';
-    return needle ? strstr(buf, needle) != NULL : 1;
-}
-
 /* `lugre --server EP monitor SID --refresh 10` on a new pty of 160 x 40; its pid, the
  * master side in *master. */
 static pid_t s_monitor_on_a_pty(const char *ep, const char *sid, int *master_out)
 {
-    int master = posix_openpt(O_RDWR | O_NOCTTY);
-    assert_true(master >= 0);
-    assert_int_equal(grantpt(master), 0);
-    assert_int_equal(unlockpt(master), 0);
-    const char *slave = ptsname(master);
-    assert_non_null(slave);
-    struct winsize ws = {.ws_row = 40, .ws_col = 160};
-    ioctl(master, TIOCSWINSZ, &ws);
-    pid_t pid = fork();
-    assert_true(pid >= 0);
-    if (pid == 0) {
-        setsid();
-        int fd = open(slave, O_RDWR); /* the controlling terminal of the new session */
-        if (fd < 0)
-            _exit(127);
-        dup2(fd, 0);
-        dup2(fd, 1);
-        dup2(fd, 2);
-        close(master);
-        char *argv[] = {LUGRE_PATH,  "--server",  (char *)ep, "monitor",
-                        (char *)sid, "--refresh", "10",       NULL};
-        execv(argv[0], argv);
-        _exit(127);
-    }
-    *master_out = master;
+    char *argv[] = {LUGRE_PATH,  "--server",  (char *)ep, "monitor",
+                    (char *)sid, "--refresh", "10",       NULL};
+    pid_t pid = pty_spawn(argv, 40, 160, master_out);
+    assert_true(pid > 0);
     return pid;
 }
 
 static void monitor_keys_on_a_terminal(void **state)
 {
     (void)state;
-    lugre_client *c = s_client(s_lugred.rpc);
+    lugre_client *c = client_ready(s_lugred.rpc);
     uint32_t id = s_create(c, LUGRE_MODE_LOCKSTEP, 0, 0, 0);
     char sid[16];
     snprintf(sid, sizeof sid, "%u", (unsigned)id);
@@ -704,16 +632,16 @@ static void monitor_keys_on_a_terminal(void **state)
     pid_t pid = s_monitor_on_a_pty(s_lugred.rpc, sid, &master);
     static char screen[1 << 16];
     size_t len = 0;
-    assert_true(s_pty_wait(master, screen, sizeof screen, &len, "q quits, p pauses", 30));
+    assert_true(pty_wait(master, screen, sizeof screen, &len, "q quits, p pauses", 30));
     assert_int_equal(write(master, "p", 1), 1);
-    assert_true(s_pty_wait(master, screen, sizeof screen, &len, "PAUSED for 0 s", 30));
+    assert_true(pty_wait(master, screen, sizeof screen, &len, "PAUSED for 0 s", 30));
     /* the frame stands still, its top line goes on saying so */
-    assert_true(s_pty_wait(master, screen, sizeof screen, &len, "PAUSED for 1 s", 30));
+    assert_true(pty_wait(master, screen, sizeof screen, &len, "PAUSED for 1 s", 30));
     assert_int_equal(write(master, " ", 1), 1); /* space resumes */
     len = 0;
-    assert_true(s_pty_wait(master, screen, sizeof screen, &len, "q quits, p pauses", 30));
+    assert_true(pty_wait(master, screen, sizeof screen, &len, "q quits, p pauses", 30));
     assert_int_equal(write(master, "q", 1), 1);
-    s_pty_wait(master, screen, sizeof screen, &len, NULL, 5);
+    pty_wait(master, screen, sizeof screen, &len, NULL, 5);
     int st = proc_wait(pid, 30);
     close(master);
     assert_int_equal(st, 0);
@@ -734,7 +662,7 @@ static void monitor_paused_sees_daemon_gone(void **state)
         "warn",      NULL};
     proc_daemon d;
     assert_int_equal(proc_daemon_start(&d, a, 20), 0);
-    lugre_client *c = s_client(d.rpc);
+    lugre_client *c = client_ready(d.rpc);
     uint32_t id = s_create(c, LUGRE_MODE_LOCKSTEP, 0, 0, 0);
     lugre_client_destroy(&c);
     char sid[16];
@@ -743,17 +671,17 @@ static void monitor_paused_sees_daemon_gone(void **state)
     pid_t pid = s_monitor_on_a_pty(d.rpc, sid, &master);
     static char screen[1 << 16];
     size_t len = 0;
-    assert_true(s_pty_wait(master, screen, sizeof screen, &len, "q quits, p pauses", 30));
+    assert_true(pty_wait(master, screen, sizeof screen, &len, "q quits, p pauses", 30));
     assert_int_equal(write(master, "p", 1), 1);
-    assert_true(s_pty_wait(master, screen, sizeof screen, &len, "PAUSED for 0 s", 30));
+    assert_true(pty_wait(master, screen, sizeof screen, &len, "PAUSED for 0 s", 30));
     kill(d.pid, SIGKILL);
     waitpid(d.pid, NULL, 0);
     close(d.out_fd);
     len = 0;
-    assert_true(s_pty_wait(master, screen, sizeof screen, &len,
-                           "stopped answering: waiting for it; PAUSED", 30));
+    assert_true(pty_wait(master, screen, sizeof screen, &len,
+                         "stopped answering: waiting for it; PAUSED", 30));
     assert_int_equal(write(master, "q", 1), 1);
-    s_pty_wait(master, screen, sizeof screen, &len, NULL, 5);
+    pty_wait(master, screen, sizeof screen, &len, NULL, 5);
     proc_wait(pid, 30); /* its exit status is the daemon's absence: not what is tested */
     close(master);
 }
@@ -761,7 +689,7 @@ static void monitor_paused_sees_daemon_gone(void **state)
 static void monitor_header_follows_reset(void **state)
 {
     (void)state;
-    lugre_client *c = s_client(s_lugred.rpc);
+    lugre_client *c = client_ready(s_lugred.rpc);
     uint32_t id = s_create(c, LUGRE_MODE_LOCKSTEP, 0, 0, 0);
     lugre_step_result r;
     memset(&r, 0, sizeof r);
@@ -774,10 +702,10 @@ static void monitor_header_follows_reset(void **state)
                     "--status-every", "0.1",      "--list-every", "0.1",     NULL};
     pid_t pid = proc_spawn_files(argv, out, err);
     assert_true(pid > 0);
-    assert_true(s_wait_for(out, "t 2.00 s", 30));
+    assert_true(fs_wait_for(out, 0, "t 2.00 s", 30));
     assert_int_equal(lugre_client_reset(c, id, NULL), LUGRE_OK);
     /* the status follows the Reset although no sample came since */
-    assert_true(s_wait_for(out, "t 0.00 s step 0, no sample since", 30));
+    assert_true(fs_wait_for(out, 0, "t 0.00 s step 0, no sample since", 30));
     kill(pid, SIGTERM);
     assert_int_equal(proc_wait(pid, 30), 0);
     lugre_client_destroy_session(c, id);
