@@ -100,3 +100,32 @@ def keygen(path: Path) -> None:
                        text=True, timeout=60)
     if r.returncode != 0:
         raise RuntimeError(f"lugre keygen {path} failed ({r.returncode}): {r.stderr}")
+
+
+class ModuleDaemon:
+    """One lugred for a whole test module: started by the module's setUpModule, stopped by its
+    tearDownModule, which fails unless lugred stops cleanly on SIGTERM. Once started it reads as
+    the Daemon it holds (DAEMON.rpc, DAEMON.log(), ...)::
+
+        DAEMON = ModuleDaemon()
+        setUpModule = DAEMON.start
+        tearDownModule = DAEMON.stop_cleanly
+    """
+
+    def __init__(self, *extra: str) -> None:
+        self._extra = extra
+        self._daemon: Daemon | None = None
+
+    def start(self) -> None:
+        self._daemon = Daemon(*self._extra)
+
+    def stop_cleanly(self) -> None:
+        if self._daemon is not None:
+            daemon, self._daemon = self._daemon, None
+            assert daemon.stop() == 0, "lugred did not stop cleanly on SIGTERM"
+
+    def __getattr__(self, name: str):
+        daemon = self.__dict__.get("_daemon")
+        if daemon is None:
+            raise AttributeError(f"the module's lugred is not running (no {name})")
+        return getattr(daemon, name)

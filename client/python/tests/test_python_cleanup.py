@@ -14,22 +14,14 @@ import textwrap
 import time
 import unittest
 
-from lugred_proc import Daemon
+from lugred_proc import Daemon, ModuleDaemon
 
 from lugre_client import Client, LugreError, pb
 
 DEADLINE_S = 60.0  # generous: a state waited on, not a measurement
-DAEMON: Daemon | None = None
-
-
-def setUpModule() -> None:
-    global DAEMON
-    DAEMON = Daemon()
-
-
-def tearDownModule() -> None:
-    if DAEMON is not None:
-        assert DAEMON.stop() == 0, "lugred did not stop cleanly on SIGTERM"
+DAEMON = ModuleDaemon()
+setUpModule = DAEMON.start
+tearDownModule = DAEMON.stop_cleanly
 
 
 def ids() -> set[int]:

@@ -24,7 +24,7 @@ from pathlib import Path
 import zmq
 
 from lugre_client import Client, LugreError, LugreTimeout, Subscriber, pb, samples
-from lugred_proc import Daemon
+from lugred_proc import Daemon, ModuleDaemon
 
 HERE = Path(__file__).resolve().parent
 CONTROLLER = HERE.parent / "examples" / "dwell_controller.py"
@@ -34,17 +34,9 @@ TOL_X = 5e-3     # [m] final error and error while at rest
 REST_V = 1e-3    # [m/s] |v| over the last half of each dwell
 
 
-DAEMON: Daemon | None = None
-
-
-def setUpModule() -> None:
-    global DAEMON
-    DAEMON = Daemon()
-
-
-def tearDownModule() -> None:
-    if DAEMON is not None:
-        assert DAEMON.stop() == 0, "lugred did not stop cleanly on SIGTERM"
+DAEMON = ModuleDaemon()
+setUpModule = DAEMON.start
+tearDownModule = DAEMON.stop_cleanly
 
 
 def controller_env() -> dict[str, str]:

@@ -13,19 +13,11 @@ from unittest import mock
 from lugre_client import (DEFAULT_ENDPOINT, Client, Linearization, LugreError, LugreTimeout,
                           Subscriber, default_endpoint, pb, samples)
 from lugre_client.client import connectable
-from lugred_proc import Daemon
+from lugred_proc import ModuleDaemon
 
-DAEMON: Daemon | None = None
-
-
-def setUpModule() -> None:
-    global DAEMON
-    DAEMON = Daemon()
-
-
-def tearDownModule() -> None:
-    if DAEMON is not None:
-        assert DAEMON.stop() == 0, "lugred did not stop cleanly on SIGTERM"
+DAEMON = ModuleDaemon()
+setUpModule = DAEMON.start
+tearDownModule = DAEMON.stop_cleanly
 
 
 class TypedTest(unittest.TestCase):
