@@ -83,6 +83,12 @@ static const opt_row s_options[] = {
               "trace messages queued per subscriber before PUB drops (ZMQ_SNDHWM)"),
      ROW_DEF("10000"), S_RANGE(1, 10000000), ROW_ENV("LUGRED_PUB_HWM"),
      SRV(pub_hwm, LUGRI_OPT_U32)},
+    {ROW_STR("stream-queue", NULL, "SIZE",
+             "bytes of trace messages queued per subscriber before PUB drops (bytes, or K/M/G): "
+             "the PUB high-water mark is this over the largest TraceBatch (32 KiB), at least 1, "
+             "at most --pub-hwm"),
+     ROW_DEF("4M"), S_SHOW_DEF, ROW_ENV("LUGRED_STREAM_QUEUE"),
+     SRV(stream_queue_bytes, LUGRI_OPT_SIZE)},
     /* # security: CURVE, the allowlist, --insecure (security.c, docs/security.md) */
     {ROW_STR("secret-key", NULL, "FILE",
              "the daemon's secret certificate (lugre keygen NAME: NAME_secret): CURVE on both "
@@ -504,6 +510,10 @@ int lugri_config_validate(const lugre_server_config *c, char *err, size_t errlen
         snprintf(err, errlen, "--memory-limit-per-client %llu exceeds --memory-limit %llu",
                  (unsigned long long)c->memory_limit_per_client,
                  (unsigned long long)c->memory_limit);
+        return LUGRE_EINVAL;
+    }
+    if (c->stream_queue_bytes == LUGRE_MEMORY_AUTO) {
+        snprintf(err, errlen, "--stream-queue takes a size (bytes, or with K, M or G), not auto");
         return LUGRE_EINVAL;
     }
     if (c->log_level < LUGRE_LOG_ERROR || c->log_level > LUGRE_LOG_DEBUG) {

@@ -39,6 +39,7 @@
 #include "rt_priority.h"
 #include "security.h"
 #include "service.h"
+#include "stream.h"
 
 #define MAX_PARTS    8    /* frames kept of one message; more are drained and counted */
 #define MAX_PER_TURN 64   /* requests handled per loop turn before timers run */
@@ -329,12 +330,18 @@ static int s_sockets(lugre_server *s, const lugre_server_config *c, char *err, s
         return rc;
     s_flood_options(s->router, c);
     s_flood_options(s->pub, c);
-    int linger = LINGER_MS, hwm = (int)c->pub_hwm;
+    int linger = LINGER_MS, hwm = (int)lugri_stream_hwm(c->stream_queue_bytes, c->pub_hwm);
     int64_t maxmsg = (int64_t)c->max_message_bytes * 2;
     zmq_setsockopt(s->router, ZMQ_LINGER, &linger, sizeof linger);
     zmq_setsockopt(s->pub, ZMQ_LINGER, &linger, sizeof linger);
     zmq_setsockopt(s->router, ZMQ_MAXMSGSIZE, &maxmsg, sizeof maxmsg);
     zmq_setsockopt(s->pub, ZMQ_SNDHWM, &hwm, sizeof hwm);
+    char q[32];
+    lugri_budget_format(q, sizeof q, c->stream_queue_bytes);
+    LOG_INFO(&s->log,
+             "stream: up to %d trace messages (%u KiB at most each) queued per subscriber "
+             "(--stream-queue %s, --pub-hwm %u)",
+             hwm, LUGRI_STREAM_MSG_MAX / 1024, q, c->pub_hwm);
     return LUGRE_OK;
 }
 

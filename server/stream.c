@@ -7,6 +7,14 @@
 #include "codec.h"
 #include "stream.h"
 
+uint32_t lugri_stream_hwm(uint64_t queue_bytes, uint32_t pub_hwm)
+{
+    uint64_t hwm = queue_bytes / LUGRI_STREAM_MSG_MAX;
+    if (hwm < 1)
+        hwm = 1;
+    return hwm < pub_hwm ? (uint32_t)hwm : (pub_hwm ? pub_hwm : 1);
+}
+
 int lugri_stream_topic(char *buf, size_t len, uint32_t session_id)
 {
     return snprintf(buf, len, "s/%u/", session_id);
@@ -87,7 +95,7 @@ int lugri_stream_flush(lugri_stream *st, const lugri_ring *ring, uint32_t sessio
     char topic[24];
     lugri_stream_topic(topic, sizeof topic, session_id);
     int sent = 0;
-    /* events travel once, in the first message of the flush; up to 16 events per step */
+    /* each event travels once, with the message that holds its step's sample */
     Lugre__V1__Event evs[LUGRI_STREAM_EVENTS], *evp[LUGRI_STREAM_EVENTS];
     Lugre__V1__State evst[LUGRI_STREAM_EVENTS];
     for (uint32_t i = 0; i < st->n_events; i++) {
@@ -102,14 +110,16 @@ int lugri_stream_flush(lugri_stream *st, const lugri_ring *ring, uint32_t sessio
         evs[i].step_index = se->step;
         evp[i] = &evs[i];
     }
-    while (st->unpublished < ring->next_seq || st->n_events > 0 || st->events_dropped > 0) {
+    uint32_t ev = 0; /* the first event not yet sent */
+    uint32_t per_msg = st->batch < LUGRI_STREAM_MAX_SAMPLES ? st->batch : LUGRI_STREAM_MAX_SAMPLES;
+    while (st->unpublished < ring->next_seq || ev < st->n_events || st->events_dropped > 0) {
         /* what the ring no longer holds (overwritten, or cut by a Restore) cannot be sent:
          * it cannot happen while cap >= batch and a cut follows a flush; counted if it does */
         uint64_t held = lugri_ring_first_held(ring, st->unpublished);
         st->skipped += held - st->unpublished;
         st->unpublished = held;
         size_t idx = 0;
-        size_t n = lugri_ring_span(ring, st->unpublished, st->batch, &idx);
+        size_t n = lugri_ring_span(ring, st->unpublished, per_msg, &idx);
         /* one configuration version per batch */
         for (size_t i = 1; i < n; i++)
             if (ring->version[idx + i] != ring->version[idx]) {
@@ -123,22 +133,33 @@ int lugri_stream_flush(lugri_stream *st, const lugri_ring *ring, uint32_t sessio
         tb.step_index = n ? ring->step[idx + n - 1] : 0;
         tb.config_version = n ? ring->version[idx] : config_version;
         s_point_columns(&tb, ring, idx, n);
-        tb.n_events = st->n_events;
-        tb.events = st->n_events ? evp : NULL;
+        /* the events up to this message's last step; the last message takes the rest */
+        uint32_t ev_end = ev;
+        if (!n || st->unpublished + n >= ring->next_seq)
+            ev_end = st->n_events;
+        else
+            while (ev_end < st->n_events && st->events[ev_end].step <= tb.step_index)
+                ev_end++;
+        tb.n_events = ev_end - ev;
+        tb.events = tb.n_events ? evp + ev : NULL;
         tb.events_dropped = st->events_dropped;
         tb.deadline_misses = st->deadline_misses;
-        if (!n && st->n_events) /* events alone: name the step of the last one */
-            tb.step_index = st->events[st->n_events - 1].step;
+        if (!n && tb.n_events) /* events alone: name the step of the last one */
+            tb.step_index = st->events[ev_end - 1].step;
         int rc = s_send(sink, topic, &tb);
-        if (rc != LUGRE_OK)
+        if (rc != LUGRE_OK) { /* the unsent events stay for the next flush */
+            memmove(st->events, st->events + ev, (st->n_events - ev) * sizeof st->events[0]);
+            st->n_events -= ev;
             return rc;
-        st->n_events = 0;
+        }
+        ev = ev_end;
         st->events_dropped = 0;
         st->unpublished += n;
         st->published += n;
         st->batches++;
         sent++;
     }
+    st->n_events = 0;
     return sent;
 }
 

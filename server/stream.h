@@ -25,6 +25,14 @@ typedef struct lugri_sink {
 
 #define LUGRI_STREAM_EVENTS 64 /* events kept between batches; more are counted as dropped */
 
+/* The largest TraceBatch the daemon publishes, so that --stream-queue (bytes a subscriber's
+ * queue may hold) turns into a high-water mark in messages: a session's batch goes out as
+ * consecutive messages of at most LUGRI_STREAM_MAX_SAMPLES samples (8 doubles, 64 bytes a
+ * sample: 24 KiB), with at most LUGRI_STREAM_EVENTS events (under 70 bytes each) and the
+ * header: under LUGRI_STREAM_MSG_MAX bytes (test_stream checks it at the worst case). */
+#define LUGRI_STREAM_MAX_SAMPLES 384
+#define LUGRI_STREAM_MSG_MAX     (32u * 1024u)
+
 typedef struct lugri_stream_ev {
     lugre_event e;
     uint64_t step; /* step index after the step that saw it */
@@ -41,6 +49,10 @@ typedef struct lugri_stream {
     lugri_stream_ev events[LUGRI_STREAM_EVENTS];
 } lugri_stream;
 
+/* The PUB socket's ZMQ_SNDHWM for --stream-queue queue_bytes and --pub-hwm pub_hwm:
+ * max(1, queue_bytes / LUGRI_STREAM_MSG_MAX), at most pub_hwm. */
+uint32_t lugri_stream_hwm(uint64_t queue_bytes, uint32_t pub_hwm);
+
 /* The PUB topic of a session: "s/<id>/" (the slash keeps s/1/ from matching s/12/). */
 int lugri_stream_topic(char *buf, size_t len, uint32_t session_id);
 
@@ -50,7 +62,10 @@ void lugri_stream_destroy(lugri_stream **sp);
 void lugri_stream_event(lugri_stream *st, const lugre_event *e, uint64_t step);
 /* Samples in the ring not yet published. */
 uint64_t lugri_stream_pending(const lugri_stream *st, const lugri_ring *ring);
-/* Publishes everything pending (and the pending events, even with no samples). Returns the
+/* Publishes everything pending (and the pending events, even with no samples), in messages of
+ * at most min(batch, LUGRI_STREAM_MAX_SAMPLES) samples with consecutive first_seq; an event
+ * goes with the first message whose last sample's step is at or past the event's step (the
+ * last message takes the rest). Returns the
  * number of messages sent, or a negative lugre_err (ENOMEM; a send failure counts as sent:
  * PUB drops when a subscriber is slow, as PUB does). */
 int lugri_stream_flush(lugri_stream *st, const lugri_ring *ring, uint32_t session_id,

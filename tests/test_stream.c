@@ -18,6 +18,7 @@ typedef struct catcher {
     int n;
     char topic[8][32];
     Lugre__V1__TraceBatch *tb[8];
+    size_t largest; /* bytes of the largest message */
 } catcher;
 
 static int s_catch(void *ud, const void *topic, size_t tlen, const void *data, size_t len)
@@ -27,6 +28,8 @@ static int s_catch(void *ud, const void *topic, size_t tlen, const void *data, s
         return -1;
     snprintf(c->topic[c->n], sizeof c->topic[0], "%.*s", (int)tlen, (const char *)topic);
     c->tb[c->n] = lugre__v1__trace_batch__unpack(NULL, len, data);
+    if (len > c->largest)
+        c->largest = len;
     assert_non_null(c->tb[c->n]);
     c->n++;
     return 0;
@@ -156,18 +159,73 @@ static void test_events(void **state)
     assert_int_equal(c.tb[0]->events[0]->step_index, 50);
     assert_true(c.tb[0]->events[0]->state->v == 3);
     catcher_clear(&c);
-    /* with samples, the events ride in the first message only; too many are counted */
+    /* events past every sample's step ride in the last message; too many are counted */
     for (int i = 0; i < LUGRI_STREAM_EVENTS + 5; i++)
         lugri_stream_event(st, &e, 60);
     for (int k = 0; k < 10; k++)
         push(r, k, 1);
     assert_int_equal(lugri_stream_flush(st, r, 3, 1, &sink), 3);
-    assert_int_equal(c.tb[0]->n_events, LUGRI_STREAM_EVENTS);
+    assert_int_equal(c.tb[0]->n_events, 0);
     assert_int_equal(c.tb[0]->events_dropped, 5);
     assert_int_equal(c.tb[1]->n_events, 0);
     assert_int_equal(c.tb[2]->n_t, 2);
+    assert_int_equal(c.tb[2]->n_events, LUGRI_STREAM_EVENTS);
     catcher_clear(&c);
     free(sink.buf); /* the sink's owner owns its scratch buffer */
+    lugri_stream_destroy(&st);
+    lugri_ring_destroy(&r);
+}
+
+/* A batch above LUGRI_STREAM_MAX_SAMPLES goes out as consecutive messages of at most that
+ * many samples, each event with the message that holds its step, each under
+ * LUGRI_STREAM_MSG_MAX bytes even with every event slot full of wide values. */
+static void test_split(void **state)
+{
+    (void)state;
+    lugri_ring *r;
+    lugri_stream *st;
+    catcher c = {0};
+    lugri_sink sink = {.send = s_catch, .ud = &c};
+    assert_int_equal(lugri_ring_new(&r, 4096), LUGRE_OK);
+    assert_int_equal(lugri_stream_new(&st, 4096, 0), LUGRE_OK);
+    const int n = 2 * LUGRI_STREAM_MAX_SAMPLES + 100;
+    for (int k = 0; k < n; k++)
+        push(r, k, 1); /* sample k has step k + 1 */
+    uint64_t steps[] = {5, LUGRI_STREAM_MAX_SAMPLES + 1, LUGRI_STREAM_MAX_SAMPLES + 16,
+                        (uint64_t)n};
+    lugre_event e = {.t = 0.1, .kind = LUGRE_EV_STICK, .direction = -1, .s = {1, 2, 3, 4}};
+    for (int i = 0; i < 4; i++)
+        lugri_stream_event(st, &e, steps[i]);
+    assert_int_equal(lugri_stream_flush(st, r, 9, 1, &sink), 3);
+    uint64_t next = 0;
+    for (int b = 0; b < 3; b++) {
+        assert_true(c.tb[b]->n_t <= LUGRI_STREAM_MAX_SAMPLES);
+        assert_int_equal(c.tb[b]->first_seq, next); /* contiguous */
+        next += c.tb[b]->n_t;
+        for (size_t i = 0; i < c.tb[b]->n_events; i++) { /* within the message's steps */
+            uint64_t first_step = c.tb[b]->first_seq + 1;
+            assert_true(c.tb[b]->events[i]->step_index >= first_step);
+            assert_true(c.tb[b]->events[i]->step_index <= c.tb[b]->step_index);
+        }
+    }
+    assert_int_equal(next, n);
+    assert_int_equal(c.tb[0]->n_events, 1);
+    assert_int_equal(c.tb[1]->n_events, 2);
+    assert_int_equal(c.tb[2]->n_events, 1);
+    catcher_clear(&c);
+    /* the worst case: a full message and every event slot, with values of full width */
+    for (int k = 0; k < LUGRI_STREAM_MAX_SAMPLES; k++)
+        push(r, k, UINT32_MAX);
+    lugre_event w = {.t = 1e300, .kind = LUGRE_EV_SLIP, .direction = -1, .s = {-1, -2, -3, -4}};
+    for (int i = 0; i < LUGRI_STREAM_EVENTS + 1; i++)
+        lugri_stream_event(st, &w, UINT64_MAX);
+    st->deadline_misses = UINT64_MAX;
+    c.largest = 0;
+    assert_int_equal(lugri_stream_flush(st, r, UINT32_MAX, UINT32_MAX, &sink), 1);
+    assert_int_equal(c.tb[0]->n_events, LUGRI_STREAM_EVENTS);
+    assert_true(c.largest <= LUGRI_STREAM_MSG_MAX);
+    catcher_clear(&c);
+    free(sink.buf);
     lugri_stream_destroy(&st);
     lugri_ring_destroy(&r);
 }
@@ -208,6 +266,7 @@ int main(void)
         cmocka_unit_test(test_ring),
         cmocka_unit_test(test_batches_gap_free),
         cmocka_unit_test(test_events),
+        cmocka_unit_test(test_split),
         cmocka_unit_test(test_read),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -104,6 +104,10 @@ typedef struct lugre_server_config {
     double fit_max_seconds;       /* default 3600 */
     double fit_keep_seconds;      /* default 600 */
     double fit_orphan_seconds;    /* default 60 */
+    /* The bytes of trace messages libzmq may queue for one subscriber (docs/tenancy.md): the
+     * PUB socket's ZMQ_SNDHWM is max(1, stream_queue_bytes / the largest TraceBatch the daemon
+     * publishes), and pub_hwm caps it further. Default 4 MiB. */
+    uint64_t stream_queue_bytes;
 } lugre_server_config;
 
 #define LUGRE_MEMORY_AUTO UINT64_MAX
