@@ -19,6 +19,7 @@ add_library(lugre_server STATIC
   requests/codec.c
   ring.c
   stream.c
+  stream_admit.c
   session.c
   retry_cache.c
   budget.c

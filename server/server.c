@@ -58,7 +58,8 @@ struct lugre_server {
     char rpc_ep[256], pub_ep[256];
     char rpc_extra_ep[256]; /* rpc_extra_endpoint as bound; "": none */
     lugri_service *svc;
-    lugri_security *sec; /* NULL without CURVE */
+    lugri_security *sec; /* CURVE's, or without CURVE the PUB socket's ZAP handler alone (NULL
+                            when another handler holds the context's ZAP endpoint) */
     atomic_int stop;     /* set by lugre_server_stop(), from any thread or a signal */
     atomic_int reload;   /* set by lugre_server_reload_keys() (SIGHUP) */
     int next_wait;       /* what the timers asked for after the last turn */
@@ -211,9 +212,9 @@ static int s_handle_one(lugre_server *s)
          * else the routing id (per connection unless the client sets ZMQ_ROUTING_ID) */
         char key[96];
         lugri_caller who;
-        lugri_security_caller(s->sec, s->sec ? zmq_msg_gets(&parts[first], "User-Id") : NULL,
-                              zmq_msg_data(&parts[0]), zmq_msg_size(&parts[0]), &who, key,
-                              sizeof key);
+        lugri_security_caller(
+            s->sec, lugri_security_curve(s->sec) ? zmq_msg_gets(&parts[first], "User-Id") : NULL,
+            zmq_msg_data(&parts[0]), zmq_msg_size(&parts[0]), &who, key, sizeof key);
         /* libzmq puts the peer's address on what a tcp:// or ipc:// connection brings, never
          * on inproc:// (no kernel socket) */
         who.networked = zmq_msg_gets(&parts[first], "Peer-Address") != NULL;
@@ -287,6 +288,30 @@ static int s_alloc(lugre_server **out, const lugre_server_config *c, void *zmq_c
     return LUGRE_OK;
 }
 
+/* The ZAP handler's question before it admits a connection to the PUB socket: the monitor's
+ * events first (the connection's ACCEPTED is among them: it came before its handshake), so
+ * that the reservations of closed connections are back, then one more reservation. */
+static int s_admit_subscriber(void *ud, char *why, size_t len)
+{
+    lugre_server *s = ud;
+    lugri_handshake_log_handle(s->hlog, 4 * MAX_PER_TURN);
+    lugri_stream_admit_sync(&s->svc->subscribers);
+    return lugri_stream_admit_one(&s->svc->subscribers, why, len);
+}
+
+/* Without CURVE, a ZAP handler for the PUB socket alone. A context that already has one (an
+ * embedder's, another server's) keeps it: then subscribers are not charged, as logged. */
+static int s_plain_zap(lugre_server *s)
+{
+    char why[256];
+    int rc = lugri_security_new_plain(&s->sec, &s->log);
+    if (rc == LUGRE_OK && lugri_security_bind_zap(s->sec, s->ctx, why, sizeof why) != LUGRE_OK) {
+        LOG_WARN(&s->log, "the stream's subscribers are not charged to the memory budget: %s", why);
+        lugri_security_destroy(&s->sec);
+    }
+    return rc;
+}
+
 /* The service and what the loop needs before any socket: its hooks, the thread's priority,
  * the timer, CURVE and the ZAP handler. */
 static int s_service(lugre_server *s, const lugre_server_config *c, char *err, size_t errlen)
@@ -310,6 +335,10 @@ static int s_service(lugre_server *s, const lugre_server_config *c, char *err, s
     rc = lugri_security_new(&s->sec, c, &s->log, err, errlen);
     if (rc == LUGRE_OK && s->sec)
         rc = lugri_security_bind_zap(s->sec, s->ctx, err, errlen);
+    else if (rc == LUGRE_OK) /* no CURVE: the handler still admits subscribers (the budget) */
+        rc = s_plain_zap(s);
+    if (rc == LUGRE_OK && s->sec)
+        lugri_security_set_admit(s->sec, s_admit_subscriber, s);
     return rc;
 }
 
@@ -321,10 +350,11 @@ static int s_sockets(lugre_server *s, const lugre_server_config *c, char *err, s
     s->pub = zmq_socket(s->ctx, ZMQ_PUB);
     if (!s->router || !s->pub)
         return s_zmq_fail(err, errlen, "zmq_socket", "");
-    if ((s->sec && ((rc = lugri_security_apply(s->sec, s->router, err, errlen)) != LUGRE_OK ||
-                    (rc = lugri_security_apply(s->sec, s->pub, err, errlen)) != LUGRE_OK)) ||
-        (rc = lugri_handshake_log_new(&s->hlog, s->ctx, s->sec != NULL, &s->svc->stats.conn,
-                                      &s->log, err, errlen)) != LUGRE_OK ||
+    int curve = lugri_security_curve(s->sec);
+    if ((curve && (rc = lugri_security_apply(s->sec, s->router, err, errlen)) != LUGRE_OK) ||
+        (s->sec && (rc = lugri_security_apply_pub(s->sec, s->pub, err, errlen)) != LUGRE_OK) ||
+        (rc = lugri_handshake_log_new(&s->hlog, s->ctx, curve, &s->svc->stats.conn, &s->log, err,
+                                      errlen)) != LUGRE_OK ||
         (rc = lugri_handshake_log_watch(s->hlog, s->router, "ROUTER", err, errlen)) != LUGRE_OK ||
         (rc = lugri_handshake_log_watch(s->hlog, s->pub, "PUB", err, errlen)) != LUGRE_OK)
         return rc;
@@ -509,6 +539,7 @@ int lugre_server_poll_once(lugre_server *s, int timeout_ms)
     if (rc > 0 && s->sec) /* handshakes wait on these: answer them first */
         lugri_security_handle_zap(s->sec, MAX_PER_TURN);
     lugri_handshake_log_handle(s->hlog, 4 * MAX_PER_TURN); /* also its summary line, each turn */
+    lugri_stream_admit_sync(&s->svc->subscribers);         /* closed subscribers give back */
     if (rc > 0)
         for (int i = 0; i < MAX_PER_TURN && !atomic_load(&s->stop) && s_handle_one(s); i++)
             ;

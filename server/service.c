@@ -51,6 +51,8 @@ static int s_budget_new(lugri_service *svc, char *err, size_t errlen)
                  total, why);
         return LUGRE_EINVAL;
     }
+    lugri_stream_admit_init(&svc->subscribers, svc->budget, &svc->stats.conn,
+                            c->stream_queue_bytes);
     return LUGRE_OK;
 }
 

@@ -19,6 +19,7 @@
 #include "registry.h"
 #include "retry_cache.h"
 #include "stream.h"
+#include "stream_admit.h"
 #include "wire.h"
 #include "workers.h"
 
@@ -71,9 +72,10 @@ typedef struct lugri_service {
     lugri_workers *workers;       /* owned: BatchStep's threads (NULL: the loop's alone) */
     lugre_step_out *batch_outs;   /* owned: BatchStep's step outputs between threads */
     size_t batch_outs_cap;
-    size_t batch_outs_bytes; /* at most this much of them (a pass's worth): 4 MiB */
-    lugri_sched_hooks sched; /* the timer work's view of the sockets and the clock */
-    lugri_budget *budget;    /* owned: the memory budget (cfg.memory_limit* as resolved) */
+    size_t batch_outs_bytes;        /* at most this much of them (a pass's worth): 4 MiB */
+    lugri_sched_hooks sched;        /* the timer work's view of the sockets and the clock */
+    lugri_budget *budget;           /* owned: the memory budget (cfg.memory_limit* as resolved) */
+    lugri_stream_admit subscribers; /* the PUB connections' charge to it (stream_admit.h) */
     /* owned: the Fit jobs, on threads of their own (fit_jobs.h) */
     lugri_fit_jobs *fit_jobs;
 } lugri_service;

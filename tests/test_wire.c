@@ -437,7 +437,7 @@ static void s_stats(lugre_stats *s)
     s->fd_limit_reached = 19, s->connections_open = 20, s->fds_open = 21, s->fd_limit = 22;
     s->memory_limit_bytes = 23, s->memory_used_bytes = 24, s->memory_largest_client_bytes = 25;
     s->memory_limit_per_client_bytes = 26, s->memory_daemon_bytes = 27;
-    s->state_unsaved_sessions = 28;
+    s->state_unsaved_sessions = 28, s->memory_stream_bytes = 29;
 }
 
 static lugre_limits s_limits(void)

@@ -397,6 +397,7 @@ typedef struct lugre_stats {
     /* the memory budget (docs/tenancy.md): what it counts, not the daemon's RSS; 0: none */
     uint64_t memory_limit_bytes, memory_used_bytes, memory_largest_client_bytes;
     uint64_t memory_limit_per_client_bytes, memory_daemon_bytes;
+    uint64_t memory_stream_bytes;    /* of memory_daemon_bytes: the stream's subscribers' queues */
     uint32_t state_unsaved_sessions; /* sessions whose last --state-dir write was refused */
 } lugre_stats;
 

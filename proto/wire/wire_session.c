@@ -170,7 +170,8 @@ void lugri_wire_counters_from_msg(const Lugre__V1__Counters *m, lugre_counters *
     X(memory_largest_client_bytes)                                                                 \
     X(memory_limit_per_client_bytes)                                                               \
     X(memory_daemon_bytes)                                                                         \
-    X(state_unsaved_sessions)
+    X(state_unsaved_sessions)                                                                      \
+    X(memory_stream_bytes)
 
 void lugri_wire_stats_to_msg(const lugre_stats *s, Lugre__V1__StatsReply *m)
 {

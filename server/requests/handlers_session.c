@@ -427,6 +427,7 @@ int lugri_h_stats(lugri_service *svc, lugri_call *call)
     st.memory_largest_client_bytes = bs.largest_client;
     st.memory_limit_per_client_bytes = bs.per_client;
     st.memory_daemon_bytes = bs.daemon;
+    st.memory_stream_bytes = lugri_stream_admit_bytes(&svc->subscribers);
     st.state_unsaved_sessions = lugri_checkpoint_unsaved(svc->ckpt, &svc->scope);
 #if defined(__GLIBC__) && (__GLIBC__ > 2 || __GLIBC_MINOR__ >= 33)
     /* growth of in_use is a leak or a cache; of held alone, the allocator's fragmentation */

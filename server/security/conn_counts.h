@@ -11,6 +11,9 @@ typedef struct lugri_conn_counts {
                                     HANDSHAKE_FD_MARGIN descriptors left: accept() fails */
     uint64_t handshake_failures; /* ZMTP/CURVE greetings not finished (HANDSHAKE_FAILED_*) */
     uint64_t disconnected;       /* connections closed (ZMQ_EVENT_DISCONNECTED) */
+    /* of accepted and disconnected, the PUB socket's: its open connections, which the
+     * stream's budget charge follows (stream_admit.c) */
+    uint64_t pub_accepted, pub_disconnected;
 } lugri_conn_counts;
 
 #endif

@@ -25,6 +25,7 @@ typedef struct s_watch {
     void *sock;    /* the watched socket (the daemon's) */
     void *pair;    /* ours: reads its events */
     char name[16]; /* "ROUTER", "PUB" */
+    int pub;       /* the PUB socket: its connections are counted apart too */
 } s_watch;
 
 struct lugri_handshake_log {
@@ -227,8 +228,10 @@ static void s_event(lugri_handshake_log *h, const s_watch *w, uint16_t event, ui
     lugri_conn_counts *c = h->counts;
     if (event == ZMQ_EVENT_ACCEPTED) {
         c->accepted++;
+        c->pub_accepted += w->pub;
     } else if (event == ZMQ_EVENT_DISCONNECTED) {
         c->disconnected++;
+        c->pub_disconnected += w->pub;
     } else if (event & HANDSHAKE_FAILED_EVENTS) {
         c->handshake_failures++;
         if (h->curve)
@@ -303,6 +306,7 @@ int lugri_handshake_log_watch(lugri_handshake_log *h, void *sock, const char *na
     s_watch *w = &h->w[h->n];
     memset(w, 0, sizeof *w);
     snprintf(w->name, sizeof w->name, "%s", name);
+    w->pub = strcmp(name, "PUB") == 0;
     char ep[96];
     snprintf(ep, sizeof ep, "inproc://lugred-handshakes-%p-%d", (void *)h, h->n);
     if (zmq_socket_monitor(sock, ep, WATCHED_EVENTS) != 0) {

@@ -204,7 +204,8 @@ int lugri_zap_decide(const lugri_allowlist *a, const char *domain, const char *m
 {
     *role = LUGRI_ROLE_NONE;
     user_id[0] = '\0';
-    if (!domain || strcmp(domain, LUGRI_ZAP_DOMAIN) != 0) {
+    if (!domain ||
+        (strcmp(domain, LUGRI_ZAP_DOMAIN) != 0 && strcmp(domain, LUGRI_ZAP_DOMAIN_PUB))) {
         *why = "unknown ZAP domain";
         return 400;
     }
@@ -232,6 +233,9 @@ int lugri_zap_decide(const lugri_allowlist *a, const char *domain, const char *m
 
 struct lugri_security {
     const lugri_log *log;
+    int curve;                /* 0: lugri_security_new_plain's, a ZAP handler alone */
+    lugri_zap_admit_fn admit; /* asked about LUGRI_ZAP_DOMAIN_PUB connections */
+    void *admit_ud;
     char keys_dir[256];
     lugre_cert cert;        /* the daemon's key pair; the secret is wiped on destroy */
     lugri_allowlist *allow; /* in force */
@@ -339,6 +343,7 @@ int lugri_security_new(lugri_security **out, const lugre_server_config *cfg, con
     if (!s)
         return LUGRE_ENOMEM;
     s->log = log;
+    s->curve = 1;
     snprintf(s->keys_dir, sizeof s->keys_dir, "%s", cfg->keys_dir);
     char why[600];
     int rc = lugre_cert_load(&s->cert, cfg->secret_key_file, LUGRE_CERT_SECRET, why, sizeof why);
@@ -370,6 +375,26 @@ int lugri_security_new(lugri_security **out, const lugre_server_config *cfg, con
                  s->keys_dir);
     *out = s;
     return LUGRE_OK;
+}
+
+int lugri_security_new_plain(lugri_security **out, const lugri_log *log)
+{
+    *out = calloc(1, sizeof **out);
+    if (!*out)
+        return LUGRE_ENOMEM;
+    (*out)->log = log;
+    return LUGRE_OK;
+}
+
+int lugri_security_curve(const lugri_security *s)
+{
+    return s && s->curve;
+}
+
+void lugri_security_set_admit(lugri_security *s, lugri_zap_admit_fn fn, void *ud)
+{
+    s->admit = fn;
+    s->admit_ud = ud;
 }
 
 void lugri_security_destroy(lugri_security **sp)
@@ -404,12 +429,13 @@ int lugri_security_bind_zap(lugri_security *s, void *ctx, char *err, size_t errl
     return LUGRE_OK;
 }
 
-int lugri_security_apply(const lugri_security *s, void *sock, char *err, size_t errlen)
+static int s_apply(const lugri_security *s, void *sock, const char *domain, char *err,
+                   size_t errlen)
 {
     int one = 1;
     if (zmq_setsockopt(sock, ZMQ_CURVE_SERVER, &one, sizeof one) != 0 ||
         zmq_setsockopt(sock, ZMQ_CURVE_SECRETKEY, s->cert.secret_key, LUGRE_CERT_Z85_LEN) != 0 ||
-        zmq_setsockopt(sock, ZMQ_ZAP_DOMAIN, LUGRI_ZAP_DOMAIN, strlen(LUGRI_ZAP_DOMAIN)) != 0) {
+        zmq_setsockopt(sock, ZMQ_ZAP_DOMAIN, domain, strlen(domain)) != 0) {
         snprintf(err, errlen, "CURVE socket options: %s", zmq_strerror(zmq_errno()));
         return LUGRE_EIO;
     }
@@ -419,6 +445,23 @@ int lugri_security_apply(const lugri_security *s, void *sock, char *err, size_t 
                  "lugred will not run CURVE without it)",
                  zmq_strerror(zmq_errno()));
         return LUGRE_EUNIMPL;
+    }
+    return LUGRE_OK;
+}
+
+int lugri_security_apply(const lugri_security *s, void *sock, char *err, size_t errlen)
+{
+    return s_apply(s, sock, LUGRI_ZAP_DOMAIN, err, errlen);
+}
+
+int lugri_security_apply_pub(const lugri_security *s, void *sock, char *err, size_t errlen)
+{
+    if (s->curve)
+        return s_apply(s, sock, LUGRI_ZAP_DOMAIN_PUB, err, errlen);
+    if (zmq_setsockopt(sock, ZMQ_ZAP_DOMAIN, LUGRI_ZAP_DOMAIN_PUB, strlen(LUGRI_ZAP_DOMAIN_PUB)) !=
+        0) {
+        snprintf(err, errlen, "ZMQ_ZAP_DOMAIN: %s", zmq_strerror(zmq_errno()));
+        return LUGRE_EIO;
     }
     return LUGRE_OK;
 }
@@ -476,6 +519,19 @@ static void s_frame_str(zmq_msg_t *m, char *out, size_t len)
     out[n] = '\0';
 }
 
+/* Without CURVE the handler is asked about the PUB socket's connections alone. */
+static int s_plain_decide(const char *domain, const char *mechanism, lugri_role *role,
+                          const char **why)
+{
+    *role = LUGRI_ROLE_MONITOR;
+    if (strcmp(domain, LUGRI_ZAP_DOMAIN_PUB) != 0 || strcmp(mechanism, "NULL") != 0) {
+        *why = "only the stream's plaintext subscribers are asked about without CURVE";
+        return 400;
+    }
+    *why = "OK";
+    return 200;
+}
+
 /* Receives one request and answers it; 0 when none was waiting. */
 static int s_zap_one(lugri_security *s)
 {
@@ -506,10 +562,18 @@ static int s_zap_one(lugri_security *s)
         s_frame_str(&f[2], domain, sizeof domain);
         s_frame_str(&f[3], address, sizeof address);
         s_frame_str(&f[5], mechanism, sizeof mechanism);
-        if (strcmp(version, "1.0") == 0)
+        if (strcmp(version, "1.0") == 0 && s->curve)
             status =
                 lugri_zap_decide(s->allow, domain, mechanism, n >= 7 ? zmq_msg_data(&f[6]) : NULL,
                                  n == 7 && total == 7 ? zmq_msg_size(&f[6]) : 0, uid, &role, &why);
+        else if (strcmp(version, "1.0") == 0) /* plain: the PUB socket's NULL mechanism only */
+            status = s_plain_decide(domain, mechanism, &role, &why);
+    }
+    char admit_why[256];
+    if (status == 200 && s->admit && strcmp(domain, LUGRI_ZAP_DOMAIN_PUB) == 0 &&
+        !s->admit(s->admit_ud, admit_why, sizeof admit_why)) {
+        status = 400;
+        why = admit_why;
     }
     /* the reply: version, request id, status code, status text, user id, metadata */
     char code[4];
@@ -550,7 +614,7 @@ int lugri_security_handle_zap(lugri_security *s, int max)
 
 int lugri_security_reload(lugri_security *s)
 {
-    if (!s)
+    if (!s || !s->curve)
         return LUGRE_OK;
     char err[600];
     lugri_allowlist *a = NULL;
@@ -580,8 +644,8 @@ void lugri_security_caller(const lugri_security *s, const char *user_id, const u
     buf[0] = '\0';
     who->quota_key = buf;
     who->key = buf;
-    who->curve = s != NULL;
-    if (s) {
+    who->curve = s && s->curve;
+    if (who->curve) {
         uint8_t key[LUGRE_CERT_KEY_LEN];
         if (user_id && lugre_cert_z85_key(user_id, key) && buflen > LUGRE_CERT_Z85_LEN) {
             memcpy(buf, user_id, LUGRE_CERT_Z85_LEN + 1);

@@ -26,9 +26,10 @@
 #include "log.h"
 #include "lugre/server.h"
 
-#define LUGRI_ZAP_ENDPOINT  "inproc://zeromq.zap.01"
-#define LUGRI_ZAP_DOMAIN    "lugre"
-#define LUGRI_ROLE_PROPERTY "Role" /* the ZAP metadata property: "controller" or "monitor" */
+#define LUGRI_ZAP_ENDPOINT   "inproc://zeromq.zap.01"
+#define LUGRI_ZAP_DOMAIN     "lugre"
+#define LUGRI_ZAP_DOMAIN_PUB "lugre.pub" /* the PUB socket's: its admissions are budgeted */
+#define LUGRI_ROLE_PROPERTY  "Role"      /* the ZAP metadata property: "controller" or "monitor" */
 
 /* ---- the allowlist ---------------------------------------------------------------------- */
 
@@ -48,7 +49,8 @@ size_t lugri_allowlist_count(const lugri_allowlist *a, lugri_role role);
 
 /* ---- ZAP -------------------------------------------------------------------------------- */
 
-/* The decision on one ZAP request (RFC 27), without sockets. Returns the status code (200,
+/* The decision on one ZAP request (RFC 27), without sockets; either domain (the ROUTER's,
+ * the PUB socket's) takes the same keys. Returns the status code (200,
  * 400 or 500); sets *role and user_id (the key's Z85, 41 bytes) on 200, and *why always. */
 int lugri_zap_decide(const lugri_allowlist *a, const char *domain, const char *mechanism,
                      const uint8_t *credential, size_t credential_len, char user_id[41],
@@ -67,6 +69,16 @@ typedef struct lugri_security lugri_security;
  * that cannot be read, or one of the two options without the other is LUGRE_EINVAL/EIO. */
 int lugri_security_new(lugri_security **out, const lugre_server_config *cfg, const lugri_log *log,
                        char *err, size_t errlen);
+/* Without CURVE: a ZAP handler alone, so that the PUB socket's plaintext (NULL mechanism)
+ * connections are asked about too (lugri_security_apply_pub, the admit hook); it admits
+ * them on LUGRI_ZAP_DOMAIN_PUB and refuses everything else. */
+int lugri_security_new_plain(lugri_security **out, const lugri_log *log);
+/* 1 when s is CURVE's (s not NULL and made by lugri_security_new). */
+int lugri_security_curve(const lugri_security *s);
+/* Asked before the handler admits a connection of LUGRI_ZAP_DOMAIN_PUB: returns 1 to admit,
+ * 0 to refuse with why (the status text, logged as a refusal). NULL: admit. */
+typedef int (*lugri_zap_admit_fn)(void *ud, char *why, size_t len);
+void lugri_security_set_admit(lugri_security *s, lugri_zap_admit_fn fn, void *ud);
 /* Closes the ZAP socket and wipes the secret key; NULL allowed. */
 void lugri_security_destroy(lugri_security **sp);
 
@@ -75,6 +87,9 @@ void lugri_security_destroy(lugri_security **sp);
 int lugri_security_bind_zap(lugri_security *s, void *ctx, char *err, size_t errlen);
 /* Makes sock a CURVE server with the daemon's key in the ZAP domain; before bind. */
 int lugri_security_apply(const lugri_security *s, void *sock, char *err, size_t errlen);
+/* The same for the PUB socket, in LUGRI_ZAP_DOMAIN_PUB; without CURVE the domain alone (so
+ * that libzmq asks the handler about NULL-mechanism connections). */
+int lugri_security_apply_pub(const lugri_security *s, void *sock, char *err, size_t errlen);
 /* The ZAP socket, for the poll loop's zmq_poll. */
 void *lugri_security_zap_socket(const lugri_security *s);
 /* Answers up to max waiting ZAP requests; returns how many it answered. */

@@ -594,6 +594,7 @@ static void s_stats_json(const lugri_cli *cli, const lugre_stats *s)
     jw_u64(&w, "memory_largest_client_bytes", s->memory_largest_client_bytes);
     jw_u64(&w, "memory_limit_per_client_bytes", s->memory_limit_per_client_bytes);
     jw_u64(&w, "memory_daemon_bytes", s->memory_daemon_bytes);
+    jw_u64(&w, "memory_stream_bytes", s->memory_stream_bytes);
     jw_u64(&w, "state_unsaved_sessions", s->state_unsaved_sessions);
     jw_obj(&w, "limits");
     jw_u64(&w, "max_message_bytes", l->max_message_bytes);
@@ -659,9 +660,9 @@ static void s_stats_limits(const lugri_cli *cli, const lugre_stats *s)
     if (s->memory_limit_per_client_bytes)
         snprintf(per, sizeof per, "%.1f MiB", s->memory_limit_per_client_bytes / 1048576.0);
     printf("memory budget      %.1f MiB used of %s (the largest client %.1f MiB of %s; the "
-           "daemon's own buffers %.1f MiB)\n",
+           "daemon's own buffers %.1f MiB, of which the stream's subscribers %.1f MiB)\n",
            s->memory_used_bytes / 1048576.0, total, s->memory_largest_client_bytes / 1048576.0, per,
-           s->memory_daemon_bytes / 1048576.0);
+           s->memory_daemon_bytes / 1048576.0, s->memory_stream_bytes / 1048576.0);
     printf("limits             steps/request %u, samples/batch %u, sessions %u (%u per "
            "client), message %u bytes, ring %u (max %u)\n",
            l->max_steps_per_request, l->max_samples_per_batch, l->max_sessions,
