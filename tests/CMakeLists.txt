@@ -492,3 +492,10 @@ if(TARGET lugre AND TARGET lugre_common)
   add_dependencies(test_plot lugre)
   set_tests_properties(test_plot PROPERTIES LABELS integration)
 endif()
+
+# ---- the stream's slow subscribers against the memory budget (#19) ----
+add_executable(test_stream_budget test_stream_budget.c)
+target_link_libraries(test_stream_budget PRIVATE lugre_test_support lugre_client PkgConfig::ZMQ PkgConfig::CMOCKA m)
+add_dependencies(test_stream_budget lugred)
+add_test(NAME test_stream_budget COMMAND test_stream_budget $<TARGET_FILE:lugred>)
+set_tests_properties(test_stream_budget PROPERTIES LABELS slow TIMEOUT 300)
