@@ -42,25 +42,6 @@
 
 static const char *s_lugred;
 
-/* A field of /proc/PID/status in bytes ("VmRSS", "VmHWM"); 0 when not there. */
-static double s_status_kb(pid_t pid, const char *field)
-{
-    char path[64], line[256];
-    snprintf(path, sizeof path, "/proc/%d/status", (int)pid);
-    FILE *f = fopen(path, "r");
-    if (!f)
-        return 0;
-    double v = 0;
-    size_t n = strlen(field);
-    while (fgets(line, sizeof line, f))
-        if (strncmp(line, field, n) == 0 && line[n] == ':') {
-            v = strtod(line + n + 1, NULL) * 1024.0;
-            break;
-        }
-    fclose(f);
-    return v;
-}
-
 static lugre_client *s_client(const char *ep)
 {
     lugre_client_opts o;
@@ -149,7 +130,7 @@ static void s_await_rings_full(const proc_daemon *d, lugre_client *mon, const ui
         lugre_session_detail det;
         for (;;) {
             assert_int_equal(lugre_client_get(mon, ids[i], &det), LUGRE_OK);
-            double rss = s_status_kb(d->pid, "VmRSS");
+            double rss = proc_status_bytes(d->pid, "VmRSS");
             if (det.counters.next_seq >= RING)
                 break;
             if (CHECK_RSS)
@@ -185,7 +166,7 @@ static void s_refusal_times(lugre_client *adv)
 static void s_adversary(const proc_daemon *d, run_result *out)
 {
     memset(out, 0, sizeof *out);
-    out->rss_start = s_status_kb(d->pid, "VmRSS");
+    out->rss_start = proc_status_bytes(d->pid, "VmRSS");
     lugre_client *mon = s_client(d->rpc);
     lugre_stats st;
     assert_int_equal(lugre_client_stats(mon, &st), LUGRE_OK);
@@ -215,7 +196,7 @@ static void s_adversary(const proc_daemon *d, run_result *out)
     assert_int_equal(lugre_client_stats(mon, &st), LUGRE_OK);
     assert_true(st.memory_used_bytes <= st.memory_limit_bytes);
     assert_true(st.memory_largest_client_bytes <= st.memory_limit_per_client_bytes);
-    out->hwm = s_status_kb(d->pid, "VmHWM");
+    out->hwm = proc_status_bytes(d->pid, "VmHWM");
     print_message("  budget %.1f MiB, counted %.1f MiB; lugred's RSS at start %.1f MiB, peak "
                   "(VmHWM) %.1f MiB: %.1f MiB above the budget (allowed: %.0f MiB)\n",
                   out->budget / MIB, st.memory_used_bytes / MIB, out->rss_start / MIB,

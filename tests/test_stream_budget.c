@@ -40,25 +40,6 @@
 
 static const char *s_lugred;
 
-/* A field of /proc/PID/status in bytes; 0 when not there. */
-static double s_status_bytes(pid_t pid, const char *field)
-{
-    char path[64], line[256];
-    snprintf(path, sizeof path, "/proc/%d/status", (int)pid);
-    FILE *f = fopen(path, "r");
-    if (!f)
-        return 0;
-    double v = 0;
-    size_t n = strlen(field);
-    while (fgets(line, sizeof line, f))
-        if (strncmp(line, field, n) == 0 && line[n] == ':') {
-            v = strtod(line + n + 1, NULL) * 1024.0;
-            break;
-        }
-    fclose(f);
-    return v;
-}
-
 static lugre_client *s_client(const char *ep)
 {
     lugre_client_opts o;
@@ -192,7 +173,7 @@ static void test_slow_subscribers(void **state)
     assert_int_equal(lugre_client_create(c, &big, &bi), LUGRE_ELIMIT);
     assert_non_null(strstr(lugre_client_last_error(c)->message, "memory budget"));
     /* steps: every slow queue fills to its high-water mark; the reader keeps up */
-    double rss0 = s_status_bytes(d.pid, "VmRSS");
+    double rss0 = proc_status_bytes(d.pid, "VmRSS");
     uint64_t step = 0;
     for (unsigned k = 0; k < STEP_CALLS; k++) {
         lugre_step_result res = {0}; /* no events wanted */
@@ -210,8 +191,8 @@ static void test_slow_subscribers(void **state)
     assert_true(rd.next >= step);
     assert_int_equal(rd.bad, 0);
     assert_int_equal(ss.lost, 0);
-    double hwm = s_status_bytes(d.pid, "VmHWM");
-    double rss = s_status_bytes(d.pid, "VmRSS");
+    double hwm = proc_status_bytes(d.pid, "VmHWM");
+    double rss = proc_status_bytes(d.pid, "VmRSS");
     print_message("  after %llu steps (%llu samples, %llu batches received, %llu filled by "
                   "ReadTrace): lugred VmHWM %.1f MiB, VmRSS %.1f MiB (%.1f MiB before the "
                   "steps); budget %.0f MiB + slack %.0f MiB; %.2f MiB a slow subscriber "

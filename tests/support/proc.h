@@ -49,4 +49,7 @@ int proc_daemon_stop(proc_daemon *d);
  * same port: a caller that needs two different ones asks again. */
 unsigned proc_free_port(void);
 
+/* A field of /proc/PID/status ("VmRSS", "VmHWM") in bytes; 0 when it is not there. */
+double proc_status_bytes(pid_t pid, const char *field);
+
 #endif
