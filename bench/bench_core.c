@@ -1164,12 +1164,17 @@ static void s_print_commentary(const bench *b, const ratios *r)
     printf("# project/floor CPU = %.3f (target <= 1.10; median of %d paired ratios; ratio "
            "of medians %.3f, of minima %.3f): project %.4f s, floor %.4f s\n",
            r->overhead, r->npair, r->ovh_med, r->ovh_min, r->p_med, r->f_med);
-    printf("# work: project %ld steps %ld rhs, floor %ld steps %ld rhs\n", proj->steps,
-           proj->rhs_evals, flr->steps, flr->rhs_evals);
+    printf("# work: project %ld steps %ld rhs %ld root, floor %ld steps %ld rhs %ld root "
+           "(the project counts its root calls itself, the floor asks CVODE)\n",
+           proj->steps, proj->rhs_evals, proj->root_evals, flr->steps, flr->rhs_evals,
+           flr->root_evals);
     printf("#   per repetition %.3f .. %.3f; same work as the floor: %s; final states differ "
            "by %.3g\n",
            min_of(r->pair, r->npair), max_of(r->pair, r->npair),
-           proj->steps == flr->steps && proj->rhs_evals == flr->rhs_evals ? "yes" : "NO",
+           proj->steps == flr->steps && proj->rhs_evals == flr->rhs_evals &&
+                   proj->root_evals == flr->root_evals
+               ? "yes"
+               : "NO (see the counts above)",
            r->maxdiff);
     printf("# exact state (restart every %u steps): project/plain floor CPU = %.3f, "
            "floor/plain floor = %.3f (plain floor %ld steps %ld rhs); a restore that "
